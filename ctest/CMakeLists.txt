@@ -1,0 +1,63 @@
+# The test suite. Each area adds its executables in its own ctest/<area>.cmake with
+# canopy_add_test(); GPU tests run twice: plain validation, and with synchronization validation
+# (label `sync`). `ctest -L sync` runs only the latter, `ctest -LE sync` only the former.
+find_package(GTest CONFIG REQUIRED)
+
+set(CANOPY_TEST_OUTPUT_DIR "${CMAKE_BINARY_DIR}/test-output" CACHE PATH "Where failing image tests write actual/diff images")
+set(CANOPY_GOLDEN_DIR "${CMAKE_CURRENT_SOURCE_DIR}/golden")
+
+add_library(canopy_test_host STATIC test_host.cpp)
+target_include_directories(canopy_test_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(canopy_test_host PUBLIC canopy_sample_host canopy::canopy GTest::gtest)
+
+# Environment every Vulkan test runs under: lavapipe on one thread per test (ctest runs tests in
+# parallel), its shader cache inside the build tree, goldens and outputs located.
+set(CANOPY_TEST_ENV
+  "LP_NUM_THREADS=1"
+  "MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/mesa-shader-cache"
+  "CANOPY_GOLDEN_DIR=${CANOPY_GOLDEN_DIR}"
+  "CANOPY_TEST_OUTPUT_DIR=${CANOPY_TEST_OUTPUT_DIR}"
+  "CANOPY_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  "CANOPY_ASSETS_DIR=${PROJECT_SOURCE_DIR}/ctest/data")
+
+# canopy_add_test(NAME <name> SOURCES <...> [LIBS <...>] [GPU] [LABELS <...>] [TIMEOUT <s>])
+function(canopy_add_test)
+  cmake_parse_arguments(ARG "GPU" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${ARG_NAME} ${ARG_SOURCES})
+  target_link_libraries(${ARG_NAME} PRIVATE canopy_test_host GTest::gtest_main ${ARG_LIBS})
+  target_compile_options(${ARG_NAME} PRIVATE -Wall -Wextra)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  set(variants plain)
+  if(ARG_GPU)
+    list(APPEND variants sync)
+  endif()
+  foreach(variant IN LISTS variants)
+    set(test_name ${ARG_NAME})
+    set(extra_env)
+    set(labels ${ARG_LABELS})
+    if(ARG_GPU)
+      list(APPEND labels gpu)
+    endif()
+    if(variant STREQUAL "sync")
+      set(test_name ${ARG_NAME}.sync)
+      set(extra_env "CANOPY_SYNC_VALIDATION=1")
+      list(APPEND labels sync)
+    endif()
+    add_test(NAME ${test_name} COMMAND ${ARG_NAME} --gtest_brief=1)
+    set_tests_properties(${test_name} PROPERTIES
+      ENVIRONMENT "${CANOPY_TEST_ENV};${extra_env}"
+      LABELS "${labels}"
+      TIMEOUT ${ARG_TIMEOUT}
+      # All cases skipped because no Vulkan device exists -> ctest reports the test as skipped.
+      SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
+  endforeach()
+endfunction()
+
+canopy_add_test(NAME test_context SOURCES test_context.cpp GPU)
+
+file(GLOB area_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(area IN LISTS area_files)
+  include(${area})
+endforeach()

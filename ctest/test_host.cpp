@@ -1,0 +1,93 @@
+#include "test_host.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+
+namespace canopy::test {
+
+namespace {
+
+int gErrors = 0;
+std::vector<std::string> gCanopyMessages;
+std::unique_ptr<host::VulkanHost> gHost;
+bool gTried = false;
+
+// Messages that are not about the code under test (version-gated, by message id).
+bool knownFalsePositive(const char* id, const char* message) {
+    // The loader reports layers enabled through the environment as a WARNING/ERROR-looking line.
+    if (std::strstr(message, "loader_") == message) return true;
+    (void)id;
+    return false;
+}
+
+void onValidation(VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id, const char* message) {
+    const bool error = severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+    if (error && !knownFalsePositive(id, message)) {
+        ++gErrors;
+        std::fprintf(stderr, "VALIDATION ERROR [%s] %s\n", id, message);
+        ADD_FAILURE() << "validation error [" << id << "] " << message;
+    } else {
+        std::fprintf(stderr, "validation %s [%s] %s\n", error ? "error (ignored)" : "warning", id, message);
+    }
+}
+
+class HostEnvironment : public ::testing::Environment {
+public:
+    void TearDown() override {
+        // Destroying the device is where the layer reports leaked objects: count those too.
+        gHost.reset();
+        if (gErrors > 0) ADD_FAILURE() << gErrors << " validation error(s) in this process";
+    }
+};
+
+const auto* gEnvironment = ::testing::AddGlobalTestEnvironment(new HostEnvironment);
+
+}  // namespace
+
+std::string env(const char* name, const char* fallback) {
+    const char* v = std::getenv(name);
+    return v ? v : fallback;
+}
+
+host::VulkanHost* testHost() {
+    if (!gTried) {
+        gTried = true;
+        host::HostOptions options;
+        options.validation = env("CANOPY_VALIDATION", "1") != "0";
+        options.synchronizationValidation = env("CANOPY_SYNC_VALIDATION", "0") == "1";
+        options.onValidationMessage = onValidation;
+        std::string error;
+        gHost = host::VulkanHost::create(options, &error);
+        if (gHost)
+            std::fprintf(stderr, "test host: %s, validation %s%s\n", gHost->deviceDescription().c_str(),
+                         options.validation ? "on" : "off", options.synchronizationValidation ? " + synchronization" : "");
+        else
+            std::fprintf(stderr, "CANOPY_NO_DEVICE: %s\n", error.c_str());
+    }
+    return gHost.get();
+}
+
+int validationErrorCount() { return gErrors; }
+
+const std::vector<std::string>& canopyMessages() { return gCanopyMessages; }
+void clearCanopyMessages() { gCanopyMessages.clear(); }
+
+void recordCanopyMessage(MessageSeverity severity, const char* message, void*) {
+    gCanopyMessages.emplace_back(message);
+    std::fprintf(stderr, "canopy %s: %s\n",
+                 severity == MessageSeverity::Error ? "error" : severity == MessageSeverity::Warning ? "warning" : "info",
+                 message);
+}
+
+ContextPtr makeContext() {
+    host::VulkanHost* h = testHost();
+    if (!h) return nullptr;
+    Context* context = nullptr;
+    const Result r = createContext(h->contextDesc(recordCanopyMessage, nullptr), &context);
+    EXPECT_EQ(r, Result::Success) << resultString(r);
+    return ContextPtr(context);
+}
+
+}  // namespace canopy::test

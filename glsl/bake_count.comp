@@ -1,0 +1,3 @@
+#version 460
+layout(local_size_x = 8, local_size_y = 8) in;
+void main() {}

@@ -1,0 +1,75 @@
+// Layouts shared by C++ and GLSL: vertex attribute locations, descriptor bindings, push-constant
+// blocks, specialization-constant ids and the encodings of the ID cube and the light map.
+// This one file is included by module/*.cpp and by glsl/*.{vert,frag,comp,glsl}; change it here only.
+// Push-constant blocks use only vec4/mat4/uvec4 members so std430 and C++ agree without padding.
+#ifndef CANOPY_LAYOUTS_H
+#define CANOPY_LAYOUTS_H
+
+#ifdef __cplusplus
+#include <cstdint>
+#include <glm/glm.hpp>
+namespace canopy::layout {
+using uint = uint32_t;
+using vec4 = glm::vec4;
+using uvec4 = glm::uvec4;
+using mat4 = glm::mat4;
+#define CANOPY_CONST(type, name, value) inline constexpr type name = value;
+#define CANOPY_STRUCT(name) struct name
+#else
+#define CANOPY_CONST(type, name, value) const type name = value;
+#define CANOPY_STRUCT(name) struct name
+#endif
+
+// ---- vertex input (one interleaved stream, binding 0) ----
+// struct Vertex { vec3 position; vec2 texcoord; uint leafId; uint maskLayer; float opacity; }  = 32 bytes
+CANOPY_CONST(uint, kAttrPosition, 0u)
+CANOPY_CONST(uint, kAttrTexcoord, 1u)
+CANOPY_CONST(uint, kAttrLeafId, 2u)      // 1-based leaf id, 0 = occluder
+CANOPY_CONST(uint, kAttrMaskLayer, 3u)   // alpha-mask array layer, kMaskNone = no mask
+CANOPY_CONST(uint, kAttrOpacity, 4u)     // 1 - leaf transparency: the light map's count weight
+CANOPY_CONST(uint, kVertexStride, 32u)
+CANOPY_CONST(uint, kMaskNone, 0xFFFFFFFFu)
+
+// ---- ID cube encoding (R32_UINT) ----
+// id = (leafId << 1) | backFacing; 0 = no leaf (background or occluder).
+CANOPY_CONST(uint, kIdNoLeaf, 0u)
+CANOPY_CONST(uint, kCubeFaces, 6u)
+
+// ---- light map encoding (RGBA32F, one raster pass with blend ops) ----
+// colour blend op MIN on RGB: R = z, G = 1 - z, B = z (spare, kept equal to R);
+// alpha blend op ADD on A: the opacity-weighted leaf count. Clear = (1, 1, 1, 0): an empty texel
+// decodes to Zn = 1 > Zf = 0.
+// Decoded: Zn = R, Zf = 1 - G, count = A.
+
+// ---- descriptor bindings (set 0) ----
+CANOPY_CONST(uint, kBindingAlphaMasks, 0u)     // sampler2DArray, bake + light pass fragment shaders
+CANOPY_CONST(uint, kBindingIdCube, 1u)         // usampler2DArray / uimage2DArray, count pass
+CANOPY_CONST(uint, kBindingCounts, 2u)         // buffer of uint counts [2 * leafCount + 2]
+
+// ---- specialization constants ----
+CANOPY_CONST(uint, kSpecUseAlphaMask, 0u)      // bool: alpha-masked leaves present
+CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x (and y)
+
+// ---- push constants ----
+CANOPY_STRUCT(BakeRasterPush) {
+    mat4 viewProj;        // world -> clip for this cube face
+    vec4 maskCutoff;      // x = alpha cutoff
+};
+
+CANOPY_STRUCT(BakeCountPush) {
+    uvec4 extent;         // x = width, y = height, z = faces, w = leaf count
+};
+
+CANOPY_STRUCT(LightPassPush) {
+    mat4 worldToLight;    // world -> light clip: x,y in [-1,1], z in [0,1]
+    vec4 maskCutoff;      // x = alpha cutoff
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(BakeRasterPush) == 80);
+static_assert(sizeof(LightPassPush) == 80);
+}  // namespace canopy::layout
+#endif
+#undef CANOPY_CONST
+#undef CANOPY_STRUCT
+#endif

@@ -1,0 +1,56 @@
+# canopy::canopy — the core: Vulkan headers, volk's table type, GLM. No loader link, no file formats.
+set(volk_table_inc "${CMAKE_CURRENT_BINARY_DIR}/generated/volk_device_table.inc")
+add_custom_command(OUTPUT "${volk_table_inc}"
+  COMMAND ${CMAKE_COMMAND} -DVOLK_HEADER=${VOLK_INCLUDE_DIR}/volk.h -DOUTPUT=${volk_table_inc}
+          -P ${PROJECT_SOURCE_DIR}/cmake/GenerateVolkTable.cmake
+  DEPENDS ${VOLK_INCLUDE_DIR}/volk.h ${PROJECT_SOURCE_DIR}/cmake/GenerateVolkTable.cmake)
+
+add_library(canopy STATIC
+  context.cpp
+  vk_resources.cpp
+  geometry_upload.cpp
+  bake_pass.cpp
+  ambient_term.cpp
+  light_pass.cpp
+  scene.cpp
+  procedural_tree.cpp
+  "${volk_table_inc}")
+add_library(canopy::canopy ALIAS canopy)
+set_target_properties(canopy PROPERTIES EXPORT_NAME canopy)
+target_include_directories(canopy
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} "${CMAKE_CURRENT_BINARY_DIR}/generated" ${VOLK_INCLUDE_DIR})
+target_link_libraries(canopy PUBLIC Vulkan::Headers glm::glm)
+target_compile_definitions(canopy PRIVATE VK_NO_PROTOTYPES)
+target_compile_options(canopy PRIVATE -Wall -Wextra)
+canopy_embed_shaders(TARGET canopy NAMESPACE canopy::spirv
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include
+  SOURCES
+    ${PROJECT_SOURCE_DIR}/glsl/bake_pass.vert
+    ${PROJECT_SOURCE_DIR}/glsl/bake_pass.frag
+    ${PROJECT_SOURCE_DIR}/glsl/bake_count.comp
+    ${PROJECT_SOURCE_DIR}/glsl/light_pass.vert
+    ${PROJECT_SOURCE_DIR}/glsl/light_pass.frag)
+install(TARGETS canopy EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
+if(CANOPY_WITH_GLTF)
+  find_package(TinyGLTF CONFIG REQUIRED)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  add_library(canopy_gltf STATIC gltf_io.cpp)
+  add_library(canopy::gltf ALIAS canopy_gltf)
+  set_target_properties(canopy_gltf PROPERTIES EXPORT_NAME gltf)
+  target_link_libraries(canopy_gltf PUBLIC canopy PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  target_include_directories(canopy_gltf PRIVATE /usr/include/stb)
+  target_compile_options(canopy_gltf PRIVATE -Wall -Wextra)
+  install(TARGETS canopy_gltf EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
+
+if(CANOPY_WITH_EXR)
+  find_package(OpenEXR CONFIG REQUIRED)
+  add_library(canopy_exr STATIC exr_io.cpp)
+  add_library(canopy::exr ALIAS canopy_exr)
+  set_target_properties(canopy_exr PROPERTIES EXPORT_NAME exr)
+  target_link_libraries(canopy_exr PUBLIC canopy PRIVATE OpenEXR::OpenEXR)
+  target_compile_options(canopy_exr PRIVATE -Wall -Wextra)
+  install(TARGETS canopy_exr EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()

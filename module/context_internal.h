@@ -1,0 +1,124 @@
+// Internal: the Context object and the small Vulkan helpers every pass shares.
+// Not installed; passes (bake_pass.cpp, light_pass.cpp, ...) include it.
+#pragma once
+
+#include <canopy/canopy.h>
+#include <volk.h>
+
+#include <cstdarg>
+#include <cstdint>
+#include <span>
+#include <string>
+
+namespace canopy {
+
+struct InstanceFunctions {
+    PFN_vkGetPhysicalDeviceProperties2 getPhysicalDeviceProperties2 = nullptr;
+    PFN_vkGetPhysicalDeviceFeatures2 getPhysicalDeviceFeatures2 = nullptr;
+    PFN_vkGetPhysicalDeviceFormatProperties getPhysicalDeviceFormatProperties = nullptr;
+    PFN_vkGetPhysicalDeviceMemoryProperties getPhysicalDeviceMemoryProperties = nullptr;
+    PFN_vkGetPhysicalDeviceQueueFamilyProperties getPhysicalDeviceQueueFamilyProperties = nullptr;
+};
+
+struct Context {
+    ContextDesc desc{};
+    VolkDeviceTable vk{};
+    InstanceFunctions instance{};
+    VkPhysicalDeviceProperties properties{};
+    VkPhysicalDeviceMemoryProperties memoryProperties{};
+    uint32_t timestampValidBits = 0;
+    float timestampPeriodNs = 1.f;
+
+    VkDevice device() const { return desc.device; }
+    const VkAllocationCallbacks* allocator() const { return desc.allocator; }
+    // printf-style message to the host's callback (if any).
+    void message(MessageSeverity severity, const char* format, ...) const __attribute__((format(printf, 3, 4)));
+};
+
+// Host allocation through the host's VkAllocationCallbacks when given (else operator new), so
+// allocation-failure injection covers Canopy's own objects too. Returns nullptr on failure.
+void* hostAllocate(const Context* context, size_t bytes, size_t alignment) noexcept;
+void hostFree(const Context* context, void* memory) noexcept;
+template <class T, class... Args>
+T* hostNew(const Context* context, Args&&... args) noexcept {
+    void* memory = hostAllocate(context, sizeof(T), alignof(T));
+    return memory ? new (memory) T(static_cast<Args&&>(args)...) : nullptr;
+}
+template <class T>
+void hostDelete(const Context* context, T* object) noexcept {
+    if (!object) return;
+    object->~T();
+    hostFree(context, object);
+}
+
+// Maps a failed VkResult to a Result and reports `what` failed through the message callback.
+Result vulkanFailure(const Context* context, VkResult result, const char* what) noexcept;
+
+// ---- owned resources ----
+struct Buffer {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkDeviceSize size = 0;
+    void* mapped = nullptr;   // host-visible buffers stay mapped
+};
+struct Image {
+    VkImage image = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkImageView view = VK_NULL_HANDLE;          // view of all layers (2D or 2D array)
+    VkFormat format = VK_FORMAT_UNDEFINED;
+    VkExtent2D extent{};
+    uint32_t layers = 1;
+    VkImageLayout layout = VK_IMAGE_LAYOUT_UNDEFINED;  // tracked by the pass that owns it
+};
+
+enum class MemoryKind { DeviceLocal, HostUpload, HostReadback };
+
+// Size a buffer / image would take, without creating it (for query*Memory).
+VkDeviceSize bufferMemorySize(const Context* context, VkDeviceSize size, VkBufferUsageFlags usage) noexcept;
+VkDeviceSize imageMemorySize(const Context* context, VkFormat format, VkExtent2D extent, uint32_t layers,
+                             VkImageUsageFlags usage) noexcept;
+void addMemoryEntry(MemoryReport* report, const char* name, VkDeviceSize bytes, bool hostVisible) noexcept;
+
+Result createBuffer(const Context* context, VkDeviceSize size, VkBufferUsageFlags usage, MemoryKind kind,
+                    const char* name, Buffer* out) noexcept;
+void destroyBuffer(const Context* context, Buffer* buffer) noexcept;
+Result createImage(const Context* context, VkFormat format, VkExtent2D extent, uint32_t layers,
+                   VkImageUsageFlags usage, VkImageAspectFlags aspect, const char* name, Image* out) noexcept;
+void destroyImage(const Context* context, Image* image) noexcept;
+
+// One image barrier through synchronization2 (whole image, all layers).
+void imageBarrier(const Context* context, VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect,
+                  VkImageLayout oldLayout, VkImageLayout newLayout, VkPipelineStageFlags2 srcStage,
+                  VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) noexcept;
+void memoryBarrier(const Context* context, VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage,
+                   VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) noexcept;
+
+Result createShaderModule(const Context* context, std::span<const uint32_t> spirv, const char* name,
+                          VkShaderModule* out) noexcept;
+
+// Device-side copy of a GeometryDesc in Canopy's interleaved vertex layout (canopy_layouts.h),
+// plus the alpha-mask array. Built at create time into staging; recordUpload copies once.
+struct GeometryBuffers {
+    Buffer vertices, indices, staging;
+    Image masks;          // R8_UNORM 2D array (1x1 opaque layer when the set has no masks)
+    VkSampler maskSampler = VK_NULL_HANDLE;
+    uint32_t indexCount = 0;
+    uint32_t vertexCount = 0;
+    bool hasMasks = false;
+    bool uploaded = false;
+    VkDeviceSize maskStagingOffset = 0;
+    float boundsMin[3]{}, boundsMax[3]{};   // of the vertices that were kept
+};
+// Validates `geometry` (counts, ids, finite positions) and writes staging. `foliageOnly` drops
+// triangles whose vertices are not leaves (the light pass draws foliage only).
+Result createGeometryBuffers(const Context* context, const GeometryDesc& geometry, const AlphaMaskDesc& masks,
+                             bool foliageOnly, const char* owner, GeometryBuffers* out) noexcept;
+// Memory the same call would allocate, added to `report` under "<owner>.vertices" etc.
+Result queryGeometryMemory(const Context* context, const GeometryDesc& geometry, const AlphaMaskDesc& masks,
+                           bool foliageOnly, const char* owner, MemoryReport* report) noexcept;
+// First call: copies staging into the device buffers and the mask image, with the barriers that
+// make them visible to vertex input and fragment sampling. Later calls record nothing.
+void recordGeometryUpload(const Context* context, VkCommandBuffer cmd, GeometryBuffers* buffers) noexcept;
+void destroyGeometryBuffers(const Context* context, GeometryBuffers* buffers) noexcept;
+
+}  // namespace canopy

@@ -1,0 +1,238 @@
+// Buffers, images, barriers and shader modules owned by Canopy. Every allocation goes through the
+// host's VkAllocationCallbacks; failures come back as Results and leave nothing half-made.
+#include "context_internal.h"
+
+#include <cstring>
+
+namespace canopy {
+
+namespace {
+
+VkMemoryPropertyFlags wantedProperties(MemoryKind kind) {
+    switch (kind) {
+        case MemoryKind::DeviceLocal: return VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+        case MemoryKind::HostUpload: return VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+        case MemoryKind::HostReadback:
+            return VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+    }
+    return 0;
+}
+
+bool findMemoryType(const Context* context, uint32_t typeBits, MemoryKind kind, uint32_t* outIndex) {
+    const VkMemoryPropertyFlags want = wantedProperties(kind);
+    const VkPhysicalDeviceMemoryProperties& mp = context->memoryProperties;
+    // Readback prefers cached memory; fall back to any type with the required flags.
+    if (kind == MemoryKind::HostReadback) {
+        for (uint32_t i = 0; i < mp.memoryTypeCount; ++i) {
+            const VkMemoryPropertyFlags flags = mp.memoryTypes[i].propertyFlags;
+            if ((typeBits & (1u << i)) && (flags & want) == want && (flags & VK_MEMORY_PROPERTY_HOST_CACHED_BIT)) {
+                *outIndex = i;
+                return true;
+            }
+        }
+    }
+    for (uint32_t i = 0; i < mp.memoryTypeCount; ++i) {
+        if ((typeBits & (1u << i)) && (mp.memoryTypes[i].propertyFlags & want) == want) {
+            *outIndex = i;
+            return true;
+        }
+    }
+    return false;
+}
+
+Result allocateAndBind(const Context* context, const VkMemoryRequirements& req, MemoryKind kind, const char* name,
+                       VkDeviceMemory* outMemory) {
+    uint32_t typeIndex = 0;
+    if (!findMemoryType(context, req.memoryTypeBits, kind, &typeIndex)) {
+        context->message(MessageSeverity::Error, "no memory type fits %s", name);
+        return Result::OutOfDeviceMemory;
+    }
+    VkMemoryAllocateInfo info{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    info.allocationSize = req.size;
+    info.memoryTypeIndex = typeIndex;
+    const VkResult vr = context->vk.vkAllocateMemory(context->device(), &info, context->allocator(), outMemory);
+    if (vr != VK_SUCCESS) {
+        *outMemory = VK_NULL_HANDLE;
+        context->message(MessageSeverity::Error, "vkAllocateMemory of %llu bytes for %s failed (VkResult %d)",
+                         static_cast<unsigned long long>(req.size), name, int(vr));
+        return vr == VK_ERROR_OUT_OF_HOST_MEMORY ? Result::OutOfHostMemory : Result::OutOfDeviceMemory;
+    }
+    return Result::Success;
+}
+
+VkImageCreateInfo imageInfo(VkFormat format, VkExtent2D extent, uint32_t layers, VkImageUsageFlags usage) {
+    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    info.imageType = VK_IMAGE_TYPE_2D;
+    info.format = format;
+    info.extent = {extent.width, extent.height, 1};
+    info.mipLevels = 1;
+    info.arrayLayers = layers;
+    info.samples = VK_SAMPLE_COUNT_1_BIT;
+    info.tiling = VK_IMAGE_TILING_OPTIMAL;
+    info.usage = usage;
+    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    return info;
+}
+
+}  // namespace
+
+VkDeviceSize bufferMemorySize(const Context* context, VkDeviceSize size, VkBufferUsageFlags usage) noexcept {
+    VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    info.size = size;
+    info.usage = usage;
+    VkBuffer buffer = VK_NULL_HANDLE;
+    if (context->vk.vkCreateBuffer(context->device(), &info, context->allocator(), &buffer) != VK_SUCCESS) return size;
+    VkMemoryRequirements req{};
+    context->vk.vkGetBufferMemoryRequirements(context->device(), buffer, &req);
+    context->vk.vkDestroyBuffer(context->device(), buffer, context->allocator());
+    return req.size;
+}
+
+VkDeviceSize imageMemorySize(const Context* context, VkFormat format, VkExtent2D extent, uint32_t layers,
+                             VkImageUsageFlags usage) noexcept {
+    const VkImageCreateInfo info = imageInfo(format, extent, layers, usage);
+    VkImage image = VK_NULL_HANDLE;
+    if (context->vk.vkCreateImage(context->device(), &info, context->allocator(), &image) != VK_SUCCESS) return 0;
+    VkMemoryRequirements req{};
+    context->vk.vkGetImageMemoryRequirements(context->device(), image, &req);
+    context->vk.vkDestroyImage(context->device(), image, context->allocator());
+    return req.size;
+}
+
+void addMemoryEntry(MemoryReport* report, const char* name, VkDeviceSize bytes, bool hostVisible) noexcept {
+    if (!report || report->count >= MemoryReport::kMaxEntries) return;
+    report->entries[report->count++] = {name, bytes, hostVisible};
+    report->totalBytes += bytes;
+}
+
+Result createBuffer(const Context* context, VkDeviceSize size, VkBufferUsageFlags usage, MemoryKind kind,
+                    const char* name, Buffer* out) noexcept {
+    *out = {};
+    VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    info.size = size;
+    info.usage = usage;
+    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    VkResult vr = context->vk.vkCreateBuffer(context->device(), &info, context->allocator(), &out->buffer);
+    if (vr != VK_SUCCESS) {
+        out->buffer = VK_NULL_HANDLE;
+        return vulkanFailure(context, vr, name);
+    }
+    VkMemoryRequirements req{};
+    context->vk.vkGetBufferMemoryRequirements(context->device(), out->buffer, &req);
+    Result r = allocateAndBind(context, req, kind, name, &out->memory);
+    if (r == Result::Success) {
+        vr = context->vk.vkBindBufferMemory(context->device(), out->buffer, out->memory, 0);
+        if (vr != VK_SUCCESS) r = vulkanFailure(context, vr, name);
+    }
+    if (r == Result::Success && kind != MemoryKind::DeviceLocal) {
+        vr = context->vk.vkMapMemory(context->device(), out->memory, 0, VK_WHOLE_SIZE, 0, &out->mapped);
+        if (vr != VK_SUCCESS) r = vulkanFailure(context, vr, name);
+    }
+    if (r != Result::Success) {
+        destroyBuffer(context, out);
+        return r;
+    }
+    out->size = size;
+    return Result::Success;
+}
+
+void destroyBuffer(const Context* context, Buffer* buffer) noexcept {
+    if (buffer->buffer) context->vk.vkDestroyBuffer(context->device(), buffer->buffer, context->allocator());
+    if (buffer->memory) context->vk.vkFreeMemory(context->device(), buffer->memory, context->allocator());
+    *buffer = {};
+}
+
+Result createImage(const Context* context, VkFormat format, VkExtent2D extent, uint32_t layers,
+                   VkImageUsageFlags usage, VkImageAspectFlags aspect, const char* name, Image* out) noexcept {
+    *out = {};
+    const VkImageCreateInfo info = imageInfo(format, extent, layers, usage);
+    VkResult vr = context->vk.vkCreateImage(context->device(), &info, context->allocator(), &out->image);
+    if (vr != VK_SUCCESS) {
+        out->image = VK_NULL_HANDLE;
+        return vulkanFailure(context, vr, name);
+    }
+    VkMemoryRequirements req{};
+    context->vk.vkGetImageMemoryRequirements(context->device(), out->image, &req);
+    Result r = allocateAndBind(context, req, MemoryKind::DeviceLocal, name, &out->memory);
+    if (r == Result::Success) {
+        vr = context->vk.vkBindImageMemory(context->device(), out->image, out->memory, 0);
+        if (vr != VK_SUCCESS) r = vulkanFailure(context, vr, name);
+    }
+    if (r == Result::Success) {
+        VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+        view.image = out->image;
+        view.viewType = layers > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D;
+        view.format = format;
+        view.subresourceRange = {aspect, 0, 1, 0, layers};
+        vr = context->vk.vkCreateImageView(context->device(), &view, context->allocator(), &out->view);
+        if (vr != VK_SUCCESS) {
+            out->view = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, name);
+        }
+    }
+    if (r != Result::Success) {
+        destroyImage(context, out);
+        return r;
+    }
+    out->format = format;
+    out->extent = extent;
+    out->layers = layers;
+    out->layout = VK_IMAGE_LAYOUT_UNDEFINED;
+    return Result::Success;
+}
+
+void destroyImage(const Context* context, Image* image) noexcept {
+    if (image->view) context->vk.vkDestroyImageView(context->device(), image->view, context->allocator());
+    if (image->image) context->vk.vkDestroyImage(context->device(), image->image, context->allocator());
+    if (image->memory) context->vk.vkFreeMemory(context->device(), image->memory, context->allocator());
+    *image = {};
+}
+
+void imageBarrier(const Context* context, VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect,
+                  VkImageLayout oldLayout, VkImageLayout newLayout, VkPipelineStageFlags2 srcStage,
+                  VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) noexcept {
+    VkImageMemoryBarrier2 barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
+    barrier.srcStageMask = srcStage;
+    barrier.srcAccessMask = srcAccess;
+    barrier.dstStageMask = dstStage;
+    barrier.dstAccessMask = dstAccess;
+    barrier.oldLayout = oldLayout;
+    barrier.newLayout = newLayout;
+    barrier.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    barrier.image = image;
+    barrier.subresourceRange = {aspect, 0, VK_REMAINING_MIP_LEVELS, 0, VK_REMAINING_ARRAY_LAYERS};
+    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+    dep.imageMemoryBarrierCount = 1;
+    dep.pImageMemoryBarriers = &barrier;
+    context->vk.vkCmdPipelineBarrier2(cmd, &dep);
+}
+
+void memoryBarrier(const Context* context, VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage,
+                   VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) noexcept {
+    VkMemoryBarrier2 barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
+    barrier.srcStageMask = srcStage;
+    barrier.srcAccessMask = srcAccess;
+    barrier.dstStageMask = dstStage;
+    barrier.dstAccessMask = dstAccess;
+    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+    dep.memoryBarrierCount = 1;
+    dep.pMemoryBarriers = &barrier;
+    context->vk.vkCmdPipelineBarrier2(cmd, &dep);
+}
+
+Result createShaderModule(const Context* context, std::span<const uint32_t> spirv, const char* name,
+                          VkShaderModule* out) noexcept {
+    VkShaderModuleCreateInfo info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    info.codeSize = spirv.size_bytes();
+    info.pCode = spirv.data();
+    const VkResult vr = context->vk.vkCreateShaderModule(context->device(), &info, context->allocator(), out);
+    if (vr != VK_SUCCESS) {
+        *out = VK_NULL_HANDLE;
+        return vulkanFailure(context, vr, name);
+    }
+    return Result::Success;
+}
+
+}  // namespace canopy
