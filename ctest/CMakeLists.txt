@@ -10,6 +10,11 @@ add_library(canopy_test_host STATIC test_host.cpp)
 target_include_directories(canopy_test_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(canopy_test_host PUBLIC canopy_sample_host canopy::canopy GTest::gtest)
 
+# The independent CPU reference (ray casting written for the tests; no module code).
+add_library(canopy_reference STATIC reference/ray_cast.cpp)
+target_include_directories(canopy_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/reference)
+target_link_libraries(canopy_reference PUBLIC glm::glm)
+
 # Environment every Vulkan test runs under: lavapipe on one thread per test (ctest runs tests in
 # parallel), its shader cache inside the build tree, goldens and outputs located.
 set(CANOPY_TEST_ENV
