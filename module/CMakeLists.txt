@@ -23,7 +23,7 @@ target_include_directories(canopy
 target_link_libraries(canopy PUBLIC Vulkan::Headers glm::glm)
 target_compile_definitions(canopy PRIVATE VK_NO_PROTOTYPES)
 target_compile_options(canopy PRIVATE -Wall -Wextra)
-canopy_embed_shaders(TARGET canopy NAMESPACE canopy::spirv
+canopy_embed_shaders(TARGET canopy 
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include
   SOURCES
     ${PROJECT_SOURCE_DIR}/glsl/bake_pass.vert
