@@ -1,2 +1,29 @@
 #version 460
-void main() {}
+#extension GL_GOOGLE_include_directive : require
+// Light-space pass, fragment stage. One RGBA32F target, no depth buffer: the blend unit does the
+// work (colour op MIN on (z, 1 - z, z) -> R = Zn, G = 1 - Zf; alpha op ADD on the leaf opacity ->
+// A = opacity-weighted count). Kept minimal on purpose: the pass is benchmarked against a plain
+// depth-only alpha-tested shadow pass. kUseAlphaMask = false compiles the mask fetch out.
+#include "canopy/canopy_layouts.h"
+
+layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
+
+layout(set = 0, binding = kBindingAlphaMasks) uniform sampler2DArray alphaMasks;
+
+layout(push_constant) uniform Push {
+    LightPassPush pc;
+};
+
+layout(location = 0) flat in float vOpacity;
+layout(location = 1) in vec2 vTexcoord;
+layout(location = 2) flat in uint vMaskLayer;
+
+layout(location = 0) out vec4 outLightMap;
+
+void main() {
+    if (kUseAlphaMask && vMaskLayer != kMaskNone) {
+        if (texture(alphaMasks, vec3(vTexcoord, float(vMaskLayer))).r < pc.maskCutoff.x) discard;
+    }
+    const float z = gl_FragCoord.z;
+    outLightMap = vec4(z, 1.0 - z, z, vOpacity);
+}

@@ -1,1 +1,730 @@
-// placeholder: filled by its issue's work
+// The bake (paper sect. 3.1): every leaf side is drawn with a unique ID into the six orthographic
+// views of the bounding cube of the bake set (depth-tested against the other leaves and the
+// occluders), then a compute pass counts the visible pixels of each ID. The counts are V_i, V'_i
+// of Eq. 3 (canopy/ambient.h turns them into the ambient term on the CPU).
+#include <canopy/canopy.h>
+#include <canopy/canopy_layouts.h>
+
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <iterator>
+#include <new>
+#include <vector>
+
+#include "bake_count_comp.h"
+#include "bake_pass_frag.h"
+#include "bake_pass_vert.h"
+#include "context_internal.h"
+
+namespace canopy {
+
+namespace {
+
+constexpr uint32_t kMinResolution = 16, kMaxResolution = 4096, kMaxFaceSize = 8192;
+constexpr uint32_t kCountWorkgroup = 8;   // local size x and y of bake_count.comp (fixed there)
+constexpr uint32_t kCountRunLength = 8;   // texels per invocation (kRunLength in bake_count.comp)
+
+// Timestamp slots.
+enum Query : uint32_t {
+    kQueryRasterBegin = 0,
+    kQueryRasterEnd,
+    kQueryCountBegin,
+    kQueryCountEnd,
+    kQueryCopyBegin,
+    kQueryCopyEnd,
+    kQueryBakeDone,   // after the counts reached the readback buffer: "results are ready"
+    kQueryCount
+};
+
+constexpr VkImageUsageFlags kIdUsage =
+    VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+constexpr VkImageUsageFlags kDepthUsage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT;
+constexpr VkBufferUsageFlags kCountUsage =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+constexpr VkBufferUsageFlags kReadbackUsage = VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+
+// The six views (see BakeFraming in canopy.h): `axis` points from the cube centre towards the
+// viewer, rays travel along -axis; right x up = axis (right-handed camera).
+struct FaceBasis {
+    glm::vec3 axis, right, up;
+};
+constexpr FaceBasis kFaces[6] = {
+    {{+1, 0, 0}, {0, 0, -1}, {0, 1, 0}},   // +X
+    {{-1, 0, 0}, {0, 0, +1}, {0, 1, 0}},   // -X
+    {{0, +1, 0}, {1, 0, 0}, {0, 0, -1}},   // +Y
+    {{0, -1, 0}, {1, 0, 0}, {0, 0, +1}},   // -Y
+    {{0, 0, +1}, {1, 0, 0}, {0, 1, 0}},    // +Z
+    {{0, 0, -1}, {-1, 0, 0}, {0, 1, 0}},   // -Z
+};
+
+}  // namespace
+
+struct Bake {
+    Context* context = nullptr;
+    GeometryBuffers geometry;
+    Image idCube;                          // R32_UINT, 6 layers; array view for the count pass
+    VkImageView faceViews[6]{};            // one single-layer view per face (colour attachments)
+    Image depth;                           // D32_SFLOAT, one layer reused (and cleared) per face
+    Buffer counts, readback;               // (2 * leafCount + 2) uints, index = id
+    Buffer idReadback, idCopy;             // lazily made by recordBakeIdReadback / recordBakeIdCopy
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
+    VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
+    VkPipelineLayout rasterLayout = VK_NULL_HANDLE, countLayout = VK_NULL_HANDLE;
+    VkPipeline rasterPipeline = VK_NULL_HANDLE, countPipeline = VK_NULL_HANDLE;
+    VkQueryPool queries = VK_NULL_HANDLE;
+    BakeFraming framing{};
+    glm::mat4 viewProj[6]{};
+    uint32_t leafCount = 0;
+    uint32_t faceSize = 0;
+    float maskCutoff = 0.5f;
+    bool recorded = false, copyRecorded = false, idReadbackRecorded = false;
+};
+
+namespace {
+
+Result validateDesc(const Context* context, const BakeDesc& desc, uint32_t* outFaceSize) {
+    if (desc.resolution < kMinResolution || desc.resolution > kMaxResolution) {
+        context->message(MessageSeverity::Error, "BakeDesc.resolution %u is outside %u..%u", desc.resolution, kMinResolution,
+                         kMaxResolution);
+        return Result::InvalidArgument;
+    }
+    if (desc.supersample < 1) {
+        context->message(MessageSeverity::Error, "BakeDesc.supersample %u must be >= 1", desc.supersample);
+        return Result::InvalidArgument;
+    }
+    const VkPhysicalDeviceLimits& limits = context->properties.limits;
+    const uint64_t limit = std::min<uint64_t>({kMaxFaceSize, limits.maxImageDimension2D, limits.maxFramebufferWidth,
+                                               limits.maxFramebufferHeight, limits.maxViewportDimensions[0],
+                                               limits.maxViewportDimensions[1]});
+    const uint64_t faceSize = uint64_t(desc.resolution) * desc.supersample;
+    if (faceSize > limit) {
+        context->message(MessageSeverity::Error,
+                         "BakeDesc.supersample %u: resolution * supersample = %llu exceeds the face size limit %llu "
+                         "(8192 or the device's image/framebuffer limit)",
+                         desc.supersample, static_cast<unsigned long long>(faceSize), static_cast<unsigned long long>(limit));
+        return Result::InvalidArgument;
+    }
+    if (desc.masks.alpha && !(desc.masks.cutoff >= 0.f && desc.masks.cutoff <= 1.f)) {
+        context->message(MessageSeverity::Error, "BakeDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
+        return Result::InvalidArgument;
+    }
+    // The count of one id over six faces must fit a uint (6 * 8192^2 < 2^32) -- holds by the limit above.
+    *outFaceSize = uint32_t(faceSize);
+    return Result::Success;
+}
+
+VkDeviceSize countBytes(uint32_t leafCount) { return (VkDeviceSize(leafCount) * 2 + 2) * sizeof(uint32_t); }
+
+void computeFraming(Bake* bake) {
+    const GeometryBuffers& g = bake->geometry;
+    glm::vec3 lo(g.boundsMin[0], g.boundsMin[1], g.boundsMin[2]);
+    glm::vec3 hi(g.boundsMax[0], g.boundsMax[1], g.boundsMax[2]);
+    const glm::vec3 center = 0.5f * (lo + hi);
+    const glm::vec3 halfSide = 0.5f * (hi - lo);
+    const float half = std::max({halfSide.x, halfSide.y, halfSide.z});
+    const float scale = std::max({1.f, std::abs(center.x), std::abs(center.y), std::abs(center.z)});
+    // The margin keeps geometry lying on the cube boundary strictly inside the views and the depth range.
+    const float h = half * (1.f + 1e-3f) + 1e-5f * scale;
+    BakeFraming& f = bake->framing;
+    f.center[0] = center.x;
+    f.center[1] = center.y;
+    f.center[2] = center.z;
+    f.halfExtent = h;
+    f.faceSize = bake->faceSize;
+    const float texel = 2.f * h / float(bake->faceSize);
+    f.texelArea = texel * texel;
+    for (int face = 0; face < 6; ++face) {
+        const FaceBasis& b = kFaces[face];
+        // x_ndc = right.(p-c)/h; y_ndc = -up.(p-c)/h (Vulkan's framebuffer y points down, row 0 = +up);
+        // z = 1/2 - axis.(p-c)/(2h): 0 nearest the viewer, 1 farthest; LESS keeps the nearest.
+        // The y flip keeps the viewer's counter-clockwise counter-clockwise in Vulkan's sense.
+        glm::mat4 m(0.f);
+        const glm::vec3 rows[3] = {b.right / h, -b.up / h, -b.axis / (2.f * h)};
+        const float offsets[3] = {0.f, 0.f, 0.5f};
+        for (int r = 0; r < 3; ++r) {
+            m[0][r] = rows[r].x;
+            m[1][r] = rows[r].y;
+            m[2][r] = rows[r].z;
+            m[3][r] = offsets[r] - glm::dot(rows[r], center);
+        }
+        m[3][3] = 1.f;
+        bake->viewProj[face] = m;
+    }
+}
+
+Result createDescriptors(Bake* bake) {
+    Context* c = bake->context;
+    VkDescriptorSetLayoutBinding bindings[3]{};
+    bindings[0] = {layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
+    bindings[1] = {layout::kBindingIdCube, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    bindings[2] = {layout::kBindingCounts, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    VkDescriptorSetLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    layoutInfo.bindingCount = 3;
+    layoutInfo.pBindings = bindings;
+    VkResult vr = c->vk.vkCreateDescriptorSetLayout(c->device(), &layoutInfo, c->allocator(), &bake->setLayout);
+    if (vr != VK_SUCCESS) return vulkanFailure(c, vr, "bake descriptor set layout");
+
+    const VkDescriptorPoolSize sizes[3] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1},
+                                           {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1},
+                                           {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}};
+    VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    poolInfo.maxSets = 1;
+    poolInfo.poolSizeCount = 3;
+    poolInfo.pPoolSizes = sizes;
+    vr = c->vk.vkCreateDescriptorPool(c->device(), &poolInfo, c->allocator(), &bake->descriptorPool);
+    if (vr != VK_SUCCESS) return vulkanFailure(c, vr, "bake descriptor pool");
+
+    VkDescriptorSetAllocateInfo alloc{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    alloc.descriptorPool = bake->descriptorPool;
+    alloc.descriptorSetCount = 1;
+    alloc.pSetLayouts = &bake->setLayout;
+    vr = c->vk.vkAllocateDescriptorSets(c->device(), &alloc, &bake->descriptorSet);
+    if (vr != VK_SUCCESS) return vulkanFailure(c, vr, "bake descriptor set");
+
+    const VkDescriptorImageInfo maskInfo{bake->geometry.maskSampler, bake->geometry.masks.view,
+                                         VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    const VkDescriptorImageInfo idInfo{VK_NULL_HANDLE, bake->idCube.view, VK_IMAGE_LAYOUT_GENERAL};
+    const VkDescriptorBufferInfo countInfo{bake->counts.buffer, 0, VK_WHOLE_SIZE};
+    VkWriteDescriptorSet writes[3]{};
+    for (uint32_t i = 0; i < 3; ++i) {
+        writes[i].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+        writes[i].dstSet = bake->descriptorSet;
+        writes[i].dstBinding = bindings[i].binding;
+        writes[i].descriptorCount = 1;
+        writes[i].descriptorType = bindings[i].descriptorType;
+    }
+    writes[0].pImageInfo = &maskInfo;
+    writes[1].pImageInfo = &idInfo;
+    writes[2].pBufferInfo = &countInfo;
+    c->vk.vkUpdateDescriptorSets(c->device(), 3, writes, 0, nullptr);
+    return Result::Success;
+}
+
+Result createPipelineLayout(Context* c, VkDescriptorSetLayout setLayout, VkShaderStageFlags stages, uint32_t pushBytes,
+                            const char* name, VkPipelineLayout* out) {
+    const VkPushConstantRange range{stages, 0, pushBytes};
+    VkPipelineLayoutCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    info.setLayoutCount = 1;
+    info.pSetLayouts = &setLayout;
+    info.pushConstantRangeCount = 1;
+    info.pPushConstantRanges = &range;
+    const VkResult vr = c->vk.vkCreatePipelineLayout(c->device(), &info, c->allocator(), out);
+    if (vr != VK_SUCCESS) {
+        *out = VK_NULL_HANDLE;
+        return vulkanFailure(c, vr, name);
+    }
+    return Result::Success;
+}
+
+Result createRasterPipeline(Bake* bake) {
+    Context* c = bake->context;
+    Result r = createPipelineLayout(c, bake->setLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                                    sizeof(layout::BakeRasterPush), "bake raster pipeline layout", &bake->rasterLayout);
+    if (r != Result::Success) return r;
+    VkShaderModule vert = VK_NULL_HANDLE, frag = VK_NULL_HANDLE;
+    r = createShaderModule(c, bake_pass_vert, "bake_pass.vert", &vert);
+    if (r == Result::Success) r = createShaderModule(c, bake_pass_frag, "bake_pass.frag", &frag);
+    if (r == Result::Success) {
+        const VkBool32 useMask = bake->geometry.hasMasks ? VK_TRUE : VK_FALSE;
+        const VkSpecializationMapEntry entry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
+        const VkSpecializationInfo spec{1, &entry, sizeof useMask, &useMask};
+        VkPipelineShaderStageCreateInfo stages[2]{};
+        stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert, "main", nullptr};
+        stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag, "main", &spec};
+
+        const VkVertexInputBindingDescription binding{0, layout::kVertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
+        const VkVertexInputAttributeDescription attributes[4] = {
+            {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
+            {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, 12},
+            {layout::kAttrLeafId, 0, VK_FORMAT_R32_UINT, 20},
+            {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, 24},
+        };
+        VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+        vertexInput.vertexBindingDescriptionCount = 1;
+        vertexInput.pVertexBindingDescriptions = &binding;
+        vertexInput.vertexAttributeDescriptionCount = 4;
+        vertexInput.pVertexAttributeDescriptions = attributes;
+        VkPipelineInputAssemblyStateCreateInfo assembly{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+        assembly.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+        const VkViewport viewport{0.f, 0.f, float(bake->faceSize), float(bake->faceSize), 0.f, 1.f};
+        const VkRect2D scissor{{0, 0}, {bake->faceSize, bake->faceSize}};
+        VkPipelineViewportStateCreateInfo viewportState{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
+        viewportState.viewportCount = 1;
+        viewportState.pViewports = &viewport;
+        viewportState.scissorCount = 1;
+        viewportState.pScissors = &scissor;
+        VkPipelineRasterizationStateCreateInfo raster{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
+        raster.polygonMode = VK_POLYGON_MODE_FILL;
+        raster.cullMode = VK_CULL_MODE_NONE;            // both sides of every leaf are counted
+        raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;  // glTF front; valid because viewProj flips y
+        raster.lineWidth = 1.f;
+        VkPipelineMultisampleStateCreateInfo multisample{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+        multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;  // integer target: supersample instead
+        VkPipelineDepthStencilStateCreateInfo depth{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
+        depth.depthTestEnable = VK_TRUE;
+        depth.depthWriteEnable = VK_TRUE;
+        depth.depthCompareOp = VK_COMPARE_OP_LESS;
+        VkPipelineColorBlendAttachmentState blendAttachment{};
+        blendAttachment.colorWriteMask = VK_COLOR_COMPONENT_R_BIT;
+        VkPipelineColorBlendStateCreateInfo blend{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
+        blend.attachmentCount = 1;
+        blend.pAttachments = &blendAttachment;
+        const VkFormat colorFormat = VK_FORMAT_R32_UINT;
+        VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
+        rendering.colorAttachmentCount = 1;
+        rendering.pColorAttachmentFormats = &colorFormat;
+        rendering.depthAttachmentFormat = VK_FORMAT_D32_SFLOAT;
+
+        VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
+        info.pNext = &rendering;
+        info.stageCount = 2;
+        info.pStages = stages;
+        info.pVertexInputState = &vertexInput;
+        info.pInputAssemblyState = &assembly;
+        info.pViewportState = &viewportState;
+        info.pRasterizationState = &raster;
+        info.pMultisampleState = &multisample;
+        info.pDepthStencilState = &depth;
+        info.pColorBlendState = &blend;
+        info.layout = bake->rasterLayout;
+        const VkResult vr = c->vk.vkCreateGraphicsPipelines(c->device(), c->desc.pipelineCache, 1, &info, c->allocator(),
+                                                            &bake->rasterPipeline);
+        if (vr != VK_SUCCESS) {
+            bake->rasterPipeline = VK_NULL_HANDLE;
+            r = vulkanFailure(c, vr, "vkCreateGraphicsPipelines (bake raster)");
+        }
+    }
+    if (vert) c->vk.vkDestroyShaderModule(c->device(), vert, c->allocator());
+    if (frag) c->vk.vkDestroyShaderModule(c->device(), frag, c->allocator());
+    return r;
+}
+
+// glslang targeting Vulkan 1.3 (SPIR-V 1.6) writes even a literal workgroup size as
+// OpExecutionModeId LocalSizeId, which needs the maintenance4 feature Canopy does not require. This
+// rewrites that instruction in place (same 6 words) to OpExecutionMode LocalSize with the literal
+// values of its OpConstant operands.
+bool rewriteLocalSizeId(std::vector<uint32_t>* spirv) {
+    constexpr uint32_t kOpConstant = 43, kOpExecutionMode = 16, kOpExecutionModeId = 331;
+    constexpr uint32_t kLocalSize = 17, kLocalSizeId = 38;
+    std::vector<uint32_t>& code = *spirv;
+    if (code.size() < 5) return false;
+    std::vector<uint32_t> constants(code[3], 0u);   // code[3] = id bound
+    std::vector<bool> known(code[3], false);
+    for (size_t i = 5; i < code.size();) {
+        const uint32_t opcode = code[i] & 0xFFFFu, count = code[i] >> 16;
+        if (count == 0 || i + count > code.size()) return false;
+        if (opcode == kOpConstant && count == 4 && code[i + 2] < constants.size()) {
+            constants[code[i + 2]] = code[i + 3];
+            known[code[i + 2]] = true;
+        }
+        i += count;
+    }
+    for (size_t i = 5; i < code.size();) {
+        const uint32_t opcode = code[i] & 0xFFFFu, count = code[i] >> 16;
+        if (opcode == kOpExecutionModeId && count == 6 && code[i + 2] == kLocalSizeId) {
+            for (int k = 3; k < 6; ++k)
+                if (code[i + k] >= known.size() || !known[code[i + k]]) return false;
+            code[i] = (6u << 16) | kOpExecutionMode;
+            code[i + 2] = kLocalSize;
+            for (int k = 3; k < 6; ++k) code[i + k] = constants[code[i + k]];
+        }
+        i += count;
+    }
+    return true;
+}
+
+Result createCountPipeline(Bake* bake) {
+    Context* c = bake->context;
+    Result r = createPipelineLayout(c, bake->setLayout, VK_SHADER_STAGE_COMPUTE_BIT, sizeof(layout::BakeCountPush),
+                                    "bake count pipeline layout", &bake->countLayout);
+    if (r != Result::Success) return r;
+    VkShaderModule comp = VK_NULL_HANDLE;
+    std::vector<uint32_t> spirv(std::begin(bake_count_comp), std::end(bake_count_comp));
+    if (!rewriteLocalSizeId(&spirv)) {
+        c->message(MessageSeverity::Error, "bake_count.comp: malformed embedded SPIR-V");
+        return Result::VulkanError;
+    }
+    r = createShaderModule(c, spirv, "bake_count.comp", &comp);
+    if (r != Result::Success) return r;
+    VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, comp, "main", nullptr};
+    info.layout = bake->countLayout;
+    const VkResult vr =
+        c->vk.vkCreateComputePipelines(c->device(), c->desc.pipelineCache, 1, &info, c->allocator(), &bake->countPipeline);
+    if (vr != VK_SUCCESS) {
+        bake->countPipeline = VK_NULL_HANDLE;
+        r = vulkanFailure(c, vr, "vkCreateComputePipelines (bake count)");
+    }
+    c->vk.vkDestroyShaderModule(c->device(), comp, c->allocator());
+    return r;
+}
+
+Result createFaceViews(Bake* bake) {
+    Context* c = bake->context;
+    for (uint32_t face = 0; face < 6; ++face) {
+        VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+        view.image = bake->idCube.image;
+        view.viewType = VK_IMAGE_VIEW_TYPE_2D;
+        view.format = VK_FORMAT_R32_UINT;
+        view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, face, 1};
+        const VkResult vr = c->vk.vkCreateImageView(c->device(), &view, c->allocator(), &bake->faceViews[face]);
+        if (vr != VK_SUCCESS) {
+            bake->faceViews[face] = VK_NULL_HANDLE;
+            return vulkanFailure(c, vr, "bake ID face view");
+        }
+    }
+    return Result::Success;
+}
+
+void writeTimestamp(const Bake* bake, VkCommandBuffer cmd, uint32_t query) {
+    // ALL_COMMANDS: the stamp is written once every earlier command has finished.
+    if (bake->context->timestampValidBits) bake->context->vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, bake->queries, query);
+}
+
+void resetQueries(const Bake* bake, VkCommandBuffer cmd, uint32_t first, uint32_t count) {
+    if (bake->context->timestampValidBits) bake->context->vk.vkCmdResetQueryPool(cmd, bake->queries, first, count);
+}
+
+// Reads `count` consecutive timestamps; false when any is not yet available.
+bool readTimestamps(const Bake* bake, uint32_t first, uint32_t count, uint64_t* out) {
+    const Context* c = bake->context;
+    uint64_t values[2 * kQueryCount]{};
+    const VkResult vr = c->vk.vkGetQueryPoolResults(c->device(), bake->queries, first, count, sizeof(uint64_t) * 2 * count, values,
+                                                    sizeof(uint64_t) * 2, VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WITH_AVAILABILITY_BIT);
+    if (vr != VK_SUCCESS && vr != VK_NOT_READY) return false;
+    const uint64_t mask = c->timestampValidBits >= 64 ? ~0ull : ((1ull << c->timestampValidBits) - 1);
+    for (uint32_t i = 0; i < count; ++i) {
+        if (values[2 * i + 1] == 0) return false;
+        out[i] = values[2 * i] & mask;
+    }
+    return true;
+}
+
+double ticksToNs(const Context* c, uint64_t begin, uint64_t end) {
+    return end >= begin ? double(end - begin) * double(c->timestampPeriodNs) : 0.0;
+}
+
+Result ensureBuffer(Bake* bake, Buffer* buffer, VkDeviceSize bytes, VkBufferUsageFlags usage, MemoryKind kind, const char* name) {
+    if (buffer->buffer) return Result::Success;
+    return createBuffer(bake->context, bytes, usage, kind, name, buffer);
+}
+
+}  // namespace
+
+Result queryBakeMemory(Context* context, const BakeDesc& desc, MemoryReport* outReport) noexcept {
+    if (!context || !outReport) return Result::InvalidArgument;
+    *outReport = {};
+    uint32_t faceSize = 0;
+    Result r = validateDesc(context, desc, &faceSize);
+    if (r != Result::Success) return r;
+    r = queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ false, "bake", outReport);
+    if (r != Result::Success) return r;
+    const VkExtent2D extent{faceSize, faceSize};
+    addMemoryEntry(outReport, "bake.id_cube", imageMemorySize(context, VK_FORMAT_R32_UINT, extent, 6, kIdUsage), false);
+    addMemoryEntry(outReport, "bake.depth", imageMemorySize(context, VK_FORMAT_D32_SFLOAT, extent, 1, kDepthUsage), false);
+    addMemoryEntry(outReport, "bake.counts", bufferMemorySize(context, countBytes(desc.geometry.leafCount), kCountUsage), false);
+    addMemoryEntry(outReport, "bake.readback", bufferMemorySize(context, countBytes(desc.geometry.leafCount), kReadbackUsage), true);
+    return Result::Success;
+}
+
+Result createBake(Context* context, const BakeDesc& desc, Bake** outBake) noexcept {
+    if (!outBake) return Result::InvalidArgument;
+    *outBake = nullptr;
+    if (!context) return Result::InvalidArgument;
+    uint32_t faceSize = 0;
+    Result r = validateDesc(context, desc, &faceSize);
+    if (r != Result::Success) return r;
+    Bake* bake = hostNew<Bake>(context);
+    if (!bake) {
+        context->message(MessageSeverity::Error, "out of host memory creating the bake");
+        return Result::OutOfHostMemory;
+    }
+    bake->context = context;
+    bake->faceSize = faceSize;
+    bake->leafCount = desc.geometry.leafCount;
+    bake->maskCutoff = desc.masks.cutoff;
+
+    r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ false, "bake", &bake->geometry);
+    const VkExtent2D extent{faceSize, faceSize};
+    if (r == Result::Success)
+        r = createImage(context, VK_FORMAT_R32_UINT, extent, 6, kIdUsage, VK_IMAGE_ASPECT_COLOR_BIT, "bake ID cube", &bake->idCube);
+    if (r == Result::Success)
+        r = createImage(context, VK_FORMAT_D32_SFLOAT, extent, 1, kDepthUsage, VK_IMAGE_ASPECT_DEPTH_BIT, "bake depth", &bake->depth);
+    if (r == Result::Success)
+        r = createBuffer(context, countBytes(bake->leafCount), kCountUsage, MemoryKind::DeviceLocal, "bake counts", &bake->counts);
+    if (r == Result::Success)
+        r = createBuffer(context, countBytes(bake->leafCount), kReadbackUsage, MemoryKind::HostReadback, "bake readback",
+                         &bake->readback);
+    if (r == Result::Success) r = createFaceViews(bake);
+    if (r == Result::Success) r = createDescriptors(bake);
+    if (r == Result::Success) r = createRasterPipeline(bake);
+    if (r == Result::Success) {
+        try {
+            r = createCountPipeline(bake);
+        } catch (const std::bad_alloc&) {
+            r = Result::OutOfHostMemory;
+        }
+    }
+    if (r == Result::Success && context->timestampValidBits) {
+        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = kQueryCount;
+        const VkResult vr = context->vk.vkCreateQueryPool(context->device(), &info, context->allocator(), &bake->queries);
+        if (vr != VK_SUCCESS) {
+            bake->queries = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "bake timestamp query pool");
+        }
+    }
+    if (r != Result::Success) {
+        destroyBake(bake);
+        return r;
+    }
+    computeFraming(bake);
+    *outBake = bake;
+    return Result::Success;
+}
+
+Result recordBake(Bake* bake, VkCommandBuffer cmd) noexcept {
+    if (!bake || !cmd) return Result::InvalidArgument;
+    const Context* c = bake->context;
+    const auto& vk = c->vk;
+    resetQueries(bake, cmd, kQueryRasterBegin, kQueryCopyBegin - kQueryRasterBegin);
+    resetQueries(bake, cmd, kQueryBakeDone, 1);
+    recordGeometryUpload(c, cmd, &bake->geometry);
+
+    // Counts: clear after the previous bake's atomics and readback copy are done with them.
+    memoryBarrier(c, cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                  VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    vk.vkCmdFillBuffer(cmd, bake->counts.buffer, 0, VK_WHOLE_SIZE, 0u);
+
+    writeTimestamp(bake, cmd, kQueryRasterBegin);
+    // The ID cube's old content is discarded; wait for earlier count passes and copies reading it.
+    imageBarrier(c, cmd, bake->idCube.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                 VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                 VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+
+    const VkPipelineStageFlags2 depthStages = VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+    const VkAccessFlags2 depthAccess = VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    layout::BakeRasterPush push{};
+    push.maskCutoff = glm::vec4(bake->maskCutoff, 0.f, 0.f, 0.f);
+    const VkDeviceSize vertexOffset = 0;
+    for (uint32_t face = 0; face < 6; ++face) {
+        // One depth image serves all faces: each face waits for the previous face's depth tests.
+        imageBarrier(c, cmd, bake->depth.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                     VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, depthStages, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                     depthStages, depthAccess);
+        VkRenderingAttachmentInfo color{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+        color.imageView = bake->faceViews[face];
+        color.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+        color.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+        color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+        color.clearValue.color.uint32[0] = layout::kIdNoLeaf;
+        VkRenderingAttachmentInfo depth{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+        depth.imageView = bake->depth.view;
+        depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+        depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+        depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+        depth.clearValue.depthStencil.depth = 1.f;
+        VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
+        rendering.renderArea = {{0, 0}, {bake->faceSize, bake->faceSize}};
+        rendering.layerCount = 1;
+        rendering.colorAttachmentCount = 1;
+        rendering.pColorAttachments = &color;
+        rendering.pDepthAttachment = &depth;
+        vk.vkCmdBeginRendering(cmd, &rendering);
+        vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bake->rasterPipeline);
+        vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bake->rasterLayout, 0, 1, &bake->descriptorSet, 0, nullptr);
+        vk.vkCmdBindVertexBuffers(cmd, 0, 1, &bake->geometry.vertices.buffer, &vertexOffset);
+        vk.vkCmdBindIndexBuffer(cmd, bake->geometry.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+        push.viewProj = bake->viewProj[face];
+        vk.vkCmdPushConstants(cmd, bake->rasterLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
+        vk.vkCmdDrawIndexed(cmd, bake->geometry.indexCount, 1, 0, 0, 0);
+        vk.vkCmdEndRendering(cmd);
+    }
+    writeTimestamp(bake, cmd, kQueryRasterEnd);
+
+    // Colour writes -> count pass (storage reads) and any later ID copy; clear -> atomics.
+    imageBarrier(c, cmd, bake->idCube.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                 VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                 VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+                 VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_TRANSFER_READ_BIT);
+    bake->idCube.layout = VK_IMAGE_LAYOUT_GENERAL;
+    // TRANSFER, not CLEAR: validation layers of this era book vkCmdFillBuffer under the copy stage.
+    memoryBarrier(c, cmd, VK_PIPELINE_STAGE_2_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                  VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+
+    writeTimestamp(bake, cmd, kQueryCountBegin);
+    vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, bake->countPipeline);
+    vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, bake->countLayout, 0, 1, &bake->descriptorSet, 0, nullptr);
+    layout::BakeCountPush countPush{};
+    countPush.extent = glm::uvec4(bake->faceSize, bake->faceSize, 6u, bake->leafCount);
+    vk.vkCmdPushConstants(cmd, bake->countLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof countPush, &countPush);
+    const uint32_t runsPerRow = (bake->faceSize + kCountRunLength - 1) / kCountRunLength;
+    vk.vkCmdDispatch(cmd, (runsPerRow + kCountWorkgroup - 1) / kCountWorkgroup,
+                     (bake->faceSize + kCountWorkgroup - 1) / kCountWorkgroup, 6);
+    writeTimestamp(bake, cmd, kQueryCountEnd);
+
+    // Atomics -> copy to the readback buffer -> host.
+    memoryBarrier(c, cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                  VK_ACCESS_2_TRANSFER_READ_BIT);
+    const VkBufferCopy region{0, 0, bake->counts.size};
+    vk.vkCmdCopyBuffer(cmd, bake->counts.buffer, bake->readback.buffer, 1, &region);
+    memoryBarrier(c, cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
+                  VK_ACCESS_2_HOST_READ_BIT);
+    writeTimestamp(bake, cmd, kQueryBakeDone);
+    bake->recorded = true;
+    return Result::Success;
+}
+
+Result readBakeCounts(const Bake* bake, uint32_t* outFrontBack, size_t count) noexcept {
+    if (!bake || (!outFrontBack && count)) return Result::InvalidArgument;
+    if (count > size_t(bake->leafCount) * 2) {
+        bake->context->message(MessageSeverity::Error, "readBakeCounts: count %zu exceeds 2 * leafCount = %llu", count,
+                               static_cast<unsigned long long>(bake->leafCount) * 2);
+        return Result::InvalidArgument;
+    }
+    if (!bake->recorded) return Result::NotReady;
+    uint64_t done = 0;
+    if (bake->context->timestampValidBits && !readTimestamps(bake, kQueryBakeDone, 1, &done)) return Result::NotReady;
+    // Entry 0/1 of the buffer belong to id 0/1 (no leaf); leaf l's sides are entries 2l, 2l+1.
+    std::memcpy(outFrontBack, static_cast<const uint32_t*>(bake->readback.mapped) + 2, count * sizeof(uint32_t));
+    return Result::Success;
+}
+
+Result readBakeTimings(const Bake* bake, double* outRasterNs, double* outCountNs) noexcept {
+    if (!bake) return Result::InvalidArgument;
+    if (!bake->recorded) return Result::NotReady;
+    uint64_t t[4]{};
+    if (bake->context->timestampValidBits && !readTimestamps(bake, kQueryRasterBegin, 4, t)) return Result::NotReady;
+    if (outRasterNs) *outRasterNs = ticksToNs(bake->context, t[0], t[1]);
+    if (outCountNs) *outCountNs = ticksToNs(bake->context, t[2], t[3]);
+    return Result::Success;
+}
+
+BakeFraming bakeFraming(const Bake* bake) noexcept { return bake ? bake->framing : BakeFraming{}; }
+
+Result recordBakeIdReadback(Bake* bake, VkCommandBuffer cmd, uint32_t face) noexcept {
+    if (!bake || !cmd) return Result::InvalidArgument;
+    if (face >= 6) {
+        bake->context->message(MessageSeverity::Error, "recordBakeIdReadback: face %u is not 0..5", face);
+        return Result::InvalidArgument;
+    }
+    if (!bake->recorded) {
+        bake->context->message(MessageSeverity::Error, "recordBakeIdReadback: record the bake first");
+        return Result::NotReady;
+    }
+    const VkDeviceSize bytes = VkDeviceSize(bake->faceSize) * bake->faceSize * sizeof(uint32_t);
+    Result r = ensureBuffer(bake, &bake->idReadback, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryKind::HostReadback,
+                            "bake ID readback");
+    if (r != Result::Success) return r;
+    const Context* c = bake->context;
+    // An earlier readback copy wrote the same buffer.
+    memoryBarrier(c, cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                  VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, face, 1};
+    region.imageExtent = {bake->faceSize, bake->faceSize, 1};
+    c->vk.vkCmdCopyImageToBuffer(cmd, bake->idCube.image, VK_IMAGE_LAYOUT_GENERAL, bake->idReadback.buffer, 1, &region);
+    memoryBarrier(c, cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
+                  VK_ACCESS_2_HOST_READ_BIT);
+    bake->idReadbackRecorded = true;
+    return Result::Success;
+}
+
+Result readBakeIds(const Bake* bake, uint32_t* outIds, size_t count) noexcept {
+    if (!bake || (!outIds && count)) return Result::InvalidArgument;
+    if (!bake->idReadbackRecorded) return Result::NotReady;
+    if (count > size_t(bake->faceSize) * bake->faceSize) {
+        bake->context->message(MessageSeverity::Error, "readBakeIds: count %zu exceeds faceSize^2", count);
+        return Result::InvalidArgument;
+    }
+    std::memcpy(outIds, bake->idReadback.mapped, count * sizeof(uint32_t));
+    return Result::Success;
+}
+
+Result recordBakeIdCopy(Bake* bake, VkCommandBuffer cmd) noexcept {
+    if (!bake || !cmd) return Result::InvalidArgument;
+    if (!bake->recorded) {
+        bake->context->message(MessageSeverity::Error, "recordBakeIdCopy: record the bake first");
+        return Result::NotReady;
+    }
+    const VkDeviceSize bytes = VkDeviceSize(bake->faceSize) * bake->faceSize * 6 * sizeof(uint32_t);
+    Result r = ensureBuffer(bake, &bake->idCopy, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryKind::DeviceLocal, "bake ID copy");
+    if (r != Result::Success) return r;
+    const Context* c = bake->context;
+    resetQueries(bake, cmd, kQueryCopyBegin, 2);
+    memoryBarrier(c, cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                  VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    writeTimestamp(bake, cmd, kQueryCopyBegin);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 6};
+    region.imageExtent = {bake->faceSize, bake->faceSize, 1};
+    c->vk.vkCmdCopyImageToBuffer(cmd, bake->idCube.image, VK_IMAGE_LAYOUT_GENERAL, bake->idCopy.buffer, 1, &region);
+    writeTimestamp(bake, cmd, kQueryCopyEnd);
+    bake->copyRecorded = true;
+    return Result::Success;
+}
+
+Result readBakeIdCopyTiming(const Bake* bake, double* outCopyNs) noexcept {
+    if (!bake) return Result::InvalidArgument;
+    if (!bake->copyRecorded) return Result::NotReady;
+    uint64_t t[2]{};
+    if (bake->context->timestampValidBits && !readTimestamps(bake, kQueryCopyBegin, 2, t)) return Result::NotReady;
+    if (outCopyNs) *outCopyNs = ticksToNs(bake->context, t[0], t[1]);
+    return Result::Success;
+}
+
+Result bakeAllocatedMemory(const Bake* bake, MemoryReport* outReport) noexcept {
+    if (!bake || !outReport) return Result::InvalidArgument;
+    *outReport = {};
+    const Context* c = bake->context;
+    auto bufferBytes = [&](const Buffer& b) {
+        VkMemoryRequirements req{};
+        c->vk.vkGetBufferMemoryRequirements(c->device(), b.buffer, &req);
+        return req.size;
+    };
+    auto imageBytes = [&](const Image& i) {
+        VkMemoryRequirements req{};
+        c->vk.vkGetImageMemoryRequirements(c->device(), i.image, &req);
+        return req.size;
+    };
+    const GeometryBuffers& g = bake->geometry;
+    addMemoryEntry(outReport, "bake.vertices", bufferBytes(g.vertices), false);
+    addMemoryEntry(outReport, "bake.indices", bufferBytes(g.indices), false);
+    addMemoryEntry(outReport, "bake.alpha_masks", imageBytes(g.masks), false);
+    addMemoryEntry(outReport, "bake.staging", bufferBytes(g.staging), true);
+    addMemoryEntry(outReport, "bake.id_cube", imageBytes(bake->idCube), false);
+    addMemoryEntry(outReport, "bake.depth", imageBytes(bake->depth), false);
+    addMemoryEntry(outReport, "bake.counts", bufferBytes(bake->counts), false);
+    addMemoryEntry(outReport, "bake.readback", bufferBytes(bake->readback), true);
+    return Result::Success;
+}
+
+void destroyBake(Bake* bake) noexcept {
+    if (!bake) return;
+    Context* c = bake->context;
+    const VkDevice device = c->device();
+    if (bake->queries) c->vk.vkDestroyQueryPool(device, bake->queries, c->allocator());
+    if (bake->countPipeline) c->vk.vkDestroyPipeline(device, bake->countPipeline, c->allocator());
+    if (bake->rasterPipeline) c->vk.vkDestroyPipeline(device, bake->rasterPipeline, c->allocator());
+    if (bake->countLayout) c->vk.vkDestroyPipelineLayout(device, bake->countLayout, c->allocator());
+    if (bake->rasterLayout) c->vk.vkDestroyPipelineLayout(device, bake->rasterLayout, c->allocator());
+    if (bake->descriptorPool) c->vk.vkDestroyDescriptorPool(device, bake->descriptorPool, c->allocator());
+    if (bake->setLayout) c->vk.vkDestroyDescriptorSetLayout(device, bake->setLayout, c->allocator());
+    for (VkImageView view : bake->faceViews)
+        if (view) c->vk.vkDestroyImageView(device, view, c->allocator());
+    destroyBuffer(c, &bake->idCopy);
+    destroyBuffer(c, &bake->idReadback);
+    destroyBuffer(c, &bake->readback);
+    destroyBuffer(c, &bake->counts);
+    destroyImage(c, &bake->depth);
+    destroyImage(c, &bake->idCube);
+    destroyGeometryBuffers(c, &bake->geometry);
+    hostDelete(c, bake);
+}
+
+}  // namespace canopy

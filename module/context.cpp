@@ -175,6 +175,11 @@ Result createContext(const ContextDesc& desc, Context** outContext) noexcept {
         report(desc, MessageSeverity::Error, "feature VkPhysicalDeviceVulkan13Features::dynamicRendering is not %s", featureSource);
         return Result::Unsupported;
     }
+    if (!features13->maintenance4) {
+        // Compute shaders size their workgroups with specialization constants (SPIR-V LocalSizeId).
+        report(desc, MessageSeverity::Error, "feature VkPhysicalDeviceVulkan13Features::maintenance4 is not %s", featureSource);
+        return Result::Unsupported;
+    }
     if (!features13->synchronization2) {
         report(desc, MessageSeverity::Error, "feature VkPhysicalDeviceVulkan13Features::synchronization2 is not %s", featureSource);
         return Result::Unsupported;

@@ -1,1 +1,148 @@
-// placeholder: filled by its issue's work
+// OpenEXR I/O (OpenEXR 3 C++ API). Every OpenEXR exception is caught and turned into a message
+// naming the file; input is checked for existence, type and magic before OpenEXR opens it.
+#include <canopy/exr.h>
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfVersion.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <unistd.h>
+
+namespace canopy::exr {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+Result fail(std::string* error, const std::string& path, const std::string& problem) {
+    if (error) *error = path + ": " + problem;
+    return Result::InvalidArgument;
+}
+
+}  // namespace
+
+Result writeExr(const std::string& path, uint32_t width, uint32_t height, uint32_t channels, const float* data,
+                const char* const* channelNames, std::string* error) {
+    if (width == 0 || height == 0) return fail(error, path, "image size " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
+    if (width > (1u << 20) || height > (1u << 20) || uint64_t(width) * height > (uint64_t(1) << 31))
+        return fail(error, path, "image size " + std::to_string(width) + "x" + std::to_string(height) + " is too large");
+    if (channels < 1 || channels > 4) return fail(error, path, "channel count " + std::to_string(channels) + " is not 1..4");
+    if (!data) return fail(error, path, "no pixel data given");
+    static const char* const kDefaultNames[4] = {"R", "G", "B", "A"};
+    std::set<std::string> seen;
+    for (uint32_t c = 0; c < channels; ++c) {
+        const char* name = channelNames ? channelNames[c] : kDefaultNames[c];
+        if (!name || !*name) return fail(error, path, "channel " + std::to_string(c) + " has no name");
+        if (!seen.insert(name).second) return fail(error, path, std::string("channel name '") + name + "' is used twice");
+    }
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) return fail(error, path, "is a directory");
+    const fs::path target(path);
+    const fs::path temp = target.parent_path() / (target.filename().string() + ".tmp" + std::to_string(::getpid()) + ".exr");
+    try {
+        Imf::Header header(static_cast<int>(width), static_cast<int>(height));
+        header.compression() = Imf::ZIP_COMPRESSION;  // lossless
+        Imf::FrameBuffer frame;
+        const size_t xStride = sizeof(float) * channels, yStride = xStride * width;
+        for (uint32_t c = 0; c < channels; ++c) {
+            const char* name = channelNames ? channelNames[c] : kDefaultNames[c];
+            header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+            frame.insert(name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(data + c)), xStride, yStride));
+        }
+        {
+            Imf::OutputFile file(temp.c_str(), header);
+            file.setFrameBuffer(frame);
+            file.writePixels(int(height));
+        }  // closed (and flushed) here, before the rename
+        fs::rename(temp, target, ec);
+        if (ec) {
+            fs::remove(temp, ec);
+            return fail(error, path, "could not move the written file into place: " + ec.message());
+        }
+        return Result::Success;
+    } catch (const std::exception& e) {
+        fs::remove(temp, ec);
+        return fail(error, path, std::string("could not write EXR: ") + e.what());
+    } catch (...) {
+        fs::remove(temp, ec);
+        return fail(error, path, "could not write EXR (unknown failure)");
+    }
+}
+
+Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::vector<float>* rgba, std::string* error) {
+    if (!width || !height || !rgba) return fail(error, path, "null output argument");
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);
+    if (ec || !fs::exists(st)) return fail(error, path, "file not found");
+    if (fs::is_directory(st)) return fail(error, path, "is a directory, not an EXR file");
+    {
+        std::ifstream in(path, std::ios::binary);
+        char magic[4] = {};
+        if (!in.read(magic, 4)) return fail(error, path, "too short to be an EXR file");
+        if (!Imf::isImfMagic(magic)) return fail(error, path, "not an OpenEXR file (bad magic number)");
+    }
+    try {
+        Imf::InputFile file(path.c_str());
+        if (!file.isComplete()) return fail(error, path, "truncated or incomplete EXR file");
+        const Imath::Box2i dw = file.header().dataWindow();
+        const int64_t w = int64_t(dw.max.x) - dw.min.x + 1, h = int64_t(dw.max.y) - dw.min.y + 1;
+        if (w <= 0 || h <= 0 || w > (1 << 20) || h > (1 << 20) || w * h > (int64_t(1) << 31))
+            return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h));
+        const Imf::ChannelList& list = file.header().channels();
+        auto has = [&](const char* n) { return list.findChannel(n) != nullptr; };
+        // Which file channel fills each of R, G, B, A ("" = derived).
+        std::string source[4];
+        if (has("R") || has("Y")) {
+            const std::string grey = has("R") ? "R" : "Y";
+            source[0] = grey;
+            source[1] = has("G") ? "G" : grey;
+            source[2] = has("B") ? "B" : grey;
+            source[3] = has("A") ? "A" : "";
+        } else {
+            int slot = 0;
+            for (auto it = list.begin(); it != list.end() && slot < 4; ++it) source[slot++] = it.name();
+            if (slot == 0) return fail(error, path, "the file has no channels");
+            for (int s = slot; s < 3; ++s) source[s] = source[0];
+        }
+        std::vector<float> pixels(size_t(w) * size_t(h) * 4, 1.f);  // A defaults to 1
+        Imf::FrameBuffer frame;
+        // One slice per distinct source channel; repeated channels are copied afterwards.
+        std::set<std::string> inserted;
+        int slotOf[4] = {-1, -1, -1, -1};
+        for (int s = 0; s < 4; ++s) {
+            if (source[s].empty()) continue;
+            int first = s;
+            for (int k = 0; k < s; ++k)
+                if (source[k] == source[s]) {
+                    first = k;
+                    break;
+                }
+            slotOf[s] = first;
+            if (first != s) continue;
+            frame.insert(source[s].c_str(), Imf::Slice::Make(Imf::FLOAT, pixels.data() + s, dw, 4 * sizeof(float), size_t(w) * 4 * sizeof(float)));
+        }
+        file.setFrameBuffer(frame);
+        file.readPixels(dw.min.y, dw.max.y);
+        for (size_t p = 0; p < size_t(w) * size_t(h); ++p)
+            for (int s = 0; s < 4; ++s)
+                if (slotOf[s] >= 0 && slotOf[s] != s) pixels[p * 4 + size_t(s)] = pixels[p * 4 + size_t(slotOf[s])];
+        *width = uint32_t(w);
+        *height = uint32_t(h);
+        *rgba = std::move(pixels);
+        return Result::Success;
+    } catch (const std::exception& e) {
+        return fail(error, path, std::string("could not read EXR: ") + e.what());
+    } catch (...) {
+        return fail(error, path, "could not read EXR (unknown failure)");
+    }
+}
+
+}  // namespace canopy::exr

@@ -1,1 +1,517 @@
-// placeholder: filled by its issue's work
+// Runtime light-space pass (paper sect. 3.2-3.3): one raster pass of the foliage along the light
+// into one RGBA32F target, no depth buffer. The blend unit builds the three maps of the paper in
+// one texture: colour op MIN on (z, 1 - z, z) gives Zn = R and Zf = 1 - G; alpha op ADD on the leaf
+// opacity gives the opacity-weighted leaf count C = A (encoding in canopy_layouts.h).
+//
+// The light projection is orthographic, fitted to the foliage bounds and snapped to texels: the
+// light basis depends only on the light direction, the texel size only on the bounds' extent in
+// that basis (quantised, see quantiseTexelSize) and the window origin is a whole number of texels.
+// Nothing about the camera enters, so a static tree keeps its texel grid while the camera moves,
+// and a tree translated by a fraction of a texel moves its grid by whole texels only.
+#include <canopy/canopy_layouts.h>
+
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "context_internal.h"
+#include "light_pass_frag.h"
+#include "light_pass_vert.h"
+
+namespace canopy {
+
+struct LightPass {
+    Context* context = nullptr;
+    GeometryBuffers geometry;
+    Image lightMap;
+    VkSampler lightMapSampler = VK_NULL_HANDLE;
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
+    VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
+    VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    VkQueryPool queryPool = VK_NULL_HANDLE;
+    float maskCutoff = 0.5f;
+
+    bool lightSet = false;
+    float lightDirection[3] = {0.f, -1.f, 0.f};
+    float worldToLight[16] = {};
+
+    ImageState mapState{};     // where the light map is now (UNDEFINED until the first record)
+    bool timingRecorded = false;
+};
+
+namespace {
+
+constexpr VkFormat kLightMapFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+constexpr VkImageUsageFlags kLightMapUsage =
+    VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+// The fit keeps one whole texel of margin on each side (see fitLightProjection): below this the
+// map would be mostly margin.
+constexpr uint32_t kMinMapSize = 8;
+
+Result checkMapSize(const Context* context, const char* what, uint32_t width, uint32_t height) {
+    const uint32_t maxSize = context->properties.limits.maxImageDimension2D;
+    if (width < kMinMapSize || height < kMinMapSize || width > maxSize || height > maxSize) {
+        context->message(MessageSeverity::Error, "%s: light map size %ux%u is outside %u..%u", what, width, height,
+                         kMinMapSize, maxSize);
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
+}
+
+// Rounds a texel size up to 7 significant bits (<= 1/64 relative waste). Texel sizes computed from
+// the bounds of the same foliage at a different place differ in their last bits; rounding makes
+// them identical so the snapped grid is the same lattice.
+double quantiseTexelSize(double size) {
+    int exponent = 0;
+    const double mantissa = std::frexp(size, &exponent);  // [0.5, 1)
+    return std::ldexp(std::ceil(mantissa * 128.0) / 128.0, exponent);
+}
+
+// World -> light clip (x, y in [-1, 1], z in [0, 1]) for a light travelling along `direction`
+// (unit length), fitted to the box [boundsMin, boundsMax]. Double precision throughout; returns
+// false when the result is not finite.
+bool fitLightProjection(const glm::dvec3& direction, const float boundsMin[3], const float boundsMax[3], uint32_t width,
+                        uint32_t height, float out[16]) {
+    // A basis that depends on the direction only: any other input (camera, time) would move the grid.
+    const glm::dvec3 helper = std::abs(direction.y) < 0.99 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
+    const glm::dvec3 axisX = glm::normalize(glm::cross(helper, direction));
+    const glm::dvec3 axisY = glm::cross(direction, axisX);
+
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::dvec3 p(corner & 1 ? boundsMax[0] : boundsMin[0], corner & 2 ? boundsMax[1] : boundsMin[1],
+                           corner & 4 ? boundsMax[2] : boundsMin[2]);
+        const glm::dvec3 l(glm::dot(p, axisX), glm::dot(p, axisY), glm::dot(p, direction));
+        lo = glm::min(lo, l);
+        hi = glm::max(hi, l);
+    }
+    const glm::dvec3 span = hi - lo;
+    const double largest = std::max({span.x, span.y, span.z});
+    // A flat or point-like set must still give a finite, invertible matrix.
+    const double floorSize = std::max(largest * 1e-6, 1e-20);
+
+    // Width-4 texels hold the span (plus a relative hair for rounding), so after snapping the origin
+    // down by up to one texel and backing off one more, at least one texel of margin remains above.
+    const double texelX = quantiseTexelSize(std::max(span.x * (1.0 + 1e-6) / double(width - 4), floorSize));
+    const double texelY = quantiseTexelSize(std::max(span.y * (1.0 + 1e-6) / double(height - 4), floorSize));
+    const double originX = (std::floor(lo.x / texelX) - 1.0) * texelX;
+    const double originY = (std::floor(lo.y / texelY) - 1.0) * texelY;
+
+    // Tight depth range with a small margin so the nearest and farthest leaves land inside [0, 1].
+    const double depthMargin = std::max(span.z * 1e-4, 1e-6 * std::max({1.0, std::abs(lo.z), std::abs(hi.z)}));
+    const double zNear = lo.z - depthMargin;
+    const double zFar = hi.z + depthMargin;
+
+    const double scaleX = 2.0 / (double(width) * texelX);
+    const double scaleY = 2.0 / (double(height) * texelY);
+    const double scaleZ = 1.0 / (zFar - zNear);
+    double m[16] = {};
+    for (int k = 0; k < 3; ++k) {
+        m[4 * k + 0] = scaleX * axisX[k];
+        m[4 * k + 1] = scaleY * axisY[k];
+        m[4 * k + 2] = scaleZ * direction[k];
+    }
+    m[12] = -originX * scaleX - 1.0;
+    m[13] = -originY * scaleY - 1.0;
+    m[14] = -zNear * scaleZ;
+    m[15] = 1.0;
+    for (int i = 0; i < 16; ++i) {
+        out[i] = float(m[i]);
+        if (!std::isfinite(out[i])) return false;
+    }
+    return true;
+}
+
+Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
+    pass->mapState = {};
+    return createImage(pass->context, kLightMapFormat, {width, height}, 1, kLightMapUsage, VK_IMAGE_ASPECT_COLOR_BIT,
+                       "light_pass.light_map", &pass->lightMap);
+}
+
+Result refit(LightPass* pass) {
+    const glm::dvec3 direction(pass->lightDirection[0], pass->lightDirection[1], pass->lightDirection[2]);
+    if (!fitLightProjection(direction, pass->geometry.boundsMin, pass->geometry.boundsMax, pass->lightMap.extent.width,
+                            pass->lightMap.extent.height, pass->worldToLight)) {
+        pass->context->message(MessageSeverity::Error,
+                               "setLight: the light projection fitted to the foliage bounds is not finite");
+        pass->lightSet = false;
+        return Result::InvalidArgument;
+    }
+    pass->lightSet = true;
+    return Result::Success;
+}
+
+Result createPipeline(LightPass* pass) {
+    const Context* context = pass->context;
+    const VkDevice device = context->device();
+    VkResult vr = VK_SUCCESS;
+
+    VkDescriptorSetLayoutBinding binding{};
+    binding.binding = layout::kBindingAlphaMasks;
+    binding.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    binding.descriptorCount = 1;
+    binding.stageFlags = VK_SHADER_STAGE_FRAGMENT_BIT;
+    VkDescriptorSetLayoutCreateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    setInfo.bindingCount = 1;
+    setInfo.pBindings = &binding;
+    vr = context->vk.vkCreateDescriptorSetLayout(device, &setInfo, context->allocator(), &pass->setLayout);
+    if (vr != VK_SUCCESS) return pass->setLayout = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass descriptor set layout");
+
+    const VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1};
+    VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    poolInfo.maxSets = 1;
+    poolInfo.poolSizeCount = 1;
+    poolInfo.pPoolSizes = &poolSize;
+    vr = context->vk.vkCreateDescriptorPool(device, &poolInfo, context->allocator(), &pass->descriptorPool);
+    if (vr != VK_SUCCESS) return pass->descriptorPool = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass descriptor pool");
+
+    VkDescriptorSetAllocateInfo allocInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    allocInfo.descriptorPool = pass->descriptorPool;
+    allocInfo.descriptorSetCount = 1;
+    allocInfo.pSetLayouts = &pass->setLayout;
+    vr = context->vk.vkAllocateDescriptorSets(device, &allocInfo, &pass->descriptorSet);
+    if (vr != VK_SUCCESS) return pass->descriptorSet = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass descriptor set");
+
+    // The mask array always exists (1x1 opaque layer without masks), so the set is always complete.
+    const VkDescriptorImageInfo maskInfo{pass->geometry.maskSampler, pass->geometry.masks.view,
+                                         VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    write.dstSet = pass->descriptorSet;
+    write.dstBinding = layout::kBindingAlphaMasks;
+    write.descriptorCount = 1;
+    write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    write.pImageInfo = &maskInfo;
+    context->vk.vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
+
+    const VkPushConstantRange pushRange{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                                        sizeof(layout::LightPassPush)};
+    VkPipelineLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    layoutInfo.setLayoutCount = 1;
+    layoutInfo.pSetLayouts = &pass->setLayout;
+    layoutInfo.pushConstantRangeCount = 1;
+    layoutInfo.pPushConstantRanges = &pushRange;
+    vr = context->vk.vkCreatePipelineLayout(device, &layoutInfo, context->allocator(), &pass->pipelineLayout);
+    if (vr != VK_SUCCESS) return pass->pipelineLayout = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass pipeline layout");
+
+    VkShaderModule vertexModule = VK_NULL_HANDLE, fragmentModule = VK_NULL_HANDLE;
+    Result r = createShaderModule(context, std::span<const uint32_t>(light_pass_vert, std::size(light_pass_vert)),
+                                  "light_pass.vert", &vertexModule);
+    if (r == Result::Success)
+        r = createShaderModule(context, std::span<const uint32_t>(light_pass_frag, std::size(light_pass_frag)),
+                               "light_pass.frag", &fragmentModule);
+    if (r != Result::Success) {
+        if (vertexModule) context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
+        return r;
+    }
+
+    const VkBool32 useAlphaMask = pass->geometry.hasMasks ? VK_TRUE : VK_FALSE;
+    const VkSpecializationMapEntry specEntry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
+    VkSpecializationInfo spec{};
+    spec.mapEntryCount = 1;
+    spec.pMapEntries = &specEntry;
+    spec.dataSize = sizeof useAlphaMask;
+    spec.pData = &useAlphaMask;
+
+    VkPipelineShaderStageCreateInfo stages[2]{};
+    stages[0].sType = stages[1].sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
+    stages[0].module = vertexModule;
+    stages[0].pName = "main";
+    stages[0].pSpecializationInfo = &spec;
+    stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
+    stages[1].module = fragmentModule;
+    stages[1].pName = "main";
+    stages[1].pSpecializationInfo = &spec;
+
+    // The leaf id (offset 20) is not read by this pass.
+    const VkVertexInputBindingDescription vertexBinding{0, layout::kVertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
+    const VkVertexInputAttributeDescription attributes[] = {
+        {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
+        {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, 12},
+        {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, 24},
+        {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, 28},
+    };
+    VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+    vertexInput.vertexBindingDescriptionCount = 1;
+    vertexInput.pVertexBindingDescriptions = &vertexBinding;
+    vertexInput.vertexAttributeDescriptionCount = uint32_t(std::size(attributes));
+    vertexInput.pVertexAttributeDescriptions = attributes;
+
+    VkPipelineInputAssemblyStateCreateInfo inputAssembly{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+    inputAssembly.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
+    VkPipelineViewportStateCreateInfo viewport{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
+    viewport.viewportCount = 1;
+    viewport.scissorCount = 1;
+    VkPipelineRasterizationStateCreateInfo raster{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
+    raster.polygonMode = VK_POLYGON_MODE_FILL;
+    raster.cullMode = VK_CULL_MODE_NONE;  // both faces of a leaf count along the light
+    raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+    raster.lineWidth = 1.f;
+    VkPipelineMultisampleStateCreateInfo multisample{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+    multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+
+    // MIN ignores the factors; ADD with ONE/ONE sums the opacities.
+    VkPipelineColorBlendAttachmentState blend{};
+    blend.blendEnable = VK_TRUE;
+    blend.srcColorBlendFactor = VK_BLEND_FACTOR_ONE;
+    blend.dstColorBlendFactor = VK_BLEND_FACTOR_ONE;
+    blend.colorBlendOp = VK_BLEND_OP_MIN;
+    blend.srcAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
+    blend.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
+    blend.alphaBlendOp = VK_BLEND_OP_ADD;
+    blend.colorWriteMask =
+        VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+    VkPipelineColorBlendStateCreateInfo colorBlend{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
+    colorBlend.attachmentCount = 1;
+    colorBlend.pAttachments = &blend;
+
+    const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+    VkPipelineDynamicStateCreateInfo dynamic{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
+    dynamic.dynamicStateCount = uint32_t(std::size(dynamicStates));
+    dynamic.pDynamicStates = dynamicStates;
+
+    VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
+    rendering.colorAttachmentCount = 1;
+    rendering.pColorAttachmentFormats = &kLightMapFormat;
+
+    VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
+    info.pNext = &rendering;
+    info.stageCount = 2;
+    info.pStages = stages;
+    info.pVertexInputState = &vertexInput;
+    info.pInputAssemblyState = &inputAssembly;
+    info.pViewportState = &viewport;
+    info.pRasterizationState = &raster;
+    info.pMultisampleState = &multisample;
+    info.pColorBlendState = &colorBlend;
+    info.pDynamicState = &dynamic;
+    info.layout = pass->pipelineLayout;
+    vr = context->vk.vkCreateGraphicsPipelines(device, context->desc.pipelineCache, 1, &info, context->allocator(),
+                                               &pass->pipeline);
+    context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
+    context->vk.vkDestroyShaderModule(device, fragmentModule, context->allocator());
+    if (vr != VK_SUCCESS) return pass->pipeline = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass pipeline");
+    return Result::Success;
+}
+
+Result checkDesc(const Context* context, const LightPassDesc& desc) {
+    Result r = checkMapSize(context, "LightPassDesc", desc.width, desc.height);
+    if (r != Result::Success) return r;
+    if (desc.masks.alpha && !(desc.masks.cutoff >= 0.f && desc.masks.cutoff <= 1.f)) {
+        context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
+}
+
+}  // namespace
+
+Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept {
+    if (!context || !outReport) return Result::InvalidArgument;
+    *outReport = {};
+    Result r = checkDesc(context, desc);
+    if (r != Result::Success) return r;
+    r = queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", outReport);
+    if (r != Result::Success) return r;
+    addMemoryEntry(outReport, "light_pass.light_map",
+                   imageMemorySize(context, kLightMapFormat, {desc.width, desc.height}, 1, kLightMapUsage), false);
+    return Result::Success;
+}
+
+Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept {
+    if (!outPass) return Result::InvalidArgument;
+    *outPass = nullptr;
+    if (!context) return Result::InvalidArgument;
+    Result r = checkDesc(context, desc);
+    if (r != Result::Success) return r;
+
+    LightPass* pass = hostNew<LightPass>(context);
+    if (!pass) {
+        context->message(MessageSeverity::Error, "createLightPass: out of host memory");
+        return Result::OutOfHostMemory;
+    }
+    pass->context = context;
+    pass->maskCutoff = desc.masks.cutoff;
+    r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
+    if (r == Result::Success) r = createLightMap(pass, desc.width, desc.height);
+    if (r == Result::Success) {
+        VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+        info.magFilter = info.minFilter = VK_FILTER_NEAREST;
+        info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+        info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+        const VkResult vr = context->vk.vkCreateSampler(context->device(), &info, context->allocator(), &pass->lightMapSampler);
+        if (vr != VK_SUCCESS) {
+            pass->lightMapSampler = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "light map sampler");
+        }
+    }
+    if (r == Result::Success) r = createPipeline(pass);
+    if (r == Result::Success) {
+        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = 2;
+        const VkResult vr = context->vk.vkCreateQueryPool(context->device(), &info, context->allocator(), &pass->queryPool);
+        if (vr != VK_SUCCESS) {
+            pass->queryPool = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "light pass timestamp query pool");
+        }
+    }
+    if (r != Result::Success) {
+        destroyLightPass(pass);
+        return r;
+    }
+    *outPass = pass;
+    return Result::Success;
+}
+
+Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
+    if (!pass) return Result::InvalidArgument;
+    const glm::dvec3 d(light.direction[0], light.direction[1], light.direction[2]);
+    const double length = glm::length(d);
+    if (!std::isfinite(length) || length < 1e-12) {
+        pass->context->message(MessageSeverity::Error,
+                               "setLight: DirectionalLight.direction (%g, %g, %g) must be finite and non-zero",
+                               double(light.direction[0]), double(light.direction[1]), double(light.direction[2]));
+        return Result::InvalidArgument;
+    }
+    const glm::dvec3 unit = d / length;
+    for (int k = 0; k < 3; ++k) pass->lightDirection[k] = float(unit[k]);
+    return refit(pass);
+}
+
+// The host must make sure no pending command buffer still uses the old light map (wait for its
+// fence): the image, its view and its contents are replaced; the map starts UNDEFINED again and
+// the projection is refitted to the new size.
+Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept {
+    if (!pass) return Result::InvalidArgument;
+    Result r = checkMapSize(pass->context, "resizeLightMap", width, height);
+    if (r != Result::Success) return r;
+    destroyImage(pass->context, &pass->lightMap);
+    r = createLightMap(pass, width, height);
+    if (r != Result::Success) return r;
+    return pass->lightSet ? refit(pass) : Result::Success;
+}
+
+Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& consumer) noexcept {
+    if (!pass || !cmd) return Result::InvalidArgument;
+    const Context* context = pass->context;
+    if (!pass->lightSet) {
+        context->message(MessageSeverity::Error, "recordLightPass: call setLight before recording the light pass");
+        return Result::InvalidArgument;
+    }
+    if (!pass->lightMap.image) {
+        context->message(MessageSeverity::Error, "recordLightPass: the light map is missing (a failed resizeLightMap?)");
+        return Result::InvalidArgument;
+    }
+    if (consumer.layout == VK_IMAGE_LAYOUT_UNDEFINED || consumer.layout == VK_IMAGE_LAYOUT_PREINITIALIZED) {
+        context->message(MessageSeverity::Error, "recordLightPass: consumer.layout %d cannot be a destination layout",
+                         int(consumer.layout));
+        return Result::InvalidArgument;
+    }
+    const auto& vk = context->vk;
+    const VkExtent2D extent = pass->lightMap.extent;
+
+    recordGeometryUpload(context, cmd, &pass->geometry);
+    vk.vkCmdResetQueryPool(cmd, pass->queryPool, 0, 2);
+
+    // From wherever the consumer left it; the contents are cleared, only the earlier reads must finish.
+    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, pass->mapState.layout,
+                 VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, pass->mapState.stage, VK_ACCESS_2_NONE,
+                 VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 0);
+
+    VkRenderingAttachmentInfo attachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    attachment.imageView = pass->lightMap.view;
+    attachment.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    attachment.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    attachment.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    // Empty texel: Zn = 1 > Zf = 1 - 1 = 0, count 0 (canopy_layouts.h).
+    attachment.clearValue.color = {{1.f, 1.f, 1.f, 0.f}};
+    VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
+    rendering.renderArea = {{0, 0}, extent};
+    rendering.layerCount = 1;
+    rendering.colorAttachmentCount = 1;
+    rendering.pColorAttachments = &attachment;
+    vk.vkCmdBeginRendering(cmd, &rendering);
+
+    const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
+    const VkRect2D scissor{{0, 0}, extent};
+    vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipeline);
+    vk.vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
+    vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1, &pass->descriptorSet, 0,
+                               nullptr);
+    layout::LightPassPush push{};
+    std::memcpy(&push.worldToLight, pass->worldToLight, sizeof pass->worldToLight);
+    push.maskCutoff = glm::vec4(pass->maskCutoff, 0.f, 0.f, 0.f);
+    vk.vkCmdPushConstants(cmd, pass->pipelineLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                          sizeof push, &push);
+    const VkDeviceSize offset = 0;
+    vk.vkCmdBindVertexBuffers(cmd, 0, 1, &pass->geometry.vertices.buffer, &offset);
+    vk.vkCmdBindIndexBuffer(cmd, pass->geometry.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+    vk.vkCmdDrawIndexed(cmd, pass->geometry.indexCount, 1, 0, 0, 0);
+    vk.vkCmdEndRendering(cmd);
+
+    vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 1);
+    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                 consumer.layout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                 consumer.stage, consumer.access);
+    pass->mapState = consumer;
+    pass->lightMap.layout = consumer.layout;
+    pass->timingRecorded = true;
+    return Result::Success;
+}
+
+LightMapInfo lightMapInfo(const LightPass* pass) noexcept {
+    LightMapInfo info{};
+    if (!pass) return info;
+    info.image = pass->lightMap.image;
+    info.view = pass->lightMap.view;
+    info.sampler = pass->lightMapSampler;
+    info.layout = pass->mapState.layout;
+    info.extent = pass->lightMap.extent;
+    std::memcpy(info.worldToLight, pass->worldToLight, sizeof info.worldToLight);
+    std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
+    return info;
+}
+
+Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept {
+    if (!pass || !outNs) return Result::InvalidArgument;
+    const Context* context = pass->context;
+    if (!pass->timingRecorded) {
+        context->message(MessageSeverity::Error, "readLightPassTiming: no light pass has been recorded yet");
+        return Result::NotReady;
+    }
+    uint64_t stamps[2] = {};
+    const VkResult vr = context->vk.vkGetQueryPoolResults(context->device(), pass->queryPool, 0, 2, sizeof stamps, stamps,
+                                                          sizeof stamps[0], VK_QUERY_RESULT_64_BIT);
+    if (vr == VK_NOT_READY) return Result::NotReady;
+    if (vr != VK_SUCCESS) return vulkanFailure(context, vr, "vkGetQueryPoolResults (light pass timing)");
+    const uint64_t mask = context->timestampValidBits >= 64 ? ~0ull : ((1ull << context->timestampValidBits) - 1);
+    const uint64_t ticks = ((stamps[1] & mask) - (stamps[0] & mask)) & mask;
+    *outNs = double(ticks) * double(context->timestampPeriodNs);
+    return Result::Success;
+}
+
+void destroyLightPass(LightPass* pass) noexcept {
+    if (!pass) return;
+    const Context* context = pass->context;
+    const VkDevice device = context->device();
+    const auto& vk = context->vk;
+    if (pass->queryPool) vk.vkDestroyQueryPool(device, pass->queryPool, context->allocator());
+    if (pass->pipeline) vk.vkDestroyPipeline(device, pass->pipeline, context->allocator());
+    if (pass->pipelineLayout) vk.vkDestroyPipelineLayout(device, pass->pipelineLayout, context->allocator());
+    if (pass->descriptorPool) vk.vkDestroyDescriptorPool(device, pass->descriptorPool, context->allocator());
+    if (pass->setLayout) vk.vkDestroyDescriptorSetLayout(device, pass->setLayout, context->allocator());
+    if (pass->lightMapSampler) vk.vkDestroySampler(device, pass->lightMapSampler, context->allocator());
+    destroyImage(context, &pass->lightMap);
+    destroyGeometryBuffers(context, &pass->geometry);
+    hostDelete(context, pass);
+}
+
+}  // namespace canopy

@@ -150,10 +150,21 @@ struct BakeDesc {
     uint32_t supersample = 1;        // s: faces are rasterised at N*s (counts are at N*s pixels)
 };
 
+// The six orthographic views frame the bounding cube of the bake set. Face f is the view from
+// OUTSIDE the cube through its face on axis f, looking inwards: rays travel along -axis_f, so the
+// "+X" view (face 0) sees the surfaces whose normal has a positive x component. Each view is a
+// right-handed camera (right x up = axis_f, the direction towards the viewer):
+//   face 0 +X: right = -Z, up = +Y        face 1 -X: right = +Z, up = +Y
+//   face 2 +Y: right = +X, up = -Z        face 3 -Y: right = +X, up = +Z
+//   face 4 +Z: right = +X, up = +Y        face 5 -Z: right = -X, up = +Y
+// Pixel (x, y) of a face (row 0 at the top, i.e. towards +up) has its centre at
+//   center + right * h * ((2x + 1) / S - 1) + up * h * (1 - (2y + 1) / S),    S = faceSize.
+// Front faces are glTF's: counter-clockwise as seen by the viewer.
 struct BakeFraming {
     float center[3];   // centre of the bounding cube of the bake set
     float halfExtent;  // half the cube edge (scene units); each face spans [-h, h]^2
     float texelArea;   // area of one counted pixel in scene units^2: (2h / (N*s))^2
+    uint32_t faceSize; // pixels per face side, N*s
 };
 
 struct Bake;
@@ -163,12 +174,26 @@ Result createBake(Context* context, const BakeDesc& desc, Bake** outBake) noexce
 // count compute pass, and the copy of the counts into Canopy's readback buffer, with timestamps.
 Result recordBake(Bake* bake, VkCommandBuffer commandBuffer) noexcept;
 // After the host's submission of recordBake has completed: 2 counts per leaf, [front, back] for
-// leaf id 1 first. Exact integers.
+// leaf id 1 first. Exact integers. NotReady when never recorded or the GPU has not finished.
 Result readBakeCounts(const Bake* bake, uint32_t* outFrontBack, size_t count) noexcept;
 // GPU time of the raster (six views) and count passes of the last completed recordBake, in ns.
 Result readBakeTimings(const Bake* bake, double* outRasterNs, double* outCountNs) noexcept;
 BakeFraming bakeFraming(const Bake* bake) noexcept;
 void destroyBake(Bake* bake) noexcept;
+
+// Debug / report helpers. Both must be recorded after a recordBake (same or earlier submission).
+// Copies face `face` (0..5) of the ID cube into a host-readable buffer (faceSize^2 uints, allocated
+// on first use and not part of queryBakeMemory); readBakeIds returns it row by row after the
+// submission completed. Values are the ID encoding of canopy_layouts.h: (leafId << 1) | back.
+Result recordBakeIdReadback(Bake* bake, VkCommandBuffer commandBuffer, uint32_t face) noexcept;
+Result readBakeIds(const Bake* bake, uint32_t* outIds, size_t count) noexcept;
+// A plain vkCmdCopyImageToBuffer of all six ID layers into a device-local buffer (allocated on
+// first use, not part of queryBakeMemory), between two timestamps: the bandwidth floor the count
+// pass is compared with. readBakeIdCopyTiming returns its GPU time in ns.
+Result recordBakeIdCopy(Bake* bake, VkCommandBuffer commandBuffer) noexcept;
+Result readBakeIdCopyTiming(const Bake* bake, double* outCopyNs) noexcept;
+// What createBake actually allocated, entry by entry under the same names as queryBakeMemory.
+Result bakeAllocatedMemory(const Bake* bake, MemoryReport* outReport) noexcept;
 
 // Eq. 3 (CPU, double precision) -- see canopy/ambient.h.
 
@@ -199,12 +224,21 @@ struct LightMapInfo {
 struct LightPass;
 Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept;
 Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept;
-// Fits an orthographic projection to the foliage bounds along the light and snaps it to texels.
+// Fits an orthographic projection to the foliage bounds along the light and snaps it to texels:
+// the light basis depends only on the direction, the texel size only on the bounds' extent (rounded
+// up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
+// the camera never moves the grid and translating the foliage moves it by whole texels only.
+// Must be called before the first recordLightPass (else InvalidArgument). The direction must be
+// finite and non-zero (it is normalised).
 Result setLight(LightPass* pass, const DirectionalLight& light) noexcept;
+// Replaces the light map (8..maxImageDimension2D per side) and refits the projection. The host must
+// make sure no pending command buffer still uses the old map (wait for its fence): its image and view
+// are destroyed. The new map starts UNDEFINED; LightMapInfo's handles change.
 Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept;
 // Records the geometry upload (first call only) and the one raster pass writing
 // R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the RGBA32F map,
 // then leaves the map in `consumer` (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
+// The next call starts from that consumer state (the map's usage includes TRANSFER_SRC for readback).
 Result recordLightPass(LightPass* pass, VkCommandBuffer commandBuffer, const ImageState& consumer) noexcept;
 LightMapInfo lightMapInfo(const LightPass* pass) noexcept;
 // GPU time of the last completed light pass in ns (timestamps written around the raster pass).

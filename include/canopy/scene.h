@@ -72,6 +72,7 @@ struct Scene {
     bool hasFoliage() const { return !leaves.empty(); }
     bool hasReceivers() const;
     bool hasBakedAmbient() const;      // every foliage primitive has ambientFront/Back
+    // Bounds of the positions; an empty set gives lo = hi = 0.
     void bounds(SurfaceClass surface, glm::vec3* lo, glm::vec3* hi) const;       // of one class
     void boundsAll(glm::vec3* lo, glm::vec3* hi) const;
 };
@@ -99,7 +100,8 @@ struct CanopyGeometry {
     uint32_t maskWidth = 0, maskHeight = 0, maskLayersCount = 0;
     float maskCutoff = 0.5f;
     uint32_t leafCount = 0;
-    // Where each primitive's vertices start in the packed arrays (for writing results back).
+    // Where each primitive's vertices start in the packed arrays (for writing results back);
+    // kNoMask (0xFFFFFFFF) for primitives not packed.
     std::vector<uint32_t> primitiveFirstVertex;
 
     GeometryDesc geometry() const;
@@ -110,6 +112,10 @@ struct CanopyGeometry {
 CanopyGeometry buildCanopyGeometry(const Scene& scene, bool includeOccluders, uint32_t maskSize = 256);
 
 // ---- procedural tree: the embedded default scene ----
+// Primitives: "trunk" (Occluder: trunk + branches, closed tapered cylinders), "leaves" (Foliage:
+// one quad per leaf, 4 vertices, triangles 2i and 2i+1 are leaf i+1), "ground" (Receiver, when
+// `ground`). Leaf centres lie inside the crown ellipsoid centred at (0, 0.65 height, 0) with radii
+// (crownRadius, 0.35 height, crownRadius); corners within leafSize of it. Deterministic per seed.
 struct ProceduralTreeParams {
     uint32_t seed = 1;
     uint32_t leafCount = 4000;         // 1 .. 1,000,000+

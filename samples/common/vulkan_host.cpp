@@ -171,6 +171,7 @@ std::unique_ptr<VulkanHost> VulkanHost::create(const HostOptions& options, std::
     vkGetPhysicalDeviceFeatures2(chosen, &s2);
     host->features13_.dynamicRendering = s13.dynamicRendering && !options.disableDynamicRendering;
     host->features13_.synchronization2 = s13.synchronization2 && !options.disableSynchronization2;
+    host->features13_.maintenance4 = s13.maintenance4;  // LocalSizeId (spec-constant workgroup sizes)
     host->features12_.hostQueryReset = s12.hostQueryReset;
     host->features12_.pNext = &host->features13_;
     host->features2_.pNext = &host->features12_;

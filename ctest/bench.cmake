@@ -1,0 +1,33 @@
+# Measurement tools (issue 4): canopy_bench_light (Canopy's light pass against a depth-only shadow
+# pass) and canopy_lighting_error (both self-shadow models against exact ray counts). They are
+# executables, not tests; bench_light_smoke runs both with a tiny configuration and checks only the
+# form of their output (never a timing). Results are written down in docs/lighting.md.
+set(CANOPY_BENCH_DIR ${CMAKE_CURRENT_LIST_DIR}/bench)
+
+add_library(canopy_bench_common STATIC ${CANOPY_BENCH_DIR}/bench_common.cpp)
+target_include_directories(canopy_bench_common PUBLIC ${CANOPY_BENCH_DIR})
+target_link_libraries(canopy_bench_common PUBLIC canopy_sample_host canopy::canopy glm::glm)
+
+add_executable(canopy_bench_light ${CANOPY_BENCH_DIR}/bench_light_pass.cpp)
+target_link_libraries(canopy_bench_light PRIVATE canopy_bench_common)
+target_compile_options(canopy_bench_light PRIVATE -Wall -Wextra)
+canopy_embed_shaders(TARGET canopy_bench_light
+  SOURCES ${CANOPY_BENCH_DIR}/bench_raster.vert ${CANOPY_BENCH_DIR}/bench_position.vert
+          ${CANOPY_BENCH_DIR}/bench_colour.frag ${CANOPY_BENCH_DIR}/bench_depth.frag
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+
+add_executable(canopy_lighting_error ${CANOPY_BENCH_DIR}/lighting_error.cpp)
+target_link_libraries(canopy_lighting_error PRIVATE canopy_bench_common canopy_reference)
+target_compile_options(canopy_lighting_error PRIVATE -Wall -Wextra)
+canopy_embed_shaders(TARGET canopy_lighting_error
+  SOURCES ${CANOPY_BENCH_DIR}/lighting_error.comp
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+
+add_test(NAME bench_light_smoke
+  COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_light> -DERROR_TOOL=$<TARGET_FILE:canopy_lighting_error>
+          -P ${CANOPY_BENCH_DIR}/smoke.cmake)
+set_tests_properties(bench_light_smoke PROPERTIES
+  ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
+  LABELS "gpu;bench"
+  TIMEOUT 300
+  SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")

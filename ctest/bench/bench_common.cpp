@@ -1,0 +1,134 @@
+#include "bench_common.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+
+namespace canopy::bench {
+
+namespace {
+int gValidationErrors = 0;
+
+void onCanopyMessage(MessageSeverity severity, const char* message, void*) {
+    std::fprintf(stderr, "canopy %s: %s\n", severity == MessageSeverity::Error ? "error" : "info", message);
+}
+}  // namespace
+
+std::unique_ptr<host::VulkanHost> makeHost(std::string* error) {
+    host::HostOptions options;
+    const char* validation = std::getenv("CANOPY_VALIDATION");
+    options.validation = validation && std::strcmp(validation, "1") == 0;
+    options.onValidationMessage = [](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id,
+                                     const char* message) {
+        if (!(severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)) return;
+        if (std::strstr(message, "loader_") == message) return;  // the loader's own notice, not an error
+        ++gValidationErrors;
+        std::fprintf(stderr, "VALIDATION ERROR [%s] %s\n", id, message);
+    };
+    return host::VulkanHost::create(options, error);
+}
+
+int validationErrors() { return gValidationErrors; }
+
+ContextPtr makeContext(host::VulkanHost& host) {
+    Context* context = nullptr;
+    const Result r = createContext(host.contextDesc(onCanopyMessage, nullptr), &context);
+    if (r != Result::Success) {
+        std::fprintf(stderr, "createContext failed: %s\n", resultString(r));
+        return nullptr;
+    }
+    return ContextPtr(context);
+}
+
+Foliage makeTree(uint32_t leafCount) {
+    scene::ProceduralTreeParams params;
+    if (leafCount > 0) params.leafCount = leafCount;
+    params.ground = false;
+    Foliage f;
+    f.scene = scene::makeProceduralTree(params);
+    f.geometry = scene::buildCanopyGeometry(f.scene, /*includeOccluders*/ false);
+    f.leafCount = f.geometry.leafCount;
+    f.triangleCount = uint32_t(f.geometry.indices.size() / 3);
+    return f;
+}
+
+std::vector<PackedVertex> packVertices(const scene::CanopyGeometry& g) {
+    const size_t count = g.leafIds.size();
+    std::vector<PackedVertex> out(count);
+    for (size_t v = 0; v < count; ++v) {
+        PackedVertex& p = out[v];
+        std::memcpy(p.position, &g.positions[3 * v], sizeof p.position);
+        p.texcoord[0] = g.texcoords.size() > 2 * v ? g.texcoords[2 * v] : 0.f;
+        p.texcoord[1] = g.texcoords.size() > 2 * v ? g.texcoords[2 * v + 1] : 0.f;
+        p.leafId = g.leafIds[v];
+        p.maskLayer = g.maskLayers.size() > v ? g.maskLayers[v] : kNoMask;
+        const float transparency =
+            p.leafId > 0 && p.leafId <= g.leafTransparency.size() ? g.leafTransparency[p.leafId - 1] : 0.f;
+        p.opacity = 1.f - transparency;
+    }
+    return out;
+}
+
+double median(std::vector<double> values) { return percentile(std::move(values), 0.5); }
+
+double percentile(std::vector<double> values, double p) {
+    if (values.empty()) return 0.0;
+    std::sort(values.begin(), values.end());
+    const double rank = std::ceil(std::clamp(p, 0.0, 1.0) * double(values.size()));
+    const size_t index = size_t(std::max(rank, 1.0)) - 1;
+    return values[std::min(index, values.size() - 1)];
+}
+
+bool parseUint(const std::string& text, const char* what, uint32_t* out) {
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
+    if (text.empty() || *end != '\0' || errno != 0 || v > 0xFFFFFFFFull || text[0] == '-') {
+        std::fprintf(stderr, "error: %s: '%s' is not a non-negative integer\n", what, text.c_str());
+        return false;
+    }
+    *out = uint32_t(v);
+    return true;
+}
+
+bool parseList(const std::string& text, const char* what, std::vector<uint32_t>* out) {
+    out->clear();
+    std::stringstream stream(text);
+    std::string item;
+    while (std::getline(stream, item, ',')) {
+        uint32_t v = 0;
+        if (!parseUint(item, what, &v)) return false;
+        out->push_back(v);
+    }
+    if (out->empty()) {
+        std::fprintf(stderr, "error: %s: empty list\n", what);
+        return false;
+    }
+    return true;
+}
+
+bool parseVec3(const std::string& text, const char* what, float out[3]) {
+    std::stringstream stream(text);
+    std::string item;
+    int n = 0;
+    while (std::getline(stream, item, ',')) {
+        char* end = nullptr;
+        const float v = std::strtof(item.c_str(), &end);
+        if (n >= 3 || item.empty() || *end != '\0' || !std::isfinite(v)) {
+            std::fprintf(stderr, "error: %s: '%s' is not three finite numbers x,y,z\n", what, text.c_str());
+            return false;
+        }
+        out[n++] = v;
+    }
+    if (n != 3 || out[0] * out[0] + out[1] * out[1] + out[2] * out[2] < 1e-12f) {
+        std::fprintf(stderr, "error: %s: '%s' must be three numbers x,y,z, not all zero\n", what, text.c_str());
+        return false;
+    }
+    return true;
+}
+
+}  // namespace canopy::bench

@@ -1,0 +1,67 @@
+// Shared by the measurement tools of ctest/bench (canopy_bench_light, canopy_lighting_error):
+// the Vulkan host, the default tree packed for the light pass, small statistics and argument
+// helpers. Not a test library: these tools print measurements, the smoke test only checks their form.
+#pragma once
+
+#include <canopy/canopy.h>
+#include <canopy/scene.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vulkan_host.h"
+
+namespace canopy::bench {
+
+// The host the tools run on: lavapipe first (CANOPY_VK_DEVICE overrides, as for the tests).
+// CANOPY_VALIDATION=1 turns the validation layer on; validation ERRORs are counted (see
+// validationErrors()) and printed, so the smoke test can fail on them.
+std::unique_ptr<host::VulkanHost> makeHost(std::string* error);
+int validationErrors();
+
+struct ContextDeleter {
+    void operator()(Context* c) const { destroyContext(c); }
+};
+using ContextPtr = std::unique_ptr<Context, ContextDeleter>;
+ContextPtr makeContext(host::VulkanHost& host);
+
+struct LightPassDeleter {
+    void operator()(LightPass* p) const { destroyLightPass(p); }
+};
+using LightPassPtr = std::unique_ptr<LightPass, LightPassDeleter>;
+
+// The procedural default tree (makeProceduralTree) with `leafCount` leaves (0 = the default
+// count), packed foliage-only the way the light pass gets it (buildCanopyGeometry).
+struct Foliage {
+    scene::Scene scene;
+    scene::CanopyGeometry geometry;
+    uint32_t leafCount = 0;
+    uint32_t triangleCount = 0;
+};
+Foliage makeTree(uint32_t leafCount);
+
+// The vertex layout of canopy_layouts.h (32 bytes), built on the host side from the same arrays
+// geometry_upload.cpp interleaves, so a host pipeline reads the same stream as Canopy's pass.
+struct PackedVertex {
+    float position[3];
+    float texcoord[2];
+    uint32_t leafId;
+    uint32_t maskLayer;
+    float opacity;
+};
+std::vector<PackedVertex> packVertices(const scene::CanopyGeometry& geometry);
+
+// The light direction the tools use unless told otherwise: a high sun, slightly oblique.
+inline constexpr float kDefaultLight[3] = {0.35f, -1.0f, 0.25f};
+
+double median(std::vector<double> values);
+double percentile(std::vector<double> values, double p);  // p in [0, 1], nearest rank
+
+// "1024,2048" -> {1024, 2048}; false (with a message on stderr naming `what`) on anything else.
+bool parseList(const std::string& text, const char* what, std::vector<uint32_t>* out);
+bool parseUint(const std::string& text, const char* what, uint32_t* out);
+bool parseVec3(const std::string& text, const char* what, float out[3]);
+
+}  // namespace canopy::bench

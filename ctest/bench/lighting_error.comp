@@ -1,0 +1,26 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// canopy_lighting_error: evaluates glsl/canopy_lighting.glsl (the shipped shading functions, not a
+// copy) at sample points on the leaves, reading the light map Canopy's pass just rendered.
+#include "canopy_lighting.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, set = 0, binding = 0) readonly buffer Points { vec4 points[]; };     // xyz, w = leaf transparency
+layout(std430, set = 0, binding = 1) writeonly buffer Results { vec4 results[]; };  // 2 per point
+layout(set = 0, binding = 2) uniform sampler2D lightMap;
+
+layout(push_constant) uniform Push {
+    mat4 worldToLight;
+    uvec4 count;
+} pc;
+
+void main() {
+    const uint i = gl_GlobalInvocationID.x;
+    if (i >= pc.count.x) return;
+    const vec4 p = points[i];
+    const CanopyLightSample s = canopyFetchLightMap(lightMap, pc.worldToLight, p.xyz);
+    const float f = canopyIsEmpty(s) ? 0.0 : canopyDepthFraction(s.zFragment, s.zNear, s.zFar);
+    results[2u * i] = vec4(canopyEq4(s, p.w), canopyLeafTransmittance(s, p.w), s.count, f);
+    results[2u * i + 1u] = vec4(s.zNear, s.zFar, s.zFragment, canopyIsEmpty(s) ? 1.0 : 0.0);
+}

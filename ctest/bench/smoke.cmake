@@ -1,0 +1,41 @@
+# bench_light_smoke: runs canopy_bench_light and canopy_lighting_error with tiny configurations
+# under validation and checks the FORM of their output lines (never a timing value).
+function(run_and_check label)
+  cmake_parse_arguments(ARG "" "" "COMMAND;EXPECT" ${ARGN})
+  execute_process(COMMAND ${ARG_COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message("${out}")
+  if(out MATCHES "CANOPY_NO_DEVICE")
+    message("CANOPY_NO_DEVICE")
+    return()
+  endif()
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${label} exited with ${rc}\n${err}")
+  endif()
+  foreach(pattern IN LISTS ARG_EXPECT)
+    if(NOT out MATCHES "${pattern}")
+      message(FATAL_ERROR "${label}: no output line matches '${pattern}'\n${err}")
+    endif()
+  endforeach()
+endfunction()
+
+set(num "[0-9]+\\.[0-9]+")
+run_and_check(canopy_bench_light
+  COMMAND ${BENCH} --leaves 300 --sizes 64,128 --reps 2 --warmup 1 --variants
+  EXPECT "device: "
+         "tree leaves=300 triangles=600 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n"
+         "tree leaves=300 triangles=600 map=128 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n"
+         "variant leaves=300 map=128 name=rgba16f_min_add ms=${num} vs_depth_pass=${num}\n"
+         "fragments leaves=300 map=64 rasterised=[1-9][0-9]* depth_pass_passed=[1-9][0-9]* ratio=${num}\n")
+run_and_check(canopy_bench_light_masks
+  COMMAND ${BENCH} --leaves 200 --sizes 64 --reps 1 --warmup 0 --masks
+  EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n")
+run_and_check(canopy_lighting_error
+  COMMAND ${ERROR_TOOL} --leaves 300 --sizes 64,128 --points-per-leaf 1 --reps 1
+  EXPECT "samples=600 "
+         "map=64 light_pass_ms=${num} model=eq4 leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n"
+         "map=128 light_pass_ms=${num} model=transmittance leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n")
+# Bad input is refused with a message naming the argument.
+execute_process(COMMAND ${BENCH} --sizes 3 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(rc EQUAL 0 OR NOT err MATCHES "--sizes")
+  message(FATAL_ERROR "canopy_bench_light --sizes 3 was not refused by name: rc ${rc}, '${err}'")
+endif()

@@ -1,0 +1,61 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// Test-only: evaluates the functions of glsl/canopy_lighting.glsl on arrays of inputs, on the GPU,
+// so test_lighting_math.cpp can compare them with analytic values computed on the CPU.
+#include "canopy_lighting.glsl"
+
+layout(local_size_x = 64) in;
+
+struct EvalCase {
+    vec4 a;
+    vec4 b;
+    vec4 c;
+    uvec4 op;  // x = which function, y = flag (inside / frontFacing)
+};
+
+layout(std430, set = 0, binding = 0) readonly buffer Cases { EvalCase cases[]; };
+layout(std430, set = 0, binding = 1) writeonly buffer Results { vec4 results[]; };  // 2 per case
+layout(set = 0, binding = 2) uniform sampler2D testLightMap;
+
+layout(push_constant) uniform Push {
+    mat4 worldToLight;
+    uvec4 count;
+} pc;
+
+CanopyLightSample sampleFrom(EvalCase e) {
+    CanopyLightSample s;
+    s.zNear = e.a.x;
+    s.zFar = e.a.y;
+    s.count = e.a.z;
+    s.zFragment = e.a.w;
+    s.inside = e.op.y != 0u;
+    return s;
+}
+
+void main() {
+    const uint i = gl_GlobalInvocationID.x;
+    if (i >= pc.count.x) return;
+    const EvalCase e = cases[i];
+    vec4 r0 = vec4(0.0), r1 = vec4(0.0);
+    switch (e.op.x) {
+        case 0u: r0.x = canopyDepthFraction(e.a.x, e.a.y, e.a.z); break;
+        case 1u: r0.x = canopyReceiverFraction(e.a.x, e.a.y, e.a.z); break;
+        case 2u: r0.x = canopyEq4(sampleFrom(e), e.b.x); break;
+        case 3u: r0.x = canopyTransmittance(e.a.x, e.a.y, e.a.z); break;
+        case 4u: r0.x = canopyLeafTransmittance(sampleFrom(e), e.b.x); break;
+        case 5u: r0.x = canopyReceiverVisibility(sampleFrom(e), e.b.x); break;
+        case 6u: r0.x = canopyEq6(e.a.x, e.b.xyz, e.c.xyz, e.a.y, e.a.z); break;
+        case 7u: r0.xyz = canopyEq2(e.a.xyz, e.b.xyz, e.op.y != 0u, e.c.xyz, e.a.w); break;
+        case 8u: {
+            const CanopyLightSample s = canopyFetchLightMap(testLightMap, pc.worldToLight, e.a.xyz);
+            r0 = vec4(s.zNear, s.zFar, s.count, s.zFragment);
+            r1.x = s.inside ? 1.0 : 0.0;
+            r1.y = canopyIsEmpty(s) ? 1.0 : 0.0;
+            break;
+        }
+        case 9u: r0.x = canopyIsEmpty(sampleFrom(e)) ? 1.0 : 0.0; break;
+        default: r0 = vec4(-12345.0); break;
+    }
+    results[2u * i] = r0;
+    results[2u * i + 1u] = r1;
+}

@@ -1,0 +1,688 @@
+// canopy::gltf: files built by hand in the test (JSON + binary written here, independent of the
+// loader) are loaded and checked against analytic values: node hierarchies, index types,
+// materials and extensions, textures, bad inputs, the birch asset, and the save -> load round trip.
+#include <canopy/gltf.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <unistd.h>
+
+using namespace canopy;
+using namespace canopy::scene;
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path tempDir() {
+    static const fs::path dir = [] {
+        fs::path d = fs::temp_directory_path() / ("canopy_test_gltf_" + std::to_string(::getpid()));
+        fs::create_directories(d);
+        return d;
+    }();
+    return dir;
+}
+
+class CleanupEnvironment : public ::testing::Environment {
+public:
+    void TearDown() override {
+        std::error_code ec;
+        fs::remove_all(tempDir(), ec);
+    }
+};
+const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new CleanupEnvironment);
+
+void writeFile(const fs::path& path, const void* data, size_t size) {
+    std::ofstream out(path, std::ios::binary);
+    out.write(static_cast<const char*>(data), std::streamsize(size));
+}
+void writeFile(const fs::path& path, const std::string& s) { writeFile(path, s.data(), s.size()); }
+std::vector<uint8_t> readFile(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// ---- a tiny PNG encoder (stored deflate blocks) so texture tests know every texel ----
+uint32_t crc32(const uint8_t* data, size_t n, uint32_t crc = 0) {
+    crc = ~crc;
+    for (size_t i = 0; i < n; ++i) {
+        crc ^= data[i];
+        for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+}
+void putBE32(std::vector<uint8_t>& v, uint32_t x) {
+    for (int s = 24; s >= 0; s -= 8) v.push_back(uint8_t(x >> s));
+}
+std::vector<uint8_t> encodePng(uint32_t w, uint32_t h, const std::vector<uint8_t>& rgba) {
+    std::vector<uint8_t> raw;
+    for (uint32_t y = 0; y < h; ++y) {
+        raw.push_back(0);  // filter: none
+        raw.insert(raw.end(), rgba.begin() + y * w * 4, rgba.begin() + (y + 1) * w * 4);
+    }
+    std::vector<uint8_t> z = {0x78, 0x01};
+    for (size_t off = 0; off < raw.size() || off == 0; off += 65535) {
+        const size_t len = std::min<size_t>(65535, raw.size() - off);
+        z.push_back(off + len >= raw.size() ? 1 : 0);
+        z.push_back(uint8_t(len));
+        z.push_back(uint8_t(len >> 8));
+        z.push_back(uint8_t(~len));
+        z.push_back(uint8_t(~len >> 8));
+        z.insert(z.end(), raw.begin() + off, raw.begin() + off + len);
+        if (raw.empty()) break;
+    }
+    uint32_t a = 1, b = 0;
+    for (uint8_t c : raw) a = (a + c) % 65521, b = (b + a) % 65521;
+    putBE32(z, (b << 16) | a);
+    std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+    auto chunk = [&](const char* type, const std::vector<uint8_t>& data) {
+        putBE32(png, uint32_t(data.size()));
+        std::vector<uint8_t> td(type, type + 4);
+        td.insert(td.end(), data.begin(), data.end());
+        png.insert(png.end(), td.begin(), td.end());
+        putBE32(png, crc32(td.data(), td.size()));
+    };
+    std::vector<uint8_t> ihdr;
+    putBE32(ihdr, w);
+    putBE32(ihdr, h);
+    ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0});
+    chunk("IHDR", ihdr);
+    chunk("IDAT", z);
+    chunk("IEND", {});
+    return png;
+}
+
+// ---- a glTF writer independent of the loader ----
+struct GltfBuilder {
+    json doc = {{"asset", {{"version", "2.0"}}}, {"scenes", json::array({json{{"nodes", json::array()}}})}, {"scene", 0},
+                {"nodes", json::array()}, {"meshes", json::array()}, {"accessors", json::array()},
+                {"bufferViews", json::array()}, {"materials", json::array()}};
+    std::vector<uint8_t> bin;
+
+    int view(const void* data, size_t size, int target = 0, int stride = 0) {
+        while (bin.size() % 4) bin.push_back(0);
+        json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
+        if (target) v["target"] = target;
+        if (stride) v["byteStride"] = stride;
+        const auto* b = static_cast<const uint8_t*>(data);
+        bin.insert(bin.end(), b, b + size);
+        doc["bufferViews"].push_back(v);
+        return int(doc["bufferViews"].size() - 1);
+    }
+    int accessor(int bufferView, int componentType, size_t count, const char* type) {
+        doc["accessors"].push_back({{"bufferView", bufferView}, {"componentType", componentType}, {"count", count}, {"type", type}});
+        return int(doc["accessors"].size() - 1);
+    }
+    int floats(const std::vector<float>& v, const char* type, int comps) {
+        const int a = accessor(view(v.data(), v.size() * 4, 34962), 5126, v.size() / size_t(comps), type);
+        if (std::string(type) == "VEC3" && !v.empty()) {
+            json mn = json::array(), mx = json::array();
+            for (int k = 0; k < 3; ++k) {
+                float lo = INFINITY, hi = -INFINITY;
+                for (size_t i = size_t(k); i < v.size(); i += 3) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
+                mn.push_back(lo);
+                mx.push_back(hi);
+            }
+            doc["accessors"][size_t(a)]["min"] = mn;
+            doc["accessors"][size_t(a)]["max"] = mx;
+        }
+        return a;
+    }
+    template <typename T>
+    int indices(const std::vector<T>& idx) {
+        const int ct = sizeof(T) == 1 ? 5121 : sizeof(T) == 2 ? 5123 : 5125;
+        return accessor(view(idx.data(), idx.size() * sizeof(T), 34963), ct, idx.size(), "SCALAR");
+    }
+    int material(json m) {
+        doc["materials"].push_back(std::move(m));
+        return int(doc["materials"].size() - 1);
+    }
+    // A mesh with one primitive; returns the mesh index.
+    int mesh(const std::string& name, json attributes, int indicesAccessor, int materialIndex, int mode = -1) {
+        json prim = {{"attributes", std::move(attributes)}};
+        if (indicesAccessor >= 0) prim["indices"] = indicesAccessor;
+        if (materialIndex >= 0) prim["material"] = materialIndex;
+        if (mode >= 0) prim["mode"] = mode;
+        doc["meshes"].push_back({{"name", name}, {"primitives", json::array({prim})}});
+        return int(doc["meshes"].size() - 1);
+    }
+    int node(json n, bool root) {
+        doc["nodes"].push_back(std::move(n));
+        const int i = int(doc["nodes"].size() - 1);
+        if (root) doc["scenes"][0]["nodes"].push_back(i);
+        return i;
+    }
+    // Writes .gltf + external .bin, or .glb.
+    fs::path write(const std::string& name, bool glb) {
+        json d = doc;
+        if (d["materials"].empty()) d.erase("materials");
+        const fs::path path = tempDir() / name;
+        if (glb) {
+            d["buffers"] = json::array({json{{"byteLength", bin.size()}}});
+            std::string js = d.dump();
+            while (js.size() % 4) js.push_back(' ');
+            std::vector<uint8_t> b = bin;
+            while (b.size() % 4) b.push_back(0);
+            std::vector<uint8_t> out;
+            auto u32 = [&](uint32_t x) {
+                for (int s = 0; s < 32; s += 8) out.push_back(uint8_t(x >> s));
+            };
+            out.insert(out.end(), {'g', 'l', 'T', 'F'});
+            u32(2);
+            u32(uint32_t(12 + 8 + js.size() + 8 + b.size()));
+            u32(uint32_t(js.size()));
+            out.insert(out.end(), {'J', 'S', 'O', 'N'});
+            out.insert(out.end(), js.begin(), js.end());
+            u32(uint32_t(b.size()));
+            out.insert(out.end(), {'B', 'I', 'N', 0});
+            out.insert(out.end(), b.begin(), b.end());
+            writeFile(path, out.data(), out.size());
+        } else {
+            const std::string binName = name + ".bin";
+            writeFile(tempDir() / binName, bin.data(), bin.size());
+            d["buffers"] = json::array({json{{"byteLength", bin.size()}, {"uri", binName}}});
+            writeFile(path, d.dump(1));
+        }
+        return path;
+    }
+};
+
+// Unit quad in the XY plane (normal +Z), 4 vertices, with uvs.
+struct Quad {
+    std::vector<float> positions{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    std::vector<float> normals{0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    std::vector<float> uvs{0, 1, 1, 1, 1, 0, 0, 0};
+    std::vector<uint32_t> idx{0, 1, 2, 0, 2, 3};
+};
+
+json quadAttributes(GltfBuilder& b, const Quad& q) {
+    return {{"POSITION", b.floats(q.positions, "VEC3", 3)}, {"NORMAL", b.floats(q.normals, "VEC3", 3)},
+            {"TEXCOORD_0", b.floats(q.uvs, "VEC2", 2)}};
+}
+
+Scene loadOk(const fs::path& path, const gltf::LoadOptions& options = {}) {
+    Scene s;
+    std::string error;
+    const Result r = gltf::loadScene(path.string(), options, &s, &error);
+    EXPECT_EQ(r, Result::Success) << error;
+    return s;
+}
+
+void expectError(const fs::path& path, const char* what) {
+    Scene s;
+    std::string error;
+    const Result r = gltf::loadScene(path.string(), {}, &s, &error);
+    EXPECT_EQ(r, Result::InvalidArgument) << what;
+    EXPECT_NE(error.find(path.string()), std::string::npos) << what << ": error does not name the file: " << error;
+    EXPECT_FALSE(error.empty());
+    std::printf("  [%s] %s\n", what, error.c_str());
+}
+
+void expectVecNear(glm::vec3 a, glm::vec3 b, float eps, const char* what) {
+    EXPECT_NEAR(a.x, b.x, eps) << what;
+    EXPECT_NEAR(a.y, b.y, eps) << what;
+    EXPECT_NEAR(a.z, b.z, eps) << what;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// transforms
+// ---------------------------------------------------------------------------------------------
+
+TEST(GltfLoad, ZUpCentimetreHierarchyBecomesYUpMetres) {
+    for (bool glb : {false, true}) {
+        GltfBuilder b;
+        Quad q;
+        for (float& p : q.positions) p *= 100.f;  // centimetres
+        const int mat = b.material({{"name", "Leaves"}});
+        const int mesh = b.mesh("leafcard", quadAttributes(b, q), b.indices(q.idx), mat);
+        // Root: rotate -90 deg about X and scale 0.01 (column-major matrix), like Sketchfab's exports.
+        const double c = 0.01;
+        json rootMatrix = {c, 0, 0, 0, 0, 0, -c, 0, 0, c, 0, 0, 0, 0, 0, 1};
+        const int child = b.node({{"mesh", mesh}, {"translation", {50, 0, 100}}, {"rotation", {0, 0, std::sqrt(0.5), std::sqrt(0.5)}}}, false);
+        const int mid = b.node({{"children", {child}}, {"name", "Root"}}, false);
+        b.node({{"children", {mid}}, {"matrix", rootMatrix}}, true);
+        const Scene s = loadOk(b.write(glb ? "hier.glb" : "hier.gltf", glb));
+        ASSERT_EQ(s.primitives.size(), 1u);
+        const Primitive& p = s.primitives[0];
+        EXPECT_EQ(p.surface, SurfaceClass::Foliage);
+        ASSERT_EQ(p.positions.size(), 4u);
+        // local (100,0,0): rotZ 90 -> (0,100,0); +T -> (50,100,100); *0.01 -> (.5,1,1); rotX -90 -> (.5,1,-1)
+        expectVecNear(p.positions[1], {0.5f, 1.f, -1.f}, 1e-5f, "vertex 1");
+        expectVecNear(p.positions[0], {0.5f, 1.f, 0.f}, 1e-5f, "vertex 0");
+        // local (100,100,0): rotZ -> (-100,100,0); +T -> (-50,100,100); -> (-.5, 1, -1)
+        expectVecNear(p.positions[2], {-0.5f, 1.f, -1.f}, 1e-5f, "vertex 2");
+        // local +Z normal -> world +Y (up), still unit length
+        for (const glm::vec3& n : p.normals) expectVecNear(n, {0.f, 1.f, 0.f}, 1e-5f, "normal");
+        EXPECT_EQ(p.gltfNode, child);
+        EXPECT_EQ(s.leaves.size(), 1u);
+    }
+}
+
+TEST(GltfLoad, NormalsUseInverseTransposeAndMirrorsKeepWinding) {
+    GltfBuilder b;
+    // A plane spanned by (1,0,0) and (0,1,-1): normal (0,1,1)/sqrt2.
+    const float r = float(1.0 / std::sqrt(2.0));
+    std::vector<float> pos{0, 0, 0, 1, 0, 0, 0, 1, -1};
+    std::vector<float> nrm{0, r, r, 0, r, r, 0, r, r};
+    const int mesh = b.mesh("plane", {{"POSITION", b.floats(pos, "VEC3", 3)}, {"NORMAL", b.floats(nrm, "VEC3", 3)}}, -1, -1);
+    b.node({{"mesh", mesh}, {"scale", {1, 4, 1}}}, true);
+    b.node({{"mesh", mesh}, {"scale", {-1, 1, 1}}}, true);  // mirror
+    const Scene s = loadOk(b.write("normals.gltf", false));
+    ASSERT_EQ(s.primitives.size(), 2u);
+    // Scaled: edges (1,0,0) and (0,4,-1) -> normal (0,1,4)/sqrt17.
+    const float k = float(1.0 / std::sqrt(17.0));
+    expectVecNear(s.primitives[0].normals[0], {0.f, k, 4 * k}, 1e-5f, "scaled normal");
+    for (const Primitive& p : s.primitives) {
+        const glm::vec3 geo = glm::cross(p.positions[p.indices[1]] - p.positions[p.indices[0]],
+                                         p.positions[p.indices[2]] - p.positions[p.indices[0]]);
+        EXPECT_GT(glm::dot(geo, p.normals[0]), 0.f) << p.name << ": counter-clockwise must stay the front";
+    }
+    // The mirrored instance is a separate primitive of the same mesh primitive, with vertex order kept.
+    EXPECT_EQ(s.primitives[1].gltfMesh, 0);
+    expectVecNear(s.primitives[1].positions[1], {-1.f, 0.f, 0.f}, 0.f, "mirrored vertex 1");
+}
+
+TEST(GltfLoad, IndexTypesAndNonIndexed) {
+    GltfBuilder b;
+    Quad q;
+    const json attrs = quadAttributes(b, q);
+    std::vector<uint8_t> i8(q.idx.begin(), q.idx.end());
+    std::vector<uint16_t> i16(q.idx.begin(), q.idx.end());
+    const int m8 = b.mesh("leaf8", attrs, b.indices(i8), -1);
+    const int m16 = b.mesh("leaf16", attrs, b.indices(i16), -1);
+    const int m32 = b.mesh("leaf32", attrs, b.indices(q.idx), -1);
+    // Non-indexed: 6 vertices written out.
+    std::vector<float> flat;
+    for (uint32_t i : q.idx) flat.insert(flat.end(), q.positions.begin() + 3 * i, q.positions.begin() + 3 * i + 3);
+    const int mflat = b.mesh("leafflat", {{"POSITION", b.floats(flat, "VEC3", 3)}}, -1, -1);
+    const int mlines = b.mesh("leaflines", attrs, b.indices(q.idx), -1, 1);  // LINES: skipped with a warning
+    for (int m : {m8, m16, m32, mflat, mlines}) b.node({{"mesh", m}, {"translation", {3.0 * m, 0, 0}}}, true);
+    const Scene s = loadOk(b.write("indices.glb", true));
+    ASSERT_EQ(s.primitives.size(), 4u);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(s.primitives[size_t(i)].indices, q.idx) << s.primitives[size_t(i)].name;
+    EXPECT_EQ(s.primitives[3].indices, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5}));
+    EXPECT_EQ(s.leaves.size(), 4u) << "the non-indexed quad welds into one leaf by position";
+    bool warned = false;
+    for (const std::string& w : s.warnings) warned |= w.find("leaflines") != std::string::npos;
+    EXPECT_TRUE(warned);
+}
+
+// ---------------------------------------------------------------------------------------------
+// materials, textures, attributes
+// ---------------------------------------------------------------------------------------------
+
+TEST(GltfLoad, MaterialsTransmissionAndSpecularGlossiness) {
+    GltfBuilder b;
+    Quad q;
+    const json attrs = quadAttributes(b, q);
+    const int plain = b.material({{"name", "leaf_plain"}, {"alphaMode", "MASK"}, {"alphaCutoff", 0.4}, {"doubleSided", true},
+                                  {"pbrMetallicRoughness", {{"baseColorFactor", {0.1, 0.2, 0.3, 0.9}}}}});
+    const int trans = b.material({{"name", "leaf_trans"}, {"alphaMode", "BLEND"},
+                                  {"extensions", {{"KHR_materials_diffuse_transmission", {{"diffuseTransmissionFactor", 0.6}}}}}});
+    const int sg = b.material({{"name", "foliage_sg"},
+                               {"extensions", {{"KHR_materials_pbrSpecularGlossiness", {{"diffuseFactor", {0.5, 0.6, 0.7, 1.0}}}}}}});
+    const int bark = b.material({{"name", "Bark"}});
+    int n = 0;
+    for (int m : {plain, trans, sg, bark}) b.node({{"mesh", b.mesh("card", attrs, b.indices(q.idx), m)}, {"translation", {2.0 * n++, 0, 0}}}, true);
+    b.doc["extensionsUsed"] = {"KHR_materials_diffuse_transmission", "KHR_materials_pbrSpecularGlossiness"};
+    gltf::LoadOptions opt;
+    opt.defaultLeafTransparency = 0.25f;
+    const Scene s = loadOk(b.write("materials.gltf", false), opt);
+    ASSERT_EQ(s.materials.size(), 4u);
+    EXPECT_EQ(s.materials[0].alphaMode, AlphaMode::Mask);
+    EXPECT_FLOAT_EQ(s.materials[0].alphaCutoff, 0.4f);
+    EXPECT_TRUE(s.materials[0].doubleSided);
+    EXPECT_EQ(s.materials[0].baseColor, glm::vec4(0.1f, 0.2f, 0.3f, 0.9f));
+    EXPECT_FALSE(s.materials[0].hasTransmission);
+    EXPECT_FLOAT_EQ(s.materials[0].transparency, 0.25f);
+    EXPECT_EQ(s.materials[1].alphaMode, AlphaMode::Blend);
+    EXPECT_TRUE(s.materials[1].hasTransmission);
+    EXPECT_FLOAT_EQ(s.materials[1].transparency, 0.6f);
+    EXPECT_EQ(s.materials[2].baseColor, glm::vec4(0.5f, 0.6f, 0.7f, 1.f));
+    ASSERT_EQ(s.leaves.size(), 3u) << "bark is an occluder";
+    EXPECT_FLOAT_EQ(s.leaves[0].transparency, 0.25f);
+    EXPECT_FLOAT_EQ(s.leaves[1].transparency, 0.6f);
+    EXPECT_EQ(s.primitives[3].surface, SurfaceClass::Occluder);
+    // Overrides win over the patterns (exact mesh or material name).
+    opt.overrides = {{"Bark", SurfaceClass::Receiver}, {"leaf_trans", SurfaceClass::Occluder}};
+    const Scene o = loadOk(tempDir() / "materials.gltf", opt);
+    EXPECT_EQ(o.primitives[3].surface, SurfaceClass::Receiver);
+    EXPECT_EQ(o.primitives[1].surface, SurfaceClass::Occluder);
+    EXPECT_EQ(o.leaves.size(), 2u);
+}
+
+TEST(GltfLoad, TexturesDecodedMissingOrBrokenAreWarnings) {
+    // 2x2 RGBA with known alpha, referenced three ways: embedded PNG (via the sg diffuseTexture),
+    // a missing file, an undecodable file.
+    const std::vector<uint8_t> rgba = {255, 0, 0, 0, 0, 255, 0, 255, 0, 0, 255, 128, 9, 9, 9, 64};
+    const std::vector<uint8_t> png = encodePng(2, 2, rgba);
+    writeFile(tempDir() / "good.png", png.data(), png.size());
+    writeFile(tempDir() / "broken.png", "this is not an image");
+    fs::remove(tempDir() / "missing.png");
+    GltfBuilder b;
+    Quad q;
+    const json attrs = quadAttributes(b, q);
+    b.doc["images"] = {{{"uri", "good.png"}}, {{"uri", "missing.png"}}, {{"uri", "broken.png"}}};
+    b.doc["textures"] = {{{"source", 0}}, {{"source", 1}}, {{"source", 2}}};
+    const int good = b.material({{"name", "leaf_good"}, {"alphaMode", "MASK"}, {"alphaCutoff", 0.5},
+                                 {"extensions", {{"KHR_materials_pbrSpecularGlossiness", {{"diffuseTexture", {{"index", 0}}}}}}}});
+    const int missing = b.material({{"name", "leaf_missing"}, {"alphaMode", "MASK"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 1}}}}}});
+    const int broken = b.material({{"name", "leaf_broken"}, {"alphaMode", "MASK"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 2}}}}}});
+    int n = 0;
+    for (int m : {good, missing, broken}) b.node({{"mesh", b.mesh("card", attrs, b.indices(q.idx), m)}, {"translation", {2.0 * n++, 0, 0}}}, true);
+    const fs::path path = b.write("textures.gltf", false);
+    const Scene s = loadOk(path);
+    ASSERT_EQ(s.textures.size(), 1u);
+    EXPECT_EQ(s.textures[0].width, 2u);
+    EXPECT_EQ(s.textures[0].rgba, rgba);
+    EXPECT_EQ(s.materials[0].baseColorTexture, 0);
+    EXPECT_EQ(s.materials[1].baseColorTexture, -1);
+    EXPECT_EQ(s.materials[2].baseColorTexture, -1);
+    bool warnedMissing = false, warnedBroken = false;
+    for (const std::string& w : s.warnings) {
+        warnedMissing |= w.find("missing.png") != std::string::npos;
+        warnedBroken |= w.find("broken.png") != std::string::npos;
+    }
+    EXPECT_TRUE(warnedMissing);
+    EXPECT_TRUE(warnedBroken);
+    // The alpha channel becomes mask layer 0 (resampled to 2x2: identical texels).
+    const CanopyGeometry cg = buildCanopyGeometry(s, false, 2);
+    ASSERT_EQ(cg.maskLayersCount, 1u);
+    EXPECT_EQ(cg.maskAlpha, (std::vector<uint8_t>{0, 255, 128, 64}));
+    EXPECT_EQ(cg.maskLayers[0], 0u);
+    EXPECT_EQ(cg.maskLayers[4], kNoMask);
+    // Without texture loading: no textures, no warnings about them.
+    gltf::LoadOptions noTex;
+    noTex.loadTextures = false;
+    const Scene t = loadOk(path, noTex);
+    EXPECT_TRUE(t.textures.empty());
+}
+
+TEST(GltfLoad, LeafIdAndBakedAttributes) {
+    GltfBuilder b;
+    // Two touching quads (would weld into one component) split by _LEAF_ID (unsigned byte).
+    std::vector<float> pos{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0, 0, 2, 1, 0};
+    std::vector<uint32_t> idx{0, 1, 2, 0, 2, 3, 4, 5, 2, 4, 2, 1};
+    std::vector<uint8_t> ids{3, 3, 3, 3, 9, 9};
+    std::vector<float> back(18), vis(12), color(18);
+    for (size_t i = 0; i < back.size(); ++i) back[i] = 0.01f * float(i), color[i] = 0.5f + 0.02f * float(i);
+    for (size_t i = 0; i < vis.size(); ++i) vis[i] = float(100 + i);
+    const int idView = b.view(ids.data(), ids.size(), 34962);
+    json attrs = {{"POSITION", b.floats(pos, "VEC3", 3)},   {"_LEAF_ID", b.accessor(idView, 5121, 6, "SCALAR")},
+                  {"COLOR_0", b.floats(color, "VEC3", 3)},  {"_CANOPY_AO_BACK", b.floats(back, "VEC3", 3)},
+                  {"_CANOPY_VISIBILITY", b.floats(vis, "VEC2", 2)}};
+    b.node({{"mesh", b.mesh("leaves", attrs, b.indices(idx), -1)}}, true);
+    // Vertices 1 and 2 are shared: a triangle takes the id of its first vertex.
+    const Scene s = loadOk(b.write("leafid.glb", true));
+    ASSERT_EQ(s.leaves.size(), 2u);
+    EXPECT_EQ(s.leaves[0].triangleCount, 2u);
+    EXPECT_EQ(s.leaves[1].firstTriangle, 2u);
+    const Primitive& p = s.primitives[0];
+    ASSERT_EQ(p.ambientBack.size(), 6u);
+    ASSERT_EQ(p.ambientFront.size(), 6u) << "COLOR_0 is the front term next to _CANOPY_AO_BACK";
+    ASSERT_EQ(p.visibility.size(), 6u);
+    for (size_t v = 0; v < 6; ++v) {
+        EXPECT_EQ(p.ambientBack[v], glm::vec3(back[3 * v], back[3 * v + 1], back[3 * v + 2]));
+        EXPECT_EQ(p.ambientFront[v], glm::vec3(color[3 * v], color[3 * v + 1], color[3 * v + 2]));
+        EXPECT_EQ(p.visibility[v], glm::vec2(vis[2 * v], vis[2 * v + 1]));
+    }
+    EXPECT_TRUE(s.hasBakedAmbient());
+}
+
+// ---------------------------------------------------------------------------------------------
+// bad input
+// ---------------------------------------------------------------------------------------------
+
+TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
+    expectError(tempDir() / "does_not_exist.gltf", "missing file");
+    fs::create_directories(tempDir() / "a_directory.gltf");
+    expectError(tempDir() / "a_directory.gltf", "directory");
+    writeFile(tempDir() / "empty.gltf", "");
+    expectError(tempDir() / "empty.gltf", "empty file");
+    writeFile(tempDir() / "invalid.gltf", "{ \"asset\": { \"version\": \"2.0\" }, \"meshes\": [ ");
+    expectError(tempDir() / "invalid.gltf", "invalid JSON");
+    writeFile(tempDir() / "text.gltf", "hello world");
+    expectError(tempDir() / "text.gltf", "not JSON at all");
+
+    auto quadFile = [](const std::string& name, bool glb, auto&& mutate) {
+        GltfBuilder b;
+        Quad q;
+        json attrs = quadAttributes(b, q);
+        int indices = b.indices(q.idx);
+        b.node({{"mesh", b.mesh("leaf", attrs, indices, -1)}}, true);
+        mutate(b);
+        return b.write(name, glb);
+    };
+    // Good control file: loads.
+    loadOk(quadFile("control.glb", true, [](GltfBuilder&) {}));
+
+    // GLB truncated in the middle of its BIN chunk.
+    {
+        const fs::path p = quadFile("truncated.glb", true, [](GltfBuilder&) {});
+        std::vector<uint8_t> bytes = readFile(p);
+        bytes.resize(bytes.size() - 40);
+        writeFile(p, bytes.data(), bytes.size());
+        expectError(p, "truncated GLB");
+    }
+    // GLB whose JSON chunk claims more bytes than the file holds.
+    {
+        const fs::path p = quadFile("oversized.glb", true, [](GltfBuilder&) {});
+        std::vector<uint8_t> bytes = readFile(p);
+        const uint32_t huge = 0x7FFFFFF0u;
+        std::memcpy(&bytes[12], &huge, 4);
+        writeFile(p, bytes.data(), bytes.size());
+        expectError(p, "oversized GLB chunk");
+    }
+    // Accessor past the end of its bufferView.
+    expectError(quadFile("accessor_range.gltf", false, [](GltfBuilder& b) { b.doc["accessors"][0]["count"] = 400; }), "accessor out of range");
+    expectError(quadFile("accessor_offset.glb", true, [](GltfBuilder& b) { b.doc["accessors"][1]["byteOffset"] = 1000; }), "accessor offset");
+    // bufferView past the end of the buffer.
+    expectError(quadFile("view_range.gltf", false, [](GltfBuilder& b) { b.doc["bufferViews"][0]["byteLength"] = 100000; }), "bufferView out of range");
+    // Index out of range.
+    {
+        GltfBuilder b;
+        Quad q;
+        q.idx[4] = 17;
+        json attrs = quadAttributes(b, q);
+        b.node({{"mesh", b.mesh("leaf", attrs, b.indices(q.idx), -1)}}, true);
+        expectError(b.write("index_range.gltf", false), "index out of range");
+    }
+    // NaN and Inf positions.
+    for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+        GltfBuilder b;
+        Quad q;
+        q.positions[4] = bad;
+        json attrs = quadAttributes(b, q);
+        b.doc["accessors"][0].erase("min");
+        b.doc["accessors"][0].erase("max");
+        b.node({{"mesh", b.mesh("leaf", attrs, b.indices(q.idx), -1)}}, true);
+        expectError(b.write(std::isnan(bad) ? "nan.glb" : "inf.glb", true), "non-finite position");
+    }
+    // Missing POSITION.
+    expectError(quadFile("no_position.gltf", false, [](GltfBuilder& b) { b.doc["meshes"][0]["primitives"][0]["attributes"].erase("POSITION"); }),
+                "missing POSITION");
+    // Missing .bin next to a .gltf.
+    {
+        const fs::path p = quadFile("no_bin.gltf", false, [](GltfBuilder&) {});
+        fs::remove(tempDir() / "no_bin.gltf.bin");
+        expectError(p, "missing buffer file");
+    }
+    // A scene with no foliage is fine.
+    {
+        GltfBuilder b;
+        Quad q;
+        json attrs = quadAttributes(b, q);
+        b.node({{"mesh", b.mesh("ground", attrs, b.indices(q.idx), -1)}}, true);
+        const Scene s = loadOk(b.write("no_foliage.gltf", false));
+        EXPECT_FALSE(s.hasFoliage());
+        EXPECT_TRUE(s.hasReceivers());
+    }
+    // A null output scene is refused too.
+    std::string error;
+    EXPECT_EQ(gltf::loadScene((tempDir() / "control.glb").string(), {}, nullptr, &error), Result::InvalidArgument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// the birch (Sketchfab "Tree Bake Upload" by restlessmonkey, CC-BY-4.0)
+// ---------------------------------------------------------------------------------------------
+
+fs::path birchPath() {
+    const char* dir = std::getenv("CANOPY_ASSETS_DIR");
+    return fs::path(dir ? dir : "ctest/data") / "birch" / "scene.gltf";
+}
+
+TEST(GltfBirch, LoadsUprightWithLeaves) {
+    gltf::LoadOptions opt;
+    opt.overrides = {{"Material.002", SurfaceClass::Occluder}};  // the bark material has an opaque name
+    const Scene s = loadOk(birchPath(), opt);
+    glm::vec3 lo, hi, flo, fhi;
+    s.boundsAll(&lo, &hi);
+    s.bounds(SurfaceClass::Foliage, &flo, &fhi);
+    std::printf("birch: %zu leaves, %zu primitives, %zu textures, %zu warnings\n", s.leaves.size(), s.primitives.size(),
+                s.textures.size(), s.warnings.size());
+    std::printf("birch bounds: (%.3f %.3f %.3f) - (%.3f %.3f %.3f); foliage (%.3f %.3f %.3f) - (%.3f %.3f %.3f)\n", lo.x, lo.y, lo.z,
+                hi.x, hi.y, hi.z, flo.x, flo.y, flo.z, fhi.x, fhi.y, fhi.z);
+    for (const std::string& w : s.warnings) std::printf("  warning: %s\n", w.c_str());
+    EXPECT_GT(s.leaves.size(), 5000u);
+    EXPECT_LT(s.leaves.size(), 8000u);
+    const glm::vec3 size = hi - lo;
+    // Upright along +Y: the tree is much taller than wide and stands near y = 0.
+    EXPECT_GT(size.y, 1.3f * std::max(size.x, size.z));  // 7.5 m tall, 5.2 m wide (Z-up root applied)
+    EXPECT_GT(size.y, 2.f);   // metres, a real tree
+    EXPECT_LT(size.y, 40.f);
+    EXPECT_LT(std::fabs(lo.y), 0.1f * size.y);
+    EXPECT_GT(flo.y, lo.y + 0.2f * size.y) << "the crown is above the trunk's foot";
+    ASSERT_EQ(s.textures.size(), 1u) << "leaf texture decoded, bark texture missing";
+    EXPECT_FALSE(s.warnings.empty()) << "the missing bark texture is reported";
+    // BLEND leaves with an alpha texture produce a mask layer.
+    const CanopyGeometry cg = buildCanopyGeometry(s, true, 64);
+    EXPECT_EQ(cg.maskLayersCount, 1u);
+    EXPECT_EQ(cg.leafCount, s.leaves.size());
+}
+
+// ---------------------------------------------------------------------------------------------
+// save -> load
+// ---------------------------------------------------------------------------------------------
+
+void fillBaked(Scene& s) {
+    for (Primitive& p : s.primitives) {
+        if (p.surface != SurfaceClass::Foliage) continue;
+        const size_t n = p.positions.size();
+        p.ambientFront.resize(n);
+        p.ambientBack.resize(n);
+        p.visibility.resize(n);
+        for (size_t v = 0; v < n; ++v) {
+            // Values that do not survive any rounding to fewer bits.
+            p.ambientFront[v] = glm::vec3(0.1f + 1e-7f * float(v), 0.333333f, float(v) / 7.f);
+            p.ambientBack[v] = glm::vec3(float(v) / 3.f, 0.7f, 1e-3f);
+            p.visibility[v] = glm::vec2(float(12345 + v), float(v));
+        }
+    }
+}
+
+void expectSameBaked(const Scene& a, const Scene& b) {
+    ASSERT_EQ(a.primitives.size(), b.primitives.size());
+    for (size_t i = 0; i < a.primitives.size(); ++i) {
+        const Primitive &p = a.primitives[i], &q = b.primitives[i];
+        ASSERT_EQ(p.positions.size(), q.positions.size());
+        EXPECT_EQ(p.positions, q.positions) << p.name;
+        EXPECT_EQ(p.indices, q.indices);
+        if (p.surface != SurfaceClass::Foliage) continue;
+        EXPECT_EQ(p.ambientFront, q.ambientFront) << p.name;
+        EXPECT_EQ(p.ambientBack, q.ambientBack) << p.name;
+        EXPECT_EQ(p.visibility, q.visibility) << p.name;
+    }
+    EXPECT_EQ(a.leaves.size(), b.leaves.size());
+}
+
+TEST(GltfSave, RoundTripKeepsBakedValuesExactly) {
+    // One foliage primitive without COLOR_0 (front term goes to COLOR_0) and one with (to _CANOPY_AO).
+    GltfBuilder b;
+    Quad q;
+    const json attrs = quadAttributes(b, q);
+    json withColor = attrs;
+    withColor["COLOR_0"] = b.floats({1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0}, "VEC3", 3);
+    b.node({{"mesh", b.mesh("leaves_a", attrs, b.indices(q.idx), -1)}}, true);
+    b.node({{"mesh", b.mesh("leaves_b", withColor, b.indices(q.idx), -1)}, {"translation", {3, 0, 0}}}, true);
+    b.node({{"mesh", b.mesh("trunk", attrs, b.indices(q.idx), -1)}, {"translation", {6, 0, 0}}}, true);
+    const fs::path input = b.write("roundtrip_in.gltf", false);
+    Scene s = loadOk(input);
+    fillBaked(s);
+    for (const char* outName : {"roundtrip_out.glb", "roundtrip_out.gltf"}) {
+        const fs::path out = tempDir() / outName;
+        std::string error;
+        ASSERT_EQ(gltf::saveScene(input.string(), s, out.string(), &error), Result::Success) << error;
+        const Scene r = loadOk(out);
+        expectSameBaked(s, r);
+        EXPECT_EQ(r.primitives[1].colors[0], glm::vec4(1, 0, 0, 1)) << "an existing COLOR_0 is kept";
+        // Saving the re-loaded file again keeps everything (COLOR_0 recognised as our front term).
+        Scene again = r;
+        for (auto& v : again.primitives[0].ambientFront) v *= 0.5f;
+        const fs::path out2 = tempDir() / (std::string("again_") + outName);
+        ASSERT_EQ(gltf::saveScene(out.string(), again, out2.string(), &error), Result::Success) << error;
+        expectSameBaked(again, loadOk(out2));
+        // No temporary files left behind.
+        for (const auto& e : fs::directory_iterator(tempDir())) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+    }
+    // The GLB has POSITION min/max, 4-byte aligned views and every accessor inside its view.
+    const std::vector<uint8_t> glb = readFile(tempDir() / "roundtrip_out.glb");
+    ASSERT_GT(glb.size(), 20u);
+    uint32_t jsonLength;
+    std::memcpy(&jsonLength, &glb[12], 4);
+    const json doc = json::parse(std::string(glb.begin() + 20, glb.begin() + 20 + jsonLength));
+    for (const auto& mesh : doc["meshes"])
+        for (const auto& prim : mesh["primitives"]) {
+            const auto& pa = doc["accessors"][prim["attributes"]["POSITION"].get<size_t>()];
+            EXPECT_TRUE(pa.contains("min") && pa.contains("max"));
+        }
+    for (const auto& v : doc["bufferViews"]) EXPECT_EQ(v.value("byteOffset", 0u) % 4, 0u);
+    EXPECT_EQ(doc["buffers"].size(), 1u);
+    EXPECT_FALSE(doc["buffers"][0].contains("uri")) << "GLB buffer is the BIN chunk";
+}
+
+TEST(GltfSave, BirchRoundTripEmbedsImages) {
+    gltf::LoadOptions opt;
+    opt.overrides = {{"Material.002", SurfaceClass::Occluder}};
+    Scene s = loadOk(birchPath(), opt);
+    fillBaked(s);
+    const fs::path out = tempDir() / "birch_baked.glb";
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(birchPath().string(), s, out.string(), &error), Result::Success) << error;
+    const Scene r = loadOk(out, opt);
+    expectSameBaked(s, r);
+    ASSERT_EQ(r.textures.size(), 1u) << "the leaf texture travels inside the GLB";
+    EXPECT_EQ(r.textures[0].rgba, s.textures[0].rgba);
+}
+
+TEST(GltfSave, FailuresLeaveNoOutput) {
+    GltfBuilder b;
+    Quad q;
+    b.node({{"mesh", b.mesh("leaf", quadAttributes(b, q), b.indices(q.idx), -1)}}, true);
+    const fs::path input = b.write("save_in.glb", true);
+    Scene s = loadOk(input);
+    fillBaked(s);
+    std::string error;
+    const fs::path badExt = tempDir() / "out.obj";
+    EXPECT_EQ(gltf::saveScene(input.string(), s, badExt.string(), &error), Result::InvalidArgument);
+    EXPECT_NE(error.find(badExt.string()), std::string::npos) << error;
+    EXPECT_FALSE(fs::exists(badExt));
+    const fs::path noDir = tempDir() / "no_such_dir" / "out.glb";
+    EXPECT_EQ(gltf::saveScene(input.string(), s, noDir.string(), &error), Result::InvalidArgument);
+    EXPECT_FALSE(fs::exists(noDir));
+    // A scene that does not match the input (different vertex count) is refused.
+    Scene wrong = s;
+    wrong.primitives[0].ambientFront.push_back(glm::vec3(0));
+    const fs::path out = tempDir() / "mismatch.glb";
+    EXPECT_EQ(gltf::saveScene(input.string(), wrong, out.string(), &error), Result::InvalidArgument);
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_EQ(gltf::saveScene((tempDir() / "gone.glb").string(), s, out.string(), &error), Result::InvalidArgument);
+    EXPECT_NE(error.find("gone.glb"), std::string::npos) << error;
+}

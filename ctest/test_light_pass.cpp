@@ -1,0 +1,537 @@
+// The light-space pass against the independent CPU ray caster (ctest/reference/ray_cast.h): for
+// every texel centre a ray along the light (built from the matrix lightMapInfo returns, inverted
+// here in double) gives the nearest and farthest leaf depth and the (opacity-weighted) number of
+// leaves; the decoded map must match. Plus the fit, texel snapping, resize, the state contract and
+// refusals. CANOPY_LIGHT_BENCH=1 adds the 4000 / 40000 leaf timing at 1024^2.
+#include <canopy/canopy.h>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "ray_cast.h"
+#include "test_host.h"
+
+using namespace canopy;
+
+namespace {
+
+struct Foliage {
+    std::vector<float> positions, texcoords, transparency;
+    std::vector<uint32_t> leafIds, maskLayers, indices;
+    uint32_t leafCount = 0;
+
+    GeometryDesc desc() const {
+        GeometryDesc g;
+        g.positions = positions.data();
+        g.texcoords = texcoords.data();
+        g.leafIds = leafIds.data();
+        g.maskLayers = maskLayers.empty() ? nullptr : maskLayers.data();
+        g.vertexCount = uint32_t(leafIds.size());
+        g.indices = indices.data();
+        g.indexCount = uint32_t(indices.size());
+        g.leafCount = leafCount;
+        g.leafTransparency = transparency.empty() ? nullptr : transparency.data();
+        return g;
+    }
+    void translate(glm::vec3 t) {
+        for (size_t i = 0; i < positions.size(); i += 3)
+            for (int k = 0; k < 3; ++k) positions[i + k] += t[k];
+    }
+};
+
+// `count` randomly placed and oriented square leaves (two triangles each) in [-1, 1]^3.
+Foliage randomLeaves(uint32_t count, uint32_t seed, bool mixedTransparency, float halfSizeMin = 0.05f,
+                     float halfSizeMax = 0.15f) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> unit(-1.f, 1.f), size(halfSizeMin, halfSizeMax), alpha(0.f, 0.9f);
+    Foliage f;
+    f.leafCount = count;
+    for (uint32_t leaf = 0; leaf < count; ++leaf) {
+        const glm::vec3 centre(unit(rng), unit(rng), unit(rng));
+        glm::vec3 n;
+        do n = glm::vec3(unit(rng), unit(rng), unit(rng));
+        while (glm::length(n) < 0.1f || glm::length(n) > 1.f);
+        n = glm::normalize(n);
+        const glm::vec3 helper = std::abs(n.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+        const glm::vec3 u = glm::normalize(glm::cross(n, helper)), v = glm::cross(n, u);
+        const float s = size(rng);
+        const uint32_t base = uint32_t(f.leafIds.size());
+        const float corners[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+        for (const auto& c : corners) {
+            const glm::vec3 p = centre + s * (c[0] * u + c[1] * v);
+            f.positions.insert(f.positions.end(), {p.x, p.y, p.z});
+            f.texcoords.insert(f.texcoords.end(), {0.5f + 0.4f * c[0], 0.5f + 0.4f * c[1]});
+            f.leafIds.push_back(leaf + 1);
+        }
+        f.indices.insert(f.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+        if (mixedTransparency) f.transparency.push_back(leaf % 5 == 0 ? 0.f : alpha(rng));
+    }
+    return f;
+}
+
+struct LightPassDeleter {
+    void operator()(LightPass* p) const { destroyLightPass(p); }
+};
+using LightPassPtr = std::unique_ptr<LightPass, LightPassDeleter>;
+
+LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
+                      const AlphaMaskDesc& masks = {}) {
+    LightPassDesc desc;
+    desc.geometry = foliage.desc();
+    desc.masks = masks;
+    desc.width = width;
+    desc.height = height;
+    LightPass* pass = nullptr;
+    const Result r = createLightPass(context, desc, &pass);
+    EXPECT_EQ(r, Result::Success) << resultString(r);
+    return LightPassPtr(pass);
+}
+
+const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
+                                   VK_ACCESS_2_TRANSFER_READ_BIT};
+const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+
+// Records the pass (consumer: transfer), submits, reads the map back as RGBA floats.
+std::vector<float> renderMap(LightPass* pass) {
+    host::VulkanHost* h = test::testHost();
+    Result r = Result::Success;
+    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, kTransferConsumer); }), VK_SUCCESS);
+    EXPECT_EQ(r, Result::Success) << resultString(r);
+    const LightMapInfo info = lightMapInfo(pass);
+    EXPECT_EQ(info.layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    const std::vector<uint8_t> bytes = h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout);
+    std::vector<float> texels(bytes.size() / 4);
+    std::memcpy(texels.data(), bytes.data(), bytes.size());
+    return texels;
+}
+
+glm::dmat4 matrixOf(const LightMapInfo& info) {
+    glm::dmat4 m;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) m[c][r] = double(info.worldToLight[4 * c + r]);
+    return m;
+}
+
+// Optional alpha mask on the leaves: the reference keeps a hit when the mask at its texcoord passes.
+struct MaskRef {
+    bool enabled = false;
+    // Kept where u >= 0.5 (the test mask is 0 left of u = 0.5, 1 right of it); ambiguous within `band`.
+    double band = 0.03;
+};
+
+// Texel centres this close to a triangle edge may go either way. The rasteriser snaps vertices to
+// its sub-pixel grid (lavapipe: subPixelPrecisionBits = 8, 1/256 texel), which moves edges by up
+// to that much; 1e-4 texel (float rounding alone) is not enough on such a device.
+double edgeExclusionTexels() {
+    const uint32_t bits = test::testHost()->properties().limits.subPixelPrecisionBits;
+    return std::max(1e-4, std::ldexp(1.0, -int(bits)));
+}
+struct CompareStats {
+    uint32_t compared = 0, excludedNearEdge = 0, nonEmpty = 0;
+};
+
+// Compares the decoded map with the ray reference at every texel centre.
+CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& info, const std::vector<float>& texels,
+                                  const MaskRef& mask = {}) {
+    const std::vector<reference::Triangle> tris =
+        reference::trianglesFrom(foliage.positions, foliage.indices, foliage.leafIds);
+    const glm::dmat4 m = matrixOf(info);
+    const glm::dmat4 inv = glm::inverse(m);
+    const uint32_t W = info.extent.width, H = info.extent.height;
+
+    // Triangles in texel coordinates, for the "centre on an edge" exclusion.
+    struct Tri2 {
+        glm::dvec2 p[3];
+    };
+    std::vector<Tri2> tris2(tris.size());
+    auto toTexel = [&](const glm::dvec3& w) {
+        const glm::dvec4 c = m * glm::dvec4(w, 1.0);
+        return glm::dvec2((c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H);
+    };
+    for (size_t t = 0; t < tris.size(); ++t) tris2[t] = {{toTexel(tris[t].a), toTexel(tris[t].b), toTexel(tris[t].c)}};
+    auto segmentDistance = [](glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
+        const glm::dvec2 ab = b - a;
+        const double len2 = glm::dot(ab, ab);
+        const double s = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
+        return glm::length(p - (a + s * ab));
+    };
+
+    const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));  // one unit of light z
+    const double kEdgeExclusionTexels = edgeExclusionTexels();
+    CompareStats stats;
+    for (uint32_t y = 0; y < H; ++y) {
+        for (uint32_t x = 0; x < W; ++x) {
+            const glm::dvec2 centre(x + 0.5, y + 0.5);
+            bool nearEdge = false;
+            for (const Tri2& t : tris2) {
+                for (int e = 0; e < 3 && !nearEdge; ++e)
+                    nearEdge = segmentDistance(centre, t.p[e], t.p[(e + 1) % 3]) < kEdgeExclusionTexels;
+                if (nearEdge) break;
+            }
+            const double cx = -1.0 + (2.0 * x + 1.0) / W, cy = -1.0 + (2.0 * y + 1.0) / H;
+            const glm::dvec3 origin = glm::dvec3(inv * glm::dvec4(cx, cy, -0.5, 1.0));
+            std::vector<reference::Hit> hits = reference::allHits(origin, direction, tris);
+            if (mask.enabled) {
+                bool ambiguous = false;
+                std::vector<reference::Hit> kept;
+                for (const reference::Hit& hit : hits) {
+                    // Texcoord of the hit from the barycentrics of the triangle's vertices.
+                    const uint32_t* idx = &foliage.indices[3 * hit.triangle];
+                    const double u = (1 - hit.u - hit.v) * foliage.texcoords[2 * idx[0]] +
+                                     hit.u * foliage.texcoords[2 * idx[1]] + hit.v * foliage.texcoords[2 * idx[2]];
+                    if (std::abs(u - 0.5) < mask.band) ambiguous = true;
+                    if (u >= 0.5) kept.push_back(hit);
+                }
+                hits = kept;
+                nearEdge = nearEdge || ambiguous;
+            }
+            if (nearEdge) {
+                ++stats.excludedNearEdge;
+                continue;
+            }
+            ++stats.compared;
+            const float* t = &texels[4 * (size_t(y) * W + x)];
+            if (hits.empty()) {
+                EXPECT_TRUE(t[0] == 1.f && t[1] == 1.f && t[3] == 0.f)
+                    << "texel " << x << "," << y << " should be empty: " << t[0] << " " << t[1] << " " << t[3];
+                continue;
+            }
+            ++stats.nonEmpty;
+            double zNear = 2, zFar = -2, weight = 0;
+            for (const reference::Hit& hit : hits) {
+                const double z = -0.5 + hit.t;
+                zNear = std::min(zNear, z);
+                zFar = std::max(zFar, z);
+                weight += foliage.transparency.empty() ? 1.0 : 1.0 - double(foliage.transparency[hit.leafId - 1]);
+            }
+            EXPECT_NEAR(t[0], zNear, 1e-5) << "Zn at texel " << x << "," << y;
+            EXPECT_NEAR(1.0 - double(t[1]), zFar, 1e-5) << "Zf at texel " << x << "," << y;
+            EXPECT_EQ(t[2], t[0]) << "B mirrors R at texel " << x << "," << y;
+            if (foliage.transparency.empty())
+                EXPECT_EQ(double(t[3]), double(hits.size())) << "count at texel " << x << "," << y;
+            else
+                EXPECT_NEAR(t[3], weight, 1e-6 * double(hits.size()) + 1e-6) << "weighted count at texel " << x << "," << y;
+        }
+    }
+    // Few centres lie that close to an edge: bound them (1% of the texels; the mask band adds more).
+    EXPECT_LE(stats.excludedNearEdge, mask.enabled ? W * H / 10 : W * H / 100 + 2);
+    EXPECT_GT(stats.nonEmpty, W * H / 20) << "the foliage should cover a good part of the fitted map";
+    return stats;
+}
+
+// The 8 corners of the foliage's box in light clip space: inside [-1,1]^2 x [0,1] and tight.
+void expectTightFit(const Foliage& foliage, const LightMapInfo& info) {
+    glm::dvec3 lo(1e30), hi(-1e30);
+    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
+        const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    const glm::dmat4 m = matrixOf(info);
+    glm::dvec3 clo(1e30), chi(-1e30);
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 p(c & 1 ? hi.x : lo.x, c & 2 ? hi.y : lo.y, c & 4 ? hi.z : lo.z);
+        const glm::dvec3 q = glm::dvec3(m * glm::dvec4(p, 1.0));
+        clo = glm::min(clo, q);
+        chi = glm::max(chi, q);
+    }
+    const double W = info.extent.width, H = info.extent.height;
+    EXPECT_GE(clo.x, -1.0 + 1.0 / W);  // at least ~one texel of margin
+    EXPECT_LE(chi.x, 1.0 - 1.0 / W);
+    EXPECT_GE(clo.y, -1.0 + 1.0 / H);
+    EXPECT_LE(chi.y, 1.0 - 1.0 / H);
+    // Tight: the box spans the map but for the margins and the texel-size quantisation (1/128).
+    EXPECT_GE((chi.x - clo.x) * 0.5 * W, (W - 4.0) / (1.0 + 1.0 / 64.0));
+    EXPECT_GE((chi.y - clo.y) * 0.5 * H, (H - 4.0) / (1.0 + 1.0 / 64.0));
+    EXPECT_GT(clo.z, 0.0);
+    EXPECT_LT(clo.z, 1e-3);
+    EXPECT_LT(chi.z, 1.0);
+    EXPECT_GT(chi.z, 1.0 - 1e-3);
+}
+
+const glm::vec3 kDirections[] = {
+    {0.f, -1.f, 0.f}, {1.f, 0.f, 0.f}, {0.f, 0.f, -1.f}, {0.3f, -0.8f, 0.5f}, {-0.6f, -0.3f, 0.74f}, {0.05f, 0.99f, -0.1f},
+};
+
+void setDirection(LightPass* pass, glm::vec3 d) {
+    DirectionalLight light;
+    light.direction[0] = d.x, light.direction[1] = d.y, light.direction[2] = d.z;
+    ASSERT_EQ(setLight(pass, light), Result::Success);
+}
+
+}  // namespace
+
+TEST(LightPass, OpaqueLeavesMatchRayReference) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage foliage = randomLeaves(100, 7, false);
+    LightPassPtr pass = makePass(context.get(), foliage, 64, 64);
+    ASSERT_TRUE(pass);
+    for (glm::vec3 d : kDirections) {
+        SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
+        setDirection(pass.get(), d);
+        const std::vector<float> texels = renderMap(pass.get());
+        const LightMapInfo info = lightMapInfo(pass.get());
+        const glm::vec3 unit = glm::normalize(d);
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(info.lightDirection[k], unit[k], 1e-6);
+        expectTightFit(foliage, info);
+        const CompareStats s = compareWithReference(foliage, info, texels);
+        std::printf("direction (%g, %g, %g): %u texels compared, %u non-empty, %u excluded near an edge\n", d.x, d.y, d.z,
+                    s.compared, s.nonEmpty, s.excludedNearEdge);
+    }
+}
+
+TEST(LightPass, MixedTransparencyWeightsTheCount) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage foliage = randomLeaves(120, 11, true);
+    LightPassPtr pass = makePass(context.get(), foliage, 128, 128);
+    ASSERT_TRUE(pass);
+    for (glm::vec3 d : {kDirections[0], kDirections[3]}) {
+        setDirection(pass.get(), d);
+        compareWithReference(foliage, lightMapInfo(pass.get()), renderMap(pass.get()));
+    }
+}
+
+TEST(LightPass, AlphaMaskedTexelsAreDiscarded) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    Foliage foliage = randomLeaves(60, 23, false, 0.12f, 0.25f);
+    foliage.maskLayers.assign(foliage.leafIds.size(), 0u);
+    // 16x1 mask, one layer: 0 for u < 0.5, 255 from there (texcoords stay in [0.1, 0.9], away from the wrap).
+    std::vector<uint8_t> alpha(16);
+    for (int i = 0; i < 16; ++i) alpha[i] = i < 8 ? 0 : 255;
+    AlphaMaskDesc masks;
+    masks.alpha = alpha.data();
+    masks.width = 16;
+    masks.height = 1;
+    masks.layers = 1;
+    masks.cutoff = 0.5f;
+    LightPassPtr pass = makePass(context.get(), foliage, 64, 64, masks);
+    ASSERT_TRUE(pass);
+    setDirection(pass.get(), kDirections[4]);
+    MaskRef maskRef;
+    maskRef.enabled = true;
+    compareWithReference(foliage, lightMapInfo(pass.get()), renderMap(pass.get()), maskRef);
+}
+
+TEST(LightPass, ResizeRefitsAndStaysCorrect) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage foliage = randomLeaves(80, 5, false);
+    LightPassPtr pass = makePass(context.get(), foliage, 64, 64);
+    ASSERT_TRUE(pass);
+    setDirection(pass.get(), kDirections[3]);
+    renderMap(pass.get());
+    const LightMapInfo before = lightMapInfo(pass.get());
+    ASSERT_EQ(resizeLightMap(pass.get(), 48, 80), Result::Success);
+    const LightMapInfo after = lightMapInfo(pass.get());
+    EXPECT_EQ(after.extent.width, 48u);
+    EXPECT_EQ(after.extent.height, 80u);
+    EXPECT_EQ(after.layout, VK_IMAGE_LAYOUT_UNDEFINED);
+    EXPECT_NE(std::memcmp(before.worldToLight, after.worldToLight, sizeof after.worldToLight), 0);
+    const std::vector<float> texels = renderMap(pass.get());
+    expectTightFit(foliage, lightMapInfo(pass.get()));
+    compareWithReference(foliage, lightMapInfo(pass.get()), texels);
+}
+
+// The texel grid depends on the light direction and the foliage only.
+TEST(LightPass, SnappingKeepsTheTexelGrid) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const uint32_t W = 64, H = 64;
+    const Foliage original = randomLeaves(50, 3, false);
+    LightPassPtr reference = makePass(context.get(), original, W, H);
+    ASSERT_TRUE(reference);
+    for (glm::vec3 d : kDirections) {
+        SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
+        setDirection(reference.get(), d);
+        const LightMapInfo first = lightMapInfo(reference.get());
+        // Re-calling setLight with the same direction gives the identical matrix (and a render in
+        // between changes nothing).
+        setDirection(reference.get(), d);
+        EXPECT_EQ(std::memcmp(first.worldToLight, lightMapInfo(reference.get()).worldToLight, 64), 0);
+        renderMap(reference.get());
+        setDirection(reference.get(), d);
+        EXPECT_EQ(std::memcmp(first.worldToLight, lightMapInfo(reference.get()).worldToLight, 64), 0);
+
+        // Translated copies: sub-texel and multi-texel moves, and a move along the light.
+        const glm::vec3 moves[] = {{0.013f, -0.007f, 0.021f}, {0.002f, 0.f, 0.f}, {0.5f, -0.25f, 0.75f},
+                                   glm::normalize(d) * 0.3f};
+        for (glm::vec3 t : moves) {
+            Foliage moved = original;
+            moved.translate(t);
+            LightPassPtr pass = makePass(context.get(), moved, W, H);
+            ASSERT_TRUE(pass);
+            setDirection(pass.get(), d);
+            const LightMapInfo info = lightMapInfo(pass.get());
+            // Same basis and texel size: the x and y rows' linear parts are bit-identical.
+            for (int c = 0; c < 3; ++c) {
+                EXPECT_EQ(info.worldToLight[4 * c + 0], first.worldToLight[4 * c + 0]) << "x row, column " << c;
+                EXPECT_EQ(info.worldToLight[4 * c + 1], first.worldToLight[4 * c + 1]) << "y row, column " << c;
+            }
+            // The window origin moved by whole texels only.
+            const double shiftX = (double(info.worldToLight[12]) - double(first.worldToLight[12])) * 0.5 * W;
+            const double shiftY = (double(info.worldToLight[13]) - double(first.worldToLight[13])) * 0.5 * H;
+            EXPECT_NEAR(shiftX, std::round(shiftX), 1e-3) << "move " << t.x << "," << t.y << "," << t.z;
+            EXPECT_NEAR(shiftY, std::round(shiftY), 1e-3) << "move " << t.x << "," << t.y << "," << t.z;
+        }
+    }
+}
+
+TEST(LightPass, StateContractAndTiming) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage foliage = randomLeaves(40, 9, true);
+    LightPassPtr pass = makePass(context.get(), foliage, 32, 32);
+    ASSERT_TRUE(pass);
+    double ns = 0;
+    EXPECT_EQ(readLightPassTiming(pass.get(), &ns), Result::NotReady);
+    setDirection(pass.get(), kDirections[5]);
+    host::VulkanHost* h = test::testHost();
+    // Two passes in one command buffer and a third in another, each consumer different: the
+    // barriers chain from the previous consumer state (synchronization validation checks them).
+    Result r1 = Result::VulkanError, r2 = Result::VulkanError, r3 = Result::VulkanError;
+    ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) {
+        r1 = recordLightPass(pass.get(), cmd, kShaderConsumer);
+        r2 = recordLightPass(pass.get(), cmd, kTransferConsumer);
+    }), VK_SUCCESS);
+    EXPECT_EQ(r1, Result::Success);
+    EXPECT_EQ(r2, Result::Success);
+    ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r3 = recordLightPass(pass.get(), cmd, kShaderConsumer); }),
+              VK_SUCCESS);
+    EXPECT_EQ(r3, Result::Success);
+    const LightMapInfo info = lightMapInfo(pass.get());
+    EXPECT_EQ(info.layout, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    EXPECT_NE(info.view, VkImageView(VK_NULL_HANDLE));
+    EXPECT_NE(info.sampler, VkSampler(VK_NULL_HANDLE));
+    ASSERT_EQ(readLightPassTiming(pass.get(), &ns), Result::Success);
+    EXPECT_GE(ns, 0.0);
+    EXPECT_TRUE(std::isfinite(ns));
+    // The content after three passes is still that of one pass (the clear really clears).
+    const std::vector<uint8_t> bytes =
+        h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);
+    std::vector<float> texels(bytes.size() / 4);
+    std::memcpy(texels.data(), bytes.data(), bytes.size());
+    compareWithReference(foliage, info, texels);
+}
+
+TEST(LightPass, MemoryQueryNamesTheLightMap) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage foliage = randomLeaves(10, 1, false);
+    LightPassDesc desc;
+    desc.geometry = foliage.desc();
+    desc.width = 256;
+    desc.height = 128;
+    MemoryReport report;
+    ASSERT_EQ(queryLightPassMemory(context.get(), desc, &report), Result::Success);
+    bool found = false;
+    VkDeviceSize sum = 0;
+    for (uint32_t i = 0; i < report.count; ++i) {
+        sum += report.entries[i].bytes;
+        if (std::strcmp(report.entries[i].name, "light_pass.light_map") == 0) {
+            found = true;
+            EXPECT_GE(report.entries[i].bytes, VkDeviceSize(256) * 128 * 16);
+        }
+    }
+    EXPECT_TRUE(found);
+    EXPECT_EQ(sum, report.totalBytes);
+}
+
+TEST(LightPass, RefusesBadInput) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage foliage = randomLeaves(10, 2, false);
+    auto anyMessageContains = [](const char* needle) {
+        for (const auto& m : test::canopyMessages())
+            if (m.find(needle) != std::string::npos) return true;
+        return false;
+    };
+
+    LightPassDesc desc;
+    desc.geometry = foliage.desc();
+    desc.width = 0;
+    LightPass* raw = nullptr;
+    test::clearCanopyMessages();
+    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_EQ(raw, nullptr);
+    EXPECT_TRUE(anyMessageContains("light map size"));
+
+    // Geometry without foliage (all leaf ids 0) is refused by name.
+    Foliage occluders = foliage;
+    std::fill(occluders.leafIds.begin(), occluders.leafIds.end(), 0u);
+    desc.geometry = occluders.desc();
+    desc.width = desc.height = 64;
+    test::clearCanopyMessages();
+    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_TRUE(anyMessageContains("light_pass"));
+
+    LightPassPtr pass = makePass(context.get(), foliage, 64, 64);
+    ASSERT_TRUE(pass);
+    host::VulkanHost* h = test::testHost();
+    Result r = Result::Success;
+    test::clearCanopyMessages();
+    h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass.get(), cmd, kShaderConsumer); });
+    EXPECT_EQ(r, Result::InvalidArgument) << "recordLightPass before setLight";
+    EXPECT_TRUE(anyMessageContains("setLight"));
+
+    DirectionalLight zero;
+    zero.direction[0] = zero.direction[1] = zero.direction[2] = 0.f;
+    test::clearCanopyMessages();
+    EXPECT_EQ(setLight(pass.get(), zero), Result::InvalidArgument);
+    EXPECT_TRUE(anyMessageContains("direction"));
+    DirectionalLight nan;
+    nan.direction[1] = std::nanf("");
+    EXPECT_EQ(setLight(pass.get(), nan), Result::InvalidArgument);
+
+    setDirection(pass.get(), kDirections[0]);
+    ImageState undefinedConsumer{};
+    h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass.get(), cmd, undefinedConsumer); });
+    EXPECT_EQ(r, Result::InvalidArgument) << "consumer layout UNDEFINED";
+    EXPECT_EQ(resizeLightMap(pass.get(), 4, 64), Result::InvalidArgument);
+    EXPECT_EQ(resizeLightMap(pass.get(), 64, 1u << 30), Result::InvalidArgument);
+    EXPECT_EQ(lightMapInfo(pass.get()).extent.width, 64u) << "a refused resize keeps the map";
+}
+
+// CANOPY_LIGHT_BENCH=1: GPU time of the pass for 4000 and 40000 random leaf quads at 1024^2.
+TEST(LightPass, Benchmark) {
+    CANOPY_REQUIRE_DEVICE();
+    if (test::env("CANOPY_LIGHT_BENCH") != "1") GTEST_SKIP() << "set CANOPY_LIGHT_BENCH=1 to time the pass";
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    host::VulkanHost* h = test::testHost();
+    for (uint32_t leaves : {4000u, 40000u}) {
+        const Foliage foliage = randomLeaves(leaves, 99, true, 0.02f, 0.06f);
+        LightPassPtr pass = makePass(context.get(), foliage, 1024, 1024);
+        ASSERT_TRUE(pass);
+        setDirection(pass.get(), kDirections[3]);
+        std::vector<double> times;
+        for (int run = 0; run < 6; ++run) {
+            h->submitAndWait([&](VkCommandBuffer cmd) { recordLightPass(pass.get(), cmd, kShaderConsumer); });
+            double ns = 0;
+            ASSERT_EQ(readLightPassTiming(pass.get(), &ns), Result::Success);
+            if (run > 0) times.push_back(ns);  // the first run pays the JIT and the upload
+        }
+        std::sort(times.begin(), times.end());
+        std::printf("light pass, %u leaves (%u triangles), 1024x1024: median %.3f ms (min %.3f, max %.3f) on %s\n",
+                    leaves, leaves * 2, times[times.size() / 2] * 1e-6, times.front() * 1e-6, times.back() * 1e-6,
+                    h->deviceDescription().c_str());
+    }
+}

@@ -1,0 +1,474 @@
+// The host-side scene renderer and the `canopy` runner.
+//  * Analytic pixels: a lit ground is albedo * (ambient + light * N.L); under an opaque occluder it
+//    is albedo * ambient; an alpha-masked leaf shows the sky where its mask is 0.
+//  * Goldens (ctest/golden/): the default procedural tree with baseline lighting (8-bit PNG,
+//    max abs 4/255 on at most 0.5% of pixels) and the hand-made test tree as linear float
+//    (EXR, max abs 0.02 on at most 0.5%).
+//  * The runner: default scene -> a PNG that is a tree on ground; bad input -> non-zero exit,
+//    stderr names the file, nothing written.
+#include <canopy/scene.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "image_diff.h"
+#include "image_io.h"
+#include "scene_renderer.h"
+#include "test_host.h"
+
+using namespace canopy;
+
+namespace {
+
+scene::Primitive quad(const char* name, scene::SurfaceClass surface, int material, glm::vec3 origin, glm::vec3 u,
+                      glm::vec3 v) {
+    scene::Primitive p;
+    p.name = name;
+    p.surface = surface;
+    p.material = material;
+    const glm::vec3 n = glm::normalize(glm::cross(u, v));
+    const glm::vec3 corners[4] = {origin, origin + u, origin + u + v, origin + v};
+    const glm::vec2 uvs[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    for (int i = 0; i < 4; ++i) {
+        p.positions.push_back(corners[i]);
+        p.normals.push_back(n);
+        p.texcoords.push_back(uvs[i]);
+    }
+    p.indices = {0, 1, 2, 0, 2, 3};
+    return p;
+}
+
+scene::Scene groundScene(bool withOccluder) {
+    scene::Scene s;
+    scene::Material ground;
+    ground.name = "ground";
+    ground.baseColor = glm::vec4(0.5f, 0.4f, 0.3f, 1.f);
+    scene::Material board;
+    board.name = "board";
+    board.baseColor = glm::vec4(0.2f, 0.2f, 0.2f, 1.f);
+    s.materials = {ground, board};
+    s.primitives.push_back(quad("ground", scene::SurfaceClass::Receiver, 0, {-4, 0, 4}, {8, 0, 0}, {0, 0, -8}));
+    if (withOccluder)
+        s.primitives.push_back(quad("board", scene::SurfaceClass::Occluder, 1, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f}));
+    return s;
+}
+
+glm::vec3 pixel(const render::RenderedImage& img, uint32_t x, uint32_t y) {
+    const float* p = &img.rgba[(size_t(y) * img.width + x) * 4];
+    return {p[0], p[1], p[2]};
+}
+
+void expectNear(glm::vec3 actual, glm::vec3 expected, float tol, const char* what) {
+    EXPECT_NEAR(actual.r, expected.r, tol) << what;
+    EXPECT_NEAR(actual.g, expected.g, tol) << what;
+    EXPECT_NEAR(actual.b, expected.b, tol) << what;
+}
+
+render::RenderSettings groundSettings() {
+    render::RenderSettings s;
+    s.width = 64;
+    s.height = 48;
+    s.shadowMapSize = 256;
+    s.lightDirection = glm::vec3(0, -1, 0);
+    s.cameraPosition = glm::vec3(5, 3, 0);  // slanted: the board does not hide the ground's centre
+    s.cameraTarget = glm::vec3(0, 0, 0);
+    return s;
+}
+
+render::RenderedImage renderOrFail(const scene::Scene& scene, const render::RenderSettings& settings) {
+    render::RenderedImage img;
+    std::string error;
+    EXPECT_TRUE(render::renderScene(*test::testHost(), scene, settings, &img, nullptr, &error)) << error;
+    return img;
+}
+
+}  // namespace
+
+TEST(Baseline, LitGroundIsLambert) {
+    CANOPY_REQUIRE_DEVICE();
+    render::RenderSettings s = groundSettings();
+    const scene::Scene scene = groundScene(false);
+    const glm::vec3 albedo(0.5f, 0.4f, 0.3f);
+    // Centre pixel = the target point on the ground; light straight down: N.L = 1.
+    render::RenderedImage img = renderOrFail(scene, s);
+    ASSERT_EQ(img.rgba.size(), size_t(64 * 48 * 4));
+    expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + s.lightColor), 2e-3f, "complete");
+    // 60 degrees off the normal: N.L = 0.5.
+    s.lightDirection = glm::vec3(std::sin(glm::radians(60.f)), -std::cos(glm::radians(60.f)), 0);
+    img = renderOrFail(scene, s);
+    expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + 0.5f * s.lightColor), 2e-3f, "60 degrees");
+    s.terms = render::Terms::Ambient;
+    img = renderOrFail(scene, s);
+    expectNear(pixel(img, 32, 24), albedo * s.ambientColor, 2e-3f, "ambient only");
+    s.terms = render::Terms::None;
+    img = renderOrFail(scene, s);
+    expectNear(pixel(img, 32, 24), albedo, 2e-3f, "none = albedo");
+    // The corner pixel (top left) sees the sky: background, alpha 0.
+    expectNear(pixel(img, 0, 0), s.background, 1e-6f, "sky");
+    EXPECT_EQ(img.rgba[3], 0.f);
+}
+
+TEST(Baseline, OpaqueOccluderShadowsTheGround) {
+    CANOPY_REQUIRE_DEVICE();
+    const render::RenderSettings s = groundSettings();
+    const glm::vec3 albedo(0.5f, 0.4f, 0.3f);
+    for (bool pcf : {false, true}) {
+        render::RenderSettings settings = s;
+        settings.pcf = pcf;
+        const render::RenderedImage img = renderOrFail(groundScene(true), settings);
+        ASSERT_FALSE(img.rgba.empty());
+        // The board (1.2 x 1.2 at y = 2) shadows the ground's centre: ambient only.
+        expectNear(pixel(img, 32, 24), albedo * s.ambientColor, 2e-3f, pcf ? "shadowed, PCF" : "shadowed");
+    }
+}
+
+TEST(Baseline, AlphaMaskCutsLeavesInTheImageAndTheShadow) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene scene = groundScene(false);
+    scene::Material leaf;
+    leaf.name = "leaf";
+    leaf.baseColorTexture = 0;
+    leaf.alphaMode = scene::AlphaMode::Mask;
+    leaf.doubleSided = true;
+    scene.materials.push_back(leaf);
+    scene::Texture tex;  // 4x1: alpha 0 on the left half (u < 0.5), opaque green on the right
+    tex.width = 4;
+    tex.height = 1;
+    tex.rgba = {0, 255, 0, 0, 0, 255, 0, 0, 0, 255, 0, 255, 0, 255, 0, 255};
+    scene.textures.push_back(tex);
+    // A horizontal leaf at y = 2 over x in [-1, 1]: its opaque half (x > 0) shadows the ground.
+    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 2, {-1, 2, 1}, {2, 0, 0}, {0, 0, -2});
+    p.leafIds.assign(4, 1);
+    scene.primitives.push_back(p);
+    scene.leaves.push_back({1, 0, 2, 0.3f});
+
+    render::RenderSettings s;
+    s.width = 64;
+    s.height = 64;
+    s.shadowMapSize = 256;
+    s.pcf = false;
+    s.lightDirection = glm::vec3(0, -1, 0);
+    s.cameraPosition = glm::vec3(0, 10, 0.001f);  // straight down onto the leaf
+    s.cameraTarget = glm::vec3(0, 0, 0);
+    s.fovYDegrees = 30.f;
+    const render::RenderedImage img = renderOrFail(scene, s);
+    ASSERT_FALSE(img.rgba.empty());
+    const glm::vec3 albedo(0.5f, 0.4f, 0.3f);
+    // Find the columns of x = -0.5 and x = +0.5 on the image's middle row: which column is which
+    // depends on the up vector; identify by colour instead: one side must be the lit leaf colour
+    // (green), the other the ground seen through the hole, lit (not shadowed).
+    const glm::vec3 a = pixel(img, 20, 32), b = pixel(img, 44, 32);
+    const glm::vec3 leafColor = glm::vec3(0, 1, 0) * (s.ambientColor + s.lightColor);
+    const glm::vec3 litGround = albedo * (s.ambientColor + s.lightColor);
+    const bool aIsLeaf = a.g > a.r * 2.f;
+    const glm::vec3 leafPixel = aIsLeaf ? a : b, holePixel = aIsLeaf ? b : a;
+    expectNear(leafPixel, leafColor, 5e-3f, "opaque half of the leaf");
+    expectNear(holePixel, litGround, 5e-3f, "ground through the masked half (lit: the mask holes the shadow too)");
+}
+
+TEST(Baseline, RefusesBadSettingsAndEmptyScenes) {
+    CANOPY_REQUIRE_DEVICE();
+    render::RenderedImage img;
+    std::string error;
+    render::RenderSettings s;
+    s.width = 0;
+    EXPECT_FALSE(render::renderScene(*test::testHost(), groundScene(false), s, &img, nullptr, &error));
+    EXPECT_NE(error.find("image size"), std::string::npos) << error;
+    s = {};
+    s.lightDirection = glm::vec3(0.f);
+    EXPECT_FALSE(render::renderScene(*test::testHost(), groundScene(false), s, &img, nullptr, &error));
+    EXPECT_NE(error.find("light direction"), std::string::npos) << error;
+    s = {};
+    EXPECT_FALSE(render::renderScene(*test::testHost(), scene::Scene{}, s, &img, nullptr, &error));
+    EXPECT_NE(error.find("no triangles"), std::string::npos) << error;
+    scene::Scene bad = groundScene(false);
+    bad.primitives[0].indices[1] = 99;
+    EXPECT_FALSE(render::renderScene(*test::testHost(), bad, s, &img, nullptr, &error));
+    EXPECT_NE(error.find("ground"), std::string::npos) << error;
+}
+
+TEST(Tonemap, ClampAndSrgbOetf) {
+    const std::vector<float> linear = {0.f, 0.0031308f, 0.5f, 1.f, 2.f, -1.f, NAN, 0.f, 0.2159f, 1.f, 1.f, 1.f};
+    const std::vector<uint8_t> out = render::tonemapToSrgb8(linear);
+    EXPECT_EQ(out[0], 0);
+    EXPECT_EQ(out[1], 10);    // 12.92 * 0.0031308 * 255 = 10.3
+    EXPECT_EQ(out[2], 188);   // 1.055 * 0.5^(1/2.4) - 0.055 = 0.7354 -> 187.5 -> 188
+    EXPECT_EQ(out[3], 255);   // alpha is always opaque
+    EXPECT_EQ(out[4], 255);   // clamped
+    EXPECT_EQ(out[5], 0);     // negative clamped
+    EXPECT_EQ(out[6], 0);     // NaN -> black
+    EXPECT_EQ(out[8], 128);   // linear 0.2159 is sRGB 0.50208 -> 128.03
+}
+
+TEST(Golden, DefaultTreeBaseline) {
+    CANOPY_REQUIRE_DEVICE();
+    render::RenderSettings s;
+    s.width = 160;
+    s.height = 120;
+    s.shadowMapSize = 1024;
+    const scene::Scene tree = scene::makeProceduralTree();
+    const render::RenderedImage img = renderOrFail(tree, s);
+    ASSERT_EQ(img.rgba8.size(), size_t(160 * 120 * 4));
+    EXPECT_TRUE(test::compareToGolden("baseline_default_tree", 160, 120, img.rgba8.data(), {4.0, 0.005}));
+}
+
+TEST(Golden, TestTreeBaselineFloat) {
+    CANOPY_REQUIRE_DEVICE();
+    render::RenderSettings s;
+    s.width = 96;
+    s.height = 72;
+    s.shadowMapSize = 512;
+    const render::RenderedImage img = renderOrFail(render::makeTestTree(), s);
+    ASSERT_EQ(img.rgba.size(), size_t(96 * 72 * 4));
+    EXPECT_TRUE(test::compareToGolden("baseline_test_tree", 96, 72, img.rgba.data(), {0.02, 0.005}));
+}
+
+// ---- Canopy lighting ----
+TEST(Canopy, OneLeafLayerPassesItsTransparencyToTheGround) {
+    CANOPY_REQUIRE_DEVICE();
+    // A horizontal opaque-masked leaf of transparency 0.3 over the ground's centre, light straight
+    // down. The light map holds W = 1 - 0.3 = 0.7 there and the ground lies behind the foliage
+    // (fraction 1), so its visibility is 0.3^(0.7 / 0.7) = 0.3.
+    scene::Scene scene = groundScene(false);
+    scene::Material leaf;
+    leaf.name = "leaf";
+    leaf.baseColor = glm::vec4(0.1f, 0.6f, 0.1f, 1.f);
+    leaf.doubleSided = true;
+    leaf.transparency = 0.3f;
+    scene.materials.push_back(leaf);
+    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 2, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f});
+    p.leafIds.assign(4, 1);
+    scene.primitives.push_back(p);
+    scene.leaves.push_back({1, 0, 2, 0.3f});
+    render::RenderSettings s = groundSettings();
+    s.lighting = render::Lighting::Canopy;
+    s.lightMapSize = 64;
+    const glm::vec3 albedo(0.5f, 0.4f, 0.3f);
+    for (render::Model model : {render::Model::Paper, render::Model::Transmittance}) {
+        s.model = model;  // the receiver term is the same in both models
+        const render::RenderedImage img = renderOrFail(scene, s);
+        ASSERT_FALSE(img.rgba.empty());
+        expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + 0.3f * s.lightColor), 3e-3f, "ground under one leaf");
+        // Far from the leaf the ground is fully lit.
+        expectNear(pixel(img, 32, 40), albedo * (s.ambientColor + s.lightColor), 3e-3f, "open ground");
+    }
+}
+
+TEST(Canopy, RefusesASceneWithoutFoliage) {
+    CANOPY_REQUIRE_DEVICE();
+    render::RenderSettings s = groundSettings();
+    s.lighting = render::Lighting::Canopy;
+    render::RenderedImage img;
+    std::string error;
+    EXPECT_FALSE(render::renderScene(*test::testHost(), groundScene(true), s, &img, nullptr, &error));
+    EXPECT_NE(error.find("foliage"), std::string::npos) << error;
+}
+
+// Fig. 3 of the paper: no illumination / ambient only / complete; Fig. 4: the receiver shadow.
+TEST(Golden, CanopyFig3PanelsAndReceiverShadow) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::ProceduralTreeParams params;
+    params.leafCount = 1500;
+    const scene::Scene tree = scene::makeProceduralTree(params);
+    render::RenderSettings s;
+    s.width = 160;
+    s.height = 120;
+    s.shadowMapSize = 512;
+    s.lightMapSize = 256;
+    s.lighting = render::Lighting::Canopy;
+    const std::pair<render::Terms, const char*> panels[3] = {{render::Terms::None, "canopy_fig3_none"},
+                                                             {render::Terms::Ambient, "canopy_fig3_ambient"},
+                                                             {render::Terms::Complete, "canopy_fig3_complete"}};
+    for (const auto& [terms, name] : panels) {
+        s.terms = terms;
+        const render::RenderedImage img = renderOrFail(tree, s);
+        ASSERT_EQ(img.rgba8.size(), size_t(160 * 120 * 4));
+        EXPECT_TRUE(test::compareToGolden(name, 160, 120, img.rgba8.data(), {4.0, 0.005}));
+    }
+    // Looking down at the ground beside the tree, light from the side: the foliage shadow.
+    s.terms = render::Terms::Complete;
+    s.model = render::Model::Transmittance;
+    s.lightDirection = glm::vec3(-0.6f, -0.8f, 0.f);
+    s.cameraPosition = glm::vec3(-5.f, 9.f, 0.01f);
+    s.cameraTarget = glm::vec3(-3.f, 0.f, 0.f);
+    const render::RenderedImage img = renderOrFail(tree, s);
+    ASSERT_EQ(img.rgba8.size(), size_t(160 * 120 * 4));
+    EXPECT_TRUE(test::compareToGolden("canopy_fig4_receiver_shadow", 160, 120, img.rgba8.data(), {4.0, 0.005}));
+}
+
+// ---- the runner ----
+#ifdef CANOPY_RUNNER_PATH
+namespace {
+
+struct RunResult {
+    int exitCode = -1;
+    std::string stderrText;
+};
+
+std::string outDir() {
+    const std::string dir = test::env("CANOPY_TEST_OUTPUT_DIR", "test-output") + "/runner";
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+RunResult runCanopy(const std::string& args) {
+    const std::string errPath = outDir() + "/stderr.txt";
+    const std::string command = std::string(CANOPY_RUNNER_PATH) + " " + args + " 2> " + errPath;
+    const int status = std::system(command.c_str());
+    RunResult r;
+    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::ifstream in(errPath);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    r.stderrText = ss.str();
+    return r;
+}
+
+}  // namespace
+
+TEST(Runner, DefaultSceneRendersATreeOnGround) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::string out = outDir() + "/default.png";
+    std::filesystem::remove(out);
+    const RunResult r = runCanopy("render -o " + out + " --width 96 --height 72 --shadow-map-size 512 --validation");
+    ASSERT_EQ(r.exitCode, 0) << r.stderrText;
+    EXPECT_EQ(r.stderrText.find("nan"), std::string::npos) << r.stderrText;
+    EXPECT_NE(r.stderrText.find("leaves"), std::string::npos) << r.stderrText;
+    uint32_t w = 0, h = 0;
+    std::vector<uint8_t> rgba;
+    std::string error;
+    ASSERT_TRUE(image::readPng(out, &w, &h, &rgba, &error)) << error;
+    EXPECT_EQ(w, 96u);
+    EXPECT_EQ(h, 72u);
+    // A tree on ground: green leaf pixels, sky pixels, and grey-brown ground pixels all present.
+    size_t green = 0, sky = 0, ground = 0;
+    for (size_t i = 0; i < rgba.size(); i += 4) {
+        const int r8 = rgba[i], g8 = rgba[i + 1], b8 = rgba[i + 2];
+        if (g8 > r8 + 20 && g8 > b8 + 20) ++green;
+        else if (b8 > r8 + 30) ++sky;
+        else if (r8 >= b8 && std::abs(r8 - g8) < 30) ++ground;
+    }
+    const size_t pixels = size_t(w) * h;
+    EXPECT_GT(green, pixels / 20) << "leaf pixels";
+    EXPECT_GT(sky, pixels / 20) << "sky pixels";
+    EXPECT_GT(ground, pixels / 20) << "ground pixels";
+}
+
+TEST(Runner, CanopyLightingDumpsTheLightMap) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::string out = outDir() + "/canopy.exr", lm = outDir() + "/lm.exr", json = outDir() + "/lm.json";
+    for (const std::string& f : {out, lm, json}) std::filesystem::remove(f);
+    const RunResult r = runCanopy("render -o " + out + " --width 64 --height 48 --lighting canopy --light-map-size 64 "
+                                  "--leaves 500 --dump-light-map " + lm + " --validation");
+    ASSERT_EQ(r.exitCode, 0) << r.stderrText;
+    uint32_t w = 0, h = 0;
+    std::vector<float> map;
+    std::string error;
+    ASSERT_TRUE(image::readExr(lm, &w, &h, &map, &error)) << error;
+    EXPECT_EQ(w, 64u);
+    EXPECT_EQ(h, 64u);
+    // Some texels saw foliage (Zn <= Zf, count > 0), and empty ones decode to Zn = 1 > Zf = 0.
+    size_t covered = 0;
+    for (size_t i = 0; i < map.size(); i += 4)
+        if (map[i + 2] > 0.f) {
+            ++covered;
+            EXPECT_LE(map[i], map[i + 1] + 1e-6f);
+        }
+    EXPECT_GT(covered, size_t(64 * 64 / 10));
+    std::ifstream in(json);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    EXPECT_NE(ss.str().find("\"world_to_light\""), std::string::npos) << ss.str();
+    EXPECT_NE(ss.str().find("\"size\": [64, 64]"), std::string::npos) << ss.str();
+    EXPECT_EQ(ss.str().find("nan"), std::string::npos);
+}
+
+TEST(Runner, BadInputFailsWithoutWritingOutput) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::string out = outDir() + "/bad.png";
+    std::filesystem::remove(out);
+    RunResult r = runCanopy("render " + outDir() + "/does-not-exist.glb -o " + out);
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.stderrText.find("does-not-exist.glb"), std::string::npos) << r.stderrText;
+    r = runCanopy("render -o " + outDir() + "/bad.jpg");
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.stderrText.find("bad.jpg"), std::string::npos) << r.stderrText;
+    EXPECT_FALSE(std::filesystem::exists(outDir() + "/bad.jpg"));
+    r = runCanopy("render -o " + out + " --light-dir 1,nan,0");
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.stderrText.find("--light-dir"), std::string::npos) << r.stderrText;
+    r = runCanopy("render -o " + out + " --camera-pos 1,2");
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.stderrText.find("--camera-pos"), std::string::npos) << r.stderrText;
+    r = runCanopy("render -o " + out + " --width 0");
+    EXPECT_NE(r.exitCode, 0);
+    r = runCanopy("render -o " + out + " --terms sideways");
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_FALSE(std::filesystem::exists(out));
+    r = runCanopy("--help");
+    EXPECT_EQ(r.exitCode, 0);
+    r = runCanopy("render --help > " + outDir() + "/help.txt");
+    EXPECT_EQ(r.exitCode, 0);
+    std::ifstream help(outDir() + "/help.txt");
+    std::stringstream ss;
+    ss << help.rdbuf();
+    for (const char* option : {"--camera-pos", "--lighting", "--terms", "--model", "--dump-light-map", "--foliage"})
+        EXPECT_NE(ss.str().find(option), std::string::npos) << option;
+}
+
+#ifdef CANOPY_RUNNER_HAS_GLTF
+TEST(Runner, TruncatedGlbAndFoliagelessSceneFail) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::string out = outDir() + "/gltf.png";
+    std::filesystem::remove(out);
+    // A .glb header that promises 4096 bytes and ends after 20.
+    const std::string glb = outDir() + "/truncated.glb";
+    {
+        std::ofstream f(glb, std::ios::binary);
+        const uint32_t header[5] = {0x46546C67u, 2u, 4096u, 1000u, 0x4E4F534Au};
+        f.write(reinterpret_cast<const char*>(header), sizeof header);
+    }
+    RunResult r = runCanopy("render " + glb + " -o " + out);
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.stderrText.find("truncated.glb"), std::string::npos) << r.stderrText;
+    EXPECT_FALSE(std::filesystem::exists(out));
+
+    // A valid glTF with one triangle named "ground": no foliage.
+    const std::string gltf = outDir() + "/no-foliage.gltf";
+    {
+        std::ofstream f(gltf);
+        // 3 vec3 positions (36 bytes) + 3 uint16 indices (6 bytes, padded to 8), base64 below.
+        const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 0, -1};
+        const uint16_t idx[4] = {0, 1, 2, 0};
+        std::string bytes(reinterpret_cast<const char*>(pos), 36);
+        bytes.append(reinterpret_cast<const char*>(idx), 8);
+        static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        std::string b64;
+        for (size_t i = 0; i < bytes.size(); i += 3) {
+            uint32_t v = uint8_t(bytes[i]) << 16;
+            if (i + 1 < bytes.size()) v |= uint8_t(bytes[i + 1]) << 8;
+            if (i + 2 < bytes.size()) v |= uint8_t(bytes[i + 2]);
+            b64 += table[(v >> 18) & 63];
+            b64 += table[(v >> 12) & 63];
+            b64 += i + 1 < bytes.size() ? table[(v >> 6) & 63] : '=';
+            b64 += i + 2 < bytes.size() ? table[v & 63] : '=';
+        }
+        f << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
+          << R"("meshes":[{"name":"ground","primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
+          << R"("buffers":[{"byteLength":44,"uri":"data:application/octet-stream;base64,)" << b64 << R"("}],)"
+          << R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":6}],)"
+          << R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,-1],"max":[1,0,0]},)"
+          << R"({"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]})";
+    }
+    r = runCanopy("render " + gltf + " -o " + out);
+    EXPECT_NE(r.exitCode, 0);
+    EXPECT_NE(r.stderrText.find("no-foliage.gltf"), std::string::npos) << r.stderrText;
+    EXPECT_NE(r.stderrText.find("no foliage"), std::string::npos) << r.stderrText;
+    EXPECT_FALSE(std::filesystem::exists(out));
+}
+#endif
+#endif

@@ -1,0 +1,141 @@
+// canopy_lighting.glsl — the shading side of Canopy, for the host's material shaders.
+//
+// Include it (`#include "canopy_lighting.glsl"`, with glsl/ and include/ on the include path) and
+// bind the light map from lightMapInfo() as a sampler2D (nearest, clamp) wherever you like; this
+// file declares no bindings. Optional helper:
+//     CANOPY_DECLARE_LIGHT_MAP(0, 5)   // layout(set = 0, binding = 5) uniform sampler2D canopyLightMap;
+//
+// The light map (RGBA32F, canopy_layouts.h): Zn = R (min light depth), Zf = 1 - G (max light depth),
+// count = A = sum over the leaves on that texel's light ray of their opacity (1 - transparency).
+// An empty texel holds (1, 1, 1, 0): Zn = 1 > Zf = 0, count 0.
+//
+// Numerical limit: the count is a float sum, exact for integers only up to 2^24 (16,777,216) and
+// rounded in an order-dependent way for fractional opacities. Far below any real canopy, but a
+// count above 2^24 stops growing by 1 per leaf.
+//
+// Every function is guarded so that no input (empty texels, single layers, alpha 0 or 1, infinite
+// thickness or counts) produces a NaN.
+#ifndef CANOPY_LIGHTING_GLSL
+#define CANOPY_LIGHTING_GLSL
+
+#define CANOPY_DECLARE_LIGHT_MAP(setIndex, bindingIndex) \
+    layout(set = setIndex, binding = bindingIndex) uniform sampler2D canopyLightMap;
+
+struct CanopyLightSample {
+    float zNear;      // Zn: nearest foliage depth along the light at this texel, [0, 1]
+    float zFar;       // Zf: farthest foliage depth
+    float count;      // Nc: opacity-weighted leaf count W = sum(1 - alpha_i)
+    float zFragment;  // Zx: this fragment's light depth, from the same matrix
+    bool inside;      // the fragment projects inside the map's x/y window
+};
+
+// True when the texel saw no foliage (or the fragment lies outside the map): unshadowed.
+bool canopyIsEmpty(CanopyLightSample s) {
+    return !s.inside || (s.zNear > s.zFar && !(s.count > 0.0));
+}
+
+// One texelFetch. worldToLight is LightMapInfo::worldToLight (orthographic: w = 1). The texel is the
+// one whose area contains the fragment, i.e. the same texel the rasteriser wrote for that point.
+CanopyLightSample canopyFetchLightMap(sampler2D map, mat4 worldToLight, vec3 worldPos) {
+    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+    const ivec2 size = textureSize(map, 0);
+    const vec2 texelPos = (clip.xy * 0.5 + 0.5) * vec2(size);
+    const ivec2 texel = ivec2(floor(texelPos));
+    CanopyLightSample s;
+    s.inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
+    const vec4 m = texelFetch(map, clamp(texel, ivec2(0), size - 1), 0);
+    s.zNear = s.inside ? m.r : 1.0;
+    s.zFar = s.inside ? 1.0 - m.g : 0.0;
+    s.count = s.inside ? m.a : 0.0;
+    s.zFragment = clip.z;
+    return s;
+}
+
+// (Zx - Zn) / (Zf - Zn) clamped to [0, 1], for a LEAF fragment. Zf <= Zn (one layer, or one leaf
+// on the texel, or an empty texel) gives 0: the leaf is the front of the foliage. NaN inputs give 0.
+float canopyDepthFraction(float zFragment, float zNear, float zFar) {
+    if (!(zFar > zNear)) return 0.0;
+    const float t = (zFragment - zNear) / (zFar - zNear);
+    return t > 0.0 ? min(t, 1.0) : 0.0;
+}
+
+// The same fraction for a RECEIVER (ground, trunk, branches; not part of the map): behind the
+// foliage (Zx >= Zf) every leaf counts (1), in front (Zx <= Zn) none (0), inside the crown the
+// partial estimate. With one layer (Zf == Zn) this is a step at that depth.
+float canopyReceiverFraction(float zFragment, float zNear, float zFar) {
+    if (zFragment >= zFar) return 1.0;
+    if (!(zFragment > zNear)) return 0.0;
+    return canopyDepthFraction(zFragment, zNear, zFar);
+}
+
+// Eq. 4 exactly as the paper writes it: L = alpha * Nc * (1 - (Zx - Zn) / (Zf - Zn)), with alpha the
+// leaf transparency and Nc the count read from the map. An empty texel returns 1 (the light
+// unattenuated). Note the paper's form grows with Nc; canopyLeafTransmittance is the variant
+// that is monotone in the leaves in front.
+float canopyEq4(CanopyLightSample s, float alpha) {
+    if (canopyIsEmpty(s)) return 1.0;
+    const float f = canopyDepthFraction(s.zFragment, s.zNear, s.zFar);
+    const float count = isinf(s.count) ? 3.0e38 : max(s.count, 0.0);
+    const float a = alpha > 0.0 ? min(alpha, 1.0) : 0.0;  // NaN -> 0
+    return a * count * (1.0 - f);
+}
+
+// log(alpha) / (1 - alpha) for alpha in [1e-6, 1]; -1 at alpha = 1 (the limit), by series near 1
+// where float log() has lost its relative precision.
+float canopyLogOverOpacity(float alpha) {
+    const float x = 1.0 - alpha;  // exact for alpha in [0.5, 1] (Sterbenz)
+    if (x < 1.0e-2) return -(1.0 + x * (1.0 / 2.0 + x * (1.0 / 3.0 + x * (1.0 / 4.0 + x * (1.0 / 5.0)))));
+    return log(alpha) / x;
+}
+
+// Transmittance through the leaves in front ("sound variant"): the map holds W = sum(1 - alpha_i);
+// with this leaf's transparency alpha as the representative of the leaves on the ray, the ray holds
+// W / (1 - alpha) leaves, a fraction f of them in front, and each passes alpha of the light:
+//     T = alpha ^ ((W / (1 - alpha)) * f) = exp(W * f * log(alpha) / (1 - alpha)).
+// Guards: alpha is clamped to >= 1e-6 (opaque leaves: T -> 0 smoothly, log finite); alpha -> 1 uses
+// the limit log(alpha)/(1-alpha) -> -1, so T = exp(-W f) (and T = 1 when W = 0: the 0/0 of
+// W / (1 - alpha) never forms); W <= 0 or NaN -> 1; f = 0 -> 1 even for infinite W; exponents below
+// -87 give exactly 0 (exp would underflow).
+float canopyTransmittance(float weightedCount, float alpha, float fraction) {
+    if (!(weightedCount > 0.0) || !(fraction > 0.0)) return 1.0;
+    const float a = alpha > 1.0e-6 ? min(alpha, 1.0) : 1.0e-6;  // NaN -> 1e-6 too
+    const float exponent = weightedCount * min(fraction, 1.0) * canopyLogOverOpacity(a);
+    return exponent > -87.0 ? exp(exponent) : 0.0;
+}
+
+// Light reaching a leaf fragment: T over the leaves in front of it (f from canopyDepthFraction).
+float canopyLeafTransmittance(CanopyLightSample s, float alpha) {
+    if (canopyIsEmpty(s)) return 1.0;
+    return canopyTransmittance(s.count, alpha, canopyDepthFraction(s.zFragment, s.zNear, s.zFar));
+}
+
+// Sect. 3.3 receiver term: visibility of a non-leaf surface. sceneAlpha is a scene-wide
+// representative leaf transparency (a uniform of the host). Outside the map or on an empty texel: 1.
+float canopyReceiverVisibility(CanopyLightSample s, float sceneAlpha) {
+    if (canopyIsEmpty(s)) return 1.0;
+    return canopyTransmittance(s.count, sceneAlpha, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar));
+}
+
+// Eq. 6: f_r = (1 + e^{-s_i} e^{-s_o}) * L * (N . w') on the lit side. N is the normal of the face
+// being shaded (flip it with gl_FrontFacing for two-sided leaves), toLight = w' = -light direction,
+// both unit length; thickness s_i and outgoing distance s_o are clamped to >= 0.
+// Decision: on the face turned away from the light (N . w' < 0) only the light transmitted through
+// the leaf reaches the viewer, so that side gets the transmitted part alone,
+//     e^{-s_i} e^{-s_o} * L * max(-N . w', 0),
+// which keeps back-lit leaves from going black without lighting them like the front.
+float canopyEq6(float lightIn, vec3 normal, vec3 toLight, float thickness, float outDistance) {
+    const float nDotL = dot(normal, toLight);
+    const float transmitted = exp(-max(thickness, 0.0)) * exp(-max(outDistance, 0.0));
+    const float L = max(lightIn, 0.0);
+    if (nDotL >= 0.0) return (1.0 + transmitted) * L * nDotL;
+    return transmitted * L * (-nDotL);
+}
+
+// Eq. 2: L_o = A_Omega + f_r * L_i. The ambient term is Canopy's baked per-vertex colour (Eq. 3),
+// front or back by the facing of the fragment; `direct` is canopyEq6(...) and lightColor the
+// light's radiance.
+vec3 canopyEq2(vec3 ambientFront, vec3 ambientBack, bool frontFacing, vec3 lightColor, float direct) {
+    return (frontFacing ? ambientFront : ambientBack) + lightColor * direct;
+}
+
+#endif  // CANOPY_LIGHTING_GLSL

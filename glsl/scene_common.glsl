@@ -1,0 +1,28 @@
+// Shared by the scene renderer's shaders (samples/common/scene_renderer.cpp mirrors these blocks).
+#ifndef SCENE_COMMON_GLSL
+#define SCENE_COMMON_GLSL
+
+// Per draw: 112 bytes (std430 == C++ layout: mat4 + 3 vec4).
+layout(push_constant) uniform DrawPush {
+    mat4 lightViewProj;   // shadow pass: world -> light clip
+    vec4 baseColor;       // linear RGBA factor of the material
+    vec4 params;          // x = alpha cutoff (< 0: no alpha test), y = surface class (0 foliage, 1 occluder,
+                          // 2 receiver), z = 1 when a base colour texture is bound, w = 1 when two-sided
+    vec4 leaf;            // x = leaf transparency alpha, y = thickness s_i (Eq. 6)
+} draw;
+
+layout(set = 0, binding = 0) uniform sampler2D baseColorTexture;
+
+const float kClassFoliage = 0.0;
+const float kClassOccluder = 1.0;
+const float kClassReceiver = 2.0;
+
+vec4 materialColor(vec2 uv) {
+    vec4 c = draw.baseColor;
+    if (draw.params.z > 0.5) c *= texture(baseColorTexture, uv);
+    return c;
+}
+
+bool alphaRejected(float alpha) { return draw.params.x >= 0.0 && alpha < draw.params.x; }
+
+#endif

@@ -1,0 +1,21 @@
+// Per-frame data of the scene renderer (set 1), mirrored by FrameUniforms in scene_renderer.cpp.
+#ifndef SCENE_FRAME_GLSL
+#define SCENE_FRAME_GLSL
+
+layout(set = 1, binding = 0, std140) uniform FrameUniforms {
+    mat4 viewProj;        // world -> camera clip
+    mat4 lightViewProj;   // world -> shadow map clip (x,y in [-1,1] span the map, z in [0,1])
+    vec4 cameraPosition;  // xyz
+    vec4 toLight;         // xyz: unit vector towards the light; w: normal offset (world units)
+    vec4 lightColor;      // rgb; w: depth bias (shadow map depth units)
+    vec4 ambientColor;    // rgb
+    vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: shadow texel (uv)
+    mat4 worldToLight;    // Canopy: LightMapInfo::worldToLight
+    vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
+                          // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
+} frame;
+
+layout(set = 1, binding = 1) uniform sampler2DShadow shadowMap;  // baseline: all casters; Canopy: occluders only
+layout(set = 1, binding = 2) uniform sampler2D lightMap;          // Canopy light map (a 1x1 empty map in baseline)
+
+#endif

@@ -1,0 +1,25 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "scene_common.glsl"
+#include "scene_frame.glsl"
+
+layout(location = 0) in vec3 inPosition;
+layout(location = 1) in vec3 inNormal;
+layout(location = 2) in vec2 inTexcoord;
+layout(location = 3) in vec3 inAmbientFront;
+layout(location = 4) in vec3 inAmbientBack;
+
+layout(location = 0) out vec3 outWorldPosition;
+layout(location = 1) out vec3 outNormal;
+layout(location = 2) out vec2 outTexcoord;
+layout(location = 3) out vec3 outAmbientFront;
+layout(location = 4) out vec3 outAmbientBack;
+
+void main() {
+    outWorldPosition = inPosition;
+    outNormal = inNormal;
+    outTexcoord = inTexcoord;
+    outAmbientFront = inAmbientFront;
+    outAmbientBack = inAmbientBack;
+    gl_Position = frame.viewProj * vec4(inPosition, 1.0);
+}

@@ -1,0 +1,258 @@
+// `canopy render [SCENE] -o FILE.png|FILE.exr ...`
+#include <canopy/scene.h>
+#ifdef CANOPY_RUNNER_HAS_GLTF
+#include <canopy/gltf.h>
+#endif
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "image_io.h"
+#include "scene_renderer.h"
+#include "vulkan_host.h"
+
+namespace {
+
+struct RenderOptions {
+    std::string scenePath;
+    std::string output;
+    uint32_t width = 640, height = 480;
+    std::string cameraPos, cameraTarget, lightDir;
+    std::string lighting = "baseline", terms = "complete", model = "paper";
+    uint32_t lightMapSize = 1024, shadowMapSize = 2048;
+    bool noPcf = false;
+    std::string dumpLightMap;
+    uint32_t leaves = 4000, seed = 1;
+    bool noGround = false;
+    std::vector<std::string> foliage, occluder, receiver;
+    std::string device;
+    bool validation = false;
+};
+
+// "x,y,z" -> vec3; false with a message naming the option when malformed or not finite.
+bool parseVec3(const std::string& text, const char* option, glm::vec3* out, std::string* error) {
+    std::stringstream in(text);
+    std::string part;
+    float v[3];
+    int n = 0;
+    while (std::getline(in, part, ',')) {
+        if (n == 3) break;
+        char* end = nullptr;
+        v[n] = std::strtof(part.c_str(), &end);
+        if (part.empty() || end == part.c_str() || *end != '\0' || !std::isfinite(v[n])) {
+            *error = std::string(option) + ": '" + text + "' is not three finite numbers x,y,z";
+            return false;
+        }
+        ++n;
+    }
+    if (n != 3 || in.rdbuf()->in_avail() > 0 || std::count(text.begin(), text.end(), ',') != 2) {
+        *error = std::string(option) + ": '" + text + "' is not three finite numbers x,y,z";
+        return false;
+    }
+    *out = glm::vec3(v[0], v[1], v[2]);
+    return true;
+}
+
+int fail(const std::string& message) {
+    std::fprintf(stderr, "canopy render: error: %s\n", message.c_str());
+    return 1;
+}
+
+int runRender(const RenderOptions& o) {
+    using namespace canopy;
+    // ---- validate everything before any work, so bad input never leaves an output file ----
+    const std::string ext = image::extensionOf(o.output);
+    if (ext != ".png" && ext != ".exr")
+        return fail("-o " + o.output + ": the output must end in .png (tonemapped sRGB) or .exr (linear float)");
+    const std::filesystem::path outputDir = std::filesystem::path(o.output).parent_path();
+    if (!outputDir.empty() && !std::filesystem::is_directory(outputDir))
+        return fail("-o " + o.output + ": directory " + outputDir.string() + " does not exist");
+
+    render::RenderSettings settings;
+    settings.width = o.width;
+    settings.height = o.height;
+    std::string error;
+    glm::vec3 v;
+    if (!o.cameraPos.empty()) {
+        if (!parseVec3(o.cameraPos, "--camera-pos", &v, &error)) return fail(error);
+        settings.cameraPosition = v;
+    }
+    if (!o.cameraTarget.empty()) {
+        if (!parseVec3(o.cameraTarget, "--camera-target", &v, &error)) return fail(error);
+        settings.cameraTarget = v;
+    }
+    if (!o.lightDir.empty()) {
+        if (!parseVec3(o.lightDir, "--light-dir", &v, &error)) return fail(error);
+        if (glm::length(v) < 1e-6f) return fail("--light-dir: the direction must not be zero");
+        settings.lightDirection = v;
+    }
+    if (settings.cameraPosition && settings.cameraTarget &&
+        glm::length(*settings.cameraPosition - *settings.cameraTarget) < 1e-6f)
+        return fail("--camera-pos and --camera-target must differ");
+    settings.lighting = o.lighting == "canopy" ? render::Lighting::Canopy : render::Lighting::Baseline;
+    settings.terms = o.terms == "none"      ? render::Terms::None
+                     : o.terms == "ambient" ? render::Terms::Ambient
+                     : o.terms == "direct"  ? render::Terms::Direct
+                                            : render::Terms::Complete;
+    settings.model = o.model == "transmittance" ? render::Model::Transmittance : render::Model::Paper;
+    settings.lightMapSize = o.lightMapSize;
+    settings.shadowMapSize = o.shadowMapSize;
+    settings.pcf = !o.noPcf;
+    settings.captureLightMap = !o.dumpLightMap.empty();
+    if (!o.dumpLightMap.empty()) {
+        if (settings.lighting != render::Lighting::Canopy)
+            return fail("--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)");
+        if (image::extensionOf(o.dumpLightMap) != ".exr")
+            return fail("--dump-light-map " + o.dumpLightMap + ": the light map is written as .exr");
+    }
+
+    // ---- the scene ----
+    scene::Scene scene;
+    if (o.scenePath.empty()) {
+        scene::ProceduralTreeParams params;
+        params.leafCount = o.leaves;
+        params.seed = o.seed;
+        params.ground = !o.noGround;
+        scene = scene::makeProceduralTree(params);
+    } else {
+        if (!std::filesystem::exists(o.scenePath)) return fail(o.scenePath + ": no such file");
+#ifdef CANOPY_RUNNER_HAS_GLTF
+        gltf::LoadOptions load;
+        if (!o.foliage.empty()) load.rules.foliage = o.foliage;
+        if (!o.occluder.empty()) load.rules.occluder = o.occluder;
+        if (!o.receiver.empty()) {
+            // Receivers are "everything else"; explicit receiver names win over the other patterns.
+            for (const std::string& name : o.receiver) load.overrides.emplace_back(name, scene::SurfaceClass::Receiver);
+        }
+        const Result r = gltf::loadScene(o.scenePath, load, &scene, &error);
+        if (r != Result::Success) {
+            if (error.find(o.scenePath) == std::string::npos) error = o.scenePath + ": " + error;
+            return fail(error);
+        }
+        for (const std::string& w : scene.warnings) std::fprintf(stderr, "canopy render: warning: %s\n", w.c_str());
+#else
+        return fail(o.scenePath + ": this build has no glTF loader (canopy::gltf); only the embedded scene renders");
+#endif
+    }
+    const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
+    if (!scene.hasFoliage())
+        return fail(sceneLabel + ": the scene has no foliage (no mesh or material matched the foliage patterns; "
+                                 "name them with --foliage PATTERN)");
+
+    // ---- the device ----
+    if (!o.device.empty()) setenv("CANOPY_VK_DEVICE", o.device.c_str(), 1);
+    host::HostOptions hostOptions;
+    hostOptions.validation = o.validation;
+    hostOptions.preferCpuDevice = false;  // a real GPU when there is one; --device picks explicitly
+    int validationErrors = 0;
+    hostOptions.onValidationMessage = [&](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id,
+                                          const char* message) {
+        const bool isError = severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+        if (std::string(message).rfind("loader_", 0) == 0) return;
+        validationErrors += isError;
+        std::fprintf(stderr, "canopy render: validation %s [%s] %s\n", isError ? "ERROR" : "warning", id, message);
+    };
+    auto host = host::VulkanHost::create(hostOptions, &error);
+    if (!host) return fail("no usable Vulkan device: " + error);
+
+    render::RenderedImage image;
+    render::RenderStats stats;
+    if (!render::renderScene(*host, scene, settings, &image, &stats, &error)) return fail(sceneLabel + ": " + error);
+    if (validationErrors > 0)
+        return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
+
+    const bool wrote = ext == ".png" ? image::writePng(o.output, image.width, image.height, image.rgba8.data(), &error)
+                                     : image::writeExr(o.output, image.width, image.height, image.rgba.data(), &error);
+    if (!wrote) return fail(error);
+    if (!o.dumpLightMap.empty()) {
+        const render::LightMapDump& lm = image.lightMap;
+        if (!image::writeExr(o.dumpLightMap, lm.width, lm.height, lm.rgba.data(), &error)) return fail(error);
+        std::string json = "{\n  \"encoding\": \"R = Zn (nearest foliage light depth), G = Zf (farthest), B = opacity-weighted leaf count\",\n";
+        char number[64];
+        auto num = [&](float v) {
+            std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? double(v) : 0.0);
+            return std::string(number);
+        };
+        json += "  \"world_to_light\": [";
+        for (int i = 0; i < 16; ++i) json += (i ? ", " : "") + num(lm.worldToLight[i]);
+        json += "],\n  \"world_to_light_layout\": \"column-major; x,y in [-1,1] span the map, z in [0,1]\",\n";
+        json += "  \"size\": [" + std::to_string(lm.width) + ", " + std::to_string(lm.height) + "],\n";
+        json += "  \"light_direction\": [" + num(lm.lightDirection[0]) + ", " + num(lm.lightDirection[1]) + ", " +
+                num(lm.lightDirection[2]) + "]\n}\n";
+        const std::string jsonPath = std::filesystem::path(o.dumpLightMap).replace_extension(".json").string();
+        if (!image::writeTextFile(jsonPath, json, &error)) return fail(error);
+        std::fprintf(stderr, "canopy render: wrote light map %s (%ux%u) and %s\n", o.dumpLightMap.c_str(), lm.width,
+                     lm.height, jsonPath.c_str());
+    }
+
+    std::fprintf(stderr, "canopy render: device: %s\n", host->deviceDescription().c_str());
+    std::fprintf(stderr, "canopy render: scene: %s (%zu primitives, %zu triangles, %zu foliage triangles, %zu leaves, %zu textures)\n",
+                 sceneLabel.c_str(), stats.primitives, stats.triangles, stats.foliageTriangles, stats.leaves, stats.textures);
+    std::fprintf(stderr, "canopy render: lighting: %s, terms %s, model %s; camera (%.3g, %.3g, %.3g) -> (%.3g, %.3g, %.3g)\n",
+                 render::lightingName(settings.lighting), render::termsName(settings.terms),
+                 render::modelName(settings.model), stats.camera.position.x, stats.camera.position.y,
+                 stats.camera.position.z, stats.camera.target.x, stats.camera.target.y, stats.camera.target.z);
+    std::fprintf(stderr, "canopy render: wrote %s (%ux%u, %s)\n", o.output.c_str(), image.width, image.height,
+                 ext == ".png" ? "tonemapped sRGB 8-bit" : "linear float RGBA");
+    return 0;
+}
+
+}  // namespace
+
+void addRenderCommand(CLI::App& app) {
+    auto options = std::make_shared<RenderOptions>();
+    CLI::App* cmd = app.add_subcommand("render", "Render a scene offscreen to a PNG (tonemapped: clamp to [0,1] + sRGB "
+                                                 "OETF) or an EXR (linear float RGBA)");
+    cmd->add_option("scene", options->scenePath,
+                    "glTF scene (.gltf/.glb). Omitted: the embedded procedural tree on a ground plane")
+        ->check(CLI::ExistingFile);
+    cmd->add_option("-o,--output", options->output, "Output image: FILE.png or FILE.exr")->required();
+    cmd->add_option("--width", options->width, "Image width in pixels (1..16384)")
+        ->check(CLI::Range(1u, 16384u))->capture_default_str();
+    cmd->add_option("--height", options->height, "Image height in pixels (1..16384)")
+        ->check(CLI::Range(1u, 16384u))->capture_default_str();
+    cmd->add_option("--camera-pos", options->cameraPos,
+                    "Camera position x,y,z in world units (default: a 3/4 view framing the scene, +Y up)");
+    cmd->add_option("--camera-target", options->cameraTarget, "Point the camera looks at, x,y,z (default: scene centre)");
+    cmd->add_option("--light-dir", options->lightDir,
+                    "Direction the light travels, x,y,z (default -0.45,-1,-0.35: from above, front-left)");
+    cmd->add_option("--lighting", options->lighting,
+                    "baseline: Lambert + depth shadow map + constant ambient; canopy: Canopy's light map")
+        ->check(CLI::IsMember({"baseline", "canopy"}))->capture_default_str();
+    cmd->add_option("--terms", options->terms,
+                    "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
+        ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
+    cmd->add_option("--model", options->model,
+                    "Canopy leaf attenuation: paper (Eq. 4 as written) or transmittance (monotone variant)")
+        ->check(CLI::IsMember({"paper", "transmittance"}))->capture_default_str();
+    cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
+        ->check(CLI::Range(16u, 8192u))->capture_default_str();
+    cmd->add_option("--shadow-map-size", options->shadowMapSize, "Baseline shadow map size N (NxN, 16..8192)")
+        ->check(CLI::Range(16u, 8192u))->capture_default_str();
+    cmd->add_flag("--no-pcf", options->noPcf, "Baseline: one shadow-map tap instead of 3x3 PCF");
+    cmd->add_option("--dump-light-map", options->dumpLightMap,
+                    "Canopy: write the decoded light map (R=Zn, G=Zf, B=count) to LM.exr and LM.json beside it");
+    cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")
+        ->check(CLI::Range(1u, 2000000u))->capture_default_str();
+    cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
+    cmd->add_flag("--no-ground", options->noGround, "Embedded tree: leave out the ground plane");
+    cmd->add_option("--foliage", options->foliage,
+                    "glTF: mesh/material name substring classed as foliage (repeatable; replaces the defaults "
+                    "leaf, leaves, foliage, needle, frond)");
+    cmd->add_option("--occluder", options->occluder,
+                    "glTF: name substring classed as occluder (repeatable; replaces trunk, bark, branch, stem, wood, twig)");
+    cmd->add_option("--receiver", options->receiver,
+                    "glTF: exact mesh/material name forced to receiver (repeatable); unmatched names are receivers");
+    cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
+    cmd->add_flag("--validation", options->validation,
+                  "Enable VK_LAYER_KHRONOS_validation; any validation error fails the run");
+    cmd->callback([options] { canopy::runner::setExitCode(runRender(*options)); });
+}

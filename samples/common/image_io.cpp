@@ -1,0 +1,149 @@
+#include "image_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <unistd.h>
+
+// stb: implementations compiled here only, with internal linkage (STB_*_STATIC) so they cannot
+// clash with another copy linked into the same program (tinygltf carries its own).
+#define STB_IMAGE_WRITE_STATIC
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#include <stb_image_write.h>
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#define STBI_ONLY_PNG
+#include <stb_image.h>
+
+namespace canopy::image {
+
+namespace {
+
+std::string tempPathFor(const std::string& path) { return path + ".tmp-" + std::to_string(::getpid()); }
+
+bool fail(std::string* error, const std::string& message) {
+    if (error) *error = message;
+    return false;
+}
+
+// Renames the finished temp file over the destination, or removes it.
+bool commit(const std::string& temp, const std::string& path, std::string* error) {
+    std::error_code ec;
+    std::filesystem::rename(temp, path, ec);
+    if (ec) {
+        std::filesystem::remove(temp, ec);
+        return fail(error, path + ": cannot move the finished file into place (" + ec.message() + ")");
+    }
+    return true;
+}
+
+void stbWriteToFile(void* context, void* data, int size) {
+    auto* file = static_cast<std::FILE*>(context);
+    std::fwrite(data, 1, size_t(size), file);  // a short write sets the error flag, checked after
+}
+
+}  // namespace
+
+std::string extensionOf(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext;
+}
+
+bool writePng(const std::string& path, uint32_t width, uint32_t height, const uint8_t* rgba8, std::string* error) {
+    if (width == 0 || height == 0 || !rgba8) return fail(error, path + ": empty image");
+    const std::string temp = tempPathFor(path);
+    std::FILE* file = std::fopen(temp.c_str(), "wb");
+    if (!file) return fail(error, path + ": cannot create file (" + std::strerror(errno) + ")");
+    const int ok = stbi_write_png_to_func(stbWriteToFile, file, int(width), int(height), 4, rgba8, int(width * 4));
+    const bool writeError = std::ferror(file) != 0;
+    const bool closed = std::fclose(file) == 0;
+    if (!ok || writeError || !closed) {
+        std::remove(temp.c_str());
+        return fail(error, path + ": writing the PNG failed");
+    }
+    return commit(temp, path, error);
+}
+
+bool readPng(const std::string& path, uint32_t* width, uint32_t* height, std::vector<uint8_t>* rgba8,
+             std::string* error) {
+    int w = 0, h = 0, channels = 0;
+    stbi_uc* pixels = stbi_load(path.c_str(), &w, &h, &channels, 4);
+    if (!pixels) return fail(error, path + ": cannot read PNG (" + stbi_failure_reason() + ")");
+    *width = uint32_t(w);
+    *height = uint32_t(h);
+    rgba8->assign(pixels, pixels + size_t(w) * size_t(h) * 4);
+    stbi_image_free(pixels);
+    return true;
+}
+
+bool writeExr(const std::string& path, uint32_t width, uint32_t height, const float* rgba, std::string* error) {
+    if (width == 0 || height == 0 || !rgba) return fail(error, path + ": empty image");
+    const std::string temp = tempPathFor(path);
+    try {
+        Imf::Header header(static_cast<int>(width), static_cast<int>(height));
+        const char* names[4] = {"R", "G", "B", "A"};
+        Imf::FrameBuffer frame;
+        for (int c = 0; c < 4; ++c) {
+            header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+            frame.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(rgba + c), sizeof(float) * 4,
+                                              sizeof(float) * 4 * width));
+        }
+        Imf::OutputFile file(temp.c_str(), header);
+        file.setFrameBuffer(frame);
+        file.writePixels(int(height));
+    } catch (const std::exception& e) {
+        std::remove(temp.c_str());
+        return fail(error, path + ": writing the EXR failed (" + e.what() + ")");
+    }
+    return commit(temp, path, error);
+}
+
+bool readExr(const std::string& path, uint32_t* width, uint32_t* height, std::vector<float>* rgba,
+             std::string* error) {
+    try {
+        Imf::InputFile file(path.c_str());
+        const Imath::Box2i window = file.header().dataWindow();
+        const int w = window.max.x - window.min.x + 1, h = window.max.y - window.min.y + 1;
+        if (w <= 0 || h <= 0) return fail(error, path + ": EXR has an empty data window");
+        rgba->assign(size_t(w) * size_t(h) * 4, 0.f);
+        const char* names[4] = {"R", "G", "B", "A"};
+        Imf::FrameBuffer frame;
+        // OpenEXR addresses slices relative to the data window origin.
+        char* base = (char*)rgba->data() - (size_t(window.min.x) + size_t(window.min.y) * size_t(w)) * sizeof(float) * 4;
+        for (int c = 0; c < 4; ++c)
+            frame.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), sizeof(float) * 4,
+                                              sizeof(float) * 4 * size_t(w), 1, 1, c == 3 ? 1.0 : 0.0));
+        file.setFrameBuffer(frame);
+        file.readPixels(window.min.y, window.max.y);
+        *width = uint32_t(w);
+        *height = uint32_t(h);
+    } catch (const std::exception& e) {
+        return fail(error, path + ": cannot read EXR (" + e.what() + ")");
+    }
+    return true;
+}
+
+bool writeTextFile(const std::string& path, const std::string& text, std::string* error) {
+    const std::string temp = tempPathFor(path);
+    std::FILE* file = std::fopen(temp.c_str(), "wb");
+    if (!file) return fail(error, path + ": cannot create file (" + std::strerror(errno) + ")");
+    const bool wrote = std::fwrite(text.data(), 1, text.size(), file) == text.size();
+    const bool closed = std::fclose(file) == 0;
+    if (!wrote || !closed) {
+        std::remove(temp.c_str());
+        return fail(error, path + ": writing failed");
+    }
+    return commit(temp, path, error);
+}
+
+}  // namespace canopy::image
