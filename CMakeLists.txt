@@ -23,6 +23,12 @@ find_package(glm CONFIG REQUIRED)
 find_path(VOLK_INCLUDE_DIR volk.h REQUIRED)
 
 add_subdirectory(module)
+# The runner, the samples' renderer and the tests read glTF and write EXR.
+if((CANOPY_BUILD_SAMPLES OR CANOPY_BUILD_TESTS) AND NOT (CANOPY_WITH_GLTF AND CANOPY_WITH_EXR))
+  message(STATUS "Canopy: samples and tests need CANOPY_WITH_GLTF and CANOPY_WITH_EXR; building the libraries only")
+  set(CANOPY_BUILD_SAMPLES OFF)
+  set(CANOPY_BUILD_TESTS OFF)
+endif()
 if(CANOPY_BUILD_SAMPLES)
   add_subdirectory(samples)
 endif()

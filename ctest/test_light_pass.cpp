@@ -214,7 +214,7 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
             }
             EXPECT_NEAR(t[0], zNear, 1e-5) << "Zn at texel " << x << "," << y;
             EXPECT_NEAR(1.0 - double(t[1]), zFar, 1e-5) << "Zf at texel " << x << "," << y;
-            EXPECT_EQ(t[2], t[0]) << "B mirrors R at texel " << x << "," << y;
+            EXPECT_EQ(t[2], 1.f) << "B is never written (stays at its clear value 1) at texel " << x << "," << y;
             if (foliage.transparency.empty())
                 EXPECT_EQ(double(t[3]), double(hits.size())) << "count at texel " << x << "," << y;
             else

@@ -3,14 +3,13 @@
 // Bake count (paper sect. 3.1): counts the pixels of every leaf side over the six ID layers.
 // counts[id] += 1 for every texel with id != 0 (index = id = 2 * leafId + back).
 // Each invocation walks a horizontal run of kRunLength texels and adds one atomic per run of
-// equal ids (leaves cover runs of neighbouring texels): exact, and far fewer atomics.
+// equal ids (a leaf covers neighbouring texels): exact, and far fewer atomics than one per texel.
 #include "canopy/canopy_layouts.h"
 
-// A fixed 8x8 workgroup: a specialised local size (local_size_x_id) compiles to LocalSizeId, which
-// needs maintenance4, a feature Canopy does not require. Keep in sync with kCountWorkgroup in bake_pass.cpp.
-layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
-
-const uint kRunLength = 8u;
+// Workgroup kWorkgroup x kWorkgroup (specialised; LocalSizeId needs maintenance4, which the
+// context requires). bake_pass.cpp sizes the dispatch from the same two constants.
+layout(local_size_x_id = kSpecCountWorkgroup, local_size_y_id = kSpecCountWorkgroup, local_size_z = 1) in;
+layout(constant_id = kSpecCountRunLength) const uint kRunLength = 32u;
 
 layout(set = 0, binding = kBindingIdCube, r32ui) uniform readonly uimage2DArray idCube;
 layout(set = 0, binding = kBindingCounts, std430) buffer Counts { uint counts[]; };

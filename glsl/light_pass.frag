@@ -1,7 +1,7 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 // Light-space pass, fragment stage. One RGBA32F target, no depth buffer: the blend unit does the
-// work (colour op MIN on (z, 1 - z, z) -> R = Zn, G = 1 - Zf; alpha op ADD on the leaf opacity ->
+// work (colour op MIN on (z, 1 - z, z) -> R = Zn, G = 1 - Zf, B masked off by the write mask; alpha op ADD on the leaf opacity ->
 // A = opacity-weighted count). Kept minimal on purpose: the pass is benchmarked against a plain
 // depth-only alpha-tested shadow pass. kUseAlphaMask = false compiles the mask fetch out.
 #include "canopy/canopy_layouts.h"

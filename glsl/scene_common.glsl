@@ -8,7 +8,8 @@ layout(push_constant) uniform DrawPush {
     vec4 baseColor;       // linear RGBA factor of the material
     vec4 params;          // x = alpha cutoff (< 0: no alpha test), y = surface class (0 foliage, 1 occluder,
                           // 2 receiver), z = 1 when a base colour texture is bound, w = 1 when two-sided
-    vec4 leaf;            // x = leaf transparency alpha, y = thickness s_i (Eq. 6)
+    vec4 leaf;            // x = leaf transparency alpha, y = thickness s_i (Eq. 6), z = log(alpha)/(1 - alpha)
+                          // (transmittance constant), w = e^{-s_i} e^{-s_o} with s_o = s_i (Eq. 6)
 } draw;
 
 layout(set = 0, binding = 0) uniform sampler2D baseColorTexture;

@@ -8,8 +8,9 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     vec4 cameraPosition;  // xyz
     vec4 toLight;         // xyz: unit vector towards the light; w: normal offset (world units)
     vec4 lightColor;      // rgb; w: depth bias (shadow map depth units)
-    vec4 ambientColor;    // rgb
-    vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: shadow texel (uv)
+    vec4 ambientColor;    // rgb; w: Canopy receivers' transmittance constant log(a)/(1 - a), a = canopy.z
+    vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: shadow texel (uv),
+                          // w: 1 = the depth shadow map was rendered this frame (Canopy: occluders)
     mat4 worldToLight;    // Canopy: LightMapInfo::worldToLight
     vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex

@@ -6,10 +6,38 @@
 //            transmittance variant) and A = albedo * baked ambient (Eq. 3, front/back) when the
 //            scene has it, else albedo * constant ambient (Eq. 2);
 //            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3);
-//            the trunk's own shadow still comes from the depth shadow map (occluders only).
+//            the trunk's own shadow comes from the depth shadow map (occluders only) when the host
+//            rendered it (frame.options.w = 1), else receivers get the light map's term alone.
+//  Baked ambient already holds the leaf's base colour factor (C of Eq. 3): it is modulated by the
+//  base colour texture only, so the factor is not applied twice.
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
 #include "canopy_lighting.glsl"
+
+// The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
+// compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
+// otherwise all be executed under lane masks. The same values are in FrameUniforms for reference.
+layout(constant_id = 0) const int kLighting = 0;      // 0 baseline, 1 Canopy
+layout(constant_id = 1) const int kTerms = 3;         // 0 none, 1 ambient, 2 direct, 3 complete
+layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transmittance
+layout(constant_id = 3) const int kDepthMap = 1;      // 1 = the depth shadow map was rendered
+layout(constant_id = 4) const int kPcf = 1;           // 1 = 3x3 PCF, 0 = one tap
+layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked ambient (Eq. 3)
+
+// canopyTransmittance / canopyEq6 of canopy_lighting.glsl with their per-draw constants hoisted to
+// the CPU (a CPU rasteriser evaluates a uniform log/exp once per fragment otherwise):
+// logOverOpacity = canopyLogOverOpacity(clamped alpha), transmitted = e^{-s_i} e^{-s_o}.
+// Same guards: W <= 0 or f <= 0 gives 1, exponents below -87 give 0.
+float transmittanceHoisted(float weightedCount, float fraction, float logOverOpacity) {
+    if (!(weightedCount > 0.0) || !(fraction > 0.0)) return 1.0;
+    const float exponent = weightedCount * min(fraction, 1.0) * logOverOpacity;
+    return exponent > -87.0 ? exp(exponent) : 0.0;
+}
+float eq6Hoisted(float lightIn, vec3 normal, vec3 toLight, float transmitted) {
+    const float nDotL = dot(normal, toLight);
+    const float L = max(lightIn, 0.0);
+    return nDotL >= 0.0 ? (1.0 + transmitted) * L * nDotL : transmitted * L * (-nDotL);
+}
 
 layout(location = 0) in vec3 inWorldPosition;
 layout(location = 1) in vec3 inNormal;
@@ -26,7 +54,7 @@ float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
     vec2 uv = ndc.xy * 0.5 + 0.5;
     float depth = ndc.z - frame.lightColor.w;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || depth > 1.0) return 1.0;
-    if (frame.options.x < 0.5) return texture(shadowMap, vec3(uv, depth));
+    if (kPcf == 0) return texture(shadowMap, vec3(uv, depth));
     float sum = 0.0;
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x)
@@ -35,7 +63,8 @@ float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
 }
 
 void main() {
-    vec4 albedo = materialColor(inTexcoord);
+    vec4 textureColor = draw.params.z > 0.5 ? texture(baseColorTexture, inTexcoord) : vec4(1.0);
+    vec4 albedo = draw.baseColor * textureColor;
     if (alphaRejected(albedo.a)) discard;
 
     vec3 geometricNormal = normalize(inNormal);
@@ -47,34 +76,48 @@ void main() {
     vec3 l = frame.toLight.xyz;
     float nDotL = max(dot(n, l), 0.0);
 
-    int terms = int(frame.options.y + 0.5);
-    bool wantAmbient = terms == 1 || terms == 3;
-    bool wantDirect = terms == 2 || terms == 3;
+    const int terms = kTerms;
+    const bool wantAmbient = terms == 1 || terms == 3;
+    const bool wantDirect = terms == 2 || terms == 3;
     vec3 color = vec3(0.0);
     if (terms == 0) {
         color = albedo.rgb;
-    } else if (frame.canopy.x < 0.5) {
+    } else if (kLighting == 0) {
         if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
         if (wantDirect && nDotL > 0.0)
             color += albedo.rgb * frame.lightColor.rgb * nDotL * shadowFactor(inWorldPosition, n);
     } else {
-        CanopyLightSample s = canopyFetchLightMap(lightMap, frame.worldToLight, inWorldPosition);
         bool isLeaf = abs(draw.params.y - kClassFoliage) < 0.5;
-        vec3 n2l = dot(geometricNormal, l) >= 0.0 ? geometricNormal : -geometricNormal;
-        float occluderShadow = shadowFactor(inWorldPosition, n2l);
+        // Ambient-only frames read no light map at all.
+        CanopyLightSample s;
+        s.inside = false;
+        float occluderShadow = 1.0;
+        if (wantDirect) {
+            s = canopyFetchLightMap(lightMap, frame.worldToLight, inWorldPosition);
+            vec3 n2l = dot(geometricNormal, l) >= 0.0 ? geometricNormal : -geometricNormal;
+            if (kDepthMap != 0) occluderShadow = shadowFactor(inWorldPosition, n2l);
+        }
         if (isLeaf) {
             float alpha = draw.leaf.x;
             // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
             // [0, 1] (a darkening factor, as the paper describes it).
-            float li = frame.canopy.y < 0.5 ? clamp(canopyEq4(s, alpha), 0.0, 1.0) : canopyLeafTransmittance(s, alpha);
+            float li = kModel == 0 ? clamp(canopyEq4(s, alpha), 0.0, 1.0)
+                       : canopyIsEmpty(s) ? 1.0
+                                          : transmittanceHoisted(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar),
+                                                                 draw.leaf.z);
             li *= occluderShadow;
-            // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic).
-            float direct = canopyEq6(li, n, l, draw.leaf.y, draw.leaf.y);
-            vec3 ambient = frame.canopy.w > 0.5 ? (frontSideSeen ? inAmbientFront : inAmbientBack) : frame.ambientColor.rgb;
-            if (wantAmbient) color += albedo.rgb * ambient;
+            // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
+            // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
+            float direct = eq6Hoisted(li, n, l, draw.leaf.w);
+            if (wantAmbient)
+                color += kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
+                                              : albedo.rgb * frame.ambientColor.rgb;
             if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * direct;
         } else {
-            float visibility = canopyReceiverVisibility(s, frame.canopy.z) * occluderShadow;
+            float visibility = canopyIsEmpty(s) ? 1.0
+                               : transmittanceHoisted(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
+                                                      frame.ambientColor.w);
+            visibility *= occluderShadow;
             if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
             if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * nDotL * visibility;
         }

@@ -24,8 +24,10 @@ namespace canopy {
 namespace {
 
 constexpr uint32_t kMinResolution = 16, kMaxResolution = 4096, kMaxFaceSize = 8192;
-constexpr uint32_t kCountWorkgroup = 8;   // local size x and y of bake_count.comp (fixed there)
-constexpr uint32_t kCountRunLength = 8;   // texels per invocation (kRunLength in bake_count.comp)
+// Count pass shape (specialisation constants of bake_count.comp): a kCountWorkgroup^2 workgroup,
+// each invocation walking kCountRunLength texels of a row. See docs/bake.md for the measurements.
+constexpr uint32_t kCountWorkgroup = 16;
+constexpr uint32_t kCountRunLength = 32;
 
 // Timestamp slots.
 enum Query : uint32_t {
@@ -80,6 +82,7 @@ struct Bake {
     glm::mat4 viewProj[6]{};
     uint32_t leafCount = 0;
     uint32_t faceSize = 0;
+    uint32_t countWorkgroup = kCountWorkgroup, countRunLength = kCountRunLength;
     float maskCutoff = 0.5f;
     bool recorded = false, copyRecorded = false, idReadbackRecorded = false;
 };
@@ -303,55 +306,22 @@ Result createRasterPipeline(Bake* bake) {
     return r;
 }
 
-// glslang targeting Vulkan 1.3 (SPIR-V 1.6) writes even a literal workgroup size as
-// OpExecutionModeId LocalSizeId, which needs the maintenance4 feature Canopy does not require. This
-// rewrites that instruction in place (same 6 words) to OpExecutionMode LocalSize with the literal
-// values of its OpConstant operands.
-bool rewriteLocalSizeId(std::vector<uint32_t>* spirv) {
-    constexpr uint32_t kOpConstant = 43, kOpExecutionMode = 16, kOpExecutionModeId = 331;
-    constexpr uint32_t kLocalSize = 17, kLocalSizeId = 38;
-    std::vector<uint32_t>& code = *spirv;
-    if (code.size() < 5) return false;
-    std::vector<uint32_t> constants(code[3], 0u);   // code[3] = id bound
-    std::vector<bool> known(code[3], false);
-    for (size_t i = 5; i < code.size();) {
-        const uint32_t opcode = code[i] & 0xFFFFu, count = code[i] >> 16;
-        if (count == 0 || i + count > code.size()) return false;
-        if (opcode == kOpConstant && count == 4 && code[i + 2] < constants.size()) {
-            constants[code[i + 2]] = code[i + 3];
-            known[code[i + 2]] = true;
-        }
-        i += count;
-    }
-    for (size_t i = 5; i < code.size();) {
-        const uint32_t opcode = code[i] & 0xFFFFu, count = code[i] >> 16;
-        if (opcode == kOpExecutionModeId && count == 6 && code[i + 2] == kLocalSizeId) {
-            for (int k = 3; k < 6; ++k)
-                if (code[i + k] >= known.size() || !known[code[i + k]]) return false;
-            code[i] = (6u << 16) | kOpExecutionMode;
-            code[i + 2] = kLocalSize;
-            for (int k = 3; k < 6; ++k) code[i + k] = constants[code[i + k]];
-        }
-        i += count;
-    }
-    return true;
-}
-
 Result createCountPipeline(Bake* bake) {
     Context* c = bake->context;
     Result r = createPipelineLayout(c, bake->setLayout, VK_SHADER_STAGE_COMPUTE_BIT, sizeof(layout::BakeCountPush),
                                     "bake count pipeline layout", &bake->countLayout);
     if (r != Result::Success) return r;
     VkShaderModule comp = VK_NULL_HANDLE;
-    std::vector<uint32_t> spirv(std::begin(bake_count_comp), std::end(bake_count_comp));
-    if (!rewriteLocalSizeId(&spirv)) {
-        c->message(MessageSeverity::Error, "bake_count.comp: malformed embedded SPIR-V");
-        return Result::VulkanError;
-    }
-    r = createShaderModule(c, spirv, "bake_count.comp", &comp);
+    r = createShaderModule(c, bake_count_comp, "bake_count.comp", &comp);
     if (r != Result::Success) return r;
+    // The workgroup size and run length are specialisation constants (LocalSizeId; the context
+    // requires maintenance4); the dispatch in recordBake is sized from the same values.
+    const uint32_t specValues[2] = {bake->countWorkgroup, bake->countRunLength};
+    const VkSpecializationMapEntry specEntries[2] = {{layout::kSpecCountWorkgroup, 0, sizeof(uint32_t)},
+                                                     {layout::kSpecCountRunLength, sizeof(uint32_t), sizeof(uint32_t)}};
+    const VkSpecializationInfo spec{2, specEntries, sizeof specValues, specValues};
     VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, comp, "main", nullptr};
+    info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, comp, "main", &spec};
     info.layout = bake->countLayout;
     const VkResult vr =
         c->vk.vkCreateComputePipelines(c->device(), c->desc.pipelineCache, 1, &info, c->allocator(), &bake->countPipeline);
@@ -563,9 +533,9 @@ Result recordBake(Bake* bake, VkCommandBuffer cmd) noexcept {
     layout::BakeCountPush countPush{};
     countPush.extent = glm::uvec4(bake->faceSize, bake->faceSize, 6u, bake->leafCount);
     vk.vkCmdPushConstants(cmd, bake->countLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof countPush, &countPush);
-    const uint32_t runsPerRow = (bake->faceSize + kCountRunLength - 1) / kCountRunLength;
-    vk.vkCmdDispatch(cmd, (runsPerRow + kCountWorkgroup - 1) / kCountWorkgroup,
-                     (bake->faceSize + kCountWorkgroup - 1) / kCountWorkgroup, 6);
+    const uint32_t runsPerRow = (bake->faceSize + bake->countRunLength - 1) / bake->countRunLength;
+    vk.vkCmdDispatch(cmd, (runsPerRow + bake->countWorkgroup - 1) / bake->countWorkgroup,
+                     (bake->faceSize + bake->countWorkgroup - 1) / bake->countWorkgroup, 6);
     writeTimestamp(bake, cmd, kQueryCountEnd);
 
     // Atomics -> copy to the readback buffer -> host.

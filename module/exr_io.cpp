@@ -9,11 +9,13 @@
 #include <ImfOutputFile.h>
 #include <ImfVersion.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <vector>
 #include <unistd.h>
 
 namespace canopy::exr {
@@ -25,6 +27,48 @@ namespace fs = std::filesystem;
 Result fail(std::string* error, const std::string& path, const std::string& problem) {
     if (error) *error = path + ": " + problem;
     return Result::InvalidArgument;
+}
+
+// Reads the first header's dataWindow without OpenEXR: Imf::InputFile sizes line buffers from it in
+// its constructor (hundreds of MiB for a hostile 40-byte header), so it is checked before. Format:
+// magic, version, then attributes "name\0type\0" int32 size, data; an empty name ends the header.
+// Returns false when not found (OpenEXR then reports the malformed header itself).
+bool peekDataWindow(const std::string& path, int64_t* width, int64_t* height) {
+    std::ifstream in(path, std::ios::binary);
+    std::vector<char> head(64 * 1024);
+    in.read(head.data(), std::streamsize(head.size()));
+    const size_t n = size_t(in.gcount());
+    size_t at = 8;
+    const auto readString = [&](std::string* out) {
+        out->clear();
+        while (at < n && head[at] != 0 && out->size() < 256) out->push_back(head[at++]);
+        if (at >= n || head[at] != 0) return false;
+        ++at;
+        return true;
+    };
+    const auto readI32 = [&](size_t pos) {
+        uint32_t v = 0;
+        for (int k = 3; k >= 0; --k) v = (v << 8) | uint8_t(head[pos + size_t(k)]);
+        return int32_t(v);
+    };
+    std::string name, type;
+    while (readString(&name) && !name.empty() && readString(&type)) {
+        if (at + 4 > n) return false;
+        const int32_t size = readI32(at);
+        at += 4;
+        if (size < 0 || at + size_t(size) > n) return false;
+        if (name == "dataWindow" && type == "box2i" && size == 16) {
+            *width = int64_t(readI32(at + 8)) - readI32(at) + 1;
+            *height = int64_t(readI32(at + 12)) - readI32(at + 4) + 1;
+            return true;
+        }
+        at += size_t(size);
+    }
+    return false;
+}
+
+bool dataWindowAcceptable(int64_t w, int64_t h) {
+    return w > 0 && h > 0 && w <= (1 << 20) && h <= (1 << 20) && w * h <= (int64_t(1) << 26);
 }
 
 }  // namespace
@@ -83,20 +127,41 @@ Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::
     const fs::file_status st = fs::status(path, ec);
     if (ec || !fs::exists(st)) return fail(error, path, "file not found");
     if (fs::is_directory(st)) return fail(error, path, "is a directory, not an EXR file");
+    // A FIFO or device would block or never end: only regular files are opened.
+    if (!fs::is_regular_file(st)) return fail(error, path, "is not a regular file (device, FIFO or socket)");
     {
         std::ifstream in(path, std::ios::binary);
         char magic[4] = {};
         if (!in.read(magic, 4)) return fail(error, path, "too short to be an EXR file");
         if (!Imf::isImfMagic(magic)) return fail(error, path, "not an OpenEXR file (bad magic number)");
     }
+    if (int64_t w = 0, h = 0; peekDataWindow(path, &w, &h) && !dataWindowAcceptable(w, h))
+        return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
+                                     " (at most 2^26 pixels, 2^20 per side)");
     try {
         Imf::InputFile file(path.c_str());
         if (!file.isComplete()) return fail(error, path, "truncated or incomplete EXR file");
         const Imath::Box2i dw = file.header().dataWindow();
         const int64_t w = int64_t(dw.max.x) - dw.min.x + 1, h = int64_t(dw.max.y) - dw.min.y + 1;
-        if (w <= 0 || h <= 0 || w > (1 << 20) || h > (1 << 20) || w * h > (int64_t(1) << 31))
-            return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h));
+        // 2^26 pixels = 1 GiB of RGBA floats; a few header bytes must not make us allocate more.
+        if (!dataWindowAcceptable(w, h))
+            return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
+                                         " (at most 2^26 pixels, 2^20 per side)");
         const Imf::ChannelList& list = file.header().channels();
+        {
+            // A few hundred header bytes can declare gigabytes of pixels; deflate (ZIP, PIZ, PXR24) cannot
+            // compress more than ~1032:1, so a file far smaller than that bound is corrupt, and is refused
+            // before the pixel buffer is allocated. DWA (lossy DCT + deflate) gets a looser bound.
+            uint64_t channelCount = 0;
+            for (auto it = list.begin(); it != list.end(); ++it) ++channelCount;
+            const Imf::Compression c = file.header().compression();
+            const uint64_t ratio = (c == Imf::DWAA_COMPRESSION || c == Imf::DWAB_COMPRESSION) ? 65536 : 1032;
+            const uint64_t minimumBytes = uint64_t(w) * uint64_t(h) * std::max<uint64_t>(channelCount, 1) * 2 / ratio;
+            const uintmax_t fileBytes = fs::file_size(path, ec);
+            if (!ec && fileBytes < minimumBytes)
+                return fail(error, path, "truncated or corrupt EXR: " + std::to_string(fileBytes) + " bytes cannot hold a " +
+                                             std::to_string(w) + "x" + std::to_string(h) + " image");
+        }
         auto has = [&](const char* n) { return list.findChannel(n) != nullptr; };
         // Which file channel fills each of R, G, B, A ("" = derived).
         std::string source[4];

@@ -73,6 +73,11 @@ Result validateAndPlan(const Context* context, const GeometryDesc& g, const Alph
     if (g.leafTransparency) {
         for (uint32_t l = 0; l < g.leafCount; ++l) {
             const float a = g.leafTransparency[l];
+            if (!std::isfinite(a)) {  // never print "nan"/"inf" to the host
+                context->message(MessageSeverity::Error, "%s: leaf %u transparency is not a finite number (must be in [0, 1])", owner,
+                                 l + 1);
+                return Result::InvalidArgument;
+            }
             if (!(a >= 0.f && a <= 1.f)) {
                 context->message(MessageSeverity::Error, "%s: leaf %u transparency %g is outside [0, 1]", owner, l + 1, double(a));
                 return Result::InvalidArgument;

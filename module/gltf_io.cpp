@@ -35,7 +35,17 @@ struct LoadError {
 // Reading the file
 // ---------------------------------------------------------------------------------------------
 
-bool readWholeFile(const std::string& path, std::vector<unsigned char>* bytes, std::string* problem) {
+// Limits on hostile input: far beyond any real tree asset, small enough that a tiny file cannot make
+// the loader allocate gigabytes or run for minutes.
+constexpr uint64_t kMaxFileBytes = uint64_t(1) << 31;      // tinygltf takes the size as unsigned int
+constexpr size_t kMaxAccessorElements = size_t(1) << 26;  // per accessor (67M vertices or indices)
+constexpr size_t kMaxSceneVertices = size_t(1) << 27;     // flattened over all node instances
+constexpr size_t kMaxInstances = size_t(1) << 16;          // mesh instances after expanding the node graph
+constexpr size_t kMaxNodeDepth = 1024;                     // node hierarchy depth (the walk recurses)
+constexpr size_t kMaxJsonNesting = 512;                    // tinygltf parses extras/extensions recursively
+
+// Reads a regular file only: a FIFO, a device or /proc file would block or never end.
+bool readRegularFile(const std::string& path, std::vector<unsigned char>* bytes, std::string* problem) {
     std::error_code ec;
     const fs::file_status st = fs::status(path, ec);
     if (ec || !fs::exists(st)) {
@@ -46,13 +56,26 @@ bool readWholeFile(const std::string& path, std::vector<unsigned char>* bytes, s
         *problem = "is a directory, not a glTF file";
         return false;
     }
+    if (!fs::is_regular_file(st)) {
+        *problem = "is not a regular file (device, FIFO or socket)";
+        return false;
+    }
+    const uintmax_t size = fs::file_size(path, ec);
+    if (ec) {
+        *problem = "cannot read the file size: " + ec.message();
+        return false;
+    }
+    if (size > kMaxFileBytes) {
+        *problem = "file of " + std::to_string(size) + " bytes exceeds the 2 GiB limit";
+        return false;
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         *problem = "cannot open the file for reading";
         return false;
     }
-    bytes->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    if (in.bad()) {
+    bytes->resize(size_t(size));
+    if (size > 0 && !in.read(reinterpret_cast<char*>(bytes->data()), std::streamsize(size))) {
         *problem = "read error";
         return false;
     }
@@ -61,6 +84,45 @@ bool readWholeFile(const std::string& path, std::vector<unsigned char>* bytes, s
         return false;
     }
     return true;
+}
+
+// tinygltf's file callbacks, restricted to regular files (external buffers and images).
+bool fsFileExists(const std::string& path, void*) {
+    std::error_code ec;
+    return fs::is_regular_file(path, ec);
+}
+std::string fsExpandFilePath(const std::string& path, void*) { return path; }  // no ~ or $VAR expansion
+bool fsReadWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*) {
+    std::string problem;
+    if (readRegularFile(path, out, &problem)) return true;
+    if (err) *err += path + ": " + problem + "\n";
+    return false;
+}
+bool fsWriteWholeFile(std::string* err, const std::string& path, const std::vector<unsigned char>& contents, void*) {
+    std::ofstream f(path, std::ios::binary);
+    if (f) f.write(reinterpret_cast<const char*>(contents.data()), std::streamsize(contents.size()));
+    if (!f && err) *err += "cannot write " + path + "\n";
+    return bool(f);
+}
+
+// Deepest [ / { nesting of JSON text (strings skipped), stopping once past `limit`.
+size_t jsonNesting(const unsigned char* text, size_t size, size_t limit) {
+    size_t depth = 0, deepest = 0;
+    bool inString = false;
+    for (size_t i = 0; i < size && deepest <= limit; ++i) {
+        const unsigned char c = text[i];
+        if (inString) {
+            if (c == '\\') ++i;
+            else if (c == '"') inString = false;
+        } else if (c == '"') {
+            inString = true;
+        } else if (c == '[' || c == '{') {
+            deepest = std::max(deepest, ++depth);
+        } else if ((c == ']' || c == '}') && depth > 0) {
+            --depth;
+        }
+    }
+    return deepest;
 }
 
 uint32_t readU32(const unsigned char* p) {
@@ -139,20 +201,33 @@ bool loadImageCallback(tinygltf::Image* image, const int imageIndex, std::string
 // Writing: images are all moved into buffer views before writing, nothing to encode.
 bool writeImageCallback(const std::string*, const std::string*, const tinygltf::Image*, bool, std::string*, void*) { return false; }
 
-// Parses `path` into `model`. Fails with a message for missing/empty/directory/invalid files.
-bool parseModel(const std::string& path, ImageLoadState* images, tinygltf::Model* model, std::vector<std::string>* warnings,
-                std::string* problem) {
-    std::vector<unsigned char> bytes;
-    if (!readWholeFile(path, &bytes, problem)) return false;
+// Parses `bytes` (the contents of `path`) into `model`. Fails with a message for invalid files.
+bool parseModel(const std::vector<unsigned char>& bytes, const std::string& path, ImageLoadState* images, tinygltf::Model* model,
+                std::vector<std::string>* warnings, std::string* problem) {
+    if (bytes.empty()) {
+        *problem = "file is empty";
+        return false;
+    }
+    if (bytes.size() > kMaxFileBytes) {
+        *problem = "input of " + std::to_string(bytes.size()) + " bytes exceeds the 2 GiB limit";
+        return false;
+    }
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(&loadImageCallback, images);
     loader.SetStoreOriginalJSONForExtrasAndExtensions(false);
+    tinygltf::FsCallbacks fsCallbacks{&fsFileExists, &fsExpandFilePath, &fsReadWholeFile, &fsWriteWholeFile, nullptr};
+    loader.SetFsCallbacks(fsCallbacks);
     std::string err, warn;
     std::string baseDir = fs::path(path).parent_path().string();
     if (baseDir.empty()) baseDir = ".";
     bool ok;
     if (isGlb(bytes)) {
         if (!checkGlbContainer(bytes, problem)) return false;
+        const uint32_t jsonLength = readU32(&bytes[12]);
+        if (jsonNesting(&bytes[20], jsonLength, kMaxJsonNesting) > kMaxJsonNesting) {
+            *problem = "invalid glTF: JSON nested deeper than " + std::to_string(kMaxJsonNesting) + " levels";
+            return false;
+        }
         ok = loader.LoadBinaryFromMemory(model, &err, &warn, bytes.data(), unsigned(bytes.size()), baseDir);
     } else {
         // Text glTF must at least start like a JSON object (skip a UTF-8 BOM and whitespace).
@@ -161,6 +236,10 @@ bool parseModel(const std::string& path, ImageLoadState* images, tinygltf::Model
         while (i < bytes.size() && std::isspace(bytes[i])) ++i;
         if (i >= bytes.size() || bytes[i] != '{') {
             *problem = "not a glTF file (neither GLB magic nor a JSON object)";
+            return false;
+        }
+        if (jsonNesting(bytes.data(), bytes.size(), kMaxJsonNesting) > kMaxJsonNesting) {
+            *problem = "invalid glTF: JSON nested deeper than " + std::to_string(kMaxJsonNesting) + " levels";
             return false;
         }
         ok = loader.LoadASCIIFromString(model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), unsigned(bytes.size()),
@@ -292,6 +371,10 @@ AccessorView viewAccessor(const tinygltf::Model& model, int index, const std::st
     if (view.components == 0) throw LoadError{name + ": unsupported accessor type " + std::to_string(a.type)};
     if (cbytes == 0) throw LoadError{name + ": unsupported component type " + std::to_string(a.componentType)};
     if (a.sparse.isSparse) throw LoadError{name + ": sparse accessors are not supported"};
+    // Without a bufferView an accessor is all zeros of any declared count: bound it before anything is sized by it.
+    if (a.count > kMaxAccessorElements)
+        throw LoadError{name + ": count " + std::to_string(a.count) + " exceeds the limit of " + std::to_string(kMaxAccessorElements) +
+                        " elements"};
     if (a.bufferView < 0) return view;  // zeros
     if (size_t(a.bufferView) >= model.bufferViews.size())
         throw LoadError{name + ": bufferView " + std::to_string(a.bufferView) + " does not exist"};
@@ -402,8 +485,9 @@ struct Instance {
 };
 
 void collectInstances(const tinygltf::Model& model, int node, const glm::dmat4& parent, std::vector<char>& onPath,
-                      std::vector<Instance>& out) {
+                      std::vector<Instance>& out, size_t depth) {
     if (node < 0 || size_t(node) >= model.nodes.size()) throw LoadError{"node " + std::to_string(node) + " does not exist"};
+    if (depth > kMaxNodeDepth) throw LoadError{"node hierarchy deeper than " + std::to_string(kMaxNodeDepth) + " levels"};
     if (onPath[size_t(node)]) throw LoadError{"node " + std::to_string(node) + " is its own ancestor (cycle in the node hierarchy)"};
     onPath[size_t(node)] = 1;
     const tinygltf::Node& n = model.nodes[size_t(node)];
@@ -411,7 +495,10 @@ void collectInstances(const tinygltf::Model& model, int node, const glm::dmat4& 
     for (int k = 0; k < 16; ++k)
         if (!std::isfinite(world[k / 4][k % 4])) throw LoadError{"node " + std::to_string(node) + " has a non-finite transform"};
     if (n.mesh >= 0) out.push_back({node, world});
-    for (int child : n.children) collectInstances(model, child, world, onPath, out);
+    // A node may be shared by many parents (a DAG): the expansion can grow exponentially in the file size.
+    if (out.size() > kMaxInstances)
+        throw LoadError{"the node graph expands to more than " + std::to_string(kMaxInstances) + " mesh instances"};
+    for (int child : n.children) collectInstances(model, child, world, onPath, out, depth + 1);
     onPath[size_t(node)] = 0;
 }
 
@@ -431,7 +518,7 @@ std::vector<Instance> sceneInstances(const tinygltf::Model& model) {
     }
     std::vector<Instance> out;
     std::vector<char> onPath(model.nodes.size(), 0);
-    for (int r : roots) collectInstances(model, r, glm::dmat4(1.0), onPath, out);
+    for (int r : roots) collectInstances(model, r, glm::dmat4(1.0), onPath, out, 0);
     return out;
 }
 
@@ -492,7 +579,7 @@ void readVec3s(const AccessorView& v, std::vector<glm::vec3>& out) {
 }
 
 void loadPrimitive(const tinygltf::Model& model, const Instance& inst, int meshIndex, int primIndex, const LoadOptions& options,
-                   int defaultMaterial, scene::Scene& s, bool* hadLeafIds) {
+                   int defaultMaterial, scene::Scene& s, bool* hadLeafIds, size_t* flattened) {
     const tinygltf::Mesh& mesh = model.meshes[size_t(meshIndex)];
     const tinygltf::Primitive& gp = mesh.primitives[size_t(primIndex)];
     const std::string meshName = mesh.name.empty() ? model.nodes[size_t(inst.node)].name : mesh.name;
@@ -511,6 +598,11 @@ void loadPrimitive(const tinygltf::Model& model, const Instance& inst, int meshI
     if (pos.components != 3) throw LoadError{label + ": POSITION is not VEC3"};
     const size_t vertexCount = pos.count;
     if (vertexCount >= (size_t(1) << 32)) throw LoadError{label + ": too many vertices"};
+    // Indices are counted once their accessor is checked (below); the positions count now.
+    *flattened += vertexCount;
+    if (*flattened > kMaxSceneVertices)
+        throw LoadError{label + ": the flattened scene exceeds " + std::to_string(kMaxSceneVertices) +
+                        " vertices and indices (too many node instances of large meshes)"};
     const auto sameCount = [&](const AccessorView& v, const char* name) {
         if (v.count != vertexCount)
             throw LoadError{label + ": " + name + " has " + std::to_string(v.count) + " elements but POSITION has " + std::to_string(vertexCount)};
@@ -619,6 +711,10 @@ void loadPrimitive(const tinygltf::Model& model, const Instance& inst, int meshI
         p.indices.resize(vertexCount);
         for (size_t i = 0; i < vertexCount; ++i) p.indices[i] = uint32_t(i);
     }
+    *flattened += p.indices.size();
+    if (*flattened > kMaxSceneVertices)
+        throw LoadError{label + ": the flattened scene exceeds " + std::to_string(kMaxSceneVertices) +
+                        " vertices and indices (too many node instances of large meshes)"};
     if (p.indices.size() % 3 != 0) {
         s.warnings.push_back(label + ": index count " + std::to_string(p.indices.size()) + " is not a multiple of 3; the rest is dropped");
         p.indices.resize(p.indices.size() / 3 * 3);
@@ -630,14 +726,14 @@ void loadPrimitive(const tinygltf::Model& model, const Instance& inst, int meshI
     s.primitives.push_back(std::move(p));
 }
 
-void loadInto(const std::string& path, const LoadOptions& options, scene::Scene& s) {
+void loadInto(const std::vector<unsigned char>& bytes, const std::string& path, const LoadOptions& options, scene::Scene& s) {
     tinygltf::Model model;
     ImageLoadState images;
     images.decode = options.loadTextures;
     images.warnings = &s.warnings;
     std::string problem;
     if (!options.loadTextures) images.decode = false;
-    if (!parseModel(path, &images, &model, &s.warnings, &problem)) throw LoadError{problem};
+    if (!parseModel(bytes, path, &images, &model, &s.warnings, &problem)) throw LoadError{problem};
     images.encoded.clear();  // not needed when loading
 
     // Textures: one Scene::Texture per decoded glTF image.
@@ -675,12 +771,13 @@ void loadInto(const std::string& path, const LoadOptions& options, scene::Scene&
     }
 
     bool hadLeafIds = false;
+    size_t flattened = 0;  // vertices + indices of every primitive so far (kMaxSceneVertices)
     for (const Instance& inst : sceneInstances(model)) {
         const int meshIndex = model.nodes[size_t(inst.node)].mesh;
         if (size_t(meshIndex) >= model.meshes.size())
             throw LoadError{"node " + std::to_string(inst.node) + " names mesh " + std::to_string(meshIndex) + " which does not exist"};
         for (size_t pi = 0; pi < model.meshes[size_t(meshIndex)].primitives.size(); ++pi)
-            loadPrimitive(model, inst, meshIndex, int(pi), options, defaultMaterial, s, &hadLeafIds);
+            loadPrimitive(model, inst, meshIndex, int(pi), options, defaultMaterial, s, &hadLeafIds, &flattened);
     }
     scene::splitLeaves(s, hadLeafIds);
 }
@@ -801,7 +898,9 @@ void saveInto(const std::string& inputPath, const scene::Scene& s, const std::st
     ImageLoadState images;
     images.decode = false;  // keep the original encoded bytes: no re-encoding, no quality loss
     std::string problem;
-    if (!parseModel(inputPath, &images, &model, nullptr, &problem)) throw LoadError{problem};
+    std::vector<unsigned char> bytes;
+    if (!readRegularFile(inputPath, &bytes, &problem) || !parseModel(bytes, inputPath, &images, &model, nullptr, &problem))
+        throw LoadError{problem};
 
     std::map<std::pair<int, int>, bool> done;  // a mesh primitive shared by several nodes: first instance wins
     for (const scene::Primitive& p : s.primitives) {
@@ -880,7 +979,10 @@ Result loadScene(const std::string& path, const LoadOptions& options, scene::Sce
     try {
         scene::Scene s;
         s.source = path;
-        loadInto(path, options, s);
+        std::vector<unsigned char> bytes;
+        std::string problem;
+        if (!readRegularFile(path, &bytes, &problem)) throw LoadError{problem};
+        loadInto(bytes, path, options, s);
         *out = std::move(s);
         return Result::Success;
     } catch (const LoadError& e) {
@@ -892,6 +994,33 @@ Result loadScene(const std::string& path, const LoadOptions& options, scene::Sce
         if (error) *error = path + ": " + e.what();
     } catch (...) {
         if (error) *error = path + ": unknown failure while loading";
+    }
+    return Result::InvalidArgument;
+}
+
+Result loadSceneFromMemory(const void* data, size_t size, const std::string& name, const LoadOptions& options, scene::Scene* out,
+                           std::string* error) {
+    if (!out || (!data && size)) {
+        if (error) *error = name + ": " + (out ? "no input bytes given" : "no output scene given");
+        return Result::InvalidArgument;
+    }
+    try {
+        scene::Scene s;
+        s.source = name;
+        const auto* begin = static_cast<const unsigned char*>(data);
+        const std::vector<unsigned char> bytes(begin, begin + size);
+        loadInto(bytes, name, options, s);
+        *out = std::move(s);
+        return Result::Success;
+    } catch (const LoadError& e) {
+        if (error) *error = name + ": " + e.message;
+    } catch (const std::bad_alloc&) {
+        if (error) *error = name + ": out of memory while loading";
+        return Result::OutOfHostMemory;
+    } catch (const std::exception& e) {
+        if (error) *error = name + ": " + e.what();
+    } catch (...) {
+        if (error) *error = name + ": unknown failure while loading";
     }
     return Result::InvalidArgument;
 }

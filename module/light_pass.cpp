@@ -1,7 +1,8 @@
 // Runtime light-space pass (paper sect. 3.2-3.3): one raster pass of the foliage along the light
 // into one RGBA32F target, no depth buffer. The blend unit builds the three maps of the paper in
 // one texture: colour op MIN on (z, 1 - z, z) gives Zn = R and Zf = 1 - G; alpha op ADD on the leaf
-// opacity gives the opacity-weighted leaf count C = A (encoding in canopy_layouts.h).
+// opacity gives the opacity-weighted leaf count C = A (encoding in canopy_layouts.h). B is masked
+// off (never written, stays 1).
 //
 // The light projection is orthographic, fitted to the foliage bounds and snapped to texels: the
 // light basis depends only on the light direction, the texel size only on the bounds' extent in
@@ -263,8 +264,10 @@ Result createPipeline(LightPass* pass) {
     blend.srcAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
     blend.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
     blend.alphaBlendOp = VK_BLEND_OP_ADD;
-    blend.colorWriteMask =
-        VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+    // B is not written: it carries nothing (it stays at its clear value 1), and on lavapipe the
+    // blend cost grows with the channels written -- skipping it made the pass ~19% faster
+    // (canopy_bench_light --variants, docs/lighting.md).
+    blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_A_BIT;
     VkPipelineColorBlendStateCreateInfo colorBlend{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
     colorBlend.attachmentCount = 1;
     colorBlend.pAttachments = &blend;

@@ -17,6 +17,7 @@ layout(location = 1) in vec2 vTexcoord;
 layout(location = 2) flat in uint vMaskLayer;
 
 layout(location = 0) out vec4 outLightMap;
+layout(location = 1) out vec4 outCount;  // the count split into a second target (variant only)
 
 void main() {
     if (kUseAlphaMask && vMaskLayer != kMaskNone) {
@@ -24,4 +25,5 @@ void main() {
     }
     const float z = gl_FragCoord.z;
     outLightMap = vec4(z, 1.0 - z, z, vOpacity);
+    outCount = vec4(vOpacity);
 }

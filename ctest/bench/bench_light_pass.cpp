@@ -17,6 +17,8 @@
 #include <canopy/canopy.h>
 #include <canopy/canopy_layouts.h>
 
+#include <glm/gtc/type_ptr.hpp>
+
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
@@ -109,6 +111,8 @@ struct RasterConfig {
     VkCompareOp depthCompare = VK_COMPARE_OP_LESS;
     bool positionOnly = false;               // vertex input: position alone
     bool colourShader = true;                // false: depth-only (no fragment stage without masks)
+    VkColorComponentFlags writeMask = 0;     // 0 = every channel of the format
+    VkFormat countFormat = VK_FORMAT_UNDEFINED;  // a second target, blend ADD (the count split off)
 };
 
 const RasterConfig kDepthPass{"depth_pass", VK_FORMAT_UNDEFINED, false, VK_FORMAT_D32_SFLOAT, VK_COMPARE_OP_LESS,
@@ -120,6 +124,11 @@ const RasterConfig kVariants[] = {
     {"r32f_min", VK_FORMAT_R32_SFLOAT, true},
     {"rgba32f_min_add_position_only", VK_FORMAT_R32G32B32A32_SFLOAT, true, VK_FORMAT_UNDEFINED, VK_COMPARE_OP_LESS, true},
     {"depth_always_no_early_z", VK_FORMAT_UNDEFINED, false, VK_FORMAT_D32_SFLOAT, VK_COMPARE_OP_ALWAYS, true, false},
+    {"rgba32f_min_add_write_rga", VK_FORMAT_R32G32B32A32_SFLOAT, true, VK_FORMAT_UNDEFINED, VK_COMPARE_OP_LESS, false, true,
+     VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_A_BIT},
+    {"rg32f_min", VK_FORMAT_R32G32_SFLOAT, true},
+    // A split count target (RG32F MIN + R32F ADD) needs independentBlend, which the host does not
+    // enable: set countFormat on a variant only where it does.
 };
 
 // Everything the host-side passes need: vertex/index buffers, mask array, pipelines, targets.
@@ -173,14 +182,16 @@ public:
         if (!pipeline) return -1.0;
         host::HostImage* colour = config.colour ? target(config.colour, VK_IMAGE_ASPECT_COLOR_BIT) : nullptr;
         host::HostImage* depth = config.depth ? target(config.depth, VK_IMAGE_ASPECT_DEPTH_BIT) : nullptr;
+        host::HostImage* count = config.countFormat ? target(config.countFormat, VK_IMAGE_ASPECT_COLOR_BIT) : nullptr;
         const VkExtent2D extent{size_, size_};
         const VkResult vr = host_.submitAndWait([&](VkCommandBuffer cmd) {
             vkCmdResetQueryPool(cmd, timestamps_, 0, 2);
             if (fragments) vkCmdResetQueryPool(cmd, occlusion_, 0, 1);
             // The contents are cleared: only the previous pass's attachment writes must be done.
-            VkImageMemoryBarrier2 barriers[2]{};
+            VkImageMemoryBarrier2 barriers[3]{};
             uint32_t barrierCount = 0;
-            if (colour) {
+            for (host::HostImage* c : {colour, count}) {
+                if (!c) continue;
                 VkImageMemoryBarrier2& b = barriers[barrierCount++];
                 b.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2;
                 b.srcStageMask = b.dstStageMask = VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT;
@@ -188,7 +199,7 @@ public:
                 b.dstAccessMask = VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT;
                 b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
                 b.newLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-                b.image = colour->image;
+                b.image = c->image;
                 b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
             }
             if (depth) {
@@ -210,19 +221,23 @@ public:
             vkCmdPipelineBarrier2(cmd, &dep);
             vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, timestamps_, 0);
 
-            VkRenderingAttachmentInfo colourAttachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+            VkRenderingAttachmentInfo colourAttachments[2]{{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO},
+                                                           {VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO}};
             VkRenderingAttachmentInfo depthAttachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
             VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
             rendering.renderArea = {{0, 0}, extent};
             rendering.layerCount = 1;
             if (colour) {
-                colourAttachment.imageView = colour->view;
-                colourAttachment.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-                colourAttachment.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-                colourAttachment.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-                colourAttachment.clearValue.color = {{1.f, 1.f, 1.f, 0.f}};
-                rendering.colorAttachmentCount = 1;
-                rendering.pColorAttachments = &colourAttachment;
+                for (uint32_t a = 0; a < (count ? 2u : 1u); ++a) {
+                    colourAttachments[a].imageView = a == 0 ? colour->view : count->view;
+                    colourAttachments[a].imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+                    colourAttachments[a].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+                    colourAttachments[a].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+                    colourAttachments[a].clearValue.color =
+                        a == 0 ? VkClearColorValue{{1.f, 1.f, 1.f, 0.f}} : VkClearColorValue{{0.f, 0.f, 0.f, 0.f}};
+                }
+                rendering.colorAttachmentCount = count ? 2u : 1u;
+                rendering.pColorAttachments = colourAttachments;
             }
             if (depth) {
                 depthAttachment.imageView = depth->view;
@@ -242,7 +257,7 @@ public:
             vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipelineLayout_, 0, 1, &descriptorSet_, 0,
                                     nullptr);
             layout::LightPassPush push{};
-            std::memcpy(&push.worldToLight, worldToLight, 64);
+            push.worldToLight = glm::make_mat4(worldToLight);
             push.maskCutoff = glm::vec4(0.5f, opacity, 0.f, 0.f);
             vkCmdPushConstants(cmd, pipelineLayout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                                sizeof push, &push);
@@ -410,26 +425,37 @@ private:
         ds.depthTestEnable = config.depth ? VK_TRUE : VK_FALSE;
         ds.depthWriteEnable = config.depth ? VK_TRUE : VK_FALSE;
         ds.depthCompareOp = config.depthCompare;
-        VkPipelineColorBlendAttachmentState blend{};
+        VkPipelineColorBlendAttachmentState blends[2]{};
+        VkPipelineColorBlendAttachmentState& blend = blends[0];
         blend.blendEnable = config.blend ? VK_TRUE : VK_FALSE;
         blend.srcColorBlendFactor = blend.dstColorBlendFactor = VK_BLEND_FACTOR_ONE;
         blend.colorBlendOp = VK_BLEND_OP_MIN;
         blend.srcAlphaBlendFactor = blend.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
         blend.alphaBlendOp = VK_BLEND_OP_ADD;
-        blend.colorWriteMask = config.colour == VK_FORMAT_R32_SFLOAT
+        blend.colorWriteMask = config.writeMask ? config.writeMask
+                               : config.colour == VK_FORMAT_R32_SFLOAT ? VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT)
+                               : config.colour == VK_FORMAT_R32G32_SFLOAT
+                                   ? VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT)
+                               : config.colour == VK_FORMAT_R32_SFLOAT
                                    ? VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT)
                                    : VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
                                                            VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT);
+        // The split-off count: R32F, blend ADD on R.
+        blends[1] = blend;
+        blends[1].colorBlendOp = VK_BLEND_OP_ADD;
+        blends[1].colorWriteMask = VK_COLOR_COMPONENT_R_BIT;
+        const uint32_t colourCount = config.colour ? (config.countFormat ? 2u : 1u) : 0u;
+        const VkFormat colourFormats[2] = {config.colour, config.countFormat};
         VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
-        cb.attachmentCount = config.colour ? 1u : 0u;
-        cb.pAttachments = &blend;
+        cb.attachmentCount = colourCount;
+        cb.pAttachments = blends;
         const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
         VkPipelineDynamicStateCreateInfo dyn{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
         dyn.dynamicStateCount = 2;
         dyn.pDynamicStates = dynamicStates;
         VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
-        rendering.colorAttachmentCount = config.colour ? 1u : 0u;
-        rendering.pColorAttachmentFormats = &config.colour;
+        rendering.colorAttachmentCount = colourCount;
+        rendering.pColorAttachmentFormats = colourFormats;
         rendering.depthAttachmentFormat = config.depth;
         VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
         info.pNext = &rendering;

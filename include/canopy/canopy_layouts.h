@@ -36,7 +36,8 @@ CANOPY_CONST(uint, kIdNoLeaf, 0u)
 CANOPY_CONST(uint, kCubeFaces, 6u)
 
 // ---- light map encoding (RGBA32F, one raster pass with blend ops) ----
-// colour blend op MIN on RGB: R = z, G = 1 - z, B = z (spare, kept equal to R);
+// colour blend op MIN on RG: R = z, G = 1 - z; B is not written (write mask R|G|A, stays at its
+// clear value 1: one channel less to blend, see docs/lighting.md);
 // alpha blend op ADD on A: the opacity-weighted leaf count. Clear = (1, 1, 1, 0): an empty texel
 // decodes to Zn = 1 > Zf = 0.
 // Decoded: Zn = R, Zf = 1 - G, count = A.
@@ -49,6 +50,7 @@ CANOPY_CONST(uint, kBindingCounts, 2u)         // buffer of uint counts [2 * lea
 // ---- specialization constants ----
 CANOPY_CONST(uint, kSpecUseAlphaMask, 0u)      // bool: alpha-masked leaves present
 CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x (and y)
+CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation along a row
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {

@@ -31,6 +31,11 @@ struct LoadOptions {
 // A scene without foliage is not an error.
 Result loadScene(const std::string& path, const LoadOptions& options, scene::Scene* out, std::string* error);
 
+// loadScene on `size` bytes in memory (a .gltf or .glb image). `name` stands for the path: it
+// starts every error message and its directory resolves external buffer/image URIs.
+Result loadSceneFromMemory(const void* data, size_t size, const std::string& name, const LoadOptions& options, scene::Scene* out,
+                           std::string* error);
+
 // Re-reads `inputPath` and writes it to `outputPath` (.glb binary with embedded buffers and
 // images, or .gltf with embedded data URIs; chosen by the output extension) with, for every
 // foliage primitive of `scene` that carries baked data: the front term in COLOR_0 (VEC3 float),

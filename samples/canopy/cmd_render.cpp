@@ -16,6 +16,7 @@
 
 #include "commands.h"
 #include "image_io.h"
+#include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
 
@@ -26,9 +27,12 @@ struct RenderOptions {
     std::string output;
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
-    std::string lighting = "baseline", terms = "complete", model = "paper";
+    std::string lighting = "canopy", terms = "complete", model = "transmittance";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     bool noPcf = false;
+    uint32_t bakeResolution = 256;
+    bool noBake = false;
+    bool noOccluderShadows = false;
     std::string dumpLightMap;
     uint32_t leaves = 4000, seed = 1;
     bool noGround = false;
@@ -106,6 +110,7 @@ int runRender(const RenderOptions& o) {
     settings.lightMapSize = o.lightMapSize;
     settings.shadowMapSize = o.shadowMapSize;
     settings.pcf = !o.noPcf;
+    settings.occluderShadows = !o.noOccluderShadows;
     settings.captureLightMap = !o.dumpLightMap.empty();
     if (!o.dumpLightMap.empty()) {
         if (settings.lighting != render::Lighting::Canopy)
@@ -162,6 +167,23 @@ int runRender(const RenderOptions& o) {
     };
     auto host = host::VulkanHost::create(hostOptions, &error);
     if (!host) return fail("no usable Vulkan device: " + error);
+
+    // ---- render-time bake: Canopy's ambient (Eq. 3) when the file brought none ----
+    const bool ambientShown = settings.terms == render::Terms::Ambient || settings.terms == render::Terms::Complete;
+    if (settings.lighting == render::Lighting::Canopy && ambientShown && !scene.hasBakedAmbient()) {
+        if (o.noBake) {
+            std::fprintf(stderr, "canopy render: --no-bake: foliage ambient is the constant colour (no Eq. 3 occlusion)\n");
+        } else {
+            render::SceneBakeSettings bake;
+            bake.resolution = o.bakeResolution;
+            bake.ambientColor = glm::dvec3(settings.ambientColor);
+            render::SceneBakeStats bakeStats;
+            if (!render::bakeSceneInPlace(*host, scene, bake, &bakeStats, &error))
+                return fail(sceneLabel + ": render-time bake: " + error);
+            std::fprintf(stderr, "canopy render: baked ambient of %u leaves (N = %u, GPU raster %.1f ms + count %.1f ms, %.0f ms in all)\n",
+                         bakeStats.leaves, bakeStats.faceSize, bakeStats.rasterMs, bakeStats.countMs, bakeStats.wallMs);
+        }
+    }
 
     render::RenderedImage image;
     render::RenderStats stats;
@@ -225,19 +247,26 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--light-dir", options->lightDir,
                     "Direction the light travels, x,y,z (default -0.45,-1,-0.35: from above, front-left)");
     cmd->add_option("--lighting", options->lighting,
-                    "baseline: Lambert + depth shadow map + constant ambient; canopy: Canopy's light map")
+                    "canopy (default): Canopy's light map + baked ambient; baseline: Lambert + depth shadow map + constant ambient")
         ->check(CLI::IsMember({"baseline", "canopy"}))->capture_default_str();
     cmd->add_option("--terms", options->terms,
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
     cmd->add_option("--model", options->model,
-                    "Canopy leaf attenuation: paper (Eq. 4 as written) or transmittance (monotone variant)")
+                    "Canopy leaf attenuation: transmittance (default, monotone variant) or paper (Eq. 4 as written)")
         ->check(CLI::IsMember({"paper", "transmittance"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_option("--shadow-map-size", options->shadowMapSize, "Baseline shadow map size N (NxN, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_flag("--no-pcf", options->noPcf, "Baseline: one shadow-map tap instead of 3x3 PCF");
+    cmd->add_option("--bake-resolution", options->bakeResolution,
+                    "Canopy: N of the render-time ambient bake (six NxN views) when the scene has no baked ambient (16..4096)")
+        ->check(CLI::Range(16u, 4096u))->capture_default_str();
+    cmd->add_flag("--no-bake", options->noBake,
+                  "Canopy: skip the render-time bake; unbaked foliage gets the constant ambient colour");
+    cmd->add_flag("--no-occluder-shadows", options->noOccluderShadows,
+                  "Canopy: no depth map for the trunk/branches (receivers get the light map's term only; one pass less)");
     cmd->add_option("--dump-light-map", options->dumpLightMap,
                     "Canopy: write the decoded light map (R=Zn, G=Zf, B=count) to LM.exr and LM.json beside it");
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")

@@ -1,10 +1,7 @@
 #include "image_io.h"
 
-#include <ImfChannelList.h>
-#include <ImfFrameBuffer.h>
-#include <ImfHeader.h>
-#include <ImfInputFile.h>
-#include <ImfOutputFile.h>
+#include <canopy/exr.h>
+
 
 #include <algorithm>
 #include <cerrno>
@@ -86,51 +83,15 @@ bool readPng(const std::string& path, uint32_t* width, uint32_t* height, std::ve
     return true;
 }
 
+// EXR goes through canopy::exr (one OpenEXR writer/reader for the whole project).
 bool writeExr(const std::string& path, uint32_t width, uint32_t height, const float* rgba, std::string* error) {
     if (width == 0 || height == 0 || !rgba) return fail(error, path + ": empty image");
-    const std::string temp = tempPathFor(path);
-    try {
-        Imf::Header header(static_cast<int>(width), static_cast<int>(height));
-        const char* names[4] = {"R", "G", "B", "A"};
-        Imf::FrameBuffer frame;
-        for (int c = 0; c < 4; ++c) {
-            header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
-            frame.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(rgba + c), sizeof(float) * 4,
-                                              sizeof(float) * 4 * width));
-        }
-        Imf::OutputFile file(temp.c_str(), header);
-        file.setFrameBuffer(frame);
-        file.writePixels(int(height));
-    } catch (const std::exception& e) {
-        std::remove(temp.c_str());
-        return fail(error, path + ": writing the EXR failed (" + e.what() + ")");
-    }
-    return commit(temp, path, error);
+    return canopy::exr::writeExr(path, width, height, 4, rgba, nullptr, error) == canopy::Result::Success;
 }
 
 bool readExr(const std::string& path, uint32_t* width, uint32_t* height, std::vector<float>* rgba,
              std::string* error) {
-    try {
-        Imf::InputFile file(path.c_str());
-        const Imath::Box2i window = file.header().dataWindow();
-        const int w = window.max.x - window.min.x + 1, h = window.max.y - window.min.y + 1;
-        if (w <= 0 || h <= 0) return fail(error, path + ": EXR has an empty data window");
-        rgba->assign(size_t(w) * size_t(h) * 4, 0.f);
-        const char* names[4] = {"R", "G", "B", "A"};
-        Imf::FrameBuffer frame;
-        // OpenEXR addresses slices relative to the data window origin.
-        char* base = (char*)rgba->data() - (size_t(window.min.x) + size_t(window.min.y) * size_t(w)) * sizeof(float) * 4;
-        for (int c = 0; c < 4; ++c)
-            frame.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), sizeof(float) * 4,
-                                              sizeof(float) * 4 * size_t(w), 1, 1, c == 3 ? 1.0 : 0.0));
-        file.setFrameBuffer(frame);
-        file.readPixels(window.min.y, window.max.y);
-        *width = uint32_t(w);
-        *height = uint32_t(h);
-    } catch (const std::exception& e) {
-        return fail(error, path + ": cannot read EXR (" + e.what() + ")");
-    }
-    return true;
+    return canopy::exr::readExr(path, width, height, rgba, error) == canopy::Result::Success;
 }
 
 bool writeTextFile(const std::string& path, const std::string& text, std::string* error) {

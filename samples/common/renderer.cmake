@@ -1,12 +1,12 @@
 # canopy_sample_renderer: the host-side scene renderer (baseline shadow-mapped Lambert; Canopy
 # lighting once the light pass is in), PNG/EXR image I/O. Included by samples/CMakeLists.txt.
-find_package(OpenEXR CONFIG REQUIRED)
 
 add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/scene_renderer.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/scene_bake.cpp
   ${CMAKE_CURRENT_LIST_DIR}/image_io.cpp)
 target_include_directories(canopy_sample_renderer PUBLIC ${CMAKE_CURRENT_LIST_DIR} PRIVATE /usr/include/stb)
-target_link_libraries(canopy_sample_renderer PUBLIC canopy_sample_host canopy::canopy PRIVATE OpenEXR::OpenEXR)
+target_link_libraries(canopy_sample_renderer PUBLIC canopy_sample_host canopy::canopy PRIVATE canopy::exr)
 target_compile_options(canopy_sample_renderer PRIVATE -Wall -Wextra)
 canopy_embed_shaders(TARGET canopy_sample_renderer
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include

@@ -84,6 +84,15 @@ glm::mat4 orthoVk(float l, float r, float b, float t, float n, float f) {
 
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
+// canopyLogOverOpacity of canopy_lighting.glsl, for the transmittance constant hoisted out of the
+// shader: log(a) / (1 - a) with a clamped to [1e-6, 1], -1 at a = 1, series near 1 (NaN -> 1e-6).
+float logOverOpacity(float alpha) {
+    const double a = alpha > 1e-6f ? std::min(double(alpha), 1.0) : 1e-6;
+    const double x = 1.0 - a;
+    if (x < 1e-2) return float(-(1.0 + x * (1.0 / 2.0 + x * (1.0 / 3.0 + x * (1.0 / 4.0 + x * (1.0 / 5.0))))));
+    return float(std::log(a) / x);
+}
+
 float srgbOetf(float linear) {
     const float c = std::clamp(std::isfinite(linear) ? linear : 0.f, 0.f, 1.f);
     return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.f / 2.4f) - 0.055f;
@@ -187,7 +196,13 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
         }
         draw.push.params.z = draw.texture >= 0 ? 1.f : 0.f;
         draw.push.params.w = (foliage || (material && material->doubleSided)) ? 1.f : 0.f;
-        draw.push.leaf = glm::vec4(material ? material->transparency : 0.3f, material ? material->thickness : 0.5f, 0.f, 0.f);
+        {
+            const float alpha = material ? material->transparency : 0.3f;
+            const float thickness = material ? material->thickness : 0.5f;
+            // z, w: the per-draw constants of the transmittance and of Eq. 6 (see scene_common.glsl).
+            draw.push.leaf = glm::vec4(alpha, thickness, logOverOpacity(alpha),
+                                       float(std::exp(-2.0 * std::max(double(thickness), 0.0))));
+        }
         // Canopy mode: foliage shadows come from the light map, the depth map holds occluders only.
         draw.caster = canopyLighting ? prim.surface == scene::SurfaceClass::Occluder
                                      : prim.surface != scene::SurfaceClass::Receiver;
@@ -249,7 +264,8 @@ private:
         cleanup_.add([this, img]() mutable { host_.destroy(img); });
         return img;
     }
-    VkPipeline pipeline(VkPipelineLayout layout, VkShaderModule vert, VkShaderModule frag, bool shadowPass);
+    VkPipeline pipeline(VkPipelineLayout layout, VkShaderModule vert, VkShaderModule frag, bool shadowPass,
+                        const VkSpecializationInfo* fragmentSpecialization = nullptr);
 
     static void collectMessage(MessageSeverity, const char* message, void* user) {
         auto* text = static_cast<std::string*>(user);
@@ -263,10 +279,12 @@ private:
     Cleanup cleanup_;
 };
 
-VkPipeline Renderer::pipeline(VkPipelineLayout layout, VkShaderModule vert, VkShaderModule frag, bool shadowPass) {
+VkPipeline Renderer::pipeline(VkPipelineLayout layout, VkShaderModule vert, VkShaderModule frag, bool shadowPass,
+                              const VkSpecializationInfo* fragmentSpecialization) {
     VkPipelineShaderStageCreateInfo stages[2]{};
     stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert, "main", nullptr};
-    stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag, "main", nullptr};
+    stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag, "main",
+                 fragmentSpecialization};
 
     const VkVertexInputBindingDescription binding{0, sizeof(Vertex), VK_VERTEX_INPUT_RATE_VERTEX};
     const VkVertexInputAttributeDescription allAttributes[5] = {
@@ -389,10 +407,12 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     frame.toLight = glm::vec4(toLight, 1.5f * shadowTexelWorld);
     frame.lightColor = glm::vec4(s.lightColor, 2.f * shadowTexelWorld / (depthFar - depthNear));
     frame.ambientColor = glm::vec4(s.ambientColor, 0.f);
-    frame.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), 0.f);
+    const bool canopyMode = s.lighting == Lighting::Canopy;
+    // The depth pass runs in baseline always, in Canopy only for the occluders' sharp shadows.
+    const bool depthPass = !canopyMode || (s.occluderShadows && hasCasters);
+    frame.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), depthPass ? 1.f : 0.f);
 
     // ---- Canopy light pass (Canopy mode) or an empty 1x1 stand-in map (baseline) ----
-    const bool canopyMode = s.lighting == Lighting::Canopy;
     LightMapInfo lightInfo{};
     LightPass* lightPass = nullptr;
     host::HostImage emptyLightMap{};
@@ -420,6 +440,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         double alphaSum = 0.0;
         for (const scene::Leaf& leaf : scene.leaves) alphaSum += leaf.transparency;
         const float sceneAlpha = scene.leaves.empty() ? 0.3f : float(alphaSum / double(scene.leaves.size()));
+        frame.ambientColor.w = logOverOpacity(sceneAlpha);  // the receivers' transmittance constant
         frame.canopy = glm::vec4(1.f, s.model == Model::Transmittance ? 1.f : 0.f, sceneAlpha,
                                  scene.hasBakedAmbient() ? 1.f : 0.f);
     } else {
@@ -482,6 +503,9 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     samplerInfo.addressModeU = samplerInfo.addressModeV = samplerInfo.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
     samplerInfo.compareEnable = VK_TRUE;
     samplerInfo.compareOp = VK_COMPARE_OP_LESS_OR_EQUAL;
+    // Without PCF the shadow test is ONE nearest tap (the fair counterpart of the light map's one
+    // texelFetch); with PCF each of the 3x3 taps is a hardware-filtered 2x2 compare.
+    if (!s.pcf) samplerInfo.magFilter = samplerInfo.minFilter = VK_FILTER_NEAREST;
     VkSampler shadowSampler = VK_NULL_HANDLE;
     check(vkCreateSampler(device_, &samplerInfo, nullptr, &shadowSampler), "vkCreateSampler");
     cleanup_.add([this, shadowSampler] { vkDestroySampler(device_, shadowSampler, nullptr); });
@@ -583,49 +607,30 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     // ---- pipelines ----
     const VkPipeline shadowPipeline = pipeline(shadowLayout, shader(scene_shadow_vert, sizeof scene_shadow_vert),
                                                shader(scene_shadow_frag, sizeof scene_shadow_frag), true);
+    // The frame's variant as specialization constants (glsl/scene_main.frag constant_id 0..5).
+    const int32_t variant[6] = {canopyMode ? 1 : 0, int32_t(s.terms), s.model == Model::Transmittance ? 1 : 0,
+                                depthPass ? 1 : 0, s.pcf ? 1 : 0, canopyMode && scene.hasBakedAmbient() ? 1 : 0};
+    VkSpecializationMapEntry variantEntries[6];
+    for (uint32_t i = 0; i < 6; ++i) variantEntries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
+    const VkSpecializationInfo variantInfo{6, variantEntries, sizeof variant, variant};
     const VkPipeline mainPipeline = pipeline(mainLayout, shader(scene_main_vert, sizeof scene_main_vert),
-                                             shader(scene_main_frag, sizeof scene_main_frag), false);
+                                             shader(scene_main_frag, sizeof scene_main_frag), false, &variantInfo);
 
     // ---- record + submit ----
     Result lightPassResult = Result::Success;
-    check(host_.submitAndWait([&](VkCommandBuffer cmd) {
-        // Texture uploads.
-        for (const Upload& u : uploads) {
-            barrier(cmd, u.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
-                    VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-            VkBufferImageCopy region{};
-            region.bufferOffset = u.offset;
-            region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-            region.imageExtent = {u.width, u.height, 1};
-            vkCmdCopyBufferToImage(cmd, staging.buffer, u.image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-            barrier(cmd, u.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-        }
-        // The light map first: Canopy leaves the command buffer's bindings undefined.
-        if (canopyMode) {
-            ImageState consumer;
-            consumer.layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
-            consumer.stage = VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
-            consumer.access = VK_ACCESS_2_SHADER_SAMPLED_READ_BIT;
-            lightPassResult = recordLightPass(lightPass, cmd, consumer);
-        } else {
-            // Empty map: Zn = 1 > Zf = 0, count 0 (never read in baseline, but must be valid).
-            barrier(cmd, emptyLightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
-                    VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-            const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};
-            const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-            vkCmdClearColorImage(cmd, emptyLightMap.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
-            barrier(cmd, emptyLightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-        }
-        const VkDeviceSize zero = 0;
-        vkCmdBindVertexBuffers(cmd, 0, 1, &vertexBuffer.buffer, &zero);
-        vkCmdBindIndexBuffer(cmd, indexBuffer.buffer, 0, VK_INDEX_TYPE_UINT32);
-
+    // Timestamps of the timed frames: before the light pass, after it, after the depth pass, after the main pass.
+    VkQueryPool queryPool = VK_NULL_HANDLE;
+    if (s.timedFrames > 0) {
+        VkQueryPoolCreateInfo queryInfo{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        queryInfo.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        queryInfo.queryCount = 4;
+        check(vkCreateQueryPool(device_, &queryInfo, nullptr, &queryPool), "vkCreateQueryPool");
+        cleanup_.add([this, queryPool] { vkDestroyQueryPool(device_, queryPool, nullptr); });
+    }
+    auto timestamp = [&](VkCommandBuffer cmd, uint32_t query) {
+        if (queryPool != VK_NULL_HANDLE) vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, queryPool, query);
+    };
+    auto recordShadowPass = [&](VkCommandBuffer cmd) {
         // Shadow map.
         barrier(cmd, shadow.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                 VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
@@ -663,6 +668,8 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
                 VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
 
+    };
+    auto recordMainPass = [&](VkCommandBuffer cmd) {
         // Main view.
         barrier(cmd, color.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                 VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
@@ -690,8 +697,8 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         rendering.pColorAttachments = &colorAttachment;
         rendering.pDepthAttachment = &depthAttachment;
         vkCmdBeginRendering(cmd, &rendering);
-        vp = {0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
-        scissor = {{0, 0}, extent};
+        VkViewport vp = {0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
+        VkRect2D scissor = {{0, 0}, extent};
         vkCmdSetViewport(cmd, 0, 1, &vp);
         vkCmdSetScissor(cmd, 0, 1, &scissor);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mainPipeline);
@@ -703,6 +710,62 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
             vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);
         }
         vkCmdEndRendering(cmd);
+    };
+    auto recordFrame = [&](VkCommandBuffer cmd) {
+        if (queryPool != VK_NULL_HANDLE) vkCmdResetQueryPool(cmd, queryPool, 0, 4);
+        timestamp(cmd, 0);
+        // The light map first: Canopy leaves the command buffer's bindings undefined.
+        if (canopyMode) {
+            ImageState consumer;
+            consumer.layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+            consumer.stage = VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
+            consumer.access = VK_ACCESS_2_SHADER_SAMPLED_READ_BIT;
+            const Result r = recordLightPass(lightPass, cmd, consumer);
+            if (r != Result::Success) lightPassResult = r;
+        }
+        timestamp(cmd, 1);
+        const VkDeviceSize zero = 0;
+        vkCmdBindVertexBuffers(cmd, 0, 1, &vertexBuffer.buffer, &zero);
+        vkCmdBindIndexBuffer(cmd, indexBuffer.buffer, 0, VK_INDEX_TYPE_UINT32);
+        if (depthPass) recordShadowPass(cmd);
+        timestamp(cmd, 2);
+        recordMainPass(cmd);
+        timestamp(cmd, 3);
+    };
+    check(host_.submitAndWait([&](VkCommandBuffer cmd) {
+        // Texture uploads.
+        for (const Upload& u : uploads) {
+            barrier(cmd, u.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                    VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            VkBufferImageCopy region{};
+            region.bufferOffset = u.offset;
+            region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+            region.imageExtent = {u.width, u.height, 1};
+            vkCmdCopyBufferToImage(cmd, staging.buffer, u.image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+            barrier(cmd, u.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        }
+        if (!canopyMode) {
+            // Empty map: Zn = 1 > Zf = 0, count 0 (never read in baseline, but must be valid).
+            barrier(cmd, emptyLightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                    VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};
+            const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+            vkCmdClearColorImage(cmd, emptyLightMap.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
+            barrier(cmd, emptyLightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        }
+        if (!depthPass) {
+            // Never rendered but statically used by the main shader: give it a valid layout once.
+            barrier(cmd, shadow.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                    VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                    VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        }
+        recordFrame(cmd);
     }), "render submission");
     if (lightPassResult != Result::Success)
         throw std::runtime_error(std::string("canopy::recordLightPass failed (") + resultString(lightPassResult) + "): " +
@@ -738,6 +801,19 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         if (!std::isfinite(v)) v = 0.f;
     out->rgba8 = tonemapToSrgb8(out->rgba);
     stats->camera = camera;
+    for (uint32_t f = 0; f < s.timedFrames; ++f) {
+        check(host_.submitAndWait(recordFrame), "timed frame submission");
+        uint64_t ticks[4] = {};
+        check(vkGetQueryPoolResults(device_, queryPool, 0, 4, sizeof ticks, ticks, sizeof(uint64_t),
+                                    VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+              "vkGetQueryPoolResults");
+        const double period = double(host_.properties().limits.timestampPeriod);
+        FrameTiming t;
+        t.lightPassNs = double(ticks[1] - ticks[0]) * period;
+        t.depthPassNs = double(ticks[2] - ticks[1]) * period;
+        t.mainPassNs = double(ticks[3] - ticks[2]) * period;
+        stats->frameTimings.push_back(t);
+    }
 }
 
 }  // namespace

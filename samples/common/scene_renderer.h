@@ -7,14 +7,15 @@
 // Lighting::Canopy: the foliage goes through canopy::createLightPass / setLight / recordLightPass
 // (recorded into the renderer's command buffer before the main pass); leaves are lit with Eq. 4
 // (clamped to [0,1]) or the transmittance variant, Eq. 6 and Eq. 2 (baked per-vertex ambient when
-// every foliage primitive has it, else the constant ambient); receivers (ground, trunk) get the
-// light map's visibility (sect. 3.3). The trunk's own shadow still comes from a depth shadow map
-// of the occluders only (the light map holds foliage only).
+// every foliage primitive has it, else the constant ambient; baked ambient already holds the leaf's
+// base colour factor, C of Eq. 3, and is modulated by the base colour texture only); receivers
+// (ground, trunk) get the light map's visibility (sect. 3.3). With occluderShadows the trunk's
+// own shadow comes from a depth shadow map of the occluders only (the light map holds foliage only).
 //
 // Lighting::Baseline (what Canopy is measured against): Lambert (two-sided for leaves: the normal
 // is turned towards the viewer) + a standard depth shadow map rendered from the light over every
 // caster (foliage alpha-tested, occluders), orthographic and fitted to the casters' bounds, with
-// optional 3x3 PCF, plus a constant ambient.
+// optional 3x3 PCF (off: one nearest tap), plus a constant ambient.
 //
 // Tonemap to 8 bits (tonemapToSrgb8): clamp linear RGB to [0,1], apply the sRGB OETF
 // (IEC 61966-2-1 piecewise curve), round to nearest; alpha is written as 255 (the background is an
@@ -53,13 +54,31 @@ struct RenderSettings {
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
     glm::vec3 ambientColor{0.22f, 0.25f, 0.30f};       // constant ambient (baseline)
     glm::vec3 background{0.55f, 0.70f, 0.90f};         // linear sky colour
-    Lighting lighting = Lighting::Baseline;
+    // The product's defaults: Canopy lighting with the transmittance model (the baseline stays
+    // selectable: it is what Canopy is measured against).
+    Lighting lighting = Lighting::Canopy;
     Terms terms = Terms::Complete;
-    Model model = Model::Paper;
+    Model model = Model::Transmittance;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode
     bool captureLightMap = false;   // Canopy mode: read the light map back into RenderedImage::lightMap
+    // Canopy mode: also render the occluders-only depth map so the trunk/branches cast sharp
+    // shadows (on the ground and on themselves). Off, receivers get the light map's visibility only
+    // (the paper's sect. 3.3 term) and the frame costs one pass less.
+    bool occluderShadows = true;
+    // After the image: render the same frame this many more times, each in its own submission with
+    // GPU timestamps, into RenderStats::frameTimings (benchmarks; 0 = none).
+    uint32_t timedFrames = 0;
+};
+
+// GPU time of one frame, ns: the light-space passes (Canopy light pass and/or depth shadow map)
+// and the main camera pass.
+struct FrameTiming {
+    double lightPassNs = 0.0;   // Canopy light pass (0 in baseline)
+    double depthPassNs = 0.0;   // depth shadow map (all casters in baseline; occluders in Canopy)
+    double mainPassNs = 0.0;
+    double totalNs() const { return lightPassNs + depthPassNs + mainPassNs; }
 };
 
 // The decoded Canopy light map: R = Zn, G = Zf, B = opacity-weighted count, A = 1.
@@ -89,6 +108,7 @@ struct RenderedImage {
 struct RenderStats {
     size_t primitives = 0, triangles = 0, foliageTriangles = 0, leaves = 0, textures = 0;
     Camera camera;
+    std::vector<FrameTiming> frameTimings;  // RenderSettings::timedFrames entries
 };
 
 std::vector<uint8_t> tonemapToSrgb8(const std::vector<float>& rgba);

@@ -1,0 +1,217 @@
+// canopy_bake_error: the bake's error against run time (issue 3). Bakes the default procedural tree
+// (foliage + trunk/branches) at a list of resolutions (and supersampling at some of them), and
+// prints per row the relative L1 error over leaves of the visible area and of the Eq. 3 ambient
+// term against a converged reference bake, the GPU time of the raster and count passes
+// (timestamps, best of --reps), the wall time of one bake, and count / ID-copy.
+// The reference is a GPU bake at face size --reference (default 8192 = 4 x 2048): the CPU ray
+// caster would need ~10^9 rays for the same pixel density, far slower on lavapipe's host.
+// Not a test; bake_smoke runs it tiny and checks the form of its lines. Results: docs/bake.md.
+#include <canopy/ambient.h>
+#include <canopy/canopy.h>
+#include <canopy/scene.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "bench_common.h"
+
+namespace {
+
+using namespace canopy;
+
+struct BakeRun {
+    std::vector<uint32_t> counts;   // 2 per leaf
+    double texelArea = 0;
+    double rasterMs = 0, countMs = 0, copyMs = 0, wallMs = 0;
+};
+
+struct BakeDeleter {
+    void operator()(Bake* b) const { destroyBake(b); }
+};
+
+bool runBake(host::VulkanHost& host, Context* context, const scene::CanopyGeometry& geometry, uint32_t resolution,
+             uint32_t supersample, uint32_t reps, bool withCopy, BakeRun* out) {
+    const auto t0 = std::chrono::steady_clock::now();
+    BakeDesc desc;
+    desc.geometry = geometry.geometry();
+    desc.masks = geometry.masks();
+    desc.resolution = resolution;
+    desc.supersample = supersample;
+    Bake* raw = nullptr;
+    if (createBake(context, desc, &raw) != Result::Success) {
+        std::fprintf(stderr, "canopy_bake_error: createBake N=%u s=%u failed\n", resolution, supersample);
+        return false;
+    }
+    std::unique_ptr<Bake, BakeDeleter> bake(raw);
+    out->rasterMs = out->countMs = out->copyMs = 1e300;
+    for (uint32_t rep = 0; rep < std::max(reps, 1u); ++rep) {
+        Result recorded = Result::Success;
+        if (host.submitAndWait([&](VkCommandBuffer cmd) {
+                recorded = recordBake(bake.get(), cmd);
+                if (recorded == Result::Success && withCopy) recorded = recordBakeIdCopy(bake.get(), cmd);
+            }) != VK_SUCCESS ||
+            recorded != Result::Success) {
+            std::fprintf(stderr, "canopy_bake_error: bake N=%u s=%u failed\n", resolution, supersample);
+            return false;
+        }
+        if (rep == 0) {
+            out->counts.resize(2 * size_t(geometry.leafCount));
+            readBakeCounts(bake.get(), out->counts.data(), out->counts.size());
+            out->wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        }
+        double raster = 0, count = 0, copy = 0;
+        readBakeTimings(bake.get(), &raster, &count);
+        if (withCopy) readBakeIdCopyTiming(bake.get(), &copy);
+        out->rasterMs = std::min(out->rasterMs, raster * 1e-6);
+        out->countMs = std::min(out->countMs, count * 1e-6);
+        out->copyMs = std::min(out->copyMs, copy * 1e-6);
+    }
+    out->texelArea = bakeFraming(bake.get()).texelArea;
+    return true;
+}
+
+std::vector<LeafSample> leafSamples(const scene::Scene& scene, const scene::CanopyGeometry& g, const std::vector<uint32_t>& counts) {
+    std::vector<LeafSample> samples(g.leafCount);
+    for (LeafSample& s : samples) s.normal = glm::dvec3(0.0);   // summed below
+    for (const scene::Primitive& prim : scene.primitives) {
+        if (prim.surface != scene::SurfaceClass::Foliage) continue;
+        for (size_t t = 0; t + 2 < prim.indices.size(); t += 3) {
+            const uint32_t id = prim.leafIds[prim.indices[t]];
+            if (id == 0 || id > g.leafCount) continue;
+            const glm::dvec3 a(prim.positions[prim.indices[t]]), b(prim.positions[prim.indices[t + 1]]),
+                c(prim.positions[prim.indices[t + 2]]);
+            const glm::dvec3 cross = glm::cross(b - a, c - a);
+            samples[id - 1].normal += 0.5 * cross;
+            samples[id - 1].area += 0.5 * glm::length(cross);
+        }
+    }
+    for (uint32_t l = 0; l < g.leafCount; ++l) {
+        samples[l].visibleFront = counts[2 * l];
+        samples[l].visibleBack = counts[2 * l + 1];
+        samples[l].transparency = scene.leaves[l].transparency;
+    }
+    return samples;
+}
+
+std::vector<AmbientTerm> ambient(const std::vector<LeafSample>& samples, double texelArea, Normalisation norm) {
+    AmbientParams p;
+    p.normalisation = norm;
+    std::vector<AmbientTerm> terms;
+    std::string error;
+    computeAmbient(p, Environment::constant(glm::dvec3(1.0)), samples, texelArea, &terms, &error);
+    return terms;
+}
+
+// Relative L1 over leaves and sides: sum |x - ref| / sum |ref|.
+double relativeL1(const std::vector<double>& x, const std::vector<double>& ref) {
+    double num = 0, den = 0;
+    for (size_t i = 0; i < ref.size(); ++i) num += std::abs(x[i] - ref[i]), den += std::abs(ref[i]);
+    return den > 0 ? num / den : 0.0;
+}
+
+std::vector<double> areas(const BakeRun& r) {
+    std::vector<double> a(r.counts.size());
+    for (size_t i = 0; i < a.size(); ++i) a[i] = r.counts[i] * r.texelArea;
+    return a;
+}
+
+std::vector<double> frontBack(const std::vector<AmbientTerm>& terms) {
+    std::vector<double> v;
+    for (const AmbientTerm& t : terms) v.push_back(t.front.x), v.push_back(t.back.x);
+    return v;
+}
+
+void printStats(const char* label, std::vector<double> v) {
+    double mean = 0;
+    for (double x : v) mean += x / double(v.size());
+    std::printf("normalisation %s mean=%.4f p10=%.4f p50=%.4f p90=%.4f\n", label, mean, bench::percentile(v, 0.1),
+                bench::percentile(v, 0.5), bench::percentile(v, 0.9));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    uint32_t leaves = 4000, reps = 3, referenceFace = 8192;
+    std::vector<uint32_t> sizes{64, 128, 256, 512, 1024, 2048}, supersampleAt{256, 1024};
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const bool hasValue = i + 1 < argc;
+        bool ok = true;
+        if (a == "--leaves" && hasValue) ok = bench::parseUint(argv[++i], "--leaves", &leaves) && leaves > 0;
+        else if (a == "--reps" && hasValue) ok = bench::parseUint(argv[++i], "--reps", &reps);
+        else if (a == "--reference" && hasValue) ok = bench::parseUint(argv[++i], "--reference", &referenceFace);
+        else if (a == "--sizes" && hasValue) ok = bench::parseList(argv[++i], "--sizes", &sizes);
+        else if (a == "--supersample-at" && hasValue) ok = bench::parseList(argv[++i], "--supersample-at", &supersampleAt);
+        else {
+            std::fprintf(stderr,
+                         "usage: canopy_bake_error [--leaves N] [--sizes 64,128,..] [--supersample-at 256,1024] "
+                         "[--reference FACE] [--reps R]\n(unknown or incomplete argument '%s')\n",
+                         a.c_str());
+            return 2;
+        }
+        if (!ok) return 2;
+    }
+    for (uint32_t n : sizes)
+        if (n < 16 || n > 4096) return std::fprintf(stderr, "canopy_bake_error: --sizes %u is outside 16..4096\n", n), 2;
+    if (referenceFace < 16 || referenceFace > 8192)
+        return std::fprintf(stderr, "canopy_bake_error: --reference %u is outside 16..8192\n", referenceFace), 2;
+
+    std::string error;
+    auto host = bench::makeHost(&error);
+    if (!host) {
+        std::printf("CANOPY_NO_DEVICE %s\n", error.c_str());
+        return 0;
+    }
+    bench::ContextPtr context = bench::makeContext(*host);
+    if (!context) return 1;
+    std::printf("device: %s\n", host->deviceDescription().c_str());
+
+    scene::ProceduralTreeParams params;
+    params.leafCount = leaves;
+    const scene::Scene tree = scene::makeProceduralTree(params);
+    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(tree, /*includeOccluders*/ true);
+
+    // Reference: the largest face size allowed by a resolution <= 4096 times a supersample factor.
+    const uint32_t refResolution = std::min(referenceFace, 4096u);
+    const uint32_t refSupersample = std::max(1u, referenceFace / refResolution);
+    BakeRun reference;
+    if (!runBake(*host, context.get(), geometry, refResolution, refSupersample, 1, false, &reference)) return 1;
+    const std::vector<LeafSample> refSamples = leafSamples(tree, geometry, reference.counts);
+    const std::vector<double> refArea = areas(reference);
+    const std::vector<double> refAmbient = frontBack(ambient(refSamples, reference.texelArea, Normalisation::PerLeaf));
+    std::printf("reference leaves=%u face=%u (N=%u s=%u) wall_ms=%.1f\n", geometry.leafCount, refResolution * refSupersample,
+                refResolution, refSupersample, reference.wallMs);
+
+    struct Config {
+        uint32_t n, s;
+    };
+    std::vector<Config> configs;
+    for (uint32_t n : sizes) {
+        configs.push_back({n, 1});
+        if (std::find(supersampleAt.begin(), supersampleAt.end(), n) != supersampleAt.end()) configs.push_back({n, 2});
+    }
+    double lastRatio = 0;
+    for (const Config& c : configs) {
+        BakeRun run;
+        if (!runBake(*host, context.get(), geometry, c.n, c.s, reps, true, &run)) return 1;
+        const std::vector<LeafSample> samples = leafSamples(tree, geometry, run.counts);
+        const double areaError = relativeL1(areas(run), refArea);
+        const double ambientError = relativeL1(frontBack(ambient(samples, run.texelArea, Normalisation::PerLeaf)), refAmbient);
+        lastRatio = run.copyMs > 0 ? run.countMs / run.copyMs : 0.0;
+        std::printf("bake N=%u s=%u face=%u area_l1=%.5f ambient_l1=%.5f raster_ms=%.3f count_ms=%.3f copy_ms=%.3f "
+                    "count_vs_copy=%.3f wall_ms=%.1f\n",
+                    c.n, c.s, c.n * c.s, areaError, ambientError, run.rasterMs, run.countMs, run.copyMs, lastRatio, run.wallMs);
+        if (&c == &configs.back()) {
+            // Normalisation difference on the same counts.
+            printStats("per-leaf", frontBack(ambient(samples, run.texelArea, Normalisation::PerLeaf)));
+            printStats("paper", frontBack(ambient(samples, run.texelArea, Normalisation::Paper)));
+        }
+    }
+    std::printf("bake_count_vs_copy: %.3f\n", lastRatio);
+    return bench::validationErrors() > 0 ? 1 : 0;
+}

@@ -1,0 +1,336 @@
+// Allocation-failure injection (issue 6). Host memory: VkAllocationCallbacks that fail the k-th
+// allocation (k = 1, 2, ... until creation succeeds) for createContext, createBake and
+// createLightPass. Device memory: a vkGetDeviceProcAddr wrapper whose vkAllocateMemory fails the
+// k-th call. Every failure must be a Result (OutOfHostMemory / OutOfDeviceMemory), leave the out
+// pointer null, and free everything it made: the callbacks and the vkAllocateMemory/vkFreeMemory
+// wrappers count live allocations, which must be zero after each failure and after destroy*.
+// Leaked Vulkan objects are also reported by the validation layer when the test device is
+// destroyed (the test host fails the process on those). The host carries on after each failure.
+#include <canopy/canopy.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <new>
+
+#include "test_host.h"
+
+using namespace canopy;
+
+namespace {
+
+// ---- host allocation callbacks that count and fail on demand ----
+struct FailingAllocator {
+    uint64_t calls = 0;        // allocations + reallocations seen since arm()
+    uint64_t failAt = 0;       // 0 = never fail; else fail the failAt-th call
+    int64_t live = 0;          // allocations not yet freed
+    uint64_t failures = 0;     // how many calls were failed
+    std::map<void*, size_t> blocks;
+
+    void arm(uint64_t k) {
+        calls = 0;
+        failAt = k;
+        failures = 0;
+    }
+    bool shouldFail() {
+        ++calls;
+        if (failAt != 0 && calls == failAt) {
+            ++failures;
+            return true;
+        }
+        return false;
+    }
+
+    static void* VKAPI_CALL allocate(void* user, size_t size, size_t alignment, VkSystemAllocationScope) {
+        auto* self = static_cast<FailingAllocator*>(user);
+        if (self->shouldFail()) return nullptr;
+        if (alignment < sizeof(void*)) alignment = sizeof(void*);
+        void* p = nullptr;
+        if (posix_memalign(&p, alignment, size ? size : 1) != 0) return nullptr;
+        self->blocks[p] = size;
+        ++self->live;
+        return p;
+    }
+    static void* VKAPI_CALL reallocate(void* user, void* original, size_t size, size_t alignment, VkSystemAllocationScope scope) {
+        auto* self = static_cast<FailingAllocator*>(user);
+        if (!original) return allocate(user, size, alignment, scope);
+        if (size == 0) {
+            release(user, original);
+            return nullptr;
+        }
+        if (self->shouldFail()) return nullptr;  // the original stays valid, as the spec requires
+        if (alignment < sizeof(void*)) alignment = sizeof(void*);
+        void* p = nullptr;
+        if (posix_memalign(&p, alignment, size) != 0) return nullptr;
+        auto it = self->blocks.find(original);
+        const size_t old = it != self->blocks.end() ? it->second : 0;
+        std::memcpy(p, original, old < size ? old : size);
+        if (it != self->blocks.end()) self->blocks.erase(it);
+        std::free(original);
+        self->blocks[p] = size;
+        return p;
+    }
+    static void VKAPI_CALL release(void* user, void* memory) {
+        if (!memory) return;
+        auto* self = static_cast<FailingAllocator*>(user);
+        auto it = self->blocks.find(memory);
+        if (it == self->blocks.end()) {
+            ADD_FAILURE() << "pfnFree of a pointer these callbacks never returned";
+            return;
+        }
+        self->blocks.erase(it);
+        --self->live;
+        std::free(memory);
+    }
+
+    VkAllocationCallbacks callbacks() {
+        VkAllocationCallbacks cb{};
+        cb.pUserData = this;
+        cb.pfnAllocation = &allocate;
+        cb.pfnReallocation = &reallocate;
+        cb.pfnFree = &release;
+        return cb;
+    }
+};
+
+// ---- vkAllocateMemory that fails the k-th call, and counts live device allocations ----
+struct DeviceMemoryFaults {
+    PFN_vkGetDeviceProcAddr real = nullptr;
+    PFN_vkAllocateMemory realAllocate = nullptr;
+    PFN_vkFreeMemory realFree = nullptr;
+    uint64_t calls = 0, failAt = 0, failures = 0;
+    int64_t live = 0;
+};
+DeviceMemoryFaults gDeviceFaults;
+
+VKAPI_ATTR VkResult VKAPI_CALL failingAllocateMemory(VkDevice device, const VkMemoryAllocateInfo* info, const VkAllocationCallbacks* a,
+                                                     VkDeviceMemory* memory) {
+    ++gDeviceFaults.calls;
+    if (gDeviceFaults.failAt != 0 && gDeviceFaults.calls == gDeviceFaults.failAt) {
+        ++gDeviceFaults.failures;
+        return VK_ERROR_OUT_OF_DEVICE_MEMORY;
+    }
+    const VkResult r = gDeviceFaults.realAllocate(device, info, a, memory);
+    if (r == VK_SUCCESS) ++gDeviceFaults.live;
+    return r;
+}
+VKAPI_ATTR void VKAPI_CALL countingFreeMemory(VkDevice device, VkDeviceMemory memory, const VkAllocationCallbacks* a) {
+    if (memory != VK_NULL_HANDLE) --gDeviceFaults.live;
+    gDeviceFaults.realFree(device, memory, a);
+}
+VKAPI_ATTR PFN_vkVoidFunction VKAPI_CALL faultyGetDeviceProcAddr(VkDevice device, const char* name) {
+    if (std::strcmp(name, "vkAllocateMemory") == 0) return reinterpret_cast<PFN_vkVoidFunction>(&failingAllocateMemory);
+    if (std::strcmp(name, "vkFreeMemory") == 0) return reinterpret_cast<PFN_vkVoidFunction>(&countingFreeMemory);
+    return gDeviceFaults.real(device, name);
+}
+
+// Small but complete geometry: two leaves (one masked) and an occluder.
+struct Geometry {
+    std::vector<float> positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 2, 0, 0, 3, 0, 0, 2, 1, 0, 0, 0, -1, 3, 0, -1, 0, 3, -1};
+    std::vector<float> texcoords = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+    std::vector<uint32_t> leafIds = {1, 1, 1, 2, 2, 2, 0, 0, 0};
+    std::vector<uint32_t> maskLayers = {kNoMask, kNoMask, kNoMask, 0, 0, 0, kNoMask, kNoMask, kNoMask};
+    std::vector<uint32_t> indices = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+    std::vector<float> transparency = {0.2f, 0.4f};
+    std::vector<uint8_t> mask = std::vector<uint8_t>(8 * 8, 255);
+    GeometryDesc desc() const {
+        GeometryDesc g;
+        g.positions = positions.data();
+        g.texcoords = texcoords.data();
+        g.leafIds = leafIds.data();
+        g.maskLayers = maskLayers.data();
+        g.vertexCount = 9;
+        g.indices = indices.data();
+        g.indexCount = 9;
+        g.leafCount = 2;
+        g.leafTransparency = transparency.data();
+        return g;
+    }
+    AlphaMaskDesc masks() const { return {mask.data(), 8, 8, 1, 0.5f}; }
+};
+
+// Creates with failure k = 1, 2, ... until it succeeds; returns the number of failing ks.
+// `create` returns the Result and stores the object; `destroy` frees it; `live` counts what the
+// injection layer sees as still allocated.
+struct Sweep {
+    uint64_t failures = 0;      // ks that failed
+    uint64_t succeededAt = 0;   // the k at which creation first succeeded (no injected failure hit)
+};
+
+constexpr uint64_t kMaxK = 5000;  // guard: a creation that never stops allocating fails the test
+
+}  // namespace
+
+class AllocationFailure : public ::testing::Test {
+protected:
+    void SetUp() override {
+        if (!test::testHost()) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
+        allocatorCallbacks = allocator.callbacks();
+    }
+    ContextDesc desc(bool withAllocator) {
+        ContextDesc d = test::testHost()->contextDesc(test::recordCanopyMessage, nullptr);
+        if (withAllocator) d.allocator = &allocatorCallbacks;
+        return d;
+    }
+    FailingAllocator allocator;
+    VkAllocationCallbacks allocatorCallbacks{};
+};
+
+TEST_F(AllocationFailure, CreateContextHostMemory) {
+    Sweep sweep;
+    for (uint64_t k = 1; k <= kMaxK; ++k) {
+        SCOPED_TRACE("failing host allocation " + std::to_string(k));
+        allocator.arm(k);
+        Context* context = reinterpret_cast<Context*>(uintptr_t(1));
+        const Result r = createContext(desc(true), &context);
+        allocator.arm(0);
+        if (allocator.failures == 0) {  // allocation k never happened: creation ran to completion
+            ASSERT_EQ(r, Result::Success);
+            ASSERT_NE(context, nullptr);
+            EXPECT_GT(allocator.live, 0) << "the context's own memory should come from the callbacks";
+            destroyContext(context);
+            EXPECT_EQ(allocator.live, 0) << "destroyContext leaves host allocations";
+            sweep.succeededAt = k;
+            break;
+        }
+        ASSERT_EQ(r, Result::OutOfHostMemory) << resultString(r);
+        EXPECT_EQ(context, nullptr);
+        ASSERT_EQ(allocator.live, 0) << "failed createContext leaves host allocations";
+        ++sweep.failures;
+    }
+    ASSERT_GT(sweep.succeededAt, 0u) << "createContext never succeeded within " << kMaxK << " allocations";
+    std::printf("createContext: %llu failure points, each OutOfHostMemory with nothing leaked\n",
+                static_cast<unsigned long long>(sweep.failures));
+    EXPECT_GE(sweep.failures, 1u);
+}
+
+namespace {
+
+template <typename Desc, typename Object>
+Sweep sweepHost(FailingAllocator& allocator, Context* context, const Desc& desc, Result (*create)(Context*, const Desc&, Object**),
+                void (*destroy)(Object*)) {
+    Sweep sweep;
+    const int64_t baseline = allocator.live;  // the context's own allocations
+    for (uint64_t k = 1; k <= kMaxK; ++k) {
+        SCOPED_TRACE("failing host allocation " + std::to_string(k));
+        allocator.arm(k);
+        Object* object = reinterpret_cast<Object*>(uintptr_t(1));
+        const Result r = create(context, desc, &object);
+        allocator.arm(0);
+        if (allocator.failures == 0) {
+            EXPECT_EQ(r, Result::Success) << resultString(r);
+            EXPECT_NE(object, nullptr);
+            if (r == Result::Success) destroy(object);
+            EXPECT_EQ(allocator.live, baseline) << "destroy leaves host allocations";
+            sweep.succeededAt = k;
+            return sweep;
+        }
+        EXPECT_EQ(r, Result::OutOfHostMemory) << resultString(r);
+        EXPECT_EQ(object, nullptr);
+        if (r == Result::Success && object) destroy(object);
+        EXPECT_EQ(allocator.live, baseline) << "failed creation leaves host allocations";
+        if (::testing::Test::HasFailure()) return sweep;  // one broken k is enough to report
+        ++sweep.failures;
+    }
+    ADD_FAILURE() << "creation never succeeded within " << kMaxK << " allocations";
+    return sweep;
+}
+
+template <typename Desc, typename Object>
+Sweep sweepDevice(Context* context, const Desc& desc, Result (*create)(Context*, const Desc&, Object**), void (*destroy)(Object*)) {
+    Sweep sweep;
+    const int64_t baseline = gDeviceFaults.live;
+    for (uint64_t k = 1; k <= kMaxK; ++k) {
+        SCOPED_TRACE("failing vkAllocateMemory call " + std::to_string(k));
+        gDeviceFaults.calls = 0;
+        gDeviceFaults.failures = 0;
+        gDeviceFaults.failAt = k;
+        Object* object = reinterpret_cast<Object*>(uintptr_t(1));
+        const Result r = create(context, desc, &object);
+        gDeviceFaults.failAt = 0;
+        if (gDeviceFaults.failures == 0) {
+            EXPECT_EQ(r, Result::Success) << resultString(r);
+            EXPECT_GT(gDeviceFaults.live, baseline) << "creation should allocate device memory";
+            if (r == Result::Success) destroy(object);
+            EXPECT_EQ(gDeviceFaults.live, baseline) << "destroy leaves device memory";
+            sweep.succeededAt = k;
+            return sweep;
+        }
+        EXPECT_EQ(r, Result::OutOfDeviceMemory) << resultString(r);
+        EXPECT_EQ(object, nullptr);
+        if (r == Result::Success && object) destroy(object);
+        EXPECT_EQ(gDeviceFaults.live, baseline) << "failed creation leaves device memory";
+        if (::testing::Test::HasFailure()) return sweep;
+        ++sweep.failures;
+    }
+    ADD_FAILURE() << "creation never succeeded within " << kMaxK << " vkAllocateMemory calls";
+    return sweep;
+}
+
+}  // namespace
+
+TEST_F(AllocationFailure, CreateBakeAndLightPassHostMemory) {
+    Context* context = nullptr;
+    ASSERT_EQ(createContext(desc(true), &context), Result::Success);
+    const Geometry geometry;
+    BakeDesc bake;
+    bake.geometry = geometry.desc();
+    bake.masks = geometry.masks();
+    bake.resolution = 16;
+    const Sweep b = sweepHost(allocator, context, bake, &createBake, &destroyBake);
+    std::printf("createBake: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
+                static_cast<unsigned long long>(b.failures));
+    EXPECT_GE(b.failures, 3u);
+
+    LightPassDesc light;
+    light.geometry = geometry.desc();
+    light.masks = geometry.masks();
+    light.width = light.height = 16;
+    const Sweep l = sweepHost(allocator, context, light, &createLightPass, &destroyLightPass);
+    std::printf("createLightPass: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
+                static_cast<unsigned long long>(l.failures));
+    EXPECT_GE(l.failures, 3u);
+
+    // The host carries on: a normal creation on the same context succeeds.
+    Bake* again = nullptr;
+    EXPECT_EQ(createBake(context, bake, &again), Result::Success);
+    destroyBake(again);
+    destroyContext(context);
+    EXPECT_EQ(allocator.live, 0) << "host allocations outlive the context";
+}
+
+TEST_F(AllocationFailure, DeviceMemory) {
+    ContextDesc d = desc(false);
+    gDeviceFaults.real = d.getDeviceProcAddr;
+    gDeviceFaults.realAllocate = reinterpret_cast<PFN_vkAllocateMemory>(d.getDeviceProcAddr(d.device, "vkAllocateMemory"));
+    gDeviceFaults.realFree = reinterpret_cast<PFN_vkFreeMemory>(d.getDeviceProcAddr(d.device, "vkFreeMemory"));
+    gDeviceFaults.live = 0;
+    d.getDeviceProcAddr = &faultyGetDeviceProcAddr;
+    Context* context = nullptr;
+    ASSERT_EQ(createContext(d, &context), Result::Success);
+    const Geometry geometry;
+    BakeDesc bake;
+    bake.geometry = geometry.desc();
+    bake.masks = geometry.masks();
+    bake.resolution = 16;
+    const Sweep b = sweepDevice(context, bake, &createBake, &destroyBake);
+    std::printf("createBake: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
+                static_cast<unsigned long long>(b.failures));
+    EXPECT_GE(b.failures, 2u);
+
+    LightPassDesc light;
+    light.geometry = geometry.desc();
+    light.masks = geometry.masks();
+    light.width = light.height = 16;
+    const Sweep l = sweepDevice(context, light, &createLightPass, &destroyLightPass);
+    std::printf("createLightPass: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
+                static_cast<unsigned long long>(l.failures));
+    EXPECT_GE(l.failures, 2u);
+
+    LightPass* again = nullptr;
+    EXPECT_EQ(createLightPass(context, light, &again), Result::Success);
+    destroyLightPass(again);
+    destroyContext(context);
+    EXPECT_EQ(gDeviceFaults.live, 0);
+}
