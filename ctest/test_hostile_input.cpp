@@ -452,7 +452,7 @@ TEST(HostileExr, HugeDataWindowIsRefusedBeforeAllocating) {
     f.push_back(0);
     f.resize(f.size() + 65536 * 8, 0);  // an offset table of zeros: every chunk "missing"
     writeFile(tempDir() / "huge_window.exr", f);
-    expectExrError(tempDir() / "huge_window.exr", "EXR");
+    expectExrError(tempDir() / "huge_window.exr", "unsupported data window 65536x65536");
 }
 
 // ---- GeometryDesc validation through createBake / createLightPass (GPU) ----

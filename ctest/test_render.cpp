@@ -1,6 +1,7 @@
 // The host-side scene renderer and the `canopy` runner.
 //  * Analytic pixels: a lit ground is albedo * (ambient + light * N.L); under an opaque occluder it
 //    is albedo * ambient; an alpha-masked leaf shows the sky where its mask is 0.
+//  * Render-time bake (scene_bake.h): one leaf's Eq. 3 ambient by hand, open and under a lid.
 //  * Goldens (ctest/golden/): the default procedural tree with baseline lighting (8-bit PNG,
 //    max abs 4/255 on at most 0.5% of pixels) and the hand-made test tree as linear float
 //    (EXR, max abs 0.02 on at most 0.5%).
@@ -17,6 +18,7 @@
 
 #include "image_diff.h"
 #include "image_io.h"
+#include "scene_bake.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -70,6 +72,7 @@ void expectNear(glm::vec3 actual, glm::vec3 expected, float tol, const char* wha
 
 render::RenderSettings groundSettings() {
     render::RenderSettings s;
+    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
     s.width = 64;
     s.height = 48;
     s.shadowMapSize = 256;
@@ -147,6 +150,7 @@ TEST(Baseline, AlphaMaskCutsLeavesInTheImageAndTheShadow) {
     scene.leaves.push_back({1, 0, 2, 0.3f});
 
     render::RenderSettings s;
+    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
     s.width = 64;
     s.height = 64;
     s.shadowMapSize = 256;
@@ -175,14 +179,17 @@ TEST(Baseline, RefusesBadSettingsAndEmptyScenes) {
     render::RenderedImage img;
     std::string error;
     render::RenderSettings s;
+    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
     s.width = 0;
     EXPECT_FALSE(render::renderScene(*test::testHost(), groundScene(false), s, &img, nullptr, &error));
     EXPECT_NE(error.find("image size"), std::string::npos) << error;
     s = {};
+    s.lighting = render::Lighting::Baseline;
     s.lightDirection = glm::vec3(0.f);
     EXPECT_FALSE(render::renderScene(*test::testHost(), groundScene(false), s, &img, nullptr, &error));
     EXPECT_NE(error.find("light direction"), std::string::npos) << error;
     s = {};
+    s.lighting = render::Lighting::Baseline;
     EXPECT_FALSE(render::renderScene(*test::testHost(), scene::Scene{}, s, &img, nullptr, &error));
     EXPECT_NE(error.find("no triangles"), std::string::npos) << error;
     scene::Scene bad = groundScene(false);
@@ -207,6 +214,7 @@ TEST(Tonemap, ClampAndSrgbOetf) {
 TEST(Golden, DefaultTreeBaseline) {
     CANOPY_REQUIRE_DEVICE();
     render::RenderSettings s;
+    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
     s.width = 160;
     s.height = 120;
     s.shadowMapSize = 1024;
@@ -219,6 +227,7 @@ TEST(Golden, DefaultTreeBaseline) {
 TEST(Golden, TestTreeBaselineFloat) {
     CANOPY_REQUIRE_DEVICE();
     render::RenderSettings s;
+    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
     s.width = 96;
     s.height = 72;
     s.shadowMapSize = 512;
@@ -273,13 +282,18 @@ TEST(Golden, CanopyFig3PanelsAndReceiverShadow) {
     CANOPY_REQUIRE_DEVICE();
     scene::ProceduralTreeParams params;
     params.leafCount = 1500;
-    const scene::Scene tree = scene::makeProceduralTree(params);
-    render::RenderSettings s;
+    scene::Scene tree = scene::makeProceduralTree(params);
+    // As `canopy render` does: the render-time bake fills the Eq. 3 ambient the panels show.
+    std::string error;
+    ASSERT_TRUE(render::bakeSceneInPlace(*test::testHost(), tree, {}, nullptr, &error)) << error;
+    ASSERT_TRUE(tree.hasBakedAmbient());
+    render::RenderSettings s;  // the defaults: Canopy lighting, transmittance model
     s.width = 160;
     s.height = 120;
     s.shadowMapSize = 512;
     s.lightMapSize = 256;
-    s.lighting = render::Lighting::Canopy;
+    ASSERT_EQ(s.lighting, render::Lighting::Canopy);
+    ASSERT_EQ(s.model, render::Model::Transmittance);
     const std::pair<render::Terms, const char*> panels[3] = {{render::Terms::None, "canopy_fig3_none"},
                                                              {render::Terms::Ambient, "canopy_fig3_ambient"},
                                                              {render::Terms::Complete, "canopy_fig3_complete"}};
@@ -298,6 +312,83 @@ TEST(Golden, CanopyFig3PanelsAndReceiverShadow) {
     const render::RenderedImage img = renderOrFail(tree, s);
     ASSERT_EQ(img.rgba8.size(), size_t(160 * 120 * 4));
     EXPECT_TRUE(test::compareToGolden("canopy_fig4_receiver_shadow", 160, 120, img.rgba8.data(), {4.0, 0.005}));
+}
+
+// ---- render-time bake (scene_bake.h) against Eq. 3 by hand ----
+namespace {
+// One horizontal leaf quad (transparency 0.3, base colour C) at y = 2, optionally under an opaque
+// occluder board at y = 2.5 that hides its upper (front, +Y) side from every bake view that sees it.
+scene::Scene oneLeafScene(bool board) {
+    scene::Scene scene;
+    scene::Material leaf;
+    leaf.name = "leaf";
+    leaf.baseColor = glm::vec4(0.2f, 0.6f, 0.1f, 1.f);
+    leaf.transparency = 0.3f;
+    scene::Material wood;
+    wood.name = "board";
+    scene.materials = {leaf, wood};
+    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f, 2, 0.5f}, {1, 0, 0}, {0, 0, -1});
+    p.leafIds.assign(4, 1);
+    scene.primitives.push_back(p);
+    scene.leaves.push_back({0, 0, 2, 0.3f});
+    if (board) {
+        // Much wider than the leaf, closed on the sides down to below the leaf: a lid.
+        scene.primitives.push_back(quad("board", scene::SurfaceClass::Occluder, 1, {-3, 2.5f, 3}, {6, 0, 0}, {0, 0, -6}));
+        scene.primitives.push_back(quad("side1", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, 3}, {6, 0, 0}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quad("side2", scene::SurfaceClass::Occluder, 1, {3, 1.9f, -3}, {-6, 0, 0}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quad("side3", scene::SurfaceClass::Occluder, 1, {3, 1.9f, 3}, {0, 0, -6}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quad("side4", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, -3}, {0, 0, 6}, {0, 0.6f, 0}));
+    }
+    return scene;
+}
+}  // namespace
+
+TEST(SceneBake, UnoccludedLeafGetsBothSidesOfEq3) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene scene = oneLeafScene(false);
+    render::SceneBakeSettings bake;
+    bake.resolution = 64;
+    bake.ambientColor = glm::dvec3(0.5, 0.4, 0.3);
+    std::string error;
+    ASSERT_TRUE(render::bakeSceneInPlace(*test::testHost(), scene, bake, nullptr, &error)) << error;
+    ASSERT_TRUE(scene.hasBakedAmbient());
+    // Nothing occludes: V = V0 on both sides, A = C I (1 + alpha) front and back (C = base colour).
+    const glm::vec3 expected = glm::vec3(0.2f, 0.6f, 0.1f) * glm::vec3(0.5f, 0.4f, 0.3f) * 1.3f;
+    for (int v = 0; v < 4; ++v) {
+        expectNear(scene.primitives[0].ambientFront[v], expected, 0.03f * 0.6f, "front");
+        expectNear(scene.primitives[0].ambientBack[v], expected, 0.03f * 0.6f, "back");
+    }
+}
+
+TEST(SceneBake, LidHidesTheFrontSide) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene scene = oneLeafScene(true);
+    render::SceneBakeSettings bake;
+    bake.resolution = 256;  // the cube spans the 6-unit lid: the leaf is ~43 texels wide
+    bake.ambientColor = glm::dvec3(1.0);
+    std::string error;
+    ASSERT_TRUE(render::bakeSceneInPlace(*test::testHost(), scene, bake, nullptr, &error)) << error;
+    // Front (+Y) unseen: A_front = alpha C I' (V'/V0') = 0.3 C; back fully seen from -Y but the
+    // front term is 0: A_back = C I (1) + alpha C I (0) = C.
+    const glm::vec3 c(0.2f, 0.6f, 0.1f);
+    expectNear(scene.primitives[0].ambientFront[0], 0.3f * c, 0.012f, "front under the lid");
+    expectNear(scene.primitives[0].ambientBack[0], c, 0.03f, "open back");
+    EXPECT_EQ(scene.primitives[0].visibility[0].x, 0.f);
+    EXPECT_GT(scene.primitives[0].visibility[0].y, 0.f);
+}
+
+TEST(SceneBake, RefusesBadInputAndLeavesTheSceneAlone) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene scene = groundScene(true);  // no foliage
+    std::string error;
+    EXPECT_FALSE(render::bakeSceneInPlace(*test::testHost(), scene, {}, nullptr, &error));
+    EXPECT_NE(error.find("foliage"), std::string::npos) << error;
+    scene = oneLeafScene(false);
+    render::SceneBakeSettings bake;
+    bake.resolution = 8;
+    EXPECT_FALSE(render::bakeSceneInPlace(*test::testHost(), scene, bake, nullptr, &error));
+    EXPECT_NE(error.find("resolution"), std::string::npos) << error;
+    EXPECT_FALSE(scene.hasBakedAmbient());
 }
 
 // ---- the runner ----
@@ -356,6 +447,29 @@ TEST(Runner, DefaultSceneRendersATreeOnGround) {
     EXPECT_GT(green, pixels / 20) << "leaf pixels";
     EXPECT_GT(sky, pixels / 20) << "sky pixels";
     EXPECT_GT(ground, pixels / 20) << "ground pixels";
+}
+
+// Issue 3: `canopy render --terms ambient` of the default tree bakes Eq. 3 at render time; the
+// image is diffed against a golden, and must differ from the unbaked (constant ambient) render.
+TEST(Runner, AmbientOnlyDefaultTreeWithRenderTimeBake) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::string baked = outDir() + "/ambient-baked.png", flat = outDir() + "/ambient-flat.png";
+    RunResult r = runCanopy("render -o " + baked + " --width 160 --height 120 --terms ambient --validation");
+    ASSERT_EQ(r.exitCode, 0) << r.stderrText;
+    EXPECT_NE(r.stderrText.find("baked ambient of 4000 leaves"), std::string::npos) << r.stderrText;
+    r = runCanopy("render -o " + flat + " --width 160 --height 120 --terms ambient --no-bake");
+    ASSERT_EQ(r.exitCode, 0) << r.stderrText;
+    uint32_t w = 0, h = 0, w2 = 0, h2 = 0;
+    std::vector<uint8_t> a, b;
+    std::string error;
+    ASSERT_TRUE(image::readPng(baked, &w, &h, &a, &error)) << error;
+    ASSERT_TRUE(image::readPng(flat, &w2, &h2, &b, &error)) << error;
+    ASSERT_EQ(w, 160u);
+    ASSERT_EQ(h, 120u);
+    EXPECT_TRUE(test::compareToGolden("canopy_default_tree_ambient_baked", w, h, a.data(), {4.0, 0.005}));
+    size_t differing = 0;
+    for (size_t i = 0; i < a.size(); i += 4) differing += std::abs(int(a[i + 1]) - int(b[i + 1])) > 8;
+    EXPECT_GT(differing, size_t(w) * h / 20) << "the bake changed too few pixels";
 }
 
 TEST(Runner, CanopyLightingDumpsTheLightMap) {

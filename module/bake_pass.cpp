@@ -129,9 +129,12 @@ void computeFraming(Bake* bake) {
     const glm::vec3 center = 0.5f * (lo + hi);
     const glm::vec3 halfSide = 0.5f * (hi - lo);
     const float half = std::max({halfSide.x, halfSide.y, halfSide.z});
-    const float scale = std::max({1.f, std::abs(center.x), std::abs(center.y), std::abs(center.z)});
-    // The margin keeps geometry lying on the cube boundary strictly inside the views and the depth range.
-    const float h = half * (1.f + 1e-3f) + 1e-5f * scale;
+    // The margin keeps geometry lying on the cube boundary strictly inside the views and the depth
+    // range. Its absolute part follows the float spacing of the coordinates (the larger of the set's
+    // size and its distance from the origin), so a millimetre-sized set keeps its resolution.
+    const float scale = std::max({half, std::abs(center.x), std::abs(center.y), std::abs(center.z)});
+    float h = half * (1.f + 1e-3f) + 1e-5f * scale;
+    if (!(h > 0.f)) h = 1e-6f;  // a set collapsed to the origin: any non-zero cube frames it
     BakeFraming& f = bake->framing;
     f.center[0] = center.x;
     f.center[1] = center.y;

@@ -29,15 +29,21 @@ Result fail(std::string* error, const std::string& path, const std::string& prob
     return Result::InvalidArgument;
 }
 
-// Reads the first header's dataWindow without OpenEXR: Imf::InputFile sizes line buffers from it in
-// its constructor (hundreds of MiB for a hostile 40-byte header), so it is checked before. Format:
-// magic, version, then attributes "name\0type\0" int32 size, data; an empty name ends the header.
-// Returns false when not found (OpenEXR then reports the malformed header itself).
-bool peekDataWindow(const std::string& path, int64_t* width, int64_t* height) {
+// Walks the first header without OpenEXR, because OpenEXR trusts it: Imf::InputFile allocates each
+// attribute's declared size (up to 2 GiB for a 60-byte hostile file) and sizes line buffers from
+// the dataWindow in its constructor. Layout: magic, version, then attributes "name\0type\0",
+// int32 size, data; an empty name ends the header. Returns a problem ("" = fine or left to
+// OpenEXR); `width`/`height` get the dataWindow when one was found (else stay 0).
+std::string checkHeader(const std::string& path, int64_t* width, int64_t* height) {
+    std::error_code ec;
+    const uintmax_t fileBytes = fs::file_size(path, ec);
+    if (ec) return "";
+    constexpr size_t kPeekBytes = 16u << 20;
+    const size_t n = size_t(std::min<uintmax_t>(fileBytes, kPeekBytes));
+    const bool wholeFile = n == fileBytes;
+    std::vector<char> head(n);
     std::ifstream in(path, std::ios::binary);
-    std::vector<char> head(64 * 1024);
-    in.read(head.data(), std::streamsize(head.size()));
-    const size_t n = size_t(in.gcount());
+    if (!in.read(head.data(), std::streamsize(n))) return "";
     size_t at = 8;
     const auto readString = [&](std::string* out) {
         out->clear();
@@ -52,19 +58,23 @@ bool peekDataWindow(const std::string& path, int64_t* width, int64_t* height) {
         return int32_t(v);
     };
     std::string name, type;
-    while (readString(&name) && !name.empty() && readString(&type)) {
-        if (at + 4 > n) return false;
+    while (true) {
+        if (!readString(&name)) return wholeFile ? "truncated or corrupt EXR header (an attribute name runs past the end)" : "";
+        if (name.empty()) return "";  // end of the header
+        if (!readString(&type) || at + 4 > n)
+            return wholeFile ? "truncated or corrupt EXR header (attribute '" + name + "' is cut off)" : "";
         const int32_t size = readI32(at);
         at += 4;
-        if (size < 0 || at + size_t(size) > n) return false;
+        if (size < 0 || at + size_t(size) > n) {
+            if (!wholeFile && size >= 0) return "";
+            return "corrupt EXR header: attribute '" + name + "' declares " + std::to_string(size) + " bytes, more than the file holds";
+        }
         if (name == "dataWindow" && type == "box2i" && size == 16) {
             *width = int64_t(readI32(at + 8)) - readI32(at) + 1;
             *height = int64_t(readI32(at + 12)) - readI32(at + 4) + 1;
-            return true;
         }
         at += size_t(size);
     }
-    return false;
 }
 
 bool dataWindowAcceptable(int64_t w, int64_t h) {
@@ -135,9 +145,14 @@ Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::
         if (!in.read(magic, 4)) return fail(error, path, "too short to be an EXR file");
         if (!Imf::isImfMagic(magic)) return fail(error, path, "not an OpenEXR file (bad magic number)");
     }
-    if (int64_t w = 0, h = 0; peekDataWindow(path, &w, &h) && !dataWindowAcceptable(w, h))
-        return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
-                                     " (at most 2^26 pixels, 2^20 per side)");
+    {
+        int64_t w = 0, h = 0;
+        const std::string problem = checkHeader(path, &w, &h);
+        if (!problem.empty()) return fail(error, path, problem);
+        if ((w != 0 || h != 0) && !dataWindowAcceptable(w, h))
+            return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
+                                         " (at most 2^26 pixels, 2^20 per side)");
+    }
     try {
         Imf::InputFile file(path.c_str());
         if (!file.isComplete()) return fail(error, path, "truncated or incomplete EXR file");

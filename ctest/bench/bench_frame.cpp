@@ -1,8 +1,8 @@
 // canopy_bench_frame: the cost of a whole lit frame, Canopy versus a standard shadow map.
 //
 // The same frame (the procedural default tree + ground, default camera, default light) is rendered
-//   (a) canopy:    Canopy light pass (+ the occluders-only depth map for the trunk's sharp shadow,
-//                  unless --no-occluder-shadows) + the main pass with Canopy shading (one light-map
+//   (a) canopy:    Canopy light pass (+ the occluders-only depth map for the trunk's sharp shadow
+//                  with --occluder-shadows; --variants times both) + the main pass with Canopy shading (one light-map
 //                  texelFetch per fragment, transmittance model, baked per-vertex ambient);
 //   (b) shadowmap: a depth pass over every caster (alpha-tested leaves + trunk) + the main pass with
 //                  Lambert and ONE shadow-map tap (no PCF: one tap against one fetch);
@@ -39,8 +39,8 @@ struct Options {
     std::vector<Size> sizes{{1280, 720}, {640, 360}};
     uint32_t reps = 5, frames = 3, leaves = 0;
     uint32_t lightMapSize = 1024, shadowMapSize = 1024;
-    bool occluderShadows = true;
-    bool variants = false;   // also time canopy without the occluder depth map
+    bool occluderShadows = false;  // the renderer's default
+    bool variants = false;   // also time canopy WITH the occluder depth map
 };
 
 double median(std::vector<double> v) {
@@ -106,11 +106,11 @@ int main(int argc, char** argv) {
         else if (a == "--leaves") ok = parseUint(value("--leaves"), "--leaves", 1, 2000000, &o.leaves);
         else if (a == "--light-map-size") ok = parseUint(value("--light-map-size"), "--light-map-size", 16, 8192, &o.lightMapSize);
         else if (a == "--shadow-map-size") ok = parseUint(value("--shadow-map-size"), "--shadow-map-size", 16, 8192, &o.shadowMapSize);
-        else if (a == "--no-occluder-shadows") o.occluderShadows = false;
+        else if (a == "--occluder-shadows") o.occluderShadows = true;
         else if (a == "--variants") o.variants = true;
         else if (a == "--help" || a == "-h") {
             std::printf("usage: canopy_bench_frame [--sizes 1280x720,640x360] [--reps 5] [--frames 3] [--leaves N]\n"
-                        "       [--light-map-size 1024] [--shadow-map-size 1024] [--no-occluder-shadows] [--variants]\n");
+                        "       [--light-map-size 1024] [--shadow-map-size 1024] [--occluder-shadows] [--variants]\n");
             return 0;
         } else {
             std::fprintf(stderr, "canopy_bench_frame: error: unknown argument '%s'\n", a.c_str());
@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
     };
     std::vector<Config> configs = {{"canopy", render::Lighting::Canopy, o.occluderShadows},
                                    {"shadowmap", render::Lighting::Baseline, true}};
-    if (o.variants && o.occluderShadows) configs.push_back({"canopy_no_occluder_map", render::Lighting::Canopy, false});
+    if (o.variants && !o.occluderShadows) configs.push_back({"canopy_occluder_map", render::Lighting::Canopy, true});
 
     for (const Size& size : o.sizes) {
         std::vector<Part> parts(configs.size());
@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
         std::printf("size=%ux%u lit_frame_vs_shadowmap_frame: %.3f\n", size.width, size.height,
                     baseline > 0.0 ? median(parts[0].total) / baseline : 0.0);
         if (configs.size() > 2)
-            std::printf("size=%ux%u lit_frame_no_occluder_map_vs_shadowmap_frame: %.3f\n", size.width, size.height,
+            std::printf("size=%ux%u lit_frame_occluder_map_vs_shadowmap_frame: %.3f\n", size.width, size.height,
                         baseline > 0.0 ? median(parts[2].total) / baseline : 0.0);
         std::fflush(stdout);
     }

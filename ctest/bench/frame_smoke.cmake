@@ -17,7 +17,7 @@ foreach(pattern
     "size=96x64 config=shadowmap light_pass_ms=${num} depth_pass_ms=${num} main_pass_ms=${num} frame_ms=${num}\n"
     "size=96x64 lit_frame_vs_shadowmap_frame: ${num}\n"
     "size=64x48 lit_frame_vs_shadowmap_frame: ${num}\n"
-    "size=64x48 lit_frame_no_occluder_map_vs_shadowmap_frame: ${num}\n")
+    "size=64x48 lit_frame_occluder_map_vs_shadowmap_frame: ${num}\n")
   if(NOT out MATCHES "${pattern}")
     message(FATAL_ERROR "canopy_bench_frame: no output line matches '${pattern}'\n${err}")
   endif()

@@ -32,7 +32,7 @@ struct RenderOptions {
     bool noPcf = false;
     uint32_t bakeResolution = 256;
     bool noBake = false;
-    bool noOccluderShadows = false;
+    bool occluderShadows = false;
     std::string dumpLightMap;
     uint32_t leaves = 4000, seed = 1;
     bool noGround = false;
@@ -110,7 +110,7 @@ int runRender(const RenderOptions& o) {
     settings.lightMapSize = o.lightMapSize;
     settings.shadowMapSize = o.shadowMapSize;
     settings.pcf = !o.noPcf;
-    settings.occluderShadows = !o.noOccluderShadows;
+    settings.occluderShadows = o.occluderShadows;
     settings.captureLightMap = !o.dumpLightMap.empty();
     if (!o.dumpLightMap.empty()) {
         if (settings.lighting != render::Lighting::Canopy)
@@ -265,8 +265,9 @@ void addRenderCommand(CLI::App& app) {
         ->check(CLI::Range(16u, 4096u))->capture_default_str();
     cmd->add_flag("--no-bake", options->noBake,
                   "Canopy: skip the render-time bake; unbaked foliage gets the constant ambient colour");
-    cmd->add_flag("--no-occluder-shadows", options->noOccluderShadows,
-                  "Canopy: no depth map for the trunk/branches (receivers get the light map's term only; one pass less)");
+    cmd->add_flag("--occluder-shadows", options->occluderShadows,
+                  "Canopy: add a depth map of the trunk/branches for their own sharp shadows (default off: receivers get "
+                  "the light map's term only, the paper's method, one pass and one tap less)");
     cmd->add_option("--dump-light-map", options->dumpLightMap,
                     "Canopy: write the decoded light map (R=Zn, G=Zf, B=count) to LM.exr and LM.json beside it");
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")

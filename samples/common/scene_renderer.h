@@ -9,7 +9,7 @@
 // (clamped to [0,1]) or the transmittance variant, Eq. 6 and Eq. 2 (baked per-vertex ambient when
 // every foliage primitive has it, else the constant ambient; baked ambient already holds the leaf's
 // base colour factor, C of Eq. 3, and is modulated by the base colour texture only); receivers
-// (ground, trunk) get the light map's visibility (sect. 3.3). With occluderShadows the trunk's
+// (ground, trunk) get the light map's visibility (sect. 3.3). With occluderShadows (off by default) the trunk's
 // own shadow comes from a depth shadow map of the occluders only (the light map holds foliage only).
 //
 // Lighting::Baseline (what Canopy is measured against): Lambert (two-sided for leaves: the normal
@@ -64,9 +64,11 @@ struct RenderSettings {
     uint32_t lightMapSize = 1024;   // Canopy mode
     bool captureLightMap = false;   // Canopy mode: read the light map back into RenderedImage::lightMap
     // Canopy mode: also render the occluders-only depth map so the trunk/branches cast sharp
-    // shadows (on the ground and on themselves). Off, receivers get the light map's visibility only
-    // (the paper's sect. 3.3 term) and the frame costs one pass less.
-    bool occluderShadows = true;
+    // shadows (on the ground and on themselves). Off by default (decision, see canopy_bench_frame):
+    // the trunk and ground are receivers lit by the light map's partial estimate (paper sect. 3.3),
+    // which is the paper's method; the extra depth pass and, above all, the extra tap per fragment
+    // cost ~30% of a frame on lavapipe while only adding the trunk's own thin shadow.
+    bool occluderShadows = false;
     // After the image: render the same frame this many more times, each in its own submission with
     // GPU timestamps, into RenderStats::frameTimings (benchmarks; 0 = none).
     uint32_t timedFrames = 0;

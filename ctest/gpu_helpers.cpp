@@ -1,0 +1,233 @@
+#include "gpu_helpers.h"
+
+#include <cstring>
+#include <iterator>
+
+#include "lighting_eval_comp.h"
+
+namespace canopy::test {
+
+ComputeKernel::ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size_t spirvBytes, uint32_t storageBuffers,
+                             bool sampledImage, uint32_t pushBytes)
+    : host_(host), storageBuffers_(storageBuffers), sampledImage_(sampledImage) {
+    const VkDevice device = host.device();
+    std::vector<VkDescriptorSetLayoutBinding> bindings;
+    for (uint32_t b = 0; b < storageBuffers; ++b)
+        bindings.push_back({b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+    if (sampledImage)
+        bindings.push_back({storageBuffers, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    sli.bindingCount = uint32_t(bindings.size());
+    sli.pBindings = bindings.data();
+    vkCreateDescriptorSetLayout(device, &sli, nullptr, &setLayout_);
+
+    std::vector<VkDescriptorPoolSize> sizes;
+    if (storageBuffers > 0) sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storageBuffers});
+    if (sampledImage) sizes.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1});
+    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    pi.maxSets = 1;
+    pi.poolSizeCount = uint32_t(sizes.size());
+    pi.pPoolSizes = sizes.data();
+    vkCreateDescriptorPool(device, &pi, nullptr, &pool_);
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = pool_;
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &setLayout_;
+    vkAllocateDescriptorSets(device, &ai, &set_);
+
+    const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes};
+    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    li.setLayoutCount = 1;
+    li.pSetLayouts = &setLayout_;
+    li.pushConstantRangeCount = pushBytes > 0 ? 1u : 0u;
+    li.pPushConstantRanges = &push;
+    vkCreatePipelineLayout(device, &li, nullptr, &layout_);
+
+    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    mi.codeSize = spirvBytes;
+    mi.pCode = spirv;
+    VkShaderModule module = VK_NULL_HANDLE;
+    vkCreateShaderModule(device, &mi, nullptr, &module);
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    ci.stage.module = module;
+    ci.stage.pName = "main";
+    ci.layout = layout_;
+    vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_);
+    vkDestroyShaderModule(device, module, nullptr);
+}
+
+ComputeKernel::~ComputeKernel() {
+    const VkDevice device = host_.device();
+    vkDestroyPipeline(device, pipeline_, nullptr);
+    vkDestroyPipelineLayout(device, layout_, nullptr);
+    vkDestroyDescriptorPool(device, pool_, nullptr);
+    vkDestroyDescriptorSetLayout(device, setLayout_, nullptr);
+}
+
+void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescriptorImageInfo* image) {
+    std::vector<VkDescriptorBufferInfo> infos;
+    for (VkBuffer b : buffers) infos.push_back({b, 0, VK_WHOLE_SIZE});
+    std::vector<VkWriteDescriptorSet> writes;
+    for (uint32_t k = 0; k < infos.size() && k < storageBuffers_; ++k) {
+        VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        w.dstSet = set_;
+        w.dstBinding = k;
+        w.descriptorCount = 1;
+        w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        w.pBufferInfo = &infos[k];
+        writes.push_back(w);
+    }
+    if (sampledImage_ && image) {
+        VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        w.dstSet = set_;
+        w.dstBinding = storageBuffers_;
+        w.descriptorCount = 1;
+        w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+        w.pImageInfo = image;
+        writes.push_back(w);
+    }
+    vkUpdateDescriptorSets(host_.device(), uint32_t(writes.size()), writes.data(), 0, nullptr);
+}
+
+void ComputeKernel::record(VkCommandBuffer cmd, const void* push, uint32_t pushBytes, uint32_t invocations) const {
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
+    if (pushBytes > 0) vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+    vkCmdDispatch(cmd, (invocations + 63) / 64, 1, 1);
+    VkMemoryBarrier2 mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
+    mb.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+    mb.srcAccessMask = VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
+    mb.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
+    mb.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
+    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+    dep.memoryBarrierCount = 1;
+    dep.pMemoryBarriers = &mb;
+    vkCmdPipelineBarrier2(cmd, &dep);
+}
+
+VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, const void* data, size_t bytes,
+                     VkPipelineStageFlags2 consumerStage) {
+    host::HostBuffer staging = host.createBuffer(bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+    std::memcpy(staging.mapped, data, bytes);
+    const VkResult result = host.submitAndWait([&](VkCommandBuffer cmd) {
+        VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
+        b.srcStageMask = VK_PIPELINE_STAGE_2_NONE;
+        b.srcAccessMask = VK_ACCESS_2_NONE;
+        b.dstStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
+        b.dstAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
+        b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+        b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        b.image = image;
+        b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+        dep.imageMemoryBarrierCount = 1;
+        dep.pImageMemoryBarriers = &b;
+        vkCmdPipelineBarrier2(cmd, &dep);
+        VkBufferImageCopy region{};
+        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.imageExtent = {extent.width, extent.height, 1};
+        vkCmdCopyBufferToImage(cmd, staging.buffer, image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+        b.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
+        b.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
+        b.dstStageMask = consumerStage;
+        b.dstAccessMask = VK_ACCESS_2_SHADER_SAMPLED_READ_BIT;
+        b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+        vkCmdPipelineBarrier2(cmd, &dep);
+    });
+    host.destroy(staging);
+    return result;
+}
+
+std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info) {
+    const std::vector<uint8_t> bytes = host.readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout);
+    std::vector<float> texels(bytes.size() / 4);
+    std::memcpy(texels.data(), bytes.data(), bytes.size());
+    return texels;
+}
+
+EvalCase sampleCase(EvalOp op, float zn, float zf, float count, float zx, float alpha, bool inside) {
+    EvalCase e;
+    e.a = {zn, zf, count, zx};
+    e.b.x = alpha;
+    e.op = {op, inside ? 1u : 0u, 0u, 0u};
+    return e;
+}
+
+EvalCase argsCase(EvalOp op, float x, float y, float z) {
+    EvalCase e;
+    e.a = {x, y, z, 0.f};
+    e.op.x = op;
+    return e;
+}
+
+namespace {
+// Push constants of lighting_eval.comp.
+struct EvalPush {
+    glm::mat4 worldToLight;
+    glm::uvec4 count;
+};
+static_assert(sizeof(EvalPush) == 80);
+}  // namespace
+
+ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
+    : host_(host),
+      kernel_(host, lighting_eval_comp, sizeof lighting_eval_comp, /*storageBuffers=*/2, /*sampledImage=*/true,
+              sizeof(EvalPush)) {
+    // Texel (x, y): Zn = 0.1 + 0.01 x, Zf = 0.6 + 0.02 y, count = x + 4 y; texel (3, 3) empty.
+    mapTexels.resize(kMapSize * kMapSize * 4);
+    for (uint32_t y = 0; y < kMapSize; ++y)
+        for (uint32_t x = 0; x < kMapSize; ++x) {
+            float* t = &mapTexels[4 * (y * kMapSize + x)];
+            if (x == 3 && y == 3) {
+                t[0] = 1.f, t[1] = 1.f, t[2] = 1.f, t[3] = 0.f;
+            } else {
+                const float zn = 0.1f + 0.01f * float(x), zf = 0.6f + 0.02f * float(y);
+                t[0] = zn, t[1] = 1.f - zf, t[2] = zn, t[3] = float(x + 4 * y);
+            }
+        }
+    // World x in [0, 8) spans the 4 texels (2 units each), world y in [0, 4) (1 unit each),
+    // light depth z = 0.25 * world z + 0.5.
+    worldToLight = glm::mat4(1.f);
+    worldToLight[0][0] = 2.f / 8.f;
+    worldToLight[1][1] = 2.f / 4.f;
+    worldToLight[2][2] = 0.25f;
+    worldToLight[3] = glm::vec4(-1.f, -1.f, 0.5f, 1.f);
+
+    image_ = host.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, {kMapSize, kMapSize},
+                              VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
+    uploadImage(host, image_.image, {kMapSize, kMapSize}, mapTexels.data(), mapTexels.size() * 4,
+                VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT);
+
+    VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+    si.magFilter = si.minFilter = VK_FILTER_NEAREST;
+    si.addressModeU = si.addressModeV = si.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    vkCreateSampler(host.device(), &si, nullptr, &sampler_);
+}
+
+ShadingEvaluator::~ShadingEvaluator() {
+    vkDestroySampler(host_.device(), sampler_, nullptr);
+    host_.destroy(image_);
+}
+
+std::vector<glm::vec4> ShadingEvaluator::run(const std::vector<EvalCase>& cases) {
+    const VkDeviceSize inBytes = cases.size() * sizeof(EvalCase);
+    const VkDeviceSize outBytes = cases.size() * 2 * sizeof(glm::vec4);
+    host::HostBuffer in = host_.createBuffer(inBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    host::HostBuffer out = host_.createBuffer(outBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    std::memcpy(in.mapped, cases.data(), inBytes);
+    const VkDescriptorImageInfo mapInfo{sampler_, image_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    kernel_.bind({in.buffer, out.buffer}, &mapInfo);
+    const EvalPush push{worldToLight, glm::uvec4(uint32_t(cases.size()), 0, 0, 0)};
+    host_.submitAndWait([&](VkCommandBuffer cmd) { kernel_.record(cmd, &push, sizeof push, uint32_t(cases.size())); });
+    std::vector<glm::vec4> results(cases.size() * 2);
+    std::memcpy(results.data(), out.mapped, outBytes);
+    host_.destroy(in);
+    host_.destroy(out);
+    return results;
+}
+
+}  // namespace canopy::test

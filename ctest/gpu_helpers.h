@@ -1,0 +1,103 @@
+// Vulkan plumbing the tests and the measurement tools of ctest/ share: a compute kernel over
+// storage buffers (plus an optional sampled image) on the host, uploading a small image, reading a
+// light map back, and the GPU evaluator of glsl/canopy_lighting.glsl (ctest/glsl/lighting_eval.comp).
+// No gtest here: the bench tools link this too, so failures come back as values for callers to check.
+#pragma once
+
+#include <canopy/canopy.h>
+
+#include <glm/glm.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <initializer_list>
+#include <vector>
+
+#include "vulkan_host.h"
+
+namespace canopy::test {
+
+// One compute pipeline, its descriptor set and layout: bindings 0 .. storageBuffers-1 are storage
+// buffers, then (when sampledImage) one combined image sampler; `pushBytes` of push constants.
+class ComputeKernel {
+public:
+    ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size_t spirvBytes, uint32_t storageBuffers,
+                  bool sampledImage, uint32_t pushBytes);
+    ~ComputeKernel();
+    ComputeKernel(const ComputeKernel&) = delete;
+    ComputeKernel& operator=(const ComputeKernel&) = delete;
+
+    // Points the set at `buffers` (whole ranges, in binding order) and, when the kernel has one, the image.
+    void bind(std::initializer_list<VkBuffer> buffers, const VkDescriptorImageInfo* image = nullptr);
+    // Dispatches ceil(invocations / 64) groups of 64, then makes the storage writes visible to the host
+    // (the results are read through mapped memory after the fence).
+    void record(VkCommandBuffer cmd, const void* push, uint32_t pushBytes, uint32_t invocations) const;
+
+private:
+    host::VulkanHost& host_;
+    uint32_t storageBuffers_;
+    bool sampledImage_;
+    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
+    VkDescriptorPool pool_ = VK_NULL_HANDLE;
+    VkDescriptorSet set_ = VK_NULL_HANDLE;
+    VkPipelineLayout layout_ = VK_NULL_HANDLE;
+    VkPipeline pipeline_ = VK_NULL_HANDLE;
+};
+
+// Copies `bytes` into a single-layer colour image (UNDEFINED before) and leaves it in
+// SHADER_READ_ONLY_OPTIMAL, visible to sampled reads at `consumerStage`.
+VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, const void* data, size_t bytes,
+                     VkPipelineStageFlags2 consumerStage);
+
+// The light map (RGBA32F: Zn, 1 - Zf, Zn, weighted count) read back as floats, from the layout it is in.
+std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info);
+
+// ---- glsl/canopy_lighting.glsl on the GPU (ctest/glsl/lighting_eval.comp) ----
+struct EvalCase {
+    glm::vec4 a{0.f}, b{0.f}, c{0.f};
+    glm::uvec4 op{0u};  // x = which function, y = flag (inside / frontFacing)
+};
+static_assert(sizeof(EvalCase) == 64);
+
+enum EvalOp : uint32_t {
+    kDepthFraction = 0,
+    kReceiverFraction,
+    kEq4,
+    kTransmittance,
+    kLeafTransmittance,
+    kReceiverVisibility,
+    kEq6,
+    kEq2,
+    kFetch,
+    kIsEmpty
+};
+
+// A light sample case: (Zn, Zf, count, Zx), inside flag, alpha.
+EvalCase sampleCase(EvalOp op, float zn, float zf, float count, float zx, float alpha, bool inside = true);
+// A case of plain arguments (x, y, z).
+EvalCase argsCase(EvalOp op, float x, float y, float z);
+
+// The evaluator with a 4x4 RGBA32F light map of known texels (for kFetch) and its worldToLight.
+// Its Vulkan objects must go before the host's device.
+class ShadingEvaluator {
+public:
+    static constexpr uint32_t kMapSize = 4;
+    std::vector<float> mapTexels;  // RGBA per texel, row-major (y then x)
+    glm::mat4 worldToLight{1.f};
+
+    explicit ShadingEvaluator(host::VulkanHost& host);
+    ~ShadingEvaluator();
+    ShadingEvaluator(const ShadingEvaluator&) = delete;
+    ShadingEvaluator& operator=(const ShadingEvaluator&) = delete;
+
+    // Runs the cases; returns 2 vec4 per case.
+    std::vector<glm::vec4> run(const std::vector<EvalCase>& cases);
+
+private:
+    host::VulkanHost& host_;
+    host::HostImage image_{};
+    VkSampler sampler_ = VK_NULL_HANDLE;
+    ComputeKernel kernel_;
+};
+
+}  // namespace canopy::test

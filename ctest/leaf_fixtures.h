@@ -1,0 +1,43 @@
+// Foliage fixtures the light-pass and bake tests share: a leaf mesh held in the vectors a
+// GeometryDesc points at, owning handles for passes and bakes, and reading a light map's matrix
+// and empty texels the way canopy.h documents them (restated here, not taken from the module).
+#pragma once
+
+#include <canopy/canopy.h>
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace canopy::test {
+
+// The arrays of a GeometryDesc. Empty maskLayers / transparency mean "no masks" / "all opaque".
+struct LeafMesh {
+    std::vector<float> positions, texcoords, transparency;
+    std::vector<uint32_t> leafIds, maskLayers, indices;
+    uint32_t leafCount = 0;
+
+    // A description pointing into this mesh (valid while the mesh lives and is not changed).
+    GeometryDesc desc() const;
+    // Appends a vertex at p (texcoord (0, 0), no mask layer) of leaf `leafId`; returns its index.
+    uint32_t vertex(const glm::dvec3& p, uint32_t leafId);
+};
+
+struct LightPassDeleter {
+    void operator()(LightPass* p) const { destroyLightPass(p); }
+};
+using LightPassPtr = std::unique_ptr<LightPass, LightPassDeleter>;
+
+struct BakeDeleter {
+    void operator()(Bake* b) const { destroyBake(b); }
+};
+using BakePtr = std::unique_ptr<Bake, BakeDeleter>;
+
+// LightMapInfo::worldToLight (column-major) in double.
+glm::dmat4 matrixOf(const LightMapInfo& info);
+// A texel no leaf covered: Zn = 1, 1 - Zf = 1, count 0.
+inline bool isEmptyTexel(const float* t) { return t[0] == 1.f && t[1] == 1.f && t[3] == 0.f; }
+
+}  // namespace canopy::test
