@@ -21,7 +21,6 @@ set(CANOPY_TEST_ENV
   "LP_NUM_THREADS=1"
   "MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/mesa-shader-cache"
   "CANOPY_GOLDEN_DIR=${CANOPY_GOLDEN_DIR}"
-  "CANOPY_TEST_OUTPUT_DIR=${CANOPY_TEST_OUTPUT_DIR}"
   "CANOPY_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
   "CANOPY_ASSETS_DIR=${PROJECT_SOURCE_DIR}/ctest/data")
 
@@ -52,7 +51,8 @@ function(canopy_add_test)
     endif()
     add_test(NAME ${test_name} COMMAND ${ARG_NAME} --gtest_brief=1)
     set_tests_properties(${test_name} PROPERTIES
-      ENVIRONMENT "${CANOPY_TEST_ENV};${extra_env}"
+      # Each test (and each variant) writes under its own folder: plain and .sync run in parallel.
+      ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_TEST_OUTPUT_DIR=${CANOPY_TEST_OUTPUT_DIR}/${test_name};${extra_env}"
       LABELS "${labels}"
       TIMEOUT ${ARG_TIMEOUT}
       # All cases skipped because no Vulkan device exists -> ctest reports the test as skipped.

@@ -1,6 +1,6 @@
 # The bake (paper sect. 3.1): ID cube raster + count pass against the CPU ray caster and analytic
 # counts (GPU), and Eq. 3 against hand-computed values (CPU).
-canopy_add_test(NAME test_bake SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake.cpp LIBS canopy_reference GPU)
+canopy_add_test(NAME test_bake SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake.cpp LIBS canopy_reference canopy_test_support GPU)
 canopy_add_test(NAME test_ambient SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_ambient.cpp)
 
 # `canopy bake` end to end: runs the built runner on glTF files the test writes and on the birch,
@@ -13,12 +13,10 @@ endif()
 
 # canopy_bake_error: bake error against run time (a measurement tool, not a test); bake_smoke runs
 # it tiny under validation and checks the form of its output lines only.
-# (bench.cmake is included after this file, so its canopy_bench_common library is not there yet:
-# compile bench_common.cpp in directly.)
+# (bench.cmake defines canopy_bench_common after this file is read; link names resolve at generate time.)
 if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/bench/bench_common.cpp)
-  add_executable(canopy_bake_error ${CMAKE_CURRENT_LIST_DIR}/bench/bake_error.cpp ${CMAKE_CURRENT_LIST_DIR}/bench/bench_common.cpp)
-  target_include_directories(canopy_bake_error PRIVATE ${CMAKE_CURRENT_LIST_DIR}/bench)
-  target_link_libraries(canopy_bake_error PRIVATE canopy_sample_host canopy::canopy glm::glm)
+  add_executable(canopy_bake_error ${CMAKE_CURRENT_LIST_DIR}/bench/bake_error.cpp)
+  target_link_libraries(canopy_bake_error PRIVATE canopy_bench_common)
   target_compile_options(canopy_bake_error PRIVATE -Wall -Wextra)
   add_test(NAME bake_smoke COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_bake_error>
            -P ${CMAKE_CURRENT_LIST_DIR}/bench/bake_smoke.cmake)

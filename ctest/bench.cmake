@@ -6,7 +6,7 @@ set(CANOPY_BENCH_DIR ${CMAKE_CURRENT_LIST_DIR}/bench)
 
 add_library(canopy_bench_common STATIC ${CANOPY_BENCH_DIR}/bench_common.cpp)
 target_include_directories(canopy_bench_common PUBLIC ${CANOPY_BENCH_DIR})
-target_link_libraries(canopy_bench_common PUBLIC canopy_sample_host canopy::canopy glm::glm)
+target_link_libraries(canopy_bench_common PUBLIC canopy_test_support canopy_sample_host canopy::canopy glm::glm)
 
 add_executable(canopy_bench_light ${CANOPY_BENCH_DIR}/bench_light_pass.cpp)
 target_link_libraries(canopy_bench_light PRIVATE canopy_bench_common)

@@ -8,10 +8,12 @@
 // destroyed (the test host fails the process on those). The host carries on after each failure.
 #include <canopy/canopy.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <map>
+#include <memory>
 #include <new>
 
 #include "test_host.h"
@@ -162,14 +164,55 @@ constexpr uint64_t kMaxK = 5000;  // guard: a creation that never stops allocati
 
 }  // namespace
 
+// This file's own host (not test::testHost()): the driver reports each injected failure through
+// the debug messenger as an ERROR naming VK_ERROR_OUT_OF_HOST/DEVICE_MEMORY, which is the expected
+// outcome here; every other validation error (leaked objects at vkDestroyDevice included) fails.
+namespace {
+int gUnexpectedValidationErrors = 0;
+std::unique_ptr<host::VulkanHost> gHost;
+bool gHostTried = false;
+
+bool isInjectedFailureReport(const char* message) {
+    return std::strstr(message, "VK_ERROR_OUT_OF_HOST_MEMORY") || std::strstr(message, "VK_ERROR_OUT_OF_DEVICE_MEMORY");
+}
+
+host::VulkanHost* faultHost() {
+    if (!gHostTried) {
+        gHostTried = true;
+        host::HostOptions options;
+        options.validation = test::env("CANOPY_VALIDATION", "1") != "0";
+        options.synchronizationValidation = test::env("CANOPY_SYNC_VALIDATION", "0") == "1";
+        options.onValidationMessage = [](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id, const char* message) {
+            if (!(severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)) return;
+            if (std::strstr(message, "loader_") == message || isInjectedFailureReport(message)) return;
+            ++gUnexpectedValidationErrors;
+            ADD_FAILURE() << "validation error [" << id << "] " << message;
+        };
+        std::string error;
+        gHost = host::VulkanHost::create(options, &error);
+        if (!gHost) std::fprintf(stderr, "CANOPY_NO_DEVICE: %s\n", error.c_str());
+    }
+    return gHost.get();
+}
+
+class FaultHostEnvironment : public ::testing::Environment {
+public:
+    void TearDown() override {
+        gHost.reset();  // vkDestroyDevice: the layer reports objects Canopy leaked
+        if (gUnexpectedValidationErrors > 0) ADD_FAILURE() << gUnexpectedValidationErrors << " validation error(s)";
+    }
+};
+const auto* const kFaultEnvironment = ::testing::AddGlobalTestEnvironment(new FaultHostEnvironment);
+}  // namespace
+
 class AllocationFailure : public ::testing::Test {
 protected:
     void SetUp() override {
-        if (!test::testHost()) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
+        if (!faultHost()) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
         allocatorCallbacks = allocator.callbacks();
     }
     ContextDesc desc(bool withAllocator) {
-        ContextDesc d = test::testHost()->contextDesc(test::recordCanopyMessage, nullptr);
+        ContextDesc d = faultHost()->contextDesc(test::recordCanopyMessage, nullptr);
         if (withAllocator) d.allocator = &allocatorCallbacks;
         return d;
     }
@@ -184,7 +227,7 @@ TEST_F(AllocationFailure, CreateContextHostMemory) {
         allocator.arm(k);
         Context* context = reinterpret_cast<Context*>(uintptr_t(1));
         const Result r = createContext(desc(true), &context);
-        allocator.arm(0);
+        allocator.failAt = 0;  // disarm, keeping the failure count
         if (allocator.failures == 0) {  // allocation k never happened: creation ran to completion
             ASSERT_EQ(r, Result::Success);
             ASSERT_NE(context, nullptr);
@@ -217,7 +260,7 @@ Sweep sweepHost(FailingAllocator& allocator, Context* context, const Desc& desc,
         allocator.arm(k);
         Object* object = reinterpret_cast<Object*>(uintptr_t(1));
         const Result r = create(context, desc, &object);
-        allocator.arm(0);
+        allocator.failAt = 0;  // disarm, keeping the failure count
         if (allocator.failures == 0) {
             EXPECT_EQ(r, Result::Success) << resultString(r);
             EXPECT_NE(object, nullptr);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "leaf_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
 
@@ -27,11 +28,7 @@ namespace ref = canopy::reference;
 namespace {
 
 // ---- scene building ----
-struct TestMesh {
-    std::vector<float> positions, texcoords;
-    std::vector<uint32_t> leafIds, maskLayers, indices;
-    uint32_t leafCount = 0;
-
+struct TestMesh : test::LeafMesh {
     uint32_t addVertex(const glm::dvec3& p, glm::dvec2 uv, uint32_t leafId, uint32_t mask) {
         positions.insert(positions.end(), {float(p.x), float(p.y), float(p.z)});
         texcoords.insert(texcoords.end(), {float(uv.x), float(uv.y)});
@@ -71,18 +68,6 @@ struct TestMesh {
         addOccluderTriangle({-1, -1, -1}, {-0.99, -1, -1}, {-1, -0.99, -1});
         addOccluderTriangle({1, 1, 1}, {0.99, 1, 1}, {1, 0.99, 1});
     }
-    GeometryDesc desc() const {
-        GeometryDesc g;
-        g.positions = positions.data();
-        g.texcoords = texcoords.data();
-        g.leafIds = leafIds.data();
-        g.maskLayers = maskLayers.data();
-        g.vertexCount = uint32_t(leafIds.size());
-        g.indices = indices.data();
-        g.indexCount = uint32_t(indices.size());
-        g.leafCount = leafCount;
-        return g;
-    }
     std::vector<ref::Triangle> triangles() const { return ref::trianglesFrom(positions, indices, leafIds); }
 };
 
@@ -112,10 +97,7 @@ glm::dvec2 toPixel(const BakeFraming& f, int face, const glm::dvec3& p) {
 uint32_t encodeId(uint32_t leafId, bool front) { return leafId == 0 ? 0u : ((leafId << 1) | (front ? 0u : 1u)); }
 
 // ---- running the module ----
-struct BakeDeleter {
-    void operator()(Bake* b) const { destroyBake(b); }
-};
-using BakePtr = std::unique_ptr<Bake, BakeDeleter>;
+using test::BakePtr;
 
 BakePtr makeBake(Context* context, const TestMesh& mesh, uint32_t resolution, uint32_t supersample = 1,
                  const AlphaMaskDesc& masks = {}) {

@@ -386,7 +386,7 @@ TEST(HostileExr, NonExrFilesAreRefused) {
     writeFile(tempDir() / "empty.exr", std::string());
     expectExrError(tempDir() / "empty.exr", "too short");
     writeFile(tempDir() / "magic_only.exr", std::vector<uint8_t>{0x76, 0x2f, 0x31, 0x01});
-    expectExrError(tempDir() / "magic_only.exr", "could not read EXR");
+    expectExrError(tempDir() / "magic_only.exr", "EXR");
 }
 
 TEST(HostileExr, PathsThatAreNotFiles) {

@@ -15,6 +15,8 @@
 #include <random>
 #include <vector>
 
+#include "gpu_helpers.h"
+#include "leaf_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
 
@@ -22,24 +24,7 @@ using namespace canopy;
 
 namespace {
 
-struct Foliage {
-    std::vector<float> positions, texcoords, transparency;
-    std::vector<uint32_t> leafIds, maskLayers, indices;
-    uint32_t leafCount = 0;
-
-    GeometryDesc desc() const {
-        GeometryDesc g;
-        g.positions = positions.data();
-        g.texcoords = texcoords.data();
-        g.leafIds = leafIds.data();
-        g.maskLayers = maskLayers.empty() ? nullptr : maskLayers.data();
-        g.vertexCount = uint32_t(leafIds.size());
-        g.indices = indices.data();
-        g.indexCount = uint32_t(indices.size());
-        g.leafCount = leafCount;
-        g.leafTransparency = transparency.empty() ? nullptr : transparency.data();
-        return g;
-    }
+struct Foliage : test::LeafMesh {
     void translate(glm::vec3 t) {
         for (size_t i = 0; i < positions.size(); i += 3)
             for (int k = 0; k < 3; ++k) positions[i + k] += t[k];
@@ -76,10 +61,7 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, bool mixedTransparency, floa
     return f;
 }
 
-struct LightPassDeleter {
-    void operator()(LightPass* p) const { destroyLightPass(p); }
-};
-using LightPassPtr = std::unique_ptr<LightPass, LightPassDeleter>;
+using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
                       const AlphaMaskDesc& masks = {}) {
@@ -107,18 +89,10 @@ std::vector<float> renderMap(LightPass* pass) {
     EXPECT_EQ(r, Result::Success) << resultString(r);
     const LightMapInfo info = lightMapInfo(pass);
     EXPECT_EQ(info.layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-    const std::vector<uint8_t> bytes = h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout);
-    std::vector<float> texels(bytes.size() / 4);
-    std::memcpy(texels.data(), bytes.data(), bytes.size());
-    return texels;
+    return test::readLightMap(*h, info);
 }
 
-glm::dmat4 matrixOf(const LightMapInfo& info) {
-    glm::dmat4 m;
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) m[c][r] = double(info.worldToLight[4 * c + r]);
-    return m;
-}
+using test::matrixOf;
 
 // Optional alpha mask on the leaves: the reference keeps a hit when the mask at its texcoord passes.
 struct MaskRef {

@@ -1,10 +1,6 @@
 // glsl/canopy_lighting.glsl evaluated ON THE GPU (ctest/glsl/lighting_eval.comp) against analytic
 // values computed here in double: Eq. 4, the transmittance model, Eq. 6, the receiver term, Eq. 2,
 // the light-map fetch, every guarded case, monotonicity and finiteness.
-#include <cstdint>
-
-#include "lighting_eval_comp.h"
-
 #include <glm/glm.hpp>
 
 #include <cmath>
@@ -12,240 +8,30 @@
 #include <limits>
 #include <vector>
 
+#include "gpu_helpers.h"
 #include "test_host.h"
 
 using namespace canopy;
 
 namespace {
 
-struct EvalCase {
-    glm::vec4 a{0.f}, b{0.f}, c{0.f};
-    glm::uvec4 op{0u};
-};
-static_assert(sizeof(EvalCase) == 64);
-
-enum Op : uint32_t {
-    kDepthFraction = 0,
-    kReceiverFraction,
-    kEq4,
-    kTransmittance,
-    kLeafTransmittance,
-    kReceiverVisibility,
-    kEq6,
-    kEq2,
-    kFetch,
-    kIsEmpty
-};
+using test::argsCase;
+using test::EvalCase;
+using test::sampleCase;
+using Op = test::EvalOp;
+using enum test::EvalOp;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 const float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-// A sample case: (Zn, Zf, count, Zx), inside flag, alpha.
-EvalCase sampleCase(Op op, float zn, float zf, float count, float zx, float alpha, bool inside = true) {
-    EvalCase e;
-    e.a = {zn, zf, count, zx};
-    e.b.x = alpha;
-    e.op = {op, inside ? 1u : 0u, 0u, 0u};
-    return e;
-}
-EvalCase argsCase(Op op, float x, float y, float z) {
-    EvalCase e;
-    e.a = {x, y, z, 0.f};
-    e.op.x = op;
-    return e;
-}
-
-// A 4x4 RGBA32F light map with known texels, its worldToLight and a compute pipeline that runs the
-// cases. Raw Vulkan through the host's volk.
-class GpuEvaluator {
-public:
-    static constexpr uint32_t kMapSize = 4;
-    std::vector<float> mapTexels;  // RGBA per texel, row-major (y then x)
-    glm::mat4 worldToLight{1.f};
-
-    explicit GpuEvaluator(host::VulkanHost* h) : host_(h) {
-        VkDevice device = h->device();
-        // Texel (x, y): Zn = 0.1 + 0.01 x, Zf = 0.6 + 0.02 y, count = x + 4 y; texel (3, 3) empty.
-        mapTexels.resize(kMapSize * kMapSize * 4);
-        for (uint32_t y = 0; y < kMapSize; ++y)
-            for (uint32_t x = 0; x < kMapSize; ++x) {
-                float* t = &mapTexels[4 * (y * kMapSize + x)];
-                if (x == 3 && y == 3) {
-                    t[0] = 1.f, t[1] = 1.f, t[2] = 1.f, t[3] = 0.f;
-                } else {
-                    const float zn = 0.1f + 0.01f * float(x), zf = 0.6f + 0.02f * float(y);
-                    t[0] = zn, t[1] = 1.f - zf, t[2] = zn, t[3] = float(x + 4 * y);
-                }
-            }
-        // World x in [0, 8) spans the 4 texels (2 units each), world y in [0, 4) (1 unit each),
-        // light depth z = 0.25 * world z + 0.5.
-        worldToLight = glm::mat4(1.f);
-        worldToLight[0][0] = 2.f / 8.f;
-        worldToLight[1][1] = 2.f / 4.f;
-        worldToLight[2][2] = 0.25f;
-        worldToLight[3] = glm::vec4(-1.f, -1.f, 0.5f, 1.f);
-
-        image_ = h->createImage(VK_FORMAT_R32G32B32A32_SFLOAT, {kMapSize, kMapSize},
-                                VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
-        host::HostBuffer staging = h->createBuffer(mapTexels.size() * 4, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
-        std::memcpy(staging.mapped, mapTexels.data(), mapTexels.size() * 4);
-        h->submitAndWait([&](VkCommandBuffer cmd) {
-            barrier(cmd, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE,
-                    VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-            VkBufferImageCopy region{};
-            region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-            region.imageExtent = {kMapSize, kMapSize, 1};
-            vkCmdCopyBufferToImage(cmd, staging.buffer, image_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-            barrier(cmd, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
-                    VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                    VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-        });
-        h->destroy(staging);
-
-        VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-        si.magFilter = si.minFilter = VK_FILTER_NEAREST;
-        si.addressModeU = si.addressModeV = si.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-        vkCreateSampler(device, &si, nullptr, &sampler_);
-
-        const VkDescriptorSetLayoutBinding bindings[] = {
-            {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-            {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-            {2, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-        };
-        VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-        sli.bindingCount = 3;
-        sli.pBindings = bindings;
-        vkCreateDescriptorSetLayout(device, &sli, nullptr, &setLayout_);
-        const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2},
-                                              {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
-        VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        pi.maxSets = 1;
-        pi.poolSizeCount = 2;
-        pi.pPoolSizes = sizes;
-        vkCreateDescriptorPool(device, &pi, nullptr, &pool_);
-        VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-        ai.descriptorPool = pool_;
-        ai.descriptorSetCount = 1;
-        ai.pSetLayouts = &setLayout_;
-        vkAllocateDescriptorSets(device, &ai, &set_);
-
-        const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, 80};
-        VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-        li.setLayoutCount = 1;
-        li.pSetLayouts = &setLayout_;
-        li.pushConstantRangeCount = 1;
-        li.pPushConstantRanges = &push;
-        vkCreatePipelineLayout(device, &li, nullptr, &layout_);
-        const std::vector<uint32_t> spirv(std::begin(lighting_eval_comp), std::end(lighting_eval_comp));
-        VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-        mi.codeSize = spirv.size() * 4;
-        mi.pCode = spirv.data();
-        VkShaderModule module = VK_NULL_HANDLE;
-        vkCreateShaderModule(device, &mi, nullptr, &module);
-        VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-        ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-        ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-        ci.stage.module = module;
-        ci.stage.pName = "main";
-        ci.layout = layout_;
-        vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_);
-        vkDestroyShaderModule(device, module, nullptr);
-    }
-
-    ~GpuEvaluator() {
-        VkDevice device = host_->device();
-        vkDestroyPipeline(device, pipeline_, nullptr);
-        vkDestroyPipelineLayout(device, layout_, nullptr);
-        vkDestroyDescriptorPool(device, pool_, nullptr);
-        vkDestroyDescriptorSetLayout(device, setLayout_, nullptr);
-        vkDestroySampler(device, sampler_, nullptr);
-        host_->destroy(image_);
-    }
-
-    // Runs the cases; returns 2 vec4 per case.
-    std::vector<glm::vec4> run(const std::vector<EvalCase>& cases) {
-        const VkDeviceSize inBytes = cases.size() * sizeof(EvalCase);
-        const VkDeviceSize outBytes = cases.size() * 2 * sizeof(glm::vec4);
-        host::HostBuffer in = host_->createBuffer(inBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-        host::HostBuffer out = host_->createBuffer(outBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-        std::memcpy(in.mapped, cases.data(), inBytes);
-        const VkDescriptorBufferInfo inInfo{in.buffer, 0, VK_WHOLE_SIZE}, outInfo{out.buffer, 0, VK_WHOLE_SIZE};
-        const VkDescriptorImageInfo mapInfo{sampler_, image_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-        VkWriteDescriptorSet writes[3]{};
-        for (uint32_t k = 0; k < 3; ++k) {
-            writes[k].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-            writes[k].dstSet = set_;
-            writes[k].dstBinding = k;
-            writes[k].descriptorCount = 1;
-            writes[k].descriptorType = k < 2 ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-        }
-        writes[0].pBufferInfo = &inInfo;
-        writes[1].pBufferInfo = &outInfo;
-        writes[2].pImageInfo = &mapInfo;
-        vkUpdateDescriptorSets(host_->device(), 3, writes, 0, nullptr);
-        struct {
-            glm::mat4 worldToLight;
-            glm::uvec4 count;
-        } push{worldToLight, glm::uvec4(uint32_t(cases.size()), 0, 0, 0)};
-        host_->submitAndWait([&](VkCommandBuffer cmd) {
-            vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
-            vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
-            vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push, &push);
-            vkCmdDispatch(cmd, uint32_t((cases.size() + 63) / 64), 1, 1);
-            VkMemoryBarrier2 mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-            mb.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
-            mb.srcAccessMask = VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
-            mb.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
-            mb.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
-            VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-            dep.memoryBarrierCount = 1;
-            dep.pMemoryBarriers = &mb;
-            vkCmdPipelineBarrier2(cmd, &dep);
-        });
-        std::vector<glm::vec4> results(cases.size() * 2);
-        std::memcpy(results.data(), out.mapped, outBytes);
-        host_->destroy(in);
-        host_->destroy(out);
-        return results;
-    }
-
-private:
-    void barrier(VkCommandBuffer cmd, VkImageLayout from, VkImageLayout to, VkPipelineStageFlags2 srcStage,
-                 VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
-        VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-        b.srcStageMask = srcStage;
-        b.srcAccessMask = srcAccess;
-        b.dstStageMask = dstStage;
-        b.dstAccessMask = dstAccess;
-        b.oldLayout = from;
-        b.newLayout = to;
-        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        b.image = image_.image;
-        b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-        dep.imageMemoryBarrierCount = 1;
-        dep.pImageMemoryBarriers = &b;
-        vkCmdPipelineBarrier2(cmd, &dep);
-    }
-
-    host::VulkanHost* host_;
-    host::HostImage image_{};
-    VkSampler sampler_ = VK_NULL_HANDLE;
-    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
-    VkDescriptorPool pool_ = VK_NULL_HANDLE;
-    VkDescriptorSet set_ = VK_NULL_HANDLE;
-    VkPipelineLayout layout_ = VK_NULL_HANDLE;
-    VkPipeline pipeline_ = VK_NULL_HANDLE;
-};
-
 // One evaluator per test (the fixture below): Vulkan objects must be gone before the host's device.
-GpuEvaluator* gEvaluator = nullptr;
-GpuEvaluator& evaluator() { return *gEvaluator; }
+test::ShadingEvaluator* gEvaluator = nullptr;
+test::ShadingEvaluator& evaluator() { return *gEvaluator; }
 
 class LightingMath : public ::testing::Test {
 protected:
     void SetUp() override {
-        if (test::testHost()) gEvaluator = new GpuEvaluator(test::testHost());
+        if (test::testHost()) gEvaluator = new test::ShadingEvaluator(*test::testHost());
     }
     void TearDown() override {
         delete gEvaluator;
@@ -404,7 +190,7 @@ TEST_F(LightingMath, Eq6AndEq2) {
 
 TEST_F(LightingMath, FetchReadsTheTexelUnderTheFragment) {
     CANOPY_REQUIRE_DEVICE();
-    GpuEvaluator& ev = evaluator();
+    test::ShadingEvaluator& ev = evaluator();
     std::vector<EvalCase> cases;
     struct Where {
         glm::vec3 world;

@@ -15,23 +15,14 @@
 #include <string>
 #include <vector>
 
+#include "leaf_fixtures.h"
 #include "test_host.h"
 
 using namespace canopy;
 
 namespace {
 
-struct Mesh {
-    std::vector<float> positions, texcoords;
-    std::vector<uint32_t> leafIds, indices;
-    uint32_t leafCount = 0;
-
-    uint32_t vertex(const glm::dvec3& p, uint32_t id) {
-        positions.insert(positions.end(), {float(p.x), float(p.y), float(p.z)});
-        texcoords.insert(texcoords.end(), {0.f, 0.f});
-        leafIds.push_back(id);
-        return uint32_t(leafIds.size() - 1);
-    }
+struct Mesh : test::LeafMesh {
     // Parallelogram leaf c +- u +- v, front = u x v.
     uint32_t addQuad(const glm::dvec3& c, const glm::dvec3& u, const glm::dvec3& v) {
         const uint32_t id = ++leafCount;
@@ -45,23 +36,9 @@ struct Mesh {
         indices.insert(indices.end(), {i, j, k});
         return id;
     }
-    GeometryDesc desc() const {
-        GeometryDesc g;
-        g.positions = positions.data();
-        g.texcoords = texcoords.data();
-        g.leafIds = leafIds.data();
-        g.vertexCount = uint32_t(leafIds.size());
-        g.indices = indices.data();
-        g.indexCount = uint32_t(indices.size());
-        g.leafCount = leafCount;
-        return g;
-    }
 };
 
-struct BakeDeleter {
-    void operator()(Bake* b) const { destroyBake(b); }
-};
-using BakePtr = std::unique_ptr<Bake, BakeDeleter>;
+using test::BakePtr;
 
 class StiffBake : public ::testing::Test {
 protected:

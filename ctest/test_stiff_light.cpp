@@ -1,5 +1,5 @@
 // Stiff and extreme cases of the light side (label `stability`):
-//   * glsl/canopy_lighting.glsl evaluated on the GPU (ctest/glsl/stiff_eval.comp) at extreme
+//   * glsl/canopy_lighting.glsl evaluated on the GPU (ctest/glsl/lighting_eval.comp) at extreme
 //     transparencies, thicknesses, counts beyond 2^24, Zf = Zn, empty texels, fragments and
 //     receivers outside [Zn, Zf], a single leaf layer: finite, in [0, 1], monotone, exact limits;
 //   * the light pass against the CPU ray reference (ctest/reference) at world scales 1e-3 .. 1e4 with
@@ -8,8 +8,6 @@
 //     triangles, no foliage. Every case is listed in docs/stability-cases.md.
 #include <canopy/canopy.h>
 #include <canopy/scene.h>
-
-#include "stiff_eval_comp.h"
 
 #include <glm/glm.hpp>
 
@@ -24,6 +22,8 @@
 #include <string>
 #include <vector>
 
+#include "gpu_helpers.h"
+#include "leaf_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
 
@@ -37,26 +37,16 @@ const float kNaN = std::numeric_limits<float>::quiet_NaN();
 // =============================================================================================
 // GPU evaluator of canopy_lighting.glsl
 // =============================================================================================
-struct StiffCase {
-    glm::vec4 a{0.f}, b{0.f}, c{0.f};
-    glm::uvec4 op{0u};
-};
-static_assert(sizeof(StiffCase) == 64);
-enum Op : uint32_t { kDepthFraction = 0, kReceiverFraction, kEq4, kTransmittance, kLeafT, kReceiverT, kEq6, kIsEmpty };
+// The cases run through the shared evaluator of ctest/glsl/lighting_eval.comp (ctest/gpu_helpers.h).
+using StiffCase = test::EvalCase;
+using Op = test::EvalOp;
+using enum test::EvalOp;
+constexpr Op kLeafT = kLeafTransmittance, kReceiverT = kReceiverVisibility;
 
-StiffCase args(Op op, float x, float y, float z) {
-    StiffCase e;
-    e.a = {x, y, z, 0.f};
-    e.op.x = op;
-    return e;
-}
+StiffCase args(Op op, float x, float y, float z) { return test::argsCase(op, x, y, z); }
 // A light sample (Zn, Zf, count, Zx) with alpha.
 StiffCase sample(Op op, float zn, float zf, float count, float zx, float alpha, bool inside = true) {
-    StiffCase e;
-    e.a = {zn, zf, count, zx};
-    e.b.x = alpha;
-    e.op = {op, inside ? 1u : 0u, 0u, 0u};
-    return e;
+    return test::sampleCase(op, zn, zf, count, zx, alpha, inside);
 }
 StiffCase eq6(float light, glm::vec3 normal, glm::vec3 toLight, float thickness, float outDistance) {
     StiffCase e;
@@ -67,96 +57,12 @@ StiffCase eq6(float light, glm::vec3 normal, glm::vec3 toLight, float thickness,
     return e;
 }
 
-// Runs cases through stiff_eval.comp; returns one float (result .x) per case.
+// Runs cases through lighting_eval.comp; returns one float (result .x) per case.
 std::vector<float> evaluate(const std::vector<StiffCase>& cases) {
-    host::VulkanHost* h = test::testHost();
-    const VkDevice device = h->device();
-    const VkDescriptorSetLayoutBinding bindings[] = {
-        {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-        {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-    };
-    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    sli.bindingCount = 2;
-    sli.pBindings = bindings;
-    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
-    vkCreateDescriptorSetLayout(device, &sli, nullptr, &setLayout);
-    const VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2};
-    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    pi.maxSets = 1;
-    pi.poolSizeCount = 1;
-    pi.pPoolSizes = &poolSize;
-    VkDescriptorPool pool = VK_NULL_HANDLE;
-    vkCreateDescriptorPool(device, &pi, nullptr, &pool);
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pool;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &setLayout;
-    VkDescriptorSet set = VK_NULL_HANDLE;
-    vkAllocateDescriptorSets(device, &ai, &set);
-    const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, 16};
-    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    li.setLayoutCount = 1;
-    li.pSetLayouts = &setLayout;
-    li.pushConstantRangeCount = 1;
-    li.pPushConstantRanges = &push;
-    VkPipelineLayout layout = VK_NULL_HANDLE;
-    vkCreatePipelineLayout(device, &li, nullptr, &layout);
-    VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-    mi.codeSize = sizeof stiff_eval_comp;
-    mi.pCode = stiff_eval_comp;
-    VkShaderModule module = VK_NULL_HANDLE;
-    vkCreateShaderModule(device, &mi, nullptr, &module);
-    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-    ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-    ci.stage.module = module;
-    ci.stage.pName = "main";
-    ci.layout = layout;
-    VkPipeline pipeline = VK_NULL_HANDLE;
-    vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline);
-    vkDestroyShaderModule(device, module, nullptr);
-
-    const VkDeviceSize inBytes = cases.size() * sizeof(StiffCase), outBytes = cases.size() * sizeof(glm::vec4);
-    host::HostBuffer in = h->createBuffer(inBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-    host::HostBuffer out = h->createBuffer(outBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-    std::memcpy(in.mapped, cases.data(), inBytes);
-    const VkDescriptorBufferInfo infos[2] = {{in.buffer, 0, VK_WHOLE_SIZE}, {out.buffer, 0, VK_WHOLE_SIZE}};
-    VkWriteDescriptorSet writes[2]{};
-    for (uint32_t k = 0; k < 2; ++k) {
-        writes[k].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-        writes[k].dstSet = set;
-        writes[k].dstBinding = k;
-        writes[k].descriptorCount = 1;
-        writes[k].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[k].pBufferInfo = &infos[k];
-    }
-    vkUpdateDescriptorSets(device, 2, writes, 0, nullptr);
-    const glm::uvec4 count(uint32_t(cases.size()), 0, 0, 0);
-    h->submitAndWait([&](VkCommandBuffer cmd) {
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout, 0, 1, &set, 0, nullptr);
-        vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof count, &count);
-        vkCmdDispatch(cmd, uint32_t((cases.size() + 63) / 64), 1, 1);
-        VkMemoryBarrier2 mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-        mb.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
-        mb.srcAccessMask = VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
-        mb.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
-        mb.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
-        VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-        dep.memoryBarrierCount = 1;
-        dep.pMemoryBarriers = &mb;
-        vkCmdPipelineBarrier2(cmd, &dep);
-    });
-    std::vector<glm::vec4> raw(cases.size());
-    std::memcpy(raw.data(), out.mapped, outBytes);
-    h->destroy(in);
-    h->destroy(out);
-    vkDestroyPipeline(device, pipeline, nullptr);
-    vkDestroyPipelineLayout(device, layout, nullptr);
-    vkDestroyDescriptorPool(device, pool, nullptr);
-    vkDestroyDescriptorSetLayout(device, setLayout, nullptr);
+    test::ShadingEvaluator evaluator(*test::testHost());
+    const std::vector<glm::vec4> raw = evaluator.run(cases);
     std::vector<float> result(cases.size());
-    for (size_t i = 0; i < cases.size(); ++i) result[i] = raw[i].x;
+    for (size_t i = 0; i < cases.size(); ++i) result[i] = raw[2 * i].x;
     return result;
 }
 
@@ -195,29 +101,7 @@ protected:
 // =============================================================================================
 // Light pass helpers
 // =============================================================================================
-struct Foliage {
-    std::vector<float> positions, texcoords, transparency;
-    std::vector<uint32_t> leafIds, indices;
-    uint32_t leafCount = 0;
-
-    GeometryDesc desc() const {
-        GeometryDesc g;
-        g.positions = positions.data();
-        g.texcoords = texcoords.data();
-        g.leafIds = leafIds.data();
-        g.vertexCount = uint32_t(leafIds.size());
-        g.indices = indices.data();
-        g.indexCount = uint32_t(indices.size());
-        g.leafCount = leafCount;
-        g.leafTransparency = transparency.empty() ? nullptr : transparency.data();
-        return g;
-    }
-    uint32_t vertex(const glm::dvec3& p, uint32_t leafId) {
-        positions.insert(positions.end(), {float(p.x), float(p.y), float(p.z)});
-        texcoords.insert(texcoords.end(), {0.f, 0.f});
-        leafIds.push_back(leafId);
-        return uint32_t(leafIds.size() - 1);
-    }
+struct Foliage : test::LeafMesh {
     // A triangle leaf, or (with d) a quad a-b-c-d; returns its leaf id.
     uint32_t addTriangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, float alpha = 0.f) {
         const uint32_t id = ++leafCount;
@@ -258,10 +142,7 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, double hmin, double hmax, do
     return f;
 }
 
-struct LightPassDeleter {
-    void operator()(LightPass* p) const { destroyLightPass(p); }
-};
-using LightPassPtr = std::unique_ptr<LightPass, LightPassDeleter>;
+using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const GeometryDesc& geometry, uint32_t w, uint32_t h, glm::vec3 direction) {
     LightPassDesc desc;
@@ -286,26 +167,17 @@ std::vector<float> renderMap(LightPass* pass) {
     Result r = Result::VulkanError;
     EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, kTransferConsumer); }), VK_SUCCESS);
     EXPECT_EQ(r, Result::Success) << resultString(r);
-    const LightMapInfo info = lightMapInfo(pass);
-    const std::vector<uint8_t> bytes = h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout);
-    std::vector<float> texels(bytes.size() / 4);
-    std::memcpy(texels.data(), bytes.data(), bytes.size());
-    return texels;
+    return test::readLightMap(*h, lightMapInfo(pass));
 }
 
-glm::dmat4 matrixOf(const LightMapInfo& info) {
-    glm::dmat4 m;
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) m[c][r] = double(info.worldToLight[4 * c + r]);
-    return m;
-}
+using test::isEmptyTexel;
+using test::matrixOf;
+
 // World position of texel coordinates (tx, ty) (pixel i spans [i, i+1)) at light depth z.
 glm::dvec3 worldAt(const LightMapInfo& info, double tx, double ty, double z) {
     const glm::dmat4 inv = glm::inverse(matrixOf(info));
     return glm::dvec3(inv * glm::dvec4(2.0 * tx / info.extent.width - 1.0, 2.0 * ty / info.extent.height - 1.0, z, 1.0));
 }
-
-bool isEmptyTexel(const float* t) { return t[0] == 1.f && t[1] == 1.f && t[3] == 0.f; }
 
 // Finite, Zn/Zf in [0, 1], Zn <= Zf and count >= 0 on every non-empty texel.
 void expectSaneMap(const std::vector<float>& texels) {

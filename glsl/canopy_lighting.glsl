@@ -96,11 +96,17 @@ float canopyLogOverOpacity(float alpha) {
 // the limit log(alpha)/(1-alpha) -> -1, so T = exp(-W f) (and T = 1 when W = 0: the 0/0 of
 // W / (1 - alpha) never forms); W <= 0 or NaN -> 1; f = 0 -> 1 even for infinite W; exponents below
 // -87 give exactly 0 (exp would underflow).
-float canopyTransmittance(float weightedCount, float alpha, float fraction) {
+// The same with the per-draw constant logOverOpacity = canopyLogOverOpacity(clamped alpha) given by
+// the host (canopy::leafLogOverOpacity in include/canopy/lighting.h computes it on the CPU).
+float canopyTransmittanceK(float weightedCount, float fraction, float logOverOpacity) {
     if (!(weightedCount > 0.0) || !(fraction > 0.0)) return 1.0;
-    const float a = alpha > 1.0e-6 ? min(alpha, 1.0) : 1.0e-6;  // NaN -> 1e-6 too
-    const float exponent = weightedCount * min(fraction, 1.0) * canopyLogOverOpacity(a);
+    const float exponent = weightedCount * min(fraction, 1.0) * logOverOpacity;
     return exponent > -87.0 ? exp(exponent) : 0.0;
+}
+
+float canopyTransmittance(float weightedCount, float alpha, float fraction) {
+    const float a = alpha > 1.0e-6 ? min(alpha, 1.0) : 1.0e-6;  // NaN -> 1e-6 too
+    return canopyTransmittanceK(weightedCount, fraction, canopyLogOverOpacity(a));
 }
 
 // Light reaching a leaf fragment: T over the leaves in front of it (f from canopyDepthFraction).
@@ -123,12 +129,17 @@ float canopyReceiverVisibility(CanopyLightSample s, float sceneAlpha) {
 // the leaf reaches the viewer, so that side gets the transmitted part alone,
 //     e^{-s_i} e^{-s_o} * L * max(-N . w', 0),
 // which keeps back-lit leaves from going black without lighting them like the front.
-float canopyEq6(float lightIn, vec3 normal, vec3 toLight, float thickness, float outDistance) {
+// Eq. 6 with the per-draw constant transmitted = e^{-s_i} e^{-s_o} given by the host
+// (canopy::leafTransmittedFraction in include/canopy/lighting.h).
+float canopyEq6K(float lightIn, vec3 normal, vec3 toLight, float transmitted) {
     const float nDotL = dot(normal, toLight);
-    const float transmitted = exp(-max(thickness, 0.0)) * exp(-max(outDistance, 0.0));
     const float L = max(lightIn, 0.0);
     if (nDotL >= 0.0) return (1.0 + transmitted) * L * nDotL;
     return transmitted * L * (-nDotL);
+}
+
+float canopyEq6(float lightIn, vec3 normal, vec3 toLight, float thickness, float outDistance) {
+    return canopyEq6K(lightIn, normal, toLight, exp(-max(thickness, 0.0)) * exp(-max(outDistance, 0.0)));
 }
 
 // Eq. 2: L_o = A_Omega + f_r * L_i. The ambient term is Canopy's baked per-vertex colour (Eq. 3),

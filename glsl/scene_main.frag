@@ -24,20 +24,10 @@ layout(constant_id = 3) const int kDepthMap = 1;      // 1 = the depth shadow ma
 layout(constant_id = 4) const int kPcf = 1;           // 1 = 3x3 PCF, 0 = one tap
 layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked ambient (Eq. 3)
 
-// canopyTransmittance / canopyEq6 of canopy_lighting.glsl with their per-draw constants hoisted to
-// the CPU (a CPU rasteriser evaluates a uniform log/exp once per fragment otherwise):
-// logOverOpacity = canopyLogOverOpacity(clamped alpha), transmitted = e^{-s_i} e^{-s_o}.
-// Same guards: W <= 0 or f <= 0 gives 1, exponents below -87 give 0.
-float transmittanceHoisted(float weightedCount, float fraction, float logOverOpacity) {
-    if (!(weightedCount > 0.0) || !(fraction > 0.0)) return 1.0;
-    const float exponent = weightedCount * min(fraction, 1.0) * logOverOpacity;
-    return exponent > -87.0 ? exp(exponent) : 0.0;
-}
-float eq6Hoisted(float lightIn, vec3 normal, vec3 toLight, float transmitted) {
-    const float nDotL = dot(normal, toLight);
-    const float L = max(lightIn, 0.0);
-    return nDotL >= 0.0 ? (1.0 + transmitted) * L * nDotL : transmitted * L * (-nDotL);
-}
+// Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
+// leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
+// leafLogOverOpacity(scene alpha) for receivers. A CPU rasteriser would otherwise evaluate the
+// uniform log/exp once per fragment.
 
 layout(location = 0) in vec3 inWorldPosition;
 layout(location = 1) in vec3 inNormal;
@@ -103,19 +93,19 @@ void main() {
             // [0, 1] (a darkening factor, as the paper describes it).
             float li = kModel == 0 ? clamp(canopyEq4(s, alpha), 0.0, 1.0)
                        : canopyIsEmpty(s) ? 1.0
-                                          : transmittanceHoisted(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar),
+                                          : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar),
                                                                  draw.leaf.z);
             li *= occluderShadow;
             // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
             // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
-            float direct = eq6Hoisted(li, n, l, draw.leaf.w);
+            float direct = canopyEq6K(li, n, l, draw.leaf.w);
             if (wantAmbient)
                 color += kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
                                               : albedo.rgb * frame.ambientColor.rgb;
             if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * direct;
         } else {
             float visibility = canopyIsEmpty(s) ? 1.0
-                               : transmittanceHoisted(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
+                               : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
                                                       frame.ambientColor.w);
             visibility *= occluderShadow;
             if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;

@@ -12,6 +12,7 @@ add_library(canopy STATIC
   bake_pass.cpp
   ambient_term.cpp
   light_pass.cpp
+  lighting_constants.cpp
   scene.cpp
   procedural_tree.cpp
   "${volk_table_inc}")

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "leaf_fixtures.h"
 #include "vulkan_host.h"
 
 namespace canopy::bench {
@@ -27,10 +28,7 @@ struct ContextDeleter {
 using ContextPtr = std::unique_ptr<Context, ContextDeleter>;
 ContextPtr makeContext(host::VulkanHost& host);
 
-struct LightPassDeleter {
-    void operator()(LightPass* p) const { destroyLightPass(p); }
-};
-using LightPassPtr = std::unique_ptr<LightPass, LightPassDeleter>;
+using test::LightPassPtr;
 
 // The procedural default tree (makeProceduralTree) with `leafCount` leaves (0 = the default
 // count), packed foliage-only the way the light pass gets it (buildCanopyGeometry).

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "bench_common.h"
+#include "gpu_helpers.h"
 #include "lighting_error_comp.h"
 #include "ray_cast.h"
 
@@ -185,8 +186,11 @@ void exactCounts(const scene::CanopyGeometry& g, const glm::dvec3& lightDirectio
 // The compute evaluator: points in, (Eq4, T, count, f) + (Zn, Zf, Zx, empty) out per point.
 class Evaluator {
 public:
-    Evaluator(host::VulkanHost& h, const std::vector<SamplePoint>& points) : host_(h), count_(uint32_t(points.size())) {
-        VkDevice d = h.device();
+    Evaluator(host::VulkanHost& h, const std::vector<SamplePoint>& points)
+        : host_(h),
+          count_(uint32_t(points.size())),
+          kernel_(h, lighting_error_comp, sizeof lighting_error_comp, /*storageBuffers=*/2, /*sampledImage=*/true,
+                  sizeof(Push)) {
         pointBuffer_ = h.createBuffer(points.size() * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
         resultBuffer_ = h.createBuffer(points.size() * 32, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
         float* dst = static_cast<float*>(pointBuffer_.mapped);
@@ -196,109 +200,34 @@ public:
             dst[4 * i + 2] = float(points[i].position.z);
             dst[4 * i + 3] = float(points[i].alpha);
         }
-        const VkDescriptorSetLayoutBinding bindings[] = {
-            {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-            {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-            {2, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
-        };
-        VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-        sli.bindingCount = 3;
-        sli.pBindings = bindings;
-        vkCreateDescriptorSetLayout(d, &sli, nullptr, &setLayout_);
-        const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2},
-                                              {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
-        VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        pi.maxSets = 1;
-        pi.poolSizeCount = 2;
-        pi.pPoolSizes = sizes;
-        vkCreateDescriptorPool(d, &pi, nullptr, &pool_);
-        VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-        ai.descriptorPool = pool_;
-        ai.descriptorSetCount = 1;
-        ai.pSetLayouts = &setLayout_;
-        vkAllocateDescriptorSets(d, &ai, &set_);
-        const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, 80};
-        VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-        li.setLayoutCount = 1;
-        li.pSetLayouts = &setLayout_;
-        li.pushConstantRangeCount = 1;
-        li.pPushConstantRanges = &push;
-        vkCreatePipelineLayout(d, &li, nullptr, &layout_);
-        VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-        mi.codeSize = sizeof lighting_error_comp;
-        mi.pCode = lighting_error_comp;
-        VkShaderModule module = VK_NULL_HANDLE;
-        vkCreateShaderModule(d, &mi, nullptr, &module);
-        VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-        ci.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module,
-                    "main", nullptr};
-        ci.layout = layout_;
-        vkCreateComputePipelines(d, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_);
-        vkDestroyShaderModule(d, module, nullptr);
     }
     ~Evaluator() {
-        VkDevice d = host_.device();
-        vkDestroyPipeline(d, pipeline_, nullptr);
-        vkDestroyPipelineLayout(d, layout_, nullptr);
-        vkDestroyDescriptorPool(d, pool_, nullptr);
-        vkDestroyDescriptorSetLayout(d, setLayout_, nullptr);
         host_.destroy(pointBuffer_);
         host_.destroy(resultBuffer_);
     }
 
     // Points the set at the current light map (its handles change with resizeLightMap).
     void bind(const LightMapInfo& info) {
-        const VkDescriptorBufferInfo buffers[] = {{pointBuffer_.buffer, 0, VK_WHOLE_SIZE},
-                                                  {resultBuffer_.buffer, 0, VK_WHOLE_SIZE}};
         const VkDescriptorImageInfo image{info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-        VkWriteDescriptorSet writes[3]{};
-        for (uint32_t b = 0; b < 3; ++b) {
-            writes[b].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-            writes[b].dstSet = set_;
-            writes[b].dstBinding = b;
-            writes[b].descriptorCount = 1;
-            writes[b].descriptorType = b < 2 ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-            if (b < 2) writes[b].pBufferInfo = &buffers[b];
-            else writes[b].pImageInfo = &image;
-        }
-        vkUpdateDescriptorSets(host_.device(), 3, writes, 0, nullptr);
-        std::memcpy(worldToLight_, info.worldToLight, sizeof worldToLight_);
+        kernel_.bind({pointBuffer_.buffer, resultBuffer_.buffer}, &image);
+        std::memcpy(push_.m, info.worldToLight, sizeof push_.m);
+        push_.count[0] = count_;
     }
 
-    void record(VkCommandBuffer cmd) {
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
-        struct {
-            float m[16];
-            uint32_t count[4];
-        } push{};
-        std::memcpy(push.m, worldToLight_, sizeof push.m);
-        push.count[0] = count_;
-        vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push, &push);
-        vkCmdDispatch(cmd, (count_ + 63) / 64, 1, 1);
-        // Results are read on the host after the fence.
-        VkMemoryBarrier2 mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-        mb.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
-        mb.srcAccessMask = VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
-        mb.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
-        mb.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
-        VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-        dep.memoryBarrierCount = 1;
-        dep.pMemoryBarriers = &mb;
-        vkCmdPipelineBarrier2(cmd, &dep);
-    }
+    // Results are read on the host after the fence (the kernel makes them visible to it).
+    void record(VkCommandBuffer cmd) { kernel_.record(cmd, &push_, sizeof push_, count_); }
     const float* results() const { return static_cast<const float*>(resultBuffer_.mapped); }
 
 private:
+    struct Push {
+        float m[16];
+        uint32_t count[4];
+    };
     host::VulkanHost& host_;
     uint32_t count_;
+    test::ComputeKernel kernel_;
     host::HostBuffer pointBuffer_, resultBuffer_;
-    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
-    VkDescriptorPool pool_ = VK_NULL_HANDLE;
-    VkDescriptorSet set_ = VK_NULL_HANDLE;
-    VkPipelineLayout layout_ = VK_NULL_HANDLE;
-    VkPipeline pipeline_ = VK_NULL_HANDLE;
-    float worldToLight_[16] = {};
+    Push push_{};
 };
 
 struct ErrorStats {

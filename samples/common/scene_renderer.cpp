@@ -1,5 +1,7 @@
 #include "scene_renderer.h"
 
+#include <canopy/lighting.h>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
@@ -83,15 +85,6 @@ glm::mat4 orthoVk(float l, float r, float b, float t, float n, float f) {
 }
 
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-
-// canopyLogOverOpacity of canopy_lighting.glsl, for the transmittance constant hoisted out of the
-// shader: log(a) / (1 - a) with a clamped to [1e-6, 1], -1 at a = 1, series near 1 (NaN -> 1e-6).
-float logOverOpacity(float alpha) {
-    const double a = alpha > 1e-6f ? std::min(double(alpha), 1.0) : 1e-6;
-    const double x = 1.0 - a;
-    if (x < 1e-2) return float(-(1.0 + x * (1.0 / 2.0 + x * (1.0 / 3.0 + x * (1.0 / 4.0 + x * (1.0 / 5.0))))));
-    return float(std::log(a) / x);
-}
 
 float srgbOetf(float linear) {
     const float c = std::clamp(std::isfinite(linear) ? linear : 0.f, 0.f, 1.f);
@@ -200,8 +193,8 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
             const float alpha = material ? material->transparency : 0.3f;
             const float thickness = material ? material->thickness : 0.5f;
             // z, w: the per-draw constants of the transmittance and of Eq. 6 (see scene_common.glsl).
-            draw.push.leaf = glm::vec4(alpha, thickness, logOverOpacity(alpha),
-                                       float(std::exp(-2.0 * std::max(double(thickness), 0.0))));
+            draw.push.leaf = glm::vec4(alpha, thickness, canopy::leafLogOverOpacity(alpha),
+                                       canopy::leafTransmittedFraction(thickness, thickness));
         }
         // Canopy mode: foliage shadows come from the light map, the depth map holds occluders only.
         draw.caster = canopyLighting ? prim.surface == scene::SurfaceClass::Occluder
@@ -440,7 +433,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         double alphaSum = 0.0;
         for (const scene::Leaf& leaf : scene.leaves) alphaSum += leaf.transparency;
         const float sceneAlpha = scene.leaves.empty() ? 0.3f : float(alphaSum / double(scene.leaves.size()));
-        frame.ambientColor.w = logOverOpacity(sceneAlpha);  // the receivers' transmittance constant
+        frame.ambientColor.w = canopy::leafLogOverOpacity(sceneAlpha);  // the receivers' transmittance constant
         frame.canopy = glm::vec4(1.f, s.model == Model::Transmittance ? 1.f : 0.f, sceneAlpha,
                                  scene.hasBakedAmbient() ? 1.f : 0.f);
     } else {

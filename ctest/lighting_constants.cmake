@@ -1,0 +1,1 @@
+canopy_add_test(NAME test_lighting_constants SOURCES test_lighting_constants.cpp)
