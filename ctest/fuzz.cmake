@@ -17,6 +17,9 @@ if(CANOPY_FUZZ)
       fuzz/fuzz_gltf.cpp fuzz/fuzz_entry_gltf.cpp fuzz/tinygltf_impl.cpp ${PROJECT_SOURCE_DIR}/module/gltf_io.cpp)
     target_include_directories(fuzz_gltf PRIVATE /usr/include/stb)
     target_link_libraries(fuzz_gltf PRIVATE canopy::canopy nlohmann_json::nlohmann_json)
+    # stb_image.h (Debian's, third-party) calls memcpy(NULL, src, 0) for a zero-length PNG chunk:
+    # formally UB, harmless; not checked so the fuzzer keeps going (regressions/gltf/stb_png_zero_length_chunk.glb).
+    set_source_files_properties(fuzz/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=nonnull-attribute")
     target_compile_options(fuzz_gltf PRIVATE ${canopy_fuzz_flags})
     target_link_options(fuzz_gltf PRIVATE ${canopy_fuzz_flags})
   endif()

@@ -267,14 +267,19 @@ TEST(Canopy, OneLeafLayerPassesItsTransparencyToTheGround) {
     }
 }
 
-TEST(Canopy, RefusesASceneWithoutFoliage) {
+// docs/features.md: a scene without foliage renders lit normally, with no Canopy object at all.
+TEST(Canopy, RendersASceneWithoutFoliageLitNormally) {
     CANOPY_REQUIRE_DEVICE();
     render::RenderSettings s = groundSettings();
     s.lighting = render::Lighting::Canopy;
+    const glm::vec3 albedo(0.5f, 0.4f, 0.3f);
     render::RenderedImage img;
+    render::RenderStats stats;
     std::string error;
-    EXPECT_FALSE(render::renderScene(*test::testHost(), groundScene(true), s, &img, nullptr, &error));
-    EXPECT_NE(error.find("foliage"), std::string::npos) << error;
+    ASSERT_TRUE(render::renderScene(*test::testHost(), groundScene(true), s, &img, &stats, &error)) << error;
+    // The board is an occluder but without foliage (and without occluderShadows) nothing casts.
+    expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + s.lightColor), 2e-3f, "unshadowed ground");
+    EXPECT_FALSE(stats.features.canopyContext);
 }
 
 // Fig. 3 of the paper: no illumination / ambient only / complete; Fig. 4: the receiver shadow.
@@ -578,11 +583,13 @@ TEST(Runner, TruncatedGlbAndFoliagelessSceneFail) {
           << R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,-1],"max":[1,0,0]},)"
           << R"({"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]})";
     }
+    // Rendered without Canopy (docs/features.md), and said so.
     r = runCanopy("render " + gltf + " -o " + out);
-    EXPECT_NE(r.exitCode, 0);
+    EXPECT_EQ(r.exitCode, 0) << r.stderrText;
     EXPECT_NE(r.stderrText.find("no-foliage.gltf"), std::string::npos) << r.stderrText;
     EXPECT_NE(r.stderrText.find("no foliage"), std::string::npos) << r.stderrText;
-    EXPECT_FALSE(std::filesystem::exists(out));
+    EXPECT_TRUE(std::filesystem::exists(out));
+    std::filesystem::remove(out);
 }
 #endif
 #endif

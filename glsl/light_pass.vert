@@ -6,6 +6,9 @@
 #include "canopy/canopy_layouts.h"
 
 layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
+// false when every leaf is opaque (docs/features.md): each leaf then weighs exactly 1 = 1 - 0, the
+// opacity attribute is not fetched (the pipeline does not even bind it) and the count is a plain count.
+layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 
 layout(location = 0) in vec3 inPosition;    // kAttrPosition
 layout(location = 1) in vec2 inTexcoord;    // kAttrTexcoord
@@ -22,7 +25,7 @@ layout(location = 2) flat out uint vMaskLayer;
 
 void main() {
     gl_Position = pc.worldToLight * vec4(inPosition, 1.0);
-    vOpacity = inOpacity;
+    vOpacity = kCountWeighting ? inOpacity : 1.0;
     // Without masks the two outputs are constants the compiler folds away.
     vTexcoord = kUseAlphaMask ? inTexcoord : vec2(0.0);
     vMaskLayer = kUseAlphaMask ? inMaskLayer : kMaskNone;

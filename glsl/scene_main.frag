@@ -23,6 +23,10 @@ layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transm
 layout(constant_id = 3) const int kDepthMap = 1;      // 1 = the depth shadow map was rendered
 layout(constant_id = 4) const int kPcf = 1;           // 1 = 3x3 PCF, 0 = one tap
 layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked ambient (Eq. 3)
+// Which surfaces this pipeline draws (docs/features.md): 0 = any (the class is read per draw),
+// 1 = leaves only, 2 = receivers/occluders only. A scene without receivers gets no pipeline with
+// the receiver path at all; a leaf-only pipeline carries no receiver code and vice versa.
+layout(constant_id = 6) const int kSurface = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -77,7 +81,7 @@ void main() {
         if (wantDirect && nDotL > 0.0)
             color += albedo.rgb * frame.lightColor.rgb * nDotL * shadowFactor(inWorldPosition, n);
     } else {
-        bool isLeaf = abs(draw.params.y - kClassFoliage) < 0.5;
+        bool isLeaf = kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5;
         // Ambient-only frames read no light map at all.
         CanopyLightSample s;
         s.inside = false;

@@ -3,6 +3,10 @@
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
 
+// Shared with scene_main.frag: without baked ambient the two ambient inputs are never read (the
+// renderer packs a 32-byte vertex and aliases them onto the position; the driver drops the fetch).
+layout(constant_id = 5) const int kBakedAmbient = 0;
+
 layout(location = 0) in vec3 inPosition;
 layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
@@ -19,7 +23,7 @@ void main() {
     outWorldPosition = inPosition;
     outNormal = inNormal;
     outTexcoord = inTexcoord;
-    outAmbientFront = inAmbientFront;
-    outAmbientBack = inAmbientBack;
+    outAmbientFront = kBakedAmbient != 0 ? inAmbientFront : vec3(0.0);
+    outAmbientBack = kBakedAmbient != 0 ? inAmbientBack : vec3(0.0);
     gl_Position = frame.viewProj * vec4(inPosition, 1.0);
 }

@@ -180,11 +180,61 @@ struct ImageLoadState {
     std::vector<int> undecodable;                       // images already reported
 };
 
+// Dimensions declared by a PNG (IHDR) or baseline/progressive JPEG (SOFn) header, read before any
+// decoder runs: a few bytes can declare a 60000 x 60000 image that stb would allocate and fill.
+// Returns false for anything else (glTF 2.0 core textures are PNG or JPEG only).
+bool declaredImageSize(const unsigned char* b, size_t n, uint64_t* width, uint64_t* height) {
+    const auto be32 = [&](size_t at) { return (uint32_t(b[at]) << 24) | (uint32_t(b[at + 1]) << 16) | (uint32_t(b[at + 2]) << 8) | b[at + 3]; };
+    if (n >= 24 && std::memcmp(b, "\x89PNG\r\n\x1a\n", 8) == 0 && std::memcmp(b + 12, "IHDR", 4) == 0) {
+        *width = be32(16);
+        *height = be32(20);
+        return true;
+    }
+    if (n >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
+        size_t at = 2;
+        while (at + 9 < n) {
+            if (b[at] != 0xFF) return false;
+            const unsigned char marker = b[at + 1];
+            if (marker == 0xFF) {  // fill byte
+                ++at;
+                continue;
+            }
+            const size_t length = (size_t(b[at + 2]) << 8) | b[at + 3];
+            if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+                *height = (uint32_t(b[at + 5]) << 8) | b[at + 6];
+                *width = (uint32_t(b[at + 7]) << 8) | b[at + 8];
+                return true;
+            }
+            if (length < 2) return false;
+            at += 2 + length;
+        }
+    }
+    return false;
+}
+
+constexpr uint64_t kMaxTexturePixels = uint64_t(1) << 24;  // 4096 x 4096, the largest alpha mask Canopy takes
+constexpr uint64_t kMaxTextureSide = 16384;
+
 bool loadImageCallback(tinygltf::Image* image, const int imageIndex, std::string* /*err*/, std::string* warn, int reqWidth,
                        int reqHeight, const unsigned char* bytes, int size, void* user) {
     auto* state = static_cast<ImageLoadState*>(user);
     if (!state->decode) {
         if (bytes && size > 0) state->encoded[imageIndex].assign(bytes, bytes + size);
+        return true;
+    }
+    uint64_t declaredWidth = 0, declaredHeight = 0;
+    const bool known = bytes && size > 0 && declaredImageSize(bytes, size_t(size), &declaredWidth, &declaredHeight);
+    if (!known || declaredWidth == 0 || declaredHeight == 0 || declaredWidth > kMaxTextureSide || declaredHeight > kMaxTextureSide ||
+        declaredWidth * declaredHeight > kMaxTexturePixels) {
+        const std::string label = image->uri.empty() ? ("image " + std::to_string(imageIndex)) : image->uri;
+        if (state->warnings)
+            state->warnings->push_back("texture '" + label + "' " +
+                                       (known ? "declares " + std::to_string(declaredWidth) + "x" + std::to_string(declaredHeight) +
+                                                    " pixels (limit 4096x4096 = 2^24); it is ignored"
+                                              : std::string("is not a PNG or JPEG image; it is ignored")));
+        state->undecodable.push_back(imageIndex);
+        image->image.clear();
+        image->width = image->height = 0;
         return true;
     }
     std::string decodeError;

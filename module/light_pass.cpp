@@ -42,6 +42,11 @@ struct LightPass {
 
     ImageState mapState{};     // where the light map is now (UNDEFINED until the first record)
     bool timingRecorded = false;
+
+    bool countWeighting = true;  // spec constant kSpecCountWeighting (+ the opacity vertex input)
+    bool mapStale = true;        // the next record must rasterise (docs/features.md: light-map reuse)
+    bool reuseUnchangedMap = false;
+    uint64_t rasterCount = 0;
 };
 
 namespace {
@@ -129,6 +134,7 @@ bool fitLightProjection(const glm::dvec3& direction, const float boundsMin[3], c
 
 Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
     pass->mapState = {};
+    pass->mapStale = true;
     return createImage(pass->context, kLightMapFormat, {width, height}, 1, kLightMapUsage, VK_IMAGE_ASPECT_COLOR_BIT,
                        "light_pass.light_map", &pass->lightMap);
 }
@@ -209,13 +215,15 @@ Result createPipeline(LightPass* pass) {
         return r;
     }
 
-    const VkBool32 useAlphaMask = pass->geometry.hasMasks ? VK_TRUE : VK_FALSE;
-    const VkSpecializationMapEntry specEntry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
+    const VkBool32 specValues[2] = {pass->geometry.hasMasks ? VK_TRUE : VK_FALSE,
+                                    pass->countWeighting ? VK_TRUE : VK_FALSE};
+    const VkSpecializationMapEntry specEntries[2] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                                     {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)}};
     VkSpecializationInfo spec{};
-    spec.mapEntryCount = 1;
-    spec.pMapEntries = &specEntry;
-    spec.dataSize = sizeof useAlphaMask;
-    spec.pData = &useAlphaMask;
+    spec.mapEntryCount = 2;
+    spec.pMapEntries = specEntries;
+    spec.dataSize = sizeof specValues;
+    spec.pData = specValues;
 
     VkPipelineShaderStageCreateInfo stages[2]{};
     stages[0].sType = stages[1].sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
@@ -239,6 +247,10 @@ Result createPipeline(LightPass* pass) {
     VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
     vertexInput.vertexBindingDescriptionCount = 1;
     vertexInput.pVertexBindingDescriptions = &vertexBinding;
+    // The opacity stays described even for opaque foliage: the SPIR-V interface still declares the
+    // input (one shader, specialised), and validation requires every declared input to be provided.
+    // kSpecCountWeighting = false leaves the input unused after specialisation, so the driver drops
+    // the fetch itself (docs/features.md).
     vertexInput.vertexAttributeDescriptionCount = uint32_t(std::size(attributes));
     vertexInput.pVertexAttributeDescriptions = attributes;
 
@@ -301,6 +313,14 @@ Result createPipeline(LightPass* pass) {
     return Result::Success;
 }
 
+// True when some leaf drawn by the pass has transparency > 0 (its count weight differs from 1).
+bool anyTranslucentLeaf(const GeometryDesc& geometry) {
+    if (!geometry.leafTransparency) return false;
+    for (uint32_t i = 0; i < geometry.leafCount; ++i)
+        if (!(geometry.leafTransparency[i] <= 0.f)) return true;  // NaN counts as translucent: the upload clamps it
+    return false;
+}
+
 Result checkDesc(const Context* context, const LightPassDesc& desc) {
     Result r = checkMapSize(context, "LightPassDesc", desc.width, desc.height);
     if (r != Result::Success) return r;
@@ -339,6 +359,8 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
     }
     pass->context = context;
     pass->maskCutoff = desc.masks.cutoff;
+    pass->countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.geometry);
+    pass->reuseUnchangedMap = desc.reuseUnchangedMap;
     r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
     if (r == Result::Success) r = createLightMap(pass, desc.width, desc.height);
     if (r == Result::Success) {
@@ -382,7 +404,14 @@ Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
         return Result::InvalidArgument;
     }
     const glm::dvec3 unit = d / length;
-    for (int k = 0; k < 3; ++k) pass->lightDirection[k] = float(unit[k]);
+    float next[3];
+    for (int k = 0; k < 3; ++k) next[k] = float(unit[k]);
+    // The same direction again changes nothing: the map recorded for it stays valid.
+    if (pass->lightSet && next[0] == pass->lightDirection[0] && next[1] == pass->lightDirection[1] &&
+        next[2] == pass->lightDirection[2])
+        return Result::Success;
+    std::memcpy(pass->lightDirection, next, sizeof next);
+    pass->mapStale = true;
     return refit(pass);
 }
 
@@ -417,6 +446,17 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     }
     const auto& vk = context->vk;
     const VkExtent2D extent = pass->lightMap.extent;
+
+    if (pass->reuseUnchangedMap && !pass->mapStale && pass->mapState.layout != VK_IMAGE_LAYOUT_UNDEFINED) {
+        // Reuse: nothing changed since the last raster. Only move the map to the new consumer state.
+        const ImageState& from = pass->mapState;
+        if (from.layout != consumer.layout || from.stage != consumer.stage || from.access != consumer.access)
+            imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, from.layout, consumer.layout,
+                         from.stage, VK_ACCESS_2_NONE, consumer.stage, consumer.access);
+        pass->mapState = consumer;
+        pass->lightMap.layout = consumer.layout;
+        return Result::Success;
+    }
 
     recordGeometryUpload(context, cmd, &pass->geometry);
     vk.vkCmdResetQueryPool(cmd, pass->queryPool, 0, 2);
@@ -467,6 +507,8 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     pass->mapState = consumer;
     pass->lightMap.layout = consumer.layout;
     pass->timingRecorded = true;
+    pass->mapStale = false;
+    ++pass->rasterCount;
     return Result::Success;
 }
 
@@ -499,6 +541,17 @@ Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept {
     const uint64_t ticks = ((stamps[1] & mask) - (stamps[0] & mask)) & mask;
     *outNs = double(ticks) * double(context->timestampPeriodNs);
     return Result::Success;
+}
+
+void invalidateLightMap(LightPass* pass) noexcept {
+    if (pass) pass->mapStale = true;
+}
+
+uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pass->rasterCount : 0; }
+
+LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
+    if (!pass) return {false, false};
+    return {pass->countWeighting, pass->geometry.hasMasks};
 }
 
 void destroyLightPass(LightPass* pass) noexcept {

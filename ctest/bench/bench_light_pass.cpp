@@ -28,6 +28,7 @@
 
 #include "bench_colour_frag.h"
 #include "bench_common.h"
+#include "gpu_helpers.h"
 #include "bench_depth_frag.h"
 #include "bench_position_vert.h"
 #include "bench_raster_vert.h"
@@ -289,34 +290,8 @@ private:
                                        VK_IMAGE_ASPECT_COLOR_BIT);
         std::vector<uint8_t> texels = masks_ ? std::vector<uint8_t>(g.maskAlpha.begin(), g.maskAlpha.begin() + size_t(w) * hgt)
                                              : std::vector<uint8_t>{255};
-        host::HostBuffer staging = host_.createBuffer(texels.size(), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
-        std::memcpy(staging.mapped, texels.data(), texels.size());
-        host_.submitAndWait([&](VkCommandBuffer cmd) {
-            VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-            b.srcStageMask = VK_PIPELINE_STAGE_2_NONE;
-            b.dstStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
-            b.dstAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
-            b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-            b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-            b.image = maskImage_.image;
-            b.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-            VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-            dep.imageMemoryBarrierCount = 1;
-            dep.pImageMemoryBarriers = &b;
-            vkCmdPipelineBarrier2(cmd, &dep);
-            VkBufferImageCopy region{};
-            region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-            region.imageExtent = {w, hgt, 1};
-            vkCmdCopyBufferToImage(cmd, staging.buffer, maskImage_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-            b.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
-            b.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
-            b.dstStageMask = VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
-            b.dstAccessMask = VK_ACCESS_2_SHADER_SAMPLED_READ_BIT;
-            b.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-            b.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
-            vkCmdPipelineBarrier2(cmd, &dep);
-        });
-        host_.destroy(staging);
+        test::uploadImage(host_, maskImage_.image, {w, hgt}, texels.data(), texels.size(),
+                          VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT);
         VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
         vi.image = maskImage_.image;
         vi.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;

@@ -204,6 +204,14 @@ struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
     AlphaMaskDesc masks;
     uint32_t width = 1024, height = 1024;   // light map size; change with resizeLightMap
+    // Count weighting (the A channel sums 1 - transparency) is compiled in only when some leaf is
+    // translucent; with every leaf opaque the weight is the constant 1 and the opacity attribute is
+    // not fetched (docs/features.md). true forces the weighted variant (tests, comparisons).
+    bool forceCountWeighting = false;
+    // Static light and foliage: recordLightPass reuses the map while nothing changed (see
+    // invalidateLightMap). Off by default so a host timing or re-recording every frame (benchmarks)
+    // keeps getting a raster per record; docs/features.md.
+    bool reuseUnchangedMap = false;
 };
 
 struct DirectionalLight {
@@ -243,6 +251,23 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer commandBuffer, const Ima
 LightMapInfo lightMapInfo(const LightPass* pass) noexcept;
 // GPU time of the last completed light pass in ns (timestamps written around the raster pass).
 Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept;
+
+// ---- Light-map reuse (static light, static foliage; docs/features.md) ----
+// With LightPassDesc::reuseUnchangedMap, recordLightPass rasterises only when the map is stale: never recorded, or since the last record
+// setLight changed the direction (the same direction again is a no-op), resizeLightMap was called,
+// or the host called invalidateLightMap. Otherwise it records no draw and no timestamps, only the
+// layout transition to the new consumer state when it differs (contents kept). Call
+// invalidateLightMap when the foliage moved (or when a recorded command buffer was never submitted).
+void invalidateLightMap(LightPass* pass) noexcept;
+// Without reuseUnchangedMap every record rasterises. readLightPassTiming keeps reporting the last
+// raster. How many times recordLightPass recorded the raster pass (not the skipped records):
+uint64_t lightPassRasterCount(const LightPass* pass) noexcept;
+// Which variant createLightPass chose (from the geometry given).
+struct LightPassFeatures {
+    bool countWeighting;  // the opacity attribute is fetched (some leaf translucent, or forced)
+    bool alphaMasks;      // the alpha-mask fetch is compiled in (some vertex has a mask layer)
+};
+LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept;
 void destroyLightPass(LightPass* pass) noexcept;
 
 }  // namespace canopy

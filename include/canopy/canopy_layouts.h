@@ -51,6 +51,7 @@ CANOPY_CONST(uint, kBindingCounts, 2u)         // buffer of uint counts [2 * lea
 CANOPY_CONST(uint, kSpecUseAlphaMask, 0u)      // bool: alpha-masked leaves present
 CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x (and y)
 CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation along a row
+CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves by opacity (false: all opaque)
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {

@@ -34,6 +34,10 @@ struct RenderOptions {
     bool noBake = false;
     bool occluderShadows = false;
     std::string dumpLightMap;
+    std::string featuresJson;
+    uint32_t timedFrames = 0;
+    bool reuseLightMap = false;
+    bool forceAllPaths = false;
     uint32_t leaves = 4000, seed = 1;
     bool noGround = false;
     std::vector<std::string> foliage, occluder, receiver;
@@ -112,6 +116,9 @@ int runRender(const RenderOptions& o) {
     settings.pcf = !o.noPcf;
     settings.occluderShadows = o.occluderShadows;
     settings.captureLightMap = !o.dumpLightMap.empty();
+    settings.timedFrames = o.timedFrames;
+    settings.reuseLightMap = o.reuseLightMap;
+    settings.forceAllPaths = o.forceAllPaths;
     if (!o.dumpLightMap.empty()) {
         if (settings.lighting != render::Lighting::Canopy)
             return fail("--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)");
@@ -148,9 +155,12 @@ int runRender(const RenderOptions& o) {
 #endif
     }
     const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
+    // Decision (docs/features.md): an engine renders a foliage-free scene lit normally, so `render`
+    // does too -- with no Canopy pass, allocation or Context -- and says so; `bake` still refuses.
     if (!scene.hasFoliage())
-        return fail(sceneLabel + ": the scene has no foliage (no mesh or material matched the foliage patterns; "
-                                 "name them with --foliage PATTERN)");
+        std::fprintf(stderr, "canopy render: %s: the scene has no foliage (no mesh or material matched the foliage "
+                             "patterns; name them with --foliage PATTERN): rendering it without Canopy\n",
+                     sceneLabel.c_str());
 
     // ---- the device ----
     if (!o.device.empty()) setenv("CANOPY_VK_DEVICE", o.device.c_str(), 1);
@@ -170,7 +180,7 @@ int runRender(const RenderOptions& o) {
 
     // ---- render-time bake: Canopy's ambient (Eq. 3) when the file brought none ----
     const bool ambientShown = settings.terms == render::Terms::Ambient || settings.terms == render::Terms::Complete;
-    if (settings.lighting == render::Lighting::Canopy && ambientShown && !scene.hasBakedAmbient()) {
+    if (settings.lighting == render::Lighting::Canopy && ambientShown && scene.hasFoliage() && !scene.hasBakedAmbient()) {
         if (o.noBake) {
             std::fprintf(stderr, "canopy render: --no-bake: foliage ambient is the constant colour (no Eq. 3 occlusion)\n");
         } else {
@@ -194,6 +204,17 @@ int runRender(const RenderOptions& o) {
     const bool wrote = ext == ".png" ? image::writePng(o.output, image.width, image.height, image.rgba8.data(), &error)
                                      : image::writeExr(o.output, image.width, image.height, image.rgba.data(), &error);
     if (!wrote) return fail(error);
+    if (!o.featuresJson.empty() && !image::writeTextFile(o.featuresJson, render::featuresJson(stats.features), &error))
+        return fail(error);
+    if (!o.dumpLightMap.empty() && image.lightMap.width == 0)
+        return fail("--dump-light-map " + o.dumpLightMap + ": no light map was made for this scene (see --features-json)");
+    if (!stats.frameTimings.empty()) {
+        double light = 0, depth = 0, main = 0;
+        for (const render::FrameTiming& t : stats.frameTimings) light += t.lightPassNs, depth += t.depthPassNs, main += t.mainPassNs;
+        const double n = double(stats.frameTimings.size()) * 1e6;
+        std::fprintf(stderr, "canopy render: %zu timed frames, mean GPU ms: light pass %.3f, depth pass %.3f, main %.3f, total %.3f\n",
+                     stats.frameTimings.size(), light / n, depth / n, main / n, (light + depth + main) / n);
+    }
     if (!o.dumpLightMap.empty()) {
         const render::LightMapDump& lm = image.lightMap;
         if (!image::writeExr(o.dumpLightMap, lm.width, lm.height, lm.rgba.data(), &error)) return fail(error);
@@ -268,6 +289,14 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_flag("--occluder-shadows", options->occluderShadows,
                   "Canopy: add a depth map of the trunk/branches for their own sharp shadows (default off: receivers get "
                   "the light map's term only, the paper's method, one pass and one tap less)");
+    cmd->add_option("--timed-frames", options->timedFrames, "Render N more frames with GPU timestamps and print the mean times")
+        ->check(CLI::Range(0u, 1000u));
+    cmd->add_flag("--reuse-light-map", options->reuseLightMap,
+                  "Static light and foliage: rasterise the light map once and reuse it in the timed frames");
+    cmd->add_flag("--force-all-paths", options->forceAllPaths,
+                  "Comparison: one pipeline with every surface path and the light pass's count weighting, whatever the scene needs");
+    cmd->add_option("--features-json", options->featuresJson,
+                    "Write what was enabled/left out for this scene, the memory and the pipelines to FILE (docs/features.md)");
     cmd->add_option("--dump-light-map", options->dumpLightMap,
                     "Canopy: write the decoded light map (R=Zn, G=Zf, B=count) to LM.exr and LM.json beside it");
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")

@@ -9,6 +9,8 @@
 void addRenderCommand(CLI::App& app);
 // `canopy bake`: per-vertex ambient bake (cmd_bake.cpp; registered when CANOPY_HAS_BAKE_COMMAND).
 void addBakeCommand(CLI::App& app);
+// `canopy report`: runs the measurement sweeps, writes DIR/report.md + plots (cmd_report.cpp; built with the tests).
+void addReportCommand(CLI::App& app);
 
 namespace canopy::runner {
 // Exit status of the process (0 unless a command set it).

@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
 #ifdef CANOPY_HAS_BAKE_COMMAND
     addBakeCommand(app);
 #endif
+#ifdef CANOPY_HAS_REPORT_COMMAND
+    addReportCommand(app);
+#endif
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

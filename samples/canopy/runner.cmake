@@ -15,6 +15,17 @@ if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/cmd_bake.cpp)
 endif()
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR})
 
+# `canopy report` (cmd_report.cpp) runs the test suite's measurement tools; their paths are resolved at
+# generate time (the tools are defined later, in ctest/). ctest/report.cmake adds the build dependency.
+if(CANOPY_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp)
+  target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp)
+  target_compile_definitions(canopy_runner PRIVATE CANOPY_HAS_REPORT_COMMAND
+    "CANOPY_REPORT_BAKE_ERROR=\"$<$<TARGET_EXISTS:canopy_bake_error>:$<TARGET_FILE:canopy_bake_error>>\""
+    "CANOPY_REPORT_LIGHTING_ERROR=\"$<$<TARGET_EXISTS:canopy_lighting_error>:$<TARGET_FILE:canopy_lighting_error>>\""
+    "CANOPY_REPORT_BENCH_LIGHT=\"$<$<TARGET_EXISTS:canopy_bench_light>:$<TARGET_FILE:canopy_bench_light>>\""
+    "CANOPY_REPORT_BENCH_FRAME=\"$<$<TARGET_EXISTS:canopy_bench_frame>:$<TARGET_FILE:canopy_bench_frame>>\"")
+endif()
+
 # glTF input once canopy::gltf is implemented (its source is a placeholder until then).
 if(TARGET canopy::gltf)
   file(READ ${PROJECT_SOURCE_DIR}/module/gltf_io.cpp canopy_gltf_source)

@@ -258,7 +258,7 @@ private:
         return img;
     }
     VkPipeline pipeline(VkPipelineLayout layout, VkShaderModule vert, VkShaderModule frag, bool shadowPass,
-                        const VkSpecializationInfo* fragmentSpecialization = nullptr);
+                        uint32_t vertexStride, const VkSpecializationInfo* specialization = nullptr);
 
     static void collectMessage(MessageSeverity, const char* message, void* user) {
         auto* text = static_cast<std::string*>(user);
@@ -273,19 +273,24 @@ private:
 };
 
 VkPipeline Renderer::pipeline(VkPipelineLayout layout, VkShaderModule vert, VkShaderModule frag, bool shadowPass,
-                              const VkSpecializationInfo* fragmentSpecialization) {
+                              uint32_t vertexStride, const VkSpecializationInfo* specialization) {
     VkPipelineShaderStageCreateInfo stages[2]{};
-    stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert, "main", nullptr};
+    stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert, "main",
+                 specialization};
     stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag, "main",
-                 fragmentSpecialization};
+                 specialization};
 
-    const VkVertexInputBindingDescription binding{0, sizeof(Vertex), VK_VERTEX_INPUT_RATE_VERTEX};
+    // Without baked ambient the vertex is the 32-byte prefix (position, normal, texcoord) and the two
+    // ambient inputs, unused after specialisation (kBakedAmbient = 0), alias the position: the shader
+    // still declares them, so validation wants them described.
+    const bool bakedLayout = vertexStride == sizeof(Vertex);
+    const VkVertexInputBindingDescription binding{0, vertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
     const VkVertexInputAttributeDescription allAttributes[5] = {
         {0, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, position))},
         {1, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, normal))},
         {2, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(Vertex, texcoord))},
-        {3, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, ambientFront))},
-        {4, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, ambientBack))},
+        {3, 0, VK_FORMAT_R32G32B32_SFLOAT, bakedLayout ? uint32_t(offsetof(Vertex, ambientFront)) : 0u},
+        {4, 0, VK_FORMAT_R32G32B32_SFLOAT, bakedLayout ? uint32_t(offsetof(Vertex, ambientBack)) : 0u},
     };
     const VkVertexInputAttributeDescription shadowAttributes[2] = {allAttributes[0], allAttributes[2]};
     VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
@@ -352,11 +357,40 @@ VkPipeline Renderer::pipeline(VkPipelineLayout layout, VkShaderModule vert, VkSh
 
 void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const PackedScene& packed,
                       const Camera& camera, RenderedImage* out, RenderStats* stats) {
+    FeatureReport& report = stats->features;
+    report = {};
+    auto addBuffer = [&](const char* name, const host::HostBuffer& b) {
+        VkMemoryRequirements req{};
+        vkGetBufferMemoryRequirements(device_, b.buffer, &req);
+        report.resources.push_back({name, uint64_t(req.size)});
+    };
+    auto addImage = [&](const std::string& name, const host::HostImage& img) {
+        VkMemoryRequirements req{};
+        vkGetImageMemoryRequirements(device_, img.image, &req);
+        report.resources.push_back({name, uint64_t(req.size)});
+    };
+
+    // ---- the feature plan: what this scene and these settings need (docs/features.md) ----
+    const bool canopyMode = s.lighting == Lighting::Canopy;
+    const bool wantDirectTerm = s.terms == Terms::Direct || s.terms == Terms::Complete;
+    bool hasLeafDraws = false, hasSurfaceDraws = false;
+    for (const Draw& d : packed.draws) (d.push.params.y < 0.5f ? hasLeafDraws : hasSurfaceDraws) = true;
+    bool translucentLeaves = false;
+    for (const scene::Leaf& leaf : scene.leaves) translucentLeaves |= !(leaf.transparency <= 0.f);
+    // The light pass exists only for foliage whose shadows some pixel reads (direct term).
+    const bool lightPassNeeded = canopyMode && hasLeafDraws && scene.hasFoliage() && wantDirectTerm;
+    const bool bakedAmbient = canopyMode && scene.hasBakedAmbient() && hasLeafDraws;
+    const bool onePipeline = !canopyMode || s.forceAllPaths;
+    const uint32_t vertexStride = bakedAmbient ? uint32_t(sizeof(Vertex)) : 32u;
+
     // ---- geometry (host-visible buffers: written once, read by one frame) ----
-    host::HostBuffer vertexBuffer = buffer(packed.vertices.size() * sizeof(Vertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
-    std::memcpy(vertexBuffer.mapped, packed.vertices.data(), packed.vertices.size() * sizeof(Vertex));
+    host::HostBuffer vertexBuffer = buffer(packed.vertices.size() * vertexStride, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    for (size_t v = 0; v < packed.vertices.size(); ++v)
+        std::memcpy(static_cast<uint8_t*>(vertexBuffer.mapped) + v * vertexStride, &packed.vertices[v], vertexStride);
     host::HostBuffer indexBuffer = buffer(packed.indices.size() * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
     std::memcpy(indexBuffer.mapped, packed.indices.data(), packed.indices.size() * sizeof(uint32_t));
+    addBuffer(bakedAmbient ? "renderer.vertices (56 B: + baked ambient)" : "renderer.vertices (32 B)", vertexBuffer);
+    addBuffer("renderer.indices", indexBuffer);
 
     // ---- cameras ----
     const glm::vec3 toLight = -glm::normalize(s.lightDirection);
@@ -400,7 +434,6 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     frame.toLight = glm::vec4(toLight, 1.5f * shadowTexelWorld);
     frame.lightColor = glm::vec4(s.lightColor, 2.f * shadowTexelWorld / (depthFar - depthNear));
     frame.ambientColor = glm::vec4(s.ambientColor, 0.f);
-    const bool canopyMode = s.lighting == Lighting::Canopy;
     // The depth pass runs in baseline always, in Canopy only for the occluders' sharp shadows.
     const bool depthPass = !canopyMode || (s.occluderShadows && hasCasters);
     frame.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), depthPass ? 1.f : 0.f);
@@ -409,7 +442,8 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     LightMapInfo lightInfo{};
     LightPass* lightPass = nullptr;
     host::HostImage emptyLightMap{};
-    if (canopyMode) {
+    if (lightPassNeeded) {
+        report.canopyContext = true;
         Context* context = nullptr;
         if (createContext(host_.contextDesc(&Renderer::collectMessage, &canopyMessages_), &context) != Result::Success)
             throw std::runtime_error("canopy::createContext refused the device: " + canopyMessages_);
@@ -419,6 +453,12 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         desc.geometry = geometry.geometry();
         desc.masks = geometry.masks();
         desc.width = desc.height = s.lightMapSize;
+        desc.forceCountWeighting = s.forceAllPaths;
+        desc.reuseUnchangedMap = s.reuseLightMap;
+        MemoryReport memory;
+        if (queryLightPassMemory(context, desc, &memory) == Result::Success)
+            for (uint32_t i = 0; i < memory.count; ++i)
+                report.resources.push_back({std::string("canopy.") + memory.entries[i].name, uint64_t(memory.entries[i].bytes)});
         if (createLightPass(context, desc, &lightPass) != Result::Success)
             throw std::runtime_error("canopy::createLightPass failed: " + canopyMessages_);
         cleanup_.add([lightPass] { destroyLightPass(lightPass); });
@@ -436,11 +476,19 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         frame.ambientColor.w = canopy::leafLogOverOpacity(sceneAlpha);  // the receivers' transmittance constant
         frame.canopy = glm::vec4(1.f, s.model == Model::Transmittance ? 1.f : 0.f, sceneAlpha,
                                  scene.hasBakedAmbient() ? 1.f : 0.f);
+        const LightPassFeatures chosen = lightPassFeatures(lightPass);
+        PipelineUse use{"canopy.light_pass", {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
+                                              {"count_weighting", chosen.countWeighting ? 1 : 0}}};
+        report.pipelines.push_back(use);
     } else {
+        // Baseline, or Canopy with nothing to shadow (no foliage / no direct term): the empty 1x1
+        // stand-in (Zn = 1 > Zf = 0, count 0) reads as "no foliage here" (visibility 1).
         emptyLightMap = image(VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1}, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                               VK_IMAGE_ASPECT_COLOR_BIT);
+        addImage("renderer.empty_light_map", emptyLightMap);
         frame.worldToLight = glm::mat4(1.f);
-        frame.canopy = glm::vec4(0.f);
+        frame.canopy = canopyMode ? glm::vec4(1.f, s.model == Model::Transmittance ? 1.f : 0.f, 0.3f, 0.f) : glm::vec4(0.f);
+        if (canopyMode) frame.ambientColor.w = canopy::leafLogOverOpacity(0.3f);
     }
     host::HostBuffer frameBuffer = buffer(sizeof(FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     std::memcpy(frameBuffer.mapped, &frame, sizeof frame);
@@ -450,10 +498,15 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     host::HostImage color = image(kColorFormat, extent, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
                                   VK_IMAGE_ASPECT_COLOR_BIT);
     host::HostImage depth = image(kDepthFormat, extent, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
-    const VkExtent2D shadowExtent{s.shadowMapSize, s.shadowMapSize};
+    addImage("renderer.color", color);
+    addImage("renderer.depth", depth);
+    // Without a depth pass the shadow map is never rendered nor sampled (kDepthMap = 0): a 1x1
+    // stand-in keeps the descriptor set complete instead of shadowMapSize^2 texels.
+    const VkExtent2D shadowExtent = depthPass ? VkExtent2D{s.shadowMapSize, s.shadowMapSize} : VkExtent2D{1, 1};
     host::HostImage shadow = image(kDepthFormat, shadowExtent,
                                    VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
                                    VK_IMAGE_ASPECT_DEPTH_BIT);
+    addImage(depthPass ? "renderer.shadow_map" : "renderer.shadow_map (1x1 stand-in)", shadow);
 
     // Textures used by some draw, uploaded as sRGB (glTF base colour) + the 1x1 white stand-in.
     std::vector<int> usedTextures;
@@ -470,6 +523,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     VkDeviceSize stagingBytes = 4;
     for (int t : usedTextures) stagingBytes += scene.textures[t].rgba.size();
     host::HostBuffer staging = buffer(stagingBytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    addBuffer("renderer.texture_staging", staging);
     const uint8_t white[4] = {255, 255, 255, 255};
     std::memcpy(staging.mapped, white, 4);
     uploads.push_back({image(VK_FORMAT_R8G8B8A8_SRGB, {1, 1}, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
@@ -584,7 +638,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     w.pBufferInfo = nullptr;
     w.pImageInfo = &imageInfos[textureSets];
     writes.push_back(w);
-    imageInfos[textureSets + 1] = canopyMode
+    imageInfos[textureSets + 1] = lightPass
         ? VkDescriptorImageInfo{lightInfo.sampler, lightInfo.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL}
         : VkDescriptorImageInfo{nearestSampler, emptyLightMap.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     w.dstBinding = 2;
@@ -597,17 +651,45 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         return sets[slot + 1];
     };
 
-    // ---- pipelines ----
-    const VkPipeline shadowPipeline = pipeline(shadowLayout, shader(scene_shadow_vert, sizeof scene_shadow_vert),
-                                               shader(scene_shadow_frag, sizeof scene_shadow_frag), true);
-    // The frame's variant as specialization constants (glsl/scene_main.frag constant_id 0..5).
-    const int32_t variant[6] = {canopyMode ? 1 : 0, int32_t(s.terms), s.model == Model::Transmittance ? 1 : 0,
-                                depthPass ? 1 : 0, s.pcf ? 1 : 0, canopyMode && scene.hasBakedAmbient() ? 1 : 0};
-    VkSpecializationMapEntry variantEntries[6];
-    for (uint32_t i = 0; i < 6; ++i) variantEntries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
-    const VkSpecializationInfo variantInfo{6, variantEntries, sizeof variant, variant};
-    const VkPipeline mainPipeline = pipeline(mainLayout, shader(scene_main_vert, sizeof scene_main_vert),
-                                             shader(scene_main_frag, sizeof scene_main_frag), false, &variantInfo);
+    for (size_t i = 0; i < uploads.size(); ++i)
+        addImage(i == 0 ? std::string("renderer.white_texture") : "renderer.texture " + std::to_string(usedTextures[i - 1]),
+                 uploads[i].image);
+    addBuffer("renderer.frame_uniforms", frameBuffer);
+
+    // ---- pipelines, created for the surfaces present only ----
+    VkPipeline shadowPipeline = VK_NULL_HANDLE;
+    if (depthPass) {
+        // Position + texcoord sit at the same offsets in either vertex layout; only the stride differs.
+        shadowPipeline = pipeline(shadowLayout, shader(scene_shadow_vert, sizeof scene_shadow_vert),
+                                  shader(scene_shadow_frag, sizeof scene_shadow_frag), true, vertexStride);
+        report.pipelines.push_back({"renderer.shadow_depth", {}});
+    }
+    static const char* const kVariantNames[7] = {"lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface"};
+    const VkShaderModule mainVert = shader(scene_main_vert, sizeof scene_main_vert);
+    const VkShaderModule mainFrag = shader(scene_main_frag, sizeof scene_main_frag);
+    // The frame's variant as specialization constants (glsl/scene_main.frag constant_id 0..6).
+    auto mainPipelineFor = [&](int surface, const char* name) {
+        const int32_t variant[7] = {canopyMode ? 1 : 0, int32_t(s.terms), s.model == Model::Transmittance ? 1 : 0,
+                                    depthPass ? 1 : 0, s.pcf ? 1 : 0, bakedAmbient ? 1 : 0, surface};
+        VkSpecializationMapEntry variantEntries[7];
+        for (uint32_t i = 0; i < 7; ++i) variantEntries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
+        const VkSpecializationInfo variantInfo{7, variantEntries, sizeof variant, variant};
+        PipelineUse use{name, {}};
+        for (int i = 0; i < 7; ++i) use.specConstants.push_back({kVariantNames[i], variant[i]});
+        report.pipelines.push_back(use);
+        return pipeline(mainLayout, mainVert, mainFrag, false, vertexStride, &variantInfo);
+    };
+    VkPipeline allPipeline = VK_NULL_HANDLE, leafPipeline = VK_NULL_HANDLE, surfacePipeline = VK_NULL_HANDLE;
+    if (onePipeline) {
+        allPipeline = mainPipelineFor(0, "renderer.main");
+    } else {
+        if (hasLeafDraws) leafPipeline = mainPipelineFor(1, "renderer.main.leaves");
+        if (hasSurfaceDraws) surfacePipeline = mainPipelineFor(2, "renderer.main.receivers");
+    }
+    auto pipelineOf = [&](const Draw& d) {
+        if (allPipeline) return allPipeline;
+        return d.push.params.y < 0.5f ? leafPipeline : surfacePipeline;
+    };
 
     // ---- record + submit ----
     Result lightPassResult = Result::Success;
@@ -694,9 +776,11 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         VkRect2D scissor = {{0, 0}, extent};
         vkCmdSetViewport(cmd, 0, 1, &vp);
         vkCmdSetScissor(cmd, 0, 1, &scissor);
-        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mainPipeline);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mainLayout, 1, 1, &frameSet, 0, nullptr);
+        VkPipeline bound = VK_NULL_HANDLE;
         for (const Draw& d : packed.draws) {
+            const VkPipeline wanted = pipelineOf(d);
+            if (wanted != bound) vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bound = wanted);
             const VkDescriptorSet set = textureSetOf(d.texture);
             vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mainLayout, 0, 1, &set, 0, nullptr);
             vkCmdPushConstants(cmd, mainLayout, pushRange.stageFlags, 0, sizeof d.push, &d.push);
@@ -708,7 +792,8 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         if (queryPool != VK_NULL_HANDLE) vkCmdResetQueryPool(cmd, queryPool, 0, 4);
         timestamp(cmd, 0);
         // The light map first: Canopy leaves the command buffer's bindings undefined.
-        if (canopyMode) {
+        if (lightPass) {
+            // Rasterised every frame unless reuseLightMap (LightPassDesc::reuseUnchangedMap): then once.
             ImageState consumer;
             consumer.layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
             consumer.stage = VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
@@ -740,7 +825,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
                     VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
         }
-        if (!canopyMode) {
+        if (!lightPass) {
             // Empty map: Zn = 1 > Zf = 0, count 0 (never read in baseline, but must be valid).
             barrier(cmd, emptyLightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                     VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
@@ -764,7 +849,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         throw std::runtime_error(std::string("canopy::recordLightPass failed (") + resultString(lightPassResult) + "): " +
                                  canopyMessages_);
 
-    if (canopyMode && s.captureLightMap) {
+    if (lightPass && s.captureLightMap) {
         const std::vector<uint8_t> raw =
             host_.readImage(lightInfo.image, VK_FORMAT_R32G32B32A32_SFLOAT, lightInfo.extent,
                             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL);  // the consumer layout asked for
@@ -807,9 +892,82 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         t.mainPassNs = double(ticks[3] - ticks[2]) * period;
         stats->frameTimings.push_back(t);
     }
+
+    // ---- what was decided, and why ----
+    report.lightPassRasters = lightPass ? lightPassRasterCount(lightPass) : 0;
+    auto decide = [&](const char* name, bool enabled, std::string reason) {
+        report.features.push_back({name, enabled, std::move(reason)});
+    };
+    const bool hasCanopyFoliage = canopyMode && hasLeafDraws && scene.hasFoliage();
+    decide("self_shadowing", lightPassNeeded,
+           !canopyMode          ? "baseline lighting: foliage shadows come from the depth shadow map"
+           : !hasCanopyFoliage  ? "the scene has no foliage: no Canopy pass, no Canopy allocation, no Context"
+           : !wantDirectTerm    ? "no direct term is shown (terms = " + std::string(termsName(s.terms)) + "): no light pass"
+                                : "foliage lit by a directional light: the light pass builds the light map");
+    decide("receiver_shadows", lightPassNeeded && hasSurfaceDraws,
+           !lightPassNeeded   ? "no light map this frame: receivers are lit without foliage shadows"
+           : !hasSurfaceDraws ? "the scene has no receivers or occluders: no receiver pipeline, receiver path not compiled"
+                              : "receivers/occluders present: their own pipeline reads the light map's visibility");
+    const bool countWeighting = lightPass && lightPassFeatures(lightPass).countWeighting;
+    decide("back_side_term", countWeighting,
+           !lightPass          ? "no light pass"
+           : translucentLeaves ? "some leaf has transparency > 0: the light map's count is opacity-weighted"
+           : countWeighting    ? "forced on (forceAllPaths) although every leaf is opaque"
+                               : "every leaf is opaque (alpha = 0): Eq. 3's back term and the count weight are constant; "
+                                 "the opacity fetch is compiled out");
+    decide("environment_map", false,
+           "constant ambient colour: canopy render takes no --env, so no environment cubemap is made (canopy bake --env only)");
+    decide("baked_ambient", bakedAmbient,
+           bakedAmbient            ? "every foliage primitive carries baked ambient (Eq. 3): two vertex attributes fetched"
+           : !canopyMode           ? "baseline lighting: constant ambient"
+           : !hasCanopyFoliage     ? "no foliage"
+                                   : "no baked ambient on the leaves: constant ambient, 32-byte vertices, no ambient fetch");
+    decide("light_map_reuse", lightPass && s.reuseLightMap,
+           !lightPass        ? "no light pass"
+           : s.reuseLightMap ? "static light and foliage: the light map is rasterised once and reused (" +
+                                   std::to_string(report.lightPassRasters) + " raster(s) for " +
+                                   std::to_string(1 + s.timedFrames) + " frame(s))"
+                             : "re-rasterised every frame (RenderSettings::reuseLightMap off: a moving light)");
+    decide("occluder_depth_map", canopyMode && depthPass,
+           !canopyMode ? "baseline: the depth shadow map is the baseline's shadow"
+           : depthPass ? "occluderShadows: the occluders' depth map is rendered"
+                       : "occluderShadows off (or no occluder): a 1x1 stand-in instead of the shadow map");
 }
 
 }  // namespace
+
+std::string featuresJson(const FeatureReport& report) {
+    auto quote = [](const std::string& text) {
+        std::string out = "\"";
+        for (char c : text) {
+            if (c == '"' || c == '\\') out += '\\';
+            if (static_cast<unsigned char>(c) < 0x20) continue;
+            out += c;
+        }
+        return out + "\"";
+    };
+    std::string json = "{\n  \"features\": {";
+    for (size_t i = 0; i < report.features.size(); ++i) {
+        const FeatureDecision& f = report.features[i];
+        json += std::string(i ? "," : "") + "\n    " + quote(f.name) + ": {\"enabled\": " + (f.enabled ? "true" : "false") +
+                ", \"reason\": " + quote(f.reason) + "}";
+    }
+    json += "\n  },\n  \"canopy_context\": " + std::string(report.canopyContext ? "true" : "false") + ",";
+    json += "\n  \"light_pass_rasters\": " + std::to_string(report.lightPassRasters) + ",";
+    json += "\n  \"resources\": [";
+    for (size_t i = 0; i < report.resources.size(); ++i)
+        json += std::string(i ? "," : "") + "\n    {\"name\": " + quote(report.resources[i].name) +
+                ", \"bytes\": " + std::to_string(report.resources[i].bytes) + "}";
+    json += "\n  ],\n  \"total_bytes\": " + std::to_string(report.totalBytes()) + ",\n  \"pipelines\": [";
+    for (size_t i = 0; i < report.pipelines.size(); ++i) {
+        const PipelineUse& p = report.pipelines[i];
+        json += std::string(i ? "," : "") + "\n    {\"name\": " + quote(p.name) + ", \"spec_constants\": {";
+        for (size_t k = 0; k < p.specConstants.size(); ++k)
+            json += std::string(k ? ", " : "") + quote(p.specConstants[k].first) + ": " + std::to_string(p.specConstants[k].second);
+        json += "}}";
+    }
+    return json + "\n  ]\n}\n";
+}
 
 const char* lightingName(Lighting l) { return l == Lighting::Baseline ? "baseline" : "canopy"; }
 const char* termsName(Terms t) {
@@ -883,10 +1041,6 @@ bool renderScene(host::VulkanHost& host, const scene::Scene& scene, const Render
     }
     if (!finite(settings.lightDirection) || glm::length(settings.lightDirection) < 1e-6f) {
         *error = "the light direction must be a finite, non-zero vector";
-        return false;
-    }
-    if (settings.lighting == Lighting::Canopy && !scene.hasFoliage()) {
-        *error = "Canopy lighting needs foliage and the scene has none";
         return false;
     }
     PackedScene packed;

@@ -72,7 +72,52 @@ struct RenderSettings {
     // After the image: render the same frame this many more times, each in its own submission with
     // GPU timestamps, into RenderStats::frameTimings (benchmarks; 0 = none).
     uint32_t timedFrames = 0;
+    // Static light and foliage: the light map is rasterised once and reused by the timed frames
+    // (canopy::recordLightPass skips the raster). Off by default so benchmarks time a moving light.
+    bool reuseLightMap = false;
+    // Tests/comparisons: one pipeline carrying every surface path and the light pass's count
+    // weighting, whatever the scene needs (the pre-feature-plan renderer). See docs/features.md.
+    bool forceAllPaths = false;
 };
+
+// What the renderer decided to compile, create and allocate for a scene (docs/features.md).
+struct FeatureDecision {
+    std::string name;
+    bool enabled = false;
+    std::string reason;
+};
+struct ResourceUse {
+    std::string name;     // "renderer.*" or "canopy.light_pass.*"
+    uint64_t bytes = 0;   // device memory (vkGet*MemoryRequirements / canopy::MemoryReport)
+};
+struct PipelineUse {
+    std::string name;
+    std::vector<std::pair<std::string, int>> specConstants;
+};
+struct FeatureReport {
+    std::vector<FeatureDecision> features;
+    std::vector<ResourceUse> resources;
+    std::vector<PipelineUse> pipelines;
+    bool canopyContext = false;   // a canopy::Context was created by the renderer
+    uint64_t lightPassRasters = 0;  // canopy::lightPassRasterCount after the last frame
+    const FeatureDecision* find(const std::string& name) const {
+        for (const FeatureDecision& f : features)
+            if (f.name == name) return &f;
+        return nullptr;
+    }
+    bool hasPipeline(const std::string& name) const {
+        for (const PipelineUse& p : pipelines)
+            if (p.name == name) return true;
+        return false;
+    }
+    uint64_t totalBytes() const {
+        uint64_t sum = 0;
+        for (const ResourceUse& r : resources) sum += r.bytes;
+        return sum;
+    }
+};
+// {"features": {NAME: {"enabled": .., "reason": ..}}, "resources": [{"name", "bytes"}], "pipelines": [..]}
+std::string featuresJson(const FeatureReport& report);
 
 // GPU time of one frame, ns: the light-space passes (Canopy light pass and/or depth shadow map)
 // and the main camera pass.
@@ -111,11 +156,13 @@ struct RenderStats {
     size_t primitives = 0, triangles = 0, foliageTriangles = 0, leaves = 0, textures = 0;
     Camera camera;
     std::vector<FrameTiming> frameTimings;  // RenderSettings::timedFrames entries
+    FeatureReport features;
 };
 
 std::vector<uint8_t> tonemapToSrgb8(const std::vector<float>& rgba);
 
-// Renders `scene`; returns false with `error` set (never throws). The host's device is used for
+// Renders `scene` (a scene without foliage renders without any Canopy object: receivers and
+// occluders lit by Lambert + ambient, unshadowed unless occluderShadows); returns false with `error` set (never throws). The host's device is used for
 // everything and left idle.
 bool renderScene(host::VulkanHost& host, const scene::Scene& scene, const RenderSettings& settings,
                  RenderedImage* out, RenderStats* stats, std::string* error);
