@@ -28,6 +28,7 @@ struct BakeRun {
     std::vector<uint32_t> counts;   // 2 per leaf
     double texelArea = 0;
     double rasterMs = 0, countMs = 0, copyMs = 0, wallMs = 0;
+    unsigned long long memoryBytes = 0;   // bakeAllocatedMemory total (Canopy's MemoryReport)
 };
 
 struct BakeDeleter {
@@ -72,6 +73,9 @@ bool runBake(host::VulkanHost& host, Context* context, const scene::CanopyGeomet
         out->copyMs = std::min(out->copyMs, copy * 1e-6);
     }
     out->texelArea = bakeFraming(bake.get()).texelArea;
+    // What Canopy allocated for this bake (MemoryReport), after the records: `canopy report`'s growth table.
+    MemoryReport memory{};
+    if (bakeAllocatedMemory(bake.get(), &memory) == Result::Success) out->memoryBytes = memory.totalBytes;
     return true;
 }
 
@@ -206,6 +210,7 @@ int main(int argc, char** argv) {
         std::printf("bake N=%u s=%u face=%u area_l1=%.5f ambient_l1=%.5f raster_ms=%.3f count_ms=%.3f copy_ms=%.3f "
                     "count_vs_copy=%.3f wall_ms=%.1f\n",
                     c.n, c.s, c.n * c.s, areaError, ambientError, run.rasterMs, run.countMs, run.copyMs, lastRatio, run.wallMs);
+        std::printf("bake_memory N=%u s=%u face=%u bytes=%llu\n", c.n, c.s, c.n * c.s, run.memoryBytes);
         if (&c == &configs.back()) {
             // Normalisation difference on the same counts.
             printStats("per-leaf", frontBack(ambient(samples, run.texelArea, Normalisation::PerLeaf)));

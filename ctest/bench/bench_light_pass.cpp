@@ -12,6 +12,7 @@
 // Output lines (the smoke test checks their form):
 //   device: <name>
 //   tree leaves=<n> triangles=<n> map=<n> light_pass_ms=<x> depth_pass_ms=<x> light_pass_vs_depth_pass: <r>
+//   light_pass_memory leaves=<n> map=<n> bytes=<n>      (queryLightPassMemory total, for `canopy report`)
 //   variant leaves=<n> map=<n> name=<name> ms=<x> vs_depth_pass=<r>
 //   fragments leaves=<n> map=<n> rasterised=<n> depth_pass_passed=<n> ratio=<r>
 #include <canopy/canopy.h>
@@ -600,6 +601,15 @@ int main(int argc, char** argv) {
             std::printf("tree leaves=%u triangles=%u map=%u light_pass_ms=%.3f depth_pass_ms=%.3f "
                         "light_pass_vs_depth_pass: %.3f\n",
                         foliage.leafCount, foliage.triangleCount, size, lightMs, depthMs, lightMs / depthMs);
+            {
+                // Canopy's own account of its memory at this map size (MemoryReport), for `canopy report`.
+                LightPassDesc sized = desc;
+                sized.width = sized.height = size;
+                MemoryReport memory{};
+                if (queryLightPassMemory(context.get(), sized, &memory) == Result::Success)
+                    std::printf("light_pass_memory leaves=%u map=%u bytes=%llu\n", foliage.leafCount, size,
+                                (unsigned long long)memory.totalBytes);
+            }
             for (size_t c = 1; c < configs.size(); ++c) {
                 const double ms = bench::median(hostNs[c]) * 1e-6;
                 std::printf("variant leaves=%u map=%u name=%s ms=%.3f vs_depth_pass=%.3f\n", foliage.leafCount, size,

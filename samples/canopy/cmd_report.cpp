@@ -626,7 +626,7 @@ int runReport(const ReportOptions& o) {
     const std::string lightPlot = plotter.plot(
         "light_pareto",
         "set title 'Light map: self-shadow error against light-pass time (default tree)'\nset logscale xy\n"
-        "set key top right\n"
+        "set key bottom left\n"
         "set xlabel 'light pass GPU time (ms)'\nset ylabel 'light (transmittance) MAE vs exact ray cast'\n"
         "plot " + plotter.data("light_pareto") + " index 0 using 2:3 with linespoints pt 7 title 'Eq. 4 (paper)', \\\n"
         "     '' index 1 using 2:3 with linespoints pt 5 title 'transmittance', \\\n"
@@ -676,8 +676,9 @@ int runReport(const ReportOptions& o) {
     md << "Procedural trees of " << growthRange << " leaves (trunk and branches included in the bake). Bake: `canopy_bake_error "
           "--sizes " << sweep.growthBakeFace << "` (GPU = raster + count; wall = one whole bake with its readback); light "
           "pass: `" << growthLight.command << "`; frame: `canopy_bench_frame --sizes " << sweep.growthFrameSize
-       << "` (Canopy configuration). Memory is what Canopy's MemoryReport (queryBakeMemory / queryLightPassMemory) "
-          "says it allocates.\n\n";
+       << "` (Canopy configuration). Memory is Canopy's own MemoryReport: what createBake allocated "
+          "(bakeAllocatedMemory, at that face) and what the light pass needs at that map (queryLightPassMemory). "
+          "A ratio near 10 per decade is linear; the verdicts are strict (×10.03 would be a MISS).\n\n";
     md << "| leaves | bake GPU ms | bake wall ms | bake memory MiB | light pass ms | depth pass ms | light pass memory MiB "
           "| Canopy frame ms |\n|---|---|---|---|---|---|---|---|\n";
     auto at = [](const Growth& g, double n) {
@@ -713,7 +714,7 @@ int runReport(const ReportOptions& o) {
         "growth",
         "set title 'Time against leaf count (log-log)'\nset logscale xy\nset format x '10^{%L}'\n"
         "set xrange [" + std::to_string(sweep.growthLeaves.front() / 2) + ":" + std::to_string(sweep.growthLeaves.back() * 2) + "]\n"
-        "set xlabel 'leaves'\nset ylabel 'time (ms)'\n"
+        "set xlabel 'leaves'\nset ylabel 'time (ms)'\nset key bottom right\n"
         "set datafile missing 'NaN'\n"
         "plot " + plotter.data("growth") + " using 1:2 with linespoints pt 7 title 'bake GPU (raster + count)', \\\n"
         "     '' using 1:3 with linespoints pt 6 dt 2 title 'bake wall', \\\n"
