@@ -583,8 +583,14 @@ TEST(Runner, TruncatedGlbAndFoliagelessSceneFail) {
           << R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,-1],"max":[1,0,0]},)"
           << R"({"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]})";
     }
-    // Rendered without Canopy (docs/features.md), and said so.
+    // Refused by default (a classification mistake, most likely), naming the file, writing nothing.
     r = runCanopy("render " + gltf + " -o " + out);
+    EXPECT_NE(r.exitCode, 0) << r.stderrText;
+    EXPECT_NE(r.stderrText.find("no-foliage.gltf"), std::string::npos) << r.stderrText;
+    EXPECT_NE(r.stderrText.find("no foliage"), std::string::npos) << r.stderrText;
+    EXPECT_FALSE(std::filesystem::exists(out));
+    // With --allow-no-foliage: rendered without Canopy (docs/features.md), and said so.
+    r = runCanopy("render " + gltf + " --allow-no-foliage -o " + out);
     EXPECT_EQ(r.exitCode, 0) << r.stderrText;
     EXPECT_NE(r.stderrText.find("no-foliage.gltf"), std::string::npos) << r.stderrText;
     EXPECT_NE(r.stderrText.find("no foliage"), std::string::npos) << r.stderrText;

@@ -32,6 +32,7 @@ struct RenderOptions {
     bool noPcf = false;
     uint32_t bakeResolution = 256;
     bool noBake = false;
+    bool allowNoFoliage = false;
     bool occluderShadows = false;
     std::string dumpLightMap;
     std::string featuresJson;
@@ -155,12 +156,16 @@ int runRender(const RenderOptions& o) {
 #endif
     }
     const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
-    // Decision (docs/features.md): an engine renders a foliage-free scene lit normally, so `render`
-    // does too -- with no Canopy pass, allocation or Context -- and says so; `bake` still refuses.
-    if (!scene.hasFoliage())
-        std::fprintf(stderr, "canopy render: %s: the scene has no foliage (no mesh or material matched the foliage "
-                             "patterns; name them with --foliage PATTERN): rendering it without Canopy\n",
+    // A scene without foliage is almost always a classification mistake (the leaves' names match no
+    // pattern), so the runner refuses it by default. With --allow-no-foliage it renders the scene the
+    // way an engine would: lit normally, with no Canopy pass, allocation or Context (docs/features.md).
+    if (!scene.hasFoliage()) {
+        if (!o.allowNoFoliage)
+            return fail(sceneLabel + ": the scene has no foliage (no mesh or material matched the foliage patterns; "
+                                     "name them with --foliage PATTERN, or pass --allow-no-foliage to render it without Canopy)");
+        std::fprintf(stderr, "canopy render: %s: the scene has no foliage: rendering it without Canopy\n",
                      sceneLabel.c_str());
+    }
 
     // ---- the device ----
     if (!o.device.empty()) setenv("CANOPY_VK_DEVICE", o.device.c_str(), 1);
@@ -284,6 +289,8 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--bake-resolution", options->bakeResolution,
                     "Canopy: N of the render-time ambient bake (six NxN views) when the scene has no baked ambient (16..4096)")
         ->check(CLI::Range(16u, 4096u))->capture_default_str();
+    cmd->add_flag("--allow-no-foliage", options->allowNoFoliage,
+                  "Render a scene without foliage (lit normally, no Canopy work) instead of refusing it");
     cmd->add_flag("--no-bake", options->noBake,
                   "Canopy: skip the render-time bake; unbaked foliage gets the constant ambient colour");
     cmd->add_flag("--occluder-shadows", options->occluderShadows,
