@@ -14,6 +14,10 @@ option(CANOPY_WITH_EXR "Build canopy::exr (OpenEXR I/O)" ON)
 option(CANOPY_BUILD_SAMPLES "Build the canopy runner and the host-integration example" ON)
 option(CANOPY_BUILD_TESTS "Build the ctest suite" ON)
 
+# Warnings for Canopy's own targets. Vulkan code initialises structs as {sType} and relies on the
+# zero-initialisation of the rest, which -Wmissing-field-initializers would flag on every struct.
+set(CANOPY_WARNINGS -Wall -Wextra -Wno-missing-field-initializers)
+
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(EmbedShaders)
 include(GNUInstallDirs)

@@ -17,7 +17,7 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/bench/bench_common.cpp)
   add_executable(canopy_bake_error ${CMAKE_CURRENT_LIST_DIR}/bench/bake_error.cpp)
   target_link_libraries(canopy_bake_error PRIVATE canopy_bench_common)
-  target_compile_options(canopy_bake_error PRIVATE -Wall -Wextra)
+  target_compile_options(canopy_bake_error PRIVATE ${CANOPY_WARNINGS})
   add_test(NAME bake_smoke COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_bake_error>
            -P ${CMAKE_CURRENT_LIST_DIR}/bench/bake_smoke.cmake)
   set_tests_properties(bake_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1" LABELS "gpu;bench"

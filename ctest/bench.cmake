@@ -10,7 +10,7 @@ target_link_libraries(canopy_bench_common PUBLIC canopy_test_support canopy_samp
 
 add_executable(canopy_bench_light ${CANOPY_BENCH_DIR}/bench_light_pass.cpp)
 target_link_libraries(canopy_bench_light PRIVATE canopy_bench_common)
-target_compile_options(canopy_bench_light PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+target_compile_options(canopy_bench_light PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
 canopy_embed_shaders(TARGET canopy_bench_light
   SOURCES ${CANOPY_BENCH_DIR}/bench_raster.vert ${CANOPY_BENCH_DIR}/bench_position.vert
           ${CANOPY_BENCH_DIR}/bench_colour.frag ${CANOPY_BENCH_DIR}/bench_depth.frag
@@ -18,7 +18,7 @@ canopy_embed_shaders(TARGET canopy_bench_light
 
 add_executable(canopy_lighting_error ${CANOPY_BENCH_DIR}/lighting_error.cpp)
 target_link_libraries(canopy_lighting_error PRIVATE canopy_bench_common canopy_reference)
-target_compile_options(canopy_lighting_error PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+target_compile_options(canopy_lighting_error PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
 canopy_embed_shaders(TARGET canopy_lighting_error
   SOURCES ${CANOPY_BENCH_DIR}/lighting_error.comp
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)

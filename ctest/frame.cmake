@@ -4,7 +4,7 @@
 if(TARGET canopy_sample_renderer)
   add_executable(canopy_bench_frame ${CMAKE_CURRENT_LIST_DIR}/bench/bench_frame.cpp)
   target_link_libraries(canopy_bench_frame PRIVATE canopy_sample_renderer)
-  target_compile_options(canopy_bench_frame PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+  target_compile_options(canopy_bench_frame PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
   add_test(NAME bench_frame_smoke
     COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_frame> -P ${CMAKE_CURRENT_LIST_DIR}/bench/frame_smoke.cmake)
   set_tests_properties(bench_frame_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"

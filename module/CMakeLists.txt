@@ -23,7 +23,7 @@ target_include_directories(canopy
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} "${CMAKE_CURRENT_BINARY_DIR}/generated" ${VOLK_INCLUDE_DIR})
 target_link_libraries(canopy PUBLIC Vulkan::Headers glm::glm)
 target_compile_definitions(canopy PRIVATE VK_NO_PROTOTYPES)
-target_compile_options(canopy PRIVATE -Wall -Wextra)
+target_compile_options(canopy PRIVATE ${CANOPY_WARNINGS})
 canopy_embed_shaders(TARGET canopy 
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include
   SOURCES
@@ -42,7 +42,7 @@ if(CANOPY_WITH_GLTF)
   set_target_properties(canopy_gltf PROPERTIES EXPORT_NAME gltf)
   target_link_libraries(canopy_gltf PUBLIC canopy PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
   target_include_directories(canopy_gltf PRIVATE /usr/include/stb)
-  target_compile_options(canopy_gltf PRIVATE -Wall -Wextra)
+  target_compile_options(canopy_gltf PRIVATE ${CANOPY_WARNINGS})
   install(TARGETS canopy_gltf EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 
@@ -52,6 +52,6 @@ if(CANOPY_WITH_EXR)
   add_library(canopy::exr ALIAS canopy_exr)
   set_target_properties(canopy_exr PROPERTIES EXPORT_NAME exr)
   target_link_libraries(canopy_exr PUBLIC canopy PRIVATE OpenEXR::OpenEXR)
-  target_compile_options(canopy_exr PRIVATE -Wall -Wextra)
+  target_compile_options(canopy_exr PRIVATE ${CANOPY_WARNINGS})
   install(TARGETS canopy_exr EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()

@@ -169,6 +169,9 @@ std::unique_ptr<VulkanHost> VulkanHost::create(const HostOptions& options, std::
     VkPhysicalDeviceVulkan12Features s12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES, &s13};
     VkPhysicalDeviceFeatures2 s2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &s12};
     vkGetPhysicalDeviceFeatures2(chosen, &s2);
+    host->features13_.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES;
+    host->features12_.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES;
+    host->features2_.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
     host->features13_.dynamicRendering = s13.dynamicRendering && !options.disableDynamicRendering;
     host->features13_.synchronization2 = s13.synchronization2 && !options.disableSynchronization2;
     host->features13_.maintenance4 = s13.maintenance4;  // LocalSizeId (spec-constant workgroup sizes)

@@ -4,4 +4,4 @@ add_executable(canopy_host_integration ${CMAKE_CURRENT_LIST_DIR}/main.cpp ${CMAK
 target_include_directories(canopy_host_integration PRIVATE ${VOLK_INCLUDE_DIR})
 target_compile_definitions(canopy_host_integration PRIVATE VK_NO_PROTOTYPES)
 target_link_libraries(canopy_host_integration PRIVATE canopy::canopy ${CMAKE_DL_LIBS})
-target_compile_options(canopy_host_integration PRIVATE -Wall -Wextra)
+target_compile_options(canopy_host_integration PRIVATE ${CANOPY_WARNINGS})
