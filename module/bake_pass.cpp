@@ -564,7 +564,8 @@ Result readBakeCounts(const Bake* bake, uint32_t* outFrontBack, size_t count) no
     uint64_t done = 0;
     if (bake->context->timestampValidBits && !readTimestamps(bake, kQueryBakeDone, 1, &done)) return Result::NotReady;
     // Entry 0/1 of the buffer belong to id 0/1 (no leaf); leaf l's sides are entries 2l, 2l+1.
-    std::memcpy(outFrontBack, static_cast<const uint32_t*>(bake->readback.mapped) + 2, count * sizeof(uint32_t));
+    if (count > 0)  // memcpy with a null destination is undefined even for 0 bytes
+        std::memcpy(outFrontBack, static_cast<const uint32_t*>(bake->readback.mapped) + 2, count * sizeof(uint32_t));
     return Result::Success;
 }
 
@@ -615,7 +616,7 @@ Result readBakeIds(const Bake* bake, uint32_t* outIds, size_t count) noexcept {
         bake->context->message(MessageSeverity::Error, "readBakeIds: count %zu exceeds faceSize^2", count);
         return Result::InvalidArgument;
     }
-    std::memcpy(outIds, bake->idReadback.mapped, count * sizeof(uint32_t));
+    if (count > 0) std::memcpy(outIds, bake->idReadback.mapped, count * sizeof(uint32_t));
     return Result::Success;
 }
 
