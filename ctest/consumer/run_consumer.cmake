@@ -23,7 +23,8 @@ if(CXX_COMPILER)
   set(compiler_arg "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}")
 endif()
 step("configure" ${CMAKE_COMMAND} -S "${CONSUMER_SOURCE}" -B "${build}" -G "${GENERATOR}"
-     "-DCMAKE_PREFIX_PATH=${prefix}" ${compiler_arg})
+     "-DCMAKE_PREFIX_PATH=${prefix}" ${compiler_arg} "-DCMAKE_CXX_FLAGS=${CXX_FLAGS}"
+     "-DCMAKE_EXE_LINKER_FLAGS=${LINKER_FLAGS}")
 step("build" ${CMAKE_COMMAND} --build "${build}")
 step("run" "${build}/canopy_consumer")
 message(STATUS "${step_output}")
