@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_host.h"
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -14,23 +16,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path tempDir() {
-    static const fs::path dir = [] {
-        fs::path d = fs::temp_directory_path() / ("canopy_test_exr_" + std::to_string(::getpid()));
-        fs::create_directories(d);
-        return d;
-    }();
-    return dir;
-}
-
-class CleanupEnvironment : public ::testing::Environment {
-public:
-    void TearDown() override {
-        std::error_code ec;
-        fs::remove_all(tempDir(), ec);
-    }
-};
-const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new CleanupEnvironment);
+fs::path tempDir() { return canopy::test::processTempDir(); }
 
 // Values that need all 32 bits: a half or lossy codec would change them.
 std::vector<float> pattern(uint32_t w, uint32_t h, uint32_t c) {

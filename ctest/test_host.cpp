@@ -5,6 +5,9 @@
 #include <cstring>
 #include <mutex>
 
+#include <errno.h>
+#include <unistd.h>
+
 namespace canopy::test {
 
 namespace {
@@ -33,9 +36,15 @@ void onValidation(VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* i
     }
 }
 
+std::filesystem::path gTempDir;
+
 class HostEnvironment : public ::testing::Environment {
 public:
     void TearDown() override {
+        if (!gTempDir.empty()) {
+            std::error_code ec;
+            std::filesystem::remove_all(gTempDir, ec);
+        }
         // Destroying the device is where the layer reports leaked objects: count those too.
         gHost.reset();
         if (gErrors > 0) ADD_FAILURE() << gErrors << " validation error(s) in this process";
@@ -45,6 +54,15 @@ public:
 const auto* gEnvironment = ::testing::AddGlobalTestEnvironment(new HostEnvironment);
 
 }  // namespace
+
+std::filesystem::path processTempDir() {
+    if (gTempDir.empty()) {
+        gTempDir = std::filesystem::temp_directory_path() /
+                   (std::string("canopy_") + program_invocation_short_name + "_" + std::to_string(::getpid()));
+        std::filesystem::create_directories(gTempDir);
+    }
+    return gTempDir;
+}
 
 std::string env(const char* name, const char* fallback) {
     const char* v = std::getenv(name);

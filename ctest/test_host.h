@@ -8,6 +8,7 @@
 
 #include <canopy/canopy.h>
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,6 +33,10 @@ using ContextPtr = std::unique_ptr<Context, ContextDeleter>;
 ContextPtr makeContext();
 // The callback the tests give Canopy: records messages (see canopyMessages()).
 void recordCanopyMessage(MessageSeverity severity, const char* message, void* user);
+
+// A folder for this test process's files, named after the program and its pid (plain and .sync
+// variants run in parallel), created on first use and removed when the process's tests end.
+std::filesystem::path processTempDir();
 
 // Environment variable or fallback.
 std::string env(const char* name, const char* fallback = "");

@@ -31,22 +31,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path tempDir() {
-    static const fs::path dir = [] {
-        fs::path d = fs::temp_directory_path() / ("canopy_test_hostile_" + std::to_string(::getpid()));
-        fs::create_directories(d);
-        return d;
-    }();
-    return dir;
-}
-class CleanupEnvironment : public ::testing::Environment {
-public:
-    void TearDown() override {
-        std::error_code ec;
-        fs::remove_all(tempDir(), ec);
-    }
-};
-const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new CleanupEnvironment);
+fs::path tempDir() { return canopy::test::processTempDir(); }
 
 void writeFile(const fs::path& path, const void* data, size_t size) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
