@@ -40,6 +40,14 @@ struct HostImage {
     VkExtent2D extent{};
 };
 
+// One image barrier through synchronization2 (first mip, first layer) / one global memory barrier:
+// the host-side helpers the renderer, the samples and the test helpers share.
+void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout oldLayout,
+                  VkImageLayout newLayout, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
+                  VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
+void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
+                   VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
+
 class VulkanHost {
 public:
     // Returns null with `error` set when no instance or no Vulkan 1.3 device can be had.
