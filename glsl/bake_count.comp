@@ -2,14 +2,15 @@
 #extension GL_GOOGLE_include_directive : require
 // Bake count (paper sect. 3.1): counts the pixels of every leaf side over the six ID layers.
 // counts[id] += 1 for every texel with id != 0 (index = id = 2 * leafId + back).
-// Each invocation walks a horizontal run of kRunLength texels and adds one atomic per run of
-// equal ids (a leaf covers neighbouring texels): exact, and far fewer atomics than one per texel.
+// Each invocation walks a horizontal segment of kRunLength (<= 32) texels and adds one atomic per
+// run of equal ids in it (a leaf covers neighbouring texels): exact, and far fewer atomics than one
+// per texel. The atomics sit outside the per-texel loop (docs/bake.md, "Count pass speed").
 #include "canopy/canopy_layouts.h"
 
 // Workgroup kWorkgroup x kWorkgroup (specialised; LocalSizeId needs maintenance4, which the
 // context requires). bake_pass.cpp sizes the dispatch from the same two constants.
 layout(local_size_x_id = kSpecCountWorkgroup, local_size_y_id = kSpecCountWorkgroup, local_size_z = 1) in;
-layout(constant_id = kSpecCountRunLength) const uint kRunLength = 32u;
+layout(constant_id = kSpecCountRunLength) const uint kRunLength = 32u;  // <= 32: one bit per texel below
 
 layout(set = 0, binding = kBindingIdCube, r32ui) uniform readonly uimage2DArray idCube;
 layout(set = 0, binding = kBindingCounts, std430) buffer Counts { uint counts[]; };
@@ -23,16 +24,23 @@ void main() {
     const uint x1 = min(x0 + kRunLength, push.extent.x);
     // Ids beyond the buffer cannot occur (leaf ids are validated); the guard keeps the atomics in bounds.
     const uint kMaxId = 2u * push.extent.w + 2u;
-    uint runId = kIdNoLeaf;
-    uint runLength = 0u;
-    for (uint x = x0; x < x1; ++x) {
-        const uint id = imageLoad(idCube, ivec3(int(x), int(y), int(face))).r;
-        if (id != runId) {
-            if (runId != kIdNoLeaf && runId < kMaxId) atomicAdd(counts[runId], runLength);
-            runId = id;
-            runLength = 0u;
-        }
-        ++runLength;
+    const uint n = x1 - x0;  // <= 32: one bit per texel of the run
+    // Pass 1, branch-free: bit i set where texel x0 + i starts a run of equal ids (bit 0 always).
+    uint runStarts = 0u;
+    uint previousId = 0xFFFFFFFFu;  // no id: texel 0 always starts a run
+    for (uint i = 0u; i < n; ++i) {
+        const uint id = imageLoad(idCube, ivec3(int(x0 + i), int(y), int(face))).r;
+        runStarts |= uint(id != previousId) << i;
+        previousId = id;
     }
-    if (runId != kIdNoLeaf && runId < kMaxId) atomicAdd(counts[runId], runLength);
+    // Pass 2: one atomic per run. The loop runs as often as the invocation has runs (a leaf is
+    // usually wider than a few texels), so atomics -- which a CPU driver serialises lane by lane --
+    // stay out of the per-texel loop.
+    while (runStarts != 0u) {
+        const uint begin = uint(findLSB(runStarts));
+        runStarts &= runStarts - 1u;
+        const uint end = runStarts != 0u ? uint(findLSB(runStarts)) : n;
+        const uint id = imageLoad(idCube, ivec3(int(x0 + begin), int(y), int(face))).r;
+        if (id != kIdNoLeaf && id < kMaxId) atomicAdd(counts[id], end - begin);
+    }
 }

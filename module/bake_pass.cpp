@@ -28,6 +28,7 @@ constexpr uint32_t kMinResolution = 16, kMaxResolution = 4096, kMaxFaceSize = 81
 // each invocation walking kCountRunLength texels of a row. See docs/bake.md for the measurements.
 constexpr uint32_t kCountWorkgroup = 16;
 constexpr uint32_t kCountRunLength = 32;
+static_assert(kCountRunLength >= 1 && kCountRunLength <= 32, "bake_count.comp keeps one bit per texel of a segment in a uint");
 
 // Timestamp slots.
 enum Query : uint32_t {
