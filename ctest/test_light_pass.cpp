@@ -64,10 +64,11 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, bool mixedTransparency, floa
 using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
-                      const AlphaMaskDesc& masks = {}) {
+                      const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto) {
     LightPassDesc desc;
     desc.geometry = foliage.desc();
     desc.masks = masks;
+    desc.init = init;
     desc.width = width;
     desc.height = height;
     LightPass* pass = nullptr;
@@ -124,13 +125,25 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
     // Triangles in texel coordinates, for the "centre on an edge" exclusion.
     struct Tri2 {
         glm::dvec2 p[3];
+        double depthSlope;  // |dz/dx| + |dz/dy| per texel (light depth across the triangle)
     };
     std::vector<Tri2> tris2(tris.size());
     auto toTexel = [&](const glm::dvec3& w) {
         const glm::dvec4 c = m * glm::dvec4(w, 1.0);
-        return glm::dvec2((c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H);
+        return glm::dvec3((c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H, c.z);
     };
-    for (size_t t = 0; t < tris.size(); ++t) tris2[t] = {{toTexel(tris[t].a), toTexel(tris[t].b), toTexel(tris[t].c)}};
+    for (size_t t = 0; t < tris.size(); ++t) {
+        const glm::dvec3 a = toTexel(tris[t].a), b = toTexel(tris[t].b), c = toTexel(tris[t].c);
+        const glm::dvec2 e1 = glm::dvec2(b) - glm::dvec2(a), e2 = glm::dvec2(c) - glm::dvec2(a);
+        const double det = e1.x * e2.y - e1.y * e2.x;
+        double slope = 0.0;
+        if (det != 0.0) {
+            const double dzdx = ((b.z - a.z) * e2.y - (c.z - a.z) * e1.y) / det;
+            const double dzdy = ((c.z - a.z) * e1.x - (b.z - a.z) * e2.x) / det;
+            slope = std::abs(dzdx) + std::abs(dzdy);
+        }
+        tris2[t] = {{glm::dvec2(a), glm::dvec2(b), glm::dvec2(c)}, slope};
+    }
     auto segmentDistance = [](glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
         const glm::dvec2 ab = b - a;
         const double len2 = glm::dot(ab, ab);
@@ -179,15 +192,19 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
                 continue;
             }
             ++stats.nonEmpty;
-            double zNear = 2, zFar = -2, weight = 0;
+            // Depth tolerance: float interpolation (1e-5) plus what snapping the vertices to the
+            // rasteriser's sub-pixel grid (<= 2^-bits texel per axis) moves the depth plane at the
+            // centre, which grows with the triangle's depth slope (steep leaves).
+            double zNear = 2, zFar = -2, weight = 0, nearTolerance = 0, farTolerance = 0;
             for (const reference::Hit& hit : hits) {
                 const double z = -0.5 + hit.t;
-                zNear = std::min(zNear, z);
-                zFar = std::max(zFar, z);
+                const double tolerance = 1e-5 + 2.0 * kEdgeExclusionTexels * tris2[hit.triangle].depthSlope;
+                if (z < zNear) zNear = z, nearTolerance = tolerance;
+                if (z > zFar) zFar = z, farTolerance = tolerance;
                 weight += foliage.transparency.empty() ? 1.0 : 1.0 - double(foliage.transparency[hit.leafId - 1]);
             }
-            EXPECT_NEAR(t[0], zNear, 1e-5) << "Zn at texel " << x << "," << y;
-            EXPECT_NEAR(1.0 - double(t[1]), zFar, 1e-5) << "Zf at texel " << x << "," << y;
+            EXPECT_NEAR(t[0], zNear, nearTolerance) << "Zn at texel " << x << "," << y;
+            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance) << "Zf at texel " << x << "," << y;
             EXPECT_EQ(t[2], 1.f) << "B is never written (stays at its clear value 1) at texel " << x << "," << y;
             if (foliage.transparency.empty())
                 EXPECT_EQ(double(t[3]), double(hits.size())) << "count at texel " << x << "," << y;
@@ -261,6 +278,28 @@ TEST(LightPass, OpaqueLeavesMatchRayReference) {
         const CompareStats s = compareWithReference(foliage, info, texels);
         std::printf("direction (%g, %g, %g): %u texels compared, %u non-empty, %u excluded near an edge\n", d.x, d.y, d.z,
                     s.compared, s.nonEmpty, s.excludedNearEdge);
+    }
+}
+
+// Both ways of starting the map empty (load-op clear, full-map draw) give the reference map; the
+// pass renders several directions into the same image, so a texel left uninitialised would keep a
+// value of the previous direction (or of fresh memory) and fail the empty-texel check.
+TEST(LightPass, BothInitialisationsMatchRayReference) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage foliage = randomLeaves(100, 13, true);
+    for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw, LightMapInit::Auto}) {
+        SCOPED_TRACE(testing::Message() << "LightMapInit " << uint32_t(init));
+        LightPassPtr pass = makePass(context.get(), foliage, 96, 64, {}, init);
+        ASSERT_TRUE(pass);
+        const bool cpuDevice = test::testHost()->properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+        const bool expectDraw = init == LightMapInit::Draw || (init == LightMapInit::Auto && cpuDevice);
+        EXPECT_EQ(lightPassFeatures(pass.get()).initByDraw, expectDraw);
+        for (glm::vec3 d : {kDirections[1], kDirections[4], kDirections[0]}) {
+            setDirection(pass.get(), d);
+            compareWithReference(foliage, lightMapInfo(pass.get()), renderMap(pass.get()));
+        }
     }
 }
 
@@ -447,6 +486,14 @@ TEST(LightPass, RefusesBadInput) {
     EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
     EXPECT_EQ(raw, nullptr);
     EXPECT_TRUE(anyMessageContains("light map size"));
+
+    desc.width = 64;
+    desc.init = static_cast<LightMapInit>(7);
+    test::clearCanopyMessages();
+    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_EQ(raw, nullptr);
+    EXPECT_TRUE(anyMessageContains("LightPassDesc.init"));
+    desc.init = LightMapInit::Auto;
 
     // Geometry without foliage (all leaf ids 0) is refused by name.
     Foliage occluders = foliage;

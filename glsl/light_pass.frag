@@ -8,6 +8,8 @@
 
 layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
 
+layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
+
 layout(set = 0, binding = kBindingAlphaMasks) uniform sampler2DArray alphaMasks;
 
 layout(push_constant) uniform Push {
@@ -21,6 +23,10 @@ layout(location = 2) flat in uint vMaskLayer;
 layout(location = 0) out vec4 outLightMap;
 
 void main() {
+    if (kInitDraw) {
+        outLightMap = vec4(1.0, 1.0, 1.0, 0.0);  // the empty texel (canopy_layouts.h)
+        return;
+    }
     if (kUseAlphaMask && vMaskLayer != kMaskNone) {
         if (texture(alphaMasks, vec3(vTexcoord, float(vMaskLayer))).r < pc.maskCutoff.x) discard;
     }

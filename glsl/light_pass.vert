@@ -10,6 +10,10 @@ layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
 // opacity attribute is not fetched (the pipeline does not even bind it) and the count is a plain count.
 layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 
+// true: the map-initialising draw (light_pass.cpp, "initialisation"): one triangle covering the
+// whole map from gl_VertexIndex 0..2; the vertex inputs are not read.
+layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
+
 layout(location = 0) in vec3 inPosition;    // kAttrPosition
 layout(location = 1) in vec2 inTexcoord;    // kAttrTexcoord
 layout(location = 3) in uint inMaskLayer;   // kAttrMaskLayer
@@ -24,6 +28,14 @@ layout(location = 1) out vec2 vTexcoord;
 layout(location = 2) flat out uint vMaskLayer;
 
 void main() {
+    if (kInitDraw) {
+        const vec2 corner = vec2(float((gl_VertexIndex << 1) & 2), float(gl_VertexIndex & 2));  // (0,0) (2,0) (0,2)
+        gl_Position = vec4(corner * 2.0 - 1.0, 0.0, 1.0);
+        vOpacity = 0.0;
+        vTexcoord = vec2(0.0);
+        vMaskLayer = kMaskNone;
+        return;
+    }
     gl_Position = pc.worldToLight * vec4(inPosition, 1.0);
     vOpacity = kCountWeighting ? inOpacity : 1.0;
     // Without masks the two outputs are constants the compiler folds away.

@@ -2,7 +2,8 @@
 // into one RGBA32F target, no depth buffer. The blend unit builds the three maps of the paper in
 // one texture: colour op MIN on (z, 1 - z, z) gives Zn = R and Zf = 1 - G; alpha op ADD on the leaf
 // opacity gives the opacity-weighted leaf count C = A (encoding in canopy_layouts.h). B is masked
-// off (never written, stays 1).
+// off (never written by the leaves, stays 1). The map starts empty through the load-op clear or,
+// on CPU devices, a first full-map draw with the same shaders specialised (LightMapInit).
 //
 // The light projection is orthographic, fitted to the foliage bounds and snapped to texels: the
 // light basis depends only on the light direction, the texel size only on the bounds' extent in
@@ -33,6 +34,7 @@ struct LightPass {
     VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
     VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
     VkPipeline pipeline = VK_NULL_HANDLE;
+    VkPipeline initPipeline = VK_NULL_HANDLE;  // the map-initialising draw (kSpecLightMapInitDraw)
     VkQueryPool queryPool = VK_NULL_HANDLE;
     float maskCutoff = 0.5f;
 
@@ -44,6 +46,7 @@ struct LightPass {
     bool timingRecorded = false;
 
     bool countWeighting = true;  // spec constant kSpecCountWeighting (+ the opacity vertex input)
+    bool initByDraw = false;     // LightMapInit resolved: initPipeline exists and the load op is DONT_CARE
     bool mapStale = true;        // the next record must rasterise (docs/features.md: light-map reuse)
     bool reuseUnchangedMap = false;
     uint64_t rasterCount = 0;
@@ -215,12 +218,13 @@ Result createPipeline(LightPass* pass) {
         return r;
     }
 
-    const VkBool32 specValues[2] = {pass->geometry.hasMasks ? VK_TRUE : VK_FALSE,
-                                    pass->countWeighting ? VK_TRUE : VK_FALSE};
-    const VkSpecializationMapEntry specEntries[2] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
-                                                     {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)}};
+    VkBool32 specValues[3] = {pass->geometry.hasMasks ? VK_TRUE : VK_FALSE, pass->countWeighting ? VK_TRUE : VK_FALSE,
+                              VK_FALSE};
+    const VkSpecializationMapEntry specEntries[3] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                                     {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)},
+                                                     {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)}};
     VkSpecializationInfo spec{};
-    spec.mapEntryCount = 2;
+    spec.mapEntryCount = 3;
     spec.pMapEntries = specEntries;
     spec.dataSize = sizeof specValues;
     spec.pData = specValues;
@@ -307,6 +311,16 @@ Result createPipeline(LightPass* pass) {
     info.layout = pass->pipelineLayout;
     vr = context->vk.vkCreateGraphicsPipelines(device, context->desc.pipelineCache, 1, &info, context->allocator(),
                                                &pass->pipeline);
+    if (vr == VK_SUCCESS && pass->initByDraw) {
+        // The initialising draw: same shaders specialised, no blending, every channel written.
+        specValues[2] = VK_TRUE;
+        blend.blendEnable = VK_FALSE;
+        blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
+                               VK_COLOR_COMPONENT_A_BIT;
+        vr = context->vk.vkCreateGraphicsPipelines(device, context->desc.pipelineCache, 1, &info, context->allocator(),
+                                                   &pass->initPipeline);
+        if (vr != VK_SUCCESS) pass->initPipeline = VK_NULL_HANDLE;
+    }
     context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
     context->vk.vkDestroyShaderModule(device, fragmentModule, context->allocator());
     if (vr != VK_SUCCESS) return pass->pipeline = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass pipeline");
@@ -326,6 +340,10 @@ Result checkDesc(const Context* context, const LightPassDesc& desc) {
     if (r != Result::Success) return r;
     if (desc.masks.alpha && !(desc.masks.cutoff >= 0.f && desc.masks.cutoff <= 1.f)) {
         context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
+        return Result::InvalidArgument;
+    }
+    if (uint32_t(desc.init) > uint32_t(LightMapInit::Draw)) {
+        context->message(MessageSeverity::Error, "LightPassDesc.init %u is not a LightMapInit value", uint32_t(desc.init));
         return Result::InvalidArgument;
     }
     return Result::Success;
@@ -361,6 +379,8 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
     pass->maskCutoff = desc.masks.cutoff;
     pass->countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.geometry);
     pass->reuseUnchangedMap = desc.reuseUnchangedMap;
+    pass->initByDraw = desc.init == LightMapInit::Draw ||
+                       (desc.init == LightMapInit::Auto && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
     r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
     if (r == Result::Success) r = createLightMap(pass, desc.width, desc.height);
     if (r == Result::Success) {
@@ -471,9 +491,10 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     VkRenderingAttachmentInfo attachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     attachment.imageView = pass->lightMap.view;
     attachment.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-    attachment.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    // Every texel starts empty: Zn = 1 > Zf = 1 - 1 = 0, count 0 (canopy_layouts.h). Either the load
+    // op clears, or the first draw below writes it over the whole map (LightMapInit).
+    attachment.loadOp = pass->initByDraw ? VK_ATTACHMENT_LOAD_OP_DONT_CARE : VK_ATTACHMENT_LOAD_OP_CLEAR;
     attachment.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    // Empty texel: Zn = 1 > Zf = 1 - 1 = 0, count 0 (canopy_layouts.h).
     attachment.clearValue.color = {{1.f, 1.f, 1.f, 0.f}};
     VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
     rendering.renderArea = {{0, 0}, extent};
@@ -484,7 +505,6 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
 
     const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
     const VkRect2D scissor{{0, 0}, extent};
-    vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipeline);
     vk.vkCmdSetViewport(cmd, 0, 1, &viewport);
     vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
     vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1, &pass->descriptorSet, 0,
@@ -497,6 +517,12 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     const VkDeviceSize offset = 0;
     vk.vkCmdBindVertexBuffers(cmd, 0, 1, &pass->geometry.vertices.buffer, &offset);
     vk.vkCmdBindIndexBuffer(cmd, pass->geometry.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+    if (pass->initByDraw) {
+        // Blending happens in primitive order within the pass: the leaves see the initialised texels.
+        vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->initPipeline);
+        vk.vkCmdDraw(cmd, 3, 1, 0, 0);
+    }
+    vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipeline);
     vk.vkCmdDrawIndexed(cmd, pass->geometry.indexCount, 1, 0, 0, 0);
     vk.vkCmdEndRendering(cmd);
 
@@ -550,8 +576,8 @@ void invalidateLightMap(LightPass* pass) noexcept {
 uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pass->rasterCount : 0; }
 
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
-    if (!pass) return {false, false};
-    return {pass->countWeighting, pass->geometry.hasMasks};
+    if (!pass) return {false, false, false};
+    return {pass->countWeighting, pass->geometry.hasMasks, pass->initByDraw};
 }
 
 void destroyLightPass(LightPass* pass) noexcept {
@@ -561,6 +587,7 @@ void destroyLightPass(LightPass* pass) noexcept {
     const auto& vk = context->vk;
     if (pass->queryPool) vk.vkDestroyQueryPool(device, pass->queryPool, context->allocator());
     if (pass->pipeline) vk.vkDestroyPipeline(device, pass->pipeline, context->allocator());
+    if (pass->initPipeline) vk.vkDestroyPipeline(device, pass->initPipeline, context->allocator());
     if (pass->pipelineLayout) vk.vkDestroyPipelineLayout(device, pass->pipelineLayout, context->allocator());
     if (pass->descriptorPool) vk.vkDestroyDescriptorPool(device, pass->descriptorPool, context->allocator());
     if (pass->setLayout) vk.vkDestroyDescriptorSetLayout(device, pass->setLayout, context->allocator());

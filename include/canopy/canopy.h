@@ -200,6 +200,14 @@ Result bakeAllocatedMemory(const Bake* bake, MemoryReport* outReport) noexcept;
 // ---------------------------------------------------------------------------------------------
 // Runtime light-space pass (paper sect. 3.2-3.3)
 // ---------------------------------------------------------------------------------------------
+// How recordLightPass sets every texel to the empty value before the leaves are drawn.
+//   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU), LoadOpClear elsewhere.
+//   LoadOpClear: the attachment's load-op clear (GPUs clear without touching every texel).
+//   Draw:        one triangle over the whole map, no blending, then the leaves. On lavapipe a clear of
+//                a 16-byte texel costs one memcpy call per texel; the draw writes vectors and is
+//                ~1.5x faster (docs/lighting.md, "Initialising the map").
+enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
+
 struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
     AlphaMaskDesc masks;
@@ -212,6 +220,7 @@ struct LightPassDesc {
     // invalidateLightMap). Off by default so a host timing or re-recording every frame (benchmarks)
     // keeps getting a raster per record; docs/features.md.
     bool reuseUnchangedMap = false;
+    LightMapInit init = LightMapInit::Auto;
 };
 
 struct DirectionalLight {
@@ -266,6 +275,7 @@ uint64_t lightPassRasterCount(const LightPass* pass) noexcept;
 struct LightPassFeatures {
     bool countWeighting;  // the opacity attribute is fetched (some leaf translucent, or forced)
     bool alphaMasks;      // the alpha-mask fetch is compiled in (some vertex has a mask layer)
+    bool initByDraw;      // the map is initialised by a full-map draw (LightMapInit resolved)
 };
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept;
 void destroyLightPass(LightPass* pass) noexcept;
