@@ -3,7 +3,7 @@
 # validation, and checks only the form of its output (never a timing).
 if(TARGET canopy_sample_renderer)
   add_executable(canopy_bench_frame ${CMAKE_CURRENT_LIST_DIR}/bench/bench_frame.cpp)
-  target_link_libraries(canopy_bench_frame PRIVATE canopy_sample_renderer)
+  target_link_libraries(canopy_bench_frame PRIVATE canopy_sample_renderer canopy_bench_common)
   target_compile_options(canopy_bench_frame PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
   add_test(NAME bench_frame_smoke
     COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_frame> -P ${CMAKE_CURRENT_LIST_DIR}/bench/frame_smoke.cmake)

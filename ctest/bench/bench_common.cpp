@@ -75,6 +75,13 @@ std::vector<PackedVertex> packVertices(const scene::CanopyGeometry& g) {
 
 double median(std::vector<double> values) { return percentile(std::move(values), 0.5); }
 
+double medianOfPairedRatios(const std::vector<double>& numerator, const std::vector<double>& denominator) {
+    std::vector<double> ratios;
+    for (size_t i = 0; i < std::min(numerator.size(), denominator.size()); ++i)
+        if (numerator[i] > 0.0 && denominator[i] > 0.0) ratios.push_back(numerator[i] / denominator[i]);
+    return median(std::move(ratios));
+}
+
 double percentile(std::vector<double> values, double p) {
     if (values.empty()) return 0.0;
     std::sort(values.begin(), values.end());

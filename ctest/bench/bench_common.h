@@ -56,6 +56,11 @@ inline constexpr float kDefaultLight[3] = {0.35f, -1.0f, 0.25f};
 
 double median(std::vector<double> values);
 double percentile(std::vector<double> values, double p);  // p in [0, 1], nearest rank
+// Paired comparison of two passes timed side by side: the median over repetitions i of
+// numerator[i] / denominator[i]. Repetition i of both ran back to back, so a slow stretch of the
+// machine (a shared CPU device drifts by tens of percent over seconds) lands in both terms of the
+// same ratio instead of in one of two separate medians. Pairs with a non-positive term are skipped.
+double medianOfPairedRatios(const std::vector<double>& numerator, const std::vector<double>& denominator);
 
 // "1024,2048" -> {1024, 2048}; false (with a message on stderr naming `what`) on anything else.
 bool parseList(const std::string& text, const char* what, std::vector<uint32_t>* out);

@@ -9,7 +9,8 @@
 // with GPU timestamps around each part (RenderSettings::timedFrames). Repetitions are interleaved
 // (a, b, b, a, a, b, ...) so drift (clocks, other load) hits both alike; each repetition renders
 // --frames timed frames after one untimed one and keeps their median; the reported value is the
-// median over --reps repetitions. Prints per size:
+// median over --reps repetitions; the ratio is the median of the per-repetition ratios
+// (bench::medianOfPairedRatios: both configurations of one repetition ran back to back). Prints per size:
 //   size=WxH config=canopy light_pass_ms=.. depth_pass_ms=.. main_pass_ms=.. frame_ms=..
 //   size=WxH config=shadowmap light_pass_ms=.. depth_pass_ms=.. main_pass_ms=.. frame_ms=..
 //   size=WxH lit_frame_vs_shadowmap_frame: R
@@ -23,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_common.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
@@ -42,13 +44,6 @@ struct Options {
     bool occluderShadows = false;  // the renderer's default
     bool variants = false;   // also time canopy WITH the occluder depth map
 };
-
-double median(std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 bool parseUint(const char* text, const char* what, uint32_t lo, uint32_t hi, uint32_t* out) {
     char* end = nullptr;
@@ -188,22 +183,21 @@ int main(int argc, char** argv) {
                     mainPass.push_back(t.mainPassNs * 1e-6);
                     total.push_back(t.totalNs() * 1e-6);
                 }
-                parts[c].light.push_back(median(light));
-                parts[c].depth.push_back(median(depth));
-                parts[c].main.push_back(median(mainPass));
-                parts[c].total.push_back(median(total));
+                parts[c].light.push_back(bench::median(light));
+                parts[c].depth.push_back(bench::median(depth));
+                parts[c].main.push_back(bench::median(mainPass));
+                parts[c].total.push_back(bench::median(total));
             }
         }
         for (size_t c = 0; c < configs.size(); ++c)
             std::printf("size=%ux%u config=%s light_pass_ms=%.3f depth_pass_ms=%.3f main_pass_ms=%.3f frame_ms=%.3f\n",
-                        size.width, size.height, configs[c].name, median(parts[c].light), median(parts[c].depth),
-                        median(parts[c].main), median(parts[c].total));
-        const double baseline = median(parts[1].total);
+                        size.width, size.height, configs[c].name, bench::median(parts[c].light), bench::median(parts[c].depth),
+                        bench::median(parts[c].main), bench::median(parts[c].total));
         std::printf("size=%ux%u lit_frame_vs_shadowmap_frame: %.3f\n", size.width, size.height,
-                    baseline > 0.0 ? median(parts[0].total) / baseline : 0.0);
+                    bench::medianOfPairedRatios(parts[0].total, parts[1].total));
         if (configs.size() > 2)
             std::printf("size=%ux%u lit_frame_occluder_map_vs_shadowmap_frame: %.3f\n", size.width, size.height,
-                        baseline > 0.0 ? median(parts[2].total) / baseline : 0.0);
+                        bench::medianOfPairedRatios(parts[2].total, parts[1].total));
         std::fflush(stdout);
     }
     if (validationErrors > 0) {

@@ -3,7 +3,8 @@
 // attachment only, depth test LESS + write, the same 32-byte vertex stream, the same alpha test
 // (discard) when the foliage has masks, the same map size, foliage and light matrix
 // (lightMapInfo().worldToLight). Both are timed with GPU timestamps around their raster pass,
-// interleaved (order alternating every repetition), median of --reps repetitions, in one process.
+// interleaved (order alternating every repetition), median of --reps repetitions, in one process;
+// the ratio is the median of the per-repetition ratios (bench::medianOfPairedRatios).
 //
 // --variants adds host-side variants of the light pass that isolate what it costs (another target
 // format, no blending, position-only input, a depth pass without early-z rejection) and the
@@ -600,7 +601,8 @@ int main(int argc, char** argv) {
             const double depthMs = bench::median(hostNs[0]) * 1e-6;
             std::printf("tree leaves=%u triangles=%u map=%u light_pass_ms=%.3f depth_pass_ms=%.3f "
                         "light_pass_vs_depth_pass: %.3f\n",
-                        foliage.leafCount, foliage.triangleCount, size, lightMs, depthMs, lightMs / depthMs);
+                        foliage.leafCount, foliage.triangleCount, size, lightMs, depthMs,
+                        bench::medianOfPairedRatios(canopyNs, hostNs[0]));
             {
                 // Canopy's own account of its memory at this map size (MemoryReport), for `canopy report`.
                 LightPassDesc sized = desc;
