@@ -341,13 +341,13 @@ Sweep makeSweep(bool quick) {
                        "--reps", "3"};
         s.lightingError = {"--sizes", "256,512,1024,2048", "--reps", "3"};
         s.benchLight = {"--sizes", "256,512,1024,2048", "--reps", "15", "--warmup", "2"};
-        s.benchFrame = {"--sizes", "1280x720,640x360", "--reps", "7", "--frames", "3"};
+        s.benchFrame = {"--sizes", "1280x720,640x360", "--reps", "15", "--frames", "3"};
         s.growthLeaves = {1000, 10000, 100000, 1000000};
         s.growthBakeFace = "512";
         s.growthLightMap = "1024";
         s.growthFrameSize = "640x360";
         s.growthRepsBake = "3";
-        s.growthRepsLight = "5";
+        s.growthRepsLight = "9";
         s.growthRepsFrame = "3";
         s.headlineMap = 1024;
     }

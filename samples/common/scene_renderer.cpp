@@ -462,6 +462,8 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         PipelineUse use{"canopy.light_pass", {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
                                               {"count_weighting", chosen.countWeighting ? 1 : 0}}};
         report.pipelines.push_back(use);
+        // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
+        if (chosen.initByDraw) report.pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
     } else {
         // Baseline, or Canopy with nothing to shadow (no foliage / no direct term): the empty 1x1
         // stand-in (Zn = 1 > Zf = 0, count 0) reads as "no foliage here" (visibility 1).
