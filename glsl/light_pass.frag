@@ -7,6 +7,9 @@
 #include "canopy/canopy_layouts.h"
 
 layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
+// false (every leaf opaque): each leaf weighs exactly 1, so the fragment stage reads no input at all
+// and the rasteriser sets up no interpolant for it.
+layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 
 layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 
@@ -31,5 +34,5 @@ void main() {
         if (texture(alphaMasks, vec3(vTexcoord, float(vMaskLayer))).r < pc.maskCutoff.x) discard;
     }
     const float z = gl_FragCoord.z;
-    outLightMap = vec4(z, 1.0 - z, z, vOpacity);
+    outLightMap = vec4(z, 1.0 - z, z, kCountWeighting ? vOpacity : 1.0);
 }
