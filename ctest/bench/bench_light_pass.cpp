@@ -16,6 +16,9 @@
 //   light_pass_memory leaves=<n> map=<n> bytes=<n>      (queryLightPassMemory total, for `canopy report`)
 //   variant leaves=<n> map=<n> name=<name> ms=<x> vs_depth_pass=<r>
 //   fragments leaves=<n> map=<n> rasterised=<n> depth_pass_passed=<n> ratio=<r>
+// With --growth instead:
+//   growth_time leaves=<n> map=<n> light_pass_ms=<x>           (median over the repetitions)
+//   growth leaves=<n> to=<m> map=<n> ratio=<r>                 (median of per-repetition time(m)/time(n))
 #include <canopy/canopy.h>
 #include <canopy/canopy_layouts.h>
 
@@ -46,6 +49,7 @@ struct Options {
     uint32_t warmup = 2;
     bool variants = false;
     bool masks = false;
+    bool growth = false;
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
 };
 
@@ -57,7 +61,10 @@ void usage() {
         "  --sizes    light map sizes (square), 8..4096\n"
         "  --reps     timed repetitions per pass (>= 1; the median is printed)\n"
         "  --masks    give every leaf a synthetic elliptic alpha mask (both passes alpha-test)\n"
-        "  --variants also time host-side variants of the light pass and count fragments\n");
+        "  --variants also time host-side variants of the light pass and count fragments\n"
+        "  --growth   time only Canopy's pass for every --leaves count at the first --sizes, all counts\n"
+        "             interleaved in each repetition (order rotating), and print the paired ratio of\n"
+        "             consecutive counts\n");
 }
 
 bool parseArgs(int argc, char** argv, Options* o) {
@@ -97,6 +104,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
             o->masks = true;
         } else if (a == "--variants") {
             o->variants = true;
+        } else if (a == "--growth") {
+            o->growth = true;
         } else {
             std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
             return false;
@@ -511,6 +520,69 @@ float meanOpacity(const scene::CanopyGeometry& g) {
     return g.leafTransparency.empty() ? 1.f : float(sum / double(g.leafTransparency.size()));
 }
 
+// One recorded, submitted and timed light pass (GPU timestamps); -1 when anything failed.
+double timeLightPass(host::VulkanHost& host, LightPass* pass, const ImageState& consumer) {
+    Result r = Result::Success;
+    if (host.submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, consumer); }) != VK_SUCCESS ||
+        r != Result::Success)
+        return -1.0;
+    double ns = -1.0;
+    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+}
+
+// --growth: the cost of the pass as the leaves grow, measured side by side. Every leaf count has its
+// own pass; each repetition times all of them back to back (the starting count rotates), so a slow
+// stretch of the machine falls on neighbouring counts alike and the ratio time(10N)/time(N) of one
+// repetition is a paired comparison (bench::medianOfPairedRatios), as the other headline ratios are.
+int runGrowth(host::VulkanHost& host, Context* context, const Options& options, const ImageState& consumer) {
+    struct Entry {
+        bench::Foliage foliage;
+        bench::LightPassPtr pass;
+        std::vector<double> ns;
+    };
+    const uint32_t size = options.sizes.front();
+    std::vector<Entry> entries;
+    for (uint32_t leafCount : options.leaves) {
+        Entry e{bench::makeTree(leafCount), nullptr, {}};
+        if (options.masks) addSyntheticMask(&e.foliage.geometry);
+        LightPassDesc desc;
+        desc.geometry = e.foliage.geometry.geometry();
+        desc.masks = e.foliage.geometry.masks();
+        desc.width = desc.height = size;
+        LightPass* rawPass = nullptr;
+        if (createLightPass(context, desc, &rawPass) != Result::Success) {
+            std::fprintf(stderr, "error: createLightPass failed for %u leaves\n", e.foliage.leafCount);
+            return 1;
+        }
+        e.pass.reset(rawPass);
+        DirectionalLight light;
+        std::memcpy(light.direction, options.light, sizeof light.direction);
+        if (setLight(e.pass.get(), light) != Result::Success) return 1;
+        for (uint32_t w = 0; w < std::max(options.warmup, 1u); ++w) timeLightPass(host, e.pass.get(), consumer);
+        entries.push_back(std::move(e));
+    }
+    const size_t n = entries.size();
+    for (uint32_t rep = 0; rep < options.reps; ++rep)
+        for (size_t k = 0; k < n; ++k) {
+            Entry& e = entries[(k + rep) % n];
+            e.ns.push_back(timeLightPass(host, e.pass.get(), consumer));
+        }
+    for (const Entry& e : entries) {
+        for (double t : e.ns)
+            if (!(t > 0)) {
+                std::fprintf(stderr, "error: a timed pass failed (leaves %u)\n", e.foliage.leafCount);
+                return 1;
+            }
+        std::printf("growth_time leaves=%u map=%u light_pass_ms=%.3f\n", e.foliage.leafCount, size,
+                    bench::median(e.ns) * 1e-6);
+    }
+    for (size_t k = 1; k < n; ++k)
+        std::printf("growth leaves=%u to=%u map=%u ratio=%.3f\n", entries[k - 1].foliage.leafCount,
+                    entries[k].foliage.leafCount, size, bench::medianOfPairedRatios(entries[k].ns, entries[k - 1].ns));
+    std::fflush(stdout);
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -534,6 +606,14 @@ int main(int argc, char** argv) {
 
     const ImageState consumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                               VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+    if (options.growth) {
+        int status = runGrowth(*host, context.get(), options, consumer);
+        context.reset();
+        host.reset();
+        const int errors = bench::validationErrors();
+        if (errors > 0) std::fprintf(stderr, "error: %d validation error(s)\n", errors);
+        return status != 0 || errors > 0 ? 1 : 0;
+    }
     int failures = 0;
     for (uint32_t leafCount : options.leaves) {
         bench::Foliage foliage = bench::makeTree(leafCount);
@@ -560,15 +640,7 @@ int main(int argc, char** argv) {
             hostPasses.setMapSize(size);
             const LightMapInfo info = lightMapInfo(pass.get());
 
-            auto runCanopy = [&]() -> double {
-                Result r = Result::Success;
-                if (host->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass.get(), cmd, consumer); }) !=
-                        VK_SUCCESS ||
-                    r != Result::Success)
-                    return -1.0;
-                double ns = -1.0;
-                return readLightPassTiming(pass.get(), &ns) == Result::Success ? ns : -1.0;
-            };
+            auto runCanopy = [&]() { return timeLightPass(*host, pass.get(), consumer); };
             std::vector<const RasterConfig*> configs{&kDepthPass};
             if (options.variants)
                 for (const RasterConfig& v : kVariants) configs.push_back(&v);

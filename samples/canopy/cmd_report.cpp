@@ -245,6 +245,15 @@ std::string verdict(const Headline& h) {
 // points): the honest figure for "x10 leaves costs at most x10 time" is the worst decade.
 struct Growth {
     std::vector<std::pair<double, double>> points;   // leaves, time
+    // Where the tool measured the decades side by side (canopy_bench_light --growth: every count timed
+    // in each repetition, median of the per-repetition ratios), those ratios; empty otherwise.
+    std::vector<double> paired;
+    double worstPaired() const {
+        double w = std::nan("");
+        for (double r : paired)
+            if (std::isfinite(r) && !(w >= r)) w = r;
+        return w;
+    }
     std::vector<double> ratios() const {
         std::vector<double> out;
         for (size_t i = 1; i < points.size(); ++i)
@@ -316,7 +325,7 @@ struct Sweep {
     // Growth: leaves, and the per-leaf-count arguments.
     std::vector<uint32_t> growthLeaves;
     std::string growthBakeFace, growthLightMap, growthFrameSize;
-    std::string growthRepsBake, growthRepsLight, growthRepsFrame;
+    std::string growthRepsBake, growthRepsLight, growthRepsLightPaired, growthRepsFrame;
     uint32_t headlineMap = 1024;   // light_pass_vs_depth_pass is read at this map size
 };
 
@@ -334,6 +343,7 @@ Sweep makeSweep(bool quick) {
         s.growthFrameSize = "320x180";
         s.growthRepsBake = "1";
         s.growthRepsLight = "2";
+        s.growthRepsLightPaired = "2";
         s.growthRepsFrame = "2";
         s.headlineMap = 512;
     } else {
@@ -347,7 +357,8 @@ Sweep makeSweep(bool quick) {
         s.growthLightMap = "1024";
         s.growthFrameSize = "640x360";
         s.growthRepsBake = "3";
-        s.growthRepsLight = "9";
+        s.growthRepsLight = "5";
+        s.growthRepsLightPaired = "9";
         s.growthRepsFrame = "3";
         s.headlineMap = 1024;
     }
@@ -441,6 +452,10 @@ int runReport(const ReportOptions& o) {
                                             {"--leaves", leavesList, "--sizes", sweep.growthLightMap, "--reps",
                                              sweep.growthRepsLight, "--warmup", "1"},
                                             rawDir));
+    const ToolRun growthLightPaired = add(runTool("growth_light_paired", tools.benchLight,
+                                                  {"--growth", "--leaves", leavesList, "--sizes", sweep.growthLightMap,
+                                                   "--reps", sweep.growthRepsLightPaired, "--warmup", "1"},
+                                                  rawDir));
     for (uint32_t n : sweep.growthLeaves)
         growthFrame.push_back(add(runTool("growth_frame_" + std::to_string(n), tools.benchFrame,
                                           {"--leaves", std::to_string(n), "--sizes", sweep.growthFrameSize, "--reps",
@@ -526,11 +541,14 @@ int runReport(const ReportOptions& o) {
                 break;
             }
     }
+    for (const Record* r : growthLightPaired.select("growth")) lightGrowth.paired.push_back(r->number("ratio"));
+    if (lightGrowth.paired.size() + 1 != lightGrowth.points.size()) lightGrowth.paired.clear();  // incomplete: fall back
     const std::string growthRange = leavesLabel(sweep.growthLeaves.front()) + "–" + leavesLabel(sweep.growthLeaves.back());
     headlines.push_back({"bake_time_growth_10x_leaves", bakeGrowth.worst(), 10.0,
                          "canopy_bake_error GPU raster+count, face " + sweep.growthBakeFace + ", worst decade of " + growthRange});
-    headlines.push_back({"light_pass_growth_10x_leaves", lightGrowth.worst(), 10.0,
-                         "canopy_bench_light, map " + sweep.growthLightMap + ", worst decade of " + growthRange});
+    headlines.push_back({"light_pass_growth_10x_leaves", lightGrowth.paired.empty() ? lightGrowth.worst() : lightGrowth.worstPaired(), 10.0,
+                         "canopy_bench_light --growth (paired), map " + sweep.growthLightMap + ", worst decade of " +
+                             growthRange});
     headlines.push_back({"frame_time_growth_10x_leaves", frameGrowth.worst(), 10.0,
                          "canopy_bench_frame Canopy frame, " + sweep.growthFrameSize + ", worst decade of " + growthRange});
 
@@ -700,7 +718,8 @@ int runReport(const ReportOptions& o) {
         }
     }
     md << "\nTime ratio per ×10 leaves (goal ≤ 10, i.e. at most linear):\n\n";
-    md << "| step | bake GPU | bake wall | light pass | depth pass | Canopy frame |\n|---|---|---|---|---|---|\n";
+    md << "| step | bake GPU | bake wall | light pass | light pass, paired | depth pass | Canopy frame |\n"
+          "|---|---|---|---|---|---|---|\n";
     {
         const auto b = bakeGrowth.ratios(), bw = bakeWallGrowth.ratios(), l = lightGrowth.ratios(), d = depthGrowth.ratios(),
                    f = frameGrowth.ratios();
@@ -708,8 +727,13 @@ int runReport(const ReportOptions& o) {
         for (size_t i = 1; i < sweep.growthLeaves.size(); ++i)
             md << "| " << leavesLabel(sweep.growthLeaves[i - 1]) << " → " << leavesLabel(sweep.growthLeaves[i]) << " | ×"
                << fmt(get(b, i - 1)) << " | ×" << fmt(get(bw, i - 1)) << " | ×" << fmt(get(l, i - 1)) << " | ×"
-               << fmt(get(d, i - 1)) << " | ×" << fmt(get(f, i - 1)) << " |\n";
+               << fmt(get(lightGrowth.paired, i - 1)) << " | ×" << fmt(get(d, i - 1)) << " | ×" << fmt(get(f, i - 1)) << " |\n";
     }
+    md << "\nThe light pass's headline uses the paired column (`" << growthLightPaired.command
+       << "`): every leaf count is timed in each repetition, back to back, and each decade's ratio is the median of the "
+          "per-repetition ratios, as the other headline ratios are. The column before it divides medians taken over "
+          "the sweep of the table above, one count after the other, so a slow stretch of the machine lands on one "
+          "count only.\n";
     const std::string growthPlot = plotter.plot(
         "growth",
         "set title 'Time against leaf count (log-log)'\nset logscale xy\nset format x '10^{%L}'\n"
