@@ -211,22 +211,6 @@ Result createDescriptors(Bake* bake) {
     return Result::Success;
 }
 
-Result createPipelineLayout(Context* c, VkDescriptorSetLayout setLayout, VkShaderStageFlags stages, uint32_t pushBytes,
-                            const char* name, VkPipelineLayout* out) {
-    const VkPushConstantRange range{stages, 0, pushBytes};
-    VkPipelineLayoutCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    info.setLayoutCount = 1;
-    info.pSetLayouts = &setLayout;
-    info.pushConstantRangeCount = 1;
-    info.pPushConstantRanges = &range;
-    const VkResult vr = c->vk.vkCreatePipelineLayout(c->device(), &info, c->allocator(), out);
-    if (vr != VK_SUCCESS) {
-        *out = VK_NULL_HANDLE;
-        return vulkanFailure(c, vr, name);
-    }
-    return Result::Success;
-}
-
 Result createRasterPipeline(Bake* bake) {
     Context* c = bake->context;
     Result r = createPipelineLayout(c, bake->setLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
@@ -239,71 +223,23 @@ Result createRasterPipeline(Bake* bake) {
         const VkBool32 useMask = bake->geometry.hasMasks ? VK_TRUE : VK_FALSE;
         const VkSpecializationMapEntry entry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
         const VkSpecializationInfo spec{1, &entry, sizeof useMask, &useMask};
-        VkPipelineShaderStageCreateInfo stages[2]{};
-        stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vert, "main", nullptr};
-        stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, frag, "main", &spec};
-
-        const VkVertexInputBindingDescription binding{0, layout::kVertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
         const VkVertexInputAttributeDescription attributes[4] = {
             {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
             {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, 12},
             {layout::kAttrLeafId, 0, VK_FORMAT_R32_UINT, 20},
             {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, 24},
         };
-        VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-        vertexInput.vertexBindingDescriptionCount = 1;
-        vertexInput.pVertexBindingDescriptions = &binding;
-        vertexInput.vertexAttributeDescriptionCount = 4;
-        vertexInput.pVertexAttributeDescriptions = attributes;
-        VkPipelineInputAssemblyStateCreateInfo assembly{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
-        assembly.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-        const VkViewport viewport{0.f, 0.f, float(bake->faceSize), float(bake->faceSize), 0.f, 1.f};
-        const VkRect2D scissor{{0, 0}, {bake->faceSize, bake->faceSize}};
-        VkPipelineViewportStateCreateInfo viewportState{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
-        viewportState.viewportCount = 1;
-        viewportState.pViewports = &viewport;
-        viewportState.scissorCount = 1;
-        viewportState.pScissors = &scissor;
-        VkPipelineRasterizationStateCreateInfo raster{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
-        raster.polygonMode = VK_POLYGON_MODE_FILL;
-        raster.cullMode = VK_CULL_MODE_NONE;            // both sides of every leaf are counted
-        raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;  // glTF front; valid because viewProj flips y
-        raster.lineWidth = 1.f;
-        VkPipelineMultisampleStateCreateInfo multisample{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
-        multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;  // integer target: supersample instead
-        VkPipelineDepthStencilStateCreateInfo depth{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
-        depth.depthTestEnable = VK_TRUE;
-        depth.depthWriteEnable = VK_TRUE;
-        depth.depthCompareOp = VK_COMPARE_OP_LESS;
-        VkPipelineColorBlendAttachmentState blendAttachment{};
-        blendAttachment.colorWriteMask = VK_COLOR_COMPONENT_R_BIT;
-        VkPipelineColorBlendStateCreateInfo blend{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
-        blend.attachmentCount = 1;
-        blend.pAttachments = &blendAttachment;
-        const VkFormat colorFormat = VK_FORMAT_R32_UINT;
-        VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
-        rendering.colorAttachmentCount = 1;
-        rendering.pColorAttachmentFormats = &colorFormat;
-        rendering.depthAttachmentFormat = VK_FORMAT_D32_SFLOAT;
-
-        VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
-        info.pNext = &rendering;
-        info.stageCount = 2;
-        info.pStages = stages;
-        info.pVertexInputState = &vertexInput;
-        info.pInputAssemblyState = &assembly;
-        info.pViewportState = &viewportState;
-        info.pRasterizationState = &raster;
-        info.pMultisampleState = &multisample;
-        info.pDepthStencilState = &depth;
-        info.pColorBlendState = &blend;
-        info.layout = bake->rasterLayout;
-        const VkResult vr = c->vk.vkCreateGraphicsPipelines(c->device(), c->desc.pipelineCache, 1, &info, c->allocator(),
-                                                            &bake->rasterPipeline);
-        if (vr != VK_SUCCESS) {
-            bake->rasterPipeline = VK_NULL_HANDLE;
-            r = vulkanFailure(c, vr, "vkCreateGraphicsPipelines (bake raster)");
-        }
+        RasterPipelineDesc desc;
+        desc.name = "vkCreateGraphicsPipelines (bake raster)";
+        desc.layout = bake->rasterLayout;
+        desc.vertexShader = vert;
+        desc.fragmentShader = frag;
+        desc.specialization = &spec;
+        desc.attributes = attributes;
+        desc.colorFormat = VK_FORMAT_R32_UINT;  // integer target: no MSAA, supersample instead
+        desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT;
+        desc.depthFormat = VK_FORMAT_D32_SFLOAT;  // the nearest leaf wins each pixel
+        r = createRasterPipeline(c, desc, &bake->rasterPipeline);
     }
     if (vert) c->vk.vkDestroyShaderModule(c->device(), vert, c->allocator());
     if (frag) c->vk.vkDestroyShaderModule(c->device(), frag, c->allocator());
@@ -486,6 +422,8 @@ Result recordBake(Bake* bake, VkCommandBuffer cmd) noexcept {
     layout::BakeRasterPush push{};
     push.maskCutoff = glm::vec4(bake->maskCutoff, 0.f, 0.f, 0.f);
     const VkDeviceSize vertexOffset = 0;
+    const VkViewport faceViewport{0.f, 0.f, float(bake->faceSize), float(bake->faceSize), 0.f, 1.f};
+    const VkRect2D faceScissor{{0, 0}, {bake->faceSize, bake->faceSize}};
     for (uint32_t face = 0; face < 6; ++face) {
         // One depth image serves all faces: each face waits for the previous face's depth tests.
         imageBarrier(c, cmd, bake->depth.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
@@ -511,6 +449,8 @@ Result recordBake(Bake* bake, VkCommandBuffer cmd) noexcept {
         rendering.pDepthAttachment = &depth;
         vk.vkCmdBeginRendering(cmd, &rendering);
         vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bake->rasterPipeline);
+        vk.vkCmdSetViewport(cmd, 0, 1, &faceViewport);
+        vk.vkCmdSetScissor(cmd, 0, 1, &faceScissor);
         vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bake->rasterLayout, 0, 1, &bake->descriptorSet, 0, nullptr);
         vk.vkCmdBindVertexBuffers(cmd, 0, 1, &bake->geometry.vertices.buffer, &vertexOffset);
         vk.vkCmdBindIndexBuffer(cmd, bake->geometry.indices.buffer, 0, VK_INDEX_TYPE_UINT32);

@@ -96,6 +96,26 @@ void memoryBarrier(const Context* context, VkCommandBuffer cmd, VkPipelineStageF
 Result createShaderModule(const Context* context, std::span<const uint32_t> spirv, const char* name,
                           VkShaderModule* out) noexcept;
 
+// One descriptor set layout + one push-constant range starting at 0.
+Result createPipelineLayout(const Context* context, VkDescriptorSetLayout setLayout, VkShaderStageFlags pushStages,
+                            uint32_t pushBytes, const char* name, VkPipelineLayout* out) noexcept;
+
+// What Canopy's raster pipelines (bake ID views, light pass, the light map's initialising draw)
+// differ in. Shared by all: vertex + fragment stage, binding 0 with the kVertexStride layout of
+// canopy_layouts.h, triangle lists, no culling (both sides of a leaf count), one sample, dynamic
+// viewport and scissor, dynamic rendering with one colour attachment.
+struct RasterPipelineDesc {
+    const char* name = "";                    // for messages
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VkShaderModule vertexShader = VK_NULL_HANDLE, fragmentShader = VK_NULL_HANDLE;
+    const VkSpecializationInfo* specialization = nullptr;   // both stages
+    std::span<const VkVertexInputAttributeDescription> attributes;
+    VkFormat colorFormat = VK_FORMAT_UNDEFINED;
+    VkPipelineColorBlendAttachmentState blend{};
+    VkFormat depthFormat = VK_FORMAT_UNDEFINED;             // set: depth test LESS with writes
+};
+Result createRasterPipeline(const Context* context, const RasterPipelineDesc& desc, VkPipeline* out) noexcept;
+
 // Device-side copy of a GeometryDesc in Canopy's interleaved vertex layout (canopy_layouts.h),
 // plus the alpha-mask array. Built at create time into staging; recordUpload copies once.
 struct GeometryBuffers {

@@ -197,134 +197,64 @@ Result createPipeline(LightPass* pass) {
     write.pImageInfo = &maskInfo;
     context->vk.vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
 
-    const VkPushConstantRange pushRange{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
-                                        sizeof(layout::LightPassPush)};
-    VkPipelineLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    layoutInfo.setLayoutCount = 1;
-    layoutInfo.pSetLayouts = &pass->setLayout;
-    layoutInfo.pushConstantRangeCount = 1;
-    layoutInfo.pPushConstantRanges = &pushRange;
-    vr = context->vk.vkCreatePipelineLayout(device, &layoutInfo, context->allocator(), &pass->pipelineLayout);
-    if (vr != VK_SUCCESS) return pass->pipelineLayout = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass pipeline layout");
+    Result r = createPipelineLayout(context, pass->setLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                                    sizeof(layout::LightPassPush), "light pass pipeline layout", &pass->pipelineLayout);
+    if (r != Result::Success) return r;
 
     VkShaderModule vertexModule = VK_NULL_HANDLE, fragmentModule = VK_NULL_HANDLE;
-    Result r = createShaderModule(context, std::span<const uint32_t>(light_pass_vert, std::size(light_pass_vert)),
-                                  "light_pass.vert", &vertexModule);
-    if (r == Result::Success)
-        r = createShaderModule(context, std::span<const uint32_t>(light_pass_frag, std::size(light_pass_frag)),
-                               "light_pass.frag", &fragmentModule);
-    if (r != Result::Success) {
-        if (vertexModule) context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
-        return r;
-    }
+    r = createShaderModule(context, light_pass_vert, "light_pass.vert", &vertexModule);
+    if (r == Result::Success) r = createShaderModule(context, light_pass_frag, "light_pass.frag", &fragmentModule);
 
     VkBool32 specValues[3] = {pass->geometry.hasMasks ? VK_TRUE : VK_FALSE, pass->countWeighting ? VK_TRUE : VK_FALSE,
                               VK_FALSE};
     const VkSpecializationMapEntry specEntries[3] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)},
                                                      {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)}};
-    VkSpecializationInfo spec{};
-    spec.mapEntryCount = 3;
-    spec.pMapEntries = specEntries;
-    spec.dataSize = sizeof specValues;
-    spec.pData = specValues;
+    const VkSpecializationInfo spec{3, specEntries, sizeof specValues, specValues};
 
-    VkPipelineShaderStageCreateInfo stages[2]{};
-    stages[0].sType = stages[1].sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-    stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
-    stages[0].module = vertexModule;
-    stages[0].pName = "main";
-    stages[0].pSpecializationInfo = &spec;
-    stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
-    stages[1].module = fragmentModule;
-    stages[1].pName = "main";
-    stages[1].pSpecializationInfo = &spec;
-
-    // The leaf id (offset 20) is not read by this pass.
-    const VkVertexInputBindingDescription vertexBinding{0, layout::kVertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
+    // The leaf id (offset 20) is not read by this pass. The opacity stays described even for opaque
+    // foliage: the SPIR-V interface still declares the input (one shader, specialised), and
+    // validation requires every declared input to be provided. kSpecCountWeighting = false leaves
+    // the input unused after specialisation, so the driver drops the fetch itself (docs/features.md).
     const VkVertexInputAttributeDescription attributes[] = {
         {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
         {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, 12},
         {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, 24},
         {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, 28},
     };
-    VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-    vertexInput.vertexBindingDescriptionCount = 1;
-    vertexInput.pVertexBindingDescriptions = &vertexBinding;
-    // The opacity stays described even for opaque foliage: the SPIR-V interface still declares the
-    // input (one shader, specialised), and validation requires every declared input to be provided.
-    // kSpecCountWeighting = false leaves the input unused after specialisation, so the driver drops
-    // the fetch itself (docs/features.md).
-    vertexInput.vertexAttributeDescriptionCount = uint32_t(std::size(attributes));
-    vertexInput.pVertexAttributeDescriptions = attributes;
-
-    VkPipelineInputAssemblyStateCreateInfo inputAssembly{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
-    inputAssembly.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-    VkPipelineViewportStateCreateInfo viewport{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
-    viewport.viewportCount = 1;
-    viewport.scissorCount = 1;
-    VkPipelineRasterizationStateCreateInfo raster{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
-    raster.polygonMode = VK_POLYGON_MODE_FILL;
-    raster.cullMode = VK_CULL_MODE_NONE;  // both faces of a leaf count along the light
-    raster.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
-    raster.lineWidth = 1.f;
-    VkPipelineMultisampleStateCreateInfo multisample{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
-    multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
-
+    RasterPipelineDesc desc;
+    desc.name = "light pass pipeline";
+    desc.layout = pass->pipelineLayout;
+    desc.vertexShader = vertexModule;
+    desc.fragmentShader = fragmentModule;
+    desc.specialization = &spec;
+    desc.attributes = attributes;
+    desc.colorFormat = kLightMapFormat;
     // MIN ignores the factors; ADD with ONE/ONE sums the opacities.
-    VkPipelineColorBlendAttachmentState blend{};
-    blend.blendEnable = VK_TRUE;
-    blend.srcColorBlendFactor = VK_BLEND_FACTOR_ONE;
-    blend.dstColorBlendFactor = VK_BLEND_FACTOR_ONE;
-    blend.colorBlendOp = VK_BLEND_OP_MIN;
-    blend.srcAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
-    blend.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
-    blend.alphaBlendOp = VK_BLEND_OP_ADD;
-    // B is not written: it carries nothing (it stays at its clear value 1), and on lavapipe the
+    desc.blend.blendEnable = VK_TRUE;
+    desc.blend.srcColorBlendFactor = VK_BLEND_FACTOR_ONE;
+    desc.blend.dstColorBlendFactor = VK_BLEND_FACTOR_ONE;
+    desc.blend.colorBlendOp = VK_BLEND_OP_MIN;
+    desc.blend.srcAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
+    desc.blend.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
+    desc.blend.alphaBlendOp = VK_BLEND_OP_ADD;
+    // B is not written: it carries nothing (it stays at its initial value 1), and on lavapipe the
     // blend cost grows with the channels written -- skipping it made the pass ~19% faster
     // (canopy_bench_light --variants, docs/lighting.md).
-    blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_A_BIT;
-    VkPipelineColorBlendStateCreateInfo colorBlend{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
-    colorBlend.attachmentCount = 1;
-    colorBlend.pAttachments = &blend;
-
-    const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
-    VkPipelineDynamicStateCreateInfo dynamic{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
-    dynamic.dynamicStateCount = uint32_t(std::size(dynamicStates));
-    dynamic.pDynamicStates = dynamicStates;
-
-    VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
-    rendering.colorAttachmentCount = 1;
-    rendering.pColorAttachmentFormats = &kLightMapFormat;
-
-    VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
-    info.pNext = &rendering;
-    info.stageCount = 2;
-    info.pStages = stages;
-    info.pVertexInputState = &vertexInput;
-    info.pInputAssemblyState = &inputAssembly;
-    info.pViewportState = &viewport;
-    info.pRasterizationState = &raster;
-    info.pMultisampleState = &multisample;
-    info.pColorBlendState = &colorBlend;
-    info.pDynamicState = &dynamic;
-    info.layout = pass->pipelineLayout;
-    vr = context->vk.vkCreateGraphicsPipelines(device, context->desc.pipelineCache, 1, &info, context->allocator(),
-                                               &pass->pipeline);
-    if (vr == VK_SUCCESS && pass->initByDraw) {
+    desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_A_BIT;
+    if (r == Result::Success) r = createRasterPipeline(context, desc, &pass->pipeline);
+    if (r == Result::Success && pass->initByDraw) {
         // The initialising draw: same shaders specialised, no blending, every channel written.
         specValues[2] = VK_TRUE;
-        blend.blendEnable = VK_FALSE;
-        blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
-                               VK_COLOR_COMPONENT_A_BIT;
-        vr = context->vk.vkCreateGraphicsPipelines(device, context->desc.pipelineCache, 1, &info, context->allocator(),
-                                                   &pass->initPipeline);
-        if (vr != VK_SUCCESS) pass->initPipeline = VK_NULL_HANDLE;
+        desc.name = "light map initialising pipeline";
+        desc.blend = {};
+        desc.blend.colorWriteMask =
+            VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+        r = createRasterPipeline(context, desc, &pass->initPipeline);
     }
-    context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
-    context->vk.vkDestroyShaderModule(device, fragmentModule, context->allocator());
-    if (vr != VK_SUCCESS) return pass->pipeline = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass pipeline");
-    return Result::Success;
+    if (vertexModule) context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
+    if (fragmentModule) context->vk.vkDestroyShaderModule(device, fragmentModule, context->allocator());
+    return r;
 }
 
 // True when some leaf drawn by the pass has transparency > 0 (its count weight differs from 1).
