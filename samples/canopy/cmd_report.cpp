@@ -580,7 +580,9 @@ int runReport(const ReportOptions& o) {
     for (const Headline& h : headlines)
         md << "| `" << h.name << "` | " << fixed(h.value, 3) << " | ≤ " << fmt(h.goal) << " | **" << verdict(h) << "** | "
            << h.measuredOn << " |\n";
-    md << "\n";
+    md << "\nWhat each figure costs and, where one misses, what limits it (profiles and variants): the light pass and the "
+          "frame in [docs/lighting.md](../lighting.md), the count pass in [docs/bake.md](../bake.md), the growth "
+          "statistics in [docs/reading-the-report.md](../reading-the-report.md).\n\n";
 
     // Bake error vs time.
     md << "## Bake: error against run time\n\n";
