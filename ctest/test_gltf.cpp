@@ -634,6 +634,40 @@ TEST(GltfSave, RoundTripKeepsBakedValuesExactly) {
     EXPECT_FALSE(doc["buffers"][0].contains("uri")) << "GLB buffer is the BIN chunk";
 }
 
+// One leaf mesh drawn by three nodes: each instance bakes to its own values, and the saved file keeps
+// all three (the first node keeps the mesh, the others get copies sharing the geometry accessors).
+TEST(GltfSave, InstancedMeshKeepsEveryInstancesBake) {
+    GltfBuilder b;
+    Quad q;
+    const int leaves = b.mesh("leaves", quadAttributes(b, q), b.indices(q.idx), -1);
+    b.node({{"mesh", leaves}}, true);
+    const int parent = b.node({{"translation", {3, 0, 0}}, {"children", json::array()}}, true);
+    b.doc["nodes"][size_t(parent)]["children"].push_back(b.node({{"mesh", leaves}, {"translation", {0, 2, 0}}}, false));
+    b.node({{"mesh", leaves}, {"translation", {-3, 0, 0}}}, true);
+    const fs::path input = b.write("instanced_in.glb", true);
+    Scene s = loadOk(input);
+    ASSERT_EQ(s.primitives.size(), 3u);
+    fillBaked(s);
+    for (size_t i = 0; i < s.primitives.size(); ++i)
+        for (glm::vec3& v : s.primitives[i].ambientFront) v.y = 0.1f * float(i + 1);  // a different bake per instance
+    const fs::path out = tempDir() / "instanced_out.glb";
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(input.string(), s, out.string(), &error), Result::Success) << error;
+    const Scene r = loadOk(out);
+    expectSameBaked(s, r);
+    // Saving again from the written file changes nothing: every node now has its own mesh.
+    const fs::path out2 = tempDir() / "instanced_again.glb";
+    ASSERT_EQ(gltf::saveScene(out.string(), r, out2.string(), &error), Result::Success) << error;
+    expectSameBaked(s, loadOk(out2));
+    const std::vector<uint8_t> glb = readFile(out);
+    uint32_t jsonLength;
+    std::memcpy(&jsonLength, &glb[12], 4);
+    const json doc = json::parse(std::string(glb.begin() + 20, glb.begin() + 20 + jsonLength));
+    EXPECT_EQ(doc["meshes"].size(), 3u);
+    EXPECT_EQ(doc["meshes"][1]["primitives"][0]["attributes"]["POSITION"], doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"])
+        << "copies share the geometry accessors";
+}
+
 TEST(GltfSave, BirchRoundTripEmbedsImages) {
     gltf::LoadOptions opt;
     opt.overrides = {{"Material.002", SurfaceClass::Occluder}};

@@ -952,17 +952,42 @@ void saveInto(const std::string& inputPath, const scene::Scene& s, const std::st
     if (!readRegularFile(inputPath, &bytes, &problem) || !parseModel(bytes, inputPath, &images, &model, nullptr, &problem))
         throw LoadError{problem};
 
-    std::map<std::pair<int, int>, bool> done;  // a mesh primitive shared by several nodes: first instance wins
+    const auto hasBake = [](const scene::Primitive& p) {
+        return p.surface == SurfaceClass::Foliage && !(p.ambientFront.empty() && p.ambientBack.empty() && p.visibility.empty());
+    };
+    // A mesh drawn by several nodes has one set of vertex attributes, but every instance sits elsewhere in
+    // the crown and bakes to its own values. The first node keeps the mesh; every further node gets its
+    // own copy (its primitives share the input's accessors, only the baked attributes differ), so each
+    // instance keeps its own ambient term. A node reached twice through a shared parent (a DAG) is one
+    // node in the file: its first instance wins.
+    std::map<std::pair<int, int>, int> meshOfInstance;  // (input mesh, node) -> mesh written for that node
+    std::map<int, int> meshOwner;                       // input mesh -> node that keeps it
     for (const scene::Primitive& p : s.primitives) {
-        if (p.surface != SurfaceClass::Foliage) continue;
-        if (p.ambientFront.empty() && p.ambientBack.empty() && p.visibility.empty()) continue;
+        if (!hasBake(p)) continue;
         if (p.gltfMesh < 0 || size_t(p.gltfMesh) >= model.meshes.size() || p.gltfPrimitive < 0 ||
-            size_t(p.gltfPrimitive) >= model.meshes[size_t(p.gltfMesh)].primitives.size())
+            size_t(p.gltfPrimitive) >= model.meshes[size_t(p.gltfMesh)].primitives.size() || p.gltfNode < 0 ||
+            size_t(p.gltfNode) >= model.nodes.size() || model.nodes[size_t(p.gltfNode)].mesh != p.gltfMesh)
             throw LoadError{"primitive '" + p.name + "' does not come from this glTF file"};
-        if (done[{p.gltfMesh, p.gltfPrimitive}]) continue;
-        done[{p.gltfMesh, p.gltfPrimitive}] = true;
-        tinygltf::Primitive& gp = model.meshes[size_t(p.gltfMesh)].primitives[size_t(p.gltfPrimitive)];
-        const std::string label = "mesh " + std::to_string(p.gltfMesh) + " primitive " + std::to_string(p.gltfPrimitive);
+        if (meshOfInstance.count({p.gltfMesh, p.gltfNode})) continue;
+        if (meshOwner.emplace(p.gltfMesh, p.gltfNode).second) {
+            meshOfInstance[{p.gltfMesh, p.gltfNode}] = p.gltfMesh;
+            continue;
+        }
+        tinygltf::Mesh copy = model.meshes[size_t(p.gltfMesh)];
+        copy.name += (copy.name.empty() ? "" : " ") + std::string("(node ") + std::to_string(p.gltfNode) + ")";
+        model.meshes.push_back(std::move(copy));
+        const int copied = int(model.meshes.size() - 1);
+        model.nodes[size_t(p.gltfNode)].mesh = copied;
+        meshOfInstance[{p.gltfMesh, p.gltfNode}] = copied;
+    }
+    std::map<std::pair<int, int>, bool> done;  // (mesh written, primitive): first instance wins
+    for (const scene::Primitive& p : s.primitives) {
+        if (!hasBake(p)) continue;
+        const int meshIndex = meshOfInstance.at({p.gltfMesh, p.gltfNode});
+        if (done[{meshIndex, p.gltfPrimitive}]) continue;
+        done[{meshIndex, p.gltfPrimitive}] = true;
+        tinygltf::Primitive& gp = model.meshes[size_t(meshIndex)].primitives[size_t(p.gltfPrimitive)];
+        const std::string label = "mesh " + std::to_string(meshIndex) + " primitive " + std::to_string(p.gltfPrimitive);
         auto posIt = gp.attributes.find("POSITION");
         if (posIt == gp.attributes.end()) throw LoadError{label + ": missing POSITION"};
         const AccessorView pos = viewAccessor(model, posIt->second, label + " POSITION");

@@ -41,8 +41,9 @@ Result loadSceneFromMemory(const void* data, size_t size, const std::string& nam
 // foliage primitive of `scene` that carries baked data: the front term in COLOR_0 (VEC3 float),
 // or in _CANOPY_AO when the input primitive already had COLOR_0; the back term in _CANOPY_AO_BACK
 // (VEC3 float); visible pixel counts in _CANOPY_VISIBILITY (VEC2 float). `scene` must come from
-// loadScene(inputPath). The file is written to a temporary name and renamed, so a failure leaves
-// no partial output.
+// loadScene(inputPath). A mesh drawn by several nodes is split: the first node keeps it, each further
+// node gets a copy (same geometry accessors) carrying its own baked values. The file is written to a
+// temporary name and renamed, so a failure leaves no partial output.
 Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath,
                  std::string* error);
 
