@@ -1,18 +1,20 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 // canopy_lighting_error: evaluates glsl/canopy_lighting.glsl (the shipped shading functions, not a
-// copy) at sample points on the leaves, reading the light map Canopy's pass just rendered.
+// copy) at sample points on the leaves (both self-shadow models) and on receivers (ground, trunk,
+// branches: the receiver term), reading the light map Canopy's pass just rendered.
 #include "canopy_lighting.glsl"
 
 layout(local_size_x = 64) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Points { vec4 points[]; };     // xyz, w = leaf transparency
-layout(std430, set = 0, binding = 1) writeonly buffer Results { vec4 results[]; };  // 2 per point
+layout(std430, set = 0, binding = 1) writeonly buffer Results { vec4 results[]; };  // 3 per point
 layout(set = 0, binding = 2) uniform sampler2D lightMap;
 
 layout(push_constant) uniform Push {
     mat4 worldToLight;
-    uvec4 count;
+    uvec4 count;       // x = points
+    vec4 receivers;    // x = the scene-wide leaf transparency the receiver term uses
 } pc;
 
 void main() {
@@ -21,6 +23,7 @@ void main() {
     const vec4 p = points[i];
     const CanopyLightSample s = canopyFetchLightMap(lightMap, pc.worldToLight, p.xyz);
     const float f = canopyIsEmpty(s) ? 0.0 : canopyDepthFraction(s.zFragment, s.zNear, s.zFar);
-    results[2u * i] = vec4(canopyEq4(s, p.w), canopyLeafTransmittance(s, p.w), s.count, f);
-    results[2u * i + 1u] = vec4(s.zNear, s.zFar, s.zFragment, canopyIsEmpty(s) ? 1.0 : 0.0);
+    results[3u * i] = vec4(canopyEq4(s, p.w), canopyLeafTransmittance(s, p.w), s.count, f);
+    results[3u * i + 1u] = vec4(s.zNear, s.zFar, s.zFragment, canopyIsEmpty(s) ? 1.0 : 0.0);
+    results[3u * i + 2u] = vec4(canopyReceiverVisibility(s, pc.receivers.x), 0.0, 0.0, 0.0);
 }

@@ -11,6 +11,11 @@
 //                     transmittance -> W * f / (1 - alpha) (the leaf count the model assumes),
 //   light:            Eq. 4's L = alpha * Nc * (1 - f) and T, both against exact prod(alpha_i),
 // as mean absolute error, RMS and 95th percentile of the absolute error.
+// Receivers (sect. 3.3): a grid on the ground plane y = 0 under the crown's shadow and random points
+// on the trunk and branches (inside the crown, where the partial depth fraction matters) get
+// canopyReceiverVisibility with the scene's mean leaf transparency, against the exact transmittance
+// prod(alpha_i) over every leaf on the ray from the point to the light:
+//   map=<n> receivers=<ground|wood> points=<n> shadowed=<n> visibility_mae=.. visibility_rms=.. visibility_p95=.. exact_mean=..
 #include <canopy/canopy.h>
 
 #include <glm/glm.hpp>
@@ -37,6 +42,7 @@ struct Options {
     uint32_t leaves = 0;  // 0 = the default tree
     std::vector<uint32_t> sizes{256, 512, 1024, 2048};
     uint32_t pointsPerLeaf = 2;  // random points per leaf, besides its centre
+    uint32_t woodPoints = 2000;  // random receiver points on the trunk and branches
     uint32_t reps = 5;
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
     bool markdown = false;
@@ -53,7 +59,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
         if (a == "--help" || a == "-h") {
             std::printf(
                 "usage: canopy_lighting_error [--leaves N] [--sizes 256,512,1024,2048] [--points-per-leaf 2]\n"
-                "                             [--reps 5] [--light x,y,z] [--markdown]\n");
+                "                             [--wood-points 2000] [--reps 5] [--light x,y,z] [--markdown]\n");
             std::exit(0);
         } else if (a == "--leaves") {
             if (!needValue() || !bench::parseUint(argv[++i], "--leaves", &o->leaves)) return false;
@@ -68,6 +74,12 @@ bool parseArgs(int argc, char** argv, Options* o) {
             if (!needValue() || !bench::parseUint(argv[++i], "--points-per-leaf", &o->pointsPerLeaf)) return false;
             if (o->pointsPerLeaf > 64) {
                 std::fprintf(stderr, "error: --points-per-leaf: %u is above 64\n", o->pointsPerLeaf);
+                return false;
+            }
+        } else if (a == "--wood-points") {
+            if (!needValue() || !bench::parseUint(argv[++i], "--wood-points", &o->woodPoints)) return false;
+            if (o->woodPoints > 1000000) {
+                std::fprintf(stderr, "error: --wood-points: %u is above 1000000\n", o->woodPoints);
                 return false;
             }
         } else if (a == "--reps") {
@@ -90,8 +102,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
 
 struct SamplePoint {
     glm::dvec3 position;
-    uint32_t leafId;
-    double alpha;       // this leaf's transparency
+    uint32_t leafId;    // 0 for a receiver point (no own leaf to exclude)
+    double alpha;       // this leaf's transparency (receivers: the scene's mean)
     uint32_t exactLeaves = 0;
     double exactTransmittance = 1.0;
 };
@@ -139,6 +151,65 @@ std::vector<SamplePoint> samplePoints(const scene::CanopyGeometry& g, uint32_t e
     return points;
 }
 
+// Receiver points. Ground: a kGroundGrid^2 grid on y = 0 over the rectangle the crown's bounding box
+// shades along the light. Wood: `count` area-weighted random points on the scene's occluders
+// (trunk, branches), lifted 1e-4 along the face normal.
+constexpr uint32_t kGroundGrid = 64;
+std::vector<SamplePoint> groundPoints(const scene::CanopyGeometry& g, const glm::dvec3& lightDirection, double sceneAlpha) {
+    std::vector<SamplePoint> out;
+    if (!(std::abs(lightDirection.y) > 1e-6) || g.positions.empty()) return out;
+    glm::dvec2 lo(INFINITY), hi(-INFINITY);
+    for (size_t v = 0; v + 2 < g.positions.size(); v += 3) {
+        const glm::dvec3 p(g.positions[v], g.positions[v + 1], g.positions[v + 2]);
+        const glm::dvec3 q = p - lightDirection * (p.y / lightDirection.y);  // along the light down to y = 0
+        lo = glm::min(lo, glm::dvec2(q.x, q.z));
+        hi = glm::max(hi, glm::dvec2(q.x, q.z));
+    }
+    for (uint32_t j = 0; j < kGroundGrid; ++j)
+        for (uint32_t i = 0; i < kGroundGrid; ++i) {
+            const double x = lo.x + (hi.x - lo.x) * (i + 0.5) / kGroundGrid, z = lo.y + (hi.y - lo.y) * (j + 0.5) / kGroundGrid;
+            out.push_back({glm::dvec3(x, 0.0, z), 0u, sceneAlpha});
+        }
+    return out;
+}
+
+std::vector<SamplePoint> woodPoints(const scene::Scene& s, uint32_t count, double sceneAlpha) {
+    struct Tri {
+        glm::dvec3 a, b, c;
+        double area;
+    };
+    std::vector<Tri> tris;
+    double total = 0;
+    for (const scene::Primitive& p : s.primitives) {
+        if (p.surface == scene::SurfaceClass::Foliage || p.name == "ground") continue;
+        for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+            const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
+            const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
+            if (!(area > 0)) continue;
+            tris.push_back({a, b, c, area});
+            total += area;
+        }
+    }
+    std::vector<SamplePoint> out;
+    if (tris.empty()) return out;
+    uint64_t state = 0x2545f4914f6cdd1dull;  // fixed: the same points every run
+    auto uniform = [&]() {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * (1.0 / 9007199254740992.0);
+    };
+    for (uint32_t k = 0; k < count; ++k) {
+        double pick = uniform() * total;
+        size_t which = 0;
+        while (which + 1 < tris.size() && pick > tris[which].area) pick -= tris[which++].area;
+        const Tri& t = tris[which];
+        double u = uniform(), v = uniform();
+        if (u + v > 1) u = 1 - u, v = 1 - v;
+        const glm::dvec3 n = glm::normalize(glm::cross(t.b - t.a, t.c - t.a));
+        out.push_back({t.a + u * (t.b - t.a) + v * (t.c - t.a) + 1e-4 * n, 0u, sceneAlpha});
+    }
+    return out;
+}
+
 // Exact leaves between the light and each point (distinct leaf ids hit by the ray from the point
 // towards the light, its own leaf excluded) with the reference ray caster; a uniform grid over
 // the plane across the light only narrows the triangles each ray is tested against.
@@ -183,7 +254,8 @@ void exactCounts(const scene::CanopyGeometry& g, const glm::dvec3& lightDirectio
     }
 }
 
-// The compute evaluator: points in, (Eq4, T, count, f) + (Zn, Zf, Zx, empty) out per point.
+// The compute evaluator: points in, (Eq4, T, count, f) + (Zn, Zf, Zx, empty) + (receiver visibility)
+// out per point.
 class Evaluator {
 public:
     Evaluator(host::VulkanHost& h, const std::vector<SamplePoint>& points)
@@ -192,7 +264,7 @@ public:
           kernel_(h, lighting_error_comp, sizeof lighting_error_comp, /*storageBuffers=*/2, /*sampledImage=*/true,
                   sizeof(Push)) {
         pointBuffer_ = h.createBuffer(points.size() * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-        resultBuffer_ = h.createBuffer(points.size() * 32, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+        resultBuffer_ = h.createBuffer(points.size() * 48, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
         float* dst = static_cast<float*>(pointBuffer_.mapped);
         for (size_t i = 0; i < points.size(); ++i) {
             dst[4 * i + 0] = float(points[i].position.x);
@@ -207,11 +279,12 @@ public:
     }
 
     // Points the set at the current light map (its handles change with resizeLightMap).
-    void bind(const LightMapInfo& info) {
+    void bind(const LightMapInfo& info, float sceneAlpha) {
         const VkDescriptorImageInfo image{info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
         kernel_.bind({pointBuffer_.buffer, resultBuffer_.buffer}, &image);
         std::memcpy(push_.m, info.worldToLight, sizeof push_.m);
         push_.count[0] = count_;
+        push_.receivers[0] = sceneAlpha;
     }
 
     // Results are read on the host after the fence (the kernel makes them visible to it).
@@ -222,6 +295,7 @@ private:
     struct Push {
         float m[16];
         uint32_t count[4];
+        float receivers[4];
     };
     host::VulkanHost& host_;
     uint32_t count_;
@@ -265,20 +339,34 @@ int main(int argc, char** argv) {
     const bench::Foliage foliage = bench::makeTree(options.leaves);
     const glm::dvec3 lightDirection = glm::normalize(glm::dvec3(options.light[0], options.light[1], options.light[2]));
     std::vector<SamplePoint> points = samplePoints(foliage.geometry, options.pointsPerLeaf);
+    const size_t leafPoints = points.size();
+    // The receiver term's representative transparency: the scene's mean, as the sample renderer uses.
+    double sceneAlpha = 0;
+    for (float t : foliage.geometry.leafTransparency) sceneAlpha += t;
+    sceneAlpha /= double(std::max<size_t>(foliage.geometry.leafTransparency.size(), 1));
+    const std::vector<SamplePoint> ground = groundPoints(foliage.geometry, lightDirection, sceneAlpha);
+    const std::vector<SamplePoint> wood = woodPoints(foliage.scene, options.woodPoints, sceneAlpha);
+    points.insert(points.end(), ground.begin(), ground.end());
+    points.insert(points.end(), wood.begin(), wood.end());
+    const size_t groundEnd = leafPoints + ground.size();
     exactCounts(foliage.geometry, lightDirection, &points);
     double meanExact = 0, meanT = 0;
     uint32_t maxExact = 0;
-    for (const SamplePoint& p : points) {
+    for (size_t i = 0; i < leafPoints; ++i) {
+        const SamplePoint& p = points[i];
         meanExact += p.exactLeaves;
         meanT += p.exactTransmittance;
         maxExact = std::max(maxExact, p.exactLeaves);
     }
-    meanExact /= double(std::max<size_t>(points.size(), 1));
-    meanT /= double(std::max<size_t>(points.size(), 1));
+    meanExact /= double(std::max<size_t>(leafPoints, 1));
+    meanT /= double(std::max<size_t>(leafPoints, 1));
     std::printf("device: %s\n", host->deviceDescription().c_str());
     std::printf("tree leaves=%u triangles=%u light=(%g, %g, %g) samples=%zu (centre + %u random per leaf)\n",
                 foliage.leafCount, foliage.triangleCount, lightDirection.x, lightDirection.y, lightDirection.z,
-                points.size(), options.pointsPerLeaf);
+                leafPoints, options.pointsPerLeaf);
+    std::printf("receiver_points ground=%zu ground_grid=%ux%u wood=%zu scene_alpha=%.3f (ground: y = 0 under the crown; wood: "
+                "trunk and branches)\n",
+                ground.size(), kGroundGrid, kGroundGrid, wood.size(), sceneAlpha);
     std::printf("exact: mean leaves in front %.3f (max %u), mean transmittance %.4f\n", meanExact, maxExact, meanT);
 
     LightPassDesc desc;
@@ -308,7 +396,7 @@ int main(int argc, char** argv) {
         Evaluator evaluator(*host, points);
         for (uint32_t size : options.sizes) {
             if (resizeLightMap(pass.get(), size, size) != Result::Success) return 1;
-            evaluator.bind(lightMapInfo(pass.get()));
+            evaluator.bind(lightMapInfo(pass.get()), float(sceneAlpha));
             std::vector<double> times;
             // The first submission pays the JIT: one untimed, then reps timed; the last one evaluates.
             for (uint32_t rep = 0; rep <= options.reps; ++rep) {
@@ -329,9 +417,9 @@ int main(int argc, char** argv) {
             const float* res = evaluator.results();
             std::vector<double> leafErr[2], lightErr[2];
             uint32_t empty = 0;
-            for (size_t i = 0; i < points.size(); ++i) {
-                const double eq4 = res[8 * i + 0], T = res[8 * i + 1], W = res[8 * i + 2], f = res[8 * i + 3];
-                empty += res[8 * i + 7] > 0.5f ? 1u : 0u;
+            for (size_t i = 0; i < leafPoints; ++i) {
+                const double eq4 = res[12 * i + 0], T = res[12 * i + 1], W = res[12 * i + 2], f = res[12 * i + 3];
+                empty += res[12 * i + 7] > 0.5f ? 1u : 0u;
                 const SamplePoint& p = points[i];
                 const double opacity = 1.0 - p.alpha;
                 const double eq4Leaves = W * f;  // Eq. 4's Nc is the map's count
@@ -340,6 +428,24 @@ int main(int argc, char** argv) {
                 leafErr[1].push_back(std::abs(tLeaves - p.exactLeaves));
                 lightErr[0].push_back(std::abs(eq4 - p.exactTransmittance));
                 lightErr[1].push_back(std::abs(T - p.exactTransmittance));
+            }
+            // Receivers: visibility against the exact transmittance, ground and wood apart.
+            for (int set = 0; set < 2; ++set) {
+                const size_t begin = set == 0 ? leafPoints : groundEnd, end = set == 0 ? groundEnd : points.size();
+                std::vector<double> errors;
+                uint32_t shadowed = 0;
+                double exactMean = 0;
+                for (size_t i = begin; i < end; ++i) {
+                    const double exact = points[i].exactTransmittance;
+                    errors.push_back(std::abs(double(res[12 * i + 8]) - exact));
+                    shadowed += exact < 1.0 ? 1u : 0u;
+                    exactMean += exact;
+                }
+                const ErrorStats e = statsOf(errors);
+                std::printf("map=%u receivers=%s points=%zu shadowed=%u visibility_mae=%.4f visibility_rms=%.4f "
+                            "visibility_p95=%.4f exact_mean=%.4f\n",
+                            size, set == 0 ? "ground" : "wood", end - begin, shadowed, e.mae, e.rms, e.p95,
+                            end > begin ? exactMean / double(end - begin) : 0.0);
             }
             Row row{size, bench::median(times) * 1e-6, {}, {}, empty};
             for (int m = 0; m < 2; ++m) {

@@ -35,8 +35,10 @@ run_and_check(canopy_bench_light_growth
          "growth_time leaves=1000 map=64 light_pass_ms=${num}\n"
          "growth leaves=100 to=1000 map=64 ratio=${num}\n")
 run_and_check(canopy_lighting_error
-  COMMAND ${ERROR_TOOL} --leaves 300 --sizes 64,128 --points-per-leaf 1 --reps 1
+  COMMAND ${ERROR_TOOL} --leaves 300 --sizes 64,128 --points-per-leaf 1 --wood-points 200 --reps 1
   EXPECT "samples=600 "
+         "map=64 receivers=ground points=4096 shadowed=[0-9]+ visibility_mae=${num} visibility_rms=${num} visibility_p95=${num} exact_mean=${num}\n"
+         "map=128 receivers=wood points=200 shadowed=[0-9]+ visibility_mae=${num} visibility_rms=${num} visibility_p95=${num} exact_mean=${num}\n"
          "map=64 light_pass_ms=${num} model=eq4 leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n"
          "map=128 light_pass_ms=${num} model=transmittance leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n")
 # Bad input is refused with a message naming the argument.

@@ -514,7 +514,7 @@ int runReport(const ReportOptions& o) {
         if (!rows.empty()) h.measuredOn = "canopy_bake_error, default tree, face " + rows.back()->text("face");
         headlines.push_back(h);
     }
-    Growth bakeGrowth, bakeWallGrowth, lightGrowth, depthGrowth, frameGrowth;
+    Growth bakeGrowth, bakeWallGrowth, lightGrowth, depthGrowth, frameGrowth, shadingGrowth;
     std::vector<double> bakeMemory, lightMemory;
     for (size_t i = 0; i < sweep.growthLeaves.size(); ++i) {
         const double n = sweep.growthLeaves[i];
@@ -538,6 +538,7 @@ int runReport(const ReportOptions& o) {
         for (const Record& r : growthFrame[i].records)
             if (r.text("config") == "canopy") {
                 frameGrowth.points.push_back({n, r.number("frame_ms")});
+                shadingGrowth.points.push_back({n, r.number("main_pass_ms")});
                 break;
             }
     }
@@ -642,16 +643,47 @@ int runReport(const ReportOptions& o) {
             }
             dat << "\n\n";
         }
+        // Third block: the receiver term on the ground (visibility MAE), same maps and times.
+        dat << "# receivers ground: map light_pass_ms visibility_mae\n";
+        for (const Record& r : lighting.records) {
+            if (r.text("receivers") != "ground" || !r.has("points")) continue;
+            for (const Record& m : lighting.records)
+                if (m.text("model") == "transmittance" && m.text("map") == r.text("map")) {
+                    dat << r.text("map") << " " << m.text("light_pass_ms") << " " << r.text("visibility_mae") << "\n";
+                    break;
+                }
+        }
+        dat << "\n\n";
     }
     const std::string lightPlot = plotter.plot(
         "light_pareto",
-        "set title 'Light map: self-shadow error against light-pass time (default tree)'\nset logscale xy\n"
+        "set title 'Light map: shadow error against light-pass time (default tree)'\nset logscale xy\n"
         "set key bottom left\n"
-        "set xlabel 'light pass GPU time (ms)'\nset ylabel 'light (transmittance) MAE vs exact ray cast'\n"
-        "plot " + plotter.data("light_pareto") + " index 0 using 2:3 with linespoints pt 7 title 'Eq. 4 (paper)', \\\n"
-        "     '' index 1 using 2:3 with linespoints pt 5 title 'transmittance', \\\n"
+        "set xlabel 'light pass GPU time (ms)'\nset ylabel 'MAE against the exact ray cast'\n"
+        "plot " + plotter.data("light_pareto") + " index 0 using 2:3 with linespoints pt 7 title 'leaves, Eq. 4 (paper)', \\\n"
+        "     '' index 1 using 2:3 with linespoints pt 5 title 'leaves, transmittance', \\\n"
+        "     '' index 2 using 2:3 with linespoints pt 9 title 'ground receivers', \\\n"
         "     '' index 1 using 2:3:(sprintf('%d', $1)) with labels offset 0,1 font ',9' notitle\n");
     if (!lightPlot.empty()) md << "\n![light error against light-pass time](" << lightPlot << ")\n";
+    md << "\n";
+
+    // Receivers.
+    md << "## Light map: receiver shadows against exact transmittance\n\n";
+    md << "Same run. Ground: a grid on y = 0 under the crown's shadow; wood: random points on the trunk and branches "
+          "(inside the crown). Canopy's receiver term (`canopyReceiverVisibility`, the scene's mean leaf transparency) "
+          "against the exact transmittance, the product of the transparencies of every leaf on the ray to the light "
+          "(CPU ray cast). \"shadowed\" counts the points whose exact transmittance is below 1.\n\n";
+    md << "| map | light pass ms | receivers | points | shadowed | exact mean | visibility MAE | RMS | p95 |\n";
+    md << "|---|---|---|---|---|---|---|---|---|\n";
+    for (const Record& r : lighting.records) {
+        if (!r.has("receivers") || !r.has("points")) continue;
+        double passMs = std::nan("");
+        for (const Record& m : lighting.records)
+            if (m.has("model") && m.text("map") == r.text("map")) passMs = m.number("light_pass_ms");
+        md << "| " << r.text("map") << " | " << fmt(passMs) << " | " << r.text("receivers") << " | " << r.text("points")
+           << " | " << r.text("shadowed") << " | " << fmt(r.number("exact_mean")) << " | " << fmt(r.number("visibility_mae"))
+           << " | " << fmt(r.number("visibility_rms")) << " | " << fmt(r.number("visibility_p95")) << " |\n";
+    }
     md << "\n";
 
     // Light pass vs depth pass.
@@ -696,11 +728,11 @@ int runReport(const ReportOptions& o) {
     md << "Procedural trees of " << growthRange << " leaves (trunk and branches included in the bake). Bake: `canopy_bake_error "
           "--sizes " << sweep.growthBakeFace << "` (GPU = raster + count; wall = one whole bake with its readback); light "
           "pass: `" << growthLight.command << "`; frame: `canopy_bench_frame --sizes " << sweep.growthFrameSize
-       << "` (Canopy configuration). Memory is Canopy's own MemoryReport: what createBake allocated "
+       << "` (Canopy configuration; shading = its main pass, every surface lit with the light map). Memory is Canopy's own MemoryReport: what createBake allocated "
           "(bakeAllocatedMemory, at that face) and what the light pass needs at that map (queryLightPassMemory). "
           "A ratio near 10 per decade is linear; the verdicts are strict (×10.03 would be a MISS).\n\n";
     md << "| leaves | bake GPU ms | bake wall ms | bake memory MiB | light pass ms | depth pass ms | light pass memory MiB "
-          "| Canopy frame ms |\n|---|---|---|---|---|---|---|---|\n";
+          "| Canopy shading (main pass) ms | Canopy frame ms |\n|---|---|---|---|---|---|---|---|---|\n";
     auto at = [](const Growth& g, double n) {
         for (const auto& [leaves, t] : g.points)
             if (leaves == n) return t;
@@ -713,7 +745,7 @@ int runReport(const ReportOptions& o) {
             const double n = sweep.growthLeaves[i];
             md << "| " << leavesLabel(n) << " | " << fmt(at(bakeGrowth, n)) << " | " << fmt(at(bakeWallGrowth, n)) << " | "
                << mib(bakeMemory[i]) << " | " << fmt(at(lightGrowth, n)) << " | " << fmt(at(depthGrowth, n)) << " | "
-               << mib(lightMemory[i]) << " | " << fmt(at(frameGrowth, n)) << " |\n";
+               << mib(lightMemory[i]) << " | " << fmt(at(shadingGrowth, n)) << " | " << fmt(at(frameGrowth, n)) << " |\n";
             auto num = [](double v) { return std::isfinite(v) ? fmt(v, 6) : std::string("NaN"); };
             dat << n << " " << num(at(bakeGrowth, n)) << " " << num(at(bakeWallGrowth, n)) << " " << num(at(lightGrowth, n))
                 << " " << num(at(depthGrowth, n)) << " " << num(at(frameGrowth, n)) << "\n";
