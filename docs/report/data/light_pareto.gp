@@ -4,11 +4,12 @@ set output '/work/main/docs/report/light_pareto.png'
 set datafile separator whitespace
 set grid
 set key top left
-set title 'Light map: self-shadow error against light-pass time (default tree)'
+set title 'Light map: shadow error against light-pass time (default tree)'
 set logscale xy
 set key bottom left
 set xlabel 'light pass GPU time (ms)'
-set ylabel 'light (transmittance) MAE vs exact ray cast'
-plot '/work/main/docs/report/data/light_pareto.dat' index 0 using 2:3 with linespoints pt 7 title 'Eq. 4 (paper)', \
-     '' index 1 using 2:3 with linespoints pt 5 title 'transmittance', \
+set ylabel 'MAE against the exact ray cast'
+plot '/work/main/docs/report/data/light_pareto.dat' index 0 using 2:3 with linespoints pt 7 title 'leaves, Eq. 4 (paper)', \
+     '' index 1 using 2:3 with linespoints pt 5 title 'leaves, transmittance', \
+     '' index 2 using 2:3 with linespoints pt 9 title 'ground receivers', \
      '' index 1 using 2:3:(sprintf('%d', $1)) with labels offset 0,1 font ',9' notitle
