@@ -169,28 +169,8 @@ Result createDescriptors(Bake* bake) {
     bindings[0] = {layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
     bindings[1] = {layout::kBindingIdCube, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     bindings[2] = {layout::kBindingCounts, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-    VkDescriptorSetLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    layoutInfo.bindingCount = 3;
-    layoutInfo.pBindings = bindings;
-    VkResult vr = c->vk.vkCreateDescriptorSetLayout(c->device(), &layoutInfo, c->allocator(), &bake->setLayout);
-    if (vr != VK_SUCCESS) return vulkanFailure(c, vr, "bake descriptor set layout");
-
-    const VkDescriptorPoolSize sizes[3] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1},
-                                           {VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1},
-                                           {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}};
-    VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    poolInfo.maxSets = 1;
-    poolInfo.poolSizeCount = 3;
-    poolInfo.pPoolSizes = sizes;
-    vr = c->vk.vkCreateDescriptorPool(c->device(), &poolInfo, c->allocator(), &bake->descriptorPool);
-    if (vr != VK_SUCCESS) return vulkanFailure(c, vr, "bake descriptor pool");
-
-    VkDescriptorSetAllocateInfo alloc{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    alloc.descriptorPool = bake->descriptorPool;
-    alloc.descriptorSetCount = 1;
-    alloc.pSetLayouts = &bake->setLayout;
-    vr = c->vk.vkAllocateDescriptorSets(c->device(), &alloc, &bake->descriptorSet);
-    if (vr != VK_SUCCESS) return vulkanFailure(c, vr, "bake descriptor set");
+    const Result r = createDescriptorSet(c, bindings, "bake", &bake->setLayout, &bake->descriptorPool, &bake->descriptorSet);
+    if (r != Result::Success) return r;
 
     const VkDescriptorImageInfo maskInfo{bake->geometry.maskSampler, bake->geometry.masks.view,
                                          VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};

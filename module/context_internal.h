@@ -96,6 +96,12 @@ void memoryBarrier(const Context* context, VkCommandBuffer cmd, VkPipelineStageF
 Result createShaderModule(const Context* context, std::span<const uint32_t> spirv, const char* name,
                           VkShaderModule* out) noexcept;
 
+// One descriptor set holding `bindings` (descriptorCount each), from a pool of its own. On failure the
+// handles already made stay in *outLayout / *outPool for the owner's destroy path; `name` prefixes
+// the message ("<name> descriptor set layout" ...).
+Result createDescriptorSet(const Context* context, std::span<const VkDescriptorSetLayoutBinding> bindings, const char* name,
+                           VkDescriptorSetLayout* outLayout, VkDescriptorPool* outPool, VkDescriptorSet* outSet) noexcept;
+
 // One descriptor set layout + one push-constant range starting at 0.
 Result createPipelineLayout(const Context* context, VkDescriptorSetLayout setLayout, VkShaderStageFlags pushStages,
                             uint32_t pushBytes, const char* name, VkPipelineLayout* out) noexcept;

@@ -158,33 +158,12 @@ Result refit(LightPass* pass) {
 Result createPipeline(LightPass* pass) {
     const Context* context = pass->context;
     const VkDevice device = context->device();
-    VkResult vr = VK_SUCCESS;
 
-    VkDescriptorSetLayoutBinding binding{};
-    binding.binding = layout::kBindingAlphaMasks;
-    binding.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    binding.descriptorCount = 1;
-    binding.stageFlags = VK_SHADER_STAGE_FRAGMENT_BIT;
-    VkDescriptorSetLayoutCreateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    setInfo.bindingCount = 1;
-    setInfo.pBindings = &binding;
-    vr = context->vk.vkCreateDescriptorSetLayout(device, &setInfo, context->allocator(), &pass->setLayout);
-    if (vr != VK_SUCCESS) return pass->setLayout = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass descriptor set layout");
-
-    const VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1};
-    VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    poolInfo.maxSets = 1;
-    poolInfo.poolSizeCount = 1;
-    poolInfo.pPoolSizes = &poolSize;
-    vr = context->vk.vkCreateDescriptorPool(device, &poolInfo, context->allocator(), &pass->descriptorPool);
-    if (vr != VK_SUCCESS) return pass->descriptorPool = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass descriptor pool");
-
-    VkDescriptorSetAllocateInfo allocInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    allocInfo.descriptorPool = pass->descriptorPool;
-    allocInfo.descriptorSetCount = 1;
-    allocInfo.pSetLayouts = &pass->setLayout;
-    vr = context->vk.vkAllocateDescriptorSets(device, &allocInfo, &pass->descriptorSet);
-    if (vr != VK_SUCCESS) return pass->descriptorSet = VK_NULL_HANDLE, vulkanFailure(context, vr, "light pass descriptor set");
+    const VkDescriptorSetLayoutBinding binding{layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
+                                               VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
+    Result r = createDescriptorSet(context, std::span(&binding, 1), "light pass", &pass->setLayout, &pass->descriptorPool,
+                                   &pass->descriptorSet);
+    if (r != Result::Success) return r;
 
     // The mask array always exists (1x1 opaque layer without masks), so the set is always complete.
     const VkDescriptorImageInfo maskInfo{pass->geometry.maskSampler, pass->geometry.masks.view,
@@ -197,8 +176,8 @@ Result createPipeline(LightPass* pass) {
     write.pImageInfo = &maskInfo;
     context->vk.vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
 
-    Result r = createPipelineLayout(context, pass->setLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
-                                    sizeof(layout::LightPassPush), "light pass pipeline layout", &pass->pipelineLayout);
+    r = createPipelineLayout(context, pass->setLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                             sizeof(layout::LightPassPush), "light pass pipeline layout", &pass->pipelineLayout);
     if (r != Result::Success) return r;
 
     VkShaderModule vertexModule = VK_NULL_HANDLE, fragmentModule = VK_NULL_HANDLE;

@@ -6,6 +6,7 @@
 
 #include "context_internal.h"
 
+#include <cstdio>
 #include <cstring>
 
 namespace canopy {
@@ -235,6 +236,46 @@ Result createShaderModule(const Context* context, std::span<const uint32_t> spir
     if (vr != VK_SUCCESS) {
         *out = VK_NULL_HANDLE;
         return vulkanFailure(context, vr, name);
+    }
+    return Result::Success;
+}
+
+Result createDescriptorSet(const Context* context, std::span<const VkDescriptorSetLayoutBinding> bindings, const char* name,
+                           VkDescriptorSetLayout* outLayout, VkDescriptorPool* outPool, VkDescriptorSet* outSet) noexcept {
+    constexpr size_t kMaxBindings = 8;
+    if (bindings.size() > kMaxBindings) return Result::InvalidArgument;
+    char what[128];
+    const VkDevice device = context->device();
+    VkDescriptorSetLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    layoutInfo.bindingCount = uint32_t(bindings.size());
+    layoutInfo.pBindings = bindings.data();
+    VkResult vr = context->vk.vkCreateDescriptorSetLayout(device, &layoutInfo, context->allocator(), outLayout);
+    if (vr != VK_SUCCESS) {
+        *outLayout = VK_NULL_HANDLE;
+        std::snprintf(what, sizeof what, "%s descriptor set layout", name);
+        return vulkanFailure(context, vr, what);
+    }
+    VkDescriptorPoolSize sizes[kMaxBindings]{};
+    for (size_t i = 0; i < bindings.size(); ++i) sizes[i] = {bindings[i].descriptorType, bindings[i].descriptorCount};
+    VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    poolInfo.maxSets = 1;
+    poolInfo.poolSizeCount = uint32_t(bindings.size());
+    poolInfo.pPoolSizes = sizes;
+    vr = context->vk.vkCreateDescriptorPool(device, &poolInfo, context->allocator(), outPool);
+    if (vr != VK_SUCCESS) {
+        *outPool = VK_NULL_HANDLE;
+        std::snprintf(what, sizeof what, "%s descriptor pool", name);
+        return vulkanFailure(context, vr, what);
+    }
+    VkDescriptorSetAllocateInfo allocInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    allocInfo.descriptorPool = *outPool;
+    allocInfo.descriptorSetCount = 1;
+    allocInfo.pSetLayouts = outLayout;
+    vr = context->vk.vkAllocateDescriptorSets(device, &allocInfo, outSet);
+    if (vr != VK_SUCCESS) {
+        *outSet = VK_NULL_HANDLE;
+        std::snprintf(what, sizeof what, "%s descriptor set", name);
+        return vulkanFailure(context, vr, what);
     }
     return Result::Success;
 }

@@ -108,6 +108,28 @@ struct SamplePoint {
     double exactTransmittance = 1.0;
 };
 
+// A fixed LCG: the same sample points on every run and platform.
+struct FixedRandom {
+    uint64_t state;
+    double uniform() {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * (1.0 / 9007199254740992.0);
+    }
+    // Index into `areas` with probability proportional to the area (total = their sum).
+    size_t pickByArea(const std::vector<double>& areas, double total) {
+        double pick = uniform() * total;
+        size_t which = 0;
+        while (which + 1 < areas.size() && pick > areas[which]) pick -= areas[which++];
+        return which;
+    }
+    // A uniformly distributed point on the triangle.
+    glm::dvec3 pointOnTriangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+        double u = uniform(), v = uniform();
+        if (u + v > 1) u = 1 - u, v = 1 - v;
+        return a + u * (b - a) + v * (c - a);
+    }
+};
+
 // Sample points: per leaf, the centroid of its triangles and `extra` uniform random points on it.
 std::vector<SamplePoint> samplePoints(const scene::CanopyGeometry& g, uint32_t extra) {
     std::vector<std::vector<uint32_t>> trianglesOfLeaf(g.leafCount + 1);
@@ -115,11 +137,7 @@ std::vector<SamplePoint> samplePoints(const scene::CanopyGeometry& g, uint32_t e
     auto vertex = [&](uint32_t index) {
         return glm::dvec3(g.positions[3 * index], g.positions[3 * index + 1], g.positions[3 * index + 2]);
     };
-    uint64_t state = 0x853c49e6748fea9bull;  // a fixed LCG: the same points every run
-    auto uniform = [&]() {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * (1.0 / 9007199254740992.0);
-    };
+    FixedRandom random{0x853c49e6748fea9bull};
     std::vector<SamplePoint> points;
     for (uint32_t leaf = 1; leaf <= g.leafCount; ++leaf) {
         const auto& tris = trianglesOfLeaf[leaf];
@@ -138,14 +156,9 @@ std::vector<SamplePoint> samplePoints(const scene::CanopyGeometry& g, uint32_t e
         const double alpha = g.leafTransparency[leaf - 1];
         points.push_back({centroid / total, leaf, alpha});
         for (uint32_t k = 0; k < extra; ++k) {
-            double pick = uniform() * total;
-            size_t which = 0;
-            while (which + 1 < tris.size() && pick > areas[which]) pick -= areas[which++];
-            const uint32_t t = tris[which];
-            double u = uniform(), v = uniform();
-            if (u + v > 1) u = 1 - u, v = 1 - v;
+            const uint32_t t = tris[random.pickByArea(areas, total)];
             const glm::dvec3 a = vertex(g.indices[3 * t]), b = vertex(g.indices[3 * t + 1]), c = vertex(g.indices[3 * t + 2]);
-            points.push_back({a + u * (b - a) + v * (c - a), leaf, alpha});
+            points.push_back({random.pointOnTriangle(a, b, c), leaf, alpha});
         }
     }
     return points;
@@ -176,9 +189,9 @@ std::vector<SamplePoint> groundPoints(const scene::CanopyGeometry& g, const glm:
 std::vector<SamplePoint> woodPoints(const scene::Scene& s, uint32_t count, double sceneAlpha) {
     struct Tri {
         glm::dvec3 a, b, c;
-        double area;
     };
     std::vector<Tri> tris;
+    std::vector<double> areas;
     double total = 0;
     for (const scene::Primitive& p : s.primitives) {
         if (p.surface == scene::SurfaceClass::Foliage || p.name == "ground") continue;
@@ -186,26 +199,18 @@ std::vector<SamplePoint> woodPoints(const scene::Scene& s, uint32_t count, doubl
             const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
             const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
             if (!(area > 0)) continue;
-            tris.push_back({a, b, c, area});
+            tris.push_back({a, b, c});
+            areas.push_back(area);
             total += area;
         }
     }
     std::vector<SamplePoint> out;
     if (tris.empty()) return out;
-    uint64_t state = 0x2545f4914f6cdd1dull;  // fixed: the same points every run
-    auto uniform = [&]() {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * (1.0 / 9007199254740992.0);
-    };
+    FixedRandom random{0x2545f4914f6cdd1dull};
     for (uint32_t k = 0; k < count; ++k) {
-        double pick = uniform() * total;
-        size_t which = 0;
-        while (which + 1 < tris.size() && pick > tris[which].area) pick -= tris[which++].area;
-        const Tri& t = tris[which];
-        double u = uniform(), v = uniform();
-        if (u + v > 1) u = 1 - u, v = 1 - v;
+        const Tri& t = tris[random.pickByArea(areas, total)];
         const glm::dvec3 n = glm::normalize(glm::cross(t.b - t.a, t.c - t.a));
-        out.push_back({t.a + u * (t.b - t.a) + v * (t.c - t.a) + 1e-4 * n, 0u, sceneAlpha});
+        out.push_back({random.pointOnTriangle(t.a, t.b, t.c) + 1e-4 * n, 0u, sceneAlpha});
     }
     return out;
 }

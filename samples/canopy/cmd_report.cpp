@@ -241,6 +241,14 @@ std::string verdict(const Headline& h) {
     return h.value <= h.goal ? "PASS" : "MISS";
 }
 
+// The largest finite value (NaN if none).
+double largestFinite(const std::vector<double>& values) {
+    double w = std::nan("");
+    for (double r : values)
+        if (std::isfinite(r) && !(w >= r)) w = r;
+    return w;
+}
+
 // Largest ratio time(10N)/time(N) over consecutive decades of the sweep (NaN if fewer than two
 // points): the honest figure for "x10 leaves costs at most x10 time" is the worst decade.
 struct Growth {
@@ -248,24 +256,14 @@ struct Growth {
     // Where the tool measured the decades side by side (canopy_bench_light --growth: every count timed
     // in each repetition, median of the per-repetition ratios), those ratios; empty otherwise.
     std::vector<double> paired;
-    double worstPaired() const {
-        double w = std::nan("");
-        for (double r : paired)
-            if (std::isfinite(r) && !(w >= r)) w = r;
-        return w;
-    }
     std::vector<double> ratios() const {
         std::vector<double> out;
         for (size_t i = 1; i < points.size(); ++i)
             out.push_back(points[i - 1].second > 0 ? points[i].second / points[i - 1].second : std::nan(""));
         return out;
     }
-    double worst() const {
-        double w = std::nan("");
-        for (double r : ratios())
-            if (std::isfinite(r) && !(w >= r)) w = r;
-        return w;
-    }
+    double worst() const { return largestFinite(ratios()); }
+    double worstPaired() const { return largestFinite(paired); }
 };
 
 // ---- gnuplot ------------------------------------------------------------------------------------------
@@ -622,6 +620,12 @@ int runReport(const ReportOptions& o) {
     md << "\n";
 
     // Light map error vs time.
+    // The light-pass time canopy_lighting_error printed with the model rows of that map size.
+    const auto lightPassMsAt = [&](const std::string& map) {
+        for (const Record& m : lighting.records)
+            if (m.has("model") && m.text("map") == map) return m.number("light_pass_ms");
+        return std::nan("");
+    };
     md << "## Light map: self-shadow error against light-pass time\n\n";
     md << "`" << lighting.command << "` — both models against the exact ray cast (CPU reference); "
           "leaves in front and light (transmittance) errors.\n\n";
@@ -645,14 +649,9 @@ int runReport(const ReportOptions& o) {
         }
         // Third block: the receiver term on the ground (visibility MAE), same maps and times.
         dat << "# receivers ground: map light_pass_ms visibility_mae\n";
-        for (const Record& r : lighting.records) {
-            if (r.text("receivers") != "ground" || !r.has("points")) continue;
-            for (const Record& m : lighting.records)
-                if (m.text("model") == "transmittance" && m.text("map") == r.text("map")) {
-                    dat << r.text("map") << " " << m.text("light_pass_ms") << " " << r.text("visibility_mae") << "\n";
-                    break;
-                }
-        }
+        for (const Record& r : lighting.records)
+            if (r.text("receivers") == "ground" && r.has("points"))
+                dat << r.text("map") << " " << fmt(lightPassMsAt(r.text("map")), 6) << " " << r.text("visibility_mae") << "\n";
         dat << "\n\n";
     }
     const std::string lightPlot = plotter.plot(
@@ -677,10 +676,7 @@ int runReport(const ReportOptions& o) {
     md << "|---|---|---|---|---|---|---|---|---|\n";
     for (const Record& r : lighting.records) {
         if (!r.has("receivers") || !r.has("points")) continue;
-        double passMs = std::nan("");
-        for (const Record& m : lighting.records)
-            if (m.has("model") && m.text("map") == r.text("map")) passMs = m.number("light_pass_ms");
-        md << "| " << r.text("map") << " | " << fmt(passMs) << " | " << r.text("receivers") << " | " << r.text("points")
+        md << "| " << r.text("map") << " | " << fmt(lightPassMsAt(r.text("map"))) << " | " << r.text("receivers") << " | " << r.text("points")
            << " | " << r.text("shadowed") << " | " << fmt(r.number("exact_mean")) << " | " << fmt(r.number("visibility_mae"))
            << " | " << fmt(r.number("visibility_rms")) << " | " << fmt(r.number("visibility_p95")) << " |\n";
     }
