@@ -50,18 +50,20 @@ struct Options {
     bool variants = false;
     bool masks = false;
     bool growth = false;
+    LightMapInit init = LightMapInit::Auto;  // how Canopy's pass starts the map empty (--init)
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
 };
 
 void usage() {
     std::printf(
         "usage: canopy_bench_light [--leaves 0,40000] [--sizes 1024,2048] [--reps 7] [--warmup 2]\n"
-        "                          [--light x,y,z] [--masks] [--variants]\n"
+        "                          [--light x,y,z] [--masks] [--variants] [--init auto|clear|draw] [--growth]\n"
         "  --leaves   leaf counts of the procedural default tree (0 = its default count)\n"
         "  --sizes    light map sizes (square), 8..4096\n"
         "  --reps     timed repetitions per pass (>= 1; the median is printed)\n"
         "  --masks    give every leaf a synthetic elliptic alpha mask (both passes alpha-test)\n"
         "  --variants also time host-side variants of the light pass and count fragments\n"
+        "  --init     auto|clear|draw: how Canopy's pass starts the map empty (LightPassDesc::init)\n"
         "  --growth   time only Canopy's pass for every --leaves count at the first --sizes, all counts\n"
         "             interleaved in each repetition (order rotating), and print the paired ratio of\n"
         "             consecutive counts\n");
@@ -106,6 +108,16 @@ bool parseArgs(int argc, char** argv, Options* o) {
             o->variants = true;
         } else if (a == "--growth") {
             o->growth = true;
+        } else if (a == "--init") {
+            if (!(v = value("--init"))) return false;
+            const std::string mode = v;
+            if (mode == "auto") o->init = LightMapInit::Auto;
+            else if (mode == "clear") o->init = LightMapInit::LoadOpClear;
+            else if (mode == "draw") o->init = LightMapInit::Draw;
+            else {
+                std::fprintf(stderr, "error: --init: '%s' is not auto, clear or draw\n", v);
+                return false;
+            }
         } else {
             std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
             return false;
@@ -549,6 +561,7 @@ int runGrowth(host::VulkanHost& host, Context* context, const Options& options, 
         desc.geometry = e.foliage.geometry.geometry();
         desc.masks = e.foliage.geometry.masks();
         desc.width = desc.height = size;
+        desc.init = options.init;
         LightPass* rawPass = nullptr;
         if (createLightPass(context, desc, &rawPass) != Result::Success) {
             std::fprintf(stderr, "error: createLightPass failed for %u leaves\n", e.foliage.leafCount);
@@ -624,6 +637,7 @@ int main(int argc, char** argv) {
         desc.geometry = foliage.geometry.geometry();
         desc.masks = foliage.geometry.masks();
         desc.width = desc.height = options.sizes.front();
+        desc.init = options.init;
         LightPass* rawPass = nullptr;
         if (createLightPass(context.get(), desc, &rawPass) != Result::Success) {
             std::fprintf(stderr, "error: createLightPass failed for %u leaves\n", foliage.leafCount);

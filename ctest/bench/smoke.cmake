@@ -29,6 +29,9 @@ run_and_check(canopy_bench_light
 run_and_check(canopy_bench_light_masks
   COMMAND ${BENCH} --leaves 200 --sizes 64 --reps 1 --warmup 0 --masks
   EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n")
+run_and_check(canopy_bench_light_init_clear
+  COMMAND ${BENCH} --leaves 100 --sizes 64 --reps 1 --warmup 0 --init clear
+  EXPECT "tree leaves=100 triangles=200 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n")
 run_and_check(canopy_bench_light_growth
   COMMAND ${BENCH} --growth --leaves 100,1000 --sizes 64 --reps 2 --warmup 1
   EXPECT "growth_time leaves=100 map=64 light_pass_ms=${num}\n"
