@@ -404,5 +404,9 @@ TEST(Features, RunnerWritesTheFeaturesJson) {
     for (const auto& p : doc["pipelines"])
         if (p["name"] == "canopy.light_pass") lightPassPipeline = p["spec_constants"]["count_weighting"] == 1;
     EXPECT_TRUE(lightPassPipeline);
+    // The map-initialising draw is listed exactly where Canopy creates it: on a CPU device (LightMapInit::Auto).
+    bool initPipeline = false;
+    for (const auto& p : doc["pipelines"]) initPipeline = initPipeline || p["name"] == "canopy.light_map_init";
+    EXPECT_EQ(initPipeline, test::testHost()->properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
 }
 #endif
