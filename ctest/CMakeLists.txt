@@ -8,7 +8,7 @@ set(CANOPY_GOLDEN_DIR "${CMAKE_CURRENT_SOURCE_DIR}/golden")
 
 add_library(canopy_test_host STATIC test_host.cpp)
 target_include_directories(canopy_test_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(canopy_test_host PUBLIC canopy_sample_host canopy::canopy GTest::gtest)
+target_link_libraries(canopy_test_host PUBLIC canopy_sample_host canopy::canopy canopy::scene GTest::gtest)
 
 # The independent CPU reference (ray casting written for the tests; no module code).
 add_library(canopy_reference STATIC reference/ray_cast.cpp)

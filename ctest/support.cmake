@@ -3,7 +3,7 @@
 # leaf meshes, pass/bake handles, light-map matrix). No gtest, so the bench tools can link it.
 add_library(canopy_test_support STATIC ${CMAKE_CURRENT_LIST_DIR}/gpu_helpers.cpp ${CMAKE_CURRENT_LIST_DIR}/leaf_fixtures.cpp)
 target_include_directories(canopy_test_support PUBLIC ${CMAKE_CURRENT_LIST_DIR})
-target_link_libraries(canopy_test_support PUBLIC canopy_sample_host canopy::canopy glm::glm)
+target_link_libraries(canopy_test_support PUBLIC canopy_sample_host canopy::canopy canopy::scene glm::glm)
 target_compile_options(canopy_test_support PRIVATE ${CANOPY_WARNINGS})
 canopy_embed_shaders(TARGET canopy_test_support
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/lighting_eval.comp

@@ -2,6 +2,7 @@
 // Checked against the independent CPU ray caster (ctest/reference) pixel by pixel, against
 // analytic projected areas, and the count pass against a histogram of the ID images it read.
 #include <canopy/canopy.h>
+#include <canopy/diagnostics.h>
 #include <canopy/scene.h>
 
 #include <glm/glm.hpp>

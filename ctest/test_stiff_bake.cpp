@@ -4,6 +4,7 @@
 // occluder-only sets, one leaf, a point-sized set. Listed in docs/stability-cases.md.
 #include <canopy/ambient.h>
 #include <canopy/canopy.h>
+#include <canopy/diagnostics.h>
 
 #include <glm/glm.hpp>
 

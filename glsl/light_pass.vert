@@ -14,10 +14,10 @@ layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 // whole map from gl_VertexIndex 0..2; the vertex inputs are not read.
 layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 
-layout(location = 0) in vec3 inPosition;    // kAttrPosition
-layout(location = 1) in vec2 inTexcoord;    // kAttrTexcoord
-layout(location = 3) in uint inMaskLayer;   // kAttrMaskLayer
-layout(location = 4) in float inOpacity;    // kAttrOpacity: 1 - leaf transparency
+layout(location = kAttrPosition) in vec3 inPosition;
+layout(location = kAttrTexcoord) in vec2 inTexcoord;
+layout(location = kAttrMaskLayer) in uint inMaskLayer;
+layout(location = kAttrOpacity) in float inOpacity;  // 1 - leaf transparency
 
 layout(push_constant) uniform Push {
     LightPassPush pc;

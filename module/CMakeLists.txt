@@ -1,4 +1,12 @@
-# canopy::canopy — the core: Vulkan headers, volk's table type, GLM. No loader link, no file formats.
+# The library, in three layers (docs/architecture.md):
+#   core/  -> canopy::canopy  what an engine links: context, resources, the bake and light passes,
+#             Eq. 3 (ambient term), the shading constants. Vulkan headers, volk's table type, GLM.
+#   scene/ -> canopy::scene   the CPU scene model the tools share: classification, leaf splitting,
+#             Canopy inputs built from a scene, the procedural demo tree. Not needed by an engine.
+#   io/    -> canopy::gltf    glTF 2.0 import/export of a scene (tinygltf)
+#             canopy::exr     OpenEXR image I/O (OpenEXR)
+
+# ---- core ----
 set(volk_table_inc "${CMAKE_CURRENT_BINARY_DIR}/generated/volk_device_table.inc")
 add_custom_command(OUTPUT "${volk_table_inc}"
   COMMAND ${CMAKE_COMMAND} -DVOLK_HEADER=${VOLK_INCLUDE_DIR}/volk.h -DOUTPUT=${volk_table_inc}
@@ -6,25 +14,24 @@ add_custom_command(OUTPUT "${volk_table_inc}"
   DEPENDS ${VOLK_INCLUDE_DIR}/volk.h ${PROJECT_SOURCE_DIR}/cmake/GenerateVolkTable.cmake)
 
 add_library(canopy STATIC
-  context.cpp
-  vk_resources.cpp
-  geometry_upload.cpp
-  bake_pass.cpp
-  ambient_term.cpp
-  light_pass.cpp
-  lighting_constants.cpp
-  scene.cpp
-  procedural_tree.cpp
+  core/context.cpp
+  core/vk_resources.cpp
+  core/geometry_upload.cpp
+  core/bake_pass.cpp
+  core/ambient_term.cpp
+  core/light_pass.cpp
+  core/lighting_constants.cpp
   "${volk_table_inc}")
 add_library(canopy::canopy ALIAS canopy)
 set_target_properties(canopy PROPERTIES EXPORT_NAME canopy)
 target_include_directories(canopy
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} "${CMAKE_CURRENT_BINARY_DIR}/generated" ${VOLK_INCLUDE_DIR})
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core "${CMAKE_CURRENT_BINARY_DIR}/generated")
+target_include_directories(canopy SYSTEM PRIVATE ${VOLK_INCLUDE_DIR})
 target_link_libraries(canopy PUBLIC Vulkan::Headers glm::glm)
 target_compile_definitions(canopy PRIVATE VK_NO_PROTOTYPES)
 target_compile_options(canopy PRIVATE ${CANOPY_WARNINGS})
-canopy_embed_shaders(TARGET canopy 
+canopy_embed_shaders(TARGET canopy
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include
   SOURCES
     ${PROJECT_SOURCE_DIR}/glsl/bake_pass.vert
@@ -34,21 +41,32 @@ canopy_embed_shaders(TARGET canopy
     ${PROJECT_SOURCE_DIR}/glsl/light_pass.frag)
 install(TARGETS canopy EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
+# ---- scene ----
+add_library(canopy_scene STATIC
+  scene/scene.cpp
+  scene/procedural_tree.cpp)
+add_library(canopy::scene ALIAS canopy_scene)
+set_target_properties(canopy_scene PROPERTIES EXPORT_NAME scene)
+target_link_libraries(canopy_scene PUBLIC canopy)
+target_compile_options(canopy_scene PRIVATE ${CANOPY_WARNINGS})
+install(TARGETS canopy_scene EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
+# ---- io ----
 if(CANOPY_WITH_GLTF)
   find_package(TinyGLTF CONFIG REQUIRED)
   find_package(nlohmann_json CONFIG REQUIRED)
-  add_library(canopy_gltf STATIC gltf_io.cpp)
+  add_library(canopy_gltf STATIC io/gltf_io.cpp)
   add_library(canopy::gltf ALIAS canopy_gltf)
   set_target_properties(canopy_gltf PROPERTIES EXPORT_NAME gltf)
-  target_link_libraries(canopy_gltf PUBLIC canopy PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
-  target_include_directories(canopy_gltf PRIVATE /usr/include/stb)
+  target_link_libraries(canopy_gltf PUBLIC canopy_scene PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  target_include_directories(canopy_gltf SYSTEM PRIVATE /usr/include/stb)
   target_compile_options(canopy_gltf PRIVATE ${CANOPY_WARNINGS})
   install(TARGETS canopy_gltf EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 
 if(CANOPY_WITH_EXR)
   find_package(OpenEXR CONFIG REQUIRED)
-  add_library(canopy_exr STATIC exr_io.cpp)
+  add_library(canopy_exr STATIC io/exr_io.cpp)
   add_library(canopy::exr ALIAS canopy_exr)
   set_target_properties(canopy_exr PROPERTIES EXPORT_NAME exr)
   target_link_libraries(canopy_exr PUBLIC canopy PRIVATE OpenEXR::OpenEXR)

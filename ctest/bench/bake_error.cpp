@@ -8,6 +8,7 @@
 // Not a test; bake_smoke runs it tiny and checks the form of its lines. Results: docs/bake.md.
 #include <canopy/ambient.h>
 #include <canopy/canopy.h>
+#include <canopy/diagnostics.h>
 #include <canopy/scene.h>
 
 #include <algorithm>

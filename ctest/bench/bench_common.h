@@ -4,6 +4,7 @@
 #pragma once
 
 #include <canopy/canopy.h>
+#include <canopy/canopy_layouts.h>
 #include <canopy/scene.h>
 
 #include <cstdint>
@@ -40,15 +41,9 @@ struct Foliage {
 };
 Foliage makeTree(uint32_t leafCount);
 
-// The vertex layout of canopy_layouts.h (32 bytes), built on the host side from the same arrays
+// The vertex layout of canopy_layouts.h, built on the host side from the same arrays
 // geometry_upload.cpp interleaves, so a host pipeline reads the same stream as Canopy's pass.
-struct PackedVertex {
-    float position[3];
-    float texcoord[2];
-    uint32_t leafId;
-    uint32_t maskLayer;
-    float opacity;
-};
+using PackedVertex = layout::PackedVertex;
 std::vector<PackedVertex> packVertices(const scene::CanopyGeometry& geometry);
 
 // The light direction the tools use unless told otherwise: a high sun, slightly oblique.

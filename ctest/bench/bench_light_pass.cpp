@@ -398,10 +398,10 @@ private:
 
         const VkVertexInputBindingDescription binding{0, layout::kVertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
         const VkVertexInputAttributeDescription attributes[] = {
-            {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
-            {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, 12},
-            {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, 24},
-            {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, 28},
+            {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, layout::kOffsetPosition},
+            {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, layout::kOffsetTexcoord},
+            {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, layout::kOffsetMaskLayer},
+            {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, layout::kOffsetOpacity},
         };
         VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
         vertexInput.vertexBindingDescriptionCount = 1;

@@ -181,19 +181,8 @@ Result readBakeTimings(const Bake* bake, double* outRasterNs, double* outCountNs
 BakeFraming bakeFraming(const Bake* bake) noexcept;
 void destroyBake(Bake* bake) noexcept;
 
-// Debug / report helpers. Both must be recorded after a recordBake (same or earlier submission).
-// Copies face `face` (0..5) of the ID cube into a host-readable buffer (faceSize^2 uints, allocated
-// on first use and not part of queryBakeMemory); readBakeIds returns it row by row after the
-// submission completed. Values are the ID encoding of canopy_layouts.h: (leafId << 1) | back.
-Result recordBakeIdReadback(Bake* bake, VkCommandBuffer commandBuffer, uint32_t face) noexcept;
-Result readBakeIds(const Bake* bake, uint32_t* outIds, size_t count) noexcept;
-// A plain vkCmdCopyImageToBuffer of all six ID layers into a device-local buffer (allocated on
-// first use, not part of queryBakeMemory), between two timestamps: the bandwidth floor the count
-// pass is compared with. readBakeIdCopyTiming returns its GPU time in ns.
-Result recordBakeIdCopy(Bake* bake, VkCommandBuffer commandBuffer) noexcept;
-Result readBakeIdCopyTiming(const Bake* bake, double* outCopyNs) noexcept;
-// What createBake actually allocated, entry by entry under the same names as queryBakeMemory.
-Result bakeAllocatedMemory(const Bake* bake, MemoryReport* outReport) noexcept;
+// Diagnostics (ID readback, a copy-bandwidth probe, what was allocated) are in canopy/diagnostics.h:
+// tools and tests use them; an engine does not need them.
 
 // Eq. 3 (CPU, double precision) -- see canopy/ambient.h.
 

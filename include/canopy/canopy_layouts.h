@@ -1,11 +1,12 @@
 // Layouts shared by C++ and GLSL: vertex attribute locations, descriptor bindings, push-constant
 // blocks, specialization-constant ids and the encodings of the ID cube and the light map.
-// This one file is included by module/*.cpp and by glsl/*.{vert,frag,comp,glsl}; change it here only.
+// This one file is included by module/core/*.cpp and by glsl/*.{vert,frag,comp,glsl}; change it here only.
 // Push-constant blocks use only vec4/mat4/uvec4 members so std430 and C++ agree without padding.
 #ifndef CANOPY_LAYOUTS_H
 #define CANOPY_LAYOUTS_H
 
 #ifdef __cplusplus
+#include <cstddef>
 #include <cstdint>
 #include <glm/glm.hpp>
 namespace canopy::layout {
@@ -20,13 +21,20 @@ using mat4 = glm::mat4;
 #define CANOPY_STRUCT(name) struct name
 #endif
 
-// ---- vertex input (one interleaved stream, binding 0) ----
-// struct Vertex { vec3 position; vec2 texcoord; uint leafId; uint maskLayer; float opacity; }  = 32 bytes
-CANOPY_CONST(uint, kAttrPosition, 0u)
-CANOPY_CONST(uint, kAttrTexcoord, 1u)
-CANOPY_CONST(uint, kAttrLeafId, 2u)      // 1-based leaf id, 0 = occluder
-CANOPY_CONST(uint, kAttrMaskLayer, 3u)   // alpha-mask array layer, kMaskNone = no mask
-CANOPY_CONST(uint, kAttrOpacity, 4u)     // 1 - leaf transparency: the light map's count weight
+// ---- vertex input (one interleaved stream, binding 0): Canopy's packed vertex, 32 bytes ----
+// The one definition of the layout: attribute locations and byte offsets here, the C++ struct
+// PackedVertex below (static_asserts tie the two), the shaders' `layout(location = kAttr*)`.
+//   location         offset  format                    meaning
+CANOPY_CONST(uint, kAttrPosition, 0u)     // 0   R32G32B32_SFLOAT  position
+CANOPY_CONST(uint, kAttrTexcoord, 1u)     // 12  R32G32_SFLOAT     TEXCOORD_0 (alpha masks)
+CANOPY_CONST(uint, kAttrLeafId, 2u)       // 20  R32_UINT          1-based leaf id, 0 = occluder
+CANOPY_CONST(uint, kAttrMaskLayer, 3u)    // 24  R32_UINT          alpha-mask array layer, kMaskNone = no mask
+CANOPY_CONST(uint, kAttrOpacity, 4u)      // 28  R32_SFLOAT        1 - leaf transparency: the light map's count weight
+CANOPY_CONST(uint, kOffsetPosition, 0u)
+CANOPY_CONST(uint, kOffsetTexcoord, 12u)
+CANOPY_CONST(uint, kOffsetLeafId, 20u)
+CANOPY_CONST(uint, kOffsetMaskLayer, 24u)
+CANOPY_CONST(uint, kOffsetOpacity, 28u)
 CANOPY_CONST(uint, kVertexStride, 32u)
 CANOPY_CONST(uint, kMaskNone, 0xFFFFFFFFu)
 
@@ -70,6 +78,19 @@ CANOPY_STRUCT(LightPassPush) {
 };
 
 #ifdef __cplusplus
+struct PackedVertex {
+    float position[3];
+    float texcoord[2];
+    uint leafId;
+    uint maskLayer;
+    float opacity;
+};
+static_assert(sizeof(PackedVertex) == kVertexStride);
+static_assert(offsetof(PackedVertex, position) == kOffsetPosition);
+static_assert(offsetof(PackedVertex, texcoord) == kOffsetTexcoord);
+static_assert(offsetof(PackedVertex, leafId) == kOffsetLeafId);
+static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
+static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
 static_assert(sizeof(LightPassPush) == 80);
 }  // namespace canopy::layout

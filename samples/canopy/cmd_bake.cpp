@@ -6,6 +6,7 @@
 // once all of them were written, so a failure leaves none of them behind.
 #include <canopy/ambient.h>
 #include <canopy/canopy.h>
+#include <canopy/diagnostics.h>
 #include <canopy/exr.h>
 #include <canopy/scene.h>
 #ifdef CANOPY_RUNNER_HAS_GLTF

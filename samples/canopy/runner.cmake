@@ -28,8 +28,8 @@ endif()
 
 # glTF input once canopy::gltf is implemented (its source is a placeholder until then).
 if(TARGET canopy::gltf)
-  file(READ ${PROJECT_SOURCE_DIR}/module/gltf_io.cpp canopy_gltf_source)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/module/gltf_io.cpp)
+  file(READ ${PROJECT_SOURCE_DIR}/module/io/gltf_io.cpp canopy_gltf_source)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/module/io/gltf_io.cpp)
   if(canopy_gltf_source MATCHES "loadScene")
     target_link_libraries(canopy_runner PRIVATE canopy::gltf)
     target_compile_definitions(canopy_runner PRIVATE CANOPY_RUNNER_HAS_GLTF)

@@ -3,5 +3,6 @@
 add_executable(canopy_host_integration ${CMAKE_CURRENT_LIST_DIR}/main.cpp ${CMAKE_CURRENT_LIST_DIR}/../common/volk_impl.c)
 target_include_directories(canopy_host_integration PRIVATE ${VOLK_INCLUDE_DIR})
 target_compile_definitions(canopy_host_integration PRIVATE VK_NO_PROTOTYPES)
-target_link_libraries(canopy_host_integration PRIVATE canopy::canopy ${CMAKE_DL_LIBS})
+# canopy::scene only for the demo tree it draws (an engine brings its own foliage).
+target_link_libraries(canopy_host_integration PRIVATE canopy::canopy canopy::scene ${CMAKE_DL_LIBS})
 target_compile_options(canopy_host_integration PRIVATE ${CANOPY_WARNINGS})

@@ -106,6 +106,10 @@ Result createDescriptorSet(const Context* context, std::span<const VkDescriptorS
 Result createPipelineLayout(const Context* context, VkDescriptorSetLayout setLayout, VkShaderStageFlags pushStages,
                             uint32_t pushBytes, const char* name, VkPipelineLayout* out) noexcept;
 
+// The vertex input description of canopy_layouts.h's PackedVertex at `location` (kAttr*): binding 0,
+// the format and offset the layout defines.
+VkVertexInputAttributeDescription packedVertexAttribute(uint32_t location) noexcept;
+
 // What Canopy's raster pipelines (bake ID views, light pass, the light map's initialising draw)
 // differ in. Shared by all: vertex + fragment stage, binding 0 with the kVertexStride layout of
 // canopy_layouts.h, triangle lists, no culling (both sides of a leaf count), one sample, dynamic

@@ -296,6 +296,16 @@ Result createPipelineLayout(const Context* context, VkDescriptorSetLayout setLay
     return Result::Success;
 }
 
+VkVertexInputAttributeDescription packedVertexAttribute(uint32_t location) noexcept {
+    switch (location) {
+        case layout::kAttrPosition: return {location, 0, VK_FORMAT_R32G32B32_SFLOAT, layout::kOffsetPosition};
+        case layout::kAttrTexcoord: return {location, 0, VK_FORMAT_R32G32_SFLOAT, layout::kOffsetTexcoord};
+        case layout::kAttrLeafId: return {location, 0, VK_FORMAT_R32_UINT, layout::kOffsetLeafId};
+        case layout::kAttrMaskLayer: return {location, 0, VK_FORMAT_R32_UINT, layout::kOffsetMaskLayer};
+        default: return {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, layout::kOffsetOpacity};
+    }
+}
+
 Result createRasterPipeline(const Context* context, const RasterPipelineDesc& desc, VkPipeline* out) noexcept {
     VkPipelineShaderStageCreateInfo stages[2]{};
     stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT,

@@ -13,14 +13,7 @@ namespace canopy {
 
 namespace {
 
-struct PackedVertex {
-    float position[3];
-    float texcoord[2];
-    uint32_t leafId;
-    uint32_t maskLayer;
-    float opacity;
-};
-static_assert(sizeof(PackedVertex) == layout::kVertexStride);
+using layout::PackedVertex;
 
 struct Plan {
     std::vector<uint32_t> keptIndices;  // triangles that pass the filter, original vertex numbering

@@ -3,6 +3,7 @@
 // occluders), then a compute pass counts the visible pixels of each ID. The counts are V_i, V'_i
 // of Eq. 3 (canopy/ambient.h turns them into the ambient term on the CPU).
 #include <canopy/canopy.h>
+#include <canopy/diagnostics.h>
 #include <canopy/canopy_layouts.h>
 
 #include <glm/glm.hpp>
@@ -204,11 +205,8 @@ Result createRasterPipeline(Bake* bake) {
         const VkSpecializationMapEntry entry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
         const VkSpecializationInfo spec{1, &entry, sizeof useMask, &useMask};
         const VkVertexInputAttributeDescription attributes[4] = {
-            {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
-            {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, 12},
-            {layout::kAttrLeafId, 0, VK_FORMAT_R32_UINT, 20},
-            {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, 24},
-        };
+            packedVertexAttribute(layout::kAttrPosition), packedVertexAttribute(layout::kAttrTexcoord),
+            packedVertexAttribute(layout::kAttrLeafId), packedVertexAttribute(layout::kAttrMaskLayer)};
         RasterPipelineDesc desc;
         desc.name = "vkCreateGraphicsPipelines (bake raster)";
         desc.layout = bake->rasterLayout;

@@ -191,16 +191,13 @@ Result createPipeline(LightPass* pass) {
                                                      {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)}};
     const VkSpecializationInfo spec{3, specEntries, sizeof specValues, specValues};
 
-    // The leaf id (offset 20) is not read by this pass. The opacity stays described even for opaque
+    // The leaf id is not read by this pass. The opacity stays described even for opaque
     // foliage: the SPIR-V interface still declares the input (one shader, specialised), and
     // validation requires every declared input to be provided. kSpecCountWeighting = false leaves
     // the input unused after specialisation, so the driver drops the fetch itself (docs/features.md).
     const VkVertexInputAttributeDescription attributes[] = {
-        {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
-        {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, 12},
-        {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, 24},
-        {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, 28},
-    };
+        packedVertexAttribute(layout::kAttrPosition), packedVertexAttribute(layout::kAttrTexcoord),
+        packedVertexAttribute(layout::kAttrMaskLayer), packedVertexAttribute(layout::kAttrOpacity)};
     RasterPipelineDesc desc;
     desc.name = "light pass pipeline";
     desc.layout = pass->pipelineLayout;
