@@ -90,6 +90,19 @@ double percentile(std::vector<double> values, double p) {
     return values[std::min(index, values.size() - 1)];
 }
 
+ErrorStats errorStats(const std::vector<double>& absErrors) {
+    ErrorStats s;
+    if (absErrors.empty()) return s;
+    for (double e : absErrors) {
+        s.mae += e;
+        s.rms += e * e;
+    }
+    s.mae /= double(absErrors.size());
+    s.rms = std::sqrt(s.rms / double(absErrors.size()));
+    s.p95 = percentile(absErrors, 0.95);
+    return s;
+}
+
 bool parseUint(const std::string& text, const char* what, uint32_t* out) {
     char* end = nullptr;
     errno = 0;

@@ -51,6 +51,12 @@ inline constexpr float kDefaultLight[3] = {0.35f, -1.0f, 0.25f};
 
 double median(std::vector<double> values);
 double percentile(std::vector<double> values, double p);  // p in [0, 1], nearest rank
+// Mean absolute error, root mean square and 95th percentile (nearest rank) of absolute errors; all 0
+// for an empty set.
+struct ErrorStats {
+    double mae = 0, rms = 0, p95 = 0;
+};
+ErrorStats errorStats(const std::vector<double>& absErrors);
 // Paired comparison of two passes timed side by side: the median over repetitions i of
 // numerator[i] / denominator[i]. Repetition i of both ran back to back, so a slow stretch of the
 // machine (a shared CPU device drifts by tens of percent over seconds) lands in both terms of the

@@ -1,0 +1,231 @@
+// PeerEvaluator: peers_eval.comp over the sample points (errors) or over many lookups (shading time).
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+#include "peer_gpu.h"
+#include "peer_vk.h"
+#include "peers_eval_comp.h"
+
+namespace canopy::peers {
+
+namespace {
+
+struct EvalPush {
+    float lightRows[3][4];
+    float woodRows[3][4];
+    float params[4];
+    uint32_t counts[4];
+};
+static_assert(sizeof(EvalPush) == 128, "push constants fit the guaranteed 128 bytes");
+
+void rowsOf(const float m[16], float rows[3][4]) {
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) rows[r][c] = m[4 * c + r];  // column-major -> rows
+}
+
+constexpr uint32_t kImageBindings = 4;  // layered, depth, canopy, wood
+
+}  // namespace
+
+struct PeerEvaluator::Impl {
+    host::VulkanHost& host;
+    uint32_t pointCount;
+    uint32_t maxInvocations;
+    host::HostBuffer points, results;
+    LayeredImage placeholderColour, placeholderArray;
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    std::vector<std::pair<uint64_t, VkPipeline>> pipelines;  // key: technique, parameter, wood
+    TimestampPair stamps;
+
+    Impl(host::VulkanHost& h, uint32_t count, uint32_t maxInv) : host(h), pointCount(count), maxInvocations(maxInv), stamps(h) {}
+    ~Impl();
+    void createLayout();
+    void createPlaceholders();
+    VkPipeline pipeline(const MethodSpec& m, bool wood);
+    void bind(const MethodSpec& m, const PeerPasses& passes);
+    bool run(const MethodSpec& m, const PeerPasses& passes, bool wood, uint32_t invocations, double* ns);
+};
+
+PeerEvaluator::Impl::~Impl() {
+    const VkDevice d = host.device();
+    for (auto& [key, p] : pipelines) vkDestroyPipeline(d, p, nullptr);
+    vkDestroyPipelineLayout(d, layout, nullptr);
+    vkDestroyDescriptorPool(d, pool, nullptr);
+    vkDestroyDescriptorSetLayout(d, setLayout, nullptr);
+    peers::destroy(host, placeholderColour);
+    peers::destroy(host, placeholderArray);
+    host.destroy(points);
+    host.destroy(results);
+}
+
+void PeerEvaluator::Impl::createLayout() {
+    const VkDevice d = host.device();
+    std::vector<VkDescriptorSetLayoutBinding> bindings = {
+        {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
+        {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr}};
+    for (uint32_t b = 0; b < kImageBindings; ++b)
+        bindings.push_back({2 + b, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    sli.bindingCount = uint32_t(bindings.size());
+    sli.pBindings = bindings.data();
+    vkCreateDescriptorSetLayout(d, &sli, nullptr, &setLayout);
+    const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2},
+                                          {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kImageBindings}};
+    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    pi.maxSets = 1;
+    pi.poolSizeCount = 2;
+    pi.pPoolSizes = sizes;
+    vkCreateDescriptorPool(d, &pi, nullptr, &pool);
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = pool;
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &setLayout;
+    vkAllocateDescriptorSets(d, &ai, &set);
+    const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(EvalPush)};
+    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    li.setLayoutCount = 1;
+    li.pSetLayouts = &setLayout;
+    li.pushConstantRangeCount = 1;
+    li.pPushConstantRanges = &push;
+    vkCreatePipelineLayout(d, &li, nullptr, &layout);
+    const VkDescriptorBufferInfo buffers[2] = {{points.buffer, 0, VK_WHOLE_SIZE}, {results.buffer, 0, VK_WHOLE_SIZE}};
+    VkWriteDescriptorSet writes[2]{};
+    for (uint32_t k = 0; k < 2; ++k) {
+        writes[k].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+        writes[k].dstSet = set;
+        writes[k].dstBinding = k;
+        writes[k].descriptorCount = 1;
+        writes[k].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        writes[k].pBufferInfo = &buffers[k];
+    }
+    vkUpdateDescriptorSets(d, 2, writes, 0, nullptr);
+}
+
+// 1x1 images for the bindings a method does not read (a binding must still hold a valid image).
+void PeerEvaluator::Impl::createPlaceholders() {
+    const VkImageUsageFlags usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    placeholderColour = createLayeredImage(host, VK_FORMAT_R32G32B32A32_SFLOAT, 1, 1, 1, usage);
+    placeholderArray = createLayeredImage(host, VK_FORMAT_R16G16B16A16_SFLOAT, 1, 1, 1, usage);
+    host.submitAndWait([&](VkCommandBuffer cmd) {
+        for (const LayeredImage* image : {&placeholderColour, &placeholderArray}) {
+            layerBarrier(cmd, *image, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, 0,
+                         VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            const VkClearColorValue one{{1.f, 1.f, 1.f, 0.f}};
+            const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+            vkCmdClearColorImage(cmd, image->image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &one, 1, &range);
+            layerBarrier(cmd, *image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                         VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                         VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        }
+    });
+}
+
+VkPipeline PeerEvaluator::Impl::pipeline(const MethodSpec& m, bool wood) {
+    const uint64_t key = (uint64_t(m.technique) << 40) | (uint64_t(m.parameter) << 8) | (wood ? 1u : 0u);
+    for (auto& [k, p] : pipelines)
+        if (k == key) return p;
+    const VkDevice d = host.device();
+    const uint32_t specData[3] = {uint32_t(m.technique), m.parameter, wood ? VK_TRUE : VK_FALSE};
+    const VkSpecializationMapEntry entries[3] = {{0, 0, 4}, {1, 4, 4}, {2, 8, 4}};
+    const VkSpecializationInfo spec{3, entries, sizeof specData, specData};
+    VkShaderModule module = shaderModule(d, peers_eval_comp, sizeof peers_eval_comp);
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    ci.stage.module = module;
+    ci.stage.pName = "main";
+    ci.stage.pSpecializationInfo = &spec;
+    ci.layout = layout;
+    VkPipeline p = VK_NULL_HANDLE;
+    const VkResult vr = vkCreateComputePipelines(d, VK_NULL_HANDLE, 1, &ci, nullptr, &p);
+    vkDestroyShaderModule(d, module, nullptr);
+    if (vr != VK_SUCCESS) throw std::runtime_error(std::string("canopy_peers: evaluation pipeline for ") + m.name + " failed");
+    pipelines.push_back({key, p});
+    return p;
+}
+
+// Points the image bindings at the method's maps (placeholders where it has none). Between
+// submissions only: every run waits for its fence.
+void PeerEvaluator::Impl::bind(const MethodSpec& m, const PeerPasses& passes) {
+    const MethodImages images = passes.images(m);
+    const VkImageView wood = passes.woodView();
+    const VkImageView views[kImageBindings] = {images.layered ? images.layered : placeholderArray.arrayView,
+                                               images.depth ? images.depth : placeholderColour.layerViews[0],
+                                               images.canopy ? images.canopy : placeholderColour.layerViews[0],
+                                               wood ? wood : placeholderColour.layerViews[0]};
+    VkDescriptorImageInfo infos[kImageBindings];
+    VkWriteDescriptorSet writes[kImageBindings]{};
+    for (uint32_t b = 0; b < kImageBindings; ++b) {
+        infos[b] = {passes.sampler(), views[b], VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+        writes[b].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+        writes[b].dstSet = set;
+        writes[b].dstBinding = 2 + b;
+        writes[b].descriptorCount = 1;
+        writes[b].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+        writes[b].pImageInfo = &infos[b];
+    }
+    vkUpdateDescriptorSets(host.device(), kImageBindings, writes, 0, nullptr);
+}
+
+bool PeerEvaluator::Impl::run(const MethodSpec& m, const PeerPasses& passes, bool wood, uint32_t invocations, double* ns) {
+    if (invocations > maxInvocations || pointCount == 0) return false;
+    const VkPipeline p = pipeline(m, wood);
+    bind(m, passes);
+    EvalPush push{};
+    rowsOf(passes.worldToLight(), push.lightRows);
+    rowsOf(passes.worldToWood(), push.woodRows);
+    const LookupParams lp = passes.lookupParams();
+    push.params[0] = lp.depthBias;
+    push.params[1] = lp.woodBias;
+    push.params[2] = lp.deepLayerSize;
+    push.counts[0] = pointCount;
+    push.counts[1] = invocations;
+    const VkResult vr = host.submitAndWait([&](VkCommandBuffer cmd) {
+        stamps.begin(cmd);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout, 0, 1, &set, 0, nullptr);
+        vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push, &push);
+        vkCmdDispatch(cmd, (invocations + 63) / 64, 1, 1);
+        stamps.end(cmd);
+        host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                            VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
+    });
+    if (vr != VK_SUCCESS) return false;
+    if (ns) *ns = stamps.nanoseconds();
+    return true;
+}
+
+PeerEvaluator::PeerEvaluator(host::VulkanHost& host, const std::vector<SamplePoint>& points, uint32_t maxInvocations)
+    : impl_(std::make_unique<Impl>(host, uint32_t(points.size()), std::max<uint32_t>(maxInvocations, uint32_t(points.size())))) {
+    Impl& s = *impl_;
+    s.points = host.createBuffer(std::max<size_t>(points.size(), 1) * 32, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    s.results = host.createBuffer(size_t(s.maxInvocations) * 4 + 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    float* dst = static_cast<float*>(s.points.mapped);
+    for (size_t i = 0; i < points.size(); ++i) {
+        const float v[8] = {float(points[i].position.x), float(points[i].position.y), float(points[i].position.z),
+                            float(points[i].alpha), float(uint32_t(points[i].kind)), 0.f, 0.f, 0.f};
+        std::memcpy(dst + 8 * i, v, sizeof v);
+    }
+    s.createLayout();
+    s.createPlaceholders();
+}
+
+PeerEvaluator::~PeerEvaluator() = default;
+
+bool PeerEvaluator::evaluate(const MethodSpec& m, const PeerPasses& passes, bool applyWood, std::vector<float>* out) {
+    if (!impl_->run(m, passes, applyWood, impl_->pointCount, nullptr)) return false;
+    const float* r = static_cast<const float*>(impl_->results.mapped);
+    out->assign(r, r + impl_->pointCount);
+    return true;
+}
+
+double PeerEvaluator::timeShading(const MethodSpec& m, const PeerPasses& passes, uint32_t invocations) {
+    double ns = -1.0;
+    return impl_->run(m, passes, /*wood*/ false, invocations, &ns) ? ns : -1.0;
+}
+
+}  // namespace canopy::peers

@@ -1,0 +1,132 @@
+// canopy_peers, GPU side: Canopy's light pass (the library's own) and the peers' light passes
+// written here from their papers, on the same foliage vertex stream, alpha masks, transparency,
+// light matrix (LightMapInfo::worldToLight) and map size; one shared occluder depth map of the
+// wood; and the evaluator that reads each method's maps at the sample points (peers_eval.comp).
+#pragma once
+
+#include <canopy/canopy.h>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench_common.h"
+#include "peer_scene.h"
+#include "vulkan_host.h"
+
+namespace canopy::peers {
+
+// Shared with peers.glsl (kPeer*): the kTechnique specialisation constant of peers_eval.comp.
+// WoodOnly is no method: transmittance 1 times the wood's shadow (the floor every method shares).
+enum class Technique : uint32_t { Canopy = 0, DepthPcf = 1, OpacitySlices = 2, DeepOpacity = 3, Fourier = 4, WoodOnly = 5 };
+
+// One row of the comparison. To add a Canopy variant (another model of canopy_lighting.glsl, or a
+// light pass built with another LightPassDesc), add a row here with its own `parameter` (the model
+// id peers_eval.comp switches on) and, when the pass differs, a `configure` hook: rows with the same
+// hook share one Canopy pass.
+struct MethodSpec {
+    const char* name;       // key in the tool's output and the report (`method=`)
+    const char* label;      // for tables
+    Technique technique;
+    uint32_t parameter;     // Canopy: model id; OpacitySlices: K; DeepOpacity: layers; Fourier: coefficients
+    void (*configure)(LightPassDesc*) = nullptr;  // Canopy only: changes to the default LightPassDesc
+};
+const std::vector<MethodSpec>& allMethods();
+
+struct MethodCost {
+    uint32_t passes;         // raster passes over the foliage
+    uint32_t targets;        // render targets written (colour layers + depth)
+    uint32_t bytesPerTexel;  // map memory per texel
+};
+// `colourTexelBytes`: bytes of one RGBA texel of the peers' colour maps (8 for RGBA16F, 16 for RGBA32F).
+MethodCost costOf(const MethodSpec& m, uint32_t colourTexelBytes);
+
+struct PeerOptions {
+    uint32_t firstSize = 1024;     // map size the passes are created with
+    bool sixteenBitMaps = true;    // the peers' colour maps in RGBA16F (else RGBA32F)
+    float deepLayerSize = 0.08f;   // deep opacity maps: layer thickness in light-clip depth (the map's z spans [0, 1])
+    float biasTexels = 4.f;        // depth maps' bias: this many texel widths of depth per texel (slope 1)
+};
+
+// What the lookups need besides the maps: the depth maps' bias in their own clip depth
+// (PeerOptions::biasTexels texel widths) and the deep opacity maps' layer size.
+struct LookupParams {
+    float depthBias, woodBias, deepLayerSize;
+};
+
+// An orthographic world -> clip matrix (column-major, z in [0, 1]) along `direction` fitted to a box:
+// the occluder map's projection (Canopy's is the library's own).
+void fitOrthographic(const glm::dvec3& direction, const glm::dvec3& lo, const glm::dvec3& hi, float out[16]);
+
+// The images the evaluator binds for one method (views in SHADER_READ_ONLY_OPTIMAL; null = unused).
+struct MethodImages {
+    VkImageView layered = VK_NULL_HANDLE;   // 2D array view
+    VkImageView depth = VK_NULL_HANDLE;
+    VkImageView canopy = VK_NULL_HANDLE;
+};
+
+// Every method's light pass at one map size. Not thread-safe; every call submits and waits.
+class PeerPasses {
+public:
+    // Creates one Canopy light pass per distinct MethodSpec::configure among `methods` (at least one
+    // Canopy method is needed: its projection is everyone's).
+    PeerPasses(host::VulkanHost& host, Context* context, const PeerScene& scene, const std::vector<MethodSpec>& methods,
+               const PeerOptions& options);
+    ~PeerPasses();
+    PeerPasses(const PeerPasses&) = delete;
+    PeerPasses& operator=(const PeerPasses&) = delete;
+
+    bool ok() const { return ok_; }
+    // New map size for every method and the occluder map; refits Canopy's projection.
+    bool resize(uint32_t size);
+    // The light for every following render: Canopy's setLight (its matrix is then everyone's), the
+    // occluder map's own fit, and the occluder map rendered (woodNanoseconds()).
+    bool setLight(const glm::dvec3& direction);
+    double woodNanoseconds() const { return woodNs_; }
+    LookupParams lookupParams() const;
+    const float* worldToLight() const { return worldToLight_; }
+    const float* worldToWood() const { return worldToWood_; }
+    uint32_t size() const { return size_; }
+    bool canopyInitByDraw() const;
+
+    // Renders `method`'s light pass(es) with the current light; GPU time in ns, -1 on failure.
+    double render(const MethodSpec& method);
+    MethodImages images(const MethodSpec& method) const;
+    VkImageView woodView() const;
+    VkSampler sampler() const;  // nearest, clamp: how every map is read
+
+private:
+    double renderWood();
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+    bool ok_ = false;
+    uint32_t size_ = 0;
+    glm::dvec3 direction_{0, -1, 0};
+    bool haveLight_ = false;
+    double woodNs_ = -1.0;
+    float worldToLight_[16] = {};
+    float worldToWood_[16] = {};
+};
+
+// Lookups at the sample points. The points are uploaded once.
+class PeerEvaluator {
+public:
+    PeerEvaluator(host::VulkanHost& host, const std::vector<SamplePoint>& points, uint32_t maxInvocations);
+    ~PeerEvaluator();
+    PeerEvaluator(const PeerEvaluator&) = delete;
+    PeerEvaluator& operator=(const PeerEvaluator&) = delete;
+
+    // The transmittance `method` gives at every point from `passes`' maps, times the wood's shadow
+    // (the shared occluder map) when `applyWood`.
+    bool evaluate(const MethodSpec& method, const PeerPasses& passes, bool applyWood, std::vector<float>* out);
+    // GPU time in ns of `invocations` lookups of `method` alone (no wood term), -1 on failure.
+    double timeShading(const MethodSpec& method, const PeerPasses& passes, uint32_t invocations);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace canopy::peers

@@ -1,0 +1,364 @@
+// canopy_peers: Canopy against the published foliage/hair shadow techniques on the same foliage,
+// light, map size and leaf transparency (docs/peers.md):
+//   canopy_transmittance, canopy_eq4  Canopy's own light pass (the library), read through
+//                                     glsl/canopy_lighting.glsl (transmittance model; Eq. 4 as written)
+//   shadow_map_pcf                    depth shadow map, alpha-tested leaves, 3x3 PCF (binary leaves)
+//   opacity_shadow_maps_8, _16        Kim & Neumann 2001, K slices along the light
+//   deep_opacity_maps_3               Yuksel & Keyser 2008, depth pass + 3 layers from the first depth
+//   fourier_opacity_maps_7            Jansen & Bavoil 2010, 7 Fourier coefficients of the absorption
+// Each light pass is a real Vulkan pass (shaders in ctest/bench/peers/), timed with GPU timestamps;
+// peers_eval.comp reads each method's maps at the points canopy_lighting_error uses (leaf points,
+// ground grid, wood points) and compares the light transmittance with the exact ray cast
+// (ctest/reference: the product of the transparencies of the leaves on the ray, wood opaque).
+// The wood's opaque shadow is no method's: one shared occluder depth map multiplies every method's
+// value alike (its cost is in the peers_wood line, in no method's time).
+//
+// Output (one line per measurement; `canopy report` reads them):
+//   device: <name>
+//   peers_scene scene=S leaves=N triangles=N wood_triangles=N masks=0|1 foliage_points=N receiver_points=N ...
+//   peers_wood scene=S map=N occluder_map_ms=X floor_foliage_mae=X floor_receiver_mae=X
+//   peer scene=S map=N method=M passes=N targets=N bytes_per_texel=N light_pass_ms=X shading_ms=X
+//        foliage_mae=X foliage_rms=X foliage_p95=X receiver_mae=X receiver_rms=X receiver_p95=X
+//        flicker=X exact_flicker=X
+// flicker: mean |V(frame + 1) - V(frame)| over the leaf points while the light turns by --flicker-step
+// degrees per frame about the vertical (foliage transmittance only, no wood), exact_flicker the same
+// for the exact transmittance.
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "bench_common.h"
+#include "peer_gpu.h"
+#include "peer_scene.h"
+
+using namespace canopy;
+using namespace canopy::peers;
+
+namespace {
+
+struct Options {
+    std::string scene = "default";
+    uint32_t leaves = 0;
+    std::vector<uint32_t> sizes{512, 1024, 2048};
+    std::vector<std::string> methods;   // empty = all
+    uint32_t pointsPerLeaf = 2, woodPoints = 2000;
+    uint32_t reps = 5, warmup = 1;
+    uint32_t shadeLookups = 1u << 20;
+    uint32_t flickerFrames = 16;
+    double flickerStepDegrees = 0.25;
+    float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
+    PeerOptions peer;
+};
+
+void usage() {
+    std::printf(
+        "usage: canopy_peers [--scene default|birch|FILE.gltf] [--leaves N] [--sizes 512,1024,2048]\n"
+        "                    [--methods all|NAME,NAME] [--points-per-leaf 2] [--wood-points 2000] [--reps 5]\n"
+        "                    [--warmup 1] [--shade-lookups 1048576] [--flicker-frames 16] [--flicker-step 0.25]\n"
+        "                    [--light x,y,z] [--maps 16f|32f] [--deep-layer 0.08]\n"
+        "                    [--bias-texels 4]\n"
+        "  --scene          the procedural default tree, the birch (ctest/data/birch), or a glTF file\n"
+        "  --methods        a subset of the methods (at least one canopy_* method):");
+    for (const MethodSpec& m : allMethods()) std::printf(" %s", m.name);
+    std::printf(
+        "\n  --shade-lookups  lookups per shading-time run (each method's lookup alone, GPU time)\n"
+        "  --flicker-frames frames of the turning light (0: no flicker columns); --flicker-step degrees per frame\n"
+        "  --maps           the peers' colour maps in RGBA16F (default) or RGBA32F\n"
+        "  --deep-layer     deep opacity maps: layer size in light-clip depth (the map's z spans 0..1)\n"
+        "  --bias-texels    depth maps (shadow map, occluder map): bias in texel widths of depth\n");
+}
+
+bool parseDouble(const char* text, const char* what, double lo, double hi, double* out) {
+    char* end = nullptr;
+    const double v = std::strtod(text, &end);
+    if (!text[0] || *end != '\0' || !(v >= lo && v <= hi)) {
+        std::fprintf(stderr, "error: %s: '%s' is not a number in %g..%g\n", what, text, lo, hi);
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+bool parseMethods(const std::string& text, std::vector<std::string>* out) {
+    out->clear();
+    if (text == "all") return true;
+    size_t start = 0;
+    while (start <= text.size()) {
+        const size_t comma = std::min(text.find(',', start), text.size());
+        const std::string name = text.substr(start, comma - start);
+        bool known = false;
+        for (const MethodSpec& m : allMethods()) known = known || name == m.name;
+        if (!known) {
+            std::fprintf(stderr, "error: --methods: unknown method '%s' (see --help)\n", name.c_str());
+            return false;
+        }
+        out->push_back(name);
+        start = comma + 1;
+    }
+    return true;
+}
+
+bool parseArgs(int argc, char** argv, Options* o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
+        auto need = [&]() {
+            if (!v) std::fprintf(stderr, "error: %s needs a value\n", a.c_str());
+            ++i;
+            return v != nullptr;
+        };
+        double d = 0;
+        bool ok = true;
+        if (a == "--help" || a == "-h") {
+            usage();
+            std::exit(0);
+        } else if (a == "--scene") ok = need() && (o->scene = v, true);
+        else if (a == "--leaves") ok = need() && bench::parseUint(v, "--leaves", &o->leaves);
+        else if (a == "--sizes") ok = need() && bench::parseList(v, "--sizes", &o->sizes);
+        else if (a == "--methods") ok = need() && parseMethods(v, &o->methods);
+        else if (a == "--points-per-leaf") ok = need() && bench::parseUint(v, "--points-per-leaf", &o->pointsPerLeaf) && o->pointsPerLeaf <= 64;
+        else if (a == "--wood-points") ok = need() && bench::parseUint(v, "--wood-points", &o->woodPoints) && o->woodPoints <= 1000000;
+        else if (a == "--reps") ok = need() && bench::parseUint(v, "--reps", &o->reps) && o->reps >= 1 && o->reps <= 1000;
+        else if (a == "--warmup") ok = need() && bench::parseUint(v, "--warmup", &o->warmup);
+        else if (a == "--shade-lookups") ok = need() && bench::parseUint(v, "--shade-lookups", &o->shadeLookups) && o->shadeLookups >= 1 && o->shadeLookups <= (1u << 24);
+        else if (a == "--flicker-frames") ok = need() && bench::parseUint(v, "--flicker-frames", &o->flickerFrames) && o->flickerFrames <= 1000;
+        else if (a == "--flicker-step") ok = need() && parseDouble(v, "--flicker-step", 1e-4, 45.0, &o->flickerStepDegrees);
+        else if (a == "--light") ok = need() && bench::parseVec3(v, "--light", o->light);
+        else if (a == "--maps") ok = need() && (std::strcmp(v, "16f") == 0 || std::strcmp(v, "32f") == 0) && (o->peer.sixteenBitMaps = std::strcmp(v, "16f") == 0, true);
+        else if (a == "--bias-texels") ok = need() && parseDouble(v, "--bias-texels", 0.0, 64.0, &d) && (o->peer.biasTexels = float(d), true);
+        else if (a == "--deep-layer") ok = need() && parseDouble(v, "--deep-layer", 1e-3, 1.0, &d) && (o->peer.deepLayerSize = float(d), true);
+        else {
+            std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
+            return false;
+        }
+        if (!ok) {
+            std::fprintf(stderr, "error: %s: bad or out-of-range value%s%s (see --help)\n", a.c_str(), v ? " " : "", v ? v : "");
+            return false;
+        }
+    }
+    for (uint32_t s : o->sizes)
+        if (s < 8 || s > 4096) {
+            std::fprintf(stderr, "error: --sizes: %u is outside 8..4096\n", s);
+            return false;
+        }
+    return true;
+}
+
+std::vector<MethodSpec> selectedMethods(const Options& o) {
+    std::vector<MethodSpec> out;
+    for (const MethodSpec& m : allMethods())
+        if (o.methods.empty() || std::find(o.methods.begin(), o.methods.end(), m.name) != o.methods.end()) out.push_back(m);
+    return out;
+}
+
+glm::dvec3 turned(const glm::dvec3& light, double degrees) {
+    const double r = degrees * 3.14159265358979323846 / 180.0, c = std::cos(r), s = std::sin(r);
+    return glm::normalize(glm::dvec3(c * light.x + s * light.z, light.y, -s * light.x + c * light.z));
+}
+
+bench::ErrorStats errorOver(const std::vector<float>& value, const std::vector<double>& exact, size_t begin, size_t end) {
+    std::vector<double> e;
+    for (size_t i = begin; i < end; ++i) e.push_back(std::abs(double(value[i]) - exact[i]));
+    return bench::errorStats(e);
+}
+
+// Mean |V(f+1) - V(f)| over frames and the first `count` points.
+double flickerOf(const std::vector<std::vector<double>>& frames, size_t count) {
+    double sum = 0;
+    size_t n = 0;
+    for (size_t f = 1; f < frames.size(); ++f)
+        for (size_t i = 0; i < count; ++i, ++n) sum += std::abs(frames[f][i] - frames[f - 1][i]);
+    return n ? sum / double(n) : 0.0;
+}
+
+struct Row {
+    const MethodSpec* method;
+    std::vector<double> lightNs, shadeNs;
+    bench::ErrorStats foliage, receivers;
+    std::vector<std::vector<double>> frames;   // flicker: V per frame at the leaf points
+};
+
+// The inputs every map size shares: the scene, its points and their exact values.
+struct Study {
+    const Options& options;
+    PeerScene scene;
+    PointSet points;
+    glm::dvec3 light;
+    std::vector<double> exact, exactFoliage;      // at every point: wood opaque / foliage only
+    std::vector<std::vector<double>> exactFrames; // flicker frames, leaf points, foliage only
+};
+
+bool timeAndMeasure(const Study& st, PeerPasses& passes, PeerEvaluator& evaluator, std::vector<Row>& rows) {
+    const Options& o = st.options;
+    if (!passes.setLight(st.light)) return false;
+    // Light passes, interleaved with the starting method rotating, so drift hits every method alike.
+    for (uint32_t w = 0; w < o.warmup; ++w)
+        for (Row& r : rows) passes.render(*r.method);
+    for (uint32_t rep = 0; rep < o.reps; ++rep)
+        for (size_t k = 0; k < rows.size(); ++k) {
+            Row& r = rows[(k + rep) % rows.size()];
+            r.lightNs.push_back(passes.render(*r.method));
+        }
+    std::vector<float> values;
+    for (Row& r : rows) {
+        if (passes.render(*r.method) < 0 || !evaluator.evaluate(*r.method, passes, true, &values)) return false;
+        const size_t leaves = st.points.leaves, all = st.points.points.size();
+        r.foliage = errorOver(values, st.exact, 0, leaves);
+        r.receivers = errorOver(values, st.exact, leaves, all);
+        for (uint32_t rep = 0; rep < o.warmup + o.reps; ++rep) {
+            const double ns = evaluator.timeShading(*r.method, passes, o.shadeLookups);
+            if (rep >= o.warmup) r.shadeNs.push_back(ns);
+        }
+    }
+    return true;
+}
+
+bool measureFlicker(const Study& st, PeerPasses& passes, PeerEvaluator& evaluator, std::vector<Row>& rows) {
+    std::vector<float> values;
+    for (uint32_t f = 0; f < st.options.flickerFrames; ++f) {
+        if (!passes.setLight(turned(st.light, f * st.options.flickerStepDegrees))) return false;
+        for (Row& r : rows) {
+            if (passes.render(*r.method) < 0 || !evaluator.evaluate(*r.method, passes, false, &values)) return false;
+            r.frames.emplace_back(values.begin(), values.begin() + long(st.points.leaves));
+        }
+    }
+    return true;
+}
+
+void printRows(const Study& st, uint32_t size, const std::vector<Row>& rows) {
+    const uint32_t colourBytes = st.options.peer.sixteenBitMaps ? 8 : 16;
+    const double exactFlicker = flickerOf(st.exactFrames, st.points.leaves);
+    for (const Row& r : rows) {
+        if (r.method->technique == Technique::WoodOnly) continue;
+        const MethodCost c = costOf(*r.method, colourBytes);
+        std::printf("peer scene=%s map=%u method=%s passes=%u targets=%u bytes_per_texel=%u light_pass_ms=%.3f "
+                    "shading_ms=%.3f foliage_mae=%.4f foliage_rms=%.4f foliage_p95=%.4f receiver_mae=%.4f "
+                    "receiver_rms=%.4f receiver_p95=%.4f",
+                    st.scene.name.c_str(), size, r.method->name, c.passes, c.targets, c.bytesPerTexel,
+                    bench::median(r.lightNs) * 1e-6, bench::median(r.shadeNs) * 1e-6, r.foliage.mae, r.foliage.rms,
+                    r.foliage.p95, r.receivers.mae, r.receivers.rms, r.receivers.p95);
+        if (st.options.flickerFrames > 1)
+            std::printf(" flicker=%.5f exact_flicker=%.5f", flickerOf(r.frames, st.points.leaves), exactFlicker);
+        std::printf("\n");
+    }
+    std::fflush(stdout);
+}
+
+// The floor every method shares: the exact foliage transmittance times the occluder map's wood term.
+void printWoodFloor(const Study& st, PeerPasses& passes, PeerEvaluator& evaluator, uint32_t size) {
+    static const MethodSpec woodOnly{"wood_only", "wood only", Technique::WoodOnly, 0};
+    std::vector<float> wood;
+    if (!passes.setLight(st.light) || !evaluator.evaluate(woodOnly, passes, true, &wood)) return;
+    std::vector<float> floorValues(wood.size());
+    for (size_t i = 0; i < wood.size(); ++i) floorValues[i] = float(st.exactFoliage[i] * wood[i]);
+    const bench::ErrorStats f = errorOver(floorValues, st.exact, 0, st.points.leaves);
+    const bench::ErrorStats r = errorOver(floorValues, st.exact, st.points.leaves, st.points.points.size());
+    std::printf("peers_wood scene=%s map=%u occluder_map_ms=%.3f floor_foliage_mae=%.4f floor_receiver_mae=%.4f\n",
+                st.scene.name.c_str(), size, passes.woodNanoseconds() * 1e-6, f.mae, r.mae);
+}
+
+int runSizes(host::VulkanHost& host, Context* context, const Study& st) {
+    const std::vector<MethodSpec> methods = selectedMethods(st.options);
+    PeerOptions po = st.options.peer;
+    po.firstSize = st.options.sizes.front();
+    PeerPasses passes(host, context, st.scene, methods, po);
+    if (!passes.ok()) return 1;
+    PeerEvaluator evaluator(host, st.points.points, st.options.shadeLookups);
+    for (uint32_t size : st.options.sizes) {
+        if (!passes.resize(size)) {
+            std::fprintf(stderr, "error: resizing the maps to %u failed\n", size);
+            return 1;
+        }
+        std::vector<Row> rows;
+        for (const MethodSpec& m : methods) rows.push_back({&m, {}, {}, {}, {}, {}});
+        if (!timeAndMeasure(st, passes, evaluator, rows) || !measureFlicker(st, passes, evaluator, rows)) {
+            std::fprintf(stderr, "error: a light pass or an evaluation failed at map %u\n", size);
+            return 1;
+        }
+        for (const Row& r : rows)
+            for (double t : r.lightNs)
+                if (!(t >= 0)) {
+                    std::fprintf(stderr, "error: a timed pass of %s failed at map %u\n", r.method->name, size);
+                    return 1;
+                }
+        printWoodFloor(st, passes, evaluator, size);
+        printRows(st, size, rows);
+    }
+    return 0;
+}
+
+void describe(const Study& st) {
+    const auto& g = st.scene.foliage;
+    double foliageMean = 0, receiverMean = 0;
+    size_t woodShadowed = 0;
+    for (size_t i = 0; i < st.points.points.size(); ++i) {
+        (i < st.points.leaves ? foliageMean : receiverMean) += st.exact[i];
+        if (i < st.points.leaves && st.exact[i] == 0.0 && st.exactFoliage[i] > 0.0) ++woodShadowed;
+    }
+    const size_t receivers = st.points.ground + st.points.wood;
+    std::printf("peers_scene scene=%s leaves=%u triangles=%zu wood_triangles=%zu masks=%d foliage_points=%zu "
+                "receiver_points=%zu ground_points=%zu wood_points=%zu scene_alpha=%.3f light=%.4f,%.4f,%.4f "
+                "exact_foliage_mean=%.4f exact_receiver_mean=%.4f foliage_points_in_wood_shadow=%zu\n",
+                st.scene.name.c_str(), g.leafCount, g.indices.size() / 3, st.scene.wood.size() / 3, g.maskLayersCount > 0 ? 1 : 0,
+                st.points.leaves, receivers, st.points.ground, st.points.wood, st.scene.sceneAlpha, st.light.x, st.light.y,
+                st.light.z, foliageMean / double(std::max<size_t>(st.points.leaves, 1)),
+                receiverMean / double(std::max<size_t>(receivers, 1)), woodShadowed);
+    std::fflush(stdout);
+}
+
+int run(const Options& options) {
+    std::string error;
+    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
+    if (!host) {
+        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
+        return 0;
+    }
+    bench::ContextPtr context = bench::makeContext(*host);
+    if (!context) return 1;
+    Study st{options, {}, {}, glm::normalize(glm::dvec3(options.light[0], options.light[1], options.light[2])), {}, {}, {}};
+    if (!loadPeerScene(options.scene, options.leaves, &st.scene, &error)) {
+        std::fprintf(stderr, "canopy_peers: error: %s\n", error.c_str());
+        return 1;
+    }
+    std::printf("device: %s\n", host->deviceDescription().c_str());
+    st.points = makePoints(st.scene, st.light, options.pointsPerLeaf, options.woodPoints);
+    const ExactReference exact(st.scene);
+    exact.transmittance(st.light, st.points.points, &st.exact, &st.exactFoliage);
+    const std::vector<SamplePoint> leafPoints(st.points.points.begin(), st.points.points.begin() + long(st.points.leaves));
+    for (uint32_t f = 0; f < options.flickerFrames; ++f) {
+        std::vector<double> withWood, foliage;
+        exact.transmittance(turned(st.light, f * options.flickerStepDegrees), leafPoints, &withWood, &foliage);
+        st.exactFrames.push_back(std::move(foliage));
+    }
+    describe(st);
+    const int status = runSizes(*host, context.get(), st);
+    context.reset();
+    host.reset();  // the validation layer reports leaks at device destruction: count those too
+    const int errors = bench::validationErrors();
+    if (errors > 0) std::fprintf(stderr, "error: %d validation error(s)\n", errors);
+    return status != 0 || errors > 0 ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options options;
+    if (!parseArgs(argc, argv, &options)) return 2;
+    const auto start = std::chrono::steady_clock::now();
+    int status = 1;
+    try {
+        status = run(options);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "canopy_peers: error: %s\n", e.what());
+    }
+    std::printf("total wall time %.1f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    return status;
+}
