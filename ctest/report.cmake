@@ -1,9 +1,11 @@
-# `canopy report` (issue 5): the runner's report command runs the measurement tools below as child
-# processes, so building the runner builds them. report_smoke runs `canopy report --quick` into the
-# build tree and checks the FORM of what it writes (files, headline lines numeric), never a timing.
-if(TARGET canopy_runner AND TARGET canopy_bake_error AND TARGET canopy_lighting_error AND TARGET canopy_bench_light
-   AND TARGET canopy_bench_frame AND EXISTS ${PROJECT_SOURCE_DIR}/samples/canopy/cmd_report.cpp)
-  add_dependencies(canopy_runner canopy_bake_error canopy_lighting_error canopy_bench_light canopy_bench_frame)
+# `canopy report`: the runner's report command runs the measurement tools as child processes, found
+# at run time beside the runner (build/ctest/). canopy_report_tools builds them all (the full build
+# does too; building the runner alone does not). report_smoke runs `canopy report --quick` into the
+# build tree and checks the FORM of what it writes (files, headline lines), never a timing.
+if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
+  add_custom_target(canopy_report_tools)
+  add_dependencies(canopy_report_tools canopy_runner canopy_bake_error canopy_lighting_error canopy_bench_light
+                   canopy_bench_frame canopy_peers)
   find_program(CANOPY_GNUPLOT gnuplot)
   add_test(NAME report_smoke
     COMMAND ${CMAKE_COMMAND} -DRUNNER=$<TARGET_FILE:canopy_runner> -DOUT=${CANOPY_TEST_OUTPUT_DIR}/report_smoke

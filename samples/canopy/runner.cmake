@@ -15,15 +15,13 @@ if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/cmd_bake.cpp)
 endif()
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_LIST_DIR})
 
-# `canopy report` (cmd_report.cpp) runs the test suite's measurement tools; their paths are resolved at
-# generate time (the tools are defined later, in ctest/). ctest/report.cmake adds the build dependency.
+# `canopy report` (cmd_report.cpp, report_*.cpp) runs the test suite's measurement tools, found at run
+# time (--tools-dir, $CANOPY_TOOLS_DIR, or beside the runner in the build tree); nothing about them is
+# compiled in. ctest/report.cmake defines canopy_report_tools (the tools) and the smoke test.
 if(CANOPY_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp)
-  target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp)
-  target_compile_definitions(canopy_runner PRIVATE CANOPY_HAS_REPORT_COMMAND
-    "CANOPY_REPORT_BAKE_ERROR=\"$<$<TARGET_EXISTS:canopy_bake_error>:$<TARGET_FILE:canopy_bake_error>>\""
-    "CANOPY_REPORT_LIGHTING_ERROR=\"$<$<TARGET_EXISTS:canopy_lighting_error>:$<TARGET_FILE:canopy_lighting_error>>\""
-    "CANOPY_REPORT_BENCH_LIGHT=\"$<$<TARGET_EXISTS:canopy_bench_light>:$<TARGET_FILE:canopy_bench_light>>\""
-    "CANOPY_REPORT_BENCH_FRAME=\"$<$<TARGET_EXISTS:canopy_bench_frame>:$<TARGET_FILE:canopy_bench_frame>>\"")
+  target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp ${CMAKE_CURRENT_LIST_DIR}/report_runs.cpp
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp)
+  target_compile_definitions(canopy_runner PRIVATE CANOPY_HAS_REPORT_COMMAND)
 endif()
 
 # glTF input once canopy::gltf is implemented (its source is a placeholder until then).

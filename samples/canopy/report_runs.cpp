@@ -1,0 +1,317 @@
+#include "report_runs.h"
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+
+namespace canopy::report {
+
+std::string Record::text(const std::string& key) const {
+    auto it = fields.find(key);
+    return it == fields.end() ? std::string() : it->second;
+}
+
+double Record::number(const std::string& key) const {
+    auto it = fields.find(key);
+    if (it == fields.end()) return std::nan("");
+    char* end = nullptr;
+    const double v = std::strtod(it->second.c_str(), &end);
+    return (end && *end == '\0' && !it->second.empty()) ? v : std::nan("");
+}
+
+Record parseLine(const std::string& line) {
+    Record r;
+    std::istringstream words(line);
+    std::vector<std::string> tokens;
+    for (std::string w; words >> w;) tokens.push_back(w);
+    for (size_t i = 0; i < tokens.size(); ++i) {
+        const std::string& t = tokens[i];
+        const size_t eq = t.find('=');
+        if (eq != std::string::npos && eq > 0) {
+            r.fields[t.substr(0, eq)] = t.substr(eq + 1);
+        } else if (t.size() > 1 && t.back() == ':' && i + 1 < tokens.size()) {
+            r.fields[t.substr(0, t.size() - 1)] = tokens[i + 1];
+            ++i;
+        } else if (i == 0) {
+            r.kind = t;
+        }
+    }
+    return r;
+}
+
+std::vector<const Record*> ToolRun::select(const std::string& kind) const {
+    std::vector<const Record*> out;
+    for (const Record& r : records)
+        if (r.kind == kind) out.push_back(&r);
+    return out;
+}
+
+std::string shellQuote(const std::string& s) {
+    std::string out = "'";
+    for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return out + "'";
+}
+
+ToolRun runTool(const std::string& name, const std::string& exe, const std::vector<std::string>& args, const fs::path& rawDir) {
+    ToolRun run;
+    run.name = name;
+    run.command = fs::path(exe).filename().string();
+    std::string shell = shellQuote(exe);
+    for (const std::string& a : args) {
+        shell += " " + shellQuote(a);
+        run.command += " " + a;
+    }
+    const fs::path stderrPath = rawDir / (name + ".stderr");
+    shell += " 2>" + shellQuote(stderrPath.string());
+    std::fprintf(stderr, "canopy report: running %s\n", run.command.c_str());
+    std::fflush(stderr);
+
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string output;
+    FILE* pipe = popen(shell.c_str(), "r");
+    if (!pipe) {
+        std::fprintf(stderr, "canopy report: error: cannot start %s\n", exe.c_str());
+        run.exitCode = 127;
+        return run;
+    }
+    char buffer[4096];
+    for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
+    const int status = pclose(pipe);
+    run.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    run.exitCode = status == -1 ? 127 : (WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status));
+
+    std::ofstream(rawDir / (name + ".txt")) << "# " << run.command << "\n" << output;
+    std::istringstream lines(output);
+    for (std::string line; std::getline(lines, line);) {
+        if (line.rfind("CANOPY_NO_DEVICE", 0) == 0) run.noDevice = true;
+        if (line.rfind("device: ", 0) == 0) {
+            run.device = line.substr(8);
+            continue;
+        }
+        run.records.push_back(parseLine(line));
+    }
+    if (run.exitCode != 0)
+        std::fprintf(stderr, "canopy report: error: %s exited with status %d (stderr: %s)\n", run.command.c_str(),
+                     run.exitCode, stderrPath.c_str());
+    else
+        std::fprintf(stderr, "canopy report:   done in %.1f s\n", run.wallSeconds);
+    return run;
+}
+
+// ---- formatting -----------------------------------------------------------------------------------
+
+std::string fmt(double v, int significant) {
+    if (!std::isfinite(v)) return "n/a";
+    char b[64];
+    const double a = std::fabs(v);
+    if (a != 0 && (a >= 1e6 || a < 1e-3)) std::snprintf(b, sizeof b, "%.*g", significant, v);
+    else {
+        // Fixed notation with `significant` digits (at least one decimal for small numbers).
+        const int intDigits = a >= 1 ? int(std::floor(std::log10(a))) + 1 : 0;
+        const int decimals = std::max(intDigits >= significant ? 0 : significant - intDigits, 0);
+        std::snprintf(b, sizeof b, "%.*f", std::min(decimals, 6), v);
+    }
+    return b;
+}
+std::string fixed(double v, int decimals) {
+    if (!std::isfinite(v)) return "n/a";
+    char b[64];
+    std::snprintf(b, sizeof b, "%.*f", decimals, v);
+    return b;
+}
+std::string mib(double bytes) { return std::isfinite(bytes) ? fmt(bytes / (1024.0 * 1024.0)) : "n/a"; }
+std::string integer(double v) { return std::isfinite(v) ? std::to_string(int64_t(std::llround(v))) : "n/a"; }
+std::string leavesLabel(double n) {
+    if (n >= 1e6 && std::fmod(n, 1e6) == 0) return integer(n / 1e6) + "M";
+    if (n >= 1e3 && std::fmod(n, 1e3) == 0) return integer(n / 1e3) + "k";
+    return integer(n);
+}
+std::string datNumber(double v) { return std::isfinite(v) ? fmt(v, 6) : std::string("NaN"); }
+
+double largestFinite(const std::vector<double>& values) {
+    double w = std::nan("");
+    for (double r : values)
+        if (std::isfinite(r) && !(w >= r)) w = r;
+    return w;
+}
+
+// ---- machine --------------------------------------------------------------------------------------
+
+std::string cpuModel() {
+    std::ifstream f("/proc/cpuinfo");
+    for (std::string line; std::getline(f, line);)
+        if (line.rfind("model name", 0) == 0) {
+            const size_t colon = line.find(':');
+            return colon == std::string::npos ? line : line.substr(colon + 2);
+        }
+    return "unknown CPU";
+}
+std::string loadAverage() {
+    std::ifstream f("/proc/loadavg");
+    std::string a, b, c;
+    f >> a >> b >> c;
+    return a.empty() ? "n/a" : a + " " + b + " " + c;
+}
+std::string utcNow() {
+    const std::time_t t = std::time(nullptr);
+    char b[64];
+    std::strftime(b, sizeof b, "%Y-%m-%d %H:%M UTC", std::gmtime(&t));
+    return b;
+}
+
+// ---- gnuplot --------------------------------------------------------------------------------------
+
+bool Plotter::detect() {
+    for (const char* t : {"pngcairo", "png", "svg"}) {
+        const std::string cmd = shellQuote(gnuplot) + " -e " + shellQuote(std::string("set terminal ") + t) + " >/dev/null 2>&1";
+        if (std::system(cmd.c_str()) == 0) {
+            terminal = t;
+            extension = terminal == "svg" ? ".svg" : ".png";
+            return true;
+        }
+    }
+    return false;
+}
+
+std::string Plotter::plot(const std::string& name, const std::string& body) {
+    if (terminal.empty()) return "";
+    const std::string image = name + extension;
+    const fs::path script = dataDir / (name + ".gp");
+    {
+        std::ofstream gp(script);
+        gp << "# Generated by `canopy report`; run from anywhere: gnuplot " << name << ".gp\n";
+        gp << "set terminal " << terminal << " size 880,600" << (terminal == "svg" ? "" : " font 'sans,11'") << "\n";
+        gp << "set output '" << (outDir / image).string() << "'\n";
+        gp << "set datafile separator whitespace\nset grid\nset key top left\n";
+        gp << body;
+    }
+    const std::string cmd = shellQuote(gnuplot) + " " + shellQuote(script.string()) + " 2>" +
+                            shellQuote((dataDir / (name + ".gnuplot-log")).string());
+    if (std::system(cmd.c_str()) != 0) {
+        failed.push_back(name);
+        std::fprintf(stderr, "canopy report: warning: gnuplot failed on %s (log: %s.gnuplot-log)\n", script.c_str(),
+                     (dataDir / name).c_str());
+        return "";
+    }
+    fs::remove(dataDir / (name + ".gnuplot-log"));
+    written.push_back(image);
+    return image;
+}
+
+std::string Plotter::data(const std::string& name) const { return "'" + (dataDir / (name + ".dat")).string() + "'"; }
+
+// ---- the sweep ------------------------------------------------------------------------------------
+
+Sweep makeSweep(bool quick) {
+    Sweep s;
+    s.peerScenes = {"default", "birch"};
+    if (quick) {
+        s.bakeError = {"--sizes", "64,128,256", "--supersample-at", "128", "--reference", "1024", "--reps", "1"};
+        s.lightingError = {"--sizes", "128,256", "--points-per-leaf", "1", "--reps", "1"};
+        s.benchLight = {"--sizes", "256,512", "--reps", "3", "--warmup", "1"};
+        s.benchFrame = {"--sizes", "320x180", "--reps", "3", "--frames", "1", "--light-map-size", "512",
+                        "--shadow-map-size", "512"};
+        s.growthLeaves = {1000, 10000};
+        s.growthBakeFace = "256";
+        s.growthLightMap = "512";
+        s.growthFrameSize = "320x180";
+        s.growthRepsBake = "1";
+        s.growthRepsLight = "2";
+        s.growthRepsLightPaired = "2";
+        s.growthRepsFrame = "2";
+        s.headlineMap = 512;
+        s.peers = {"--sizes", "128,256", "--reps", "1", "--warmup", "1", "--points-per-leaf", "1", "--wood-points", "200",
+                   "--shade-lookups", "16384", "--flicker-frames", "3"};
+        s.peerHeadlineMap = 256;
+    } else {
+        s.bakeError = {"--sizes", "64,128,256,512,1024,2048", "--supersample-at", "256,1024", "--reference", "8192",
+                       "--reps", "3"};
+        s.lightingError = {"--sizes", "256,512,1024,2048", "--reps", "3"};
+        s.benchLight = {"--sizes", "256,512,1024,2048", "--reps", "15", "--warmup", "2"};
+        s.benchFrame = {"--sizes", "1280x720,640x360", "--reps", "15", "--frames", "3"};
+        s.growthLeaves = {1000, 10000, 100000, 1000000};
+        s.growthBakeFace = "512";
+        s.growthLightMap = "1024";
+        s.growthFrameSize = "640x360";
+        s.growthRepsBake = "3";
+        s.growthRepsLight = "5";
+        s.growthRepsLightPaired = "9";
+        s.growthRepsFrame = "3";
+        s.headlineMap = 1024;
+        s.peers = {"--sizes", "512,1024,2048", "--reps", "5", "--warmup", "1", "--flicker-frames", "16"};
+        s.peerHeadlineMap = 1024;
+    }
+    return s;
+}
+
+std::vector<const ToolRun*> Measurements::inOrder() const {
+    std::vector<const ToolRun*> out{&bake, &lighting, &light, &frame};
+    for (const ToolRun& r : growthBake) out.push_back(&r);
+    out.push_back(&growthLight);
+    out.push_back(&growthLightPaired);
+    for (const ToolRun& r : growthFrame) out.push_back(&r);
+    for (const ToolRun& r : peers) out.push_back(&r);
+    return out;
+}
+
+std::string Measurements::device() const {
+    for (const ToolRun* r : inOrder())
+        if (!r->device.empty()) return r->device;
+    return "";
+}
+
+// ---- growth ---------------------------------------------------------------------------------------
+
+std::vector<double> Growth::ratios() const {
+    std::vector<double> out;
+    for (size_t i = 1; i < points.size(); ++i)
+        out.push_back(points[i - 1].second > 0 ? points[i].second / points[i - 1].second : std::nan(""));
+    return out;
+}
+
+double Growth::at(double leaves) const {
+    for (const auto& [n, t] : points)
+        if (n == leaves) return t;
+    return std::nan("");
+}
+
+GrowthData growthData(const Measurements& m, const Sweep& sweep) {
+    GrowthData g;
+    for (size_t i = 0; i < sweep.growthLeaves.size() && i < m.growthBake.size() && i < m.growthFrame.size(); ++i) {
+        const double n = sweep.growthLeaves[i];
+        const auto rows = m.growthBake[i].select("bake");
+        double memory = std::nan("");
+        for (const Record* r : m.growthBake[i].select("bake_memory")) memory = r->number("bytes");
+        g.bakeMemory.push_back(memory);
+        if (!rows.empty()) {
+            g.bake.points.push_back({n, rows.back()->number("raster_ms") + rows.back()->number("count_ms")});
+            g.bakeWall.points.push_back({n, rows.back()->number("wall_ms")});
+        }
+        double lightMemory = std::nan("");
+        for (const Record* r : m.growthLight.select("light_pass_memory"))
+            if (r->number("leaves") == n) lightMemory = r->number("bytes");
+        g.lightMemory.push_back(lightMemory);
+        for (const Record* r : m.growthLight.select("tree"))
+            if (r->number("leaves") == n) {
+                g.light.points.push_back({n, r->number("light_pass_ms")});
+                g.depth.points.push_back({n, r->number("depth_pass_ms")});
+            }
+        for (const Record& r : m.growthFrame[i].records)
+            if (r.text("config") == "canopy") {
+                g.frame.points.push_back({n, r.number("frame_ms")});
+                g.shading.points.push_back({n, r.number("main_pass_ms")});
+                break;
+            }
+    }
+    for (const Record* r : m.growthLightPaired.select("growth")) g.light.paired.push_back(r->number("ratio"));
+    if (g.light.paired.size() + 1 != g.light.points.size()) g.light.paired.clear();  // incomplete: fall back
+    return g;
+}
+
+}  // namespace canopy::report

@@ -1,0 +1,118 @@
+// `canopy report`, the parts every section shares: the measurement tools' output lines as records,
+// running a tool as a child process, number formatting (never NaN), gnuplot, and the sweep and the
+// runs of one report. The report measures nothing itself: every number is a line a tool printed.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace canopy::report {
+
+namespace fs = std::filesystem;
+
+// One output line: its leading word (e.g. "bake", "tree"; empty when the line starts with a
+// key=value pair), its key=value fields, and `name: value` pairs stored as fields too.
+struct Record {
+    std::string kind;
+    std::map<std::string, std::string> fields;
+
+    bool has(const std::string& key) const { return fields.count(key) != 0; }
+    std::string text(const std::string& key) const;
+    double number(const std::string& key) const;  // NaN when absent or not a number
+};
+Record parseLine(const std::string& line);
+
+struct ToolRun {
+    std::string name;      // file stem under raw/
+    std::string command;   // as run (shown in the report)
+    std::vector<Record> records;
+    std::string device;    // the tool's `device:` line
+    double wallSeconds = 0;
+    int exitCode = 0;
+    bool noDevice = false;
+    bool ok() const { return exitCode == 0 && !noDevice; }
+    std::vector<const Record*> select(const std::string& kind) const;
+};
+
+// Runs `exe args`, stdout captured (and saved as raw/NAME.txt), stderr to raw/NAME.stderr.
+ToolRun runTool(const std::string& name, const std::string& exe, const std::vector<std::string>& args, const fs::path& rawDir);
+std::string shellQuote(const std::string& s);
+
+// ---- formatting: a missing or non-finite value prints as "n/a" ----
+std::string fmt(double v, int significant = 3);
+std::string fixed(double v, int decimals);
+std::string mib(double bytes);
+std::string integer(double v);
+std::string leavesLabel(double n);   // 1000 -> "1k", 1000000 -> "1M"
+std::string datNumber(double v);     // for .dat files: "NaN" (gnuplot's missing value) when not finite
+double largestFinite(const std::vector<double>& values);  // NaN if none
+
+// ---- machine ----
+std::string cpuModel();
+std::string loadAverage();
+std::string utcNow();
+
+// ---- gnuplot ----
+struct Plotter {
+    std::string gnuplot;
+    std::string terminal;    // "pngcairo" / "png" / "svg"; empty = no gnuplot
+    std::string extension;   // ".png" / ".svg"
+    fs::path outDir, dataDir;
+    std::vector<std::string> written, failed;
+
+    bool detect();
+    // Writes data/NAME.gp with the common header + body and runs it; returns the image's file name
+    // (relative to the report) or "" when it could not be drawn.
+    std::string plot(const std::string& name, const std::string& body);
+    std::string data(const std::string& name) const;  // the quoted path of data/NAME.dat
+};
+
+// ---- the sweep: what each tool is asked to measure ----
+struct Sweep {
+    // Main measurements (default tree, 4000 leaves).
+    std::vector<std::string> bakeError, lightingError, benchLight, benchFrame;
+    // Growth: leaves, and the per-leaf-count arguments.
+    std::vector<uint32_t> growthLeaves;
+    std::string growthBakeFace, growthLightMap, growthFrameSize;
+    std::string growthRepsBake, growthRepsLight, growthRepsLightPaired, growthRepsFrame;
+    uint32_t headlineMap = 1024;   // light_pass_vs_depth_pass is read at this map size
+    // Peers (canopy_peers): one run per scene. The forest joins this list when canopy_peers accepts
+    // `--scene forest` (the forests issue); the tables and the plot take every scene listed.
+    std::vector<std::string> peerScenes;
+    std::vector<std::string> peers;  // arguments besides --scene
+    uint32_t peerHeadlineMap = 1024; // peer_best_error_per_ms is read at this map size
+};
+Sweep makeSweep(bool quick);
+
+// Every tool run of one report, in the order they ran.
+struct Measurements {
+    ToolRun bake, lighting, light, frame, growthLight, growthLightPaired;
+    std::vector<ToolRun> growthBake, growthFrame;   // one per growth leaf count
+    std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
+    std::string loadBefore, loadAfter;
+    std::vector<const ToolRun*> inOrder() const;
+    std::string device() const;                     // the first tool's device line
+};
+
+// The growth sweep distilled: time per leaf count and the worst ratio per x10 leaves.
+struct Growth {
+    std::vector<std::pair<double, double>> points;   // leaves, time
+    // Where the tool measured the decades side by side (canopy_bench_light --growth: every count timed
+    // in each repetition, median of the per-repetition ratios), those ratios; empty otherwise.
+    std::vector<double> paired;
+    std::vector<double> ratios() const;
+    double worst() const { return largestFinite(ratios()); }
+    double worstPaired() const { return largestFinite(paired); }
+    double at(double leaves) const;                  // NaN when that count is missing
+};
+struct GrowthData {
+    Growth bake, bakeWall, light, depth, frame, shading;
+    std::vector<double> bakeMemory, lightMemory;     // bytes per growth leaf count (NaN: not printed)
+};
+GrowthData growthData(const Measurements& m, const Sweep& sweep);
+
+}  // namespace canopy::report

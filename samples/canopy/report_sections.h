@@ -1,0 +1,54 @@
+// `canopy report`: the goals, the headline figures, and one writer per section of report.md.
+#pragma once
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "report_runs.h"
+
+namespace canopy::report {
+
+// ---- the report's goals: ONE table (cmd_report.cpp, kGoals) ----
+enum class Better { Lower, Higher };
+struct Goal {
+    const char* name;       // the headline's name (`name: value` on stdout)
+    double threshold;       // on lavapipe
+    Better direction;       // PASS when the value is at most (Lower) or at least (Higher) the threshold
+    const char* doc;        // where the figure, its cost and its limits are explained (repository path)
+};
+
+// A headline: a figure with a goal (PASS/MISS), or a finding without one (a text value).
+struct Headline {
+    std::string name;
+    const Goal* goal = nullptr;   // null: a finding, printed as `name: text`
+    double value = std::nan("");
+    std::string text;             // findings only
+    std::string measuredOn;
+    std::string verdict() const;  // PASS / MISS / n/a; "" for a finding
+    std::string valueText() const;
+};
+
+// Everything a section writer reads.
+struct ReportInput {
+    const Measurements& m;
+    const Sweep& sweep;
+    Plotter& plotter;
+    const fs::path& dataDir;
+};
+
+void writeBakeSection(std::ostream& md, ReportInput& in);
+void writeLightErrorSection(std::ostream& md, ReportInput& in);
+void writeReceiverSection(std::ostream& md, ReportInput& in);
+void writeLightPassSection(std::ostream& md, ReportInput& in);
+void writeFrameSection(std::ostream& md, ReportInput& in);
+void writeGrowthSection(std::ostream& md, ReportInput& in, const GrowthData& growth);
+void writeSizesSection(std::ostream& md, ReportInput& in);
+void writeCommandsSection(std::ostream& md, ReportInput& in, bool haveGnuplot);
+
+// ---- peers (report_peers.cpp) ----
+void writePeersSection(std::ostream& md, ReportInput& in);
+// peer_pareto_dominated_by and peer_best_error_per_ms.
+std::vector<Headline> peerHeadlines(const Measurements& m, const Sweep& sweep);
+
+}  // namespace canopy::report
