@@ -1,6 +1,7 @@
-# report_smoke: `canopy report --quick -o OUT`, then checks the form of its output: exit 0, report.md
-# with its sections, the plots (when gnuplot exists), every headline line `name: <number>` and a
-# PASS/MISS verdict per headline. Then bad input: a missing tools folder and an -o that is a file.
+# report_smoke: `canopy report --quick -o OUT` (the runner finds the tools beside it in the build tree),
+# then checks the form of its output: exit 0, report.md with its sections, the plots (when gnuplot
+# exists), every goal's headline line `name: <number>` with a PASS/MISS verdict, the peers' findings.
+# Then bad input: a missing tools folder (--tools-dir, CANOPY_TOOLS_DIR) and an -o that is a file.
 file(REMOVE_RECURSE "${OUT}")
 execute_process(COMMAND ${RUNNER} report --quick -o ${OUT} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}")
@@ -83,6 +84,12 @@ execute_process(COMMAND ${RUNNER} report --quick --tools-dir ${OUT}/no-such-fold
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "canopy_bake_error not found at .*no-such-folder")
   message(FATAL_ERROR "canopy report with a missing tools folder was not refused by name: rc ${rc}, '${err}'")
+endif()
+# The tools are found at run time: CANOPY_TOOLS_DIR names the folder when --tools-dir does not.
+execute_process(COMMAND ${CMAKE_COMMAND} -E env CANOPY_TOOLS_DIR=${OUT}/no-tools-here ${RUNNER} report --quick -o ${OUT}/unused
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "canopy_bake_error not found at .*no-tools-here" OR NOT err MATCHES "canopy_peers not found")
+  message(FATAL_ERROR "canopy report with CANOPY_TOOLS_DIR set to an empty folder was not refused by name: rc ${rc}, '${err}'")
 endif()
 execute_process(COMMAND ${RUNNER} report --quick -o ${OUT}/report.md RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "report.md exists and is not a directory")
