@@ -49,6 +49,29 @@ std::vector<PackedVertex> packVertices(const scene::CanopyGeometry& geometry);
 // The light direction the tools use unless told otherwise: a high sun, slightly oblique.
 inline constexpr float kDefaultLight[3] = {0.35f, -1.0f, 0.25f};
 
+// A fixed LCG: the same sample points on every run and platform (canopy_lighting_error's and
+// canopy_peers' points come from it, with the same seeds).
+struct FixedRandom {
+    uint64_t state;
+    double uniform() {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * (1.0 / 9007199254740992.0);
+    }
+    // Index into `areas` with probability proportional to the area (total = their sum).
+    size_t pickByArea(const std::vector<double>& areas, double total) {
+        double pick = uniform() * total;
+        size_t which = 0;
+        while (which + 1 < areas.size() && pick > areas[which]) pick -= areas[which++];
+        return which;
+    }
+    // Barycentrics (u, v) of the second and third corner of a uniformly distributed point on a triangle.
+    void barycentric(double* u, double* v) {
+        *u = uniform();
+        *v = uniform();
+        if (*u + *v > 1) *u = 1 - *u, *v = 1 - *v;
+    }
+};
+
 double median(std::vector<double> values);
 double percentile(std::vector<double> values, double p);  // p in [0, 1], nearest rank
 // Mean absolute error, root mean square and 95th percentile (nearest rank) of absolute errors; all 0

@@ -34,10 +34,7 @@ struct PeerEvaluator::Impl {
     uint32_t maxInvocations;
     host::HostBuffer points, results;
     LayeredImage placeholderColour, placeholderArray;
-    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
-    VkDescriptorPool pool = VK_NULL_HANDLE;
-    VkDescriptorSet set = VK_NULL_HANDLE;
-    VkPipelineLayout layout = VK_NULL_HANDLE;
+    SetAndLayout compute;  // bindings: 0 points, 1 results, 2.. the kImageBindings maps
     std::vector<std::pair<uint64_t, VkPipeline>> pipelines;  // key: technique, parameter, wood
     TimestampPair stamps;
 
@@ -53,9 +50,7 @@ struct PeerEvaluator::Impl {
 PeerEvaluator::Impl::~Impl() {
     const VkDevice d = host.device();
     for (auto& [key, p] : pipelines) vkDestroyPipeline(d, p, nullptr);
-    vkDestroyPipelineLayout(d, layout, nullptr);
-    vkDestroyDescriptorPool(d, pool, nullptr);
-    vkDestroyDescriptorSetLayout(d, setLayout, nullptr);
+    peers::destroy(d, compute);
     peers::destroy(host, placeholderColour);
     peers::destroy(host, placeholderArray);
     host.destroy(points);
@@ -63,46 +58,14 @@ PeerEvaluator::Impl::~Impl() {
 }
 
 void PeerEvaluator::Impl::createLayout() {
-    const VkDevice d = host.device();
     std::vector<VkDescriptorSetLayoutBinding> bindings = {
         {0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr},
         {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr}};
     for (uint32_t b = 0; b < kImageBindings; ++b)
         bindings.push_back({2 + b, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
-    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    sli.bindingCount = uint32_t(bindings.size());
-    sli.pBindings = bindings.data();
-    vkCreateDescriptorSetLayout(d, &sli, nullptr, &setLayout);
-    const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2},
-                                          {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kImageBindings}};
-    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    pi.maxSets = 1;
-    pi.poolSizeCount = 2;
-    pi.pPoolSizes = sizes;
-    vkCreateDescriptorPool(d, &pi, nullptr, &pool);
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pool;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &setLayout;
-    vkAllocateDescriptorSets(d, &ai, &set);
-    const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(EvalPush)};
-    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    li.setLayoutCount = 1;
-    li.pSetLayouts = &setLayout;
-    li.pushConstantRangeCount = 1;
-    li.pPushConstantRanges = &push;
-    vkCreatePipelineLayout(d, &li, nullptr, &layout);
-    const VkDescriptorBufferInfo buffers[2] = {{points.buffer, 0, VK_WHOLE_SIZE}, {results.buffer, 0, VK_WHOLE_SIZE}};
-    VkWriteDescriptorSet writes[2]{};
-    for (uint32_t k = 0; k < 2; ++k) {
-        writes[k].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-        writes[k].dstSet = set;
-        writes[k].dstBinding = k;
-        writes[k].descriptorCount = 1;
-        writes[k].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[k].pBufferInfo = &buffers[k];
-    }
-    vkUpdateDescriptorSets(d, 2, writes, 0, nullptr);
+    compute = createSetAndLayout(host.device(), bindings, VK_SHADER_STAGE_COMPUTE_BIT, sizeof(EvalPush));
+    writeBuffer(host.device(), compute.set, 0, points.buffer);
+    writeBuffer(host.device(), compute.set, 1, results.buffer);
 }
 
 // 1x1 images for the bindings a method does not read (a binding must still hold a valid image).
@@ -139,7 +102,7 @@ VkPipeline PeerEvaluator::Impl::pipeline(const MethodSpec& m, bool wood) {
     ci.stage.module = module;
     ci.stage.pName = "main";
     ci.stage.pSpecializationInfo = &spec;
-    ci.layout = layout;
+    ci.layout = compute.layout;
     VkPipeline p = VK_NULL_HANDLE;
     const VkResult vr = vkCreateComputePipelines(d, VK_NULL_HANDLE, 1, &ci, nullptr, &p);
     vkDestroyShaderModule(d, module, nullptr);
@@ -157,18 +120,7 @@ void PeerEvaluator::Impl::bind(const MethodSpec& m, const PeerPasses& passes) {
                                                images.depth ? images.depth : placeholderColour.layerViews[0],
                                                images.canopy ? images.canopy : placeholderColour.layerViews[0],
                                                wood ? wood : placeholderColour.layerViews[0]};
-    VkDescriptorImageInfo infos[kImageBindings];
-    VkWriteDescriptorSet writes[kImageBindings]{};
-    for (uint32_t b = 0; b < kImageBindings; ++b) {
-        infos[b] = {passes.sampler(), views[b], VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-        writes[b].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
-        writes[b].dstSet = set;
-        writes[b].dstBinding = 2 + b;
-        writes[b].descriptorCount = 1;
-        writes[b].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-        writes[b].pImageInfo = &infos[b];
-    }
-    vkUpdateDescriptorSets(host.device(), kImageBindings, writes, 0, nullptr);
+    for (uint32_t b = 0; b < kImageBindings; ++b) writeImage(host.device(), compute.set, 2 + b, passes.sampler(), views[b]);
 }
 
 bool PeerEvaluator::Impl::run(const MethodSpec& m, const PeerPasses& passes, bool wood, uint32_t invocations, double* ns) {
@@ -187,8 +139,8 @@ bool PeerEvaluator::Impl::run(const MethodSpec& m, const PeerPasses& passes, boo
     const VkResult vr = host.submitAndWait([&](VkCommandBuffer cmd) {
         stamps.begin(cmd);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, p);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout, 0, 1, &set, 0, nullptr);
-        vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push, &push);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, compute.layout, 0, 1, &compute.set, 0, nullptr);
+        vkCmdPushConstants(cmd, compute.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof push, &push);
         vkCmdDispatch(cmd, (invocations + 63) / 64, 1, 1);
         stamps.end(cmd);
         host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,

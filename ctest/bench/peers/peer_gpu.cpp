@@ -113,10 +113,7 @@ struct PeerPasses::Impl {
     uint32_t foliageIndexCount = 0, woodVertexCount = 0;
     LayeredImage maskArray, placeholderDepth;
     VkSampler maskSampler = VK_NULL_HANDLE, mapSampler = VK_NULL_HANDLE;
-    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
-    VkDescriptorPool pool = VK_NULL_HANDLE;
-    VkDescriptorSet set = VK_NULL_HANDLE;
-    VkPipelineLayout layout = VK_NULL_HANDLE;
+    SetAndLayout raster;   // binding 0: alpha masks, 1: the deep opacity pass's z0
     std::map<std::string, VkPipeline> pipelines;
     std::vector<std::pair<void (*)(LightPassDesc*), bench::LightPassPtr>> canopyPasses;
     std::map<std::string, Targets> targets;
@@ -151,9 +148,7 @@ PeerPasses::Impl::~Impl() {
     destroyTargets();
     peers::destroy(host, wood);
     for (auto& [key, p] : pipelines) vkDestroyPipeline(d, p, nullptr);
-    vkDestroyPipelineLayout(d, layout, nullptr);
-    vkDestroyDescriptorPool(d, pool, nullptr);
-    vkDestroyDescriptorSetLayout(d, setLayout, nullptr);
+    peers::destroy(d, raster);
     vkDestroySampler(d, maskSampler, nullptr);
     vkDestroySampler(d, mapSampler, nullptr);
     peers::destroy(host, maskArray);
@@ -222,55 +217,17 @@ void PeerPasses::Impl::createMaskArray() {
 }
 
 void PeerPasses::Impl::createLayout() {
-    const VkDevice d = host.device();
-    const VkDescriptorSetLayoutBinding bindings[] = {
-        {layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
-        {1, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},  // deep opacity: z0
-    };
-    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    sli.bindingCount = 2;
-    sli.pBindings = bindings;
-    vkCreateDescriptorSetLayout(d, &sli, nullptr, &setLayout);
-    const VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2};
-    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    pi.maxSets = 1;
-    pi.poolSizeCount = 1;
-    pi.pPoolSizes = &poolSize;
-    vkCreateDescriptorPool(d, &pi, nullptr, &pool);
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pool;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &setLayout;
-    vkAllocateDescriptorSets(d, &ai, &set);
-    const VkDescriptorImageInfo image{maskSampler, maskArray.arrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstSet = set;
-    write.dstBinding = layout::kBindingAlphaMasks;
-    write.descriptorCount = 1;
-    write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    write.pImageInfo = &image;
-    vkUpdateDescriptorSets(d, 1, &write, 0, nullptr);
+    raster = createSetAndLayout(
+        host.device(),
+        {{layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+         {1, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}},
+        VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, sizeof(layout::LightPassPush));
+    writeImage(host.device(), raster.set, layout::kBindingAlphaMasks, maskSampler, maskArray.arrayView);
     bindFirstDepth(placeholderDepth.layerViews[0]);
-    const VkPushConstantRange push{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(layout::LightPassPush)};
-    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    li.setLayoutCount = 1;
-    li.pSetLayouts = &setLayout;
-    li.pushConstantRangeCount = 1;
-    li.pPushConstantRanges = &push;
-    vkCreatePipelineLayout(d, &li, nullptr, &layout);
 }
 
 // Binding 1 (the deep-opacity pass's z0). Updated between submissions only: every render waits.
-void PeerPasses::Impl::bindFirstDepth(VkImageView view) {
-    const VkDescriptorImageInfo image{mapSampler, view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstSet = set;
-    write.dstBinding = 1;
-    write.descriptorCount = 1;
-    write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    write.pImageInfo = &image;
-    vkUpdateDescriptorSets(host.device(), 1, &write, 0, nullptr);
-}
+void PeerPasses::Impl::bindFirstDepth(VkImageView view) { writeImage(host.device(), raster.set, 1, mapSampler, view); }
 
 VkPipeline PeerPasses::Impl::pipeline(const std::string& key) {
     auto it = pipelines.find(key);
@@ -371,7 +328,7 @@ VkPipeline PeerPasses::Impl::createPipeline(const std::string& key) {
     info.pDepthStencilState = &ds;
     info.pColorBlendState = &cb;
     info.pDynamicState = &dyn;
-    info.layout = layout;
+    info.layout = raster.layout;
     VkPipeline p = VK_NULL_HANDLE;
     const VkResult vr = vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &info, nullptr, &p);
     vkDestroyShaderModule(d, vs, nullptr);
@@ -391,7 +348,7 @@ Targets& PeerPasses::Impl::targetsFor(const MethodSpec& m, uint32_t size) {
 
 void PeerPasses::Impl::destroyTargets() {
     // The set must not keep a destroyed view: lavapipe reads every descriptor of a set when it is bound.
-    if (set) bindFirstDepth(placeholderDepth.layerViews[0]);
+    if (raster.set) bindFirstDepth(placeholderDepth.layerViews[0]);
     for (auto& [name, t] : targets) {
         peers::destroy(host, t.colour);
         peers::destroy(host, t.depth);
@@ -431,7 +388,7 @@ void PeerPasses::Impl::beginRendering(VkCommandBuffer cmd, const LayeredImage* c
     const VkRect2D scissor{{0, 0}, {size, size}};
     vkCmdSetViewport(cmd, 0, 1, &viewport);
     vkCmdSetScissor(cmd, 0, 1, &scissor);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, 0, 1, &set, 0, nullptr);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, raster.layout, 0, 1, &raster.set, 0, nullptr);
 }
 
 void PeerPasses::Impl::drawFoliage(VkCommandBuffer cmd, VkPipeline p, const float worldToLight[16], uint32_t) const {
@@ -439,7 +396,7 @@ void PeerPasses::Impl::drawFoliage(VkCommandBuffer cmd, VkPipeline p, const floa
     layout::LightPassPush push{};
     push.worldToLight = glm::make_mat4(worldToLight);
     push.maskCutoff = glm::vec4(scene.foliage.maskCutoff, 0.f, deepLayerSize, 0.f);
-    vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
+    vkCmdPushConstants(cmd, raster.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
     const VkDeviceSize offset = 0;
     vkCmdBindVertexBuffers(cmd, 0, 1, &foliageVertices.buffer, &offset);
     vkCmdBindIndexBuffer(cmd, foliageIndices.buffer, 0, VK_INDEX_TYPE_UINT32);
@@ -619,7 +576,7 @@ double PeerPasses::renderWood() {
             vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, s.pipeline("wood"));
             layout::LightPassPush push{};
             push.worldToLight = glm::make_mat4(worldToWood_);
-            vkCmdPushConstants(cmd, s.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
+            vkCmdPushConstants(cmd, s.raster.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
             const VkDeviceSize offset = 0;
             vkCmdBindVertexBuffers(cmd, 0, 1, &s.woodVertices.buffer, &offset);
             vkCmdDraw(cmd, s.woodVertexCount, 1, 0, 0);

@@ -55,26 +55,7 @@ std::vector<glm::dvec3> woodTriangles(const scene::Scene& s) {
     return out;
 }
 
-// A fixed LCG (canopy_lighting_error's): the same points on every run and platform.
-struct FixedRandom {
-    uint64_t state;
-    double uniform() {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * (1.0 / 9007199254740992.0);
-    }
-    size_t pickByArea(const std::vector<double>& areas, double total) {
-        double pick = uniform() * total;
-        size_t which = 0;
-        while (which + 1 < areas.size() && pick > areas[which]) pick -= areas[which++];
-        return which;
-    }
-    // Uniform on the triangle; (u, v) are the barycentrics of b and c.
-    void barycentric(double* u, double* v) {
-        *u = uniform();
-        *v = uniform();
-        if (*u + *v > 1) *u = 1 - *u, *v = 1 - *v;
-    }
-};
+using bench::FixedRandom;
 
 glm::dvec3 vertexOf(const scene::CanopyGeometry& g, uint32_t index) {
     return {g.positions[3 * index], g.positions[3 * index + 1], g.positions[3 * index + 2]};

@@ -84,6 +84,67 @@ VkShaderModule shaderModule(VkDevice device, const uint32_t* code, size_t bytes)
     return m;
 }
 
+SetAndLayout createSetAndLayout(VkDevice device, const std::vector<VkDescriptorSetLayoutBinding>& bindings,
+                                VkShaderStageFlags pushStages, uint32_t pushBytes) {
+    SetAndLayout s;
+    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+    sli.bindingCount = uint32_t(bindings.size());
+    sli.pBindings = bindings.data();
+    if (vkCreateDescriptorSetLayout(device, &sli, nullptr, &s.setLayout) != VK_SUCCESS)
+        throw std::runtime_error("vkCreateDescriptorSetLayout failed");
+    std::vector<VkDescriptorPoolSize> sizes;
+    for (const VkDescriptorSetLayoutBinding& b : bindings) sizes.push_back({b.descriptorType, b.descriptorCount});
+    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    pi.maxSets = 1;
+    pi.poolSizeCount = uint32_t(sizes.size());
+    pi.pPoolSizes = sizes.data();
+    if (vkCreateDescriptorPool(device, &pi, nullptr, &s.pool) != VK_SUCCESS) throw std::runtime_error("vkCreateDescriptorPool failed");
+    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    ai.descriptorPool = s.pool;
+    ai.descriptorSetCount = 1;
+    ai.pSetLayouts = &s.setLayout;
+    if (vkAllocateDescriptorSets(device, &ai, &s.set) != VK_SUCCESS) throw std::runtime_error("vkAllocateDescriptorSets failed");
+    const VkPushConstantRange push{pushStages, 0, pushBytes};
+    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    li.setLayoutCount = 1;
+    li.pSetLayouts = &s.setLayout;
+    li.pushConstantRangeCount = 1;
+    li.pPushConstantRanges = &push;
+    if (vkCreatePipelineLayout(device, &li, nullptr, &s.layout) != VK_SUCCESS) throw std::runtime_error("vkCreatePipelineLayout failed");
+    return s;
+}
+
+void destroy(VkDevice device, SetAndLayout& s) {
+    vkDestroyPipelineLayout(device, s.layout, nullptr);
+    vkDestroyDescriptorPool(device, s.pool, nullptr);
+    vkDestroyDescriptorSetLayout(device, s.setLayout, nullptr);
+    s = {};
+}
+
+namespace {
+void writeDescriptor(VkDevice device, VkDescriptorSet set, uint32_t binding, VkDescriptorType type,
+                     const VkDescriptorImageInfo* image, const VkDescriptorBufferInfo* buffer) {
+    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    write.dstSet = set;
+    write.dstBinding = binding;
+    write.descriptorCount = 1;
+    write.descriptorType = type;
+    write.pImageInfo = image;
+    write.pBufferInfo = buffer;
+    vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
+}
+}  // namespace
+
+void writeImage(VkDevice device, VkDescriptorSet set, uint32_t binding, VkSampler sampler, VkImageView view) {
+    const VkDescriptorImageInfo image{sampler, view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    writeDescriptor(device, set, binding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, &image, nullptr);
+}
+
+void writeBuffer(VkDevice device, VkDescriptorSet set, uint32_t binding, VkBuffer buffer) {
+    const VkDescriptorBufferInfo info{buffer, 0, VK_WHOLE_SIZE};
+    writeDescriptor(device, set, binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, nullptr, &info);
+}
+
 TimestampPair::TimestampPair(host::VulkanHost& host) : host_(host) {
     VkQueryPoolCreateInfo qi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
     qi.queryType = VK_QUERY_TYPE_TIMESTAMP;

@@ -35,6 +35,22 @@ void layerBarrier(VkCommandBuffer cmd, const LayeredImage& image, VkImageLayout 
 
 VkShaderModule shaderModule(VkDevice device, const uint32_t* code, size_t bytes);
 
+// One descriptor set with its layout and pool, and a pipeline layout over it with one push-constant
+// range (the shape of every pipeline of canopy_peers).
+struct SetAndLayout {
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+};
+SetAndLayout createSetAndLayout(VkDevice device, const std::vector<VkDescriptorSetLayoutBinding>& bindings,
+                                VkShaderStageFlags pushStages, uint32_t pushBytes);
+void destroy(VkDevice device, SetAndLayout& s);
+// Points `binding` of `set` at an image (SHADER_READ_ONLY_OPTIMAL) or a whole buffer. Only while no
+// submitted work uses the set.
+void writeImage(VkDevice device, VkDescriptorSet set, uint32_t binding, VkSampler sampler, VkImageView view);
+void writeBuffer(VkDevice device, VkDescriptorSet set, uint32_t binding, VkBuffer buffer);
+
 // Two timestamps around recorded work; nanoseconds (timestampPeriod applied) after the fence.
 class TimestampPair {
 public:
