@@ -244,7 +244,7 @@ Sweep makeSweep(bool quick) {
         s.growthRepsLightPaired = "9";
         s.growthRepsFrame = "3";
         s.headlineMap = 1024;
-        s.peers = {"--sizes", "512,1024,2048", "--reps", "5", "--warmup", "1", "--flicker-frames", "16"};
+        s.peers = {"--sizes", "512,1024,2048", "--reps", "5", "--warmup", "1", "--flicker-frames", "8"};
         s.peerHeadlineMap = 1024;
     }
     return s;

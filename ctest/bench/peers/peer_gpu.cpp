@@ -121,7 +121,8 @@ struct PeerPasses::Impl {
     TimestampPair stamps;
     bool initByDraw = true;
     float deepLayerSize = 0.08f;
-    float biasTexels = 4.f;
+    float biasTexels = 2.f;
+    float slopeBias = 2.f;
 
     Impl(host::VulkanHost& h, Context* c, const PeerScene& s, VkFormat format)
         : host(h), context(c), scene(s), colourFormat(format), stamps(h) {}
@@ -237,40 +238,59 @@ VkPipeline PeerPasses::Impl::pipeline(const std::string& key) {
     return p;
 }
 
-// Pipelines by key: "depth" (foliage, alpha-tested), "wood" (position only), "slices8", "slices16",
-// "deep", "fourier", "init1".."init4" (the zero-initialising draw over N colour layers).
+namespace {
+
+// What a pipeline of canopy_peers is made of, by key: "depth" (foliage, alpha-tested: the deep
+// opacity maps' z0), "shadow" (the same with slope-scaled depth bias: the depth shadow map), "wood"
+// (position only, slope-scaled bias: the occluder map), "slices8", "slices16", "deep", "fourier", "init1".."init4" (the zero-initialising
+// draw over N colour layers).
+struct PipelineRecipe {
+    const uint32_t* vs = bench_raster_vert;
+    size_t vsBytes = sizeof bench_raster_vert;
+    const uint32_t* fs = nullptr;  // none: no fragment stage (depth only, without masks)
+    size_t fsBytes = 0;
+    uint32_t colourCount = 0, slices = 0, vertexAttributes = 4;  // 0: no vertex input, 1: position
+    bool depth = false, blend = true, alphaWritten = true;
+    bool slopeBias = false;  // the rasteriser's slope-scaled depth bias (shadow maps, not the deep opacity z0)
+};
+
+PipelineRecipe recipeFor(const std::string& key, bool masks) {
+    PipelineRecipe r;
+    if (key == "depth" || key == "shadow" || key == "wood") {
+        r.depth = true;
+        r.slopeBias = key != "depth";
+        if (key == "wood" || !masks) r.vs = bench_position_vert, r.vsBytes = sizeof bench_position_vert, r.vertexAttributes = 1;
+        else r.fs = bench_depth_frag, r.fsBytes = sizeof bench_depth_frag;
+    } else if (key == "slices8" || key == "slices16") {
+        r.slices = key == "slices8" ? 8 : 16;
+        r.colourCount = r.slices / 4, r.fs = peers_opacity_slices_frag, r.fsBytes = sizeof peers_opacity_slices_frag;
+    } else if (key == "deep") {
+        r.colourCount = 1, r.fs = peers_deep_opacity_frag, r.fsBytes = sizeof peers_deep_opacity_frag;
+        r.alphaWritten = false;  // three layers in RGB
+    } else if (key == "fourier") {
+        r.colourCount = 2, r.fs = peers_fourier_frag, r.fsBytes = sizeof peers_fourier_frag;
+    } else if (key.rfind("init", 0) == 0) {
+        r.colourCount = uint32_t(std::stoul(key.substr(4))), r.fs = peers_init_frag, r.fsBytes = sizeof peers_init_frag;
+        r.vs = peers_init_vert, r.vsBytes = sizeof peers_init_vert, r.vertexAttributes = 0, r.blend = false;
+    } else {
+        throw std::runtime_error("canopy_peers: no pipeline " + key);
+    }
+    return r;
+}
+
+}  // namespace
+
 VkPipeline PeerPasses::Impl::createPipeline(const std::string& key) {
     const VkDevice d = host.device();
-    const bool isInit = key.rfind("init", 0) == 0;
-    const bool depthOnly = key == "depth" || key == "wood";
-    const bool positionOnly = key == "wood" || (key == "depth" && !masks);
-    uint32_t colourCount = 0;
-    const uint32_t* fs = nullptr;
-    size_t fsBytes = 0;
-    uint32_t slices = 0;
-    if (key == "slices8" || key == "slices16") {
-        slices = key == "slices8" ? 8 : 16;
-        colourCount = slices / 4, fs = peers_opacity_slices_frag, fsBytes = sizeof peers_opacity_slices_frag;
-    } else if (key == "deep") {
-        colourCount = 1, fs = peers_deep_opacity_frag, fsBytes = sizeof peers_deep_opacity_frag;
-    } else if (key == "fourier") {
-        colourCount = 2, fs = peers_fourier_frag, fsBytes = sizeof peers_fourier_frag;
-    } else if (isInit) {
-        colourCount = uint32_t(std::stoul(key.substr(4))), fs = peers_init_frag, fsBytes = sizeof peers_init_frag;
-    } else if (key == "depth" && masks) {
-        fs = bench_depth_frag, fsBytes = sizeof bench_depth_frag;
-    }
-    VkShaderModule vs = isInit ? shaderModule(d, peers_init_vert, sizeof peers_init_vert)
-                        : positionOnly ? shaderModule(d, bench_position_vert, sizeof bench_position_vert)
-                                       : shaderModule(d, bench_raster_vert, sizeof bench_raster_vert);
-    VkShaderModule fm = fs ? shaderModule(d, fs, fsBytes) : VK_NULL_HANDLE;
-    const uint32_t specData[2] = {masks ? VK_TRUE : VK_FALSE, slices};
+    const PipelineRecipe r = recipeFor(key, masks);
+    const VkShaderModule vs = shaderModule(d, r.vs, r.vsBytes);
+    const VkShaderModule fm = r.fs ? shaderModule(d, r.fs, r.fsBytes) : VK_NULL_HANDLE;
+    const uint32_t specData[2] = {masks ? VK_TRUE : VK_FALSE, r.slices};
     const VkSpecializationMapEntry entries[2] = {{layout::kSpecUseAlphaMask, 0, 4}, {10, 4, 4}};
-    const VkSpecializationInfo spec{slices ? 2u : 1u, entries, sizeof specData, specData};
+    const VkSpecializationInfo spec{r.slices ? 2u : 1u, entries, sizeof specData, specData};
     const VkPipelineShaderStageCreateInfo stages[2] = {
         {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vs, "main", &spec},
         {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, fm, "main", &spec}};
-
     const VkVertexInputBindingDescription binding{0, layout::kVertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
     const VkVertexInputAttributeDescription attributes[] = {
         {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, layout::kOffsetPosition},
@@ -278,57 +298,46 @@ VkPipeline PeerPasses::Impl::createPipeline(const std::string& key) {
         {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, layout::kOffsetMaskLayer},
         {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, layout::kOffsetOpacity},
     };
-    VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-    vertexInput.vertexBindingDescriptionCount = isInit ? 0u : 1u;
-    vertexInput.pVertexBindingDescriptions = &binding;
-    vertexInput.vertexAttributeDescriptionCount = isInit ? 0u : positionOnly ? 1u : 4u;
-    vertexInput.pVertexAttributeDescriptions = attributes;
-    VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
-    ia.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-    VkPipelineViewportStateCreateInfo vp{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
-    vp.viewportCount = vp.scissorCount = 1;
-    VkPipelineRasterizationStateCreateInfo rs{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
-    rs.polygonMode = VK_POLYGON_MODE_FILL;
-    rs.cullMode = VK_CULL_MODE_NONE;  // leaves (and the wood's inside) cast shadows from both faces
-    rs.lineWidth = 1.f;
-    VkPipelineMultisampleStateCreateInfo ms{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
-    ms.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
-    VkPipelineDepthStencilStateCreateInfo ds{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
-    ds.depthTestEnable = ds.depthWriteEnable = depthOnly ? VK_TRUE : VK_FALSE;
-    ds.depthCompareOp = VK_COMPARE_OP_LESS;
-    VkPipelineColorBlendAttachmentState blends[4]{};
-    for (auto& b : blends) {
-        b.blendEnable = isInit ? VK_FALSE : VK_TRUE;  // every peer accumulates optical depth: ADD
-        b.srcColorBlendFactor = b.dstColorBlendFactor = b.srcAlphaBlendFactor = b.dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE;
-        b.colorBlendOp = b.alphaBlendOp = VK_BLEND_OP_ADD;
-        b.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
-                           (key == "deep" ? 0u : uint32_t(VK_COLOR_COMPONENT_A_BIT));  // deep: three layers in RGB
-    }
-    VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
-    cb.attachmentCount = colourCount;
-    cb.pAttachments = blends;
+    const VkPipelineVertexInputStateCreateInfo vertexInput{
+        .sType = VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO,
+        .vertexBindingDescriptionCount = r.vertexAttributes ? 1u : 0u, .pVertexBindingDescriptions = &binding,
+        .vertexAttributeDescriptionCount = r.vertexAttributes, .pVertexAttributeDescriptions = attributes};
+    const VkPipelineInputAssemblyStateCreateInfo ia{.sType = VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO,
+                                                    .topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST};
+    const VkPipelineViewportStateCreateInfo vp{.sType = VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO,
+                                               .viewportCount = 1, .scissorCount = 1};
+    // Leaves (and the wood's inside) cast shadows from both faces, as in Canopy's pass.
+    const VkPipelineRasterizationStateCreateInfo rs{.sType = VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO,
+                                                    .polygonMode = VK_POLYGON_MODE_FILL, .cullMode = VK_CULL_MODE_NONE,
+                                                    .depthBiasEnable = r.slopeBias, .depthBiasSlopeFactor = slopeBias,
+                                                    .lineWidth = 1.f};
+    const VkPipelineMultisampleStateCreateInfo ms{.sType = VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO,
+                                                  .rasterizationSamples = VK_SAMPLE_COUNT_1_BIT};
+    const VkPipelineDepthStencilStateCreateInfo ds{.sType = VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO,
+                                                   .depthTestEnable = r.depth, .depthWriteEnable = r.depth,
+                                                   .depthCompareOp = VK_COMPARE_OP_LESS};
+    // Every peer accumulates optical depth: blend ADD (the initialising draw writes without blending).
+    const VkPipelineColorBlendAttachmentState blend{
+        .blendEnable = r.blend, .srcColorBlendFactor = VK_BLEND_FACTOR_ONE, .dstColorBlendFactor = VK_BLEND_FACTOR_ONE,
+        .colorBlendOp = VK_BLEND_OP_ADD, .srcAlphaBlendFactor = VK_BLEND_FACTOR_ONE, .dstAlphaBlendFactor = VK_BLEND_FACTOR_ONE,
+        .alphaBlendOp = VK_BLEND_OP_ADD,
+        .colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
+                          (r.alphaWritten ? uint32_t(VK_COLOR_COMPONENT_A_BIT) : 0u)};
+    const VkPipelineColorBlendAttachmentState blends[4] = {blend, blend, blend, blend};
+    const VkPipelineColorBlendStateCreateInfo cb{.sType = VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO,
+                                                 .attachmentCount = r.colourCount, .pAttachments = blends};
     const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
-    VkPipelineDynamicStateCreateInfo dyn{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
-    dyn.dynamicStateCount = 2;
-    dyn.pDynamicStates = dynamicStates;
+    const VkPipelineDynamicStateCreateInfo dyn{.sType = VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO,
+                                               .dynamicStateCount = 2, .pDynamicStates = dynamicStates};
     const VkFormat formats[4] = {colourFormat, colourFormat, colourFormat, colourFormat};
-    VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
-    rendering.colorAttachmentCount = colourCount;
-    rendering.pColorAttachmentFormats = formats;
-    rendering.depthAttachmentFormat = depthOnly ? VK_FORMAT_D32_SFLOAT : VK_FORMAT_UNDEFINED;
-    VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
-    info.pNext = &rendering;
-    info.stageCount = fm ? 2u : 1u;
-    info.pStages = stages;
-    info.pVertexInputState = &vertexInput;
-    info.pInputAssemblyState = &ia;
-    info.pViewportState = &vp;
-    info.pRasterizationState = &rs;
-    info.pMultisampleState = &ms;
-    info.pDepthStencilState = &ds;
-    info.pColorBlendState = &cb;
-    info.pDynamicState = &dyn;
-    info.layout = raster.layout;
+    const VkPipelineRenderingCreateInfo rendering{.sType = VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO,
+                                                  .colorAttachmentCount = r.colourCount, .pColorAttachmentFormats = formats,
+                                                  .depthAttachmentFormat = r.depth ? VK_FORMAT_D32_SFLOAT : VK_FORMAT_UNDEFINED};
+    const VkGraphicsPipelineCreateInfo info{.sType = VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO, .pNext = &rendering,
+                                            .stageCount = fm ? 2u : 1u, .pStages = stages, .pVertexInputState = &vertexInput,
+                                            .pInputAssemblyState = &ia, .pViewportState = &vp, .pRasterizationState = &rs,
+                                            .pMultisampleState = &ms, .pDepthStencilState = &ds, .pColorBlendState = &cb,
+                                            .pDynamicState = &dyn, .layout = raster.layout};
     VkPipeline p = VK_NULL_HANDLE;
     const VkResult vr = vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &info, nullptr, &p);
     vkDestroyShaderModule(d, vs, nullptr);
@@ -443,7 +452,7 @@ void PeerPasses::Impl::recordPeer(VkCommandBuffer cmd, const MethodSpec& m, Targ
                                   uint32_t size) {
     if (t.depth.image) {  // depth shadow map, or the deep opacity map's first pass (z0)
         beginRendering(cmd, nullptr, &t.depth, size);
-        drawFoliage(cmd, pipeline("depth"), worldToLight, size);
+        drawFoliage(cmd, pipeline(m.technique == Technique::DepthPcf ? "shadow" : "depth"), worldToLight, size);
         vkCmdEndRendering(cmd);
         toShaderRead(cmd, t.depth);
     }
@@ -466,6 +475,7 @@ PeerPasses::PeerPasses(host::VulkanHost& host, Context* context, const PeerScene
                                    options.sixteenBitMaps ? VK_FORMAT_R16G16B16A16_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT)) {
     impl_->deepLayerSize = options.deepLayerSize;
     impl_->biasTexels = options.biasTexels;
+    impl_->slopeBias = options.slopeBias;
     impl_->uploadGeometry();
     impl_->createMaskArray();
     impl_->createLayout();

@@ -47,7 +47,8 @@ struct PeerOptions {
     uint32_t firstSize = 1024;     // map size the passes are created with
     bool sixteenBitMaps = true;    // the peers' colour maps in RGBA16F (else RGBA32F)
     float deepLayerSize = 0.08f;   // deep opacity maps: layer thickness in light-clip depth (the map's z spans [0, 1])
-    float biasTexels = 4.f;        // depth maps' bias: this many texel widths of depth per texel (slope 1)
+    float biasTexels = 2.f;        // depth maps' lookup bias: this many texel widths of depth (slope 1)
+    float slopeBias = 2.f;         // depth maps' slope-scaled raster bias (depthBiasSlopeFactor)
 };
 
 // What the lookups need besides the maps: the depth maps' bias in their own clip depth

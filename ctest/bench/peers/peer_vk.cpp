@@ -11,21 +11,14 @@ LayeredImage createLayeredImage(host::VulkanHost& host, VkFormat format, uint32_
     out.format = format;
     out.layers = layers;
     out.aspect = format == VK_FORMAT_D32_SFLOAT ? VK_IMAGE_ASPECT_DEPTH_BIT : VK_IMAGE_ASPECT_COLOR_BIT;
-    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-    info.imageType = VK_IMAGE_TYPE_2D;
-    info.format = format;
-    info.extent = {width, height, 1};
-    info.mipLevels = 1;
-    info.arrayLayers = layers;
-    info.samples = VK_SAMPLE_COUNT_1_BIT;
-    info.tiling = VK_IMAGE_TILING_OPTIMAL;
-    info.usage = usage;
+    const VkImageCreateInfo info{.sType = VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO, .imageType = VK_IMAGE_TYPE_2D, .format = format,
+                                 .extent = {width, height, 1}, .mipLevels = 1, .arrayLayers = layers,
+                                 .samples = VK_SAMPLE_COUNT_1_BIT, .tiling = VK_IMAGE_TILING_OPTIMAL, .usage = usage};
     if (vkCreateImage(device, &info, nullptr, &out.image) != VK_SUCCESS) throw std::runtime_error("vkCreateImage failed");
     VkMemoryRequirements req{};
     vkGetImageMemoryRequirements(device, out.image, &req);
-    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    mai.allocationSize = req.size;
-    mai.memoryTypeIndex = host.memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    const VkMemoryAllocateInfo mai{.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO, .allocationSize = req.size,
+                                   .memoryTypeIndex = host.memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT)};
     if (vkAllocateMemory(device, &mai, nullptr, &out.memory) != VK_SUCCESS) throw std::runtime_error("vkAllocateMemory failed");
     vkBindImageMemory(device, out.image, out.memory, 0);
     VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
@@ -87,29 +80,21 @@ VkShaderModule shaderModule(VkDevice device, const uint32_t* code, size_t bytes)
 SetAndLayout createSetAndLayout(VkDevice device, const std::vector<VkDescriptorSetLayoutBinding>& bindings,
                                 VkShaderStageFlags pushStages, uint32_t pushBytes) {
     SetAndLayout s;
-    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    sli.bindingCount = uint32_t(bindings.size());
-    sli.pBindings = bindings.data();
+    const VkDescriptorSetLayoutCreateInfo sli{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO,
+                                              .bindingCount = uint32_t(bindings.size()), .pBindings = bindings.data()};
     if (vkCreateDescriptorSetLayout(device, &sli, nullptr, &s.setLayout) != VK_SUCCESS)
         throw std::runtime_error("vkCreateDescriptorSetLayout failed");
     std::vector<VkDescriptorPoolSize> sizes;
     for (const VkDescriptorSetLayoutBinding& b : bindings) sizes.push_back({b.descriptorType, b.descriptorCount});
-    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    pi.maxSets = 1;
-    pi.poolSizeCount = uint32_t(sizes.size());
-    pi.pPoolSizes = sizes.data();
+    const VkDescriptorPoolCreateInfo pi{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO, .maxSets = 1,
+                                        .poolSizeCount = uint32_t(sizes.size()), .pPoolSizes = sizes.data()};
     if (vkCreateDescriptorPool(device, &pi, nullptr, &s.pool) != VK_SUCCESS) throw std::runtime_error("vkCreateDescriptorPool failed");
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = s.pool;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &s.setLayout;
+    const VkDescriptorSetAllocateInfo ai{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO, .descriptorPool = s.pool,
+                                         .descriptorSetCount = 1, .pSetLayouts = &s.setLayout};
     if (vkAllocateDescriptorSets(device, &ai, &s.set) != VK_SUCCESS) throw std::runtime_error("vkAllocateDescriptorSets failed");
     const VkPushConstantRange push{pushStages, 0, pushBytes};
-    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    li.setLayoutCount = 1;
-    li.pSetLayouts = &s.setLayout;
-    li.pushConstantRangeCount = 1;
-    li.pPushConstantRanges = &push;
+    const VkPipelineLayoutCreateInfo li{.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO, .setLayoutCount = 1,
+                                        .pSetLayouts = &s.setLayout, .pushConstantRangeCount = 1, .pPushConstantRanges = &push};
     if (vkCreatePipelineLayout(device, &li, nullptr, &s.layout) != VK_SUCCESS) throw std::runtime_error("vkCreatePipelineLayout failed");
     return s;
 }
@@ -124,13 +109,8 @@ void destroy(VkDevice device, SetAndLayout& s) {
 namespace {
 void writeDescriptor(VkDevice device, VkDescriptorSet set, uint32_t binding, VkDescriptorType type,
                      const VkDescriptorImageInfo* image, const VkDescriptorBufferInfo* buffer) {
-    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstSet = set;
-    write.dstBinding = binding;
-    write.descriptorCount = 1;
-    write.descriptorType = type;
-    write.pImageInfo = image;
-    write.pBufferInfo = buffer;
+    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = set, .dstBinding = binding,
+                                     .descriptorCount = 1, .descriptorType = type, .pImageInfo = image, .pBufferInfo = buffer};
     vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
 }
 }  // namespace

@@ -64,7 +64,7 @@ void usage() {
         "                    [--methods all|NAME,NAME] [--points-per-leaf 2] [--wood-points 2000] [--reps 5]\n"
         "                    [--warmup 1] [--shade-lookups 1048576] [--flicker-frames 16] [--flicker-step 0.25]\n"
         "                    [--light x,y,z] [--maps 16f|32f] [--deep-layer 0.08]\n"
-        "                    [--bias-texels 4]\n"
+        "                    [--bias-texels 2] [--slope-bias 2]\n"
         "  --scene          the procedural default tree, the birch (ctest/data/birch), or a glTF file\n"
         "  --methods        a subset of the methods (at least one canopy_* method):");
     for (const MethodSpec& m : allMethods()) std::printf(" %s", m.name);
@@ -73,7 +73,8 @@ void usage() {
         "  --flicker-frames frames of the turning light (0: no flicker columns); --flicker-step degrees per frame\n"
         "  --maps           the peers' colour maps in RGBA16F (default) or RGBA32F\n"
         "  --deep-layer     deep opacity maps: layer size in light-clip depth (the map's z spans 0..1)\n"
-        "  --bias-texels    depth maps (shadow map, occluder map): bias in texel widths of depth\n");
+        "  --bias-texels    depth maps (shadow map, occluder map): lookup bias in texel widths of depth\n"
+        "  --slope-bias     depth maps: the rasteriser's slope-scaled depth bias (depthBiasSlopeFactor)\n");
 }
 
 bool parseDouble(const char* text, const char* what, double lo, double hi, double* out) {
@@ -134,6 +135,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
         else if (a == "--light") ok = need() && bench::parseVec3(v, "--light", o->light);
         else if (a == "--maps") ok = need() && (std::strcmp(v, "16f") == 0 || std::strcmp(v, "32f") == 0) && (o->peer.sixteenBitMaps = std::strcmp(v, "16f") == 0, true);
         else if (a == "--bias-texels") ok = need() && parseDouble(v, "--bias-texels", 0.0, 64.0, &d) && (o->peer.biasTexels = float(d), true);
+        else if (a == "--slope-bias") ok = need() && parseDouble(v, "--slope-bias", 0.0, 64.0, &d) && (o->peer.slopeBias = float(d), true);
         else if (a == "--deep-layer") ok = need() && parseDouble(v, "--deep-layer", 1e-3, 1.0, &d) && (o->peer.deepLayerSize = float(d), true);
         else {
             std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
@@ -196,6 +198,18 @@ struct Study {
     std::vector<std::vector<double>> exactFrames; // flicker frames, leaf points, foliage only
 };
 
+// Renders the row's light pass unless an earlier row of this frame already rendered the same pass
+// (Canopy's model rows read one map).
+bool renderOnce(PeerPasses& passes, const std::vector<Row>& rows, size_t index) {
+    const MethodSpec& m = *rows[index].method;
+    for (size_t k = 0; k < index; ++k) {
+        const MethodSpec& other = *rows[k].method;
+        if (m.technique == Technique::Canopy && other.technique == Technique::Canopy && m.configure == other.configure)
+            return true;
+    }
+    return passes.render(m) >= 0;
+}
+
 bool timeAndMeasure(const Study& st, PeerPasses& passes, PeerEvaluator& evaluator, std::vector<Row>& rows) {
     const Options& o = st.options;
     if (!passes.setLight(st.light)) return false;
@@ -208,8 +222,9 @@ bool timeAndMeasure(const Study& st, PeerPasses& passes, PeerEvaluator& evaluato
             r.lightNs.push_back(passes.render(*r.method));
         }
     std::vector<float> values;
-    for (Row& r : rows) {
-        if (passes.render(*r.method) < 0 || !evaluator.evaluate(*r.method, passes, true, &values)) return false;
+    for (size_t k = 0; k < rows.size(); ++k) {
+        Row& r = rows[k];
+        if (!renderOnce(passes, rows, k) || !evaluator.evaluate(*r.method, passes, true, &values)) return false;
         const size_t leaves = st.points.leaves, all = st.points.points.size();
         r.foliage = errorOver(values, st.exact, 0, leaves);
         r.receivers = errorOver(values, st.exact, leaves, all);
@@ -225,9 +240,9 @@ bool measureFlicker(const Study& st, PeerPasses& passes, PeerEvaluator& evaluato
     std::vector<float> values;
     for (uint32_t f = 0; f < st.options.flickerFrames; ++f) {
         if (!passes.setLight(turned(st.light, f * st.options.flickerStepDegrees))) return false;
-        for (Row& r : rows) {
-            if (passes.render(*r.method) < 0 || !evaluator.evaluate(*r.method, passes, false, &values)) return false;
-            r.frames.emplace_back(values.begin(), values.begin() + long(st.points.leaves));
+        for (size_t k = 0; k < rows.size(); ++k) {
+            if (!renderOnce(passes, rows, k) || !evaluator.evaluate(*rows[k].method, passes, false, &values)) return false;
+            rows[k].frames.emplace_back(values.begin(), values.begin() + long(st.points.leaves));
         }
     }
     return true;
