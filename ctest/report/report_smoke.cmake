@@ -3,16 +3,8 @@
 # exists), every goal's headline line `name: <number>` with a PASS/MISS verdict, the peers' findings.
 # Then bad input: a missing tools folder (--tools-dir, CANOPY_TOOLS_DIR) and an -o that is a file.
 file(REMOVE_RECURSE "${OUT}")
-execute_process(COMMAND ${RUNNER} report --quick -o ${OUT} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}")
-if(out MATCHES "CANOPY_NO_DEVICE")
-  message("CANOPY_NO_DEVICE")
-  return()
-endif()
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "canopy report --quick exited with ${rc}\n${err}")
-endif()
-set(num "[0-9]+\\.[0-9]+")
+include(${CMAKE_CURRENT_LIST_DIR}/../bench/smoke_run.cmake)
+canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
 foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs_copy bake_time_growth_10x_leaves
              light_pass_growth_10x_leaves frame_time_growth_10x_leaves)
   if(NOT out MATCHES "(^|\n)${name}: ${num}\n")

@@ -208,45 +208,34 @@ std::string Plotter::data(const std::string& name) const { return "'" + (dataDir
 
 // ---- the sweep ------------------------------------------------------------------------------------
 
+// The full sweep (chosen to finish in < 10 min on lavapipe) and the quick one (report_smoke: seconds),
+// field by field: the full value first.
 Sweep makeSweep(bool quick) {
+    using Args = std::vector<std::string>;
+    auto pick = [quick](auto full, auto small) { return quick ? small : full; };
     Sweep s;
+    s.bakeError = pick(Args{"--sizes", "64,128,256,512,1024,2048", "--supersample-at", "256,1024", "--reference", "8192", "--reps", "3"},
+                       Args{"--sizes", "64,128,256", "--supersample-at", "128", "--reference", "1024", "--reps", "1"});
+    s.lightingError = pick(Args{"--sizes", "256,512,1024,2048", "--reps", "3"},
+                           Args{"--sizes", "128,256", "--points-per-leaf", "1", "--reps", "1"});
+    s.benchLight = pick(Args{"--sizes", "256,512,1024,2048", "--reps", "15", "--warmup", "2"},
+                        Args{"--sizes", "256,512", "--reps", "3", "--warmup", "1"});
+    s.benchFrame = pick(Args{"--sizes", "1280x720,640x360", "--reps", "15", "--frames", "3"},
+                        Args{"--sizes", "320x180", "--reps", "3", "--frames", "1", "--light-map-size", "512", "--shadow-map-size", "512"});
+    s.growthLeaves = pick(std::vector<uint32_t>{1000, 10000, 100000, 1000000}, std::vector<uint32_t>{1000, 10000});
+    s.growthBakeFace = pick("512", "256");
+    s.growthLightMap = pick("1024", "512");
+    s.growthFrameSize = pick("640x360", "320x180");
+    s.growthRepsBake = pick("3", "1");
+    s.growthRepsLight = pick("5", "2");
+    s.growthRepsLightPaired = pick("9", "2");
+    s.growthRepsFrame = pick("3", "2");
+    s.headlineMap = pick(1024u, 512u);
     s.peerScenes = {"default", "birch"};
-    if (quick) {
-        s.bakeError = {"--sizes", "64,128,256", "--supersample-at", "128", "--reference", "1024", "--reps", "1"};
-        s.lightingError = {"--sizes", "128,256", "--points-per-leaf", "1", "--reps", "1"};
-        s.benchLight = {"--sizes", "256,512", "--reps", "3", "--warmup", "1"};
-        s.benchFrame = {"--sizes", "320x180", "--reps", "3", "--frames", "1", "--light-map-size", "512",
-                        "--shadow-map-size", "512"};
-        s.growthLeaves = {1000, 10000};
-        s.growthBakeFace = "256";
-        s.growthLightMap = "512";
-        s.growthFrameSize = "320x180";
-        s.growthRepsBake = "1";
-        s.growthRepsLight = "2";
-        s.growthRepsLightPaired = "2";
-        s.growthRepsFrame = "2";
-        s.headlineMap = 512;
-        s.peers = {"--sizes", "128,256", "--reps", "1", "--warmup", "1", "--points-per-leaf", "1", "--wood-points", "200",
-                   "--shade-lookups", "16384", "--flicker-frames", "3"};
-        s.peerHeadlineMap = 256;
-    } else {
-        s.bakeError = {"--sizes", "64,128,256,512,1024,2048", "--supersample-at", "256,1024", "--reference", "8192",
-                       "--reps", "3"};
-        s.lightingError = {"--sizes", "256,512,1024,2048", "--reps", "3"};
-        s.benchLight = {"--sizes", "256,512,1024,2048", "--reps", "15", "--warmup", "2"};
-        s.benchFrame = {"--sizes", "1280x720,640x360", "--reps", "15", "--frames", "3"};
-        s.growthLeaves = {1000, 10000, 100000, 1000000};
-        s.growthBakeFace = "512";
-        s.growthLightMap = "1024";
-        s.growthFrameSize = "640x360";
-        s.growthRepsBake = "3";
-        s.growthRepsLight = "5";
-        s.growthRepsLightPaired = "9";
-        s.growthRepsFrame = "3";
-        s.headlineMap = 1024;
-        s.peers = {"--sizes", "512,1024,2048", "--reps", "5", "--warmup", "1", "--flicker-frames", "8"};
-        s.peerHeadlineMap = 1024;
-    }
+    s.peers = pick(Args{"--sizes", "512,1024,2048", "--reps", "5", "--warmup", "1", "--flicker-frames", "8"},
+                   Args{"--sizes", "128,256", "--reps", "1", "--warmup", "1", "--points-per-leaf", "1", "--wood-points", "200",
+                        "--shade-lookups", "16384", "--flicker-frames", "3"});
+    s.peerHeadlineMap = pick(1024u, 256u);
     return s;
 }
 

@@ -2,18 +2,9 @@
 # line, that each method's light error against the exact ray cast stays within a loose bound (a
 # method whose maps or lookup were broken, e.g. all lit or all dark, lands far above it: the foliage
 # points' exact mean transmittance is ~0.23), and that bad input is refused by name.
-execute_process(COMMAND ${PEERS} --sizes 64,128 --reps 1 --warmup 0 --points-per-leaf 1 --wood-points 200
-                        --shade-lookups 4096 --flicker-frames 3
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}")
-if(out MATCHES "CANOPY_NO_DEVICE")
-  message("CANOPY_NO_DEVICE")
-  return()
-endif()
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "canopy_peers exited with ${rc}\n${err}")
-endif()
-set(num "[0-9]+\\.[0-9]+")
+include(${CMAKE_CURRENT_LIST_DIR}/../smoke_run.cmake)
+canopy_smoke_run(${PEERS} --sizes 64,128 --reps 1 --warmup 0 --points-per-leaf 1 --wood-points 200 --shade-lookups 4096
+                 --flicker-frames 3)
 if(NOT out MATCHES "peers_scene scene=default leaves=4000 triangles=8000 wood_triangles=[1-9][0-9]* masks=0 foliage_points=8000 receiver_points=4296 ")
   message(FATAL_ERROR "canopy_peers: no peers_scene line of the expected form")
 endif()
