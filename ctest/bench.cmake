@@ -36,30 +36,33 @@ set_tests_properties(bench_light_smoke PROPERTIES
 # shadow maps, deep opacity maps, Fourier opacity maps) on the same foliage, light and map size;
 # light-pass and shading GPU time, light error against the exact ray cast, flicker under a turning
 # light. Written here from the papers (docs/peers.md); `canopy report` tabulates it.
-set(CANOPY_PEERS_DIR ${CANOPY_BENCH_DIR}/peers)
-# The passes, lookups, scenes and exact reference, shared by the tool and its test.
-add_library(canopy_peers_core STATIC ${CANOPY_PEERS_DIR}/peer_scene.cpp ${CANOPY_PEERS_DIR}/peer_gpu.cpp
-            ${CANOPY_PEERS_DIR}/peer_eval.cpp ${CANOPY_PEERS_DIR}/peer_vk.cpp)
-target_include_directories(canopy_peers_core PUBLIC ${CANOPY_PEERS_DIR})
-target_link_libraries(canopy_peers_core PUBLIC canopy_bench_common canopy_reference canopy::gltf)
-target_compile_options(canopy_peers_core PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
-# The birch when CANOPY_ASSETS_DIR is not set (a measurement tool of this source tree).
-target_compile_definitions(canopy_peers_core PRIVATE "CANOPY_PEERS_ASSETS_DIR=\"${PROJECT_SOURCE_DIR}/ctest/data\"")
-canopy_embed_shaders(TARGET canopy_peers_core
-  SOURCES ${CANOPY_BENCH_DIR}/bench_raster.vert ${CANOPY_BENCH_DIR}/bench_position.vert ${CANOPY_BENCH_DIR}/bench_depth.frag
-          ${CANOPY_PEERS_DIR}/peers_opacity_slices.frag ${CANOPY_PEERS_DIR}/peers_deep_opacity.frag
-          ${CANOPY_PEERS_DIR}/peers_fourier.frag ${CANOPY_PEERS_DIR}/peers_init.vert ${CANOPY_PEERS_DIR}/peers_init.frag
-          ${CANOPY_PEERS_DIR}/peers_eval.comp
-  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include ${CANOPY_PEERS_DIR})
-add_executable(canopy_peers ${CANOPY_PEERS_DIR}/peers_main.cpp)
-target_link_libraries(canopy_peers PRIVATE canopy_peers_core)
-target_compile_options(canopy_peers PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
-# Every method's passes and lookup against its own formula on a stack of leaf layers.
-canopy_add_test(NAME test_peers SOURCES ${CANOPY_PEERS_DIR}/test_peers.cpp LIBS canopy_peers_core GPU LABELS bench)
-add_test(NAME peers_smoke
-  COMMAND ${CMAKE_COMMAND} -DPEERS=$<TARGET_FILE:canopy_peers> -P ${CANOPY_PEERS_DIR}/peers_smoke.cmake)
-set_tests_properties(peers_smoke PROPERTIES
-  ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
-  LABELS "gpu;bench"
-  TIMEOUT 300
-  SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
+# It reads the birch and any glTF scene through canopy::gltf, so it is built with it (CANOPY_WITH_GLTF).
+if(CANOPY_WITH_GLTF)
+  set(CANOPY_PEERS_DIR ${CANOPY_BENCH_DIR}/peers)
+  # The passes, lookups, scenes and exact reference, shared by the tool and its test.
+  add_library(canopy_peers_core STATIC ${CANOPY_PEERS_DIR}/peer_scene.cpp ${CANOPY_PEERS_DIR}/peer_gpu.cpp
+              ${CANOPY_PEERS_DIR}/peer_eval.cpp ${CANOPY_PEERS_DIR}/peer_vk.cpp)
+  target_include_directories(canopy_peers_core PUBLIC ${CANOPY_PEERS_DIR})
+  target_link_libraries(canopy_peers_core PUBLIC canopy_bench_common canopy_reference canopy::gltf)
+  target_compile_options(canopy_peers_core PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
+  # The birch when CANOPY_ASSETS_DIR is not set (a measurement tool of this source tree).
+  target_compile_definitions(canopy_peers_core PRIVATE "CANOPY_PEERS_ASSETS_DIR=\"${PROJECT_SOURCE_DIR}/ctest/data\"")
+  canopy_embed_shaders(TARGET canopy_peers_core
+    SOURCES ${CANOPY_BENCH_DIR}/bench_raster.vert ${CANOPY_BENCH_DIR}/bench_position.vert ${CANOPY_BENCH_DIR}/bench_depth.frag
+            ${CANOPY_PEERS_DIR}/peers_opacity_slices.frag ${CANOPY_PEERS_DIR}/peers_deep_opacity.frag
+            ${CANOPY_PEERS_DIR}/peers_fourier.frag ${CANOPY_PEERS_DIR}/peers_init.vert ${CANOPY_PEERS_DIR}/peers_init.frag
+            ${CANOPY_PEERS_DIR}/peers_eval.comp
+    INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include ${CANOPY_PEERS_DIR})
+  add_executable(canopy_peers ${CANOPY_PEERS_DIR}/peers_main.cpp)
+  target_link_libraries(canopy_peers PRIVATE canopy_peers_core)
+  target_compile_options(canopy_peers PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
+  # Every method's passes and lookup against its own formula on a stack of leaf layers.
+  canopy_add_test(NAME test_peers SOURCES ${CANOPY_PEERS_DIR}/test_peers.cpp LIBS canopy_peers_core GPU LABELS bench)
+  add_test(NAME peers_smoke
+    COMMAND ${CMAKE_COMMAND} -DPEERS=$<TARGET_FILE:canopy_peers> -P ${CANOPY_PEERS_DIR}/peers_smoke.cmake)
+  set_tests_properties(peers_smoke PROPERTIES
+    ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
+    LABELS "gpu;bench"
+    TIMEOUT 300
+    SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
+endif()
