@@ -128,7 +128,7 @@ bool readCsv(const fs::path& path, std::string* header, std::vector<CsvRow>* row
 
 bool noPartialFiles() {
     for (const auto& e : fs::directory_iterator(workDir()))
-        if (e.path().filename().string().find(".partial-") != std::string::npos) return false;
+        if (e.path().filename().string().find(".tmp-") != std::string::npos) return false;
     return true;
 }
 

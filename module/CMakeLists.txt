@@ -5,6 +5,7 @@
 #             Canopy inputs built from a scene, the procedural demo tree. Not needed by an engine.
 #   io/    -> canopy::gltf    glTF 2.0 import/export of a scene (tinygltf)
 #             canopy::exr     OpenEXR image I/O (OpenEXR)
+#             canopy::files   files written whole or not at all (temporary + rename), for every writer
 
 # ---- core ----
 set(volk_table_inc "${CMAKE_CURRENT_BINARY_DIR}/generated/volk_device_table.inc")
@@ -52,13 +53,23 @@ target_compile_options(canopy_scene PRIVATE ${CANOPY_WARNINGS})
 install(TARGETS canopy_scene EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # ---- io ----
+# canopy::files: the one atomic-write helper (canopy/atomic_file.h) of the io targets, the samples and
+# the runner. Standard library only; not part of canopy::canopy (an engine has its own file layer).
+add_library(canopy_files STATIC io/atomic_file.cpp)
+add_library(canopy::files ALIAS canopy_files)
+set_target_properties(canopy_files PROPERTIES EXPORT_NAME files)
+target_include_directories(canopy_files
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_options(canopy_files PRIVATE ${CANOPY_WARNINGS})
+install(TARGETS canopy_files EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+
 if(CANOPY_WITH_GLTF)
   find_package(TinyGLTF CONFIG REQUIRED)
   find_package(nlohmann_json CONFIG REQUIRED)
   add_library(canopy_gltf STATIC io/gltf_io.cpp)
   add_library(canopy::gltf ALIAS canopy_gltf)
   set_target_properties(canopy_gltf PROPERTIES EXPORT_NAME gltf)
-  target_link_libraries(canopy_gltf PUBLIC canopy_scene PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  target_link_libraries(canopy_gltf PUBLIC canopy_scene PRIVATE canopy_files TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
   target_include_directories(canopy_gltf SYSTEM PRIVATE /usr/include/stb)
   target_compile_options(canopy_gltf PRIVATE ${CANOPY_WARNINGS})
   install(TARGETS canopy_gltf EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
@@ -69,7 +80,7 @@ if(CANOPY_WITH_EXR)
   add_library(canopy_exr STATIC io/exr_io.cpp)
   add_library(canopy::exr ALIAS canopy_exr)
   set_target_properties(canopy_exr PROPERTIES EXPORT_NAME exr)
-  target_link_libraries(canopy_exr PUBLIC canopy PRIVATE OpenEXR::OpenEXR)
+  target_link_libraries(canopy_exr PUBLIC canopy PRIVATE canopy_files OpenEXR::OpenEXR)
   target_compile_options(canopy_exr PRIVATE ${CANOPY_WARNINGS})
   install(TARGETS canopy_exr EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()

@@ -1,5 +1,6 @@
 // OpenEXR I/O (OpenEXR 3 C++ API). Every OpenEXR exception is caught and turned into a message
 // naming the file; input is checked for existence, type and magic before OpenEXR opens it.
+#include <canopy/atomic_file.h>
 #include <canopy/exr.h>
 
 #include <ImfChannelList.h>
@@ -16,7 +17,6 @@
 #include <fstream>
 #include <set>
 #include <vector>
-#include <unistd.h>
 
 namespace canopy::exr {
 
@@ -99,36 +99,35 @@ Result writeExr(const std::string& path, uint32_t width, uint32_t height, uint32
     }
     std::error_code ec;
     if (fs::is_directory(path, ec)) return fail(error, path, "is a directory");
-    const fs::path target(path);
-    const fs::path temp = target.parent_path() / (target.filename().string() + ".tmp" + std::to_string(::getpid()) + ".exr");
-    try {
-        Imf::Header header(static_cast<int>(width), static_cast<int>(height));
-        header.compression() = Imf::ZIP_COMPRESSION;  // lossless
-        Imf::FrameBuffer frame;
-        const size_t xStride = sizeof(float) * channels, yStride = xStride * width;
-        for (uint32_t c = 0; c < channels; ++c) {
-            const char* name = channelNames ? channelNames[c] : kDefaultNames[c];
-            header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-            frame.insert(name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(data + c)), xStride, yStride));
-        }
-        {
-            Imf::OutputFile file(temp.c_str(), header);
-            file.setFrameBuffer(frame);
-            file.writePixels(int(height));
-        }  // closed (and flushed) here, before the rename
-        fs::rename(temp, target, ec);
-        if (ec) {
-            fs::remove(temp, ec);
-            return fail(error, path, "could not move the written file into place: " + ec.message());
-        }
-        return Result::Success;
-    } catch (const std::exception& e) {
-        fs::remove(temp, ec);
-        return fail(error, path, std::string("could not write EXR: ") + e.what());
-    } catch (...) {
-        fs::remove(temp, ec);
-        return fail(error, path, "could not write EXR (unknown failure)");
-    }
+    std::string problem;
+    const bool written = files::writeAtomically(
+        path,
+        [&](const std::string& temp, std::string* why) {
+            try {
+                Imf::Header header(static_cast<int>(width), static_cast<int>(height));
+                header.compression() = Imf::ZIP_COMPRESSION;  // lossless
+                Imf::FrameBuffer frame;
+                const size_t xStride = sizeof(float) * channels, yStride = xStride * width;
+                for (uint32_t c = 0; c < channels; ++c) {
+                    const char* name = channelNames ? channelNames[c] : kDefaultNames[c];
+                    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+                    frame.insert(name, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(data + c)), xStride, yStride));
+                }
+                Imf::OutputFile file(temp.c_str(), header);
+                file.setFrameBuffer(frame);
+                file.writePixels(int(height));
+                return true;  // the file is closed (and flushed) when `file` goes, before the rename
+            } catch (const std::exception& e) {
+                *why = path + ": could not write EXR: " + e.what();
+            } catch (...) {
+                *why = path + ": could not write EXR (unknown failure)";
+            }
+            return false;
+        },
+        &problem);
+    if (written) return Result::Success;
+    if (error) *error = problem;
+    return Result::InvalidArgument;
 }
 
 Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::vector<float>* rgba, std::string* error) {

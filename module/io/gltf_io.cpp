@@ -1,6 +1,7 @@
 // glTF 2.0 import/export for the CPU scene model, on top of tinygltf (Debian's compiled library:
 // no TINYGLTF_IMPLEMENTATION here). tinygltf parses the JSON and resolves buffers and images; every
 // accessor is bounds-checked here before a byte is read, because tinygltf does not.
+#include <canopy/atomic_file.h>
 #include <canopy/gltf.h>
 
 #include <tiny_gltf.h>
@@ -15,7 +16,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <unistd.h>
 
 namespace canopy::gltf {
 
@@ -1020,28 +1020,24 @@ void saveInto(const std::string& inputPath, const scene::Scene& s, const std::st
     ensurePositionBounds(model, inputPath);
     consolidateBuffers(model, images);
 
-    const fs::path out(outputPath);
     std::error_code ec;
-    if (fs::is_directory(out, ec)) throw LoadError{"output is a directory"};
-    const fs::path temp = out.parent_path() / (out.filename().string() + ".tmp" + std::to_string(::getpid()));
+    if (fs::is_directory(outputPath, ec)) throw LoadError{"output is a directory"};
     tinygltf::TinyGLTF writer;
     writer.SetImageWriter(&writeImageCallback, nullptr);
     const bool binary = ext == ".glb";
-    bool ok = false;
-    try {
-        ok = writer.WriteGltfSceneToFile(&model, temp.string(), /*embedImages*/ true, /*embedBuffers*/ true, /*prettyPrint*/ !binary, binary);
-    } catch (...) {
-        ok = false;
-    }
-    if (!ok) {
-        fs::remove(temp, ec);
-        throw LoadError{"could not write " + temp.string()};
-    }
-    fs::rename(temp, out, ec);
-    if (ec) {
-        fs::remove(temp, ec);
-        throw LoadError{"could not rename the temporary file into place: " + ec.message()};
-    }
+    std::string writeProblem;
+    const bool written = files::writeAtomically(
+        outputPath,
+        [&](const std::string& temp, std::string* why) {
+            if (writer.WriteGltfSceneToFile(&model, temp, /*embedImages*/ true, /*embedBuffers*/ true, /*prettyPrint*/ !binary, binary))
+                return true;
+            *why = "could not write " + temp;
+            return false;
+        },
+        &writeProblem);
+    // saveScene puts the output path before the problem; the helper's own messages already start with it.
+    if (!written)
+        throw LoadError{writeProblem.rfind(outputPath + ": ", 0) == 0 ? writeProblem.substr(outputPath.size() + 2) : writeProblem};
 }
 
 }  // namespace

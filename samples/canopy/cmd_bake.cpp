@@ -5,6 +5,7 @@
 // summarised in a JSON report. Every output is written to a temporary name first and renamed only
 // once all of them were written, so a failure leaves none of them behind.
 #include <canopy/ambient.h>
+#include <canopy/atomic_file.h>
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 #include <canopy/exr.h>
@@ -12,8 +13,6 @@
 #ifdef CANOPY_RUNNER_HAS_GLTF
 #include <canopy/gltf.h>
 #endif
-
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -122,53 +121,6 @@ private:
     bool quiet_;
     std::chrono::steady_clock::time_point start_;
 };
-
-// Outputs are first written to temporaries next to their final names; commit() renames them all
-// once every one was written, and the destructor removes whatever was not committed.
-class PendingOutputs {
-public:
-    ~PendingOutputs() {
-        std::error_code ec;
-        for (const Entry& e : entries_) fs::remove(e.temp, ec);
-    }
-    // A temporary path for `finalPath` keeping its extension (saveScene picks the format by it).
-    std::string add(const std::string& finalPath) {
-        const fs::path p(finalPath);
-        const fs::path temp = p.parent_path() / ("." + p.stem().string() + ".partial-" + std::to_string(::getpid()) +
-                                                 p.extension().string());
-        entries_.push_back({temp.string(), finalPath});
-        return temp.string();
-    }
-    bool commit(std::string* error) {
-        for (const Entry& e : entries_) {
-            std::error_code ec;
-            fs::rename(e.temp, e.final, ec);
-            if (ec) {
-                *error = e.final + ": could not move the finished file into place: " + ec.message();
-                return false;
-            }
-        }
-        entries_.clear();
-        return true;
-    }
-
-private:
-    struct Entry {
-        std::string temp, final;
-    };
-    std::vector<Entry> entries_;
-};
-
-bool writeText(const std::string& path, const std::string& label, const std::string& text, std::string* error) {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    if (out) out.write(text.data(), std::streamsize(text.size()));
-    if (out) out.close();
-    if (!out) {
-        *error = label + ": could not write the file";
-        return false;
-    }
-    return true;
-}
 
 bool checkOutputDirectory(const std::string& path, const char* option, std::string* error) {
     const fs::path dir = fs::path(path).parent_path();
@@ -421,11 +373,11 @@ int runBake(const BakeOptions& o) {
     }
 
     // ---- outputs: all to temporaries, renamed together ----
-    PendingOutputs pending;
+    files::StagedFiles pending;
     if (!o.output.empty()) {
 #ifdef CANOPY_RUNNER_HAS_GLTF
         progress.step("writing " + o.output);
-        const std::string temp = pending.add(o.output);
+        const std::string temp = pending.stage(o.output);
         if (gltf::saveScene(o.scenePath, scene, temp, &error) != Result::Success) {
             // saveScene names the temporary; name the file the user asked for.
             for (size_t at; (at = error.find(temp)) != std::string::npos;) error.replace(at, temp.size(), o.output);
@@ -451,7 +403,7 @@ int runBake(const BakeOptions& o) {
                           double(b.x), double(b.y), double(b.z));
             csv += line;
         }
-        if (!writeText(pending.add(o.leavesCsv), o.leavesCsv, csv, &error)) return fail(error);
+        if (!pending.stageText(o.leavesCsv, csv, &error)) return fail(error);
     }
 
     size_t seen = 0;
@@ -481,7 +433,7 @@ int runBake(const BakeOptions& o) {
         for (uint32_t l = 0; l < geometry.leafCount; ++l)
             j += std::string(l ? ", " : "") + "[" + std::to_string(counts[2 * l]) + ", " + std::to_string(counts[2 * l + 1]) + "]";
         j += "]\n}\n";
-        if (!writeText(pending.add(o.report), o.report, j, &error)) return fail(error);
+        if (!pending.stageText(o.report, j, &error)) return fail(error);
     }
     if (!pending.commit(&error)) return fail(error);
 

@@ -5,7 +5,7 @@ add_executable(canopy_runner
   ${CMAKE_CURRENT_LIST_DIR}/main.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_render.cpp)
 set_target_properties(canopy_runner PROPERTIES OUTPUT_NAME canopy RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/samples)
-target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer CLI11::CLI11)
+target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::files CLI11::CLI11)
 target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})
 
 # The bake subcommand lives in cmd_bake.cpp (another issue); build it in when it exists.

@@ -1,5 +1,6 @@
 #include "image_io.h"
 
+#include <canopy/atomic_file.h>
 #include <canopy/exr.h>
 
 
@@ -9,7 +10,6 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
-#include <unistd.h>
 
 // stb: implementations compiled here only, with internal linkage (STB_*_STATIC) so they cannot
 // clash with another copy linked into the same program (tinygltf carries its own).
@@ -25,22 +25,9 @@ namespace canopy::image {
 
 namespace {
 
-std::string tempPathFor(const std::string& path) { return path + ".tmp-" + std::to_string(::getpid()); }
-
 bool fail(std::string* error, const std::string& message) {
     if (error) *error = message;
     return false;
-}
-
-// Renames the finished temp file over the destination, or removes it.
-bool commit(const std::string& temp, const std::string& path, std::string* error) {
-    std::error_code ec;
-    std::filesystem::rename(temp, path, ec);
-    if (ec) {
-        std::filesystem::remove(temp, ec);
-        return fail(error, path + ": cannot move the finished file into place (" + ec.message() + ")");
-    }
-    return true;
 }
 
 void stbWriteToFile(void* context, void* data, int size) {
@@ -58,17 +45,17 @@ std::string extensionOf(const std::string& path) {
 
 bool writePng(const std::string& path, uint32_t width, uint32_t height, const uint8_t* rgba8, std::string* error) {
     if (width == 0 || height == 0 || !rgba8) return fail(error, path + ": empty image");
-    const std::string temp = tempPathFor(path);
-    std::FILE* file = std::fopen(temp.c_str(), "wb");
-    if (!file) return fail(error, path + ": cannot create file (" + std::strerror(errno) + ")");
-    const int ok = stbi_write_png_to_func(stbWriteToFile, file, int(width), int(height), 4, rgba8, int(width * 4));
-    const bool writeError = std::ferror(file) != 0;
-    const bool closed = std::fclose(file) == 0;
-    if (!ok || writeError || !closed) {
-        std::remove(temp.c_str());
-        return fail(error, path + ": writing the PNG failed");
-    }
-    return commit(temp, path, error);
+    return files::writeAtomically(
+        path,
+        [&](const std::string& temp, std::string* why) {
+            std::FILE* file = std::fopen(temp.c_str(), "wb");
+            if (!file) return fail(why, path + ": cannot create file (" + std::strerror(errno) + ")");
+            const int ok = stbi_write_png_to_func(stbWriteToFile, file, int(width), int(height), 4, rgba8, int(width * 4));
+            const bool writeError = std::ferror(file) != 0;
+            const bool closed = std::fclose(file) == 0;
+            return ok && !writeError && closed ? true : fail(why, path + ": writing the PNG failed");
+        },
+        error);
 }
 
 bool readPng(const std::string& path, uint32_t* width, uint32_t* height, std::vector<uint8_t>* rgba8,
@@ -95,16 +82,7 @@ bool readExr(const std::string& path, uint32_t* width, uint32_t* height, std::ve
 }
 
 bool writeTextFile(const std::string& path, const std::string& text, std::string* error) {
-    const std::string temp = tempPathFor(path);
-    std::FILE* file = std::fopen(temp.c_str(), "wb");
-    if (!file) return fail(error, path + ": cannot create file (" + std::strerror(errno) + ")");
-    const bool wrote = std::fwrite(text.data(), 1, text.size(), file) == text.size();
-    const bool closed = std::fclose(file) == 0;
-    if (!wrote || !closed) {
-        std::remove(temp.c_str());
-        return fail(error, path + ": writing failed");
-    }
-    return commit(temp, path, error);
+    return files::writeTextAtomically(path, text, error);
 }
 
 }  // namespace canopy::image

@@ -6,7 +6,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/scene_bake.cpp
   ${CMAKE_CURRENT_LIST_DIR}/image_io.cpp)
 target_include_directories(canopy_sample_renderer PUBLIC ${CMAKE_CURRENT_LIST_DIR} PRIVATE /usr/include/stb)
-target_link_libraries(canopy_sample_renderer PUBLIC canopy_sample_host canopy::canopy canopy::scene PRIVATE canopy::exr)
+target_link_libraries(canopy_sample_renderer PUBLIC canopy_sample_host canopy::canopy canopy::scene PRIVATE canopy::exr canopy::files)
 target_compile_options(canopy_sample_renderer PRIVATE ${CANOPY_WARNINGS})
 canopy_embed_shaders(TARGET canopy_sample_renderer
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include
