@@ -5,21 +5,17 @@ canopy_add_test(NAME test_ambient SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_ambient
 
 # `canopy bake` end to end: runs the built runner on glTF files the test writes and on the birch,
 # reloads the output with canopy::gltf and checks it against the CSV and analytic areas.
-if(TARGET canopy_runner AND TARGET canopy::gltf)
-  canopy_add_test(NAME test_bake_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake_cli.cpp LIBS canopy::gltf GPU)
-  target_compile_definitions(test_bake_cli PRIVATE CANOPY_RUNNER_EXE="$<TARGET_FILE:canopy_runner>")
-  add_dependencies(test_bake_cli canopy_runner)
-endif()
+canopy_add_test(NAME test_bake_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake_cli.cpp LIBS canopy::gltf GPU)
+target_compile_definitions(test_bake_cli PRIVATE CANOPY_RUNNER_EXE="$<TARGET_FILE:canopy_runner>")
+add_dependencies(test_bake_cli canopy_runner)
 
 # canopy_bake_error: bake error against run time (a measurement tool, not a test); bake_smoke runs
 # it tiny under validation and checks the form of its output lines only.
 # (bench.cmake defines canopy_bench_common after this file is read; link names resolve at generate time.)
-if(EXISTS ${CMAKE_CURRENT_LIST_DIR}/bench/bench_common.cpp)
-  add_executable(canopy_bake_error ${CMAKE_CURRENT_LIST_DIR}/bench/bake_error.cpp)
-  target_link_libraries(canopy_bake_error PRIVATE canopy_bench_common)
-  target_compile_options(canopy_bake_error PRIVATE ${CANOPY_WARNINGS})
-  add_test(NAME bake_smoke COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_bake_error>
-           -P ${CMAKE_CURRENT_LIST_DIR}/bench/bake_smoke.cmake)
-  set_tests_properties(bake_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1" LABELS "gpu;bench"
-                       TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
-endif()
+add_executable(canopy_bake_error ${CMAKE_CURRENT_LIST_DIR}/bench/bake_error.cpp)
+target_link_libraries(canopy_bake_error PRIVATE canopy_bench_common)
+target_compile_options(canopy_bake_error PRIVATE ${CANOPY_WARNINGS})
+add_test(NAME bake_smoke COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_bake_error>
+         -P ${CMAKE_CURRENT_LIST_DIR}/bench/bake_smoke.cmake)
+set_tests_properties(bake_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1" LABELS "gpu;bench"
+                     TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")

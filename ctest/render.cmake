@@ -7,10 +7,6 @@ canopy_add_test(NAME test_render
 if(TARGET canopy_runner)
   target_compile_definitions(test_render PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
   add_dependencies(test_render canopy_runner)
-  get_target_property(runner_defs canopy_runner COMPILE_DEFINITIONS)
-  if(runner_defs MATCHES "CANOPY_RUNNER_HAS_GLTF")
-    target_compile_definitions(test_render PRIVATE CANOPY_RUNNER_HAS_GLTF)
-  endif()
 endif()
 
 # The host-integration example as a test: its own volk host, Canopy recorded into its command

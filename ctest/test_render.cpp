@@ -539,7 +539,6 @@ TEST(Runner, BadInputFailsWithoutWritingOutput) {
         EXPECT_NE(ss.str().find(option), std::string::npos) << option;
 }
 
-#ifdef CANOPY_RUNNER_HAS_GLTF
 TEST(Runner, TruncatedGlbAndFoliagelessSceneFail) {
     CANOPY_REQUIRE_DEVICE();
     const std::string out = outDir() + "/gltf.png";
@@ -597,5 +596,4 @@ TEST(Runner, TruncatedGlbAndFoliagelessSceneFail) {
     EXPECT_TRUE(std::filesystem::exists(out));
     std::filesystem::remove(out);
 }
-#endif
 #endif

@@ -6,6 +6,6 @@ target_include_directories(canopy_sample_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_compile_definitions(canopy_sample_host PUBLIC VK_NO_PROTOTYPES)
 target_link_libraries(canopy_sample_host PUBLIC canopy::canopy ${CMAKE_DL_LIBS})
 
-include(${CMAKE_CURRENT_SOURCE_DIR}/common/renderer.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/canopy/runner.cmake OPTIONAL)
-include(${CMAKE_CURRENT_SOURCE_DIR}/host_integration/host_integration.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/common/renderer.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/canopy/runner.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/host_integration/host_integration.cmake)

@@ -9,10 +9,8 @@
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 #include <canopy/exr.h>
-#include <canopy/scene.h>
-#ifdef CANOPY_RUNNER_HAS_GLTF
 #include <canopy/gltf.h>
-#endif
+#include <canopy/scene.h>
 
 #include <algorithm>
 #include <chrono>
@@ -242,7 +240,6 @@ int runBake(const BakeOptions& o) {
         std::error_code ec;
         if (!fs::exists(o.scenePath, ec)) return fail(o.scenePath + ": no such file");
         if (fs::is_directory(o.scenePath, ec)) return fail(o.scenePath + ": is a directory, not a glTF file");
-#ifdef CANOPY_RUNNER_HAS_GLTF
         progress.step("loading " + o.scenePath);
         gltf::LoadOptions load;
         if (!o.foliage.empty()) load.rules.foliage = o.foliage;
@@ -255,9 +252,6 @@ int runBake(const BakeOptions& o) {
             return fail(error);
         }
         for (const std::string& w : scene.warnings) std::fprintf(stderr, "canopy bake: warning: %s\n", w.c_str());
-#else
-        return fail(o.scenePath + ": this build has no glTF loader (canopy::gltf); only the embedded tree bakes");
-#endif
     }
     const std::string label = o.scenePath.empty() ? scene.source : o.scenePath;
     if (!scene.hasFoliage())
@@ -375,7 +369,6 @@ int runBake(const BakeOptions& o) {
     // ---- outputs: all to temporaries, renamed together ----
     files::StagedFiles pending;
     if (!o.output.empty()) {
-#ifdef CANOPY_RUNNER_HAS_GLTF
         progress.step("writing " + o.output);
         const std::string temp = pending.stage(o.output);
         if (gltf::saveScene(o.scenePath, scene, temp, &error) != Result::Success) {
@@ -383,7 +376,6 @@ int runBake(const BakeOptions& o) {
             for (size_t at; (at = error.find(temp)) != std::string::npos;) error.replace(at, temp.size(), o.output);
             return fail(error);
         }
-#endif
     }
     const double texelArea = framing.texelArea;
     if (!o.leavesCsv.empty()) {

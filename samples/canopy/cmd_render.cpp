@@ -1,8 +1,6 @@
 // `canopy render [SCENE] -o FILE.png|FILE.exr ...`
-#include <canopy/scene.h>
-#ifdef CANOPY_RUNNER_HAS_GLTF
 #include <canopy/gltf.h>
-#endif
+#include <canopy/scene.h>
 
 #include <cmath>
 #include <cstdio>
@@ -137,7 +135,6 @@ int runRender(const RenderOptions& o) {
         scene = scene::makeProceduralTree(params);
     } else {
         if (!std::filesystem::exists(o.scenePath)) return fail(o.scenePath + ": no such file");
-#ifdef CANOPY_RUNNER_HAS_GLTF
         gltf::LoadOptions load;
         if (!o.foliage.empty()) load.rules.foliage = o.foliage;
         if (!o.occluder.empty()) load.rules.occluder = o.occluder;
@@ -151,9 +148,6 @@ int runRender(const RenderOptions& o) {
             return fail(error);
         }
         for (const std::string& w : scene.warnings) std::fprintf(stderr, "canopy render: warning: %s\n", w.c_str());
-#else
-        return fail(o.scenePath + ": this build has no glTF loader (canopy::gltf); only the embedded scene renders");
-#endif
     }
     const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
     // A scene without foliage is almost always a classification mistake (the leaves' names match no

@@ -7,9 +7,10 @@
 
 // `canopy render`: renders a scene (the embedded procedural tree or a glTF file) to PNG/EXR.
 void addRenderCommand(CLI::App& app);
-// `canopy bake`: per-vertex ambient bake (cmd_bake.cpp; registered when CANOPY_HAS_BAKE_COMMAND).
+// `canopy bake`: per-vertex ambient bake (cmd_bake.cpp).
 void addBakeCommand(CLI::App& app);
-// `canopy report`: runs the measurement sweeps, writes DIR/report.md + plots (cmd_report.cpp; built with the tests).
+// `canopy report`: runs the measurement sweeps, writes DIR/report.md + plots (cmd_report.cpp; built with the
+// tests, registered when CANOPY_HAS_REPORT_COMMAND).
 void addReportCommand(CLI::App& app);
 
 namespace canopy::runner {

@@ -1,4 +1,4 @@
-// `canopy`: command-line runner for the Canopy samples (render now, bake when built with it).
+// `canopy`: command-line runner for the Canopy samples: render, bake, and report (built with the tests).
 #include <cstdio>
 
 #include "commands.h"
@@ -17,10 +17,8 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.set_help_all_flag("--help-all", "Print help for every subcommand");
     addRenderCommand(app);
-#ifdef CANOPY_HAS_BAKE_COMMAND
     addBakeCommand(app);
-#endif
-#ifdef CANOPY_HAS_REPORT_COMMAND
+#ifdef CANOPY_HAS_REPORT_COMMAND  // runner.cmake: cmd_report.cpp is built with the tests
     addReportCommand(app);
 #endif
     try {
