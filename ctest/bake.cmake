@@ -4,8 +4,9 @@ canopy_add_test(NAME test_bake SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake.cpp L
 canopy_add_test(NAME test_ambient SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_ambient.cpp)
 
 # `canopy bake` end to end: runs the built runner on glTF files the test writes and on the birch,
-# reloads the output with canopy::gltf and checks it against the CSV and analytic areas.
-canopy_add_test(NAME test_bake_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake_cli.cpp LIBS canopy::gltf GPU)
+# reloads the output with canopy::gltf and checks it against the CSV and analytic areas, and against
+# the render-time bake and the renderer (one bake driver, one ambient).
+canopy_add_test(NAME test_bake_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake_cli.cpp LIBS canopy::gltf canopy_sample_renderer GPU)
 target_compile_definitions(test_bake_cli PRIVATE CANOPY_RUNNER_EXE="$<TARGET_FILE:canopy_runner>")
 add_dependencies(test_bake_cli canopy_runner)
 

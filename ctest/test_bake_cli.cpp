@@ -2,21 +2,29 @@
 // writes (two unit leaves, one half hidden behind a bark quad: analytic visible areas) and on the
 // birch, reloads OUT.glb with canopy::gltf and checks the attributes against the CSV rows, the CSV
 // against analytic areas and Eq. 3 by hand, and bad input for a message, a non-zero exit and no output.
+// One bake driver: on an alpha-masked scene `canopy bake` and `canopy render`'s render-time bake
+// give identical per-leaf values.
 #include <canopy/gltf.h>
 #include <canopy/scene.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "image_io.h"
+#include "scene_bake.h"
+#include "scene_renderer.h"
 #include "test_host.h"
 
 namespace {
@@ -289,6 +297,199 @@ TEST(BakeCli, BadInputIsRefusedByNameAndWritesNothing) {
         EXPECT_FALSE(fs::exists(out)) << c.name;
         EXPECT_FALSE(fs::exists(csv)) << c.name;
         EXPECT_TRUE(noPartialFiles()) << c.name;
+    }
+}
+
+// ---- one driver, one ambient: `canopy bake` against the render-time bake of `canopy render` ----
+
+// A glTF mesh for writeScene: positions, normals, uvs (may be empty), indices, one material.
+struct MeshData {
+    std::string name;
+    int material = 0;
+    std::vector<float> positions, normals, uvs;
+    std::vector<uint32_t> indices;
+};
+
+// Writes `meshes` (one node each) with `materialsJson` (the JSON array) and buffers as a data URI.
+void writeScene(const fs::path& path, const std::vector<MeshData>& meshes, const std::string& materialsJson,
+                const std::string& imagesJson) {
+    std::vector<uint8_t> bin;
+    std::ostringstream views, accessors, meshJson, nodes;
+    int view = 0;
+    const auto addView = [&](const void* data, size_t bytes) {
+        views << (view ? "," : "") << R"({"buffer":0,"byteOffset":)" << bin.size() << R"(,"byteLength":)" << bytes << "}";
+        const auto* b = static_cast<const uint8_t*>(data);
+        bin.insert(bin.end(), b, b + bytes);
+        return view++;
+    };
+    for (size_t m = 0; m < meshes.size(); ++m) {
+        const MeshData& d = meshes[m];
+        const size_t vertices = d.positions.size() / 3;
+        float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+        for (size_t v = 0; v < vertices; ++v)
+            for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], d.positions[3 * v + size_t(c)]), hi[c] = std::max(hi[c], d.positions[3 * v + size_t(c)]);
+        const int first = view;
+        accessors << (m ? "," : "") << R"({"bufferView":)" << addView(d.positions.data(), d.positions.size() * 4)
+                  << R"(,"componentType":5126,"count":)" << vertices << R"(,"type":"VEC3","min":[)" << lo[0] << "," << lo[1]
+                  << "," << lo[2] << "],\"max\":[" << hi[0] << "," << hi[1] << "," << hi[2] << "]}";
+        accessors << R"(,{"bufferView":)" << addView(d.normals.data(), d.normals.size() * 4)
+                  << R"(,"componentType":5126,"count":)" << vertices << R"(,"type":"VEC3"})";
+        accessors << R"(,{"bufferView":)" << addView(d.indices.data(), d.indices.size() * 4)
+                  << R"(,"componentType":5125,"count":)" << d.indices.size() << R"(,"type":"SCALAR"})";
+        std::string attributes = R"("POSITION":)" + std::to_string(first) + R"(,"NORMAL":)" + std::to_string(first + 1);
+        if (!d.uvs.empty()) {
+            accessors << R"(,{"bufferView":)" << addView(d.uvs.data(), d.uvs.size() * 4)
+                      << R"(,"componentType":5126,"count":)" << vertices << R"(,"type":"VEC2"})";
+            attributes += R"(,"TEXCOORD_0":)" + std::to_string(first + 3);
+        }
+        meshJson << (m ? "," : "") << R"({"name":")" << d.name << R"(","primitives":[{"attributes":{)" << attributes
+                 << R"(},"indices":)" << first + 2 << R"(,"material":)" << d.material << "}]}";
+        nodes << (m ? "," : "") << R"({"mesh":)" << m << R"(,"name":")" << d.name << R"("})";
+    }
+    std::ostringstream sceneNodes;
+    for (size_t m = 0; m < meshes.size(); ++m) sceneNodes << (m ? "," : "") << m;
+    std::ostringstream j;
+    j << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[)" << sceneNodes.str() << "]}],"
+      << R"("nodes":[)" << nodes.str() << "]," << R"("materials":)" << materialsJson << "," << imagesJson
+      << R"("meshes":[)" << meshJson.str() << "]," << R"("accessors":[)" << accessors.str() << "],"
+      << R"("bufferViews":[)" << views.str() << "],"
+      << R"("buffers":[{"byteLength":)" << bin.size() << R"(,"uri":"data:application/octet-stream;base64,)" << base64(bin)
+      << R"("}]})";
+    std::ofstream(path) << j.str();
+}
+
+// An axis-aligned box (occluder) or, with height 0, a ground square facing +y.
+MeshData boxMesh(const std::string& name, int material, glm::vec3 lo, glm::vec3 hi) {
+    MeshData d;
+    d.name = name;
+    d.material = material;
+    const auto face = [&](glm::vec3 o, glm::vec3 u, glm::vec3 v) {
+        const glm::vec3 n = glm::normalize(glm::cross(u, v));
+        const uint32_t base = uint32_t(d.positions.size() / 3);
+        for (const glm::vec3& p : {o, o + u, o + u + v, o + v}) {
+            d.positions.insert(d.positions.end(), {p.x, p.y, p.z});
+            d.normals.insert(d.normals.end(), {n.x, n.y, n.z});
+        }
+        d.indices.insert(d.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+    };
+    const glm::vec3 e = hi - lo;
+    face({lo.x, hi.y, hi.z}, {e.x, 0, 0}, {0, 0, -e.z});   // top (+y)
+    if (e.y > 0) {
+        face(lo, {e.x, 0, 0}, {0, 0, e.z});                  // bottom (-y)
+        face(lo, {0, e.y, 0}, {e.x, 0, 0});                  // -z
+        face({lo.x, lo.y, hi.z}, {e.x, 0, 0}, {0, e.y, 0});  // +z
+        face(lo, {0, 0, e.z}, {0, e.y, 0});                  // -x
+        face({hi.x, lo.y, lo.z}, {0, e.y, 0}, {0, 0, e.z});  // +x
+    }
+    return d;
+}
+
+// A masked tree: `leaves` textured cards (alpha-masked ellipse, base colour factor (0.6, 0.9, 0.4))
+// scattered in a crown around a trunk box, over a ground square. The index list holds every card's
+// first triangle, then every card's second one, so no leaf's triangles are contiguous.
+void writeMaskedTree(const fs::path& dir, uint32_t leaves) {
+    constexpr uint32_t kMask = 64;
+    std::vector<uint8_t> rgba(kMask * kMask * 4);
+    for (uint32_t y = 0; y < kMask; ++y)
+        for (uint32_t x = 0; x < kMask; ++x) {
+            const double u = (x + 0.5) / kMask - 0.5, v = (y + 0.5) / kMask - 0.5;
+            uint8_t* t = &rgba[(size_t(y) * kMask + x) * 4];
+            t[0] = uint8_t(120 + x), t[1] = uint8_t(200 - y), t[2] = 60;
+            t[3] = (u * u) / 0.22 + (v * v) / 0.16 <= 1.0 ? 255 : 0;   // an ellipse, ~60% of the card
+        }
+    std::string error;
+    ASSERT_TRUE(canopy::image::writePng((dir / "leaf_mask.png").string(), kMask, kMask, rgba.data(), &error)) << error;
+    MeshData cards;
+    cards.name = "leaves";
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> unit(-1.f, 1.f);
+    std::vector<uint32_t> second;
+    for (uint32_t l = 0; l < leaves; ++l) {
+        glm::vec3 c;
+        do c = {unit(rng), unit(rng), unit(rng)};
+        while (glm::length(c) > 1.f);
+        c = glm::vec3(0.f, 2.2f, 0.f) + 1.1f * c;
+        const glm::vec3 u = 0.35f * glm::normalize(glm::vec3(unit(rng), unit(rng), unit(rng)) + glm::vec3(1e-3f));
+        const glm::vec3 v = 0.35f * glm::normalize(glm::cross(u, glm::vec3(unit(rng), unit(rng), unit(rng)) + glm::vec3(0, 1e-3f, 0)));
+        const glm::vec3 n = glm::normalize(glm::cross(u, v));
+        const uint32_t base = uint32_t(cards.positions.size() / 3);
+        const glm::vec3 corners[4] = {c - 0.5f * u - 0.5f * v, c + 0.5f * u - 0.5f * v, c + 0.5f * u + 0.5f * v, c - 0.5f * u + 0.5f * v};
+        const float uv[8] = {0, 1, 1, 1, 1, 0, 0, 0};
+        for (int k = 0; k < 4; ++k) {
+            cards.positions.insert(cards.positions.end(), {corners[k].x, corners[k].y, corners[k].z});
+            cards.normals.insert(cards.normals.end(), {n.x, n.y, n.z});
+            cards.uvs.insert(cards.uvs.end(), {uv[2 * k], uv[2 * k + 1]});
+        }
+        cards.indices.insert(cards.indices.end(), {base, base + 1, base + 2});
+        second.insert(second.end(), {base, base + 2, base + 3});
+    }
+    cards.indices.insert(cards.indices.end(), second.begin(), second.end());
+    const std::string materials =
+        R"([{"name":"leaf","alphaMode":"MASK","alphaCutoff":0.5,"doubleSided":true,)"
+        R"("pbrMetallicRoughness":{"baseColorFactor":[0.6,0.9,0.4,1],"baseColorTexture":{"index":0}}},)"
+        R"({"name":"bark","pbrMetallicRoughness":{"baseColorFactor":[0.3,0.2,0.12,1]}},)"
+        R"({"name":"soil","pbrMetallicRoughness":{"baseColorFactor":[0.35,0.33,0.25,1]}}])";
+    const std::string images = R"("textures":[{"source":0}],"images":[{"uri":"leaf_mask.png"}],)";
+    writeScene(dir / "masked_tree.gltf",
+               {cards, boxMesh("trunk", 1, {-0.12f, 0.f, -0.12f}, {0.12f, 2.4f, 0.12f}),
+                boxMesh("ground", 2, {-4.f, 0.f, -4.f}, {4.f, 0.f, 4.f})},
+               materials, images);
+}
+
+// The scene as `canopy render` prepares it: loaded with its default options, then its render-time
+// bake with its default --bake-resolution and the renderer's ambient (samples/canopy/cmd_render.cpp).
+bool renderTimeBake(const fs::path& gltf, Scene* scene, std::string* error) {
+    if (canopy::gltf::loadScene(gltf.string(), {}, scene, error) != canopy::Result::Success) return false;
+    canopy::render::SceneBakeSettings bake;
+    bake.resolution = 256;
+    bake.ambientColor = glm::dvec3(canopy::render::RenderSettings{}.ambientColor);
+    return canopy::render::bakeSceneInPlace(*canopy::test::testHost(), *scene, bake, nullptr, error);
+}
+
+TEST(BakeCli, CanopyBakeAndTheRenderTimeBakeGiveIdenticalLeavesOnAMaskedScene) {
+    CANOPY_REQUIRE_DEVICE();
+    const fs::path in = workDir() / "masked_tree.gltf", out = workDir() / "masked_tree_baked.glb",
+                   csv = workDir() / "masked_tree.csv";
+    writeMaskedTree(workDir(), 60);
+    // Both with their defaults: nothing but the input and the outputs on the command line.
+    const RunResult r = runCanopy("\"" + in.string() + "\" -o \"" + out.string() + "\" --leaves-csv \"" + csv.string() + "\"");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    Scene rendered;
+    std::string error;
+    ASSERT_TRUE(renderTimeBake(in, &rendered, &error)) << error;
+    ASSERT_EQ(rendered.leaves.size(), 60u);
+    std::string header;
+    std::vector<CsvRow> rows;
+    ASSERT_TRUE(readCsv(csv, &header, &rows));
+    ASSERT_EQ(rows.size(), rendered.leaves.size());
+    // Per leaf: the CSV row of `canopy bake` against the render-time bake's values on the leaf's vertices.
+    for (size_t l = 0; l < rows.size(); ++l) {
+        const canopy::scene::Leaf& leaf = rendered.leaves[l];
+        const Primitive& p = rendered.primitives[leaf.primitive];
+        ASSERT_EQ(rows[l][3], double(leaf.firstTriangle)) << "leaf " << l + 1;
+        const uint32_t v = p.indices[3 * size_t(leaf.firstTriangle)];
+        EXPECT_EQ(p.visibility[v].x, float(rows[l][5])) << "leaf " << l + 1;
+        EXPECT_EQ(p.visibility[v].y, float(rows[l][6])) << "leaf " << l + 1;
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_EQ(p.ambientFront[v][c], float(rows[l][10 + size_t(c)])) << "leaf " << l + 1 << " channel " << c;
+            EXPECT_EQ(p.ambientBack[v][c], float(rows[l][13 + size_t(c)])) << "leaf " << l + 1 << " channel " << c;
+        }
+        // The unoccluded area is a*(|nx|+|ny|+|nz|)*coverage with a = 0.35^2 and the ellipse keeping
+        // pi*sqrt(0.22*0.16) = 0.589 of each card: the mask is what the bake measured.
+        const glm::vec3 e1 = p.positions[p.indices[3 * size_t(leaf.firstTriangle) + 1]] - p.positions[v];
+        const glm::vec3 e2 = p.positions[p.indices[3 * size_t(leaf.firstTriangle) + 2]] - p.positions[v];
+        const glm::vec3 n = glm::normalize(glm::cross(e1, e2));
+        const double coverage = rows[l][9] / (0.1225 * double(std::abs(n.x) + std::abs(n.y) + std::abs(n.z)));
+        EXPECT_NEAR(coverage, 0.589, 0.02) << "leaf " << l + 1;
+    }
+    // And every foliage vertex of the written file carries exactly the render-time bake's values.
+    Scene baked;
+    ASSERT_EQ(canopy::gltf::loadScene(out.string(), {}, &baked, &error), canopy::Result::Success) << error;
+    ASSERT_EQ(baked.primitives.size(), rendered.primitives.size());
+    for (size_t i = 0; i < baked.primitives.size(); ++i) {
+        EXPECT_EQ(baked.primitives[i].ambientFront, rendered.primitives[i].ambientFront) << rendered.primitives[i].name;
+        EXPECT_EQ(baked.primitives[i].ambientBack, rendered.primitives[i].ambientBack) << rendered.primitives[i].name;
+        EXPECT_EQ(baked.primitives[i].visibility, rendered.primitives[i].visibility) << rendered.primitives[i].name;
     }
 }
 

@@ -2,7 +2,9 @@
 #   core/  -> canopy::canopy  what an engine links: context, resources, the bake and light passes,
 #             Eq. 3 (ambient term), the shading constants. Vulkan headers, volk's table type, GLM.
 #   scene/ -> canopy::scene   the CPU scene model the tools share: classification, leaf splitting,
-#             Canopy inputs built from a scene, the procedural demo tree. Not needed by an engine.
+#             Canopy inputs built from a scene, the bake driver (scene -> Canopy bake -> Eq. 3 ->
+#             per-vertex ambient, on the host's Context and submission), the procedural demo tree.
+#             Not needed by an engine's renderer; an engine's asset tool may use the bake driver.
 #   io/    -> canopy::gltf    glTF 2.0 import/export of a scene (tinygltf)
 #             canopy::exr     OpenEXR image I/O (OpenEXR)
 #             canopy::files   files written whole or not at all (temporary + rename), for every writer
@@ -45,6 +47,7 @@ install(TARGETS canopy EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_
 # ---- scene ----
 add_library(canopy_scene STATIC
   scene/scene.cpp
+  scene/scene_bake.cpp
   scene/procedural_tree.cpp)
 add_library(canopy::scene ALIAS canopy_scene)
 set_target_properties(canopy_scene PROPERTIES EXPORT_NAME scene)

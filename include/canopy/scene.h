@@ -12,6 +12,12 @@
 
 namespace canopy::scene {
 
+// The environment when none is given: the constant sky colour (linear RGB) that the samples'
+// renderer lights with (RenderSettings::ambientColor) and that every bake uses for I = I' of Eq. 3
+// (`canopy render`'s render-time bake and `canopy bake`), so a baked file renders like the scene it
+// was baked from. Defined here, once.
+inline constexpr glm::vec3 kDefaultAmbientColor{0.22f, 0.25f, 0.30f};
+
 enum class SurfaceClass : uint8_t { Foliage, Occluder, Receiver };
 const char* surfaceClassName(SurfaceClass c);
 

@@ -1,0 +1,286 @@
+// The bake driver (canopy/scene_bake.h). Where the two earlier drivers (the samples' render-time
+// bake and `canopy bake`) differed, this keeps the better of the two, per step:
+//   * leaf triangles: every triangle of a foliage primitive counts for the leaf of its first
+//     vertex (`canopy bake`), not the range [firstTriangle, firstTriangle + triangleCount) (the
+//     render-time bake), which is right only when a leaf's triangles are contiguous in the index list;
+//   * mask coverage: a barycentric grid whose density follows the triangle's footprint in mask
+//     texels, 4..96 per edge (`canopy bake`), not a fixed 12 x 12 grid, which under-samples a leaf
+//     card spanning a whole 256^2 mask (~33,000 texels against 144 samples);
+//   * colours: C = C' = the leaf material's base colour factor unless given (the render-time bake),
+//     not white: the renderer shows the baked A modulated by the base colour texture only, so a
+//     file baked with white C rendered brighter than the scene it came from;
+//   * write-back: every foliage primitive gets the three attributes (zero where a vertex has no
+//     leaf), so hasBakedAmbient() holds after any successful bake.
+#include <canopy/diagnostics.h>
+#include <canopy/scene_bake.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <new>
+
+namespace canopy::scene {
+
+namespace {
+
+Result failWith(Result result, std::string* error, const std::string& message) {
+    if (error) *error = message;
+    return result;
+}
+Result refuse(std::string* error, const std::string& message) { return failWith(Result::InvalidArgument, error, message); }
+
+bool finiteNonNegative(const glm::dvec3& c) {
+    return std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z) && c.x >= 0 && c.y >= 0 && c.z >= 0;
+}
+
+Result checkSettings(const SceneBakeSettings& s, std::string* error) {
+    if (s.resolution < 16 || s.resolution > 4096)
+        return refuse(error, "bake resolution " + std::to_string(s.resolution) + " is out of range (16..4096)");
+    if (s.supersample < 1 || uint64_t(s.resolution) * s.supersample > 8192)
+        return refuse(error, "bake supersample " + std::to_string(s.supersample) + " must be >= 1 with N * s <= 8192");
+    if (s.maskSize < 1 || s.maskSize > 4096)
+        return refuse(error, "bake mask size " + std::to_string(s.maskSize) + " is out of range (1..4096)");
+    if (!std::isfinite(s.exponent) || !(s.exponent > 0.0)) return refuse(error, "the Eq. 3 exponent n must be finite and > 0");
+    if (!std::isfinite(s.referenceCount) || s.referenceCount < 0.0)
+        return refuse(error, "the reference count V0 must be finite and >= 0 (0 = the median leaf)");
+    if (!finiteNonNegative(s.ambientColor)) return refuse(error, "the ambient colour must be finite and >= 0");
+    if ((s.frontColor && !finiteNonNegative(*s.frontColor)) || (s.backColor && !finiteNonNegative(*s.backColor)))
+        return refuse(error, "the leaf colours C and C' must be finite and >= 0");
+    return Result::Success;
+}
+
+// ---- mask coverage ----
+
+// Bilinear sample of one mask layer with REPEAT wrapping: the sampler the bake raster uses.
+double sampleMask(const CanopyGeometry& g, uint32_t layer, glm::dvec2 uv) {
+    const int64_t w = g.maskWidth, h = g.maskHeight;
+    const uint8_t* texels = g.maskAlpha.data() + size_t(layer) * size_t(w) * size_t(h);
+    const double x = uv.x * double(w) - 0.5, y = uv.y * double(h) - 0.5;
+    const double fx = std::floor(x), fy = std::floor(y);
+    const double tx = x - fx, ty = y - fy;
+    const auto at = [&](double cx, double cy) {
+        const int64_t ix = ((int64_t(cx) % w) + w) % w, iy = ((int64_t(cy) % h) + h) % h;
+        return double(texels[size_t(iy * w + ix)]) / 255.0;
+    };
+    return (1 - ty) * ((1 - tx) * at(fx, fy) + tx * at(fx + 1, fy)) + ty * ((1 - tx) * at(fx, fy + 1) + tx * at(fx + 1, fy + 1));
+}
+
+// Fraction of a triangle's area whose mask sample passes the cutoff: the centres of the k^2 equal
+// sub-triangles of a k-grid (upward ones at ((i+1/3)/k, (j+1/3)/k), downward ones at
+// ((i+2/3)/k, (j+2/3)/k)), k from the triangle's footprint in mask texels, 4..96.
+double triangleMaskCoverage(const CanopyGeometry& g, uint32_t layer, glm::dvec2 t0, glm::dvec2 t1, glm::dvec2 t2) {
+    const glm::dvec2 e1 = t1 - t0, e2 = t2 - t0;
+    const double texels = 0.5 * std::abs(e1.x * e2.y - e1.y * e2.x) * g.maskWidth * g.maskHeight;
+    const int k = int(std::clamp(std::ceil(std::sqrt(2.0 * texels) * 2.0), 4.0, 96.0));
+    size_t kept = 0, total = 0;
+    for (int i = 0; i < k; ++i)
+        for (int j = 0; i + j < k; ++j)
+            for (int down = 0; down < 2; ++down) {
+                if (down && i + j + 1 >= k) continue;
+                const double offset = down ? 2.0 / 3.0 : 1.0 / 3.0;
+                const glm::dvec2 uv = t0 + ((i + offset) / k) * e1 + ((j + offset) / k) * e2;
+                kept += sampleMask(g, layer, uv) >= double(g.maskCutoff);
+                ++total;
+            }
+    return total ? double(kept) / double(total) : 1.0;
+}
+
+// ---- the GPU part: ID cube raster + count pass ----
+
+struct BakeDeleter {
+    void operator()(Bake* b) const { destroyBake(b); }
+};
+
+struct GpuCounts {
+    std::vector<uint32_t> counts;   // per leaf: front, back
+    BakeFraming framing{};
+    double rasterNs = 0.0, countNs = 0.0, idCopyNs = 0.0;
+};
+
+Result countVisiblePixels(Context* context, const SubmitAndWait& submitAndWait, const CanopyGeometry& geometry,
+                          const SceneBakeSettings& settings, GpuCounts* out, std::string* error) {
+    BakeDesc desc;
+    desc.geometry = geometry.geometry();
+    desc.masks = geometry.masks();
+    desc.resolution = settings.resolution;
+    desc.supersample = settings.supersample;
+    Bake* raw = nullptr;
+    if (Result r = createBake(context, desc, &raw); r != Result::Success)
+        return failWith(r, error, std::string("canopy::createBake (") + resultString(r) + ")");
+    const std::unique_ptr<Bake, BakeDeleter> bake(raw);
+    if (settings.progress)
+        settings.progress("rasterising six " + std::to_string(settings.resolution * settings.supersample) +
+                          "^2 ID views and counting");
+    Result recorded = Result::Success, copied = Result::Success;
+    std::string submitError;
+    const bool submitted = submitAndWait(
+        [&](VkCommandBuffer cmd) {
+            recorded = recordBake(bake.get(), cmd);
+            if (recorded == Result::Success && settings.timeIdCopy) copied = recordBakeIdCopy(bake.get(), cmd);
+        },
+        &submitError);
+    if (recorded != Result::Success) return failWith(recorded, error, std::string("canopy::recordBake (") + resultString(recorded) + ")");
+    if (copied != Result::Success) return failWith(copied, error, std::string("canopy::recordBakeIdCopy (") + resultString(copied) + ")");
+    if (!submitted) return failWith(Result::VulkanError, error, "the bake submission failed: " + submitError);
+    out->counts.assign(2 * size_t(geometry.leafCount), 0u);
+    if (Result r = readBakeCounts(bake.get(), out->counts.data(), out->counts.size()); r != Result::Success)
+        return failWith(r, error, std::string("canopy::readBakeCounts (") + resultString(r) + ")");
+    readBakeTimings(bake.get(), &out->rasterNs, &out->countNs);
+    if (settings.timeIdCopy) readBakeIdCopyTiming(bake.get(), &out->idCopyNs);
+    out->framing = bakeFraming(bake.get());
+    return Result::Success;
+}
+
+// ---- per-leaf samples from the leaf's own triangles ----
+
+std::vector<LeafSample> leafSamples(const Scene& scene, const CanopyGeometry& geometry, const std::vector<uint32_t>& counts) {
+    const uint32_t leafCount = geometry.leafCount;
+    std::vector<glm::dvec3> vectorArea(leafCount, glm::dvec3(0.0));
+    std::vector<double> area(leafCount, 0.0), keptArea(leafCount, 0.0);
+    for (size_t pi = 0; pi < scene.primitives.size(); ++pi) {
+        const Primitive& prim = scene.primitives[pi];
+        if (prim.surface != SurfaceClass::Foliage || prim.leafIds.size() != prim.positions.size()) continue;
+        const uint32_t first = geometry.primitiveFirstVertex[pi];
+        const bool hasUv = prim.texcoords.size() == prim.positions.size();
+        for (size_t t = 0; t + 2 < prim.indices.size(); t += 3) {
+            const uint32_t i0 = prim.indices[t], i1 = prim.indices[t + 1], i2 = prim.indices[t + 2];
+            const uint32_t id = prim.leafIds[i0];
+            if (id == 0 || id > leafCount) continue;
+            const glm::dvec3 a(prim.positions[i0]), b(prim.positions[i1]), c(prim.positions[i2]);
+            const glm::dvec3 cross = glm::cross(b - a, c - a);
+            const double triangleArea = 0.5 * glm::length(cross);
+            vectorArea[id - 1] += 0.5 * cross;
+            area[id - 1] += triangleArea;
+            // The mask layer of the leaf's vertices (kNoMask: unmasked, fully covered).
+            const uint32_t layer =
+                first != kNoMask && first + i0 < geometry.maskLayers.size() ? geometry.maskLayers[first + i0] : kNoMask;
+            const bool masked = layer != kNoMask && layer < geometry.maskLayersCount && hasUv;
+            keptArea[id - 1] +=
+                triangleArea * (masked ? triangleMaskCoverage(geometry, layer, prim.texcoords[i0], prim.texcoords[i1], prim.texcoords[i2])
+                                       : 1.0);
+        }
+    }
+    std::vector<LeafSample> samples(leafCount);
+    for (uint32_t l = 0; l < leafCount; ++l) {
+        LeafSample& s = samples[l];
+        s.visibleFront = counts[2 * size_t(l)];
+        s.visibleBack = counts[2 * size_t(l) + 1];
+        s.normal = vectorArea[l];   // zero for a degenerate leaf: computeAmbient guards it
+        s.area = area[l];
+        s.maskCoverage = area[l] > 0.0 ? std::clamp(keptArea[l] / area[l], 0.0, 1.0) : 1.0;
+        s.transparency = std::clamp(double(l < scene.leaves.size() ? scene.leaves[l].transparency : 0.f), 0.0, 1.0);
+    }
+    return samples;
+}
+
+// ---- Eq. 3 with each leaf's own C and C' ----
+
+// The leaf's material base colour factor (linear RGB); white without a material.
+glm::dvec3 materialColor(const Scene& scene, uint32_t leafIndex) {
+    if (leafIndex >= scene.leaves.size()) return glm::dvec3(1.0);
+    const uint32_t p = scene.leaves[leafIndex].primitive;
+    if (p >= scene.primitives.size()) return glm::dvec3(1.0);
+    const int m = scene.primitives[p].material;
+    if (m < 0 || size_t(m) >= scene.materials.size()) return glm::dvec3(1.0);
+    return glm::dvec3(glm::vec3(scene.materials[size_t(m)].baseColor));
+}
+
+// Eq. 3 is linear in C and C': A_front = C F + alpha C' B', A_back = C' B + alpha C F with F, B the
+// lit terms of the front and back side. One computeAmbient with (C, C') = (1, 0) gives (F, alpha F),
+// one with (0, 1) gives (alpha B, B); each leaf then combines them with its own colours.
+Result ambientTerms(const Scene& scene, const SceneBakeSettings& settings, const std::vector<LeafSample>& samples,
+                    double texelArea, std::vector<AmbientTerm>* terms, std::string* error) {
+    AmbientParams params;
+    params.exponent = settings.exponent;
+    params.normalisation = settings.normalisation;
+    params.referenceCount = settings.referenceCount;
+    const Environment environment =
+        settings.environment ? *settings.environment : Environment::constant(settings.ambientColor);
+    std::vector<AmbientTerm> frontLit, backLit;
+    std::string problem;
+    params.frontColor = glm::dvec3(1.0);
+    params.backColor = glm::dvec3(0.0);
+    Result r = computeAmbient(params, environment, samples, texelArea, &frontLit, &problem);
+    params.frontColor = glm::dvec3(0.0);
+    params.backColor = glm::dvec3(1.0);
+    if (r == Result::Success) r = computeAmbient(params, environment, samples, texelArea, &backLit, &problem);
+    if (r != Result::Success) return failWith(r, error, "Eq. 3 (canopy::computeAmbient) refused the bake: " + problem);
+    *terms = frontLit;
+    for (size_t l = 0; l < terms->size(); ++l) {
+        const glm::dvec3 material = materialColor(scene, uint32_t(l));
+        const glm::dvec3 c = settings.frontColor.value_or(material), cBack = settings.backColor.value_or(material);
+        (*terms)[l].front = c * frontLit[l].front + cBack * backLit[l].front;
+        (*terms)[l].back = cBack * backLit[l].back + c * frontLit[l].back;
+    }
+    return Result::Success;
+}
+
+// ---- per-vertex results ----
+
+void writeVertexAttributes(Scene& scene, const std::vector<AmbientTerm>& terms, const std::vector<LeafSample>& samples) {
+    for (Primitive& prim : scene.primitives) {
+        if (prim.surface != SurfaceClass::Foliage) continue;
+        const size_t n = prim.positions.size();
+        prim.ambientFront.assign(n, glm::vec3(0.f));
+        prim.ambientBack.assign(n, glm::vec3(0.f));
+        prim.visibility.assign(n, glm::vec2(0.f));
+        for (size_t v = 0; v < n && v < prim.leafIds.size(); ++v) {
+            const uint32_t id = prim.leafIds[v];
+            if (id == 0 || id > terms.size()) continue;
+            prim.ambientFront[v] = glm::vec3(terms[id - 1].front);
+            prim.ambientBack[v] = glm::vec3(terms[id - 1].back);
+            prim.visibility[v] = glm::vec2(float(samples[id - 1].visibleFront), float(samples[id - 1].visibleBack));
+        }
+    }
+}
+
+std::string bakeSetSummary(const Scene& scene, const CanopyGeometry& geometry) {
+    size_t occluders = 0;
+    for (const Primitive& p : scene.primitives) occluders += p.surface == SurfaceClass::Occluder;
+    return std::to_string(geometry.leafCount) + " leaves, " + std::to_string(occluders) + " occluder primitive(s), " +
+           std::to_string(geometry.indices.size() / 3) + " triangles in the bake set, " +
+           std::to_string(geometry.maskLayersCount) + " alpha mask(s)";
+}
+
+Result bakeSceneUnguarded(Context* context, const SubmitAndWait& submitAndWait, Scene& scene,
+                          const SceneBakeSettings& settings, SceneBakeResult* result, std::string* error) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!context) return refuse(error, "no canopy::Context given");
+    if (!submitAndWait) return refuse(error, "no submit function given");
+    if (!scene.hasFoliage()) return refuse(error, "the scene has no foliage to bake");
+    if (Result r = checkSettings(settings, error); r != Result::Success) return r;
+
+    const CanopyGeometry geometry = buildCanopyGeometry(scene, /*includeOccluders*/ true, settings.maskSize);
+    if (settings.progress) settings.progress(bakeSetSummary(scene, geometry));
+    GpuCounts gpu;
+    if (Result r = countVisiblePixels(context, submitAndWait, geometry, settings, &gpu, error); r != Result::Success) return r;
+    SceneBakeResult out;
+    out.leafCount = geometry.leafCount;
+    out.samples = leafSamples(scene, geometry, gpu.counts);
+    if (Result r = ambientTerms(scene, settings, out.samples, gpu.framing.texelArea, &out.terms, error); r != Result::Success)
+        return r;
+    writeVertexAttributes(scene, out.terms, out.samples);
+    out.framing = gpu.framing;
+    out.rasterNs = gpu.rasterNs;
+    out.countNs = gpu.countNs;
+    out.idCopyNs = gpu.idCopyNs;
+    out.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (result) *result = std::move(out);
+    return Result::Success;
+}
+
+}  // namespace
+
+Result bakeScene(Context* context, const SubmitAndWait& submitAndWait, Scene& scene, const SceneBakeSettings& settings,
+                 SceneBakeResult* result, std::string* error) {
+    try {
+        return bakeSceneUnguarded(context, submitAndWait, scene, settings, result, error);
+    } catch (const std::bad_alloc&) {
+        return failWith(Result::OutOfHostMemory, error, "the bake ran out of host memory");
+    } catch (const std::exception& e) {
+        return failWith(Result::InvalidArgument, error, std::string("the bake failed: ") + e.what());
+    }
+}
+
+}  // namespace canopy::scene
