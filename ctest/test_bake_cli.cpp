@@ -2,8 +2,8 @@
 // writes (two unit leaves, one half hidden behind a bark quad: analytic visible areas) and on the
 // birch, reloads OUT.glb with canopy::gltf and checks the attributes against the CSV rows, the CSV
 // against analytic areas and Eq. 3 by hand, and bad input for a message, a non-zero exit and no output.
-// One bake driver: on an alpha-masked scene `canopy bake` and `canopy render`'s render-time bake
-// give identical per-leaf values.
+// One bake driver, one ambient: on an alpha-masked scene `canopy bake` and `canopy render`'s
+// render-time bake give identical per-leaf values, and the baked file renders like the scene.
 #include <canopy/gltf.h>
 #include <canopy/scene.h>
 #include <gtest/gtest.h>
@@ -490,6 +490,74 @@ TEST(BakeCli, CanopyBakeAndTheRenderTimeBakeGiveIdenticalLeavesOnAMaskedScene) {
         EXPECT_EQ(baked.primitives[i].ambientFront, rendered.primitives[i].ambientFront) << rendered.primitives[i].name;
         EXPECT_EQ(baked.primitives[i].ambientBack, rendered.primitives[i].ambientBack) << rendered.primitives[i].name;
         EXPECT_EQ(baked.primitives[i].visibility, rendered.primitives[i].visibility) << rendered.primitives[i].name;
+    }
+}
+
+struct ImageDifference {
+    int maxAbs = 0;          // 8-bit steps, over R, G, B
+    double meanAbs = 0.0;    // 8-bit steps, over every R, G, B value
+};
+
+ImageDifference compareImages(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, std::vector<uint8_t>* diff) {
+    ImageDifference d;
+    diff->assign(a.size(), 255);
+    size_t values = 0;
+    for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+        if (i % 4 == 3) continue;
+        const int delta = std::abs(int(a[i]) - int(b[i]));
+        d.maxAbs = std::max(d.maxAbs, delta);
+        d.meanAbs += delta;
+        (*diff)[i] = uint8_t(std::min(255, 16 * delta));
+        ++values;
+    }
+    d.meanAbs /= double(std::max<size_t>(values, 1));
+    return d;
+}
+
+// Issue 12 item 4: "bake, then render" gives the picture "render" gives. Scene S is rendered as
+// `canopy render S` does (render-time bake, renderer defaults); bake(S) is `canopy bake S -o S.glb`
+// with its defaults, rendered with the same settings (the file's baked ambient is used, no bake).
+// Tolerance: max |diff| <= 2/255 and mean |diff| < 0.5/255 over R, G, B. Both pictures come from the
+// same per-vertex floats today (measured: identical, max 0); the margin admits a COLOR_0 stored
+// normalised in [0, 1] with its scale beside it (16-bit quantisation of A moves a tonemapped value by
+// well under one step), while the brightness of a wrong ambient (white instead of the sky: ~2x on the
+// leaves) or a colour factor applied twice is tens of steps.
+TEST(BakeCli, BakedFileRendersLikeTheSceneItWasBakedFrom) {
+    CANOPY_REQUIRE_DEVICE();
+    const fs::path in = workDir() / "masked_tree.gltf", out = workDir() / "masked_tree_render.glb";
+    writeMaskedTree(workDir(), 60);
+    const RunResult r = runCanopy("\"" + in.string() + "\" -o \"" + out.string() + "\"");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    Scene scene, baked;
+    std::string error;
+    ASSERT_TRUE(renderTimeBake(in, &scene, &error)) << error;
+    ASSERT_EQ(canopy::gltf::loadScene(out.string(), {}, &baked, &error), canopy::Result::Success) << error;
+    ASSERT_TRUE(baked.hasBakedAmbient());
+    canopy::render::RenderSettings settings;
+    settings.width = 128;
+    settings.height = 96;
+    settings.lightMapSize = 256;
+    settings.shadowMapSize = 512;
+    const std::string outputDir = canopy::test::env("CANOPY_TEST_OUTPUT_DIR", "test-output");
+    for (const auto& [terms, name] : {std::pair{canopy::render::Terms::Ambient, "ambient"},
+                                      std::pair{canopy::render::Terms::Complete, "complete"}}) {
+        settings.terms = terms;
+        canopy::render::RenderedImage fromScene, fromFile;
+        ASSERT_TRUE(canopy::render::renderScene(*canopy::test::testHost(), scene, settings, &fromScene, nullptr, &error)) << error;
+        ASSERT_TRUE(canopy::render::renderScene(*canopy::test::testHost(), baked, settings, &fromFile, nullptr, &error)) << error;
+        ASSERT_EQ(fromScene.rgba8.size(), fromFile.rgba8.size());
+        std::vector<uint8_t> diff;
+        const ImageDifference d = compareImages(fromScene.rgba8, fromFile.rgba8, &diff);
+        std::printf("render(S) vs render(bake(S)), %s: max |diff| %d/255, mean |diff| %.4f/255\n", name, d.maxAbs, d.meanAbs);
+        const bool agree = d.maxAbs <= 2 && d.meanAbs < 0.5;
+        EXPECT_TRUE(agree) << name << ": max " << d.maxAbs << "/255, mean " << d.meanAbs << "/255; images in " << outputDir;
+        if (!agree) {
+            fs::create_directories(outputDir);
+            const std::string stem = outputDir + "/bake_then_render_" + name;
+            canopy::image::writePng(stem + "-render.png", 128, 96, fromScene.rgba8.data(), &error);
+            canopy::image::writePng(stem + "-baked.png", 128, 96, fromFile.rgba8.data(), &error);
+            canopy::image::writePng(stem + "-diff.png", 128, 96, diff.data(), &error);
+        }
     }
 }
 

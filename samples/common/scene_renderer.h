@@ -52,7 +52,7 @@ struct RenderSettings {
     float fovYDegrees = 40.f;
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction the light travels
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
-    glm::vec3 ambientColor{0.22f, 0.25f, 0.30f};       // constant ambient (baseline)
+    glm::vec3 ambientColor = scene::kDefaultAmbientColor;  // constant ambient (sky): also every bake's default I
     glm::vec3 background{0.55f, 0.70f, 0.90f};         // linear sky colour
     // The product's defaults: Canopy lighting with the transmittance model (the baseline stays
     // selectable: it is what Canopy is measured against).
