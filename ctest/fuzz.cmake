@@ -16,7 +16,7 @@ if(CANOPY_FUZZ)
     add_executable(fuzz_gltf
       fuzz/fuzz_gltf.cpp fuzz/fuzz_entry_gltf.cpp fuzz/tinygltf_impl.cpp ${PROJECT_SOURCE_DIR}/module/io/gltf_io.cpp)
     target_include_directories(fuzz_gltf PRIVATE /usr/include/stb)
-    target_link_libraries(fuzz_gltf PRIVATE canopy::scene nlohmann_json::nlohmann_json)
+    target_link_libraries(fuzz_gltf PRIVATE canopy::scene canopy::files nlohmann_json::nlohmann_json)
     # stb_image.h (Debian's, third-party) calls memcpy(NULL, src, 0) for a zero-length PNG chunk:
     # formally UB, harmless; not checked so the fuzzer keeps going (regressions/gltf/stb_png_zero_length_chunk.glb).
     set_source_files_properties(fuzz/tinygltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=nonnull-attribute")
@@ -27,7 +27,7 @@ if(CANOPY_FUZZ)
   if(CANOPY_WITH_EXR)
     find_package(OpenEXR CONFIG REQUIRED)
     add_executable(fuzz_exr fuzz/fuzz_exr.cpp fuzz/fuzz_entry_exr.cpp ${PROJECT_SOURCE_DIR}/module/io/exr_io.cpp)
-    target_link_libraries(fuzz_exr PRIVATE canopy::canopy OpenEXR::OpenEXR)
+    target_link_libraries(fuzz_exr PRIVATE canopy::canopy canopy::files OpenEXR::OpenEXR)
     target_compile_options(fuzz_exr PRIVATE ${canopy_fuzz_flags})
     target_link_options(fuzz_exr PRIVATE ${canopy_fuzz_flags})
   endif()

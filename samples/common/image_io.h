@@ -1,7 +1,7 @@
 // Image files for the samples and the tests: 8-bit PNG (stb) and float RGBA EXR (OpenEXR).
-// Writers are atomic (canopy/atomic_file.h): they write a temporary beside <path> and rename it over it, so a failed run
-// never leaves a half-written image behind. Every function returns false with `error` naming the
-// file and the problem; none throws.
+// Writers are atomic (canopy/atomic_file.h): they write a temporary beside <path> and rename it
+// over <path>, so a failed run never leaves a half-written image behind. Every function returns
+// false with `error` naming the file and the problem; none throws.
 #pragma once
 
 #include <cstdint>
