@@ -2,7 +2,7 @@
 # checks, and runs of the built binary on good and bad input.
 canopy_add_test(NAME test_render
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_render.cpp ${CMAKE_CURRENT_LIST_DIR}/image_diff.cpp
-  LIBS canopy_sample_renderer
+  LIBS canopy_sample_renderer canopy_test_support
   GPU)
 if(TARGET canopy_runner)
   target_compile_definitions(test_render PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")

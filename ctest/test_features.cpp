@@ -21,6 +21,7 @@
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "test_host.h"
+#include "test_scenes.h"
 
 using namespace canopy;
 
@@ -64,7 +65,7 @@ bool hasResourceContaining(const render::FeatureReport& r, const std::string& te
 
 // The hand-made tree without its trunk and ground: foliage only, nothing receives.
 scene::Scene foliageOnlyTree(uint32_t leaves) {
-    scene::Scene s = render::makeTestTree(leaves, 7, /*ground*/ false);
+    scene::Scene s = test::makeTestTree(leaves, 7, /*ground*/ false);
     s.primitives.erase(s.primitives.begin());  // the trunk (an occluder, a receiver in Canopy's sense)
     for (scene::Leaf& l : s.leaves) l.primitive = 0;
     return s;
@@ -103,7 +104,7 @@ TEST(Features, NoReceiversNoReceiverPipeline) {
 
 TEST(Features, ReceiversGetTheirOwnPipeline) {
     CANOPY_REQUIRE_DEVICE();
-    const scene::Scene scene = render::makeTestTree(150, 7, true);
+    const scene::Scene scene = test::makeTestTree(150, 7, true);
     render::RenderStats stats;
     const render::RenderedImage img = renderOrFail(scene, smallCanopy(), &stats);
     EXPECT_TRUE(stats.features.find("receiver_shadows")->enabled);
@@ -118,7 +119,7 @@ TEST(Features, ReceiversGetTheirOwnPipeline) {
 // ---- opaque leaves: no back-side term, no count weighting ----
 TEST(Features, OpaqueLeavesDropTheCountWeighting) {
     CANOPY_REQUIRE_DEVICE();
-    const scene::Scene opaque = withLeafTransparency(render::makeTestTree(150, 3, true), 0.f);
+    const scene::Scene opaque = withLeafTransparency(test::makeTestTree(150, 3, true), 0.f);
     render::RenderSettings s = smallCanopy();
     s.captureLightMap = true;
     render::RenderStats stats;
@@ -148,7 +149,7 @@ TEST(Features, OpaqueLeavesDropTheCountWeighting) {
 
 TEST(Features, TranslucentLeavesKeepTheCountWeighting) {
     CANOPY_REQUIRE_DEVICE();
-    const scene::Scene scene = withLeafTransparency(render::makeTestTree(60, 3, true), 0.25f);
+    const scene::Scene scene = withLeafTransparency(test::makeTestTree(60, 3, true), 0.25f);
     render::RenderStats stats;
     renderOrFail(scene, smallCanopy(), &stats);
     EXPECT_TRUE(stats.features.find("back_side_term")->enabled);
@@ -192,7 +193,7 @@ TEST(Features, LightPassVariantFollowsTheLeaves) {
 // ---- baked ambient ----
 TEST(Features, NoBakedAmbientNoAmbientAttributes) {
     CANOPY_REQUIRE_DEVICE();
-    scene::Scene scene = render::makeTestTree(120, 5, true);
+    scene::Scene scene = test::makeTestTree(120, 5, true);
     ASSERT_FALSE(scene.hasBakedAmbient());
     render::RenderStats stats;
     renderOrFail(scene, smallCanopy(), &stats);
@@ -201,7 +202,9 @@ TEST(Features, NoBakedAmbientNoAmbientAttributes) {
     size_t vertices = 0;
     for (const scene::Primitive& p : scene.primitives) vertices += p.positions.size();
     for (const render::ResourceUse& r : stats.features.resources)
-        if (r.name.rfind("renderer.vertices", 0) == 0) EXPECT_GE(r.bytes, vertices * 32u);
+        if (r.name.rfind("renderer.vertices", 0) == 0) {
+            EXPECT_GE(r.bytes, vertices * 32u);
+        }
     EXPECT_NE(render::featuresJson(stats.features).find("\"baked_ambient\": 0"), std::string::npos);
 
     render::SceneBakeSettings bake;
@@ -221,7 +224,7 @@ TEST(Features, NoBakedAmbientNoAmbientAttributes) {
 TEST(Features, ConstantAmbientNoEnvironmentMap) {
     CANOPY_REQUIRE_DEVICE();
     render::RenderStats stats;
-    renderOrFail(render::makeTestTree(60, 5, true), smallCanopy(), &stats);
+    renderOrFail(test::makeTestTree(60, 5, true), smallCanopy(), &stats);
     EXPECT_FALSE(stats.features.find("environment_map")->enabled);
     EXPECT_FALSE(hasResourceContaining(stats.features, "env"));
 }
@@ -229,7 +232,7 @@ TEST(Features, ConstantAmbientNoEnvironmentMap) {
 // ---- no foliage: no Canopy at all ----
 TEST(Features, NoFoliageNoCanopyObjects) {
     CANOPY_REQUIRE_DEVICE();
-    scene::Scene scene = render::makeTestTree(10, 5, true);
+    scene::Scene scene = test::makeTestTree(10, 5, true);
     scene.primitives.erase(scene.primitives.begin() + 1);  // the leaves
     scene.leaves.clear();
     ASSERT_FALSE(scene.hasFoliage());
@@ -256,7 +259,7 @@ TEST(Features, NoFoliageNoCanopyObjects) {
 // ---- ambient-only frames need no light map ----
 TEST(Features, AmbientOnlyNeedsNoLightPass) {
     CANOPY_REQUIRE_DEVICE();
-    const scene::Scene scene = render::makeTestTree(80, 5, true);
+    const scene::Scene scene = test::makeTestTree(80, 5, true);
     render::RenderSettings s = smallCanopy();
     s.terms = render::Terms::Ambient;
     render::RenderStats stats;
@@ -340,7 +343,7 @@ TEST(Features, StaticLightMapIsRasterisedOnce) {
 
 TEST(Features, RendererReusesTheLightMapAcrossTimedFrames) {
     CANOPY_REQUIRE_DEVICE();
-    const scene::Scene scene = render::makeTestTree(80, 5, true);
+    const scene::Scene scene = test::makeTestTree(80, 5, true);
     render::RenderSettings s = smallCanopy();
     s.timedFrames = 3;
     render::RenderStats moving;
@@ -367,7 +370,8 @@ TEST(Features, RendererReusesTheLightMapAcrossTimedFrames) {
 // with byte counts, pipelines with their specialization constants.
 TEST(Features, RunnerWritesTheFeaturesJson) {
     CANOPY_REQUIRE_DEVICE();
-    const std::string dir = CANOPY_FEATURES_TEST_OUTPUT;
+    // Per test variant (plain and .sync run in parallel and must not share the files).
+    const std::string dir = test::env("CANOPY_TEST_OUTPUT_DIR", CANOPY_FEATURES_TEST_OUTPUT) + "/features";
     std::filesystem::create_directories(dir);
     const std::string json = dir + "/features.json", png = dir + "/features.png";
     std::filesystem::remove(json);

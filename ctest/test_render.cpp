@@ -21,28 +21,13 @@
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "test_host.h"
+#include "test_scenes.h"
 
 using namespace canopy;
 
 namespace {
 
-scene::Primitive quad(const char* name, scene::SurfaceClass surface, int material, glm::vec3 origin, glm::vec3 u,
-                      glm::vec3 v) {
-    scene::Primitive p;
-    p.name = name;
-    p.surface = surface;
-    p.material = material;
-    const glm::vec3 n = glm::normalize(glm::cross(u, v));
-    const glm::vec3 corners[4] = {origin, origin + u, origin + u + v, origin + v};
-    const glm::vec2 uvs[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-    for (int i = 0; i < 4; ++i) {
-        p.positions.push_back(corners[i]);
-        p.normals.push_back(n);
-        p.texcoords.push_back(uvs[i]);
-    }
-    p.indices = {0, 1, 2, 0, 2, 3};
-    return p;
-}
+using test::quadPrimitive;
 
 scene::Scene groundScene(bool withOccluder) {
     scene::Scene s;
@@ -53,9 +38,9 @@ scene::Scene groundScene(bool withOccluder) {
     board.name = "board";
     board.baseColor = glm::vec4(0.2f, 0.2f, 0.2f, 1.f);
     s.materials = {ground, board};
-    s.primitives.push_back(quad("ground", scene::SurfaceClass::Receiver, 0, {-4, 0, 4}, {8, 0, 0}, {0, 0, -8}));
+    s.primitives.push_back(quadPrimitive("ground", scene::SurfaceClass::Receiver, 0, {-4, 0, 4}, {8, 0, 0}, {0, 0, -8}));
     if (withOccluder)
-        s.primitives.push_back(quad("board", scene::SurfaceClass::Occluder, 1, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f}));
+        s.primitives.push_back(quadPrimitive("board", scene::SurfaceClass::Occluder, 1, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f}));
     return s;
 }
 
@@ -144,7 +129,7 @@ TEST(Baseline, AlphaMaskCutsLeavesInTheImageAndTheShadow) {
     tex.rgba = {0, 255, 0, 0, 0, 255, 0, 0, 0, 255, 0, 255, 0, 255, 0, 255};
     scene.textures.push_back(tex);
     // A horizontal leaf at y = 2 over x in [-1, 1]: its opaque half (x > 0) shadows the ground.
-    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 2, {-1, 2, 1}, {2, 0, 0}, {0, 0, -2});
+    scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 2, {-1, 2, 1}, {2, 0, 0}, {0, 0, -2});
     p.leafIds.assign(4, 1);
     scene.primitives.push_back(p);
     scene.leaves.push_back({1, 0, 2, 0.3f});
@@ -231,7 +216,7 @@ TEST(Golden, TestTreeBaselineFloat) {
     s.width = 96;
     s.height = 72;
     s.shadowMapSize = 512;
-    const render::RenderedImage img = renderOrFail(render::makeTestTree(), s);
+    const render::RenderedImage img = renderOrFail(test::makeTestTree(), s);
     ASSERT_EQ(img.rgba.size(), size_t(96 * 72 * 4));
     EXPECT_TRUE(test::compareToGolden("baseline_test_tree", 96, 72, img.rgba.data(), {0.02, 0.005}));
 }
@@ -249,7 +234,7 @@ TEST(Canopy, OneLeafLayerPassesItsTransparencyToTheGround) {
     leaf.doubleSided = true;
     leaf.transparency = 0.3f;
     scene.materials.push_back(leaf);
-    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 2, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f});
+    scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 2, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f});
     p.leafIds.assign(4, 1);
     scene.primitives.push_back(p);
     scene.leaves.push_back({1, 0, 2, 0.3f});
@@ -332,17 +317,17 @@ scene::Scene oneLeafScene(bool board) {
     scene::Material wood;
     wood.name = "board";
     scene.materials = {leaf, wood};
-    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f, 2, 0.5f}, {1, 0, 0}, {0, 0, -1});
+    scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f, 2, 0.5f}, {1, 0, 0}, {0, 0, -1});
     p.leafIds.assign(4, 1);
     scene.primitives.push_back(p);
     scene.leaves.push_back({0, 0, 2, 0.3f});
     if (board) {
         // Much wider than the leaf, closed on the sides down to below the leaf: a lid.
-        scene.primitives.push_back(quad("board", scene::SurfaceClass::Occluder, 1, {-3, 2.5f, 3}, {6, 0, 0}, {0, 0, -6}));
-        scene.primitives.push_back(quad("side1", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, 3}, {6, 0, 0}, {0, 0.6f, 0}));
-        scene.primitives.push_back(quad("side2", scene::SurfaceClass::Occluder, 1, {3, 1.9f, -3}, {-6, 0, 0}, {0, 0.6f, 0}));
-        scene.primitives.push_back(quad("side3", scene::SurfaceClass::Occluder, 1, {3, 1.9f, 3}, {0, 0, -6}, {0, 0.6f, 0}));
-        scene.primitives.push_back(quad("side4", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, -3}, {0, 0, 6}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("board", scene::SurfaceClass::Occluder, 1, {-3, 2.5f, 3}, {6, 0, 0}, {0, 0, -6}));
+        scene.primitives.push_back(quadPrimitive("side1", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, 3}, {6, 0, 0}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("side2", scene::SurfaceClass::Occluder, 1, {3, 1.9f, -3}, {-6, 0, 0}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("side3", scene::SurfaceClass::Occluder, 1, {3, 1.9f, 3}, {0, 0, -6}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("side4", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, -3}, {0, 0, 6}, {0, 0.6f, 0}));
     }
     return scene;
 }

@@ -75,181 +75,257 @@ int fail(const std::string& message) {
     return 1;
 }
 
-int runRender(const RenderOptions& o) {
-    using namespace canopy;
-    // ---- validate everything before any work, so bad input never leaves an output file ----
-    const std::string ext = image::extensionOf(o.output);
-    if (ext != ".png" && ext != ".exr")
-        return fail("-o " + o.output + ": the output must end in .png (tonemapped sRGB) or .exr (linear float)");
-    const std::filesystem::path outputDir = std::filesystem::path(o.output).parent_path();
-    if (!outputDir.empty() && !std::filesystem::is_directory(outputDir))
-        return fail("-o " + o.output + ": directory " + outputDir.string() + " does not exist");
+using namespace canopy;
 
-    render::RenderSettings settings;
-    settings.width = o.width;
-    settings.height = o.height;
-    std::string error;
+// Every check of the output paths before any work, so bad input never leaves an output file.
+bool checkOutputs(const RenderOptions& o, std::string* error) {
+    const std::string ext = image::extensionOf(o.output);
+    if (ext != ".png" && ext != ".exr") {
+        *error = "-o " + o.output + ": the output must end in .png (tonemapped sRGB) or .exr (linear float)";
+        return false;
+    }
+    const std::filesystem::path outputDir = std::filesystem::path(o.output).parent_path();
+    if (!outputDir.empty() && !std::filesystem::is_directory(outputDir)) {
+        *error = "-o " + o.output + ": directory " + outputDir.string() + " does not exist";
+        return false;
+    }
+    if (o.dumpLightMap.empty()) return true;
+    if (o.lighting != "canopy")
+        *error = "--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)";
+    else if (image::extensionOf(o.dumpLightMap) != ".exr")
+        *error = "--dump-light-map " + o.dumpLightMap + ": the light map is written as .exr";
+    return error->empty();
+}
+
+bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
     glm::vec3 v;
     if (!o.cameraPos.empty()) {
-        if (!parseVec3(o.cameraPos, "--camera-pos", &v, &error)) return fail(error);
-        settings.cameraPosition = v;
+        if (!parseVec3(o.cameraPos, "--camera-pos", &v, error)) return false;
+        settings->cameraPosition = v;
     }
     if (!o.cameraTarget.empty()) {
-        if (!parseVec3(o.cameraTarget, "--camera-target", &v, &error)) return fail(error);
-        settings.cameraTarget = v;
+        if (!parseVec3(o.cameraTarget, "--camera-target", &v, error)) return false;
+        settings->cameraTarget = v;
     }
     if (!o.lightDir.empty()) {
-        if (!parseVec3(o.lightDir, "--light-dir", &v, &error)) return fail(error);
-        if (glm::length(v) < 1e-6f) return fail("--light-dir: the direction must not be zero");
-        settings.lightDirection = v;
+        if (!parseVec3(o.lightDir, "--light-dir", &v, error)) return false;
+        if (glm::length(v) < 1e-6f) return (*error = "--light-dir: the direction must not be zero"), false;
+        settings->lightDirection = v;
     }
-    if (settings.cameraPosition && settings.cameraTarget &&
-        glm::length(*settings.cameraPosition - *settings.cameraTarget) < 1e-6f)
-        return fail("--camera-pos and --camera-target must differ");
-    settings.lighting = o.lighting == "canopy" ? render::Lighting::Canopy : render::Lighting::Baseline;
-    settings.terms = o.terms == "none"      ? render::Terms::None
-                     : o.terms == "ambient" ? render::Terms::Ambient
-                     : o.terms == "direct"  ? render::Terms::Direct
-                                            : render::Terms::Complete;
-    settings.model = o.model == "transmittance" ? render::Model::Transmittance : render::Model::Paper;
-    settings.lightMapSize = o.lightMapSize;
-    settings.shadowMapSize = o.shadowMapSize;
-    settings.pcf = !o.noPcf;
-    settings.occluderShadows = o.occluderShadows;
-    settings.captureLightMap = !o.dumpLightMap.empty();
-    settings.timedFrames = o.timedFrames;
-    settings.reuseLightMap = o.reuseLightMap;
-    settings.forceAllPaths = o.forceAllPaths;
-    if (!o.dumpLightMap.empty()) {
-        if (settings.lighting != render::Lighting::Canopy)
-            return fail("--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)");
-        if (image::extensionOf(o.dumpLightMap) != ".exr")
-            return fail("--dump-light-map " + o.dumpLightMap + ": the light map is written as .exr");
-    }
+    if (settings->cameraPosition && settings->cameraTarget &&
+        glm::length(*settings->cameraPosition - *settings->cameraTarget) < 1e-6f)
+        return (*error = "--camera-pos and --camera-target must differ"), false;
+    return true;
+}
 
-    // ---- the scene ----
-    scene::Scene scene;
+bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
+    settings->width = o.width;
+    settings->height = o.height;
+    if (!parseVectors(o, settings, error)) return false;
+    settings->lighting = o.lighting == "canopy" ? render::Lighting::Canopy : render::Lighting::Baseline;
+    settings->terms = o.terms == "none"      ? render::Terms::None
+                      : o.terms == "ambient" ? render::Terms::Ambient
+                      : o.terms == "direct"  ? render::Terms::Direct
+                                             : render::Terms::Complete;
+    settings->model = o.model == "transmittance" ? render::Model::Transmittance : render::Model::Paper;
+    settings->lightMapSize = o.lightMapSize;
+    settings->shadowMapSize = o.shadowMapSize;
+    settings->pcf = !o.noPcf;
+    settings->occluderShadows = o.occluderShadows;
+    settings->captureLightMap = !o.dumpLightMap.empty();
+    settings->timedFrames = o.timedFrames;
+    settings->reuseLightMap = o.reuseLightMap;
+    settings->forceAllPaths = o.forceAllPaths;
+    return true;
+}
+
+bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
     if (o.scenePath.empty()) {
         scene::ProceduralTreeParams params;
         params.leafCount = o.leaves;
         params.seed = o.seed;
         params.ground = !o.noGround;
-        scene = scene::makeProceduralTree(params);
-    } else {
-        if (!std::filesystem::exists(o.scenePath)) return fail(o.scenePath + ": no such file");
+        *scene = scene::makeProceduralTree(params);
+        return true;
+    }
+    if (!std::filesystem::exists(o.scenePath)) return (*error = o.scenePath + ": no such file"), false;
 #ifdef CANOPY_RUNNER_HAS_GLTF
-        gltf::LoadOptions load;
-        if (!o.foliage.empty()) load.rules.foliage = o.foliage;
-        if (!o.occluder.empty()) load.rules.occluder = o.occluder;
-        if (!o.receiver.empty()) {
-            // Receivers are "everything else"; explicit receiver names win over the other patterns.
-            for (const std::string& name : o.receiver) load.overrides.emplace_back(name, scene::SurfaceClass::Receiver);
-        }
-        const Result r = gltf::loadScene(o.scenePath, load, &scene, &error);
-        if (r != Result::Success) {
-            if (error.find(o.scenePath) == std::string::npos) error = o.scenePath + ": " + error;
-            return fail(error);
-        }
-        for (const std::string& w : scene.warnings) std::fprintf(stderr, "canopy render: warning: %s\n", w.c_str());
+    gltf::LoadOptions load;
+    if (!o.foliage.empty()) load.rules.foliage = o.foliage;
+    if (!o.occluder.empty()) load.rules.occluder = o.occluder;
+    // Receivers are "everything else"; explicit receiver names win over the other patterns.
+    for (const std::string& name : o.receiver) load.overrides.emplace_back(name, scene::SurfaceClass::Receiver);
+    if (gltf::loadScene(o.scenePath, load, scene, error) != Result::Success) {
+        if (error->find(o.scenePath) == std::string::npos) *error = o.scenePath + ": " + *error;
+        return false;
+    }
+    for (const std::string& w : scene->warnings) std::fprintf(stderr, "canopy render: warning: %s\n", w.c_str());
+    return true;
 #else
-        return fail(o.scenePath + ": this build has no glTF loader (canopy::gltf); only the embedded scene renders");
+    *error = o.scenePath + ": this build has no glTF loader (canopy::gltf); only the embedded scene renders";
+    return false;
 #endif
-    }
-    const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
-    // A scene without foliage is almost always a classification mistake (the leaves' names match no
-    // pattern), so the runner refuses it by default. With --allow-no-foliage it renders the scene the
-    // way an engine would: lit normally, with no Canopy pass, allocation or Context (docs/features.md).
-    if (!scene.hasFoliage()) {
-        if (!o.allowNoFoliage)
-            return fail(sceneLabel + ": the scene has no foliage (no mesh or material matched the foliage patterns; "
-                                     "name them with --foliage PATTERN, or pass --allow-no-foliage to render it without Canopy)");
-        std::fprintf(stderr, "canopy render: %s: the scene has no foliage: rendering it without Canopy\n",
-                     sceneLabel.c_str());
-    }
+}
 
-    // ---- the device ----
+// A scene without foliage is almost always a classification mistake (the leaves' names match no
+// pattern), so the runner refuses it by default. With --allow-no-foliage it renders the scene the
+// way an engine would: lit normally, with no Canopy pass, allocation or Context (docs/features.md).
+bool acceptFoliage(const RenderOptions& o, const scene::Scene& scene, const std::string& label, std::string* error) {
+    if (scene.hasFoliage()) return true;
+    if (!o.allowNoFoliage) {
+        *error = label + ": the scene has no foliage (no mesh or material matched the foliage patterns; "
+                         "name them with --foliage PATTERN, or pass --allow-no-foliage to render it without Canopy)";
+        return false;
+    }
+    std::fprintf(stderr, "canopy render: %s: the scene has no foliage: rendering it without Canopy\n", label.c_str());
+    return true;
+}
+
+std::unique_ptr<host::VulkanHost> makeHost(const RenderOptions& o, int* validationErrors, std::string* error) {
     if (!o.device.empty()) setenv("CANOPY_VK_DEVICE", o.device.c_str(), 1);
-    host::HostOptions hostOptions;
-    hostOptions.validation = o.validation;
-    hostOptions.preferCpuDevice = false;  // a real GPU when there is one; --device picks explicitly
-    int validationErrors = 0;
-    hostOptions.onValidationMessage = [&](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id,
-                                          const char* message) {
+    host::HostOptions options;
+    options.validation = o.validation;
+    options.preferCpuDevice = false;  // a real GPU when there is one; --device picks explicitly
+    options.onValidationMessage = [validationErrors](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id,
+                                                     const char* message) {
         const bool isError = severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
         if (std::string(message).rfind("loader_", 0) == 0) return;
-        validationErrors += isError;
+        *validationErrors += isError;
         std::fprintf(stderr, "canopy render: validation %s [%s] %s\n", isError ? "ERROR" : "warning", id, message);
     };
-    auto host = host::VulkanHost::create(hostOptions, &error);
-    if (!host) return fail("no usable Vulkan device: " + error);
+    auto host = host::VulkanHost::create(options, error);
+    if (!host) *error = "no usable Vulkan device: " + *error;
+    return host;
+}
 
-    // ---- render-time bake: Canopy's ambient (Eq. 3) when the file brought none ----
+// Render-time bake: Canopy's ambient (Eq. 3) when the file brought none and the picture shows it.
+bool bakeIfNeeded(const RenderOptions& o, host::VulkanHost& host, const render::RenderSettings& settings,
+                  scene::Scene* scene, std::string* error) {
     const bool ambientShown = settings.terms == render::Terms::Ambient || settings.terms == render::Terms::Complete;
-    if (settings.lighting == render::Lighting::Canopy && ambientShown && scene.hasFoliage() && !scene.hasBakedAmbient()) {
-        if (o.noBake) {
-            std::fprintf(stderr, "canopy render: --no-bake: foliage ambient is the constant colour (no Eq. 3 occlusion)\n");
-        } else {
-            render::SceneBakeSettings bake;
-            bake.resolution = o.bakeResolution;
-            bake.ambientColor = glm::dvec3(settings.ambientColor);
-            render::SceneBakeStats bakeStats;
-            if (!render::bakeSceneInPlace(*host, scene, bake, &bakeStats, &error))
-                return fail(sceneLabel + ": render-time bake: " + error);
-            std::fprintf(stderr, "canopy render: baked ambient of %u leaves (N = %u, GPU raster %.1f ms + count %.1f ms, %.0f ms in all)\n",
-                         bakeStats.leaves, bakeStats.faceSize, bakeStats.rasterMs, bakeStats.countMs, bakeStats.wallMs);
-        }
+    if (settings.lighting != render::Lighting::Canopy || !ambientShown || !scene->hasFoliage() || scene->hasBakedAmbient())
+        return true;
+    if (o.noBake) {
+        std::fprintf(stderr, "canopy render: --no-bake: foliage ambient is the constant colour (no Eq. 3 occlusion)\n");
+        return true;
     }
+    render::SceneBakeSettings bake;
+    bake.resolution = o.bakeResolution;
+    bake.ambientColor = glm::dvec3(settings.ambientColor);
+    render::SceneBakeStats stats;
+    if (!render::bakeSceneInPlace(host, *scene, bake, &stats, error)) return (*error = "render-time bake: " + *error), false;
+    std::fprintf(stderr, "canopy render: baked ambient of %u leaves (N = %u, GPU raster %.1f ms + count %.1f ms, %.0f ms in all)\n",
+                 stats.leaves, stats.faceSize, stats.rasterMs, stats.countMs, stats.wallMs);
+    return true;
+}
 
+struct Rendered {
     render::RenderedImage image;
-    render::RenderStats stats;
-    if (!render::renderScene(*host, scene, settings, &image, &stats, &error)) return fail(sceneLabel + ": " + error);
-    if (validationErrors > 0)
-        return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
+    render::FrameParams frame;
+    std::vector<render::FrameTiming> timings;
+    render::FeatureReport features;
+    render::SceneCounts counts;
+};
 
-    const bool wrote = ext == ".png" ? image::writePng(o.output, image.width, image.height, image.rgba8.data(), &error)
-                                     : image::writeExr(o.output, image.width, image.height, image.rgba.data(), &error);
-    if (!wrote) return fail(error);
-    if (!o.featuresJson.empty() && !image::writeTextFile(o.featuresJson, render::featuresJson(stats.features), &error))
-        return fail(error);
-    if (!o.dumpLightMap.empty() && image.lightMap.width == 0)
-        return fail("--dump-light-map " + o.dumpLightMap + ": no light map was made for this scene (see --features-json)");
-    if (!stats.frameTimings.empty()) {
-        double light = 0, depth = 0, main = 0;
-        for (const render::FrameTiming& t : stats.frameTimings) light += t.lightPassNs, depth += t.depthPassNs, main += t.mainPassNs;
-        const double n = double(stats.frameTimings.size()) * 1e6;
-        std::fprintf(stderr, "canopy render: %zu timed frames, mean GPU ms: light pass %.3f, depth pass %.3f, main %.3f, total %.3f\n",
-                     stats.frameTimings.size(), light / n, depth / n, main / n, (light + depth + main) / n);
+// The renderer made once; the picture, then --timed-frames more frames of the same view with
+// timestamps and no readback (the light pass re-rasterised each frame unless --reuse-light-map).
+bool renderFrames(host::VulkanHost& host, const scene::Scene& scene, const render::RenderSettings& settings, Rendered* out,
+                  std::string* error) {
+    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(host, scene, settings, error);
+    if (!renderer || !renderer->frameFromSettings(&out->frame, error) ||
+        !renderer->renderFrame(out->frame, &out->image, nullptr, error))
+        return false;
+    render::FrameParams timed = out->frame;
+    timed.readBack = timed.captureLightMap = false;
+    timed.timed = true;
+    for (uint32_t f = 0; f < settings.timedFrames; ++f) {
+        render::FrameTiming timing;
+        if (!renderer->renderFrame(timed, nullptr, &timing, error)) return false;
+        out->timings.push_back(timing);
     }
-    if (!o.dumpLightMap.empty()) {
-        const render::LightMapDump& lm = image.lightMap;
-        if (!image::writeExr(o.dumpLightMap, lm.width, lm.height, lm.rgba.data(), &error)) return fail(error);
-        std::string json = "{\n  \"encoding\": \"R = Zn (nearest foliage light depth), G = Zf (farthest), B = opacity-weighted leaf count\",\n";
+    out->features = renderer->featureReport();
+    out->counts = renderer->counts();
+    return true;
+}
+
+std::string lightMapJson(const render::LightMapDump& lm) {
+    std::string json = "{\n  \"encoding\": \"R = Zn (nearest foliage light depth), G = Zf (farthest), B = opacity-weighted leaf count\",\n";
+    auto num = [](float v) {
         char number[64];
-        auto num = [&](float v) {
-            std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? double(v) : 0.0);
-            return std::string(number);
-        };
-        json += "  \"world_to_light\": [";
-        for (int i = 0; i < 16; ++i) json += (i ? ", " : "") + num(lm.worldToLight[i]);
-        json += "],\n  \"world_to_light_layout\": \"column-major; x,y in [-1,1] span the map, z in [0,1]\",\n";
-        json += "  \"size\": [" + std::to_string(lm.width) + ", " + std::to_string(lm.height) + "],\n";
-        json += "  \"light_direction\": [" + num(lm.lightDirection[0]) + ", " + num(lm.lightDirection[1]) + ", " +
-                num(lm.lightDirection[2]) + "]\n}\n";
-        const std::string jsonPath = std::filesystem::path(o.dumpLightMap).replace_extension(".json").string();
-        if (!image::writeTextFile(jsonPath, json, &error)) return fail(error);
-        std::fprintf(stderr, "canopy render: wrote light map %s (%ux%u) and %s\n", o.dumpLightMap.c_str(), lm.width,
-                     lm.height, jsonPath.c_str());
-    }
+        std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? double(v) : 0.0);
+        return std::string(number);
+    };
+    json += "  \"world_to_light\": [";
+    for (int i = 0; i < 16; ++i) json += (i ? ", " : "") + num(lm.worldToLight[i]);
+    json += "],\n  \"world_to_light_layout\": \"column-major; x,y in [-1,1] span the map, z in [0,1]\",\n";
+    json += "  \"size\": [" + std::to_string(lm.width) + ", " + std::to_string(lm.height) + "],\n";
+    json += "  \"light_direction\": [" + num(lm.lightDirection[0]) + ", " + num(lm.lightDirection[1]) + ", " +
+            num(lm.lightDirection[2]) + "]\n}\n";
+    return json;
+}
 
-    std::fprintf(stderr, "canopy render: device: %s\n", host->deviceDescription().c_str());
+bool writeOutputs(const RenderOptions& o, const Rendered& r, std::string* error) {
+    const render::RenderedImage& image = r.image;
+    const bool png = image::extensionOf(o.output) == ".png";
+    if (!(png ? image::writePng(o.output, image.width, image.height, image.rgba8.data(), error)
+              : image::writeExr(o.output, image.width, image.height, image.rgba.data(), error)))
+        return false;
+    if (!o.featuresJson.empty() && !image::writeTextFile(o.featuresJson, render::featuresJson(r.features), error))
+        return false;
+    if (o.dumpLightMap.empty()) return true;
+    const render::LightMapDump& lm = image.lightMap;
+    if (lm.width == 0)
+        return (*error = "--dump-light-map " + o.dumpLightMap + ": no light map was made for this scene (see --features-json)"),
+               false;
+    const std::string jsonPath = std::filesystem::path(o.dumpLightMap).replace_extension(".json").string();
+    if (!image::writeExr(o.dumpLightMap, lm.width, lm.height, lm.rgba.data(), error) ||
+        !image::writeTextFile(jsonPath, lightMapJson(lm), error))
+        return false;
+    std::fprintf(stderr, "canopy render: wrote light map %s (%ux%u) and %s\n", o.dumpLightMap.c_str(), lm.width, lm.height,
+                 jsonPath.c_str());
+    return true;
+}
+
+void printSummary(const RenderOptions& o, const host::VulkanHost& host, const render::RenderSettings& settings,
+                  const std::string& sceneLabel, const Rendered& r) {
+    if (!r.timings.empty()) {
+        double light = 0, depth = 0, main = 0;
+        for (const render::FrameTiming& t : r.timings) light += t.lightPassNs, depth += t.depthPassNs, main += t.mainPassNs;
+        const double n = double(r.timings.size()) * 1e6;
+        std::fprintf(stderr, "canopy render: %zu timed frames, mean GPU ms: light pass %.3f, depth pass %.3f, main %.3f, total %.3f\n",
+                     r.timings.size(), light / n, depth / n, main / n, (light + depth + main) / n);
+    }
+    const render::SceneCounts& c = r.counts;
+    const render::Camera& camera = r.frame.camera;
+    std::fprintf(stderr, "canopy render: device: %s\n", host.deviceDescription().c_str());
     std::fprintf(stderr, "canopy render: scene: %s (%zu primitives, %zu triangles, %zu foliage triangles, %zu leaves, %zu textures)\n",
-                 sceneLabel.c_str(), stats.primitives, stats.triangles, stats.foliageTriangles, stats.leaves, stats.textures);
+                 sceneLabel.c_str(), c.primitives, c.triangles, c.foliageTriangles, c.leaves, c.textures);
     std::fprintf(stderr, "canopy render: lighting: %s, terms %s, model %s; camera (%.3g, %.3g, %.3g) -> (%.3g, %.3g, %.3g)\n",
                  render::lightingName(settings.lighting), render::termsName(settings.terms),
-                 render::modelName(settings.model), stats.camera.position.x, stats.camera.position.y,
-                 stats.camera.position.z, stats.camera.target.x, stats.camera.target.y, stats.camera.target.z);
-    std::fprintf(stderr, "canopy render: wrote %s (%ux%u, %s)\n", o.output.c_str(), image.width, image.height,
-                 ext == ".png" ? "tonemapped sRGB 8-bit" : "linear float RGBA");
+                 render::modelName(settings.model), camera.position.x, camera.position.y, camera.position.z,
+                 camera.target.x, camera.target.y, camera.target.z);
+    std::fprintf(stderr, "canopy render: wrote %s (%ux%u, %s)\n", o.output.c_str(), r.image.width, r.image.height,
+                 image::extensionOf(o.output) == ".png" ? "tonemapped sRGB 8-bit" : "linear float RGBA");
+}
+
+// Validate everything, load the scene, make the device, bake if needed, render, write.
+int runRender(const RenderOptions& o) {
+    std::string error;
+    render::RenderSettings settings;
+    if (!checkOutputs(o, &error) || !settingsFrom(o, &settings, &error)) return fail(error);
+    scene::Scene scene;
+    if (!loadScene(o, &scene, &error)) return fail(error);
+    const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
+    if (!acceptFoliage(o, scene, sceneLabel, &error)) return fail(error);
+    int validationErrors = 0;
+    std::unique_ptr<host::VulkanHost> host = makeHost(o, &validationErrors, &error);
+    if (!host) return fail(error);
+    if (!bakeIfNeeded(o, *host, settings, &scene, &error)) return fail(sceneLabel + ": " + error);
+    Rendered rendered;
+    if (!renderFrames(*host, scene, settings, &rendered, &error)) return fail(sceneLabel + ": " + error);
+    if (validationErrors > 0)
+        return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
+    if (!writeOutputs(o, rendered, &error)) return fail(error);
+    printSummary(o, *host, settings, sceneLabel, rendered);
     return 0;
 }
 

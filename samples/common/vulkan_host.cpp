@@ -175,12 +175,11 @@ std::unique_ptr<VulkanHost> VulkanHost::create(const HostOptions& options, std::
     VkPhysicalDeviceDriverProperties driver{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES};
     VkPhysicalDeviceProperties2 props2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, &driver};
     vkGetPhysicalDeviceProperties2(chosen, &props2);
-    char desc[512];
-    std::snprintf(desc, sizeof desc, "%s (%s; %s %s; Vulkan %u.%u.%u)", host->properties_.deviceName,
-                  deviceTypeName(host->properties_.deviceType), driver.driverName, driver.driverInfo,
-                  VK_API_VERSION_MAJOR(host->properties_.apiVersion), VK_API_VERSION_MINOR(host->properties_.apiVersion),
-                  VK_API_VERSION_PATCH(host->properties_.apiVersion));
-    host->description_ = desc;
+    const uint32_t api = host->properties_.apiVersion;
+    host->description_ = std::string(host->properties_.deviceName) + " (" + deviceTypeName(host->properties_.deviceType) +
+                         "; " + driver.driverName + " " + driver.driverInfo + "; Vulkan " +
+                         std::to_string(VK_API_VERSION_MAJOR(api)) + "." + std::to_string(VK_API_VERSION_MINOR(api)) + "." +
+                         std::to_string(VK_API_VERSION_PATCH(api)) + ")";
 
     vkGetPhysicalDeviceQueueFamilyProperties(chosen, &count, nullptr);
     std::vector<VkQueueFamilyProperties> families(count);

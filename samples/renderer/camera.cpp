@@ -1,0 +1,144 @@
+#include "camera.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace canopy::render {
+
+namespace {
+
+using Polygon = std::vector<glm::vec3>;
+
+// Sutherland-Hodgman against one axis-aligned plane: keeps the side where sign * (p[axis] - value) <= 0.
+// Points on the cut get the plane's coordinate exactly, so clipped bounds never creep past it.
+Polygon clip(const Polygon& polygon, int axis, float value, float sign) {
+    Polygon out;
+    for (size_t i = 0; i < polygon.size(); ++i) {
+        const glm::vec3& a = polygon[i];
+        const glm::vec3& b = polygon[(i + 1) % polygon.size()];
+        const float da = sign * (a[axis] - value), db = sign * (b[axis] - value);
+        if (da <= 0.f) out.push_back(a);
+        if ((da < 0.f && db > 0.f) || (da > 0.f && db < 0.f)) {
+            glm::vec3 cut = a + (b - a) * (da / (da - db));
+            cut[axis] = value;
+            out.push_back(cut);
+        }
+    }
+    return out;
+}
+
+void grow(glm::vec3* lo, glm::vec3* hi, const glm::vec3& p) {
+    *lo = glm::min(*lo, p);
+    *hi = glm::max(*hi, p);
+}
+
+// The receivers' triangles inside the box x in [lo.x, hi.x], z in [lo.z, hi.z], y <= hi.y.
+void addReceiversUnder(const scene::Scene& scene, const glm::vec3& treeLo, const glm::vec3& treeHi, glm::vec3* lo,
+                       glm::vec3* hi) {
+    for (const scene::Primitive& p : scene.primitives) {
+        if (p.surface != scene::SurfaceClass::Receiver) continue;
+        for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+            Polygon polygon;
+            for (size_t k = 0; k < 3; ++k)
+                if (p.indices[t + k] < p.positions.size()) polygon.push_back(p.positions[p.indices[t + k]]);
+            if (polygon.size() != 3 || !isFinite(polygon[0]) || !isFinite(polygon[1]) || !isFinite(polygon[2])) continue;
+            polygon = clip(polygon, 0, treeLo.x, -1.f);
+            polygon = clip(polygon, 0, treeHi.x, 1.f);
+            polygon = clip(polygon, 2, treeLo.z, -1.f);
+            polygon = clip(polygon, 2, treeHi.z, 1.f);
+            polygon = clip(polygon, 1, treeHi.y, 1.f);
+            for (const glm::vec3& v : polygon) grow(lo, hi, v);
+        }
+    }
+}
+
+}  // namespace
+
+bool isFinite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+bool sceneBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi) {
+    *lo = glm::vec3(INFINITY);
+    *hi = glm::vec3(-INFINITY);
+    for (const scene::Primitive& p : scene.primitives)
+        for (const glm::vec3& v : p.positions)
+            if (isFinite(v)) grow(lo, hi, v);
+    return lo->x <= hi->x;
+}
+
+bool framingBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi) {
+    glm::vec3 treeLo(INFINITY), treeHi(-INFINITY);
+    for (const scene::Primitive& p : scene.primitives)
+        if (p.surface != scene::SurfaceClass::Receiver)
+            for (const glm::vec3& v : p.positions)
+                if (isFinite(v)) grow(&treeLo, &treeHi, v);
+    if (!(treeLo.x <= treeHi.x)) return sceneBounds(scene, lo, hi);
+    *lo = treeLo;
+    *hi = treeHi;
+    addReceiversUnder(scene, treeLo, treeHi, lo, hi);
+    return true;
+}
+
+Camera defaultCamera(const scene::Scene& scene, float aspect, float fovYDegrees) {
+    glm::vec3 lo, hi;
+    if (!framingBounds(scene, &lo, &hi)) lo = hi = glm::vec3(0.f);
+    const glm::vec3 center = 0.5f * (lo + hi);
+    const float radius = std::max(0.5f * glm::length(hi - lo), 1e-3f);
+    const float fovY = glm::radians(fovYDegrees);
+    const float fovX = 2.f * std::atan(std::tan(fovY * 0.5f) * aspect);
+    const float distance = radius / std::sin(0.5f * std::min(fovX, fovY));
+    Camera camera;
+    camera.target = center;
+    camera.position = center + glm::normalize(glm::vec3(0.75f, 0.35f, 1.0f)) * distance;
+    camera.fovYDegrees = fovYDegrees;
+    return camera;
+}
+
+bool resolveCamera(Camera camera, const glm::vec3* position, const glm::vec3* target, Camera* out, std::string* error) {
+    if (target) camera.target = *target;
+    if (position) camera.position = *position;
+    if (!isFinite(camera.position) || !isFinite(camera.target) || glm::length(camera.position - camera.target) < 1e-6f) {
+        *error = "the camera position and target must be finite and distinct";
+        return false;
+    }
+    const glm::vec3 forward = glm::normalize(camera.target - camera.position);
+    if (std::abs(forward.y) > 0.9999f) camera.up = glm::vec3(0.f, 0.f, -1.f);
+    *out = camera;
+    return true;
+}
+
+glm::mat4 perspectiveVk(float fovY, float aspect, float zNear, float zFar) {
+    const float f = 1.f / std::tan(fovY * 0.5f);
+    glm::mat4 m(0.f);
+    m[0][0] = f / aspect;
+    m[1][1] = -f;
+    m[2][2] = zFar / (zNear - zFar);
+    m[2][3] = -1.f;
+    m[3][2] = zNear * zFar / (zNear - zFar);
+    return m;
+}
+
+glm::mat4 orthoVk(float l, float r, float b, float t, float n, float f) {
+    glm::mat4 m(1.f);
+    m[0][0] = 2.f / (r - l);
+    m[1][1] = 2.f / (t - b);
+    m[2][2] = -1.f / (f - n);
+    m[3][0] = -(r + l) / (r - l);
+    m[3][1] = -(t + b) / (t - b);
+    m[3][2] = -n / (f - n);
+    return m;
+}
+
+glm::mat4 cameraViewProj(const Camera& camera, float aspect, const glm::vec3& sceneLo, const glm::vec3& sceneHi) {
+    const glm::vec3 center = 0.5f * (sceneLo + sceneHi);
+    const float radius = std::max(0.5f * glm::length(sceneHi - sceneLo), 1e-3f);
+    const float distance = glm::length(camera.position - center);
+    const float zNear = std::max(distance - radius * 1.05f, radius * 1e-3f);
+    const float zFar = distance + radius * 1.05f;
+    const glm::mat4 view = glm::lookAt(camera.position, camera.target, camera.up);
+    return perspectiveVk(glm::radians(camera.fovYDegrees), aspect, zNear, zFar) * view;
+}
+
+}  // namespace canopy::render

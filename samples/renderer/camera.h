@@ -1,0 +1,46 @@
+// The camera: the default framing of a scene, the projection conventions (Vulkan clip space) and
+// the view-projection of a frame.
+#pragma once
+
+#include <canopy/scene.h>
+
+#include <glm/glm.hpp>
+
+#include <string>
+
+namespace canopy::render {
+
+struct Camera {
+    glm::vec3 position{0.f}, target{0.f}, up{0.f, 1.f, 0.f};
+    float fovYDegrees = 40.f;
+};
+
+// Bounds of every primitive's finite positions (all classes); false when the scene has no vertex.
+bool sceneBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi);
+
+// What the default camera frames: the tree (foliage + occluders) and the part of the receivers
+// under it, i.e. receiver triangles clipped to the tree's footprint in x/z and below its top. A
+// trunk classified as a receiver is inside that part, so it is never cut off, while a large ground
+// plane adds only the patch under the tree (it would otherwise leave the tree a speck). Without
+// foliage or occluders: the whole scene. False when the scene has no vertex.
+bool framingBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi);
+
+// A 3/4 view from the front-right, somewhat above, at the distance where framingBounds' bounding
+// sphere fits both fields of view; +Y up.
+Camera defaultCamera(const scene::Scene& scene, float aspect, float fovYDegrees = 40.f);
+
+// The default camera with the position/target overrides applied; false with `error` when they are
+// not finite or coincide. Looking straight up or down, `up` becomes -Z.
+bool resolveCamera(Camera camera, const glm::vec3* position, const glm::vec3* target, Camera* out, std::string* error);
+
+// Vulkan clip conventions: y down in NDC (so +Y world is up in the image), depth in [0, 1].
+glm::mat4 perspectiveVk(float fovY, float aspect, float zNear, float zFar);
+// View-space box -> x,y in [-1,1] (map uv = ndc * 0.5 + 0.5, no flip), depth in [0,1] over -z in [n,f].
+glm::mat4 orthoVk(float l, float r, float b, float t, float n, float f);
+
+// World -> clip of `camera`, near and far planes fitted to the sphere around the scene's bounds.
+glm::mat4 cameraViewProj(const Camera& camera, float aspect, const glm::vec3& sceneLo, const glm::vec3& sceneHi);
+
+bool isFinite(const glm::vec3& v);
+
+}  // namespace canopy::render

@@ -1,0 +1,141 @@
+#include "frame_plan.h"
+
+namespace canopy::render {
+
+const FeatureDecision* FeatureReport::find(const std::string& name) const {
+    for (const FeatureDecision& f : features)
+        if (f.name == name) return &f;
+    return nullptr;
+}
+
+bool FeatureReport::hasPipeline(const std::string& name) const {
+    for (const PipelineUse& p : pipelines)
+        if (p.name == name) return true;
+    return false;
+}
+
+uint64_t FeatureReport::totalBytes() const {
+    uint64_t sum = 0;
+    for (const ResourceUse& r : resources) sum += r.bytes;
+    return sum;
+}
+
+FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const RenderSettings& s) {
+    FramePlan plan;
+    plan.canopyLighting = s.lighting == Lighting::Canopy;
+    plan.directTerm = s.terms == Terms::Direct || s.terms == Terms::Complete;
+    for (const Draw& d : packed.draws) (d.isLeaf() ? plan.leafDraws : plan.surfaceDraws) = true;
+    for (const scene::Leaf& leaf : scene.leaves) plan.translucentLeaves |= !(leaf.transparency <= 0.f);
+    plan.canopyFoliage = plan.canopyLighting && plan.leafDraws && scene.hasFoliage();
+    // The light pass exists only for foliage whose shadows some pixel reads (direct term).
+    plan.lightPass = plan.canopyFoliage && plan.directTerm;
+    plan.bakedAmbient = plan.canopyLighting && scene.hasBakedAmbient() && plan.leafDraws;
+    plan.onePipeline = !plan.canopyLighting || s.forceAllPaths;
+    plan.depthPass = !plan.canopyLighting || (s.occluderShadows && !packed.casters.empty());
+    plan.vertexStride = plan.bakedAmbient ? uint32_t(sizeof(Vertex)) : kUnbakedVertexStride;
+    return plan;
+}
+
+namespace {
+
+FeatureDecision decideSelfShadowing(const FramePlan& p, const RenderSettings& s) {
+    return {"self_shadowing", p.lightPass,
+            !p.canopyLighting  ? "baseline lighting: foliage shadows come from the depth shadow map"
+            : !p.canopyFoliage ? "the scene has no foliage: no Canopy pass, no Canopy allocation, no Context"
+            : !p.directTerm    ? "no direct term is shown (terms = " + std::string(termsName(s.terms)) + "): no light pass"
+                               : "foliage lit by a directional light: the light pass builds the light map"};
+}
+
+FeatureDecision decideReceiverShadows(const FramePlan& p) {
+    return {"receiver_shadows", p.lightPass && p.surfaceDraws,
+            !p.lightPass      ? "no light map this frame: receivers are lit without foliage shadows"
+            : !p.surfaceDraws ? "the scene has no receivers or occluders: no receiver pipeline, receiver path not compiled"
+                              : "receivers/occluders present: their own pipeline reads the light map's visibility"};
+}
+
+FeatureDecision decideBackSideTerm(const FramePlan& p, const LightPassOutcome& o) {
+    return {"back_side_term", o.countWeighting,
+            !o.created            ? "no light pass"
+            : p.translucentLeaves ? "some leaf has transparency > 0: the light map's count is opacity-weighted"
+            : o.countWeighting    ? "forced on (forceAllPaths) although every leaf is opaque"
+                                  : "every leaf is opaque (alpha = 0): Eq. 3's back term and the count weight are constant; "
+                                    "the opacity fetch is compiled out"};
+}
+
+FeatureDecision decideBakedAmbient(const FramePlan& p) {
+    return {"baked_ambient", p.bakedAmbient,
+            p.bakedAmbient      ? "every foliage primitive carries baked ambient (Eq. 3): two vertex attributes fetched"
+            : !p.canopyLighting ? "baseline lighting: constant ambient"
+            : !p.canopyFoliage  ? "no foliage"
+                                : "no baked ambient on the leaves: constant ambient, 32-byte vertices, no ambient fetch"};
+}
+
+FeatureDecision decideLightMapReuse(const RenderSettings& s, const LightPassOutcome& o) {
+    return {"light_map_reuse", o.created && s.reuseLightMap,
+            !o.created        ? "no light pass"
+            : s.reuseLightMap ? "static light and foliage: the light map is rasterised once and reused (" +
+                                    std::to_string(o.rasters) + " raster(s) for " + std::to_string(o.frames) + " frame(s))"
+                              : "re-rasterised every frame (RenderSettings::reuseLightMap off: a moving light)"};
+}
+
+FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
+    return {"occluder_depth_map", p.canopyLighting && p.depthPass,
+            !p.canopyLighting ? "baseline: the depth shadow map is the baseline's shadow"
+            : p.depthPass     ? "occluderShadows: the occluders' depth map is rendered"
+                              : "occluderShadows off (or no occluder): a 1x1 stand-in instead of the shadow map"};
+}
+
+}  // namespace
+
+std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const LightPassOutcome& outcome) const {
+    return {decideSelfShadowing(*this, s),
+            decideReceiverShadows(*this),
+            decideBackSideTerm(*this, outcome),
+            {"environment_map", false,
+             "constant ambient colour: canopy render takes no --env, so no environment cubemap is made (canopy bake --env only)"},
+            decideBakedAmbient(*this),
+            decideLightMapReuse(s, outcome),
+            decideOccluderDepthMap(*this)};
+}
+
+namespace {
+
+std::string quote(const std::string& text) {
+    std::string out = "\"";
+    for (char c : text) {
+        if (c == '"' || c == '\\') out += '\\';
+        if (static_cast<unsigned char>(c) < 0x20) continue;
+        out += c;
+    }
+    return out + "\"";
+}
+
+std::string pipelineJson(const PipelineUse& p) {
+    std::string json = "{\"name\": " + quote(p.name) + ", \"spec_constants\": {";
+    for (size_t k = 0; k < p.specConstants.size(); ++k)
+        json += std::string(k ? ", " : "") + quote(p.specConstants[k].first) + ": " + std::to_string(p.specConstants[k].second);
+    return json + "}}";
+}
+
+}  // namespace
+
+std::string featuresJson(const FeatureReport& report) {
+    std::string json = "{\n  \"features\": {";
+    for (size_t i = 0; i < report.features.size(); ++i) {
+        const FeatureDecision& f = report.features[i];
+        json += std::string(i ? "," : "") + "\n    " + quote(f.name) + ": {\"enabled\": " + (f.enabled ? "true" : "false") +
+                ", \"reason\": " + quote(f.reason) + "}";
+    }
+    json += "\n  },\n  \"canopy_context\": " + std::string(report.canopyContext ? "true" : "false") + ",";
+    json += "\n  \"light_pass_rasters\": " + std::to_string(report.lightPassRasters) + ",";
+    json += "\n  \"resources\": [";
+    for (size_t i = 0; i < report.resources.size(); ++i)
+        json += std::string(i ? "," : "") + "\n    {\"name\": " + quote(report.resources[i].name) +
+                ", \"bytes\": " + std::to_string(report.resources[i].bytes) + "}";
+    json += "\n  ],\n  \"total_bytes\": " + std::to_string(report.totalBytes()) + ",\n  \"pipelines\": [";
+    for (size_t i = 0; i < report.pipelines.size(); ++i)
+        json += std::string(i ? "," : "") + "\n    " + pipelineJson(report.pipelines[i]);
+    return json + "\n  ]\n}\n";
+}
+
+}  // namespace canopy::render

@@ -1,0 +1,73 @@
+// The frame plan: which features this scene and these settings need, and why (docs/features.md).
+// Decided once when the renderer is created; every other part creates only what the plan enables
+// (pipelines, maps, Canopy objects, vertex attributes). The plan also explains itself: a list of
+// features, each on or off with the reason, which the renderer's FeatureReport (and `canopy render
+// --features-json`) carries together with the resources and pipelines actually created.
+#pragma once
+
+#include <canopy/scene.h>
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "render_settings.h"
+#include "scene_geometry.h"
+
+namespace canopy::render {
+
+struct FeatureDecision {
+    std::string name;
+    bool enabled = false;
+    std::string reason;
+};
+struct ResourceUse {
+    std::string name;     // "renderer.*" or "canopy.light_pass.*"
+    uint64_t bytes = 0;   // device memory (vkGet*MemoryRequirements / canopy::MemoryReport)
+};
+struct PipelineUse {
+    std::string name;
+    std::vector<std::pair<std::string, int>> specConstants;
+};
+struct FeatureReport {
+    std::vector<FeatureDecision> features;
+    std::vector<ResourceUse> resources;
+    std::vector<PipelineUse> pipelines;
+    bool canopyContext = false;     // a canopy::Context was created by the renderer
+    uint64_t lightPassRasters = 0;  // canopy::lightPassRasterCount after the last frame
+    const FeatureDecision* find(const std::string& name) const;
+    bool hasPipeline(const std::string& name) const;
+    uint64_t totalBytes() const;
+};
+// {"features": {NAME: {"enabled": .., "reason": ..}}, "resources": [{"name", "bytes"}], "pipelines": [..]}
+std::string featuresJson(const FeatureReport& report);
+
+// What the light stage turned out to be, known only after it was created and frames were rendered.
+struct LightPassOutcome {
+    bool created = false;
+    bool countWeighting = false;  // canopy::lightPassFeatures: the opacity-weighted count was compiled in
+    uint64_t rasters = 0;         // canopy::lightPassRasterCount
+    uint64_t frames = 0;          // frames rendered so far
+};
+
+struct FramePlan {
+    bool canopyLighting = false;
+    bool directTerm = false;        // the direct term is shown (terms direct/complete)
+    bool leafDraws = false, surfaceDraws = false;
+    bool translucentLeaves = false; // some leaf has transparency > 0
+    bool canopyFoliage = false;     // Canopy lighting and foliage to light
+    bool lightPass = false;         // self_shadowing: the Canopy light pass builds a light map
+    bool bakedAmbient = false;      // 56-byte vertices carrying Eq. 3's ambient
+    bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
+    bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
+    uint32_t vertexStride = kUnbakedVertexStride;
+
+    // Every feature in the report's order with its reason; `outcome` supplies what only the created
+    // light stage knows (its variant, its raster count).
+    std::vector<FeatureDecision> features(const RenderSettings& settings, const LightPassOutcome& outcome) const;
+};
+
+FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const RenderSettings& settings);
+
+}  // namespace canopy::render

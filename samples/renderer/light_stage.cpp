@@ -1,0 +1,250 @@
+#include "light_stage.h"
+
+#include <canopy/lighting.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+#include "camera.h"
+
+namespace canopy::render {
+
+namespace {
+
+constexpr float kDefaultLeafTransparency = 0.3f;  // the receivers' leaf transparency without leaves
+
+// The receivers' representative leaf transparency: the mean over the leaves.
+float meanLeafTransparency(const scene::Scene& scene) {
+    if (scene.leaves.empty()) return kDefaultLeafTransparency;
+    double sum = 0.0;
+    for (const scene::Leaf& leaf : scene.leaves) sum += leaf.transparency;
+    return float(sum / double(scene.leaves.size()));
+}
+
+}  // namespace
+
+LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
+                       const RenderSettings& settings, FeatureReport* report)
+    : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize) {
+    const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
+    if (plan.lightPass) {
+        createCanopy(scene, settings, report);
+        const float alpha = meanLeafTransparency(scene);
+        canopyParams_ = glm::vec4(1.f, model, alpha, scene.hasBakedAmbient() ? 1.f : 0.f);
+        receiverLogOverOpacity_ = canopy::leafLogOverOpacity(alpha);
+    } else {
+        // Baseline, or Canopy with nothing to shadow (no foliage / no direct term).
+        createEmptyLightMap(report);
+        if (plan.canopyLighting) {
+            canopyParams_ = glm::vec4(1.f, model, kDefaultLeafTransparency, 0.f);
+            receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
+        }
+    }
+    createShadowMap(settings, report);
+    prepareStandIns();
+}
+
+void LightStage::collectMessage(MessageSeverity, const char* message, void* user) {
+    auto* text = static_cast<std::string*>(user);
+    if (!text->empty()) *text += "; ";
+    *text += message;
+}
+
+void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report) {
+    report->canopyContext = true;
+    if (createContext(objects_.host().contextDesc(&LightStage::collectMessage, &messages_), &context_) != Result::Success)
+        throw std::runtime_error("canopy::createContext refused the device: " + messages_);
+    objects_.add([context = context_] { destroyContext(context); });
+    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, false, 256);
+    LightPassDesc desc;
+    desc.geometry = geometry.geometry();
+    desc.masks = geometry.masks();
+    desc.width = desc.height = settings.lightMapSize;
+    desc.forceCountWeighting = settings.forceAllPaths;
+    desc.reuseUnchangedMap = settings.reuseLightMap;
+    MemoryReport memory;
+    if (queryLightPassMemory(context_, desc, &memory) == Result::Success)
+        for (uint32_t i = 0; i < memory.count; ++i)
+            report->resources.push_back({std::string("canopy.") + memory.entries[i].name, uint64_t(memory.entries[i].bytes)});
+    LightPass* pass = nullptr;
+    if (createLightPass(context_, desc, &pass) != Result::Success)
+        throw std::runtime_error("canopy::createLightPass failed: " + messages_);
+    objects_.add([pass] { destroyLightPass(pass); });
+    lights_.push_back(pass);
+    const LightPassFeatures chosen = lightPassFeatures(pass);
+    report->pipelines.push_back({"canopy.light_pass", {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
+                                                       {"count_weighting", chosen.countWeighting ? 1 : 0}}});
+    // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
+    if (chosen.initByDraw) report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
+}
+
+void LightStage::createEmptyLightMap(FeatureReport* report) {
+    emptyLightMap_ = objects_.image(VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1},
+                                    VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
+    report->resources.push_back({"renderer.empty_light_map", deviceBytes(objects_.device(), emptyLightMap_)});
+    VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+    info.magFilter = info.minFilter = VK_FILTER_NEAREST;
+    info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    nearestSampler_ = objects_.sampler(info);
+}
+
+void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* report) {
+    // Without a depth pass the shadow map is never rendered nor sampled (kDepthMap = 0): a 1x1
+    // stand-in keeps the descriptor set complete instead of shadowMapSize^2 texels.
+    const VkExtent2D extent = plan_.depthPass ? VkExtent2D{shadowMapSize_, shadowMapSize_} : VkExtent2D{1, 1};
+    shadowMap_ = objects_.image(kDepthFormat, extent,
+                                VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
+                                VK_IMAGE_ASPECT_DEPTH_BIT);
+    report->resources.push_back({plan_.depthPass ? "renderer.shadow_map" : "renderer.shadow_map (1x1 stand-in)",
+                                 deviceBytes(objects_.device(), shadowMap_)});
+    // Compare sampler: linear filtering gives the hardware 2x2 PCF; outside = lit (the shader checks
+    // too). Without PCF the shadow test is ONE nearest tap (the fair counterpart of the light map's
+    // one texelFetch); with PCF each of the 3x3 taps is a hardware-filtered 2x2 compare.
+    VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+    info.magFilter = info.minFilter = settings.pcf ? VK_FILTER_LINEAR : VK_FILTER_NEAREST;
+    info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+    info.compareEnable = VK_TRUE;
+    info.compareOp = VK_COMPARE_OP_LESS_OR_EQUAL;
+    shadowSampler_ = objects_.sampler(info);
+}
+
+// The stand-ins are never written by a frame but statically used by the main shader: give them
+// their contents and read layout once.
+void LightStage::prepareStandIns() {
+    if (!lights_.empty() && plan_.depthPass) return;
+    check(objects_.host().submitAndWait([&](VkCommandBuffer cmd) {
+        if (lights_.empty()) {
+            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                               VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                               VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};  // Zn = 1 > Zf = 0, count 0
+            const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+            vkCmdClearColorImage(cmd, emptyLightMap_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
+            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT,
+                               VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                               VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        }
+        if (!plan_.depthPass)
+            host::imageBarrier(cmd, shadowMap_.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                               VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+    }), "light stage stand-ins");
+}
+
+const LightFrame& LightStage::setLight(const glm::vec3& direction) {
+    frame_.toLight = -glm::normalize(direction);
+    fitShadowMap(frame_.toLight);
+    for (LightPass* pass : lights_) {
+        DirectionalLight light;
+        light.direction[0] = direction.x;
+        light.direction[1] = direction.y;
+        light.direction[2] = direction.z;
+        if (canopy::setLight(pass, light) != Result::Success) throw std::runtime_error("canopy::setLight failed: " + messages_);
+    }
+    frame_.worldToLight = glm::mat4(1.f);
+    if (!lights_.empty()) std::memcpy(&frame_.worldToLight[0][0], lightMapInfo(lights_.front()).worldToLight, sizeof(glm::mat4));
+    return frame_;
+}
+
+// Orthographic along the light: x/y fitted to the casters, depth to the whole scene (receivers included).
+void LightStage::fitShadowMap(const glm::vec3& toLight) {
+    const Bounds& all = packed_.all;
+    const Bounds& fit = packed_.casters.empty() ? all : packed_.casters;
+    const glm::vec3 center = 0.5f * (all.lo + all.hi);
+    const float radius = std::max(0.5f * glm::length(all.hi - all.lo), 1e-3f);
+    const glm::vec3 lightUp = std::abs(toLight.y) > 0.99f ? glm::vec3(0.f, 0.f, 1.f) : glm::vec3(0.f, 1.f, 0.f);
+    const glm::mat4 lightView = glm::lookAt(center + toLight * radius * 2.f, center, lightUp);
+    Bounds window, depth;
+    for (int corner = 0; corner < 8; ++corner) {
+        auto pick = [corner](const Bounds& b) {
+            return glm::vec3((corner & 1) ? b.hi.x : b.lo.x, (corner & 2) ? b.hi.y : b.lo.y, (corner & 4) ? b.hi.z : b.lo.z);
+        };
+        window.add(glm::vec3(lightView * glm::vec4(pick(fit), 1.f)));
+        depth.add(glm::vec3(lightView * glm::vec4(pick(all), 1.f)));
+    }
+    const float pad = 0.02f * std::max(window.hi.x - window.lo.x, window.hi.y - window.lo.y) + 1e-3f;
+    const glm::vec3 lo = window.lo - glm::vec3(pad), hi = window.hi + glm::vec3(pad);
+    const float depthNear = -depth.hi.z - pad, depthFar = -depth.lo.z + pad;
+    frame_.shadowViewProj = orthoVk(lo.x, hi.x, lo.y, hi.y, depthNear, depthFar) * lightView;
+    const float texelWorld = std::max(hi.x - lo.x, hi.y - lo.y) / float(shadowMapSize_);
+    frame_.normalOffset = 1.5f * texelWorld;
+    frame_.depthBias = 2.f * texelWorld / (depthFar - depthNear);
+}
+
+ImageState LightStage::lightMapConsumer() {
+    ImageState consumer;
+    consumer.layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+    consumer.stage = VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
+    consumer.access = VK_ACCESS_2_SHADER_SAMPLED_READ_BIT;
+    return consumer;
+}
+
+void LightStage::recordLightPasses(VkCommandBuffer cmd) {
+    // Rasterised every frame unless reuseLightMap (LightPassDesc::reuseUnchangedMap): then once.
+    for (LightPass* pass : lights_) {
+        const Result r = recordLightPass(pass, cmd, lightMapConsumer());
+        if (r != Result::Success)
+            throw std::runtime_error(std::string("canopy::recordLightPass failed (") + resultString(r) + "): " + messages_);
+    }
+}
+
+void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const {
+    if (!plan_.depthPass) return;
+    const VkImageAspectFlags depthAspect = VK_IMAGE_ASPECT_DEPTH_BIT;
+    const VkPipelineStageFlags2 depthStages =
+        VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+    host::imageBarrier(cmd, shadowMap_.image, depthAspect, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
+                       VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE, depthStages,
+                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
+    VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    depth.imageView = shadowMap_.view;
+    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+    depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    depth.clearValue.depthStencil = {1.f, 0};
+    const VkRenderingInfo rendering{.sType = VK_STRUCTURE_TYPE_RENDERING_INFO, .renderArea = {{0, 0}, shadowMap_.extent},
+                                    .layerCount = 1, .pDepthAttachment = &depth};
+    vkCmdBeginRendering(cmd, &rendering);
+    setViewport(cmd, shadowMap_.extent);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, scene.pipelines.shadowPass());
+    scene.resources.bindGeometry(cmd);
+    const VkPipelineLayout layout = scene.layouts.shadowPass;
+    for (const Draw& d : scene.packed.draws) {
+        if (!d.caster) continue;
+        DrawPush push = d.push;
+        push.lightViewProj = frame_.shadowViewProj;
+        const VkDescriptorSet set = scene.resources.textureSet(d.texture);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
+        vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
+        vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);
+    }
+    vkCmdEndRendering(cmd);
+    host::imageBarrier(cmd, shadowMap_.image, depthAspect, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
+                       VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, depthStages, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
+                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+}
+
+VkDescriptorImageInfo LightStage::shadowMapBinding() const {
+    return {shadowSampler_, shadowMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+}
+
+VkDescriptorImageInfo LightStage::lightMapBinding() const {
+    if (lights_.empty()) return {nearestSampler_, emptyLightMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    const LightMapInfo info = lightMapInfo(lights_.front());
+    return {info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+}
+
+LightPassOutcome LightStage::outcome(uint64_t frames) const {
+    LightPassOutcome o;
+    o.created = !lights_.empty();
+    o.countWeighting = o.created && lightPassFeatures(lights_.front()).countWeighting;
+    o.rasters = o.created ? lightPassRasterCount(lights_.front()) : 0;
+    o.frames = frames;
+    return o;
+}
+
+}  // namespace canopy::render

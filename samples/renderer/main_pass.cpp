@@ -1,0 +1,116 @@
+#include "main_pass.h"
+
+#include <cstring>
+
+#include "camera.h"
+
+namespace canopy::render {
+
+MainPass::MainPass(host::VulkanHost& host, const SceneLayouts& layouts, const PackedScene& packed, const FramePlan& plan,
+                   const RenderSettings& settings, FeatureReport* report)
+    : objects_(host), packed_(packed), plan_(plan), settings_(settings) {
+    createTargets(report);
+    createFrameState(layouts.frameSet, report);
+}
+
+void MainPass::createTargets(FeatureReport* report) {
+    targets_.extent = {settings_.width, settings_.height};
+    targets_.color.image = objects_.image(kColorFormat, targets_.extent,
+                                          VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                          VK_IMAGE_ASPECT_COLOR_BIT);
+    targets_.depth.image =
+        objects_.image(kDepthFormat, targets_.extent, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
+    report->resources.push_back({"renderer.color", deviceBytes(objects_.device(), targets_.color.image)});
+    report->resources.push_back({"renderer.depth", deviceBytes(objects_.device(), targets_.depth.image)});
+}
+
+void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureReport* report) {
+    frame_.uniforms = objects_.buffer(sizeof(FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
+    const VkDescriptorPool pool = objects_.descriptorPool(
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}});
+    frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
+    const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
+    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
+                                     .dstBinding = kBindingFrameUniforms, .descriptorCount = 1,
+                                     .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &uniforms};
+    vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
+}
+
+void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights) {
+    const RenderSettings& s = settings_;
+    const LightFrame& light = lighting.light;
+    FrameUniforms u{};
+    u.viewProj = cameraViewProj(camera, float(s.width) / float(s.height), packed_.all.lo, packed_.all.hi);
+    u.lightViewProj = light.shadowViewProj;
+    u.cameraPosition = glm::vec4(camera.position, 1.f);
+    u.toLight = glm::vec4(light.toLight, light.normalOffset);
+    u.lightColor = glm::vec4(lighting.lightColor, light.depthBias);
+    u.ambientColor = glm::vec4(s.ambientColor, lights.receiverLogOverOpacity());
+    u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), plan_.depthPass ? 1.f : 0.f);
+    u.worldToLight = light.worldToLight;
+    u.canopy = lights.canopyParams();
+    std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
+
+    // The maps are rebound every frame: a light map replaced by resizeLightMap has a new view.
+    const VkDescriptorImageInfo maps[2] = {lights.shadowMapBinding(), lights.lightMapBinding()};
+    VkWriteDescriptorSet writes[2];
+    for (uint32_t i = 0; i < 2; ++i)
+        writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
+                     .dstBinding = i == 0 ? kBindingShadowMap : kBindingLightMap, .descriptorCount = 1,
+                     .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &maps[i]};
+    vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
+}
+
+void MainPass::beginRendering(VkCommandBuffer cmd) const {
+    host::imageBarrier(cmd, targets_.color.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, kColorLayout,
+                       VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                       VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    host::imageBarrier(cmd, targets_.depth.image.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                       VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                       VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
+    VkRenderingAttachmentInfo color{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    color.imageView = targets_.color.image.view;
+    color.imageLayout = kColorLayout;
+    color.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    color.clearValue.color = {{settings_.background.r, settings_.background.g, settings_.background.b, 0.f}};
+    VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    depth.imageView = targets_.depth.image.view;
+    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+    depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    depth.clearValue.depthStencil = {1.f, 0};
+    const VkRenderingInfo rendering{.sType = VK_STRUCTURE_TYPE_RENDERING_INFO, .renderArea = {{0, 0}, targets_.extent},
+                                    .layerCount = 1, .colorAttachmentCount = 1, .pColorAttachments = &color,
+                                    .pDepthAttachment = &depth};
+    vkCmdBeginRendering(cmd, &rendering);
+    setViewport(cmd, targets_.extent);
+}
+
+void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
+    beginRendering(cmd);
+    scene.resources.bindGeometry(cmd);
+    const VkPipelineLayout layout = scene.layouts.mainPass;
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetFrame, 1, &frame_.frameSet, 0, nullptr);
+    VkPipeline bound = VK_NULL_HANDLE;
+    for (const Draw& d : scene.packed.draws) {
+        const VkPipeline wanted = scene.pipelines.mainPassFor(d);
+        if (wanted != bound) vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bound = wanted);
+        const VkDescriptorSet set = scene.resources.textureSet(d.texture);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
+        vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof d.push, &d.push);
+        vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);
+    }
+    vkCmdEndRendering(cmd);
+}
+
+void setViewport(VkCommandBuffer cmd, VkExtent2D extent) {
+    const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
+    const VkRect2D scissor{{0, 0}, extent};
+    vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
+}
+
+}  // namespace canopy::render

@@ -1,0 +1,71 @@
+// The main pass: the camera's view of the scene into the frame's render targets. Per frame it
+// writes the frame's uniforms (camera, light, the light stage's matrices), points set 1 at the
+// light stage's maps, and records every draw with its pipeline (one per surface kind), its
+// texture set and the frame's set.
+//
+// RenderTargets are the attachments the pass renders (today the linear RGBA32F colour and a D32
+// depth); extra colour attachments (AOVs) would be added there and read back by name. FrameState is
+// what one frame in flight owns (its uniform buffer and set 1); VulkanHost::submitAndWait keeps one
+// frame in flight, an engine with N frames in flight keeps N of them.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include "device_objects.h"
+#include "frame_plan.h"
+#include "light_stage.h"
+#include "render_settings.h"
+#include "scene_drawing.h"
+
+namespace canopy::render {
+
+struct Camera;
+
+struct RenderTarget {
+    const char* name;
+    host::HostImage image;
+};
+
+struct RenderTargets {
+    VkExtent2D extent{};
+    RenderTarget color{"color", {}};  // linear RGBA32F; alpha = 1 on geometry, 0 on sky
+    RenderTarget depth{"depth", {}};
+};
+
+struct FrameState {
+    host::HostBuffer uniforms;   // FrameUniforms, host-visible
+    VkDescriptorSet frameSet = VK_NULL_HANDLE;
+};
+
+// The light of one frame as the main pass shades it.
+struct FrameLighting {
+    const LightFrame& light;          // the light stage's fit for this frame
+    glm::vec3 lightColor;
+};
+
+class MainPass {
+public:
+    MainPass(host::VulkanHost& host, const SceneLayouts& layouts, const PackedScene& packed, const FramePlan& plan,
+             const RenderSettings& settings, FeatureReport* report);
+
+    // Before recording: this frame's uniforms and set 1 (the light stage's current maps).
+    void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
+    void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
+    const RenderTargets& targets() const { return targets_; }
+    // The state record() leaves the colour target in.
+    static constexpr VkImageLayout kColorLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+
+private:
+    void createTargets(FeatureReport* report);
+    void createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureReport* report);
+    void beginRendering(VkCommandBuffer cmd) const;
+
+    DeviceObjects objects_;
+    const PackedScene& packed_;
+    const FramePlan& plan_;
+    const RenderSettings& settings_;
+    RenderTargets targets_;
+    FrameState frame_;
+};
+
+}  // namespace canopy::render

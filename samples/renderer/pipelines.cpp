@@ -1,0 +1,99 @@
+#include "pipelines.h"
+
+#include "pipeline_builder.h"
+#include "scene_main_frag.h"
+#include "scene_main_vert.h"
+#include "scene_shadow_frag.h"
+#include "scene_shadow_vert.h"
+
+namespace canopy::render {
+
+SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
+    const VkShaderStageFlags vertexAndFragment = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+    textureSet = objects_.setLayout({{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
+    frameSet = objects_.setLayout(
+        {{kBindingFrameUniforms, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, vertexAndFragment, nullptr},
+         {kBindingShadowMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+         {kBindingLightMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
+    shadowPass = objects_.pipelineLayout({textureSet}, kPush);  // the shadow pass reads textures only
+    mainPass = objects_.pipelineLayout({textureSet, frameSet}, kPush);
+}
+
+ScenePipelines::ScenePipelines(host::VulkanHost& host, const SceneLayouts& layouts, const FramePlan& plan,
+                               const RenderSettings& settings, FeatureReport* report)
+    : objects_(host),
+      mainVert_(objects_.shader(scene_main_vert, sizeof scene_main_vert)),
+      mainFrag_(objects_.shader(scene_main_frag, sizeof scene_main_frag)) {
+    if (plan.depthPass) {
+        shadow_ = createShadowPipeline(layouts.shadowPass, plan.vertexStride);
+        report->pipelines.push_back({"renderer.shadow_depth", {}});
+    }
+    if (plan.onePipeline) {
+        all_ = createMainPipeline(layouts.mainPass, plan, settings, SurfacePath::Any, "renderer.main", report);
+        return;
+    }
+    if (plan.leafDraws)
+        leaves_ = createMainPipeline(layouts.mainPass, plan, settings, SurfacePath::Leaves, "renderer.main.leaves", report);
+    if (plan.surfaceDraws)
+        receivers_ =
+            createMainPipeline(layouts.mainPass, plan, settings, SurfacePath::Receivers, "renderer.main.receivers", report);
+}
+
+VkPipeline ScenePipelines::mainPassFor(const Draw& draw) const {
+    if (all_) return all_;
+    return draw.isLeaf() ? leaves_ : receivers_;
+}
+
+VkPipeline ScenePipelines::createShadowPipeline(VkPipelineLayout layout, uint32_t stride) {
+    // Position + texcoord sit at the same offsets in either vertex layout; only the stride differs.
+    host::GraphicsPipelineDesc desc;
+    desc.layout = layout;
+    desc.vertexShader = objects_.shader(scene_shadow_vert, sizeof scene_shadow_vert);
+    desc.fragmentShader = objects_.shader(scene_shadow_frag, sizeof scene_shadow_frag);
+    desc.vertexStride = stride;
+    desc.attributes = {{kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, position))},
+                       {kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(Vertex, texcoord))}};
+    desc.depthFormat = kDepthFormat;
+    // Slope-scaled bias against acne on surfaces grazing the light; the shader adds a normal offset.
+    desc.depthBiasSlope = 1.5f;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    check(host::createGraphicsPipeline(objects_.device(), desc, &pipeline), "vkCreateGraphicsPipelines (shadow)");
+    return objects_.adopt(pipeline);
+}
+
+VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const FramePlan& plan, const RenderSettings& s,
+                                              SurfacePath surface, const char* name, FeatureReport* report) {
+    const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
+                                                s.model == Model::Transmittance ? 1 : 0, plan.depthPass ? 1 : 0,
+                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface)};
+    VkSpecializationMapEntry entries[kMainVariantCount];
+    for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
+    const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};
+    PipelineUse use{name, {}};
+    for (uint32_t i = 0; i < kMainVariantCount; ++i) use.specConstants.push_back({kMainVariantNames[i], variant[i]});
+    report->pipelines.push_back(use);
+
+    // Without baked ambient the vertex is the 32-byte prefix and the two ambient inputs, unused after
+    // specialisation (kBakedAmbient = 0), alias the position: the shader still declares them, so
+    // validation wants them described.
+    const bool baked = plan.vertexStride == sizeof(Vertex);
+    host::GraphicsPipelineDesc desc;
+    desc.layout = layout;
+    desc.vertexShader = mainVert_;
+    desc.fragmentShader = mainFrag_;
+    desc.specialization = &specialization;
+    desc.vertexStride = plan.vertexStride;
+    desc.attributes = {
+        {kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, position))},
+        {kAttrNormal, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, normal))},
+        {kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(Vertex, texcoord))},
+        {kAttrAmbientFront, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientFront)) : 0u},
+        {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u}};
+    desc.colorFormats = {kColorFormat};
+    desc.depthFormat = kDepthFormat;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    check(host::createGraphicsPipeline(objects_.device(), desc, &pipeline), "vkCreateGraphicsPipelines (main)");
+    return objects_.adopt(pipeline);
+}
+
+}  // namespace canopy::render

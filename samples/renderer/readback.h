@@ -1,0 +1,87 @@
+// The readback stage: what a frame hands back to the CPU. Copies are recorded into the frame's own
+// command buffer after the passes (render targets by name, the Canopy light map), into persistent
+// host-visible buffers, and read once the frame's fence has signalled; GPU timestamps around the
+// frame's stages come back the same way. A new attachment (an AOV) is one more ReadbackSource.
+#pragma once
+
+#include <canopy/canopy.h>
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "device_objects.h"
+
+namespace canopy::render {
+
+// GPU time of one frame, ns: the light-space passes (Canopy light pass and/or depth shadow map)
+// and the main camera pass.
+struct FrameTiming {
+    double lightPassNs = 0.0;   // Canopy light pass (0 in baseline)
+    double depthPassNs = 0.0;   // depth shadow map (all casters in baseline; occluders in Canopy)
+    double mainPassNs = 0.0;
+    double totalNs() const { return lightPassNs + depthPassNs + mainPassNs; }
+};
+
+// The decoded Canopy light map: R = Zn, G = Zf, B = opacity-weighted count, A = 1.
+struct LightMapDump {
+    uint32_t width = 0, height = 0;
+    std::vector<float> rgba;
+    float worldToLight[16]{};   // column-major
+    float lightDirection[3]{};
+};
+
+struct RenderedImage {
+    uint32_t width = 0, height = 0;
+    std::vector<float> rgba;     // linear, width*height*4, row 0 = top; alpha = 1 on geometry, 0 on sky
+    std::vector<uint8_t> rgba8;  // tonemapped sRGB, see tonemapToSrgb8
+    LightMapDump lightMap;       // when the frame asked for it (Canopy mode)
+};
+
+// Tonemap to 8 bits: clamp linear RGB to [0,1], apply the sRGB OETF (IEC 61966-2-1 piecewise
+// curve), round to nearest; alpha is written as 255 (the background is an opaque sky colour).
+std::vector<uint8_t> tonemapToSrgb8(const std::vector<float>& rgba);
+
+// An image to copy out, in the state the frame leaves it in (it is returned to that state).
+struct ReadbackSource {
+    std::string name;
+    VkImage image = VK_NULL_HANDLE;
+    VkExtent2D extent{};
+    uint32_t bytesPerTexel = 16;
+    VkImageAspectFlags aspect = VK_IMAGE_ASPECT_COLOR_BIT;
+    VkImageLayout layout = VK_IMAGE_LAYOUT_UNDEFINED;
+    VkPipelineStageFlags2 stage = VK_PIPELINE_STAGE_2_NONE;
+    VkAccessFlags2 access = VK_ACCESS_2_NONE;
+};
+
+// Timestamps a frame writes: before the light pass, after it, after the depth pass, after the main pass.
+enum class FrameMark : uint32_t { Start = 0, LightPassDone = 1, DepthPassDone = 2, MainPassDone = 3 };
+
+class Readback {
+public:
+    explicit Readback(host::VulkanHost& host) : objects_(host) {}
+
+    void recordCopy(VkCommandBuffer cmd, const ReadbackSource& source);
+    // After the copies: makes them visible to the host.
+    static void recordHostVisibility(VkCommandBuffer cmd);
+    // After the fence: the bytes of a source copied by the last frame.
+    const uint8_t* bytes(const std::string& name) const;
+
+    // Timestamps: reset at the frame's start, one per mark, read after the fence.
+    void recordTimestampReset(VkCommandBuffer cmd);
+    void recordTimestamp(VkCommandBuffer cmd, FrameMark mark) const;
+    FrameTiming readTiming() const;
+
+    // Decodes a light map copied as "light_map" (canopy_layouts.h: Zn = R, Zf = 1 - G, count = A).
+    LightMapDump decodeLightMap(const LightMapInfo& info) const;
+    // The "color" copy as linear floats (NaN/Inf become black) and its tonemapped sRGB bytes.
+    void readColor(VkExtent2D extent, RenderedImage* out) const;
+
+private:
+    DeviceObjects objects_;
+    std::map<std::string, host::HostBuffer> buffers_;
+    VkQueryPool timestamps_ = VK_NULL_HANDLE;
+};
+
+}  // namespace canopy::render

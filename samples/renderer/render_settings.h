@@ -1,0 +1,58 @@
+// What a SceneRenderer is created with: the lighting method, the terms shown, the map sizes and the
+// switches of the feature plan (docs/features.md). Fixed for the renderer's life: pipelines are
+// specialised on them. What may change every frame is in FrameParams (scene_renderer.h).
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <optional>
+
+namespace canopy::render {
+
+enum class Lighting { Baseline, Canopy };
+// Which terms are lit (paper Fig. 3 panels): none = albedo only (unlit), ambient only, direct
+// only, or both.
+enum class Terms { None, Ambient, Direct, Complete };
+enum class Model { Paper, Transmittance };
+
+const char* lightingName(Lighting);
+const char* termsName(Terms);
+const char* modelName(Model);
+
+struct RenderSettings {
+    uint32_t width = 640, height = 480;
+    // Unset = defaultCamera(): framing the scene bounds from a 3/4 view, +Y up.
+    std::optional<glm::vec3> cameraPosition, cameraTarget;
+    float fovYDegrees = 40.f;
+    glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction the light travels
+    glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
+    glm::vec3 ambientColor{0.22f, 0.25f, 0.30f};       // constant ambient (baseline)
+    glm::vec3 background{0.55f, 0.70f, 0.90f};         // linear sky colour
+    // The product's defaults: Canopy lighting with the transmittance model (the baseline stays
+    // selectable: it is what Canopy is measured against).
+    Lighting lighting = Lighting::Canopy;
+    Terms terms = Terms::Complete;
+    Model model = Model::Transmittance;
+    uint32_t shadowMapSize = 2048;
+    bool pcf = true;
+    uint32_t lightMapSize = 1024;   // Canopy mode
+    bool captureLightMap = false;   // Canopy mode: read the light map back into RenderedImage::lightMap
+    // Canopy mode: also render the occluders-only depth map so the trunk/branches cast sharp
+    // shadows (on the ground and on themselves). Off by default (decision, see canopy_bench_frame):
+    // the trunk and ground are receivers lit by the light map's partial estimate (paper sect. 3.3),
+    // which is the paper's method; the extra depth pass and, above all, the extra tap per fragment
+    // cost ~30% of a frame on lavapipe while only adding the trunk's own thin shadow.
+    bool occluderShadows = false;
+    // renderScene(): after the image, render the same frame this many more times, each in its own
+    // submission with GPU timestamps, into RenderStats::frameTimings (benchmarks; 0 = none).
+    uint32_t timedFrames = 0;
+    // Static light and foliage: the light map is rasterised once and reused by later frames
+    // (canopy::recordLightPass skips the raster). Off by default so benchmarks time a moving light.
+    bool reuseLightMap = false;
+    // Tests/comparisons: one pipeline carrying every surface path and the light pass's count
+    // weighting, whatever the scene needs (the pre-feature-plan renderer). See docs/features.md.
+    bool forceAllPaths = false;
+};
+
+}  // namespace canopy::render

@@ -1,0 +1,21 @@
+// What a pass needs to draw the scene: the draws, the buffers and texture sets they read, the
+// layouts and pipelines they bind. Built once by the SceneRenderer from its parts.
+#pragma once
+
+#include "pipelines.h"
+#include "scene_geometry.h"
+#include "scene_resources.h"
+
+namespace canopy::render {
+
+struct SceneDrawing {
+    const PackedScene& packed;
+    const SceneResources& resources;
+    const SceneLayouts& layouts;
+    const ScenePipelines& pipelines;
+};
+
+// Viewport and scissor covering `extent`.
+void setViewport(VkCommandBuffer cmd, VkExtent2D extent);
+
+}  // namespace canopy::render

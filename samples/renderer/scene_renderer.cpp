@@ -1,0 +1,178 @@
+#include "scene_renderer.h"
+
+#include <exception>
+
+#include "light_stage.h"
+#include "main_pass.h"
+#include "pipelines.h"
+#include "scene_resources.h"
+
+namespace canopy::render {
+
+namespace {
+
+bool checkSettings(const RenderSettings& s, std::string* error) {
+    if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) {
+        *error = "image size " + std::to_string(s.width) + "x" + std::to_string(s.height) + " is out of range (1..16384)";
+        return false;
+    }
+    if (s.shadowMapSize < 16 || s.shadowMapSize > 8192) {
+        *error = "shadow map size " + std::to_string(s.shadowMapSize) + " is out of range (16..8192)";
+        return false;
+    }
+    return true;
+}
+
+bool checkLight(const glm::vec3& direction, std::string* error) {
+    if (!isFinite(direction) || glm::length(direction) < 1e-6f) {
+        *error = "the light direction must be a finite, non-zero vector";
+        return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+const char* lightingName(Lighting l) { return l == Lighting::Baseline ? "baseline" : "canopy"; }
+const char* termsName(Terms t) {
+    switch (t) {
+        case Terms::None: return "none";
+        case Terms::Ambient: return "ambient";
+        case Terms::Direct: return "direct";
+        default: return "complete";
+    }
+}
+const char* modelName(Model m) { return m == Model::Paper ? "paper" : "transmittance"; }
+
+std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
+                                                     const RenderSettings& settings, std::string* error) {
+    if (!checkSettings(settings, error)) return nullptr;
+    std::unique_ptr<SceneRenderer> renderer(new SceneRenderer(host, settings));
+    if (!packScene(scene, settings.lighting == Lighting::Canopy, &renderer->packed_, error)) return nullptr;
+    try {
+        renderer->build(scene);
+    } catch (const std::exception& e) {
+        vkDeviceWaitIdle(host.device());
+        *error = std::string("rendering failed: ") + e.what();
+        return nullptr;
+    }
+    return renderer;
+}
+
+void SceneRenderer::build(const scene::Scene& scene) {
+    plan_ = planFrame(scene, packed_, settings_);
+    defaultCamera_ = render::defaultCamera(scene, float(settings_.width) / float(settings_.height), settings_.fovYDegrees);
+    layouts_ = std::make_unique<SceneLayouts>(host_);
+    resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);
+    lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, &created_);
+    pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
+    mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
+    readback_ = std::make_unique<Readback>(host_);
+}
+
+SceneRenderer::SceneRenderer(host::VulkanHost& host, const RenderSettings& settings) : host_(host), settings_(settings) {}
+
+SceneRenderer::~SceneRenderer() { vkDeviceWaitIdle(host_.device()); }
+
+bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) const {
+    *frame = {};
+    frame->lightDirection = settings_.lightDirection;
+    frame->lightColor = settings_.lightColor;
+    frame->captureLightMap = settings_.captureLightMap;
+    const glm::vec3* position = settings_.cameraPosition ? &*settings_.cameraPosition : nullptr;
+    const glm::vec3* target = settings_.cameraTarget ? &*settings_.cameraTarget : nullptr;
+    return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
+}
+
+void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
+    const SceneDrawing scene{packed_, *resources_, *layouts_, *pipelines_};
+    if (frame.timed) readback_->recordTimestampReset(cmd);
+    readback_->recordTimestamp(cmd, FrameMark::Start);
+    lights_->recordLightPasses(cmd);  // first: Canopy leaves the command buffer's bindings undefined
+    readback_->recordTimestamp(cmd, FrameMark::LightPassDone);
+    lights_->recordDepthPass(cmd, scene);
+    readback_->recordTimestamp(cmd, FrameMark::DepthPassDone);
+    mainPass_->record(cmd, scene);
+    readback_->recordTimestamp(cmd, FrameMark::MainPassDone);
+    if (frame.readBack) {
+        const RenderTarget& color = mainPass_->targets().color;
+        readback_->recordCopy(cmd, {color.name, color.image.image, color.image.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT,
+                                    MainPass::kColorLayout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                    VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
+    }
+    if (frame.captureLightMap && lights_->lightPass()) {
+        const LightMapInfo info = lightMapInfo(lights_->lightPass());
+        const ImageState consumer = LightStage::lightMapConsumer();
+        readback_->recordCopy(cmd, {"light_map", info.image, info.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT, consumer.layout,
+                                    consumer.stage, consumer.access});
+    }
+    Readback::recordHostVisibility(cmd);
+}
+
+bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, FrameTiming* timing, std::string* error) {
+    std::string localError;
+    if (!error) error = &localError;
+    if (!checkLight(frame.lightDirection, error)) return false;
+    Camera camera;
+    if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
+    try {
+        const LightFrame& light = lights_->setLight(frame.lightDirection);
+        mainPass_->prepareFrame(camera, {light, frame.lightColor}, *lights_);
+        check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
+        ++frames_;
+        if (timing && frame.timed) *timing = readback_->readTiming();
+        if (image && frame.readBack) {
+            readback_->readColor(mainPass_->targets().extent, image);
+            image->lightMap = {};
+            if (frame.captureLightMap && lights_->lightPass())
+                image->lightMap = readback_->decodeLightMap(lightMapInfo(lights_->lightPass()));
+        }
+    } catch (const std::exception& e) {
+        vkDeviceWaitIdle(host_.device());
+        *error = std::string("rendering failed: ") + e.what();
+        return false;
+    }
+    return true;
+}
+
+FeatureReport SceneRenderer::featureReport() const {
+    FeatureReport report = created_;
+    const LightPassOutcome outcome = lights_->outcome(frames_);
+    report.features = plan_.features(settings_, outcome);
+    report.lightPassRasters = outcome.rasters;
+    return report;
+}
+
+bool renderScene(host::VulkanHost& host, const scene::Scene& scene, const RenderSettings& settings, RenderedImage* out,
+                 RenderStats* stats, std::string* error) {
+    std::string localError;
+    if (!error) error = &localError;
+    RenderStats localStats;
+    if (!stats) stats = &localStats;
+    *stats = {};
+    if (!checkSettings(settings, error) || !checkLight(settings.lightDirection, error)) return false;
+    std::unique_ptr<SceneRenderer> renderer = SceneRenderer::create(host, scene, settings, error);
+    if (!renderer) return false;
+    FrameParams frame;
+    if (!renderer->frameFromSettings(&frame, error)) return false;
+    RenderedImage localImage;
+    if (!renderer->renderFrame(frame, out ? out : &localImage, nullptr, error)) return false;
+    frame.readBack = frame.captureLightMap = false;
+    frame.timed = true;
+    for (uint32_t f = 0; f < settings.timedFrames; ++f) {
+        FrameTiming timing;
+        if (!renderer->renderFrame(frame, nullptr, &timing, error)) return false;
+        stats->frameTimings.push_back(timing);
+    }
+    const SceneCounts& counts = renderer->counts();
+    stats->primitives = counts.primitives;
+    stats->triangles = counts.triangles;
+    stats->foliageTriangles = counts.foliageTriangles;
+    stats->leaves = counts.leaves;
+    stats->textures = counts.textures;
+    stats->camera = frame.camera;
+    stats->features = renderer->featureReport();
+    return true;
+}
+
+}  // namespace canopy::render

@@ -1,0 +1,104 @@
+#include "scene_resources.h"
+
+#include <algorithm>
+#include <cstring>
+
+namespace canopy::render {
+
+SceneResources::SceneResources(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed,
+                               const FramePlan& plan, VkDescriptorSetLayout textureSetLayout, FeatureReport* report)
+    : objects_(host) {
+    createGeometry(packed, plan.vertexStride, report);
+    sceneTextureOfSlot_.push_back(-1);
+    sceneTextureOfSlot_.insert(sceneTextureOfSlot_.end(), packed.usedTextures.begin(), packed.usedTextures.end());
+    createTextures(scene, report);
+    createTextureSets(textureSetLayout);
+    check(host.submitAndWait([&](VkCommandBuffer cmd) { recordUploads(cmd); }), "texture upload");
+}
+
+void SceneResources::createGeometry(const PackedScene& packed, uint32_t stride, FeatureReport* report) {
+    // Host-visible: written once here. Without baked ambient only the 32-byte prefix of each vertex is copied.
+    vertices_ = objects_.buffer(packed.vertices.size() * stride, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    for (size_t v = 0; v < packed.vertices.size(); ++v)
+        std::memcpy(static_cast<uint8_t*>(vertices_.mapped) + v * stride, &packed.vertices[v], stride);
+    indices_ = objects_.buffer(packed.indices.size() * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
+    std::memcpy(indices_.mapped, packed.indices.data(), packed.indices.size() * sizeof(uint32_t));
+    const VkDevice device = objects_.device();
+    report->resources.push_back({stride == sizeof(Vertex) ? "renderer.vertices (56 B: + baked ambient)"
+                                                          : "renderer.vertices (32 B)",
+                                 deviceBytes(device, vertices_)});
+    report->resources.push_back({"renderer.indices", deviceBytes(device, indices_)});
+}
+
+void SceneResources::createTextures(const scene::Scene& scene, FeatureReport* report) {
+    VkDeviceSize stagingBytes = 4;  // the white texel
+    for (size_t slot = 1; slot < sceneTextureOfSlot_.size(); ++slot)
+        stagingBytes += scene.textures[sceneTextureOfSlot_[slot]].rgba.size();
+    staging_ = objects_.buffer(stagingBytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    const VkDevice device = objects_.device();
+    report->resources.push_back({"renderer.texture_staging", deviceBytes(device, staging_)});
+    VkDeviceSize offset = 0;
+    const uint8_t white[4] = {255, 255, 255, 255};
+    for (size_t slot = 0; slot < sceneTextureOfSlot_.size(); ++slot) {
+        const int t = sceneTextureOfSlot_[slot];
+        const scene::Texture* tex = t >= 0 ? &scene.textures[t] : nullptr;
+        const VkExtent2D extent = tex ? VkExtent2D{tex->width, tex->height} : VkExtent2D{1, 1};
+        std::memcpy(static_cast<uint8_t*>(staging_.mapped) + offset, tex ? tex->rgba.data() : white,
+                    tex ? tex->rgba.size() : sizeof white);
+        textures_.push_back({objects_.image(VK_FORMAT_R8G8B8A8_SRGB, extent,
+                                            VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                                            VK_IMAGE_ASPECT_COLOR_BIT),
+                             offset});
+        offset += tex ? tex->rgba.size() : sizeof white;
+        report->resources.push_back({tex ? "renderer.texture " + std::to_string(t) : std::string("renderer.white_texture"),
+                                     deviceBytes(device, textures_.back().image)});
+    }
+}
+
+void SceneResources::createTextureSets(VkDescriptorSetLayout layout) {
+    VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+    info.magFilter = info.minFilter = VK_FILTER_LINEAR;
+    info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    sampler_ = objects_.sampler(info);
+    const uint32_t count = uint32_t(textures_.size());
+    const VkDescriptorPool pool = objects_.descriptorPool(count, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, count}});
+    sets_ = objects_.allocateSets(pool, std::vector<VkDescriptorSetLayout>(count, layout));
+    std::vector<VkDescriptorImageInfo> images(count);
+    std::vector<VkWriteDescriptorSet> writes(count);
+    for (uint32_t i = 0; i < count; ++i) {
+        images[i] = {sampler_, textures_[i].image.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+        writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = sets_[i], .descriptorCount = 1,
+                     .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &images[i]};
+    }
+    vkUpdateDescriptorSets(objects_.device(), count, writes.data(), 0, nullptr);
+}
+
+void SceneResources::recordUploads(VkCommandBuffer cmd) const {
+    for (const Texture& t : textures_) {
+        host::imageBarrier(cmd, t.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                           VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                           VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+        VkBufferImageCopy region{};
+        region.bufferOffset = t.stagingOffset;
+        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.imageExtent = {t.image.extent.width, t.image.extent.height, 1};
+        vkCmdCopyBufferToImage(cmd, staging_.buffer, t.image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+        host::imageBarrier(cmd, t.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                           VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
+                           VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                           VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+    }
+}
+
+void SceneResources::bindGeometry(VkCommandBuffer cmd) const {
+    const VkDeviceSize zero = 0;
+    vkCmdBindVertexBuffers(cmd, 0, 1, &vertices_.buffer, &zero);
+    vkCmdBindIndexBuffer(cmd, indices_.buffer, 0, VK_INDEX_TYPE_UINT32);
+}
+
+VkDescriptorSet SceneResources::textureSet(int sceneTexture) const {
+    const auto slot = std::find(sceneTextureOfSlot_.begin(), sceneTextureOfSlot_.end(), sceneTexture);
+    return sets_[slot == sceneTextureOfSlot_.end() ? 0 : size_t(slot - sceneTextureOfSlot_.begin())];
+}
+
+}  // namespace canopy::render

@@ -1,0 +1,64 @@
+// The C++ side of the sample renderer's shader interface (glsl/scene_common.glsl,
+// glsl/scene_frame.glsl, glsl/scene_main.{vert,frag}): push constants, the frame's uniform block,
+// the vertex, descriptor bindings and specialization constants. Change both sides together.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstddef>
+#include <cstdint>
+
+namespace canopy::render {
+
+// DrawPush in scene_common.glsl (std430 == C++ layout: mat4 + 3 vec4).
+struct DrawPush {
+    glm::mat4 lightViewProj;  // shadow pass: world -> light clip
+    glm::vec4 baseColor;      // linear RGBA factor of the material
+    glm::vec4 params;         // x alpha cutoff (< 0: none), y surface class, z textured, w two-sided
+    glm::vec4 leaf;           // x transparency, y thickness, z log(a)/(1-a), w e^{-s_i} e^{-s_o}
+};
+static_assert(sizeof(DrawPush) == 112);
+
+// FrameUniforms in scene_frame.glsl (std140: mat4 and vec4 only, no padding).
+struct FrameUniforms {
+    glm::mat4 viewProj;
+    glm::mat4 lightViewProj;
+    glm::vec4 cameraPosition;
+    glm::vec4 toLight;       // w: normal offset of the shadow lookup (world units)
+    glm::vec4 lightColor;    // w: depth bias (shadow map depth units)
+    glm::vec4 ambientColor;  // w: the receivers' transmittance constant
+    glm::vec4 options;       // x PCF, y terms, z shadow texel (uv), w depth map rendered
+    glm::mat4 worldToLight;  // Canopy: LightMapInfo::worldToLight
+    glm::vec4 canopy;        // x Canopy lighting, y model, z scene leaf transparency, w baked ambient
+};
+
+// The surface class as scene_common.glsl reads it from DrawPush::params.y.
+inline constexpr float kClassFoliage = 0.f, kClassOccluder = 1.f, kClassReceiver = 2.f;
+
+// The interleaved vertex: position, normal, texcoord (the 32-byte prefix every pipeline reads),
+// then the baked ambient front/back (read only when the scene has it: kBakedAmbient).
+struct Vertex {
+    glm::vec3 position, normal;
+    glm::vec2 texcoord;
+    glm::vec3 ambientFront, ambientBack;
+};
+static_assert(sizeof(Vertex) == 56);
+inline constexpr uint32_t kUnbakedVertexStride = 32;  // position + normal + texcoord
+static_assert(offsetof(Vertex, ambientFront) == kUnbakedVertexStride);
+
+// Vertex input locations (scene_main.vert, scene_shadow.vert).
+inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
+                          kAttrAmbientBack = 4;
+
+// Descriptor sets: set 0 = the draw's base colour texture; set 1 = the frame (scene_frame.glsl).
+inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
+inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2;
+
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..6, in this order.
+inline constexpr uint32_t kMainVariantCount = 7;
+inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms", "model", "depth_map",
+                                                                     "pcf", "baked_ambient", "surface"};
+// The `surface` constant: which draws a main pipeline serves.
+enum class SurfacePath : int32_t { Any = 0, Leaves = 1, Receivers = 2 };
+
+}  // namespace canopy::render
