@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "image_diff.h"
@@ -181,6 +182,72 @@ TEST(Baseline, RefusesBadSettingsAndEmptyScenes) {
     bad.primitives[0].indices[1] = 99;
     EXPECT_FALSE(render::renderScene(*test::testHost(), bad, s, &img, nullptr, &error));
     EXPECT_NE(error.find("ground"), std::string::npos) << error;
+}
+
+// Issue 12, framing: a trunk classified as a receiver (only the leaves matched a foliage name)
+// must stay in the default view: its foot, at y = 0 under the crown, projects inside the image.
+TEST(Camera, DefaultFramingKeepsAReceiverTrunkInView) {
+    scene::Scene tree = test::makeTestTree(300, 7, /*ground*/ true);
+    ASSERT_EQ(tree.primitives[0].name, "trunk");
+    tree.primitives[0].surface = scene::SurfaceClass::Receiver;
+    const float aspect = 4.f / 3.f;
+    const render::Camera camera = render::defaultCamera(tree, aspect);
+    glm::vec3 lo, hi;
+    ASSERT_TRUE(render::sceneBounds(tree, &lo, &hi));
+    const glm::mat4 viewProj = render::cameraViewProj(camera, aspect, lo, hi);
+    size_t foot = 0;
+    for (const glm::vec3& p : tree.primitives[0].positions) {
+        if (p.y > 1e-6f) continue;
+        ++foot;
+        const glm::vec4 clip = viewProj * glm::vec4(p, 1.f);
+        ASSERT_GT(clip.w, 0.f);
+        EXPECT_LE(std::abs(clip.x / clip.w), 1.f) << p.x << " " << p.y << " " << p.z;
+        EXPECT_LE(std::abs(clip.y / clip.w), 1.f) << p.x << " " << p.y << " " << p.z;
+    }
+    EXPECT_EQ(foot, 8u);
+    // The ground adds only the patch under the tree: the 10x10 plane's corners stay out of the frame
+    // bounds (the tree would otherwise be a speck).
+    glm::vec3 frameLo, frameHi;
+    ASSERT_TRUE(render::framingBounds(tree, &frameLo, &frameHi));
+    EXPECT_GT(frameLo.x, -2.5f);
+    EXPECT_LT(frameHi.z, 2.5f);
+    EXPECT_EQ(frameLo.y, 0.f);
+}
+
+// One SceneRenderer, several frames under a moving light: each frame equals the image a fresh
+// renderer makes for that light (per-frame setLight, light fit and uniforms; nothing stale), and
+// the light pass rasterises once per frame.
+TEST(SceneRenderer, MovingLightReusesOneRenderer) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene tree = test::makeTestTree(120, 5, true);
+    render::RenderSettings s;
+    s.width = 80;
+    s.height = 60;
+    s.lightMapSize = 128;
+    s.shadowMapSize = 256;
+    s.occluderShadows = true;  // the depth map's fit moves with the light too
+    std::string error;
+    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(*test::testHost(), tree, s, &error);
+    ASSERT_TRUE(renderer) << error;
+    render::FrameParams frame;
+    ASSERT_TRUE(renderer->frameFromSettings(&frame, &error)) << error;
+    const glm::vec3 lights[3] = {{-0.45f, -1.f, -0.35f}, {0.6f, -0.8f, 0.1f}, {-0.45f, -1.f, -0.35f}};
+    render::RenderedImage images[3];
+    for (int i = 0; i < 3; ++i) {
+        frame.lightDirection = lights[i];
+        ASSERT_TRUE(renderer->renderFrame(frame, &images[i], nullptr, &error)) << error;
+    }
+    EXPECT_EQ(renderer->featureReport().lightPassRasters, 3u);
+    EXPECT_TRUE(renderer->featureReport().canopyContext);
+    for (int i = 0; i < 3; ++i) {
+        render::RenderSettings fresh = s;
+        fresh.lightDirection = lights[i];
+        const render::RenderedImage expected = renderOrFail(tree, fresh);
+        EXPECT_TRUE(images[i].rgba == expected.rgba) << "frame " << i;
+    }
+    size_t differing = 0;
+    for (size_t i = 0; i < images[0].rgba.size(); ++i) differing += images[0].rgba[i] != images[1].rgba[i];
+    EXPECT_GT(differing, images[0].rgba.size() / 20) << "the light moved: the pictures must differ";
 }
 
 TEST(Tonemap, ClampAndSrgbOetf) {
