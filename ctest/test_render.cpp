@@ -233,10 +233,14 @@ TEST(SceneRenderer, MovingLightReusesOneRenderer) {
     ASSERT_TRUE(renderer->frameFromSettings(&frame, &error)) << error;
     const glm::vec3 lights[3] = {{-0.45f, -1.f, -0.35f}, {0.6f, -0.8f, 0.1f}, {-0.45f, -1.f, -0.35f}};
     render::RenderedImage images[3];
+    render::FrameTiming timing;
     for (int i = 0; i < 3; ++i) {
         frame.lightDirection = lights[i];
-        ASSERT_TRUE(renderer->renderFrame(frame, &images[i], nullptr, &error)) << error;
+        frame.timed = i == 1;  // a timed frame between untimed ones (timestamps only where asked)
+        ASSERT_TRUE(renderer->renderFrame(frame, &images[i], &timing, &error)) << error;
     }
+    EXPECT_GT(timing.lightPassNs, 0.0);
+    EXPECT_GT(timing.mainPassNs, 0.0);
     EXPECT_EQ(renderer->featureReport().lightPassRasters, 3u);
     EXPECT_TRUE(renderer->featureReport().canopyContext);
     for (int i = 0; i < 3; ++i) {

@@ -6,9 +6,10 @@
 //                  texelFetch per fragment, transmittance model, baked per-vertex ambient);
 //   (b) shadowmap: a depth pass over every caster (alpha-tested leaves + trunk) + the main pass with
 //                  Lambert and ONE shadow-map tap (no PCF: one tap against one fetch);
-// with GPU timestamps around each part (RenderSettings::timedFrames). Repetitions are interleaved
-// (a, b, b, a, a, b, ...) so drift (clocks, other load) hits both alike; each repetition renders
-// --frames timed frames after one untimed one and keeps their median; the reported value is the
+// with GPU timestamps around each part (FrameParams::timed). Each configuration has one persistent
+// SceneRenderer per size, created once. Repetitions are interleaved (a, b, b, a, a, b, ...) so drift
+// (clocks, other load) hits both alike; each repetition renders --frames timed frames after one
+// untimed one and keeps their median; the reported value is the
 // median over --reps repetitions; the ratio is the median of the per-repetition ratios
 // (bench::medianOfPairedRatios: both configurations of one repetition ran back to back). Prints per size:
 //   size=WxH config=canopy light_pass_ms=.. depth_pass_ms=.. main_pass_ms=.. frame_ms=..
@@ -21,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -80,6 +82,29 @@ struct Part {
 };
 
 int validationErrors = 0;
+
+// One repetition: an untimed frame, then `frames` timed ones; the medians go into `part`.
+bool timeRepetition(render::SceneRenderer& renderer, uint32_t frames, Part* part, std::string* error) {
+    render::FrameParams frame;
+    if (!renderer.frameFromSettings(&frame, error)) return false;
+    frame.readBack = false;
+    if (!renderer.renderFrame(frame, nullptr, nullptr, error)) return false;
+    frame.timed = true;
+    std::vector<double> light, depth, mainPass, total;
+    for (uint32_t f = 0; f < frames; ++f) {
+        render::FrameTiming t;
+        if (!renderer.renderFrame(frame, nullptr, &t, error)) return false;
+        light.push_back(t.lightPassNs * 1e-6);
+        depth.push_back(t.depthPassNs * 1e-6);
+        mainPass.push_back(t.mainPassNs * 1e-6);
+        total.push_back(t.totalNs() * 1e-6);
+    }
+    part->light.push_back(bench::median(light));
+    part->depth.push_back(bench::median(depth));
+    part->main.push_back(bench::median(mainPass));
+    part->total.push_back(bench::median(total));
+    return true;
+}
 
 }  // namespace
 
@@ -154,39 +179,35 @@ int main(int argc, char** argv) {
     if (o.variants && !o.occluderShadows) configs.push_back({"canopy_occluder_map", render::Lighting::Canopy, true});
 
     for (const Size& size : o.sizes) {
+        // One persistent renderer per configuration (created once, as an engine would); every
+        // repetition renders one untimed frame and then --frames timed ones with it.
+        std::vector<std::unique_ptr<render::SceneRenderer>> renderers;
+        for (const Config& config : configs) {
+            render::RenderSettings s;
+            s.width = size.width;
+            s.height = size.height;
+            s.lighting = config.lighting;
+            s.model = render::Model::Transmittance;
+            s.terms = render::Terms::Complete;
+            s.pcf = false;
+            s.occluderShadows = config.occluderShadows;
+            s.lightMapSize = o.lightMapSize;
+            s.shadowMapSize = o.shadowMapSize;
+            renderers.push_back(render::SceneRenderer::create(*host, tree, s, &error));
+            if (!renderers.back()) {
+                std::fprintf(stderr, "canopy_bench_frame: error: %s: %s\n", config.name, error.c_str());
+                return 1;
+            }
+        }
         std::vector<Part> parts(configs.size());
         for (uint32_t rep = 0; rep < o.reps; ++rep) {
             for (size_t k = 0; k < configs.size(); ++k) {
                 // Alternate the order every repetition: a, b, (c), then (c), b, a, ...
                 const size_t c = rep % 2 ? configs.size() - 1 - k : k;
-                render::RenderSettings s;
-                s.width = size.width;
-                s.height = size.height;
-                s.lighting = configs[c].lighting;
-                s.model = render::Model::Transmittance;
-                s.terms = render::Terms::Complete;
-                s.pcf = false;
-                s.occluderShadows = configs[c].occluderShadows;
-                s.lightMapSize = o.lightMapSize;
-                s.shadowMapSize = o.shadowMapSize;
-                s.timedFrames = o.frames;
-                render::RenderedImage image;
-                render::RenderStats stats;
-                if (!render::renderScene(*host, tree, s, &image, &stats, &error)) {
+                if (!timeRepetition(*renderers[c], o.frames, &parts[c], &error)) {
                     std::fprintf(stderr, "canopy_bench_frame: error: %s: %s\n", configs[c].name, error.c_str());
                     return 1;
                 }
-                std::vector<double> light, depth, mainPass, total;
-                for (const render::FrameTiming& t : stats.frameTimings) {
-                    light.push_back(t.lightPassNs * 1e-6);
-                    depth.push_back(t.depthPassNs * 1e-6);
-                    mainPass.push_back(t.mainPassNs * 1e-6);
-                    total.push_back(t.totalNs() * 1e-6);
-                }
-                parts[c].light.push_back(bench::median(light));
-                parts[c].depth.push_back(bench::median(depth));
-                parts[c].main.push_back(bench::median(mainPass));
-                parts[c].total.push_back(bench::median(total));
             }
         }
         for (size_t c = 0; c < configs.size(); ++c)

@@ -53,13 +53,15 @@ const uint8_t* Readback::bytes(const std::string& name) const {
     return static_cast<const uint8_t*>(it->second.mapped);
 }
 
-void Readback::recordTimestampReset(VkCommandBuffer cmd) {
+void Readback::beginFrame(VkCommandBuffer cmd, bool timed) {
+    timed_ = timed;
+    if (!timed) return;
     if (timestamps_ == VK_NULL_HANDLE) timestamps_ = objects_.timestampPool(kMarks);
     vkCmdResetQueryPool(cmd, timestamps_, 0, kMarks);
 }
 
 void Readback::recordTimestamp(VkCommandBuffer cmd, FrameMark mark) const {
-    if (timestamps_ != VK_NULL_HANDLE)
+    if (timed_)
         vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, timestamps_, uint32_t(mark));
 }
 

@@ -68,8 +68,9 @@ public:
     // After the fence: the bytes of a source copied by the last frame.
     const uint8_t* bytes(const std::string& name) const;
 
-    // Timestamps: reset at the frame's start, one per mark, read after the fence.
-    void recordTimestampReset(VkCommandBuffer cmd);
+    // Timestamps: a timed frame resets them at its start and writes one per mark (an untimed frame
+    // writes none); read after the fence.
+    void beginFrame(VkCommandBuffer cmd, bool timed);
     void recordTimestamp(VkCommandBuffer cmd, FrameMark mark) const;
     FrameTiming readTiming() const;
 
@@ -82,6 +83,7 @@ private:
     DeviceObjects objects_;
     std::map<std::string, host::HostBuffer> buffers_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE;
+    bool timed_ = false;
 };
 
 }  // namespace canopy::render

@@ -86,7 +86,7 @@ bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) co
 
 void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
     const SceneDrawing scene{packed_, *resources_, *layouts_, *pipelines_};
-    if (frame.timed) readback_->recordTimestampReset(cmd);
+    readback_->beginFrame(cmd, frame.timed);
     readback_->recordTimestamp(cmd, FrameMark::Start);
     lights_->recordLightPasses(cmd);  // first: Canopy leaves the command buffer's bindings undefined
     readback_->recordTimestamp(cmd, FrameMark::LightPassDone);
