@@ -34,6 +34,7 @@
 #include "bench_colour_frag.h"
 #include "bench_common.h"
 #include "gpu_helpers.h"
+#include "pipeline_builder.h"
 #include "bench_depth_frag.h"
 #include "bench_position_vert.h"
 #include "bench_raster_vert.h"
@@ -389,42 +390,20 @@ private:
                                      : module(bench_depth_frag, std::size(bench_depth_frag));
         const VkBool32 useMask = masks_ ? VK_TRUE : VK_FALSE;
         const VkSpecializationMapEntry entry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
-        VkSpecializationInfo spec{1, &entry, sizeof useMask, &useMask};
-        VkPipelineShaderStageCreateInfo stages[2]{};
-        stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, vs,
-                     "main", &spec};
-        stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, fs,
-                     "main", &spec};
-
-        const VkVertexInputBindingDescription binding{0, layout::kVertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
-        const VkVertexInputAttributeDescription attributes[] = {
-            {layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, layout::kOffsetPosition},
-            {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, layout::kOffsetTexcoord},
-            {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, layout::kOffsetMaskLayer},
-            {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, layout::kOffsetOpacity},
-        };
-        VkPipelineVertexInputStateCreateInfo vertexInput{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
-        vertexInput.vertexBindingDescriptionCount = 1;
-        vertexInput.pVertexBindingDescriptions = &binding;
-        vertexInput.vertexAttributeDescriptionCount = positionOnly ? 1u : 4u;
-        vertexInput.pVertexAttributeDescriptions = attributes;
-        VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
-        ia.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-        VkPipelineViewportStateCreateInfo vp{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
-        vp.viewportCount = vp.scissorCount = 1;
-        VkPipelineRasterizationStateCreateInfo rs{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
-        rs.polygonMode = VK_POLYGON_MODE_FILL;
-        rs.cullMode = VK_CULL_MODE_NONE;  // leaves cast shadows from both faces, as in Canopy's pass
-        rs.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
-        rs.lineWidth = 1.f;
-        VkPipelineMultisampleStateCreateInfo ms{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
-        ms.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
-        VkPipelineDepthStencilStateCreateInfo ds{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
-        ds.depthTestEnable = config.depth ? VK_TRUE : VK_FALSE;
-        ds.depthWriteEnable = config.depth ? VK_TRUE : VK_FALSE;
-        ds.depthCompareOp = config.depthCompare;
-        VkPipelineColorBlendAttachmentState blends[2]{};
-        VkPipelineColorBlendAttachmentState& blend = blends[0];
+        const VkSpecializationInfo spec{1, &entry, sizeof useMask, &useMask};
+        host::GraphicsPipelineDesc desc;
+        desc.layout = pipelineLayout_;
+        desc.vertexShader = vs;
+        desc.fragmentShader = fs;
+        desc.specialization = &spec;
+        desc.vertexStride = layout::kVertexStride;
+        desc.attributes = {{layout::kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, layout::kOffsetPosition}};
+        if (!positionOnly)
+            desc.attributes.insert(desc.attributes.end(),
+                                   {{layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, layout::kOffsetTexcoord},
+                                    {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, layout::kOffsetMaskLayer},
+                                    {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, layout::kOffsetOpacity}});
+        VkPipelineColorBlendAttachmentState blend{};
         blend.blendEnable = config.blend ? VK_TRUE : VK_FALSE;
         blend.srcColorBlendFactor = blend.dstColorBlendFactor = VK_BLEND_FACTOR_ONE;
         blend.colorBlendOp = VK_BLEND_OP_MIN;
@@ -434,42 +413,24 @@ private:
                                : config.colour == VK_FORMAT_R32_SFLOAT ? VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT)
                                : config.colour == VK_FORMAT_R32G32_SFLOAT
                                    ? VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT)
-                               : config.colour == VK_FORMAT_R32_SFLOAT
-                                   ? VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT)
                                    : VkColorComponentFlags(VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
                                                            VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT);
-        // The split-off count: R32F, blend ADD on R.
-        blends[1] = blend;
-        blends[1].colorBlendOp = VK_BLEND_OP_ADD;
-        blends[1].colorWriteMask = VK_COLOR_COMPONENT_R_BIT;
-        const uint32_t colourCount = config.colour ? (config.countFormat ? 2u : 1u) : 0u;
-        const VkFormat colourFormats[2] = {config.colour, config.countFormat};
-        VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
-        cb.attachmentCount = colourCount;
-        cb.pAttachments = blends;
-        const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
-        VkPipelineDynamicStateCreateInfo dyn{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
-        dyn.dynamicStateCount = 2;
-        dyn.pDynamicStates = dynamicStates;
-        VkPipelineRenderingCreateInfo rendering{VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO};
-        rendering.colorAttachmentCount = colourCount;
-        rendering.pColorAttachmentFormats = colourFormats;
-        rendering.depthAttachmentFormat = config.depth;
-        VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
-        info.pNext = &rendering;
-        info.stageCount = fragmentStage ? 2u : 1u;
-        info.pStages = stages;
-        info.pVertexInputState = &vertexInput;
-        info.pInputAssemblyState = &ia;
-        info.pViewportState = &vp;
-        info.pRasterizationState = &rs;
-        info.pMultisampleState = &ms;
-        info.pDepthStencilState = &ds;
-        info.pColorBlendState = &cb;
-        info.pDynamicState = &dyn;
-        info.layout = pipelineLayout_;
+        if (config.colour) {
+            desc.colorFormats.push_back(config.colour);
+            desc.blends.push_back(blend);
+        }
+        if (config.colour && config.countFormat) {
+            // The split-off count: R32F, blend ADD on R.
+            VkPipelineColorBlendAttachmentState count = blend;
+            count.colorBlendOp = VK_BLEND_OP_ADD;
+            count.colorWriteMask = VK_COLOR_COMPONENT_R_BIT;
+            desc.colorFormats.push_back(config.countFormat);
+            desc.blends.push_back(count);
+        }
+        desc.depthFormat = config.depth;
+        desc.depthCompare = config.depthCompare;
         VkPipeline pipeline = VK_NULL_HANDLE;
-        const VkResult vr = vkCreateGraphicsPipelines(d, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
+        const VkResult vr = host::createGraphicsPipeline(d, desc, &pipeline);
         vkDestroyShaderModule(d, vs, nullptr);
         if (fs) vkDestroyShaderModule(d, fs, nullptr);
         if (vr != VK_SUCCESS) {

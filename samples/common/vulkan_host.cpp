@@ -41,36 +41,37 @@ const char* deviceTypeName(VkPhysicalDeviceType t) {
 
 }  // namespace
 
+namespace {
+
+// One synchronization2 image barrier over `range`.
+void layoutBarrier(VkCommandBuffer cmd, VkImage image, const VkImageSubresourceRange& range, VkImageLayout from,
+                   VkImageLayout to, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
+                   VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
+    const VkImageMemoryBarrier2 barrier{.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2, .srcStageMask = srcStage,
+                                        .srcAccessMask = srcAccess, .dstStageMask = dstStage, .dstAccessMask = dstAccess,
+                                        .oldLayout = from, .newLayout = to, .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
+                                        .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED, .image = image,
+                                        .subresourceRange = range};
+    const VkDependencyInfo dependency{.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO, .imageMemoryBarrierCount = 1,
+                                      .pImageMemoryBarriers = &barrier};
+    vkCmdPipelineBarrier2(cmd, &dependency);
+}
+
+}  // namespace
+
 void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout oldLayout,
                   VkImageLayout newLayout, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
                   VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
-    VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-    b.srcStageMask = srcStage;
-    b.srcAccessMask = srcAccess;
-    b.dstStageMask = dstStage;
-    b.dstAccessMask = dstAccess;
-    b.oldLayout = oldLayout;
-    b.newLayout = newLayout;
-    b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    b.image = image;
-    b.subresourceRange = {aspect, 0, 1, 0, 1};
-    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-    dep.imageMemoryBarrierCount = 1;
-    dep.pImageMemoryBarriers = &b;
-    vkCmdPipelineBarrier2(cmd, &dep);
+    layoutBarrier(cmd, image, {aspect, 0, 1, 0, 1}, oldLayout, newLayout, srcStage, srcAccess, dstStage, dstAccess);
 }
 
 void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
                    VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
-    VkMemoryBarrier2 mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-    mb.srcStageMask = srcStage;
-    mb.srcAccessMask = srcAccess;
-    mb.dstStageMask = dstStage;
-    mb.dstAccessMask = dstAccess;
-    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-    dep.memoryBarrierCount = 1;
-    dep.pMemoryBarriers = &mb;
-    vkCmdPipelineBarrier2(cmd, &dep);
+    const VkMemoryBarrier2 barrier{.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER_2, .srcStageMask = srcStage,
+                                   .srcAccessMask = srcAccess, .dstStageMask = dstStage, .dstAccessMask = dstAccess};
+    const VkDependencyInfo dependency{.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO, .memoryBarrierCount = 1,
+                                      .pMemoryBarriers = &barrier};
+    vkCmdPipelineBarrier2(cmd, &dependency);
 }
 
 VKAPI_ATTR VkBool32 VKAPI_CALL VulkanHost::debugCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
@@ -246,17 +247,9 @@ VulkanHost::~VulkanHost() {
 }
 
 ContextDesc VulkanHost::contextDesc(MessageCallback callback, void* user) const {
-    ContextDesc desc;
-    desc.instance = instance_;
-    desc.physicalDevice = physicalDevice_;
-    desc.device = device_;
-    desc.queueFamilyIndex = queueFamily_;
-    desc.getInstanceProcAddr = vkGetInstanceProcAddr;
-    desc.getDeviceProcAddr = vkGetDeviceProcAddr;
-    desc.enabledFeatures = &features2_;
-    desc.messageCallback = callback;
-    desc.messageUserData = user;
-    return desc;
+    return {.instance = instance_, .physicalDevice = physicalDevice_, .device = device_, .queueFamilyIndex = queueFamily_,
+            .getInstanceProcAddr = vkGetInstanceProcAddr, .getDeviceProcAddr = vkGetDeviceProcAddr,
+            .enabledFeatures = &features2_, .messageCallback = callback, .messageUserData = user};
 }
 
 VkResult VulkanHost::submitAndWait(const std::function<void(VkCommandBuffer)>& record) {
@@ -292,18 +285,16 @@ uint32_t VulkanHost::memoryType(uint32_t typeBits, VkMemoryPropertyFlags flags) 
 
 HostBuffer VulkanHost::createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible) {
     HostBuffer b;
-    VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-    info.size = size;
-    info.usage = usage;
+    const VkBufferCreateInfo info{.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO, .size = size, .usage = usage};
     if (vkCreateBuffer(device_, &info, nullptr, &b.buffer) != VK_SUCCESS) throw std::runtime_error("vkCreateBuffer failed");
     VkMemoryRequirements req{};
     vkGetBufferMemoryRequirements(device_, b.buffer, &req);
-    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    mai.allocationSize = req.size;
-    mai.memoryTypeIndex = memoryType(req.memoryTypeBits, hostVisible ? (VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT |
-                                                                        VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)
-                                                                     : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-    if (vkAllocateMemory(device_, &mai, nullptr, &b.memory) != VK_SUCCESS) throw std::runtime_error("vkAllocateMemory failed");
+    const VkMemoryPropertyFlags flags = hostVisible
+                                            ? VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+                                            : VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+    const VkMemoryAllocateInfo allocation{.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO, .allocationSize = req.size,
+                                          .memoryTypeIndex = memoryType(req.memoryTypeBits, flags)};
+    if (vkAllocateMemory(device_, &allocation, nullptr, &b.memory) != VK_SUCCESS) throw std::runtime_error("vkAllocateMemory failed");
     vkBindBufferMemory(device_, b.buffer, b.memory, 0);
     if (hostVisible) vkMapMemory(device_, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped);
     b.size = size;
@@ -318,29 +309,21 @@ void VulkanHost::destroy(HostBuffer& b) {
 
 HostImage VulkanHost::createImage(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect) {
     HostImage img;
-    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-    info.imageType = VK_IMAGE_TYPE_2D;
-    info.format = format;
-    info.extent = {extent.width, extent.height, 1};
-    info.mipLevels = 1;
-    info.arrayLayers = 1;
-    info.samples = VK_SAMPLE_COUNT_1_BIT;
-    info.tiling = VK_IMAGE_TILING_OPTIMAL;
-    info.usage = usage;
+    const VkImageCreateInfo info{.sType = VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO, .imageType = VK_IMAGE_TYPE_2D,
+                                 .format = format, .extent = {extent.width, extent.height, 1}, .mipLevels = 1,
+                                 .arrayLayers = 1, .samples = VK_SAMPLE_COUNT_1_BIT, .tiling = VK_IMAGE_TILING_OPTIMAL,
+                                 .usage = usage};
     if (vkCreateImage(device_, &info, nullptr, &img.image) != VK_SUCCESS) throw std::runtime_error("vkCreateImage failed");
     VkMemoryRequirements req{};
     vkGetImageMemoryRequirements(device_, img.image, &req);
-    VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    mai.allocationSize = req.size;
-    mai.memoryTypeIndex = memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
-    if (vkAllocateMemory(device_, &mai, nullptr, &img.memory) != VK_SUCCESS) throw std::runtime_error("vkAllocateMemory failed");
+    const VkMemoryAllocateInfo allocation{.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO, .allocationSize = req.size,
+                                          .memoryTypeIndex = memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT)};
+    if (vkAllocateMemory(device_, &allocation, nullptr, &img.memory) != VK_SUCCESS) throw std::runtime_error("vkAllocateMemory failed");
     vkBindImageMemory(device_, img.image, img.memory, 0);
-    VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-    vi.image = img.image;
-    vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
-    vi.format = format;
-    vi.subresourceRange = {aspect, 0, 1, 0, 1};
-    if (vkCreateImageView(device_, &vi, nullptr, &img.view) != VK_SUCCESS) throw std::runtime_error("vkCreateImageView failed");
+    const VkImageViewCreateInfo view{.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO, .image = img.image,
+                                     .viewType = VK_IMAGE_VIEW_TYPE_2D, .format = format,
+                                     .subresourceRange = {aspect, 0, 1, 0, 1}};
+    if (vkCreateImageView(device_, &view, nullptr, &img.view) != VK_SUCCESS) throw std::runtime_error("vkCreateImageView failed");
     img.format = format;
     img.extent = extent;
     return img;
@@ -374,40 +357,20 @@ std::vector<uint8_t> VulkanHost::readImage(VkImage image, VkFormat format, VkExt
     HostBuffer staging = createBuffer(size, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
     const VkImageAspectFlags aspect = format == VK_FORMAT_D32_SFLOAT ? VK_IMAGE_ASPECT_DEPTH_BIT : VK_IMAGE_ASPECT_COLOR_BIT;
     submitAndWait([&](VkCommandBuffer cmd) {
-        VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-        b.srcStageMask = VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT;
-        b.srcAccessMask = VK_ACCESS_2_MEMORY_WRITE_BIT;
-        b.dstStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
-        b.dstAccessMask = VK_ACCESS_2_TRANSFER_READ_BIT;
-        b.oldLayout = layout;
-        b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
-        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        b.image = image;
-        b.subresourceRange = {aspect, 0, 1, layer, 1};
-        VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-        dep.imageMemoryBarrierCount = 1;
-        dep.pImageMemoryBarriers = &b;
-        vkCmdPipelineBarrier2(cmd, &dep);
+        const VkImageSubresourceRange range{aspect, 0, 1, layer, 1};
+        layoutBarrier(cmd, image, range, layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
+                      VK_ACCESS_2_MEMORY_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
         VkBufferImageCopy region{};
         region.imageSubresource = {aspect, 0, layer, 1};
         region.imageExtent = {extent.width, extent.height, 1};
         vkCmdCopyImageToBuffer(cmd, image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, staging.buffer, 1, &region);
-        std::swap(b.oldLayout, b.newLayout);
-        b.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
-        b.srcAccessMask = VK_ACCESS_2_TRANSFER_READ_BIT;
-        b.dstStageMask = VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT;
-        b.dstAccessMask = VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT;
-        if (layout == VK_IMAGE_LAYOUT_UNDEFINED) b.newLayout = VK_IMAGE_LAYOUT_GENERAL;
-        vkCmdPipelineBarrier2(cmd, &dep);
-        VkMemoryBarrier2 hostRead{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-        hostRead.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
-        hostRead.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
-        hostRead.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
-        hostRead.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
-        VkDependencyInfo dep2{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-        dep2.memoryBarrierCount = 1;
-        dep2.pMemoryBarriers = &hostRead;
-        vkCmdPipelineBarrier2(cmd, &dep2);
+        // Back to `layout` (an UNDEFINED image is left GENERAL: UNDEFINED is not a valid new layout).
+        layoutBarrier(cmd, image, range, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                      layout == VK_IMAGE_LAYOUT_UNDEFINED ? VK_IMAGE_LAYOUT_GENERAL : layout, VK_PIPELINE_STAGE_2_COPY_BIT,
+                      VK_ACCESS_2_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
+                      VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
+        memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
+                      VK_ACCESS_2_HOST_READ_BIT);
     });
     std::vector<uint8_t> out(size);
     std::memcpy(out.data(), staging.mapped, size);

@@ -83,15 +83,17 @@ public:
 
 private:
     VulkanHost() = default;
-    VkInstance instance_ = VK_NULL_HANDLE;
-    VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
-    PFN_vkDestroyDebugUtilsMessengerEXT destroyMessenger_ = nullptr;
-    VkPhysicalDevice physicalDevice_ = VK_NULL_HANDLE;
-    VkDevice device_ = VK_NULL_HANDLE;
-    VkQueue queue_ = VK_NULL_HANDLE;
-    uint32_t queueFamily_ = 0;
-    VkCommandPool pool_ = VK_NULL_HANDLE;
-    VkFence fence_ = VK_NULL_HANDLE;
+    // Instance level.
+    VkInstance instance_{};
+    VkDebugUtilsMessengerEXT messenger_{};
+    PFN_vkDestroyDebugUtilsMessengerEXT destroyMessenger_{};
+    VkPhysicalDevice physicalDevice_{};
+    // Device level: the device, its one queue, and the pool and fence of submitAndWait.
+    VkDevice device_{};
+    VkQueue queue_{};
+    uint32_t queueFamily_{};
+    VkCommandPool pool_{};
+    VkFence fence_{};
     VkPhysicalDeviceProperties properties_{};
     VkPhysicalDeviceMemoryProperties memory_{};
     VkPhysicalDeviceVulkan13Features features13_{};  // sTypes set in create()

@@ -60,9 +60,10 @@ bool refuse(const char* what) {
 }
 
 // ---- the engine's own Vulkan set-up ----
-// Written out with plain volk on purpose, although samples/common/vulkan_host.cpp does the same:
-// this file shows the whole contract (what the host creates, enables and hands over) without the
-// sample host in between, so its set-up duplicates VulkanHost's by design.
+// Written out with plain volk on purpose, although samples/common/vulkan_host.cpp (and, inside
+// Canopy, module/core/vk_resources.cpp) do the same: this file shows the whole contract (what the
+// host creates, enables, hands over and records around Canopy's commands) without the sample host
+// in between, so its set-up, readback buffer and barriers repeat VulkanHost's by design.
 
 // Everything the engine owns; the feature chain stays alive (and in place) for ContextDesc.
 struct Engine {

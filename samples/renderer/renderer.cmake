@@ -14,13 +14,10 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/scene_renderer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_resources.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../common/scene_bake.cpp)
+set(renderer_shaders scene_shadow.vert scene_shadow.frag scene_main.vert scene_main.frag)
+list(TRANSFORM renderer_shaders PREPEND ${PROJECT_SOURCE_DIR}/glsl/)
+canopy_embed_shaders(TARGET canopy_sample_renderer SOURCES ${renderer_shaders}
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(canopy_sample_renderer PUBLIC ${CMAKE_CURRENT_LIST_DIR})
 target_link_libraries(canopy_sample_renderer PUBLIC canopy_sample_host canopy_sample_image canopy::canopy canopy::scene)
 target_compile_options(canopy_sample_renderer PRIVATE ${CANOPY_WARNINGS})
-canopy_embed_shaders(TARGET canopy_sample_renderer
-  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include
-  SOURCES
-    ${PROJECT_SOURCE_DIR}/glsl/scene_shadow.vert
-    ${PROJECT_SOURCE_DIR}/glsl/scene_shadow.frag
-    ${PROJECT_SOURCE_DIR}/glsl/scene_main.vert
-    ${PROJECT_SOURCE_DIR}/glsl/scene_main.frag)
