@@ -254,7 +254,9 @@ TEST_F(LightingMath, MonotoneAndFinite) {
             const float v = r[2 * i].x;
             ASSERT_TRUE(std::isfinite(v)) << what << " case " << i;
             EXPECT_GE(v, 0.f) << what << " case " << i;
-            if (i % run != 0) EXPECT_LE(v, r[2 * (i - 1)].x) << what << ": brighter at step " << i % run << " of run " << i / run;
+            if (i % run != 0) {
+                EXPECT_LE(v, r[2 * (i - 1)].x) << what << ": brighter at step " << i % run << " of run " << i / run;
+            }
         }
     };
     check(byLeaves, kLeaves + 1, "one more leaf in front");

@@ -365,7 +365,9 @@ TEST_F(StiffShading, MonotoneAcross2To24) {
         for (int k = -8; k <= 8; ++k) cases.push_back(args(kTransmittance, (base + float(k) * 2.f) * 1e-7f, alpha, 1.f));
     const std::vector<float> r = evaluate(cases);
     for (size_t i = 1; i < cases.size(); ++i)
-        if (i % 17 != 0) EXPECT_LE(r[i], r[i - 1]) << i;
+        if (i % 17 != 0) {
+            EXPECT_LE(r[i], r[i - 1]) << i;
+        }
     for (float v : r) EXPECT_TRUE(std::isfinite(v) && v >= 0.f && v <= 1.f);
 }
 // Eq. 4 as written, at alpha 0, 1e-6, 0.5, 1: alpha Nc (1 - f), finite.
@@ -611,7 +613,9 @@ TEST_F(StiffLight, MillionLeafColumnCountIsExact) {
                 ++inside;
                 const float* t = &texels[4 * (ty * 8 + tx)];
                 worst = std::max(worst, std::abs(double(t[3]) - double(kLeaves) * double(1.f - alpha)));
-                if (alpha != 0.9f) EXPECT_EQ(double(t[3]), double(kLeaves) * double(1.f - alpha)) << "texel " << tx << "," << ty;
+                if (alpha != 0.9f) {
+                    EXPECT_EQ(double(t[3]), double(kLeaves) * double(1.f - alpha)) << "texel " << tx << "," << ty;
+                }
                 EXPECT_NEAR(t[0], 0.0, 1e-3) << "Zn: the first leaf";
                 EXPECT_NEAR(1.0 - t[1], 1.0, 1e-3) << "Zf: the last leaf";
             }
@@ -620,7 +624,9 @@ TEST_F(StiffLight, MillionLeafColumnCountIsExact) {
         std::printf("STIFF column of %u leaves, alpha %g: %u texels checked, max |count - exact| = %.6g (relative %.3g), "
                     "render %.2f s\n", kLeaves, alpha, inside, worst, worst / (double(kLeaves) * double(1.f - alpha)), seconds);
         EXPECT_GE(inside, 4u);
-        if (alpha == 0.9f) EXPECT_LT(worst / (double(kLeaves) * double(1.f - alpha)), 0.02) << "float rounding of 10^6 x 0.1";
+        if (alpha == 0.9f) {
+            EXPECT_LT(worst / (double(kLeaves) * double(1.f - alpha)), 0.02) << "float rounding of 10^6 x 0.1";
+        }
     }
 }
 

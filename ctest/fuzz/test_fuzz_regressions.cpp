@@ -40,7 +40,9 @@ size_t replay(const char* target, Entry entry) {
             bool loaded = false;
             EXPECT_TRUE(entry(bytes.data(), bytes.size(), &why, &loaded)) << file << ": " << why;
             // Seeds are valid files: a seed that stops loading means the loader regressed.
-            if (std::string(kind) == "corpus") EXPECT_TRUE(loaded) << file << " (seed) no longer loads";
+            if (std::string(kind) == "corpus") {
+                EXPECT_TRUE(loaded) << file << " (seed) no longer loads";
+            }
             ++n;
         }
     return n;
