@@ -1,4 +1,4 @@
-// Shared by the scene renderer's shaders (samples/common/scene_renderer.cpp mirrors these blocks).
+// Shared by the scene renderer's shaders (samples/renderer/shader_interface.h mirrors these blocks).
 #ifndef SCENE_COMMON_GLSL
 #define SCENE_COMMON_GLSL
 

@@ -1,4 +1,4 @@
-// Per-frame data of the scene renderer (set 1), mirrored by FrameUniforms in scene_renderer.cpp.
+// Per-frame data of the scene renderer (set 1), mirrored by FrameUniforms in samples/renderer/shader_interface.h.
 #ifndef SCENE_FRAME_GLSL
 #define SCENE_FRAME_GLSL
 

@@ -106,11 +106,4 @@ void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
     vkCmdEndRendering(cmd);
 }
 
-void setViewport(VkCommandBuffer cmd, VkExtent2D extent) {
-    const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
-    const VkRect2D scissor{{0, 0}, extent};
-    vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
-}
-
 }  // namespace canopy::render
