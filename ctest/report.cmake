@@ -1,10 +1,9 @@
 # `canopy report` (issue 5): the runner's report command runs the measurement tools below as child
-# processes. They are part of the default build (with the tests); building the runner alone
-# (`--target canopy_runner`, scripts/render-default) does not build them, and `canopy report` then
-# names the tool it cannot find. report_smoke runs `canopy report --quick` into the
+# processes, so building the runner builds them. report_smoke runs `canopy report --quick` into the
 # build tree and checks the FORM of what it writes (files, headline lines numeric), never a timing.
 if(TARGET canopy_runner AND TARGET canopy_bake_error AND TARGET canopy_lighting_error AND TARGET canopy_bench_light
    AND TARGET canopy_bench_frame AND EXISTS ${PROJECT_SOURCE_DIR}/samples/canopy/cmd_report.cpp)
+  add_dependencies(canopy_runner canopy_bake_error canopy_lighting_error canopy_bench_light canopy_bench_frame)
   find_program(CANOPY_GNUPLOT gnuplot)
   add_test(NAME report_smoke
     COMMAND ${CMAKE_COMMAND} -DRUNNER=$<TARGET_FILE:canopy_runner> -DOUT=${CANOPY_TEST_OUTPUT_DIR}/report_smoke
