@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "image_diff.h"
@@ -21,28 +22,13 @@
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "test_host.h"
+#include "test_scenes.h"
 
 using namespace canopy;
 
 namespace {
 
-scene::Primitive quad(const char* name, scene::SurfaceClass surface, int material, glm::vec3 origin, glm::vec3 u,
-                      glm::vec3 v) {
-    scene::Primitive p;
-    p.name = name;
-    p.surface = surface;
-    p.material = material;
-    const glm::vec3 n = glm::normalize(glm::cross(u, v));
-    const glm::vec3 corners[4] = {origin, origin + u, origin + u + v, origin + v};
-    const glm::vec2 uvs[4] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-    for (int i = 0; i < 4; ++i) {
-        p.positions.push_back(corners[i]);
-        p.normals.push_back(n);
-        p.texcoords.push_back(uvs[i]);
-    }
-    p.indices = {0, 1, 2, 0, 2, 3};
-    return p;
-}
+using test::quadPrimitive;
 
 scene::Scene groundScene(bool withOccluder) {
     scene::Scene s;
@@ -53,9 +39,9 @@ scene::Scene groundScene(bool withOccluder) {
     board.name = "board";
     board.baseColor = glm::vec4(0.2f, 0.2f, 0.2f, 1.f);
     s.materials = {ground, board};
-    s.primitives.push_back(quad("ground", scene::SurfaceClass::Receiver, 0, {-4, 0, 4}, {8, 0, 0}, {0, 0, -8}));
+    s.primitives.push_back(quadPrimitive("ground", scene::SurfaceClass::Receiver, 0, {-4, 0, 4}, {8, 0, 0}, {0, 0, -8}));
     if (withOccluder)
-        s.primitives.push_back(quad("board", scene::SurfaceClass::Occluder, 1, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f}));
+        s.primitives.push_back(quadPrimitive("board", scene::SurfaceClass::Occluder, 1, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f}));
     return s;
 }
 
@@ -144,7 +130,7 @@ TEST(Baseline, AlphaMaskCutsLeavesInTheImageAndTheShadow) {
     tex.rgba = {0, 255, 0, 0, 0, 255, 0, 0, 0, 255, 0, 255, 0, 255, 0, 255};
     scene.textures.push_back(tex);
     // A horizontal leaf at y = 2 over x in [-1, 1]: its opaque half (x > 0) shadows the ground.
-    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 2, {-1, 2, 1}, {2, 0, 0}, {0, 0, -2});
+    scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 2, {-1, 2, 1}, {2, 0, 0}, {0, 0, -2});
     p.leafIds.assign(4, 1);
     scene.primitives.push_back(p);
     scene.leaves.push_back({1, 0, 2, 0.3f});
@@ -198,6 +184,76 @@ TEST(Baseline, RefusesBadSettingsAndEmptyScenes) {
     EXPECT_NE(error.find("ground"), std::string::npos) << error;
 }
 
+// Issue 12, framing: a trunk classified as a receiver (only the leaves matched a foliage name)
+// must stay in the default view: its foot, at y = 0 under the crown, projects inside the image.
+TEST(Camera, DefaultFramingKeepsAReceiverTrunkInView) {
+    scene::Scene tree = test::makeTestTree(300, 7, /*ground*/ true);
+    ASSERT_EQ(tree.primitives[0].name, "trunk");
+    tree.primitives[0].surface = scene::SurfaceClass::Receiver;
+    const float aspect = 4.f / 3.f;
+    const render::Camera camera = render::defaultCamera(tree, aspect);
+    glm::vec3 lo, hi;
+    ASSERT_TRUE(render::sceneBounds(tree, &lo, &hi));
+    const glm::mat4 viewProj = render::cameraViewProj(camera, aspect, lo, hi);
+    size_t foot = 0;
+    for (const glm::vec3& p : tree.primitives[0].positions) {
+        if (p.y > 1e-6f) continue;
+        ++foot;
+        const glm::vec4 clip = viewProj * glm::vec4(p, 1.f);
+        ASSERT_GT(clip.w, 0.f);
+        EXPECT_LE(std::abs(clip.x / clip.w), 1.f) << p.x << " " << p.y << " " << p.z;
+        EXPECT_LE(std::abs(clip.y / clip.w), 1.f) << p.x << " " << p.y << " " << p.z;
+    }
+    EXPECT_EQ(foot, 8u);
+    // The ground adds only the patch under the tree: the 10x10 plane's corners stay out of the frame
+    // bounds (the tree would otherwise be a speck).
+    glm::vec3 frameLo, frameHi;
+    ASSERT_TRUE(render::framingBounds(tree, &frameLo, &frameHi));
+    EXPECT_GT(frameLo.x, -2.5f);
+    EXPECT_LT(frameHi.z, 2.5f);
+    EXPECT_EQ(frameLo.y, 0.f);
+}
+
+// One SceneRenderer, several frames under a moving light: each frame equals the image a fresh
+// renderer makes for that light (per-frame setLight, light fit and uniforms; nothing stale), and
+// the light pass rasterises once per frame.
+TEST(SceneRenderer, MovingLightReusesOneRenderer) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene tree = test::makeTestTree(120, 5, true);
+    render::RenderSettings s;
+    s.width = 80;
+    s.height = 60;
+    s.lightMapSize = 128;
+    s.shadowMapSize = 256;
+    s.occluderShadows = true;  // the depth map's fit moves with the light too
+    std::string error;
+    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(*test::testHost(), tree, s, &error);
+    ASSERT_TRUE(renderer) << error;
+    render::FrameParams frame;
+    ASSERT_TRUE(renderer->frameFromSettings(&frame, &error)) << error;
+    const glm::vec3 lights[3] = {{-0.45f, -1.f, -0.35f}, {0.6f, -0.8f, 0.1f}, {-0.45f, -1.f, -0.35f}};
+    render::RenderedImage images[3];
+    render::FrameTiming timing;
+    for (int i = 0; i < 3; ++i) {
+        frame.lightDirection = lights[i];
+        frame.timed = i == 1;  // a timed frame between untimed ones (timestamps only where asked)
+        ASSERT_TRUE(renderer->renderFrame(frame, &images[i], &timing, &error)) << error;
+    }
+    EXPECT_GT(timing.lightPassNs, 0.0);
+    EXPECT_GT(timing.mainPassNs, 0.0);
+    EXPECT_EQ(renderer->featureReport().lightPassRasters, 3u);
+    EXPECT_TRUE(renderer->featureReport().canopyContext);
+    for (int i = 0; i < 3; ++i) {
+        render::RenderSettings fresh = s;
+        fresh.lightDirection = lights[i];
+        const render::RenderedImage expected = renderOrFail(tree, fresh);
+        EXPECT_TRUE(images[i].rgba == expected.rgba) << "frame " << i;
+    }
+    size_t differing = 0;
+    for (size_t i = 0; i < images[0].rgba.size(); ++i) differing += images[0].rgba[i] != images[1].rgba[i];
+    EXPECT_GT(differing, images[0].rgba.size() / 20) << "the light moved: the pictures must differ";
+}
+
 TEST(Tonemap, ClampAndSrgbOetf) {
     const std::vector<float> linear = {0.f, 0.0031308f, 0.5f, 1.f, 2.f, -1.f, NAN, 0.f, 0.2159f, 1.f, 1.f, 1.f};
     const std::vector<uint8_t> out = render::tonemapToSrgb8(linear);
@@ -231,7 +287,7 @@ TEST(Golden, TestTreeBaselineFloat) {
     s.width = 96;
     s.height = 72;
     s.shadowMapSize = 512;
-    const render::RenderedImage img = renderOrFail(render::makeTestTree(), s);
+    const render::RenderedImage img = renderOrFail(test::makeTestTree(), s);
     ASSERT_EQ(img.rgba.size(), size_t(96 * 72 * 4));
     EXPECT_TRUE(test::compareToGolden("baseline_test_tree", 96, 72, img.rgba.data(), {0.02, 0.005}));
 }
@@ -249,7 +305,7 @@ TEST(Canopy, OneLeafLayerPassesItsTransparencyToTheGround) {
     leaf.doubleSided = true;
     leaf.transparency = 0.3f;
     scene.materials.push_back(leaf);
-    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 2, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f});
+    scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 2, {-0.6f, 2, 0.6f}, {1.2f, 0, 0}, {0, 0, -1.2f});
     p.leafIds.assign(4, 1);
     scene.primitives.push_back(p);
     scene.leaves.push_back({1, 0, 2, 0.3f});
@@ -332,17 +388,17 @@ scene::Scene oneLeafScene(bool board) {
     scene::Material wood;
     wood.name = "board";
     scene.materials = {leaf, wood};
-    scene::Primitive p = quad("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f, 2, 0.5f}, {1, 0, 0}, {0, 0, -1});
+    scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f, 2, 0.5f}, {1, 0, 0}, {0, 0, -1});
     p.leafIds.assign(4, 1);
     scene.primitives.push_back(p);
     scene.leaves.push_back({0, 0, 2, 0.3f});
     if (board) {
         // Much wider than the leaf, closed on the sides down to below the leaf: a lid.
-        scene.primitives.push_back(quad("board", scene::SurfaceClass::Occluder, 1, {-3, 2.5f, 3}, {6, 0, 0}, {0, 0, -6}));
-        scene.primitives.push_back(quad("side1", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, 3}, {6, 0, 0}, {0, 0.6f, 0}));
-        scene.primitives.push_back(quad("side2", scene::SurfaceClass::Occluder, 1, {3, 1.9f, -3}, {-6, 0, 0}, {0, 0.6f, 0}));
-        scene.primitives.push_back(quad("side3", scene::SurfaceClass::Occluder, 1, {3, 1.9f, 3}, {0, 0, -6}, {0, 0.6f, 0}));
-        scene.primitives.push_back(quad("side4", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, -3}, {0, 0, 6}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("board", scene::SurfaceClass::Occluder, 1, {-3, 2.5f, 3}, {6, 0, 0}, {0, 0, -6}));
+        scene.primitives.push_back(quadPrimitive("side1", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, 3}, {6, 0, 0}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("side2", scene::SurfaceClass::Occluder, 1, {3, 1.9f, -3}, {-6, 0, 0}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("side3", scene::SurfaceClass::Occluder, 1, {3, 1.9f, 3}, {0, 0, -6}, {0, 0.6f, 0}));
+        scene.primitives.push_back(quadPrimitive("side4", scene::SurfaceClass::Occluder, 1, {-3, 1.9f, -3}, {0, 0, 6}, {0, 0.6f, 0}));
     }
     return scene;
 }
