@@ -338,7 +338,7 @@ TEST(GltfLoad, MaterialsTransmissionAndSpecularGlossiness) {
     EXPECT_FLOAT_EQ(s.leaves[1].transparency, 0.6f);
     EXPECT_EQ(s.primitives[3].surface, SurfaceClass::Occluder);
     // Overrides win over the patterns (exact mesh or material name).
-    opt.overrides = {{"Bark", SurfaceClass::Receiver}, {"leaf_trans", SurfaceClass::Occluder}};
+    opt.rules.overrides = {{"Bark", SurfaceClass::Receiver}, {"leaf_trans", SurfaceClass::Occluder}};
     const Scene o = loadOk(tempDir() / "materials.gltf", opt);
     EXPECT_EQ(o.primitives[3].surface, SurfaceClass::Receiver);
     EXPECT_EQ(o.primitives[1].surface, SurfaceClass::Occluder);
@@ -526,9 +526,7 @@ fs::path birchPath() {
 }
 
 TEST(GltfBirch, LoadsUprightWithLeaves) {
-    gltf::LoadOptions opt;
-    opt.overrides = {{"Material.002", SurfaceClass::Occluder}};  // the bark material has an opaque name
-    const Scene s = loadOk(birchPath(), opt);
+    const Scene s = loadOk(birchPath());
     glm::vec3 lo, hi, flo, fhi;
     s.boundsAll(&lo, &hi);
     s.bounds(SurfaceClass::Foliage, &flo, &fhi);
@@ -669,8 +667,7 @@ TEST(GltfSave, InstancedMeshKeepsEveryInstancesBake) {
 }
 
 TEST(GltfSave, BirchRoundTripEmbedsImages) {
-    gltf::LoadOptions opt;
-    opt.overrides = {{"Material.002", SurfaceClass::Occluder}};
+    const gltf::LoadOptions opt;
     Scene s = loadOk(birchPath(), opt);
     fillBaked(s);
     const fs::path out = tempDir() / "birch_baked.glb";

@@ -212,7 +212,83 @@ TEST(HostileGltf, AccessorBeyondItsBuffer) {
     expectGltfError(s.write("stride_past_view.glb"), "run past the end of bufferView");
     Doc n = validTriangle();
     n.doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 77;
-    expectGltfError(n.write("accessor_missing.glb"), "accessor 77 does not exist");
+    expectGltfError(n.write("accessor_missing.glb"), "meshes[0].primitives[0].attributes.POSITION: 77 is out of range (2 accessors)");
+}
+
+// Issue 12: every index in the file is range-checked, with the JSON path and the bad value in the
+// message, whether or not the loader would use the object it points at.
+TEST(HostileGltf, EveryIndexIsRangeChecked) {
+    struct Case {
+        const char* name;
+        void (*mutate)(json& doc);
+        const char* problem;
+    };
+    const Case cases[] = {
+        {"material", [](json& d) { d["meshes"][0]["primitives"][0]["material"] = 99; },
+         "meshes[0].primitives[0].material: 99 is out of range (0 materials)"},
+        {"material_of_three",
+         [](json& d) {
+             d["materials"] = json::array({json::object(), json::object(), json::object()});
+             d["meshes"][0]["primitives"][0]["material"] = 99;
+         },
+         "meshes[0].primitives[0].material: 99 is out of range (3 materials)"},
+        {"negative_material", [](json& d) { d["meshes"][0]["primitives"][0]["material"] = -4; },
+         "meshes[0].primitives[0].material: -4 is not a valid index"},
+        {"fractional_indices", [](json& d) { d["meshes"][0]["primitives"][0]["indices"] = 1.5; },
+         "meshes[0].primitives[0].indices: 1.5 is not a valid index"},
+        {"indices", [](json& d) { d["meshes"][0]["primitives"][0]["indices"] = 5; },
+         "meshes[0].primitives[0].indices: 5 is out of range (2 accessors)"},
+        {"node_mesh", [](json& d) { d["nodes"][0]["mesh"] = 3; }, "nodes[0].mesh: 3 is out of range (1 meshes)"},
+        {"node_child", [](json& d) { d["nodes"][0]["children"] = {7}; }, "nodes[0].children[0]: 7 is out of range (1 nodes)"},
+        {"scene_node", [](json& d) { d["scenes"][0]["nodes"] = {0, 2}; }, "scenes[0].nodes[1]: 2 is out of range (1 nodes)"},
+        {"default_scene", [](json& d) { d["scene"] = 4; }, "scene: 4 is out of range (1 scenes)"},
+        {"base_colour_texture",
+         [](json& d) {
+             d["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 2}}}}}}};
+             d["meshes"][0]["primitives"][0]["material"] = 0;
+         },
+         "materials[0].pbrMetallicRoughness.baseColorTexture.index: 2 is out of range (0 textures)"},
+        {"normal_texture", [](json& d) { d["materials"] = {{{"normalTexture", {{"index", 0}}}}}; },
+         "materials[0].normalTexture.index: 0 is out of range (0 textures)"},
+        {"extension_texture",
+         [](json& d) {
+             d["materials"] = {{{"extensions", {{"KHR_materials_pbrSpecularGlossiness", {{"diffuseTexture", {{"index", 6}}}}}}}}};
+         },
+         "materials[0].extensions.KHR_materials_pbrSpecularGlossiness.diffuseTexture.index: 6 is out of range (0 textures)"},
+        {"texture_source",
+         [](json& d) {
+             d["textures"] = {{{"source", 1}}};
+         },
+         "textures[0].source: 1 is out of range (0 images)"},
+        {"texture_sampler",
+         [](json& d) {
+             d["textures"] = {{{"sampler", 3}}};
+         },
+         "textures[0].sampler: 3 is out of range (0 samplers)"},
+        {"image_view", [](json& d) { d["images"] = {{{"bufferView", 9}, {"mimeType", "image/png"}}}; },
+         "images[0].bufferView: 9 is out of range (2 bufferViews)"},
+        {"accessor_view", [](json& d) { d["accessors"][1]["bufferView"] = 8; }, "accessors[1].bufferView: 8 is out of range (2 bufferViews)"},
+        {"view_buffer", [](json& d) { d["bufferViews"][1]["buffer"] = 1; }, "bufferViews[1].buffer: 1 is out of range (1 buffers)"},
+        {"skin_joint", [](json& d) { d["skins"] = {{{"joints", {0, 5}}}}; }, "skins[0].joints[1]: 5 is out of range (1 nodes)"},
+        {"animation_sampler",
+         [](json& d) { d["animations"] = {{{"channels", {{{"sampler", 1}, {"target", {{"node", 0}, {"path", "translation"}}}}}}, {"samplers", json::array()}}}; },
+         "animations[0].channels[0].sampler: 1 is out of range (0 animation samplers)"},
+        {"instancing_accessor",
+         [](json& d) { d["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 12}}}}}}; },
+         "nodes[0].extensions.EXT_mesh_gpu_instancing.attributes.TRANSLATION: 12 is out of range (2 accessors)"},
+    };
+    for (const Case& c : cases) {
+        Doc d = validTriangle();
+        c.mutate(d.doc);
+        expectGltfError(d.write(std::string("index_") + c.name + ".glb"), c.problem);
+    }
+}
+
+TEST(HostileGltf, UnsupportedRequiredExtensionIsRefused) {
+    Doc d = validTriangle();
+    d.doc["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+    d.doc["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+    expectGltfError(d.write("draco_required.glb"), "extensionsRequired names KHR_draco_mesh_compression, which Canopy does not read");
 }
 
 TEST(HostileGltf, AbsurdDeclaredCounts) {

@@ -1,5 +1,6 @@
 // canopy::gltf — glTF 2.0 (.gltf / .glb) import into the CPU scene model and export of baked
 // per-vertex ambient terms. Built on tinygltf; no exception escapes these functions.
+// What is read, what is ignored and how a baked file is laid out: docs/assets.md.
 #pragma once
 
 #include <canopy/canopy.h>
@@ -12,23 +13,26 @@
 namespace canopy::gltf {
 
 struct LoadOptions {
+    // Classification (scene::classifyScene): name hints and the user's overrides.
     scene::ClassifyRules rules;
-    // Mesh or material name (exact match) -> class; consulted before the name patterns.
-    std::vector<std::pair<std::string, scene::SurfaceClass>> overrides;
     // Transparency of foliage materials without KHR_materials_diffuse_transmission.
     float defaultLeafTransparency = 0.3f;
     bool loadTextures = true;  // decode images (needed for alpha masks); false skips decoding
 };
 
 // Loads `path` (.gltf or .glb, detected by the file's magic bytes) into `out`, flattened to world
-// space: one scene::Primitive per glTF primitive per node instance, vertices in the file's order
-// (no welding or reordering, so results can be written back per original vertex). Leaves come
-// from the _LEAF_ID attribute when present, else from connected components (scene::splitLeaves).
-// Baked attributes (_CANOPY_AO, _CANOPY_AO_BACK, _CANOPY_VISIBILITY; COLOR_0 as the front term
-// when only _CANOPY_AO_BACK is present) fill ambientFront/ambientBack/visibility.
-// Non-fatal problems (missing or undecodable textures, skipped non-triangle primitives) are added
-// to Scene::warnings. Errors return InvalidArgument with `*error` = "<path>: <problem>".
-// A scene without foliage is not an error.
+// space: one scene::Primitive per glTF primitive per node instance (EXT_mesh_gpu_instancing
+// instances expanded likewise), vertices in the file's order (no welding or reordering, so results
+// can be written back per original vertex). Every index in the file is range-checked first; a bad
+// one is an error naming its JSON path and value ("meshes[0].primitives[1].material: 99 is out of
+// range (3 materials)"). Surfaces are classified by scene::classifyScene (with `options.rules`);
+// leaves come from the _LEAF_ID attribute when present, else from connected components
+// (scene::splitLeaves). Baked attributes (_CANOPY_AO, _CANOPY_AO_BACK, _CANOPY_VISIBILITY; COLOR_0
+// as the front term when only _CANOPY_AO_BACK is present) fill ambientFront/ambientBack/visibility;
+// the classes and bake settings a baked file recorded are read back.
+// Non-fatal problems (missing or undecodable textures, and one line naming everything the file
+// uses that is not supported) are added to Scene::warnings. Errors return InvalidArgument with
+// `*error` = "<path>: <problem>". A scene without foliage is not an error.
 Result loadScene(const std::string& path, const LoadOptions& options, scene::Scene* out, std::string* error);
 
 // loadScene on `size` bytes in memory (a .gltf or .glb image). `name` stands for the path: it
@@ -36,15 +40,35 @@ Result loadScene(const std::string& path, const LoadOptions& options, scene::Sce
 Result loadSceneFromMemory(const void* data, size_t size, const std::string& name, const LoadOptions& options, scene::Scene* out,
                            std::string* error);
 
-// Re-reads `inputPath` and writes it to `outputPath` (.glb binary with embedded buffers and
-// images, or .gltf with embedded data URIs; chosen by the output extension) with, for every
-// foliage primitive of `scene` that carries baked data: the front term in COLOR_0 (VEC3 float),
-// or in _CANOPY_AO when the input primitive already had COLOR_0; the back term in _CANOPY_AO_BACK
-// (VEC3 float); visible pixel counts in _CANOPY_VISIBILITY (VEC2 float). `scene` must come from
-// loadScene(inputPath). A mesh drawn by several nodes is split: the first node keeps it, each further
-// node gets a copy (same geometry accessors) carrying its own baked values. The file is written to a
-// temporary name and renamed, so a failure leaves no partial output.
-Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath,
+struct SaveOptions {
+    // The name the output will have in the end when `outputPath` is a temporary the caller renames:
+    // the files written beside a .gltf are named after it (FINAL_STEM.bin). Empty: outputPath.
+    std::string finalPath;
+    // Files written beside a .gltf output (its .bin, copies of external images), as {temporary,
+    // final} paths. Null: saveScene renames them into place itself. Given: they are left at their
+    // temporary names for the caller to rename together with its other outputs (or remove).
+    std::vector<std::pair<std::string, std::string>>* sideFiles = nullptr;
+    // Settings of the bake to record in the file (extras.canopy.bake): name -> value, written as
+    // JSON when the text parses as JSON (a number, an array), else as a string.
+    std::vector<std::pair<std::string, std::string>> bakeSettings;
+};
+
+// Re-reads `inputPath` and writes it to `outputPath` with what `scene` (from loadScene(inputPath))
+// adds; docs/assets.md ("The baked file") has the layout. .glb: one file, buffers and images
+// embedded. .gltf: the JSON, FINAL_STEM.bin beside it, and the input's external images copied
+// beside it under their relative URIs (images embedded in the input go into the .bin).
+// Per foliage primitive with baked data: the front term in _CANOPY_AO (VEC3 float, HDR), the back
+// term in _CANOPY_AO_BACK, visible pixel counts in _CANOPY_VISIBILITY (VEC2 float), and, when the
+// input primitive had no COLOR_0 of its own, a COLOR_0 in [0, 1] = front / scale with the scale in
+// that accessor's extras.canopy.scale. Every primitive records its class and reason in
+// extras.canopy; the file records the generator and `options.bakeSettings` in extras.canopy;
+// asset.generator names Canopy and its version, the input's asset (copyright, extras) is kept.
+// A mesh drawn by several nodes is split: the first node keeps it, each further node gets a copy
+// (same geometry accessors) carrying its own baked values; EXT_mesh_gpu_instancing instances with
+// baked foliage become child nodes the same way. Every file is written to a temporary name and
+// renamed, so a failure leaves no partial output.
+Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath, std::string* error);
+Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath, const SaveOptions& options,
                  std::string* error);
 
 }  // namespace canopy::gltf

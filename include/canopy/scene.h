@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace canopy::scene {
@@ -23,28 +24,61 @@ struct Texture {
     std::vector<uint8_t> rgba;  // 8-bit RGBA, row 0 = top (glTF/PNG order)
 };
 
+// KHR_texture_transform on one texture reference; identity when the file has none.
+struct TextureTransform {
+    glm::vec2 offset{0.f}, scale{1.f};
+    float rotation = 0.f;  // radians, as the extension defines it
+    int texCoord = -1;     // the extension's texCoord override; -1 = none
+    bool present = false;
+    // uv' = matrix() * (u, v, 1): translation * rotation * scale, exactly the extension's definition.
+    glm::mat3 matrix() const;
+    glm::vec2 apply(glm::vec2 uv) const { return glm::vec2(matrix() * glm::vec3(uv, 1.f)); }
+};
+
 struct Material {
     std::string name;
     glm::vec4 baseColor{1.f};          // linear RGBA factor
     int baseColorTexture = -1;         // index into Scene::textures, -1 = none
+    int baseColorTexCoord = 0;         // TEXCOORD_n set of the base colour (0 or 1)
+    TextureTransform baseColorTransform;
     AlphaMode alphaMode = AlphaMode::Opaque;
     float alphaCutoff = 0.5f;
     bool doubleSided = false;
     bool hasTransmission = false;      // KHR_materials_diffuse_transmission present
+    bool hasSpecularTransmission = false;  // KHR_materials_transmission present
+    bool hasVolume = false;            // KHR_materials_volume present
     float transparency = 0.3f;         // leaf transparency alpha (diffuseTransmissionFactor or default)
     float thickness = 0.5f;            // Eq. 6 s_i, optical thickness of the leaf
+    // Tangent-space normal map (glTF normalTexture; RGB = XYZ in [0,1], +Y up in uv space).
+    int normalTexture = -1;            // index into Scene::textures, -1 = none
+    int normalTexCoord = 0;
+    float normalScale = 1.f;
+    // Metallic-roughness (glTF pbrMetallicRoughness; the texture's B = metal, G = roughness).
+    float metallic = 1.f, roughness = 1.f;
+    int metallicRoughnessTexture = -1; // index into Scene::textures, -1 = none
+    int metallicRoughnessTexCoord = 0;
 };
 
-// One glTF primitive (or one procedural part), flattened to world space.
+// One glTF primitive (or one procedural part), flattened to world space. A glTF primitive drawn by
+// several nodes, or by one node with EXT_mesh_gpu_instancing, is one Primitive per instance; the
+// identity (mesh, primitive, node, instance) and the instance's transform are kept so that the
+// instances can be regrouped.
 struct Primitive {
     std::string name;                  // "mesh name / primitive index" for messages
     int gltfMesh = -1, gltfPrimitive = -1;
     int gltfNode = -1;                 // node instancing this mesh (world transform applied)
+    int gltfInstance = -1;             // EXT_mesh_gpu_instancing instance of that node; -1 = the node itself
+    glm::mat4 world{1.f};              // object -> world transform that was applied to the vertices
     SurfaceClass surface = SurfaceClass::Receiver;
+    std::string classReason;           // the rule that decided `surface` (classifyScene); empty: set by the scene's maker
+    int recordedClass = -1;            // class a baked file recorded (SurfaceClass value), -1 = none
     int material = -1;                 // index into Scene::materials, -1 = default
     std::vector<glm::vec3> positions;  // world space
     std::vector<glm::vec3> normals;    // world space, normalised; may be empty
+    std::vector<glm::vec4> tangents;   // world space xyz (unit) + handedness w (+-1); with a normal map, else may be empty
+    bool tangentsGenerated = false;    // tangents were made from the uvs (the file had no TANGENT)
     std::vector<glm::vec2> texcoords;  // TEXCOORD_0; may be empty
+    std::vector<glm::vec2> texcoords1; // TEXCOORD_1; may be empty
     std::vector<glm::vec4> colors;     // COLOR_0 as loaded; may be empty
     std::vector<uint32_t> indices;     // triangle list
     // Foliage only: per vertex, the 1-based global leaf id (Scene::leaves[id - 1]).
@@ -68,6 +102,8 @@ struct Scene {
     std::vector<Texture> textures;
     std::vector<Leaf> leaves;          // leaf id i+1 is leaves[i]
     std::vector<std::string> warnings; // non-fatal problems met while loading (missing textures, ...)
+    // Settings a baked file recorded (name -> JSON value text), e.g. {"resolution", "256"}; empty otherwise.
+    std::vector<std::pair<std::string, std::string>> bakeSettings;
 
     bool hasFoliage() const { return !leaves.empty(); }
     bool hasReceivers() const;
@@ -77,19 +113,65 @@ struct Scene {
     void boundsAll(glm::vec3* lo, glm::vec3* hi) const;
 };
 
+// Per-vertex tangents from the uvs (per-triangle uv derivatives accumulated per vertex, then
+// Gram-Schmidt against the normal; w = handedness): for normal-mapped primitives without TANGENT.
+// Needs normals and texcoords of the vertex count (uses texcoords1 when `texCoord` is 1); leaves
+// `tangents` empty otherwise. Not MikkTSpace: shared vertices get the average of their triangles.
+void generateTangents(Primitive& primitive, int texCoord = 0);
+
 // Splits every foliage primitive into leaves: connected components of triangles sharing a vertex
 // index (or a welded position), or the values of `explicitLeafIds` per vertex when the primitive
 // had a _LEAF_ID attribute (pass them in Primitive::leafIds before calling; 0-based or 1-based ids
 // local to the primitive are renumbered globally). Fills Scene::leaves and Primitive::leafIds.
 void splitLeaves(Scene& scene, bool primitivesHaveLeafIdAttribute = false);
 
-// Name-pattern classification (case-insensitive substring match on material then mesh name).
+// ---- classification: foliage / occluder / receiver ----
+// What decides, first match wins (module/scene/classify.cpp; docs/assets.md):
+//   1. an override (the runner's --foliage / --occluder / --receiver NAME): a case-insensitive
+//      substring of the mesh or material name;
+//   2. the class a baked file recorded (Primitive::recordedClass);
+//   3. foliage from what the file says: KHR_materials_diffuse_transmission; alpha MASK/BLEND whose
+//      base-colour alpha cuts away part of the surface the uvs cover; KHR_materials_transmission /
+//      KHR_materials_volume; many small disconnected open parts (cards);
+//   4. foliage from the name hints;
+//   then, for the rest (needs the foliage found above):
+//   5. receiver: a flat surface, or one far wider than the foliage, below the foliage;
+//   6. occluder: an opaque closed mesh touching the foliage;
+//   7. occluder / receiver from the name hints;
+//   8. receiver: everything else.
+// Instances of one glTF primitive share one decision.
 struct ClassifyRules {
+    // Name hints (case-insensitive substrings of the material, then the mesh name).
     std::vector<std::string> foliage{"leaf", "leaves", "foliage", "needle", "frond"};
     std::vector<std::string> occluder{"trunk", "bark", "branch", "stem", "wood", "twig"};
-    // anything else is a receiver
+    std::vector<std::string> receiver{"ground", "terrain", "floor", "soil"};
+    // Overrides: (name substring, class), first match wins, before anything the file says.
+    std::vector<std::pair<std::string, SurfaceClass>> overrides;
+
+    // The runner's flags: --receiver, --foliage, --occluder names, in that order of precedence.
+    void addOverrides(const std::vector<std::string>& foliageNames, const std::vector<std::string>& occluderNames,
+                      const std::vector<std::string>& receiverNames);
 };
+// The name hints alone (rule 4 and 7 above): foliage patterns win over occluder patterns within one
+// name, the material name is asked before the mesh name; no match is a receiver.
 SurfaceClass classify(const std::string& materialName, const std::string& meshName, const ClassifyRules& rules);
+// Sets every primitive's surface and classReason by the rules above. Call splitLeaves afterwards.
+void classifyScene(Scene& scene, const ClassifyRules& rules);
+
+// One row per glTF primitive (its instances together) or per procedural part.
+struct ClassificationRow {
+    std::string mesh, material;
+    size_t triangles = 0;              // of one instance
+    size_t instances = 0;
+    SurfaceClass surface = SurfaceClass::Receiver;
+    std::string reason;
+};
+std::vector<ClassificationRow> classificationTable(const Scene& scene);
+// The table as text, one line per row, each line starting with `prefix` (e.g. "canopy render: ").
+std::string formatClassificationTable(const Scene& scene, const std::string& prefix);
+// Why a scene without foliage was refused: the mesh and material names seen and the flag that would
+// fix it (--foliage NAME naming the most card-like part). One paragraph, no trailing newline.
+std::string noFoliageMessage(const Scene& scene);
 
 // ---- Canopy inputs built from a scene ----
 // Owns the arrays a GeometryDesc / AlphaMaskDesc points into.

@@ -5,6 +5,8 @@
 
 #include <tiny_gltf.h>
 
+#include "gltf_internal.h"
+
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 
@@ -15,6 +17,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
+#include <tuple>
 #include <unistd.h>
 
 namespace canopy::gltf {
@@ -251,9 +255,36 @@ bool loadImageCallback(tinygltf::Image* image, const int imageIndex, std::string
 // Writing: images are all moved into buffer views before writing, nothing to encode.
 bool writeImageCallback(const std::string*, const std::string*, const tinygltf::Image*, bool, std::string*, void*) { return false; }
 
+using json = nlohmann::json;
+
+// The checks on the raw JSON (gltf_check.cpp) before tinygltf sees it: every index in range,
+// required extensions read. `document` keeps the parsed JSON (extras are read from it); one
+// warning line names whatever the loader ignores.
+bool checkDocument(const unsigned char* text, size_t size, json* document, std::vector<std::string>* warnings, std::string* problem) {
+    *document = json::parse(text, text + size, nullptr, /*allow_exceptions*/ false);
+    if (document->is_discarded()) {
+        *document = json();
+        return true;  // tinygltf names the syntax error
+    }
+    if (const std::string p = detail::checkIndices(*document); !p.empty()) {
+        *problem = p;
+        return false;
+    }
+    if (const std::string e = detail::unsupportedRequiredExtension(*document); !e.empty()) {
+        *problem = "extensionsRequired names " + e + ", which Canopy does not read (docs/assets.md lists what it reads)";
+        return false;
+    }
+    if (warnings)
+        if (const std::string line = detail::unsupportedFeatures(*document); !line.empty())
+            warnings->push_back("not supported, ignored: " + line);
+    return true;
+}
+
 // Parses `bytes` (the contents of `path`) into `model`. Fails with a message for invalid files.
 bool parseModel(const std::vector<unsigned char>& bytes, const std::string& path, ImageLoadState* images, tinygltf::Model* model,
-                std::vector<std::string>* warnings, std::string* problem) {
+                std::vector<std::string>* warnings, std::string* problem, json* documentOut = nullptr) {
+    json localDocument;
+    json& document = documentOut ? *documentOut : localDocument;
     if (bytes.empty()) {
         *problem = "file is empty";
         return false;
@@ -278,6 +309,7 @@ bool parseModel(const std::vector<unsigned char>& bytes, const std::string& path
             *problem = "invalid glTF: JSON nested deeper than " + std::to_string(kMaxJsonNesting) + " levels";
             return false;
         }
+        if (!checkDocument(&bytes[20], jsonLength, &document, warnings, problem)) return false;
         ok = loader.LoadBinaryFromMemory(model, &err, &warn, bytes.data(), unsigned(bytes.size()), baseDir);
     } else {
         // Text glTF must at least start like a JSON object (skip a UTF-8 BOM and whitespace).
@@ -292,6 +324,7 @@ bool parseModel(const std::vector<unsigned char>& bytes, const std::string& path
             *problem = "invalid glTF: JSON nested deeper than " + std::to_string(kMaxJsonNesting) + " levels";
             return false;
         }
+        if (!checkDocument(bytes.data(), bytes.size(), &document, warnings, problem)) return false;
         ok = loader.LoadASCIIFromString(model, &err, &warn, reinterpret_cast<const char*>(bytes.data()), unsigned(bytes.size()),
                                         baseDir);
     }
@@ -531,8 +564,50 @@ glm::dmat4 localMatrix(const tinygltf::Node& node) {
 
 struct Instance {
     int node;
+    int instance;  // EXT_mesh_gpu_instancing instance, -1 = the node itself
     glm::dmat4 world;
 };
+
+// A node's EXT_mesh_gpu_instancing instances as TRS-only nodes (empty without the extension).
+std::vector<tinygltf::Node> gpuInstances(const tinygltf::Model& model, int node) {
+    const tinygltf::Node& n = model.nodes[size_t(node)];
+    const auto it = n.extensions.find("EXT_mesh_gpu_instancing");
+    if (it == n.extensions.end() || !it->second.IsObject() || !it->second.Has("attributes")) return {};
+    const tinygltf::Value& attributes = it->second.Get("attributes");
+    const std::string at = "nodes[" + std::to_string(node) + "].extensions.EXT_mesh_gpu_instancing.attributes.";
+    size_t count = 0;
+    bool any = false;
+    AccessorView views[3];
+    const char* names[3] = {"TRANSLATION", "ROTATION", "SCALE"};
+    for (int k = 0; k < 3; ++k) {
+        if (!attributes.Has(names[k]) || !attributes.Get(names[k]).IsNumber()) continue;
+        views[k] = viewAccessor(model, int(attributes.Get(names[k]).GetNumberAsDouble()), at + names[k]);
+        if (views[k].components != (k == 1 ? 4 : 3)) throw LoadError{at + names[k] + ": must be " + (k == 1 ? "VEC4" : "VEC3")};
+        if (any && views[k].count != count)
+            throw LoadError{at + names[k] + ": " + std::to_string(views[k].count) + " instances, the other attributes have " +
+                            std::to_string(count)};
+        count = views[k].count;
+        any = true;
+    }
+    if (!any) return {};
+    if (count > kMaxInstances)
+        throw LoadError{at.substr(0, at.size() - 12) + ": " + std::to_string(count) + " instances exceed the limit of " +
+                        std::to_string(kMaxInstances)};
+    std::vector<tinygltf::Node> out(count);
+    for (size_t i = 0; i < count; ++i) {
+        tinygltf::Node& trs = out[i];
+        if (views[0].count) trs.translation = {views[0].component(i, 0), views[0].component(i, 1), views[0].component(i, 2)};
+        if (views[1].count)
+            trs.rotation = {views[1].component(i, 0), views[1].component(i, 1), views[1].component(i, 2), views[1].component(i, 3)};
+        if (views[2].count) trs.scale = {views[2].component(i, 0), views[2].component(i, 1), views[2].component(i, 2)};
+    }
+    return out;
+}
+
+void requireFinite(const glm::dmat4& m, const std::string& what) {
+    for (int k = 0; k < 16; ++k)
+        if (!std::isfinite(m[k / 4][k % 4])) throw LoadError{what + " has a non-finite transform"};
+}
 
 void collectInstances(const tinygltf::Model& model, int node, const glm::dmat4& parent, std::vector<char>& onPath,
                       std::vector<Instance>& out, size_t depth) {
@@ -542,9 +617,15 @@ void collectInstances(const tinygltf::Model& model, int node, const glm::dmat4& 
     onPath[size_t(node)] = 1;
     const tinygltf::Node& n = model.nodes[size_t(node)];
     const glm::dmat4 world = parent * localMatrix(n);
-    for (int k = 0; k < 16; ++k)
-        if (!std::isfinite(world[k / 4][k % 4])) throw LoadError{"node " + std::to_string(node) + " has a non-finite transform"};
-    if (n.mesh >= 0) out.push_back({node, world});
+    requireFinite(world, "node " + std::to_string(node));
+    if (n.mesh >= 0) {
+        const std::vector<tinygltf::Node> instances = gpuInstances(model, node);
+        if (instances.empty()) out.push_back({node, -1, world});
+        for (size_t i = 0; i < instances.size() && out.size() <= kMaxInstances; ++i) {
+            out.push_back({node, int(i), world * localMatrix(instances[i])});
+            requireFinite(out.back().world, "node " + std::to_string(node) + " EXT_mesh_gpu_instancing instance " + std::to_string(i));
+        }
+    }
     // A node may be shared by many parents (a DAG): the expansion can grow exponentially in the file size.
     if (out.size() > kMaxInstances)
         throw LoadError{"the node graph expands to more than " + std::to_string(kMaxInstances) + " mesh instances"};
@@ -576,18 +657,72 @@ std::vector<Instance> sceneInstances(const tinygltf::Model& model) {
 // Loading
 // ---------------------------------------------------------------------------------------------
 
+// KHR_texture_transform of one texture reference (an extension map of a textureInfo).
+scene::TextureTransform textureTransformOf(const tinygltf::ExtensionMap& extensions) {
+    scene::TextureTransform t;
+    const auto it = extensions.find("KHR_texture_transform");
+    if (it == extensions.end() || !it->second.IsObject()) return t;
+    const tinygltf::Value& v = it->second;
+    const auto vec2 = [&](const char* key, glm::vec2 fallback) {
+        if (!v.Has(key) || !v.Get(key).IsArray() || v.Get(key).ArrayLen() != 2) return fallback;
+        glm::vec2 out;
+        for (int i = 0; i < 2; ++i) {
+            const tinygltf::Value& e = v.Get(key).Get(i);
+            out[i] = e.IsNumber() && std::isfinite(e.GetNumberAsDouble()) ? float(e.GetNumberAsDouble()) : fallback[i];
+        }
+        return out;
+    };
+    t.present = true;
+    t.offset = vec2("offset", glm::vec2(0.f));
+    t.scale = vec2("scale", glm::vec2(1.f));
+    if (v.Has("rotation") && v.Get("rotation").IsNumber() && std::isfinite(v.Get("rotation").GetNumberAsDouble()))
+        t.rotation = float(v.Get("rotation").GetNumberAsDouble());
+    if (v.Has("texCoord") && v.Get("texCoord").IsNumber()) t.texCoord = int(v.Get("texCoord").GetNumberAsDouble());
+    return t;
+}
+
+// Scene::textures index of glTF texture `gltfTexture` (-1 when it has no decoded image).
+int sceneTextureOf(const tinygltf::Model& model, const std::vector<int>& imageToTexture, int gltfTexture) {
+    if (gltfTexture < 0 || size_t(gltfTexture) >= model.textures.size()) return -1;
+    const int image = model.textures[size_t(gltfTexture)].source;
+    return image >= 0 && size_t(image) < imageToTexture.size() ? imageToTexture[size_t(image)] : -1;
+}
+
 void loadMaterials(const tinygltf::Model& model, const LoadOptions& options, const std::vector<int>& imageToTexture, scene::Scene& s) {
     for (size_t mi = 0; mi < model.materials.size(); ++mi) {
         const tinygltf::Material& gm = model.materials[mi];
+        const tinygltf::PbrMetallicRoughness& pbr = gm.pbrMetallicRoughness;
         scene::Material m;
         m.name = gm.name;
-        m.baseColor = factor4(gm.pbrMetallicRoughness.baseColorFactor, glm::vec4(1.f));
-        int gltfTexture = gm.pbrMetallicRoughness.baseColorTexture.index;
+        m.baseColor = factor4(pbr.baseColorFactor, glm::vec4(1.f));
+        int gltfTexture = pbr.baseColorTexture.index;
+        m.baseColorTexCoord = pbr.baseColorTexture.texCoord;
+        m.baseColorTransform = textureTransformOf(pbr.baseColorTexture.extensions);
+        m.metallic = std::isfinite(pbr.metallicFactor) ? float(std::clamp(pbr.metallicFactor, 0.0, 1.0)) : 1.f;
+        m.roughness = std::isfinite(pbr.roughnessFactor) ? float(std::clamp(pbr.roughnessFactor, 0.0, 1.0)) : 1.f;
+        m.metallicRoughnessTexture = sceneTextureOf(model, imageToTexture, pbr.metallicRoughnessTexture.index);
+        m.metallicRoughnessTexCoord = pbr.metallicRoughnessTexture.texCoord;
+        m.normalTexture = sceneTextureOf(model, imageToTexture, gm.normalTexture.index);
+        m.normalTexCoord = gm.normalTexture.texCoord;
+        m.normalScale = std::isfinite(gm.normalTexture.scale) ? float(gm.normalTexture.scale) : 1.f;
         if (auto it = gm.extensions.find("KHR_materials_pbrSpecularGlossiness"); it != gm.extensions.end() && it->second.IsObject()) {
             const tinygltf::Value& sg = it->second;
             if (sg.Has("diffuseFactor")) m.baseColor = valueVec4(sg.Get("diffuseFactor"), m.baseColor);
-            if (sg.Has("diffuseTexture")) gltfTexture = textureIndexOf(sg.Get("diffuseTexture"));
+            if (sg.Has("diffuseTexture")) {
+                const tinygltf::Value& info = sg.Get("diffuseTexture");
+                gltfTexture = textureIndexOf(info);
+                m.baseColorTexCoord = info.Has("texCoord") && info.Get("texCoord").IsNumber() ? int(info.Get("texCoord").GetNumberAsDouble()) : 0;
+                tinygltf::ExtensionMap ext;
+                if (info.Has("extensions") && info.Get("extensions").IsObject())
+                    for (const std::string& key : info.Get("extensions").Keys()) ext[key] = info.Get("extensions").Get(key);
+                m.baseColorTransform = textureTransformOf(ext);
+            }
+            // A specular-glossiness material is a dielectric: no metal, roughness = 1 - glossiness.
+            m.metallic = 0.f;
+            const double gloss = sg.Has("glossinessFactor") && sg.Get("glossinessFactor").IsNumber() ? sg.Get("glossinessFactor").GetNumberAsDouble() : 1.0;
+            m.roughness = std::isfinite(gloss) ? float(std::clamp(1.0 - gloss, 0.0, 1.0)) : 0.f;
         }
+        if (m.baseColorTransform.texCoord >= 0) m.baseColorTexCoord = m.baseColorTransform.texCoord;
         if (gm.alphaMode == "MASK")
             m.alphaMode = AlphaMode::Mask;
         else if (gm.alphaMode == "BLEND")
@@ -603,21 +738,19 @@ void loadMaterials(const tinygltf::Model& model, const LoadOptions& options, con
                 f = it->second.Get("diffuseTransmissionFactor").GetNumberAsDouble();
             m.transparency = std::isfinite(f) ? float(std::clamp(f, 0.0, 1.0)) : 0.f;
         }
+        m.hasSpecularTransmission = gm.extensions.count("KHR_materials_transmission") != 0;
+        m.hasVolume = gm.extensions.count("KHR_materials_volume") != 0;
         if (gltfTexture >= 0) {
-            const int image = size_t(gltfTexture) < model.textures.size() ? model.textures[size_t(gltfTexture)].source : -1;
-            if (image >= 0 && size_t(image) < imageToTexture.size()) m.baseColorTexture = imageToTexture[size_t(image)];
+            m.baseColorTexture = sceneTextureOf(model, imageToTexture, gltfTexture);
             if (m.baseColorTexture < 0 && options.loadTextures)
                 s.warnings.push_back("material '" + gm.name + "': base colour texture " + std::to_string(gltfTexture) +
                                      " is unavailable; the material is untextured");
         }
+        if (gm.normalTexture.index >= 0 && m.normalTexture < 0 && options.loadTextures)
+            s.warnings.push_back("material '" + gm.name + "': normal texture " + std::to_string(gm.normalTexture.index) +
+                                 " is unavailable; the material has no normal map");
         s.materials.push_back(m);
     }
-}
-
-SurfaceClass classifyPrimitive(const LoadOptions& options, const std::string& materialName, const std::string& meshName) {
-    for (const auto& [name, surface] : options.overrides)
-        if (name == meshName || (!materialName.empty() && name == materialName)) return surface;
-    return scene::classify(materialName, meshName, options.rules);
 }
 
 void readVec3s(const AccessorView& v, std::vector<glm::vec3>& out) {
@@ -628,185 +761,263 @@ void readVec3s(const AccessorView& v, std::vector<glm::vec3>& out) {
     }
 }
 
-void loadPrimitive(const tinygltf::Model& model, const Instance& inst, int meshIndex, int primIndex, const LoadOptions& options,
+// One primitive being read: the model, where it sits in the file, and its vertex count.
+struct PrimitiveSource {
+    const tinygltf::Model& model;
+    const tinygltf::Primitive& gp;
+    const json& document;          // the file's JSON (extras), may be null
+    std::string label;             // "mesh 'x' primitive 1" for messages
+    std::string path;              // "meshes[0].primitives[1]"
+    size_t vertexCount = 0;
+
+    int attribute(const char* name) const {
+        auto it = gp.attributes.find(name);
+        return it == gp.attributes.end() ? -1 : it->second;
+    }
+    // The attribute's accessor, checked to have one element per vertex; base == null when absent.
+    AccessorView view(const char* name) const {
+        const int a = attribute(name);
+        if (a < 0) return {};
+        AccessorView v = viewAccessor(model, a, path + ".attributes." + name);
+        if (v.count != vertexCount)
+            throw LoadError{label + ": " + name + " has " + std::to_string(v.count) + " elements but POSITION has " + std::to_string(vertexCount)};
+        return v;
+    }
+    // meshes[m].primitives[p].extras.canopy of the file's JSON, or null.
+    const json* extras(int meshIndex, int primIndex) const;
+};
+
+// object[key], or null when `object` is no object or has no such member.
+const json* member(const json* object, const char* key) {
+    if (!object || !object->is_object()) return nullptr;
+    const auto it = object->find(key);
+    return it == object->end() ? nullptr : &*it;
+}
+const json* element(const json* array, int index) {
+    return array && array->is_array() && index >= 0 && size_t(index) < array->size() ? &(*array)[size_t(index)] : nullptr;
+}
+
+const json* PrimitiveSource::extras(int meshIndex, int primIndex) const {
+    const json* prim = element(member(element(member(&document, "meshes"), meshIndex), "primitives"), primIndex);
+    const json* canopy = member(member(prim, "extras"), "canopy");
+    return canopy && canopy->is_object() ? canopy : nullptr;
+}
+
+// The scale a Canopy-written COLOR_0 was divided by (accessors[i].extras.canopy.scale), 1 otherwise.
+float colorScaleOf(const json& document, int accessor) {
+    const json* scale = member(member(member(element(member(&document, "accessors"), accessor), "extras"), "canopy"), "scale");
+    return scale && scale->is_number() && std::isfinite(scale->get<double>()) && scale->get<double>() > 0 ? float(scale->get<double>()) : 1.f;
+}
+
+void readPositions(const PrimitiveSource& src, const AccessorView& pos, const glm::dmat4& world, scene::Primitive& p) {
+    p.positions.resize(src.vertexCount);
+    for (size_t i = 0; i < src.vertexCount; ++i) {
+        const glm::dvec3 local(pos.component(i, 0), pos.component(i, 1), pos.component(i, 2));
+        if (!std::isfinite(local.x) || !std::isfinite(local.y) || !std::isfinite(local.z))
+            throw LoadError{src.label + ": vertex " + std::to_string(i) + " has a non-finite (NaN/Inf) position"};
+        const glm::dvec4 w = world * glm::dvec4(local, 1.0);
+        p.positions[i] = glm::vec3(w);
+        if (!std::isfinite(p.positions[i].x) || !std::isfinite(p.positions[i].y) || !std::isfinite(p.positions[i].z))
+            throw LoadError{src.label + ": vertex " + std::to_string(i) + " is non-finite after the node transform"};
+    }
+}
+
+std::vector<glm::vec2> readTexcoords(const PrimitiveSource& src, const char* name, std::vector<std::string>& warnings) {
+    const AccessorView v = src.view(name);
+    std::vector<glm::vec2> out;
+    if (src.attribute(name) < 0) return out;
+    out.resize(src.vertexCount);
+    bool bad = false;
+    for (size_t i = 0; i < src.vertexCount; ++i) {
+        glm::vec2 uv(float(v.component(i, 0)), v.components > 1 ? float(v.component(i, 1)) : 0.f);
+        if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = glm::vec2(0.f), bad = true;
+        out[i] = uv;
+    }
+    if (bad) warnings.push_back(src.label + ": non-finite " + name + " values were replaced by 0");
+    return out;
+}
+
+// NORMAL by the inverse transpose, TANGENT by the matrix itself (it lies in the surface); a mirror
+// flips the tangent frame's handedness.
+void readNormalsAndTangents(const PrimitiveSource& src, const glm::dmat4& world, scene::Primitive& p) {
+    const glm::dmat3 linear(world);
+    const glm::dmat3 normalMatrix = glm::transpose(glm::inverse(linear));
+    if (src.attribute("NORMAL") >= 0) {
+        const AccessorView v = src.view("NORMAL");
+        p.normals.resize(src.vertexCount);
+        for (size_t i = 0; i < src.vertexCount; ++i) {
+            const glm::dvec3 n = normalMatrix * glm::dvec3(v.component(i, 0), v.component(i, 1), v.component(i, 2));
+            const double len = glm::length(n);
+            p.normals[i] = len > 1e-20 && std::isfinite(len) ? glm::vec3(n / len) : glm::vec3(0.f, 1.f, 0.f);
+        }
+    }
+    if (src.attribute("TANGENT") >= 0) {
+        const AccessorView v = src.view("TANGENT");
+        if (v.components != 4) throw LoadError{src.label + ": TANGENT is not VEC4"};
+        const double mirror = glm::determinant(linear) < 0.0 ? -1.0 : 1.0;
+        p.tangents.resize(src.vertexCount);
+        for (size_t i = 0; i < src.vertexCount; ++i) {
+            const glm::dvec3 t = linear * glm::dvec3(v.component(i, 0), v.component(i, 1), v.component(i, 2));
+            const double len = glm::length(t);
+            const double w = v.component(i, 3) < 0.0 ? -mirror : mirror;
+            p.tangents[i] = glm::vec4(len > 1e-20 && std::isfinite(len) ? glm::vec3(t / len) : glm::vec3(1.f, 0.f, 0.f), float(w));
+        }
+    }
+}
+
+// _LEAF_ID, COLOR_0 and the baked attributes (_CANOPY_AO, _CANOPY_AO_BACK, _CANOPY_VISIBILITY).
+void readExtraAttributes(const PrimitiveSource& src, scene::Primitive& p, bool* hadLeafIds) {
+    const size_t n = src.vertexCount;
+    if (src.attribute("COLOR_0") >= 0) {
+        const AccessorView v = src.view("COLOR_0");
+        p.colors.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            glm::vec4 c(1.f);
+            for (int k = 0; k < std::min(v.components, 4); ++k) c[k] = float(v.component(i, k));
+            p.colors[i] = c;
+        }
+    }
+    if (src.attribute("_LEAF_ID") >= 0) {
+        const AccessorView v = src.view("_LEAF_ID");
+        p.leafIds.resize(n);
+        for (size_t i = 0; i < n; ++i) p.leafIds[i] = v.integer(i);
+        *hadLeafIds = true;
+    }
+    if (src.attribute("_CANOPY_AO") >= 0) {
+        readVec3s(src.view("_CANOPY_AO"), p.ambientFront);
+    } else if (src.attribute("_CANOPY_AO_BACK") >= 0 && src.attribute("COLOR_0") >= 0) {
+        // Older Canopy files keep the front term in COLOR_0 only (divided by a recorded scale, if any).
+        const float scale = colorScaleOf(src.document, src.attribute("COLOR_0"));
+        p.ambientFront.resize(n);
+        for (size_t i = 0; i < n; ++i) p.ambientFront[i] = glm::vec3(p.colors[i]) * scale;
+    }
+    if (src.attribute("_CANOPY_AO_BACK") >= 0) readVec3s(src.view("_CANOPY_AO_BACK"), p.ambientBack);
+    if (src.attribute("_CANOPY_VISIBILITY") >= 0) {
+        const AccessorView v = src.view("_CANOPY_VISIBILITY");
+        p.visibility.resize(n);
+        for (size_t i = 0; i < n; ++i) p.visibility[i] = glm::vec2(float(v.component(i, 0)), v.components > 1 ? float(v.component(i, 1)) : 0.f);
+    }
+}
+
+// Indices (or the implicit 0..n-1 of a non-indexed primitive), range-checked.
+void readIndices(const PrimitiveSource& src, scene::Primitive& p, std::vector<std::string>& warnings) {
+    if (src.gp.indices >= 0) {
+        const AccessorView v = viewAccessor(src.model, src.gp.indices, src.path + ".indices");
+        if (v.components != 1 || (v.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+                                  v.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                                  v.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
+            throw LoadError{src.label + ": indices must be SCALAR unsigned byte/short/int"};
+        p.indices.resize(v.count);
+        for (size_t i = 0; i < v.count; ++i) {
+            const uint32_t idx = v.integer(i);
+            if (idx >= src.vertexCount)
+                throw LoadError{src.label + ": index " + std::to_string(idx) + " at position " + std::to_string(i) + " is out of range (" +
+                                std::to_string(src.vertexCount) + " vertices)"};
+            p.indices[i] = idx;
+        }
+    } else {
+        p.indices.resize(src.vertexCount);
+        for (size_t i = 0; i < src.vertexCount; ++i) p.indices[i] = uint32_t(i);
+    }
+    if (p.indices.size() % 3 != 0) {
+        warnings.push_back(src.label + ": index count " + std::to_string(p.indices.size()) + " is not a multiple of 3; the rest is dropped");
+        p.indices.resize(p.indices.size() / 3 * 3);
+    }
+}
+
+void loadPrimitive(const tinygltf::Model& model, const json& document, const Instance& inst, int meshIndex, int primIndex,
                    int defaultMaterial, scene::Scene& s, bool* hadLeafIds, size_t* flattened) {
     const tinygltf::Mesh& mesh = model.meshes[size_t(meshIndex)];
     const tinygltf::Primitive& gp = mesh.primitives[size_t(primIndex)];
+    if (gp.mode != TINYGLTF_MODE_TRIANGLES && gp.mode != -1) return;  // named in the "not supported" warning
     const std::string meshName = mesh.name.empty() ? model.nodes[size_t(inst.node)].name : mesh.name;
-    const std::string label = "mesh '" + meshName + "' primitive " + std::to_string(primIndex);
-    if (gp.mode != TINYGLTF_MODE_TRIANGLES && gp.mode != -1) {
-        s.warnings.push_back(label + ": mode " + std::to_string(gp.mode) + " is not TRIANGLES; skipped");
-        return;
-    }
-    const auto attribute = [&](const char* name) -> int {
-        auto it = gp.attributes.find(name);
-        return it == gp.attributes.end() ? -1 : it->second;
+    PrimitiveSource src{model, gp, document, "mesh '" + meshName + "' primitive " + std::to_string(primIndex),
+                        "meshes[" + std::to_string(meshIndex) + "].primitives[" + std::to_string(primIndex) + "]", 0};
+    const int positionAccessor = src.attribute("POSITION");
+    if (positionAccessor < 0) throw LoadError{src.label + ": missing POSITION attribute"};
+    const AccessorView pos = viewAccessor(model, positionAccessor, src.path + ".attributes.POSITION");
+    if (pos.components != 3) throw LoadError{src.label + ": POSITION is not VEC3"};
+    src.vertexCount = pos.count;
+    if (src.vertexCount >= (size_t(1) << 32)) throw LoadError{src.label + ": too many vertices"};
+    const auto countFlattened = [&](size_t n) {
+        *flattened += n;
+        if (*flattened > kMaxSceneVertices)
+            throw LoadError{src.label + ": the flattened scene exceeds " + std::to_string(kMaxSceneVertices) +
+                            " vertices and indices (too many node instances of large meshes)"};
     };
-    const int positionAccessor = attribute("POSITION");
-    if (positionAccessor < 0) throw LoadError{label + ": missing POSITION attribute"};
-    const AccessorView pos = viewAccessor(model, positionAccessor, label + " POSITION");
-    if (pos.components != 3) throw LoadError{label + ": POSITION is not VEC3"};
-    const size_t vertexCount = pos.count;
-    if (vertexCount >= (size_t(1) << 32)) throw LoadError{label + ": too many vertices"};
-    // Indices are counted once their accessor is checked (below); the positions count now.
-    *flattened += vertexCount;
-    if (*flattened > kMaxSceneVertices)
-        throw LoadError{label + ": the flattened scene exceeds " + std::to_string(kMaxSceneVertices) +
-                        " vertices and indices (too many node instances of large meshes)"};
-    const auto sameCount = [&](const AccessorView& v, const char* name) {
-        if (v.count != vertexCount)
-            throw LoadError{label + ": " + name + " has " + std::to_string(v.count) + " elements but POSITION has " + std::to_string(vertexCount)};
-    };
+    countFlattened(src.vertexCount);  // indices are counted once their accessor is checked
 
     scene::Primitive p;
     p.name = meshName + " / " + std::to_string(primIndex);
     p.gltfMesh = meshIndex;
     p.gltfPrimitive = primIndex;
     p.gltfNode = inst.node;
-    const std::string materialName =
-        gp.material >= 0 && size_t(gp.material) < model.materials.size() ? model.materials[size_t(gp.material)].name : std::string();
+    p.gltfInstance = inst.instance;
+    p.world = glm::mat4(inst.world);
     p.material = gp.material >= 0 && size_t(gp.material) < model.materials.size() ? gp.material : defaultMaterial;
-    p.surface = classifyPrimitive(options, materialName, meshName);
-
-    const glm::dmat4& world = inst.world;
-    const glm::dmat3 normalMatrix = glm::transpose(glm::inverse(glm::dmat3(world)));
-    p.positions.resize(vertexCount);
-    for (size_t i = 0; i < vertexCount; ++i) {
-        const glm::dvec3 local(pos.component(i, 0), pos.component(i, 1), pos.component(i, 2));
-        if (!std::isfinite(local.x) || !std::isfinite(local.y) || !std::isfinite(local.z))
-            throw LoadError{label + ": vertex " + std::to_string(i) + " has a non-finite (NaN/Inf) position"};
-        const glm::dvec4 w = world * glm::dvec4(local, 1.0);
-        p.positions[i] = glm::vec3(w);
-        if (!std::isfinite(p.positions[i].x) || !std::isfinite(p.positions[i].y) || !std::isfinite(p.positions[i].z))
-            throw LoadError{label + ": vertex " + std::to_string(i) + " is non-finite after the node transform"};
+    if (const json* recorded = src.extras(meshIndex, primIndex)) {
+        const json* c = member(recorded, "class");
+        const json* reason = member(recorded, "reason");
+        for (SurfaceClass k : {SurfaceClass::Foliage, SurfaceClass::Occluder, SurfaceClass::Receiver})
+            if (c && c->is_string() && c->get<std::string>() == scene::surfaceClassName(k)) p.recordedClass = int(k);
+        if (p.recordedClass >= 0 && reason && reason->is_string()) p.classReason = reason->get<std::string>();
     }
-    if (int a = attribute("NORMAL"); a >= 0) {
-        const AccessorView v = viewAccessor(model, a, label + " NORMAL");
-        sameCount(v, "NORMAL");
-        p.normals.resize(vertexCount);
-        for (size_t i = 0; i < vertexCount; ++i) {
-            const glm::dvec3 n = normalMatrix * glm::dvec3(v.component(i, 0), v.component(i, 1), v.component(i, 2));
-            const double len = glm::length(n);
-            p.normals[i] = len > 1e-20 && std::isfinite(len) ? glm::vec3(n / len) : glm::vec3(0.f, 1.f, 0.f);
-        }
-    }
-    if (int a = attribute("TEXCOORD_0"); a >= 0) {
-        const AccessorView v = viewAccessor(model, a, label + " TEXCOORD_0");
-        sameCount(v, "TEXCOORD_0");
-        p.texcoords.resize(vertexCount);
-        bool bad = false;
-        for (size_t i = 0; i < vertexCount; ++i) {
-            glm::vec2 uv(float(v.component(i, 0)), v.components > 1 ? float(v.component(i, 1)) : 0.f);
-            if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = glm::vec2(0.f), bad = true;
-            p.texcoords[i] = uv;
-        }
-        if (bad) s.warnings.push_back(label + ": non-finite TEXCOORD_0 values were replaced by 0");
-    }
-    if (int a = attribute("COLOR_0"); a >= 0) {
-        const AccessorView v = viewAccessor(model, a, label + " COLOR_0");
-        sameCount(v, "COLOR_0");
-        p.colors.resize(vertexCount);
-        for (size_t i = 0; i < vertexCount; ++i) {
-            glm::vec4 c(1.f);
-            for (int k = 0; k < std::min(v.components, 4); ++k) c[k] = float(v.component(i, k));
-            p.colors[i] = c;
-        }
-    }
-    if (int a = attribute("_LEAF_ID"); a >= 0) {
-        const AccessorView v = viewAccessor(model, a, label + " _LEAF_ID");
-        sameCount(v, "_LEAF_ID");
-        p.leafIds.resize(vertexCount);
-        for (size_t i = 0; i < vertexCount; ++i) p.leafIds[i] = v.integer(i);
-        *hadLeafIds = true;
-    }
-    const int aoFront = attribute("_CANOPY_AO"), aoBack = attribute("_CANOPY_AO_BACK"), visibility = attribute("_CANOPY_VISIBILITY");
-    if (aoFront >= 0) {
-        const AccessorView v = viewAccessor(model, aoFront, label + " _CANOPY_AO");
-        sameCount(v, "_CANOPY_AO");
-        readVec3s(v, p.ambientFront);
-    } else if (aoBack >= 0 && attribute("COLOR_0") >= 0) {
-        // Our own export writes the front term to COLOR_0 when the primitive had none.
-        p.ambientFront.resize(vertexCount);
-        for (size_t i = 0; i < vertexCount; ++i) p.ambientFront[i] = glm::vec3(p.colors[i]);
-    }
-    if (aoBack >= 0) {
-        const AccessorView v = viewAccessor(model, aoBack, label + " _CANOPY_AO_BACK");
-        sameCount(v, "_CANOPY_AO_BACK");
-        readVec3s(v, p.ambientBack);
-    }
-    if (visibility >= 0) {
-        const AccessorView v = viewAccessor(model, visibility, label + " _CANOPY_VISIBILITY");
-        sameCount(v, "_CANOPY_VISIBILITY");
-        p.visibility.resize(vertexCount);
-        for (size_t i = 0; i < vertexCount; ++i)
-            p.visibility[i] = glm::vec2(float(v.component(i, 0)), v.components > 1 ? float(v.component(i, 1)) : 0.f);
-    }
-
-    // Indices (or the implicit 0..n-1 of a non-indexed primitive).
-    if (gp.indices >= 0) {
-        const AccessorView v = viewAccessor(model, gp.indices, label + " indices");
-        if (v.components != 1 || (v.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
-                                  v.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-                                  v.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
-            throw LoadError{label + ": indices must be SCALAR unsigned byte/short/int"};
-        p.indices.resize(v.count);
-        for (size_t i = 0; i < v.count; ++i) {
-            const uint32_t idx = v.integer(i);
-            if (idx >= vertexCount)
-                throw LoadError{label + ": index " + std::to_string(idx) + " at position " + std::to_string(i) + " is out of range (" +
-                                std::to_string(vertexCount) + " vertices)"};
-            p.indices[i] = idx;
-        }
-    } else {
-        p.indices.resize(vertexCount);
-        for (size_t i = 0; i < vertexCount; ++i) p.indices[i] = uint32_t(i);
-    }
-    *flattened += p.indices.size();
-    if (*flattened > kMaxSceneVertices)
-        throw LoadError{label + ": the flattened scene exceeds " + std::to_string(kMaxSceneVertices) +
-                        " vertices and indices (too many node instances of large meshes)"};
-    if (p.indices.size() % 3 != 0) {
-        s.warnings.push_back(label + ": index count " + std::to_string(p.indices.size()) + " is not a multiple of 3; the rest is dropped");
-        p.indices.resize(p.indices.size() / 3 * 3);
-    }
+    readPositions(src, pos, inst.world, p);
+    readNormalsAndTangents(src, inst.world, p);
+    p.texcoords = readTexcoords(src, "TEXCOORD_0", s.warnings);
+    p.texcoords1 = readTexcoords(src, "TEXCOORD_1", s.warnings);
+    readExtraAttributes(src, p, hadLeafIds);
+    readIndices(src, p, s.warnings);
+    countFlattened(p.indices.size());
     // A mirroring transform turns counter-clockwise into clockwise: restore CCW = front.
-    if (glm::determinant(glm::dmat3(world)) < 0.0)
+    if (glm::determinant(glm::dmat3(inst.world)) < 0.0)
         for (size_t t = 0; t + 2 < p.indices.size(); t += 3) std::swap(p.indices[t + 1], p.indices[t + 2]);
-    if (p.surface != SurfaceClass::Foliage) p.leafIds.clear();
+    const scene::Material* material = p.material >= 0 ? &s.materials[size_t(p.material)] : nullptr;
+    if (material && material->normalTexture >= 0 && p.tangents.empty()) scene::generateTangents(p, material->normalTexCoord);
     s.primitives.push_back(std::move(p));
+}
+
+// Scene::textures: one per decoded glTF image.
+std::vector<int> loadTextures(const tinygltf::Model& model, const ImageLoadState& images, scene::Scene& s) {
+    std::vector<int> imageToTexture(model.images.size(), -1);
+    for (size_t i = 0; i < model.images.size(); ++i) {
+        const tinygltf::Image& img = model.images[i];
+        scene::Texture t;
+        t.name = !img.uri.empty() ? img.uri : (!img.name.empty() ? img.name : "image " + std::to_string(i));
+        if (std::find(images.undecodable.begin(), images.undecodable.end(), int(i)) != images.undecodable.end()) continue;
+        if (img.image.empty()) {
+            // tinygltf keeps going when an external image is missing; so do we, loudly.
+            s.warnings.push_back("texture '" + t.name + "' is missing or could not be read; it is ignored");
+            continue;
+        }
+        if (!toRgba8(img, &t)) {
+            s.warnings.push_back("texture '" + t.name + "' has an unsupported pixel layout; it is ignored");
+            continue;
+        }
+        imageToTexture[i] = int(s.textures.size());
+        s.textures.push_back(std::move(t));
+    }
+    return imageToTexture;
+}
+
+// extras.canopy.bake of a file canopy bake wrote: name -> JSON value text.
+void loadBakeSettings(const json& document, scene::Scene& s) {
+    const json* bake = member(member(member(&document, "extras"), "canopy"), "bake");
+    if (!bake || !bake->is_object()) return;
+    for (auto it = bake->begin(); it != bake->end(); ++it) s.bakeSettings.emplace_back(it.key(), it->dump());
 }
 
 void loadInto(const std::vector<unsigned char>& bytes, const std::string& path, const LoadOptions& options, scene::Scene& s) {
     tinygltf::Model model;
+    json document;
     ImageLoadState images;
     images.decode = options.loadTextures;
     images.warnings = &s.warnings;
     std::string problem;
-    if (!options.loadTextures) images.decode = false;
-    if (!parseModel(bytes, path, &images, &model, &s.warnings, &problem)) throw LoadError{problem};
+    if (!parseModel(bytes, path, &images, &model, &s.warnings, &problem, &document)) throw LoadError{problem};
     images.encoded.clear();  // not needed when loading
 
-    // Textures: one Scene::Texture per decoded glTF image.
-    std::vector<int> imageToTexture(model.images.size(), -1);
-    if (options.loadTextures) {
-        for (size_t i = 0; i < model.images.size(); ++i) {
-            const tinygltf::Image& img = model.images[i];
-            scene::Texture t;
-            t.name = !img.uri.empty() ? img.uri : (!img.name.empty() ? img.name : "image " + std::to_string(i));
-            if (std::find(images.undecodable.begin(), images.undecodable.end(), int(i)) != images.undecodable.end()) continue;
-            if (img.image.empty()) {
-                // tinygltf keeps going when an external image is missing; so do we, loudly.
-                s.warnings.push_back("texture '" + t.name + "' is missing or could not be read; it is ignored");
-                continue;
-            }
-            if (!toRgba8(img, &t)) {
-                s.warnings.push_back("texture '" + t.name + "' has an unsupported pixel layout; it is ignored");
-                continue;
-            }
-            imageToTexture[i] = int(s.textures.size());
-            s.textures.push_back(std::move(t));
-        }
-    }
+    const std::vector<int> imageToTexture = options.loadTextures ? loadTextures(model, images, s) : std::vector<int>(model.images.size(), -1);
     loadMaterials(model, options, imageToTexture, s);
     int defaultMaterial = -1;
     bool needsDefault = false;
@@ -827,8 +1038,10 @@ void loadInto(const std::vector<unsigned char>& bytes, const std::string& path, 
         if (size_t(meshIndex) >= model.meshes.size())
             throw LoadError{"node " + std::to_string(inst.node) + " names mesh " + std::to_string(meshIndex) + " which does not exist"};
         for (size_t pi = 0; pi < model.meshes[size_t(meshIndex)].primitives.size(); ++pi)
-            loadPrimitive(model, inst, meshIndex, int(pi), options, defaultMaterial, s, &hadLeafIds, &flattened);
+            loadPrimitive(model, document, inst, meshIndex, int(pi), defaultMaterial, s, &hadLeafIds, &flattened);
     }
+    loadBakeSettings(document, s);
+    scene::classifyScene(s, options.rules);
     scene::splitLeaves(s, hadLeafIds);
 }
 
@@ -887,8 +1100,47 @@ std::string mimeOf(const std::vector<unsigned char>& bytes, const std::string& f
     return fallback.empty() ? "image/png" : fallback;
 }
 
-// Everything into buffer 0 (a GLB has one BIN chunk; a .gltf gets one data URI), images included.
-void consolidateBuffers(tinygltf::Model& model, const ImageLoadState& images) {
+// True for an image URI that names a file inside the glTF's folder (no scheme, not absolute, no "..").
+bool isLocalRelativeUri(const std::string& uri) {
+    if (uri.empty() || uri.find(':') != std::string::npos || uri[0] == '/' || uri[0] == '\\') return false;
+    for (const fs::path& part : fs::path(uri))
+        if (part == "..") return false;
+    return true;
+}
+
+// %XX decoding of a URI path (glTF URIs are RFC 3986).
+std::string uriDecode(const std::string& uri) {
+    std::string out;
+    for (size_t i = 0; i < uri.size(); ++i) {
+        if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+            out.push_back(char(std::stoi(uri.substr(i + 1, 2), nullptr, 16)));
+            i += 2;
+        } else {
+            out.push_back(uri[i]);
+        }
+    }
+    return out;
+}
+
+std::string uriEncode(const std::string& name) {
+    std::string out;
+    for (unsigned char c : name) {
+        if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~') {
+            out.push_back(char(c));
+        } else {
+            char b[4];
+            std::snprintf(b, sizeof b, "%%%02X", unsigned(c));
+            out += b;
+        }
+    }
+    return out;
+}
+
+// Everything into buffer 0 (a GLB has one BIN chunk; a .gltf one .bin file). Images go into it too,
+// except, with `keepExternalImages`, those the input keeps as files beside it: they keep their URIs
+// and are listed in `external` (image index) to be copied beside the output.
+void consolidateBuffers(tinygltf::Model& model, const ImageLoadState& images, bool keepExternalImages, std::vector<int>* external) {
     if (model.buffers.empty()) model.buffers.emplace_back();
     std::vector<size_t> offsets(model.buffers.size(), 0);
     for (size_t b = 1; b < model.buffers.size(); ++b) {
@@ -910,6 +1162,10 @@ void consolidateBuffers(tinygltf::Model& model, const ImageLoadState& images) {
         if (img.bufferView >= 0) continue;  // already inside a buffer
         auto it = images.encoded.find(int(i));
         if (it == images.encoded.end()) continue;  // missing on input: keep its URI
+        if (keepExternalImages && isLocalRelativeUri(img.uri)) {
+            external->push_back(int(i));
+            continue;
+        }
         img.bufferView = appendBufferView(model, it->second.data(), it->second.size(), 0, 0);
         img.mimeType = mimeOf(it->second, img.mimeType);
         img.uri.clear();
@@ -941,7 +1197,264 @@ std::string lowerExtension(const std::string& path) {
     return ext;
 }
 
-void saveInto(const std::string& inputPath, const scene::Scene& s, const std::string& outputPath) {
+// ---- what the saved file records ----
+
+tinygltf::Value toValue(const json& j) {
+    if (j.is_boolean()) return tinygltf::Value(j.get<bool>());
+    if (j.is_number_integer()) return tinygltf::Value(int(j.get<int64_t>()));
+    if (j.is_number()) return tinygltf::Value(j.get<double>());
+    if (j.is_string()) return tinygltf::Value(j.get<std::string>());
+    if (j.is_array()) {
+        tinygltf::Value::Array a;
+        for (const json& e : j) a.push_back(toValue(e));
+        return tinygltf::Value(a);
+    }
+    if (j.is_object()) {
+        tinygltf::Value::Object o;
+        for (auto it = j.begin(); it != j.end(); ++it) o[it.key()] = toValue(*it);
+        return tinygltf::Value(o);
+    }
+    return tinygltf::Value();
+}
+
+// extras[key] = value on a glTF object's extras, keeping the others; extras that are not an object
+// (glTF allows any JSON) are left as they are and false is returned.
+bool setExtra(tinygltf::Value& extras, const std::string& key, tinygltf::Value value) {
+    if (extras.Type() == tinygltf::NULL_TYPE) extras = tinygltf::Value(tinygltf::Value::Object());
+    if (!extras.IsObject()) return false;
+    tinygltf::Value::Object o = extras.Get<tinygltf::Value::Object>();
+    o[key] = std::move(value);
+    extras = tinygltf::Value(o);
+    return true;
+}
+
+std::string canopyVersion() {
+    return std::to_string(CANOPY_VERSION_MAJOR) + "." + std::to_string(CANOPY_VERSION_MINOR) + "." + std::to_string(CANOPY_VERSION_PATCH);
+}
+
+// Each primitive's class and reason (its first instance decides; instances share one class).
+void recordClassification(tinygltf::Model& model, const scene::Scene& s) {
+    std::map<std::pair<int, int>, bool> done;
+    for (const scene::Primitive& p : s.primitives) {
+        if (p.gltfMesh < 0 || size_t(p.gltfMesh) >= model.meshes.size() || p.gltfPrimitive < 0 ||
+            size_t(p.gltfPrimitive) >= model.meshes[size_t(p.gltfMesh)].primitives.size() || done[{p.gltfMesh, p.gltfPrimitive}])
+            continue;
+        done[{p.gltfMesh, p.gltfPrimitive}] = true;
+        tinygltf::Value::Object record;
+        record["class"] = tinygltf::Value(std::string(scene::surfaceClassName(p.surface)));
+        if (!p.classReason.empty()) record["reason"] = tinygltf::Value(p.classReason);
+        setExtra(model.meshes[size_t(p.gltfMesh)].primitives[size_t(p.gltfPrimitive)].extras, "canopy", tinygltf::Value(record));
+    }
+}
+
+void recordFile(tinygltf::Model& model, const SaveOptions& options) {
+    const std::string generator = "Canopy " + canopyVersion();
+    model.asset.generator = model.asset.generator.empty() || model.asset.generator.rfind("Canopy ", 0) == 0
+                                ? generator
+                                : generator + " (from " + model.asset.generator + ")";
+    tinygltf::Value::Object bake;
+    for (const auto& [name, text] : options.bakeSettings) {
+        const json parsed = json::parse(text, nullptr, /*allow_exceptions*/ false);
+        bake[name] = parsed.is_discarded() ? tinygltf::Value(text) : toValue(parsed);
+    }
+    tinygltf::Value::Object canopy;
+    canopy["generator"] = tinygltf::Value(generator);
+    canopy["layout"] = tinygltf::Value(std::string("docs/assets.md, 'The baked file'"));
+    canopy["bake"] = tinygltf::Value(bake);
+    setExtra(model.extras, "canopy", tinygltf::Value(canopy));
+}
+
+// ---- which mesh every baked instance writes into ----
+
+// Key of one baked instance: (input mesh, node, EXT_mesh_gpu_instancing instance or -1).
+using InstanceKey = std::tuple<int, int, int>;
+
+bool hasBake(const scene::Primitive& p) {
+    return p.surface == SurfaceClass::Foliage && !(p.ambientFront.empty() && p.ambientBack.empty() && p.visibility.empty());
+}
+
+// A mesh drawn by several nodes has one set of vertex attributes, but every instance sits elsewhere in
+// the crown and bakes to its own values. The first instance keeps the mesh; every further one gets its
+// own copy (its primitives share the input's accessors, only the baked attributes differ). A node reached
+// twice through a shared parent (a DAG) is one node in the file: its first instance wins. A node with
+// EXT_mesh_gpu_instancing becomes a parent of one child node per instance (its TRS), each with its mesh.
+std::map<InstanceKey, int> assignMeshes(tinygltf::Model& model, const scene::Scene& s) {
+    std::map<InstanceKey, int> meshOf;
+    std::map<int, bool> meshTaken;
+    std::map<int, std::vector<tinygltf::Node>> instancedNodes;  // node -> its instances' TRS
+    for (const scene::Primitive& p : s.primitives) {
+        if (!hasBake(p)) continue;
+        if (p.gltfMesh < 0 || size_t(p.gltfMesh) >= model.meshes.size() || p.gltfPrimitive < 0 ||
+            size_t(p.gltfPrimitive) >= model.meshes[size_t(p.gltfMesh)].primitives.size() || p.gltfNode < 0 ||
+            size_t(p.gltfNode) >= model.nodes.size() || model.nodes[size_t(p.gltfNode)].mesh != p.gltfMesh)
+            throw LoadError{"primitive '" + p.name + "' does not come from this glTF file"};
+        const InstanceKey key{p.gltfMesh, p.gltfNode, p.gltfInstance};
+        if (meshOf.count(key)) continue;
+        int mesh = p.gltfMesh;
+        if (meshTaken[p.gltfMesh]) {
+            tinygltf::Mesh copy = model.meshes[size_t(p.gltfMesh)];
+            copy.name += (copy.name.empty() ? "" : " ") + std::string("(node ") + std::to_string(p.gltfNode) +
+                         (p.gltfInstance >= 0 ? " instance " + std::to_string(p.gltfInstance) : std::string()) + ")";
+            model.meshes.push_back(std::move(copy));
+            mesh = int(model.meshes.size() - 1);
+        }
+        meshTaken[p.gltfMesh] = true;
+        meshOf[key] = mesh;
+        if (p.gltfInstance < 0) {
+            model.nodes[size_t(p.gltfNode)].mesh = mesh;
+            continue;
+        }
+        auto [it, inserted] = instancedNodes.try_emplace(p.gltfNode);
+        if (inserted) it->second = gpuInstances(model, p.gltfNode);
+        if (size_t(p.gltfInstance) >= it->second.size())
+            throw LoadError{"primitive '" + p.name + "' names an instance the file does not have"};
+        tinygltf::Node child = it->second[size_t(p.gltfInstance)];
+        if (child.rotation.size() == 4) {  // normalised integer quaternions are not exactly unit
+            const double len = std::sqrt(child.rotation[0] * child.rotation[0] + child.rotation[1] * child.rotation[1] +
+                                         child.rotation[2] * child.rotation[2] + child.rotation[3] * child.rotation[3]);
+            for (double& q : child.rotation) q = len > 0 ? q / len : 0.0;
+            if (!(len > 0)) child.rotation = {0, 0, 0, 1};
+        }
+        child.mesh = mesh;
+        child.name = model.nodes[size_t(p.gltfNode)].name + " instance " + std::to_string(p.gltfInstance);
+        model.nodes.push_back(std::move(child));
+        model.nodes[size_t(p.gltfNode)].children.push_back(int(model.nodes.size() - 1));
+    }
+    // Instanced nodes now draw through their children; the extension goes where no node uses it.
+    for (auto& [node, instances] : instancedNodes) {
+        model.nodes[size_t(node)].mesh = -1;
+        model.nodes[size_t(node)].extensions.erase("EXT_mesh_gpu_instancing");
+    }
+    if (!instancedNodes.empty()) {
+        bool used = false;
+        for (const tinygltf::Node& n : model.nodes) used = used || n.extensions.count("EXT_mesh_gpu_instancing");
+        if (!used)
+            for (auto* list : {&model.extensionsUsed, &model.extensionsRequired})
+                list->erase(std::remove(list->begin(), list->end(), "EXT_mesh_gpu_instancing"), list->end());
+    }
+    return meshOf;
+}
+
+// A COLOR_0 accessor Canopy wrote (it carries extras.canopy).
+bool isCanopyColor(const tinygltf::Model& model, int accessor) {
+    return accessor >= 0 && size_t(accessor) < model.accessors.size() && model.accessors[size_t(accessor)].extras.IsObject() &&
+           model.accessors[size_t(accessor)].extras.Has("canopy");
+}
+
+void writeBakedAttributes(tinygltf::Model& model, const scene::Primitive& p, int meshIndex) {
+    tinygltf::Primitive& gp = model.meshes[size_t(meshIndex)].primitives[size_t(p.gltfPrimitive)];
+    const std::string label = "mesh " + std::to_string(meshIndex) + " primitive " + std::to_string(p.gltfPrimitive);
+    auto posIt = gp.attributes.find("POSITION");
+    if (posIt == gp.attributes.end()) throw LoadError{label + ": missing POSITION"};
+    const AccessorView pos = viewAccessor(model, posIt->second, label + " POSITION");
+    const size_t n = pos.count;
+    const auto check = [&](size_t size, const char* what) {
+        if (size != 0 && size != n)
+            throw LoadError{label + ": " + what + " has " + std::to_string(size) + " values but the input primitive has " +
+                            std::to_string(n) + " vertices (was the scene loaded from this file?)"};
+    };
+    check(p.ambientFront.size(), "ambientFront");
+    check(p.ambientBack.size(), "ambientBack");
+    check(p.visibility.size(), "visibility");
+    if (!p.ambientFront.empty()) {
+        // The HDR term in _CANOPY_AO; COLOR_0, where viewers show it, gets the term scaled into [0, 1]
+        // (colour accessors must stay in range) unless the input primitive has a COLOR_0 of its own.
+        // A COLOR_0 next to _CANOPY_AO_BACK without _CANOPY_AO is one an older Canopy wrote.
+        const auto color = gp.attributes.find("COLOR_0");
+        const bool hasColor = color != gp.attributes.end();
+        const bool colorIsOurs =
+            hasColor && (isCanopyColor(model, color->second) || (gp.attributes.count("_CANOPY_AO_BACK") && !gp.attributes.count("_CANOPY_AO")));
+        gp.attributes["_CANOPY_AO"] = appendFloatAccessor(model, p.ambientFront, TINYGLTF_TYPE_VEC3, "_CANOPY_AO");
+        if (!hasColor || colorIsOurs) {
+            float scale = 1.f;
+            for (const glm::vec3& v : p.ambientFront)
+                for (int k = 0; k < 3; ++k)
+                    if (std::isfinite(v[k])) scale = std::max(scale, v[k]);
+            std::vector<glm::vec3> shown(n);
+            for (size_t i = 0; i < n; ++i)
+                for (int k = 0; k < 3; ++k)
+                    shown[i][k] = std::isfinite(p.ambientFront[i][k]) ? std::clamp(p.ambientFront[i][k] / scale, 0.f, 1.f) : 0.f;
+            const int a = appendFloatAccessor(model, shown, TINYGLTF_TYPE_VEC3, "COLOR_0");
+            tinygltf::Value::Object record;
+            record["scale"] = tinygltf::Value(double(scale));
+            record["of"] = tinygltf::Value(std::string("_CANOPY_AO"));
+            setExtra(model.accessors[size_t(a)].extras, "canopy", tinygltf::Value(record));
+            gp.attributes["COLOR_0"] = a;
+        }
+    }
+    if (!p.ambientBack.empty())
+        gp.attributes["_CANOPY_AO_BACK"] = appendFloatAccessor(model, p.ambientBack, TINYGLTF_TYPE_VEC3, "_CANOPY_AO_BACK");
+    if (!p.visibility.empty())
+        gp.attributes["_CANOPY_VISIBILITY"] = appendFloatAccessor(model, p.visibility, TINYGLTF_TYPE_VEC2, "_CANOPY_VISIBILITY");
+}
+
+// ---- writing ----
+
+// A file written beside the output under a temporary name, renamed into place with it.
+struct SideFile {
+    fs::path temp, final;
+};
+
+fs::path temporaryBeside(const fs::path& final) {
+    return final.parent_path() / ("." + final.filename().string() + ".tmp" + std::to_string(::getpid()));
+}
+
+void writeSideFile(const fs::path& final, const unsigned char* data, size_t size, std::vector<SideFile>& files) {
+    std::error_code ec;
+    if (!final.parent_path().empty()) fs::create_directories(final.parent_path(), ec);
+    const fs::path temp = temporaryBeside(final);
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    if (out && size) out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
+    if (out) out.close();
+    if (!out) {
+        fs::remove(temp, ec);
+        throw LoadError{"could not write " + temp.string()};
+    }
+    files.push_back({temp, final});
+}
+
+// The .gltf JSON with buffer 0 written as FINAL_STEM.bin beside it, and the input's external images
+// copied beside it (under their relative URIs) unless they already are the same files.
+std::string gltfTextAndSideFiles(tinygltf::Model& model, const ImageLoadState& images, const std::vector<int>& external,
+                                 const std::string& inputPath, const fs::path& finalPath, std::vector<SideFile>& files) {
+    const fs::path outDir = finalPath.parent_path(), inDir = fs::path(inputPath).parent_path();
+    const std::string binName = finalPath.stem().string() + ".bin";
+    std::vector<unsigned char> bin;
+    std::swap(bin, model.buffers[0].data);
+    const size_t binBytes = bin.size();
+    writeSideFile(outDir / binName, bin.data(), bin.size(), files);
+    for (int i : external) {
+        const std::string relative = uriDecode(model.images[size_t(i)].uri);
+        std::error_code ec;
+        if (fs::exists(outDir / relative, ec) && fs::equivalent(outDir / relative, inDir / relative, ec)) continue;
+        const std::vector<unsigned char>& bytes = images.encoded.at(i);
+        writeSideFile(outDir / relative, bytes.data(), bytes.size(), files);
+    }
+    tinygltf::TinyGLTF writer;
+    writer.SetImageWriter(&writeImageCallback, nullptr);
+    std::ostringstream text;
+    bool ok = false;
+    try {
+        ok = writer.WriteGltfSceneToStream(&model, text, /*prettyPrint*/ true, /*writeBinary*/ false);
+    } catch (...) {
+        ok = false;
+    }
+    std::swap(bin, model.buffers[0].data);
+    if (!ok) throw LoadError{"could not serialise the glTF JSON"};
+    json doc = json::parse(text.str(), nullptr, false);
+    if (doc.is_discarded() || !doc.contains("buffers") || !doc["buffers"].is_array() || doc["buffers"].empty())
+        throw LoadError{"could not serialise the glTF JSON"};
+    doc["buffers"][0]["uri"] = uriEncode(binName);
+    doc["buffers"][0]["byteLength"] = binBytes;
+    return doc.dump(2) + "\n";
+}
+
+void removeSideFiles(const std::vector<SideFile>& files) {
+    std::error_code ec;
+    for (const SideFile& f : files) fs::remove(f.temp, ec);
+}
+
+void saveInto(const std::string& inputPath, const scene::Scene& s, const std::string& outputPath, const SaveOptions& options) {
     const std::string ext = lowerExtension(outputPath);
     if (ext != ".glb" && ext != ".gltf") throw LoadError{"output must end in .glb or .gltf"};
     tinygltf::Model model;
@@ -952,94 +1465,73 @@ void saveInto(const std::string& inputPath, const scene::Scene& s, const std::st
     if (!readRegularFile(inputPath, &bytes, &problem) || !parseModel(bytes, inputPath, &images, &model, nullptr, &problem))
         throw LoadError{problem};
 
-    const auto hasBake = [](const scene::Primitive& p) {
-        return p.surface == SurfaceClass::Foliage && !(p.ambientFront.empty() && p.ambientBack.empty() && p.visibility.empty());
-    };
-    // A mesh drawn by several nodes has one set of vertex attributes, but every instance sits elsewhere in
-    // the crown and bakes to its own values. The first node keeps the mesh; every further node gets its
-    // own copy (its primitives share the input's accessors, only the baked attributes differ), so each
-    // instance keeps its own ambient term. A node reached twice through a shared parent (a DAG) is one
-    // node in the file: its first instance wins.
-    std::map<std::pair<int, int>, int> meshOfInstance;  // (input mesh, node) -> mesh written for that node
-    std::map<int, int> meshOwner;                       // input mesh -> node that keeps it
-    for (const scene::Primitive& p : s.primitives) {
-        if (!hasBake(p)) continue;
-        if (p.gltfMesh < 0 || size_t(p.gltfMesh) >= model.meshes.size() || p.gltfPrimitive < 0 ||
-            size_t(p.gltfPrimitive) >= model.meshes[size_t(p.gltfMesh)].primitives.size() || p.gltfNode < 0 ||
-            size_t(p.gltfNode) >= model.nodes.size() || model.nodes[size_t(p.gltfNode)].mesh != p.gltfMesh)
-            throw LoadError{"primitive '" + p.name + "' does not come from this glTF file"};
-        if (meshOfInstance.count({p.gltfMesh, p.gltfNode})) continue;
-        if (meshOwner.emplace(p.gltfMesh, p.gltfNode).second) {
-            meshOfInstance[{p.gltfMesh, p.gltfNode}] = p.gltfMesh;
-            continue;
-        }
-        tinygltf::Mesh copy = model.meshes[size_t(p.gltfMesh)];
-        copy.name += (copy.name.empty() ? "" : " ") + std::string("(node ") + std::to_string(p.gltfNode) + ")";
-        model.meshes.push_back(std::move(copy));
-        const int copied = int(model.meshes.size() - 1);
-        model.nodes[size_t(p.gltfNode)].mesh = copied;
-        meshOfInstance[{p.gltfMesh, p.gltfNode}] = copied;
-    }
+    recordClassification(model, s);
+    const std::map<InstanceKey, int> meshOf = assignMeshes(model, s);
     std::map<std::pair<int, int>, bool> done;  // (mesh written, primitive): first instance wins
     for (const scene::Primitive& p : s.primitives) {
         if (!hasBake(p)) continue;
-        const int meshIndex = meshOfInstance.at({p.gltfMesh, p.gltfNode});
+        const int meshIndex = meshOf.at({p.gltfMesh, p.gltfNode, p.gltfInstance});
         if (done[{meshIndex, p.gltfPrimitive}]) continue;
         done[{meshIndex, p.gltfPrimitive}] = true;
-        tinygltf::Primitive& gp = model.meshes[size_t(meshIndex)].primitives[size_t(p.gltfPrimitive)];
-        const std::string label = "mesh " + std::to_string(meshIndex) + " primitive " + std::to_string(p.gltfPrimitive);
-        auto posIt = gp.attributes.find("POSITION");
-        if (posIt == gp.attributes.end()) throw LoadError{label + ": missing POSITION"};
-        const AccessorView pos = viewAccessor(model, posIt->second, label + " POSITION");
-        const size_t n = pos.count;
-        const auto check = [&](size_t size, const char* what) {
-            if (size != 0 && size != n)
-                throw LoadError{label + ": " + what + " has " + std::to_string(size) + " values but the input primitive has " +
-                                std::to_string(n) + " vertices (was the scene loaded from this file?)"};
-        };
-        check(p.ambientFront.size(), "ambientFront");
-        check(p.ambientBack.size(), "ambientBack");
-        check(p.visibility.size(), "visibility");
-        if (!p.ambientFront.empty()) {
-            // COLOR_0 is the portable place for it (viewers show it); keep an existing COLOR_0 intact.
-            // A COLOR_0 next to _CANOPY_AO_BACK without _CANOPY_AO is a front term we wrote before.
-            const bool hasColor = gp.attributes.count("COLOR_0") != 0;
-            const bool colorIsOurs = hasColor && gp.attributes.count("_CANOPY_AO_BACK") && !gp.attributes.count("_CANOPY_AO");
-            if (!hasColor || colorIsOurs) {
-                gp.attributes["COLOR_0"] = appendFloatAccessor(model, p.ambientFront, TINYGLTF_TYPE_VEC3, "COLOR_0");
-                gp.attributes.erase("_CANOPY_AO");  // a stale copy would win when reading back
-            } else {
-                gp.attributes["_CANOPY_AO"] = appendFloatAccessor(model, p.ambientFront, TINYGLTF_TYPE_VEC3, "_CANOPY_AO");
-            }
-        }
-        if (!p.ambientBack.empty())
-            gp.attributes["_CANOPY_AO_BACK"] = appendFloatAccessor(model, p.ambientBack, TINYGLTF_TYPE_VEC3, "_CANOPY_AO_BACK");
-        if (!p.visibility.empty())
-            gp.attributes["_CANOPY_VISIBILITY"] = appendFloatAccessor(model, p.visibility, TINYGLTF_TYPE_VEC2, "_CANOPY_VISIBILITY");
+        writeBakedAttributes(model, p, meshIndex);
     }
     ensurePositionBounds(model, inputPath);
-    consolidateBuffers(model, images);
+    recordFile(model, options);
+    const bool binary = ext == ".glb";
+    std::vector<int> externalImages;
+    consolidateBuffers(model, images, /*keepExternalImages*/ !binary, &externalImages);
 
     const fs::path out(outputPath);
     std::error_code ec;
     if (fs::is_directory(out, ec)) throw LoadError{"output is a directory"};
+    std::vector<SideFile> sideFiles;
+    std::string text;
+    if (!binary) {
+        try {
+            text = gltfTextAndSideFiles(model, images, externalImages, inputPath, options.finalPath.empty() ? out : fs::path(options.finalPath),
+                                        sideFiles);
+        } catch (...) {
+            removeSideFiles(sideFiles);
+            throw;
+        }
+    }
     const fs::path temp = out.parent_path() / (out.filename().string() + ".tmp" + std::to_string(::getpid()));
     tinygltf::TinyGLTF writer;
     writer.SetImageWriter(&writeImageCallback, nullptr);
-    const bool binary = ext == ".glb";
     bool ok = false;
     try {
-        ok = writer.WriteGltfSceneToFile(&model, temp.string(), /*embedImages*/ true, /*embedBuffers*/ true, /*prettyPrint*/ !binary, binary);
+        if (binary) {
+            ok = writer.WriteGltfSceneToFile(&model, temp.string(), /*embedImages*/ true, /*embedBuffers*/ true, /*prettyPrint*/ false, binary);
+        } else {
+            std::ofstream f(temp, std::ios::binary | std::ios::trunc);
+            f.write(text.data(), std::streamsize(text.size()));
+            f.close();
+            ok = bool(f);
+        }
     } catch (...) {
         ok = false;
     }
     if (!ok) {
         fs::remove(temp, ec);
+        removeSideFiles(sideFiles);
         throw LoadError{"could not write " + temp.string()};
+    }
+    if (options.sideFiles) {
+        for (const SideFile& f : sideFiles) options.sideFiles->emplace_back(f.temp.string(), f.final.string());
+    } else {
+        for (const SideFile& f : sideFiles) {
+            fs::rename(f.temp, f.final, ec);
+            if (ec) {
+                fs::remove(temp, ec);
+                removeSideFiles(sideFiles);
+                throw LoadError{"could not rename " + f.temp.string() + " into place: " + ec.message()};
+            }
+        }
     }
     fs::rename(temp, out, ec);
     if (ec) {
         fs::remove(temp, ec);
+        if (!options.sideFiles) removeSideFiles(sideFiles);
         throw LoadError{"could not rename the temporary file into place: " + ec.message()};
     }
 }
@@ -1101,8 +1593,13 @@ Result loadSceneFromMemory(const void* data, size_t size, const std::string& nam
 }
 
 Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath, std::string* error) {
+    return saveScene(inputPath, scene, outputPath, SaveOptions{}, error);
+}
+
+Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath, const SaveOptions& options,
+                 std::string* error) {
     try {
-        saveInto(inputPath, scene, outputPath);
+        saveInto(inputPath, scene, outputPath, options);
         return Result::Success;
     } catch (const LoadError& e) {
         if (error) *error = outputPath + ": " + e.message + " (input " + inputPath + ")";

@@ -1,9 +1,9 @@
-// CPU scene model helpers: classification by name, leaf splitting, bounds, and the packing of a
-// scene into the flat arrays Canopy's GeometryDesc / AlphaMaskDesc point into.
+// CPU scene model helpers: leaf splitting, bounds, texture transforms, tangents, and the packing of a
+// scene into the flat arrays Canopy's GeometryDesc / AlphaMaskDesc point into (classification:
+// classify.cpp).
 #include <canopy/scene.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <numeric>
 #include <unordered_map>
@@ -53,18 +53,6 @@ void boundsOf(const Scene& scene, const SurfaceClass* only, glm::vec3* lo, glm::
     if (hi) *hi = mx;
 }
 
-std::string lowercase(const std::string& s) {
-    std::string out(s);
-    for (char& c : out) c = char(std::tolower(static_cast<unsigned char>(c)));
-    return out;
-}
-
-bool containsAny(const std::string& haystackLower, const std::vector<std::string>& patterns) {
-    for (const std::string& p : patterns)
-        if (!p.empty() && haystackLower.find(lowercase(p)) != std::string::npos) return true;
-    return false;
-}
-
 struct UnionFind {
     std::vector<uint32_t> parent;
     explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
@@ -97,15 +85,58 @@ float materialTransparency(const Scene& scene, int material, float fallback) {
 void Scene::bounds(SurfaceClass surface, glm::vec3* lo, glm::vec3* hi) const { boundsOf(*this, &surface, lo, hi); }
 void Scene::boundsAll(glm::vec3* lo, glm::vec3* hi) const { boundsOf(*this, nullptr, lo, hi); }
 
-SurfaceClass classify(const std::string& materialName, const std::string& meshName, const ClassifyRules& rules) {
-    // The material says what a surface looks like, so it is asked first; foliage patterns win over
-    // occluder patterns within one name ("leaf_twig" is foliage).
-    for (const std::string* name : {&materialName, &meshName}) {
-        const std::string lower = lowercase(*name);
-        if (containsAny(lower, rules.foliage)) return SurfaceClass::Foliage;
-        if (containsAny(lower, rules.occluder)) return SurfaceClass::Occluder;
+glm::mat3 TextureTransform::matrix() const {
+    // KHR_texture_transform: T * R * S with R = [cos sin; -sin cos] (rotation in the extension's sense).
+    const float c = std::cos(rotation), s = std::sin(rotation);
+    glm::mat3 t(1.f), r(1.f), sc(1.f);
+    t[2] = glm::vec3(offset, 1.f);
+    r[0] = glm::vec3(c, -s, 0.f);
+    r[1] = glm::vec3(s, c, 0.f);
+    sc[0][0] = scale.x;
+    sc[1][1] = scale.y;
+    return t * r * sc;
+}
+
+void generateTangents(Primitive& p, int texCoord) {
+    const std::vector<glm::vec2>& uvs = texCoord == 1 ? p.texcoords1 : p.texcoords;
+    const size_t n = p.positions.size();
+    p.tangents.clear();
+    p.tangentsGenerated = false;
+    if (n == 0 || uvs.size() != n || p.normals.size() != n) return;
+    std::vector<glm::dvec3> tan(n, glm::dvec3(0.0)), bitan(n, glm::dvec3(0.0));
+    for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+        const uint32_t i[3] = {p.indices[t], p.indices[t + 1], p.indices[t + 2]};
+        if (i[0] >= n || i[1] >= n || i[2] >= n) continue;
+        const glm::dvec3 e1 = glm::dvec3(p.positions[i[1]]) - glm::dvec3(p.positions[i[0]]);
+        const glm::dvec3 e2 = glm::dvec3(p.positions[i[2]]) - glm::dvec3(p.positions[i[0]]);
+        const glm::dvec2 d1 = glm::dvec2(uvs[i[1]]) - glm::dvec2(uvs[i[0]]), d2 = glm::dvec2(uvs[i[2]]) - glm::dvec2(uvs[i[0]]);
+        const double det = d1.x * d2.y - d2.x * d1.y;
+        if (!(std::fabs(det) > 1e-20) || !std::isfinite(det)) continue;
+        // Area-weighted: the un-normalised derivatives carry the triangle's size.
+        const glm::dvec3 sdir = (e1 * d2.y - e2 * d1.y) / det, tdir = (e2 * d1.x - e1 * d2.x) / det;
+        const double area = 0.5 * glm::length(glm::cross(e1, e2));
+        const double ls = glm::length(sdir), lt = glm::length(tdir);
+        for (uint32_t v : i) {
+            if (ls > 0 && std::isfinite(ls)) tan[v] += area * sdir / ls;
+            if (lt > 0 && std::isfinite(lt)) bitan[v] += area * tdir / lt;
+        }
     }
-    return SurfaceClass::Receiver;
+    p.tangents.resize(n);
+    for (size_t v = 0; v < n; ++v) {
+        const glm::dvec3 nrm(p.normals[v]);
+        glm::dvec3 t = tan[v] - nrm * glm::dot(nrm, tan[v]);
+        double len = glm::length(t);
+        if (!(len > 1e-12) || !std::isfinite(len)) {
+            // No uv gradient here: any unit vector perpendicular to the normal.
+            t = std::fabs(nrm.x) < 0.9 ? glm::cross(nrm, glm::dvec3(1, 0, 0)) : glm::cross(nrm, glm::dvec3(0, 1, 0));
+            len = glm::length(t);
+            if (!(len > 1e-12)) t = glm::dvec3(1, 0, 0), len = 1;
+        }
+        t /= len;
+        const double w = glm::dot(glm::cross(nrm, t), bitan[v]) < 0.0 ? -1.0 : 1.0;
+        p.tangents[v] = glm::vec4(glm::vec3(t), float(w));
+    }
+    p.tangentsGenerated = true;
 }
 
 void splitLeaves(Scene& scene, bool primitivesHaveLeafIdAttribute) {

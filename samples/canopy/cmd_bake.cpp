@@ -139,6 +139,8 @@ public:
         entries_.push_back({temp.string(), finalPath});
         return temp.string();
     }
+    // A temporary someone else wrote (saveScene's files beside a .gltf), renamed with the others.
+    void adopt(const std::string& temp, const std::string& finalPath) { entries_.push_back({temp, finalPath}); }
     bool commit(std::string* error) {
         for (const Entry& e : entries_) {
             std::error_code ec;
@@ -293,10 +295,7 @@ int runBake(const BakeOptions& o) {
 #ifdef CANOPY_RUNNER_HAS_GLTF
         progress.step("loading " + o.scenePath);
         gltf::LoadOptions load;
-        if (!o.foliage.empty()) load.rules.foliage = o.foliage;
-        if (!o.occluder.empty()) load.rules.occluder = o.occluder;
-        // Exact names given to --receiver win over the patterns.
-        for (const std::string& name : o.receiver) load.overrides.emplace_back(name, scene::SurfaceClass::Receiver);
+        load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
         load.defaultLeafTransparency = float(o.leafTransparency);
         if (gltf::loadScene(o.scenePath, load, &scene, &error) != Result::Success) {
             if (error.find(o.scenePath) == std::string::npos) error = o.scenePath + ": " + error;
@@ -308,8 +307,8 @@ int runBake(const BakeOptions& o) {
 #endif
     }
     const std::string label = o.scenePath.empty() ? scene.source : o.scenePath;
-    if (!scene.hasFoliage())
-        return fail(label + ": the scene has no foliage (no mesh or material matched; name it with --foliage PATTERN)");
+    std::fputs(scene::formatClassificationTable(scene, "canopy bake: ").c_str(), stderr);
+    if (!scene.hasFoliage()) return fail(label + ": " + scene::noFoliageMessage(scene));
     const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, /*includeOccluders*/ true, o.maskSize);
     {
         size_t occluderPrims = 0;
@@ -426,7 +425,16 @@ int runBake(const BakeOptions& o) {
 #ifdef CANOPY_RUNNER_HAS_GLTF
         progress.step("writing " + o.output);
         const std::string temp = pending.add(o.output);
-        if (gltf::saveScene(o.scenePath, scene, temp, &error) != Result::Success) {
+        std::vector<std::pair<std::string, std::string>> sideFiles;
+        gltf::SaveOptions save{o.output, &sideFiles, {}};
+        save.bakeSettings = {{"resolution", std::to_string(o.resolution)}, {"supersample", std::to_string(o.supersample)},
+                             {"exponent", number(o.exponent)}, {"normalisation", o.normalisation},
+                             {"environment", o.envPath.empty() ? "[" + o.ambient + "]" : o.envPath},
+                             {"leaf_transparency", number(o.leafTransparency)}, {"front_color", "[" + o.frontColor + "]"},
+                             {"back_color", "[" + o.backColor + "]"}, {"mask_size", std::to_string(o.maskSize)}};
+        const Result saved = gltf::saveScene(o.scenePath, scene, temp, save, &error);
+        for (const auto& [written, final] : sideFiles) pending.adopt(written, final);
+        if (saved != Result::Success) {
             // saveScene names the temporary; name the file the user asked for.
             for (size_t at; (at = error.find(temp)) != std::string::npos;) error.replace(at, temp.size(), o.output);
             return fail(error);
@@ -526,10 +534,9 @@ void addBakeCommand(CLI::App& app) {
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves")->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,
-                    "glTF: mesh/material name substring classed as foliage (repeatable; replaces leaf, leaves, foliage, needle, frond)");
-    cmd->add_option("--occluder", options->occluder,
-                    "glTF: name substring classed as occluder (repeatable; replaces trunk, bark, branch, stem, wood, twig)");
-    cmd->add_option("--receiver", options->receiver, "glTF: exact mesh/material name forced to receiver (repeatable)");
+                    "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
+    cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
+    cmd->add_option("--receiver", options->receiver, "glTF: force names containing NAME to receiver (repeatable)");
     cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
     cmd->add_flag("--validation", options->validation, "Enable Vulkan validation (errors fail the bake)");
     cmd->add_flag("-q,--quiet", options->quiet, "No progress lines");

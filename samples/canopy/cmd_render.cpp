@@ -139,12 +139,7 @@ int runRender(const RenderOptions& o) {
         if (!std::filesystem::exists(o.scenePath)) return fail(o.scenePath + ": no such file");
 #ifdef CANOPY_RUNNER_HAS_GLTF
         gltf::LoadOptions load;
-        if (!o.foliage.empty()) load.rules.foliage = o.foliage;
-        if (!o.occluder.empty()) load.rules.occluder = o.occluder;
-        if (!o.receiver.empty()) {
-            // Receivers are "everything else"; explicit receiver names win over the other patterns.
-            for (const std::string& name : o.receiver) load.overrides.emplace_back(name, scene::SurfaceClass::Receiver);
-        }
+        load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
         const Result r = gltf::loadScene(o.scenePath, load, &scene, &error);
         if (r != Result::Success) {
             if (error.find(o.scenePath) == std::string::npos) error = o.scenePath + ": " + error;
@@ -156,13 +151,13 @@ int runRender(const RenderOptions& o) {
 #endif
     }
     const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
+    std::fputs(scene::formatClassificationTable(scene, "canopy render: ").c_str(), stderr);
     // A scene without foliage is almost always a classification mistake (the leaves' names match no
     // pattern), so the runner refuses it by default. With --allow-no-foliage it renders the scene the
     // way an engine would: lit normally, with no Canopy pass, allocation or Context (docs/features.md).
     if (!scene.hasFoliage()) {
         if (!o.allowNoFoliage)
-            return fail(sceneLabel + ": the scene has no foliage (no mesh or material matched the foliage patterns; "
-                                     "name them with --foliage PATTERN, or pass --allow-no-foliage to render it without Canopy)");
+            return fail(sceneLabel + ": " + scene::noFoliageMessage(scene) + "; or pass --allow-no-foliage to render it without Canopy");
         std::fprintf(stderr, "canopy render: %s: the scene has no foliage: rendering it without Canopy\n",
                      sceneLabel.c_str());
     }
@@ -311,12 +306,9 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
     cmd->add_flag("--no-ground", options->noGround, "Embedded tree: leave out the ground plane");
     cmd->add_option("--foliage", options->foliage,
-                    "glTF: mesh/material name substring classed as foliage (repeatable; replaces the defaults "
-                    "leaf, leaves, foliage, needle, frond)");
-    cmd->add_option("--occluder", options->occluder,
-                    "glTF: name substring classed as occluder (repeatable; replaces trunk, bark, branch, stem, wood, twig)");
-    cmd->add_option("--receiver", options->receiver,
-                    "glTF: exact mesh/material name forced to receiver (repeatable); unmatched names are receivers");
+                    "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
+    cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
+    cmd->add_option("--receiver", options->receiver, "glTF: force names containing NAME to receiver (repeatable)");
     cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
     cmd->add_flag("--validation", options->validation,
                   "Enable VK_LAYER_KHRONOS_validation; any validation error fails the run");
