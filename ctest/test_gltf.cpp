@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "gltf_test_assets.h"
 #include "test_host.h"
 #include <nlohmann/json.hpp>
 
@@ -24,160 +25,12 @@ namespace {
 
 fs::path tempDir() { return canopy::test::processTempDir(); }
 
-void writeFile(const fs::path& path, const void* data, size_t size) {
-    std::ofstream out(path, std::ios::binary);
-    out.write(static_cast<const char*>(data), std::streamsize(size));
-}
+void writeFile(const fs::path& path, const void* data, size_t size) { canopy::test::writeBytes(path, data, size); }
 void writeFile(const fs::path& path, const std::string& s) { writeFile(path, s.data(), s.size()); }
-std::vector<uint8_t> readFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+std::vector<uint8_t> readFile(const fs::path& path) { return canopy::test::readBytes(path); }
 
-// ---- a tiny PNG encoder (stored deflate blocks) so texture tests know every texel ----
-uint32_t crc32(const uint8_t* data, size_t n, uint32_t crc = 0) {
-    crc = ~crc;
-    for (size_t i = 0; i < n; ++i) {
-        crc ^= data[i];
-        for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-    }
-    return ~crc;
-}
-void putBE32(std::vector<uint8_t>& v, uint32_t x) {
-    for (int s = 24; s >= 0; s -= 8) v.push_back(uint8_t(x >> s));
-}
-std::vector<uint8_t> encodePng(uint32_t w, uint32_t h, const std::vector<uint8_t>& rgba) {
-    std::vector<uint8_t> raw;
-    for (uint32_t y = 0; y < h; ++y) {
-        raw.push_back(0);  // filter: none
-        raw.insert(raw.end(), rgba.begin() + y * w * 4, rgba.begin() + (y + 1) * w * 4);
-    }
-    std::vector<uint8_t> z = {0x78, 0x01};
-    for (size_t off = 0; off < raw.size() || off == 0; off += 65535) {
-        const size_t len = std::min<size_t>(65535, raw.size() - off);
-        z.push_back(off + len >= raw.size() ? 1 : 0);
-        z.push_back(uint8_t(len));
-        z.push_back(uint8_t(len >> 8));
-        z.push_back(uint8_t(~len));
-        z.push_back(uint8_t(~len >> 8));
-        z.insert(z.end(), raw.begin() + off, raw.begin() + off + len);
-        if (raw.empty()) break;
-    }
-    uint32_t a = 1, b = 0;
-    for (uint8_t c : raw) a = (a + c) % 65521, b = (b + a) % 65521;
-    putBE32(z, (b << 16) | a);
-    std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
-    auto chunk = [&](const char* type, const std::vector<uint8_t>& data) {
-        putBE32(png, uint32_t(data.size()));
-        std::vector<uint8_t> td(type, type + 4);
-        td.insert(td.end(), data.begin(), data.end());
-        png.insert(png.end(), td.begin(), td.end());
-        putBE32(png, crc32(td.data(), td.size()));
-    };
-    std::vector<uint8_t> ihdr;
-    putBE32(ihdr, w);
-    putBE32(ihdr, h);
-    ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0});
-    chunk("IHDR", ihdr);
-    chunk("IDAT", z);
-    chunk("IEND", {});
-    return png;
-}
-
-// ---- a glTF writer independent of the loader ----
-struct GltfBuilder {
-    json doc = {{"asset", {{"version", "2.0"}}}, {"scenes", json::array({json{{"nodes", json::array()}}})}, {"scene", 0},
-                {"nodes", json::array()}, {"meshes", json::array()}, {"accessors", json::array()},
-                {"bufferViews", json::array()}, {"materials", json::array()}};
-    std::vector<uint8_t> bin;
-
-    int view(const void* data, size_t size, int target = 0, int stride = 0) {
-        while (bin.size() % 4) bin.push_back(0);
-        json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
-        if (target) v["target"] = target;
-        if (stride) v["byteStride"] = stride;
-        const auto* b = static_cast<const uint8_t*>(data);
-        bin.insert(bin.end(), b, b + size);
-        doc["bufferViews"].push_back(v);
-        return int(doc["bufferViews"].size() - 1);
-    }
-    int accessor(int bufferView, int componentType, size_t count, const char* type) {
-        doc["accessors"].push_back({{"bufferView", bufferView}, {"componentType", componentType}, {"count", count}, {"type", type}});
-        return int(doc["accessors"].size() - 1);
-    }
-    int floats(const std::vector<float>& v, const char* type, int comps) {
-        const int a = accessor(view(v.data(), v.size() * 4, 34962), 5126, v.size() / size_t(comps), type);
-        if (std::string(type) == "VEC3" && !v.empty()) {
-            json mn = json::array(), mx = json::array();
-            for (int k = 0; k < 3; ++k) {
-                float lo = INFINITY, hi = -INFINITY;
-                for (size_t i = size_t(k); i < v.size(); i += 3) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
-                mn.push_back(lo);
-                mx.push_back(hi);
-            }
-            doc["accessors"][size_t(a)]["min"] = mn;
-            doc["accessors"][size_t(a)]["max"] = mx;
-        }
-        return a;
-    }
-    template <typename T>
-    int indices(const std::vector<T>& idx) {
-        const int ct = sizeof(T) == 1 ? 5121 : sizeof(T) == 2 ? 5123 : 5125;
-        return accessor(view(idx.data(), idx.size() * sizeof(T), 34963), ct, idx.size(), "SCALAR");
-    }
-    int material(json m) {
-        doc["materials"].push_back(std::move(m));
-        return int(doc["materials"].size() - 1);
-    }
-    // A mesh with one primitive; returns the mesh index.
-    int mesh(const std::string& name, json attributes, int indicesAccessor, int materialIndex, int mode = -1) {
-        json prim = {{"attributes", std::move(attributes)}};
-        if (indicesAccessor >= 0) prim["indices"] = indicesAccessor;
-        if (materialIndex >= 0) prim["material"] = materialIndex;
-        if (mode >= 0) prim["mode"] = mode;
-        doc["meshes"].push_back({{"name", name}, {"primitives", json::array({prim})}});
-        return int(doc["meshes"].size() - 1);
-    }
-    int node(json n, bool root) {
-        doc["nodes"].push_back(std::move(n));
-        const int i = int(doc["nodes"].size() - 1);
-        if (root) doc["scenes"][0]["nodes"].push_back(i);
-        return i;
-    }
-    // Writes .gltf + external .bin, or .glb.
-    fs::path write(const std::string& name, bool glb) {
-        json d = doc;
-        if (d["materials"].empty()) d.erase("materials");
-        const fs::path path = tempDir() / name;
-        if (glb) {
-            d["buffers"] = json::array({json{{"byteLength", bin.size()}}});
-            std::string js = d.dump();
-            while (js.size() % 4) js.push_back(' ');
-            std::vector<uint8_t> b = bin;
-            while (b.size() % 4) b.push_back(0);
-            std::vector<uint8_t> out;
-            auto u32 = [&](uint32_t x) {
-                for (int s = 0; s < 32; s += 8) out.push_back(uint8_t(x >> s));
-            };
-            out.insert(out.end(), {'g', 'l', 'T', 'F'});
-            u32(2);
-            u32(uint32_t(12 + 8 + js.size() + 8 + b.size()));
-            u32(uint32_t(js.size()));
-            out.insert(out.end(), {'J', 'S', 'O', 'N'});
-            out.insert(out.end(), js.begin(), js.end());
-            u32(uint32_t(b.size()));
-            out.insert(out.end(), {'B', 'I', 'N', 0});
-            out.insert(out.end(), b.begin(), b.end());
-            writeFile(path, out.data(), out.size());
-        } else {
-            const std::string binName = name + ".bin";
-            writeFile(tempDir() / binName, bin.data(), bin.size());
-            d["buffers"] = json::array({json{{"byteLength", bin.size()}, {"uri", binName}}});
-            writeFile(path, d.dump(1));
-        }
-        return path;
-    }
-};
+using canopy::test::encodePng;
+using canopy::test::GltfBuilder;
 
 // Unit quad in the XY plane (normal +Z), 4 vertices, with uvs.
 struct Quad {
@@ -235,7 +88,7 @@ TEST(GltfLoad, ZUpCentimetreHierarchyBecomesYUpMetres) {
         const int child = b.node({{"mesh", mesh}, {"translation", {50, 0, 100}}, {"rotation", {0, 0, std::sqrt(0.5), std::sqrt(0.5)}}}, false);
         const int mid = b.node({{"children", {child}}, {"name", "Root"}}, false);
         b.node({{"children", {mid}}, {"matrix", rootMatrix}}, true);
-        const Scene s = loadOk(b.write(glb ? "hier.glb" : "hier.gltf", glb));
+        const Scene s = loadOk(b.write(tempDir(), glb ? "hier.glb" : "hier.gltf", glb));
         ASSERT_EQ(s.primitives.size(), 1u);
         const Primitive& p = s.primitives[0];
         EXPECT_EQ(p.surface, SurfaceClass::Foliage);
@@ -261,7 +114,7 @@ TEST(GltfLoad, NormalsUseInverseTransposeAndMirrorsKeepWinding) {
     const int mesh = b.mesh("plane", {{"POSITION", b.floats(pos, "VEC3", 3)}, {"NORMAL", b.floats(nrm, "VEC3", 3)}}, -1, -1);
     b.node({{"mesh", mesh}, {"scale", {1, 4, 1}}}, true);
     b.node({{"mesh", mesh}, {"scale", {-1, 1, 1}}}, true);  // mirror
-    const Scene s = loadOk(b.write("normals.gltf", false));
+    const Scene s = loadOk(b.write(tempDir(), "normals.gltf", false));
     ASSERT_EQ(s.primitives.size(), 2u);
     // Scaled: edges (1,0,0) and (0,4,-1) -> normal (0,1,4)/sqrt17.
     const float k = float(1.0 / std::sqrt(17.0));
@@ -291,7 +144,7 @@ TEST(GltfLoad, IndexTypesAndNonIndexed) {
     const int mflat = b.mesh("leafflat", {{"POSITION", b.floats(flat, "VEC3", 3)}}, -1, -1);
     const int mlines = b.mesh("leaflines", attrs, b.indices(q.idx), -1, 1);  // LINES: skipped with a warning
     for (int m : {m8, m16, m32, mflat, mlines}) b.node({{"mesh", m}, {"translation", {3.0 * m, 0, 0}}}, true);
-    const Scene s = loadOk(b.write("indices.glb", true));
+    const Scene s = loadOk(b.write(tempDir(), "indices.glb", true));
     ASSERT_EQ(s.primitives.size(), 4u);
     for (int i = 0; i < 3; ++i) EXPECT_EQ(s.primitives[size_t(i)].indices, q.idx) << s.primitives[size_t(i)].name;
     EXPECT_EQ(s.primitives[3].indices, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5}));
@@ -321,7 +174,7 @@ TEST(GltfLoad, MaterialsTransmissionAndSpecularGlossiness) {
     b.doc["extensionsUsed"] = {"KHR_materials_diffuse_transmission", "KHR_materials_pbrSpecularGlossiness"};
     gltf::LoadOptions opt;
     opt.defaultLeafTransparency = 0.25f;
-    const Scene s = loadOk(b.write("materials.gltf", false), opt);
+    const Scene s = loadOk(b.write(tempDir(), "materials.gltf", false), opt);
     ASSERT_EQ(s.materials.size(), 4u);
     EXPECT_EQ(s.materials[0].alphaMode, AlphaMode::Mask);
     EXPECT_FLOAT_EQ(s.materials[0].alphaCutoff, 0.4f);
@@ -364,7 +217,7 @@ TEST(GltfLoad, TexturesDecodedMissingOrBrokenAreWarnings) {
     const int broken = b.material({{"name", "leaf_broken"}, {"alphaMode", "MASK"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 2}}}}}});
     int n = 0;
     for (int m : {good, missing, broken}) b.node({{"mesh", b.mesh("card", attrs, b.indices(q.idx), m)}, {"translation", {2.0 * n++, 0, 0}}}, true);
-    const fs::path path = b.write("textures.gltf", false);
+    const fs::path path = b.write(tempDir(), "textures.gltf", false);
     const Scene s = loadOk(path);
     ASSERT_EQ(s.textures.size(), 1u);
     EXPECT_EQ(s.textures[0].width, 2u);
@@ -407,7 +260,7 @@ TEST(GltfLoad, LeafIdAndBakedAttributes) {
                   {"_CANOPY_VISIBILITY", b.floats(vis, "VEC2", 2)}};
     b.node({{"mesh", b.mesh("leaves", attrs, b.indices(idx), -1)}}, true);
     // Vertices 1 and 2 are shared: a triangle takes the id of its first vertex.
-    const Scene s = loadOk(b.write("leafid.glb", true));
+    const Scene s = loadOk(b.write(tempDir(), "leafid.glb", true));
     ASSERT_EQ(s.leaves.size(), 2u);
     EXPECT_EQ(s.leaves[0].triangleCount, 2u);
     EXPECT_EQ(s.leaves[1].firstTriangle, 2u);
@@ -445,7 +298,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         int indices = b.indices(q.idx);
         b.node({{"mesh", b.mesh("leaf", attrs, indices, -1)}}, true);
         mutate(b);
-        return b.write(name, glb);
+        return b.write(tempDir(), name, glb);
     };
     // Good control file: loads.
     loadOk(quadFile("control.glb", true, [](GltfBuilder&) {}));
@@ -479,7 +332,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         q.idx[4] = 17;
         json attrs = quadAttributes(b, q);
         b.node({{"mesh", b.mesh("leaf", attrs, b.indices(q.idx), -1)}}, true);
-        expectError(b.write("index_range.gltf", false), "index out of range");
+        expectError(b.write(tempDir(), "index_range.gltf", false), "index out of range");
     }
     // NaN and Inf positions.
     for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
@@ -490,7 +343,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         b.doc["accessors"][0].erase("min");
         b.doc["accessors"][0].erase("max");
         b.node({{"mesh", b.mesh("leaf", attrs, b.indices(q.idx), -1)}}, true);
-        expectError(b.write(std::isnan(bad) ? "nan.glb" : "inf.glb", true), "non-finite position");
+        expectError(b.write(tempDir(), std::isnan(bad) ? "nan.glb" : "inf.glb", true), "non-finite position");
     }
     // Missing POSITION.
     expectError(quadFile("no_position.gltf", false, [](GltfBuilder& b) { b.doc["meshes"][0]["primitives"][0]["attributes"].erase("POSITION"); }),
@@ -507,7 +360,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         Quad q;
         json attrs = quadAttributes(b, q);
         b.node({{"mesh", b.mesh("ground", attrs, b.indices(q.idx), -1)}}, true);
-        const Scene s = loadOk(b.write("no_foliage.gltf", false));
+        const Scene s = loadOk(b.write(tempDir(), "no_foliage.gltf", false));
         EXPECT_FALSE(s.hasFoliage());
         EXPECT_TRUE(s.hasReceivers());
     }
@@ -597,7 +450,7 @@ TEST(GltfSave, RoundTripKeepsBakedValuesExactly) {
     b.node({{"mesh", b.mesh("leaves_a", attrs, b.indices(q.idx), -1)}}, true);
     b.node({{"mesh", b.mesh("leaves_b", withColor, b.indices(q.idx), -1)}, {"translation", {3, 0, 0}}}, true);
     b.node({{"mesh", b.mesh("trunk", attrs, b.indices(q.idx), -1)}, {"translation", {6, 0, 0}}}, true);
-    const fs::path input = b.write("roundtrip_in.gltf", false);
+    const fs::path input = b.write(tempDir(), "roundtrip_in.gltf", false);
     Scene s = loadOk(input);
     fillBaked(s);
     for (const char* outName : {"roundtrip_out.glb", "roundtrip_out.gltf"}) {
@@ -642,7 +495,7 @@ TEST(GltfSave, InstancedMeshKeepsEveryInstancesBake) {
     const int parent = b.node({{"translation", {3, 0, 0}}, {"children", json::array()}}, true);
     b.doc["nodes"][size_t(parent)]["children"].push_back(b.node({{"mesh", leaves}, {"translation", {0, 2, 0}}}, false));
     b.node({{"mesh", leaves}, {"translation", {-3, 0, 0}}}, true);
-    const fs::path input = b.write("instanced_in.glb", true);
+    const fs::path input = b.write(tempDir(), "instanced_in.glb", true);
     Scene s = loadOk(input);
     ASSERT_EQ(s.primitives.size(), 3u);
     fillBaked(s);
@@ -683,7 +536,7 @@ TEST(GltfSave, FailuresLeaveNoOutput) {
     GltfBuilder b;
     Quad q;
     b.node({{"mesh", b.mesh("leaf", quadAttributes(b, q), b.indices(q.idx), -1)}}, true);
-    const fs::path input = b.write("save_in.glb", true);
+    const fs::path input = b.write(tempDir(), "save_in.glb", true);
     Scene s = loadOk(input);
     fillBaked(s);
     std::string error;
@@ -702,4 +555,165 @@ TEST(GltfSave, FailuresLeaveNoOutput) {
     EXPECT_FALSE(fs::exists(out));
     EXPECT_EQ(gltf::saveScene((tempDir() / "gone.glb").string(), s, out.string(), &error), Result::InvalidArgument);
     EXPECT_NE(error.find("gone.glb"), std::string::npos) << error;
+}
+
+// ---------------------------------------------------------------------------------------------
+// classification: what the file says, with no flags (issue 12)
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+// name hints off: only what the file says decides
+gltf::LoadOptions withoutNameHints() {
+    gltf::LoadOptions o;
+    o.rules.foliage.clear();
+    o.rules.occluder.clear();
+    o.rules.receiver.clear();
+    return o;
+}
+
+// Every primitive whose mesh name starts with a key has that class; prints the table.
+void expectClasses(const Scene& s, const std::vector<std::pair<std::string, SurfaceClass>>& expected, const std::string& what) {
+    std::printf("%s:\n%s", what.c_str(), formatClassificationTable(s, "  ").c_str());
+    for (const auto& [mesh, surface] : expected) {
+        bool seen = false;
+        for (const Primitive& p : s.primitives)
+            if (p.name.rfind(mesh, 0) == 0) {
+                seen = true;
+                EXPECT_EQ(p.surface, surface) << what << ": " << p.name << " (" << p.classReason << ")";
+                EXPECT_FALSE(p.classReason.empty()) << what << ": " << p.name;
+            }
+        EXPECT_TRUE(seen) << what << ": no mesh " << mesh;
+    }
+}
+
+fs::path quaterniusPath() {
+    const char* dir = std::getenv("CANOPY_ASSETS_DIR");
+    return fs::path(dir ? dir : "ctest/data") / "quaternius-commontree1" / "CommonTree_1.gltf";
+}
+
+}  // namespace
+
+TEST(GltfClassify, BirchNeedsNoFlags) {
+    for (bool textures : {true, false}) {
+        gltf::LoadOptions o = withoutNameHints();
+        o.loadTextures = textures;
+        const Scene s = loadOk(birchPath(), o);
+        // meshname.019_0 is the bark (material "Material.002"), meshname.020_0 the leaves.
+        expectClasses(s, {{"meshname.019_0", SurfaceClass::Occluder}, {"meshname.020_0", SurfaceClass::Foliage}},
+                      textures ? "birch" : "birch, textures not decoded");
+        const Primitive& leaves = s.primitives[1];
+        EXPECT_NE(leaves.classReason.find(textures ? "alpha BLEND" : "disconnected"), std::string::npos) << leaves.classReason;
+    }
+}
+
+TEST(GltfClassify, QuaterniusNeedsNoFlags) {
+    // Both materials are alpha MASK and double-sided: the bark's alpha cuts nothing where its uvs fall.
+    for (bool textures : {true, false}) {
+        gltf::LoadOptions o = withoutNameHints();
+        o.loadTextures = textures;
+        const Scene s = loadOk(quaterniusPath(), o);
+        ASSERT_EQ(s.primitives.size(), 2u);
+        EXPECT_EQ(s.primitives[0].surface, SurfaceClass::Occluder) << s.primitives[0].classReason;
+        EXPECT_EQ(s.primitives[1].surface, SurfaceClass::Foliage) << s.primitives[1].classReason;
+        std::printf("quaternius (textures %d):\n%s", int(textures), formatClassificationTable(s, "  ").c_str());
+        EXPECT_EQ(s.leaves.size(), 960u) << "one leaf per card";
+    }
+    // Its metadata: a normal texture named (missing from the snapshot: a warning), metallic factor 0.
+    const Scene s = loadOk(quaterniusPath());
+    EXPECT_EQ(s.materials[0].metallic, 0.f);
+    EXPECT_EQ(s.materials[0].normalTexture, -1);
+    bool warned = false;
+    for (const std::string& w : s.warnings) warned |= w.find("normal texture") != std::string::npos;
+    EXPECT_TRUE(warned);
+}
+
+TEST(GltfClassify, ProceduralTreeWrittenAsGltf) {
+    for (bool glb : {false, true}) {
+        const fs::path path = canopy::test::writeProceduralTreeAsGltf(tempDir(), glb ? "procedural.glb" : "procedural.gltf", glb);
+        const Scene s = loadOk(path, withoutNameHints());
+        expectClasses(s, {{"Object_0", SurfaceClass::Occluder}, {"Object_1", SurfaceClass::Foliage}, {"Object_2", SurfaceClass::Receiver}},
+                      "procedural tree as glTF");
+        EXPECT_EQ(s.leaves.size(), 600u);
+    }
+}
+
+TEST(GltfClassify, MadeUpAssetsWithMeaninglessNames) {
+    using canopy::test::FoliageEvidence;
+    struct Variant {
+        FoliageEvidence evidence;
+        bool terrain;
+        const char* name;
+        const char* leafReason;
+        const char* groundReason;
+    };
+    const Variant variants[] = {
+        {FoliageEvidence::AlphaTexture, false, "alpha", "alpha MASK", "flat surface below"},
+        {FoliageEvidence::CardGeometry, false, "cards", "disconnected", "flat surface below"},
+        {FoliageEvidence::DiffuseTransmission, false, "transmission", "KHR_materials_diffuse_transmission", "flat surface below"},
+        {FoliageEvidence::CardGeometry, true, "terrain", "disconnected", "much wider than the foliage"},
+    };
+    for (const Variant& v : variants)
+        for (bool glb : {false, true}) {
+            const std::string file = std::string("madeup_") + v.name + (glb ? ".glb" : ".gltf");
+            // The default name hints are on: "Object_3" / "Material.001" match none of them.
+            const Scene s = loadOk(canopy::test::writeMadeUpTree(tempDir(), file, v.evidence, glb, v.terrain));
+            expectClasses(s,
+                          {{"Object_0", SurfaceClass::Foliage},
+                           {"Object_1", SurfaceClass::Occluder},
+                           {"Object_2", SurfaceClass::Receiver},
+                           {"Object_3", SurfaceClass::Receiver}},
+                          file);
+            ASSERT_EQ(s.primitives.size(), 4u);
+            EXPECT_NE(s.primitives[0].classReason.find(v.leafReason), std::string::npos) << s.primitives[0].classReason;
+            EXPECT_NE(s.primitives[1].classReason.find("closed mesh touching the foliage"), std::string::npos) << s.primitives[1].classReason;
+            EXPECT_NE(s.primitives[2].classReason.find(v.groundReason), std::string::npos) << s.primitives[2].classReason;
+            EXPECT_TRUE(s.hasFoliage());
+        }
+}
+
+TEST(GltfClassify, OverridesWinAndTheRefusalNamesWhatItSaw) {
+    // Opaque single-part meshes with meaningless names: nothing says foliage.
+    GltfBuilder b;
+    const canopy::test::MeshData blob = canopy::test::closedSphere({0, 4, 0}, {2, 1.5f, 2}, 8, 12);
+    const canopy::test::MeshData stem = canopy::test::closedCylinder({0, 0, 0}, 3.f, 0.2f, 10);
+    b.node({{"mesh", b.mesh("Object_7", blob.attributes(b), b.indices(blob.indices), b.material({{"name", "Material.001"}}))}}, true);
+    b.node({{"mesh", b.mesh("Object_8", stem.attributes(b), b.indices(stem.indices), b.material({{"name", "Material.002"}}))}}, true);
+    const fs::path path = b.write(tempDir(), "no_evidence.gltf", false);
+    const Scene s = loadOk(path);
+    EXPECT_FALSE(s.hasFoliage());
+    const std::string message = noFoliageMessage(s);
+    std::printf("refusal: %s\n", message.c_str());
+    for (const char* name : {"Object_7", "Object_8", "Material.001", "Material.002", "--foliage"})
+        EXPECT_NE(message.find(name), std::string::npos) << name << " missing from: " << message;
+    // The override the message suggests fixes it; the rest follows from it.
+    gltf::LoadOptions o;
+    o.rules.addOverrides({"object_7"}, {}, {});
+    const Scene f = loadOk(path, o);
+    expectClasses(f, {{"Object_7", SurfaceClass::Foliage}, {"Object_8", SurfaceClass::Occluder}}, "with --foliage object_7");
+    EXPECT_EQ(f.primitives[0].classReason, "override --foliage object_7");
+    // Overrides win over what the file says, receiver first.
+    gltf::LoadOptions r;
+    r.rules.addOverrides({"Material.002"}, {}, {"Material.002"});
+    const Scene g = loadOk(path, r);
+    EXPECT_EQ(g.primitives[1].surface, SurfaceClass::Receiver);
+    EXPECT_EQ(g.primitives[1].classReason, "override --receiver Material.002");
+}
+
+TEST(GltfClassify, InstancesShareOneClassAndOneRow) {
+    GltfBuilder b;
+    const canopy::test::MeshData cards = canopy::test::leafCards(40, {0, 4, 0}, {2, 1.5f, 2}, 0.3f, 3);
+    const int mesh = b.mesh("Object_1", cards.attributes(b), b.indices(cards.indices), b.material({{"name", "Material.005"}}));
+    for (int i = 0; i < 3; ++i) b.node({{"mesh", mesh}, {"translation", {10.0 * i, 0, 0}}}, true);
+    const Scene s = loadOk(b.write(tempDir(), "three_instances.glb", true));
+    ASSERT_EQ(s.primitives.size(), 3u);
+    for (const Primitive& p : s.primitives) EXPECT_EQ(p.surface, SurfaceClass::Foliage) << p.classReason;
+    const std::vector<ClassificationRow> rows = classificationTable(s);
+    ASSERT_EQ(rows.size(), 1u);
+    EXPECT_EQ(rows[0].instances, 3u);
+    EXPECT_EQ(rows[0].triangles, 80u);
+    EXPECT_EQ(rows[0].material, "Material.005");
+    const std::string table = formatClassificationTable(s, "> ");
+    EXPECT_NE(table.find("> mesh"), std::string::npos) << table;
+    EXPECT_NE(table.find("foliage"), std::string::npos) << table;
 }

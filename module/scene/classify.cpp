@@ -19,7 +19,8 @@ namespace {
 constexpr float kAlphaCutFoliage = 0.05f;        // fraction of the surface the alpha mask removes
 constexpr size_t kCardsMinParts = 8;             // disconnected parts for "many cards"
 constexpr size_t kCardsMaxPartTriangles = 64;    // median triangles per part
-constexpr float kCardsMaxPartSize = 0.15f;       // median part diagonal / primitive diagonal
+constexpr float kCardsMaxPartSize = 0.35f;       // median part diagonal / primitive diagonal (stylised cards are large)
+constexpr float kCardsMinDepth = 0.1f;           // smallest / largest extent: cards fill a volume, tiles do not
 constexpr float kCardsMinBoundary = 0.25f;       // open edges / edges: cards are open
 constexpr float kClosedMaxBoundary = 0.30f;      // open edges / edges of a "closed" mesh
 constexpr float kFlatMaxThickness = 0.05f;       // vertical extent / horizontal extent of a flat surface
@@ -266,8 +267,10 @@ void decideFoliage(const Scene& s, const ClassifyRules& rules, Group& g) {
     if (m && (m->hasSpecularTransmission || m->hasVolume))
         return decide(g, SurfaceClass::Foliage, m->hasSpecularTransmission ? "KHR_materials_transmission" : "KHR_materials_volume");
     const Shape& sh = g.shape;
+    const glm::vec3 e = g.bounds.extent();
+    const bool fillsVolume = std::min({e.x, e.y, e.z}) >= kCardsMinDepth * std::max({e.x, e.y, e.z});
     if (sh.parts >= kCardsMinParts && sh.medianPartTriangles <= kCardsMaxPartTriangles &&
-        sh.medianPartSize <= kCardsMaxPartSize * sh.size && sh.boundaryFraction >= kCardsMinBoundary)
+        sh.medianPartSize <= kCardsMaxPartSize * sh.size && sh.boundaryFraction >= kCardsMinBoundary && fillsVolume)
         return decide(g, SurfaceClass::Foliage,
                       std::to_string(sh.parts) + " small disconnected open parts (cards, median " + std::to_string(sh.medianPartTriangles) +
                           " triangles)" + (m && m->doubleSided ? ", double-sided" : ""));
