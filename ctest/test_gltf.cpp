@@ -149,8 +149,8 @@ TEST(GltfLoad, IndexTypesAndNonIndexed) {
     for (int i = 0; i < 3; ++i) EXPECT_EQ(s.primitives[size_t(i)].indices, q.idx) << s.primitives[size_t(i)].name;
     EXPECT_EQ(s.primitives[3].indices, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5}));
     EXPECT_EQ(s.leaves.size(), 4u) << "the non-indexed quad welds into one leaf by position";
-    bool warned = false;
-    for (const std::string& w : s.warnings) warned |= w.find("leaflines") != std::string::npos;
+    bool warned = false;  // in the one "not supported" line
+    for (const std::string& w : s.warnings) warned |= w.find("LINES in mesh 'leaflines'") != std::string::npos;
     EXPECT_TRUE(warned);
 }
 
@@ -716,4 +716,311 @@ TEST(GltfClassify, InstancesShareOneClassAndOneRow) {
     const std::string table = formatClassificationTable(s, "> ");
     EXPECT_NE(table.find("> mesh"), std::string::npos) << table;
     EXPECT_NE(table.find("foliage"), std::string::npos) << table;
+}
+
+// ---------------------------------------------------------------------------------------------
+// fidelity: normal maps, metallic-roughness, KHR_texture_transform, instancing, what is ignored
+// ---------------------------------------------------------------------------------------------
+
+TEST(GltfFidelity, TextureTransformFollowsTheSpecExample) {
+    // KHR_texture_transform README: offset [0, 1], rotation pi/2, scale [0.5, 0.5] "utilizes only
+    // the lower left quadrant of the source image, rotated clockwise 90 degrees".
+    TextureTransform t;
+    t.offset = {0.f, 1.f};
+    t.rotation = 1.57079632679f;
+    t.scale = {0.5f, 0.5f};
+    const auto near = [](glm::vec2 a, glm::vec2 b) { return glm::length(a - b) < 1e-6f; };
+    EXPECT_TRUE(near(t.apply({0, 0}), {0.f, 1.f}));
+    EXPECT_TRUE(near(t.apply({1, 0}), {0.f, 0.5f}));
+    EXPECT_TRUE(near(t.apply({0, 1}), {0.5f, 1.f}));
+    EXPECT_TRUE(near(t.apply({1, 1}), {0.5f, 0.5f}));
+    // "inverts the T axis": offset [0, 1], scale [1, -1].
+    TextureTransform flip;
+    flip.offset = {0.f, 1.f};
+    flip.scale = {1.f, -1.f};
+    EXPECT_TRUE(near(flip.apply({0.25f, 0.f}), {0.25f, 1.f}));
+    EXPECT_TRUE(near(TextureTransform{}.apply({0.3f, 0.7f}), {0.3f, 0.7f}));
+}
+
+TEST(GltfFidelity, NormalMapMetallicRoughnessAndTransformAreLoaded) {
+    const std::vector<uint8_t> rgba = {128, 128, 255, 255, 128, 128, 255, 255, 128, 128, 255, 255, 128, 128, 255, 255};
+    GltfBuilder b;
+    Quad q;
+    const int normal = b.embeddedPngTexture(encodePng(2, 2, rgba));
+    const int mr = b.embeddedPngTexture(encodePng(2, 2, rgba));
+    const int base = b.embeddedPngTexture(encodePng(2, 2, rgba));
+    const int mat = b.material(
+        {{"name", "bark"},
+         {"normalTexture", {{"index", normal}, {"scale", 0.7}, {"texCoord", 1}}},
+         {"pbrMetallicRoughness",
+          {{"metallicFactor", 0.2},
+           {"roughnessFactor", 0.6},
+           {"metallicRoughnessTexture", {{"index", mr}}},
+           {"baseColorTexture",
+            {{"index", base},
+             {"extensions", {{"KHR_texture_transform", {{"offset", {0.25, 0.5}}, {"rotation", 0.3}, {"scale", {2, 3}}, {"texCoord", 1}}}}}}}}}});
+    b.doc["extensionsUsed"] = {"KHR_texture_transform"};
+    json attrs = quadAttributes(b, q);
+    attrs["TEXCOORD_1"] = b.floats({0, 0, 2, 0, 2, 2, 0, 2}, "VEC2", 2);
+    b.node({{"mesh", b.mesh("trunk", attrs, b.indices(q.idx), mat)}}, true);
+    const Scene s = loadOk(b.write(tempDir(), "fidelity.glb", true));
+    ASSERT_EQ(s.materials.size(), 1u);
+    const Material& m = s.materials[0];
+    EXPECT_EQ(m.normalTexture, normal);
+    EXPECT_FLOAT_EQ(m.normalScale, 0.7f);
+    EXPECT_EQ(m.normalTexCoord, 1);
+    EXPECT_FLOAT_EQ(m.metallic, 0.2f);
+    EXPECT_FLOAT_EQ(m.roughness, 0.6f);
+    EXPECT_EQ(m.metallicRoughnessTexture, mr);
+    EXPECT_EQ(m.baseColorTexture, base);
+    EXPECT_TRUE(m.baseColorTransform.present);
+    EXPECT_EQ(m.baseColorTransform.offset, glm::vec2(0.25f, 0.5f));
+    EXPECT_EQ(m.baseColorTransform.scale, glm::vec2(2.f, 3.f));
+    EXPECT_FLOAT_EQ(m.baseColorTransform.rotation, 0.3f);
+    EXPECT_EQ(m.baseColorTexCoord, 1) << "the extension's texCoord overrides the textureInfo's";
+    const Primitive& p = s.primitives[0];
+    ASSERT_EQ(p.texcoords1.size(), 4u);
+    EXPECT_EQ(p.texcoords1[2], glm::vec2(2.f, 2.f));
+    // No TANGENT: generated from TEXCOORD_1 (the normal map's set): u grows along +x, v along +y.
+    ASSERT_EQ(p.tangents.size(), 4u);
+    EXPECT_TRUE(p.tangentsGenerated);
+    for (const glm::vec4& t : p.tangents) {
+        expectVecNear(glm::vec3(t), {1.f, 0.f, 0.f}, 1e-5f, "generated tangent");
+        // bitangent = cross(N, T) * w must point where v grows (+y): cross(+z, +x) = +y, so w = +1.
+        EXPECT_EQ(t.w, 1.f);
+    }
+}
+
+TEST(GltfFidelity, TangentsFromTheFileFollowTheNodeAndMirrors) {
+    GltfBuilder b;
+    Quad q;
+    json attrs = quadAttributes(b, q);
+    attrs["TANGENT"] = b.floats({1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1}, "VEC4", 4);
+    const int mesh = b.mesh("trunk", attrs, b.indices(q.idx), -1);
+    b.node({{"mesh", mesh}, {"rotation", {0, 0, std::sqrt(0.5), std::sqrt(0.5)}}}, true);  // +90 deg about Z
+    b.node({{"mesh", mesh}, {"scale", {-1, 1, 1}}}, true);                                 // mirror in x
+    const Scene s = loadOk(b.write(tempDir(), "tangents.gltf", false));
+    ASSERT_EQ(s.primitives.size(), 2u);
+    for (const glm::vec4& t : s.primitives[0].tangents) {
+        expectVecNear(glm::vec3(t), {0.f, 1.f, 0.f}, 1e-6f, "rotated tangent");
+        EXPECT_EQ(t.w, 1.f);
+    }
+    EXPECT_FALSE(s.primitives[0].tangentsGenerated);
+    for (const glm::vec4& t : s.primitives[1].tangents) {
+        expectVecNear(glm::vec3(t), {-1.f, 0.f, 0.f}, 1e-6f, "mirrored tangent");
+        EXPECT_EQ(t.w, -1.f) << "a mirror flips the frame's handedness";
+    }
+}
+
+// EXT_mesh_gpu_instancing and one node per instance give the same primitives (positions
+// bit-identical), each keeping its mesh/node/instance identity.
+TEST(GltfFidelity, GpuInstancingMatchesNodeInstancing) {
+    const std::vector<float> t = {0, 0, 0, 3, 0, 1, -2, 1, 4};
+    const std::vector<float> r = {0, 0, 0, 1, 0, 0.38268343f, 0, 0.92387953f, 0.5f, 0.5f, 0.5f, 0.5f};
+    const std::vector<float> sc = {1, 1, 1, 2, 2, 2, 0.5f, 1, 1.5f};
+    Quad q;
+    GltfBuilder gpu;
+    json gpuNode = {{"mesh", gpu.mesh("leaves", quadAttributes(gpu, q), gpu.indices(q.idx), -1)}, {"translation", {1, 2, 3}}};
+    gpuNode["extensions"] = {{"EXT_mesh_gpu_instancing",
+                              {{"attributes",
+                                {{"TRANSLATION", gpu.floats(t, "VEC3", 3)}, {"ROTATION", gpu.floats(r, "VEC4", 4)}, {"SCALE", gpu.floats(sc, "VEC3", 3)}}}}}};
+    gpu.node(gpuNode, true);
+    gpu.doc["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
+    GltfBuilder nodes;
+    const int mesh = nodes.mesh("leaves", quadAttributes(nodes, q), nodes.indices(q.idx), -1);
+    json children = json::array();
+    for (int i = 0; i < 3; ++i)
+        children.push_back(nodes.node({{"mesh", mesh},
+                                       {"translation", {t[3 * i], t[3 * i + 1], t[3 * i + 2]}},
+                                       {"rotation", {r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]}},
+                                       {"scale", {sc[3 * i], sc[3 * i + 1], sc[3 * i + 2]}}},
+                                      false));
+    nodes.node({{"translation", {1, 2, 3}}, {"children", children}}, true);
+    const Scene a = loadOk(gpu.write(tempDir(), "gpu_instances.glb", true));
+    const Scene b = loadOk(nodes.write(tempDir(), "node_instances.glb", true));
+    ASSERT_EQ(a.primitives.size(), 3u);
+    ASSERT_EQ(b.primitives.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+        EXPECT_EQ(a.primitives[i].positions, b.primitives[i].positions) << "instance " << i;
+        EXPECT_EQ(a.primitives[i].gltfInstance, int(i));
+        EXPECT_EQ(a.primitives[i].gltfNode, 0);
+        EXPECT_EQ(a.primitives[i].gltfMesh, 0);
+        EXPECT_EQ(b.primitives[i].gltfInstance, -1);
+        EXPECT_EQ(a.primitives[i].world, b.primitives[i].world);
+    }
+    // Instance 1: scale 2, 45 deg about Y, then (3, 0, 1), then the node's (1, 2, 3): local (1, 0, 0) ->
+    // (2 cos45, 0, -2 sin45) + (4, 2, 4).
+    expectVecNear(a.primitives[1].positions[1], {4.f + std::sqrt(2.f), 2.f, 4.f - std::sqrt(2.f)}, 1e-5f, "instance 1 vertex 1");
+    EXPECT_EQ(a.leaves.size(), 3u);
+}
+
+TEST(GltfFidelity, WhatIsNotSupportedIsNamedInOneWarningLine) {
+    GltfBuilder b;
+    Quad q;
+    const json attrs = quadAttributes(b, q);
+    const int mat = b.material({{"name", "leaf"}, {"emissiveFactor", {1, 0, 0}}, {"occlusionTexture", {{"index", 0}}}});
+    b.doc["images"] = {{{"uri", "nothing.png"}}};
+    b.doc["textures"] = {{{"source", 0}, {"sampler", 0}}};
+    b.doc["samplers"] = {{{"wrapS", 33071}}};
+    const int leaves = b.mesh("leaves", attrs, b.indices(q.idx), mat);
+    b.mesh("lines", attrs, b.indices(q.idx), -1, 1);
+    b.doc["meshes"][0]["primitives"][0]["targets"] = {{{"POSITION", attrs["POSITION"]}}};
+    b.node({{"mesh", leaves}}, true);
+    b.node({{"mesh", 1}, {"translation", {3, 0, 0}}}, true);
+    b.doc["extensionsUsed"] = {"KHR_lights_punctual", "KHR_texture_transform"};
+    b.doc["animations"] = {{{"channels", json::array()}, {"samplers", json::array()}}};
+    b.doc["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 1.0}, {"znear", 0.1}}}}};
+    const Scene s = loadOk(b.write(tempDir(), "unsupported.gltf", false));
+    std::vector<std::string> lines;
+    for (const std::string& w : s.warnings)
+        if (w.rfind("not supported, ignored: ", 0) == 0) lines.push_back(w);
+    ASSERT_EQ(lines.size(), 1u) << "one line";
+    std::printf("%s\n", lines[0].c_str());
+    for (const char* what : {"extension KHR_lights_punctual", "emission (1 materials)", "occlusion textures (1 materials)",
+                             "LINES in mesh 'lines' primitive 0", "morph targets (mesh 'leaves' primitive 0)", "animations (1)",
+                             "cameras (1)", "sampler wrap modes other than REPEAT (1 samplers)"})
+        EXPECT_NE(lines[0].find(what), std::string::npos) << what;
+    EXPECT_EQ(lines[0].find("KHR_texture_transform"), std::string::npos) << "supported extensions are not listed";
+    EXPECT_EQ(s.primitives.size(), 1u) << "the LINES primitive is skipped";
+}
+
+// ---------------------------------------------------------------------------------------------
+// the baked file: layout, what it records, .gltf with files beside it
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+size_t countFilesContaining(const fs::path& dir, const std::string& part) {
+    size_t n = 0;
+    for (const auto& e : fs::recursive_directory_iterator(dir)) n += e.path().filename().string().find(part) != std::string::npos;
+    return n;
+}
+
+}  // namespace
+
+TEST(GltfSave, BakedFileRecordsClassesSettingsAndGenerator) {
+    fs::create_directories(tempDir() / "recorded");
+    const fs::path input = canopy::test::writeMadeUpTree(tempDir(), "recorded_in.glb", canopy::test::FoliageEvidence::AlphaTexture, true);
+    gltf::LoadOptions o;
+    o.rules.addOverrides({}, {"Object_3"}, {});  // the rock, forced to occluder
+    Scene s = loadOk(input, o);
+    ASSERT_EQ(s.primitives[3].surface, SurfaceClass::Occluder);
+    fillBaked(s);  // front values up to 599/7: far outside [0, 1]
+    gltf::SaveOptions save;
+    save.bakeSettings = {{"resolution", "256"}, {"normalisation", "per-leaf"}, {"environment", "[1,0.5,0.25]"}};
+    const fs::path out = tempDir() / "recorded" / "baked tree.gltf";  // a space: the .bin URI is percent-encoded
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(input.string(), s, out.string(), save, &error), Result::Success) << error;
+    EXPECT_EQ(countFilesContaining(tempDir() / "recorded", ".tmp"), 0u) << "no temporaries left";
+
+    const json doc = canopy::test::readGltfJson(out);
+    EXPECT_EQ(doc["asset"]["generator"].get<std::string>().rfind("Canopy 0.1.0", 0), 0u) << doc["asset"];
+    EXPECT_EQ(doc["asset"]["version"], "2.0");
+    ASSERT_EQ(doc["buffers"].size(), 1u);
+    EXPECT_EQ(doc["buffers"][0]["uri"], "baked%20tree.bin");
+    EXPECT_EQ(doc["buffers"][0]["byteLength"].get<size_t>(), fs::file_size(tempDir() / "recorded" / "baked tree.bin"));
+    EXPECT_TRUE(doc["images"][0].contains("bufferView")) << "an image embedded in the input goes into the .bin";
+    const json& bake = doc["extras"]["canopy"]["bake"];
+    EXPECT_EQ(bake["resolution"], 256);
+    EXPECT_EQ(bake["normalisation"], "per-leaf");
+    EXPECT_EQ(bake["environment"], json::array({1, 0.5, 0.25}));
+    EXPECT_EQ(doc["meshes"][0]["primitives"][0]["extras"]["canopy"]["class"], "foliage");
+    EXPECT_EQ(doc["meshes"][3]["primitives"][0]["extras"]["canopy"]["class"], "occluder");
+    EXPECT_EQ(doc["meshes"][3]["primitives"][0]["extras"]["canopy"]["reason"], "override --occluder Object_3");
+    // COLOR_0 in [0, 1], the scale beside it; the HDR term in _CANOPY_AO.
+    const json& attributes = doc["meshes"][0]["primitives"][0]["attributes"];
+    const json& color = doc["accessors"][attributes["COLOR_0"].get<size_t>()];
+    const json& ao = doc["accessors"][attributes["_CANOPY_AO"].get<size_t>()];
+    const float maxFront = 1199.f / 7.f;  // vertex 1199 of 1200, z component
+    EXPECT_FLOAT_EQ(ao["max"][2].get<float>(), maxFront);
+    EXPECT_FLOAT_EQ(color["extras"]["canopy"]["scale"].get<float>(), maxFront);
+    for (const json& v : color["max"]) EXPECT_LE(v.get<double>(), 1.0);
+    for (const json& v : color["min"]) EXPECT_GE(v.get<double>(), 0.0);
+
+    // Read back with no flags: the recorded classes win over what the geometry says, the values are exact.
+    const Scene r = loadOk(out);
+    EXPECT_EQ(r.primitives[3].surface, SurfaceClass::Occluder);
+    EXPECT_EQ(r.primitives[3].classReason, "recorded in the file (override --occluder Object_3)");
+    expectSameBaked(s, r);
+    ASSERT_EQ(r.bakeSettings.size(), 3u);
+    const auto setting = [&](const std::string& name) {
+        for (const auto& [key, value] : r.bakeSettings)
+            if (key == name) return value;
+        return std::string("(absent)");
+    };
+    EXPECT_EQ(setting("resolution"), "256");
+    EXPECT_EQ(setting("normalisation"), "\"per-leaf\"") << "JSON text";
+    // A further save recognises its own COLOR_0 and replaces it.
+    Scene again = r;
+    for (glm::vec3& v : again.primitives[0].ambientFront) v *= 0.001f;
+    const fs::path out2 = tempDir() / "recorded" / "again.glb";
+    ASSERT_EQ(gltf::saveScene(out.string(), again, out2.string(), &error), Result::Success) << error;
+    const Scene r2 = loadOk(out2);
+    EXPECT_EQ(r2.primitives[0].ambientFront, again.primitives[0].ambientFront);
+    EXPECT_EQ(r2.primitives[0].colors.size(), r2.primitives[0].positions.size());
+    for (size_t v = 0; v < r2.primitives[0].colors.size(); ++v)
+        EXPECT_EQ(glm::vec3(r2.primitives[0].colors[v]), again.primitives[0].ambientFront[v]) << "values within [0, 1] are kept unscaled";
+}
+
+TEST(GltfSave, GltfOutputKeepsBufferAndImagesBesideIt) {
+    Scene s = loadOk(birchPath());
+    fillBaked(s);
+    const fs::path dir = tempDir() / "birch_out";
+    fs::create_directories(dir);
+    const fs::path out = dir / "birch_baked.gltf";
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(birchPath().string(), s, out.string(), &error), Result::Success) << error;
+    const json doc = canopy::test::readGltfJson(out);
+    EXPECT_EQ(doc["buffers"][0]["uri"], "birch_baked.bin");
+    EXPECT_EQ(doc["images"][0]["uri"], "textures/Leaves_diffuse.png");
+    EXPECT_EQ(doc["images"][1]["uri"], "textures/Material.002_diffuse.png") << "a missing image keeps its URI";
+    EXPECT_EQ(readFile(dir / "textures" / "Leaves_diffuse.png"), readFile(birchPath().parent_path() / "textures" / "Leaves_diffuse.png"));
+    EXPECT_LT(fs::file_size(out), 100000u) << "the JSON does not embed the buffers";
+    EXPECT_EQ(doc["asset"]["generator"], "Canopy 0.1.0 (from Sketchfab-12.68.0)");
+    EXPECT_EQ(doc["asset"]["extras"]["author"], "restlessmonkey (https://sketchfab.com/restlessmonkey)") << "the input's asset is kept";
+    const Scene r = loadOk(out);
+    expectSameBaked(s, r);
+    ASSERT_EQ(r.textures.size(), 1u);
+    EXPECT_EQ(r.textures[0].rgba, s.textures[0].rgba);
+
+    // A caller with its own temporaries (canopy bake): the files beside it are left for it to rename.
+    std::vector<std::pair<std::string, std::string>> sideFiles;
+    gltf::SaveOptions options;
+    options.finalPath = (dir / "final.gltf").string();
+    options.sideFiles = &sideFiles;
+    const fs::path temp = dir / ".final.partial.gltf";
+    ASSERT_EQ(gltf::saveScene(birchPath().string(), s, temp.string(), options, &error), Result::Success) << error;
+    ASSERT_EQ(sideFiles.size(), 1u) << "the .bin (the texture is already there)";
+    EXPECT_EQ(sideFiles[0].second, (dir / "final.bin").string());
+    EXPECT_TRUE(fs::exists(sideFiles[0].first));
+    EXPECT_FALSE(fs::exists(dir / "final.bin"));
+    EXPECT_EQ(canopy::test::readGltfJson(temp)["buffers"][0]["uri"], "final.bin") << "named after the final path";
+    fs::rename(sideFiles[0].first, sideFiles[0].second);
+    fs::rename(temp, dir / "final.gltf");
+    expectSameBaked(s, loadOk(dir / "final.gltf"));
+}
+
+TEST(GltfSave, GpuInstancesBecomeNodesWithTheirOwnBake) {
+    Quad q;
+    GltfBuilder b;
+    json n = {{"mesh", b.mesh("leaves", quadAttributes(b, q), b.indices(q.idx), -1)}, {"translation", {0, 1, 0}}};
+    n["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", b.floats({0, 0, 0, 2, 0, 0, 4, 0, 0}, "VEC3", 3)}}}}}};
+    b.node(n, true);
+    b.doc["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
+    const fs::path input = b.write(tempDir(), "gpu_bake_in.glb", true);
+    Scene s = loadOk(input);
+    ASSERT_EQ(s.primitives.size(), 3u);
+    fillBaked(s);
+    for (size_t i = 0; i < 3; ++i)
+        for (glm::vec3& v : s.primitives[i].ambientBack) v.y = 0.25f * float(i + 1);
+    const fs::path out = tempDir() / "gpu_bake_out.glb";
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(input.string(), s, out.string(), &error), Result::Success) << error;
+    const Scene r = loadOk(out);
+    expectSameBaked(s, r);
+    for (size_t i = 0; i < 3; ++i) EXPECT_EQ(r.primitives[i].positions, s.primitives[i].positions);
+    const json doc = canopy::test::readGltfJson(out);
+    EXPECT_FALSE(doc.contains("extensionsUsed")) << doc.value("extensionsUsed", json());
+    EXPECT_EQ(doc["nodes"][0]["children"].size(), 3u);
+    EXPECT_FALSE(doc["nodes"][0].contains("mesh"));
 }

@@ -1425,9 +1425,15 @@ std::string gltfTextAndSideFiles(tinygltf::Model& model, const ImageLoadState& i
     writeSideFile(outDir / binName, bin.data(), bin.size(), files);
     for (int i : external) {
         const std::string relative = uriDecode(model.images[size_t(i)].uri);
-        std::error_code ec;
-        if (fs::exists(outDir / relative, ec) && fs::equivalent(outDir / relative, inDir / relative, ec)) continue;
         const std::vector<unsigned char>& bytes = images.encoded.at(i);
+        std::error_code ec;
+        if (fs::exists(outDir / relative, ec)) {
+            // The input's own file (output beside the input), or an identical copy from an earlier save.
+            if (fs::equivalent(outDir / relative, inDir / relative, ec)) continue;
+            std::vector<unsigned char> existing;
+            std::string ignored;
+            if (readRegularFile((outDir / relative).string(), &existing, &ignored) && existing == bytes) continue;
+        }
         writeSideFile(outDir / relative, bytes.data(), bytes.size(), files);
     }
     tinygltf::TinyGLTF writer;
