@@ -6,6 +6,17 @@ if(CANOPY_WITH_GLTF)
   target_link_libraries(canopy_gltf_test_assets PUBLIC canopy::scene nlohmann_json::nlohmann_json)
   target_compile_options(canopy_gltf_test_assets PRIVATE ${CANOPY_WARNINGS})
   canopy_add_test(NAME test_gltf SOURCES test_gltf.cpp LIBS canopy::gltf canopy_gltf_test_assets)
+  # What Canopy writes against the Khronos glTF-Validator and three.js's GLTFLoader (npm packages
+  # pinned in ctest/gltf_tools/package.json, installed there by scripts/install-deps; skipped
+  # without node). The `canopy bake` cases run the runner on lavapipe.
+  canopy_add_test(NAME test_gltf_valid SOURCES test_gltf_valid.cpp LIBS canopy::gltf canopy_gltf_test_assets)
+  set_tests_properties(test_gltf_valid PROPERTIES
+    ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_TEST_OUTPUT_DIR=${CANOPY_TEST_OUTPUT_DIR}/test_gltf_valid;CANOPY_GLTF_TOOLS=${CMAKE_CURRENT_LIST_DIR}/gltf_tools"
+    SKIP_REGULAR_EXPRESSION "CANOPY_NO_NODE;CANOPY_NO_DEVICE")
+  if(TARGET canopy_runner)
+    target_compile_definitions(test_gltf_valid PRIVATE CANOPY_RUNNER_EXE="$<TARGET_FILE:canopy_runner>")
+    add_dependencies(test_gltf_valid canopy_runner)
+  endif()
 endif()
 if(CANOPY_WITH_EXR)
   canopy_add_test(NAME test_exr SOURCES test_exr.cpp LIBS canopy::exr)
