@@ -12,10 +12,10 @@ if(CANOPY_FUZZ)
 
   if(CANOPY_WITH_GLTF)
     find_package(nlohmann_json CONFIG REQUIRED)
-    # gltf_io.cpp and tinygltf compiled here, instrumented (the library target links Debian's libtinygltf).
+    # canopy::gltf's sources and tinygltf compiled here, instrumented (the library target links Debian's libtinygltf).
     add_executable(fuzz_gltf
-      fuzz/fuzz_gltf.cpp fuzz/fuzz_entry_gltf.cpp fuzz/tinygltf_impl.cpp ${PROJECT_SOURCE_DIR}/module/io/gltf_io.cpp
-    ${PROJECT_SOURCE_DIR}/module/io/gltf_check.cpp)
+      fuzz/fuzz_gltf.cpp fuzz/fuzz_entry_gltf.cpp fuzz/tinygltf_impl.cpp ${PROJECT_SOURCE_DIR}/module/io/gltf_read.cpp
+    ${PROJECT_SOURCE_DIR}/module/io/gltf_check.cpp ${PROJECT_SOURCE_DIR}/module/io/gltf_load.cpp ${PROJECT_SOURCE_DIR}/module/io/gltf_io.cpp)
     target_include_directories(fuzz_gltf PRIVATE /usr/include/stb)
     target_link_libraries(fuzz_gltf PRIVATE canopy::scene nlohmann_json::nlohmann_json)
     # stb_image.h (Debian's, third-party) calls memcpy(NULL, src, 0) for a zero-length PNG chunk:

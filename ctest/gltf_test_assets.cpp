@@ -94,6 +94,28 @@ std::vector<uint8_t> encodePng(uint32_t w, uint32_t h, const std::vector<uint8_t
     return png;
 }
 
+std::vector<uint8_t> glbBytes(json doc, const std::vector<uint8_t>& bin) {
+    doc["buffers"] = json::array({json{{"byteLength", bin.size()}}});
+    std::string js = doc.dump();
+    while (js.size() % 4) js.push_back(' ');
+    std::vector<uint8_t> b = bin;
+    while (b.size() % 4) b.push_back(0);
+    std::vector<uint8_t> out;
+    auto u32 = [&](uint32_t x) {
+        for (int s = 0; s < 32; s += 8) out.push_back(uint8_t(x >> s));
+    };
+    out.insert(out.end(), {'g', 'l', 'T', 'F'});
+    u32(2);
+    u32(uint32_t(12 + 8 + js.size() + 8 + b.size()));
+    u32(uint32_t(js.size()));
+    out.insert(out.end(), {'J', 'S', 'O', 'N'});
+    out.insert(out.end(), js.begin(), js.end());
+    u32(uint32_t(b.size()));
+    out.insert(out.end(), {'B', 'I', 'N', 0});
+    out.insert(out.end(), b.begin(), b.end());
+    return out;
+}
+
 // ---- GltfBuilder ----
 
 int GltfBuilder::view(const void* data, size_t size, int target, int stride) {
@@ -170,24 +192,7 @@ fs::path GltfBuilder::write(const fs::path& dir, const std::string& name, bool g
     if (d["accessors"].empty()) d.erase("accessors"), d.erase("bufferViews");
     const fs::path path = dir / name;
     if (glb) {
-        d["buffers"] = json::array({json{{"byteLength", bin.size()}}});
-        std::string js = d.dump();
-        while (js.size() % 4) js.push_back(' ');
-        std::vector<uint8_t> b = bin;
-        while (b.size() % 4) b.push_back(0);
-        std::vector<uint8_t> out;
-        auto u32 = [&](uint32_t x) {
-            for (int s = 0; s < 32; s += 8) out.push_back(uint8_t(x >> s));
-        };
-        out.insert(out.end(), {'g', 'l', 'T', 'F'});
-        u32(2);
-        u32(uint32_t(12 + 8 + js.size() + 8 + b.size()));
-        u32(uint32_t(js.size()));
-        out.insert(out.end(), {'J', 'S', 'O', 'N'});
-        out.insert(out.end(), js.begin(), js.end());
-        u32(uint32_t(b.size()));
-        out.insert(out.end(), {'B', 'I', 'N', 0});
-        out.insert(out.end(), b.begin(), b.end());
+        const std::vector<uint8_t> out = glbBytes(d, bin);
         writeBytes(path, out.data(), out.size());
     } else {
         const std::string binName = name + ".bin";

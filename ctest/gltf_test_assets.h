@@ -21,6 +21,9 @@ std::vector<uint8_t> readBytes(const std::filesystem::path& path);
 // The JSON of a .gltf, or of a .glb's JSON chunk.
 json readGltfJson(const std::filesystem::path& path);
 
+// A GLB container: `doc` (with buffers[0].byteLength set to the chunk's size) and `bin` as its BIN chunk.
+std::vector<uint8_t> glbBytes(json doc, const std::vector<uint8_t>& bin);
+
 // 8-bit RGBA PNG with stored (uncompressed) deflate blocks: the decoder must return these texels.
 std::vector<uint8_t> encodePng(uint32_t w, uint32_t h, const std::vector<uint8_t>& rgba);
 

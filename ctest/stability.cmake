@@ -3,7 +3,7 @@
 if(CANOPY_WITH_GLTF AND CANOPY_WITH_EXR)
   find_package(nlohmann_json CONFIG REQUIRED)
   canopy_add_test(NAME test_hostile_input SOURCES test_hostile_input.cpp GPU
-    LIBS canopy::gltf canopy::exr nlohmann_json::nlohmann_json LABELS stability TIMEOUT 120)
+    LIBS canopy::gltf canopy::exr canopy_gltf_test_assets LABELS stability TIMEOUT 120)
 
   canopy_add_test(NAME test_fuzz_regressions
     SOURCES fuzz/test_fuzz_regressions.cpp fuzz/fuzz_entry_gltf.cpp fuzz/fuzz_entry_exr.cpp

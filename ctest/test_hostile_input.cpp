@@ -23,6 +23,7 @@
 #include <limits>
 #include <thread>
 
+#include "gltf_test_assets.h"
 #include "test_host.h"
 
 using namespace canopy;
@@ -121,28 +122,7 @@ struct Doc {
         if (indicesAccessor >= 0) prim["indices"] = indicesAccessor;
         doc["meshes"] = json::array({json{{"name", "leaves"}, {"primitives", json::array({prim})}}});
     }
-    std::vector<uint8_t> glb() const {
-        json d = doc;
-        d["buffers"] = json::array({json{{"byteLength", bin.size()}}});
-        std::string js = d.dump();
-        while (js.size() % 4) js.push_back(' ');
-        std::vector<uint8_t> b = bin;
-        while (b.size() % 4) b.push_back(0);
-        std::vector<uint8_t> out;
-        const auto u32 = [&](uint32_t x) {
-            for (int s = 0; s < 32; s += 8) out.push_back(uint8_t(x >> s));
-        };
-        out.insert(out.end(), {'g', 'l', 'T', 'F'});
-        u32(2);
-        u32(uint32_t(12 + 8 + js.size() + 8 + b.size()));
-        u32(uint32_t(js.size()));
-        out.insert(out.end(), {'J', 'S', 'O', 'N'});
-        out.insert(out.end(), js.begin(), js.end());
-        u32(uint32_t(b.size()));
-        out.insert(out.end(), {'B', 'I', 'N', 0});
-        out.insert(out.end(), b.begin(), b.end());
-        return out;
-    }
+    std::vector<uint8_t> glb() const { return canopy::test::glbBytes(doc, bin); }
     fs::path write(const std::string& name) const {
         const fs::path path = tempDir() / name;
         writeFile(path, glb());

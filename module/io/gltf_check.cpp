@@ -12,8 +12,6 @@
 
 namespace canopy::gltf::detail {
 
-using json = nlohmann::json;
-
 namespace {
 
 struct IndexError {

@@ -1,27 +1,97 @@
-// canopy::gltf internals shared by the loader/saver (gltf_io.cpp) and the checks on the raw JSON
-// (gltf_check.cpp). Not installed.
+// canopy::gltf internals shared by its files (not installed):
+//   gltf_read.cpp   the file read and checked: regular files, GLB container, JSON checks, tinygltf, accessors
+//   gltf_check.cpp  checks on the raw JSON: every index, required extensions, the "not supported" line
+//   gltf_load.cpp   import into the scene model (loadScene)
+//   gltf_io.cpp     export of a baked scene (saveScene)
 #pragma once
 
+#include <tiny_gltf.h>
+
+#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+#include <map>
 #include <string>
+#include <vector>
 
 namespace canopy::gltf::detail {
+
+using json = nlohmann::json;
+
+// A failure carrying the message that follows "<path>: ".
+struct LoadError {
+    std::string message;
+};
+
+// Limits on hostile input: far beyond any real tree asset, small enough that a tiny file cannot make
+// the loader allocate gigabytes or run for minutes.
+constexpr uint64_t kMaxFileBytes = uint64_t(1) << 31;      // tinygltf takes the size as unsigned int
+constexpr size_t kMaxAccessorElements = size_t(1) << 26;  // per accessor (67M vertices or indices)
+constexpr size_t kMaxSceneVertices = size_t(1) << 27;     // flattened over all node instances
+constexpr size_t kMaxInstances = size_t(1) << 16;          // mesh instances after expanding the node graph
+constexpr size_t kMaxNodeDepth = 1024;                     // node hierarchy depth (the walk recurses)
+constexpr size_t kMaxJsonNesting = 512;                    // tinygltf parses extras/extensions recursively
+
+// ---- gltf_check.cpp ----
 
 // Every index in the document (scene, node, mesh, accessor, bufferView, buffer, material, texture,
 // image, sampler, skin, camera, animation sampler, and the texture references inside material
 // extensions) checked against the array it points into. Returns "" when all are in range, else one
 // problem "<JSON path>: <what>", e.g. "meshes[0].primitives[1].material: 99 is out of range (3 materials)".
-std::string checkIndices(const nlohmann::json& document);
+std::string checkIndices(const json& document);
 
 // Extensions the loader reads (fully, or as far as docs/assets.md says).
 bool extensionSupported(const std::string& name);
 
 // The first extension in extensionsRequired that the loader does not read, or "".
-std::string unsupportedRequiredExtension(const nlohmann::json& document);
+std::string unsupportedRequiredExtension(const json& document);
 
 // What the file uses that the loader ignores, as one line ("" when nothing):
-// "extension KHR_lights_punctual; emissive (2 materials); animations (3); ...".
-std::string unsupportedFeatures(const nlohmann::json& document);
+// "extension KHR_lights_punctual; emission (2 materials); animations (3); ...".
+std::string unsupportedFeatures(const json& document);
+
+// ---- gltf_read.cpp ----
+
+// Reads a regular file only: a FIFO, a device or /proc file would block or never end.
+bool readRegularFile(const std::string& path, std::vector<unsigned char>* bytes, std::string* problem);
+
+// How images are handled while parsing: decoded (a failure is a warning, not a failed load), or
+// kept as the encoded bytes (for saving).
+struct ImageLoadState {
+    bool decode = true;                                 // false: keep the encoded bytes (for saving)
+    std::vector<std::string>* warnings = nullptr;
+    std::map<int, std::vector<unsigned char>> encoded;  // image index -> original bytes (decode == false)
+    std::vector<int> undecodable;                       // images already reported
+};
+
+// tinygltf's image writer: nothing is ever encoded (images are embedded or kept as files).
+bool writeImageCallback(const std::string*, const std::string*, const tinygltf::Image*, bool, std::string*, void*);
+
+// Parses `bytes` (the contents of `path`) into `model` after the JSON checks; `documentOut` keeps
+// the parsed JSON (extras are read from it). Fails with a message for invalid files; with
+// `warnings`, tinygltf's warnings and the one "not supported" line are added there.
+bool parseModel(const std::vector<unsigned char>& bytes, const std::string& path, ImageLoadState* images, tinygltf::Model* model,
+                std::vector<std::string>* warnings, std::string* problem, json* documentOut = nullptr);
+
+// One accessor, checked to lie inside its bufferView and buffer.
+struct AccessorView {
+    const unsigned char* base = nullptr;  // null: no bufferView, all zeros (glTF allows this)
+    size_t stride = 0, count = 0;
+    int componentType = 0, components = 0;
+    bool normalized = false;
+
+    double component(size_t element, int c) const;  // as a number, normalised when the accessor says so
+    uint32_t integer(size_t element) const;          // as an unsigned index or id
+};
+
+// Checks accessor `index` lies inside its bufferView and buffer; `what` names it in messages.
+AccessorView viewAccessor(const tinygltf::Model& model, int index, const std::string& what);
+
+// A node's local matrix (matrix, or translation * rotation * scale).
+glm::dmat4 localMatrix(const tinygltf::Node& node);
+
+// A node's EXT_mesh_gpu_instancing instances as TRS-only nodes (empty without the extension).
+std::vector<tinygltf::Node> gpuInstances(const tinygltf::Model& model, int node);
 
 }  // namespace canopy::gltf::detail
