@@ -328,6 +328,7 @@ MeshData fromPrimitive(const scene::Primitive& p) {
 
 fs::path writeMadeUpTree(const fs::path& dir, const std::string& name, FoliageEvidence evidence, bool glb, bool terrain) {
     GltfBuilder b;
+    b.doc["asset"]["copyright"] = "CC0 1.0, a Canopy test asset";
     const glm::vec3 crownCentre(0, 4, 0), crownRadii(2, 1.5f, 2);
     json leafMaterial = {{"name", "Material.001"}, {"doubleSided", true}};
     MeshData leaves = leafCards(300, crownCentre, crownRadii, 0.3f, 7);

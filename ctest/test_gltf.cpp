@@ -916,6 +916,7 @@ TEST(GltfSave, BakedFileRecordsClassesSettingsAndGenerator) {
     const json doc = canopy::test::readGltfJson(out);
     EXPECT_EQ(doc["asset"]["generator"].get<std::string>().rfind("Canopy 0.1.0", 0), 0u) << doc["asset"];
     EXPECT_EQ(doc["asset"]["version"], "2.0");
+    EXPECT_EQ(doc["asset"]["copyright"], "CC0 1.0, a Canopy test asset") << "the input's copyright is kept";
     ASSERT_EQ(doc["buffers"].size(), 1u);
     EXPECT_EQ(doc["buffers"][0]["uri"], "baked%20tree.bin");
     EXPECT_EQ(doc["buffers"][0]["byteLength"].get<size_t>(), fs::file_size(tempDir() / "recorded" / "baked tree.bin"));
