@@ -147,20 +147,24 @@ Shape shapeOf(const Primitive& p) {
     }
     s.boundaryFraction = distinct ? float(open) / float(distinct) : 0.f;
 
-    // Parts: triangle count and bounds per connected component.
-    std::map<uint32_t, std::pair<size_t, Box>> parts;
-    for (size_t t = 0; t < s.triangles; ++t) {
-        auto& part = parts[findRoot(parent, weld[p.indices[3 * t]])];
-        part.first++;
-        for (int k = 0; k < 3; ++k) part.second.add(p.positions[p.indices[3 * t + size_t(k)]]);
-    }
-    s.parts = parts.size();
+    // Parts: triangle count and bounds per connected component (numbered by first appearance).
+    std::vector<uint32_t> partOfRoot(n, UINT32_MAX);
     std::vector<size_t> triangles;
-    std::vector<float> sizes;
-    for (const auto& [root, part] : parts) {
-        triangles.push_back(part.first);
-        sizes.push_back(part.second.diagonal());
+    std::vector<Box> boxes;
+    for (size_t t = 0; t < s.triangles; ++t) {
+        uint32_t& part = partOfRoot[findRoot(parent, weld[p.indices[3 * t]])];
+        if (part == UINT32_MAX) {
+            part = uint32_t(triangles.size());
+            triangles.push_back(0);
+            boxes.emplace_back();
+        }
+        triangles[part]++;
+        for (int k = 0; k < 3; ++k) boxes[part].add(p.positions[p.indices[3 * t + size_t(k)]]);
     }
+    s.parts = triangles.size();
+    std::vector<float> sizes;
+    sizes.reserve(boxes.size());
+    for (const Box& b : boxes) sizes.push_back(b.diagonal());
     std::nth_element(triangles.begin(), triangles.begin() + long(triangles.size() / 2), triangles.end());
     std::nth_element(sizes.begin(), sizes.begin() + long(sizes.size() / 2), sizes.end());
     s.medianPartTriangles = triangles[triangles.size() / 2];
