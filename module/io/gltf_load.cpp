@@ -523,45 +523,16 @@ void loadInto(const std::vector<unsigned char>& bytes, const std::string& path, 
 
 }  // namespace
 
-Result loadScene(const std::string& path, const LoadOptions& options, scene::Scene* out, std::string* error) {
-    if (!out) {
-        if (error) *error = path + ": no output scene given";
-        return Result::InvalidArgument;
-    }
-    try {
-        scene::Scene s;
-        s.source = path;
-        std::vector<unsigned char> bytes;
-        std::string problem;
-        if (!readRegularFile(path, &bytes, &problem)) throw LoadError{problem};
-        loadInto(bytes, path, options, s);
-        *out = std::move(s);
-        return Result::Success;
-    } catch (const LoadError& e) {
-        if (error) *error = path + ": " + e.message;
-    } catch (const std::bad_alloc&) {
-        if (error) *error = path + ": out of memory while loading";
-        return Result::OutOfHostMemory;
-    } catch (const std::exception& e) {
-        if (error) *error = path + ": " + e.what();
-    } catch (...) {
-        if (error) *error = path + ": unknown failure while loading";
-    }
-    return Result::InvalidArgument;
-}
+namespace {
 
-Result loadSceneFromMemory(const void* data, size_t size, const std::string& name, const LoadOptions& options, scene::Scene* out,
-                           std::string* error) {
-    if (!out || (!data && size)) {
-        if (error) *error = name + ": " + (out ? "no input bytes given" : "no output scene given");
-        return Result::InvalidArgument;
-    }
+// Loads through `readBytes` into a fresh scene that replaces *out only on success; every failure is
+// "<name>: <problem>" in *error, no exception escapes.
+template <typename ReadBytes>
+Result guardedLoad(const std::string& name, const LoadOptions& options, scene::Scene* out, std::string* error, ReadBytes&& readBytes) {
     try {
         scene::Scene s;
         s.source = name;
-        const auto* begin = static_cast<const unsigned char*>(data);
-        const std::vector<unsigned char> bytes(begin, begin + size);
-        loadInto(bytes, name, options, s);
+        loadInto(readBytes(), name, options, s);
         *out = std::move(s);
         return Result::Success;
     } catch (const LoadError& e) {
@@ -575,6 +546,33 @@ Result loadSceneFromMemory(const void* data, size_t size, const std::string& nam
         if (error) *error = name + ": unknown failure while loading";
     }
     return Result::InvalidArgument;
+}
+
+}  // namespace
+
+Result loadScene(const std::string& path, const LoadOptions& options, scene::Scene* out, std::string* error) {
+    if (!out) {
+        if (error) *error = path + ": no output scene given";
+        return Result::InvalidArgument;
+    }
+    return guardedLoad(path, options, out, error, [&] {
+        std::vector<unsigned char> bytes;
+        std::string problem;
+        if (!readRegularFile(path, &bytes, &problem)) throw LoadError{problem};
+        return bytes;
+    });
+}
+
+Result loadSceneFromMemory(const void* data, size_t size, const std::string& name, const LoadOptions& options, scene::Scene* out,
+                           std::string* error) {
+    if (!out || (!data && size)) {
+        if (error) *error = name + ": " + (out ? "no input bytes given" : "no output scene given");
+        return Result::InvalidArgument;
+    }
+    return guardedLoad(name, options, out, error, [&] {
+        const auto* begin = static_cast<const unsigned char*>(data);
+        return std::vector<unsigned char>(begin, begin + size);
+    });
 }
 
 }  // namespace canopy::gltf
