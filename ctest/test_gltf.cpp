@@ -957,6 +957,7 @@ TEST(GltfSave, BakedFileRecordsClassesSettingsAndGenerator) {
     const fs::path out2 = tempDir() / "recorded" / "again.glb";
     ASSERT_EQ(gltf::saveScene(out.string(), again, out2.string(), &error), Result::Success) << error;
     const Scene r2 = loadOk(out2);
+    EXPECT_EQ(r2.primitives[3].classReason, "recorded in the file (override --occluder Object_3)") << "baking twice adds nothing";
     EXPECT_EQ(r2.primitives[0].ambientFront, again.primitives[0].ambientFront);
     EXPECT_EQ(r2.primitives[0].colors.size(), r2.primitives[0].positions.size());
     for (size_t v = 0; v < r2.primitives[0].colors.size(); ++v)

@@ -260,9 +260,13 @@ void decideFoliage(const Scene& s, const ClassifyRules& rules, Group& g) {
             if (!pattern.empty() && lowercase(*name).find(lowercase(pattern)) != std::string::npos)
                 return decide(g, surface, std::string("override ") + flagOf(surface) + " " + pattern);
     }
-    if (p.recordedClass >= 0 && p.recordedClass <= int(SurfaceClass::Receiver))
+    if (p.recordedClass >= 0 && p.recordedClass <= int(SurfaceClass::Receiver)) {
+        // A file baked twice recorded "recorded in the file (...)" the second time: keep it as it is.
+        const std::string& was = p.classReason;
+        const char* prefix = "recorded in the file";
         return decide(g, SurfaceClass(p.recordedClass),
-                      "recorded in the file" + (p.classReason.empty() ? std::string() : " (" + p.classReason + ")"));
+                      was.rfind(prefix, 0) == 0 ? was : prefix + (was.empty() ? std::string() : " (" + was + ")"));
+    }
     if (m && m->hasTransmission) return decide(g, SurfaceClass::Foliage, "KHR_materials_diffuse_transmission");
     if (g.alphaCut >= kAlphaCutFoliage)
         return decide(g, SurfaceClass::Foliage,
