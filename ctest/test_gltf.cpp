@@ -858,7 +858,10 @@ TEST(GltfFidelity, WhatIsNotSupportedIsNamedInOneWarningLine) {
     GltfBuilder b;
     Quad q;
     const json attrs = quadAttributes(b, q);
-    const int mat = b.material({{"name", "leaf"}, {"emissiveFactor", {1, 0, 0}}, {"occlusionTexture", {{"index", 0}}}});
+    const int mat = b.material({{"name", "leaf"},
+                                {"emissiveFactor", {1, 0, 0}},
+                                {"occlusionTexture", {{"index", 0}}},
+                                {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}, {"texCoord", 3}}}}}});
     b.doc["images"] = {{{"uri", "nothing.png"}}};
     b.doc["textures"] = {{{"source", 0}, {"sampler", 0}}};
     b.doc["samplers"] = {{{"wrapS", 33071}}};
@@ -877,7 +880,7 @@ TEST(GltfFidelity, WhatIsNotSupportedIsNamedInOneWarningLine) {
     ASSERT_EQ(lines.size(), 1u) << "one line";
     std::printf("%s\n", lines[0].c_str());
     for (const char* what : {"extension KHR_lights_punctual", "emission (1 materials)", "occlusion textures (1 materials)",
-                             "LINES in mesh 'lines' primitive 0", "morph targets (mesh 'leaves' primitive 0)", "animations (1)",
+                             "textures on TEXCOORD_2 or above (1 materials)", "LINES in mesh 'lines' primitive 0", "morph targets (mesh 'leaves' primitive 0)", "animations (1)",
                              "cameras (1)", "sampler wrap modes other than REPEAT (1 samplers)"})
         EXPECT_NE(lines[0].find(what), std::string::npos) << what;
     EXPECT_EQ(lines[0].find("KHR_texture_transform"), std::string::npos) << "supported extensions are not listed";

@@ -1,5 +1,5 @@
 // CPU scene model shared by the loaders (canopy::gltf), the procedural tree generator, the bake
-// tools and the samples' renderer. Part of canopy::canopy (GLM only, no file formats).
+// tools and the samples' renderer. Library canopy::scene (GLM only, no file formats).
 #pragma once
 
 #include <canopy/canopy.h>

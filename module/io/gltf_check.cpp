@@ -60,9 +60,10 @@ void checkTextureRefs(const json& object, size_t textures, const std::string& pa
     for (auto it = object.begin(); it != object.end(); ++it) {
         const std::string& key = it.key();
         const std::string at = path + "." + key;
-        if (it->is_object() && key.size() >= 7 && key.compare(key.size() - 7, 7, "Texture") == 0)
+        if (!it->is_object() || key == "extras") continue;  // extras are the application's, not glTF's
+        if (key.size() >= 7 && key.compare(key.size() - 7, 7, "Texture") == 0)
             checkMember(*it, "index", textures, "textures", at);
-        else if (it->is_object() && (key == "extensions" || key == "pbrMetallicRoughness" || depth >= 1))
+        else if (key == "extensions" || key == "pbrMetallicRoughness" || depth >= 1)
             checkTextureRefs(*it, textures, at, depth + 1);
     }
 }
@@ -157,6 +158,22 @@ constexpr std::array<const char*, 7> kSupported = {
     "KHR_mesh_quantization",                // any component type is read, normalised or not
 };
 
+// Texture references of a material (any member ending in "Texture", also inside extensions) whose
+// texCoord is 2 or more: the loader reads TEXCOORD_0 and TEXCOORD_1 only.
+size_t highTexCoords(const json& object, int depth) {
+    if (!object.is_object() || depth > 4) return 0;
+    size_t n = 0;
+    for (auto it = object.begin(); it != object.end(); ++it) {
+        if (!it->is_object() || it.key() == "extras") continue;
+        const std::string& key = it.key();
+        if (key.size() >= 7 && key.compare(key.size() - 7, 7, "Texture") == 0)
+            n += it->contains("texCoord") && (*it)["texCoord"].is_number() && (*it)["texCoord"].get<double>() >= 2;
+        else
+            n += highTexCoords(*it, depth + 1);
+    }
+    return n;
+}
+
 // "a, b, c and 4 more" from a list of names.
 std::string someOf(const std::vector<std::string>& names) {
     std::string out;
@@ -210,6 +227,7 @@ std::string unsupportedFeatures(const json& doc) {
         if (m.contains("emissiveTexture") || (m.contains("emissiveFactor") && m["emissiveFactor"] != json::array({0, 0, 0})))
             materialFeatures["emission"]++;
         if (m.contains("occlusionTexture")) materialFeatures["occlusion textures"]++;
+        if (highTexCoords(m, 0)) materialFeatures["textures on TEXCOORD_2 or above"]++;
     });
     for (const auto& [what, count] : materialFeatures) parts.push_back(what + " (" + std::to_string(count) + " materials)");
     std::vector<std::string> modes, targets, skinned, attributes;
