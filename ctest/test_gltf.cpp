@@ -988,19 +988,22 @@ TEST(GltfSave, GltfOutputKeepsBufferAndImagesBesideIt) {
     ASSERT_EQ(r.textures.size(), 1u);
     EXPECT_EQ(r.textures[0].rgba, s.textures[0].rgba);
 
-    // A caller with its own temporaries (canopy bake): the files beside it are left for it to rename.
-    std::vector<std::pair<std::string, std::string>> sideFiles;
+    // A caller with its own temporaries (canopy bake): it hands out the side files' temporaries and renames them.
+    std::vector<std::pair<std::string, std::string>> staged;
     gltf::SaveOptions options;
     options.finalPath = (dir / "final.gltf").string();
-    options.sideFiles = &sideFiles;
+    options.stageSideFile = [&](const std::string& path) {
+        staged.emplace_back(path + ".staged", path);
+        return staged.back().first;
+    };
     const fs::path temp = dir / ".final.partial.gltf";
     ASSERT_EQ(gltf::saveScene(birchPath().string(), s, temp.string(), options, &error), Result::Success) << error;
-    ASSERT_EQ(sideFiles.size(), 1u) << "the .bin (the texture is already there)";
-    EXPECT_EQ(sideFiles[0].second, (dir / "final.bin").string());
-    EXPECT_TRUE(fs::exists(sideFiles[0].first));
-    EXPECT_FALSE(fs::exists(dir / "final.bin"));
+    ASSERT_EQ(staged.size(), 1u) << "the .bin (the texture is already there)";
+    EXPECT_EQ(staged[0].second, (dir / "final.bin").string());
+    EXPECT_TRUE(fs::exists(staged[0].first));
+    EXPECT_FALSE(fs::exists(dir / "final.bin")) << "left for the caller to move";
     EXPECT_EQ(canopy::test::readGltfJson(temp)["buffers"][0]["uri"], "final.bin") << "named after the final path";
-    fs::rename(sideFiles[0].first, sideFiles[0].second);
+    fs::rename(staged[0].first, staged[0].second);
     fs::rename(temp, dir / "final.gltf");
     expectSameBaked(s, loadOk(dir / "final.gltf"));
 }

@@ -6,6 +6,7 @@
 #include <canopy/canopy.h>
 #include <canopy/scene.h>
 
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -44,10 +45,12 @@ struct SaveOptions {
     // The name the output will have in the end when `outputPath` is a temporary the caller renames:
     // the files written beside a .gltf are named after it (FINAL_STEM.bin). Empty: outputPath.
     std::string finalPath;
-    // Files written beside a .gltf output (its .bin, copies of external images), as {temporary,
-    // final} paths. Null: saveScene renames them into place itself. Given: they are left at their
-    // temporary names for the caller to rename together with its other outputs (or remove).
-    std::vector<std::pair<std::string, std::string>>* sideFiles = nullptr;
+    // Where the files beside a .gltf output (its .bin, copies of external images) are written: given
+    // a file's final path, returns the temporary to write it into; the caller then moves it into
+    // place together with its other outputs, or removes it (`canopy bake` hands out its staged
+    // outputs' temporaries). Empty: saveScene uses temporaries of its own and moves them into place
+    // itself, before the main file.
+    std::function<std::string(const std::string& finalPath)> stageSideFile;
     // Settings of the bake to record in the file (extras.canopy.bake): name -> value, written as
     // JSON when the text parses as JSON (a number, an array), else as a string.
     std::vector<std::pair<std::string, std::string>> bakeSettings;

@@ -370,39 +370,41 @@ void writeBakedAttributes(tinygltf::Model& model, const scene::Primitive& p, int
 
 // ---- writing ----
 
-// A file written beside the output under a temporary name, renamed into place with it.
+// A file written beside the output under a temporary name, renamed into place with it; `owned`:
+// saveScene made the temporary (not a caller's stageSideFile) and moves it into place itself.
 struct SideFile {
     fs::path temp, final;
+    bool owned = true;
 };
 
 fs::path temporaryBeside(const fs::path& final) {
     return final.parent_path() / ("." + final.filename().string() + ".tmp" + std::to_string(::getpid()));
 }
 
-void writeSideFile(const fs::path& final, const unsigned char* data, size_t size, std::vector<SideFile>& files) {
+void writeSideFile(const fs::path& final, const unsigned char* data, size_t size, const SaveOptions& options,
+                   std::vector<SideFile>& files) {
     std::error_code ec;
     if (!final.parent_path().empty()) fs::create_directories(final.parent_path(), ec);
-    const fs::path temp = temporaryBeside(final);
+    const bool owned = !options.stageSideFile;
+    const fs::path temp = owned ? temporaryBeside(final) : fs::path(options.stageSideFile(final.string()));
+    files.push_back({temp, final, owned});
     std::ofstream out(temp, std::ios::binary | std::ios::trunc);
     if (out && size) out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
     if (out) out.close();
-    if (!out) {
-        fs::remove(temp, ec);
-        throw LoadError{"could not write " + temp.string()};
-    }
-    files.push_back({temp, final});
+    if (!out) throw LoadError{"could not write " + temp.string()};
 }
 
 // The .gltf JSON with buffer 0 written as FINAL_STEM.bin beside it, and the input's external images
 // copied beside it (under their relative URIs) unless they already are the same files.
 std::string gltfTextAndSideFiles(tinygltf::Model& model, const ImageLoadState& images, const std::vector<int>& external,
-                                 const std::string& inputPath, const fs::path& finalPath, std::vector<SideFile>& files) {
+                                 const std::string& inputPath, const fs::path& finalPath, const SaveOptions& options,
+                                 std::vector<SideFile>& files) {
     const fs::path outDir = finalPath.parent_path(), inDir = fs::path(inputPath).parent_path();
     const std::string binName = finalPath.stem().string() + ".bin";
     std::vector<unsigned char> bin;
     std::swap(bin, model.buffers[0].data);
     const size_t binBytes = bin.size();
-    writeSideFile(outDir / binName, bin.data(), bin.size(), files);
+    writeSideFile(outDir / binName, bin.data(), bin.size(), options, files);
     for (int i : external) {
         const std::string relative = uriDecode(model.images[size_t(i)].uri);
         const std::vector<unsigned char>& bytes = images.encoded.at(i);
@@ -414,7 +416,7 @@ std::string gltfTextAndSideFiles(tinygltf::Model& model, const ImageLoadState& i
             std::string ignored;
             if (readRegularFile((outDir / relative).string(), &existing, &ignored) && existing == bytes) continue;
         }
-        writeSideFile(outDir / relative, bytes.data(), bytes.size(), files);
+        writeSideFile(outDir / relative, bytes.data(), bytes.size(), options, files);
     }
     tinygltf::TinyGLTF writer;
     writer.SetImageWriter(&writeImageCallback, nullptr);
@@ -435,9 +437,11 @@ std::string gltfTextAndSideFiles(tinygltf::Model& model, const ImageLoadState& i
     return doc.dump(2) + "\n";
 }
 
+// The temporaries saveScene made (a caller removes its own staged ones).
 void removeSideFiles(const std::vector<SideFile>& files) {
     std::error_code ec;
-    for (const SideFile& f : files) fs::remove(f.temp, ec);
+    for (const SideFile& f : files)
+        if (f.owned) fs::remove(f.temp, ec);
 }
 
 void saveInto(const std::string& inputPath, const scene::Scene& s, const std::string& outputPath, const SaveOptions& options) {
@@ -475,7 +479,7 @@ void saveInto(const std::string& inputPath, const scene::Scene& s, const std::st
     if (!binary) {
         try {
             text = gltfTextAndSideFiles(model, images, externalImages, inputPath, options.finalPath.empty() ? out : fs::path(options.finalPath),
-                                        sideFiles);
+                                        options, sideFiles);
         } catch (...) {
             removeSideFiles(sideFiles);
             throw;
@@ -502,22 +506,19 @@ void saveInto(const std::string& inputPath, const scene::Scene& s, const std::st
         removeSideFiles(sideFiles);
         throw LoadError{"could not write " + temp.string()};
     }
-    if (options.sideFiles) {
-        for (const SideFile& f : sideFiles) options.sideFiles->emplace_back(f.temp.string(), f.final.string());
-    } else {
-        for (const SideFile& f : sideFiles) {
-            fs::rename(f.temp, f.final, ec);
-            if (ec) {
-                fs::remove(temp, ec);
-                removeSideFiles(sideFiles);
-                throw LoadError{"could not rename " + f.temp.string() + " into place: " + ec.message()};
-            }
+    for (const SideFile& f : sideFiles) {
+        if (!f.owned) continue;  // the caller's, moved with its other outputs
+        fs::rename(f.temp, f.final, ec);
+        if (ec) {
+            fs::remove(temp, ec);
+            removeSideFiles(sideFiles);
+            throw LoadError{"could not rename " + f.temp.string() + " into place: " + ec.message()};
         }
     }
     fs::rename(temp, out, ec);
     if (ec) {
         fs::remove(temp, ec);
-        if (!options.sideFiles) removeSideFiles(sideFiles);
+        removeSideFiles(sideFiles);
         throw LoadError{"could not rename the temporary file into place: " + ec.message()};
     }
 }

@@ -139,8 +139,6 @@ public:
         entries_.push_back({temp.string(), finalPath});
         return temp.string();
     }
-    // A temporary someone else wrote (saveScene's files beside a .gltf), renamed with the others.
-    void adopt(const std::string& temp, const std::string& finalPath) { entries_.push_back({temp, finalPath}); }
     bool commit(std::string* error) {
         for (const Entry& e : entries_) {
             std::error_code ec;
@@ -425,16 +423,15 @@ int runBake(const BakeOptions& o) {
 #ifdef CANOPY_RUNNER_HAS_GLTF
         progress.step("writing " + o.output);
         const std::string temp = pending.add(o.output);
-        std::vector<std::pair<std::string, std::string>> sideFiles;
-        gltf::SaveOptions save{o.output, &sideFiles, {}};
+        gltf::SaveOptions save;
+        save.finalPath = o.output;  // the .bin beside a .gltf is named after it, and staged with the others
+        save.stageSideFile = [&pending](const std::string& path) { return pending.add(path); };
         save.bakeSettings = {{"resolution", std::to_string(o.resolution)}, {"supersample", std::to_string(o.supersample)},
                              {"exponent", number(o.exponent)}, {"normalisation", o.normalisation},
                              {"environment", o.envPath.empty() ? "[" + o.ambient + "]" : o.envPath},
                              {"leaf_transparency", number(o.leafTransparency)}, {"front_color", "[" + o.frontColor + "]"},
                              {"back_color", "[" + o.backColor + "]"}, {"mask_size", std::to_string(o.maskSize)}};
-        const Result saved = gltf::saveScene(o.scenePath, scene, temp, save, &error);
-        for (const auto& [written, final] : sideFiles) pending.adopt(written, final);
-        if (saved != Result::Success) {
+        if (gltf::saveScene(o.scenePath, scene, temp, save, &error) != Result::Success) {
             // saveScene names the temporary; name the file the user asked for.
             for (size_t at; (at = error.find(temp)) != std::string::npos;) error.replace(at, temp.size(), o.output);
             return fail(error);
