@@ -227,15 +227,14 @@ TEST(BakeCli, BirchAttributesMatchCsvRows) {
     ASSERT_NE(assets, nullptr);
     const fs::path in = fs::path(assets) / "birch" / "scene.gltf";
     const fs::path out = workDir() / "birch_out.glb", csv = workDir() / "birch.csv";
-    const RunResult r = runCanopy("\"" + in.string() + "\" --occluder Material.002 -o \"" + out.string() +
+    const RunResult r = runCanopy("\"" + in.string() + "\" -o \"" + out.string() +
                                   "\" --leaves-csv \"" + csv.string() + "\" --resolution 64 --mask-size 64");
     ASSERT_EQ(r.exitCode, 0) << r.err;
     std::string header;
     std::vector<CsvRow> rows;
     ASSERT_TRUE(readCsv(csv, &header, &rows));
     EXPECT_EQ(header, kHeader);
-    canopy::gltf::LoadOptions load;
-    load.rules.occluder = {"Material.002"};
+    canopy::gltf::LoadOptions load;  // no overrides: the classes are read back from the baked file
     Scene reloaded;
     std::string error;
     ASSERT_EQ(canopy::gltf::loadScene(out.string(), load, &reloaded, &error), canopy::Result::Success) << error;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "gltf_test_assets.h"
 #include "test_host.h"
 #include <nlohmann/json.hpp>
 
@@ -24,160 +25,12 @@ namespace {
 
 fs::path tempDir() { return canopy::test::processTempDir(); }
 
-void writeFile(const fs::path& path, const void* data, size_t size) {
-    std::ofstream out(path, std::ios::binary);
-    out.write(static_cast<const char*>(data), std::streamsize(size));
-}
+void writeFile(const fs::path& path, const void* data, size_t size) { canopy::test::writeBytes(path, data, size); }
 void writeFile(const fs::path& path, const std::string& s) { writeFile(path, s.data(), s.size()); }
-std::vector<uint8_t> readFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+std::vector<uint8_t> readFile(const fs::path& path) { return canopy::test::readBytes(path); }
 
-// ---- a tiny PNG encoder (stored deflate blocks) so texture tests know every texel ----
-uint32_t crc32(const uint8_t* data, size_t n, uint32_t crc = 0) {
-    crc = ~crc;
-    for (size_t i = 0; i < n; ++i) {
-        crc ^= data[i];
-        for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
-    }
-    return ~crc;
-}
-void putBE32(std::vector<uint8_t>& v, uint32_t x) {
-    for (int s = 24; s >= 0; s -= 8) v.push_back(uint8_t(x >> s));
-}
-std::vector<uint8_t> encodePng(uint32_t w, uint32_t h, const std::vector<uint8_t>& rgba) {
-    std::vector<uint8_t> raw;
-    for (uint32_t y = 0; y < h; ++y) {
-        raw.push_back(0);  // filter: none
-        raw.insert(raw.end(), rgba.begin() + y * w * 4, rgba.begin() + (y + 1) * w * 4);
-    }
-    std::vector<uint8_t> z = {0x78, 0x01};
-    for (size_t off = 0; off < raw.size() || off == 0; off += 65535) {
-        const size_t len = std::min<size_t>(65535, raw.size() - off);
-        z.push_back(off + len >= raw.size() ? 1 : 0);
-        z.push_back(uint8_t(len));
-        z.push_back(uint8_t(len >> 8));
-        z.push_back(uint8_t(~len));
-        z.push_back(uint8_t(~len >> 8));
-        z.insert(z.end(), raw.begin() + off, raw.begin() + off + len);
-        if (raw.empty()) break;
-    }
-    uint32_t a = 1, b = 0;
-    for (uint8_t c : raw) a = (a + c) % 65521, b = (b + a) % 65521;
-    putBE32(z, (b << 16) | a);
-    std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
-    auto chunk = [&](const char* type, const std::vector<uint8_t>& data) {
-        putBE32(png, uint32_t(data.size()));
-        std::vector<uint8_t> td(type, type + 4);
-        td.insert(td.end(), data.begin(), data.end());
-        png.insert(png.end(), td.begin(), td.end());
-        putBE32(png, crc32(td.data(), td.size()));
-    };
-    std::vector<uint8_t> ihdr;
-    putBE32(ihdr, w);
-    putBE32(ihdr, h);
-    ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0});
-    chunk("IHDR", ihdr);
-    chunk("IDAT", z);
-    chunk("IEND", {});
-    return png;
-}
-
-// ---- a glTF writer independent of the loader ----
-struct GltfBuilder {
-    json doc = {{"asset", {{"version", "2.0"}}}, {"scenes", json::array({json{{"nodes", json::array()}}})}, {"scene", 0},
-                {"nodes", json::array()}, {"meshes", json::array()}, {"accessors", json::array()},
-                {"bufferViews", json::array()}, {"materials", json::array()}};
-    std::vector<uint8_t> bin;
-
-    int view(const void* data, size_t size, int target = 0, int stride = 0) {
-        while (bin.size() % 4) bin.push_back(0);
-        json v = {{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", size}};
-        if (target) v["target"] = target;
-        if (stride) v["byteStride"] = stride;
-        const auto* b = static_cast<const uint8_t*>(data);
-        bin.insert(bin.end(), b, b + size);
-        doc["bufferViews"].push_back(v);
-        return int(doc["bufferViews"].size() - 1);
-    }
-    int accessor(int bufferView, int componentType, size_t count, const char* type) {
-        doc["accessors"].push_back({{"bufferView", bufferView}, {"componentType", componentType}, {"count", count}, {"type", type}});
-        return int(doc["accessors"].size() - 1);
-    }
-    int floats(const std::vector<float>& v, const char* type, int comps) {
-        const int a = accessor(view(v.data(), v.size() * 4, 34962), 5126, v.size() / size_t(comps), type);
-        if (std::string(type) == "VEC3" && !v.empty()) {
-            json mn = json::array(), mx = json::array();
-            for (int k = 0; k < 3; ++k) {
-                float lo = INFINITY, hi = -INFINITY;
-                for (size_t i = size_t(k); i < v.size(); i += 3) lo = std::min(lo, v[i]), hi = std::max(hi, v[i]);
-                mn.push_back(lo);
-                mx.push_back(hi);
-            }
-            doc["accessors"][size_t(a)]["min"] = mn;
-            doc["accessors"][size_t(a)]["max"] = mx;
-        }
-        return a;
-    }
-    template <typename T>
-    int indices(const std::vector<T>& idx) {
-        const int ct = sizeof(T) == 1 ? 5121 : sizeof(T) == 2 ? 5123 : 5125;
-        return accessor(view(idx.data(), idx.size() * sizeof(T), 34963), ct, idx.size(), "SCALAR");
-    }
-    int material(json m) {
-        doc["materials"].push_back(std::move(m));
-        return int(doc["materials"].size() - 1);
-    }
-    // A mesh with one primitive; returns the mesh index.
-    int mesh(const std::string& name, json attributes, int indicesAccessor, int materialIndex, int mode = -1) {
-        json prim = {{"attributes", std::move(attributes)}};
-        if (indicesAccessor >= 0) prim["indices"] = indicesAccessor;
-        if (materialIndex >= 0) prim["material"] = materialIndex;
-        if (mode >= 0) prim["mode"] = mode;
-        doc["meshes"].push_back({{"name", name}, {"primitives", json::array({prim})}});
-        return int(doc["meshes"].size() - 1);
-    }
-    int node(json n, bool root) {
-        doc["nodes"].push_back(std::move(n));
-        const int i = int(doc["nodes"].size() - 1);
-        if (root) doc["scenes"][0]["nodes"].push_back(i);
-        return i;
-    }
-    // Writes .gltf + external .bin, or .glb.
-    fs::path write(const std::string& name, bool glb) {
-        json d = doc;
-        if (d["materials"].empty()) d.erase("materials");
-        const fs::path path = tempDir() / name;
-        if (glb) {
-            d["buffers"] = json::array({json{{"byteLength", bin.size()}}});
-            std::string js = d.dump();
-            while (js.size() % 4) js.push_back(' ');
-            std::vector<uint8_t> b = bin;
-            while (b.size() % 4) b.push_back(0);
-            std::vector<uint8_t> out;
-            auto u32 = [&](uint32_t x) {
-                for (int s = 0; s < 32; s += 8) out.push_back(uint8_t(x >> s));
-            };
-            out.insert(out.end(), {'g', 'l', 'T', 'F'});
-            u32(2);
-            u32(uint32_t(12 + 8 + js.size() + 8 + b.size()));
-            u32(uint32_t(js.size()));
-            out.insert(out.end(), {'J', 'S', 'O', 'N'});
-            out.insert(out.end(), js.begin(), js.end());
-            u32(uint32_t(b.size()));
-            out.insert(out.end(), {'B', 'I', 'N', 0});
-            out.insert(out.end(), b.begin(), b.end());
-            writeFile(path, out.data(), out.size());
-        } else {
-            const std::string binName = name + ".bin";
-            writeFile(tempDir() / binName, bin.data(), bin.size());
-            d["buffers"] = json::array({json{{"byteLength", bin.size()}, {"uri", binName}}});
-            writeFile(path, d.dump(1));
-        }
-        return path;
-    }
-};
+using canopy::test::encodePng;
+using canopy::test::GltfBuilder;
 
 // Unit quad in the XY plane (normal +Z), 4 vertices, with uvs.
 struct Quad {
@@ -235,7 +88,7 @@ TEST(GltfLoad, ZUpCentimetreHierarchyBecomesYUpMetres) {
         const int child = b.node({{"mesh", mesh}, {"translation", {50, 0, 100}}, {"rotation", {0, 0, std::sqrt(0.5), std::sqrt(0.5)}}}, false);
         const int mid = b.node({{"children", {child}}, {"name", "Root"}}, false);
         b.node({{"children", {mid}}, {"matrix", rootMatrix}}, true);
-        const Scene s = loadOk(b.write(glb ? "hier.glb" : "hier.gltf", glb));
+        const Scene s = loadOk(b.write(tempDir(), glb ? "hier.glb" : "hier.gltf", glb));
         ASSERT_EQ(s.primitives.size(), 1u);
         const Primitive& p = s.primitives[0];
         EXPECT_EQ(p.surface, SurfaceClass::Foliage);
@@ -261,7 +114,7 @@ TEST(GltfLoad, NormalsUseInverseTransposeAndMirrorsKeepWinding) {
     const int mesh = b.mesh("plane", {{"POSITION", b.floats(pos, "VEC3", 3)}, {"NORMAL", b.floats(nrm, "VEC3", 3)}}, -1, -1);
     b.node({{"mesh", mesh}, {"scale", {1, 4, 1}}}, true);
     b.node({{"mesh", mesh}, {"scale", {-1, 1, 1}}}, true);  // mirror
-    const Scene s = loadOk(b.write("normals.gltf", false));
+    const Scene s = loadOk(b.write(tempDir(), "normals.gltf", false));
     ASSERT_EQ(s.primitives.size(), 2u);
     // Scaled: edges (1,0,0) and (0,4,-1) -> normal (0,1,4)/sqrt17.
     const float k = float(1.0 / std::sqrt(17.0));
@@ -291,13 +144,13 @@ TEST(GltfLoad, IndexTypesAndNonIndexed) {
     const int mflat = b.mesh("leafflat", {{"POSITION", b.floats(flat, "VEC3", 3)}}, -1, -1);
     const int mlines = b.mesh("leaflines", attrs, b.indices(q.idx), -1, 1);  // LINES: skipped with a warning
     for (int m : {m8, m16, m32, mflat, mlines}) b.node({{"mesh", m}, {"translation", {3.0 * m, 0, 0}}}, true);
-    const Scene s = loadOk(b.write("indices.glb", true));
+    const Scene s = loadOk(b.write(tempDir(), "indices.glb", true));
     ASSERT_EQ(s.primitives.size(), 4u);
     for (int i = 0; i < 3; ++i) EXPECT_EQ(s.primitives[size_t(i)].indices, q.idx) << s.primitives[size_t(i)].name;
     EXPECT_EQ(s.primitives[3].indices, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5}));
     EXPECT_EQ(s.leaves.size(), 4u) << "the non-indexed quad welds into one leaf by position";
-    bool warned = false;
-    for (const std::string& w : s.warnings) warned |= w.find("leaflines") != std::string::npos;
+    bool warned = false;  // in the one "not supported" line
+    for (const std::string& w : s.warnings) warned |= w.find("LINES in mesh 'leaflines'") != std::string::npos;
     EXPECT_TRUE(warned);
 }
 
@@ -321,7 +174,7 @@ TEST(GltfLoad, MaterialsTransmissionAndSpecularGlossiness) {
     b.doc["extensionsUsed"] = {"KHR_materials_diffuse_transmission", "KHR_materials_pbrSpecularGlossiness"};
     gltf::LoadOptions opt;
     opt.defaultLeafTransparency = 0.25f;
-    const Scene s = loadOk(b.write("materials.gltf", false), opt);
+    const Scene s = loadOk(b.write(tempDir(), "materials.gltf", false), opt);
     ASSERT_EQ(s.materials.size(), 4u);
     EXPECT_EQ(s.materials[0].alphaMode, AlphaMode::Mask);
     EXPECT_FLOAT_EQ(s.materials[0].alphaCutoff, 0.4f);
@@ -338,7 +191,7 @@ TEST(GltfLoad, MaterialsTransmissionAndSpecularGlossiness) {
     EXPECT_FLOAT_EQ(s.leaves[1].transparency, 0.6f);
     EXPECT_EQ(s.primitives[3].surface, SurfaceClass::Occluder);
     // Overrides win over the patterns (exact mesh or material name).
-    opt.overrides = {{"Bark", SurfaceClass::Receiver}, {"leaf_trans", SurfaceClass::Occluder}};
+    opt.rules.overrides = {{"Bark", SurfaceClass::Receiver}, {"leaf_trans", SurfaceClass::Occluder}};
     const Scene o = loadOk(tempDir() / "materials.gltf", opt);
     EXPECT_EQ(o.primitives[3].surface, SurfaceClass::Receiver);
     EXPECT_EQ(o.primitives[1].surface, SurfaceClass::Occluder);
@@ -364,7 +217,7 @@ TEST(GltfLoad, TexturesDecodedMissingOrBrokenAreWarnings) {
     const int broken = b.material({{"name", "leaf_broken"}, {"alphaMode", "MASK"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 2}}}}}});
     int n = 0;
     for (int m : {good, missing, broken}) b.node({{"mesh", b.mesh("card", attrs, b.indices(q.idx), m)}, {"translation", {2.0 * n++, 0, 0}}}, true);
-    const fs::path path = b.write("textures.gltf", false);
+    const fs::path path = b.write(tempDir(), "textures.gltf", false);
     const Scene s = loadOk(path);
     ASSERT_EQ(s.textures.size(), 1u);
     EXPECT_EQ(s.textures[0].width, 2u);
@@ -407,7 +260,7 @@ TEST(GltfLoad, LeafIdAndBakedAttributes) {
                   {"_CANOPY_VISIBILITY", b.floats(vis, "VEC2", 2)}};
     b.node({{"mesh", b.mesh("leaves", attrs, b.indices(idx), -1)}}, true);
     // Vertices 1 and 2 are shared: a triangle takes the id of its first vertex.
-    const Scene s = loadOk(b.write("leafid.glb", true));
+    const Scene s = loadOk(b.write(tempDir(), "leafid.glb", true));
     ASSERT_EQ(s.leaves.size(), 2u);
     EXPECT_EQ(s.leaves[0].triangleCount, 2u);
     EXPECT_EQ(s.leaves[1].firstTriangle, 2u);
@@ -445,7 +298,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         int indices = b.indices(q.idx);
         b.node({{"mesh", b.mesh("leaf", attrs, indices, -1)}}, true);
         mutate(b);
-        return b.write(name, glb);
+        return b.write(tempDir(), name, glb);
     };
     // Good control file: loads.
     loadOk(quadFile("control.glb", true, [](GltfBuilder&) {}));
@@ -479,7 +332,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         q.idx[4] = 17;
         json attrs = quadAttributes(b, q);
         b.node({{"mesh", b.mesh("leaf", attrs, b.indices(q.idx), -1)}}, true);
-        expectError(b.write("index_range.gltf", false), "index out of range");
+        expectError(b.write(tempDir(), "index_range.gltf", false), "index out of range");
     }
     // NaN and Inf positions.
     for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
@@ -490,7 +343,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         b.doc["accessors"][0].erase("min");
         b.doc["accessors"][0].erase("max");
         b.node({{"mesh", b.mesh("leaf", attrs, b.indices(q.idx), -1)}}, true);
-        expectError(b.write(std::isnan(bad) ? "nan.glb" : "inf.glb", true), "non-finite position");
+        expectError(b.write(tempDir(), std::isnan(bad) ? "nan.glb" : "inf.glb", true), "non-finite position");
     }
     // Missing POSITION.
     expectError(quadFile("no_position.gltf", false, [](GltfBuilder& b) { b.doc["meshes"][0]["primitives"][0]["attributes"].erase("POSITION"); }),
@@ -507,7 +360,7 @@ TEST(GltfLoad, BadInputsAreErrorsNamingTheFile) {
         Quad q;
         json attrs = quadAttributes(b, q);
         b.node({{"mesh", b.mesh("ground", attrs, b.indices(q.idx), -1)}}, true);
-        const Scene s = loadOk(b.write("no_foliage.gltf", false));
+        const Scene s = loadOk(b.write(tempDir(), "no_foliage.gltf", false));
         EXPECT_FALSE(s.hasFoliage());
         EXPECT_TRUE(s.hasReceivers());
     }
@@ -526,9 +379,7 @@ fs::path birchPath() {
 }
 
 TEST(GltfBirch, LoadsUprightWithLeaves) {
-    gltf::LoadOptions opt;
-    opt.overrides = {{"Material.002", SurfaceClass::Occluder}};  // the bark material has an opaque name
-    const Scene s = loadOk(birchPath(), opt);
+    const Scene s = loadOk(birchPath());
     glm::vec3 lo, hi, flo, fhi;
     s.boundsAll(&lo, &hi);
     s.bounds(SurfaceClass::Foliage, &flo, &fhi);
@@ -599,7 +450,7 @@ TEST(GltfSave, RoundTripKeepsBakedValuesExactly) {
     b.node({{"mesh", b.mesh("leaves_a", attrs, b.indices(q.idx), -1)}}, true);
     b.node({{"mesh", b.mesh("leaves_b", withColor, b.indices(q.idx), -1)}, {"translation", {3, 0, 0}}}, true);
     b.node({{"mesh", b.mesh("trunk", attrs, b.indices(q.idx), -1)}, {"translation", {6, 0, 0}}}, true);
-    const fs::path input = b.write("roundtrip_in.gltf", false);
+    const fs::path input = b.write(tempDir(), "roundtrip_in.gltf", false);
     Scene s = loadOk(input);
     fillBaked(s);
     for (const char* outName : {"roundtrip_out.glb", "roundtrip_out.gltf"}) {
@@ -644,7 +495,7 @@ TEST(GltfSave, InstancedMeshKeepsEveryInstancesBake) {
     const int parent = b.node({{"translation", {3, 0, 0}}, {"children", json::array()}}, true);
     b.doc["nodes"][size_t(parent)]["children"].push_back(b.node({{"mesh", leaves}, {"translation", {0, 2, 0}}}, false));
     b.node({{"mesh", leaves}, {"translation", {-3, 0, 0}}}, true);
-    const fs::path input = b.write("instanced_in.glb", true);
+    const fs::path input = b.write(tempDir(), "instanced_in.glb", true);
     Scene s = loadOk(input);
     ASSERT_EQ(s.primitives.size(), 3u);
     fillBaked(s);
@@ -669,8 +520,7 @@ TEST(GltfSave, InstancedMeshKeepsEveryInstancesBake) {
 }
 
 TEST(GltfSave, BirchRoundTripEmbedsImages) {
-    gltf::LoadOptions opt;
-    opt.overrides = {{"Material.002", SurfaceClass::Occluder}};
+    const gltf::LoadOptions opt;
     Scene s = loadOk(birchPath(), opt);
     fillBaked(s);
     const fs::path out = tempDir() / "birch_baked.glb";
@@ -686,7 +536,7 @@ TEST(GltfSave, FailuresLeaveNoOutput) {
     GltfBuilder b;
     Quad q;
     b.node({{"mesh", b.mesh("leaf", quadAttributes(b, q), b.indices(q.idx), -1)}}, true);
-    const fs::path input = b.write("save_in.glb", true);
+    const fs::path input = b.write(tempDir(), "save_in.glb", true);
     Scene s = loadOk(input);
     fillBaked(s);
     std::string error;
@@ -705,4 +555,480 @@ TEST(GltfSave, FailuresLeaveNoOutput) {
     EXPECT_FALSE(fs::exists(out));
     EXPECT_EQ(gltf::saveScene((tempDir() / "gone.glb").string(), s, out.string(), &error), Result::InvalidArgument);
     EXPECT_NE(error.find("gone.glb"), std::string::npos) << error;
+}
+
+// ---------------------------------------------------------------------------------------------
+// classification: what the file says, with no flags (issue 12)
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+// name hints off: only what the file says decides
+gltf::LoadOptions withoutNameHints() {
+    gltf::LoadOptions o;
+    o.rules.foliage.clear();
+    o.rules.occluder.clear();
+    o.rules.receiver.clear();
+    return o;
+}
+
+// Every primitive whose mesh name starts with a key has that class; prints the table.
+void expectClasses(const Scene& s, const std::vector<std::pair<std::string, SurfaceClass>>& expected, const std::string& what) {
+    std::printf("%s:\n%s", what.c_str(), formatClassificationTable(s, "  ").c_str());
+    for (const auto& [mesh, surface] : expected) {
+        bool seen = false;
+        for (const Primitive& p : s.primitives)
+            if (p.name.rfind(mesh, 0) == 0) {
+                seen = true;
+                EXPECT_EQ(p.surface, surface) << what << ": " << p.name << " (" << p.classReason << ")";
+                EXPECT_FALSE(p.classReason.empty()) << what << ": " << p.name;
+            }
+        EXPECT_TRUE(seen) << what << ": no mesh " << mesh;
+    }
+}
+
+fs::path quaterniusPath() {
+    const char* dir = std::getenv("CANOPY_ASSETS_DIR");
+    return fs::path(dir ? dir : "ctest/data") / "quaternius-commontree1" / "CommonTree_1.gltf";
+}
+
+}  // namespace
+
+TEST(GltfClassify, BirchNeedsNoFlags) {
+    for (bool textures : {true, false}) {
+        gltf::LoadOptions o = withoutNameHints();
+        o.loadTextures = textures;
+        const Scene s = loadOk(birchPath(), o);
+        // meshname.019_0 is the bark (material "Material.002"), meshname.020_0 the leaves.
+        expectClasses(s, {{"meshname.019_0", SurfaceClass::Occluder}, {"meshname.020_0", SurfaceClass::Foliage}},
+                      textures ? "birch" : "birch, textures not decoded");
+        const Primitive& leaves = s.primitives[1];
+        EXPECT_NE(leaves.classReason.find(textures ? "alpha BLEND" : "disconnected"), std::string::npos) << leaves.classReason;
+    }
+}
+
+TEST(GltfClassify, QuaterniusNeedsNoFlags) {
+    // Both materials are alpha MASK and double-sided: the bark's alpha cuts nothing where its uvs fall.
+    for (bool textures : {true, false}) {
+        gltf::LoadOptions o = withoutNameHints();
+        o.loadTextures = textures;
+        const Scene s = loadOk(quaterniusPath(), o);
+        ASSERT_EQ(s.primitives.size(), 2u);
+        EXPECT_EQ(s.primitives[0].surface, SurfaceClass::Occluder) << s.primitives[0].classReason;
+        EXPECT_EQ(s.primitives[1].surface, SurfaceClass::Foliage) << s.primitives[1].classReason;
+        std::printf("quaternius (textures %d):\n%s", int(textures), formatClassificationTable(s, "  ").c_str());
+        EXPECT_EQ(s.leaves.size(), 960u) << "one leaf per card";
+    }
+    // Its metadata: a normal texture named (missing from the snapshot: a warning), metallic factor 0.
+    const Scene s = loadOk(quaterniusPath());
+    EXPECT_EQ(s.materials[0].metallic, 0.f);
+    EXPECT_EQ(s.materials[0].normalTexture, -1);
+    bool warned = false;
+    for (const std::string& w : s.warnings) warned |= w.find("normal texture") != std::string::npos;
+    EXPECT_TRUE(warned);
+}
+
+TEST(GltfClassify, ProceduralTreeWrittenAsGltf) {
+    for (bool glb : {false, true}) {
+        const fs::path path = canopy::test::writeProceduralTreeAsGltf(tempDir(), glb ? "procedural.glb" : "procedural.gltf", glb);
+        const Scene s = loadOk(path, withoutNameHints());
+        expectClasses(s, {{"Object_0", SurfaceClass::Occluder}, {"Object_1", SurfaceClass::Foliage}, {"Object_2", SurfaceClass::Receiver}},
+                      "procedural tree as glTF");
+        EXPECT_EQ(s.leaves.size(), 600u);
+    }
+}
+
+TEST(GltfClassify, MadeUpAssetsWithMeaninglessNames) {
+    using canopy::test::FoliageEvidence;
+    struct Variant {
+        FoliageEvidence evidence;
+        bool terrain;
+        const char* name;
+        const char* leafReason;
+        const char* groundReason;
+    };
+    const Variant variants[] = {
+        {FoliageEvidence::AlphaTexture, false, "alpha", "alpha MASK", "flat surface below"},
+        {FoliageEvidence::CardGeometry, false, "cards", "disconnected", "flat surface below"},
+        {FoliageEvidence::DiffuseTransmission, false, "transmission", "KHR_materials_diffuse_transmission", "flat surface below"},
+        {FoliageEvidence::CardGeometry, true, "terrain", "disconnected", "much wider than the foliage"},
+    };
+    for (const Variant& v : variants)
+        for (bool glb : {false, true}) {
+            const std::string file = std::string("madeup_") + v.name + (glb ? ".glb" : ".gltf");
+            // The default name hints are on: "Object_3" / "Material.001" match none of them.
+            const Scene s = loadOk(canopy::test::writeMadeUpTree(tempDir(), file, v.evidence, glb, v.terrain));
+            expectClasses(s,
+                          {{"Object_0", SurfaceClass::Foliage},
+                           {"Object_1", SurfaceClass::Occluder},
+                           {"Object_2", SurfaceClass::Receiver},
+                           {"Object_3", SurfaceClass::Receiver}},
+                          file);
+            ASSERT_EQ(s.primitives.size(), 4u);
+            EXPECT_NE(s.primitives[0].classReason.find(v.leafReason), std::string::npos) << s.primitives[0].classReason;
+            EXPECT_NE(s.primitives[1].classReason.find("closed mesh touching the foliage"), std::string::npos) << s.primitives[1].classReason;
+            EXPECT_NE(s.primitives[2].classReason.find(v.groundReason), std::string::npos) << s.primitives[2].classReason;
+            EXPECT_TRUE(s.hasFoliage());
+        }
+}
+
+TEST(GltfClassify, OverridesWinAndTheRefusalNamesWhatItSaw) {
+    // Opaque single-part meshes with meaningless names: nothing says foliage.
+    GltfBuilder b;
+    const canopy::test::MeshData blob = canopy::test::closedSphere({0, 4, 0}, {2, 1.5f, 2}, 8, 12);
+    const canopy::test::MeshData stem = canopy::test::closedCylinder({0, 0, 0}, 3.f, 0.2f, 10);
+    b.node({{"mesh", b.mesh("Object_7", blob.attributes(b), b.indices(blob.indices), b.material({{"name", "Material.001"}}))}}, true);
+    b.node({{"mesh", b.mesh("Object_8", stem.attributes(b), b.indices(stem.indices), b.material({{"name", "Material.002"}}))}}, true);
+    const fs::path path = b.write(tempDir(), "no_evidence.gltf", false);
+    const Scene s = loadOk(path);
+    EXPECT_FALSE(s.hasFoliage());
+    const std::string message = noFoliageMessage(s);
+    std::printf("refusal: %s\n", message.c_str());
+    for (const char* name : {"Object_7", "Object_8", "Material.001", "Material.002", "--foliage"})
+        EXPECT_NE(message.find(name), std::string::npos) << name << " missing from: " << message;
+    // The override the message suggests fixes it; the rest follows from it.
+    gltf::LoadOptions o;
+    o.rules.addOverrides({"object_7"}, {}, {});
+    const Scene f = loadOk(path, o);
+    expectClasses(f, {{"Object_7", SurfaceClass::Foliage}, {"Object_8", SurfaceClass::Occluder}}, "with --foliage object_7");
+    EXPECT_EQ(f.primitives[0].classReason, "override --foliage object_7");
+    // Overrides win over what the file says, receiver first.
+    gltf::LoadOptions r;
+    r.rules.addOverrides({"Material.002"}, {}, {"Material.002"});
+    const Scene g = loadOk(path, r);
+    EXPECT_EQ(g.primitives[1].surface, SurfaceClass::Receiver);
+    EXPECT_EQ(g.primitives[1].classReason, "override --receiver Material.002");
+}
+
+TEST(GltfClassify, InstancesShareOneClassAndOneRow) {
+    GltfBuilder b;
+    const canopy::test::MeshData cards = canopy::test::leafCards(40, {0, 4, 0}, {2, 1.5f, 2}, 0.3f, 3);
+    const int mesh = b.mesh("Object_1", cards.attributes(b), b.indices(cards.indices), b.material({{"name", "Material.005"}}));
+    for (int i = 0; i < 3; ++i) b.node({{"mesh", mesh}, {"translation", {10.0 * i, 0, 0}}}, true);
+    const Scene s = loadOk(b.write(tempDir(), "three_instances.glb", true));
+    ASSERT_EQ(s.primitives.size(), 3u);
+    for (const Primitive& p : s.primitives) EXPECT_EQ(p.surface, SurfaceClass::Foliage) << p.classReason;
+    const std::vector<ClassificationRow> rows = classificationTable(s);
+    ASSERT_EQ(rows.size(), 1u);
+    EXPECT_EQ(rows[0].instances, 3u);
+    EXPECT_EQ(rows[0].triangles, 80u);
+    EXPECT_EQ(rows[0].material, "Material.005");
+    const std::string table = formatClassificationTable(s, "> ");
+    EXPECT_NE(table.find("> mesh"), std::string::npos) << table;
+    EXPECT_NE(table.find("foliage"), std::string::npos) << table;
+}
+
+// ---------------------------------------------------------------------------------------------
+// fidelity: normal maps, metallic-roughness, KHR_texture_transform, instancing, what is ignored
+// ---------------------------------------------------------------------------------------------
+
+TEST(GltfFidelity, TextureTransformFollowsTheSpecExample) {
+    // KHR_texture_transform README: offset [0, 1], rotation pi/2, scale [0.5, 0.5] "utilizes only
+    // the lower left quadrant of the source image, rotated clockwise 90 degrees".
+    TextureTransform t;
+    t.offset = {0.f, 1.f};
+    t.rotation = 1.57079632679f;
+    t.scale = {0.5f, 0.5f};
+    const auto near = [](glm::vec2 a, glm::vec2 b) { return glm::length(a - b) < 1e-6f; };
+    EXPECT_TRUE(near(t.apply({0, 0}), {0.f, 1.f}));
+    EXPECT_TRUE(near(t.apply({1, 0}), {0.f, 0.5f}));
+    EXPECT_TRUE(near(t.apply({0, 1}), {0.5f, 1.f}));
+    EXPECT_TRUE(near(t.apply({1, 1}), {0.5f, 0.5f}));
+    // "inverts the T axis": offset [0, 1], scale [1, -1].
+    TextureTransform flip;
+    flip.offset = {0.f, 1.f};
+    flip.scale = {1.f, -1.f};
+    EXPECT_TRUE(near(flip.apply({0.25f, 0.f}), {0.25f, 1.f}));
+    EXPECT_TRUE(near(TextureTransform{}.apply({0.3f, 0.7f}), {0.3f, 0.7f}));
+}
+
+TEST(GltfFidelity, NormalMapMetallicRoughnessAndTransformAreLoaded) {
+    const std::vector<uint8_t> rgba = {128, 128, 255, 255, 128, 128, 255, 255, 128, 128, 255, 255, 128, 128, 255, 255};
+    GltfBuilder b;
+    Quad q;
+    const int normal = b.embeddedPngTexture(encodePng(2, 2, rgba));
+    const int mr = b.embeddedPngTexture(encodePng(2, 2, rgba));
+    const int base = b.embeddedPngTexture(encodePng(2, 2, rgba));
+    const int mat = b.material(
+        {{"name", "bark"},
+         {"normalTexture", {{"index", normal}, {"scale", 0.7}, {"texCoord", 1}}},
+         {"pbrMetallicRoughness",
+          {{"metallicFactor", 0.2},
+           {"roughnessFactor", 0.6},
+           {"metallicRoughnessTexture", {{"index", mr}}},
+           {"baseColorTexture",
+            {{"index", base},
+             {"extensions", {{"KHR_texture_transform", {{"offset", {0.25, 0.5}}, {"rotation", 0.3}, {"scale", {2, 3}}, {"texCoord", 1}}}}}}}}}});
+    b.doc["extensionsUsed"] = {"KHR_texture_transform"};
+    json attrs = quadAttributes(b, q);
+    attrs["TEXCOORD_1"] = b.floats({0, 0, 2, 0, 2, 2, 0, 2}, "VEC2", 2);
+    b.node({{"mesh", b.mesh("trunk", attrs, b.indices(q.idx), mat)}}, true);
+    const Scene s = loadOk(b.write(tempDir(), "fidelity.glb", true));
+    ASSERT_EQ(s.materials.size(), 1u);
+    const Material& m = s.materials[0];
+    EXPECT_EQ(m.normalTexture, normal);
+    EXPECT_FLOAT_EQ(m.normalScale, 0.7f);
+    EXPECT_EQ(m.normalTexCoord, 1);
+    EXPECT_FLOAT_EQ(m.metallic, 0.2f);
+    EXPECT_FLOAT_EQ(m.roughness, 0.6f);
+    EXPECT_EQ(m.metallicRoughnessTexture, mr);
+    EXPECT_EQ(m.baseColorTexture, base);
+    EXPECT_TRUE(m.baseColorTransform.present);
+    EXPECT_EQ(m.baseColorTransform.offset, glm::vec2(0.25f, 0.5f));
+    EXPECT_EQ(m.baseColorTransform.scale, glm::vec2(2.f, 3.f));
+    EXPECT_FLOAT_EQ(m.baseColorTransform.rotation, 0.3f);
+    EXPECT_EQ(m.baseColorTexCoord, 1) << "the extension's texCoord overrides the textureInfo's";
+    const Primitive& p = s.primitives[0];
+    ASSERT_EQ(p.texcoords1.size(), 4u);
+    EXPECT_EQ(p.texcoords1[2], glm::vec2(2.f, 2.f));
+    // No TANGENT: generated from TEXCOORD_1 (the normal map's set): u grows along +x, v along +y.
+    ASSERT_EQ(p.tangents.size(), 4u);
+    EXPECT_TRUE(p.tangentsGenerated);
+    for (const glm::vec4& t : p.tangents) {
+        expectVecNear(glm::vec3(t), {1.f, 0.f, 0.f}, 1e-5f, "generated tangent");
+        // bitangent = cross(N, T) * w must point where v grows (+y): cross(+z, +x) = +y, so w = +1.
+        EXPECT_EQ(t.w, 1.f);
+    }
+}
+
+TEST(GltfFidelity, TangentsFromTheFileFollowTheNodeAndMirrors) {
+    GltfBuilder b;
+    Quad q;
+    json attrs = quadAttributes(b, q);
+    attrs["TANGENT"] = b.floats({1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1}, "VEC4", 4);
+    const int mesh = b.mesh("trunk", attrs, b.indices(q.idx), -1);
+    b.node({{"mesh", mesh}, {"rotation", {0, 0, std::sqrt(0.5), std::sqrt(0.5)}}}, true);  // +90 deg about Z
+    b.node({{"mesh", mesh}, {"scale", {-1, 1, 1}}}, true);                                 // mirror in x
+    const Scene s = loadOk(b.write(tempDir(), "tangents.gltf", false));
+    ASSERT_EQ(s.primitives.size(), 2u);
+    for (const glm::vec4& t : s.primitives[0].tangents) {
+        expectVecNear(glm::vec3(t), {0.f, 1.f, 0.f}, 1e-6f, "rotated tangent");
+        EXPECT_EQ(t.w, 1.f);
+    }
+    EXPECT_FALSE(s.primitives[0].tangentsGenerated);
+    for (const glm::vec4& t : s.primitives[1].tangents) {
+        expectVecNear(glm::vec3(t), {-1.f, 0.f, 0.f}, 1e-6f, "mirrored tangent");
+        EXPECT_EQ(t.w, -1.f) << "a mirror flips the frame's handedness";
+    }
+}
+
+// EXT_mesh_gpu_instancing and one node per instance give the same primitives (positions
+// bit-identical), each keeping its mesh/node/instance identity.
+TEST(GltfFidelity, GpuInstancingMatchesNodeInstancing) {
+    const std::vector<float> t = {0, 0, 0, 3, 0, 1, -2, 1, 4};
+    const std::vector<float> r = {0, 0, 0, 1, 0, 0.38268343f, 0, 0.92387953f, 0.5f, 0.5f, 0.5f, 0.5f};
+    const std::vector<float> sc = {1, 1, 1, 2, 2, 2, 0.5f, 1, 1.5f};
+    Quad q;
+    GltfBuilder gpu;
+    json gpuNode = {{"mesh", gpu.mesh("leaves", quadAttributes(gpu, q), gpu.indices(q.idx), -1)}, {"translation", {1, 2, 3}}};
+    gpuNode["extensions"] = {{"EXT_mesh_gpu_instancing",
+                              {{"attributes",
+                                {{"TRANSLATION", gpu.floats(t, "VEC3", 3)}, {"ROTATION", gpu.floats(r, "VEC4", 4)}, {"SCALE", gpu.floats(sc, "VEC3", 3)}}}}}};
+    gpu.node(gpuNode, true);
+    gpu.doc["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
+    GltfBuilder nodes;
+    const int mesh = nodes.mesh("leaves", quadAttributes(nodes, q), nodes.indices(q.idx), -1);
+    json children = json::array();
+    for (int i = 0; i < 3; ++i)
+        children.push_back(nodes.node({{"mesh", mesh},
+                                       {"translation", {t[3 * i], t[3 * i + 1], t[3 * i + 2]}},
+                                       {"rotation", {r[4 * i], r[4 * i + 1], r[4 * i + 2], r[4 * i + 3]}},
+                                       {"scale", {sc[3 * i], sc[3 * i + 1], sc[3 * i + 2]}}},
+                                      false));
+    nodes.node({{"translation", {1, 2, 3}}, {"children", children}}, true);
+    const Scene a = loadOk(gpu.write(tempDir(), "gpu_instances.glb", true));
+    const Scene b = loadOk(nodes.write(tempDir(), "node_instances.glb", true));
+    ASSERT_EQ(a.primitives.size(), 3u);
+    ASSERT_EQ(b.primitives.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+        EXPECT_EQ(a.primitives[i].positions, b.primitives[i].positions) << "instance " << i;
+        EXPECT_EQ(a.primitives[i].gltfInstance, int(i));
+        EXPECT_EQ(a.primitives[i].gltfNode, 0);
+        EXPECT_EQ(a.primitives[i].gltfMesh, 0);
+        EXPECT_EQ(b.primitives[i].gltfInstance, -1);
+        EXPECT_EQ(a.primitives[i].world, b.primitives[i].world);
+    }
+    // Instance 1: scale 2, 45 deg about Y, then (3, 0, 1), then the node's (1, 2, 3): local (1, 0, 0) ->
+    // (2 cos45, 0, -2 sin45) + (4, 2, 4).
+    expectVecNear(a.primitives[1].positions[1], {4.f + std::sqrt(2.f), 2.f, 4.f - std::sqrt(2.f)}, 1e-5f, "instance 1 vertex 1");
+    EXPECT_EQ(a.leaves.size(), 3u);
+}
+
+TEST(GltfFidelity, WhatIsNotSupportedIsNamedInOneWarningLine) {
+    GltfBuilder b;
+    Quad q;
+    const json attrs = quadAttributes(b, q);
+    const int mat = b.material({{"name", "leaf"},
+                                {"emissiveFactor", {1, 0, 0}},
+                                {"occlusionTexture", {{"index", 0}}},
+                                {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}, {"texCoord", 3}}}}}});
+    b.doc["images"] = {{{"uri", "nothing.png"}}};
+    b.doc["textures"] = {{{"source", 0}, {"sampler", 0}}};
+    b.doc["samplers"] = {{{"wrapS", 33071}}};
+    const int leaves = b.mesh("leaves", attrs, b.indices(q.idx), mat);
+    b.mesh("lines", attrs, b.indices(q.idx), -1, 1);
+    b.doc["meshes"][0]["primitives"][0]["targets"] = {{{"POSITION", attrs["POSITION"]}}};
+    b.node({{"mesh", leaves}}, true);
+    b.node({{"mesh", 1}, {"translation", {3, 0, 0}}}, true);
+    b.doc["extensionsUsed"] = {"KHR_lights_punctual", "KHR_texture_transform"};
+    b.doc["animations"] = {{{"channels", json::array()}, {"samplers", json::array()}}};
+    b.doc["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 1.0}, {"znear", 0.1}}}}};
+    const Scene s = loadOk(b.write(tempDir(), "unsupported.gltf", false));
+    std::vector<std::string> lines;
+    for (const std::string& w : s.warnings)
+        if (w.rfind("not supported, ignored: ", 0) == 0) lines.push_back(w);
+    ASSERT_EQ(lines.size(), 1u) << "one line";
+    std::printf("%s\n", lines[0].c_str());
+    for (const char* what : {"extension KHR_lights_punctual", "emission (1 materials)", "occlusion textures (1 materials)",
+                             "textures on TEXCOORD_2 or above (1 materials)", "LINES in mesh 'lines' primitive 0", "morph targets (mesh 'leaves' primitive 0)", "animations (1)",
+                             "cameras (1)", "sampler wrap modes other than REPEAT (1 samplers)"})
+        EXPECT_NE(lines[0].find(what), std::string::npos) << what;
+    EXPECT_EQ(lines[0].find("KHR_texture_transform"), std::string::npos) << "supported extensions are not listed";
+    EXPECT_EQ(s.primitives.size(), 1u) << "the LINES primitive is skipped";
+}
+
+// ---------------------------------------------------------------------------------------------
+// the baked file: layout, what it records, .gltf with files beside it
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+size_t countFilesContaining(const fs::path& dir, const std::string& part) {
+    size_t n = 0;
+    for (const auto& e : fs::recursive_directory_iterator(dir)) n += e.path().filename().string().find(part) != std::string::npos;
+    return n;
+}
+
+}  // namespace
+
+TEST(GltfSave, BakedFileRecordsClassesSettingsAndGenerator) {
+    fs::create_directories(tempDir() / "recorded");
+    const fs::path input = canopy::test::writeMadeUpTree(tempDir(), "recorded_in.glb", canopy::test::FoliageEvidence::AlphaTexture, true);
+    gltf::LoadOptions o;
+    o.rules.addOverrides({}, {"Object_3"}, {});  // the rock, forced to occluder
+    Scene s = loadOk(input, o);
+    ASSERT_EQ(s.primitives[3].surface, SurfaceClass::Occluder);
+    fillBaked(s);  // front values up to 599/7: far outside [0, 1]
+    gltf::SaveOptions save;
+    save.bakeSettings = {{"resolution", "256"}, {"normalisation", "per-leaf"}, {"environment", "[1,0.5,0.25]"}};
+    const fs::path out = tempDir() / "recorded" / "baked tree.gltf";  // a space: the .bin URI is percent-encoded
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(input.string(), s, out.string(), save, &error), Result::Success) << error;
+    EXPECT_EQ(countFilesContaining(tempDir() / "recorded", ".tmp"), 0u) << "no temporaries left";
+
+    const json doc = canopy::test::readGltfJson(out);
+    EXPECT_EQ(doc["asset"]["generator"].get<std::string>().rfind("Canopy 0.1.0", 0), 0u) << doc["asset"];
+    EXPECT_EQ(doc["asset"]["version"], "2.0");
+    EXPECT_EQ(doc["asset"]["copyright"], "CC0 1.0, a Canopy test asset") << "the input's copyright is kept";
+    ASSERT_EQ(doc["buffers"].size(), 1u);
+    EXPECT_EQ(doc["buffers"][0]["uri"], "baked%20tree.bin");
+    EXPECT_EQ(doc["buffers"][0]["byteLength"].get<size_t>(), fs::file_size(tempDir() / "recorded" / "baked tree.bin"));
+    EXPECT_TRUE(doc["images"][0].contains("bufferView")) << "an image embedded in the input goes into the .bin";
+    const json& bake = doc["extras"]["canopy"]["bake"];
+    EXPECT_EQ(bake["resolution"], 256);
+    EXPECT_EQ(bake["normalisation"], "per-leaf");
+    EXPECT_EQ(bake["environment"], json::array({1, 0.5, 0.25}));
+    EXPECT_EQ(doc["meshes"][0]["primitives"][0]["extras"]["canopy"]["class"], "foliage");
+    EXPECT_EQ(doc["meshes"][3]["primitives"][0]["extras"]["canopy"]["class"], "occluder");
+    EXPECT_EQ(doc["meshes"][3]["primitives"][0]["extras"]["canopy"]["reason"], "override --occluder Object_3");
+    // COLOR_0 in [0, 1], the scale beside it; the HDR term in _CANOPY_AO.
+    const json& attributes = doc["meshes"][0]["primitives"][0]["attributes"];
+    const json& color = doc["accessors"][attributes["COLOR_0"].get<size_t>()];
+    const json& ao = doc["accessors"][attributes["_CANOPY_AO"].get<size_t>()];
+    const float maxFront = 1199.f / 7.f;  // vertex 1199 of 1200, z component
+    EXPECT_FLOAT_EQ(ao["max"][2].get<float>(), maxFront);
+    EXPECT_FLOAT_EQ(color["extras"]["canopy"]["scale"].get<float>(), maxFront);
+    for (const json& v : color["max"]) EXPECT_LE(v.get<double>(), 1.0);
+    for (const json& v : color["min"]) EXPECT_GE(v.get<double>(), 0.0);
+
+    // Read back with no flags: the recorded classes win over what the geometry says, the values are exact.
+    const Scene r = loadOk(out);
+    EXPECT_EQ(r.primitives[3].surface, SurfaceClass::Occluder);
+    EXPECT_EQ(r.primitives[3].classReason, "recorded in the file (override --occluder Object_3)");
+    expectSameBaked(s, r);
+    ASSERT_EQ(r.bakeSettings.size(), 3u);
+    const auto setting = [&](const std::string& name) {
+        for (const auto& [key, value] : r.bakeSettings)
+            if (key == name) return value;
+        return std::string("(absent)");
+    };
+    EXPECT_EQ(setting("resolution"), "256");
+    EXPECT_EQ(setting("normalisation"), "\"per-leaf\"") << "JSON text";
+    // A further save recognises its own COLOR_0 and replaces it.
+    Scene again = r;
+    for (glm::vec3& v : again.primitives[0].ambientFront) v *= 0.001f;
+    const fs::path out2 = tempDir() / "recorded" / "again.glb";
+    ASSERT_EQ(gltf::saveScene(out.string(), again, out2.string(), &error), Result::Success) << error;
+    const Scene r2 = loadOk(out2);
+    EXPECT_EQ(r2.primitives[3].classReason, "recorded in the file (override --occluder Object_3)") << "baking twice adds nothing";
+    EXPECT_EQ(r2.primitives[0].ambientFront, again.primitives[0].ambientFront);
+    EXPECT_EQ(r2.primitives[0].colors.size(), r2.primitives[0].positions.size());
+    for (size_t v = 0; v < r2.primitives[0].colors.size(); ++v)
+        EXPECT_EQ(glm::vec3(r2.primitives[0].colors[v]), again.primitives[0].ambientFront[v]) << "values within [0, 1] are kept unscaled";
+}
+
+TEST(GltfSave, GltfOutputKeepsBufferAndImagesBesideIt) {
+    Scene s = loadOk(birchPath());
+    fillBaked(s);
+    const fs::path dir = tempDir() / "birch_out";
+    fs::create_directories(dir);
+    const fs::path out = dir / "birch_baked.gltf";
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(birchPath().string(), s, out.string(), &error), Result::Success) << error;
+    const json doc = canopy::test::readGltfJson(out);
+    EXPECT_EQ(doc["buffers"][0]["uri"], "birch_baked.bin");
+    EXPECT_EQ(doc["images"][0]["uri"], "textures/Leaves_diffuse.png");
+    EXPECT_EQ(doc["images"][1]["uri"], "textures/Material.002_diffuse.png") << "a missing image keeps its URI";
+    EXPECT_EQ(readFile(dir / "textures" / "Leaves_diffuse.png"), readFile(birchPath().parent_path() / "textures" / "Leaves_diffuse.png"));
+    EXPECT_LT(fs::file_size(out), 100000u) << "the JSON does not embed the buffers";
+    EXPECT_EQ(doc["asset"]["generator"], "Canopy 0.1.0 (from Sketchfab-12.68.0)");
+    EXPECT_EQ(doc["asset"]["extras"]["author"], "restlessmonkey (https://sketchfab.com/restlessmonkey)") << "the input's asset is kept";
+    const Scene r = loadOk(out);
+    expectSameBaked(s, r);
+    ASSERT_EQ(r.textures.size(), 1u);
+    EXPECT_EQ(r.textures[0].rgba, s.textures[0].rgba);
+
+    // A caller with its own temporaries (canopy bake): it hands out the side files' temporaries and renames them.
+    std::vector<std::pair<std::string, std::string>> staged;
+    gltf::SaveOptions options;
+    options.finalPath = (dir / "final.gltf").string();
+    options.stageSideFile = [&](const std::string& path) {
+        staged.emplace_back(path + ".staged", path);
+        return staged.back().first;
+    };
+    const fs::path temp = dir / ".final.partial.gltf";
+    ASSERT_EQ(gltf::saveScene(birchPath().string(), s, temp.string(), options, &error), Result::Success) << error;
+    ASSERT_EQ(staged.size(), 1u) << "the .bin (the texture is already there)";
+    EXPECT_EQ(staged[0].second, (dir / "final.bin").string());
+    EXPECT_TRUE(fs::exists(staged[0].first));
+    EXPECT_FALSE(fs::exists(dir / "final.bin")) << "left for the caller to move";
+    EXPECT_EQ(canopy::test::readGltfJson(temp)["buffers"][0]["uri"], "final.bin") << "named after the final path";
+    fs::rename(staged[0].first, staged[0].second);
+    fs::rename(temp, dir / "final.gltf");
+    expectSameBaked(s, loadOk(dir / "final.gltf"));
+}
+
+TEST(GltfSave, GpuInstancesBecomeNodesWithTheirOwnBake) {
+    Quad q;
+    GltfBuilder b;
+    json n = {{"mesh", b.mesh("leaves", quadAttributes(b, q), b.indices(q.idx), -1)}, {"translation", {0, 1, 0}}};
+    n["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", b.floats({0, 0, 0, 2, 0, 0, 4, 0, 0}, "VEC3", 3)}}}}}};
+    b.node(n, true);
+    b.doc["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
+    const fs::path input = b.write(tempDir(), "gpu_bake_in.glb", true);
+    Scene s = loadOk(input);
+    ASSERT_EQ(s.primitives.size(), 3u);
+    fillBaked(s);
+    for (size_t i = 0; i < 3; ++i)
+        for (glm::vec3& v : s.primitives[i].ambientBack) v.y = 0.25f * float(i + 1);
+    const fs::path out = tempDir() / "gpu_bake_out.glb";
+    std::string error;
+    ASSERT_EQ(gltf::saveScene(input.string(), s, out.string(), &error), Result::Success) << error;
+    const Scene r = loadOk(out);
+    expectSameBaked(s, r);
+    for (size_t i = 0; i < 3; ++i) EXPECT_EQ(r.primitives[i].positions, s.primitives[i].positions);
+    const json doc = canopy::test::readGltfJson(out);
+    EXPECT_FALSE(doc.contains("extensionsUsed")) << doc.value("extensionsUsed", json());
+    EXPECT_EQ(doc["nodes"][0]["children"].size(), 3u);
+    EXPECT_FALSE(doc["nodes"][0].contains("mesh"));
 }

@@ -236,10 +236,7 @@ int loadBakeScene(const BakeOptions& o, const Progress& progress, scene::Scene* 
     if (fs::is_directory(o.scenePath, ec)) return fail(o.scenePath + ": is a directory, not a glTF file");
     progress.step("loading " + o.scenePath);
     gltf::LoadOptions load;
-    if (!o.foliage.empty()) load.rules.foliage = o.foliage;
-    if (!o.occluder.empty()) load.rules.occluder = o.occluder;
-    // Exact names given to --receiver win over the patterns.
-    for (const std::string& name : o.receiver) load.overrides.emplace_back(name, scene::SurfaceClass::Receiver);
+    load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
     load.defaultLeafTransparency = float(o.leafTransparency);
     std::string error;
     if (gltf::loadScene(o.scenePath, load, out, &error) != Result::Success) {
@@ -350,7 +347,15 @@ int writeOutputs(const BakeOptions& o, const Progress& progress, const scene::Sc
     if (!o.output.empty()) {
         progress.step("writing " + o.output);
         const std::string temp = staged.stage(o.output);
-        if (gltf::saveScene(o.scenePath, scene, temp, &error) != Result::Success) {
+        gltf::SaveOptions save;
+        save.finalPath = o.output;  // the .bin beside a .gltf is named after it, and staged with the others
+        save.stageSideFile = [&staged](const std::string& path) { return staged.stage(path); };
+        save.bakeSettings = {{"resolution", std::to_string(o.resolution)}, {"supersample", std::to_string(o.supersample)},
+                             {"exponent", number(o.exponent)}, {"normalisation", o.normalisation},
+                             {"environment", o.envPath.empty() ? "[" + o.ambient + "]" : o.envPath},
+                             {"leaf_transparency", number(o.leafTransparency)}, {"front_color", "[" + o.frontColor + "]"},
+                             {"back_color", "[" + o.backColor + "]"}, {"mask_size", std::to_string(o.maskSize)}};
+        if (gltf::saveScene(o.scenePath, scene, temp, save, &error) != Result::Success) {
             // saveScene names the temporary; name the file the user asked for.
             for (size_t at; (at = error.find(temp)) != std::string::npos;) error.replace(at, temp.size(), o.output);
             return fail(error);
@@ -380,8 +385,8 @@ int runBake(const BakeOptions& o) {
     scene::Scene scene;
     if (int status = loadBakeScene(o, progress, &scene)) return status;
     const std::string label = o.scenePath.empty() ? scene.source : o.scenePath;
-    if (!scene.hasFoliage())
-        return fail(label + ": the scene has no foliage (no mesh or material matched; name it with --foliage PATTERN)");
+    std::fputs(scene::formatClassificationTable(scene, "canopy bake: ").c_str(), stderr);
+    if (!scene.hasFoliage()) return fail(label + ": " + scene::noFoliageMessage(scene));
     scene::SceneBakeResult result;
     std::string device;
     if (int status = bakeOnDevice(o, progress, settings, scene, &result, &device)) return status;
@@ -424,10 +429,9 @@ void addBakeCommand(CLI::App& app) {
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves")->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,
-                    "glTF: mesh/material name substring classed as foliage (repeatable; replaces leaf, leaves, foliage, needle, frond)");
-    cmd->add_option("--occluder", options->occluder,
-                    "glTF: name substring classed as occluder (repeatable; replaces trunk, bark, branch, stem, wood, twig)");
-    cmd->add_option("--receiver", options->receiver, "glTF: exact mesh/material name forced to receiver (repeatable)");
+                    "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
+    cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
+    cmd->add_option("--receiver", options->receiver, "glTF: force names containing NAME to receiver (repeatable)");
     cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
     cmd->add_flag("--validation", options->validation, "Enable Vulkan validation (errors fail the bake)");
     cmd->add_flag("-q,--quiet", options->quiet, "No progress lines");

@@ -148,10 +148,7 @@ bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) 
     }
     if (!std::filesystem::exists(o.scenePath)) return (*error = o.scenePath + ": no such file"), false;
     gltf::LoadOptions load;
-    if (!o.foliage.empty()) load.rules.foliage = o.foliage;
-    if (!o.occluder.empty()) load.rules.occluder = o.occluder;
-    // Receivers are "everything else"; explicit receiver names win over the other patterns.
-    for (const std::string& name : o.receiver) load.overrides.emplace_back(name, scene::SurfaceClass::Receiver);
+    load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
     if (gltf::loadScene(o.scenePath, load, scene, error) != Result::Success) {
         if (error->find(o.scenePath) == std::string::npos) *error = o.scenePath + ": " + *error;
         return false;
@@ -164,10 +161,10 @@ bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) 
 // pattern), so the runner refuses it by default. With --allow-no-foliage it renders the scene the
 // way an engine would: lit normally, with no Canopy pass, allocation or Context (docs/features.md).
 bool acceptFoliage(const RenderOptions& o, const scene::Scene& scene, const std::string& label, std::string* error) {
+    std::fputs(scene::formatClassificationTable(scene, "canopy render: ").c_str(), stderr);
     if (scene.hasFoliage()) return true;
     if (!o.allowNoFoliage) {
-        *error = label + ": the scene has no foliage (no mesh or material matched the foliage patterns; "
-                         "name them with --foliage PATTERN, or pass --allow-no-foliage to render it without Canopy)";
+        *error = label + ": " + scene::noFoliageMessage(scene) + "; or pass --allow-no-foliage to render it without Canopy";
         return false;
     }
     std::fprintf(stderr, "canopy render: %s: the scene has no foliage: rendering it without Canopy\n", label.c_str());
@@ -380,12 +377,9 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
     cmd->add_flag("--no-ground", options->noGround, "Embedded tree: leave out the ground plane");
     cmd->add_option("--foliage", options->foliage,
-                    "glTF: mesh/material name substring classed as foliage (repeatable; replaces the defaults "
-                    "leaf, leaves, foliage, needle, frond)");
-    cmd->add_option("--occluder", options->occluder,
-                    "glTF: name substring classed as occluder (repeatable; replaces trunk, bark, branch, stem, wood, twig)");
-    cmd->add_option("--receiver", options->receiver,
-                    "glTF: exact mesh/material name forced to receiver (repeatable); unmatched names are receivers");
+                    "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
+    cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
+    cmd->add_option("--receiver", options->receiver, "glTF: force names containing NAME to receiver (repeatable)");
     cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
     cmd->add_flag("--validation", options->validation,
                   "Enable VK_LAYER_KHRONOS_validation; any validation error fails the run");

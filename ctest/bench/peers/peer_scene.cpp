@@ -15,9 +15,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The birch's bark material has a name the classifier cannot tell from a leaf's (as in test_gltf).
-const std::pair<std::string, scene::SurfaceClass> kBirchOverrides[] = {{"Material.002", scene::SurfaceClass::Occluder}};
-
 fs::path birchPath() {
     const char* dir = std::getenv("CANOPY_ASSETS_DIR");
     return fs::path(dir ? dir : CANOPY_PEERS_ASSETS_DIR) / "birch" / "scene.gltf";
@@ -30,7 +27,6 @@ bool loadGltf(const fs::path& path, bool birch, scene::Scene* out, std::string* 
         return false;
     }
     gltf::LoadOptions options;
-    if (birch) options.overrides.assign(std::begin(kBirchOverrides), std::end(kBirchOverrides));
     if (gltf::loadScene(path.string(), options, out, error) != Result::Success) return false;
     if (!out->hasFoliage()) {
         *error = path.string() + ": the scene has no foliage (no leaf material or mesh)";
