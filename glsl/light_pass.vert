@@ -1,8 +1,11 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
-// Light-space pass (paper sect. 3.2-3.3), vertex stage: world -> light clip space with the
-// orthographic, texel-snapped matrix fitted on the CPU. Everything a fragment needs that is constant
-// per leaf travels flat, so the fragment stage does no interpolation work for it.
+// Light-space pass (paper sect. 3.2-3.3), vertex stage: object -> world with the instance's rows,
+// then world -> light clip space with the orthographic, texel-snapped matrix fitted on the CPU.
+// For instances given as CPU arrays the CPU has already folded the light matrix into the rows (in
+// double, so a forest at 1e4 m keeps its sub-texel precision) and pc.worldToLight is the identity.
+// Everything a fragment needs that is constant per leaf travels flat, so the fragment stage does no
+// interpolation work for it.
 #include "canopy/canopy_layouts.h"
 
 layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
@@ -18,6 +21,9 @@ layout(location = kAttrPosition) in vec3 inPosition;
 layout(location = kAttrTexcoord) in vec2 inTexcoord;
 layout(location = kAttrMaskLayer) in uint inMaskLayer;
 layout(location = kAttrOpacity) in float inOpacity;  // 1 - leaf transparency
+layout(location = kAttrInstanceRow0) in vec4 inInstanceRow0;  // object -> world (or -> light clip), row 0
+layout(location = kAttrInstanceRow1) in vec4 inInstanceRow1;
+layout(location = kAttrInstanceRow2) in vec4 inInstanceRow2;
 
 layout(push_constant) uniform Push {
     LightPassPush pc;
@@ -36,7 +42,9 @@ void main() {
         vMaskLayer = kMaskNone;
         return;
     }
-    gl_Position = pc.worldToLight * vec4(inPosition, 1.0);
+    const vec4 object = vec4(inPosition, 1.0);
+    const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
+    gl_Position = pc.worldToLight * vec4(world, 1.0);
     vOpacity = kCountWeighting ? inOpacity : 1.0;
     // Without masks the two outputs are constants the compiler folds away.
     vTexcoord = kUseAlphaMask ? inTexcoord : vec2(0.0);

@@ -20,6 +20,9 @@ add_library(canopy STATIC
   core/bake_pass.cpp
   core/ambient_term.cpp
   core/light_pass.cpp
+  core/light_frame.cpp
+  core/light_cascades.cpp
+  core/foliage_mesh.cpp
   core/lighting_constants.cpp
   "${volk_table_inc}")
 add_library(canopy::canopy ALIAS canopy)

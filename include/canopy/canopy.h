@@ -107,6 +107,9 @@ struct MemoryReport {
     ResourceMemory entries[kMaxEntries];
     uint32_t count = 0;
     VkDeviceSize totalBytes = 0;
+    // The part of totalBytes each unit of InstancedLightPassDesc::maxInstances adds (the per-instance
+    // ring: 48 bytes x cascades x frames in flight). 0 for reports without per-instance data.
+    VkDeviceSize bytesPerInstance = 0;
 };
 
 // Host images passed in state where they are now and where Canopy must leave them.
@@ -268,5 +271,191 @@ struct LightPassFeatures {
 };
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept;
 void destroyLightPass(LightPass* pass) noexcept;
+
+// =============================================================================================
+// Forests: foliage meshes (one per tree asset), instances per frame, cascaded light maps.
+// THESE ARE THE ENTRY POINTS TO USE. The single-tree calls above (createLightPass with world-space
+// geometry, setLight, recordLightPass, lightMapInfo) stay, as a thin layer over these: one mesh in
+// world space, one identity instance, one map fitted to its bounds.
+// =============================================================================================
+
+// ---- Foliage mesh: geometry given once per tree asset, in OBJECT space ----
+// Two sources. CpuArrays: a GeometryDesc in object space, copied into Canopy's packed vertex buffer
+// (canopy_layouts.h, PackedVertex; triangles whose vertices are not leaves are dropped) and uploaded
+// by the first record that draws the mesh. HostBuffers: the host's own VkBuffers (e.g. deformed by
+// its wind or skinning pass every frame), read in place by Canopy's vertex stage, never copied.
+//
+// Host buffers and the barrier the host records. Canopy reads them as vertex attributes and indices
+// (buffers created with VK_BUFFER_USAGE_VERTEX_BUFFER_BIT / INDEX_BUFFER_BIT). After writing them and
+// BEFORE recordLightPassFrame (same command buffer, or a submission ordered before it) the host records
+//     srcStage/srcAccess: its writes (e.g. COMPUTE_SHADER + SHADER_STORAGE_WRITE, or COPY + TRANSFER_WRITE)
+//     dstStage: VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT
+//     dstAccess: VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT
+// (a VkMemoryBarrier2 or VkBufferMemoryBarrier2). Before writing them again (the next frame's
+// deformation), an execution dependency from VERTEX_ATTRIBUTE_INPUT | INDEX_INPUT to its write stage
+// (write-after-read: no access mask needed). The same holds for FoliageDraw::transformBuffer.
+struct HostVertexAttribute {
+    VkBuffer buffer = VK_NULL_HANDLE;   // VK_NULL_HANDLE: attribute absent (its default is used)
+    VkDeviceSize offset = 0;            // of vertex 0
+    uint32_t stride = 0;                // bytes between vertices (> 0, <= maxVertexInputBindingStride)
+    VkFormat format = VK_FORMAT_UNDEFINED;
+};
+// Accepted formats (any other is refused by name):
+//   position   R32G32B32_SFLOAT, R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT              (required)
+//   texcoord   R32G32_SFLOAT, R16G16_SFLOAT, R16G16_UNORM                               (absent: (0, 0))
+//   maskLayer  R32_UINT, R16_UINT, R8_UINT; value kNoMask (32-bit) = no mask            (absent: no mask)
+//   opacity    R32_SFLOAT, R16_SFLOAT, R8_UNORM: 1 - leaf transparency, the count weight (absent: 1, opaque)
+struct HostGeometryDesc {
+    HostVertexAttribute position, texcoord, maskLayer, opacity;
+    VkBuffer indexBuffer = VK_NULL_HANDLE;   // triangle list, foliage only (every triangle is drawn)
+    VkDeviceSize indexOffset = 0;
+    VkIndexType indexType = VK_INDEX_TYPE_UINT32;   // UINT16 or UINT32
+    uint32_t indexCount = 0;
+    // Object-space box enclosing EVERY pose the host will draw (culling and the light-map fit use it;
+    // Canopy cannot read the buffers on the CPU).
+    float boundsMin[3] = {0.f, 0.f, 0.f}, boundsMax[3] = {0.f, 0.f, 0.f};
+};
+
+enum class GeometrySource : uint32_t { CpuArrays = 0, HostBuffers = 1 };
+
+struct FoliageMeshDesc {
+    GeometrySource source = GeometrySource::CpuArrays;
+    GeometryDesc arrays;        // CpuArrays: object space
+    HostGeometryDesc buffers;   // HostBuffers
+    AlphaMaskDesc masks;        // copied for both sources
+    // As LightPassDesc::forceCountWeighting: the weighted variant even when every leaf is opaque.
+    // (CpuArrays: weighting is compiled in when some leaf is translucent; HostBuffers: when an
+    // opacity attribute is given.)
+    bool forceCountWeighting = false;
+};
+
+struct FoliageMesh;
+// Memory entries "foliage_mesh.vertices", ".indices", ".alpha_masks", ".staging": the bytes of one
+// asset, the same whatever the number of instances drawn (HostBuffers: only the masks).
+Result queryFoliageMeshMemory(Context* context, const FoliageMeshDesc& desc, MemoryReport* outReport) noexcept;
+Result createFoliageMesh(Context* context, const FoliageMeshDesc& desc, FoliageMesh** outMesh) noexcept;
+// The indices a draw of the whole mesh reads (CpuArrays: after dropping non-foliage triangles).
+// FoliageDraw::indexCount may name a prefix of them (level of detail).
+uint32_t foliageMeshIndexCount(const FoliageMesh* mesh) noexcept;
+// The mesh must outlive every pending command buffer that draws it.
+void destroyFoliageMesh(FoliageMesh* mesh) noexcept;
+
+// ---- Lights ----
+// Directional now. Spot (a perspective map) and point (six faces in a layered map) will be further
+// values with their own fields (position, range, cone); a pass is created for one type.
+enum class LightType : uint32_t { Directional = 0 };
+struct LightDesc {
+    LightType type = LightType::Directional;
+    float direction[3] = {0.f, -1.f, 0.f};  // the way the light travels; finite, non-zero (normalised)
+};
+
+// ---- Instances, per frame ----
+// One mesh drawn `instanceCount` times. Transforms: 12 floats per instance, the object -> world affine
+// as its three rows [m00 m01 m02 tx | m10 m11 m12 ty | m20 m21 m22 tz] (row-major 3x4).
+//   * `transforms` (CPU array): copied at record time into Canopy's per-frame ring (capacity
+//     InstancedLightPassDesc::maxInstances per record, summed over the draws), culled per cascade
+//     instance by instance against the mesh bounds;
+//   * or `transformBuffer` (host VkBuffer, VERTEX_BUFFER usage, records of `transformStride` bytes
+//     holding the 12 floats at offset 0, read as instance-rate vertex attributes; see the barrier
+//     above): never copied, culled per cascade as one box (`worldBoundsMin/Max`, which must enclose
+//     every instance of the draw).
+// Negative scales (mirrors) and flattened (zero-scale) instances are drawn as given; a transform
+// with a non-finite entry, or placing the mesh beyond 1e18 units, is refused naming draw and instance.
+struct FoliageDraw {
+    const FoliageMesh* mesh = nullptr;
+    uint32_t instanceCount = 0;
+    const float* transforms = nullptr;
+    VkBuffer transformBuffer = VK_NULL_HANDLE;
+    VkDeviceSize transformOffset = 0;
+    uint32_t transformStride = 48;
+    float worldBoundsMin[3] = {0.f, 0.f, 0.f}, worldBoundsMax[3] = {0.f, 0.f, 0.f};  // transformBuffer only
+    // 0: every index of the mesh. Otherwise a prefix of foliageMeshIndexCount (a multiple of 3): the
+    // level-of-detail hook (group instances of one detail level into one draw).
+    uint32_t indexCount = 0;
+};
+
+// The camera the cascades follow. Cascade c covers the view frustum from nearDistance to split c
+// (nested: a point in cascade c is also in cascade c + 1, so shading can blend between them), fitted
+// as the bounding sphere of that frustum part: its size depends only on the projection, so turning
+// the camera never changes the texel size, and its window origin snaps to whole texels, so moving
+// the camera never moves the texel grid (no shimmer). Splits: lambda * logarithmic + (1 - lambda) *
+// uniform between nearDistance and shadowDistance.
+struct CascadeCamera {
+    float position[3] = {0.f, 0.f, 0.f};
+    float forward[3] = {0.f, 0.f, -1.f};  // view direction (normalised; the spheres do not depend on roll)
+    float tanHalfFovY = 0.5f;             // perspective: tan(vertical fov / 2), > 0
+    float aspect = 1.f;                   // width / height, > 0
+    float nearDistance = 0.1f;            // > 0
+    float shadowDistance = 100.f;         // how far the last cascade reaches; > nearDistance
+    float splitLambda = 0.75f;            // [0, 1]
+};
+
+inline constexpr uint32_t kMaxCascades = 4;
+
+struct InstancedLightPassDesc {
+    uint32_t width = 1024, height = 1024;  // of each cascade layer, 8..maxImageDimension2D
+    uint32_t cascadeCount = 3;             // 1..kMaxCascades: layers of one 2D-array map
+    uint32_t maxInstances = 1024;          // CPU-array instances per record (host-buffer draws do not count)
+    uint32_t framesInFlight = 2;           // records that may be pending on the GPU at once, 1..8
+    LightType lightType = LightType::Directional;
+    LightMapInit init = LightMapInit::Auto;
+    float cascadeBlendBand = 0.1f;         // fraction of a cascade's half window over which shading blends into the next, [0, 0.5]
+};
+
+// Everything that changes per frame: the light, the camera, the instances, where the map goes next.
+struct LightPassFrame {
+    LightDesc light;
+    // The camera the cascades follow. Null: one map fitted to the bounds of every instance drawn
+    // (the single-tree fit of setLight; the pass must have cascadeCount 1).
+    const CascadeCamera* camera = nullptr;
+    const FoliageDraw* draws = nullptr;
+    uint32_t drawCount = 0;
+    ImageState consumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                        VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+};
+
+// The per-cascade data shading needs, laid out as glsl/canopy_cascades.glsl's CanopyCascades block
+// (std140 and std430 alike: four column-major mat4, then one vec4): copy it into your uniform or
+// storage buffer as is.
+struct CascadeShadingBlock {
+    float worldToLight[kMaxCascades][16];  // world -> light clip of each layer (unused layers: zero)
+    float selection[4];                    // x = cascade count, y = blend band, z = window margin (clip units), w = 0
+};
+struct LightCascade {
+    float worldToLight[16];     // column-major; x, y in [-1, 1] span the layer, z in [0, 1] (tight to what it drew)
+    float splitDistance;        // view distance the cascade reaches (camera mode); 0 without a camera
+    float texelSize;            // world units per texel (x)
+    uint32_t instancesDrawn;    // after culling (CPU-array instances counted one by one; a host-buffer draw as its instanceCount)
+    uint32_t drawsRecorded;     // instanced draw calls recorded into this layer
+};
+struct LightCascadesInfo {
+    VkImage image;              // RGBA32F 2D array, one layer per cascade
+    VkImageView arrayView;      // bind as sampler2DArray (glsl/canopy_cascades.glsl)
+    VkSampler sampler;          // nearest, clamp to edge
+    VkImageLayout layout;       // the consumer layout of the last record
+    VkExtent2D extent;
+    uint32_t cascadeCount;
+    LightCascade cascades[kMaxCascades];
+    CascadeShadingBlock shading;
+    float lightDirection[3];
+};
+
+// Memory: "light_pass.light_map" (all layers), "light_pass.instance_ring" (host-visible:
+// maxInstances x cascadeCount x framesInFlight x 48 bytes; MemoryReport::bytesPerInstance says how
+// much one instance of capacity adds), "light_pass.vertex_defaults". Geometry is the meshes' own.
+Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassDesc& desc, MemoryReport* outReport) noexcept;
+Result createInstancedLightPass(Context* context, const InstancedLightPassDesc& desc, LightPass** outPass) noexcept;
+// Records, outside any render pass: the upload of meshes drawn for the first time (CpuArrays), then
+// per cascade one rendering into its layer (initialised empty as LightMapInit says) with one instanced
+// draw per FoliageDraw that survives culling, then leaves the whole map in frame.consumer. Each call
+// takes the next slot of the transform ring: at most framesInFlight calls may be pending at once.
+// A mesh with a vertex-format tuple the pass has not drawn before gets its pipeline created here (a
+// few ms; prepareLightPassMesh does it ahead). Validates the whole frame before recording anything:
+// on a refusal nothing is recorded. Uses Canopy's own pipeline/descriptor/push state (undefined after).
+Result recordLightPassFrame(LightPass* pass, VkCommandBuffer commandBuffer, const LightPassFrame& frame) noexcept;
+// Creates the pipeline `mesh` needs in `pass` now instead of at its first record.
+Result prepareLightPassMesh(LightPass* pass, const FoliageMesh* mesh) noexcept;
+// The map and the cascades of the last recordLightPassFrame (matrices are valid right after the call).
+LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept;
 
 }  // namespace canopy

@@ -38,6 +38,27 @@ CANOPY_CONST(uint, kOffsetOpacity, 28u)
 CANOPY_CONST(uint, kVertexStride, 32u)
 CANOPY_CONST(uint, kMaskNone, 0xFFFFFFFFu)
 
+// ---- light pass vertex input: one binding per attribute, so a stream can be Canopy's packed
+// vertex (every binding on the same buffer at the offsets above, stride kVertexStride) or a host
+// buffer of its own stride and format (FoliageMeshDesc, HostBuffers). Strides are dynamic state. ----
+CANOPY_CONST(uint, kVertexBindingPosition, 0u)
+CANOPY_CONST(uint, kVertexBindingTexcoord, 1u)
+CANOPY_CONST(uint, kVertexBindingMaskLayer, 2u)
+CANOPY_CONST(uint, kVertexBindingOpacity, 3u)
+CANOPY_CONST(uint, kVertexBindingInstance, 4u)   // instance rate: the object -> world rows below
+CANOPY_CONST(uint, kLightPassVertexBindings, 5u)
+// Per instance, three vec4 rows of the 3x4 object -> world affine (R32G32B32A32_SFLOAT at 0, 16, 32).
+CANOPY_CONST(uint, kAttrInstanceRow0, 5u)
+CANOPY_CONST(uint, kAttrInstanceRow1, 6u)
+CANOPY_CONST(uint, kAttrInstanceRow2, 7u)
+CANOPY_CONST(uint, kInstanceStride, 48u)
+// The pass's constant stream (stride 0) for absent host attributes and the single-tree identity instance:
+//   offset 0: identity rows (48 bytes), 48: texcoord (0, 0), 56: mask layer kMaskNone, 60: opacity 1.
+CANOPY_CONST(uint, kDefaultsOffsetTexcoord, 48u)
+CANOPY_CONST(uint, kDefaultsOffsetMaskLayer, 56u)
+CANOPY_CONST(uint, kDefaultsOffsetOpacity, 60u)
+CANOPY_CONST(uint, kDefaultsBytes, 64u)
+
 // ---- ID cube encoding (R32_UINT) ----
 // id = (leafId << 1) | backFacing; 0 = no leaf (background or occluder).
 CANOPY_CONST(uint, kIdNoLeaf, 0u)
@@ -77,6 +98,13 @@ CANOPY_STRUCT(LightPassPush) {
     vec4 maskCutoff;      // x = alpha cutoff
 };
 
+// ---- cascaded light maps, for shading (glsl/canopy_cascades.glsl; canopy::CascadeShadingBlock) ----
+CANOPY_CONST(uint, kMaxLightCascades, 4u)
+CANOPY_STRUCT(CascadeShading) {
+    mat4 worldToLight[4];  // kMaxLightCascades; world -> light clip of each layer
+    vec4 selection;        // x = cascade count, y = blend band, z = window margin (clip units), w = 0
+};
+
 #ifdef __cplusplus
 struct PackedVertex {
     float position[3];
@@ -93,6 +121,7 @@ static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
 static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
 static_assert(sizeof(LightPassPush) == 80);
+static_assert(sizeof(CascadeShading) == 4 * 64 + 16);
 }  // namespace canopy::layout
 #endif
 #undef CANOPY_CONST

@@ -86,7 +86,7 @@ namespace {
 constexpr const char* kRequiredDeviceFunctions[] = {
     "vkAllocateDescriptorSets", "vkAllocateMemory", "vkBindBufferMemory", "vkBindImageMemory",
     "vkCmdBeginRendering", "vkCmdBindDescriptorSets", "vkCmdBindIndexBuffer", "vkCmdBindPipeline",
-    "vkCmdBindVertexBuffers", "vkCmdClearColorImage", "vkCmdCopyBuffer", "vkCmdCopyBufferToImage",
+    "vkCmdBindVertexBuffers", "vkCmdBindVertexBuffers2", "vkCmdClearColorImage", "vkCmdCopyBuffer", "vkCmdCopyBufferToImage",
     "vkCmdCopyImageToBuffer", "vkCmdDispatch", "vkCmdDrawIndexed", "vkCmdEndRendering", "vkCmdFillBuffer",
     "vkCmdPipelineBarrier2", "vkCmdPushConstants", "vkCmdResetQueryPool", "vkCmdSetScissor",
     "vkCmdSetViewport", "vkCmdWriteTimestamp2", "vkCreateBuffer", "vkCreateComputePipelines",

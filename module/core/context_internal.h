@@ -120,6 +120,10 @@ struct RasterPipelineDesc {
     VkShaderModule vertexShader = VK_NULL_HANDLE, fragmentShader = VK_NULL_HANDLE;
     const VkSpecializationInfo* specialization = nullptr;   // both stages
     std::span<const VkVertexInputAttributeDescription> attributes;
+    // Empty: binding 0, the packed vertex (kVertexStride). Otherwise these bindings (the light pass:
+    // one per attribute plus the instance rows), with their strides dynamic when dynamicVertexStride.
+    std::span<const VkVertexInputBindingDescription> bindings;
+    bool dynamicVertexStride = false;
     VkFormat colorFormat = VK_FORMAT_UNDEFINED;
     VkPipelineColorBlendAttachmentState blend{};
     VkFormat depthFormat = VK_FORMAT_UNDEFINED;             // set: depth test LESS with writes
@@ -143,9 +147,13 @@ struct GeometryBuffers {
 // triangles whose vertices are not leaves (the light pass draws foliage only).
 Result createGeometryBuffers(const Context* context, const GeometryDesc& geometry, const AlphaMaskDesc& masks,
                              bool foliageOnly, const char* owner, GeometryBuffers* out) noexcept;
-// Memory the same call would allocate, added to `report` under "<owner>.vertices" etc.
+// Memory the same call would allocate, added to `report` under "<owner>.vertices" etc. (owner is
+// "bake", "light_pass" or "foliage_mesh").
 Result queryGeometryMemory(const Context* context, const GeometryDesc& geometry, const AlphaMaskDesc& masks,
                            bool foliageOnly, const char* owner, MemoryReport* report) noexcept;
+// Only the alpha-mask array (and its staging): meshes whose geometry lives in host buffers.
+Result createMaskBuffers(const Context* context, const AlphaMaskDesc& masks, const char* owner, GeometryBuffers* out) noexcept;
+Result queryMaskMemory(const Context* context, const AlphaMaskDesc& masks, const char* owner, MemoryReport* report) noexcept;
 // First call: copies staging into the device buffers and the mask image, with the barriers that
 // make them visible to vertex input and fragment sampling. Later calls record nothing.
 void recordGeometryUpload(const Context* context, VkCommandBuffer cmd, GeometryBuffers* buffers) noexcept;

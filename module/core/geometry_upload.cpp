@@ -23,6 +23,22 @@ struct Plan {
     bool hasMasks = false;
 };
 
+// The alpha-mask array (a 1x1 opaque layer without masks, so the descriptor set is always complete).
+Result planMasks(const Context* context, const AlphaMaskDesc& masks, const char* owner, Plan* plan) {
+    plan->hasMasks = masks.alpha && masks.layers > 0 && masks.width > 0 && masks.height > 0;
+    if (plan->hasMasks) {
+        if (masks.width > 4096 || masks.height > 4096 || masks.layers > 256) {
+            context->message(MessageSeverity::Error, "%s: alpha masks %ux%ux%u exceed 4096x4096x256", owner, masks.width,
+                             masks.height, masks.layers);
+            return Result::InvalidArgument;
+        }
+        plan->maskExtent = {masks.width, masks.height};
+        plan->maskLayers = masks.layers;
+    }
+    plan->maskBytes = VkDeviceSize(plan->maskExtent.width) * plan->maskExtent.height * plan->maskLayers;
+    return Result::Success;
+}
+
 Result validateAndPlan(const Context* context, const GeometryDesc& g, const AlphaMaskDesc& masks, bool foliageOnly,
                        const char* owner, Plan* plan) {
     if (!g.positions || !g.indices || g.vertexCount == 0 || g.indexCount == 0) {
@@ -95,25 +111,39 @@ Result validateAndPlan(const Context* context, const GeometryDesc& g, const Alph
         context->message(MessageSeverity::Error, "%s: geometry has no %s triangles", owner, foliageOnly ? "foliage" : "");
         return Result::InvalidArgument;
     }
-    plan->hasMasks = masks.alpha && masks.layers > 0 && masks.width > 0 && masks.height > 0;
-    if (plan->hasMasks) {
-        if (masks.width > 4096 || masks.height > 4096 || masks.layers > 256) {
-            context->message(MessageSeverity::Error, "%s: alpha masks %ux%ux%u exceed 4096x4096x256", owner, masks.width,
-                             masks.height, masks.layers);
-            return Result::InvalidArgument;
-        }
-        plan->maskExtent = {masks.width, masks.height};
-        plan->maskLayers = masks.layers;
-    }
+    Result r = planMasks(context, masks, owner, plan);
+    if (r != Result::Success) return r;
     plan->vertexBytes = VkDeviceSize(g.vertexCount) * sizeof(PackedVertex);
     plan->indexBytes = VkDeviceSize(plan->keptIndices.size()) * sizeof(uint32_t);
-    plan->maskBytes = VkDeviceSize(plan->maskExtent.width) * plan->maskExtent.height * plan->maskLayers;
     return Result::Success;
 }
 
 constexpr VkBufferUsageFlags kVertexUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 constexpr VkBufferUsageFlags kIndexUsage = VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 constexpr VkImageUsageFlags kMaskUsage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+
+// Memory entry names per owner (MemoryReport keeps the pointers: string literals only).
+struct EntryNames {
+    const char *vertices, *indices, *masks, *staging;
+};
+EntryNames entryNames(const char* owner) {
+    if (std::strcmp(owner, "light_pass") == 0)
+        return {"light_pass.vertices", "light_pass.indices", "light_pass.alpha_masks", "light_pass.staging"};
+    if (std::strcmp(owner, "foliage_mesh") == 0)
+        return {"foliage_mesh.vertices", "foliage_mesh.indices", "foliage_mesh.alpha_masks", "foliage_mesh.staging"};
+    return {"bake.vertices", "bake.indices", "bake.alpha_masks", "bake.staging"};
+}
+
+void addPlanEntries(const Context* context, const Plan& plan, const char* owner, MemoryReport* report) {
+    const EntryNames names = entryNames(owner);
+    if (plan.vertexBytes > 0) addMemoryEntry(report, names.vertices, bufferMemorySize(context, plan.vertexBytes, kVertexUsage), false);
+    if (plan.indexBytes > 0) addMemoryEntry(report, names.indices, bufferMemorySize(context, plan.indexBytes, kIndexUsage), false);
+    addMemoryEntry(report, names.masks, imageMemorySize(context, VK_FORMAT_R8_UNORM, plan.maskExtent, plan.maskLayers, kMaskUsage),
+                   false);
+    addMemoryEntry(report, names.staging,
+                   bufferMemorySize(context, plan.vertexBytes + plan.indexBytes + plan.maskBytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT),
+                   true);
+}
 
 }  // namespace
 
@@ -123,21 +153,82 @@ Result queryGeometryMemory(const Context* context, const GeometryDesc& geometry,
         Plan plan;
         Result r = validateAndPlan(context, geometry, masks, foliageOnly, owner, &plan);
         if (r != Result::Success) return r;
-        addMemoryEntry(report, foliageOnly ? "light_pass.vertices" : "bake.vertices",
-                       bufferMemorySize(context, plan.vertexBytes, kVertexUsage), false);
-        addMemoryEntry(report, foliageOnly ? "light_pass.indices" : "bake.indices",
-                       bufferMemorySize(context, plan.indexBytes, kIndexUsage), false);
-        addMemoryEntry(report, foliageOnly ? "light_pass.alpha_masks" : "bake.alpha_masks",
-                       imageMemorySize(context, VK_FORMAT_R8_UNORM, plan.maskExtent, plan.maskLayers, kMaskUsage), false);
-        addMemoryEntry(report, foliageOnly ? "light_pass.staging" : "bake.staging",
-                       bufferMemorySize(context, plan.vertexBytes + plan.indexBytes + plan.maskBytes,
-                                        VK_BUFFER_USAGE_TRANSFER_SRC_BIT),
-                       true);
+        addPlanEntries(context, plan, owner, report);
         return Result::Success;
     } catch (const std::bad_alloc&) {
         return Result::OutOfHostMemory;
     }
 }
+
+Result queryMaskMemory(const Context* context, const AlphaMaskDesc& masks, const char* owner, MemoryReport* report) noexcept {
+    Plan plan;
+    Result r = planMasks(context, masks, owner, &plan);
+    if (r != Result::Success) return r;
+    addPlanEntries(context, plan, owner, report);
+    return Result::Success;
+}
+
+namespace {
+
+// Creates what `plan` needs (vertex and index buffers only when it has geometry), the mask array
+// view and sampler. On failure destroys what it made.
+Result allocateBuffers(const Context* context, const Plan& plan, GeometryBuffers* out) {
+    const VkDeviceSize stagingBytes = plan.vertexBytes + plan.indexBytes + plan.maskBytes;
+    Result r = Result::Success;
+    if (plan.vertexBytes > 0)
+        r = createBuffer(context, plan.vertexBytes, kVertexUsage, MemoryKind::DeviceLocal, "geometry vertices", &out->vertices);
+    if (r == Result::Success && plan.indexBytes > 0)
+        r = createBuffer(context, plan.indexBytes, kIndexUsage, MemoryKind::DeviceLocal, "geometry indices", &out->indices);
+    if (r == Result::Success)
+        r = createBuffer(context, stagingBytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostUpload, "geometry staging",
+                         &out->staging);
+    if (r == Result::Success)
+        r = createImage(context, VK_FORMAT_R8_UNORM, plan.maskExtent, plan.maskLayers, kMaskUsage, VK_IMAGE_ASPECT_COLOR_BIT,
+                        "alpha masks", &out->masks);
+    if (r == Result::Success && plan.maskLayers == 1) {
+        // Masks are always sampled through an array view so one shader serves 1 or many layers.
+        context->vk.vkDestroyImageView(context->device(), out->masks.view, context->allocator());
+        out->masks.view = VK_NULL_HANDLE;
+        VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+        view.image = out->masks.image;
+        view.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
+        view.format = VK_FORMAT_R8_UNORM;
+        view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        const VkResult vr = context->vk.vkCreateImageView(context->device(), &view, context->allocator(), &out->masks.view);
+        if (vr != VK_SUCCESS) {
+            out->masks.view = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "alpha mask view");
+        }
+    }
+    if (r == Result::Success) {
+        VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+        info.magFilter = VK_FILTER_LINEAR;
+        info.minFilter = VK_FILTER_LINEAR;
+        info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+        info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+        info.maxLod = 0.f;
+        const VkResult vr = context->vk.vkCreateSampler(context->device(), &info, context->allocator(), &out->maskSampler);
+        if (vr != VK_SUCCESS) {
+            out->maskSampler = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "alpha mask sampler");
+        }
+    }
+    if (r != Result::Success) destroyGeometryBuffers(context, out);
+    return r;
+}
+
+// The mask layers after the geometry in staging (one opaque texel without masks).
+void writeMasks(const Plan& plan, const AlphaMaskDesc& masks, GeometryBuffers* out) {
+    auto* bytes = static_cast<uint8_t*>(out->staging.mapped);
+    if (plan.hasMasks)
+        std::memcpy(bytes + plan.vertexBytes + plan.indexBytes, masks.alpha, plan.maskBytes);
+    else
+        bytes[plan.vertexBytes + plan.indexBytes] = 255;
+    out->maskStagingOffset = plan.vertexBytes + plan.indexBytes;
+    out->hasMasks = plan.hasMasks;
+}
+
+}  // namespace
 
 Result createGeometryBuffers(const Context* context, const GeometryDesc& g, const AlphaMaskDesc& masks, bool foliageOnly,
                              const char* owner, GeometryBuffers* out) noexcept {
@@ -146,51 +237,8 @@ Result createGeometryBuffers(const Context* context, const GeometryDesc& g, cons
         Plan plan;
         Result r = validateAndPlan(context, g, masks, foliageOnly, owner, &plan);
         if (r != Result::Success) return r;
-
-        const VkDeviceSize stagingBytes = plan.vertexBytes + plan.indexBytes + plan.maskBytes;
-        r = createBuffer(context, plan.vertexBytes, kVertexUsage, MemoryKind::DeviceLocal, "geometry vertices", &out->vertices);
-        if (r == Result::Success)
-            r = createBuffer(context, plan.indexBytes, kIndexUsage, MemoryKind::DeviceLocal, "geometry indices", &out->indices);
-        if (r == Result::Success)
-            r = createBuffer(context, stagingBytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostUpload,
-                             "geometry staging", &out->staging);
-        if (r == Result::Success)
-            r = createImage(context, VK_FORMAT_R8_UNORM, plan.maskExtent, plan.maskLayers, kMaskUsage,
-                            VK_IMAGE_ASPECT_COLOR_BIT, "alpha masks", &out->masks);
-        if (r == Result::Success) {
-            // Masks are always sampled through an array view so one shader serves 1 or many layers.
-            if (plan.maskLayers == 1) {
-                context->vk.vkDestroyImageView(context->device(), out->masks.view, context->allocator());
-                out->masks.view = VK_NULL_HANDLE;
-                VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-                view.image = out->masks.image;
-                view.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
-                view.format = VK_FORMAT_R8_UNORM;
-                view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-                const VkResult vr = context->vk.vkCreateImageView(context->device(), &view, context->allocator(), &out->masks.view);
-                if (vr != VK_SUCCESS) {
-                    out->masks.view = VK_NULL_HANDLE;
-                    r = vulkanFailure(context, vr, "alpha mask view");
-                }
-            }
-        }
-        if (r == Result::Success) {
-            VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-            info.magFilter = VK_FILTER_LINEAR;
-            info.minFilter = VK_FILTER_LINEAR;
-            info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-            info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
-            info.maxLod = 0.f;
-            const VkResult vr = context->vk.vkCreateSampler(context->device(), &info, context->allocator(), &out->maskSampler);
-            if (vr != VK_SUCCESS) {
-                out->maskSampler = VK_NULL_HANDLE;
-                r = vulkanFailure(context, vr, "alpha mask sampler");
-            }
-        }
-        if (r != Result::Success) {
-            destroyGeometryBuffers(context, out);
-            return r;
-        }
+        r = allocateBuffers(context, plan, out);
+        if (r != Result::Success) return r;
 
         auto* packed = static_cast<PackedVertex*>(out->staging.mapped);
         float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -212,14 +260,9 @@ Result createGeometryBuffers(const Context* context, const GeometryDesc& g, cons
         }
         auto* bytes = static_cast<uint8_t*>(out->staging.mapped);
         std::memcpy(bytes + plan.vertexBytes, plan.keptIndices.data(), plan.indexBytes);
-        if (plan.hasMasks)
-            std::memcpy(bytes + plan.vertexBytes + plan.indexBytes, masks.alpha, plan.maskBytes);
-        else
-            bytes[plan.vertexBytes + plan.indexBytes] = 255;
-        out->maskStagingOffset = plan.vertexBytes + plan.indexBytes;
+        writeMasks(plan, masks, out);
         out->indexCount = uint32_t(plan.keptIndices.size());
         out->vertexCount = g.vertexCount;
-        out->hasMasks = plan.hasMasks;
         std::memcpy(out->boundsMin, lo, sizeof lo);
         std::memcpy(out->boundsMax, hi, sizeof hi);
         return Result::Success;
@@ -230,12 +273,21 @@ Result createGeometryBuffers(const Context* context, const GeometryDesc& g, cons
     }
 }
 
+Result createMaskBuffers(const Context* context, const AlphaMaskDesc& masks, const char* owner, GeometryBuffers* out) noexcept {
+    *out = {};
+    Plan plan;
+    Result r = planMasks(context, masks, owner, &plan);
+    if (r == Result::Success) r = allocateBuffers(context, plan, out);
+    if (r == Result::Success) writeMasks(plan, masks, out);
+    return r;
+}
+
 void recordGeometryUpload(const Context* context, VkCommandBuffer cmd, GeometryBuffers* b) noexcept {
     if (b->uploaded) return;
     const VkBufferCopy vertexCopy{0, 0, b->vertices.size};
     const VkBufferCopy indexCopy{b->vertices.size, 0, b->indices.size};
-    context->vk.vkCmdCopyBuffer(cmd, b->staging.buffer, b->vertices.buffer, 1, &vertexCopy);
-    context->vk.vkCmdCopyBuffer(cmd, b->staging.buffer, b->indices.buffer, 1, &indexCopy);
+    if (b->vertices.buffer) context->vk.vkCmdCopyBuffer(cmd, b->staging.buffer, b->vertices.buffer, 1, &vertexCopy);
+    if (b->indices.buffer) context->vk.vkCmdCopyBuffer(cmd, b->staging.buffer, b->indices.buffer, 1, &indexCopy);
     imageBarrier(context, cmd, b->masks.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                  VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
                  VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);

@@ -1,65 +1,39 @@
 // Runtime light-space pass (paper sect. 3.2-3.3): one raster pass of the foliage along the light
-// into one RGBA32F target, no depth buffer. The blend unit builds the three maps of the paper in
-// one texture: colour op MIN on (z, 1 - z, z) gives Zn = R and Zf = 1 - G; alpha op ADD on the leaf
-// opacity gives the opacity-weighted leaf count C = A (encoding in canopy_layouts.h). B is masked
-// off (never written by the leaves, stays 1). The map starts empty through the load-op clear or,
-// on CPU devices, a first full-map draw with the same shaders specialised (LightMapInit).
+// into one RGBA32F target per map layer, no depth buffer. The blend unit builds the three maps of
+// the paper in one texture: colour op MIN on (z, 1 - z, z) gives Zn = R and Zf = 1 - G; alpha op ADD
+// on the leaf opacity gives the opacity-weighted leaf count C = A (encoding in canopy_layouts.h). B
+// is masked off (never written by the leaves, stays 1). The map starts empty through the load-op
+// clear or, on CPU devices, a first full-map draw with the same shaders specialised (LightMapInit).
 //
-// The light projection is orthographic, fitted to the foliage bounds and snapped to texels: the
-// light basis depends only on the light direction, the texel size only on the bounds' extent in
-// that basis (quantised, see quantiseTexelSize) and the window origin is a whole number of texels.
-// Nothing about the camera enters, so a static tree keeps its texel grid while the camera moves,
-// and a tree translated by a fraction of a texel moves its grid by whole texels only.
+// This file holds the pass object: its map (one layer per cascade), its pipelines (one per mesh
+// vertex format, made on first use), the rendering of one layer, and the single-tree API
+// (createLightPass / setLight / recordLightPass / lightMapInfo) as a thin layer over
+// recordLightPassFrame: one mesh in world space, one identity instance, one map fitted to its
+// bounds. The frame itself (validation, culling, instances, draws) is light_frame.cpp; the fit is
+// light_cascades.cpp.
 #include <canopy/canopy_layouts.h>
-
-#include <glm/glm.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 
-#include "context_internal.h"
 #include "light_pass_frag.h"
+#include "light_pass_internal.h"
 #include "light_pass_vert.h"
 
 namespace canopy {
-
-struct LightPass {
-    Context* context = nullptr;
-    GeometryBuffers geometry;
-    Image lightMap;
-    VkSampler lightMapSampler = VK_NULL_HANDLE;
-    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
-    VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
-    VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
-    VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
-    VkPipeline pipeline = VK_NULL_HANDLE;
-    VkPipeline initPipeline = VK_NULL_HANDLE;  // the map-initialising draw (kSpecLightMapInitDraw)
-    VkQueryPool queryPool = VK_NULL_HANDLE;
-    float maskCutoff = 0.5f;
-
-    bool lightSet = false;
-    float lightDirection[3] = {0.f, -1.f, 0.f};
-    float worldToLight[16] = {};
-
-    ImageState mapState{};     // where the light map is now (UNDEFINED until the first record)
-    bool timingRecorded = false;
-
-    bool countWeighting = true;  // spec constant kSpecCountWeighting (+ the opacity vertex input)
-    bool initByDraw = false;     // LightMapInit resolved: initPipeline exists and the load op is DONT_CARE
-    bool mapStale = true;        // the next record must rasterise (docs/features.md: light-map reuse)
-    bool reuseUnchangedMap = false;
-    uint64_t rasterCount = 0;
-};
 
 namespace {
 
 constexpr VkFormat kLightMapFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 constexpr VkImageUsageFlags kLightMapUsage =
     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
-// The fit keeps one whole texel of margin on each side (see fitLightProjection): below this the
-// map would be mostly margin.
+constexpr VkBufferUsageFlags kDefaultsUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
+constexpr VkBufferUsageFlags kRingUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
+// The fit keeps one whole texel of margin on each side (see snappedWindow): below this the map
+// would be mostly margin.
 constexpr uint32_t kMinMapSize = 8;
+constexpr uint32_t kMaxFramesInFlight = 8;
 
 Result checkMapSize(const Context* context, const char* what, uint32_t width, uint32_t height) {
     const uint32_t maxSize = context->properties.limits.maxImageDimension2D;
@@ -71,141 +45,83 @@ Result checkMapSize(const Context* context, const char* what, uint32_t width, ui
     return Result::Success;
 }
 
-// Rounds a texel size up to 7 significant bits (<= 1/64 relative waste). Texel sizes computed from
-// the bounds of the same foliage at a different place differ in their last bits; rounding makes
-// them identical so the snapped grid is the same lattice.
-double quantiseTexelSize(double size) {
-    int exponent = 0;
-    const double mantissa = std::frexp(size, &exponent);  // [0.5, 1)
-    return std::ldexp(std::ceil(mantissa * 128.0) / 128.0, exponent);
+void destroyMapViews(LightPass* pass) {
+    const Context* context = pass->context;
+    for (VkImageView& view : pass->layerViews) {
+        if (view && view != pass->lightMap.view) context->vk.vkDestroyImageView(context->device(), view, context->allocator());
+        view = VK_NULL_HANDLE;
+    }
+    if (pass->arrayView && pass->arrayView != pass->lightMap.view)
+        context->vk.vkDestroyImageView(context->device(), pass->arrayView, context->allocator());
+    pass->arrayView = VK_NULL_HANDLE;
 }
 
-// World -> light clip (x, y in [-1, 1], z in [0, 1]) for a light travelling along `direction`
-// (unit length), fitted to the box [boundsMin, boundsMax]. Double precision throughout; returns
-// false when the result is not finite.
-bool fitLightProjection(const glm::dvec3& direction, const float boundsMin[3], const float boundsMax[3], uint32_t width,
-                        uint32_t height, float out[16]) {
-    // A basis that depends on the direction only: any other input (camera, time) would move the grid.
-    const glm::dvec3 helper = std::abs(direction.y) < 0.99 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
-    const glm::dvec3 axisX = glm::normalize(glm::cross(helper, direction));
-    const glm::dvec3 axisY = glm::cross(direction, axisX);
-
-    glm::dvec3 lo(INFINITY), hi(-INFINITY);
-    for (int corner = 0; corner < 8; ++corner) {
-        const glm::dvec3 p(corner & 1 ? boundsMax[0] : boundsMin[0], corner & 2 ? boundsMax[1] : boundsMin[1],
-                           corner & 4 ? boundsMax[2] : boundsMin[2]);
-        const glm::dvec3 l(glm::dot(p, axisX), glm::dot(p, axisY), glm::dot(p, direction));
-        lo = glm::min(lo, l);
-        hi = glm::max(hi, l);
+Result createView(const LightPass* pass, VkImageViewType type, uint32_t firstLayer, uint32_t layers, VkImageView* out) {
+    const Context* context = pass->context;
+    VkImageViewCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    info.image = pass->lightMap.image;
+    info.viewType = type;
+    info.format = kLightMapFormat;
+    info.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, firstLayer, layers};
+    const VkResult vr = context->vk.vkCreateImageView(context->device(), &info, context->allocator(), out);
+    if (vr != VK_SUCCESS) {
+        *out = VK_NULL_HANDLE;
+        return vulkanFailure(context, vr, "light map view");
     }
-    const glm::dvec3 span = hi - lo;
-    const double largest = std::max({span.x, span.y, span.z});
-    // A flat or point-like set must still give a finite, invertible matrix.
-    const double floorSize = std::max(largest * 1e-6, 1e-20);
-
-    // Width-4 texels hold the span (plus a relative hair for rounding), so after snapping the origin
-    // down by up to one texel and backing off one more, at least one texel of margin remains above.
-    const double texelX = quantiseTexelSize(std::max(span.x * (1.0 + 1e-6) / double(width - 4), floorSize));
-    const double texelY = quantiseTexelSize(std::max(span.y * (1.0 + 1e-6) / double(height - 4), floorSize));
-    const double originX = (std::floor(lo.x / texelX) - 1.0) * texelX;
-    const double originY = (std::floor(lo.y / texelY) - 1.0) * texelY;
-
-    // Tight depth range with a small margin so the nearest and farthest leaves land inside [0, 1].
-    const double depthMargin = std::max(span.z * 1e-4, 1e-6 * std::max({1.0, std::abs(lo.z), std::abs(hi.z)}));
-    const double zNear = lo.z - depthMargin;
-    const double zFar = hi.z + depthMargin;
-
-    const double scaleX = 2.0 / (double(width) * texelX);
-    const double scaleY = 2.0 / (double(height) * texelY);
-    const double scaleZ = 1.0 / (zFar - zNear);
-    double m[16] = {};
-    for (int k = 0; k < 3; ++k) {
-        m[4 * k + 0] = scaleX * axisX[k];
-        m[4 * k + 1] = scaleY * axisY[k];
-        m[4 * k + 2] = scaleZ * direction[k];
-    }
-    m[12] = -originX * scaleX - 1.0;
-    m[13] = -originY * scaleY - 1.0;
-    m[14] = -zNear * scaleZ;
-    m[15] = 1.0;
-    for (int i = 0; i < 16; ++i) {
-        out[i] = float(m[i]);
-        if (!std::isfinite(out[i])) return false;
-    }
-    return true;
-}
-
-Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
-    pass->mapState = {};
-    pass->mapStale = true;
-    return createImage(pass->context, kLightMapFormat, {width, height}, 1, kLightMapUsage, VK_IMAGE_ASPECT_COLOR_BIT,
-                       "light_pass.light_map", &pass->lightMap);
-}
-
-Result refit(LightPass* pass) {
-    const glm::dvec3 direction(pass->lightDirection[0], pass->lightDirection[1], pass->lightDirection[2]);
-    if (!fitLightProjection(direction, pass->geometry.boundsMin, pass->geometry.boundsMax, pass->lightMap.extent.width,
-                            pass->lightMap.extent.height, pass->worldToLight)) {
-        pass->context->message(MessageSeverity::Error,
-                               "setLight: the light projection fitted to the foliage bounds is not finite");
-        pass->lightSet = false;
-        return Result::InvalidArgument;
-    }
-    pass->lightSet = true;
     return Result::Success;
 }
 
-Result createPipeline(LightPass* pass) {
-    const Context* context = pass->context;
-    const VkDevice device = context->device();
-
-    const VkDescriptorSetLayoutBinding binding{layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
-                                               VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
-    Result r = createDescriptorSet(context, std::span(&binding, 1), "light pass", &pass->setLayout, &pass->descriptorPool,
-                                   &pass->descriptorSet);
+// The map: one layer per cascade; a 2D view per layer (attachments, lightMapInfo) and a 2D-array view
+// of all (shading of cascades). A single layer's 2D view is the image's own view.
+Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
+    pass->mapState = {};
+    pass->mapStale = true;
+    Result r = createImage(pass->context, kLightMapFormat, {width, height}, pass->cascadeCount, kLightMapUsage,
+                           VK_IMAGE_ASPECT_COLOR_BIT, "light_pass.light_map", &pass->lightMap);
     if (r != Result::Success) return r;
+    if (pass->cascadeCount == 1) {
+        pass->layerViews[0] = pass->lightMap.view;
+        return createView(pass, VK_IMAGE_VIEW_TYPE_2D_ARRAY, 0, 1, &pass->arrayView);
+    }
+    pass->arrayView = pass->lightMap.view;
+    for (uint32_t layer = 0; layer < pass->cascadeCount && r == Result::Success; ++layer)
+        r = createView(pass, VK_IMAGE_VIEW_TYPE_2D, layer, 1, &pass->layerViews[layer]);
+    return r;
+}
 
-    // The mask array always exists (1x1 opaque layer without masks), so the set is always complete.
-    const VkDescriptorImageInfo maskInfo{pass->geometry.maskSampler, pass->geometry.masks.view,
-                                         VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstSet = pass->descriptorSet;
-    write.dstBinding = layout::kBindingAlphaMasks;
-    write.descriptorCount = 1;
-    write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-    write.pImageInfo = &maskInfo;
-    context->vk.vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
+void destroyLightMap(LightPass* pass) {
+    destroyMapViews(pass);
+    destroyImage(pass->context, &pass->lightMap);
+}
 
-    r = createPipelineLayout(context, pass->setLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
-                             sizeof(layout::LightPassPush), "light pass pipeline layout", &pass->pipelineLayout);
-    if (r != Result::Success) return r;
-
-    VkShaderModule vertexModule = VK_NULL_HANDLE, fragmentModule = VK_NULL_HANDLE;
-    r = createShaderModule(context, light_pass_vert, "light_pass.vert", &vertexModule);
-    if (r == Result::Success) r = createShaderModule(context, light_pass_frag, "light_pass.frag", &fragmentModule);
-
-    VkBool32 specValues[3] = {pass->geometry.hasMasks ? VK_TRUE : VK_FALSE, pass->countWeighting ? VK_TRUE : VK_FALSE,
-                              VK_FALSE};
+// One light-pass pipeline: the mesh's vertex input, the pass's target and blend state.
+Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
+    VkBool32 specValues[3] = {format.alphaMasks ? VK_TRUE : VK_FALSE, format.countWeighting ? VK_TRUE : VK_FALSE,
+                              initDraw ? VK_TRUE : VK_FALSE};
     const VkSpecializationMapEntry specEntries[3] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)},
                                                      {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)}};
     const VkSpecializationInfo spec{3, specEntries, sizeof specValues, specValues};
 
-    // The leaf id is not read by this pass. The opacity stays described even for opaque
-    // foliage: the SPIR-V interface still declares the input (one shader, specialised), and
-    // validation requires every declared input to be provided. kSpecCountWeighting = false leaves
-    // the input unused after specialisation, so the driver drops the fetch itself (docs/features.md).
-    const VkVertexInputAttributeDescription attributes[] = {
-        packedVertexAttribute(layout::kAttrPosition), packedVertexAttribute(layout::kAttrTexcoord),
-        packedVertexAttribute(layout::kAttrMaskLayer), packedVertexAttribute(layout::kAttrOpacity)};
+    VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
+    VkVertexInputAttributeDescription attributes[7];
+    lightPassVertexInput(format, bindings, attributes);
     RasterPipelineDesc desc;
-    desc.name = "light pass pipeline";
+    desc.name = initDraw ? "light map initialising pipeline" : "light pass pipeline";
     desc.layout = pass->pipelineLayout;
-    desc.vertexShader = vertexModule;
-    desc.fragmentShader = fragmentModule;
+    desc.vertexShader = pass->vertexModule;
+    desc.fragmentShader = pass->fragmentModule;
     desc.specialization = &spec;
     desc.attributes = attributes;
+    desc.bindings = bindings;
+    desc.dynamicVertexStride = true;
     desc.colorFormat = kLightMapFormat;
+    if (initDraw) {
+        // The initialising draw: same shaders specialised, no blending, every channel written.
+        desc.blend.colorWriteMask =
+            VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+        return createRasterPipeline(pass->context, desc, out);
+    }
     // MIN ignores the factors; ADD with ONE/ONE sums the opacities.
     desc.blend.blendEnable = VK_TRUE;
     desc.blend.srcColorBlendFactor = VK_BLEND_FACTOR_ONE;
@@ -218,27 +134,82 @@ Result createPipeline(LightPass* pass) {
     // blend cost grows with the channels written -- skipping it made the pass ~19% faster
     // (canopy_bench_light --variants, docs/lighting.md).
     desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_A_BIT;
-    if (r == Result::Success) r = createRasterPipeline(context, desc, &pass->pipeline);
-    if (r == Result::Success && pass->initByDraw) {
-        // The initialising draw: same shaders specialised, no blending, every channel written.
-        specValues[2] = VK_TRUE;
-        desc.name = "light map initialising pipeline";
-        desc.blend = {};
-        desc.blend.colorWriteMask =
-            VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
-        r = createRasterPipeline(context, desc, &pass->initPipeline);
+    return createRasterPipeline(pass->context, desc, out);
+}
+
+// Everything but pipelines for meshes: map, sampler, layouts, shader modules, the initialising
+// pipeline, timestamps, the constant stream and the instance ring.
+Result createPassObjects(LightPass* pass, uint32_t width, uint32_t height) {
+    Context* context = pass->context;
+    Result r = createLightMap(pass, width, height);
+    if (r == Result::Success) {
+        VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+        info.magFilter = info.minFilter = VK_FILTER_NEAREST;
+        info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
+        info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+        const VkResult vr = context->vk.vkCreateSampler(context->device(), &info, context->allocator(), &pass->lightMapSampler);
+        if (vr != VK_SUCCESS) {
+            pass->lightMapSampler = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "light map sampler");
+        }
     }
-    if (vertexModule) context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
-    if (fragmentModule) context->vk.vkDestroyShaderModule(device, fragmentModule, context->allocator());
+    if (r == Result::Success) {
+        // Identical to every mesh's mask set layout (compatible: sets made from either bind to this layout).
+        const VkDescriptorSetLayoutBinding binding{layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
+                                                   VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
+        VkDescriptorSetLayoutCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+        info.bindingCount = 1;
+        info.pBindings = &binding;
+        const VkResult vr = context->vk.vkCreateDescriptorSetLayout(context->device(), &info, context->allocator(), &pass->setLayout);
+        if (vr != VK_SUCCESS) {
+            pass->setLayout = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "light pass descriptor set layout");
+        }
+    }
+    if (r == Result::Success)
+        r = createPipelineLayout(context, pass->setLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                                 sizeof(layout::LightPassPush), "light pass pipeline layout", &pass->pipelineLayout);
+    if (r == Result::Success) r = createShaderModule(context, light_pass_vert, "light_pass.vert", &pass->vertexModule);
+    if (r == Result::Success) r = createShaderModule(context, light_pass_frag, "light_pass.frag", &pass->fragmentModule);
+    if (r == Result::Success && pass->initByDraw) r = createMapPipeline(pass, MeshVertexFormat{}, true, &pass->initPipeline);
+    if (r == Result::Success) {
+        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = 2;
+        const VkResult vr = context->vk.vkCreateQueryPool(context->device(), &info, context->allocator(), &pass->queryPool);
+        if (vr != VK_SUCCESS) {
+            pass->queryPool = VK_NULL_HANDLE;
+            r = vulkanFailure(context, vr, "light pass timestamp query pool");
+        }
+    }
+    if (r == Result::Success)
+        r = createBuffer(context, layout::kDefaultsBytes, kDefaultsUsage, MemoryKind::HostUpload, "light_pass.vertex_defaults",
+                         &pass->defaults);
+    if (r == Result::Success) {
+        float values[layout::kDefaultsBytes / 4] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0};  // identity rows, texcoord (0, 0)
+        const uint32_t noMask = layout::kMaskNone;
+        std::memcpy(&values[layout::kDefaultsOffsetMaskLayer / 4], &noMask, 4);
+        values[layout::kDefaultsOffsetOpacity / 4] = 1.f;
+        std::memcpy(pass->defaults.mapped, values, sizeof values);
+    }
+    const VkDeviceSize ringBytes =
+        VkDeviceSize(pass->maxInstances) * pass->cascadeCount * pass->framesInFlight * layout::kInstanceStride;
+    if (r == Result::Success && ringBytes > 0)
+        r = createBuffer(context, ringBytes, kRingUsage, MemoryKind::HostUpload, "light_pass.instance_ring", &pass->ring);
     return r;
 }
 
-// True when some leaf drawn by the pass has transparency > 0 (its count weight differs from 1).
-bool anyTranslucentLeaf(const GeometryDesc& geometry) {
-    if (!geometry.leafTransparency) return false;
-    for (uint32_t i = 0; i < geometry.leafCount; ++i)
-        if (!(geometry.leafTransparency[i] <= 0.f)) return true;  // NaN counts as translucent: the upload clamps it
-    return false;
+bool resolveInitByDraw(const Context* context, LightMapInit init) {
+    return init == LightMapInit::Draw ||
+           (init == LightMapInit::Auto && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
+}
+
+Result checkInit(const Context* context, const char* what, LightMapInit init) {
+    if (uint32_t(init) > uint32_t(LightMapInit::Draw)) {
+        context->message(MessageSeverity::Error, "%s.init %u is not a LightMapInit value", what, uint32_t(init));
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
 }
 
 Result checkDesc(const Context* context, const LightPassDesc& desc) {
@@ -248,14 +219,196 @@ Result checkDesc(const Context* context, const LightPassDesc& desc) {
         context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
         return Result::InvalidArgument;
     }
-    if (uint32_t(desc.init) > uint32_t(LightMapInit::Draw)) {
-        context->message(MessageSeverity::Error, "LightPassDesc.init %u is not a LightMapInit value", uint32_t(desc.init));
+    return checkInit(context, "LightPassDesc", desc.init);
+}
+
+Result checkDesc(const Context* context, const InstancedLightPassDesc& desc) {
+    Result r = checkMapSize(context, "InstancedLightPassDesc", desc.width, desc.height);
+    if (r != Result::Success) return r;
+    if (desc.cascadeCount < 1 || desc.cascadeCount > kMaxCascades ||
+        desc.cascadeCount > context->properties.limits.maxImageArrayLayers) {
+        context->message(MessageSeverity::Error, "InstancedLightPassDesc.cascadeCount %u is outside 1..%u", desc.cascadeCount,
+                         kMaxCascades);
         return Result::InvalidArgument;
     }
-    return Result::Success;
+    if (desc.framesInFlight < 1 || desc.framesInFlight > kMaxFramesInFlight) {
+        context->message(MessageSeverity::Error, "InstancedLightPassDesc.framesInFlight %u is outside 1..%u", desc.framesInFlight,
+                         kMaxFramesInFlight);
+        return Result::InvalidArgument;
+    }
+    // The ring must stay addressable and below what a host-visible heap can give (1 GiB is far above any forest).
+    const uint64_t ringBytes = uint64_t(desc.maxInstances) * desc.cascadeCount * desc.framesInFlight * layout::kInstanceStride;
+    if (ringBytes > (1ull << 30)) {
+        context->message(MessageSeverity::Error,
+                         "InstancedLightPassDesc.maxInstances %u: the instance ring (%llu bytes) would exceed 1 GiB", desc.maxInstances,
+                         static_cast<unsigned long long>(ringBytes));
+        return Result::InvalidArgument;
+    }
+    if (uint32_t(desc.lightType) != uint32_t(LightType::Directional)) {
+        context->message(MessageSeverity::Error, "InstancedLightPassDesc.lightType %u is not a LightType value (only Directional)",
+                         uint32_t(desc.lightType));
+        return Result::InvalidArgument;
+    }
+    if (!(desc.cascadeBlendBand >= 0.f && desc.cascadeBlendBand <= 0.5f)) {
+        context->message(MessageSeverity::Error, "InstancedLightPassDesc.cascadeBlendBand must be in [0, 0.5]");
+        return Result::InvalidArgument;
+    }
+    return checkInit(context, "InstancedLightPassDesc", desc.init);
+}
+
+void addPassEntries(Context* context, uint32_t width, uint32_t height, uint32_t layers, VkDeviceSize ringBytes,
+                    MemoryReport* report) {
+    addMemoryEntry(report, "light_pass.light_map",
+                   imageMemorySize(context, kLightMapFormat, {width, height}, layers, kLightMapUsage), false);
+    addMemoryEntry(report, "light_pass.vertex_defaults", bufferMemorySize(context, layout::kDefaultsBytes, kDefaultsUsage), true);
+    if (ringBytes > 0) addMemoryEntry(report, "light_pass.instance_ring", bufferMemorySize(context, ringBytes, kRingUsage), true);
+}
+
+// The single-tree frame: the pass's own mesh, once, with the identity instance of the constant stream.
+LightPassFrame singleTreeFrame(const LightPass* pass, FoliageDraw* draw, const ImageState& consumer) {
+    *draw = {};
+    draw->mesh = pass->singleMesh;
+    draw->instanceCount = 1;
+    draw->transformBuffer = pass->defaults.buffer;
+    draw->transformStride = layout::kInstanceStride;
+    std::memcpy(draw->worldBoundsMin, pass->singleMesh->boundsMin, sizeof draw->worldBoundsMin);
+    std::memcpy(draw->worldBoundsMax, pass->singleMesh->boundsMax, sizeof draw->worldBoundsMax);
+    LightPassFrame frame;
+    std::memcpy(frame.light.direction, pass->lightDirection, sizeof frame.light.direction);
+    frame.draws = draw;
+    frame.drawCount = 1;
+    frame.consumer = consumer;
+    return frame;
 }
 
 }  // namespace
+
+Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipeline* out) noexcept {
+    for (uint32_t i = 0; i < pass->pipelineCount; ++i)
+        if (pass->pipelines[i].format == format) {
+            *out = pass->pipelines[i].pipeline;
+            return Result::Success;
+        }
+    if (pass->pipelineCount == kMaxLightPassPipelines) {
+        pass->context->message(MessageSeverity::Error,
+                               "light pass: more than %u vertex-format/feature combinations of foliage meshes in one pass",
+                               kMaxLightPassPipelines);
+        return Result::Unsupported;
+    }
+    const Result r = createMapPipeline(pass, format, false, out);
+    if (r != Result::Success) return r;
+    pass->pipelines[pass->pipelineCount++] = {format, *out};
+    return Result::Success;
+}
+
+void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer) noexcept {
+    const auto& vk = pass->context->vk;
+    const VkExtent2D extent = pass->lightMap.extent;
+    VkRenderingAttachmentInfo attachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    attachment.imageView = pass->layerViews[layer];
+    attachment.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+    // Every texel starts empty: Zn = 1 > Zf = 1 - 1 = 0, count 0 (canopy_layouts.h). Either the load
+    // op clears, or the first draw below writes it over the whole map (LightMapInit).
+    attachment.loadOp = pass->initByDraw ? VK_ATTACHMENT_LOAD_OP_DONT_CARE : VK_ATTACHMENT_LOAD_OP_CLEAR;
+    attachment.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    attachment.clearValue.color = {{1.f, 1.f, 1.f, 0.f}};
+    VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
+    rendering.renderArea = {{0, 0}, extent};
+    rendering.layerCount = 1;
+    rendering.colorAttachmentCount = 1;
+    rendering.pColorAttachments = &attachment;
+    vk.vkCmdBeginRendering(cmd, &rendering);
+
+    const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
+    const VkRect2D scissor{{0, 0}, extent};
+    vk.vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
+    if (pass->initByDraw) {
+        // Blending happens in primitive order within the pass: the leaves see the initialised texels.
+        const VkBuffer buffers[layout::kLightPassVertexBindings] = {pass->defaults.buffer, pass->defaults.buffer, pass->defaults.buffer,
+                                                                    pass->defaults.buffer, pass->defaults.buffer};
+        const VkDeviceSize zeros[layout::kLightPassVertexBindings] = {};
+        vk.vkCmdBindVertexBuffers2(cmd, 0, layout::kLightPassVertexBindings, buffers, zeros, nullptr, zeros);
+        vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->initPipeline);
+        vk.vkCmdDraw(cmd, 3, 1, 0, 0);
+    }
+}
+
+void endMapRendering(LightPass* pass, VkCommandBuffer cmd) noexcept { pass->context->vk.vkCmdEndRendering(cmd); }
+
+// ---- the instanced pass ----
+
+Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassDesc& desc, MemoryReport* outReport) noexcept {
+    if (!context || !outReport) return Result::InvalidArgument;
+    *outReport = {};
+    const Result r = checkDesc(context, desc);
+    if (r != Result::Success) return r;
+    const VkDeviceSize ringBytes = VkDeviceSize(desc.maxInstances) * desc.cascadeCount * desc.framesInFlight * layout::kInstanceStride;
+    addPassEntries(context, desc.width, desc.height, desc.cascadeCount, ringBytes, outReport);
+    outReport->bytesPerInstance = VkDeviceSize(desc.cascadeCount) * desc.framesInFlight * layout::kInstanceStride;
+    return Result::Success;
+}
+
+Result createInstancedLightPass(Context* context, const InstancedLightPassDesc& desc, LightPass** outPass) noexcept {
+    if (!outPass) return Result::InvalidArgument;
+    *outPass = nullptr;
+    if (!context) return Result::InvalidArgument;
+    Result r = checkDesc(context, desc);
+    if (r != Result::Success) return r;
+    LightPass* pass = hostNew<LightPass>(context);
+    if (!pass) {
+        context->message(MessageSeverity::Error, "createInstancedLightPass: out of host memory");
+        return Result::OutOfHostMemory;
+    }
+    pass->context = context;
+    pass->cascadeCount = desc.cascadeCount;
+    pass->maxInstances = desc.maxInstances;
+    pass->framesInFlight = desc.framesInFlight;
+    pass->blendBand = desc.cascadeBlendBand;
+    pass->lightType = desc.lightType;
+    pass->initByDraw = resolveInitByDraw(context, desc.init);
+    r = createPassObjects(pass, desc.width, desc.height);
+    if (r != Result::Success) {
+        destroyLightPass(pass);
+        return r;
+    }
+    *outPass = pass;
+    return Result::Success;
+}
+
+Result prepareLightPassMesh(LightPass* pass, const FoliageMesh* mesh) noexcept {
+    if (!pass || !mesh) return Result::InvalidArgument;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    return lightPassPipeline(pass, mesh->format, &pipeline);
+}
+
+Result recordLightPassFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& frame) noexcept {
+    if (!pass || !cmd) return Result::InvalidArgument;
+    return recordFrame(pass, cmd, frame, "recordLightPassFrame");
+}
+
+LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
+    LightCascadesInfo info{};
+    if (!pass) return info;
+    info.image = pass->lightMap.image;
+    info.arrayView = pass->arrayView;
+    info.sampler = pass->lightMapSampler;
+    info.layout = pass->mapState.layout;
+    info.extent = pass->lightMap.extent;
+    info.cascadeCount = pass->cascadeCount;
+    for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
+        info.cascades[c] = pass->cascades[c];
+        std::memcpy(info.shading.worldToLight[c], pass->cascades[c].worldToLight, sizeof info.shading.worldToLight[c]);
+    }
+    // Lookups stay two texels inside a layer's window: the fit keeps at least one texel of margin.
+    info.shading.selection[0] = float(pass->cascadeCount);
+    info.shading.selection[1] = pass->blendBand;
+    info.shading.selection[2] = 4.f / float(std::min(pass->lightMap.extent.width, pass->lightMap.extent.height));
+    std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
+    return info;
+}
+
+// ---- the single-tree API ----
 
 Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept {
     if (!context || !outReport) return Result::InvalidArgument;
@@ -264,8 +417,7 @@ Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryR
     if (r != Result::Success) return r;
     r = queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", outReport);
     if (r != Result::Success) return r;
-    addMemoryEntry(outReport, "light_pass.light_map",
-                   imageMemorySize(context, kLightMapFormat, {desc.width, desc.height}, 1, kLightMapUsage), false);
+    addPassEntries(context, desc.width, desc.height, 1, 0, outReport);
     return Result::Success;
 }
 
@@ -282,41 +434,35 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
         return Result::OutOfHostMemory;
     }
     pass->context = context;
-    pass->maskCutoff = desc.masks.cutoff;
-    pass->countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.geometry);
     pass->reuseUnchangedMap = desc.reuseUnchangedMap;
-    pass->initByDraw = desc.init == LightMapInit::Draw ||
-                       (desc.init == LightMapInit::Auto && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
-    r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
-    if (r == Result::Success) r = createLightMap(pass, desc.width, desc.height);
-    if (r == Result::Success) {
-        VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
-        info.magFilter = info.minFilter = VK_FILTER_NEAREST;
-        info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-        info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-        const VkResult vr = context->vk.vkCreateSampler(context->device(), &info, context->allocator(), &pass->lightMapSampler);
-        if (vr != VK_SUCCESS) {
-            pass->lightMapSampler = VK_NULL_HANDLE;
-            r = vulkanFailure(context, vr, "light map sampler");
-        }
-    }
-    if (r == Result::Success) r = createPipeline(pass);
-    if (r == Result::Success) {
-        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = 2;
-        const VkResult vr = context->vk.vkCreateQueryPool(context->device(), &info, context->allocator(), &pass->queryPool);
-        if (vr != VK_SUCCESS) {
-            pass->queryPool = VK_NULL_HANDLE;
-            r = vulkanFailure(context, vr, "light pass timestamp query pool");
-        }
-    }
+    pass->initByDraw = resolveInitByDraw(context, desc.init);
+    FoliageMeshDesc meshDesc;
+    meshDesc.arrays = desc.geometry;
+    meshDesc.masks = desc.masks;
+    meshDesc.forceCountWeighting = desc.forceCountWeighting;
+    r = createFoliageMeshNamed(context, meshDesc, "light_pass", &pass->singleMesh);
+    if (r == Result::Success) r = createPassObjects(pass, desc.width, desc.height);
+    if (r == Result::Success) r = prepareLightPassMesh(pass, pass->singleMesh);
     if (r != Result::Success) {
         destroyLightPass(pass);
         return r;
     }
     *outPass = pass;
     return Result::Success;
+}
+
+// Fits the single-tree frame now, so lightMapInfo is valid right after setLight (and before a record).
+static Result refit(LightPass* pass) {
+    if (!pass->singleMesh) {
+        pass->context->message(MessageSeverity::Error,
+                               "setLight: this pass was made by createInstancedLightPass; pass the light in LightPassFrame::light");
+        return Result::InvalidArgument;
+    }
+    FoliageDraw draw;
+    const LightPassFrame frame = singleTreeFrame(pass, &draw, pass->mapState);
+    const Result r = fitLightPassFrame(pass, frame, "setLight");
+    pass->lightSet = r == Result::Success;
+    return r;
 }
 
 Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
@@ -348,7 +494,7 @@ Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept
     if (!pass) return Result::InvalidArgument;
     Result r = checkMapSize(pass->context, "resizeLightMap", width, height);
     if (r != Result::Success) return r;
-    destroyImage(pass->context, &pass->lightMap);
+    destroyLightMap(pass);
     r = createLightMap(pass, width, height);
     if (r != Result::Success) return r;
     return pass->lightSet ? refit(pass) : Result::Success;
@@ -357,6 +503,11 @@ Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept
 Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& consumer) noexcept {
     if (!pass || !cmd) return Result::InvalidArgument;
     const Context* context = pass->context;
+    if (!pass->singleMesh) {
+        context->message(MessageSeverity::Error,
+                         "recordLightPass: this pass was made by createInstancedLightPass; record it with recordLightPassFrame");
+        return Result::InvalidArgument;
+    }
     if (!pass->lightSet) {
         context->message(MessageSeverity::Error, "recordLightPass: call setLight before recording the light pass");
         return Result::InvalidArgument;
@@ -370,9 +521,6 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
                          int(consumer.layout));
         return Result::InvalidArgument;
     }
-    const auto& vk = context->vk;
-    const VkExtent2D extent = pass->lightMap.extent;
-
     if (pass->reuseUnchangedMap && !pass->mapStale && pass->mapState.layout != VK_IMAGE_LAYOUT_UNDEFINED) {
         // Reuse: nothing changed since the last raster. Only move the map to the new consumer state.
         const ImageState& from = pass->mapState;
@@ -383,76 +531,21 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
         pass->lightMap.layout = consumer.layout;
         return Result::Success;
     }
-
-    recordGeometryUpload(context, cmd, &pass->geometry);
-    vk.vkCmdResetQueryPool(cmd, pass->queryPool, 0, 2);
-
-    // From wherever the consumer left it; the contents are cleared, only the earlier reads must finish.
-    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, pass->mapState.layout,
-                 VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, pass->mapState.stage, VK_ACCESS_2_NONE,
-                 VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
-    vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 0);
-
-    VkRenderingAttachmentInfo attachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    attachment.imageView = pass->lightMap.view;
-    attachment.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
-    // Every texel starts empty: Zn = 1 > Zf = 1 - 1 = 0, count 0 (canopy_layouts.h). Either the load
-    // op clears, or the first draw below writes it over the whole map (LightMapInit).
-    attachment.loadOp = pass->initByDraw ? VK_ATTACHMENT_LOAD_OP_DONT_CARE : VK_ATTACHMENT_LOAD_OP_CLEAR;
-    attachment.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    attachment.clearValue.color = {{1.f, 1.f, 1.f, 0.f}};
-    VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
-    rendering.renderArea = {{0, 0}, extent};
-    rendering.layerCount = 1;
-    rendering.colorAttachmentCount = 1;
-    rendering.pColorAttachments = &attachment;
-    vk.vkCmdBeginRendering(cmd, &rendering);
-
-    const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
-    const VkRect2D scissor{{0, 0}, extent};
-    vk.vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
-    vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1, &pass->descriptorSet, 0,
-                               nullptr);
-    layout::LightPassPush push{};
-    std::memcpy(&push.worldToLight, pass->worldToLight, sizeof pass->worldToLight);
-    push.maskCutoff = glm::vec4(pass->maskCutoff, 0.f, 0.f, 0.f);
-    vk.vkCmdPushConstants(cmd, pass->pipelineLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
-                          sizeof push, &push);
-    const VkDeviceSize offset = 0;
-    vk.vkCmdBindVertexBuffers(cmd, 0, 1, &pass->geometry.vertices.buffer, &offset);
-    vk.vkCmdBindIndexBuffer(cmd, pass->geometry.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
-    if (pass->initByDraw) {
-        // Blending happens in primitive order within the pass: the leaves see the initialised texels.
-        vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->initPipeline);
-        vk.vkCmdDraw(cmd, 3, 1, 0, 0);
-    }
-    vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipeline);
-    vk.vkCmdDrawIndexed(cmd, pass->geometry.indexCount, 1, 0, 0, 0);
-    vk.vkCmdEndRendering(cmd);
-
-    vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 1);
-    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                 consumer.layout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                 consumer.stage, consumer.access);
-    pass->mapState = consumer;
-    pass->lightMap.layout = consumer.layout;
-    pass->timingRecorded = true;
-    pass->mapStale = false;
-    ++pass->rasterCount;
-    return Result::Success;
+    FoliageDraw draw;
+    const Result r = recordFrame(pass, cmd, singleTreeFrame(pass, &draw, consumer), "recordLightPass");
+    if (r == Result::Success) pass->mapStale = false;
+    return r;
 }
 
 LightMapInfo lightMapInfo(const LightPass* pass) noexcept {
     LightMapInfo info{};
     if (!pass) return info;
     info.image = pass->lightMap.image;
-    info.view = pass->lightMap.view;
+    info.view = pass->layerViews[0];
     info.sampler = pass->lightMapSampler;
     info.layout = pass->mapState.layout;
     info.extent = pass->lightMap.extent;
-    std::memcpy(info.worldToLight, pass->worldToLight, sizeof info.worldToLight);
+    std::memcpy(info.worldToLight, pass->cascades[0].worldToLight, sizeof info.worldToLight);
     std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
     return info;
 }
@@ -483,7 +576,8 @@ uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pa
 
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
     if (!pass) return {false, false, false};
-    return {pass->countWeighting, pass->geometry.hasMasks, pass->initByDraw};
+    if (!pass->singleMesh) return {false, false, pass->initByDraw};
+    return {pass->singleMesh->format.countWeighting, pass->singleMesh->format.alphaMasks, pass->initByDraw};
 }
 
 void destroyLightPass(LightPass* pass) noexcept {
@@ -492,14 +586,17 @@ void destroyLightPass(LightPass* pass) noexcept {
     const VkDevice device = context->device();
     const auto& vk = context->vk;
     if (pass->queryPool) vk.vkDestroyQueryPool(device, pass->queryPool, context->allocator());
-    if (pass->pipeline) vk.vkDestroyPipeline(device, pass->pipeline, context->allocator());
+    for (uint32_t i = 0; i < pass->pipelineCount; ++i) vk.vkDestroyPipeline(device, pass->pipelines[i].pipeline, context->allocator());
     if (pass->initPipeline) vk.vkDestroyPipeline(device, pass->initPipeline, context->allocator());
+    if (pass->vertexModule) vk.vkDestroyShaderModule(device, pass->vertexModule, context->allocator());
+    if (pass->fragmentModule) vk.vkDestroyShaderModule(device, pass->fragmentModule, context->allocator());
     if (pass->pipelineLayout) vk.vkDestroyPipelineLayout(device, pass->pipelineLayout, context->allocator());
-    if (pass->descriptorPool) vk.vkDestroyDescriptorPool(device, pass->descriptorPool, context->allocator());
     if (pass->setLayout) vk.vkDestroyDescriptorSetLayout(device, pass->setLayout, context->allocator());
     if (pass->lightMapSampler) vk.vkDestroySampler(device, pass->lightMapSampler, context->allocator());
-    destroyImage(context, &pass->lightMap);
-    destroyGeometryBuffers(context, &pass->geometry);
+    destroyLightMap(pass);
+    destroyBuffer(context, &pass->defaults);
+    destroyBuffer(context, &pass->ring);
+    destroyFoliageMesh(pass->singleMesh);
     hostDelete(context, pass);
 }
 

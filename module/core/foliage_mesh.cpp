@@ -1,0 +1,275 @@
+// Foliage meshes: one per tree asset, in object space, drawn by any number of instances.
+//
+// CpuArrays: the GeometryDesc is validated and packed into canopy_layouts.h's PackedVertex once
+// (geometry_upload.cpp), the first record that draws the mesh copies it to device memory. The four
+// vertex streams of the light pass all read that one buffer at the packed offsets.
+// HostBuffers: the host's buffers are validated by their description only (Canopy cannot read
+// them) and bound in place at every draw; each stream has its own buffer, offset, stride and
+// format. An absent attribute reads the pass's constant stream (stride 0): texcoord (0, 0), no mask,
+// opacity 1. The formats are pipeline state, so each format tuple gets its own pipeline
+// (light_pass.cpp keeps a small cache keyed by MeshVertexFormat).
+#include <canopy/canopy_layouts.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "light_pass_internal.h"
+
+namespace canopy {
+
+namespace {
+
+struct FormatInfo {
+    VkFormat format;
+    uint32_t bytes;          // size of one element
+    uint32_t componentBytes; // alignment the offset and stride must keep
+};
+
+constexpr FormatInfo kPositionFormats[] = {{VK_FORMAT_R32G32B32_SFLOAT, 12, 4},
+                                           {VK_FORMAT_R32G32B32A32_SFLOAT, 16, 4},
+                                           {VK_FORMAT_R16G16B16A16_SFLOAT, 8, 2}};
+constexpr FormatInfo kTexcoordFormats[] = {
+    {VK_FORMAT_R32G32_SFLOAT, 8, 4}, {VK_FORMAT_R16G16_SFLOAT, 4, 2}, {VK_FORMAT_R16G16_UNORM, 4, 2}};
+constexpr FormatInfo kMaskLayerFormats[] = {{VK_FORMAT_R32_UINT, 4, 4}, {VK_FORMAT_R16_UINT, 2, 2}, {VK_FORMAT_R8_UINT, 1, 1}};
+constexpr FormatInfo kOpacityFormats[] = {{VK_FORMAT_R32_SFLOAT, 4, 4}, {VK_FORMAT_R16_SFLOAT, 2, 2}, {VK_FORMAT_R8_UNORM, 1, 1}};
+
+template <size_t N>
+const FormatInfo* findFormat(const FormatInfo (&list)[N], VkFormat format) {
+    for (const FormatInfo& f : list)
+        if (f.format == format) return &f;
+    return nullptr;
+}
+
+template <size_t N>
+Result checkAttribute(const Context* context, const char* owner, const char* name, const HostVertexAttribute& a,
+                      const FormatInfo (&formats)[N], bool required) {
+    if (!a.buffer) {
+        if (!required) return Result::Success;
+        context->message(MessageSeverity::Error, "%s: buffers.%s.buffer is VK_NULL_HANDLE (the attribute is required)", owner, name);
+        return Result::InvalidArgument;
+    }
+    const FormatInfo* f = findFormat(formats, a.format);
+    if (!f) {
+        context->message(MessageSeverity::Error, "%s: buffers.%s.format %d is not one of the accepted formats (canopy.h)", owner, name,
+                         int(a.format));
+        return Result::InvalidArgument;
+    }
+    const uint32_t maxStride = context->properties.limits.maxVertexInputBindingStride;
+    if (a.stride < f->bytes || a.stride > maxStride || a.stride % f->componentBytes != 0 || a.offset % f->componentBytes != 0) {
+        context->message(MessageSeverity::Error,
+                         "%s: buffers.%s stride %u / offset %llu: the stride must be %u..%u and both multiples of %u", owner,
+                         name, a.stride, static_cast<unsigned long long>(a.offset), f->bytes, maxStride, f->componentBytes);
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
+}
+
+bool finiteBox(const float lo[3], const float hi[3]) {
+    for (int k = 0; k < 3; ++k)
+        if (!std::isfinite(lo[k]) || !std::isfinite(hi[k]) || !(lo[k] <= hi[k])) return false;
+    return true;
+}
+
+Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, const char* owner) {
+    Result r = checkAttribute(context, owner, "position", g.position, kPositionFormats, true);
+    if (r == Result::Success) r = checkAttribute(context, owner, "texcoord", g.texcoord, kTexcoordFormats, false);
+    if (r == Result::Success) r = checkAttribute(context, owner, "maskLayer", g.maskLayer, kMaskLayerFormats, false);
+    if (r == Result::Success) r = checkAttribute(context, owner, "opacity", g.opacity, kOpacityFormats, false);
+    if (r != Result::Success) return r;
+    if (g.maskLayer.buffer && !g.texcoord.buffer) {
+        context->message(MessageSeverity::Error, "%s: buffers.maskLayer is given without buffers.texcoord (masks need texcoords)",
+                         owner);
+        return Result::InvalidArgument;
+    }
+    const uint32_t indexBytes = g.indexType == VK_INDEX_TYPE_UINT16 ? 2u : 4u;
+    if (g.indexType != VK_INDEX_TYPE_UINT16 && g.indexType != VK_INDEX_TYPE_UINT32) {
+        context->message(MessageSeverity::Error, "%s: buffers.indexType %d must be VK_INDEX_TYPE_UINT16 or UINT32", owner,
+                         int(g.indexType));
+        return Result::InvalidArgument;
+    }
+    if (!g.indexBuffer || g.indexCount == 0 || g.indexCount % 3 != 0 || g.indexOffset % indexBytes != 0) {
+        context->message(MessageSeverity::Error,
+                         "%s: buffers.indexBuffer must be set with indexCount a non-zero multiple of 3 (is %u) and "
+                         "indexOffset a multiple of %u",
+                         owner, g.indexCount, indexBytes);
+        return Result::InvalidArgument;
+    }
+    if (!finiteBox(g.boundsMin, g.boundsMax)) {
+        context->message(MessageSeverity::Error, "%s: buffers.boundsMin/boundsMax must be finite with min <= max", owner);
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
+}
+
+Result checkDesc(const Context* context, const FoliageMeshDesc& desc, const char* owner) {
+    if (desc.source != GeometrySource::CpuArrays && desc.source != GeometrySource::HostBuffers) {
+        context->message(MessageSeverity::Error, "%s: source %u is not a GeometrySource value", owner, uint32_t(desc.source));
+        return Result::InvalidArgument;
+    }
+    if (desc.masks.alpha && !(desc.masks.cutoff >= 0.f && desc.masks.cutoff <= 1.f)) {
+        context->message(MessageSeverity::Error, "%s: masks.cutoff %g is outside [0, 1]", owner, double(desc.masks.cutoff));
+        return Result::InvalidArgument;
+    }
+    return desc.source == GeometrySource::HostBuffers ? checkHostGeometry(context, desc.buffers, owner) : Result::Success;
+}
+
+// True when some leaf drawn has transparency > 0 (its count weight differs from 1).
+bool anyTranslucentLeaf(const GeometryDesc& geometry) {
+    if (!geometry.leafTransparency) return false;
+    for (uint32_t i = 0; i < geometry.leafCount; ++i)
+        if (!(geometry.leafTransparency[i] <= 0.f)) return true;  // NaN counts as translucent: the upload clamps it
+    return false;
+}
+
+void destroyMesh(FoliageMesh* mesh) {
+    const Context* context = mesh->context;
+    if (mesh->descriptorPool) context->vk.vkDestroyDescriptorPool(context->device(), mesh->descriptorPool, context->allocator());
+    if (mesh->setLayout) context->vk.vkDestroyDescriptorSetLayout(context->device(), mesh->setLayout, context->allocator());
+    destroyGeometryBuffers(context, &mesh->buffers);
+    hostDelete(context, mesh);
+}
+
+Result createMaskDescriptor(FoliageMesh* mesh) {
+    const Context* context = mesh->context;
+    const VkDescriptorSetLayoutBinding binding{layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
+                                               VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
+    Result r = createDescriptorSet(context, std::span(&binding, 1), "foliage mesh", &mesh->setLayout, &mesh->descriptorPool,
+                                   &mesh->descriptorSet);
+    if (r != Result::Success) return r;
+    // The mask array always exists (1x1 opaque layer without masks), so the set is always complete.
+    const VkDescriptorImageInfo maskInfo{mesh->buffers.maskSampler, mesh->buffers.masks.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    write.dstSet = mesh->descriptorSet;
+    write.dstBinding = layout::kBindingAlphaMasks;
+    write.descriptorCount = 1;
+    write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    write.pImageInfo = &maskInfo;
+    context->vk.vkUpdateDescriptorSets(context->device(), 1, &write, 0, nullptr);
+    return Result::Success;
+}
+
+}  // namespace
+
+Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc, const char* owner,
+                                   MemoryReport* report) noexcept {
+    Result r = checkDesc(context, desc, owner);
+    if (r != Result::Success) return r;
+    if (desc.source == GeometrySource::HostBuffers) return queryMaskMemory(context, desc.masks, owner, report);
+    return queryGeometryMemory(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, report);
+}
+
+Result queryFoliageMeshMemory(Context* context, const FoliageMeshDesc& desc, MemoryReport* outReport) noexcept {
+    if (!context || !outReport) return Result::InvalidArgument;
+    *outReport = {};
+    return queryFoliageMeshMemoryNamed(context, desc, "foliage_mesh", outReport);
+}
+
+Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, const char* owner, FoliageMesh** outMesh) noexcept {
+    *outMesh = nullptr;
+    Result r = checkDesc(context, desc, owner);
+    if (r != Result::Success) return r;
+    FoliageMesh* mesh = hostNew<FoliageMesh>(context);
+    if (!mesh) {
+        context->message(MessageSeverity::Error, "%s: out of host memory", owner);
+        return Result::OutOfHostMemory;
+    }
+    mesh->context = context;
+    mesh->source = desc.source;
+    mesh->maskCutoff = desc.masks.cutoff;
+    if (desc.source == GeometrySource::CpuArrays) {
+        r = createGeometryBuffers(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, &mesh->buffers);
+        mesh->format.alphaMasks = mesh->buffers.hasMasks;
+        mesh->format.countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.arrays);
+        mesh->indexCount = mesh->buffers.indexCount;
+        std::memcpy(mesh->boundsMin, mesh->buffers.boundsMin, sizeof mesh->boundsMin);
+        std::memcpy(mesh->boundsMax, mesh->buffers.boundsMax, sizeof mesh->boundsMax);
+    } else {
+        const HostGeometryDesc& g = desc.buffers;
+        r = createMaskBuffers(context, desc.masks, owner, &mesh->buffers);
+        mesh->host = g;
+        mesh->format.position = g.position.format;
+        if (g.texcoord.buffer) mesh->format.texcoord = g.texcoord.format;
+        if (g.maskLayer.buffer) mesh->format.maskLayer = g.maskLayer.format;
+        if (g.opacity.buffer) mesh->format.opacity = g.opacity.format;
+        mesh->format.alphaMasks = mesh->buffers.hasMasks && g.maskLayer.buffer;
+        mesh->format.countWeighting = desc.forceCountWeighting || g.opacity.buffer;
+        mesh->indexCount = g.indexCount;
+        mesh->indexType = g.indexType;
+        std::memcpy(mesh->boundsMin, g.boundsMin, sizeof mesh->boundsMin);
+        std::memcpy(mesh->boundsMax, g.boundsMax, sizeof mesh->boundsMax);
+    }
+    if (r == Result::Success) r = createMaskDescriptor(mesh);
+    if (r != Result::Success) {
+        destroyMesh(mesh);
+        return r;
+    }
+    *outMesh = mesh;
+    return Result::Success;
+}
+
+Result createFoliageMesh(Context* context, const FoliageMeshDesc& desc, FoliageMesh** outMesh) noexcept {
+    if (!outMesh) return Result::InvalidArgument;
+    *outMesh = nullptr;
+    if (!context) return Result::InvalidArgument;
+    return createFoliageMeshNamed(context, desc, "foliage_mesh", outMesh);
+}
+
+uint32_t foliageMeshIndexCount(const FoliageMesh* mesh) noexcept { return mesh ? mesh->indexCount : 0; }
+
+void destroyFoliageMesh(FoliageMesh* mesh) noexcept {
+    if (mesh) destroyMesh(mesh);
+}
+
+void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
+                          VkVertexInputAttributeDescription* attributes) noexcept {
+    // Strides are dynamic (VK_DYNAMIC_STATE_VERTEX_INPUT_BINDING_STRIDE): the values here are ignored.
+    for (uint32_t b = 0; b < layout::kLightPassVertexBindings; ++b)
+        bindings[b] = {b, 0, b == layout::kVertexBindingInstance ? VK_VERTEX_INPUT_RATE_INSTANCE : VK_VERTEX_INPUT_RATE_VERTEX};
+    // The leaf id is not read by this pass. The opacity stays described even for opaque foliage:
+    // the SPIR-V interface still declares the input (one shader, specialised), and validation
+    // requires every declared input to be provided. kSpecCountWeighting = false leaves the input
+    // unused after specialisation, so the driver drops the fetch itself (docs/features.md).
+    attributes[0] = {layout::kAttrPosition, layout::kVertexBindingPosition, format.position, 0};
+    attributes[1] = {layout::kAttrTexcoord, layout::kVertexBindingTexcoord, format.texcoord, 0};
+    attributes[2] = {layout::kAttrMaskLayer, layout::kVertexBindingMaskLayer, format.maskLayer, 0};
+    attributes[3] = {layout::kAttrOpacity, layout::kVertexBindingOpacity, format.opacity, 0};
+    for (uint32_t row = 0; row < 3; ++row)
+        attributes[4 + row] = {layout::kAttrInstanceRow0 + row, layout::kVertexBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
+                               16 * row};
+}
+
+void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
+                     VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept {
+    VkBuffer buffers[layout::kLightPassVertexBindings];
+    VkDeviceSize offsets[layout::kLightPassVertexBindings], strides[layout::kLightPassVertexBindings];
+    if (mesh->source == GeometrySource::CpuArrays) {
+        const VkDeviceSize packed[4] = {layout::kOffsetPosition, layout::kOffsetTexcoord, layout::kOffsetMaskLayer,
+                                        layout::kOffsetOpacity};
+        for (int s = 0; s < 4; ++s) {
+            buffers[s] = mesh->buffers.vertices.buffer;
+            offsets[s] = packed[s];
+            strides[s] = layout::kVertexStride;
+        }
+    } else {
+        const HostVertexAttribute* streams[4] = {&mesh->host.position, &mesh->host.texcoord, &mesh->host.maskLayer,
+                                                 &mesh->host.opacity};
+        const VkDeviceSize fallback[4] = {0, layout::kDefaultsOffsetTexcoord, layout::kDefaultsOffsetMaskLayer,
+                                          layout::kDefaultsOffsetOpacity};
+        for (int s = 0; s < 4; ++s) {
+            const bool present = streams[s]->buffer != VK_NULL_HANDLE;
+            buffers[s] = present ? streams[s]->buffer : defaults;
+            offsets[s] = present ? streams[s]->offset : fallback[s];
+            strides[s] = present ? streams[s]->stride : 0;
+        }
+    }
+    buffers[layout::kVertexBindingInstance] = instances;
+    offsets[layout::kVertexBindingInstance] = instanceOffset;
+    strides[layout::kVertexBindingInstance] = instanceStride;
+    context->vk.vkCmdBindVertexBuffers2(cmd, 0, layout::kLightPassVertexBindings, buffers, offsets, nullptr, strides);
+    if (mesh->source == GeometrySource::CpuArrays)
+        context->vk.vkCmdBindIndexBuffer(cmd, mesh->buffers.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+    else
+        context->vk.vkCmdBindIndexBuffer(cmd, mesh->host.indexBuffer, mesh->host.indexOffset, mesh->indexType);
+}
+
+}  // namespace canopy

@@ -1,0 +1,153 @@
+// Where the light map's texels go: the CPU math of the fit, in double precision.
+//
+// Every window uses one light basis that depends on the light direction alone, a texel size that
+// depends only on the extent being covered (quantised, so equal extents give bit-equal texels) and
+// an origin that is a whole number of texels. Two fits follow from it:
+//   * the single-tree fit (setLight, or a frame without a camera): the window over the light-space
+//     box of everything drawn, so the camera never moves the grid and translating the foliage moves
+//     it by whole texels only;
+//   * cascades (a frame with a CascadeCamera): cascade c holds the bounding sphere of the view
+//     frustum from the near plane to split c. The sphere's radius depends on the projection only,
+//     so turning the camera keeps the texel size; its centre moves with the camera and the origin
+//     snaps to whole texels, so the grid never crawls. Each cascade's depth range is fitted to the
+//     instances it draws.
+#include <algorithm>
+#include <cmath>
+
+#include "light_pass_internal.h"
+
+namespace canopy {
+
+// Rounds a texel size up to 7 significant bits (<= 1/64 relative waste). Texel sizes computed from
+// the bounds of the same foliage at a different place differ in their last bits; rounding makes
+// them identical so the snapped grid is the same lattice.
+double quantiseTexelSize(double size) noexcept {
+    int exponent = 0;
+    const double mantissa = std::frexp(size, &exponent);  // [0.5, 1)
+    return std::ldexp(std::ceil(mantissa * 128.0) / 128.0, exponent);
+}
+
+LightBasis lightBasis(const glm::dvec3& direction) noexcept {
+    // A basis that depends on the direction only: any other input (camera, time) would move the grid.
+    const glm::dvec3 helper = std::abs(direction.y) < 0.99 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
+    LightBasis basis;
+    basis.z = direction;
+    basis.x = glm::normalize(glm::cross(helper, direction));
+    basis.y = glm::cross(direction, basis.x);
+    return basis;
+}
+
+static LightBox boxOfCorners(const LightBasis& basis, const glm::dvec3* corners) {
+    LightBox box;
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 l(glm::dot(corners[c], basis.x), glm::dot(corners[c], basis.y), glm::dot(corners[c], basis.z));
+        box.lo = glm::min(box.lo, l);
+        box.hi = glm::max(box.hi, l);
+    }
+    return box;
+}
+
+LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const double hi[3]) noexcept {
+    glm::dvec3 corners[8];
+    for (int c = 0; c < 8; ++c) corners[c] = glm::dvec3(c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]);
+    return boxOfCorners(basis, corners);
+}
+
+LightBox lightBoxOfInstance(const LightBasis& basis, const float boundsMin[3], const float boundsMax[3],
+                            const float transform[12]) noexcept {
+    glm::dvec3 corners[8];
+    for (int c = 0; c < 8; ++c) {
+        const double p[3] = {c & 1 ? boundsMax[0] : boundsMin[0], c & 2 ? boundsMax[1] : boundsMin[1],
+                             c & 4 ? boundsMax[2] : boundsMin[2]};
+        for (int row = 0; row < 3; ++row) {
+            const float* r = transform + 4 * row;
+            corners[c][row] = double(r[0]) * p[0] + double(r[1]) * p[1] + double(r[2]) * p[2] + double(r[3]);
+        }
+    }
+    return boxOfCorners(basis, corners);
+}
+
+static LightWindow snappedWindowWithFloor(double loX, double loY, double spanX, double spanY, double floorSize,
+                                          uint32_t width, uint32_t height) {
+    // Width-4 texels hold the span (plus a relative hair for rounding), so after snapping the origin
+    // down by up to one texel and backing off one more, at least one texel of margin remains above.
+    LightWindow w;
+    w.texelX = quantiseTexelSize(std::max(spanX * (1.0 + 1e-6) / double(width - 4), floorSize));
+    w.texelY = quantiseTexelSize(std::max(spanY * (1.0 + 1e-6) / double(height - 4), floorSize));
+    w.originX = (std::floor(loX / w.texelX) - 1.0) * w.texelX;
+    w.originY = (std::floor(loY / w.texelY) - 1.0) * w.texelY;
+    return w;
+}
+
+LightWindow snappedWindow(double loX, double loY, double spanX, double spanY, uint32_t width, uint32_t height) noexcept {
+    return snappedWindowWithFloor(loX, loY, spanX, spanY, std::max(std::max(spanX, spanY) * 1e-6, 1e-20), width, height);
+}
+
+void fitDepth(LightWindow* window, double loZ, double hiZ) noexcept {
+    if (!(loZ <= hiZ)) {  // nothing drawn: any finite range
+        window->zNear = 0.0;
+        window->zFar = 1.0;
+        return;
+    }
+    // Tight depth range with a small margin so the nearest and farthest leaves land inside [0, 1].
+    const double span = hiZ - loZ;
+    const double depthMargin = std::max(span * 1e-4, 1e-6 * std::max({1.0, std::abs(loZ), std::abs(hiZ)}));
+    window->zNear = loZ - depthMargin;
+    window->zFar = hiZ + depthMargin;
+}
+
+LightWindow fitWindowToBox(const LightBox& box, uint32_t width, uint32_t height) noexcept {
+    if (box.empty()) {
+        LightWindow w;
+        fitDepth(&w, 1.0, 0.0);
+        return w;
+    }
+    const glm::dvec3 span = box.hi - box.lo;
+    const double largest = std::max({span.x, span.y, span.z});
+    // A flat or point-like set must still give a finite, invertible matrix.
+    const double floorSize = std::max(largest * 1e-6, 1e-20);
+    LightWindow w = snappedWindowWithFloor(box.lo.x, box.lo.y, span.x, span.y, floorSize, width, height);
+    fitDepth(&w, box.lo.z, box.hi.z);
+    return w;
+}
+
+bool windowMatrix(const LightBasis& basis, const LightWindow& w, uint32_t width, uint32_t height, double m[16]) noexcept {
+    const double scaleX = 2.0 / (double(width) * w.texelX);
+    const double scaleY = 2.0 / (double(height) * w.texelY);
+    const double scaleZ = 1.0 / (w.zFar - w.zNear);
+    for (int i = 0; i < 16; ++i) m[i] = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        m[4 * k + 0] = scaleX * basis.x[k];
+        m[4 * k + 1] = scaleY * basis.y[k];
+        m[4 * k + 2] = scaleZ * basis.z[k];
+    }
+    m[12] = -w.originX * scaleX - 1.0;
+    m[13] = -w.originY * scaleY - 1.0;
+    m[14] = -w.zNear * scaleZ;
+    m[15] = 1.0;
+    for (int i = 0; i < 16; ++i)
+        if (!std::isfinite(float(m[i]))) return false;
+    return true;
+}
+
+void cascadeSpheres(const CascadeCamera& camera, uint32_t count, CascadeSphere* out) noexcept {
+    const double n = camera.nearDistance, f = camera.shadowDistance, lambda = camera.splitLambda;
+    const double tanY = camera.tanHalfFovY, tanX = tanY * double(camera.aspect);
+    const double k2 = tanX * tanX + tanY * tanY;  // (corner distance from the axis / depth)^2
+    const glm::dvec3 position(camera.position[0], camera.position[1], camera.position[2]);
+    const glm::dvec3 forward = glm::normalize(glm::dvec3(camera.forward[0], camera.forward[1], camera.forward[2]));
+    for (uint32_t c = 0; c < count; ++c) {
+        const double t = double(c + 1) / double(count);
+        const double split = c + 1 == count ? f : lambda * n * std::pow(f / n, t) + (1.0 - lambda) * (n + (f - n) * t);
+        // The smallest sphere through the near and far corners of the frustum part [n, split] has its
+        // centre on the axis at (split + n)(1 + k^2) / 2; beyond the far plane the far rectangle's
+        // circumscribed sphere (centre on the far plane) already holds the near corners.
+        const double axial = std::min(0.5 * (split + n) * (1.0 + k2), split);
+        const double radius = std::sqrt((split - axial) * (split - axial) + split * split * k2);
+        out[c].centre = position + forward * axial;
+        out[c].radius = radius;
+        out[c].split = split;
+    }
+}
+
+}  // namespace canopy

@@ -1,0 +1,372 @@
+// recordLightPassFrame: one frame of the light pass for a list of instanced foliage draws.
+//
+// Order of work, so that a refusal records nothing: validate the whole frame; fit the cascades
+// (light_cascades.cpp); make sure every mesh has its pipeline; then record the uploads of meshes
+// drawn for the first time, and per cascade one rendering into its layer with one instanced draw per
+// FoliageDraw that survives culling.
+//
+// Instances from CPU arrays are culled one by one against each cascade's window (their object box
+// through their transform, in the light basis); the survivors' transforms are folded with the
+// cascade's light matrix on the CPU in double and written as three float rows into this record's
+// slot of the ring, so the vertex stage computes light clip coordinates from object coordinates and
+// a forest far from the origin keeps its precision (the push constant matrix is then the identity).
+// Host-buffer transforms are bound in place and culled as one box per draw; the vertex stage applies
+// the cascade matrix from the push constant after the host's object -> world rows.
+#include <canopy/canopy_layouts.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "light_pass_internal.h"
+
+namespace canopy {
+
+namespace {
+
+// Coordinates beyond this are refused: the fitted matrices would lose every bit of the map's precision.
+constexpr double kMaxWorldCoordinate = 1e18;
+
+bool finite(const float* v, int n) {
+    for (int i = 0; i < n; ++i)
+        if (!std::isfinite(v[i])) return false;
+    return true;
+}
+
+bool boxWithinLimit(const LightBox& box) {
+    for (int k = 0; k < 3; ++k)
+        if (!(std::abs(box.lo[k]) <= kMaxWorldCoordinate && std::abs(box.hi[k]) <= kMaxWorldCoordinate)) return false;
+    return true;
+}
+
+Result checkCamera(const Context* context, const LightPass* pass, const CascadeCamera* camera, const char* caller) {
+    if (!camera) {
+        if (pass->cascadeCount == 1) return Result::Success;
+        context->message(MessageSeverity::Error, "%s: LightPassFrame.camera is null but the pass has %u cascades (they follow a camera)",
+                         caller, pass->cascadeCount);
+        return Result::InvalidArgument;
+    }
+    const glm::dvec3 forward(camera->forward[0], camera->forward[1], camera->forward[2]);
+    const double length = glm::length(forward);
+    if (!finite(camera->position, 3) || !std::isfinite(length) || length < 1e-12) {
+        context->message(MessageSeverity::Error, "%s: CascadeCamera position and forward must be finite, forward non-zero", caller);
+        return Result::InvalidArgument;
+    }
+    if (!(camera->tanHalfFovY > 0.f && camera->tanHalfFovY < 1e6f) || !(camera->aspect > 0.f && camera->aspect < 1e6f)) {
+        context->message(MessageSeverity::Error, "%s: CascadeCamera tanHalfFovY and aspect must be in (0, 1e6)", caller);
+        return Result::InvalidArgument;
+    }
+    if (!(camera->nearDistance > 0.f) || !(camera->shadowDistance > camera->nearDistance) ||
+        !std::isfinite(camera->shadowDistance)) {
+        context->message(MessageSeverity::Error, "%s: CascadeCamera needs 0 < nearDistance < shadowDistance (finite)", caller);
+        return Result::InvalidArgument;
+    }
+    if (!(camera->splitLambda >= 0.f && camera->splitLambda <= 1.f)) {
+        context->message(MessageSeverity::Error, "%s: CascadeCamera.splitLambda must be in [0, 1]", caller);
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
+}
+
+// One draw: its mesh, index range and transforms. *cpuInstances grows by its CPU-array instances.
+Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, const LightBasis& basis, const char* caller,
+                 uint64_t* cpuInstances) {
+    const Context* context = pass->context;
+    if (!draw.mesh || draw.mesh->context != pass->context) {
+        context->message(MessageSeverity::Error, "%s: draws[%u].mesh is null or was made on another context", caller, d);
+        return Result::InvalidArgument;
+    }
+    if (draw.indexCount > draw.mesh->indexCount || draw.indexCount % 3 != 0) {
+        context->message(MessageSeverity::Error,
+                         "%s: draws[%u].indexCount %u must be a multiple of 3 and at most the mesh's %u (0 = all)", caller, d,
+                         draw.indexCount, draw.mesh->indexCount);
+        return Result::InvalidArgument;
+    }
+    if (draw.instanceCount == 0) return Result::Success;
+    if ((draw.transforms != nullptr) == (draw.transformBuffer != VK_NULL_HANDLE)) {
+        context->message(MessageSeverity::Error, "%s: draws[%u] needs exactly one of transforms (CPU) and transformBuffer (host)",
+                         caller, d);
+        return Result::InvalidArgument;
+    }
+    if (draw.transformBuffer) {
+        if (draw.transformStride < layout::kInstanceStride || draw.transformStride % 4 != 0 || draw.transformOffset % 4 != 0 ||
+            draw.transformStride > context->properties.limits.maxVertexInputBindingStride) {
+            context->message(MessageSeverity::Error,
+                             "%s: draws[%u].transformStride %u must be >= 48, <= maxVertexInputBindingStride, and it and "
+                             "transformOffset multiples of 4",
+                             caller, d, draw.transformStride);
+            return Result::InvalidArgument;
+        }
+        const double lo[3] = {draw.worldBoundsMin[0], draw.worldBoundsMin[1], draw.worldBoundsMin[2]};
+        const double hi[3] = {draw.worldBoundsMax[0], draw.worldBoundsMax[1], draw.worldBoundsMax[2]};
+        const bool ordered = lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2];
+        if (!finite(draw.worldBoundsMin, 3) || !finite(draw.worldBoundsMax, 3) || !ordered ||
+            !boxWithinLimit(lightBoxOfWorldBox(basis, lo, hi))) {
+            context->message(MessageSeverity::Error,
+                             "%s: draws[%u].worldBoundsMin/Max must be finite, ordered and within 1e18 (they enclose the "
+                             "instances of a transformBuffer draw)",
+                             caller, d);
+            return Result::InvalidArgument;
+        }
+        return Result::Success;
+    }
+    for (uint32_t i = 0; i < draw.instanceCount; ++i) {
+        const float* t = draw.transforms + 12 * size_t(i);
+        if (!finite(t, 12)) {
+            context->message(MessageSeverity::Error, "%s: draws[%u] instance %u: the transform has a non-finite entry", caller, d, i);
+            return Result::InvalidArgument;
+        }
+        if (!boxWithinLimit(lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, t))) {
+            context->message(MessageSeverity::Error,
+                             "%s: draws[%u] instance %u: the transform places the mesh beyond 1e18 units (scale or translation)",
+                             caller, d, i);
+            return Result::InvalidArgument;
+        }
+    }
+    *cpuInstances += draw.instanceCount;
+    return Result::Success;
+}
+
+Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char* caller, glm::dvec3* outDirection) {
+    const Context* context = pass->context;
+    if (uint32_t(frame.light.type) != uint32_t(pass->lightType)) {
+        context->message(MessageSeverity::Error, "%s: LightPassFrame.light.type %u is not the pass's light type %u", caller,
+                         uint32_t(frame.light.type), uint32_t(pass->lightType));
+        return Result::InvalidArgument;
+    }
+    const glm::dvec3 d(frame.light.direction[0], frame.light.direction[1], frame.light.direction[2]);
+    const double length = glm::length(d);
+    if (!std::isfinite(length) || length < 1e-12) {
+        context->message(MessageSeverity::Error, "%s: the light direction (%g, %g, %g) must be finite and non-zero", caller,
+                         double(frame.light.direction[0]), double(frame.light.direction[1]), double(frame.light.direction[2]));
+        return Result::InvalidArgument;
+    }
+    *outDirection = d / length;
+    Result r = checkCamera(context, pass, frame.camera, caller);
+    if (r != Result::Success) return r;
+    if (frame.drawCount > 0 && !frame.draws) {
+        context->message(MessageSeverity::Error, "%s: LightPassFrame.draws is null with drawCount %u", caller, frame.drawCount);
+        return Result::InvalidArgument;
+    }
+    const LightBasis basis = lightBasis(*outDirection);
+    uint64_t cpuInstances = 0;
+    for (uint32_t d = 0; d < frame.drawCount && r == Result::Success; ++d)
+        r = checkDraw(pass, frame.draws[d], d, basis, caller, &cpuInstances);
+    if (r == Result::Success && cpuInstances > pass->maxInstances) {
+        context->message(MessageSeverity::Error,
+                         "%s: %llu instances from CPU arrays exceed the pass's maxInstances %u (InstancedLightPassDesc)", caller,
+                         static_cast<unsigned long long>(cpuInstances), pass->maxInstances);
+        return Result::InvalidArgument;
+    }
+    return r;
+}
+
+// Calls visit(box) for the light box of every instance (CPU arrays) or draw (host transforms).
+template <class Visit>
+void forEachBox(const LightBasis& basis, const LightPassFrame& frame, Visit&& visit) {
+    for (uint32_t d = 0; d < frame.drawCount; ++d) {
+        const FoliageDraw& draw = frame.draws[d];
+        if (draw.instanceCount == 0) continue;
+        if (draw.transformBuffer) {
+            const double lo[3] = {draw.worldBoundsMin[0], draw.worldBoundsMin[1], draw.worldBoundsMin[2]};
+            const double hi[3] = {draw.worldBoundsMax[0], draw.worldBoundsMax[1], draw.worldBoundsMax[2]};
+            visit(lightBoxOfWorldBox(basis, lo, hi));
+            continue;
+        }
+        for (uint32_t i = 0; i < draw.instanceCount; ++i)
+            visit(lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, draw.transforms + 12 * size_t(i)));
+    }
+}
+
+// The cascade windows of a camera: each one's sphere, snapped; depth from what overlaps it.
+void fitCameraWindows(LightPass* pass, const LightPassFrame& frame) {
+    CascadeSphere spheres[kMaxCascades];
+    cascadeSpheres(*frame.camera, pass->cascadeCount, spheres);
+    const uint32_t W = pass->lightMap.extent.width, H = pass->lightMap.extent.height;
+    LightBox depth[kMaxCascades];
+    for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
+        const double cx = glm::dot(spheres[c].centre, pass->basis.x), cy = glm::dot(spheres[c].centre, pass->basis.y);
+        const double r = spheres[c].radius;
+        pass->windows[c] = snappedWindow(cx - r, cy - r, 2.0 * r, 2.0 * r, W, H);
+        pass->cascades[c].splitDistance = float(spheres[c].split);
+    }
+    forEachBox(pass->basis, frame, [&](const LightBox& box) {
+        for (uint32_t c = 0; c < pass->cascadeCount; ++c)
+            if (pass->windows[c].overlaps(box, W, H)) depth[c].add(box);
+    });
+    for (uint32_t c = 0; c < pass->cascadeCount; ++c) fitDepth(&pass->windows[c], depth[c].lo.z, depth[c].hi.z);
+}
+
+// The three light-clip rows of instance `t` in cascade `c`: the cascade's matrix times the
+// object -> world rows, in double.
+void foldInstance(const double m[16], const float t[12], float out[12]) {
+    for (int row = 0; row < 3; ++row)
+        for (int col = 0; col < 4; ++col) {
+            double v = col == 3 ? m[12 + row] : 0.0;
+            for (int i = 0; i < 3; ++i) v += m[4 * i + row] * double(t[4 * i + col]);
+            out[4 * row + col] = float(v);
+        }
+}
+
+}  // namespace
+
+Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const char* caller) noexcept {
+    glm::dvec3 direction;
+    Result r = checkFrame(pass, frame, caller, &direction);
+    if (r != Result::Success) return r;
+    pass->basis = lightBasis(direction);
+    pass->fitWithCamera = frame.camera != nullptr;
+    const uint32_t W = pass->lightMap.extent.width, H = pass->lightMap.extent.height;
+    if (frame.camera) {
+        fitCameraWindows(pass, frame);
+    } else {
+        LightBox all;
+        forEachBox(pass->basis, frame, [&](const LightBox& box) { all.add(box); });
+        pass->windows[0] = fitWindowToBox(all, W, H);
+        pass->cascades[0].splitDistance = 0.f;
+    }
+    for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
+        if (!windowMatrix(pass->basis, pass->windows[c], W, H, pass->worldToLight[c])) {
+            pass->context->message(MessageSeverity::Error, "%s: the light projection fitted to the foliage bounds is not finite",
+                                   caller);
+            return Result::InvalidArgument;
+        }
+        for (int i = 0; i < 16; ++i) pass->cascades[c].worldToLight[i] = float(pass->worldToLight[c][i]);
+        pass->cascades[c].texelSize = float(pass->windows[c].texelX);
+        pass->cascades[c].instancesDrawn = pass->cascades[c].drawsRecorded = 0;
+    }
+    for (int k = 0; k < 3; ++k) pass->lightDirection[k] = float(direction[k]);
+    return Result::Success;
+}
+
+namespace {
+
+// Everything before the renderings that can fail: pipelines for every mesh drawn.
+Result preparePipelines(LightPass* pass, const LightPassFrame& frame) {
+    for (uint32_t d = 0; d < frame.drawCount; ++d) {
+        if (frame.draws[d].instanceCount == 0) continue;
+        VkPipeline pipeline = VK_NULL_HANDLE;
+        const Result r = lightPassPipeline(pass, frame.draws[d].mesh->format, &pipeline);
+        if (r != Result::Success) return r;
+    }
+    return Result::Success;
+}
+
+void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldToLight, float maskCutoff) {
+    layout::LightPassPush push{};
+    std::memcpy(&push.worldToLight[0][0], worldToLight, sizeof push.worldToLight);
+    push.maskCutoff = glm::vec4(maskCutoff, 0.f, 0.f, 0.f);
+    pass->context->vk.vkCmdPushConstants(cmd, pass->pipelineLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                                         sizeof push, &push);
+}
+
+constexpr float kIdentity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+
+// The draws of one cascade. `ringBase` is this cascade's region of the record's ring slot.
+void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& frame, uint32_t c, VkDeviceSize ringBase) {
+    const auto& vk = pass->context->vk;
+    const uint32_t W = pass->lightMap.extent.width, H = pass->lightMap.extent.height;
+    LightCascade& stats = pass->cascades[c];
+    auto* ring = static_cast<uint8_t*>(pass->ring.mapped);
+    uint32_t written = 0;  // instances written into this cascade's region so far
+    VkPipeline bound = VK_NULL_HANDLE;
+    for (uint32_t d = 0; d < frame.drawCount; ++d) {
+        const FoliageDraw& draw = frame.draws[d];
+        if (draw.instanceCount == 0) continue;
+        const FoliageMesh* mesh = draw.mesh;
+        uint32_t instances = 0;
+        VkBuffer instanceBuffer = draw.transformBuffer;
+        VkDeviceSize instanceOffset = draw.transformOffset, instanceStride = draw.transformStride;
+        if (draw.transformBuffer) {
+            const double lo[3] = {draw.worldBoundsMin[0], draw.worldBoundsMin[1], draw.worldBoundsMin[2]};
+            const double hi[3] = {draw.worldBoundsMax[0], draw.worldBoundsMax[1], draw.worldBoundsMax[2]};
+            if (!pass->fitWithCamera || pass->windows[c].overlaps(lightBoxOfWorldBox(pass->basis, lo, hi), W, H))
+                instances = draw.instanceCount;
+        } else {
+            instanceBuffer = pass->ring.buffer;
+            instanceOffset = ringBase + VkDeviceSize(written) * layout::kInstanceStride;
+            instanceStride = layout::kInstanceStride;
+            for (uint32_t i = 0; i < draw.instanceCount; ++i) {
+                const float* t = draw.transforms + 12 * size_t(i);
+                if (pass->fitWithCamera &&
+                    !pass->windows[c].overlaps(lightBoxOfInstance(pass->basis, mesh->boundsMin, mesh->boundsMax, t), W, H))
+                    continue;
+                float rows[12];
+                foldInstance(pass->worldToLight[c], t, rows);
+                std::memcpy(ring + instanceOffset + VkDeviceSize(instances) * layout::kInstanceStride, rows, sizeof rows);
+                ++instances;
+            }
+            written += instances;
+        }
+        if (instances == 0) continue;
+        VkPipeline pipeline = VK_NULL_HANDLE;
+        lightPassPipeline(pass, mesh->format, &pipeline);  // made by preparePipelines: cannot fail here
+        if (pipeline != bound) vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
+        bound = pipeline;
+        vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1, &mesh->descriptorSet, 0, nullptr);
+        pushMatrix(pass, cmd, draw.transformBuffer ? stats.worldToLight : kIdentity, mesh->maskCutoff);
+        bindMeshStreams(pass->context, cmd, mesh, pass->defaults.buffer, instanceBuffer, instanceOffset, instanceStride);
+        vk.vkCmdDrawIndexed(cmd, draw.indexCount ? draw.indexCount : mesh->indexCount, instances, 0, 0, 0);
+        stats.instancesDrawn += instances;
+        ++stats.drawsRecorded;
+    }
+}
+
+}  // namespace
+
+Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& frame, const char* caller) noexcept {
+    const Context* context = pass->context;
+    if (!pass->lightMap.image) {
+        context->message(MessageSeverity::Error, "%s: the light map is missing (a failed resizeLightMap?)", caller);
+        return Result::InvalidArgument;
+    }
+    const ImageState& consumer = frame.consumer;
+    if (consumer.layout == VK_IMAGE_LAYOUT_UNDEFINED || consumer.layout == VK_IMAGE_LAYOUT_PREINITIALIZED) {
+        context->message(MessageSeverity::Error, "%s: consumer.layout %d cannot be a destination layout", caller, int(consumer.layout));
+        return Result::InvalidArgument;
+    }
+    Result r = fitLightPassFrame(pass, frame, caller);
+    if (r == Result::Success) r = preparePipelines(pass, frame);
+    if (r != Result::Success) return r;
+    const auto& vk = context->vk;
+
+    // Meshes drawn for the first time: their staging copy (the upload state lives in the mesh, so the
+    // first record that draws it, in any pass, carries the copy).
+    for (uint32_t d = 0; d < frame.drawCount; ++d)
+        if (frame.draws[d].instanceCount > 0)
+            recordGeometryUpload(context, cmd, &const_cast<FoliageMesh*>(frame.draws[d].mesh)->buffers);
+    const VkDeviceSize cascadeBytes = VkDeviceSize(pass->maxInstances) * layout::kInstanceStride;
+    const VkDeviceSize slotBase = VkDeviceSize(pass->ringSlot % pass->framesInFlight) * pass->cascadeCount * cascadeBytes;
+    if (pass->maxInstances > 0) pass->ringSlot = (pass->ringSlot + 1) % pass->framesInFlight;
+
+    vk.vkCmdResetQueryPool(cmd, pass->queryPool, 0, 2);
+    // From wherever the consumer left it; the contents are cleared, only the earlier reads must finish.
+    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, pass->mapState.layout,
+                 VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, pass->mapState.stage, VK_ACCESS_2_NONE,
+                 VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 0);
+    // The initialising draw's shaders declare the push block: give it defined values.
+    pushMatrix(pass, cmd, kIdentity, 0.5f);
+    for (uint32_t d = 0; d < frame.drawCount; ++d)
+        if (frame.draws[d].mesh) {
+            vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1,
+                                       &frame.draws[d].mesh->descriptorSet, 0, nullptr);
+            break;
+        }
+    for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
+        beginMapRendering(pass, cmd, c);
+        recordCascade(pass, cmd, frame, c, slotBase + c * cascadeBytes);
+        endMapRendering(pass, cmd);
+    }
+    vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 1);
+    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                 consumer.layout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                 consumer.stage, consumer.access);
+    pass->mapState = consumer;
+    pass->lightMap.layout = consumer.layout;
+    pass->timingRecorded = true;
+    ++pass->rasterCount;
+    return Result::Success;
+}
+
+}  // namespace canopy

@@ -1,0 +1,156 @@
+// Internal: the light pass object, foliage meshes and the cascade fitting they share.
+//   light_pass.cpp      the pass: map, pipelines (one per mesh vertex format), the single-tree API
+//   light_frame.cpp     recordLightPassFrame: validation, per-cascade culling, the instance ring, draws
+//   light_cascades.cpp  CPU math: light basis, texel-snapped windows, cascade spheres, instance boxes
+//   foliage_mesh.cpp    meshes from CPU arrays (packed, uploaded) or host buffers (read in place)
+#pragma once
+
+#include <canopy/canopy.h>
+
+#include <glm/glm.hpp>
+
+#include "context_internal.h"
+
+namespace canopy {
+
+// What a light-pass pipeline depends on besides the pass: the formats of the four vertex streams
+// and the two per-mesh specialisations.
+struct MeshVertexFormat {
+    VkFormat position = VK_FORMAT_R32G32B32_SFLOAT;
+    VkFormat texcoord = VK_FORMAT_R32G32_SFLOAT;
+    VkFormat maskLayer = VK_FORMAT_R32_UINT;
+    VkFormat opacity = VK_FORMAT_R32_SFLOAT;
+    bool alphaMasks = false;      // kSpecUseAlphaMask
+    bool countWeighting = false;  // kSpecCountWeighting
+    bool operator==(const MeshVertexFormat&) const = default;
+};
+
+struct FoliageMesh {
+    Context* context = nullptr;
+    GeometrySource source = GeometrySource::CpuArrays;
+    GeometryBuffers buffers;   // CpuArrays: packed vertices, indices, masks. HostBuffers: masks only.
+    HostGeometryDesc host{};   // HostBuffers: the host's streams
+    MeshVertexFormat format;
+    uint32_t indexCount = 0;
+    VkIndexType indexType = VK_INDEX_TYPE_UINT32;
+    float boundsMin[3]{}, boundsMax[3]{};  // object space
+    float maskCutoff = 0.5f;
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;  // alpha masks, set 0 (identical to the pass's)
+    VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
+    VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
+};
+
+// `owner` names the mesh in messages and memory entries ("foliage_mesh"; "light_pass" for the mesh
+// the single-tree createLightPass makes).
+Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, const char* owner, FoliageMesh** outMesh) noexcept;
+Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc, const char* owner,
+                                   MemoryReport* report) noexcept;
+// The vertex input state of a light-pass pipeline for `format`: 5 bindings (4 per-vertex streams,
+// the instance rows), strides dynamic. `bindings` has kLightPassVertexBindings entries, `attributes` 7.
+void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
+                          VkVertexInputAttributeDescription* attributes) noexcept;
+// Binds the mesh's four vertex streams (absent host attributes read `defaults` with stride 0) and
+// the instance stream, and its index buffer.
+void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
+                     VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept;
+
+// ---- light_cascades.cpp ----
+struct LightBasis {
+    glm::dvec3 x, y, z;  // z = the light direction (unit), x, y from it alone
+};
+LightBasis lightBasis(const glm::dvec3& direction) noexcept;
+// The light-space box (in the basis) of a world box, from its 8 corners.
+struct LightBox {
+    glm::dvec3 lo{INFINITY}, hi{-INFINITY};
+    void add(const LightBox& other) {
+        lo = glm::min(lo, other.lo);
+        hi = glm::max(hi, other.hi);
+    }
+    bool empty() const { return !(lo.x <= hi.x); }
+};
+LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const double hi[3]) noexcept;
+// The light-space box of an object box placed by a 3x4 row-major object -> world transform.
+LightBox lightBoxOfInstance(const LightBasis& basis, const float boundsMin[3], const float boundsMax[3],
+                            const float transform[12]) noexcept;
+// A texel-snapped window: texel sizes, origin (whole texels), depth range.
+struct LightWindow {
+    double texelX = 1, texelY = 1, originX = 0, originY = 0, zNear = 0, zFar = 1;
+    bool overlaps(const LightBox& box, uint32_t width, uint32_t height) const {
+        return box.hi.x >= originX && box.lo.x <= originX + texelX * width && box.hi.y >= originY &&
+               box.lo.y <= originY + texelY * height;
+    }
+};
+// The window holding [loX, loX + spanX] x [loY, loY + spanY] with a texel of margin, snapped.
+LightWindow snappedWindow(double loX, double loY, double spanX, double spanY, uint32_t width, uint32_t height) noexcept;
+// Depth range fitted tightly (small margin) to [loZ, hiZ]; an empty range gives [0, 1].
+void fitDepth(LightWindow* window, double loZ, double hiZ) noexcept;
+// World -> light clip of `window` in double (column-major); false when a float entry is not finite.
+bool windowMatrix(const LightBasis& basis, const LightWindow& window, uint32_t width, uint32_t height, double out[16]) noexcept;
+// The single-tree fit (setLight): the window over a light-space box. `largest` guards flat boxes.
+LightWindow fitWindowToBox(const LightBox& box, uint32_t width, uint32_t height) noexcept;
+// Cascade c (0-based, of `count`) covers the frustum part [near, split c]: its bounding sphere's
+// centre (world) and radius, and the split distance.
+struct CascadeSphere {
+    glm::dvec3 centre;
+    double radius = 0, split = 0;
+};
+void cascadeSpheres(const CascadeCamera& camera, uint32_t count, CascadeSphere* out) noexcept;
+double quantiseTexelSize(double size) noexcept;
+
+// ---- the pass ----
+inline constexpr uint32_t kMaxLightPassPipelines = 16;
+
+struct LightPass {
+    Context* context = nullptr;
+    Image lightMap;                            // RGBA32F, one layer per cascade
+    VkImageView arrayView = VK_NULL_HANDLE;    // 2D_ARRAY view of every layer
+    VkImageView layerViews[kMaxCascades]{};    // 2D view per layer (attachments; [0] is lightMapInfo's view)
+    VkSampler lightMapSampler = VK_NULL_HANDLE;
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
+    VkShaderModule vertexModule = VK_NULL_HANDLE, fragmentModule = VK_NULL_HANDLE;
+    struct PipelineEntry {
+        MeshVertexFormat format;
+        VkPipeline pipeline = VK_NULL_HANDLE;
+    } pipelines[kMaxLightPassPipelines];
+    uint32_t pipelineCount = 0;
+    VkPipeline initPipeline = VK_NULL_HANDLE;  // the map-initialising draw (kSpecLightMapInitDraw)
+    VkQueryPool queryPool = VK_NULL_HANDLE;
+    Buffer defaults;                           // kDefaultsBytes: identity instance, absent-attribute values
+    Buffer ring;                               // per-instance rows: framesInFlight x cascades x maxInstances x 48
+    uint32_t cascadeCount = 1, maxInstances = 0, framesInFlight = 1, ringSlot = 0;
+    float blendBand = 0.1f;
+    LightType lightType = LightType::Directional;
+
+    ImageState mapState{};     // where the light map is now (UNDEFINED until the first record)
+    bool timingRecorded = false;
+    bool initByDraw = false;   // LightMapInit resolved: initPipeline exists and the load op is DONT_CARE
+    uint64_t rasterCount = 0;
+
+    // The last fitted frame (matrices valid right after recordLightPassFrame / setLight).
+    LightCascade cascades[kMaxCascades]{};
+    double worldToLight[kMaxCascades][16]{};   // the same in double: CPU instances are folded into it
+    LightWindow windows[kMaxCascades]{};
+    LightBasis basis{};
+    bool fitWithCamera = false;                // cull against the windows (without a camera the one window holds all)
+    float lightDirection[3] = {0.f, -1.f, 0.f};
+
+    // The single-tree API (createLightPass): its own mesh, light and reuse state.
+    FoliageMesh* singleMesh = nullptr;
+    bool lightSet = false;
+    bool mapStale = true;      // the next record must rasterise (docs/features.md: light-map reuse)
+    bool reuseUnchangedMap = false;
+};
+
+// light_pass.cpp: the pipeline drawing meshes of `format` (created on first use).
+Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipeline* out) noexcept;
+// Begins the rendering into layer `layer` (initialising it as the pass's LightMapInit says) and sets
+// viewport and scissor; endMapRendering closes it.
+void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer) noexcept;
+void endMapRendering(LightPass* pass, VkCommandBuffer cmd) noexcept;
+// light_frame.cpp: validates `frame` and fits its cascades into pass->cascades without recording.
+Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const char* caller) noexcept;
+// light_frame.cpp: the whole record (fit, pipelines, uploads, renderings, consumer barrier).
+Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& frame, const char* caller) noexcept;
+
+}  // namespace canopy
