@@ -25,6 +25,16 @@ struct LeafMesh {
     uint32_t vertex(const glm::dvec3& p, uint32_t leafId);
 };
 
+// `count` square leaves (two triangles each, 4 vertices) with centres uniform in a ball of radius
+// `radius` about the origin, random orientations, half edges in [halfMin, halfMax]; with
+// `mixedTransparency` every fifth leaf opaque and the others' transparency uniform in [0, 0.9].
+LeafMesh crownLeaves(uint32_t count, uint32_t seed, float radius, float halfMin, float halfMax, bool mixedTransparency);
+
+struct FoliageMeshDeleter {
+    void operator()(FoliageMesh* m) const { destroyFoliageMesh(m); }
+};
+using FoliageMeshPtr = std::unique_ptr<FoliageMesh, FoliageMeshDeleter>;
+
 struct LightPassDeleter {
     void operator()(LightPass* p) const { destroyLightPass(p); }
 };

@@ -467,6 +467,7 @@ static Result refit(LightPass* pass) {
 
 Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
     if (!pass) return Result::InvalidArgument;
+    if (!pass->singleMesh) return refit(pass);  // names the instanced API
     const glm::dvec3 d(light.direction[0], light.direction[1], light.direction[2]);
     const double length = glm::length(d);
     if (!std::isfinite(length) || length < 1e-12) {
