@@ -6,3 +6,20 @@ canopy_add_test(NAME test_forest_light SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_fo
 canopy_embed_shaders(TARGET test_forest_light
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+
+# canopy_bench_forest: light-pass time and memory against the instance count for a fixed camera,
+# and the error several crowns on one light ray add to the self-shadowing estimate (--crowns).
+# forest_bench_smoke runs it tiny under validation and checks the form of its output only.
+add_executable(canopy_bench_forest ${CANOPY_BENCH_DIR}/bench_forest.cpp)
+target_link_libraries(canopy_bench_forest PRIVATE canopy_bench_common canopy_reference)
+target_compile_options(canopy_bench_forest PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
+canopy_embed_shaders(TARGET canopy_bench_forest
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+add_test(NAME forest_bench_smoke
+  COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_forest> -P ${CANOPY_BENCH_DIR}/forest_smoke.cmake)
+set_tests_properties(forest_bench_smoke PROPERTIES
+  ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
+  LABELS "gpu;bench"
+  TIMEOUT 300
+  SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")

@@ -38,6 +38,13 @@ bool boxWithinLimit(const LightBox& box) {
     return true;
 }
 
+// The light box of a host-transform draw's world bounds.
+LightBox drawBox(const LightBasis& basis, const FoliageDraw& draw) {
+    const double lo[3] = {draw.worldBoundsMin[0], draw.worldBoundsMin[1], draw.worldBoundsMin[2]};
+    const double hi[3] = {draw.worldBoundsMax[0], draw.worldBoundsMax[1], draw.worldBoundsMax[2]};
+    return lightBoxOfWorldBox(basis, lo, hi);
+}
+
 Result checkCamera(const Context* context, const LightPass* pass, const CascadeCamera* camera, const char* caller) {
     if (!camera) {
         if (pass->cascadeCount == 1) return Result::Success;
@@ -67,7 +74,9 @@ Result checkCamera(const Context* context, const LightPass* pass, const CascadeC
     return Result::Success;
 }
 
-// One draw: its mesh, index range and transforms. *cpuInstances grows by its CPU-array instances.
+// One draw: its mesh, index range and transforms. *cpuInstances grows by its CPU-array instances,
+// whose light boxes go to pass->instanceBoxes from there (while they fit; the capacity is checked
+// after the last draw).
 Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, const LightBasis& basis, const char* caller,
                  uint64_t* cpuInstances) {
     const Context* context = pass->context;
@@ -96,11 +105,9 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
                              caller, d, draw.transformStride);
             return Result::InvalidArgument;
         }
-        const double lo[3] = {draw.worldBoundsMin[0], draw.worldBoundsMin[1], draw.worldBoundsMin[2]};
-        const double hi[3] = {draw.worldBoundsMax[0], draw.worldBoundsMax[1], draw.worldBoundsMax[2]};
+        const float *lo = draw.worldBoundsMin, *hi = draw.worldBoundsMax;
         const bool ordered = lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2];
-        if (!finite(draw.worldBoundsMin, 3) || !finite(draw.worldBoundsMax, 3) || !ordered ||
-            !boxWithinLimit(lightBoxOfWorldBox(basis, lo, hi))) {
+        if (!finite(lo, 3) || !finite(hi, 3) || !ordered || !boxWithinLimit(drawBox(basis, draw))) {
             context->message(MessageSeverity::Error,
                              "%s: draws[%u].worldBoundsMin/Max must be finite, ordered and within 1e18 (they enclose the "
                              "instances of a transformBuffer draw)",
@@ -115,7 +122,9 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
             context->message(MessageSeverity::Error, "%s: draws[%u] instance %u: the transform has a non-finite entry", caller, d, i);
             return Result::InvalidArgument;
         }
-        if (!boxWithinLimit(lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, t))) {
+        const LightBox box = lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, t);
+        if (*cpuInstances + i < pass->maxInstances) pass->instanceBoxes[*cpuInstances + i] = box;
+        if (!boxWithinLimit(box)) {
             context->message(MessageSeverity::Error,
                              "%s: draws[%u] instance %u: the transform places the mesh beyond 1e18 units (scale or translation)",
                              caller, d, i);
@@ -160,20 +169,19 @@ Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char
     return r;
 }
 
-// Calls visit(box) for the light box of every instance (CPU arrays) or draw (host transforms).
+// Calls visit(box) for the light box of every instance (CPU arrays: the boxes validation stored)
+// or draw (host transforms).
 template <class Visit>
-void forEachBox(const LightBasis& basis, const LightPassFrame& frame, Visit&& visit) {
+void forEachBox(const LightPass* pass, const LightPassFrame& frame, Visit&& visit) {
+    uint32_t next = 0;
     for (uint32_t d = 0; d < frame.drawCount; ++d) {
         const FoliageDraw& draw = frame.draws[d];
         if (draw.instanceCount == 0) continue;
         if (draw.transformBuffer) {
-            const double lo[3] = {draw.worldBoundsMin[0], draw.worldBoundsMin[1], draw.worldBoundsMin[2]};
-            const double hi[3] = {draw.worldBoundsMax[0], draw.worldBoundsMax[1], draw.worldBoundsMax[2]};
-            visit(lightBoxOfWorldBox(basis, lo, hi));
+            visit(drawBox(pass->basis, draw));
             continue;
         }
-        for (uint32_t i = 0; i < draw.instanceCount; ++i)
-            visit(lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, draw.transforms + 12 * size_t(i)));
+        for (uint32_t i = 0; i < draw.instanceCount; ++i) visit(pass->instanceBoxes[next++]);
     }
 }
 
@@ -189,7 +197,7 @@ void fitCameraWindows(LightPass* pass, const LightPassFrame& frame) {
         pass->windows[c] = snappedWindow(cx - r, cy - r, 2.0 * r, 2.0 * r, W, H);
         pass->cascades[c].splitDistance = float(spheres[c].split);
     }
-    forEachBox(pass->basis, frame, [&](const LightBox& box) {
+    forEachBox(pass, frame, [&](const LightBox& box) {
         for (uint32_t c = 0; c < pass->cascadeCount; ++c)
             if (pass->windows[c].overlaps(box, W, H)) depth[c].add(box);
     });
@@ -220,7 +228,7 @@ Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const cha
         fitCameraWindows(pass, frame);
     } else {
         LightBox all;
-        forEachBox(pass->basis, frame, [&](const LightBox& box) { all.add(box); });
+        forEachBox(pass, frame, [&](const LightBox& box) { all.add(box); });
         pass->windows[0] = fitWindowToBox(all, W, H);
         pass->cascades[0].splitDistance = 0.f;
     }
@@ -268,6 +276,7 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
     LightCascade& stats = pass->cascades[c];
     auto* ring = static_cast<uint8_t*>(pass->ring.mapped);
     uint32_t written = 0;  // instances written into this cascade's region so far
+    uint32_t boxes = 0;    // CPU instances of the frame so far (their index in pass->instanceBoxes)
     VkPipeline bound = VK_NULL_HANDLE;
     for (uint32_t d = 0; d < frame.drawCount; ++d) {
         const FoliageDraw& draw = frame.draws[d];
@@ -277,19 +286,16 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         VkBuffer instanceBuffer = draw.transformBuffer;
         VkDeviceSize instanceOffset = draw.transformOffset, instanceStride = draw.transformStride;
         if (draw.transformBuffer) {
-            const double lo[3] = {draw.worldBoundsMin[0], draw.worldBoundsMin[1], draw.worldBoundsMin[2]};
-            const double hi[3] = {draw.worldBoundsMax[0], draw.worldBoundsMax[1], draw.worldBoundsMax[2]};
-            if (!pass->fitWithCamera || pass->windows[c].overlaps(lightBoxOfWorldBox(pass->basis, lo, hi), W, H))
-                instances = draw.instanceCount;
+            if (!pass->fitWithCamera || pass->windows[c].overlaps(drawBox(pass->basis, draw), W, H)) instances = draw.instanceCount;
         } else {
             instanceBuffer = pass->ring.buffer;
             instanceOffset = ringBase + VkDeviceSize(written) * layout::kInstanceStride;
             instanceStride = layout::kInstanceStride;
+            const LightBox* box = pass->instanceBoxes + boxes;
+            boxes += draw.instanceCount;
             for (uint32_t i = 0; i < draw.instanceCount; ++i) {
                 const float* t = draw.transforms + 12 * size_t(i);
-                if (pass->fitWithCamera &&
-                    !pass->windows[c].overlaps(lightBoxOfInstance(pass->basis, mesh->boundsMin, mesh->boundsMax, t), W, H))
-                    continue;
+                if (pass->fitWithCamera && !pass->windows[c].overlaps(box[i], W, H)) continue;
                 float rows[12];
                 foldInstance(pass->worldToLight[c], t, rows);
                 std::memcpy(ring + instanceOffset + VkDeviceSize(instances) * layout::kInstanceStride, rows, sizeof rows);

@@ -196,6 +196,16 @@ Result createPassObjects(LightPass* pass, uint32_t width, uint32_t height) {
         VkDeviceSize(pass->maxInstances) * pass->cascadeCount * pass->framesInFlight * layout::kInstanceStride;
     if (r == Result::Success && ringBytes > 0)
         r = createBuffer(context, ringBytes, kRingUsage, MemoryKind::HostUpload, "light_pass.instance_ring", &pass->ring);
+    if (r == Result::Success && pass->maxInstances > 0) {
+        // Each CPU instance's box in the light basis, computed once per record (validation) and
+        // used by the fit and every cascade's culling.
+        pass->instanceBoxes = static_cast<LightBox*>(hostAllocate(context, sizeof(LightBox) * pass->maxInstances, alignof(LightBox)));
+        if (!pass->instanceBoxes) {
+            context->message(MessageSeverity::Error, "createInstancedLightPass: out of host memory for %u instance boxes",
+                             pass->maxInstances);
+            r = Result::OutOfHostMemory;
+        }
+    }
     return r;
 }
 
@@ -597,6 +607,7 @@ void destroyLightPass(LightPass* pass) noexcept {
     destroyLightMap(pass);
     destroyBuffer(context, &pass->defaults);
     destroyBuffer(context, &pass->ring);
+    hostFree(context, pass->instanceBoxes);
     destroyFoliageMesh(pass->singleMesh);
     hostDelete(context, pass);
 }

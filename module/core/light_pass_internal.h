@@ -118,6 +118,7 @@ struct LightPass {
     VkQueryPool queryPool = VK_NULL_HANDLE;
     Buffer defaults;                           // kDefaultsBytes: identity instance, absent-attribute values
     Buffer ring;                               // per-instance rows: framesInFlight x cascades x maxInstances x 48
+    LightBox* instanceBoxes = nullptr;         // maxInstances: this frame's CPU instances in the light basis
     uint32_t cascadeCount = 1, maxInstances = 0, framesInFlight = 1, ringSlot = 0;
     float blendBand = 0.1f;
     LightType lightType = LightType::Directional;
