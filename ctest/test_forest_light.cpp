@@ -119,13 +119,16 @@ struct CompareStats {
     uint32_t compared = 0, excluded = 0, nonEmpty = 0;
 };
 
-// One layer against the reference at every texel centre. `transparency` per leaf (empty: opaque).
-// Excluded: centres within the rasteriser's vertex snap (2^-subPixelPrecisionBits texel) of a
-// projected edge, widened by what rounding the published float matrix moves a point of this
-// magnitude (the GPU folds the instances in double; a host reading the float matrix sees this).
-CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const float matrix[16],
+// One layer against the reference at every texel centre, through the cascade's matrix in double
+// (LightCascade::worldToLightPrecise). `transparency` per leaf (empty: opaque). Excluded: centres
+// within the rasteriser's vertex snap (2^-subPixelPrecisionBits texel) of a projected edge, widened
+// by float rounding of light-clip coordinates of this magnitude.
+CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
                           VkExtent2D extent, const std::vector<float>& texels) {
-    const glm::dmat4 m = matrixOf(matrix), inv = glm::inverse(m);
+    glm::dmat4 m;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) m[c][r] = matrix[4 * c + r];
+    const glm::dmat4 inv = glm::inverse(m);
     const uint32_t W = extent.width, H = extent.height;
     const double snap = std::max(1e-4, std::ldexp(1.0, -int(test::testHost()->properties().limits.subPixelPrecisionBits)));
     const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));
@@ -140,15 +143,8 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
         for (uint32_t x = 0; x < W; ++x) {
             const glm::dvec2 centre(x + 0.5, y + 0.5);
             const glm::dvec3 origin = glm::dvec3(inv * glm::dvec4(-1.0 + (2.0 * x + 1.0) / W, -1.0 + (2.0 * y + 1.0) / H, -0.5, 1.0));
-            const double magnitude = std::max({std::abs(origin.x), std::abs(origin.y), std::abs(origin.z), 1.0});
-            double roundXY = 0.0, roundZ = 0.0;
-            for (int row = 0; row < 3; ++row) {
-                double sum = std::abs(m[3][row]);
-                for (int k = 0; k < 3; ++k) sum += std::abs(m[k][row]) * magnitude;
-                const double units = std::ldexp(sum, -23);
-                if (row < 2) roundXY = std::max(roundXY, units * 0.5 * (row == 0 ? W : H));
-                else roundZ = units;
-            }
+            // The GPU computes light clip coordinates (|x|, |y| <= ~2 where drawn) in float.
+            const double roundXY = std::ldexp(4.0, -23) * 0.5 * std::max(W, H), roundZ = std::ldexp(4.0, -23);
             const double exclusion = snap + roundXY;
             bool nearEdge = false;
             double zNear = 2, zFar = -2, weight = 0, nearTolerance = 0, farTolerance = 0;
@@ -203,7 +199,7 @@ void compareAllLayers(const test::LeafMesh& mesh, const std::vector<Transform34>
     const LightCascadesInfo info = lightCascadesInfo(pass);
     for (uint32_t c = 0; c < info.cascadeCount; ++c) {
         SCOPED_TRACE(testing::Message() << "cascade " << c);
-        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLight, info.extent, layers[c]);
+        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLightPrecise, info.extent, layers[c]);
         std::printf("cascade %u: texel %.4g, %u instances drawn in %u draws, %u texels compared, %u non-empty, %u excluded\n", c,
                     double(info.cascades[c].texelSize), info.cascades[c].instancesDrawn, info.cascades[c].drawsRecorded, s.compared,
                     s.nonEmpty, s.excluded);
@@ -242,6 +238,9 @@ TEST(ForestLight, CascadesMatchRayReference) {
         const auto layers = renderFrame(pass.get(), frameOf(d, &camera, &draw, 1));
         compareAllLayers(leaves, transforms, pass.get(), layers, 20);
         const LightCascadesInfo info = lightCascadesInfo(pass.get());
+        for (uint32_t c = 0; c < 3; ++c)
+            for (int i = 0; i < 16; ++i)
+                EXPECT_EQ(info.cascades[c].worldToLight[i], float(info.cascades[c].worldToLightPrecise[i])) << "the float matrix is the double one rounded";
         // Nested, growing cascades; the last holds every instance of the grove.
         for (uint32_t c = 1; c < 3; ++c) {
             EXPECT_GT(info.cascades[c].texelSize, info.cascades[c - 1].texelSize);

@@ -423,6 +423,9 @@ struct CascadeShadingBlock {
 };
 struct LightCascade {
     float worldToLight[16];     // column-major; x, y in [-1, 1] span the layer, z in [0, 1] (tight to what it drew)
+    // The same matrix before rounding to float (what the pass folds CPU instances with). Far from
+    // the origin, shade camera-relative: round worldToLightPrecise * translate(cameraPosition) to float.
+    double worldToLightPrecise[16];
     float splitDistance;        // view distance the cascade reaches (camera mode); 0 without a camera
     float texelSize;            // world units per texel (x)
     uint32_t instancesDrawn;    // after culling (CPU-array instances counted one by one; a host-buffer draw as its instanceCount)

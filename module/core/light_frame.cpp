@@ -239,6 +239,7 @@ Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const cha
             return Result::InvalidArgument;
         }
         for (int i = 0; i < 16; ++i) pass->cascades[c].worldToLight[i] = float(pass->worldToLight[c][i]);
+        std::memcpy(pass->cascades[c].worldToLightPrecise, pass->worldToLight[c], sizeof pass->worldToLight[c]);
         pass->cascades[c].texelSize = float(pass->windows[c].texelX);
         pass->cascades[c].instancesDrawn = pass->cascades[c].drawsRecorded = 0;
     }
