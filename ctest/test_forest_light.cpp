@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <tuple>
 #include <vector>
 
 #include "cascade_eval_comp.h"
@@ -590,7 +591,9 @@ TEST(ForestLight, ShadingPicksAndBlendsCascades) {
         EXPECT_EQ(int(out[i].x), expected) << "point " << i;
         EXPECT_NEAR(out[i].y, expectedBlend, 1e-4) << "point " << i;
         EXPECT_TRUE(out[i].z >= 0.f && out[i].z <= 1.f && out[i].w >= 0.f && out[i].w <= 1.f) << "point " << i;
-        if (expected < 0) EXPECT_EQ(out[i].w, 1.f) << "outside every cascade: unshadowed";
+        if (expected < 0) {
+            EXPECT_EQ(out[i].w, 1.f) << "outside every cascade: unshadowed";
+        }
         ++seen[expected + 1];
         if (i >= 200 && out[i].w < 0.99f) ++shadowedGround;
     }
@@ -744,4 +747,44 @@ TEST(ForestLight, CameraInsideACrown) {
     const auto layers = renderFrame(pass.get(), frameOf({-0.2f, -1.f, 0.4f}, &camera, &draw, 1));
     compareAllLayers(leaves, transforms, pass.get(), layers, 20);
     EXPECT_GE(lightCascadesInfo(pass.get()).cascades[0].instancesDrawn, 1u);
+}
+
+// Every layer starts empty at every record: a frame without draws (or whose instances are all culled)
+// leaves only empty texels, after a frame that filled them. Both initialisations.
+TEST(ForestLight, EveryLayerStartsEmpty) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh leaves = test::crownLeaves(40, 15, 1.f, 0.1f, 0.25f, false);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    ASSERT_TRUE(mesh);
+    const CascadeCamera camera = cameraAt({0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}, 20.f);
+    const std::vector<Transform34> near = {reference::trsTransform(0.0, glm::dvec3(1.0), {0.0, 1.0, 3.0})};
+    const std::vector<Transform34> far = {reference::trsTransform(0.0, glm::dvec3(1.0), {900.0, 1.0, 3.0})};
+    for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw}) {
+        SCOPED_TRACE(testing::Message() << "LightMapInit " << uint32_t(init));
+        InstancedLightPassDesc desc;
+        desc.width = desc.height = 32;
+        desc.cascadeCount = 3;
+        desc.maxInstances = 4;
+        desc.init = init;
+        LightPass* raw = nullptr;
+        ASSERT_EQ(createInstancedLightPass(context.get(), desc, &raw), Result::Success);
+        test::LightPassPtr pass(raw);
+        EXPECT_EQ(lightPassFeatures(pass.get()).initByDraw, init == LightMapInit::Draw);
+        const FoliageDraw full = cpuDraw(mesh.get(), near), culled = cpuDraw(mesh.get(), far);
+        for (const auto& [draw, drawCount, expectEmpty] : {std::tuple{&full, 1u, false}, std::tuple{&full, 0u, true},
+                                                           std::tuple{&full, 1u, false}, std::tuple{&culled, 1u, true}}) {
+            const auto layers = renderFrame(pass.get(), frameOf({0.f, -1.f, 0.f}, &camera, draw, drawCount));
+            for (uint32_t c = 0; c < 3; ++c) {
+                uint32_t filled = 0;
+                for (size_t i = 0; i < layers[c].size(); i += 4) filled += test::isEmptyTexel(&layers[c][i]) ? 0u : 1u;
+                if (expectEmpty) {
+                    EXPECT_EQ(filled, 0u) << "layer " << c;
+                } else {
+                    EXPECT_GT(filled, 0u) << "layer " << c;
+                }
+            }
+        }
+    }
 }

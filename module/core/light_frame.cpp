@@ -352,16 +352,17 @@ Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
                  VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                  VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
     vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 0);
-    // The initialising draw's shaders declare the push block: give it defined values.
+    // The initialising draw's shaders declare the push block and the mask set: give them defined
+    // values (any mesh's set; a frame without meshes clears with the load op instead).
     pushMatrix(pass, cmd, kIdentity, 0.5f);
-    for (uint32_t d = 0; d < frame.drawCount; ++d)
-        if (frame.draws[d].mesh) {
-            vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1,
-                                       &frame.draws[d].mesh->descriptorSet, 0, nullptr);
-            break;
-        }
+    bool setBound = false;
+    for (uint32_t d = 0; d < frame.drawCount && !setBound; ++d) {
+        vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1,
+                                   &frame.draws[d].mesh->descriptorSet, 0, nullptr);
+        setBound = true;
+    }
     for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
-        beginMapRendering(pass, cmd, c);
+        beginMapRendering(pass, cmd, c, setBound);
         recordCascade(pass, cmd, frame, c, slotBase + c * cascadeBytes);
         endMapRendering(pass, cmd);
     }

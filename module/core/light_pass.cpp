@@ -311,15 +311,16 @@ Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipe
     return Result::Success;
 }
 
-void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer) noexcept {
+void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, bool canDrawInit) noexcept {
     const auto& vk = pass->context->vk;
     const VkExtent2D extent = pass->lightMap.extent;
+    const bool initByDraw = pass->initByDraw && canDrawInit;
     VkRenderingAttachmentInfo attachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     attachment.imageView = pass->layerViews[layer];
     attachment.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
     // Every texel starts empty: Zn = 1 > Zf = 1 - 1 = 0, count 0 (canopy_layouts.h). Either the load
     // op clears, or the first draw below writes it over the whole map (LightMapInit).
-    attachment.loadOp = pass->initByDraw ? VK_ATTACHMENT_LOAD_OP_DONT_CARE : VK_ATTACHMENT_LOAD_OP_CLEAR;
+    attachment.loadOp = initByDraw ? VK_ATTACHMENT_LOAD_OP_DONT_CARE : VK_ATTACHMENT_LOAD_OP_CLEAR;
     attachment.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
     attachment.clearValue.color = {{1.f, 1.f, 1.f, 0.f}};
     VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
@@ -333,7 +334,7 @@ void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer) noe
     const VkRect2D scissor{{0, 0}, extent};
     vk.vkCmdSetViewport(cmd, 0, 1, &viewport);
     vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
-    if (pass->initByDraw) {
+    if (initByDraw) {
         // Blending happens in primitive order within the pass: the leaves see the initialised texels.
         const VkBuffer buffers[layout::kLightPassVertexBindings] = {pass->defaults.buffer, pass->defaults.buffer, pass->defaults.buffer,
                                                                     pass->defaults.buffer, pass->defaults.buffer};

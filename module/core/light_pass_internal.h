@@ -145,9 +145,10 @@ struct LightPass {
 
 // light_pass.cpp: the pipeline drawing meshes of `format` (created on first use).
 Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipeline* out) noexcept;
-// Begins the rendering into layer `layer` (initialising it as the pass's LightMapInit says) and sets
-// viewport and scissor; endMapRendering closes it.
-void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer) noexcept;
+// Begins the rendering into layer `layer` (initialising it as the pass's LightMapInit says; the
+// initialising draw needs a mask descriptor set bound, so `canDrawInit` false falls back to the
+// load-op clear) and sets viewport and scissor; endMapRendering closes it.
+void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, bool canDrawInit) noexcept;
 void endMapRendering(LightPass* pass, VkCommandBuffer cmd) noexcept;
 // light_frame.cpp: validates `frame` and fits its cascades into pass->cascades without recording.
 Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const char* caller) noexcept;
