@@ -335,6 +335,22 @@ TEST_F(AllocationFailure, CreateBakeAndLightPassHostMemory) {
                 static_cast<unsigned long long>(l.failures));
     EXPECT_GE(l.failures, 3u);
 
+    // The instanced API: a foliage mesh and an instanced light pass (ring, instance boxes, layers).
+    FoliageMeshDesc mesh;
+    mesh.arrays = geometry.desc();
+    mesh.masks = geometry.masks();
+    const Sweep m = sweepHost(allocator, context, mesh, &createFoliageMesh, &destroyFoliageMesh);
+    std::printf("createFoliageMesh: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
+                static_cast<unsigned long long>(m.failures));
+    EXPECT_GE(m.failures, 3u);
+    InstancedLightPassDesc instanced;
+    instanced.width = instanced.height = 16;
+    instanced.maxInstances = 8;
+    const Sweep i = sweepHost(allocator, context, instanced, &createInstancedLightPass, &destroyLightPass);
+    std::printf("createInstancedLightPass: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
+                static_cast<unsigned long long>(i.failures));
+    EXPECT_GE(i.failures, 3u);
+
     // The host carries on: a normal creation on the same context succeeds.
     Bake* again = nullptr;
     EXPECT_EQ(createBake(context, bake, &again), Result::Success);
@@ -370,6 +386,21 @@ TEST_F(AllocationFailure, DeviceMemory) {
     std::printf("createLightPass: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
                 static_cast<unsigned long long>(l.failures));
     EXPECT_GE(l.failures, 2u);
+
+    FoliageMeshDesc mesh;
+    mesh.arrays = geometry.desc();
+    mesh.masks = geometry.masks();
+    const Sweep m = sweepDevice(context, mesh, &createFoliageMesh, &destroyFoliageMesh);
+    std::printf("createFoliageMesh: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
+                static_cast<unsigned long long>(m.failures));
+    EXPECT_GE(m.failures, 2u);
+    InstancedLightPassDesc instanced;
+    instanced.width = instanced.height = 16;
+    instanced.maxInstances = 8;
+    const Sweep i = sweepDevice(context, instanced, &createInstancedLightPass, &destroyLightPass);
+    std::printf("createInstancedLightPass: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
+                static_cast<unsigned long long>(i.failures));
+    EXPECT_GE(i.failures, 2u);
 
     LightPass* again = nullptr;
     EXPECT_EQ(createLightPass(context, light, &again), Result::Success);

@@ -788,3 +788,62 @@ TEST(ForestLight, EveryLayerStartsEmpty) {
         }
     }
 }
+
+// Host-buffer meshes are validated by their description (Canopy cannot read the buffers): every bad
+// field is refused by name and nothing is created.
+TEST(ForestLight, RefusesBadHostGeometry) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    host::VulkanHost* h = test::testHost();
+    host::HostBuffer buffer = h->createBuffer(4096, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_INDEX_BUFFER_BIT, false);
+    FoliageMeshDesc good;
+    good.source = GeometrySource::HostBuffers;
+    good.buffers.position = {buffer.buffer, 0, 12, VK_FORMAT_R32G32B32_SFLOAT};
+    good.buffers.indexBuffer = buffer.buffer;
+    good.buffers.indexCount = 6;
+    for (int k = 0; k < 3; ++k) good.buffers.boundsMin[k] = -1.f, good.buffers.boundsMax[k] = 1.f;
+    FoliageMesh* mesh = nullptr;
+    ASSERT_EQ(createFoliageMesh(context.get(), good, &mesh), Result::Success);
+    destroyFoliageMesh(mesh);
+    auto refused = [&](const FoliageMeshDesc& desc, const char* needle) {
+        test::clearCanopyMessages();
+        FoliageMesh* out = reinterpret_cast<FoliageMesh*>(uintptr_t(8));
+        EXPECT_EQ(createFoliageMesh(context.get(), desc, &out), Result::InvalidArgument) << needle;
+        EXPECT_EQ(out, nullptr);
+        bool found = false;
+        for (const auto& m : test::canopyMessages()) found = found || m.find(needle) != std::string::npos;
+        EXPECT_TRUE(found) << "no message names '" << needle << "'";
+    };
+    FoliageMeshDesc d = good;
+    d.buffers.position.buffer = VK_NULL_HANDLE;
+    refused(d, "buffers.position.buffer");
+    d = good;
+    d.buffers.position.format = VK_FORMAT_R8G8B8A8_UNORM;
+    refused(d, "buffers.position.format");
+    d = good;
+    d.buffers.position.stride = 8;
+    refused(d, "buffers.position stride");
+    d = good;
+    d.buffers.opacity = {buffer.buffer, 2, 4, VK_FORMAT_R32_SFLOAT};
+    refused(d, "buffers.opacity stride");
+    d = good;
+    d.buffers.maskLayer = {buffer.buffer, 0, 4, VK_FORMAT_R32_UINT};
+    refused(d, "without buffers.texcoord");
+    d = good;
+    d.buffers.indexCount = 5;
+    refused(d, "indexCount");
+    d = good;
+    d.buffers.indexType = VK_INDEX_TYPE_UINT8_EXT;
+    refused(d, "indexType");
+    d = good;
+    d.buffers.boundsMax[1] = std::nanf("");
+    refused(d, "boundsMin/boundsMax");
+    d = good;
+    d.buffers.boundsMax[1] = -2.f;
+    refused(d, "boundsMin/boundsMax");
+    d = good;
+    d.source = static_cast<GeometrySource>(9);
+    refused(d, "GeometrySource");
+    h->destroy(buffer);
+}
