@@ -291,6 +291,31 @@ LightPassFrame singleTreeFrame(const LightPass* pass, FoliageDraw* draw, const I
     return frame;
 }
 
+// Both creations: the argument and description checks, the object, `build` (its resources), and
+// on any failure the object destroyed again (nothing returned, nothing leaked).
+template <class Desc, class Build>
+Result createPass(Context* context, const Desc& desc, const char* what, LightPass** outPass, Build&& build) {
+    if (!outPass) return Result::InvalidArgument;
+    *outPass = nullptr;
+    if (!context) return Result::InvalidArgument;
+    Result r = checkDesc(context, desc);
+    if (r != Result::Success) return r;
+    LightPass* pass = hostNew<LightPass>(context);
+    if (!pass) {
+        context->message(MessageSeverity::Error, "%s: out of host memory", what);
+        return Result::OutOfHostMemory;
+    }
+    pass->context = context;
+    pass->initByDraw = resolveInitByDraw(context, desc.init);
+    r = build(pass);
+    if (r != Result::Success) {
+        destroyLightPass(pass);
+        return r;
+    }
+    *outPass = pass;
+    return Result::Success;
+}
+
 }  // namespace
 
 Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipeline* out) noexcept {
@@ -361,30 +386,14 @@ Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassD
 }
 
 Result createInstancedLightPass(Context* context, const InstancedLightPassDesc& desc, LightPass** outPass) noexcept {
-    if (!outPass) return Result::InvalidArgument;
-    *outPass = nullptr;
-    if (!context) return Result::InvalidArgument;
-    Result r = checkDesc(context, desc);
-    if (r != Result::Success) return r;
-    LightPass* pass = hostNew<LightPass>(context);
-    if (!pass) {
-        context->message(MessageSeverity::Error, "createInstancedLightPass: out of host memory");
-        return Result::OutOfHostMemory;
-    }
-    pass->context = context;
-    pass->cascadeCount = desc.cascadeCount;
-    pass->maxInstances = desc.maxInstances;
-    pass->framesInFlight = desc.framesInFlight;
-    pass->blendBand = desc.cascadeBlendBand;
-    pass->lightType = desc.lightType;
-    pass->initByDraw = resolveInitByDraw(context, desc.init);
-    r = createPassObjects(pass, desc.width, desc.height);
-    if (r != Result::Success) {
-        destroyLightPass(pass);
-        return r;
-    }
-    *outPass = pass;
-    return Result::Success;
+    return createPass(context, desc, "createInstancedLightPass", outPass, [&](LightPass* pass) {
+        pass->cascadeCount = desc.cascadeCount;
+        pass->maxInstances = desc.maxInstances;
+        pass->framesInFlight = desc.framesInFlight;
+        pass->blendBand = desc.cascadeBlendBand;
+        pass->lightType = desc.lightType;
+        return createPassObjects(pass, desc.width, desc.height);
+    });
 }
 
 Result prepareLightPassMesh(LightPass* pass, const FoliageMesh* mesh) noexcept {
@@ -433,33 +442,17 @@ Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryR
 }
 
 Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept {
-    if (!outPass) return Result::InvalidArgument;
-    *outPass = nullptr;
-    if (!context) return Result::InvalidArgument;
-    Result r = checkDesc(context, desc);
-    if (r != Result::Success) return r;
-
-    LightPass* pass = hostNew<LightPass>(context);
-    if (!pass) {
-        context->message(MessageSeverity::Error, "createLightPass: out of host memory");
-        return Result::OutOfHostMemory;
-    }
-    pass->context = context;
-    pass->reuseUnchangedMap = desc.reuseUnchangedMap;
-    pass->initByDraw = resolveInitByDraw(context, desc.init);
-    FoliageMeshDesc meshDesc;
-    meshDesc.arrays = desc.geometry;
-    meshDesc.masks = desc.masks;
-    meshDesc.forceCountWeighting = desc.forceCountWeighting;
-    r = createFoliageMeshNamed(context, meshDesc, "light_pass", &pass->singleMesh);
-    if (r == Result::Success) r = createPassObjects(pass, desc.width, desc.height);
-    if (r == Result::Success) r = prepareLightPassMesh(pass, pass->singleMesh);
-    if (r != Result::Success) {
-        destroyLightPass(pass);
+    return createPass(context, desc, "createLightPass", outPass, [&](LightPass* pass) {
+        pass->reuseUnchangedMap = desc.reuseUnchangedMap;
+        FoliageMeshDesc meshDesc;
+        meshDesc.arrays = desc.geometry;
+        meshDesc.masks = desc.masks;
+        meshDesc.forceCountWeighting = desc.forceCountWeighting;
+        Result r = createFoliageMeshNamed(context, meshDesc, "light_pass", &pass->singleMesh);
+        if (r == Result::Success) r = createPassObjects(pass, desc.width, desc.height);
+        if (r == Result::Success) r = prepareLightPassMesh(pass, pass->singleMesh);
         return r;
-    }
-    *outPass = pass;
-    return Result::Success;
+    });
 }
 
 // Fits the single-tree frame now, so lightMapInfo is valid right after setLight (and before a record).
