@@ -9,8 +9,10 @@
 //     pass or dynamic rendering scope. After each record* call the bound pipeline, descriptor
 //     sets, push constants and dynamic state of that command buffer are undefined.
 //   * Canopy owns what it creates (ID cube, depth, counters, light map, geometry buffers, staging,
-//     pipelines) and destroys it in destroy*. The host must not destroy an object while a
-//     command buffer that references it is pending (wait for its fence first).
+//     pipelines, foliage meshes, the instance ring) and destroys it in destroy*. The host must not
+//     destroy an object while a command buffer that references it is pending (wait for its fence
+//     first). Buffers the host hands over (HostGeometryDesc, FoliageDraw::transformBuffer) stay the
+//     host's: Canopy reads them in place and never copies them; keep them alive the same way.
 //   * Device functions are loaded through the host's vkGetDeviceProcAddr into a volk device
 //     table; Canopy does not link the Vulkan loader and calls no global Vulkan symbol.
 //
