@@ -1,0 +1,25 @@
+# Forests (issue 13): foliage meshes, instanced light passes and cascaded light maps, against the
+# reference ray caster for instanced scenes (ctest/reference/instanced_scene.h); the shading include
+# glsl/canopy_cascades.glsl evaluated on the GPU by a test-only compute shader (glsl/cascade_eval.comp).
+canopy_add_test(NAME test_forest_light SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_light.cpp
+  LIBS canopy_reference canopy_test_support GPU LABELS stability)
+canopy_embed_shaders(TARGET test_forest_light
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+
+# canopy_bench_forest: light-pass time and memory against the instance count for a fixed camera,
+# and the error several crowns on one light ray add to the self-shadowing estimate (--crowns).
+# forest_bench_smoke runs it tiny under validation and checks the form of its output only.
+add_executable(canopy_bench_forest ${CANOPY_BENCH_DIR}/bench_forest.cpp)
+target_link_libraries(canopy_bench_forest PRIVATE canopy_bench_common canopy_reference)
+target_compile_options(canopy_bench_forest PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
+canopy_embed_shaders(TARGET canopy_bench_forest
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+add_test(NAME forest_bench_smoke
+  COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_forest> -P ${CANOPY_BENCH_DIR}/forest_smoke.cmake)
+set_tests_properties(forest_bench_smoke PROPERTIES
+  ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
+  LABELS "gpu;bench"
+  TIMEOUT 300
+  SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
