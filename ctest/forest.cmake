@@ -1,7 +1,7 @@
 # Forests (issue 13): foliage meshes, instanced light passes and cascaded light maps, against the
 # reference ray caster for instanced scenes (ctest/reference/instanced_scene.h); the shading include
 # glsl/canopy_cascades.glsl evaluated on the GPU by a test-only compute shader (glsl/cascade_eval.comp).
-canopy_add_test(NAME test_forest_light SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_light.cpp
+canopy_add_test(NAME test_forest_light SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_light.cpp ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
   LIBS canopy_reference canopy_test_support GPU LABELS stability)
 canopy_embed_shaders(TARGET test_forest_light
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
@@ -13,9 +13,6 @@ canopy_embed_shaders(TARGET test_forest_light
 add_executable(canopy_bench_forest ${CANOPY_BENCH_DIR}/bench_forest.cpp)
 target_link_libraries(canopy_bench_forest PRIVATE canopy_bench_common canopy_reference)
 target_compile_options(canopy_bench_forest PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
-canopy_embed_shaders(TARGET canopy_bench_forest
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
-  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
 add_test(NAME forest_bench_smoke
   COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_forest> -P ${CANOPY_BENCH_DIR}/forest_smoke.cmake)
 set_tests_properties(forest_bench_smoke PROPERTIES

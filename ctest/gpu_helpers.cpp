@@ -3,6 +3,7 @@
 #include <cstring>
 #include <iterator>
 
+#include "cascade_eval_comp.h"
 #include "lighting_eval_comp.h"
 
 namespace canopy::test {
@@ -206,6 +207,31 @@ std::vector<glm::vec4> ShadingEvaluator::run(const std::vector<EvalCase>& cases)
     host_.destroy(in);
     host_.destroy(out);
     return results;
+}
+
+std::vector<glm::vec4> evaluateCascades(host::VulkanHost& host, const LightCascadesInfo& info, const std::vector<glm::vec4>& points) {
+    if (points.empty()) return {};
+    const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    host::HostBuffer pointBuffer = host.createBuffer(points.size() * 16, storage, true);
+    host::HostBuffer block = host.createBuffer(sizeof info.shading, storage, true);
+    host::HostBuffer results = host.createBuffer(points.size() * 16, storage, true);
+    std::memcpy(pointBuffer.mapped, points.data(), points.size() * 16);
+    std::memcpy(block.mapped, &info.shading, sizeof info.shading);
+    VkResult vr = VK_ERROR_UNKNOWN;
+    {
+        ComputeKernel kernel(host, cascade_eval_comp, sizeof cascade_eval_comp, 3, true, 16);
+        const VkDescriptorImageInfo image{info.sampler, info.arrayView, info.layout};
+        kernel.bind({pointBuffer.buffer, block.buffer, results.buffer}, &image);
+        const glm::uvec4 push(uint32_t(points.size()), 0, 0, 0);
+        vr = host.submitAndWait([&](VkCommandBuffer cmd) { kernel.record(cmd, &push, sizeof push, uint32_t(points.size())); });
+    }
+    std::vector<glm::vec4> out;
+    if (vr == VK_SUCCESS) {
+        out.resize(points.size());
+        std::memcpy(out.data(), results.mapped, points.size() * 16);
+    }
+    for (host::HostBuffer* b : {&pointBuffer, &block, &results}) host.destroy(*b);
+    return out;
 }
 
 }  // namespace canopy::test

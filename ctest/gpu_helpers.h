@@ -1,6 +1,7 @@
 // Vulkan plumbing the tests and the measurement tools of ctest/ share: a compute kernel over
 // storage buffers (plus an optional sampled image) on the host, uploading a small image, reading a
-// light map back, and the GPU evaluator of glsl/canopy_lighting.glsl (ctest/glsl/lighting_eval.comp).
+// light map back, and the GPU evaluators of glsl/canopy_lighting.glsl (ctest/glsl/lighting_eval.comp) and
+// glsl/canopy_cascades.glsl (ctest/glsl/cascade_eval.comp).
 // No gtest here: the bench tools link this too, so failures come back as values for callers to check.
 #pragma once
 
@@ -99,5 +100,11 @@ private:
     VkSampler sampler_ = VK_NULL_HANDLE;
     ComputeKernel kernel_;
 };
+
+// ---- glsl/canopy_cascades.glsl on the GPU (ctest/glsl/cascade_eval.comp) ----
+// At each point (xyz world, w = leaf transparency alpha) against the cascaded map of `info` (in a
+// shader-readable layout): x = cascade chosen (-1 outside), y = blend weight of the next, z = leaf
+// transmittance (canopyCascadeLeafTransmittance), w = receiver visibility. Empty on failure.
+std::vector<glm::vec4> evaluateCascades(host::VulkanHost& host, const LightCascadesInfo& info, const std::vector<glm::vec4>& points);
 
 }  // namespace canopy::test

@@ -8,5 +8,5 @@ target_include_directories(canopy_test_support PUBLIC ${CMAKE_CURRENT_LIST_DIR})
 target_link_libraries(canopy_test_support PUBLIC canopy_sample_host canopy::canopy canopy::scene glm::glm)
 target_compile_options(canopy_test_support PRIVATE ${CANOPY_WARNINGS})
 canopy_embed_shaders(TARGET canopy_test_support
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/lighting_eval.comp
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/lighting_eval.comp ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)

@@ -34,5 +34,6 @@ void main() {
         if (texture(alphaMasks, vec3(vTexcoord, float(vMaskLayer))).r < pc.maskCutoff.x) discard;
     }
     const float z = gl_FragCoord.z;
-    outLightMap = vec4(z, 1.0 - z, z, kCountWeighting ? vOpacity : 1.0);
+    // Opaque meshes: each leaf weighs the draw's count weight scale (1 without level of detail).
+    outLightMap = vec4(z, 1.0 - z, z, kCountWeighting ? vOpacity : pc.detail.x);
 }

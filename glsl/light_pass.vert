@@ -17,6 +17,10 @@ layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 // whole map from gl_VertexIndex 0..2; the vertex inputs are not read.
 layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 
+// Level of detail (docs/lod.md): the mesh has a leaf-centre stream, and pc.detail.y grows each leaf
+// about its centre. false: the stream is not fetched.
+layout(constant_id = kSpecLeafGrowth) const bool kLeafGrowth = false;
+
 layout(location = kAttrPosition) in vec3 inPosition;
 layout(location = kAttrTexcoord) in vec2 inTexcoord;
 layout(location = kAttrMaskLayer) in uint inMaskLayer;
@@ -24,6 +28,7 @@ layout(location = kAttrOpacity) in float inOpacity;  // 1 - leaf transparency
 layout(location = kAttrInstanceRow0) in vec4 inInstanceRow0;  // object -> world (or -> light clip), row 0
 layout(location = kAttrInstanceRow1) in vec4 inInstanceRow1;
 layout(location = kAttrInstanceRow2) in vec4 inInstanceRow2;
+layout(location = kAttrLeafCentre) in vec3 inLeafCentre;  // object space
 
 layout(push_constant) uniform Push {
     LightPassPush pc;
@@ -32,6 +37,14 @@ layout(push_constant) uniform Push {
 layout(location = 0) flat out float vOpacity;
 layout(location = 1) out vec2 vTexcoord;
 layout(location = 2) flat out uint vMaskLayer;
+
+// Object -> light clip: the instance's rows, then the push-constant matrix (the identity for CPU
+// instances, whose rows already end in light clip space).
+vec4 lightClip(vec3 objectPosition) {
+    const vec4 object = vec4(objectPosition, 1.0);
+    const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
+    return pc.worldToLight * vec4(world, 1.0);
+}
 
 void main() {
     if (kInitDraw) {
@@ -42,10 +55,13 @@ void main() {
         vMaskLayer = kMaskNone;
         return;
     }
-    const vec4 object = vec4(inPosition, 1.0);
-    const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
-    gl_Position = pc.worldToLight * vec4(world, 1.0);
-    vOpacity = kCountWeighting ? inOpacity : 1.0;
+    // Level of detail: the leaf grows about its centre, as the host grows it for shading, so a kept
+    // leaf drawn there lies exactly within its grown copy here (never behind itself; docs/lod.md).
+    // A growth of exactly 1 keeps the given position bit for bit (LOD at full detail = no LOD).
+    const float growth = pc.detail.y;
+    gl_Position = lightClip(kLeafGrowth && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition);
+    // The count weight of the draw: the kept leaves carry the dropped ones' opacity (x 1 is exact).
+    vOpacity = (kCountWeighting ? inOpacity : 1.0) * pc.detail.x;
     // Without masks the two outputs are constants the compiler folds away.
     vTexcoord = kUseAlphaMask ? inTexcoord : vec2(0.0);
     vMaskLayer = kUseAlphaMask ? inMaskLayer : kMaskNone;

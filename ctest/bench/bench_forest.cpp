@@ -46,7 +46,6 @@
 #include <vector>
 
 #include "bench_common.h"
-#include "cascade_eval_comp.h"
 #include "gpu_helpers.h"
 #include "instanced_scene.h"
 
@@ -357,36 +356,11 @@ std::vector<Sample> samplePoints(const bench::Foliage& tree, const std::vector<T
     return out;
 }
 
-// Product of the transparencies of every leaf the ray from p towards the light meets (p's own leaf,
-// at t ~ 0, excluded).
-double exactTransmittance(const reference::InstancedScene& scene, const std::vector<float>& transparency, const glm::dvec3& p,
-                          const glm::dvec3& toLight) {
-    double t = 1.0;
-    for (const reference::Hit& hit : scene.allHits(p, toLight))
-        if (hit.t > 1e-4) t *= double(transparency[hit.leafId - 1]);
-    return t;
-}
-
 // canopy_cascades.glsl at the samples: results (cascade, blend, leaf T, receiver V) per point.
 std::vector<glm::vec4> evaluate(host::VulkanHost& host, LightPass* pass, const std::vector<Sample>& samples) {
-    const LightCascadesInfo info = lightCascadesInfo(pass);
-    const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-    host::HostBuffer points = host.createBuffer(samples.size() * 16, storage, true);
-    host::HostBuffer block = host.createBuffer(sizeof info.shading, storage, true);
-    host::HostBuffer results = host.createBuffer(samples.size() * 16, storage, true);
-    for (size_t i = 0; i < samples.size(); ++i) std::memcpy(static_cast<char*>(points.mapped) + 16 * i, &samples[i].point, 16);
-    std::memcpy(block.mapped, &info.shading, sizeof info.shading);
-    {
-        test::ComputeKernel kernel(host, cascade_eval_comp, sizeof cascade_eval_comp, 3, true, 16);
-        const VkDescriptorImageInfo image{info.sampler, info.arrayView, info.layout};
-        kernel.bind({points.buffer, block.buffer, results.buffer}, &image);
-        const glm::uvec4 push(uint32_t(samples.size()), 0, 0, 0);
-        host.submitAndWait([&](VkCommandBuffer cmd) { kernel.record(cmd, &push, sizeof push, uint32_t(samples.size())); });
-    }
-    std::vector<glm::vec4> out(samples.size());
-    std::memcpy(out.data(), results.mapped, samples.size() * 16);
-    for (host::HostBuffer* b : {&points, &block, &results}) host.destroy(*b);
-    return out;
+    std::vector<glm::vec4> points;
+    for (const Sample& s : samples) points.push_back(s.point);
+    return test::evaluateCascades(host, lightCascadesInfo(pass), points);
 }
 
 bool renderFrame(host::VulkanHost& host, LightPass* pass, const LightPassFrame& frame) {
@@ -432,8 +406,8 @@ int runCrowns(host::VulkanHost& host, Context* context, const Options& o) {
         // Own: through the sample's own tree only (ground samples: through their tree's column too).
         const size_t t = i < leafSamples ? i / per : (i - leafSamples) / 81;
         const reference::InstancedScene own(g.positions, g.indices, g.leafIds, {sampled[t]});
-        samples[i].exactOwn = exactTransmittance(own, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
-        samples[i].exactForest = exactTransmittance(all, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
+        samples[i].exactOwn = reference::transmittance(own, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
+        samples[i].exactForest = reference::transmittance(all, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
     }
     // alone: each sampled tree in its own fitted map; own: each alone in the forest's cascades.
     double aloneError = 0.0;

@@ -84,4 +84,12 @@ std::vector<Hit> InstancedScene::allHits(const glm::dvec3& origin, const glm::dv
     return hits;
 }
 
+double transmittance(const InstancedScene& scene, const std::vector<float>& transparency, const glm::dvec3& p,
+                     const glm::dvec3& toLight, double skip) {
+    double t = 1.0;
+    for (const Hit& hit : scene.allHits(p, toLight))
+        if (hit.t > skip) t *= double(transparency[hit.leafId - 1]);
+    return t;
+}
+
 }  // namespace canopy::reference

@@ -40,6 +40,11 @@ private:
     size_t perInstance_ = 0;
 };
 
+// The exact transmittance from p towards the light (toLight unit): the product of the transparencies
+// (per leaf id - 1) of every leaf the ray meets beyond `skip` (p's own leaf, at t ~ 0, excluded).
+double transmittance(const InstancedScene& scene, const std::vector<float>& transparency, const glm::dvec3& p,
+                     const glm::dvec3& toLight, double skip = 1e-4);
+
 // A transform from rotation about +Y (radians), per-axis scale and translation (T * R * S).
 Transform34 trsTransform(double yaw, const glm::dvec3& scale, const glm::dvec3& translation);
 // The same transform applied to a point, in double.

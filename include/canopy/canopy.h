@@ -307,8 +307,14 @@ struct HostVertexAttribute {
 //   texcoord   R32G32_SFLOAT, R16G16_SFLOAT, R16G16_UNORM                               (absent: (0, 0))
 //   maskLayer  R32_UINT, R16_UINT, R8_UINT; value kNoMask (32-bit) = no mask            (absent: no mask)
 //   opacity    R32_SFLOAT, R16_SFLOAT, R8_UNORM: 1 - leaf transparency, the count weight (absent: 1, opaque)
+//   leafCentre as position: the centre of the vertex's leaf, object space (absent: leaves cannot grow)
 struct HostGeometryDesc {
     HostVertexAttribute position, texcoord, maskLayer, opacity;
+    // Level of detail (docs/lod.md): with leafCentre, draws may grow leaves about their centres
+    // (FoliageDraw::leafGrowth); leafRadius (> 0) bounds every vertex's distance from its leaf centre,
+    // so culling and the depth fit can allow for grown leaves.
+    HostVertexAttribute leafCentre;
+    float leafRadius = 0.f;
     VkBuffer indexBuffer = VK_NULL_HANDLE;   // triangle list, foliage only (every triangle is drawn)
     VkDeviceSize indexOffset = 0;
     VkIndexType indexType = VK_INDEX_TYPE_UINT32;   // UINT16 or UINT32
@@ -329,6 +335,10 @@ struct FoliageMeshDesc {
     // (CpuArrays: weighting is compiled in when some leaf is translucent; HostBuffers: when an
     // opacity attribute is given.)
     bool forceCountWeighting = false;
+    // Level of detail (docs/lod.md): draws of this mesh may grow their leaves (FoliageDraw::leafGrowth).
+    // CpuArrays: Canopy keeps each vertex's leaf centre (the mean of the vertices with its leaf id),
+    // 12 bytes per vertex ("foliage_mesh.leaf_centres"). HostBuffers: needs buffers.leafCentre.
+    bool leafGrowth = false;
 };
 
 struct FoliageMesh;
@@ -363,6 +373,11 @@ struct LightDesc {
 //     every instance of the draw).
 // Negative scales (mirrors) and flattened (zero-scale) instances are drawn as given; a transform
 // with a non-finite entry, or placing the mesh beyond 1e18 units, is refused naming draw and instance.
+struct FoliageDetail {
+    uint32_t indexCount = 0;       // as FoliageDraw::indexCount
+    float countWeightScale = 1.f;  // as FoliageDraw::countWeightScale
+    float leafGrowth = 1.f;        // as FoliageDraw::leafGrowth
+};
 struct FoliageDraw {
     const FoliageMesh* mesh = nullptr;
     uint32_t instanceCount = 0;
@@ -374,6 +389,18 @@ struct FoliageDraw {
     // 0: every index of the mesh. Otherwise a prefix of foliageMeshIndexCount (a multiple of 3): the
     // level-of-detail hook (group instances of one detail level into one draw).
     uint32_t indexCount = 0;
+    // Level of detail (docs/lod.md; canopy/lod.h computes all three from a leaf order). The kept
+    // leaves carry the dropped ones: countWeightScale (finite, >= 0) multiplies every drawn leaf's
+    // opacity in the count channel; leafGrowth (finite, in (0, 1000]) scales every drawn leaf about
+    // its centre, as the host grows it for shading (a mesh made with leafGrowth; culling and the
+    // depth fit allow for it). 1 and 1 draw
+    // the leaves as given, bit for bit.
+    float countWeightScale = 1.f;
+    float leafGrowth = 1.f;
+    // Optional: cascadeCount entries, a level of detail per cascade layer (the light map may draw a
+    // coarser level where its texels are larger), each replacing indexCount / countWeightScale /
+    // leafGrowth above in that layer. Null: the fields above in every layer.
+    const FoliageDetail* cascadeDetail = nullptr;
 };
 
 // The camera the cascades follow. Cascade c covers the view frustum from nearDistance to split c

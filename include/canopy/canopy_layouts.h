@@ -46,14 +46,19 @@ CANOPY_CONST(uint, kVertexBindingTexcoord, 1u)
 CANOPY_CONST(uint, kVertexBindingMaskLayer, 2u)
 CANOPY_CONST(uint, kVertexBindingOpacity, 3u)
 CANOPY_CONST(uint, kVertexBindingInstance, 4u)   // instance rate: the object -> world rows below
-CANOPY_CONST(uint, kLightPassVertexBindings, 5u)
+CANOPY_CONST(uint, kVertexBindingLeafCentre, 5u) // level of detail: each vertex's leaf centre (leaves grow about it)
+CANOPY_CONST(uint, kLightPassVertexBindings, 6u)
 // Per instance, three vec4 rows of the 3x4 object -> world affine (R32G32B32A32_SFLOAT at 0, 16, 32).
 CANOPY_CONST(uint, kAttrInstanceRow0, 5u)
 CANOPY_CONST(uint, kAttrInstanceRow1, 6u)
 CANOPY_CONST(uint, kAttrInstanceRow2, 7u)
 CANOPY_CONST(uint, kInstanceStride, 48u)
+// Per vertex, the centre of its leaf in object space (R32G32B32_SFLOAT or as the host gives it):
+// read only by meshes made with FoliageMeshDesc::leafGrowth (kSpecLeafGrowth).
+CANOPY_CONST(uint, kAttrLeafCentre, 8u)
 // The pass's constant stream (stride 0) for absent host attributes and the single-tree identity instance:
 //   offset 0: identity rows (48 bytes), 48: texcoord (0, 0), 56: mask layer kMaskNone, 60: opacity 1.
+//   A mesh without leaf centres reads offset 0 as its (unused) leaf centre.
 CANOPY_CONST(uint, kDefaultsOffsetTexcoord, 48u)
 CANOPY_CONST(uint, kDefaultsOffsetMaskLayer, 56u)
 CANOPY_CONST(uint, kDefaultsOffsetOpacity, 60u)
@@ -82,6 +87,7 @@ CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x 
 CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation along a row
 CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves by opacity (false: all opaque)
 CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that writes the empty texel over the whole map
+CANOPY_CONST(uint, kSpecLeafGrowth, 5u)        // bool: light pass reads the leaf-centre stream (leaves may grow, docs/lod.md)
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {
@@ -96,6 +102,8 @@ CANOPY_STRUCT(BakeCountPush) {
 CANOPY_STRUCT(LightPassPush) {
     mat4 worldToLight;    // world -> light clip: x,y in [-1,1], z in [0,1]
     vec4 maskCutoff;      // x = alpha cutoff
+    vec4 detail;          // level of detail of the draw (docs/lod.md): x = count weight scale (multiplies each
+                          // leaf's opacity in A), y = leaf growth (each leaf scaled about its centre); (1, 1) = as given
 };
 
 // ---- cascaded light maps, for shading (glsl/canopy_cascades.glsl; canopy::CascadeShadingBlock) ----
@@ -120,7 +128,7 @@ static_assert(offsetof(PackedVertex, leafId) == kOffsetLeafId);
 static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
 static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
-static_assert(sizeof(LightPassPush) == 80);
+static_assert(sizeof(LightPassPush) == 96);
 static_assert(sizeof(CascadeShading) == 4 * 64 + 16);
 }  // namespace canopy::layout
 #endif

@@ -8,10 +8,16 @@
 // format. An absent attribute reads the pass's constant stream (stride 0): texcoord (0, 0), no mask,
 // opacity 1. The formats are pipeline state, so each format tuple gets its own pipeline
 // (light_pass.cpp keeps a small cache keyed by MeshVertexFormat).
+// Level of detail (docs/lod.md): a mesh made with leafGrowth has a fifth stream, each vertex's leaf
+// centre, about which a draw's FoliageDraw::leafGrowth scales the leaf (CpuArrays: computed here as
+// the mean of the vertices carrying the leaf id; HostBuffers: the host's stream).
 #include <canopy/canopy_layouts.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <new>
+#include <vector>
 
 #include "light_pass_internal.h"
 
@@ -75,7 +81,13 @@ Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, cons
     if (r == Result::Success) r = checkAttribute(context, owner, "texcoord", g.texcoord, kTexcoordFormats, false);
     if (r == Result::Success) r = checkAttribute(context, owner, "maskLayer", g.maskLayer, kMaskLayerFormats, false);
     if (r == Result::Success) r = checkAttribute(context, owner, "opacity", g.opacity, kOpacityFormats, false);
+    if (r == Result::Success) r = checkAttribute(context, owner, "leafCentre", g.leafCentre, kPositionFormats, false);
     if (r != Result::Success) return r;
+    if (g.leafCentre.buffer && !(std::isfinite(g.leafRadius) && g.leafRadius > 0.f)) {
+        context->message(MessageSeverity::Error,
+                         "%s: buffers.leafRadius must be finite and > 0 with buffers.leafCentre (it bounds grown leaves)", owner);
+        return Result::InvalidArgument;
+    }
     if (g.maskLayer.buffer && !g.texcoord.buffer) {
         context->message(MessageSeverity::Error, "%s: buffers.maskLayer is given without buffers.texcoord (masks need texcoords)",
                          owner);
@@ -110,6 +122,10 @@ Result checkDesc(const Context* context, const FoliageMeshDesc& desc, const char
         context->message(MessageSeverity::Error, "%s: masks.cutoff %g is outside [0, 1]", owner, double(desc.masks.cutoff));
         return Result::InvalidArgument;
     }
+    if (desc.leafGrowth && desc.source == GeometrySource::HostBuffers && !desc.buffers.leafCentre.buffer) {
+        context->message(MessageSeverity::Error, "%s: leafGrowth with HostBuffers needs buffers.leafCentre (the leaf centres)", owner);
+        return Result::InvalidArgument;
+    }
     return desc.source == GeometrySource::HostBuffers ? checkHostGeometry(context, desc.buffers, owner) : Result::Success;
 }
 
@@ -121,8 +137,51 @@ bool anyTranslucentLeaf(const GeometryDesc& geometry) {
     return false;
 }
 
+constexpr VkBufferUsageFlags kLeafCentreUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+
+VkDeviceSize leafCentreBytes(const GeometryDesc& g) { return VkDeviceSize(g.vertexCount) * 3 * sizeof(float); }
+
+// Each vertex's leaf centre: the mean of the vertices carrying its leaf id (a vertex of no leaf keeps
+// its own position; its triangles are not drawn). *radius: the largest vertex distance from its centre.
+void computeLeafCentres(const GeometryDesc& g, float* out, float* radius) {
+    std::vector<glm::dvec4> sums(size_t(g.leafCount) + 1, glm::dvec4(0.0));
+    for (uint32_t v = 0; v < g.vertexCount; ++v) {
+        const uint32_t id = g.leafIds ? g.leafIds[v] : 0u;
+        sums[id] += glm::dvec4(g.positions[3 * v], g.positions[3 * v + 1], g.positions[3 * v + 2], 1.0);
+    }
+    double largest = 0.0;
+    for (uint32_t v = 0; v < g.vertexCount; ++v) {
+        const uint32_t id = g.leafIds ? g.leafIds[v] : 0u;
+        const glm::dvec3 p(g.positions[3 * v], g.positions[3 * v + 1], g.positions[3 * v + 2]);
+        const glm::dvec3 c = id > 0 ? glm::dvec3(sums[id]) / sums[id].w : p;
+        for (int k = 0; k < 3; ++k) out[3 * v + k] = float(c[k]);
+        if (id > 0) largest = std::max(largest, glm::length(p - glm::dvec3(out[3 * v], out[3 * v + 1], out[3 * v + 2])));
+    }
+    *radius = float(largest);
+}
+
+// CpuArrays with leafGrowth: the leaf-centre stream, in staging until the first record copies it.
+Result createLeafCentres(FoliageMesh* mesh, const GeometryDesc& g) {
+    const Context* context = mesh->context;
+    const VkDeviceSize bytes = leafCentreBytes(g);
+    Result r = createBuffer(context, bytes, kLeafCentreUsage, MemoryKind::DeviceLocal, "foliage mesh leaf centres", &mesh->leafCentres);
+    if (r == Result::Success)
+        r = createBuffer(context, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostUpload, "foliage mesh leaf centre staging",
+                         &mesh->leafCentreStaging);
+    if (r != Result::Success) return r;
+    try {
+        computeLeafCentres(g, static_cast<float*>(mesh->leafCentreStaging.mapped), &mesh->leafRadius);
+    } catch (const std::bad_alloc&) {
+        context->message(MessageSeverity::Error, "foliage_mesh: out of host memory computing leaf centres");
+        return Result::OutOfHostMemory;
+    }
+    return Result::Success;
+}
+
 void destroyMesh(FoliageMesh* mesh) {
     const Context* context = mesh->context;
+    destroyBuffer(context, &mesh->leafCentres);
+    destroyBuffer(context, &mesh->leafCentreStaging);
     if (mesh->descriptorPool) context->vk.vkDestroyDescriptorPool(context->device(), mesh->descriptorPool, context->allocator());
     if (mesh->setLayout) context->vk.vkDestroyDescriptorSetLayout(context->device(), mesh->setLayout, context->allocator());
     destroyGeometryBuffers(context, &mesh->buffers);
@@ -155,7 +214,14 @@ Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc
     Result r = checkDesc(context, desc, owner);
     if (r != Result::Success) return r;
     if (desc.source == GeometrySource::HostBuffers) return queryMaskMemory(context, desc.masks, owner, report);
-    return queryGeometryMemory(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, report);
+    r = queryGeometryMemory(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, report);
+    if (r == Result::Success && desc.leafGrowth) {
+        const VkDeviceSize bytes = leafCentreBytes(desc.arrays);
+        addMemoryEntry(report, "foliage_mesh.leaf_centres", bufferMemorySize(context, bytes, kLeafCentreUsage), false);
+        addMemoryEntry(report, "foliage_mesh.leaf_centre_staging",
+                       bufferMemorySize(context, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT), true);
+    }
+    return r;
 }
 
 Result queryFoliageMeshMemory(Context* context, const FoliageMeshDesc& desc, MemoryReport* outReport) noexcept {
@@ -180,6 +246,8 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         r = createGeometryBuffers(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, &mesh->buffers);
         mesh->format.alphaMasks = mesh->buffers.hasMasks;
         mesh->format.countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.arrays);
+        mesh->format.leafGrowth = desc.leafGrowth;
+        if (r == Result::Success && desc.leafGrowth) r = createLeafCentres(mesh, desc.arrays);
         mesh->indexCount = mesh->buffers.indexCount;
         std::memcpy(mesh->boundsMin, mesh->buffers.boundsMin, sizeof mesh->boundsMin);
         std::memcpy(mesh->boundsMax, mesh->buffers.boundsMax, sizeof mesh->boundsMax);
@@ -191,6 +259,9 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         if (g.texcoord.buffer) mesh->format.texcoord = g.texcoord.format;
         if (g.maskLayer.buffer) mesh->format.maskLayer = g.maskLayer.format;
         if (g.opacity.buffer) mesh->format.opacity = g.opacity.format;
+        if (g.leafCentre.buffer) mesh->format.leafCentre = g.leafCentre.format;
+        mesh->format.leafGrowth = g.leafCentre.buffer != VK_NULL_HANDLE;
+        mesh->leafRadius = g.leafCentre.buffer ? g.leafRadius : 0.f;
         mesh->format.alphaMasks = mesh->buffers.hasMasks && g.maskLayer.buffer;
         mesh->format.countWeighting = desc.forceCountWeighting || g.opacity.buffer;
         mesh->indexCount = g.indexCount;
@@ -236,12 +307,31 @@ void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDe
     for (uint32_t row = 0; row < 3; ++row)
         attributes[4 + row] = {layout::kAttrInstanceRow0 + row, layout::kVertexBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
                                16 * row};
+    // Described for every mesh, as the opacity (kSpecLeafGrowth = false leaves it unread).
+    attributes[7] = {layout::kAttrLeafCentre, layout::kVertexBindingLeafCentre, format.leafCentre, 0};
+}
+
+void recordFoliageMeshUpload(const Context* context, VkCommandBuffer cmd, FoliageMesh* mesh) noexcept {
+    if (mesh->leafCentres.buffer && !mesh->leafCentresUploaded) {
+        const VkBufferCopy copy{0, 0, mesh->leafCentres.size};
+        context->vk.vkCmdCopyBuffer(cmd, mesh->leafCentreStaging.buffer, mesh->leafCentres.buffer, 1, &copy);
+        mesh->leafCentresUploaded = true;
+        // The geometry's first upload below ends with the copy -> vertex input barrier, which covers this copy too.
+        if (mesh->buffers.uploaded)
+            memoryBarrier(context, cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                          VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
+    }
+    recordGeometryUpload(context, cmd, &mesh->buffers);
 }
 
 void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
                      VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept {
     VkBuffer buffers[layout::kLightPassVertexBindings];
     VkDeviceSize offsets[layout::kLightPassVertexBindings], strides[layout::kLightPassVertexBindings];
+    // Without leaf centres the (unread) stream is the constant one.
+    buffers[layout::kVertexBindingLeafCentre] = defaults;
+    offsets[layout::kVertexBindingLeafCentre] = 0;
+    strides[layout::kVertexBindingLeafCentre] = 0;
     if (mesh->source == GeometrySource::CpuArrays) {
         const VkDeviceSize packed[4] = {layout::kOffsetPosition, layout::kOffsetTexcoord, layout::kOffsetMaskLayer,
                                         layout::kOffsetOpacity};
@@ -250,7 +340,16 @@ void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageM
             offsets[s] = packed[s];
             strides[s] = layout::kVertexStride;
         }
+        if (mesh->leafCentres.buffer) {
+            buffers[layout::kVertexBindingLeafCentre] = mesh->leafCentres.buffer;
+            strides[layout::kVertexBindingLeafCentre] = 3 * sizeof(float);
+        }
     } else {
+        if (mesh->host.leafCentre.buffer) {
+            buffers[layout::kVertexBindingLeafCentre] = mesh->host.leafCentre.buffer;
+            offsets[layout::kVertexBindingLeafCentre] = mesh->host.leafCentre.offset;
+            strides[layout::kVertexBindingLeafCentre] = mesh->host.leafCentre.stride;
+        }
         const HostVertexAttribute* streams[4] = {&mesh->host.position, &mesh->host.texcoord, &mesh->host.maskLayer,
                                                  &mesh->host.opacity};
         const VkDeviceSize fallback[4] = {0, layout::kDefaultsOffsetTexcoord, layout::kDefaultsOffsetMaskLayer,

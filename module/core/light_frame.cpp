@@ -14,7 +14,9 @@
 // the cascade matrix from the push constant after the host's object -> world rows.
 #include <canopy/canopy_layouts.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "light_pass_internal.h"
@@ -25,6 +27,8 @@ namespace {
 
 // Coordinates beyond this are refused: the fitted matrices would lose every bit of the map's precision.
 constexpr double kMaxWorldCoordinate = 1e18;
+// FoliageDraw::leafGrowth above this is refused (a leaf 1000 times its size is no level of detail).
+constexpr float kMaxLeafGrowth = 1000.f;
 
 bool finite(const float* v, int n) {
     for (int i = 0; i < n; ++i)
@@ -74,6 +78,49 @@ Result checkCamera(const Context* context, const LightPass* pass, const CascadeC
     return Result::Success;
 }
 
+// A draw's level of detail in one layer (FoliageDraw or one of its cascadeDetail entries); `what`
+// names it in messages ("" or "cascadeDetail[c].").
+Result checkDetail(const Context* context, const FoliageMesh* mesh, const FoliageDetail& detail, uint32_t d, const char* what,
+                   const char* caller) {
+    if (detail.indexCount > mesh->indexCount || detail.indexCount % 3 != 0) {
+        context->message(MessageSeverity::Error,
+                         "%s: draws[%u].%sindexCount %u must be a multiple of 3 and at most the mesh's %u (0 = all)", caller, d,
+                         what, detail.indexCount, mesh->indexCount);
+        return Result::InvalidArgument;
+    }
+    if (!(std::isfinite(detail.countWeightScale) && detail.countWeightScale >= 0.f)) {
+        context->message(MessageSeverity::Error, "%s: draws[%u].%scountWeightScale must be finite and >= 0", caller, d, what);
+        return Result::InvalidArgument;
+    }
+    if (!(detail.leafGrowth > 0.f && detail.leafGrowth <= kMaxLeafGrowth)) {
+        context->message(MessageSeverity::Error, "%s: draws[%u].%sleafGrowth must be in (0, %g]", caller, d, what,
+                         double(kMaxLeafGrowth));
+        return Result::InvalidArgument;
+    }
+    if (detail.leafGrowth != 1.f && !mesh->format.leafGrowth) {
+        context->message(MessageSeverity::Error,
+                         "%s: draws[%u].%sleafGrowth is not 1 but the mesh was made without FoliageMeshDesc::leafGrowth (no leaf "
+                         "centres to grow about)",
+                         caller, d, what);
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
+}
+
+FoliageDetail baseDetail(const FoliageDraw& draw) { return {draw.indexCount, draw.countWeightScale, draw.leafGrowth}; }
+
+// The level of detail a draw has in layer c.
+FoliageDetail layerDetail(const FoliageDraw& draw, uint32_t c) { return draw.cascadeDetail ? draw.cascadeDetail[c] : baseDetail(draw); }
+
+// A bound on how much a CPU instance's transform lengthens a vector (its Frobenius norm >= the
+// spectral norm), for the growth margin of its box.
+double scaleBound(const float t[12]) {
+    double sum = 0.0;
+    for (int row = 0; row < 3; ++row)
+        for (int col = 0; col < 3; ++col) sum += double(t[4 * row + col]) * double(t[4 * row + col]);
+    return std::sqrt(sum);
+}
+
 // One draw: its mesh, index range and transforms. *cpuInstances grows by its CPU-array instances,
 // whose light boxes go to pass->instanceBoxes from there (while they fit; the capacity is checked
 // after the last draw).
@@ -84,12 +131,13 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
         context->message(MessageSeverity::Error, "%s: draws[%u].mesh is null or was made on another context", caller, d);
         return Result::InvalidArgument;
     }
-    if (draw.indexCount > draw.mesh->indexCount || draw.indexCount % 3 != 0) {
-        context->message(MessageSeverity::Error,
-                         "%s: draws[%u].indexCount %u must be a multiple of 3 and at most the mesh's %u (0 = all)", caller, d,
-                         draw.indexCount, draw.mesh->indexCount);
-        return Result::InvalidArgument;
+    Result r = checkDetail(context, draw.mesh, baseDetail(draw), d, "", caller);
+    for (uint32_t c = 0; r == Result::Success && draw.cascadeDetail && c < pass->cascadeCount; ++c) {
+        char what[32];
+        std::snprintf(what, sizeof what, "cascadeDetail[%u].", c);
+        r = checkDetail(context, draw.mesh, draw.cascadeDetail[c], d, what, caller);
     }
+    if (r != Result::Success) return r;
     if (draw.instanceCount == 0) return Result::Success;
     if ((draw.transforms != nullptr) == (draw.transformBuffer != VK_NULL_HANDLE)) {
         context->message(MessageSeverity::Error, "%s: draws[%u] needs exactly one of transforms (CPU) and transformBuffer (host)",
@@ -122,7 +170,8 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
             context->message(MessageSeverity::Error, "%s: draws[%u] instance %u: the transform has a non-finite entry", caller, d, i);
             return Result::InvalidArgument;
         }
-        const LightBox box = lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, t);
+        LightBox box = lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, t);
+        box.growthMargin = double(draw.mesh->leafRadius) * scaleBound(t);
         if (*cpuInstances + i < pass->maxInstances) pass->instanceBoxes[*cpuInstances + i] = box;
         if (!boxWithinLimit(box)) {
             context->message(MessageSeverity::Error,
@@ -169,8 +218,8 @@ Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char
     return r;
 }
 
-// Calls visit(box) for the light box of every instance (CPU arrays: the boxes validation stored)
-// or draw (host transforms).
+// Calls visit(box, draw) for the light box of every instance (CPU arrays: the boxes validation
+// stored) or draw (host transforms; their world bounds hold grown leaves, canopy.h).
 template <class Visit>
 void forEachBox(const LightPass* pass, const LightPassFrame& frame, Visit&& visit) {
     uint32_t next = 0;
@@ -178,10 +227,10 @@ void forEachBox(const LightPass* pass, const LightPassFrame& frame, Visit&& visi
         const FoliageDraw& draw = frame.draws[d];
         if (draw.instanceCount == 0) continue;
         if (draw.transformBuffer) {
-            visit(drawBox(pass->basis, draw));
+            visit(drawBox(pass->basis, draw), draw);
             continue;
         }
-        for (uint32_t i = 0; i < draw.instanceCount; ++i) visit(pass->instanceBoxes[next++]);
+        for (uint32_t i = 0; i < draw.instanceCount; ++i) visit(pass->instanceBoxes[next++], draw);
     }
 }
 
@@ -197,9 +246,11 @@ void fitCameraWindows(LightPass* pass, const LightPassFrame& frame) {
         pass->windows[c] = snappedWindow(cx - r, cy - r, 2.0 * r, 2.0 * r, W, H);
         pass->cascades[c].splitDistance = float(spheres[c].split);
     }
-    forEachBox(pass, frame, [&](const LightBox& box) {
-        for (uint32_t c = 0; c < pass->cascadeCount; ++c)
-            if (pass->windows[c].overlaps(box, W, H)) depth[c].add(box);
+    forEachBox(pass, frame, [&](const LightBox& box, const FoliageDraw& draw) {
+        for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
+            const LightBox grown = box.grown(layerDetail(draw, c).leafGrowth);
+            if (pass->windows[c].overlaps(grown, W, H)) depth[c].add(grown);
+        }
     });
     for (uint32_t c = 0; c < pass->cascadeCount; ++c) fitDepth(&pass->windows[c], depth[c].lo.z, depth[c].hi.z);
 }
@@ -228,7 +279,7 @@ Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const cha
         fitCameraWindows(pass, frame);
     } else {
         LightBox all;
-        forEachBox(pass, frame, [&](const LightBox& box) { all.add(box); });
+        forEachBox(pass, frame, [&](const LightBox& box, const FoliageDraw& draw) { all.add(box.grown(layerDetail(draw, 0).leafGrowth)); });
         pass->windows[0] = fitWindowToBox(all, W, H);
         pass->cascades[0].splitDistance = 0.f;
     }
@@ -260,10 +311,12 @@ Result preparePipelines(LightPass* pass, const LightPassFrame& frame) {
     return Result::Success;
 }
 
-void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldToLight, float maskCutoff) {
+void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldToLight, float maskCutoff,
+                const FoliageDetail& detail = {}) {
     layout::LightPassPush push{};
     std::memcpy(&push.worldToLight[0][0], worldToLight, sizeof push.worldToLight);
     push.maskCutoff = glm::vec4(maskCutoff, 0.f, 0.f, 0.f);
+    push.detail = glm::vec4(detail.countWeightScale, detail.leafGrowth, 0.f, 0.f);
     pass->context->vk.vkCmdPushConstants(cmd, pass->pipelineLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                                          sizeof push, &push);
 }
@@ -294,9 +347,10 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
             instanceStride = layout::kInstanceStride;
             const LightBox* box = pass->instanceBoxes + boxes;
             boxes += draw.instanceCount;
+            const double growth = layerDetail(draw, c).leafGrowth;
             for (uint32_t i = 0; i < draw.instanceCount; ++i) {
                 const float* t = draw.transforms + 12 * size_t(i);
-                if (pass->fitWithCamera && !pass->windows[c].overlaps(box[i], W, H)) continue;
+                if (pass->fitWithCamera && !pass->windows[c].overlaps(box[i].grown(growth), W, H)) continue;
                 float rows[12];
                 foldInstance(pass->worldToLight[c], t, rows);
                 std::memcpy(ring + instanceOffset + VkDeviceSize(instances) * layout::kInstanceStride, rows, sizeof rows);
@@ -310,9 +364,10 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         if (pipeline != bound) vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
         bound = pipeline;
         vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1, &mesh->descriptorSet, 0, nullptr);
-        pushMatrix(pass, cmd, draw.transformBuffer ? stats.worldToLight : kIdentity, mesh->maskCutoff);
+        const FoliageDetail detail = layerDetail(draw, c);
+        pushMatrix(pass, cmd, draw.transformBuffer ? stats.worldToLight : kIdentity, mesh->maskCutoff, detail);
         bindMeshStreams(pass->context, cmd, mesh, pass->defaults.buffer, instanceBuffer, instanceOffset, instanceStride);
-        vk.vkCmdDrawIndexed(cmd, draw.indexCount ? draw.indexCount : mesh->indexCount, instances, 0, 0, 0);
+        vk.vkCmdDrawIndexed(cmd, detail.indexCount ? detail.indexCount : mesh->indexCount, instances, 0, 0, 0);
         stats.instancesDrawn += instances;
         ++stats.drawsRecorded;
     }
@@ -340,7 +395,7 @@ Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
     // first record that draws it, in any pass, carries the copy).
     for (uint32_t d = 0; d < frame.drawCount; ++d)
         if (frame.draws[d].instanceCount > 0)
-            recordGeometryUpload(context, cmd, &const_cast<FoliageMesh*>(frame.draws[d].mesh)->buffers);
+            recordFoliageMeshUpload(context, cmd, const_cast<FoliageMesh*>(frame.draws[d].mesh));
     const VkDeviceSize cascadeBytes = VkDeviceSize(pass->maxInstances) * layout::kInstanceStride;
     const VkDeviceSize slotBase = VkDeviceSize(pass->ringSlot % pass->framesInFlight) * pass->cascadeCount * cascadeBytes;
     if (pass->maxInstances > 0) pass->ringSlot = (pass->ringSlot + 1) % pass->framesInFlight;

@@ -96,15 +96,16 @@ void destroyLightMap(LightPass* pass) {
 
 // One light-pass pipeline: the mesh's vertex input, the pass's target and blend state.
 Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
-    VkBool32 specValues[3] = {format.alphaMasks ? VK_TRUE : VK_FALSE, format.countWeighting ? VK_TRUE : VK_FALSE,
-                              initDraw ? VK_TRUE : VK_FALSE};
-    const VkSpecializationMapEntry specEntries[3] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+    VkBool32 specValues[4] = {format.alphaMasks ? VK_TRUE : VK_FALSE, format.countWeighting ? VK_TRUE : VK_FALSE,
+                              initDraw ? VK_TRUE : VK_FALSE, format.leafGrowth ? VK_TRUE : VK_FALSE};
+    const VkSpecializationMapEntry specEntries[4] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)},
-                                                     {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)}};
-    const VkSpecializationInfo spec{3, specEntries, sizeof specValues, specValues};
+                                                     {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)},
+                                                     {layout::kSpecLeafGrowth, 3 * sizeof(VkBool32), sizeof(VkBool32)}};
+    const VkSpecializationInfo spec{4, specEntries, sizeof specValues, specValues};
 
     VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
-    VkVertexInputAttributeDescription attributes[7];
+    VkVertexInputAttributeDescription attributes[kLightPassVertexAttributes];
     lightPassVertexInput(format, bindings, attributes);
     RasterPipelineDesc desc;
     desc.name = initDraw ? "light map initialising pipeline" : "light pass pipeline";
@@ -361,8 +362,8 @@ void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, boo
     vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
     if (initByDraw) {
         // Blending happens in primitive order within the pass: the leaves see the initialised texels.
-        const VkBuffer buffers[layout::kLightPassVertexBindings] = {pass->defaults.buffer, pass->defaults.buffer, pass->defaults.buffer,
-                                                                    pass->defaults.buffer, pass->defaults.buffer};
+        VkBuffer buffers[layout::kLightPassVertexBindings];
+        for (VkBuffer& b : buffers) b = pass->defaults.buffer;
         const VkDeviceSize zeros[layout::kLightPassVertexBindings] = {};
         vk.vkCmdBindVertexBuffers2(cmd, 0, layout::kLightPassVertexBindings, buffers, zeros, nullptr, zeros);
         vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->initPipeline);

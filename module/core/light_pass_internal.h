@@ -13,15 +13,17 @@
 
 namespace canopy {
 
-// What a light-pass pipeline depends on besides the pass: the formats of the four vertex streams
-// and the two per-mesh specialisations.
+// What a light-pass pipeline depends on besides the pass: the formats of the five vertex streams
+// and the three per-mesh specialisations.
 struct MeshVertexFormat {
     VkFormat position = VK_FORMAT_R32G32B32_SFLOAT;
     VkFormat texcoord = VK_FORMAT_R32G32_SFLOAT;
     VkFormat maskLayer = VK_FORMAT_R32_UINT;
     VkFormat opacity = VK_FORMAT_R32_SFLOAT;
+    VkFormat leafCentre = VK_FORMAT_R32G32B32_SFLOAT;
     bool alphaMasks = false;      // kSpecUseAlphaMask
     bool countWeighting = false;  // kSpecCountWeighting
+    bool leafGrowth = false;      // kSpecLeafGrowth: the leaf-centre stream is read (level of detail)
     bool operator==(const MeshVertexFormat&) const = default;
 };
 
@@ -35,6 +37,11 @@ struct FoliageMesh {
     VkIndexType indexType = VK_INDEX_TYPE_UINT32;
     float boundsMin[3]{}, boundsMax[3]{};  // object space
     float maskCutoff = 0.5f;
+    // Level of detail: CpuArrays with leafGrowth: each vertex's leaf centre (device) and its staging,
+    // copied by the first record that draws the mesh. leafRadius bounds |vertex - leaf centre|.
+    Buffer leafCentres, leafCentreStaging;
+    bool leafCentresUploaded = false;
+    float leafRadius = 0.f;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;  // alpha masks, set 0 (identical to the pass's)
     VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
     VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
@@ -45,11 +52,15 @@ struct FoliageMesh {
 Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, const char* owner, FoliageMesh** outMesh) noexcept;
 Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc, const char* owner,
                                    MemoryReport* report) noexcept;
-// The vertex input state of a light-pass pipeline for `format`: 5 bindings (4 per-vertex streams,
-// the instance rows), strides dynamic. `bindings` has kLightPassVertexBindings entries, `attributes` 7.
+// The vertex input state of a light-pass pipeline for `format`: 6 bindings (5 per-vertex streams,
+// the instance rows), strides dynamic. `bindings` has kLightPassVertexBindings entries, `attributes`
+// kLightPassVertexAttributes.
+inline constexpr uint32_t kLightPassVertexAttributes = 8;
 void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
                           VkVertexInputAttributeDescription* attributes) noexcept;
-// Binds the mesh's four vertex streams (absent host attributes read `defaults` with stride 0) and
+// The first record drawing a CpuArrays mesh copies its staging (geometry, masks, leaf centres).
+void recordFoliageMeshUpload(const Context* context, VkCommandBuffer cmd, FoliageMesh* mesh) noexcept;
+// Binds the mesh's five vertex streams (absent host attributes read `defaults` with stride 0) and
 // the instance stream, and its index buffer.
 void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
                      VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept;
@@ -62,11 +73,21 @@ LightBasis lightBasis(const glm::dvec3& direction) noexcept;
 // The light-space box (in the basis) of a world box, from its 8 corners.
 struct LightBox {
     glm::dvec3 lo{INFINITY}, hi{-INFINITY};
+    // Level of detail: how far a vertex may move per unit of leaf growth above 1 (the mesh's
+    // leafRadius times a bound on the instance's scale).
+    double growthMargin = 0.0;
     void add(const LightBox& other) {
         lo = glm::min(lo, other.lo);
         hi = glm::max(hi, other.hi);
     }
     bool empty() const { return !(lo.x <= hi.x); }
+    LightBox grown(double growth) const {
+        LightBox b = *this;
+        const double margin = growth > 1.0 ? (growth - 1.0) * growthMargin : 0.0;
+        b.lo -= glm::dvec3(margin);
+        b.hi += glm::dvec3(margin);
+        return b;
+    }
 };
 LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const double hi[3]) noexcept;
 // The light-space box of an object box placed by a 3x4 row-major object -> world transform.
