@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include <errno.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace canopy::test {
@@ -62,6 +63,23 @@ std::filesystem::path processTempDir() {
         std::filesystem::create_directories(gTempDir);
     }
     return gTempDir;
+}
+
+int runCommand(const std::string& command, std::string* stderrText) {
+    static int serial = 0;
+    const std::filesystem::path errPath = processTempDir() / ("stderr-" + std::to_string(++serial) + ".txt");
+    const int status = std::system((command + " 2> '" + errPath.string() + "'").c_str());
+    if (stderrText) {
+        std::FILE* f = std::fopen(errPath.c_str(), "rb");
+        stderrText->clear();
+        if (f) {
+            char buffer[4096];
+            size_t n = 0;
+            while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) stderrText->append(buffer, n);
+            std::fclose(f);
+        }
+    }
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 std::string env(const char* name, const char* fallback) {

@@ -38,6 +38,10 @@ void recordCanopyMessage(MessageSeverity severity, const char* message, void* us
 // variants run in parallel), created on first use and removed when the process's tests end.
 std::filesystem::path processTempDir();
 
+// Runs `command` through the shell with its stderr captured into `stderrText` (may be null); returns
+// its exit status, -1 when it did not exit normally.
+int runCommand(const std::string& command, std::string* stderrText);
+
 // Environment variable or fallback.
 std::string env(const char* name, const char* fallback = "");
 

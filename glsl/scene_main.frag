@@ -27,6 +27,9 @@ layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked am
 // 1 = leaves only, 2 = receivers/occluders only. A scene without receivers gets no pipeline with
 // the receiver path at all; a leaf-only pipeline carries no receiver code and vice versa.
 layout(constant_id = 6) const int kSurface = 0;
+// 1 = also write the per-pixel AOVs (samples/renderer/shader_interface.h, kAovLocation*): world
+// position + class, world shading normal, and V, the transmittance applied to the direct light.
+layout(constant_id = 7) const int kAovs = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -40,6 +43,9 @@ layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
 
 layout(location = 0) out vec4 outColor;
+layout(location = 1) out vec4 outAovPosition;    // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
+layout(location = 2) out vec4 outAovNormal;      // xyz world shading normal
+layout(location = 3) out vec4 outAovVisibility;  // x: V of light 0 (y, z, w: lights 1-3 when there are more)
 
 // 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit.
 float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
@@ -74,12 +80,15 @@ void main() {
     const bool wantAmbient = terms == 1 || terms == 3;
     const bool wantDirect = terms == 2 || terms == 3;
     vec3 color = vec3(0.0);
+    // The transmittance applied to the direct light (the AOV's V): 1 where nothing attenuates it.
+    float directVisibility = 1.0;
     if (terms == 0) {
         color = albedo.rgb;
     } else if (kLighting == 0) {
         if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
-        if (wantDirect && nDotL > 0.0)
-            color += albedo.rgb * frame.lightColor.rgb * nDotL * shadowFactor(inWorldPosition, n);
+        // The AOV wants the shadow map's visibility also where the surface faces away from the light.
+        if (wantDirect && (nDotL > 0.0 || kAovs != 0)) directVisibility = shadowFactor(inWorldPosition, n);
+        if (wantDirect && nDotL > 0.0) color += albedo.rgb * frame.lightColor.rgb * nDotL * directVisibility;
     } else {
         bool isLeaf = kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5;
         // Ambient-only frames read no light map at all.
@@ -100,6 +109,7 @@ void main() {
                                           : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar),
                                                                  draw.leaf.z);
             li *= occluderShadow;
+            if (wantDirect) directVisibility = li;
             // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
             // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
             float direct = canopyEq6K(li, n, l, draw.leaf.w);
@@ -112,9 +122,15 @@ void main() {
                                : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
                                                       frame.ambientColor.w);
             visibility *= occluderShadow;
+            if (wantDirect) directVisibility = visibility;
             if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
             if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * nDotL * visibility;
         }
     }
     outColor = vec4(color, 1.0);
+    if (kAovs != 0) {
+        outAovPosition = vec4(inWorldPosition, draw.params.y + 1.0);  // class: 1 foliage, 2 occluder, 3 receiver
+        outAovNormal = vec4(n, 0.0);
+        outAovVisibility = vec4(directVisibility, 1.0, 1.0, 1.0);
+    }
 }

@@ -88,7 +88,9 @@ Result writeExr(const std::string& path, uint32_t width, uint32_t height, uint32
     if (width == 0 || height == 0) return fail(error, path, "image size " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
     if (width > (1u << 20) || height > (1u << 20) || uint64_t(width) * height > (uint64_t(1) << 31))
         return fail(error, path, "image size " + std::to_string(width) + "x" + std::to_string(height) + " is too large");
-    if (channels < 1 || channels > 4) return fail(error, path, "channel count " + std::to_string(channels) + " is not 1..4");
+    if (channels < 1 || channels > kMaxChannels || (!channelNames && channels > 4))
+        return fail(error, path, "channel count " + std::to_string(channels) + " is not 1.." +
+                                     std::to_string(channelNames ? kMaxChannels : 4u) + (channelNames ? "" : " (unnamed channels)"));
     if (!data) return fail(error, path, "no pixel data given");
     static const char* const kDefaultNames[4] = {"R", "G", "B", "A"};
     std::set<std::string> seen;
@@ -130,8 +132,10 @@ Result writeExr(const std::string& path, uint32_t width, uint32_t height, uint32
     return Result::InvalidArgument;
 }
 
-Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::vector<float>* rgba, std::string* error) {
-    if (!width || !height || !rgba) return fail(error, path, "null output argument");
+namespace {
+
+// Everything checked before OpenEXR allocates anything: a regular file, the magic, the header walk.
+Result checkInputFile(const std::string& path, std::string* error) {
     std::error_code ec;
     const fs::file_status st = fs::status(path, ec);
     if (ec || !fs::exists(st)) return fail(error, path, "file not found");
@@ -144,38 +148,66 @@ Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::
         if (!in.read(magic, 4)) return fail(error, path, "too short to be an EXR file");
         if (!Imf::isImfMagic(magic)) return fail(error, path, "not an OpenEXR file (bad magic number)");
     }
-    {
-        int64_t w = 0, h = 0;
-        const std::string problem = checkHeader(path, &w, &h);
-        if (!problem.empty()) return fail(error, path, problem);
-        if ((w != 0 || h != 0) && !dataWindowAcceptable(w, h))
-            return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
-                                         " (at most 2^26 pixels, 2^20 per side)");
-    }
+    int64_t w = 0, h = 0;
+    const std::string problem = checkHeader(path, &w, &h);
+    if (!problem.empty()) return fail(error, path, problem);
+    if ((w != 0 || h != 0) && !dataWindowAcceptable(w, h))
+        return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
+                                     " (at most 2^26 pixels, 2^20 per side)");
+    return Result::Success;
+}
+
+// The opened file's data window, refused when it is too large or cannot fit in the file's bytes.
+Result checkOpenedFile(const std::string& path, Imf::InputFile& file, int64_t* width, int64_t* height, std::string* error) {
+    if (!file.isComplete()) return fail(error, path, "truncated or incomplete EXR file");
+    const Imath::Box2i dw = file.header().dataWindow();
+    const int64_t w = int64_t(dw.max.x) - dw.min.x + 1, h = int64_t(dw.max.y) - dw.min.y + 1;
+    // 2^26 pixels = 1 GiB of RGBA floats; a few header bytes must not make us allocate more.
+    if (!dataWindowAcceptable(w, h))
+        return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
+                                     " (at most 2^26 pixels, 2^20 per side)");
+    // A few hundred header bytes can declare gigabytes of pixels; deflate (ZIP, PIZ, PXR24) cannot
+    // compress more than ~1032:1, so a file far smaller than that bound is corrupt, and is refused
+    // before the pixel buffer is allocated. DWA (lossy DCT + deflate) gets a looser bound.
+    uint64_t channelCount = 0;
+    const Imf::ChannelList& list = file.header().channels();
+    for (auto it = list.begin(); it != list.end(); ++it) ++channelCount;
+    const Imf::Compression c = file.header().compression();
+    const uint64_t ratio = (c == Imf::DWAA_COMPRESSION || c == Imf::DWAB_COMPRESSION) ? 65536 : 1032;
+    const uint64_t minimumBytes = uint64_t(w) * uint64_t(h) * std::max<uint64_t>(channelCount, 1) * 2 / ratio;
+    std::error_code ec;
+    const uintmax_t fileBytes = fs::file_size(path, ec);
+    if (!ec && fileBytes < minimumBytes)
+        return fail(error, path, "truncated or corrupt EXR: " + std::to_string(fileBytes) + " bytes cannot hold a " +
+                                     std::to_string(w) + "x" + std::to_string(h) + " image");
+    *width = w;
+    *height = h;
+    return Result::Success;
+}
+
+// Opens `path` after every check and runs `read(file, dataWindow, w, h)`; OpenEXR's exceptions
+// become messages naming the file.
+template <typename Read>
+Result readChecked(const std::string& path, std::string* error, Read&& read) {
+    if (const Result r = checkInputFile(path, error); r != Result::Success) return r;
     try {
         Imf::InputFile file(path.c_str());
-        if (!file.isComplete()) return fail(error, path, "truncated or incomplete EXR file");
-        const Imath::Box2i dw = file.header().dataWindow();
-        const int64_t w = int64_t(dw.max.x) - dw.min.x + 1, h = int64_t(dw.max.y) - dw.min.y + 1;
-        // 2^26 pixels = 1 GiB of RGBA floats; a few header bytes must not make us allocate more.
-        if (!dataWindowAcceptable(w, h))
-            return fail(error, path, "unsupported data window " + std::to_string(w) + "x" + std::to_string(h) +
-                                         " (at most 2^26 pixels, 2^20 per side)");
+        int64_t w = 0, h = 0;
+        if (const Result r = checkOpenedFile(path, file, &w, &h, error); r != Result::Success) return r;
+        return read(file, file.header().dataWindow(), w, h);
+    } catch (const std::exception& e) {
+        return fail(error, path, std::string("could not read EXR: ") + e.what());
+    } catch (...) {
+        return fail(error, path, "could not read EXR (unknown failure)");
+    }
+}
+
+}  // namespace
+
+Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::vector<float>* rgba, std::string* error) {
+    if (!width || !height || !rgba) return fail(error, path, "null output argument");
+    return readChecked(path, error, [&](Imf::InputFile& file, const Imath::Box2i& dw, int64_t w, int64_t h) {
         const Imf::ChannelList& list = file.header().channels();
-        {
-            // A few hundred header bytes can declare gigabytes of pixels; deflate (ZIP, PIZ, PXR24) cannot
-            // compress more than ~1032:1, so a file far smaller than that bound is corrupt, and is refused
-            // before the pixel buffer is allocated. DWA (lossy DCT + deflate) gets a looser bound.
-            uint64_t channelCount = 0;
-            for (auto it = list.begin(); it != list.end(); ++it) ++channelCount;
-            const Imf::Compression c = file.header().compression();
-            const uint64_t ratio = (c == Imf::DWAA_COMPRESSION || c == Imf::DWAB_COMPRESSION) ? 65536 : 1032;
-            const uint64_t minimumBytes = uint64_t(w) * uint64_t(h) * std::max<uint64_t>(channelCount, 1) * 2 / ratio;
-            const uintmax_t fileBytes = fs::file_size(path, ec);
-            if (!ec && fileBytes < minimumBytes)
-                return fail(error, path, "truncated or corrupt EXR: " + std::to_string(fileBytes) + " bytes cannot hold a " +
-                                             std::to_string(w) + "x" + std::to_string(h) + " image");
-        }
         auto has = [&](const char* n) { return list.findChannel(n) != nullptr; };
         // Which file channel fills each of R, G, B, A ("" = derived).
         std::string source[4];
@@ -194,7 +226,6 @@ Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::
         std::vector<float> pixels(size_t(w) * size_t(h) * 4, 1.f);  // A defaults to 1
         Imf::FrameBuffer frame;
         // One slice per distinct source channel; repeated channels are copied afterwards.
-        std::set<std::string> inserted;
         int slotOf[4] = {-1, -1, -1, -1};
         for (int s = 0; s < 4; ++s) {
             if (source[s].empty()) continue;
@@ -217,11 +248,29 @@ Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::
         *height = uint32_t(h);
         *rgba = std::move(pixels);
         return Result::Success;
-    } catch (const std::exception& e) {
-        return fail(error, path, std::string("could not read EXR: ") + e.what());
-    } catch (...) {
-        return fail(error, path, "could not read EXR (unknown failure)");
-    }
+    });
+}
+
+Result readExrChannels(const std::string& path, const std::vector<std::string>& names, uint32_t* width, uint32_t* height,
+                       std::vector<float>* data, std::string* error) {
+    if (!width || !height || !data || names.empty()) return fail(error, path, "null output argument or no channel named");
+    return readChecked(path, error, [&](Imf::InputFile& file, const Imath::Box2i& dw, int64_t w, int64_t h) {
+        const Imf::ChannelList& list = file.header().channels();
+        for (const std::string& n : names)
+            if (!list.findChannel(n.c_str())) return fail(error, path, "has no channel '" + n + "'");
+        const size_t n = names.size();
+        std::vector<float> pixels(size_t(w) * size_t(h) * n, 0.f);
+        Imf::FrameBuffer frame;
+        for (size_t c = 0; c < n; ++c)
+            frame.insert(names[c].c_str(),
+                         Imf::Slice::Make(Imf::FLOAT, pixels.data() + c, dw, n * sizeof(float), size_t(w) * n * sizeof(float)));
+        file.setFrameBuffer(frame);
+        file.readPixels(dw.min.y, dw.max.y);
+        *width = uint32_t(w);
+        *height = uint32_t(h);
+        *data = std::move(pixels);
+        return Result::Success;
+    });
 }
 
 }  // namespace canopy::exr

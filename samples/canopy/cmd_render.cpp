@@ -1,7 +1,9 @@
 // `canopy render [SCENE] -o FILE.png|FILE.exr ...`
+#include <canopy/exr.h>
 #include <canopy/gltf.h>
 #include <canopy/scene.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -33,6 +35,7 @@ struct RenderOptions {
     bool allowNoFoliage = false;
     bool occluderShadows = false;
     std::string dumpLightMap;
+    std::string aovPath;
     std::string featuresJson;
     uint32_t timedFrames = 0;
     bool reuseLightMap = false;
@@ -87,6 +90,16 @@ bool checkOutputs(const RenderOptions& o, std::string* error) {
         *error = "-o " + o.output + ": directory " + outputDir.string() + " does not exist";
         return false;
     }
+    if (!o.aovPath.empty()) {
+        const std::filesystem::path aovDir = std::filesystem::path(o.aovPath).parent_path();
+        if (image::extensionOf(o.aovPath) != ".exr")
+            *error = "--aov " + o.aovPath + ": the AOVs are written as .exr (float channels P.X P.Y P.Z N.X N.Y N.Z class V)";
+        else if (!aovDir.empty() && !std::filesystem::is_directory(aovDir))
+            *error = "--aov " + o.aovPath + ": directory " + aovDir.string() + " does not exist";
+        else if (std::filesystem::path(o.aovPath).lexically_normal() == std::filesystem::path(o.output).lexically_normal())
+            *error = "--aov " + o.aovPath + ": the same file as -o";
+        if (!error->empty()) return false;
+    }
     if (o.dumpLightMap.empty()) return true;
     if (o.lighting != "canopy")
         *error = "--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)";
@@ -134,6 +147,7 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
     settings->timedFrames = o.timedFrames;
     settings->reuseLightMap = o.reuseLightMap;
     settings->forceAllPaths = o.forceAllPaths;
+    settings->aovs = !o.aovPath.empty();
     return true;
 }
 
@@ -253,6 +267,75 @@ std::string lightMapJson(const render::LightMapDump& lm) {
     return json;
 }
 
+std::string jsonNumber(double v) {
+    char number[64];
+    std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? v : 0.0);
+    return number;
+}
+
+std::string jsonString(const std::string& text) {
+    std::string out = "\"";
+    for (char c : text) {
+        if (c == '"' || c == '\\') out += '\\';
+        if (static_cast<unsigned char>(c) >= 0x20) out += c;
+    }
+    return out + "\"";
+}
+
+// AOV.json: what the AOV channels need to be checked against a ray cast (docs/forest.md, "AOVs").
+std::string aovJson(const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r) {
+    const glm::vec3 d = glm::normalize(r.frame.lightDirection);
+    std::string json = "{\n  \"lights\": [{\"type\": \"directional\", \"direction\": [" + jsonNumber(d.x) + ", " +
+                       jsonNumber(d.y) + ", " + jsonNumber(d.z) + "]}],\n  \"leaf_transparency\": {";
+    std::vector<std::string> named;
+    for (const scene::Primitive& p : scene.primitives) {
+        if (p.surface != scene::SurfaceClass::Foliage) continue;
+        const scene::Material* m =
+            p.material >= 0 && size_t(p.material) < scene.materials.size() ? &scene.materials[size_t(p.material)] : nullptr;
+        const std::string name = m ? m->name : "default";
+        if (std::find(named.begin(), named.end(), name) != named.end()) continue;
+        json += std::string(named.empty() ? "" : ", ") + jsonString(name) + ": " + jsonNumber(m ? m->transparency : 0.3);
+        named.push_back(name);
+    }
+    const bool baseline = settings.lighting == render::Lighting::Baseline;
+    json += "},\n  \"model\": " + jsonString(baseline ? "baseline" : render::modelName(settings.model)) + ",\n";
+    json += "  \"lighting\": " + jsonString(render::lightingName(settings.lighting)) + ",\n";
+    json += "  \"terms\": " + jsonString(render::termsName(settings.terms)) + ",\n";
+    json += "  \"image\": [" + std::to_string(r.image.aov.width) + ", " + std::to_string(r.image.aov.height) + "],\n";
+    json += "  \"channels\": [\"P.X\", \"P.Y\", \"P.Z\", \"N.X\", \"N.Y\", \"N.Z\", \"class\", \"V\"],\n";
+    json += "  \"classes\": {\"nothing\": 0, \"foliage\": 1, \"occluder\": 2, \"receiver\": 3},\n";
+    const render::Camera& c = r.frame.camera;
+    json += "  \"camera\": {\"position\": [" + jsonNumber(c.position.x) + ", " + jsonNumber(c.position.y) + ", " +
+            jsonNumber(c.position.z) + "], \"target\": [" + jsonNumber(c.target.x) + ", " + jsonNumber(c.target.y) + ", " +
+            jsonNumber(c.target.z) + "], \"fov_y_degrees\": " + jsonNumber(c.fovYDegrees) + "},\n";
+    json += "  \"scene\": " + jsonString(scene.source) + "\n}\n";
+    return json;
+}
+
+// AOV.exr (P.X P.Y P.Z N.X N.Y N.Z class V, float) and AOV.json beside it.
+bool writeAovs(const std::string& path, const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r,
+               std::string* error) {
+    const render::AovImages& aov = r.image.aov;
+    if (aov.empty()) return (*error = "--aov " + path + ": the renderer made no AOVs"), false;
+    static const char* const kChannels[8] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class", "V"};
+    const size_t pixels = size_t(aov.width) * aov.height;
+    std::vector<float> data(pixels * 8);
+    for (size_t i = 0; i < pixels; ++i) {
+        float* out = &data[i * 8];
+        for (int k = 0; k < 3; ++k) out[k] = aov.position[i * 4 + size_t(k)];
+        for (int k = 0; k < 3; ++k) out[3 + k] = aov.normal[i * 4 + size_t(k)];
+        out[6] = aov.position[i * 4 + 3];
+        out[7] = aov.visibility[i * 4];
+    }
+    const std::string jsonPath = std::filesystem::path(path).replace_extension(".json").string();
+    if (exr::writeExr(path, aov.width, aov.height, 8, data.data(), kChannels, error) != Result::Success ||
+        !image::writeTextFile(jsonPath, aovJson(scene, settings, r), error))
+        return false;
+    std::fprintf(stderr, "canopy render: wrote AOVs %s (%ux%u: P, N, class, V) and %s\n", path.c_str(), aov.width, aov.height,
+                 jsonPath.c_str());
+    return true;
+}
+
 bool writeOutputs(const RenderOptions& o, const Rendered& r, std::string* error) {
     const render::RenderedImage& image = r.image;
     const bool png = image::extensionOf(o.output) == ".png";
@@ -315,6 +398,7 @@ int runRender(const RenderOptions& o) {
     if (validationErrors > 0)
         return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
     if (!writeOutputs(o, rendered, &error)) return fail(error);
+    if (!o.aovPath.empty() && !writeAovs(o.aovPath, scene, settings, rendered, &error)) return fail(error);
     printSummary(o, *host, settings, sceneLabel, rendered);
     return 0;
 }
@@ -372,6 +456,10 @@ void addRenderCommand(CLI::App& app) {
                     "Write what was enabled/left out for this scene, the memory and the pipelines to FILE (docs/features.md)");
     cmd->add_option("--dump-light-map", options->dumpLightMap,
                     "Canopy: write the decoded light map (R=Zn, G=Zf, B=count) to LM.exr and LM.json beside it");
+    cmd->add_option("--aov", options->aovPath,
+                    "Write per-pixel AOVs to AOV.exr (float channels P.X P.Y P.Z world position, N.X N.Y N.Z shading normal, "
+                    "class 0 nothing/1 foliage/2 occluder/3 receiver, V the transmittance applied to the direct light) and "
+                    "AOV.json beside it (light, leaf transparencies, model, image size)");
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")
         ->check(CLI::Range(1u, 2000000u))->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();

@@ -22,6 +22,13 @@ void MainPass::createTargets(FeatureReport* report) {
         objects_.image(kDepthFormat, targets_.extent, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
     report->resources.push_back({"renderer.color", deviceBytes(objects_.device(), targets_.color.image)});
     report->resources.push_back({"renderer.depth", deviceBytes(objects_.device(), targets_.depth.image)});
+    if (!settings_.aovs) return;
+    for (const char* name : {"aov_position", "aov_normal", "aov_visibility"}) {
+        targets_.aovs.push_back({name, objects_.image(kColorFormat, targets_.extent,
+                                                      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                                      VK_IMAGE_ASPECT_COLOR_BIT)});
+        report->resources.push_back({std::string("renderer.") + name, deviceBytes(objects_.device(), targets_.aovs.back().image)});
+    }
 }
 
 void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureReport* report) {
@@ -62,20 +69,39 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
 }
 
+namespace {
+
+VkRenderingAttachmentInfo colorAttachment(const RenderTarget& target, const VkClearColorValue& clear) {
+    VkRenderingAttachmentInfo a{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    a.imageView = target.image.view;
+    a.imageLayout = MainPass::kColorLayout;
+    a.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    a.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    a.clearValue.color = clear;
+    return a;
+}
+
+}  // namespace
+
 void MainPass::beginRendering(VkCommandBuffer cmd) const {
-    host::imageBarrier(cmd, targets_.color.image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, kColorLayout,
-                       VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                       VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    std::vector<const RenderTarget*> colors{&targets_.color};
+    for (const RenderTarget& t : targets_.aovs) colors.push_back(&t);
+    for (const RenderTarget* t : colors)
+        host::imageBarrier(cmd, t->image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, kColorLayout,
+                           VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                           VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
     host::imageBarrier(cmd, targets_.depth.image.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                        VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
                        VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
                        VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
-    VkRenderingAttachmentInfo color{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    color.imageView = targets_.color.image.view;
-    color.imageLayout = kColorLayout;
-    color.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    color.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    color.clearValue.color = {{settings_.background.r, settings_.background.g, settings_.background.b, 0.f}};
+    std::vector<VkRenderingAttachmentInfo> attachments;
+    attachments.push_back(
+        colorAttachment(targets_.color, {{settings_.background.r, settings_.background.g, settings_.background.b, 0.f}}));
+    // AOV clears: nothing there (class 0, zero position and normal), V = 1 (unshadowed).
+    for (size_t i = 0; i < targets_.aovs.size(); ++i)
+        attachments.push_back(colorAttachment(targets_.aovs[i], i + kAovLocationPosition >= kAovLocationVisibility
+                                                                     ? VkClearColorValue{{1.f, 1.f, 1.f, 1.f}}
+                                                                     : VkClearColorValue{{0.f, 0.f, 0.f, 0.f}}));
     VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     depth.imageView = targets_.depth.image.view;
     depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
@@ -83,8 +109,8 @@ void MainPass::beginRendering(VkCommandBuffer cmd) const {
     depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
     depth.clearValue.depthStencil = {1.f, 0};
     const VkRenderingInfo rendering{.sType = VK_STRUCTURE_TYPE_RENDERING_INFO, .renderArea = {{0, 0}, targets_.extent},
-                                    .layerCount = 1, .colorAttachmentCount = 1, .pColorAttachments = &color,
-                                    .pDepthAttachment = &depth};
+                                    .layerCount = 1, .colorAttachmentCount = uint32_t(attachments.size()),
+                                    .pColorAttachments = attachments.data(), .pDepthAttachment = &depth};
     vkCmdBeginRendering(cmd, &rendering);
     setViewport(cmd, targets_.extent);
 }

@@ -3,13 +3,15 @@
 // light stage's maps, and records every draw with its pipeline (one per surface kind), its
 // texture set and the frame's set.
 //
-// RenderTargets are the attachments the pass renders (today the linear RGBA32F colour and a D32
-// depth); extra colour attachments (AOVs) would be added there and read back by name. FrameState is
-// what one frame in flight owns (its uniform buffer and set 1); VulkanHost::submitAndWait keeps one
-// frame in flight, an engine with N frames in flight keeps N of them.
+// RenderTargets are the attachments the pass renders: the linear RGBA32F colour, a D32 depth and,
+// with RenderSettings::aovs, the AOV attachments (shader_interface.h, kAovLocation*), read back by
+// name. FrameState is what one frame in flight owns (its uniform buffer and set 1);
+// VulkanHost::submitAndWait keeps one frame in flight, an engine with N frames in flight keeps N.
 #pragma once
 
 #include <glm/glm.hpp>
+
+#include <vector>
 
 #include "device_objects.h"
 #include "frame_plan.h"
@@ -30,6 +32,9 @@ struct RenderTargets {
     VkExtent2D extent{};
     RenderTarget color{"color", {}};  // linear RGBA32F; alpha = 1 on geometry, 0 on sky
     RenderTarget depth{"depth", {}};
+    // With AOVs, in location order after the colour: position + class, normal, visibility (one
+    // attachment per kAovLightsPerAttachment lights). Empty without AOVs.
+    std::vector<RenderTarget> aovs;
 };
 
 struct FrameState {

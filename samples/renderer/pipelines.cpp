@@ -65,7 +65,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                               SurfacePath surface, const char* name, FeatureReport* report) {
     const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
                                                 s.model == Model::Transmittance ? 1 : 0, plan.depthPass ? 1 : 0,
-                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface)};
+                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};
@@ -90,6 +90,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
         {kAttrAmbientFront, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientFront)) : 0u},
         {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u}};
     desc.colorFormats = {kColorFormat};
+    if (s.aovs) desc.colorFormats.insert(desc.colorFormats.end(), 3, kColorFormat);  // kAovLocation* 1..3
     desc.depthFormat = kDepthFormat;
     VkPipeline pipeline = VK_NULL_HANDLE;
     check(host::createGraphicsPipeline(objects_.device(), desc, &pipeline), "vkCreateGraphicsPipelines (main)");

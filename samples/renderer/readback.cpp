@@ -106,4 +106,19 @@ void Readback::readColor(VkExtent2D extent, RenderedImage* out) const {
     out->rgba8 = tonemapToSrgb8(out->rgba);
 }
 
+void Readback::readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const {
+    out->width = extent.width;
+    out->height = extent.height;
+    out->lightCount = lightCount;
+    const size_t floats = size_t(extent.width) * extent.height * 4;
+    const std::pair<const char*, std::vector<float>*> planes[3] = {
+        {"aov_position", &out->position}, {"aov_normal", &out->normal}, {"aov_visibility", &out->visibility}};
+    for (const auto& [name, plane] : planes) {
+        plane->resize(floats);
+        std::memcpy(plane->data(), bytes(name), floats * sizeof(float));
+        for (float& v : *plane)
+            if (!std::isfinite(v)) v = 0.f;
+    }
+}
+
 }  // namespace canopy::render

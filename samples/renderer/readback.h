@@ -32,11 +32,26 @@ struct LightMapDump {
     float lightDirection[3]{};
 };
 
+// The per-pixel AOVs of a frame (RenderSettings::aovs), 4 floats per pixel each, row 0 = top.
+struct AovImages {
+    uint32_t width = 0, height = 0;
+    uint32_t lightCount = 0;           // lights with a V (one today)
+    std::vector<float> position;       // xyz world position of the visible surface, w class (0 nothing,
+                                       // 1 foliage, 2 occluder, 3 receiver)
+    std::vector<float> normal;         // xyz world shading normal (0 on nothing), w 0
+    std::vector<float> visibility;     // V of lights 0..3 (1 = unshadowed, and on nothing)
+    bool empty() const { return width == 0; }
+    // Light `light`'s V at pixel (x, y).
+    float v(uint32_t x, uint32_t y, uint32_t light = 0) const { return visibility[(size_t(y) * width + x) * 4 + light]; }
+    float surfaceClass(uint32_t x, uint32_t y) const { return position[(size_t(y) * width + x) * 4 + 3]; }
+};
+
 struct RenderedImage {
     uint32_t width = 0, height = 0;
     std::vector<float> rgba;     // linear, width*height*4, row 0 = top; alpha = 1 on geometry, 0 on sky
     std::vector<uint8_t> rgba8;  // tonemapped sRGB, see tonemapToSrgb8
     LightMapDump lightMap;       // when the frame asked for it (Canopy mode)
+    AovImages aov;               // when the renderer has AOVs (RenderSettings::aovs)
 };
 
 // Tonemap to 8 bits: clamp linear RGB to [0,1], apply the sRGB OETF (IEC 61966-2-1 piecewise
@@ -78,6 +93,8 @@ public:
     LightMapDump decodeLightMap(const LightMapInfo& info) const;
     // The "color" copy as linear floats (NaN/Inf become black) and its tonemapped sRGB bytes.
     void readColor(VkExtent2D extent, RenderedImage* out) const;
+    // The AOV copies ("aov_position", "aov_normal", "aov_visibility"); non-finite values become 0.
+    void readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const;
 
 private:
     DeviceObjects objects_;

@@ -55,6 +55,9 @@ struct RenderSettings {
     // Tests/comparisons: one pipeline carrying every surface path and the light pass's count
     // weighting, whatever the scene needs (the pre-feature-plan renderer). See docs/features.md.
     bool forceAllPaths = false;
+    // Per-pixel AOVs (world position + class, shading normal, V per light): extra colour attachments
+    // of the main pass, read back with the colour into RenderedImage::aov (`canopy render --aov`).
+    bool aovs = false;
 };
 
 }  // namespace canopy::render

@@ -99,6 +99,10 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
         readback_->recordCopy(cmd, {color.name, color.image.image, color.image.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT,
                                     MainPass::kColorLayout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                                     VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
+        for (const RenderTarget& aov : mainPass_->targets().aovs)
+            readback_->recordCopy(cmd, {aov.name, aov.image.image, aov.image.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT,
+                                        MainPass::kColorLayout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                        VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
     }
     if (frame.captureLightMap && lights_->lightPass()) {
         const LightMapInfo info = lightMapInfo(lights_->lightPass());
@@ -123,6 +127,8 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
         if (timing && frame.timed) *timing = readback_->readTiming();
         if (image && frame.readBack) {
             readback_->readColor(mainPass_->targets().extent, image);
+            image->aov = {};
+            if (!mainPass_->targets().aovs.empty()) readback_->readAovs(mainPass_->targets().extent, 1, &image->aov);
             image->lightMap = {};
             if (frame.captureLightMap && lights_->lightPass())
                 image->lightMap = readback_->decodeLightMap(lightMapInfo(lights_->lightPass()));

@@ -54,10 +54,21 @@ inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2,
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
 inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..6, in this order.
-inline constexpr uint32_t kMainVariantCount = 7;
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..7, in this order.
+inline constexpr uint32_t kMainVariantCount = 8;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms", "model", "depth_map",
-                                                                     "pcf", "baked_ambient", "surface"};
+                                                                     "pcf", "baked_ambient", "surface", "aovs"};
+
+// Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
+// location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
+// (kAovClass*; the clear value 0 = nothing). Normal: xyz the world shading normal. Visibility: the
+// transmittance applied to the direct light of light k in component k % 4 of attachment
+// kAovLocationVisibility + k / 4 (the clear value 1 = unshadowed); one light today, so one
+// attachment, and more lights add attachments, not another layout.
+inline constexpr uint32_t kAovLocationPosition = 1, kAovLocationNormal = 2, kAovLocationVisibility = 3;
+inline constexpr uint32_t kAovLightsPerAttachment = 4;
+inline constexpr uint32_t kAovMaxLights = 4;  // the shader's declared visibility outputs (one attachment)
+inline constexpr float kAovClassNothing = 0.f, kAovClassFoliage = 1.f, kAovClassOccluder = 2.f, kAovClassReceiver = 3.f;
 // The `surface` constant: which draws a main pipeline serves.
 enum class SurfacePath : int32_t { Any = 0, Leaves = 1, Receivers = 2 };
 

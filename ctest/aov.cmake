@@ -1,0 +1,23 @@
+# Per-pixel AOVs of the sample renderer (issue 13 item 5) against analytic scenes and the exact ray
+# cast (ctest/aov_reference.h over ctest/reference/light_transmittance.h).
+canopy_add_test(NAME test_aov SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_aov.cpp
+  LIBS canopy_sample_renderer canopy_test_support canopy_reference GPU)
+target_link_libraries(test_aov PRIVATE canopy::exr)
+if(TARGET canopy_runner)
+  target_compile_definitions(test_aov PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
+  add_dependencies(test_aov canopy_runner)
+endif()
+
+# canopy_aov_error: V of an AOV file against the exact ray cast, per class (the report's forest figures).
+if(CANOPY_WITH_GLTF)
+  add_executable(canopy_aov_error ${CMAKE_CURRENT_LIST_DIR}/bench/aov_error.cpp)
+  target_link_libraries(canopy_aov_error PRIVATE canopy_test_support canopy_reference canopy::exr canopy::gltf)
+  target_compile_options(canopy_aov_error PRIVATE ${CANOPY_WARNINGS})
+  if(TARGET canopy_runner)
+    add_test(NAME aov_error_smoke
+      COMMAND ${CMAKE_COMMAND} -DRUNNER=$<TARGET_FILE:canopy_runner> -DTOOL=$<TARGET_FILE:canopy_aov_error>
+              -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR} -P ${CMAKE_CURRENT_LIST_DIR}/bench/aov_smoke.cmake)
+    set_tests_properties(aov_error_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV}" LABELS "gpu;bench" TIMEOUT 300
+      SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
+  endif()
+endif()

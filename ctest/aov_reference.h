@@ -1,0 +1,44 @@
+// The AOVs' yardstick (tests, canopy_aov_error, the report's forest section): a scene's casters for
+// the exact ray cast of ctest/reference/light_transmittance.h, and the error of a frame's V against
+// it, per class. The scene model is only read (positions, leaf ids, materials, textures); no module
+// code decides anything here.
+#pragma once
+
+#include <canopy/scene.h>
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "light_transmittance.h"
+
+namespace canopy::test {
+
+// Foliage triangles (leaf id, the leaf's transparency; alpha-masked materials are tested at the
+// hit's uv) and occluder triangles (opaque) of `scene` in world space; receivers do not cast.
+std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& scene);
+
+// Per-pixel AOV planes as canopy render writes them: P + class and V, row-major.
+struct AovPlanes {
+    uint32_t width = 0, height = 0;
+    std::vector<glm::vec4> positionClass;  // xyz world position, w class (0 nothing, 1 foliage, 2 occluder, 3 receiver)
+    std::vector<float> v;
+};
+
+struct ClassError {
+    size_t pixels = 0;
+    double meanAbsolute = 0.0, maxAbsolute = 0.0;
+    double meanExact = 0.0, meanRendered = 0.0;  // mean V of the ray cast and of the frame
+};
+struct AovError {
+    ClassError foliage, occluder, receiver;
+};
+
+// V against the exact ray cast from each pixel's P towards the light (the surface's own hit skipped:
+// hits closer than `selfDistance`). Every `stride`-th pixel in x and y.
+AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, const glm::dvec3& lightDirection,
+                  double selfDistance, uint32_t stride = 1);
+
+}  // namespace canopy::test
