@@ -10,7 +10,7 @@ canopy_embed_shaders(TARGET test_forest_light
 # canopy_bench_forest: light-pass time and memory against the instance count for a fixed camera,
 # and the error several crowns on one light ray add to the self-shadowing estimate (--crowns).
 # forest_bench_smoke runs it tiny under validation and checks the form of its output only.
-add_executable(canopy_bench_forest ${CANOPY_BENCH_DIR}/bench_forest.cpp)
+add_executable(canopy_bench_forest ${CANOPY_BENCH_DIR}/bench_forest.cpp ${CANOPY_BENCH_DIR}/forest_view.cpp)
 target_link_libraries(canopy_bench_forest PRIVATE canopy_bench_common canopy_reference)
 target_compile_options(canopy_bench_forest PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
 add_test(NAME forest_bench_smoke

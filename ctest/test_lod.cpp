@@ -242,6 +242,9 @@ TEST(LodLevel, ChoiceFromDistanceAndProjectedSize) {
     EXPECT_EQ(lodLightLevelIndex(lod, s, 0, 1.f, 0.01f), 0u) << "0.18 m leaves on 1 cm texels: full detail";
     EXPECT_GT(lodLightLevelIndex(lod, s, 0, 1.f, 0.5f), 0u) << "0.18 m leaves on 0.5 m texels: fewer leaves";
     EXPECT_EQ(lodLightLevelIndex(lod, s, 7, 1.f, 0.01f), 7u);
+    s.lightFollowsShading = false;
+    EXPECT_EQ(lodLightLevelIndex(lod, s, 7, 1.f, 0.01f), 0u) << "its own level may keep leaves shading drops";
+    EXPECT_EQ(lodLightLevelIndex(lod, s, 0, 1.f, 0.5f), lodLightLevelIndex(lod, s, 9, 1.f, 0.5f));
 }
 
 TEST(LodLevel, OneLeafTree) {

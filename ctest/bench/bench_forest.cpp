@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "bench_common.h"
+#include "forest_view.h"
 #include "gpu_helpers.h"
 #include "instanced_scene.h"
 
@@ -135,38 +136,6 @@ bool parseArgs(int argc, char** argv, Options* o) {
         if (!ok) return false;
     }
     return true;
-}
-
-// `count` trees on a square grid about the origin, nearest cells first (so every count holds the
-// same trees near the camera and the forest grows outwards), random yaw and scale 0.8..1.2.
-std::vector<Transform34> plantForest(uint32_t count, float spacing, uint32_t seed) {
-    const int side = int(std::ceil(std::sqrt(double(count)))) + 1;
-    std::vector<glm::ivec2> cells;
-    for (int i = -side; i <= side; ++i)
-        for (int j = -side; j <= side; ++j) cells.push_back({i, j});
-    std::stable_sort(cells.begin(), cells.end(), [](glm::ivec2 a, glm::ivec2 b) { return a.x * a.x + a.y * a.y < b.x * b.x + b.y * b.y; });
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> yaw(0.0, 6.283185), scale(0.8, 1.2), jitter(-0.15, 0.15);
-    std::vector<Transform34> out;
-    for (uint32_t i = 0; i < count; ++i) {
-        const double x = (cells[i].x + 0.5 + jitter(rng)) * spacing, z = (cells[i].y + 0.5 + jitter(rng)) * spacing;
-        const double s = scale(rng);
-        out.push_back(reference::trsTransform(yaw(rng), glm::dvec3(s), glm::dvec3(x, 0.0, z)));
-    }
-    return out;
-}
-
-// The fixed camera: in the middle of the forest (between four trees), eye height, looking diagonally.
-CascadeCamera forestCamera(const Options& o) {
-    CascadeCamera c;
-    c.position[0] = 0.f, c.position[1] = 1.7f, c.position[2] = 0.f;
-    const glm::vec3 forward = glm::normalize(glm::vec3(1.f, -0.05f, 0.6f));
-    for (int k = 0; k < 3; ++k) c.forward[k] = forward[k];
-    c.tanHalfFovY = 0.5f;
-    c.aspect = 16.f / 9.f;
-    c.nearDistance = 0.1f;
-    c.shadowDistance = o.shadowDistance;
-    return c;
 }
 
 test::FoliageMeshPtr makeMesh(Context* context, const bench::Foliage& tree) {
@@ -264,8 +233,8 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
     const uint32_t most = *std::max_element(o.instances.begin(), o.instances.end());
     test::LightPassPtr pass = makePass(context, o, o.cascades, most);
     if (!mesh || !pass) return 1;
-    const std::vector<Transform34> forest = plantForest(most, o.spacing, 7);
-    const CascadeCamera camera = forestCamera(o);
+    const std::vector<Transform34> forest = bench::plantForest(most, o.spacing, 7);
+    const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
     std::vector<std::vector<double>> ns(o.instances.size()), cpu(o.instances.size());
     std::vector<std::string> drawn(o.instances.size());
     for (uint32_t rep = 0; rep < o.warmup + o.reps; ++rep)
@@ -378,8 +347,8 @@ int runCrowns(host::VulkanHost& host, Context* context, const Options& o) {
     const uint32_t count = o.instances.back();
     test::LightPassPtr cascades = makePass(context, o, o.cascades, count), alone = makePass(context, o, 1, 1);
     if (!mesh || !cascades || !alone) return 1;
-    const std::vector<Transform34> forest = plantForest(count, o.spacing, 7);
-    const CascadeCamera camera = forestCamera(o);
+    const std::vector<Transform34> forest = bench::plantForest(count, o.spacing, 7);
+    const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
     // The sampled trees: the ones nearest the camera among those it sees (trunk in the view cone).
     const glm::dvec3 eye(camera.position[0], camera.position[1], camera.position[2]);
     const glm::dvec3 forward(camera.forward[0], camera.forward[1], camera.forward[2]);

@@ -75,12 +75,17 @@ LodLevel lodLevel(const FoliageLod& lod, uint32_t leaves);
 // larger leaves); at or below lowestDetailPixels the level stops falling (k = N (lowest / full)^2,
 // at least 1: growth at most full / lowest). Leaf counts are quantised to N 2^(-j / levelsPerOctave)
 // so that instances share levels (one draw per level).
-// The light pass may use a coarser level of its own per cascade: a kept leaf at least lightTexels
-// texels across (0: the shading level in every cascade); never finer than the shading level.
+// The light pass may use a level of its own per cascade, from the cascade's texel size: a full-detail
+// leaf below lightTexels texels across loses leaves as a leaf below fullDetailPixels does in shading
+// (0: the shading level in every cascade). lightFollowsShading: never finer than the shading level
+// (the light pass is then always the cheaper of the two rules); false: the texel rule alone (the
+// light map may keep leaves shading drops -- dropping them from the map is what costs light error,
+// docs/lod.md).
 struct LodSettings {
     float fullDetailPixels = 4.f;
     float lowestDetailPixels = 0.5f;
     float lightTexels = 0.f;
+    bool lightFollowsShading = true;
     uint32_t levelsPerOctave = 4;
 };
 // "" when the settings are usable, else a sentence naming the bad field (NaN, infinite, negative,
@@ -99,7 +104,7 @@ float lodInstanceScale(const float transform[12]);
 uint32_t lodLevelIndex(const FoliageLod& lod, const LodSettings& settings, float leafPixels);
 uint32_t lodLevelLeaves(const FoliageLod& lod, const LodSettings& settings, uint32_t level);
 // The light pass's level in a cascade of `texelSize` (world units) for an instance of `instanceScale`
-// drawn at shading level `shadingLevel`: never finer than the shading level.
+// drawn at shading level `shadingLevel` (LodSettings::lightTexels, lightFollowsShading).
 uint32_t lodLightLevelIndex(const FoliageLod& lod, const LodSettings& settings, uint32_t shadingLevel, float instanceScale,
                             float texelSize);
 

@@ -114,7 +114,8 @@ uint32_t lodLightLevelIndex(const FoliageLod& lod, const LodSettings& s, uint32_
     // A full-detail leaf's edge in texels, against lightTexels; the same floor as shading's.
     const double texels = double(lod.leafSize) * double(instanceScale) / double(texelSize);
     const double lowest = double(s.lightTexels) * double(s.lowestDetailPixels) / double(s.fullDetailPixels);
-    return std::max(shadingLevel, levelFor(lod, s, texels, double(s.lightTexels), lowest));
+    const uint32_t texelLevel = levelFor(lod, s, texels, double(s.lightTexels), lowest);
+    return s.lightFollowsShading ? std::max(shadingLevel, texelLevel) : texelLevel;
 }
 
 }  // namespace canopy::scene

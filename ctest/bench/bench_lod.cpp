@@ -1,0 +1,588 @@
+// canopy_bench_lod: foliage level of detail (issue 17, docs/lod.md) on the default forest view of
+// the measurement tools (forest_view.h: the procedural tree planted on a grid, a camera standing in
+// it). Each instance gets its shading level from its distance and projected leaf size (a viewport of
+// --viewport-height pixels at the camera's fov) and a light level per cascade (never finer; coarser
+// where a leaf is below --light-texels texels), grouped into draws by samples/renderer/lod_draws.h.
+//
+// Default mode: the light pass's GPU time with LOD off and on (interleaved repetitions, paired
+// ratio), and the leaves each pass draws:
+//   lod_time instances=<n> map=<n> cascades=<n> off_ms=<ms> on_ms=<ms> speedup=<r>
+//   lod_leaves cascade=<c> off=<n> on=<n> ratio=<r>   (leaves in the light draws, before culling)
+//   lod_shading_leaves off=<n> on=<n> ratio=<r>        (leaves the main pass would draw)
+// --lod-passes light|shading: LOD on in that pass only (the other at full detail), to tell the errors apart.
+// --errors: V (canopy_cascades.glsl's leaf transmittance, evaluated on the GPU) against the exact ray
+// cast of the FULL-DETAIL forest (ctest/reference/light_transmittance.h), at points on the leaves as
+// shading draws them (LOD on: the kept leaves, grown; off: every leaf), for trees binned by distance:
+//   lod_error bin=<a>-<b> trees=<n> points_off=<n> points_on=<n> off_mae=.. on_mae=.. delta=.. leaves_on=<mean k>
+//   lod_error_beyond trees_from=<m> off_mae=.. on_mae=.. delta=..
+#include <canopy/canopy.h>
+#include <canopy/lod.h>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "bench_common.h"
+#include "forest_view.h"
+#include "gpu_helpers.h"
+#include "light_transmittance.h"
+#include "image_io.h"
+#include "lod_draws.h"
+#include "lod_main_pass.h"
+
+using namespace canopy;
+using reference::Transform34;
+
+namespace {
+
+struct Options {
+    uint32_t instances = 1000, leaves = 2000, map = 1024, cascades = 3, reps = 5, warmup = 1, binTrees = 3;
+    uint32_t width = 1280, height = 720;  // the main pass's image (its height is the LOD's viewport)
+    float spacing = 5.f, shadowDistance = 60.f;
+    float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
+    scene::LodSettings lod;
+    bool errors = false;
+    std::string imagesDir;  // --images DIR: single-tree images at 10, 30, 100 m, LOD off / on
+    // Which passes use LOD when it is on (the others draw full detail): both, light, shading.
+    std::string passes = "both";
+};
+
+void usage() {
+    std::printf(
+        "usage: canopy_bench_lod [--instances 1000] [--leaves 2000] [--map 1024] [--cascades 3] [--spacing 5]\n"
+        "                        [--shadow-distance 60] [--light x,y,z] [--size 1280x720] [--reps 5] [--warmup 1]\n"
+        "                        [--lod-full-px 4] [--lod-lowest-px 0.5] [--lod-light-texels 0] [--lod-light-own]\n"
+        "                        [--lod-passes both|light|shading]\n"
+        "                        [--errors [--bin-trees 3]] [--images DIR]\n");
+}
+
+bool parseFloat(const std::string& text, const char* what, float lo, float hi, float* out) {
+    char* end = nullptr;
+    const float v = std::strtof(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
+        std::fprintf(stderr, "error: %s: '%s' is not a number in [%g, %g]\n", what, text.c_str(), double(lo), double(hi));
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+bool parseArgs(int argc, char** argv, Options* o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        std::string v;
+        auto value = [&]() {
+            if (i + 1 >= argc) {
+                std::fprintf(stderr, "error: %s needs a value\n", a.c_str());
+                return false;
+            }
+            v = argv[++i];
+            return true;
+        };
+        bool ok = true;
+        if (a == "--help" || a == "-h") {
+            usage();
+            std::exit(0);
+        } else if (a == "--errors") {
+            o->errors = true;
+        } else if (a == "--lod-light-own") {
+            o->lod.lightFollowsShading = false;
+        } else if (a == "--lod-passes") {
+            ok = value() && (v == "both" || v == "light" || v == "shading");
+            o->passes = v;
+        } else if (a == "--instances") {
+            ok = value() && bench::parseUint(v, "--instances", &o->instances) && o->instances >= 1 && o->instances <= 100000;
+        } else if (a == "--leaves") {
+            ok = value() && bench::parseUint(v, "--leaves", &o->leaves) && o->leaves >= 1;
+        } else if (a == "--map") {
+            ok = value() && bench::parseUint(v, "--map", &o->map) && o->map >= 8 && o->map <= 4096;
+        } else if (a == "--cascades") {
+            ok = value() && bench::parseUint(v, "--cascades", &o->cascades) && o->cascades >= 1 && o->cascades <= kMaxCascades;
+        } else if (a == "--reps" || a == "--warmup" || a == "--bin-trees") {
+            uint32_t* out = a == "--reps" ? &o->reps : (a == "--warmup" ? &o->warmup : &o->binTrees);
+            ok = value() && bench::parseUint(v, a.c_str(), out) && (a == "--warmup" || *out >= 1);
+        } else if (a == "--spacing") {
+            ok = value() && parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
+        } else if (a == "--shadow-distance") {
+            ok = value() && parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
+        } else if (a == "--size") {
+            char tail = 0;
+            ok = value() && std::sscanf(v.c_str(), "%ux%u%c", &o->width, &o->height, &tail) == 2 && o->width >= 8 && o->height >= 8 &&
+                 o->width <= 8192 && o->height <= 8192;
+        } else if (a == "--images") {
+            ok = value() && !v.empty();
+            o->imagesDir = v;
+        } else if (a == "--light") {
+            ok = value() && bench::parseVec3(v, "--light", o->light);
+        } else if (a == "--lod-full-px" || a == "--lod-lowest-px" || a == "--lod-light-texels") {
+            float* out = a == "--lod-full-px" ? &o->lod.fullDetailPixels
+                                              : (a == "--lod-lowest-px" ? &o->lod.lowestDetailPixels : &o->lod.lightTexels);
+            ok = value() && parseFloat(v, a.c_str(), -1e30f, 1e30f, out);
+        } else {
+            std::fprintf(stderr, "error: unknown argument %s\n", a.c_str());
+            usage();
+            return false;
+        }
+        if (!ok) {
+            std::fprintf(stderr, "error: bad value for %s\n", a.c_str());
+            return false;
+        }
+    }
+    const std::string lodError = scene::lodSettingsError(o->lod);
+    if (!lodError.empty()) {
+        std::fprintf(stderr, "error: %s\n", lodError.c_str());
+        return false;
+    }
+    return true;
+}
+
+// The asset: the procedural tree with its triangles in leaf order, as a mesh with leaf centres.
+struct Asset {
+    bench::Foliage tree;
+    scene::FoliageLod lod;
+    test::FoliageMeshPtr mesh;
+};
+
+bool makeAsset(Context* context, uint32_t leaves, Asset* out) {
+    out->tree = bench::makeTree(leaves);
+    out->lod = scene::orderFoliageForLod(out->tree.geometry);
+    FoliageMeshDesc desc;
+    desc.arrays = out->tree.geometry.geometry();
+    desc.masks = out->tree.geometry.masks();
+    desc.leafGrowth = true;
+    FoliageMesh* mesh = nullptr;
+    if (createFoliageMesh(context, desc, &mesh) != Result::Success) {
+        std::fprintf(stderr, "error: createFoliageMesh failed\n");
+        return false;
+    }
+    out->mesh.reset(mesh);
+    return true;
+}
+
+test::LightPassPtr makePass(Context* context, const Options& o) {
+    InstancedLightPassDesc desc;
+    desc.width = desc.height = o.map;
+    desc.cascadeCount = o.cascades;
+    desc.maxInstances = o.instances;
+    LightPass* pass = nullptr;
+    if (createInstancedLightPass(context, desc, &pass) != Result::Success) {
+        std::fprintf(stderr, "error: createInstancedLightPass failed\n");
+        return nullptr;
+    }
+    return test::LightPassPtr(pass);
+}
+
+// The map is read by the main pass (fragment) and the evaluator (compute).
+const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                                 VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+
+// Records, submits and times one light-pass frame of `draws` (GPU ns; -1 on failure).
+double recordFrame(host::VulkanHost& host, LightPass* pass, const Options& o, const CascadeCamera& camera,
+                   const std::vector<FoliageDraw>& draws) {
+    LightPassFrame frame;
+    std::memcpy(frame.light.direction, o.light, sizeof o.light);
+    frame.camera = &camera;
+    frame.draws = draws.data();
+    frame.drawCount = uint32_t(draws.size());
+    frame.consumer = kShaderConsumer;
+    Result r = Result::Success;
+    if (host.submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass, cmd, frame); }) != VK_SUCCESS || r != Result::Success)
+        return -1.0;
+    double ns = -1.0;
+    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+}
+
+render::LodView viewOf(const CascadeCamera& camera, const Options& o) {
+    render::LodView view;
+    view.eye = glm::vec3(camera.position[0], camera.position[1], camera.position[2]);
+    view.tanHalfFovY = camera.tanHalfFovY;
+    view.viewportHeight = float(o.height);
+    return view;
+}
+
+// Both levels of detail for the frame: off (every instance at full detail) and on. The cascades'
+// texel sizes depend only on the projection: one frame of `off` gives them.
+bool buildDraws(host::VulkanHost& host, LightPass* pass, const Asset& asset, const Options& o, const CascadeCamera& camera,
+                const std::vector<Transform34>& forest, render::LodDraws* off, render::LodDraws* on) {
+    const render::LodView view = viewOf(camera, o);
+    off->build(asset.lod, o.lod, asset.mesh.get(), forest.front().data(), uint32_t(forest.size()), view, nullptr, false);
+    if (recordFrame(host, pass, o, camera, off->lightDraws()) < 0) return false;
+    const LightCascadesInfo info = lightCascadesInfo(pass);
+    on->build(asset.lod, o.lod, asset.mesh.get(), forest.front().data(), uint32_t(forest.size()), view, &info, true);
+    return true;
+}
+
+// The camera's view-projection (Vulkan depth 0..1; the main pass flips y in its viewport).
+glm::mat4 viewProjection(const CascadeCamera& camera, const Options& o) {
+    const glm::vec3 eye(camera.position[0], camera.position[1], camera.position[2]);
+    const glm::vec3 forward(camera.forward[0], camera.forward[1], camera.forward[2]);
+    const glm::mat4 view = glm::lookAtRH(eye, eye + forward, glm::vec3(0.f, 1.f, 0.f));
+    const glm::mat4 proj = glm::perspectiveRH_ZO(2.f * std::atan(camera.tanHalfFovY), float(o.width) / float(o.height), 0.1f, 2000.f);
+    return proj * view;
+}
+
+// The main pass's draws: every instance whose crown sphere meets the view frustum, at full detail
+// (`lod` null) or at its shading level.
+std::vector<bench::MainDraw> mainDraws(const Asset& asset, const std::vector<Transform34>& forest, const glm::mat4& viewProj,
+                                       const render::LodDraws* lod) {
+    glm::vec4 planes[6];
+    const glm::mat4 m = glm::transpose(viewProj);
+    for (int i = 0; i < 3; ++i) planes[2 * i] = m[3] + m[i], planes[2 * i + 1] = m[3] - m[i];
+    planes[4] = m[2];  // z >= 0 (depth 0..1)
+    std::vector<bench::MainDraw> out;
+    for (size_t i = 0; i < forest.size(); ++i) {
+        const float* t = forest[i].data();
+        const glm::vec3 c(glm::dvec3(reference::transformPoint(forest[i], glm::dvec3(asset.lod.crownCentre))));
+        // The crown's sphere, grown by what the coarsest default level adds (the same for off and on).
+        const float r = (asset.lod.crownRadius + 8.f * asset.lod.leafRadius) * scene::lodInstanceScale(t);
+        bool inside = true;
+        for (int p = 0; p < 5 && inside; ++p) inside = glm::dot(glm::vec3(planes[p]), c) + planes[p].w >= -r * glm::length(glm::vec3(planes[p]));
+        if (!inside) continue;
+        const scene::LodLevel level = scene::lodLevel(asset.lod, lod ? lod->instanceLeaves()[i] : asset.lod.leafCount);
+        out.push_back({t, level.indexCount, level.leafGrowth});
+    }
+    return out;
+}
+
+int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
+    Asset asset;
+    if (!makeAsset(context, o.leaves, &asset)) return 1;
+    test::LightPassPtr pass = makePass(context, o);
+    if (!pass) return 1;
+    const std::vector<Transform34> forest = bench::plantForest(o.instances, o.spacing, 7);
+    const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
+    render::LodDraws off, on;
+    if (!buildDraws(host, pass.get(), asset, o, camera, forest, &off, &on)) return 1;
+    bench::LodMainPass main(host, asset.tree.geometry, {o.width, o.height});
+    if (!main.ok()) return 1;
+    const glm::mat4 viewProj = viewProjection(camera, o);
+    const std::vector<bench::MainDraw> mainOff = mainDraws(asset, forest, viewProj, nullptr), mainOn = mainDraws(asset, forest, viewProj, &on);
+    const glm::vec3 light(o.light[0], o.light[1], o.light[2]);
+    std::vector<double> lightNs[2], mainMs[2], frameMs[2];
+    for (uint32_t rep = 0; rep < o.warmup + o.reps; ++rep) {
+        for (int k = 0; k < 2; ++k) {  // a b b a ...: drift hits both alike
+            const int lodOn = (k + int(rep)) % 2;
+            const double l = recordFrame(host, pass.get(), o, camera, lodOn ? on.lightDraws() : off.lightDraws());
+            const double mm = main.render(viewProj, lodOn ? mainOn : mainOff, lightCascadesInfo(pass.get()), light);
+            if (l < 0 || mm < 0) {
+                std::fprintf(stderr, "error: a pass failed\n");
+                return 1;
+            }
+            if (rep < o.warmup) continue;
+            lightNs[lodOn].push_back(l), mainMs[lodOn].push_back(mm), frameMs[lodOn].push_back(l * 1e-6 + mm);
+        }
+    }
+    std::printf("lod_time instances=%u map=%u cascades=%u off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.instances, o.map, o.cascades,
+                bench::median(lightNs[0]) * 1e-6, bench::median(lightNs[1]) * 1e-6, bench::medianOfPairedRatios(lightNs[0], lightNs[1]));
+    std::printf("lod_main_time size=%ux%u drawn=%zu off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.width, o.height, mainOff.size(),
+                bench::median(mainMs[0]), bench::median(mainMs[1]), bench::medianOfPairedRatios(mainMs[0], mainMs[1]));
+    std::printf("lod_frame_time off_ms=%.3f on_ms=%.3f speedup=%.3f\n", bench::median(frameMs[0]), bench::median(frameMs[1]),
+                bench::medianOfPairedRatios(frameMs[0], frameMs[1]));
+    for (uint32_t c = 0; c < o.cascades; ++c)
+        std::printf("lod_leaves cascade=%u off=%llu on=%llu ratio=%.3f\n", c, static_cast<unsigned long long>(off.lightLeaves(0)),
+                    static_cast<unsigned long long>(on.lightLeaves(c)), double(off.lightLeaves(0)) / double(std::max<uint64_t>(1, on.lightLeaves(c))));
+    uint64_t drawnOff = 0, drawnOn = 0;
+    for (const bench::MainDraw& d : mainOff) drawnOff += d.indexCount / 6;
+    for (const bench::MainDraw& d : mainOn) drawnOn += d.indexCount / 6;
+    std::printf("lod_shading_leaves off=%llu on=%llu ratio=%.3f\n", static_cast<unsigned long long>(drawnOff),
+                static_cast<unsigned long long>(drawnOn), double(drawnOff) / double(std::max<uint64_t>(1, drawnOn)));
+    std::printf("lod_forest_speedup: %.3f\n", bench::medianOfPairedRatios(frameMs[0], frameMs[1]));
+    return 0;
+}
+
+}  // namespace
+
+int runErrors(host::VulkanHost& host, Context* context, const Options& o);
+int runImages(host::VulkanHost& host, Context* context, const Options& o);
+
+int main(int argc, char** argv) {
+    Options o;
+    if (!parseArgs(argc, argv, &o)) return 2;
+    std::string error;
+    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
+    if (!host) {
+        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
+        return 0;
+    }
+    std::printf("device: %s\n", host->deviceDescription().c_str());
+    int rc = 0;
+    {
+        bench::ContextPtr context = bench::makeContext(*host);
+        if (!context) return 1;
+        rc = !o.imagesDir.empty() ? runImages(*host, context.get(), o)
+                                  : (o.errors ? runErrors(*host, context.get(), o) : runTiming(*host, context.get(), o));
+    }
+    if (bench::validationErrors() > 0) {
+        std::fprintf(stderr, "error: %d validation errors\n", bench::validationErrors());
+        return 1;
+    }
+    return rc;
+}
+
+// ---- --errors ----
+namespace {
+
+// Sample points on the leaves of instance `t` as shading draws them at `level`: for every
+// `stride`-th kept leaf, its centre and its corners pulled half way to it, the leaf grown by the level.
+void leafPoints(const Asset& asset, const Transform34& t, const scene::LodLevel& level, uint32_t stride, std::vector<glm::vec4>* out) {
+    const scene::CanopyGeometry& g = asset.tree.geometry;
+    const float alpha = g.leafTransparency.empty() ? 0.f : g.leafTransparency.front();
+    for (uint32_t r = 0; r < level.leaves; r += stride) {
+        const uint32_t begin = asset.lod.prefixIndices[r], end = asset.lod.prefixIndices[r + 1];
+        std::vector<uint32_t> vertices(g.indices.begin() + begin, g.indices.begin() + end);
+        std::sort(vertices.begin(), vertices.end());
+        vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+        glm::dvec3 centre(0.0);
+        for (uint32_t v : vertices) centre += glm::dvec3(g.positions[3 * v], g.positions[3 * v + 1], g.positions[3 * v + 2]) / double(vertices.size());
+        out->push_back(glm::vec4(glm::vec3(reference::transformPoint(t, centre)), alpha));
+        for (uint32_t v : vertices) {
+            const glm::dvec3 p(g.positions[3 * v], g.positions[3 * v + 1], g.positions[3 * v + 2]);
+            out->push_back(glm::vec4(glm::vec3(reference::transformPoint(t, centre + 0.5 * double(level.leafGrowth) * (p - centre))), alpha));
+        }
+    }
+}
+
+// The full-detail leaves of the instances within `radius` (horizontally) of `centre`, world space.
+reference::LightCasters castersNear(const Asset& asset, const std::vector<Transform34>& forest, glm::dvec3 centre, double radius) {
+    const scene::CanopyGeometry& g = asset.tree.geometry;
+    std::vector<reference::Triangle> triangles;
+    for (const Transform34& t : forest) {
+        if (glm::length(glm::dvec2(t[3] - centre.x, t[11] - centre.z)) > radius) continue;
+        for (size_t i = 0; i + 2 < g.indices.size(); i += 3) {
+            reference::Triangle tri;
+            glm::dvec3* corner[3] = {&tri.a, &tri.b, &tri.c};
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t v = g.indices[i + size_t(k)];
+                *corner[k] = reference::transformPoint(t, glm::dvec3(g.positions[3 * v], g.positions[3 * v + 1], g.positions[3 * v + 2]));
+            }
+            tri.leafId = g.leafIds[g.indices[i]];
+            tri.index = uint32_t(triangles.size());
+            triangles.push_back(tri);
+        }
+    }
+    std::vector<double> transparency(g.leafTransparency.begin(), g.leafTransparency.end());
+    if (transparency.empty()) transparency.assign(g.leafCount, 0.0);
+    return reference::LightCasters(std::move(triangles), std::move(transparency));
+}
+
+struct Bin {
+    float lo, hi;
+    std::vector<uint32_t> trees;
+    double offError = 0, onError = 0;
+    size_t offPoints = 0, onPoints = 0;
+    double onLeaves = 0;
+};
+
+// Up to `count` instances in view whose LOD distance falls in each bin, spread over the bin.
+void pickTrees(const Asset& asset, const std::vector<Transform34>& forest, const CascadeCamera& camera, uint32_t count,
+               std::vector<Bin>* bins) {
+    const glm::dvec3 eye(camera.position[0], camera.position[1], camera.position[2]);
+    const glm::dvec3 forward(camera.forward[0], camera.forward[1], camera.forward[2]);
+    for (Bin& bin : *bins) {
+        std::vector<std::pair<float, uint32_t>> inBin;
+        for (uint32_t i = 0; i < forest.size(); ++i) {
+            const glm::dvec3 d = glm::dvec3(forest[i][3], eye.y, forest[i][11]) - eye;
+            const float distance = scene::lodDistance(asset.lod, forest[i].data(), glm::vec3(eye));
+            if (glm::dot(d, forward) > 0.8 * glm::length(d) && distance >= bin.lo && distance < bin.hi) inBin.push_back({distance, i});
+        }
+        std::sort(inBin.begin(), inBin.end());
+        for (uint32_t k = 0; k < count && k < inBin.size(); ++k) bin.trees.push_back(inBin[k * inBin.size() / count].second);
+    }
+}
+
+double meanAbsoluteError(const std::vector<glm::vec4>& values, const std::vector<double>& exact) {
+    double sum = 0;
+    for (size_t i = 0; i < exact.size(); ++i) sum += std::abs(double(values[i].z) - exact[i]);
+    return exact.empty() ? 0.0 : sum / double(exact.size());
+}
+
+}  // namespace
+
+int runErrors(host::VulkanHost& host, Context* context, const Options& o) {
+    Asset asset;
+    if (!makeAsset(context, o.leaves, &asset)) return 1;
+    test::LightPassPtr offPass = makePass(context, o), onPass = makePass(context, o);
+    if (!offPass || !onPass) return 1;
+    const std::vector<Transform34> forest = bench::plantForest(o.instances, o.spacing, 7);
+    const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
+    render::LodDraws off, on;
+    const bool lightLod = o.passes != "shading", shadingLod = o.passes != "light";
+    if (!buildDraws(host, offPass.get(), asset, o, camera, forest, &off, &on) ||
+        recordFrame(host, onPass.get(), o, camera, lightLod ? on.lightDraws() : off.lightDraws()) < 0)
+        return 1;
+    std::vector<Bin> bins = {{0.f, 10.f, {}}, {10.f, 30.f, {}}, {30.f, 60.f, {}}, {60.f, 100.f, {}}};
+    pickTrees(asset, forest, camera, o.binTrees, &bins);
+    const glm::dvec3 light = glm::normalize(glm::dvec3(o.light[0], o.light[1], o.light[2]));
+    const uint32_t stride = std::max(1u, asset.lod.leafCount / 150);
+    const LightCascadesInfo offInfo = lightCascadesInfo(offPass.get()), onInfo = lightCascadesInfo(onPass.get());
+    for (Bin& bin : bins) {
+        for (uint32_t tree : bin.trees) {
+            const Transform34& t = forest[tree];
+            const reference::LightCasters casters = castersNear(asset, forest, glm::dvec3(t[3], 0.0, t[11]), 15.0);
+            const uint32_t k = shadingLod ? on.instanceLeaves()[tree] : asset.lod.leafCount;
+            for (int lodOn = 0; lodOn < 2; ++lodOn) {
+                std::vector<glm::vec4> points;
+                leafPoints(asset, t, scene::lodLevel(asset.lod, lodOn ? k : asset.lod.leafCount), lodOn ? std::max(1u, k / 150) : stride, &points);
+                std::vector<double> exact;
+                for (const glm::vec4& p : points) exact.push_back(casters.transmittance(glm::dvec3(p), light, 1e-4));
+                const std::vector<glm::vec4> v = test::evaluateCascades(host, lodOn ? onInfo : offInfo, points);
+                if (v.size() != points.size()) return 1;
+                (lodOn ? bin.onError : bin.offError) += meanAbsoluteError(v, exact) * double(points.size());
+                (lodOn ? bin.onPoints : bin.offPoints) += points.size();
+            }
+            bin.onLeaves += double(k) / double(bin.trees.size());
+        }
+    }
+    double offBeyond = 0, onBeyond = 0, nOff = 0, nOn = 0;
+    for (const Bin& bin : bins) {
+        if (bin.trees.empty()) continue;
+        const double offMae = bin.offError / double(bin.offPoints), onMae = bin.onError / double(bin.onPoints);
+        std::printf("lod_error bin=%.0f-%.0f trees=%zu points_off=%zu points_on=%zu off_mae=%.4f on_mae=%.4f delta=%.4f leaves_on=%.0f\n",
+                    double(bin.lo), double(bin.hi), bin.trees.size(), bin.offPoints, bin.onPoints, offMae, onMae, onMae - offMae, bin.onLeaves);
+        if (bin.lo >= 30.f && bin.hi <= o.shadowDistance) offBeyond += bin.offError, onBeyond += bin.onError, nOff += double(bin.offPoints), nOn += double(bin.onPoints);
+    }
+    if (nOff > 0)
+        std::printf("lod_error_beyond from=30 to=%.0f off_mae=%.4f on_mae=%.4f delta=%.4f\n", double(o.shadowDistance), offBeyond / nOff,
+                    onBeyond / nOn, onBeyond / nOn - offBeyond / nOff);
+    return 0;
+}
+
+// ---- --images ----
+namespace {
+
+struct ImageDiff {
+    uint32_t coveredOff = 0, coveredOn = 0, union_ = 0, differing = 0;
+    double meanAbs = 0;              // over the pixels either image covers, 0..255, RGB averaged
+    double block4 = 0, block16 = 0;  // the same over 4x4 / 16x16-pixel block means (how it looks from further away)
+    glm::dvec3 meanOff{0.0}, meanOn{0.0};
+    uint32_t x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // the box of the covered pixels
+};
+
+// Mean |a - b| of `block` x `block` block means (RGB, 0..255), over the blocks either image covers.
+double blockDifference(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, VkExtent2D e, uint32_t block) {
+    double sum = 0;
+    uint32_t blocks = 0;
+    for (uint32_t by = 0; by < e.height; by += block)
+        for (uint32_t bx = 0; bx < e.width; bx += block) {
+            glm::dvec3 ma(0.0), mb(0.0);
+            bool covered = false;
+            uint32_t n = 0;
+            for (uint32_t y = by; y < std::min(e.height, by + block); ++y)
+                for (uint32_t x = bx; x < std::min(e.width, bx + block); ++x, ++n) {
+                    const size_t i = 4 * (size_t(y) * e.width + x);
+                    covered = covered || a[i + 3] > 0 || b[i + 3] > 0;
+                    ma += glm::dvec3(a[i], a[i + 1], a[i + 2]), mb += glm::dvec3(b[i], b[i + 1], b[i + 2]);
+                }
+            if (!covered) continue;
+            const glm::dvec3 d = glm::abs(ma - mb) / double(n);
+            sum += (d.x + d.y + d.z) / 3.0;
+            ++blocks;
+        }
+    return blocks ? sum / blocks : 0.0;
+}
+
+// Covered = the tree's pixels (alpha 1; the sky clears to alpha 0). Differing: a channel off by more than 8/255.
+// The diff image: 255 - 4 |a - b| per channel.
+ImageDiff compareImages(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b, VkExtent2D e, std::vector<uint8_t>* diffImage) {
+    ImageDiff d;
+    d.x0 = e.width, d.y0 = e.height;
+    diffImage->assign(a.size(), 255);
+    for (size_t i = 0; i < a.size(); i += 4) {
+        const bool inA = a[i + 3] > 0, inB = b[i + 3] > 0;
+        if (inA || inB) {
+            const uint32_t x = uint32_t((i / 4) % e.width), y = uint32_t((i / 4) / e.width);
+            d.x0 = std::min(d.x0, x), d.y0 = std::min(d.y0, y), d.x1 = std::max(d.x1, x + 1), d.y1 = std::max(d.y1, y + 1);
+        }
+        d.coveredOff += inA, d.coveredOn += inB;
+        int worst = 0;
+        for (int k = 0; k < 3; ++k) {
+            const int delta = std::abs(int(a[i + k]) - int(b[i + k]));
+            worst = std::max(worst, delta);
+            (*diffImage)[i + k] = uint8_t(255 - std::min(255, 4 * delta));
+        }
+        if (!inA && !inB) continue;
+        ++d.union_;
+        d.meanAbs += (std::abs(int(a[i]) - int(b[i])) + std::abs(int(a[i + 1]) - int(b[i + 1])) + std::abs(int(a[i + 2]) - int(b[i + 2]))) / 3.0;
+        d.differing += worst > 8 ? 1u : 0u;
+        if (inA) d.meanOff += glm::dvec3(a[i], a[i + 1], a[i + 2]);
+        if (inB) d.meanOn += glm::dvec3(b[i], b[i + 1], b[i + 2]);
+    }
+    if (d.union_ > 0) d.meanAbs /= d.union_;
+    d.block4 = blockDifference(a, b, e, 4), d.block16 = blockDifference(a, b, e, 16);
+    if (d.coveredOff > 0) d.meanOff /= double(d.coveredOff);
+    if (d.coveredOn > 0) d.meanOn /= double(d.coveredOn);
+    return d;
+}
+
+// The part of the image around the tree (its box and a margin of 8 pixels), opaque.
+bool savePng(const std::string& path, VkExtent2D extent, const std::vector<uint8_t>& rgba, const ImageDiff& box) {
+    const uint32_t x0 = box.x0 > 8 ? box.x0 - 8 : 0, y0 = box.y0 > 8 ? box.y0 - 8 : 0;
+    const uint32_t x1 = std::min(extent.width, std::max(box.x1, x0 + 1) + 8), y1 = std::min(extent.height, std::max(box.y1, y0 + 1) + 8);
+    std::vector<uint8_t> crop;
+    for (uint32_t y = y0; y < y1; ++y)
+        for (uint32_t x = x0; x < x1; ++x) {
+            const size_t i = 4 * (size_t(y) * extent.width + x);
+            crop.insert(crop.end(), {rgba[i], rgba[i + 1], rgba[i + 2], 255});
+        }
+    std::string error;
+    if (image::writePng(path, x1 - x0, y1 - y0, crop.data(), &error)) return true;
+    std::fprintf(stderr, "error: %s\n", error.c_str());
+    return false;
+}
+
+}  // namespace
+
+// One tree seen from 10, 30 and 100 m (eye at the crown's centre height), LOD off and on in both
+// passes; images DIR/lod_<d>m_{off,on,diff}.png and one line per distance:
+//   lod_image distance=<m> leaves=<k> growth=<g> leaf_px=<p> covered_off=<n> covered_on=<n>
+//             mean_abs_diff=<0..255> block4_diff=.. block16_diff=.. differing=<fraction> mean_off=<r,g,b> mean_on=<r,g,b>
+// (images cropped to the tree).
+int runImages(host::VulkanHost& host, Context* context, const Options& o) {
+    Asset asset;
+    if (!makeAsset(context, o.leaves, &asset)) return 1;
+    Options single = o;
+    single.instances = 1;
+    test::LightPassPtr pass = makePass(context, single);
+    bench::LodMainPass main(host, asset.tree.geometry, {o.width, o.height});
+    if (!pass || !main.ok()) return 1;
+    const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
+    const glm::vec3 light(o.light[0], o.light[1], o.light[2]);
+    for (float distance : {10.f, 30.f, 100.f}) {
+        CascadeCamera camera = bench::forestCamera(distance + 3.f * asset.lod.crownRadius + 5.f);
+        const glm::vec3 eye = asset.lod.crownCentre - glm::vec3(0.f, 0.f, distance + asset.lod.crownRadius);
+        for (int k = 0; k < 3; ++k) camera.position[k] = eye[k], camera.forward[k] = k == 2 ? 1.f : 0.f;
+        camera.aspect = float(o.width) / float(o.height);
+        render::LodDraws off, on;
+        if (!buildDraws(host, pass.get(), asset, single, camera, one, &off, &on)) return 1;
+        const glm::mat4 viewProj = viewProjection(camera, o);
+        std::vector<uint8_t> images[2];
+        for (int lodOn = 0; lodOn < 2; ++lodOn) {
+            if (recordFrame(host, pass.get(), single, camera, lodOn ? on.lightDraws() : off.lightDraws()) < 0 ||
+                main.render(viewProj, mainDraws(asset, one, viewProj, lodOn ? &on : nullptr), lightCascadesInfo(pass.get()), light) < 0)
+                return 1;
+            images[lodOn] = main.readColor();
+        }
+        std::vector<uint8_t> diffImage;
+        const ImageDiff d = compareImages(images[0], images[1], main.extent(), &diffImage);
+        const std::string stem = o.imagesDir + "/lod_" + std::to_string(int(distance)) + "m_";
+        if (!savePng(stem + "off.png", main.extent(), images[0], d) || !savePng(stem + "on.png", main.extent(), images[1], d) ||
+            !savePng(stem + "diff.png", main.extent(), diffImage, d))
+            return 1;
+        const scene::LodLevel level = scene::lodLevel(asset.lod, on.instanceLeaves()[0]);
+        const float pixels = scene::lodLeafPixels(asset.lod, 1.f, scene::lodDistance(asset.lod, one[0].data(), eye), camera.tanHalfFovY, float(o.height));
+        std::printf("lod_image distance=%.0f leaves=%u growth=%.3f leaf_px=%.2f covered_off=%u covered_on=%u mean_abs_diff=%.3f "
+                    "block4_diff=%.3f block16_diff=%.3f differing=%.4f mean_off=%.1f,%.1f,%.1f mean_on=%.1f,%.1f,%.1f\n",
+                    double(distance), level.leaves, double(level.leafGrowth), double(pixels), d.coveredOff, d.coveredOn, d.meanAbs,
+                    d.block4, d.block16, d.union_ ? double(d.differing) / d.union_ : 0.0, d.meanOff.x, d.meanOff.y, d.meanOff.z,
+                    d.meanOn.x, d.meanOn.y, d.meanOn.z);
+    }
+    return 0;
+}

@@ -1,0 +1,36 @@
+# lod_bench_smoke: canopy_bench_lod with tiny configurations under validation; checks the FORM of its
+# output lines (never a timing value) and that bad LOD thresholds are refused by name.
+function(run_and_check label)
+  cmake_parse_arguments(ARG "" "" "COMMAND;EXPECT" ${ARGN})
+  execute_process(COMMAND ${ARG_COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message("${out}")
+  if(out MATCHES "CANOPY_NO_DEVICE")
+    message("CANOPY_NO_DEVICE")
+    return()
+  endif()
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${label} exited with ${rc}\n${err}")
+  endif()
+  foreach(pattern IN LISTS ARG_EXPECT)
+    if(NOT out MATCHES "${pattern}")
+      message(FATAL_ERROR "${label}: no output line matches '${pattern}'\n${err}")
+    endif()
+  endforeach()
+endfunction()
+
+set(num "[0-9]+\\.[0-9]+")
+run_and_check(canopy_bench_lod
+  COMMAND ${BENCH} --instances 40 --leaves 200 --map 64 --reps 2 --warmup 1 --spacing 8
+  EXPECT "device: "
+         "lod_time instances=40 map=64 cascades=3 off_ms=${num} on_ms=${num} speedup=${num}\n"
+         "lod_leaves cascade=2 off=[0-9]+ on=[0-9]+ ratio=${num}\n"
+         "lod_shading_leaves off=[0-9]+ on=[0-9]+ ratio=${num}\n")
+run_and_check(canopy_bench_lod_errors
+  COMMAND ${BENCH} --errors --instances 40 --leaves 200 --map 64 --spacing 8 --bin-trees 1
+  EXPECT "lod_error bin=10-30 trees=1 points_off=[0-9]+ points_on=[0-9]+ off_mae=${num} on_mae=${num} delta=-?${num} leaves_on=[0-9]+\n")
+foreach(bad "--lod-lowest-px;9" "--lod-full-px;nan")
+  execute_process(COMMAND ${BENCH} ${bad} RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+  if(rc EQUAL 0 OR NOT err MATCHES "Pixels|--lod")
+    message(FATAL_ERROR "canopy_bench_lod ${bad} was not refused by name: rc ${rc}, '${err}'")
+  endif()
+endforeach()
