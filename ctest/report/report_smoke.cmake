@@ -14,6 +14,13 @@ foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs
     message(FATAL_ERROR "canopy report: no PASS/MISS line for '${name}'\n${err}")
   endif()
 endforeach()
+# Level of detail: the speedup's goal is a floor, the error growth's a ceiling.
+if(NOT out MATCHES "\nlod_forest_speedup: ${num}\n" OR NOT out MATCHES "\n(PASS|MISS) lod_forest_speedup ${num} \\(goal >= ${num} on lavapipe\\)\n")
+  message(FATAL_ERROR "canopy report: no headline and PASS/MISS line for 'lod_forest_speedup'\n${err}")
+endif()
+if(NOT out MATCHES "\nlod_error_growth_beyond_30m: -?${num}\n" OR NOT out MATCHES "\n(PASS|MISS) lod_error_growth_beyond_30m -?${num} \\(goal <= ${num} on lavapipe\\)\n")
+  message(FATAL_ERROR "canopy report: no headline and PASS/MISS line for 'lod_error_growth_beyond_30m'\n${err}")
+endif()
 # The peers' findings (no goal): the dominating methods (or none) and the best error per ms.
 if(NOT out MATCHES "(^|\n)peer_pareto_dominated_by: (none|[a-z0-9_]+(,[a-z0-9_]+)*)\n")
   message(FATAL_ERROR "canopy report: no 'peer_pareto_dominated_by: none|METHOD,...' line\n${err}")
@@ -35,7 +42,7 @@ file(READ "${OUT}/report.md" md)
 foreach(section "# Canopy measurement report" "## Machine" "## Headlines" "## Bake: error against run time"
                 "## Light map: self-shadow error" "## Light pass against a depth-only shadow pass"
                 "## Whole frame" "## Growth with the leaf count" "## Cube and map size" "## Against its peers"
-                "### default tree" "### birch" "## Commands run")
+                "### default tree" "### birch" "## Level of detail" "## Commands run")
   string(FIND "${md}" "${section}" at)
   if(at LESS 0)
     message(FATAL_ERROR "canopy report: report.md has no section '${section}'")

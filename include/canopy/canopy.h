@@ -342,8 +342,9 @@ struct FoliageMeshDesc {
 };
 
 struct FoliageMesh;
-// Memory entries "foliage_mesh.vertices", ".indices", ".alpha_masks", ".staging": the bytes of one
-// asset, the same whatever the number of instances drawn (HostBuffers: only the masks).
+// Memory entries "foliage_mesh.vertices", ".indices", ".alpha_masks", ".staging" (and with leafGrowth,
+// ".leaf_centres", ".leaf_centre_staging"): the bytes of one asset, the same whatever the number of
+// instances drawn (HostBuffers: only the masks).
 Result queryFoliageMeshMemory(Context* context, const FoliageMeshDesc& desc, MemoryReport* outReport) noexcept;
 Result createFoliageMesh(Context* context, const FoliageMeshDesc& desc, FoliageMesh** outMesh) noexcept;
 // The indices a draw of the whole mesh reads (CpuArrays: after dropping non-foliage triangles).

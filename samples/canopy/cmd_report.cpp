@@ -1,5 +1,5 @@
 // `canopy report`: runs the measurement tools (canopy_bake_error, canopy_lighting_error,
-// canopy_bench_light, canopy_bench_frame, canopy_peers) as child processes, adds a growth sweep over
+// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_bench_lod) as child processes, adds a growth sweep over
 // the leaf count, and writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
 // DIR/data/) and every tool's raw output (DIR/raw/). Ends by printing the headline figures as
 // `name: value` lines followed by PASS/MISS against the goals (kGoals, the one table of them).
@@ -38,6 +38,8 @@ constexpr Goal kGoals[] = {
     {"bake_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"light_pass_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"frame_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
+    {"lod_forest_speedup", 3.0, Better::Higher, "docs/lod.md"},
+    {"lod_error_growth_beyond_30m", 0.01, Better::Lower, "docs/lod.md"},
 };
 
 const Goal& goal(const char* name) {
@@ -56,7 +58,7 @@ struct ReportOptions {
 
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
-    std::string bakeError, lightingError, benchLight, benchFrame, peers;
+    std::string bakeError, lightingError, benchLight, benchFrame, peers, benchLod;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -80,7 +82,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->lightingError, "canopy_lighting_error"},
                                                         {&out->benchLight, "canopy_bench_light"},
                                                         {&out->benchFrame, "canopy_bench_frame"},
-                                                        {&out->peers, "canopy_peers"}};
+                                                        {&out->peers, "canopy_peers"},
+                                                        {&out->benchLod, "canopy_bench_lod"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -139,6 +142,12 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
                                          rawDir));
     for (const std::string& scene : sweep.peerScenes)
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
+    for (size_t i = 0; i < sweep.lodSettings.size(); ++i) {
+        const std::vector<std::string>& setting = sweep.lodSettings[i].args;
+        m->lodTime.push_back(runTool("lod_time_" + std::to_string(i), tools.benchLod, with(sweep.lodTime, setting), rawDir));
+        m->lodErrors.push_back(runTool("lod_errors_" + std::to_string(i), tools.benchLod, with(sweep.lodErrors, setting), rawDir));
+    }
+    m->lodImages = runTool("lod_images", tools.benchLod, with({"--images", rawDir.parent_path().string()}, sweep.lodImages), rawDir);
     m->loadAfter = loadAverage();
     return true;
 }
@@ -186,6 +195,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
     out.push_back({"frame_time_growth_10x_leaves", &goal("frame_time_growth_10x_leaves"), g.frame.worst(), "",
                    "canopy_bench_frame Canopy frame, " + sweep.growthFrameSize + ", worst decade of " + range});
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
+    for (Headline& h : lodHeadlines(m, goal("lod_forest_speedup"), goal("lod_error_growth_beyond_30m"))) out.push_back(std::move(h));
     return out;
 }
 
@@ -246,6 +256,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writeGrowthSection(md, in, g);
     writeSizesSection(md, in);
     writePeersSection(md, in);
+    writeLodSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
     return md.str();
 }
@@ -331,7 +342,7 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("-o,--output", options->outDir, "Output folder (created)")->capture_default_str();
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
-                    "canopy_peers (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
+                    "canopy_peers, canopy_bench_lod (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });
 }

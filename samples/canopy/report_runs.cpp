@@ -236,6 +236,17 @@ Sweep makeSweep(bool quick) {
                    Args{"--sizes", "128,256", "--reps", "1", "--warmup", "1", "--points-per-leaf", "1", "--wood-points", "200",
                         "--shade-lookups", "16384", "--flicker-frames", "3"});
     s.peerHeadlineMap = pick(1024u, 256u);
+    s.lodSettings = {{"default (full detail to 4 px leaves, light at the shading level)", {}},
+                     {"shading to 12 px, light by its own texels (2)", {"--lod-full-px", "12", "--lod-light-own", "--lod-light-texels", "2"}},
+                     {"shading to 8 px, light coarser below 4 texels", {"--lod-full-px", "8", "--lod-light-texels", "4"}}};
+    if (quick) s.lodSettings.resize(1);
+    s.lodTime = pick(Args{"--reps", "5", "--warmup", "1"},
+                     Args{"--instances", "100", "--spacing", "12", "--leaves", "500", "--map", "256", "--size", "320x180", "--reps",
+                          "2", "--warmup", "1"});
+    // 100 trees 12 m apart reach beyond 30 m: the error headline has trees to read.
+    s.lodErrors = pick(Args{"--errors"}, Args{"--errors", "--instances", "100", "--spacing", "12", "--leaves", "500", "--map", "256",
+                                               "--size", "320x180", "--bin-trees", "1"});
+    s.lodImages = pick(Args{}, Args{"--leaves", "500", "--map", "256", "--size", "320x180"});
     return s;
 }
 
@@ -246,6 +257,9 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&growthLightPaired);
     for (const ToolRun& r : growthFrame) out.push_back(&r);
     for (const ToolRun& r : peers) out.push_back(&r);
+    for (const ToolRun& r : lodTime) out.push_back(&r);
+    for (const ToolRun& r : lodErrors) out.push_back(&r);
+    out.push_back(&lodImages);
     return out;
 }
 

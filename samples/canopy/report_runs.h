@@ -85,6 +85,14 @@ struct Sweep {
     std::vector<std::string> peerScenes;
     std::vector<std::string> peers;  // arguments besides --scene
     uint32_t peerHeadlineMap = 1024; // peer_best_error_per_ms is read at this map size
+    // Level of detail (canopy_bench_lod): one timing and one error run per setting (the first is the
+    // headlines'), arguments common to all, and the image run's.
+    struct LodSetting {
+        std::string label;
+        std::vector<std::string> args;
+    };
+    std::vector<LodSetting> lodSettings;
+    std::vector<std::string> lodTime, lodErrors, lodImages;
 };
 Sweep makeSweep(bool quick);
 
@@ -93,6 +101,8 @@ struct Measurements {
     ToolRun bake, lighting, light, frame, growthLight, growthLightPaired;
     std::vector<ToolRun> growthBake, growthFrame;   // one per growth leaf count
     std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
+    std::vector<ToolRun> lodTime, lodErrors;        // one per Sweep::lodSettings entry
+    ToolRun lodImages;
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

@@ -46,6 +46,11 @@ void writeGrowthSection(std::ostream& md, ReportInput& in, const GrowthData& gro
 void writeSizesSection(std::ostream& md, ReportInput& in);
 void writeCommandsSection(std::ostream& md, ReportInput& in, bool haveGnuplot);
 
+// ---- level of detail (report_lod.cpp) ----
+void writeLodSection(std::ostream& md, ReportInput& in);
+// lod_forest_speedup and lod_error_growth_beyond_30m, against their goals.
+std::vector<Headline> lodHeadlines(const Measurements& m, const Goal& speedup, const Goal& errorGrowth);
+
 // ---- peers (report_peers.cpp) ----
 void writePeersSection(std::ostream& md, ReportInput& in);
 // peer_pareto_dominated_by and peer_best_error_per_ms.
