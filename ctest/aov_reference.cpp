@@ -35,7 +35,10 @@ const scene::Texture* maskTexture(const scene::Scene& s, const scene::Primitive&
 
 }  // namespace
 
-std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& s) {
+std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced) {
+    // Instance sets are flattened: every instance's triangles in world space, its leaves its own.
+    const scene::Scene flat = instanced.instanceSets.empty() ? scene::Scene{} : scene::expandInstances(instanced);
+    const scene::Scene& s = instanced.instanceSets.empty() ? instanced : flat;
     std::vector<reference::Triangle> triangles;
     std::vector<double> transparency(s.leaves.size());
     for (size_t i = 0; i < s.leaves.size(); ++i) transparency[i] = s.leaves[i].transparency;
@@ -66,7 +69,11 @@ std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& s) {
             triangles.push_back(tri);
         }
     }
-    auto holds = [masked](uint32_t index, const reference::Hit& hit) {
+    // The textures outlive `s` when it is the flattened copy: the masks keep their own.
+    auto textures = std::make_shared<std::vector<scene::Texture>>(s.textures);
+    for (MaskedTriangle& m : *masked)
+        if (m.texture) m.texture = &(*textures)[size_t(m.texture - s.textures.data())];
+    auto holds = [masked, textures](uint32_t index, const reference::Hit& hit) {
         const MaskedTriangle& m = (*masked)[index];
         if (!m.texture) return true;
         const glm::vec2 uv = m.uv[0] * float(1.0 - hit.u - hit.v) + m.uv[1] * float(hit.u) + m.uv[2] * float(hit.v);

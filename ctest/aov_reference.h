@@ -17,7 +17,8 @@
 namespace canopy::test {
 
 // Foliage triangles (leaf id, the leaf's transparency; alpha-masked materials are tested at the
-// hit's uv) and occluder triangles (opaque) of `scene` in world space; receivers do not cast.
+// hit's uv) and occluder triangles (opaque) of `scene` in world space (instance sets flattened);
+// receivers do not cast.
 std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& scene);
 
 // Per-pixel AOV planes as canopy render writes them: P + class and V, row-major.

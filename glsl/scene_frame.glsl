@@ -2,21 +2,32 @@
 #ifndef SCENE_FRAME_GLSL
 #define SCENE_FRAME_GLSL
 
+#include "canopy/canopy_layouts.h"
+
+const int kMaxShadowCascades = 4;
+
 layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     mat4 viewProj;        // world -> camera clip
-    mat4 lightViewProj;   // world -> shadow map clip (x,y in [-1,1] span the map, z in [0,1])
-    vec4 cameraPosition;  // xyz
-    vec4 toLight;         // xyz: unit vector towards the light; w: normal offset (world units)
-    vec4 lightColor;      // rgb; w: depth bias (shadow map depth units)
+    mat4 shadowViewProj[kMaxShadowCascades];  // world -> depth-map layer clip (x,y in [-1,1] span it, z in [0,1])
+    vec4 shadowParams[kMaxShadowCascades];    // x: normal offset (world units), y: depth bias (depth units),
+                                              // z: texel (uv), w: window margin (clip units; 0 with one layer)
+    vec4 cameraPosition;  // xyz; w: depth-map cascade count
+    vec4 toLight;         // xyz: unit vector towards the light
+    vec4 lightColor;      // rgb
     vec4 ambientColor;    // rgb; w: Canopy receivers' transmittance constant log(a)/(1 - a), a = canopy.z
-    vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: shadow texel (uv),
+    vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: 0,
                           // w: 1 = the depth shadow map was rendered this frame (Canopy: occluders)
-    mat4 worldToLight;    // Canopy: LightMapInfo::worldToLight
     vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
 } frame;
 
-layout(set = 1, binding = 1) uniform sampler2DShadow shadowMap;  // baseline: all casters; Canopy: occluders only
-layout(set = 1, binding = 2) uniform sampler2D lightMap;          // Canopy light map (a 1x1 empty map in baseline)
+// Baseline: all casters; Canopy: occluders only. One layer per cascade.
+layout(set = 1, binding = 1) uniform sampler2DArrayShadow shadowMap;
+// Canopy's light map (lightCascadesInfo: one layer per cascade; a 1x1 empty layer without a light
+// pass) and its per-cascade matrices (canopy::CascadeShadingBlock), read through canopy_cascades.glsl.
+layout(set = 1, binding = 2) uniform sampler2DArray lightMap;
+layout(set = 1, binding = 3, std140) uniform LightCascades {
+    CascadeShading lightCascades;
+};
 
 #endif

@@ -13,6 +13,7 @@
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
 #include "canopy_lighting.glsl"
+#include "canopy_cascades.glsl"
 
 // The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
 // compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
@@ -47,19 +48,62 @@ layout(location = 1) out vec4 outAovPosition;    // xyz world position, w class 
 layout(location = 2) out vec4 outAovNormal;      // xyz world shading normal
 layout(location = 3) out vec4 outAovVisibility;  // x: V of light 0 (y, z, w: lights 1-3 when there are more)
 
+// The depth-map cascade holding a point: the first layer whose window, less its margin, contains
+// it; -1 outside every layer (lit). One layer: its whole window (no margin), as a single map.
+int shadowCascade(vec3 worldPosition) {
+    const int count = int(frame.cameraPosition.w);
+    for (int c = 0; c < count && c < kMaxShadowCascades; ++c) {
+        const vec2 ndc = (frame.shadowViewProj[c] * vec4(worldPosition, 1.0)).xy;
+        if (max(abs(ndc.x), abs(ndc.y)) <= 1.0 - frame.shadowParams[c].w) return c;
+    }
+    return -1;
+}
+
 // 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit.
 float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
-    vec4 clip = frame.lightViewProj * vec4(worldPosition + normalTowardsLight * frame.toLight.w, 1.0);
+    const int c = shadowCascade(worldPosition);
+    if (c < 0) return 1.0;
+    const vec4 params = frame.shadowParams[c];
+    vec4 clip = frame.shadowViewProj[c] * vec4(worldPosition + normalTowardsLight * params.x, 1.0);
     vec3 ndc = clip.xyz / clip.w;
     vec2 uv = ndc.xy * 0.5 + 0.5;
-    float depth = ndc.z - frame.lightColor.w;
+    float depth = ndc.z - params.y;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || depth > 1.0) return 1.0;
-    if (kPcf == 0) return texture(shadowMap, vec3(uv, depth));
+    if (kPcf == 0) return texture(shadowMap, vec4(uv, float(c), depth));
     float sum = 0.0;
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x)
-            sum += texture(shadowMap, vec3(uv + vec2(x, y) * frame.options.z, depth));
+            sum += texture(shadowMap, vec4(uv + vec2(x, y) * params.z, float(c), depth));
     return sum / 9.0;
+}
+
+// Canopy's light map at a point: the cascade's sample and the next one's with the blend weight
+// (canopy_cascades.glsl). One cascade (a single tree's fitted map): its texel, no window margin, as
+// canopyFetchLightMap reads a single map.
+int lightMapSamples(vec3 worldPosition, out CanopyLightSample first, out CanopyLightSample next, out float blend) {
+    if (int(lightCascades.selection.x) == 1) {
+        first = canopyFetchCascade(lightMap, lightCascades.worldToLight[0], 0, worldPosition);
+        next = first;
+        blend = 0.0;
+        return 0;
+    }
+    return canopyCascadeSamples(lightMap, lightCascades, worldPosition, first, next, blend);
+}
+
+// L_i of a leaf (before the occluders' shadow): Eq. 4 clamped, or the transmittance model.
+float leafLight(CanopyLightSample s) {
+    // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
+    // [0, 1] (a darkening factor, as the paper describes it).
+    return kModel == 0 ? clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0)
+           : canopyIsEmpty(s) ? 1.0
+                              : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+}
+
+// The receivers' visibility (sect. 3.3).
+float receiverLight(CanopyLightSample s) {
+    return canopyIsEmpty(s) ? 1.0
+                            : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
+                                                   frame.ambientColor.w);
 }
 
 void main() {
@@ -92,22 +136,19 @@ void main() {
     } else {
         bool isLeaf = kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5;
         // Ambient-only frames read no light map at all.
-        CanopyLightSample s;
+        CanopyLightSample s, sNext;
         s.inside = false;
+        sNext.inside = false;
+        float blend = 0.0;
         float occluderShadow = 1.0;
         if (wantDirect) {
-            s = canopyFetchLightMap(lightMap, frame.worldToLight, inWorldPosition);
+            lightMapSamples(inWorldPosition, s, sNext, blend);
             vec3 n2l = dot(geometricNormal, l) >= 0.0 ? geometricNormal : -geometricNormal;
             if (kDepthMap != 0) occluderShadow = shadowFactor(inWorldPosition, n2l);
         }
         if (isLeaf) {
-            float alpha = draw.leaf.x;
-            // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
-            // [0, 1] (a darkening factor, as the paper describes it).
-            float li = kModel == 0 ? clamp(canopyEq4(s, alpha), 0.0, 1.0)
-                       : canopyIsEmpty(s) ? 1.0
-                                          : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar),
-                                                                 draw.leaf.z);
+            float li = leafLight(s);
+            if (blend > 0.0) li = mix(li, leafLight(sNext), blend);
             li *= occluderShadow;
             if (wantDirect) directVisibility = li;
             // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
@@ -118,9 +159,8 @@ void main() {
                                               : albedo.rgb * frame.ambientColor.rgb;
             if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * direct;
         } else {
-            float visibility = canopyIsEmpty(s) ? 1.0
-                               : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
-                                                      frame.ambientColor.w);
+            float visibility = receiverLight(s);
+            if (blend > 0.0) visibility = mix(visibility, receiverLight(sNext), blend);
             visibility *= occluderShadow;
             if (wantDirect) directVisibility = visibility;
             if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;

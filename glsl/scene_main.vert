@@ -7,11 +7,18 @@
 // renderer packs a 32-byte vertex and aliases them onto the position; the driver drops the fetch).
 layout(constant_id = 5) const int kBakedAmbient = 0;
 
-layout(location = 0) in vec3 inPosition;
+layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
 layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
+// The instance (samples/renderer/shader_interface.h, InstanceRecord): object -> world rows, normal rows.
+layout(location = 5) in vec4 inRow0;
+layout(location = 6) in vec4 inRow1;
+layout(location = 7) in vec4 inRow2;
+layout(location = 8) in vec4 inNormalRow0;
+layout(location = 9) in vec4 inNormalRow1;
+layout(location = 10) in vec4 inNormalRow2;
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
@@ -20,10 +27,13 @@ layout(location = 3) out vec3 outAmbientFront;
 layout(location = 4) out vec3 outAmbientBack;
 
 void main() {
-    outWorldPosition = inPosition;
-    outNormal = inNormal;
+    const vec4 p = vec4(inPosition, 1.0);
+    outWorldPosition = vec3(dot(inRow0, p), dot(inRow1, p), dot(inRow2, p));
+    const vec3 n = vec3(dot(inNormalRow0.xyz, inNormal), dot(inNormalRow1.xyz, inNormal), dot(inNormalRow2.xyz, inNormal));
+    // A flattened instance maps some normals to zero: keep the object's direction (never a NaN downstream).
+    outNormal = dot(n, n) > 1e-30 ? n : (dot(inNormal, inNormal) > 1e-30 ? inNormal : vec3(0.0, 1.0, 0.0));
     outTexcoord = inTexcoord;
     outAmbientFront = kBakedAmbient != 0 ? inAmbientFront : vec3(0.0);
     outAmbientBack = kBakedAmbient != 0 ? inAmbientBack : vec3(0.0);
-    gl_Position = frame.viewProj * vec4(inPosition, 1.0);
+    gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

@@ -52,7 +52,9 @@ add_library(canopy_scene STATIC
   scene/scene.cpp
   scene/scene_bake.cpp
   scene/classify.cpp
-  scene/procedural_tree.cpp)
+  scene/instancing.cpp
+  scene/procedural_tree.cpp
+  scene/procedural_forest.cpp)
 add_library(canopy::scene ALIAS canopy_scene)
 set_target_properties(canopy_scene PROPERTIES EXPORT_NAME scene)
 target_link_libraries(canopy_scene PUBLIC canopy)

@@ -1,8 +1,8 @@
 // canopy_aov_error: the error of a frame's V against the exact ray cast, from the AOVs `canopy render
 // --aov` wrote (issue 13 item 5, the yardstick of every lighting change).
 //
-//   canopy_aov_error AOV.exr [SCENE.gltf] [--leaves N --seed S --no-ground] [--foliage/--occluder/--receiver NAME]
-//                    [--stride K] [--self-distance D]
+//   canopy_aov_error AOV.exr [SCENE.gltf] [--leaves N --seed S --no-ground] [--forest K --forest-spacing D
+//                    --forest-assets A] [--foliage/--occluder/--receiver NAME] [--stride K] [--self-distance D]
 //
 // The scene options are those the frame was rendered with (the same scene is rebuilt or reloaded).
 // From every pixel's P (class foliage, occluder or receiver) a ray goes towards the light of AOV.json;
@@ -31,7 +31,8 @@ namespace {
 
 struct Options {
     std::string aovPath, scenePath;
-    uint32_t leaves = 4000, seed = 1, stride = 1;
+    uint32_t leaves = 4000, seed = 1, stride = 1, forest = 0, forestAssets = 3;
+    float forestSpacing = 6.f;
     bool noGround = false;
     double selfDistance = 1e-3;
     std::vector<std::string> foliage, occluder, receiver;
@@ -48,15 +49,17 @@ bool parseArgs(int argc, char** argv, Options* o) {
             return argv[++i];
         };
         const char* v = nullptr;
-        if (a == "--leaves" || a == "--seed" || a == "--stride") {
+        if (a == "--leaves" || a == "--seed" || a == "--stride" || a == "--forest" || a == "--forest-assets") {
             if (!(v = value(a.c_str()))) return false;
             char* end = nullptr;
             const unsigned long n = std::strtoul(v, &end, 10);
             if (*end || n == 0 || n > 100000000ul) return std::fprintf(stderr, "canopy_aov_error: %s %s\n", a.c_str(), v), false;
-            (a == "--leaves" ? o->leaves : a == "--seed" ? o->seed : o->stride) = uint32_t(n);
-        } else if (a == "--self-distance") {
+            (a == "--leaves" ? o->leaves : a == "--seed" ? o->seed : a == "--stride" ? o->stride : a == "--forest" ? o->forest
+                                                                                                        : o->forestAssets) = uint32_t(n);
+        } else if (a == "--self-distance" || a == "--forest-spacing") {
             if (!(v = value(a.c_str()))) return false;
-            o->selfDistance = std::strtod(v, nullptr);
+            if (a == "--self-distance") o->selfDistance = std::strtod(v, nullptr);
+            else o->forestSpacing = float(std::strtod(v, nullptr));
         } else if (a == "--foliage" || a == "--occluder" || a == "--receiver") {
             if (!(v = value(a.c_str()))) return false;
             (a == "--foliage" ? o->foliage : a == "--occluder" ? o->occluder : o->receiver).push_back(v);
@@ -77,6 +80,17 @@ bool parseArgs(int argc, char** argv, Options* o) {
 }
 
 bool loadScene(const Options& o, scene::Scene* s, std::string* error) {
+    if (o.forest > 0) {  // as `canopy render --forest` builds it
+        scene::ProceduralForestParams params;
+        params.treeCount = o.forest;
+        params.assets = o.forestAssets;
+        params.spacing = o.forestSpacing;
+        params.seed = o.seed;
+        params.tree.leafCount = o.leaves;
+        params.ground = !o.noGround;
+        *s = scene::makeProceduralForest(params);
+        return true;
+    }
     if (o.scenePath.empty()) {
         scene::ProceduralTreeParams params;
         params.leafCount = o.leaves;

@@ -19,6 +19,13 @@ struct LoadOptions {
     // Transparency of foliage materials without KHR_materials_diffuse_transmission.
     float defaultLeafTransparency = 0.3f;
     bool loadTextures = true;  // decode images (needed for alpha masks); false skips decoding
+    // Instancing (issue 13): a glTF primitive drawn by several nodes or by EXT_mesh_gpu_instancing
+    // becomes ONE object-space primitive of an instance set (scene::InstanceSet: one transform per
+    // instance) instead of one world-space copy per instance; sets placed alike (the same number of
+    // instances, one constant transform between them, e.g. a tree's trunk and leaves under one parent
+    // node) become one tree asset. Classification and leaves are decided as without it; the saved
+    // file keeps the instances sharing their mesh. false (default): every instance flattened.
+    bool keepInstances = false;
 };
 
 // Loads `path` (.gltf or .glb, detected by the file's magic bytes) into `out`, flattened to world

@@ -68,7 +68,9 @@ struct Material {
 // One glTF primitive (or one procedural part), flattened to world space. A glTF primitive drawn by
 // several nodes, or by one node with EXT_mesh_gpu_instancing, is one Primitive per instance; the
 // identity (mesh, primitive, node, instance) and the instance's transform are kept so that the
-// instances can be regrouped.
+// instances can be regrouped. The exception is a primitive of an instance set (instanceSet >= 0):
+// its arrays are in the OBJECT space of a tree asset drawn once per transform of
+// Scene::instanceSets[instanceSet] (gltf::LoadOptions::keepInstances, makeProceduralForest).
 struct Primitive {
     std::string name;                  // "mesh name / primitive index" for messages
     int gltfMesh = -1, gltfPrimitive = -1;
@@ -92,6 +94,17 @@ struct Primitive {
     // Baked ambient (Eq. 3), per vertex, when the file had it or a bake filled it.
     std::vector<glm::vec3> ambientFront, ambientBack;
     std::vector<glm::vec2> visibility;  // raw visible pixel counts (front, back)
+    // >= 0: part of an instanced tree asset (positions, normals and tangents in object space; world =
+    // identity); -1: world space, drawn once. Leaves of instanced primitives are the asset's leaves,
+    // listed once in Scene::leaves and shared by every instance.
+    int instanceSet = -1;
+};
+
+// One tree asset's placements: the primitives with Primitive::instanceSet == its index are drawn
+// once per transform (object -> world; mirrors, flattening and huge scales are allowed).
+struct InstanceSet {
+    std::string name;
+    std::vector<glm::mat4> transforms;
 };
 
 struct Leaf {
@@ -110,14 +123,29 @@ struct Scene {
     std::vector<std::string> warnings; // non-fatal problems met while loading (missing textures, ...)
     // Settings a baked file recorded (name -> JSON value text), e.g. {"resolution", "256"}; empty otherwise.
     std::vector<std::pair<std::string, std::string>> bakeSettings;
+    // Tree assets drawn many times (Primitive::instanceSet); empty for a flattened scene.
+    std::vector<InstanceSet> instanceSets;
 
     bool hasFoliage() const { return !leaves.empty(); }
     bool hasReceivers() const;
     bool hasBakedAmbient() const;      // every foliage primitive has ambientFront/Back
-    // Bounds of the positions; an empty set gives lo = hi = 0.
+    // Bounds of the positions (in world space: instanced primitives through their transforms); an
+    // empty set gives lo = hi = 0.
     void bounds(SurfaceClass surface, glm::vec3* lo, glm::vec3* hi) const;       // of one class
     void boundsAll(glm::vec3* lo, glm::vec3* hi) const;
+    // How many times the primitive is drawn: its set's transform count, or 1.
+    size_t instanceCount(const Primitive& primitive) const;
 };
+
+// ---- instancing (issue 13) ----
+// The object -> world transform applied to a primitive's arrays: positions by `m`, normals by its
+// inverse transpose, tangents by `m` (handedness flipped by a mirror), the winding swapped by a mirror
+// so counter-clockwise stays the front. Zero-scale transforms keep finite arrays (normals fall back
+// to the untransformed direction).
+void transformPrimitive(Primitive& primitive, const glm::dmat4& m);
+// The scene with every instance set flattened into world-space primitives, one per instance, each
+// with its own leaves (ids renumbered); what a loader gave before instances were kept.
+Scene expandInstances(const Scene& scene);
 
 // Per-vertex tangents from the uvs (per-triangle uv derivatives accumulated per vertex, then
 // Gram-Schmidt against the normal; w = handedness): for normal-mapped primitives without TANGENT.
@@ -216,5 +244,23 @@ struct ProceduralTreeParams {
     float leafTransparency = 0.3f;
 };
 Scene makeProceduralTree(const ProceduralTreeParams& params = {});
+
+// ---- procedural forest: the embedded forest (`canopy render --forest K`) ----
+// `assets` distinct procedural trees (seeds seed, seed + 1, ...; leaf counts and heights varied
+// around `tree`), each one instance set, placed on a jittered square grid `spacing` apart around the
+// origin (K = treeCount cells nearest the centre), each with its own yaw (0..2 pi) and uniform scale
+// (minScale..maxScale); the first `assets` trees take one asset each, the rest one at random; one
+// ground (receiver) under the whole forest. Deterministic per seed.
+struct ProceduralForestParams {
+    uint32_t treeCount = 16;
+    uint32_t assets = 3;
+    float spacing = 6.f;          // metres between grid cells
+    float jitter = 0.3f;          // fraction of the spacing a tree moves off its cell centre
+    float minScale = 0.8f, maxScale = 1.2f;
+    uint32_t seed = 1;
+    ProceduralTreeParams tree;    // the first asset (leaf count, sizes); `ground` ignored
+    bool ground = true;
+};
+Scene makeProceduralForest(const ProceduralForestParams& params = {});
 
 }  // namespace canopy::scene

@@ -59,13 +59,16 @@ struct SceneBakeResult {
     uint32_t leafCount = 0;
     std::vector<LeafSample> samples;    // per leaf (id - 1): visible counts, vector area, mask coverage, alpha
     std::vector<AmbientTerm> terms;     // per leaf: A of each side with C, C' applied (the values written per vertex)
-    BakeFraming framing{};
-    double rasterNs = 0.0, countNs = 0.0, idCopyNs = 0.0;   // GPU times (idCopyNs only with timeIdCopy)
+    BakeFraming framing{};              // of the (first) bake set
+    double rasterNs = 0.0, countNs = 0.0, idCopyNs = 0.0;   // GPU times summed over the bake sets (idCopyNs only with timeIdCopy)
     double wallMs = 0.0;                                     // the whole call, CPU wall clock
 };
 
 // Bakes `scene`'s foliage (which must have leaves; occluders are part of the bake set) and writes
 // the per-vertex attributes of every foliage primitive; afterwards scene.hasBakedAmbient() is true.
+// An instanced scene (Scene::instanceSets) is baked per tree asset: each instance set once, in
+// object space, with its own occluders only, its instances sharing the result (neighbouring trees
+// do not darken each other's ambient: docs/bake.md); the world-space primitives are one more set.
 // On failure returns the Result with *error naming the setting or the step that failed, and leaves
 // the scene unchanged. `result` may be null. Never throws.
 Result bakeScene(Context* context, const SubmitAndWait& submitAndWait, Scene& scene, const SceneBakeSettings& settings,

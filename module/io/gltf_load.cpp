@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <map>
 
 namespace canopy::gltf {
 
@@ -453,6 +454,74 @@ void loadPrimitive(const tinygltf::Model& model, const json& document, const Ins
     s.primitives.push_back(std::move(p));
 }
 
+// ---------------------------------------------------------------------------------------------
+// Instances kept (LoadOptions::keepInstances)
+// ---------------------------------------------------------------------------------------------
+
+// True when b_i = a_i * r for every instance i, r = a_0^-1 b_0 (the sets move together).
+bool placedAlike(const std::vector<glm::mat4>& a, const std::vector<glm::mat4>& b, glm::dmat4* r) {
+    if (a.size() != b.size() || a.empty()) return false;
+    *r = glm::inverse(glm::dmat4(a[0])) * glm::dmat4(b[0]);
+    for (size_t i = 0; i < a.size(); ++i) {
+        const glm::dmat4 expected = glm::dmat4(a[i]) * *r, actual(b[i]);
+        for (int k = 0; k < 16; ++k) {
+            const double e = expected[k / 4][k % 4], v = actual[k / 4][k % 4];
+            if (!(std::abs(e - v) <= 1e-4 * (1.0 + std::abs(v)))) return false;
+        }
+    }
+    return true;
+}
+
+// The flattened scene regrouped: every glTF primitive with two or more instances is re-read once in
+// object space (the same accessors, identity transform) and given its instances' world transforms as
+// an instance set, keeping the class its instances were given; sets placed alike are merged into the
+// first one's asset. Leaves are split again (per asset, shared by its instances).
+void keepInstanceSets(const tinygltf::Model& model, const json& document, int defaultMaterial, bool hadLeafIds, scene::Scene& s) {
+    std::map<std::pair<int, int>, std::vector<size_t>> byPrimitive;
+    for (size_t i = 0; i < s.primitives.size(); ++i)
+        if (s.primitives[i].gltfMesh >= 0) byPrimitive[{s.primitives[i].gltfMesh, s.primitives[i].gltfPrimitive}].push_back(i);
+    std::vector<char> grouped(s.primitives.size(), 0);
+    std::vector<scene::Primitive> assets;
+    for (const auto& [key, members] : byPrimitive) {
+        if (members.size() < 2) continue;
+        const scene::Primitive& first = s.primitives[members[0]];
+        std::vector<glm::mat4> transforms;
+        for (size_t m : members) transforms.push_back(s.primitives[m].world);
+        bool unusedLeafIds = false;
+        size_t unusedCount = 0;
+        const size_t primitiveCount = s.primitives.size(), warningCount = s.warnings.size();
+        loadPrimitive(model, document, Instance{first.gltfNode, -1, glm::dmat4(1.0)}, key.first, key.second, defaultMaterial, s,
+                      &unusedLeafIds, &unusedCount);
+        s.warnings.resize(warningCount);  // said once, by the first read
+        if (s.primitives.size() == primitiveCount) continue;  // not drawable: the flattened copies stay
+        scene::Primitive object = std::move(s.primitives.back());
+        s.primitives.pop_back();
+        for (size_t m : members) grouped[m] = 1;
+        object.surface = first.surface;
+        object.classReason = first.classReason;
+        object.recordedClass = first.recordedClass;
+        glm::dmat4 between(1.0);
+        int set = -1;
+        for (size_t k = 0; k < s.instanceSets.size() && set < 0; ++k)
+            if (placedAlike(s.instanceSets[k].transforms, transforms, &between)) set = int(k);
+        if (set >= 0) {
+            scene::transformPrimitive(object, between);  // into the asset's object space
+        } else {
+            set = int(s.instanceSets.size());
+            s.instanceSets.push_back({object.name, std::move(transforms)});
+        }
+        object.instanceSet = set;
+        assets.push_back(std::move(object));
+    }
+    if (assets.empty()) return;
+    std::vector<scene::Primitive> kept;
+    for (size_t i = 0; i < s.primitives.size(); ++i)
+        if (!grouped[i]) kept.push_back(std::move(s.primitives[i]));
+    for (scene::Primitive& a : assets) kept.push_back(std::move(a));
+    s.primitives = std::move(kept);
+    scene::splitLeaves(s, hadLeafIds);
+}
+
 // Scene::textures: one per decoded glTF image.
 std::vector<int> loadTextures(const tinygltf::Model& model, const ImageLoadState& images, scene::Scene& s) {
     std::vector<int> imageToTexture(model.images.size(), -1);
@@ -519,6 +588,7 @@ void loadInto(const std::vector<unsigned char>& bytes, const std::string& path, 
     loadBakeSettings(document, s);
     scene::classifyScene(s, options.rules);
     scene::splitLeaves(s, hadLeafIds);
+    if (options.keepInstances) keepInstanceSets(model, document, defaultMaterial, hadLeafIds, s);
 }
 
 }  // namespace

@@ -374,7 +374,8 @@ std::vector<ClassificationRow> classificationTable(const Scene& scene) {
         row.mesh = p.name;
         row.material = m ? m->name : std::string();
         row.triangles = p.indices.size() / 3;
-        row.instances = g.members.size();
+        row.instances = 0;
+        for (size_t i : g.members) row.instances += scene.instanceCount(scene.primitives[i]);
         row.surface = p.surface;
         row.reason = !p.classReason.empty() ? p.classReason : procedural ? "part of the procedural tree" : "set by the scene's maker";
         rows.push_back(std::move(row));

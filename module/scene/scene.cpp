@@ -42,11 +42,26 @@ void boundsOf(const Scene& scene, const SurfaceClass* only, glm::vec3* lo, glm::
     bool any = false;
     for (const Primitive& p : scene.primitives) {
         if (only && p.surface != *only) continue;
+        glm::vec3 plo(INFINITY), phi(-INFINITY);
         for (const glm::vec3& v : p.positions) {
-            mn = glm::min(mn, v);
-            mx = glm::max(mx, v);
-            any = true;
+            plo = glm::min(plo, v);
+            phi = glm::max(phi, v);
         }
+        if (p.positions.empty()) continue;
+        any = true;
+        if (p.instanceSet < 0 || size_t(p.instanceSet) >= scene.instanceSets.size()) {
+            mn = glm::min(mn, plo);
+            mx = glm::max(mx, phi);
+            continue;
+        }
+        // Instanced: the object box's corners through every transform (a box that holds the instances).
+        for (const glm::mat4& m : scene.instanceSets[size_t(p.instanceSet)].transforms)
+            for (int c = 0; c < 8; ++c) {
+                const glm::vec3 corner(c & 1 ? phi.x : plo.x, c & 2 ? phi.y : plo.y, c & 4 ? phi.z : plo.z);
+                const glm::vec3 w(m * glm::vec4(corner, 1.f));
+                mn = glm::min(mn, w);
+                mx = glm::max(mx, w);
+            }
     }
     if (!any) mn = mx = glm::vec3(0.f);
     if (lo) *lo = mn;

@@ -243,6 +243,69 @@ std::string bakeSetSummary(const Scene& scene, const CanopyGeometry& geometry) {
            std::to_string(geometry.maskLayersCount) + " alpha mask(s)";
 }
 
+// One bake set: the whole scene, or (issue 13) one tree asset of an instanced scene.
+Result bakeOneSet(Context* context, const SubmitAndWait& submitAndWait, Scene& scene, const SceneBakeSettings& settings,
+                  SceneBakeResult* out, std::string* error) {
+    const CanopyGeometry geometry = buildCanopyGeometry(scene, /*includeOccluders*/ true, settings.maskSize);
+    if (settings.progress) settings.progress(bakeSetSummary(scene, geometry));
+    GpuCounts gpu;
+    if (Result r = countVisiblePixels(context, submitAndWait, geometry, settings, &gpu, error); r != Result::Success) return r;
+    out->leafCount = geometry.leafCount;
+    out->samples = leafSamples(scene, geometry, gpu.counts);
+    if (Result r = ambientTerms(scene, settings, out->samples, gpu.framing.texelArea, &out->terms, error); r != Result::Success)
+        return r;
+    writeVertexAttributes(scene, out->terms, out->samples);
+    out->framing = gpu.framing;
+    out->rasterNs = gpu.rasterNs;
+    out->countNs = gpu.countNs;
+    out->idCopyNs = gpu.idCopyNs;
+    return Result::Success;
+}
+
+// The bake sets of a scene: every instance set with foliage is baked once, alone with its own
+// occluders, in object space, and its instances share the result; the world-space primitives form
+// one more set. Neighbouring instances do not darken each other's ambient (docs/bake.md).
+std::vector<std::vector<uint32_t>> bakeSets(const Scene& scene) {
+    std::vector<std::vector<uint32_t>> sets(scene.instanceSets.size() + 1);
+    for (uint32_t p = 0; p < scene.primitives.size(); ++p) {
+        const int set = scene.primitives[p].instanceSet;
+        sets[set >= 0 && size_t(set) < scene.instanceSets.size() ? size_t(set) + 1 : 0].push_back(p);
+    }
+    std::vector<std::vector<uint32_t>> withFoliage;
+    for (auto& set : sets)
+        if (std::any_of(set.begin(), set.end(), [&](uint32_t p) { return scene.primitives[p].surface == SurfaceClass::Foliage; }))
+            withFoliage.push_back(std::move(set));
+    return withFoliage;
+}
+
+// The primitives of one bake set as a scene of their own, leaves renumbered from 1 (`leafOf[new id - 1]`
+// = the scene's id).
+Scene bakeSetScene(const Scene& scene, const std::vector<uint32_t>& primitives, std::vector<uint32_t>* leafOf) {
+    Scene sub;
+    sub.source = scene.source;
+    sub.materials = scene.materials;
+    sub.textures = scene.textures;
+    leafOf->clear();
+    std::vector<uint32_t> newId(scene.leaves.size(), 0);
+    for (uint32_t p : primitives) {
+        Primitive prim = scene.primitives[p];
+        prim.instanceSet = -1;
+        for (uint32_t& id : prim.leafIds) {
+            if (id == 0 || id > scene.leaves.size()) continue;
+            if (newId[id - 1] == 0) {
+                Leaf leaf = scene.leaves[id - 1];
+                leaf.primitive = uint32_t(sub.primitives.size());
+                sub.leaves.push_back(leaf);
+                leafOf->push_back(id);
+                newId[id - 1] = uint32_t(sub.leaves.size());
+            }
+            id = newId[id - 1];
+        }
+        sub.primitives.push_back(std::move(prim));
+    }
+    return sub;
+}
+
 Result bakeSceneUnguarded(Context* context, const SubmitAndWait& submitAndWait, Scene& scene,
                           const SceneBakeSettings& settings, SceneBakeResult* result, std::string* error) {
     const auto start = std::chrono::steady_clock::now();
@@ -250,21 +313,40 @@ Result bakeSceneUnguarded(Context* context, const SubmitAndWait& submitAndWait, 
     if (!submitAndWait) return refuse(error, "no submit function given");
     if (!scene.hasFoliage()) return refuse(error, "the scene has no foliage to bake");
     if (Result r = checkSettings(settings, error); r != Result::Success) return r;
-
-    const CanopyGeometry geometry = buildCanopyGeometry(scene, /*includeOccluders*/ true, settings.maskSize);
-    if (settings.progress) settings.progress(bakeSetSummary(scene, geometry));
-    GpuCounts gpu;
-    if (Result r = countVisiblePixels(context, submitAndWait, geometry, settings, &gpu, error); r != Result::Success) return r;
     SceneBakeResult out;
-    out.leafCount = geometry.leafCount;
-    out.samples = leafSamples(scene, geometry, gpu.counts);
-    if (Result r = ambientTerms(scene, settings, out.samples, gpu.framing.texelArea, &out.terms, error); r != Result::Success)
-        return r;
-    writeVertexAttributes(scene, out.terms, out.samples);
-    out.framing = gpu.framing;
-    out.rasterNs = gpu.rasterNs;
-    out.countNs = gpu.countNs;
-    out.idCopyNs = gpu.idCopyNs;
+    if (scene.instanceSets.empty()) {
+        if (Result r = bakeOneSet(context, submitAndWait, scene, settings, &out, error); r != Result::Success) return r;
+    } else {
+        // Baked into copies, written back only when every set succeeded: a failure leaves the scene alone.
+        const std::vector<std::vector<uint32_t>> sets = bakeSets(scene);
+        std::vector<Scene> baked(sets.size());
+        out.leafCount = uint32_t(scene.leaves.size());
+        out.samples.resize(scene.leaves.size());
+        out.terms.resize(scene.leaves.size());
+        for (size_t k = 0; k < sets.size(); ++k) {
+            std::vector<uint32_t> leafOf;
+            baked[k] = bakeSetScene(scene, sets[k], &leafOf);
+            SceneBakeResult part;
+            if (Result r = bakeOneSet(context, submitAndWait, baked[k], settings, &part, error); r != Result::Success) return r;
+            for (size_t l = 0; l < leafOf.size(); ++l) {
+                out.samples[leafOf[l] - 1] = part.samples[l];
+                out.terms[leafOf[l] - 1] = part.terms[l];
+            }
+            if (k == 0) out.framing = part.framing;
+            out.rasterNs += part.rasterNs;
+            out.countNs += part.countNs;
+            out.idCopyNs += part.idCopyNs;
+        }
+        for (size_t k = 0; k < sets.size(); ++k)
+            for (size_t i = 0; i < sets[k].size(); ++i) {
+                Primitive& target = scene.primitives[sets[k][i]];
+                const Primitive& source = baked[k].primitives[i];
+                if (target.surface != SurfaceClass::Foliage) continue;
+                target.ambientFront = source.ambientFront;
+                target.ambientBack = source.ambientBack;
+                target.visibility = source.visibility;
+            }
+    }
     out.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (result) *result = std::move(out);
     return Result::Success;

@@ -238,6 +238,7 @@ int loadBakeScene(const BakeOptions& o, const Progress& progress, scene::Scene* 
     gltf::LoadOptions load;
     load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
     load.defaultLeafTransparency = float(o.leafTransparency);
+    load.keepInstances = true;  // each tree asset baked once with its own occluders; its instances share it
     std::string error;
     if (gltf::loadScene(o.scenePath, load, out, &error) != Result::Success) {
         if (error.find(o.scenePath) == std::string::npos) error = o.scenePath + ": " + error;

@@ -42,6 +42,8 @@ struct RenderOptions {
     bool forceAllPaths = false;
     uint32_t leaves = 4000, seed = 1;
     bool noGround = false;
+    uint32_t forest = 0, forestAssets = 3;
+    float forestSpacing = 6.f;
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false;
@@ -152,6 +154,20 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
 }
 
 bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
+    if (o.forest > 0) {
+        if (!o.scenePath.empty()) return (*error = "--forest builds the embedded forest: give no SCENE with it"), false;
+        if (!(o.forestSpacing > 0.f) || !std::isfinite(o.forestSpacing))
+            return (*error = "--forest-spacing must be a finite distance > 0"), false;
+        scene::ProceduralForestParams params;
+        params.treeCount = o.forest;
+        params.assets = o.forestAssets;
+        params.spacing = o.forestSpacing;
+        params.seed = o.seed;
+        params.tree.leafCount = o.leaves;
+        params.ground = !o.noGround;
+        *scene = scene::makeProceduralForest(params);
+        return true;
+    }
     if (o.scenePath.empty()) {
         scene::ProceduralTreeParams params;
         params.leafCount = o.leaves;
@@ -163,6 +179,7 @@ bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) 
     if (!std::filesystem::exists(o.scenePath)) return (*error = o.scenePath + ": no such file"), false;
     gltf::LoadOptions load;
     load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
+    load.keepInstances = true;  // node and EXT_mesh_gpu_instancing instances drawn instanced, baked once per asset
     if (gltf::loadScene(o.scenePath, load, scene, error) != Result::Success) {
         if (error->find(o.scenePath) == std::string::npos) *error = o.scenePath + ": " + *error;
         return false;
@@ -372,6 +389,9 @@ void printSummary(const RenderOptions& o, const host::VulkanHost& host, const re
     std::fprintf(stderr, "canopy render: device: %s\n", host.deviceDescription().c_str());
     std::fprintf(stderr, "canopy render: scene: %s (%zu primitives, %zu triangles, %zu foliage triangles, %zu leaves, %zu textures)\n",
                  sceneLabel.c_str(), c.primitives, c.triangles, c.foliageTriangles, c.leaves, c.textures);
+    if (c.instanceSets > 0)
+        std::fprintf(stderr, "canopy render: instancing: %zu tree asset(s) drawn %zu times (%zu triangles drawn), geometry stored once\n",
+                     c.instanceSets, c.instances, c.drawnTriangles);
     std::fprintf(stderr, "canopy render: lighting: %s, terms %s, model %s; camera (%.3g, %.3g, %.3g) -> (%.3g, %.3g, %.3g)\n",
                  render::lightingName(settings.lighting), render::termsName(settings.terms),
                  render::modelName(settings.model), camera.position.x, camera.position.y, camera.position.z,
@@ -463,7 +483,15 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")
         ->check(CLI::Range(1u, 2000000u))->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
-    cmd->add_flag("--no-ground", options->noGround, "Embedded tree: leave out the ground plane");
+    cmd->add_flag("--no-ground", options->noGround, "Embedded tree or forest: leave out the ground plane");
+    cmd->add_option("--forest", options->forest,
+                    "Render the embedded forest of K trees (a few procedural tree assets with varied seeds, each drawn "
+                    "instanced with its own yaw and scale) on a ground, instead of one tree (1..100000)")
+        ->check(CLI::Range(1u, 100000u));
+    cmd->add_option("--forest-spacing", options->forestSpacing, "Embedded forest: metres between the trees' grid cells")
+        ->capture_default_str();
+    cmd->add_option("--forest-assets", options->forestAssets, "Embedded forest: distinct tree assets (1..16)")
+        ->check(CLI::Range(1u, 16u))->capture_default_str();
     cmd->add_option("--foliage", options->foliage,
                     "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");

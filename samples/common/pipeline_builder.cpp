@@ -14,10 +14,11 @@ VkResult createGraphicsPipeline(VkDevice device, const GraphicsPipelineDesc& des
          .module = desc.vertexShader, .pName = "main", .pSpecializationInfo = desc.specialization},
         {.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, .stage = VK_SHADER_STAGE_FRAGMENT_BIT,
          .module = desc.fragmentShader, .pName = "main", .pSpecializationInfo = desc.specialization}};
-    const VkVertexInputBindingDescription binding{0, desc.vertexStride, VK_VERTEX_INPUT_RATE_VERTEX};
+    std::vector<VkVertexInputBindingDescription> bindings{{0, desc.vertexStride, VK_VERTEX_INPUT_RATE_VERTEX}};
+    bindings.insert(bindings.end(), desc.extraBindings.begin(), desc.extraBindings.end());
     const VkPipelineVertexInputStateCreateInfo vertexInput{
         .sType = VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO,
-        .vertexBindingDescriptionCount = 1, .pVertexBindingDescriptions = &binding,
+        .vertexBindingDescriptionCount = uint32_t(bindings.size()), .pVertexBindingDescriptions = bindings.data(),
         .vertexAttributeDescriptionCount = uint32_t(desc.attributes.size()),
         .pVertexAttributeDescriptions = desc.attributes.data()};
     const VkPipelineInputAssemblyStateCreateInfo assembly{

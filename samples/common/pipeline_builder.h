@@ -18,6 +18,8 @@ struct GraphicsPipelineDesc {
     VkShaderModule fragmentShader = VK_NULL_HANDLE;       // null: no fragment stage (depth only)
     const VkSpecializationInfo* specialization = nullptr;  // the same constants for both stages
     uint32_t vertexStride = 0;                             // one interleaved binding, per vertex
+    // Further bindings after binding 0 (e.g. a per-instance stream at binding 1); empty = none.
+    std::vector<VkVertexInputBindingDescription> extraBindings;
     std::vector<VkVertexInputAttributeDescription> attributes;
     std::vector<VkFormat> colorFormats;
     // One per colour format; empty = no blending, every channel written.

@@ -1,5 +1,7 @@
 #include "vulkan_host.h"
 
+#include <algorithm>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -61,8 +63,8 @@ void layoutBarrier(VkCommandBuffer cmd, VkImage image, const VkImageSubresourceR
 
 void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout oldLayout,
                   VkImageLayout newLayout, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
-                  VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
-    layoutBarrier(cmd, image, {aspect, 0, 1, 0, 1}, oldLayout, newLayout, srcStage, srcAccess, dstStage, dstAccess);
+                  VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess, uint32_t layerCount) {
+    layoutBarrier(cmd, image, {aspect, 0, 1, 0, layerCount}, oldLayout, newLayout, srcStage, srcAccess, dstStage, dstAccess);
 }
 
 void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
@@ -307,11 +309,13 @@ void VulkanHost::destroy(HostBuffer& b) {
     b = {};
 }
 
-HostImage VulkanHost::createImage(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect) {
+HostImage VulkanHost::createImage(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect,
+                                 uint32_t layers, bool arrayView) {
     HostImage img;
+    layers = std::max(layers, 1u);
     const VkImageCreateInfo info{.sType = VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO, .imageType = VK_IMAGE_TYPE_2D,
                                  .format = format, .extent = {extent.width, extent.height, 1}, .mipLevels = 1,
-                                 .arrayLayers = 1, .samples = VK_SAMPLE_COUNT_1_BIT, .tiling = VK_IMAGE_TILING_OPTIMAL,
+                                 .arrayLayers = layers, .samples = VK_SAMPLE_COUNT_1_BIT, .tiling = VK_IMAGE_TILING_OPTIMAL,
                                  .usage = usage};
     if (vkCreateImage(device_, &info, nullptr, &img.image) != VK_SUCCESS) throw std::runtime_error("vkCreateImage failed");
     VkMemoryRequirements req{};
@@ -321,8 +325,8 @@ HostImage VulkanHost::createImage(VkFormat format, VkExtent2D extent, VkImageUsa
     if (vkAllocateMemory(device_, &allocation, nullptr, &img.memory) != VK_SUCCESS) throw std::runtime_error("vkAllocateMemory failed");
     vkBindImageMemory(device_, img.image, img.memory, 0);
     const VkImageViewCreateInfo view{.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO, .image = img.image,
-                                     .viewType = VK_IMAGE_VIEW_TYPE_2D, .format = format,
-                                     .subresourceRange = {aspect, 0, 1, 0, 1}};
+                                     .viewType = layers > 1 || arrayView ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D,
+                                     .format = format, .subresourceRange = {aspect, 0, 1, 0, layers}};
     if (vkCreateImageView(device_, &view, nullptr, &img.view) != VK_SUCCESS) throw std::runtime_error("vkCreateImageView failed");
     img.format = format;
     img.extent = extent;

@@ -44,7 +44,7 @@ struct HostImage {
 // the host-side helpers the renderer, the samples and the test helpers share.
 void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout oldLayout,
                   VkImageLayout newLayout, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
-                  VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
+                  VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess, uint32_t layerCount = 1);
 void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
                    VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
 
@@ -73,7 +73,9 @@ public:
 
     HostBuffer createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible);
     void destroy(HostBuffer& buffer);
-    HostImage createImage(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect);
+    // `layers` > 1 or `arrayView`: a 2D-array image whose view is VK_IMAGE_VIEW_TYPE_2D_ARRAY over every layer.
+    HostImage createImage(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect,
+                          uint32_t layers = 1, bool arrayView = false);
     void destroy(HostImage& image);
     uint32_t memoryType(uint32_t typeBits, VkMemoryPropertyFlags flags) const;
 

@@ -36,10 +36,38 @@ void grow(glm::vec3* lo, glm::vec3* hi, const glm::vec3& p) {
 }
 
 // The receivers' triangles inside the box x in [lo.x, hi.x], z in [lo.z, hi.z], y <= hi.y.
+// The world-space box of a primitive's finite positions, through every instance's transform (the
+// object box's corners) for an instanced one.
+void growByPrimitive(const scene::Scene& scene, const scene::Primitive& p, glm::vec3* lo, glm::vec3* hi) {
+    glm::vec3 plo(INFINITY), phi(-INFINITY);
+    for (const glm::vec3& v : p.positions)
+        if (isFinite(v)) grow(&plo, &phi, v);
+    if (!(plo.x <= phi.x)) return;
+    if (p.instanceSet < 0 || size_t(p.instanceSet) >= scene.instanceSets.size()) {
+        grow(lo, hi, plo);
+        grow(lo, hi, phi);
+        return;
+    }
+    for (const glm::mat4& m : scene.instanceSets[size_t(p.instanceSet)].transforms)
+        for (int c = 0; c < 8; ++c) {
+            const glm::vec3 w(m * glm::vec4((c & 1) ? phi.x : plo.x, (c & 2) ? phi.y : plo.y, (c & 4) ? phi.z : plo.z, 1.f));
+            if (isFinite(w)) grow(lo, hi, w);
+        }
+}
+
 void addReceiversUnder(const scene::Scene& scene, const glm::vec3& treeLo, const glm::vec3& treeHi, glm::vec3* lo,
                        glm::vec3* hi) {
     for (const scene::Primitive& p : scene.primitives) {
         if (p.surface != scene::SurfaceClass::Receiver) continue;
+        if (p.instanceSet >= 0) {  // instanced receivers: their boxes, clipped to the tree's footprint
+            glm::vec3 rlo(INFINITY), rhi(-INFINITY);
+            growByPrimitive(scene, p, &rlo, &rhi);
+            if (!(rlo.x <= rhi.x)) continue;
+            const glm::vec3 clo(std::max(rlo.x, treeLo.x), rlo.y, std::max(rlo.z, treeLo.z));
+            const glm::vec3 chi(std::min(rhi.x, treeHi.x), std::min(rhi.y, treeHi.y), std::min(rhi.z, treeHi.z));
+            if (clo.x <= chi.x && clo.z <= chi.z && clo.y <= chi.y) grow(lo, hi, clo), grow(lo, hi, chi);
+            continue;
+        }
         for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
             Polygon polygon;
             for (size_t k = 0; k < 3; ++k)
@@ -62,18 +90,14 @@ bool isFinite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v
 bool sceneBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi) {
     *lo = glm::vec3(INFINITY);
     *hi = glm::vec3(-INFINITY);
-    for (const scene::Primitive& p : scene.primitives)
-        for (const glm::vec3& v : p.positions)
-            if (isFinite(v)) grow(lo, hi, v);
+    for (const scene::Primitive& p : scene.primitives) growByPrimitive(scene, p, lo, hi);
     return lo->x <= hi->x;
 }
 
 bool framingBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi) {
     glm::vec3 treeLo(INFINITY), treeHi(-INFINITY);
     for (const scene::Primitive& p : scene.primitives)
-        if (p.surface != scene::SurfaceClass::Receiver)
-            for (const glm::vec3& v : p.positions)
-                if (isFinite(v)) grow(&treeLo, &treeHi, v);
+        if (p.surface != scene::SurfaceClass::Receiver) growByPrimitive(scene, p, &treeLo, &treeHi);
     if (!(treeLo.x <= treeHi.x)) return sceneBounds(scene, lo, hi);
     *lo = treeLo;
     *hi = treeHi;
@@ -131,12 +155,17 @@ glm::mat4 orthoVk(float l, float r, float b, float t, float n, float f) {
     return m;
 }
 
-glm::mat4 cameraViewProj(const Camera& camera, float aspect, const glm::vec3& sceneLo, const glm::vec3& sceneHi) {
+void cameraDepthRange(const Camera& camera, const glm::vec3& sceneLo, const glm::vec3& sceneHi, float* zNear, float* zFar) {
     const glm::vec3 center = 0.5f * (sceneLo + sceneHi);
     const float radius = std::max(0.5f * glm::length(sceneHi - sceneLo), 1e-3f);
     const float distance = glm::length(camera.position - center);
-    const float zNear = std::max(distance - radius * 1.05f, radius * 1e-3f);
-    const float zFar = distance + radius * 1.05f;
+    *zNear = std::max(distance - radius * 1.05f, radius * 1e-3f);
+    *zFar = distance + radius * 1.05f;
+}
+
+glm::mat4 cameraViewProj(const Camera& camera, float aspect, const glm::vec3& sceneLo, const glm::vec3& sceneHi) {
+    float zNear = 0.f, zFar = 0.f;
+    cameraDepthRange(camera, sceneLo, sceneHi, &zNear, &zFar);
     const glm::mat4 view = glm::lookAt(camera.position, camera.target, camera.up);
     return perspectiveVk(glm::radians(camera.fovYDegrees), aspect, zNear, zFar) * view;
 }

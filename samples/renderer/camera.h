@@ -15,7 +15,8 @@ struct Camera {
     float fovYDegrees = 40.f;
 };
 
-// Bounds of every primitive's finite positions (all classes); false when the scene has no vertex.
+// Bounds of every primitive's finite positions (all classes; instanced primitives through their
+// transforms); false when the scene has no vertex.
 bool sceneBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi);
 
 // What the default camera frames: the tree (foliage + occluders) and the part of the receivers
@@ -38,6 +39,8 @@ glm::mat4 perspectiveVk(float fovY, float aspect, float zNear, float zFar);
 // View-space box -> x,y in [-1,1] (map uv = ndc * 0.5 + 0.5, no flip), depth in [0,1] over -z in [n,f].
 glm::mat4 orthoVk(float l, float r, float b, float t, float n, float f);
 
+// The near and far planes cameraViewProj uses: fitted to the sphere around the scene's bounds.
+void cameraDepthRange(const Camera& camera, const glm::vec3& sceneLo, const glm::vec3& sceneHi, float* zNear, float* zFar);
 // World -> clip of `camera`, near and far planes fitted to the sphere around the scene's bounds.
 glm::mat4 cameraViewProj(const Camera& camera, float aspect, const glm::vec3& sceneLo, const glm::vec3& sceneHi);
 

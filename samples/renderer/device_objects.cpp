@@ -20,10 +20,21 @@ host::HostBuffer DeviceObjects::buffer(VkDeviceSize size, VkBufferUsageFlags usa
     return b;
 }
 
-host::HostImage DeviceObjects::image(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect) {
-    host::HostImage img = host_.createImage(format, extent, usage, aspect);
+host::HostImage DeviceObjects::image(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect,
+                                     uint32_t layers, bool arrayView) {
+    host::HostImage img = host_.createImage(format, extent, usage, aspect, layers, arrayView);
     add([this, img]() mutable { host_.destroy(img); });
     return img;
+}
+
+VkImageView DeviceObjects::layerView(const host::HostImage& image, VkImageAspectFlags aspect, uint32_t layer) {
+    const VkImageViewCreateInfo info{.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO, .image = image.image,
+                                     .viewType = VK_IMAGE_VIEW_TYPE_2D, .format = image.format,
+                                     .subresourceRange = {aspect, 0, 1, layer, 1}};
+    VkImageView view = VK_NULL_HANDLE;
+    check(vkCreateImageView(device(), &info, nullptr, &view), "vkCreateImageView (layer)");
+    add([this, view] { vkDestroyImageView(device(), view, nullptr); });
+    return view;
 }
 
 VkShaderModule DeviceObjects::shader(const uint32_t* code, size_t bytes) {

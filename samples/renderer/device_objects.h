@@ -25,7 +25,10 @@ public:
     VkDevice device() const { return host_.device(); }
 
     host::HostBuffer buffer(VkDeviceSize size, VkBufferUsageFlags usage);  // host-visible, mapped
-    host::HostImage image(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect);
+    host::HostImage image(VkFormat format, VkExtent2D extent, VkImageUsageFlags usage, VkImageAspectFlags aspect,
+                          uint32_t layers = 1, bool arrayView = false);
+    // A view of one layer of a layered image (a render target per cascade).
+    VkImageView layerView(const host::HostImage& image, VkImageAspectFlags aspect, uint32_t layer);
     VkShaderModule shader(const uint32_t* code, size_t bytes);
     VkSampler sampler(const VkSamplerCreateInfo& info);
     VkDescriptorSetLayout setLayout(const std::vector<VkDescriptorSetLayoutBinding>& bindings);

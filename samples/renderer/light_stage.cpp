@@ -2,13 +2,12 @@
 
 #include <canopy/lighting.h>
 
-#include <glm/gtc/matrix_transform.hpp>
-
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
 #include "camera.h"
+#include "foliage_assets.h"
 
 namespace canopy::render {
 
@@ -24,11 +23,23 @@ float meanLeafTransparency(const scene::Scene& scene) {
     return float(sum / double(scene.leaves.size()));
 }
 
+// Automatic: a single tree gets one map fitted to it, a forest (instance sets) camera-following cascades.
+uint32_t cascadeCountFor(const scene::Scene& scene, const RenderSettings& settings) {
+    if (settings.cascades > 0) return std::min(settings.cascades, kMaxCascades);
+    return scene.instanceSets.empty() ? 1u : 3u;
+}
+
+bool sameView(const CascadeView& a, const CascadeView& b) {
+    return a.position == b.position && a.forward == b.forward && a.tanHalfFovY == b.tanHalfFovY && a.aspect == b.aspect &&
+           a.nearDistance == b.nearDistance && a.shadowDistance == b.shadowDistance;
+}
+
 }  // namespace
 
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const RenderSettings& settings, FeatureReport* report)
-    : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize) {
+    : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
+      cascades_(cascadeCountFor(scene, settings)), reuseMap_(settings.reuseLightMap) {
     const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
@@ -47,6 +58,9 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
     prepareStandIns();
 }
 
+// assets_ (declared after objects_) goes first, with its meshes; then objects_: the pass, the context.
+LightStage::~LightStage() = default;
+
 void LightStage::collectMessage(MessageSeverity, const char* message, void* user) {
     auto* text = static_cast<std::string*>(user);
     if (!text->empty()) *text += "; ";
@@ -58,32 +72,32 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     if (createContext(objects_.host().contextDesc(&LightStage::collectMessage, &messages_), &context_) != Result::Success)
         throw std::runtime_error("canopy::createContext refused the device: " + messages_);
     objects_.add([context = context_] { destroyContext(context); });
-    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, false, 256);
-    LightPassDesc desc;
-    desc.geometry = geometry.geometry();
-    desc.masks = geometry.masks();
+    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, report, &messages_);
+    InstancedLightPassDesc desc;
     desc.width = desc.height = settings.lightMapSize;
-    desc.forceCountWeighting = settings.forceAllPaths;
-    desc.reuseUnchangedMap = settings.reuseLightMap;
+    desc.cascadeCount = cascades_;
+    desc.maxInstances = std::max(assets_->instanceCount(), 1u);
+    desc.framesInFlight = 1;  // VulkanHost::submitAndWait: one frame pending at a time
     MemoryReport memory;
-    if (queryLightPassMemory(context_, desc, &memory) == Result::Success)
+    if (queryInstancedLightPassMemory(context_, desc, &memory) == Result::Success)
         for (uint32_t i = 0; i < memory.count; ++i)
             report->resources.push_back({std::string("canopy.") + memory.entries[i].name, uint64_t(memory.entries[i].bytes)});
-    LightPass* pass = nullptr;
-    if (createLightPass(context_, desc, &pass) != Result::Success)
-        throw std::runtime_error("canopy::createLightPass failed: " + messages_);
-    objects_.add([pass] { destroyLightPass(pass); });
-    lights_.push_back(pass);
-    const LightPassFeatures chosen = lightPassFeatures(pass);
-    report->pipelines.push_back({"canopy.light_pass", {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
-                                                       {"count_weighting", chosen.countWeighting ? 1 : 0}}});
+    if (createInstancedLightPass(context_, desc, &pass_) != Result::Success)
+        throw std::runtime_error("canopy::createInstancedLightPass failed: " + messages_);
+    objects_.add([pass = pass_] { destroyLightPass(pass); });
+    for (const FoliageDraw& d : assets_->draws())
+        if (prepareLightPassMesh(pass_, d.mesh) != Result::Success)
+            throw std::runtime_error("canopy::prepareLightPassMesh failed: " + messages_);
+    report->pipelines.push_back({"canopy.light_pass", {{"use_alpha_mask", assets_->alphaMasks() ? 1 : 0},
+                                                       {"count_weighting", assets_->countWeighting() ? 1 : 0}}});
     // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
-    if (chosen.initByDraw) report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
+    if (lightPassFeatures(pass_).initByDraw) report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
 }
 
 void LightStage::createEmptyLightMap(FeatureReport* report) {
     emptyLightMap_ = objects_.image(VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1},
-                                    VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
+                                    VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT, 1,
+                                    /*arrayView*/ true);
     report->resources.push_back({"renderer.empty_light_map", deviceBytes(objects_.device(), emptyLightMap_)});
     VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     info.magFilter = info.minFilter = VK_FILTER_NEAREST;
@@ -93,11 +107,13 @@ void LightStage::createEmptyLightMap(FeatureReport* report) {
 
 void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* report) {
     // Without a depth pass the shadow map is never rendered nor sampled (kDepthMap = 0): a 1x1
-    // stand-in keeps the descriptor set complete instead of shadowMapSize^2 texels.
+    // stand-in keeps the descriptor set complete instead of shadowMapSize^2 texels per layer.
     const VkExtent2D extent = plan_.depthPass ? VkExtent2D{shadowMapSize_, shadowMapSize_} : VkExtent2D{1, 1};
-    shadowMap_ = objects_.image(kDepthFormat, extent,
-                                VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
-                                VK_IMAGE_ASPECT_DEPTH_BIT);
+    const uint32_t layers = plan_.depthPass ? cascades_ : 1;
+    shadowMap_ = objects_.image(kDepthFormat, extent, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
+                                VK_IMAGE_ASPECT_DEPTH_BIT, layers, /*arrayView*/ true);
+    if (plan_.depthPass)
+        for (uint32_t c = 0; c < layers; ++c) shadowLayers_.push_back(objects_.layerView(shadowMap_, VK_IMAGE_ASPECT_DEPTH_BIT, c));
     report->resources.push_back({plan_.depthPass ? "renderer.shadow_map" : "renderer.shadow_map (1x1 stand-in)",
                                  deviceBytes(objects_.device(), shadowMap_)});
     // Compare sampler: linear filtering gives the hardware 2x2 PCF; outside = lit (the shader checks
@@ -114,9 +130,9 @@ void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* 
 // The stand-ins are never written by a frame but statically used by the main shader: give them
 // their contents and read layout once.
 void LightStage::prepareStandIns() {
-    if (!lights_.empty() && plan_.depthPass) return;
+    if (pass_ && plan_.depthPass) return;
     check(objects_.host().submitAndWait([&](VkCommandBuffer cmd) {
-        if (lights_.empty()) {
+        if (!pass_) {
             host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                                VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
                                VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
@@ -135,44 +151,13 @@ void LightStage::prepareStandIns() {
     }), "light stage stand-ins");
 }
 
-const LightFrame& LightStage::setLight(const glm::vec3& direction) {
+const LightFrame& LightStage::beginFrame(const glm::vec3& direction, const CascadeView& view) {
+    direction_ = direction;
+    view_ = view;
     frame_.toLight = -glm::normalize(direction);
-    fitShadowMap(frame_.toLight);
-    for (LightPass* pass : lights_) {
-        DirectionalLight light;
-        light.direction[0] = direction.x;
-        light.direction[1] = direction.y;
-        light.direction[2] = direction.z;
-        if (canopy::setLight(pass, light) != Result::Success) throw std::runtime_error("canopy::setLight failed: " + messages_);
-    }
-    frame_.worldToLight = glm::mat4(1.f);
-    if (!lights_.empty()) std::memcpy(&frame_.worldToLight[0][0], lightMapInfo(lights_.front()).worldToLight, sizeof(glm::mat4));
+    frame_.shadow = cascades_ == 1 ? fitShadowMap(frame_.toLight, packed_.casters, packed_.all, shadowMapSize_)
+                                   : fitShadowCascades(frame_.toLight, view, packed_.all, shadowMapSize_, cascades_);
     return frame_;
-}
-
-// Orthographic along the light: x/y fitted to the casters, depth to the whole scene (receivers included).
-void LightStage::fitShadowMap(const glm::vec3& toLight) {
-    const Bounds& all = packed_.all;
-    const Bounds& fit = packed_.casters.empty() ? all : packed_.casters;
-    const glm::vec3 center = 0.5f * (all.lo + all.hi);
-    const float radius = std::max(0.5f * glm::length(all.hi - all.lo), 1e-3f);
-    const glm::vec3 lightUp = std::abs(toLight.y) > 0.99f ? glm::vec3(0.f, 0.f, 1.f) : glm::vec3(0.f, 1.f, 0.f);
-    const glm::mat4 lightView = glm::lookAt(center + toLight * radius * 2.f, center, lightUp);
-    Bounds window, depth;
-    for (int corner = 0; corner < 8; ++corner) {
-        auto pick = [corner](const Bounds& b) {
-            return glm::vec3((corner & 1) ? b.hi.x : b.lo.x, (corner & 2) ? b.hi.y : b.lo.y, (corner & 4) ? b.hi.z : b.lo.z);
-        };
-        window.add(glm::vec3(lightView * glm::vec4(pick(fit), 1.f)));
-        depth.add(glm::vec3(lightView * glm::vec4(pick(all), 1.f)));
-    }
-    const float pad = 0.02f * std::max(window.hi.x - window.lo.x, window.hi.y - window.lo.y) + 1e-3f;
-    const glm::vec3 lo = window.lo - glm::vec3(pad), hi = window.hi + glm::vec3(pad);
-    const float depthNear = -depth.hi.z - pad, depthFar = -depth.lo.z + pad;
-    frame_.shadowViewProj = orthoVk(lo.x, hi.x, lo.y, hi.y, depthNear, depthFar) * lightView;
-    const float texelWorld = std::max(hi.x - lo.x, hi.y - lo.y) / float(shadowMapSize_);
-    frame_.normalOffset = 1.5f * texelWorld;
-    frame_.depthBias = 2.f * texelWorld / (depthFar - depthNear);
 }
 
 ImageState LightStage::lightMapConsumer() {
@@ -184,12 +169,37 @@ ImageState LightStage::lightMapConsumer() {
 }
 
 void LightStage::recordLightPasses(VkCommandBuffer cmd) {
-    // Rasterised every frame unless reuseLightMap (LightPassDesc::reuseUnchangedMap): then once.
-    for (LightPass* pass : lights_) {
-        const Result r = recordLightPass(pass, cmd, lightMapConsumer());
-        if (r != Result::Success)
-            throw std::runtime_error(std::string("canopy::recordLightPass failed (") + resultString(r) + "): " + messages_);
+    if (!pass_) return;
+    // Rasterised every frame unless reuseLightMap and neither the light nor (with cascades) the camera moved.
+    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && (cascades_ == 1 || sameView(recordedView_, view_)))
+        return;
+    CascadeCamera camera;
+    for (int k = 0; k < 3; ++k) {
+        camera.position[k] = view_.position[k];
+        camera.forward[k] = view_.forward[k];
     }
+    camera.tanHalfFovY = view_.tanHalfFovY;
+    camera.aspect = view_.aspect;
+    camera.nearDistance = view_.nearDistance;
+    camera.shadowDistance = view_.shadowDistance;
+    camera.splitLambda = view_.splitLambda;
+    LightPassFrame frame;
+    for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction_[k];
+    frame.camera = cascades_ > 1 ? &camera : nullptr;  // one cascade: the map fitted to the foliage
+    frame.draws = assets_->draws().data();
+    frame.drawCount = uint32_t(assets_->draws().size());
+    frame.consumer = lightMapConsumer();
+    const Result r = recordLightPassFrame(pass_, cmd, frame);
+    if (r != Result::Success)
+        throw std::runtime_error(std::string("canopy::recordLightPassFrame failed (") + resultString(r) + "): " + messages_);
+    recorded_ = true;
+    recordedDirection_ = direction_;
+    recordedView_ = view_;
+}
+
+CascadeShadingBlock LightStage::cascadeShading() const {
+    if (pass_) return lightCascadesInfo(pass_).shading;
+    return CascadeShadingBlock{};  // count 0: every point unshadowed, the empty map is never fetched
 }
 
 void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const {
@@ -197,35 +207,38 @@ void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene)
     const VkImageAspectFlags depthAspect = VK_IMAGE_ASPECT_DEPTH_BIT;
     const VkPipelineStageFlags2 depthStages =
         VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+    const uint32_t layers = uint32_t(shadowLayers_.size());
     host::imageBarrier(cmd, shadowMap_.image, depthAspect, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                        VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE, depthStages,
-                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
-    VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    depth.imageView = shadowMap_.view;
-    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-    depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    depth.clearValue.depthStencil = {1.f, 0};
-    const VkRenderingInfo rendering{.sType = VK_STRUCTURE_TYPE_RENDERING_INFO, .renderArea = {{0, 0}, shadowMap_.extent},
-                                    .layerCount = 1, .pDepthAttachment = &depth};
-    vkCmdBeginRendering(cmd, &rendering);
-    setViewport(cmd, shadowMap_.extent);
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, scene.pipelines.shadowPass());
-    scene.resources.bindGeometry(cmd);
+                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, layers);
     const VkPipelineLayout layout = scene.layouts.shadowPass;
-    for (const Draw& d : scene.packed.draws) {
-        if (!d.caster) continue;
-        DrawPush push = d.push;
-        push.lightViewProj = frame_.shadowViewProj;
-        const VkDescriptorSet set = scene.resources.textureSet(d.texture);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
-        vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
-        vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);
+    for (uint32_t c = 0; c < layers; ++c) {
+        VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+        depth.imageView = shadowLayers_[c];
+        depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+        depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+        depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+        depth.clearValue.depthStencil = {1.f, 0};
+        const VkRenderingInfo rendering{.sType = VK_STRUCTURE_TYPE_RENDERING_INFO, .renderArea = {{0, 0}, shadowMap_.extent},
+                                        .layerCount = 1, .pDepthAttachment = &depth};
+        vkCmdBeginRendering(cmd, &rendering);
+        setViewport(cmd, shadowMap_.extent);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, scene.pipelines.shadowPass());
+        scene.resources.bindGeometry(cmd);
+        for (const Draw& d : scene.packed.draws) {
+            if (!d.caster) continue;
+            DrawPush push = d.push;
+            push.lightViewProj = frame_.shadow.viewProj[c];
+            const VkDescriptorSet set = scene.resources.textureSet(d.texture);
+            vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
+            vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
+            vkCmdDrawIndexed(cmd, d.indexCount, d.instanceCount, d.firstIndex, d.vertexOffset, d.firstInstance);
+        }
+        vkCmdEndRendering(cmd);
     }
-    vkCmdEndRendering(cmd);
     host::imageBarrier(cmd, shadowMap_.image, depthAspect, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, depthStages, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT, layers);
 }
 
 VkDescriptorImageInfo LightStage::shadowMapBinding() const {
@@ -233,16 +246,30 @@ VkDescriptorImageInfo LightStage::shadowMapBinding() const {
 }
 
 VkDescriptorImageInfo LightStage::lightMapBinding() const {
-    if (lights_.empty()) return {nearestSampler_, emptyLightMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    const LightMapInfo info = lightMapInfo(lights_.front());
-    return {info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    if (!pass_) return {nearestSampler_, emptyLightMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    const LightCascadesInfo info = lightCascadesInfo(pass_);
+    return {info.sampler, info.arrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+}
+
+LightMapInfo LightStage::firstLayerInfo() const {
+    LightMapInfo out{};
+    if (!pass_) return out;
+    const LightCascadesInfo info = lightCascadesInfo(pass_);
+    out.image = info.image;
+    out.view = info.arrayView;
+    out.sampler = info.sampler;
+    out.layout = info.layout;
+    out.extent = info.extent;
+    std::memcpy(out.worldToLight, info.cascades[0].worldToLight, sizeof out.worldToLight);
+    std::memcpy(out.lightDirection, info.lightDirection, sizeof out.lightDirection);
+    return out;
 }
 
 LightPassOutcome LightStage::outcome(uint64_t frames) const {
     LightPassOutcome o;
-    o.created = !lights_.empty();
-    o.countWeighting = o.created && lightPassFeatures(lights_.front()).countWeighting;
-    o.rasters = o.created ? lightPassRasterCount(lights_.front()) : 0;
+    o.created = pass_ != nullptr;
+    o.countWeighting = o.created && assets_->countWeighting();
+    o.rasters = o.created ? lightPassRasterCount(pass_) : 0;
     o.frames = frames;
     return o;
 }

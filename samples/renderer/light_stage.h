@@ -1,15 +1,15 @@
 // The light stage: everything that looks at the scene from the light, created once per scene and
 // driven per frame the way an engine drives Canopy.
-//   * Canopy (when the plan has a light pass): one canopy::Context and, per light, one
-//     canopy::LightPass over the foliage, created here once. Each frame: setLight (a no-op when
-//     the direction did not change) and recordLightPass into the frame's command buffer, leaving
-//     the light map ready for the main pass's fragment shader. Without a light pass: a 1x1 empty
-//     map (Zn = 1 > Zf = 0, count 0: "no foliage here") keeps the main pass's binding valid.
-//   * The depth shadow map of the baseline (all casters) or of Canopy's occluder shadows: an
-//     orthographic map fitted per frame to the casters along the light; a 1x1 stand-in when the
-//     plan renders none.
-// One directional light today; more lights (spot, point) add slots to `lights_`, each with its
-// pass, its map and its binding, and the main pass binds them per light.
+//   * Canopy (when the plan has a light pass): one canopy::Context, the foliage as one
+//     canopy::FoliageMesh per tree asset (foliage_assets.h) and one instanced light pass. Each frame
+//     one canopy::recordLightPassFrame: the light, the camera the cascades follow (a forest) or none
+//     (a single tree: one map fitted to it), one FoliageDraw per asset; the map is left ready for
+//     the main pass's fragment shader, which reads it through glsl/canopy_cascades.glsl. Without a
+//     light pass: a 1x1 empty map (Zn = 1 > Zf = 0, count 0: "no foliage here") keeps the binding valid.
+//   * The depth shadow map of the baseline (all casters) or of Canopy's occluder shadows
+//     (shadow_cascades.h): one layer fitted to the casters, or the same number of camera-following
+//     cascades as Canopy's map; a 1x1 stand-in when the plan renders none.
+// One directional light today; more lights add passes (and AOV visibility components) here.
 #pragma once
 
 #include <canopy/canopy.h>
@@ -17,6 +17,7 @@
 
 #include <glm/glm.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -24,37 +25,43 @@
 #include "frame_plan.h"
 #include "render_settings.h"
 #include "scene_drawing.h"
+#include "shadow_cascades.h"
 
 namespace canopy::render {
+
+class FoliageAssets;
 
 // What the main pass reads of the light stage in one frame.
 struct LightFrame {
     glm::vec3 toLight{0.f, 1.f, 0.f};  // unit vector towards the light
-    glm::mat4 shadowViewProj{1.f};     // world -> depth shadow map clip
-    float normalOffset = 0.f;          // shadow lookups: world units along the normal
-    float depthBias = 0.f;             // shadow map depth units
-    glm::mat4 worldToLight{1.f};       // Canopy light map (identity without one)
+    ShadowCascades shadow;             // the depth map's layers
 };
 
 class LightStage {
 public:
     LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                const RenderSettings& settings, FeatureReport* report);
+    ~LightStage();
     LightStage(const LightStage&) = delete;
     LightStage& operator=(const LightStage&) = delete;
 
-    // Per frame, before recording: points the light (Canopy setLight + the depth map's fit).
-    const LightFrame& setLight(const glm::vec3& direction);
-    // Records the Canopy light pass(es); the command buffer's bindings are undefined afterwards.
+    // Per frame, before recording: the light and the camera the cascades follow; fits the depth map.
+    const LightFrame& beginFrame(const glm::vec3& direction, const CascadeView& view);
+    // Records Canopy's light pass (skipped while RenderSettings::reuseLightMap holds and nothing
+    // moved); the command buffer's bindings are undefined afterwards.
     void recordLightPasses(VkCommandBuffer cmd);
-    // Records the depth shadow map when the plan has one (else nothing).
+    // Records the depth shadow map's layers when the plan has one (else nothing).
     void recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const;
+    // After recordLightPasses: the cascade block shading reads (count 0 without a light pass).
+    CascadeShadingBlock cascadeShading() const;
 
     VkDescriptorImageInfo shadowMapBinding() const;
     VkDescriptorImageInfo lightMapBinding() const;
-    // The Canopy light map (null without a light pass), in the main pass's read state after a frame.
-    const LightPass* lightPass() const { return lights_.empty() ? nullptr : lights_.front(); }
-    // Where the light map is left after each frame (the consumer state given to recordLightPass).
+    // The Canopy light pass (null without one), and its first layer as a single map (the dump).
+    const LightPass* lightPass() const { return pass_; }
+    LightMapInfo firstLayerInfo() const;
+    uint32_t cascadeCount() const { return cascades_; }
+    // Where the light map is left after each frame (the consumer state given to recordLightPassFrame).
     static ImageState lightMapConsumer();
     LightPassOutcome outcome(uint64_t frames) const;
     // Scene-wide constants of Canopy's shading: x Canopy lighting, y model, z the receivers'
@@ -67,7 +74,6 @@ private:
     void createEmptyLightMap(FeatureReport* report);
     void createShadowMap(const RenderSettings& settings, FeatureReport* report);
     void prepareStandIns();
-    void fitShadowMap(const glm::vec3& toLight);
     static void collectMessage(MessageSeverity, const char* message, void* user);
 
     std::string messages_;  // before the Canopy objects: Canopy may report while being destroyed
@@ -75,13 +81,22 @@ private:
     const PackedScene& packed_;
     const FramePlan& plan_;
     uint32_t shadowMapSize_;
+    uint32_t cascades_ = 1;
+    bool reuseMap_ = false;
     Context* context_ = nullptr;
-    std::vector<LightPass*> lights_;
+    std::unique_ptr<FoliageAssets> assets_;
+    LightPass* pass_ = nullptr;
     host::HostImage emptyLightMap_{}, shadowMap_{};
+    std::vector<VkImageView> shadowLayers_;  // a render target per depth-map layer
     VkSampler nearestSampler_ = VK_NULL_HANDLE, shadowSampler_ = VK_NULL_HANDLE;
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;
     LightFrame frame_;
+    glm::vec3 direction_{0.f, -1.f, 0.f};
+    CascadeView view_;
+    bool recorded_ = false;           // the map holds a frame's raster
+    glm::vec3 recordedDirection_{0.f};
+    CascadeView recordedView_;
 };
 
 }  // namespace canopy::render

@@ -1,5 +1,7 @@
 #include "main_pass.h"
 
+#include <canopy/canopy_layouts.h>
+
 #include <cstring>
 
 #include "camera.h"
@@ -33,15 +35,26 @@ void MainPass::createTargets(FeatureReport* report) {
 
 void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureReport* report) {
     frame_.uniforms = objects_.buffer(sizeof(FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    frame_.cascades = objects_.buffer(sizeof(CascadeShadingBlock), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
+    report->resources.push_back({"renderer.light_cascades", deviceBytes(objects_.device(), frame_.cascades)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}});
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
-    const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
-    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
-                                     .dstBinding = kBindingFrameUniforms, .descriptorCount = 1,
-                                     .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &uniforms};
-    vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
+    const VkDescriptorBufferInfo buffers[2] = {{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)},
+                                               {frame_.cascades.buffer, 0, sizeof(CascadeShadingBlock)}};
+    VkWriteDescriptorSet writes[2];
+    for (uint32_t i = 0; i < 2; ++i)
+        writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
+                     .dstBinding = i == 0 ? kBindingFrameUniforms : kBindingLightCascades, .descriptorCount = 1,
+                     .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &buffers[i]};
+    vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
+    writeLightCascades(CascadeShadingBlock{});
+}
+
+void MainPass::writeLightCascades(const CascadeShadingBlock& block) {
+    static_assert(sizeof(CascadeShadingBlock) == sizeof(layout::CascadeShading));
+    std::memcpy(frame_.cascades.mapped, &block, sizeof block);
 }
 
 void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights) {
@@ -49,13 +62,15 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     const LightFrame& light = lighting.light;
     FrameUniforms u{};
     u.viewProj = cameraViewProj(camera, float(s.width) / float(s.height), packed_.all.lo, packed_.all.hi);
-    u.lightViewProj = light.shadowViewProj;
-    u.cameraPosition = glm::vec4(camera.position, 1.f);
-    u.toLight = glm::vec4(light.toLight, light.normalOffset);
-    u.lightColor = glm::vec4(lighting.lightColor, light.depthBias);
+    for (uint32_t c = 0; c < kMaxShadowCascades; ++c) {
+        u.shadowViewProj[c] = light.shadow.viewProj[c];
+        u.shadowParams[c] = light.shadow.params[c];
+    }
+    u.cameraPosition = glm::vec4(camera.position, float(light.shadow.count));
+    u.toLight = glm::vec4(light.toLight, 0.f);
+    u.lightColor = glm::vec4(lighting.lightColor, 0.f);
     u.ambientColor = glm::vec4(s.ambientColor, lights.receiverLogOverOpacity());
-    u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), plan_.depthPass ? 1.f : 0.f);
-    u.worldToLight = light.worldToLight;
+    u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 0.f, plan_.depthPass ? 1.f : 0.f);
     u.canopy = lights.canopyParams();
     std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
 
@@ -127,7 +142,7 @@ void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
         const VkDescriptorSet set = scene.resources.textureSet(d.texture);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
         vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof d.push, &d.push);
-        vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);
+        vkCmdDrawIndexed(cmd, d.indexCount, d.instanceCount, d.firstIndex, d.vertexOffset, d.firstInstance);
     }
     vkCmdEndRendering(cmd);
 }

@@ -39,6 +39,7 @@ struct RenderTargets {
 
 struct FrameState {
     host::HostBuffer uniforms;   // FrameUniforms, host-visible
+    host::HostBuffer cascades;   // canopy::CascadeShadingBlock (the light map's cascades), host-visible
     VkDescriptorSet frameSet = VK_NULL_HANDLE;
 };
 
@@ -55,6 +56,9 @@ public:
 
     // Before recording: this frame's uniforms and set 1 (the light stage's current maps).
     void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
+    // After the light pass is recorded (its cascades are fitted then), before submission: the block
+    // the shading reads the light map's cascades from.
+    void writeLightCascades(const CascadeShadingBlock& block);
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     const RenderTargets& targets() const { return targets_; }
     // The state record() leaves the colour target in.

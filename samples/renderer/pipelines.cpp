@@ -14,7 +14,8 @@ SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
     frameSet = objects_.setLayout(
         {{kBindingFrameUniforms, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, vertexAndFragment, nullptr},
          {kBindingShadowMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
-         {kBindingLightMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
+         {kBindingLightMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+         {kBindingLightCascades, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
     shadowPass = objects_.pipelineLayout({textureSet}, kPush);  // the shadow pass reads textures only
     mainPass = objects_.pipelineLayout({textureSet, frameSet}, kPush);
 }
@@ -51,8 +52,11 @@ VkPipeline ScenePipelines::createShadowPipeline(VkPipelineLayout layout, uint32_
     desc.vertexShader = objects_.shader(scene_shadow_vert, sizeof scene_shadow_vert);
     desc.fragmentShader = objects_.shader(scene_shadow_frag, sizeof scene_shadow_frag);
     desc.vertexStride = stride;
+    desc.extraBindings = {{kBindingInstance, uint32_t(sizeof(InstanceRecord)), VK_VERTEX_INPUT_RATE_INSTANCE}};
     desc.attributes = {{kAttrPosition, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, position))},
                        {kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(Vertex, texcoord))}};
+    for (uint32_t r = 0; r < 3; ++r)
+        desc.attributes.push_back({kAttrInstanceRow0 + r, kBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT, uint32_t(16 * r)});
     desc.depthFormat = kDepthFormat;
     // Slope-scaled bias against acne on surfaces grazing the light; the shader adds a normal offset.
     desc.depthBiasSlope = 1.5f;
@@ -89,6 +93,13 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
         {kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(Vertex, texcoord))},
         {kAttrAmbientFront, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientFront)) : 0u},
         {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u}};
+    desc.extraBindings = {{kBindingInstance, uint32_t(sizeof(InstanceRecord)), VK_VERTEX_INPUT_RATE_INSTANCE}};
+    for (uint32_t r = 0; r < 3; ++r) {
+        desc.attributes.push_back({kAttrInstanceRow0 + r, kBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                   uint32_t(offsetof(InstanceRecord, rows) + 16 * r)});
+        desc.attributes.push_back({kAttrInstanceNormalRow0 + r, kBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                   uint32_t(offsetof(InstanceRecord, normalRows) + 16 * r)});
+    }
     desc.colorFormats = {kColorFormat};
     if (s.aovs) desc.colorFormats.insert(desc.colorFormats.end(), 3, kColorFormat);  // kAovLocation* 1..3
     desc.depthFormat = kDepthFormat;

@@ -100,13 +100,15 @@ void Readback::readColor(VkExtent2D extent, RenderedImage* out) const {
     out->height = extent.height;
     out->rgba.resize(size_t(extent.width) * extent.height * 4);
     std::memcpy(out->rgba.data(), bytes("color"), out->rgba.size() * sizeof(float));
-    // Never hand NaN/Inf on: a broken pixel becomes black.
+    // Never hand NaN/Inf on: a broken pixel becomes black (and is counted: tests assert none).
+    out->nonFiniteValues = 0;
     for (float& v : out->rgba)
-        if (!std::isfinite(v)) v = 0.f;
+        if (!std::isfinite(v)) v = 0.f, ++out->nonFiniteValues;
     out->rgba8 = tonemapToSrgb8(out->rgba);
 }
 
-void Readback::readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const {
+size_t Readback::readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const {
+    size_t nonFinite = 0;
     out->width = extent.width;
     out->height = extent.height;
     out->lightCount = lightCount;
@@ -117,8 +119,9 @@ void Readback::readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) 
         plane->resize(floats);
         std::memcpy(plane->data(), bytes(name), floats * sizeof(float));
         for (float& v : *plane)
-            if (!std::isfinite(v)) v = 0.f;
+            if (!std::isfinite(v)) v = 0.f, ++nonFinite;
     }
+    return nonFinite;
 }
 
 }  // namespace canopy::render

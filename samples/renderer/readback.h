@@ -52,6 +52,7 @@ struct RenderedImage {
     std::vector<uint8_t> rgba8;  // tonemapped sRGB, see tonemapToSrgb8
     LightMapDump lightMap;       // when the frame asked for it (Canopy mode)
     AovImages aov;               // when the renderer has AOVs (RenderSettings::aovs)
+    size_t nonFiniteValues = 0;  // NaN/Inf the frame produced (colour and AOVs), replaced by 0 in rgba/aov
 };
 
 // Tonemap to 8 bits: clamp linear RGB to [0,1], apply the sRGB OETF (IEC 61966-2-1 piecewise
@@ -94,7 +95,8 @@ public:
     // The "color" copy as linear floats (NaN/Inf become black) and its tonemapped sRGB bytes.
     void readColor(VkExtent2D extent, RenderedImage* out) const;
     // The AOV copies ("aov_position", "aov_normal", "aov_visibility"); non-finite values become 0.
-    void readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const;
+    // Returns how many values were not finite.
+    size_t readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const;
 
 private:
     DeviceObjects objects_;

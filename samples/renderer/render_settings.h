@@ -38,7 +38,13 @@ struct RenderSettings {
     Model model = Model::Transmittance;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
-    uint32_t lightMapSize = 1024;   // Canopy mode
+    uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer
+    // Light map and depth map cascades (docs/forest.md): 0 = automatic, one map fitted to the scene
+    // for a scene without instance sets (a single tree), 3 camera-following cascades for a forest;
+    // 1..4 forces the count (1 = the fitted map).
+    uint32_t cascades = 0;
+    // How far the cascades reach from the camera (world units); 0 = the camera's far plane.
+    float shadowDistance = 0.f;
     bool captureLightMap = false;   // Canopy mode: read the light map back into RenderedImage::lightMap
     // Canopy mode: also render the occluders-only depth map so the trunk/branches cast sharp
     // shadows (on the ground and on themselves). Off by default (decision, see canopy_bench_frame):

@@ -5,6 +5,7 @@
 add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/camera.cpp
   ${CMAKE_CURRENT_LIST_DIR}/device_objects.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/foliage_assets.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_plan.cpp
   ${CMAKE_CURRENT_LIST_DIR}/light_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/main_pass.cpp
@@ -13,6 +14,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/scene_geometry.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_renderer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_resources.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/shadow_cascades.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../common/scene_bake.cpp)
 set(renderer_shaders scene_shadow.vert scene_shadow.frag scene_main.vert scene_main.frag)
 list(TRANSFORM renderer_shaders PREPEND ${PROJECT_SOURCE_DIR}/glsl/)

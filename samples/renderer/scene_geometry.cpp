@@ -77,9 +77,22 @@ Draw drawOf(const scene::Scene& scene, const scene::Primitive& prim, bool canopy
     return draw;
 }
 
-void appendVertices(const scene::Primitive& prim, bool caster, PackedScene* packed) {
+// The world bounds of an instanced primitive: its object box's corners through every transform.
+void addInstancedBounds(const Bounds& object, const std::vector<glm::mat4>& transforms, bool caster, PackedScene* packed) {
+    for (const glm::mat4& m : transforms)
+        for (int c = 0; c < 8; ++c) {
+            const glm::vec3 w(m * glm::vec4((c & 1) ? object.hi.x : object.lo.x, (c & 2) ? object.hi.y : object.lo.y,
+                                            (c & 4) ? object.hi.z : object.lo.z, 1.f));
+            packed->all.add(w);
+            if (caster) packed->casters.add(w);
+        }
+}
+
+// Appends the vertices; world-space ones grow the bounds directly, instanced ones through `transforms`.
+void appendVertices(const scene::Primitive& prim, bool caster, const std::vector<glm::mat4>* transforms, PackedScene* packed) {
     const std::vector<glm::vec3> normals = normalsOf(prim);
     const size_t n = prim.positions.size();
+    Bounds object;
     for (size_t v = 0; v < n; ++v) {
         Vertex vertex{};
         vertex.position = prim.positions[v];
@@ -89,25 +102,71 @@ void appendVertices(const scene::Primitive& prim, bool caster, PackedScene* pack
         if (prim.ambientFront.size() == n) vertex.ambientFront = prim.ambientFront[v];
         if (prim.ambientBack.size() == n) vertex.ambientBack = prim.ambientBack[v];
         packed->vertices.push_back(vertex);
+        if (transforms) {
+            object.add(vertex.position);
+            continue;
+        }
         packed->all.add(vertex.position);
         if (caster) packed->casters.add(vertex.position);
     }
+    if (transforms && !object.empty()) addInstancedBounds(object, *transforms, caster, packed);
+}
+
+// The instance records: the identity, then every set's transforms; false naming a bad one.
+bool packInstances(const scene::Scene& scene, PackedScene* packed, std::string* error) {
+    packed->instances.push_back(instanceRecord(glm::mat4(1.f)));
+    for (size_t s = 0; s < scene.instanceSets.size(); ++s) {
+        packed->setFirstInstance.push_back(uint32_t(packed->instances.size()));
+        const std::vector<glm::mat4>& transforms = scene.instanceSets[s].transforms;
+        for (size_t i = 0; i < transforms.size(); ++i) {
+            for (int k = 0; k < 16; ++k)
+                if (!std::isfinite(transforms[i][k / 4][k % 4]) || std::abs(transforms[i][k / 4][k % 4]) > 1e18f) {
+                    *error = "instance set " + std::to_string(s) + " ('" + scene.instanceSets[s].name + "') instance " +
+                             std::to_string(i) + ": the transform is not finite or beyond 1e18";
+                    return false;
+                }
+            packed->instances.push_back(instanceRecord(transforms[i]));
+        }
+    }
+    return true;
 }
 
 }  // namespace
 
+InstanceRecord instanceRecord(const glm::mat4& m) {
+    InstanceRecord r{};
+    for (int row = 0; row < 3; ++row) r.rows[row] = glm::vec4(m[0][row], m[1][row], m[2][row], m[3][row]);
+    // Normals go through the inverse transpose; the cofactor is det times it, finite when det = 0,
+    // and signed by det so a mirrored instance's normals still point out of its (re-wound) surface.
+    const glm::dmat3 a(m);
+    const glm::dmat3 cofactor(glm::cross(a[1], a[2]), glm::cross(a[2], a[0]), glm::cross(a[0], a[1]));
+    const double sign = glm::determinant(a) < 0.0 ? -1.0 : 1.0;
+    for (int row = 0; row < 3; ++row)
+        r.normalRows[row] = glm::vec4(glm::vec3(sign * glm::dvec3(cofactor[0][row], cofactor[1][row], cofactor[2][row])), 0.f);
+    return r;
+}
+
 bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* packed, std::string* error) {
     *packed = {};
+    if (!packInstances(scene, packed, error)) return false;
     for (size_t p = 0; p < scene.primitives.size(); ++p) {
         const scene::Primitive& prim = scene.primitives[p];
         if (prim.positions.empty() || prim.indices.empty()) continue;
         if (!checkPrimitive(prim, p, error)) return false;
+        const bool instanced = prim.instanceSet >= 0 && size_t(prim.instanceSet) < scene.instanceSets.size();
+        const std::vector<glm::mat4>* transforms = instanced ? &scene.instanceSets[size_t(prim.instanceSet)].transforms : nullptr;
+        if (transforms && transforms->empty()) continue;
         Draw draw = drawOf(scene, prim, canopyLighting);
         draw.firstIndex = uint32_t(packed->indices.size());
         draw.indexCount = uint32_t(prim.indices.size());
         draw.vertexOffset = int32_t(packed->vertices.size());
+        if (transforms) {
+            draw.firstInstance = packed->setFirstInstance[size_t(prim.instanceSet)];
+            draw.instanceCount = uint32_t(transforms->size());
+        }
         packed->draws.push_back(draw);
-        appendVertices(prim, draw.caster, packed);
+        packed->counts.drawnTriangles += prim.indices.size() / 3 * draw.instanceCount;
+        appendVertices(prim, draw.caster, transforms, packed);
         packed->indices.insert(packed->indices.end(), prim.indices.begin(), prim.indices.end());
         if (draw.texture >= 0 &&
             std::find(packed->usedTextures.begin(), packed->usedTextures.end(), draw.texture) == packed->usedTextures.end())
@@ -122,6 +181,8 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
     }
     packed->counts.leaves = scene.leaves.size();
     packed->counts.textures = packed->usedTextures.size();
+    packed->counts.instanceSets = scene.instanceSets.size();
+    packed->counts.instances = packed->instances.size() - 1;
     return true;
 }
 

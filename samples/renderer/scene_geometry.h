@@ -1,7 +1,10 @@
 // The CPU side of a scene as the renderer draws it: one interleaved vertex stream, one index
-// stream and one draw per primitive (its push constants, texture and class), plus the bounds the
-// cameras and the light fit need. Built once per scene; checked here (bad indices, non-finite
-// positions) so that nothing later can read out of range.
+// stream and one draw per primitive (its push constants, texture and class), the instance records
+// (the identity, then every instance set's transforms), plus the bounds the cameras and the light
+// fit need. An instanced tree asset's primitives are packed once, in object space, and drawn
+// instanced; the bytes do not grow with the instance count (only the 96-byte records do). Built
+// once per scene; checked here (bad indices, non-finite positions or transforms) so that nothing
+// later can read out of range.
 #pragma once
 
 #include <canopy/scene.h>
@@ -20,6 +23,7 @@ namespace canopy::render {
 struct Draw {
     uint32_t firstIndex = 0, indexCount = 0;
     int32_t vertexOffset = 0;
+    uint32_t firstInstance = 0, instanceCount = 1;  // records in PackedScene::instances (0 = the identity)
     int texture = -1;    // scene texture index, -1 = none
     DrawPush push{};
     scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
@@ -37,13 +41,17 @@ struct Bounds {
 };
 
 struct SceneCounts {
-    size_t primitives = 0, triangles = 0, foliageTriangles = 0, leaves = 0, textures = 0;
+    size_t primitives = 0, triangles = 0, foliageTriangles = 0, leaves = 0, textures = 0;  // stored once
+    size_t instanceSets = 0, instances = 0;  // tree assets drawn instanced, and their instances
+    size_t drawnTriangles = 0;               // triangles over every instance
 };
 
 struct PackedScene {
     std::vector<Vertex> vertices;
     std::vector<uint32_t> indices;
     std::vector<Draw> draws;
+    std::vector<InstanceRecord> instances;  // [0] = identity, then each set's (setFirstInstance)
+    std::vector<uint32_t> setFirstInstance;
     std::vector<int> usedTextures;  // scene texture indices some draw samples, in first-use order
     Bounds casters, all;
     SceneCounts counts;
@@ -51,7 +59,10 @@ struct PackedScene {
 
 // `canopyLighting` decides which draws cast into the depth shadow map: every non-receiver in the
 // baseline, the occluders only under Canopy lighting (foliage shadows come from the light map).
-// False with `error` naming the primitive when the scene is malformed or has no triangle.
+// False with `error` naming the primitive (or the instance) when the scene is malformed or has no triangle.
 bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* packed, std::string* error);
+
+// The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
+InstanceRecord instanceRecord(const glm::mat4& objectToWorld);
 
 }  // namespace canopy::render

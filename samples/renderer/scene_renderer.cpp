@@ -1,5 +1,6 @@
 #include "scene_renderer.h"
 
+#include <cmath>
 #include <exception>
 
 #include "light_stage.h"
@@ -84,11 +85,25 @@ bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) co
     return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
 }
 
+CascadeView SceneRenderer::cascadeView(const Camera& camera) const {
+    CascadeView v;
+    v.position = camera.position;
+    v.forward = glm::normalize(camera.target - camera.position);
+    v.tanHalfFovY = std::tan(glm::radians(camera.fovYDegrees) * 0.5f);
+    v.aspect = float(settings_.width) / float(settings_.height);
+    float zNear = 0.f, zFar = 0.f;
+    cameraDepthRange(camera, packed_.all.lo, packed_.all.hi, &zNear, &zFar);
+    v.nearDistance = zNear;
+    v.shadowDistance = std::max(settings_.shadowDistance > 0.f ? settings_.shadowDistance : zFar, zNear * 1.01f);
+    return v;
+}
+
 void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
     const SceneDrawing scene{packed_, *resources_, *layouts_, *pipelines_};
     readback_->beginFrame(cmd, frame.timed);
     readback_->recordTimestamp(cmd, FrameMark::Start);
     lights_->recordLightPasses(cmd);  // first: Canopy leaves the command buffer's bindings undefined
+    mainPass_->writeLightCascades(lights_->cascadeShading());  // fitted by the record, read after submission
     readback_->recordTimestamp(cmd, FrameMark::LightPassDone);
     lights_->recordDepthPass(cmd, scene);
     readback_->recordTimestamp(cmd, FrameMark::DepthPassDone);
@@ -105,7 +120,7 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
                                         VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
     }
     if (frame.captureLightMap && lights_->lightPass()) {
-        const LightMapInfo info = lightMapInfo(lights_->lightPass());
+        const LightMapInfo info = lights_->firstLayerInfo();
         const ImageState consumer = LightStage::lightMapConsumer();
         readback_->recordCopy(cmd, {"light_map", info.image, info.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT, consumer.layout,
                                     consumer.stage, consumer.access});
@@ -120,7 +135,7 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
-        const LightFrame& light = lights_->setLight(frame.lightDirection);
+        const LightFrame& light = lights_->beginFrame(frame.lightDirection, cascadeView(camera));
         mainPass_->prepareFrame(camera, {light, frame.lightColor}, *lights_);
         check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
         ++frames_;
@@ -128,10 +143,11 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
         if (image && frame.readBack) {
             readback_->readColor(mainPass_->targets().extent, image);
             image->aov = {};
-            if (!mainPass_->targets().aovs.empty()) readback_->readAovs(mainPass_->targets().extent, 1, &image->aov);
+            if (!mainPass_->targets().aovs.empty())
+                image->nonFiniteValues += readback_->readAovs(mainPass_->targets().extent, 1, &image->aov);
             image->lightMap = {};
             if (frame.captureLightMap && lights_->lightPass())
-                image->lightMap = readback_->decodeLightMap(lightMapInfo(lights_->lightPass()));
+                image->lightMap = readback_->decodeLightMap(lights_->firstLayerInfo());
         }
     } catch (const std::exception& e) {
         vkDeviceWaitIdle(host_.device());

@@ -44,6 +44,7 @@
 #include "readback.h"
 #include "render_settings.h"
 #include "scene_geometry.h"
+#include "shadow_cascades.h"
 #include "vulkan_host.h"
 
 namespace canopy::render {
@@ -89,6 +90,8 @@ private:
     SceneRenderer(host::VulkanHost& host, const RenderSettings& settings);
     void build(const scene::Scene& scene);
     void recordFrame(VkCommandBuffer cmd, const FrameParams& frame);
+    // The frustum the cascades follow for `camera` (its near plane, the shadow distance).
+    CascadeView cascadeView(const Camera& camera) const;
 
     host::VulkanHost& host_;
     RenderSettings settings_;

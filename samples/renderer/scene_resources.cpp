@@ -28,6 +28,9 @@ void SceneResources::createGeometry(const PackedScene& packed, uint32_t stride, 
                                                           : "renderer.vertices (32 B)",
                                  deviceBytes(device, vertices_)});
     report->resources.push_back({"renderer.indices", deviceBytes(device, indices_)});
+    instances_ = objects_.buffer(packed.instances.size() * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    std::memcpy(instances_.mapped, packed.instances.data(), packed.instances.size() * sizeof(InstanceRecord));
+    report->resources.push_back({"renderer.instances", deviceBytes(device, instances_)});
 }
 
 void SceneResources::createTextures(const scene::Scene& scene, FeatureReport* report) {
@@ -91,8 +94,9 @@ void SceneResources::recordUploads(VkCommandBuffer cmd) const {
 }
 
 void SceneResources::bindGeometry(VkCommandBuffer cmd) const {
-    const VkDeviceSize zero = 0;
-    vkCmdBindVertexBuffers(cmd, 0, 1, &vertices_.buffer, &zero);
+    const VkBuffer buffers[2] = {vertices_.buffer, instances_.buffer};
+    const VkDeviceSize offsets[2] = {0, 0};
+    vkCmdBindVertexBuffers(cmd, kBindingVertex, 2, buffers, offsets);
     vkCmdBindIndexBuffer(cmd, indices_.buffer, 0, VK_INDEX_TYPE_UINT32);
 }
 

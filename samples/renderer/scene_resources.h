@@ -1,5 +1,6 @@
 // The scene's GPU resources, made once per scene: the vertex buffer (in the plan's vertex layout:
-// 32 bytes, or 56 with baked ambient), the index buffer, the base colour textures (sRGB) with a 1x1
+// 32 bytes, or 56 with baked ambient), the index buffer, the instance records (96 bytes each, the
+// only part that grows with the instance count), the base colour textures (sRGB) with a 1x1
 // white stand-in for untextured draws, their sampler and one descriptor set per texture (set 0).
 // What changes per frame lives elsewhere (main_pass.h's FrameState, the light stage's maps).
 #pragma once
@@ -20,6 +21,7 @@ public:
     SceneResources(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                    VkDescriptorSetLayout textureSetLayout, FeatureReport* report);
 
+    // Binds the vertices (binding 0), the instance records (binding 1) and the indices.
     void bindGeometry(VkCommandBuffer cmd) const;
     // Set 0 for a draw: its texture's set, or the white stand-in's for untextured draws.
     VkDescriptorSet textureSet(int sceneTexture) const;
@@ -35,7 +37,7 @@ private:
     void recordUploads(VkCommandBuffer cmd) const;
 
     DeviceObjects objects_;
-    host::HostBuffer vertices_, indices_;
+    host::HostBuffer vertices_, indices_, instances_;
     // Kept for the scene's life (a host streaming textures in would reuse it).
     host::HostBuffer staging_;
     std::vector<int> sceneTextureOfSlot_;  // slot 0 = white stand-in (-1), then the used textures

@@ -19,18 +19,23 @@ struct DrawPush {
 };
 static_assert(sizeof(DrawPush) == 112);
 
+// The depth shadow map's cascades (scene_frame.glsl): 1 fitted to the casters (a single tree), or
+// the light stage's camera-following cascades (a forest), layers of one 2D-array depth map.
+inline constexpr uint32_t kMaxShadowCascades = 4;
+
 // FrameUniforms in scene_frame.glsl (std140: mat4 and vec4 only, no padding).
 struct FrameUniforms {
     glm::mat4 viewProj;
-    glm::mat4 lightViewProj;
-    glm::vec4 cameraPosition;
-    glm::vec4 toLight;       // w: normal offset of the shadow lookup (world units)
-    glm::vec4 lightColor;    // w: depth bias (shadow map depth units)
-    glm::vec4 ambientColor;  // w: the receivers' transmittance constant
-    glm::vec4 options;       // x PCF, y terms, z shadow texel (uv), w depth map rendered
-    glm::mat4 worldToLight;  // Canopy: LightMapInfo::worldToLight
-    glm::vec4 canopy;        // x Canopy lighting, y model, z scene leaf transparency, w baked ambient
+    glm::mat4 shadowViewProj[kMaxShadowCascades];  // world -> depth-map layer clip
+    glm::vec4 shadowParams[kMaxShadowCascades];    // x normal offset (world), y depth bias, z texel (uv), w window margin (clip)
+    glm::vec4 cameraPosition;  // w: depth-map cascade count
+    glm::vec4 toLight;
+    glm::vec4 lightColor;
+    glm::vec4 ambientColor;    // w: the receivers' transmittance constant
+    glm::vec4 options;         // x PCF, y terms, z 0, w depth map rendered
+    glm::vec4 canopy;          // x Canopy lighting, y model, z scene leaf transparency, w baked ambient
 };
+static_assert(sizeof(FrameUniforms) == 64 * 5 + 16 * 10);
 
 // The surface class as scene_common.glsl reads it from DrawPush::params.y.
 inline constexpr float kClassFoliage = 0.f, kClassOccluder = 1.f, kClassReceiver = 2.f;
@@ -46,13 +51,24 @@ static_assert(sizeof(Vertex) == 56);
 inline constexpr uint32_t kUnbakedVertexStride = 32;  // position + normal + texcoord
 static_assert(offsetof(Vertex, ambientFront) == kUnbakedVertexStride);
 
-// Vertex input locations (scene_main.vert, scene_shadow.vert).
+// Per instance (binding 1, instance rate): the object -> world affine as three rows, and the rows of
+// the matrix normals go through (the cofactor of the 3x3 part, signed so a mirror keeps normals
+// outwards; finite for flattened instances). Record 0 is the identity, drawn by every world-space
+// primitive; an instance set's records follow one another (PackedScene::instances).
+struct InstanceRecord {
+    glm::vec4 rows[3];
+    glm::vec4 normalRows[3];
+};
+static_assert(sizeof(InstanceRecord) == 96);
+
+// Vertex input locations (scene_main.vert, scene_shadow.vert): binding 0 the vertex, binding 1 the instance.
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
-                          kAttrAmbientBack = 4;
+                          kAttrAmbientBack = 4, kAttrInstanceRow0 = 5, kAttrInstanceNormalRow0 = 8;
+inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1;
 
 // Descriptor sets: set 0 = the draw's base colour texture; set 1 = the frame (scene_frame.glsl).
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
-inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2;
+inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2, kBindingLightCascades = 3;
 
 // Specialization constants of scene_main.{vert,frag}, constant_id 0..7, in this order.
 inline constexpr uint32_t kMainVariantCount = 8;

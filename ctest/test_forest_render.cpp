@@ -1,0 +1,280 @@
+// Forests through the sample renderer (issue 13, phase B):
+//  * glTF instancing: the same forest written with node instancing and with EXT_mesh_gpu_instancing
+//    loads (LoadOptions::keepInstances) as one tree asset drawn N times, and renders the same
+//    picture; the flattened load (every instance a world-space copy) renders it too, within the
+//    tolerance of the light map's folding;
+//  * memory: the renderer's and Canopy's geometry bytes do not grow with the instance count (only
+//    the instance records and Canopy's instance ring do);
+//  * stability: instance transforms with zero, negative and huge scale, 10,000 instances 1e4 m from
+//    the origin, a camera inside a crown: the frame renders, validation stays clean and no pixel
+//    is NaN or infinite (RenderedImage::nonFiniteValues, counted before the readback clears them).
+#include <canopy/gltf.h>
+#include <canopy/scene.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <cmath>
+#include <map>
+
+#include "gltf_test_assets.h"
+#include "scene_renderer.h"
+#include "test_host.h"
+
+using namespace canopy;
+using test::json;
+
+namespace {
+
+struct Placement {
+    glm::vec3 at;
+    float yaw, scale;
+};
+
+std::vector<Placement> placements(int rows) {
+    std::vector<Placement> out;
+    for (int z = 0; z < rows; ++z)
+        for (int x = 0; x < rows; ++x)
+            out.push_back({glm::vec3(5.f * float(x) - 2.5f * float(rows - 1), 0.f, 5.f * float(z) - 2.5f * float(rows - 1)),
+                           0.7f * float(x + 3 * z), 0.8f + 0.1f * float((x + z) % 4)});
+    return out;
+}
+
+// One procedural tree (trunk + leaves) placed at every placement, on a ground: with a parent node per
+// tree (node instancing) or with EXT_mesh_gpu_instancing on the trunk and leaves nodes.
+std::filesystem::path writeForest(const std::filesystem::path& dir, const std::string& name, bool gpuInstancing,
+                                  const std::vector<Placement>& trees) {
+    scene::ProceduralTreeParams params;
+    params.leafCount = 300;
+    params.ground = false;
+    const scene::Scene tree = scene::makeProceduralTree(params);
+    test::GltfBuilder b;
+    for (const scene::Material& m : tree.materials)
+        b.material({{"name", m.name},
+                    {"doubleSided", m.doubleSided},
+                    {"pbrMetallicRoughness", {{"baseColorFactor", {m.baseColor.r, m.baseColor.g, m.baseColor.b, m.baseColor.a}}}}});
+    std::vector<int> meshes;
+    for (const scene::Primitive& p : tree.primitives) {
+        const test::MeshData m = test::fromPrimitive(p);
+        meshes.push_back(b.mesh(p.name, m.attributes(b), b.indices(m.indices), p.material));
+    }
+    if (gpuInstancing) {
+        std::vector<float> t, r, s;
+        for (const Placement& p : trees) {
+            t.insert(t.end(), {p.at.x, p.at.y, p.at.z});
+            r.insert(r.end(), {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)});
+            s.insert(s.end(), {p.scale, p.scale, p.scale});
+        }
+        const int ta = b.floats(t, "VEC3", 3), ra = b.floats(r, "VEC4", 4), sa = b.floats(s, "VEC3", 3);
+        for (int mesh : meshes)
+            b.node({{"mesh", mesh},
+                    {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", ta}, {"ROTATION", ra}, {"SCALE", sa}}}}}}}},
+                   true);
+        b.doc["extensionsUsed"] = json::array({"EXT_mesh_gpu_instancing"});
+    } else {
+        for (const Placement& p : trees) {
+            json children = json::array();
+            for (int mesh : meshes) children.push_back(b.node({{"mesh", mesh}}, false));
+            b.node({{"translation", {p.at.x, p.at.y, p.at.z}},
+                    {"rotation", {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)}},
+                    {"scale", {p.scale, p.scale, p.scale}},
+                    {"children", children}},
+                   true);
+        }
+    }
+    test::MeshData ground;
+    ground.positions = {-20, 0, 20, 20, 0, 20, 20, 0, -20, -20, 0, -20};
+    ground.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+    ground.indices = {0, 1, 2, 0, 2, 3};
+    b.material({{"name", "ground"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.35, 0.33, 0.28, 1.0}}}}});
+    b.node({{"mesh", b.mesh("ground", ground.attributes(b), b.indices(ground.indices), int(tree.materials.size()))}}, true);
+    return b.write(dir, name, true);
+}
+
+scene::Scene load(const std::filesystem::path& path, bool keepInstances) {
+    gltf::LoadOptions options;
+    options.keepInstances = keepInstances;
+    scene::Scene s;
+    std::string error;
+    EXPECT_EQ(gltf::loadScene(path.string(), options, &s, &error), Result::Success) << error;
+    return s;
+}
+
+render::RenderSettings forestSettings() {
+    render::RenderSettings s;
+    s.width = 96;
+    s.height = 72;
+    s.lightMapSize = 256;
+    s.shadowMapSize = 256;
+    s.cascades = 3;  // the flattened scene would get one fitted map
+    s.terms = render::Terms::Direct;  // no bake: the picture is the light map's
+    s.cameraPosition = glm::vec3(14.f, 9.f, 16.f);
+    s.cameraTarget = glm::vec3(0.f, 2.5f, 0.f);
+    return s;
+}
+
+struct Frame {
+    render::RenderedImage image;
+    render::RenderStats stats;
+};
+
+Frame renderOrFail(const scene::Scene& scene, const render::RenderSettings& settings) {
+    Frame f;
+    std::string error;
+    EXPECT_TRUE(render::renderScene(*test::testHost(), scene, settings, &f.image, &f.stats, &error)) << error;
+    EXPECT_EQ(f.image.nonFiniteValues, 0u);
+    return f;
+}
+
+// Fraction of channel values differing by more than `tolerance`.
+double differingFraction(const render::RenderedImage& a, const render::RenderedImage& b, float tolerance) {
+    if (a.rgba.size() != b.rgba.size() || a.rgba.empty()) return 1.0;
+    size_t n = 0;
+    for (size_t i = 0; i < a.rgba.size(); ++i) n += std::abs(a.rgba[i] - b.rgba[i]) > tolerance;
+    return double(n) / double(a.rgba.size());
+}
+
+size_t coveredPixels(const render::RenderedImage& img) {
+    size_t n = 0;
+    for (size_t i = 3; i < img.rgba.size(); i += 4) n += img.rgba[i] > 0.5f;
+    return n;
+}
+
+}  // namespace
+
+TEST(GltfInstancing, NodeAndGpuInstancingAreOneAssetAndTheSamePicture) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::vector<Placement> trees = placements(3);
+    const auto dir = test::processTempDir();
+    const scene::Scene byNodes = load(writeForest(dir, "nodes.glb", false, trees), true);
+    const scene::Scene byExtension = load(writeForest(dir, "gpu.glb", true, trees), true);
+    for (const scene::Scene* s : {&byNodes, &byExtension}) {
+        ASSERT_EQ(s->instanceSets.size(), 1u) << "trunk and leaves placed alike: one tree asset";
+        EXPECT_EQ(s->instanceSets[0].transforms.size(), trees.size());
+        EXPECT_EQ(s->primitives.size(), 3u) << "trunk and leaves once, the ground";
+        EXPECT_EQ(s->leaves.size(), 300u) << "the asset's leaves, shared by its instances";
+        size_t instanced = 0;
+        for (const scene::Primitive& p : s->primitives) instanced += p.instanceSet == 0;
+        EXPECT_EQ(instanced, 2u);
+    }
+    const Frame a = renderOrFail(byNodes, forestSettings());
+    const Frame b = renderOrFail(byExtension, forestSettings());
+    EXPECT_EQ(a.stats.features.find("self_shadowing")->enabled, true);
+    EXPECT_GT(coveredPixels(a.image), size_t(96 * 72 / 4));
+    EXPECT_LE(differingFraction(a.image, b.image, 1e-4f), 0.0) << "the same transforms, the same picture";
+    // The flattened load draws every instance as a copy: the same picture within the light map's
+    // folding (object -> light in double per instance against world positions in float) and of the
+// vertex positions (object -> world on the GPU in float against the loader's in double).
+    const scene::Scene flat = load(writeForest(dir, "flat.glb", true, trees), false);
+    EXPECT_TRUE(flat.instanceSets.empty());
+    EXPECT_EQ(flat.leaves.size(), 300u * trees.size());
+    const Frame c = renderOrFail(flat, forestSettings());
+    // Measured: 0.50% of the channel values differ by more than 0.02, 0.17% by more than 0.2 (edge
+    // pixels whose coverage flips with the last bit of a vertex position computed either way).
+    EXPECT_LE(differingFraction(a.image, c.image, 0.02f), 0.01);
+    EXPECT_LE(differingFraction(a.image, c.image, 0.2f), 0.004);
+}
+
+TEST(ForestRender, GeometryBytesDoNotGrowWithTheInstanceCount) {
+    CANOPY_REQUIRE_DEVICE();
+    std::map<std::string, uint64_t> bytes[2];
+    const uint32_t counts[2] = {10, 1000};
+    for (int k = 0; k < 2; ++k) {
+        scene::ProceduralForestParams params;
+        params.treeCount = counts[k];
+        params.tree.leafCount = 100;
+        const scene::Scene forest = scene::makeProceduralForest(params);
+        render::RenderSettings s = forestSettings();
+        s.width = 32;
+        s.height = 24;
+        const Frame f = renderOrFail(forest, s);
+        for (const render::ResourceUse& r : f.stats.features.resources) bytes[k][r.name] = r.bytes;
+        EXPECT_EQ(f.stats.features.find("self_shadowing")->enabled, true);
+    }
+    ASSERT_EQ(bytes[0].size(), bytes[1].size());
+    size_t geometryEntries = 0;
+    for (const auto& [name, small] : bytes[0]) {
+        ASSERT_TRUE(bytes[1].count(name)) << name;
+        const bool perInstance = name == "renderer.instances" || name == "canopy.light_pass.instance_ring";
+        if (perInstance) {
+            EXPECT_GT(bytes[1][name], 50 * small) << name << " grows with the instances";
+            continue;
+        }
+        EXPECT_EQ(bytes[1][name], small) << name;
+        geometryEntries += name.find("vertices") != std::string::npos;
+    }
+    EXPECT_GE(geometryEntries, 2u) << "the renderer's and Canopy's vertex buffers are among the entries compared";
+}
+
+// ---- stability through the renderer (docs/stability-cases.md) ----
+TEST(ForestRender, ZeroNegativeAndHugeScalesRenderWithoutNaN) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::ProceduralForestParams params;
+    params.treeCount = 9;
+    params.tree.leafCount = 200;
+    params.assets = 1;
+    scene::Scene forest = scene::makeProceduralForest(params);
+    std::vector<glm::mat4>& t = forest.instanceSets[0].transforms;
+    t[1] = glm::scale(t[1], glm::vec3(0.f));                  // flattened to a point
+    t[2] = glm::scale(t[2], glm::vec3(1.f, 0.f, 1.f));        // flattened to a plane
+    t[3] = glm::scale(t[3], glm::vec3(-1.f, 1.f, 1.f));       // mirrored
+    t[4] = glm::scale(t[4], glm::vec3(-1.f, -1.f, -1.f));     // point reflection
+    t[5] = glm::scale(t[5], glm::vec3(1e6f));                 // huge
+    for (render::Lighting lighting : {render::Lighting::Canopy, render::Lighting::Baseline}) {
+        render::RenderSettings s = forestSettings();
+        s.lighting = lighting;
+        s.terms = render::Terms::Complete;
+        s.aovs = true;
+        const Frame f = renderOrFail(forest, s);
+        EXPECT_GT(coveredPixels(f.image), 0u);
+    }
+}
+
+TEST(ForestRender, TenThousandInstancesFarFromTheOrigin) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::ProceduralForestParams params;
+    params.treeCount = 10000;
+    params.spacing = 5.f;
+    params.tree.leafCount = 20;
+    scene::Scene forest = scene::makeProceduralForest(params);
+    const glm::vec3 offset(1e4f, 0.f, -1e4f);
+    for (scene::InstanceSet& set : forest.instanceSets)
+        for (glm::mat4& m : set.transforms) m = glm::translate(glm::mat4(1.f), offset) * m;
+    for (scene::Primitive& p : forest.primitives)
+        if (p.instanceSet < 0)
+            for (glm::vec3& v : p.positions) v += offset;
+    render::RenderSettings s = forestSettings();
+    s.aovs = true;
+    s.shadowDistance = 80.f;
+    s.cameraPosition = offset + glm::vec3(3.f, 2.f, 12.f);
+    s.cameraTarget = offset + glm::vec3(0.f, 3.f, 0.f);
+    const Frame f = renderOrFail(forest, s);
+    EXPECT_GT(coveredPixels(f.image), size_t(96 * 72 / 2));
+    // The AOV positions are where the trees are, and some receivers are shadowed by them.
+    size_t shadowedGround = 0, nearOffset = 0;
+    const render::AovImages& a = f.image.aov;
+    for (uint32_t y = 0; y < a.height; ++y)
+        for (uint32_t x = 0; x < a.width; ++x) {
+            const float* p = &a.position[(size_t(y) * a.width + x) * 4];
+            if (p[3] == 0.f) continue;
+            nearOffset += std::abs(p[0] - offset.x) < 400.f && std::abs(p[2] - offset.z) < 400.f;
+            shadowedGround += p[3] == 3.f && a.v(x, y) < 0.9f;
+        }
+    EXPECT_GT(nearOffset, size_t(96 * 72 / 2));
+    EXPECT_GT(shadowedGround, 10u);
+}
+
+TEST(ForestRender, CameraInsideACrown) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::ProceduralForestParams params;
+    params.treeCount = 4;
+    params.tree.leafCount = 1500;
+    const scene::Scene forest = scene::makeProceduralForest(params);
+    const glm::vec3 centre(forest.instanceSets[0].transforms[0] * glm::vec4(0.f, 3.9f, 0.f, 1.f));
+    render::RenderSettings s = forestSettings();
+    s.terms = render::Terms::Complete;
+    s.aovs = true;
+    s.cameraPosition = centre;
+    s.cameraTarget = centre + glm::vec3(1.f, 0.1f, 0.3f);
+    const Frame f = renderOrFail(forest, s);
+    EXPECT_GT(coveredPixels(f.image), size_t(96 * 72 / 2)) << "leaves all around";
+}

@@ -1,0 +1,104 @@
+#include "foliage_assets.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace canopy::render {
+
+namespace {
+
+// The packed arrays of the primitives of one asset, cut out of the whole scene's packing (leaf ids
+// stay the scene's, so the transparency table is the scene's too).
+struct AssetArrays {
+    std::vector<float> positions, texcoords;
+    std::vector<uint32_t> leafIds, maskLayers, indices;
+};
+
+void appendPrimitive(const scene::CanopyGeometry& g, uint32_t firstVertex, uint32_t vertexCount, uint32_t firstIndex,
+                     uint32_t indexCount, AssetArrays* out) {
+    const uint32_t base = uint32_t(out->leafIds.size());
+    out->positions.insert(out->positions.end(), g.positions.begin() + 3 * firstVertex,
+                          g.positions.begin() + 3 * (firstVertex + vertexCount));
+    out->texcoords.insert(out->texcoords.end(), g.texcoords.begin() + 2 * firstVertex,
+                          g.texcoords.begin() + 2 * (firstVertex + vertexCount));
+    out->leafIds.insert(out->leafIds.end(), g.leafIds.begin() + firstVertex, g.leafIds.begin() + firstVertex + vertexCount);
+    out->maskLayers.insert(out->maskLayers.end(), g.maskLayers.begin() + firstVertex,
+                           g.maskLayers.begin() + firstVertex + vertexCount);
+    for (uint32_t i = firstIndex; i < firstIndex + indexCount; ++i) out->indices.push_back(g.indices[i] - firstVertex + base);
+}
+
+}  // namespace
+
+void appendTransformRows(const float* m, std::vector<float>* rows) {
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) rows->push_back(m[4 * c + r]);
+}
+
+FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, FeatureReport* report,
+                             const std::string* messages) {
+    const scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 256);
+    // Asset k + 1 = instance set k; asset 0 = the world-space foliage.
+    const size_t assetCount = scene.instanceSets.size() + 1;
+    std::vector<AssetArrays> arrays(assetCount);
+    uint32_t firstIndex = 0;
+    for (size_t p = 0; p < scene.primitives.size(); ++p) {
+        const scene::Primitive& prim = scene.primitives[p];
+        if (g.primitiveFirstVertex[p] == kNoMask) continue;
+        const uint32_t indexCount = uint32_t(prim.indices.size());
+        const size_t asset = prim.instanceSet >= 0 && size_t(prim.instanceSet) < scene.instanceSets.size() ? size_t(prim.instanceSet) + 1 : 0;
+        appendPrimitive(g, g.primitiveFirstVertex[p], uint32_t(prim.positions.size()), firstIndex, indexCount, &arrays[asset]);
+        firstIndex += indexCount;
+    }
+    const float identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    for (size_t a = 0; a < assetCount; ++a) {
+        AssetArrays& arr = arrays[a];
+        const std::vector<glm::mat4>* placements = a > 0 ? &scene.instanceSets[a - 1].transforms : nullptr;
+        if (arr.indices.empty() || (placements && placements->empty())) continue;
+        FoliageMeshDesc desc;
+        desc.arrays.positions = arr.positions.data();
+        desc.arrays.texcoords = arr.texcoords.data();
+        desc.arrays.leafIds = arr.leafIds.data();
+        desc.arrays.maskLayers = arr.maskLayers.data();
+        desc.arrays.vertexCount = uint32_t(arr.leafIds.size());
+        desc.arrays.indices = arr.indices.data();
+        desc.arrays.indexCount = uint32_t(arr.indices.size());
+        desc.arrays.leafCount = g.leafCount;
+        desc.arrays.leafTransparency = g.leafTransparency.data();
+        desc.masks = g.masks();
+        desc.forceCountWeighting = forceCountWeighting;
+        const std::string label = a == 0 ? std::string("world-space foliage") : scene.instanceSets[a - 1].name;
+        MemoryReport memory;
+        if (queryFoliageMeshMemory(context, desc, &memory) == Result::Success)
+            for (uint32_t i = 0; i < memory.count; ++i)
+                report->resources.push_back({"canopy." + std::string(memory.entries[i].name) + " (" + label + ")",
+                                             uint64_t(memory.entries[i].bytes)});
+        FoliageMesh* mesh = nullptr;
+        if (createFoliageMesh(context, desc, &mesh) != Result::Success)
+            throw std::runtime_error("canopy::createFoliageMesh refused " + label + ": " + *messages);
+        meshes_.push_back(mesh);
+        std::vector<float> rows;
+        if (placements)
+            for (const glm::mat4& m : *placements) appendTransformRows(&m[0][0], &rows);
+        else
+            appendTransformRows(identity, &rows);
+        transforms_.push_back(std::move(rows));
+        FoliageDraw draw;
+        draw.mesh = mesh;
+        draw.instanceCount = uint32_t(transforms_.back().size() / 12);
+        instances_ += draw.instanceCount;
+        draws_.push_back(draw);
+        countWeighting_ = countWeighting_ || forceCountWeighting ||
+                          std::any_of(arr.leafIds.begin(), arr.leafIds.end(), [&](uint32_t id) {
+                              return id > 0 && id <= g.leafCount && g.leafTransparency[id - 1] > 0.f;
+                          });
+        alphaMasks_ = alphaMasks_ || std::any_of(arr.maskLayers.begin(), arr.maskLayers.end(),
+                                                 [](uint32_t layer) { return layer != kNoMask; });
+    }
+    for (size_t d = 0; d < draws_.size(); ++d) draws_[d].transforms = transforms_[d].data();
+}
+
+FoliageAssets::~FoliageAssets() {
+    for (FoliageMesh* m : meshes_) destroyFoliageMesh(m);
+}
+
+}  // namespace canopy::render

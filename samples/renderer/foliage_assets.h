@@ -1,0 +1,47 @@
+// The scene's foliage as Canopy's light pass takes it (issue 13): one canopy::FoliageMesh per tree
+// asset, in object space, uploaded once however many instances draw it, and one canopy::FoliageDraw
+// per asset with its instances' transforms. World-space foliage (a single tree, or a loader's
+// flattened instances) is one more asset drawn once with the identity. Made once per scene.
+#pragma once
+
+#include <canopy/canopy.h>
+#include <canopy/scene.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "frame_plan.h"
+
+namespace canopy::render {
+
+class FoliageAssets {
+public:
+    // Creates the meshes on `context` and adds their memory (per asset) to `report`. Throws
+    // std::runtime_error naming the asset when Canopy refuses one (`messages`: Canopy's sentences).
+    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, FeatureReport* report,
+                  const std::string* messages);
+    ~FoliageAssets();
+    FoliageAssets(const FoliageAssets&) = delete;
+    FoliageAssets& operator=(const FoliageAssets&) = delete;
+
+    // One draw per asset with instances (their transforms stay valid for the assets' life).
+    const std::vector<FoliageDraw>& draws() const { return draws_; }
+    uint32_t instanceCount() const { return instances_; }  // summed over the draws
+    size_t meshCount() const { return meshes_.size(); }
+    // The light-pass variant the meshes ask for: opacity-weighted counts, alpha masks.
+    bool countWeighting() const { return countWeighting_; }
+    bool alphaMasks() const { return alphaMasks_; }
+
+private:
+    std::vector<FoliageMesh*> meshes_;
+    std::vector<std::vector<float>> transforms_;  // per draw: 12 floats per instance
+    std::vector<FoliageDraw> draws_;
+    uint32_t instances_ = 0;
+    bool countWeighting_ = false, alphaMasks_ = false;
+};
+
+// The 3x4 row-major object -> world rows of a column-major glm matrix (FoliageDraw::transforms).
+void appendTransformRows(const float* columnMajor4x4, std::vector<float>* rows);
+
+}  // namespace canopy::render
