@@ -114,10 +114,12 @@ AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, 
             if (cls < 1 || cls > 3) continue;
             const double exact = casters.transmittance(glm::dvec3(pc), lightDirection, selfDistance);
             add(cls == 1 ? out.foliage : cls == 2 ? out.occluder : out.receiver, double(aov.v[i]), exact);
+            if (cls == 3 && std::min(exact, double(aov.v[i])) < 0.99) add(out.receiverShadowed, double(aov.v[i]), exact);
         }
     finish(out.foliage);
     finish(out.occluder);
     finish(out.receiver);
+    finish(out.receiverShadowed);
     return out;
 }
 

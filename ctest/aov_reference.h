@@ -35,6 +35,9 @@ struct ClassError {
 };
 struct AovError {
     ClassError foliage, occluder, receiver;
+    // Receivers where the ray cast or the frame says some light is lost (V < 0.99): the ground
+    // under the crowns, without the open ground where both are 1.
+    ClassError receiverShadowed;
 };
 
 // V against the exact ray cast from each pixel's P towards the light (the surface's own hit skipped:

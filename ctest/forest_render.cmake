@@ -5,3 +5,14 @@ if(CANOPY_WITH_GLTF)
   canopy_add_test(NAME test_forest_render SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_render.cpp
     LIBS canopy_sample_renderer canopy::gltf canopy_gltf_test_assets GPU LABELS stability)
 endif()
+
+# canopy_forest_figures: the report's forest figures (V error against the ray cast, geometry bytes
+# against the instance count, the frame against a cascaded shadow map); forest_figures_smoke runs it
+# --quick under validation and checks the form of its lines.
+add_executable(canopy_forest_figures ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures.cpp)
+target_link_libraries(canopy_forest_figures PRIVATE canopy_sample_renderer canopy_bench_common canopy_test_support canopy_reference)
+target_compile_options(canopy_forest_figures PRIVATE ${CANOPY_WARNINGS})
+add_test(NAME forest_figures_smoke
+  COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_forest_figures> -P ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures_smoke.cmake)
+set_tests_properties(forest_figures_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
+  LABELS "gpu;bench" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")

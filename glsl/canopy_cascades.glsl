@@ -25,9 +25,8 @@
         CascadeShading canopyCascades;                                                    \
     };
 
-// canopyFetchLightMap for one layer of the array: the texel whose area contains the point.
-CanopyLightSample canopyFetchCascade(sampler2DArray map, mat4 worldToLight, int layer, vec3 worldPos) {
-    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+// The sample of layer `layer` at a point already in that layer's light clip space.
+CanopyLightSample canopyFetchCascadeClip(sampler2DArray map, vec3 clip, int layer) {
     const ivec2 size = textureSize(map, 0).xy;
     const vec2 texelPos = (clip.xy * 0.5 + 0.5) * vec2(size);
     const ivec2 texel = ivec2(floor(texelPos));
@@ -41,26 +40,51 @@ CanopyLightSample canopyFetchCascade(sampler2DArray map, mat4 worldToLight, int 
     return s;
 }
 
-// The cascade for a point (-1: outside all) and the weight of the next cascade in the blend band.
-int canopySelectCascade(CascadeShading cascades, vec3 worldPos, out float blendToNext) {
-    blendToNext = 0.0;
+// canopyFetchLightMap for one layer of the array: the texel whose area contains the point.
+CanopyLightSample canopyFetchCascade(sampler2DArray map, mat4 worldToLight, int layer, vec3 worldPos) {
+    return canopyFetchCascadeClip(map, (worldToLight * vec4(worldPos, 1.0)).xyz, layer);
+}
+
+// The point in every layer's clip space at once, and the choice below: the loop runs over all
+// kMaxLightCascades layers with constant indices and no early exit, so a SIMD shader core (or a CPU
+// rasteriser running lanes under masks) evaluates it without divergence or indexed buffer reads.
+int canopySelectCascadeClips(CascadeShading cascades, vec3 worldPos, out float blendToNext, out vec3 clip, out vec3 nextClip) {
     const int count = int(cascades.selection.x);
     const float limit = 1.0 - cascades.selection.z;
     const float band = cascades.selection.y;
-    for (int c = 0; c < count && c < int(kMaxLightCascades); ++c) {
-        const vec2 clip = (cascades.worldToLight[c] * vec4(worldPos, 1.0)).xy;
-        const float edge = max(abs(clip.x), abs(clip.y));
-        if (!(edge < limit)) continue;
-        if (c + 1 < count && band > 0.0) blendToNext = clamp((edge - limit * (1.0 - band)) / (limit * band), 0.0, 1.0);
-        return c;
+    int chosen = -1;
+    float chosenEdge = 0.0;
+    clip = vec3(0.0);
+    nextClip = vec3(0.0);
+    vec3 later = vec3(0.0);  // the clip of layer c + 1 while looking at c (the loop runs downwards)
+    for (int c = int(kMaxLightCascades) - 1; c >= 0; --c) {
+        const vec3 p = (cascades.worldToLight[c] * vec4(worldPos, 1.0)).xyz;
+        const float edge = max(abs(p.x), abs(p.y));
+        if (c < count && edge < limit) {  // the last one met going down is the first inside
+            chosen = c;
+            chosenEdge = edge;
+            clip = p;
+            nextClip = later;
+        }
+        later = p;
     }
-    return -1;
+    blendToNext = 0.0;
+    if (chosen >= 0 && chosen + 1 < count && band > 0.0)
+        blendToNext = clamp((chosenEdge - limit * (1.0 - band)) / (limit * band), 0.0, 1.0);
+    return chosen;
+}
+
+// The cascade for a point (-1: outside all) and the weight of the next cascade in the blend band.
+int canopySelectCascade(CascadeShading cascades, vec3 worldPos, out float blendToNext) {
+    vec3 clip, nextClip;
+    return canopySelectCascadeClips(cascades, worldPos, blendToNext, clip, nextClip);
 }
 
 // The samples of the chosen cascade and of the next one (equal to the first when not blending).
 int canopyCascadeSamples(sampler2DArray map, CascadeShading cascades, vec3 worldPos, out CanopyLightSample first,
                          out CanopyLightSample next, out float blendToNext) {
-    const int c = canopySelectCascade(cascades, worldPos, blendToNext);
+    vec3 clip, nextClip;
+    const int c = canopySelectCascadeClips(cascades, worldPos, blendToNext, clip, nextClip);
     if (c < 0) {
         first.zNear = 1.0;
         first.zFar = 0.0;
@@ -70,8 +94,8 @@ int canopyCascadeSamples(sampler2DArray map, CascadeShading cascades, vec3 world
         next = first;
         return c;
     }
-    first = canopyFetchCascade(map, cascades.worldToLight[c], c, worldPos);
-    next = blendToNext > 0.0 ? canopyFetchCascade(map, cascades.worldToLight[c + 1], c + 1, worldPos) : first;
+    first = canopyFetchCascadeClip(map, clip, c);
+    next = blendToNext > 0.0 ? canopyFetchCascadeClip(map, nextClip, c + 1) : first;
     return c;
 }
 

@@ -31,6 +31,9 @@ layout(constant_id = 6) const int kSurface = 0;
 // 1 = also write the per-pixel AOVs (samples/renderer/shader_interface.h, kAovLocation*): world
 // position + class, world shading normal, and V, the transmittance applied to the direct light.
 layout(constant_id = 7) const int kAovs = 0;
+// Light-map and depth-map cascades (FramePlan::cascades): 1 = one map fitted to the scene, read with
+// one fetch and no cascade choice (a lane-masked SIMD rasteriser runs every path it is given).
+layout(constant_id = 8) const int kCascades = 1;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -48,32 +51,31 @@ layout(location = 1) out vec4 outAovPosition;    // xyz world position, w class 
 layout(location = 2) out vec4 outAovNormal;      // xyz world shading normal
 layout(location = 3) out vec4 outAovVisibility;  // x: V of light 0 (y, z, w: lights 1-3 when there are more)
 
-// The depth-map cascade holding a point: the first layer whose window, less its margin, contains
-// it; -1 outside every layer (lit). One layer: its whole window (no margin), as a single map.
-int shadowCascade(vec3 worldPosition) {
-    const int count = int(frame.cameraPosition.w);
-    for (int c = 0; c < count && c < kMaxShadowCascades; ++c) {
-        const vec2 ndc = (frame.shadowViewProj[c] * vec4(worldPosition, 1.0)).xy;
-        if (max(abs(ndc.x), abs(ndc.y)) <= 1.0 - frame.shadowParams[c].w) return c;
-    }
-    return -1;
-}
-
-// 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit.
+// 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit. With
+// cascades: the first layer whose window, less its margin, holds the point (none: lit); the loop
+// has a constant bound and constant indices (no divergence, no indexed uniform reads).
 float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
-    const int c = shadowCascade(worldPosition);
-    if (c < 0) return 1.0;
-    const vec4 params = frame.shadowParams[c];
-    vec4 clip = frame.shadowViewProj[c] * vec4(worldPosition + normalTowardsLight * params.x, 1.0);
+    int chosen = -1;
+    vec4 params = vec4(0.0), clip = vec4(0.0, 0.0, 0.0, 1.0);
+    for (int c = kCascades - 1; c >= 0; --c) {
+        const vec4 p = frame.shadowViewProj[c] * vec4(worldPosition + normalTowardsLight * frame.shadowParams[c].x, 1.0);
+        // One layer: its whole window (tested below); cascades: the first whose window less its margin holds it.
+        if (kCascades == 1 || (c < int(frame.cameraPosition.w) && max(abs(p.x), abs(p.y)) <= 1.0 - frame.shadowParams[c].w)) {
+            chosen = c;
+            params = frame.shadowParams[c];
+            clip = p;
+        }
+    }
+    if (chosen < 0) return 1.0;
     vec3 ndc = clip.xyz / clip.w;
     vec2 uv = ndc.xy * 0.5 + 0.5;
     float depth = ndc.z - params.y;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || depth > 1.0) return 1.0;
-    if (kPcf == 0) return texture(shadowMap, vec4(uv, float(c), depth));
+    if (kPcf == 0) return texture(shadowMap, vec4(uv, float(chosen), depth));
     float sum = 0.0;
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x)
-            sum += texture(shadowMap, vec4(uv + vec2(x, y) * params.z, float(c), depth));
+            sum += texture(shadowMap, vec4(uv + vec2(x, y) * params.z, float(chosen), depth));
     return sum / 9.0;
 }
 
@@ -81,7 +83,7 @@ float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
 // (canopy_cascades.glsl). One cascade (a single tree's fitted map): its texel, no window margin, as
 // canopyFetchLightMap reads a single map.
 int lightMapSamples(vec3 worldPosition, out CanopyLightSample first, out CanopyLightSample next, out float blend) {
-    if (int(lightCascades.selection.x) == 1) {
+    if (kCascades == 1) {
         first = canopyFetchCascade(lightMap, lightCascades.worldToLight[0], 0, worldPosition);
         next = first;
         blend = 0.0;
@@ -148,7 +150,7 @@ void main() {
         }
         if (isLeaf) {
             float li = leafLight(s);
-            if (blend > 0.0) li = mix(li, leafLight(sNext), blend);
+            if (kCascades > 1 && blend > 0.0) li = mix(li, leafLight(sNext), blend);
             li *= occluderShadow;
             if (wantDirect) directVisibility = li;
             // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
@@ -160,7 +162,7 @@ void main() {
             if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * direct;
         } else {
             float visibility = receiverLight(s);
-            if (blend > 0.0) visibility = mix(visibility, receiverLight(sNext), blend);
+            if (kCascades > 1 && blend > 0.0) visibility = mix(visibility, receiverLight(sNext), blend);
             visibility *= occluderShadow;
             if (wantDirect) directVisibility = visibility;
             if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;

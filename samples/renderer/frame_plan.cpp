@@ -1,5 +1,7 @@
 #include "frame_plan.h"
 
+#include <algorithm>
+
 namespace canopy::render {
 
 const FeatureDecision* FeatureReport::find(const std::string& name) const {
@@ -33,6 +35,7 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.onePipeline = !plan.canopyLighting || s.forceAllPaths;
     plan.depthPass = !plan.canopyLighting || (s.occluderShadows && !packed.casters.empty());
     plan.vertexStride = plan.bakedAmbient ? uint32_t(sizeof(Vertex)) : kUnbakedVertexStride;
+    plan.cascades = s.cascades > 0 ? std::min(s.cascades, kMaxShadowCascades) : scene.instanceSets.empty() ? 1u : 3u;
     return plan;
 }
 

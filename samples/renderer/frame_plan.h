@@ -62,6 +62,9 @@ struct FramePlan {
     bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
     bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
     uint32_t vertexStride = kUnbakedVertexStride;
+    // Light-map and depth-map cascades: 1 = one map fitted to the scene (a single tree), 2..4 =
+    // camera-following cascades (a forest: the scene has instance sets); RenderSettings::cascades forces it.
+    uint32_t cascades = 1;
 
     // Every feature in the report's order with its reason; `outcome` supplies what only the created
     // light stage knows (its variant, its raster count).

@@ -23,12 +23,6 @@ float meanLeafTransparency(const scene::Scene& scene) {
     return float(sum / double(scene.leaves.size()));
 }
 
-// Automatic: a single tree gets one map fitted to it, a forest (instance sets) camera-following cascades.
-uint32_t cascadeCountFor(const scene::Scene& scene, const RenderSettings& settings) {
-    if (settings.cascades > 0) return std::min(settings.cascades, kMaxCascades);
-    return scene.instanceSets.empty() ? 1u : 3u;
-}
-
 bool sameView(const CascadeView& a, const CascadeView& b) {
     return a.position == b.position && a.forward == b.forward && a.tanHalfFovY == b.tanHalfFovY && a.aspect == b.aspect &&
            a.nearDistance == b.nearDistance && a.shadowDistance == b.shadowDistance;
@@ -39,7 +33,7 @@ bool sameView(const CascadeView& a, const CascadeView& b) {
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const RenderSettings& settings, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
-      cascades_(cascadeCountFor(scene, settings)), reuseMap_(settings.reuseLightMap) {
+      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap) {
     const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
@@ -116,6 +110,13 @@ void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* 
         for (uint32_t c = 0; c < layers; ++c) shadowLayers_.push_back(objects_.layerView(shadowMap_, VK_IMAGE_ASPECT_DEPTH_BIT, c));
     report->resources.push_back({plan_.depthPass ? "renderer.shadow_map" : "renderer.shadow_map (1x1 stand-in)",
                                  deviceBytes(objects_.device(), shadowMap_)});
+    if (plan_.depthPass && layers > 1) {
+        size_t perLayer = 0;  // every caster draw's instances, once per layer at most
+        for (const Draw& d : packed_.draws) perLayer += d.caster ? d.instanceCount : 0;
+        const size_t records = layers * std::max<size_t>(perLayer, 1);
+        depthInstances_ = objects_.buffer(records * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+        report->resources.push_back({"renderer.shadow_instances", deviceBytes(objects_.device(), depthInstances_)});
+    }
     // Compare sampler: linear filtering gives the hardware 2x2 PCF; outside = lit (the shader checks
     // too). Without PCF the shadow test is ONE nearest tap (the fair counterpart of the light map's
     // one texelFetch); with PCF each of the 3x3 taps is a hardware-filtered 2x2 compare.
@@ -157,7 +158,43 @@ const LightFrame& LightStage::beginFrame(const glm::vec3& direction, const Casca
     frame_.toLight = -glm::normalize(direction);
     frame_.shadow = cascades_ == 1 ? fitShadowMap(frame_.toLight, packed_.casters, packed_.all, shadowMapSize_)
                                    : fitShadowCascades(frame_.toLight, view, packed_.all, shadowMapSize_, cascades_);
+    if (depthInstances_.buffer) cullDepthCasters();
     return frame_;
+}
+
+namespace {
+
+// Whether an object box placed by `record` reaches the layer's window (x, y of its clip space).
+bool reachesWindow(const Bounds& box, const InstanceRecord& record, const glm::mat4& viewProj) {
+    glm::vec2 lo(INFINITY), hi(-INFINITY);
+    for (int c = 0; c < 8; ++c) {
+        const glm::vec4 p((c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y, (c & 4) ? box.hi.z : box.lo.z, 1.f);
+        const glm::vec4 world(glm::dot(record.rows[0], p), glm::dot(record.rows[1], p), glm::dot(record.rows[2], p), 1.f);
+        const glm::vec2 clip(viewProj * world);
+        lo = glm::min(lo, clip);
+        hi = glm::max(hi, clip);
+    }
+    return lo.x <= 1.f && hi.x >= -1.f && lo.y <= 1.f && hi.y >= -1.f;
+}
+
+}  // namespace
+
+// The engine's usual per-cascade culling, so the cascaded depth map (the forest baseline) draws
+// what its layer covers, as Canopy's light pass does.
+void LightStage::cullDepthCasters() {
+    auto* out = static_cast<InstanceRecord*>(depthInstances_.mapped);
+    const size_t draws = packed_.draws.size();
+    depthRanges_.assign(frame_.shadow.count * draws, {0u, 0u});
+    uint32_t next = 0;
+    for (uint32_t c = 0; c < frame_.shadow.count; ++c)
+        for (size_t d = 0; d < draws; ++d) {
+            const Draw& draw = packed_.draws[d];
+            if (!draw.caster || draw.objectBounds.empty()) continue;
+            const uint32_t first = next;
+            for (uint32_t i = draw.firstInstance; i < draw.firstInstance + draw.instanceCount; ++i)
+                if (reachesWindow(draw.objectBounds, packed_.instances[i], frame_.shadow.viewProj[c])) out[next++] = packed_.instances[i];
+            depthRanges_[c * draws + d] = {first, next - first};
+        }
 }
 
 ImageState LightStage::lightMapConsumer() {
@@ -225,14 +262,23 @@ void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene)
         setViewport(cmd, shadowMap_.extent);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, scene.pipelines.shadowPass());
         scene.resources.bindGeometry(cmd);
-        for (const Draw& d : scene.packed.draws) {
+        const bool culled = depthInstances_.buffer != VK_NULL_HANDLE;
+        if (culled) {
+            const VkDeviceSize zero = 0;
+            vkCmdBindVertexBuffers(cmd, kBindingInstance, 1, &depthInstances_.buffer, &zero);
+        }
+        for (size_t k = 0; k < scene.packed.draws.size(); ++k) {
+            const Draw& d = scene.packed.draws[k];
             if (!d.caster) continue;
+            const std::pair<uint32_t, uint32_t> range =
+                culled ? depthRanges_[c * scene.packed.draws.size() + k] : std::make_pair(d.firstInstance, d.instanceCount);
+            if (range.second == 0) continue;
             DrawPush push = d.push;
             push.lightViewProj = frame_.shadow.viewProj[c];
             const VkDescriptorSet set = scene.resources.textureSet(d.texture);
             vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
             vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
-            vkCmdDrawIndexed(cmd, d.indexCount, d.instanceCount, d.firstIndex, d.vertexOffset, d.firstInstance);
+            vkCmdDrawIndexed(cmd, d.indexCount, range.second, d.firstIndex, d.vertexOffset, range.first);
         }
         vkCmdEndRendering(cmd);
     }

@@ -73,6 +73,7 @@ private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
     void createEmptyLightMap(FeatureReport* report);
     void createShadowMap(const RenderSettings& settings, FeatureReport* report);
+    void cullDepthCasters();
     void prepareStandIns();
     static void collectMessage(MessageSeverity, const char* message, void* user);
 
@@ -88,6 +89,10 @@ private:
     LightPass* pass_ = nullptr;
     host::HostImage emptyLightMap_{}, shadowMap_{};
     std::vector<VkImageView> shadowLayers_;  // a render target per depth-map layer
+    // Cascaded depth map: per layer, the caster instances whose box reaches its window, compacted
+    // into one host-visible buffer of records each frame; ranges [layer * draws + draw] = (first, count).
+    host::HostBuffer depthInstances_{};
+    std::vector<std::pair<uint32_t, uint32_t>> depthRanges_;
     VkSampler nearestSampler_ = VK_NULL_HANDLE, shadowSampler_ = VK_NULL_HANDLE;
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;

@@ -69,7 +69,8 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                               SurfacePath surface, const char* name, FeatureReport* report) {
     const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
                                                 s.model == Model::Transmittance ? 1 : 0, plan.depthPass ? 1 : 0,
-                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0};
+                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
+                                                int32_t(plan.cascades)};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};

@@ -89,10 +89,12 @@ void addInstancedBounds(const Bounds& object, const std::vector<glm::mat4>& tran
 }
 
 // Appends the vertices; world-space ones grow the bounds directly, instanced ones through `transforms`.
-void appendVertices(const scene::Primitive& prim, bool caster, const std::vector<glm::mat4>* transforms, PackedScene* packed) {
+// `object`: the box of the vertices as stored.
+void appendVertices(const scene::Primitive& prim, bool caster, const std::vector<glm::mat4>* transforms, PackedScene* packed,
+                    Bounds* objectBox) {
     const std::vector<glm::vec3> normals = normalsOf(prim);
     const size_t n = prim.positions.size();
-    Bounds object;
+    Bounds& object = *objectBox;
     for (size_t v = 0; v < n; ++v) {
         Vertex vertex{};
         vertex.position = prim.positions[v];
@@ -102,10 +104,8 @@ void appendVertices(const scene::Primitive& prim, bool caster, const std::vector
         if (prim.ambientFront.size() == n) vertex.ambientFront = prim.ambientFront[v];
         if (prim.ambientBack.size() == n) vertex.ambientBack = prim.ambientBack[v];
         packed->vertices.push_back(vertex);
-        if (transforms) {
-            object.add(vertex.position);
-            continue;
-        }
+        object.add(vertex.position);
+        if (transforms) continue;
         packed->all.add(vertex.position);
         if (caster) packed->casters.add(vertex.position);
     }
@@ -164,9 +164,9 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
             draw.firstInstance = packed->setFirstInstance[size_t(prim.instanceSet)];
             draw.instanceCount = uint32_t(transforms->size());
         }
+        appendVertices(prim, draw.caster, transforms, packed, &draw.objectBounds);
         packed->draws.push_back(draw);
         packed->counts.drawnTriangles += prim.indices.size() / 3 * draw.instanceCount;
-        appendVertices(prim, draw.caster, transforms, packed);
         packed->indices.insert(packed->indices.end(), prim.indices.begin(), prim.indices.end());
         if (draw.texture >= 0 &&
             std::find(packed->usedTextures.begin(), packed->usedTextures.end(), draw.texture) == packed->usedTextures.end())

@@ -20,17 +20,6 @@
 
 namespace canopy::render {
 
-struct Draw {
-    uint32_t firstIndex = 0, indexCount = 0;
-    int32_t vertexOffset = 0;
-    uint32_t firstInstance = 0, instanceCount = 1;  // records in PackedScene::instances (0 = the identity)
-    int texture = -1;    // scene texture index, -1 = none
-    DrawPush push{};
-    scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
-    bool caster = false;  // drawn into the depth shadow map
-    bool isLeaf() const { return surface == scene::SurfaceClass::Foliage; }
-};
-
 struct Bounds {
     glm::vec3 lo{INFINITY}, hi{-INFINITY};
     bool empty() const { return !(lo.x <= hi.x); }
@@ -38,6 +27,18 @@ struct Bounds {
         lo = glm::min(lo, p);
         hi = glm::max(hi, p);
     }
+};
+
+struct Draw {
+    uint32_t firstIndex = 0, indexCount = 0;
+    int32_t vertexOffset = 0;
+    uint32_t firstInstance = 0, instanceCount = 1;  // records in PackedScene::instances (0 = the identity)
+    Bounds objectBounds;                            // of the vertices as stored (object space when instanced)
+    int texture = -1;    // scene texture index, -1 = none
+    DrawPush push{};
+    scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
+    bool caster = false;  // drawn into the depth shadow map
+    bool isLeaf() const { return surface == scene::SurfaceClass::Foliage; }
 };
 
 struct SceneCounts {

@@ -70,10 +70,10 @@ inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1;
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
 inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2, kBindingLightCascades = 3;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..7, in this order.
-inline constexpr uint32_t kMainVariantCount = 8;
-inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms", "model", "depth_map",
-                                                                     "pcf", "baked_ambient", "surface", "aovs"};
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..8, in this order.
+inline constexpr uint32_t kMainVariantCount = 9;
+inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms", "model", "depth_map", "pcf",
+                                                                     "baked_ambient", "surface", "aovs", "cascades"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class

@@ -1,0 +1,288 @@
+// canopy_forest_figures: the forest figures of `canopy report` (issue 13), on the embedded forest
+// (scene::makeProceduralForest, the scene of `canopy render --forest K`) through the sample renderer.
+//
+//   1. V against the exact ray cast: each frame's AOVs (RenderSettings::aovs) against
+//      ctest/aov_reference.h from every pixel's P, for the forest and for the single default tree,
+//      from a ground-level camera and from above; foliage and receiver MAE over the whole picture and,
+//      for the ground views, over the pixels near the camera (P within --near metres):
+//        forest_v_error scene=forest|tree view=ground|above foliage_pixels=.. foliage_mae=.. receiver_pixels=..
+//                       receiver_mae=.. shadowed_receiver_pixels=.. shadowed_receiver_mae=.. near_foliage_pixels=..
+//                       near_foliage_mae=.. near_receiver_pixels=.. near_receiver_mae=.. near_shadowed_receiver_mae=..
+//        forest_v_error_vs_tree view=.. foliage=.. shadowed_receiver=.. receiver=..
+//            (the forest's MAE, near the camera on the ground view, over the tree's; "shadowed": receivers
+//            where the cast or the frame has V < 0.99, the open ground left out)
+//   2. Geometry bytes against the instance count (the renderer's and Canopy's resources, created for
+//      100 and 10,000 instances, less the per-instance records and the maps):
+//        forest_memory instances=N geometry_bytes=.. instance_bytes=.. map_bytes=..
+//        forest_geometry_bytes_growth_100x_instances: R
+//   3. The frame against a cascaded shadow map with the same cascades and map size (an alpha-tested
+//      depth-only caster pass per cascade, culled per cascade, one 3x3 PCF tap set; also one tap):
+//        forest_frame config=canopy|shadowmap_pcf|shadowmap_one_tap light_pass_ms= depth_pass_ms= main_pass_ms= frame_ms=
+//        forest_frame_vs_cascaded_shadowmap_frame: R        (against PCF; _one_tap: against one tap)
+// Options: --trees K (100) --leaves N (4000) --size WxH (480x320) --map M (1024) --reps R (5) --frames F (3)
+//          --near D (15) --only v|memory|frame --quick. A measurement tool: the smoke test checks the form of its lines only.
+#include <canopy/scene.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aov_reference.h"
+#include "bench_common.h"
+#include "scene_renderer.h"
+
+using namespace canopy;
+
+namespace {
+
+struct Options {
+    uint32_t trees = 100, leaves = 4000, width = 480, height = 320, map = 1024, reps = 5, frames = 3;
+    float near = 15.f;
+    uint32_t memorySmall = 100, memoryLarge = 10000;
+    std::string only;  // "v", "memory" or "frame": that part alone
+    bool occluderShadows = false;  // V: also the trunks' depth map (the exact cast has opaque wood)
+    float shadowDistance = 0.f;    // RenderSettings::shadowDistance (0: the renderer's choice)
+};
+
+bool parseArgs(int argc, char** argv, Options* o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
+        bool ok = true;
+        if (a == "--trees") ok = bench::parseUint(next(), "--trees", &o->trees);
+        else if (a == "--leaves") ok = bench::parseUint(next(), "--leaves", &o->leaves);
+        else if (a == "--map") ok = bench::parseUint(next(), "--map", &o->map);
+        else if (a == "--reps") ok = bench::parseUint(next(), "--reps", &o->reps);
+        else if (a == "--frames") ok = bench::parseUint(next(), "--frames", &o->frames);
+        else if (a == "--near") o->near = std::strtof(next().c_str(), nullptr);
+        else if (a == "--only") o->only = next();
+        else if (a == "--occluder-shadows") o->occluderShadows = true;
+        else if (a == "--shadow-distance") o->shadowDistance = std::strtof(next().c_str(), nullptr);
+        else if (a == "--size") ok = std::sscanf(next().c_str(), "%ux%u", &o->width, &o->height) == 2;
+        else if (a == "--quick") {
+            o->trees = 25, o->leaves = 500, o->width = 160, o->height = 120, o->map = 256, o->reps = 2, o->frames = 1;
+            o->memorySmall = 10, o->memoryLarge = 1000;
+        } else ok = false;
+        if (!ok || o->trees == 0 || o->width < 8 || o->height < 8 || o->map < 16) {
+            std::fprintf(stderr, "canopy_forest_figures: error: bad argument '%s'\n", a.c_str());
+            return false;
+        }
+    }
+    return true;
+}
+
+scene::Scene forest(uint32_t trees, uint32_t leaves) {
+    scene::ProceduralForestParams params;
+    params.treeCount = trees;
+    params.tree.leafCount = leaves;
+    return scene::makeProceduralForest(params);
+}
+
+struct View {
+    const char* name;
+    glm::vec3 position, target;
+    bool near;  // also the near-camera figures
+};
+
+render::RenderSettings settingsFor(const Options& o, const View& v) {
+    render::RenderSettings s;
+    s.width = o.width;
+    s.height = o.height;
+    s.lightMapSize = o.map;
+    s.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
+    s.aovs = true;
+    s.occluderShadows = o.occluderShadows;
+    s.shadowDistance = o.shadowDistance;
+    s.cameraPosition = v.position;
+    s.cameraTarget = v.target;
+    return s;
+}
+
+// The AOV planes, optionally only the pixels whose P lies within `radius` of `centre` (others: class 0).
+test::AovPlanes planesOf(const render::AovImages& a, const glm::vec3* centre, float radius) {
+    test::AovPlanes p;
+    p.width = a.width;
+    p.height = a.height;
+    for (size_t i = 0; i < size_t(a.width) * a.height; ++i) {
+        glm::vec4 pc(a.position[4 * i], a.position[4 * i + 1], a.position[4 * i + 2], a.position[4 * i + 3]);
+        if (centre && glm::distance(glm::vec3(pc), *centre) > radius) pc.w = 0.f;
+        p.positionClass.push_back(pc);
+        p.v.push_back(a.visibility[4 * i]);
+    }
+    return p;
+}
+
+struct VError {
+    test::AovError all, near;
+};
+
+bool measureV(host::VulkanHost& host, const Options& o, const scene::Scene& s, const reference::LightCasters& casters,
+              const char* sceneName, const View& v, VError* out, std::string* error) {
+    const render::RenderSettings settings = settingsFor(o, v);
+    render::RenderedImage img;
+    if (!render::renderScene(host, s, settings, &img, nullptr, error)) return false;
+    const glm::dvec3 light(settings.lightDirection);
+    out->all = test::aovError(planesOf(img.aov, nullptr, 0.f), casters, light, 1e-3);
+    out->near = test::aovError(planesOf(img.aov, &v.position, o.near), casters, light, 1e-3);
+    std::printf("forest_v_error scene=%s view=%s foliage_pixels=%zu foliage_mae=%.4f receiver_pixels=%zu receiver_mae=%.4f "
+                "shadowed_receiver_pixels=%zu shadowed_receiver_mae=%.4f near_foliage_pixels=%zu near_foliage_mae=%.4f "
+                "near_receiver_pixels=%zu near_receiver_mae=%.4f near_shadowed_receiver_mae=%.4f non_finite=%zu\n",
+                sceneName, v.name, out->all.foliage.pixels, out->all.foliage.meanAbsolute, out->all.receiver.pixels,
+                out->all.receiver.meanAbsolute, out->all.receiverShadowed.pixels, out->all.receiverShadowed.meanAbsolute,
+                out->near.foliage.pixels, out->near.foliage.meanAbsolute, out->near.receiver.pixels,
+                out->near.receiver.meanAbsolute, out->near.receiverShadowed.meanAbsolute, img.nonFiniteValues);
+    std::fflush(stdout);
+    return true;
+}
+
+bool vErrors(host::VulkanHost& host, const Options& o, std::string* error) {
+    const scene::Scene trees = forest(o.trees, o.leaves);
+    scene::ProceduralTreeParams params;
+    params.leafCount = o.leaves;
+    const scene::Scene tree = scene::makeProceduralTree(params);
+    const auto forestCasters = test::castersOf(trees), treeCasters = test::castersOf(tree);
+    // Ground level: eye height between four trees, looking across the forest / at the tree from 9 m.
+    // Above: 37 degrees down, the forest's middle / the tree framed alike.
+    const View forestViews[2] = {{"ground", {3.f, 1.7f, 3.f}, {-7.f, 3.f, -14.f}, true},
+                                 {"above", {25.f, 35.f, 40.f}, {0.f, 0.f, 0.f}, false}};
+    const View treeViews[2] = {{"ground", {6.f, 1.7f, 7.f}, {0.f, 3.5f, 0.f}, true}, {"above", {7.f, 10.f, 11.f}, {0.f, 3.f, 0.f}, false}};
+    for (int k = 0; k < 2; ++k) {
+        VError f, t;
+        if (!measureV(host, o, trees, *forestCasters, "forest", forestViews[k], &f, error) ||
+            !measureV(host, o, tree, *treeCasters, "tree", treeViews[k], &t, error))
+            return false;
+        // Near the camera on the ground; the whole picture from above (nothing is near there).
+        // Receivers compared where light is lost: the open ground (both 1) would favour the lone tree.
+        const test::AovError& fe = forestViews[k].near ? f.near : f.all;
+        std::printf("forest_v_error_vs_tree view=%s foliage=%.3f shadowed_receiver=%.3f receiver=%.3f\n", forestViews[k].name,
+                    fe.foliage.meanAbsolute / t.all.foliage.meanAbsolute,
+                    fe.receiverShadowed.meanAbsolute / t.all.receiverShadowed.meanAbsolute,
+                    fe.receiver.meanAbsolute / t.all.receiver.meanAbsolute);
+    }
+    return true;
+}
+
+bool isPerInstance(const std::string& name) {
+    return name == "renderer.instances" || name == "renderer.shadow_instances" || name == "canopy.light_pass.instance_ring";
+}
+bool isMap(const std::string& name) {
+    return name.find("light_map") != std::string::npos || name.find("shadow_map") != std::string::npos;
+}
+
+bool geometryBytes(host::VulkanHost& host, const Options& o, std::string* error) {
+    double bytes[2] = {};
+    const uint32_t counts[2] = {o.memorySmall, o.memoryLarge};
+    for (int k = 0; k < 2; ++k) {
+        render::RenderSettings s;
+        s.width = s.height = 16;
+        s.lightMapSize = o.map;
+        std::unique_ptr<render::SceneRenderer> r = render::SceneRenderer::create(host, forest(counts[k], 500), s, error);
+        if (!r) return false;
+        uint64_t geometry = 0, instances = 0, maps = 0;
+        for (const render::ResourceUse& u : r->featureReport().resources)
+            (isPerInstance(u.name) ? instances : isMap(u.name) ? maps : geometry) += u.bytes;
+        bytes[k] = double(geometry);
+        std::printf("forest_memory instances=%u geometry_bytes=%llu instance_bytes=%llu map_bytes=%llu\n", counts[k],
+                    (unsigned long long)geometry, (unsigned long long)instances, (unsigned long long)maps);
+    }
+    std::printf("forest_geometry_bytes_growth_100x_instances: %.3f\n", bytes[1] / bytes[0]);
+    std::fflush(stdout);
+    return true;
+}
+
+struct Times {
+    std::vector<double> light, depth, main, total;
+};
+
+bool timeFrames(render::SceneRenderer& r, uint32_t frames, Times* t, std::string* error) {
+    render::FrameParams frame;
+    if (!r.frameFromSettings(&frame, error)) return false;
+    frame.readBack = false;
+    if (!r.renderFrame(frame, nullptr, nullptr, error)) return false;
+    frame.timed = true;
+    std::vector<double> light, depth, mainPass, total;
+    for (uint32_t f = 0; f < frames; ++f) {
+        render::FrameTiming timing;
+        if (!r.renderFrame(frame, nullptr, &timing, error)) return false;
+        light.push_back(timing.lightPassNs * 1e-6);
+        depth.push_back(timing.depthPassNs * 1e-6);
+        mainPass.push_back(timing.mainPassNs * 1e-6);
+        total.push_back(timing.totalNs() * 1e-6);
+    }
+    t->light.push_back(bench::median(light));
+    t->depth.push_back(bench::median(depth));
+    t->main.push_back(bench::median(mainPass));
+    t->total.push_back(bench::median(total));
+    return true;
+}
+
+bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
+    const scene::Scene trees = forest(o.trees, o.leaves);
+    const View ground{"ground", {3.f, 1.7f, 3.f}, {-7.f, 3.f, -14.f}, true};
+    struct Config {
+        const char* name;
+        render::Lighting lighting;
+        bool pcf;
+    };
+    const Config configs[3] = {{"canopy", render::Lighting::Canopy, false},
+                               {"shadowmap_pcf", render::Lighting::Baseline, true},
+                               {"shadowmap_one_tap", render::Lighting::Baseline, false}};
+    std::vector<std::unique_ptr<render::SceneRenderer>> renderers;
+    for (const Config& c : configs) {
+        render::RenderSettings s = settingsFor(o, ground);
+        s.aovs = false;
+        s.terms = render::Terms::Complete;
+        s.lighting = c.lighting;
+        s.pcf = c.pcf;
+        s.cascades = 3;
+        s.shadowMapSize = s.lightMapSize = o.map;
+        renderers.push_back(render::SceneRenderer::create(host, trees, s, error));
+        if (!renderers.back()) return false;
+    }
+    Times times[3];
+    for (uint32_t rep = 0; rep < o.reps; ++rep)
+        for (int k = 0; k < 3; ++k) {
+            const int c = rep % 2 ? 2 - k : k;  // interleaved: drift lands on every configuration alike
+            if (!timeFrames(*renderers[size_t(c)], o.frames, &times[c], error)) return false;
+        }
+    for (int c = 0; c < 3; ++c)
+        std::printf("forest_frame config=%s trees=%u size=%ux%u map=%u cascades=3 light_pass_ms=%.3f depth_pass_ms=%.3f "
+                    "main_pass_ms=%.3f frame_ms=%.3f\n",
+                    configs[c].name, o.trees, o.width, o.height, o.map, bench::median(times[c].light),
+                    bench::median(times[c].depth), bench::median(times[c].main), bench::median(times[c].total));
+    std::printf("forest_frame_vs_cascaded_shadowmap_frame: %.3f\n", bench::medianOfPairedRatios(times[0].total, times[1].total));
+    std::printf("forest_frame_vs_cascaded_shadowmap_frame_one_tap: %.3f\n",
+                bench::medianOfPairedRatios(times[0].total, times[2].total));
+    return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    if (!parseArgs(argc, argv, &o)) return 2;
+    std::string error;
+    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
+    if (!host) {
+        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
+        return 0;
+    }
+    std::printf("device: %s\n", host->deviceDescription().c_str());
+    std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u\n", o.trees, o.leaves, o.width, o.height,
+                o.map);
+    const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
+    if ((part("v") && !vErrors(*host, o, &error)) || (part("memory") && !geometryBytes(*host, o, &error)) ||
+        (part("frame") && !frameTimes(*host, o, &error))) {
+        std::fprintf(stderr, "canopy_forest_figures: error: %s\n", error.c_str());
+        return 1;
+    }
+    if (bench::validationErrors() > 0) {
+        std::fprintf(stderr, "canopy_forest_figures: %d validation error(s)\n", bench::validationErrors());
+        return 1;
+    }
+    return 0;
+}
