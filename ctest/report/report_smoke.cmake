@@ -6,11 +6,13 @@ file(REMOVE_RECURSE "${OUT}")
 include(${CMAKE_CURRENT_LIST_DIR}/../bench/smoke_run.cmake)
 canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
 foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs_copy bake_time_growth_10x_leaves
-             light_pass_growth_10x_leaves frame_time_growth_10x_leaves)
+             light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_v_error_foliage_vs_tree_near
+             forest_v_error_receiver_vs_tree_near forest_geometry_bytes_growth_100x_instances
+             forest_frame_vs_cascaded_shadowmap_frame forest_light_pass_growth_100x_instances)
   if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
     message(FATAL_ERROR "canopy report: no numeric headline line '${name}: <number>'\n${err}")
   endif()
-  if(NOT out MATCHES "\n(PASS|MISS) ${name} ${num} \\(goal <= ${num} on lavapipe\\)\n")
+  if(NOT out MATCHES "\n(PASS|MISS) ${name} ${num} \\(goal <= [0-9]+(\\.[0-9]+)? on lavapipe\\)\n")
     message(FATAL_ERROR "canopy report: no PASS/MISS line for '${name}'\n${err}")
   endif()
 endforeach()
@@ -34,7 +36,8 @@ endif()
 file(READ "${OUT}/report.md" md)
 foreach(section "# Canopy measurement report" "## Machine" "## Headlines" "## Bake: error against run time"
                 "## Light map: self-shadow error" "## Light pass against a depth-only shadow pass"
-                "## Whole frame" "## Growth with the leaf count" "## Cube and map size" "## Against its peers"
+                "## Whole frame" "## Growth with the leaf count" "## Cube and map size"
+                "## Forests: instances, cascades, V against the ray cast" "## Against its peers"
                 "### default tree" "### birch" "## Commands run")
   string(FIND "${md}" "${section}" at)
   if(at LESS 0)
@@ -50,12 +53,13 @@ set(cell "[0-9]+(\\.[0-9]+)?")
 foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \\(paper\\) \\| ${cell} \\|"
                 "\\| transmittance \\| ${cell} \\|" "\n\\| 1k \\| ${cell} \\|" "\n\\| 10k \\| ${cell} \\|"
                 "\n\\| 256 \\| `canopy_transmittance` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
-                "\n\\| 256 \\| `deep_opacity_maps_3` \\| 2 \\| 12 \\| ${cell} \\|")
+                "\n\\| 256 \\| `deep_opacity_maps_3` \\| 2 \\| 12 \\| ${cell} \\|"
+                "\n\\| forest \\| ground \\| [0-9]+ \\| ${cell} \\|" "\n\\| 10000 \\| ${cell} \\| ${cell} \\| [0-9]+/[0-9]+/[0-9]+ \\|")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")
   endif()
 endforeach()
-foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch)
+foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()

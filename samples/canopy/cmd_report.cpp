@@ -1,6 +1,6 @@
 // `canopy report`: runs the measurement tools (canopy_bake_error, canopy_lighting_error,
-// canopy_bench_light, canopy_bench_frame, canopy_peers) as child processes, adds a growth sweep over
-// the leaf count, and writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
+// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest)
+// as child processes, adds a growth sweep over the leaf count, and writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
 // DIR/data/) and every tool's raw output (DIR/raw/). Ends by printing the headline figures as
 // `name: value` lines followed by PASS/MISS against the goals (kGoals, the one table of them).
 //
@@ -38,6 +38,11 @@ constexpr Goal kGoals[] = {
     {"bake_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"light_pass_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"frame_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
+    {"forest_v_error_foliage_vs_tree_near", 1.5, Better::Lower, "docs/forest.md"},
+    {"forest_v_error_receiver_vs_tree_near", 1.5, Better::Lower, "docs/forest.md"},
+    {"forest_geometry_bytes_growth_100x_instances", 1.00, Better::Lower, "docs/forest.md"},
+    {"forest_frame_vs_cascaded_shadowmap_frame", 1.10, Better::Lower, "docs/forest.md"},
+    {"forest_light_pass_growth_100x_instances", 100.0, Better::Lower, "docs/forest.md"},
 };
 
 const Goal& goal(const char* name) {
@@ -56,7 +61,7 @@ struct ReportOptions {
 
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
-    std::string bakeError, lightingError, benchLight, benchFrame, peers;
+    std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -80,7 +85,9 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->lightingError, "canopy_lighting_error"},
                                                         {&out->benchLight, "canopy_bench_light"},
                                                         {&out->benchFrame, "canopy_bench_frame"},
-                                                        {&out->peers, "canopy_peers"}};
+                                                        {&out->peers, "canopy_peers"},
+                                                        {&out->forestFigures, "canopy_forest_figures"},
+                                                        {&out->benchForest, "canopy_bench_forest"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -139,6 +146,8 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
                                          rawDir));
     for (const std::string& scene : sweep.peerScenes)
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
+    m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
+    m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
     m->loadAfter = loadAverage();
     return true;
 }
@@ -185,6 +194,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
                    "canopy_bench_light --growth (paired), map " + sweep.growthLightMap + ", worst decade of " + range});
     out.push_back({"frame_time_growth_10x_leaves", &goal("frame_time_growth_10x_leaves"), g.frame.worst(), "",
                    "canopy_bench_frame Canopy frame, " + sweep.growthFrameSize + ", worst decade of " + range});
+    for (Headline& h : forestHeadlines(m, &goal)) out.push_back(std::move(h));
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
     return out;
 }
@@ -245,6 +255,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writeFrameSection(md, in);
     writeGrowthSection(md, in, g);
     writeSizesSection(md, in);
+    writeForestSection(md, in);
     writePeersSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
     return md.str();
@@ -331,7 +342,7 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("-o,--output", options->outDir, "Output folder (created)")->capture_default_str();
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
-                    "canopy_peers (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
+                    "canopy_peers, canopy_forest_figures, canopy_bench_forest (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });
 }

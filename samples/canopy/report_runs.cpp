@@ -236,6 +236,9 @@ Sweep makeSweep(bool quick) {
                    Args{"--sizes", "128,256", "--reps", "1", "--warmup", "1", "--points-per-leaf", "1", "--wood-points", "200",
                         "--shade-lookups", "16384", "--flicker-frames", "3"});
     s.peerHeadlineMap = pick(1024u, 256u);
+    s.forestFigures = pick(Args{}, Args{"--quick"});
+    s.forestTime = pick(Args{"--instances", "100,1000,10000", "--leaves", "2000", "--map", "1024", "--reps", "5", "--warmup", "1"},
+                        Args{"--instances", "100,10000", "--leaves", "20", "--map", "64", "--reps", "1", "--warmup", "1"});
     return s;
 }
 
@@ -246,6 +249,8 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&growthLightPaired);
     for (const ToolRun& r : growthFrame) out.push_back(&r);
     for (const ToolRun& r : peers) out.push_back(&r);
+    out.push_back(&forestFigures);
+    out.push_back(&forestTime);
     return out;
 }
 

@@ -85,6 +85,8 @@ struct Sweep {
     std::vector<std::string> peerScenes;
     std::vector<std::string> peers;  // arguments besides --scene
     uint32_t peerHeadlineMap = 1024; // peer_best_error_per_ms is read at this map size
+    // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
+    std::vector<std::string> forestFigures, forestTime;
 };
 Sweep makeSweep(bool quick);
 
@@ -93,6 +95,7 @@ struct Measurements {
     ToolRun bake, lighting, light, frame, growthLight, growthLightPaired;
     std::vector<ToolRun> growthBake, growthFrame;   // one per growth leaf count
     std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
+    ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

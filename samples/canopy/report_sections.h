@@ -46,6 +46,12 @@ void writeGrowthSection(std::ostream& md, ReportInput& in, const GrowthData& gro
 void writeSizesSection(std::ostream& md, ReportInput& in);
 void writeCommandsSection(std::ostream& md, ReportInput& in, bool haveGnuplot);
 
+// ---- forests (report_forest.cpp) ----
+void writeForestSection(std::ostream& md, ReportInput& in);
+// forest_v_error_*_vs_tree_near, forest_geometry_bytes_growth_100x_instances,
+// forest_frame_vs_cascaded_shadowmap_frame, forest_light_pass_growth_100x_instances (goals from kGoals).
+std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalOf)(const char*));
+
 // ---- peers (report_peers.cpp) ----
 void writePeersSection(std::ostream& md, ReportInput& in);
 // peer_pareto_dominated_by and peer_best_error_per_ms.

@@ -1,0 +1,146 @@
+// The "Forests" section of report.md (issue 13) and its headlines: canopy_forest_figures (V against
+// the exact ray cast on the embedded forest and the single tree, geometry bytes against the instance
+// count, the frame against a cascaded shadow map) and canopy_bench_forest (light-pass time against
+// the instance count for a fixed camera). Every number is a line those tools printed.
+#include <fstream>
+
+#include "report_sections.h"
+
+namespace canopy::report {
+
+namespace {
+
+const Record* vError(const ToolRun& run, const std::string& scene, const std::string& view) {
+    for (const Record* r : run.select("forest_v_error"))
+        if (r->text("scene") == scene && r->text("view") == view) return r;
+    return nullptr;
+}
+
+const Record* ratioOf(const ToolRun& run, const std::string& view) {
+    for (const Record* r : run.select("forest_v_error_vs_tree"))
+        if (r->text("view") == view) return r;
+    return nullptr;
+}
+
+double field(const ToolRun& run, const std::string& name) {
+    for (const Record& r : run.records)
+        if (r.has(name)) return r.number(name);
+    return std::nan("");
+}
+
+void writeVErrorTable(std::ostream& md, const ToolRun& run) {
+    md << "| scene | view | foliage px | foliage MAE | receiver px | receiver MAE | shadowed receiver px | shadowed receiver MAE "
+          "| near-camera foliage MAE | near-camera shadowed receiver MAE |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const char* view : {"ground", "above"})
+        for (const char* scene : {"forest", "tree"}) {
+            const Record* r = vError(run, scene, view);
+            if (!r) continue;
+            const bool near = std::string(view) == "ground";
+            md << "| " << (std::string(scene) == "tree" ? "single tree" : "forest") << " | " << view << " | "
+               << r->text("foliage_pixels") << " | " << fixed(r->number("foliage_mae"), 4) << " | " << r->text("receiver_pixels")
+               << " | " << fixed(r->number("receiver_mae"), 4) << " | " << r->text("shadowed_receiver_pixels") << " | "
+               << fixed(r->number("shadowed_receiver_mae"), 4) << " | "
+               << (near ? fixed(r->number("near_foliage_mae"), 4) : std::string("—")) << " | "
+               << (near ? fixed(r->number("near_shadowed_receiver_mae"), 4) : std::string("—")) << " |\n";
+        }
+    md << "\n";
+    for (const char* view : {"ground", "above"})
+        if (const Record* r = ratioOf(run, view))
+            md << "* " << view << ": forest ÷ single tree (" << (std::string(view) == "ground" ? "forest near the camera" : "whole picture")
+               << "): foliage ×" << fixed(r->number("foliage"), 2) << ", shadowed receivers ×" << fixed(r->number("shadowed_receiver"), 2)
+               << ", all receivers ×" << fixed(r->number("receiver"), 2) << "\n";
+    md << "\n";
+}
+
+void writeMemoryAndFrame(std::ostream& md, const ToolRun& run) {
+    md << "| instances | geometry bytes | per-instance bytes | map bytes |\n|---|---|---|---|\n";
+    for (const Record* r : run.select("forest_memory"))
+        md << "| " << r->text("instances") << " | " << r->text("geometry_bytes") << " | " << r->text("instance_bytes") << " | "
+           << r->text("map_bytes") << " |\n";
+    md << "\n* `forest_geometry_bytes_growth_100x_instances` = "
+       << fixed(field(run, "forest_geometry_bytes_growth_100x_instances"), 3) << "\n\n";
+    md << "| config | light pass ms | depth pass ms | main pass ms | frame ms |\n|---|---|---|---|---|\n";
+    for (const Record* r : run.select("forest_frame"))
+        md << "| " << r->text("config") << " | " << fmt(r->number("light_pass_ms")) << " | " << fmt(r->number("depth_pass_ms"))
+           << " | " << fmt(r->number("main_pass_ms")) << " | " << fmt(r->number("frame_ms")) << " |\n";
+    md << "\n* `forest_frame_vs_cascaded_shadowmap_frame` (against 3×3 PCF) = "
+       << fixed(field(run, "forest_frame_vs_cascaded_shadowmap_frame"), 3) << "; against one tap: "
+       << fixed(field(run, "forest_frame_vs_cascaded_shadowmap_frame_one_tap"), 3) << "\n\n";
+}
+
+void writeLightPassTime(std::ostream& md, ReportInput& in) {
+    const ToolRun& run = in.m.forestTime;
+    md << "`" << run.command << "` — the instanced light pass alone, a fixed camera standing in the forest; a larger "
+          "count adds trees further out.\n\n";
+    md << "| instances | light pass ms | record CPU ms | drawn per cascade |\n|---|---|---|---|\n";
+    std::ofstream dat(in.dataDir / "forest_time.dat");
+    dat << "# instances light_pass_ms\n";
+    for (const Record* r : run.select("forest_time")) {
+        md << "| " << r->text("instances") << " | " << fmt(r->number("light_pass_ms")) << " | " << fmt(r->number("record_ms"))
+           << " | " << r->text("drawn") << " |\n";
+        dat << r->text("instances") << " " << datNumber(r->number("light_pass_ms")) << "\n";
+    }
+    md << "\n";
+    for (const Record* r : run.select("forest_growth"))
+        md << "* " << r->text("instances") << " → " << r->text("to") << " instances: ×" << fixed(r->number("ratio"), 2) << "\n";
+    md << "\n";
+    const std::string plot = in.plotter.plot(
+        "forest_time", "set logscale xy\nset xlabel 'instances'\nset ylabel 'light pass, GPU ms'\nset key off\n"
+                       "set title 'Instanced light pass against the instance count (fixed camera)'\nplot " +
+                           in.plotter.data("forest_time") + " using 1:2 with linespoints pt 7\n");
+    if (!plot.empty()) md << "![forest light pass time](" << plot << ")\n\n";
+}
+
+// Light-pass time at the largest count over the smallest.
+double lightPassGrowth(const ToolRun& run, double* from, double* to) {
+    const std::vector<const Record*> rows = run.select("forest_time");
+    if (rows.size() < 2) return std::nan("");
+    *from = rows.front()->number("instances");
+    *to = rows.back()->number("instances");
+    return rows.back()->number("light_pass_ms") / rows.front()->number("light_pass_ms");
+}
+
+}  // namespace
+
+void writeForestSection(std::ostream& md, ReportInput& in) {
+    const ToolRun& run = in.m.forestFigures;
+    md << "## Forests: instances, cascades, V against the ray cast\n\n";
+    md << "`" << run.command << "` (ctest/bench/forest_figures.cpp, docs/forest.md): the embedded forest of `canopy render "
+          "--forest K` (three procedural tree assets, each instanced, on a ground) and the single default tree, through the "
+          "sample renderer. **V** is the transmittance the frame applied to the direct light (`--aov`), against the exact ray "
+          "cast from each pixel's position towards the light (product of the leaf transparencies crossed, wood opaque). "
+          "*Shadowed receivers*: ground pixels where the cast or the frame loses light (V < 0.99) — the open ground, where "
+          "both are 1, would favour the lone tree. *Near the camera*: within 15 m of a ground-level camera standing among "
+          "the trees. Goal: the forest within 1.5× of the single tree near the camera.\n\n";
+    writeVErrorTable(md, run);
+    md << "**Geometry against the instance count** (the renderer's and Canopy's resources for the same assets, less the "
+          "per-instance records and the maps), and **the frame** against a cascaded shadow map with the same cascades and map "
+          "size (an alpha-tested depth-only caster pass per cascade, culled per cascade, one set of PCF taps):\n\n";
+    writeMemoryAndFrame(md, run);
+    writeLightPassTime(md, in);
+}
+
+std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalOf)(const char*)) {
+    const ToolRun& run = m.forestFigures;
+    Headline foliage{"forest_v_error_foliage_vs_tree_near", &goalOf("forest_v_error_foliage_vs_tree_near")};
+    Headline receivers{"forest_v_error_receiver_vs_tree_near", &goalOf("forest_v_error_receiver_vs_tree_near")};
+    if (const Record* r = ratioOf(run, "ground")) {
+        foliage.value = r->number("foliage");
+        receivers.value = r->number("shadowed_receiver");
+    }
+    foliage.measuredOn = "canopy_forest_figures: foliage MAE of V, forest pixels within 15 m of a ground camera ÷ the single tree's";
+    receivers.measuredOn = "canopy_forest_figures: shadowed-receiver MAE of V, the same views";
+    Headline bytes{"forest_geometry_bytes_growth_100x_instances", &goalOf("forest_geometry_bytes_growth_100x_instances"),
+                   field(run, "forest_geometry_bytes_growth_100x_instances"), "",
+                   "canopy_forest_figures: renderer + Canopy bytes less per-instance data and maps, 100× the instances"};
+    Headline frame{"forest_frame_vs_cascaded_shadowmap_frame", &goalOf("forest_frame_vs_cascaded_shadowmap_frame"),
+                   field(run, "forest_frame_vs_cascaded_shadowmap_frame"), "",
+                   "canopy_forest_figures: forest frame, 3 cascades, against 3×3-PCF cascaded shadow map"};
+    double from = 0, to = 0;
+    Headline time{"forest_light_pass_growth_100x_instances", &goalOf("forest_light_pass_growth_100x_instances"),
+                  lightPassGrowth(m.forestTime, &from, &to), ""};
+    time.measuredOn = "canopy_bench_forest: light-pass GPU time, " + integer(from) + " → " + integer(to) + " instances, fixed camera";
+    return {foliage, receivers, bytes, frame, time};
+}
+
+}  // namespace canopy::report
