@@ -35,7 +35,10 @@ const scene::Texture* maskTexture(const scene::Scene& s, const scene::Primitive&
 
 }  // namespace
 
-std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& s) {
+std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced) {
+    // Instance sets are flattened: every instance's triangles in world space, its leaves its own.
+    const scene::Scene flat = instanced.instanceSets.empty() ? scene::Scene{} : scene::expandInstances(instanced);
+    const scene::Scene& s = instanced.instanceSets.empty() ? instanced : flat;
     std::vector<reference::Triangle> triangles;
     std::vector<double> transparency(s.leaves.size());
     for (size_t i = 0; i < s.leaves.size(); ++i) transparency[i] = s.leaves[i].transparency;
@@ -66,7 +69,11 @@ std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& s) {
             triangles.push_back(tri);
         }
     }
-    auto holds = [masked](uint32_t index, const reference::Hit& hit) {
+    // The textures outlive `s` when it is the flattened copy: the masks keep their own.
+    auto textures = std::make_shared<std::vector<scene::Texture>>(s.textures);
+    for (MaskedTriangle& m : *masked)
+        if (m.texture) m.texture = &(*textures)[size_t(m.texture - s.textures.data())];
+    auto holds = [masked, textures](uint32_t index, const reference::Hit& hit) {
         const MaskedTriangle& m = (*masked)[index];
         if (!m.texture) return true;
         const glm::vec2 uv = m.uv[0] * float(1.0 - hit.u - hit.v) + m.uv[1] * float(hit.u) + m.uv[2] * float(hit.v);
@@ -107,10 +114,12 @@ AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, 
             if (cls < 1 || cls > 3) continue;
             const double exact = casters.transmittance(glm::dvec3(pc), lightDirection, selfDistance);
             add(cls == 1 ? out.foliage : cls == 2 ? out.occluder : out.receiver, double(aov.v[i]), exact);
+            if (cls == 3 && std::min(exact, double(aov.v[i])) < 0.99) add(out.receiverShadowed, double(aov.v[i]), exact);
         }
     finish(out.foliage);
     finish(out.occluder);
     finish(out.receiver);
+    finish(out.receiverShadowed);
     return out;
 }
 

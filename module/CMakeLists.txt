@@ -52,7 +52,9 @@ add_library(canopy_scene STATIC
   scene/scene.cpp
   scene/scene_bake.cpp
   scene/classify.cpp
+  scene/instancing.cpp
   scene/procedural_tree.cpp
+  scene/procedural_forest.cpp
   scene/leaf_order.cpp
   scene/lod_level.cpp)
 add_library(canopy::scene ALIAS canopy_scene)

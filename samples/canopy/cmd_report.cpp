@@ -1,6 +1,7 @@
 // `canopy report`: runs the measurement tools (canopy_bake_error, canopy_lighting_error,
-// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_bench_lod) as child processes, adds a growth sweep over
-// the leaf count, and writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
+// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest,
+// canopy_bench_lod) as child processes, adds a growth sweep over the leaf count, and writes DIR/report.md
+// with tables, gnuplot plots (DIR/*.png, data and scripts in
 // DIR/data/) and every tool's raw output (DIR/raw/). Ends by printing the headline figures as
 // `name: value` lines followed by PASS/MISS against the goals (kGoals, the one table of them).
 //
@@ -38,6 +39,11 @@ constexpr Goal kGoals[] = {
     {"bake_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"light_pass_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"frame_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
+    {"forest_v_error_foliage_vs_tree_near", 1.5, Better::Lower, "docs/forest.md"},
+    {"forest_v_error_receiver_vs_tree_near", 1.5, Better::Lower, "docs/forest.md"},
+    {"forest_geometry_bytes_growth_100x_instances", 1.00, Better::Lower, "docs/forest.md"},
+    {"forest_frame_vs_cascaded_shadowmap_frame", 1.10, Better::Lower, "docs/forest.md"},
+    {"forest_light_pass_growth_100x_instances", 100.0, Better::Lower, "docs/forest.md"},
     {"lod_forest_speedup", 3.0, Better::Higher, "docs/lod.md"},
     {"lod_error_growth_beyond_30m", 0.01, Better::Lower, "docs/lod.md"},
 };
@@ -58,7 +64,7 @@ struct ReportOptions {
 
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
-    std::string bakeError, lightingError, benchLight, benchFrame, peers, benchLod;
+    std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchLod;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -83,6 +89,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->benchLight, "canopy_bench_light"},
                                                         {&out->benchFrame, "canopy_bench_frame"},
                                                         {&out->peers, "canopy_peers"},
+                                                        {&out->forestFigures, "canopy_forest_figures"},
+                                                        {&out->benchForest, "canopy_bench_forest"},
                                                         {&out->benchLod, "canopy_bench_lod"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
@@ -142,6 +150,8 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
                                          rawDir));
     for (const std::string& scene : sweep.peerScenes)
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
+    m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
+    m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
     for (size_t i = 0; i < sweep.lodSettings.size(); ++i) {
         const std::vector<std::string>& setting = sweep.lodSettings[i].args;
         m->lodTime.push_back(runTool("lod_time_" + std::to_string(i), tools.benchLod, with(sweep.lodTime, setting), rawDir));
@@ -194,6 +204,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
                    "canopy_bench_light --growth (paired), map " + sweep.growthLightMap + ", worst decade of " + range});
     out.push_back({"frame_time_growth_10x_leaves", &goal("frame_time_growth_10x_leaves"), g.frame.worst(), "",
                    "canopy_bench_frame Canopy frame, " + sweep.growthFrameSize + ", worst decade of " + range});
+    for (Headline& h : forestHeadlines(m, &goal)) out.push_back(std::move(h));
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
     for (Headline& h : lodHeadlines(m, goal("lod_forest_speedup"), goal("lod_error_growth_beyond_30m"))) out.push_back(std::move(h));
     return out;
@@ -255,6 +266,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writeFrameSection(md, in);
     writeGrowthSection(md, in, g);
     writeSizesSection(md, in);
+    writeForestSection(md, in);
     writePeersSection(md, in);
     writeLodSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
@@ -342,7 +354,8 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("-o,--output", options->outDir, "Output folder (created)")->capture_default_str();
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
-                    "canopy_peers, canopy_bench_lod (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
+                    "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_lod (default: $CANOPY_TOOLS_DIR, else beside "
+                    "this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });
 }

@@ -247,6 +247,9 @@ Sweep makeSweep(bool quick) {
     s.lodErrors = pick(Args{"--errors"}, Args{"--errors", "--instances", "100", "--spacing", "12", "--leaves", "500", "--map", "256",
                                                "--size", "320x180", "--bin-trees", "1"});
     s.lodImages = pick(Args{}, Args{"--leaves", "500", "--map", "256", "--size", "320x180"});
+    s.forestFigures = pick(Args{}, Args{"--quick"});
+    s.forestTime = pick(Args{"--instances", "100,1000,10000", "--leaves", "2000", "--map", "1024", "--reps", "5", "--warmup", "1"},
+                        Args{"--instances", "100,10000", "--leaves", "20", "--map", "64", "--reps", "1", "--warmup", "1"});
     return s;
 }
 
@@ -260,6 +263,8 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     for (const ToolRun& r : lodTime) out.push_back(&r);
     for (const ToolRun& r : lodErrors) out.push_back(&r);
     out.push_back(&lodImages);
+    out.push_back(&forestFigures);
+    out.push_back(&forestTime);
     return out;
 }
 

@@ -93,6 +93,8 @@ struct Sweep {
     };
     std::vector<LodSetting> lodSettings;
     std::vector<std::string> lodTime, lodErrors, lodImages;
+    // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
+    std::vector<std::string> forestFigures, forestTime;
 };
 Sweep makeSweep(bool quick);
 
@@ -103,6 +105,7 @@ struct Measurements {
     std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
     std::vector<ToolRun> lodTime, lodErrors;        // one per Sweep::lodSettings entry
     ToolRun lodImages;
+    ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

@@ -50,6 +50,11 @@ void writeCommandsSection(std::ostream& md, ReportInput& in, bool haveGnuplot);
 void writeLodSection(std::ostream& md, ReportInput& in);
 // lod_forest_speedup and lod_error_growth_beyond_30m, against their goals.
 std::vector<Headline> lodHeadlines(const Measurements& m, const Goal& speedup, const Goal& errorGrowth);
+// ---- forests (report_forest.cpp) ----
+void writeForestSection(std::ostream& md, ReportInput& in);
+// forest_v_error_*_vs_tree_near, forest_geometry_bytes_growth_100x_instances,
+// forest_frame_vs_cascaded_shadowmap_frame, forest_light_pass_growth_100x_instances (goals from kGoals).
+std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalOf)(const char*));
 
 // ---- peers (report_peers.cpp) ----
 void writePeersSection(std::ostream& md, ReportInput& in);
