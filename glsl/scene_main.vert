@@ -19,6 +19,9 @@ layout(location = 7) in vec4 inRow2;
 layout(location = 8) in vec4 inNormalRow0;
 layout(location = 9) in vec4 inNormalRow1;
 layout(location = 10) in vec4 inNormalRow2;
+// Level of detail (docs/lod.md): the vertex's leaf centre (without LOD the pipeline aliases it onto
+// the position); the growth of the instance's level is inNormalRow0.w.
+layout(location = 11) in vec3 inLeafCentre;
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
@@ -27,7 +30,11 @@ layout(location = 3) out vec3 outAmbientFront;
 layout(location = 4) out vec3 outAmbientBack;
 
 void main() {
-    const vec4 p = vec4(inPosition, 1.0);
+    // A kept leaf grows about its centre as Canopy's light pass grows it (glsl/light_pass.vert); a
+    // growth of 0 (static records) or 1 draws the position as given, bit for bit.
+    const float growth = inNormalRow0.w;
+    const vec3 position = growth > 0.0 && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition;
+    const vec4 p = vec4(position, 1.0);
     outWorldPosition = vec3(dot(inRow0, p), dot(inRow1, p), dot(inRow2, p));
     const vec3 n = vec3(dot(inNormalRow0.xyz, inNormal), dot(inNormalRow1.xyz, inNormal), dot(inNormalRow2.xyz, inNormal));
     // A flattened instance maps some normals to zero: keep the object's direction (never a NaN downstream).

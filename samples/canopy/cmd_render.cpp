@@ -44,6 +44,9 @@ struct RenderOptions {
     bool noGround = false;
     uint32_t forest = 0, forestAssets = 3;
     float forestSpacing = 6.f;
+    std::string lod = "off";
+    float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
+    uint32_t lodLevelsPerOctave = 4;
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false;
@@ -131,6 +134,25 @@ bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std:
     return true;
 }
 
+// --lod and its thresholds; a bad value is refused naming its option (never printed as nan/inf).
+bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
+    settings->lod = o.lod == "on";
+    scene::LodSettings& l = settings->lodSettings;
+    l.fullDetailPixels = o.lodFullPixels;
+    l.lowestDetailPixels = o.lodLowestPixels;
+    l.levelsPerOctave = o.lodLevelsPerOctave;
+    if (!(std::isfinite(l.fullDetailPixels) && l.fullDetailPixels > 0.f))
+        *error = "--lod-full-px must be a finite number of pixels > 0";
+    else if (!(std::isfinite(l.lowestDetailPixels) && l.lowestDetailPixels >= 0.f))
+        *error = "--lod-lowest-px must be a finite number of pixels >= 0";
+    else if (l.lowestDetailPixels > l.fullDetailPixels)
+        *error = "--lod-lowest-px " + std::to_string(l.lowestDetailPixels) + " is above --lod-full-px " +
+                 std::to_string(l.fullDetailPixels) + ": the thresholds are inverted (leaves drop between full and lowest)";
+    else if (!scene::lodSettingsError(l).empty())
+        *error = "--lod-levels-per-octave: " + scene::lodSettingsError(l);
+    return error->empty();
+}
+
 bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
     settings->width = o.width;
     settings->height = o.height;
@@ -150,7 +172,7 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
     settings->reuseLightMap = o.reuseLightMap;
     settings->forceAllPaths = o.forceAllPaths;
     settings->aovs = !o.aovPath.empty();
-    return true;
+    return lodSettingsFrom(o, settings, error);
 }
 
 bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
@@ -492,6 +514,17 @@ void addRenderCommand(CLI::App& app) {
         ->capture_default_str();
     cmd->add_option("--forest-assets", options->forestAssets, "Embedded forest: distinct tree assets (1..16)")
         ->check(CLI::Range(1u, 16u))->capture_default_str();
+    cmd->add_option("--lod", options->lod,
+                    "Foliage level of detail for the tree assets drawn instanced (docs/lod.md): on drops each instance's "
+                    "leaves with its projected leaf size, in the light pass and in shading; off draws every leaf")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    cmd->add_option("--lod-full-px", options->lodFullPixels,
+                    "Level of detail: leaves projecting to this many pixels or more keep full detail")->capture_default_str();
+    cmd->add_option("--lod-lowest-px", options->lodLowestPixels,
+                    "Level of detail: below this projected leaf size the level stops falling (<= --lod-full-px)")
+        ->capture_default_str();
+    cmd->add_option("--lod-levels-per-octave", options->lodLevelsPerOctave,
+                    "Level of detail: levels per halving of the leaf count (1..64)")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,
                     "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");

@@ -34,8 +34,8 @@ void appendTransformRows(const float* m, std::vector<float>* rows) {
         for (int c = 0; c < 4; ++c) rows->push_back(m[4 * c + r]);
 }
 
-FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, FeatureReport* report,
-                             const std::string* messages) {
+FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, bool leafGrowth,
+                             FeatureReport* report, const std::string* messages) {
     const scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 256);
     // Asset k + 1 = instance set k; asset 0 = the world-space foliage.
     const size_t assetCount = scene.instanceSets.size() + 1;
@@ -66,6 +66,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         desc.arrays.leafTransparency = g.leafTransparency.data();
         desc.masks = g.masks();
         desc.forceCountWeighting = forceCountWeighting;
+        desc.leafGrowth = leafGrowth && a > 0;
         const std::string label = a == 0 ? std::string("world-space foliage") : scene.instanceSets[a - 1].name;
         MemoryReport memory;
         if (queryFoliageMeshMemory(context, desc, &memory) == Result::Success)
@@ -87,6 +88,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         draw.instanceCount = uint32_t(transforms_.back().size() / 12);
         instances_ += draw.instanceCount;
         draws_.push_back(draw);
+        drawSets_.push_back(int(a) - 1);
         countWeighting_ = countWeighting_ || forceCountWeighting ||
                           std::any_of(arr.leafIds.begin(), arr.leafIds.end(), [&](uint32_t id) {
                               return id > 0 && id <= g.leafCount && g.leafTransparency[id - 1] > 0.f;

@@ -19,7 +19,8 @@ class FoliageAssets {
 public:
     // Creates the meshes on `context` and adds their memory (per asset) to `report`. Throws
     // std::runtime_error naming the asset when Canopy refuses one (`messages`: Canopy's sentences).
-    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, FeatureReport* report,
+    // `leafGrowth`: the instanced assets' meshes keep a leaf-centre stream (level of detail grows their leaves).
+    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, bool leafGrowth, FeatureReport* report,
                   const std::string* messages);
     ~FoliageAssets();
     FoliageAssets(const FoliageAssets&) = delete;
@@ -28,6 +29,8 @@ public:
     // One draw per asset with instances (their transforms stay valid for the assets' life).
     const std::vector<FoliageDraw>& draws() const { return draws_; }
     uint32_t instanceCount() const { return instances_; }  // summed over the draws
+    // The instance set draw k draws (-1: the world-space foliage).
+    int drawSet(size_t k) const { return drawSets_[k]; }
     size_t meshCount() const { return meshes_.size(); }
     // The light-pass variant the meshes ask for: opacity-weighted counts, alpha masks.
     bool countWeighting() const { return countWeighting_; }
@@ -37,6 +40,7 @@ private:
     std::vector<FoliageMesh*> meshes_;
     std::vector<std::vector<float>> transforms_;  // per draw: 12 floats per instance
     std::vector<FoliageDraw> draws_;
+    std::vector<int> drawSets_;
     uint32_t instances_ = 0;
     bool countWeighting_ = false, alphaMasks_ = false;
 };

@@ -88,6 +88,17 @@ FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
                               : "occluderShadows off (or no occluder): a 1x1 stand-in instead of the shadow map"};
 }
 
+FeatureDecision decideLevelOfDetail(const FramePlan& p, const RenderSettings& s) {
+    const std::string fullDetail = p.lodSetsAtFullDetail > 0 ? "; " + std::to_string(p.lodSetsAtFullDetail) +
+                                                                   " asset(s) with foliage over several primitives at full detail"
+                                                             : "";
+    return {"level_of_detail", p.lod,
+            !s.lod           ? "off (RenderSettings::lod, --lod on): every leaf of every instance"
+            : p.lodAssets == 0 ? "on, but no tree asset is drawn instanced with its foliage in one primitive: full detail" + fullDetail
+                             : "on: " + std::to_string(p.lodAssets) +
+                                   " tree asset(s) drop leaves by their projected size, in the light pass and in shading" + fullDetail};
+}
+
 }  // namespace
 
 std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const LightPassOutcome& outcome) const {
@@ -98,7 +109,8 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
              "constant ambient colour: canopy render takes no --env, so no environment cubemap is made (canopy bake --env only)"},
             decideBakedAmbient(*this),
             decideLightMapReuse(s, outcome),
-            decideOccluderDepthMap(*this)};
+            decideOccluderDepthMap(*this),
+            decideLevelOfDetail(*this, s)};
 }
 
 namespace {
@@ -131,6 +143,10 @@ std::string featuresJson(const FeatureReport& report) {
     }
     json += "\n  },\n  \"canopy_context\": " + std::string(report.canopyContext ? "true" : "false") + ",";
     json += "\n  \"light_pass_rasters\": " + std::to_string(report.lightPassRasters) + ",";
+    json += "\n  \"lod\": {";
+    for (size_t i = 0; i < report.lod.size(); ++i)
+        json += std::string(i ? ", " : "") + quote(report.lod[i].first) + ": " + report.lod[i].second;
+    json += "},";
     json += "\n  \"resources\": [";
     for (size_t i = 0; i < report.resources.size(); ++i)
         json += std::string(i ? "," : "") + "\n    {\"name\": " + quote(report.resources[i].name) +

@@ -36,6 +36,8 @@ struct FeatureReport {
     std::vector<PipelineUse> pipelines;
     bool canopyContext = false;     // a canopy::Context was created by the renderer
     uint64_t lightPassRasters = 0;  // canopy::lightPassRasterCount after the last frame
+    // "lod": the level-of-detail settings and the last frame's leaf counts, as JSON values by name.
+    std::vector<std::pair<std::string, std::string>> lod;
     const FeatureDecision* find(const std::string& name) const;
     bool hasPipeline(const std::string& name) const;
     uint64_t totalBytes() const;
@@ -65,6 +67,10 @@ struct FramePlan {
     // Light-map and depth-map cascades: 1 = one map fitted to the scene (a single tree), 2..4 =
     // camera-following cascades (a forest: the scene has instance sets); RenderSettings::cascades forces it.
     uint32_t cascades = 1;
+    // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
+    // their foliage in one primitive), and the sets left at full detail (foliage over several).
+    bool lod = false;
+    uint32_t lodAssets = 0, lodSetsAtFullDetail = 0;
 
     // Every feature in the report's order with its reason; `outcome` supplies what only the created
     // light stage knows (its variant, its raster count).

@@ -8,6 +8,7 @@
 
 #include "camera.h"
 #include "foliage_assets.h"
+#include "lod_stage.h"
 
 namespace canopy::render {
 
@@ -31,9 +32,9 @@ bool sameView(const CascadeView& a, const CascadeView& b) {
 }  // namespace
 
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
-                       const RenderSettings& settings, FeatureReport* report)
+                       const RenderSettings& settings, const LodStage* lod, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
-      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap) {
+      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod) {
     const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
@@ -66,7 +67,7 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     if (createContext(objects_.host().contextDesc(&LightStage::collectMessage, &messages_), &context_) != Result::Success)
         throw std::runtime_error("canopy::createContext refused the device: " + messages_);
     objects_.add([context = context_] { destroyContext(context); });
-    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, report, &messages_);
+    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, lod_ != nullptr, report, &messages_);
     InstancedLightPassDesc desc;
     desc.width = desc.height = settings.lightMapSize;
     desc.cascadeCount = cascades_;
@@ -208,7 +209,8 @@ ImageState LightStage::lightMapConsumer() {
 void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     if (!pass_) return;
     // Rasterised every frame unless reuseLightMap and neither the light nor (with cascades) the camera moved.
-    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && (cascades_ == 1 || sameView(recordedView_, view_)))
+    // With level of detail the camera also picks the levels drawn.
+    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && ((cascades_ == 1 && !lod_) || sameView(recordedView_, view_)))
         return;
     CascadeCamera camera;
     for (int k = 0; k < 3; ++k) {
@@ -223,8 +225,9 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     LightPassFrame frame;
     for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction_[k];
     frame.camera = cascades_ > 1 ? &camera : nullptr;  // one cascade: the map fitted to the foliage
-    frame.draws = assets_->draws().data();
-    frame.drawCount = uint32_t(assets_->draws().size());
+    const std::vector<FoliageDraw>& draws = lod_ ? lodDraws() : assets_->draws();
+    frame.draws = draws.data();
+    frame.drawCount = uint32_t(draws.size());
     frame.consumer = lightMapConsumer();
     const Result r = recordLightPassFrame(pass_, cmd, frame);
     if (r != Result::Success)
@@ -232,6 +235,24 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     recorded_ = true;
     recordedDirection_ = direction_;
     recordedView_ = view_;
+}
+
+// The assets' draws with each LOD asset's replaced by its level groups (LodStage::build, this frame).
+const std::vector<FoliageDraw>& LightStage::lodDraws() {
+    lodLightDraws_.clear();
+    for (size_t k = 0; k < assets_->draws().size(); ++k) {
+        const FoliageDraw& whole = assets_->draws()[k];
+        const int asset = lod_->assetOfSet(assets_->drawSet(k));
+        if (asset < 0) {
+            lodLightDraws_.push_back(whole);
+            continue;
+        }
+        for (FoliageDraw d : lod_->draws(size_t(asset)).lightDraws()) {
+            d.mesh = whole.mesh;
+            lodLightDraws_.push_back(d);
+        }
+    }
+    return lodLightDraws_;
 }
 
 CascadeShadingBlock LightStage::cascadeShading() const {

@@ -30,6 +30,7 @@
 namespace canopy::render {
 
 class FoliageAssets;
+class LodStage;
 
 // What the main pass reads of the light stage in one frame.
 struct LightFrame {
@@ -39,8 +40,9 @@ struct LightFrame {
 
 class LightStage {
 public:
+    // `lod` (null without level of detail) is read by every recordLightPasses: its last build's groups.
     LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
-               const RenderSettings& settings, FeatureReport* report);
+               const RenderSettings& settings, const LodStage* lod, FeatureReport* report);
     ~LightStage();
     LightStage(const LightStage&) = delete;
     LightStage& operator=(const LightStage&) = delete;
@@ -75,6 +77,7 @@ private:
     void createShadowMap(const RenderSettings& settings, FeatureReport* report);
     void cullDepthCasters();
     void prepareStandIns();
+    const std::vector<FoliageDraw>& lodDraws();
     static void collectMessage(MessageSeverity, const char* message, void* user);
 
     std::string messages_;  // before the Canopy objects: Canopy may report while being destroyed
@@ -86,6 +89,8 @@ private:
     bool reuseMap_ = false;
     Context* context_ = nullptr;
     std::unique_ptr<FoliageAssets> assets_;
+    const LodStage* lod_ = nullptr;
+    std::vector<FoliageDraw> lodLightDraws_;  // this frame's draws with level of detail
     LightPass* pass_ = nullptr;
     host::HostImage emptyLightMap_{}, shadowMap_{};
     std::vector<VkImageView> shadowLayers_;  // a render target per depth-map layer

@@ -115,6 +115,7 @@ void LodDraws::build(const scene::FoliageLod& lod, const scene::LodSettings& set
     }
     runs.clear();
     const std::vector<uint32_t> byShading = groupBy(shadingKey, &runs);
+    shadingOrder_ = byShading;
     for (const auto& [begin, end] : runs) {
         const scene::LodLevel& l = level(uint32_t(shadingKey[byShading[begin]]));
         shadingGroups_.push_back({l, begin, end - begin});

@@ -44,6 +44,9 @@ public:
     const std::vector<FoliageDraw>& lightDraws() const { return lightDraws_; }
     const std::vector<LodShadingGroup>& shadingGroups() const { return shadingGroups_; }
     const std::vector<float>& shadingTransforms() const { return shadingTransforms_; }
+    // shadingTransforms()'s instances, as indices into the instances given (a host's own per-instance
+    // records follow the same order).
+    const std::vector<uint32_t>& shadingOrder() const { return shadingOrder_; }
     // Leaves the light pass draws in layer c, and shading draws, summed over the instances.
     uint64_t lightLeaves(uint32_t cascade) const { return cascade < lightLeaves_.size() ? lightLeaves_[cascade] : 0; }
     uint64_t shadingLeaves() const { return shadingLeaves_; }
@@ -56,6 +59,7 @@ private:
     std::vector<float> lightTransforms_;
     std::vector<LodShadingGroup> shadingGroups_;
     std::vector<float> shadingTransforms_;
+    std::vector<uint32_t> shadingOrder_;
     std::vector<uint64_t> lightLeaves_;
     uint64_t shadingLeaves_ = 0;
     std::vector<uint32_t> instanceLeaves_;

@@ -2,9 +2,11 @@
 
 #include <canopy/canopy_layouts.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "camera.h"
+#include "lod_stage.h"
 
 namespace canopy::render {
 
@@ -130,13 +132,74 @@ void MainPass::beginRendering(VkCommandBuffer cmd) const {
     setViewport(cmd, targets_.extent);
 }
 
+void MainPass::createLod(const LodStage& lod, FeatureReport* report) {
+    lodAssetOfDraw_.assign(packed_.draws.size(), -1);
+    const size_t vertices = std::max<size_t>(packed_.vertices.size(), 1);
+    leafCentres_ = objects_.buffer(vertices * sizeof(glm::vec3), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    auto* centres = static_cast<glm::vec3*>(leafCentres_.mapped);
+    for (size_t v = 0; v < packed_.vertices.size(); ++v) centres[v] = packed_.vertices[v].position;
+    size_t records = 0;
+    for (size_t k = 0; k < packed_.draws.size(); ++k) {
+        const Draw& d = packed_.draws[k];
+        for (size_t a = 0; a < lod.scene().assets.size(); ++a) {
+            const SceneLod::Asset& asset = lod.scene().assets[a];
+            if (d.primitive != int(asset.primitive)) continue;
+            lodAssetOfDraw_[k] = int(a);
+            records += d.instanceCount;
+            std::memcpy(centres + d.vertexOffset, asset.leafCentres.data(), asset.leafCentres.size() * sizeof(glm::vec3));
+        }
+    }
+    lodInstances_ = objects_.buffer(std::max<size_t>(records, 1) * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    report->resources.push_back({"renderer.lod_leaf_centres", deviceBytes(objects_.device(), leafCentres_)});
+    report->resources.push_back({"renderer.lod_instances", deviceBytes(objects_.device(), lodInstances_)});
+}
+
+void MainPass::prepareLod(const LodStage& lod) {
+    frameDraws_.clear();
+    auto* out = static_cast<InstanceRecord*>(lodInstances_.mapped);
+    uint32_t next = 0;
+    for (size_t k = 0; k < packed_.draws.size(); ++k) {
+        const Draw& d = packed_.draws[k];
+        if (lodAssetOfDraw_[k] < 0) {
+            frameDraws_.push_back({d, false});
+            continue;
+        }
+        const LodDraws& groups = lod.draws(size_t(lodAssetOfDraw_[k]));
+        const uint32_t leafCount = lod.scene().assets[size_t(lodAssetOfDraw_[k])].lod.leafCount;
+        for (const LodShadingGroup& g : groups.shadingGroups()) {
+            Draw part = d;
+            // Full detail keeps every triangle of the primitive (a leaf-less triangle included).
+            part.indexCount = g.level.leaves >= leafCount ? d.indexCount : g.level.indexCount;
+            part.firstInstance = next;
+            part.instanceCount = g.instanceCount;
+            for (uint32_t i = 0; i < g.instanceCount; ++i) {
+                InstanceRecord r = packed_.instances[d.firstInstance + groups.shadingOrder()[g.firstInstance + i]];
+                r.normalRows[0].w = g.level.leafGrowth;
+                out[next++] = r;
+            }
+            frameDraws_.push_back({part, true});
+        }
+    }
+}
+
 void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
     beginRendering(cmd);
     scene.resources.bindGeometry(cmd);
+    const VkDeviceSize zero = 0;
+    if (plan_.lod) vkCmdBindVertexBuffers(cmd, kBindingLeafCentre, 1, &leafCentres_.buffer, &zero);
     const VkPipelineLayout layout = scene.layouts.mainPass;
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetFrame, 1, &frame_.frameSet, 0, nullptr);
     VkPipeline bound = VK_NULL_HANDLE;
-    for (const Draw& d : scene.packed.draws) {
+    bool lodRecordsBound = false;
+    std::vector<std::pair<Draw, bool>> packedDraws;
+    if (!plan_.lod)
+        for (const Draw& d : scene.packed.draws) packedDraws.push_back({d, false});
+    for (const auto& [d, lodRecords] : plan_.lod ? frameDraws_ : packedDraws) {
+        if (lodRecords != lodRecordsBound) {
+            const VkBuffer instances = lodRecords ? lodInstances_.buffer : scene.resources.instanceBuffer();
+            vkCmdBindVertexBuffers(cmd, kBindingInstance, 1, &instances, &zero);
+            lodRecordsBound = lodRecords;
+        }
         const VkPipeline wanted = scene.pipelines.mainPassFor(d);
         if (wanted != bound) vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bound = wanted);
         const VkDescriptorSet set = scene.resources.textureSet(d.texture);

@@ -49,6 +49,8 @@ struct FrameLighting {
     glm::vec3 lightColor;
 };
 
+class LodStage;
+
 class MainPass {
 public:
     MainPass(host::VulkanHost& host, const SceneLayouts& layouts, const PackedScene& packed, const FramePlan& plan,
@@ -59,6 +61,12 @@ public:
     // After the light pass is recorded (its cascades are fitted then), before submission: the block
     // the shading reads the light map's cascades from.
     void writeLightCascades(const CascadeShadingBlock& block);
+    // Level of detail (lod_stage.h), once after construction: the leaf-centre stream and the buffer
+    // of per-frame instance records.
+    void createLod(const LodStage& lod, FeatureReport* report);
+    // Per frame, after LodStage::build: each LOD asset's foliage becomes one draw per shading level
+    // (its index prefix; its instances' records, with the level's growth, in their own buffer).
+    void prepareLod(const LodStage& lod);
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     const RenderTargets& targets() const { return targets_; }
     // The state record() leaves the colour target in.
@@ -75,6 +83,11 @@ private:
     const RenderSettings& settings_;
     RenderTargets targets_;
     FrameState frame_;
+    // Level of detail: per packed draw its LOD asset (-1: drawn as packed), the leaf centres
+    // (kBindingLeafCentre), this frame's instance records and draws (the bool: from lodInstances_).
+    std::vector<int> lodAssetOfDraw_;
+    host::HostBuffer leafCentres_{}, lodInstances_{};
+    std::vector<std::pair<Draw, bool>> frameDraws_;
 };
 
 }  // namespace canopy::render

@@ -95,6 +95,11 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
         {kAttrAmbientFront, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientFront)) : 0u},
         {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u}};
     desc.extraBindings = {{kBindingInstance, uint32_t(sizeof(InstanceRecord)), VK_VERTEX_INPUT_RATE_INSTANCE}};
+    // Level of detail: the leaf centres, a stream of their own; without, the input aliases the position.
+    if (plan.lod) desc.extraBindings.push_back({kBindingLeafCentre, uint32_t(sizeof(glm::vec3)), VK_VERTEX_INPUT_RATE_VERTEX});
+    desc.attributes.push_back(plan.lod ? VkVertexInputAttributeDescription{kAttrLeafCentre, kBindingLeafCentre, VK_FORMAT_R32G32B32_SFLOAT, 0}
+                                       : VkVertexInputAttributeDescription{kAttrLeafCentre, 0, VK_FORMAT_R32G32B32_SFLOAT,
+                                                                           uint32_t(offsetof(Vertex, position))});
     for (uint32_t r = 0; r < 3; ++r) {
         desc.attributes.push_back({kAttrInstanceRow0 + r, kBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
                                    uint32_t(offsetof(InstanceRecord, rows) + 16 * r)});

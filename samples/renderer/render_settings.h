@@ -3,6 +3,7 @@
 // specialised on them. What may change every frame is in FrameParams (scene_renderer.h).
 #pragma once
 
+#include <canopy/lod.h>
 #include <canopy/scene.h>
 
 #include <glm/glm.hpp>
@@ -64,6 +65,11 @@ struct RenderSettings {
     // Per-pixel AOVs (world position + class, shading normal, V per light): extra colour attachments
     // of the main pass, read back with the colour into RenderedImage::aov (`canopy render --aov`).
     bool aovs = false;
+    // Foliage level of detail for the tree assets drawn instanced (docs/lod.md, lod_stage.h): each
+    // instance's leaves fall with its projected leaf size (lodSettings), in the light pass and in
+    // shading alike. Off: every leaf of every instance, as without LOD.
+    bool lod = false;
+    scene::LodSettings lodSettings;
 };
 
 }  // namespace canopy::render

@@ -9,6 +9,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/frame_plan.cpp
   ${CMAKE_CURRENT_LIST_DIR}/light_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/lod_draws.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/lod_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/main_pass.cpp
   ${CMAKE_CURRENT_LIST_DIR}/pipelines.cpp
   ${CMAKE_CURRENT_LIST_DIR}/readback.cpp

@@ -157,6 +157,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
         const std::vector<glm::mat4>* transforms = instanced ? &scene.instanceSets[size_t(prim.instanceSet)].transforms : nullptr;
         if (transforms && transforms->empty()) continue;
         Draw draw = drawOf(scene, prim, canopyLighting);
+        draw.primitive = int(p);
         draw.firstIndex = uint32_t(packed->indices.size());
         draw.indexCount = uint32_t(prim.indices.size());
         draw.vertexOffset = int32_t(packed->vertices.size());

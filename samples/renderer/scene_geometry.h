@@ -38,6 +38,7 @@ struct Draw {
     DrawPush push{};
     scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
     bool caster = false;  // drawn into the depth shadow map
+    int primitive = -1;   // the scene primitive drawn (level of detail finds its foliage by it)
     bool isLeaf() const { return surface == scene::SurfaceClass::Foliage; }
 };
 

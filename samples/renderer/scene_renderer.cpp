@@ -1,9 +1,12 @@
 #include "scene_renderer.h"
 
 #include <cmath>
+#include <cstdio>
+#include <optional>
 #include <exception>
 
 #include "light_stage.h"
+#include "lod_stage.h"
 #include "main_pass.h"
 #include "pipelines.h"
 #include "scene_resources.h"
@@ -21,6 +24,10 @@ bool checkSettings(const RenderSettings& s, std::string* error) {
         *error = "shadow map size " + std::to_string(s.shadowMapSize) + " is out of range (16..8192)";
         return false;
     }
+    if (s.lod && !scene::lodSettingsError(s.lodSettings).empty()) {
+        *error = "level of detail: " + scene::lodSettingsError(s.lodSettings);
+        return false;
+    }
     return true;
 }
 
@@ -30,6 +37,29 @@ bool checkLight(const glm::vec3& direction, std::string* error) {
         return false;
     }
     return true;
+}
+
+std::string number(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.9g", value);
+    return text;
+}
+
+// FeatureReport::lod: the settings, and the leaves the last frame's shading drew of the LOD assets.
+std::vector<std::pair<std::string, std::string>> lodJson(const RenderSettings& s, const LodStage* lod) {
+    const scene::LodSettings& l = s.lodSettings;
+    std::vector<std::pair<std::string, std::string>> out = {
+        {"enabled", s.lod ? "true" : "false"},
+        {"full_detail_pixels", number(l.fullDetailPixels)},
+        {"lowest_detail_pixels", number(l.lowestDetailPixels)},
+        {"levels_per_octave", std::to_string(l.levelsPerOctave)},
+        {"light_level", "\"the shading level\""},
+        {"assets", std::to_string(lod ? lod->scene().assets.size() : 0)}};
+    if (lod) {
+        out.push_back({"full_detail_leaves", std::to_string(lod->fullDetailLeaves())});
+        out.push_back({"shading_leaves", std::to_string(lod->shadingLeaves())});
+    }
+    return out;
 }
 
 }  // namespace
@@ -49,9 +79,14 @@ std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, con
                                                      const RenderSettings& settings, std::string* error) {
     if (!checkSettings(settings, error)) return nullptr;
     std::unique_ptr<SceneRenderer> renderer(new SceneRenderer(host, settings));
-    if (!packScene(scene, settings.lighting == Lighting::Canopy, &renderer->packed_, error)) return nullptr;
+    // Level of detail draws a copy whose tree assets' foliage triangles follow the leaf order.
+    std::optional<scene::Scene> ordered;
+    SceneLod lod;
+    if (settings.lod) lod = orderSceneForLod(*(ordered = scene));
+    const scene::Scene& drawn = ordered ? *ordered : scene;
+    if (!packScene(drawn, settings.lighting == Lighting::Canopy, &renderer->packed_, error)) return nullptr;
     try {
-        renderer->build(scene);
+        renderer->build(drawn, settings.lod ? &lod : nullptr);
     } catch (const std::exception& e) {
         vkDeviceWaitIdle(host.device());
         *error = std::string("rendering failed: ") + e.what();
@@ -60,14 +95,21 @@ std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, con
     return renderer;
 }
 
-void SceneRenderer::build(const scene::Scene& scene) {
+void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     plan_ = planFrame(scene, packed_, settings_);
+    if (lod) {
+        plan_.lod = !lod->assets.empty();
+        plan_.lodAssets = uint32_t(lod->assets.size());
+        plan_.lodSetsAtFullDetail = lod->setsAtFullDetail;
+        if (plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), scene, settings_.lodSettings);
+    }
     defaultCamera_ = render::defaultCamera(scene, float(settings_.width) / float(settings_.height), settings_.fovYDegrees);
     layouts_ = std::make_unique<SceneLayouts>(host_);
     resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);
-    lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, &created_);
+    lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, lod_.get(), &created_);
     pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
+    if (lod_) mainPass_->createLod(*lod_, &created_);
     readback_ = std::make_unique<Readback>(host_);
 }
 
@@ -135,6 +177,10 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
+        if (lod_) {
+            lod_->build(camera, float(settings_.height));
+            mainPass_->prepareLod(*lod_);
+        }
         const LightFrame& light = lights_->beginFrame(frame.lightDirection, cascadeView(camera));
         mainPass_->prepareFrame(camera, {light, frame.lightColor}, *lights_);
         check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
@@ -162,6 +208,7 @@ FeatureReport SceneRenderer::featureReport() const {
     const LightPassOutcome outcome = lights_->outcome(frames_);
     report.features = plan_.features(settings_, outcome);
     report.lightPassRasters = outcome.rasters;
+    report.lod = lodJson(settings_, lod_.get());
     return report;
 }
 

@@ -64,6 +64,8 @@ class SceneResources;
 class LightStage;
 class ScenePipelines;
 class MainPass;
+class LodStage;
+struct SceneLod;
 
 class SceneRenderer {
 public:
@@ -88,7 +90,7 @@ public:
 
 private:
     SceneRenderer(host::VulkanHost& host, const RenderSettings& settings);
-    void build(const scene::Scene& scene);
+    void build(const scene::Scene& scene, SceneLod* lod);
     void recordFrame(VkCommandBuffer cmd, const FrameParams& frame);
     // The frustum the cascades follow for `camera` (its near plane, the shadow distance).
     CascadeView cascadeView(const Camera& camera) const;
@@ -103,6 +105,7 @@ private:
     // The parts, in creation order (destroyed in reverse).
     std::unique_ptr<SceneLayouts> layouts_;
     std::unique_ptr<SceneResources> resources_;
+    std::unique_ptr<LodStage> lod_;  // RenderSettings::lod with some asset to draw at lower detail
     std::unique_ptr<LightStage> lights_;
     std::unique_ptr<ScenePipelines> pipelines_;
     std::unique_ptr<MainPass> mainPass_;

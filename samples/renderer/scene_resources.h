@@ -23,6 +23,7 @@ public:
 
     // Binds the vertices (binding 0), the instance records (binding 1) and the indices.
     void bindGeometry(VkCommandBuffer cmd) const;
+    VkBuffer instanceBuffer() const { return instances_.buffer; }  // what binding 1 gets from bindGeometry
     // Set 0 for a draw: its texture's set, or the white stand-in's for untextured draws.
     VkDescriptorSet textureSet(int sceneTexture) const;
 

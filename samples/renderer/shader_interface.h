@@ -55,16 +55,20 @@ static_assert(offsetof(Vertex, ambientFront) == kUnbakedVertexStride);
 // the matrix normals go through (the cofactor of the 3x3 part, signed so a mirror keeps normals
 // outwards; finite for flattened instances). Record 0 is the identity, drawn by every world-space
 // primitive; an instance set's records follow one another (PackedScene::instances).
+// normalRows[0].w: the leaf growth of the instance's level of detail (docs/lod.md; 0 in the static
+// records, and 0 or 1 leave the position as given).
 struct InstanceRecord {
     glm::vec4 rows[3];
     glm::vec4 normalRows[3];
 };
 static_assert(sizeof(InstanceRecord) == 96);
 
-// Vertex input locations (scene_main.vert, scene_shadow.vert): binding 0 the vertex, binding 1 the instance.
+// Vertex input locations (scene_main.vert, scene_shadow.vert): binding 0 the vertex, binding 1 the
+// instance, binding 2 (level of detail only) each vertex's leaf centre, 12 bytes; without LOD the
+// leaf-centre input aliases the position (scene_main.vert then never grows a leaf).
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
-                          kAttrAmbientBack = 4, kAttrInstanceRow0 = 5, kAttrInstanceNormalRow0 = 8;
-inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1;
+                          kAttrAmbientBack = 4, kAttrInstanceRow0 = 5, kAttrInstanceNormalRow0 = 8, kAttrLeafCentre = 11;
+inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1, kBindingLeafCentre = 2;
 
 // Descriptor sets: set 0 = the draw's base colour texture; set 1 = the frame (scene_frame.glsl).
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;

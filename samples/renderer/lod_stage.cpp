@@ -1,0 +1,116 @@
+#include "lod_stage.h"
+
+#include <cmath>
+#include <unordered_map>
+
+#include "foliage_assets.h"
+
+namespace canopy::render {
+
+namespace {
+
+// The asset's foliage as its own CanopyGeometry: leaf ids renumbered 1..n in first-use order (the
+// scene's ids span every asset), their transparencies, the primitive's own indices.
+scene::CanopyGeometry localFoliage(const scene::CanopyGeometry& g, const scene::Primitive& prim, uint32_t firstVertex) {
+    scene::CanopyGeometry local;
+    const size_t n = prim.positions.size();
+    local.positions.assign(g.positions.begin() + 3 * long(firstVertex), g.positions.begin() + 3 * long(firstVertex + n));
+    std::unordered_map<uint32_t, uint32_t> localId;
+    local.leafIds.resize(n, 0);
+    for (size_t v = 0; v < n; ++v) {
+        const uint32_t id = g.leafIds[firstVertex + v];
+        if (id == 0 || id > g.leafCount) continue;
+        auto [it, added] = localId.emplace(id, uint32_t(localId.size()) + 1);
+        if (added) local.leafTransparency.push_back(g.leafTransparency[id - 1]);
+        local.leafIds[v] = it->second;
+    }
+    local.leafCount = uint32_t(localId.size());
+    local.indices = prim.indices;
+    return local;
+}
+
+// Per vertex: the mean of the vertices carrying its leaf id (Canopy's leaf-centre stream); the
+// vertex itself for id 0.
+std::vector<glm::vec3> leafCentres(const scene::CanopyGeometry& local) {
+    std::vector<glm::dvec3> sum(size_t(local.leafCount) + 1, glm::dvec3(0.0));
+    std::vector<uint32_t> count(size_t(local.leafCount) + 1, 0);
+    const size_t n = local.leafIds.size();
+    for (size_t v = 0; v < n; ++v) {
+        sum[local.leafIds[v]] += glm::dvec3(local.positions[3 * v], local.positions[3 * v + 1], local.positions[3 * v + 2]);
+        count[local.leafIds[v]]++;
+    }
+    std::vector<glm::vec3> out(n);
+    for (size_t v = 0; v < n; ++v) {
+        const uint32_t id = local.leafIds[v];
+        out[v] = id == 0 ? glm::vec3(local.positions[3 * v], local.positions[3 * v + 1], local.positions[3 * v + 2])
+                         : glm::vec3(sum[id] / double(count[id]));
+    }
+    return out;
+}
+
+}  // namespace
+
+SceneLod orderSceneForLod(scene::Scene& scene) {
+    SceneLod out;
+    const size_t sets = scene.instanceSets.size();
+    out.assetOfSet.assign(sets, -1);
+    if (sets == 0) return out;
+    const scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 1);  // masks are not needed here
+    std::vector<int> foliagePrimitive(sets, -1);
+    std::vector<uint32_t> foliagePrimitives(sets, 0);
+    for (size_t p = 0; p < scene.primitives.size(); ++p) {
+        const scene::Primitive& prim = scene.primitives[p];
+        if (prim.surface != scene::SurfaceClass::Foliage || prim.instanceSet < 0 || size_t(prim.instanceSet) >= sets ||
+            g.primitiveFirstVertex[p] == kNoMask || prim.indices.empty())
+            continue;
+        foliagePrimitive[size_t(prim.instanceSet)] = int(p);
+        foliagePrimitives[size_t(prim.instanceSet)]++;
+    }
+    for (size_t s = 0; s < sets; ++s) {
+        if (foliagePrimitives[s] > 1) out.setsAtFullDetail++;
+        if (foliagePrimitives[s] != 1 || scene.instanceSets[s].transforms.empty()) continue;
+        scene::Primitive& prim = scene.primitives[size_t(foliagePrimitive[s])];
+        scene::CanopyGeometry local = localFoliage(g, prim, g.primitiveFirstVertex[size_t(foliagePrimitive[s])]);
+        if (local.leafCount == 0) continue;
+        SceneLod::Asset asset;
+        asset.set = uint32_t(s);
+        asset.primitive = uint32_t(foliagePrimitive[s]);
+        asset.lod = scene::orderFoliageForLod(local);
+        asset.leafCentres = leafCentres(local);
+        prim.indices = local.indices;
+        out.assetOfSet[s] = int(out.assets.size());
+        out.assets.push_back(std::move(asset));
+    }
+    return out;
+}
+
+LodStage::LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSettings& settings)
+    : lod_(std::move(lod)), settings_(settings) {
+    for (const SceneLod::Asset& a : lod_.assets) {
+        std::vector<float> rows;
+        for (const glm::mat4& m : scene.instanceSets[a.set].transforms) appendTransformRows(&m[0][0], &rows);
+        fullLeaves_ += uint64_t(a.lod.leafCount) * (rows.size() / 12);
+        rows_.push_back(std::move(rows));
+    }
+    draws_.resize(lod_.assets.size());
+}
+
+void LodStage::build(const Camera& camera, float viewportHeight) {
+    LodView view;
+    view.eye = camera.position;
+    view.tanHalfFovY = std::tan(glm::radians(camera.fovYDegrees) * 0.5f);
+    view.viewportHeight = viewportHeight;
+    // No per-cascade light levels: the light pass draws each instance at its shading level (the
+    // cascades' texel sizes are known only after the light pass recorded a frame).
+    for (size_t a = 0; a < lod_.assets.size(); ++a)
+        draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), uint32_t(rows_[a].size() / 12), view, nullptr,
+                        true);
+}
+
+uint64_t LodStage::shadingLeaves() const {
+    uint64_t sum = 0;
+    for (const LodDraws& d : draws_) sum += d.shadingLeaves();
+    return sum;
+}
+
+}  // namespace canopy::render

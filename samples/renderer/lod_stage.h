@@ -1,0 +1,68 @@
+// Foliage level of detail in the sample renderer (RenderSettings::lod, `canopy render --lod on`;
+// docs/lod.md). Once per scene, orderSceneForLod reorders the triangles of every tree asset's
+// foliage by its leaf order (canopy/lod.h), so that an index prefix of the renderer's own copy and
+// of Canopy's FoliageMesh is the same prefix of leaves. Per frame, LodStage gives every instance a
+// level from its projected leaf size (lod_draws.h) and groups the instances: the light stage draws
+// the light pass's groups (FoliageDraw with index prefix, growth and count weight), the main pass
+// the shading groups (the same prefix, the kept leaves grown about their centres in
+// scene_main.vert from the growth in each instance record). Trunks, receivers and world-space
+// foliage stay at full detail.
+#pragma once
+
+#include <canopy/lod.h>
+#include <canopy/scene.h>
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+#include "camera.h"
+#include "lod_draws.h"
+
+namespace canopy::render {
+
+// The tree assets drawn with level of detail: instance sets whose foliage is one primitive.
+struct SceneLod {
+    struct Asset {
+        uint32_t set = 0;               // Scene::instanceSets index
+        uint32_t primitive = 0;         // its foliage primitive (triangles reordered by the leaf order)
+        scene::FoliageLod lod;          // leaf ids local to the asset (1..lod.leafCount)
+        std::vector<glm::vec3> leafCentres;  // per vertex of the primitive: its leaf's centre
+    };
+    std::vector<Asset> assets;
+    std::vector<int> assetOfSet;        // per instance set: index into assets, -1 = full detail
+    uint32_t setsAtFullDetail = 0;      // sets with foliage over several primitives (no common prefix)
+};
+
+// Reorders the foliage triangles of every eligible instance set of `scene` (vertices untouched).
+SceneLod orderSceneForLod(scene::Scene& scene);
+
+class LodStage {
+public:
+    LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSettings& settings);
+
+    // Per frame: every instance's level from the camera (the image is `viewportHeight` pixels high).
+    void build(const Camera& camera, float viewportHeight);
+
+    const SceneLod& scene() const { return lod_; }
+    const scene::LodSettings& settings() const { return settings_; }
+    // -1 when the set is drawn at full detail.
+    int assetOfSet(int set) const {
+        return set >= 0 && size_t(set) < lod_.assetOfSet.size() ? lod_.assetOfSet[size_t(set)] : -1;
+    }
+    // The last build's groups of asset a (light draws carry no mesh: the light stage sets its own).
+    const LodDraws& draws(size_t asset) const { return draws_[asset]; }
+    // Leaves over every LOD instance: at full detail, and as the last build's shading draws them.
+    uint64_t fullDetailLeaves() const { return fullLeaves_; }
+    uint64_t shadingLeaves() const;
+
+private:
+    SceneLod lod_;
+    scene::LodSettings settings_;
+    std::vector<std::vector<float>> rows_;  // per asset: 12 floats per instance (FoliageDraw::transforms)
+    std::vector<LodDraws> draws_;
+    uint64_t fullLeaves_ = 0;
+};
+
+}  // namespace canopy::render
