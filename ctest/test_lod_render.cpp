@@ -195,9 +195,11 @@ std::string readText(const std::filesystem::path& path) {
 TEST(LodRunner, LodOnAndOffInTheFeaturesJson) {
     CANOPY_REQUIRE_DEVICE();
     const std::filesystem::path dir = test::processTempDir();
-    for (const char* mode : {"on", "off"}) {
+    int run = 0;
+    for (const char* mode : {"on", "off", "on --lod-light full"}) {
         SCOPED_TRACE(mode);
-        const std::filesystem::path png = dir / (std::string("lod_") + mode + ".png"), json = dir / (std::string("lod_") + mode + ".json");
+        const std::string stem = "lod_" + std::to_string(run++);
+        const std::filesystem::path png = dir / (stem + ".png"), json = dir / (stem + ".json");
         const std::string command = std::string(CANOPY_RUNNER_PATH) + " render --forest 16 --leaves 300 --width 96 --height 54 " +
                                     "--light-map-size 128 --terms direct --validation --lod " + mode +
                                     " --lod-full-px 6 --lod-lowest-px 1 -o " + png.string() + " --features-json " + json.string();
@@ -205,7 +207,12 @@ TEST(LodRunner, LodOnAndOffInTheFeaturesJson) {
         ASSERT_EQ(test::runCommand(command, &err), 0) << command << "\n" << err;
         EXPECT_TRUE(std::filesystem::exists(png));
         const std::string text = readText(json);
-        const bool on = std::string(mode) == "on";
+        const bool on = std::string(mode) != "off", lightFull = std::string(mode).find("full") != std::string::npos;
+        if (on) {
+            EXPECT_NE(text.find(lightFull ? "\"light_level\": \"full detail\"" : "\"light_level\": \"the shading level\""),
+                      std::string::npos)
+                << text;
+        }
         EXPECT_NE(text.find(std::string("\"level_of_detail\": {\"enabled\": ") + (on ? "true" : "false")), std::string::npos) << text;
         EXPECT_NE(text.find(std::string("\"lod\": {\"enabled\": ") + (on ? "true" : "false") +
                             ", \"full_detail_pixels\": 6, \"lowest_detail_pixels\": 1, \"levels_per_octave\": 4"),
@@ -230,7 +237,8 @@ TEST(LodRunner, BadValuesAreRefusedByName) {
                  {"--lod on --lod-full-px inf", "--lod-full-px"},
                  {"--lod on --lod-lowest-px -1", "--lod-lowest-px"},
                  {"--lod on --lod-lowest-px 8", "inverted"},
-                 {"--lod on --lod-levels-per-octave 0", "--lod-levels-per-octave"}};
+                 {"--lod on --lod-levels-per-octave 0", "--lod-levels-per-octave"},
+                 {"--lod on --lod-light half", "--lod-light"}};
     for (const auto& c : cases) {
         SCOPED_TRACE(c.args);
         const std::filesystem::path png = dir / "refused.png";

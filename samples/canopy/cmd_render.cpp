@@ -44,7 +44,7 @@ struct RenderOptions {
     bool noGround = false;
     uint32_t forest = 0, forestAssets = 3;
     float forestSpacing = 6.f;
-    std::string lod = "off";
+    std::string lod = "off", lodLight = "shading";
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
     uint32_t lodLevelsPerOctave = 4;
     std::vector<std::string> foliage, occluder, receiver;
@@ -137,6 +137,7 @@ bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std:
 // --lod and its thresholds; a bad value is refused naming its option (never printed as nan/inf).
 bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
     settings->lod = o.lod == "on";
+    settings->lodLightFullDetail = o.lodLight == "full";
     scene::LodSettings& l = settings->lodSettings;
     l.fullDetailPixels = o.lodFullPixels;
     l.lowestDetailPixels = o.lodLowestPixels;
@@ -523,6 +524,10 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--lod-lowest-px", options->lodLowestPixels,
                     "Level of detail: below this projected leaf size the level stops falling (<= --lod-full-px)")
         ->capture_default_str();
+    cmd->add_option("--lod-light", options->lodLight,
+                    "Level of detail in the light pass: shading (each instance at its shading level) or full (every leaf: "
+                    "shading alone drops leaves)")
+        ->check(CLI::IsMember({"shading", "full"}))->capture_default_str();
     cmd->add_option("--lod-levels-per-octave", options->lodLevelsPerOctave,
                     "Level of detail: levels per halving of the leaf count (1..64)")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,

@@ -95,8 +95,9 @@ FeatureDecision decideLevelOfDetail(const FramePlan& p, const RenderSettings& s)
     return {"level_of_detail", p.lod,
             !s.lod           ? "off (RenderSettings::lod, --lod on): every leaf of every instance"
             : p.lodAssets == 0 ? "on, but no tree asset is drawn instanced with its foliage in one primitive: full detail" + fullDetail
-                             : "on: " + std::to_string(p.lodAssets) +
-                                   " tree asset(s) drop leaves by their projected size, in the light pass and in shading" + fullDetail};
+                             : "on: " + std::to_string(p.lodAssets) + " tree asset(s) drop leaves by their projected size, " +
+                                   (s.lodLightFullDetail ? "in shading (the light pass draws every leaf)" : "in the light pass and in shading") +
+                                   fullDetail};
 }
 
 }  // namespace

@@ -70,6 +70,9 @@ struct RenderSettings {
     // shading alike. Off: every leaf of every instance, as without LOD.
     bool lod = false;
     scene::LodSettings lodSettings;
+    // With lod: the light pass draws every leaf (shading alone drops leaves: the light map keeps
+    // which leaf lies on which light ray, the light pass keeps its full cost; docs/lod.md).
+    bool lodLightFullDetail = false;
 };
 
 }  // namespace canopy::render

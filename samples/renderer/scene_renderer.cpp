@@ -53,7 +53,7 @@ std::vector<std::pair<std::string, std::string>> lodJson(const RenderSettings& s
         {"full_detail_pixels", number(l.fullDetailPixels)},
         {"lowest_detail_pixels", number(l.lowestDetailPixels)},
         {"levels_per_octave", std::to_string(l.levelsPerOctave)},
-        {"light_level", "\"the shading level\""},
+        {"light_level", s.lodLightFullDetail ? "\"full detail\"" : "\"the shading level\""},
         {"assets", std::to_string(lod ? lod->scene().assets.size() : 0)}};
     if (lod) {
         out.push_back({"full_detail_leaves", std::to_string(lod->fullDetailLeaves())});
@@ -106,7 +106,8 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     defaultCamera_ = render::defaultCamera(scene, float(settings_.width) / float(settings_.height), settings_.fovYDegrees);
     layouts_ = std::make_unique<SceneLayouts>(host_);
     resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);
-    lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, lod_.get(), &created_);
+    lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, settings_.lodLightFullDetail ? nullptr : lod_.get(),
+                                           &created_);
     pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
     if (lod_) mainPass_->createLod(*lod_, &created_);
