@@ -81,8 +81,8 @@ void writeLodSection(std::ostream& md, ReportInput& in) {
           "carrying the dropped leaves' opacity in its count weight, optionally at a level of its own per cascade. "
           "Measured by canopy_bench_lod on its default forest view (the procedural tree, 2,000 leaves, planted 5 m "
           "apart, a camera standing in the forest, 3 cascades reaching 60 m); the main pass is the tool's own "
-          "(instances drawn one by one, leaves grown in its vertex stage, shaded through canopy_cascades.glsl), until "
-          "the sample renderer draws forests with LOD. V: the leaf transmittance against the exact ray cast of the "
+          "(instances drawn one by one, leaves grown in its vertex stage, shaded through canopy_cascades.glsl; "
+          "`canopy render --forest K --lod on` draws the same levels in the sample renderer). V: the leaf transmittance against the exact ray cast of the "
           "full-detail forest at points on the leaves as shading draws them.\n\n";
     for (size_t i = 0; i < in.sweep.lodSettings.size() && i < in.m.lodTime.size(); ++i)
         md << "* " << in.sweep.lodSettings[i].label << ": `" << in.m.lodTime[i].command << "` and `"
