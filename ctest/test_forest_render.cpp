@@ -7,16 +7,21 @@
 //    the instance records and Canopy's instance ring do);
 //  * stability: instance transforms with zero, negative and huge scale, 10,000 instances 1e4 m from
 //    the origin, a camera inside a crown: the frame renders, validation stays clean and no pixel
-//    is NaN or infinite (RenderedImage::nonFiniteValues, counted before the readback clears them).
+//    is NaN or infinite (RenderedImage::nonFiniteValues, counted before the readback clears them);
+//  * the runner: `canopy render --forest K` and `canopy bake --forest K` (K trees from a few
+//    instanced assets, counted in the classification table; one bake per asset), bad values refused.
 #include <canopy/gltf.h>
 #include <canopy/scene.h>
 
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <map>
+#include <sstream>
 
 #include "gltf_test_assets.h"
+#include "image_io.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -278,3 +283,139 @@ TEST(ForestRender, CameraInsideACrown) {
     const Frame f = renderOrFail(forest, s);
     EXPECT_GT(coveredPixels(f.image), size_t(96 * 72 / 2)) << "leaves all around";
 }
+
+// ---- the runner: `canopy render --forest K` and `canopy bake --forest K` (issue 13, item 4) ----
+#ifdef CANOPY_RUNNER_PATH
+namespace {
+
+struct TableRow {
+    std::string surface;
+    size_t triangles = 0, instances = 0;
+};
+
+// The rows of the classification table the runner prints on stderr ("<prefix>mesh material
+// triangles instances class reason"): the class token and the two numbers before it.
+std::vector<TableRow> classificationRows(const std::string& stderrText) {
+    std::vector<TableRow> rows;
+    std::istringstream lines(stderrText);
+    for (std::string line; std::getline(lines, line);) {
+        std::istringstream words(line);
+        std::vector<std::string> w;
+        for (std::string word; words >> word;) w.push_back(word);
+        for (size_t k = 2; k < w.size(); ++k)
+            if ((w[k] == "foliage" || w[k] == "occluder" || w[k] == "receiver") &&
+                w[k - 1].find_first_not_of("0123456789") == std::string::npos &&
+                w[k - 2].find_first_not_of("0123456789") == std::string::npos) {
+                rows.push_back({w[k], std::stoul(w[k - 2]), std::stoul(w[k - 1])});
+                break;
+            }
+    }
+    return rows;
+}
+
+size_t sumOf(const std::vector<TableRow>& rows, const char* surface, size_t TableRow::*field) {
+    size_t sum = 0;
+    for (const TableRow& r : rows) sum += r.surface == surface ? r.*field : 0;
+    return sum;
+}
+
+}  // namespace
+
+// K trees from a few assets: the table's foliage rows are drawn K times in all, the summary says so,
+// the picture has leaves, the features JSON is written, and validation stays clean.
+TEST(RunnerForest, RendersKTreesFromAFewInstancedAssets) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::filesystem::path dir = test::processTempDir();
+    const std::string png = (dir / "forest.png").string(), features = (dir / "forest-features.json").string();
+    std::string err;
+    ASSERT_EQ(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " render --forest 11 --forest-spacing 5 --forest-assets 3 "
+                                   "--leaves 300 --bake-resolution 64 --light-map-size 256 --width 96 --height 72 -o " + png +
+                                   " --features-json " + features + " --validation",
+                               &err),
+              0)
+        << err;
+    const std::vector<TableRow> rows = classificationRows(err);
+    size_t foliageRows = 0;
+    for (const TableRow& r : rows) foliageRows += r.surface == "foliage";
+    EXPECT_EQ(foliageRows, 3u) << err;                                    // three tree assets ...
+    EXPECT_EQ(sumOf(rows, "foliage", &TableRow::instances), 11u) << err;  // ... drawn 11 times
+    EXPECT_EQ(sumOf(rows, "occluder", &TableRow::instances), 11u) << err; // a trunk each
+    EXPECT_EQ(sumOf(rows, "receiver", &TableRow::instances), 1u) << err;  // one ground
+    EXPECT_NE(err.find("3 tree asset(s) drawn 11 times"), std::string::npos) << err;
+    EXPECT_NE(err.find("trees=11"), std::string::npos) << err;
+    EXPECT_EQ(err.find("nan"), std::string::npos) << err;
+    // Baked once per asset: the leaves of the three assets, not of the eleven trees.
+    const size_t assetLeaves = sumOf(rows, "foliage", &TableRow::triangles) / 2;  // the procedural leaves are quads
+    EXPECT_NE(err.find("baked ambient of " + std::to_string(assetLeaves) + " leaves"), std::string::npos) << err;
+    uint32_t w = 0, h = 0;
+    std::vector<uint8_t> rgba;
+    ASSERT_TRUE(image::readPng(png, &w, &h, &rgba, &err)) << err;
+    ASSERT_EQ(size_t(w) * h * 4, rgba.size());
+    size_t green = 0;
+    for (size_t i = 0; i < rgba.size(); i += 4) green += rgba[i + 1] > rgba[i] + 20 && rgba[i + 1] > rgba[i + 2] + 20;
+    EXPECT_GT(green, size_t(w) * h / 100) << "leaf pixels";  // eleven sparse 300-leaf crowns over a 20 m ground
+    std::ifstream in(features);
+    const json doc = json::parse(in, nullptr, /*allow_exceptions*/ false);
+    ASSERT_FALSE(doc.is_discarded()) << features;
+    EXPECT_TRUE(doc["features"]["self_shadowing"]["enabled"].get<bool>());
+}
+
+// `canopy bake --forest K` bakes each tree asset once: its report lists the assets' leaves.
+TEST(RunnerForest, BakeTakesTheForestAndBakesEachAssetOnce) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::filesystem::path dir = test::processTempDir();
+    const std::string report = (dir / "forest-bake.json").string();
+    std::string err;
+    ASSERT_EQ(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " bake --forest 9 --forest-assets 2 --leaves 200 "
+                                   "--resolution 64 --validation --report " + report,
+                               &err),
+              0)
+        << err;
+    const std::vector<TableRow> rows = classificationRows(err);
+    EXPECT_EQ(sumOf(rows, "foliage", &TableRow::instances), 9u) << err;
+    std::ifstream in(report);
+    const json doc = json::parse(in, nullptr, /*allow_exceptions*/ false);
+    ASSERT_FALSE(doc.is_discarded()) << report;
+    EXPECT_EQ(doc["leaves"].get<size_t>(), sumOf(rows, "foliage", &TableRow::triangles) / 2) << err;
+    EXPECT_NE(doc["scene"].get<std::string>().find("trees=9"), std::string::npos);
+}
+
+// Bad forest options are refused by name, before any work, with nothing written.
+TEST(RunnerForest, BadForestOptionsAreRefusedByNameWithNothingWritten) {
+    const std::filesystem::path dir = test::processTempDir();
+    const std::string png = (dir / "bad-forest.png").string(), report = (dir / "bad-forest.json").string();
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"--forest 0", "--forest"},
+        {"--forest -4", "--forest"},
+        {"--forest many", "--forest"},
+        {"--forest 2.5", "--forest"},
+        {"--forest 100001", "--forest"},
+        {"--forest 4 --forest-spacing 0", "--forest-spacing"},
+        {"--forest 4 --forest-spacing -3", "--forest-spacing"},
+        {"--forest 4 --forest-spacing wide", "--forest-spacing"},
+        {"--forest 4 --forest-spacing nan", "--forest-spacing"},
+        {"--forest 4 --forest-spacing inf", "--forest-spacing"},
+        {"--forest 4 --forest-assets 0", "--forest-assets"},
+        {"--forest-spacing 4", "--forest-spacing"},  // without --forest
+        {"--forest-assets 2", "--forest-assets"},
+    };
+    for (const auto& [args, named] : cases) {
+        for (const std::string& command : {std::string(" render -o ") + png + " --width 8 --height 8 ",
+                                           std::string(" bake --resolution 16 --report ") + report + " "}) {
+            SCOPED_TRACE(command + args);
+            std::string err;
+            EXPECT_NE(test::runCommand(std::string(CANOPY_RUNNER_PATH) + command + args, &err), 0) << err;
+            EXPECT_NE(err.find(named), std::string::npos) << err;
+            EXPECT_EQ(err.find("nan"), std::string::npos) << err;
+            EXPECT_FALSE(std::filesystem::exists(png));
+            EXPECT_FALSE(std::filesystem::exists(report));
+        }
+    }
+    // --forest builds the embedded forest: a SCENE with it is refused too.
+    const std::filesystem::path scene = writeForest(dir, "forest-scene", false, placements(1));
+    std::string err;
+    EXPECT_NE(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " render " + scene.string() + " --forest 3 -o " + png, &err), 0);
+    EXPECT_NE(err.find("--forest"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(png));
+}
+#endif

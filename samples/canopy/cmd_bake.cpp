@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "forest_options.h"
 #include "scene_bake.h"
 #include "vulkan_host.h"
 
@@ -46,6 +47,7 @@ struct BakeOptions {
     uint32_t envFaceSize = 8;
     uint32_t maskSize = 256;
     uint32_t leaves = 4000, seed = 1;
+    canopy::runner::ForestOptions forest;
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false, quiet = false;
@@ -152,8 +154,8 @@ int checkOutputs(const BakeOptions& o, const Progress& progress) {
         const std::string ext = lowerExtension(o.output);
         if (ext != ".glb" && ext != ".gltf") return fail("-o " + o.output + ": the output must end in .glb or .gltf");
         if (o.scenePath.empty())
-            return fail("-o " + o.output + ": writing a baked glTF needs a glTF input SCENE (the embedded tree has no file "
-                        "to re-write); use --leaves-csv FILE.csv or --report FILE.json for it");
+            return fail("-o " + o.output + ": writing a baked glTF needs a glTF input SCENE (the embedded tree or forest has "
+                        "no file to re-write); use --leaves-csv FILE.csv or --report FILE.json for it");
         if (!checkOutputDirectory(o.output, "-o", &error)) return fail(error);
     }
     if (!o.leavesCsv.empty() && !checkOutputDirectory(o.leavesCsv, "--leaves-csv", &error)) return fail(error);
@@ -228,7 +230,8 @@ int loadBakeScene(const BakeOptions& o, const Progress& progress, scene::Scene* 
         p.leafCount = o.leaves;
         p.seed = o.seed;
         p.leafTransparency = float(o.leafTransparency);
-        *out = scene::makeProceduralTree(p);
+        // A forest is baked per tree asset (bakeScene): the CSV and the report list each asset's leaves once.
+        *out = o.forest.trees > 0 ? scene::makeProceduralForest(runner::forestParams(o.forest, p)) : scene::makeProceduralTree(p);
         return 0;
     }
     std::error_code ec;
@@ -381,6 +384,7 @@ int runBake(const BakeOptions& o) {
     const Progress progress(o.quiet);
     scene::SceneBakeSettings settings;
     Environment environment;
+    if (std::string error; !runner::checkForestOptions(o.forest, !o.scenePath.empty(), &error)) return fail(error);
     if (int status = checkOutputs(o, progress)) return status;
     if (int status = bakeSettingsFrom(o, progress, &settings, &environment)) return status;
     scene::Scene scene;
@@ -429,6 +433,7 @@ void addBakeCommand(CLI::App& app) {
     cmd->add_option("--mask-size", options->maskSize, "Alpha masks are resampled to this size (1..4096)")->capture_default_str();
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves")->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
+    canopy::runner::addForestOptions(cmd, &options->forest, "baked once per tree asset (--leaves-csv / --report)");
     cmd->add_option("--foliage", options->foliage,
                     "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "forest_options.h"
 #include "image_io.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
@@ -42,8 +43,7 @@ struct RenderOptions {
     bool forceAllPaths = false;
     uint32_t leaves = 4000, seed = 1;
     bool noGround = false;
-    uint32_t forest = 0, forestAssets = 3;
-    float forestSpacing = 6.f;
+    canopy::runner::ForestOptions forest;
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false;
@@ -154,26 +154,14 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
 }
 
 bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
-    if (o.forest > 0) {
-        if (!o.scenePath.empty()) return (*error = "--forest builds the embedded forest: give no SCENE with it"), false;
-        if (!(o.forestSpacing > 0.f) || !std::isfinite(o.forestSpacing))
-            return (*error = "--forest-spacing must be a finite distance > 0"), false;
-        scene::ProceduralForestParams params;
-        params.treeCount = o.forest;
-        params.assets = o.forestAssets;
-        params.spacing = o.forestSpacing;
-        params.seed = o.seed;
-        params.tree.leafCount = o.leaves;
-        params.ground = !o.noGround;
-        *scene = scene::makeProceduralForest(params);
-        return true;
-    }
+    if (!runner::checkForestOptions(o.forest, !o.scenePath.empty(), error)) return false;
     if (o.scenePath.empty()) {
         scene::ProceduralTreeParams params;
         params.leafCount = o.leaves;
         params.seed = o.seed;
         params.ground = !o.noGround;
-        *scene = scene::makeProceduralTree(params);
+        *scene = o.forest.trees > 0 ? scene::makeProceduralForest(runner::forestParams(o.forest, params))
+                                    : scene::makeProceduralTree(params);
         return true;
     }
     if (!std::filesystem::exists(o.scenePath)) return (*error = o.scenePath + ": no such file"), false;
@@ -484,14 +472,7 @@ void addRenderCommand(CLI::App& app) {
         ->check(CLI::Range(1u, 2000000u))->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
     cmd->add_flag("--no-ground", options->noGround, "Embedded tree or forest: leave out the ground plane");
-    cmd->add_option("--forest", options->forest,
-                    "Render the embedded forest of K trees (a few procedural tree assets with varied seeds, each drawn "
-                    "instanced with its own yaw and scale) on a ground, instead of one tree (1..100000)")
-        ->check(CLI::Range(1u, 100000u));
-    cmd->add_option("--forest-spacing", options->forestSpacing, "Embedded forest: metres between the trees' grid cells")
-        ->capture_default_str();
-    cmd->add_option("--forest-assets", options->forestAssets, "Embedded forest: distinct tree assets (1..16)")
-        ->check(CLI::Range(1u, 16u))->capture_default_str();
+    canopy::runner::addForestOptions(cmd, &options->forest, "rendered");
     cmd->add_option("--foliage", options->foliage,
                     "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
