@@ -179,9 +179,35 @@ TEST(GltfInstancing, NodeAndGpuInstancingAreOneAssetAndTheSamePicture) {
     EXPECT_LE(differingFraction(a.image, c.image, 0.2f), 0.004);
 }
 
+using ResourceBytes = std::map<std::string, uint64_t>;
+
+ResourceBytes resourceBytes(const Frame& f) {
+    ResourceBytes bytes;
+    for (const render::ResourceUse& r : f.stats.features.resources) bytes[r.name] = r.bytes;
+    return bytes;
+}
+
+// Between a scene and the same scene with `growth` times the instances: only the instance records
+// (the renderer's and Canopy's ring) grow, every other resource (vertices, indices, maps) is the same.
+void expectOnlyInstanceBytesGrow(const ResourceBytes& small, const ResourceBytes& large, uint64_t growth) {
+    ASSERT_EQ(small.size(), large.size());
+    size_t geometryEntries = 0;
+    for (const auto& [name, bytes] : small) {
+        ASSERT_TRUE(large.count(name)) << name;
+        const bool perInstance = name == "renderer.instances" || name == "canopy.light_pass.instance_ring";
+        if (perInstance) {
+            EXPECT_GT(large.at(name), growth / 2 * bytes) << name << " grows with the instances";
+            continue;
+        }
+        EXPECT_EQ(large.at(name), bytes) << name;
+        geometryEntries += name.find("vertices") != std::string::npos;
+    }
+    EXPECT_GE(geometryEntries, 2u) << "the renderer's and Canopy's vertex buffers are among the entries compared";
+}
+
 TEST(ForestRender, GeometryBytesDoNotGrowWithTheInstanceCount) {
     CANOPY_REQUIRE_DEVICE();
-    std::map<std::string, uint64_t> bytes[2];
+    ResourceBytes bytes[2];
     const uint32_t counts[2] = {10, 1000};
     for (int k = 0; k < 2; ++k) {
         scene::ProceduralForestParams params;
@@ -192,22 +218,32 @@ TEST(ForestRender, GeometryBytesDoNotGrowWithTheInstanceCount) {
         s.width = 32;
         s.height = 24;
         const Frame f = renderOrFail(forest, s);
-        for (const render::ResourceUse& r : f.stats.features.resources) bytes[k][r.name] = r.bytes;
+        bytes[k] = resourceBytes(f);
         EXPECT_EQ(f.stats.features.find("self_shadowing")->enabled, true);
     }
-    ASSERT_EQ(bytes[0].size(), bytes[1].size());
-    size_t geometryEntries = 0;
-    for (const auto& [name, small] : bytes[0]) {
-        ASSERT_TRUE(bytes[1].count(name)) << name;
-        const bool perInstance = name == "renderer.instances" || name == "canopy.light_pass.instance_ring";
-        if (perInstance) {
-            EXPECT_GT(bytes[1][name], 50 * small) << name << " grows with the instances";
-            continue;
+    expectOnlyInstanceBytesGrow(bytes[0], bytes[1], 100);
+}
+
+// The same through glTF files: 9 and 144 placements of one tree, by nodes and by EXT_mesh_gpu_instancing.
+TEST(GltfInstancing, GeometryBytesDoNotGrowWithTheInstanceCount) {
+    CANOPY_REQUIRE_DEVICE();
+    const auto dir = test::processTempDir();
+    for (const bool gpuInstancing : {false, true}) {
+        SCOPED_TRACE(gpuInstancing ? "EXT_mesh_gpu_instancing" : "node instancing");
+        ResourceBytes bytes[2];
+        const int rows[2] = {3, 12};
+        for (int k = 0; k < 2; ++k) {
+            const std::string name = std::string(gpuInstancing ? "gpu-" : "nodes-") + std::to_string(rows[k]) + ".glb";
+            const scene::Scene s = load(writeForest(dir, name, gpuInstancing, placements(rows[k])), true);
+            ASSERT_EQ(s.instanceSets.size(), 1u);
+            ASSERT_EQ(s.instanceSets[0].transforms.size(), size_t(rows[k] * rows[k]));
+            render::RenderSettings settings = forestSettings();
+            settings.width = 32;
+            settings.height = 24;
+            bytes[k] = resourceBytes(renderOrFail(s, settings));
         }
-        EXPECT_EQ(bytes[1][name], small) << name;
-        geometryEntries += name.find("vertices") != std::string::npos;
+        expectOnlyInstanceBytesGrow(bytes[0], bytes[1], 16);
     }
-    EXPECT_GE(geometryEntries, 2u) << "the renderer's and Canopy's vertex buffers are among the entries compared";
 }
 
 // ---- stability through the renderer (docs/stability-cases.md) ----
