@@ -416,6 +416,31 @@ TEST(RunnerForest, BakeTakesTheForestAndBakesEachAssetOnce) {
     EXPECT_NE(doc["scene"].get<std::string>().find("trees=9"), std::string::npos);
 }
 
+// `canopy bake IN.glb -o OUT.glb` of an instanced tree bakes the asset once, and the file keeps its
+// instancing: no mesh is split per instance, every instance draws the one baked mesh.
+TEST(RunnerForest, BakedGltfKeepsItsInstancesSharingOneBake) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::filesystem::path dir = test::processTempDir();
+    for (const bool gpuInstancing : {false, true}) {
+        SCOPED_TRACE(gpuInstancing ? "EXT_mesh_gpu_instancing" : "node instancing");
+        const std::string name = gpuInstancing ? "bake-gpu" : "bake-nodes";
+        const std::filesystem::path in = writeForest(dir, name + ".glb", gpuInstancing, placements(3));
+        const std::filesystem::path out = dir / (name + "-baked.glb");
+        std::string err;
+        ASSERT_EQ(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " bake " + in.string() + " -o " + out.string() +
+                                       " --resolution 64 --validation",
+                                   &err),
+                  0)
+            << err;
+        EXPECT_NE(err.find(": 300 leaves"), std::string::npos) << "one asset's leaves baked\n" << err;
+        EXPECT_EQ(test::readGltfJson(out)["meshes"].size(), test::readGltfJson(in)["meshes"].size()) << "no mesh split";
+        const scene::Scene baked = load(out, true);
+        ASSERT_EQ(baked.instanceSets.size(), 1u);
+        EXPECT_EQ(baked.instanceSets[0].transforms.size(), 9u);
+        EXPECT_TRUE(baked.hasBakedAmbient());
+    }
+}
+
 // Bad forest options are refused by name, before any work, with nothing written.
 TEST(RunnerForest, BadForestOptionsAreRefusedByNameWithNothingWritten) {
     const std::filesystem::path dir = test::processTempDir();

@@ -19,8 +19,17 @@
 //      depth-only caster pass per cascade, culled per cascade, one 3x3 PCF tap set; also one tap):
 //        forest_frame config=canopy|shadowmap_pcf|shadowmap_one_tap light_pass_ms= depth_pass_ms= main_pass_ms= frame_ms=
 //        forest_frame_vs_cascaded_shadowmap_frame: R        (against PCF; _one_tap: against one tap)
+//   4. (--only bake, not in the default run) what one bake per tree asset loses (docs/bake.md): a
+//      dense stand of 16 trees 3 m apart (--bake-spacing D) baked per asset (at the whole bake's texel size, and at the
+//      renderer's 256) against the flattened stand baked whole at --bake-face (2048: a leaf ~17
+//      texels wide); per leaf of every instance, its ambient (luminance of A front + back) alone and
+//      together; the same for one tree alone, the comparison's noise floor:
+//        forest_bake stand=dense|single_tree trees=.. spacing=.. leaves=.. whole_face=.. whole_texel=.. leaf=..
+//                    per_asset_face=.. per_asset_texel=.. whole_raster_ms=.. per_asset_raster_ms=..
+//        forest_bake_loss stand=.. per_asset=matched|default_256 leaves=.. loss=.. median_drop=.. p95_drop=..
+//                         darker_10pct=.. lighter_10pct=..
 // Options: --trees K (100) --leaves N (4000) --size WxH (480x320) --map M (1024) --reps R (5) --frames F (3)
-//          --near D (15) --only v|memory|frame --quick. A measurement tool: the smoke test checks the form of its lines only.
+//          --near D (15) --only v|memory|frame|bake --bake-face N (2048) --bake-spacing D (3) --quick. A measurement tool: the smoke test checks the form of its lines only.
 #include <canopy/scene.h>
 
 #include <cmath>
@@ -33,6 +42,7 @@
 
 #include "aov_reference.h"
 #include "bench_common.h"
+#include "scene_bake.h"
 #include "scene_renderer.h"
 
 using namespace canopy;
@@ -46,6 +56,8 @@ struct Options {
     std::string only;  // "v", "memory" or "frame": that part alone
     bool occluderShadows = false;  // V: also the trunks' depth map (the exact cast has opaque wood)
     float shadowDistance = 0.f;    // RenderSettings::shadowDistance (0: the renderer's choice)
+    uint32_t bakeFace = 2048;      // --only bake: the whole forest's bake resolution
+    float bakeSpacing = 3.f;       // --only bake: metres between the stand's trees
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
@@ -60,6 +72,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
         else if (a == "--frames") ok = bench::parseUint(next(), "--frames", &o->frames);
         else if (a == "--near") o->near = std::strtof(next().c_str(), nullptr);
         else if (a == "--only") o->only = next();
+        else if (a == "--bake-face") ok = bench::parseUint(next(), "--bake-face", &o->bakeFace);
+        else if (a == "--bake-spacing") o->bakeSpacing = std::strtof(next().c_str(), nullptr);
         else if (a == "--occluder-shadows") o->occluderShadows = true;
         else if (a == "--shadow-distance") o->shadowDistance = std::strtof(next().c_str(), nullptr);
         else if (a == "--size") ok = std::sscanf(next().c_str(), "%ux%u", &o->width, &o->height) == 2;
@@ -67,7 +81,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
             o->trees = 25, o->leaves = 500, o->width = 160, o->height = 120, o->map = 256, o->reps = 2, o->frames = 1;
             o->memorySmall = 10, o->memoryLarge = 1000;
         } else ok = false;
-        if (!ok || o->trees == 0 || o->width < 8 || o->height < 8 || o->map < 16) {
+        if (!ok || o->trees == 0 || o->width < 8 || o->height < 8 || o->map < 16 || !(o->bakeSpacing > 0.f) ||
+            o->bakeFace < 16 || o->bakeFace > 4096) {
             std::fprintf(stderr, "canopy_forest_figures: error: bad argument '%s'\n", a.c_str());
             return false;
         }
@@ -260,6 +275,115 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
     return true;
 }
 
+// ---- 4 (--only bake): what one bake per tree asset loses (docs/bake.md) ----
+
+double luminance(const glm::dvec3& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; }
+
+// Per leaf of the flattened scene: (the asset's leaf id, the instance), from walking the copies'
+// vertices beside their source's (expandInstances keeps the vertex order).
+std::vector<std::pair<uint32_t, uint32_t>> expandedLeafOrigins(const scene::Scene& instanced, const scene::Scene& flat) {
+    std::vector<std::pair<uint32_t, uint32_t>> origin(flat.leaves.size(), {0u, 0u});
+    size_t at = 0;
+    for (const scene::Primitive& p : instanced.primitives)
+        for (size_t k = 0; k < instanced.instanceCount(p); ++k, ++at) {
+            const scene::Primitive& copy = flat.primitives[at];
+            for (size_t v = 0; v < copy.leafIds.size() && v < p.leafIds.size(); ++v)
+                if (copy.leafIds[v] > 0 && copy.leafIds[v] <= origin.size()) origin[copy.leafIds[v] - 1] = {p.leafIds[v], uint32_t(k)};
+        }
+    return origin;
+}
+
+// Per forest leaf: the luminance of A (front + back) baked per asset (alone) and baked with the
+// whole forest (together).
+struct LeafPairs {
+    std::vector<double> alone, together;
+};
+
+LeafPairs pairLeaves(const scene::SceneBakeResult& perAsset, const scene::SceneBakeResult& whole,
+                     const std::vector<std::pair<uint32_t, uint32_t>>& origin) {
+    LeafPairs pairs;
+    for (size_t l = 0; l < whole.terms.size() && l < origin.size(); ++l) {
+        const uint32_t assetLeaf = origin[l].first;
+        if (assetLeaf == 0 || assetLeaf > perAsset.terms.size()) continue;
+        const AmbientTerm &a = perAsset.terms[assetLeaf - 1], &w = whole.terms[l];
+        pairs.alone.push_back(luminance(a.front) + luminance(a.back));
+        pairs.together.push_back(luminance(w.front) + luminance(w.back));
+    }
+    return pairs;
+}
+
+// loss: the share of the foliage's ambient light (summed over the leaves) that the neighbours take
+// away; per leaf, (alone - together) in units of the mean leaf's ambient alone: its median and
+// 95th percentile, and the leaves more than 10 % of that darker or lighter together.
+void printLoss(const char* stand, const char* perAsset, const LeafPairs& p) {
+    double alone = 0.0, together = 0.0;
+    for (size_t i = 0; i < p.alone.size(); ++i) alone += p.alone[i], together += p.together[i];
+    const double meanAlone = alone / double(std::max<size_t>(p.alone.size(), 1));
+    std::vector<double> drop;
+    size_t darker = 0, lighter = 0;
+    for (size_t i = 0; i < p.alone.size(); ++i) {
+        drop.push_back(meanAlone > 0.0 ? (p.alone[i] - p.together[i]) / meanAlone : 0.0);
+        darker += drop.back() > 0.1;
+        lighter += drop.back() < -0.1;
+    }
+    const double n = double(std::max<size_t>(drop.size(), 1));
+    std::printf("forest_bake_loss stand=%s per_asset=%s leaves=%zu loss=%.4f median_drop=%.4f p95_drop=%.4f "
+                "darker_10pct=%.4f lighter_10pct=%.4f\n",
+                stand, perAsset, drop.size(), alone > 0.0 ? 1.0 - together / alone : 0.0, bench::median(drop),
+                bench::percentile(drop, 0.95), double(darker) / n, double(lighter) / n);
+}
+
+double largestEdge(const scene::Scene& s) {
+    glm::vec3 lo, hi;
+    s.bounds(scene::SurfaceClass::Foliage, &lo, &hi);
+    return std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+}
+
+// One stand baked per asset (at the texel size of the whole bake, and at the renderer's default 256)
+// and baked whole at `wholeFace`; `stand` names it in the lines.
+bool bakeStand(host::VulkanHost& host, const scene::ProceduralForestParams& params, uint32_t wholeFace, const char* stand,
+               std::string* error) {
+    scene::Scene instanced = scene::makeProceduralForest(params);
+    const scene::Scene flatSource = scene::expandInstances(instanced);
+    scene::Scene flat = flatSource;
+    const double forestEdge = largestEdge(flat);
+    const double treeEdge = largestEdge(scene::makeProceduralTree(params.tree)) * double(params.maxScale);
+    const uint32_t matched = std::clamp(uint32_t(std::lround(double(wholeFace) * treeEdge / forestEdge)), 16u, 4096u);
+    scene::SceneBakeResult asset256, assetMatched, whole;
+    render::SceneBakeSettings bake;
+    bake.resolution = 256;
+    if (!render::bakeSceneInPlace(host, instanced, bake, nullptr, error, &asset256)) return false;
+    bake.resolution = matched;
+    if (!render::bakeSceneInPlace(host, instanced, bake, nullptr, error, &assetMatched)) return false;
+    bake.resolution = wholeFace;
+    if (!render::bakeSceneInPlace(host, flat, bake, nullptr, error, &whole)) return false;
+    const auto origin = expandedLeafOrigins(instanced, flatSource);
+    std::printf("forest_bake stand=%s trees=%u spacing=%.1f leaves=%zu whole_face=%u whole_texel=%.4f leaf=%.3f "
+                "per_asset_face=%u per_asset_texel=%.4f whole_raster_ms=%.1f per_asset_raster_ms=%.1f\n",
+                stand, params.treeCount, double(params.spacing), flat.leaves.size(), wholeFace, forestEdge / wholeFace,
+                double(params.tree.leafSize * params.minScale), matched, treeEdge / matched, whole.rasterNs * 1e-6,
+                assetMatched.rasterNs * 1e-6);
+    printLoss(stand, "matched", pairLeaves(assetMatched, whole, origin));
+    printLoss(stand, "default_256", pairLeaves(asset256, whole, origin));
+    return true;
+}
+
+// The dense stand (crowns of 2.2 m radius 3 m apart, --bake-spacing, overlap their neighbours') and, as the noise
+// floor of the comparison, one tree alone: baked whole or per asset it has no neighbours to lose.
+bool bakeLoss(host::VulkanHost& host, const Options& o, std::string* error) {
+    scene::ProceduralForestParams dense;
+    dense.treeCount = 16;
+    dense.spacing = o.bakeSpacing;
+    dense.tree.leafCount = o.leaves;
+    scene::ProceduralForestParams single = dense;
+    single.treeCount = 1;
+    single.assets = 1;
+    const double denseEdge = largestEdge(scene::expandInstances(scene::makeProceduralForest(dense)));
+    const double singleEdge = largestEdge(scene::expandInstances(scene::makeProceduralForest(single)));
+    const uint32_t singleFace = std::clamp(uint32_t(std::lround(double(o.bakeFace) * singleEdge / denseEdge)), 16u, 4096u);
+    return bakeStand(host, dense, o.bakeFace, "dense", error) && bakeStand(host, single, singleFace, "single_tree", error);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -276,7 +400,7 @@ int main(int argc, char** argv) {
                 o.map);
     const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
     if ((part("v") && !vErrors(*host, o, &error)) || (part("memory") && !geometryBytes(*host, o, &error)) ||
-        (part("frame") && !frameTimes(*host, o, &error))) {
+        (part("frame") && !frameTimes(*host, o, &error)) || (o.only == "bake" && !bakeLoss(*host, o, &error))) {
         std::fprintf(stderr, "canopy_forest_figures: error: %s\n", error.c_str());
         return 1;
     }

@@ -23,3 +23,21 @@ foreach(pattern
     message(FATAL_ERROR "no output line matches '${pattern}'\n${err}")
   endif()
 endforeach()
+
+# --only bake (docs/bake.md: what one bake per tree asset loses), small: the form of its lines.
+execute_process(COMMAND ${TOOL} --only bake --leaves 300 --bake-face 256 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+message("${out}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "canopy_forest_figures --only bake exited with ${rc}\n${err}")
+endif()
+set(loss "leaves=[1-9][0-9]* loss=-?${num} median_drop=-?${num} p95_drop=-?${num} darker_10pct=${num} lighter_10pct=${num}\n")
+foreach(pattern
+    "forest_bake stand=dense trees=16 spacing=3.0 leaves=[1-9][0-9]* whole_face=256 whole_texel=${num} leaf=${num} per_asset_face=[1-9][0-9]* "
+    "forest_bake_loss stand=dense per_asset=matched ${loss}"
+    "forest_bake_loss stand=dense per_asset=default_256 ${loss}"
+    "forest_bake stand=single_tree trees=1 "
+    "forest_bake_loss stand=single_tree per_asset=matched ${loss}")
+  if(NOT out MATCHES "${pattern}")
+    message(FATAL_ERROR "no output line matches '${pattern}'\n${err}")
+  endif()
+endforeach()
