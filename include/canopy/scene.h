@@ -115,12 +115,14 @@ CanopyGeometry buildCanopyGeometry(const Scene& scene, bool includeOccluders, ui
 // Primitives: "trunk" (Occluder: trunk + branches, closed tapered cylinders), "leaves" (Foliage:
 // one quad per leaf, 4 vertices, triangles 2i and 2i+1 are leaf i+1), "ground" (Receiver, when
 // `ground`). Leaf centres lie inside the crown ellipsoid centred at (0, 0.65 height, 0) with radii
-// (crownRadius, 0.35 height, crownRadius); corners within leafSize of it. Deterministic per seed.
+// (crownRadius, crownHalfHeight, crownRadius), crownHalfHeight 0 meaning 0.35 height (the default
+// tree's near-ball); corners within leafSize of it. Deterministic per seed.
 struct ProceduralTreeParams {
     uint32_t seed = 1;
     uint32_t leafCount = 4000;         // 1 .. 1,000,000+
     float height = 6.f;                // metres, ground at y = 0, +Y up
     float crownRadius = 2.2f;
+    float crownHalfHeight = 0.f;       // vertical half-axis of the crown; 0 = 0.35 height (flat / tall crowns)
     float leafSize = 0.18f;            // quad edge
     uint32_t branchCount = 9;
     bool ground = true;                // add a receiver ground plane

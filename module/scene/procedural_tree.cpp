@@ -142,6 +142,7 @@ Scene makeProceduralTree(const ProceduralTreeParams& inParams) {
     auto finitePositive = [](float x, float fallback) { return std::isfinite(x) && x > 0.f ? x : fallback; };
     params.height = finitePositive(params.height, 6.f);
     params.crownRadius = finitePositive(params.crownRadius, 2.2f);
+    params.crownHalfHeight = finitePositive(params.crownHalfHeight, 0.35f * params.height);
     params.leafSize = finitePositive(params.leafSize, 0.18f);
     params.groundHalfSize = finitePositive(params.groundHalfSize, 8.f);
     if (!std::isfinite(params.leafTransparency)) params.leafTransparency = 0.3f;
@@ -168,7 +169,7 @@ Scene makeProceduralTree(const ProceduralTreeParams& inParams) {
     scene.materials = {bark, leaf, groundMaterial};
 
     const float h = params.height;
-    const Crown crown{glm::vec3(0.f, 0.65f * h, 0.f), glm::vec3(params.crownRadius, 0.35f * h, params.crownRadius)};
+    const Crown crown{glm::vec3(0.f, 0.65f * h, 0.f), glm::vec3(params.crownRadius, params.crownHalfHeight, params.crownRadius)};
     Pcg32 rng(params.seed);
 
     // ---- trunk and branches (occluders) ----
