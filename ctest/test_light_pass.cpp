@@ -64,11 +64,13 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, bool mixedTransparency, floa
 using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
-                      const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto) {
+                      const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto,
+                      LightMapFit fit = LightMapFit::Bounds) {
     LightPassDesc desc;
     desc.geometry = foliage.desc();
     desc.masks = masks;
     desc.init = init;
+    desc.fit = fit;
     desc.width = width;
     desc.height = height;
     LightPass* pass = nullptr;
@@ -248,6 +250,49 @@ void expectTightFit(const Foliage& foliage, const LightMapInfo& info) {
     EXPECT_GT(chi.z, 1.0 - 1e-3);
 }
 
+// LightMapFit::Foliage: the VERTICES in light clip space lie inside [-1,1]^2 x [0,1] with a texel of
+// margin, and span the map but for the margins, the texel-size quantisation and the outline's slack
+// (one grid cell of the bounds, 1/64, across y and z on each side).
+void expectFoliageFit(const Foliage& foliage, const LightMapInfo& info) {
+    glm::dvec3 lo(1e30), hi(-1e30);
+    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
+        const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    const glm::dvec3 cell = (hi - lo) / 64.0;
+    const glm::dmat4 m = matrixOf(info);
+    glm::dvec3 clo(1e30), chi(-1e30);
+    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
+        const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
+        const glm::dvec3 q = glm::dvec3(m * glm::dvec4(p, 1.0));
+        clo = glm::min(clo, q);
+        chi = glm::max(chi, q);
+    }
+    const double W = info.extent.width, H = info.extent.height;
+    EXPECT_GE(clo.x, -1.0 + 1.0 / W);
+    EXPECT_LE(chi.x, 1.0 - 1.0 / W);
+    EXPECT_GE(clo.y, -1.0 + 1.0 / H);
+    EXPECT_LE(chi.y, 1.0 - 1.0 / H);
+    EXPECT_GT(clo.z, 0.0);
+    EXPECT_LT(chi.z, 1.0);
+    // The outline's slack along each light axis, in that axis's clip units: 2 (cell_y |u_y| + cell_z |u_z|).
+    auto slack = [&](int row) {
+        const glm::dvec3 r(m[0][row], m[1][row], m[2][row]);  // world -> clip along this axis
+        return 2.0 * (cell.y * std::abs(r.y) + cell.z * std::abs(r.z));
+    };
+    EXPECT_GE((chi.x - clo.x + slack(0)) * 0.5 * W, (W - 4.0) / (1.0 + 1.0 / 64.0));
+    EXPECT_GE((chi.y - clo.y + slack(1)) * 0.5 * H, (H - 4.0) / (1.0 + 1.0 / 64.0));
+    EXPECT_LT(clo.z, 1e-3 + slack(2));
+    EXPECT_GT(chi.z, 1.0 - 1e-3 - slack(2));
+}
+
+// World size of one texel along the light's x axis.
+double texelWorldSize(const LightMapInfo& info) {
+    const glm::dmat4 m = matrixOf(info);
+    return 2.0 / (double(info.extent.width) * glm::length(glm::dvec3(m[0][0], m[1][0], m[2][0])));
+}
+
 const glm::vec3 kDirections[] = {
     {0.f, -1.f, 0.f}, {1.f, 0.f, 0.f}, {0.f, 0.f, -1.f}, {0.3f, -0.8f, 0.5f}, {-0.6f, -0.3f, 0.74f}, {0.05f, 0.99f, -0.1f},
 };
@@ -360,6 +405,40 @@ TEST(LightPass, ResizeRefitsAndStaysCorrect) {
     compareWithReference(foliage, lightMapInfo(pass.get()), texels);
 }
 
+// LightMapFit::Foliage fits the map to the leaves, not to their box: tight around the vertices, finer
+// texels than the Bounds fit for a round crown, and the map still matches the ray reference.
+TEST(LightPass, FoliageFitIsTightAndMatchesRayReference) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    // Leaves inside a ball: its box's corners project ~1.4-1.7x wider than the ball along most directions.
+    Foliage foliage = randomLeaves(150, 31, true);
+    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
+        glm::vec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
+        const float r = glm::length(p);
+        if (r > 1.f) p /= r;
+        for (int k = 0; k < 3; ++k) foliage.positions[i + k] = p[k];
+    }
+    LightPassPtr tight = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Foliage);
+    LightPassPtr bounds = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Bounds);
+    ASSERT_TRUE(tight && bounds);
+    for (glm::vec3 d : kDirections) {
+        SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
+        setDirection(tight.get(), d);
+        setDirection(bounds.get(), d);
+        const std::vector<float> texels = renderMap(tight.get());
+        const LightMapInfo info = lightMapInfo(tight.get());
+        expectFoliageFit(foliage, info);
+        const double ratio = texelWorldSize(info) / texelWorldSize(lightMapInfo(bounds.get()));
+        std::printf("direction (%g, %g, %g): Foliage / Bounds texel size %.3f\n", d.x, d.y, d.z, ratio);
+        // Never coarser; along an axis the box and the ball project alike, an oblique light sees the
+        // box corners spread (kDirections[3] and [4]).
+        EXPECT_LE(ratio, 1.0);
+        if (d == kDirections[3] || d == kDirections[4]) EXPECT_LT(ratio, 0.8);
+        compareWithReference(foliage, info, texels);
+    }
+}
+
 // The texel grid depends on the light direction and the foliage only.
 TEST(LightPass, SnappingKeepsTheTexelGrid) {
     CANOPY_REQUIRE_DEVICE();
@@ -367,10 +446,11 @@ TEST(LightPass, SnappingKeepsTheTexelGrid) {
     ASSERT_TRUE(context);
     const uint32_t W = 64, H = 64;
     const Foliage original = randomLeaves(50, 3, false);
-    LightPassPtr reference = makePass(context.get(), original, W, H);
-    ASSERT_TRUE(reference);
+    for (LightMapFit fit : {LightMapFit::Bounds, LightMapFit::Foliage})
     for (glm::vec3 d : kDirections) {
-        SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
+        SCOPED_TRACE(testing::Message() << "fit " << uint32_t(fit) << " direction " << d.x << "," << d.y << "," << d.z);
+        LightPassPtr reference = makePass(context.get(), original, W, H, {}, LightMapInit::Auto, fit);
+        ASSERT_TRUE(reference);
         setDirection(reference.get(), d);
         const LightMapInfo first = lightMapInfo(reference.get());
         // Re-calling setLight with the same direction gives the identical matrix (and a render in
@@ -387,7 +467,7 @@ TEST(LightPass, SnappingKeepsTheTexelGrid) {
         for (glm::vec3 t : moves) {
             Foliage moved = original;
             moved.translate(t);
-            LightPassPtr pass = makePass(context.get(), moved, W, H);
+            LightPassPtr pass = makePass(context.get(), moved, W, H, {}, LightMapInit::Auto, fit);
             ASSERT_TRUE(pass);
             setDirection(pass.get(), d);
             const LightMapInfo info = lightMapInfo(pass.get());
@@ -494,6 +574,13 @@ TEST(LightPass, RefusesBadInput) {
     EXPECT_EQ(raw, nullptr);
     EXPECT_TRUE(anyMessageContains("LightPassDesc.init"));
     desc.init = LightMapInit::Auto;
+
+    desc.fit = static_cast<LightMapFit>(5);
+    test::clearCanopyMessages();
+    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_EQ(raw, nullptr);
+    EXPECT_TRUE(anyMessageContains("LightPassDesc.fit"));
+    desc.fit = LightMapFit::Bounds;
 
     // Geometry without foliage (all leaf ids 0) is refused by name.
     Foliage occluders = foliage;

@@ -197,6 +197,15 @@ void destroyBake(Bake* bake) noexcept;
 //                ~1.5x faster (docs/lighting.md, "Initialising the map").
 enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
 
+// What setLight fits the light projection to (x, y window and depth range).
+//   Bounds:  the corners of the foliage's axis-aligned bounding box. They project up to ~1.7x wider
+//            than the foliage per axis (docs/lighting.md), so texels and the depth range are coarser
+//            than needed.
+//   Foliage: a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
+//            the bounds, the least and greatest x; 32 KiB in the pass, built at create, 4096 columns
+//            projected per setLight): the map spans the foliage itself, at most one grid cell wider.
+enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
+
 struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
     AlphaMaskDesc masks;
@@ -210,6 +219,7 @@ struct LightPassDesc {
     // keeps getting a raster per record; docs/features.md.
     bool reuseUnchangedMap = false;
     LightMapInit init = LightMapInit::Auto;
+    LightMapFit fit = LightMapFit::Bounds;
 };
 
 struct DirectionalLight {
@@ -230,9 +240,9 @@ struct LightMapInfo {
 struct LightPass;
 Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept;
 Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept;
-// Fits an orthographic projection to the foliage bounds along the light and snaps it to texels:
-// the light basis depends only on the direction, the texel size only on the bounds' extent (rounded
-// up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
+// Fits an orthographic projection to the foliage along the light (LightPassDesc::fit) and snaps it
+// to texels: the light basis depends only on the direction, the texel size only on the fit points'
+// extent (rounded up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
 // the camera never moves the grid and translating the foliage moves it by whole texels only.
 // Must be called before the first recordLightPass (else InvalidArgument). The direction must be
 // finite and non-zero (it is normalised).

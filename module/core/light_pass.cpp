@@ -5,9 +5,10 @@
 // off (never written by the leaves, stays 1). The map starts empty through the load-op clear or,
 // on CPU devices, a first full-map draw with the same shaders specialised (LightMapInit).
 //
-// The light projection is orthographic, fitted to the foliage bounds and snapped to texels: the
-// light basis depends only on the light direction, the texel size only on the bounds' extent in
-// that basis (quantised, see quantiseTexelSize) and the window origin is a whole number of texels.
+// The light projection is orthographic, fitted to the foliage (its bounds' corners, or a
+// conservative outline of its vertices: LightMapFit) and snapped to texels: the light basis depends
+// only on the light direction, the texel size only on the fit points' extent in that basis
+// (quantised, see quantiseTexelSize) and the window origin is a whole number of texels.
 // Nothing about the camera enters, so a static tree keeps its texel grid while the camera moves,
 // and a tree translated by a fraction of a texel moves its grid by whole texels only.
 #include <canopy/canopy_layouts.h>
@@ -23,6 +24,19 @@
 #include "light_pass_vert.h"
 
 namespace canopy {
+
+// A conservative outline of the foliage for the Foliage fit (LightMapFit): over a kOutlineGrid^2 grid
+// of columns across y and z (spanning the bounds), the least and greatest x of the foliage vertices
+// in each column. Every vertex lies in the box [xMin, xMax] x cell of its column, and over one
+// column a linear function peaks at one of the column's ends, so the corners of those boxes bound
+// every projection of the foliage: its extent along any axis is the corners' extent, at most one
+// cell (1/64 of the bounds across the column axis) wider than the vertices' own.
+constexpr uint32_t kOutlineGrid = 64;
+struct FoliageOutline {
+    double origin[3] = {}, cell[3] = {};  // grid origin and cell size (y, z are used)
+    float xMin[kOutlineGrid * kOutlineGrid];
+    float xMax[kOutlineGrid * kOutlineGrid];
+};
 
 struct LightPass {
     Context* context = nullptr;
@@ -50,6 +64,8 @@ struct LightPass {
     bool mapStale = true;        // the next record must rasterise (docs/features.md: light-map reuse)
     bool reuseUnchangedMap = false;
     uint64_t rasterCount = 0;
+    LightMapFit fit = LightMapFit::Bounds;
+    FoliageOutline outline;  // filled for LightMapFit::Foliage
 };
 
 namespace {
@@ -80,24 +96,69 @@ double quantiseTexelSize(double size) {
     return std::ldexp(std::ceil(mantissa * 128.0) / 128.0, exponent);
 }
 
+// The points the projection is fitted to: the 8 corners of the bounds (LightMapFit::Bounds) or the
+// corners of the outline's column boxes (LightMapFit::Foliage).
+template <class Visit>
+void forEachFitPoint(const LightPass* pass, Visit&& visit) {
+    const float* lo = pass->geometry.boundsMin;
+    const float* hi = pass->geometry.boundsMax;
+    if (pass->fit == LightMapFit::Bounds) {
+        for (int corner = 0; corner < 8; ++corner)
+            visit(glm::dvec3(corner & 1 ? hi[0] : lo[0], corner & 2 ? hi[1] : lo[1], corner & 4 ? hi[2] : lo[2]));
+        return;
+    }
+    const FoliageOutline& o = pass->outline;
+    for (uint32_t k = 0; k < kOutlineGrid; ++k)
+        for (uint32_t j = 0; j < kOutlineGrid; ++j) {
+            const uint32_t column = k * kOutlineGrid + j;
+            if (!(o.xMin[column] <= o.xMax[column])) continue;  // empty
+            const double y0 = o.origin[1] + o.cell[1] * j, z0 = o.origin[2] + o.cell[2] * k;
+            for (int corner = 0; corner < 8; ++corner)
+                visit(glm::dvec3(corner & 1 ? o.xMax[column] : o.xMin[column], y0 + (corner & 2 ? o.cell[1] : 0.0),
+                                 z0 + (corner & 4 ? o.cell[2] : 0.0)));
+        }
+}
+
+// Fills the outline from the triangles the pass draws (every vertex a leaf, as geometry_upload keeps
+// them; the geometry is already validated).
+void buildOutline(const GeometryDesc& g, const float boundsMin[3], const float boundsMax[3], FoliageOutline* o) {
+    for (int k = 0; k < 3; ++k) {
+        o->origin[k] = boundsMin[k];
+        // The cell reaches a hair past the bounds so the last vertex falls inside the last cell.
+        o->cell[k] = std::max((double(boundsMax[k]) - boundsMin[k]) * (1.0 + 1e-9) / kOutlineGrid, 1e-30);
+    }
+    std::fill(std::begin(o->xMin), std::end(o->xMin), INFINITY);
+    std::fill(std::begin(o->xMax), std::end(o->xMax), -INFINITY);
+    auto cellOf = [&](double v, int axis) {
+        return uint32_t(std::clamp((v - o->origin[axis]) / o->cell[axis], 0.0, double(kOutlineGrid - 1)));
+    };
+    for (uint32_t t = 0; t + 2 < g.indexCount; t += 3) {
+        if (g.leafIds[g.indices[t]] == 0 || g.leafIds[g.indices[t + 1]] == 0 || g.leafIds[g.indices[t + 2]] == 0) continue;
+        for (int k = 0; k < 3; ++k) {
+            const float* p = g.positions + 3 * g.indices[t + k];
+            const uint32_t column = cellOf(p[2], 2) * kOutlineGrid + cellOf(p[1], 1);
+            o->xMin[column] = std::min(o->xMin[column], p[0]);
+            o->xMax[column] = std::max(o->xMax[column], p[0]);
+        }
+    }
+}
+
 // World -> light clip (x, y in [-1, 1], z in [0, 1]) for a light travelling along `direction`
-// (unit length), fitted to the box [boundsMin, boundsMax]. Double precision throughout; returns
-// false when the result is not finite.
-bool fitLightProjection(const glm::dvec3& direction, const float boundsMin[3], const float boundsMax[3], uint32_t width,
-                        uint32_t height, float out[16]) {
+// (unit length), fitted to the pass's fit points. Double precision throughout; returns false when
+// the result is not finite.
+bool fitLightProjection(const LightPass* pass, const glm::dvec3& direction, uint32_t width, uint32_t height,
+                        float out[16]) {
     // A basis that depends on the direction only: any other input (camera, time) would move the grid.
     const glm::dvec3 helper = std::abs(direction.y) < 0.99 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
     const glm::dvec3 axisX = glm::normalize(glm::cross(helper, direction));
     const glm::dvec3 axisY = glm::cross(direction, axisX);
 
     glm::dvec3 lo(INFINITY), hi(-INFINITY);
-    for (int corner = 0; corner < 8; ++corner) {
-        const glm::dvec3 p(corner & 1 ? boundsMax[0] : boundsMin[0], corner & 2 ? boundsMax[1] : boundsMin[1],
-                           corner & 4 ? boundsMax[2] : boundsMin[2]);
+    forEachFitPoint(pass, [&](const glm::dvec3& p) {
         const glm::dvec3 l(glm::dot(p, axisX), glm::dot(p, axisY), glm::dot(p, direction));
         lo = glm::min(lo, l);
         hi = glm::max(hi, l);
-    }
+    });
     const glm::dvec3 span = hi - lo;
     const double largest = std::max({span.x, span.y, span.z});
     // A flat or point-like set must still give a finite, invertible matrix.
@@ -144,8 +205,8 @@ Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
 
 Result refit(LightPass* pass) {
     const glm::dvec3 direction(pass->lightDirection[0], pass->lightDirection[1], pass->lightDirection[2]);
-    if (!fitLightProjection(direction, pass->geometry.boundsMin, pass->geometry.boundsMax, pass->lightMap.extent.width,
-                            pass->lightMap.extent.height, pass->worldToLight)) {
+    if (!fitLightProjection(pass, direction, pass->lightMap.extent.width, pass->lightMap.extent.height,
+                            pass->worldToLight)) {
         pass->context->message(MessageSeverity::Error,
                                "setLight: the light projection fitted to the foliage bounds is not finite");
         pass->lightSet = false;
@@ -248,6 +309,10 @@ Result checkDesc(const Context* context, const LightPassDesc& desc) {
         context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
         return Result::InvalidArgument;
     }
+    if (uint32_t(desc.fit) > uint32_t(LightMapFit::Foliage)) {
+        context->message(MessageSeverity::Error, "LightPassDesc.fit %u is not a LightMapFit value", uint32_t(desc.fit));
+        return Result::InvalidArgument;
+    }
     if (uint32_t(desc.init) > uint32_t(LightMapInit::Draw)) {
         context->message(MessageSeverity::Error, "LightPassDesc.init %u is not a LightMapInit value", uint32_t(desc.init));
         return Result::InvalidArgument;
@@ -285,9 +350,12 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
     pass->maskCutoff = desc.masks.cutoff;
     pass->countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.geometry);
     pass->reuseUnchangedMap = desc.reuseUnchangedMap;
+    pass->fit = desc.fit;
     pass->initByDraw = desc.init == LightMapInit::Draw ||
                        (desc.init == LightMapInit::Auto && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
     r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
+    if (r == Result::Success && pass->fit == LightMapFit::Foliage)
+        buildOutline(desc.geometry, pass->geometry.boundsMin, pass->geometry.boundsMax, &pass->outline);
     if (r == Result::Success) r = createLightMap(pass, desc.width, desc.height);
     if (r == Result::Success) {
         VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
