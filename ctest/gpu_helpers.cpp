@@ -135,6 +135,15 @@ EvalCase sampleCase(EvalOp op, float zn, float zf, float count, float zx, float 
     return e;
 }
 
+EvalCase steppedCase(EvalOp op, float zn, float zf, float count, float zLeaf, float tolerance, float alphaOrOpacity,
+                     bool inside) {
+    EvalCase e;
+    e.a = {zn, zf, count, zLeaf};
+    e.b = {zLeaf, tolerance, alphaOrOpacity, 0.f};
+    e.op = {op, inside ? 1u : 0u, 0u, 0u};
+    return e;
+}
+
 EvalCase argsCase(EvalOp op, float x, float y, float z) {
     EvalCase e;
     e.a = {x, y, z, 0.f};

@@ -69,11 +69,21 @@ enum EvalOp : uint32_t {
     kEq6,
     kEq2,
     kFetch,
-    kIsEmpty
+    kIsEmpty,
+    kLeafDepthAtTexel,    // a.xyz world point, b.xyz normal -> (depth, tolerance)
+    kSteppedLeafFront,    // steppedCase, b.z = opacity
+    kSteppedLeaf,         // steppedCase, b.z = alpha
+    kSteppedReceiverFront,  // sampleCase, b.x = scene opacity
+    kSteppedReceiver,     // sampleCase, b.x = scene alpha
+    kSmoothWholeLeaves    // a.x
 };
 
 // A light sample case: (Zn, Zf, count, Zx), inside flag, alpha.
 EvalCase sampleCase(EvalOp op, float zn, float zf, float count, float zx, float alpha, bool inside = true);
+// A stepped-model case: sample (Zn, Zf, count, zLeaf), the leaf depth on the texel's ray with its
+// tolerance in b.xy, b.z = alpha (kSteppedLeaf) or opacity (kSteppedLeafFront).
+EvalCase steppedCase(EvalOp op, float zn, float zf, float count, float zLeaf, float tolerance, float alphaOrOpacity,
+                     bool inside = true);
 // A case of plain arguments (x, y, z).
 EvalCase argsCase(EvalOp op, float x, float y, float z);
 

@@ -4,6 +4,7 @@
 #include <glm/glm.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <vector>
@@ -18,6 +19,7 @@ namespace {
 using test::argsCase;
 using test::EvalCase;
 using test::sampleCase;
+using test::steppedCase;
 using Op = test::EvalOp;
 using enum test::EvalOp;
 
@@ -274,4 +276,160 @@ TEST_F(LightingMath, MonotoneAndFinite) {
         EXPECT_GE(r[2 * i].x, 0.f);
         EXPECT_LE(r[2 * i].x, 1.f);
     }
+}
+
+// ---- the stepped model (docs/lighting.md, "The stepped model") ----
+namespace {
+// 0.5^n, and the smoothed whole count floor(k) + smoothstep(fract(k)) written out.
+double half(double n) { return std::pow(0.5, n); }
+double smoothWhole(double k) {
+    const double w = std::floor(k), f = k - w;
+    return w + f * f * (3.0 - 2.0 * f);
+}
+}  // namespace
+
+TEST_F(LightingMath, SmoothWholeLeaves) {
+    CANOPY_REQUIRE_DEVICE();
+    checkAll({
+        {argsCase(kSmoothWholeLeaves, 0.f, 0.f, 0.f), 0.0, "0"},
+        {argsCase(kSmoothWholeLeaves, 3.f, 0.f, 0.f), 3.0, "whole counts stay"},
+        {argsCase(kSmoothWholeLeaves, 2.5f, 0.f, 0.f), 2.5, "half way stays"},
+        {argsCase(kSmoothWholeLeaves, 1.25f, 0.f, 0.f), smoothWhole(1.25), "pulled down towards 1"},
+        {argsCase(kSmoothWholeLeaves, 1.75f, 0.f, 0.f), smoothWhole(1.75), "pulled up towards 2"},
+        {argsCase(kSmoothWholeLeaves, 1e6f + 0.5f, 0.f, 0.f), 1e6 + 0.5, "large"},
+    });
+}
+
+// Five leaves of alpha 0.5 between Zn = 0.2 and Zf = 0.6 (W = 2.5): 0 in front of the front leaf,
+// 4 of the back leaf, 1 + smoothWhole(2 t) between.
+TEST_F(LightingMath, SteppedLeaf) {
+    CANOPY_REQUIRE_DEVICE();
+    const float tol = 1e-6f;
+    checkAll({
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.2f, tol, 0.5f), 1.0, "front leaf: lit"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.2f + 0.5e-6f, tol, 0.5f), 1.0, "front leaf within the tolerance"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.6f, tol, 0.5f), half(4), "back leaf: the 4 others"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.6f - 0.5e-6f, tol, 0.5f), half(4), "back leaf within the tolerance"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.4f, tol, 0.5f), half(1 + smoothWhole(1.0)), "middle: 2 in front"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.3f, tol, 0.5f), half(1 + smoothWhole(0.5)), "quarter"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.25f, tol, 0.5f), half(1 + smoothWhole(0.25)), "eighth"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.9f, tol, 0.5f), half(4), "beyond Zf: the back leaf"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.1f, tol, 0.5f), 1.0, "before Zn: the front leaf"},
+        // Two leaves: the back one has the other in front, nothing lies between.
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 1.0f, 0.6f, tol, 0.5f), 0.5, "two leaves, back"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 1.0f, 0.4f, tol, 0.5f), 0.5, "two leaves, between (capped at the others)"},
+        // One leaf (Zf == Zn): lit.
+        {steppedCase(kSteppedLeaf, 0.4f, 0.4f, 0.5f, 0.4f, tol, 0.5f), 1.0, "one leaf"},
+        {steppedCase(kSteppedLeaf, 0.4f, 0.4f, 0.5f, 0.45f, tol, 0.5f), 1.0, "one leaf, depth beyond: only itself"},
+        // Mixed weights: this leaf weighs 0.8 (alpha 0.2), the map holds W = 3.0.
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 3.0f, 0.6f, tol, 0.2f), std::pow(0.2, 2.2 / 0.8), "back leaf, W - own weight"},
+        {steppedCase(kSteppedLeafFront, 0.2f, 0.6f, 3.0f, 0.6f, tol, 0.8f), 2.2, "front count of the back leaf"},
+        {steppedCase(kSteppedLeafFront, 0.2f, 0.6f, 3.0f, 0.4f, tol, 0.8f), 0.8 * (1 + smoothWhole(0.6 / 0.8 * 0.5)),
+         "front count in the middle"},
+        {steppedCase(kSteppedLeafFront, 0.2f, 0.6f, 3.0f, 0.2f, tol, 0.8f), 0.0, "front count of the front leaf"},
+        // Guards.
+        {steppedCase(kSteppedLeaf, 1.f, 0.f, 0.f, 0.4f, tol, 0.5f), 1.0, "empty texel"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, 0.4f, tol, 0.5f, false), 1.0, "outside the map"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 0.f, 0.4f, tol, 0.5f), 1.0, "fully transparent leaves: count 0"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 2.5f, kNaN, tol, 0.5f), 1.0, "NaN depth: the front leaf"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 3.0f, 0.4f, tol, 0.0f),
+         std::exp(1.0 * std::log(1e-6) / (1.0 - 1e-6)), "opaque leaves, 3 on the ray: the front one"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, 1e30f, 0.6f, tol, 0.5f), 0.0, "huge count"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, kInf, 0.4f, tol, 0.5f), 0.0, "infinite count"},
+        {steppedCase(kSteppedLeaf, 0.2f, 0.6f, kInf, 0.2f, tol, 0.5f), 1.0, "infinite count, front leaf"},
+    });
+}
+
+TEST_F(LightingMath, SteppedReceiver) {
+    CANOPY_REQUIRE_DEVICE();
+    checkAll({
+        {sampleCase(kSteppedReceiver, 0.2f, 0.6f, 2.5f, 0.9f, 0.5f), half(5), "ground behind: all 5"},
+        {sampleCase(kSteppedReceiver, 0.2f, 0.6f, 2.5f, 0.6f, 0.5f), half(5), "at Zf: all 5"},
+        {sampleCase(kSteppedReceiver, 0.2f, 0.6f, 2.5f, 0.2f, 0.5f), 1.0, "at Zn: none"},
+        {sampleCase(kSteppedReceiver, 0.2f, 0.6f, 2.5f, 0.1f, 0.5f), 1.0, "in front"},
+        {sampleCase(kSteppedReceiver, 0.2f, 0.6f, 2.5f, 0.4f, 0.5f), half(1 + smoothWhole(1.5)), "inside: 1 + 3 t"},
+        {sampleCase(kSteppedReceiver, 0.2f, 0.6f, 2.5f, 0.2f + 1e-4f, 0.5f), half(1 + smoothWhole(3 * 2.5e-4)),
+         "just behind the front leaf"},
+        {sampleCase(kSteppedReceiver, 0.4f, 0.4f, 0.7f, 0.8f, 0.3f), 0.3, "behind one leaf of alpha 0.3"},
+        {sampleCase(kSteppedReceiver, 1.f, 0.f, 0.f, 0.9f, 0.5f), 1.0, "empty texel"},
+        {sampleCase(kSteppedReceiver, 0.2f, 0.6f, 2.5f, 0.9f, 0.5f, false), 1.0, "outside the map"},
+        {sampleCase(kSteppedReceiverFront, 0.2f, 0.6f, 2.5f, 0.4f, 0.5f), 0.5 * (1 + smoothWhole(1.5)), "front count"},
+        {sampleCase(kSteppedReceiverFront, 0.2f, 0.6f, 2.5f, 0.9f, 0.5f), 2.5, "front count behind: W"},
+    });
+}
+
+// The leaf's plane extrapolated to the centre of the texel the point falls in, against the plane
+// equation solved here in world space (the evaluator's map: texel = 2 x 1 world units in x, y,
+// light depth = 0.25 z + 0.5). The cases keep the depth slope below the 0.5 per texel at which
+// the function clamps (the edge-on case below).
+TEST_F(LightingMath, LeafDepthAtTexelCentre) {
+    CANOPY_REQUIRE_DEVICE();
+    struct Case {
+        glm::vec3 p, n;
+    };
+    const std::vector<Case> cases = {
+        {{0.3f, 0.2f, 0.1f}, {0.f, 0.f, 1.f}},        // facing the light: depth unchanged
+        {{0.3f, 0.2f, 0.1f}, {0.3f, -0.2f, 0.9f}},    // tilted
+        {{5.9f, 3.95f, -0.4f}, {-0.5f, 0.4f, 0.9f}},  // steeper, far corner of its texel
+        {{2.1f, 1.05f, 0.2f}, {0.2f, 0.3f, -0.9f}},   // back-facing normal: same plane
+        {{4.0f, 2.5f, 0.f}, {0.1f, 0.1f, 1.f}},       // on a texel boundary in x
+    };
+    std::vector<EvalCase> evalCases;
+    for (const Case& c : cases) {
+        EvalCase e;
+        e.a = glm::vec4(c.p, 0.f);
+        e.b = glm::vec4(c.n, 0.f);
+        e.op.x = kLeafDepthAtTexel;
+        evalCases.push_back(e);
+    }
+    const std::vector<glm::vec4> r = evaluator().run(evalCases);
+    for (size_t i = 0; i < cases.size(); ++i) {
+        const glm::dvec3 p(cases[i].p), n(cases[i].n);
+        // The centre of the texel: x texels are 2 units wide, y texels 1 unit.
+        const double cx = 2.0 * (std::floor(p.x / 2.0) + 0.5), cy = std::floor(p.y) + 0.5;
+        const double z = p.z - (n.x * (cx - p.x) + n.y * (cy - p.y)) / n.z;
+        EXPECT_NEAR(r[2 * i].x, 0.25 * z + 0.5, 2e-6) << "case " << i;
+        // Tolerance: 2e-6 + (|dz/dtexel x| + |dz/dtexel y|) / 128 in light depth units.
+        const double slope = std::abs(0.25 * 2.0 * n.x / n.z) + std::abs(0.25 * 1.0 * n.y / n.z);
+        EXPECT_NEAR(r[2 * i + 0].y, 2e-6 + slope / 128.0, 1e-7 + 1e-5 * slope) << "tolerance, case " << i;
+    }
+    // Edge-on (the plane contains the light direction): finite, moved at most half the depth range.
+    EvalCase edgeOn;
+    edgeOn.a = glm::vec4(0.3f, 0.2f, 0.1f, 0.f);
+    edgeOn.b = glm::vec4(1.f, 0.f, 0.f, 0.f);
+    edgeOn.op.x = kLeafDepthAtTexel;
+    const glm::vec4 e = evaluator().run({edgeOn})[0];
+    EXPECT_TRUE(std::isfinite(e.x) && std::isfinite(e.y));
+    EXPECT_LE(std::abs(e.x - (0.25 * 0.1 + 0.5)), 0.5 * 0.5 + 1e-6);
+}
+
+// One more leaf on the ray never brightens a leaf or a receiver; a deeper one is never brighter.
+TEST_F(LightingMath, SteppedMonotoneAndFinite) {
+    CANOPY_REQUIRE_DEVICE();
+    const float alphas[] = {0.f, 0.1f, 0.5f, 0.9f, 0.999f, 1.f};
+    constexpr int kLeaves = 40, kDepths = 61;
+    std::vector<EvalCase> byLeaves, byDepth, byDepthReceiver;
+    for (float alpha : alphas) {
+        const float o = 1.f - alpha;
+        for (int n = 0; n <= kLeaves; ++n)
+            byLeaves.push_back(steppedCase(kSteppedLeaf, 0.1f, 0.9f, float(n) * o, 0.66f, 1e-6f, alpha));
+        for (int k = 0; k < kDepths; ++k) {
+            const float z = float(k) / float(kDepths - 1);
+            byDepth.push_back(steppedCase(kSteppedLeaf, 0.1f, 0.9f, 9.f * o + 0.25f, z, 1e-6f, alpha));
+            byDepthReceiver.push_back(sampleCase(kSteppedReceiver, 0.1f, 0.9f, 9.f * o + 0.25f, z, alpha));
+        }
+    }
+    auto check = [&](const std::vector<EvalCase>& cases, int run, const char* what) {
+        const std::vector<glm::vec4> r = evaluator().run(cases);
+        for (size_t i = 0; i < cases.size(); ++i) {
+            const float v = r[2 * i].x;
+            ASSERT_TRUE(std::isfinite(v)) << what << " case " << i;
+            EXPECT_GE(v, 0.f) << what << " case " << i;
+            EXPECT_LE(v, 1.f) << what << " case " << i;
+            if (i % run != 0) EXPECT_LE(v, r[2 * (i - 1)].x) << what << ": brighter at step " << i % run << " of run " << i / run;
+        }
+    };
+    check(byLeaves, kLeaves + 1, "stepped: one more leaf on the ray");
+    check(byDepth, kDepths, "stepped: deeper leaf");
+    check(byDepthReceiver, kDepths, "stepped: deeper receiver");
 }

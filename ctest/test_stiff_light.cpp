@@ -144,9 +144,11 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, double hmin, double hmax, do
 
 using test::LightPassPtr;
 
-LightPassPtr makePass(Context* context, const GeometryDesc& geometry, uint32_t w, uint32_t h, glm::vec3 direction) {
+LightPassPtr makePass(Context* context, const GeometryDesc& geometry, uint32_t w, uint32_t h, glm::vec3 direction,
+                      LightMapFit fit = LightMapFit::Bounds) {
     LightPassDesc desc;
     desc.geometry = geometry;
+    desc.fit = fit;
     desc.width = w;
     desc.height = h;
     LightPass* pass = nullptr;
@@ -497,6 +499,77 @@ TEST_F(StiffShading, TransmittanceExtremeGrid) {
     checkBounded(cases, 0.0, 1.0, "transmittance grid");
 }
 
+// ---- the stepped model (canopySteppedLeafFront / canopySteppedReceiverFront) ----
+StiffCase stepped(Op op, float zn, float zf, float count, float zLeaf, float tolerance, float alpha, bool inside = true) {
+    return test::steppedCase(op, zn, zf, count, zLeaf, tolerance, alpha, inside);
+}
+constexpr Op kSteppedLeafT = kSteppedLeaf, kSteppedReceiverT = kSteppedReceiver;
+
+// One leaf layer (Zn == Zf): the leaf is its front, lit at any depth it reports; a receiver behind
+// gets alpha, one in front or at the layer's front 1.
+TEST_F(StiffShading, SteppedOneLayer) {
+    std::vector<Expect> e;
+    for (float a : {1e-6f, 0.3f, 0.5f, 0.999f}) {
+        for (float z : {0.5f, 0.5f + 1e-7f, 0.9f, 1e30f})
+            e.push_back({stepped(kSteppedLeafT, 0.5f, 0.5f, 1.f - a, z, 1e-6f, a), 1.0, "the one leaf"});
+        e.push_back({sample(kSteppedReceiverT, 0.5f, 0.5f, 1.f - a, 0.8f, a), double(a), "receiver behind"});
+        e.push_back({sample(kSteppedReceiverT, 0.5f, 0.5f, 1.f - a, 0.2f, a), 1.0, "receiver in front"});
+    }
+    // Several coplanar leaves in one layer: a leaf there is at Zn (lit); a receiver behind sees all.
+    e.push_back({stepped(kSteppedLeafT, 0.5f, 0.5f, 3.f * 0.7f, 0.5f, 1e-6f, 0.3f), 1.0, "coplanar stack, leaf"});
+    e.push_back({sample(kSteppedReceiverT, 0.5f, 0.5f, 3.f * 0.7f, 0.8f, 0.3f), 0.3 * 0.3 * 0.3, "coplanar stack, receiver"});
+    checkAll(e, 3e-5, 1e-12);
+}
+// Empty texels and fragments outside the map: 1 at any depth and tolerance.
+TEST_F(StiffShading, SteppedEmptyTexel) {
+    std::vector<Expect> e;
+    for (float z : {-1e30f, 0.f, 0.5f, 1.f, 1e30f, kNaN, kInf}) {
+        for (float tol : {0.f, 1e-6f, kInf, kNaN})
+            e.push_back({stepped(kSteppedLeafT, 1.f, 0.f, 0.f, z, tol, 0.3f), 1.0, "leaf on an empty texel"});
+        e.push_back({sample(kSteppedReceiverT, 1.f, 0.f, 0.f, z, 0.3f), 1.0, "receiver on an empty texel"});
+        e.push_back({stepped(kSteppedLeafT, 0.2f, 0.6f, 5.f, z, 1e-6f, 0.3f, false), 1.0, "leaf outside the map"});
+        e.push_back({sample(kSteppedReceiverT, 0.2f, 0.6f, 5.f, z, 0.3f, false), 1.0, "receiver outside the map"});
+    }
+    checkAll(e, 0.0, 0.0);
+}
+// Counts beyond 2^24 (float sums stop growing by one) up to infinity: the front leaf stays lit, a leaf
+// or receiver behind it gets exactly 0, and one more leaf never brightens across 2^24.
+TEST_F(StiffShading, SteppedHugeCounts) {
+    std::vector<Expect> e;
+    for (float w : {16777216.f, 16777217.f, 33554432.f, 1e9f, 1e20f, 3.4e38f, kInf})
+        for (float a : {0.f, 1e-6f, 0.5f, 0.999f, 1.f}) {
+            e.push_back({stepped(kSteppedLeafT, 0.1f, 0.9f, w, 0.1f, 1e-6f, a), 1.0, "front leaf of a huge count"});
+            e.push_back({stepped(kSteppedLeafT, 0.1f, 0.9f, w, 0.5f, 1e-6f, a), 0.0, "middle leaf"});
+            e.push_back({stepped(kSteppedLeafT, 0.1f, 0.9f, w, 0.9f, 1e-6f, a), 0.0, "back leaf"});
+            e.push_back({sample(kSteppedReceiverT, 0.1f, 0.9f, w, 0.95f, a), 0.0, "receiver behind"});
+            e.push_back({sample(kSteppedReceiverT, 0.1f, 0.9f, w, 0.05f, a), 1.0, "receiver in front"});
+        }
+    checkAll(e, 0.0, 0.0);
+    // Monotone across 2^24 with the fraction small enough that the light is not yet 0: alpha 0.999999.
+    std::vector<StiffCase> run;
+    for (int k = -8; k <= 8; ++k)
+        run.push_back(stepped(kSteppedLeafT, 0.1f, 0.9f, 16777216.f + 2.f * float(k), 0.1f + 1e-6f, 1e-7f, 0.9999999f));
+    const std::vector<float> r = evaluate(run);
+    for (size_t i = 1; i < r.size(); ++i) {
+        EXPECT_TRUE(std::isfinite(r[i]));
+        EXPECT_LE(r[i], r[i - 1]) << "brighter with more leaves at step " << i;
+    }
+}
+// Every extreme mixed: finite and in [0, 1].
+TEST_F(StiffShading, SteppedExtremeGrid) {
+    std::vector<StiffCase> cases;
+    for (float w : {-kInf, -1.f, 0.f, 1e-45f, 0.7f, 1.f, 2.1f, 16777216.f, 1e30f, kInf, kNaN})
+        for (float a : {-1.f, 0.f, 1e-6f, 0.5f, 1.f - 6e-8f, 1.f, 2.f, kNaN})
+            for (float z : {-kInf, 0.f, 0.2f, 0.2f + 1e-7f, 0.4f, 0.6f, 1.f, kInf, kNaN})
+                for (float tol : {0.f, 1e-6f, 0.5f, kInf, kNaN}) {
+                    cases.push_back(stepped(kSteppedLeafT, 0.2f, 0.6f, w, z, tol, a));
+                    cases.push_back(stepped(kSteppedLeafT, 0.4f, 0.4f, w, z, tol, a));   // one layer
+                    cases.push_back(stepped(kSteppedLeafT, 0.6f, 0.2f, w, z, tol, a));   // inverted range
+                    cases.push_back(sample(kSteppedReceiverT, 0.2f, 0.6f, w, z, a));
+                }
+    checkBounded(cases, 0.0, 1.0, "stepped grid");
+}
+
 // =============================================================================================
 // Light pass
 // =============================================================================================
@@ -788,4 +861,51 @@ TEST_F(StiffLight, TransparencyStackWeights) {
     EXPECT_NEAR(centre[3], 1.0 + (1.0 - 1e-6) + 0.5, 1e-6);
     EXPECT_LT(centre[0], 0.01f);
     EXPECT_GT(1.f - centre[1], 0.99f) << "the alpha-1 leaf still sets Zf";
+}
+
+// LightMapFit::Foliage on degenerate sets: one flat leaf facing the light, a plane containing the
+// light direction, a micro-triangle, and sub-texel leaves at world scales 1e-3 and 1e4. The
+// outline's cells collapse to zero width on a flat axis: the matrix stays finite and the map matches
+// the ray reference.
+TEST_F(StiffLight, FoliageFitDegenerateSets) {
+    Foliage flat;
+    flat.addQuad({-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}, 0.25f);
+    Foliage alongLight;
+    for (int i = 0; i < 5; ++i) alongLight.addQuad({i * 0.1, -1, 0}, {i * 0.1 + 0.05, -1, 0}, {i * 0.1 + 0.05, 1, 0}, {i * 0.1, 1, 0});
+    Foliage point;
+    point.addTriangle({0.3, 0.3, 0.3}, {0.3 + 1e-6, 0.3, 0.3}, {0.3, 0.3 + 1e-6, 0.3});
+    struct Case {
+        const char* name;
+        const Foliage* foliage;
+        glm::vec3 direction;
+    };
+    for (const Case& c : {Case{"flat leaf", &flat, {0, -1, 0}}, Case{"flat leaf, oblique light", &flat, {0.3f, -0.8f, 0.5f}},
+                          Case{"plane along the light", &alongLight, {0, -1, 0}}, Case{"point", &point, {0.2f, -1.f, 0.1f}}}) {
+        SCOPED_TRACE(c.name);
+        LightPassPtr pass = makePass(context.get(), c.foliage->desc(), 16, 16, c.direction, LightMapFit::Foliage);
+        ASSERT_TRUE(pass);
+        const std::vector<float> texels = renderMap(pass.get());
+        for (float v : lightMapInfo(pass.get()).worldToLight) EXPECT_TRUE(std::isfinite(v));
+        expectSaneMap(texels);
+        // A micro-triangle 1e-6 wide at 0.3 spans ~30 float steps of its coordinates: the fit is
+        // finite and the map sane, but a 16-texel raster of it is below float resolution.
+        if (c.foliage == &point) continue;
+        const Measured m = measureAgainstReference(*c.foliage, lightMapInfo(pass.get()), texels);
+        EXPECT_EQ(m.emptyMismatch, 0u);
+        EXPECT_EQ(m.countMismatch, 0u);
+        EXPECT_LT(m.maxDepthError, 1e-5);
+    }
+    for (double scale : {1e-3, 1e4}) {
+        SCOPED_TRACE(testing::Message() << "scale " << scale);
+        const Foliage f = randomLeaves(400, 77, 0.004, 0.035, scale, {0.5, 0.25, -0.75});
+        LightPassPtr pass = makePass(context.get(), f.desc(), 64, 64, {0.3f, -0.8f, 0.5f}, LightMapFit::Foliage);
+        ASSERT_TRUE(pass);
+        const std::vector<float> texels = renderMap(pass.get());
+        expectSaneMap(texels);
+        const Measured m = measureAgainstReference(f, lightMapInfo(pass.get()), texels);
+        EXPECT_GT(m.nonEmpty, 80u);
+        EXPECT_EQ(m.emptyMismatch, 0u);
+        EXPECT_EQ(m.countMismatch, 0u);
+        EXPECT_LT(m.maxDepthError, 3e-6);
+    }
 }

@@ -122,6 +122,111 @@ float canopyReceiverVisibility(CanopyLightSample s, float sceneAlpha) {
     return canopyTransmittance(s.count, sceneAlpha, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar));
 }
 
+// ---- The stepped model (docs/lighting.md, "The stepped model") ----
+// The leaves on a texel's ray are discrete: one of them IS at Zn and one IS at Zf. So the number of
+// leaves in front of a depth is a step function that jumps by a whole leaf at Zn and at Zf, with
+// the N - 2 others spread evenly between. For a leaf fragment (its own leaf among the N):
+//     own leaf at Zn: 0 in front;   at Zf: N - 1;   between: 1 + (N - 3) t,   t = (z - Zn) / (Zf - Zn),
+// for a receiver (not in the map): in front of Zn 0, behind Zf N, between 1 + (N - 2) t.
+// The count between the ends is a whole number of leaves too: (N - 3) t is the mean of the
+// binomial count of the others in front, and the light error is smallest at its median, a whole
+// number. canopySmoothWholeLeaves moves the estimate towards it while keeping the shading
+// continuous (floor + smoothstep of the fraction: C1, equal at whole counts).
+// Counting in opacity-weighted units (the map's W; a leaf weighs o = 1 - alpha): the own leaf's
+// weight is known exactly (o), the end leaves take the representative weight o as well.
+// Which leaf is "at Zn" must be decided on the texel's own ray: a point on a tilted leaf lies up to
+// ~0.7 texel from the texel centre the map was rasterised at, so its own depth differs from the
+// depth its leaf wrote there. canopyLeafDepthAtTexelCentre extrapolates the leaf's plane to that
+// centre (from the leaf's normal), which makes the comparison with Zn and Zf exact up to the
+// rasteriser's rounding (the returned tolerance).
+
+// floor(k) + smoothstep(0, 1, fract(k)) for k >= 0: whole counts stay, the rest is pulled towards
+// the nearer whole count. Monotone and continuous.
+float canopySmoothWholeLeaves(float k) {
+    const float whole = floor(k);
+    const float f = k - whole;
+    return whole + f * f * (3.0 - 2.0 * f);
+}
+
+// Light depth of the plane through worldPos with normal worldNormal, at the centre of the texel of
+// `map` the point falls in (the ray the map's Zn, Zf and count describe), and a tolerance for
+// comparing it with the map's depths: x = depth, y = tolerance. worldToLight must be Canopy's fit
+// (LightMapInfo::worldToLight: orthogonal rows, w = 1). A leaf seen almost edge-on by the light (its
+// plane nearly contains the light direction) has no usable plane depth: the depth moves at most
+// half the depth range per texel, and its tolerance grows with the slope.
+vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPos, vec3 worldNormal) {
+    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+    const vec2 size = vec2(textureSize(map, 0));
+    const vec2 texelPos = (clip.xy * 0.5 + 0.5) * size;
+    const vec2 toCentre = floor(texelPos) + 0.5 - texelPos;  // in texels, each component in (-0.5, 0.5]
+    // The normal in light clip space (inverse transpose of the linear part; rows are orthogonal).
+    const vec3 row0 = vec3(worldToLight[0][0], worldToLight[1][0], worldToLight[2][0]);
+    const vec3 row1 = vec3(worldToLight[0][1], worldToLight[1][1], worldToLight[2][1]);
+    const vec3 row2 = vec3(worldToLight[0][2], worldToLight[1][2], worldToLight[2][2]);
+    const vec3 n = vec3(dot(row0, worldNormal) / dot(row0, row0), dot(row1, worldNormal) / dot(row1, row1),
+                        dot(row2, worldNormal) / dot(row2, row2));
+    // Depth change per texel along x and y: -(n.xy / n.z) * (2 / size). |n.z| is kept above a
+    // floor so the slope stays finite; the clamp bounds what an edge-on leaf can move.
+    const float nz = abs(n.z) > 1.0e-20 ? n.z : 1.0e-20;
+    vec2 slope = -(n.xy / nz) * (2.0 / size);
+    slope = clamp(slope, vec2(-0.5), vec2(0.5));
+    const float depth = clip.z + dot(slope, toCentre);
+    // The rasteriser snaps vertices to 1/256 texel (lavapipe, most GPUs: 8 sub-pixel bits): the depth
+    // it interpolates at the centre moves by up to that much of the slope; plus float rounding.
+    const float tolerance = 2.0e-6 + (abs(slope.x) + abs(slope.y)) * (1.0 / 128.0);
+    return vec2(depth, tolerance);
+}
+
+// Opacity-weighted leaves in front of a LEAF whose own weight is `opacity` (1 - its transparency)
+// and whose depth on the texel's ray is depthAndTolerance (canopyLeafDepthAtTexelCentre).
+float canopySteppedLeafFront(CanopyLightSample s, vec2 depthAndTolerance, float opacity) {
+    if (canopyIsEmpty(s) || !(s.count > 0.0)) return 0.0;
+    const float w = isinf(s.count) ? 3.0e38 : s.count;
+    const float o = opacity > 1.0e-6 ? min(opacity, 1.0) : 1.0e-6;  // NaN -> 1e-6
+    const float z = depthAndTolerance.x, tolerance = depthAndTolerance.y;
+    if (!(z > s.zNear + tolerance)) return 0.0;      // the front leaf (also NaN depths)
+    const float others = max(w - o, 0.0);            // every leaf on the ray but this one
+    if (!(s.zFar > s.zNear) || z >= s.zFar - tolerance) return others;  // the back leaf
+    const float t = (z - s.zNear) / (s.zFar - s.zNear);
+    // In leaves of weight o: 1 (the front leaf) + the others between the ends in front of z.
+    const float between = min(max(w - 3.0 * o, 0.0) / o, 3.0e38) * t;
+    return min(o * (1.0 + canopySmoothWholeLeaves(between)), others);
+}
+
+// Opacity-weighted leaves in front of a RECEIVER at depth zReceiver; sceneOpacity is the scene's
+// representative leaf weight (1 - sceneAlpha).
+float canopySteppedReceiverFront(CanopyLightSample s, float zReceiver, float sceneOpacity) {
+    if (canopyIsEmpty(s) || !(s.count > 0.0)) return 0.0;
+    const float w = isinf(s.count) ? 3.0e38 : s.count;
+    if (!(zReceiver > s.zNear)) return 0.0;
+    if (!(s.zFar > s.zNear) || zReceiver >= s.zFar) return w;
+    const float o = sceneOpacity > 1.0e-6 ? min(sceneOpacity, 1.0) : 1.0e-6;
+    const float t = (zReceiver - s.zNear) / (s.zFar - s.zNear);
+    const float between = min(max(w - 2.0 * o, 0.0) / o, 3.0e38) * t;
+    return min(o * (1.0 + canopySmoothWholeLeaves(between)), w);
+}
+
+// Light reaching a leaf fragment under the stepped model, with the per-draw constant
+// logOverOpacity = canopyLogOverOpacity(alpha) (canopy::leafLogOverOpacity): T = exp(W_front k).
+float canopyLeafTransmittanceSteppedK(CanopyLightSample s, vec2 depthAndTolerance, float opacity, float logOverOpacity) {
+    return canopyTransmittanceK(canopySteppedLeafFront(s, depthAndTolerance, opacity), 1.0, logOverOpacity);
+}
+
+float canopyLeafTransmittanceStepped(CanopyLightSample s, vec2 depthAndTolerance, float alpha) {
+    const float a = alpha > 1.0e-6 ? min(alpha, 1.0) : 1.0e-6;
+    return canopyLeafTransmittanceSteppedK(s, depthAndTolerance, 1.0 - a, canopyLogOverOpacity(a));
+}
+
+// Receiver visibility under the stepped model (same guards as canopyReceiverVisibility).
+float canopyReceiverVisibilitySteppedK(CanopyLightSample s, float sceneOpacity, float logOverOpacity) {
+    return canopyTransmittanceK(canopySteppedReceiverFront(s, s.zFragment, sceneOpacity), 1.0, logOverOpacity);
+}
+
+float canopyReceiverVisibilityStepped(CanopyLightSample s, float sceneAlpha) {
+    const float a = sceneAlpha > 1.0e-6 ? min(sceneAlpha, 1.0) : 1.0e-6;
+    return canopyReceiverVisibilitySteppedK(s, 1.0 - a, canopyLogOverOpacity(a));
+}
+
 // Eq. 6: f_r = (1 + e^{-s_i} e^{-s_o}) * L * (N . w') on the lit side. N is the normal of the face
 // being shaded (flip it with gl_FrontFacing for two-sided leaves), toLight = w' = -light direction,
 // both unit length; thickness s_i and outgoing distance s_o are clamped to >= 0.

@@ -12,7 +12,7 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: shadow texel (uv),
                           // w: 1 = the depth shadow map was rendered this frame (Canopy: occluders)
     mat4 worldToLight;    // Canopy: LightMapInfo::worldToLight
-    vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
+    vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance, 2 stepped),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
 } frame;
 

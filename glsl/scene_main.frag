@@ -3,7 +3,7 @@
 // The scene renderer's shading.
 //  Baseline: Lambert (two-sided for leaves) x depth shadow map + constant ambient.
 //  Canopy:   leaves  L_o = A + albedo * light * f_r, with f_r = Eq. 6 of L_i = Eq. 4 (or the
-//            transmittance variant) and A = albedo * baked ambient (Eq. 3, front/back) when the
+//            transmittance or stepped variant) and A = albedo * baked ambient (Eq. 3, front/back) when the
 //            scene has it, else albedo * constant ambient (Eq. 2);
 //            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3);
 //            the trunk's own shadow comes from the depth shadow map (occluders only) when the host
@@ -19,7 +19,7 @@
 // otherwise all be executed under lane masks. The same values are in FrameUniforms for reference.
 layout(constant_id = 0) const int kLighting = 0;      // 0 baseline, 1 Canopy
 layout(constant_id = 1) const int kTerms = 3;         // 0 none, 1 ambient, 2 direct, 3 complete
-layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transmittance
+layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transmittance, 2 stepped
 layout(constant_id = 3) const int kDepthMap = 1;      // 1 = the depth shadow map was rendered
 layout(constant_id = 4) const int kPcf = 1;           // 1 = 3x3 PCF, 0 = one tap
 layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked ambient (Eq. 3)
@@ -95,10 +95,19 @@ void main() {
             float alpha = draw.leaf.x;
             // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
             // [0, 1] (a darkening factor, as the paper describes it).
-            float li = kModel == 0 ? clamp(canopyEq4(s, alpha), 0.0, 1.0)
-                       : canopyIsEmpty(s) ? 1.0
-                                          : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar),
-                                                                 draw.leaf.z);
+            float li = 1.0;
+            if (kModel == 0) {
+                li = clamp(canopyEq4(s, alpha), 0.0, 1.0);
+            } else if (kModel == 2) {
+                // The leaf's own plane (the face normal from the position derivatives, not the
+                // shading normal) extrapolated to the texel centre the map was rasterised at.
+                vec3 faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
+                faceNormal = dot(faceNormal, faceNormal) > 0.0 ? faceNormal : geometricNormal;
+                vec2 leafDepth = canopyLeafDepthAtTexelCentre(lightMap, frame.worldToLight, inWorldPosition, faceNormal);
+                li = canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - alpha, draw.leaf.z);
+            } else if (!canopyIsEmpty(s)) {
+                li = canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+            }
             li *= occluderShadow;
             // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
             // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
@@ -108,7 +117,8 @@ void main() {
                                               : albedo.rgb * frame.ambientColor.rgb;
             if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * direct;
         } else {
-            float visibility = canopyIsEmpty(s) ? 1.0
+            float visibility = kModel == 2 ? canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w)
+                               : canopyIsEmpty(s) ? 1.0
                                : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
                                                       frame.ambientColor.w);
             visibility *= occluderShadow;

@@ -1,21 +1,31 @@
-// canopy_lighting_error: how far the two self-shadow models of glsl/canopy_lighting.glsl are from
-// the exact answer, on the procedural default tree.
+// canopy_lighting_error: how far the self-shadow models of glsl/canopy_lighting.glsl are from the
+// exact answer, on procedural trees with three crown shapes.
 //
 // For a light direction, Canopy's light pass renders the map on the GPU; a compute shader that
 // includes canopy_lighting.glsl (the shipped functions) evaluates, at sample points on the leaves
-// (every leaf's centre plus --points-per-leaf random points on it), Eq. 4 as the paper writes it and
-// the transmittance model, reading the texel the point falls in. On the CPU, the independent ray
-// caster (ctest/reference/ray_cast.h) gives the exact leaves between the light and each point and
-// the exact transmittance prod(alpha_i) over them. Reported per model and map size:
+// (every leaf's centre plus --points-per-leaf random points on it), Eq. 4 as the paper writes it,
+// the transmittance model and the stepped model, reading the texel the point falls in. On the CPU,
+// the independent ray caster (ctest/reference/ray_cast.h) gives the exact leaves between the light
+// and each point and the exact transmittance prod(alpha_i) over them. Reported per crown, model and
+// map size:
 //   leaves in front:  Eq. 4 -> Nc * f (Nc = the map's count, as Eq. 4 reads it),
 //                     transmittance -> W * f / (1 - alpha) (the leaf count the model assumes),
-//   light:            Eq. 4's L = alpha * Nc * (1 - f) and T, both against exact prod(alpha_i),
+//                     stepped -> its opacity-weighted front count / (1 - alpha),
+//   light:            Eq. 4's L = alpha * Nc * (1 - f), and each model's T, against exact prod(alpha_i),
 // as mean absolute error, RMS and 95th percentile of the absolute error.
 // Receivers (sect. 3.3): a grid on the ground plane y = 0 under the crown's shadow and random points
-// on the trunk and branches (inside the crown, where the partial depth fraction matters) get
-// canopyReceiverVisibility with the scene's mean leaf transparency, against the exact transmittance
-// prod(alpha_i) over every leaf on the ray from the point to the light:
-//   map=<n> receivers=<ground|wood> points=<n> shadowed=<n> visibility_mae=.. visibility_rms=.. visibility_p95=.. exact_mean=..
+// on the trunk and branches (inside the crown, where the partial depth fraction matters) get the
+// receiver term of each model with the scene's mean leaf transparency, against the exact
+// transmittance prod(alpha_i) over every leaf on the ray from the point to the light.
+// Ray-exact rows: the transmittance and stepped formulas evaluated on the CPU with the exact Zn, Zf
+// and count of the ray through each point itself (no texels): what each model would give with an
+// infinitely fine map. The difference to the map rows is the texel footprint's share of the error.
+// Output lines (the smoke test checks their form; `canopy report` reads the eq4 / transmittance /
+// receivers= lines):
+//   crown=<c> map=<n> light_pass_ms=<x> model=<eq4|transmittance|stepped> leaves_mae=.. leaves_rms=.. leaves_p95=.. light_mae=.. light_rms=.. light_p95=..
+//   crown=<c> map=<n> receivers=<ground|wood> points=<n> shadowed=<n> visibility_mae=.. visibility_rms=.. visibility_p95=.. exact_mean=..   (transmittance)
+//   crown=<c> map=<n> receiver_set=<ground|wood> model=stepped points=<n> visibility_mae=.. visibility_rms=.. visibility_p95=..
+//   crown=<c> ray_exact model=<transmittance|stepped> set=<leaves|ground|wood> light_mae=.. light_rms=.. light_p95=..
 #include <canopy/canopy.h>
 
 #include <glm/glm.hpp>
@@ -38,15 +48,48 @@ using namespace canopy;
 
 namespace {
 
+// The crowns measured: the default tree's near-ball, a flat wide crown and a tall narrow one, all
+// with the default tree's 4000 leaves (--leaves overrides), branches and leaf transparency.
+struct CrownShape {
+    const char* name;
+    float height, radius, halfHeight;  // ProceduralTreeParams; halfHeight 0 = the default 0.35 height
+};
+constexpr CrownShape kCrowns[] = {
+    {"ball", 6.f, 2.2f, 0.f},    // the default tree: radii (2.2, 2.1, 2.2)
+    {"flat", 6.f, 3.4f, 0.8f},   // radii (3.4, 0.8, 3.4)
+    {"tall", 9.f, 1.3f, 3.2f},   // radii (1.3, 3.2, 1.3)
+};
+
 struct Options {
-    uint32_t leaves = 0;  // 0 = the default tree
+    uint32_t leaves = 0;  // 0 = the default tree's count
     std::vector<uint32_t> sizes{256, 512, 1024, 2048};
+    std::vector<const CrownShape*> crowns{&kCrowns[0]};
     uint32_t pointsPerLeaf = 2;  // random points per leaf, besides its centre
     uint32_t woodPoints = 2000;  // random receiver points on the trunk and branches
     uint32_t reps = 5;
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
     bool markdown = false;
+    LightMapFit fit = LightMapFit::Bounds;
 };
+
+bool parseCrowns(const std::string& text, std::vector<const CrownShape*>* out) {
+    out->clear();
+    size_t begin = 0;
+    while (begin <= text.size()) {
+        const size_t end = std::min(text.find(',', begin), text.size());
+        const std::string name = text.substr(begin, end - begin);
+        const CrownShape* found = nullptr;
+        for (const CrownShape& c : kCrowns)
+            if (name == c.name) found = &c;
+        if (!found) {
+            std::fprintf(stderr, "error: --crowns: '%s' is not ball, flat or tall\n", name.c_str());
+            return false;
+        }
+        out->push_back(found);
+        begin = end + 1;
+    }
+    return !out->empty();
+}
 
 bool parseArgs(int argc, char** argv, Options* o) {
     for (int i = 1; i < argc; ++i) {
@@ -58,9 +101,14 @@ bool parseArgs(int argc, char** argv, Options* o) {
         };
         if (a == "--help" || a == "-h") {
             std::printf(
-                "usage: canopy_lighting_error [--leaves N] [--sizes 256,512,1024,2048] [--points-per-leaf 2]\n"
-                "                             [--wood-points 2000] [--reps 5] [--light x,y,z] [--markdown]\n");
+                "usage: canopy_lighting_error [--crowns ball,flat,tall] [--leaves N] [--sizes 256,512,1024,2048]\n"
+                "                             [--points-per-leaf 2] [--wood-points 2000] [--reps 5] [--light x,y,z]\n"
+                "                             [--fit bounds|foliage] [--markdown]\n"
+                "  --crowns  crown shapes of the procedural tree (ball = the default tree; default: ball)\n"
+                "  --fit     what the light projection is fitted to (LightPassDesc::fit; default bounds)\n");
             std::exit(0);
+        } else if (a == "--crowns") {
+            if (!needValue() || !parseCrowns(argv[++i], &o->crowns)) return false;
         } else if (a == "--leaves") {
             if (!needValue() || !bench::parseUint(argv[++i], "--leaves", &o->leaves)) return false;
         } else if (a == "--sizes") {
@@ -90,6 +138,15 @@ bool parseArgs(int argc, char** argv, Options* o) {
             }
         } else if (a == "--light") {
             if (!needValue() || !bench::parseVec3(argv[++i], "--light", o->light)) return false;
+        } else if (a == "--fit") {
+            if (!needValue()) return false;
+            const std::string fit = argv[++i];
+            if (fit == "bounds") o->fit = LightMapFit::Bounds;
+            else if (fit == "foliage") o->fit = LightMapFit::Foliage;
+            else {
+                std::fprintf(stderr, "error: --fit: '%s' is not bounds or foliage\n", fit.c_str());
+                return false;
+            }
         } else if (a == "--markdown") {
             o->markdown = true;
         } else {
@@ -100,12 +157,32 @@ bool parseArgs(int argc, char** argv, Options* o) {
     return true;
 }
 
+// The procedural tree of a crown shape, foliage packed for the light pass (as bench::makeTree).
+bench::Foliage makeCrownTree(const CrownShape& crown, uint32_t leafCount) {
+    scene::ProceduralTreeParams params;
+    if (leafCount > 0) params.leafCount = leafCount;
+    params.height = crown.height;
+    params.crownRadius = crown.radius;
+    params.crownHalfHeight = crown.halfHeight;
+    params.ground = false;
+    bench::Foliage f;
+    f.scene = scene::makeProceduralTree(params);
+    f.geometry = scene::buildCanopyGeometry(f.scene, /*includeOccluders*/ false);
+    f.leafCount = f.geometry.leafCount;
+    f.triangleCount = uint32_t(f.geometry.indices.size() / 3);
+    return f;
+}
+
 struct SamplePoint {
     glm::dvec3 position;
+    glm::dvec3 normal;  // the leaf's (or receiver surface's) unit normal
     uint32_t leafId;    // 0 for a receiver point (no own leaf to exclude)
     double alpha;       // this leaf's transparency (receivers: the scene's mean)
     uint32_t exactLeaves = 0;
     double exactTransmittance = 1.0;
+    // The ray through the point itself (own leaf included): nearest / farthest leaf depth relative
+    // to the point along the light, opacity-weighted count; rayNear > rayFar when it hits none.
+    double rayNear = INFINITY, rayFar = -INFINITY, rayWeight = 0.0;
 };
 
 // A fixed LCG: the same sample points on every run and platform.
@@ -144,21 +221,24 @@ std::vector<SamplePoint> samplePoints(const scene::CanopyGeometry& g, uint32_t e
         if (tris.empty()) continue;
         std::vector<double> areas;
         double total = 0;
-        glm::dvec3 centroid(0);
+        glm::dvec3 centroid(0), normalSum(0);
         for (uint32_t t : tris) {
             const glm::dvec3 a = vertex(g.indices[3 * t]), b = vertex(g.indices[3 * t + 1]), c = vertex(g.indices[3 * t + 2]);
-            const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
+            const glm::dvec3 cross = glm::cross(b - a, c - a);
+            const double area = 0.5 * glm::length(cross);
             areas.push_back(area);
             total += area;
             centroid += area * (a + b + c) / 3.0;
+            normalSum += 0.5 * cross;
         }
         if (!(total > 0)) continue;
         const double alpha = g.leafTransparency[leaf - 1];
-        points.push_back({centroid / total, leaf, alpha});
+        const glm::dvec3 normal = glm::normalize(normalSum);
+        points.push_back({centroid / total, normal, leaf, alpha});
         for (uint32_t k = 0; k < extra; ++k) {
             const uint32_t t = tris[random.pickByArea(areas, total)];
             const glm::dvec3 a = vertex(g.indices[3 * t]), b = vertex(g.indices[3 * t + 1]), c = vertex(g.indices[3 * t + 2]);
-            points.push_back({random.pointOnTriangle(a, b, c), leaf, alpha});
+            points.push_back({random.pointOnTriangle(a, b, c), normal, leaf, alpha});
         }
     }
     return points;
@@ -181,7 +261,7 @@ std::vector<SamplePoint> groundPoints(const scene::CanopyGeometry& g, const glm:
     for (uint32_t j = 0; j < kGroundGrid; ++j)
         for (uint32_t i = 0; i < kGroundGrid; ++i) {
             const double x = lo.x + (hi.x - lo.x) * (i + 0.5) / kGroundGrid, z = lo.y + (hi.y - lo.y) * (j + 0.5) / kGroundGrid;
-            out.push_back({glm::dvec3(x, 0.0, z), 0u, sceneAlpha});
+            out.push_back({glm::dvec3(x, 0.0, z), glm::dvec3(0, 1, 0), 0u, sceneAlpha});
         }
     return out;
 }
@@ -210,13 +290,14 @@ std::vector<SamplePoint> woodPoints(const scene::Scene& s, uint32_t count, doubl
     for (uint32_t k = 0; k < count; ++k) {
         const Tri& t = tris[random.pickByArea(areas, total)];
         const glm::dvec3 n = glm::normalize(glm::cross(t.b - t.a, t.c - t.a));
-        out.push_back({random.pointOnTriangle(t.a, t.b, t.c) + 1e-4 * n, 0u, sceneAlpha});
+        out.push_back({random.pointOnTriangle(t.a, t.b, t.c) + 1e-4 * n, n, 0u, sceneAlpha});
     }
     return out;
 }
 
 // Exact leaves between the light and each point (distinct leaf ids hit by the ray from the point
-// towards the light, its own leaf excluded) with the reference ray caster; a uniform grid over
+// towards the light, its own leaf excluded) with the reference ray caster, and the statistics of
+// the whole line through the point (own leaf included) for the ray-exact rows; a uniform grid over
 // the plane across the light only narrows the triangles each ray is tested against.
 void exactCounts(const scene::CanopyGeometry& g, const glm::dvec3& lightDirection, std::vector<SamplePoint>* points) {
     const std::vector<reference::Triangle> tris = reference::trianglesFrom(g.positions, g.indices, g.leafIds);
@@ -224,10 +305,12 @@ void exactCounts(const scene::CanopyGeometry& g, const glm::dvec3& lightDirectio
     const glm::dvec3 ax = glm::normalize(glm::cross(helper, lightDirection)), ay = glm::cross(lightDirection, ax);
     auto project = [&](const glm::dvec3& p) { return glm::dvec2(glm::dot(p, ax), glm::dot(p, ay)); };
     glm::dvec2 lo(INFINITY), hi(-INFINITY);
+    double extent = 0;
     for (const auto& t : tris)
         for (const glm::dvec3* p : {&t.a, &t.b, &t.c}) {
             lo = glm::min(lo, project(*p));
             hi = glm::max(hi, project(*p));
+            extent = std::max(extent, glm::length(*p));
         }
     constexpr int kGrid = 128;
     const glm::dvec2 cell = glm::max((hi - lo) / double(kGrid), glm::dvec2(1e-12));
@@ -241,41 +324,92 @@ void exactCounts(const scene::CanopyGeometry& g, const glm::dvec3& lightDirectio
         for (int y = cellOf(tlo.y, 1); y <= cellOf(thi.y, 1); ++y)
             for (int x = cellOf(tlo.x, 0); x <= cellOf(thi.x, 0); ++x) grid[y * kGrid + x].push_back(i);
     }
-    const glm::dvec3 towardsLight = -lightDirection;
-    std::vector<uint32_t> seen;
+    struct LineHit {
+        uint32_t leafId;
+        double depth;  // along the light, relative to the point (negative: in front of it)
+    };
+    std::vector<LineHit> line;
     for (SamplePoint& p : *points) {
         const glm::dvec2 q = project(p.position);
         const auto& candidates = grid[cellOf(q.y, 1) * kGrid + cellOf(q.x, 0)];
-        seen.clear();
+        // The whole line: from far before the scene along the light.
+        const double back = 4.0 * extent + 1.0;
+        const glm::dvec3 origin = p.position - back * lightDirection;
+        line.clear();
         for (uint32_t i : candidates) {
-            if (tris[i].leafId == p.leafId) continue;
             reference::Hit hit;
-            if (!reference::intersect(p.position, towardsLight, tris[i], &hit) || !(hit.t > 1e-9)) continue;
-            if (std::find(seen.begin(), seen.end(), tris[i].leafId) == seen.end()) seen.push_back(tris[i].leafId);
+            if (!reference::intersect(origin, lightDirection, tris[i], &hit)) continue;
+            const double depth = hit.t - back;
+            auto same = std::find_if(line.begin(), line.end(), [&](const LineHit& h) { return h.leafId == tris[i].leafId; });
+            if (same == line.end()) line.push_back({tris[i].leafId, depth});
+            else same->depth = std::min(same->depth, depth);
         }
-        p.exactLeaves = uint32_t(seen.size());
+        p.exactLeaves = 0;
         p.exactTransmittance = 1.0;
-        for (uint32_t id : seen) p.exactTransmittance *= g.leafTransparency[id - 1];
+        p.rayNear = INFINITY, p.rayFar = -INFINITY, p.rayWeight = 0.0;
+        for (const LineHit& h : line) {
+            const double alpha = g.leafTransparency[h.leafId - 1];
+            // In front: between the light and the point, the own leaf excluded.
+            if (h.leafId != p.leafId && h.depth < -1e-9) {
+                ++p.exactLeaves;
+                p.exactTransmittance *= alpha;
+            }
+            // The line's statistics: a leaf point's own leaf sits at depth 0 exactly.
+            const double depth = h.leafId == p.leafId ? 0.0 : h.depth;
+            p.rayNear = std::min(p.rayNear, depth);
+            p.rayFar = std::max(p.rayFar, depth);
+            p.rayWeight += 1.0 - alpha;
+        }
     }
 }
 
-// The compute evaluator: points in, (Eq4, T, count, f) + (Zn, Zf, Zx, empty) + (receiver visibility)
-// out per point.
+// The models on the exact statistics of the point's own ray (the ray-exact rows): the point is at
+// depth 0, rayNear/rayFar/rayWeight its line's Zn, Zf, W. Written from docs/lighting.md's formulas.
+double rayExactTransmittance(const SamplePoint& p, bool receiver) {
+    if (!(p.rayWeight > 0)) return 1.0;
+    const double span = p.rayFar - p.rayNear;
+    double f = span > 0 ? std::clamp((0.0 - p.rayNear) / span, 0.0, 1.0) : 0.0;
+    if (receiver) f = 0.0 >= p.rayFar ? 1.0 : 0.0 <= p.rayNear ? 0.0 : f;
+    const double a = std::max(p.alpha, 1e-6);
+    return a < 1.0 ? std::pow(a, p.rayWeight * f / (1.0 - a)) : std::exp(-p.rayWeight * f);
+}
+double rayExactStepped(const SamplePoint& p, bool receiver) {
+    if (!(p.rayWeight > 0)) return 1.0;
+    const double a = std::max(p.alpha, 1e-6), o = std::max(1.0 - a, 1e-6), w = p.rayWeight;
+    const double t = p.rayFar > p.rayNear ? (0.0 - p.rayNear) / (p.rayFar - p.rayNear) : 0.0;
+    // Whole leaves between the ends, pulled towards the nearer whole count (floor + smoothstep).
+    auto between = [&](double ends) {
+        const double k = std::max(w - ends * o, 0.0) / o * t, whole = std::floor(k), f = k - whole;
+        return o * (1.0 + whole + f * f * (3.0 - 2.0 * f));
+    };
+    double front = 0.0;
+    if (receiver) {
+        front = !(0.0 > p.rayNear) ? 0.0 : 0.0 >= p.rayFar ? w : std::min(between(2.0), w);
+    } else {
+        const double others = std::max(w - o, 0.0);
+        front = !(0.0 > p.rayNear) ? 0.0 : 0.0 >= p.rayFar ? others : std::min(between(3.0), others);
+    }
+    return std::exp(front * (a < 1.0 ? std::log(a) / o : -1.0));
+}
+
+// The compute evaluator: points (position + transparency, normal) in; per point 4 vec4 out
+// (lighting_error.comp).
 class Evaluator {
 public:
+    static constexpr uint32_t kResultFloats = 16;
     Evaluator(host::VulkanHost& h, const std::vector<SamplePoint>& points)
         : host_(h),
           count_(uint32_t(points.size())),
           kernel_(h, lighting_error_comp, sizeof lighting_error_comp, /*storageBuffers=*/2, /*sampledImage=*/true,
                   sizeof(Push)) {
-        pointBuffer_ = h.createBuffer(points.size() * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-        resultBuffer_ = h.createBuffer(points.size() * 48, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+        pointBuffer_ = h.createBuffer(points.size() * 32, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+        resultBuffer_ = h.createBuffer(points.size() * kResultFloats * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
         float* dst = static_cast<float*>(pointBuffer_.mapped);
         for (size_t i = 0; i < points.size(); ++i) {
-            dst[4 * i + 0] = float(points[i].position.x);
-            dst[4 * i + 1] = float(points[i].position.y);
-            dst[4 * i + 2] = float(points[i].position.z);
-            dst[4 * i + 3] = float(points[i].alpha);
+            const SamplePoint& p = points[i];
+            const float values[8] = {float(p.position.x), float(p.position.y), float(p.position.z), float(p.alpha),
+                                     float(p.normal.x),   float(p.normal.y),   float(p.normal.z),   0.f};
+            std::memcpy(dst + 8 * i, values, sizeof values);
         }
     }
     ~Evaluator() {
@@ -325,6 +459,204 @@ ErrorStats statsOf(const std::vector<double>& absErrors) {
     return s;
 }
 
+constexpr int kLeafModels = 3;
+const char* const kLeafModelNames[kLeafModels] = {"eq4", "transmittance", "stepped"};
+const char* const kLeafModelTitles[kLeafModels] = {"Eq. 4 (paper)", "transmittance", "stepped"};
+const char* const kReceiverSets[2] = {"ground", "wood"};
+
+// One map size of one crown: errors per leaf model, and per receiver set and model (0 transmittance, 1 stepped).
+struct Row {
+    const char* crown;
+    uint32_t size;
+    double ms;
+    ErrorStats leaves[kLeafModels], light[kLeafModels];
+    ErrorStats receivers[2][2];
+    uint32_t empty;
+};
+
+// The sample points of one crown, leaves first, then the ground, then the wood.
+struct PointSet {
+    std::vector<SamplePoint> points;
+    size_t leafEnd = 0, groundEnd = 0;
+    double sceneAlpha = 0;
+    size_t begin(int set) const { return set == 0 ? leafEnd : groundEnd; }
+    size_t end(int set) const { return set == 0 ? groundEnd : points.size(); }
+};
+
+PointSet makePoints(const bench::Foliage& foliage, const Options& options, const glm::dvec3& lightDirection) {
+    PointSet ps;
+    ps.points = samplePoints(foliage.geometry, options.pointsPerLeaf);
+    ps.leafEnd = ps.points.size();
+    // The receiver term's representative transparency: the scene's mean, as the sample renderer uses.
+    for (float t : foliage.geometry.leafTransparency) ps.sceneAlpha += t;
+    ps.sceneAlpha /= double(std::max<size_t>(foliage.geometry.leafTransparency.size(), 1));
+    const std::vector<SamplePoint> ground = groundPoints(foliage.geometry, lightDirection, ps.sceneAlpha);
+    const std::vector<SamplePoint> wood = woodPoints(foliage.scene, options.woodPoints, ps.sceneAlpha);
+    ps.points.insert(ps.points.end(), ground.begin(), ground.end());
+    ps.points.insert(ps.points.end(), wood.begin(), wood.end());
+    ps.groundEnd = ps.leafEnd + ground.size();
+    exactCounts(foliage.geometry, lightDirection, &ps.points);
+    return ps;
+}
+
+// The ray-exact rows of one crown (CPU only).
+void printRayExact(const char* crown, const PointSet& ps) {
+    for (int model = 0; model < 2; ++model)
+        for (int set = 0; set < 3; ++set) {
+            const size_t begin = set == 0 ? 0 : ps.begin(set - 1), end = set == 0 ? ps.leafEnd : ps.end(set - 1);
+            std::vector<double> errors;
+            for (size_t i = begin; i < end; ++i) {
+                const SamplePoint& p = ps.points[i];
+                const double v = model == 0 ? rayExactTransmittance(p, set > 0) : rayExactStepped(p, set > 0);
+                errors.push_back(std::abs(v - p.exactTransmittance));
+            }
+            const ErrorStats e = statsOf(errors);
+            std::printf("crown=%s ray_exact model=%s set=%s light_mae=%.4f light_rms=%.4f light_p95=%.4f\n", crown,
+                        model == 0 ? "transmittance" : "stepped", set == 0 ? "leaves" : kReceiverSets[set - 1], e.mae,
+                        e.rms, e.p95);
+        }
+}
+
+// Errors of the evaluated results at one map size; prints the lines of that size.
+Row errorsAt(const char* crown, uint32_t size, double ms, const PointSet& ps, const float* res) {
+    constexpr uint32_t R = Evaluator::kResultFloats;
+    std::vector<double> leafErr[kLeafModels], lightErr[kLeafModels];
+    Row row{crown, size, ms, {}, {}, {}, 0};
+    for (size_t i = 0; i < ps.leafEnd; ++i) {
+        const float* r = res + R * i;
+        const double eq4 = r[0], T = r[1], W = r[2], f = r[3], stepped = r[12], steppedFront = r[13];
+        row.empty += r[7] > 0.5f ? 1u : 0u;
+        const SamplePoint& p = ps.points[i];
+        const double opacity = 1.0 - p.alpha;
+        const double estimates[kLeafModels] = {W * f, opacity > 0 ? W * f / opacity : 0.0,
+                                               opacity > 0 ? steppedFront / opacity : 0.0};
+        const double light[kLeafModels] = {eq4, T, stepped};
+        for (int m = 0; m < kLeafModels; ++m) {
+            leafErr[m].push_back(std::abs(estimates[m] - p.exactLeaves));
+            lightErr[m].push_back(std::abs(light[m] - p.exactTransmittance));
+        }
+    }
+    // Receivers: visibility against the exact transmittance, ground and wood apart.
+    for (int set = 0; set < 2; ++set) {
+        std::vector<double> errors[2];
+        uint32_t shadowed = 0;
+        double exactMean = 0;
+        for (size_t i = ps.begin(set); i < ps.end(set); ++i) {
+            const double exact = ps.points[i].exactTransmittance;
+            for (int m = 0; m < 2; ++m) errors[m].push_back(std::abs(double(res[R * i + 8 + m]) - exact));
+            shadowed += exact < 1.0 ? 1u : 0u;
+            exactMean += exact;
+        }
+        const size_t n = ps.end(set) - ps.begin(set);
+        for (int m = 0; m < 2; ++m) row.receivers[set][m] = statsOf(errors[m]);
+        const ErrorStats& e = row.receivers[set][0];
+        std::printf("crown=%s map=%u receivers=%s points=%zu shadowed=%u visibility_mae=%.4f visibility_rms=%.4f "
+                    "visibility_p95=%.4f exact_mean=%.4f\n",
+                    crown, size, kReceiverSets[set], n, shadowed, e.mae, e.rms, e.p95, n > 0 ? exactMean / double(n) : 0.0);
+        const ErrorStats& s = row.receivers[set][1];
+        std::printf("crown=%s map=%u receiver_set=%s model=stepped points=%zu visibility_mae=%.4f visibility_rms=%.4f "
+                    "visibility_p95=%.4f\n",
+                    crown, size, kReceiverSets[set], n, s.mae, s.rms, s.p95);
+    }
+    for (int m = 0; m < kLeafModels; ++m) {
+        row.leaves[m] = statsOf(leafErr[m]);
+        row.light[m] = statsOf(lightErr[m]);
+        std::printf("crown=%s map=%u light_pass_ms=%.3f model=%s leaves_mae=%.3f leaves_rms=%.3f leaves_p95=%.3f "
+                    "light_mae=%.4f light_rms=%.4f light_p95=%.4f\n",
+                    crown, size, ms, kLeafModelNames[m], row.leaves[m].mae, row.leaves[m].rms, row.leaves[m].p95,
+                    row.light[m].mae, row.light[m].rms, row.light[m].p95);
+    }
+    std::printf("crown=%s map=%u samples_on_empty_texels=%u\n", crown, size, row.empty);
+    std::fflush(stdout);
+    return row;
+}
+
+// One crown: its tree, points and exact answers, the light pass at every size, the evaluation.
+bool measureCrown(host::VulkanHost& host, Context* context, const Options& options, const CrownShape& crown,
+                  std::vector<Row>* rows) {
+    const bench::Foliage foliage = makeCrownTree(crown, options.leaves);
+    const glm::dvec3 lightDirection = glm::normalize(glm::dvec3(options.light[0], options.light[1], options.light[2]));
+    const PointSet ps = makePoints(foliage, options, lightDirection);
+    double meanExact = 0, meanT = 0;
+    uint32_t maxExact = 0;
+    for (size_t i = 0; i < ps.leafEnd; ++i) {
+        meanExact += ps.points[i].exactLeaves;
+        meanT += ps.points[i].exactTransmittance;
+        maxExact = std::max(maxExact, ps.points[i].exactLeaves);
+    }
+    meanExact /= double(std::max<size_t>(ps.leafEnd, 1));
+    meanT /= double(std::max<size_t>(ps.leafEnd, 1));
+    std::printf("crown=%s tree leaves=%u triangles=%u crown_radii=(%g, %g, %g) light=(%g, %g, %g) samples=%zu (centre + %u "
+                "random per leaf)\n",
+                crown.name, foliage.leafCount, foliage.triangleCount, double(crown.radius),
+                double(crown.halfHeight > 0 ? crown.halfHeight : 0.35f * crown.height), double(crown.radius),
+                lightDirection.x, lightDirection.y, lightDirection.z, ps.leafEnd, options.pointsPerLeaf);
+    std::printf("crown=%s receiver_points ground=%zu ground_grid=%ux%u wood=%zu scene_alpha=%.3f (ground: y = 0 under the "
+                "crown; wood: trunk and branches)\n",
+                crown.name, ps.groundEnd - ps.leafEnd, kGroundGrid, kGroundGrid, ps.points.size() - ps.groundEnd,
+                ps.sceneAlpha);
+    std::printf("crown=%s exact: mean leaves in front %.3f (max %u), mean transmittance %.4f\n", crown.name, meanExact,
+                maxExact, meanT);
+    printRayExact(crown.name, ps);
+
+    LightPassDesc desc;
+    desc.geometry = foliage.geometry.geometry();
+    desc.masks = foliage.geometry.masks();
+    desc.width = desc.height = options.sizes.front();
+    desc.fit = options.fit;
+    LightPass* rawPass = nullptr;
+    if (createLightPass(context, desc, &rawPass) != Result::Success) {
+        std::fprintf(stderr, "error: createLightPass failed\n");
+        return false;
+    }
+    bench::LightPassPtr pass(rawPass);
+    DirectionalLight light;
+    std::memcpy(light.direction, options.light, sizeof light.direction);
+    if (setLight(pass.get(), light) != Result::Success) return false;
+
+    const ImageState consumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                              VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+    Evaluator evaluator(host, ps.points);
+    for (uint32_t size : options.sizes) {
+        if (resizeLightMap(pass.get(), size, size) != Result::Success) return false;
+        evaluator.bind(lightMapInfo(pass.get()), float(ps.sceneAlpha));
+        std::vector<double> times;
+        // The first submission pays the JIT: one untimed, then reps timed; the last one evaluates.
+        for (uint32_t rep = 0; rep <= options.reps; ++rep) {
+            Result r = Result::Success;
+            const bool last = rep == options.reps;
+            if (host.submitAndWait([&](VkCommandBuffer cmd) {
+                    r = recordLightPass(pass.get(), cmd, consumer);
+                    if (last) evaluator.record(cmd);
+                }) != VK_SUCCESS ||
+                r != Result::Success) {
+                std::fprintf(stderr, "error: light pass submission failed at map %u\n", size);
+                return false;
+            }
+            double ns = 0;
+            if (readLightPassTiming(pass.get(), &ns) != Result::Success) return false;
+            if (rep > 0) times.push_back(ns);
+        }
+        rows->push_back(errorsAt(crown.name, size, bench::median(times) * 1e-6, ps, evaluator.results()));
+    }
+    return true;
+}
+
+void printMarkdown(const std::vector<Row>& rows) {
+    std::printf("\n| crown | map | light pass (ms) | model | leaves in front: MAE | RMS | p95 | light: MAE | RMS | p95 |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const Row& r : rows)
+        for (int m = 0; m < kLeafModels; ++m)
+            std::printf("| %s | %u | %.3f | %s | %.3f | %.3f | %.3f | %.4f | %.4f | %.4f |\n", r.crown, r.size, r.ms,
+                        kLeafModelTitles[m], r.leaves[m].mae, r.leaves[m].rms, r.leaves[m].p95, r.light[m].mae,
+                        r.light[m].rms, r.light[m].p95);
+    std::printf("\n| crown | map | receivers | transmittance MAE | RMS | stepped MAE | RMS |\n|---|---|---|---|---|---|---|\n");
+    for (const Row& r : rows)
+        for (int set = 0; set < 2; ++set)
+            std::printf("| %s | %u | %s | %.4f | %.4f | %.4f | %.4f |\n", r.crown, r.size, kReceiverSets[set],
+                        r.receivers[set][0].mae, r.receivers[set][0].rms, r.receivers[set][1].mae, r.receivers[set][1].rms);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -340,143 +672,12 @@ int main(int argc, char** argv) {
     }
     bench::ContextPtr context = bench::makeContext(*host);
     if (!context) return 1;
-
-    const bench::Foliage foliage = bench::makeTree(options.leaves);
-    const glm::dvec3 lightDirection = glm::normalize(glm::dvec3(options.light[0], options.light[1], options.light[2]));
-    std::vector<SamplePoint> points = samplePoints(foliage.geometry, options.pointsPerLeaf);
-    const size_t leafPoints = points.size();
-    // The receiver term's representative transparency: the scene's mean, as the sample renderer uses.
-    double sceneAlpha = 0;
-    for (float t : foliage.geometry.leafTransparency) sceneAlpha += t;
-    sceneAlpha /= double(std::max<size_t>(foliage.geometry.leafTransparency.size(), 1));
-    const std::vector<SamplePoint> ground = groundPoints(foliage.geometry, lightDirection, sceneAlpha);
-    const std::vector<SamplePoint> wood = woodPoints(foliage.scene, options.woodPoints, sceneAlpha);
-    points.insert(points.end(), ground.begin(), ground.end());
-    points.insert(points.end(), wood.begin(), wood.end());
-    const size_t groundEnd = leafPoints + ground.size();
-    exactCounts(foliage.geometry, lightDirection, &points);
-    double meanExact = 0, meanT = 0;
-    uint32_t maxExact = 0;
-    for (size_t i = 0; i < leafPoints; ++i) {
-        const SamplePoint& p = points[i];
-        meanExact += p.exactLeaves;
-        meanT += p.exactTransmittance;
-        maxExact = std::max(maxExact, p.exactLeaves);
-    }
-    meanExact /= double(std::max<size_t>(leafPoints, 1));
-    meanT /= double(std::max<size_t>(leafPoints, 1));
     std::printf("device: %s\n", host->deviceDescription().c_str());
-    std::printf("tree leaves=%u triangles=%u light=(%g, %g, %g) samples=%zu (centre + %u random per leaf)\n",
-                foliage.leafCount, foliage.triangleCount, lightDirection.x, lightDirection.y, lightDirection.z,
-                leafPoints, options.pointsPerLeaf);
-    std::printf("receiver_points ground=%zu ground_grid=%ux%u wood=%zu scene_alpha=%.3f (ground: y = 0 under the crown; wood: "
-                "trunk and branches)\n",
-                ground.size(), kGroundGrid, kGroundGrid, wood.size(), sceneAlpha);
-    std::printf("exact: mean leaves in front %.3f (max %u), mean transmittance %.4f\n", meanExact, maxExact, meanT);
 
-    LightPassDesc desc;
-    desc.geometry = foliage.geometry.geometry();
-    desc.masks = foliage.geometry.masks();
-    desc.width = desc.height = options.sizes.front();
-    LightPass* rawPass = nullptr;
-    if (createLightPass(context.get(), desc, &rawPass) != Result::Success) {
-        std::fprintf(stderr, "error: createLightPass failed\n");
-        return 1;
-    }
-    bench::LightPassPtr pass(rawPass);
-    DirectionalLight light;
-    std::memcpy(light.direction, options.light, sizeof light.direction);
-    if (setLight(pass.get(), light) != Result::Success) return 1;
-
-    const ImageState consumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                              VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
-    struct Row {
-        uint32_t size;
-        double ms;
-        ErrorStats leaves[2], light[2];
-        uint32_t empty;
-    };
     std::vector<Row> rows;
-    {
-        Evaluator evaluator(*host, points);
-        for (uint32_t size : options.sizes) {
-            if (resizeLightMap(pass.get(), size, size) != Result::Success) return 1;
-            evaluator.bind(lightMapInfo(pass.get()), float(sceneAlpha));
-            std::vector<double> times;
-            // The first submission pays the JIT: one untimed, then reps timed; the last one evaluates.
-            for (uint32_t rep = 0; rep <= options.reps; ++rep) {
-                Result r = Result::Success;
-                const bool last = rep == options.reps;
-                if (host->submitAndWait([&](VkCommandBuffer cmd) {
-                        r = recordLightPass(pass.get(), cmd, consumer);
-                        if (last) evaluator.record(cmd);
-                    }) != VK_SUCCESS ||
-                    r != Result::Success) {
-                    std::fprintf(stderr, "error: light pass submission failed at map %u\n", size);
-                    return 1;
-                }
-                double ns = 0;
-                if (readLightPassTiming(pass.get(), &ns) != Result::Success) return 1;
-                if (rep > 0) times.push_back(ns);
-            }
-            const float* res = evaluator.results();
-            std::vector<double> leafErr[2], lightErr[2];
-            uint32_t empty = 0;
-            for (size_t i = 0; i < leafPoints; ++i) {
-                const double eq4 = res[12 * i + 0], T = res[12 * i + 1], W = res[12 * i + 2], f = res[12 * i + 3];
-                empty += res[12 * i + 7] > 0.5f ? 1u : 0u;
-                const SamplePoint& p = points[i];
-                const double opacity = 1.0 - p.alpha;
-                const double eq4Leaves = W * f;  // Eq. 4's Nc is the map's count
-                const double tLeaves = opacity > 0 ? W * f / opacity : 0.0;
-                leafErr[0].push_back(std::abs(eq4Leaves - p.exactLeaves));
-                leafErr[1].push_back(std::abs(tLeaves - p.exactLeaves));
-                lightErr[0].push_back(std::abs(eq4 - p.exactTransmittance));
-                lightErr[1].push_back(std::abs(T - p.exactTransmittance));
-            }
-            // Receivers: visibility against the exact transmittance, ground and wood apart.
-            for (int set = 0; set < 2; ++set) {
-                const size_t begin = set == 0 ? leafPoints : groundEnd, end = set == 0 ? groundEnd : points.size();
-                std::vector<double> errors;
-                uint32_t shadowed = 0;
-                double exactMean = 0;
-                for (size_t i = begin; i < end; ++i) {
-                    const double exact = points[i].exactTransmittance;
-                    errors.push_back(std::abs(double(res[12 * i + 8]) - exact));
-                    shadowed += exact < 1.0 ? 1u : 0u;
-                    exactMean += exact;
-                }
-                const ErrorStats e = statsOf(errors);
-                std::printf("map=%u receivers=%s points=%zu shadowed=%u visibility_mae=%.4f visibility_rms=%.4f "
-                            "visibility_p95=%.4f exact_mean=%.4f\n",
-                            size, set == 0 ? "ground" : "wood", end - begin, shadowed, e.mae, e.rms, e.p95,
-                            end > begin ? exactMean / double(end - begin) : 0.0);
-            }
-            Row row{size, bench::median(times) * 1e-6, {}, {}, empty};
-            for (int m = 0; m < 2; ++m) {
-                row.leaves[m] = statsOf(leafErr[m]);
-                row.light[m] = statsOf(lightErr[m]);
-            }
-            rows.push_back(row);
-            for (int m = 0; m < 2; ++m)
-                std::printf("map=%u light_pass_ms=%.3f model=%s leaves_mae=%.3f leaves_rms=%.3f leaves_p95=%.3f "
-                            "light_mae=%.4f light_rms=%.4f light_p95=%.4f\n",
-                            size, row.ms, m == 0 ? "eq4" : "transmittance", row.leaves[m].mae, row.leaves[m].rms,
-                            row.leaves[m].p95, row.light[m].mae, row.light[m].rms, row.light[m].p95);
-            std::printf("map=%u samples_on_empty_texels=%u\n", size, empty);
-            std::fflush(stdout);
-        }
-    }
-    if (options.markdown) {
-        std::printf("\n| map | light pass (ms) | model | leaves in front: MAE | RMS | p95 | light: MAE | RMS | p95 |\n");
-        std::printf("|---|---|---|---|---|---|---|---|---|\n");
-        for (const Row& r : rows)
-            for (int m = 0; m < 2; ++m)
-                std::printf("| %u | %.3f | %s | %.3f | %.3f | %.3f | %.4f | %.4f | %.4f |\n", r.size, r.ms,
-                            m == 0 ? "Eq. 4 (paper)" : "transmittance", r.leaves[m].mae, r.leaves[m].rms,
-                            r.leaves[m].p95, r.light[m].mae, r.light[m].rms, r.light[m].p95);
-    }
-    pass.reset();
+    for (const CrownShape* crown : options.crowns)
+        if (!measureCrown(*host, context.get(), options, *crown, &rows)) return 1;
+    if (options.markdown) printMarkdown(rows);
     context.reset();
     host.reset();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

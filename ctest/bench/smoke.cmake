@@ -43,8 +43,20 @@ run_and_check(canopy_lighting_error
          "map=64 receivers=ground points=4096 shadowed=[0-9]+ visibility_mae=${num} visibility_rms=${num} visibility_p95=${num} exact_mean=${num}\n"
          "map=128 receivers=wood points=200 shadowed=[0-9]+ visibility_mae=${num} visibility_rms=${num} visibility_p95=${num} exact_mean=${num}\n"
          "map=64 light_pass_ms=${num} model=eq4 leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n"
-         "map=128 light_pass_ms=${num} model=transmittance leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n")
+         "map=128 light_pass_ms=${num} model=transmittance leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n"
+         "map=128 light_pass_ms=${num} model=stepped leaves_mae=${num} leaves_rms=${num} leaves_p95=${num} light_mae=${num} light_rms=${num} light_p95=${num}\n"
+         "map=64 receiver_set=wood model=stepped points=200 visibility_mae=${num} visibility_rms=${num} visibility_p95=${num}\n"
+         "crown=ball ray_exact model=stepped set=leaves light_mae=${num} light_rms=${num} light_p95=${num}\n")
+run_and_check(canopy_lighting_error_crowns
+  COMMAND ${ERROR_TOOL} --crowns flat,tall --fit foliage --leaves 200 --sizes 64 --points-per-leaf 0 --wood-points 50 --reps 1
+  EXPECT "crown=flat map=64 light_pass_ms=${num} model=stepped "
+         "crown=tall map=64 receivers=ground points=4096 "
+         "crown=tall ray_exact model=transmittance set=wood light_mae=${num} ")
 # Bad input is refused with a message naming the argument.
+execute_process(COMMAND ${ERROR_TOOL} --crowns round RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(rc EQUAL 0 OR NOT err MATCHES "--crowns")
+  message(FATAL_ERROR "canopy_lighting_error --crowns round was not refused by name: rc ${rc}, '${err}'")
+endif()
 execute_process(COMMAND ${BENCH} --sizes 3 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
 if(rc EQUAL 0 OR NOT err MATCHES "--sizes")
   message(FATAL_ERROR "canopy_bench_light --sizes 3 was not refused by name: rc ${rc}, '${err}'")

@@ -54,6 +54,12 @@ void main() {
             break;
         }
         case 9u: r0.x = canopyIsEmpty(sampleFrom(e)) ? 1.0 : 0.0; break;
+        case 10u: r0.xy = canopyLeafDepthAtTexelCentre(testLightMap, pc.worldToLight, e.a.xyz, e.b.xyz); break;
+        case 11u: r0.x = canopySteppedLeafFront(sampleFrom(e), e.b.xy, e.b.z); break;
+        case 12u: r0.x = canopyLeafTransmittanceStepped(sampleFrom(e), e.b.xy, e.b.z); break;
+        case 13u: r0.x = canopySteppedReceiverFront(sampleFrom(e), e.a.w, e.b.x); break;
+        case 14u: r0.x = canopyReceiverVisibilityStepped(sampleFrom(e), e.b.x); break;
+        case 15u: r0.x = canopySmoothWholeLeaves(e.a.x); break;
         default: r0 = vec4(-12345.0); break;
     }
     results[2u * i] = r0;

@@ -75,6 +75,12 @@ int fail(const std::string& message) {
     return 1;
 }
 
+// --model's value (CLI11 has checked it is one of the three).
+canopy::render::Model modelFromName(const std::string& name) {
+    if (name == "transmittance") return canopy::render::Model::Transmittance;
+    return name == "stepped" ? canopy::render::Model::Stepped : canopy::render::Model::Paper;
+}
+
 int runRender(const RenderOptions& o) {
     using namespace canopy;
     // ---- validate everything before any work, so bad input never leaves an output file ----
@@ -111,7 +117,7 @@ int runRender(const RenderOptions& o) {
                      : o.terms == "ambient" ? render::Terms::Ambient
                      : o.terms == "direct"  ? render::Terms::Direct
                                             : render::Terms::Complete;
-    settings.model = o.model == "transmittance" ? render::Model::Transmittance : render::Model::Paper;
+    settings.model = modelFromName(o.model);
     settings.lightMapSize = o.lightMapSize;
     settings.shadowMapSize = o.shadowMapSize;
     settings.pcf = !o.noPcf;
@@ -279,8 +285,9 @@ void addRenderCommand(CLI::App& app) {
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
     cmd->add_option("--model", options->model,
-                    "Canopy leaf attenuation: transmittance (default, monotone variant) or paper (Eq. 4 as written)")
-        ->check(CLI::IsMember({"paper", "transmittance"}))->capture_default_str();
+                    "Canopy leaf attenuation: transmittance (default, monotone variant), stepped (whole leaves at Zn "
+                    "and Zf, docs/lighting.md) or paper (Eq. 4 as written)")
+        ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_option("--shadow-map-size", options->shadowMapSize, "Baseline shadow map size N (NxN, 16..8192)")

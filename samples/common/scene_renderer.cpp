@@ -456,7 +456,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
         for (const scene::Leaf& leaf : scene.leaves) alphaSum += leaf.transparency;
         const float sceneAlpha = scene.leaves.empty() ? 0.3f : float(alphaSum / double(scene.leaves.size()));
         frame.ambientColor.w = canopy::leafLogOverOpacity(sceneAlpha);  // the receivers' transmittance constant
-        frame.canopy = glm::vec4(1.f, s.model == Model::Transmittance ? 1.f : 0.f, sceneAlpha,
+        frame.canopy = glm::vec4(1.f, float(int(s.model)), sceneAlpha,
                                  scene.hasBakedAmbient() ? 1.f : 0.f);
         const LightPassFeatures chosen = lightPassFeatures(lightPass);
         PipelineUse use{"canopy.light_pass", {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
@@ -471,7 +471,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
                               VK_IMAGE_ASPECT_COLOR_BIT);
         addImage("renderer.empty_light_map", emptyLightMap);
         frame.worldToLight = glm::mat4(1.f);
-        frame.canopy = canopyMode ? glm::vec4(1.f, s.model == Model::Transmittance ? 1.f : 0.f, 0.3f, 0.f) : glm::vec4(0.f);
+        frame.canopy = canopyMode ? glm::vec4(1.f, float(int(s.model)), 0.3f, 0.f) : glm::vec4(0.f);
         if (canopyMode) frame.ambientColor.w = canopy::leafLogOverOpacity(0.3f);
     }
     host::HostBuffer frameBuffer = buffer(sizeof(FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
@@ -653,7 +653,7 @@ void Renderer::render(const scene::Scene& scene, const RenderSettings& s, const 
     const VkShaderModule mainFrag = shader(scene_main_frag, sizeof scene_main_frag);
     // The frame's variant as specialization constants (glsl/scene_main.frag constant_id 0..6).
     auto mainPipelineFor = [&](int surface, const char* name) {
-        const int32_t variant[7] = {canopyMode ? 1 : 0, int32_t(s.terms), s.model == Model::Transmittance ? 1 : 0,
+        const int32_t variant[7] = {canopyMode ? 1 : 0, int32_t(s.terms), int32_t(s.model),
                                     depthPass ? 1 : 0, s.pcf ? 1 : 0, bakedAmbient ? 1 : 0, surface};
         VkSpecializationMapEntry variantEntries[7];
         for (uint32_t i = 0; i < 7; ++i) variantEntries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
@@ -962,7 +962,7 @@ const char* termsName(Terms t) {
         default: return "complete";
     }
 }
-const char* modelName(Model m) { return m == Model::Paper ? "paper" : "transmittance"; }
+const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model::Stepped ? "stepped" : "transmittance"; }
 
 bool sceneBounds(const scene::Scene& scene, glm::vec3* lo, glm::vec3* hi) {
     *lo = glm::vec3(INFINITY);

@@ -39,7 +39,8 @@ enum class Lighting { Baseline, Canopy };
 // Which terms are lit (paper Fig. 3 panels): none = albedo only (unlit), ambient only, direct
 // only, or both.
 enum class Terms { None, Ambient, Direct, Complete };
-enum class Model { Paper, Transmittance };
+// The values are scene_main.frag's kModel specialization constant.
+enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
 
 const char* lightingName(Lighting);
 const char* termsName(Terms);
