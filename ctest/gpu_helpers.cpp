@@ -1,5 +1,10 @@
 #include "gpu_helpers.h"
 
+#include <canopy/canopy_layouts.h>
+#include <glm/gtc/packing.hpp>
+
+#include <cmath>
+
 #include <cstring>
 #include <iterator>
 
@@ -8,14 +13,14 @@
 namespace canopy::test {
 
 ComputeKernel::ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size_t spirvBytes, uint32_t storageBuffers,
-                             bool sampledImage, uint32_t pushBytes)
-    : host_(host), storageBuffers_(storageBuffers), sampledImage_(sampledImage) {
+                             bool sampledImage, uint32_t pushBytes, uint32_t sampledImageCount)
+    : host_(host), storageBuffers_(storageBuffers), sampledImages_(sampledImage ? sampledImageCount : 0u) {
     const VkDevice device = host.device();
     std::vector<VkDescriptorSetLayoutBinding> bindings;
     for (uint32_t b = 0; b < storageBuffers; ++b)
         bindings.push_back({b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
-    if (sampledImage)
-        bindings.push_back({storageBuffers, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+    for (uint32_t i = 0; i < sampledImages_; ++i)
+        bindings.push_back({storageBuffers + i, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
     VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     sli.bindingCount = uint32_t(bindings.size());
     sli.pBindings = bindings.data();
@@ -23,7 +28,7 @@ ComputeKernel::ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size
 
     std::vector<VkDescriptorPoolSize> sizes;
     if (storageBuffers > 0) sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storageBuffers});
-    if (sampledImage) sizes.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1});
+    if (sampledImages_ > 0) sizes.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, sampledImages_});
     VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     pi.maxSets = 1;
     pi.poolSizeCount = uint32_t(sizes.size());
@@ -66,7 +71,7 @@ ComputeKernel::~ComputeKernel() {
     vkDestroyDescriptorSetLayout(device, setLayout_, nullptr);
 }
 
-void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescriptorImageInfo* image) {
+void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescriptorImageInfo* images) {
     std::vector<VkDescriptorBufferInfo> infos;
     for (VkBuffer b : buffers) infos.push_back({b, 0, VK_WHOLE_SIZE});
     std::vector<VkWriteDescriptorSet> writes;
@@ -79,13 +84,13 @@ void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescri
         w.pBufferInfo = &infos[k];
         writes.push_back(w);
     }
-    if (sampledImage_ && image) {
+    for (uint32_t i = 0; images && i < sampledImages_; ++i) {
         VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         w.dstSet = set_;
-        w.dstBinding = storageBuffers_;
+        w.dstBinding = storageBuffers_ + i;
         w.descriptorCount = 1;
         w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-        w.pImageInfo = image;
+        w.pImageInfo = images + i;
         writes.push_back(w);
     }
     vkUpdateDescriptorSets(host_.device(), uint32_t(writes.size()), writes.data(), 0, nullptr);
@@ -101,18 +106,18 @@ void ComputeKernel::record(VkCommandBuffer cmd, const void* push, uint32_t pushB
 }
 
 VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, const void* data, size_t bytes,
-                     VkPipelineStageFlags2 consumerStage) {
+                     VkPipelineStageFlags2 consumerStage, VkImageAspectFlags aspect) {
     host::HostBuffer staging = host.createBuffer(bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
     std::memcpy(staging.mapped, data, bytes);
     const VkResult result = host.submitAndWait([&](VkCommandBuffer cmd) {
-        host::imageBarrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+        host::imageBarrier(cmd, image, aspect, VK_IMAGE_LAYOUT_UNDEFINED,
                            VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
                            VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
         VkBufferImageCopy region{};
-        region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        region.imageSubresource = {aspect, 0, 0, 1};
         region.imageExtent = {extent.width, extent.height, 1};
         vkCmdCopyBufferToImage(cmd, staging.buffer, image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
-        host::imageBarrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+        host::imageBarrier(cmd, image, aspect, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
                            VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
                            VK_ACCESS_2_TRANSFER_WRITE_BIT, consumerStage, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
     });
@@ -120,10 +125,37 @@ VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, c
     return result;
 }
 
+std::vector<uint8_t> readLightMapStencil(host::VulkanHost& host, const LightMapInfo& info) {
+    if (info.encoding != LightMapEncoding::Rg32fStencil) return {};
+    return host.readImage(info.countImage, info.countFormat, info.extent, info.layout);
+}
+
 std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info) {
-    const std::vector<uint8_t> bytes = host.readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout);
-    std::vector<float> texels(bytes.size() / 4);
-    std::memcpy(texels.data(), bytes.data(), bytes.size());
+    const std::vector<uint8_t> bytes = host.readImage(info.image, info.format, info.extent, info.layout);
+    const size_t texelCount = size_t(info.extent.width) * info.extent.height;
+    std::vector<float> texels(4 * texelCount, 1.f);
+    switch (info.encoding) {
+        case LightMapEncoding::Rgba32f: std::memcpy(texels.data(), bytes.data(), bytes.size()); break;
+        case LightMapEncoding::Rgba16f:
+        case LightMapEncoding::Rgba16Unorm: {
+            std::vector<uint16_t> halves(4 * texelCount);
+            std::memcpy(halves.data(), bytes.data(), bytes.size());
+            for (size_t i = 0; i < halves.size(); ++i)
+                texels[i] = info.encoding == LightMapEncoding::Rgba16f ? glm::unpackHalf1x16(halves[i])
+                                                                       : float(double(halves[i]) / 65535.0);
+            if (info.encoding == LightMapEncoding::Rgba16Unorm)
+                for (size_t t = 0; t < texelCount; ++t) texels[4 * t + 3] = float(double(halves[4 * t + 3]) / 65535.0 * info.countScale);
+            break;
+        }
+        case LightMapEncoding::Rg32fStencil: {
+            const std::vector<uint8_t> counts = readLightMapStencil(host, info);
+            for (size_t t = 0; t < texelCount; ++t) {
+                std::memcpy(&texels[4 * t], bytes.data() + 8 * t, 8);
+                texels[4 * t + 3] = float(counts[t]) * info.countScale;
+            }
+            break;
+        }
+    }
     return texels;
 }
 
@@ -163,7 +195,7 @@ static_assert(sizeof(EvalPush) == 80);
 ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
     : host_(host),
       kernel_(host, lighting_eval_comp, sizeof lighting_eval_comp, /*storageBuffers=*/2, /*sampledImage=*/true,
-              sizeof(EvalPush)) {
+              sizeof(EvalPush), /*sampledImageCount=*/5) {
     // Texel (x, y): Zn = 0.1 + 0.01 x, Zf = 0.6 + 0.02 y, count = x + 4 y; texel (3, 3) empty.
     mapTexels.resize(kMapSize * kMapSize * 4);
     for (uint32_t y = 0; y < kMapSize; ++y)
@@ -184,10 +216,43 @@ ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
     worldToLight[2][2] = 0.25f;
     worldToLight[3] = glm::vec4(-1.f, -1.f, 0.5f, 1.f);
 
-    image_ = host.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, {kMapSize, kMapSize},
-                              VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
-    uploadImage(host, image_.image, {kMapSize, kMapSize}, mapTexels.data(), mapTexels.size() * 4,
-                VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT);
+    const VkImageUsageFlags usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    const VkExtent2D extent{kMapSize, kMapSize};
+    image_ = host.createImage(VK_FORMAT_R32G32B32A32_SFLOAT, extent, usage, VK_IMAGE_ASPECT_COLOR_BIT);
+    uploadImage(host, image_.image, extent, mapTexels.data(), mapTexels.size() * 4, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT);
+
+    // The same texels in the other encodings (LightMapEncoding): half floats, 16-bit UNORM with the
+    // count / 255, and RG32F with the count in an S8_UINT stencil image.
+    const size_t texelCount = size_t(kMapSize) * kMapSize;
+    std::vector<uint16_t> halves(4 * texelCount), unorms(4 * texelCount);
+    std::vector<float> rg(2 * texelCount);
+    std::vector<uint8_t> stencil(texelCount);
+    for (size_t t = 0; t < texelCount; ++t) {
+        const float* m = &mapTexels[4 * t];
+        for (int c = 0; c < 4; ++c) {
+            halves[4 * t + c] = uint16_t(glm::packHalf1x16(m[c]));
+            const double unit = c == 3 ? double(m[c]) / double(layout::kLightMapUnormCountRange) : double(m[c]);
+            unorms[4 * t + c] = uint16_t(std::lround(unit * 65535.0));
+        }
+        rg[2 * t] = m[0];
+        rg[2 * t + 1] = m[1];
+        stencil[t] = uint8_t(m[3]);
+    }
+    auto make = [&](VkFormat format, VkImageAspectFlags aspect, const void* data, size_t bytes) {
+        host::HostImage image = host.createImage(format, extent, usage, aspect);
+        uploadImage(host, image.image, extent, data, bytes, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, aspect);
+        return image;
+    };
+    encoded_[0] = make(VK_FORMAT_R16G16B16A16_SFLOAT, VK_IMAGE_ASPECT_COLOR_BIT, halves.data(), halves.size() * 2);
+    encoded_[1] = make(VK_FORMAT_R16G16B16A16_UNORM, VK_IMAGE_ASPECT_COLOR_BIT, unorms.data(), unorms.size() * 2);
+    encoded_[2] = make(VK_FORMAT_R32G32_SFLOAT, VK_IMAGE_ASPECT_COLOR_BIT, rg.data(), rg.size() * 4);
+    encoded_[3] = make(VK_FORMAT_S8_UINT, VK_IMAGE_ASPECT_STENCIL_BIT, stencil.data(), stencil.size());
+    halfTexels.resize(4 * texelCount);
+    unormTexels.resize(4 * texelCount);
+    for (size_t i = 0; i < halfTexels.size(); ++i) {
+        halfTexels[i] = glm::unpackHalf1x16(halves[i]);
+        unormTexels[i] = float(double(unorms[i]) / 65535.0);
+    }
 
     VkSamplerCreateInfo si{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     si.magFilter = si.minFilter = VK_FILTER_NEAREST;
@@ -198,6 +263,7 @@ ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
 ShadingEvaluator::~ShadingEvaluator() {
     vkDestroySampler(host_.device(), sampler_, nullptr);
     host_.destroy(image_);
+    for (host::HostImage& image : encoded_) host_.destroy(image);
 }
 
 std::vector<glm::vec4> ShadingEvaluator::run(const std::vector<EvalCase>& cases) {
@@ -206,8 +272,13 @@ std::vector<glm::vec4> ShadingEvaluator::run(const std::vector<EvalCase>& cases)
     host::HostBuffer in = host_.createBuffer(inBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     host::HostBuffer out = host_.createBuffer(outBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     std::memcpy(in.mapped, cases.data(), inBytes);
-    const VkDescriptorImageInfo mapInfo{sampler_, image_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    kernel_.bind({in.buffer, out.buffer}, &mapInfo);
+    const VkImageLayout read = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+    const VkDescriptorImageInfo maps[5] = {{sampler_, image_.view, read},
+                                           {sampler_, encoded_[0].view, read},
+                                           {sampler_, encoded_[1].view, read},
+                                           {sampler_, encoded_[2].view, read},
+                                           {sampler_, encoded_[3].view, read}};
+    kernel_.bind({in.buffer, out.buffer}, maps);
     const EvalPush push{worldToLight, glm::uvec4(uint32_t(cases.size()), 0, 0, 0)};
     host_.submitAndWait([&](VkCommandBuffer cmd) { kernel_.record(cmd, &push, sizeof push, uint32_t(cases.size())); });
     std::vector<glm::vec4> results(cases.size() * 2);

@@ -18,17 +18,19 @@
 namespace canopy::test {
 
 // One compute pipeline, its descriptor set and layout: bindings 0 .. storageBuffers-1 are storage
-// buffers, then (when sampledImage) one combined image sampler; `pushBytes` of push constants.
+// buffers, then (when sampledImage) `sampledImageCount` combined image samplers; `pushBytes` of push
+// constants.
 class ComputeKernel {
 public:
     ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size_t spirvBytes, uint32_t storageBuffers,
-                  bool sampledImage, uint32_t pushBytes);
+                  bool sampledImage, uint32_t pushBytes, uint32_t sampledImageCount = 1);
     ~ComputeKernel();
     ComputeKernel(const ComputeKernel&) = delete;
     ComputeKernel& operator=(const ComputeKernel&) = delete;
 
-    // Points the set at `buffers` (whole ranges, in binding order) and, when the kernel has one, the image.
-    void bind(std::initializer_list<VkBuffer> buffers, const VkDescriptorImageInfo* image = nullptr);
+    // Points the set at `buffers` (whole ranges, in binding order) and, when the kernel has them, the
+    // images (`images` points at sampledImageCount infos, in binding order).
+    void bind(std::initializer_list<VkBuffer> buffers, const VkDescriptorImageInfo* images = nullptr);
     // Dispatches ceil(invocations / 64) groups of 64, then makes the storage writes visible to the host
     // (the results are read through mapped memory after the fence).
     void record(VkCommandBuffer cmd, const void* push, uint32_t pushBytes, uint32_t invocations) const;
@@ -36,7 +38,7 @@ public:
 private:
     host::VulkanHost& host_;
     uint32_t storageBuffers_;
-    bool sampledImage_;
+    uint32_t sampledImages_;
     VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
     VkDescriptorSet set_ = VK_NULL_HANDLE;
@@ -47,10 +49,14 @@ private:
 // Copies `bytes` into a single-layer colour image (UNDEFINED before) and leaves it in
 // SHADER_READ_ONLY_OPTIMAL, visible to sampled reads at `consumerStage`.
 VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, const void* data, size_t bytes,
-                     VkPipelineStageFlags2 consumerStage);
+                     VkPipelineStageFlags2 consumerStage, VkImageAspectFlags aspect = VK_IMAGE_ASPECT_COLOR_BIT);
 
-// The light map (RGBA32F: Zn, 1 - Zf, Zn, weighted count) read back as floats, from the layout it is in.
+// The light map read back, from the layout it is in, as RGBA32F's texels whatever its encoding:
+// (Zn, 1 - Zf, B, weighted count). RGBA16F from half floats; R16G16B16A16_UNORM from 16-bit integers
+// (A x countScale); Rg32fStencil from the RG32F image (B = 1) and the stencil (N x countScale).
 std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info);
+// Rg32fStencil: the stencil counts N, one byte per texel (empty for the other encodings).
+std::vector<uint8_t> readLightMapStencil(host::VulkanHost& host, const LightMapInfo& info);
 
 // ---- glsl/canopy_lighting.glsl on the GPU (ctest/glsl/lighting_eval.comp) ----
 struct EvalCase {
@@ -75,7 +81,9 @@ enum EvalOp : uint32_t {
     kSteppedLeaf,         // steppedCase, b.z = alpha
     kSteppedReceiverFront,  // sampleCase, b.x = scene opacity
     kSteppedReceiver,     // sampleCase, b.x = scene alpha
-    kSmoothWholeLeaves    // a.x
+    kSmoothWholeLeaves,   // a.x
+    kFetchScaled,         // a.xyz world point, a.w = map (0 RGBA32F, 1 RGBA16F, 2 R16G16B16A16_UNORM), b.x = countScale
+    kFetchStencil         // a.xyz world point, b.x = countScale: the RG32F + S8_UINT maps
 };
 
 // A light sample case: (Zn, Zf, count, Zx), inside flag, alpha.
@@ -87,12 +95,14 @@ EvalCase steppedCase(EvalOp op, float zn, float zf, float count, float zLeaf, fl
 // A case of plain arguments (x, y, z).
 EvalCase argsCase(EvalOp op, float x, float y, float z);
 
-// The evaluator with a 4x4 RGBA32F light map of known texels (for kFetch) and its worldToLight.
-// Its Vulkan objects must go before the host's device.
+// The evaluator with a 4x4 RGBA32F light map of known texels (for kFetch) and its worldToLight, plus
+// the same texels in every other encoding (kFetchScaled, kFetchStencil). Its Vulkan objects must go
+// before the host's device.
 class ShadingEvaluator {
 public:
     static constexpr uint32_t kMapSize = 4;
     std::vector<float> mapTexels;  // RGBA per texel, row-major (y then x)
+    std::vector<float> halfTexels, unormTexels;  // what the RGBA16F / UNORM maps hold, decoded on the CPU
     glm::mat4 worldToLight{1.f};
 
     explicit ShadingEvaluator(host::VulkanHost& host);
@@ -106,6 +116,7 @@ public:
 private:
     host::VulkanHost& host_;
     host::HostImage image_{};
+    host::HostImage encoded_[4]{};  // RGBA16F, R16G16B16A16_UNORM, RG32F, S8_UINT
     VkSampler sampler_ = VK_NULL_HANDLE;
     ComputeKernel kernel_;
 };

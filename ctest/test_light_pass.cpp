@@ -65,12 +65,13 @@ using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
                       const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto,
-                      LightMapFit fit = LightMapFit::Bounds) {
+                      LightMapFit fit = LightMapFit::Bounds, LightMapEncoding encoding = LightMapEncoding::Rgba32f) {
     LightPassDesc desc;
     desc.geometry = foliage.desc();
     desc.masks = masks;
     desc.init = init;
     desc.fit = fit;
+    desc.encoding = encoding;
     desc.width = width;
     desc.height = height;
     LightPass* pass = nullptr;
@@ -115,6 +116,30 @@ struct CompareStats {
     uint32_t compared = 0, excludedNearEdge = 0, nonEmpty = 0;
 };
 
+// What an encoding adds to the comparison with the ray reference (LightMapEncoding, canopy.h):
+//   depth: RGBA16F converts to half floats (one step, 2^-10 relative: lavapipe truncates rather than
+//   rounds), UNORM to 1/65535 (half a step);
+//   count: RGBA16F sums half floats (each add within one step, 2^-10 of the sum), UNORM rounds each weight to
+//   1/257 of a leaf, both exact for whole weights; Rg32fStencil counts fragments: N exactly, W = N x
+//   countScale.
+struct EncodingTolerance {
+    double depthRelative = 0.0, depthAbsolute = 0.0;  // added to the float-interpolation tolerance
+    double countPerLeaf = 0.0;                        // |W - exact| <= countPerLeaf x (leaves + 1) (+ relative for 16F)
+    bool halfSum = false;
+};
+EncodingTolerance toleranceOf(LightMapEncoding encoding) {
+    EncodingTolerance t;
+    if (encoding == LightMapEncoding::Rgba16f) {
+        t.depthRelative = std::ldexp(1.0, -10);  // one step of the 10-bit mantissa
+        t.depthAbsolute = std::ldexp(1.0, -25);
+        t.halfSum = true;
+    } else if (encoding == LightMapEncoding::Rgba16Unorm) {
+        t.depthAbsolute = 0.5 / 65535.0;
+        t.countPerLeaf = 0.5 / 257.0;
+    }
+    return t;
+}
+
 // Compares the decoded map with the ray reference at every texel centre.
 CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& info, const std::vector<float>& texels,
                                   const MaskRef& mask = {}) {
@@ -155,6 +180,9 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
 
     const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));  // one unit of light z
     const double kEdgeExclusionTexels = edgeExclusionTexels();
+    const EncodingTolerance encoded = toleranceOf(info.encoding);
+    const bool stencil = info.encoding == LightMapEncoding::Rg32fStencil;
+    const std::vector<uint8_t> stencilCounts = stencil ? test::readLightMapStencil(*test::testHost(), info) : std::vector<uint8_t>{};
     CompareStats stats;
     for (uint32_t y = 0; y < H; ++y) {
         for (uint32_t x = 0; x < W; ++x) {
@@ -205,13 +233,20 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
                 if (z > zFar) zFar = z, farTolerance = tolerance;
                 weight += foliage.transparency.empty() ? 1.0 : 1.0 - double(foliage.transparency[hit.leafId - 1]);
             }
+            nearTolerance += encoded.depthAbsolute + encoded.depthRelative * zNear;
+            farTolerance += encoded.depthAbsolute + encoded.depthRelative * (1.0 - zFar);
             EXPECT_NEAR(t[0], zNear, nearTolerance) << "Zn at texel " << x << "," << y;
             EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance) << "Zf at texel " << x << "," << y;
             EXPECT_EQ(t[2], 1.f) << "B is never written (stays at its clear value 1) at texel " << x << "," << y;
-            if (foliage.transparency.empty())
-                EXPECT_EQ(double(t[3]), double(hits.size())) << "count at texel " << x << "," << y;
+            const double n = double(hits.size());
+            if (stencil)
+                EXPECT_EQ(double(stencilCounts[size_t(y) * W + x]), std::min(n, 255.0)) << "stencil count at texel " << x << "," << y;
+            else if (foliage.transparency.empty())
+                EXPECT_EQ(double(t[3]), n) << "count at texel " << x << "," << y;
             else
-                EXPECT_NEAR(t[3], weight, 1e-6 * double(hits.size()) + 1e-6) << "weighted count at texel " << x << "," << y;
+                EXPECT_NEAR(t[3], weight,
+                            1e-6 * n + 1e-6 + encoded.countPerLeaf * (n + 1) + (encoded.halfSum ? std::ldexp(n + 1, -10) * weight : 0.0))
+                    << "weighted count at texel " << x << "," << y;
         }
     }
     // Few centres lie that close to an edge: bound them (1% of the texels; the mask band adds more).
@@ -575,6 +610,13 @@ TEST(LightPass, RefusesBadInput) {
     EXPECT_TRUE(anyMessageContains("LightPassDesc.init"));
     desc.init = LightMapInit::Auto;
 
+    desc.encoding = static_cast<LightMapEncoding>(9);
+    test::clearCanopyMessages();
+    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_EQ(raw, nullptr);
+    EXPECT_TRUE(anyMessageContains("LightPassDesc.encoding"));
+    desc.encoding = LightMapEncoding::Rgba32f;
+
     desc.fit = static_cast<LightMapFit>(5);
     test::clearCanopyMessages();
     EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
@@ -616,6 +658,57 @@ TEST(LightPass, RefusesBadInput) {
     EXPECT_EQ(resizeLightMap(pass.get(), 4, 64), Result::InvalidArgument);
     EXPECT_EQ(resizeLightMap(pass.get(), 64, 1u << 30), Result::InvalidArgument);
     EXPECT_EQ(lightMapInfo(pass.get()).extent.width, 64u) << "a refused resize keeps the map";
+}
+
+// Every encoding (LightMapEncoding) against the ray reference: opaque leaves (whole counts, exact in
+// every encoding) and mixed transparency (the encodings' stated count tolerances; the stencil
+// counts the leaves themselves), both initialisations, the info's encoding fields and the memory query.
+TEST(LightPass, EveryEncodingMatchesRayReference) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage opaque = randomLeaves(100, 41, false), mixed = randomLeaves(100, 43, true);
+    for (LightMapEncoding encoding : {LightMapEncoding::Rgba32f, LightMapEncoding::Rgba16f, LightMapEncoding::Rgba16Unorm,
+                                      LightMapEncoding::Rg32fStencil})
+        for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw}) {
+            SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding) << " init " << uint32_t(init));
+            for (const Foliage* foliage : {&opaque, &mixed}) {
+                LightPassPtr pass = makePass(context.get(), *foliage, 80, 64, {}, init, LightMapFit::Bounds, encoding);
+                ASSERT_TRUE(pass);
+                const LightMapInfo info = lightMapInfo(pass.get());
+                EXPECT_EQ(info.encoding, encoding);
+                const bool stencil = encoding == LightMapEncoding::Rg32fStencil;
+                EXPECT_EQ(info.countView != VK_NULL_HANDLE, stencil);
+                EXPECT_EQ(info.countImage != VK_NULL_HANDLE, stencil);
+                const VkFormat formats[] = {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT,
+                                            VK_FORMAT_R16G16B16A16_UNORM, VK_FORMAT_R32G32_SFLOAT};
+                EXPECT_EQ(info.format, formats[uint32_t(encoding)]);
+                EXPECT_EQ(info.countFormat != VK_FORMAT_UNDEFINED, stencil);
+                double meanOpacity = 0.0;
+                for (float a : foliage->transparency) meanOpacity += 1.0 - a;
+                meanOpacity = foliage->transparency.empty() ? 1.0 : meanOpacity / double(foliage->transparency.size());
+                EXPECT_NEAR(info.countScale, encoding == LightMapEncoding::Rgba16Unorm ? 255.0 : stencil ? meanOpacity : 1.0, 1e-6);
+                for (glm::vec3 d : {kDirections[3], kDirections[1]}) {
+                    setDirection(pass.get(), d);
+                    compareWithReference(*foliage, lightMapInfo(pass.get()), renderMap(pass.get()));
+                }
+            }
+            LightPassDesc desc;
+            desc.geometry = opaque.desc();
+            desc.width = 256;
+            desc.height = 128;
+            desc.encoding = encoding;
+            MemoryReport report;
+            ASSERT_EQ(queryLightPassMemory(context.get(), desc, &report), Result::Success);
+            bool hasStencil = false;
+            for (uint32_t i = 0; i < report.count; ++i) {
+                if (std::strcmp(report.entries[i].name, "light_pass.count_stencil") == 0) hasStencil = true;
+                if (std::strcmp(report.entries[i].name, "light_pass.light_map") == 0)
+                    EXPECT_GE(report.entries[i].bytes,
+                              VkDeviceSize(256) * 128 * (encoding == LightMapEncoding::Rgba32f ? 16 : 8));
+            }
+            EXPECT_EQ(hasStencil, encoding == LightMapEncoding::Rg32fStencil);
+        }
 }
 
 // CANOPY_LIGHT_BENCH=1: GPU time of the pass for 4000 and 40000 random leaf quads at 1024^2.

@@ -433,3 +433,77 @@ TEST_F(LightingMath, SteppedMonotoneAndFinite) {
     check(byDepth, kDepths, "stepped: deeper leaf");
     check(byDepthReceiver, kDepths, "stepped: deeper receiver");
 }
+
+// The fetch of every light-map encoding (LightMapEncoding) against the texels the evaluator stored:
+// RGBA16F and R16G16B16A16_UNORM decoded on the CPU from the stored 16-bit values (count = A x
+// countScale), RG32F + S8_UINT stencil (count = N x countScale); empty texel and outside the map.
+TEST_F(LightingMath, FetchEveryEncoding) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ShadingEvaluator& ev = evaluator();
+    struct Kind {
+        const char* name;
+        Op op;
+        float map, countScale;
+        const std::vector<float>* texels;
+    };
+    const Kind kinds[] = {{"RGBA32F", kFetchScaled, 0.f, 1.f, &ev.mapTexels},
+                          {"RGBA16F", kFetchScaled, 1.f, 1.f, &ev.halfTexels},
+                          {"R16G16B16A16_UNORM", kFetchScaled, 2.f, 255.f, &ev.unormTexels},
+                          {"RG32F + S8 stencil", kFetchStencil, 0.f, 0.7f, &ev.mapTexels}};
+    for (const Kind& kind : kinds) {
+        SCOPED_TRACE(kind.name);
+        std::vector<EvalCase> cases;
+        std::vector<glm::ivec2> texel;
+        for (int ty = 0; ty < 4; ++ty)
+            for (int tx = 0; tx < 4; ++tx) {
+                EvalCase e;
+                e.a = glm::vec4(2.f * (float(tx) + 0.3f), float(ty) + 0.6f, 0.1f * float(tx), kind.map);
+                e.b.x = kind.countScale;
+                e.op.x = kind.op;
+                cases.push_back(e);
+                texel.push_back({tx, ty});
+            }
+        EvalCase outside;
+        outside.a = glm::vec4(-0.5f, 1.5f, 0.f, kind.map);
+        outside.b.x = kind.countScale;
+        outside.op.x = kind.op;
+        cases.push_back(outside);
+        const std::vector<glm::vec4> r = ev.run(cases);
+        for (size_t i = 0; i < texel.size(); ++i) {
+            const float* t = &(*kind.texels)[4 * (texel[i].y * 4 + texel[i].x)];
+            const bool empty = texel[i] == glm::ivec2(3, 3);
+            const double count = kind.op == kFetchStencil ? double(ev.mapTexels[4 * (texel[i].y * 4 + texel[i].x) + 3]) * 0.7
+                                                          : double(t[3]) * kind.countScale;
+            EXPECT_EQ(r[2 * i].x, t[0]) << "Zn at " << texel[i].x << "," << texel[i].y;
+            EXPECT_NEAR(r[2 * i].y, 1.0 - double(t[1]), 1e-7) << "Zf at " << texel[i].x << "," << texel[i].y;
+            EXPECT_NEAR(r[2 * i].z, count, 1e-6 * count) << "count at " << texel[i].x << "," << texel[i].y;
+            EXPECT_EQ(r[2 * i + 1].x, 1.f) << "inside";
+            EXPECT_EQ(r[2 * i + 1].y, empty ? 1.f : 0.f) << "empty flag at " << texel[i].x << "," << texel[i].y;
+        }
+        // The stored counts are whole numbers x + 4 y in every encoding (UNORM: k x 257 / 65535 x 255).
+        if (kind.op != kFetchStencil)
+            for (size_t i = 0; i < texel.size(); ++i)
+                if (texel[i] != glm::ivec2(3, 3))
+                    EXPECT_NEAR(r[2 * i].z, double(texel[i].x + 4 * texel[i].y), 1e-5) << "whole count in " << kind.name;
+        EXPECT_EQ(r[2 * texel.size() + 1].x, 0.f) << "outside flag";
+        EXPECT_EQ(r[2 * texel.size() + 1].y, 1.f) << "outside counts as empty";
+    }
+}
+
+// Mixed transparencies: this leaf weighs 0.8, the others are represented by the scene's 0.5.
+TEST_F(LightingMath, SteppedLeafWithSceneRepresentative) {
+    CANOPY_REQUIRE_DEVICE();
+    auto mixed = [](float zLeaf, float count) {
+        EvalCase e = steppedCase(kSteppedLeafFront, 0.2f, 0.6f, count, zLeaf, 1e-6f, 0.8f);
+        e.b.w = 0.5f;  // othersOpacity
+        e.op.z = 1u;   // the four-argument form
+        return e;
+    };
+    checkAll({
+        {mixed(0.2f, 2.3f), 0.0, "front leaf"},
+        {mixed(0.6f, 2.3f), 1.5, "back leaf: W - own weight"},
+        {mixed(0.4f, 2.3f), 0.5 * (1 + smoothWhole((1.5 - 1.0) / 0.5 * 0.5)), "middle: 1 + (others - 2 r) / r t, in r"},
+        {mixed(0.25f, 2.3f), 0.5 * (1 + smoothWhole(1.0 * 0.125)), "eighth"},
+        {mixed(0.4f, 1.3f), 0.5, "two leaves (0.8 + 0.5): the other one"},
+    });
+}

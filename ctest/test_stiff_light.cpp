@@ -145,10 +145,11 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, double hmin, double hmax, do
 using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const GeometryDesc& geometry, uint32_t w, uint32_t h, glm::vec3 direction,
-                      LightMapFit fit = LightMapFit::Bounds) {
+                      LightMapFit fit = LightMapFit::Bounds, LightMapEncoding encoding = LightMapEncoding::Rgba32f) {
     LightPassDesc desc;
     desc.geometry = geometry;
     desc.fit = fit;
+    desc.encoding = encoding;
     desc.width = w;
     desc.height = h;
     LightPass* pass = nullptr;
@@ -907,5 +908,49 @@ TEST_F(StiffLight, FoliageFitDegenerateSets) {
         EXPECT_EQ(m.emptyMismatch, 0u);
         EXPECT_EQ(m.countMismatch, 0u);
         EXPECT_LT(m.maxDepthError, 3e-6);
+    }
+}
+
+// Counts at the limits of each encoding (LightMapEncoding): a column of K opaque leaves stacked on the
+// rays of an 8x8 map. Rg32fStencil clamps at 255 (INCREMENT_AND_CLAMP, never wraps to 0),
+// Rgba16Unorm's A saturates at 255 leaves (UNORM 1.0), Rgba16f is exact up to 2048 and stops growing
+// there (2048 + 1 rounds back to 2048 in half floats), Rgba32f stays exact.
+TEST_F(StiffLight, EncodingCountLimits) {
+    struct Expectation {
+        LightMapEncoding encoding;
+        uint32_t leaves;
+        double count;
+    };
+    const Expectation cases[] = {
+        {LightMapEncoding::Rg32fStencil, 254, 254.0}, {LightMapEncoding::Rg32fStencil, 255, 255.0},
+        {LightMapEncoding::Rg32fStencil, 256, 255.0}, {LightMapEncoding::Rg32fStencil, 300, 255.0},
+        {LightMapEncoding::Rg32fStencil, 1000, 255.0}, {LightMapEncoding::Rgba16Unorm, 255, 255.0},
+        {LightMapEncoding::Rgba16Unorm, 300, 255.0},  {LightMapEncoding::Rgba16f, 2048, 2048.0},
+        {LightMapEncoding::Rgba16f, 3000, 2048.0},    {LightMapEncoding::Rgba32f, 3000, 3000.0},
+    };
+    for (const Expectation& c : cases) {
+        SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(c.encoding) << ", " << c.leaves << " leaves");
+        Foliage f;
+        for (uint32_t i = 0; i < c.leaves; ++i) {
+            const double y = 1.0 - 2.0 * double(i) / c.leaves;
+            f.addTriangle({0, y, 0}, {0, y, 1}, {1, y, 0}, 0.f);
+        }
+        LightPassPtr pass = makePass(context.get(), f.desc(), 8, 8, {0, -1, 0}, LightMapFit::Bounds, c.encoding);
+        ASSERT_TRUE(pass);
+        const std::vector<float> texels = renderMap(pass.get());
+        expectSaneMap(texels);
+        const LightMapInfo info = lightMapInfo(pass.get());
+        uint32_t inside = 0;
+        for (uint32_t ty = 0; ty < 8; ++ty)
+            for (uint32_t tx = 0; tx < 8; ++tx) {
+                const glm::dvec3 p = worldAt(info, tx + 0.5, ty + 0.5, 0.5);
+                if (!(p.x > 0.02 && p.z > 0.02 && p.x + p.z < 0.98)) continue;
+                ++inside;
+                const float* t = &texels[4 * (ty * 8 + tx)];
+                EXPECT_NEAR(t[3], c.count, 1e-3) << "count at texel " << tx << "," << ty;
+                EXPECT_NEAR(t[0], 0.0, 1e-3) << "Zn: the first leaf";
+                EXPECT_NEAR(1.0 - t[1], 1.0, 1e-3) << "Zf: the last leaf";
+            }
+        EXPECT_GE(inside, 4u);
     }
 }

@@ -5,9 +5,12 @@
 // file declares no bindings. Optional helper:
 //     CANOPY_DECLARE_LIGHT_MAP(0, 5)   // layout(set = 0, binding = 5) uniform sampler2D canopyLightMap;
 //
-// The light map (RGBA32F, canopy_layouts.h): Zn = R (min light depth), Zf = 1 - G (max light depth),
-// count = A = sum over the leaves on that texel's light ray of their opacity (1 - transparency).
-// An empty texel holds (1, 1, 1, 0): Zn = 1 > Zf = 0, count 0.
+// The light map (RGBA32F by default, canopy_layouts.h): Zn = R (min light depth), Zf = 1 - G (max
+// light depth), count = A = sum over the leaves on that texel's light ray of their opacity
+// (1 - transparency). An empty texel holds (1, 1, 1, 0): Zn = 1 > Zf = 0, count 0. The other
+// encodings (LightMapEncoding) are read with canopyFetchLightMapScaled (RGBA16F, R16G16B16A16_UNORM)
+// and canopyFetchLightMapStencil (RG32F + the stencil count); every shading function below takes
+// the decoded sample, whatever the encoding.
 //
 // Numerical limit: the count is a float sum, exact for integers only up to 2^24 (16,777,216) and
 // rounded in an order-dependent way for fractional opacities. Far below any real canopy, but a
@@ -17,6 +20,8 @@
 // thickness or counts) produces a NaN.
 #ifndef CANOPY_LIGHTING_GLSL
 #define CANOPY_LIGHTING_GLSL
+
+#include "canopy/canopy_layouts.h"  // the light-map encodings (kLightMapRgba32f ...)
 
 #define CANOPY_DECLARE_LIGHT_MAP(setIndex, bindingIndex) \
     layout(set = setIndex, binding = bindingIndex) uniform sampler2D canopyLightMap;
@@ -34,21 +39,71 @@ bool canopyIsEmpty(CanopyLightSample s) {
     return !s.inside || (s.zNear > s.zFar && !(s.count > 0.0));
 }
 
-// One texelFetch. worldToLight is LightMapInfo::worldToLight (orthographic: w = 1). The texel is the
-// one whose area contains the fragment, i.e. the same texel the rasteriser wrote for that point.
-CanopyLightSample canopyFetchLightMap(sampler2D map, mat4 worldToLight, vec3 worldPos) {
-    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
-    const ivec2 size = textureSize(map, 0);
+// The texel of a map of `size` whose area contains the clip-space point (the texel the rasteriser
+// wrote for that point), and whether the point lies inside the map's window (z = 1).
+ivec3 canopyLightMapTexel(ivec2 size, vec4 clip) {
     const vec2 texelPos = (clip.xy * 0.5 + 0.5) * vec2(size);
     const ivec2 texel = ivec2(floor(texelPos));
+    const bool inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
+    return ivec3(clamp(texel, ivec2(0), size - 1), inside ? 1 : 0);
+}
+
+// A sample from the stored R (Zn) and G (1 - Zf) and the decoded count.
+CanopyLightSample canopyLightSampleOf(vec2 nearAndOneMinusFar, float count, bool inside, float zFragment) {
     CanopyLightSample s;
-    s.inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
-    const vec4 m = texelFetch(map, clamp(texel, ivec2(0), size - 1), 0);
-    s.zNear = s.inside ? m.r : 1.0;
-    s.zFar = s.inside ? 1.0 - m.g : 0.0;
-    s.count = s.inside ? m.a : 0.0;
-    s.zFragment = clip.z;
+    s.inside = inside;
+    s.zNear = inside ? nearAndOneMinusFar.x : 1.0;
+    s.zFar = inside ? 1.0 - nearAndOneMinusFar.y : 0.0;
+    s.count = inside ? count : 0.0;
+    s.zFragment = zFragment;
     return s;
+}
+
+// One texelFetch, for the RGBA encodings (Rgba32f, Rgba16f, Rgba16Unorm): the count is A x countScale
+// (LightMapInfo::countScale: 1, or 255 for Rgba16Unorm). worldToLight is LightMapInfo::worldToLight
+// (orthographic: w = 1).
+CanopyLightSample canopyFetchLightMapScaled(sampler2D map, mat4 worldToLight, vec3 worldPos, float countScale) {
+    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+    const ivec3 texel = canopyLightMapTexel(textureSize(map, 0), clip);
+    const vec4 m = texelFetch(map, texel.xy, 0);
+    return canopyLightSampleOf(m.rg, m.a * countScale, texel.z != 0, clip.z);
+}
+
+// The RGBA32F / RGBA16F map (countScale 1).
+CanopyLightSample canopyFetchLightMap(sampler2D map, mat4 worldToLight, vec3 worldPos) {
+    return canopyFetchLightMapScaled(map, worldToLight, worldPos, 1.0);
+}
+
+// How far a depth stored in the map may be from the rasterised one, by encoding (LightMapEncoding,
+// canopy_layouts.h): float32 channels keep the depth; R16G16B16A16_UNORM keeps it to one step of
+// 1/65535 of the fitted range; half floats to one step of their 10-bit mantissa, 2^-11 below 1
+// (the largest step; lavapipe truncates on conversion, so a whole step, not half).
+float canopyLightMapDepthTolerance(uint encoding) {
+    if (encoding == kLightMapRgba16Unorm) return 1.0 / 65535.0;
+    if (encoding == kLightMapRgba16f) return 1.0 / 2048.0;
+    return 0.0;
+}
+
+// Any RGBA encoding, decoded knowing it (LightMapInfo::encoding and ::countScale): a texel whose
+// stored Zn and Zf lie within two steps of the encoding is one layer (Zf = Zn), as it is in the
+// float map -- a 16-bit encoding rounds Zn and 1 - Zf apart, which would turn every one-leaf texel
+// into a thin layer and give its own leaf a depth fraction up to 1.
+CanopyLightSample canopyFetchLightMapEncoded(sampler2D map, mat4 worldToLight, vec3 worldPos, float countScale, uint encoding) {
+    CanopyLightSample s = canopyFetchLightMapScaled(map, worldToLight, worldPos, countScale);
+    if (s.zFar >= s.zNear && s.zFar - s.zNear <= 2.0 * canopyLightMapDepthTolerance(encoding)) s.zFar = s.zNear;
+    return s;
+}
+
+// Rg32fStencil: the depths from the RG32F map, the count from the stencil image (bound as a
+// usampler2D through LightMapInfo::countView): W = N x countScale (the foliage's mean opacity). Two
+// texelFetch.
+CanopyLightSample canopyFetchLightMapStencil(sampler2D depths, usampler2D counts, mat4 worldToLight, vec3 worldPos,
+                                             float countScale) {
+    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+    const ivec3 texel = canopyLightMapTexel(textureSize(depths, 0), clip);
+    const vec2 m = texelFetch(depths, texel.xy, 0).rg;
+    const uint n = texelFetch(counts, texel.xy, 0).r;
+    return canopyLightSampleOf(m, float(n) * countScale, texel.z != 0, clip.z);
 }
 
 // (Zx - Zn) / (Zf - Zn) clamped to [0, 1], for a LEAF fragment. Zf <= Zn (one layer, or one leaf
@@ -177,20 +232,33 @@ vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPo
     return vec2(depth, tolerance);
 }
 
+// The same with the map's encoding: the tolerance also covers the stored depth's rounding.
+vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPos, vec3 worldNormal, uint encoding) {
+    return canopyLeafDepthAtTexelCentre(map, worldToLight, worldPos, worldNormal) + vec2(0.0, canopyLightMapDepthTolerance(encoding));
+}
+
 // Opacity-weighted leaves in front of a LEAF whose own weight is `opacity` (1 - its transparency)
-// and whose depth on the texel's ray is depthAndTolerance (canopyLeafDepthAtTexelCentre).
-float canopySteppedLeafFront(CanopyLightSample s, vec2 depthAndTolerance, float opacity) {
+// and whose depth on the texel's ray is depthAndTolerance (canopyLeafDepthAtTexelCentre); the other
+// leaves weigh othersOpacity each (a scene-wide representative, 1 - the mean transparency: with
+// mixed transparencies the leaves in front are not like this one).
+float canopySteppedLeafFront(CanopyLightSample s, vec2 depthAndTolerance, float opacity, float othersOpacity) {
     if (canopyIsEmpty(s) || !(s.count > 0.0)) return 0.0;
     const float w = isinf(s.count) ? 3.0e38 : s.count;
     const float o = opacity > 1.0e-6 ? min(opacity, 1.0) : 1.0e-6;  // NaN -> 1e-6
+    const float r = othersOpacity > 1.0e-6 ? min(othersOpacity, 1.0) : 1.0e-6;
     const float z = depthAndTolerance.x, tolerance = depthAndTolerance.y;
     if (!(z > s.zNear + tolerance)) return 0.0;      // the front leaf (also NaN depths)
     const float others = max(w - o, 0.0);            // every leaf on the ray but this one
     if (!(s.zFar > s.zNear) || z >= s.zFar - tolerance) return others;  // the back leaf
     const float t = (z - s.zNear) / (s.zFar - s.zNear);
-    // In leaves of weight o: 1 (the front leaf) + the others between the ends in front of z.
-    const float between = min(max(w - 3.0 * o, 0.0) / o, 3.0e38) * t;
-    return min(o * (1.0 + canopySmoothWholeLeaves(between)), others);
+    // In leaves of weight r: 1 (the front leaf) + the others between the ends in front of z.
+    const float between = min(max(others - 2.0 * r, 0.0) / r, 3.0e38) * t;
+    return min(r * (1.0 + canopySmoothWholeLeaves(between)), others);
+}
+
+// Every leaf weighing like this one.
+float canopySteppedLeafFront(CanopyLightSample s, vec2 depthAndTolerance, float opacity) {
+    return canopySteppedLeafFront(s, depthAndTolerance, opacity, opacity);
 }
 
 // Opacity-weighted leaves in front of a RECEIVER at depth zReceiver; sceneOpacity is the scene's
@@ -210,6 +278,15 @@ float canopySteppedReceiverFront(CanopyLightSample s, float zReceiver, float sce
 // logOverOpacity = canopyLogOverOpacity(alpha) (canopy::leafLogOverOpacity): T = exp(W_front k).
 float canopyLeafTransmittanceSteppedK(CanopyLightSample s, vec2 depthAndTolerance, float opacity, float logOverOpacity) {
     return canopyTransmittanceK(canopySteppedLeafFront(s, depthAndTolerance, opacity), 1.0, logOverOpacity);
+}
+
+// The same where leaves differ: this leaf weighs `opacity`, the others are represented by the
+// scene's othersOpacity = 1 - sceneAlpha and othersLogOverOpacity = canopyLogOverOpacity(sceneAlpha)
+// (the receivers' constants).
+float canopyLeafTransmittanceSteppedK(CanopyLightSample s, vec2 depthAndTolerance, float opacity, float othersOpacity,
+                                      float othersLogOverOpacity) {
+    return canopyTransmittanceK(canopySteppedLeafFront(s, depthAndTolerance, opacity, othersOpacity), 1.0,
+                                othersLogOverOpacity);
 }
 
 float canopyLeafTransmittanceStepped(CanopyLightSample s, vec2 depthAndTolerance, float alpha) {

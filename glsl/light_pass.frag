@@ -1,6 +1,7 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
-// Light-space pass, fragment stage. One RGBA32F target, no depth buffer: the blend unit does the
+// Light-space pass, fragment stage. One colour target (RGBA32F by default; LightMapEncoding), no
+// depth test: the blend unit does the
 // work (colour op MIN on (z, 1 - z, z) -> R = Zn, G = 1 - Zf, B masked off by the write mask; alpha op ADD on the leaf opacity ->
 // A = opacity-weighted count). Kept minimal on purpose: the pass is benchmarked against a plain
 // depth-only alpha-tested shadow pass. kUseAlphaMask = false compiles the mask fetch out.
@@ -12,6 +13,9 @@ layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
 layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 
 layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
+// LightMapEncoding (canopy_layouts.h): Rgba16Unorm stores the count / kLightMapUnormCountRange; the
+// other encodings store it as it is (Rg32fStencil has no A: the stencil counts).
+layout(constant_id = kSpecLightMapEncoding) const uint kEncoding = kLightMapRgba32f;
 
 layout(set = 0, binding = kBindingAlphaMasks) uniform sampler2DArray alphaMasks;
 
@@ -34,5 +38,6 @@ void main() {
         if (texture(alphaMasks, vec3(vTexcoord, float(vMaskLayer))).r < pc.maskCutoff.x) discard;
     }
     const float z = gl_FragCoord.z;
-    outLightMap = vec4(z, 1.0 - z, z, kCountWeighting ? vOpacity : 1.0);
+    const float weight = kCountWeighting ? vOpacity : 1.0;
+    outLightMap = vec4(z, 1.0 - z, z, kEncoding == kLightMapRgba16Unorm ? weight * (1.0 / kLightMapUnormCountRange) : weight);
 }

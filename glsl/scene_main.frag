@@ -104,7 +104,8 @@ void main() {
                 vec3 faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
                 faceNormal = dot(faceNormal, faceNormal) > 0.0 ? faceNormal : geometricNormal;
                 vec2 leafDepth = canopyLeafDepthAtTexelCentre(lightMap, frame.worldToLight, inWorldPosition, faceNormal);
-                li = canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - alpha, draw.leaf.z);
+                // The leaves in front are represented by the scene's mean transparency (the receivers' constants).
+                li = canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - alpha, 1.0 - frame.canopy.z, frame.ambientColor.w);
             } else if (!canopyIsEmpty(s)) {
                 li = canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
             }

@@ -51,6 +51,10 @@ struct Options {
     bool masks = false;
     bool growth = false;
     LightMapInit init = LightMapInit::Auto;  // how Canopy's pass starts the map empty (--init)
+    // Canopy's pass in each of these encodings (--encodings), timed side by side; the first one
+    // gives the light_pass_vs_depth_pass line.
+    std::vector<LightMapEncoding> encodings{LightMapEncoding::Rgba32f};
+    LightMapFit fit = LightMapFit::Bounds;
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
 };
 
@@ -58,12 +62,16 @@ void usage() {
     std::printf(
         "usage: canopy_bench_light [--leaves 0,40000] [--sizes 1024,2048] [--reps 7] [--warmup 2]\n"
         "                          [--light x,y,z] [--masks] [--variants] [--init auto|clear|draw] [--growth]\n"
+        "                          [--encodings rgba32f,rgba16f,unorm16,stencil] [--fit bounds|foliage]\n"
         "  --leaves   leaf counts of the procedural default tree (0 = its default count)\n"
         "  --sizes    light map sizes (square), 8..4096\n"
         "  --reps     timed repetitions per pass (>= 1; the median is printed)\n"
         "  --masks    give every leaf a synthetic elliptic alpha mask (both passes alpha-test)\n"
         "  --variants also time host-side variants of the light pass and count fragments\n"
         "  --init     auto|clear|draw: how Canopy's pass starts the map empty (LightPassDesc::init)\n"
+        "  --encodings  Canopy's pass in each light-map encoding (LightPassDesc::encoding), interleaved;\n"
+        "             prints an encoding line per encoding with its ratio to the depth pass and to the first\n"
+        "  --fit      LightPassDesc::fit of Canopy's pass (the depth pass uses the same matrix)\n"
         "  --growth   time only Canopy's pass for every --leaves count at the first --sizes, all counts\n"
         "             interleaved in each repetition (order rotating), and print the paired ratio of\n"
         "             consecutive counts\n");
@@ -108,6 +116,33 @@ bool parseArgs(int argc, char** argv, Options* o) {
             o->variants = true;
         } else if (a == "--growth") {
             o->growth = true;
+        } else if (a == "--encodings") {
+            if (!(v = value("--encodings"))) return false;
+            o->encodings.clear();
+            std::string list = v;
+            size_t begin = 0;
+            while (begin <= list.size()) {
+                const size_t end = std::min(list.find(',', begin), list.size());
+                const std::string name = list.substr(begin, end - begin);
+                if (name == "rgba32f") o->encodings.push_back(LightMapEncoding::Rgba32f);
+                else if (name == "rgba16f") o->encodings.push_back(LightMapEncoding::Rgba16f);
+                else if (name == "unorm16") o->encodings.push_back(LightMapEncoding::Rgba16Unorm);
+                else if (name == "stencil") o->encodings.push_back(LightMapEncoding::Rg32fStencil);
+                else {
+                    std::fprintf(stderr, "error: --encodings: '%s' is not rgba32f, rgba16f, unorm16 or stencil\n", name.c_str());
+                    return false;
+                }
+                begin = end + 1;
+            }
+        } else if (a == "--fit") {
+            if (!(v = value("--fit"))) return false;
+            const std::string fit = v;
+            if (fit == "bounds") o->fit = LightMapFit::Bounds;
+            else if (fit == "foliage") o->fit = LightMapFit::Foliage;
+            else {
+                std::fprintf(stderr, "error: --fit: '%s' is not bounds or foliage\n", v);
+                return false;
+            }
         } else if (a == "--init") {
             if (!(v = value("--init"))) return false;
             const std::string mode = v;
@@ -546,6 +581,7 @@ double timeLightPass(host::VulkanHost& host, LightPass* pass, const ImageState& 
 // own pass; each repetition times all of them back to back (the starting count rotates), so a slow
 // stretch of the machine falls on neighbouring counts alike and the ratio time(10N)/time(N) of one
 // repetition is a paired comparison (bench::medianOfPairedRatios), as the other headline ratios are.
+// The pass uses the first of --encodings and --fit (so an instruction-count profile can isolate it).
 int runGrowth(host::VulkanHost& host, Context* context, const Options& options, const ImageState& consumer) {
     struct Entry {
         bench::Foliage foliage;
@@ -562,6 +598,8 @@ int runGrowth(host::VulkanHost& host, Context* context, const Options& options, 
         desc.masks = e.foliage.geometry.masks();
         desc.width = desc.height = size;
         desc.init = options.init;
+        desc.fit = options.fit;
+        desc.encoding = options.encodings.front();
         LightPass* rawPass = nullptr;
         if (createLightPass(context, desc, &rawPass) != Result::Success) {
             std::fprintf(stderr, "error: createLightPass failed for %u leaves\n", e.foliage.leafCount);
@@ -638,44 +676,62 @@ int main(int argc, char** argv) {
         desc.masks = foliage.geometry.masks();
         desc.width = desc.height = options.sizes.front();
         desc.init = options.init;
-        LightPass* rawPass = nullptr;
-        if (createLightPass(context.get(), desc, &rawPass) != Result::Success) {
-            std::fprintf(stderr, "error: createLightPass failed for %u leaves\n", foliage.leafCount);
-            return 1;
+        desc.fit = options.fit;
+        // One pass per encoding; they share the fit, so the depth pass's matrix is every pass's.
+        std::vector<bench::LightPassPtr> passes;
+        for (LightMapEncoding encoding : options.encodings) {
+            desc.encoding = encoding;
+            LightPass* rawPass = nullptr;
+            if (createLightPass(context.get(), desc, &rawPass) != Result::Success) {
+                std::fprintf(stderr, "error: createLightPass failed for %u leaves (encoding %u)\n", foliage.leafCount,
+                             uint32_t(encoding));
+                return 1;
+            }
+            passes.emplace_back(rawPass);
+            DirectionalLight light;
+            std::memcpy(light.direction, options.light, sizeof light.direction);
+            if (setLight(rawPass, light) != Result::Success) return 1;
         }
-        bench::LightPassPtr pass(rawPass);
-        DirectionalLight light;
-        std::memcpy(light.direction, options.light, sizeof light.direction);
-        if (setLight(pass.get(), light) != Result::Success) return 1;
+        desc.encoding = options.encodings.front();
+        bench::LightPassPtr& pass = passes.front();
         HostPasses hostPasses(*host, foliage, options.masks);
 
         for (uint32_t size : options.sizes) {
-            if (resizeLightMap(pass.get(), size, size) != Result::Success) return 1;
+            for (bench::LightPassPtr& p : passes)
+                if (resizeLightMap(p.get(), size, size) != Result::Success) return 1;
             hostPasses.setMapSize(size);
             const LightMapInfo info = lightMapInfo(pass.get());
-
-            auto runCanopy = [&]() { return timeLightPass(*host, pass.get(), consumer); };
+            std::vector<std::vector<double>> encodingNs(passes.size());
+            // Canopy's passes in every encoding, the order rotating with the repetition.
+            auto runEncodings = [&](uint32_t rep) {
+                for (size_t k = 0; k < passes.size(); ++k) {
+                    const size_t e = (k + rep) % passes.size();
+                    encodingNs[e].push_back(timeLightPass(*host, passes[e].get(), consumer));
+                }
+            };
             std::vector<const RasterConfig*> configs{&kDepthPass};
             if (options.variants)
                 for (const RasterConfig& v : kVariants) configs.push_back(&v);
 
             // Warm-up: the JIT happens at the first draw of each pipeline (and the upload).
             for (uint32_t w = 0; w < options.warmup; ++w) {
-                runCanopy();
+                runEncodings(w);
                 for (const RasterConfig* c : configs) hostPasses.run(*c, info.worldToLight, opacity);
             }
-            std::vector<double> canopyNs;
+            for (auto& ns : encodingNs) ns.clear();
             std::vector<std::vector<double>> hostNs(configs.size());
             for (uint32_t rep = 0; rep < options.reps; ++rep) {
                 // Interleaved, order alternating, so drift (thermal, other load) hits both alike.
                 const bool canopyFirst = rep % 2 == 0;
-                if (canopyFirst) canopyNs.push_back(runCanopy());
+                if (canopyFirst) runEncodings(rep);
                 for (size_t c = 0; c < configs.size(); ++c)
                     hostNs[c].push_back(hostPasses.run(*configs[c], info.worldToLight, opacity));
-                if (!canopyFirst) canopyNs.push_back(runCanopy());
+                if (!canopyFirst) runEncodings(rep);
             }
+            const std::vector<double>& canopyNs = encodingNs.front();
             bool ok = true;
-            for (double t : canopyNs) ok = ok && t > 0;
+            for (const auto& ns : encodingNs)
+                for (double t : ns) ok = ok && t > 0;
             for (auto& v : hostNs)
                 for (double t : v) ok = ok && t > 0;
             if (!ok) {
@@ -698,6 +754,12 @@ int main(int argc, char** argv) {
                     std::printf("light_pass_memory leaves=%u map=%u bytes=%llu\n", foliage.leafCount, size,
                                 (unsigned long long)memory.totalBytes);
             }
+            static const char* const kEncodingNames[] = {"rgba32f", "rgba16f", "unorm16", "stencil"};
+            for (size_t e = 0; e < passes.size() && options.encodings.size() > 1; ++e)
+                std::printf("encoding leaves=%u map=%u name=%s light_pass_ms=%.3f vs_depth_pass=%.3f vs_first=%.3f\n",
+                            foliage.leafCount, size, kEncodingNames[uint32_t(options.encodings[e])],
+                            bench::median(encodingNs[e]) * 1e-6, bench::medianOfPairedRatios(encodingNs[e], hostNs[0]),
+                            bench::medianOfPairedRatios(encodingNs[e], encodingNs[0]));
             for (size_t c = 1; c < configs.size(); ++c) {
                 const double ms = bench::median(hostNs[c]) * 1e-6;
                 std::printf("variant leaves=%u map=%u name=%s ms=%.3f vs_depth_pass=%.3f\n", foliage.leafCount, size,

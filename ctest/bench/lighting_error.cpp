@@ -70,7 +70,23 @@ struct Options {
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
     bool markdown = false;
     LightMapFit fit = LightMapFit::Bounds;
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
+    bool mixedTransparency = false;  // per-leaf transparencies spread over [0.1, 0.6] instead of 0.3
 };
+
+struct EncodingName {
+    const char* name;
+    LightMapEncoding encoding;
+};
+constexpr EncodingName kEncodings[] = {{"rgba32f", LightMapEncoding::Rgba32f},
+                                       {"rgba16f", LightMapEncoding::Rgba16f},
+                                       {"unorm16", LightMapEncoding::Rgba16Unorm},
+                                       {"stencil", LightMapEncoding::Rg32fStencil}};
+const char* encodingName(LightMapEncoding e) {
+    for (const EncodingName& n : kEncodings)
+        if (n.encoding == e) return n.name;
+    return "?";
+}
 
 bool parseCrowns(const std::string& text, std::vector<const CrownShape*>* out) {
     out->clear();
@@ -103,9 +119,12 @@ bool parseArgs(int argc, char** argv, Options* o) {
             std::printf(
                 "usage: canopy_lighting_error [--crowns ball,flat,tall] [--leaves N] [--sizes 256,512,1024,2048]\n"
                 "                             [--points-per-leaf 2] [--wood-points 2000] [--reps 5] [--light x,y,z]\n"
-                "                             [--fit bounds|foliage] [--markdown]\n"
+                "                             [--fit bounds|foliage] [--encoding rgba32f|rgba16f|unorm16|stencil]\n"
+                "                             [--mixed-transparency] [--markdown]\n"
                 "  --crowns  crown shapes of the procedural tree (ball = the default tree; default: ball)\n"
-                "  --fit     what the light projection is fitted to (LightPassDesc::fit; default bounds)\n");
+                "  --fit     what the light projection is fitted to (LightPassDesc::fit; default bounds)\n"
+                "  --encoding  the light map's encoding (LightPassDesc::encoding; default rgba32f)\n"
+                "  --mixed-transparency  each leaf's transparency drawn from [0.1, 0.6] (fixed seed) instead of 0.3\n");
             std::exit(0);
         } else if (a == "--crowns") {
             if (!needValue() || !parseCrowns(argv[++i], &o->crowns)) return false;
@@ -147,6 +166,18 @@ bool parseArgs(int argc, char** argv, Options* o) {
                 std::fprintf(stderr, "error: --fit: '%s' is not bounds or foliage\n", fit.c_str());
                 return false;
             }
+        } else if (a == "--encoding") {
+            if (!needValue()) return false;
+            const std::string name = argv[++i];
+            bool found = false;
+            for (const EncodingName& n : kEncodings)
+                if (name == n.name) o->encoding = n.encoding, found = true;
+            if (!found) {
+                std::fprintf(stderr, "error: --encoding: '%s' is not rgba32f, rgba16f, unorm16 or stencil\n", name.c_str());
+                return false;
+            }
+        } else if (a == "--mixed-transparency") {
+            o->mixedTransparency = true;
         } else if (a == "--markdown") {
             o->markdown = true;
         } else {
@@ -158,7 +189,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
 }
 
 // The procedural tree of a crown shape, foliage packed for the light pass (as bench::makeTree).
-bench::Foliage makeCrownTree(const CrownShape& crown, uint32_t leafCount) {
+bench::Foliage makeCrownTree(const CrownShape& crown, uint32_t leafCount, bool mixedTransparency) {
     scene::ProceduralTreeParams params;
     if (leafCount > 0) params.leafCount = leafCount;
     params.height = crown.height;
@@ -168,6 +199,14 @@ bench::Foliage makeCrownTree(const CrownShape& crown, uint32_t leafCount) {
     bench::Foliage f;
     f.scene = scene::makeProceduralTree(params);
     f.geometry = scene::buildCanopyGeometry(f.scene, /*includeOccluders*/ false);
+    if (mixedTransparency) {
+        // The same fixed LCG as the sample points: the same transparencies on every run.
+        uint64_t state = 0x9e3779b97f4a7c15ull;
+        for (float& t : f.geometry.leafTransparency) {
+            state = state * 6364136223846793005ull + 1442695040888963407ull;
+            t = float(0.1 + 0.5 * (double(state >> 11) * (1.0 / 9007199254740992.0)));
+        }
+    }
     f.leafCount = f.geometry.leafCount;
     f.triangleCount = uint32_t(f.geometry.indices.size() / 3);
     return f;
@@ -373,21 +412,23 @@ double rayExactTransmittance(const SamplePoint& p, bool receiver) {
     const double a = std::max(p.alpha, 1e-6);
     return a < 1.0 ? std::pow(a, p.rayWeight * f / (1.0 - a)) : std::exp(-p.rayWeight * f);
 }
-double rayExactStepped(const SamplePoint& p, bool receiver) {
+// The others are represented by the scene's mean transparency (as the shader's stepped call).
+double rayExactStepped(const SamplePoint& p, bool receiver, double sceneAlpha) {
     if (!(p.rayWeight > 0)) return 1.0;
-    const double a = std::max(p.alpha, 1e-6), o = std::max(1.0 - a, 1e-6), w = p.rayWeight;
+    const double a = std::max(sceneAlpha, 1e-6), o = std::max(1.0 - a, 1e-6), w = p.rayWeight;
+    const double own = std::max(1.0 - std::max(p.alpha, 1e-6), 1e-6);
     const double t = p.rayFar > p.rayNear ? (0.0 - p.rayNear) / (p.rayFar - p.rayNear) : 0.0;
     // Whole leaves between the ends, pulled towards the nearer whole count (floor + smoothstep).
-    auto between = [&](double ends) {
-        const double k = std::max(w - ends * o, 0.0) / o * t, whole = std::floor(k), f = k - whole;
+    auto between = [&](double weightBetween) {
+        const double k = std::max(weightBetween, 0.0) / o * t, whole = std::floor(k), f = k - whole;
         return o * (1.0 + whole + f * f * (3.0 - 2.0 * f));
     };
     double front = 0.0;
     if (receiver) {
-        front = !(0.0 > p.rayNear) ? 0.0 : 0.0 >= p.rayFar ? w : std::min(between(2.0), w);
+        front = !(0.0 > p.rayNear) ? 0.0 : 0.0 >= p.rayFar ? w : std::min(between(w - 2.0 * o), w);
     } else {
-        const double others = std::max(w - o, 0.0);
-        front = !(0.0 > p.rayNear) ? 0.0 : 0.0 >= p.rayFar ? others : std::min(between(3.0), others);
+        const double others = std::max(w - own, 0.0);
+        front = !(0.0 > p.rayNear) ? 0.0 : 0.0 >= p.rayFar ? others : std::min(between(others - 2.0 * o), others);
     }
     return std::exp(front * (a < 1.0 ? std::log(a) / o : -1.0));
 }
@@ -401,7 +442,13 @@ public:
         : host_(h),
           count_(uint32_t(points.size())),
           kernel_(h, lighting_error_comp, sizeof lighting_error_comp, /*storageBuffers=*/2, /*sampledImage=*/true,
-                  sizeof(Push)) {
+                  sizeof(Push), /*sampledImageCount=*/2) {
+        // The count binding needs an image for the RGBA encodings too: a 1x1 zero stencil.
+        const uint8_t zero = 0;
+        standIn_ = h.createImage(VK_FORMAT_S8_UINT, {1, 1}, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                                 VK_IMAGE_ASPECT_STENCIL_BIT);
+        test::uploadImage(h, standIn_.image, {1, 1}, &zero, 1, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                          VK_IMAGE_ASPECT_STENCIL_BIT);
         pointBuffer_ = h.createBuffer(points.size() * 32, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
         resultBuffer_ = h.createBuffer(points.size() * kResultFloats * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
         float* dst = static_cast<float*>(pointBuffer_.mapped);
@@ -415,15 +462,22 @@ public:
     ~Evaluator() {
         host_.destroy(pointBuffer_);
         host_.destroy(resultBuffer_);
+        host_.destroy(standIn_);
     }
 
     // Points the set at the current light map (its handles change with resizeLightMap).
     void bind(const LightMapInfo& info, float sceneAlpha) {
-        const VkDescriptorImageInfo image{info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-        kernel_.bind({pointBuffer_.buffer, resultBuffer_.buffer}, &image);
+        const bool stencil = info.encoding == LightMapEncoding::Rg32fStencil;
+        const VkDescriptorImageInfo images[2] = {
+            {info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+            {info.sampler, stencil ? info.countView : standIn_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL}};
+        kernel_.bind({pointBuffer_.buffer, resultBuffer_.buffer}, images);
         std::memcpy(push_.m, info.worldToLight, sizeof push_.m);
         push_.count[0] = count_;
+        push_.count[1] = stencil ? 1u : 0u;
+        push_.count[2] = uint32_t(info.encoding);
         push_.receivers[0] = sceneAlpha;
+        push_.receivers[1] = info.countScale;
     }
 
     // Results are read on the host after the fence (the kernel makes them visible to it).
@@ -440,6 +494,7 @@ private:
     uint32_t count_;
     test::ComputeKernel kernel_;
     host::HostBuffer pointBuffer_, resultBuffer_;
+    host::HostImage standIn_{};
     Push push_{};
 };
 
@@ -507,7 +562,7 @@ void printRayExact(const char* crown, const PointSet& ps) {
             std::vector<double> errors;
             for (size_t i = begin; i < end; ++i) {
                 const SamplePoint& p = ps.points[i];
-                const double v = model == 0 ? rayExactTransmittance(p, set > 0) : rayExactStepped(p, set > 0);
+                const double v = model == 0 ? rayExactTransmittance(p, set > 0) : rayExactStepped(p, set > 0, ps.sceneAlpha);
                 errors.push_back(std::abs(v - p.exactTransmittance));
             }
             const ErrorStats e = statsOf(errors);
@@ -574,7 +629,7 @@ Row errorsAt(const char* crown, uint32_t size, double ms, const PointSet& ps, co
 // One crown: its tree, points and exact answers, the light pass at every size, the evaluation.
 bool measureCrown(host::VulkanHost& host, Context* context, const Options& options, const CrownShape& crown,
                   std::vector<Row>* rows) {
-    const bench::Foliage foliage = makeCrownTree(crown, options.leaves);
+    const bench::Foliage foliage = makeCrownTree(crown, options.leaves, options.mixedTransparency);
     const glm::dvec3 lightDirection = glm::normalize(glm::dvec3(options.light[0], options.light[1], options.light[2]));
     const PointSet ps = makePoints(foliage, options, lightDirection);
     double meanExact = 0, meanT = 0;
@@ -587,10 +642,12 @@ bool measureCrown(host::VulkanHost& host, Context* context, const Options& optio
     meanExact /= double(std::max<size_t>(ps.leafEnd, 1));
     meanT /= double(std::max<size_t>(ps.leafEnd, 1));
     std::printf("crown=%s tree leaves=%u triangles=%u crown_radii=(%g, %g, %g) light=(%g, %g, %g) samples=%zu (centre + %u "
-                "random per leaf)\n",
+                "random per leaf) encoding=%s fit=%s transparency=%s\n",
                 crown.name, foliage.leafCount, foliage.triangleCount, double(crown.radius),
                 double(crown.halfHeight > 0 ? crown.halfHeight : 0.35f * crown.height), double(crown.radius),
-                lightDirection.x, lightDirection.y, lightDirection.z, ps.leafEnd, options.pointsPerLeaf);
+                lightDirection.x, lightDirection.y, lightDirection.z, ps.leafEnd, options.pointsPerLeaf,
+                encodingName(options.encoding), options.fit == LightMapFit::Foliage ? "foliage" : "bounds",
+                options.mixedTransparency ? "mixed(0.1..0.6)" : "0.3");
     std::printf("crown=%s receiver_points ground=%zu ground_grid=%ux%u wood=%zu scene_alpha=%.3f (ground: y = 0 under the "
                 "crown; wood: trunk and branches)\n",
                 crown.name, ps.groundEnd - ps.leafEnd, kGroundGrid, kGroundGrid, ps.points.size() - ps.groundEnd,
@@ -604,6 +661,7 @@ bool measureCrown(host::VulkanHost& host, Context* context, const Options& optio
     desc.masks = foliage.geometry.masks();
     desc.width = desc.height = options.sizes.front();
     desc.fit = options.fit;
+    desc.encoding = options.encoding;
     LightPass* rawPass = nullptr;
     if (createLightPass(context, desc, &rawPass) != Result::Success) {
         std::fprintf(stderr, "error: createLightPass failed\n");

@@ -32,6 +32,15 @@ run_and_check(canopy_bench_light_masks
 run_and_check(canopy_bench_light_init_clear
   COMMAND ${BENCH} --leaves 100 --sizes 64 --reps 1 --warmup 0 --init clear
   EXPECT "tree leaves=100 triangles=200 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n")
+run_and_check(canopy_bench_light_encodings
+  COMMAND ${BENCH} --leaves 200 --sizes 64 --reps 2 --warmup 1 --encodings rgba32f,rgba16f,unorm16,stencil --fit foliage
+  EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n"
+         "encoding leaves=200 map=64 name=rgba16f light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n"
+         "encoding leaves=200 map=64 name=stencil light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n")
+run_and_check(canopy_lighting_error_encodings
+  COMMAND ${ERROR_TOOL} --leaves 200 --sizes 64 --points-per-leaf 0 --wood-points 50 --reps 1 --encoding stencil --mixed-transparency
+  EXPECT "encoding=stencil fit=bounds transparency=mixed"
+         "crown=ball map=64 light_pass_ms=${num} model=stepped ")
 run_and_check(canopy_bench_light_growth
   COMMAND ${BENCH} --growth --leaves 100,1000 --sizes 64 --reps 2 --warmup 1
   EXPECT "growth_time leaves=100 map=64 light_pass_ms=${num}\n"
@@ -53,6 +62,10 @@ run_and_check(canopy_lighting_error_crowns
          "crown=tall map=64 receivers=ground points=4096 "
          "crown=tall ray_exact model=transmittance set=wood light_mae=${num} ")
 # Bad input is refused with a message naming the argument.
+execute_process(COMMAND ${BENCH} --encodings rgb8 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(rc EQUAL 0 OR NOT err MATCHES "--encodings")
+  message(FATAL_ERROR "canopy_bench_light --encodings rgb8 was not refused by name: rc ${rc}, '${err}'")
+endif()
 execute_process(COMMAND ${ERROR_TOOL} --crowns round RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
 if(rc EQUAL 0 OR NOT err MATCHES "--crowns")
   message(FATAL_ERROR "canopy_lighting_error --crowns round was not refused by name: rc ${rc}, '${err}'")

@@ -10,12 +10,18 @@ struct EvalCase {
     vec4 a;
     vec4 b;
     vec4 c;
-    uvec4 op;  // x = which function, y = flag (inside / frontFacing)
+    uvec4 op;  // x = which function, y = flag (inside / frontFacing), z = variant
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Cases { EvalCase cases[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer Results { vec4 results[]; };  // 2 per case
 layout(set = 0, binding = 2) uniform sampler2D testLightMap;
+// The same texels in the other encodings (ctest/gpu_helpers.cpp): RGBA16F, R16G16B16A16_UNORM,
+// RG32F + the count in an S8_UINT stencil image.
+layout(set = 0, binding = 3) uniform sampler2D testLightMapHalf;
+layout(set = 0, binding = 4) uniform sampler2D testLightMapUnorm;
+layout(set = 0, binding = 5) uniform sampler2D testLightMapRg;
+layout(set = 0, binding = 6) uniform usampler2D testLightMapStencil;
 
 layout(push_constant) uniform Push {
     mat4 worldToLight;
@@ -55,11 +61,25 @@ void main() {
         }
         case 9u: r0.x = canopyIsEmpty(sampleFrom(e)) ? 1.0 : 0.0; break;
         case 10u: r0.xy = canopyLeafDepthAtTexelCentre(testLightMap, pc.worldToLight, e.a.xyz, e.b.xyz); break;
-        case 11u: r0.x = canopySteppedLeafFront(sampleFrom(e), e.b.xy, e.b.z); break;
+        case 11u: r0.x = e.op.z != 0u ? canopySteppedLeafFront(sampleFrom(e), e.b.xy, e.b.z, e.b.w)
+                                      : canopySteppedLeafFront(sampleFrom(e), e.b.xy, e.b.z); break;
         case 12u: r0.x = canopyLeafTransmittanceStepped(sampleFrom(e), e.b.xy, e.b.z); break;
         case 13u: r0.x = canopySteppedReceiverFront(sampleFrom(e), e.a.w, e.b.x); break;
         case 14u: r0.x = canopyReceiverVisibilityStepped(sampleFrom(e), e.b.x); break;
         case 15u: r0.x = canopySmoothWholeLeaves(e.a.x); break;
+        case 16u:
+        case 17u: {
+            const uint map = uint(e.a.w);
+            const CanopyLightSample s =
+                e.op.x == 17u ? canopyFetchLightMapStencil(testLightMapRg, testLightMapStencil, pc.worldToLight, e.a.xyz, e.b.x)
+                : map == 1u   ? canopyFetchLightMapScaled(testLightMapHalf, pc.worldToLight, e.a.xyz, e.b.x)
+                : map == 2u   ? canopyFetchLightMapScaled(testLightMapUnorm, pc.worldToLight, e.a.xyz, e.b.x)
+                              : canopyFetchLightMapScaled(testLightMap, pc.worldToLight, e.a.xyz, e.b.x);
+            r0 = vec4(s.zNear, s.zFar, s.count, s.zFragment);
+            r1.x = s.inside ? 1.0 : 0.0;
+            r1.y = canopyIsEmpty(s) ? 1.0 : 0.0;
+            break;
+        }
         default: r0 = vec4(-12345.0); break;
     }
     results[2u * i] = r0;

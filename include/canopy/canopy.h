@@ -206,6 +206,19 @@ enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
 //            projected per setLight): the map spans the foliage itself, at most one grid cell wider.
 enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
 
+// How the light map stores Zn, Zf and the count (canopy_layouts.h; docs/lighting.md, "Encodings").
+// Every encoding is the same one raster pass with blend ops; canopy_lighting.glsl decodes each.
+//   Rgba32f:      RGBA32F, R = Zn, G = 1 - Zf (blend MIN), A = W = sum of leaf opacity (ADD). 16 bytes.
+//   Rgba16f:      the same in RGBA16F: depths to 2^-12 (half a half-float step near 1), the count a
+//                 half-float sum (whole weights exact to 2048). 8 bytes.
+//   Rgba16Unorm:  R16G16B16A16_UNORM over the fitted depth range: depths to 1/131070; A = W / 255, so the
+//                 count clamps at 255 (weighted) leaves and each weight is rounded to 1/257. 8 bytes.
+//   Rg32fStencil: RG32F (Zn, 1 - Zf) plus a stencil image (S8_UINT where the device samples it) that
+//                 every leaf fragment increments (INCREMENT_AND_CLAMP, no depth test): the unweighted
+//                 count N, clamped at 255; W = N * LightMapInfo::countScale (the foliage's mean opacity,
+//                 exact when all leaves share one transparency). 9 bytes; the shader reads two images.
+enum class LightMapEncoding : uint32_t { Rgba32f = 0, Rgba16f = 1, Rgba16Unorm = 2, Rg32fStencil = 3 };
+
 struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
     AlphaMaskDesc masks;
@@ -220,6 +233,7 @@ struct LightPassDesc {
     bool reuseUnchangedMap = false;
     LightMapInit init = LightMapInit::Auto;
     LightMapFit fit = LightMapFit::Bounds;
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 
 struct DirectionalLight {
@@ -235,6 +249,16 @@ struct LightMapInfo {
     VkExtent2D extent;
     float worldToLight[16];    // column-major; world -> light clip space: x,y in [-1,1] span the map, z in [0,1]
     float lightDirection[3];
+    LightMapEncoding encoding;
+    VkFormat format;           // the format of `image` (R32G32B32A32_SFLOAT for Rgba32f, ...)
+    // W = the stored count x countScale: 1 (Rgba32f, Rgba16f), 255 (Rgba16Unorm), the foliage's mean
+    // opacity (Rg32fStencil). canopy_lighting.glsl's fetch functions take it.
+    float countScale;
+    // Rg32fStencil: the stencil image holding N and its stencil-aspect view (bind as a usampler2D with
+    // `sampler`, same layout as `view`); VK_NULL_HANDLE for the other encodings.
+    VkImage countImage;
+    VkImageView countView;
+    VkFormat countFormat;      // the stencil format chosen (S8_UINT where sampled), or UNDEFINED
 };
 
 struct LightPass;
@@ -252,8 +276,9 @@ Result setLight(LightPass* pass, const DirectionalLight& light) noexcept;
 // are destroyed. The new map starts UNDEFINED; LightMapInfo's handles change.
 Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept;
 // Records the geometry upload (first call only) and the one raster pass writing
-// R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the RGBA32F map,
-// then leaves the map in `consumer` (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
+// R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the map (or, for
+// Rg32fStencil, RG and the stencil count), then leaves the map -- and the count image -- in `consumer`
+// (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
 // The next call starts from that consumer state (the map's usage includes TRANSFER_SRC for readback).
 Result recordLightPass(LightPass* pass, VkCommandBuffer commandBuffer, const ImageState& consumer) noexcept;
 LightMapInfo lightMapInfo(const LightPass* pass) noexcept;

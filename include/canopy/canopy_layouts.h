@@ -43,12 +43,19 @@ CANOPY_CONST(uint, kMaskNone, 0xFFFFFFFFu)
 CANOPY_CONST(uint, kIdNoLeaf, 0u)
 CANOPY_CONST(uint, kCubeFaces, 6u)
 
-// ---- light map encoding (RGBA32F, one raster pass with blend ops) ----
-// colour blend op MIN on RG: R = z, G = 1 - z; B is not written (write mask R|G|A, stays at its
-// clear value 1: one channel less to blend, see docs/lighting.md);
-// alpha blend op ADD on A: the opacity-weighted leaf count. Clear = (1, 1, 1, 0): an empty texel
-// decodes to Zn = 1 > Zf = 0.
-// Decoded: Zn = R, Zf = 1 - G, count = A.
+// ---- light map encodings (LightMapEncoding; one raster pass with blend ops) ----
+// Rgba32f / Rgba16f / Rgba16Unorm: colour blend op MIN on RG: R = z, G = 1 - z; B is not written
+// (write mask R|G|A, stays at its clear value 1: one channel less to blend, see docs/lighting.md);
+// alpha blend op ADD on A: the opacity-weighted leaf count, divided by kLightMapUnormCountRange for
+// Rgba16Unorm (UNORM clamps at 1). Clear = (1, 1, 1, 0): an empty texel decodes to Zn = 1 > Zf = 0.
+// Rg32fStencil: RG as above (clear (1, 1)); the stencil image counts the leaf fragments
+// (INCREMENT_AND_CLAMP from 0, at most 255).
+// Decoded: Zn = R, Zf = 1 - G, count = A x countScale (or stencil x countScale); LightMapInfo::countScale.
+CANOPY_CONST(uint, kLightMapRgba32f, 0u)
+CANOPY_CONST(uint, kLightMapRgba16f, 1u)
+CANOPY_CONST(uint, kLightMapRgba16Unorm, 2u)
+CANOPY_CONST(uint, kLightMapRg32fStencil, 3u)
+CANOPY_CONST(float, kLightMapUnormCountRange, 255.0)  // Rgba16Unorm: A = W / 255 (255 x 257 = 65535: whole weights exact)
 
 // ---- descriptor bindings (set 0) ----
 CANOPY_CONST(uint, kBindingAlphaMasks, 0u)     // sampler2DArray, bake + light pass fragment shaders
@@ -61,6 +68,7 @@ CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x 
 CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation along a row
 CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves by opacity (false: all opaque)
 CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that writes the empty texel over the whole map
+CANOPY_CONST(uint, kSpecLightMapEncoding, 5u)  // uint: light pass encoding (kLightMapRgba32f ...)
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {

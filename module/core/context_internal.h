@@ -123,6 +123,8 @@ struct RasterPipelineDesc {
     VkFormat colorFormat = VK_FORMAT_UNDEFINED;
     VkPipelineColorBlendAttachmentState blend{};
     VkFormat depthFormat = VK_FORMAT_UNDEFINED;             // set: depth test LESS with writes
+    VkFormat stencilFormat = VK_FORMAT_UNDEFINED;           // the stencil attachment's format (no depth test)
+    bool stencilIncrement = false;                          // stencil op INCREMENT_AND_CLAMP on every fragment
 };
 Result createRasterPipeline(const Context* context, const RasterPipelineDesc& desc, VkPipeline* out) noexcept;
 

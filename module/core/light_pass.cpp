@@ -66,13 +66,80 @@ struct LightPass {
     uint64_t rasterCount = 0;
     LightMapFit fit = LightMapFit::Bounds;
     FoliageOutline outline;  // filled for LightMapFit::Foliage
+
+    // The encoding (LightMapEncoding, canopy_layouts.h): the colour target's format and, for
+    // Rg32fStencil, the stencil image that counts the leaves.
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
+    VkFormat colourFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+    VkFormat stencilFormat = VK_FORMAT_UNDEFINED;
+    Image countMap;           // Rg32fStencil only
+    float countScale = 1.f;   // LightMapInfo::countScale
 };
 
 namespace {
 
-constexpr VkFormat kLightMapFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 constexpr VkImageUsageFlags kLightMapUsage =
     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+constexpr VkImageUsageFlags kCountMapUsage =
+    VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+
+VkFormat colourFormatOf(LightMapEncoding encoding) {
+    switch (encoding) {
+        case LightMapEncoding::Rgba16f: return VK_FORMAT_R16G16B16A16_SFLOAT;
+        case LightMapEncoding::Rgba16Unorm: return VK_FORMAT_R16G16B16A16_UNORM;
+        case LightMapEncoding::Rg32fStencil: return VK_FORMAT_R32G32_SFLOAT;
+        default: return VK_FORMAT_R32G32B32A32_SFLOAT;
+    }
+}
+
+const char* encodingName(LightMapEncoding encoding) {
+    switch (encoding) {
+        case LightMapEncoding::Rgba16f: return "Rgba16f";
+        case LightMapEncoding::Rgba16Unorm: return "Rgba16Unorm";
+        case LightMapEncoding::Rg32fStencil: return "Rg32fStencil";
+        default: return "Rgba32f";
+    }
+}
+
+bool hasFeatures(const Context* context, VkFormat format, VkFormatFeatureFlags features) {
+    VkFormatProperties properties{};
+    context->instance.getPhysicalDeviceFormatProperties(context->desc.physicalDevice, format, &properties);
+    return (properties.optimalTilingFeatures & features) == features;
+}
+
+// The formats an encoding needs on this device: the colour target (blendable, sampled) and, for
+// Rg32fStencil, the first stencil format that is a depth/stencil attachment and can be sampled.
+Result chooseFormats(const Context* context, LightMapEncoding encoding, VkFormat* colour, VkFormat* stencil) {
+    *colour = colourFormatOf(encoding);
+    *stencil = VK_FORMAT_UNDEFINED;
+    const VkFormatFeatureFlags colourNeeds = VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BLEND_BIT | VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT |
+                                             VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
+    if (!hasFeatures(context, *colour, colourNeeds)) {
+        context->message(MessageSeverity::Error,
+                         "LightPassDesc.encoding %s: format %d lacks colour-attachment blend, sampling or transfer-source support",
+                         encodingName(encoding), int(*colour));
+        return Result::Unsupported;
+    }
+    if (encoding != LightMapEncoding::Rg32fStencil) return Result::Success;
+    const VkFormatFeatureFlags stencilNeeds = VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT |
+                                              VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT | VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
+    for (VkFormat candidate : {VK_FORMAT_S8_UINT, VK_FORMAT_D24_UNORM_S8_UINT, VK_FORMAT_D32_SFLOAT_S8_UINT})
+        if (hasFeatures(context, candidate, stencilNeeds)) {
+            *stencil = candidate;
+            return Result::Success;
+        }
+    context->message(MessageSeverity::Error,
+                     "LightPassDesc.encoding Rg32fStencil: no stencil format (S8_UINT, D24_UNORM_S8_UINT, D32_SFLOAT_S8_UINT) "
+                     "is a sampled depth/stencil attachment on this device");
+    return Result::Unsupported;
+}
+
+// Barriers on the count image name every aspect of its format (a combined depth/stencil image
+// cannot be transitioned one aspect at a time without separateDepthStencilLayouts).
+VkImageAspectFlags countBarrierAspect(VkFormat stencilFormat) {
+    return stencilFormat == VK_FORMAT_S8_UINT ? VkImageAspectFlags(VK_IMAGE_ASPECT_STENCIL_BIT)
+                                              : VkImageAspectFlags(VK_IMAGE_ASPECT_DEPTH_BIT | VK_IMAGE_ASPECT_STENCIL_BIT);
+}
 // The fit keeps one whole texel of margin on each side (see fitLightProjection): below this the
 // map would be mostly margin.
 constexpr uint32_t kMinMapSize = 8;
@@ -199,8 +266,13 @@ bool fitLightProjection(const LightPass* pass, const glm::dvec3& direction, uint
 Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
     pass->mapState = {};
     pass->mapStale = true;
-    return createImage(pass->context, kLightMapFormat, {width, height}, 1, kLightMapUsage, VK_IMAGE_ASPECT_COLOR_BIT,
-                       "light_pass.light_map", &pass->lightMap);
+    Result r = createImage(pass->context, pass->colourFormat, {width, height}, 1, kLightMapUsage, VK_IMAGE_ASPECT_COLOR_BIT,
+                           "light_pass.light_map", &pass->lightMap);
+    // The view of the count image is its stencil aspect: what a usampler2D reads and the attachment writes.
+    if (r == Result::Success && pass->stencilFormat != VK_FORMAT_UNDEFINED)
+        r = createImage(pass->context, pass->stencilFormat, {width, height}, 1, kCountMapUsage, VK_IMAGE_ASPECT_STENCIL_BIT,
+                        "light_pass.count_stencil", &pass->countMap);
+    return r;
 }
 
 Result refit(LightPass* pass) {
@@ -245,12 +317,13 @@ Result createPipeline(LightPass* pass) {
     r = createShaderModule(context, light_pass_vert, "light_pass.vert", &vertexModule);
     if (r == Result::Success) r = createShaderModule(context, light_pass_frag, "light_pass.frag", &fragmentModule);
 
-    VkBool32 specValues[3] = {pass->geometry.hasMasks ? VK_TRUE : VK_FALSE, pass->countWeighting ? VK_TRUE : VK_FALSE,
-                              VK_FALSE};
-    const VkSpecializationMapEntry specEntries[3] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
-                                                     {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)},
-                                                     {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)}};
-    const VkSpecializationInfo spec{3, specEntries, sizeof specValues, specValues};
+    uint32_t specValues[4] = {pass->geometry.hasMasks ? VK_TRUE : VK_FALSE, pass->countWeighting ? VK_TRUE : VK_FALSE,
+                              VK_FALSE, uint32_t(pass->encoding)};
+    const VkSpecializationMapEntry specEntries[4] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                                     {layout::kSpecCountWeighting, 4, sizeof(VkBool32)},
+                                                     {layout::kSpecLightMapInitDraw, 8, sizeof(VkBool32)},
+                                                     {layout::kSpecLightMapEncoding, 12, sizeof(uint32_t)}};
+    const VkSpecializationInfo spec{4, specEntries, sizeof specValues, specValues};
 
     // The leaf id is not read by this pass. The opacity stays described even for opaque
     // foliage: the SPIR-V interface still declares the input (one shader, specialised), and
@@ -266,7 +339,10 @@ Result createPipeline(LightPass* pass) {
     desc.fragmentShader = fragmentModule;
     desc.specialization = &spec;
     desc.attributes = attributes;
-    desc.colorFormat = kLightMapFormat;
+    desc.colorFormat = pass->colourFormat;
+    desc.stencilFormat = pass->stencilFormat;
+    // Rg32fStencil: every leaf fragment increments its texel's stencil (clamped at 255), no test.
+    desc.stencilIncrement = pass->stencilFormat != VK_FORMAT_UNDEFINED;
     // MIN ignores the factors; ADD with ONE/ONE sums the opacities.
     desc.blend.blendEnable = VK_TRUE;
     desc.blend.srcColorBlendFactor = VK_BLEND_FACTOR_ONE;
@@ -277,13 +353,15 @@ Result createPipeline(LightPass* pass) {
     desc.blend.alphaBlendOp = VK_BLEND_OP_ADD;
     // B is not written: it carries nothing (it stays at its initial value 1), and on lavapipe the
     // blend cost grows with the channels written -- skipping it made the pass ~19% faster
-    // (canopy_bench_light --variants, docs/lighting.md).
-    desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_A_BIT;
+    // (canopy_bench_light --variants, docs/lighting.md). Rg32fStencil has no A: the stencil counts.
+    desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
+                                (pass->stencilFormat == VK_FORMAT_UNDEFINED ? VK_COLOR_COMPONENT_A_BIT : 0);
     if (r == Result::Success) r = createRasterPipeline(context, desc, &pass->pipeline);
     if (r == Result::Success && pass->initByDraw) {
         // The initialising draw: same shaders specialised, no blending, every channel written.
         specValues[2] = VK_TRUE;
         desc.name = "light map initialising pipeline";
+        desc.stencilIncrement = false;  // the stencil is cleared by its load op
         desc.blend = {};
         desc.blend.colorWriteMask =
             VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
@@ -292,6 +370,15 @@ Result createPipeline(LightPass* pass) {
     if (vertexModule) context->vk.vkDestroyShaderModule(device, vertexModule, context->allocator());
     if (fragmentModule) context->vk.vkDestroyShaderModule(device, fragmentModule, context->allocator());
     return r;
+}
+
+// The mean of 1 - transparency over the leaves (1 without transparencies): the weight a stencil-
+// counted leaf stands for (Rg32fStencil).
+float meanOpacity(const GeometryDesc& geometry) {
+    if (!geometry.leafTransparency || geometry.leafCount == 0) return 1.f;
+    double sum = 0.0;
+    for (uint32_t i = 0; i < geometry.leafCount; ++i) sum += 1.0 - std::clamp(double(geometry.leafTransparency[i]), 0.0, 1.0);
+    return float(sum / double(geometry.leafCount));
 }
 
 // True when some leaf drawn by the pass has transparency > 0 (its count weight differs from 1).
@@ -307,6 +394,11 @@ Result checkDesc(const Context* context, const LightPassDesc& desc) {
     if (r != Result::Success) return r;
     if (desc.masks.alpha && !(desc.masks.cutoff >= 0.f && desc.masks.cutoff <= 1.f)) {
         context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
+        return Result::InvalidArgument;
+    }
+    if (uint32_t(desc.encoding) > uint32_t(LightMapEncoding::Rg32fStencil)) {
+        context->message(MessageSeverity::Error, "LightPassDesc.encoding %u is not a LightMapEncoding value",
+                         uint32_t(desc.encoding));
         return Result::InvalidArgument;
     }
     if (uint32_t(desc.fit) > uint32_t(LightMapFit::Foliage)) {
@@ -329,8 +421,14 @@ Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryR
     if (r != Result::Success) return r;
     r = queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", outReport);
     if (r != Result::Success) return r;
+    VkFormat colour = VK_FORMAT_UNDEFINED, stencil = VK_FORMAT_UNDEFINED;
+    r = chooseFormats(context, desc.encoding, &colour, &stencil);
+    if (r != Result::Success) return r;
     addMemoryEntry(outReport, "light_pass.light_map",
-                   imageMemorySize(context, kLightMapFormat, {desc.width, desc.height}, 1, kLightMapUsage), false);
+                   imageMemorySize(context, colour, {desc.width, desc.height}, 1, kLightMapUsage), false);
+    if (stencil != VK_FORMAT_UNDEFINED)
+        addMemoryEntry(outReport, "light_pass.count_stencil",
+                       imageMemorySize(context, stencil, {desc.width, desc.height}, 1, kCountMapUsage), false);
     return Result::Success;
 }
 
@@ -351,9 +449,19 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
     pass->countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.geometry);
     pass->reuseUnchangedMap = desc.reuseUnchangedMap;
     pass->fit = desc.fit;
+    pass->encoding = desc.encoding;
+    if (pass->encoding == LightMapEncoding::Rg32fStencil) {
+        // The stencil counts fragments: every leaf weighs 1 there, W = N x the foliage's mean opacity.
+        pass->countScale = meanOpacity(desc.geometry);
+        pass->countWeighting = false;
+    } else {
+        pass->countScale = pass->encoding == LightMapEncoding::Rgba16Unorm ? layout::kLightMapUnormCountRange : 1.f;
+    }
     pass->initByDraw = desc.init == LightMapInit::Draw ||
                        (desc.init == LightMapInit::Auto && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
-    r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
+    r = chooseFormats(context, desc.encoding, &pass->colourFormat, &pass->stencilFormat);
+    if (r == Result::Success)
+        r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
     if (r == Result::Success && pass->fit == LightMapFit::Foliage)
         buildOutline(desc.geometry, pass->geometry.boundsMin, pass->geometry.boundsMax, &pass->outline);
     if (r == Result::Success) r = createLightMap(pass, desc.width, desc.height);
@@ -417,10 +525,34 @@ Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept
     Result r = checkMapSize(pass->context, "resizeLightMap", width, height);
     if (r != Result::Success) return r;
     destroyImage(pass->context, &pass->lightMap);
+    destroyImage(pass->context, &pass->countMap);
     r = createLightMap(pass, width, height);
     if (r != Result::Success) return r;
     return pass->lightSet ? refit(pass) : Result::Success;
 }
+
+namespace {
+
+// The states of the two images inside the raster pass.
+constexpr ImageState kColourAttachment{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT};
+constexpr ImageState kStencilAttachment{
+    VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT};
+
+// Moves the light map from `colourFrom` to `colourTo` and, for Rg32fStencil, the count image from
+// `stencilFrom` to `stencilTo` (the access of a `from` state is what must be made available).
+void mapBarriers(const LightPass* pass, VkCommandBuffer cmd, const ImageState& colourFrom, const ImageState& stencilFrom,
+                 const ImageState& colourTo, const ImageState& stencilTo) {
+    imageBarrier(pass->context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, colourFrom.layout, colourTo.layout,
+                 colourFrom.stage, colourFrom.access, colourTo.stage, colourTo.access);
+    if (pass->countMap.image)
+        imageBarrier(pass->context, cmd, pass->countMap.image, countBarrierAspect(pass->stencilFormat), stencilFrom.layout,
+                     stencilTo.layout, stencilFrom.stage, stencilFrom.access, stencilTo.stage, stencilTo.access);
+}
+
+}  // namespace
 
 Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& consumer) noexcept {
     if (!pass || !cmd) return Result::InvalidArgument;
@@ -441,12 +573,13 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     const auto& vk = context->vk;
     const VkExtent2D extent = pass->lightMap.extent;
 
+    const bool stencilCount = pass->countMap.image != VK_NULL_HANDLE;
     if (pass->reuseUnchangedMap && !pass->mapStale && pass->mapState.layout != VK_IMAGE_LAYOUT_UNDEFINED) {
         // Reuse: nothing changed since the last raster. Only move the map to the new consumer state.
         const ImageState& from = pass->mapState;
         if (from.layout != consumer.layout || from.stage != consumer.stage || from.access != consumer.access)
-            imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, from.layout, consumer.layout,
-                         from.stage, VK_ACCESS_2_NONE, consumer.stage, consumer.access);
+            mapBarriers(pass, cmd, {from.layout, from.stage, VK_ACCESS_2_NONE}, {from.layout, from.stage, VK_ACCESS_2_NONE},
+                        consumer, consumer);
         pass->mapState = consumer;
         pass->lightMap.layout = consumer.layout;
         return Result::Success;
@@ -456,10 +589,8 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     vk.vkCmdResetQueryPool(cmd, pass->queryPool, 0, 2);
 
     // From wherever the consumer left it; the contents are cleared, only the earlier reads must finish.
-    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, pass->mapState.layout,
-                 VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, pass->mapState.stage, VK_ACCESS_2_NONE,
-                 VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    const ImageState from{pass->mapState.layout, pass->mapState.stage, VK_ACCESS_2_NONE};
+    mapBarriers(pass, cmd, from, from, kColourAttachment, kStencilAttachment);
     vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 0);
 
     VkRenderingAttachmentInfo attachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
@@ -475,6 +606,14 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     rendering.layerCount = 1;
     rendering.colorAttachmentCount = 1;
     rendering.pColorAttachments = &attachment;
+    // Rg32fStencil: the stencil starts at 0 by its load op (1-byte texels: cheap to clear everywhere).
+    VkRenderingAttachmentInfo stencil{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    stencil.imageView = pass->countMap.view;
+    stencil.imageLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+    stencil.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    stencil.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    stencil.clearValue.depthStencil = {1.f, 0u};
+    if (stencilCount) rendering.pStencilAttachment = &stencil;
     vk.vkCmdBeginRendering(cmd, &rendering);
 
     const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
@@ -501,9 +640,11 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     vk.vkCmdEndRendering(cmd);
 
     vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 1);
-    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                 consumer.layout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                 consumer.stage, consumer.access);
+    const ImageState colourWritten{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, kColourAttachment.stage,
+                                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT};
+    const ImageState stencilWritten{VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL, kStencilAttachment.stage,
+                                    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT};
+    mapBarriers(pass, cmd, colourWritten, stencilWritten, consumer, consumer);
     pass->mapState = consumer;
     pass->lightMap.layout = consumer.layout;
     pass->timingRecorded = true;
@@ -522,6 +663,12 @@ LightMapInfo lightMapInfo(const LightPass* pass) noexcept {
     info.extent = pass->lightMap.extent;
     std::memcpy(info.worldToLight, pass->worldToLight, sizeof info.worldToLight);
     std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
+    info.encoding = pass->encoding;
+    info.format = pass->colourFormat;
+    info.countFormat = pass->stencilFormat;
+    info.countScale = pass->countScale;
+    info.countImage = pass->countMap.image;
+    info.countView = pass->countMap.view;
     return info;
 }
 
@@ -567,6 +714,7 @@ void destroyLightPass(LightPass* pass) noexcept {
     if (pass->setLayout) vk.vkDestroyDescriptorSetLayout(device, pass->setLayout, context->allocator());
     if (pass->lightMapSampler) vk.vkDestroySampler(device, pass->lightMapSampler, context->allocator());
     destroyImage(context, &pass->lightMap);
+    destroyImage(context, &pass->countMap);
     destroyGeometryBuffers(context, &pass->geometry);
     hostDelete(context, pass);
 }

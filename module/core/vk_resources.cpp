@@ -334,6 +334,13 @@ Result createRasterPipeline(const Context* context, const RasterPipelineDesc& de
     VkPipelineDepthStencilStateCreateInfo depth{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
     depth.depthTestEnable = depth.depthWriteEnable = desc.depthFormat != VK_FORMAT_UNDEFINED ? VK_TRUE : VK_FALSE;
     depth.depthCompareOp = VK_COMPARE_OP_LESS;
+    if (desc.stencilIncrement) {
+        depth.stencilTestEnable = VK_TRUE;
+        depth.front = {VK_STENCIL_OP_KEEP, VK_STENCIL_OP_INCREMENT_AND_CLAMP, VK_STENCIL_OP_KEEP, VK_COMPARE_OP_ALWAYS,
+                       0u, 0xFFu, 0u};
+        depth.back = depth.front;
+    }
+    const bool depthStencilState = desc.depthFormat != VK_FORMAT_UNDEFINED || desc.stencilFormat != VK_FORMAT_UNDEFINED;
     VkPipelineColorBlendStateCreateInfo colorBlend{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
     colorBlend.attachmentCount = 1;
     colorBlend.pAttachments = &desc.blend;
@@ -345,6 +352,7 @@ Result createRasterPipeline(const Context* context, const RasterPipelineDesc& de
     rendering.colorAttachmentCount = 1;
     rendering.pColorAttachmentFormats = &desc.colorFormat;
     rendering.depthAttachmentFormat = desc.depthFormat;
+    rendering.stencilAttachmentFormat = desc.stencilFormat;
 
     VkGraphicsPipelineCreateInfo info{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
     info.pNext = &rendering;
@@ -355,7 +363,7 @@ Result createRasterPipeline(const Context* context, const RasterPipelineDesc& de
     info.pViewportState = &viewport;
     info.pRasterizationState = &raster;
     info.pMultisampleState = &multisample;
-    info.pDepthStencilState = desc.depthFormat != VK_FORMAT_UNDEFINED ? &depth : nullptr;
+    info.pDepthStencilState = depthStencilState ? &depth : nullptr;
     info.pColorBlendState = &colorBlend;
     info.pDynamicState = &dynamic;
     info.layout = desc.layout;

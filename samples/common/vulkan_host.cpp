@@ -363,7 +363,10 @@ static uint32_t bytesPerTexel(VkFormat format) {
         case VK_FORMAT_R32_UINT:
         case VK_FORMAT_R32_SFLOAT:
         case VK_FORMAT_D32_SFLOAT: return 4;
-        case VK_FORMAT_R16G16B16A16_SFLOAT: return 8;
+        case VK_FORMAT_S8_UINT: return 1;
+        case VK_FORMAT_R16G16B16A16_SFLOAT:
+        case VK_FORMAT_R16G16B16A16_UNORM:
+        case VK_FORMAT_R32G32_SFLOAT: return 8;
         case VK_FORMAT_R32G32B32A32_SFLOAT: return 16;
         default: throw std::runtime_error("readImage: unsupported format");
     }
@@ -373,7 +376,9 @@ std::vector<uint8_t> VulkanHost::readImage(VkImage image, VkFormat format, VkExt
                                            uint32_t layer) {
     const VkDeviceSize size = VkDeviceSize(extent.width) * extent.height * bytesPerTexel(format);
     HostBuffer staging = createBuffer(size, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
-    const VkImageAspectFlags aspect = format == VK_FORMAT_D32_SFLOAT ? VK_IMAGE_ASPECT_DEPTH_BIT : VK_IMAGE_ASPECT_COLOR_BIT;
+    const VkImageAspectFlags aspect = format == VK_FORMAT_D32_SFLOAT ? VK_IMAGE_ASPECT_DEPTH_BIT
+                                      : format == VK_FORMAT_S8_UINT  ? VK_IMAGE_ASPECT_STENCIL_BIT
+                                                                     : VK_IMAGE_ASPECT_COLOR_BIT;
     submitAndWait([&](VkCommandBuffer cmd) {
         VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
         b.srcStageMask = VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT;
