@@ -126,7 +126,7 @@ VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, c
 }
 
 std::vector<uint8_t> readLightMapStencil(host::VulkanHost& host, const LightMapInfo& info) {
-    if (info.encoding != LightMapEncoding::Rg32fStencil) return {};
+    if (info.countImage == VK_NULL_HANDLE) return {};
     return host.readImage(info.countImage, info.countFormat, info.extent, info.layout);
 }
 
@@ -147,10 +147,18 @@ std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info
                 for (size_t t = 0; t < texelCount; ++t) texels[4 * t + 3] = float(double(halves[4 * t + 3]) / 65535.0 * info.countScale);
             break;
         }
-        case LightMapEncoding::Rg32fStencil: {
+        case LightMapEncoding::Rg32fStencil:
+        case LightMapEncoding::Rg16UnormStencil: {
             const std::vector<uint8_t> counts = readLightMapStencil(host, info);
             for (size_t t = 0; t < texelCount; ++t) {
-                std::memcpy(&texels[4 * t], bytes.data() + 8 * t, 8);
+                if (info.encoding == LightMapEncoding::Rg32fStencil) {
+                    std::memcpy(&texels[4 * t], bytes.data() + 8 * t, 8);
+                } else {
+                    uint16_t rg[2];
+                    std::memcpy(rg, bytes.data() + 4 * t, 4);
+                    texels[4 * t] = float(double(rg[0]) / 65535.0);
+                    texels[4 * t + 1] = float(double(rg[1]) / 65535.0);
+                }
                 texels[4 * t + 3] = float(counts[t]) * info.countScale;
             }
             break;
@@ -195,7 +203,7 @@ static_assert(sizeof(EvalPush) == 80);
 ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
     : host_(host),
       kernel_(host, lighting_eval_comp, sizeof lighting_eval_comp, /*storageBuffers=*/2, /*sampledImage=*/true,
-              sizeof(EvalPush), /*sampledImageCount=*/5) {
+              sizeof(EvalPush), /*sampledImageCount=*/6) {
     // Texel (x, y): Zn = 0.1 + 0.01 x, Zf = 0.6 + 0.02 y, count = x + 4 y; texel (3, 3) empty.
     mapTexels.resize(kMapSize * kMapSize * 4);
     for (uint32_t y = 0; y < kMapSize; ++y)
@@ -224,7 +232,7 @@ ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
     // The same texels in the other encodings (LightMapEncoding): half floats, 16-bit UNORM with the
     // count / 255, and RG32F with the count in an S8_UINT stencil image.
     const size_t texelCount = size_t(kMapSize) * kMapSize;
-    std::vector<uint16_t> halves(4 * texelCount), unorms(4 * texelCount);
+    std::vector<uint16_t> halves(4 * texelCount), unorms(4 * texelCount), rg16(2 * texelCount);
     std::vector<float> rg(2 * texelCount);
     std::vector<uint8_t> stencil(texelCount);
     for (size_t t = 0; t < texelCount; ++t) {
@@ -236,6 +244,8 @@ ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
         }
         rg[2 * t] = m[0];
         rg[2 * t + 1] = m[1];
+        rg16[2 * t] = unorms[4 * t];
+        rg16[2 * t + 1] = unorms[4 * t + 1];
         stencil[t] = uint8_t(m[3]);
     }
     auto make = [&](VkFormat format, VkImageAspectFlags aspect, const void* data, size_t bytes) {
@@ -247,6 +257,7 @@ ShadingEvaluator::ShadingEvaluator(host::VulkanHost& host)
     encoded_[1] = make(VK_FORMAT_R16G16B16A16_UNORM, VK_IMAGE_ASPECT_COLOR_BIT, unorms.data(), unorms.size() * 2);
     encoded_[2] = make(VK_FORMAT_R32G32_SFLOAT, VK_IMAGE_ASPECT_COLOR_BIT, rg.data(), rg.size() * 4);
     encoded_[3] = make(VK_FORMAT_S8_UINT, VK_IMAGE_ASPECT_STENCIL_BIT, stencil.data(), stencil.size());
+    encoded_[4] = make(VK_FORMAT_R16G16_UNORM, VK_IMAGE_ASPECT_COLOR_BIT, rg16.data(), rg16.size() * 2);
     halfTexels.resize(4 * texelCount);
     unormTexels.resize(4 * texelCount);
     for (size_t i = 0; i < halfTexels.size(); ++i) {
@@ -273,11 +284,9 @@ std::vector<glm::vec4> ShadingEvaluator::run(const std::vector<EvalCase>& cases)
     host::HostBuffer out = host_.createBuffer(outBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     std::memcpy(in.mapped, cases.data(), inBytes);
     const VkImageLayout read = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
-    const VkDescriptorImageInfo maps[5] = {{sampler_, image_.view, read},
-                                           {sampler_, encoded_[0].view, read},
-                                           {sampler_, encoded_[1].view, read},
-                                           {sampler_, encoded_[2].view, read},
-                                           {sampler_, encoded_[3].view, read}};
+    const VkDescriptorImageInfo maps[6] = {{sampler_, image_.view, read},      {sampler_, encoded_[0].view, read},
+                                           {sampler_, encoded_[1].view, read}, {sampler_, encoded_[2].view, read},
+                                           {sampler_, encoded_[3].view, read}, {sampler_, encoded_[4].view, read}};
     kernel_.bind({in.buffer, out.buffer}, maps);
     const EvalPush push{worldToLight, glm::uvec4(uint32_t(cases.size()), 0, 0, 0)};
     host_.submitAndWait([&](VkCommandBuffer cmd) { kernel_.record(cmd, &push, sizeof push, uint32_t(cases.size())); });

@@ -83,7 +83,7 @@ enum EvalOp : uint32_t {
     kSteppedReceiver,     // sampleCase, b.x = scene alpha
     kSmoothWholeLeaves,   // a.x
     kFetchScaled,         // a.xyz world point, a.w = map (0 RGBA32F, 1 RGBA16F, 2 R16G16B16A16_UNORM), b.x = countScale
-    kFetchStencil         // a.xyz world point, b.x = countScale: the RG32F + S8_UINT maps
+    kFetchStencil         // a.xyz world point, a.w = depths (0 RG32F, 1 R16G16_UNORM), b.x = countScale, + the S8_UINT counts
 };
 
 // A light sample case: (Zn, Zf, count, Zx), inside flag, alpha.
@@ -116,7 +116,7 @@ public:
 private:
     host::VulkanHost& host_;
     host::HostImage image_{};
-    host::HostImage encoded_[4]{};  // RGBA16F, R16G16B16A16_UNORM, RG32F, S8_UINT
+    host::HostImage encoded_[5]{};  // RGBA16F, R16G16B16A16_UNORM, RG32F, S8_UINT, R16G16_UNORM
     VkSampler sampler_ = VK_NULL_HANDLE;
     ComputeKernel kernel_;
 };

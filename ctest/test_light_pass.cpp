@@ -136,6 +136,8 @@ EncodingTolerance toleranceOf(LightMapEncoding encoding) {
     } else if (encoding == LightMapEncoding::Rgba16Unorm) {
         t.depthAbsolute = 0.5 / 65535.0;
         t.countPerLeaf = 0.5 / 257.0;
+    } else if (encoding == LightMapEncoding::Rg16UnormStencil) {
+        t.depthAbsolute = 0.5 / 65535.0;
     }
     return t;
 }
@@ -181,7 +183,7 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
     const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));  // one unit of light z
     const double kEdgeExclusionTexels = edgeExclusionTexels();
     const EncodingTolerance encoded = toleranceOf(info.encoding);
-    const bool stencil = info.encoding == LightMapEncoding::Rg32fStencil;
+    const bool stencil = info.countImage != VK_NULL_HANDLE;
     const std::vector<uint8_t> stencilCounts = stencil ? test::readLightMapStencil(*test::testHost(), info) : std::vector<uint8_t>{};
     CompareStats stats;
     for (uint32_t y = 0; y < H; ++y) {
@@ -669,19 +671,25 @@ TEST(LightPass, EveryEncodingMatchesRayReference) {
     ASSERT_TRUE(context);
     const Foliage opaque = randomLeaves(100, 41, false), mixed = randomLeaves(100, 43, true);
     for (LightMapEncoding encoding : {LightMapEncoding::Rgba32f, LightMapEncoding::Rgba16f, LightMapEncoding::Rgba16Unorm,
-                                      LightMapEncoding::Rg32fStencil})
-        for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw}) {
+                                      LightMapEncoding::Rg32fStencil, LightMapEncoding::Rg16UnormStencil})
+        for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw, LightMapInit::Auto}) {
             SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding) << " init " << uint32_t(init));
             for (const Foliage* foliage : {&opaque, &mixed}) {
                 LightPassPtr pass = makePass(context.get(), *foliage, 80, 64, {}, init, LightMapFit::Bounds, encoding);
                 ASSERT_TRUE(pass);
                 const LightMapInfo info = lightMapInfo(pass.get());
                 EXPECT_EQ(info.encoding, encoding);
-                const bool stencil = encoding == LightMapEncoding::Rg32fStencil;
+                const bool stencil =
+                    encoding == LightMapEncoding::Rg32fStencil || encoding == LightMapEncoding::Rg16UnormStencil;
                 EXPECT_EQ(info.countView != VK_NULL_HANDLE, stencil);
                 EXPECT_EQ(info.countImage != VK_NULL_HANDLE, stencil);
                 const VkFormat formats[] = {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT,
-                                            VK_FORMAT_R16G16B16A16_UNORM, VK_FORMAT_R32G32_SFLOAT};
+                                            VK_FORMAT_R16G16B16A16_UNORM, VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_R16G16_UNORM};
+                // Auto draws the empty texel on a CPU device except for the 4-byte texels lavapipe fills fast.
+                const bool cpuDevice = test::testHost()->properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+                EXPECT_EQ(lightPassFeatures(pass.get()).initByDraw,
+                          init == LightMapInit::Draw ||
+                              (init == LightMapInit::Auto && cpuDevice && encoding != LightMapEncoding::Rg16UnormStencil));
                 EXPECT_EQ(info.format, formats[uint32_t(encoding)]);
                 EXPECT_EQ(info.countFormat != VK_FORMAT_UNDEFINED, stencil);
                 double meanOpacity = 0.0;
@@ -705,9 +713,11 @@ TEST(LightPass, EveryEncodingMatchesRayReference) {
                 if (std::strcmp(report.entries[i].name, "light_pass.count_stencil") == 0) hasStencil = true;
                 if (std::strcmp(report.entries[i].name, "light_pass.light_map") == 0)
                     EXPECT_GE(report.entries[i].bytes,
-                              VkDeviceSize(256) * 128 * (encoding == LightMapEncoding::Rgba32f ? 16 : 8));
+                              VkDeviceSize(256) * 128 * (encoding == LightMapEncoding::Rgba32f ? 16
+                                                         : encoding == LightMapEncoding::Rg16UnormStencil ? 4 : 8));
             }
-            EXPECT_EQ(hasStencil, encoding == LightMapEncoding::Rg32fStencil);
+            EXPECT_EQ(hasStencil,
+                      encoding == LightMapEncoding::Rg32fStencil || encoding == LightMapEncoding::Rg16UnormStencil);
         }
 }
 

@@ -449,7 +449,8 @@ TEST_F(LightingMath, FetchEveryEncoding) {
     const Kind kinds[] = {{"RGBA32F", kFetchScaled, 0.f, 1.f, &ev.mapTexels},
                           {"RGBA16F", kFetchScaled, 1.f, 1.f, &ev.halfTexels},
                           {"R16G16B16A16_UNORM", kFetchScaled, 2.f, 255.f, &ev.unormTexels},
-                          {"RG32F + S8 stencil", kFetchStencil, 0.f, 0.7f, &ev.mapTexels}};
+                          {"RG32F + S8 stencil", kFetchStencil, 0.f, 0.7f, &ev.mapTexels},
+                          {"R16G16_UNORM + S8 stencil", kFetchStencil, 1.f, 0.7f, &ev.unormTexels}};
     for (const Kind& kind : kinds) {
         SCOPED_TRACE(kind.name);
         std::vector<EvalCase> cases;

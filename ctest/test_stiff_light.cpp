@@ -924,7 +924,8 @@ TEST_F(StiffLight, EncodingCountLimits) {
     const Expectation cases[] = {
         {LightMapEncoding::Rg32fStencil, 254, 254.0}, {LightMapEncoding::Rg32fStencil, 255, 255.0},
         {LightMapEncoding::Rg32fStencil, 256, 255.0}, {LightMapEncoding::Rg32fStencil, 300, 255.0},
-        {LightMapEncoding::Rg32fStencil, 1000, 255.0}, {LightMapEncoding::Rgba16Unorm, 255, 255.0},
+        {LightMapEncoding::Rg32fStencil, 1000, 255.0}, {LightMapEncoding::Rg16UnormStencil, 300, 255.0},
+        {LightMapEncoding::Rgba16Unorm, 255, 255.0},
         {LightMapEncoding::Rgba16Unorm, 300, 255.0},  {LightMapEncoding::Rgba16f, 2048, 2048.0},
         {LightMapEncoding::Rgba16f, 3000, 2048.0},    {LightMapEncoding::Rgba32f, 3000, 3000.0},
     };

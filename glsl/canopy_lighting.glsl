@@ -8,9 +8,9 @@
 // The light map (RGBA32F by default, canopy_layouts.h): Zn = R (min light depth), Zf = 1 - G (max
 // light depth), count = A = sum over the leaves on that texel's light ray of their opacity
 // (1 - transparency). An empty texel holds (1, 1, 1, 0): Zn = 1 > Zf = 0, count 0. The other
-// encodings (LightMapEncoding) are read with canopyFetchLightMapScaled (RGBA16F, R16G16B16A16_UNORM)
-// and canopyFetchLightMapStencil (RG32F + the stencil count); every shading function below takes
-// the decoded sample, whatever the encoding.
+// encodings (LightMapEncoding) are read with canopyFetchLightMapEncoded (RGBA16F,
+// R16G16B16A16_UNORM) and canopyFetchLightMapStencil (RG32F / R16G16_UNORM + the stencil count);
+// every shading function below takes the decoded sample, whatever the encoding.
 //
 // Numerical limit: the count is a float sum, exact for integers only up to 2^24 (16,777,216) and
 // rounded in an order-dependent way for fractional opacities. Far below any real canopy, but a
@@ -79,24 +79,27 @@ CanopyLightSample canopyFetchLightMap(sampler2D map, mat4 worldToLight, vec3 wor
 // 1/65535 of the fitted range; half floats to one step of their 10-bit mantissa, 2^-11 below 1
 // (the largest step; lavapipe truncates on conversion, so a whole step, not half).
 float canopyLightMapDepthTolerance(uint encoding) {
-    if (encoding == kLightMapRgba16Unorm) return 1.0 / 65535.0;
+    if (encoding == kLightMapRgba16Unorm || encoding == kLightMapRg16UnormStencil) return 1.0 / 65535.0;
     if (encoding == kLightMapRgba16f) return 1.0 / 2048.0;
     return 0.0;
 }
 
-// Any RGBA encoding, decoded knowing it (LightMapInfo::encoding and ::countScale): a texel whose
-// stored Zn and Zf lie within two steps of the encoding is one layer (Zf = Zn), as it is in the
-// float map -- a 16-bit encoding rounds Zn and 1 - Zf apart, which would turn every one-leaf texel
-// into a thin layer and give its own leaf a depth fraction up to 1.
-CanopyLightSample canopyFetchLightMapEncoded(sampler2D map, mat4 worldToLight, vec3 worldPos, float countScale, uint encoding) {
-    CanopyLightSample s = canopyFetchLightMapScaled(map, worldToLight, worldPos, countScale);
+// A texel whose stored Zn and Zf lie within two steps of the encoding is one layer (Zf = Zn), as it
+// is in the float map: a 16-bit encoding rounds Zn and 1 - Zf apart, which would turn every
+// one-leaf texel into a thin layer and give its own leaf a depth fraction up to 1.
+CanopyLightSample canopyOneLayerWithinSteps(CanopyLightSample s, uint encoding) {
     if (s.zFar >= s.zNear && s.zFar - s.zNear <= 2.0 * canopyLightMapDepthTolerance(encoding)) s.zFar = s.zNear;
     return s;
 }
 
-// Rg32fStencil: the depths from the RG32F map, the count from the stencil image (bound as a
-// usampler2D through LightMapInfo::countView): W = N x countScale (the foliage's mean opacity). Two
-// texelFetch.
+// Any RGBA encoding, decoded knowing it (LightMapInfo::encoding and ::countScale).
+CanopyLightSample canopyFetchLightMapEncoded(sampler2D map, mat4 worldToLight, vec3 worldPos, float countScale, uint encoding) {
+    return canopyOneLayerWithinSteps(canopyFetchLightMapScaled(map, worldToLight, worldPos, countScale), encoding);
+}
+
+// Rg32fStencil, Rg16UnormStencil: the depths from the RG map, the count from the stencil image
+// (bound as a usampler2D through LightMapInfo::countView): W = N x countScale (the foliage's mean
+// opacity). Two texelFetch.
 CanopyLightSample canopyFetchLightMapStencil(sampler2D depths, usampler2D counts, mat4 worldToLight, vec3 worldPos,
                                              float countScale) {
     const vec4 clip = worldToLight * vec4(worldPos, 1.0);
@@ -104,6 +107,12 @@ CanopyLightSample canopyFetchLightMapStencil(sampler2D depths, usampler2D counts
     const vec2 m = texelFetch(depths, texel.xy, 0).rg;
     const uint n = texelFetch(counts, texel.xy, 0).r;
     return canopyLightSampleOf(m, float(n) * countScale, texel.z != 0, clip.z);
+}
+
+// The same knowing the encoding (Rg16UnormStencil's depths are 16-bit: one-layer texels restored).
+CanopyLightSample canopyFetchLightMapStencil(sampler2D depths, usampler2D counts, mat4 worldToLight, vec3 worldPos,
+                                             float countScale, uint encoding) {
+    return canopyOneLayerWithinSteps(canopyFetchLightMapStencil(depths, counts, worldToLight, worldPos, countScale), encoding);
 }
 
 // (Zx - Zn) / (Zf - Zn) clamped to [0, 1], for a LEAF fragment. Zf <= Zn (one layer, or one leaf

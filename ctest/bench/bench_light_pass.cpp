@@ -62,7 +62,7 @@ void usage() {
     std::printf(
         "usage: canopy_bench_light [--leaves 0,40000] [--sizes 1024,2048] [--reps 7] [--warmup 2]\n"
         "                          [--light x,y,z] [--masks] [--variants] [--init auto|clear|draw] [--growth]\n"
-        "                          [--encodings rgba32f,rgba16f,unorm16,stencil] [--fit bounds|foliage]\n"
+        "                          [--encodings rgba32f,rgba16f,unorm16,stencil,stencil16] [--fit bounds|foliage]\n"
         "  --leaves   leaf counts of the procedural default tree (0 = its default count)\n"
         "  --sizes    light map sizes (square), 8..4096\n"
         "  --reps     timed repetitions per pass (>= 1; the median is printed)\n"
@@ -128,8 +128,9 @@ bool parseArgs(int argc, char** argv, Options* o) {
                 else if (name == "rgba16f") o->encodings.push_back(LightMapEncoding::Rgba16f);
                 else if (name == "unorm16") o->encodings.push_back(LightMapEncoding::Rgba16Unorm);
                 else if (name == "stencil") o->encodings.push_back(LightMapEncoding::Rg32fStencil);
+                else if (name == "stencil16") o->encodings.push_back(LightMapEncoding::Rg16UnormStencil);
                 else {
-                    std::fprintf(stderr, "error: --encodings: '%s' is not rgba32f, rgba16f, unorm16 or stencil\n", name.c_str());
+                    std::fprintf(stderr, "error: --encodings: '%s' is not rgba32f, rgba16f, unorm16, stencil or stencil16\n", name.c_str());
                     return false;
                 }
                 begin = end + 1;
@@ -754,7 +755,7 @@ int main(int argc, char** argv) {
                     std::printf("light_pass_memory leaves=%u map=%u bytes=%llu\n", foliage.leafCount, size,
                                 (unsigned long long)memory.totalBytes);
             }
-            static const char* const kEncodingNames[] = {"rgba32f", "rgba16f", "unorm16", "stencil"};
+            static const char* const kEncodingNames[] = {"rgba32f", "rgba16f", "unorm16", "stencil", "stencil16"};
             for (size_t e = 0; e < passes.size() && options.encodings.size() > 1; ++e)
                 std::printf("encoding leaves=%u map=%u name=%s light_pass_ms=%.3f vs_depth_pass=%.3f vs_first=%.3f\n",
                             foliage.leafCount, size, kEncodingNames[uint32_t(options.encodings[e])],

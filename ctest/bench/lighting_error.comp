@@ -11,11 +11,11 @@ layout(local_size_x = 64) in;
 layout(std430, set = 0, binding = 0) readonly buffer Points { vec4 points[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer Results { vec4 results[]; };  // 4 per point
 layout(set = 0, binding = 2) uniform sampler2D lightMap;
-layout(set = 0, binding = 3) uniform usampler2D countMap;  // Rg32fStencil's stencil (a 1x1 stand-in otherwise)
+layout(set = 0, binding = 3) uniform usampler2D countMap;  // the stencil encodings' count (a 1x1 stand-in otherwise)
 
 layout(push_constant) uniform Push {
     mat4 worldToLight;
-    uvec4 count;       // x = points, y = 1: Rg32fStencil (the count from countMap), z = LightMapEncoding
+    uvec4 count;       // x = points, y = 1: a stencil encoding (the count from countMap), z = LightMapEncoding
     vec4 receivers;    // x = the scene-wide leaf transparency the receiver terms use, y = LightMapInfo::countScale
 } pc;
 
@@ -25,7 +25,7 @@ void main() {
     const vec4 p = points[2u * i];
     const vec3 normal = points[2u * i + 1u].xyz;
     const CanopyLightSample s = pc.count.y != 0u
-                                    ? canopyFetchLightMapStencil(lightMap, countMap, pc.worldToLight, p.xyz, pc.receivers.y)
+                                    ? canopyFetchLightMapStencil(lightMap, countMap, pc.worldToLight, p.xyz, pc.receivers.y, pc.count.z)
                                     : canopyFetchLightMapEncoded(lightMap, pc.worldToLight, p.xyz, pc.receivers.y, pc.count.z);
     const float f = canopyIsEmpty(s) ? 0.0 : canopyDepthFraction(s.zFragment, s.zNear, s.zFar);
     const vec2 leafDepth = canopyLeafDepthAtTexelCentre(lightMap, pc.worldToLight, p.xyz, normal, pc.count.z);

@@ -81,7 +81,8 @@ struct EncodingName {
 constexpr EncodingName kEncodings[] = {{"rgba32f", LightMapEncoding::Rgba32f},
                                        {"rgba16f", LightMapEncoding::Rgba16f},
                                        {"unorm16", LightMapEncoding::Rgba16Unorm},
-                                       {"stencil", LightMapEncoding::Rg32fStencil}};
+                                       {"stencil", LightMapEncoding::Rg32fStencil},
+                                       {"stencil16", LightMapEncoding::Rg16UnormStencil}};
 const char* encodingName(LightMapEncoding e) {
     for (const EncodingName& n : kEncodings)
         if (n.encoding == e) return n.name;
@@ -119,7 +120,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
             std::printf(
                 "usage: canopy_lighting_error [--crowns ball,flat,tall] [--leaves N] [--sizes 256,512,1024,2048]\n"
                 "                             [--points-per-leaf 2] [--wood-points 2000] [--reps 5] [--light x,y,z]\n"
-                "                             [--fit bounds|foliage] [--encoding rgba32f|rgba16f|unorm16|stencil]\n"
+                "                             [--fit bounds|foliage] [--encoding rgba32f|rgba16f|unorm16|stencil|stencil16]\n"
                 "                             [--mixed-transparency] [--markdown]\n"
                 "  --crowns  crown shapes of the procedural tree (ball = the default tree; default: ball)\n"
                 "  --fit     what the light projection is fitted to (LightPassDesc::fit; default bounds)\n"
@@ -173,7 +174,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
             for (const EncodingName& n : kEncodings)
                 if (name == n.name) o->encoding = n.encoding, found = true;
             if (!found) {
-                std::fprintf(stderr, "error: --encoding: '%s' is not rgba32f, rgba16f, unorm16 or stencil\n", name.c_str());
+                std::fprintf(stderr, "error: --encoding: '%s' is not rgba32f, rgba16f, unorm16, stencil or stencil16\n", name.c_str());
                 return false;
             }
         } else if (a == "--mixed-transparency") {
@@ -467,7 +468,7 @@ public:
 
     // Points the set at the current light map (its handles change with resizeLightMap).
     void bind(const LightMapInfo& info, float sceneAlpha) {
-        const bool stencil = info.encoding == LightMapEncoding::Rg32fStencil;
+        const bool stencil = info.countView != VK_NULL_HANDLE;
         const VkDescriptorImageInfo images[2] = {
             {info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
             {info.sampler, stencil ? info.countView : standIn_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL}};

@@ -33,10 +33,11 @@ run_and_check(canopy_bench_light_init_clear
   COMMAND ${BENCH} --leaves 100 --sizes 64 --reps 1 --warmup 0 --init clear
   EXPECT "tree leaves=100 triangles=200 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n")
 run_and_check(canopy_bench_light_encodings
-  COMMAND ${BENCH} --leaves 200 --sizes 64 --reps 2 --warmup 1 --encodings rgba32f,rgba16f,unorm16,stencil --fit foliage
+  COMMAND ${BENCH} --leaves 200 --sizes 64 --reps 2 --warmup 1 --encodings rgba32f,rgba16f,unorm16,stencil,stencil16 --fit foliage
   EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n"
          "encoding leaves=200 map=64 name=rgba16f light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n"
-         "encoding leaves=200 map=64 name=stencil light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n")
+         "encoding leaves=200 map=64 name=stencil light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n"
+         "encoding leaves=200 map=64 name=stencil16 light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n")
 run_and_check(canopy_lighting_error_encodings
   COMMAND ${ERROR_TOOL} --leaves 200 --sizes 64 --points-per-leaf 0 --wood-points 50 --reps 1 --encoding stencil --mixed-transparency
   EXPECT "encoding=stencil fit=bounds transparency=mixed"

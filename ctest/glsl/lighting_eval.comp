@@ -22,6 +22,7 @@ layout(set = 0, binding = 3) uniform sampler2D testLightMapHalf;
 layout(set = 0, binding = 4) uniform sampler2D testLightMapUnorm;
 layout(set = 0, binding = 5) uniform sampler2D testLightMapRg;
 layout(set = 0, binding = 6) uniform usampler2D testLightMapStencil;
+layout(set = 0, binding = 7) uniform sampler2D testLightMapRg16;
 
 layout(push_constant) uniform Push {
     mat4 worldToLight;
@@ -71,7 +72,9 @@ void main() {
         case 17u: {
             const uint map = uint(e.a.w);
             const CanopyLightSample s =
-                e.op.x == 17u ? canopyFetchLightMapStencil(testLightMapRg, testLightMapStencil, pc.worldToLight, e.a.xyz, e.b.x)
+                e.op.x == 17u && map == 1u
+                    ? canopyFetchLightMapStencil(testLightMapRg16, testLightMapStencil, pc.worldToLight, e.a.xyz, e.b.x)
+                : e.op.x == 17u ? canopyFetchLightMapStencil(testLightMapRg, testLightMapStencil, pc.worldToLight, e.a.xyz, e.b.x)
                 : map == 1u   ? canopyFetchLightMapScaled(testLightMapHalf, pc.worldToLight, e.a.xyz, e.b.x)
                 : map == 2u   ? canopyFetchLightMapScaled(testLightMapUnorm, pc.worldToLight, e.a.xyz, e.b.x)
                               : canopyFetchLightMapScaled(testLightMap, pc.worldToLight, e.a.xyz, e.b.x);

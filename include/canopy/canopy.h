@@ -190,7 +190,8 @@ void destroyBake(Bake* bake) noexcept;
 // Runtime light-space pass (paper sect. 3.2-3.3)
 // ---------------------------------------------------------------------------------------------
 // How recordLightPass sets every texel to the empty value before the leaves are drawn.
-//   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU), LoadOpClear elsewhere.
+//   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU) for the 8- and 16-byte texels,
+//                LoadOpClear elsewhere (and for Rg16UnormStencil's 4-byte texels, which lavapipe fills fast).
 //   LoadOpClear: the attachment's load-op clear (GPUs clear without touching every texel).
 //   Draw:        one triangle over the whole map, no blending, then the leaves. On lavapipe a clear of
 //                a 16-byte texel costs one memcpy call per texel; the draw writes vectors and is
@@ -217,7 +218,8 @@ enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
 //                 every leaf fragment increments (INCREMENT_AND_CLAMP, no depth test): the unweighted
 //                 count N, clamped at 255; W = N * LightMapInfo::countScale (the foliage's mean opacity,
 //                 exact when all leaves share one transparency). 9 bytes; the shader reads two images.
-enum class LightMapEncoding : uint32_t { Rgba32f = 0, Rgba16f = 1, Rgba16Unorm = 2, Rg32fStencil = 3 };
+//   Rg16UnormStencil: the same with R16G16_UNORM depths (to 1/65535 of the fitted range). 5 bytes.
+enum class LightMapEncoding : uint32_t { Rgba32f = 0, Rgba16f = 1, Rgba16Unorm = 2, Rg32fStencil = 3, Rg16UnormStencil = 4 };
 
 struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
@@ -252,9 +254,9 @@ struct LightMapInfo {
     LightMapEncoding encoding;
     VkFormat format;           // the format of `image` (R32G32B32A32_SFLOAT for Rgba32f, ...)
     // W = the stored count x countScale: 1 (Rgba32f, Rgba16f), 255 (Rgba16Unorm), the foliage's mean
-    // opacity (Rg32fStencil). canopy_lighting.glsl's fetch functions take it.
+    // opacity (Rg32fStencil, Rg16UnormStencil). canopy_lighting.glsl's fetch functions take it.
     float countScale;
-    // Rg32fStencil: the stencil image holding N and its stencil-aspect view (bind as a usampler2D with
+    // Rg32fStencil, Rg16UnormStencil: the stencil image holding N and its stencil-aspect view (bind as a usampler2D with
     // `sampler`, same layout as `view`); VK_NULL_HANDLE for the other encodings.
     VkImage countImage;
     VkImageView countView;

@@ -48,13 +48,14 @@ CANOPY_CONST(uint, kCubeFaces, 6u)
 // (write mask R|G|A, stays at its clear value 1: one channel less to blend, see docs/lighting.md);
 // alpha blend op ADD on A: the opacity-weighted leaf count, divided by kLightMapUnormCountRange for
 // Rgba16Unorm (UNORM clamps at 1). Clear = (1, 1, 1, 0): an empty texel decodes to Zn = 1 > Zf = 0.
-// Rg32fStencil: RG as above (clear (1, 1)); the stencil image counts the leaf fragments
-// (INCREMENT_AND_CLAMP from 0, at most 255).
+// Rg32fStencil, Rg16UnormStencil: RG as above (clear (1, 1)); the stencil image counts the leaf
+// fragments (INCREMENT_AND_CLAMP from 0, at most 255).
 // Decoded: Zn = R, Zf = 1 - G, count = A x countScale (or stencil x countScale); LightMapInfo::countScale.
 CANOPY_CONST(uint, kLightMapRgba32f, 0u)
 CANOPY_CONST(uint, kLightMapRgba16f, 1u)
 CANOPY_CONST(uint, kLightMapRgba16Unorm, 2u)
 CANOPY_CONST(uint, kLightMapRg32fStencil, 3u)
+CANOPY_CONST(uint, kLightMapRg16UnormStencil, 4u)
 CANOPY_CONST(float, kLightMapUnormCountRange, 255.0)  // Rgba16Unorm: A = W / 255 (255 x 257 = 65535: whole weights exact)
 
 // ---- descriptor bindings (set 0) ----

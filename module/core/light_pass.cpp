@@ -88,6 +88,7 @@ VkFormat colourFormatOf(LightMapEncoding encoding) {
         case LightMapEncoding::Rgba16f: return VK_FORMAT_R16G16B16A16_SFLOAT;
         case LightMapEncoding::Rgba16Unorm: return VK_FORMAT_R16G16B16A16_UNORM;
         case LightMapEncoding::Rg32fStencil: return VK_FORMAT_R32G32_SFLOAT;
+        case LightMapEncoding::Rg16UnormStencil: return VK_FORMAT_R16G16_UNORM;
         default: return VK_FORMAT_R32G32B32A32_SFLOAT;
     }
 }
@@ -97,6 +98,7 @@ const char* encodingName(LightMapEncoding encoding) {
         case LightMapEncoding::Rgba16f: return "Rgba16f";
         case LightMapEncoding::Rgba16Unorm: return "Rgba16Unorm";
         case LightMapEncoding::Rg32fStencil: return "Rg32fStencil";
+        case LightMapEncoding::Rg16UnormStencil: return "Rg16UnormStencil";
         default: return "Rgba32f";
     }
 }
@@ -107,8 +109,13 @@ bool hasFeatures(const Context* context, VkFormat format, VkFormatFeatureFlags f
     return (properties.optimalTilingFeatures & features) == features;
 }
 
-// The formats an encoding needs on this device: the colour target (blendable, sampled) and, for
-// Rg32fStencil, the first stencil format that is a depth/stencil attachment and can be sampled.
+// The stencil-counting encodings (the count is the stencil, not the colour target's A).
+bool countsWithStencil(LightMapEncoding encoding) {
+    return encoding == LightMapEncoding::Rg32fStencil || encoding == LightMapEncoding::Rg16UnormStencil;
+}
+
+// The formats an encoding needs on this device: the colour target (blendable, sampled) and, for the
+// stencil-counting encodings, the first stencil format that is a depth/stencil attachment and can be sampled.
 Result chooseFormats(const Context* context, LightMapEncoding encoding, VkFormat* colour, VkFormat* stencil) {
     *colour = colourFormatOf(encoding);
     *stencil = VK_FORMAT_UNDEFINED;
@@ -120,7 +127,7 @@ Result chooseFormats(const Context* context, LightMapEncoding encoding, VkFormat
                          encodingName(encoding), int(*colour));
         return Result::Unsupported;
     }
-    if (encoding != LightMapEncoding::Rg32fStencil) return Result::Success;
+    if (!countsWithStencil(encoding)) return Result::Success;
     const VkFormatFeatureFlags stencilNeeds = VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT |
                                               VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT | VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
     for (VkFormat candidate : {VK_FORMAT_S8_UINT, VK_FORMAT_D24_UNORM_S8_UINT, VK_FORMAT_D32_SFLOAT_S8_UINT})
@@ -129,8 +136,9 @@ Result chooseFormats(const Context* context, LightMapEncoding encoding, VkFormat
             return Result::Success;
         }
     context->message(MessageSeverity::Error,
-                     "LightPassDesc.encoding Rg32fStencil: no stencil format (S8_UINT, D24_UNORM_S8_UINT, D32_SFLOAT_S8_UINT) "
-                     "is a sampled depth/stencil attachment on this device");
+                     "LightPassDesc.encoding %s: no stencil format (S8_UINT, D24_UNORM_S8_UINT, D32_SFLOAT_S8_UINT) "
+                     "is a sampled depth/stencil attachment on this device",
+                     encodingName(encoding));
     return Result::Unsupported;
 }
 
@@ -341,7 +349,7 @@ Result createPipeline(LightPass* pass) {
     desc.attributes = attributes;
     desc.colorFormat = pass->colourFormat;
     desc.stencilFormat = pass->stencilFormat;
-    // Rg32fStencil: every leaf fragment increments its texel's stencil (clamped at 255), no test.
+    // Stencil-counting encodings: every leaf fragment increments its texel's stencil (clamped at 255), no test.
     desc.stencilIncrement = pass->stencilFormat != VK_FORMAT_UNDEFINED;
     // MIN ignores the factors; ADD with ONE/ONE sums the opacities.
     desc.blend.blendEnable = VK_TRUE;
@@ -353,7 +361,7 @@ Result createPipeline(LightPass* pass) {
     desc.blend.alphaBlendOp = VK_BLEND_OP_ADD;
     // B is not written: it carries nothing (it stays at its initial value 1), and on lavapipe the
     // blend cost grows with the channels written -- skipping it made the pass ~19% faster
-    // (canopy_bench_light --variants, docs/lighting.md). Rg32fStencil has no A: the stencil counts.
+    // (canopy_bench_light --variants, docs/lighting.md). The stencil encodings have no A: the stencil counts.
     desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
                                 (pass->stencilFormat == VK_FORMAT_UNDEFINED ? VK_COLOR_COMPONENT_A_BIT : 0);
     if (r == Result::Success) r = createRasterPipeline(context, desc, &pass->pipeline);
@@ -396,7 +404,7 @@ Result checkDesc(const Context* context, const LightPassDesc& desc) {
         context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
         return Result::InvalidArgument;
     }
-    if (uint32_t(desc.encoding) > uint32_t(LightMapEncoding::Rg32fStencil)) {
+    if (uint32_t(desc.encoding) > uint32_t(LightMapEncoding::Rg16UnormStencil)) {
         context->message(MessageSeverity::Error, "LightPassDesc.encoding %u is not a LightMapEncoding value",
                          uint32_t(desc.encoding));
         return Result::InvalidArgument;
@@ -450,15 +458,19 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
     pass->reuseUnchangedMap = desc.reuseUnchangedMap;
     pass->fit = desc.fit;
     pass->encoding = desc.encoding;
-    if (pass->encoding == LightMapEncoding::Rg32fStencil) {
+    if (countsWithStencil(pass->encoding)) {
         // The stencil counts fragments: every leaf weighs 1 there, W = N x the foliage's mean opacity.
         pass->countScale = meanOpacity(desc.geometry);
         pass->countWeighting = false;
     } else {
         pass->countScale = pass->encoding == LightMapEncoding::Rgba16Unorm ? layout::kLightMapUnormCountRange : 1.f;
     }
+    // Auto: lavapipe clears 1-, 2- and 4-byte texels with a fill and wider ones one memcpy per texel
+    // (docs/lighting.md, "Initialising the map"): only the wide targets are initialised by a draw.
+    const bool wideTexel = colourFormatOf(desc.encoding) != VK_FORMAT_R16G16_UNORM;
     pass->initByDraw = desc.init == LightMapInit::Draw ||
-                       (desc.init == LightMapInit::Auto && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
+                       (desc.init == LightMapInit::Auto && wideTexel &&
+                        context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
     r = chooseFormats(context, desc.encoding, &pass->colourFormat, &pass->stencilFormat);
     if (r == Result::Success)
         r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", &pass->geometry);
@@ -606,7 +618,7 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     rendering.layerCount = 1;
     rendering.colorAttachmentCount = 1;
     rendering.pColorAttachments = &attachment;
-    // Rg32fStencil: the stencil starts at 0 by its load op (1-byte texels: cheap to clear everywhere).
+    // Stencil encodings: the stencil starts at 0 by its load op (1-byte texels: cheap to clear everywhere).
     VkRenderingAttachmentInfo stencil{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     stencil.imageView = pass->countMap.view;
     stencil.imageLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;

@@ -362,6 +362,7 @@ static uint32_t bytesPerTexel(VkFormat format) {
         case VK_FORMAT_B8G8R8A8_UNORM:
         case VK_FORMAT_R32_UINT:
         case VK_FORMAT_R32_SFLOAT:
+        case VK_FORMAT_R16G16_UNORM:
         case VK_FORMAT_D32_SFLOAT: return 4;
         case VK_FORMAT_S8_UINT: return 1;
         case VK_FORMAT_R16G16B16A16_SFLOAT:
