@@ -26,6 +26,7 @@
 //   crown=<c> map=<n> receivers=<ground|wood> points=<n> shadowed=<n> visibility_mae=.. visibility_rms=.. visibility_p95=.. exact_mean=..   (transmittance)
 //   crown=<c> map=<n> receiver_set=<ground|wood> model=stepped points=<n> visibility_mae=.. visibility_rms=.. visibility_p95=..
 //   crown=<c> ray_exact model=<transmittance|stepped> set=<leaves|ground|wood> light_mae=.. light_rms=.. light_p95=..
+//   crown=<c> map=<n> fit=<bounds|foliage> texel_x=.. texel_y=.. depth_range=..   (world units)
 #include <canopy/canopy.h>
 
 #include <glm/glm.hpp>
@@ -678,7 +679,15 @@ bool measureCrown(host::VulkanHost& host, Context* context, const Options& optio
     Evaluator evaluator(host, ps.points);
     for (uint32_t size : options.sizes) {
         if (resizeLightMap(pass.get(), size, size) != Result::Success) return false;
-        evaluator.bind(lightMapInfo(pass.get()), float(ps.sceneAlpha));
+        const LightMapInfo info = lightMapInfo(pass.get());
+        evaluator.bind(info, float(ps.sceneAlpha));
+        // The fit's texel size (world units) and depth range: rows of the orthographic matrix.
+        const glm::dvec3 rowX(info.worldToLight[0], info.worldToLight[4], info.worldToLight[8]);
+        const glm::dvec3 rowY(info.worldToLight[1], info.worldToLight[5], info.worldToLight[9]);
+        const glm::dvec3 rowZ(info.worldToLight[2], info.worldToLight[6], info.worldToLight[10]);
+        std::printf("crown=%s map=%u fit=%s texel_x=%.6f texel_y=%.6f depth_range=%.4f\n", crown.name, size,
+                    options.fit == LightMapFit::Foliage ? "foliage" : "bounds", 2.0 / (size * glm::length(rowX)),
+                    2.0 / (size * glm::length(rowY)), 1.0 / glm::length(rowZ));
         std::vector<double> times;
         // The first submission pays the JIT: one untimed, then reps timed; the last one evaluates.
         for (uint32_t rep = 0; rep <= options.reps; ++rep) {
