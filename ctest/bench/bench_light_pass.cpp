@@ -54,7 +54,7 @@ struct Options {
     // Canopy's pass in each of these encodings (--encodings), timed side by side; the first one
     // gives the light_pass_vs_depth_pass line.
     std::vector<LightMapEncoding> encodings{LightMapEncoding::Rgba32f};
-    LightMapFit fit = LightMapFit::Bounds;
+    LightMapFit fit = LightPassDesc{}.fit;  // the library's default
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
 };
 

@@ -202,7 +202,7 @@ enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
 //   Bounds:  the corners of the foliage's axis-aligned bounding box. They project up to ~1.7x wider
 //            than the foliage per axis (docs/lighting.md), so texels and the depth range are coarser
 //            than needed.
-//   Foliage: a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
+//   Foliage (the default): a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
 //            the bounds, the least and greatest x; 32 KiB in the pass, built at create, 4096 columns
 //            projected per setLight): the map spans the foliage itself, at most one grid cell wider.
 enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
@@ -234,7 +234,7 @@ struct LightPassDesc {
     // keeps getting a raster per record; docs/features.md.
     bool reuseUnchangedMap = false;
     LightMapInit init = LightMapInit::Auto;
-    LightMapFit fit = LightMapFit::Bounds;
+    LightMapFit fit = LightMapFit::Foliage;
     LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 

@@ -59,7 +59,7 @@ struct RenderSettings {
     // selectable: it is what Canopy is measured against).
     Lighting lighting = Lighting::Canopy;
     Terms terms = Terms::Complete;
-    Model model = Model::Transmittance;
+    Model model = Model::Stepped;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode
