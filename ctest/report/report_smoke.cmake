@@ -1,17 +1,10 @@
-# report_smoke: `canopy report --quick -o OUT`, then checks the form of its output: exit 0, report.md
-# with its sections, the plots (when gnuplot exists), every headline line `name: <number>` and a
-# PASS/MISS verdict per headline. Then bad input: a missing tools folder and an -o that is a file.
+# report_smoke: `canopy report --quick -o OUT` (the runner finds the tools beside it in the build tree),
+# then checks the form of its output: exit 0, report.md with its sections, the plots (when gnuplot
+# exists), every goal's headline line `name: <number>` with a PASS/MISS verdict, the peers' findings.
+# Then bad input: a missing tools folder (--tools-dir, CANOPY_TOOLS_DIR) and an -o that is a file.
 file(REMOVE_RECURSE "${OUT}")
-execute_process(COMMAND ${RUNNER} report --quick -o ${OUT} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}")
-if(out MATCHES "CANOPY_NO_DEVICE")
-  message("CANOPY_NO_DEVICE")
-  return()
-endif()
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "canopy report --quick exited with ${rc}\n${err}")
-endif()
-set(num "[0-9]+\\.[0-9]+")
+include(${CMAKE_CURRENT_LIST_DIR}/../bench/smoke_run.cmake)
+canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
 foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs_copy bake_time_growth_10x_leaves
              light_pass_growth_10x_leaves frame_time_growth_10x_leaves)
   if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
@@ -21,6 +14,13 @@ foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs
     message(FATAL_ERROR "canopy report: no PASS/MISS line for '${name}'\n${err}")
   endif()
 endforeach()
+# The peers' findings (no goal): the dominating methods (or none) and the best error per ms.
+if(NOT out MATCHES "(^|\n)peer_pareto_dominated_by: (none|[a-z0-9_]+(,[a-z0-9_]+)*)\n")
+  message(FATAL_ERROR "canopy report: no 'peer_pareto_dominated_by: none|METHOD,...' line\n${err}")
+endif()
+if(NOT out MATCHES "(^|\n)peer_best_error_per_ms: [a-z0-9_]+\n" OR out MATCHES "peer_best_error_per_ms: n/a")
+  message(FATAL_ERROR "canopy report: no 'peer_best_error_per_ms: METHOD' line\n${err}")
+endif()
 if(NOT out MATCHES "(^|\n)device: [^\n]+\n")
   message(FATAL_ERROR "canopy report: no 'device:' line")
 endif()
@@ -34,7 +34,8 @@ endif()
 file(READ "${OUT}/report.md" md)
 foreach(section "# Canopy measurement report" "## Machine" "## Headlines" "## Bake: error against run time"
                 "## Light map: self-shadow error" "## Light pass against a depth-only shadow pass"
-                "## Whole frame" "## Growth with the leaf count" "## Cube and map size" "## Commands run")
+                "## Whole frame" "## Growth with the leaf count" "## Cube and map size" "## Against its peers"
+                "### default tree" "### birch" "## Commands run")
   string(FIND "${md}" "${section}" at)
   if(at LESS 0)
     message(FATAL_ERROR "canopy report: report.md has no section '${section}'")
@@ -47,18 +48,20 @@ endif()
 # (table cells are printed with 3 significant digits: 123 has no decimal point)
 set(cell "[0-9]+(\\.[0-9]+)?")
 foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \\(paper\\) \\| ${cell} \\|"
-                "\\| transmittance \\| ${cell} \\|" "\n\\| 1k \\| ${cell} \\|" "\n\\| 10k \\| ${cell} \\|")
+                "\\| transmittance \\| ${cell} \\|" "\n\\| 1k \\| ${cell} \\|" "\n\\| 10k \\| ${cell} \\|"
+                "\n\\| 256 \\| `canopy_transmittance` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
+                "\n\\| 256 \\| `deep_opacity_maps_3` \\| 2 \\| 12 \\| ${cell} \\|")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")
   endif()
 endforeach()
-foreach(raw bake_error lighting_error bench_light bench_frame growth_light)
+foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()
 endforeach()
 if(GNUPLOT)
-  foreach(plot bake_pareto light_pareto growth sizes)
+  foreach(plot bake_pareto light_pareto growth sizes peers_pareto)
     if(NOT EXISTS "${OUT}/${plot}.png" AND NOT EXISTS "${OUT}/${plot}.svg")
       message(FATAL_ERROR "canopy report: plot ${plot} was not written (gnuplot at ${GNUPLOT})")
     endif()
@@ -73,6 +76,12 @@ execute_process(COMMAND ${RUNNER} report --quick --tools-dir ${OUT}/no-such-fold
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "canopy_bake_error not found at .*no-such-folder")
   message(FATAL_ERROR "canopy report with a missing tools folder was not refused by name: rc ${rc}, '${err}'")
+endif()
+# The tools are found at run time: CANOPY_TOOLS_DIR names the folder when --tools-dir does not.
+execute_process(COMMAND ${CMAKE_COMMAND} -E env CANOPY_TOOLS_DIR=${OUT}/no-tools-here ${RUNNER} report --quick -o ${OUT}/unused
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "canopy_bake_error not found at .*no-tools-here" OR NOT err MATCHES "canopy_peers not found")
+  message(FATAL_ERROR "canopy report with CANOPY_TOOLS_DIR set to an empty folder was not refused by name: rc ${rc}, '${err}'")
 endif()
 execute_process(COMMAND ${RUNNER} report --quick -o ${OUT}/report.md RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "report.md exists and is not a directory")
