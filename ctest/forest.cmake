@@ -4,7 +4,7 @@
 canopy_add_test(NAME test_forest_light SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_light.cpp
   LIBS canopy_reference canopy_test_support GPU LABELS stability)
 canopy_embed_shaders(TARGET test_forest_light
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval_stencil.comp
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
 
 # canopy_bench_forest: light-pass time and memory against the instance count for a fixed camera,

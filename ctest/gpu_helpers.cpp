@@ -125,33 +125,45 @@ VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, c
     return result;
 }
 
-std::vector<uint8_t> readLightMapStencil(host::VulkanHost& host, const LightMapInfo& info) {
-    if (info.countImage == VK_NULL_HANDLE) return {};
-    return host.readImage(info.countImage, info.countFormat, info.extent, info.layout);
+EncodedMap encodedMapOf(const LightMapInfo& info) {
+    return {info.image, info.format, info.encoding, info.countScale, info.countImage, info.countFormat, info.extent, info.layout};
 }
 
-std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info) {
-    const std::vector<uint8_t> bytes = host.readImage(info.image, info.format, info.extent, info.layout);
-    const size_t texelCount = size_t(info.extent.width) * info.extent.height;
+EncodedMap encodedMapOf(const LightCascadesInfo& info) {
+    return {info.image, info.format, info.encoding, info.countScale, info.countImage, info.countFormat, info.extent, info.layout};
+}
+
+std::vector<uint8_t> readStencilLayer(host::VulkanHost& host, const EncodedMap& map, uint32_t layer) {
+    if (map.countImage == VK_NULL_HANDLE) return {};
+    return host.readImage(map.countImage, map.countFormat, map.extent, map.layout, layer);
+}
+
+std::vector<uint8_t> readLightMapStencil(host::VulkanHost& host, const LightMapInfo& info) {
+    return readStencilLayer(host, encodedMapOf(info), 0);
+}
+
+std::vector<float> readEncodedLayer(host::VulkanHost& host, const EncodedMap& map, uint32_t layer) {
+    const std::vector<uint8_t> bytes = host.readImage(map.image, map.format, map.extent, map.layout, layer);
+    const size_t texelCount = size_t(map.extent.width) * map.extent.height;
     std::vector<float> texels(4 * texelCount, 1.f);
-    switch (info.encoding) {
+    switch (map.encoding) {
         case LightMapEncoding::Rgba32f: std::memcpy(texels.data(), bytes.data(), bytes.size()); break;
         case LightMapEncoding::Rgba16f:
         case LightMapEncoding::Rgba16Unorm: {
             std::vector<uint16_t> halves(4 * texelCount);
             std::memcpy(halves.data(), bytes.data(), bytes.size());
             for (size_t i = 0; i < halves.size(); ++i)
-                texels[i] = info.encoding == LightMapEncoding::Rgba16f ? glm::unpackHalf1x16(halves[i])
-                                                                       : float(double(halves[i]) / 65535.0);
-            if (info.encoding == LightMapEncoding::Rgba16Unorm)
-                for (size_t t = 0; t < texelCount; ++t) texels[4 * t + 3] = float(double(halves[4 * t + 3]) / 65535.0 * info.countScale);
+                texels[i] = map.encoding == LightMapEncoding::Rgba16f ? glm::unpackHalf1x16(halves[i])
+                                                                      : float(double(halves[i]) / 65535.0);
+            if (map.encoding == LightMapEncoding::Rgba16Unorm)
+                for (size_t t = 0; t < texelCount; ++t) texels[4 * t + 3] = float(double(halves[4 * t + 3]) / 65535.0 * map.countScale);
             break;
         }
         case LightMapEncoding::Rg32fStencil:
         case LightMapEncoding::Rg16UnormStencil: {
-            const std::vector<uint8_t> counts = readLightMapStencil(host, info);
+            const std::vector<uint8_t> counts = readStencilLayer(host, map, layer);
             for (size_t t = 0; t < texelCount; ++t) {
-                if (info.encoding == LightMapEncoding::Rg32fStencil) {
+                if (map.encoding == LightMapEncoding::Rg32fStencil) {
                     std::memcpy(&texels[4 * t], bytes.data() + 8 * t, 8);
                 } else {
                     uint16_t rg[2];
@@ -159,12 +171,16 @@ std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info
                     texels[4 * t] = float(double(rg[0]) / 65535.0);
                     texels[4 * t + 1] = float(double(rg[1]) / 65535.0);
                 }
-                texels[4 * t + 3] = float(counts[t]) * info.countScale;
+                texels[4 * t + 3] = float(counts[t]) * map.countScale;
             }
             break;
         }
     }
     return texels;
+}
+
+std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info) {
+    return readEncodedLayer(host, encodedMapOf(info), 0);
 }
 
 EvalCase sampleCase(EvalOp op, float zn, float zf, float count, float zx, float alpha, bool inside) {

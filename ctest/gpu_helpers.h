@@ -55,6 +55,22 @@ VkResult uploadImage(host::VulkanHost& host, VkImage image, VkExtent2D extent, c
 // (Zn, 1 - Zf, B, weighted count). RGBA16F from half floats; R16G16B16A16_UNORM from 16-bit integers
 // (A x countScale); Rg32fStencil from the RG32F image (B = 1) and the stencil (N x countScale).
 std::vector<float> readLightMap(host::VulkanHost& host, const LightMapInfo& info);
+// Any encoded map (a single-tree map or the layers of a cascaded one): what readLightMap needs.
+struct EncodedMap {
+    VkImage image;
+    VkFormat format;
+    LightMapEncoding encoding;
+    float countScale;
+    VkImage countImage;
+    VkFormat countFormat;
+    VkExtent2D extent;
+    VkImageLayout layout;
+};
+EncodedMap encodedMapOf(const LightMapInfo& info);
+EncodedMap encodedMapOf(const LightCascadesInfo& info);
+// Layer `layer` decoded as readLightMap does; the stencil counts of a layer (empty without).
+std::vector<float> readEncodedLayer(host::VulkanHost& host, const EncodedMap& map, uint32_t layer);
+std::vector<uint8_t> readStencilLayer(host::VulkanHost& host, const EncodedMap& map, uint32_t layer);
 // Rg32fStencil: the stencil counts N, one byte per texel (empty for the other encodings).
 std::vector<uint8_t> readLightMapStencil(host::VulkanHost& host, const LightMapInfo& info);
 

@@ -16,11 +16,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <random>
 #include <tuple>
 #include <vector>
 
 #include "cascade_eval_comp.h"
+#include "cascade_eval_stencil_comp.h"
 #include "gpu_helpers.h"
 #include "instanced_scene.h"
 #include "leaf_fixtures.h"
@@ -45,11 +47,14 @@ test::FoliageMeshPtr makeMesh(Context* context, const test::LeafMesh& leaves) {
     return test::FoliageMeshPtr(mesh);
 }
 
-test::LightPassPtr makePass(Context* context, uint32_t size, uint32_t cascades, uint32_t maxInstances) {
+test::LightPassPtr makePass(Context* context, uint32_t size, uint32_t cascades, uint32_t maxInstances,
+                            LightMapEncoding encoding = LightMapEncoding::Rgba32f, LightMapFit fit = InstancedLightPassDesc{}.fit) {
     InstancedLightPassDesc desc;
     desc.width = desc.height = size;
     desc.cascadeCount = cascades;
     desc.maxInstances = maxInstances;
+    desc.encoding = encoding;
+    desc.fit = fit;
     LightPass* pass = nullptr;
     const Result r = createInstancedLightPass(context, desc, &pass);
     EXPECT_EQ(r, Result::Success) << resultString(r);
@@ -85,21 +90,35 @@ LightPassFrame frameOf(glm::vec3 direction, const CascadeCamera* camera, const F
     return frame;
 }
 
+// Every layer read back, decoded from the pass's encoding into RGBA32F's texels (test::readEncodedLayer).
+std::vector<std::vector<float>> readLayers(LightPass* pass) {
+    const LightCascadesInfo info = lightCascadesInfo(pass);
+    std::vector<std::vector<float>> layers;
+    for (uint32_t c = 0; c < info.cascadeCount; ++c)
+        layers.push_back(test::readEncodedLayer(*test::testHost(), test::encodedMapOf(info), c));
+    return layers;
+}
+
 // Records the frame, submits, reads every layer back (RGBA floats per texel).
 std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFrame& frame) {
     host::VulkanHost* h = test::testHost();
     Result r = Result::VulkanError;
     EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass, cmd, frame); }), VK_SUCCESS);
     EXPECT_EQ(r, Result::Success) << resultString(r);
-    const LightCascadesInfo info = lightCascadesInfo(pass);
-    std::vector<std::vector<float>> layers;
-    for (uint32_t c = 0; c < info.cascadeCount; ++c) {
-        const std::vector<uint8_t> bytes = h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout, c);
-        std::vector<float> texels(bytes.size() / 4);
-        std::memcpy(texels.data(), bytes.data(), bytes.size());
-        layers.push_back(std::move(texels));
-    }
-    return layers;
+    return readLayers(pass);
+}
+
+// What an encoding adds to the comparison with the reference (as test_light_pass.cpp states them):
+// RGBA16F depths one step of the 10-bit mantissa (lavapipe truncates), the 16-bit UNORM depths half a
+// step of 1/65535; counts of opaque leaves are whole and exact in every encoding.
+struct EncodingSlack {
+    double depthRelative = 0.0, depthAbsolute = 0.0;
+};
+EncodingSlack slackOf(LightMapEncoding encoding) {
+    EncodingSlack slack;
+    if (encoding == LightMapEncoding::Rgba16f) slack = {std::ldexp(1.0, -10), std::ldexp(1.0, -25)};
+    if (encoding == LightMapEncoding::Rgba16Unorm || encoding == LightMapEncoding::Rg16UnormStencil) slack.depthAbsolute = 0.5 / 65535.0;
+    return slack;
 }
 
 glm::dmat4 matrixOf(const float m[16]) {
@@ -125,7 +144,7 @@ struct CompareStats {
 // within the rasteriser's vertex snap (2^-subPixelPrecisionBits texel) of a projected edge, widened
 // by float rounding of light-clip coordinates of this magnitude.
 CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
-                          VkExtent2D extent, const std::vector<float>& texels) {
+                          VkExtent2D extent, const std::vector<float>& texels, const EncodingSlack& slack = {}) {
     glm::dmat4 m;
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) m[c][r] = matrix[4 * c + r];
@@ -186,8 +205,10 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
                 continue;
             }
             ++stats.nonEmpty;
-            EXPECT_NEAR(t[0], zNear, nearTolerance) << "Zn at texel " << x << "," << y;
-            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance) << "Zf at texel " << x << "," << y;
+            EXPECT_NEAR(t[0], zNear, nearTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(zNear))
+                << "Zn at texel " << x << "," << y;
+            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(1.0 - zFar))
+                << "Zf at texel " << x << "," << y;
             EXPECT_NEAR(t[3], weight, 1e-6 * hits + 1e-6) << "weighted count at texel " << x << "," << y;
         }
     EXPECT_LE(stats.excluded, W * H / 20 + 2) << "too many texel centres near an edge to call the comparison exact";
@@ -200,7 +221,8 @@ void compareAllLayers(const test::LeafMesh& mesh, const std::vector<Transform34>
     const LightCascadesInfo info = lightCascadesInfo(pass);
     for (uint32_t c = 0; c < info.cascadeCount; ++c) {
         SCOPED_TRACE(testing::Message() << "cascade " << c);
-        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLightPrecise, info.extent, layers[c]);
+        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLightPrecise, info.extent, layers[c],
+                                            slackOf(info.encoding));
         std::printf("cascade %u: texel %.4g, %u instances drawn in %u draws, %u texels compared, %u non-empty, %u excluded\n", c,
                     double(info.cascades[c].texelSize), info.cascades[c].instancesDrawn, info.cascades[c].drawsRecorded, s.compared,
                     s.nonEmpty, s.excluded);
@@ -217,6 +239,53 @@ std::vector<Transform34> grove(uint32_t side, double spacing, glm::dvec3 origin,
         for (uint32_t j = 0; j < side; ++j)
             out.push_back(reference::trsTransform(yaw(rng), glm::dvec3(scale(rng), scale(rng), scale(rng)),
                                                   origin + glm::dvec3(i * spacing + jitter(rng), 2.0 + jitter(rng), j * spacing + jitter(rng))));
+    return out;
+}
+
+// What ctest/glsl/cascade_eval.glsl evaluates (Push::count.y).
+enum class CascadeEval : uint32_t { Transmittance = 0, Stepped = 1, FirstSample = 2, NextSample = 3 };
+
+// The evaluation kernels of one test, each made at its first use: lavapipe compiles a kernel at its
+// first dispatch, seconds each on this machine without a shader cache.
+struct CascadeKernels {
+    std::unique_ptr<test::ComputeKernel> kernels[2];  // RGBA encodings, stencil encodings
+    test::ComputeKernel& get(bool stencil) {
+        std::unique_ptr<test::ComputeKernel>& k = kernels[stencil ? 1 : 0];
+        if (!k)
+            k = std::make_unique<test::ComputeKernel>(*test::testHost(), stencil ? cascade_eval_stencil_comp : cascade_eval_comp,
+                                                      stencil ? sizeof cascade_eval_stencil_comp : sizeof cascade_eval_comp, 3,
+                                                      true, 32, stencil ? 2 : 1);
+        return *k;
+    }
+};
+
+// canopy_cascades.glsl at `points` (xyz world, w alpha) against the pass's last frame (recorded for
+// a compute consumer), in the encoding's form (the stencil encodings bind the count array too).
+std::vector<glm::vec4> evaluateCascades(CascadeKernels& kernels, const LightCascadesInfo& info, const std::vector<glm::vec4>& points,
+                                        CascadeEval what, glm::vec3 normal = glm::vec3(0.f, 1.f, 0.f)) {
+    host::VulkanHost* h = test::testHost();
+    const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    host::HostBuffer pointBuffer = h->createBuffer(points.size() * 16, storage, true);
+    host::HostBuffer block = h->createBuffer(sizeof info.shading, storage, true);
+    host::HostBuffer results = h->createBuffer(points.size() * 16, storage, true);
+    std::memcpy(pointBuffer.mapped, points.data(), points.size() * 16);
+    std::memcpy(block.mapped, &info.shading, sizeof info.shading);
+    const bool stencil = info.countImage != VK_NULL_HANDLE;
+    {
+        test::ComputeKernel& kernel = kernels.get(stencil);
+        const VkDescriptorImageInfo images[2] = {{info.sampler, info.arrayView, info.layout},
+                                                 {info.sampler, info.countArrayView, info.layout}};
+        kernel.bind({pointBuffer.buffer, block.buffer, results.buffer}, images);
+        struct Push {
+            glm::uvec4 count;
+            glm::vec4 normal;
+        } const push{glm::uvec4(uint32_t(points.size()), uint32_t(what), 0, 0), glm::vec4(normal, 0.f)};
+        EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { kernel.record(cmd, &push, sizeof push, uint32_t(points.size())); }),
+                  VK_SUCCESS);
+    }
+    std::vector<glm::vec4> out(points.size());
+    std::memcpy(out.data(), results.mapped, points.size() * 16);
+    for (host::HostBuffer* b : {&pointBuffer, &block, &results}) h->destroy(*b);
     return out;
 }
 
@@ -560,21 +629,8 @@ TEST(ForestLight, ShadingPicksAndBlendsCascades) {
     std::vector<glm::vec4> points;
     for (int i = 0; i < 200; ++i) points.push_back(glm::vec4(0.3f, 1.0f, -2.f + 0.5f * float(i), 0.3f));
     for (int i = 0; i < 64; ++i) points.push_back(glm::vec4(-6.f + 0.25f * float(i), -1.f, 6.f, 0.3f));
-    const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-    host::HostBuffer pointBuffer = h->createBuffer(points.size() * 16, storage, true);
-    host::HostBuffer block = h->createBuffer(sizeof info.shading, storage, true);
-    host::HostBuffer results = h->createBuffer(points.size() * 16, storage, true);
-    std::memcpy(pointBuffer.mapped, points.data(), points.size() * 16);
-    std::memcpy(block.mapped, &info.shading, sizeof info.shading);
-    {
-        test::ComputeKernel kernel(*h, cascade_eval_comp, sizeof cascade_eval_comp, 3, true, 16);
-        const VkDescriptorImageInfo image{info.sampler, info.arrayView, info.layout};
-        kernel.bind({pointBuffer.buffer, block.buffer, results.buffer}, &image);
-        const glm::uvec4 push(uint32_t(points.size()), 0, 0, 0);
-        ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { kernel.record(cmd, &push, sizeof push, uint32_t(points.size())); }),
-                  VK_SUCCESS);
-    }
-    const auto* out = static_cast<const glm::vec4*>(results.mapped);
+    CascadeKernels kernels;
+    const std::vector<glm::vec4> out = evaluateCascades(kernels, info, points, CascadeEval::Transmittance);
     const float margin = info.shading.selection[2], band = info.shading.selection[1];
     int seen[4] = {};
     uint32_t shadowedGround = 0;
@@ -599,7 +655,6 @@ TEST(ForestLight, ShadingPicksAndBlendsCascades) {
     }
     for (int c = 0; c < 4; ++c) EXPECT_GT(seen[c], 0) << "no point chose cascade " << c - 1;
     EXPECT_GT(shadowedGround, 16u) << "the ground under the grove is shadowed";
-    for (host::HostBuffer* b : {&pointBuffer, &block, &results}) h->destroy(*b);
 }
 
 TEST(ForestLight, RefusesBadFramesAndRecordsNothing) {
@@ -846,4 +901,388 @@ TEST(ForestLight, RefusesBadHostGeometry) {
     d.source = static_cast<GeometrySource>(9);
     refused(d, "GeometrySource");
     h->destroy(buffer);
+}
+
+namespace {
+
+constexpr LightMapEncoding kEncodings[] = {LightMapEncoding::Rgba32f, LightMapEncoding::Rgba16f, LightMapEncoding::Rgba16Unorm,
+                                           LightMapEncoding::Rg32fStencil, LightMapEncoding::Rg16UnormStencil};
+
+bool stencilEncoding(LightMapEncoding e) {
+    return e == LightMapEncoding::Rg32fStencil || e == LightMapEncoding::Rg16UnormStencil;
+}
+
+bool memoryEntry(const MemoryReport& report, const char* name, VkDeviceSize* bytes) {
+    for (uint32_t i = 0; i < report.count; ++i)
+        if (std::strcmp(report.entries[i].name, name) == 0) return (*bytes = report.entries[i].bytes), true;
+    return false;
+}
+
+}  // namespace
+
+// Every encoding (InstancedLightPassDesc::encoding) in every cascade layer against the ray reference:
+// opaque leaves (whole counts, exact in every encoding), depths within the encoding's step. The
+// stencil encodings count in a stencil image with one layer per cascade. Plus the info's encoding
+// fields, the shading block's decode and the memory entries.
+TEST(ForestLight, EveryEncodingInEveryLayerMatchesRayReference) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh leaves = test::crownLeaves(40, 3, 1.f, 0.08f, 0.2f, false);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    ASSERT_TRUE(mesh);
+    const std::vector<Transform34> transforms = grove(4, 2.5, glm::dvec3(0.0), 11);
+    const CascadeCamera camera = cameraAt({-2.0, 1.8, -2.0}, {1.0, -0.1, 1.0}, 16.f);
+    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const VkFormat formats[] = {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_R16G16B16A16_UNORM,
+                                VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_R16G16_UNORM};
+    for (LightMapEncoding encoding : kEncodings) {
+        SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding));
+        test::LightPassPtr pass = makePass(context.get(), 64, 3, 64, encoding);
+        ASSERT_TRUE(pass);
+        const auto layers = renderFrame(pass.get(), frameOf({0.3f, -1.f, 0.2f}, &camera, &draw, 1));
+        compareAllLayers(leaves, transforms, pass.get(), layers, 20);
+        const LightCascadesInfo info = lightCascadesInfo(pass.get());
+        const bool stencil = stencilEncoding(encoding);
+        EXPECT_EQ(info.encoding, encoding);
+        EXPECT_EQ(info.format, formats[uint32_t(encoding)]);
+        EXPECT_EQ(info.countImage != VK_NULL_HANDLE, stencil);
+        EXPECT_EQ(info.countArrayView != VK_NULL_HANDLE, stencil);
+        EXPECT_EQ(info.countFormat != VK_FORMAT_UNDEFINED, stencil);
+        EXPECT_EQ(info.countScale, encoding == LightMapEncoding::Rgba16Unorm ? 255.f : 1.f) << "opaque leaves";
+        EXPECT_EQ(info.shading.decode[0], info.countScale);
+        EXPECT_EQ(info.shading.decode[1], float(uint32_t(encoding)));
+
+        InstancedLightPassDesc desc;
+        desc.width = desc.height = 128;
+        desc.cascadeCount = 3;
+        desc.encoding = encoding;
+        MemoryReport report;
+        ASSERT_EQ(queryInstancedLightPassMemory(context.get(), desc, &report), Result::Success);
+        VkDeviceSize mapBytes = 0, countBytes = 0;
+        EXPECT_TRUE(memoryEntry(report, "light_pass.light_map", &mapBytes));
+        const VkDeviceSize texelBytes = encoding == LightMapEncoding::Rgba32f ? 16 : encoding == LightMapEncoding::Rg16UnormStencil ? 4 : 8;
+        EXPECT_GE(mapBytes, VkDeviceSize(128) * 128 * 3 * texelBytes);
+        EXPECT_EQ(memoryEntry(report, "light_pass.count_stencil", &countBytes), stencil);
+        if (stencil) {
+            EXPECT_GE(countBytes, VkDeviceSize(128) * 128 * 3) << "one stencil layer per cascade";
+        }
+    }
+}
+
+// The stencil encodings count leaves unweighted: countScale is the mean opacity of what the frame
+// draws (each mesh's own mean over its leaves, weighted by the indices it draws times its
+// instances), refreshed every record; the stencil itself holds the exact unweighted count. A
+// host-buffer mesh with an opacity stream is refused by them, naming why.
+TEST(ForestLight, StencilCountScaleFollowsTheFrame) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh mixed = test::crownLeaves(30, 5, 1.f, 0.08f, 0.2f, true);
+    const test::LeafMesh opaque = test::crownLeaves(20, 6, 1.f, 0.08f, 0.2f, false);
+    test::FoliageMeshPtr meshA = makeMesh(context.get(), mixed), meshB = makeMesh(context.get(), opaque);
+    test::LightPassPtr pass = makePass(context.get(), 48, 1, 16, LightMapEncoding::Rg32fStencil);
+    ASSERT_TRUE(meshA && meshB && pass);
+    double meanA = 0.0;
+    for (float a : mixed.transparency) meanA += 1.0 - double(a);
+    meanA /= double(mixed.transparency.size());
+    const std::vector<Transform34> two = {reference::trsTransform(0.2, glm::dvec3(1.0), {0.0, 2.0, 0.0}),
+                                          reference::trsTransform(1.1, glm::dvec3(1.0), {1.2, 2.4, 0.5})};
+    const std::vector<Transform34> three = {reference::trsTransform(0.0, glm::dvec3(1.0), {-1.0, 2.0, 1.0}),
+                                            reference::trsTransform(0.5, glm::dvec3(1.0), {0.5, 1.5, -1.2}),
+                                            reference::trsTransform(2.0, glm::dvec3(1.0), {2.0, 2.2, 1.4})};
+    const glm::vec3 light(0.2f, -1.f, 0.3f);
+    FoliageDraw draws[2] = {cpuDraw(meshA.get(), two), cpuDraw(meshB.get(), three)};
+    renderFrame(pass.get(), frameOf(light, nullptr, draws, 1));
+    EXPECT_NEAR(lightCascadesInfo(pass.get()).countScale, meanA, 1e-6);
+    const auto layers = renderFrame(pass.get(), frameOf(light, nullptr, draws, 2));
+    const double wA = double(mixed.indices.size()) * 2.0, wB = double(opaque.indices.size()) * 3.0;
+    const LightCascadesInfo info = lightCascadesInfo(pass.get());
+    EXPECT_NEAR(info.countScale, (wA * meanA + wB) / (wA + wB), 1e-6) << "the second record's frame";
+    EXPECT_EQ(info.shading.decode[0], info.countScale);
+    // The stencil against the reference's unweighted count (every leaf weight 1): the five placed
+    // crowns merged into one mesh drawn once, as the reference scene takes one mesh.
+    test::LeafMesh merged;
+    merged.leafCount = 0;
+    auto append = [&](const test::LeafMesh& m, const std::vector<Transform34>& placements) {
+        for (const Transform34& t : placements) {
+            const uint32_t base = uint32_t(merged.leafIds.size());
+            for (size_t v = 0; v < m.leafIds.size(); ++v)
+                merged.vertex(reference::transformPoint(t, glm::dvec3(m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2])),
+                              merged.leafCount + m.leafIds[v]);
+            for (uint32_t index : m.indices) merged.indices.push_back(base + index);
+            merged.leafCount += m.leafCount;
+        }
+    };
+    append(mixed, two);
+    append(opaque, three);
+    const reference::InstancedScene scene(merged.positions, merged.indices, merged.leafIds,
+                                          {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))});
+    std::vector<float> counts(layers[0]);
+    for (size_t t = 0; 4 * t < counts.size(); ++t) counts[4 * t + 3] = std::round(counts[4 * t + 3] / info.countScale);
+    EXPECT_GT(compareLayer(scene, {}, info.cascades[0].worldToLightPrecise, info.extent, counts).nonEmpty, 100u);
+
+    // A host-buffer mesh with an opacity stream: refused by the stencil pass (nothing recorded).
+    host::VulkanHost* h = test::testHost();
+    host::HostBuffer buffer = h->createBuffer(4096, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_INDEX_BUFFER_BIT, false);
+    FoliageMeshDesc desc;
+    desc.source = GeometrySource::HostBuffers;
+    desc.buffers.position = {buffer.buffer, 0, 12, VK_FORMAT_R32G32B32_SFLOAT};
+    desc.buffers.opacity = {buffer.buffer, 0, 4, VK_FORMAT_R32_SFLOAT};
+    desc.buffers.indexBuffer = buffer.buffer;
+    desc.buffers.indexCount = 6;
+    for (int k = 0; k < 3; ++k) desc.buffers.boundsMin[k] = -1.f, desc.buffers.boundsMax[k] = 1.f;
+    FoliageMesh* rawHostMesh = nullptr;
+    ASSERT_EQ(createFoliageMesh(context.get(), desc, &rawHostMesh), Result::Success);
+    test::FoliageMeshPtr hostMesh(rawHostMesh);
+    const std::vector<Transform34> one(1, two[0]);
+    const FoliageDraw hostDraw = cpuDraw(hostMesh.get(), one);
+    test::clearCanopyMessages();
+    const VkImageLayout before = lightCascadesInfo(pass.get()).layout;
+    Result r = Result::Success;
+    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frameOf(light, nullptr, &hostDraw, 1)); }),
+              VK_SUCCESS);
+    EXPECT_EQ(r, Result::InvalidArgument);
+    bool named = false;
+    for (const auto& m : test::canopyMessages()) named = named || m.find("stencil encoding") != std::string::npos;
+    EXPECT_TRUE(named) << "the refusal names the stencil encoding";
+    EXPECT_EQ(lightCascadesInfo(pass.get()).layout, before);
+    hostMesh.reset();
+    h->destroy(buffer);
+}
+
+// LightMapFit::Foliage for a frame without a camera: each CPU instance is fitted by its mesh's
+// outline through its transform, so the window is tighter than the one over the instances' boxes
+// (Bounds) yet holds every vertex inside its margin, and the map matches the reference. A
+// host-transform draw (transforms Canopy cannot read) keeps its box: both fits give one matrix.
+TEST(ForestLight, FoliageFitWithoutCamera) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    host::VulkanHost* h = test::testHost();
+    const test::LeafMesh leaves = test::crownLeaves(80, 12, 1.f, 0.05f, 0.12f, false);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    const uint32_t W = 64;
+    test::LightPassPtr tight = makePass(context.get(), W, 1, 8, LightMapEncoding::Rgba32f, LightMapFit::Foliage);
+    test::LightPassPtr loose = makePass(context.get(), W, 1, 8, LightMapEncoding::Rgba32f, LightMapFit::Bounds);
+    ASSERT_TRUE(mesh && tight && loose);
+    const std::vector<Transform34> transforms = {reference::trsTransform(0.4, glm::dvec3(1.0), {0.0, 2.0, 0.0}),
+                                                 reference::trsTransform(-0.9, glm::dvec3(1.3, 0.8, 1.1), {2.5, 2.2, 0.7})};
+    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const glm::vec3 light(0.3f, -1.f, 0.2f);
+    const auto layers = renderFrame(tight.get(), frameOf(light, nullptr, &draw, 1));
+    renderFrame(loose.get(), frameOf(light, nullptr, &draw, 1));
+    const LightCascadesInfo fitted = lightCascadesInfo(tight.get()), boxed = lightCascadesInfo(loose.get());
+    std::printf("texel: foliage %.4g, bounds %.4g\n", double(fitted.cascades[0].texelSize), double(boxed.cascades[0].texelSize));
+    EXPECT_LT(fitted.cascades[0].texelSize, 0.9f * boxed.cascades[0].texelSize) << "a ball crown's box corners project wider";
+    glm::dmat4 m;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) m[c][r] = fitted.cascades[0].worldToLightPrecise[4 * c + r];
+    for (const Transform34& t : transforms)
+        for (size_t v = 0; v < leaves.leafIds.size(); ++v) {
+            const glm::dvec3 p = reference::transformPoint(t, glm::dvec3(leaves.positions[3 * v], leaves.positions[3 * v + 1],
+                                                                         leaves.positions[3 * v + 2]));
+            const glm::dvec4 clip = m * glm::dvec4(p, 1.0);
+            // At least one texel of margin: |x|, |y| <= 1 - 2 / W.
+            EXPECT_LE(std::max(std::abs(clip.x), std::abs(clip.y)), 1.0 - 2.0 / W + 1e-9) << "vertex " << v;
+            EXPECT_TRUE(clip.z >= 0.0 && clip.z <= 1.0) << "vertex " << v << " depth " << clip.z;
+        }
+    compareAllLayers(leaves, transforms, tight.get(), layers, 40);
+
+    // The same instances from a host transform buffer: the box, whatever the fit.
+    host::HostBuffer instances = h->createBuffer(48 * transforms.size(), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true);
+    for (size_t i = 0; i < transforms.size(); ++i) std::memcpy(static_cast<char*>(instances.mapped) + 48 * i, transforms[i].data(), 48);
+    FoliageDraw hostDraw;
+    hostDraw.mesh = mesh.get();
+    hostDraw.instanceCount = uint32_t(transforms.size());
+    hostDraw.transformBuffer = instances.buffer;
+    for (int k = 0; k < 3; ++k) hostDraw.worldBoundsMin[k] = -3.f, hostDraw.worldBoundsMax[k] = 5.f;
+    renderFrame(tight.get(), frameOf(light, nullptr, &hostDraw, 1));
+    renderFrame(loose.get(), frameOf(light, nullptr, &hostDraw, 1));
+    EXPECT_EQ(std::memcmp(lightCascadesInfo(tight.get()).cascades[0].worldToLightPrecise,
+                          lightCascadesInfo(loose.get()).cascades[0].worldToLightPrecise, 16 * sizeof(double)),
+              0);
+    tight.reset();
+    loose.reset();
+    h->destroy(instances);
+}
+
+namespace {
+
+// CPU forms of canopy_lighting.glsl's formulas (docs/lighting.md), in double, for the sample the
+// shader decoded: the cascade functions must be the single-map functions on the chosen layer (and
+// the next one, mixed by the blend weight).
+struct DecodedSample {
+    double zNear, zFar, count, zx;
+};
+DecodedSample decodedOf(const glm::vec4& v) { return {v.x, v.y, v.z, v.w}; }
+bool emptySample(const DecodedSample& s) { return s.zNear > s.zFar && !(s.count > 0.0); }
+double logOverOpacity(double alpha) { return alpha >= 1.0 ? -1.0 : std::log(alpha) / (1.0 - alpha); }
+double transmittanceK(double weight, double fraction, double k) {
+    if (!(weight > 0.0) || !(fraction > 0.0)) return 1.0;
+    const double e = weight * std::min(fraction, 1.0) * k;
+    return e > -87.0 ? std::exp(e) : 0.0;
+}
+double depthFraction(double z, double zn, double zf) {
+    if (!(zf > zn)) return 0.0;
+    const double t = (z - zn) / (zf - zn);
+    return t > 0.0 ? std::min(t, 1.0) : 0.0;
+}
+double receiverFraction(double z, double zn, double zf) { return z >= zf ? 1.0 : !(z > zn) ? 0.0 : depthFraction(z, zn, zf); }
+double smoothWhole(double k) {
+    const double w = std::floor(k), f = k - w;
+    return w + f * f * (3.0 - 2.0 * f);
+}
+// canopySteppedLeafFront with every leaf of weight o, the leaf at depth z (tolerance tol).
+double steppedLeafFront(const DecodedSample& s, double z, double tol, double o) {
+    if (emptySample(s) || !(s.count > 0.0) || !(z > s.zNear + tol)) return 0.0;
+    const double others = std::max(s.count - o, 0.0);
+    if (!(s.zFar > s.zNear) || z >= s.zFar - tol) return others;
+    const double between = std::max(others - 2.0 * o, 0.0) / o * ((z - s.zNear) / (s.zFar - s.zNear));
+    return std::min(o * (1.0 + smoothWhole(between)), others);
+}
+double steppedReceiverFront(const DecodedSample& s, double o) {
+    if (emptySample(s) || !(s.count > 0.0) || !(s.zx > s.zNear)) return 0.0;
+    if (!(s.zFar > s.zNear) || s.zx >= s.zFar) return s.count;
+    const double between = std::max(s.count - 2.0 * o, 0.0) / o * ((s.zx - s.zNear) / (s.zFar - s.zNear));
+    return std::min(o * (1.0 + smoothWhole(between)), s.count);
+}
+// The GLSL's canopyLightMapDepthTolerance.
+double depthStepOf(LightMapEncoding e) {
+    if (e == LightMapEncoding::Rgba16Unorm || e == LightMapEncoding::Rg16UnormStencil) return 1.0 / 65535.0;
+    return e == LightMapEncoding::Rgba16f ? 1.0 / 2048.0 : 0.0;
+}
+
+// The sample of layer `c` at `p` decoded on the CPU from the read-back layer (as canopy_cascades.glsl
+// does: count x countScale in readEncodedLayer, one-layer texels restored within two steps). False
+// when p lies within 1e-3 texel of a texel edge (float and double may pick different texels).
+bool cpuSample(const LightCascadesInfo& info, const std::vector<float>& layer, uint32_t c, glm::dvec3 p, DecodedSample* out) {
+    const glm::dvec4 clip = matrixOf(info.cascades[c].worldToLight) * glm::dvec4(p, 1.0);
+    const double tx = (clip.x * 0.5 + 0.5) * info.extent.width, ty = (clip.y * 0.5 + 0.5) * info.extent.height;
+    const double fx = tx - std::floor(tx), fy = ty - std::floor(ty);
+    if (std::min({fx, 1.0 - fx, fy, 1.0 - fy}) < 1e-3) return false;
+    const int x = int(std::floor(tx)), y = int(std::floor(ty));
+    if (x < 0 || y < 0 || x >= int(info.extent.width) || y >= int(info.extent.height)) return false;
+    const float* t = &layer[4 * (size_t(y) * info.extent.width + size_t(x))];
+    *out = {t[0], 1.0 - double(t[1]), t[3], clip.z};
+    const double step = depthStepOf(info.encoding);
+    if (out->zFar >= out->zNear && out->zFar - out->zNear <= 2.0 * step) out->zFar = out->zNear;
+    return true;
+}
+
+bool nearDepth(double z, double edge) { return std::abs(z - edge) < 2e-5; }
+
+// canopyLeafDepthAtTexelCentreOfSize: the plane through p with normal n at the centre of layer c's
+// texel, and its tolerance (plus the encoding's step).
+glm::dvec2 leafDepthAtTexelCentre(const LightCascadesInfo& info, uint32_t c, glm::dvec3 p, glm::dvec3 n) {
+    const glm::dmat4 m = matrixOf(info.cascades[c].worldToLight);
+    const glm::dvec4 clip = m * glm::dvec4(p, 1.0);
+    const glm::dvec2 size(info.extent.width, info.extent.height);
+    const glm::dvec2 texelPos = (glm::dvec2(clip) * 0.5 + 0.5) * size;
+    const glm::dvec2 toCentre = glm::floor(texelPos) + 0.5 - texelPos;
+    glm::dvec3 nc;
+    for (int r = 0; r < 3; ++r) {
+        const glm::dvec3 row(m[0][r], m[1][r], m[2][r]);
+        nc[r] = glm::dot(row, n) / glm::dot(row, row);
+    }
+    const double nz = std::abs(nc.z) > 1e-20 ? nc.z : 1e-20;
+    const glm::dvec2 slope = glm::clamp(-(glm::dvec2(nc) / nz) * (2.0 / size), glm::dvec2(-0.5), glm::dvec2(0.5));
+    return {clip.z + glm::dot(slope, toCentre),
+            2e-6 + (std::abs(slope.x) + std::abs(slope.y)) / 128.0 + depthStepOf(info.encoding)};
+}
+
+}  // namespace
+
+// canopy_cascades.glsl in every encoding (the *Stencil forms for the stencil ones): the sample it
+// decodes for the chosen cascade and the next equals the layer read back and decoded on the CPU, and
+// the transmittance variant and the stepped model through the cascades equal their single-map
+// formulas (CPU forms above) on those samples, mixed by the blend weight.
+TEST(ForestLight, ShadingDecodesEveryEncodingAndBothModels) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh leaves = test::crownLeaves(60, 4, 1.f, 0.1f, 0.25f, true);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    ASSERT_TRUE(mesh);
+    const std::vector<Transform34> transforms = grove(5, 3.0, glm::dvec3(-6.0, 0.0, 0.0), 5);
+    const CascadeCamera camera = cameraAt({0.0, 1.0, -2.0}, {0.1, 0.0, 1.0}, 24.f);
+    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const glm::vec3 light = glm::normalize(glm::vec3(0.2f, -1.f, 0.1f));
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> ux(-7.f, 9.f), uy(0.5f, 3.5f), uz(-1.f, 13.f);
+    std::vector<glm::vec4> points;
+    for (int i = 0; i < 400; ++i) points.push_back(glm::vec4(ux(rng), uy(rng), uz(rng), 0.3f));
+    for (int i = 0; i < 64; ++i) points.push_back(glm::vec4(-6.f + 0.25f * float(i), -1.f, 6.f, 0.3f));
+    const double alpha = 0.3, o = 1.0 - alpha, k = logOverOpacity(alpha);
+    // A leaf tilted against the light: its plane is extrapolated to each layer's texel centre.
+    const glm::vec3 leafNormal = glm::normalize(-light + glm::vec3(0.4f, 0.f, 0.3f));
+    CascadeKernels kernels;
+    for (LightMapEncoding encoding : kEncodings) {
+        SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding));
+        test::LightPassPtr pass = makePass(context.get(), 64, 3, 64, encoding);
+        ASSERT_TRUE(pass);
+        LightPassFrame frame = frameOf(light, &camera, &draw, 1);
+        frame.consumer = kShaderConsumer;
+        Result r = Result::VulkanError;
+        ASSERT_EQ(test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frame); }),
+                  VK_SUCCESS);
+        ASSERT_EQ(r, Result::Success);
+        const LightCascadesInfo info = lightCascadesInfo(pass.get());
+        const auto layers = readLayers(pass.get());
+        const auto plain = evaluateCascades(kernels, info, points, CascadeEval::Transmittance);
+        const auto stepped = evaluateCascades(kernels, info, points, CascadeEval::Stepped, leafNormal);
+        const auto firsts = evaluateCascades(kernels, info, points, CascadeEval::FirstSample);
+        const auto nexts = evaluateCascades(kernels, info, points, CascadeEval::NextSample);
+        uint32_t compared = 0, shadowed = 0;
+        for (size_t i = 0; i < points.size(); ++i) {
+            const int c = int(plain[i].x);
+            const float blend = plain[i].y;
+            EXPECT_EQ(int(stepped[i].x), c);
+            if (c < 0) continue;
+            const DecodedSample first = decodedOf(firsts[i]), next = decodedOf(nexts[i]);
+            DecodedSample cpuFirst, cpuNext;
+            const bool nextLayer = blend > 0.f;
+            if (!cpuSample(info, layers[c], uint32_t(c), glm::dvec3(points[i]), &cpuFirst) ||
+                (nextLayer && !cpuSample(info, layers[c + 1], uint32_t(c + 1), glm::dvec3(points[i]), &cpuNext)))
+                continue;
+            if (!nextLayer) cpuNext = cpuFirst;
+            for (auto [gpu, cpu] : {std::pair{first, cpuFirst}, std::pair{next, cpuNext}}) {
+                EXPECT_NEAR(gpu.zNear, cpu.zNear, 1e-6) << "point " << i;
+                EXPECT_NEAR(gpu.zFar, cpu.zFar, 1e-6) << "point " << i;
+                EXPECT_NEAR(gpu.count, cpu.count, 1e-5 * (1.0 + cpu.count)) << "point " << i;
+                EXPECT_NEAR(gpu.zx, cpu.zx, 1e-5) << "point " << i;
+            }
+            const glm::dvec2 leafDepth[2] = {leafDepthAtTexelCentre(info, uint32_t(c), glm::dvec3(points[i]), glm::dvec3(leafNormal)),
+                                             leafDepthAtTexelCentre(info, uint32_t(nextLayer ? c + 1 : c), glm::dvec3(points[i]),
+                                                                    glm::dvec3(leafNormal))};
+            bool discontinuity = false;
+            for (int j = 0; j < 2; ++j) {
+                const DecodedSample& s = j == 0 ? first : next;
+                const double z = leafDepth[j].x, t = leafDepth[j].y;
+                discontinuity = discontinuity || nearDepth(s.zx, s.zNear) || nearDepth(s.zx, s.zFar) || nearDepth(z, s.zNear + t) ||
+                                nearDepth(z, s.zFar - t);
+            }
+            if (discontinuity) continue;
+            ++compared;
+            auto blended = [&](auto f) { return (1.0 - blend) * f(first, leafDepth[0]) + blend * f(next, leafDepth[1]); };
+            const double leafT = blended([&](const DecodedSample& s, glm::dvec2) {
+                return emptySample(s) ? 1.0 : transmittanceK(s.count, depthFraction(s.zx, s.zNear, s.zFar), k);
+            });
+            const double receiverV = blended([&](const DecodedSample& s, glm::dvec2) {
+                return emptySample(s) ? 1.0 : transmittanceK(s.count, receiverFraction(s.zx, s.zNear, s.zFar), k);
+            });
+            const double steppedT = blended(
+                [&](const DecodedSample& s, glm::dvec2 z) { return transmittanceK(steppedLeafFront(s, z.x, z.y, o), 1.0, k); });
+            const double steppedV =
+                blended([&](const DecodedSample& s, glm::dvec2) { return transmittanceK(steppedReceiverFront(s, o), 1.0, k); });
+            EXPECT_NEAR(plain[i].z, leafT, 1e-4) << "transmittance, point " << i;
+            EXPECT_NEAR(plain[i].w, receiverV, 1e-4) << "receiver, point " << i;
+            EXPECT_NEAR(stepped[i].z, steppedT, 1e-4) << "stepped leaf, point " << i;
+            EXPECT_NEAR(stepped[i].w, steppedV, 1e-4) << "stepped receiver, point " << i;
+            if (steppedV < 0.9) ++shadowed;
+        }
+        std::printf("encoding %u: %u points compared, %u shadowed under the stepped model\n", uint32_t(encoding), compared, shadowed);
+        EXPECT_GT(compared, 250u);
+        EXPECT_GT(shadowed, 30u) << "points inside and under the crowns are shadowed";
+    }
 }

@@ -471,7 +471,9 @@ TEST(LightPass, FoliageFitIsTightAndMatchesRayReference) {
         // Never coarser; along an axis the box and the ball project alike, an oblique light sees the
         // box corners spread (kDirections[3] and [4]).
         EXPECT_LE(ratio, 1.0);
-        if (d == kDirections[3] || d == kDirections[4]) EXPECT_LT(ratio, 0.8);
+        if (d == kDirections[3] || d == kDirections[4]) {
+            EXPECT_LT(ratio, 0.8);
+        }
         compareWithReference(foliage, info, texels);
     }
 }
@@ -711,10 +713,11 @@ TEST(LightPass, EveryEncodingMatchesRayReference) {
             bool hasStencil = false;
             for (uint32_t i = 0; i < report.count; ++i) {
                 if (std::strcmp(report.entries[i].name, "light_pass.count_stencil") == 0) hasStencil = true;
-                if (std::strcmp(report.entries[i].name, "light_pass.light_map") == 0)
+                if (std::strcmp(report.entries[i].name, "light_pass.light_map") == 0) {
                     EXPECT_GE(report.entries[i].bytes,
                               VkDeviceSize(256) * 128 * (encoding == LightMapEncoding::Rgba32f ? 16
                                                          : encoding == LightMapEncoding::Rg16UnormStencil ? 4 : 8));
+                }
             }
             EXPECT_EQ(hasStencil,
                       encoding == LightMapEncoding::Rg32fStencil || encoding == LightMapEncoding::Rg16UnormStencil);

@@ -428,7 +428,9 @@ TEST_F(LightingMath, SteppedMonotoneAndFinite) {
             ASSERT_TRUE(std::isfinite(v)) << what << " case " << i;
             EXPECT_GE(v, 0.f) << what << " case " << i;
             EXPECT_LE(v, 1.f) << what << " case " << i;
-            if (i % run != 0) EXPECT_LE(v, r[2 * (i - 1)].x) << what << ": brighter at step " << i % run << " of run " << i / run;
+            if (i % run != 0) {
+                EXPECT_LE(v, r[2 * (i - 1)].x) << what << ": brighter at step " << i % run << " of run " << i / run;
+            }
         }
     };
     check(byLeaves, kLeaves + 1, "stepped: one more leaf on the ray");
@@ -486,8 +488,9 @@ TEST_F(LightingMath, FetchEveryEncoding) {
         // The stored counts are whole numbers x + 4 y in every encoding (UNORM: k x 257 / 65535 x 255).
         if (kind.op != kFetchStencil)
             for (size_t i = 0; i < texel.size(); ++i)
-                if (texel[i] != glm::ivec2(3, 3))
+                if (texel[i] != glm::ivec2(3, 3)) {
                     EXPECT_NEAR(r[2 * i].z, double(texel[i].x + 4 * texel[i].y), 1e-5) << "whole count in " << kind.name;
+                }
         EXPECT_EQ(r[2 * texel.size() + 1].x, 0.f) << "outside flag";
         EXPECT_EQ(r[2 * texel.size() + 1].y, 1.f) << "outside counts as empty";
     }

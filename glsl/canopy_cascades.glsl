@@ -6,13 +6,18 @@
 // a uniform or storage buffer holding one CascadeShading (canopy_layouts.h). Optional helper:
 //     CANOPY_DECLARE_CASCADES(0, 5, 6)   // sampler2DArray canopyCascadeMap at binding 5,
 //                                        // uniform block with `CascadeShading canopyCascades` at 6
+// The stencil encodings (InstancedLightPassDesc::encoding Rg32fStencil, Rg16UnormStencil) also bind
+// LightCascadesInfo::countArrayView as a usampler2DArray and call the *Stencil forms.
 //
 // Cascade choice, per fragment: the first cascade whose window holds the point (a margin of two
 // texels inside its edge). Cascades are nested (cascade c + 1 holds all of cascade c), so near the
 // outer part of cascade c's window -- the last `blend band` fraction of its half-width -- the result
 // blends linearly into cascade c + 1, and the switch between resolutions leaves no seam. A point
-// outside every cascade is unshadowed (1). Each layer is read with one texelFetch, as the
-// single-map functions of canopy_lighting.glsl do, and its sample goes through the same functions.
+// outside every cascade is unshadowed (1). Each layer is read with one texelFetch (two for the
+// stencil encodings), decoded as CascadeShading::decode says (the count scale and the encoding, as
+// canopyFetchLightMapEncoded / canopyFetchLightMapStencil do for one map), and its sample goes
+// through the single-map functions of canopy_lighting.glsl: the transmittance variant, and the
+// stepped model with the leaf's plane extrapolated to the texel centre of each layer it reads.
 #ifndef CANOPY_CASCADES_GLSL
 #define CANOPY_CASCADES_GLSL
 
@@ -25,20 +30,33 @@
         CascadeShading canopyCascades;                                                    \
     };
 
-// canopyFetchLightMap for one layer of the array: the texel whose area contains the point.
+// The encoding of the cascades (LightMapEncoding: kLightMapRgba32f ...).
+uint canopyCascadeEncoding(CascadeShading cascades) { return uint(cascades.decode.y + 0.5); }
+
+// canopyFetchLightMap for one layer of an RGBA32F array, as stored (count scale 1, no decode).
 CanopyLightSample canopyFetchCascade(sampler2DArray map, mat4 worldToLight, int layer, vec3 worldPos) {
     const vec4 clip = worldToLight * vec4(worldPos, 1.0);
-    const ivec2 size = textureSize(map, 0).xy;
-    const vec2 texelPos = (clip.xy * 0.5 + 0.5) * vec2(size);
-    const ivec2 texel = ivec2(floor(texelPos));
-    CanopyLightSample s;
-    s.inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
-    const vec4 m = texelFetch(map, ivec3(clamp(texel, ivec2(0), size - 1), layer), 0);
-    s.zNear = s.inside ? m.r : 1.0;
-    s.zFar = s.inside ? 1.0 - m.g : 0.0;
-    s.count = s.inside ? m.a : 0.0;
-    s.zFragment = clip.z;
-    return s;
+    const ivec3 texel = canopyLightMapTexel(textureSize(map, 0).xy, clip);
+    const vec4 m = texelFetch(map, ivec3(texel.xy, layer), 0);
+    return canopyLightSampleOf(m.rg, m.a, texel.z != 0, clip.z);
+}
+
+// Layer `layer` of an RGBA-encoded array (Rgba32f, Rgba16f, Rgba16Unorm), decoded by the block.
+CanopyLightSample canopyFetchCascadeEncoded(sampler2DArray map, CascadeShading cascades, int layer, vec3 worldPos) {
+    CanopyLightSample s = canopyFetchCascade(map, cascades.worldToLight[layer], layer, worldPos);
+    s.count *= cascades.decode.x;
+    return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(cascades));
+}
+
+// Layer `layer` of the stencil encodings: the depths from `depths`, W = N x the block's count scale.
+CanopyLightSample canopyFetchCascadeStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, int layer,
+                                            vec3 worldPos) {
+    const vec4 clip = cascades.worldToLight[layer] * vec4(worldPos, 1.0);
+    const ivec3 texel = canopyLightMapTexel(textureSize(depths, 0).xy, clip);
+    const vec2 m = texelFetch(depths, ivec3(texel.xy, layer), 0).rg;
+    const uint n = texelFetch(counts, ivec3(texel.xy, layer), 0).r;
+    const CanopyLightSample s = canopyLightSampleOf(m, float(n) * cascades.decode.x, texel.z != 0, clip.z);
+    return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(cascades));
 }
 
 // The cascade for a point (-1: outside all) and the weight of the next cascade in the blend band.
@@ -57,25 +75,32 @@ int canopySelectCascade(CascadeShading cascades, vec3 worldPos, out float blendT
     return -1;
 }
 
-// The samples of the chosen cascade and of the next one (equal to the first when not blending).
+// The sample outside every cascade: unshadowed.
+CanopyLightSample canopyCascadeOutside() {
+    return canopyLightSampleOf(vec2(1.0), 0.0, false, 0.0);
+}
+
+// The samples of the chosen cascade and of the next one (equal to the first when not blending), for
+// the RGBA encodings; the result is the cascade (-1: outside all).
 int canopyCascadeSamples(sampler2DArray map, CascadeShading cascades, vec3 worldPos, out CanopyLightSample first,
                          out CanopyLightSample next, out float blendToNext) {
     const int c = canopySelectCascade(cascades, worldPos, blendToNext);
-    if (c < 0) {
-        first.zNear = 1.0;
-        first.zFar = 0.0;
-        first.count = 0.0;
-        first.zFragment = 0.0;
-        first.inside = false;
-        next = first;
-        return c;
-    }
-    first = canopyFetchCascade(map, cascades.worldToLight[c], c, worldPos);
-    next = blendToNext > 0.0 ? canopyFetchCascade(map, cascades.worldToLight[c + 1], c + 1, worldPos) : first;
+    first = c < 0 ? canopyCascadeOutside() : canopyFetchCascadeEncoded(map, cascades, c, worldPos);
+    next = blendToNext > 0.0 ? canopyFetchCascadeEncoded(map, cascades, c + 1, worldPos) : first;
     return c;
 }
 
-// Light reaching a leaf fragment (canopyLeafTransmittance), through the cascades.
+// The same for the stencil encodings.
+int canopyCascadeSamplesStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, vec3 worldPos,
+                                out CanopyLightSample first, out CanopyLightSample next, out float blendToNext) {
+    const int c = canopySelectCascade(cascades, worldPos, blendToNext);
+    first = c < 0 ? canopyCascadeOutside() : canopyFetchCascadeStencil(depths, counts, cascades, c, worldPos);
+    next = blendToNext > 0.0 ? canopyFetchCascadeStencil(depths, counts, cascades, c + 1, worldPos) : first;
+    return c;
+}
+
+// ---- the transmittance variant through the cascades (canopyLeafTransmittance, canopyReceiverVisibility) ----
+
 float canopyCascadeLeafTransmittance(sampler2DArray map, CascadeShading cascades, vec3 worldPos, float alpha) {
     CanopyLightSample first, next;
     float blend;
@@ -83,12 +108,101 @@ float canopyCascadeLeafTransmittance(sampler2DArray map, CascadeShading cascades
     return mix(canopyLeafTransmittance(first, alpha), canopyLeafTransmittance(next, alpha), blend);
 }
 
-// Receiver visibility (canopyReceiverVisibility), through the cascades.
 float canopyCascadeReceiverVisibility(sampler2DArray map, CascadeShading cascades, vec3 worldPos, float sceneAlpha) {
     CanopyLightSample first, next;
     float blend;
     if (canopyCascadeSamples(map, cascades, worldPos, first, next, blend) < 0) return 1.0;
     return mix(canopyReceiverVisibility(first, sceneAlpha), canopyReceiverVisibility(next, sceneAlpha), blend);
+}
+
+float canopyCascadeLeafTransmittanceStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, vec3 worldPos,
+                                            float alpha) {
+    CanopyLightSample first, next;
+    float blend;
+    if (canopyCascadeSamplesStencil(depths, counts, cascades, worldPos, first, next, blend) < 0) return 1.0;
+    return mix(canopyLeafTransmittance(first, alpha), canopyLeafTransmittance(next, alpha), blend);
+}
+
+float canopyCascadeReceiverVisibilityStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades,
+                                             vec3 worldPos, float sceneAlpha) {
+    CanopyLightSample first, next;
+    float blend;
+    if (canopyCascadeSamplesStencil(depths, counts, cascades, worldPos, first, next, blend) < 0) return 1.0;
+    return mix(canopyReceiverVisibility(first, sceneAlpha), canopyReceiverVisibility(next, sceneAlpha), blend);
+}
+
+// ---- the stepped model through the cascades (canopyLeafTransmittanceSteppedK, canopyReceiverVisibilitySteppedK) ----
+// The leaf's own weight `opacity` (1 - its transparency); the others are represented by the scene's
+// othersOpacity = 1 - sceneAlpha and othersLogOverOpacity = canopyLogOverOpacity(sceneAlpha), as in
+// the single-map mixed form. worldNormal: the leaf's face normal (either side).
+
+// The leaf's depth on layer c's texel ray with the encoding's tolerance (canopyLeafDepthAtTexelCentre).
+vec2 canopyCascadeLeafDepth(CascadeShading cascades, vec2 layerSize, int c, vec3 worldPos, vec3 worldNormal) {
+    return canopyLeafDepthAtTexelCentreOfSize(layerSize, cascades.worldToLight[c], worldPos, worldNormal) +
+           vec2(0.0, canopyLightMapDepthTolerance(canopyCascadeEncoding(cascades)));
+}
+
+// From the samples of canopyCascadeSamples / canopyCascadeSamplesStencil (c their result).
+float canopyCascadeSteppedLeafOf(CascadeShading cascades, vec2 layerSize, int c, CanopyLightSample first, CanopyLightSample next,
+                                 float blend, vec3 worldPos, vec3 worldNormal, float opacity, float othersOpacity,
+                                 float othersLogOverOpacity) {
+    if (c < 0) return 1.0;
+    const float t = canopyLeafTransmittanceSteppedK(first, canopyCascadeLeafDepth(cascades, layerSize, c, worldPos, worldNormal),
+                                                    opacity, othersOpacity, othersLogOverOpacity);
+    if (!(blend > 0.0)) return t;
+    const float u = canopyLeafTransmittanceSteppedK(next, canopyCascadeLeafDepth(cascades, layerSize, c + 1, worldPos, worldNormal),
+                                                    opacity, othersOpacity, othersLogOverOpacity);
+    return mix(t, u, blend);
+}
+
+float canopyCascadeSteppedReceiverOf(int c, CanopyLightSample first, CanopyLightSample next, float blend, float sceneOpacity,
+                                     float logOverOpacity) {
+    if (c < 0) return 1.0;
+    return mix(canopyReceiverVisibilitySteppedK(first, sceneOpacity, logOverOpacity),
+               canopyReceiverVisibilitySteppedK(next, sceneOpacity, logOverOpacity), blend);
+}
+
+float canopyCascadeLeafTransmittanceStepped(sampler2DArray map, CascadeShading cascades, vec3 worldPos, vec3 worldNormal,
+                                            float opacity, float othersOpacity, float othersLogOverOpacity) {
+    CanopyLightSample first, next;
+    float blend;
+    const int c = canopyCascadeSamples(map, cascades, worldPos, first, next, blend);
+    return canopyCascadeSteppedLeafOf(cascades, vec2(textureSize(map, 0).xy), c, first, next, blend, worldPos, worldNormal, opacity,
+                                      othersOpacity, othersLogOverOpacity);
+}
+
+// Every leaf weighing like this one (transparency alpha).
+float canopyCascadeLeafTransmittanceStepped(sampler2DArray map, CascadeShading cascades, vec3 worldPos, vec3 worldNormal,
+                                            float alpha) {
+    const float a = alpha > 1.0e-6 ? min(alpha, 1.0) : 1.0e-6;
+    return canopyCascadeLeafTransmittanceStepped(map, cascades, worldPos, worldNormal, 1.0 - a, 1.0 - a, canopyLogOverOpacity(a));
+}
+
+float canopyCascadeReceiverVisibilityStepped(sampler2DArray map, CascadeShading cascades, vec3 worldPos, float sceneAlpha) {
+    CanopyLightSample first, next;
+    float blend;
+    const int c = canopyCascadeSamples(map, cascades, worldPos, first, next, blend);
+    const float a = sceneAlpha > 1.0e-6 ? min(sceneAlpha, 1.0) : 1.0e-6;
+    return canopyCascadeSteppedReceiverOf(c, first, next, blend, 1.0 - a, canopyLogOverOpacity(a));
+}
+
+float canopyCascadeLeafTransmittanceSteppedStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades,
+                                                   vec3 worldPos, vec3 worldNormal, float opacity, float othersOpacity,
+                                                   float othersLogOverOpacity) {
+    CanopyLightSample first, next;
+    float blend;
+    const int c = canopyCascadeSamplesStencil(depths, counts, cascades, worldPos, first, next, blend);
+    return canopyCascadeSteppedLeafOf(cascades, vec2(textureSize(depths, 0).xy), c, first, next, blend, worldPos, worldNormal,
+                                      opacity, othersOpacity, othersLogOverOpacity);
+}
+
+float canopyCascadeReceiverVisibilitySteppedStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades,
+                                                    vec3 worldPos, float sceneAlpha) {
+    CanopyLightSample first, next;
+    float blend;
+    const int c = canopyCascadeSamplesStencil(depths, counts, cascades, worldPos, first, next, blend);
+    const float a = sceneAlpha > 1.0e-6 ? min(sceneAlpha, 1.0) : 1.0e-6;
+    return canopyCascadeSteppedReceiverOf(c, first, next, blend, 1.0 - a, canopyLogOverOpacity(a));
 }
 
 #endif  // CANOPY_CASCADES_GLSL

@@ -217,10 +217,10 @@ float canopySmoothWholeLeaves(float k) {
 // comparing it with the map's depths: x = depth, y = tolerance. worldToLight must be Canopy's fit
 // (LightMapInfo::worldToLight: orthogonal rows, w = 1). A leaf seen almost edge-on by the light (its
 // plane nearly contains the light direction) has no usable plane depth: the depth moves at most
-// half the depth range per texel, and its tolerance grows with the slope.
-vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPos, vec3 worldNormal) {
+// half the depth range per texel, and its tolerance grows with the slope. This form takes the map's
+// size in texels (also a layer of a cascaded map, canopy_cascades.glsl); the forms below its sampler.
+vec2 canopyLeafDepthAtTexelCentreOfSize(vec2 size, mat4 worldToLight, vec3 worldPos, vec3 worldNormal) {
     const vec4 clip = worldToLight * vec4(worldPos, 1.0);
-    const vec2 size = vec2(textureSize(map, 0));
     const vec2 texelPos = (clip.xy * 0.5 + 0.5) * size;
     const vec2 toCentre = floor(texelPos) + 0.5 - texelPos;  // in texels, each component in (-0.5, 0.5]
     // The normal in light clip space (inverse transpose of the linear part; rows are orthogonal).
@@ -239,6 +239,10 @@ vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPo
     // it interpolates at the centre moves by up to that much of the slope; plus float rounding.
     const float tolerance = 2.0e-6 + (abs(slope.x) + abs(slope.y)) * (1.0 / 128.0);
     return vec2(depth, tolerance);
+}
+
+vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPos, vec3 worldNormal) {
+    return canopyLeafDepthAtTexelCentreOfSize(vec2(textureSize(map, 0)), worldToLight, worldPos, worldNormal);
 }
 
 // The same with the map's encoding: the tolerance also covers the stored depth's rounding.

@@ -377,10 +377,10 @@ std::vector<glm::vec4> evaluate(host::VulkanHost& host, LightPass* pass, const s
     for (size_t i = 0; i < samples.size(); ++i) std::memcpy(static_cast<char*>(points.mapped) + 16 * i, &samples[i].point, 16);
     std::memcpy(block.mapped, &info.shading, sizeof info.shading);
     {
-        test::ComputeKernel kernel(host, cascade_eval_comp, sizeof cascade_eval_comp, 3, true, 16);
+        test::ComputeKernel kernel(host, cascade_eval_comp, sizeof cascade_eval_comp, 3, true, 32);
         const VkDescriptorImageInfo image{info.sampler, info.arrayView, info.layout};
         kernel.bind({points.buffer, block.buffer, results.buffer}, &image);
-        const glm::uvec4 push(uint32_t(samples.size()), 0, 0, 0);
+        const glm::uvec4 push[2] = {glm::uvec4(uint32_t(samples.size()), 0, 0, 0), glm::uvec4(0)};  // mode 0: transmittance
         host.submitAndWait([&](VkCommandBuffer cmd) { kernel.record(cmd, &push, sizeof push, uint32_t(samples.size())); });
     }
     std::vector<glm::vec4> out(samples.size());
