@@ -348,13 +348,13 @@ TEST(Golden, CanopyFig3PanelsAndReceiverShadow) {
     std::string error;
     ASSERT_TRUE(render::bakeSceneInPlace(*test::testHost(), tree, {}, nullptr, &error)) << error;
     ASSERT_TRUE(tree.hasBakedAmbient());
-    render::RenderSettings s;  // the defaults: Canopy lighting, transmittance model
+    render::RenderSettings s;  // the defaults: Canopy lighting, stepped model
     s.width = 160;
     s.height = 120;
     s.shadowMapSize = 512;
     s.lightMapSize = 256;
     ASSERT_EQ(s.lighting, render::Lighting::Canopy);
-    ASSERT_EQ(s.model, render::Model::Transmittance);
+    ASSERT_EQ(s.model, render::Model::Stepped);
     const std::pair<render::Terms, const char*> panels[3] = {{render::Terms::None, "canopy_fig3_none"},
                                                              {render::Terms::Ambient, "canopy_fig3_ambient"},
                                                              {render::Terms::Complete, "canopy_fig3_complete"}};
@@ -366,7 +366,7 @@ TEST(Golden, CanopyFig3PanelsAndReceiverShadow) {
     }
     // Looking down at the ground beside the tree, light from the side: the foliage shadow.
     s.terms = render::Terms::Complete;
-    s.model = render::Model::Transmittance;
+    s.model = render::Model::Stepped;
     s.lightDirection = glm::vec3(-0.6f, -0.8f, 0.f);
     s.cameraPosition = glm::vec3(-5.f, 9.f, 0.01f);
     s.cameraTarget = glm::vec3(-3.f, 0.f, 0.f);

@@ -124,7 +124,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
                 "                             [--fit bounds|foliage] [--encoding rgba32f|rgba16f|unorm16|stencil|stencil16]\n"
                 "                             [--mixed-transparency] [--markdown]\n"
                 "  --crowns  crown shapes of the procedural tree (ball = the default tree; default: ball)\n"
-                "  --fit     what the light projection is fitted to (LightPassDesc::fit; default: the library's, bounds)\n"
+                "  --fit     what the light projection is fitted to (LightPassDesc::fit; default: the library's, foliage)\n"
                 "  --encoding  the light map's encoding (LightPassDesc::encoding; default rgba32f)\n"
                 "  --mixed-transparency  each leaf's transparency drawn from [0.1, 0.6] (fixed seed) instead of 0.3\n");
             std::exit(0);

@@ -40,7 +40,7 @@ run_and_check(canopy_bench_light_encodings
          "encoding leaves=200 map=64 name=stencil16 light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n")
 run_and_check(canopy_lighting_error_encodings
   COMMAND ${ERROR_TOOL} --leaves 200 --sizes 64 --points-per-leaf 0 --wood-points 50 --reps 1 --encoding stencil --mixed-transparency
-  EXPECT "encoding=stencil fit=bounds transparency=mixed"
+  EXPECT "encoding=stencil fit=foliage transparency=mixed"
          "crown=ball map=64 light_pass_ms=${num} model=stepped ")
 run_and_check(canopy_bench_light_growth
   COMMAND ${BENCH} --growth --leaves 100,1000 --sizes 64 --reps 2 --warmup 1

@@ -207,7 +207,7 @@ enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
 //   Bounds:  the corners of the foliage's axis-aligned bounding box. They project up to ~1.7x wider
 //            than the foliage per axis (docs/lighting.md), so texels and the depth range are coarser
 //            than needed.
-//   Foliage: a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
+//   Foliage (LightPassDesc's default): a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
 //            the bounds, the least and greatest x; 32 KiB in each CpuArrays FoliageMesh, built at its
 //            creation in object space, 4096 column boxes projected per fit): the map spans the
 //            foliage itself, at most one grid cell wider.
@@ -240,7 +240,7 @@ struct LightPassDesc {
     // keeps getting a raster per record; docs/features.md.
     bool reuseUnchangedMap = false;
     LightMapInit init = LightMapInit::Auto;
-    LightMapFit fit = LightMapFit::Bounds;
+    LightMapFit fit = LightMapFit::Foliage;
     LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 
@@ -443,7 +443,8 @@ struct InstancedLightPassDesc {
     // As LightPassDesc::fit, for frames without a camera (one map over everything drawn): Foliage fits
     // each instance whose transform Canopy sees (CPU arrays) by its mesh's outline (CpuArrays meshes;
     // ~4096 column boxes per instance and record on the CPU), the others by their boxes. Frames with
-    // a camera fit each cascade to its frustum sphere whatever this says.
+    // a camera fit each cascade to its frustum sphere whatever this says. Bounds by default here: the
+    // outline's cost grows with the instances of a record (the single-tree pass has one).
     LightMapFit fit = LightMapFit::Bounds;
     // As LightPassDesc::encoding. Every layer has the same encoding; the stencil encodings have a
     // stencil count image with one layer per cascade. Their countScale is the mean opacity of the

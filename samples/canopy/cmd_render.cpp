@@ -25,7 +25,7 @@ struct RenderOptions {
     std::string output;
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
-    std::string lighting = "canopy", terms = "complete", model = "transmittance";
+    std::string lighting = "canopy", terms = "complete", model = "stepped";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     bool noPcf = false;
     uint32_t bakeResolution = 256;
@@ -351,8 +351,8 @@ void addRenderCommand(CLI::App& app) {
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
     cmd->add_option("--model", options->model,
-                    "Canopy leaf attenuation: transmittance (default, monotone variant), stepped (whole leaves at Zn "
-                    "and Zf, docs/lighting.md) or paper (Eq. 4 as written)")
+                    "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
+                    "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")
         ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();

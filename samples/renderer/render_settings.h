@@ -32,11 +32,11 @@ struct RenderSettings {
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
     glm::vec3 ambientColor = scene::kDefaultAmbientColor;  // constant ambient (sky): also every bake's default I
     glm::vec3 background{0.55f, 0.70f, 0.90f};         // linear sky colour
-    // The product's defaults: Canopy lighting with the transmittance model (the baseline stays
+    // The product's defaults: Canopy lighting with the stepped model (the baseline stays
     // selectable: it is what Canopy is measured against).
     Lighting lighting = Lighting::Canopy;
     Terms terms = Terms::Complete;
-    Model model = Model::Transmittance;
+    Model model = Model::Stepped;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode
