@@ -44,12 +44,15 @@ endforeach()
 if(md MATCHES "\\| (nan|NaN|inf) ")
   message(FATAL_ERROR "canopy report: report.md prints NaN/inf")
 endif()
-# Table rows with numbers: at least one bake row, one light-error row per model, growth rows for 1k and 10k.
+# Table rows with numbers: at least one bake row, one light-error row per model (and the stepped receivers),
+# growth rows for 1k and 10k, Canopy's peers rows.
 # (table cells are printed with 3 significant digits: 123 has no decimal point)
 set(cell "[0-9]+(\\.[0-9]+)?")
 foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \\(paper\\) \\| ${cell} \\|"
-                "\\| transmittance \\| ${cell} \\|" "\n\\| 1k \\| ${cell} \\|" "\n\\| 10k \\| ${cell} \\|"
+                "\\| transmittance \\| ${cell} \\|" "\\| stepped \\(default\\) \\| ${cell} \\|"
+                "\\| ground \\| stepped \\| ${cell} \\|" "\n\\| 1k \\| ${cell} \\|" "\n\\| 10k \\| ${cell} \\|"
                 "\n\\| 256 \\| `canopy_transmittance` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
+                "\n\\| 256 \\| `canopy_stepped` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
                 "\n\\| 256 \\| `deep_opacity_maps_3` \\| 2 \\| 12 \\| ${cell} \\|")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")

@@ -5,14 +5,23 @@
 #include <fstream>
 #include <map>
 
+#include "render_settings.h"
 #include "report_sections.h"
 
 namespace canopy::report {
 
 namespace {
 
-// Canopy's own rows are named canopy_*; the row the peers are measured against:
-constexpr const char* kCanopyReference = "canopy_transmittance";
+// Canopy's own rows are named canopy_*; the peers are measured against the row of the model the
+// renderer shades with by default (render::RenderSettings::model).
+const char* canopyRowOf(render::Model model) {
+    switch (model) {
+        case render::Model::Paper: return "canopy_eq4";
+        case render::Model::Transmittance: return "canopy_transmittance";
+        default: return "canopy_stepped";
+    }
+}
+const std::string kCanopyReference = canopyRowOf(render::RenderSettings{}.model);
 
 bool isCanopyRow(const std::string& method) { return method.rfind("canopy_", 0) == 0; }
 
@@ -123,7 +132,8 @@ void writeParetoPlot(std::ostream& md, ReportInput& in) {
 void writePeersSection(std::ostream& md, ReportInput& in) {
     md << "## Against its peers: error against time\n\n";
     md << "`canopy_peers` (ctest/bench/peers, docs/peers.md): Canopy's own light pass read through "
-          "glsl/canopy_lighting.glsl (`canopy_transmittance`, `canopy_eq4` = Eq. 4 as the paper writes it) and the "
+          "glsl/canopy_lighting.glsl (`canopy_stepped` = the stepped model, the renderer's default; `canopy_transmittance`; "
+          "`canopy_eq4` = Eq. 4 as the paper writes it) and the "
           "published techniques written here from their papers — depth shadow map with alpha-tested leaves and 3×3 PCF, "
           "opacity shadow maps (Kim & Neumann 2001; 8, 16 slices), deep opacity maps (Yuksel & Keyser 2008; 3 layers), "
           "Fourier opacity maps (Jansen & Bavoil 2010; 7 coefficients) — each a real Vulkan light pass on the same foliage, "
@@ -158,7 +168,7 @@ std::vector<Headline> peerHeadlines(const Measurements& m, const Sweep& sweep) {
     for (const std::string& d : dominating) list += (list.empty() ? "" : ",") + d;
     Headline dominated{"peer_pareto_dominated_by", nullptr, std::nan(""), any ? (list.empty() ? "none" : list) : "n/a",
                        "canopy_peers, every scene and map: peers both faster (light pass + shading) and at most as wrong "
-                       "(foliage and receiver MAE) as `canopy_transmittance` at the same map size"};
+                       "(foliage and receiver MAE) as `" + kCanopyReference + "` (the renderer's default model) at the same map size"};
 
     // Best error per ms: the smallest foliage MAE x total ms on the default tree at the headline map
     // (the largest map measured when that one is not).

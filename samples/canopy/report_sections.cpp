@@ -53,10 +53,18 @@ void writeBakeSection(std::ostream& md, ReportInput& in) {
 }
 
 namespace {
+// canopy_lighting_error's models (its `model=` rows) and their names in the tables.
+struct LightingModel {
+    const char* key;
+    const char* label;
+};
+constexpr LightingModel kLightingModels[] = {
+    {"eq4", "Eq. 4 (paper)"}, {"transmittance", "transmittance"}, {"stepped", "stepped (default)"}};
+
 // The light-pass time canopy_lighting_error printed with the model rows of that map size.
 double lightPassMsAt(const ToolRun& lighting, const std::string& map) {
     for (const Record& m : lighting.records)
-        if (m.has("model") && m.text("map") == map) return m.number("light_pass_ms");
+        if (m.has("model") && m.has("light_pass_ms") && m.text("map") == map) return m.number("light_pass_ms");
     return std::nan("");
 }
 }  // namespace
@@ -64,24 +72,25 @@ double lightPassMsAt(const ToolRun& lighting, const std::string& map) {
 void writeLightErrorSection(std::ostream& md, ReportInput& in) {
     const ToolRun& lighting = in.m.lighting;
     md << "## Light map: self-shadow error against light-pass time\n\n";
-    md << "`" << lighting.command << "` — both models against the exact ray cast (CPU reference); "
-          "leaves in front and light (transmittance) errors.\n\n";
+    md << "`" << lighting.command << "` — the three models against the exact ray cast (CPU reference); "
+          "leaves in front and light (transmittance) errors. The stepped model is the renderer's default.\n\n";
     md << "| map | light pass ms | model | leaves in front MAE | RMS | p95 | light MAE | RMS | p95 |\n";
     md << "|---|---|---|---|---|---|---|---|---|\n";
     std::ofstream dat(in.dataDir / "light_pareto.dat");
-    for (const char* model : {"eq4", "transmittance"}) {
-        dat << "# model " << model << ": map light_pass_ms light_mae leaves_mae\n";
+    for (const LightingModel& model : kLightingModels) {
+        dat << "# model " << model.key << ": map light_pass_ms light_mae leaves_mae\n";
         for (const Record& r : lighting.records) {
-            if (r.text("model") != model) continue;
-            md << "| " << r.text("map") << " | " << fmt(r.number("light_pass_ms")) << " | "
-               << (std::string(model) == "eq4" ? "Eq. 4 (paper)" : "transmittance") << " | " << fmt(r.number("leaves_mae"))
+            // The model rows of each map (the ray-exact rows name a model too, but no map or pass time).
+            if (r.text("model") != model.key || !r.has("light_pass_ms")) continue;
+            md << "| " << r.text("map") << " | " << fmt(r.number("light_pass_ms")) << " | " << model.label << " | "
+               << fmt(r.number("leaves_mae"))
                << " | " << fmt(r.number("leaves_rms")) << " | " << fmt(r.number("leaves_p95")) << " | "
                << fmt(r.number("light_mae")) << " | " << fmt(r.number("light_rms")) << " | " << fmt(r.number("light_p95")) << " |\n";
             dat << r.text("map") << " " << r.text("light_pass_ms") << " " << r.text("light_mae") << " " << r.text("leaves_mae") << "\n";
         }
         dat << "\n\n";
     }
-    // Third block: the receiver term on the ground (visibility MAE), same maps and times.
+    // Fourth block: the receiver term on the ground (visibility MAE, the transmittance model's), same maps and times.
     dat << "# receivers ground: map light_pass_ms visibility_mae\n";
     for (const Record& r : lighting.records)
         if (r.text("receivers") == "ground" && r.has("points"))
@@ -95,8 +104,9 @@ void writeLightErrorSection(std::ostream& md, ReportInput& in) {
         "set xlabel 'light pass GPU time (ms)'\nset ylabel 'MAE against the exact ray cast'\n"
         "plot " + in.plotter.data("light_pareto") + " index 0 using 2:3 with linespoints pt 7 title 'leaves, Eq. 4 (paper)', \\\n"
         "     '' index 1 using 2:3 with linespoints pt 5 title 'leaves, transmittance', \\\n"
-        "     '' index 2 using 2:3 with linespoints pt 9 title 'ground receivers', \\\n"
-        "     '' index 1 using 2:3:(sprintf('%d', $1)) with labels offset 0,1 font ',9' notitle\n");
+        "     '' index 2 using 2:3 with linespoints pt 11 title 'leaves, stepped', \\\n"
+        "     '' index 3 using 2:3 with linespoints pt 9 title 'ground receivers', \\\n"
+        "     '' index 2 using 2:3:(sprintf('%d', $1)) with labels offset 0,1 font ',9' notitle\n");
     if (!plot.empty()) md << "\n![light error against light-pass time](" << plot << ")\n";
     md << "\n";
 }
@@ -105,17 +115,24 @@ void writeReceiverSection(std::ostream& md, ReportInput& in) {
     const ToolRun& lighting = in.m.lighting;
     md << "## Light map: receiver shadows against exact transmittance\n\n";
     md << "Same run. Ground: a grid on y = 0 under the crown's shadow; wood: random points on the trunk and branches "
-          "(inside the crown). Canopy's receiver term (`canopyReceiverVisibility`, the scene's mean leaf transparency) "
+          "(inside the crown). Canopy's receiver term (`canopyReceiverVisibility` for the transmittance model, "
+          "`canopyReceiverVisibilityStepped` for the stepped one; the scene's mean leaf transparency) "
           "against the exact transmittance, the product of the transparencies of every leaf on the ray to the light "
           "(CPU ray cast). \"shadowed\" counts the points whose exact transmittance is below 1.\n\n";
-    md << "| map | light pass ms | receivers | points | shadowed | exact mean | visibility MAE | RMS | p95 |\n";
-    md << "|---|---|---|---|---|---|---|---|---|\n";
+    md << "| map | light pass ms | receivers | model | points | shadowed | exact mean | visibility MAE | RMS | p95 |\n";
+    md << "|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Record& r : lighting.records) {
         if (!r.has("receivers") || !r.has("points")) continue;
-        md << "| " << r.text("map") << " | " << fmt(lightPassMsAt(lighting, r.text("map"))) << " | " << r.text("receivers")
-           << " | " << r.text("points") << " | " << r.text("shadowed") << " | " << fmt(r.number("exact_mean")) << " | "
-           << fmt(r.number("visibility_mae")) << " | " << fmt(r.number("visibility_rms")) << " | "
-           << fmt(r.number("visibility_p95")) << " |\n";
+        // The same receivers under the stepped model: `receiver_set=... model=stepped` of this map.
+        std::vector<std::pair<const char*, const Record*>> rows{{"transmittance", &r}};
+        for (const Record& s : lighting.records)
+            if (s.text("receiver_set") == r.text("receivers") && s.text("map") == r.text("map") && s.text("model") == "stepped")
+                rows.push_back({"stepped", &s});
+        for (const auto& [model, v] : rows)
+            md << "| " << r.text("map") << " | " << fmt(lightPassMsAt(lighting, r.text("map"))) << " | " << r.text("receivers")
+               << " | " << model << " | " << v->text("points") << " | " << r.text("shadowed") << " | " << fmt(r.number("exact_mean"))
+               << " | " << fmt(v->number("visibility_mae")) << " | " << fmt(v->number("visibility_rms")) << " | "
+               << fmt(v->number("visibility_p95")) << " |\n";
     }
     md << "\n";
 }

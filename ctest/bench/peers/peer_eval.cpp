@@ -32,6 +32,7 @@ struct PeerEvaluator::Impl {
     host::VulkanHost& host;
     uint32_t pointCount;
     uint32_t maxInvocations;
+    float sceneAlpha = 0.3f;
     host::HostBuffer points, results;
     LayeredImage placeholderColour, placeholderArray;
     SetAndLayout compute;  // bindings: 0 points, 1 results, 2.. the kImageBindings maps
@@ -134,6 +135,7 @@ bool PeerEvaluator::Impl::run(const MethodSpec& m, const PeerPasses& passes, boo
     push.params[0] = lp.depthBias;
     push.params[1] = lp.woodBias;
     push.params[2] = lp.deepLayerSize;
+    push.params[3] = sceneAlpha;
     push.counts[0] = pointCount;
     push.counts[1] = invocations;
     const VkResult vr = host.submitAndWait([&](VkCommandBuffer cmd) {
@@ -151,15 +153,18 @@ bool PeerEvaluator::Impl::run(const MethodSpec& m, const PeerPasses& passes, boo
     return true;
 }
 
-PeerEvaluator::PeerEvaluator(host::VulkanHost& host, const std::vector<SamplePoint>& points, uint32_t maxInvocations)
+PeerEvaluator::PeerEvaluator(host::VulkanHost& host, const std::vector<SamplePoint>& points, uint32_t maxInvocations,
+                             double sceneAlpha)
     : impl_(std::make_unique<Impl>(host, uint32_t(points.size()), std::max<uint32_t>(maxInvocations, uint32_t(points.size())))) {
     Impl& s = *impl_;
+    s.sceneAlpha = float(sceneAlpha);
     s.points = host.createBuffer(std::max<size_t>(points.size(), 1) * 32, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     s.results = host.createBuffer(size_t(s.maxInvocations) * 4 + 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     float* dst = static_cast<float*>(s.points.mapped);
     for (size_t i = 0; i < points.size(); ++i) {
         const float v[8] = {float(points[i].position.x), float(points[i].position.y), float(points[i].position.z),
-                            float(points[i].alpha), float(uint32_t(points[i].kind)), 0.f, 0.f, 0.f};
+                            float(points[i].alpha), float(uint32_t(points[i].kind)), float(points[i].normal.x),
+                            float(points[i].normal.y), float(points[i].normal.z)};
         std::memcpy(dst + 8 * i, v, sizeof v);
     }
     s.createLayout();

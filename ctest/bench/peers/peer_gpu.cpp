@@ -24,6 +24,7 @@ namespace canopy::peers {
 
 const std::vector<MethodSpec>& allMethods() {
     static const std::vector<MethodSpec> methods = {
+        {"canopy_stepped", "Canopy, stepped model", Technique::Canopy, 2},
         {"canopy_transmittance", "Canopy, transmittance model", Technique::Canopy, 0},
         {"canopy_eq4", "Canopy, Eq. 4 as written", Technique::Canopy, 1},
         {"shadow_map_pcf", "depth shadow map, 3x3 PCF", Technique::DepthPcf, 0},

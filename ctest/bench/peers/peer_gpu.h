@@ -30,7 +30,7 @@ struct MethodSpec {
     const char* name;       // key in the tool's output and the report (`method=`)
     const char* label;      // for tables
     Technique technique;
-    uint32_t parameter;     // Canopy: model id; OpacitySlices: K; DeepOpacity: layers; Fourier: coefficients
+    uint32_t parameter;     // Canopy: model id (0 transmittance, 1 Eq. 4, 2 stepped); OpacitySlices: K; DeepOpacity: layers; Fourier: coefficients
     void (*configure)(LightPassDesc*) = nullptr;  // Canopy only: changes to the default LightPassDesc
 };
 const std::vector<MethodSpec>& allMethods();
@@ -114,7 +114,9 @@ private:
 // Lookups at the sample points. The points are uploaded once.
 class PeerEvaluator {
 public:
-    PeerEvaluator(host::VulkanHost& host, const std::vector<SamplePoint>& points, uint32_t maxInvocations);
+    // `sceneAlpha`: the scene's mean leaf transparency, which the stepped model's leaves in front take
+    // (as the renderer's scene_main.frag and canopy_lighting_error do).
+    PeerEvaluator(host::VulkanHost& host, const std::vector<SamplePoint>& points, uint32_t maxInvocations, double sceneAlpha);
     ~PeerEvaluator();
     PeerEvaluator(const PeerEvaluator&) = delete;
     PeerEvaluator& operator=(const PeerEvaluator&) = delete;

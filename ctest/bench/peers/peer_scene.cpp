@@ -63,6 +63,14 @@ glm::dvec3 pointOn(const scene::CanopyGeometry& g, uint32_t triangle, double u, 
     return a + u * (b - a) + v * (c - a);
 }
 
+// A triangle's unit face normal ((0, 1, 0) for a degenerate one).
+glm::dvec3 normalOf(const scene::CanopyGeometry& g, uint32_t triangle) {
+    const glm::dvec3 a = pointOn(g, triangle, 0, 0);
+    const glm::dvec3 n = glm::cross(pointOn(g, triangle, 1, 0) - a, pointOn(g, triangle, 0, 1) - a);
+    const double length = glm::length(n);
+    return length > 0.0 ? n / length : glm::dvec3(0.0, 1.0, 0.0);
+}
+
 void addLeafPoints(const PeerScene& s, uint32_t extra, std::vector<SamplePoint>* out) {
     const scene::CanopyGeometry& g = s.foliage;
     std::vector<std::vector<uint32_t>> trianglesOfLeaf(g.leafCount + 1);
@@ -101,14 +109,14 @@ void addLeafPoints(const PeerScene& s, uint32_t extra, std::vector<SamplePoint>*
                     break;
                 }
             }
-        if (centroidKept) out->push_back({c, PointKind::Leaf, leaf, 0, alpha});
+        if (centroidKept) out->push_back({c, PointKind::Leaf, leaf, 0, alpha, normalOf(g, tris.front())});
         for (uint32_t k = 0; k < extra; ++k)
             for (int attempt = 0; attempt < kRetries; ++attempt) {
                 const uint32_t t = tris[random.pickByArea(areas, total)];
                 double u, v;
                 random.barycentric(&u, &v);
                 if (!maskKeeps(g, t, u, v)) continue;
-                out->push_back({pointOn(g, t, u, v), PointKind::Leaf, leaf, 0, alpha});
+                out->push_back({pointOn(g, t, u, v), PointKind::Leaf, leaf, 0, alpha, normalOf(g, t)});
                 break;
             }
     }

@@ -40,6 +40,7 @@ struct SamplePoint {
     uint32_t leafId = 0;        // own leaf (excluded from its ray); 0 for receivers
     uint32_t woodTriangle = 0;  // own wood triangle + 1 (excluded from its ray); 0 otherwise
     double alpha = 0.3;         // own leaf's transparency; receivers: the scene's mean
+    glm::dvec3 normal{0.0};     // leaves: the face normal of the triangle the point lies on (the stepped model's plane)
 };
 
 // The points of canopy_lighting_error (same generator, same seeds, same order): per leaf its centroid

@@ -9,7 +9,7 @@
 #include "peers.glsl"
 
 layout(constant_id = 0) const uint kTechnique = kPeerCanopy;
-// Canopy: the model (0 = transmittance, 1 = Eq. 4 as the paper writes it); opacity slices: K.
+// Canopy: the model (0 = transmittance, 1 = Eq. 4 as the paper writes it, 2 = stepped); opacity slices: K.
 layout(constant_id = 1) const uint kParameter = 0u;
 layout(constant_id = 2) const bool kApplyWood = true;
 
@@ -17,7 +17,7 @@ layout(local_size_x = 64) in;
 
 struct PeerPoint {
     vec4 positionAlpha;  // xyz world position, w = the transparency its lookup uses
-    vec4 kind;           // x = 0 leaf, 1 ground, 2 wood (receivers)
+    vec4 kind;           // x = 0 leaf, 1 ground, 2 wood (receivers); yzw = a leaf point's face normal
 };
 layout(std430, set = 0, binding = 0) readonly buffer Points { PeerPoint points[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer Results { float results[]; };
@@ -29,7 +29,8 @@ layout(set = 0, binding = 5) uniform sampler2D woodMap;          // the shared o
 layout(push_constant) uniform Push {
     vec4 lightRows[3];  // rows of LightMapInfo::worldToLight (orthographic: the last row is 0 0 0 1)
     vec4 woodRows[3];   // rows of the occluder map's world -> clip
-    vec4 params;        // x = depth bias (light z), y = wood bias (wood z), z = deep-opacity layer size
+    vec4 params;        // x = depth bias (light z), y = wood bias (wood z), z = deep-opacity layer size,
+                        // w = the scene's mean leaf transparency (the stepped model's leaves in front)
     uvec4 counts;       // x = points, y = invocations (i reads point i % points)
 } pc;
 
@@ -59,9 +60,18 @@ float pcf3x3(sampler2D map, vec3 clip, float bias) {
     return lit / 9.0;
 }
 
-float canopyValue(vec3 p, float alpha, bool receiver) {
+float canopyValue(vec3 p, float alpha, bool receiver, vec3 normal) {
     const mat4 worldToLight = transpose(mat4(pc.lightRows[0], pc.lightRows[1], pc.lightRows[2], vec4(0, 0, 0, 1)));
     const CanopyLightSample s = canopyFetchLightMap(canopyMap, worldToLight, p);
+    if (kParameter == 2u) {
+        // As the renderer shades with it: the leaf's plane at the texel centre, its own weight, the
+        // others represented by the scene's mean transparency (receivers: that mean alone).
+        const float sceneAlpha = clamp(pc.params.w, 1.0e-6, 1.0);
+        if (receiver) return canopyReceiverVisibilityStepped(s, sceneAlpha);
+        const vec2 leafDepth = canopyLeafDepthAtTexelCentre(canopyMap, worldToLight, p, normal);
+        return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - clamp(alpha, 1.0e-6, 1.0), 1.0 - sceneAlpha,
+                                               canopyLogOverOpacity(sceneAlpha));
+    }
     if (kParameter == 1u) {
         if (!receiver) return canopyEq4(s, alpha);
         // Eq. 4 has no receiver form in the paper: the same formula with the receiver's depth fraction.
@@ -106,7 +116,7 @@ void main() {
     const bool receiver = point.kind.x > 0.5;
     const vec3 clip = clipOf(pc.lightRows, p);
     float v = 1.0;
-    if (kTechnique == kPeerCanopy) v = canopyValue(p, point.positionAlpha.w, receiver);
+    if (kTechnique == kPeerCanopy) v = canopyValue(p, point.positionAlpha.w, receiver, point.kind.yzw);
     else if (kTechnique == kPeerDepthPcf) v = pcf3x3(depthMap, clip, pc.params.x);
     else if (kTechnique == kPeerOpacitySlices) v = opacitySlicesValue(clip);
     else if (kTechnique == kPeerDeepOpacity) v = deepOpacityValue(clip);

@@ -1,7 +1,9 @@
 // canopy_peers: Canopy against the published foliage/hair shadow techniques on the same foliage,
 // light, map size and leaf transparency (docs/peers.md):
-//   canopy_transmittance, canopy_eq4  Canopy's own light pass (the library), read through
-//                                     glsl/canopy_lighting.glsl (transmittance model; Eq. 4 as written)
+//   canopy_stepped, canopy_transmittance, canopy_eq4
+//                                     Canopy's own light pass (the library), read through
+//                                     glsl/canopy_lighting.glsl (the stepped model, the renderer's default;
+//                                     the transmittance model; Eq. 4 as written)
 //   shadow_map_pcf                    depth shadow map, alpha-tested leaves, 3x3 PCF (binary leaves)
 //   opacity_shadow_maps_8, _16        Kim & Neumann 2001, K slices along the light
 //   deep_opacity_maps_3               Yuksel & Keyser 2008, depth pass + 3 layers from the first depth
@@ -286,7 +288,7 @@ int runSizes(host::VulkanHost& host, Context* context, const Study& st) {
     po.firstSize = st.options.sizes.front();
     PeerPasses passes(host, context, st.scene, methods, po);
     if (!passes.ok()) return 1;
-    PeerEvaluator evaluator(host, st.points.points, st.options.shadeLookups);
+    PeerEvaluator evaluator(host, st.points.points, st.options.shadeLookups, st.scene.sceneAlpha);
     for (uint32_t size : st.options.sizes) {
         if (!passes.resize(size)) {
             std::fprintf(stderr, "error: resizing the maps to %u failed\n", size);

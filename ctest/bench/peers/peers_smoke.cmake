@@ -11,9 +11,9 @@ endif()
 if(NOT out MATCHES "peers_wood scene=default map=128 occluder_map_ms=${num} floor_foliage_mae=${num} floor_receiver_mae=${num}\n")
   message(FATAL_ERROR "canopy_peers: no peers_wood line of the expected form")
 endif()
-# Loose error bounds per method at map 128 (measured: 0.06-0.13 foliage, 0.04-0.07 receivers; Eq. 4
+# Loose error bounds per method at map 128 (measured: 0.06-0.13 foliage, 0.03-0.07 receivers; Eq. 4
 # is not a transmittance and only gets an upper bound of its own).
-foreach(entry canopy_transmittance:0.2:0.1 canopy_eq4:1.0:0.2 shadow_map_pcf:0.2:0.12 opacity_shadow_maps_8:0.2:0.1
+foreach(entry canopy_stepped:0.2:0.1 canopy_transmittance:0.2:0.1 canopy_eq4:1.0:0.2 shadow_map_pcf:0.2:0.12 opacity_shadow_maps_8:0.2:0.1
               opacity_shadow_maps_16:0.2:0.1 deep_opacity_maps_3:0.2:0.1 fourier_opacity_maps_7:0.2:0.1)
   string(REPLACE ":" ";" parts "${entry}")
   list(GET parts 0 method)

@@ -89,6 +89,20 @@ double fourierT(const std::vector<double>& layers, double z) {
     return std::exp(-std::max(tau, 0.0));
 }
 
+// The stepped model at a receiver: none in front before Zn, all behind Zf, between the front leaf
+// plus the others spread evenly, pulled towards whole leaves (smoothstep of the fraction).
+double canopySteppedReceiverT(const std::vector<double>& layers, double z) {
+    const double zn = layers.front(), zf = layers.back(), o = 1.0 - kAlpha, w = layers.size() * o;
+    double front = 0.0;
+    if (z >= zf) {
+        front = w;
+    } else if (z > zn) {
+        const double k = (w - 2.0 * o) / o * (z - zn) / (zf - zn), whole = std::floor(k), f = k - whole;
+        front = std::min(o * (1.0 + whole + f * f * (3.0 - 2.0 * f)), w);
+    }
+    return std::exp(front * std::log(double(kAlpha)) / o);
+}
+
 double canopyReceiverT(const std::vector<double>& layers, double z) {
     const double zn = layers.front(), zf = layers.back();
     const double f = z >= zf ? 1.0 : z <= zn ? 0.0 : (z - zn) / (zf - zn);
@@ -119,7 +133,7 @@ TEST(PeerPasses, StackOfLayersMatchesEachMethodsFormula) {
     PeerPasses passes(host, context.get(), scene, methods, options);
     ASSERT_TRUE(passes.ok());
     ASSERT_TRUE(passes.setLight(glm::dvec3(0, -1, 0)));
-    PeerEvaluator evaluator(host, points, 256);
+    PeerEvaluator evaluator(host, points, 256, kAlpha);
 
     std::vector<double> layers;
     for (double y : kLayerHeights) layers.push_back(depthOf(passes.worldToLight(), glm::dvec3(0, y, 0)));
@@ -145,8 +159,8 @@ TEST(PeerPasses, StackOfLayersMatchesEachMethodsFormula) {
                 case Technique::DeepOpacity: expected = deepT(layers, z, layerSize); break;
                 case Technique::Fourier: expected = fourierT(layers, z); break;
                 case Technique::Canopy:
-                    if (m.parameter != 0) continue;  // Eq. 4 is not a transmittance
-                    expected = canopyReceiverT(layers, z);
+                    if (m.parameter == 1) continue;  // Eq. 4 is not a transmittance
+                    expected = m.parameter == 2 ? canopySteppedReceiverT(layers, z) : canopyReceiverT(layers, z);
                     break;
                 default: continue;
             }
