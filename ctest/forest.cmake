@@ -2,6 +2,7 @@
 # reference ray caster for instanced scenes (ctest/reference/instanced_scene.h); the shading include
 # glsl/canopy_cascades.glsl evaluated on the GPU by a test-only compute shader (glsl/cascade_eval.comp).
 canopy_add_test(NAME test_forest_light SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_light.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
   LIBS canopy_reference canopy_test_support GPU LABELS stability)
 canopy_embed_shaders(TARGET test_forest_light
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp

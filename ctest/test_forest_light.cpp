@@ -24,10 +24,13 @@
 #include "gpu_helpers.h"
 #include "instanced_scene.h"
 #include "leaf_fixtures.h"
+#include "light_map_compare.h"
 #include "test_host.h"
 
 using namespace canopy;
 using reference::Transform34;
+using test::compareAllLayers;
+using test::segmentDistance;
 
 namespace {
 
@@ -85,127 +88,13 @@ LightPassFrame frameOf(glm::vec3 direction, const CascadeCamera* camera, const F
     return frame;
 }
 
-// Records the frame, submits, reads every layer back (RGBA floats per texel).
-std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFrame& frame) {
-    host::VulkanHost* h = test::testHost();
-    Result r = Result::VulkanError;
-    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass, cmd, frame); }), VK_SUCCESS);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    const LightCascadesInfo info = lightCascadesInfo(pass);
-    std::vector<std::vector<float>> layers;
-    for (uint32_t c = 0; c < info.cascadeCount; ++c) {
-        const std::vector<uint8_t> bytes = h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout, c);
-        std::vector<float> texels(bytes.size() / 4);
-        std::memcpy(texels.data(), bytes.data(), bytes.size());
-        layers.push_back(std::move(texels));
-    }
-    return layers;
-}
+using test::renderFrame;
 
 glm::dmat4 matrixOf(const float m[16]) {
     glm::dmat4 out;
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) out[c][r] = double(m[4 * c + r]);
     return out;
-}
-
-double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
-    const glm::dvec2 ab = b - a;
-    const double len2 = glm::dot(ab, ab);
-    const double s = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
-    return glm::length(p - (a + s * ab));
-}
-
-struct CompareStats {
-    uint32_t compared = 0, excluded = 0, nonEmpty = 0;
-};
-
-// One layer against the reference at every texel centre, through the cascade's matrix in double
-// (LightCascade::worldToLightPrecise). `transparency` per leaf (empty: opaque). Excluded: centres
-// within the rasteriser's vertex snap (2^-subPixelPrecisionBits texel) of a projected edge, widened
-// by float rounding of light-clip coordinates of this magnitude.
-CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
-                          VkExtent2D extent, const std::vector<float>& texels) {
-    glm::dmat4 m;
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) m[c][r] = matrix[4 * c + r];
-    const glm::dmat4 inv = glm::inverse(m);
-    const uint32_t W = extent.width, H = extent.height;
-    const double snap = std::max(1e-4, std::ldexp(1.0, -int(test::testHost()->properties().limits.subPixelPrecisionBits)));
-    const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));
-    const double texelWorld = std::max(glm::length(glm::dvec3(inv * glm::dvec4(2.0 / W, 0, 0, 0))),
-                                       glm::length(glm::dvec3(inv * glm::dvec4(0, 2.0 / H, 0, 0))));
-    auto toTexel = [&](const glm::dvec3& w) {
-        const glm::dvec4 c = m * glm::dvec4(w, 1.0);
-        return glm::dvec3((c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H, c.z);
-    };
-    CompareStats stats;
-    for (uint32_t y = 0; y < H; ++y)
-        for (uint32_t x = 0; x < W; ++x) {
-            const glm::dvec2 centre(x + 0.5, y + 0.5);
-            const glm::dvec3 origin = glm::dvec3(inv * glm::dvec4(-1.0 + (2.0 * x + 1.0) / W, -1.0 + (2.0 * y + 1.0) / H, -0.5, 1.0));
-            // The GPU computes light clip coordinates (|x|, |y| <= ~2 where drawn) in float.
-            const double roundXY = std::ldexp(4.0, -23) * 0.5 * std::max(W, H), roundZ = std::ldexp(4.0, -23);
-            const double exclusion = snap + roundXY;
-            bool nearEdge = false;
-            double zNear = 2, zFar = -2, weight = 0, nearTolerance = 0, farTolerance = 0;
-            uint32_t hits = 0;
-            reference::Hit hit;
-            for (uint32_t i : scene.candidates(origin, direction, 2.0 * texelWorld)) {
-                for (size_t t = 0; t < scene.trianglesPerInstance(); ++t) {
-                    const reference::Triangle& tri = scene.triangle(i, t);
-                    const glm::dvec3 a = toTexel(tri.a), b = toTexel(tri.b), c = toTexel(tri.c);
-                    for (int e = 0; e < 3 && !nearEdge; ++e) {
-                        const glm::dvec3* p[3] = {&a, &b, &c};
-                        nearEdge = segmentDistance(centre, glm::dvec2(*p[e]), glm::dvec2(*p[(e + 1) % 3])) < exclusion;
-                    }
-                    if (!reference::intersect(origin, direction, tri, &hit)) continue;
-                    // Depth tolerance: float interpolation, the snap times the triangle's depth slope, matrix rounding.
-                    const glm::dvec2 e1 = glm::dvec2(b) - glm::dvec2(a), e2 = glm::dvec2(c) - glm::dvec2(a);
-                    const double det = e1.x * e2.y - e1.y * e2.x;
-                    double slope = 0.0;
-                    if (det != 0.0)
-                        slope = std::abs(((b.z - a.z) * e2.y - (c.z - a.z) * e1.y) / det) +
-                                std::abs(((c.z - a.z) * e1.x - (b.z - a.z) * e2.x) / det);
-                    const double z = -0.5 + hit.t, tolerance = 1e-5 + 2.0 * exclusion * slope + roundZ;
-                    if (z < zNear) zNear = z, nearTolerance = tolerance;
-                    if (z > zFar) zFar = z, farTolerance = tolerance;
-                    weight += transparency.empty() ? 1.0 : 1.0 - double(transparency[tri.leafId - 1]);
-                    ++hits;
-                }
-            }
-            if (nearEdge) {
-                ++stats.excluded;
-                continue;
-            }
-            ++stats.compared;
-            const float* t = &texels[4 * (size_t(y) * W + x)];
-            if (hits == 0) {
-                EXPECT_TRUE(test::isEmptyTexel(t)) << "texel " << x << "," << y << " should be empty: " << t[0] << " " << t[1] << " "
-                                                   << t[3];
-                continue;
-            }
-            ++stats.nonEmpty;
-            EXPECT_NEAR(t[0], zNear, nearTolerance) << "Zn at texel " << x << "," << y;
-            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance) << "Zf at texel " << x << "," << y;
-            EXPECT_NEAR(t[3], weight, 1e-6 * hits + 1e-6) << "weighted count at texel " << x << "," << y;
-        }
-    EXPECT_LE(stats.excluded, W * H / 20 + 2) << "too many texel centres near an edge to call the comparison exact";
-    return stats;
-}
-
-void compareAllLayers(const test::LeafMesh& mesh, const std::vector<Transform34>& transforms, LightPass* pass,
-                      const std::vector<std::vector<float>>& layers, uint32_t minNonEmpty = 1) {
-    const reference::InstancedScene scene(mesh.positions, mesh.indices, mesh.leafIds, transforms);
-    const LightCascadesInfo info = lightCascadesInfo(pass);
-    for (uint32_t c = 0; c < info.cascadeCount; ++c) {
-        SCOPED_TRACE(testing::Message() << "cascade " << c);
-        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLightPrecise, info.extent, layers[c]);
-        std::printf("cascade %u: texel %.4g, %u instances drawn in %u draws, %u texels compared, %u non-empty, %u excluded\n", c,
-                    double(info.cascades[c].texelSize), info.cascades[c].instancesDrawn, info.cascades[c].drawsRecorded, s.compared,
-                    s.nonEmpty, s.excluded);
-        EXPECT_GE(s.nonEmpty, minNonEmpty);
-    }
 }
 
 // A small grid of crowns with random yaw, non-uniform scale and height.

@@ -7,6 +7,7 @@
 // Everything a fragment needs that is constant per leaf travels flat, so the fragment stage does no
 // interpolation work for it.
 #include "canopy/canopy_layouts.h"
+#include "canopy_wind.glsl"
 
 layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
 // false when every leaf is opaque (docs/features.md): each leaf then weighs exactly 1 = 1 - 0, the
@@ -17,6 +18,10 @@ layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 // whole map from gl_VertexIndex 0..2; the vertex inputs are not read.
 layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 
+// true: the mesh has wind streams and the frame has wind: each vertex is posed in object space by
+// glsl/canopy_wind.glsl, the include the host's own shaders use (docs/wind.md). false: no wind code.
+layout(constant_id = kSpecWind) const bool kWind = false;
+
 layout(location = kAttrPosition) in vec3 inPosition;
 layout(location = kAttrTexcoord) in vec2 inTexcoord;
 layout(location = kAttrMaskLayer) in uint inMaskLayer;
@@ -24,6 +29,8 @@ layout(location = kAttrOpacity) in float inOpacity;  // 1 - leaf transparency
 layout(location = kAttrInstanceRow0) in vec4 inInstanceRow0;  // object -> world (or -> light clip), row 0
 layout(location = kAttrInstanceRow1) in vec4 inInstanceRow1;
 layout(location = kAttrInstanceRow2) in vec4 inInstanceRow2;
+layout(location = kAttrWindPivot) in vec4 inWindPivot;      // canopy_layouts.h WindVertex
+layout(location = kAttrWindWeights) in vec4 inWindWeights;
 
 layout(push_constant) uniform Push {
     LightPassPush pc;
@@ -42,7 +49,14 @@ void main() {
         vMaskLayer = kMaskNone;
         return;
     }
-    const vec4 object = vec4(inPosition, 1.0);
+    vec3 position = inPosition;
+    if (kWind) {
+        // pc.windVector.xyz is in the rows' space (light_frame.cpp), so the object-space direction
+        // is transpose(object -> world) * the world wind for host and folded rows alike.
+        const vec3 direction = canopyWindObjectDirection(inInstanceRow0, inInstanceRow1, inInstanceRow2, pc.windVector.xyz);
+        position = canopyWindPose(inPosition, inWindPivot, inWindWeights, direction, pc.windVector.w, pc.windPhases);
+    }
+    const vec4 object = vec4(position, 1.0);
     const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
     gl_Position = pc.worldToLight * vec4(world, 1.0);
     vOpacity = kCountWeighting ? inOpacity : 1.0;

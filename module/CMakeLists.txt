@@ -27,6 +27,7 @@ add_library(canopy STATIC
   core/light_cascades.cpp
   core/foliage_mesh.cpp
   core/lighting_constants.cpp
+  core/wind.cpp
   "${volk_table_inc}")
 add_library(canopy::canopy ALIAS canopy)
 set_target_properties(canopy PROPERTIES EXPORT_NAME canopy)
@@ -45,6 +46,8 @@ canopy_embed_shaders(TARGET canopy
     ${PROJECT_SOURCE_DIR}/glsl/bake_count.comp
     ${PROJECT_SOURCE_DIR}/glsl/light_pass.vert
     ${PROJECT_SOURCE_DIR}/glsl/light_pass.frag)
+# The CPU twin of glsl/canopy_wind.glsl must not fuse multiply-adds (the GLSL marks them `precise`).
+set_source_files_properties(core/wind.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 install(TARGETS canopy EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # ---- scene ----
@@ -52,7 +55,8 @@ add_library(canopy_scene STATIC
   scene/scene.cpp
   scene/scene_bake.cpp
   scene/classify.cpp
-  scene/procedural_tree.cpp)
+  scene/procedural_tree.cpp
+  scene/wind_weights.cpp)
 add_library(canopy::scene ALIAS canopy_scene)
 set_target_properties(canopy_scene PROPERTIES EXPORT_NAME scene)
 target_link_libraries(canopy_scene PUBLIC canopy)

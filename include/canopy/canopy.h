@@ -126,6 +126,10 @@ struct ImageState {
 // ---------------------------------------------------------------------------------------------
 inline constexpr uint32_t kNoMask = 0xFFFFFFFFu;
 
+// Where a pass's geometry lives: CPU arrays copied at create time, or the host's own VkBuffers read in
+// place at every record (HostGeometryDesc below).
+enum class GeometrySource : uint32_t { CpuArrays = 0, HostBuffers = 1 };
+
 struct GeometryDesc {
     const float* positions = nullptr;        // 3 floats per vertex, world space
     const float* texcoords = nullptr;        // 2 floats per vertex; may be null when no masks
@@ -136,6 +140,49 @@ struct GeometryDesc {
     uint32_t indexCount = 0;
     uint32_t leafCount = 0;                  // leaf ids run 1..leafCount
     const float* leafTransparency = nullptr; // per leaf (index id-1), alpha in [0,1]; null = all opaque
+    // Optional, light pass only: 8 floats per vertex, canopy_layouts.h's WindVertex (pivot xyz, flutter
+    // weight; trunk reach, branch reach, branch phase, leaf phase), from canopy::scene::computeWindWeights.
+    // With it the light pass poses the vertices with glsl/canopy_wind.glsl when a frame has wind.
+    const float* wind = nullptr;
+};
+
+// ---- Geometry in the host's own VkBuffers (GeometrySource::HostBuffers: foliage meshes, the bake) ----
+// Host buffers and the barrier the host records. Canopy reads them as vertex attributes and indices
+// (buffers created with VK_BUFFER_USAGE_VERTEX_BUFFER_BIT / INDEX_BUFFER_BIT). After writing them and
+// BEFORE recordLightPassFrame or recordBake (same command buffer, or a submission ordered before it) the host records
+//     srcStage/srcAccess: its writes (e.g. COMPUTE_SHADER + SHADER_STORAGE_WRITE, or COPY + TRANSFER_WRITE)
+//     dstStage: VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT
+//     dstAccess: VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT
+// (a VkMemoryBarrier2 or VkBufferMemoryBarrier2). Before writing them again (the next frame's
+// deformation), an execution dependency from VERTEX_ATTRIBUTE_INPUT | INDEX_INPUT to its write stage
+// (write-after-read: no access mask needed). The same holds for FoliageDraw::transformBuffer.
+struct HostVertexAttribute {
+    VkBuffer buffer = VK_NULL_HANDLE;   // VK_NULL_HANDLE: attribute absent (its default is used)
+    VkDeviceSize offset = 0;            // of vertex 0
+    uint32_t stride = 0;                // bytes between vertices (> 0, <= maxVertexInputBindingStride)
+    VkFormat format = VK_FORMAT_UNDEFINED;
+};
+// Accepted formats (any other is refused by name):
+//   position   R32G32B32_SFLOAT, R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT              (required)
+//   texcoord   R32G32_SFLOAT, R16G16_SFLOAT, R16G16_UNORM                               (absent: (0, 0))
+//   maskLayer  R32_UINT, R16_UINT, R8_UINT; value kNoMask (32-bit) = no mask            (absent: no mask)
+//   opacity    R32_SFLOAT, R16_SFLOAT, R8_UNORM: 1 - leaf transparency, the count weight (absent: 1, opaque)
+//   leafId     R32_UINT, R16_UINT: the 1-based leaf id, 0 = occluder         (bake: required; the light pass does not read it)
+//   windPivot, windWeights  R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT: canopy_layouts.h's WindVertex halves
+//              (light pass, optional, both or neither: the pass poses the vertices with glsl/canopy_wind.glsl
+//              when a frame has wind; a host that deforms its buffers itself leaves them absent)
+struct HostGeometryDesc {
+    HostVertexAttribute position, texcoord, maskLayer, opacity;
+    HostVertexAttribute leafId;
+    HostVertexAttribute windPivot, windWeights;
+    uint32_t leafCount = 0;                  // bake: leaf ids run 1..leafCount
+    VkBuffer indexBuffer = VK_NULL_HANDLE;   // triangle list (light pass: foliage only, every triangle is drawn)
+    VkDeviceSize indexOffset = 0;
+    VkIndexType indexType = VK_INDEX_TYPE_UINT32;   // UINT16 or UINT32
+    uint32_t indexCount = 0;
+    // Object-space box enclosing EVERY pose the host will draw, the wind's included (culling, the
+    // light-map fit and the bake's framing use it; Canopy cannot read the buffers on the CPU).
+    float boundsMin[3] = {0.f, 0.f, 0.f}, boundsMax[3] = {0.f, 0.f, 0.f};
 };
 
 // Alpha masks of the leaf textures, resampled by the caller to one size, one layer per texture.
@@ -149,7 +196,15 @@ struct AlphaMaskDesc {
 // Bake (paper sect. 3.1): unique-ID cube raster + compute count of visible pixels per leaf side
 // ---------------------------------------------------------------------------------------------
 struct BakeDesc {
+    // CpuArrays: `geometry` is copied at create time. HostBuffers: `buffers` (position, leafId and an
+    // index buffer required, texcoord and maskLayer optional, buffers.leafCount the number of leaves;
+    // opacity and the wind streams are not read) are read in place by every recordBake, never copied:
+    // a host that poses its trees every frame re-bakes the pose it drew without re-creating the bake.
+    // The host records the barrier stated above HostVertexAttribute before recordBake. The six views
+    // frame buffers.boundsMin/Max, which must enclose every pose baked (the framing stays fixed).
+    GeometrySource source = GeometrySource::CpuArrays;
     GeometryDesc geometry;           // leaves (leafIds > 0) and occluders (leafIds == 0)
+    HostGeometryDesc buffers;        // HostBuffers
     AlphaMaskDesc masks;
     uint32_t resolution = 256;       // N per cube face, 16..4096
     uint32_t supersample = 1;        // s: faces are rasterised at N*s (counts are at N*s pixels)
@@ -217,6 +272,18 @@ struct LightPassDesc {
     LightMapInit init = LightMapInit::Auto;
 };
 
+// ---- Wind (glsl/canopy_wind.glsl; the CPU twin and the per-frame block: canopy/wind.h; docs/wind.md) ----
+// The wind of one frame. The vertices of meshes with wind data (GeometryDesc::wind, or the host's
+// windPivot/windWeights streams) are posed in the light pass's vertex stage by the same include the host's
+// shaders use. The strength is clamped to [0, kWindMaxStrength] (canopy_layouts.h): any strength gives a
+// bounded pose; 0 is the rest pose, bit for bit.
+struct WindDesc {
+    double time = 0.0;                     // seconds; any finite value (phases are reduced in double on the CPU)
+    float direction[3] = {1.f, 0.f, 0.f};  // the way the wind blows, world space (its vertical part is ignored)
+    float strength = 0.f;                  // >= 0; 1 = a strong breeze
+    float gust = 0.f;                      // [0, 1]: the strength varies between strength and strength * (1 + gust)
+};
+
 struct DirectionalLight {
     float direction[3] = {0.f, -1.f, 0.f};  // direction the light travels (towards the scene)
 };
@@ -255,6 +322,11 @@ LightMapInfo lightMapInfo(const LightPass* pass) noexcept;
 // GPU time of the last completed light pass in ns (timestamps written around the raster pass).
 Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept;
 
+// The single-tree layer's wind (LightPassFrame::wind of the instanced API): the wind of the next
+// records, copied; null = none (the rest pose, no wind code). The geometry needs GeometryDesc::wind.
+// Marks the map stale (light-map reuse). InvalidArgument naming the field for a bad description.
+Result setWind(LightPass* pass, const WindDesc* wind) noexcept;
+
 // ---- Light-map reuse (static light, static foliage; docs/features.md) ----
 // With LightPassDesc::reuseUnchangedMap, recordLightPass rasterises only when the map is stale: never recorded, or since the last record
 // setLight changed the direction (the same direction again is a no-op), resizeLightMap was called,
@@ -270,6 +342,7 @@ struct LightPassFeatures {
     bool countWeighting;  // the opacity attribute is fetched (some leaf translucent, or forced)
     bool alphaMasks;      // the alpha-mask fetch is compiled in (some vertex has a mask layer)
     bool initByDraw;      // the map is initialised by a full-map draw (LightMapInit resolved)
+    bool wind;            // the last record posed the foliage (kSpecWind: wind data and a wind set)
 };
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept;
 void destroyLightPass(LightPass* pass) noexcept;
@@ -285,40 +358,8 @@ void destroyLightPass(LightPass* pass) noexcept;
 // Two sources. CpuArrays: a GeometryDesc in object space, copied into Canopy's packed vertex buffer
 // (canopy_layouts.h, PackedVertex; triangles whose vertices are not leaves are dropped) and uploaded
 // by the first record that draws the mesh. HostBuffers: the host's own VkBuffers (e.g. deformed by
-// its wind or skinning pass every frame), read in place by Canopy's vertex stage, never copied.
-//
-// Host buffers and the barrier the host records. Canopy reads them as vertex attributes and indices
-// (buffers created with VK_BUFFER_USAGE_VERTEX_BUFFER_BIT / INDEX_BUFFER_BIT). After writing them and
-// BEFORE recordLightPassFrame (same command buffer, or a submission ordered before it) the host records
-//     srcStage/srcAccess: its writes (e.g. COMPUTE_SHADER + SHADER_STORAGE_WRITE, or COPY + TRANSFER_WRITE)
-//     dstStage: VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT
-//     dstAccess: VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT
-// (a VkMemoryBarrier2 or VkBufferMemoryBarrier2). Before writing them again (the next frame's
-// deformation), an execution dependency from VERTEX_ATTRIBUTE_INPUT | INDEX_INPUT to its write stage
-// (write-after-read: no access mask needed). The same holds for FoliageDraw::transformBuffer.
-struct HostVertexAttribute {
-    VkBuffer buffer = VK_NULL_HANDLE;   // VK_NULL_HANDLE: attribute absent (its default is used)
-    VkDeviceSize offset = 0;            // of vertex 0
-    uint32_t stride = 0;                // bytes between vertices (> 0, <= maxVertexInputBindingStride)
-    VkFormat format = VK_FORMAT_UNDEFINED;
-};
-// Accepted formats (any other is refused by name):
-//   position   R32G32B32_SFLOAT, R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT              (required)
-//   texcoord   R32G32_SFLOAT, R16G16_SFLOAT, R16G16_UNORM                               (absent: (0, 0))
-//   maskLayer  R32_UINT, R16_UINT, R8_UINT; value kNoMask (32-bit) = no mask            (absent: no mask)
-//   opacity    R32_SFLOAT, R16_SFLOAT, R8_UNORM: 1 - leaf transparency, the count weight (absent: 1, opaque)
-struct HostGeometryDesc {
-    HostVertexAttribute position, texcoord, maskLayer, opacity;
-    VkBuffer indexBuffer = VK_NULL_HANDLE;   // triangle list, foliage only (every triangle is drawn)
-    VkDeviceSize indexOffset = 0;
-    VkIndexType indexType = VK_INDEX_TYPE_UINT32;   // UINT16 or UINT32
-    uint32_t indexCount = 0;
-    // Object-space box enclosing EVERY pose the host will draw (culling and the light-map fit use it;
-    // Canopy cannot read the buffers on the CPU).
-    float boundsMin[3] = {0.f, 0.f, 0.f}, boundsMax[3] = {0.f, 0.f, 0.f};
-};
-
-enum class GeometrySource : uint32_t { CpuArrays = 0, HostBuffers = 1 };
+// its wind or skinning pass every frame), read in place by Canopy's vertex stage, never copied; the
+// barrier the host records is stated above HostVertexAttribute.
 
 struct FoliageMeshDesc {
     GeometrySource source = GeometrySource::CpuArrays;
@@ -412,6 +453,10 @@ struct LightPassFrame {
     const CascadeCamera* camera = nullptr;
     const FoliageDraw* draws = nullptr;
     uint32_t drawCount = 0;
+    // Null: no wind (every mesh at rest, no wind code in the pipelines). Meshes without wind data are
+    // drawn at rest either way. CPU-array meshes' bounds grow by the largest displacement the wind
+    // reaches (wind::peakStrength), so the fit does not change with the gusts.
+    const WindDesc* wind = nullptr;
     ImageState consumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                         VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
 };

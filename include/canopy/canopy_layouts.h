@@ -46,18 +46,25 @@ CANOPY_CONST(uint, kVertexBindingTexcoord, 1u)
 CANOPY_CONST(uint, kVertexBindingMaskLayer, 2u)
 CANOPY_CONST(uint, kVertexBindingOpacity, 3u)
 CANOPY_CONST(uint, kVertexBindingInstance, 4u)   // instance rate: the object -> world rows below
-CANOPY_CONST(uint, kLightPassVertexBindings, 5u)
+CANOPY_CONST(uint, kVertexBindingWindPivot, 5u)  // per vertex: WindVertex::pivot (glsl/canopy_wind.glsl)
+CANOPY_CONST(uint, kVertexBindingWindWeights, 6u)  // per vertex: WindVertex::weights
+CANOPY_CONST(uint, kLightPassVertexBindings, 7u)
 // Per instance, three vec4 rows of the 3x4 object -> world affine (R32G32B32A32_SFLOAT at 0, 16, 32).
 CANOPY_CONST(uint, kAttrInstanceRow0, 5u)
 CANOPY_CONST(uint, kAttrInstanceRow1, 6u)
 CANOPY_CONST(uint, kAttrInstanceRow2, 7u)
 CANOPY_CONST(uint, kInstanceStride, 48u)
+// Per vertex, the wind data of glsl/canopy_wind.glsl (WindVertex below), read only when kSpecWind is on.
+CANOPY_CONST(uint, kAttrWindPivot, 8u)
+CANOPY_CONST(uint, kAttrWindWeights, 9u)
 // The pass's constant stream (stride 0) for absent host attributes and the single-tree identity instance:
-//   offset 0: identity rows (48 bytes), 48: texcoord (0, 0), 56: mask layer kMaskNone, 60: opacity 1.
+//   offset 0: identity rows (48 bytes), 48: texcoord (0, 0), 56: mask layer kMaskNone, 60: opacity 1,
+//   64: a WindVertex of zeros (no wind: 32 bytes).
 CANOPY_CONST(uint, kDefaultsOffsetTexcoord, 48u)
 CANOPY_CONST(uint, kDefaultsOffsetMaskLayer, 56u)
 CANOPY_CONST(uint, kDefaultsOffsetOpacity, 60u)
-CANOPY_CONST(uint, kDefaultsBytes, 64u)
+CANOPY_CONST(uint, kDefaultsOffsetWind, 64u)
+CANOPY_CONST(uint, kDefaultsBytes, 96u)
 
 // ---- ID cube encoding (R32_UINT) ----
 // id = (leafId << 1) | backFacing; 0 = no leaf (background or occluder).
@@ -82,6 +89,7 @@ CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x 
 CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation along a row
 CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves by opacity (false: all opaque)
 CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that writes the empty texel over the whole map
+CANOPY_CONST(uint, kSpecWind, 5u)              // bool: light pass poses the vertices with glsl/canopy_wind.glsl
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {
@@ -96,7 +104,42 @@ CANOPY_STRUCT(BakeCountPush) {
 CANOPY_STRUCT(LightPassPush) {
     mat4 worldToLight;    // world -> light clip: x,y in [-1,1], z in [0,1]
     vec4 maskCutoff;      // x = alpha cutoff
+    // Wind (kSpecWind): xyz = the wind direction in the space the instance rows map to (world for
+    // host transforms; L^-T w for rows folded with the cascade's linear part L), w = strength.
+    vec4 windVector;
+    vec4 windPhases;      // WindFrame::phases
 };
+
+// ---- wind (glsl/canopy_wind.glsl; the CPU twin is canopy/wind.h) ----
+// Per vertex, object space, computed from the tree by canopy::scene::computeWindWeights:
+//   pivot.xyz  where the vertex's leaf is attached (its pivot of flutter); the vertex itself off leaves
+//   pivot.w    leaf flutter weight (1 on leaves, 0 elsewhere)
+//   weights.x  trunk bend reach, object units: h^2 / H (h the height above the root, H the tree's height)
+//   weights.y  branch sway reach, object units: the distance from the trunk axis
+//   weights.z  branch phase, weights.w leaf phase (cycles, [0, 1))
+CANOPY_STRUCT(WindVertex) {
+    vec4 pivot;
+    vec4 weights;
+};
+// Per frame (canopy::wind::frameBlock from a canopy::WindDesc, computed in double on the CPU):
+//   direction.xyz  the way the wind blows (world, unit, horizontal); direction.w the strength with
+//                  the gust of this instant applied, clamped to [0, kWindMaxStrength]
+//   phases         x trunk, y branch, z leaf flutter, w gust: fract(frequency * time), each in [0, 1)
+CANOPY_STRUCT(WindFrame) {
+    vec4 direction;
+    vec4 phases;
+};
+// The model's constants (what strength 1 means): at strength s the trunk leans s * (lean +- sway) *
+// weights.x, a branch sways s * branchSway * weights.y along (along * wind + up * Y), a leaf turns by
+// s * leafAngle radians about the horizontal axis across the wind. s is clamped to kWindMaxStrength, so
+// every displacement is bounded whatever the strength given.
+CANOPY_CONST(float, kWindTrunkLean, 0.03f)
+CANOPY_CONST(float, kWindTrunkSway, 0.02f)
+CANOPY_CONST(float, kWindBranchSway, 0.04f)
+CANOPY_CONST(float, kWindBranchAlong, 0.6f)
+CANOPY_CONST(float, kWindBranchUp, 0.8f)
+CANOPY_CONST(float, kWindLeafAngle, 0.3f)
+CANOPY_CONST(float, kWindMaxStrength, 4.0f)
 
 // ---- cascaded light maps, for shading (glsl/canopy_cascades.glsl; canopy::CascadeShadingBlock) ----
 CANOPY_CONST(uint, kMaxLightCascades, 4u)
@@ -120,7 +163,9 @@ static_assert(offsetof(PackedVertex, leafId) == kOffsetLeafId);
 static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
 static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
-static_assert(sizeof(LightPassPush) == 80);
+static_assert(sizeof(LightPassPush) == 112);
+static_assert(sizeof(WindVertex) == 32);
+static_assert(sizeof(WindFrame) == 32);
 static_assert(sizeof(CascadeShading) == 4 * 64 + 16);
 }  // namespace canopy::layout
 #endif

@@ -183,6 +183,7 @@ std::string noFoliageMessage(const Scene& scene);
 // Owns the arrays a GeometryDesc / AlphaMaskDesc points into.
 struct CanopyGeometry {
     std::vector<float> positions, texcoords, leafTransparency;
+    std::vector<float> wind;   // 8 floats per vertex (WindVertex) when attachWind filled it (canopy/scene_wind.h)
     std::vector<uint32_t> leafIds, maskLayers, indices;
     std::vector<uint8_t> maskAlpha;
     uint32_t maskWidth = 0, maskHeight = 0, maskLayersCount = 0;

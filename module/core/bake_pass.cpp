@@ -2,6 +2,13 @@
 // views of the bounding cube of the bake set (depth-tested against the other leaves and the
 // occluders), then a compute pass counts the visible pixels of each ID. The counts are V_i, V'_i
 // of Eq. 3 (canopy/ambient.h turns them into the ambient term on the CPU).
+//
+// Geometry: CPU arrays are packed into Canopy's vertex (one interleaved binding) and uploaded by the
+// first record; host buffers (BakeDesc::source = HostBuffers) are bound in place at every record,
+// one binding per attribute (position, texcoord, leaf id, mask layer) with the host's strides and
+// formats, absent texcoord / mask layer read from a small constant buffer with stride 0. The six
+// views then frame the host's bounds, fixed for the bake's life, so re-baking a moving pose every
+// frame (the wind's per-frame re-bake, docs/wind.md) needs no re-creation and no copy.
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 #include <canopy/canopy_layouts.h>
@@ -68,7 +75,10 @@ constexpr FaceBasis kFaces[6] = {
 
 struct Bake {
     Context* context = nullptr;
-    GeometryBuffers geometry;
+    GeometrySource source = GeometrySource::CpuArrays;
+    GeometryBuffers geometry;              // CpuArrays: packed geometry + masks; HostBuffers: masks only
+    HostGeometryDesc host{};               // HostBuffers: the host's streams
+    Buffer hostDefaults;                   // HostBuffers: texcoord (0, 0) at 0, mask layer kMaskNone at 8
     Image idCube;                          // R32_UINT, 6 layers; array view for the count pass
     VkImageView faceViews[6]{};            // one single-layer view per face (colour attachments)
     Image depth;                           // D32_SFLOAT, one layer reused (and cleared) per face
@@ -92,6 +102,14 @@ struct Bake {
 namespace {
 
 Result validateDesc(const Context* context, const BakeDesc& desc, uint32_t* outFaceSize) {
+    if (desc.source != GeometrySource::CpuArrays && desc.source != GeometrySource::HostBuffers) {
+        context->message(MessageSeverity::Error, "BakeDesc.source %u is not a GeometrySource value", uint32_t(desc.source));
+        return Result::InvalidArgument;
+    }
+    if (desc.source == GeometrySource::HostBuffers) {
+        const Result r = checkHostGeometry(context, desc.buffers, "BakeDesc", /*bake*/ true);
+        if (r != Result::Success) return r;
+    }
     if (desc.resolution < kMinResolution || desc.resolution > kMaxResolution) {
         context->message(MessageSeverity::Error, "BakeDesc.resolution %u is outside %u..%u", desc.resolution, kMinResolution,
                          kMaxResolution);
@@ -123,6 +141,47 @@ Result validateDesc(const Context* context, const BakeDesc& desc, uint32_t* outF
 }
 
 VkDeviceSize countBytes(uint32_t leafCount) { return (VkDeviceSize(leafCount) * 2 + 2) * sizeof(uint32_t); }
+
+constexpr VkDeviceSize kHostDefaultsBytes = 16;
+
+// The vertex input of the raster pipeline: the packed vertex (CpuArrays) or one binding per host
+// stream. `bindings` and `attributes` hold 4 entries; returns the binding count (0 = packed).
+uint32_t rasterVertexInput(const Bake* bake, VkVertexInputBindingDescription* bindings, VkVertexInputAttributeDescription* attributes) {
+    const uint32_t locations[4] = {layout::kAttrPosition, layout::kAttrTexcoord, layout::kAttrLeafId, layout::kAttrMaskLayer};
+    if (bake->source == GeometrySource::CpuArrays) {
+        for (int a = 0; a < 4; ++a) attributes[a] = packedVertexAttribute(locations[a]);
+        return 0;
+    }
+    const HostVertexAttribute* streams[4] = {&bake->host.position, &bake->host.texcoord, &bake->host.leafId, &bake->host.maskLayer};
+    const VkFormat absent[4] = {VK_FORMAT_UNDEFINED, VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_R32_UINT};
+    for (uint32_t b = 0; b < 4; ++b) {
+        const bool present = streams[b]->buffer != VK_NULL_HANDLE;
+        bindings[b] = {b, present ? streams[b]->stride : 0u, VK_VERTEX_INPUT_RATE_VERTEX};
+        attributes[b] = {locations[b], b, present ? streams[b]->format : absent[b], 0};
+    }
+    return 4;
+}
+
+void bindGeometry(const Bake* bake, VkCommandBuffer cmd) {
+    const auto& vk = bake->context->vk;
+    if (bake->source == GeometrySource::CpuArrays) {
+        const VkDeviceSize zero = 0;
+        vk.vkCmdBindVertexBuffers(cmd, 0, 1, &bake->geometry.vertices.buffer, &zero);
+        vk.vkCmdBindIndexBuffer(cmd, bake->geometry.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+        return;
+    }
+    const HostVertexAttribute* streams[4] = {&bake->host.position, &bake->host.texcoord, &bake->host.leafId, &bake->host.maskLayer};
+    const VkDeviceSize fallback[4] = {0, 0, 0, 8};
+    VkBuffer buffers[4];
+    VkDeviceSize offsets[4];
+    for (int b = 0; b < 4; ++b) {
+        const bool present = streams[b]->buffer != VK_NULL_HANDLE;
+        buffers[b] = present ? streams[b]->buffer : bake->hostDefaults.buffer;
+        offsets[b] = present ? streams[b]->offset : fallback[b];
+    }
+    vk.vkCmdBindVertexBuffers(cmd, 0, 4, buffers, offsets);
+    vk.vkCmdBindIndexBuffer(cmd, bake->host.indexBuffer, bake->host.indexOffset, bake->host.indexType);
+}
 
 void computeFraming(Bake* bake) {
     const GeometryBuffers& g = bake->geometry;
@@ -204,10 +263,11 @@ Result createRasterPipeline(Bake* bake) {
         const VkBool32 useMask = bake->geometry.hasMasks ? VK_TRUE : VK_FALSE;
         const VkSpecializationMapEntry entry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
         const VkSpecializationInfo spec{1, &entry, sizeof useMask, &useMask};
-        const VkVertexInputAttributeDescription attributes[4] = {
-            packedVertexAttribute(layout::kAttrPosition), packedVertexAttribute(layout::kAttrTexcoord),
-            packedVertexAttribute(layout::kAttrLeafId), packedVertexAttribute(layout::kAttrMaskLayer)};
+        VkVertexInputBindingDescription bindings[4];
+        VkVertexInputAttributeDescription attributes[4];
+        const uint32_t bindingCount = rasterVertexInput(bake, bindings, attributes);
         RasterPipelineDesc desc;
+        desc.bindings = std::span(bindings, bindingCount);
         desc.name = "vkCreateGraphicsPipelines (bake raster)";
         desc.layout = bake->rasterLayout;
         desc.vertexShader = vert;
@@ -301,6 +361,28 @@ Result ensureBuffer(Bake* bake, Buffer* buffer, VkDeviceSize bytes, VkBufferUsag
     return createBuffer(bake->context, bytes, usage, kind, name, buffer);
 }
 
+// CpuArrays: packed and staged. HostBuffers: the masks, the constant stream, the host's bounds.
+Result createBakeGeometry(Bake* bake, const BakeDesc& desc) {
+    Context* context = bake->context;
+    if (desc.source == GeometrySource::CpuArrays) {
+        bake->leafCount = desc.geometry.leafCount;
+        return createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ false, "bake", &bake->geometry);
+    }
+    bake->host = desc.buffers;
+    bake->leafCount = desc.buffers.leafCount;
+    Result r = createMaskBuffers(context, desc.masks, "bake", &bake->geometry);
+    if (r == Result::Success)
+        r = createBuffer(context, kHostDefaultsBytes, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, MemoryKind::HostUpload, "bake.vertex_defaults",
+                         &bake->hostDefaults);
+    if (r != Result::Success) return r;
+    const uint32_t values[4] = {0u, 0u, layout::kMaskNone, 0u};  // texcoord (0.0, 0.0) as bits, no mask
+    std::memcpy(bake->hostDefaults.mapped, values, sizeof values);
+    std::memcpy(bake->geometry.boundsMin, desc.buffers.boundsMin, sizeof bake->geometry.boundsMin);
+    std::memcpy(bake->geometry.boundsMax, desc.buffers.boundsMax, sizeof bake->geometry.boundsMax);
+    bake->geometry.indexCount = desc.buffers.indexCount;
+    return Result::Success;
+}
+
 }  // namespace
 
 Result queryBakeMemory(Context* context, const BakeDesc& desc, MemoryReport* outReport) noexcept {
@@ -309,13 +391,19 @@ Result queryBakeMemory(Context* context, const BakeDesc& desc, MemoryReport* out
     uint32_t faceSize = 0;
     Result r = validateDesc(context, desc, &faceSize);
     if (r != Result::Success) return r;
-    r = queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ false, "bake", outReport);
+    const bool host = desc.source == GeometrySource::HostBuffers;
+    r = host ? queryMaskMemory(context, desc.masks, "bake", outReport)
+             : queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ false, "bake", outReport);
     if (r != Result::Success) return r;
+    if (host)
+        addMemoryEntry(outReport, "bake.vertex_defaults", bufferMemorySize(context, kHostDefaultsBytes, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT),
+                       true);
+    const uint32_t leafCount = host ? desc.buffers.leafCount : desc.geometry.leafCount;
     const VkExtent2D extent{faceSize, faceSize};
     addMemoryEntry(outReport, "bake.id_cube", imageMemorySize(context, VK_FORMAT_R32_UINT, extent, 6, kIdUsage), false);
     addMemoryEntry(outReport, "bake.depth", imageMemorySize(context, VK_FORMAT_D32_SFLOAT, extent, 1, kDepthUsage), false);
-    addMemoryEntry(outReport, "bake.counts", bufferMemorySize(context, countBytes(desc.geometry.leafCount), kCountUsage), false);
-    addMemoryEntry(outReport, "bake.readback", bufferMemorySize(context, countBytes(desc.geometry.leafCount), kReadbackUsage), true);
+    addMemoryEntry(outReport, "bake.counts", bufferMemorySize(context, countBytes(leafCount), kCountUsage), false);
+    addMemoryEntry(outReport, "bake.readback", bufferMemorySize(context, countBytes(leafCount), kReadbackUsage), true);
     return Result::Success;
 }
 
@@ -332,11 +420,10 @@ Result createBake(Context* context, const BakeDesc& desc, Bake** outBake) noexce
         return Result::OutOfHostMemory;
     }
     bake->context = context;
+    bake->source = desc.source;
     bake->faceSize = faceSize;
-    bake->leafCount = desc.geometry.leafCount;
     bake->maskCutoff = desc.masks.cutoff;
-
-    r = createGeometryBuffers(context, desc.geometry, desc.masks, /*foliageOnly*/ false, "bake", &bake->geometry);
+    r = createBakeGeometry(bake, desc);
     const VkExtent2D extent{faceSize, faceSize};
     if (r == Result::Success)
         r = createImage(context, VK_FORMAT_R32_UINT, extent, 6, kIdUsage, VK_IMAGE_ASPECT_COLOR_BIT, "bake ID cube", &bake->idCube);
@@ -399,7 +486,6 @@ Result recordBake(Bake* bake, VkCommandBuffer cmd) noexcept {
     const VkAccessFlags2 depthAccess = VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
     layout::BakeRasterPush push{};
     push.maskCutoff = glm::vec4(bake->maskCutoff, 0.f, 0.f, 0.f);
-    const VkDeviceSize vertexOffset = 0;
     const VkViewport faceViewport{0.f, 0.f, float(bake->faceSize), float(bake->faceSize), 0.f, 1.f};
     const VkRect2D faceScissor{{0, 0}, {bake->faceSize, bake->faceSize}};
     for (uint32_t face = 0; face < 6; ++face) {
@@ -430,8 +516,7 @@ Result recordBake(Bake* bake, VkCommandBuffer cmd) noexcept {
         vk.vkCmdSetViewport(cmd, 0, 1, &faceViewport);
         vk.vkCmdSetScissor(cmd, 0, 1, &faceScissor);
         vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bake->rasterLayout, 0, 1, &bake->descriptorSet, 0, nullptr);
-        vk.vkCmdBindVertexBuffers(cmd, 0, 1, &bake->geometry.vertices.buffer, &vertexOffset);
-        vk.vkCmdBindIndexBuffer(cmd, bake->geometry.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+        bindGeometry(bake, cmd);
         push.viewProj = bake->viewProj[face];
         vk.vkCmdPushConstants(cmd, bake->rasterLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
         vk.vkCmdDrawIndexed(cmd, bake->geometry.indexCount, 1, 0, 0, 0);
@@ -577,6 +662,7 @@ Result bakeAllocatedMemory(const Bake* bake, MemoryReport* outReport) noexcept {
     const Context* c = bake->context;
     auto bufferBytes = [&](const Buffer& b) {
         VkMemoryRequirements req{};
+        if (!b.buffer) return VkDeviceSize(0);  // host-buffer geometry: no vertex or index buffer of Canopy's
         c->vk.vkGetBufferMemoryRequirements(c->device(), b.buffer, &req);
         return req.size;
     };
@@ -614,6 +700,7 @@ void destroyBake(Bake* bake) noexcept {
     destroyBuffer(c, &bake->idReadback);
     destroyBuffer(c, &bake->readback);
     destroyBuffer(c, &bake->counts);
+    destroyBuffer(c, &bake->hostDefaults);
     destroyImage(c, &bake->depth);
     destroyImage(c, &bake->idCube);
     destroyGeometryBuffers(c, &bake->geometry);

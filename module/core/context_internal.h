@@ -130,6 +130,11 @@ struct RasterPipelineDesc {
 };
 Result createRasterPipeline(const Context* context, const RasterPipelineDesc& desc, VkPipeline* out) noexcept;
 
+// The checks of a HostGeometryDesc by its description (foliage_mesh.cpp): for a foliage mesh
+// (bake = false: opacity and the wind streams read, leafId not) or a bake (leafId and leafCount
+// required). Messages start with `owner`.
+Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, const char* owner, bool bake) noexcept;
+
 // Device-side copy of a GeometryDesc in Canopy's interleaved vertex layout (canopy_layouts.h),
 // plus the alpha-mask array. Built at create time into staging; recordUpload copies once.
 struct GeometryBuffers {
@@ -139,6 +144,12 @@ struct GeometryBuffers {
     uint32_t indexCount = 0;
     uint32_t vertexCount = 0;
     bool hasMasks = false;
+    // GeometryDesc::wind given: vertexCount WindVertex records follow the packed vertices in
+    // `vertices`, from byte windOffset; windReach is the largest wind::displacementBound at strength
+    // 1 over the vertices kept.
+    bool hasWind = false;
+    VkDeviceSize windOffset = 0;
+    float windReach = 0.f;
     bool uploaded = false;
     VkDeviceSize maskStagingOffset = 0;
     float boundsMin[3]{}, boundsMax[3]{};   // of the vertices that were kept

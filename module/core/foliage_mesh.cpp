@@ -6,9 +6,13 @@
 // HostBuffers: the host's buffers are validated by their description only (Canopy cannot read
 // them) and bound in place at every draw; each stream has its own buffer, offset, stride and
 // format. An absent attribute reads the pass's constant stream (stride 0): texcoord (0, 0), no mask,
-// opacity 1. The formats are pipeline state, so each format tuple gets its own pipeline
+// opacity 1, no wind. The formats are pipeline state, so each format tuple gets its own pipeline
 // (light_pass.cpp keeps a small cache keyed by MeshVertexFormat).
+// Wind: CpuArrays with GeometryDesc::wind keep the WindVertex records after the packed vertices (two
+// more streams of the same buffer); host meshes may give windPivot/windWeights streams. The wind
+// specialisation is chosen per draw: on only when the mesh has wind streams AND the frame has wind.
 #include <canopy/canopy_layouts.h>
+#include <canopy/wind.h>
 
 #include <cmath>
 #include <cstring>
@@ -32,6 +36,8 @@ constexpr FormatInfo kTexcoordFormats[] = {
     {VK_FORMAT_R32G32_SFLOAT, 8, 4}, {VK_FORMAT_R16G16_SFLOAT, 4, 2}, {VK_FORMAT_R16G16_UNORM, 4, 2}};
 constexpr FormatInfo kMaskLayerFormats[] = {{VK_FORMAT_R32_UINT, 4, 4}, {VK_FORMAT_R16_UINT, 2, 2}, {VK_FORMAT_R8_UINT, 1, 1}};
 constexpr FormatInfo kOpacityFormats[] = {{VK_FORMAT_R32_SFLOAT, 4, 4}, {VK_FORMAT_R16_SFLOAT, 2, 2}, {VK_FORMAT_R8_UNORM, 1, 1}};
+constexpr FormatInfo kLeafIdFormats[] = {{VK_FORMAT_R32_UINT, 4, 4}, {VK_FORMAT_R16_UINT, 2, 2}};
+constexpr FormatInfo kWindFormats[] = {{VK_FORMAT_R32G32B32A32_SFLOAT, 16, 4}, {VK_FORMAT_R16G16B16A16_SFLOAT, 8, 2}};
 
 template <size_t N>
 const FormatInfo* findFormat(const FormatInfo (&list)[N], VkFormat format) {
@@ -70,12 +76,27 @@ bool finiteBox(const float lo[3], const float hi[3]) {
     return true;
 }
 
-Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, const char* owner) {
+}  // namespace
+
+Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, const char* owner, bool bake) noexcept {
     Result r = checkAttribute(context, owner, "position", g.position, kPositionFormats, true);
     if (r == Result::Success) r = checkAttribute(context, owner, "texcoord", g.texcoord, kTexcoordFormats, false);
     if (r == Result::Success) r = checkAttribute(context, owner, "maskLayer", g.maskLayer, kMaskLayerFormats, false);
-    if (r == Result::Success) r = checkAttribute(context, owner, "opacity", g.opacity, kOpacityFormats, false);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "opacity", g.opacity, kOpacityFormats, false);
+    if (r == Result::Success && bake) r = checkAttribute(context, owner, "leafId", g.leafId, kLeafIdFormats, true);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "windPivot", g.windPivot, kWindFormats, false);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "windWeights", g.windWeights, kWindFormats, false);
     if (r != Result::Success) return r;
+    if (!bake && (g.windPivot.buffer != VK_NULL_HANDLE) != (g.windWeights.buffer != VK_NULL_HANDLE)) {
+        context->message(MessageSeverity::Error, "%s: buffers.windPivot and buffers.windWeights are given together or not at all",
+                         owner);
+        return Result::InvalidArgument;
+    }
+    if (bake && (g.leafCount == 0 || g.leafCount >= (1u << 31))) {
+        context->message(MessageSeverity::Error, "%s: buffers.leafCount %u must be in 1..2^31 - 1 (the leaf ids the bake counts)",
+                         owner, g.leafCount);
+        return Result::InvalidArgument;
+    }
     if (g.maskLayer.buffer && !g.texcoord.buffer) {
         context->message(MessageSeverity::Error, "%s: buffers.maskLayer is given without buffers.texcoord (masks need texcoords)",
                          owner);
@@ -101,6 +122,8 @@ Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, cons
     return Result::Success;
 }
 
+namespace {
+
 Result checkDesc(const Context* context, const FoliageMeshDesc& desc, const char* owner) {
     if (desc.source != GeometrySource::CpuArrays && desc.source != GeometrySource::HostBuffers) {
         context->message(MessageSeverity::Error, "%s: source %u is not a GeometrySource value", owner, uint32_t(desc.source));
@@ -110,7 +133,7 @@ Result checkDesc(const Context* context, const FoliageMeshDesc& desc, const char
         context->message(MessageSeverity::Error, "%s: masks.cutoff %g is outside [0, 1]", owner, double(desc.masks.cutoff));
         return Result::InvalidArgument;
     }
-    return desc.source == GeometrySource::HostBuffers ? checkHostGeometry(context, desc.buffers, owner) : Result::Success;
+    return desc.source == GeometrySource::HostBuffers ? checkHostGeometry(context, desc.buffers, owner, false) : Result::Success;
 }
 
 // True when some leaf drawn has transparency > 0 (its count weight differs from 1).
@@ -181,6 +204,8 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         mesh->format.alphaMasks = mesh->buffers.hasMasks;
         mesh->format.countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.arrays);
         mesh->indexCount = mesh->buffers.indexCount;
+        mesh->hasWind = mesh->buffers.hasWind;
+        mesh->windReach = mesh->buffers.windReach;
         std::memcpy(mesh->boundsMin, mesh->buffers.boundsMin, sizeof mesh->boundsMin);
         std::memcpy(mesh->boundsMax, mesh->buffers.boundsMax, sizeof mesh->boundsMax);
     } else {
@@ -191,6 +216,8 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         if (g.texcoord.buffer) mesh->format.texcoord = g.texcoord.format;
         if (g.maskLayer.buffer) mesh->format.maskLayer = g.maskLayer.format;
         if (g.opacity.buffer) mesh->format.opacity = g.opacity.format;
+        if (g.windPivot.buffer) mesh->format.windPivot = g.windPivot.format, mesh->format.windWeights = g.windWeights.format;
+        mesh->hasWind = g.windPivot.buffer != VK_NULL_HANDLE;
         mesh->format.alphaMasks = mesh->buffers.hasMasks && g.maskLayer.buffer;
         mesh->format.countWeighting = desc.forceCountWeighting || g.opacity.buffer;
         mesh->indexCount = g.indexCount;
@@ -220,9 +247,22 @@ void destroyFoliageMesh(FoliageMesh* mesh) noexcept {
     if (mesh) destroyMesh(mesh);
 }
 
+MeshVertexFormat drawFormat(const FoliageMesh* mesh, const WindDesc* wind) noexcept {
+    MeshVertexFormat format = mesh->format;
+    format.wind = mesh->hasWind && wind != nullptr;
+    return format;
+}
+
+void meshBounds(const FoliageMesh* mesh, const WindDesc* wind, float lo[3], float hi[3]) noexcept {
+    const float grow = mesh->hasWind && wind ? mesh->windReach * wind::peakStrength(*wind) : 0.f;
+    for (int k = 0; k < 3; ++k) lo[k] = mesh->boundsMin[k] - grow, hi[k] = mesh->boundsMax[k] + grow;
+}
+
 void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
                           VkVertexInputAttributeDescription* attributes) noexcept {
     // Strides are dynamic (VK_DYNAMIC_STATE_VERTEX_INPUT_BINDING_STRIDE): the values here are ignored.
+    // The wind inputs are described for every pipeline (declared by the one shader, unused when
+    // kSpecWind is off), as the opacity is.
     for (uint32_t b = 0; b < layout::kLightPassVertexBindings; ++b)
         bindings[b] = {b, 0, b == layout::kVertexBindingInstance ? VK_VERTEX_INPUT_RATE_INSTANCE : VK_VERTEX_INPUT_RATE_VERTEX};
     // The leaf id is not read by this pass. The opacity stays described even for opaque foliage:
@@ -236,12 +276,20 @@ void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDe
     for (uint32_t row = 0; row < 3; ++row)
         attributes[4 + row] = {layout::kAttrInstanceRow0 + row, layout::kVertexBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
                                16 * row};
+    attributes[7] = {layout::kAttrWindPivot, layout::kVertexBindingWindPivot, format.windPivot, 0};
+    attributes[8] = {layout::kAttrWindWeights, layout::kVertexBindingWindWeights, format.windWeights, 0};
 }
 
 void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
                      VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept {
     VkBuffer buffers[layout::kLightPassVertexBindings];
     VkDeviceSize offsets[layout::kLightPassVertexBindings], strides[layout::kLightPassVertexBindings];
+    const uint32_t windBindings[2] = {layout::kVertexBindingWindPivot, layout::kVertexBindingWindWeights};
+    for (int w = 0; w < 2; ++w) {  // no wind: the zero record of the constant stream
+        buffers[windBindings[w]] = defaults;
+        offsets[windBindings[w]] = layout::kDefaultsOffsetWind + 16 * w;
+        strides[windBindings[w]] = 0;
+    }
     if (mesh->source == GeometrySource::CpuArrays) {
         const VkDeviceSize packed[4] = {layout::kOffsetPosition, layout::kOffsetTexcoord, layout::kOffsetMaskLayer,
                                         layout::kOffsetOpacity};
@@ -249,6 +297,11 @@ void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageM
             buffers[s] = mesh->buffers.vertices.buffer;
             offsets[s] = packed[s];
             strides[s] = layout::kVertexStride;
+        }
+        for (int w = 0; w < 2 && mesh->hasWind; ++w) {
+            buffers[windBindings[w]] = mesh->buffers.vertices.buffer;
+            offsets[windBindings[w]] = mesh->buffers.windOffset + 16 * w;
+            strides[windBindings[w]] = sizeof(layout::WindVertex);
         }
     } else {
         const HostVertexAttribute* streams[4] = {&mesh->host.position, &mesh->host.texcoord, &mesh->host.maskLayer,
@@ -260,6 +313,12 @@ void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageM
             buffers[s] = present ? streams[s]->buffer : defaults;
             offsets[s] = present ? streams[s]->offset : fallback[s];
             strides[s] = present ? streams[s]->stride : 0;
+        }
+        const HostVertexAttribute* wind[2] = {&mesh->host.windPivot, &mesh->host.windWeights};
+        for (int w = 0; w < 2 && mesh->hasWind; ++w) {
+            buffers[windBindings[w]] = wind[w]->buffer;
+            offsets[windBindings[w]] = wind[w]->offset;
+            strides[windBindings[w]] = wind[w]->stride;
         }
     }
     buffers[layout::kVertexBindingInstance] = instances;

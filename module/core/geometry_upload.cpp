@@ -1,6 +1,7 @@
 // Geometry handed to a pass: validated, interleaved into canopy_layouts.h's vertex layout, staged,
 // and copied to device memory by the first record call of the pass that owns it.
 #include <canopy/canopy_layouts.h>
+#include <canopy/wind.h>
 
 #include <cmath>
 #include <cstring>
@@ -78,6 +79,12 @@ Result validateAndPlan(const Context* context, const GeometryDesc& g, const Alph
             context->message(MessageSeverity::Error, "%s: vertex %u has a non-finite texcoord", owner, v);
             return Result::InvalidArgument;
         }
+        for (int k = 0; g.wind && k < 8; ++k) {
+            if (!std::isfinite(g.wind[8 * size_t(v) + k])) {
+                context->message(MessageSeverity::Error, "%s: vertex %u has a non-finite wind value (GeometryDesc::wind)", owner, v);
+                return Result::InvalidArgument;
+            }
+        }
     }
     if (g.leafTransparency) {
         for (uint32_t l = 0; l < g.leafCount; ++l) {
@@ -113,7 +120,7 @@ Result validateAndPlan(const Context* context, const GeometryDesc& g, const Alph
     }
     Result r = planMasks(context, masks, owner, plan);
     if (r != Result::Success) return r;
-    plan->vertexBytes = VkDeviceSize(g.vertexCount) * sizeof(PackedVertex);
+    plan->vertexBytes = VkDeviceSize(g.vertexCount) * (sizeof(PackedVertex) + (g.wind ? sizeof(layout::WindVertex) : 0));
     plan->indexBytes = VkDeviceSize(plan->keptIndices.size()) * sizeof(uint32_t);
     return Result::Success;
 }
@@ -228,6 +235,21 @@ void writeMasks(const Plan& plan, const AlphaMaskDesc& masks, GeometryBuffers* o
     out->hasMasks = plan.hasMasks;
 }
 
+// The wind records after the packed vertices, and the largest displacement per unit strength.
+void writeWind(const GeometryDesc& g, const Plan& plan, GeometryBuffers* out) {
+    out->hasWind = true;
+    out->windOffset = VkDeviceSize(g.vertexCount) * sizeof(PackedVertex);
+    std::memcpy(static_cast<uint8_t*>(out->staging.mapped) + out->windOffset, g.wind,
+                size_t(g.vertexCount) * sizeof(layout::WindVertex));
+    float reach = 0.f;
+    for (uint32_t i : plan.keptIndices) {
+        const float* w = g.wind + 8 * size_t(i);
+        const glm::vec3 p(g.positions[3 * i], g.positions[3 * i + 1], g.positions[3 * i + 2]);
+        reach = std::fmax(reach, wind::displacementBound(p, glm::vec4(w[0], w[1], w[2], w[3]), glm::vec4(w[4], w[5], w[6], w[7]), 1.f));
+    }
+    out->windReach = reach;
+}
+
 }  // namespace
 
 Result createGeometryBuffers(const Context* context, const GeometryDesc& g, const AlphaMaskDesc& masks, bool foliageOnly,
@@ -258,6 +280,7 @@ Result createGeometryBuffers(const Context* context, const GeometryDesc& g, cons
                 hi[k] = std::fmax(hi[k], g.positions[3 * i + k]);
             }
         }
+        if (g.wind) writeWind(g, plan, out);
         auto* bytes = static_cast<uint8_t*>(out->staging.mapped);
         std::memcpy(bytes + plan.vertexBytes, plan.keptIndices.data(), plan.indexBytes);
         writeMasks(plan, masks, out);

@@ -12,7 +12,14 @@
 // a forest far from the origin keeps its precision (the push constant matrix is then the identity).
 // Host-buffer transforms are bound in place and culled as one box per draw; the vertex stage applies
 // the cascade matrix from the push constant after the host's object -> world rows.
+//
+// Wind (LightPassFrame::wind): meshes with wind streams are drawn by the kSpecWind pipeline, which
+// poses each vertex in object space with glsl/canopy_wind.glsl before the instance rows. The wind's
+// object-space direction comes from the rows and the push constant's windVector: the world direction
+// for host rows (object -> world), L^-T w for CPU rows folded with the cascade's linear part L (so
+// both give transpose(object -> world) * w). CPU-array meshes' boxes grow by the wind's reach.
 #include <canopy/canopy_layouts.h>
+#include <canopy/wind.h>
 
 #include <cmath>
 #include <cstring>
@@ -77,8 +84,8 @@ Result checkCamera(const Context* context, const LightPass* pass, const CascadeC
 // One draw: its mesh, index range and transforms. *cpuInstances grows by its CPU-array instances,
 // whose light boxes go to pass->instanceBoxes from there (while they fit; the capacity is checked
 // after the last draw).
-Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, const LightBasis& basis, const char* caller,
-                 uint64_t* cpuInstances) {
+Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, const LightBasis& basis, const WindDesc* wind,
+                 const char* caller, uint64_t* cpuInstances) {
     const Context* context = pass->context;
     if (!draw.mesh || draw.mesh->context != pass->context) {
         context->message(MessageSeverity::Error, "%s: draws[%u].mesh is null or was made on another context", caller, d);
@@ -116,13 +123,15 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
         }
         return Result::Success;
     }
+    float lo[3], hi[3];
+    meshBounds(draw.mesh, wind, lo, hi);
     for (uint32_t i = 0; i < draw.instanceCount; ++i) {
         const float* t = draw.transforms + 12 * size_t(i);
         if (!finite(t, 12)) {
             context->message(MessageSeverity::Error, "%s: draws[%u] instance %u: the transform has a non-finite entry", caller, d, i);
             return Result::InvalidArgument;
         }
-        const LightBox box = lightBoxOfInstance(basis, draw.mesh->boundsMin, draw.mesh->boundsMax, t);
+        const LightBox box = lightBoxOfInstance(basis, lo, hi, t);
         if (*cpuInstances + i < pass->maxInstances) pass->instanceBoxes[*cpuInstances + i] = box;
         if (!boxWithinLimit(box)) {
             context->message(MessageSeverity::Error,
@@ -152,6 +161,12 @@ Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char
     *outDirection = d / length;
     Result r = checkCamera(context, pass, frame.camera, caller);
     if (r != Result::Success) return r;
+    if (frame.wind) {
+        if (const char* problem = wind::problem(*frame.wind)) {
+            context->message(MessageSeverity::Error, "%s: LightPassFrame.wind: %s", caller, problem);
+            return Result::InvalidArgument;
+        }
+    }
     if (frame.drawCount > 0 && !frame.draws) {
         context->message(MessageSeverity::Error, "%s: LightPassFrame.draws is null with drawCount %u", caller, frame.drawCount);
         return Result::InvalidArgument;
@@ -159,7 +174,7 @@ Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char
     const LightBasis basis = lightBasis(*outDirection);
     uint64_t cpuInstances = 0;
     for (uint32_t d = 0; d < frame.drawCount && r == Result::Success; ++d)
-        r = checkDraw(pass, frame.draws[d], d, basis, caller, &cpuInstances);
+        r = checkDraw(pass, frame.draws[d], d, basis, frame.wind, caller, &cpuInstances);
     if (r == Result::Success && cpuInstances > pass->maxInstances) {
         context->message(MessageSeverity::Error,
                          "%s: %llu instances from CPU arrays exceed the pass's maxInstances %u (InstancedLightPassDesc)", caller,
@@ -254,16 +269,31 @@ Result preparePipelines(LightPass* pass, const LightPassFrame& frame) {
     for (uint32_t d = 0; d < frame.drawCount; ++d) {
         if (frame.draws[d].instanceCount == 0) continue;
         VkPipeline pipeline = VK_NULL_HANDLE;
-        const Result r = lightPassPipeline(pass, frame.draws[d].mesh->format, &pipeline);
+        const Result r = lightPassPipeline(pass, drawFormat(frame.draws[d].mesh, frame.wind), &pipeline);
         if (r != Result::Success) return r;
     }
     return Result::Success;
 }
 
-void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldToLight, float maskCutoff) {
+// The wind of one draw as the vertex stage reads it (kSpecWind): windVector.xyz in the rows' space.
+struct DrawWind {
+    glm::vec4 vector{0.f}, phases{0.f};
+};
+
+// The wind vector for rows folded with cascade matrix m (column-major, double): L^-T w, L the linear
+// part. The object-space direction the shader derives is then transpose(object -> world) * w.
+glm::vec3 foldedWindVector(const double m[16], const glm::vec3& w) {
+    const glm::dmat3 linear(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
+    return glm::vec3(glm::inverse(glm::transpose(linear)) * glm::dvec3(w));
+}
+
+void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldToLight, float maskCutoff,
+                const DrawWind& wind = {}) {
     layout::LightPassPush push{};
     std::memcpy(&push.worldToLight[0][0], worldToLight, sizeof push.worldToLight);
     push.maskCutoff = glm::vec4(maskCutoff, 0.f, 0.f, 0.f);
+    push.windVector = wind.vector;
+    push.windPhases = wind.phases;
     pass->context->vk.vkCmdPushConstants(cmd, pass->pipelineLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                                          sizeof push, &push);
 }
@@ -279,6 +309,13 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
     uint32_t written = 0;  // instances written into this cascade's region so far
     uint32_t boxes = 0;    // CPU instances of the frame so far (their index in pass->instanceBoxes)
     VkPipeline bound = VK_NULL_HANDLE;
+    DrawWind hostWind, foldedWind;  // for host rows (world) and for CPU rows folded with this cascade
+    if (frame.wind) {
+        const layout::WindFrame block = wind::frameBlock(*frame.wind);
+        hostWind = {block.direction, block.phases};
+        foldedWind = {glm::vec4(foldedWindVector(pass->worldToLight[c], glm::vec3(block.direction)), block.direction.w),
+                      block.phases};
+    }
     for (uint32_t d = 0; d < frame.drawCount; ++d) {
         const FoliageDraw& draw = frame.draws[d];
         if (draw.instanceCount == 0) continue;
@@ -306,11 +343,14 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         }
         if (instances == 0) continue;
         VkPipeline pipeline = VK_NULL_HANDLE;
-        lightPassPipeline(pass, mesh->format, &pipeline);  // made by preparePipelines: cannot fail here
+        const MeshVertexFormat format = drawFormat(mesh, frame.wind);
+        lightPassPipeline(pass, format, &pipeline);  // made by preparePipelines: cannot fail here
+        pass->lastRecordWind |= format.wind;
         if (pipeline != bound) vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
         bound = pipeline;
         vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1, &mesh->descriptorSet, 0, nullptr);
-        pushMatrix(pass, cmd, draw.transformBuffer ? stats.worldToLight : kIdentity, mesh->maskCutoff);
+        pushMatrix(pass, cmd, draw.transformBuffer ? stats.worldToLight : kIdentity, mesh->maskCutoff,
+                   draw.transformBuffer ? hostWind : foldedWind);
         bindMeshStreams(pass->context, cmd, mesh, pass->defaults.buffer, instanceBuffer, instanceOffset, instanceStride);
         vk.vkCmdDrawIndexed(cmd, draw.indexCount ? draw.indexCount : mesh->indexCount, instances, 0, 0, 0);
         stats.instancesDrawn += instances;
@@ -334,6 +374,7 @@ Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
     Result r = fitLightPassFrame(pass, frame, caller);
     if (r == Result::Success) r = preparePipelines(pass, frame);
     if (r != Result::Success) return r;
+    pass->lastRecordWind = false;
     const auto& vk = context->vk;
 
     // Meshes drawn for the first time: their staging copy (the upload state lives in the mesh, so the

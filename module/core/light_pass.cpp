@@ -12,6 +12,7 @@
 // bounds. The frame itself (validation, culling, instances, draws) is light_frame.cpp; the fit is
 // light_cascades.cpp.
 #include <canopy/canopy_layouts.h>
+#include <canopy/wind.h>
 
 #include <algorithm>
 #include <cmath>
@@ -96,15 +97,16 @@ void destroyLightMap(LightPass* pass) {
 
 // One light-pass pipeline: the mesh's vertex input, the pass's target and blend state.
 Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
-    VkBool32 specValues[3] = {format.alphaMasks ? VK_TRUE : VK_FALSE, format.countWeighting ? VK_TRUE : VK_FALSE,
-                              initDraw ? VK_TRUE : VK_FALSE};
-    const VkSpecializationMapEntry specEntries[3] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+    VkBool32 specValues[4] = {format.alphaMasks ? VK_TRUE : VK_FALSE, format.countWeighting ? VK_TRUE : VK_FALSE,
+                              initDraw ? VK_TRUE : VK_FALSE, format.wind ? VK_TRUE : VK_FALSE};
+    const VkSpecializationMapEntry specEntries[4] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)},
-                                                     {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)}};
-    const VkSpecializationInfo spec{3, specEntries, sizeof specValues, specValues};
+                                                     {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)},
+                                                     {layout::kSpecWind, 3 * sizeof(VkBool32), sizeof(VkBool32)}};
+    const VkSpecializationInfo spec{4, specEntries, sizeof specValues, specValues};
 
     VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
-    VkVertexInputAttributeDescription attributes[7];
+    VkVertexInputAttributeDescription attributes[kLightPassAttributes];
     lightPassVertexInput(format, bindings, attributes);
     RasterPipelineDesc desc;
     desc.name = initDraw ? "light map initialising pipeline" : "light pass pipeline";
@@ -281,9 +283,10 @@ LightPassFrame singleTreeFrame(const LightPass* pass, FoliageDraw* draw, const I
     draw->instanceCount = 1;
     draw->transformBuffer = pass->defaults.buffer;
     draw->transformStride = layout::kInstanceStride;
-    std::memcpy(draw->worldBoundsMin, pass->singleMesh->boundsMin, sizeof draw->worldBoundsMin);
-    std::memcpy(draw->worldBoundsMax, pass->singleMesh->boundsMax, sizeof draw->worldBoundsMax);
+    const WindDesc* wind = pass->windSet ? &pass->wind : nullptr;
+    meshBounds(pass->singleMesh, wind, draw->worldBoundsMin, draw->worldBoundsMax);
     LightPassFrame frame;
+    frame.wind = wind;
     std::memcpy(frame.light.direction, pass->lightDirection, sizeof frame.light.direction);
     frame.draws = draw;
     frame.drawCount = 1;
@@ -361,8 +364,8 @@ void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, boo
     vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
     if (initByDraw) {
         // Blending happens in primitive order within the pass: the leaves see the initialised texels.
-        const VkBuffer buffers[layout::kLightPassVertexBindings] = {pass->defaults.buffer, pass->defaults.buffer, pass->defaults.buffer,
-                                                                    pass->defaults.buffer, pass->defaults.buffer};
+        VkBuffer buffers[layout::kLightPassVertexBindings];
+        for (VkBuffer& buffer : buffers) buffer = pass->defaults.buffer;
         const VkDeviceSize zeros[layout::kLightPassVertexBindings] = {};
         vk.vkCmdBindVertexBuffers2(cmd, 0, layout::kLightPassVertexBindings, buffers, zeros, nullptr, zeros);
         vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->initPipeline);
@@ -467,6 +470,25 @@ static Result refit(LightPass* pass) {
     const Result r = fitLightPassFrame(pass, frame, "setLight");
     pass->lightSet = r == Result::Success;
     return r;
+}
+
+Result setWind(LightPass* pass, const WindDesc* wind) noexcept {
+    if (!pass) return Result::InvalidArgument;
+    if (!pass->singleMesh) {
+        pass->context->message(MessageSeverity::Error,
+                               "setWind: this pass was made by createInstancedLightPass; pass the wind in LightPassFrame::wind");
+        return Result::InvalidArgument;
+    }
+    if (wind) {
+        if (const char* problem = wind::problem(*wind)) {
+            pass->context->message(MessageSeverity::Error, "setWind: %s", problem);
+            return Result::InvalidArgument;
+        }
+        pass->wind = *wind;
+    }
+    pass->windSet = wind != nullptr;
+    pass->mapStale = true;
+    return pass->lightSet ? refit(pass) : Result::Success;
 }
 
 Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
@@ -580,9 +602,9 @@ void invalidateLightMap(LightPass* pass) noexcept {
 uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pass->rasterCount : 0; }
 
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
-    if (!pass) return {false, false, false};
-    if (!pass->singleMesh) return {false, false, pass->initByDraw};
-    return {pass->singleMesh->format.countWeighting, pass->singleMesh->format.alphaMasks, pass->initByDraw};
+    if (!pass) return {false, false, false, false};
+    if (!pass->singleMesh) return {false, false, pass->initByDraw, pass->lastRecordWind};
+    return {pass->singleMesh->format.countWeighting, pass->singleMesh->format.alphaMasks, pass->initByDraw, pass->lastRecordWind};
 }
 
 void destroyLightPass(LightPass* pass) noexcept {

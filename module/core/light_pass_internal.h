@@ -13,15 +13,18 @@
 
 namespace canopy {
 
-// What a light-pass pipeline depends on besides the pass: the formats of the four vertex streams
-// and the two per-mesh specialisations.
+// What a light-pass pipeline depends on besides the pass: the formats of the six per-vertex streams
+// and the three specialisations (two per mesh, the wind per mesh and frame).
 struct MeshVertexFormat {
     VkFormat position = VK_FORMAT_R32G32B32_SFLOAT;
     VkFormat texcoord = VK_FORMAT_R32G32_SFLOAT;
     VkFormat maskLayer = VK_FORMAT_R32_UINT;
     VkFormat opacity = VK_FORMAT_R32_SFLOAT;
+    VkFormat windPivot = VK_FORMAT_R32G32B32A32_SFLOAT;
+    VkFormat windWeights = VK_FORMAT_R32G32B32A32_SFLOAT;
     bool alphaMasks = false;      // kSpecUseAlphaMask
     bool countWeighting = false;  // kSpecCountWeighting
+    bool wind = false;            // kSpecWind: the mesh has wind streams and the frame has wind
     bool operator==(const MeshVertexFormat&) const = default;
 };
 
@@ -30,7 +33,12 @@ struct FoliageMesh {
     GeometrySource source = GeometrySource::CpuArrays;
     GeometryBuffers buffers;   // CpuArrays: packed vertices, indices, masks. HostBuffers: masks only.
     HostGeometryDesc host{};   // HostBuffers: the host's streams
-    MeshVertexFormat format;
+    MeshVertexFormat format;     // format.wind is false here: it is set per frame (drawFormat)
+    bool hasWind = false;        // wind streams: GeometryDesc::wind, or the host's windPivot/windWeights
+    // CpuArrays with wind: the largest displacement per unit of strength over the vertices drawn
+    // (wind::displacementBound at strength 1; the bound is linear in the strength): the bounds grow
+    // by windReach * wind::peakStrength. Host buffers' bounds already enclose every pose (0 here).
+    float windReach = 0.f;
     uint32_t indexCount = 0;
     VkIndexType indexType = VK_INDEX_TYPE_UINT32;
     float boundsMin[3]{}, boundsMax[3]{};  // object space
@@ -40,17 +48,24 @@ struct FoliageMesh {
     VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
 };
 
+// The pipeline key of a draw of `mesh` in a frame with (or without) wind.
+MeshVertexFormat drawFormat(const FoliageMesh* mesh, const WindDesc* wind) noexcept;
+// The mesh's object-space bounds under `wind` (null: at rest): grown by windReach * peak strength.
+void meshBounds(const FoliageMesh* mesh, const WindDesc* wind, float lo[3], float hi[3]) noexcept;
+
 // `owner` names the mesh in messages and memory entries ("foliage_mesh"; "light_pass" for the mesh
 // the single-tree createLightPass makes).
 Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, const char* owner, FoliageMesh** outMesh) noexcept;
 Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc, const char* owner,
                                    MemoryReport* report) noexcept;
-// The vertex input state of a light-pass pipeline for `format`: 5 bindings (4 per-vertex streams,
-// the instance rows), strides dynamic. `bindings` has kLightPassVertexBindings entries, `attributes` 7.
+// The vertex input state of a light-pass pipeline for `format`: 7 bindings (4 per-vertex streams,
+// the instance rows, the 2 wind streams), strides dynamic. `bindings` has kLightPassVertexBindings
+// entries, `attributes` kLightPassAttributes.
+inline constexpr uint32_t kLightPassAttributes = 9;
 void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
                           VkVertexInputAttributeDescription* attributes) noexcept;
-// Binds the mesh's four vertex streams (absent host attributes read `defaults` with stride 0) and
-// the instance stream, and its index buffer.
+// Binds the mesh's six vertex streams (absent host attributes and absent wind read `defaults` with
+// stride 0) and the instance stream, and its index buffer.
 void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
                      VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept;
 
@@ -136,8 +151,12 @@ struct LightPass {
     bool fitWithCamera = false;                // cull against the windows (without a camera the one window holds all)
     float lightDirection[3] = {0.f, -1.f, 0.f};
 
-    // The single-tree API (createLightPass): its own mesh, light and reuse state.
+    bool lastRecordWind = false;               // some draw of the last record was posed (LightPassFeatures::wind)
+
+    // The single-tree API (createLightPass): its own mesh, light, wind and reuse state.
     FoliageMesh* singleMesh = nullptr;
+    WindDesc wind{};
+    bool windSet = false;
     bool lightSet = false;
     bool mapStale = true;      // the next record must rasterise (docs/features.md: light-map reuse)
     bool reuseUnchangedMap = false;

@@ -212,6 +212,7 @@ GeometryDesc CanopyGeometry::geometry() const {
     g.indexCount = uint32_t(indices.size());
     g.leafCount = leafCount;
     g.leafTransparency = leafTransparency.empty() ? nullptr : leafTransparency.data();
+    g.wind = wind.size() == positions.size() / 3 * 8 && !wind.empty() ? wind.data() : nullptr;
     return g;
 }
 

@@ -1,0 +1,41 @@
+// Every texel of an instanced light pass's layers against the independent CPU ray caster
+// (ctest/reference/instanced_scene.h), texel-exact as the forest tests define it: for every texel
+// centre a ray along the light, built from the cascade's matrix inverted in double, gives the nearest
+// and farthest leaf depth and the opacity-weighted count; texel centres within the rasteriser's vertex
+// snap of a projected edge (widened by float rounding) are excluded. Shared by test_forest_light and
+// test_wind (gtest assertions; not part of canopy_test_support, which the bench tools link).
+#pragma once
+
+#include <canopy/canopy.h>
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+#include "instanced_scene.h"
+#include "leaf_fixtures.h"
+
+namespace canopy::test {
+
+// Records `frame` (its consumer must be a transfer-source state), submits, reads every layer back
+// (RGBA floats per texel); readLayers only reads.
+std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFrame& frame);
+std::vector<std::vector<float>> readLayers(const LightPass* pass);
+
+double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b);
+
+struct CompareStats {
+    uint32_t compared = 0, excluded = 0, nonEmpty = 0;
+};
+
+// One layer (RGBA floats per texel) against `scene` through `matrix` (column-major world -> light
+// clip, double). `transparency` per leaf id - 1 (empty: opaque).
+CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
+                          VkExtent2D extent, const std::vector<float>& texels);
+// Every layer of `pass` (read back into `layers`) against `mesh` placed by `transforms`; each layer
+// must have at least `minNonEmpty` non-empty texels compared.
+void compareAllLayers(const LeafMesh& mesh, const std::vector<reference::Transform34>& transforms, LightPass* pass,
+                      const std::vector<std::vector<float>>& layers, uint32_t minNonEmpty = 1);
+
+}  // namespace canopy::test
