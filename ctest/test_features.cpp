@@ -127,7 +127,7 @@ TEST(Features, OpaqueLeavesDropTheCountWeighting) {
     ASSERT_TRUE(stats.features.find("back_side_term"));
     EXPECT_FALSE(stats.features.find("back_side_term")->enabled);
     const std::string json = render::featuresJson(stats.features);
-    EXPECT_NE(json.find("\"canopy.light_pass\", \"spec_constants\": {\"use_alpha_mask\": 1, \"count_weighting\": 0}"),
+    EXPECT_NE(json.find("\"canopy.light_pass\", \"spec_constants\": {\"use_alpha_mask\": 1, \"count_weighting\": 0, \"wind\": 0}"),
               std::string::npos) << json;
 
     // Forced on: a weight of 1 - 0 per leaf, so light map and image are identical.
@@ -145,6 +145,30 @@ TEST(Features, OpaqueLeavesDropTheCountWeighting) {
         maxCount = std::max(maxCount, img.lightMap.rgba[i]);
     }
     EXPECT_GE(maxCount, 2.f);
+}
+
+// ---- wind (docs/wind.md): off unless asked; on, strength 0 is the image without wind, bit for bit ----
+TEST(Features, WindIsCompiledInOnlyWhenAsked) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene scene = test::makeTestTree(150, 5, true);
+    render::RenderStats still;
+    const render::RenderedImage rest = renderOrFail(scene, smallCanopy(), &still);
+    ASSERT_TRUE(still.features.find("wind"));
+    EXPECT_FALSE(still.features.find("wind")->enabled);
+    EXPECT_NE(render::featuresJson(still.features).find("\"surface\": 1, \"wind\": 0}"), std::string::npos);
+    render::RenderSettings s = smallCanopy();
+    s.wind = true;
+    render::RenderStats calmStats;
+    const render::RenderedImage calm = renderOrFail(scene, s, &calmStats);  // windDesc: strength 0
+    EXPECT_TRUE(calmStats.features.find("wind")->enabled);
+    const std::string json = render::featuresJson(calmStats.features);
+    EXPECT_NE(json.find("\"count_weighting\": 1, \"wind\": 1}"), std::string::npos) << json;
+    EXPECT_NE(json.find("\"surface\": 1, \"wind\": 1}"), std::string::npos) << json;
+    EXPECT_EQ(maxDifference(rest, calm), 0.f) << "strength 0 must be the rest pose, bit for bit";
+    s.windDesc.strength = 2.f;
+    s.windDesc.time = 1.3;
+    const render::RenderedImage windy = renderOrFail(scene, s, nullptr);
+    EXPECT_GT(maxDifference(rest, windy), 0.05f) << "the wind moves the tree";
 }
 
 TEST(Features, TranslucentLeavesKeepTheCountWeighting) {

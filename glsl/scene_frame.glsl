@@ -14,9 +14,15 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     mat4 worldToLight;    // Canopy: LightMapInfo::worldToLight
     vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
+    vec4 windDirection;   // canopy_layouts.h WindFrame: xyz the way the wind blows (world), w strength
+    vec4 windPhases;      // WindFrame::phases
 } frame;
 
 layout(set = 1, binding = 1) uniform sampler2DShadow shadowMap;  // baseline: all casters; Canopy: occluders only
 layout(set = 1, binding = 2) uniform sampler2D lightMap;          // Canopy light map (a 1x1 empty map in baseline)
+// The wind weights per packed vertex (RenderSettings::wind; one zero record without).
+layout(set = 1, binding = 3, std430) readonly buffer WindVertices {
+    vec4 windVertices[];  // 2 per vertex: canopy_layouts.h WindVertex pivot, weights
+};
 
 #endif

@@ -77,7 +77,7 @@ install(TARGETS canopy_files EXPORT CanopyTargets ARCHIVE DESTINATION ${CMAKE_IN
 if(CANOPY_WITH_GLTF)
   find_package(TinyGLTF CONFIG REQUIRED)
   find_package(nlohmann_json CONFIG REQUIRED)
-  add_library(canopy_gltf STATIC io/gltf_read.cpp io/gltf_check.cpp io/gltf_load.cpp io/gltf_io.cpp)
+  add_library(canopy_gltf STATIC io/gltf_read.cpp io/gltf_check.cpp io/gltf_load.cpp io/gltf_io.cpp io/gltf_write_scene.cpp)
   add_library(canopy::gltf ALIAS canopy_gltf)
   set_target_properties(canopy_gltf PROPERTIES EXPORT_NAME gltf)
   target_link_libraries(canopy_gltf PUBLIC canopy_scene PRIVATE canopy_files TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)

@@ -74,4 +74,14 @@ Result saveScene(const std::string& inputPath, const scene::Scene& scene, const 
 Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath, const SaveOptions& options,
                  std::string* error);
 
+// Writes `scene` itself as a new .glb, without an input file (module/io/gltf_write_scene.cpp): one
+// mesh and node per primitive in world space (positions as they are -- e.g. posed by
+// scene::poseScene, which `canopy render --save-posed` does), NORMAL, TEXCOORD_0, _LEAF_ID (FLOAT) on
+// foliage, 32-bit indices, the materials' factors (base colour, alpha mode and cutoff, double-sided,
+// the leaf transparency as KHR_materials_diffuse_transmission) and each primitive's class in
+// extras.canopy, so loadScene reads the same positions, leaves and classes back. No textures.
+// `generatorNote` is added to asset.generator ("posed by the wind at t = 2 s"). Atomic: a failure
+// leaves nothing. InvalidArgument with *error naming the path for any other extension or a failed write.
+Result saveSceneGeometry(const scene::Scene& scene, const std::string& path, const std::string& generatorNote, std::string* error);
+
 }  // namespace canopy::gltf

@@ -71,4 +71,12 @@ struct SceneBakeResult {
 Result bakeScene(Context* context, const SubmitAndWait& submitAndWait, Scene& scene, const SceneBakeSettings& settings,
                  SceneBakeResult* result, std::string* error);
 
+// The CPU half of bakeScene for counts a bake already made (a host that keeps its own Bake, e.g. one
+// over host buffers re-recorded at every pose of the wind, docs/wind.md): per-leaf samples from
+// `scene`'s own triangles (its current, posed positions), Eq. 3, and the per-vertex write-back.
+// `geometry` is buildCanopyGeometry(scene, true, settings.maskSize) (its masks and mask layers),
+// `counts` readBakeCounts' 2 per leaf, `framing` the bake's. result->rasterNs etc. are left 0.
+Result ambientFromCounts(Scene& scene, const CanopyGeometry& geometry, const std::vector<uint32_t>& counts, const BakeFraming& framing,
+                         const SceneBakeSettings& settings, SceneBakeResult* result, std::string* error);
+
 }  // namespace canopy::scene

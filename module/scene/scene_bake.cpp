@@ -256,12 +256,7 @@ Result bakeSceneUnguarded(Context* context, const SubmitAndWait& submitAndWait, 
     GpuCounts gpu;
     if (Result r = countVisiblePixels(context, submitAndWait, geometry, settings, &gpu, error); r != Result::Success) return r;
     SceneBakeResult out;
-    out.leafCount = geometry.leafCount;
-    out.samples = leafSamples(scene, geometry, gpu.counts);
-    if (Result r = ambientTerms(scene, settings, out.samples, gpu.framing.texelArea, &out.terms, error); r != Result::Success)
-        return r;
-    writeVertexAttributes(scene, out.terms, out.samples);
-    out.framing = gpu.framing;
+    if (Result r = ambientFromCounts(scene, geometry, gpu.counts, gpu.framing, settings, &out, error); r != Result::Success) return r;
     out.rasterNs = gpu.rasterNs;
     out.countNs = gpu.countNs;
     out.idCopyNs = gpu.idCopyNs;
@@ -271,6 +266,20 @@ Result bakeSceneUnguarded(Context* context, const SubmitAndWait& submitAndWait, 
 }
 
 }  // namespace
+
+Result ambientFromCounts(Scene& scene, const CanopyGeometry& geometry, const std::vector<uint32_t>& counts, const BakeFraming& framing,
+                         const SceneBakeSettings& settings, SceneBakeResult* result, std::string* error) {
+    if (counts.size() != 2 * size_t(geometry.leafCount) || geometry.leafCount != scene.leaves.size())
+        return refuse(error, "ambientFromCounts: the counts do not hold 2 per leaf of the scene");
+    SceneBakeResult out;
+    out.leafCount = geometry.leafCount;
+    out.samples = leafSamples(scene, geometry, counts);
+    if (Result r = ambientTerms(scene, settings, out.samples, framing.texelArea, &out.terms, error); r != Result::Success) return r;
+    writeVertexAttributes(scene, out.terms, out.samples);
+    out.framing = framing;
+    if (result) *result = std::move(out);
+    return Result::Success;
+}
 
 Result bakeScene(Context* context, const SubmitAndWait& submitAndWait, Scene& scene, const SceneBakeSettings& settings,
                  SceneBakeResult* result, std::string* error) {

@@ -17,6 +17,7 @@
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
+#include "wind_options.h"
 
 namespace {
 
@@ -42,6 +43,8 @@ struct RenderOptions {
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false;
+    canopy::runner::WindOptions wind;
+    std::string savePosed;
 };
 
 // "x,y,z" -> vec3; false with a message naming the option when malformed or not finite.
@@ -87,6 +90,7 @@ bool checkOutputs(const RenderOptions& o, std::string* error) {
         *error = "-o " + o.output + ": directory " + outputDir.string() + " does not exist";
         return false;
     }
+    if (!canopy::runner::checkPosedPath(o.savePosed, error)) return false;
     if (o.dumpLightMap.empty()) return true;
     if (o.lighting != "canopy")
         *error = "--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)";
@@ -134,7 +138,8 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
     settings->timedFrames = o.timedFrames;
     settings->reuseLightMap = o.reuseLightMap;
     settings->forceAllPaths = o.forceAllPaths;
-    return true;
+    settings->wind = o.wind.enabled();
+    return runner::windFromOptions(o.wind, &settings->windDesc, error);
 }
 
 bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
@@ -315,6 +320,7 @@ int runRender(const RenderOptions& o) {
     if (validationErrors > 0)
         return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
     if (!writeOutputs(o, rendered, &error)) return fail(error);
+    if (!o.savePosed.empty() && !runner::savePosedScene(scene, settings.windDesc, o.savePosed, &error)) return fail(error);
     printSummary(o, *host, settings, sceneLabel, rendered);
     return 0;
 }
@@ -381,6 +387,9 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
     cmd->add_option("--receiver", options->receiver, "glTF: force names containing NAME to receiver (repeatable)");
     cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
+    canopy::runner::addWindOptions(cmd, &options->wind);
+    cmd->add_option("--save-posed", options->savePosed,
+                    "Write the scene as posed by the wind at --time (the light map's geometry) to POSED.glb, for any ray caster");
     cmd->add_flag("--validation", options->validation,
                   "Enable VK_LAYER_KHRONOS_validation; any validation error fails the run");
     cmd->callback([options] { canopy::runner::setExitCode(runRender(*options)); });

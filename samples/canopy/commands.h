@@ -7,6 +7,8 @@
 
 // `canopy render`: renders a scene (the embedded procedural tree or a glTF file) to PNG/EXR.
 void addRenderCommand(CLI::App& app);
+// `canopy animate`: the tree in the wind, PNG frames and an animated WebP preview (cmd_animate.cpp).
+void addAnimateCommand(CLI::App& app);
 // `canopy bake`: per-vertex ambient bake (cmd_bake.cpp).
 void addBakeCommand(CLI::App& app);
 // `canopy report`: runs the measurement sweeps, writes DIR/report.md + plots (cmd_report.cpp; built with the

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     app.set_help_all_flag("--help-all", "Print help for every subcommand");
     addRenderCommand(app);
     addBakeCommand(app);
+    addAnimateCommand(app);
 #ifdef CANOPY_HAS_REPORT_COMMAND  // runner.cmake: cmd_report.cpp is built with the tests
     addReportCommand(app);
 #endif

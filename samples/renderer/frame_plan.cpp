@@ -33,6 +33,7 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.onePipeline = !plan.canopyLighting || s.forceAllPaths;
     plan.depthPass = !plan.canopyLighting || (s.occluderShadows && !packed.casters.empty());
     plan.vertexStride = plan.bakedAmbient ? uint32_t(sizeof(Vertex)) : kUnbakedVertexStride;
+    plan.wind = s.wind && scene.hasFoliage();
     return plan;
 }
 
@@ -78,6 +79,14 @@ FeatureDecision decideLightMapReuse(const RenderSettings& s, const LightPassOutc
                               : "re-rasterised every frame (RenderSettings::reuseLightMap off: a moving light)"};
 }
 
+FeatureDecision decideWind(const FramePlan& p, const RenderSettings& s) {
+    return {"wind", p.wind,
+            p.wind   ? std::string("the tree is posed by glsl/canopy_wind.glsl in the main pass and in Canopy's light pass") +
+                         (p.depthPass ? "; the depth shadow map is drawn at rest" : "")
+            : s.wind ? "no foliage: nothing to pose"
+                     : "no wind (canopy render without --wind): no wind weights, no wind code in any pipeline"};
+}
+
 FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
     return {"occluder_depth_map", p.canopyLighting && p.depthPass,
             !p.canopyLighting ? "baseline: the depth shadow map is the baseline's shadow"
@@ -95,7 +104,8 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
              "constant ambient colour: canopy render takes no --env, so no environment cubemap is made (canopy bake --env only)"},
             decideBakedAmbient(*this),
             decideLightMapReuse(s, outcome),
-            decideOccluderDepthMap(*this)};
+            decideOccluderDepthMap(*this),
+            decideWind(*this, s)};
 }
 
 namespace {

@@ -62,6 +62,7 @@ struct FramePlan {
     bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
     bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
     uint32_t vertexStride = kUnbakedVertexStride;
+    bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
 
     // Every feature in the report's order with its reason; `outcome` supplies what only the created
     // light stage knows (its variant, its raster count).

@@ -1,6 +1,7 @@
 #include "light_stage.h"
 
 #include <canopy/lighting.h>
+#include <canopy/scene_wind.h>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -58,7 +59,8 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     if (createContext(objects_.host().contextDesc(&LightStage::collectMessage, &messages_), &context_) != Result::Success)
         throw std::runtime_error("canopy::createContext refused the device: " + messages_);
     objects_.add([context = context_] { destroyContext(context); });
-    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, false, 256);
+    scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, false, 256);
+    if (plan_.wind) scene::attachWind(geometry, scene, scene::computeWindWeights(scene));  // GeometryDesc::wind
     LightPassDesc desc;
     desc.geometry = geometry.geometry();
     desc.masks = geometry.masks();
@@ -76,7 +78,8 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     lights_.push_back(pass);
     const LightPassFeatures chosen = lightPassFeatures(pass);
     report->pipelines.push_back({"canopy.light_pass", {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
-                                                       {"count_weighting", chosen.countWeighting ? 1 : 0}}});
+                                                       {"count_weighting", chosen.countWeighting ? 1 : 0},
+                                                       {"wind", plan_.wind ? 1 : 0}}});
     // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
     if (chosen.initByDraw) report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
 }
@@ -133,6 +136,12 @@ void LightStage::prepareStandIns() {
                                VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
                                VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
     }), "light stage stand-ins");
+}
+
+void LightStage::setWind(const WindDesc& wind) {
+    if (!plan_.wind) return;
+    for (LightPass* pass : lights_)
+        if (canopy::setWind(pass, &wind) != Result::Success) throw std::runtime_error("canopy::setWind failed: " + messages_);
 }
 
 const LightFrame& LightStage::setLight(const glm::vec3& direction) {

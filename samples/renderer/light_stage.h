@@ -43,6 +43,8 @@ public:
     LightStage(const LightStage&) = delete;
     LightStage& operator=(const LightStage&) = delete;
 
+    // Per frame, before setLight: the frame's wind (canopy::setWind; nothing when the plan has no wind).
+    void setWind(const WindDesc& wind);
     // Per frame, before recording: points the light (Canopy setLight + the depth map's fit).
     const LightFrame& setLight(const glm::vec3& direction);
     // Records the Canopy light pass(es); the command buffer's bindings are undefined afterwards.

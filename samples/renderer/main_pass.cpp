@@ -28,12 +28,19 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     frame_.uniforms = objects_.buffer(sizeof(FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}});
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}, {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
     const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
     const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
                                      .dstBinding = kBindingFrameUniforms, .descriptorCount = 1,
                                      .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &uniforms};
+    vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
+}
+
+void MainPass::bindWindVertices(const VkDescriptorBufferInfo& windVertices) {
+    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
+                                     .dstBinding = kBindingWindVertices, .descriptorCount = 1,
+                                     .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .pBufferInfo = &windVertices};
     vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
 }
 
@@ -50,6 +57,8 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), plan_.depthPass ? 1.f : 0.f);
     u.worldToLight = light.worldToLight;
     u.canopy = lights.canopyParams();
+    u.windDirection = lighting.wind.direction;
+    u.windPhases = lighting.wind.phases;
     std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
 
     // The maps are rebound every frame: a light map replaced by resizeLightMap has a new view.

@@ -9,6 +9,8 @@
 // frame in flight, an engine with N frames in flight keeps N of them.
 #pragma once
 
+#include <canopy/canopy_layouts.h>
+
 #include <glm/glm.hpp>
 
 #include "device_objects.h"
@@ -41,6 +43,7 @@ struct FrameState {
 struct FrameLighting {
     const LightFrame& light;          // the light stage's fit for this frame
     glm::vec3 lightColor;
+    layout::WindFrame wind{};         // the frame's wind block (zeros: at rest)
 };
 
 class MainPass {
@@ -50,6 +53,8 @@ public:
 
     // Before recording: this frame's uniforms and set 1 (the light stage's current maps).
     void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
+    // Set 1's wind weights (WindStream), written once after construction.
+    void bindWindVertices(const VkDescriptorBufferInfo& windVertices);
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     const RenderTargets& targets() const { return targets_; }
     // The state record() leaves the colour target in.

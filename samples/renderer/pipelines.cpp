@@ -14,7 +14,8 @@ SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
     frameSet = objects_.setLayout(
         {{kBindingFrameUniforms, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, vertexAndFragment, nullptr},
          {kBindingShadowMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
-         {kBindingLightMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
+         {kBindingLightMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+         {kBindingWindVertices, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr}});
     shadowPass = objects_.pipelineLayout({textureSet}, kPush);  // the shadow pass reads textures only
     mainPass = objects_.pipelineLayout({textureSet, frameSet}, kPush);
 }
@@ -65,7 +66,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                               SurfacePath surface, const char* name, FeatureReport* report) {
     const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
                                                 s.model == Model::Transmittance ? 1 : 0, plan.depthPass ? 1 : 0,
-                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface)};
+                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), plan.wind ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};

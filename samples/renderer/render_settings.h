@@ -55,6 +55,11 @@ struct RenderSettings {
     // Tests/comparisons: one pipeline carrying every surface path and the light pass's count
     // weighting, whatever the scene needs (the pre-feature-plan renderer). See docs/features.md.
     bool forceAllPaths = false;
+    // Foliage that moves (docs/wind.md): the tree's wind weights (canopy::scene::computeWindWeights) go
+    // to the GPU, and the main pass (scene_main.vert) and Canopy's light pass both pose the vertices
+    // with glsl/canopy_wind.glsl at FrameParams::wind. Off: no wind data, no wind code.
+    bool wind = false;
+    WindDesc windDesc{};  // the wind frameFromSettings gives the frame (canopy render --wind/--time)
 };
 
 }  // namespace canopy::render

@@ -13,7 +13,9 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/scene_geometry.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_renderer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_resources.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/../common/scene_bake.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/wind_stream.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/../common/scene_bake.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/../common/pose_bake.cpp)
 set(renderer_shaders scene_shadow.vert scene_shadow.frag scene_main.vert scene_main.frag)
 list(TRANSFORM renderer_shaders PREPEND ${PROJECT_SOURCE_DIR}/glsl/)
 canopy_embed_shaders(TARGET canopy_sample_renderer SOURCES ${renderer_shaders}

@@ -106,6 +106,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
         draw.firstIndex = uint32_t(packed->indices.size());
         draw.indexCount = uint32_t(prim.indices.size());
         draw.vertexOffset = int32_t(packed->vertices.size());
+        draw.primitive = uint32_t(p);
         packed->draws.push_back(draw);
         appendVertices(prim, draw.caster, packed);
         packed->indices.insert(packed->indices.end(), prim.indices.begin(), prim.indices.end());

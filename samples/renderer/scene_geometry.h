@@ -21,6 +21,7 @@ struct Draw {
     uint32_t firstIndex = 0, indexCount = 0;
     int32_t vertexOffset = 0;
     int texture = -1;    // scene texture index, -1 = none
+    uint32_t primitive = 0;  // the scene primitive drawn (Scene::primitives index)
     DrawPush push{};
     scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
     bool caster = false;  // drawn into the depth shadow map

@@ -6,6 +6,7 @@
 #include "main_pass.h"
 #include "pipelines.h"
 #include "scene_resources.h"
+#include "wind_stream.h"
 
 namespace canopy::render {
 
@@ -67,6 +68,8 @@ void SceneRenderer::build(const scene::Scene& scene) {
     lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, &created_);
     pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
+    wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
+    mainPass_->bindWindVertices(wind_->binding());
     readback_ = std::make_unique<Readback>(host_);
 }
 
@@ -79,6 +82,7 @@ bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) co
     frame->lightDirection = settings_.lightDirection;
     frame->lightColor = settings_.lightColor;
     frame->captureLightMap = settings_.captureLightMap;
+    frame->wind = settings_.windDesc;
     const glm::vec3* position = settings_.cameraPosition ? &*settings_.cameraPosition : nullptr;
     const glm::vec3* target = settings_.cameraTarget ? &*settings_.cameraTarget : nullptr;
     return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
@@ -116,8 +120,9 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
+        lights_->setWind(frame.wind);
         const LightFrame& light = lights_->setLight(frame.lightDirection);
-        mainPass_->prepareFrame(camera, {light, frame.lightColor}, *lights_);
+        mainPass_->prepareFrame(camera, {light, frame.lightColor, wind_->frameBlock(frame.wind)}, *lights_);
         check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
         ++frames_;
         if (timing && frame.timed) *timing = readback_->readTiming();
@@ -133,6 +138,10 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
         return false;
     }
     return true;
+}
+
+bool SceneRenderer::updateBakedAmbient(const scene::Scene& scene) {
+    return resources_->updateBakedAmbient(scene, packed_, plan_.vertexStride);
 }
 
 FeatureReport SceneRenderer::featureReport() const {

@@ -56,6 +56,7 @@ struct FrameParams {
     bool readBack = true;          // copy the colour target into the RenderedImage
     bool captureLightMap = false;  // also the decoded light map (Canopy mode with a light pass)
     bool timed = false;            // GPU timestamps around the stages, into FrameTiming
+    WindDesc wind{};               // RenderSettings::wind: this frame's wind (time, direction, strength, gust)
 };
 
 class SceneLayouts;
@@ -63,6 +64,7 @@ class SceneResources;
 class LightStage;
 class ScenePipelines;
 class MainPass;
+class WindStream;
 
 class SceneRenderer {
 public:
@@ -78,6 +80,10 @@ public:
     bool frameFromSettings(FrameParams* frame, std::string* error) const;
     // Records, submits and waits for one frame; `image` and `timing` may be null.
     bool renderFrame(const FrameParams& frame, RenderedImage* image, FrameTiming* timing, std::string* error);
+
+    // The baked ambient of `scene` (its primitives as at creation, re-baked) for the next frames;
+    // false when the renderer was made without baked ambient.
+    bool updateBakedAmbient(const scene::Scene& scene);
 
     // The feature plan with its reasons, the resources and pipelines created, Canopy's raster count.
     FeatureReport featureReport() const;
@@ -103,6 +109,7 @@ private:
     std::unique_ptr<LightStage> lights_;
     std::unique_ptr<ScenePipelines> pipelines_;
     std::unique_ptr<MainPass> mainPass_;
+    std::unique_ptr<WindStream> wind_;
     std::unique_ptr<Readback> readback_;
 };
 

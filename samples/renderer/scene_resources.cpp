@@ -90,6 +90,21 @@ void SceneResources::recordUploads(VkCommandBuffer cmd) const {
     }
 }
 
+bool SceneResources::updateBakedAmbient(const scene::Scene& scene, const PackedScene& packed, uint32_t stride) {
+    if (stride != sizeof(Vertex)) return false;
+    auto* bytes = static_cast<uint8_t*>(vertices_.mapped);
+    for (const Draw& d : packed.draws) {
+        const scene::Primitive& prim = scene.primitives[d.primitive];
+        if (prim.ambientFront.size() != prim.positions.size() || prim.ambientBack.size() != prim.positions.size()) continue;
+        for (size_t v = 0; v < prim.positions.size(); ++v) {
+            uint8_t* vertex = bytes + (size_t(d.vertexOffset) + v) * stride;
+            std::memcpy(vertex + offsetof(Vertex, ambientFront), &prim.ambientFront[v], sizeof(glm::vec3));
+            std::memcpy(vertex + offsetof(Vertex, ambientBack), &prim.ambientBack[v], sizeof(glm::vec3));
+        }
+    }
+    return true;
+}
+
 void SceneResources::bindGeometry(VkCommandBuffer cmd) const {
     const VkDeviceSize zero = 0;
     vkCmdBindVertexBuffers(cmd, 0, 1, &vertices_.buffer, &zero);

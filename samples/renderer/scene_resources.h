@@ -21,6 +21,10 @@ public:
                    VkDescriptorSetLayout textureSetLayout, FeatureReport* report);
 
     void bindGeometry(VkCommandBuffer cmd) const;
+    // Rewrites the baked ambient of every vertex from `scene` (same primitives as at creation, e.g.
+    // re-baked at a pose of the wind). Only between frames (the buffer is host-visible and the host
+    // waits for each frame); false when the vertices carry no baked ambient (created unbaked).
+    bool updateBakedAmbient(const scene::Scene& scene, const PackedScene& packed, uint32_t vertexStride);
     // Set 0 for a draw: its texture's set, or the white stand-in's for untextured draws.
     VkDescriptorSet textureSet(int sceneTexture) const;
 

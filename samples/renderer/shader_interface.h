@@ -30,6 +30,8 @@ struct FrameUniforms {
     glm::vec4 options;       // x PCF, y terms, z shadow texel (uv), w depth map rendered
     glm::mat4 worldToLight;  // Canopy: LightMapInfo::worldToLight
     glm::vec4 canopy;        // x Canopy lighting, y model, z scene leaf transparency, w baked ambient
+    glm::vec4 windDirection; // canopy_layouts.h WindFrame::direction (xyz world, w strength), zero without wind
+    glm::vec4 windPhases;    // WindFrame::phases
 };
 
 // The surface class as scene_common.glsl reads it from DrawPush::params.y.
@@ -53,11 +55,14 @@ inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2,
 // Descriptor sets: set 0 = the draw's base colour texture; set 1 = the frame (scene_frame.glsl).
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
 inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2;
+// Set 1, binding 3: the wind weights, one canopy_layouts.h WindVertex per packed vertex (read by
+// gl_VertexIndex in scene_main.vert; one zero record without wind).
+inline constexpr uint32_t kBindingWindVertices = 3;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..6, in this order.
-inline constexpr uint32_t kMainVariantCount = 7;
-inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms", "model", "depth_map",
-                                                                     "pcf", "baked_ambient", "surface"};
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..7, in this order.
+inline constexpr uint32_t kMainVariantCount = 8;
+inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms", "model",   "depth_map",
+                                                                     "pcf",      "baked_ambient", "surface", "wind"};
 // The `surface` constant: which draws a main pipeline serves.
 enum class SurfacePath : int32_t { Any = 0, Leaves = 1, Receivers = 2 };
 
