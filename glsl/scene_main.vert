@@ -9,7 +9,7 @@
 layout(constant_id = 5) const int kBakedAmbient = 0;
 // RenderSettings::wind: the vertex is posed by glsl/canopy_wind.glsl exactly as Canopy's light pass
 // poses it (the scene is in world space: identity rows), so the leaves drawn are the leaves shadowed.
-layout(constant_id = 7) const int kWind = 0;
+layout(constant_id = 8) const int kWind = 0;
 
 layout(location = 0) in vec3 inPosition;
 layout(location = 1) in vec3 inNormal;
