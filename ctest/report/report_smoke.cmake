@@ -6,7 +6,7 @@ file(REMOVE_RECURSE "${OUT}")
 include(${CMAKE_CURRENT_LIST_DIR}/../bench/smoke_run.cmake)
 canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
 foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs_copy bake_time_growth_10x_leaves
-             light_pass_growth_10x_leaves frame_time_growth_10x_leaves)
+             light_pass_growth_10x_leaves frame_time_growth_10x_leaves light_pass_wind_vs_rest wind_posed_v_error_vs_rest)
   if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
     message(FATAL_ERROR "canopy report: no numeric headline line '${name}: <number>'\n${err}")
   endif()
@@ -35,7 +35,7 @@ file(READ "${OUT}/report.md" md)
 foreach(section "# Canopy measurement report" "## Machine" "## Headlines" "## Bake: error against run time"
                 "## Light map: self-shadow error" "## Light pass against a depth-only shadow pass"
                 "## Whole frame" "## Growth with the leaf count" "## Cube and map size" "## Against its peers"
-                "### default tree" "### birch" "## Commands run")
+                "### default tree" "### birch" "## Foliage in the wind" "## Commands run")
   string(FIND "${md}" "${section}" at)
   if(at LESS 0)
     message(FATAL_ERROR "canopy report: report.md has no section '${section}'")
@@ -55,7 +55,7 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")
   endif()
 endforeach()
-foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch)
+foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch bench_wind)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()

@@ -38,6 +38,8 @@ constexpr Goal kGoals[] = {
     {"bake_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"light_pass_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"frame_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
+    {"light_pass_wind_vs_rest", 1.05, Better::Lower, "docs/wind.md"},
+    {"wind_posed_v_error_vs_rest", 1.1, Better::Lower, "docs/wind.md"},
 };
 
 const Goal& goal(const char* name) {
@@ -56,7 +58,7 @@ struct ReportOptions {
 
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
-    std::string bakeError, lightingError, benchLight, benchFrame, peers;
+    std::string bakeError, lightingError, benchLight, benchFrame, peers, benchWind;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -80,7 +82,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->lightingError, "canopy_lighting_error"},
                                                         {&out->benchLight, "canopy_bench_light"},
                                                         {&out->benchFrame, "canopy_bench_frame"},
-                                                        {&out->peers, "canopy_peers"}};
+                                                        {&out->peers, "canopy_peers"},
+                                                        {&out->benchWind, "canopy_bench_wind"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -139,6 +142,7 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
                                          rawDir));
     for (const std::string& scene : sweep.peerScenes)
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
+    m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
     m->loadAfter = loadAverage();
     return true;
 }
@@ -186,6 +190,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
     out.push_back({"frame_time_growth_10x_leaves", &goal("frame_time_growth_10x_leaves"), g.frame.worst(), "",
                    "canopy_bench_frame Canopy frame, " + sweep.growthFrameSize + ", worst decade of " + range});
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
+    for (Headline& h : windHeadlines(m, goal("light_pass_wind_vs_rest"), goal("wind_posed_v_error_vs_rest"))) out.push_back(std::move(h));
     return out;
 }
 
@@ -246,6 +251,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writeGrowthSection(md, in, g);
     writeSizesSection(md, in);
     writePeersSection(md, in);
+    writeWindSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
     return md.str();
 }
@@ -331,7 +337,7 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("-o,--output", options->outDir, "Output folder (created)")->capture_default_str();
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
-                    "canopy_peers (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
+                    "canopy_peers, canopy_bench_wind (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });
 }

@@ -236,6 +236,9 @@ Sweep makeSweep(bool quick) {
                    Args{"--sizes", "128,256", "--reps", "1", "--warmup", "1", "--points-per-leaf", "1", "--wood-points", "200",
                         "--shade-lookups", "16384", "--flicker-frames", "3"});
     s.peerHeadlineMap = pick(1024u, 256u);
+    s.wind = pick(Args{"--leaves", "4000", "--map", "1024", "--reps", "7", "--frames", "24", "--bake-n", "256", "--rebake", "32,64,128"},
+                  Args{"--leaves", "1000", "--map", "256", "--reps", "2", "--frames", "3", "--bake-n", "64", "--rebake", "32", "--size",
+                       "160x120"});
     return s;
 }
 
@@ -246,6 +249,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&growthLightPaired);
     for (const ToolRun& r : growthFrame) out.push_back(&r);
     for (const ToolRun& r : peers) out.push_back(&r);
+    out.push_back(&wind);
     return out;
 }
 

@@ -84,6 +84,7 @@ struct Sweep {
     // `--scene forest` (the forests issue); the tables and the plot take every scene listed.
     std::vector<std::string> peerScenes;
     std::vector<std::string> peers;  // arguments besides --scene
+    std::vector<std::string> wind;   // canopy_bench_wind
     uint32_t peerHeadlineMap = 1024; // peer_best_error_per_ms is read at this map size
 };
 Sweep makeSweep(bool quick);
@@ -93,6 +94,7 @@ struct Measurements {
     ToolRun bake, lighting, light, frame, growthLight, growthLightPaired;
     std::vector<ToolRun> growthBake, growthFrame;   // one per growth leaf count
     std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
+    ToolRun wind;                                   // canopy_bench_wind
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

@@ -51,4 +51,9 @@ void writePeersSection(std::ostream& md, ReportInput& in);
 // peer_pareto_dominated_by and peer_best_error_per_ms.
 std::vector<Headline> peerHeadlines(const Measurements& m, const Sweep& sweep);
 
+// ---- wind (report_wind.cpp) ----
+void writeWindSection(std::ostream& md, ReportInput& in);
+// light_pass_wind_vs_rest and wind_posed_v_error_vs_rest, with their goals from kGoals.
+std::vector<Headline> windHeadlines(const Measurements& m, const Goal& lightPass, const Goal& vError);
+
 }  // namespace canopy::report

@@ -22,6 +22,7 @@ target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})
 # the build tree); nothing about them is compiled in. ctest/report.cmake defines canopy_report_tools.
 if(CANOPY_BUILD_TESTS)
   target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp ${CMAKE_CURRENT_LIST_DIR}/report_runs.cpp
-                                       ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp)
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_wind.cpp)
   target_compile_definitions(canopy_runner PRIVATE CANOPY_HAS_REPORT_COMMAND)
 endif()
