@@ -23,3 +23,13 @@ if(TARGET canopy_sample_renderer)
     TIMEOUT 300
     SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
 endif()
+
+# The runner's wind options and `canopy animate` through the executable (libwebpdemux decodes the preview).
+if(TARGET canopy_runner)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux)
+  canopy_add_test(NAME test_wind_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_wind_cli.cpp
+    LIBS canopy::gltf canopy_sample_image PkgConfig::WEBPDEMUX)
+  target_compile_definitions(test_wind_cli PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
+  add_dependencies(test_wind_cli canopy_runner)
+endif()
