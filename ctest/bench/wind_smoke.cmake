@@ -1,16 +1,7 @@
 # wind_bench_smoke: canopy_bench_wind tiny under validation; checks the FORM of its output lines
 # (never a value) and that bad input is refused by name.
-execute_process(COMMAND ${BENCH} --leaves 150 --map 64 --reps 2 --frames 2 --bake-n 32 --rebake 16,32 --size 64x48
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}")
-if(out MATCHES "CANOPY_NO_DEVICE")
-  message("CANOPY_NO_DEVICE")
-  return()
-endif()
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "canopy_bench_wind exited with ${rc}\n${err}")
-endif()
-set(num "[0-9]+\\.[0-9]+")
+include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
+canopy_smoke_run(${BENCH} --leaves 150 --map 64 --reps 2 --frames 2 --bake-n 32 --rebake 16,32 --size 64x48)
 foreach(pattern
     "device: "
     "wind kind=light_pass leaves=150 map=64 reps=2 rest_ms=${num} wind_ms=${num} ratio=${num} same_fit=1\n"
