@@ -67,7 +67,7 @@ LightBox lightBoxOfInstance(const LightBasis& basis, const float boundsMin[3], c
     return boxOfCorners(basis, corners);
 }
 
-LightBox lightBoxOfOutline(const LightBasis& basis, const FoliageOutline& o, const float* transform) noexcept {
+LightBox lightBoxOfOutline(const LightBasis& basis, const FoliageOutline& o, const float* transform, double grow) noexcept {
     // Each light axis as a linear function of object coordinates: coefficient[j] . p + offset[j].
     const glm::dvec3 axes[3] = {basis.x, basis.y, basis.z};
     glm::dvec3 coefficient[3];
@@ -88,8 +88,9 @@ LightBox lightBoxOfOutline(const LightBasis& basis, const FoliageOutline& o, con
         for (uint32_t i = 0; i < kOutlineGrid; ++i) {
             const uint32_t column = k * kOutlineGrid + i;
             if (!(o.xMin[column] <= o.xMax[column])) continue;  // empty
-            const double lo[3] = {o.xMin[column], o.origin[1] + o.cell[1] * i, o.origin[2] + o.cell[2] * k};
-            const double hi[3] = {o.xMax[column], lo[1] + o.cell[1], lo[2] + o.cell[2]};
+            const double y0 = o.origin[1] + o.cell[1] * i, z0 = o.origin[2] + o.cell[2] * k;
+            const double lo[3] = {o.xMin[column] - grow, y0 - grow, z0 - grow};
+            const double hi[3] = {o.xMax[column] + grow, y0 + o.cell[1] + grow, z0 + o.cell[2] + grow};
             // A linear function over a box: its least and greatest values at the corners, axis by axis.
             for (int j = 0; j < 3; ++j) {
                 double least = offset[j], greatest = offset[j];

@@ -14,6 +14,7 @@
 // bounds. The frame itself (validation, culling, instances, draws) is light_frame.cpp; the fit is
 // light_cascades.cpp.
 #include <canopy/canopy_layouts.h>
+#include <canopy/wind.h>
 
 #include <algorithm>
 #include <cmath>
@@ -179,17 +180,18 @@ void destroyLightMap(LightPass* pass) {
 // The stencil encodings count fragments: there the weight is not compiled in (A is not written).
 Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
     const bool stencil = pass->stencilFormat != VK_FORMAT_UNDEFINED;
-    const uint32_t specValues[4] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
+    const uint32_t specValues[5] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
                                     format.countWeighting && !stencil ? VK_TRUE : VK_FALSE, initDraw ? VK_TRUE : VK_FALSE,
-                                    uint32_t(pass->encoding)};
-    const VkSpecializationMapEntry specEntries[4] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding)};
+    const VkSpecializationMapEntry specEntries[5] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, 4, sizeof(VkBool32)},
                                                      {layout::kSpecLightMapInitDraw, 8, sizeof(VkBool32)},
-                                                     {layout::kSpecLightMapEncoding, 12, sizeof(uint32_t)}};
-    const VkSpecializationInfo spec{4, specEntries, sizeof specValues, specValues};
+                                                     {layout::kSpecWind, 12, sizeof(VkBool32)},
+                                                     {layout::kSpecLightMapEncoding, 16, sizeof(uint32_t)}};
+    const VkSpecializationInfo spec{5, specEntries, sizeof specValues, specValues};
 
     VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
-    VkVertexInputAttributeDescription attributes[7];
+    VkVertexInputAttributeDescription attributes[kLightPassAttributes];
     lightPassVertexInput(format, bindings, attributes);
     RasterPipelineDesc desc;
     desc.name = initDraw ? "light map initialising pipeline" : "light pass pipeline";
@@ -388,9 +390,10 @@ LightPassFrame singleTreeFrame(const LightPass* pass, FoliageDraw* draw, const I
     draw->instanceCount = 1;
     draw->transformBuffer = pass->defaults.buffer;
     draw->transformStride = layout::kInstanceStride;
-    std::memcpy(draw->worldBoundsMin, pass->singleMesh->boundsMin, sizeof draw->worldBoundsMin);
-    std::memcpy(draw->worldBoundsMax, pass->singleMesh->boundsMax, sizeof draw->worldBoundsMax);
+    const WindDesc* wind = pass->windSet ? &pass->wind : nullptr;
+    meshBounds(pass->singleMesh, wind, draw->worldBoundsMin, draw->worldBoundsMax);
     LightPassFrame frame;
+    frame.wind = wind;
     std::memcpy(frame.light.direction, pass->lightDirection, sizeof frame.light.direction);
     frame.draws = draw;
     frame.drawCount = 1;
@@ -482,8 +485,8 @@ void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, boo
     vk.vkCmdSetScissor(cmd, 0, 1, &scissor);
     if (initByDraw) {
         // Blending happens in primitive order within the pass: the leaves see the initialised texels.
-        const VkBuffer buffers[layout::kLightPassVertexBindings] = {pass->defaults.buffer, pass->defaults.buffer, pass->defaults.buffer,
-                                                                    pass->defaults.buffer, pass->defaults.buffer};
+        VkBuffer buffers[layout::kLightPassVertexBindings];
+        for (VkBuffer& buffer : buffers) buffer = pass->defaults.buffer;
         const VkDeviceSize zeros[layout::kLightPassVertexBindings] = {};
         vk.vkCmdBindVertexBuffers2(cmd, 0, layout::kLightPassVertexBindings, buffers, zeros, nullptr, zeros);
         vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->initPipeline);
@@ -614,6 +617,25 @@ static Result refit(LightPass* pass) {
     return r;
 }
 
+Result setWind(LightPass* pass, const WindDesc* wind) noexcept {
+    if (!pass) return Result::InvalidArgument;
+    if (!pass->singleMesh) {
+        pass->context->message(MessageSeverity::Error,
+                               "setWind: this pass was made by createInstancedLightPass; pass the wind in LightPassFrame::wind");
+        return Result::InvalidArgument;
+    }
+    if (wind) {
+        if (const char* problem = wind::problem(*wind)) {
+            pass->context->message(MessageSeverity::Error, "setWind: %s", problem);
+            return Result::InvalidArgument;
+        }
+        pass->wind = *wind;
+    }
+    pass->windSet = wind != nullptr;
+    pass->mapStale = true;
+    return pass->lightSet ? refit(pass) : Result::Success;
+}
+
 Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
     if (!pass) return Result::InvalidArgument;
     if (!pass->singleMesh) return refit(pass);  // names the instanced API
@@ -730,10 +752,10 @@ void invalidateLightMap(LightPass* pass) noexcept {
 uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pass->rasterCount : 0; }
 
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
-    if (!pass) return {false, false, false};
-    if (!pass->singleMesh) return {false, false, pass->initByDraw};
+    if (!pass) return {false, false, false, false};
+    if (!pass->singleMesh) return {false, false, pass->initByDraw, pass->lastRecordWind};
     return {pass->singleMesh->format.countWeighting && !countsWithStencil(pass->encoding), pass->singleMesh->format.alphaMasks,
-            pass->initByDraw};
+            pass->initByDraw, pass->lastRecordWind};
 }
 
 void destroyLightPass(LightPass* pass) noexcept {

@@ -56,6 +56,14 @@ struct RenderSettings {
     // Tests/comparisons: one pipeline carrying every surface path and the light pass's count
     // weighting, whatever the scene needs (the pre-feature-plan renderer). See docs/features.md.
     bool forceAllPaths = false;
+    // Per-pixel AOVs (world position + class, shading normal, V per light): extra colour attachments
+    // of the main pass, read back with the colour into RenderedImage::aov (`canopy render --aov`).
+    bool aovs = false;
+    // Foliage that moves (docs/wind.md): the tree's wind weights (canopy::scene::computeWindWeights) go
+    // to the GPU, and the main pass (scene_main.vert) and Canopy's light pass both pose the vertices
+    // with glsl/canopy_wind.glsl at FrameParams::wind. Off: no wind data, no wind code.
+    bool wind = false;
+    WindDesc windDesc{};  // the wind frameFromSettings gives the frame (canopy render --wind/--time)
 };
 
 }  // namespace canopy::render

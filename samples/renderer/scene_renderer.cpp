@@ -6,6 +6,7 @@
 #include "main_pass.h"
 #include "pipelines.h"
 #include "scene_resources.h"
+#include "wind_stream.h"
 
 namespace canopy::render {
 
@@ -67,6 +68,8 @@ void SceneRenderer::build(const scene::Scene& scene) {
     lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, &created_);
     pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
+    wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
+    mainPass_->bindWindVertices(wind_->binding());
     readback_ = std::make_unique<Readback>(host_);
 }
 
@@ -79,6 +82,7 @@ bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) co
     frame->lightDirection = settings_.lightDirection;
     frame->lightColor = settings_.lightColor;
     frame->captureLightMap = settings_.captureLightMap;
+    frame->wind = settings_.windDesc;
     const glm::vec3* position = settings_.cameraPosition ? &*settings_.cameraPosition : nullptr;
     const glm::vec3* target = settings_.cameraTarget ? &*settings_.cameraTarget : nullptr;
     return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
@@ -99,6 +103,10 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
         readback_->recordCopy(cmd, {color.name, color.image.image, color.image.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT,
                                     MainPass::kColorLayout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                                     VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
+        for (const RenderTarget& aov : mainPass_->targets().aovs)
+            readback_->recordCopy(cmd, {aov.name, aov.image.image, aov.image.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT,
+                                        MainPass::kColorLayout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                        VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
     }
     if (frame.captureLightMap && lights_->lightPass()) {
         const LightMapInfo info = lightMapInfo(lights_->lightPass());
@@ -116,13 +124,16 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
+        lights_->setWind(frame.wind);
         const LightFrame& light = lights_->setLight(frame.lightDirection);
-        mainPass_->prepareFrame(camera, {light, frame.lightColor}, *lights_);
+        mainPass_->prepareFrame(camera, {light, frame.lightColor, wind_->frameBlock(frame.wind)}, *lights_);
         check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
         ++frames_;
         if (timing && frame.timed) *timing = readback_->readTiming();
         if (image && frame.readBack) {
             readback_->readColor(mainPass_->targets().extent, image);
+            image->aov = {};
+            if (!mainPass_->targets().aovs.empty()) readback_->readAovs(mainPass_->targets().extent, 1, &image->aov);
             image->lightMap = {};
             if (frame.captureLightMap && lights_->lightPass())
                 image->lightMap = readback_->decodeLightMap(lightMapInfo(lights_->lightPass()));
@@ -133,6 +144,10 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
         return false;
     }
     return true;
+}
+
+bool SceneRenderer::updateBakedAmbient(const scene::Scene& scene) {
+    return resources_->updateBakedAmbient(scene, packed_, plan_.vertexStride);
 }
 
 FeatureReport SceneRenderer::featureReport() const {
