@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "gpu_helpers.h"
 #include "test_host.h"
 
 namespace canopy::test {
@@ -23,16 +24,17 @@ std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFram
 }
 
 std::vector<std::vector<float>> readLayers(const LightPass* pass) {
-    host::VulkanHost* h = testHost();
     const LightCascadesInfo info = lightCascadesInfo(pass);
     std::vector<std::vector<float>> layers;
-    for (uint32_t c = 0; c < info.cascadeCount; ++c) {
-        const std::vector<uint8_t> bytes = h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout, c);
-        std::vector<float> texels(bytes.size() / 4);
-        std::memcpy(texels.data(), bytes.data(), bytes.size());
-        layers.push_back(std::move(texels));
-    }
+    for (uint32_t c = 0; c < info.cascadeCount; ++c) layers.push_back(readEncodedLayer(*testHost(), encodedMapOf(info), c));
     return layers;
+}
+
+EncodingSlack slackOf(LightMapEncoding encoding) {
+    EncodingSlack slack;
+    if (encoding == LightMapEncoding::Rgba16f) slack = {std::ldexp(1.0, -10), std::ldexp(1.0, -25)};
+    if (encoding == LightMapEncoding::Rgba16Unorm || encoding == LightMapEncoding::Rg16UnormStencil) slack.depthAbsolute = 0.5 / 65535.0;
+    return slack;
 }
 
 double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
@@ -47,7 +49,7 @@ double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
 // within the rasteriser's vertex snap (2^-subPixelPrecisionBits texel) of a projected edge, widened
 // by float rounding of light-clip coordinates of this magnitude.
 CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
-                          VkExtent2D extent, const std::vector<float>& texels) {
+                          VkExtent2D extent, const std::vector<float>& texels, const EncodingSlack& slack) {
     glm::dmat4 m;
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) m[c][r] = matrix[4 * c + r];
@@ -108,8 +110,10 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
                 continue;
             }
             ++stats.nonEmpty;
-            EXPECT_NEAR(t[0], zNear, nearTolerance) << "Zn at texel " << x << "," << y;
-            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance) << "Zf at texel " << x << "," << y;
+            EXPECT_NEAR(t[0], zNear, nearTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(zNear))
+                << "Zn at texel " << x << "," << y;
+            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(1.0 - zFar))
+                << "Zf at texel " << x << "," << y;
             EXPECT_NEAR(t[3], weight, 1e-6 * hits + 1e-6) << "weighted count at texel " << x << "," << y;
         }
     EXPECT_LE(stats.excluded, W * H / 20 + 2) << "too many texel centres near an edge to call the comparison exact";
@@ -122,7 +126,8 @@ void compareAllLayers(const LeafMesh& mesh, const std::vector<Transform34>& tran
     const LightCascadesInfo info = lightCascadesInfo(pass);
     for (uint32_t c = 0; c < info.cascadeCount; ++c) {
         SCOPED_TRACE(testing::Message() << "cascade " << c);
-        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLightPrecise, info.extent, layers[c]);
+        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLightPrecise, info.extent, layers[c],
+                                            slackOf(info.encoding));
         std::printf("cascade %u: texel %.4g, %u instances drawn in %u draws, %u texels compared, %u non-empty, %u excluded\n", c,
                     double(info.cascades[c].texelSize), info.cascades[c].instancesDrawn, info.cascades[c].drawsRecorded, s.compared,
                     s.nonEmpty, s.excluded);

@@ -19,7 +19,8 @@
 namespace canopy::test {
 
 // Records `frame` (its consumer must be a transfer-source state), submits, reads every layer back
-// (RGBA floats per texel); readLayers only reads.
+// (RGBA floats per texel, decoded from the pass's encoding as test::readEncodedLayer does); readLayers
+// only reads.
 std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFrame& frame);
 std::vector<std::vector<float>> readLayers(const LightPass* pass);
 
@@ -29,12 +30,20 @@ struct CompareStats {
     uint32_t compared = 0, excluded = 0, nonEmpty = 0;
 };
 
+// What an encoding adds to the comparison (as test_light_pass.cpp states them): RGBA16F depths one step
+// of the 10-bit mantissa (lavapipe truncates), the 16-bit UNORM depths half a step of 1/65535; counts
+// of opaque leaves are whole and exact in every encoding.
+struct EncodingSlack {
+    double depthRelative = 0.0, depthAbsolute = 0.0;
+};
+EncodingSlack slackOf(LightMapEncoding encoding);
+
 // One layer (RGBA floats per texel) against `scene` through `matrix` (column-major world -> light
-// clip, double). `transparency` per leaf id - 1 (empty: opaque).
+// clip, double). `transparency` per leaf id - 1 (empty: opaque); `slack` widens the depth tolerances.
 CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
-                          VkExtent2D extent, const std::vector<float>& texels);
-// Every layer of `pass` (read back into `layers`) against `mesh` placed by `transforms`; each layer
-// must have at least `minNonEmpty` non-empty texels compared.
+                          VkExtent2D extent, const std::vector<float>& texels, const EncodingSlack& slack = {});
+// Every layer of `pass` (read back into `layers`) against `mesh` placed by `transforms`, with the
+// slack of the pass's encoding; each layer must have at least `minNonEmpty` non-empty texels compared.
 void compareAllLayers(const LeafMesh& mesh, const std::vector<reference::Transform34>& transforms, LightPass* pass,
                       const std::vector<std::vector<float>>& layers, uint32_t minNonEmpty = 1);
 

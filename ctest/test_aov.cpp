@@ -254,7 +254,7 @@ TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
     EXPECT_GT(shadowedGround, 10u) << "the crown shadows the ground under it";
     const std::string text = readText(json);
     for (const char* key : {"\"lights\": [{\"type\": \"directional\", \"direction\": [0, -1, 0]}]", "\"leaf_transparency\": {\"leaf\": 0.3",
-                            "\"model\": \"transmittance\"", "\"image\": [64, 48]"})
+                            "\"model\": \"stepped\"", "\"image\": [64, 48]"})
         EXPECT_NE(text.find(key), std::string::npos) << key << " in " << text;
 }
 

@@ -64,11 +64,14 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, bool mixedTransparency, floa
 using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
-                      const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto) {
+                      const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto,
+                      LightMapFit fit = LightMapFit::Bounds, LightMapEncoding encoding = LightMapEncoding::Rgba32f) {
     LightPassDesc desc;
     desc.geometry = foliage.desc();
     desc.masks = masks;
     desc.init = init;
+    desc.fit = fit;
+    desc.encoding = encoding;
     desc.width = width;
     desc.height = height;
     LightPass* pass = nullptr;
@@ -113,6 +116,32 @@ struct CompareStats {
     uint32_t compared = 0, excludedNearEdge = 0, nonEmpty = 0;
 };
 
+// What an encoding adds to the comparison with the ray reference (LightMapEncoding, canopy.h):
+//   depth: RGBA16F converts to half floats (one step, 2^-10 relative: lavapipe truncates rather than
+//   rounds), UNORM to 1/65535 (half a step);
+//   count: RGBA16F sums half floats (each add within one step, 2^-10 of the sum), UNORM rounds each weight to
+//   1/257 of a leaf, both exact for whole weights; Rg32fStencil counts fragments: N exactly, W = N x
+//   countScale.
+struct EncodingTolerance {
+    double depthRelative = 0.0, depthAbsolute = 0.0;  // added to the float-interpolation tolerance
+    double countPerLeaf = 0.0;                        // |W - exact| <= countPerLeaf x (leaves + 1) (+ relative for 16F)
+    bool halfSum = false;
+};
+EncodingTolerance toleranceOf(LightMapEncoding encoding) {
+    EncodingTolerance t;
+    if (encoding == LightMapEncoding::Rgba16f) {
+        t.depthRelative = std::ldexp(1.0, -10);  // one step of the 10-bit mantissa
+        t.depthAbsolute = std::ldexp(1.0, -25);
+        t.halfSum = true;
+    } else if (encoding == LightMapEncoding::Rgba16Unorm) {
+        t.depthAbsolute = 0.5 / 65535.0;
+        t.countPerLeaf = 0.5 / 257.0;
+    } else if (encoding == LightMapEncoding::Rg16UnormStencil) {
+        t.depthAbsolute = 0.5 / 65535.0;
+    }
+    return t;
+}
+
 // Compares the decoded map with the ray reference at every texel centre.
 CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& info, const std::vector<float>& texels,
                                   const MaskRef& mask = {}) {
@@ -153,6 +182,9 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
 
     const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));  // one unit of light z
     const double kEdgeExclusionTexels = edgeExclusionTexels();
+    const EncodingTolerance encoded = toleranceOf(info.encoding);
+    const bool stencil = info.countImage != VK_NULL_HANDLE;
+    const std::vector<uint8_t> stencilCounts = stencil ? test::readLightMapStencil(*test::testHost(), info) : std::vector<uint8_t>{};
     CompareStats stats;
     for (uint32_t y = 0; y < H; ++y) {
         for (uint32_t x = 0; x < W; ++x) {
@@ -203,13 +235,20 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
                 if (z > zFar) zFar = z, farTolerance = tolerance;
                 weight += foliage.transparency.empty() ? 1.0 : 1.0 - double(foliage.transparency[hit.leafId - 1]);
             }
+            nearTolerance += encoded.depthAbsolute + encoded.depthRelative * zNear;
+            farTolerance += encoded.depthAbsolute + encoded.depthRelative * (1.0 - zFar);
             EXPECT_NEAR(t[0], zNear, nearTolerance) << "Zn at texel " << x << "," << y;
             EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance) << "Zf at texel " << x << "," << y;
             EXPECT_EQ(t[2], 1.f) << "B is never written (stays at its clear value 1) at texel " << x << "," << y;
-            if (foliage.transparency.empty())
-                EXPECT_EQ(double(t[3]), double(hits.size())) << "count at texel " << x << "," << y;
+            const double n = double(hits.size());
+            if (stencil)
+                EXPECT_EQ(double(stencilCounts[size_t(y) * W + x]), std::min(n, 255.0)) << "stencil count at texel " << x << "," << y;
+            else if (foliage.transparency.empty())
+                EXPECT_EQ(double(t[3]), n) << "count at texel " << x << "," << y;
             else
-                EXPECT_NEAR(t[3], weight, 1e-6 * double(hits.size()) + 1e-6) << "weighted count at texel " << x << "," << y;
+                EXPECT_NEAR(t[3], weight,
+                            1e-6 * n + 1e-6 + encoded.countPerLeaf * (n + 1) + (encoded.halfSum ? std::ldexp(n + 1, -10) * weight : 0.0))
+                    << "weighted count at texel " << x << "," << y;
         }
     }
     // Few centres lie that close to an edge: bound them (1% of the texels; the mask band adds more).
@@ -246,6 +285,49 @@ void expectTightFit(const Foliage& foliage, const LightMapInfo& info) {
     EXPECT_LT(clo.z, 1e-3);
     EXPECT_LT(chi.z, 1.0);
     EXPECT_GT(chi.z, 1.0 - 1e-3);
+}
+
+// LightMapFit::Foliage: the VERTICES in light clip space lie inside [-1,1]^2 x [0,1] with a texel of
+// margin, and span the map but for the margins, the texel-size quantisation and the outline's slack
+// (one grid cell of the bounds, 1/64, across y and z on each side).
+void expectFoliageFit(const Foliage& foliage, const LightMapInfo& info) {
+    glm::dvec3 lo(1e30), hi(-1e30);
+    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
+        const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    const glm::dvec3 cell = (hi - lo) / 64.0;
+    const glm::dmat4 m = matrixOf(info);
+    glm::dvec3 clo(1e30), chi(-1e30);
+    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
+        const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
+        const glm::dvec3 q = glm::dvec3(m * glm::dvec4(p, 1.0));
+        clo = glm::min(clo, q);
+        chi = glm::max(chi, q);
+    }
+    const double W = info.extent.width, H = info.extent.height;
+    EXPECT_GE(clo.x, -1.0 + 1.0 / W);
+    EXPECT_LE(chi.x, 1.0 - 1.0 / W);
+    EXPECT_GE(clo.y, -1.0 + 1.0 / H);
+    EXPECT_LE(chi.y, 1.0 - 1.0 / H);
+    EXPECT_GT(clo.z, 0.0);
+    EXPECT_LT(chi.z, 1.0);
+    // The outline's slack along each light axis, in that axis's clip units: 2 (cell_y |u_y| + cell_z |u_z|).
+    auto slack = [&](int row) {
+        const glm::dvec3 r(m[0][row], m[1][row], m[2][row]);  // world -> clip along this axis
+        return 2.0 * (cell.y * std::abs(r.y) + cell.z * std::abs(r.z));
+    };
+    EXPECT_GE((chi.x - clo.x + slack(0)) * 0.5 * W, (W - 4.0) / (1.0 + 1.0 / 64.0));
+    EXPECT_GE((chi.y - clo.y + slack(1)) * 0.5 * H, (H - 4.0) / (1.0 + 1.0 / 64.0));
+    EXPECT_LT(clo.z, 1e-3 + slack(2));
+    EXPECT_GT(chi.z, 1.0 - 1e-3 - slack(2));
+}
+
+// World size of one texel along the light's x axis.
+double texelWorldSize(const LightMapInfo& info) {
+    const glm::dmat4 m = matrixOf(info);
+    return 2.0 / (double(info.extent.width) * glm::length(glm::dvec3(m[0][0], m[1][0], m[2][0])));
 }
 
 const glm::vec3 kDirections[] = {
@@ -360,6 +442,42 @@ TEST(LightPass, ResizeRefitsAndStaysCorrect) {
     compareWithReference(foliage, lightMapInfo(pass.get()), texels);
 }
 
+// LightMapFit::Foliage fits the map to the leaves, not to their box: tight around the vertices, finer
+// texels than the Bounds fit for a round crown, and the map still matches the ray reference.
+TEST(LightPass, FoliageFitIsTightAndMatchesRayReference) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    // Leaves inside a ball: its box's corners project ~1.4-1.7x wider than the ball along most directions.
+    Foliage foliage = randomLeaves(150, 31, true);
+    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
+        glm::vec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
+        const float r = glm::length(p);
+        if (r > 1.f) p /= r;
+        for (int k = 0; k < 3; ++k) foliage.positions[i + k] = p[k];
+    }
+    LightPassPtr tight = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Foliage);
+    LightPassPtr bounds = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Bounds);
+    ASSERT_TRUE(tight && bounds);
+    for (glm::vec3 d : kDirections) {
+        SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
+        setDirection(tight.get(), d);
+        setDirection(bounds.get(), d);
+        const std::vector<float> texels = renderMap(tight.get());
+        const LightMapInfo info = lightMapInfo(tight.get());
+        expectFoliageFit(foliage, info);
+        const double ratio = texelWorldSize(info) / texelWorldSize(lightMapInfo(bounds.get()));
+        std::printf("direction (%g, %g, %g): Foliage / Bounds texel size %.3f\n", d.x, d.y, d.z, ratio);
+        // Never coarser; along an axis the box and the ball project alike, an oblique light sees the
+        // box corners spread (kDirections[3] and [4]).
+        EXPECT_LE(ratio, 1.0);
+        if (d == kDirections[3] || d == kDirections[4]) {
+            EXPECT_LT(ratio, 0.8);
+        }
+        compareWithReference(foliage, info, texels);
+    }
+}
+
 // The texel grid depends on the light direction and the foliage only.
 TEST(LightPass, SnappingKeepsTheTexelGrid) {
     CANOPY_REQUIRE_DEVICE();
@@ -367,10 +485,11 @@ TEST(LightPass, SnappingKeepsTheTexelGrid) {
     ASSERT_TRUE(context);
     const uint32_t W = 64, H = 64;
     const Foliage original = randomLeaves(50, 3, false);
-    LightPassPtr reference = makePass(context.get(), original, W, H);
-    ASSERT_TRUE(reference);
+    for (LightMapFit fit : {LightMapFit::Bounds, LightMapFit::Foliage})
     for (glm::vec3 d : kDirections) {
-        SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
+        SCOPED_TRACE(testing::Message() << "fit " << uint32_t(fit) << " direction " << d.x << "," << d.y << "," << d.z);
+        LightPassPtr reference = makePass(context.get(), original, W, H, {}, LightMapInit::Auto, fit);
+        ASSERT_TRUE(reference);
         setDirection(reference.get(), d);
         const LightMapInfo first = lightMapInfo(reference.get());
         // Re-calling setLight with the same direction gives the identical matrix (and a render in
@@ -387,7 +506,7 @@ TEST(LightPass, SnappingKeepsTheTexelGrid) {
         for (glm::vec3 t : moves) {
             Foliage moved = original;
             moved.translate(t);
-            LightPassPtr pass = makePass(context.get(), moved, W, H);
+            LightPassPtr pass = makePass(context.get(), moved, W, H, {}, LightMapInit::Auto, fit);
             ASSERT_TRUE(pass);
             setDirection(pass.get(), d);
             const LightMapInfo info = lightMapInfo(pass.get());
@@ -495,6 +614,20 @@ TEST(LightPass, RefusesBadInput) {
     EXPECT_TRUE(anyMessageContains("LightPassDesc.init"));
     desc.init = LightMapInit::Auto;
 
+    desc.encoding = static_cast<LightMapEncoding>(9);
+    test::clearCanopyMessages();
+    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_EQ(raw, nullptr);
+    EXPECT_TRUE(anyMessageContains("LightPassDesc.encoding"));
+    desc.encoding = LightMapEncoding::Rgba32f;
+
+    desc.fit = static_cast<LightMapFit>(5);
+    test::clearCanopyMessages();
+    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_EQ(raw, nullptr);
+    EXPECT_TRUE(anyMessageContains("LightPassDesc.fit"));
+    desc.fit = LightMapFit::Bounds;
+
     // Geometry without foliage (all leaf ids 0) is refused by name.
     Foliage occluders = foliage;
     std::fill(occluders.leafIds.begin(), occluders.leafIds.end(), 0u);
@@ -529,6 +662,66 @@ TEST(LightPass, RefusesBadInput) {
     EXPECT_EQ(resizeLightMap(pass.get(), 4, 64), Result::InvalidArgument);
     EXPECT_EQ(resizeLightMap(pass.get(), 64, 1u << 30), Result::InvalidArgument);
     EXPECT_EQ(lightMapInfo(pass.get()).extent.width, 64u) << "a refused resize keeps the map";
+}
+
+// Every encoding (LightMapEncoding) against the ray reference: opaque leaves (whole counts, exact in
+// every encoding) and mixed transparency (the encodings' stated count tolerances; the stencil
+// counts the leaves themselves), both initialisations, the info's encoding fields and the memory query.
+TEST(LightPass, EveryEncodingMatchesRayReference) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const Foliage opaque = randomLeaves(100, 41, false), mixed = randomLeaves(100, 43, true);
+    for (LightMapEncoding encoding : {LightMapEncoding::Rgba32f, LightMapEncoding::Rgba16f, LightMapEncoding::Rgba16Unorm,
+                                      LightMapEncoding::Rg32fStencil, LightMapEncoding::Rg16UnormStencil})
+        for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw, LightMapInit::Auto}) {
+            SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding) << " init " << uint32_t(init));
+            for (const Foliage* foliage : {&opaque, &mixed}) {
+                LightPassPtr pass = makePass(context.get(), *foliage, 80, 64, {}, init, LightMapFit::Bounds, encoding);
+                ASSERT_TRUE(pass);
+                const LightMapInfo info = lightMapInfo(pass.get());
+                EXPECT_EQ(info.encoding, encoding);
+                const bool stencil =
+                    encoding == LightMapEncoding::Rg32fStencil || encoding == LightMapEncoding::Rg16UnormStencil;
+                EXPECT_EQ(info.countView != VK_NULL_HANDLE, stencil);
+                EXPECT_EQ(info.countImage != VK_NULL_HANDLE, stencil);
+                const VkFormat formats[] = {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT,
+                                            VK_FORMAT_R16G16B16A16_UNORM, VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_R16G16_UNORM};
+                // Auto draws the empty texel on a CPU device except for the 4-byte texels lavapipe fills fast.
+                const bool cpuDevice = test::testHost()->properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+                EXPECT_EQ(lightPassFeatures(pass.get()).initByDraw,
+                          init == LightMapInit::Draw ||
+                              (init == LightMapInit::Auto && cpuDevice && encoding != LightMapEncoding::Rg16UnormStencil));
+                EXPECT_EQ(info.format, formats[uint32_t(encoding)]);
+                EXPECT_EQ(info.countFormat != VK_FORMAT_UNDEFINED, stencil);
+                double meanOpacity = 0.0;
+                for (float a : foliage->transparency) meanOpacity += 1.0 - a;
+                meanOpacity = foliage->transparency.empty() ? 1.0 : meanOpacity / double(foliage->transparency.size());
+                EXPECT_NEAR(info.countScale, encoding == LightMapEncoding::Rgba16Unorm ? 255.0 : stencil ? meanOpacity : 1.0, 1e-6);
+                for (glm::vec3 d : {kDirections[3], kDirections[1]}) {
+                    setDirection(pass.get(), d);
+                    compareWithReference(*foliage, lightMapInfo(pass.get()), renderMap(pass.get()));
+                }
+            }
+            LightPassDesc desc;
+            desc.geometry = opaque.desc();
+            desc.width = 256;
+            desc.height = 128;
+            desc.encoding = encoding;
+            MemoryReport report;
+            ASSERT_EQ(queryLightPassMemory(context.get(), desc, &report), Result::Success);
+            bool hasStencil = false;
+            for (uint32_t i = 0; i < report.count; ++i) {
+                if (std::strcmp(report.entries[i].name, "light_pass.count_stencil") == 0) hasStencil = true;
+                if (std::strcmp(report.entries[i].name, "light_pass.light_map") == 0) {
+                    EXPECT_GE(report.entries[i].bytes,
+                              VkDeviceSize(256) * 128 * (encoding == LightMapEncoding::Rgba32f ? 16
+                                                         : encoding == LightMapEncoding::Rg16UnormStencil ? 4 : 8));
+                }
+            }
+            EXPECT_EQ(hasStencil,
+                      encoding == LightMapEncoding::Rg32fStencil || encoding == LightMapEncoding::Rg16UnormStencil);
+        }
 }
 
 // CANOPY_LIGHT_BENCH=1: GPU time of the pass for 4000 and 40000 random leaf quads at 1024^2.

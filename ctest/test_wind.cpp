@@ -262,6 +262,17 @@ TEST(WindLight, SingleTreeLayerPoses) {
     ASSERT_EQ(r, Result::Success);
     EXPECT_TRUE(lightPassFeatures(pass.get()).wind);
     test::compareAllLayers(posedWorld(tree, {kIdentity}, wind), {kIdentity}, pass.get(), test::readLayers(pass.get()), 200);
+    // LightPassDesc::fit (Foliage by default) fits the rest pose's outline grown by the wind's reach:
+    // every posed vertex lies inside the window, with its texel of margin, and inside the depth range.
+    ASSERT_EQ(desc.fit, LightMapFit::Foliage);
+    const LightMapInfo info = lightMapInfo(pass.get());
+    const test::LeafMesh posedLeaves = posedWorld(tree, {kIdentity}, wind);
+    for (size_t v = 0; 3 * v < posedLeaves.positions.size(); ++v) {
+        const glm::dvec4 clip = test::matrixOf(info) *
+                                glm::dvec4(posedLeaves.positions[3 * v], posedLeaves.positions[3 * v + 1], posedLeaves.positions[3 * v + 2], 1.0);
+        EXPECT_LE(std::max(std::abs(clip.x), std::abs(clip.y)), 1.0 - 2.0 / 96 + 1e-6) << "posed vertex " << v << " outside the window";
+        EXPECT_TRUE(clip.z >= 0.0 && clip.z <= 1.0) << "posed vertex " << v << " depth " << clip.z;
+    }
     // The CPU scene posed by the twin is the same geometry.
     const scene::Scene posed = scene::poseScene(tree.scene, scene::computeWindWeights(tree.scene), wind);
     const test::LeafMesh reference = posedWorld(tree, {kIdentity}, wind);

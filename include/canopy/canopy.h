@@ -250,12 +250,37 @@ void destroyBake(Bake* bake) noexcept;
 // Runtime light-space pass (paper sect. 3.2-3.3)
 // ---------------------------------------------------------------------------------------------
 // How recordLightPass sets every texel to the empty value before the leaves are drawn.
-//   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU), LoadOpClear elsewhere.
+//   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU) for the 8- and 16-byte texels,
+//                LoadOpClear elsewhere (and for Rg16UnormStencil's 4-byte texels, which lavapipe fills fast).
 //   LoadOpClear: the attachment's load-op clear (GPUs clear without touching every texel).
 //   Draw:        one triangle over the whole map, no blending, then the leaves. On lavapipe a clear of
 //                a 16-byte texel costs one memcpy call per texel; the draw writes vectors and is
 //                ~1.5x faster (docs/lighting.md, "Initialising the map").
 enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
+
+// What setLight fits the light projection to (x, y window and depth range).
+//   Bounds:  the corners of the foliage's axis-aligned bounding box. They project up to ~1.7x wider
+//            than the foliage per axis (docs/lighting.md), so texels and the depth range are coarser
+//            than needed.
+//   Foliage (LightPassDesc's default): a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
+//            the bounds, the least and greatest x; 32 KiB in each CpuArrays FoliageMesh, built at its
+//            creation in object space, 4096 column boxes projected per fit): the map spans the
+//            foliage itself, at most one grid cell wider.
+enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
+
+// How the light map stores Zn, Zf and the count (canopy_layouts.h; docs/lighting.md, "Encodings").
+// Every encoding is the same one raster pass with blend ops; canopy_lighting.glsl decodes each.
+//   Rgba32f:      RGBA32F, R = Zn, G = 1 - Zf (blend MIN), A = W = sum of leaf opacity (ADD). 16 bytes.
+//   Rgba16f:      the same in RGBA16F: depths to 2^-12 (half a half-float step near 1), the count a
+//                 half-float sum (whole weights exact to 2048). 8 bytes.
+//   Rgba16Unorm:  R16G16B16A16_UNORM over the fitted depth range: depths to 1/131070; A = W / 255, so the
+//                 count clamps at 255 (weighted) leaves and each weight is rounded to 1/257. 8 bytes.
+//   Rg32fStencil: RG32F (Zn, 1 - Zf) plus a stencil image (S8_UINT where the device samples it) that
+//                 every leaf fragment increments (INCREMENT_AND_CLAMP, no depth test): the unweighted
+//                 count N, clamped at 255; W = N * LightMapInfo::countScale (the foliage's mean opacity,
+//                 exact when all leaves share one transparency). 9 bytes; the shader reads two images.
+//   Rg16UnormStencil: the same with R16G16_UNORM depths (to 1/65535 of the fitted range). 5 bytes.
+enum class LightMapEncoding : uint32_t { Rgba32f = 0, Rgba16f = 1, Rgba16Unorm = 2, Rg32fStencil = 3, Rg16UnormStencil = 4 };
 
 struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
@@ -270,6 +295,8 @@ struct LightPassDesc {
     // keeps getting a raster per record; docs/features.md.
     bool reuseUnchangedMap = false;
     LightMapInit init = LightMapInit::Auto;
+    LightMapFit fit = LightMapFit::Foliage;
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 
 // ---- Wind (glsl/canopy_wind.glsl; the CPU twin and the per-frame block: canopy/wind.h; docs/wind.md) ----
@@ -297,14 +324,24 @@ struct LightMapInfo {
     VkExtent2D extent;
     float worldToLight[16];    // column-major; world -> light clip space: x,y in [-1,1] span the map, z in [0,1]
     float lightDirection[3];
+    LightMapEncoding encoding;
+    VkFormat format;           // the format of `image` (R32G32B32A32_SFLOAT for Rgba32f, ...)
+    // W = the stored count x countScale: 1 (Rgba32f, Rgba16f), 255 (Rgba16Unorm), the foliage's mean
+    // opacity (Rg32fStencil, Rg16UnormStencil). canopy_lighting.glsl's fetch functions take it.
+    float countScale;
+    // Rg32fStencil, Rg16UnormStencil: the stencil image holding N and its stencil-aspect view (bind as a usampler2D with
+    // `sampler`, same layout as `view`); VK_NULL_HANDLE for the other encodings.
+    VkImage countImage;
+    VkImageView countView;
+    VkFormat countFormat;      // the stencil format chosen (S8_UINT where sampled), or UNDEFINED
 };
 
 struct LightPass;
 Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept;
 Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept;
-// Fits an orthographic projection to the foliage bounds along the light and snaps it to texels:
-// the light basis depends only on the direction, the texel size only on the bounds' extent (rounded
-// up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
+// Fits an orthographic projection to the foliage along the light (LightPassDesc::fit) and snaps it
+// to texels: the light basis depends only on the direction, the texel size only on the fit points'
+// extent (rounded up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
 // the camera never moves the grid and translating the foliage moves it by whole texels only.
 // Must be called before the first recordLightPass (else InvalidArgument). The direction must be
 // finite and non-zero (it is normalised).
@@ -314,8 +351,9 @@ Result setLight(LightPass* pass, const DirectionalLight& light) noexcept;
 // are destroyed. The new map starts UNDEFINED; LightMapInfo's handles change.
 Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept;
 // Records the geometry upload (first call only) and the one raster pass writing
-// R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the RGBA32F map,
-// then leaves the map in `consumer` (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
+// R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the map (or, for
+// Rg32fStencil, RG and the stencil count), then leaves the map -- and the count image -- in `consumer`
+// (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
 // The next call starts from that consumer state (the map's usage includes TRANSFER_SRC for readback).
 Result recordLightPass(LightPass* pass, VkCommandBuffer commandBuffer, const ImageState& consumer) noexcept;
 LightMapInfo lightMapInfo(const LightPass* pass) noexcept;
@@ -443,6 +481,18 @@ struct InstancedLightPassDesc {
     LightType lightType = LightType::Directional;
     LightMapInit init = LightMapInit::Auto;
     float cascadeBlendBand = 0.1f;         // fraction of a cascade's half window over which shading blends into the next, [0, 0.5]
+    // As LightPassDesc::fit, for frames without a camera (one map over everything drawn): Foliage fits
+    // each instance whose transform Canopy sees (CPU arrays) by its mesh's outline (CpuArrays meshes;
+    // ~4096 column boxes per instance and record on the CPU), the others by their boxes. Frames with
+    // a camera fit each cascade to its frustum sphere whatever this says. Bounds by default here: the
+    // outline's cost grows with the instances of a record (the single-tree pass has one).
+    LightMapFit fit = LightMapFit::Bounds;
+    // As LightPassDesc::encoding. Every layer has the same encoding; the stencil encodings have a
+    // stencil count image with one layer per cascade. Their countScale is the mean opacity of the
+    // leaves the frame draws (per mesh, weighted by its drawn indices x instances; exact when all
+    // share one transparency), so a host-buffer mesh with an opacity stream (which Canopy cannot
+    // read) is refused by them.
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 
 // Everything that changes per frame: the light, the camera, the instances, where the map goes next.
@@ -467,6 +517,7 @@ struct LightPassFrame {
 struct CascadeShadingBlock {
     float worldToLight[kMaxCascades][16];  // world -> light clip of each layer (unused layers: zero)
     float selection[4];                    // x = cascade count, y = blend band, z = window margin (clip units), w = 0
+    float decode[4];                       // x = countScale, y = the LightMapEncoding value, z = w = 0
 };
 struct LightCascade {
     float worldToLight[16];     // column-major; x, y in [-1, 1] span the layer, z in [0, 1] (tight to what it drew)
@@ -479,12 +530,20 @@ struct LightCascade {
     uint32_t drawsRecorded;     // instanced draw calls recorded into this layer
 };
 struct LightCascadesInfo {
-    VkImage image;              // RGBA32F 2D array, one layer per cascade
+    VkImage image;              // 2D array in `format` (RGBA32F by default), one layer per cascade
     VkImageView arrayView;      // bind as sampler2DArray (glsl/canopy_cascades.glsl)
     VkSampler sampler;          // nearest, clamp to edge
     VkImageLayout layout;       // the consumer layout of the last record
     VkExtent2D extent;
     uint32_t cascadeCount;
+    LightMapEncoding encoding;
+    VkFormat format;
+    float countScale;           // as LightMapInfo::countScale (also shading.decode[0]); per record for the stencil encodings
+    // Stencil encodings: the count image (one layer per cascade, same layout as `image`) and a 2D-array
+    // view of its stencil aspect (bind as a usampler2DArray with `sampler`); VK_NULL_HANDLE otherwise.
+    VkImage countImage;
+    VkImageView countArrayView;
+    VkFormat countFormat;
     LightCascade cascades[kMaxCascades];
     CascadeShadingBlock shading;
     float lightDirection[3];

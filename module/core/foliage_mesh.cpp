@@ -14,8 +14,10 @@
 #include <canopy/canopy_layouts.h>
 #include <canopy/wind.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 
 #include "light_pass_internal.h"
 
@@ -144,8 +146,42 @@ bool anyTranslucentLeaf(const GeometryDesc& geometry) {
     return false;
 }
 
+// The mean of 1 - transparency over the leaves (1 without transparencies): the weight a stencil-
+// counted leaf stands for (LightMapEncoding::Rg32fStencil, Rg16UnormStencil).
+float meanOpacity(const GeometryDesc& geometry) {
+    if (!geometry.leafTransparency || geometry.leafCount == 0) return 1.f;
+    double sum = 0.0;
+    for (uint32_t i = 0; i < geometry.leafCount; ++i) sum += 1.0 - std::clamp(double(geometry.leafTransparency[i]), 0.0, 1.0);
+    return float(sum / double(geometry.leafCount));
+}
+
+// Fills the outline (LightMapFit::Foliage) from the triangles the light pass draws (every vertex a
+// leaf, as geometry_upload keeps them; the geometry is already validated).
+void buildOutline(const GeometryDesc& g, const float boundsMin[3], const float boundsMax[3], FoliageOutline* o) {
+    for (int k = 0; k < 3; ++k) {
+        o->origin[k] = boundsMin[k];
+        // The cell reaches a hair past the bounds so the last vertex falls inside the last cell.
+        o->cell[k] = std::max((double(boundsMax[k]) - boundsMin[k]) * (1.0 + 1e-9) / kOutlineGrid, 1e-30);
+    }
+    std::fill(std::begin(o->xMin), std::end(o->xMin), INFINITY);
+    std::fill(std::begin(o->xMax), std::end(o->xMax), -INFINITY);
+    auto cellOf = [&](double v, int axis) {
+        return uint32_t(std::clamp((v - o->origin[axis]) / o->cell[axis], 0.0, double(kOutlineGrid - 1)));
+    };
+    for (uint32_t t = 0; t + 2 < g.indexCount; t += 3) {
+        if (g.leafIds[g.indices[t]] == 0 || g.leafIds[g.indices[t + 1]] == 0 || g.leafIds[g.indices[t + 2]] == 0) continue;
+        for (int k = 0; k < 3; ++k) {
+            const float* p = g.positions + 3 * g.indices[t + k];
+            const uint32_t column = cellOf(p[2], 2) * kOutlineGrid + cellOf(p[1], 1);
+            o->xMin[column] = std::min(o->xMin[column], p[0]);
+            o->xMax[column] = std::max(o->xMax[column], p[0]);
+        }
+    }
+}
+
 void destroyMesh(FoliageMesh* mesh) {
     const Context* context = mesh->context;
+    if (mesh->outline) hostDelete(context, mesh->outline);
     if (mesh->descriptorPool) context->vk.vkDestroyDescriptorPool(context->device(), mesh->descriptorPool, context->allocator());
     if (mesh->setLayout) context->vk.vkDestroyDescriptorSetLayout(context->device(), mesh->setLayout, context->allocator());
     destroyGeometryBuffers(context, &mesh->buffers);
@@ -208,6 +244,16 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         mesh->windReach = mesh->buffers.windReach;
         std::memcpy(mesh->boundsMin, mesh->buffers.boundsMin, sizeof mesh->boundsMin);
         std::memcpy(mesh->boundsMax, mesh->buffers.boundsMax, sizeof mesh->boundsMax);
+        mesh->meanOpacity = meanOpacity(desc.arrays);
+        if (r == Result::Success) {
+            mesh->outline = hostNew<FoliageOutline>(context);
+            if (!mesh->outline) {
+                context->message(MessageSeverity::Error, "%s: out of host memory for the foliage outline", owner);
+                r = Result::OutOfHostMemory;
+            } else {
+                buildOutline(desc.arrays, mesh->boundsMin, mesh->boundsMax, mesh->outline);
+            }
+        }
     } else {
         const HostGeometryDesc& g = desc.buffers;
         r = createMaskBuffers(context, desc.masks, owner, &mesh->buffers);
@@ -220,6 +266,7 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         mesh->hasWind = g.windPivot.buffer != VK_NULL_HANDLE;
         mesh->format.alphaMasks = mesh->buffers.hasMasks && g.maskLayer.buffer;
         mesh->format.countWeighting = desc.forceCountWeighting || g.opacity.buffer;
+        mesh->meanOpacityKnown = g.opacity.buffer == VK_NULL_HANDLE;
         mesh->indexCount = g.indexCount;
         mesh->indexType = g.indexType;
         std::memcpy(mesh->boundsMin, g.boundsMin, sizeof mesh->boundsMin);
@@ -253,8 +300,12 @@ MeshVertexFormat drawFormat(const FoliageMesh* mesh, const WindDesc* wind) noexc
     return format;
 }
 
+float windGrowth(const FoliageMesh* mesh, const WindDesc* wind) noexcept {
+    return mesh->hasWind && wind ? mesh->windReach * wind::peakStrength(*wind) : 0.f;
+}
+
 void meshBounds(const FoliageMesh* mesh, const WindDesc* wind, float lo[3], float hi[3]) noexcept {
-    const float grow = mesh->hasWind && wind ? mesh->windReach * wind::peakStrength(*wind) : 0.f;
+    const float grow = windGrowth(mesh, wind);
     for (int k = 0; k < 3; ++k) lo[k] = mesh->boundsMin[k] - grow, hi[k] = mesh->boundsMax[k] + grow;
 }
 

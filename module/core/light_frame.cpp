@@ -97,6 +97,14 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
                          draw.indexCount, draw.mesh->indexCount);
         return Result::InvalidArgument;
     }
+    if (countsWithStencil(pass->encoding) && !draw.mesh->meanOpacityKnown) {
+        context->message(MessageSeverity::Error,
+                         "%s: draws[%u].mesh reads its opacity from a host buffer, but the pass's stencil encoding counts "
+                         "leaves unweighted and scales them by their mean opacity, which Canopy cannot read from host "
+                         "buffers (use an RGBA encoding for this mesh's pass)",
+                         caller, d);
+        return Result::InvalidArgument;
+    }
     if (draw.instanceCount == 0) return Result::Success;
     if ((draw.transforms != nullptr) == (draw.transformBuffer != VK_NULL_HANDLE)) {
         context->message(MessageSeverity::Error, "%s: draws[%u] needs exactly one of transforms (CPU) and transformBuffer (host)",
@@ -200,6 +208,43 @@ void forEachBox(const LightPass* pass, const LightPassFrame& frame, Visit&& visi
     }
 }
 
+// The box a frame without a camera is fitted to: every instance's mesh box through its transform,
+// or with LightMapFit::Foliage the outline of its mesh where Canopy knows the transform on the CPU
+// (CPU-array instances, and the identity instance of the single-tree API: the pass's own constant
+// stream, which no host can name).
+LightBox fitBoxWithoutCamera(const LightPass* pass, const LightPassFrame& frame) {
+    LightBox all;
+    uint32_t next = 0;
+    for (uint32_t d = 0; d < frame.drawCount; ++d) {
+        const FoliageDraw& draw = frame.draws[d];
+        if (draw.instanceCount == 0) continue;
+        const FoliageOutline* outline = pass->fit == LightMapFit::Foliage ? draw.mesh->outline : nullptr;
+        const double grow = windGrowth(draw.mesh, frame.wind);  // the outline is of the rest pose
+        if (draw.transformBuffer) {
+            const bool identity = draw.transformBuffer == pass->defaults.buffer;
+            all.add(outline && identity ? lightBoxOfOutline(pass->basis, *outline, nullptr, grow) : drawBox(pass->basis, draw));
+            continue;
+        }
+        for (uint32_t i = 0; i < draw.instanceCount; ++i, ++next)
+            all.add(outline ? lightBoxOfOutline(pass->basis, *outline, draw.transforms + 12 * size_t(i), grow)
+                            : pass->instanceBoxes[next]);
+    }
+    return all;
+}
+
+// Stencil encodings: what one counted leaf weighs, the mean opacity of the leaves the frame draws
+// (each mesh's, weighted by the indices it draws times its instances).
+float frameCountScale(const LightPassFrame& frame) {
+    double weight = 0.0, sum = 0.0;
+    for (uint32_t d = 0; d < frame.drawCount; ++d) {
+        const FoliageDraw& draw = frame.draws[d];
+        const double w = double(draw.indexCount ? draw.indexCount : draw.mesh->indexCount) * double(draw.instanceCount);
+        sum += w * double(draw.mesh->meanOpacity);
+        weight += w;
+    }
+    return weight > 0.0 ? float(sum / weight) : 1.f;
+}
+
 // The cascade windows of a camera: each one's sphere, snapped; depth from what overlaps it.
 void fitCameraWindows(LightPass* pass, const LightPassFrame& frame) {
     CascadeSphere spheres[kMaxCascades];
@@ -242,11 +287,10 @@ Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const cha
     if (frame.camera) {
         fitCameraWindows(pass, frame);
     } else {
-        LightBox all;
-        forEachBox(pass, frame, [&](const LightBox& box) { all.add(box); });
-        pass->windows[0] = fitWindowToBox(all, W, H);
+        pass->windows[0] = fitWindowToBox(fitBoxWithoutCamera(pass, frame), W, H);
         pass->cascades[0].splitDistance = 0.f;
     }
+    if (countsWithStencil(pass->encoding)) pass->countScale = frameCountScale(frame);
     for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
         if (!windowMatrix(pass->basis, pass->windows[c], W, H, pass->worldToLight[c])) {
             pass->context->message(MessageSeverity::Error, "%s: the light projection fitted to the foliage bounds is not finite",
@@ -297,6 +341,14 @@ void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldTo
     pass->context->vk.vkCmdPushConstants(cmd, pass->pipelineLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                                          sizeof push, &push);
 }
+
+// The states of the map and the count image inside the renderings.
+constexpr ImageState kColourAttachment{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT};
+constexpr ImageState kStencilAttachment{
+    VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT};
 
 constexpr float kIdentity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 
@@ -388,10 +440,9 @@ Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
 
     vk.vkCmdResetQueryPool(cmd, pass->queryPool, 0, 2);
     // From wherever the consumer left it; the contents are cleared, only the earlier reads must finish.
-    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, pass->mapState.layout,
-                 VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, pass->mapState.stage, VK_ACCESS_2_NONE,
-                 VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                 VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    // The count image (stencil encodings) goes to its attachment layout in a barrier of its own.
+    const ImageState from{pass->mapState.layout, pass->mapState.stage, VK_ACCESS_2_NONE};
+    mapBarriers(pass, cmd, from, from, kColourAttachment, kStencilAttachment);
     vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 0);
     // The initialising draw's shaders declare the push block and the mask set: give them defined
     // values (any mesh's set; a frame without meshes clears with the load op instead).
@@ -408,9 +459,11 @@ Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         endMapRendering(pass, cmd);
     }
     vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 1);
-    imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                 consumer.layout, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
-                 consumer.stage, consumer.access);
+    const ImageState colourWritten{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, kColourAttachment.stage,
+                                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT};
+    const ImageState stencilWritten{VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL, kStencilAttachment.stage,
+                                    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT};
+    mapBarriers(pass, cmd, colourWritten, stencilWritten, consumer, consumer);
     pass->mapState = consumer;
     pass->lightMap.layout = consumer.layout;
     pass->timingRecorded = true;

@@ -1,9 +1,11 @@
 // Runtime light-space pass (paper sect. 3.2-3.3): one raster pass of the foliage along the light
-// into one RGBA32F target per map layer, no depth buffer. The blend unit builds the three maps of
-// the paper in one texture: colour op MIN on (z, 1 - z, z) gives Zn = R and Zf = 1 - G; alpha op ADD
-// on the leaf opacity gives the opacity-weighted leaf count C = A (encoding in canopy_layouts.h). B
-// is masked off (never written by the leaves, stays 1). The map starts empty through the load-op
-// clear or, on CPU devices, a first full-map draw with the same shaders specialised (LightMapInit).
+// into one colour target per map layer (RGBA32F by default; LightMapEncoding), no depth test. The
+// blend unit builds the three maps of the paper in one texture: colour op MIN on (z, 1 - z, z) gives
+// Zn = R and Zf = 1 - G; alpha op ADD on the leaf opacity gives the opacity-weighted leaf count
+// C = A (encodings in canopy_layouts.h). B is masked off (never written by the leaves, stays 1). The
+// stencil encodings keep RG only and count the leaf fragments in a stencil image with one layer per
+// cascade (INCREMENT_AND_CLAMP). The map starts empty through the load-op clear or, on CPU devices,
+// a first full-map draw with the same shaders specialised (LightMapInit).
 //
 // This file holds the pass object: its map (one layer per cascade), its pipelines (one per mesh
 // vertex format, made on first use), the rendering of one layer, and the single-tree API
@@ -17,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 #include "light_pass_frag.h"
 #include "light_pass_internal.h"
@@ -26,15 +29,77 @@ namespace canopy {
 
 namespace {
 
-constexpr VkFormat kLightMapFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 constexpr VkImageUsageFlags kLightMapUsage =
     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+constexpr VkImageUsageFlags kCountMapUsage =
+    VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
 constexpr VkBufferUsageFlags kDefaultsUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
 constexpr VkBufferUsageFlags kRingUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
 // The fit keeps one whole texel of margin on each side (see snappedWindow): below this the map
 // would be mostly margin.
 constexpr uint32_t kMinMapSize = 8;
 constexpr uint32_t kMaxFramesInFlight = 8;
+
+VkFormat colourFormatOf(LightMapEncoding encoding) {
+    switch (encoding) {
+        case LightMapEncoding::Rgba16f: return VK_FORMAT_R16G16B16A16_SFLOAT;
+        case LightMapEncoding::Rgba16Unorm: return VK_FORMAT_R16G16B16A16_UNORM;
+        case LightMapEncoding::Rg32fStencil: return VK_FORMAT_R32G32_SFLOAT;
+        case LightMapEncoding::Rg16UnormStencil: return VK_FORMAT_R16G16_UNORM;
+        default: return VK_FORMAT_R32G32B32A32_SFLOAT;
+    }
+}
+
+const char* encodingName(LightMapEncoding encoding) {
+    switch (encoding) {
+        case LightMapEncoding::Rgba16f: return "Rgba16f";
+        case LightMapEncoding::Rgba16Unorm: return "Rgba16Unorm";
+        case LightMapEncoding::Rg32fStencil: return "Rg32fStencil";
+        case LightMapEncoding::Rg16UnormStencil: return "Rg16UnormStencil";
+        default: return "Rgba32f";
+    }
+}
+
+bool hasFeatures(const Context* context, VkFormat format, VkFormatFeatureFlags features) {
+    VkFormatProperties properties{};
+    context->instance.getPhysicalDeviceFormatProperties(context->desc.physicalDevice, format, &properties);
+    return (properties.optimalTilingFeatures & features) == features;
+}
+
+// The formats an encoding needs on this device: the colour target (blendable, sampled) and, for the
+// stencil-counting encodings, the first stencil format that is a depth/stencil attachment and can be sampled.
+Result chooseFormats(const Context* context, const char* what, LightMapEncoding encoding, VkFormat* colour, VkFormat* stencil) {
+    *colour = colourFormatOf(encoding);
+    *stencil = VK_FORMAT_UNDEFINED;
+    const VkFormatFeatureFlags colourNeeds = VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BLEND_BIT | VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT |
+                                             VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
+    if (!hasFeatures(context, *colour, colourNeeds)) {
+        context->message(MessageSeverity::Error,
+                         "%s.encoding %s: format %d lacks colour-attachment blend, sampling or transfer-source support", what,
+                         encodingName(encoding), int(*colour));
+        return Result::Unsupported;
+    }
+    if (!countsWithStencil(encoding)) return Result::Success;
+    const VkFormatFeatureFlags stencilNeeds = VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT |
+                                              VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT | VK_FORMAT_FEATURE_TRANSFER_SRC_BIT;
+    for (VkFormat candidate : {VK_FORMAT_S8_UINT, VK_FORMAT_D24_UNORM_S8_UINT, VK_FORMAT_D32_SFLOAT_S8_UINT})
+        if (hasFeatures(context, candidate, stencilNeeds)) {
+            *stencil = candidate;
+            return Result::Success;
+        }
+    context->message(MessageSeverity::Error,
+                     "%s.encoding %s: no stencil format (S8_UINT, D24_UNORM_S8_UINT, D32_SFLOAT_S8_UINT) "
+                     "is a sampled depth/stencil attachment on this device",
+                     what, encodingName(encoding));
+    return Result::Unsupported;
+}
+
+// Barriers on the count image name every aspect of its format (a combined depth/stencil image
+// cannot be transitioned one aspect at a time without separateDepthStencilLayouts).
+VkImageAspectFlags countBarrierAspect(VkFormat stencilFormat) {
+    return stencilFormat == VK_FORMAT_S8_UINT ? VkImageAspectFlags(VK_IMAGE_ASPECT_STENCIL_BIT)
+                                              : VkImageAspectFlags(VK_IMAGE_ASPECT_DEPTH_BIT | VK_IMAGE_ASPECT_STENCIL_BIT);
+}
 
 Result checkMapSize(const Context* context, const char* what, uint32_t width, uint32_t height) {
     const uint32_t maxSize = context->properties.limits.maxImageDimension2D;
@@ -46,24 +111,24 @@ Result checkMapSize(const Context* context, const char* what, uint32_t width, ui
     return Result::Success;
 }
 
-void destroyMapViews(LightPass* pass) {
-    const Context* context = pass->context;
-    for (VkImageView& view : pass->layerViews) {
-        if (view && view != pass->lightMap.view) context->vk.vkDestroyImageView(context->device(), view, context->allocator());
+// The views of `image` other than its own `view`.
+void destroyLayerViews(const Context* context, const Image& image, VkImageView* arrayView, VkImageView* layerViews) {
+    for (uint32_t layer = 0; layer < kMaxCascades; ++layer) {
+        VkImageView& view = layerViews[layer];
+        if (view && view != image.view) context->vk.vkDestroyImageView(context->device(), view, context->allocator());
         view = VK_NULL_HANDLE;
     }
-    if (pass->arrayView && pass->arrayView != pass->lightMap.view)
-        context->vk.vkDestroyImageView(context->device(), pass->arrayView, context->allocator());
-    pass->arrayView = VK_NULL_HANDLE;
+    if (*arrayView && *arrayView != image.view) context->vk.vkDestroyImageView(context->device(), *arrayView, context->allocator());
+    *arrayView = VK_NULL_HANDLE;
 }
 
-Result createView(const LightPass* pass, VkImageViewType type, uint32_t firstLayer, uint32_t layers, VkImageView* out) {
-    const Context* context = pass->context;
+Result createView(const Context* context, const Image& image, VkFormat format, VkImageAspectFlags aspect, VkImageViewType type,
+                  uint32_t firstLayer, uint32_t layers, VkImageView* out) {
     VkImageViewCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-    info.image = pass->lightMap.image;
+    info.image = image.image;
     info.viewType = type;
-    info.format = kLightMapFormat;
-    info.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, firstLayer, layers};
+    info.format = format;
+    info.subresourceRange = {aspect, 0, 1, firstLayer, layers};
     const VkResult vr = context->vk.vkCreateImageView(context->device(), &info, context->allocator(), out);
     if (vr != VK_SUCCESS) {
         *out = VK_NULL_HANDLE;
@@ -72,38 +137,58 @@ Result createView(const LightPass* pass, VkImageViewType type, uint32_t firstLay
     return Result::Success;
 }
 
-// The map: one layer per cascade; a 2D view per layer (attachments, lightMapInfo) and a 2D-array view
-// of all (shading of cascades). A single layer's 2D view is the image's own view.
+// One image of the map (`layers` layers): a 2D view per layer (attachments, lightMapInfo) and a
+// 2D-array view of all (shading of cascades). A single layer's 2D view is the image's own view.
+Result createLayeredImage(const Context* context, VkFormat format, VkExtent2D extent, uint32_t layers, VkImageUsageFlags usage,
+                          VkImageAspectFlags aspect, const char* name, Image* image, VkImageView* arrayView,
+                          VkImageView* layerViews) {
+    Result r = createImage(context, format, extent, layers, usage, aspect, name, image);
+    if (r != Result::Success) return r;
+    if (layers == 1) {
+        layerViews[0] = image->view;
+        return createView(context, *image, format, aspect, VK_IMAGE_VIEW_TYPE_2D_ARRAY, 0, 1, arrayView);
+    }
+    *arrayView = image->view;
+    for (uint32_t layer = 0; layer < layers && r == Result::Success; ++layer)
+        r = createView(context, *image, format, aspect, VK_IMAGE_VIEW_TYPE_2D, layer, 1, &layerViews[layer]);
+    return r;
+}
+
+// The map, one layer per cascade, and for the stencil encodings the count image beside it (its views
+// are of the stencil aspect: what a usampler reads and the attachment writes).
 Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
     pass->mapState = {};
     pass->mapStale = true;
-    Result r = createImage(pass->context, kLightMapFormat, {width, height}, pass->cascadeCount, kLightMapUsage,
-                           VK_IMAGE_ASPECT_COLOR_BIT, "light_pass.light_map", &pass->lightMap);
-    if (r != Result::Success) return r;
-    if (pass->cascadeCount == 1) {
-        pass->layerViews[0] = pass->lightMap.view;
-        return createView(pass, VK_IMAGE_VIEW_TYPE_2D_ARRAY, 0, 1, &pass->arrayView);
-    }
-    pass->arrayView = pass->lightMap.view;
-    for (uint32_t layer = 0; layer < pass->cascadeCount && r == Result::Success; ++layer)
-        r = createView(pass, VK_IMAGE_VIEW_TYPE_2D, layer, 1, &pass->layerViews[layer]);
+    Result r = createLayeredImage(pass->context, pass->colourFormat, {width, height}, pass->cascadeCount, kLightMapUsage,
+                                  VK_IMAGE_ASPECT_COLOR_BIT, "light_pass.light_map", &pass->lightMap, &pass->arrayView,
+                                  pass->layerViews);
+    if (r == Result::Success && pass->stencilFormat != VK_FORMAT_UNDEFINED)
+        r = createLayeredImage(pass->context, pass->stencilFormat, {width, height}, pass->cascadeCount, kCountMapUsage,
+                               VK_IMAGE_ASPECT_STENCIL_BIT, "light_pass.count_stencil", &pass->countMap, &pass->countArrayView,
+                               pass->countLayerViews);
     return r;
 }
 
 void destroyLightMap(LightPass* pass) {
-    destroyMapViews(pass);
+    destroyLayerViews(pass->context, pass->lightMap, &pass->arrayView, pass->layerViews);
     destroyImage(pass->context, &pass->lightMap);
+    destroyLayerViews(pass->context, pass->countMap, &pass->countArrayView, pass->countLayerViews);
+    destroyImage(pass->context, &pass->countMap);
 }
 
 // One light-pass pipeline: the mesh's vertex input, the pass's target and blend state.
+// The stencil encodings count fragments: there the weight is not compiled in (A is not written).
 Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
-    VkBool32 specValues[4] = {format.alphaMasks ? VK_TRUE : VK_FALSE, format.countWeighting ? VK_TRUE : VK_FALSE,
-                              initDraw ? VK_TRUE : VK_FALSE, format.wind ? VK_TRUE : VK_FALSE};
-    const VkSpecializationMapEntry specEntries[4] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
-                                                     {layout::kSpecCountWeighting, sizeof(VkBool32), sizeof(VkBool32)},
-                                                     {layout::kSpecLightMapInitDraw, 2 * sizeof(VkBool32), sizeof(VkBool32)},
-                                                     {layout::kSpecWind, 3 * sizeof(VkBool32), sizeof(VkBool32)}};
-    const VkSpecializationInfo spec{4, specEntries, sizeof specValues, specValues};
+    const bool stencil = pass->stencilFormat != VK_FORMAT_UNDEFINED;
+    const uint32_t specValues[5] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
+                                    format.countWeighting && !stencil ? VK_TRUE : VK_FALSE, initDraw ? VK_TRUE : VK_FALSE,
+                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding)};
+    const VkSpecializationMapEntry specEntries[5] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                                     {layout::kSpecCountWeighting, 4, sizeof(VkBool32)},
+                                                     {layout::kSpecLightMapInitDraw, 8, sizeof(VkBool32)},
+                                                     {layout::kSpecWind, 12, sizeof(VkBool32)},
+                                                     {layout::kSpecLightMapEncoding, 16, sizeof(uint32_t)}};
+    const VkSpecializationInfo spec{5, specEntries, sizeof specValues, specValues};
 
     VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
     VkVertexInputAttributeDescription attributes[kLightPassAttributes];
@@ -117,7 +202,8 @@ Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, 
     desc.attributes = attributes;
     desc.bindings = bindings;
     desc.dynamicVertexStride = true;
-    desc.colorFormat = kLightMapFormat;
+    desc.colorFormat = pass->colourFormat;
+    desc.stencilFormat = pass->stencilFormat;  // the initialising draw leaves the stencil to its load-op clear
     if (initDraw) {
         // The initialising draw: same shaders specialised, no blending, every channel written.
         desc.blend.colorWriteMask =
@@ -134,8 +220,10 @@ Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, 
     desc.blend.alphaBlendOp = VK_BLEND_OP_ADD;
     // B is not written: it carries nothing (it stays at its initial value 1), and on lavapipe the
     // blend cost grows with the channels written -- skipping it made the pass ~19% faster
-    // (canopy_bench_light --variants, docs/lighting.md).
-    desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_A_BIT;
+    // (canopy_bench_light --variants, docs/lighting.md). The stencil encodings have no A: every leaf
+    // fragment increments its texel's stencil instead (clamped at 255, no test).
+    desc.blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | (stencil ? 0 : VK_COLOR_COMPONENT_A_BIT);
+    desc.stencilIncrement = stencil;
     return createRasterPipeline(pass->context, desc, out);
 }
 
@@ -211,12 +299,25 @@ Result createPassObjects(LightPass* pass, uint32_t width, uint32_t height) {
     return r;
 }
 
-bool resolveInitByDraw(const Context* context, LightMapInit init) {
+// Auto: lavapipe clears 1-, 2- and 4-byte texels with a fill and wider ones one memcpy per texel
+// (docs/lighting.md, "Initialising the map"): only the wide targets are initialised by a draw.
+bool resolveInitByDraw(const Context* context, LightMapInit init, LightMapEncoding encoding) {
+    const bool wideTexel = colourFormatOf(encoding) != VK_FORMAT_R16G16_UNORM;
     return init == LightMapInit::Draw ||
-           (init == LightMapInit::Auto && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
+           (init == LightMapInit::Auto && wideTexel && context->properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU);
 }
 
-Result checkInit(const Context* context, const char* what, LightMapInit init) {
+// The options both descriptions share: init, fit and encoding values.
+Result checkInitFitEncoding(const Context* context, const char* what, LightMapInit init, LightMapFit fit,
+                            LightMapEncoding encoding) {
+    if (uint32_t(encoding) > uint32_t(LightMapEncoding::Rg16UnormStencil)) {
+        context->message(MessageSeverity::Error, "%s.encoding %u is not a LightMapEncoding value", what, uint32_t(encoding));
+        return Result::InvalidArgument;
+    }
+    if (uint32_t(fit) > uint32_t(LightMapFit::Foliage)) {
+        context->message(MessageSeverity::Error, "%s.fit %u is not a LightMapFit value", what, uint32_t(fit));
+        return Result::InvalidArgument;
+    }
     if (uint32_t(init) > uint32_t(LightMapInit::Draw)) {
         context->message(MessageSeverity::Error, "%s.init %u is not a LightMapInit value", what, uint32_t(init));
         return Result::InvalidArgument;
@@ -231,7 +332,7 @@ Result checkDesc(const Context* context, const LightPassDesc& desc) {
         context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
         return Result::InvalidArgument;
     }
-    return checkInit(context, "LightPassDesc", desc.init);
+    return checkInitFitEncoding(context, "LightPassDesc", desc.init, desc.fit, desc.encoding);
 }
 
 Result checkDesc(const Context* context, const InstancedLightPassDesc& desc) {
@@ -265,15 +366,21 @@ Result checkDesc(const Context* context, const InstancedLightPassDesc& desc) {
         context->message(MessageSeverity::Error, "InstancedLightPassDesc.cascadeBlendBand must be in [0, 0.5]");
         return Result::InvalidArgument;
     }
-    return checkInit(context, "InstancedLightPassDesc", desc.init);
+    return checkInitFitEncoding(context, "InstancedLightPassDesc", desc.init, desc.fit, desc.encoding);
 }
 
-void addPassEntries(Context* context, uint32_t width, uint32_t height, uint32_t layers, VkDeviceSize ringBytes,
-                    MemoryReport* report) {
-    addMemoryEntry(report, "light_pass.light_map",
-                   imageMemorySize(context, kLightMapFormat, {width, height}, layers, kLightMapUsage), false);
+Result addPassEntries(Context* context, const char* what, LightMapEncoding encoding, uint32_t width, uint32_t height,
+                      uint32_t layers, VkDeviceSize ringBytes, MemoryReport* report) {
+    VkFormat colour = VK_FORMAT_UNDEFINED, stencil = VK_FORMAT_UNDEFINED;
+    const Result r = chooseFormats(context, what, encoding, &colour, &stencil);
+    if (r != Result::Success) return r;
+    addMemoryEntry(report, "light_pass.light_map", imageMemorySize(context, colour, {width, height}, layers, kLightMapUsage), false);
+    if (stencil != VK_FORMAT_UNDEFINED)
+        addMemoryEntry(report, "light_pass.count_stencil", imageMemorySize(context, stencil, {width, height}, layers, kCountMapUsage),
+                       false);
     addMemoryEntry(report, "light_pass.vertex_defaults", bufferMemorySize(context, layout::kDefaultsBytes, kDefaultsUsage), true);
     if (ringBytes > 0) addMemoryEntry(report, "light_pass.instance_ring", bufferMemorySize(context, ringBytes, kRingUsage), true);
+    return Result::Success;
 }
 
 // The single-tree frame: the pass's own mesh, once, with the identity instance of the constant stream.
@@ -309,8 +416,14 @@ Result createPass(Context* context, const Desc& desc, const char* what, LightPas
         return Result::OutOfHostMemory;
     }
     pass->context = context;
-    pass->initByDraw = resolveInitByDraw(context, desc.init);
-    r = build(pass);
+    pass->initByDraw = resolveInitByDraw(context, desc.init, desc.encoding);
+    pass->encoding = desc.encoding;
+    pass->fit = desc.fit;
+    // Rgba16Unorm stores W / 255; the stencil encodings' scale is the foliage's mean opacity (per frame).
+    pass->countScale = desc.encoding == LightMapEncoding::Rgba16Unorm ? layout::kLightMapUnormCountRange : 1.f;
+    const char* descName = std::is_same_v<Desc, LightPassDesc> ? "LightPassDesc" : "InstancedLightPassDesc";
+    r = chooseFormats(context, descName, desc.encoding, &pass->colourFormat, &pass->stencilFormat);
+    if (r == Result::Success) r = build(pass);
     if (r != Result::Success) {
         destroyLightPass(pass);
         return r;
@@ -356,6 +469,14 @@ void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, boo
     rendering.layerCount = 1;
     rendering.colorAttachmentCount = 1;
     rendering.pColorAttachments = &attachment;
+    // Stencil encodings: the layer's count starts at 0 by its load op (1-byte texels: cheap to clear everywhere).
+    VkRenderingAttachmentInfo stencil{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+    stencil.imageView = pass->countLayerViews[layer];
+    stencil.imageLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+    stencil.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    stencil.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    stencil.clearValue.depthStencil = {1.f, 0u};
+    if (pass->countMap.image) rendering.pStencilAttachment = &stencil;
     vk.vkCmdBeginRendering(cmd, &rendering);
 
     const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
@@ -375,6 +496,19 @@ void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, boo
 
 void endMapRendering(LightPass* pass, VkCommandBuffer cmd) noexcept { pass->context->vk.vkCmdEndRendering(cmd); }
 
+bool countsWithStencil(LightMapEncoding encoding) noexcept {
+    return encoding == LightMapEncoding::Rg32fStencil || encoding == LightMapEncoding::Rg16UnormStencil;
+}
+
+void mapBarriers(const LightPass* pass, VkCommandBuffer cmd, const ImageState& colourFrom, const ImageState& stencilFrom,
+                 const ImageState& colourTo, const ImageState& stencilTo) noexcept {
+    imageBarrier(pass->context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, colourFrom.layout, colourTo.layout,
+                 colourFrom.stage, colourFrom.access, colourTo.stage, colourTo.access);
+    if (pass->countMap.image)
+        imageBarrier(pass->context, cmd, pass->countMap.image, countBarrierAspect(pass->stencilFormat), stencilFrom.layout,
+                     stencilTo.layout, stencilFrom.stage, stencilFrom.access, stencilTo.stage, stencilTo.access);
+}
+
 // ---- the instanced pass ----
 
 Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassDesc& desc, MemoryReport* outReport) noexcept {
@@ -383,7 +517,9 @@ Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassD
     const Result r = checkDesc(context, desc);
     if (r != Result::Success) return r;
     const VkDeviceSize ringBytes = VkDeviceSize(desc.maxInstances) * desc.cascadeCount * desc.framesInFlight * layout::kInstanceStride;
-    addPassEntries(context, desc.width, desc.height, desc.cascadeCount, ringBytes, outReport);
+    const Result entries =
+        addPassEntries(context, "InstancedLightPassDesc", desc.encoding, desc.width, desc.height, desc.cascadeCount, ringBytes, outReport);
+    if (entries != Result::Success) return entries;
     outReport->bytesPerInstance = VkDeviceSize(desc.cascadeCount) * desc.framesInFlight * layout::kInstanceStride;
     return Result::Success;
 }
@@ -419,6 +555,14 @@ LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
     info.layout = pass->mapState.layout;
     info.extent = pass->lightMap.extent;
     info.cascadeCount = pass->cascadeCount;
+    info.encoding = pass->encoding;
+    info.format = pass->colourFormat;
+    info.countScale = pass->countScale;
+    info.countImage = pass->countMap.image;
+    info.countArrayView = pass->countArrayView;
+    info.countFormat = pass->stencilFormat;
+    info.shading.decode[0] = pass->countScale;
+    info.shading.decode[1] = float(uint32_t(pass->encoding));
     for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
         info.cascades[c] = pass->cascades[c];
         std::memcpy(info.shading.worldToLight[c], pass->cascades[c].worldToLight, sizeof info.shading.worldToLight[c]);
@@ -440,8 +584,7 @@ Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryR
     if (r != Result::Success) return r;
     r = queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", outReport);
     if (r != Result::Success) return r;
-    addPassEntries(context, desc.width, desc.height, 1, 0, outReport);
-    return Result::Success;
+    return addPassEntries(context, "LightPassDesc", desc.encoding, desc.width, desc.height, 1, 0, outReport);
 }
 
 Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept {
@@ -452,6 +595,8 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
         meshDesc.masks = desc.masks;
         meshDesc.forceCountWeighting = desc.forceCountWeighting;
         Result r = createFoliageMeshNamed(context, meshDesc, "light_pass", &pass->singleMesh);
+        // The stencil counts fragments: every leaf weighs 1 there, W = N x the foliage's mean opacity.
+        if (r == Result::Success && countsWithStencil(desc.encoding)) pass->countScale = pass->singleMesh->meanOpacity;
         if (r == Result::Success) r = createPassObjects(pass, desc.width, desc.height);
         if (r == Result::Success) r = prepareLightPassMesh(pass, pass->singleMesh);
         return r;
@@ -550,10 +695,9 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     }
     if (pass->reuseUnchangedMap && !pass->mapStale && pass->mapState.layout != VK_IMAGE_LAYOUT_UNDEFINED) {
         // Reuse: nothing changed since the last raster. Only move the map to the new consumer state.
-        const ImageState& from = pass->mapState;
-        if (from.layout != consumer.layout || from.stage != consumer.stage || from.access != consumer.access)
-            imageBarrier(context, cmd, pass->lightMap.image, VK_IMAGE_ASPECT_COLOR_BIT, from.layout, consumer.layout,
-                         from.stage, VK_ACCESS_2_NONE, consumer.stage, consumer.access);
+        const ImageState from{pass->mapState.layout, pass->mapState.stage, VK_ACCESS_2_NONE};
+        if (from.layout != consumer.layout || from.stage != consumer.stage || pass->mapState.access != consumer.access)
+            mapBarriers(pass, cmd, from, from, consumer, consumer);
         pass->mapState = consumer;
         pass->lightMap.layout = consumer.layout;
         return Result::Success;
@@ -574,6 +718,12 @@ LightMapInfo lightMapInfo(const LightPass* pass) noexcept {
     info.extent = pass->lightMap.extent;
     std::memcpy(info.worldToLight, pass->cascades[0].worldToLight, sizeof info.worldToLight);
     std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
+    info.encoding = pass->encoding;
+    info.format = pass->colourFormat;
+    info.countFormat = pass->stencilFormat;
+    info.countScale = pass->countScale;
+    info.countImage = pass->countMap.image;
+    info.countView = pass->countLayerViews[0];
     return info;
 }
 
@@ -604,7 +754,8 @@ uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pa
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
     if (!pass) return {false, false, false, false};
     if (!pass->singleMesh) return {false, false, pass->initByDraw, pass->lastRecordWind};
-    return {pass->singleMesh->format.countWeighting, pass->singleMesh->format.alphaMasks, pass->initByDraw, pass->lastRecordWind};
+    return {pass->singleMesh->format.countWeighting && !countsWithStencil(pass->encoding), pass->singleMesh->format.alphaMasks,
+            pass->initByDraw, pass->lastRecordWind};
 }
 
 void destroyLightPass(LightPass* pass) noexcept {

@@ -28,6 +28,19 @@ struct MeshVertexFormat {
     bool operator==(const MeshVertexFormat&) const = default;
 };
 
+// LightMapFit::Foliage: a conservative outline of a mesh's leaves in object space. Over a
+// kOutlineGrid^2 grid of columns across y and z (spanning the mesh bounds), the least and greatest x
+// of the foliage vertices in each column. Every vertex lies in the box [xMin, xMax] x cell of its
+// column, and an affine map of a box peaks along any axis at one of its corners, so the column
+// boxes bound every projection of the placed foliage: its extent along any axis is theirs, at most
+// one cell (1/64 of the bounds across the column axis) wider than the vertices' own. 32 KiB.
+inline constexpr uint32_t kOutlineGrid = 64;
+struct FoliageOutline {
+    double origin[3] = {}, cell[3] = {};  // grid origin and cell size (y, z are used)
+    float xMin[kOutlineGrid * kOutlineGrid];
+    float xMax[kOutlineGrid * kOutlineGrid];
+};
+
 struct FoliageMesh {
     Context* context = nullptr;
     GeometrySource source = GeometrySource::CpuArrays;
@@ -43,6 +56,12 @@ struct FoliageMesh {
     VkIndexType indexType = VK_INDEX_TYPE_UINT32;
     float boundsMin[3]{}, boundsMax[3]{};  // object space
     float maskCutoff = 0.5f;
+    // CpuArrays: the outline (LightMapFit::Foliage) and the mean of 1 - transparency over the leaves
+    // (the weight a stencil-counted leaf stands for). HostBuffers: no outline (the fit uses the
+    // bounds); the mean opacity is 1 without an opacity stream and unknown with one.
+    FoliageOutline* outline = nullptr;
+    float meanOpacity = 1.f;
+    bool meanOpacityKnown = true;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;  // alpha masks, set 0 (identical to the pass's)
     VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
     VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
@@ -52,6 +71,8 @@ struct FoliageMesh {
 MeshVertexFormat drawFormat(const FoliageMesh* mesh, const WindDesc* wind) noexcept;
 // The mesh's object-space bounds under `wind` (null: at rest): grown by windReach * peak strength.
 void meshBounds(const FoliageMesh* mesh, const WindDesc* wind, float lo[3], float hi[3]) noexcept;
+// How far `wind` may move any vertex of the mesh along any axis (0 at rest): windReach * peak strength.
+float windGrowth(const FoliageMesh* mesh, const WindDesc* wind) noexcept;
 
 // `owner` names the mesh in messages and memory entries ("foliage_mesh"; "light_pass" for the mesh
 // the single-tree createLightPass makes).
@@ -87,6 +108,10 @@ LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const d
 // The light-space box of an object box placed by a 3x4 row-major object -> world transform.
 LightBox lightBoxOfInstance(const LightBasis& basis, const float boundsMin[3], const float boundsMax[3],
                             const float transform[12]) noexcept;
+// The light-space box of the outline's column boxes, each grown by `grow` on every side (the wind's
+// reach: the outline is of the rest pose), placed by a 3x4 row-major transform (null: the
+// identity): the Foliage fit of one instance.
+LightBox lightBoxOfOutline(const LightBasis& basis, const FoliageOutline& outline, const float* transform, double grow) noexcept;
 // A texel-snapped window: texel sizes, origin (whole texels), depth range.
 struct LightWindow {
     double texelX = 1, texelY = 1, originX = 0, originY = 0, zNear = 0, zFar = 1;
@@ -117,9 +142,19 @@ inline constexpr uint32_t kMaxLightPassPipelines = 16;
 
 struct LightPass {
     Context* context = nullptr;
-    Image lightMap;                            // RGBA32F, one layer per cascade
+    Image lightMap;                            // colourFormat, one layer per cascade
     VkImageView arrayView = VK_NULL_HANDLE;    // 2D_ARRAY view of every layer
     VkImageView layerViews[kMaxCascades]{};    // 2D view per layer (attachments; [0] is lightMapInfo's view)
+    // The encoding (LightMapEncoding, canopy_layouts.h): the map's format and, for the stencil
+    // encodings, the count image (stencilFormat, one layer per cascade, views of its stencil aspect).
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
+    VkFormat colourFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+    VkFormat stencilFormat = VK_FORMAT_UNDEFINED;
+    Image countMap;
+    VkImageView countArrayView = VK_NULL_HANDLE;
+    VkImageView countLayerViews[kMaxCascades]{};
+    float countScale = 1.f;                    // W = stored count x countScale (LightMapInfo::countScale)
+    LightMapFit fit = LightMapFit::Bounds;     // what a frame without a camera is fitted to
     VkSampler lightMapSampler = VK_NULL_HANDLE;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
     VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
@@ -169,6 +204,12 @@ Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipe
 // load-op clear) and sets viewport and scissor; endMapRendering closes it.
 void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, bool canDrawInit) noexcept;
 void endMapRendering(LightPass* pass, VkCommandBuffer cmd) noexcept;
+// Moves the map from `colourFrom` to `colourTo` and the count image (stencil encodings) from
+// `stencilFrom` to `stencilTo` (the access of a `from` state is what must be made available).
+void mapBarriers(const LightPass* pass, VkCommandBuffer cmd, const ImageState& colourFrom, const ImageState& stencilFrom,
+                 const ImageState& colourTo, const ImageState& stencilTo) noexcept;
+// The stencil-counting encodings (the count is the stencil, not the colour target's A).
+bool countsWithStencil(LightMapEncoding encoding) noexcept;
 // light_frame.cpp: validates `frame` and fits its cascades into pass->cascades without recording.
 Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const char* caller) noexcept;
 // light_frame.cpp: the whole record (fit, pipelines, uploads, renderings, consumer barrier).

@@ -28,7 +28,7 @@ struct RenderOptions {
     std::string output;
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
-    std::string lighting = "canopy", terms = "complete", model = "transmittance";
+    std::string lighting = "canopy", terms = "complete", model = "stepped";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     bool noPcf = false;
     uint32_t bakeResolution = 256;
@@ -80,6 +80,12 @@ int fail(const std::string& message) {
 }
 
 using namespace canopy;
+
+// --model's value (CLI11 has checked it is one of the three).
+render::Model modelFromName(const std::string& name) {
+    if (name == "transmittance") return render::Model::Transmittance;
+    return name == "stepped" ? render::Model::Stepped : render::Model::Paper;
+}
 
 // Every check of the output paths before any work, so bad input never leaves an output file.
 bool checkOutputs(const RenderOptions& o, std::string* error) {
@@ -142,7 +148,7 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
                       : o.terms == "ambient" ? render::Terms::Ambient
                       : o.terms == "direct"  ? render::Terms::Direct
                                              : render::Terms::Complete;
-    settings->model = o.model == "transmittance" ? render::Model::Transmittance : render::Model::Paper;
+    settings->model = modelFromName(o.model);
     settings->lightMapSize = o.lightMapSize;
     settings->shadowMapSize = o.shadowMapSize;
     settings->pcf = !o.noPcf;
@@ -435,8 +441,9 @@ void addRenderCommand(CLI::App& app) {
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
     cmd->add_option("--model", options->model,
-                    "Canopy leaf attenuation: transmittance (default, monotone variant) or paper (Eq. 4 as written)")
-        ->check(CLI::IsMember({"paper", "transmittance"}))->capture_default_str();
+                    "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
+                    "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")
+        ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_option("--shadow-map-size", options->shadowMapSize, "Baseline shadow map size N (NxN, 16..8192)")

@@ -30,7 +30,7 @@ float meanLeafTransparency(const scene::Scene& scene) {
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const RenderSettings& settings, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize) {
-    const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
+    const float model = float(int(settings.model));  // FrameUniforms::canopy.y (scene_frame.glsl)
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
         const float alpha = meanLeafTransparency(scene);

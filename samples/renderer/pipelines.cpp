@@ -65,7 +65,7 @@ VkPipeline ScenePipelines::createShadowPipeline(VkPipelineLayout layout, uint32_
 VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const FramePlan& plan, const RenderSettings& s,
                                               SurfacePath surface, const char* name, FeatureReport* report) {
     const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
-                                                s.model == Model::Transmittance ? 1 : 0, plan.depthPass ? 1 : 0,
+                                                int32_t(s.model), plan.depthPass ? 1 : 0,
                                                 s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
                                                 plan.wind ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];

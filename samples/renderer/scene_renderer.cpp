@@ -43,7 +43,7 @@ const char* termsName(Terms t) {
         default: return "complete";
     }
 }
-const char* modelName(Model m) { return m == Model::Paper ? "paper" : "transmittance"; }
+const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model::Stepped ? "stepped" : "transmittance"; }
 
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
                                                      const RenderSettings& settings, std::string* error) {
