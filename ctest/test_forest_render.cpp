@@ -441,6 +441,38 @@ TEST(RunnerForest, BakedGltfKeepsItsInstancesSharingOneBake) {
     }
 }
 
+// A forest in the wind: every instance posed in its own frame (the wind turned into it), in the main
+// pass and in Canopy's light pass; --save-posed writes that pose (flattened), so the written scene
+// rendered at rest is the picture rendered in the wind (albedo only: the geometry alone).
+TEST(RunnerForest, SavePosedForestIsThePoseRendered) {
+    CANOPY_REQUIRE_DEVICE();
+    const std::filesystem::path dir = test::processTempDir();
+    const std::string view = " --width 160 --height 120 --terms none --camera-pos 12,6,16 --camera-target 0,3,0";
+    const std::string windy = (dir / "forest-wind.png").string(), still = (dir / "forest-still.png").string(),
+                      posed = (dir / "forest-posed.glb").string(), posedPng = (dir / "forest-posed.png").string();
+    const std::string forest = std::string(CANOPY_RUNNER_PATH) + " render --forest 9 --leaves 400";
+    std::string err;
+    ASSERT_EQ(test::runCommand(forest + " --wind 2,30 --time 1.3 --validation --save-posed " + posed + " -o " + windy + view, &err), 0)
+        << err;
+    ASSERT_EQ(test::runCommand(forest + " -o " + still + view, &err), 0) << err;
+    ASSERT_EQ(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " render " + posed + " -o " + posedPng + view, &err), 0) << err;
+    std::vector<uint8_t> images[3];
+    for (int k = 0; k < 3; ++k) {
+        uint32_t w = 0, h = 0;
+        ASSERT_TRUE(image::readPng(k == 0 ? windy : k == 1 ? posedPng : still, &w, &h, &images[k], &err)) << err;
+        ASSERT_EQ(images[k].size(), size_t(160 * 120 * 4));
+    }
+    const auto differing = [](const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+        size_t n = 0;
+        for (size_t i = 0; i < a.size(); i += 4)
+            n += std::max({std::abs(a[i] - b[i]), std::abs(a[i + 1] - b[i + 1]), std::abs(a[i + 2] - b[i + 2])}) > 8;
+        return double(n) / double(a.size() / 4);
+    };
+    // Measured: 0 to 1 pixel of 19,200 (a leaf edge rounded either way); the wind moves 16 % of them.
+    EXPECT_LE(differing(images[0], images[1]), 0.001) << "the written pose is the rendered one";
+    EXPECT_GE(differing(images[0], images[2]), 0.05) << "the wind moved the trees";
+}
+
 // Bad forest options are refused by name, before any work, with nothing written.
 TEST(RunnerForest, BadForestOptionsAreRefusedByNameWithNothingWritten) {
     const std::filesystem::path dir = test::processTempDir();

@@ -5,9 +5,12 @@
 // file declares no bindings. Optional helper:
 //     CANOPY_DECLARE_LIGHT_MAP(0, 5)   // layout(set = 0, binding = 5) uniform sampler2D canopyLightMap;
 //
-// The light map (RGBA32F, canopy_layouts.h): Zn = R (min light depth), Zf = 1 - G (max light depth),
-// count = A = sum over the leaves on that texel's light ray of their opacity (1 - transparency).
-// An empty texel holds (1, 1, 1, 0): Zn = 1 > Zf = 0, count 0.
+// The light map (RGBA32F by default, canopy_layouts.h): Zn = R (min light depth), Zf = 1 - G (max
+// light depth), count = A = sum over the leaves on that texel's light ray of their opacity
+// (1 - transparency). An empty texel holds (1, 1, 1, 0): Zn = 1 > Zf = 0, count 0. The other
+// encodings (LightMapEncoding) are read with canopyFetchLightMapEncoded (RGBA16F,
+// R16G16B16A16_UNORM) and canopyFetchLightMapStencil (RG32F / R16G16_UNORM + the stencil count);
+// every shading function below takes the decoded sample, whatever the encoding.
 //
 // Numerical limit: the count is a float sum, exact for integers only up to 2^24 (16,777,216) and
 // rounded in an order-dependent way for fractional opacities. Far below any real canopy, but a
@@ -17,6 +20,8 @@
 // thickness or counts) produces a NaN.
 #ifndef CANOPY_LIGHTING_GLSL
 #define CANOPY_LIGHTING_GLSL
+
+#include "canopy/canopy_layouts.h"  // the light-map encodings (kLightMapRgba32f ...)
 
 #define CANOPY_DECLARE_LIGHT_MAP(setIndex, bindingIndex) \
     layout(set = setIndex, binding = bindingIndex) uniform sampler2D canopyLightMap;
@@ -34,21 +39,80 @@ bool canopyIsEmpty(CanopyLightSample s) {
     return !s.inside || (s.zNear > s.zFar && !(s.count > 0.0));
 }
 
-// One texelFetch. worldToLight is LightMapInfo::worldToLight (orthographic: w = 1). The texel is the
-// one whose area contains the fragment, i.e. the same texel the rasteriser wrote for that point.
-CanopyLightSample canopyFetchLightMap(sampler2D map, mat4 worldToLight, vec3 worldPos) {
-    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
-    const ivec2 size = textureSize(map, 0);
+// The texel of a map of `size` whose area contains the clip-space point (the texel the rasteriser
+// wrote for that point), and whether the point lies inside the map's window (z = 1).
+ivec3 canopyLightMapTexel(ivec2 size, vec4 clip) {
     const vec2 texelPos = (clip.xy * 0.5 + 0.5) * vec2(size);
     const ivec2 texel = ivec2(floor(texelPos));
+    const bool inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
+    return ivec3(clamp(texel, ivec2(0), size - 1), inside ? 1 : 0);
+}
+
+// A sample from the stored R (Zn) and G (1 - Zf) and the decoded count.
+CanopyLightSample canopyLightSampleOf(vec2 nearAndOneMinusFar, float count, bool inside, float zFragment) {
     CanopyLightSample s;
-    s.inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
-    const vec4 m = texelFetch(map, clamp(texel, ivec2(0), size - 1), 0);
-    s.zNear = s.inside ? m.r : 1.0;
-    s.zFar = s.inside ? 1.0 - m.g : 0.0;
-    s.count = s.inside ? m.a : 0.0;
-    s.zFragment = clip.z;
+    s.inside = inside;
+    s.zNear = inside ? nearAndOneMinusFar.x : 1.0;
+    s.zFar = inside ? 1.0 - nearAndOneMinusFar.y : 0.0;
+    s.count = inside ? count : 0.0;
+    s.zFragment = zFragment;
     return s;
+}
+
+// One texelFetch, for the RGBA encodings (Rgba32f, Rgba16f, Rgba16Unorm): the count is A x countScale
+// (LightMapInfo::countScale: 1, or 255 for Rgba16Unorm). worldToLight is LightMapInfo::worldToLight
+// (orthographic: w = 1).
+CanopyLightSample canopyFetchLightMapScaled(sampler2D map, mat4 worldToLight, vec3 worldPos, float countScale) {
+    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+    const ivec3 texel = canopyLightMapTexel(textureSize(map, 0), clip);
+    const vec4 m = texelFetch(map, texel.xy, 0);
+    return canopyLightSampleOf(m.rg, m.a * countScale, texel.z != 0, clip.z);
+}
+
+// The RGBA32F / RGBA16F map (countScale 1).
+CanopyLightSample canopyFetchLightMap(sampler2D map, mat4 worldToLight, vec3 worldPos) {
+    return canopyFetchLightMapScaled(map, worldToLight, worldPos, 1.0);
+}
+
+// How far a depth stored in the map may be from the rasterised one, by encoding (LightMapEncoding,
+// canopy_layouts.h): float32 channels keep the depth; R16G16B16A16_UNORM keeps it to one step of
+// 1/65535 of the fitted range; half floats to one step of their 10-bit mantissa, 2^-11 below 1
+// (the largest step; lavapipe truncates on conversion, so a whole step, not half).
+float canopyLightMapDepthTolerance(uint encoding) {
+    if (encoding == kLightMapRgba16Unorm || encoding == kLightMapRg16UnormStencil) return 1.0 / 65535.0;
+    if (encoding == kLightMapRgba16f) return 1.0 / 2048.0;
+    return 0.0;
+}
+
+// A texel whose stored Zn and Zf lie within two steps of the encoding is one layer (Zf = Zn), as it
+// is in the float map: a 16-bit encoding rounds Zn and 1 - Zf apart, which would turn every
+// one-leaf texel into a thin layer and give its own leaf a depth fraction up to 1.
+CanopyLightSample canopyOneLayerWithinSteps(CanopyLightSample s, uint encoding) {
+    if (s.zFar >= s.zNear && s.zFar - s.zNear <= 2.0 * canopyLightMapDepthTolerance(encoding)) s.zFar = s.zNear;
+    return s;
+}
+
+// Any RGBA encoding, decoded knowing it (LightMapInfo::encoding and ::countScale).
+CanopyLightSample canopyFetchLightMapEncoded(sampler2D map, mat4 worldToLight, vec3 worldPos, float countScale, uint encoding) {
+    return canopyOneLayerWithinSteps(canopyFetchLightMapScaled(map, worldToLight, worldPos, countScale), encoding);
+}
+
+// Rg32fStencil, Rg16UnormStencil: the depths from the RG map, the count from the stencil image
+// (bound as a usampler2D through LightMapInfo::countView): W = N x countScale (the foliage's mean
+// opacity). Two texelFetch.
+CanopyLightSample canopyFetchLightMapStencil(sampler2D depths, usampler2D counts, mat4 worldToLight, vec3 worldPos,
+                                             float countScale) {
+    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+    const ivec3 texel = canopyLightMapTexel(textureSize(depths, 0), clip);
+    const vec2 m = texelFetch(depths, texel.xy, 0).rg;
+    const uint n = texelFetch(counts, texel.xy, 0).r;
+    return canopyLightSampleOf(m, float(n) * countScale, texel.z != 0, clip.z);
+}
+
+// The same knowing the encoding (Rg16UnormStencil's depths are 16-bit: one-layer texels restored).
+CanopyLightSample canopyFetchLightMapStencil(sampler2D depths, usampler2D counts, mat4 worldToLight, vec3 worldPos,
+                                             float countScale, uint encoding) {
+    return canopyOneLayerWithinSteps(canopyFetchLightMapStencil(depths, counts, worldToLight, worldPos, countScale), encoding);
 }
 
 // (Zx - Zn) / (Zf - Zn) clamped to [0, 1], for a LEAF fragment. Zf <= Zn (one layer, or one leaf
@@ -120,6 +184,137 @@ float canopyLeafTransmittance(CanopyLightSample s, float alpha) {
 float canopyReceiverVisibility(CanopyLightSample s, float sceneAlpha) {
     if (canopyIsEmpty(s)) return 1.0;
     return canopyTransmittance(s.count, sceneAlpha, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar));
+}
+
+// ---- The stepped model (docs/lighting.md, "The stepped model") ----
+// The leaves on a texel's ray are discrete: one of them IS at Zn and one IS at Zf. So the number of
+// leaves in front of a depth is a step function that jumps by a whole leaf at Zn and at Zf, with
+// the N - 2 others spread evenly between. For a leaf fragment (its own leaf among the N):
+//     own leaf at Zn: 0 in front;   at Zf: N - 1;   between: 1 + (N - 3) t,   t = (z - Zn) / (Zf - Zn),
+// for a receiver (not in the map): in front of Zn 0, behind Zf N, between 1 + (N - 2) t.
+// The count between the ends is a whole number of leaves too: (N - 3) t is the mean of the
+// binomial count of the others in front, and the light error is smallest at its median, a whole
+// number. canopySmoothWholeLeaves moves the estimate towards it while keeping the shading
+// continuous (floor + smoothstep of the fraction: C1, equal at whole counts).
+// Counting in opacity-weighted units (the map's W; a leaf weighs o = 1 - alpha): the own leaf's
+// weight is known exactly (o), the end leaves take the representative weight o as well.
+// Which leaf is "at Zn" must be decided on the texel's own ray: a point on a tilted leaf lies up to
+// ~0.7 texel from the texel centre the map was rasterised at, so its own depth differs from the
+// depth its leaf wrote there. canopyLeafDepthAtTexelCentre extrapolates the leaf's plane to that
+// centre (from the leaf's normal), which makes the comparison with Zn and Zf exact up to the
+// rasteriser's rounding (the returned tolerance).
+
+// floor(k) + smoothstep(0, 1, fract(k)) for k >= 0: whole counts stay, the rest is pulled towards
+// the nearer whole count. Monotone and continuous.
+float canopySmoothWholeLeaves(float k) {
+    const float whole = floor(k);
+    const float f = k - whole;
+    return whole + f * f * (3.0 - 2.0 * f);
+}
+
+// Light depth of the plane through worldPos with normal worldNormal, at the centre of the texel of
+// `map` the point falls in (the ray the map's Zn, Zf and count describe), and a tolerance for
+// comparing it with the map's depths: x = depth, y = tolerance. worldToLight must be Canopy's fit
+// (LightMapInfo::worldToLight: orthogonal rows, w = 1). A leaf seen almost edge-on by the light (its
+// plane nearly contains the light direction) has no usable plane depth: the depth moves at most
+// half the depth range per texel, and its tolerance grows with the slope. This form takes the map's
+// size in texels (also a layer of a cascaded map, canopy_cascades.glsl); the forms below its sampler.
+vec2 canopyLeafDepthAtTexelCentreOfSize(vec2 size, mat4 worldToLight, vec3 worldPos, vec3 worldNormal) {
+    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
+    const vec2 texelPos = (clip.xy * 0.5 + 0.5) * size;
+    const vec2 toCentre = floor(texelPos) + 0.5 - texelPos;  // in texels, each component in (-0.5, 0.5]
+    // The normal in light clip space (inverse transpose of the linear part; rows are orthogonal).
+    const vec3 row0 = vec3(worldToLight[0][0], worldToLight[1][0], worldToLight[2][0]);
+    const vec3 row1 = vec3(worldToLight[0][1], worldToLight[1][1], worldToLight[2][1]);
+    const vec3 row2 = vec3(worldToLight[0][2], worldToLight[1][2], worldToLight[2][2]);
+    const vec3 n = vec3(dot(row0, worldNormal) / dot(row0, row0), dot(row1, worldNormal) / dot(row1, row1),
+                        dot(row2, worldNormal) / dot(row2, row2));
+    // Depth change per texel along x and y: -(n.xy / n.z) * (2 / size). |n.z| is kept above a
+    // floor so the slope stays finite; the clamp bounds what an edge-on leaf can move.
+    const float nz = abs(n.z) > 1.0e-20 ? n.z : 1.0e-20;
+    vec2 slope = -(n.xy / nz) * (2.0 / size);
+    slope = clamp(slope, vec2(-0.5), vec2(0.5));
+    const float depth = clip.z + dot(slope, toCentre);
+    // The rasteriser snaps vertices to 1/256 texel (lavapipe, most GPUs: 8 sub-pixel bits): the depth
+    // it interpolates at the centre moves by up to that much of the slope; plus float rounding.
+    const float tolerance = 2.0e-6 + (abs(slope.x) + abs(slope.y)) * (1.0 / 128.0);
+    return vec2(depth, tolerance);
+}
+
+vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPos, vec3 worldNormal) {
+    return canopyLeafDepthAtTexelCentreOfSize(vec2(textureSize(map, 0)), worldToLight, worldPos, worldNormal);
+}
+
+// The same with the map's encoding: the tolerance also covers the stored depth's rounding.
+vec2 canopyLeafDepthAtTexelCentre(sampler2D map, mat4 worldToLight, vec3 worldPos, vec3 worldNormal, uint encoding) {
+    return canopyLeafDepthAtTexelCentre(map, worldToLight, worldPos, worldNormal) + vec2(0.0, canopyLightMapDepthTolerance(encoding));
+}
+
+// Opacity-weighted leaves in front of a LEAF whose own weight is `opacity` (1 - its transparency)
+// and whose depth on the texel's ray is depthAndTolerance (canopyLeafDepthAtTexelCentre); the other
+// leaves weigh othersOpacity each (a scene-wide representative, 1 - the mean transparency: with
+// mixed transparencies the leaves in front are not like this one).
+float canopySteppedLeafFront(CanopyLightSample s, vec2 depthAndTolerance, float opacity, float othersOpacity) {
+    if (canopyIsEmpty(s) || !(s.count > 0.0)) return 0.0;
+    const float w = isinf(s.count) ? 3.0e38 : s.count;
+    const float o = opacity > 1.0e-6 ? min(opacity, 1.0) : 1.0e-6;  // NaN -> 1e-6
+    const float r = othersOpacity > 1.0e-6 ? min(othersOpacity, 1.0) : 1.0e-6;
+    const float z = depthAndTolerance.x, tolerance = depthAndTolerance.y;
+    if (!(z > s.zNear + tolerance)) return 0.0;      // the front leaf (also NaN depths)
+    const float others = max(w - o, 0.0);            // every leaf on the ray but this one
+    if (!(s.zFar > s.zNear) || z >= s.zFar - tolerance) return others;  // the back leaf
+    const float t = (z - s.zNear) / (s.zFar - s.zNear);
+    // In leaves of weight r: 1 (the front leaf) + the others between the ends in front of z.
+    const float between = min(max(others - 2.0 * r, 0.0) / r, 3.0e38) * t;
+    return min(r * (1.0 + canopySmoothWholeLeaves(between)), others);
+}
+
+// Every leaf weighing like this one.
+float canopySteppedLeafFront(CanopyLightSample s, vec2 depthAndTolerance, float opacity) {
+    return canopySteppedLeafFront(s, depthAndTolerance, opacity, opacity);
+}
+
+// Opacity-weighted leaves in front of a RECEIVER at depth zReceiver; sceneOpacity is the scene's
+// representative leaf weight (1 - sceneAlpha).
+float canopySteppedReceiverFront(CanopyLightSample s, float zReceiver, float sceneOpacity) {
+    if (canopyIsEmpty(s) || !(s.count > 0.0)) return 0.0;
+    const float w = isinf(s.count) ? 3.0e38 : s.count;
+    if (!(zReceiver > s.zNear)) return 0.0;
+    if (!(s.zFar > s.zNear) || zReceiver >= s.zFar) return w;
+    const float o = sceneOpacity > 1.0e-6 ? min(sceneOpacity, 1.0) : 1.0e-6;
+    const float t = (zReceiver - s.zNear) / (s.zFar - s.zNear);
+    const float between = min(max(w - 2.0 * o, 0.0) / o, 3.0e38) * t;
+    return min(o * (1.0 + canopySmoothWholeLeaves(between)), w);
+}
+
+// Light reaching a leaf fragment under the stepped model, with the per-draw constant
+// logOverOpacity = canopyLogOverOpacity(alpha) (canopy::leafLogOverOpacity): T = exp(W_front k).
+float canopyLeafTransmittanceSteppedK(CanopyLightSample s, vec2 depthAndTolerance, float opacity, float logOverOpacity) {
+    return canopyTransmittanceK(canopySteppedLeafFront(s, depthAndTolerance, opacity), 1.0, logOverOpacity);
+}
+
+// The same where leaves differ: this leaf weighs `opacity`, the others are represented by the
+// scene's othersOpacity = 1 - sceneAlpha and othersLogOverOpacity = canopyLogOverOpacity(sceneAlpha)
+// (the receivers' constants).
+float canopyLeafTransmittanceSteppedK(CanopyLightSample s, vec2 depthAndTolerance, float opacity, float othersOpacity,
+                                      float othersLogOverOpacity) {
+    return canopyTransmittanceK(canopySteppedLeafFront(s, depthAndTolerance, opacity, othersOpacity), 1.0,
+                                othersLogOverOpacity);
+}
+
+float canopyLeafTransmittanceStepped(CanopyLightSample s, vec2 depthAndTolerance, float alpha) {
+    const float a = alpha > 1.0e-6 ? min(alpha, 1.0) : 1.0e-6;
+    return canopyLeafTransmittanceSteppedK(s, depthAndTolerance, 1.0 - a, canopyLogOverOpacity(a));
+}
+
+// Receiver visibility under the stepped model (same guards as canopyReceiverVisibility).
+float canopyReceiverVisibilitySteppedK(CanopyLightSample s, float sceneOpacity, float logOverOpacity) {
+    return canopyTransmittanceK(canopySteppedReceiverFront(s, s.zFragment, sceneOpacity), 1.0, logOverOpacity);
+}
+
+float canopyReceiverVisibilityStepped(CanopyLightSample s, float sceneAlpha) {
+    const float a = sceneAlpha > 1.0e-6 ? min(sceneAlpha, 1.0) : 1.0e-6;
+    return canopyReceiverVisibilitySteppedK(s, 1.0 - a, canopyLogOverOpacity(a));
 }
 
 // Eq. 6: f_r = (1 + e^{-s_i} e^{-s_o}) * L * (N . w') on the lit side. N is the normal of the face

@@ -3,7 +3,7 @@
 // The scene renderer's shading.
 //  Baseline: Lambert (two-sided for leaves) x depth shadow map + constant ambient.
 //  Canopy:   leaves  L_o = A + albedo * light * f_r, with f_r = Eq. 6 of L_i = Eq. 4 (or the
-//            transmittance variant) and A = albedo * baked ambient (Eq. 3, front/back) when the
+//            transmittance or stepped variant) and A = albedo * baked ambient (Eq. 3, front/back) when the
 //            scene has it, else albedo * constant ambient (Eq. 2);
 //            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3);
 //            the trunk's own shadow comes from the depth shadow map (occluders only) when the host
@@ -20,7 +20,7 @@
 // otherwise all be executed under lane masks. The same values are in FrameUniforms for reference.
 layout(constant_id = 0) const int kLighting = 0;      // 0 baseline, 1 Canopy
 layout(constant_id = 1) const int kTerms = 3;         // 0 none, 1 ambient, 2 direct, 3 complete
-layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transmittance
+layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transmittance, 2 stepped
 layout(constant_id = 3) const int kDepthMap = 1;      // 1 = the depth shadow map was rendered
 layout(constant_id = 4) const int kPcf = 1;           // 1 = 3x3 PCF, 0 = one tap
 layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked ambient (Eq. 3)
@@ -92,17 +92,28 @@ int lightMapSamples(vec3 worldPosition, out CanopyLightSample first, out CanopyL
     return canopyCascadeSamples(lightMap, lightCascades, worldPosition, first, next, blend);
 }
 
-// L_i of a leaf (before the occluders' shadow): Eq. 4 clamped, or the transmittance model.
-float leafLight(CanopyLightSample s) {
+// L_i of a leaf (before the occluders' shadow) from its sample on layer `layer` (-1: outside every
+// cascade): Eq. 4 clamped, the transmittance model, or the stepped model.
+float leafLight(CanopyLightSample s, int layer, vec3 faceNormal) {
+    const float alpha = draw.leaf.x;
     // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
     // [0, 1] (a darkening factor, as the paper describes it).
-    return kModel == 0 ? clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0)
-           : canopyIsEmpty(s) ? 1.0
-                              : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+    if (kModel == 0) return clamp(canopyEq4(s, alpha), 0.0, 1.0);
+    if (kModel == 2) {
+        if (layer < 0) return 1.0;
+        // The leaf's own plane extrapolated to the texel centre of the layer it is read from.
+        const vec2 leafDepth =
+            canopyCascadeLeafDepth(lightCascades, vec2(textureSize(lightMap, 0).xy), layer, inWorldPosition, faceNormal);
+        // The leaves in front are represented by the scene's mean transparency (the receivers' constants).
+        return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - alpha, 1.0 - frame.canopy.z, frame.ambientColor.w);
+    }
+    return canopyIsEmpty(s) ? 1.0
+                            : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
 }
 
 // The receivers' visibility (sect. 3.3).
 float receiverLight(CanopyLightSample s) {
+    if (kModel == 2) return canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w);
     return canopyIsEmpty(s) ? 1.0
                             : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
                                                    frame.ambientColor.w);
@@ -143,14 +154,22 @@ void main() {
         sNext.inside = false;
         float blend = 0.0;
         float occluderShadow = 1.0;
+        int layer = -1;
+        // The stepped model's leaf plane: the face normal from the position derivatives (not the
+        // shading normal), taken here in uniform control flow.
+        vec3 faceNormal = geometricNormal;
+        if (kModel == 2) {
+            faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
+            faceNormal = dot(faceNormal, faceNormal) > 0.0 ? faceNormal : geometricNormal;
+        }
         if (wantDirect) {
-            lightMapSamples(inWorldPosition, s, sNext, blend);
+            layer = lightMapSamples(inWorldPosition, s, sNext, blend);
             vec3 n2l = dot(geometricNormal, l) >= 0.0 ? geometricNormal : -geometricNormal;
             if (kDepthMap != 0) occluderShadow = shadowFactor(inWorldPosition, n2l);
         }
         if (isLeaf) {
-            float li = leafLight(s);
-            if (kCascades > 1 && blend > 0.0) li = mix(li, leafLight(sNext), blend);
+            float li = leafLight(s, layer, faceNormal);
+            if (kCascades > 1 && blend > 0.0) li = mix(li, leafLight(sNext, layer + 1, faceNormal), blend);
             li *= occluderShadow;
             if (wantDirect) directVisibility = li;
             // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w

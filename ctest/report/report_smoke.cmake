@@ -8,7 +8,8 @@ canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
 foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs_copy bake_time_growth_10x_leaves
              light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_v_error_foliage_vs_tree_near
              forest_v_error_receiver_vs_tree_near forest_geometry_bytes_growth_100x_instances
-             forest_frame_vs_cascaded_shadowmap_frame forest_light_pass_growth_100x_instances)
+             forest_frame_vs_cascaded_shadowmap_frame forest_light_pass_growth_100x_instances light_pass_wind_vs_rest
+             wind_posed_v_error_vs_rest)
   if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
     message(FATAL_ERROR "canopy report: no numeric headline line '${name}: <number>'\n${err}")
   endif()
@@ -38,7 +39,7 @@ foreach(section "# Canopy measurement report" "## Machine" "## Headlines" "## Ba
                 "## Light map: self-shadow error" "## Light pass against a depth-only shadow pass"
                 "## Whole frame" "## Growth with the leaf count" "## Cube and map size"
                 "## Forests: instances, cascades, V against the ray cast" "## Against its peers"
-                "### default tree" "### birch" "## Commands run")
+                "### default tree" "### birch" "## Foliage in the wind" "## Commands run")
   string(FIND "${md}" "${section}" at)
   if(at LESS 0)
     message(FATAL_ERROR "canopy report: report.md has no section '${section}'")
@@ -47,19 +48,22 @@ endforeach()
 if(md MATCHES "\\| (nan|NaN|inf) ")
   message(FATAL_ERROR "canopy report: report.md prints NaN/inf")
 endif()
-# Table rows with numbers: at least one bake row, one light-error row per model, growth rows for 1k and 10k.
+# Table rows with numbers: at least one bake row, one light-error row per model (and the stepped receivers),
+# growth rows for 1k and 10k, Canopy's peers rows.
 # (table cells are printed with 3 significant digits: 123 has no decimal point)
 set(cell "[0-9]+(\\.[0-9]+)?")
 foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \\(paper\\) \\| ${cell} \\|"
-                "\\| transmittance \\| ${cell} \\|" "\n\\| 1k \\| ${cell} \\|" "\n\\| 10k \\| ${cell} \\|"
+                "\\| transmittance \\| ${cell} \\|" "\\| stepped \\(default\\) \\| ${cell} \\|"
+                "\\| ground \\| stepped \\| ${cell} \\|" "\n\\| 1k \\| ${cell} \\|" "\n\\| 10k \\| ${cell} \\|"
                 "\n\\| 256 \\| `canopy_transmittance` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
+                "\n\\| 256 \\| `canopy_stepped` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
                 "\n\\| 256 \\| `deep_opacity_maps_3` \\| 2 \\| 12 \\| ${cell} \\|"
                 "\n\\| forest \\| ground \\| [0-9]+ \\| ${cell} \\|" "\n\\| 10000 \\| ${cell} \\| ${cell} \\| [0-9]+/[0-9]+/[0-9]+ \\|")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")
   endif()
 endforeach()
-foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time)
+foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time bench_wind)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()

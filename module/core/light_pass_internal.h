@@ -13,16 +13,32 @@
 
 namespace canopy {
 
-// What a light-pass pipeline depends on besides the pass: the formats of the four vertex streams
-// and the two per-mesh specialisations.
+// What a light-pass pipeline depends on besides the pass: the formats of the six per-vertex streams
+// and the three specialisations (two per mesh, the wind per mesh and frame).
 struct MeshVertexFormat {
     VkFormat position = VK_FORMAT_R32G32B32_SFLOAT;
     VkFormat texcoord = VK_FORMAT_R32G32_SFLOAT;
     VkFormat maskLayer = VK_FORMAT_R32_UINT;
     VkFormat opacity = VK_FORMAT_R32_SFLOAT;
+    VkFormat windPivot = VK_FORMAT_R32G32B32A32_SFLOAT;
+    VkFormat windWeights = VK_FORMAT_R32G32B32A32_SFLOAT;
     bool alphaMasks = false;      // kSpecUseAlphaMask
     bool countWeighting = false;  // kSpecCountWeighting
+    bool wind = false;            // kSpecWind: the mesh has wind streams and the frame has wind
     bool operator==(const MeshVertexFormat&) const = default;
+};
+
+// LightMapFit::Foliage: a conservative outline of a mesh's leaves in object space. Over a
+// kOutlineGrid^2 grid of columns across y and z (spanning the mesh bounds), the least and greatest x
+// of the foliage vertices in each column. Every vertex lies in the box [xMin, xMax] x cell of its
+// column, and an affine map of a box peaks along any axis at one of its corners, so the column
+// boxes bound every projection of the placed foliage: its extent along any axis is theirs, at most
+// one cell (1/64 of the bounds across the column axis) wider than the vertices' own. 32 KiB.
+inline constexpr uint32_t kOutlineGrid = 64;
+struct FoliageOutline {
+    double origin[3] = {}, cell[3] = {};  // grid origin and cell size (y, z are used)
+    float xMin[kOutlineGrid * kOutlineGrid];
+    float xMax[kOutlineGrid * kOutlineGrid];
 };
 
 struct FoliageMesh {
@@ -30,27 +46,47 @@ struct FoliageMesh {
     GeometrySource source = GeometrySource::CpuArrays;
     GeometryBuffers buffers;   // CpuArrays: packed vertices, indices, masks. HostBuffers: masks only.
     HostGeometryDesc host{};   // HostBuffers: the host's streams
-    MeshVertexFormat format;
+    MeshVertexFormat format;     // format.wind is false here: it is set per frame (drawFormat)
+    bool hasWind = false;        // wind streams: GeometryDesc::wind, or the host's windPivot/windWeights
+    // CpuArrays with wind: the largest displacement per unit of strength over the vertices drawn
+    // (wind::displacementBound at strength 1; the bound is linear in the strength): the bounds grow
+    // by windReach * wind::peakStrength. Host buffers' bounds already enclose every pose (0 here).
+    float windReach = 0.f;
     uint32_t indexCount = 0;
     VkIndexType indexType = VK_INDEX_TYPE_UINT32;
     float boundsMin[3]{}, boundsMax[3]{};  // object space
     float maskCutoff = 0.5f;
+    // CpuArrays: the outline (LightMapFit::Foliage) and the mean of 1 - transparency over the leaves
+    // (the weight a stencil-counted leaf stands for). HostBuffers: no outline (the fit uses the
+    // bounds); the mean opacity is 1 without an opacity stream and unknown with one.
+    FoliageOutline* outline = nullptr;
+    float meanOpacity = 1.f;
+    bool meanOpacityKnown = true;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;  // alpha masks, set 0 (identical to the pass's)
     VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
     VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
 };
+
+// The pipeline key of a draw of `mesh` in a frame with (or without) wind.
+MeshVertexFormat drawFormat(const FoliageMesh* mesh, const WindDesc* wind) noexcept;
+// The mesh's object-space bounds under `wind` (null: at rest): grown by windReach * peak strength.
+void meshBounds(const FoliageMesh* mesh, const WindDesc* wind, float lo[3], float hi[3]) noexcept;
+// How far `wind` may move any vertex of the mesh along any axis (0 at rest): windReach * peak strength.
+float windGrowth(const FoliageMesh* mesh, const WindDesc* wind) noexcept;
 
 // `owner` names the mesh in messages and memory entries ("foliage_mesh"; "light_pass" for the mesh
 // the single-tree createLightPass makes).
 Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, const char* owner, FoliageMesh** outMesh) noexcept;
 Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc, const char* owner,
                                    MemoryReport* report) noexcept;
-// The vertex input state of a light-pass pipeline for `format`: 5 bindings (4 per-vertex streams,
-// the instance rows), strides dynamic. `bindings` has kLightPassVertexBindings entries, `attributes` 7.
+// The vertex input state of a light-pass pipeline for `format`: 7 bindings (4 per-vertex streams,
+// the instance rows, the 2 wind streams), strides dynamic. `bindings` has kLightPassVertexBindings
+// entries, `attributes` kLightPassAttributes.
+inline constexpr uint32_t kLightPassAttributes = 9;
 void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
                           VkVertexInputAttributeDescription* attributes) noexcept;
-// Binds the mesh's four vertex streams (absent host attributes read `defaults` with stride 0) and
-// the instance stream, and its index buffer.
+// Binds the mesh's six vertex streams (absent host attributes and absent wind read `defaults` with
+// stride 0) and the instance stream, and its index buffer.
 void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
                      VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept;
 
@@ -72,6 +108,10 @@ LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const d
 // The light-space box of an object box placed by a 3x4 row-major object -> world transform.
 LightBox lightBoxOfInstance(const LightBasis& basis, const float boundsMin[3], const float boundsMax[3],
                             const float transform[12]) noexcept;
+// The light-space box of the outline's column boxes, each grown by `grow` on every side (the wind's
+// reach: the outline is of the rest pose), placed by a 3x4 row-major transform (null: the
+// identity): the Foliage fit of one instance.
+LightBox lightBoxOfOutline(const LightBasis& basis, const FoliageOutline& outline, const float* transform, double grow) noexcept;
 // A texel-snapped window: texel sizes, origin (whole texels), depth range.
 struct LightWindow {
     double texelX = 1, texelY = 1, originX = 0, originY = 0, zNear = 0, zFar = 1;
@@ -102,9 +142,19 @@ inline constexpr uint32_t kMaxLightPassPipelines = 16;
 
 struct LightPass {
     Context* context = nullptr;
-    Image lightMap;                            // RGBA32F, one layer per cascade
+    Image lightMap;                            // colourFormat, one layer per cascade
     VkImageView arrayView = VK_NULL_HANDLE;    // 2D_ARRAY view of every layer
     VkImageView layerViews[kMaxCascades]{};    // 2D view per layer (attachments; [0] is lightMapInfo's view)
+    // The encoding (LightMapEncoding, canopy_layouts.h): the map's format and, for the stencil
+    // encodings, the count image (stencilFormat, one layer per cascade, views of its stencil aspect).
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
+    VkFormat colourFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+    VkFormat stencilFormat = VK_FORMAT_UNDEFINED;
+    Image countMap;
+    VkImageView countArrayView = VK_NULL_HANDLE;
+    VkImageView countLayerViews[kMaxCascades]{};
+    float countScale = 1.f;                    // W = stored count x countScale (LightMapInfo::countScale)
+    LightMapFit fit = LightMapFit::Bounds;     // what a frame without a camera is fitted to
     VkSampler lightMapSampler = VK_NULL_HANDLE;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
     VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
@@ -136,8 +186,12 @@ struct LightPass {
     bool fitWithCamera = false;                // cull against the windows (without a camera the one window holds all)
     float lightDirection[3] = {0.f, -1.f, 0.f};
 
-    // The single-tree API (createLightPass): its own mesh, light and reuse state.
+    bool lastRecordWind = false;               // some draw of the last record was posed (LightPassFeatures::wind)
+
+    // The single-tree API (createLightPass): its own mesh, light, wind and reuse state.
     FoliageMesh* singleMesh = nullptr;
+    WindDesc wind{};
+    bool windSet = false;
     bool lightSet = false;
     bool mapStale = true;      // the next record must rasterise (docs/features.md: light-map reuse)
     bool reuseUnchangedMap = false;
@@ -150,6 +204,12 @@ Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipe
 // load-op clear) and sets viewport and scissor; endMapRendering closes it.
 void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, bool canDrawInit) noexcept;
 void endMapRendering(LightPass* pass, VkCommandBuffer cmd) noexcept;
+// Moves the map from `colourFrom` to `colourTo` and the count image (stencil encodings) from
+// `stencilFrom` to `stencilTo` (the access of a `from` state is what must be made available).
+void mapBarriers(const LightPass* pass, VkCommandBuffer cmd, const ImageState& colourFrom, const ImageState& stencilFrom,
+                 const ImageState& colourTo, const ImageState& stencilTo) noexcept;
+// The stencil-counting encodings (the count is the stencil, not the colour target's A).
+bool countsWithStencil(LightMapEncoding encoding) noexcept;
 // light_frame.cpp: validates `frame` and fits its cascades into pass->cascades without recording.
 Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const char* caller) noexcept;
 // light_frame.cpp: the whole record (fit, pipelines, uploads, renderings, consumer barrier).

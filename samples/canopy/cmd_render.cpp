@@ -20,6 +20,7 @@
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
+#include "wind_options.h"
 
 namespace {
 
@@ -28,7 +29,7 @@ struct RenderOptions {
     std::string output;
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
-    std::string lighting = "canopy", terms = "complete", model = "transmittance";
+    std::string lighting = "canopy", terms = "complete", model = "stepped";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     bool noPcf = false;
     uint32_t bakeResolution = 256;
@@ -47,6 +48,8 @@ struct RenderOptions {
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false;
+    canopy::runner::WindOptions wind;
+    std::string savePosed;
 };
 
 // "x,y,z" -> vec3; false with a message naming the option when malformed or not finite.
@@ -80,6 +83,12 @@ int fail(const std::string& message) {
 
 using namespace canopy;
 
+// --model's value (CLI11 has checked it is one of the three).
+render::Model modelFromName(const std::string& name) {
+    if (name == "transmittance") return render::Model::Transmittance;
+    return name == "stepped" ? render::Model::Stepped : render::Model::Paper;
+}
+
 // Every check of the output paths before any work, so bad input never leaves an output file.
 bool checkOutputs(const RenderOptions& o, std::string* error) {
     const std::string ext = image::extensionOf(o.output);
@@ -102,6 +111,7 @@ bool checkOutputs(const RenderOptions& o, std::string* error) {
             *error = "--aov " + o.aovPath + ": the same file as -o";
         if (!error->empty()) return false;
     }
+    if (!canopy::runner::checkPosedPath(o.savePosed, error)) return false;
     if (o.dumpLightMap.empty()) return true;
     if (o.lighting != "canopy")
         *error = "--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)";
@@ -140,7 +150,7 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
                       : o.terms == "ambient" ? render::Terms::Ambient
                       : o.terms == "direct"  ? render::Terms::Direct
                                              : render::Terms::Complete;
-    settings->model = o.model == "transmittance" ? render::Model::Transmittance : render::Model::Paper;
+    settings->model = modelFromName(o.model);
     settings->lightMapSize = o.lightMapSize;
     settings->shadowMapSize = o.shadowMapSize;
     settings->pcf = !o.noPcf;
@@ -150,7 +160,8 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
     settings->reuseLightMap = o.reuseLightMap;
     settings->forceAllPaths = o.forceAllPaths;
     settings->aovs = !o.aovPath.empty();
-    return true;
+    settings->wind = o.wind.enabled();
+    return runner::windFromOptions(o.wind, &settings->windDesc, error);
 }
 
 bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
@@ -407,6 +418,7 @@ int runRender(const RenderOptions& o) {
         return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
     if (!writeOutputs(o, rendered, &error)) return fail(error);
     if (!o.aovPath.empty() && !writeAovs(o.aovPath, scene, settings, rendered, &error)) return fail(error);
+    if (!o.savePosed.empty() && !runner::savePosedScene(scene, settings.windDesc, o.savePosed, &error)) return fail(error);
     printSummary(o, *host, settings, sceneLabel, rendered);
     return 0;
 }
@@ -437,8 +449,9 @@ void addRenderCommand(CLI::App& app) {
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
     cmd->add_option("--model", options->model,
-                    "Canopy leaf attenuation: transmittance (default, monotone variant) or paper (Eq. 4 as written)")
-        ->check(CLI::IsMember({"paper", "transmittance"}))->capture_default_str();
+                    "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
+                    "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")
+        ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_option("--shadow-map-size", options->shadowMapSize, "Baseline shadow map size N (NxN, 16..8192)")
@@ -478,6 +491,9 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
     cmd->add_option("--receiver", options->receiver, "glTF: force names containing NAME to receiver (repeatable)");
     cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
+    canopy::runner::addWindOptions(cmd, &options->wind);
+    cmd->add_option("--save-posed", options->savePosed,
+                    "Write the scene as posed by the wind at --time (the light map's geometry) to POSED.glb, for any ray caster");
     cmd->add_flag("--validation", options->validation,
                   "Enable VK_LAYER_KHRONOS_validation; any validation error fails the run");
     cmd->callback([options] { canopy::runner::setExitCode(runRender(*options)); });

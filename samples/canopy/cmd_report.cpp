@@ -1,5 +1,5 @@
 // `canopy report`: runs the measurement tools (canopy_bake_error, canopy_lighting_error,
-// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest)
+// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind)
 // as child processes, adds a growth sweep over the leaf count, and writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
 // DIR/data/) and every tool's raw output (DIR/raw/). Ends by printing the headline figures as
 // `name: value` lines followed by PASS/MISS against the goals (kGoals, the one table of them).
@@ -43,6 +43,8 @@ constexpr Goal kGoals[] = {
     {"forest_geometry_bytes_growth_100x_instances", 1.00, Better::Lower, "docs/forest.md"},
     {"forest_frame_vs_cascaded_shadowmap_frame", 1.10, Better::Lower, "docs/forest.md"},
     {"forest_light_pass_growth_100x_instances", 100.0, Better::Lower, "docs/forest.md"},
+    {"light_pass_wind_vs_rest", 1.05, Better::Lower, "docs/wind.md"},
+    {"wind_posed_v_error_vs_rest", 1.1, Better::Lower, "docs/wind.md"},
 };
 
 const Goal& goal(const char* name) {
@@ -61,7 +63,7 @@ struct ReportOptions {
 
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
-    std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest;
+    std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -87,7 +89,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->benchFrame, "canopy_bench_frame"},
                                                         {&out->peers, "canopy_peers"},
                                                         {&out->forestFigures, "canopy_forest_figures"},
-                                                        {&out->benchForest, "canopy_bench_forest"}};
+                                                        {&out->benchForest, "canopy_bench_forest"},
+                                                        {&out->benchWind, "canopy_bench_wind"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -148,6 +151,7 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
     m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
     m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
+    m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
     m->loadAfter = loadAverage();
     return true;
 }
@@ -196,6 +200,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
                    "canopy_bench_frame Canopy frame, " + sweep.growthFrameSize + ", worst decade of " + range});
     for (Headline& h : forestHeadlines(m, &goal)) out.push_back(std::move(h));
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
+    for (Headline& h : windHeadlines(m, goal("light_pass_wind_vs_rest"), goal("wind_posed_v_error_vs_rest"))) out.push_back(std::move(h));
     return out;
 }
 
@@ -257,6 +262,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writeSizesSection(md, in);
     writeForestSection(md, in);
     writePeersSection(md, in);
+    writeWindSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
     return md.str();
 }
@@ -342,7 +348,7 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("-o,--output", options->outDir, "Output folder (created)")->capture_default_str();
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
-                    "canopy_peers, canopy_forest_figures, canopy_bench_forest (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
+                    "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });
 }

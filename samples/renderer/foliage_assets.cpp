@@ -1,6 +1,7 @@
 #include "foliage_assets.h"
 
 #include <algorithm>
+#include <cstring>
 #include <stdexcept>
 
 namespace canopy::render {
@@ -10,7 +11,7 @@ namespace {
 // The packed arrays of the primitives of one asset, cut out of the whole scene's packing (leaf ids
 // stay the scene's, so the transparency table is the scene's too).
 struct AssetArrays {
-    std::vector<float> positions, texcoords;
+    std::vector<float> positions, texcoords, wind;  // wind: 8 floats per vertex (WindVertex) when posed
     std::vector<uint32_t> leafIds, maskLayers, indices;
 };
 
@@ -27,6 +28,14 @@ void appendPrimitive(const scene::CanopyGeometry& g, uint32_t firstVertex, uint3
     for (uint32_t i = firstIndex; i < firstIndex + indexCount; ++i) out->indices.push_back(g.indices[i] - firstVertex + base);
 }
 
+// The primitive's wind records (one per vertex, buildCanopyGeometry keeps the primitive's vertex order).
+void appendWind(const std::vector<layout::WindVertex>& records, uint32_t vertexCount, AssetArrays* out) {
+    static_assert(sizeof(layout::WindVertex) == 8 * sizeof(float));
+    const size_t at = out->wind.size();
+    out->wind.resize(at + 8 * size_t(vertexCount), 0.f);
+    std::memcpy(out->wind.data() + at, records.data(), std::min<size_t>(records.size(), vertexCount) * sizeof(layout::WindVertex));
+}
+
 }  // namespace
 
 void appendTransformRows(const float* m, std::vector<float>* rows) {
@@ -34,8 +43,8 @@ void appendTransformRows(const float* m, std::vector<float>* rows) {
         for (int c = 0; c < 4; ++c) rows->push_back(m[4 * c + r]);
 }
 
-FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, FeatureReport* report,
-                             const std::string* messages) {
+FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting,
+                             const scene::SceneWind* wind, FeatureReport* report, const std::string* messages) {
     const scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 256);
     // Asset k + 1 = instance set k; asset 0 = the world-space foliage.
     const size_t assetCount = scene.instanceSets.size() + 1;
@@ -47,6 +56,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         const uint32_t indexCount = uint32_t(prim.indices.size());
         const size_t asset = prim.instanceSet >= 0 && size_t(prim.instanceSet) < scene.instanceSets.size() ? size_t(prim.instanceSet) + 1 : 0;
         appendPrimitive(g, g.primitiveFirstVertex[p], uint32_t(prim.positions.size()), firstIndex, indexCount, &arrays[asset]);
+        if (wind && p < wind->primitives.size()) appendWind(wind->primitives[p], uint32_t(prim.positions.size()), &arrays[asset]);
         firstIndex += indexCount;
     }
     const float identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
@@ -64,6 +74,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         desc.arrays.indexCount = uint32_t(arr.indices.size());
         desc.arrays.leafCount = g.leafCount;
         desc.arrays.leafTransparency = g.leafTransparency.data();
+        desc.arrays.wind = wind ? arr.wind.data() : nullptr;
         desc.masks = g.masks();
         desc.forceCountWeighting = forceCountWeighting;
         const std::string label = a == 0 ? std::string("world-space foliage") : scene.instanceSets[a - 1].name;

@@ -6,6 +6,7 @@
 
 #include <canopy/canopy.h>
 #include <canopy/scene.h>
+#include <canopy/scene_wind.h>
 
 #include <cstdint>
 #include <string>
@@ -19,8 +20,9 @@ class FoliageAssets {
 public:
     // Creates the meshes on `context` and adds their memory (per asset) to `report`. Throws
     // std::runtime_error naming the asset when Canopy refuses one (`messages`: Canopy's sentences).
-    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, FeatureReport* report,
-                  const std::string* messages);
+    // `wind` (scene::computeWindWeights of `scene`, or null): the meshes' GeometryDesc::wind.
+    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, const scene::SceneWind* wind,
+                  FeatureReport* report, const std::string* messages);
     ~FoliageAssets();
     FoliageAssets(const FoliageAssets&) = delete;
     FoliageAssets& operator=(const FoliageAssets&) = delete;

@@ -65,6 +65,7 @@ struct FramePlan {
     // Light-map and depth-map cascades: 1 = one map fitted to the scene (a single tree), 2..4 =
     // camera-following cascades (a forest: the scene has instance sets); RenderSettings::cascades forces it.
     uint32_t cascades = 1;
+    bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
 
     // Every feature in the report's order with its reason; `outcome` supplies what only the created
     // light stage knows (its variant, its raster count).

@@ -45,6 +45,8 @@ public:
     LightStage(const LightStage&) = delete;
     LightStage& operator=(const LightStage&) = delete;
 
+    // Per frame, before beginFrame: the frame's wind (LightPassFrame::wind; nothing when the plan has no wind).
+    void setWind(const WindDesc& wind);
     // Per frame, before recording: the light and the camera the cascades follow; fits the depth map.
     const LightFrame& beginFrame(const glm::vec3& direction, const CascadeView& view);
     // Records Canopy's light pass (skipped while RenderSettings::reuseLightMap holds and nothing
@@ -99,9 +101,11 @@ private:
     LightFrame frame_;
     glm::vec3 direction_{0.f, -1.f, 0.f};
     CascadeView view_;
+    WindDesc wind_{};                 // this frame's (FramePlan::wind)
     bool recorded_ = false;           // the map holds a frame's raster
     glm::vec3 recordedDirection_{0.f};
     CascadeView recordedView_;
+    WindDesc recordedWind_{};
 };
 
 }  // namespace canopy::render

@@ -165,6 +165,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
             draw.instanceCount = uint32_t(transforms->size());
         }
         appendVertices(prim, draw.caster, transforms, packed, &draw.objectBounds);
+        draw.primitive = uint32_t(p);
         packed->draws.push_back(draw);
         packed->counts.drawnTriangles += prim.indices.size() / 3 * draw.instanceCount;
         packed->indices.insert(packed->indices.end(), prim.indices.begin(), prim.indices.end());

@@ -35,6 +35,7 @@ struct Draw {
     uint32_t firstInstance = 0, instanceCount = 1;  // records in PackedScene::instances (0 = the identity)
     Bounds objectBounds;                            // of the vertices as stored (object space when instanced)
     int texture = -1;    // scene texture index, -1 = none
+    uint32_t primitive = 0;  // the scene primitive drawn (Scene::primitives index)
     DrawPush push{};
     scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
     bool caster = false;  // drawn into the depth shadow map

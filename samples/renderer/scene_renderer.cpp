@@ -7,6 +7,7 @@
 #include "main_pass.h"
 #include "pipelines.h"
 #include "scene_resources.h"
+#include "wind_stream.h"
 
 namespace canopy::render {
 
@@ -43,7 +44,7 @@ const char* termsName(Terms t) {
         default: return "complete";
     }
 }
-const char* modelName(Model m) { return m == Model::Paper ? "paper" : "transmittance"; }
+const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model::Stepped ? "stepped" : "transmittance"; }
 
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
                                                      const RenderSettings& settings, std::string* error) {
@@ -68,6 +69,8 @@ void SceneRenderer::build(const scene::Scene& scene) {
     lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, &created_);
     pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
+    wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
+    mainPass_->bindWindVertices(wind_->binding());
     readback_ = std::make_unique<Readback>(host_);
 }
 
@@ -80,6 +83,7 @@ bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) co
     frame->lightDirection = settings_.lightDirection;
     frame->lightColor = settings_.lightColor;
     frame->captureLightMap = settings_.captureLightMap;
+    frame->wind = settings_.windDesc;
     const glm::vec3* position = settings_.cameraPosition ? &*settings_.cameraPosition : nullptr;
     const glm::vec3* target = settings_.cameraTarget ? &*settings_.cameraTarget : nullptr;
     return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
@@ -135,8 +139,9 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
+        lights_->setWind(frame.wind);
         const LightFrame& light = lights_->beginFrame(frame.lightDirection, cascadeView(camera));
-        mainPass_->prepareFrame(camera, {light, frame.lightColor}, *lights_);
+        mainPass_->prepareFrame(camera, {light, frame.lightColor, wind_->frameBlock(frame.wind)}, *lights_);
         check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
         ++frames_;
         if (timing && frame.timed) *timing = readback_->readTiming();
@@ -155,6 +160,10 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
         return false;
     }
     return true;
+}
+
+bool SceneRenderer::updateBakedAmbient(const scene::Scene& scene) {
+    return resources_->updateBakedAmbient(scene, packed_, plan_.vertexStride);
 }
 
 FeatureReport SceneRenderer::featureReport() const {

@@ -34,8 +34,10 @@ struct FrameUniforms {
     glm::vec4 ambientColor;    // w: the receivers' transmittance constant
     glm::vec4 options;         // x PCF, y terms, z 0, w depth map rendered
     glm::vec4 canopy;          // x Canopy lighting, y model, z scene leaf transparency, w baked ambient
+    glm::vec4 windDirection;   // canopy_layouts.h WindFrame::direction (xyz world, w strength), zero without wind
+    glm::vec4 windPhases;      // WindFrame::phases
 };
-static_assert(sizeof(FrameUniforms) == 64 * 5 + 16 * 10);
+static_assert(sizeof(FrameUniforms) == 64 * 5 + 16 * 12);
 
 // The surface class as scene_common.glsl reads it from DrawPush::params.y.
 inline constexpr float kClassFoliage = 0.f, kClassOccluder = 1.f, kClassReceiver = 2.f;
@@ -69,11 +71,14 @@ inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1;
 // Descriptor sets: set 0 = the draw's base colour texture; set 1 = the frame (scene_frame.glsl).
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
 inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2, kBindingLightCascades = 3;
+// Set 1, binding 4: the wind weights, one canopy_layouts.h WindVertex per packed vertex (read by
+// gl_VertexIndex in scene_main.vert, in object space for instanced assets; one zero record without wind).
+inline constexpr uint32_t kBindingWindVertices = 4;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..8, in this order.
-inline constexpr uint32_t kMainVariantCount = 9;
-inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms", "model", "depth_map", "pcf",
-                                                                     "baked_ambient", "surface", "aovs", "cascades"};
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..9, in this order.
+inline constexpr uint32_t kMainVariantCount = 10;
+inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms",   "model",    "depth_map", "pcf",
+                                                                     "baked_ambient", "surface", "aovs", "cascades",  "wind"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
