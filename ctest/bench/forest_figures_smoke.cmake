@@ -1,15 +1,7 @@
 # forest_figures_smoke: canopy_forest_figures --quick under validation; checks the FORM of its lines
 # (never a timing value) and that the geometry bytes did not grow with the instance count.
-execute_process(COMMAND ${TOOL} --quick RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}")
-if(out MATCHES "CANOPY_NO_DEVICE")
-  message("CANOPY_NO_DEVICE")
-  return()
-endif()
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "canopy_forest_figures exited with ${rc}\n${err}")
-endif()
-set(num "[0-9]+\\.[0-9]+")
+include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
+canopy_smoke_run(${TOOL} --quick)
 foreach(pattern
     "forest_v_error scene=forest view=ground foliage_pixels=[1-9][0-9]* foliage_mae=${num} receiver_pixels=[1-9][0-9]* receiver_mae=${num} shadowed_receiver_pixels=[0-9]+ shadowed_receiver_mae=${num} near_foliage_pixels=[0-9]+ near_foliage_mae=${num} near_receiver_pixels=[0-9]+ near_receiver_mae=${num} near_shadowed_receiver_mae=${num} non_finite=0\n"
     "forest_v_error scene=tree view=above "
@@ -25,11 +17,7 @@ foreach(pattern
 endforeach()
 
 # --only bake (docs/bake.md: what one bake per tree asset loses), small: the form of its lines.
-execute_process(COMMAND ${TOOL} --only bake --leaves 300 --bake-face 256 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}")
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "canopy_forest_figures --only bake exited with ${rc}\n${err}")
-endif()
+canopy_smoke_run(${TOOL} --only bake --leaves 300 --bake-face 256)
 set(loss "leaves=[1-9][0-9]* loss=-?${num} median_drop=-?${num} p95_drop=-?${num} darker_10pct=${num} lighter_10pct=${num}\n")
 foreach(pattern
     "forest_bake stand=dense trees=16 spacing=3.0 leaves=[1-9][0-9]* whole_face=256 whole_texel=${num} leaf=${num} per_asset_face=[1-9][0-9]* "
