@@ -1,39 +1,20 @@
+// The light-map comparison of the instanced light-pass tests (light_map_compare.h).
 #include "light_map_compare.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
-#include "leaf_fixtures.h"
+#include "gpu_helpers.h"
 #include "test_host.h"
 
 namespace canopy::test {
 
-LightPassPtr makePass(Context* context, uint32_t size, uint32_t cascades, uint32_t maxInstances) {
-    InstancedLightPassDesc desc;
-    desc.width = desc.height = size;
-    desc.cascadeCount = cascades;
-    desc.maxInstances = maxInstances;
-    LightPass* pass = nullptr;
-    const Result r = createInstancedLightPass(context, desc, &pass);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return LightPassPtr(pass);
-}
+using reference::Transform34;
 
-LightPassFrame frameOf(glm::vec3 direction, const CascadeCamera* camera, const FoliageDraw* draws, uint32_t drawCount,
-                       const ImageState& consumer) {
-    LightPassFrame frame;
-    for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction[k];
-    frame.camera = camera;
-    frame.draws = draws;
-    frame.drawCount = drawCount;
-    frame.consumer = consumer;
-    return frame;
-}
-
-// Records the frame, submits, reads every layer back (RGBA floats per texel).
 std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFrame& frame) {
     host::VulkanHost* h = testHost();
     Result r = Result::VulkanError;
@@ -43,29 +24,17 @@ std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFram
 }
 
 std::vector<std::vector<float>> readLayers(const LightPass* pass) {
-    host::VulkanHost* h = testHost();
     const LightCascadesInfo info = lightCascadesInfo(pass);
     std::vector<std::vector<float>> layers;
-    for (uint32_t c = 0; c < info.cascadeCount; ++c) {
-        const std::vector<uint8_t> bytes = h->readImage(info.image, VK_FORMAT_R32G32B32A32_SFLOAT, info.extent, info.layout, c);
-        std::vector<float> texels(bytes.size() / 4);
-        std::memcpy(texels.data(), bytes.data(), bytes.size());
-        layers.push_back(std::move(texels));
-    }
+    for (uint32_t c = 0; c < info.cascadeCount; ++c) layers.push_back(readEncodedLayer(*testHost(), encodedMapOf(info), c));
     return layers;
 }
 
-void copyToHostBuffers(VkCommandBuffer cmd, VkBuffer staging, std::initializer_list<std::pair<VkBuffer, VkDeviceSize>> targets) {
-    VkDeviceSize offset = 0;
-    for (auto [buffer, size] : targets) {
-        const VkBufferCopy copy{offset, 0, size};
-        vkCmdCopyBuffer(cmd, staging, buffer, 1, &copy);
-        offset += size;
-    }
-    // canopy.h: the host's writes -> Canopy's vertex and index reads.
-    host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                        VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT,
-                        VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT);
+EncodingSlack slackOf(LightMapEncoding encoding) {
+    EncodingSlack slack;
+    if (encoding == LightMapEncoding::Rgba16f) slack = {std::ldexp(1.0, -10), std::ldexp(1.0, -25)};
+    if (encoding == LightMapEncoding::Rgba16Unorm || encoding == LightMapEncoding::Rg16UnormStencil) slack.depthAbsolute = 0.5 / 65535.0;
+    return slack;
 }
 
 double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
@@ -75,8 +44,12 @@ double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
     return glm::length(p - (a + s * ab));
 }
 
+// One layer against the reference at every texel centre, through the cascade's matrix in double
+// (LightCascade::worldToLightPrecise). `transparency` per leaf (empty: opaque). Excluded: centres
+// within the rasteriser's vertex snap (2^-subPixelPrecisionBits texel) of a projected edge, widened
+// by float rounding of light-clip coordinates of this magnitude.
 CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
-                          VkExtent2D extent, const std::vector<float>& texels) {
+                          VkExtent2D extent, const std::vector<float>& texels, const EncodingSlack& slack) {
     glm::dmat4 m;
     for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) m[c][r] = matrix[4 * c + r];
@@ -137,12 +110,29 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
                 continue;
             }
             ++stats.nonEmpty;
-            EXPECT_NEAR(t[0], zNear, nearTolerance) << "Zn at texel " << x << "," << y;
-            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance) << "Zf at texel " << x << "," << y;
+            EXPECT_NEAR(t[0], zNear, nearTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(zNear))
+                << "Zn at texel " << x << "," << y;
+            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(1.0 - zFar))
+                << "Zf at texel " << x << "," << y;
             EXPECT_NEAR(t[3], weight, 1e-6 * hits + 1e-6) << "weighted count at texel " << x << "," << y;
         }
     EXPECT_LE(stats.excluded, W * H / 20 + 2) << "too many texel centres near an edge to call the comparison exact";
     return stats;
+}
+
+void compareAllLayers(const LeafMesh& mesh, const std::vector<Transform34>& transforms, LightPass* pass,
+                      const std::vector<std::vector<float>>& layers, uint32_t minNonEmpty) {
+    const reference::InstancedScene scene(mesh.positions, mesh.indices, mesh.leafIds, transforms);
+    const LightCascadesInfo info = lightCascadesInfo(pass);
+    for (uint32_t c = 0; c < info.cascadeCount; ++c) {
+        SCOPED_TRACE(testing::Message() << "cascade " << c);
+        const CompareStats s = compareLayer(scene, mesh.transparency, info.cascades[c].worldToLightPrecise, info.extent, layers[c],
+                                            slackOf(info.encoding));
+        std::printf("cascade %u: texel %.4g, %u instances drawn in %u draws, %u texels compared, %u non-empty, %u excluded\n", c,
+                    double(info.cascades[c].texelSize), info.cascades[c].instancesDrawn, info.cascades[c].drawsRecorded, s.compared,
+                    s.nonEmpty, s.excluded);
+        EXPECT_GE(s.nonEmpty, minNonEmpty);
+    }
 }
 
 }  // namespace canopy::test

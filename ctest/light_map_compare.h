@@ -1,6 +1,9 @@
-// Light maps against the reference ray caster, texel by texel (test_forest_light, test_lod_light):
-// make an instanced pass, describe a frame, record it and read its layers back; compare one layer
-// with the instanced reference scene.
+// Every texel of an instanced light pass's layers against the independent CPU ray caster
+// (ctest/reference/instanced_scene.h), texel-exact as the forest tests define it: for every texel
+// centre a ray along the light, built from the cascade's matrix inverted in double, gives the nearest
+// and farthest leaf depth and the opacity-weighted count; texel centres within the rasteriser's vertex
+// snap of a projected edge (widened by float rounding) are excluded. Shared by test_forest_light and
+// test_wind (gtest assertions; not part of canopy_test_support, which the bench tools link).
 #pragma once
 
 #include <canopy/canopy.h>
@@ -8,8 +11,6 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
-#include <initializer_list>
-#include <utility>
 #include <vector>
 
 #include "instanced_scene.h"
@@ -17,37 +18,33 @@
 
 namespace canopy::test {
 
-// createInstancedLightPass with square layers (fails the current test on a refusal).
-LightPassPtr makePass(Context* context, uint32_t size, uint32_t cascades, uint32_t maxInstances);
-
-// A frame with the light travelling along `direction`, leaving the map ready for a copy (or `consumer`).
-inline constexpr ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                              VK_ACCESS_2_TRANSFER_READ_BIT};
-LightPassFrame frameOf(glm::vec3 direction, const CascadeCamera* camera, const FoliageDraw* draws, uint32_t drawCount,
-                       const ImageState& consumer = kTransferConsumer);
-
-// Records the frame, submits, reads every layer back (RGBA floats per texel).
+// Records `frame` (its consumer must be a transfer-source state), submits, reads every layer back
+// (RGBA floats per texel, decoded from the pass's encoding as test::readEncodedLayer does); readLayers
+// only reads.
 std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFrame& frame);
-// Every layer of the pass's map as it is now (after a completed record).
 std::vector<std::vector<float>> readLayers(const LightPass* pass);
 
-// The host's side of host-buffer geometry: copies consecutive ranges of `staging` (from offset 0)
-// into each (buffer, size), then the barrier canopy.h asks for before recordLightPassFrame reads them.
-void copyToHostBuffers(VkCommandBuffer cmd, VkBuffer staging, std::initializer_list<std::pair<VkBuffer, VkDeviceSize>> targets);
-
-// Distance from p to the segment ab.
 double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b);
 
 struct CompareStats {
     uint32_t compared = 0, excluded = 0, nonEmpty = 0;
 };
 
-// One layer against the reference at every texel centre, through the cascade's matrix in double
-// (LightCascade::worldToLightPrecise). `transparency` per leaf (empty: opaque; the expected count
-// weight of a leaf is 1 - transparency). Excluded: centres within the rasteriser's vertex snap
-// (2^-subPixelPrecisionBits texel) of a projected edge, widened by float rounding of light-clip
-// coordinates of this magnitude. Fails the current test (gtest) on every mismatch.
+// What an encoding adds to the comparison (as test_light_pass.cpp states them): RGBA16F depths one step
+// of the 10-bit mantissa (lavapipe truncates), the 16-bit UNORM depths half a step of 1/65535; counts
+// of opaque leaves are whole and exact in every encoding.
+struct EncodingSlack {
+    double depthRelative = 0.0, depthAbsolute = 0.0;
+};
+EncodingSlack slackOf(LightMapEncoding encoding);
+
+// One layer (RGBA floats per texel) against `scene` through `matrix` (column-major world -> light
+// clip, double). `transparency` per leaf id - 1 (empty: opaque); `slack` widens the depth tolerances.
 CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
-                          VkExtent2D extent, const std::vector<float>& texels);
+                          VkExtent2D extent, const std::vector<float>& texels, const EncodingSlack& slack = {});
+// Every layer of `pass` (read back into `layers`) against `mesh` placed by `transforms`, with the
+// slack of the pass's encoding; each layer must have at least `minNonEmpty` non-empty texels compared.
+void compareAllLayers(const LeafMesh& mesh, const std::vector<reference::Transform34>& transforms, LightPass* pass,
+                      const std::vector<std::vector<float>>& layers, uint32_t minNonEmpty = 1);
 
 }  // namespace canopy::test

@@ -22,7 +22,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "gpu_helpers.h"
@@ -33,11 +35,50 @@
 
 using namespace canopy;
 using reference::Transform34;
-using test::frameOf;
-using test::kTransferConsumer;
-using test::makePass;
 
 namespace {
+
+// ---- passes and frames as the tests make them ----
+const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
+                                   VK_ACCESS_2_TRANSFER_READ_BIT};
+
+// createInstancedLightPass with square layers (fails the current test on a refusal).
+test::LightPassPtr makePass(Context* context, uint32_t size, uint32_t cascades, uint32_t maxInstances) {
+    InstancedLightPassDesc desc;
+    desc.width = desc.height = size;
+    desc.cascadeCount = cascades;
+    desc.maxInstances = maxInstances;
+    LightPass* pass = nullptr;
+    const Result r = createInstancedLightPass(context, desc, &pass);
+    EXPECT_EQ(r, Result::Success) << resultString(r);
+    return test::LightPassPtr(pass);
+}
+
+// A frame with the light travelling along `direction`, leaving the map ready for a copy (or `consumer`).
+LightPassFrame frameOf(glm::vec3 direction, const CascadeCamera* camera, const FoliageDraw* draws, uint32_t drawCount,
+                       const ImageState& consumer = kTransferConsumer) {
+    LightPassFrame frame;
+    for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction[k];
+    frame.camera = camera;
+    frame.draws = draws;
+    frame.drawCount = drawCount;
+    frame.consumer = consumer;
+    return frame;
+}
+
+// The host's side of host-buffer geometry: copies consecutive ranges of `staging` (from offset 0)
+// into each (buffer, size), then the barrier canopy.h asks for before recordLightPassFrame reads them.
+void copyToHostBuffers(VkCommandBuffer cmd, VkBuffer staging, std::initializer_list<std::pair<VkBuffer, VkDeviceSize>> targets) {
+    VkDeviceSize offset = 0;
+    for (auto [buffer, size] : targets) {
+        const VkBufferCopy copy{offset, 0, size};
+        vkCmdCopyBuffer(cmd, staging, buffer, 1, &copy);
+        offset += size;
+    }
+    host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT,
+                        VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT);
+}
 
 const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                                  VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
@@ -489,7 +530,7 @@ TEST(LodLight, GrownLeavesFromHostBuffers) {
     }
     Result r = Result::VulkanError;
     ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) {
-        test::copyToHostBuffers(cmd, staging.buffer,
+        copyToHostBuffers(cmd, staging.buffer,
                                 {{positions.buffer, vertexBytes}, {leafCentres.buffer, vertexBytes}, {indices.buffer, indexBytes},
                                  {instances.buffer, VkDeviceSize(48 * transforms.size())}});
         r = recordLightPassFrame(pass.get(), cmd, frameOf(light, nullptr, &draw, 1));

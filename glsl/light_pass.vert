@@ -7,6 +7,7 @@
 // Everything a fragment needs that is constant per leaf travels flat, so the fragment stage does no
 // interpolation work for it.
 #include "canopy/canopy_layouts.h"
+#include "canopy_wind.glsl"
 
 layout(constant_id = kSpecUseAlphaMask) const bool kUseAlphaMask = false;
 // false when every leaf is opaque (docs/features.md): each leaf then weighs exactly 1 = 1 - 0, the
@@ -17,8 +18,11 @@ layout(constant_id = kSpecCountWeighting) const bool kCountWeighting = true;
 // whole map from gl_VertexIndex 0..2; the vertex inputs are not read.
 layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 
-// Level of detail (docs/lod.md): the mesh has a leaf-centre stream, and pc.detail.y grows each leaf
-// about its centre. false: the stream is not fetched.
+// true: the mesh has wind streams and the frame has wind: each vertex is posed in object space by
+// glsl/canopy_wind.glsl, the include the host's own shaders use (docs/wind.md). false: no wind code.
+layout(constant_id = kSpecWind) const bool kWind = false;
+// Level of detail (docs/lod.md): the mesh has a leaf-centre stream, and pc.maskCutoff.z grows each
+// leaf about its centre. false: the stream is not fetched.
 layout(constant_id = kSpecLeafGrowth) const bool kLeafGrowth = false;
 
 layout(location = kAttrPosition) in vec3 inPosition;
@@ -28,6 +32,8 @@ layout(location = kAttrOpacity) in float inOpacity;  // 1 - leaf transparency
 layout(location = kAttrInstanceRow0) in vec4 inInstanceRow0;  // object -> world (or -> light clip), row 0
 layout(location = kAttrInstanceRow1) in vec4 inInstanceRow1;
 layout(location = kAttrInstanceRow2) in vec4 inInstanceRow2;
+layout(location = kAttrWindPivot) in vec4 inWindPivot;      // canopy_layouts.h WindVertex
+layout(location = kAttrWindWeights) in vec4 inWindWeights;
 layout(location = kAttrLeafCentre) in vec3 inLeafCentre;  // object space
 
 layout(push_constant) uniform Push {
@@ -38,14 +44,6 @@ layout(location = 0) flat out float vOpacity;
 layout(location = 1) out vec2 vTexcoord;
 layout(location = 2) flat out uint vMaskLayer;
 
-// Object -> light clip: the instance's rows, then the push-constant matrix (the identity for CPU
-// instances, whose rows already end in light clip space).
-vec4 lightClip(vec3 objectPosition) {
-    const vec4 object = vec4(objectPosition, 1.0);
-    const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
-    return pc.worldToLight * vec4(world, 1.0);
-}
-
 void main() {
     if (kInitDraw) {
         const vec2 corner = vec2(float((gl_VertexIndex << 1) & 2), float(gl_VertexIndex & 2));  // (0,0) (2,0) (0,2)
@@ -55,13 +53,23 @@ void main() {
         vMaskLayer = kMaskNone;
         return;
     }
-    // Level of detail: the leaf grows about its centre, as the host grows it for shading, so a kept
-    // leaf drawn there lies exactly within its grown copy here (never behind itself; docs/lod.md).
-    // A growth of exactly 1 keeps the given position bit for bit (LOD at full detail = no LOD).
-    const float growth = pc.detail.y;
-    gl_Position = lightClip(kLeafGrowth && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition);
+    // Level of detail: the leaf grows about its centre (before the wind poses it), as the host grows it
+    // for shading, so a kept leaf drawn there lies exactly within its grown copy here (never behind
+    // itself; docs/lod.md). A growth of exactly 1 keeps the given position bit for bit (LOD at full
+    // detail = no LOD).
+    const float growth = pc.maskCutoff.z;
+    vec3 position = kLeafGrowth && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition;
+    if (kWind) {
+        // pc.windVector.xyz is in the rows' space (light_frame.cpp), so the object-space direction
+        // is transpose(object -> world) * the world wind for host and folded rows alike.
+        const vec3 direction = canopyWindObjectDirection(inInstanceRow0, inInstanceRow1, inInstanceRow2, pc.windVector.xyz);
+        position = canopyWindPose(position, inWindPivot, inWindWeights, direction, pc.windVector.w, pc.windPhases);
+    }
+    const vec4 object = vec4(position, 1.0);
+    const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
+    gl_Position = pc.worldToLight * vec4(world, 1.0);
     // The count weight of the draw: the kept leaves carry the dropped ones' opacity (x 1 is exact).
-    vOpacity = (kCountWeighting ? inOpacity : 1.0) * pc.detail.x;
+    vOpacity = (kCountWeighting ? inOpacity : 1.0) * pc.maskCutoff.y;
     // Without masks the two outputs are constants the compiler folds away.
     vTexcoord = kUseAlphaMask ? inTexcoord : vec2(0.0);
     vMaskLayer = kUseAlphaMask ? inMaskLayer : kMaskNone;

@@ -17,8 +17,10 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     vec4 ambientColor;    // rgb; w: Canopy receivers' transmittance constant log(a)/(1 - a), a = canopy.z
     vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: 0,
                           // w: 1 = the depth shadow map was rendered this frame (Canopy: occluders)
-    vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
+    vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance, 2 stepped),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
+    vec4 windDirection;   // canopy_layouts.h WindFrame: xyz the way the wind blows (world), w strength
+    vec4 windPhases;      // WindFrame::phases
 } frame;
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.
@@ -28,6 +30,11 @@ layout(set = 1, binding = 1) uniform sampler2DArrayShadow shadowMap;
 layout(set = 1, binding = 2) uniform sampler2DArray lightMap;
 layout(set = 1, binding = 3, std140) uniform LightCascades {
     CascadeShading lightCascades;
+};
+// The wind weights per packed vertex (RenderSettings::wind; one zero record without), in the
+// vertex's own space (object space for an instanced asset).
+layout(set = 1, binding = 4, std430) readonly buffer WindVertices {
+    vec4 windVertices[];  // 2 per vertex: canopy_layouts.h WindVertex pivot, weights
 };
 
 #endif

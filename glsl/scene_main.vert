@@ -2,10 +2,15 @@
 #extension GL_GOOGLE_include_directive : require
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
+#include "canopy_wind.glsl"
 
 // Shared with scene_main.frag: without baked ambient the two ambient inputs are never read (the
 // renderer packs a 32-byte vertex and aliases them onto the position; the driver drops the fetch).
 layout(constant_id = 5) const int kBakedAmbient = 0;
+// RenderSettings::wind: the vertex is posed by glsl/canopy_wind.glsl exactly as Canopy's light pass
+// poses it (in object space, the wind's direction turned into the instance's frame), so the leaves
+// drawn are the leaves shadowed.
+layout(constant_id = 9) const int kWind = 0;
 
 layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
@@ -29,12 +34,20 @@ layout(location = 2) out vec2 outTexcoord;
 layout(location = 3) out vec3 outAmbientFront;
 layout(location = 4) out vec3 outAmbientBack;
 
+vec3 posedPosition(vec3 position) {
+    if (kWind == 0) return position;
+    const vec3 direction = canopyWindObjectDirection(inRow0, inRow1, inRow2, frame.windDirection.xyz);
+    return canopyWindPose(position, windVertices[2 * gl_VertexIndex], windVertices[2 * gl_VertexIndex + 1], direction,
+                          frame.windDirection.w, frame.windPhases);
+}
+
 void main() {
-    // A kept leaf grows about its centre as Canopy's light pass grows it (glsl/light_pass.vert); a
-    // growth of 0 (static records) or 1 draws the position as given, bit for bit.
+    // Level of detail: a kept leaf grows about its centre as Canopy's light pass grows it
+    // (glsl/light_pass.vert), before the wind poses it; a growth of 0 (static records) or 1 draws the
+    // position as given, bit for bit.
     const float growth = inNormalRow0.w;
     const vec3 position = growth > 0.0 && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition;
-    const vec4 p = vec4(position, 1.0);
+    const vec4 p = vec4(posedPosition(position), 1.0);
     outWorldPosition = vec3(dot(inRow0, p), dot(inRow1, p), dot(inRow2, p));
     const vec3 n = vec3(dot(inNormalRow0.xyz, inNormal), dot(inNormalRow1.xyz, inNormal), dot(inNormalRow2.xyz, inNormal));
     // A flattened instance maps some normals to zero: keep the object's direction (never a NaN downstream).

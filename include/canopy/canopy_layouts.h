@@ -46,35 +46,50 @@ CANOPY_CONST(uint, kVertexBindingTexcoord, 1u)
 CANOPY_CONST(uint, kVertexBindingMaskLayer, 2u)
 CANOPY_CONST(uint, kVertexBindingOpacity, 3u)
 CANOPY_CONST(uint, kVertexBindingInstance, 4u)   // instance rate: the object -> world rows below
-CANOPY_CONST(uint, kVertexBindingLeafCentre, 5u) // level of detail: each vertex's leaf centre (leaves grow about it)
-CANOPY_CONST(uint, kLightPassVertexBindings, 6u)
+CANOPY_CONST(uint, kVertexBindingWindPivot, 5u)  // per vertex: WindVertex::pivot (glsl/canopy_wind.glsl)
+CANOPY_CONST(uint, kVertexBindingWindWeights, 6u)  // per vertex: WindVertex::weights
+CANOPY_CONST(uint, kVertexBindingLeafCentre, 7u) // level of detail: each vertex's leaf centre (leaves grow about it)
+CANOPY_CONST(uint, kLightPassVertexBindings, 8u)
 // Per instance, three vec4 rows of the 3x4 object -> world affine (R32G32B32A32_SFLOAT at 0, 16, 32).
 CANOPY_CONST(uint, kAttrInstanceRow0, 5u)
 CANOPY_CONST(uint, kAttrInstanceRow1, 6u)
 CANOPY_CONST(uint, kAttrInstanceRow2, 7u)
 CANOPY_CONST(uint, kInstanceStride, 48u)
+// Per vertex, the wind data of glsl/canopy_wind.glsl (WindVertex below), read only when kSpecWind is on.
+CANOPY_CONST(uint, kAttrWindPivot, 8u)
+CANOPY_CONST(uint, kAttrWindWeights, 9u)
 // Per vertex, the centre of its leaf in object space (R32G32B32_SFLOAT or as the host gives it):
 // read only by meshes made with FoliageMeshDesc::leafGrowth (kSpecLeafGrowth).
-CANOPY_CONST(uint, kAttrLeafCentre, 8u)
+CANOPY_CONST(uint, kAttrLeafCentre, 10u)
 // The pass's constant stream (stride 0) for absent host attributes and the single-tree identity instance:
-//   offset 0: identity rows (48 bytes), 48: texcoord (0, 0), 56: mask layer kMaskNone, 60: opacity 1.
-//   A mesh without leaf centres reads offset 0 as its (unused) leaf centre.
+//   offset 0: identity rows (48 bytes), 48: texcoord (0, 0), 56: mask layer kMaskNone, 60: opacity 1,
+//   64: a WindVertex of zeros (no wind: 32 bytes). A mesh without leaf centres reads offset 0 as its
+//   (unused) leaf centre.
 CANOPY_CONST(uint, kDefaultsOffsetTexcoord, 48u)
 CANOPY_CONST(uint, kDefaultsOffsetMaskLayer, 56u)
 CANOPY_CONST(uint, kDefaultsOffsetOpacity, 60u)
-CANOPY_CONST(uint, kDefaultsBytes, 64u)
+CANOPY_CONST(uint, kDefaultsOffsetWind, 64u)
+CANOPY_CONST(uint, kDefaultsBytes, 96u)
 
 // ---- ID cube encoding (R32_UINT) ----
 // id = (leafId << 1) | backFacing; 0 = no leaf (background or occluder).
 CANOPY_CONST(uint, kIdNoLeaf, 0u)
 CANOPY_CONST(uint, kCubeFaces, 6u)
 
-// ---- light map encoding (RGBA32F, one raster pass with blend ops) ----
-// colour blend op MIN on RG: R = z, G = 1 - z; B is not written (write mask R|G|A, stays at its
-// clear value 1: one channel less to blend, see docs/lighting.md);
-// alpha blend op ADD on A: the opacity-weighted leaf count. Clear = (1, 1, 1, 0): an empty texel
-// decodes to Zn = 1 > Zf = 0.
-// Decoded: Zn = R, Zf = 1 - G, count = A.
+// ---- light map encodings (LightMapEncoding; one raster pass with blend ops) ----
+// Rgba32f / Rgba16f / Rgba16Unorm: colour blend op MIN on RG: R = z, G = 1 - z; B is not written
+// (write mask R|G|A, stays at its clear value 1: one channel less to blend, see docs/lighting.md);
+// alpha blend op ADD on A: the opacity-weighted leaf count, divided by kLightMapUnormCountRange for
+// Rgba16Unorm (UNORM clamps at 1). Clear = (1, 1, 1, 0): an empty texel decodes to Zn = 1 > Zf = 0.
+// Rg32fStencil, Rg16UnormStencil: RG as above (clear (1, 1)); the stencil image counts the leaf
+// fragments (INCREMENT_AND_CLAMP from 0, at most 255).
+// Decoded: Zn = R, Zf = 1 - G, count = A x countScale (or stencil x countScale); LightMapInfo::countScale.
+CANOPY_CONST(uint, kLightMapRgba32f, 0u)
+CANOPY_CONST(uint, kLightMapRgba16f, 1u)
+CANOPY_CONST(uint, kLightMapRgba16Unorm, 2u)
+CANOPY_CONST(uint, kLightMapRg32fStencil, 3u)
+CANOPY_CONST(uint, kLightMapRg16UnormStencil, 4u)
+CANOPY_CONST(float, kLightMapUnormCountRange, 255.0)  // Rgba16Unorm: A = W / 255 (255 x 257 = 65535: whole weights exact)
 
 // ---- descriptor bindings (set 0) ----
 CANOPY_CONST(uint, kBindingAlphaMasks, 0u)     // sampler2DArray, bake + light pass fragment shaders
@@ -87,7 +102,9 @@ CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x 
 CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation along a row
 CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves by opacity (false: all opaque)
 CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that writes the empty texel over the whole map
-CANOPY_CONST(uint, kSpecLeafGrowth, 5u)        // bool: light pass reads the leaf-centre stream (leaves may grow, docs/lod.md)
+CANOPY_CONST(uint, kSpecWind, 5u)              // bool: light pass poses the vertices with glsl/canopy_wind.glsl
+CANOPY_CONST(uint, kSpecLightMapEncoding, 6u)  // uint: light pass encoding (kLightMapRgba32f ...)
+CANOPY_CONST(uint, kSpecLeafGrowth, 7u)        // bool: light pass reads the leaf-centre stream (leaves may grow, docs/lod.md)
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {
@@ -101,16 +118,53 @@ CANOPY_STRUCT(BakeCountPush) {
 
 CANOPY_STRUCT(LightPassPush) {
     mat4 worldToLight;    // world -> light clip: x,y in [-1,1], z in [0,1]
-    vec4 maskCutoff;      // x = alpha cutoff
-    vec4 detail;          // level of detail of the draw (docs/lod.md): x = count weight scale (multiplies each
-                          // leaf's opacity in A), y = leaf growth (each leaf scaled about its centre); (1, 1) = as given
+    // x = alpha cutoff; y, z = the draw's level of detail (docs/lod.md): y the count weight scale
+    // (multiplies each leaf's opacity in A), z the leaf growth (each leaf scaled about its centre);
+    // (1, 1) = the leaves as given
+    vec4 maskCutoff;
+    // Wind (kSpecWind): xyz = the wind direction in the space the instance rows map to (world for
+    // host transforms; L^-T w for rows folded with the cascade's linear part L), w = strength.
+    vec4 windVector;
+    vec4 windPhases;      // WindFrame::phases
 };
+
+// ---- wind (glsl/canopy_wind.glsl; the CPU twin is canopy/wind.h) ----
+// Per vertex, object space, computed from the tree by canopy::scene::computeWindWeights:
+//   pivot.xyz  where the vertex's leaf is attached (its pivot of flutter); the vertex itself off leaves
+//   pivot.w    leaf flutter weight (1 on leaves, 0 elsewhere)
+//   weights.x  trunk bend reach, object units: h^2 / H (h the height above the root, H the tree's height)
+//   weights.y  branch sway reach, object units: the distance from the trunk axis
+//   weights.z  branch phase, weights.w leaf phase (cycles, [0, 1))
+CANOPY_STRUCT(WindVertex) {
+    vec4 pivot;
+    vec4 weights;
+};
+// Per frame (canopy::wind::frameBlock from a canopy::WindDesc, computed in double on the CPU):
+//   direction.xyz  the way the wind blows (world, unit, horizontal); direction.w the strength with
+//                  the gust of this instant applied, clamped to [0, kWindMaxStrength]
+//   phases         x trunk, y branch, z leaf flutter, w gust: fract(frequency * time), each in [0, 1)
+CANOPY_STRUCT(WindFrame) {
+    vec4 direction;
+    vec4 phases;
+};
+// The model's constants (what strength 1 means): at strength s the trunk leans s * (lean +- sway) *
+// weights.x, a branch sways s * branchSway * weights.y along (along * wind + up * Y), a leaf turns by
+// s * leafAngle radians about the horizontal axis across the wind. s is clamped to kWindMaxStrength, so
+// every displacement is bounded whatever the strength given.
+CANOPY_CONST(float, kWindTrunkLean, 0.03f)
+CANOPY_CONST(float, kWindTrunkSway, 0.02f)
+CANOPY_CONST(float, kWindBranchSway, 0.04f)
+CANOPY_CONST(float, kWindBranchAlong, 0.6f)
+CANOPY_CONST(float, kWindBranchUp, 0.8f)
+CANOPY_CONST(float, kWindLeafAngle, 0.3f)
+CANOPY_CONST(float, kWindMaxStrength, 4.0f)
 
 // ---- cascaded light maps, for shading (glsl/canopy_cascades.glsl; canopy::CascadeShadingBlock) ----
 CANOPY_CONST(uint, kMaxLightCascades, 4u)
 CANOPY_STRUCT(CascadeShading) {
     mat4 worldToLight[4];  // kMaxLightCascades; world -> light clip of each layer
     vec4 selection;        // x = cascade count, y = blend band, z = window margin (clip units), w = 0
+    vec4 decode;           // x = countScale, y = the encoding (kLightMapRgba32f ...), z = w = 0
 };
 
 #ifdef __cplusplus
@@ -128,8 +182,10 @@ static_assert(offsetof(PackedVertex, leafId) == kOffsetLeafId);
 static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
 static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
-static_assert(sizeof(LightPassPush) == 96);
-static_assert(sizeof(CascadeShading) == 4 * 64 + 16);
+static_assert(sizeof(LightPassPush) == 112);
+static_assert(sizeof(WindVertex) == 32);
+static_assert(sizeof(WindFrame) == 32);
+static_assert(sizeof(CascadeShading) == 4 * 64 + 2 * 16);
 }  // namespace canopy::layout
 #endif
 #undef CANOPY_CONST

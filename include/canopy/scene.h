@@ -211,6 +211,7 @@ std::string noFoliageMessage(const Scene& scene);
 // Owns the arrays a GeometryDesc / AlphaMaskDesc points into.
 struct CanopyGeometry {
     std::vector<float> positions, texcoords, leafTransparency;
+    std::vector<float> wind;   // 8 floats per vertex (WindVertex) when attachWind filled it (canopy/scene_wind.h)
     std::vector<uint32_t> leafIds, maskLayers, indices;
     std::vector<uint8_t> maskAlpha;
     uint32_t maskWidth = 0, maskHeight = 0, maskLayersCount = 0;
@@ -231,12 +232,14 @@ CanopyGeometry buildCanopyGeometry(const Scene& scene, bool includeOccluders, ui
 // Primitives: "trunk" (Occluder: trunk + branches, closed tapered cylinders), "leaves" (Foliage:
 // one quad per leaf, 4 vertices, triangles 2i and 2i+1 are leaf i+1), "ground" (Receiver, when
 // `ground`). Leaf centres lie inside the crown ellipsoid centred at (0, 0.65 height, 0) with radii
-// (crownRadius, 0.35 height, crownRadius); corners within leafSize of it. Deterministic per seed.
+// (crownRadius, crownHalfHeight, crownRadius), crownHalfHeight 0 meaning 0.35 height (the default
+// tree's near-ball); corners within leafSize of it. Deterministic per seed.
 struct ProceduralTreeParams {
     uint32_t seed = 1;
     uint32_t leafCount = 4000;         // 1 .. 1,000,000+
     float height = 6.f;                // metres, ground at y = 0, +Y up
     float crownRadius = 2.2f;
+    float crownHalfHeight = 0.f;       // vertical half-axis of the crown; 0 = 0.35 height (flat / tall crowns)
     float leafSize = 0.18f;            // quad edge
     uint32_t branchCount = 9;
     bool ground = true;                // add a receiver ground plane

@@ -6,16 +6,21 @@
 // HostBuffers: the host's buffers are validated by their description only (Canopy cannot read
 // them) and bound in place at every draw; each stream has its own buffer, offset, stride and
 // format. An absent attribute reads the pass's constant stream (stride 0): texcoord (0, 0), no mask,
-// opacity 1. The formats are pipeline state, so each format tuple gets its own pipeline
+// opacity 1, no wind. The formats are pipeline state, so each format tuple gets its own pipeline
 // (light_pass.cpp keeps a small cache keyed by MeshVertexFormat).
 // Level of detail (docs/lod.md): a mesh made with leafGrowth has a fifth stream, each vertex's leaf
 // centre, about which a draw's FoliageDraw::leafGrowth scales the leaf (CpuArrays: computed here as
 // the mean of the vertices carrying the leaf id; HostBuffers: the host's stream).
+// Wind: CpuArrays with GeometryDesc::wind keep the WindVertex records after the packed vertices (two
+// more streams of the same buffer); host meshes may give windPivot/windWeights streams. The wind
+// specialisation is chosen per draw: on only when the mesh has wind streams AND the frame has wind.
 #include <canopy/canopy_layouts.h>
+#include <canopy/wind.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <new>
 #include <vector>
 
@@ -38,6 +43,8 @@ constexpr FormatInfo kTexcoordFormats[] = {
     {VK_FORMAT_R32G32_SFLOAT, 8, 4}, {VK_FORMAT_R16G16_SFLOAT, 4, 2}, {VK_FORMAT_R16G16_UNORM, 4, 2}};
 constexpr FormatInfo kMaskLayerFormats[] = {{VK_FORMAT_R32_UINT, 4, 4}, {VK_FORMAT_R16_UINT, 2, 2}, {VK_FORMAT_R8_UINT, 1, 1}};
 constexpr FormatInfo kOpacityFormats[] = {{VK_FORMAT_R32_SFLOAT, 4, 4}, {VK_FORMAT_R16_SFLOAT, 2, 2}, {VK_FORMAT_R8_UNORM, 1, 1}};
+constexpr FormatInfo kLeafIdFormats[] = {{VK_FORMAT_R32_UINT, 4, 4}, {VK_FORMAT_R16_UINT, 2, 2}};
+constexpr FormatInfo kWindFormats[] = {{VK_FORMAT_R32G32B32A32_SFLOAT, 16, 4}, {VK_FORMAT_R16G16B16A16_SFLOAT, 8, 2}};
 
 template <size_t N>
 const FormatInfo* findFormat(const FormatInfo (&list)[N], VkFormat format) {
@@ -76,16 +83,31 @@ bool finiteBox(const float lo[3], const float hi[3]) {
     return true;
 }
 
-Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, const char* owner) {
+}  // namespace
+
+Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, const char* owner, bool bake) noexcept {
     Result r = checkAttribute(context, owner, "position", g.position, kPositionFormats, true);
     if (r == Result::Success) r = checkAttribute(context, owner, "texcoord", g.texcoord, kTexcoordFormats, false);
     if (r == Result::Success) r = checkAttribute(context, owner, "maskLayer", g.maskLayer, kMaskLayerFormats, false);
-    if (r == Result::Success) r = checkAttribute(context, owner, "opacity", g.opacity, kOpacityFormats, false);
-    if (r == Result::Success) r = checkAttribute(context, owner, "leafCentre", g.leafCentre, kPositionFormats, false);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "opacity", g.opacity, kOpacityFormats, false);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "leafCentre", g.leafCentre, kPositionFormats, false);
+    if (r == Result::Success && bake) r = checkAttribute(context, owner, "leafId", g.leafId, kLeafIdFormats, true);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "windPivot", g.windPivot, kWindFormats, false);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "windWeights", g.windWeights, kWindFormats, false);
     if (r != Result::Success) return r;
-    if (g.leafCentre.buffer && !(std::isfinite(g.leafRadius) && g.leafRadius > 0.f)) {
+    if (!bake && g.leafCentre.buffer && !(std::isfinite(g.leafRadius) && g.leafRadius > 0.f)) {
         context->message(MessageSeverity::Error,
                          "%s: buffers.leafRadius must be finite and > 0 with buffers.leafCentre (it bounds grown leaves)", owner);
+        return Result::InvalidArgument;
+    }
+    if (!bake && (g.windPivot.buffer != VK_NULL_HANDLE) != (g.windWeights.buffer != VK_NULL_HANDLE)) {
+        context->message(MessageSeverity::Error, "%s: buffers.windPivot and buffers.windWeights are given together or not at all",
+                         owner);
+        return Result::InvalidArgument;
+    }
+    if (bake && (g.leafCount == 0 || g.leafCount >= (1u << 31))) {
+        context->message(MessageSeverity::Error, "%s: buffers.leafCount %u must be in 1..2^31 - 1 (the leaf ids the bake counts)",
+                         owner, g.leafCount);
         return Result::InvalidArgument;
     }
     if (g.maskLayer.buffer && !g.texcoord.buffer) {
@@ -113,6 +135,8 @@ Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, cons
     return Result::Success;
 }
 
+namespace {
+
 Result checkDesc(const Context* context, const FoliageMeshDesc& desc, const char* owner) {
     if (desc.source != GeometrySource::CpuArrays && desc.source != GeometrySource::HostBuffers) {
         context->message(MessageSeverity::Error, "%s: source %u is not a GeometrySource value", owner, uint32_t(desc.source));
@@ -126,7 +150,7 @@ Result checkDesc(const Context* context, const FoliageMeshDesc& desc, const char
         context->message(MessageSeverity::Error, "%s: leafGrowth with HostBuffers needs buffers.leafCentre (the leaf centres)", owner);
         return Result::InvalidArgument;
     }
-    return desc.source == GeometrySource::HostBuffers ? checkHostGeometry(context, desc.buffers, owner) : Result::Success;
+    return desc.source == GeometrySource::HostBuffers ? checkHostGeometry(context, desc.buffers, owner, false) : Result::Success;
 }
 
 // True when some leaf drawn has transparency > 0 (its count weight differs from 1).
@@ -178,10 +202,44 @@ Result createLeafCentres(FoliageMesh* mesh, const GeometryDesc& g) {
     return Result::Success;
 }
 
+// The mean of 1 - transparency over the leaves (1 without transparencies): the weight a stencil-
+// counted leaf stands for (LightMapEncoding::Rg32fStencil, Rg16UnormStencil).
+float meanOpacity(const GeometryDesc& geometry) {
+    if (!geometry.leafTransparency || geometry.leafCount == 0) return 1.f;
+    double sum = 0.0;
+    for (uint32_t i = 0; i < geometry.leafCount; ++i) sum += 1.0 - std::clamp(double(geometry.leafTransparency[i]), 0.0, 1.0);
+    return float(sum / double(geometry.leafCount));
+}
+
+// Fills the outline (LightMapFit::Foliage) from the triangles the light pass draws (every vertex a
+// leaf, as geometry_upload keeps them; the geometry is already validated).
+void buildOutline(const GeometryDesc& g, const float boundsMin[3], const float boundsMax[3], FoliageOutline* o) {
+    for (int k = 0; k < 3; ++k) {
+        o->origin[k] = boundsMin[k];
+        // The cell reaches a hair past the bounds so the last vertex falls inside the last cell.
+        o->cell[k] = std::max((double(boundsMax[k]) - boundsMin[k]) * (1.0 + 1e-9) / kOutlineGrid, 1e-30);
+    }
+    std::fill(std::begin(o->xMin), std::end(o->xMin), INFINITY);
+    std::fill(std::begin(o->xMax), std::end(o->xMax), -INFINITY);
+    auto cellOf = [&](double v, int axis) {
+        return uint32_t(std::clamp((v - o->origin[axis]) / o->cell[axis], 0.0, double(kOutlineGrid - 1)));
+    };
+    for (uint32_t t = 0; t + 2 < g.indexCount; t += 3) {
+        if (g.leafIds[g.indices[t]] == 0 || g.leafIds[g.indices[t + 1]] == 0 || g.leafIds[g.indices[t + 2]] == 0) continue;
+        for (int k = 0; k < 3; ++k) {
+            const float* p = g.positions + 3 * g.indices[t + k];
+            const uint32_t column = cellOf(p[2], 2) * kOutlineGrid + cellOf(p[1], 1);
+            o->xMin[column] = std::min(o->xMin[column], p[0]);
+            o->xMax[column] = std::max(o->xMax[column], p[0]);
+        }
+    }
+}
+
 void destroyMesh(FoliageMesh* mesh) {
     const Context* context = mesh->context;
     destroyBuffer(context, &mesh->leafCentres);
     destroyBuffer(context, &mesh->leafCentreStaging);
+    if (mesh->outline) hostDelete(context, mesh->outline);
     if (mesh->descriptorPool) context->vk.vkDestroyDescriptorPool(context->device(), mesh->descriptorPool, context->allocator());
     if (mesh->setLayout) context->vk.vkDestroyDescriptorSetLayout(context->device(), mesh->setLayout, context->allocator());
     destroyGeometryBuffers(context, &mesh->buffers);
@@ -249,8 +307,20 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         mesh->format.leafGrowth = desc.leafGrowth;
         if (r == Result::Success && desc.leafGrowth) r = createLeafCentres(mesh, desc.arrays);
         mesh->indexCount = mesh->buffers.indexCount;
+        mesh->hasWind = mesh->buffers.hasWind;
+        mesh->windReach = mesh->buffers.windReach;
         std::memcpy(mesh->boundsMin, mesh->buffers.boundsMin, sizeof mesh->boundsMin);
         std::memcpy(mesh->boundsMax, mesh->buffers.boundsMax, sizeof mesh->boundsMax);
+        mesh->meanOpacity = meanOpacity(desc.arrays);
+        if (r == Result::Success) {
+            mesh->outline = hostNew<FoliageOutline>(context);
+            if (!mesh->outline) {
+                context->message(MessageSeverity::Error, "%s: out of host memory for the foliage outline", owner);
+                r = Result::OutOfHostMemory;
+            } else {
+                buildOutline(desc.arrays, mesh->boundsMin, mesh->boundsMax, mesh->outline);
+            }
+        }
     } else {
         const HostGeometryDesc& g = desc.buffers;
         r = createMaskBuffers(context, desc.masks, owner, &mesh->buffers);
@@ -262,8 +332,11 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         if (g.leafCentre.buffer) mesh->format.leafCentre = g.leafCentre.format;
         mesh->format.leafGrowth = g.leafCentre.buffer != VK_NULL_HANDLE;
         mesh->leafRadius = g.leafCentre.buffer ? g.leafRadius : 0.f;
+        if (g.windPivot.buffer) mesh->format.windPivot = g.windPivot.format, mesh->format.windWeights = g.windWeights.format;
+        mesh->hasWind = g.windPivot.buffer != VK_NULL_HANDLE;
         mesh->format.alphaMasks = mesh->buffers.hasMasks && g.maskLayer.buffer;
         mesh->format.countWeighting = desc.forceCountWeighting || g.opacity.buffer;
+        mesh->meanOpacityKnown = g.opacity.buffer == VK_NULL_HANDLE;
         mesh->indexCount = g.indexCount;
         mesh->indexType = g.indexType;
         std::memcpy(mesh->boundsMin, g.boundsMin, sizeof mesh->boundsMin);
@@ -291,9 +364,26 @@ void destroyFoliageMesh(FoliageMesh* mesh) noexcept {
     if (mesh) destroyMesh(mesh);
 }
 
+MeshVertexFormat drawFormat(const FoliageMesh* mesh, const WindDesc* wind) noexcept {
+    MeshVertexFormat format = mesh->format;
+    format.wind = mesh->hasWind && wind != nullptr;
+    return format;
+}
+
+float windGrowth(const FoliageMesh* mesh, const WindDesc* wind) noexcept {
+    return mesh->hasWind && wind ? mesh->windReach * wind::peakStrength(*wind) : 0.f;
+}
+
+void meshBounds(const FoliageMesh* mesh, const WindDesc* wind, float lo[3], float hi[3]) noexcept {
+    const float grow = windGrowth(mesh, wind);
+    for (int k = 0; k < 3; ++k) lo[k] = mesh->boundsMin[k] - grow, hi[k] = mesh->boundsMax[k] + grow;
+}
+
 void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
                           VkVertexInputAttributeDescription* attributes) noexcept {
     // Strides are dynamic (VK_DYNAMIC_STATE_VERTEX_INPUT_BINDING_STRIDE): the values here are ignored.
+    // The wind inputs are described for every pipeline (declared by the one shader, unused when
+    // kSpecWind is off), as the opacity is.
     for (uint32_t b = 0; b < layout::kLightPassVertexBindings; ++b)
         bindings[b] = {b, 0, b == layout::kVertexBindingInstance ? VK_VERTEX_INPUT_RATE_INSTANCE : VK_VERTEX_INPUT_RATE_VERTEX};
     // The leaf id is not read by this pass. The opacity stays described even for opaque foliage:
@@ -308,7 +398,9 @@ void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDe
         attributes[4 + row] = {layout::kAttrInstanceRow0 + row, layout::kVertexBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
                                16 * row};
     // Described for every mesh, as the opacity (kSpecLeafGrowth = false leaves it unread).
-    attributes[7] = {layout::kAttrLeafCentre, layout::kVertexBindingLeafCentre, format.leafCentre, 0};
+    attributes[7] = {layout::kAttrWindPivot, layout::kVertexBindingWindPivot, format.windPivot, 0};
+    attributes[8] = {layout::kAttrWindWeights, layout::kVertexBindingWindWeights, format.windWeights, 0};
+    attributes[9] = {layout::kAttrLeafCentre, layout::kVertexBindingLeafCentre, format.leafCentre, 0};
 }
 
 void recordFoliageMeshUpload(const Context* context, VkCommandBuffer cmd, FoliageMesh* mesh) noexcept {
@@ -332,6 +424,12 @@ void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageM
     buffers[layout::kVertexBindingLeafCentre] = defaults;
     offsets[layout::kVertexBindingLeafCentre] = 0;
     strides[layout::kVertexBindingLeafCentre] = 0;
+    const uint32_t windBindings[2] = {layout::kVertexBindingWindPivot, layout::kVertexBindingWindWeights};
+    for (int w = 0; w < 2; ++w) {  // no wind: the zero record of the constant stream
+        buffers[windBindings[w]] = defaults;
+        offsets[windBindings[w]] = layout::kDefaultsOffsetWind + 16 * w;
+        strides[windBindings[w]] = 0;
+    }
     if (mesh->source == GeometrySource::CpuArrays) {
         const VkDeviceSize packed[4] = {layout::kOffsetPosition, layout::kOffsetTexcoord, layout::kOffsetMaskLayer,
                                         layout::kOffsetOpacity};
@@ -343,6 +441,11 @@ void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageM
         if (mesh->leafCentres.buffer) {
             buffers[layout::kVertexBindingLeafCentre] = mesh->leafCentres.buffer;
             strides[layout::kVertexBindingLeafCentre] = 3 * sizeof(float);
+        }
+        for (int w = 0; w < 2 && mesh->hasWind; ++w) {
+            buffers[windBindings[w]] = mesh->buffers.vertices.buffer;
+            offsets[windBindings[w]] = mesh->buffers.windOffset + 16 * w;
+            strides[windBindings[w]] = sizeof(layout::WindVertex);
         }
     } else {
         if (mesh->host.leafCentre.buffer) {
@@ -359,6 +462,12 @@ void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageM
             buffers[s] = present ? streams[s]->buffer : defaults;
             offsets[s] = present ? streams[s]->offset : fallback[s];
             strides[s] = present ? streams[s]->stride : 0;
+        }
+        const HostVertexAttribute* wind[2] = {&mesh->host.windPivot, &mesh->host.windWeights};
+        for (int w = 0; w < 2 && mesh->hasWind; ++w) {
+            buffers[windBindings[w]] = wind[w]->buffer;
+            offsets[windBindings[w]] = wind[w]->offset;
+            strides[windBindings[w]] = wind[w]->stride;
         }
     }
     buffers[layout::kVertexBindingInstance] = instances;

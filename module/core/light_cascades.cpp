@@ -67,6 +67,45 @@ LightBox lightBoxOfInstance(const LightBasis& basis, const float boundsMin[3], c
     return boxOfCorners(basis, corners);
 }
 
+LightBox lightBoxOfOutline(const LightBasis& basis, const FoliageOutline& o, const float* transform, double grow) noexcept {
+    // Each light axis as a linear function of object coordinates: coefficient[j] . p + offset[j].
+    const glm::dvec3 axes[3] = {basis.x, basis.y, basis.z};
+    glm::dvec3 coefficient[3];
+    double offset[3];
+    for (int j = 0; j < 3; ++j) {
+        if (!transform) {
+            coefficient[j] = axes[j];
+            offset[j] = 0.0;
+            continue;
+        }
+        // world = rows * p + t, so axis . world = (rows^T axis) . p + axis . t.
+        for (int k = 0; k < 3; ++k)
+            coefficient[j][k] = axes[j].x * transform[k] + axes[j].y * transform[4 + k] + axes[j].z * transform[8 + k];
+        offset[j] = axes[j].x * transform[3] + axes[j].y * transform[7] + axes[j].z * transform[11];
+    }
+    LightBox box;
+    for (uint32_t k = 0; k < kOutlineGrid; ++k)
+        for (uint32_t i = 0; i < kOutlineGrid; ++i) {
+            const uint32_t column = k * kOutlineGrid + i;
+            if (!(o.xMin[column] <= o.xMax[column])) continue;  // empty
+            const double y0 = o.origin[1] + o.cell[1] * i, z0 = o.origin[2] + o.cell[2] * k;
+            const double lo[3] = {o.xMin[column] - grow, y0 - grow, z0 - grow};
+            const double hi[3] = {o.xMax[column] + grow, y0 + o.cell[1] + grow, z0 + o.cell[2] + grow};
+            // A linear function over a box: its least and greatest values at the corners, axis by axis.
+            for (int j = 0; j < 3; ++j) {
+                double least = offset[j], greatest = offset[j];
+                for (int a = 0; a < 3; ++a) {
+                    const double u = coefficient[j][a] * lo[a], v = coefficient[j][a] * hi[a];
+                    least += std::min(u, v);
+                    greatest += std::max(u, v);
+                }
+                box.lo[j] = std::min(box.lo[j], least);
+                box.hi[j] = std::max(box.hi[j], greatest);
+            }
+        }
+    return box;
+}
+
 static LightWindow snappedWindowWithFloor(double loX, double loY, double spanX, double spanY, double floorSize,
                                           uint32_t width, uint32_t height) {
     // Width-4 texels hold the span (plus a relative hair for rounding), so after snapping the origin

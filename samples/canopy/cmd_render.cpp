@@ -15,10 +15,12 @@
 #include <vector>
 
 #include "commands.h"
+#include "forest_options.h"
 #include "image_io.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
+#include "wind_options.h"
 
 namespace {
 
@@ -27,7 +29,7 @@ struct RenderOptions {
     std::string output;
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
-    std::string lighting = "canopy", terms = "complete", model = "transmittance";
+    std::string lighting = "canopy", terms = "complete", model = "stepped";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     bool noPcf = false;
     uint32_t bakeResolution = 256;
@@ -42,14 +44,15 @@ struct RenderOptions {
     bool forceAllPaths = false;
     uint32_t leaves = 4000, seed = 1;
     bool noGround = false;
-    uint32_t forest = 0, forestAssets = 3;
-    float forestSpacing = 6.f;
+    canopy::runner::ForestOptions forest;
     std::string lod = "off", lodLight = "shading";
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
     uint32_t lodLevelsPerOctave = 4;
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false;
+    canopy::runner::WindOptions wind;
+    std::string savePosed;
 };
 
 // "x,y,z" -> vec3; false with a message naming the option when malformed or not finite.
@@ -83,6 +86,12 @@ int fail(const std::string& message) {
 
 using namespace canopy;
 
+// --model's value (CLI11 has checked it is one of the three).
+render::Model modelFromName(const std::string& name) {
+    if (name == "transmittance") return render::Model::Transmittance;
+    return name == "stepped" ? render::Model::Stepped : render::Model::Paper;
+}
+
 // Every check of the output paths before any work, so bad input never leaves an output file.
 bool checkOutputs(const RenderOptions& o, std::string* error) {
     const std::string ext = image::extensionOf(o.output);
@@ -105,6 +114,7 @@ bool checkOutputs(const RenderOptions& o, std::string* error) {
             *error = "--aov " + o.aovPath + ": the same file as -o";
         if (!error->empty()) return false;
     }
+    if (!canopy::runner::checkPosedPath(o.savePosed, error)) return false;
     if (o.dumpLightMap.empty()) return true;
     if (o.lighting != "canopy")
         *error = "--dump-light-map " + o.dumpLightMap + ": needs --lighting canopy (the baseline has no light map)";
@@ -163,7 +173,7 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
                       : o.terms == "ambient" ? render::Terms::Ambient
                       : o.terms == "direct"  ? render::Terms::Direct
                                              : render::Terms::Complete;
-    settings->model = o.model == "transmittance" ? render::Model::Transmittance : render::Model::Paper;
+    settings->model = modelFromName(o.model);
     settings->lightMapSize = o.lightMapSize;
     settings->shadowMapSize = o.shadowMapSize;
     settings->pcf = !o.noPcf;
@@ -173,30 +183,20 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
     settings->reuseLightMap = o.reuseLightMap;
     settings->forceAllPaths = o.forceAllPaths;
     settings->aovs = !o.aovPath.empty();
+    settings->wind = o.wind.enabled();
+    if (!runner::windFromOptions(o.wind, &settings->windDesc, error)) return false;
     return lodSettingsFrom(o, settings, error);
 }
 
 bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
-    if (o.forest > 0) {
-        if (!o.scenePath.empty()) return (*error = "--forest builds the embedded forest: give no SCENE with it"), false;
-        if (!(o.forestSpacing > 0.f) || !std::isfinite(o.forestSpacing))
-            return (*error = "--forest-spacing must be a finite distance > 0"), false;
-        scene::ProceduralForestParams params;
-        params.treeCount = o.forest;
-        params.assets = o.forestAssets;
-        params.spacing = o.forestSpacing;
-        params.seed = o.seed;
-        params.tree.leafCount = o.leaves;
-        params.ground = !o.noGround;
-        *scene = scene::makeProceduralForest(params);
-        return true;
-    }
+    if (!runner::checkForestOptions(o.forest, !o.scenePath.empty(), error)) return false;
     if (o.scenePath.empty()) {
         scene::ProceduralTreeParams params;
         params.leafCount = o.leaves;
         params.seed = o.seed;
         params.ground = !o.noGround;
-        *scene = scene::makeProceduralTree(params);
+        *scene = o.forest.trees > 0 ? scene::makeProceduralForest(runner::forestParams(o.forest, params))
+                                    : scene::makeProceduralTree(params);
         return true;
     }
     if (!std::filesystem::exists(o.scenePath)) return (*error = o.scenePath + ": no such file"), false;
@@ -442,6 +442,7 @@ int runRender(const RenderOptions& o) {
         return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
     if (!writeOutputs(o, rendered, &error)) return fail(error);
     if (!o.aovPath.empty() && !writeAovs(o.aovPath, scene, settings, rendered, &error)) return fail(error);
+    if (!o.savePosed.empty() && !runner::savePosedScene(scene, settings.windDesc, o.savePosed, &error)) return fail(error);
     printSummary(o, *host, settings, sceneLabel, rendered);
     return 0;
 }
@@ -472,8 +473,9 @@ void addRenderCommand(CLI::App& app) {
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
     cmd->add_option("--model", options->model,
-                    "Canopy leaf attenuation: transmittance (default, monotone variant) or paper (Eq. 4 as written)")
-        ->check(CLI::IsMember({"paper", "transmittance"}))->capture_default_str();
+                    "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
+                    "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")
+        ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_option("--shadow-map-size", options->shadowMapSize, "Baseline shadow map size N (NxN, 16..8192)")
@@ -507,14 +509,7 @@ void addRenderCommand(CLI::App& app) {
         ->check(CLI::Range(1u, 2000000u))->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
     cmd->add_flag("--no-ground", options->noGround, "Embedded tree or forest: leave out the ground plane");
-    cmd->add_option("--forest", options->forest,
-                    "Render the embedded forest of K trees (a few procedural tree assets with varied seeds, each drawn "
-                    "instanced with its own yaw and scale) on a ground, instead of one tree (1..100000)")
-        ->check(CLI::Range(1u, 100000u));
-    cmd->add_option("--forest-spacing", options->forestSpacing, "Embedded forest: metres between the trees' grid cells")
-        ->capture_default_str();
-    cmd->add_option("--forest-assets", options->forestAssets, "Embedded forest: distinct tree assets (1..16)")
-        ->check(CLI::Range(1u, 16u))->capture_default_str();
+    canopy::runner::addForestOptions(cmd, &options->forest, "rendered");
     cmd->add_option("--lod", options->lod,
                     "Foliage level of detail for the tree assets drawn instanced (docs/lod.md): on drops each instance's "
                     "leaves with its projected leaf size, in the light pass and in shading; off draws every leaf")
@@ -535,6 +530,9 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");
     cmd->add_option("--receiver", options->receiver, "glTF: force names containing NAME to receiver (repeatable)");
     cmd->add_option("--device", options->device, "Vulkan device: index or name substring (default: first GPU, else CPU)");
+    canopy::runner::addWindOptions(cmd, &options->wind);
+    cmd->add_option("--save-posed", options->savePosed,
+                    "Write the scene as posed by the wind at --time (the light map's geometry) to POSED.glb, for any ray caster");
     cmd->add_flag("--validation", options->validation,
                   "Enable VK_LAYER_KHRONOS_validation; any validation error fails the run");
     cmd->callback([options] { canopy::runner::setExitCode(runRender(*options)); });

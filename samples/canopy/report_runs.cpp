@@ -250,6 +250,9 @@ Sweep makeSweep(bool quick) {
     s.forestFigures = pick(Args{}, Args{"--quick"});
     s.forestTime = pick(Args{"--instances", "100,1000,10000", "--leaves", "2000", "--map", "1024", "--reps", "5", "--warmup", "1"},
                         Args{"--instances", "100,10000", "--leaves", "20", "--map", "64", "--reps", "1", "--warmup", "1"});
+    s.wind = pick(Args{"--leaves", "4000", "--map", "1024", "--reps", "7", "--frames", "24", "--bake-n", "256", "--rebake", "32,64,128"},
+                  Args{"--leaves", "1000", "--map", "256", "--reps", "2", "--frames", "3", "--bake-n", "64", "--rebake", "32", "--size",
+                       "160x120"});
     return s;
 }
 
@@ -265,6 +268,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&lodImages);
     out.push_back(&forestFigures);
     out.push_back(&forestTime);
+    out.push_back(&wind);
     return out;
 }
 

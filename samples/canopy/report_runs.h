@@ -84,6 +84,7 @@ struct Sweep {
     // `--scene forest` (the forests issue); the tables and the plot take every scene listed.
     std::vector<std::string> peerScenes;
     std::vector<std::string> peers;  // arguments besides --scene
+    std::vector<std::string> wind;   // canopy_bench_wind
     uint32_t peerHeadlineMap = 1024; // peer_best_error_per_ms is read at this map size
     // Level of detail (canopy_bench_lod): one timing and one error run per setting (the first is the
     // headlines'), arguments common to all, and the image run's.
@@ -106,6 +107,7 @@ struct Measurements {
     std::vector<ToolRun> lodTime, lodErrors;        // one per Sweep::lodSettings entry
     ToolRun lodImages;
     ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
+    ToolRun wind;                                   // canopy_bench_wind
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

@@ -6,6 +6,7 @@
 
 #include <canopy/canopy.h>
 #include <canopy/scene.h>
+#include <canopy/scene_wind.h>
 
 #include <cstdint>
 #include <string>
@@ -19,9 +20,10 @@ class FoliageAssets {
 public:
     // Creates the meshes on `context` and adds their memory (per asset) to `report`. Throws
     // std::runtime_error naming the asset when Canopy refuses one (`messages`: Canopy's sentences).
+    // `wind` (scene::computeWindWeights of `scene`, or null): the meshes' GeometryDesc::wind.
     // `leafGrowth`: the instanced assets' meshes keep a leaf-centre stream (level of detail grows their leaves).
-    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, bool leafGrowth, FeatureReport* report,
-                  const std::string* messages);
+    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, const scene::SceneWind* wind,
+                  bool leafGrowth, FeatureReport* report, const std::string* messages);
     ~FoliageAssets();
     FoliageAssets(const FoliageAssets&) = delete;
     FoliageAssets& operator=(const FoliageAssets&) = delete;

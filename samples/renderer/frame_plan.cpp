@@ -36,6 +36,7 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.depthPass = !plan.canopyLighting || (s.occluderShadows && !packed.casters.empty());
     plan.vertexStride = plan.bakedAmbient ? uint32_t(sizeof(Vertex)) : kUnbakedVertexStride;
     plan.cascades = s.cascades > 0 ? std::min(s.cascades, kMaxShadowCascades) : scene.instanceSets.empty() ? 1u : 3u;
+    plan.wind = s.wind && scene.hasFoliage();
     return plan;
 }
 
@@ -81,6 +82,14 @@ FeatureDecision decideLightMapReuse(const RenderSettings& s, const LightPassOutc
                               : "re-rasterised every frame (RenderSettings::reuseLightMap off: a moving light)"};
 }
 
+FeatureDecision decideWind(const FramePlan& p, const RenderSettings& s) {
+    return {"wind", p.wind,
+            p.wind   ? std::string("the tree is posed by glsl/canopy_wind.glsl in the main pass and in Canopy's light pass") +
+                         (p.depthPass ? "; the depth shadow map is drawn at rest" : "")
+            : s.wind ? "no foliage: nothing to pose"
+                     : "no wind (canopy render without --wind): no wind weights, no wind code in any pipeline"};
+}
+
 FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
     return {"occluder_depth_map", p.canopyLighting && p.depthPass,
             !p.canopyLighting ? "baseline: the depth shadow map is the baseline's shadow"
@@ -111,6 +120,7 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideBakedAmbient(*this),
             decideLightMapReuse(s, outcome),
             decideOccluderDepthMap(*this),
+            decideWind(*this, s),
             decideLevelOfDetail(*this, s)};
 }
 

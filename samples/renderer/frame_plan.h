@@ -67,6 +67,7 @@ struct FramePlan {
     // Light-map and depth-map cascades: 1 = one map fitted to the scene (a single tree), 2..4 =
     // camera-following cascades (a forest: the scene has instance sets); RenderSettings::cascades forces it.
     uint32_t cascades = 1;
+    bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
     // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
     // their foliage in one primitive), and the sets left at full detail (foliage over several).
     bool lod = false;

@@ -1,6 +1,7 @@
 #include "light_stage.h"
 
 #include <canopy/lighting.h>
+#include <canopy/scene_wind.h>
 
 #include <algorithm>
 #include <cstring>
@@ -24,6 +25,11 @@ float meanLeafTransparency(const scene::Scene& scene) {
     return float(sum / double(scene.leaves.size()));
 }
 
+bool sameWind(const WindDesc& a, const WindDesc& b) {
+    return a.time == b.time && a.direction[0] == b.direction[0] && a.direction[1] == b.direction[1] &&
+           a.direction[2] == b.direction[2] && a.strength == b.strength && a.gust == b.gust;
+}
+
 bool sameView(const CascadeView& a, const CascadeView& b) {
     return a.position == b.position && a.forward == b.forward && a.tanHalfFovY == b.tanHalfFovY && a.aspect == b.aspect &&
            a.nearDistance == b.nearDistance && a.shadowDistance == b.shadowDistance;
@@ -35,7 +41,7 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
                        const RenderSettings& settings, const LodStage* lod, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
       cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod) {
-    const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
+    const float model = float(int(settings.model));  // FrameUniforms::canopy.y (scene_frame.glsl)
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
         const float alpha = meanLeafTransparency(scene);
@@ -67,10 +73,17 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     if (createContext(objects_.host().contextDesc(&LightStage::collectMessage, &messages_), &context_) != Result::Success)
         throw std::runtime_error("canopy::createContext refused the device: " + messages_);
     objects_.add([context = context_] { destroyContext(context); });
-    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, lod_ != nullptr, report, &messages_);
+    // The wind weights of the whole scene, as main's single tree: the assets are in object space, each
+    // tree's root near its own origin (canopy/scene_wind.h).
+    const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
+    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, lod_ != nullptr,
+                                              report, &messages_);
     InstancedLightPassDesc desc;
     desc.width = desc.height = settings.lightMapSize;
     desc.cascadeCount = cascades_;
+    // One map over everything (a single tree): fitted to the leaves' outline as the single-tree pass's
+    // default (LightPassDesc::fit); with cascades each layer follows the camera whatever this says.
+    desc.fit = cascades_ == 1 ? LightMapFit::Foliage : LightMapFit::Bounds;
     desc.maxInstances = std::max(assets_->instanceCount(), 1u);
     desc.framesInFlight = 1;  // VulkanHost::submitAndWait: one frame pending at a time
     MemoryReport memory;
@@ -84,7 +97,8 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
         if (prepareLightPassMesh(pass_, d.mesh) != Result::Success)
             throw std::runtime_error("canopy::prepareLightPassMesh failed: " + messages_);
     report->pipelines.push_back({"canopy.light_pass", {{"use_alpha_mask", assets_->alphaMasks() ? 1 : 0},
-                                                       {"count_weighting", assets_->countWeighting() ? 1 : 0}}});
+                                                       {"count_weighting", assets_->countWeighting() ? 1 : 0},
+                                                       {"wind", plan_.wind ? 1 : 0}}});
     // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
     if (lightPassFeatures(pass_).initByDraw) report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
 }
@@ -153,6 +167,10 @@ void LightStage::prepareStandIns() {
     }), "light stage stand-ins");
 }
 
+void LightStage::setWind(const WindDesc& wind) {
+    if (plan_.wind) wind_ = wind;
+}
+
 const LightFrame& LightStage::beginFrame(const glm::vec3& direction, const CascadeView& view) {
     direction_ = direction;
     view_ = view;
@@ -208,9 +226,10 @@ ImageState LightStage::lightMapConsumer() {
 
 void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     if (!pass_) return;
-    // Rasterised every frame unless reuseLightMap and neither the light nor (with cascades) the camera moved.
+    // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades) the camera moved.
     // With level of detail the camera also picks the levels drawn.
-    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && ((cascades_ == 1 && !lod_) || sameView(recordedView_, view_)))
+    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && ((cascades_ == 1 && !lod_) || sameView(recordedView_, view_)) &&
+        (!plan_.wind || sameWind(recordedWind_, wind_)))
         return;
     CascadeCamera camera;
     for (int k = 0; k < 3; ++k) {
@@ -229,12 +248,14 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     frame.draws = draws.data();
     frame.drawCount = uint32_t(draws.size());
     frame.consumer = lightMapConsumer();
+    frame.wind = plan_.wind ? &wind_ : nullptr;  // null: every mesh at rest, no wind code
     const Result r = recordLightPassFrame(pass_, cmd, frame);
     if (r != Result::Success)
         throw std::runtime_error(std::string("canopy::recordLightPassFrame failed (") + resultString(r) + "): " + messages_);
     recorded_ = true;
     recordedDirection_ = direction_;
     recordedView_ = view_;
+    recordedWind_ = wind_;
 }
 
 // The assets' draws with each LOD asset's replaced by its level groups (LodStage::build, this frame).

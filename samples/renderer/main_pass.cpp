@@ -41,7 +41,7 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
     report->resources.push_back({"renderer.light_cascades", deviceBytes(objects_.device(), frame_.cascades)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2}});
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2}, {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
     const VkDescriptorBufferInfo buffers[2] = {{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)},
                                                {frame_.cascades.buffer, 0, sizeof(CascadeShadingBlock)}};
@@ -59,6 +59,13 @@ void MainPass::writeLightCascades(const CascadeShadingBlock& block) {
     std::memcpy(frame_.cascades.mapped, &block, sizeof block);
 }
 
+void MainPass::bindWindVertices(const VkDescriptorBufferInfo& windVertices) {
+    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
+                                     .dstBinding = kBindingWindVertices, .descriptorCount = 1,
+                                     .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .pBufferInfo = &windVertices};
+    vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
+}
+
 void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights) {
     const RenderSettings& s = settings_;
     const LightFrame& light = lighting.light;
@@ -74,6 +81,8 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.ambientColor = glm::vec4(s.ambientColor, lights.receiverLogOverOpacity());
     u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 0.f, plan_.depthPass ? 1.f : 0.f);
     u.canopy = lights.canopyParams();
+    u.windDirection = lighting.wind.direction;
+    u.windPhases = lighting.wind.phases;
     std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
 
     // The maps are rebound every frame: a light map replaced by resizeLightMap has a new view.
@@ -143,7 +152,7 @@ void MainPass::createLod(const LodStage& lod, FeatureReport* report) {
         const Draw& d = packed_.draws[k];
         for (size_t a = 0; a < lod.scene().assets.size(); ++a) {
             const SceneLod::Asset& asset = lod.scene().assets[a];
-            if (d.primitive != int(asset.primitive)) continue;
+            if (d.primitive != asset.primitive) continue;
             lodAssetOfDraw_[k] = int(a);
             records += d.instanceCount;
             std::memcpy(centres + d.vertexOffset, asset.leafCentres.data(), asset.leafCentres.size() * sizeof(glm::vec3));

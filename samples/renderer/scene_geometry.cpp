@@ -157,7 +157,6 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
         const std::vector<glm::mat4>* transforms = instanced ? &scene.instanceSets[size_t(prim.instanceSet)].transforms : nullptr;
         if (transforms && transforms->empty()) continue;
         Draw draw = drawOf(scene, prim, canopyLighting);
-        draw.primitive = int(p);
         draw.firstIndex = uint32_t(packed->indices.size());
         draw.indexCount = uint32_t(prim.indices.size());
         draw.vertexOffset = int32_t(packed->vertices.size());
@@ -166,6 +165,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
             draw.instanceCount = uint32_t(transforms->size());
         }
         appendVertices(prim, draw.caster, transforms, packed, &draw.objectBounds);
+        draw.primitive = uint32_t(p);
         packed->draws.push_back(draw);
         packed->counts.drawnTriangles += prim.indices.size() / 3 * draw.instanceCount;
         packed->indices.insert(packed->indices.end(), prim.indices.begin(), prim.indices.end());
