@@ -385,4 +385,65 @@ fs::path writeProceduralTreeAsGltf(const fs::path& dir, const std::string& name,
     return b.write(dir, name, glb);
 }
 
+
+std::vector<Placement> gridPlacements(int rows) {
+    std::vector<Placement> out;
+    for (int z = 0; z < rows; ++z)
+        for (int x = 0; x < rows; ++x)
+            out.push_back({glm::vec3(5.f * float(x) - 2.5f * float(rows - 1), 0.f, 5.f * float(z) - 2.5f * float(rows - 1)),
+                           0.7f * float(x + 3 * z), 0.8f + 0.1f * float((x + z) % 4)});
+    return out;
+}
+
+// One procedural tree (trunk + leaves) placed at every placement, on a ground: with a parent node per
+// tree (node instancing) or with EXT_mesh_gpu_instancing on the trunk and leaves nodes.
+std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, const std::string& name, bool gpuInstancing,
+                                           const std::vector<Placement>& trees) {
+    scene::ProceduralTreeParams params;
+    params.leafCount = 300;
+    params.ground = false;
+    const scene::Scene tree = scene::makeProceduralTree(params);
+    GltfBuilder b;
+    for (const scene::Material& m : tree.materials)
+        b.material({{"name", m.name},
+                    {"doubleSided", m.doubleSided},
+                    {"pbrMetallicRoughness", {{"baseColorFactor", {m.baseColor.r, m.baseColor.g, m.baseColor.b, m.baseColor.a}}}}});
+    std::vector<int> meshes;
+    for (const scene::Primitive& p : tree.primitives) {
+        const MeshData m = fromPrimitive(p);
+        meshes.push_back(b.mesh(p.name, m.attributes(b), b.indices(m.indices), p.material));
+    }
+    if (gpuInstancing) {
+        std::vector<float> t, r, s;
+        for (const Placement& p : trees) {
+            t.insert(t.end(), {p.at.x, p.at.y, p.at.z});
+            r.insert(r.end(), {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)});
+            s.insert(s.end(), {p.scale, p.scale, p.scale});
+        }
+        const int ta = b.floats(t, "VEC3", 3), ra = b.floats(r, "VEC4", 4), sa = b.floats(s, "VEC3", 3);
+        for (int mesh : meshes)
+            b.node({{"mesh", mesh},
+                    {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", ta}, {"ROTATION", ra}, {"SCALE", sa}}}}}}}},
+                   true);
+        b.doc["extensionsUsed"] = json::array({"EXT_mesh_gpu_instancing"});
+    } else {
+        for (const Placement& p : trees) {
+            json children = json::array();
+            for (int mesh : meshes) children.push_back(b.node({{"mesh", mesh}}, false));
+            b.node({{"translation", {p.at.x, p.at.y, p.at.z}},
+                    {"rotation", {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)}},
+                    {"scale", {p.scale, p.scale, p.scale}},
+                    {"children", children}},
+                   true);
+        }
+    }
+    MeshData ground;
+    ground.positions = {-20, 0, 20, 20, 0, 20, 20, 0, -20, -20, 0, -20};
+    ground.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+    ground.indices = {0, 1, 2, 0, 2, 3};
+    b.material({{"name", "ground"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.35, 0.33, 0.28, 1.0}}}}});
+    b.node({{"mesh", b.mesh("ground", ground.attributes(b), b.indices(ground.indices), int(tree.materials.size()))}}, true);
+    return b.write(dir, name, true);
+}
+
 }  // namespace canopy::test

@@ -81,4 +81,17 @@ std::filesystem::path writeMadeUpTree(const std::filesystem::path& dir, const st
 std::filesystem::path writeProceduralTreeAsGltf(const std::filesystem::path& dir, const std::string& name, bool glb,
                                                 uint32_t leaves = 600);
 
+// Where one tree of an instanced forest stands: position, yaw (radians about +Y), uniform scale.
+struct Placement {
+    glm::vec3 at;
+    float yaw, scale;
+};
+// rows x rows placements 5 m apart around the origin, yaws and scales varied.
+std::vector<Placement> gridPlacements(int rows);
+// One 300-leaf procedural tree (trunk + leaves) placed at every placement, on a 40 m ground, as a
+// .glb: with a parent node per tree (node instancing) or with EXT_mesh_gpu_instancing on the trunk
+// and leaves nodes (`gpuInstancing`).
+std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, const std::string& name, bool gpuInstancing,
+                                           const std::vector<Placement>& trees);
+
 }  // namespace canopy::test

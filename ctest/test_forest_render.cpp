@@ -30,71 +30,6 @@ using test::json;
 
 namespace {
 
-struct Placement {
-    glm::vec3 at;
-    float yaw, scale;
-};
-
-std::vector<Placement> placements(int rows) {
-    std::vector<Placement> out;
-    for (int z = 0; z < rows; ++z)
-        for (int x = 0; x < rows; ++x)
-            out.push_back({glm::vec3(5.f * float(x) - 2.5f * float(rows - 1), 0.f, 5.f * float(z) - 2.5f * float(rows - 1)),
-                           0.7f * float(x + 3 * z), 0.8f + 0.1f * float((x + z) % 4)});
-    return out;
-}
-
-// One procedural tree (trunk + leaves) placed at every placement, on a ground: with a parent node per
-// tree (node instancing) or with EXT_mesh_gpu_instancing on the trunk and leaves nodes.
-std::filesystem::path writeForest(const std::filesystem::path& dir, const std::string& name, bool gpuInstancing,
-                                  const std::vector<Placement>& trees) {
-    scene::ProceduralTreeParams params;
-    params.leafCount = 300;
-    params.ground = false;
-    const scene::Scene tree = scene::makeProceduralTree(params);
-    test::GltfBuilder b;
-    for (const scene::Material& m : tree.materials)
-        b.material({{"name", m.name},
-                    {"doubleSided", m.doubleSided},
-                    {"pbrMetallicRoughness", {{"baseColorFactor", {m.baseColor.r, m.baseColor.g, m.baseColor.b, m.baseColor.a}}}}});
-    std::vector<int> meshes;
-    for (const scene::Primitive& p : tree.primitives) {
-        const test::MeshData m = test::fromPrimitive(p);
-        meshes.push_back(b.mesh(p.name, m.attributes(b), b.indices(m.indices), p.material));
-    }
-    if (gpuInstancing) {
-        std::vector<float> t, r, s;
-        for (const Placement& p : trees) {
-            t.insert(t.end(), {p.at.x, p.at.y, p.at.z});
-            r.insert(r.end(), {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)});
-            s.insert(s.end(), {p.scale, p.scale, p.scale});
-        }
-        const int ta = b.floats(t, "VEC3", 3), ra = b.floats(r, "VEC4", 4), sa = b.floats(s, "VEC3", 3);
-        for (int mesh : meshes)
-            b.node({{"mesh", mesh},
-                    {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", ta}, {"ROTATION", ra}, {"SCALE", sa}}}}}}}},
-                   true);
-        b.doc["extensionsUsed"] = json::array({"EXT_mesh_gpu_instancing"});
-    } else {
-        for (const Placement& p : trees) {
-            json children = json::array();
-            for (int mesh : meshes) children.push_back(b.node({{"mesh", mesh}}, false));
-            b.node({{"translation", {p.at.x, p.at.y, p.at.z}},
-                    {"rotation", {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)}},
-                    {"scale", {p.scale, p.scale, p.scale}},
-                    {"children", children}},
-                   true);
-        }
-    }
-    test::MeshData ground;
-    ground.positions = {-20, 0, 20, 20, 0, 20, 20, 0, -20, -20, 0, -20};
-    ground.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
-    ground.indices = {0, 1, 2, 0, 2, 3};
-    b.material({{"name", "ground"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.35, 0.33, 0.28, 1.0}}}}});
-    b.node({{"mesh", b.mesh("ground", ground.attributes(b), b.indices(ground.indices), int(tree.materials.size()))}}, true);
-    return b.write(dir, name, true);
-}
-
 scene::Scene load(const std::filesystem::path& path, bool keepInstances) {
     gltf::LoadOptions options;
     options.keepInstances = keepInstances;
@@ -148,10 +83,10 @@ size_t coveredPixels(const render::RenderedImage& img) {
 
 TEST(GltfInstancing, NodeAndGpuInstancingAreOneAssetAndTheSamePicture) {
     CANOPY_REQUIRE_DEVICE();
-    const std::vector<Placement> trees = placements(3);
+    const std::vector<test::Placement> trees = test::gridPlacements(3);
     const auto dir = test::processTempDir();
-    const scene::Scene byNodes = load(writeForest(dir, "nodes.glb", false, trees), true);
-    const scene::Scene byExtension = load(writeForest(dir, "gpu.glb", true, trees), true);
+    const scene::Scene byNodes = load(test::writeInstancedForest(dir, "nodes.glb", false, trees), true);
+    const scene::Scene byExtension = load(test::writeInstancedForest(dir, "gpu.glb", true, trees), true);
     for (const scene::Scene* s : {&byNodes, &byExtension}) {
         ASSERT_EQ(s->instanceSets.size(), 1u) << "trunk and leaves placed alike: one tree asset";
         EXPECT_EQ(s->instanceSets[0].transforms.size(), trees.size());
@@ -169,7 +104,7 @@ TEST(GltfInstancing, NodeAndGpuInstancingAreOneAssetAndTheSamePicture) {
     // The flattened load draws every instance as a copy: the same picture within the light map's
     // folding (object -> light in double per instance against world positions in float) and of the
 // vertex positions (object -> world on the GPU in float against the loader's in double).
-    const scene::Scene flat = load(writeForest(dir, "flat.glb", true, trees), false);
+    const scene::Scene flat = load(test::writeInstancedForest(dir, "flat.glb", true, trees), false);
     EXPECT_TRUE(flat.instanceSets.empty());
     EXPECT_EQ(flat.leaves.size(), 300u * trees.size());
     const Frame c = renderOrFail(flat, forestSettings());
@@ -234,7 +169,7 @@ TEST(GltfInstancing, GeometryBytesDoNotGrowWithTheInstanceCount) {
         const int rows[2] = {3, 12};
         for (int k = 0; k < 2; ++k) {
             const std::string name = std::string(gpuInstancing ? "gpu-" : "nodes-") + std::to_string(rows[k]) + ".glb";
-            const scene::Scene s = load(writeForest(dir, name, gpuInstancing, placements(rows[k])), true);
+            const scene::Scene s = load(test::writeInstancedForest(dir, name, gpuInstancing, test::gridPlacements(rows[k])), true);
             ASSERT_EQ(s.instanceSets.size(), 1u);
             ASSERT_EQ(s.instanceSets[0].transforms.size(), size_t(rows[k] * rows[k]));
             render::RenderSettings settings = forestSettings();
@@ -424,7 +359,7 @@ TEST(RunnerForest, BakedGltfKeepsItsInstancesSharingOneBake) {
     for (const bool gpuInstancing : {false, true}) {
         SCOPED_TRACE(gpuInstancing ? "EXT_mesh_gpu_instancing" : "node instancing");
         const std::string name = gpuInstancing ? "bake-gpu" : "bake-nodes";
-        const std::filesystem::path in = writeForest(dir, name + ".glb", gpuInstancing, placements(3));
+        const std::filesystem::path in = test::writeInstancedForest(dir, name + ".glb", gpuInstancing, test::gridPlacements(3));
         const std::filesystem::path out = dir / (name + "-baked.glb");
         std::string err;
         ASSERT_EQ(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " bake " + in.string() + " -o " + out.string() +
@@ -505,7 +440,7 @@ TEST(RunnerForest, BadForestOptionsAreRefusedByNameWithNothingWritten) {
         }
     }
     // --forest builds the embedded forest: a SCENE with it is refused too.
-    const std::filesystem::path scene = writeForest(dir, "forest-scene", false, placements(1));
+    const std::filesystem::path scene = test::writeInstancedForest(dir, "forest-scene", false, test::gridPlacements(1));
     std::string err;
     EXPECT_NE(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " render " + scene.string() + " --forest 3 -o " + png, &err), 0);
     EXPECT_NE(err.find("--forest"), std::string::npos) << err;

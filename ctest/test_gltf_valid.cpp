@@ -197,6 +197,37 @@ TEST(GltfValid, CanopyBakeOutputsHaveNoNewIssues) {
         expectNoNewIssues(reports[i], reports[i + 2]);
     }
 }
+
+// `canopy bake` of an instanced forest (node instancing and EXT_mesh_gpu_instancing): each tree asset
+// baked once, the baked values shared by every instance, and the file written with its instancing kept
+// is as valid as its input.
+TEST(GltfValid, InstancedBakeOutputsHaveNoNewIssues) {
+    if (!nodeToolsPresent()) GTEST_SKIP() << "node tools missing";
+    std::vector<fs::path> files;
+    for (const bool gpuInstancing : {false, true}) {
+        const fs::path dir = tempDir() / (gpuInstancing ? "forest-gpu" : "forest-nodes");
+        fs::create_directories(dir);
+        const fs::path in = canopy::test::writeInstancedForest(dir, "forest.glb", gpuInstancing, canopy::test::gridPlacements(2));
+        files.push_back(in);
+        for (const char* ext : {".glb", ".gltf"}) {
+            const fs::path out = dir / ("baked" + std::string(ext));
+            std::string log;
+            const int code = run(std::string("'") + CANOPY_RUNNER_EXE + "' bake " + quoted(in) + " -o " + quoted(out) +
+                                     " --resolution 32 -q --validation",
+                                 &log, true);
+            if (code != 0 && log.find("no usable Vulkan device") != std::string::npos) GTEST_SKIP() << "no Vulkan device";
+            ASSERT_EQ(code, 0) << log;
+            files.push_back(out);
+        }
+    }
+    const std::vector<json> reports = runNodeTool("validate.js", files);
+    ASSERT_EQ(reports.size(), 6u);
+    for (size_t i = 0; i < reports.size(); i += 3) {
+        expectNoNewIssues(reports[i], reports[i + 1]);
+        expectNoNewIssues(reports[i], reports[i + 2]);
+        EXPECT_EQ(reports[i + 1]["errors"], 0) << files[i + 1] << ": " << reports[i + 1]["first"];
+    }
+}
 #endif
 
 // three.js's GLTFLoader (the viewer most web users see) reads a baked GLB: the foliage gets the
