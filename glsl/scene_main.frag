@@ -102,8 +102,14 @@ float leafLight(CanopyLightSample s, int layer, vec3 faceNormal) {
     if (kModel == 2) {
         if (layer < 0) return 1.0;
         // The leaf's own plane extrapolated to the texel centre of the layer it is read from.
+        // Layer `layer`'s matrix picked with constant indices (as the cascade choice): no indexed
+        // uniform read, which a lane-masked SIMD rasteriser turns into a gather per lane.
+        mat4 worldToLight = lightCascades.worldToLight[0];
+        for (int k = 1; k < kCascades; ++k)
+            if (k == layer) worldToLight = lightCascades.worldToLight[k];
         const vec2 leafDepth =
-            canopyCascadeLeafDepth(lightCascades, vec2(textureSize(lightMap, 0).xy), layer, inWorldPosition, faceNormal);
+            canopyLeafDepthAtTexelCentreOfSize(vec2(textureSize(lightMap, 0).xy), worldToLight, inWorldPosition, faceNormal) +
+            vec2(0.0, canopyLightMapDepthTolerance(canopyCascadeEncoding(lightCascades)));
         // The leaves in front are represented by the scene's mean transparency (the receivers' constants).
         return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - alpha, 1.0 - frame.canopy.z, frame.ambientColor.w);
     }

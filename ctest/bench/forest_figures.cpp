@@ -29,7 +29,8 @@
 //        forest_bake_loss stand=.. per_asset=matched|default_256 leaves=.. loss=.. median_drop=.. p95_drop=..
 //                         darker_10pct=.. lighter_10pct=..
 // Options: --trees K (100) --leaves N (4000) --size WxH (480x320) --map M (1024) --reps R (5) --frames F (3)
-//          --near D (15) --only v|memory|frame|bake --bake-face N (2048) --bake-spacing D (3) --quick. A measurement tool: the smoke test checks the form of its lines only.
+//          --near D (15) --only v|memory|frame|bake --bake-face N (2048) --bake-spacing D (3)
+//          --model paper|transmittance|stepped (the renderer's default) --quick. A measurement tool: the smoke test checks the form of its lines only.
 #include <canopy/scene.h>
 
 #include <cmath>
@@ -58,6 +59,7 @@ struct Options {
     float shadowDistance = 0.f;    // RenderSettings::shadowDistance (0: the renderer's choice)
     uint32_t bakeFace = 2048;      // --only bake: the whole forest's bake resolution
     float bakeSpacing = 3.f;       // --only bake: metres between the stand's trees
+    render::Model model = render::RenderSettings{}.model;  // --model: the renderer's default unless given
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
@@ -74,6 +76,11 @@ bool parseArgs(int argc, char** argv, Options* o) {
         else if (a == "--only") o->only = next();
         else if (a == "--bake-face") ok = bench::parseUint(next(), "--bake-face", &o->bakeFace);
         else if (a == "--bake-spacing") o->bakeSpacing = std::strtof(next().c_str(), nullptr);
+        else if (a == "--model") {
+            const std::string m = next();
+            ok = m == "paper" || m == "transmittance" || m == "stepped";
+            o->model = m == "paper" ? render::Model::Paper : m == "transmittance" ? render::Model::Transmittance : render::Model::Stepped;
+        }
         else if (a == "--occluder-shadows") o->occluderShadows = true;
         else if (a == "--shadow-distance") o->shadowDistance = std::strtof(next().c_str(), nullptr);
         else if (a == "--size") ok = std::sscanf(next().c_str(), "%ux%u", &o->width, &o->height) == 2;
@@ -109,6 +116,7 @@ render::RenderSettings settingsFor(const Options& o, const View& v) {
     s.height = o.height;
     s.lightMapSize = o.map;
     s.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
+    s.model = o.model;
     s.aovs = true;
     s.occluderShadows = o.occluderShadows;
     s.shadowDistance = o.shadowDistance;
@@ -396,8 +404,8 @@ int main(int argc, char** argv) {
         return 0;
     }
     std::printf("device: %s\n", host->deviceDescription().c_str());
-    std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u\n", o.trees, o.leaves, o.width, o.height,
-                o.map);
+    std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u model=%s\n", o.trees, o.leaves, o.width, o.height,
+                o.map, render::modelName(o.model));
     const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
     if ((part("v") && !vErrors(*host, o, &error)) || (part("memory") && !geometryBytes(*host, o, &error)) ||
         (part("frame") && !frameTimes(*host, o, &error)) || (o.only == "bake" && !bakeLoss(*host, o, &error))) {
