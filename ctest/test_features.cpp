@@ -155,7 +155,7 @@ TEST(Features, WindIsCompiledInOnlyWhenAsked) {
     const render::RenderedImage rest = renderOrFail(scene, smallCanopy(), &still);
     ASSERT_TRUE(still.features.find("wind"));
     EXPECT_FALSE(still.features.find("wind")->enabled);
-    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"wind\": 0}"), std::string::npos);
+    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"wind\": 0, \"normal_maps\": 0}"), std::string::npos);
     render::RenderSettings s = smallCanopy();
     s.wind = true;
     render::RenderStats calmStats;
@@ -163,7 +163,7 @@ TEST(Features, WindIsCompiledInOnlyWhenAsked) {
     EXPECT_TRUE(calmStats.features.find("wind")->enabled);
     const std::string json = render::featuresJson(calmStats.features);
     EXPECT_NE(json.find("\"count_weighting\": 1, \"wind\": 1}"), std::string::npos) << json;
-    EXPECT_NE(json.find("\"aovs\": 0, \"wind\": 1}"), std::string::npos) << json;
+    EXPECT_NE(json.find("\"aovs\": 0, \"wind\": 1, \"normal_maps\": 0}"), std::string::npos) << json;
     EXPECT_EQ(maxDifference(rest, calm), 0.f) << "strength 0 must be the rest pose, bit for bit";
     s.windDesc.strength = 2.f;
     s.windDesc.time = 1.3;

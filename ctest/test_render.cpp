@@ -115,6 +115,88 @@ TEST(Baseline, OpaqueOccluderShadowsTheGround) {
     }
 }
 
+// ---- material fidelity (issue "bring your own tree"): normal maps, texture transform, uv sets ----
+namespace {
+
+scene::Texture solidTexture(std::vector<uint8_t> rgba, uint32_t width) {
+    scene::Texture t;
+    t.name = "test texture";
+    t.width = width;
+    t.height = 1;
+    t.rgba = std::move(rgba);
+    return t;
+}
+
+}  // namespace
+
+// A 1x1 normal map holding the tangent-space normal (sin a, 0, cos a) tilts the ground's normal by a
+// towards its tangent (+X, where u grows): with the light straight down the Lambert term is the
+// tilted normal's y, computed here from the 8-bit texel the way glTF defines it (2 c / 255 - 1, xy
+// times the scale, T x + B y + N z normalised; T = +X, B = +Z where v grows, N = +Y). An sRGB upload
+// of the map (0.86 instead of 0.87 for x), a missing tangent frame or an ignored scale all fail.
+TEST(Materials, NormalMapTiltsTheLambertTerm) {
+    CANOPY_REQUIRE_DEVICE();
+    const render::RenderSettings s = groundSettings();
+    const glm::vec3 albedo(0.5f, 0.4f, 0.3f);
+    const float a = glm::radians(60.f);
+    const uint8_t texel[3] = {uint8_t(std::lround((0.5f + 0.5f * std::sin(a)) * 255.f)), 128,
+                              uint8_t(std::lround((0.5f + 0.5f * std::cos(a)) * 255.f))};
+    for (float scale : {1.f, 0.5f, 0.f}) {
+        SCOPED_TRACE(testing::Message() << "normal scale " << scale);
+        scene::Scene scene = groundScene(false);
+        scene.textures.push_back(solidTexture({texel[0], texel[1], texel[2], 255}, 1));
+        scene.materials[0].normalTexture = 0;
+        scene.materials[0].normalScale = scale;
+        render::RenderStats stats;
+        render::RenderedImage img;
+        std::string error;
+        ASSERT_TRUE(render::renderScene(*test::testHost(), scene, s, &img, &stats, &error)) << error;
+        const glm::vec3 m(scale * (2.f * texel[0] / 255.f - 1.f), scale * (2.f * texel[1] / 255.f - 1.f), 2.f * texel[2] / 255.f - 1.f);
+        const float nDotL = glm::normalize(glm::vec3(1, 0, 0) * m.x + glm::vec3(0, 0, 1) * m.y + glm::vec3(0, 1, 0) * m.z).y;
+        expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + nDotL * s.lightColor), 2e-3f, "tilted Lambert");
+        ASSERT_TRUE(stats.features.find("normal_maps"));
+        EXPECT_TRUE(stats.features.find("normal_maps")->enabled);
+        if (scale == 1.f) EXPECT_NEAR(nDotL, 0.5f, 0.01f);
+    }
+    // Without the normal map: the flat ground, and no normal-map code or tangents.
+    render::RenderStats flat;
+    render::RenderedImage img;
+    std::string error;
+    ASSERT_TRUE(render::renderScene(*test::testHost(), groundScene(false), s, &img, &flat, &error)) << error;
+    expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + s.lightColor), 2e-3f, "flat");
+    EXPECT_FALSE(flat.features.find("normal_maps")->enabled);
+    EXPECT_NE(render::featuresJson(flat.features).find("\"normal_maps\": 0}"), std::string::npos);
+}
+
+// A 4x1 texture, red red | green green, on the ground whose centre is at uv (0.5, 0.5), on the
+// edge between the colours: KHR_texture_transform's offset of +0.25 in u reads between the two green
+// texels (green whatever the filter), -0.25 between the red ones; TEXCOORD_1 shifted by +0.25 with
+// texCoord 1 reads green too. The image's centre pixel looks at a point 8 cm (0.011 in u) off the
+// ground's centre, so the untransformed read is half and half within 0.06.
+TEST(Materials, TextureTransformAndUvSetPickTheTexel) {
+    CANOPY_REQUIRE_DEVICE();
+    const render::RenderSettings s = groundSettings();
+    const glm::vec3 red(1, 0, 0), green(0, 1, 0);
+    const auto render = [&](const scene::Scene& scene) { return pixel(renderOrFail(scene, s), 32, 24); };
+    const auto texturedGround = [&](glm::vec2 offset) {
+        scene::Scene scene = groundScene(false);
+        scene.textures.push_back(solidTexture({255, 0, 0, 255, 255, 0, 0, 255, 0, 255, 0, 255, 0, 255, 0, 255}, 4));
+        scene.materials[0].baseColor = glm::vec4(1.f);
+        scene.materials[0].baseColorTexture = 0;
+        scene.materials[0].baseColorTransform.offset = offset;
+        scene.materials[0].baseColorTransform.present = offset != glm::vec2(0.f);
+        return scene;
+    };
+    const glm::vec3 light = s.ambientColor + s.lightColor;
+    expectNear(render(texturedGround({0.25f, 0.f})), green * light, 2e-3f, "offset +0.25: green");
+    expectNear(render(texturedGround({-0.25f, 0.f})), red * light, 2e-3f, "offset -0.25: red");
+    expectNear(render(texturedGround({0.f, 0.f})), 0.5f * (red + green) * light, 0.06f * light.r, "no transform: on the edge");
+    scene::Scene second = texturedGround({0.f, 0.f});
+    for (const glm::vec2& uv : second.primitives[0].texcoords) second.primitives[0].texcoords1.push_back(uv + glm::vec2(0.25f, 0.f));
+    second.materials[0].baseColorTexCoord = 1;
+    expectNear(render(second), green * light, 2e-3f, "TEXCOORD_1");
+}
+
 TEST(Baseline, AlphaMaskCutsLeavesInTheImageAndTheShadow) {
     CANOPY_REQUIRE_DEVICE();
     scene::Scene scene = groundScene(false);

@@ -30,6 +30,9 @@ layout(constant_id = 6) const int kSurface = 0;
 // 1 = also write the per-pixel AOVs (samples/renderer/shader_interface.h, kAovLocation*): world
 // position + class, world shading normal, and V, the transmittance applied to the direct light.
 layout(constant_id = 7) const int kAovs = 0;
+// 1 = some draw of the scene has a tangent-space normal map (draw.surface.y says which); 0 = no
+// normal-map code at all.
+layout(constant_id = 9) const int kNormalMaps = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -41,6 +44,8 @@ layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
 layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
+layout(location = 5) in vec4 inTangent;         // xyz world tangent, w handedness (kNormalMaps)
+layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormalMaps)
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;    // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
@@ -48,6 +53,20 @@ layout(location = 2) out vec4 outAovNormal;      // xyz world shading normal
 layout(location = 3) out vec4 outAovVisibility;  // x: V of light 0 (y, z, w: lights 1-3 when there are more)
 
 // 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit.
+
+// The glTF tangent-space normal: n = normalize(T x + B y + N z) with (x, y, z) = (2 texel - 1) scaled
+// by (scale, scale, 1), B = cross(N, T) * handedness, T made orthogonal to the interpolated N.
+vec3 normalMapped(vec3 geometricNormal) {
+    if (kNormalMaps == 0 || draw.surface.y < 0.5) return geometricNormal;
+    vec3 t = inTangent.xyz - geometricNormal * dot(geometricNormal, inTangent.xyz);
+    if (!(dot(t, t) > 1e-12)) return geometricNormal;
+    t = normalize(t);
+    vec3 b = cross(geometricNormal, t) * (inTangent.w < 0.0 ? -1.0 : 1.0);
+    vec3 m = texture(normalMap, inNormalTexcoord).xyz * 2.0 - 1.0;
+    m.xy *= draw.surface.x;
+    vec3 n = t * m.x + b * m.y + geometricNormal * m.z;
+    return dot(n, n) > 1e-12 ? normalize(n) : geometricNormal;
+}
 float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
     vec4 clip = frame.lightViewProj * vec4(worldPosition + normalTowardsLight * frame.toLight.w, 1.0);
     vec3 ndc = clip.xyz / clip.w;
@@ -70,8 +89,9 @@ void main() {
     vec3 geometricNormal = normalize(inNormal);
     vec3 toCamera = normalize(frame.cameraPosition.xyz - inWorldPosition);
     bool frontSideSeen = dot(geometricNormal, toCamera) >= 0.0;
-    vec3 n = geometricNormal;
-    // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees.
+    vec3 n = normalMapped(geometricNormal);
+    // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees (the whole
+    // tangent frame turns with it, as glTF's back faces do).
     if (draw.params.w > 0.5 && !frontSideSeen) n = -n;
     vec3 l = frame.toLight.xyz;
     float nDotL = max(dot(n, l), 0.0);

@@ -10,18 +10,25 @@ layout(constant_id = 5) const int kBakedAmbient = 0;
 // RenderSettings::wind: the vertex is posed by glsl/canopy_wind.glsl exactly as Canopy's light pass
 // poses it (the scene is in world space: identity rows), so the leaves drawn are the leaves shadowed.
 layout(constant_id = 8) const int kWind = 0;
+// 1 = some draw has a normal map: the tangent and the normal map's uvs are passed on (else the two
+// inputs alias the position and are never read).
+layout(constant_id = 9) const int kNormalMaps = 0;
 
 layout(location = 0) in vec3 inPosition;
 layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
 layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
+layout(location = 5) in vec4 inTangent;
+layout(location = 6) in vec2 inNormalTexcoord;
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
 layout(location = 2) out vec2 outTexcoord;
 layout(location = 3) out vec3 outAmbientFront;
 layout(location = 4) out vec3 outAmbientBack;
+layout(location = 5) out vec4 outTangent;
+layout(location = 6) out vec2 outNormalTexcoord;
 
 vec3 posedPosition() {
     if (kWind == 0) return inPosition;
@@ -38,5 +45,7 @@ void main() {
     outTexcoord = inTexcoord;
     outAmbientFront = kBakedAmbient != 0 ? inAmbientFront : vec3(0.0);
     outAmbientBack = kBakedAmbient != 0 ? inAmbientBack : vec3(0.0);
+    outTangent = kNormalMaps != 0 ? inTangent : vec4(0.0);
+    outNormalTexcoord = kNormalMaps != 0 ? inNormalTexcoord : vec2(0.0);
     gl_Position = frame.viewProj * vec4(position, 1.0);
 }

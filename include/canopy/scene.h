@@ -119,6 +119,13 @@ struct Scene {
     void boundsAll(glm::vec3* lo, glm::vec3* hi) const;
 };
 
+// The uvs the material's base colour (and its alpha mask) is sampled at, per vertex: the set the
+// material names (TEXCOORD_0 or _1) with its KHR_texture_transform applied. Empty when the primitive
+// has no such set of the vertex count. Every consumer of the base colour (the renderer's shading,
+// the light pass's and the bake's alpha masks, the classifier) reads these, so they all cut a leaf
+// where the others do.
+std::vector<glm::vec2> baseColorTexcoords(const Scene& scene, const Primitive& primitive);
+
 // Per-vertex tangents from the uvs (per-triangle uv derivatives accumulated per vertex, then
 // Gram-Schmidt against the normal; w = handedness): for normal-mapped primitives without TANGENT.
 // Needs normals and texcoords of the vertex count (uses texcoords1 when `texCoord` is 1); leaves

@@ -180,13 +180,12 @@ float alphaCutFraction(const Scene& s, const Primitive& p) {
     if (!m || m->alphaMode == AlphaMode::Opaque || m->baseColorTexture < 0 || size_t(m->baseColorTexture) >= s.textures.size())
         return -1.f;
     const Texture& tex = s.textures[size_t(m->baseColorTexture)];
-    const std::vector<glm::vec2>& uvs = m->baseColorTexCoord == 1 ? p.texcoords1 : p.texcoords;
+    const std::vector<glm::vec2> uvs = baseColorTexcoords(s, p);
     if (tex.width == 0 || tex.height == 0 || tex.rgba.size() != size_t(tex.width) * tex.height * 4 || uvs.size() != p.positions.size())
         return -1.f;
     const float cutoff = (m->alphaMode == AlphaMode::Mask ? m->alphaCutoff : 0.5f) * 255.f;
     const glm::vec4 factorAlpha(m->baseColor.a);
     const auto alphaAt = [&](glm::vec2 uv) {
-        uv = m->baseColorTransform.apply(uv);
         const float fx = uv.x - std::floor(uv.x), fy = uv.y - std::floor(uv.y);
         if (!std::isfinite(fx) || !std::isfinite(fy)) return 255.f;
         const uint32_t x = std::min(uint32_t(fx * float(tex.width)), tex.width - 1);

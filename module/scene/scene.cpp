@@ -97,6 +97,17 @@ glm::mat3 TextureTransform::matrix() const {
     return t * r * sc;
 }
 
+std::vector<glm::vec2> baseColorTexcoords(const Scene& scene, const Primitive& p) {
+    const Material* m = p.material >= 0 && size_t(p.material) < scene.materials.size() ? &scene.materials[size_t(p.material)] : nullptr;
+    const std::vector<glm::vec2>& uvs = m && m->baseColorTexCoord == 1 ? p.texcoords1 : p.texcoords;
+    if (uvs.size() != p.positions.size()) return {};
+    if (!m || !m->baseColorTransform.present) return uvs;
+    const glm::mat3 transform = m->baseColorTransform.matrix();
+    std::vector<glm::vec2> out(uvs.size());
+    for (size_t v = 0; v < uvs.size(); ++v) out[v] = glm::vec2(transform * glm::vec3(uvs[v], 1.f));
+    return out;
+}
+
 void generateTangents(Primitive& p, int texCoord) {
     const std::vector<glm::vec2>& uvs = texCoord == 1 ? p.texcoords1 : p.texcoords;
     const size_t n = p.positions.size();
@@ -280,7 +291,8 @@ CanopyGeometry buildCanopyGeometry(const Scene& scene, bool includeOccluders, ui
 
         // Does this primitive sample an alpha mask?
         uint32_t layer = kNoMask;
-        if (foliage && prim.texcoords.size() == vertexCount && prim.material >= 0 &&
+        const std::vector<glm::vec2> uvs = baseColorTexcoords(scene, prim);
+        if (foliage && uvs.size() == vertexCount && prim.material >= 0 &&
             size_t(prim.material) < scene.materials.size()) {
             const Material& m = scene.materials[size_t(prim.material)];
             const int t = m.baseColorTexture;
@@ -305,7 +317,7 @@ CanopyGeometry buildCanopyGeometry(const Scene& scene, bool includeOccluders, ui
         for (uint32_t v = 0; v < vertexCount; ++v) {
             const glm::vec3& p = prim.positions[v];
             out.positions.insert(out.positions.end(), {p.x, p.y, p.z});
-            const glm::vec2 uv = v < prim.texcoords.size() ? prim.texcoords[v] : glm::vec2(0.f);
+            const glm::vec2 uv = v < uvs.size() ? uvs[v] : glm::vec2(0.f);
             out.texcoords.insert(out.texcoords.end(), {uv.x, uv.y});
             out.leafIds.push_back(foliage && v < prim.leafIds.size() ? prim.leafIds[v] : 0u);
             out.maskLayers.push_back(layer);

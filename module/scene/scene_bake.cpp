@@ -142,7 +142,8 @@ std::vector<LeafSample> leafSamples(const Scene& scene, const CanopyGeometry& ge
         const Primitive& prim = scene.primitives[pi];
         if (prim.surface != SurfaceClass::Foliage || prim.leafIds.size() != prim.positions.size()) continue;
         const uint32_t first = geometry.primitiveFirstVertex[pi];
-        const bool hasUv = prim.texcoords.size() == prim.positions.size();
+        const std::vector<glm::vec2> uvs = baseColorTexcoords(scene, prim);
+        const bool hasUv = uvs.size() == prim.positions.size();
         for (size_t t = 0; t + 2 < prim.indices.size(); t += 3) {
             const uint32_t i0 = prim.indices[t], i1 = prim.indices[t + 1], i2 = prim.indices[t + 2];
             const uint32_t id = prim.leafIds[i0];
@@ -157,7 +158,7 @@ std::vector<LeafSample> leafSamples(const Scene& scene, const CanopyGeometry& ge
                 first != kNoMask && first + i0 < geometry.maskLayers.size() ? geometry.maskLayers[first + i0] : kNoMask;
             const bool masked = layer != kNoMask && layer < geometry.maskLayersCount && hasUv;
             keptArea[id - 1] +=
-                triangleArea * (masked ? triangleMaskCoverage(geometry, layer, prim.texcoords[i0], prim.texcoords[i1], prim.texcoords[i2])
+                triangleArea * (masked ? triangleMaskCoverage(geometry, layer, uvs[i0], uvs[i1], uvs[i2])
                                        : 1.0);
         }
     }

@@ -179,6 +179,12 @@ bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) 
         return false;
     }
     for (const std::string& w : scene->warnings) std::fprintf(stderr, "canopy render: warning: %s\n", w.c_str());
+    // The sample renderer is diffuse (Lambert, the paper's Eq. 6): say what of the file it reads but does not shade.
+    size_t metallicRoughness = 0;
+    for (const scene::Material& m : scene->materials) metallicRoughness += m.metallicRoughnessTexture >= 0 || m.metallic > 0.f;
+    if (metallicRoughness)
+        std::fprintf(stderr, "canopy render: note: diffuse shading only: the metallic-roughness of %zu material(s) is read, not shaded\n",
+                     metallicRoughness);
     return true;
 }
 

@@ -32,7 +32,9 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.bakedAmbient = plan.canopyLighting && scene.hasBakedAmbient() && plan.leafDraws;
     plan.onePipeline = !plan.canopyLighting || s.forceAllPaths;
     plan.depthPass = !plan.canopyLighting || (s.occluderShadows && !packed.casters.empty());
-    plan.vertexStride = plan.bakedAmbient ? uint32_t(sizeof(Vertex)) : kUnbakedVertexStride;
+    for (const Draw& d : packed.draws) plan.normalMaps |= d.normalTexture >= 0;
+    plan.normalMaps = plan.normalMaps && s.terms != Terms::None;
+    plan.vertexStride = plan.normalMaps ? kNormalMappedVertexStride : plan.bakedAmbient ? kBakedVertexStride : kUnbakedVertexStride;
     plan.wind = s.wind && scene.hasFoliage();
     return plan;
 }
@@ -87,6 +89,14 @@ FeatureDecision decideWind(const FramePlan& p, const RenderSettings& s) {
                      : "no wind (canopy render without --wind): no wind weights, no wind code in any pipeline"};
 }
 
+FeatureDecision decideNormalMaps(const FramePlan& p, const RenderSettings& s) {
+    return {"normal_maps", p.normalMaps,
+            p.normalMaps             ? "some material has a tangent-space normal map: tangents and normal-map uvs per vertex (80 B), "
+                                       "the normal map sampled in the main pass"
+            : s.terms == Terms::None ? "no lighting term is shown: normal maps are not read"
+                                     : "no material has a (decoded) normal map: no tangents uploaded, no normal-map code"};
+}
+
 FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
     return {"occluder_depth_map", p.canopyLighting && p.depthPass,
             !p.canopyLighting ? "baseline: the depth shadow map is the baseline's shadow"
@@ -105,7 +115,8 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideBakedAmbient(*this),
             decideLightMapReuse(s, outcome),
             decideOccluderDepthMap(*this),
-            decideWind(*this, s)};
+            decideWind(*this, s),
+            decideNormalMaps(*this, s)};
 }
 
 namespace {

@@ -58,11 +58,12 @@ struct FramePlan {
     bool translucentLeaves = false; // some leaf has transparency > 0
     bool canopyFoliage = false;     // Canopy lighting and foliage to light
     bool lightPass = false;         // self_shadowing: the Canopy light pass builds a light map
-    bool bakedAmbient = false;      // 56-byte vertices carrying Eq. 3's ambient
+    bool bakedAmbient = false;      // 56-byte (or 80-byte) vertices carrying Eq. 3's ambient
     bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
     bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
     uint32_t vertexStride = kUnbakedVertexStride;
     bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
+    bool normalMaps = false;        // some draw has a tangent-space normal map: 80-byte vertices, kNormalMaps pipelines
 
     // Every feature in the report's order with its reason; `outcome` supplies what only the created
     // light stage knows (its variant, its raster count).

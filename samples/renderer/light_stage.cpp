@@ -226,7 +226,7 @@ void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene)
         if (!d.caster) continue;
         DrawPush push = d.push;
         push.lightViewProj = frame_.shadowViewProj;
-        const VkDescriptorSet set = scene.resources.textureSet(d.texture);
+        const VkDescriptorSet set = scene.resources.textureSet(d);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
         vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
         vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);

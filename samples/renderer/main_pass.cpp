@@ -133,7 +133,7 @@ void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
     for (const Draw& d : scene.packed.draws) {
         const VkPipeline wanted = scene.pipelines.mainPassFor(d);
         if (wanted != bound) vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bound = wanted);
-        const VkDescriptorSet set = scene.resources.textureSet(d.texture);
+        const VkDescriptorSet set = scene.resources.textureSet(d);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
         vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof d.push, &d.push);
         vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);

@@ -10,7 +10,8 @@ namespace canopy::render {
 
 SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
     const VkShaderStageFlags vertexAndFragment = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
-    textureSet = objects_.setLayout({{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
+    textureSet = objects_.setLayout({{kBindingBaseColor, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+                                     {kBindingNormalMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
     frameSet = objects_.setLayout(
         {{kBindingFrameUniforms, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, vertexAndFragment, nullptr},
          {kBindingShadowMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
@@ -67,7 +68,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
     const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
                                                 int32_t(s.model), plan.depthPass ? 1 : 0,
                                                 s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
-                                                plan.wind ? 1 : 0};
+                                                plan.wind ? 1 : 0, plan.normalMaps ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};
@@ -77,8 +78,9 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
 
     // Without baked ambient the vertex is the 32-byte prefix and the two ambient inputs, unused after
     // specialisation (kBakedAmbient = 0), alias the position: the shader still declares them, so
-    // validation wants them described.
-    const bool baked = plan.vertexStride == sizeof(Vertex);
+    // validation wants them described. The same for the tangent inputs without normal maps.
+    const bool baked = plan.vertexStride >= kBakedVertexStride;
+    const bool normalMapped = plan.vertexStride >= kNormalMappedVertexStride;
     host::GraphicsPipelineDesc desc;
     desc.layout = layout;
     desc.vertexShader = mainVert_;
@@ -90,7 +92,10 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
         {kAttrNormal, 0, VK_FORMAT_R32G32B32_SFLOAT, uint32_t(offsetof(Vertex, normal))},
         {kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, uint32_t(offsetof(Vertex, texcoord))},
         {kAttrAmbientFront, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientFront)) : 0u},
-        {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u}};
+        {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u},
+        {kAttrTangent, 0, normalMapped ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32G32B32_SFLOAT,
+         normalMapped ? uint32_t(offsetof(Vertex, tangent)) : 0u},
+        {kAttrNormalTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, normalMapped ? uint32_t(offsetof(Vertex, normalTexcoord)) : 0u}};
     desc.colorFormats = {kColorFormat};
     if (s.aovs) desc.colorFormats.insert(desc.colorFormats.end(), 3, kColorFormat);  // kAovLocation* 1..3
     desc.depthFormat = kDepthFormat;

@@ -50,6 +50,12 @@ float surfaceClassValue(scene::SurfaceClass surface) {
                                                       : kClassReceiver;
 }
 
+bool decodedTexture(const scene::Scene& scene, int index) {
+    if (index < 0 || size_t(index) >= scene.textures.size()) return false;
+    const scene::Texture& tex = scene.textures[size_t(index)];
+    return tex.width > 0 && tex.height > 0 && tex.rgba.size() == size_t(tex.width) * tex.height * 4;
+}
+
 // The draw of a primitive: material constants (scene_common.glsl's DrawPush) and its texture.
 Draw drawOf(const scene::Scene& scene, const scene::Primitive& prim, bool canopyLighting) {
     const scene::Material* material =
@@ -60,12 +66,14 @@ Draw drawOf(const scene::Scene& scene, const scene::Primitive& prim, bool canopy
     const bool masked = material && material->alphaMode != scene::AlphaMode::Opaque;
     draw.push.params.x = masked ? material->alphaCutoff : -1.f;
     draw.push.params.y = surfaceClassValue(prim.surface);
-    if (material && material->baseColorTexture >= 0 && size_t(material->baseColorTexture) < scene.textures.size()) {
-        const scene::Texture& tex = scene.textures[material->baseColorTexture];
-        if (tex.width > 0 && tex.height > 0 && tex.rgba.size() == size_t(tex.width) * tex.height * 4)
-            draw.texture = material->baseColorTexture;
-    }
+    if (material && decodedTexture(scene, material->baseColorTexture)) draw.texture = material->baseColorTexture;
     draw.push.params.z = draw.texture >= 0 ? 1.f : 0.f;
+    // A normal map needs the uvs it is sampled at and normals to build the tangent frame around.
+    const std::vector<glm::vec2>& normalUvs = material && material->normalTexCoord == 1 ? prim.texcoords1 : prim.texcoords;
+    if (material && decodedTexture(scene, material->normalTexture) && normalUvs.size() == prim.positions.size() &&
+        std::isfinite(material->normalScale))
+        draw.normalTexture = material->normalTexture;
+    draw.push.surface = glm::vec4(draw.normalTexture >= 0 ? material->normalScale : 0.f, draw.normalTexture >= 0 ? 1.f : 0.f, 0.f, 0.f);
     draw.push.params.w = (draw.isLeaf() || (material && material->doubleSided)) ? 1.f : 0.f;
     const float alpha = material ? material->transparency : 0.3f;
     const float thickness = material ? material->thickness : 0.5f;
@@ -77,15 +85,39 @@ Draw drawOf(const scene::Scene& scene, const scene::Primitive& prim, bool canopy
     return draw;
 }
 
-void appendVertices(const scene::Primitive& prim, bool caster, PackedScene* packed) {
+// The tangent frame of a normal-mapped draw: the file's (or loader's) tangents, else made from the
+// normal map's uvs here (scene::generateTangents on a copy: scenes built in code need not carry them).
+std::vector<glm::vec4> tangentsOf(const scene::Scene& scene, const scene::Primitive& prim, const std::vector<glm::vec3>& normals) {
+    if (prim.tangents.size() == prim.positions.size()) return prim.tangents;
+    scene::Primitive copy;
+    copy.positions = prim.positions;
+    copy.normals = normals;
+    copy.indices = prim.indices;
+    const scene::Material& material = scene.materials[size_t(prim.material)];
+    copy.texcoords = material.normalTexCoord == 1 ? prim.texcoords1 : prim.texcoords;
+    scene::generateTangents(copy, 0);
+    return copy.tangents;
+}
+
+void appendVertices(const scene::Scene& scene, const scene::Primitive& prim, const Draw& draw, PackedScene* packed) {
     const std::vector<glm::vec3> normals = normalsOf(prim);
     const size_t n = prim.positions.size();
+    const std::vector<glm::vec2> uvs = scene::baseColorTexcoords(scene, prim);
+    std::vector<glm::vec4> tangents;
+    const std::vector<glm::vec2>* normalUvs = nullptr;
+    if (draw.normalTexture >= 0) {
+        tangents = tangentsOf(scene, prim, normals);
+        normalUvs = scene.materials[size_t(prim.material)].normalTexCoord == 1 ? &prim.texcoords1 : &prim.texcoords;
+    }
+    const bool caster = draw.caster;
     for (size_t v = 0; v < n; ++v) {
         Vertex vertex{};
         vertex.position = prim.positions[v];
         const float len = glm::length(normals[v]);
         vertex.normal = std::isfinite(len) && len > 0.f ? normals[v] / len : glm::vec3(0.f, 1.f, 0.f);
-        if (prim.texcoords.size() == n) vertex.texcoord = prim.texcoords[v];
+        if (uvs.size() == n) vertex.texcoord = uvs[v];
+        if (tangents.size() == n) vertex.tangent = tangents[v];
+        if (normalUvs) vertex.normalTexcoord = (*normalUvs)[v];
         if (prim.ambientFront.size() == n) vertex.ambientFront = prim.ambientFront[v];
         if (prim.ambientBack.size() == n) vertex.ambientBack = prim.ambientBack[v];
         packed->vertices.push_back(vertex);
@@ -108,11 +140,15 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
         draw.vertexOffset = int32_t(packed->vertices.size());
         draw.primitive = uint32_t(p);
         packed->draws.push_back(draw);
-        appendVertices(prim, draw.caster, packed);
+        appendVertices(scene, prim, draw, packed);
         packed->indices.insert(packed->indices.end(), prim.indices.begin(), prim.indices.end());
         if (draw.texture >= 0 &&
             std::find(packed->usedTextures.begin(), packed->usedTextures.end(), draw.texture) == packed->usedTextures.end())
             packed->usedTextures.push_back(draw.texture);
+        if (draw.normalTexture >= 0 &&
+            std::find(packed->usedNormalTextures.begin(), packed->usedNormalTextures.end(), draw.normalTexture) ==
+                packed->usedNormalTextures.end())
+            packed->usedNormalTextures.push_back(draw.normalTexture);
         packed->counts.primitives++;
         packed->counts.triangles += prim.indices.size() / 3;
         if (draw.isLeaf()) packed->counts.foliageTriangles += prim.indices.size() / 3;

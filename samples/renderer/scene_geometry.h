@@ -20,7 +20,8 @@ namespace canopy::render {
 struct Draw {
     uint32_t firstIndex = 0, indexCount = 0;
     int32_t vertexOffset = 0;
-    int texture = -1;    // scene texture index, -1 = none
+    int texture = -1;        // base colour: scene texture index, -1 = none
+    int normalTexture = -1;  // tangent-space normal map: scene texture index, -1 = none
     uint32_t primitive = 0;  // the scene primitive drawn (Scene::primitives index)
     DrawPush push{};
     scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
@@ -45,7 +46,8 @@ struct PackedScene {
     std::vector<Vertex> vertices;
     std::vector<uint32_t> indices;
     std::vector<Draw> draws;
-    std::vector<int> usedTextures;  // scene texture indices some draw samples, in first-use order
+    std::vector<int> usedTextures;  // scene texture indices some draw samples as base colour, in first-use order
+    std::vector<int> usedNormalTextures;  // ... as a normal map (the same image may be in both: its own upload)
     Bounds casters, all;
     SceneCounts counts;
 };

@@ -9,10 +9,11 @@ SceneResources::SceneResources(host::VulkanHost& host, const scene::Scene& scene
                                const FramePlan& plan, VkDescriptorSetLayout textureSetLayout, FeatureReport* report)
     : objects_(host) {
     createGeometry(packed, plan.vertexStride, report);
-    sceneTextureOfSlot_.push_back(-1);
-    sceneTextureOfSlot_.insert(sceneTextureOfSlot_.end(), packed.usedTextures.begin(), packed.usedTextures.end());
+    slots_.push_back({});
+    for (int t : packed.usedTextures) slots_.push_back({t, false});
+    for (int t : packed.usedNormalTextures) slots_.push_back({t, true});
     createTextures(scene, report);
-    createTextureSets(textureSetLayout);
+    createTextureSets(packed, textureSetLayout);
     check(host.submitAndWait([&](VkCommandBuffer cmd) { recordUploads(cmd); }), "texture upload");
 }
 
@@ -24,53 +25,73 @@ void SceneResources::createGeometry(const PackedScene& packed, uint32_t stride, 
     indices_ = objects_.buffer(packed.indices.size() * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
     std::memcpy(indices_.mapped, packed.indices.data(), packed.indices.size() * sizeof(uint32_t));
     const VkDevice device = objects_.device();
-    report->resources.push_back({stride == sizeof(Vertex) ? "renderer.vertices (56 B: + baked ambient)"
-                                                          : "renderer.vertices (32 B)",
+    report->resources.push_back({stride == kNormalMappedVertexStride ? "renderer.vertices (80 B: + baked ambient, tangent, normal-map uv)"
+                                 : stride == kBakedVertexStride     ? "renderer.vertices (56 B: + baked ambient)"
+                                                                    : "renderer.vertices (32 B)",
                                  deviceBytes(device, vertices_)});
     report->resources.push_back({"renderer.indices", deviceBytes(device, indices_)});
 }
 
 void SceneResources::createTextures(const scene::Scene& scene, FeatureReport* report) {
     VkDeviceSize stagingBytes = 4;  // the white texel
-    for (size_t slot = 1; slot < sceneTextureOfSlot_.size(); ++slot)
-        stagingBytes += scene.textures[sceneTextureOfSlot_[slot]].rgba.size();
+    for (size_t slot = 1; slot < slots_.size(); ++slot) stagingBytes += scene.textures[slots_[slot].sceneTexture].rgba.size();
     staging_ = objects_.buffer(stagingBytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
     const VkDevice device = objects_.device();
     report->resources.push_back({"renderer.texture_staging", deviceBytes(device, staging_)});
     VkDeviceSize offset = 0;
     const uint8_t white[4] = {255, 255, 255, 255};
-    for (size_t slot = 0; slot < sceneTextureOfSlot_.size(); ++slot) {
-        const int t = sceneTextureOfSlot_[slot];
+    for (size_t slot = 0; slot < slots_.size(); ++slot) {
+        const int t = slots_[slot].sceneTexture;
         const scene::Texture* tex = t >= 0 ? &scene.textures[t] : nullptr;
         const VkExtent2D extent = tex ? VkExtent2D{tex->width, tex->height} : VkExtent2D{1, 1};
         std::memcpy(static_cast<uint8_t*>(staging_.mapped) + offset, tex ? tex->rgba.data() : white,
                     tex ? tex->rgba.size() : sizeof white);
-        textures_.push_back({objects_.image(VK_FORMAT_R8G8B8A8_SRGB, extent,
+        textures_.push_back({objects_.image(slots_[slot].linear ? VK_FORMAT_R8G8B8A8_UNORM : VK_FORMAT_R8G8B8A8_SRGB, extent,
                                             VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                                             VK_IMAGE_ASPECT_COLOR_BIT),
                              offset});
         offset += tex ? tex->rgba.size() : sizeof white;
-        report->resources.push_back({tex ? "renderer.texture " + std::to_string(t) : std::string("renderer.white_texture"),
+        report->resources.push_back({!tex                   ? std::string("renderer.white_texture")
+                                     : slots_[slot].linear ? "renderer.normal_map " + std::to_string(t)
+                                                           : "renderer.texture " + std::to_string(t),
                                      deviceBytes(device, textures_.back().image)});
     }
 }
 
-void SceneResources::createTextureSets(VkDescriptorSetLayout layout) {
+uint32_t SceneResources::slotOf(int sceneTexture, bool linear) const {
+    for (uint32_t slot = 1; slot < slots_.size(); ++slot)
+        if (slots_[slot].sceneTexture == sceneTexture && slots_[slot].linear == linear) return slot;
+    return 0;
+}
+
+void SceneResources::createTextureSets(const PackedScene& packed, VkDescriptorSetLayout layout) {
     VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     info.magFilter = info.minFilter = VK_FILTER_LINEAR;
     info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
     sampler_ = objects_.sampler(info);
-    const uint32_t count = uint32_t(textures_.size());
-    const VkDescriptorPool pool = objects_.descriptorPool(count, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, count}});
-    sets_ = objects_.allocateSets(pool, std::vector<VkDescriptorSetLayout>(count, layout));
-    std::vector<VkDescriptorImageInfo> images(count);
-    std::vector<VkWriteDescriptorSet> writes(count);
-    for (uint32_t i = 0; i < count; ++i) {
-        images[i] = {sampler_, textures_[i].image.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-        writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = sets_[i], .descriptorCount = 1,
-                     .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &images[i]};
+    sets_.push_back({});
+    for (const Draw& d : packed.draws) {
+        const bool known = std::any_of(sets_.begin(), sets_.end(), [&](const TextureSet& t) {
+            return t.baseColor == d.texture && t.normalMap == d.normalTexture;
+        });
+        if (!known) sets_.push_back({d.texture, d.normalTexture, VK_NULL_HANDLE});
     }
-    vkUpdateDescriptorSets(objects_.device(), count, writes.data(), 0, nullptr);
+    const uint32_t count = uint32_t(sets_.size());
+    const VkDescriptorPool pool = objects_.descriptorPool(count, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2 * count}});
+    const std::vector<VkDescriptorSet> sets = objects_.allocateSets(pool, std::vector<VkDescriptorSetLayout>(count, layout));
+    std::vector<VkDescriptorImageInfo> images(2 * count);
+    std::vector<VkWriteDescriptorSet> writes(2 * count);
+    for (uint32_t i = 0; i < count; ++i) {
+        sets_[i].set = sets[i];
+        const uint32_t slots[2] = {slotOf(sets_[i].baseColor, false), slotOf(sets_[i].normalMap, true)};
+        for (uint32_t b = 0; b < 2; ++b) {
+            images[2 * i + b] = {sampler_, textures_[slots[b]].image.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+            writes[2 * i + b] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = sets[i],
+                                 .dstBinding = b == 0 ? kBindingBaseColor : kBindingNormalMap, .descriptorCount = 1,
+                                 .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &images[2 * i + b]};
+        }
+    }
+    vkUpdateDescriptorSets(objects_.device(), uint32_t(writes.size()), writes.data(), 0, nullptr);
 }
 
 void SceneResources::recordUploads(VkCommandBuffer cmd) const {
@@ -91,7 +112,7 @@ void SceneResources::recordUploads(VkCommandBuffer cmd) const {
 }
 
 bool SceneResources::updateBakedAmbient(const scene::Scene& scene, const PackedScene& packed, uint32_t stride) {
-    if (stride != sizeof(Vertex)) return false;
+    if (stride < kBakedVertexStride) return false;
     auto* bytes = static_cast<uint8_t*>(vertices_.mapped);
     for (const Draw& d : packed.draws) {
         const scene::Primitive& prim = scene.primitives[d.primitive];
@@ -111,9 +132,10 @@ void SceneResources::bindGeometry(VkCommandBuffer cmd) const {
     vkCmdBindIndexBuffer(cmd, indices_.buffer, 0, VK_INDEX_TYPE_UINT32);
 }
 
-VkDescriptorSet SceneResources::textureSet(int sceneTexture) const {
-    const auto slot = std::find(sceneTextureOfSlot_.begin(), sceneTextureOfSlot_.end(), sceneTexture);
-    return sets_[slot == sceneTextureOfSlot_.end() ? 0 : size_t(slot - sceneTextureOfSlot_.begin())];
+VkDescriptorSet SceneResources::textureSet(const Draw& draw) const {
+    for (const TextureSet& t : sets_)
+        if (t.baseColor == draw.texture && t.normalMap == draw.normalTexture) return t.set;
+    return sets_[0].set;
 }
 
 }  // namespace canopy::render

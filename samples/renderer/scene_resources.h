@@ -1,6 +1,7 @@
 // The scene's GPU resources, made once per scene: the vertex buffer (in the plan's vertex layout:
-// 32 bytes, or 56 with baked ambient), the index buffer, the base colour textures (sRGB) with a 1x1
-// white stand-in for untextured draws, their sampler and one descriptor set per texture (set 0).
+// 32 bytes, 56 with baked ambient, 80 with normal maps), the index buffer, the base colour textures
+// (sRGB) and normal maps (UNORM) with a 1x1 white stand-in for untextured draws, their sampler and
+// one descriptor set per pair of textures a draw uses (set 0).
 // What changes per frame lives elsewhere (main_pass.h's FrameState, the light stage's maps).
 #pragma once
 
@@ -25,8 +26,8 @@ public:
     // re-baked at a pose of the wind). Only between frames (the buffer is host-visible and the host
     // waits for each frame); false when the vertices carry no baked ambient (created unbaked).
     bool updateBakedAmbient(const scene::Scene& scene, const PackedScene& packed, uint32_t vertexStride);
-    // Set 0 for a draw: its texture's set, or the white stand-in's for untextured draws.
-    VkDescriptorSet textureSet(int sceneTexture) const;
+    // Set 0 for a draw: its base colour and normal map (the white stand-in where it has none).
+    VkDescriptorSet textureSet(const Draw& draw) const;
 
 private:
     struct Texture {
@@ -35,17 +36,26 @@ private:
     };
     void createGeometry(const PackedScene& packed, uint32_t vertexStride, FeatureReport* report);
     void createTextures(const scene::Scene& scene, FeatureReport* report);
-    void createTextureSets(VkDescriptorSetLayout layout);
+    void createTextureSets(const PackedScene& packed, VkDescriptorSetLayout layout);
+    uint32_t slotOf(int sceneTexture, bool linear) const;
     void recordUploads(VkCommandBuffer cmd) const;
 
     DeviceObjects objects_;
     host::HostBuffer vertices_, indices_;
     // Kept for the scene's life (a host streaming textures in would reuse it).
     host::HostBuffer staging_;
-    std::vector<int> sceneTextureOfSlot_;  // slot 0 = white stand-in (-1), then the used textures
-    std::vector<Texture> textures_;
+    struct TextureSlot {
+        int sceneTexture = -1;  // -1 = the white stand-in
+        bool linear = false;    // UNORM (a normal map) rather than sRGB (a base colour)
+    };
+    std::vector<TextureSlot> slots_;  // slot 0 = white stand-in, then the used textures in their formats
+    std::vector<Texture> textures_;   // per slot
     VkSampler sampler_ = VK_NULL_HANDLE;
-    std::vector<VkDescriptorSet> sets_;
+    struct TextureSet {
+        int baseColor = -1, normalMap = -1;  // scene texture indices
+        VkDescriptorSet set = VK_NULL_HANDLE;
+    };
+    std::vector<TextureSet> sets_;  // [0] = no texture at all
 };
 
 }  // namespace canopy::render

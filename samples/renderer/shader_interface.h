@@ -16,8 +16,9 @@ struct DrawPush {
     glm::vec4 baseColor;      // linear RGBA factor of the material
     glm::vec4 params;         // x alpha cutoff (< 0: none), y surface class, z textured, w two-sided
     glm::vec4 leaf;           // x transparency, y thickness, z log(a)/(1-a), w e^{-s_i} e^{-s_o}
+    glm::vec4 surface;        // x normal map scale (glTF normalTexture.scale), y 1 = a normal map is bound
 };
-static_assert(sizeof(DrawPush) == 112);
+static_assert(sizeof(DrawPush) == 128);  // the push-constant size every Vulkan device must offer
 
 // FrameUniforms in scene_frame.glsl (std140: mat4 and vec4 only, no padding).
 struct FrameUniforms {
@@ -38,31 +39,40 @@ struct FrameUniforms {
 inline constexpr float kClassFoliage = 0.f, kClassOccluder = 1.f, kClassReceiver = 2.f;
 
 // The interleaved vertex: position, normal, texcoord (the 32-byte prefix every pipeline reads),
-// then the baked ambient front/back (read only when the scene has it: kBakedAmbient).
+// then the baked ambient front/back (read only when the scene has it: kBakedAmbient), then the
+// tangent (xyz world, w handedness) and the normal map's uvs (read only when some draw has a normal
+// map: kNormalMaps). A scene uploads the shortest prefix its features need (FramePlan::vertexStride).
 struct Vertex {
     glm::vec3 position, normal;
-    glm::vec2 texcoord;
+    glm::vec2 texcoord;  // the base colour's uvs: its TEXCOORD set, KHR_texture_transform applied
     glm::vec3 ambientFront, ambientBack;
+    glm::vec4 tangent;
+    glm::vec2 normalTexcoord;
 };
-static_assert(sizeof(Vertex) == 56);
+static_assert(sizeof(Vertex) == 80);
 inline constexpr uint32_t kUnbakedVertexStride = 32;  // position + normal + texcoord
+inline constexpr uint32_t kBakedVertexStride = 56;    // + baked ambient
+inline constexpr uint32_t kNormalMappedVertexStride = uint32_t(sizeof(Vertex));  // + tangent + normal-map uvs
 static_assert(offsetof(Vertex, ambientFront) == kUnbakedVertexStride);
+static_assert(offsetof(Vertex, tangent) == kBakedVertexStride);
 
 // Vertex input locations (scene_main.vert, scene_shadow.vert).
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
-                          kAttrAmbientBack = 4;
+                          kAttrAmbientBack = 4, kAttrTangent = 5, kAttrNormalTexcoord = 6;
 
-// Descriptor sets: set 0 = the draw's base colour texture; set 1 = the frame (scene_frame.glsl).
+// Descriptor sets: set 0 = the draw's textures (binding 0 base colour, sRGB; binding 1 normal map,
+// UNORM); set 1 = the frame (scene_frame.glsl).
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
+inline constexpr uint32_t kBindingBaseColor = 0, kBindingNormalMap = 1;
 inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2;
 // Set 1, binding 3: the wind weights, one canopy_layouts.h WindVertex per packed vertex (read by
 // gl_VertexIndex in scene_main.vert; one zero record without wind).
 inline constexpr uint32_t kBindingWindVertices = 3;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..8, in this order.
-inline constexpr uint32_t kMainVariantCount = 9;
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..9, in this order.
+inline constexpr uint32_t kMainVariantCount = 10;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms",   "model", "depth_map", "pcf",
-                                                                     "baked_ambient", "surface", "aovs",  "wind"};
+                                                                     "baked_ambient", "surface", "aovs",  "wind", "normal_maps"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
