@@ -11,6 +11,9 @@ layout(constant_id = 5) const int kBakedAmbient = 0;
 // poses it (in object space, the wind's direction turned into the instance's frame), so the leaves
 // drawn are the leaves shadowed.
 layout(constant_id = 9) const int kWind = 0;
+// 1 = some draw has a normal map: the tangent and the normal map's uvs are passed on (else the two
+// inputs alias the position and are never read).
+layout(constant_id = 10) const int kNormalMaps = 0;
 
 layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
@@ -27,12 +30,16 @@ layout(location = 10) in vec4 inNormalRow2;
 // Level of detail (docs/lod.md): the vertex's leaf centre (without LOD the pipeline aliases it onto
 // the position); the growth of the instance's level is inNormalRow0.w.
 layout(location = 11) in vec3 inLeafCentre;
+layout(location = 12) in vec4 inTangent;          // object space, w handedness (kNormalMaps)
+layout(location = 13) in vec2 inNormalTexcoord;
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
 layout(location = 2) out vec2 outTexcoord;
 layout(location = 3) out vec3 outAmbientFront;
 layout(location = 4) out vec3 outAmbientBack;
+layout(location = 5) out vec4 outTangent;
+layout(location = 6) out vec2 outNormalTexcoord;
 
 vec3 posedPosition(vec3 position) {
     if (kWind == 0) return position;
@@ -55,5 +62,10 @@ void main() {
     outTexcoord = inTexcoord;
     outAmbientFront = kBakedAmbient != 0 ? inAmbientFront : vec3(0.0);
     outAmbientBack = kBakedAmbient != 0 ? inAmbientBack : vec3(0.0);
+    // The tangent through the instance's rows (a mirror flips the handedness, as transformPrimitive does).
+    const vec3 t = vec3(dot(inRow0.xyz, inTangent.xyz), dot(inRow1.xyz, inTangent.xyz), dot(inRow2.xyz, inTangent.xyz));
+    const float mirror = dot(cross(inRow0.xyz, inRow1.xyz), inRow2.xyz) < 0.0 ? -1.0 : 1.0;
+    outTangent = kNormalMaps != 0 ? vec4(t, inTangent.w * mirror) : vec4(0.0);
+    outNormalTexcoord = kNormalMaps != 0 ? inNormalTexcoord : vec2(0.0);
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

@@ -60,7 +60,7 @@ struct FramePlan {
     bool translucentLeaves = false; // some leaf has transparency > 0
     bool canopyFoliage = false;     // Canopy lighting and foliage to light
     bool lightPass = false;         // self_shadowing: the Canopy light pass builds a light map
-    bool bakedAmbient = false;      // 56-byte vertices carrying Eq. 3's ambient
+    bool bakedAmbient = false;      // 56-byte (or 80-byte) vertices carrying Eq. 3's ambient
     bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
     bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
     uint32_t vertexStride = kUnbakedVertexStride;
@@ -68,6 +68,7 @@ struct FramePlan {
     // camera-following cascades (a forest: the scene has instance sets); RenderSettings::cascades forces it.
     uint32_t cascades = 1;
     bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
+    bool normalMaps = false;        // some draw has a tangent-space normal map: 80-byte vertices, kNormalMaps pipelines
     // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
     // their foliage in one primitive), and the sets left at full detail (foliage over several).
     bool lod = false;

@@ -317,7 +317,7 @@ void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene)
             if (range.second == 0) continue;
             DrawPush push = d.push;
             push.lightViewProj = frame_.shadow.viewProj[c];
-            const VkDescriptorSet set = scene.resources.textureSet(d.texture);
+            const VkDescriptorSet set = scene.resources.textureSet(d);
             vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
             vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
             vkCmdDrawIndexed(cmd, d.indexCount, range.second, d.firstIndex, d.vertexOffset, range.first);
