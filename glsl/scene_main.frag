@@ -34,6 +34,9 @@ layout(constant_id = 7) const int kAovs = 0;
 // Light-map and depth-map cascades (FramePlan::cascades): 1 = one map fitted to the scene, read with
 // one fetch and no cascade choice (a lane-masked SIMD rasteriser runs every path it is given).
 layout(constant_id = 8) const int kCascades = 1;
+// 1 = some draw of the scene has a tangent-space normal map (draw.surface.y says which); 0 = no
+// normal-map code at all.
+layout(constant_id = 10) const int kNormalMaps = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -45,11 +48,27 @@ layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
 layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
+layout(location = 5) in vec4 inTangent;         // xyz world tangent, w handedness (kNormalMaps)
+layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormalMaps)
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;    // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
 layout(location = 2) out vec4 outAovNormal;      // xyz world shading normal
 layout(location = 3) out vec4 outAovVisibility;  // x: V of light 0 (y, z, w: lights 1-3 when there are more)
+
+// The glTF tangent-space normal: n = normalize(T x + B y + N z) with (x, y, z) = (2 texel - 1) scaled
+// by (scale, scale, 1), B = cross(N, T) * handedness, T made orthogonal to the interpolated N.
+vec3 normalMapped(vec3 geometricNormal) {
+    if (kNormalMaps == 0 || draw.surface.y < 0.5) return geometricNormal;
+    vec3 t = inTangent.xyz - geometricNormal * dot(geometricNormal, inTangent.xyz);
+    if (!(dot(t, t) > 1e-12)) return geometricNormal;
+    t = normalize(t);
+    vec3 b = cross(geometricNormal, t) * (inTangent.w < 0.0 ? -1.0 : 1.0);
+    vec3 m = texture(normalMap, inNormalTexcoord).xyz * 2.0 - 1.0;
+    m.xy *= draw.surface.x;
+    vec3 n = t * m.x + b * m.y + geometricNormal * m.z;
+    return dot(n, n) > 1e-12 ? normalize(n) : geometricNormal;
+}
 
 // 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit. With
 // cascades: the first layer whose window, less its margin, holds the point (none: lit); the loop
@@ -133,8 +152,9 @@ void main() {
     vec3 geometricNormal = normalize(inNormal);
     vec3 toCamera = normalize(frame.cameraPosition.xyz - inWorldPosition);
     bool frontSideSeen = dot(geometricNormal, toCamera) >= 0.0;
-    vec3 n = geometricNormal;
-    // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees.
+    vec3 n = normalMapped(geometricNormal);
+    // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees (the whole
+    // tangent frame turns with it, as glTF's back faces do).
     if (draw.params.w > 0.5 && !frontSideSeen) n = -n;
     vec3 l = frame.toLight.xyz;
     float nDotL = max(dot(n, l), 0.0);

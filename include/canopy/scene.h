@@ -146,6 +146,12 @@ void transformPrimitive(Primitive& primitive, const glm::dmat4& m);
 // The scene with every instance set flattened into world-space primitives, one per instance, each
 // with its own leaves (ids renumbered); what a loader gave before instances were kept.
 Scene expandInstances(const Scene& scene);
+// The uvs the material's base colour (and its alpha mask) is sampled at, per vertex: the set the
+// material names (TEXCOORD_0 or _1) with its KHR_texture_transform applied. Empty when the primitive
+// has no such set of the vertex count. Every consumer of the base colour (the renderer's shading,
+// the light pass's and the bake's alpha masks, the classifier) reads these, so they all cut a leaf
+// where the others do.
+std::vector<glm::vec2> baseColorTexcoords(const Scene& scene, const Primitive& primitive);
 
 // Per-vertex tangents from the uvs (per-triangle uv derivatives accumulated per vertex, then
 // Gram-Schmidt against the normal; w = handedness): for normal-mapped primitives without TANGENT.

@@ -34,7 +34,8 @@ struct Draw {
     int32_t vertexOffset = 0;
     uint32_t firstInstance = 0, instanceCount = 1;  // records in PackedScene::instances (0 = the identity)
     Bounds objectBounds;                            // of the vertices as stored (object space when instanced)
-    int texture = -1;    // scene texture index, -1 = none
+    int texture = -1;        // base colour: scene texture index, -1 = none
+    int normalTexture = -1;  // tangent-space normal map: scene texture index, -1 = none
     uint32_t primitive = 0;  // the scene primitive drawn (Scene::primitives index)
     DrawPush push{};
     scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
@@ -54,7 +55,8 @@ struct PackedScene {
     std::vector<Draw> draws;
     std::vector<InstanceRecord> instances;  // [0] = identity, then each set's (setFirstInstance)
     std::vector<uint32_t> setFirstInstance;
-    std::vector<int> usedTextures;  // scene texture indices some draw samples, in first-use order
+    std::vector<int> usedTextures;  // scene texture indices some draw samples as base colour, in first-use order
+    std::vector<int> usedNormalTextures;  // ... as a normal map (the same image may be in both: its own upload)
     Bounds casters, all;
     SceneCounts counts;
 };

@@ -16,8 +16,9 @@ struct DrawPush {
     glm::vec4 baseColor;      // linear RGBA factor of the material
     glm::vec4 params;         // x alpha cutoff (< 0: none), y surface class, z textured, w two-sided
     glm::vec4 leaf;           // x transparency, y thickness, z log(a)/(1-a), w e^{-s_i} e^{-s_o}
+    glm::vec4 surface;        // x normal map scale (glTF normalTexture.scale), y 1 = a normal map is bound
 };
-static_assert(sizeof(DrawPush) == 112);
+static_assert(sizeof(DrawPush) == 128);  // the push-constant size every Vulkan device must offer
 
 // The depth shadow map's cascades (scene_frame.glsl): 1 fitted to the casters (a single tree), or
 // the light stage's camera-following cascades (a forest), layers of one 2D-array depth map.
@@ -43,15 +44,22 @@ static_assert(sizeof(FrameUniforms) == 64 * 5 + 16 * 12);
 inline constexpr float kClassFoliage = 0.f, kClassOccluder = 1.f, kClassReceiver = 2.f;
 
 // The interleaved vertex: position, normal, texcoord (the 32-byte prefix every pipeline reads),
-// then the baked ambient front/back (read only when the scene has it: kBakedAmbient).
+// then the baked ambient front/back (read only when the scene has it: kBakedAmbient), then the
+// tangent (xyz world, w handedness) and the normal map's uvs (read only when some draw has a normal
+// map: kNormalMaps). A scene uploads the shortest prefix its features need (FramePlan::vertexStride).
 struct Vertex {
     glm::vec3 position, normal;
-    glm::vec2 texcoord;
+    glm::vec2 texcoord;  // the base colour's uvs: its TEXCOORD set, KHR_texture_transform applied
     glm::vec3 ambientFront, ambientBack;
+    glm::vec4 tangent;
+    glm::vec2 normalTexcoord;
 };
-static_assert(sizeof(Vertex) == 56);
+static_assert(sizeof(Vertex) == 80);
 inline constexpr uint32_t kUnbakedVertexStride = 32;  // position + normal + texcoord
+inline constexpr uint32_t kBakedVertexStride = 56;    // + baked ambient
+inline constexpr uint32_t kNormalMappedVertexStride = uint32_t(sizeof(Vertex));  // + tangent + normal-map uvs
 static_assert(offsetof(Vertex, ambientFront) == kUnbakedVertexStride);
+static_assert(offsetof(Vertex, tangent) == kBakedVertexStride);
 
 // Per instance (binding 1, instance rate): the object -> world affine as three rows, and the rows of
 // the matrix normals go through (the cofactor of the 3x3 part, signed so a mirror keeps normals
@@ -65,20 +73,24 @@ static_assert(sizeof(InstanceRecord) == 96);
 
 // Vertex input locations (scene_main.vert, scene_shadow.vert): binding 0 the vertex, binding 1 the instance.
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
-                          kAttrAmbientBack = 4, kAttrInstanceRow0 = 5, kAttrInstanceNormalRow0 = 8;
+                          kAttrAmbientBack = 4, kAttrTangent = 5, kAttrNormalTexcoord = 6, kAttrInstanceRow0 = 7,
+                          kAttrInstanceNormalRow0 = 10;
 inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1;
 
-// Descriptor sets: set 0 = the draw's base colour texture; set 1 = the frame (scene_frame.glsl).
+// Descriptor sets: set 0 = the draw's textures (binding 0 base colour, sRGB; binding 1 normal map,
+// UNORM); set 1 = the frame (scene_frame.glsl).
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
+inline constexpr uint32_t kBindingBaseColor = 0, kBindingNormalMap = 1;
 inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMap = 2, kBindingLightCascades = 3;
 // Set 1, binding 4: the wind weights, one canopy_layouts.h WindVertex per packed vertex (read by
 // gl_VertexIndex in scene_main.vert, in object space for instanced assets; one zero record without wind).
 inline constexpr uint32_t kBindingWindVertices = 4;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..9, in this order.
-inline constexpr uint32_t kMainVariantCount = 10;
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..10, in this order.
+inline constexpr uint32_t kMainVariantCount = 11;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {"lighting", "terms",   "model",    "depth_map", "pcf",
-                                                                     "baked_ambient", "surface", "aovs", "cascades",  "wind"};
+                                                                     "baked_ambient", "surface", "aovs", "cascades",  "wind",
+                                                                     "normal_maps"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
