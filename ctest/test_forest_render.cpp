@@ -140,6 +140,52 @@ void expectOnlyInstanceBytesGrow(const ResourceBytes& small, const ResourceBytes
     EXPECT_GE(geometryEntries, 2u) << "the renderer's and Canopy's vertex buffers are among the entries compared";
 }
 
+// A normal-mapped quad drawn by three nodes (as is, turned a quarter about +Y, mirrored in x): drawn
+// instanced, each instance's tangent frame turns with it (and a mirror flips its handedness) as the
+// flattened load's world-space copies have it, so both loads shade alike; the tilted normal map
+// changes the Lambert term, so a frame left unturned would show.
+TEST(GltfInstancing, NormalMappedInstancesShadeAsTheirFlattenedCopies) {
+    CANOPY_REQUIRE_DEVICE();
+    test::GltfBuilder b;
+    test::MeshData quad;
+    quad.positions = {-1, 0, -1, -1, 0, 1, 1, 0, 1, 1, 0, -1};
+    quad.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+    quad.uvs = {0, 0, 0, 1, 1, 1, 1, 0};
+    quad.indices = {0, 1, 2, 0, 2, 3};
+    // One texel, a normal tilted 40 degrees towards +u +v (the bitangent's share shows the handedness),
+    // encoded as (n + 1) / 2.
+    const float tilt = 40.f * 3.14159265f / 180.f, along = std::sin(tilt) * std::sqrt(0.5f);
+    const auto encode = [](float v) { return uint8_t(std::lround(127.5f * (v + 1.f))); };
+    const std::vector<uint8_t> texel = {encode(along), encode(along), encode(std::cos(tilt)), 255};
+    const int normalMap = b.embeddedPngTexture(test::encodePng(1, 1, texel));
+    const int material = b.material({{"name", "stone"},
+                                     {"normalTexture", {{"index", normalMap}}},
+                                     {"pbrMetallicRoughness", {{"baseColorFactor", {0.6, 0.6, 0.6, 1.0}}}}});
+    const int mesh = b.mesh("stone", quad.attributes(b), b.indices(quad.indices), material);
+    const float s = std::sqrt(0.5f);
+    b.node({{"mesh", mesh}, {"translation", {-3.0, 0.0, 0.0}}}, true);
+    b.node({{"mesh", mesh}, {"translation", {0.0, 0.0, 0.0}}, {"rotation", {0.0, s, 0.0, s}}}, true);
+    b.node({{"mesh", mesh}, {"translation", {3.0, 0.0, 0.0}}, {"scale", {-1.0, 1.0, 1.0}}}, true);
+    const std::filesystem::path path = b.write(test::processTempDir(), "normal-mapped-instances.glb", true);
+    const scene::Scene instanced = load(path, true), flat = load(path, false);
+    ASSERT_EQ(instanced.instanceSets.size(), 1u);
+    ASSERT_EQ(instanced.instanceSets[0].transforms.size(), 3u);
+    ASSERT_TRUE(flat.instanceSets.empty());
+    render::RenderSettings settings;
+    settings.width = 96;
+    settings.height = 48;
+    settings.lighting = render::Lighting::Baseline;
+    settings.terms = render::Terms::Direct;
+    settings.cameraPosition = glm::vec3(0.f, 6.f, 3.f);
+    settings.cameraTarget = glm::vec3(0.f, 0.f, 0.f);
+    settings.lightDirection = glm::vec3(-1.f, -1.f, 0.3f);
+    const Frame a = renderOrFail(instanced, settings), c = renderOrFail(flat, settings);
+    EXPECT_TRUE(a.stats.features.find("normal_maps")->enabled);
+    EXPECT_GT(coveredPixels(a.image), size_t(96 * 48 / 10));
+    // Measured: no channel value differs by more than 1e-3 (the same frame, computed per instance or per copy).
+    EXPECT_LE(differingFraction(a.image, c.image, 1e-3f), 0.002) << "instanced and flattened normal-mapped quads shade alike";
+}
+
 TEST(ForestRender, GeometryBytesDoNotGrowWithTheInstanceCount) {
     CANOPY_REQUIRE_DEVICE();
     ResourceBytes bytes[2];
