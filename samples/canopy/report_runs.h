@@ -86,6 +86,8 @@ struct Sweep {
     std::vector<std::string> peers;  // arguments besides --scene
     std::vector<std::string> wind;   // canopy_bench_wind
     uint32_t peerHeadlineMap = 1024; // peer_best_error_per_ms is read at this map size
+    // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
+    std::vector<std::string> forestFigures, forestTime;
 };
 Sweep makeSweep(bool quick);
 
@@ -94,6 +96,7 @@ struct Measurements {
     ToolRun bake, lighting, light, frame, growthLight, growthLightPaired;
     std::vector<ToolRun> growthBake, growthFrame;   // one per growth leaf count
     std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
+    ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
     ToolRun wind;                                   // canopy_bench_wind
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;

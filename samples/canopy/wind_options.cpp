@@ -62,8 +62,42 @@ bool checkPosedPath(const std::string& path, std::string* error) {
     return true;
 }
 
+namespace {
+
+// An instanced scene posed as the renderer draws it: each asset's vertices posed in object space
+// with the wind turned into the instance's frame (canopyWindObjectDirection), then placed; the result
+// is the flattened scene (expandInstances' order: primitive by primitive, instance by instance).
+scene::Scene poseInstanced(const scene::Scene& scene, const scene::SceneWind& weights, const WindDesc& wind) {
+    scene::Scene posed = scene::expandInstances(scene);
+    const layout::WindFrame frame = wind::frameBlock(wind);
+    size_t at = 0;
+    for (size_t p = 0; p < scene.primitives.size(); ++p) {
+        const scene::Primitive& source = scene.primitives[p];
+        const int set = source.instanceSet;
+        const bool instanced = set >= 0 && size_t(set) < scene.instanceSets.size();
+        for (size_t k = 0; k < scene.instanceCount(source); ++k, ++at) {
+            const glm::mat4 m = instanced ? scene.instanceSets[size_t(set)].transforms[k] : glm::mat4(1.f);
+            const glm::vec4 row0(m[0][0], m[1][0], m[2][0], m[3][0]), row1(m[0][1], m[1][1], m[2][1], m[3][1]),
+                row2(m[0][2], m[1][2], m[2][2], m[3][2]);
+            const glm::vec3 direction = wind::objectDirection(row0, row1, row2, glm::vec3(frame.direction));
+            std::vector<glm::vec3>& positions = posed.primitives[at].positions;
+            const std::vector<layout::WindVertex>& w = weights.primitives[p];
+            for (size_t v = 0; v < positions.size() && v < source.positions.size() && v < w.size(); ++v) {
+                const glm::vec4 objectPosed(
+                    wind::pose(source.positions[v], w[v].pivot, w[v].weights, direction, frame.direction.w, frame.phases), 1.f);
+                positions[v] = glm::vec3(glm::dot(row0, objectPosed), glm::dot(row1, objectPosed), glm::dot(row2, objectPosed));
+            }
+        }
+    }
+    return posed;
+}
+
+}  // namespace
+
 bool savePosedScene(const scene::Scene& scene, const WindDesc& wind, const std::string& path, std::string* error) {
-    const scene::Scene posed = scene::poseScene(scene, scene::computeWindWeights(scene), wind);
+    // The weights of the scene as the renderer computes them (the assets in object space).
+    const scene::SceneWind weights = scene::computeWindWeights(scene);
+    const scene::Scene posed = scene.instanceSets.empty() ? scene::poseScene(scene, weights, wind) : poseInstanced(scene, weights, wind);
     char note[160];
     std::snprintf(note, sizeof note, "posed by canopy_wind.glsl's CPU twin: strength %g, gust %g, t = %.9g s", double(wind.strength),
                   double(wind.gust), wind.time);

@@ -62,6 +62,9 @@ struct FramePlan {
     bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
     bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
     uint32_t vertexStride = kUnbakedVertexStride;
+    // Light-map and depth-map cascades: 1 = one map fitted to the scene (a single tree), 2..4 =
+    // camera-following cascades (a forest: the scene has instance sets); RenderSettings::cascades forces it.
+    uint32_t cascades = 1;
     bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
     bool normalMaps = false;        // some draw has a tangent-space normal map: 80-byte vertices, kNormalMaps pipelines
 

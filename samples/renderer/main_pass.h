@@ -41,6 +41,7 @@ struct RenderTargets {
 
 struct FrameState {
     host::HostBuffer uniforms;   // FrameUniforms, host-visible
+    host::HostBuffer cascades;   // canopy::CascadeShadingBlock (the light map's cascades), host-visible
     VkDescriptorSet frameSet = VK_NULL_HANDLE;
 };
 
@@ -58,6 +59,9 @@ public:
 
     // Before recording: this frame's uniforms and set 1 (the light stage's current maps).
     void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
+    // After the light pass is recorded (its cascades are fitted then), before submission: the block
+    // the shading reads the light map's cascades from.
+    void writeLightCascades(const CascadeShadingBlock& block);
     // Set 1's wind weights (WindStream), written once after construction.
     void bindWindVertices(const VkDescriptorBufferInfo& windVertices);
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;

@@ -1,6 +1,6 @@
 // The renderer's wind weights (RenderSettings::wind, docs/wind.md): one canopy_layouts.h WindVertex
 // per packed vertex, computed once from the scene by canopy::scene::computeWindWeights and read by
-// scene_main.vert through gl_VertexIndex (set 1, binding 3), so the main pass poses every vertex with
+// scene_main.vert through gl_VertexIndex (set 1, binding 4), so the main pass poses every vertex with
 // glsl/canopy_wind.glsl as Canopy's light pass does. Without wind: one zero record keeps set 1
 // complete. Also the per-frame block both passes read (canopy::wind::frameBlock).
 #pragma once
