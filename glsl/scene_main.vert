@@ -20,18 +20,18 @@ layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
 layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
+layout(location = 5) in vec4 inTangent;         // as stored (object space for an instanced asset), w handedness
+layout(location = 6) in vec2 inNormalTexcoord;
 // The instance (samples/renderer/shader_interface.h, InstanceRecord): object -> world rows, normal rows.
-layout(location = 5) in vec4 inRow0;
-layout(location = 6) in vec4 inRow1;
-layout(location = 7) in vec4 inRow2;
-layout(location = 8) in vec4 inNormalRow0;
-layout(location = 9) in vec4 inNormalRow1;
-layout(location = 10) in vec4 inNormalRow2;
+layout(location = 7) in vec4 inRow0;
+layout(location = 8) in vec4 inRow1;
+layout(location = 9) in vec4 inRow2;
+layout(location = 10) in vec4 inNormalRow0;
+layout(location = 11) in vec4 inNormalRow1;
+layout(location = 12) in vec4 inNormalRow2;
 // Level of detail (docs/lod.md): the vertex's leaf centre (without LOD the pipeline aliases it onto
 // the position); the growth of the instance's level is inNormalRow0.w.
-layout(location = 11) in vec3 inLeafCentre;
-layout(location = 12) in vec4 inTangent;          // object space, w handedness (kNormalMaps)
-layout(location = 13) in vec2 inNormalTexcoord;
+layout(location = 13) in vec3 inLeafCentre;
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
@@ -62,10 +62,15 @@ void main() {
     outTexcoord = inTexcoord;
     outAmbientFront = kBakedAmbient != 0 ? inAmbientFront : vec3(0.0);
     outAmbientBack = kBakedAmbient != 0 ? inAmbientBack : vec3(0.0);
-    // The tangent through the instance's rows (a mirror flips the handedness, as transformPrimitive does).
-    const vec3 t = vec3(dot(inRow0.xyz, inTangent.xyz), dot(inRow1.xyz, inTangent.xyz), dot(inRow2.xyz, inTangent.xyz));
-    const float mirror = dot(cross(inRow0.xyz, inRow1.xyz), inRow2.xyz) < 0.0 ? -1.0 : 1.0;
-    outTangent = kNormalMaps != 0 ? vec4(t, inTangent.w * mirror) : vec4(0.0);
+    if (kNormalMaps != 0) {
+        // The tangent turns with the instance (the rows); a mirror flips the handedness, as
+        // scene::transformPrimitive does for flattened copies.
+        const vec3 t = vec3(dot(inRow0.xyz, inTangent.xyz), dot(inRow1.xyz, inTangent.xyz), dot(inRow2.xyz, inTangent.xyz));
+        const float det = dot(cross(inRow0.xyz, inRow1.xyz), inRow2.xyz);
+        outTangent = vec4(t, det < 0.0 ? -inTangent.w : inTangent.w);
+    } else {
+        outTangent = vec4(0.0);
+    }
     outNormalTexcoord = kNormalMaps != 0 ? inNormalTexcoord : vec2(0.0);
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

@@ -6,9 +6,9 @@
 
 layout(location = 0) in vec3 inPosition;
 layout(location = 2) in vec2 inTexcoord;
-layout(location = 5) in vec4 inRow0;
-layout(location = 6) in vec4 inRow1;
-layout(location = 7) in vec4 inRow2;
+layout(location = 7) in vec4 inRow0;
+layout(location = 8) in vec4 inRow1;
+layout(location = 9) in vec4 inRow2;
 layout(location = 0) out vec2 outTexcoord;
 
 void main() {

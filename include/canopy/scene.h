@@ -146,7 +146,6 @@ void transformPrimitive(Primitive& primitive, const glm::dmat4& m);
 // The scene with every instance set flattened into world-space primitives, one per instance, each
 // with its own leaves (ids renumbered); what a loader gave before instances were kept.
 Scene expandInstances(const Scene& scene);
-
 // The uvs the material's base colour (and its alpha mask) is sampled at, per vertex: the set the
 // material names (TEXCOORD_0 or _1) with its KHR_texture_transform applied. Empty when the primitive
 // has no such set of the vertex count. Every consumer of the base colour (the renderer's shading,

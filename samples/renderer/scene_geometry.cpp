@@ -110,21 +110,22 @@ std::vector<glm::vec4> tangentsOf(const scene::Scene& scene, const scene::Primit
     return copy.tangents;
 }
 
-// Appends the vertices; world-space ones grow the bounds directly, instanced ones through `transforms`.
-// `objectBox`: the box of the vertices as stored.
-void appendVertices(const scene::Scene& scene, const scene::Primitive& prim, const Draw& draw, const std::vector<glm::mat4>* transforms,
-                    PackedScene* packed, Bounds* objectBox) {
+// Appends the vertices (as stored: object space for an instanced asset, whose tangents the vertex
+// shader turns with the instance); world-space ones grow the bounds directly, instanced ones through
+// `transforms`. Sets draw->objectBounds, the box of the vertices as stored.
+void appendVertices(const scene::Scene& scene, const scene::Primitive& prim, const std::vector<glm::mat4>* transforms,
+                    PackedScene* packed, Draw* draw) {
     const std::vector<glm::vec3> normals = normalsOf(prim);
     const size_t n = prim.positions.size();
     const std::vector<glm::vec2> uvs = scene::baseColorTexcoords(scene, prim);
     std::vector<glm::vec4> tangents;
     const std::vector<glm::vec2>* normalUvs = nullptr;
-    if (draw.normalTexture >= 0) {
+    if (draw->normalTexture >= 0) {
         tangents = tangentsOf(scene, prim, normals);
         normalUvs = scene.materials[size_t(prim.material)].normalTexCoord == 1 ? &prim.texcoords1 : &prim.texcoords;
     }
-    const bool caster = draw.caster;
-    Bounds& object = *objectBox;
+    const bool caster = draw->caster;
+    Bounds& object = draw->objectBounds;
     for (size_t v = 0; v < n; ++v) {
         Vertex vertex{};
         vertex.position = prim.positions[v];
@@ -196,8 +197,8 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
             draw.firstInstance = packed->setFirstInstance[size_t(prim.instanceSet)];
             draw.instanceCount = uint32_t(transforms->size());
         }
+        appendVertices(scene, prim, transforms, packed, &draw);
         draw.primitive = uint32_t(p);
-        appendVertices(scene, prim, draw, transforms, packed, &draw.objectBounds);
         packed->draws.push_back(draw);
         packed->counts.drawnTriangles += prim.indices.size() / 3 * draw.instanceCount;
         packed->indices.insert(packed->indices.end(), prim.indices.begin(), prim.indices.end());

@@ -77,8 +77,8 @@ static_assert(sizeof(InstanceRecord) == 96);
 // instance, binding 2 (level of detail only) each vertex's leaf centre, 12 bytes; without LOD the
 // leaf-centre input aliases the position (scene_main.vert then never grows a leaf).
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
-                          kAttrAmbientBack = 4, kAttrInstanceRow0 = 5, kAttrInstanceNormalRow0 = 8, kAttrLeafCentre = 11,
-                          kAttrTangent = 12, kAttrNormalTexcoord = 13;
+                          kAttrAmbientBack = 4, kAttrTangent = 5, kAttrNormalTexcoord = 6, kAttrInstanceRow0 = 7,
+                          kAttrInstanceNormalRow0 = 10, kAttrLeafCentre = 13;
 inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1, kBindingLeafCentre = 2;
 
 // Descriptor sets: set 0 = the draw's textures (binding 0 base colour, sRGB; binding 1 normal map,
