@@ -145,8 +145,9 @@ void writePeersSection(std::ostream& md, ReportInput& in) {
           "turns 0.25° per frame about the vertical (foliage only), *× exact*: against the exact transmittance's own "
           "change. The wood's shadow comes from one shared occluder map multiplied into every row alike.\n\n";
     for (const ToolRun& run : in.m.peers) writeSceneTable(md, run);
-    md << "Forest: not measured yet — the forests issue adds a forest scene; it joins `Sweep::peerScenes` "
-          "(samples/canopy/report_runs.cpp) once `canopy_peers --scene forest` exists.\n\n";
+    md << "The forest (`canopy_peers --scene forest`) is nine procedural trees from three assets, 6 m apart, flattened: "
+          "every method fits one map over the whole stand, so crowns share light rays (the renderer's cascades are in the "
+          "Forests section).\n\n";
     writeParetoPlot(md, in);
 }
 

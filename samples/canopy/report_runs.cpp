@@ -231,7 +231,7 @@ Sweep makeSweep(bool quick) {
     s.growthRepsLightPaired = pick("9", "2");
     s.growthRepsFrame = pick("3", "2");
     s.headlineMap = pick(1024u, 512u);
-    s.peerScenes = {"default", "birch"};
+    s.peerScenes = {"default", "birch", "forest"};
     s.peers = pick(Args{"--sizes", "512,1024,2048", "--reps", "5", "--warmup", "1", "--flicker-frames", "8"},
                    Args{"--sizes", "128,256", "--reps", "1", "--warmup", "1", "--points-per-leaf", "1", "--wood-points", "200",
                         "--shade-lookups", "16384", "--flicker-frames", "3"});

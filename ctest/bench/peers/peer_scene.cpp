@@ -178,6 +178,14 @@ bool loadPeerScene(const std::string& which, uint32_t leaves, PeerScene* out, st
         if (leaves > 0) params.leafCount = leaves;
         params.ground = false;
         out->scene = scene::makeProceduralTree(params);
+    } else if (which == "forest") {
+        // A stand of nine trees from three assets, 6 m apart (scene::makeProceduralForest), flattened:
+        // every method here fits one map over all of it, so crowns share light rays.
+        scene::ProceduralForestParams params;
+        params.treeCount = 9;
+        params.tree.leafCount = leaves > 0 ? leaves : 2000;
+        params.ground = false;
+        out->scene = scene::expandInstances(scene::makeProceduralForest(params));
     } else if (which == "birch") {
         if (!loadGltf(birchPath(), true, &out->scene, error)) return false;
     } else if (!loadGltf(which, false, &out->scene, error)) {

@@ -62,12 +62,13 @@ struct Options {
 
 void usage() {
     std::printf(
-        "usage: canopy_peers [--scene default|birch|FILE.gltf] [--leaves N] [--sizes 512,1024,2048]\n"
+        "usage: canopy_peers [--scene default|birch|forest|FILE.gltf] [--leaves N] [--sizes 512,1024,2048]\n"
         "                    [--methods all|NAME,NAME] [--points-per-leaf 2] [--wood-points 2000] [--reps 5]\n"
         "                    [--warmup 1] [--shade-lookups 1048576] [--flicker-frames 16] [--flicker-step 0.25]\n"
         "                    [--light x,y,z] [--maps 16f|32f] [--deep-layer 0.08]\n"
         "                    [--bias-texels 2] [--slope-bias 2]\n"
-        "  --scene          the procedural default tree, the birch (ctest/data/birch), or a glTF file\n"
+        "  --scene          the procedural default tree, the birch (ctest/data/birch), a stand of nine procedural\n"
+        "                   trees 6 m apart (forest; --leaves per tree asset, default 2000), or a glTF file\n"
         "  --methods        a subset of the methods (at least one canopy_* method):");
     for (const MethodSpec& m : allMethods()) std::printf(" %s", m.name);
     std::printf(
