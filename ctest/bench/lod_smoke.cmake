@@ -1,16 +1,9 @@
 # lod_bench_smoke: canopy_bench_lod with tiny configurations under validation; checks the FORM of its
 # output lines (never a timing value) and that bad LOD thresholds are refused by name.
+include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 function(run_and_check label)
   cmake_parse_arguments(ARG "" "" "COMMAND;EXPECT" ${ARGN})
-  execute_process(COMMAND ${ARG_COMMAND} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  message("${out}")
-  if(out MATCHES "CANOPY_NO_DEVICE")
-    message("CANOPY_NO_DEVICE")
-    return()
-  endif()
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "${label} exited with ${rc}\n${err}")
-  endif()
+  canopy_smoke_run(${ARG_COMMAND})  # returns from here when no device exists
   foreach(pattern IN LISTS ARG_EXPECT)
     if(NOT out MATCHES "${pattern}")
       message(FATAL_ERROR "${label}: no output line matches '${pattern}'\n${err}")
