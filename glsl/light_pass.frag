@@ -38,6 +38,7 @@ void main() {
         if (texture(alphaMasks, vec3(vTexcoord, float(vMaskLayer))).r < pc.maskCutoff.x) discard;
     }
     const float z = gl_FragCoord.z;
-    const float weight = kCountWeighting ? vOpacity : 1.0;
+    // Opaque meshes: each leaf weighs the draw's count weight scale (1 without level of detail).
+    const float weight = kCountWeighting ? vOpacity : pc.maskCutoff.y;
     outLightMap = vec4(z, 1.0 - z, z, kEncoding == kLightMapRgba16Unorm ? weight * (1.0 / kLightMapUnormCountRange) : weight);
 }

@@ -21,6 +21,9 @@ layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 // true: the mesh has wind streams and the frame has wind: each vertex is posed in object space by
 // glsl/canopy_wind.glsl, the include the host's own shaders use (docs/wind.md). false: no wind code.
 layout(constant_id = kSpecWind) const bool kWind = false;
+// Level of detail (docs/lod.md): the mesh has a leaf-centre stream, and pc.maskCutoff.z grows each
+// leaf about its centre. false: the stream is not fetched.
+layout(constant_id = kSpecLeafGrowth) const bool kLeafGrowth = false;
 
 layout(location = kAttrPosition) in vec3 inPosition;
 layout(location = kAttrTexcoord) in vec2 inTexcoord;
@@ -31,6 +34,7 @@ layout(location = kAttrInstanceRow1) in vec4 inInstanceRow1;
 layout(location = kAttrInstanceRow2) in vec4 inInstanceRow2;
 layout(location = kAttrWindPivot) in vec4 inWindPivot;      // canopy_layouts.h WindVertex
 layout(location = kAttrWindWeights) in vec4 inWindWeights;
+layout(location = kAttrLeafCentre) in vec3 inLeafCentre;  // object space
 
 layout(push_constant) uniform Push {
     LightPassPush pc;
@@ -49,17 +53,23 @@ void main() {
         vMaskLayer = kMaskNone;
         return;
     }
-    vec3 position = inPosition;
+    // Level of detail: the leaf grows about its centre (before the wind poses it), as the host grows it
+    // for shading, so a kept leaf drawn there lies exactly within its grown copy here (never behind
+    // itself; docs/lod.md). A growth of exactly 1 keeps the given position bit for bit (LOD at full
+    // detail = no LOD).
+    const float growth = pc.maskCutoff.z;
+    vec3 position = kLeafGrowth && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition;
     if (kWind) {
         // pc.windVector.xyz is in the rows' space (light_frame.cpp), so the object-space direction
         // is transpose(object -> world) * the world wind for host and folded rows alike.
         const vec3 direction = canopyWindObjectDirection(inInstanceRow0, inInstanceRow1, inInstanceRow2, pc.windVector.xyz);
-        position = canopyWindPose(inPosition, inWindPivot, inWindWeights, direction, pc.windVector.w, pc.windPhases);
+        position = canopyWindPose(position, inWindPivot, inWindWeights, direction, pc.windVector.w, pc.windPhases);
     }
     const vec4 object = vec4(position, 1.0);
     const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
     gl_Position = pc.worldToLight * vec4(world, 1.0);
-    vOpacity = kCountWeighting ? inOpacity : 1.0;
+    // The count weight of the draw: the kept leaves carry the dropped ones' opacity (x 1 is exact).
+    vOpacity = (kCountWeighting ? inOpacity : 1.0) * pc.maskCutoff.y;
     // Without masks the two outputs are constants the compiler folds away.
     vTexcoord = kUseAlphaMask ? inTexcoord : vec2(0.0);
     vMaskLayer = kUseAlphaMask ? inMaskLayer : kMaskNone;

@@ -29,6 +29,9 @@ layout(location = 9) in vec4 inRow2;
 layout(location = 10) in vec4 inNormalRow0;
 layout(location = 11) in vec4 inNormalRow1;
 layout(location = 12) in vec4 inNormalRow2;
+// Level of detail (docs/lod.md): the vertex's leaf centre (without LOD the pipeline aliases it onto
+// the position); the growth of the instance's level is inNormalRow0.w.
+layout(location = 13) in vec3 inLeafCentre;
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
@@ -38,15 +41,20 @@ layout(location = 4) out vec3 outAmbientBack;
 layout(location = 5) out vec4 outTangent;
 layout(location = 6) out vec2 outNormalTexcoord;
 
-vec3 posedPosition() {
-    if (kWind == 0) return inPosition;
+vec3 posedPosition(vec3 position) {
+    if (kWind == 0) return position;
     const vec3 direction = canopyWindObjectDirection(inRow0, inRow1, inRow2, frame.windDirection.xyz);
-    return canopyWindPose(inPosition, windVertices[2 * gl_VertexIndex], windVertices[2 * gl_VertexIndex + 1], direction,
+    return canopyWindPose(position, windVertices[2 * gl_VertexIndex], windVertices[2 * gl_VertexIndex + 1], direction,
                           frame.windDirection.w, frame.windPhases);
 }
 
 void main() {
-    const vec4 p = vec4(posedPosition(), 1.0);
+    // Level of detail: a kept leaf grows about its centre as Canopy's light pass grows it
+    // (glsl/light_pass.vert), before the wind poses it; a growth of 0 (static records) or 1 draws the
+    // position as given, bit for bit.
+    const float growth = inNormalRow0.w;
+    const vec3 position = growth > 0.0 && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition;
+    const vec4 p = vec4(posedPosition(position), 1.0);
     outWorldPosition = vec3(dot(inRow0, p), dot(inRow1, p), dot(inRow2, p));
     const vec3 n = vec3(dot(inNormalRow0.xyz, inNormal), dot(inNormalRow1.xyz, inNormal), dot(inNormalRow2.xyz, inNormal));
     // A flattened instance maps some normals to zero: keep the object's direction (never a NaN downstream).

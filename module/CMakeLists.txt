@@ -58,7 +58,9 @@ add_library(canopy_scene STATIC
   scene/instancing.cpp
   scene/procedural_tree.cpp
   scene/procedural_forest.cpp
-  scene/wind_weights.cpp)
+  scene/wind_weights.cpp
+  scene/leaf_order.cpp
+  scene/lod_level.cpp)
 add_library(canopy::scene ALIAS canopy_scene)
 set_target_properties(canopy_scene PROPERTIES EXPORT_NAME scene)
 target_link_libraries(canopy_scene PUBLIC canopy)

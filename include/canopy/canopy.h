@@ -171,10 +171,17 @@ struct HostVertexAttribute {
 //   windPivot, windWeights  R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT: canopy_layouts.h's WindVertex halves
 //              (light pass, optional, both or neither: the pass poses the vertices with glsl/canopy_wind.glsl
 //              when a frame has wind; a host that deforms its buffers itself leaves them absent)
+//   leafCentre as position: the centre of the vertex's leaf, object space (light pass, optional; absent:
+//              leaves cannot grow)
 struct HostGeometryDesc {
     HostVertexAttribute position, texcoord, maskLayer, opacity;
     HostVertexAttribute leafId;
     HostVertexAttribute windPivot, windWeights;
+    // Level of detail (docs/lod.md): with leafCentre, draws may grow leaves about their centres
+    // (FoliageDraw::leafGrowth); leafRadius (> 0) bounds every vertex's distance from its leaf centre,
+    // so culling and the depth fit can allow for grown leaves.
+    HostVertexAttribute leafCentre;
+    float leafRadius = 0.f;
     uint32_t leafCount = 0;                  // bake: leaf ids run 1..leafCount
     VkBuffer indexBuffer = VK_NULL_HANDLE;   // triangle list (light pass: foliage only, every triangle is drawn)
     VkDeviceSize indexOffset = 0;
@@ -408,11 +415,16 @@ struct FoliageMeshDesc {
     // (CpuArrays: weighting is compiled in when some leaf is translucent; HostBuffers: when an
     // opacity attribute is given.)
     bool forceCountWeighting = false;
+    // Level of detail (docs/lod.md): draws of this mesh may grow their leaves (FoliageDraw::leafGrowth).
+    // CpuArrays: Canopy keeps each vertex's leaf centre (the mean of the vertices with its leaf id),
+    // 12 bytes per vertex ("foliage_mesh.leaf_centres"). HostBuffers: needs buffers.leafCentre.
+    bool leafGrowth = false;
 };
 
 struct FoliageMesh;
-// Memory entries "foliage_mesh.vertices", ".indices", ".alpha_masks", ".staging": the bytes of one
-// asset, the same whatever the number of instances drawn (HostBuffers: only the masks).
+// Memory entries "foliage_mesh.vertices", ".indices", ".alpha_masks", ".staging" (and with leafGrowth,
+// ".leaf_centres", ".leaf_centre_staging"): the bytes of one asset, the same whatever the number of
+// instances drawn (HostBuffers: only the masks).
 Result queryFoliageMeshMemory(Context* context, const FoliageMeshDesc& desc, MemoryReport* outReport) noexcept;
 Result createFoliageMesh(Context* context, const FoliageMeshDesc& desc, FoliageMesh** outMesh) noexcept;
 // The indices a draw of the whole mesh reads (CpuArrays: after dropping non-foliage triangles).
@@ -442,6 +454,11 @@ struct LightDesc {
 //     every instance of the draw).
 // Negative scales (mirrors) and flattened (zero-scale) instances are drawn as given; a transform
 // with a non-finite entry, or placing the mesh beyond 1e18 units, is refused naming draw and instance.
+struct FoliageDetail {
+    uint32_t indexCount = 0;       // as FoliageDraw::indexCount
+    float countWeightScale = 1.f;  // as FoliageDraw::countWeightScale
+    float leafGrowth = 1.f;        // as FoliageDraw::leafGrowth
+};
 struct FoliageDraw {
     const FoliageMesh* mesh = nullptr;
     uint32_t instanceCount = 0;
@@ -453,6 +470,18 @@ struct FoliageDraw {
     // 0: every index of the mesh. Otherwise a prefix of foliageMeshIndexCount (a multiple of 3): the
     // level-of-detail hook (group instances of one detail level into one draw).
     uint32_t indexCount = 0;
+    // Level of detail (docs/lod.md; canopy/lod.h computes all three from a leaf order). The kept
+    // leaves carry the dropped ones: countWeightScale (finite, >= 0) multiplies every drawn leaf's
+    // opacity in the count channel; leafGrowth (finite, in (0, 1000]) scales every drawn leaf about
+    // its centre, as the host grows it for shading (a mesh made with leafGrowth; culling and the
+    // depth fit allow for it). 1 and 1 draw
+    // the leaves as given, bit for bit.
+    float countWeightScale = 1.f;
+    float leafGrowth = 1.f;
+    // Optional: cascadeCount entries, a level of detail per cascade layer (the light map may draw a
+    // coarser level where its texels are larger), each replacing indexCount / countWeightScale /
+    // leafGrowth above in that layer. Null: the fields above in every layer.
+    const FoliageDetail* cascadeDetail = nullptr;
 };
 
 // The camera the cascades follow. Cascade c covers the view frustum from nearDistance to split c

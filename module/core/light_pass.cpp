@@ -180,15 +180,17 @@ void destroyLightMap(LightPass* pass) {
 // The stencil encodings count fragments: there the weight is not compiled in (A is not written).
 Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
     const bool stencil = pass->stencilFormat != VK_FORMAT_UNDEFINED;
-    const uint32_t specValues[5] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
+    const uint32_t specValues[6] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
                                     format.countWeighting && !stencil ? VK_TRUE : VK_FALSE, initDraw ? VK_TRUE : VK_FALSE,
-                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding)};
-    const VkSpecializationMapEntry specEntries[5] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding),
+                                    format.leafGrowth ? VK_TRUE : VK_FALSE};
+    const VkSpecializationMapEntry specEntries[6] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, 4, sizeof(VkBool32)},
                                                      {layout::kSpecLightMapInitDraw, 8, sizeof(VkBool32)},
                                                      {layout::kSpecWind, 12, sizeof(VkBool32)},
-                                                     {layout::kSpecLightMapEncoding, 16, sizeof(uint32_t)}};
-    const VkSpecializationInfo spec{5, specEntries, sizeof specValues, specValues};
+                                                     {layout::kSpecLightMapEncoding, 16, sizeof(uint32_t)},
+                                                     {layout::kSpecLeafGrowth, 20, sizeof(VkBool32)}};
+    const VkSpecializationInfo spec{6, specEntries, sizeof specValues, specValues};
 
     VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
     VkVertexInputAttributeDescription attributes[kLightPassAttributes];

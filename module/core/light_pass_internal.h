@@ -13,8 +13,8 @@
 
 namespace canopy {
 
-// What a light-pass pipeline depends on besides the pass: the formats of the six per-vertex streams
-// and the three specialisations (two per mesh, the wind per mesh and frame).
+// What a light-pass pipeline depends on besides the pass: the formats of the seven per-vertex streams
+// and the four specialisations (three per mesh, the wind per mesh and frame).
 struct MeshVertexFormat {
     VkFormat position = VK_FORMAT_R32G32B32_SFLOAT;
     VkFormat texcoord = VK_FORMAT_R32G32_SFLOAT;
@@ -22,9 +22,11 @@ struct MeshVertexFormat {
     VkFormat opacity = VK_FORMAT_R32_SFLOAT;
     VkFormat windPivot = VK_FORMAT_R32G32B32A32_SFLOAT;
     VkFormat windWeights = VK_FORMAT_R32G32B32A32_SFLOAT;
+    VkFormat leafCentre = VK_FORMAT_R32G32B32_SFLOAT;
     bool alphaMasks = false;      // kSpecUseAlphaMask
     bool countWeighting = false;  // kSpecCountWeighting
     bool wind = false;            // kSpecWind: the mesh has wind streams and the frame has wind
+    bool leafGrowth = false;      // kSpecLeafGrowth: the leaf-centre stream is read (level of detail)
     bool operator==(const MeshVertexFormat&) const = default;
 };
 
@@ -62,6 +64,11 @@ struct FoliageMesh {
     FoliageOutline* outline = nullptr;
     float meanOpacity = 1.f;
     bool meanOpacityKnown = true;
+    // Level of detail: CpuArrays with leafGrowth: each vertex's leaf centre (device) and its staging,
+    // copied by the first record that draws the mesh. leafRadius bounds |vertex - leaf centre|.
+    Buffer leafCentres, leafCentreStaging;
+    bool leafCentresUploaded = false;
+    float leafRadius = 0.f;
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;  // alpha masks, set 0 (identical to the pass's)
     VkDescriptorPool descriptorPool = VK_NULL_HANDLE;
     VkDescriptorSet descriptorSet = VK_NULL_HANDLE;
@@ -79,14 +86,16 @@ float windGrowth(const FoliageMesh* mesh, const WindDesc* wind) noexcept;
 Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, const char* owner, FoliageMesh** outMesh) noexcept;
 Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc, const char* owner,
                                    MemoryReport* report) noexcept;
-// The vertex input state of a light-pass pipeline for `format`: 7 bindings (4 per-vertex streams,
-// the instance rows, the 2 wind streams), strides dynamic. `bindings` has kLightPassVertexBindings
-// entries, `attributes` kLightPassAttributes.
-inline constexpr uint32_t kLightPassAttributes = 9;
+// The vertex input state of a light-pass pipeline for `format`: 8 bindings (4 per-vertex streams,
+// the instance rows, the 2 wind streams, the leaf centres), strides dynamic. `bindings` has
+// kLightPassVertexBindings entries, `attributes` kLightPassAttributes.
+inline constexpr uint32_t kLightPassAttributes = 10;
 void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDescription* bindings,
                           VkVertexInputAttributeDescription* attributes) noexcept;
-// Binds the mesh's six vertex streams (absent host attributes and absent wind read `defaults` with
-// stride 0) and the instance stream, and its index buffer.
+// The first record drawing a CpuArrays mesh copies its staging (geometry, masks, leaf centres).
+void recordFoliageMeshUpload(const Context* context, VkCommandBuffer cmd, FoliageMesh* mesh) noexcept;
+// Binds the mesh's seven vertex streams (absent host attributes, absent wind and absent leaf centres
+// read `defaults` with stride 0) and the instance stream, and its index buffer.
 void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
                      VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept;
 
@@ -98,11 +107,21 @@ LightBasis lightBasis(const glm::dvec3& direction) noexcept;
 // The light-space box (in the basis) of a world box, from its 8 corners.
 struct LightBox {
     glm::dvec3 lo{INFINITY}, hi{-INFINITY};
+    // Level of detail: how far a vertex may move per unit of leaf growth above 1 (the mesh's
+    // leafRadius times a bound on the instance's scale).
+    double growthMargin = 0.0;
     void add(const LightBox& other) {
         lo = glm::min(lo, other.lo);
         hi = glm::max(hi, other.hi);
     }
     bool empty() const { return !(lo.x <= hi.x); }
+    LightBox grown(double growth) const {
+        LightBox b = *this;
+        const double margin = growth > 1.0 ? (growth - 1.0) * growthMargin : 0.0;
+        b.lo -= glm::dvec3(margin);
+        b.hi += glm::dvec3(margin);
+        return b;
+    }
 };
 LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const double hi[3]) noexcept;
 // The light-space box of an object box placed by a 3x4 row-major object -> world transform.

@@ -9,6 +9,7 @@
 
 #include "camera.h"
 #include "foliage_assets.h"
+#include "lod_stage.h"
 
 namespace canopy::render {
 
@@ -37,9 +38,9 @@ bool sameView(const CascadeView& a, const CascadeView& b) {
 }  // namespace
 
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
-                       const RenderSettings& settings, FeatureReport* report)
+                       const RenderSettings& settings, const LodStage* lod, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
-      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap) {
+      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod) {
     const float model = float(int(settings.model));  // FrameUniforms::canopy.y (scene_frame.glsl)
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
@@ -75,8 +76,8 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     // The wind weights of the whole scene, as main's single tree: the assets are in object space, each
     // tree's root near its own origin (canopy/scene_wind.h).
     const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
-    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, report,
-                                              &messages_);
+    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, lod_ != nullptr,
+                                              report, &messages_);
     InstancedLightPassDesc desc;
     desc.width = desc.height = settings.lightMapSize;
     desc.cascadeCount = cascades_;
@@ -226,7 +227,8 @@ ImageState LightStage::lightMapConsumer() {
 void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     if (!pass_) return;
     // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades) the camera moved.
-    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && (cascades_ == 1 || sameView(recordedView_, view_)) &&
+    // With level of detail the camera also picks the levels drawn.
+    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && ((cascades_ == 1 && !lod_) || sameView(recordedView_, view_)) &&
         (!plan_.wind || sameWind(recordedWind_, wind_)))
         return;
     CascadeCamera camera;
@@ -242,8 +244,9 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     LightPassFrame frame;
     for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction_[k];
     frame.camera = cascades_ > 1 ? &camera : nullptr;  // one cascade: the map fitted to the foliage
-    frame.draws = assets_->draws().data();
-    frame.drawCount = uint32_t(assets_->draws().size());
+    const std::vector<FoliageDraw>& draws = lod_ ? lodDraws() : assets_->draws();
+    frame.draws = draws.data();
+    frame.drawCount = uint32_t(draws.size());
     frame.consumer = lightMapConsumer();
     frame.wind = plan_.wind ? &wind_ : nullptr;  // null: every mesh at rest, no wind code
     const Result r = recordLightPassFrame(pass_, cmd, frame);
@@ -253,6 +256,24 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     recordedDirection_ = direction_;
     recordedView_ = view_;
     recordedWind_ = wind_;
+}
+
+// The assets' draws with each LOD asset's replaced by its level groups (LodStage::build, this frame).
+const std::vector<FoliageDraw>& LightStage::lodDraws() {
+    lodLightDraws_.clear();
+    for (size_t k = 0; k < assets_->draws().size(); ++k) {
+        const FoliageDraw& whole = assets_->draws()[k];
+        const int asset = lod_->assetOfSet(assets_->drawSet(k));
+        if (asset < 0) {
+            lodLightDraws_.push_back(whole);
+            continue;
+        }
+        for (FoliageDraw d : lod_->draws(size_t(asset)).lightDraws()) {
+            d.mesh = whole.mesh;
+            lodLightDraws_.push_back(d);
+        }
+    }
+    return lodLightDraws_;
 }
 
 CascadeShadingBlock LightStage::cascadeShading() const {
