@@ -156,7 +156,9 @@ TEST(Materials, NormalMapTiltsTheLambertTerm) {
         expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + nDotL * s.lightColor), 2e-3f, "tilted Lambert");
         ASSERT_TRUE(stats.features.find("normal_maps"));
         EXPECT_TRUE(stats.features.find("normal_maps")->enabled);
-        if (scale == 1.f) EXPECT_NEAR(nDotL, 0.5f, 0.01f);
+        if (scale == 1.f) {
+            EXPECT_NEAR(nDotL, 0.5f, 0.01f);
+        }
     }
     // Without the normal map: the flat ground, and no normal-map code or tangents.
     render::RenderStats flat;
