@@ -2,7 +2,7 @@
 # (never a value) and that bad input is refused by name.
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 canopy_smoke_run(${BENCH} --leaves 150 --map 64 --reps 2 --frames 2 --bake-n 32 --rebake 16,32 --size 64x48)
-foreach(pattern
+canopy_smoke_expect(canopy_bench_wind
     "device: "
     "wind kind=light_pass leaves=150 map=64 reps=2 rest_ms=${num} wind_ms=${num} ratio=${num} same_fit=1\n"
     "light_pass_wind_vs_rest: ${num}\n"
@@ -13,11 +13,4 @@ foreach(pattern
     "wind kind=bake_error source=rest_pose n=32 frames=2 mean=${num} p95=${num}\n"
     "wind kind=bake_error source=rebake n=16 frames=2 mean=${num} p95=${num} raster_ms=${num} count_ms=${num} eq3_ms=${num} wall_ms=${num}\n"
     "wind kind=rebake_work n=32 triangles=[1-9][0-9]* views=6 texels=6144 raster_ms=${num} count_ms=${num}\n")
-  if(NOT out MATCHES "${pattern}")
-    message(FATAL_ERROR "canopy_bench_wind: no output line matches '${pattern}'\n${err}")
-  endif()
-endforeach()
-execute_process(COMMAND ${BENCH} --bogus 1 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
-if(rc EQUAL 0 OR NOT err MATCHES "--bogus")
-  message(FATAL_ERROR "canopy_bench_wind --bogus 1 was not refused by name: rc ${rc}, '${err}'")
-endif()
+canopy_smoke_refused(--bogus ${BENCH} --bogus 1)

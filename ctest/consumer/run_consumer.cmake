@@ -1,32 +1,20 @@
 # cmake -P driver for the consumer test: install -> configure -> build -> run.
-foreach(var BUILD_DIR CONSUMER_SOURCE WORK_DIR GENERATOR)
-  if(NOT DEFINED ${var})
-    message(FATAL_ERROR "run_consumer.cmake: ${var} is not set")
-  endif()
-endforeach()
+include(${CMAKE_CURRENT_LIST_DIR}/../script_steps.cmake)
+canopy_require_defined(run_consumer.cmake BUILD_DIR CONSUMER_SOURCE WORK_DIR GENERATOR)
 set(prefix "${WORK_DIR}/prefix")
 set(build "${WORK_DIR}/build")
 file(REMOVE_RECURSE "${WORK_DIR}")
 
-function(step name)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "consumer test: ${name} failed (${rc}):\n${out}\n${err}")
-  endif()
-  message(STATUS "consumer test: ${name} OK")
-  set(step_output "${out}" PARENT_SCOPE)
-endfunction()
-
-step("install" ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${prefix}")
+canopy_step("consumer test: install" ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${prefix}")
 set(compiler_arg)
 if(CXX_COMPILER)
   set(compiler_arg "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}")
 endif()
-step("configure" ${CMAKE_COMMAND} -S "${CONSUMER_SOURCE}" -B "${build}" -G "${GENERATOR}"
+canopy_step("consumer test: configure" ${CMAKE_COMMAND} -S "${CONSUMER_SOURCE}" -B "${build}" -G "${GENERATOR}"
      "-DCMAKE_PREFIX_PATH=${prefix}" ${compiler_arg} "-DCMAKE_CXX_FLAGS=${CXX_FLAGS}"
      "-DCMAKE_EXE_LINKER_FLAGS=${LINKER_FLAGS}")
-step("build" ${CMAKE_COMMAND} --build "${build}")
-step("run" "${build}/canopy_consumer")
+canopy_step("consumer test: build" ${CMAKE_COMMAND} --build "${build}")
+canopy_step("consumer test: run" "${build}/canopy_consumer")
 message(STATUS "${step_output}")
 if(NOT step_output MATCHES "consumer OK")
   message(FATAL_ERROR "consumer test: the consumer did not report OK")

@@ -5,12 +5,9 @@
 include(${CMAKE_CURRENT_LIST_DIR}/../smoke_run.cmake)
 canopy_smoke_run(${PEERS} --sizes 64,128 --reps 1 --warmup 0 --points-per-leaf 1 --wood-points 200 --shade-lookups 4096
                  --flicker-frames 3)
-if(NOT out MATCHES "peers_scene scene=default leaves=4000 triangles=8000 wood_triangles=[1-9][0-9]* masks=0 foliage_points=8000 receiver_points=4296 ")
-  message(FATAL_ERROR "canopy_peers: no peers_scene line of the expected form")
-endif()
-if(NOT out MATCHES "peers_wood scene=default map=128 occluder_map_ms=${num} floor_foliage_mae=${num} floor_receiver_mae=${num}\n")
-  message(FATAL_ERROR "canopy_peers: no peers_wood line of the expected form")
-endif()
+canopy_smoke_expect(canopy_peers
+  "peers_scene scene=default leaves=4000 triangles=8000 wood_triangles=[1-9][0-9]* masks=0 foliage_points=8000 receiver_points=4296 "
+  "peers_wood scene=default map=128 occluder_map_ms=${num} floor_foliage_mae=${num} floor_receiver_mae=${num}\n")
 # Loose error bounds per method at map 128 (measured: 0.06-0.13 foliage, 0.03-0.07 receivers; Eq. 4
 # is not a transmittance and only gets an upper bound of its own).
 foreach(entry canopy_stepped:0.2:0.1 canopy_transmittance:0.2:0.1 canopy_eq4:1.0:0.2 shadow_map_pcf:0.2:0.12 opacity_shadow_maps_8:0.2:0.1
