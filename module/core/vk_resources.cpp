@@ -45,8 +45,8 @@ bool findMemoryType(const Context* context, uint32_t typeBits, MemoryKind kind, 
     return false;
 }
 
-Result allocateAndBind(const Context* context, const VkMemoryRequirements& req, MemoryKind kind, const char* name,
-                       VkDeviceMemory* outMemory) {
+Result allocateMemory(const Context* context, const VkMemoryRequirements& req, MemoryKind kind, const char* name,
+                      VkDeviceMemory* outMemory) {
     uint32_t typeIndex = 0;
     if (!findMemoryType(context, req.memoryTypeBits, kind, &typeIndex)) {
         context->message(MessageSeverity::Error, "no memory type fits %s", name);
@@ -66,18 +66,48 @@ Result allocateAndBind(const Context* context, const VkMemoryRequirements& req, 
 }
 
 VkImageCreateInfo imageInfo(VkFormat format, VkExtent2D extent, uint32_t layers, VkImageUsageFlags usage) {
-    VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-    info.imageType = VK_IMAGE_TYPE_2D;
-    info.format = format;
-    info.extent = {extent.width, extent.height, 1};
-    info.mipLevels = 1;
-    info.arrayLayers = layers;
-    info.samples = VK_SAMPLE_COUNT_1_BIT;
-    info.tiling = VK_IMAGE_TILING_OPTIMAL;
-    info.usage = usage;
-    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-    info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-    return info;
+    return {.sType = VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO, .imageType = VK_IMAGE_TYPE_2D, .format = format,
+            .extent = {extent.width, extent.height, 1}, .mipLevels = 1, .arrayLayers = layers,
+            .samples = VK_SAMPLE_COUNT_1_BIT, .tiling = VK_IMAGE_TILING_OPTIMAL, .usage = usage,
+            .sharingMode = VK_SHARING_MODE_EXCLUSIVE, .initialLayout = VK_IMAGE_LAYOUT_UNDEFINED};
+}
+
+// The one failure path of every vkCreate*/vkAllocate*/vkBind*/vkMap* call here: on failure the
+// handle is cleared (so the caller's destroy skips it) and the failure is reported naming `what`.
+template <typename Handle>
+Result checked(const Context* context, VkResult vr, Handle* handle, const char* what) noexcept {
+    if (vr == VK_SUCCESS) return Result::Success;
+    if (handle) *handle = VK_NULL_HANDLE;
+    return vulkanFailure(context, vr, what);
+}
+
+Result checked(const Context* context, VkResult vr, const char* what) noexcept {
+    return checked<VkBuffer>(context, vr, nullptr, what);
+}
+
+VkMemoryRequirements requirementsOf(const Context* context, VkBuffer buffer) noexcept {
+    VkMemoryRequirements req{};
+    context->vk.vkGetBufferMemoryRequirements(context->device(), buffer, &req);
+    return req;
+}
+VkMemoryRequirements requirementsOf(const Context* context, VkImage image) noexcept {
+    VkMemoryRequirements req{};
+    context->vk.vkGetImageMemoryRequirements(context->device(), image, &req);
+    return req;
+}
+VkResult bindMemory(const Context* context, VkBuffer buffer, VkDeviceMemory memory) noexcept {
+    return context->vk.vkBindBufferMemory(context->device(), buffer, memory, 0);
+}
+VkResult bindMemory(const Context* context, VkImage image, VkDeviceMemory memory) noexcept {
+    return context->vk.vkBindImageMemory(context->device(), image, memory, 0);
+}
+
+// Allocates memory that fits `handle` (a VkBuffer or a VkImage) and binds it there.
+template <typename Handle>
+Result allocateAndBind(const Context* context, Handle handle, MemoryKind kind, const char* name,
+                       VkDeviceMemory* outMemory) noexcept {
+    const Result r = allocateMemory(context, requirementsOf(context, handle), kind, name, outMemory);
+    return r == Result::Success ? checked(context, bindMemory(context, handle, *outMemory), name) : r;
 }
 
 }  // namespace
@@ -118,22 +148,12 @@ Result createBuffer(const Context* context, VkDeviceSize size, VkBufferUsageFlag
     info.size = size;
     info.usage = usage;
     info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-    VkResult vr = context->vk.vkCreateBuffer(context->device(), &info, context->allocator(), &out->buffer);
-    if (vr != VK_SUCCESS) {
-        out->buffer = VK_NULL_HANDLE;
-        return vulkanFailure(context, vr, name);
-    }
-    VkMemoryRequirements req{};
-    context->vk.vkGetBufferMemoryRequirements(context->device(), out->buffer, &req);
-    Result r = allocateAndBind(context, req, kind, name, &out->memory);
-    if (r == Result::Success) {
-        vr = context->vk.vkBindBufferMemory(context->device(), out->buffer, out->memory, 0);
-        if (vr != VK_SUCCESS) r = vulkanFailure(context, vr, name);
-    }
-    if (r == Result::Success && kind != MemoryKind::DeviceLocal) {
-        vr = context->vk.vkMapMemory(context->device(), out->memory, 0, VK_WHOLE_SIZE, 0, &out->mapped);
-        if (vr != VK_SUCCESS) r = vulkanFailure(context, vr, name);
-    }
+    const VkDevice device = context->device();
+    Result r = checked(context, context->vk.vkCreateBuffer(device, &info, context->allocator(), &out->buffer),
+                       &out->buffer, name);
+    if (r == Result::Success) r = allocateAndBind(context, out->buffer, kind, name, &out->memory);
+    if (r == Result::Success && kind != MemoryKind::DeviceLocal)
+        r = checked(context, context->vk.vkMapMemory(device, out->memory, 0, VK_WHOLE_SIZE, 0, &out->mapped), name);
     if (r != Result::Success) {
         destroyBuffer(context, out);
         return r;
@@ -152,29 +172,16 @@ Result createImage(const Context* context, VkFormat format, VkExtent2D extent, u
                    VkImageUsageFlags usage, VkImageAspectFlags aspect, const char* name, Image* out) noexcept {
     *out = {};
     const VkImageCreateInfo info = imageInfo(format, extent, layers, usage);
-    VkResult vr = context->vk.vkCreateImage(context->device(), &info, context->allocator(), &out->image);
-    if (vr != VK_SUCCESS) {
-        out->image = VK_NULL_HANDLE;
-        return vulkanFailure(context, vr, name);
-    }
-    VkMemoryRequirements req{};
-    context->vk.vkGetImageMemoryRequirements(context->device(), out->image, &req);
-    Result r = allocateAndBind(context, req, MemoryKind::DeviceLocal, name, &out->memory);
+    const VkDevice device = context->device();
+    Result r = checked(context, context->vk.vkCreateImage(device, &info, context->allocator(), &out->image),
+                       &out->image, name);
+    if (r == Result::Success) r = allocateAndBind(context, out->image, MemoryKind::DeviceLocal, name, &out->memory);
     if (r == Result::Success) {
-        vr = context->vk.vkBindImageMemory(context->device(), out->image, out->memory, 0);
-        if (vr != VK_SUCCESS) r = vulkanFailure(context, vr, name);
-    }
-    if (r == Result::Success) {
-        VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-        view.image = out->image;
-        view.viewType = layers > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D;
-        view.format = format;
-        view.subresourceRange = {aspect, 0, 1, 0, layers};
-        vr = context->vk.vkCreateImageView(context->device(), &view, context->allocator(), &out->view);
-        if (vr != VK_SUCCESS) {
-            out->view = VK_NULL_HANDLE;
-            r = vulkanFailure(context, vr, name);
-        }
+        const VkImageViewCreateInfo view{.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO, .image = out->image,
+                                         .viewType = layers > 1 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D,
+                                         .format = format, .subresourceRange = {aspect, 0, 1, 0, layers}};
+        r = checked(context, context->vk.vkCreateImageView(device, &view, context->allocator(), &out->view),
+                    &out->view, name);
     }
     if (r != Result::Success) {
         destroyImage(context, out);
@@ -194,37 +201,33 @@ void destroyImage(const Context* context, Image* image) noexcept {
     *image = {};
 }
 
+namespace {
+// Submits one memory and/or one image barrier (null: none) through synchronization2.
+void pipelineBarrier(const Context* context, VkCommandBuffer cmd, const VkMemoryBarrier2* memory,
+                     const VkImageMemoryBarrier2* image) noexcept {
+    const VkDependencyInfo dependency{.sType = VK_STRUCTURE_TYPE_DEPENDENCY_INFO, .memoryBarrierCount = memory ? 1u : 0u,
+                                      .pMemoryBarriers = memory, .imageMemoryBarrierCount = image ? 1u : 0u,
+                                      .pImageMemoryBarriers = image};
+    context->vk.vkCmdPipelineBarrier2(cmd, &dependency);
+}
+}  // namespace
+
 void imageBarrier(const Context* context, VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect,
                   VkImageLayout oldLayout, VkImageLayout newLayout, VkPipelineStageFlags2 srcStage,
                   VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) noexcept {
-    VkImageMemoryBarrier2 barrier{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-    barrier.srcStageMask = srcStage;
-    barrier.srcAccessMask = srcAccess;
-    barrier.dstStageMask = dstStage;
-    barrier.dstAccessMask = dstAccess;
-    barrier.oldLayout = oldLayout;
-    barrier.newLayout = newLayout;
-    barrier.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    barrier.image = image;
-    barrier.subresourceRange = {aspect, 0, VK_REMAINING_MIP_LEVELS, 0, VK_REMAINING_ARRAY_LAYERS};
-    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-    dep.imageMemoryBarrierCount = 1;
-    dep.pImageMemoryBarriers = &barrier;
-    context->vk.vkCmdPipelineBarrier2(cmd, &dep);
+    const VkImageMemoryBarrier2 barrier{
+        .sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2, .srcStageMask = srcStage, .srcAccessMask = srcAccess,
+        .dstStageMask = dstStage, .dstAccessMask = dstAccess, .oldLayout = oldLayout, .newLayout = newLayout,
+        .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED, .dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED, .image = image,
+        .subresourceRange = {aspect, 0, VK_REMAINING_MIP_LEVELS, 0, VK_REMAINING_ARRAY_LAYERS}};
+    pipelineBarrier(context, cmd, nullptr, &barrier);
 }
 
 void memoryBarrier(const Context* context, VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage,
                    VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) noexcept {
-    VkMemoryBarrier2 barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-    barrier.srcStageMask = srcStage;
-    barrier.srcAccessMask = srcAccess;
-    barrier.dstStageMask = dstStage;
-    barrier.dstAccessMask = dstAccess;
-    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-    dep.memoryBarrierCount = 1;
-    dep.pMemoryBarriers = &barrier;
-    context->vk.vkCmdPipelineBarrier2(cmd, &dep);
+    const VkMemoryBarrier2 barrier{.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER_2, .srcStageMask = srcStage,
+                                   .srcAccessMask = srcAccess, .dstStageMask = dstStage, .dstAccessMask = dstAccess};
+    pipelineBarrier(context, cmd, &barrier, nullptr);
 }
 
 Result createShaderModule(const Context* context, std::span<const uint32_t> spirv, const char* name,
@@ -232,12 +235,8 @@ Result createShaderModule(const Context* context, std::span<const uint32_t> spir
     VkShaderModuleCreateInfo info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     info.codeSize = spirv.size_bytes();
     info.pCode = spirv.data();
-    const VkResult vr = context->vk.vkCreateShaderModule(context->device(), &info, context->allocator(), out);
-    if (vr != VK_SUCCESS) {
-        *out = VK_NULL_HANDLE;
-        return vulkanFailure(context, vr, name);
-    }
-    return Result::Success;
+    return checked(context, context->vk.vkCreateShaderModule(context->device(), &info, context->allocator(), out), out,
+                   name);
 }
 
 Result createDescriptorSet(const Context* context, std::span<const VkDescriptorSetLayoutBinding> bindings, const char* name,
@@ -249,35 +248,26 @@ Result createDescriptorSet(const Context* context, std::span<const VkDescriptorS
     VkDescriptorSetLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     layoutInfo.bindingCount = uint32_t(bindings.size());
     layoutInfo.pBindings = bindings.data();
-    VkResult vr = context->vk.vkCreateDescriptorSetLayout(device, &layoutInfo, context->allocator(), outLayout);
-    if (vr != VK_SUCCESS) {
-        *outLayout = VK_NULL_HANDLE;
-        std::snprintf(what, sizeof what, "%s descriptor set layout", name);
-        return vulkanFailure(context, vr, what);
-    }
+    std::snprintf(what, sizeof what, "%s descriptor set layout", name);
+    Result r = checked(context, context->vk.vkCreateDescriptorSetLayout(device, &layoutInfo, context->allocator(), outLayout),
+                       outLayout, what);
+    if (r != Result::Success) return r;
     VkDescriptorPoolSize sizes[kMaxBindings]{};
     for (size_t i = 0; i < bindings.size(); ++i) sizes[i] = {bindings[i].descriptorType, bindings[i].descriptorCount};
     VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     poolInfo.maxSets = 1;
     poolInfo.poolSizeCount = uint32_t(bindings.size());
     poolInfo.pPoolSizes = sizes;
-    vr = context->vk.vkCreateDescriptorPool(device, &poolInfo, context->allocator(), outPool);
-    if (vr != VK_SUCCESS) {
-        *outPool = VK_NULL_HANDLE;
-        std::snprintf(what, sizeof what, "%s descriptor pool", name);
-        return vulkanFailure(context, vr, what);
-    }
+    std::snprintf(what, sizeof what, "%s descriptor pool", name);
+    r = checked(context, context->vk.vkCreateDescriptorPool(device, &poolInfo, context->allocator(), outPool), outPool,
+                what);
+    if (r != Result::Success) return r;
     VkDescriptorSetAllocateInfo allocInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
     allocInfo.descriptorPool = *outPool;
     allocInfo.descriptorSetCount = 1;
     allocInfo.pSetLayouts = outLayout;
-    vr = context->vk.vkAllocateDescriptorSets(device, &allocInfo, outSet);
-    if (vr != VK_SUCCESS) {
-        *outSet = VK_NULL_HANDLE;
-        std::snprintf(what, sizeof what, "%s descriptor set", name);
-        return vulkanFailure(context, vr, what);
-    }
-    return Result::Success;
+    std::snprintf(what, sizeof what, "%s descriptor set", name);
+    return checked(context, context->vk.vkAllocateDescriptorSets(device, &allocInfo, outSet), outSet, what);
 }
 
 Result createPipelineLayout(const Context* context, VkDescriptorSetLayout setLayout, VkShaderStageFlags pushStages,
@@ -288,12 +278,8 @@ Result createPipelineLayout(const Context* context, VkDescriptorSetLayout setLay
     info.pSetLayouts = &setLayout;
     info.pushConstantRangeCount = 1;
     info.pPushConstantRanges = &range;
-    const VkResult vr = context->vk.vkCreatePipelineLayout(context->device(), &info, context->allocator(), out);
-    if (vr != VK_SUCCESS) {
-        *out = VK_NULL_HANDLE;
-        return vulkanFailure(context, vr, name);
-    }
-    return Result::Success;
+    return checked(context, context->vk.vkCreatePipelineLayout(context->device(), &info, context->allocator(), out), out,
+                   name);
 }
 
 VkVertexInputAttributeDescription packedVertexAttribute(uint32_t location) noexcept {
@@ -368,13 +354,10 @@ Result createRasterPipeline(const Context* context, const RasterPipelineDesc& de
     info.pColorBlendState = &colorBlend;
     info.pDynamicState = &dynamic;
     info.layout = desc.layout;
-    const VkResult vr = context->vk.vkCreateGraphicsPipelines(context->device(), context->desc.pipelineCache, 1, &info,
-                                                              context->allocator(), out);
-    if (vr != VK_SUCCESS) {
-        *out = VK_NULL_HANDLE;
-        return vulkanFailure(context, vr, desc.name);
-    }
-    return Result::Success;
+    return checked(context,
+                   context->vk.vkCreateGraphicsPipelines(context->device(), context->desc.pipelineCache, 1, &info,
+                                                         context->allocator(), out),
+                   out, desc.name);
 }
 
 }  // namespace canopy
