@@ -5,13 +5,16 @@
 //   gltf_io.cpp     export of a baked scene (saveScene)
 #pragma once
 
+#include <canopy/canopy.h>
 #include <tiny_gltf.h>
 
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <exception>
 #include <map>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -23,6 +26,27 @@ using json = nlohmann::json;
 struct LoadError {
     std::string message;
 };
+
+// The one exception boundary of loading and saving: runs `body`; whatever it throws becomes a Result
+// and a message "<name>: <why>" (`context` appended to a LoadError's, e.g. " (input a.gltf)";
+// `doing`: "loading" / "saving"). No exception leaves it.
+template <typename Body>
+Result guardedCall(const std::string& name, const char* doing, const std::string& context, std::string* error, Body&& body) {
+    try {
+        body();
+        return Result::Success;
+    } catch (const LoadError& e) {
+        if (error) *error = name + ": " + e.message + context;
+    } catch (const std::bad_alloc&) {
+        if (error) *error = name + ": out of memory while " + doing;
+        return Result::OutOfHostMemory;
+    } catch (const std::exception& e) {
+        if (error) *error = name + ": " + e.what();
+    } catch (...) {
+        if (error) *error = name + ": unknown failure while " + doing;
+    }
+    return Result::InvalidArgument;
+}
 
 // Limits on hostile input: far beyond any real tree asset, small enough that a tiny file cannot make
 // the loader allocate gigabytes or run for minutes.

@@ -527,20 +527,8 @@ Result saveScene(const std::string& inputPath, const scene::Scene& scene, const 
 
 Result saveScene(const std::string& inputPath, const scene::Scene& scene, const std::string& outputPath, const SaveOptions& options,
                  std::string* error) {
-    try {
-        saveInto(inputPath, scene, outputPath, options);
-        return Result::Success;
-    } catch (const LoadError& e) {
-        if (error) *error = outputPath + ": " + e.message + " (input " + inputPath + ")";
-    } catch (const std::bad_alloc&) {
-        if (error) *error = outputPath + ": out of memory while saving";
-        return Result::OutOfHostMemory;
-    } catch (const std::exception& e) {
-        if (error) *error = outputPath + ": " + e.what();
-    } catch (...) {
-        if (error) *error = outputPath + ": unknown failure while saving";
-    }
-    return Result::InvalidArgument;
+    return guardedCall(outputPath, "saving", " (input " + inputPath + ")", error,
+                       [&] { saveInto(inputPath, scene, outputPath, options); });
 }
 
 }  // namespace canopy::gltf

@@ -529,23 +529,12 @@ namespace {
 // "<name>: <problem>" in *error, no exception escapes.
 template <typename ReadBytes>
 Result guardedLoad(const std::string& name, const LoadOptions& options, scene::Scene* out, std::string* error, ReadBytes&& readBytes) {
-    try {
+    return guardedCall(name, "loading", "", error, [&] {
         scene::Scene s;
         s.source = name;
         loadInto(readBytes(), name, options, s);
         *out = std::move(s);
-        return Result::Success;
-    } catch (const LoadError& e) {
-        if (error) *error = name + ": " + e.message;
-    } catch (const std::bad_alloc&) {
-        if (error) *error = name + ": out of memory while loading";
-        return Result::OutOfHostMemory;
-    } catch (const std::exception& e) {
-        if (error) *error = name + ": " + e.what();
-    } catch (...) {
-        if (error) *error = name + ": unknown failure while loading";
-    }
-    return Result::InvalidArgument;
+    });
 }
 
 }  // namespace

@@ -42,15 +42,6 @@ const std::string* matchHint(const std::string& name, const std::vector<std::str
     return nullptr;
 }
 
-const char* flagOf(SurfaceClass c) {
-    switch (c) {
-    case SurfaceClass::Foliage: return "--foliage";
-    case SurfaceClass::Occluder: return "--occluder";
-    case SurfaceClass::Receiver: return "--receiver";
-    }
-    return "";
-}
-
 // "mesh / 0" -> "mesh" (loaders name primitives "<mesh> / <index>").
 std::string meshNameOf(const Primitive& p) {
     const size_t at = p.name.rfind(" / ");
@@ -257,7 +248,7 @@ void decideFoliage(const Scene& s, const ClassifyRules& rules, Group& g) {
     for (const auto& [pattern, surface] : rules.overrides) {
         for (const std::string* name : {&meshName, &materialName})
             if (!pattern.empty() && lowercase(*name).find(lowercase(pattern)) != std::string::npos)
-                return decide(g, surface, std::string("override ") + flagOf(surface) + " " + pattern);
+                return decide(g, surface, std::string("override --") + surfaceClassName(surface) + " " + pattern);
     }
     if (p.recordedClass >= 0 && p.recordedClass <= int(SurfaceClass::Receiver)) {
         // A file baked twice recorded "recorded in the file (...)" the second time: keep it as it is.
