@@ -12,6 +12,37 @@
 
 namespace canopy::test {
 
+VkResult createSetAndLayout(VkDevice device, const std::vector<VkDescriptorSetLayoutBinding>& bindings,
+                            VkShaderStageFlags pushStages, uint32_t pushBytes, SetAndLayout* out) {
+    *out = {};
+    const VkDescriptorSetLayoutCreateInfo sli{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO,
+                                              .bindingCount = uint32_t(bindings.size()), .pBindings = bindings.data()};
+    VkResult vr = vkCreateDescriptorSetLayout(device, &sli, nullptr, &out->setLayout);
+    if (vr != VK_SUCCESS) return vr;
+    std::vector<VkDescriptorPoolSize> sizes;
+    for (const VkDescriptorSetLayoutBinding& b : bindings) sizes.push_back({b.descriptorType, b.descriptorCount});
+    const VkDescriptorPoolCreateInfo pi{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO, .maxSets = 1,
+                                        .poolSizeCount = uint32_t(sizes.size()), .pPoolSizes = sizes.data()};
+    vr = vkCreateDescriptorPool(device, &pi, nullptr, &out->pool);
+    if (vr != VK_SUCCESS) return vr;
+    const VkDescriptorSetAllocateInfo ai{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO, .descriptorPool = out->pool,
+                                         .descriptorSetCount = 1, .pSetLayouts = &out->setLayout};
+    vr = vkAllocateDescriptorSets(device, &ai, &out->set);
+    if (vr != VK_SUCCESS) return vr;
+    const VkPushConstantRange push{pushStages, 0, pushBytes};
+    const VkPipelineLayoutCreateInfo li{.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO, .setLayoutCount = 1,
+                                        .pSetLayouts = &out->setLayout, .pushConstantRangeCount = pushBytes > 0 ? 1u : 0u,
+                                        .pPushConstantRanges = &push};
+    return vkCreatePipelineLayout(device, &li, nullptr, &out->layout);
+}
+
+void destroy(VkDevice device, SetAndLayout& s) {
+    vkDestroyPipelineLayout(device, s.layout, nullptr);
+    vkDestroyDescriptorPool(device, s.pool, nullptr);
+    vkDestroyDescriptorSetLayout(device, s.setLayout, nullptr);
+    s = {};
+}
+
 ComputeKernel::ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size_t spirvBytes, uint32_t storageBuffers,
                              bool sampledImage, uint32_t pushBytes, uint32_t sampledImageCount)
     : host_(host), storageBuffers_(storageBuffers), sampledImages_(sampledImage ? sampledImageCount : 0u) {
@@ -21,32 +52,7 @@ ComputeKernel::ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size
         bindings.push_back({b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
     for (uint32_t i = 0; i < sampledImages_; ++i)
         bindings.push_back({storageBuffers + i, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
-    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    sli.bindingCount = uint32_t(bindings.size());
-    sli.pBindings = bindings.data();
-    vkCreateDescriptorSetLayout(device, &sli, nullptr, &setLayout_);
-
-    std::vector<VkDescriptorPoolSize> sizes;
-    if (storageBuffers > 0) sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storageBuffers});
-    if (sampledImages_ > 0) sizes.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, sampledImages_});
-    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    pi.maxSets = 1;
-    pi.poolSizeCount = uint32_t(sizes.size());
-    pi.pPoolSizes = sizes.data();
-    vkCreateDescriptorPool(device, &pi, nullptr, &pool_);
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pool_;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &setLayout_;
-    vkAllocateDescriptorSets(device, &ai, &set_);
-
-    const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes};
-    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    li.setLayoutCount = 1;
-    li.pSetLayouts = &setLayout_;
-    li.pushConstantRangeCount = pushBytes > 0 ? 1u : 0u;
-    li.pPushConstantRanges = &push;
-    vkCreatePipelineLayout(device, &li, nullptr, &layout_);
+    createSetAndLayout(device, bindings, VK_SHADER_STAGE_COMPUTE_BIT, pushBytes, &set_);
 
     VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
     mi.codeSize = spirvBytes;
@@ -58,7 +64,7 @@ ComputeKernel::ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size
     ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
     ci.stage.module = module;
     ci.stage.pName = "main";
-    ci.layout = layout_;
+    ci.layout = set_.layout;
     vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_);
     vkDestroyShaderModule(device, module, nullptr);
 }
@@ -66,9 +72,7 @@ ComputeKernel::ComputeKernel(host::VulkanHost& host, const uint32_t* spirv, size
 ComputeKernel::~ComputeKernel() {
     const VkDevice device = host_.device();
     vkDestroyPipeline(device, pipeline_, nullptr);
-    vkDestroyPipelineLayout(device, layout_, nullptr);
-    vkDestroyDescriptorPool(device, pool_, nullptr);
-    vkDestroyDescriptorSetLayout(device, setLayout_, nullptr);
+    destroy(device, set_);
 }
 
 void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescriptorImageInfo* images) {
@@ -77,7 +81,7 @@ void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescri
     std::vector<VkWriteDescriptorSet> writes;
     for (uint32_t k = 0; k < infos.size() && k < storageBuffers_; ++k) {
         VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        w.dstSet = set_;
+        w.dstSet = set_.set;
         w.dstBinding = k;
         w.descriptorCount = 1;
         w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
@@ -86,7 +90,7 @@ void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescri
     }
     for (uint32_t i = 0; images && i < sampledImages_; ++i) {
         VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        w.dstSet = set_;
+        w.dstSet = set_.set;
         w.dstBinding = storageBuffers_ + i;
         w.descriptorCount = 1;
         w.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
@@ -98,8 +102,8 @@ void ComputeKernel::bind(std::initializer_list<VkBuffer> buffers, const VkDescri
 
 void ComputeKernel::record(VkCommandBuffer cmd, const void* push, uint32_t pushBytes, uint32_t invocations) const {
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
-    if (pushBytes > 0) vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, set_.layout, 0, 1, &set_.set, 0, nullptr);
+    if (pushBytes > 0) vkCmdPushConstants(cmd, set_.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
     vkCmdDispatch(cmd, (invocations + 63) / 64, 1, 1);
     host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                         VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
@@ -204,6 +208,13 @@ EvalCase argsCase(EvalOp op, float x, float y, float z) {
     EvalCase e;
     e.a = {x, y, z, 0.f};
     e.op.x = op;
+    return e;
+}
+
+EvalCase eq6Case(float light, glm::vec3 normal, glm::vec3 toLight, float thickness, float outDistance) {
+    EvalCase e = argsCase(kEq6, light, thickness, outDistance);
+    e.b = glm::vec4(normal, 0.f);
+    e.c = glm::vec4(toLight, 0.f);
     return e;
 }
 

@@ -17,6 +17,19 @@
 
 namespace canopy::test {
 
+// One descriptor set with its layout and a pool holding just that set, and a pipeline layout over it
+// with one push-constant range (none when pushBytes is 0): the shape of the tools' and tests' pipelines.
+struct SetAndLayout {
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+};
+// The VkResult of the first call that failed (what was made by then stays in `out` for destroy).
+VkResult createSetAndLayout(VkDevice device, const std::vector<VkDescriptorSetLayoutBinding>& bindings,
+                            VkShaderStageFlags pushStages, uint32_t pushBytes, SetAndLayout* out);
+void destroy(VkDevice device, SetAndLayout& s);
+
 // One compute pipeline, its descriptor set and layout: bindings 0 .. storageBuffers-1 are storage
 // buffers, then (when sampledImage) `sampledImageCount` combined image samplers; `pushBytes` of push
 // constants.
@@ -39,10 +52,7 @@ private:
     host::VulkanHost& host_;
     uint32_t storageBuffers_;
     uint32_t sampledImages_;
-    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
-    VkDescriptorPool pool_ = VK_NULL_HANDLE;
-    VkDescriptorSet set_ = VK_NULL_HANDLE;
-    VkPipelineLayout layout_ = VK_NULL_HANDLE;
+    SetAndLayout set_;
     VkPipeline pipeline_ = VK_NULL_HANDLE;
 };
 
@@ -110,6 +120,8 @@ EvalCase steppedCase(EvalOp op, float zn, float zf, float count, float zLeaf, fl
                      bool inside = true);
 // A case of plain arguments (x, y, z).
 EvalCase argsCase(EvalOp op, float x, float y, float z);
+// An Eq. 6 case: light L, normal, direction to the light, thickness s_i and exit distance s_o.
+EvalCase eq6Case(float light, glm::vec3 normal, glm::vec3 toLight, float thickness, float outDistance);
 
 // The evaluator with a 4x4 RGBA32F light map of known texels (for kFetch) and its worldToLight, plus
 // the same texels in every other encoding (kFetchScaled, kFetchStencil). Its Vulkan objects must go

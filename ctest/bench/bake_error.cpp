@@ -166,15 +166,10 @@ int main(int argc, char** argv) {
     if (referenceFace < 16 || referenceFace > 8192)
         return std::fprintf(stderr, "canopy_bake_error: --reference %u is outside 16..8192\n", referenceFace), 2;
 
-    std::string error;
-    auto host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE %s\n", error.c_str());
-        return 0;
-    }
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     bench::ContextPtr context = bench::makeContext(*host);
     if (!context) return 1;
-    std::printf("device: %s\n", host->deviceDescription().c_str());
 
     scene::ProceduralTreeParams params;
     params.leafCount = leaves;
@@ -219,5 +214,5 @@ int main(int argc, char** argv) {
         }
     }
     std::printf("bake_count_vs_copy: %.3f\n", lastRatio);
-    return bench::validationErrors() > 0 ? 1 : 0;
+    return bench::exitStatus("canopy_bake_error", true);
 }

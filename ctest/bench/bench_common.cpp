@@ -34,6 +34,21 @@ std::unique_ptr<host::VulkanHost> makeHost(std::string* error) {
 
 int validationErrors() { return gValidationErrors; }
 
+std::unique_ptr<host::VulkanHost> makeHostOrSkip(const std::string& note) {
+    std::string error;
+    std::unique_ptr<host::VulkanHost> host = makeHost(&error);
+    if (host)
+        std::printf("device: %s%s\n", host->deviceDescription().c_str(), note.c_str());
+    else
+        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
+    return host;
+}
+
+int exitStatus(const char* tool, bool ok) {
+    if (gValidationErrors > 0) std::fprintf(stderr, "%s: error: %d validation error(s)\n", tool, gValidationErrors);
+    return ok && gValidationErrors == 0 ? 0 : 1;
+}
+
 ContextPtr makeContext(host::VulkanHost& host) {
     Context* context = nullptr;
     const Result r = createContext(host.contextDesc(onCanopyMessage, nullptr), &context);
@@ -70,6 +85,22 @@ std::vector<PackedVertex> packVertices(const scene::CanopyGeometry& g) {
             p.leafId > 0 && p.leafId <= g.leafTransparency.size() ? g.leafTransparency[p.leafId - 1] : 0.f;
         p.opacity = 1.f - transparency;
     }
+    return out;
+}
+
+std::vector<glm::dvec3> groundGrid(const std::vector<float>& positions, const glm::dvec3& light) {
+    std::vector<glm::dvec3> out;
+    if (!(std::abs(light.y) > 1e-6) || positions.empty()) return out;
+    glm::dvec2 lo(INFINITY), hi(-INFINITY);
+    for (size_t v = 0; v + 2 < positions.size(); v += 3) {
+        const glm::dvec3 p(positions[v], positions[v + 1], positions[v + 2]);
+        const glm::dvec3 q = p - light * (p.y / light.y);  // along the light down to y = 0
+        lo = glm::min(lo, glm::dvec2(q.x, q.z));
+        hi = glm::max(hi, glm::dvec2(q.x, q.z));
+    }
+    for (uint32_t j = 0; j < kGroundGrid; ++j)
+        for (uint32_t i = 0; i < kGroundGrid; ++i)
+            out.push_back({lo.x + (hi.x - lo.x) * (i + 0.5) / kGroundGrid, 0.0, lo.y + (hi.y - lo.y) * (j + 0.5) / kGroundGrid});
     return out;
 }
 

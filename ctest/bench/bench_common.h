@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <glm/glm.hpp>
+
 #include "leaf_fixtures.h"
 #include "vulkan_host.h"
 
@@ -22,6 +24,13 @@ namespace canopy::bench {
 // validationErrors()) and printed, so the smoke test can fail on them.
 std::unique_ptr<host::VulkanHost> makeHost(std::string* error);
 int validationErrors();
+// makeHost for a tool's main(): prints "device: <description><note>" and returns the host; or, when
+// no Vulkan device can be had, prints "CANOPY_NO_DEVICE: <why>" and returns null (the tool then
+// exits 0 and its smoke test shows as skipped). Both on stdout.
+std::unique_ptr<host::VulkanHost> makeHostOrSkip(const std::string& note = "");
+// A tool's exit status: 1 when `ok` is false or validation reported ERRORs (their count named on
+// stderr after `tool`), else 0. Call it after the host is gone: the layer reports leaks then.
+int exitStatus(const char* tool, bool ok);
 
 struct ContextDeleter {
     void operator()(Context* c) const { destroyContext(c); }
@@ -70,7 +79,19 @@ struct FixedRandom {
         *v = uniform();
         if (*u + *v > 1) *u = 1 - *u, *v = 1 - *v;
     }
+    // A uniformly distributed point on the triangle (a, b, c).
+    glm::dvec3 pointOnTriangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+        double u = 0, v = 0;
+        barycentric(&u, &v);
+        return a + u * (b - a) + v * (c - a);
+    }
 };
+
+// The ground receivers of canopy_lighting_error and canopy_peers: a kGroundGrid^2 grid of points on
+// y = 0 over the rectangle that `positions` (x,y,z triples) shade along `light`; empty when the
+// light is horizontal or there are no positions.
+inline constexpr uint32_t kGroundGrid = 64;
+std::vector<glm::dvec3> groundGrid(const std::vector<float>& positions, const glm::dvec3& light);
 
 double median(std::vector<double> values);
 double percentile(std::vector<double> values, double p);  // p in [0, 1], nearest rank

@@ -306,24 +306,14 @@ int runCrowns(host::VulkanHost& host, Context* context, const Options& o);
 int main(int argc, char** argv) {
     Options o;
     if (!parseArgs(argc, argv, &o)) return 2;
-    std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
-    int rc = 0;
-    {
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
+    const int rc = [&] {  // the context goes before the validation count is read
         bench::ContextPtr context = bench::makeContext(*host);
         if (!context) return 1;
-        rc = o.crowns ? runCrowns(*host, context.get(), o) : runTiming(*host, context.get(), o);
-    }
-    if (bench::validationErrors() > 0) {
-        std::fprintf(stderr, "error: %d validation errors\n", bench::validationErrors());
-        return 1;
-    }
-    return rc;
+        return o.crowns ? runCrowns(*host, context.get(), o) : runTiming(*host, context.get(), o);
+    }();
+    return bench::exitStatus("canopy_bench_forest", true) != 0 ? 1 : rc;
 }
 
 // ---- --crowns ----

@@ -81,8 +81,6 @@ struct Part {
     std::vector<double> light, depth, main, total;
 };
 
-int validationErrors = 0;
-
 // One repetition: an untimed frame, then `frames` timed ones; the medians go into `part`.
 bool timeRepetition(render::SceneRenderer& renderer, uint32_t frames, Part* part, std::string* error) {
     render::FrameParams frame;
@@ -139,22 +137,9 @@ int main(int argc, char** argv) {
         if (!ok) return 2;
     }
 
-    host::HostOptions hostOptions;
-    const char* validation = std::getenv("CANOPY_VALIDATION");
-    hostOptions.validation = validation && std::strcmp(validation, "1") == 0;
-    hostOptions.onValidationMessage = [](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id, const char* message) {
-        if (std::string(message).rfind("loader_", 0) == 0) return;
-        const bool isError = severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
-        validationErrors += isError;
-        std::fprintf(stderr, "validation %s [%s] %s\n", isError ? "ERROR" : "warning", id, message);
-    };
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     std::string error;
-    auto host = host::VulkanHost::create(hostOptions, &error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
 
     scene::ProceduralTreeParams params;
     if (o.leaves > 0) params.leafCount = o.leaves;
@@ -221,9 +206,5 @@ int main(int argc, char** argv) {
                         bench::medianOfPairedRatios(parts[2].total, parts[1].total));
         std::fflush(stdout);
     }
-    if (validationErrors > 0) {
-        std::fprintf(stderr, "canopy_bench_frame: %d validation error(s)\n", validationErrors);
-        return 1;
-    }
-    return 0;
+    return bench::exitStatus("canopy_bench_frame", true);
 }

@@ -219,9 +219,7 @@ public:
         destroyTargets();
         vkDestroyQueryPool(d, timestamps_, nullptr);
         vkDestroyQueryPool(d, occlusion_, nullptr);
-        vkDestroyPipelineLayout(d, pipelineLayout_, nullptr);
-        vkDestroyDescriptorPool(d, descriptorPool_, nullptr);
-        vkDestroyDescriptorSetLayout(d, setLayout_, nullptr);
+        test::destroy(d, set_);
         vkDestroySampler(d, maskSampler_, nullptr);
         vkDestroyImageView(d, maskArrayView_, nullptr);
         host_.destroy(maskImage_);
@@ -315,12 +313,12 @@ public:
             vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
             vkCmdSetViewport(cmd, 0, 1, &viewport);
             vkCmdSetScissor(cmd, 0, 1, &scissor);
-            vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipelineLayout_, 0, 1, &descriptorSet_, 0,
+            vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, set_.layout, 0, 1, &set_.set, 0,
                                     nullptr);
             layout::LightPassPush push{};
             push.worldToLight = glm::make_mat4(worldToLight);
             push.maskCutoff = glm::vec4(0.5f, opacity, 0.f, 0.f);
-            vkCmdPushConstants(cmd, pipelineLayout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+            vkCmdPushConstants(cmd, set_.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                                sizeof push, &push);
             const VkDeviceSize offset = 0;
             vkCmdBindVertexBuffers(cmd, 0, 1, &vertexBuffer_.buffer, &offset);
@@ -366,39 +364,15 @@ private:
 
     void createLayout() {
         VkDevice d = host_.device();
-        const VkDescriptorSetLayoutBinding binding{layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
-                                                   VK_SHADER_STAGE_FRAGMENT_BIT, nullptr};
-        VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-        sli.bindingCount = 1;
-        sli.pBindings = &binding;
-        vkCreateDescriptorSetLayout(d, &sli, nullptr, &setLayout_);
-        const VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1};
-        VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        pi.maxSets = 1;
-        pi.poolSizeCount = 1;
-        pi.pPoolSizes = &poolSize;
-        vkCreateDescriptorPool(d, &pi, nullptr, &descriptorPool_);
-        VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-        ai.descriptorPool = descriptorPool_;
-        ai.descriptorSetCount = 1;
-        ai.pSetLayouts = &setLayout_;
-        vkAllocateDescriptorSets(d, &ai, &descriptorSet_);
+        const std::vector<VkDescriptorSetLayoutBinding> bindings{
+            {layout::kBindingAlphaMasks, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
+        test::createSetAndLayout(d, bindings, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                                 sizeof(layout::LightPassPush), &set_);
         const VkDescriptorImageInfo image{maskSampler_, maskArrayView_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-        VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        write.dstSet = descriptorSet_;
-        write.dstBinding = layout::kBindingAlphaMasks;
-        write.descriptorCount = 1;
-        write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
-        write.pImageInfo = &image;
+        const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = set_.set,
+                                         .dstBinding = layout::kBindingAlphaMasks, .descriptorCount = 1,
+                                         .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &image};
         vkUpdateDescriptorSets(d, 1, &write, 0, nullptr);
-        const VkPushConstantRange push{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
-                                       sizeof(layout::LightPassPush)};
-        VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-        li.setLayoutCount = 1;
-        li.pSetLayouts = &setLayout_;
-        li.pushConstantRangeCount = 1;
-        li.pPushConstantRanges = &push;
-        vkCreatePipelineLayout(d, &li, nullptr, &pipelineLayout_);
     }
 
     VkShaderModule module(const uint32_t* code, size_t words) {
@@ -428,7 +402,7 @@ private:
         const VkSpecializationMapEntry entry{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)};
         const VkSpecializationInfo spec{1, &entry, sizeof useMask, &useMask};
         host::GraphicsPipelineDesc desc;
-        desc.layout = pipelineLayout_;
+        desc.layout = set_.layout;
         desc.vertexShader = vs;
         desc.fragmentShader = fs;
         desc.specialization = &spec;
@@ -498,10 +472,7 @@ private:
     host::HostImage maskImage_;
     VkImageView maskArrayView_ = VK_NULL_HANDLE;
     VkSampler maskSampler_ = VK_NULL_HANDLE;
-    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
-    VkDescriptorPool descriptorPool_ = VK_NULL_HANDLE;
-    VkDescriptorSet descriptorSet_ = VK_NULL_HANDLE;
-    VkPipelineLayout pipelineLayout_ = VK_NULL_HANDLE;
+    test::SetAndLayout set_;
     VkQueryPool timestamps_ = VK_NULL_HANDLE, occlusion_ = VK_NULL_HANDLE;
     std::vector<std::pair<const RasterConfig*, VkPipeline>> pipelines_;
     std::vector<std::pair<VkFormat, host::HostImage>> targets_;
@@ -602,16 +573,12 @@ int main(int argc, char** argv) {
     Options options;
     if (!parseArgs(argc, argv, &options)) return 2;
 
-    std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
+    const char* threads = std::getenv("LP_NUM_THREADS");
+    std::unique_ptr<host::VulkanHost> host =
+        bench::makeHostOrSkip(std::string(" (LP_NUM_THREADS=") + (threads ? threads : "unset") + ")");
+    if (!host) return 0;
     bench::ContextPtr context = bench::makeContext(*host);
     if (!context) return 1;
-    const char* threads = std::getenv("LP_NUM_THREADS");
-    std::printf("device: %s (LP_NUM_THREADS=%s)\n", host->deviceDescription().c_str(), threads ? threads : "unset");
     std::printf("light direction: (%g, %g, %g), reps %u (median), warmup %u, masks %s\n", double(options.light[0]),
                 double(options.light[1]), double(options.light[2]), options.reps, options.warmup,
                 options.masks ? "synthetic ellipse" : "none (the default tree is opaque)");
@@ -742,7 +709,5 @@ int main(int argc, char** argv) {
     }
     context.reset();
     host.reset();  // the validation layer reports leaks at device destruction: count those too
-    const int errors = bench::validationErrors();
-    if (errors > 0) std::fprintf(stderr, "error: %d validation error(s)\n", errors);
-    return failures > 0 || errors > 0 ? 1 : 0;
+    return bench::exitStatus("canopy_bench_light", failures == 0);
 }

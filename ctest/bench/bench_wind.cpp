@@ -317,20 +317,11 @@ bool measureBake(host::VulkanHost& host, const Options& o) {
 int main(int argc, char** argv) {
     Options o;
     if (!parseArgs(argc, argv, &o)) return 2;
-    std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     bool ok = true;
     if (o.only.empty() || o.only == "light") ok = ok && measureLightPass(*host, o);
     if (o.only.empty() || o.only == "v") ok = ok && measureV(*host, o);
     if (o.only.empty() || o.only == "bake") ok = ok && measureBake(*host, o);
-    if (bench::validationErrors() > 0) {
-        std::fprintf(stderr, "canopy_bench_wind: %d validation error(s)\n", bench::validationErrors());
-        return 1;
-    }
-    return ok ? 0 : 1;
+    return bench::exitStatus("canopy_bench_wind", ok);
 }

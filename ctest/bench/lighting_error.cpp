@@ -226,27 +226,7 @@ struct SamplePoint {
     double rayNear = INFINITY, rayFar = -INFINITY, rayWeight = 0.0;
 };
 
-// A fixed LCG: the same sample points on every run and platform.
-struct FixedRandom {
-    uint64_t state;
-    double uniform() {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;
-        return double(state >> 11) * (1.0 / 9007199254740992.0);
-    }
-    // Index into `areas` with probability proportional to the area (total = their sum).
-    size_t pickByArea(const std::vector<double>& areas, double total) {
-        double pick = uniform() * total;
-        size_t which = 0;
-        while (which + 1 < areas.size() && pick > areas[which]) pick -= areas[which++];
-        return which;
-    }
-    // A uniformly distributed point on the triangle.
-    glm::dvec3 pointOnTriangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
-        double u = uniform(), v = uniform();
-        if (u + v > 1) u = 1 - u, v = 1 - v;
-        return a + u * (b - a) + v * (c - a);
-    }
-};
+using bench::FixedRandom;
 
 // Sample points: per leaf, the centroid of its triangles and `extra` uniform random points on it.
 std::vector<SamplePoint> samplePoints(const scene::CanopyGeometry& g, uint32_t extra) {
@@ -288,22 +268,11 @@ std::vector<SamplePoint> samplePoints(const scene::CanopyGeometry& g, uint32_t e
 // Receiver points. Ground: a kGroundGrid^2 grid on y = 0 over the rectangle the crown's bounding box
 // shades along the light. Wood: `count` area-weighted random points on the scene's occluders
 // (trunk, branches), lifted 1e-4 along the face normal.
-constexpr uint32_t kGroundGrid = 64;
+using bench::kGroundGrid;
 std::vector<SamplePoint> groundPoints(const scene::CanopyGeometry& g, const glm::dvec3& lightDirection, double sceneAlpha) {
     std::vector<SamplePoint> out;
-    if (!(std::abs(lightDirection.y) > 1e-6) || g.positions.empty()) return out;
-    glm::dvec2 lo(INFINITY), hi(-INFINITY);
-    for (size_t v = 0; v + 2 < g.positions.size(); v += 3) {
-        const glm::dvec3 p(g.positions[v], g.positions[v + 1], g.positions[v + 2]);
-        const glm::dvec3 q = p - lightDirection * (p.y / lightDirection.y);  // along the light down to y = 0
-        lo = glm::min(lo, glm::dvec2(q.x, q.z));
-        hi = glm::max(hi, glm::dvec2(q.x, q.z));
-    }
-    for (uint32_t j = 0; j < kGroundGrid; ++j)
-        for (uint32_t i = 0; i < kGroundGrid; ++i) {
-            const double x = lo.x + (hi.x - lo.x) * (i + 0.5) / kGroundGrid, z = lo.y + (hi.y - lo.y) * (j + 0.5) / kGroundGrid;
-            out.push_back({glm::dvec3(x, 0.0, z), glm::dvec3(0, 1, 0), 0u, sceneAlpha});
-        }
+    for (const glm::dvec3& p : bench::groundGrid(g.positions, lightDirection))
+        out.push_back({p, glm::dvec3(0, 1, 0), 0u, sceneAlpha});
     return out;
 }
 
@@ -500,21 +469,7 @@ private:
     Push push_{};
 };
 
-struct ErrorStats {
-    double mae = 0, rms = 0, p95 = 0;
-};
-ErrorStats statsOf(const std::vector<double>& absErrors) {
-    ErrorStats s;
-    if (absErrors.empty()) return s;
-    for (double e : absErrors) {
-        s.mae += e;
-        s.rms += e * e;
-    }
-    s.mae /= double(absErrors.size());
-    s.rms = std::sqrt(s.rms / double(absErrors.size()));
-    s.p95 = bench::percentile(absErrors, 0.95);
-    return s;
-}
+using bench::ErrorStats;
 
 constexpr int kLeafModels = 3;
 const char* const kLeafModelNames[kLeafModels] = {"eq4", "transmittance", "stepped"};
@@ -567,7 +522,7 @@ void printRayExact(const char* crown, const PointSet& ps) {
                 const double v = model == 0 ? rayExactTransmittance(p, set > 0) : rayExactStepped(p, set > 0, ps.sceneAlpha);
                 errors.push_back(std::abs(v - p.exactTransmittance));
             }
-            const ErrorStats e = statsOf(errors);
+            const ErrorStats e = bench::errorStats(errors);
             std::printf("crown=%s ray_exact model=%s set=%s light_mae=%.4f light_rms=%.4f light_p95=%.4f\n", crown,
                         model == 0 ? "transmittance" : "stepped", set == 0 ? "leaves" : kReceiverSets[set - 1], e.mae,
                         e.rms, e.p95);
@@ -605,7 +560,7 @@ Row errorsAt(const char* crown, uint32_t size, double ms, const PointSet& ps, co
             exactMean += exact;
         }
         const size_t n = ps.end(set) - ps.begin(set);
-        for (int m = 0; m < 2; ++m) row.receivers[set][m] = statsOf(errors[m]);
+        for (int m = 0; m < 2; ++m) row.receivers[set][m] = bench::errorStats(errors[m]);
         const ErrorStats& e = row.receivers[set][0];
         std::printf("crown=%s map=%u receivers=%s points=%zu shadowed=%u visibility_mae=%.4f visibility_rms=%.4f "
                     "visibility_p95=%.4f exact_mean=%.4f\n",
@@ -616,8 +571,8 @@ Row errorsAt(const char* crown, uint32_t size, double ms, const PointSet& ps, co
                     crown, size, kReceiverSets[set], n, s.mae, s.rms, s.p95);
     }
     for (int m = 0; m < kLeafModels; ++m) {
-        row.leaves[m] = statsOf(leafErr[m]);
-        row.light[m] = statsOf(lightErr[m]);
+        row.leaves[m] = bench::errorStats(leafErr[m]);
+        row.light[m] = bench::errorStats(lightErr[m]);
         std::printf("crown=%s map=%u light_pass_ms=%.3f model=%s leaves_mae=%.3f leaves_rms=%.3f leaves_p95=%.3f "
                     "light_mae=%.4f light_rms=%.4f light_p95=%.4f\n",
                     crown, size, ms, kLeafModelNames[m], row.leaves[m].mae, row.leaves[m].rms, row.leaves[m].p95,
@@ -658,12 +613,9 @@ bool measureCrown(host::VulkanHost& host, Context* context, const Options& optio
                 maxExact, meanT);
     printRayExact(crown.name, ps);
 
-    LightPassDesc desc;
-    desc.geometry = foliage.geometry.geometry();
-    desc.masks = foliage.geometry.masks();
-    desc.width = desc.height = options.sizes.front();
-    desc.fit = options.fit;
-    desc.encoding = options.encoding;
+    const uint32_t firstSize = options.sizes.front();
+    const LightPassDesc desc{.geometry = foliage.geometry.geometry(), .masks = foliage.geometry.masks(), .width = firstSize,
+                             .height = firstSize, .fit = options.fit, .encoding = options.encoding};
     LightPass* rawPass = nullptr;
     if (createLightPass(context, desc, &rawPass) != Result::Success) {
         std::fprintf(stderr, "error: createLightPass failed\n");
@@ -732,15 +684,10 @@ int main(int argc, char** argv) {
     if (!parseArgs(argc, argv, &options)) return 2;
     const auto start = std::chrono::steady_clock::now();
 
-    std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     bench::ContextPtr context = bench::makeContext(*host);
     if (!context) return 1;
-    std::printf("device: %s\n", host->deviceDescription().c_str());
 
     std::vector<Row> rows;
     for (const CrownShape* crown : options.crowns)
@@ -750,7 +697,5 @@ int main(int argc, char** argv) {
     host.reset();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("total wall time %.1f s\n", seconds);
-    const int errors = bench::validationErrors();
-    if (errors > 0) std::fprintf(stderr, "error: %d validation error(s)\n", errors);
-    return errors > 0 ? 1 : 0;
+    return bench::exitStatus("canopy_lighting_error", true);
 }

@@ -41,9 +41,6 @@ const char* deviceTypeName(VkPhysicalDeviceType t) {
 
 }  // namespace
 
-namespace {
-
-// One synchronization2 image barrier over `range`.
 void layoutBarrier(VkCommandBuffer cmd, VkImage image, const VkImageSubresourceRange& range, VkImageLayout from,
                    VkImageLayout to, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
                    VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
@@ -56,8 +53,6 @@ void layoutBarrier(VkCommandBuffer cmd, VkImage image, const VkImageSubresourceR
                                       .pImageMemoryBarriers = &barrier};
     vkCmdPipelineBarrier2(cmd, &dependency);
 }
-
-}  // namespace
 
 void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout oldLayout,
                   VkImageLayout newLayout, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,

@@ -122,23 +122,9 @@ void addLeafPoints(const PeerScene& s, uint32_t extra, std::vector<SamplePoint>*
     }
 }
 
-constexpr uint32_t kGroundGrid = 64;
-
 void addGroundPoints(const PeerScene& s, const glm::dvec3& light, std::vector<SamplePoint>* out) {
-    const auto& pos = s.foliage.positions;
-    if (!(std::abs(light.y) > 1e-6) || pos.empty()) return;
-    glm::dvec2 lo(INFINITY), hi(-INFINITY);
-    for (size_t v = 0; v + 2 < pos.size(); v += 3) {
-        const glm::dvec3 p(pos[v], pos[v + 1], pos[v + 2]);
-        const glm::dvec3 q = p - light * (p.y / light.y);  // along the light down to y = 0
-        lo = glm::min(lo, glm::dvec2(q.x, q.z));
-        hi = glm::max(hi, glm::dvec2(q.x, q.z));
-    }
-    for (uint32_t j = 0; j < kGroundGrid; ++j)
-        for (uint32_t i = 0; i < kGroundGrid; ++i) {
-            const double x = lo.x + (hi.x - lo.x) * (i + 0.5) / kGroundGrid, z = lo.y + (hi.y - lo.y) * (j + 0.5) / kGroundGrid;
-            out->push_back({glm::dvec3(x, 0.0, z), PointKind::Ground, 0, 0, s.sceneAlpha});
-        }
+    for (const glm::dvec3& p : bench::groundGrid(s.foliage.positions, light))
+        out->push_back({p, PointKind::Ground, 0, 0, s.sceneAlpha});
 }
 
 void addWoodPoints(const PeerScene& s, uint32_t count, std::vector<SamplePoint>* out) {

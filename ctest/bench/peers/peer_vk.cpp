@@ -52,20 +52,8 @@ void destroy(host::VulkanHost& host, LayeredImage& image) {
 void layerBarrier(VkCommandBuffer cmd, const LayeredImage& image, VkImageLayout oldLayout, VkImageLayout newLayout,
                   VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage,
                   VkAccessFlags2 dstAccess) {
-    VkImageMemoryBarrier2 b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
-    b.srcStageMask = srcStage;
-    b.srcAccessMask = srcAccess;
-    b.dstStageMask = dstStage;
-    b.dstAccessMask = dstAccess;
-    b.oldLayout = oldLayout;
-    b.newLayout = newLayout;
-    b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-    b.image = image.image;
-    b.subresourceRange = {image.aspect, 0, 1, 0, image.layers};
-    VkDependencyInfo dep{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
-    dep.imageMemoryBarrierCount = 1;
-    dep.pImageMemoryBarriers = &b;
-    vkCmdPipelineBarrier2(cmd, &dep);
+    host::layoutBarrier(cmd, image.image, {image.aspect, 0, 1, 0, image.layers}, oldLayout, newLayout, srcStage, srcAccess,
+                        dstStage, dstAccess);
 }
 
 VkShaderModule shaderModule(VkDevice device, const uint32_t* code, size_t bytes) {
@@ -80,30 +68,11 @@ VkShaderModule shaderModule(VkDevice device, const uint32_t* code, size_t bytes)
 SetAndLayout createSetAndLayout(VkDevice device, const std::vector<VkDescriptorSetLayoutBinding>& bindings,
                                 VkShaderStageFlags pushStages, uint32_t pushBytes) {
     SetAndLayout s;
-    const VkDescriptorSetLayoutCreateInfo sli{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO,
-                                              .bindingCount = uint32_t(bindings.size()), .pBindings = bindings.data()};
-    if (vkCreateDescriptorSetLayout(device, &sli, nullptr, &s.setLayout) != VK_SUCCESS)
-        throw std::runtime_error("vkCreateDescriptorSetLayout failed");
-    std::vector<VkDescriptorPoolSize> sizes;
-    for (const VkDescriptorSetLayoutBinding& b : bindings) sizes.push_back({b.descriptorType, b.descriptorCount});
-    const VkDescriptorPoolCreateInfo pi{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO, .maxSets = 1,
-                                        .poolSizeCount = uint32_t(sizes.size()), .pPoolSizes = sizes.data()};
-    if (vkCreateDescriptorPool(device, &pi, nullptr, &s.pool) != VK_SUCCESS) throw std::runtime_error("vkCreateDescriptorPool failed");
-    const VkDescriptorSetAllocateInfo ai{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO, .descriptorPool = s.pool,
-                                         .descriptorSetCount = 1, .pSetLayouts = &s.setLayout};
-    if (vkAllocateDescriptorSets(device, &ai, &s.set) != VK_SUCCESS) throw std::runtime_error("vkAllocateDescriptorSets failed");
-    const VkPushConstantRange push{pushStages, 0, pushBytes};
-    const VkPipelineLayoutCreateInfo li{.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO, .setLayoutCount = 1,
-                                        .pSetLayouts = &s.setLayout, .pushConstantRangeCount = 1, .pPushConstantRanges = &push};
-    if (vkCreatePipelineLayout(device, &li, nullptr, &s.layout) != VK_SUCCESS) throw std::runtime_error("vkCreatePipelineLayout failed");
+    if (test::createSetAndLayout(device, bindings, pushStages, pushBytes, &s) != VK_SUCCESS) {
+        destroy(device, s);
+        throw std::runtime_error("descriptor set or pipeline layout creation failed");
+    }
     return s;
-}
-
-void destroy(VkDevice device, SetAndLayout& s) {
-    vkDestroyPipelineLayout(device, s.layout, nullptr);
-    vkDestroyDescriptorPool(device, s.pool, nullptr);
-    vkDestroyDescriptorSetLayout(device, s.setLayout, nullptr);
-    s = {};
 }
 
 namespace {

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "gpu_helpers.h"
 #include "vulkan_host.h"
 
 namespace canopy::peers {
@@ -35,17 +36,11 @@ void layerBarrier(VkCommandBuffer cmd, const LayeredImage& image, VkImageLayout 
 
 VkShaderModule shaderModule(VkDevice device, const uint32_t* code, size_t bytes);
 
-// One descriptor set with its layout and pool, and a pipeline layout over it with one push-constant
-// range (the shape of every pipeline of canopy_peers).
-struct SetAndLayout {
-    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
-    VkDescriptorPool pool = VK_NULL_HANDLE;
-    VkDescriptorSet set = VK_NULL_HANDLE;
-    VkPipelineLayout layout = VK_NULL_HANDLE;
-};
+// test::createSetAndLayout (the shape of every pipeline of canopy_peers), throwing on failure.
+using test::SetAndLayout;
+using test::destroy;
 SetAndLayout createSetAndLayout(VkDevice device, const std::vector<VkDescriptorSetLayoutBinding>& bindings,
                                 VkShaderStageFlags pushStages, uint32_t pushBytes);
-void destroy(VkDevice device, SetAndLayout& s);
 // Points `binding` of `set` at an image (SHADER_READ_ONLY_OPTIMAL) or a whole buffer. Only while no
 // submitted work uses the set.
 void writeImage(VkDevice device, VkDescriptorSet set, uint32_t binding, VkSampler sampler, VkImageView view);

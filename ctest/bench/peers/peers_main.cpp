@@ -332,12 +332,9 @@ void describe(const Study& st) {
 }
 
 int run(const Options& options) {
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
     bench::ContextPtr context = bench::makeContext(*host);
     if (!context) return 1;
     Study st{options, {}, {}, glm::normalize(glm::dvec3(options.light[0], options.light[1], options.light[2])), {}, {}, {}};
@@ -345,7 +342,6 @@ int run(const Options& options) {
         std::fprintf(stderr, "canopy_peers: error: %s\n", error.c_str());
         return 1;
     }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
     st.points = makePoints(st.scene, st.light, options.pointsPerLeaf, options.woodPoints);
     const ExactReference exact(st.scene);
     exact.transmittance(st.light, st.points.points, &st.exact, &st.exactFoliage);
@@ -359,9 +355,7 @@ int run(const Options& options) {
     const int status = runSizes(*host, context.get(), st);
     context.reset();
     host.reset();  // the validation layer reports leaks at device destruction: count those too
-    const int errors = bench::validationErrors();
-    if (errors > 0) std::fprintf(stderr, "error: %d validation error(s)\n", errors);
-    return status != 0 || errors > 0 ? 1 : 0;
+    return bench::exitStatus("canopy_peers", status == 0);
 }
 
 }  // namespace
