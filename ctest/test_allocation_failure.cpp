@@ -250,65 +250,105 @@ TEST_F(AllocationFailure, CreateContextHostMemory) {
 
 namespace {
 
-template <typename Desc, typename Object>
-Sweep sweepHost(FailingAllocator& allocator, Context* context, const Desc& desc, Result (*create)(Context*, const Desc&, Object**),
-                void (*destroy)(Object*)) {
-    Sweep sweep;
-    const int64_t baseline = allocator.live;  // the context's own allocations
-    for (uint64_t k = 1; k <= kMaxK; ++k) {
-        SCOPED_TRACE("failing host allocation " + std::to_string(k));
-        allocator.arm(k);
-        Object* object = reinterpret_cast<Object*>(uintptr_t(1));
-        const Result r = create(context, desc, &object);
-        allocator.failAt = 0;  // disarm, keeping the failure count
-        if (allocator.failures == 0) {
-            EXPECT_EQ(r, Result::Success) << resultString(r);
-            EXPECT_NE(object, nullptr);
-            if (r == Result::Success) destroy(object);
-            EXPECT_EQ(allocator.live, baseline) << "destroy leaves host allocations";
-            sweep.succeededAt = k;
-            return sweep;
-        }
-        EXPECT_EQ(r, Result::OutOfHostMemory) << resultString(r);
-        EXPECT_EQ(object, nullptr);
-        if (r == Result::Success && object) destroy(object);
-        EXPECT_EQ(allocator.live, baseline) << "failed creation leaves host allocations";
-        if (::testing::Test::HasFailure()) return sweep;  // one broken k is enough to report
-        ++sweep.failures;
+// What a sweep fails: the k-th host allocation through the callbacks (Result::OutOfHostMemory)...
+struct HostFaults {
+    FailingAllocator& allocator;
+    const char* what = "host allocation";
+    Result expected = Result::OutOfHostMemory;
+    bool creationAllocates = false;  // an object may live in memory the context already holds
+    int64_t live() const { return allocator.live; }
+    void arm(uint64_t k) { allocator.arm(k); }
+    uint64_t disarm() {  // keeps the failure count
+        allocator.failAt = 0;
+        return allocator.failures;
     }
-    ADD_FAILURE() << "creation never succeeded within " << kMaxK << " allocations";
-    return sweep;
-}
+};
 
-template <typename Desc, typename Object>
-Sweep sweepDevice(Context* context, const Desc& desc, Result (*create)(Context*, const Desc&, Object**), void (*destroy)(Object*)) {
-    Sweep sweep;
-    const int64_t baseline = gDeviceFaults.live;
-    for (uint64_t k = 1; k <= kMaxK; ++k) {
-        SCOPED_TRACE("failing vkAllocateMemory call " + std::to_string(k));
+// ... or the k-th vkAllocateMemory call (Result::OutOfDeviceMemory).
+struct DeviceFaults {
+    const char* what = "vkAllocateMemory call";
+    Result expected = Result::OutOfDeviceMemory;
+    bool creationAllocates = true;
+    int64_t live() const { return gDeviceFaults.live; }
+    void arm(uint64_t k) {
         gDeviceFaults.calls = 0;
         gDeviceFaults.failures = 0;
         gDeviceFaults.failAt = k;
+    }
+    uint64_t disarm() {
+        gDeviceFaults.failAt = 0;
+        return gDeviceFaults.failures;
+    }
+};
+
+template <typename Faults, typename Desc, typename Object>
+Sweep sweep(Faults faults, Context* context, const Desc& desc, Result (*create)(Context*, const Desc&, Object**),
+            void (*destroy)(Object*)) {
+    Sweep sweep;
+    const int64_t baseline = faults.live();  // the context's own allocations
+    for (uint64_t k = 1; k <= kMaxK; ++k) {
+        SCOPED_TRACE(std::string("failing ") + faults.what + " " + std::to_string(k));
+        faults.arm(k);
         Object* object = reinterpret_cast<Object*>(uintptr_t(1));
         const Result r = create(context, desc, &object);
-        gDeviceFaults.failAt = 0;
-        if (gDeviceFaults.failures == 0) {
+        if (faults.disarm() == 0) {  // failure k never happened: creation ran to completion
             EXPECT_EQ(r, Result::Success) << resultString(r);
-            EXPECT_GT(gDeviceFaults.live, baseline) << "creation should allocate device memory";
+            EXPECT_NE(object, nullptr);
+            if (faults.creationAllocates) {
+                EXPECT_GT(faults.live(), baseline) << "creation should allocate";
+            }
             if (r == Result::Success) destroy(object);
-            EXPECT_EQ(gDeviceFaults.live, baseline) << "destroy leaves device memory";
+            EXPECT_EQ(faults.live(), baseline) << "destroy leaves allocations";
             sweep.succeededAt = k;
             return sweep;
         }
-        EXPECT_EQ(r, Result::OutOfDeviceMemory) << resultString(r);
+        EXPECT_EQ(r, faults.expected) << resultString(r);
         EXPECT_EQ(object, nullptr);
         if (r == Result::Success && object) destroy(object);
-        EXPECT_EQ(gDeviceFaults.live, baseline) << "failed creation leaves device memory";
-        if (::testing::Test::HasFailure()) return sweep;
+        EXPECT_EQ(faults.live(), baseline) << "failed creation leaves allocations";
+        if (::testing::Test::HasFailure()) return sweep;  // one broken k is enough to report
         ++sweep.failures;
     }
-    ADD_FAILURE() << "creation never succeeded within " << kMaxK << " vkAllocateMemory calls";
+    ADD_FAILURE() << "creation never succeeded within " << kMaxK << " " << faults.what << "s";
     return sweep;
+}
+
+// Every creation call that allocates, swept under `faults`; each must fail cleanly at no fewer
+// than `minFailures` points. Then the host carries on: normal creations on the same context succeed.
+template <typename Faults>
+void sweepEveryCreation(Faults faults, Context* context, uint64_t minFailures) {
+    const Geometry geometry;
+    BakeDesc bake;
+    bake.geometry = geometry.desc();
+    bake.masks = geometry.masks();
+    bake.resolution = 16;
+    LightPassDesc light;
+    light.geometry = geometry.desc();
+    light.masks = geometry.masks();
+    light.width = light.height = 16;
+    // The instanced API: a foliage mesh and an instanced light pass (ring, instance boxes, layers).
+    FoliageMeshDesc mesh;
+    mesh.arrays = geometry.desc();
+    mesh.masks = geometry.masks();
+    InstancedLightPassDesc instanced;
+    instanced.width = instanced.height = 16;
+    instanced.maxInstances = 8;
+    const std::pair<const char*, Sweep> sweeps[] = {
+        {"createBake", sweep(faults, context, bake, &createBake, &destroyBake)},
+        {"createLightPass", sweep(faults, context, light, &createLightPass, &destroyLightPass)},
+        {"createFoliageMesh", sweep(faults, context, mesh, &createFoliageMesh, &destroyFoliageMesh)},
+        {"createInstancedLightPass", sweep(faults, context, instanced, &createInstancedLightPass, &destroyLightPass)}};
+    for (const auto& [name, result] : sweeps) {
+        std::printf("%s: %llu %s failure points, each %s with nothing leaked\n", name,
+                    static_cast<unsigned long long>(result.failures), faults.what, resultString(faults.expected));
+        EXPECT_GE(result.failures, minFailures) << name;
+    }
+    Bake* bakeAgain = nullptr;
+    EXPECT_EQ(createBake(context, bake, &bakeAgain), Result::Success);
+    destroyBake(bakeAgain);
+    LightPass* lightAgain = nullptr;
+    EXPECT_EQ(createLightPass(context, light, &lightAgain), Result::Success);
+    destroyLightPass(lightAgain);
 }
 
 }  // namespace
@@ -316,45 +356,7 @@ Sweep sweepDevice(Context* context, const Desc& desc, Result (*create)(Context*,
 TEST_F(AllocationFailure, CreateBakeAndLightPassHostMemory) {
     Context* context = nullptr;
     ASSERT_EQ(createContext(desc(true), &context), Result::Success);
-    const Geometry geometry;
-    BakeDesc bake;
-    bake.geometry = geometry.desc();
-    bake.masks = geometry.masks();
-    bake.resolution = 16;
-    const Sweep b = sweepHost(allocator, context, bake, &createBake, &destroyBake);
-    std::printf("createBake: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
-                static_cast<unsigned long long>(b.failures));
-    EXPECT_GE(b.failures, 3u);
-
-    LightPassDesc light;
-    light.geometry = geometry.desc();
-    light.masks = geometry.masks();
-    light.width = light.height = 16;
-    const Sweep l = sweepHost(allocator, context, light, &createLightPass, &destroyLightPass);
-    std::printf("createLightPass: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
-                static_cast<unsigned long long>(l.failures));
-    EXPECT_GE(l.failures, 3u);
-
-    // The instanced API: a foliage mesh and an instanced light pass (ring, instance boxes, layers).
-    FoliageMeshDesc mesh;
-    mesh.arrays = geometry.desc();
-    mesh.masks = geometry.masks();
-    const Sweep m = sweepHost(allocator, context, mesh, &createFoliageMesh, &destroyFoliageMesh);
-    std::printf("createFoliageMesh: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
-                static_cast<unsigned long long>(m.failures));
-    EXPECT_GE(m.failures, 3u);
-    InstancedLightPassDesc instanced;
-    instanced.width = instanced.height = 16;
-    instanced.maxInstances = 8;
-    const Sweep i = sweepHost(allocator, context, instanced, &createInstancedLightPass, &destroyLightPass);
-    std::printf("createInstancedLightPass: %llu host-allocation failure points, each OutOfHostMemory with nothing leaked\n",
-                static_cast<unsigned long long>(i.failures));
-    EXPECT_GE(i.failures, 3u);
-
-    // The host carries on: a normal creation on the same context succeeds.
-    Bake* again = nullptr;
-    EXPECT_EQ(createBake(context, bake, &again), Result::Success);
-    destroyBake(again);
+    sweepEveryCreation(HostFaults{allocator}, context, 3);
     destroyContext(context);
     EXPECT_EQ(allocator.live, 0) << "host allocations outlive the context";
 }
@@ -368,43 +370,7 @@ TEST_F(AllocationFailure, DeviceMemory) {
     d.getDeviceProcAddr = &faultyGetDeviceProcAddr;
     Context* context = nullptr;
     ASSERT_EQ(createContext(d, &context), Result::Success);
-    const Geometry geometry;
-    BakeDesc bake;
-    bake.geometry = geometry.desc();
-    bake.masks = geometry.masks();
-    bake.resolution = 16;
-    const Sweep b = sweepDevice(context, bake, &createBake, &destroyBake);
-    std::printf("createBake: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
-                static_cast<unsigned long long>(b.failures));
-    EXPECT_GE(b.failures, 2u);
-
-    LightPassDesc light;
-    light.geometry = geometry.desc();
-    light.masks = geometry.masks();
-    light.width = light.height = 16;
-    const Sweep l = sweepDevice(context, light, &createLightPass, &destroyLightPass);
-    std::printf("createLightPass: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
-                static_cast<unsigned long long>(l.failures));
-    EXPECT_GE(l.failures, 2u);
-
-    FoliageMeshDesc mesh;
-    mesh.arrays = geometry.desc();
-    mesh.masks = geometry.masks();
-    const Sweep m = sweepDevice(context, mesh, &createFoliageMesh, &destroyFoliageMesh);
-    std::printf("createFoliageMesh: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
-                static_cast<unsigned long long>(m.failures));
-    EXPECT_GE(m.failures, 2u);
-    InstancedLightPassDesc instanced;
-    instanced.width = instanced.height = 16;
-    instanced.maxInstances = 8;
-    const Sweep i = sweepDevice(context, instanced, &createInstancedLightPass, &destroyLightPass);
-    std::printf("createInstancedLightPass: %llu vkAllocateMemory failure points, each OutOfDeviceMemory with nothing leaked\n",
-                static_cast<unsigned long long>(i.failures));
-    EXPECT_GE(i.failures, 2u);
-
-    LightPass* again = nullptr;
-    EXPECT_EQ(createLightPass(context, light, &again), Result::Success);
-    destroyLightPass(again);
+    sweepEveryCreation(DeviceFaults{}, context, 2);
     destroyContext(context);
     EXPECT_EQ(gDeviceFaults.live, 0);
 }

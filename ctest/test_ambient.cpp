@@ -8,6 +8,8 @@
 #include <random>
 #include <vector>
 
+#include "ambient_fixtures.h"
+
 using namespace canopy;
 
 namespace {
@@ -18,15 +20,7 @@ void expectNear(const glm::dvec3& actual, const glm::dvec3& expected, double tol
     EXPECT_NEAR(actual.z, expected.z, tolerance);
 }
 
-LeafSample flatLeaf(uint32_t front, uint32_t back, double transparency = 0.0) {
-    LeafSample s;
-    s.visibleFront = front;
-    s.visibleBack = back;
-    s.normal = {0, 0, 1};
-    s.area = 1.0;
-    s.transparency = transparency;
-    return s;   // with texelArea 0.01: V0 = 100
-}
+using test::flatLeaf;  // with texelArea 0.01: V0 = 100
 
 std::vector<AmbientTerm> compute(const AmbientParams& p, const Environment& e, std::vector<LeafSample> leaves,
                                  double texelArea = 0.01) {

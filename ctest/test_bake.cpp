@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "leaf_fixtures.h"
+#include "pass_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
 
@@ -102,40 +103,12 @@ using test::BakePtr;
 
 BakePtr makeBake(Context* context, const TestMesh& mesh, uint32_t resolution, uint32_t supersample = 1,
                  const AlphaMaskDesc& masks = {}) {
-    BakeDesc desc;
-    desc.geometry = mesh.desc();
-    desc.masks = masks;
-    desc.resolution = resolution;
-    desc.supersample = supersample;
-    Bake* bake = nullptr;
-    const Result r = createBake(context, desc, &bake);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return BakePtr(bake);
+    return test::makeBake(context, {.geometry = mesh.desc(), .masks = masks, .resolution = resolution, .supersample = supersample});
 }
 
-void runBake(Bake* bake) {
-    Result recorded = Result::VulkanError;
-    const VkResult vr = test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { recorded = recordBake(bake, cmd); });
-    ASSERT_EQ(vr, VK_SUCCESS);
-    ASSERT_EQ(recorded, Result::Success);
-}
-
-std::vector<uint32_t> readCounts(Bake* bake, uint32_t leafCount) {
-    std::vector<uint32_t> counts(2 * size_t(leafCount));
-    EXPECT_EQ(readBakeCounts(bake, counts.data(), counts.size()), Result::Success);
-    return counts;
-}
-
-std::vector<uint32_t> faceIds(Bake* bake, int face) {
-    const uint32_t s = bakeFraming(bake).faceSize;
-    Result recorded = Result::VulkanError;
-    EXPECT_EQ(test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { recorded = recordBakeIdReadback(bake, cmd, face); }),
-              VK_SUCCESS);
-    EXPECT_EQ(recorded, Result::Success);
-    std::vector<uint32_t> ids(size_t(s) * s);
-    EXPECT_EQ(readBakeIds(bake, ids.data(), ids.size()), Result::Success);
-    return ids;
-}
+using test::faceIds;
+using test::readCounts;
+using test::runBake;
 
 // Histogram of one face's ids into per-leaf-side counts [2 * (leafId - 1) + back].
 void accumulate(const std::vector<uint32_t>& ids, std::vector<uint32_t>* counts) {
@@ -165,15 +138,7 @@ double projectedPerimeterPixels(const BakeFraming& f, int face, const glm::dvec3
     return 2.0 * (glm::length(proj(2.0 * u)) + glm::length(proj(2.0 * v))) / texel;
 }
 
-class BakeTest : public ::testing::Test {
-protected:
-    void SetUp() override {
-        if (!test::testHost()) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
-        context = test::makeContext();
-        ASSERT_NE(context, nullptr);
-    }
-    test::ContextPtr context;
-};
+class BakeTest : public test::ContextTest {};
 
 }  // namespace
 
@@ -450,15 +415,11 @@ TEST_F(BakeTest, QueriedMemoryEqualsAllocatedMemory) {
     TestMesh mesh;
     mesh.addFramingAnchors();
     for (int i = 0; i < 10; ++i) mesh.addQuad({0.1 * i - 0.5, 0, 0}, {0.05, 0, 0}, {0, 0.05, 0});
-    BakeDesc desc;
-    desc.geometry = mesh.desc();
-    desc.resolution = 96;
-    desc.supersample = 2;
+    const BakeDesc desc{.geometry = mesh.desc(), .resolution = 96, .supersample = 2};
     MemoryReport queried;
     ASSERT_EQ(queryBakeMemory(context.get(), desc, &queried), Result::Success);
-    Bake* raw = nullptr;
-    ASSERT_EQ(createBake(context.get(), desc, &raw), Result::Success);
-    BakePtr bake(raw);
+    const BakePtr bake = test::makeBake(context.get(), desc);
+    ASSERT_TRUE(bake);
     MemoryReport allocated;
     ASSERT_EQ(bakeAllocatedMemory(bake.get(), &allocated), Result::Success);
     ASSERT_EQ(queried.count, allocated.count);

@@ -54,16 +54,8 @@ struct RunResult {
 };
 
 RunResult runCanopy(const std::string& args) {
-    const fs::path errFile = workDir() / "stderr.txt";
-    const std::string command = std::string("\"") + CANOPY_RUNNER_EXE + "\" bake --validation " + args + " 2> \"" +
-                                errFile.string() + "\" > /dev/null";
     RunResult r;
-    const int status = std::system(command.c_str());
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(errFile);
-    std::stringstream s;
-    s << in.rdbuf();
-    r.err = s.str();
+    r.exitCode = canopy::test::runCommand(std::string("\"") + CANOPY_RUNNER_EXE + "\" bake --validation " + args + " > /dev/null", &r.err);
     return r;
 }
 

@@ -80,10 +80,13 @@ TEST(Context, RefusesMissingDeviceFunctionAndNamesIt) {
     gHiddenFunction = nullptr;
 }
 
-TEST(Context, RefusesDeviceWithoutDynamicRenderingAndNamesTheFeature) {
-    CANOPY_REQUIRE_DEVICE();
+namespace {
+
+// A device created without one required Vulkan 1.3 feature: createContext refuses it as Unsupported,
+// hands back no context and names the feature.
+void expectRefusedWithout(void (*disable)(host::HostOptions*), const char* feature) {
     host::HostOptions options;
-    options.disableDynamicRendering = true;
+    disable(&options);
     std::string error;
     auto limited = host::VulkanHost::create(options, &error);
     ASSERT_NE(limited, nullptr) << error;
@@ -91,20 +94,19 @@ TEST(Context, RefusesDeviceWithoutDynamicRenderingAndNamesTheFeature) {
     Context* context = nullptr;
     EXPECT_EQ(createContext(limited->contextDesc(test::recordCanopyMessage), &context), Result::Unsupported);
     EXPECT_EQ(context, nullptr);
-    EXPECT_TRUE(anyMessageContains("dynamicRendering"));
+    EXPECT_TRUE(anyMessageContains(feature)) << feature;
+}
+
+}  // namespace
+
+TEST(Context, RefusesDeviceWithoutDynamicRenderingAndNamesTheFeature) {
+    CANOPY_REQUIRE_DEVICE();
+    expectRefusedWithout([](host::HostOptions* o) { o->disableDynamicRendering = true; }, "dynamicRendering");
 }
 
 TEST(Context, RefusesDeviceWithoutSynchronization2AndNamesTheFeature) {
     CANOPY_REQUIRE_DEVICE();
-    host::HostOptions options;
-    options.disableSynchronization2 = true;
-    std::string error;
-    auto limited = host::VulkanHost::create(options, &error);
-    ASSERT_NE(limited, nullptr) << error;
-    test::clearCanopyMessages();
-    Context* context = nullptr;
-    EXPECT_EQ(createContext(limited->contextDesc(test::recordCanopyMessage), &context), Result::Unsupported);
-    EXPECT_TRUE(anyMessageContains("synchronization2"));
+    expectRefusedWithout([](host::HostOptions* o) { o->disableSynchronization2 = true; }, "synchronization2");
 }
 
 TEST(Context, RefusesOutOfRangeQueueFamily) {

@@ -28,6 +28,7 @@
 #include "instanced_scene.h"
 #include "leaf_fixtures.h"
 #include "light_map_compare.h"
+#include "pass_fixtures.h"
 #include "test_host.h"
 
 using namespace canopy;
@@ -57,12 +58,11 @@ test::LeafMesh expectedLeaves(const test::HostTree& tree, const std::vector<glm:
     return m;
 }
 
+class HostGeometry : public test::ContextTest {};
+
 }  // namespace
 
-TEST(HostGeometry, EveryAttributeThroughTheLightPass) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(HostGeometry, EveryAttributeThroughTheLightPass) {
     host::VulkanHost* h = test::testHost();
     const test::HostTree tree = test::makeHostTree(250, 3, /*withOccluders*/ false);
     test::HostTreeBuffers buffers(*h, tree);
@@ -139,21 +139,13 @@ BakeCounts recordAndRead(Bake* bake, uint32_t leafCount, const test::HostTreeBuf
 
 BakeCounts cpuBake(Context* context, const test::HostTree& tree, const std::vector<glm::vec3>& positions, uint32_t resolution) {
     const test::LeafMesh mesh = tree.cpuArrays(positions);
-    BakeDesc desc;
-    desc.geometry = mesh.desc();
-    desc.resolution = resolution;
-    Bake* raw = nullptr;
-    EXPECT_EQ(createBake(context, desc, &raw), Result::Success);
-    test::BakePtr bake(raw);
+    const test::BakePtr bake = test::makeBake(context, {.geometry = mesh.desc(), .resolution = resolution});
     return recordAndRead(bake.get(), tree.leafCount, nullptr, nullptr);
 }
 
 }  // namespace
 
-TEST(HostGeometry, BakeReadsHostBuffersInPlace) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(HostGeometry, BakeReadsHostBuffersInPlace) {
     host::VulkanHost* h = test::testHost();
     test::HostTree tree = test::makeHostTree(300, 8, /*withOccluders*/ true);
     WindDesc wind;
@@ -165,19 +157,15 @@ TEST(HostGeometry, BakeReadsHostBuffersInPlace) {
     tree.addBoundsMarkers(rest, posed);
     const std::vector<glm::vec3> restMarked = tree.restPositions(), posedMarked = test::posedPositions(tree, wind);
     test::HostTreeBuffers buffers(*h, tree);
-    BakeDesc desc;
-    desc.source = GeometrySource::HostBuffers;
-    desc.buffers = buffers.bakeDesc();
-    desc.resolution = 64;
+    const BakeDesc desc{.source = GeometrySource::HostBuffers, .buffers = buffers.bakeDesc(), .resolution = 64};
     MemoryReport memory;
     ASSERT_EQ(queryBakeMemory(context.get(), desc, &memory), Result::Success);
     for (uint32_t i = 0; i < memory.count; ++i) {
         EXPECT_STRNE(memory.entries[i].name, "bake.vertices") << "host geometry is never copied";
         EXPECT_STRNE(memory.entries[i].name, "bake.indices");
     }
-    Bake* raw = nullptr;
-    ASSERT_EQ(createBake(context.get(), desc, &raw), Result::Success);
-    test::BakePtr bake(raw);
+    const test::BakePtr bake = test::makeBake(context.get(), desc);
+    ASSERT_TRUE(bake);
 
     const BakeCounts hostRest = recordAndRead(bake.get(), tree.leafCount, &buffers, &tree.vertices);
     const BakeCounts cpuRest = cpuBake(context.get(), tree, restMarked, 64);
@@ -195,10 +183,7 @@ TEST(HostGeometry, BakeReadsHostBuffersInPlace) {
     EXPECT_GT(visible, tree.leafCount / 2);
 }
 
-TEST(HostGeometry, RefusesBadDescriptionsByName) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(HostGeometry, RefusesBadDescriptionsByName) {
     host::VulkanHost* h = test::testHost();
     const test::HostTree tree = test::makeHostTree(20, 1, false);
     test::HostTreeBuffers buffers(*h, tree);
@@ -223,18 +208,12 @@ TEST(HostGeometry, RefusesBadDescriptionsByName) {
         c.edit(g);
         Result r;
         if (c.bake) {
-            BakeDesc desc;
-            desc.source = GeometrySource::HostBuffers;
-            desc.buffers = g;
             Bake* bake = nullptr;
-            r = createBake(context.get(), desc, &bake);
+            r = createBake(context.get(), {.source = GeometrySource::HostBuffers, .buffers = g}, &bake);
             EXPECT_EQ(bake, nullptr);
         } else {
-            FoliageMeshDesc desc;
-            desc.source = GeometrySource::HostBuffers;
-            desc.buffers = g;
             FoliageMesh* mesh = nullptr;
-            r = createFoliageMesh(context.get(), desc, &mesh);
+            r = createFoliageMesh(context.get(), {.source = GeometrySource::HostBuffers, .buffers = g}, &mesh);
             EXPECT_EQ(mesh, nullptr);
         }
         EXPECT_EQ(r, Result::InvalidArgument);

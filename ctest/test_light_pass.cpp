@@ -12,11 +12,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <random>
 #include <vector>
 
 #include "gpu_helpers.h"
 #include "leaf_fixtures.h"
+#include "pass_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
 
@@ -66,36 +68,14 @@ using test::LightPassPtr;
 LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
                       const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto,
                       LightMapFit fit = LightMapFit::Bounds, LightMapEncoding encoding = LightMapEncoding::Rgba32f) {
-    LightPassDesc desc;
-    desc.geometry = foliage.desc();
-    desc.masks = masks;
-    desc.init = init;
-    desc.fit = fit;
-    desc.encoding = encoding;
-    desc.width = width;
-    desc.height = height;
-    LightPass* pass = nullptr;
-    const Result r = createLightPass(context, desc, &pass);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return LightPassPtr(pass);
+    return test::makeLightPass(context, {.geometry = foliage.desc(), .masks = masks, .width = width, .height = height,
+                                         .init = init, .fit = fit, .encoding = encoding});
 }
 
-const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                   VK_ACCESS_2_TRANSFER_READ_BIT};
+using test::kTransferConsumer;
 const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                                  VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
-
-// Records the pass (consumer: transfer), submits, reads the map back as RGBA floats.
-std::vector<float> renderMap(LightPass* pass) {
-    host::VulkanHost* h = test::testHost();
-    Result r = Result::Success;
-    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, kTransferConsumer); }), VK_SUCCESS);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    const LightMapInfo info = lightMapInfo(pass);
-    EXPECT_EQ(info.layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-    return test::readLightMap(*h, info);
-}
-
+using test::renderMap;
 using test::matrixOf;
 
 // Optional alpha mask on the leaves: the reference keeps a hit when the mask at its texcoord passes.
@@ -340,6 +320,14 @@ void setDirection(LightPass* pass, glm::vec3 d) {
     ASSERT_EQ(setLight(pass, light), Result::Success);
 }
 
+// The pass's map, lit from each of `directions` in turn, against the ray reference.
+void compareAtDirections(LightPass* pass, const Foliage& foliage, std::initializer_list<glm::vec3> directions) {
+    for (glm::vec3 d : directions) {
+        setDirection(pass, d);
+        compareWithReference(foliage, lightMapInfo(pass), renderMap(pass));
+    }
+}
+
 }  // namespace
 
 TEST(LightPass, OpaqueLeavesMatchRayReference) {
@@ -378,10 +366,7 @@ TEST(LightPass, BothInitialisationsMatchRayReference) {
         const bool cpuDevice = test::testHost()->properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
         const bool expectDraw = init == LightMapInit::Draw || (init == LightMapInit::Auto && cpuDevice);
         EXPECT_EQ(lightPassFeatures(pass.get()).initByDraw, expectDraw);
-        for (glm::vec3 d : {kDirections[1], kDirections[4], kDirections[0]}) {
-            setDirection(pass.get(), d);
-            compareWithReference(foliage, lightMapInfo(pass.get()), renderMap(pass.get()));
-        }
+        compareAtDirections(pass.get(), foliage, {kDirections[1], kDirections[4], kDirections[0]});
     }
 }
 
@@ -392,10 +377,7 @@ TEST(LightPass, MixedTransparencyWeightsTheCount) {
     const Foliage foliage = randomLeaves(120, 11, true);
     LightPassPtr pass = makePass(context.get(), foliage, 128, 128);
     ASSERT_TRUE(pass);
-    for (glm::vec3 d : {kDirections[0], kDirections[3]}) {
-        setDirection(pass.get(), d);
-        compareWithReference(foliage, lightMapInfo(pass.get()), renderMap(pass.get()));
-    }
+    compareAtDirections(pass.get(), foliage, {kDirections[0], kDirections[3]});
 }
 
 TEST(LightPass, AlphaMaskedTexelsAreDiscarded) {
@@ -598,34 +580,26 @@ TEST(LightPass, RefusesBadInput) {
     };
 
     LightPassDesc desc;
+    // `desc` as it stands is refused: InvalidArgument, no pass, a message naming `what`.
+    auto expectRefused = [&](const char* what) {
+        LightPass* raw = nullptr;
+        test::clearCanopyMessages();
+        EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument) << what;
+        EXPECT_EQ(raw, nullptr) << what;
+        EXPECT_TRUE(anyMessageContains(what)) << what;
+    };
     desc.geometry = foliage.desc();
     desc.width = 0;
-    LightPass* raw = nullptr;
-    test::clearCanopyMessages();
-    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
-    EXPECT_EQ(raw, nullptr);
-    EXPECT_TRUE(anyMessageContains("light map size"));
-
+    expectRefused("light map size");
     desc.width = 64;
     desc.init = static_cast<LightMapInit>(7);
-    test::clearCanopyMessages();
-    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
-    EXPECT_EQ(raw, nullptr);
-    EXPECT_TRUE(anyMessageContains("LightPassDesc.init"));
+    expectRefused("LightPassDesc.init");
     desc.init = LightMapInit::Auto;
-
     desc.encoding = static_cast<LightMapEncoding>(9);
-    test::clearCanopyMessages();
-    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
-    EXPECT_EQ(raw, nullptr);
-    EXPECT_TRUE(anyMessageContains("LightPassDesc.encoding"));
+    expectRefused("LightPassDesc.encoding");
     desc.encoding = LightMapEncoding::Rgba32f;
-
     desc.fit = static_cast<LightMapFit>(5);
-    test::clearCanopyMessages();
-    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
-    EXPECT_EQ(raw, nullptr);
-    EXPECT_TRUE(anyMessageContains("LightPassDesc.fit"));
+    expectRefused("LightPassDesc.fit");
     desc.fit = LightMapFit::Bounds;
 
     // Geometry without foliage (all leaf ids 0) is refused by name.
@@ -633,9 +607,7 @@ TEST(LightPass, RefusesBadInput) {
     std::fill(occluders.leafIds.begin(), occluders.leafIds.end(), 0u);
     desc.geometry = occluders.desc();
     desc.width = desc.height = 64;
-    test::clearCanopyMessages();
-    EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
-    EXPECT_TRUE(anyMessageContains("light_pass"));
+    expectRefused("light_pass");
 
     LightPassPtr pass = makePass(context.get(), foliage, 64, 64);
     ASSERT_TRUE(pass);
@@ -698,16 +670,9 @@ TEST(LightPass, EveryEncodingMatchesRayReference) {
                 for (float a : foliage->transparency) meanOpacity += 1.0 - a;
                 meanOpacity = foliage->transparency.empty() ? 1.0 : meanOpacity / double(foliage->transparency.size());
                 EXPECT_NEAR(info.countScale, encoding == LightMapEncoding::Rgba16Unorm ? 255.0 : stencil ? meanOpacity : 1.0, 1e-6);
-                for (glm::vec3 d : {kDirections[3], kDirections[1]}) {
-                    setDirection(pass.get(), d);
-                    compareWithReference(*foliage, lightMapInfo(pass.get()), renderMap(pass.get()));
-                }
+                compareAtDirections(pass.get(), *foliage, {kDirections[3], kDirections[1]});
             }
-            LightPassDesc desc;
-            desc.geometry = opaque.desc();
-            desc.width = 256;
-            desc.height = 128;
-            desc.encoding = encoding;
+            const LightPassDesc desc{.geometry = opaque.desc(), .width = 256, .height = 128, .encoding = encoding};
             MemoryReport report;
             ASSERT_EQ(queryLightPassMemory(context.get(), desc, &report), Result::Success);
             bool hasStencil = false;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include "eval_checks.h"
 #include "gpu_helpers.h"
 #include "test_host.h"
 
@@ -41,22 +42,9 @@ protected:
     }
 };
 
-// Analytic cases: the GPU's x result against an expected value computed in double.
-struct Expect {
-    EvalCase c;
-    double expected;
-    const char* what;
-};
-
+using Expect = test::EvalExpect;
 void checkAll(const std::vector<Expect>& expects, double relTol = 2e-6, double absTol = 2e-7) {
-    std::vector<EvalCase> cases;
-    for (const Expect& e : expects) cases.push_back(e.c);
-    const std::vector<glm::vec4> r = evaluator().run(cases);
-    for (size_t i = 0; i < expects.size(); ++i) {
-        const double got = r[2 * i].x;
-        EXPECT_TRUE(std::isfinite(got)) << expects[i].what << ": not finite";
-        EXPECT_NEAR(got, expects[i].expected, absTol + relTol * std::abs(expects[i].expected)) << expects[i].what;
-    }
+    test::checkAgainstExpected(evaluator(), expects, relTol, absTol);
 }
 
 // Transmittance written the direct way, in double, for the cases where it is well defined.
@@ -152,14 +140,7 @@ TEST_F(LightingMath, ReceiverTerm) {
 
 TEST_F(LightingMath, Eq6AndEq2) {
     CANOPY_REQUIRE_DEVICE();
-    auto eq6 = [](float L, glm::vec3 n, glm::vec3 w, float si, float so) {
-        EvalCase e;
-        e.a = {L, si, so, 0.f};
-        e.b = glm::vec4(n, 0.f);
-        e.c = glm::vec4(w, 0.f);
-        e.op.x = kEq6;
-        return e;
-    };
+    constexpr auto eq6 = test::eq6Case;
     const glm::vec3 up(0, 0, 1), down(0, 0, -1), toLight(0.f, 0.6f, 0.8f);
     const double tr = std::exp(-0.5) * std::exp(-0.25);
     std::vector<Expect> expects = {
@@ -251,15 +232,7 @@ TEST_F(LightingMath, MonotoneAndFinite) {
         }
     }
     auto check = [&](const std::vector<EvalCase>& cases, int run, const char* what) {
-        const std::vector<glm::vec4> r = evaluator().run(cases);
-        for (size_t i = 0; i < cases.size(); ++i) {
-            const float v = r[2 * i].x;
-            ASSERT_TRUE(std::isfinite(v)) << what << " case " << i;
-            EXPECT_GE(v, 0.f) << what << " case " << i;
-            if (i % run != 0) {
-                EXPECT_LE(v, r[2 * (i - 1)].x) << what << ": brighter at step " << i % run << " of run " << i / run;
-            }
-        }
+        test::checkMonotoneRuns(evaluator(), cases, size_t(run), what);
     };
     check(byLeaves, kLeaves + 1, "one more leaf in front");
     check(byDepth, kDepths, "deeper leaf");
@@ -422,16 +395,7 @@ TEST_F(LightingMath, SteppedMonotoneAndFinite) {
         }
     }
     auto check = [&](const std::vector<EvalCase>& cases, int run, const char* what) {
-        const std::vector<glm::vec4> r = evaluator().run(cases);
-        for (size_t i = 0; i < cases.size(); ++i) {
-            const float v = r[2 * i].x;
-            ASSERT_TRUE(std::isfinite(v)) << what << " case " << i;
-            EXPECT_GE(v, 0.f) << what << " case " << i;
-            EXPECT_LE(v, 1.f) << what << " case " << i;
-            if (i % run != 0) {
-                EXPECT_LE(v, r[2 * (i - 1)].x) << what << ": brighter at step " << i % run << " of run " << i / run;
-            }
-        }
+        test::checkMonotoneRuns(evaluator(), cases, size_t(run), what, 1.f);
     };
     check(byLeaves, kLeaves + 1, "stepped: one more leaf on the ray");
     check(byDepth, kDepths, "stepped: deeper leaf");

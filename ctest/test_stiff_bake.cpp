@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "leaf_fixtures.h"
+#include "pass_fixtures.h"
 #include "test_host.h"
 
 using namespace canopy;
@@ -41,43 +42,19 @@ struct Mesh : test::LeafMesh {
 
 using test::BakePtr;
 
-class StiffBake : public ::testing::Test {
+class StiffBake : public test::ContextTest {
 protected:
-    void SetUp() override {
-        if (!test::testHost()) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
-        context = test::makeContext();
-        ASSERT_NE(context, nullptr);
-    }
     BakePtr make(const Mesh& mesh, uint32_t resolution) {
-        BakeDesc desc;
-        desc.geometry = mesh.desc();
-        desc.resolution = resolution;
-        Bake* bake = nullptr;
-        const Result r = createBake(context.get(), desc, &bake);
-        EXPECT_EQ(r, Result::Success) << resultString(r);
-        return BakePtr(bake);
+        return test::makeBake(context.get(), {.geometry = mesh.desc(), .resolution = resolution});
     }
     // Bakes and returns [front, back] per leaf.
     std::vector<uint32_t> bakeCounts(Bake* bake, uint32_t leafCount) {
-        Result r = Result::VulkanError;
-        EXPECT_EQ(test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { r = recordBake(bake, cmd); }), VK_SUCCESS);
-        EXPECT_EQ(r, Result::Success);
-        std::vector<uint32_t> counts(2 * size_t(leafCount));
-        EXPECT_EQ(readBakeCounts(bake, counts.data(), counts.size()), Result::Success);
-        return counts;
+        test::runBake(bake);
+        return test::readCounts(bake, leafCount);
     }
-    std::vector<uint32_t> faceIds(Bake* bake, uint32_t face) {
-        const uint32_t s = bakeFraming(bake).faceSize;
-        Result r = Result::VulkanError;
-        EXPECT_EQ(test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { r = recordBakeIdReadback(bake, cmd, face); }),
-                  VK_SUCCESS);
-        EXPECT_EQ(r, Result::Success);
-        std::vector<uint32_t> ids(size_t(s) * s);
-        EXPECT_EQ(readBakeIds(bake, ids.data(), ids.size()), Result::Success);
-        return ids;
-    }
-    test::ContextPtr context;
 };
+
+using test::faceIds;
 
 void basisFor(const glm::dvec3& n, glm::dvec3* u, glm::dvec3* v) {
     const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "ambient_fixtures.h"
+
 using namespace canopy;
 
 namespace {
@@ -20,15 +22,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A flat leaf of area 1 at texel area 0.01: PerLeaf V0 = 100 exactly.
-LeafSample leaf(uint32_t front, uint32_t back, double transparency = 0.0) {
-    LeafSample s;
-    s.visibleFront = front;
-    s.visibleBack = back;
-    s.normal = {0, 0, 1};
-    s.area = 1.0;
-    s.transparency = transparency;
-    return s;
-}
+LeafSample leaf(uint32_t front, uint32_t back, double transparency = 0.0) { return test::flatLeaf(front, back, transparency); }
 
 std::vector<AmbientTerm> run(const AmbientParams& p, const std::vector<LeafSample>& leaves, double texelArea = 0.01,
                              const Environment& env = Environment::constant({1, 1, 1})) {

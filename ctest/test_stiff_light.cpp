@@ -22,8 +22,10 @@
 #include <string>
 #include <vector>
 
+#include "eval_checks.h"
 #include "gpu_helpers.h"
 #include "leaf_fixtures.h"
+#include "pass_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
 
@@ -48,14 +50,7 @@ StiffCase args(Op op, float x, float y, float z) { return test::argsCase(op, x, 
 StiffCase sample(Op op, float zn, float zf, float count, float zx, float alpha, bool inside = true) {
     return test::sampleCase(op, zn, zf, count, zx, alpha, inside);
 }
-StiffCase eq6(float light, glm::vec3 normal, glm::vec3 toLight, float thickness, float outDistance) {
-    StiffCase e;
-    e.a = {light, thickness, outDistance, 0.f};
-    e.b = glm::vec4(normal, 0.f);
-    e.c = glm::vec4(toLight, 0.f);
-    e.op.x = kEq6;
-    return e;
-}
+constexpr auto eq6 = test::eq6Case;
 
 // Runs cases through lighting_eval.comp; returns one float (result .x) per case.
 std::vector<float> evaluate(const std::vector<StiffCase>& cases) {
@@ -66,20 +61,11 @@ std::vector<float> evaluate(const std::vector<StiffCase>& cases) {
     return result;
 }
 
-struct Expect {
-    StiffCase c;
-    double expected;
-    const char* what;
-};
+using Expect = test::EvalExpect;
 // Each result finite and within absTol + relTol |expected| of its analytic value.
 void checkAll(const std::vector<Expect>& expects, double relTol = 2e-6, double absTol = 2e-7) {
-    std::vector<StiffCase> cases;
-    for (const Expect& e : expects) cases.push_back(e.c);
-    const std::vector<float> r = evaluate(cases);
-    for (size_t i = 0; i < expects.size(); ++i) {
-        EXPECT_TRUE(std::isfinite(r[i])) << expects[i].what;
-        EXPECT_NEAR(r[i], expects[i].expected, absTol + relTol * std::abs(expects[i].expected)) << expects[i].what;
-    }
+    test::ShadingEvaluator evaluator(*test::testHost());
+    test::checkAgainstExpected(evaluator, expects, relTol, absTol);
 }
 // Every result finite and within [lo, hi].
 void checkBounded(const std::vector<StiffCase>& cases, double lo, double hi, const char* what) {
@@ -146,32 +132,17 @@ using test::LightPassPtr;
 
 LightPassPtr makePass(Context* context, const GeometryDesc& geometry, uint32_t w, uint32_t h, glm::vec3 direction,
                       LightMapFit fit = LightMapFit::Bounds, LightMapEncoding encoding = LightMapEncoding::Rgba32f) {
-    LightPassDesc desc;
-    desc.geometry = geometry;
-    desc.fit = fit;
-    desc.encoding = encoding;
-    desc.width = w;
-    desc.height = h;
-    LightPass* pass = nullptr;
-    const Result r = createLightPass(context, desc, &pass);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    if (r != Result::Success) return nullptr;
+    LightPassPtr pass = test::makeLightPass(context, {.geometry = geometry, .width = w, .height = h, .fit = fit,
+                                                      .encoding = encoding});
+    if (!pass) return nullptr;
     DirectionalLight light;
     light.direction[0] = direction.x, light.direction[1] = direction.y, light.direction[2] = direction.z;
-    EXPECT_EQ(setLight(pass, light), Result::Success);
-    return LightPassPtr(pass);
+    EXPECT_EQ(setLight(pass.get(), light), Result::Success);
+    return pass;
 }
 
-const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                   VK_ACCESS_2_TRANSFER_READ_BIT};
-
-std::vector<float> renderMap(LightPass* pass) {
-    host::VulkanHost* h = test::testHost();
-    Result r = Result::VulkanError;
-    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, kTransferConsumer); }), VK_SUCCESS);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::readLightMap(*h, lightMapInfo(pass));
-}
+using test::kTransferConsumer;
+using test::renderMap;
 
 using test::isEmptyTexel;
 using test::matrixOf;
@@ -272,15 +243,7 @@ Measured measureAgainstReference(const Foliage& f, const LightMapInfo& info, con
     return s;
 }
 
-class StiffLight : public ::testing::Test {
-protected:
-    void SetUp() override {
-        if (!test::testHost()) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
-        context = test::makeContext();
-        ASSERT_NE(context, nullptr);
-    }
-    test::ContextPtr context;
-};
+class StiffLight : public test::ContextTest {};
 
 bool anyMessageContains(const char* needle) {
     for (const std::string& m : test::canopyMessages())

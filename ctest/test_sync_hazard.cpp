@@ -53,95 +53,84 @@ struct SyncHost {
     }
 };
 
-// One light-pass frame of host-buffer foliage after the host's write, with or without the barrier.
-Counts lightPassFrame(bool barrier) {
+// Two submissions of the host's vertex write followed by `record`: the first with the barrier (the
+// resources' first use), the second, the one whose validation counts are kept in s.counts, with the
+// barrier only when `barrier`.
+template <typename Record>
+void submitAfterWrite(SyncHost& s, test::HostTreeBuffers& buffers, const test::HostTree& tree, bool barrier, Record record) {
+    for (const bool measured : {false, true}) {
+        s.counts = {};
+        s.host->submitAndWait([&](VkCommandBuffer cmd) {
+            buffers.recordWrite(cmd, tree.vertices, barrier || !measured);
+            record(cmd);
+        });
+    }
+}
+
+// A host tree (60 leaves) in host buffers; `run(s, buffers, tree)` creates its Canopy objects and
+// submits through submitAfterWrite. The validation counts of the measured submission ({-1, ...}
+// without a device).
+template <typename Run>
+Counts hazardsOf(uint32_t seed, bool withOccluders, Run run) {
     SyncHost s;
     if (!s.host || !s.context) return {-1, -1, -1};
-    const test::HostTree tree = test::makeHostTree(60, 2, false);
-    Counts result;
-    {
-        test::HostTreeBuffers buffers(*s.host, tree);
-        FoliageMeshDesc desc;
-        desc.source = GeometrySource::HostBuffers;
-        desc.buffers = buffers.lightPassDesc(1.f);
+    const test::HostTree tree = test::makeHostTree(60, seed, withOccluders);
+    test::HostTreeBuffers buffers(*s.host, tree);
+    run(s, buffers, tree);
+    return s.counts;
+}
+
+// One light-pass frame of host-buffer foliage after the host's write, with or without the barrier.
+Counts lightPassFrame(bool barrier) {
+    return hazardsOf(2, false, [&](SyncHost& s, test::HostTreeBuffers& buffers, const test::HostTree& tree) {
         FoliageMesh* mesh = nullptr;
         LightPass* pass = nullptr;
-        InstancedLightPassDesc passDesc;
-        passDesc.width = passDesc.height = 32;
-        passDesc.cascadeCount = 1;
-        passDesc.maxInstances = 1;
-        EXPECT_EQ(createFoliageMesh(s.context, desc, &mesh), Result::Success);
-        EXPECT_EQ(createInstancedLightPass(s.context, passDesc, &pass), Result::Success);
+        EXPECT_EQ(createFoliageMesh(s.context, {.source = GeometrySource::HostBuffers, .buffers = buffers.lightPassDesc(1.f)}, &mesh),
+                  Result::Success);
+        EXPECT_EQ(createInstancedLightPass(s.context, {.width = 32, .height = 32, .cascadeCount = 1, .maxInstances = 1}, &pass),
+                  Result::Success);
         const float identity[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
-        FoliageDraw draw;
-        draw.mesh = mesh;
-        draw.instanceCount = 1;
-        draw.transforms = identity;
-        WindDesc wind;
-        wind.strength = 1.f;
+        const FoliageDraw draw{.mesh = mesh, .instanceCount = 1, .transforms = identity};
+        const WindDesc wind{.strength = 1.f};
         LightPassFrame frame;
         frame.draws = &draw;
         frame.drawCount = 1;
         frame.wind = &wind;
-        for (const bool measured : {false, true}) {
-            s.counts = {};
-            s.host->submitAndWait([&](VkCommandBuffer cmd) {
-                buffers.recordWrite(cmd, tree.vertices, barrier || !measured);
-                EXPECT_EQ(recordLightPassFrame(pass, cmd, frame), Result::Success);
-            });
-        }
+        submitAfterWrite(s, buffers, tree, barrier, [&](VkCommandBuffer cmd) {
+            EXPECT_EQ(recordLightPassFrame(pass, cmd, frame), Result::Success);
+        });
         destroyLightPass(pass);
         destroyFoliageMesh(mesh);
-        result = s.counts;
-    }
-    return result;
+    });
 }
 
 // One bake of host-buffer geometry after the host's write, with or without the barrier.
 Counts bake(bool barrier) {
-    SyncHost s;
-    if (!s.host || !s.context) return {-1, -1, -1};
-    const test::HostTree tree = test::makeHostTree(60, 4, true);
-    Counts result;
-    {
-        test::HostTreeBuffers buffers(*s.host, tree);
-        BakeDesc desc;
-        desc.source = GeometrySource::HostBuffers;
-        desc.buffers = buffers.bakeDesc();
-        desc.resolution = 32;
+    return hazardsOf(4, true, [&](SyncHost& s, test::HostTreeBuffers& buffers, const test::HostTree& tree) {
         Bake* b = nullptr;
-        EXPECT_EQ(createBake(s.context, desc, &b), Result::Success);
-        for (const bool measured : {false, true}) {
-            s.counts = {};
-            s.host->submitAndWait([&](VkCommandBuffer cmd) {
-                buffers.recordWrite(cmd, tree.vertices, barrier || !measured);
-                EXPECT_EQ(recordBake(b, cmd), Result::Success);
-            });
-        }
+        EXPECT_EQ(createBake(s.context, {.source = GeometrySource::HostBuffers, .buffers = buffers.bakeDesc(), .resolution = 32}, &b),
+                  Result::Success);
+        submitAfterWrite(s, buffers, tree, barrier, [&](VkCommandBuffer cmd) { EXPECT_EQ(recordBake(b, cmd), Result::Success); });
         destroyBake(b);
-        result = s.counts;
-    }
-    return result;
+    });
 }
 
 }  // namespace
 
-TEST(SyncHazard, LightPassReadsHostBuffersOnlyAfterTheBarrier) {
-    const Counts with = lightPassFrame(true), without = lightPassFrame(false);
+namespace {
+// With the barrier no hazard; without it synchronization validation must report Canopy's vertex
+// reads racing the host's copy (read after write); no other validation error either way.
+void expectHazardOnlyWithoutBarrier(const char* what, Counts (*measure)(bool barrier)) {
+    const Counts with = measure(true), without = measure(false);
     if (with.hazards < 0) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
-    std::printf("light pass: %d hazard(s) with the barrier, %d without (%d read-after-write)\n", with.hazards, without.hazards,
+    std::printf("%s: %d hazard(s) with the barrier, %d without (%d read-after-write)\n", what, with.hazards, without.hazards,
                 without.readAfterWrite);
     EXPECT_EQ(with.hazards, 0);
     EXPECT_GE(without.readAfterWrite, 1) << "synchronization validation must report Canopy's vertex reads racing the host's copy";
     EXPECT_EQ(with.otherErrors + without.otherErrors, 0);
 }
+}  // namespace
 
-TEST(SyncHazard, BakeReadsHostBuffersOnlyAfterTheBarrier) {
-    const Counts with = bake(true), without = bake(false);
-    if (with.hazards < 0) GTEST_SKIP() << "CANOPY_NO_DEVICE: no Vulkan device";
-    std::printf("bake: %d hazard(s) with the barrier, %d without (%d read-after-write)\n", with.hazards, without.hazards,
-                without.readAfterWrite);
-    EXPECT_EQ(with.hazards, 0);
-    EXPECT_GE(without.readAfterWrite, 1);
-    EXPECT_EQ(with.otherErrors + without.otherErrors, 0);
-}
+TEST(SyncHazard, LightPassReadsHostBuffersOnlyAfterTheBarrier) { expectHazardOnlyWithoutBarrier("light pass", &lightPassFrame); }
+
+TEST(SyncHazard, BakeReadsHostBuffersOnlyAfterTheBarrier) { expectHazardOnlyWithoutBarrier("bake", &bake); }

@@ -5,6 +5,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 
 namespace canopy::fuzz {
@@ -16,5 +18,17 @@ bool fuzzGltf(const uint8_t* data, size_t size, std::string* whyBroken, bool* lo
 // canopy::exr::readExr on `data` (written to a temporary file, as readExr takes a path). Success:
 // rgba holds width*height*4 floats. Failure: the message starts with the path.
 bool fuzzExr(const uint8_t* data, size_t size, std::string* whyBroken, bool* loaded = nullptr);
+
+// The body of a libFuzzer target: one input through `entry`; a broken invariant is named on stderr
+// after `target` and turned into a crash (what libFuzzer records as a finding).
+inline int runFuzzTarget(const char* target, bool (*entry)(const uint8_t*, size_t, std::string*, bool*), const uint8_t* data,
+                         size_t size) {
+    std::string whyBroken;
+    if (!entry(data, size, &whyBroken, nullptr)) {
+        std::fprintf(stderr, "%s: invariant broken: %s\n", target, whyBroken.c_str());
+        std::abort();
+    }
+    return 0;
+}
 
 }  // namespace canopy::fuzz

@@ -1,14 +1,6 @@
 // libFuzzer target: EXR bytes -> canopy::exr::readExr (see fuzz_entry.h).
-#include <cstdio>
-#include <cstdlib>
-
 #include "fuzz_entry.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    std::string whyBroken;
-    if (!canopy::fuzz::fuzzExr(data, size, &whyBroken)) {
-        std::fprintf(stderr, "fuzz_exr: invariant broken: %s\n", whyBroken.c_str());
-        std::abort();
-    }
-    return 0;
+    return canopy::fuzz::runFuzzTarget("fuzz_exr", &canopy::fuzz::fuzzExr, data, size);
 }
