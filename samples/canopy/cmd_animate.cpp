@@ -45,11 +45,7 @@ int fail(const std::string& message) {
 
 bool loadAnimatedScene(const AnimateOptions& o, scene::Scene* scene, std::string* error) {
     if (o.scenePath.empty()) {
-        scene::ProceduralTreeParams params;
-        params.leafCount = o.leaves;
-        params.seed = o.seed;
-        params.ground = !o.noGround;
-        *scene = scene::makeProceduralTree(params);
+        *scene = scene::makeProceduralTree({.seed = o.seed, .leafCount = o.leaves, .ground = !o.noGround});
         return true;
     }
     if (gltf::loadScene(o.scenePath, {}, scene, error) != Result::Success) return false;

@@ -27,6 +27,7 @@
 
 #include "commands.h"
 #include "scene_bake.h"
+#include "text_fields.h"
 #include "vulkan_host.h"
 
 namespace {
@@ -63,24 +64,8 @@ std::string lowerExtension(const std::string& path) {
 }
 
 bool parseColor(const std::string& text, const char* option, glm::dvec3* out, std::string* error) {
-    std::stringstream in(text);
-    std::string part;
     double v[3];
-    int n = 0;
-    while (std::getline(in, part, ',')) {
-        char* end = nullptr;
-        if (n == 3) {
-            n = 4;
-            break;
-        }
-        v[n] = std::strtod(part.c_str(), &end);
-        if (part.empty() || end == part.c_str() || *end != '\0' || !std::isfinite(v[n]) || v[n] < 0) {
-            n = -1;
-            break;
-        }
-        ++n;
-    }
-    if (n != 3 || std::count(text.begin(), text.end(), ',') != 2) {
+    if (!canopy::text::parseTriple(text, v) || v[0] < 0 || v[1] < 0 || v[2] < 0) {
         *error = std::string(option) + ": '" + text + "' is not three finite non-negative numbers r,g,b";
         return false;
     }
@@ -95,15 +80,7 @@ std::string number(double v) {
     return buffer;
 }
 
-std::string jsonString(const std::string& s) {
-    std::string out = "\"";
-    for (char c : s) {
-        if (c == '"' || c == '\\') out += '\\';
-        if (static_cast<unsigned char>(c) < 0x20) continue;
-        out += c;
-    }
-    return out + "\"";
-}
+using canopy::text::jsonString;
 
 // Progress lines on stderr with the elapsed time, so a long bake shows where it is.
 class Progress {

@@ -63,7 +63,8 @@ bool refuse(const char* what) {
 // Written out with plain volk on purpose, although samples/common/vulkan_host.cpp (and, inside
 // Canopy, module/core/vk_resources.cpp) do the same: this file shows the whole contract (what the
 // host creates, enables, hands over and records around Canopy's commands) without the sample host
-// in between, so its set-up, readback buffer and barriers repeat VulkanHost's by design.
+// in between, so its set-up, readback buffer and barriers repeat VulkanHost's by design (the pairs
+// `duplicates` lists between this file and those two are intended; no other samples/ file repeats module/).
 
 // Everything the engine owns; the feature chain stays alive (and in place) for ContextDesc.
 struct Engine {
