@@ -33,46 +33,81 @@
 // The encoding of the cascades (LightMapEncoding: kLightMapRgba32f ...).
 uint canopyCascadeEncoding(CascadeShading cascades) { return uint(cascades.decode.y + 0.5); }
 
-// canopyFetchLightMap for one layer of an RGBA32F array, as stored (count scale 1, no decode).
-CanopyLightSample canopyFetchCascade(sampler2DArray map, mat4 worldToLight, int layer, vec3 worldPos) {
-    const vec4 clip = worldToLight * vec4(worldPos, 1.0);
-    const ivec3 texel = canopyLightMapTexel(textureSize(map, 0).xy, clip);
+// The sample of layer `layer` at a point already in that layer's light clip space, as stored
+// (count scale 1, no decode).
+CanopyLightSample canopyFetchCascadeClip(sampler2DArray map, vec3 clip, int layer) {
+    const ivec3 texel = canopyLightMapTexel(textureSize(map, 0).xy, vec4(clip, 1.0));
     const vec4 m = texelFetch(map, ivec3(texel.xy, layer), 0);
     return canopyLightSampleOf(m.rg, m.a, texel.z != 0, clip.z);
 }
 
-// Layer `layer` of an RGBA-encoded array (Rgba32f, Rgba16f, Rgba16Unorm), decoded by the block.
-CanopyLightSample canopyFetchCascadeEncoded(sampler2DArray map, CascadeShading cascades, int layer, vec3 worldPos) {
-    CanopyLightSample s = canopyFetchCascade(map, cascades.worldToLight[layer], layer, worldPos);
+// canopyFetchLightMap for one layer of an RGBA32F array, as stored (count scale 1, no decode).
+CanopyLightSample canopyFetchCascade(sampler2DArray map, mat4 worldToLight, int layer, vec3 worldPos) {
+    return canopyFetchCascadeClip(map, (worldToLight * vec4(worldPos, 1.0)).xyz, layer);
+}
+
+// Layer `layer` of an RGBA-encoded array (Rgba32f, Rgba16f, Rgba16Unorm) at a point in its clip
+// space, decoded by the block.
+CanopyLightSample canopyFetchCascadeEncodedClip(sampler2DArray map, CascadeShading cascades, int layer, vec3 clip) {
+    CanopyLightSample s = canopyFetchCascadeClip(map, clip, layer);
     s.count *= cascades.decode.x;
     return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(cascades));
 }
 
+CanopyLightSample canopyFetchCascadeEncoded(sampler2DArray map, CascadeShading cascades, int layer, vec3 worldPos) {
+    return canopyFetchCascadeEncodedClip(map, cascades, layer, (cascades.worldToLight[layer] * vec4(worldPos, 1.0)).xyz);
+}
+
 // Layer `layer` of the stencil encodings: the depths from `depths`, W = N x the block's count scale.
-CanopyLightSample canopyFetchCascadeStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, int layer,
-                                            vec3 worldPos) {
-    const vec4 clip = cascades.worldToLight[layer] * vec4(worldPos, 1.0);
-    const ivec3 texel = canopyLightMapTexel(textureSize(depths, 0).xy, clip);
+CanopyLightSample canopyFetchCascadeStencilClip(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, int layer,
+                                                vec3 clip) {
+    const ivec3 texel = canopyLightMapTexel(textureSize(depths, 0).xy, vec4(clip, 1.0));
     const vec2 m = texelFetch(depths, ivec3(texel.xy, layer), 0).rg;
     const uint n = texelFetch(counts, ivec3(texel.xy, layer), 0).r;
     const CanopyLightSample s = canopyLightSampleOf(m, float(n) * cascades.decode.x, texel.z != 0, clip.z);
     return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(cascades));
 }
 
-// The cascade for a point (-1: outside all) and the weight of the next cascade in the blend band.
-int canopySelectCascade(CascadeShading cascades, vec3 worldPos, out float blendToNext) {
-    blendToNext = 0.0;
+CanopyLightSample canopyFetchCascadeStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, int layer,
+                                            vec3 worldPos) {
+    return canopyFetchCascadeStencilClip(depths, counts, cascades, layer, (cascades.worldToLight[layer] * vec4(worldPos, 1.0)).xyz);
+}
+
+// The point in every layer's clip space at once, and the choice below: the loop runs over all
+// kMaxLightCascades layers with constant indices and no early exit, so a SIMD shader core (or a CPU
+// rasteriser running lanes under masks) evaluates it without divergence or indexed buffer reads.
+// The cascade for a point (-1: outside all), the weight of the next cascade in the blend band, and
+// the point in the chosen layer's and the next layer's clip space.
+int canopySelectCascadeClips(CascadeShading cascades, vec3 worldPos, out float blendToNext, out vec3 clip, out vec3 nextClip) {
     const int count = int(cascades.selection.x);
     const float limit = 1.0 - cascades.selection.z;
     const float band = cascades.selection.y;
-    for (int c = 0; c < count && c < int(kMaxLightCascades); ++c) {
-        const vec2 clip = (cascades.worldToLight[c] * vec4(worldPos, 1.0)).xy;
-        const float edge = max(abs(clip.x), abs(clip.y));
-        if (!(edge < limit)) continue;
-        if (c + 1 < count && band > 0.0) blendToNext = clamp((edge - limit * (1.0 - band)) / (limit * band), 0.0, 1.0);
-        return c;
+    int chosen = -1;
+    float chosenEdge = 0.0;
+    clip = vec3(0.0);
+    nextClip = vec3(0.0);
+    vec3 later = vec3(0.0);  // the clip of layer c + 1 while looking at c (the loop runs downwards)
+    for (int c = int(kMaxLightCascades) - 1; c >= 0; --c) {
+        const vec3 p = (cascades.worldToLight[c] * vec4(worldPos, 1.0)).xyz;
+        const float edge = max(abs(p.x), abs(p.y));
+        if (c < count && edge < limit) {  // the last one met going down is the first inside
+            chosen = c;
+            chosenEdge = edge;
+            clip = p;
+            nextClip = later;
+        }
+        later = p;
     }
-    return -1;
+    blendToNext = 0.0;
+    if (chosen >= 0 && chosen + 1 < count && band > 0.0)
+        blendToNext = clamp((chosenEdge - limit * (1.0 - band)) / (limit * band), 0.0, 1.0);
+    return chosen;
+}
+
+// The cascade for a point (-1: outside all) and the weight of the next cascade in the blend band.
+int canopySelectCascade(CascadeShading cascades, vec3 worldPos, out float blendToNext) {
+    vec3 clip, nextClip;
+    return canopySelectCascadeClips(cascades, worldPos, blendToNext, clip, nextClip);
 }
 
 // The sample outside every cascade: unshadowed.
@@ -84,18 +119,20 @@ CanopyLightSample canopyCascadeOutside() {
 // the RGBA encodings; the result is the cascade (-1: outside all).
 int canopyCascadeSamples(sampler2DArray map, CascadeShading cascades, vec3 worldPos, out CanopyLightSample first,
                          out CanopyLightSample next, out float blendToNext) {
-    const int c = canopySelectCascade(cascades, worldPos, blendToNext);
-    first = c < 0 ? canopyCascadeOutside() : canopyFetchCascadeEncoded(map, cascades, c, worldPos);
-    next = blendToNext > 0.0 ? canopyFetchCascadeEncoded(map, cascades, c + 1, worldPos) : first;
+    vec3 clip, nextClip;
+    const int c = canopySelectCascadeClips(cascades, worldPos, blendToNext, clip, nextClip);
+    first = c < 0 ? canopyCascadeOutside() : canopyFetchCascadeEncodedClip(map, cascades, c, clip);
+    next = blendToNext > 0.0 ? canopyFetchCascadeEncodedClip(map, cascades, c + 1, nextClip) : first;
     return c;
 }
 
 // The same for the stencil encodings.
 int canopyCascadeSamplesStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, vec3 worldPos,
                                 out CanopyLightSample first, out CanopyLightSample next, out float blendToNext) {
-    const int c = canopySelectCascade(cascades, worldPos, blendToNext);
-    first = c < 0 ? canopyCascadeOutside() : canopyFetchCascadeStencil(depths, counts, cascades, c, worldPos);
-    next = blendToNext > 0.0 ? canopyFetchCascadeStencil(depths, counts, cascades, c + 1, worldPos) : first;
+    vec3 clip, nextClip;
+    const int c = canopySelectCascadeClips(cascades, worldPos, blendToNext, clip, nextClip);
+    first = c < 0 ? canopyCascadeOutside() : canopyFetchCascadeStencilClip(depths, counts, cascades, c, clip);
+    next = blendToNext > 0.0 ? canopyFetchCascadeStencilClip(depths, counts, cascades, c + 1, nextClip) : first;
     return c;
 }
 

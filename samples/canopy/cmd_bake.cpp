@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "forest_options.h"
 #include "scene_bake.h"
 #include "text_fields.h"
 #include "vulkan_host.h"
@@ -47,6 +48,7 @@ struct BakeOptions {
     uint32_t envFaceSize = 8;
     uint32_t maskSize = 256;
     uint32_t leaves = 4000, seed = 1;
+    canopy::runner::ForestOptions forest;
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false, quiet = false;
@@ -129,8 +131,8 @@ int checkOutputs(const BakeOptions& o, const Progress& progress) {
         const std::string ext = lowerExtension(o.output);
         if (ext != ".glb" && ext != ".gltf") return fail("-o " + o.output + ": the output must end in .glb or .gltf");
         if (o.scenePath.empty())
-            return fail("-o " + o.output + ": writing a baked glTF needs a glTF input SCENE (the embedded tree has no file "
-                        "to re-write); use --leaves-csv FILE.csv or --report FILE.json for it");
+            return fail("-o " + o.output + ": writing a baked glTF needs a glTF input SCENE (the embedded tree or forest has "
+                        "no file to re-write); use --leaves-csv FILE.csv or --report FILE.json for it");
         if (!checkOutputDirectory(o.output, "-o", &error)) return fail(error);
     }
     if (!o.leavesCsv.empty() && !checkOutputDirectory(o.leavesCsv, "--leaves-csv", &error)) return fail(error);
@@ -205,7 +207,8 @@ int loadBakeScene(const BakeOptions& o, const Progress& progress, scene::Scene* 
         p.leafCount = o.leaves;
         p.seed = o.seed;
         p.leafTransparency = float(o.leafTransparency);
-        *out = scene::makeProceduralTree(p);
+        // A forest is baked per tree asset (bakeScene): the CSV and the report list each asset's leaves once.
+        *out = o.forest.trees > 0 ? scene::makeProceduralForest(runner::forestParams(o.forest, p)) : scene::makeProceduralTree(p);
         return 0;
     }
     std::error_code ec;
@@ -215,6 +218,7 @@ int loadBakeScene(const BakeOptions& o, const Progress& progress, scene::Scene* 
     gltf::LoadOptions load;
     load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
     load.defaultLeafTransparency = float(o.leafTransparency);
+    load.keepInstances = true;  // each tree asset baked once with its own occluders; its instances share it
     std::string error;
     if (gltf::loadScene(o.scenePath, load, out, &error) != Result::Success) {
         if (error.find(o.scenePath) == std::string::npos) error = o.scenePath + ": " + error;
@@ -357,6 +361,7 @@ int runBake(const BakeOptions& o) {
     const Progress progress(o.quiet);
     scene::SceneBakeSettings settings;
     Environment environment;
+    if (std::string error; !runner::checkForestOptions(o.forest, !o.scenePath.empty(), &error)) return fail(error);
     if (int status = checkOutputs(o, progress)) return status;
     if (int status = bakeSettingsFrom(o, progress, &settings, &environment)) return status;
     scene::Scene scene;
@@ -405,6 +410,7 @@ void addBakeCommand(CLI::App& app) {
     cmd->add_option("--mask-size", options->maskSize, "Alpha masks are resampled to this size (1..4096)")->capture_default_str();
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves")->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
+    canopy::runner::addForestOptions(cmd, &options->forest, "baked once per tree asset (--leaves-csv / --report)");
     cmd->add_option("--foliage", options->foliage,
                     "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");

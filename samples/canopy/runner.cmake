@@ -10,6 +10,7 @@ add_executable(canopy_runner
   ${CMAKE_CURRENT_LIST_DIR}/main.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_render.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_bake.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/forest_options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/wind_options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_animate.cpp
   ${CMAKE_CURRENT_LIST_DIR}/webp_animation.cpp)
@@ -23,6 +24,6 @@ target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})
 if(CANOPY_BUILD_TESTS)
   target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp ${CMAKE_CURRENT_LIST_DIR}/report_runs.cpp
                                        ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp
-                                       ${CMAKE_CURRENT_LIST_DIR}/report_wind.cpp)
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_forest.cpp ${CMAKE_CURRENT_LIST_DIR}/report_wind.cpp)
   target_compile_definitions(canopy_runner PRIVATE CANOPY_HAS_REPORT_COMMAND)
 endif()

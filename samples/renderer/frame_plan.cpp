@@ -1,5 +1,7 @@
 #include "frame_plan.h"
 
+#include <algorithm>
+
 namespace canopy::render {
 
 const FeatureDecision* FeatureReport::find(const std::string& name) const {
@@ -35,6 +37,7 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     for (const Draw& d : packed.draws) plan.normalMaps |= d.normalTexture >= 0;
     plan.normalMaps = plan.normalMaps && s.terms != Terms::None;
     plan.vertexStride = plan.normalMaps ? kNormalMappedVertexStride : plan.bakedAmbient ? kBakedVertexStride : kUnbakedVertexStride;
+    plan.cascades = s.cascades > 0 ? std::min(s.cascades, kMaxShadowCascades) : scene.instanceSets.empty() ? 1u : 3u;
     plan.wind = s.wind && scene.hasFoliage();
     return plan;
 }

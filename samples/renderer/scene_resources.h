@@ -1,7 +1,8 @@
 // The scene's GPU resources, made once per scene: the vertex buffer (in the plan's vertex layout:
-// 32 bytes, 56 with baked ambient, 80 with normal maps), the index buffer, the base colour textures
-// (sRGB) and normal maps (UNORM) with a 1x1 white stand-in for untextured draws, their sampler and
-// one descriptor set per pair of textures a draw uses (set 0).
+// 32 bytes, 56 with baked ambient, 80 with normal maps), the index buffer, the instance records (96
+// bytes each, the only part that grows with the instance count), the base colour textures (sRGB) and
+// normal maps (UNORM) with a 1x1 white stand-in for untextured draws, their sampler and one
+// descriptor set per pair of textures a draw uses (set 0).
 // What changes per frame lives elsewhere (main_pass.h's FrameState, the light stage's maps).
 #pragma once
 
@@ -21,6 +22,7 @@ public:
     SceneResources(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                    VkDescriptorSetLayout textureSetLayout, FeatureReport* report);
 
+    // Binds the vertices (binding 0), the instance records (binding 1) and the indices.
     void bindGeometry(VkCommandBuffer cmd) const;
     // Rewrites the baked ambient of every vertex from `scene` (same primitives as at creation, e.g.
     // re-baked at a pose of the wind). Only between frames (the buffer is host-visible and the host
@@ -41,7 +43,7 @@ private:
     void recordUploads(VkCommandBuffer cmd) const;
 
     DeviceObjects objects_;
-    host::HostBuffer vertices_, indices_;
+    host::HostBuffer vertices_, indices_, instances_;
     // Kept for the scene's life (a host streaming textures in would reuse it).
     host::HostBuffer staging_;
     struct TextureSlot {

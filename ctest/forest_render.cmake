@@ -1,0 +1,22 @@
+# Forests through the sample renderer (issue 13, phase B): glTF instancing (node and
+# EXT_mesh_gpu_instancing) as real instances, geometry bytes against the instance count, and the
+# stability cases (zero/negative/huge scales, 10,000 instances at 1e4 m, a camera in a crown).
+if(CANOPY_WITH_GLTF)
+  canopy_add_test(NAME test_forest_render SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_render.cpp
+    LIBS canopy_sample_renderer canopy::gltf canopy_gltf_test_assets GPU LABELS stability)
+  if(TARGET canopy_runner)  # the runner's --forest (render and bake)
+    target_compile_definitions(test_forest_render PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
+    add_dependencies(test_forest_render canopy_runner)
+  endif()
+endif()
+
+# canopy_forest_figures: the report's forest figures (V error against the ray cast, geometry bytes
+# against the instance count, the frame against a cascaded shadow map); forest_figures_smoke runs it
+# --quick under validation and checks the form of its lines.
+add_executable(canopy_forest_figures ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures.cpp)
+target_link_libraries(canopy_forest_figures PRIVATE canopy_sample_renderer canopy_bench_common canopy_test_support canopy_reference)
+target_compile_options(canopy_forest_figures PRIVATE ${CANOPY_WARNINGS})
+add_test(NAME forest_figures_smoke
+  COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_forest_figures> -P ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures_smoke.cmake)
+set_tests_properties(forest_figures_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
+  LABELS "gpu;bench" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
