@@ -2,7 +2,7 @@
 # (never a timing value) and that the geometry bytes did not grow with the instance count.
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 canopy_smoke_run(${TOOL} --quick)
-foreach(pattern
+canopy_smoke_expect(canopy_forest_figures
     "forest_v_error scene=forest view=ground foliage_pixels=[1-9][0-9]* foliage_mae=${num} receiver_pixels=[1-9][0-9]* receiver_mae=${num} shadowed_receiver_pixels=[0-9]+ shadowed_receiver_mae=${num} near_foliage_pixels=[0-9]+ near_foliage_mae=${num} near_receiver_pixels=[0-9]+ near_receiver_mae=${num} near_shadowed_receiver_mae=${num} non_finite=0\n"
     "forest_v_error scene=tree view=above "
     "forest_v_error_vs_tree view=ground foliage=${num} shadowed_receiver=${num} receiver=${num}\n"
@@ -11,21 +11,13 @@ foreach(pattern
     "forest_frame config=canopy trees=25 "
     "forest_frame config=shadowmap_pcf "
     "forest_frame_vs_cascaded_shadowmap_frame: ${num}\n")
-  if(NOT out MATCHES "${pattern}")
-    message(FATAL_ERROR "no output line matches '${pattern}'\n${err}")
-  endif()
-endforeach()
 
 # --only bake (docs/bake.md: what one bake per tree asset loses), small: the form of its lines.
 canopy_smoke_run(${TOOL} --only bake --leaves 300 --bake-face 256)
 set(loss "leaves=[1-9][0-9]* loss=-?${num} median_drop=-?${num} p95_drop=-?${num} darker_10pct=${num} lighter_10pct=${num}\n")
-foreach(pattern
+canopy_smoke_expect(canopy_forest_figures
     "forest_bake stand=dense trees=16 spacing=3.0 leaves=[1-9][0-9]* whole_face=256 whole_texel=${num} leaf=${num} per_asset_face=[1-9][0-9]* "
     "forest_bake_loss stand=dense per_asset=matched ${loss}"
     "forest_bake_loss stand=dense per_asset=default_256 ${loss}"
     "forest_bake stand=single_tree trees=1 "
     "forest_bake_loss stand=single_tree per_asset=matched ${loss}")
-  if(NOT out MATCHES "${pattern}")
-    message(FATAL_ERROR "no output line matches '${pattern}'\n${err}")
-  endif()
-endforeach()
