@@ -22,6 +22,7 @@
 
 #include "gltf_test_assets.h"
 #include "image_io.h"
+#include "render_frame.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -52,18 +53,8 @@ render::RenderSettings forestSettings() {
     return s;
 }
 
-struct Frame {
-    render::RenderedImage image;
-    render::RenderStats stats;
-};
-
-Frame renderOrFail(const scene::Scene& scene, const render::RenderSettings& settings) {
-    Frame f;
-    std::string error;
-    EXPECT_TRUE(render::renderScene(*test::testHost(), scene, settings, &f.image, &f.stats, &error)) << error;
-    EXPECT_EQ(f.image.nonFiniteValues, 0u);
-    return f;
-}
+using Frame = test::RenderedFrame;
+Frame renderOrFail(const scene::Scene& scene, const render::RenderSettings& settings) { return test::renderFrameOrFail(scene, settings); }
 
 // Fraction of channel values differing by more than `tolerance`.
 double differingFraction(const render::RenderedImage& a, const render::RenderedImage& b, float tolerance) {

@@ -19,6 +19,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "render_frame.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -57,18 +58,8 @@ scene::Scene forest() {
     return scene::makeProceduralForest(params);
 }
 
-struct Frame {
-    render::RenderedImage image;
-    render::RenderStats stats;
-};
-
-Frame renderOrFail(const scene::Scene& scene, const render::RenderSettings& settings) {
-    Frame f;
-    std::string error;
-    EXPECT_TRUE(render::renderScene(*test::testHost(), scene, settings, &f.image, &f.stats, &error)) << error;
-    EXPECT_EQ(f.image.nonFiniteValues, 0u);
-    return f;
-}
+using Frame = test::RenderedFrame;
+Frame renderOrFail(const scene::Scene& scene, const render::RenderSettings& settings) { return test::renderFrameOrFail(scene, settings); }
 
 // Per class (1 foliage, 3 receiver): pixels, their mean V, and the image's mean linear colour.
 struct Summary {

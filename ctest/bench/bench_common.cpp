@@ -146,6 +146,17 @@ bool parseUint(const std::string& text, const char* what, uint32_t* out) {
     return true;
 }
 
+bool parseFloat(const std::string& text, const char* what, float lo, float hi, float* out) {
+    char* end = nullptr;
+    const float v = std::strtof(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
+        std::fprintf(stderr, "error: %s: '%s' is not a number in [%g, %g]\n", what, text.c_str(), double(lo), double(hi));
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
 bool parseList(const std::string& text, const char* what, std::vector<uint32_t>* out) {
     out->clear();
     std::stringstream stream(text);

@@ -110,6 +110,8 @@ double medianOfPairedRatios(const std::vector<double>& numerator, const std::vec
 // "1024,2048" -> {1024, 2048}; false (with a message on stderr naming `what`) on anything else.
 bool parseList(const std::string& text, const char* what, std::vector<uint32_t>* out);
 bool parseUint(const std::string& text, const char* what, uint32_t* out);
+// A number in [lo, hi]; false with a message naming `what` otherwise (NaN included).
+bool parseFloat(const std::string& text, const char* what, float lo, float hi, float* out);
 bool parseVec3(const std::string& text, const char* what, float out[3]);
 
 }  // namespace canopy::bench

@@ -75,17 +75,6 @@ void usage() {
         "                           [--crowns [--crown-trees 3]]\n");
 }
 
-bool parseFloat(const std::string& text, const char* what, float lo, float hi, float* out) {
-    char* end = nullptr;
-    const float v = std::strtof(text.c_str(), &end);
-    if (end == text.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
-        std::fprintf(stderr, "error: %s: '%s' is not a number in [%g, %g]\n", what, text.c_str(), double(lo), double(hi));
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -123,9 +112,9 @@ bool parseArgs(int argc, char** argv, Options* o) {
         } else if (a == "--warmup") {
             ok = value(&v) && bench::parseUint(v, "--warmup", &o->warmup);
         } else if (a == "--spacing") {
-            ok = value(&v) && parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
+            ok = value(&v) && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
         } else if (a == "--shadow-distance") {
-            ok = value(&v) && parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
+            ok = value(&v) && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
         } else if (a == "--light") {
             ok = value(&v) && bench::parseVec3(v, "--light", o->light);
         } else {

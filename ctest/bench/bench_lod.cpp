@@ -63,17 +63,6 @@ void usage() {
         "                        [--errors [--bin-trees 3]] [--images DIR]\n");
 }
 
-bool parseFloat(const std::string& text, const char* what, float lo, float hi, float* out) {
-    char* end = nullptr;
-    const float v = std::strtof(text.c_str(), &end);
-    if (end == text.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
-        std::fprintf(stderr, "error: %s: '%s' is not a number in [%g, %g]\n", what, text.c_str(), double(lo), double(hi));
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -109,9 +98,9 @@ bool parseArgs(int argc, char** argv, Options* o) {
             uint32_t* out = a == "--reps" ? &o->reps : (a == "--warmup" ? &o->warmup : &o->binTrees);
             ok = value() && bench::parseUint(v, a.c_str(), out) && (a == "--warmup" || *out >= 1);
         } else if (a == "--spacing") {
-            ok = value() && parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
+            ok = value() && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
         } else if (a == "--shadow-distance") {
-            ok = value() && parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
+            ok = value() && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
         } else if (a == "--size") {
             char tail = 0;
             ok = value() && std::sscanf(v.c_str(), "%ux%u%c", &o->width, &o->height, &tail) == 2 && o->width >= 8 && o->height >= 8 &&
@@ -124,7 +113,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
         } else if (a == "--lod-full-px" || a == "--lod-lowest-px" || a == "--lod-light-texels") {
             float* out = a == "--lod-full-px" ? &o->lod.fullDetailPixels
                                               : (a == "--lod-lowest-px" ? &o->lod.lowestDetailPixels : &o->lod.lightTexels);
-            ok = value() && parseFloat(v, a.c_str(), -1e30f, 1e30f, out);
+            ok = value() && bench::parseFloat(v, a.c_str(), -1e30f, 1e30f, out);
         } else {
             std::fprintf(stderr, "error: unknown argument %s\n", a.c_str());
             usage();
@@ -306,13 +295,8 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o);
 int main(int argc, char** argv) {
     Options o;
     if (!parseArgs(argc, argv, &o)) return 2;
-    std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     int rc = 0;
     {
         bench::ContextPtr context = bench::makeContext(*host);

@@ -397,13 +397,9 @@ bool bakeLoss(host::VulkanHost& host, const Options& o, std::string* error) {
 int main(int argc, char** argv) {
     Options o;
     if (!parseArgs(argc, argv, &o)) return 2;
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
     std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u model=%s\n", o.trees, o.leaves, o.width, o.height,
                 o.map, render::modelName(o.model));
     const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
