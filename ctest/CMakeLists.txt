@@ -11,7 +11,8 @@ target_include_directories(canopy_test_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(canopy_test_host PUBLIC canopy_sample_host canopy::canopy canopy::scene GTest::gtest)
 
 # The independent CPU reference (ray casting written for the tests; no module code).
-add_library(canopy_reference STATIC reference/ray_cast.cpp reference/instanced_scene.cpp reference/light_transmittance.cpp)
+add_library(canopy_reference STATIC reference/ray_cast.cpp reference/instanced_scene.cpp reference/light_transmittance.cpp
+  reference/local_light_rays.cpp)
 target_include_directories(canopy_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/reference)
 target_link_libraries(canopy_reference PUBLIC glm::glm)
 

@@ -21,3 +21,13 @@ if(CANOPY_WITH_GLTF)
       SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
   endif()
 endif()
+
+# canopy_light_flicker: the foliage transmittance's change per frame under a turning sun and the acne
+# on lit leaves, from the renderer's AOVs against the exact ray cast at the same pixels (issue 15).
+add_executable(canopy_light_flicker ${CMAKE_CURRENT_LIST_DIR}/bench/light_flicker.cpp)
+target_link_libraries(canopy_light_flicker PRIVATE canopy_sample_renderer canopy_test_support canopy_reference)
+target_compile_options(canopy_light_flicker PRIVATE ${CANOPY_WARNINGS})
+add_test(NAME light_flicker_smoke
+  COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_light_flicker> -P ${CMAKE_CURRENT_LIST_DIR}/bench/flicker_smoke.cmake)
+set_tests_properties(light_flicker_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1" LABELS "gpu;bench"
+  TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")

@@ -92,20 +92,32 @@ void LightCasters::hits(const glm::dvec3& origin, const glm::dvec3& direction, d
     }
 }
 
-double LightCasters::transmittance(const glm::dvec3& point, const glm::dvec3& lightDirection, double minDistance) const {
-    const glm::dvec3 toLight = -glm::normalize(lightDirection);
+double LightCasters::transmittanceAlong(const glm::dvec3& point, const glm::dvec3& toLight, double minDistance,
+                                        double maxDistance) const {
     std::vector<Hit> found;
     hits(point, toLight, minDistance, &found);
     std::vector<uint32_t> leaves;
     double v = 1.0;
     for (const Hit& h : found) {
-        if (h.leafId == 0) return 0.0;  // wood is opaque
+        if (h.t >= maxDistance) continue;  // beyond the light
+        if (h.leafId == 0) return 0.0;     // wood is opaque
         if (std::find(leaves.begin(), leaves.end(), h.leafId) != leaves.end()) continue;
         leaves.push_back(h.leafId);
         const double alpha = h.leafId <= leafTransparency_.size() ? leafTransparency_[h.leafId - 1] : 0.0;
         v *= std::clamp(alpha, 0.0, 1.0);
     }
     return v;
+}
+
+double LightCasters::transmittance(const glm::dvec3& point, const glm::dvec3& lightDirection, double minDistance) const {
+    return transmittanceAlong(point, -glm::normalize(lightDirection), minDistance, std::numeric_limits<double>::infinity());
+}
+
+double LightCasters::transmittanceFrom(const glm::dvec3& point, const glm::dvec3& lightPosition, double minDistance) const {
+    const glm::dvec3 toLight = lightPosition - point;
+    const double distance = glm::length(toLight);
+    if (!(distance > minDistance)) return 1.0;  // the point is at the light: nothing lies between
+    return transmittanceAlong(point, toLight / distance, minDistance, distance);
 }
 
 }  // namespace canopy::reference

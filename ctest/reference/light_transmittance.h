@@ -1,6 +1,7 @@
 // Independent CPU reference for the per-pixel AOVs (tests and measurement tools only; no module
 // code): the exact transmittance of a directional light to a point, by ray casting in double
-// precision through a bounding-volume hierarchy over world triangles.
+// precision through a bounding-volume hierarchy over world triangles; for a light at a position
+// (spot, point), only the segment between the point and the light.
 //
 // Exact V at a point = the product of the transparencies of the leaves the ray from the point
 // towards the light crosses, 0 as soon as it crosses an opaque caster (wood). Each leaf is counted
@@ -28,6 +29,9 @@ public:
 
     // Exact V at `point` for light travelling along `lightDirection` (normalised here).
     double transmittance(const glm::dvec3& point, const glm::dvec3& lightDirection, double minDistance) const;
+    // Exact V at `point` for a light AT `lightPosition` (spot, point light): only what lies between
+    // the point and the light casts (hits at distances in [minDistance, distance to the light)).
+    double transmittanceFrom(const glm::dvec3& point, const glm::dvec3& lightPosition, double minDistance) const;
     // Every hit along the ray origin + t * direction (unit), t >= minDistance, unsorted.
     void hits(const glm::dvec3& origin, const glm::dvec3& direction, double minDistance, std::vector<Hit>* out) const;
     size_t triangleCount() const { return triangles_.size(); }
@@ -39,6 +43,7 @@ private:
         uint32_t left = 0, right = 0;
     };
     uint32_t build(uint32_t first, uint32_t count, int depth);
+    double transmittanceAlong(const glm::dvec3& point, const glm::dvec3& toLight, double minDistance, double maxDistance) const;
 
     std::vector<Triangle> triangles_;
     std::vector<double> leafTransparency_;

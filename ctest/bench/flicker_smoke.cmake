@@ -1,0 +1,30 @@
+# light_flicker_smoke: canopy_light_flicker tiny, under validation; checks the FORM of its lines and
+# that the exact transmittance itself changes under the turning light (else the ratio means nothing),
+# never a timing.
+execute_process(COMMAND ${TOOL} --leaves 300 --width 64 --height 48 --frames 3 --light-map-size 128 --step 1
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+message("${out}")
+if(out MATCHES "CANOPY_NO_DEVICE")
+  return()
+endif()
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "canopy_light_flicker exited with ${rc}\n${err}")
+endif()
+set(num "[0-9]+\\.[0-9]+")
+foreach(line "flicker lighting=canopy model=[a-z]+ view=default frames=3 step_deg=1 map=128 pixels=[0-9]+ v_flicker=${num} exact_flicker=${num} foliage_flicker_vs_exact=${num}"
+             "acne lighting=canopy model=[a-z]+ view=default lit_pixels=[0-9]+ dark_pixels=[0-9]+ acne_fraction=${num}"
+             "self_shadow lighting=canopy model=[a-z]+ view=default shadowed_pixels=[0-9]+ mean_exact=${num} mean_v=${num} mae=${num}"
+             "foliage lighting=canopy model=[a-z]+ view=default pixels=[0-9]+ mae=${num}"
+             "picture lighting=canopy model=[a-z]+ view=default mean_abs_255=${num} jumps_over_32_pct=${num}")
+  if(NOT out MATCHES "${line}\n")
+    message(FATAL_ERROR "no line of the form: ${line}")
+  endif()
+endforeach()
+string(REGEX MATCH "exact_flicker=(${num})" m "${out}")
+if(NOT CMAKE_MATCH_1 GREATER 0)
+  message(FATAL_ERROR "the exact transmittance did not change under the turning light: ${m}")
+endif()
+execute_process(COMMAND ${TOOL} --frames 1 RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "--frames")
+  message(FATAL_ERROR "--frames 1 (no frame pair) was not refused by name: ${err}")
+endif()

@@ -1,0 +1,302 @@
+// canopy_light_flicker: how much the transmittance of the foliage shimmers while the sun turns, and
+// how many lit leaves get dotted dark (acne), measured on the sample renderer's per-pixel AOVs
+// against the exact ray cast at the same pixels (issue 15 item 3).
+//
+//   canopy_light_flicker [--leaves N --seed S --no-ground] [--width W --height H] [--light-map-size N]
+//                        [--frames F] [--step DEGREES] [--light-dir x,y,z] [--lighting canopy|baseline]
+//                        [--model NAME] [--close-up | --camera-pos x,y,z --camera-target x,y,z]
+//                        [--stride K] [--self-distance D]
+//
+// The camera stays fixed (the default framing, or a close-up of the front of the crown); the light
+// turns by --step degrees per frame about the vertical, starting from --light-dir. Every frame is
+// rendered with AOVs (P, class, V of light 0). From every foliage pixel's P a ray goes towards that
+// frame's light through the same scene (ctest/aov_reference.h): exact V. Printed:
+//   flicker ... v_flicker=X exact_flicker=X foliage_flicker_vs_exact=R
+//       mean |V(f + 1) - V(f)| over the frame pairs and the pixels that are foliage in both frames,
+//       for the rendered V and for the exact V at the same pixels, and their ratio;
+//   acne ... lit_pixels=N dark_pixels=N acne_fraction=X
+//       of the foliage pixels (every frame) whose exact V is 1 (nothing between them and the light),
+//       the fraction whose rendered V is below 0.9;
+//   self_shadow ... shadowed_pixels=N mean_exact=X mean_v=X mae=X
+//       the foliage pixels whose exact V is below 1: what a bias against acne would cost shows here
+//       as mean_v rising above mean_exact;
+//   foliage ... mae=X   every foliage pixel of every frame;
+//   picture ... mean_abs_255=X jumps_over_32_pct=X
+//       the colour image's own change per frame (8-bit, every pixel), as a user sees it.
+// Deterministic on lavapipe. A measurement tool: the smoke test checks the form of the output only.
+#include <canopy/scene.h>
+
+#include <glm/glm.hpp>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aov_reference.h"
+#include "scene_renderer.h"
+#include "vulkan_host.h"
+
+using namespace canopy;
+
+namespace {
+
+struct Options {
+    uint32_t leaves = 4000, seed = 1, width = 320, height = 240, lightMapSize = 1024, frames = 8, stride = 1;
+    bool noGround = false, closeUp = false;
+    double stepDegrees = 0.25, selfDistance = 1e-3;
+    glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};
+    std::string lighting = "canopy", model;
+    std::string cameraPos, cameraTarget;
+};
+
+bool parseVec3(const char* text, glm::vec3* out) {
+    float v[3];
+    char tail = 0;
+    if (std::sscanf(text, "%f,%f,%f%c", &v[0], &v[1], &v[2], &tail) != 3) return false;
+    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) return false;
+    *out = glm::vec3(v[0], v[1], v[2]);
+    return true;
+}
+
+bool parseUint(const char* text, uint32_t lo, uint32_t hi, uint32_t* out) {
+    char* end = nullptr;
+    const unsigned long v = std::strtoul(text, &end, 10);
+    if (!text[0] || *end || v < lo || v > hi) return false;
+    *out = uint32_t(v);
+    return true;
+}
+
+bool parseArgs(int argc, char** argv, Options* o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--no-ground" || a == "--close-up") {
+            (a == "--no-ground" ? o->noGround : o->closeUp) = true;
+            continue;
+        }
+        if (a == "--help" || a == "-h") {
+            std::printf("usage: canopy_light_flicker [--leaves N] [--seed S] [--no-ground] [--width W] [--height H]\n"
+                        "       [--light-map-size N] [--frames F] [--step DEG] [--light-dir x,y,z] [--lighting canopy|baseline]\n"
+                        "       [--model NAME] [--close-up | --camera-pos x,y,z --camera-target x,y,z] [--stride K]\n");
+            std::exit(0);
+        }
+        if (i + 1 >= argc) return std::fprintf(stderr, "canopy_light_flicker: error: %s needs a value\n", a.c_str()), false;
+        const char* v = argv[++i];
+        bool ok = true;
+        if (a == "--leaves") ok = parseUint(v, 1, 2000000, &o->leaves);
+        else if (a == "--seed") ok = parseUint(v, 0, 0xFFFFFFFFu, &o->seed);
+        else if (a == "--width") ok = parseUint(v, 8, 4096, &o->width);
+        else if (a == "--height") ok = parseUint(v, 8, 4096, &o->height);
+        else if (a == "--light-map-size") ok = parseUint(v, 16, 8192, &o->lightMapSize);
+        else if (a == "--frames") ok = parseUint(v, 2, 1000, &o->frames);
+        else if (a == "--stride") ok = parseUint(v, 1, 64, &o->stride);
+        else if (a == "--step") ok = std::isfinite(o->stepDegrees = std::strtod(v, nullptr)) && std::abs(o->stepDegrees) <= 90.0;
+        else if (a == "--self-distance") ok = (o->selfDistance = std::strtod(v, nullptr)) >= 0.0;
+        else if (a == "--light-dir") ok = parseVec3(v, &o->lightDirection) && glm::length(o->lightDirection) > 1e-6f;
+        else if (a == "--lighting") ok = (o->lighting = v) == "canopy" || o->lighting == "baseline";
+        else if (a == "--model") o->model = v;
+        else if (a == "--camera-pos") o->cameraPos = v;
+        else if (a == "--camera-target") o->cameraTarget = v;
+        else ok = false;
+        if (!ok) return std::fprintf(stderr, "canopy_light_flicker: error: bad or unknown option %s %s\n", a.c_str(), v), false;
+    }
+    return true;
+}
+
+bool modelFromName(const std::string& name, render::Model* out) {
+    for (render::Model m : {render::Model::Paper, render::Model::Transmittance})
+        if (name == render::modelName(m)) return (*out = m), true;
+    return false;
+}
+
+bool settingsFrom(const Options& o, render::RenderSettings* s, std::string* error) {
+    s->width = o.width;
+    s->height = o.height;
+    s->lightMapSize = o.lightMapSize;
+    s->lighting = o.lighting == "canopy" ? render::Lighting::Canopy : render::Lighting::Baseline;
+    if (!o.model.empty() && !modelFromName(o.model, &s->model)) return (*error = "--model " + o.model + ": unknown model"), false;
+    s->aovs = true;
+    glm::vec3 v;
+    if (!o.cameraPos.empty()) {
+        if (!parseVec3(o.cameraPos.c_str(), &v)) return (*error = "--camera-pos " + o.cameraPos + ": not x,y,z"), false;
+        s->cameraPosition = v;
+    }
+    if (!o.cameraTarget.empty()) {
+        if (!parseVec3(o.cameraTarget.c_str(), &v)) return (*error = "--camera-target " + o.cameraTarget + ": not x,y,z"), false;
+        s->cameraTarget = v;
+    }
+    return true;
+}
+
+// The close-up: from the default camera's side, a third of the way to the crown's centre, looking at
+// the front of the crown (the lit leaves nearest the camera).
+void closeUp(const scene::Scene& tree, render::RenderSettings* s) {
+    glm::vec3 lo(INFINITY), hi(-INFINITY);
+    for (const scene::Primitive& p : tree.primitives)
+        if (p.surface == scene::SurfaceClass::Foliage)
+            for (const glm::vec3& q : p.positions) lo = glm::min(lo, q), hi = glm::max(hi, q);
+    const glm::vec3 centre = 0.5f * (lo + hi);
+    const float radius = 0.5f * glm::length(hi - lo);
+    const glm::vec3 from = glm::normalize(glm::vec3(0.6f, 0.35f, 0.75f));
+    s->cameraTarget = centre + from * (0.55f * radius);
+    s->cameraPosition = centre + from * (1.25f * radius);
+}
+
+struct FrameData {
+    std::vector<glm::vec4> positionClass;
+    std::vector<float> v, exact;   // exact: NaN where not foliage
+    std::vector<uint8_t> rgba8;
+};
+
+FrameData frameData(const render::RenderedImage& image, const reference::LightCasters& casters, const glm::dvec3& light,
+                    const Options& o) {
+    FrameData f;
+    const render::AovImages& aov = image.aov;
+    const size_t pixels = size_t(aov.width) * aov.height;
+    f.positionClass.resize(pixels);
+    f.v.resize(pixels);
+    f.exact.assign(pixels, NAN);
+    for (size_t i = 0; i < pixels; ++i) {
+        f.positionClass[i] = glm::vec4(aov.position[i * 4], aov.position[i * 4 + 1], aov.position[i * 4 + 2], aov.position[i * 4 + 3]);
+        f.v[i] = aov.visibility[i * 4];
+        const uint32_t x = uint32_t(i % aov.width), y = uint32_t(i / aov.width);
+        if (x % o.stride || y % o.stride || std::lround(f.positionClass[i].w) != 1) continue;
+        f.exact[i] = float(casters.transmittance(glm::dvec3(f.positionClass[i]), light, o.selfDistance));
+    }
+    f.rgba8 = image.rgba8;
+    return f;
+}
+
+struct Sums {
+    double vFlicker = 0, exactFlicker = 0;
+    size_t flickerPixels = 0;
+    size_t lit = 0, dark = 0, shadowed = 0, foliage = 0;
+    double shadowedExact = 0, shadowedV = 0, shadowedError = 0, foliageError = 0;
+    double pictureChange = 0;
+    size_t pictureJumps = 0, picturePixels = 0;
+};
+
+void addFrame(const FrameData& f, Sums* s) {
+    for (size_t i = 0; i < f.v.size(); ++i) {
+        if (std::isnan(f.exact[i])) continue;
+        const double v = f.v[i], e = f.exact[i];
+        ++s->foliage;
+        s->foliageError += std::abs(v - e);
+        if (e >= 1.0 - 1e-9) {
+            ++s->lit;
+            s->dark += v < 0.9;
+        } else {
+            ++s->shadowed;
+            s->shadowedExact += e;
+            s->shadowedV += v;
+            s->shadowedError += std::abs(v - e);
+        }
+    }
+}
+
+void addPair(const FrameData& a, const FrameData& b, Sums* s) {
+    for (size_t i = 0; i < a.v.size(); ++i) {
+        if (std::isnan(a.exact[i]) || std::isnan(b.exact[i])) continue;
+        s->vFlicker += std::abs(double(b.v[i]) - double(a.v[i]));
+        s->exactFlicker += std::abs(double(b.exact[i]) - double(a.exact[i]));
+        ++s->flickerPixels;
+    }
+    for (size_t i = 0; i + 3 < a.rgba8.size() && i + 3 < b.rgba8.size(); i += 4) {
+        int worst = 0;
+        for (int c = 0; c < 3; ++c) {
+            const int d = std::abs(int(a.rgba8[i + c]) - int(b.rgba8[i + c]));
+            s->pictureChange += d / 3.0;
+            worst = std::max(worst, d);
+        }
+        s->pictureJumps += worst > 32;
+        ++s->picturePixels;
+    }
+}
+
+double ratio(double a, double b) { return b > 0.0 ? a / b : 0.0; }
+
+void print(const Options& o, const render::RenderSettings& settings, const Sums& s) {
+    const char* model = settings.lighting == render::Lighting::Baseline ? "baseline" : render::modelName(settings.model);
+    const double vf = ratio(s.vFlicker, double(s.flickerPixels)), ef = ratio(s.exactFlicker, double(s.flickerPixels));
+    std::printf("flicker lighting=%s model=%s view=%s frames=%u step_deg=%g map=%u pixels=%zu v_flicker=%.5f exact_flicker=%.5f "
+                "foliage_flicker_vs_exact=%.3f\n",
+                o.lighting.c_str(), model, o.closeUp ? "close_up" : "default", o.frames, o.stepDegrees, o.lightMapSize,
+                s.flickerPixels, vf, ef, ratio(vf, ef));
+    std::printf("acne lighting=%s model=%s view=%s lit_pixels=%zu dark_pixels=%zu acne_fraction=%.5f\n", o.lighting.c_str(), model,
+                o.closeUp ? "close_up" : "default", s.lit, s.dark, ratio(double(s.dark), double(s.lit)));
+    std::printf("self_shadow lighting=%s model=%s view=%s shadowed_pixels=%zu mean_exact=%.4f mean_v=%.4f mae=%.4f\n",
+                o.lighting.c_str(), model, o.closeUp ? "close_up" : "default", s.shadowed,
+                ratio(s.shadowedExact, double(s.shadowed)), ratio(s.shadowedV, double(s.shadowed)),
+                ratio(s.shadowedError, double(s.shadowed)));
+    std::printf("foliage lighting=%s model=%s view=%s pixels=%zu mae=%.4f\n", o.lighting.c_str(), model,
+                o.closeUp ? "close_up" : "default", s.foliage, ratio(s.foliageError, double(s.foliage)));
+    std::printf("picture lighting=%s model=%s view=%s mean_abs_255=%.4f jumps_over_32_pct=%.4f\n", o.lighting.c_str(), model,
+                o.closeUp ? "close_up" : "default", ratio(s.pictureChange, double(s.picturePixels)),
+                100.0 * ratio(double(s.pictureJumps), double(s.picturePixels)));
+}
+
+int validationErrors = 0;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    if (!parseArgs(argc, argv, &o)) return 2;
+    render::RenderSettings settings;
+    std::string error;
+    if (!settingsFrom(o, &settings, &error)) return std::fprintf(stderr, "canopy_light_flicker: error: %s\n", error.c_str()), 2;
+
+    host::HostOptions hostOptions;
+    const char* validation = std::getenv("CANOPY_VALIDATION");
+    hostOptions.validation = validation && std::strcmp(validation, "1") == 0;
+    hostOptions.onValidationMessage = [](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id, const char* message) {
+        if (std::string(message).rfind("loader_", 0) == 0) return;
+        const bool isError = severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+        validationErrors += isError;
+        std::fprintf(stderr, "validation %s [%s] %s\n", isError ? "ERROR" : "warning", id, message);
+    };
+    auto host = host::VulkanHost::create(hostOptions, &error);
+    if (!host) {
+        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
+        return 0;
+    }
+    std::printf("device: %s\n", host->deviceDescription().c_str());
+
+    scene::ProceduralTreeParams params;
+    params.leafCount = o.leaves;
+    params.seed = o.seed;
+    params.ground = !o.noGround;
+    const scene::Scene tree = scene::makeProceduralTree(params);
+    if (o.closeUp) closeUp(tree, &settings);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(tree);
+    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(*host, tree, settings, &error);
+    render::FrameParams frame;
+    if (!renderer || !renderer->frameFromSettings(&frame, &error))
+        return std::fprintf(stderr, "canopy_light_flicker: error: %s\n", error.c_str()), 1;
+
+    Sums sums;
+    FrameData previous;
+    for (uint32_t f = 0; f < o.frames; ++f) {
+        // The sun turns about the vertical.
+        const float angle = float(glm::radians(o.stepDegrees * double(f)));
+        frame.lightDirection = glm::vec3(glm::rotate(glm::mat4(1.f), angle, glm::vec3(0, 1, 0)) * glm::vec4(o.lightDirection, 0.f));
+        render::RenderedImage image;
+        if (!renderer->renderFrame(frame, &image, nullptr, &error))
+            return std::fprintf(stderr, "canopy_light_flicker: error: %s\n", error.c_str()), 1;
+        FrameData data = frameData(image, *casters, glm::dvec3(frame.lightDirection), o);
+        addFrame(data, &sums);
+        if (f > 0) addPair(previous, data, &sums);
+        previous = std::move(data);
+    }
+    const glm::vec3 c = frame.camera.position, t = frame.camera.target;
+    std::printf("scene: default tree leaves=%zu image=%ux%u camera=(%.3f,%.3f,%.3f)->(%.3f,%.3f,%.3f) light=(%.3f,%.3f,%.3f)\n",
+                tree.leaves.size(), o.width, o.height, c.x, c.y, c.z, t.x, t.y, t.z, o.lightDirection.x, o.lightDirection.y,
+                o.lightDirection.z);
+    print(o, settings, sums);
+    if (validationErrors > 0) return std::fprintf(stderr, "canopy_light_flicker: %d validation error(s)\n", validationErrors), 1;
+    return 0;
+}
