@@ -95,8 +95,22 @@ void finish(ClassError& e) {
 
 }  // namespace
 
-AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, const glm::dvec3& lightDirection,
-                  double selfDistance, uint32_t stride) {
+bool AovLight::exact(const reference::LightCasters& casters, const glm::dvec3& point, double selfDistance, double* v) const {
+    if (kind == Kind::Directional) {
+        *v = casters.transmittance(point, direction, selfDistance);
+        return true;
+    }
+    const glm::dvec3 offset = point - position;
+    const double distance = glm::length(offset);
+    if (!(distance <= range)) return false;
+    if (kind == Kind::Spot && !(glm::dot(offset, glm::normalize(direction)) >= distance * std::cos(glm::radians(halfAngleDegrees))))
+        return false;
+    *v = casters.transmittanceFrom(point, position, selfDistance);
+    return true;
+}
+
+AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, const AovLight& light, double selfDistance,
+                  uint32_t stride) {
     AovError out;
     stride = std::max(stride, 1u);
     for (uint32_t y = 0; y < aov.height; y += stride)
@@ -105,13 +119,21 @@ AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, 
             const glm::vec4& pc = aov.positionClass[i];
             const int cls = int(std::lround(pc.w));
             if (cls < 1 || cls > 3) continue;
-            const double exact = casters.transmittance(glm::dvec3(pc), lightDirection, selfDistance);
+            double exact = 1.0;
+            if (!light.exact(casters, glm::dvec3(pc), selfDistance, &exact)) continue;
             add(cls == 1 ? out.foliage : cls == 2 ? out.occluder : out.receiver, double(aov.v[i]), exact);
         }
     finish(out.foliage);
     finish(out.occluder);
     finish(out.receiver);
     return out;
+}
+
+AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, const glm::dvec3& lightDirection,
+                  double selfDistance, uint32_t stride) {
+    AovLight light;
+    light.direction = lightDirection;
+    return aovError(aov, casters, light, selfDistance, stride);
 }
 
 }  // namespace canopy::test

@@ -36,9 +36,23 @@ struct AovError {
     ClassError foliage, occluder, receiver;
 };
 
+// A light as AOV.json describes it: directional (the way it travels), or at a position (spot, point;
+// a spot's pixels outside its cone, where it sheds no light, are left out of the error).
+struct AovLight {
+    enum class Kind { Directional, Spot, Point } kind = Kind::Directional;
+    glm::dvec3 direction{0.0, -1.0, 0.0};
+    glm::dvec3 position{0.0};
+    double halfAngleDegrees = 90.0;
+    double range = 1e300;  // spot, point: pixels beyond it are left out
+    // The exact V at `point` (ctest/reference/light_transmittance.h); false when the light sheds nothing there.
+    bool exact(const reference::LightCasters& casters, const glm::dvec3& point, double selfDistance, double* v) const;
+};
+
 // V against the exact ray cast from each pixel's P towards the light (the surface's own hit skipped:
 // hits closer than `selfDistance`). Every `stride`-th pixel in x and y.
 AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, const glm::dvec3& lightDirection,
                   double selfDistance, uint32_t stride = 1);
+AovError aovError(const AovPlanes& aov, const reference::LightCasters& casters, const AovLight& light, double selfDistance,
+                  uint32_t stride = 1);
 
 }  // namespace canopy::test

@@ -228,7 +228,7 @@ TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
     uint32_t w = 0, h = 0;
     std::vector<float> data;
     std::string error;
-    const std::vector<std::string> channels{"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class", "V"};
+    const std::vector<std::string> channels{"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class", "V0"};
     ASSERT_EQ(exr::readExrChannels(exrPath, channels, &w, &h, &data, &error), Result::Success) << error;
     ASSERT_EQ(w, 64u);
     ASSERT_EQ(h, 48u);
@@ -253,7 +253,8 @@ TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
     EXPECT_GT(counts[3], 100u) << "ground";
     EXPECT_GT(shadowedGround, 10u) << "the crown shadows the ground under it";
     const std::string text = readText(json);
-    for (const char* key : {"\"lights\": [{\"type\": \"directional\", \"direction\": [0, -1, 0]}]", "\"leaf_transparency\": {\"leaf\": 0.3",
+    for (const char* key : {"\"lights\": [{\"type\": \"directional\", \"direction\": [0, -1, 0], \"color\": [1, 0.959999979, 0.899999976], \"channel\": \"V0\"}]",
+                            "\"leaf_transparency\": {\"leaf\": 0.3",
                             "\"model\": \"transmittance\"", "\"image\": [64, 48]"})
         EXPECT_NE(text.find(key), std::string::npos) << key << " in " << text;
 }

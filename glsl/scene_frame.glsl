@@ -11,12 +11,12 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     vec4 ambientColor;    // rgb; w: Canopy receivers' transmittance constant log(a)/(1 - a), a = canopy.z
     vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: shadow texel (uv),
                           // w: 1 = the depth shadow map was rendered this frame (Canopy: occluders)
-    mat4 worldToLight;    // Canopy: LightMapInfo::worldToLight
+    mat4 worldToLight;    // Canopy: light 0's LightMapInfo::worldToLight (each light's own: scene_lights.glsl)
     vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
 } frame;
 
 layout(set = 1, binding = 1) uniform sampler2DShadow shadowMap;  // baseline: all casters; Canopy: occluders only
-layout(set = 1, binding = 2) uniform sampler2D lightMap;          // Canopy light map (a 1x1 empty map in baseline)
+// Binding 2: the lights' Canopy maps, binding 3: the lights (scene_lights.glsl).
 
 #endif

@@ -2,17 +2,21 @@
 #extension GL_GOOGLE_include_directive : require
 // The scene renderer's shading.
 //  Baseline: Lambert (two-sided for leaves) x depth shadow map + constant ambient.
-//  Canopy:   leaves  L_o = A + albedo * light * f_r, with f_r = Eq. 6 of L_i = Eq. 4 (or the
-//            transmittance variant) and A = albedo * baked ambient (Eq. 3, front/back) when the
-//            scene has it, else albedo * constant ambient (Eq. 2);
-//            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3);
-//            the trunk's own shadow comes from the depth shadow map (occluders only) when the host
-//            rendered it (frame.options.w = 1), else receivers get the light map's term alone.
+//  Canopy:   leaves  L_o = A + albedo * sum over the lights of light_k * f_r,k, with f_r = Eq. 6 of
+//            L_i = Eq. 4 (or the transmittance variant) from light k's own map, and A = albedo *
+//            baked ambient (Eq. 3, front/back) when the scene has it, else albedo * constant ambient (Eq. 2);
+//            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3), summed the same way;
+//            the trunk's own shadow (light 0, when it is directional) comes from the depth shadow map
+//            (occluders only) when the host rendered it (frame.options.w = 1), else receivers get the
+//            light map's term alone.
+//  Lights (scene_lights.glsl): up to 8, directional, spot or point, each with its own Canopy map; the
+//  loop over them is unrolled at compile time (kLightCount), and the spot and point code exists only in
+//  pipelines whose scene has such a light (kSpotLights, kPointLights).
 //  Baked ambient already holds the leaf's base colour factor (C of Eq. 3): it is modulated by the
 //  base colour texture only, so the factor is not applied twice.
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
-#include "canopy_lighting.glsl"
+#include "scene_lights.glsl"
 
 // The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
 // compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
@@ -28,8 +32,11 @@ layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked am
 // the receiver path at all; a leaf-only pipeline carries no receiver code and vice versa.
 layout(constant_id = 6) const int kSurface = 0;
 // 1 = also write the per-pixel AOVs (samples/renderer/shader_interface.h, kAovLocation*): world
-// position + class, world shading normal, and V, the transmittance applied to the direct light.
+// position + class, world shading normal, and V of each light, the transmittance applied to its direct light.
 layout(constant_id = 7) const int kAovs = 0;
+layout(constant_id = 8) const int kLightCount = 1;    // lights shaded, 1..8
+layout(constant_id = 9) const int kSpotLights = 0;    // 1 = some light is a spot light
+layout(constant_id = 10) const int kPointLights = 0;  // 1 = some light is a point light
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -43,9 +50,10 @@ layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
 
 layout(location = 0) out vec4 outColor;
-layout(location = 1) out vec4 outAovPosition;    // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
-layout(location = 2) out vec4 outAovNormal;      // xyz world shading normal
-layout(location = 3) out vec4 outAovVisibility;  // x: V of light 0 (y, z, w: lights 1-3 when there are more)
+layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
+layout(location = 2) out vec4 outAovNormal;       // xyz world shading normal
+layout(location = 3) out vec4 outAovVisibility;   // V of lights 0..3 (x = light 0)
+layout(location = 4) out vec4 outAovVisibility4;  // V of lights 4..7 (only with more than 4 lights)
 
 // 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit.
 float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
@@ -62,75 +70,106 @@ float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
     return sum / 9.0;
 }
 
+// What the shading of one fragment needs from its surface.
+struct Surface {
+    vec3 position;
+    vec3 geometricNormal;
+    vec3 n;      // the shading normal (a two-sided leaf's turned to the camera)
+    bool isLeaf;
+};
+
+// Light k's direct contribution to the fragment (to be multiplied by the albedo) and V, the
+// transmittance applied to it (the AOV). `map` is lightMaps[k].
+vec3 directFromLight(int k, sampler2DArray map, Surface sf, out float visibility) {
+    const bool spotCode = kSpotLights != 0, pointCode = kPointLights != 0;
+    vec3 radiance;
+    const vec3 l = sceneLightToward(k, sf.position, spotCode, pointCode, radiance);
+    const float nDotL = max(dot(sf.n, l), 0.0);
+    if (kLighting == 0) {
+        // Baseline: one directional light. The AOV wants the shadow map's visibility also where the
+        // surface faces away from the light.
+        visibility = nDotL > 0.0 || kAovs != 0 ? shadowFactor(sf.position, sf.n) : 1.0;
+        return nDotL > 0.0 ? radiance * nDotL * visibility : vec3(0.0);
+    }
+    const CanopyLightSample s = sceneLightSample(k, map, sf.position, spotCode, pointCode);
+    float occluderShadow = 1.0;
+    if (kDepthMap != 0 && k == 0 && sceneLightKind(0) == kKindDirectional) {
+        const vec3 n2l = dot(sf.geometricNormal, l) >= 0.0 ? sf.geometricNormal : -sf.geometricNormal;
+        occluderShadow = shadowFactor(sf.position, n2l);
+    }
+    if (sf.isLeaf) {
+        // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
+        // [0, 1] (a darkening factor, as the paper describes it).
+        float li = kModel == 0 ? clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0)
+                   : canopyIsEmpty(s) ? 1.0
+                                      : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+        li *= occluderShadow;
+        visibility = li;
+        // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
+        // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
+        return radiance * canopyEq6K(li, sf.n, l, draw.leaf.w);
+    }
+    float v = canopyIsEmpty(s) ? 1.0
+              : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
+    v *= occluderShadow;
+    visibility = v;
+    return radiance * nDotL * v;
+}
+
+// Every light, unrolled (the map of each is a constant index into lightMaps).
+#define CANOPY_ADD_LIGHT(k, aov, component)                 \
+    if (k < kLightCount) {                                  \
+        float v;                                            \
+        direct += directFromLight(k, lightMaps[k], sf, v); \
+        aov[component] = v;                                 \
+    }
+
 void main() {
     vec4 textureColor = draw.params.z > 0.5 ? texture(baseColorTexture, inTexcoord) : vec4(1.0);
     vec4 albedo = draw.baseColor * textureColor;
     if (alphaRejected(albedo.a)) discard;
 
-    vec3 geometricNormal = normalize(inNormal);
+    Surface sf;
+    sf.position = inWorldPosition;
+    sf.geometricNormal = normalize(inNormal);
     vec3 toCamera = normalize(frame.cameraPosition.xyz - inWorldPosition);
-    bool frontSideSeen = dot(geometricNormal, toCamera) >= 0.0;
-    vec3 n = geometricNormal;
+    bool frontSideSeen = dot(sf.geometricNormal, toCamera) >= 0.0;
+    sf.n = sf.geometricNormal;
     // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees.
-    if (draw.params.w > 0.5 && !frontSideSeen) n = -n;
-    vec3 l = frame.toLight.xyz;
-    float nDotL = max(dot(n, l), 0.0);
+    if (draw.params.w > 0.5 && !frontSideSeen) sf.n = -sf.n;
+    sf.isLeaf = kLighting != 0 && (kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5);
 
     const int terms = kTerms;
     const bool wantAmbient = terms == 1 || terms == 3;
     const bool wantDirect = terms == 2 || terms == 3;
     vec3 color = vec3(0.0);
-    // The transmittance applied to the direct light (the AOV's V): 1 where nothing attenuates it.
-    float directVisibility = 1.0;
+    // The transmittance applied to each light's direct light (the AOV's V): 1 where nothing attenuates it.
+    vec4 visibility = vec4(1.0), visibility4 = vec4(1.0);
     if (terms == 0) {
         color = albedo.rgb;
-    } else if (kLighting == 0) {
-        if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
-        // The AOV wants the shadow map's visibility also where the surface faces away from the light.
-        if (wantDirect && (nDotL > 0.0 || kAovs != 0)) directVisibility = shadowFactor(inWorldPosition, n);
-        if (wantDirect && nDotL > 0.0) color += albedo.rgb * frame.lightColor.rgb * nDotL * directVisibility;
     } else {
-        bool isLeaf = kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5;
+        if (wantAmbient)
+            color += sf.isLeaf && kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
+                                                     : albedo.rgb * frame.ambientColor.rgb;
         // Ambient-only frames read no light map at all.
-        CanopyLightSample s;
-        s.inside = false;
-        float occluderShadow = 1.0;
         if (wantDirect) {
-            s = canopyFetchLightMap(lightMap, frame.worldToLight, inWorldPosition);
-            vec3 n2l = dot(geometricNormal, l) >= 0.0 ? geometricNormal : -geometricNormal;
-            if (kDepthMap != 0) occluderShadow = shadowFactor(inWorldPosition, n2l);
-        }
-        if (isLeaf) {
-            float alpha = draw.leaf.x;
-            // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
-            // [0, 1] (a darkening factor, as the paper describes it).
-            float li = kModel == 0 ? clamp(canopyEq4(s, alpha), 0.0, 1.0)
-                       : canopyIsEmpty(s) ? 1.0
-                                          : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar),
-                                                                 draw.leaf.z);
-            li *= occluderShadow;
-            if (wantDirect) directVisibility = li;
-            // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
-            // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
-            float direct = canopyEq6K(li, n, l, draw.leaf.w);
-            if (wantAmbient)
-                color += kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
-                                              : albedo.rgb * frame.ambientColor.rgb;
-            if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * direct;
-        } else {
-            float visibility = canopyIsEmpty(s) ? 1.0
-                               : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
-                                                      frame.ambientColor.w);
-            visibility *= occluderShadow;
-            if (wantDirect) directVisibility = visibility;
-            if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
-            if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * nDotL * visibility;
+            vec3 direct = vec3(0.0);
+            CANOPY_ADD_LIGHT(0, visibility, 0)
+            CANOPY_ADD_LIGHT(1, visibility, 1)
+            CANOPY_ADD_LIGHT(2, visibility, 2)
+            CANOPY_ADD_LIGHT(3, visibility, 3)
+            CANOPY_ADD_LIGHT(4, visibility4, 0)
+            CANOPY_ADD_LIGHT(5, visibility4, 1)
+            CANOPY_ADD_LIGHT(6, visibility4, 2)
+            CANOPY_ADD_LIGHT(7, visibility4, 3)
+            color += albedo.rgb * direct;
         }
     }
     outColor = vec4(color, 1.0);
     if (kAovs != 0) {
         outAovPosition = vec4(inWorldPosition, draw.params.y + 1.0);  // class: 1 foliage, 2 occluder, 3 receiver
-        outAovNormal = vec4(n, 0.0);
-        outAovVisibility = vec4(directVisibility, 1.0, 1.0, 1.0);
+        outAovNormal = vec4(sf.n, 0.0);
+        outAovVisibility = visibility;
+        if (kLightCount > 4) outAovVisibility4 = visibility4;
     }
 }

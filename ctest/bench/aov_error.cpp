@@ -5,11 +5,14 @@
 //                    [--stride K] [--self-distance D]
 //
 // The scene options are those the frame was rendered with (the same scene is rebuilt or reloaded).
-// From every pixel's P (class foliage, occluder or receiver) a ray goes towards the light of AOV.json;
-// the exact V is the product of the transparencies of the leaves it crosses, 0 if it crosses wood
-// (ctest/reference/light_transmittance.h; alpha masks honoured). Prints per class the pixel count, the
-// mean absolute error of V, its maximum and the mean V of both, one line each:
-//   aov_error class=foliage pixels=... mae=... max=... mean_exact=... mean_v=...
+// For every light of AOV.json (its V in channel V<k>; files of one light may name it V), from every
+// pixel's P (class foliage, occluder or receiver) a ray goes towards the light (a directional light's
+// direction, or a spot or point light's position, up to it; a spot's pixels outside its cone and a
+// local light's pixels beyond its range are left out); the exact V is the product of the
+// transparencies of the leaves it crosses, 0 if it crosses wood (ctest/reference/light_transmittance.h;
+// alpha masks honoured). Prints per light and class the pixel count, the mean absolute error of V, its
+// maximum and the mean V of both, one line each:
+//   aov_error light=K type=T class=foliage pixels=... mae=... max=... mean_exact=... mean_v=...
 #include <canopy/exr.h>
 #include <canopy/gltf.h>
 #include <canopy/scene.h>
@@ -90,18 +93,10 @@ bool loadScene(const Options& o, scene::Scene* s, std::string* error) {
     return gltf::loadScene(o.scenePath, load, s, error) == Result::Success;
 }
 
-// AOV.exr's P, class and V, and the light of AOV.json beside it.
-bool readAovs(const std::string& path, test::AovPlanes* aov, glm::dvec3* light, std::string* model, std::string* error) {
-    uint32_t w = 0, h = 0;
-    std::vector<float> data;
-    if (exr::readExrChannels(path, {"P.X", "P.Y", "P.Z", "class", "V"}, &w, &h, &data, error) != Result::Success) return false;
-    aov->width = w;
-    aov->height = h;
-    for (size_t i = 0; i < size_t(w) * h; ++i) {
-        const float* p = &data[i * 5];
-        aov->positionClass.emplace_back(p[0], p[1], p[2], p[3]);
-        aov->v.push_back(p[4]);
-    }
+// AOV.json's lights, beside AOV.exr.
+bool readLights(const std::string& path, std::vector<test::AovLight>* lights, std::vector<std::string>* channels,
+                std::vector<std::string>* types, std::string* model, std::string* error) {
+    if (!std::filesystem::exists(path)) return (*error = path + ": no such file"), false;
     const std::string jsonPath = std::filesystem::path(path).replace_extension(".json").string();
     std::ifstream in(jsonPath);
     const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
@@ -109,16 +104,49 @@ bool readAovs(const std::string& path, test::AovPlanes* aov, glm::dvec3* light, 
         *error = jsonPath + ": missing or without \"lights\"";
         return false;
     }
-    const nlohmann::json& d = j["lights"][0]["direction"];
-    if (!d.is_array() || d.size() != 3) return (*error = jsonPath + ": lights[0].direction is not [x, y, z]"), false;
-    *light = glm::dvec3(d[0].get<double>(), d[1].get<double>(), d[2].get<double>());
+    auto vec = [](const nlohmann::json& v, glm::dvec3* out) {
+        if (!v.is_array() || v.size() != 3) return false;
+        *out = glm::dvec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+        return true;
+    };
+    for (size_t k = 0; k < j["lights"].size(); ++k) {
+        const nlohmann::json& l = j["lights"][k];
+        test::AovLight light;
+        const std::string type = l.value("type", std::string("directional"));
+        light.kind = type == "spot" ? test::AovLight::Kind::Spot : type == "point" ? test::AovLight::Kind::Point
+                                                                                      : test::AovLight::Kind::Directional;
+        const bool ok = (light.kind == test::AovLight::Kind::Point || vec(l.value("direction", nlohmann::json()), &light.direction)) &&
+                        (light.kind == test::AovLight::Kind::Directional || vec(l.value("position", nlohmann::json()), &light.position));
+        if (!ok) return (*error = jsonPath + ": lights[" + std::to_string(k) + "] lacks its direction or position"), false;
+        light.halfAngleDegrees = l.value("half_angle_degrees", 90.0);
+        light.range = l.value("range", 1e300);
+        lights->push_back(light);
+        channels->push_back(l.value("channel", j["lights"].size() == 1 ? std::string("V") : "V" + std::to_string(k)));
+        types->push_back(type);
+    }
     *model = j.value("model", std::string("?"));
     return true;
 }
 
-void printClass(const char* name, const test::ClassError& e) {
-    std::printf("aov_error class=%s pixels=%zu mae=%.4f max=%.4f mean_exact=%.4f mean_v=%.4f\n", name, e.pixels, e.meanAbsolute,
-                e.maxAbsolute, e.meanExact, e.meanRendered);
+// AOV.exr's P and class, and the V of one light (channel `channel`).
+bool readAovs(const std::string& path, const std::string& channel, test::AovPlanes* aov, std::string* error) {
+    uint32_t w = 0, h = 0;
+    std::vector<float> data;
+    if (exr::readExrChannels(path, {"P.X", "P.Y", "P.Z", "class", channel}, &w, &h, &data, error) != Result::Success) return false;
+    *aov = {};
+    aov->width = w;
+    aov->height = h;
+    for (size_t i = 0; i < size_t(w) * h; ++i) {
+        const float* p = &data[i * 5];
+        aov->positionClass.emplace_back(p[0], p[1], p[2], p[3]);
+        aov->v.push_back(p[4]);
+    }
+    return true;
+}
+
+void printClass(size_t light, const std::string& type, const char* name, const test::ClassError& e) {
+    std::printf("aov_error light=%zu type=%s class=%s pixels=%zu mae=%.4f max=%.4f mean_exact=%.4f mean_v=%.4f\n", light, type.c_str(),
+                name, e.pixels, e.meanAbsolute, e.maxAbsolute, e.meanExact, e.meanRendered);
 }
 
 }  // namespace
@@ -127,19 +155,27 @@ int main(int argc, char** argv) {
     Options o;
     if (!parseArgs(argc, argv, &o)) return 2;
     std::string error, model;
-    test::AovPlanes aov;
-    glm::dvec3 light;
+    std::vector<test::AovLight> lights;
+    std::vector<std::string> channels, types;
     scene::Scene s;
-    if (!readAovs(o.aovPath, &aov, &light, &model, &error) || !loadScene(o, &s, &error)) {
+    test::AovPlanes aov;
+    if (!readLights(o.aovPath, &lights, &channels, &types, &model, &error) || !readAovs(o.aovPath, channels[0], &aov, &error) ||
+        !loadScene(o, &s, &error)) {
         std::fprintf(stderr, "canopy_aov_error: %s\n", error.c_str());
         return 1;
     }
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(s);
-    const test::AovError e = test::aovError(aov, *casters, light, o.selfDistance, o.stride);
-    std::printf("aov_error file=%s scene=%s model=%s image=%ux%u stride=%u light=(%.4f,%.4f,%.4f) casters=%zu\n", o.aovPath.c_str(),
-                s.source.c_str(), model.c_str(), aov.width, aov.height, o.stride, light.x, light.y, light.z, casters->triangleCount());
-    printClass("foliage", e.foliage);
-    printClass("occluder", e.occluder);
-    printClass("receiver", e.receiver);
+    std::printf("aov_error file=%s scene=%s model=%s image=%ux%u stride=%u lights=%zu casters=%zu\n", o.aovPath.c_str(),
+                s.source.c_str(), model.c_str(), aov.width, aov.height, o.stride, lights.size(), casters->triangleCount());
+    for (size_t k = 0; k < lights.size(); ++k) {
+        if (k > 0 && !readAovs(o.aovPath, channels[k], &aov, &error)) {
+            std::fprintf(stderr, "canopy_aov_error: %s\n", error.c_str());
+            return 1;
+        }
+        const test::AovError e = test::aovError(aov, *casters, lights[k], o.selfDistance, o.stride);
+        printClass(k, types[k], "foliage", e.foliage);
+        printClass(k, types[k], "occluder", e.occluder);
+        printClass(k, types[k], "receiver", e.receiver);
+    }
     return 0;
 }

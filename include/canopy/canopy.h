@@ -343,12 +343,42 @@ uint32_t foliageMeshIndexCount(const FoliageMesh* mesh) noexcept;
 void destroyFoliageMesh(FoliageMesh* mesh) noexcept;
 
 // ---- Lights ----
-// Directional now. Spot (a perspective map) and point (six faces in a layered map) will be further
-// values with their own fields (position, range, cone); a pass is created for one type.
-enum class LightType : uint32_t { Directional = 0 };
+// A pass is made for one type (InstancedLightPassDesc::lightType); every frame's light must be of it.
+//   Directional: the sun. Orthographic layers: `cascadeCount` cascades following a camera, or one map
+//                fitted to everything drawn.
+//   Spot:        a light at `position` shining along `direction` in a cone of half angle
+//                `outerConeDegrees` (0 < angle <= kMaxSpotConeDegrees; wider: use a point light). One
+//                perspective layer whose square window holds the cone: layer x, y in [-1, 1] of
+//                worldToLight span tan(outerCone) either side of the axis, the basis (right, up) being
+//                the directional light's for the same direction.
+//   Point:       a light at `position` shining every way. Six layers, the faces of a cube map in
+//                Vulkan's order and orientation (+X, -X, +Y, -Y, +Z, -Z; spec "Cube Map Face
+//                Selection": texel (x, y) of face f looks along the direction whose sc, tc are
+//                2 (x + 0.5) / S - 1, 2 (y + 0.5) / S - 1), all rendered by one recordLightPassFrame.
+// Spot and point maps hold depth as the linear DISTANCE from the light normalised to the light's
+// [nearDistance, range]:  Z = (|p - position| - near) / (range - near).  Why not the projective z of
+// a perspective shadow map: (1) the self-shadowing model reads the depth fraction (Zx - Zn) / (Zf - Zn)
+// as the share of the crown's leaves in front, which assumes depth proportional to distance along the
+// ray; projective z is a hyperbola in distance (z' = (1 - near / z) range / (range - near)), which bends
+// the fraction towards the front of the crown, the more the nearer the light; (2) the six faces of a
+// point light measure projective z along six axes, so one leaf would store different depths on the two
+// sides of a face edge, while its distance is the same from every face; (3) the same number comes out of
+// the shading side from the world position alone, with no per-face matrix. The cost is one length per
+// leaf fragment (the light-relative position is interpolated, perspective-correct). Leaf parts nearer
+// than nearDistance or beyond range are not in the map (a receiver beyond range reads "no foliage").
+enum class LightType : uint32_t { Directional = 0, Spot = 1, Point = 2 };
+inline constexpr float kMaxSpotConeDegrees = 80.f;
 struct LightDesc {
     LightType type = LightType::Directional;
-    float direction[3] = {0.f, -1.f, 0.f};  // the way the light travels; finite, non-zero (normalised)
+    float direction[3] = {0.f, -1.f, 0.f};  // Directional, Spot: the way the light travels; finite, non-zero (normalised)
+    float position[3] = {0.f, 0.f, 0.f};    // Spot, Point: world position (finite)
+    float range = 0.f;                      // Spot, Point: farthest distance in the map; finite, > nearDistance
+    // Spot, Point: nearest distance in the map, >= 0; 0 = range x 1e-4. The perspective layers clip there.
+    float nearDistance = 0.f;
+    float outerConeDegrees = 45.f;          // Spot: the half angle the map covers, (0, kMaxSpotConeDegrees]
+    // Spot: the half angle inside which the light is at full strength (shading only, canopy_lights.glsl's
+    // cone falloff; the map ignores it), [0, outerConeDegrees].
+    float innerConeDegrees = 35.f;
 };
 
 // ---- Instances, per frame ----
@@ -399,6 +429,8 @@ struct InstancedLightPassDesc {
     uint32_t cascadeCount = 3;             // 1..kMaxCascades: layers of one 2D-array map
     uint32_t maxInstances = 1024;          // CPU-array instances per record (host-buffer draws do not count)
     uint32_t framesInFlight = 2;           // records that may be pending on the GPU at once, 1..8
+    // The light's type (canopy.h "Lights"). It sets the layers: Directional cascadeCount, Spot 1, Point 6
+    // (cascadeCount is then ignored).
     LightType lightType = LightType::Directional;
     LightMapInit init = LightMapInit::Auto;
     float cascadeBlendBand = 0.1f;         // fraction of a cascade's half window over which shading blends into the next, [0, 0.5]
@@ -416,12 +448,14 @@ struct LightPassFrame {
                         VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
 };
 
-// The per-cascade data shading needs, laid out as glsl/canopy_cascades.glsl's CanopyCascades block
-// (std140 and std430 alike: four column-major mat4, then one vec4): copy it into your uniform or
-// storage buffer as is.
+// The per-cascade (per-layer) data shading needs, laid out as canopy_layouts.h's CascadeShading
+// (glsl/canopy_cascades.glsl, glsl/canopy_lights.glsl; std140 and std430 alike: four column-major
+// mat4, then vec4s): copy it into your uniform or storage buffer as is. For every light type.
 struct CascadeShadingBlock {
-    float worldToLight[kMaxCascades][16];  // world -> light clip of each layer (unused layers: zero)
-    float selection[4];                    // x = cascade count, y = blend band, z = window margin (clip units), w = 0
+    float worldToLight[kMaxCascades][16];  // world -> light clip of each layer (unused layers: zero; spot: [0]; point: none)
+    float selection[4];                    // x = cascade count, y = blend band, z = window margin (clip units), w = LightType
+    float local[4];                        // Spot, Point: xyz = the light's position, w = its nearDistance (resolved)
+    float localRange[4];                   // Spot, Point: x = 1 / (range - near), y = range, z = cos(outer cone), w = cos(inner cone)
 };
 struct LightCascade {
     float worldToLight[16];     // column-major; x, y in [-1, 1] span the layer, z in [0, 1] (tight to what it drew)

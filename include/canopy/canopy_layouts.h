@@ -101,9 +101,15 @@ CANOPY_STRUCT(LightPassPush) {
 // ---- cascaded light maps, for shading (glsl/canopy_cascades.glsl; canopy::CascadeShadingBlock) ----
 CANOPY_CONST(uint, kMaxLightCascades, 4u)
 CANOPY_STRUCT(CascadeShading) {
-    mat4 worldToLight[4];  // kMaxLightCascades; world -> light clip of each layer
-    vec4 selection;        // x = cascade count, y = blend band, z = window margin (clip units), w = 0
+    mat4 worldToLight[4];  // kMaxLightCascades; world -> light clip of each layer (spot: [0], the perspective layer)
+    vec4 selection;        // x = cascade count (layers), y = blend band, z = window margin (clip units), w = light type (kLight*)
+    vec4 local;            // spot, point: xyz = light position (world), w = nearDistance
+    vec4 localRange;       // spot, point: x = 1 / (range - near), y = range, z = cos(outer cone), w = cos(inner cone) (spot)
 };
+// CascadeShading::selection.w (canopy::LightType)
+CANOPY_CONST(uint, kLightDirectional, 0u)
+CANOPY_CONST(uint, kLightSpot, 1u)
+CANOPY_CONST(uint, kLightPoint, 2u)
 
 #ifdef __cplusplus
 struct PackedVertex {
@@ -121,7 +127,7 @@ static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
 static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
 static_assert(sizeof(LightPassPush) == 80);
-static_assert(sizeof(CascadeShading) == 4 * 64 + 16);
+static_assert(sizeof(CascadeShading) == 4 * 64 + 3 * 16);
 }  // namespace canopy::layout
 #endif
 #undef CANOPY_CONST

@@ -16,6 +16,7 @@
 
 #include "commands.h"
 #include "image_io.h"
+#include "light_options.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
@@ -27,6 +28,7 @@ struct RenderOptions {
     std::string output;
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
+    std::vector<std::string> lights;  // --light, repeatable (light_options.h)
     std::string lighting = "canopy", terms = "complete", model = "transmittance";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     bool noPcf = false;
@@ -93,7 +95,7 @@ bool checkOutputs(const RenderOptions& o, std::string* error) {
     if (!o.aovPath.empty()) {
         const std::filesystem::path aovDir = std::filesystem::path(o.aovPath).parent_path();
         if (image::extensionOf(o.aovPath) != ".exr")
-            *error = "--aov " + o.aovPath + ": the AOVs are written as .exr (float channels P.X P.Y P.Z N.X N.Y N.Z class V)";
+            *error = "--aov " + o.aovPath + ": the AOVs are written as .exr (float channels P.X P.Y P.Z N.X N.Y N.Z class V0 ...)";
         else if (!aovDir.empty() && !std::filesystem::is_directory(aovDir))
             *error = "--aov " + o.aovPath + ": directory " + aovDir.string() + " does not exist";
         else if (std::filesystem::path(o.aovPath).lexically_normal() == std::filesystem::path(o.output).lexically_normal())
@@ -123,6 +125,14 @@ bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std:
         if (glm::length(v) < 1e-6f) return (*error = "--light-dir: the direction must not be zero"), false;
         settings->lightDirection = v;
     }
+    if (!o.lights.empty() && !o.lightDir.empty())
+        return (*error = "--light-dir is the shorthand for one --light directional:DIR; give one or the other"), false;
+    if (!runner::parseLightOptions(o.lights, &settings->lights, error)) return false;
+    if (!settings->lights.empty() && o.lighting != "canopy" &&
+        (settings->lights.size() > 1 || settings->lights.front().kind != render::LightKind::Directional))
+        return (*error = "--light: baseline lighting renders one directional light; spot, point and several lights need "
+                         "--lighting canopy"),
+               false;
     if (settings->cameraPosition && settings->cameraTarget &&
         glm::length(*settings->cameraPosition - *settings->cameraTarget) < 1e-6f)
         return (*error = "--camera-pos and --camera-target must differ"), false;
@@ -225,6 +235,7 @@ bool bakeIfNeeded(const RenderOptions& o, host::VulkanHost& host, const render::
 struct Rendered {
     render::RenderedImage image;
     render::FrameParams frame;
+    std::vector<render::SceneLight> lights;  // the frame's lights as given (frameLights)
     std::vector<render::FrameTiming> timings;
     render::FeatureReport features;
     render::SceneCounts counts;
@@ -236,6 +247,7 @@ bool renderFrames(host::VulkanHost& host, const scene::Scene& scene, const rende
                   std::string* error) {
     std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(host, scene, settings, error);
     if (!renderer || !renderer->frameFromSettings(&out->frame, error) ||
+        !render::frameLights(render::createdLights(settings), out->frame, &out->lights, error) ||
         !renderer->renderFrame(out->frame, &out->image, nullptr, error))
         return false;
     render::FrameParams timed = out->frame;
@@ -283,10 +295,23 @@ std::string jsonString(const std::string& text) {
 }
 
 // AOV.json: what the AOV channels need to be checked against a ray cast (docs/forest.md, "AOVs").
+std::string jsonVector(const glm::vec3& v) { return "[" + jsonNumber(v.x) + ", " + jsonNumber(v.y) + ", " + jsonNumber(v.z) + "]"; }
+
+// One light of AOV.json: its type, where it is, and the AOV channel holding its V.
+std::string lightJson(const render::SceneLight& light, size_t k) {
+    std::string json = "{\"type\": " + jsonString(render::lightKindName(light.kind));
+    if (light.kind != render::LightKind::Point) json += ", \"direction\": " + jsonVector(glm::normalize(light.direction));
+    if (light.kind != render::LightKind::Directional) json += ", \"position\": " + jsonVector(light.position);
+    if (light.kind == render::LightKind::Spot) json += ", \"half_angle_degrees\": " + jsonNumber(light.halfAngleDegrees);
+    if (light.range) json += ", \"range\": " + jsonNumber(*light.range);
+    if (light.color) json += ", \"color\": " + jsonVector(*light.color);
+    return json + ", \"channel\": \"V" + std::to_string(k) + "\"}";
+}
+
 std::string aovJson(const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r) {
-    const glm::vec3 d = glm::normalize(r.frame.lightDirection);
-    std::string json = "{\n  \"lights\": [{\"type\": \"directional\", \"direction\": [" + jsonNumber(d.x) + ", " +
-                       jsonNumber(d.y) + ", " + jsonNumber(d.z) + "]}],\n  \"leaf_transparency\": {";
+    std::string json = "{\n  \"lights\": [";
+    for (size_t k = 0; k < r.lights.size(); ++k) json += (k ? ", " : "") + lightJson(r.lights[k], k);
+    json += "],\n  \"leaf_transparency\": {";
     std::vector<std::string> named;
     for (const scene::Primitive& p : scene.primitives) {
         if (p.surface != scene::SurfaceClass::Foliage) continue;
@@ -302,7 +327,9 @@ std::string aovJson(const scene::Scene& scene, const render::RenderSettings& set
     json += "  \"lighting\": " + jsonString(render::lightingName(settings.lighting)) + ",\n";
     json += "  \"terms\": " + jsonString(render::termsName(settings.terms)) + ",\n";
     json += "  \"image\": [" + std::to_string(r.image.aov.width) + ", " + std::to_string(r.image.aov.height) + "],\n";
-    json += "  \"channels\": [\"P.X\", \"P.Y\", \"P.Z\", \"N.X\", \"N.Y\", \"N.Z\", \"class\", \"V\"],\n";
+    json += "  \"channels\": [\"P.X\", \"P.Y\", \"P.Z\", \"N.X\", \"N.Y\", \"N.Z\", \"class\"";
+    for (size_t k = 0; k < r.lights.size(); ++k) json += ", \"V" + std::to_string(k) + "\"";
+    json += "],\n";
     json += "  \"classes\": {\"nothing\": 0, \"foliage\": 1, \"occluder\": 2, \"receiver\": 3},\n";
     const render::Camera& c = r.frame.camera;
     json += "  \"camera\": {\"position\": [" + jsonNumber(c.position.x) + ", " + jsonNumber(c.position.y) + ", " +
@@ -312,27 +339,29 @@ std::string aovJson(const scene::Scene& scene, const render::RenderSettings& set
     return json;
 }
 
-// AOV.exr (P.X P.Y P.Z N.X N.Y N.Z class V, float) and AOV.json beside it.
+// AOV.exr (P.X P.Y P.Z N.X N.Y N.Z class V0 V1 ..., float: V of each light) and AOV.json beside it.
 bool writeAovs(const std::string& path, const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r,
                std::string* error) {
     const render::AovImages& aov = r.image.aov;
     if (aov.empty()) return (*error = "--aov " + path + ": the renderer made no AOVs"), false;
-    static const char* const kChannels[8] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class", "V"};
+    static const char* const kChannels[7 + render::kMaxSceneLights] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class",
+                                                                       "V0",  "V1",  "V2",  "V3",  "V4",  "V5",  "V6", "V7"};
+    const uint32_t lights = std::min<uint32_t>(aov.lightCount, render::kMaxSceneLights), channels = 7 + lights;
     const size_t pixels = size_t(aov.width) * aov.height;
-    std::vector<float> data(pixels * 8);
+    std::vector<float> data(pixels * channels);
     for (size_t i = 0; i < pixels; ++i) {
-        float* out = &data[i * 8];
+        float* out = &data[i * channels];
         for (int k = 0; k < 3; ++k) out[k] = aov.position[i * 4 + size_t(k)];
         for (int k = 0; k < 3; ++k) out[3 + k] = aov.normal[i * 4 + size_t(k)];
         out[6] = aov.position[i * 4 + 3];
-        out[7] = aov.visibility[i * 4];
+        for (uint32_t k = 0; k < lights; ++k) out[7 + k] = aov.v(uint32_t(i % aov.width), uint32_t(i / aov.width), k);
     }
     const std::string jsonPath = std::filesystem::path(path).replace_extension(".json").string();
-    if (exr::writeExr(path, aov.width, aov.height, 8, data.data(), kChannels, error) != Result::Success ||
+    if (exr::writeExr(path, aov.width, aov.height, channels, data.data(), kChannels, error) != Result::Success ||
         !image::writeTextFile(jsonPath, aovJson(scene, settings, r), error))
         return false;
-    std::fprintf(stderr, "canopy render: wrote AOVs %s (%ux%u: P, N, class, V) and %s\n", path.c_str(), aov.width, aov.height,
-                 jsonPath.c_str());
+    std::fprintf(stderr, "canopy render: wrote AOVs %s (%ux%u: P, N, class, V0..V%u) and %s\n", path.c_str(), aov.width,
+                 aov.height, lights - 1, jsonPath.c_str());
     return true;
 }
 
@@ -421,7 +450,14 @@ void addRenderCommand(CLI::App& app) {
                     "Camera position x,y,z in world units (default: a 3/4 view framing the scene, +Y up)");
     cmd->add_option("--camera-target", options->cameraTarget, "Point the camera looks at, x,y,z (default: scene centre)");
     cmd->add_option("--light-dir", options->lightDir,
-                    "Direction the light travels, x,y,z (default -0.45,-1,-0.35: from above, front-left)");
+                    "Direction the light travels, x,y,z (default -0.45,-1,-0.35: from above, front-left); the shorthand for "
+                    "one --light directional:DIR");
+    cmd->add_option("--light", options->lights,
+                    "A light (repeatable, up to 8, each with its own Canopy light map): directional:DIR[:RGB], "
+                    "spot:POS:DIR:HALF_ANGLE_DEGREES[:RGB] (half angle 0..80) or point:POS[:RGB], with DIR, POS, RGB as x,y,z. "
+                    "RGB: radiance of a directional light; intensity (irradiance at 1 unit) of a spot or point light, by default "
+                    "the sun colour scaled so the irradiance at the foliage's centre is that colour. Spot and point lights "
+                    "reach just beyond the scene's bounds");
     cmd->add_option("--lighting", options->lighting,
                     "canopy (default): Canopy's light map + baked ambient; baseline: Lambert + depth shadow map + constant ambient")
         ->check(CLI::IsMember({"baseline", "canopy"}))->capture_default_str();
@@ -458,8 +494,8 @@ void addRenderCommand(CLI::App& app) {
                     "Canopy: write the decoded light map (R=Zn, G=Zf, B=count) to LM.exr and LM.json beside it");
     cmd->add_option("--aov", options->aovPath,
                     "Write per-pixel AOVs to AOV.exr (float channels P.X P.Y P.Z world position, N.X N.Y N.Z shading normal, "
-                    "class 0 nothing/1 foliage/2 occluder/3 receiver, V the transmittance applied to the direct light) and "
-                    "AOV.json beside it (light, leaf transparencies, model, image size)");
+                    "class 0 nothing/1 foliage/2 occluder/3 receiver, V0, V1, ... the transmittance applied to each light's "
+                    "direct light) and AOV.json beside it (the lights, leaf transparencies, model, image size)");
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")
         ->check(CLI::Range(1u, 2000000u))->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();

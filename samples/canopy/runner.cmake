@@ -6,7 +6,8 @@ find_package(CLI11 CONFIG REQUIRED)
 add_executable(canopy_runner
   ${CMAKE_CURRENT_LIST_DIR}/main.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_render.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/cmd_bake.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/cmd_bake.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/light_options.cpp)
 set_target_properties(canopy_runner PROPERTIES OUTPUT_NAME canopy RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/samples)
 target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::gltf canopy::exr canopy::files CLI11::CLI11)
 target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})

@@ -33,6 +33,12 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.onePipeline = !plan.canopyLighting || s.forceAllPaths;
     plan.depthPass = !plan.canopyLighting || (s.occluderShadows && !packed.casters.empty());
     plan.vertexStride = plan.bakedAmbient ? uint32_t(sizeof(Vertex)) : kUnbakedVertexStride;
+    const std::vector<SceneLight> lights = createdLights(s);
+    plan.lightCount = uint32_t(lights.size());
+    for (const SceneLight& light : lights) {
+        plan.spotLights |= light.kind == LightKind::Spot;
+        plan.pointLights |= light.kind == LightKind::Point;
+    }
     return plan;
 }
 
@@ -43,7 +49,7 @@ FeatureDecision decideSelfShadowing(const FramePlan& p, const RenderSettings& s)
             !p.canopyLighting  ? "baseline lighting: foliage shadows come from the depth shadow map"
             : !p.canopyFoliage ? "the scene has no foliage: no Canopy pass, no Canopy allocation, no Context"
             : !p.directTerm    ? "no direct term is shown (terms = " + std::string(termsName(s.terms)) + "): no light pass"
-                               : "foliage lit by a directional light: the light pass builds the light map"};
+                               : "foliage lit by " + std::to_string(p.lightCount) + " light(s): one light pass and map per light"};
 }
 
 FeatureDecision decideReceiverShadows(const FramePlan& p) {
@@ -78,6 +84,15 @@ FeatureDecision decideLightMapReuse(const RenderSettings& s, const LightPassOutc
                               : "re-rasterised every frame (RenderSettings::reuseLightMap off: a moving light)"};
 }
 
+FeatureDecision decideLocalLights(const FramePlan& p, LightKind kind) {
+    const bool some = kind == LightKind::Spot ? p.spotLights : p.pointLights;
+    const std::string name = lightKindName(kind);
+    const std::string map = kind == LightKind::Spot ? "one perspective light map" : "six cube-face light maps";
+    return {name + "_lights", some,
+            some ? "a " + name + " light: its pass renders " + map + "; the " + name + " lookup is compiled into the main pipelines"
+                 : "no " + name + " light: no " + name + " light pass, and the main pipelines carry no " + name + " code"};
+}
+
 FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
     return {"occluder_depth_map", p.canopyLighting && p.depthPass,
             !p.canopyLighting ? "baseline: the depth shadow map is the baseline's shadow"
@@ -95,7 +110,9 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
              "constant ambient colour: canopy render takes no --env, so no environment cubemap is made (canopy bake --env only)"},
             decideBakedAmbient(*this),
             decideLightMapReuse(s, outcome),
-            decideOccluderDepthMap(*this)};
+            decideOccluderDepthMap(*this),
+            decideLocalLights(*this, LightKind::Spot),
+            decideLocalLights(*this, LightKind::Point)};
 }
 
 namespace {

@@ -62,6 +62,8 @@ struct FramePlan {
     bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
     bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
     uint32_t vertexStride = kUnbakedVertexStride;
+    uint32_t lightCount = 1;        // lights shaded (RenderSettings::lights or its shorthand)
+    bool spotLights = false, pointLights = false;  // some light is a spot / point light (their code is compiled in)
 
     // Every feature in the report's order with its reason; `outcome` supplies what only the created
     // light stage knows (its variant, its raster count).

@@ -5,6 +5,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -28,63 +29,46 @@ float meanLeafTransparency(const scene::Scene& scene) {
 
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const RenderSettings& settings, FeatureReport* report)
-    : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize) {
+    : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize), sunColor_(settings.lightColor) {
+    Bounds foliage;
+    for (const scene::Primitive& p : scene.primitives)
+        if (p.surface == scene::SurfaceClass::Foliage)
+            for (const glm::vec3& q : p.positions) foliage.add(q);
+    foliageCentre_ = foliage.empty() ? 0.5f * (packed.all.lo + packed.all.hi) : 0.5f * (foliage.lo + foliage.hi);
+    for (const SceneLight& light : createdLights(settings))
+        lights_.push_back(resolveLight(light, sunColor_, packed.all.lo, packed.all.hi, foliageCentre_));
     const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
+    createEmptyLightMap(report);
     if (plan.lightPass) {
-        createCanopy(scene, settings, report);
+        canopy_ = std::make_unique<CanopyLightPasses>(host, scene, lights_, settings, plan.translucentLeaves, report);
         const float alpha = meanLeafTransparency(scene);
         canopyParams_ = glm::vec4(1.f, model, alpha, scene.hasBakedAmbient() ? 1.f : 0.f);
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(alpha);
-    } else {
-        // Baseline, or Canopy with nothing to shadow (no foliage / no direct term).
-        createEmptyLightMap(report);
-        if (plan.canopyLighting) {
-            canopyParams_ = glm::vec4(1.f, model, kDefaultLeafTransparency, 0.f);
-            receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
-        }
+    } else if (plan.canopyLighting) {
+        // Canopy with nothing to shadow (no foliage / no direct term).
+        canopyParams_ = glm::vec4(1.f, model, kDefaultLeafTransparency, 0.f);
+        receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
     }
     createShadowMap(settings, report);
     prepareStandIns();
+    setLights(lights_);
 }
 
-void LightStage::collectMessage(MessageSeverity, const char* message, void* user) {
-    auto* text = static_cast<std::string*>(user);
-    if (!text->empty()) *text += "; ";
-    *text += message;
-}
-
-void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report) {
-    report->canopyContext = true;
-    if (createContext(objects_.host().contextDesc(&LightStage::collectMessage, &messages_), &context_) != Result::Success)
-        throw std::runtime_error("canopy::createContext refused the device: " + messages_);
-    objects_.add([context = context_] { destroyContext(context); });
-    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, false, 256);
-    LightPassDesc desc;
-    desc.geometry = geometry.geometry();
-    desc.masks = geometry.masks();
-    desc.width = desc.height = settings.lightMapSize;
-    desc.forceCountWeighting = settings.forceAllPaths;
-    desc.reuseUnchangedMap = settings.reuseLightMap;
-    MemoryReport memory;
-    if (queryLightPassMemory(context_, desc, &memory) == Result::Success)
-        for (uint32_t i = 0; i < memory.count; ++i)
-            report->resources.push_back({std::string("canopy.") + memory.entries[i].name, uint64_t(memory.entries[i].bytes)});
-    LightPass* pass = nullptr;
-    if (createLightPass(context_, desc, &pass) != Result::Success)
-        throw std::runtime_error("canopy::createLightPass failed: " + messages_);
-    objects_.add([pass] { destroyLightPass(pass); });
-    lights_.push_back(pass);
-    const LightPassFeatures chosen = lightPassFeatures(pass);
-    report->pipelines.push_back({"canopy.light_pass", {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
-                                                       {"count_weighting", chosen.countWeighting ? 1 : 0}}});
-    // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
-    if (chosen.initByDraw) report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
-}
+// The Canopy passes go first, before the objects (and the empty map) they were created beside.
+LightStage::~LightStage() { canopy_.reset(); }
 
 void LightStage::createEmptyLightMap(FeatureReport* report) {
+    // Bound to every light slot without a map: Zn = 1 > Zf = 0, count 0 ("no foliage here").
     emptyLightMap_ = objects_.image(VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1},
                                     VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
     report->resources.push_back({"renderer.empty_light_map", deviceBytes(objects_.device(), emptyLightMap_)});
+    VkImageViewCreateInfo view{.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    view.image = emptyLightMap_.image;
+    view.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
+    view.format = VK_FORMAT_R32G32B32A32_SFLOAT;
+    view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    check(vkCreateImageView(objects_.device(), &view, nullptr, &emptyLightMapArray_), "vkCreateImageView (empty light map)");
+    objects_.add([device = objects_.device(), v = emptyLightMapArray_] { vkDestroyImageView(device, v, nullptr); });
     VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     info.magFilter = info.minFilter = VK_FILTER_NEAREST;
     info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
@@ -114,20 +98,17 @@ void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* 
 // The stand-ins are never written by a frame but statically used by the main shader: give them
 // their contents and read layout once.
 void LightStage::prepareStandIns() {
-    if (!lights_.empty() && plan_.depthPass) return;
     check(objects_.host().submitAndWait([&](VkCommandBuffer cmd) {
-        if (lights_.empty()) {
-            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                               VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
-                               VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-            const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};  // Zn = 1 > Zf = 0, count 0
-            const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-            vkCmdClearColorImage(cmd, emptyLightMap_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
-            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT,
-                               VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
-                               VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-        }
+        host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                           VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                           VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+        const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};  // Zn = 1 > Zf = 0, count 0
+        const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        vkCmdClearColorImage(cmd, emptyLightMap_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
+        host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                           VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT,
+                           VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                           VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
         if (!plan_.depthPass)
             host::imageBarrier(cmd, shadowMap_.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                                VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
@@ -135,19 +116,42 @@ void LightStage::prepareStandIns() {
     }), "light stage stand-ins");
 }
 
-const LightFrame& LightStage::setLight(const glm::vec3& direction) {
-    frame_.toLight = -glm::normalize(direction);
+void LightStage::setLights(const std::vector<SceneLight>& lights) {
+    for (size_t k = 0; k < lights_.size() && k < lights.size(); ++k)
+        lights_[k] = resolveLight(lights[k], sunColor_, packed_.all.lo, packed_.all.hi, foliageCentre_);
+    const SceneLight& first = lights_.front();
+    frame_.toLight = first.kind == LightKind::Directional ? -glm::normalize(first.direction)
+                                                          : glm::normalize(first.position - foliageCentre_);
     fitShadowMap(frame_.toLight);
-    for (LightPass* pass : lights_) {
-        DirectionalLight light;
-        light.direction[0] = direction.x;
-        light.direction[1] = direction.y;
-        light.direction[2] = direction.z;
-        if (canopy::setLight(pass, light) != Result::Success) throw std::runtime_error("canopy::setLight failed: " + messages_);
-    }
+    if (canopy_) canopy_->place(lights_);
+}
+
+void LightStage::recordLightPasses(VkCommandBuffer cmd) {
+    if (canopy_) canopy_->record(cmd);
+    fillShaderLights();
+}
+
+// Every light as scene_lights.glsl reads it; Canopy's shading block from the pass just recorded.
+void LightStage::fillShaderLights() {
+    frame_.lights = {};
+    frame_.lights.count = glm::vec4(float(lights_.size()), 0.f, 0.f, 0.f);
     frame_.worldToLight = glm::mat4(1.f);
-    if (!lights_.empty()) std::memcpy(&frame_.worldToLight[0][0], lightMapInfo(lights_.front()).worldToLight, sizeof(glm::mat4));
-    return frame_;
+    for (size_t k = 0; k < lights_.size() && k < kShaderMaxLights; ++k) {
+        const SceneLight& light = lights_[k];
+        ShaderLight& out = frame_.lights.lights[k];
+        const float kind = float(uint32_t(light.kind));
+        out.toLight = light.kind == LightKind::Directional ? glm::vec4(-glm::normalize(light.direction), kind)
+                                                           : glm::vec4(light.position, kind);
+        out.color = glm::vec4(*light.color, light.range.value_or(0.f));
+        const float outer = glm::radians(light.halfAngleDegrees), inner = 0.8f * outer;
+        out.spot = glm::vec4(glm::normalize(light.direction), std::cos(outer));
+        // The inverse square stops growing within 1% of the scene's size of the light.
+        out.falloff = glm::vec4(std::cos(inner), 0.01f * glm::length(packed_.all.hi - packed_.all.lo), 0.f, 0.f);
+        if (!canopy_) continue;
+        const LightCascadesInfo info = canopy_->info(uint32_t(k));
+        std::memcpy(&out.canopy, &info.shading, sizeof out.canopy);
+        if (k == 0) std::memcpy(&frame_.worldToLight[0][0], info.cascades[0].worldToLight, sizeof(glm::mat4));
+    }
 }
 
 // Orthographic along the light: x/y fitted to the casters, depth to the whole scene (receivers included).
@@ -173,23 +177,6 @@ void LightStage::fitShadowMap(const glm::vec3& toLight) {
     const float texelWorld = std::max(hi.x - lo.x, hi.y - lo.y) / float(shadowMapSize_);
     frame_.normalOffset = 1.5f * texelWorld;
     frame_.depthBias = 2.f * texelWorld / (depthFar - depthNear);
-}
-
-ImageState LightStage::lightMapConsumer() {
-    ImageState consumer;
-    consumer.layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
-    consumer.stage = VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
-    consumer.access = VK_ACCESS_2_SHADER_SAMPLED_READ_BIT;
-    return consumer;
-}
-
-void LightStage::recordLightPasses(VkCommandBuffer cmd) {
-    // Rasterised every frame unless reuseLightMap (LightPassDesc::reuseUnchangedMap): then once.
-    for (LightPass* pass : lights_) {
-        const Result r = recordLightPass(pass, cmd, lightMapConsumer());
-        if (r != Result::Success)
-            throw std::runtime_error(std::string("canopy::recordLightPass failed (") + resultString(r) + "): " + messages_);
-    }
 }
 
 void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const {
@@ -232,17 +219,16 @@ VkDescriptorImageInfo LightStage::shadowMapBinding() const {
     return {shadowSampler_, shadowMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
 }
 
-VkDescriptorImageInfo LightStage::lightMapBinding() const {
-    if (lights_.empty()) return {nearestSampler_, emptyLightMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    const LightMapInfo info = lightMapInfo(lights_.front());
-    return {info.sampler, info.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+VkDescriptorImageInfo LightStage::lightMapBinding(uint32_t k) const {
+    if (!canopy_ || k >= canopy_->count()) return {nearestSampler_, emptyLightMapArray_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    return canopy_->binding(k);
 }
 
+const LightPass* LightStage::lightPass(uint32_t k) const { return canopy_ && k < canopy_->count() ? canopy_->pass(k) : nullptr; }
+
 LightPassOutcome LightStage::outcome(uint64_t frames) const {
+    if (canopy_) return canopy_->outcome(frames);
     LightPassOutcome o;
-    o.created = !lights_.empty();
-    o.countWeighting = o.created && lightPassFeatures(lights_.front()).countWeighting;
-    o.rasters = o.created ? lightPassRasterCount(lights_.front()) : 0;
     o.frames = frames;
     return o;
 }

@@ -1,15 +1,16 @@
-// The light stage: everything that looks at the scene from the light, created once per scene and
+// The light stage: everything that looks at the scene from the lights, created once per scene and
 // driven per frame the way an engine drives Canopy.
 //   * Canopy (when the plan has a light pass): one canopy::Context and, per light, one
-//     canopy::LightPass over the foliage, created here once. Each frame: setLight (a no-op when
-//     the direction did not change) and recordLightPass into the frame's command buffer, leaving
-//     the light map ready for the main pass's fragment shader. Without a light pass: a 1x1 empty
-//     map (Zn = 1 > Zf = 0, count 0: "no foliage here") keeps the main pass's binding valid.
+//     canopy::LightPass over the foliage (canopy_light_passes.h: directional through the single-tree
+//     API, spot and point through the instanced API), each with its own map. Each frame the lights
+//     are placed (setLights) and their passes recorded into the frame's command buffer, leaving every
+//     map ready for the main pass's fragment shader. Without a light pass: a 1x1 empty map (Zn = 1 >
+//     Zf = 0, count 0: "no foliage here") keeps the main pass's bindings valid.
 //   * The depth shadow map of the baseline (all casters) or of Canopy's occluder shadows: an
-//     orthographic map fitted per frame to the casters along the light; a 1x1 stand-in when the
-//     plan renders none.
-// One directional light today; more lights (spot, point) add slots to `lights_`, each with its
-// pass, its map and its binding, and the main pass binds them per light.
+//     orthographic map along light 0 (directional) fitted per frame to the casters; a 1x1 stand-in
+//     when the plan renders none. The other lights get no wood shadow.
+// What the main pass reads per frame is LightFrame: light 0's shadow-map fit and every light's
+// shading data (SceneLightsBlock), complete after recordLightPasses.
 #pragma once
 
 #include <canopy/canopy.h>
@@ -17,45 +18,54 @@
 
 #include <glm/glm.hpp>
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "canopy_light_passes.h"
 #include "device_objects.h"
 #include "frame_plan.h"
 #include "render_settings.h"
 #include "scene_drawing.h"
+#include "shader_interface.h"
 
 namespace canopy::render {
 
 // What the main pass reads of the light stage in one frame.
 struct LightFrame {
-    glm::vec3 toLight{0.f, 1.f, 0.f};  // unit vector towards the light
-    glm::mat4 shadowViewProj{1.f};     // world -> depth shadow map clip
+    glm::vec3 toLight{0.f, 1.f, 0.f};  // light 0: unit vector towards it (directional), or towards the foliage's centre
+    glm::mat4 shadowViewProj{1.f};     // world -> depth shadow map clip (along light 0)
     float normalOffset = 0.f;          // shadow lookups: world units along the normal
     float depthBias = 0.f;             // shadow map depth units
-    glm::mat4 worldToLight{1.f};       // Canopy light map (identity without one)
+    glm::mat4 worldToLight{1.f};       // light 0's Canopy map (identity without one)
+    SceneLightsBlock lights{};         // every light as the shader reads it
 };
 
 class LightStage {
 public:
     LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                const RenderSettings& settings, FeatureReport* report);
+    ~LightStage();
     LightStage(const LightStage&) = delete;
     LightStage& operator=(const LightStage&) = delete;
 
-    // Per frame, before recording: points the light (Canopy setLight + the depth map's fit).
-    const LightFrame& setLight(const glm::vec3& direction);
-    // Records the Canopy light pass(es); the command buffer's bindings are undefined afterwards.
+    // Per frame, before recording: places the lights (as many and of the kinds made; frameLights).
+    void setLights(const std::vector<SceneLight>& lights);
+    // Records the Canopy light passes; the command buffer's bindings are undefined afterwards. After it,
+    // frame() holds every light's shading data.
     void recordLightPasses(VkCommandBuffer cmd);
     // Records the depth shadow map when the plan has one (else nothing).
     void recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const;
+    const LightFrame& frame() const { return frame_; }
 
     VkDescriptorImageInfo shadowMapBinding() const;
-    VkDescriptorImageInfo lightMapBinding() const;
-    // The Canopy light map (null without a light pass), in the main pass's read state after a frame.
-    const LightPass* lightPass() const { return lights_.empty() ? nullptr : lights_.front(); }
-    // Where the light map is left after each frame (the consumer state given to recordLightPass).
-    static ImageState lightMapConsumer();
+    // Light k's map as a sampler2DArray (k past the lights, or without a light pass: the empty map).
+    VkDescriptorImageInfo lightMapBinding(uint32_t k) const;
+    // Light k's Canopy pass (null without a light pass or past the lights), in the main pass's read state after a frame.
+    const LightPass* lightPass(uint32_t k = 0) const;
+    uint32_t lightCount() const { return uint32_t(lights_.size()); }
+    // Where the light maps are left after each frame (the consumer state given to Canopy).
+    static ImageState lightMapConsumer() { return CanopyLightPasses::consumer(); }
     LightPassOutcome outcome(uint64_t frames) const;
     // Scene-wide constants of Canopy's shading: x Canopy lighting, y model, z the receivers'
     // representative leaf transparency, w baked ambient; and that transparency's log(a)/(1-a).
@@ -63,21 +73,22 @@ public:
     float receiverLogOverOpacity() const { return receiverLogOverOpacity_; }
 
 private:
-    void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
     void createEmptyLightMap(FeatureReport* report);
     void createShadowMap(const RenderSettings& settings, FeatureReport* report);
     void prepareStandIns();
     void fitShadowMap(const glm::vec3& toLight);
-    static void collectMessage(MessageSeverity, const char* message, void* user);
+    void fillShaderLights();
 
-    std::string messages_;  // before the Canopy objects: Canopy may report while being destroyed
     DeviceObjects objects_;
     const PackedScene& packed_;
     const FramePlan& plan_;
     uint32_t shadowMapSize_;
-    Context* context_ = nullptr;
-    std::vector<LightPass*> lights_;
+    glm::vec3 sunColor_;
+    glm::vec3 foliageCentre_{0.f};
+    std::vector<SceneLight> lights_;  // this frame's, resolved
+    std::unique_ptr<CanopyLightPasses> canopy_;
     host::HostImage emptyLightMap_{}, shadowMap_{};
+    VkImageView emptyLightMapArray_ = VK_NULL_HANDLE;
     VkSampler nearestSampler_ = VK_NULL_HANDLE, shadowSampler_ = VK_NULL_HANDLE;
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;

@@ -23,7 +23,11 @@ void MainPass::createTargets(FeatureReport* report) {
     report->resources.push_back({"renderer.color", deviceBytes(objects_.device(), targets_.color.image)});
     report->resources.push_back({"renderer.depth", deviceBytes(objects_.device(), targets_.depth.image)});
     if (!settings_.aovs) return;
-    for (const char* name : {"aov_position", "aov_normal", "aov_visibility"}) {
+    // Position, normal, then one visibility attachment per kAovLightsPerAttachment lights.
+    static const char* const kNames[] = {"aov_position", "aov_normal", "aov_visibility", "aov_visibility_1"};
+    const uint32_t count = 2 + aovVisibilityAttachments(plan_.lightCount);
+    for (uint32_t i = 0; i < count; ++i) {
+        const char* name = kNames[i];
         targets_.aovs.push_back({name, objects_.image(kColorFormat, targets_.extent,
                                                       VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
                                                       VK_IMAGE_ASPECT_COLOR_BIT)});
@@ -33,15 +37,20 @@ void MainPass::createTargets(FeatureReport* report) {
 
 void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureReport* report) {
     frame_.uniforms = objects_.buffer(sizeof(FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    frame_.lights = objects_.buffer(sizeof(SceneLightsBlock), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
+    report->resources.push_back({"renderer.light_uniforms", deviceBytes(objects_.device(), frame_.lights)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}});
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + kShaderMaxLights}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
     const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
-    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
-                                     .dstBinding = kBindingFrameUniforms, .descriptorCount = 1,
-                                     .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &uniforms};
-    vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
+    const VkDescriptorBufferInfo lights{frame_.lights.buffer, 0, sizeof(SceneLightsBlock)};
+    const VkWriteDescriptorSet writes[2] = {
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingFrameUniforms,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &uniforms},
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLights,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &lights}};
+    vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
 }
 
 void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights) {
@@ -58,14 +67,17 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.worldToLight = light.worldToLight;
     u.canopy = lights.canopyParams();
     std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
+    std::memcpy(frame_.lights.mapped, &light.lights, sizeof light.lights);
 
     // The maps are rebound every frame: a light map replaced by resizeLightMap has a new view.
-    const VkDescriptorImageInfo maps[2] = {lights.shadowMapBinding(), lights.lightMapBinding()};
-    VkWriteDescriptorSet writes[2];
-    for (uint32_t i = 0; i < 2; ++i)
-        writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
-                     .dstBinding = i == 0 ? kBindingShadowMap : kBindingLightMap, .descriptorCount = 1,
-                     .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &maps[i]};
+    const VkDescriptorImageInfo shadow = lights.shadowMapBinding();
+    VkDescriptorImageInfo maps[kShaderMaxLights];
+    for (uint32_t k = 0; k < kShaderMaxLights; ++k) maps[k] = lights.lightMapBinding(k);
+    const VkWriteDescriptorSet writes[2] = {
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingShadowMap,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &shadow},
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLightMaps,
+         .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = maps}};
     vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
 }
 

@@ -39,6 +39,7 @@ struct RenderTargets {
 
 struct FrameState {
     host::HostBuffer uniforms;   // FrameUniforms, host-visible
+    host::HostBuffer lights;     // SceneLightsBlock, host-visible
     VkDescriptorSet frameSet = VK_NULL_HANDLE;
 };
 
@@ -53,7 +54,9 @@ public:
     MainPass(host::VulkanHost& host, const SceneLayouts& layouts, const PackedScene& packed, const FramePlan& plan,
              const RenderSettings& settings, FeatureReport* report);
 
-    // Before recording: this frame's uniforms and set 1 (the light stage's current maps).
+    // This frame's uniforms and set 1 (the light stage's current maps and lights): after the light
+    // stage recorded its passes (the spot and point matrices are Canopy's fit of that record) and
+    // before record().
     void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     const RenderTargets& targets() const { return targets_; }

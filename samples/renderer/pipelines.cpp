@@ -14,7 +14,8 @@ SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
     frameSet = objects_.setLayout(
         {{kBindingFrameUniforms, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, vertexAndFragment, nullptr},
          {kBindingShadowMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
-         {kBindingLightMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
+         {kBindingLightMaps, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kShaderMaxLights, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+         {kBindingLights, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
     shadowPass = objects_.pipelineLayout({textureSet}, kPush);  // the shadow pass reads textures only
     mainPass = objects_.pipelineLayout({textureSet, frameSet}, kPush);
 }
@@ -65,7 +66,8 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                               SurfacePath surface, const char* name, FeatureReport* report) {
     const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
                                                 s.model == Model::Transmittance ? 1 : 0, plan.depthPass ? 1 : 0,
-                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0};
+                                                s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
+                                                int32_t(plan.lightCount), plan.spotLights ? 1 : 0, plan.pointLights ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};
@@ -90,7 +92,8 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
         {kAttrAmbientFront, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientFront)) : 0u},
         {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u}};
     desc.colorFormats = {kColorFormat};
-    if (s.aovs) desc.colorFormats.insert(desc.colorFormats.end(), 3, kColorFormat);  // kAovLocation* 1..3
+    // kAovLocation*: position, normal, then the visibility attachments of the lights.
+    if (s.aovs) desc.colorFormats.insert(desc.colorFormats.end(), 2 + aovVisibilityAttachments(plan.lightCount), kColorFormat);
     desc.depthFormat = kDepthFormat;
     VkPipeline pipeline = VK_NULL_HANDLE;
     check(host::createGraphicsPipeline(objects_.device(), desc, &pipeline), "vkCreateGraphicsPipelines (main)");

@@ -111,8 +111,9 @@ void Readback::readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) 
     out->height = extent.height;
     out->lightCount = lightCount;
     const size_t floats = size_t(extent.width) * extent.height * 4;
-    const std::pair<const char*, std::vector<float>*> planes[3] = {
+    std::vector<std::pair<const char*, std::vector<float>*>> planes = {
         {"aov_position", &out->position}, {"aov_normal", &out->normal}, {"aov_visibility", &out->visibility}};
+    if (lightCount > 4) planes.push_back({"aov_visibility_1", &out->visibility4});
     for (const auto& [name, plane] : planes) {
         plane->resize(floats);
         std::memcpy(plane->data(), bytes(name), floats * sizeof(float));

@@ -35,14 +35,17 @@ struct LightMapDump {
 // The per-pixel AOVs of a frame (RenderSettings::aovs), 4 floats per pixel each, row 0 = top.
 struct AovImages {
     uint32_t width = 0, height = 0;
-    uint32_t lightCount = 0;           // lights with a V (one today)
+    uint32_t lightCount = 0;           // lights with a V
     std::vector<float> position;       // xyz world position of the visible surface, w class (0 nothing,
                                        // 1 foliage, 2 occluder, 3 receiver)
     std::vector<float> normal;         // xyz world shading normal (0 on nothing), w 0
     std::vector<float> visibility;     // V of lights 0..3 (1 = unshadowed, and on nothing)
+    std::vector<float> visibility4;    // V of lights 4..7 (with more than 4 lights)
     bool empty() const { return width == 0; }
     // Light `light`'s V at pixel (x, y).
-    float v(uint32_t x, uint32_t y, uint32_t light = 0) const { return visibility[(size_t(y) * width + x) * 4 + light]; }
+    float v(uint32_t x, uint32_t y, uint32_t light = 0) const {
+        return (light < 4 ? visibility : visibility4)[(size_t(y) * width + x) * 4 + light % 4];
+    }
     float surfaceClass(uint32_t x, uint32_t y) const { return position[(size_t(y) * width + x) * 4 + 3]; }
 };
 
@@ -93,7 +96,8 @@ public:
     LightMapDump decodeLightMap(const LightMapInfo& info) const;
     // The "color" copy as linear floats (NaN/Inf become black) and its tonemapped sRGB bytes.
     void readColor(VkExtent2D extent, RenderedImage* out) const;
-    // The AOV copies ("aov_position", "aov_normal", "aov_visibility"); non-finite values become 0.
+    // The AOV copies ("aov_position", "aov_normal", "aov_visibility" and, past 4 lights,
+    // "aov_visibility_1"); non-finite values become 0.
     void readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const;
 
 private:

@@ -9,6 +9,9 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
+
+#include "scene_lights.h"
 
 namespace canopy::render {
 
@@ -29,6 +32,11 @@ struct RenderSettings {
     float fovYDegrees = 40.f;
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction the light travels
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
+    // The lights (scene_lights.h), at most kMaxSceneLights. Empty: one directional light along
+    // lightDirection with lightColor (the shorthand). Their number and kinds are fixed for the
+    // renderer's life (a Canopy pass and map each); where they are may change every frame
+    // (FrameParams::lights). Baseline lighting renders one directional light.
+    std::vector<SceneLight> lights;
     glm::vec3 ambientColor = scene::kDefaultAmbientColor;  // constant ambient (sky): also every bake's default I
     glm::vec3 background{0.55f, 0.70f, 0.90f};         // linear sky colour
     // The product's defaults: Canopy lighting with the transmittance model (the baseline stays

@@ -4,6 +4,7 @@
 # Included by samples/CMakeLists.txt.
 add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/camera.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/canopy_light_passes.cpp
   ${CMAKE_CURRENT_LIST_DIR}/device_objects.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_plan.cpp
   ${CMAKE_CURRENT_LIST_DIR}/light_stage.cpp
@@ -11,6 +12,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/pipelines.cpp
   ${CMAKE_CURRENT_LIST_DIR}/readback.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_geometry.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/scene_lights.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_renderer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_resources.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../common/scene_bake.cpp)

@@ -11,6 +11,14 @@ namespace canopy::render {
 
 namespace {
 
+bool checkLight(const glm::vec3& direction, std::string* error) {
+    if (!isFinite(direction) || glm::length(direction) < 1e-6f) {
+        *error = "the light direction must be a finite, non-zero vector";
+        return false;
+    }
+    return true;
+}
+
 bool checkSettings(const RenderSettings& s, std::string* error) {
     if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) {
         *error = "image size " + std::to_string(s.width) + "x" + std::to_string(s.height) + " is out of range (1..16384)";
@@ -20,12 +28,16 @@ bool checkSettings(const RenderSettings& s, std::string* error) {
         *error = "shadow map size " + std::to_string(s.shadowMapSize) + " is out of range (16..8192)";
         return false;
     }
-    return true;
-}
-
-bool checkLight(const glm::vec3& direction, std::string* error) {
-    if (!isFinite(direction) || glm::length(direction) < 1e-6f) {
-        *error = "the light direction must be a finite, non-zero vector";
+    if (s.lights.size() > kMaxSceneLights) {
+        *error = std::to_string(s.lights.size()) + " lights: a frame shades at most " + std::to_string(kMaxSceneLights);
+        return false;
+    }
+    for (size_t k = 0; k < s.lights.size(); ++k)
+        if (!checkSceneLight(s.lights[k], "light " + std::to_string(k), error)) return false;
+    const std::vector<SceneLight> lights = createdLights(s);
+    if (s.lighting == Lighting::Baseline && (lights.size() != 1 || lights.front().kind != LightKind::Directional)) {
+        *error = "baseline lighting (one depth shadow map) renders one directional light; spot, point and several lights "
+                 "need --lighting canopy";
         return false;
     }
     return true;
@@ -46,7 +58,7 @@ const char* modelName(Model m) { return m == Model::Paper ? "paper" : "transmitt
 
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
                                                      const RenderSettings& settings, std::string* error) {
-    if (!checkSettings(settings, error)) return nullptr;
+    if (!checkSettings(settings, error) || (settings.lights.empty() && !checkLight(settings.lightDirection, error))) return nullptr;
     std::unique_ptr<SceneRenderer> renderer(new SceneRenderer(host, settings));
     if (!packScene(scene, settings.lighting == Lighting::Canopy, &renderer->packed_, error)) return nullptr;
     try {
@@ -70,25 +82,30 @@ void SceneRenderer::build(const scene::Scene& scene) {
     readback_ = std::make_unique<Readback>(host_);
 }
 
-SceneRenderer::SceneRenderer(host::VulkanHost& host, const RenderSettings& settings) : host_(host), settings_(settings) {}
+SceneRenderer::SceneRenderer(host::VulkanHost& host, const RenderSettings& settings)
+    : host_(host), settings_(settings), createdLights_(createdLights(settings)) {}
 
 SceneRenderer::~SceneRenderer() { vkDeviceWaitIdle(host_.device()); }
 
 bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) const {
     *frame = {};
-    frame->lightDirection = settings_.lightDirection;
-    frame->lightColor = settings_.lightColor;
+    const std::vector<SceneLight> lights = createdLights(settings_);
+    frame->lightDirection = lights.front().kind == LightKind::Directional ? lights.front().direction : settings_.lightDirection;
+    frame->lightColor = lights.front().color.value_or(settings_.lightColor);
     frame->captureLightMap = settings_.captureLightMap;
     const glm::vec3* position = settings_.cameraPosition ? &*settings_.cameraPosition : nullptr;
     const glm::vec3* target = settings_.cameraTarget ? &*settings_.cameraTarget : nullptr;
     return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
 }
 
-void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
+void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera) {
     const SceneDrawing scene{packed_, *resources_, *layouts_, *pipelines_};
     readback_->beginFrame(cmd, frame.timed);
     readback_->recordTimestamp(cmd, FrameMark::Start);
     lights_->recordLightPasses(cmd);  // first: Canopy leaves the command buffer's bindings undefined
+    // The uniforms after the light passes (the spot and point matrices are the fit of this record),
+    // before the main pass binds them; host writes before the submission need no barrier.
+    mainPass_->prepareFrame(camera, {lights_->frame(), frame.lightColor}, *lights_);
     readback_->recordTimestamp(cmd, FrameMark::LightPassDone);
     lights_->recordDepthPass(cmd, scene);
     readback_->recordTimestamp(cmd, FrameMark::DepthPassDone);
@@ -116,19 +133,20 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
 bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, FrameTiming* timing, std::string* error) {
     std::string localError;
     if (!error) error = &localError;
-    if (!checkLight(frame.lightDirection, error)) return false;
+    std::vector<SceneLight> lights;
+    if (!frameLights(createdLights_, frame, &lights, error)) return false;
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
-        const LightFrame& light = lights_->setLight(frame.lightDirection);
-        mainPass_->prepareFrame(camera, {light, frame.lightColor}, *lights_);
-        check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
+        lights_->setLights(lights);
+        check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame, camera); }), "frame submission");
         ++frames_;
         if (timing && frame.timed) *timing = readback_->readTiming();
         if (image && frame.readBack) {
             readback_->readColor(mainPass_->targets().extent, image);
             image->aov = {};
-            if (!mainPass_->targets().aovs.empty()) readback_->readAovs(mainPass_->targets().extent, 1, &image->aov);
+            if (!mainPass_->targets().aovs.empty())
+                readback_->readAovs(mainPass_->targets().extent, lights_->lightCount(), &image->aov);
             image->lightMap = {};
             if (frame.captureLightMap && lights_->lightPass())
                 image->lightMap = readback_->decodeLightMap(lightMapInfo(lights_->lightPass()));
@@ -156,7 +174,7 @@ bool renderScene(host::VulkanHost& host, const scene::Scene& scene, const Render
     RenderStats localStats;
     if (!stats) stats = &localStats;
     *stats = {};
-    if (!checkSettings(settings, error) || !checkLight(settings.lightDirection, error)) return false;
+    if (!checkSettings(settings, error)) return false;
     std::unique_ptr<SceneRenderer> renderer = SceneRenderer::create(host, scene, settings, error);
     if (!renderer) return false;
     FrameParams frame;

@@ -51,8 +51,12 @@ namespace canopy::render {
 // What may change every frame.
 struct FrameParams {
     Camera camera;
-    glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction the light travels
+    glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction light 0 travels (when it is directional)
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
+    // Every light this frame, as many and of the kinds the renderer was made with (scene_lights.h,
+    // frameLights). Empty: the renderer's lights, light 0 (when directional) along lightDirection
+    // with lightColor.
+    std::vector<SceneLight> lights;
     bool readBack = true;          // copy the colour target into the RenderedImage
     bool captureLightMap = false;  // also the decoded light map (Canopy mode with a light pass)
     bool timed = false;            // GPU timestamps around the stages, into FrameTiming
@@ -88,10 +92,11 @@ public:
 private:
     SceneRenderer(host::VulkanHost& host, const RenderSettings& settings);
     void build(const scene::Scene& scene);
-    void recordFrame(VkCommandBuffer cmd, const FrameParams& frame);
+    void recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera);
 
     host::VulkanHost& host_;
     RenderSettings settings_;
+    std::vector<SceneLight> createdLights_;  // createdLights(settings_): their number and kinds are fixed
     PackedScene packed_;
     FramePlan plan_;
     FeatureReport created_;  // resources and pipelines, as the parts made them

@@ -1,0 +1,59 @@
+// The sample renderer's lights (samples/renderer/shader_interface.h: SceneLightsBlock, ShaderLight),
+// set 1: binding 2 one Canopy light map per light (a sampler2DArray each: a sun's one layer, a spot's
+// one perspective layer, a point light's six faces; slots past the lights hold an empty map),
+// binding 3 the lights. What a light brings to a point: the direction towards it, its radiance there
+// (a spot's cone, the inverse square of spot and point lights, cut smoothly to 0 at their range) and
+// Canopy's sample of its map (glsl/canopy_lights.glsl).
+#ifndef SCENE_LIGHTS_GLSL
+#define SCENE_LIGHTS_GLSL
+
+#include "canopy_lights.glsl"
+
+const int kSceneMaxLights = 8;  // kShaderMaxLights
+const int kKindDirectional = 0, kKindSpot = 1, kKindPoint = 2;
+
+struct SceneLight {
+    CascadeShading canopy;  // Canopy's shading block of this light's map
+    vec4 toLight;           // xyz: directional: unit vector towards the light; spot, point: position. w: kind
+    vec4 color;             // rgb: radiance (directional) or intensity at distance 1 (spot, point); w: range
+    vec4 spot;              // xyz: the spot's axis (the way it shines); w: cos(outer half angle)
+    vec4 falloff;           // x: cos(inner half angle), y: the distance below which the inverse square stops growing
+};
+
+layout(set = 1, binding = 2) uniform sampler2DArray lightMaps[kSceneMaxLights];
+layout(set = 1, binding = 3, std140) uniform SceneLights {
+    vec4 count;
+    SceneLight lights[kSceneMaxLights];
+} sceneLights;
+
+int sceneLightKind(int k) { return int(sceneLights.lights[k].toLight.w + 0.5); }
+
+// Unit vector from `p` towards light k, and the light's radiance arriving at p (no shadowing).
+vec3 sceneLightToward(int k, vec3 p, bool spotCode, bool pointCode, out vec3 radiance) {
+    const SceneLight light = sceneLights.lights[k];
+    const int kind = sceneLightKind(k);
+    if (!(spotCode && kind == kKindSpot) && !(pointCode && kind == kKindPoint)) {
+        radiance = light.color.rgb;
+        return light.toLight.xyz;
+    }
+    const vec3 offset = light.toLight.xyz - p;
+    const float d = max(length(offset), 1.0e-20);
+    const float range = light.color.w;
+    const float x = d / range;
+    const float window = clamp(1.0 - x * x * x * x, 0.0, 1.0);
+    const float nearest = max(light.falloff.y, 1.0e-6);
+    radiance = light.color.rgb * (window * window / max(d * d, nearest * nearest));
+    const vec3 l = offset / d;
+    if (spotCode && kind == kKindSpot) radiance *= smoothstep(light.spot.w, light.falloff.x, dot(light.spot.xyz, -l));
+    return l;
+}
+
+// Canopy's sample of light k's map at p (map = lightMaps[k]).
+CanopyLightSample sceneLightSample(int k, sampler2DArray map, vec3 p, bool spotCode, bool pointCode) {
+    const int kind = sceneLightKind(k);
+    if (spotCode && kind == kKindSpot) return canopyFetchSpot(map, sceneLights.lights[k].canopy, p);
+    if (pointCode && kind == kKindPoint) return canopyFetchPoint(map, sceneLights.lights[k].canopy, p);
+    return canopyFetchCascade(map, sceneLights.lights[k].canopy.worldToLight[0], 0, p);
+}
+
+#endif

@@ -1,0 +1,96 @@
+#include "light_options.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+namespace canopy::runner {
+
+namespace {
+
+std::vector<std::string> split(const std::string& text, char separator) {
+    std::vector<std::string> parts;
+    std::string part;
+    std::stringstream in(text);
+    while (std::getline(in, part, separator)) parts.push_back(part);
+    if (!text.empty() && text.back() == separator) parts.emplace_back();
+    return parts;
+}
+
+bool parseNumber(const std::string& text, float* out) {
+    char* end = nullptr;
+    *out = std::strtof(text.c_str(), &end);
+    return !text.empty() && end != text.c_str() && *end == '\0' && std::isfinite(*out);
+}
+
+bool parseTriple(const std::string& text, glm::vec3* out) {
+    const std::vector<std::string> parts = split(text, ',');
+    if (parts.size() != 3) return false;
+    for (int k = 0; k < 3; ++k)
+        if (!parseNumber(parts[size_t(k)], &(*out)[k])) return false;
+    return true;
+}
+
+const char* kForms = "directional:DIR[:RGB], spot:POS:DIR:HALF_ANGLE_DEGREES[:RGB] or point:POS[:RGB] (DIR, POS, RGB as x,y,z)";
+
+}  // namespace
+
+bool parseLightOption(const std::string& text, render::SceneLight* out, std::string* error) {
+    const std::vector<std::string> parts = split(text, ':');
+    const std::string what = "--light " + text;
+    auto bad = [&](const std::string& why) {
+        *error = what + ": " + why;
+        return false;
+    };
+    if (parts.empty()) return bad(std::string("expected ") + kForms);
+    render::SceneLight light;
+    size_t next = 1;
+    auto triple = [&](const char* name, glm::vec3* v) {
+        if (next >= parts.size()) return bad(std::string("missing ") + name + " (" + kForms + ")");
+        if (!parseTriple(parts[next], v)) return bad(std::string(name) + " '" + parts[next] + "' is not three finite numbers x,y,z");
+        ++next;
+        return true;
+    };
+    if (parts[0] == "directional") {
+        light.kind = render::LightKind::Directional;
+        if (!triple("DIR", &light.direction)) return false;
+    } else if (parts[0] == "spot") {
+        light.kind = render::LightKind::Spot;
+        if (!triple("POS", &light.position) || !triple("DIR", &light.direction)) return false;
+        if (next >= parts.size()) return bad("missing HALF_ANGLE_DEGREES (spot:POS:DIR:HALF_ANGLE_DEGREES[:RGB])");
+        if (!parseNumber(parts[next], &light.halfAngleDegrees))
+            return bad("HALF_ANGLE_DEGREES '" + parts[next] + "' is not a finite number");
+        ++next;
+    } else if (parts[0] == "point") {
+        light.kind = render::LightKind::Point;
+        if (!triple("POS", &light.position)) return false;
+    } else {
+        return bad("unknown light type '" + parts[0] + "': expected " + kForms);
+    }
+    if (next < parts.size()) {
+        glm::vec3 rgb;
+        if (!triple("RGB", &rgb)) return false;
+        light.color = rgb;
+    }
+    if (next < parts.size()) return bad("unexpected '" + parts[next] + "' after the last field (" + kForms + ")");
+    if (!render::checkSceneLight(light, what, error)) return false;
+    *out = light;
+    return true;
+}
+
+bool parseLightOptions(const std::vector<std::string>& texts, std::vector<render::SceneLight>* out, std::string* error) {
+    out->clear();
+    if (texts.size() > render::kMaxSceneLights) {
+        *error = "--light: " + std::to_string(texts.size()) + " lights given; a frame shades at most " +
+                 std::to_string(render::kMaxSceneLights);
+        return false;
+    }
+    for (const std::string& text : texts) {
+        render::SceneLight light;
+        if (!parseLightOption(text, &light, error)) return false;
+        out->push_back(light);
+    }
+    return true;
+}
+
+}  // namespace canopy::runner

@@ -1,0 +1,101 @@
+#include "scene_lights.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "scene_renderer.h"
+
+namespace canopy::render {
+
+const char* lightKindName(LightKind kind) {
+    switch (kind) {
+        case LightKind::Spot: return "spot";
+        case LightKind::Point: return "point";
+        default: return "directional";
+    }
+}
+
+namespace {
+
+bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+}  // namespace
+
+bool checkSceneLight(const SceneLight& light, const std::string& what, std::string* error) {
+    auto bad = [&](const std::string& why) {
+        *error = what + ": " + why;
+        return false;
+    };
+    if (light.kind != LightKind::Point && (!finite(light.direction) || glm::length(light.direction) < 1e-6f))
+        return bad("the direction must be a finite, non-zero vector");
+    if (light.kind != LightKind::Directional && !finite(light.position)) return bad("the position must be finite");
+    if (light.kind == LightKind::Spot && !(light.halfAngleDegrees > 0.f && light.halfAngleDegrees <= kMaxSpotHalfAngleDegrees))
+        return bad("the spot's half angle " + std::to_string(light.halfAngleDegrees) + " degrees is outside (0, " +
+                   std::to_string(int(kMaxSpotHalfAngleDegrees)) +
+                   "]: one perspective map covers at most that (for a wider cone use a point light)");
+    if (light.color && !(finite(*light.color) && light.color->x >= 0.f && light.color->y >= 0.f && light.color->z >= 0.f))
+        return bad("the colour must be finite and non-negative");
+    if (light.range && !(std::isfinite(*light.range) && *light.range > 0.f)) return bad("the range must be finite and > 0");
+    return true;
+}
+
+std::vector<SceneLight> createdLights(const RenderSettings& settings) {
+    if (!settings.lights.empty()) return settings.lights;
+    SceneLight sun;
+    sun.direction = settings.lightDirection;
+    sun.color = settings.lightColor;
+    return {sun};
+}
+
+bool frameLights(const std::vector<SceneLight>& created, const FrameParams& frame, std::vector<SceneLight>* out,
+                 std::string* error) {
+    if (frame.lights.empty()) {
+        *out = created;
+        if (!out->empty() && out->front().kind == LightKind::Directional) {
+            out->front().direction = frame.lightDirection;
+            out->front().color = frame.lightColor;
+        }
+    } else {
+        *out = frame.lights;
+    }
+    if (out->size() != created.size()) {
+        *error = "the frame has " + std::to_string(out->size()) + " light(s); the renderer was made for " +
+                 std::to_string(created.size()) + " (each light has its own light pass and map)";
+        return false;
+    }
+    for (size_t k = 0; k < out->size(); ++k) {
+        if ((*out)[k].kind != created[k].kind) {
+            *error = "light " + std::to_string(k) + " is " + lightKindName((*out)[k].kind) + " in the frame but was made " +
+                     lightKindName(created[k].kind);
+            return false;
+        }
+        if (!checkSceneLight((*out)[k], "light " + std::to_string(k), error)) return false;
+    }
+    return true;
+}
+
+SceneLight resolveLight(const SceneLight& light, const glm::vec3& sunColor, const glm::vec3& sceneLo, const glm::vec3& sceneHi,
+                        const glm::vec3& foliageCentre) {
+    SceneLight out = light;
+    out.direction = light.kind == LightKind::Point ? glm::vec3(0.f, -1.f, 0.f) : glm::normalize(light.direction);
+    if (light.kind == LightKind::Directional) {
+        if (!out.color) out.color = sunColor;
+        return out;
+    }
+    if (!out.range) {
+        float farthest = 0.f;
+        for (int corner = 0; corner < 8; ++corner) {
+            const glm::vec3 c((corner & 1) ? sceneHi.x : sceneLo.x, (corner & 2) ? sceneHi.y : sceneLo.y,
+                              (corner & 4) ? sceneHi.z : sceneLo.z);
+            farthest = std::max(farthest, glm::length(c - light.position));
+        }
+        out.range = std::max(1.01f * farthest, 1e-3f);
+    }
+    if (!out.color) {
+        const float d = std::max(glm::length(foliageCentre - light.position), 1e-3f);
+        out.color = sunColor * d * d;
+    }
+    return out;
+}
+
+}  // namespace canopy::render

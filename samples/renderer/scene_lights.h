@@ -1,0 +1,63 @@
+// The lights of a frame of the sample renderer: directional (the sun), spot and point lights, each
+// with its own Canopy light pass and map (light_stage), summed by the main pass's shading. The
+// runner's `--light` option (samples/canopy/light_options.cpp) builds these.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace canopy::render {
+
+enum class LightKind : uint32_t { Directional = 0, Spot = 1, Point = 2 };
+const char* lightKindName(LightKind kind);
+
+// The most lights one frame shades (the main pass's light block and map bindings).
+inline constexpr uint32_t kMaxSceneLights = 8;
+
+struct SceneLight {
+    LightKind kind = LightKind::Directional;
+    glm::vec3 direction{-0.45f, -1.0f, -0.35f};  // directional, spot: the way the light travels
+    glm::vec3 position{0.f};                     // spot, point: world position
+    float halfAngleDegrees = 30.f;               // spot: the cone's half angle (its map covers it)
+    // Directional: the radiance (unset: RenderSettings::lightColor). Spot and point: the intensity,
+    // irradiance at 1 world unit (unset: the sun's colour scaled so the irradiance at the foliage's
+    // centre is that colour).
+    std::optional<glm::vec3> color;
+    // Spot and point: how far the light reaches (its map's depth range ends there). Unset: just beyond
+    // the farthest corner of the scene's bounds.
+    std::optional<float> range;
+};
+
+// Checks one light: finite vectors, a non-zero direction, a spot half angle in (0, kMaxSpotHalfAngle],
+// a colour of finite non-negative values, a positive range. Names the light (`what`) in the message.
+bool checkSceneLight(const SceneLight& light, const std::string& what, std::string* error);
+inline constexpr float kMaxSpotHalfAngleDegrees = 80.f;
+
+}  // namespace canopy::render
+
+namespace canopy::render {
+
+struct RenderSettings;
+struct FrameParams;
+
+// The lights a renderer made with `settings` shades: RenderSettings::lights, or the shorthand (one
+// directional light along lightDirection with lightColor).
+std::vector<SceneLight> createdLights(const RenderSettings& settings);
+
+// The lights of one frame: FrameParams::lights, or the created ones with light 0 (when directional)
+// along frame.lightDirection with frame.lightColor. False when their number or kinds differ from
+// `created` (a light's kind and count are fixed: each has its own pass and map).
+bool frameLights(const std::vector<SceneLight>& created, const FrameParams& frame, std::vector<SceneLight>* out,
+                 std::string* error);
+
+// What the renderer fills in for the scene: the range (unset: just beyond the farthest corner of the
+// scene's bounds from the light) and the colour (directional unset: `sunColor`; spot and point unset:
+// sunColor x d^2 with d the distance to `foliageCentre`, so the irradiance there is the sun's).
+SceneLight resolveLight(const SceneLight& light, const glm::vec3& sunColor, const glm::vec3& sceneLo, const glm::vec3& sceneHi,
+                        const glm::vec3& foliageCentre);
+
+}  // namespace canopy::render
