@@ -255,7 +255,7 @@ TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
     const std::string text = readText(json);
     for (const char* key : {"\"lights\": [{\"type\": \"directional\", \"direction\": [0, -1, 0], \"color\": [1, 0.959999979, 0.899999976], \"channel\": \"V0\"}]",
                             "\"leaf_transparency\": {\"leaf\": 0.3",
-                            "\"model\": \"transmittance\"", "\"image\": [64, 48]"})
+                            "\"model\": \"stepped\"", "\"image\": [64, 48]"})
         EXPECT_NE(text.find(key), std::string::npos) << key << " in " << text;
 }
 

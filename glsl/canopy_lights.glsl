@@ -29,17 +29,16 @@ float canopyLocalDepth(CascadeShading light, vec3 worldPos) {
 
 // A sample from layer `layer` at texel position texelPos (in texels), `inFront` false when the point
 // cannot be in the layer (behind a spot light).
-CanopyLightSample canopyLocalSample(sampler2DArray map, int layer, vec2 texelPos, bool inFront, float zFragment) {
+// The RGBA encodings, decoded by the block (CascadeShading::decode: count scale, encoding), as
+// canopyFetchCascadeEncoded does for the sun's layers.
+CanopyLightSample canopyLocalSample(sampler2DArray map, CascadeShading light, int layer, vec2 texelPos, bool inFront,
+                                    float zFragment) {
     const ivec2 size = textureSize(map, 0).xy;
     const ivec2 texel = ivec2(floor(texelPos));
-    CanopyLightSample s;
-    s.inside = inFront && all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
+    const bool inside = inFront && all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
     const vec4 m = texelFetch(map, ivec3(clamp(texel, ivec2(0), size - 1), layer), 0);
-    s.zNear = s.inside ? m.r : 1.0;
-    s.zFar = s.inside ? 1.0 - m.g : 0.0;
-    s.count = s.inside ? m.a : 0.0;
-    s.zFragment = zFragment;
-    return s;
+    const CanopyLightSample s = canopyLightSampleOf(m.rg, m.a * light.decode.x, inside, zFragment);
+    return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(light));
 }
 
 // Spot light: the perspective layer 0 (worldToLight[0], w = the distance along the axis).
@@ -48,7 +47,7 @@ CanopyLightSample canopyFetchSpot(sampler2DArray map, CascadeShading light, vec3
     const bool inFront = clip.w > 0.0;
     const vec2 ndc = inFront ? clip.xy / clip.w : vec2(2.0);
     const vec2 texelPos = (ndc * 0.5 + 0.5) * vec2(textureSize(map, 0).xy);
-    return canopyLocalSample(map, 0, texelPos, inFront, canopyLocalDepth(light, worldPos));
+    return canopyLocalSample(map, light, 0, texelPos, inFront, canopyLocalDepth(light, worldPos));
 }
 
 // The cube face (layer 0..5: +X, -X, +Y, -Y, +Z, -Z) of a direction and its (s, t) in [0, 1]^2, as
@@ -83,7 +82,78 @@ CanopyLightSample canopyFetchPoint(sampler2DArray map, CascadeShading light, vec
     vec2 st;
     const int face = canopyCubeFace(worldPos - light.local.xyz, st);
     const vec2 texelPos = min(st * vec2(textureSize(map, 0).xy), vec2(textureSize(map, 0).xy) - 0.5);
-    return canopyLocalSample(map, face, texelPos, true, canopyLocalDepth(light, worldPos));
+    return canopyLocalSample(map, light, face, texelPos, true, canopyLocalDepth(light, worldPos));
+}
+
+// ---- the stepped model's leaf depth on the texel's own ray (canopyLeafDepthAtTexelCentre for local lights) ----
+// A point of a leaf lies up to ~0.7 texel off the centre of the texel it reads; the map holds what the
+// leaf's plane has on the ray through that centre. For a local light the ray starts at the light:
+// its depth is the distance at which the ray meets the plane (through worldPos, normal worldNormal),
+// normalised as the map's. x = depth, y = the tolerance of comparing it with the map's depths (the
+// rasteriser's 1/256-texel vertex snap on the depth's change per texel, plus float rounding). A plane
+// the ray meets at a grazing angle, or behind the light, keeps the point's own depth, with a
+// tolerance of the change to the centre.
+float canopyRayPlaneDistance(vec3 origin, vec3 direction, vec3 pointOnPlane, vec3 normal, float fallback) {
+    const float denominator = dot(direction, normal);
+    const float t = dot(pointOnPlane - origin, normal) / (abs(denominator) > 1.0e-6 ? denominator : 1.0e-6);
+    return abs(denominator) > 1.0e-6 && t > 0.0 ? t * length(direction) : fallback;
+}
+
+vec2 canopyLocalLeafDepthOfRays(CascadeShading light, vec3 centre, vec3 nextX, vec3 nextY, vec3 worldPos, vec3 worldNormal) {
+    const vec3 origin = light.local.xyz;
+    const float own = length(worldPos - origin);
+    const float dc = canopyRayPlaneDistance(origin, centre, worldPos, worldNormal, own);
+    const float dx = canopyRayPlaneDistance(origin, nextX, worldPos, worldNormal, own);
+    const float dy = canopyRayPlaneDistance(origin, nextY, worldPos, worldNormal, own);
+    const float scale = light.localRange.x;
+    // At most half the depth range per texel (an edge-on leaf), as the directional form bounds it.
+    const float slope = min(abs(dx - dc) * scale, 0.5) + min(abs(dy - dc) * scale, 0.5);
+    const float depth = clamp((dc - own) * scale, -0.5, 0.5) + (own - light.local.w) * scale;
+    return vec2(depth, 2.0e-6 + 1.0e-6 * own * scale + slope * (1.0 / 128.0));
+}
+
+// The ray direction of a spot layer's clip-space (x, y) (after the divide): the light sits at the
+// layer's centre of projection, so clip x, y, w are linear in (p - light) and the ray is the line
+// where x - cx w = 0 and y - cy w = 0.
+vec3 canopySpotRay(mat4 worldToLight, vec2 ndc) {
+    const vec3 rowX = vec3(worldToLight[0][0], worldToLight[1][0], worldToLight[2][0]);
+    const vec3 rowY = vec3(worldToLight[0][1], worldToLight[1][1], worldToLight[2][1]);
+    const vec3 rowW = vec3(worldToLight[0][3], worldToLight[1][3], worldToLight[2][3]);
+    const vec3 d = cross(rowX - ndc.x * rowW, rowY - ndc.y * rowW);
+    return dot(d, rowW) >= 0.0 ? d : -d;
+}
+
+vec2 canopySpotLeafDepth(sampler2DArray map, CascadeShading light, vec3 worldPos, vec3 worldNormal) {
+    const vec4 clip = light.worldToLight[0] * vec4(worldPos, 1.0);
+    const vec2 size = vec2(textureSize(map, 0).xy);
+    const vec2 texelPos = (clip.xy / max(clip.w, 1.0e-30) * 0.5 + 0.5) * size;
+    const vec2 centre = (floor(texelPos) + 0.5) / size * 2.0 - 1.0;
+    const vec2 step = 2.0 / size;
+    const mat4 m = light.worldToLight[0];
+    return canopyLocalLeafDepthOfRays(light, canopySpotRay(m, centre), canopySpotRay(m, centre + vec2(step.x, 0.0)),
+                                      canopySpotRay(m, centre + vec2(0.0, step.y)), worldPos, worldNormal);
+}
+
+// The direction of cube face `face`'s (sc, tc) in [-1, 1]^2 (the inverse of canopyCubeFace).
+vec3 canopyCubeDirection(int face, vec2 sctc) {
+    const float sc = sctc.x, tc = sctc.y;
+    if (face == 0) return vec3(1.0, -tc, -sc);
+    if (face == 1) return vec3(-1.0, -tc, sc);
+    if (face == 2) return vec3(sc, 1.0, tc);
+    if (face == 3) return vec3(sc, -1.0, -tc);
+    if (face == 4) return vec3(sc, -tc, 1.0);
+    return vec3(-sc, -tc, -1.0);
+}
+
+vec2 canopyPointLeafDepth(sampler2DArray map, CascadeShading light, vec3 worldPos, vec3 worldNormal) {
+    vec2 st;
+    const int face = canopyCubeFace(worldPos - light.local.xyz, st);
+    const vec2 size = vec2(textureSize(map, 0).xy);
+    const vec2 texelPos = min(st * size, size - 0.5);
+    const vec2 centre = (floor(texelPos) + 0.5) / size * 2.0 - 1.0;
+    const vec2 step = 2.0 / size;
+    return canopyLocalLeafDepthOfRays(light, canopyCubeDirection(face, centre), canopyCubeDirection(face, centre + vec2(step.x, 0.0)),
+                                      canopyCubeDirection(face, centre + vec2(0.0, step.y)), worldPos, worldNormal);
 }
 
 // Any type, by block.selection.w. Directional: the cascade holding the point (no blend; use

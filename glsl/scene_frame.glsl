@@ -12,11 +12,17 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: shadow texel (uv),
                           // w: 1 = the depth shadow map was rendered this frame (Canopy: occluders)
     mat4 worldToLight;    // Canopy: light 0's LightMapInfo::worldToLight (each light's own: scene_lights.glsl)
-    vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance),
+    vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance, 2 stepped),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
+    vec4 windDirection;   // canopy_layouts.h WindFrame: xyz the way the wind blows (world), w strength
+    vec4 windPhases;      // WindFrame::phases
 } frame;
 
 layout(set = 1, binding = 1) uniform sampler2DShadow shadowMap;  // baseline: all casters; Canopy: occluders only
-// Binding 2: the lights' Canopy maps, binding 3: the lights (scene_lights.glsl).
+// Binding 2: the lights' Canopy maps, binding 4: the lights (scene_lights.glsl).
+// The wind weights per packed vertex (RenderSettings::wind; one zero record without).
+layout(set = 1, binding = 3, std430) readonly buffer WindVertices {
+    vec4 windVertices[];  // 2 per vertex: canopy_layouts.h WindVertex pivot, weights
+};
 
 #endif

@@ -1,7 +1,7 @@
 // The sample renderer's lights (samples/renderer/shader_interface.h: SceneLightsBlock, ShaderLight),
 // set 1: binding 2 one Canopy light map per light (a sampler2DArray each: a sun's one layer, a spot's
 // one perspective layer, a point light's six faces; slots past the lights hold an empty map),
-// binding 3 the lights. What a light brings to a point: the direction towards it, its radiance there
+// binding 4 the lights. What a light brings to a point: the direction towards it, its radiance there
 // (a spot's cone, the inverse square of spot and point lights, cut smoothly to 0 at their range) and
 // Canopy's sample of its map (glsl/canopy_lights.glsl).
 #ifndef SCENE_LIGHTS_GLSL
@@ -21,7 +21,7 @@ struct SceneLight {
 };
 
 layout(set = 1, binding = 2) uniform sampler2DArray lightMaps[kSceneMaxLights];
-layout(set = 1, binding = 3, std140) uniform SceneLights {
+layout(set = 1, binding = 4, std140) uniform SceneLights {
     vec4 count;
     SceneLight lights[kSceneMaxLights];
 } sceneLights;
@@ -53,7 +53,16 @@ CanopyLightSample sceneLightSample(int k, sampler2DArray map, vec3 p, bool spotC
     const int kind = sceneLightKind(k);
     if (spotCode && kind == kKindSpot) return canopyFetchSpot(map, sceneLights.lights[k].canopy, p);
     if (pointCode && kind == kKindPoint) return canopyFetchPoint(map, sceneLights.lights[k].canopy, p);
-    return canopyFetchCascade(map, sceneLights.lights[k].canopy.worldToLight[0], 0, p);
+    return canopyFetchCascadeEncoded(map, sceneLights.lights[k].canopy, 0, p);
+}
+
+// The stepped model's leaf depth on light k's texel ray (canopy_lights.glsl, canopy_cascades.glsl).
+vec2 sceneLightLeafDepth(int k, sampler2DArray map, vec3 p, vec3 faceNormal, bool spotCode, bool pointCode) {
+    const int kind = sceneLightKind(k);
+    const CascadeShading block = sceneLights.lights[k].canopy;
+    if (spotCode && kind == kKindSpot) return canopySpotLeafDepth(map, block, p, faceNormal);
+    if (pointCode && kind == kKindPoint) return canopyPointLeafDepth(map, block, p, faceNormal);
+    return canopyCascadeLeafDepth(block, vec2(textureSize(map, 0).xy), 0, p, faceNormal);
 }
 
 #endif

@@ -3,7 +3,7 @@
 // The scene renderer's shading.
 //  Baseline: Lambert (two-sided for leaves) x depth shadow map + constant ambient.
 //  Canopy:   leaves  L_o = A + albedo * sum over the lights of light_k * f_r,k, with f_r = Eq. 6 of
-//            L_i = Eq. 4 (or the transmittance variant) from light k's own map, and A = albedo *
+//            L_i = Eq. 4 (or the transmittance or stepped variant) from light k's own map, and A = albedo *
 //            baked ambient (Eq. 3, front/back) when the scene has it, else albedo * constant ambient (Eq. 2);
 //            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3), summed the same way;
 //            the trunk's own shadow (light 0, when it is directional) comes from the depth shadow map
@@ -23,7 +23,7 @@
 // otherwise all be executed under lane masks. The same values are in FrameUniforms for reference.
 layout(constant_id = 0) const int kLighting = 0;      // 0 baseline, 1 Canopy
 layout(constant_id = 1) const int kTerms = 3;         // 0 none, 1 ambient, 2 direct, 3 complete
-layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transmittance
+layout(constant_id = 2) const int kModel = 1;         // 0 paper Eq. 4, 1 transmittance, 2 stepped
 layout(constant_id = 3) const int kDepthMap = 1;      // 1 = the depth shadow map was rendered
 layout(constant_id = 4) const int kPcf = 1;           // 1 = 3x3 PCF, 0 = one tap
 layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked ambient (Eq. 3)
@@ -34,9 +34,10 @@ layout(constant_id = 6) const int kSurface = 0;
 // 1 = also write the per-pixel AOVs (samples/renderer/shader_interface.h, kAovLocation*): world
 // position + class, world shading normal, and V of each light, the transmittance applied to its direct light.
 layout(constant_id = 7) const int kAovs = 0;
-layout(constant_id = 8) const int kLightCount = 1;    // lights shaded, 1..8
-layout(constant_id = 9) const int kSpotLights = 0;    // 1 = some light is a spot light
-layout(constant_id = 10) const int kPointLights = 0;  // 1 = some light is a point light
+// constant_id 8 is scene_main.vert's kWind.
+layout(constant_id = 9) const int kLightCount = 1;    // lights shaded, 1..8
+layout(constant_id = 10) const int kSpotLights = 0;   // 1 = some light is a spot light
+layout(constant_id = 11) const int kPointLights = 0;  // 1 = some light is a point light
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -75,6 +76,7 @@ struct Surface {
     vec3 position;
     vec3 geometricNormal;
     vec3 n;      // the shading normal (a two-sided leaf's turned to the camera)
+    vec3 faceNormal;  // the triangle's plane (position derivatives), either side
     bool isLeaf;
 };
 
@@ -100,17 +102,27 @@ vec3 directFromLight(int k, sampler2DArray map, Surface sf, out float visibility
     if (sf.isLeaf) {
         // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
         // [0, 1] (a darkening factor, as the paper describes it).
-        float li = kModel == 0 ? clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0)
-                   : canopyIsEmpty(s) ? 1.0
-                                      : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+        float li = 1.0;
+        if (kModel == 0) {
+            li = clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0);
+        } else if (kModel == 2) {
+            // The leaf's own plane (the face normal from the position derivatives, not the shading
+            // normal) met at the ray of the texel the map was rasterised at; the leaves in front are
+            // represented by the scene's mean transparency (the receivers' constants).
+            const vec2 leafDepth = sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode);
+            li = canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - draw.leaf.x, 1.0 - frame.canopy.z, frame.ambientColor.w);
+        } else if (!canopyIsEmpty(s)) {
+            li = canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+        }
         li *= occluderShadow;
         visibility = li;
         // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
         // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
         return radiance * canopyEq6K(li, sf.n, l, draw.leaf.w);
     }
-    float v = canopyIsEmpty(s) ? 1.0
-              : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
+    float v = kModel == 2        ? canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w)
+              : canopyIsEmpty(s) ? 1.0
+                                 : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
     v *= occluderShadow;
     visibility = v;
     return radiance * nDotL * v;
@@ -137,6 +149,8 @@ void main() {
     sf.n = sf.geometricNormal;
     // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees.
     if (draw.params.w > 0.5 && !frontSideSeen) sf.n = -sf.n;
+    sf.faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
+    if (!(dot(sf.faceNormal, sf.faceNormal) > 0.0)) sf.faceNormal = sf.geometricNormal;
     sf.isLeaf = kLighting != 0 && (kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5);
 
     const int terms = kTerms;

@@ -126,6 +126,10 @@ struct ImageState {
 // ---------------------------------------------------------------------------------------------
 inline constexpr uint32_t kNoMask = 0xFFFFFFFFu;
 
+// Where a pass's geometry lives: CPU arrays copied at create time, or the host's own VkBuffers read in
+// place at every record (HostGeometryDesc below).
+enum class GeometrySource : uint32_t { CpuArrays = 0, HostBuffers = 1 };
+
 struct GeometryDesc {
     const float* positions = nullptr;        // 3 floats per vertex, world space
     const float* texcoords = nullptr;        // 2 floats per vertex; may be null when no masks
@@ -136,6 +140,49 @@ struct GeometryDesc {
     uint32_t indexCount = 0;
     uint32_t leafCount = 0;                  // leaf ids run 1..leafCount
     const float* leafTransparency = nullptr; // per leaf (index id-1), alpha in [0,1]; null = all opaque
+    // Optional, light pass only: 8 floats per vertex, canopy_layouts.h's WindVertex (pivot xyz, flutter
+    // weight; trunk reach, branch reach, branch phase, leaf phase), from canopy::scene::computeWindWeights.
+    // With it the light pass poses the vertices with glsl/canopy_wind.glsl when a frame has wind.
+    const float* wind = nullptr;
+};
+
+// ---- Geometry in the host's own VkBuffers (GeometrySource::HostBuffers: foliage meshes, the bake) ----
+// Host buffers and the barrier the host records. Canopy reads them as vertex attributes and indices
+// (buffers created with VK_BUFFER_USAGE_VERTEX_BUFFER_BIT / INDEX_BUFFER_BIT). After writing them and
+// BEFORE recordLightPassFrame or recordBake (same command buffer, or a submission ordered before it) the host records
+//     srcStage/srcAccess: its writes (e.g. COMPUTE_SHADER + SHADER_STORAGE_WRITE, or COPY + TRANSFER_WRITE)
+//     dstStage: VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT
+//     dstAccess: VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT
+// (a VkMemoryBarrier2 or VkBufferMemoryBarrier2). Before writing them again (the next frame's
+// deformation), an execution dependency from VERTEX_ATTRIBUTE_INPUT | INDEX_INPUT to its write stage
+// (write-after-read: no access mask needed). The same holds for FoliageDraw::transformBuffer.
+struct HostVertexAttribute {
+    VkBuffer buffer = VK_NULL_HANDLE;   // VK_NULL_HANDLE: attribute absent (its default is used)
+    VkDeviceSize offset = 0;            // of vertex 0
+    uint32_t stride = 0;                // bytes between vertices (> 0, <= maxVertexInputBindingStride)
+    VkFormat format = VK_FORMAT_UNDEFINED;
+};
+// Accepted formats (any other is refused by name):
+//   position   R32G32B32_SFLOAT, R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT              (required)
+//   texcoord   R32G32_SFLOAT, R16G16_SFLOAT, R16G16_UNORM                               (absent: (0, 0))
+//   maskLayer  R32_UINT, R16_UINT, R8_UINT; value kNoMask (32-bit) = no mask            (absent: no mask)
+//   opacity    R32_SFLOAT, R16_SFLOAT, R8_UNORM: 1 - leaf transparency, the count weight (absent: 1, opaque)
+//   leafId     R32_UINT, R16_UINT: the 1-based leaf id, 0 = occluder         (bake: required; the light pass does not read it)
+//   windPivot, windWeights  R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT: canopy_layouts.h's WindVertex halves
+//              (light pass, optional, both or neither: the pass poses the vertices with glsl/canopy_wind.glsl
+//              when a frame has wind; a host that deforms its buffers itself leaves them absent)
+struct HostGeometryDesc {
+    HostVertexAttribute position, texcoord, maskLayer, opacity;
+    HostVertexAttribute leafId;
+    HostVertexAttribute windPivot, windWeights;
+    uint32_t leafCount = 0;                  // bake: leaf ids run 1..leafCount
+    VkBuffer indexBuffer = VK_NULL_HANDLE;   // triangle list (light pass: foliage only, every triangle is drawn)
+    VkDeviceSize indexOffset = 0;
+    VkIndexType indexType = VK_INDEX_TYPE_UINT32;   // UINT16 or UINT32
+    uint32_t indexCount = 0;
+    // Object-space box enclosing EVERY pose the host will draw, the wind's included (culling, the
+    // light-map fit and the bake's framing use it; Canopy cannot read the buffers on the CPU).
+    float boundsMin[3] = {0.f, 0.f, 0.f}, boundsMax[3] = {0.f, 0.f, 0.f};
 };
 
 // Alpha masks of the leaf textures, resampled by the caller to one size, one layer per texture.
@@ -149,7 +196,15 @@ struct AlphaMaskDesc {
 // Bake (paper sect. 3.1): unique-ID cube raster + compute count of visible pixels per leaf side
 // ---------------------------------------------------------------------------------------------
 struct BakeDesc {
+    // CpuArrays: `geometry` is copied at create time. HostBuffers: `buffers` (position, leafId and an
+    // index buffer required, texcoord and maskLayer optional, buffers.leafCount the number of leaves;
+    // opacity and the wind streams are not read) are read in place by every recordBake, never copied:
+    // a host that poses its trees every frame re-bakes the pose it drew without re-creating the bake.
+    // The host records the barrier stated above HostVertexAttribute before recordBake. The six views
+    // frame buffers.boundsMin/Max, which must enclose every pose baked (the framing stays fixed).
+    GeometrySource source = GeometrySource::CpuArrays;
     GeometryDesc geometry;           // leaves (leafIds > 0) and occluders (leafIds == 0)
+    HostGeometryDesc buffers;        // HostBuffers
     AlphaMaskDesc masks;
     uint32_t resolution = 256;       // N per cube face, 16..4096
     uint32_t supersample = 1;        // s: faces are rasterised at N*s (counts are at N*s pixels)
@@ -195,12 +250,37 @@ void destroyBake(Bake* bake) noexcept;
 // Runtime light-space pass (paper sect. 3.2-3.3)
 // ---------------------------------------------------------------------------------------------
 // How recordLightPass sets every texel to the empty value before the leaves are drawn.
-//   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU), LoadOpClear elsewhere.
+//   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU) for the 8- and 16-byte texels,
+//                LoadOpClear elsewhere (and for Rg16UnormStencil's 4-byte texels, which lavapipe fills fast).
 //   LoadOpClear: the attachment's load-op clear (GPUs clear without touching every texel).
 //   Draw:        one triangle over the whole map, no blending, then the leaves. On lavapipe a clear of
 //                a 16-byte texel costs one memcpy call per texel; the draw writes vectors and is
 //                ~1.5x faster (docs/lighting.md, "Initialising the map").
 enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
+
+// What setLight fits the light projection to (x, y window and depth range).
+//   Bounds:  the corners of the foliage's axis-aligned bounding box. They project up to ~1.7x wider
+//            than the foliage per axis (docs/lighting.md), so texels and the depth range are coarser
+//            than needed.
+//   Foliage (LightPassDesc's default): a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
+//            the bounds, the least and greatest x; 32 KiB in each CpuArrays FoliageMesh, built at its
+//            creation in object space, 4096 column boxes projected per fit): the map spans the
+//            foliage itself, at most one grid cell wider.
+enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
+
+// How the light map stores Zn, Zf and the count (canopy_layouts.h; docs/lighting.md, "Encodings").
+// Every encoding is the same one raster pass with blend ops; canopy_lighting.glsl decodes each.
+//   Rgba32f:      RGBA32F, R = Zn, G = 1 - Zf (blend MIN), A = W = sum of leaf opacity (ADD). 16 bytes.
+//   Rgba16f:      the same in RGBA16F: depths to 2^-12 (half a half-float step near 1), the count a
+//                 half-float sum (whole weights exact to 2048). 8 bytes.
+//   Rgba16Unorm:  R16G16B16A16_UNORM over the fitted depth range: depths to 1/131070; A = W / 255, so the
+//                 count clamps at 255 (weighted) leaves and each weight is rounded to 1/257. 8 bytes.
+//   Rg32fStencil: RG32F (Zn, 1 - Zf) plus a stencil image (S8_UINT where the device samples it) that
+//                 every leaf fragment increments (INCREMENT_AND_CLAMP, no depth test): the unweighted
+//                 count N, clamped at 255; W = N * LightMapInfo::countScale (the foliage's mean opacity,
+//                 exact when all leaves share one transparency). 9 bytes; the shader reads two images.
+//   Rg16UnormStencil: the same with R16G16_UNORM depths (to 1/65535 of the fitted range). 5 bytes.
+enum class LightMapEncoding : uint32_t { Rgba32f = 0, Rgba16f = 1, Rgba16Unorm = 2, Rg32fStencil = 3, Rg16UnormStencil = 4 };
 
 struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
@@ -215,6 +295,20 @@ struct LightPassDesc {
     // keeps getting a raster per record; docs/features.md.
     bool reuseUnchangedMap = false;
     LightMapInit init = LightMapInit::Auto;
+    LightMapFit fit = LightMapFit::Foliage;
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
+};
+
+// ---- Wind (glsl/canopy_wind.glsl; the CPU twin and the per-frame block: canopy/wind.h; docs/wind.md) ----
+// The wind of one frame. The vertices of meshes with wind data (GeometryDesc::wind, or the host's
+// windPivot/windWeights streams) are posed in the light pass's vertex stage by the same include the host's
+// shaders use. The strength is clamped to [0, kWindMaxStrength] (canopy_layouts.h): any strength gives a
+// bounded pose; 0 is the rest pose, bit for bit.
+struct WindDesc {
+    double time = 0.0;                     // seconds; any finite value (phases are reduced in double on the CPU)
+    float direction[3] = {1.f, 0.f, 0.f};  // the way the wind blows, world space (its vertical part is ignored)
+    float strength = 0.f;                  // >= 0; 1 = a strong breeze
+    float gust = 0.f;                      // [0, 1]: the strength varies between strength and strength * (1 + gust)
 };
 
 struct DirectionalLight {
@@ -230,14 +324,24 @@ struct LightMapInfo {
     VkExtent2D extent;
     float worldToLight[16];    // column-major; world -> light clip space: x,y in [-1,1] span the map, z in [0,1]
     float lightDirection[3];
+    LightMapEncoding encoding;
+    VkFormat format;           // the format of `image` (R32G32B32A32_SFLOAT for Rgba32f, ...)
+    // W = the stored count x countScale: 1 (Rgba32f, Rgba16f), 255 (Rgba16Unorm), the foliage's mean
+    // opacity (Rg32fStencil, Rg16UnormStencil). canopy_lighting.glsl's fetch functions take it.
+    float countScale;
+    // Rg32fStencil, Rg16UnormStencil: the stencil image holding N and its stencil-aspect view (bind as a usampler2D with
+    // `sampler`, same layout as `view`); VK_NULL_HANDLE for the other encodings.
+    VkImage countImage;
+    VkImageView countView;
+    VkFormat countFormat;      // the stencil format chosen (S8_UINT where sampled), or UNDEFINED
 };
 
 struct LightPass;
 Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept;
 Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept;
-// Fits an orthographic projection to the foliage bounds along the light and snaps it to texels:
-// the light basis depends only on the direction, the texel size only on the bounds' extent (rounded
-// up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
+// Fits an orthographic projection to the foliage along the light (LightPassDesc::fit) and snaps it
+// to texels: the light basis depends only on the direction, the texel size only on the fit points'
+// extent (rounded up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
 // the camera never moves the grid and translating the foliage moves it by whole texels only.
 // Must be called before the first recordLightPass (else InvalidArgument). The direction must be
 // finite and non-zero (it is normalised).
@@ -247,13 +351,19 @@ Result setLight(LightPass* pass, const DirectionalLight& light) noexcept;
 // are destroyed. The new map starts UNDEFINED; LightMapInfo's handles change.
 Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept;
 // Records the geometry upload (first call only) and the one raster pass writing
-// R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the RGBA32F map,
-// then leaves the map in `consumer` (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
+// R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the map (or, for
+// Rg32fStencil, RG and the stencil count), then leaves the map -- and the count image -- in `consumer`
+// (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
 // The next call starts from that consumer state (the map's usage includes TRANSFER_SRC for readback).
 Result recordLightPass(LightPass* pass, VkCommandBuffer commandBuffer, const ImageState& consumer) noexcept;
 LightMapInfo lightMapInfo(const LightPass* pass) noexcept;
 // GPU time of the last completed light pass in ns (timestamps written around the raster pass).
 Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept;
+
+// The single-tree layer's wind (LightPassFrame::wind of the instanced API): the wind of the next
+// records, copied; null = none (the rest pose, no wind code). The geometry needs GeometryDesc::wind.
+// Marks the map stale (light-map reuse). InvalidArgument naming the field for a bad description.
+Result setWind(LightPass* pass, const WindDesc* wind) noexcept;
 
 // ---- Light-map reuse (static light, static foliage; docs/features.md) ----
 // With LightPassDesc::reuseUnchangedMap, recordLightPass rasterises only when the map is stale: never recorded, or since the last record
@@ -270,6 +380,7 @@ struct LightPassFeatures {
     bool countWeighting;  // the opacity attribute is fetched (some leaf translucent, or forced)
     bool alphaMasks;      // the alpha-mask fetch is compiled in (some vertex has a mask layer)
     bool initByDraw;      // the map is initialised by a full-map draw (LightMapInit resolved)
+    bool wind;            // the last record posed the foliage (kSpecWind: wind data and a wind set)
 };
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept;
 void destroyLightPass(LightPass* pass) noexcept;
@@ -285,40 +396,8 @@ void destroyLightPass(LightPass* pass) noexcept;
 // Two sources. CpuArrays: a GeometryDesc in object space, copied into Canopy's packed vertex buffer
 // (canopy_layouts.h, PackedVertex; triangles whose vertices are not leaves are dropped) and uploaded
 // by the first record that draws the mesh. HostBuffers: the host's own VkBuffers (e.g. deformed by
-// its wind or skinning pass every frame), read in place by Canopy's vertex stage, never copied.
-//
-// Host buffers and the barrier the host records. Canopy reads them as vertex attributes and indices
-// (buffers created with VK_BUFFER_USAGE_VERTEX_BUFFER_BIT / INDEX_BUFFER_BIT). After writing them and
-// BEFORE recordLightPassFrame (same command buffer, or a submission ordered before it) the host records
-//     srcStage/srcAccess: its writes (e.g. COMPUTE_SHADER + SHADER_STORAGE_WRITE, or COPY + TRANSFER_WRITE)
-//     dstStage: VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT
-//     dstAccess: VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT
-// (a VkMemoryBarrier2 or VkBufferMemoryBarrier2). Before writing them again (the next frame's
-// deformation), an execution dependency from VERTEX_ATTRIBUTE_INPUT | INDEX_INPUT to its write stage
-// (write-after-read: no access mask needed). The same holds for FoliageDraw::transformBuffer.
-struct HostVertexAttribute {
-    VkBuffer buffer = VK_NULL_HANDLE;   // VK_NULL_HANDLE: attribute absent (its default is used)
-    VkDeviceSize offset = 0;            // of vertex 0
-    uint32_t stride = 0;                // bytes between vertices (> 0, <= maxVertexInputBindingStride)
-    VkFormat format = VK_FORMAT_UNDEFINED;
-};
-// Accepted formats (any other is refused by name):
-//   position   R32G32B32_SFLOAT, R32G32B32A32_SFLOAT, R16G16B16A16_SFLOAT              (required)
-//   texcoord   R32G32_SFLOAT, R16G16_SFLOAT, R16G16_UNORM                               (absent: (0, 0))
-//   maskLayer  R32_UINT, R16_UINT, R8_UINT; value kNoMask (32-bit) = no mask            (absent: no mask)
-//   opacity    R32_SFLOAT, R16_SFLOAT, R8_UNORM: 1 - leaf transparency, the count weight (absent: 1, opaque)
-struct HostGeometryDesc {
-    HostVertexAttribute position, texcoord, maskLayer, opacity;
-    VkBuffer indexBuffer = VK_NULL_HANDLE;   // triangle list, foliage only (every triangle is drawn)
-    VkDeviceSize indexOffset = 0;
-    VkIndexType indexType = VK_INDEX_TYPE_UINT32;   // UINT16 or UINT32
-    uint32_t indexCount = 0;
-    // Object-space box enclosing EVERY pose the host will draw (culling and the light-map fit use it;
-    // Canopy cannot read the buffers on the CPU).
-    float boundsMin[3] = {0.f, 0.f, 0.f}, boundsMax[3] = {0.f, 0.f, 0.f};
-};
-
-enum class GeometrySource : uint32_t { CpuArrays = 0, HostBuffers = 1 };
+// its wind or skinning pass every frame), read in place by Canopy's vertex stage, never copied; the
+// barrier the host records is stated above HostVertexAttribute.
 
 struct FoliageMeshDesc {
     GeometrySource source = GeometrySource::CpuArrays;
@@ -434,6 +513,18 @@ struct InstancedLightPassDesc {
     LightType lightType = LightType::Directional;
     LightMapInit init = LightMapInit::Auto;
     float cascadeBlendBand = 0.1f;         // fraction of a cascade's half window over which shading blends into the next, [0, 0.5]
+    // As LightPassDesc::fit, for frames without a camera (one map over everything drawn): Foliage fits
+    // each instance whose transform Canopy sees (CPU arrays) by its mesh's outline (CpuArrays meshes;
+    // ~4096 column boxes per instance and record on the CPU), the others by their boxes. Frames with
+    // a camera fit each cascade to its frustum sphere whatever this says. Bounds by default here: the
+    // outline's cost grows with the instances of a record (the single-tree pass has one).
+    LightMapFit fit = LightMapFit::Bounds;
+    // As LightPassDesc::encoding. Every layer has the same encoding; the stencil encodings have a
+    // stencil count image with one layer per cascade. Their countScale is the mean opacity of the
+    // leaves the frame draws (per mesh, weighted by its drawn indices x instances; exact when all
+    // share one transparency), so a host-buffer mesh with an opacity stream (which Canopy cannot
+    // read) is refused by them.
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 
 // Everything that changes per frame: the light, the camera, the instances, where the map goes next.
@@ -444,6 +535,10 @@ struct LightPassFrame {
     const CascadeCamera* camera = nullptr;
     const FoliageDraw* draws = nullptr;
     uint32_t drawCount = 0;
+    // Null: no wind (every mesh at rest, no wind code in the pipelines). Meshes without wind data are
+    // drawn at rest either way. CPU-array meshes' bounds grow by the largest displacement the wind
+    // reaches (wind::peakStrength), so the fit does not change with the gusts.
+    const WindDesc* wind = nullptr;
     ImageState consumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                         VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
 };
@@ -454,6 +549,7 @@ struct LightPassFrame {
 struct CascadeShadingBlock {
     float worldToLight[kMaxCascades][16];  // world -> light clip of each layer (unused layers: zero; spot: [0]; point: none)
     float selection[4];                    // x = cascade count, y = blend band, z = window margin (clip units), w = LightType
+    float decode[4];                       // x = countScale, y = the LightMapEncoding value, z = w = 0
     float local[4];                        // Spot, Point: xyz = the light's position, w = its nearDistance (resolved)
     float localRange[4];                   // Spot, Point: x = 1 / (range - near), y = range, z = cos(outer cone), w = cos(inner cone)
 };
@@ -468,12 +564,20 @@ struct LightCascade {
     uint32_t drawsRecorded;     // instanced draw calls recorded into this layer
 };
 struct LightCascadesInfo {
-    VkImage image;              // RGBA32F 2D array, one layer per cascade
+    VkImage image;              // 2D array in `format` (RGBA32F by default), one layer per cascade
     VkImageView arrayView;      // bind as sampler2DArray (glsl/canopy_cascades.glsl)
     VkSampler sampler;          // nearest, clamp to edge
     VkImageLayout layout;       // the consumer layout of the last record
     VkExtent2D extent;
     uint32_t cascadeCount;
+    LightMapEncoding encoding;
+    VkFormat format;
+    float countScale;           // as LightMapInfo::countScale (also shading.decode[0]); per record for the stencil encodings
+    // Stencil encodings: the count image (one layer per cascade, same layout as `image`) and a 2D-array
+    // view of its stencil aspect (bind as a usampler2DArray with `sampler`); VK_NULL_HANDLE otherwise.
+    VkImage countImage;
+    VkImageView countArrayView;
+    VkFormat countFormat;
     LightCascade cascades[kMaxCascades];
     CascadeShadingBlock shading;
     float lightDirection[3];

@@ -2,14 +2,20 @@
 # Subcommands: render (cmd_render.cpp), bake (cmd_bake.cpp), and report (cmd_report.cpp) when the
 # tests are built, because it runs the test suite's measurement tools.
 find_package(CLI11 CONFIG REQUIRED)
+# libwebpmux (Debian libwebp-dev): WebPAnimEncoder for `canopy animate`'s animated preview.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(WEBPMUX REQUIRED IMPORTED_TARGET libwebpmux)
 
 add_executable(canopy_runner
   ${CMAKE_CURRENT_LIST_DIR}/main.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_render.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_bake.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/light_options.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/wind_options.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/light_options.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/cmd_animate.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/webp_animation.cpp)
 set_target_properties(canopy_runner PROPERTIES OUTPUT_NAME canopy RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/samples)
-target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::gltf canopy::exr canopy::files CLI11::CLI11)
+target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::gltf canopy::exr canopy::files CLI11::CLI11 PkgConfig::WEBPMUX)
 target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})
 
 # `canopy report` (cmd_report.cpp, report_*.cpp) runs the test suite's measurement tools, so it is built
@@ -17,6 +23,7 @@ target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})
 # the build tree); nothing about them is compiled in. ctest/report.cmake defines canopy_report_tools.
 if(CANOPY_BUILD_TESTS)
   target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp ${CMAKE_CURRENT_LIST_DIR}/report_runs.cpp
-                                       ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp)
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_wind.cpp)
   target_compile_definitions(canopy_runner PRIVATE CANOPY_HAS_REPORT_COMMAND)
 endif()

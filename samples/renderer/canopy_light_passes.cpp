@@ -1,5 +1,7 @@
 #include "canopy_light_passes.h"
 
+#include <canopy/scene_wind.h>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -36,13 +38,14 @@ void CanopyLightPasses::collectMessage(MessageSeverity, const char* message, voi
 }
 
 CanopyLightPasses::CanopyLightPasses(host::VulkanHost& host, const scene::Scene& scene, const std::vector<SceneLight>& lights,
-                                     const RenderSettings& settings, bool translucentLeaves, FeatureReport* report)
-    : objects_(host), countWeighting_(translucentLeaves || settings.forceAllPaths) {
+                                     const RenderSettings& settings, bool translucentLeaves, bool wind, FeatureReport* report)
+    : countWeighting_(translucentLeaves || settings.forceAllPaths), wind_(wind), objects_(host) {
     report->canopyContext = true;
     if (createContext(host.contextDesc(&CanopyLightPasses::collectMessage, &messages_), &context_) != Result::Success)
         throw std::runtime_error("canopy::createContext refused the device: " + messages_);
     objects_.add([context = context_] { destroyContext(context); });
-    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, false, 256);
+    scene::CanopyGeometry geometry = scene::buildCanopyGeometry(scene, false, 256);
+    if (wind_) scene::attachWind(geometry, scene, scene::computeWindWeights(scene));  // GeometryDesc::wind
     for (const SceneLight& light : lights) {
         if (light.kind == LightKind::Directional)
             createDirectional(geometry, settings, report);
@@ -84,7 +87,8 @@ void CanopyLightPasses::createDirectional(const scene::CanopyGeometry& geometry,
     passes_.push_back(slot);
     const LightPassFeatures chosen = lightPassFeatures(slot.pass);
     report->pipelines.push_back({name, {{"use_alpha_mask", chosen.alphaMasks ? 1 : 0},
-                                        {"count_weighting", chosen.countWeighting ? 1 : 0}}});
+                                        {"count_weighting", chosen.countWeighting ? 1 : 0},
+                                        {"wind", wind_ ? 1 : 0}}});
     // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
     if (chosen.initByDraw && !report->hasPipeline("canopy.light_map_init"))
         report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
@@ -120,6 +124,7 @@ void CanopyLightPasses::createLocal(const scene::CanopyGeometry& geometry, Light
         throw std::runtime_error("canopy::prepareLightPassMesh failed: " + messages_);
     report->pipelines.push_back({name, {{"use_alpha_mask", geometry.masks().alpha ? 1 : 0},
                                         {"count_weighting", countWeighting_ ? 1 : 0},
+                                        {"wind", wind_ ? 1 : 0},
                                         {"light_type", int(desc.lightType)}}});
 }
 
@@ -161,12 +166,20 @@ void CanopyLightPasses::record(VkCommandBuffer cmd) {
             frame.draws = &draw;
             frame.drawCount = 1;
             frame.consumer = consumer();
+            frame.wind = wind_ ? &windDesc_ : nullptr;
             r = recordLightPassFrame(slot.pass, cmd, frame);
         }
         if (r != Result::Success)
             throw std::runtime_error(std::string("canopy light pass (") + lightKindName(slot.kind) + ") failed (" +
                                      resultString(r) + "): " + messages_);
     }
+}
+
+void CanopyLightPasses::setWind(const WindDesc& wind) {
+    windDesc_ = wind;
+    for (const Slot& slot : passes_)
+        if (slot.kind == LightKind::Directional && canopy::setWind(slot.pass, &wind) != Result::Success)
+            throw std::runtime_error("canopy::setWind failed: " + messages_);
 }
 
 VkDescriptorImageInfo CanopyLightPasses::binding(uint32_t k) const {

@@ -27,13 +27,15 @@ public:
     // memory and pipelines to `report`. `translucentLeaves`: some leaf has transparency > 0 (the count
     // is then opacity-weighted, as Canopy decides from the geometry).
     CanopyLightPasses(host::VulkanHost& host, const scene::Scene& scene, const std::vector<SceneLight>& lights,
-                      const RenderSettings& settings, bool translucentLeaves, FeatureReport* report);
+                      const RenderSettings& settings, bool translucentLeaves, bool wind, FeatureReport* report);
     ~CanopyLightPasses();
     CanopyLightPasses(const CanopyLightPasses&) = delete;
     CanopyLightPasses& operator=(const CanopyLightPasses&) = delete;
 
     // Per frame, before record: where each light is (resolved, as many and of the kinds made).
     void place(const std::vector<SceneLight>& lights);
+    // Per frame with wind, before record: the frame's wind for every pass.
+    void setWind(const WindDesc& wind);
     // Records every light's pass into `cmd`; the command buffer's bindings are undefined afterwards.
     void record(VkCommandBuffer cmd);
 
@@ -57,6 +59,8 @@ private:
     void createDirectional(const scene::CanopyGeometry& geometry, const RenderSettings& settings, FeatureReport* report);
     void createLocal(const scene::CanopyGeometry& geometry, LightKind kind, const RenderSettings& settings, FeatureReport* report);
     bool countWeighting_ = false;
+    bool wind_ = false;
+    WindDesc windDesc_{};
     void addMemory(const MemoryReport& memory, const std::string& prefix, FeatureReport* report) const;
 
     std::string messages_;  // before the Canopy objects: Canopy may report while being destroyed

@@ -39,6 +39,7 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
         plan.spotLights |= light.kind == LightKind::Spot;
         plan.pointLights |= light.kind == LightKind::Point;
     }
+    plan.wind = s.wind && scene.hasFoliage();
     return plan;
 }
 
@@ -93,6 +94,14 @@ FeatureDecision decideLocalLights(const FramePlan& p, LightKind kind) {
                  : "no " + name + " light: no " + name + " light pass, and the main pipelines carry no " + name + " code"};
 }
 
+FeatureDecision decideWind(const FramePlan& p, const RenderSettings& s) {
+    return {"wind", p.wind,
+            p.wind   ? std::string("the tree is posed by glsl/canopy_wind.glsl in the main pass and in Canopy's light pass") +
+                         (p.depthPass ? "; the depth shadow map is drawn at rest" : "")
+            : s.wind ? "no foliage: nothing to pose"
+                     : "no wind (canopy render without --wind): no wind weights, no wind code in any pipeline"};
+}
+
 FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
     return {"occluder_depth_map", p.canopyLighting && p.depthPass,
             !p.canopyLighting ? "baseline: the depth shadow map is the baseline's shadow"
@@ -111,6 +120,7 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideBakedAmbient(*this),
             decideLightMapReuse(s, outcome),
             decideOccluderDepthMap(*this),
+            decideWind(*this, s),
             decideLocalLights(*this, LightKind::Spot),
             decideLocalLights(*this, LightKind::Point)};
 }

@@ -64,6 +64,7 @@ struct FramePlan {
     uint32_t vertexStride = kUnbakedVertexStride;
     uint32_t lightCount = 1;        // lights shaded (RenderSettings::lights or its shorthand)
     bool spotLights = false, pointLights = false;  // some light is a spot / point light (their code is compiled in)
+    bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
 
     // Every feature in the report's order with its reason; `outcome` supplies what only the created
     // light stage knows (its variant, its raster count).

@@ -1,6 +1,7 @@
 #include "light_stage.h"
 
 #include <canopy/lighting.h>
+#include <canopy/scene_wind.h>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -37,10 +38,10 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
     foliageCentre_ = foliage.empty() ? 0.5f * (packed.all.lo + packed.all.hi) : 0.5f * (foliage.lo + foliage.hi);
     for (const SceneLight& light : createdLights(settings))
         lights_.push_back(resolveLight(light, sunColor_, packed.all.lo, packed.all.hi, foliageCentre_));
-    const float model = settings.model == Model::Transmittance ? 1.f : 0.f;
+    const float model = float(int(settings.model));  // FrameUniforms::canopy.y (scene_frame.glsl)
     createEmptyLightMap(report);
     if (plan.lightPass) {
-        canopy_ = std::make_unique<CanopyLightPasses>(host, scene, lights_, settings, plan.translucentLeaves, report);
+        canopy_ = std::make_unique<CanopyLightPasses>(host, scene, lights_, settings, plan.translucentLeaves, plan.wind, report);
         const float alpha = meanLeafTransparency(scene);
         canopyParams_ = glm::vec4(1.f, model, alpha, scene.hasBakedAmbient() ? 1.f : 0.f);
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(alpha);
@@ -56,6 +57,10 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
 
 // The Canopy passes go first, before the objects (and the empty map) they were created beside.
 LightStage::~LightStage() { canopy_.reset(); }
+
+void LightStage::setWind(const WindDesc& wind) {
+    if (plan_.wind && canopy_) canopy_->setWind(wind);
+}
 
 void LightStage::createEmptyLightMap(FeatureReport* report) {
     // Bound to every light slot without a map: Zn = 1 > Zf = 0, count 0 ("no foliage here").

@@ -49,6 +49,8 @@ public:
     LightStage(const LightStage&) = delete;
     LightStage& operator=(const LightStage&) = delete;
 
+    // Per frame, before setLights: the frame's wind (canopy::setWind / LightPassFrame::wind; nothing when the plan has no wind).
+    void setWind(const WindDesc& wind);
     // Per frame, before recording: places the lights (as many and of the kinds made; frameLights).
     void setLights(const std::vector<SceneLight>& lights);
     // Records the Canopy light passes; the command buffer's bindings are undefined afterwards. After it,

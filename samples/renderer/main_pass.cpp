@@ -41,7 +41,8 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
     report->resources.push_back({"renderer.light_uniforms", deviceBytes(objects_.device(), frame_.lights)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + kShaderMaxLights}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2}});
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + kShaderMaxLights}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
+            {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
     const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
     const VkDescriptorBufferInfo lights{frame_.lights.buffer, 0, sizeof(SceneLightsBlock)};
@@ -51,6 +52,13 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
         {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLights,
          .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &lights}};
     vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
+}
+
+void MainPass::bindWindVertices(const VkDescriptorBufferInfo& windVertices) {
+    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
+                                     .dstBinding = kBindingWindVertices, .descriptorCount = 1,
+                                     .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .pBufferInfo = &windVertices};
+    vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
 }
 
 void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights) {
@@ -66,6 +74,8 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), plan_.depthPass ? 1.f : 0.f);
     u.worldToLight = light.worldToLight;
     u.canopy = lights.canopyParams();
+    u.windDirection = lighting.wind.direction;
+    u.windPhases = lighting.wind.phases;
     std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
     std::memcpy(frame_.lights.mapped, &light.lights, sizeof light.lights);
 

@@ -9,6 +9,8 @@
 // VulkanHost::submitAndWait keeps one frame in flight, an engine with N frames in flight keeps N.
 #pragma once
 
+#include <canopy/canopy_layouts.h>
+
 #include <glm/glm.hpp>
 
 #include <vector>
@@ -47,6 +49,7 @@ struct FrameState {
 struct FrameLighting {
     const LightFrame& light;          // the light stage's fit for this frame
     glm::vec3 lightColor;
+    layout::WindFrame wind{};         // the frame's wind block (zeros: at rest)
 };
 
 class MainPass {
@@ -58,6 +61,8 @@ public:
     // stage recorded its passes (the spot and point matrices are Canopy's fit of that record) and
     // before record().
     void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
+    // Set 1's wind weights (WindStream), written once after construction.
+    void bindWindVertices(const VkDescriptorBufferInfo& windVertices);
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     const RenderTargets& targets() const { return targets_; }
     // The state record() leaves the colour target in.

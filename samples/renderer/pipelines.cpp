@@ -15,6 +15,7 @@ SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
         {{kBindingFrameUniforms, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, vertexAndFragment, nullptr},
          {kBindingShadowMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
          {kBindingLightMaps, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kShaderMaxLights, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+         {kBindingWindVertices, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr},
          {kBindingLights, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
     shadowPass = objects_.pipelineLayout({textureSet}, kPush);  // the shadow pass reads textures only
     mainPass = objects_.pipelineLayout({textureSet, frameSet}, kPush);
@@ -65,9 +66,10 @@ VkPipeline ScenePipelines::createShadowPipeline(VkPipelineLayout layout, uint32_
 VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const FramePlan& plan, const RenderSettings& s,
                                               SurfacePath surface, const char* name, FeatureReport* report) {
     const int32_t variant[kMainVariantCount] = {plan.canopyLighting ? 1 : 0, int32_t(s.terms),
-                                                s.model == Model::Transmittance ? 1 : 0, plan.depthPass ? 1 : 0,
+                                                int32_t(s.model), plan.depthPass ? 1 : 0,
                                                 s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
-                                                int32_t(plan.lightCount), plan.spotLights ? 1 : 0, plan.pointLights ? 1 : 0};
+                                                plan.wind ? 1 : 0, int32_t(plan.lightCount), plan.spotLights ? 1 : 0,
+                                                plan.pointLights ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};

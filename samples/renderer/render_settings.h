@@ -19,7 +19,8 @@ enum class Lighting { Baseline, Canopy };
 // Which terms are lit (paper Fig. 3 panels): none = albedo only (unlit), ambient only, direct
 // only, or both.
 enum class Terms { None, Ambient, Direct, Complete };
-enum class Model { Paper, Transmittance };
+// The values are scene_main.frag's kModel specialization constant.
+enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
 
 const char* lightingName(Lighting);
 const char* termsName(Terms);
@@ -39,11 +40,11 @@ struct RenderSettings {
     std::vector<SceneLight> lights;
     glm::vec3 ambientColor = scene::kDefaultAmbientColor;  // constant ambient (sky): also every bake's default I
     glm::vec3 background{0.55f, 0.70f, 0.90f};         // linear sky colour
-    // The product's defaults: Canopy lighting with the transmittance model (the baseline stays
+    // The product's defaults: Canopy lighting with the stepped model (the baseline stays
     // selectable: it is what Canopy is measured against).
     Lighting lighting = Lighting::Canopy;
     Terms terms = Terms::Complete;
-    Model model = Model::Transmittance;
+    Model model = Model::Stepped;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode
@@ -66,6 +67,11 @@ struct RenderSettings {
     // Per-pixel AOVs (world position + class, shading normal, V per light): extra colour attachments
     // of the main pass, read back with the colour into RenderedImage::aov (`canopy render --aov`).
     bool aovs = false;
+    // Foliage that moves (docs/wind.md): the tree's wind weights (canopy::scene::computeWindWeights) go
+    // to the GPU, and the main pass (scene_main.vert) and Canopy's light pass both pose the vertices
+    // with glsl/canopy_wind.glsl at FrameParams::wind. Off: no wind data, no wind code.
+    bool wind = false;
+    WindDesc windDesc{};  // the wind frameFromSettings gives the frame (canopy render --wind/--time)
 };
 
 }  // namespace canopy::render

@@ -6,6 +6,7 @@
 #include "main_pass.h"
 #include "pipelines.h"
 #include "scene_resources.h"
+#include "wind_stream.h"
 
 namespace canopy::render {
 
@@ -54,7 +55,7 @@ const char* termsName(Terms t) {
         default: return "complete";
     }
 }
-const char* modelName(Model m) { return m == Model::Paper ? "paper" : "transmittance"; }
+const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model::Stepped ? "stepped" : "transmittance"; }
 
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
                                                      const RenderSettings& settings, std::string* error) {
@@ -79,6 +80,8 @@ void SceneRenderer::build(const scene::Scene& scene) {
     lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, &created_);
     pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
+    wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
+    mainPass_->bindWindVertices(wind_->binding());
     readback_ = std::make_unique<Readback>(host_);
 }
 
@@ -93,6 +96,7 @@ bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) co
     frame->lightDirection = lights.front().kind == LightKind::Directional ? lights.front().direction : settings_.lightDirection;
     frame->lightColor = lights.front().color.value_or(settings_.lightColor);
     frame->captureLightMap = settings_.captureLightMap;
+    frame->wind = settings_.windDesc;
     const glm::vec3* position = settings_.cameraPosition ? &*settings_.cameraPosition : nullptr;
     const glm::vec3* target = settings_.cameraTarget ? &*settings_.cameraTarget : nullptr;
     return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
@@ -105,7 +109,7 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame, c
     lights_->recordLightPasses(cmd);  // first: Canopy leaves the command buffer's bindings undefined
     // The uniforms after the light passes (the spot and point matrices are the fit of this record),
     // before the main pass binds them; host writes before the submission need no barrier.
-    mainPass_->prepareFrame(camera, {lights_->frame(), frame.lightColor}, *lights_);
+    mainPass_->prepareFrame(camera, {lights_->frame(), frame.lightColor, wind_->frameBlock(frame.wind)}, *lights_);
     readback_->recordTimestamp(cmd, FrameMark::LightPassDone);
     lights_->recordDepthPass(cmd, scene);
     readback_->recordTimestamp(cmd, FrameMark::DepthPassDone);
@@ -138,6 +142,7 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
+        lights_->setWind(frame.wind);
         lights_->setLights(lights);
         check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame, camera); }), "frame submission");
         ++frames_;
@@ -157,6 +162,10 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
         return false;
     }
     return true;
+}
+
+bool SceneRenderer::updateBakedAmbient(const scene::Scene& scene) {
+    return resources_->updateBakedAmbient(scene, packed_, plan_.vertexStride);
 }
 
 FeatureReport SceneRenderer::featureReport() const {

@@ -32,6 +32,8 @@ struct FrameUniforms {
     glm::vec4 options;       // x PCF, y terms, z shadow texel (uv), w depth map rendered
     glm::mat4 worldToLight;  // Canopy: light 0's LightMapInfo::worldToLight (the lights' own are in SceneLightsBlock)
     glm::vec4 canopy;        // x Canopy lighting, y model, z scene leaf transparency, w baked ambient
+    glm::vec4 windDirection; // canopy_layouts.h WindFrame::direction (xyz world, w strength), zero without wind
+    glm::vec4 windPhases;    // WindFrame::phases
 };
 
 // One light of the frame as glsl/scene_lights.glsl reads it (std140: Canopy's block, then vec4s).
@@ -72,14 +74,17 @@ inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2,
 inline constexpr uint32_t kSetTexture = 0, kSetFrame = 1;
 // kBindingLightMaps: an array of kShaderMaxLights sampler2DArray, one per light (slots past the lights
 // hold an empty 1x1 map); kBindingLights: SceneLightsBlock.
-inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMaps = 2, kBindingLights = 3;
+inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBindingLightMaps = 2;
+// Set 1, binding 3: the wind weights, one canopy_layouts.h WindVertex per packed vertex (read by
+// gl_VertexIndex in scene_main.vert; one zero record without wind).
+inline constexpr uint32_t kBindingWindVertices = 3, kBindingLights = 4;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..10, in this order. light_count: the
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..11, in this order. light_count: the
 // lights shaded (1..kShaderMaxLights); spot_lights / point_lights: 1 when some light is of that kind (0
 // leaves that kind's code out of the pipeline).
-inline constexpr uint32_t kMainVariantCount = 11;
+inline constexpr uint32_t kMainVariantCount = 12;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
-    "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "light_count", "spot_lights",
+    "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "wind", "light_count", "spot_lights",
     "point_lights"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
