@@ -17,6 +17,10 @@ layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 // other encodings store it as it is (Rg32fStencil has no A: the stencil counts).
 layout(constant_id = kSpecLightMapEncoding) const uint kEncoding = kLightMapRgba32f;
 
+// Spot and point lights store the linear distance from the light normalised to [near, range]
+// (canopy.h "Lights"), and leaf parts outside that range are not in the map.
+layout(constant_id = kSpecLightType) const uint kLightType = kLightDirectional;
+
 layout(set = 0, binding = kBindingAlphaMasks) uniform sampler2DArray alphaMasks;
 
 layout(push_constant) uniform Push {
@@ -26,6 +30,7 @@ layout(push_constant) uniform Push {
 layout(location = 0) flat in float vOpacity;
 layout(location = 1) in vec2 vTexcoord;
 layout(location = 2) flat in uint vMaskLayer;
+layout(location = 3) in vec3 vFromLight;
 
 layout(location = 0) out vec4 outLightMap;
 
@@ -37,7 +42,11 @@ void main() {
     if (kUseAlphaMask && vMaskLayer != kMaskNone) {
         if (texture(alphaMasks, vec3(vTexcoord, float(vMaskLayer))).r < pc.maskCutoff.x) discard;
     }
-    const float z = gl_FragCoord.z;
+    float z = gl_FragCoord.z;
+    if (kLightType != kLightDirectional) {
+        z = (length(vFromLight) - pc.maskCutoff.y) * pc.localLight.w;
+        if (!(z >= 0.0 && z <= 1.0)) discard;
+    }
     const float weight = kCountWeighting ? vOpacity : 1.0;
     outLightMap = vec4(z, 1.0 - z, z, kEncoding == kLightMapRgba16Unorm ? weight * (1.0 / kLightMapUnormCountRange) : weight);
 }

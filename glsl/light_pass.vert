@@ -22,6 +22,10 @@ layout(constant_id = kSpecLightMapInitDraw) const bool kInitDraw = false;
 // glsl/canopy_wind.glsl, the include the host's own shaders use (docs/wind.md). false: no wind code.
 layout(constant_id = kSpecWind) const bool kWind = false;
 
+// kLightDirectional: orthographic layers, depth = the projected z. kLightSpot, kLightPoint: the
+// rows' position relative to the light goes to the fragment stage, which stores its distance.
+layout(constant_id = kSpecLightType) const uint kLightType = kLightDirectional;
+
 layout(location = kAttrPosition) in vec3 inPosition;
 layout(location = kAttrTexcoord) in vec2 inTexcoord;
 layout(location = kAttrMaskLayer) in uint inMaskLayer;
@@ -39,6 +43,7 @@ layout(push_constant) uniform Push {
 layout(location = 0) flat out float vOpacity;
 layout(location = 1) out vec2 vTexcoord;
 layout(location = 2) flat out uint vMaskLayer;
+layout(location = 3) out vec3 vFromLight;  // spot, point: the position relative to the light (perspective-correct)
 
 void main() {
     if (kInitDraw) {
@@ -47,6 +52,7 @@ void main() {
         vOpacity = 0.0;
         vTexcoord = vec2(0.0);
         vMaskLayer = kMaskNone;
+        vFromLight = vec3(0.0);
         return;
     }
     vec3 position = inPosition;
@@ -58,7 +64,10 @@ void main() {
     }
     const vec4 object = vec4(position, 1.0);
     const vec3 world = vec3(dot(inInstanceRow0, object), dot(inInstanceRow1, object), dot(inInstanceRow2, object));
-    gl_Position = pc.worldToLight * vec4(world, 1.0);
+    // Spot, point: CPU rows are folded light-relative (localLight.xyz = 0), host rows map to world.
+    const vec3 fromLight = kLightType == kLightDirectional ? world : world - pc.localLight.xyz;
+    gl_Position = pc.worldToLight * vec4(fromLight, 1.0);
+    vFromLight = kLightType == kLightDirectional ? vec3(0.0) : fromLight;
     vOpacity = kCountWeighting ? inOpacity : 1.0;
     // Without masks the two outputs are constants the compiler folds away.
     vTexcoord = kUseAlphaMask ? inTexcoord : vec2(0.0);

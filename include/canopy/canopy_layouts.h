@@ -99,6 +99,7 @@ CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves
 CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that writes the empty texel over the whole map
 CANOPY_CONST(uint, kSpecWind, 5u)              // bool: light pass poses the vertices with glsl/canopy_wind.glsl
 CANOPY_CONST(uint, kSpecLightMapEncoding, 6u)  // uint: light pass encoding (kLightMapRgba32f ...)
+CANOPY_CONST(uint, kSpecLightType, 7u)         // uint: light pass light type (kLightDirectional, kLightSpot, kLightPoint)
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {
@@ -117,6 +118,10 @@ CANOPY_STRUCT(LightPassPush) {
     // host transforms; L^-T w for rows folded with the cascade's linear part L), w = strength.
     vec4 windVector;
     vec4 windPhases;      // WindFrame::phases
+    // Spot, point (kSpecLightType): xyz = the light's position in the space the instance rows map to
+    // (world for host transforms; 0 for CPU rows, folded light-relative), w = 1 / (range - near);
+    // maskCutoff.y = near. The fragment's depth is (|row position - xyz| - near) * w.
+    vec4 localLight;
 };
 
 // ---- wind (glsl/canopy_wind.glsl; the CPU twin is canopy/wind.h) ----
@@ -179,7 +184,7 @@ static_assert(offsetof(PackedVertex, leafId) == kOffsetLeafId);
 static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
 static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
-static_assert(sizeof(LightPassPush) == 112);
+static_assert(sizeof(LightPassPush) == 128);  // the guaranteed maxPushConstantsSize
 static_assert(sizeof(WindVertex) == 32);
 static_assert(sizeof(WindFrame) == 32);
 static_assert(sizeof(CascadeShading) == 4 * 64 + 4 * 16);

@@ -189,4 +189,41 @@ void cascadeSpheres(const CascadeCamera& camera, uint32_t count, CascadeSphere* 
     }
 }
 
+// Spot and point layers (canopy.h "Lights"). The axes of each layer as rows on the light-relative
+// position r: clip x = u.r, y = v.r, w = a.r, and z = A (a.r) + B with the projective near plane at
+// n0 and the far plane at range. n0 is the near distance times the cosine of the layer's widest
+// angle from its axis, so no point at distance >= near inside the layer is clipped; the depth the map
+// stores is the distance (light_pass.frag), z only clips.
+void localLayerProjection(LightType type, const LightBasis& basis, uint32_t layer, double nearDistance, double range,
+                          double tanOuterCone, double out[16]) noexcept {
+    glm::dvec3 u, v, a;
+    double widestTan = 1.0;
+    if (type == LightType::Spot) {
+        u = basis.x / tanOuterCone;
+        v = basis.y / tanOuterCone;
+        a = basis.z;
+        widestTan = tanOuterCone;
+    } else {
+        // Vulkan's cube faces (spec "Cube Map Face Selection"): sc = u.r / |r_major|, tc = v.r / |r_major|.
+        static const double kFaces[6][3][3] = {
+            {{0, 0, -1}, {0, -1, 0}, {1, 0, 0}},  {{0, 0, 1}, {0, -1, 0}, {-1, 0, 0}}, {{1, 0, 0}, {0, 0, 1}, {0, 1, 0}},
+            {{1, 0, 0}, {0, 0, -1}, {0, -1, 0}}, {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}},  {{-1, 0, 0}, {0, -1, 0}, {0, 0, -1}}};
+        const double(*f)[3] = kFaces[layer % 6];
+        u = glm::dvec3(f[0][0], f[0][1], f[0][2]);
+        v = glm::dvec3(f[1][0], f[1][1], f[1][2]);
+        a = glm::dvec3(f[2][0], f[2][1], f[2][2]);
+    }
+    // The layer's corners lie sqrt(2) tan from the axis.
+    const double n0 = nearDistance / std::sqrt(1.0 + 2.0 * widestTan * widestTan);
+    const double A = range / (range - n0), B = -range * n0 / (range - n0);
+    for (int i = 0; i < 16; ++i) out[i] = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        out[4 * k + 0] = u[k];
+        out[4 * k + 1] = v[k];
+        out[4 * k + 2] = A * a[k];
+        out[4 * k + 3] = a[k];
+    }
+    out[14] = B;
+}
+
 }  // namespace canopy

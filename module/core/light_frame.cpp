@@ -152,6 +152,46 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
     return Result::Success;
 }
 
+// A spot or point light (canopy.h "Lights"): position, range, near distance, cones.
+Result checkLocalLight(const Context* context, const LightDesc& light, const char* caller) {
+    if (!finite(light.position, 3)) {
+        context->message(MessageSeverity::Error, "%s: LightPassFrame.light.position (%g, %g, %g) must be finite", caller,
+                         double(light.position[0]), double(light.position[1]), double(light.position[2]));
+        return Result::InvalidArgument;
+    }
+    const float* p = light.position;
+    if (!(std::abs(p[0]) <= kMaxWorldCoordinate && std::abs(p[1]) <= kMaxWorldCoordinate && std::abs(p[2]) <= kMaxWorldCoordinate)) {
+        context->message(MessageSeverity::Error, "%s: LightPassFrame.light.position lies beyond 1e18 units", caller);
+        return Result::InvalidArgument;
+    }
+    if (!(light.nearDistance >= 0.f) || !std::isfinite(light.nearDistance)) {
+        context->message(MessageSeverity::Error, "%s: LightPassFrame.light.nearDistance %g must be finite and >= 0 (0: range x 1e-4)",
+                         caller, double(light.nearDistance));
+        return Result::InvalidArgument;
+    }
+    if (!(light.range > light.nearDistance) || !std::isfinite(light.range) || !(light.range > 0.f)) {
+        context->message(MessageSeverity::Error,
+                         "%s: LightPassFrame.light.range %g must be finite and greater than 0 and than nearDistance %g (the "
+                         "map holds the distances between them)",
+                         caller, double(light.range), double(light.nearDistance));
+        return Result::InvalidArgument;
+    }
+    if (light.type != LightType::Spot) return Result::Success;
+    if (!(light.outerConeDegrees > 0.f && light.outerConeDegrees <= kMaxSpotConeDegrees)) {
+        context->message(MessageSeverity::Error,
+                         "%s: LightPassFrame.light.outerConeDegrees %g must be in (0, %g]: a spot's one perspective layer "
+                         "cannot hold a wider cone (use a point light)",
+                         caller, double(light.outerConeDegrees), double(kMaxSpotConeDegrees));
+        return Result::InvalidArgument;
+    }
+    if (!(light.innerConeDegrees >= 0.f && light.innerConeDegrees <= light.outerConeDegrees)) {
+        context->message(MessageSeverity::Error, "%s: LightPassFrame.light.innerConeDegrees %g must be in [0, outerConeDegrees %g]",
+                         caller, double(light.innerConeDegrees), double(light.outerConeDegrees));
+        return Result::InvalidArgument;
+    }
+    return Result::Success;
+}
+
 Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char* caller, glm::dvec3* outDirection) {
     const Context* context = pass->context;
     if (uint32_t(frame.light.type) != uint32_t(pass->lightType)) {
@@ -159,7 +199,13 @@ Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char
                          uint32_t(frame.light.type), uint32_t(pass->lightType));
         return Result::InvalidArgument;
     }
-    const glm::dvec3 d(frame.light.direction[0], frame.light.direction[1], frame.light.direction[2]);
+    Result r = Result::Success;
+    if (pass->lightType != LightType::Directional) r = checkLocalLight(context, frame.light, caller);
+    if (r != Result::Success) return r;
+    // A point light has no direction: its instance boxes are taken in the basis of straight down.
+    const glm::dvec3 d = pass->lightType == LightType::Point
+                             ? glm::dvec3(0.0, -1.0, 0.0)
+                             : glm::dvec3(frame.light.direction[0], frame.light.direction[1], frame.light.direction[2]);
     const double length = glm::length(d);
     if (!std::isfinite(length) || length < 1e-12) {
         context->message(MessageSeverity::Error, "%s: the light direction (%g, %g, %g) must be finite and non-zero", caller,
@@ -167,7 +213,8 @@ Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char
         return Result::InvalidArgument;
     }
     *outDirection = d / length;
-    Result r = checkCamera(context, pass, frame.camera, caller);
+    // Spot and point maps depend on the light alone: a camera is allowed and ignored.
+    if (pass->lightType == LightType::Directional) r = checkCamera(context, pass, frame.camera, caller);
     if (r != Result::Success) return r;
     if (frame.wind) {
         if (const char* problem = wind::problem(*frame.wind)) {
@@ -264,6 +311,39 @@ void fitCameraWindows(LightPass* pass, const LightPassFrame& frame) {
     for (uint32_t c = 0; c < pass->cascadeCount; ++c) fitDepth(&pass->windows[c], depth[c].lo.z, depth[c].hi.z);
 }
 
+// A spot's or point's layers: each one's projection (light-relative), its world -> clip matrix for
+// the shading side, and the fold of CPU instances (the translation to the light).
+void fitLocalLight(LightPass* pass, const LightDesc& light) {
+    LightDesc resolved = light;
+    if (!(resolved.nearDistance > 0.f)) resolved.nearDistance = resolved.range * 1e-4f;
+    pass->localLight = resolved;
+    const glm::dvec3 position(light.position[0], light.position[1], light.position[2]);
+    const double tanOuter = std::tan(double(light.outerConeDegrees) * M_PI / 180.0);
+    for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
+        double projection[16];
+        localLayerProjection(pass->lightType, pass->basis, c, resolved.nearDistance, resolved.range, tanOuter, projection);
+        double world[16];
+        std::memcpy(world, projection, sizeof world);
+        for (int row = 0; row < 4; ++row)
+            world[12 + row] = projection[12 + row] - (projection[row] * position.x + projection[4 + row] * position.y +
+                                                      projection[8 + row] * position.z);
+        double* fold = pass->worldToLight[c];
+        for (int i = 0; i < 16; ++i) fold[i] = i % 5 == 0 ? 1.0 : 0.0;
+        for (int k = 0; k < 3; ++k) fold[12 + k] = -position[k];
+        LightCascade& layer = pass->cascades[c];
+        for (int i = 0; i < 16; ++i) {
+            pass->localProjection[c][i] = float(projection[i]);
+            layer.worldToLight[i] = float(world[i]);
+        }
+        std::memcpy(layer.worldToLightPrecise, world, sizeof world);
+        layer.splitDistance = 0.f;
+        layer.texelSize = 0.f;  // angular: 2 tan(half angle) / width at distance 1
+        layer.instancesDrawn = layer.drawsRecorded = 0;
+        pass->windows[c] = LightWindow{};
+    }
+    pass->fitWithCamera = false;  // every instance is drawn into every layer
+}
+
 // The three light-clip rows of instance `t` in cascade `c`: the cascade's matrix times the
 // object -> world rows, in double.
 void foldInstance(const double m[16], const float t[12], float out[12]) {
@@ -282,6 +362,12 @@ Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const cha
     Result r = checkFrame(pass, frame, caller, &direction);
     if (r != Result::Success) return r;
     pass->basis = lightBasis(direction);
+    if (pass->lightType != LightType::Directional) {
+        fitLocalLight(pass, frame.light);
+        if (countsWithStencil(pass->encoding)) pass->countScale = frameCountScale(frame);
+        for (int k = 0; k < 3; ++k) pass->lightDirection[k] = float(direction[k]);
+        return Result::Success;
+    }
     pass->fitWithCamera = frame.camera != nullptr;
     const uint32_t W = pass->lightMap.extent.width, H = pass->lightMap.extent.height;
     if (frame.camera) {
@@ -331,11 +417,20 @@ glm::vec3 foldedWindVector(const double m[16], const glm::vec3& w) {
     return glm::vec3(glm::inverse(glm::transpose(linear)) * glm::dvec3(w));
 }
 
+// `hostRows`: the draw's rows map to world space (host transforms), else they were folded on the
+// CPU. Spot and point lights subtract the light's position from host rows in the vertex stage.
 void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldToLight, float maskCutoff,
-                const DrawWind& wind = {}) {
+                const DrawWind& wind = {}, bool hostRows = false) {
     layout::LightPassPush push{};
     std::memcpy(&push.worldToLight[0][0], worldToLight, sizeof push.worldToLight);
     push.maskCutoff = glm::vec4(maskCutoff, 0.f, 0.f, 0.f);
+    if (pass->lightType != LightType::Directional) {
+        const LightDesc& light = pass->localLight;
+        push.maskCutoff.y = light.nearDistance;
+        const float inverseRange = 1.f / (light.range - light.nearDistance);
+        push.localLight = hostRows ? glm::vec4(light.position[0], light.position[1], light.position[2], inverseRange)
+                                   : glm::vec4(0.f, 0.f, 0.f, inverseRange);
+    }
     push.windVector = wind.vector;
     push.windPhases = wind.phases;
     pass->context->vk.vkCmdPushConstants(cmd, pass->pipelineLayout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
@@ -401,8 +496,11 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         if (pipeline != bound) vk.vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
         bound = pipeline;
         vk.vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pass->pipelineLayout, 0, 1, &mesh->descriptorSet, 0, nullptr);
-        pushMatrix(pass, cmd, draw.transformBuffer ? stats.worldToLight : kIdentity, mesh->maskCutoff,
-                   draw.transformBuffer ? hostWind : foldedWind);
+        // Directional: host rows take the layer's matrix, folded rows are light clip already. Spot,
+        // point: both take the light-relative projection (host rows minus the position in the shader).
+        const bool local = pass->lightType != LightType::Directional;
+        const float* matrix = local ? pass->localProjection[c] : draw.transformBuffer ? stats.worldToLight : kIdentity;
+        pushMatrix(pass, cmd, matrix, mesh->maskCutoff, draw.transformBuffer ? hostWind : foldedWind, draw.transformBuffer != VK_NULL_HANDLE);
         bindMeshStreams(pass->context, cmd, mesh, pass->defaults.buffer, instanceBuffer, instanceOffset, instanceStride);
         vk.vkCmdDrawIndexed(cmd, draw.indexCount ? draw.indexCount : mesh->indexCount, instances, 0, 0, 0);
         stats.instancesDrawn += instances;

@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <type_traits>
 
@@ -26,6 +27,19 @@
 #include "light_pass_vert.h"
 
 namespace canopy {
+
+// The public shading block is canopy_layouts.h's CascadeShading, member for member (shaders read it as is).
+static_assert(sizeof(CascadeShadingBlock) == sizeof(layout::CascadeShading));
+static_assert(offsetof(CascadeShadingBlock, selection) == offsetof(layout::CascadeShading, selection));
+static_assert(offsetof(CascadeShadingBlock, decode) == offsetof(layout::CascadeShading, decode));
+static_assert(offsetof(CascadeShadingBlock, local) == offsetof(layout::CascadeShading, local));
+static_assert(offsetof(CascadeShadingBlock, localRange) == offsetof(layout::CascadeShading, localRange));
+static_assert(kMaxCascades == layout::kMaxLightCascades);
+static_assert(uint32_t(LightType::Spot) == layout::kLightSpot && uint32_t(LightType::Point) == layout::kLightPoint);
+
+uint32_t lightLayerCount(LightType type, uint32_t cascadeCount) noexcept {
+    return type == LightType::Spot ? 1u : type == LightType::Point ? 6u : cascadeCount;
+}
 
 namespace {
 
@@ -113,7 +127,7 @@ Result checkMapSize(const Context* context, const char* what, uint32_t width, ui
 
 // The views of `image` other than its own `view`.
 void destroyLayerViews(const Context* context, const Image& image, VkImageView* arrayView, VkImageView* layerViews) {
-    for (uint32_t layer = 0; layer < kMaxCascades; ++layer) {
+    for (uint32_t layer = 0; layer < kMaxLightLayers; ++layer) {
         VkImageView& view = layerViews[layer];
         if (view && view != image.view) context->vk.vkDestroyImageView(context->device(), view, context->allocator());
         view = VK_NULL_HANDLE;
@@ -180,15 +194,16 @@ void destroyLightMap(LightPass* pass) {
 // The stencil encodings count fragments: there the weight is not compiled in (A is not written).
 Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
     const bool stencil = pass->stencilFormat != VK_FORMAT_UNDEFINED;
-    const uint32_t specValues[5] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
+    const uint32_t specValues[6] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
                                     format.countWeighting && !stencil ? VK_TRUE : VK_FALSE, initDraw ? VK_TRUE : VK_FALSE,
-                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding)};
-    const VkSpecializationMapEntry specEntries[5] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding), uint32_t(pass->lightType)};
+    const VkSpecializationMapEntry specEntries[6] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, 4, sizeof(VkBool32)},
                                                      {layout::kSpecLightMapInitDraw, 8, sizeof(VkBool32)},
                                                      {layout::kSpecWind, 12, sizeof(VkBool32)},
-                                                     {layout::kSpecLightMapEncoding, 16, sizeof(uint32_t)}};
-    const VkSpecializationInfo spec{5, specEntries, sizeof specValues, specValues};
+                                                     {layout::kSpecLightMapEncoding, 16, sizeof(uint32_t)},
+                                                     {layout::kSpecLightType, 20, sizeof(uint32_t)}};
+    const VkSpecializationInfo spec{6, specEntries, sizeof specValues, specValues};
 
     VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
     VkVertexInputAttributeDescription attributes[kLightPassAttributes];
@@ -338,11 +353,22 @@ Result checkDesc(const Context* context, const LightPassDesc& desc) {
 Result checkDesc(const Context* context, const InstancedLightPassDesc& desc) {
     Result r = checkMapSize(context, "InstancedLightPassDesc", desc.width, desc.height);
     if (r != Result::Success) return r;
-    if (desc.cascadeCount < 1 || desc.cascadeCount > kMaxCascades ||
-        desc.cascadeCount > context->properties.limits.maxImageArrayLayers) {
+    if (uint32_t(desc.lightType) > uint32_t(LightType::Point)) {
+        context->message(MessageSeverity::Error,
+                         "InstancedLightPassDesc.lightType %u is not a LightType value (Directional 0, Spot 1, Point 2)",
+                         uint32_t(desc.lightType));
+        return Result::InvalidArgument;
+    }
+    const uint32_t layers = lightLayerCount(desc.lightType, desc.cascadeCount);
+    if (desc.lightType == LightType::Directional && (desc.cascadeCount < 1 || desc.cascadeCount > kMaxCascades)) {
         context->message(MessageSeverity::Error, "InstancedLightPassDesc.cascadeCount %u is outside 1..%u", desc.cascadeCount,
                          kMaxCascades);
         return Result::InvalidArgument;
+    }
+    if (layers > context->properties.limits.maxImageArrayLayers) {
+        context->message(MessageSeverity::Error, "InstancedLightPassDesc: %u map layers exceed the device's maxImageArrayLayers %u",
+                         layers, context->properties.limits.maxImageArrayLayers);
+        return Result::Unsupported;
     }
     if (desc.framesInFlight < 1 || desc.framesInFlight > kMaxFramesInFlight) {
         context->message(MessageSeverity::Error, "InstancedLightPassDesc.framesInFlight %u is outside 1..%u", desc.framesInFlight,
@@ -350,16 +376,11 @@ Result checkDesc(const Context* context, const InstancedLightPassDesc& desc) {
         return Result::InvalidArgument;
     }
     // The ring must stay addressable and below what a host-visible heap can give (1 GiB is far above any forest).
-    const uint64_t ringBytes = uint64_t(desc.maxInstances) * desc.cascadeCount * desc.framesInFlight * layout::kInstanceStride;
+    const uint64_t ringBytes = uint64_t(desc.maxInstances) * layers * desc.framesInFlight * layout::kInstanceStride;
     if (ringBytes > (1ull << 30)) {
         context->message(MessageSeverity::Error,
                          "InstancedLightPassDesc.maxInstances %u: the instance ring (%llu bytes) would exceed 1 GiB", desc.maxInstances,
                          static_cast<unsigned long long>(ringBytes));
-        return Result::InvalidArgument;
-    }
-    if (uint32_t(desc.lightType) != uint32_t(LightType::Directional)) {
-        context->message(MessageSeverity::Error, "InstancedLightPassDesc.lightType %u is not a LightType value (only Directional)",
-                         uint32_t(desc.lightType));
         return Result::InvalidArgument;
     }
     if (!(desc.cascadeBlendBand >= 0.f && desc.cascadeBlendBand <= 0.5f)) {
@@ -516,17 +537,18 @@ Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassD
     *outReport = {};
     const Result r = checkDesc(context, desc);
     if (r != Result::Success) return r;
-    const VkDeviceSize ringBytes = VkDeviceSize(desc.maxInstances) * desc.cascadeCount * desc.framesInFlight * layout::kInstanceStride;
+    const uint32_t layers = lightLayerCount(desc.lightType, desc.cascadeCount);
+    const VkDeviceSize ringBytes = VkDeviceSize(desc.maxInstances) * layers * desc.framesInFlight * layout::kInstanceStride;
     const Result entries =
-        addPassEntries(context, "InstancedLightPassDesc", desc.encoding, desc.width, desc.height, desc.cascadeCount, ringBytes, outReport);
+        addPassEntries(context, "InstancedLightPassDesc", desc.encoding, desc.width, desc.height, layers, ringBytes, outReport);
     if (entries != Result::Success) return entries;
-    outReport->bytesPerInstance = VkDeviceSize(desc.cascadeCount) * desc.framesInFlight * layout::kInstanceStride;
+    outReport->bytesPerInstance = VkDeviceSize(layers) * desc.framesInFlight * layout::kInstanceStride;
     return Result::Success;
 }
 
 Result createInstancedLightPass(Context* context, const InstancedLightPassDesc& desc, LightPass** outPass) noexcept {
     return createPass(context, desc, "createInstancedLightPass", outPass, [&](LightPass* pass) {
-        pass->cascadeCount = desc.cascadeCount;
+        pass->cascadeCount = lightLayerCount(desc.lightType, desc.cascadeCount);
         pass->maxInstances = desc.maxInstances;
         pass->framesInFlight = desc.framesInFlight;
         pass->blendBand = desc.cascadeBlendBand;
@@ -563,14 +585,28 @@ LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
     info.countFormat = pass->stencilFormat;
     info.shading.decode[0] = pass->countScale;
     info.shading.decode[1] = float(uint32_t(pass->encoding));
-    for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
+    // A point light's six face matrices are not needed to shade (the face follows from the direction):
+    // the first four are listed, the block's stay zero.
+    for (uint32_t c = 0; c < pass->cascadeCount && c < kMaxCascades; ++c) {
         info.cascades[c] = pass->cascades[c];
-        std::memcpy(info.shading.worldToLight[c], pass->cascades[c].worldToLight, sizeof info.shading.worldToLight[c]);
+        if (pass->lightType != LightType::Point)
+            std::memcpy(info.shading.worldToLight[c], pass->cascades[c].worldToLight, sizeof info.shading.worldToLight[c]);
     }
     // Lookups stay two texels inside a layer's window: the fit keeps at least one texel of margin.
     info.shading.selection[0] = float(pass->cascadeCount);
     info.shading.selection[1] = pass->blendBand;
     info.shading.selection[2] = 4.f / float(std::min(pass->lightMap.extent.width, pass->lightMap.extent.height));
+    info.shading.selection[3] = float(uint32_t(pass->lightType));
+    if (pass->lightType != LightType::Directional) {
+        const LightDesc& light = pass->localLight;
+        for (int k = 0; k < 3; ++k) info.shading.local[k] = light.position[k];
+        info.shading.local[3] = light.nearDistance;  // resolved by the record
+        info.shading.localRange[0] = light.range > light.nearDistance ? 1.f / (light.range - light.nearDistance) : 0.f;
+        info.shading.localRange[1] = light.range;
+        const bool spot = pass->lightType == LightType::Spot;
+        info.shading.localRange[2] = spot ? std::cos(light.outerConeDegrees * float(M_PI / 180.0)) : -1.f;
+        info.shading.localRange[3] = spot ? std::cos(light.innerConeDegrees * float(M_PI / 180.0)) : -1.f;
+    }
     std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
     return info;
 }

@@ -136,15 +136,22 @@ struct CascadeSphere {
 };
 void cascadeSpheres(const CascadeCamera& camera, uint32_t count, CascadeSphere* out) noexcept;
 double quantiseTexelSize(double size) noexcept;
+// Spot (layer 0) or point (faces 0..5) layer: the column-major projection of light-relative positions
+// (light at the origin; x, y in [-1, 1] across the layer, w > 0 in front).
+void localLayerProjection(LightType type, const LightBasis& basis, uint32_t layer, double nearDistance, double range,
+                          double tanOuterCone, double out[16]) noexcept;
 
 // ---- the pass ----
 inline constexpr uint32_t kMaxLightPassPipelines = 16;
+// Layers of a pass's map: the cascades of a directional light, a spot's one perspective layer, a point's six faces.
+inline constexpr uint32_t kMaxLightLayers = 6;
+uint32_t lightLayerCount(LightType type, uint32_t cascadeCount) noexcept;
 
 struct LightPass {
     Context* context = nullptr;
     Image lightMap;                            // colourFormat, one layer per cascade
     VkImageView arrayView = VK_NULL_HANDLE;    // 2D_ARRAY view of every layer
-    VkImageView layerViews[kMaxCascades]{};    // 2D view per layer (attachments; [0] is lightMapInfo's view)
+    VkImageView layerViews[kMaxLightLayers]{};    // 2D view per layer (attachments; [0] is lightMapInfo's view)
     // The encoding (LightMapEncoding, canopy_layouts.h): the map's format and, for the stencil
     // encodings, the count image (stencilFormat, one layer per cascade, views of its stencil aspect).
     LightMapEncoding encoding = LightMapEncoding::Rgba32f;
@@ -152,7 +159,7 @@ struct LightPass {
     VkFormat stencilFormat = VK_FORMAT_UNDEFINED;
     Image countMap;
     VkImageView countArrayView = VK_NULL_HANDLE;
-    VkImageView countLayerViews[kMaxCascades]{};
+    VkImageView countLayerViews[kMaxLightLayers]{};
     float countScale = 1.f;                    // W = stored count x countScale (LightMapInfo::countScale)
     LightMapFit fit = LightMapFit::Bounds;     // what a frame without a camera is fitted to
     VkSampler lightMapSampler = VK_NULL_HANDLE;
@@ -169,7 +176,7 @@ struct LightPass {
     Buffer defaults;                           // kDefaultsBytes: identity instance, absent-attribute values
     Buffer ring;                               // per-instance rows: framesInFlight x cascades x maxInstances x 48
     LightBox* instanceBoxes = nullptr;         // maxInstances: this frame's CPU instances in the light basis
-    uint32_t cascadeCount = 1, maxInstances = 0, framesInFlight = 1, ringSlot = 0;
+    uint32_t cascadeCount = 1, maxInstances = 0, framesInFlight = 1, ringSlot = 0;  // cascadeCount: the layers (lightLayerCount)
     float blendBand = 0.1f;
     LightType lightType = LightType::Directional;
 
@@ -179,9 +186,15 @@ struct LightPass {
     uint64_t rasterCount = 0;
 
     // The last fitted frame (matrices valid right after recordLightPassFrame / setLight).
-    LightCascade cascades[kMaxCascades]{};
-    double worldToLight[kMaxCascades][16]{};   // the same in double: CPU instances are folded into it
-    LightWindow windows[kMaxCascades]{};
+    LightCascade cascades[kMaxLightLayers]{};
+    // What CPU instances are folded with, in double: directional: the layer's world -> light clip;
+    // spot, point: the translation by -position (the rows become light-relative).
+    double worldToLight[kMaxLightLayers][16]{};
+    LightWindow windows[kMaxLightLayers]{};
+    // Spot, point: each layer's projection of light-relative positions (the push matrix), the
+    // light as the shading block gives it (position, resolved near, range, cones).
+    float localProjection[kMaxLightLayers][16]{};
+    LightDesc localLight{};
     LightBasis basis{};
     bool fitWithCamera = false;                // cull against the windows (without a camera the one window holds all)
     float lightDirection[3] = {0.f, -1.f, 0.f};

@@ -1,0 +1,527 @@
+// Spot and point light maps (createInstancedLightPass with LightType::Spot / Point,
+// recordLightPassFrame) against the independent CPU reference ctest/reference/local_light_rays.h:
+// for every texel centre of every layer, the ray from the light through it (a spot's perspective
+// layer inverted in double from the matrix lightCascadesInfo returns; a point light's cube faces from
+// the Vulkan spec's face table alone) gives the nearest and farthest leaf as linear distance
+// normalised to [near, range] and the opacity-weighted count; texel centres within the rasteriser's
+// vertex snap of a leaf edge (as an angle seen from the light) are excluded. Plus analytic cases (one
+// leaf square in front of a spot; a point light inside a closed sphere of leaves: every direction
+// counts exactly one), a light inside the crown and on a leaf, the refusals (range 0, cones 0 and
+// beyond kMaxSpotConeDegrees, 180 degrees, near >= range, a frame of another type), and memory.
+#include <canopy/canopy.h>
+
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "instanced_scene.h"
+#include "leaf_fixtures.h"
+#include "light_map_compare.h"
+#include "local_light_rays.h"
+#include "test_host.h"
+
+using namespace canopy;
+using reference::Transform34;
+
+namespace {
+
+const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
+                                   VK_ACCESS_2_TRANSFER_READ_BIT};
+const Transform34 kIdentityRows = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+
+test::FoliageMeshPtr makeMesh(Context* context, const test::LeafMesh& leaves) {
+    FoliageMeshDesc desc;
+    desc.arrays = leaves.desc();
+    FoliageMesh* mesh = nullptr;
+    const Result r = createFoliageMesh(context, desc, &mesh);
+    EXPECT_EQ(r, Result::Success) << resultString(r);
+    return test::FoliageMeshPtr(mesh);
+}
+
+test::LightPassPtr makePass(Context* context, LightType type, uint32_t size, uint32_t maxInstances = 4) {
+    InstancedLightPassDesc desc;
+    desc.width = desc.height = size;
+    desc.lightType = type;
+    desc.maxInstances = maxInstances;
+    desc.framesInFlight = 1;
+    LightPass* pass = nullptr;
+    const Result r = createInstancedLightPass(context, desc, &pass);
+    EXPECT_EQ(r, Result::Success) << resultString(r);
+    return test::LightPassPtr(pass);
+}
+
+LightDesc spotAt(glm::vec3 position, glm::vec3 direction, float range, float outerDegrees) {
+    LightDesc light;
+    light.type = LightType::Spot;
+    for (int k = 0; k < 3; ++k) light.position[k] = position[k], light.direction[k] = direction[k];
+    light.range = range;
+    light.outerConeDegrees = outerDegrees;
+    light.innerConeDegrees = 0.8f * outerDegrees;
+    return light;
+}
+
+LightDesc pointAt(glm::vec3 position, float range) {
+    LightDesc light;
+    light.type = LightType::Point;
+    for (int k = 0; k < 3; ++k) light.position[k] = position[k];
+    light.range = range;
+    return light;
+}
+
+LightPassFrame frameOf(const LightDesc& light, const FoliageDraw* draws, uint32_t drawCount) {
+    LightPassFrame frame;
+    frame.light = light;
+    frame.draws = draws;
+    frame.drawCount = drawCount;
+    frame.consumer = kTransferConsumer;
+    return frame;
+}
+
+FoliageDraw cpuDraw(const FoliageMesh* mesh, const std::vector<Transform34>& transforms) {
+    FoliageDraw draw;
+    draw.mesh = mesh;
+    draw.instanceCount = uint32_t(transforms.size());
+    draw.transforms = transforms.front().data();
+    return draw;
+}
+
+bool emptyTexel(const float* t) { return t[0] == 1.f && t[1] == 1.f && t[3] == 0.f; }
+
+// Closest approach of the ray origin + s d (s > 0, d unit) to segment [a, b], as an angle seen
+// from the origin (radians); a large value when the segment lies behind.
+double angleToSegment(const glm::dvec3& origin, const glm::dvec3& d, const glm::dvec3& a, const glm::dvec3& b) {
+    double best = 1e9;
+    for (int i = 0; i <= 64; ++i) {  // sampled: the exclusion only needs to be conservative
+        const glm::dvec3 p = a + (b - a) * (double(i) / 64.0) - origin;
+        const double s = glm::dot(p, d);
+        if (s <= 0.0) continue;
+        best = std::min(best, glm::length(p - s * d) / s);
+    }
+    const glm::dvec3 e = b - a;
+    // Refine on the segment's closest point to the ray line.
+    const glm::dvec3 w = a - origin;
+    const double ee = glm::dot(e, e), ed = glm::dot(e, d), we = glm::dot(w, e), wd = glm::dot(w, d);
+    const double denom = ee - ed * ed;
+    if (denom > 1e-30) {
+        const double u = std::clamp((ed * wd - we) / denom, 0.0, 1.0);
+        const glm::dvec3 p = a + e * u - origin;
+        const double s = glm::dot(p, d);
+        if (s > 0.0) best = std::min(best, glm::length(p - s * d) / s);
+    }
+    return best;
+}
+
+struct LayerStats {
+    uint32_t compared = 0, excluded = 0, nonEmpty = 0;
+};
+
+// One texel ray against the scene: what the map must hold, or "excluded" near a leaf edge.
+// texelAngle: the layer's largest texel as an angle (the exclusion and the depth slope scale with it).
+LayerStats compareTexelRays(const reference::InstancedScene& scene, const std::vector<float>& transparency, const LightDesc& light,
+                            double nearDistance, double texelAngle, VkExtent2D extent, const std::vector<float>& texels,
+                            const std::function<glm::dvec3(uint32_t, uint32_t)>& rayOf) {
+    const glm::dvec3 origin(light.position[0], light.position[1], light.position[2]);
+    const double range = light.range, scale = 1.0 / (range - nearDistance);
+    const double snap = std::max(1e-4, std::ldexp(1.0, -int(test::testHost()->properties().limits.subPixelPrecisionBits)));
+    const double exclusion = (snap + 4e-3) * texelAngle;  // the vertex snap plus float rounding of clip coordinates
+    LayerStats stats;
+    for (uint32_t y = 0; y < extent.height; ++y)
+        for (uint32_t x = 0; x < extent.width; ++x) {
+            const glm::dvec3 d = rayOf(x, y);
+            bool nearEdge = false;
+            double zNear = 2, zFar = -2, weight = 0, nearTol = 0, farTol = 0;
+            uint32_t hits = 0;
+            for (uint32_t i : scene.candidates(origin, d, 0.05 * range))
+                for (size_t t = 0; t < scene.trianglesPerInstance(); ++t) {
+                    const reference::Triangle& tri = scene.triangle(i, t);
+                    const glm::dvec3* v[3] = {&tri.a, &tri.b, &tri.c};
+                    for (int e = 0; e < 3 && !nearEdge; ++e) nearEdge = angleToSegment(origin, d, *v[e], *v[(e + 1) % 3]) < exclusion;
+                    reference::Hit hit;
+                    if (!reference::intersect(origin, d, tri, &hit) || hit.t < nearDistance || hit.t > range) continue;
+                    const glm::dvec3 n = glm::normalize(glm::cross(tri.b - tri.a, tri.c - tri.a));
+                    const double cosI = std::max(std::abs(glm::dot(n, d)), 0.05);
+                    // Distance change across the snap, float interpolation of the light-relative position.
+                    const double slope = hit.t * texelAngle * std::sqrt(1.0 - cosI * cosI) / cosI * scale;
+                    const double tolerance = 2e-6 + 4e-6 * hit.t * scale + 2.0 * (snap + 4e-3) * slope;
+                    const double z = (hit.t - nearDistance) * scale;
+                    if (z < zNear) zNear = z, nearTol = tolerance;
+                    if (z > zFar) zFar = z, farTol = tolerance;
+                    weight += transparency.empty() ? 1.0 : 1.0 - double(transparency[tri.leafId - 1]);
+                    ++hits;
+                }
+            if (nearEdge) {
+                ++stats.excluded;
+                continue;
+            }
+            ++stats.compared;
+            const float* t = &texels[4 * (size_t(y) * extent.width + x)];
+            if (hits == 0) {
+                EXPECT_TRUE(emptyTexel(t)) << "texel " << x << "," << y << " should be empty: " << t[0] << " " << t[1] << " " << t[3];
+                continue;
+            }
+            ++stats.nonEmpty;
+            EXPECT_NEAR(t[0], zNear, nearTol) << "Zn at texel " << x << "," << y;
+            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTol) << "Zf at texel " << x << "," << y;
+            EXPECT_NEAR(t[3], weight, 1e-6 * hits + 1e-6) << "count at texel " << x << "," << y;
+        }
+    EXPECT_LE(stats.excluded, extent.width * extent.height / 10 + 2) << "too many texel rays near an edge to call it exact";
+    return stats;
+}
+
+glm::dmat4 matrixOf(const double m[16]) {
+    glm::dmat4 out;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) out[c][r] = m[4 * c + r];
+    return out;
+}
+
+// Every layer of a spot or point pass against the reference.
+std::vector<LayerStats> compareLocalPass(LightPass* pass, const LightDesc& light, const test::LeafMesh& mesh,
+                                         const std::vector<Transform34>& transforms, const std::vector<std::vector<float>>& layers) {
+    const reference::InstancedScene scene(mesh.positions, mesh.indices, mesh.leafIds, transforms);
+    const LightCascadesInfo info = lightCascadesInfo(pass);
+    const double nearDistance = info.shading.local[3];
+    EXPECT_GT(nearDistance, 0.0);
+    const glm::dvec3 origin(light.position[0], light.position[1], light.position[2]);
+    std::vector<LayerStats> out;
+    const VkExtent2D extent = info.extent;
+    if (light.type == LightType::Spot) {
+        const glm::dmat4 m = matrixOf(info.cascades[0].worldToLightPrecise);
+        const double texelAngle = 2.0 * std::tan(double(light.outerConeDegrees) * M_PI / 180.0) / extent.width;
+        out.push_back(compareTexelRays(scene, mesh.transparency, light, nearDistance, texelAngle, extent, layers[0],
+                                       [&](uint32_t x, uint32_t y) {
+                                           return reference::perspectiveTexelDirection(m, origin, x, y, extent.width, extent.height);
+                                       }));
+        return out;
+    }
+    for (uint32_t face = 0; face < 6; ++face)
+        out.push_back(compareTexelRays(scene, mesh.transparency, light, nearDistance, 2.0 / extent.width, extent, layers[face],
+                                       [&](uint32_t x, uint32_t y) { return reference::cubeTexelDirection(face, x, y, extent.width); }));
+    return out;
+}
+
+// A closed sphere of opaque leaves (a UV sphere: every vertex at `radius` from `centre`, triangles
+// sharing their edges exactly), one leaf per quad; `transparency` for all.
+test::LeafMesh sphereOfLeaves(glm::dvec3 centre, double radius, uint32_t rings, uint32_t segments, float transparency,
+                              uint32_t firstLeaf = 1) {
+    test::LeafMesh m;
+    std::vector<uint32_t> ids;
+    auto at = [&](uint32_t ring, uint32_t seg) {
+        const double theta = M_PI * double(ring) / rings, phi = 2.0 * M_PI * double(seg % segments) / segments;
+        return centre + radius * glm::dvec3(std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi));
+    };
+    uint32_t leaf = firstLeaf;
+    for (uint32_t r = 0; r < rings; ++r)
+        for (uint32_t s = 0; s < segments; ++s, ++leaf) {
+            // Shared vertices are recomputed identically, so neighbouring triangles meet exactly.
+            const uint32_t a = m.vertex(at(r, s), leaf), b = m.vertex(at(r + 1, s), leaf), c = m.vertex(at(r + 1, s + 1), leaf),
+                           d = m.vertex(at(r, s + 1), leaf);
+            if (r > 0) m.indices.insert(m.indices.end(), {a, b, d});
+            if (r + 1 < rings) m.indices.insert(m.indices.end(), {b, c, d});
+            m.transparency.push_back(transparency);
+        }
+    m.leafCount = leaf - firstLeaf;
+    return m;
+}
+
+void append(test::LeafMesh* to, const test::LeafMesh& from) {
+    const uint32_t base = uint32_t(to->positions.size() / 3), leafBase = to->leafCount;
+    to->positions.insert(to->positions.end(), from.positions.begin(), from.positions.end());
+    to->texcoords.insert(to->texcoords.end(), from.texcoords.begin(), from.texcoords.end());
+    to->maskLayers.insert(to->maskLayers.end(), from.maskLayers.begin(), from.maskLayers.end());
+    for (uint32_t id : from.leafIds) to->leafIds.push_back(id + leafBase);
+    for (uint32_t i : from.indices) to->indices.push_back(i + base);
+    to->transparency.insert(to->transparency.end(), from.transparency.begin(), from.transparency.end());
+    to->leafCount += from.leafCount;
+}
+
+std::string joinedMessages() {
+    std::string all;
+    for (const std::string& m : test::canopyMessages()) all += m + "\n";
+    return all;
+}
+
+}  // namespace
+
+// ---- against the ray reference ----
+
+TEST(LocalLights, SpotMapMatchesTheTexelRays) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh leaves = test::crownLeaves(120, 21, 1.2f, 0.08f, 0.2f, true);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::LightPassPtr pass = makePass(context.get(), LightType::Spot, 48);
+    ASSERT_TRUE(mesh && pass);
+    // Two crowns, the light below-side of them, looking up at the first.
+    const std::vector<Transform34> transforms = {reference::trsTransform(0.3, glm::dvec3(1.0), {0.0, 3.0, 0.0}),
+                                                 reference::trsTransform(1.1, glm::dvec3(0.8, 1.2, 0.9), {1.5, 4.5, 0.5})};
+    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const LightDesc light = spotAt({-1.5f, 0.2f, 0.4f}, glm::normalize(glm::vec3(0.5f, 1.f, -0.1f)), 9.f, 40.f);
+    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    ASSERT_EQ(layers.size(), 1u);
+    const std::vector<LayerStats> stats = compareLocalPass(pass.get(), light, leaves, transforms, layers);
+    EXPECT_GT(stats[0].nonEmpty, 200u);
+    const LightCascadesInfo info = lightCascadesInfo(pass.get());
+    EXPECT_EQ(info.cascadeCount, 1u);
+    EXPECT_EQ(info.shading.selection[3], float(LightType::Spot));
+    EXPECT_FLOAT_EQ(info.shading.localRange[1], 9.f);
+    EXPECT_NEAR(info.shading.localRange[2], std::cos(40.0 * M_PI / 180.0), 1e-6);
+}
+
+TEST(LocalLights, PointMapMatchesTheTexelRaysOnEveryFace) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh leaves = test::crownLeaves(150, 33, 1.5f, 0.08f, 0.2f, true);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::LightPassPtr pass = makePass(context.get(), LightType::Point, 32);
+    ASSERT_TRUE(mesh && pass);
+    // The light inside the crown's bounds (off its centre), a second crown beside it.
+    const std::vector<Transform34> transforms = {reference::trsTransform(0.0, glm::dvec3(1.0), {0.0, 2.0, 0.0}),
+                                                 reference::trsTransform(2.0, glm::dvec3(1.0), {3.2, 2.5, 0.0})};
+    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const LightDesc light = pointAt({0.3f, 2.2f, -0.2f}, 8.f);
+    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    ASSERT_EQ(layers.size(), 6u);
+    const std::vector<LayerStats> stats = compareLocalPass(pass.get(), light, leaves, transforms, layers);
+    for (uint32_t f = 0; f < 6; ++f) EXPECT_GT(stats[f].nonEmpty, 50u) << "face " << f;
+    EXPECT_EQ(lightCascadesInfo(pass.get()).cascadeCount, 6u);
+    EXPECT_EQ(lightCascadesInfo(pass.get()).shading.selection[3], float(LightType::Point));
+}
+
+// ---- analytic ----
+
+// One opaque square leaf of half size h at distance D on a spot's axis (straight down), its edges
+// along the spot basis (x, z): exactly the texels whose centre ray crosses it, |ndc| < h / (D tan
+// outer) on both axes, hold count 1 and Zn = Zf = D sqrt(1 + tan^2 x + tan^2 y) normalised.
+TEST(LocalLights, OneLeafInFrontOfASpot) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const double D = 2.0, h = 0.43, range = 5.0;
+    test::LeafMesh leaf;
+    const uint32_t a = leaf.vertex({-h, -D, -h}, 1), b = leaf.vertex({h, -D, -h}, 1), c = leaf.vertex({h, -D, h}, 1),
+                   d = leaf.vertex({-h, -D, h}, 1);
+    leaf.indices = {a, b, c, a, c, d};
+    leaf.transparency = {0.f};
+    leaf.leafCount = 1;
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaf);
+    const uint32_t S = 40;
+    test::LightPassPtr pass = makePass(context.get(), LightType::Spot, S);
+    ASSERT_TRUE(mesh && pass);
+    const std::vector<Transform34> identity = {kIdentityRows};
+    const FoliageDraw draw = cpuDraw(mesh.get(), identity);
+    const float outer = 30.f;
+    LightDesc light = spotAt({0.f, 0.f, 0.f}, {0.f, -1.f, 0.f}, float(range), outer);
+    light.nearDistance = 0.5f;
+    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    ASSERT_EQ(layers.size(), 1u);
+    const double tanOuter = std::tan(double(outer) * M_PI / 180.0), k = h / (D * tanOuter);
+    uint32_t covered = 0, expected = 0, wrong = 0;
+    for (uint32_t y = 0; y < S; ++y)
+        for (uint32_t x = 0; x < S; ++x) {
+            const double cx = (2.0 * x + 1.0) / S - 1.0, cy = (2.0 * y + 1.0) / S - 1.0;
+            const bool inside = std::abs(cx) < k && std::abs(cy) < k;
+            const float* t = &layers[0][4 * (y * S + x)];
+            expected += inside;
+            covered += !emptyTexel(t);
+            if (!inside) {
+                wrong += !emptyTexel(t);
+                continue;
+            }
+            const double tx = cx * tanOuter, ty = cy * tanOuter;
+            const double z = (D * std::sqrt(1.0 + tx * tx + ty * ty) - 0.5) / (range - 0.5);
+            EXPECT_NEAR(t[0], z, 2e-6) << x << "," << y;
+            EXPECT_NEAR(1.0 - t[1], z, 2e-6) << x << "," << y;
+            EXPECT_EQ(t[3], 1.f) << x << "," << y;
+        }
+    EXPECT_EQ(wrong, 0u);
+    EXPECT_EQ(covered, expected);
+    EXPECT_GT(expected, 100u);
+}
+
+// A point light at the centre of two closed concentric spheres of leaves (opaque at R, transparency
+// 0.5 at 2R): every texel of every face counts exactly 1 + 0.5 (the rasteriser's shared-edge rule
+// gives each texel centre to exactly one triangle of each sphere), Zn between R cos(facet) and R,
+// Zf between 2R cos(facet) and 2R.
+TEST(LocalLights, PointLightInsideSpheresCountsTheSameEveryWay) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const glm::dvec3 centre(0.5, 1.0, -0.25);
+    const double R = 1.0, range = 3.0;
+    const uint32_t rings = 24, segments = 48;
+    test::LeafMesh spheres = sphereOfLeaves(centre, R, rings, segments, 0.f);
+    append(&spheres, sphereOfLeaves(centre, 2.0 * R, rings, segments, 0.5f));
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), spheres);
+    test::LightPassPtr pass = makePass(context.get(), LightType::Point, 24);
+    ASSERT_TRUE(mesh && pass);
+    const std::vector<Transform34> identity = {kIdentityRows};
+    const FoliageDraw draw = cpuDraw(mesh.get(), identity);
+    LightDesc light = pointAt(glm::vec3(centre), float(range));
+    light.nearDistance = 0.25f;
+    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    ASSERT_EQ(layers.size(), 6u);
+    // The flat facets' nearest point to the centre: at most half a facet's angular size off a vertex.
+    const double facet = std::cos(M_PI / rings) * std::cos(M_PI / segments) * 0.999;
+    auto depth = [&](double d) { return (d - 0.25) / (range - 0.25); };
+    uint32_t texels = 0, miscounted = 0;
+    for (uint32_t f = 0; f < 6; ++f)
+        for (size_t i = 0; i < layers[f].size() / 4; ++i, ++texels) {
+            const float* t = &layers[f][4 * i];
+            if (t[3] != 1.5f) {
+                ++miscounted;
+                continue;
+            }
+            EXPECT_GE(t[0], depth(R * facet) - 1e-6);
+            EXPECT_LE(t[0], depth(R) + 1e-6);
+            EXPECT_GE(1.0 - t[1], depth(2.0 * R * facet) - 1e-6);
+            EXPECT_LE(1.0 - t[1], depth(2.0 * R) + 1e-6);
+        }
+    EXPECT_EQ(miscounted, 0u) << "of " << texels << " texels";
+}
+
+// ---- the light among the leaves ----
+
+// A leaf through the light's own position: the parts nearer than nearDistance are not in the map,
+// the rest is, and nothing is NaN.
+TEST(LocalLights, LightOnALeaf) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    test::LeafMesh leaf;
+    // A vertical leaf in the plane z = 0 through the light at the origin, and one leaf above it.
+    const uint32_t a = leaf.vertex({-1, -1, 0}, 1), b = leaf.vertex({1, -1, 0}, 1), c = leaf.vertex({1, 1, 0}, 1),
+                   d = leaf.vertex({-1, 1, 0}, 1);
+    const uint32_t e = leaf.vertex({-0.5, 1.5, -0.5}, 2), f = leaf.vertex({0.5, 1.5, -0.5}, 2), g = leaf.vertex({0.5, 1.5, 0.5}, 2),
+                   k = leaf.vertex({-0.5, 1.5, 0.5}, 2);
+    leaf.indices = {a, b, c, a, c, d, e, f, g, e, g, k};
+    leaf.transparency = {0.f, 0.f};
+    leaf.leafCount = 2;
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaf);
+    test::LightPassPtr pass = makePass(context.get(), LightType::Point, 16);
+    ASSERT_TRUE(mesh && pass);
+    const std::vector<Transform34> identity = {kIdentityRows};
+    const FoliageDraw draw = cpuDraw(mesh.get(), identity);
+    const LightDesc light = pointAt({0.f, 0.f, 0.f}, 4.f);
+    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    ASSERT_EQ(layers.size(), 6u);
+    uint32_t nonEmpty = 0;
+    for (const std::vector<float>& layer : layers)
+        for (size_t i = 0; i < layer.size() / 4; ++i) {
+            const float* t = &layer[4 * i];
+            for (int c2 = 0; c2 < 4; ++c2) ASSERT_TRUE(std::isfinite(t[c2]));
+            if (emptyTexel(t)) continue;
+            ++nonEmpty;
+            EXPECT_GE(t[0], 0.f);
+            EXPECT_LE(1.f - t[1], 1.f);
+        }
+    // +Y sees the upper leaf (1.5 up), every face but +-Z sees the edge-on leaf only along a line.
+    EXPECT_GT(nonEmpty, 20u);
+    const std::vector<LayerStats> stats = compareLocalPass(pass.get(), light, leaf, identity, layers);
+    EXPECT_GT(stats[2].nonEmpty, 10u);
+}
+
+// ---- refusals ----
+
+TEST(LocalLights, RefusesBadLightsByName) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh leaves = test::crownLeaves(10, 6, 1.f, 0.1f, 0.2f, false);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::LightPassPtr spot = makePass(context.get(), LightType::Spot, 16);
+    test::LightPassPtr point = makePass(context.get(), LightType::Point, 16);
+    ASSERT_TRUE(mesh && spot && point);
+    const std::vector<Transform34> identity = {kIdentityRows};
+    const FoliageDraw draw = cpuDraw(mesh.get(), identity);
+    host::VulkanHost* h = test::testHost();
+    auto refused = [&](LightPass* pass, const LightDesc& light, const char* needle) {
+        test::clearCanopyMessages();
+        Result r = Result::Success;
+        EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass, cmd, frameOf(light, &draw, 1)); }),
+                  VK_SUCCESS);
+        EXPECT_EQ(r, Result::InvalidArgument) << needle;
+        EXPECT_NE(joinedMessages().find(needle), std::string::npos) << "no message names '" << needle << "': " << joinedMessages();
+        EXPECT_EQ(lightCascadesInfo(pass).layout, VK_IMAGE_LAYOUT_UNDEFINED) << "a refused frame recorded something";
+    };
+    const LightDesc goodSpot = spotAt({0.f, 3.f, 0.f}, {0.f, -1.f, 0.f}, 6.f, 45.f);
+    LightDesc l = goodSpot;
+    l.range = 0.f;
+    refused(spot.get(), l, "light.range 0 must be finite and greater than 0");
+    l = goodSpot;
+    l.outerConeDegrees = 0.f;
+    refused(spot.get(), l, "outerConeDegrees 0 must be in (0, 80]");
+    l.outerConeDegrees = 80.5f;
+    refused(spot.get(), l, "use a point light");
+    l.outerConeDegrees = 180.f;
+    refused(spot.get(), l, "outerConeDegrees 180");
+    l = goodSpot;
+    l.innerConeDegrees = 50.f;
+    refused(spot.get(), l, "innerConeDegrees 50");
+    l = goodSpot;
+    l.nearDistance = 6.f;
+    refused(spot.get(), l, "greater than 0 and than nearDistance 6");
+    l = goodSpot;
+    l.position[1] = std::nanf("");
+    refused(spot.get(), l, "light.position");
+    l = goodSpot;
+    l.direction[0] = l.direction[1] = l.direction[2] = 0.f;
+    refused(spot.get(), l, "light direction");
+    LightDesc p = pointAt({0.f, 1.f, 0.f}, 0.f);
+    refused(point.get(), p, "light.range 0");
+    p.range = std::numeric_limits<float>::infinity();
+    refused(point.get(), p, "light.range inf");
+    refused(point.get(), goodSpot, "is not the pass's light type 2");
+    LightDesc sun;
+    refused(spot.get(), sun, "is not the pass's light type 1");
+    // A point light ignores its direction (zero is fine) and the cone fields.
+    p = pointAt({0.f, 1.f, 0.f}, 5.f);
+    p.direction[0] = p.direction[1] = p.direction[2] = 0.f;
+    p.outerConeDegrees = 0.f;
+    Result r = Result::InvalidArgument;
+    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(point.get(), cmd, frameOf(p, &draw, 1)); }),
+              VK_SUCCESS);
+    EXPECT_EQ(r, Result::Success) << joinedMessages();
+
+    InstancedLightPassDesc desc;
+    desc.lightType = static_cast<LightType>(3);
+    LightPass* raw = nullptr;
+    test::clearCanopyMessages();
+    EXPECT_EQ(createInstancedLightPass(context.get(), desc, &raw), Result::InvalidArgument);
+    EXPECT_NE(joinedMessages().find("lightType 3"), std::string::npos) << joinedMessages();
+    EXPECT_EQ(raw, nullptr);
+}
+
+// ---- memory: the layers by type ----
+
+TEST(LocalLights, MemoryCountsTheLayersOfEachType) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    auto mapBytes = [&](LightType type, uint32_t cascades) {
+        InstancedLightPassDesc desc;
+        desc.width = desc.height = 64;
+        desc.lightType = type;
+        desc.cascadeCount = cascades;
+        desc.maxInstances = 10;
+        desc.framesInFlight = 1;
+        MemoryReport report{};
+        EXPECT_EQ(queryInstancedLightPassMemory(context.get(), desc, &report), Result::Success);
+        VkDeviceSize bytes = 0;
+        for (uint32_t i = 0; i < report.count; ++i)
+            if (std::string(report.entries[i].name) == "light_pass.light_map") bytes = report.entries[i].bytes;
+        EXPECT_EQ(report.bytesPerInstance, VkDeviceSize(type == LightType::Point ? 6 : 1) * 48u);
+        return bytes;
+    };
+    const VkDeviceSize one = mapBytes(LightType::Directional, 1);
+    EXPECT_GE(one, 64u * 64u * 16u);
+    EXPECT_EQ(mapBytes(LightType::Spot, 3), one) << "a spot has one layer whatever cascadeCount says";
+    EXPECT_GE(mapBytes(LightType::Point, 3), 6 * 64u * 64u * 16u) << "a point light has six";
+}
