@@ -156,6 +156,63 @@ vec2 canopyPointLeafDepth(sampler2DArray map, CascadeShading light, vec3 worldPo
                                       canopyCubeDirection(face, centre + vec2(0.0, step.y)), worldPos, worldNormal);
 }
 
+// ---- a filtered lookup for the sun (the shimmer of issue 15 item 3) ----
+// One nearest texel per fragment makes V jump wherever the texel grid crosses a leaf, and the grid
+// moves across the crown whenever the sun turns (the basis turns with the light: that motion is real,
+// snapping cannot hold it). The filtered lookup evaluates the model on each of the 2x2 texels around
+// the point (each texel's own Zn, Zf, count, and for the stepped model the leaf's plane met at that
+// texel's centre) and blends the four transmittances bilinearly: the min/max/count of different
+// texels are never mixed (they describe different rays), only the results are, as PCF blends depth
+// tests. V then changes continuously as the grid moves.
+//
+// Texel k (0..3) of the footprint of layer `layer` around worldPos: its decoded sample, its bilinear
+// weight and the offset in texels from the point to its centre.
+// The cubic B-spline weight of a texel `d` texels from the point (|d| < 2): smooth (C2) as the grid
+// moves, a 4x4 footprint.
+float canopyBSpline(float d) {
+    const float x = abs(d);
+    if (x >= 2.0) return 0.0;
+    if (x >= 1.0) return (2.0 - x) * (2.0 - x) * (2.0 - x) / 6.0;
+    return (4.0 - 6.0 * x * x + 3.0 * x * x * x) / 6.0;
+}
+
+// `side` 2: texel k of 4, bilinear weights; side 4: texel k of 16, B-spline weights.
+CanopyLightSample canopyFootprintSample(sampler2DArray map, CascadeShading light, int layer, vec3 worldPos, int k, int side,
+                                        out float weight, out vec2 toCentre) {
+    const vec4 clip = light.worldToLight[layer] * vec4(worldPos, 1.0);
+    const ivec2 size = textureSize(map, 0).xy;
+    const vec2 texelPos = (clip.xy * 0.5 + 0.5) * vec2(size);
+    const vec2 base = floor(texelPos - 0.5) - float(side / 2 - 1);
+    const ivec2 corner = ivec2(k % side, k / side);
+    const ivec2 texel = ivec2(base) + corner;
+    toCentre = vec2(texel) + 0.5 - texelPos;
+    if (side == 2) {
+        const vec2 f = texelPos - 0.5 - base;
+        weight = (corner.x == 1 ? f.x : 1.0 - f.x) * (corner.y == 1 ? f.y : 1.0 - f.y);
+    } else {
+        weight = canopyBSpline(toCentre.x) * canopyBSpline(toCentre.y);
+    }
+    const bool inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
+    const vec4 m = texelFetch(map, ivec3(clamp(texel, ivec2(0), size - 1), layer), 0);
+    const CanopyLightSample s = canopyLightSampleOf(m.rg, m.a * light.decode.x, inside, clip.z);
+    return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(light));
+}
+
+// The stepped model's leaf depth at a texel centre `toCentre` texels from the point (up to 1.5 for
+// the footprint's far texels): canopyLeafDepthAtTexelCentreOfSize with the offset given, plus the
+// encoding's tolerance.
+vec2 canopyLeafDepthAtOffset(CascadeShading light, int layer, vec2 size, vec3 worldPos, vec3 worldNormal, vec2 toCentre) {
+    const mat4 m = light.worldToLight[layer];
+    const vec3 row0 = vec3(m[0][0], m[1][0], m[2][0]), row1 = vec3(m[0][1], m[1][1], m[2][1]), row2 = vec3(m[0][2], m[1][2], m[2][2]);
+    const vec3 n = vec3(dot(row0, worldNormal) / dot(row0, row0), dot(row1, worldNormal) / dot(row1, row1),
+                        dot(row2, worldNormal) / dot(row2, row2));
+    const float nz = abs(n.z) > 1.0e-20 ? n.z : 1.0e-20;
+    const vec2 slope = clamp(-(n.xy / nz) * (2.0 / size), vec2(-0.5), vec2(0.5));
+    const float depth = (m * vec4(worldPos, 1.0)).z + dot(slope, toCentre);
+    const float tolerance = 2.0e-6 + (abs(slope.x) + abs(slope.y)) * (1.0 / 128.0);
+    return vec2(depth, tolerance + canopyLightMapDepthTolerance(canopyCascadeEncoding(light)));
+}
+
 // Any type, by block.selection.w. Directional: the cascade holding the point (no blend; use
 // canopyCascadeLeafTransmittance / ...ReceiverVisibility for the blended cascades).
 CanopyLightSample canopyFetchAnyLight(sampler2DArray map, CascadeShading light, vec3 worldPos) {

@@ -38,6 +38,10 @@ layout(constant_id = 7) const int kAovs = 0;
 layout(constant_id = 9) const int kLightCount = 1;    // lights shaded, 1..8
 layout(constant_id = 10) const int kSpotLights = 0;   // 1 = some light is a spot light
 layout(constant_id = 11) const int kPointLights = 0;  // 1 = some light is a point light
+// 0 = the paper's lookup (one nearest texel); 1 = directional lights read the model over the 2x2
+// texels around the point, blended bilinearly; 2 = over 4x4 texels with cubic B-spline weights
+// (canopy_lights.glsl, "a filtered lookup").
+layout(constant_id = 12) const int kLightFilter = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -80,6 +84,61 @@ struct Surface {
     bool isLeaf;
 };
 
+// Canopy's transmittance from one sample of light k's map: a leaf's L_i (clamped Eq. 4, the
+// transmittance variant or the stepped model with the leaf's depth on that texel's ray) or a
+// receiver's visibility.
+float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
+    if (isLeaf) {
+        // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
+        // [0, 1] (a darkening factor, as the paper describes it).
+        if (kModel == 0) return clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0);
+        // The stepped model: the leaves in front are represented by the scene's mean transparency
+        // (the receivers' constants).
+        if (kModel == 2) return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - draw.leaf.x, 1.0 - frame.canopy.z, frame.ambientColor.w);
+        return canopyIsEmpty(s) ? 1.0 : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+    }
+    if (kModel == 2) return canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w);
+    return canopyIsEmpty(s) ? 1.0
+                            : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
+}
+
+// Canopy's transmittance of light k at the surface: the nearest texel (the paper's lookup), or for a
+// directional light with kLightFilter the model on the 2x2 (4x4) texels around the point, blended
+// (canopy_lights.glsl, "a filtered lookup"), with the acne rule below.
+float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode, bool pointCode) {
+    if (kLightFilter != 0 && sceneLightKind(k) == kKindDirectional) {
+        const CascadeShading block = sceneLights.lights[k].canopy;
+        const vec2 size = vec2(textureSize(map, 0).xy);
+        float sum = 0.0;
+        const int side = kLightFilter == 2 ? 4 : 2;
+        for (int t = 0; t < side * side; ++t) {
+            float weight;
+            vec2 toCentre;
+            const CanopyLightSample s = canopyFootprintSample(map, block, 0, sf.position, t, side, weight, toCentre);
+            const vec2 leafDepth = kModel == 2 && sf.isLeaf ? canopyLeafDepthAtOffset(block, 0, size, sf.position, sf.faceNormal, toCentre)
+                                                            : vec2(0.0);
+            sum += weight * canopyTerm(s, leafDepth, sf.isLeaf);
+        }
+        // The acne rule: a leaf that its own texel sees at the front of the foliage (V = 1 from the
+        // nearest texel, the paper's lookup) stays lit. A neighbouring texel's Zn may belong to another
+        // leaf on ITS ray that is not on this point's ray; without the rule the blend darkens 4.5 % of
+        // the exactly lit leaf pixels instead of 0.8 % (docs/lights.md, "The moving sun").
+        if (sf.isLeaf) {
+            const CanopyLightSample own = sceneLightSample(k, map, sf.position, spotCode, pointCode);
+            const vec2 ownDepth = kModel == 2 ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode) : vec2(0.0);
+            const float nearest = canopyTerm(own, ownDepth, true);
+            if (nearest >= 0.999) return nearest;
+        }
+        return sum;
+    }
+    const CanopyLightSample s = sceneLightSample(k, map, sf.position, spotCode, pointCode);
+    // The stepped model: the leaf's own plane (the face normal from the position derivatives, not the
+    // shading normal) met at the ray of the texel the map was rasterised at.
+    const vec2 leafDepth = kModel == 2 && sf.isLeaf ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode)
+                                                    : vec2(0.0);
+    return canopyTerm(s, leafDepth, sf.isLeaf);
+}
+
 // Light k's direct contribution to the fragment (to be multiplied by the albedo) and V, the
 // transmittance applied to it (the AOV). `map` is lightMaps[k].
 vec3 directFromLight(int k, sampler2DArray map, Surface sf, out float visibility) {
@@ -93,39 +152,15 @@ vec3 directFromLight(int k, sampler2DArray map, Surface sf, out float visibility
         visibility = nDotL > 0.0 || kAovs != 0 ? shadowFactor(sf.position, sf.n) : 1.0;
         return nDotL > 0.0 ? radiance * nDotL * visibility : vec3(0.0);
     }
-    const CanopyLightSample s = sceneLightSample(k, map, sf.position, spotCode, pointCode);
     float occluderShadow = 1.0;
     if (kDepthMap != 0 && k == 0 && sceneLightKind(0) == kKindDirectional) {
         const vec3 n2l = dot(sf.geometricNormal, l) >= 0.0 ? sf.geometricNormal : -sf.geometricNormal;
         occluderShadow = shadowFactor(sf.position, n2l);
     }
-    if (sf.isLeaf) {
-        // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
-        // [0, 1] (a darkening factor, as the paper describes it).
-        float li = 1.0;
-        if (kModel == 0) {
-            li = clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0);
-        } else if (kModel == 2) {
-            // The leaf's own plane (the face normal from the position derivatives, not the shading
-            // normal) met at the ray of the texel the map was rasterised at; the leaves in front are
-            // represented by the scene's mean transparency (the receivers' constants).
-            const vec2 leafDepth = sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode);
-            li = canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - draw.leaf.x, 1.0 - frame.canopy.z, frame.ambientColor.w);
-        } else if (!canopyIsEmpty(s)) {
-            li = canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
-        }
-        li *= occluderShadow;
-        visibility = li;
-        // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
-        // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
-        return radiance * canopyEq6K(li, sf.n, l, draw.leaf.w);
-    }
-    float v = kModel == 2        ? canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w)
-              : canopyIsEmpty(s) ? 1.0
-                                 : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
-    v *= occluderShadow;
-    visibility = v;
-    return radiance * nDotL * v;
+    visibility = canopyTransmittanceOf(k, map, sf, spotCode, pointCode) * occluderShadow;
+    // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w is
+    // e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
+    return sf.isLeaf ? radiance * canopyEq6K(visibility, sf.n, l, draw.leaf.w) : radiance * nDotL * visibility;
 }
 
 // Every light, unrolled (the map of each is a constant index into lightMaps).

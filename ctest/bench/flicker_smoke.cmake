@@ -11,7 +11,7 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "canopy_light_flicker exited with ${rc}\n${err}")
 endif()
 set(num "[0-9]+\\.[0-9]+")
-foreach(line "flicker lighting=canopy model=[a-z]+ view=default frames=3 step_deg=1 map=128 pixels=[0-9]+ v_flicker=${num} exact_flicker=${num} foliage_flicker_vs_exact=${num}"
+foreach(line "flicker lighting=canopy model=[a-z]+ view=default frames=3 step_deg=1 map=128 pixels=[0-9]+ v_flicker=${num} exact_flicker=${num} foliage_flicker_vs_exact=${num} lookup=nearest"
              "acne lighting=canopy model=[a-z]+ view=default lit_pixels=[0-9]+ dark_pixels=[0-9]+ acne_fraction=${num}"
              "self_shadow lighting=canopy model=[a-z]+ view=default shadowed_pixels=[0-9]+ mean_exact=${num} mean_v=${num} mae=${num}"
              "foliage lighting=canopy model=[a-z]+ view=default pixels=[0-9]+ mae=${num}"
@@ -23,6 +23,23 @@ endforeach()
 string(REGEX MATCH "exact_flicker=(${num})" m "${out}")
 if(NOT CMAKE_MATCH_1 GREATER 0)
   message(FATAL_ERROR "the exact transmittance did not change under the turning light: ${m}")
+endif()
+# The smooth lookup (scene_main.frag kLightFilter 2) must shimmer less than the nearest texel with
+# no more acne (its acne rule): measured 0.052 vs 0.078, acne equal, on this tiny scene.
+string(REGEX MATCH "v_flicker=(${num})" m "${out}")
+set(nearest_flicker ${CMAKE_MATCH_1})
+string(REGEX MATCH "acne_fraction=(${num})" m "${out}")
+set(nearest_acne ${CMAKE_MATCH_1})
+execute_process(COMMAND ${TOOL} --leaves 300 --width 64 --height 48 --frames 3 --light-map-size 128 --step 1 --lookup smooth
+                RESULT_VARIABLE rc OUTPUT_VARIABLE smooth ERROR_VARIABLE err)
+message("${smooth}")
+string(REGEX MATCH "v_flicker=(${num})[^\n]* lookup=smooth" m "${smooth}")
+if(NOT rc EQUAL 0 OR NOT m OR NOT CMAKE_MATCH_1 LESS nearest_flicker)
+  message(FATAL_ERROR "the smooth lookup did not shimmer less than the nearest (${nearest_flicker}): ${m} ${err}")
+endif()
+string(REGEX MATCH "acne_fraction=(${num})" m "${smooth}")
+if(CMAKE_MATCH_1 GREATER nearest_acne)
+  message(FATAL_ERROR "the smooth lookup has more acne than the nearest (${nearest_acne}): ${m}")
 endif()
 execute_process(COMMAND ${TOOL} --frames 1 RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "--frames")

@@ -4,7 +4,7 @@
 //
 //   canopy_light_flicker [--leaves N --seed S --no-ground] [--width W --height H] [--light-map-size N]
 //                        [--frames F] [--step DEGREES] [--light-dir x,y,z] [--lighting canopy|baseline]
-//                        [--model NAME] [--close-up | --camera-pos x,y,z --camera-target x,y,z]
+//                        [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z]
 //                        [--stride K] [--self-distance D]
 //
 // The camera stays fixed (the default framing, or a close-up of the front of the crown); the light
@@ -50,7 +50,7 @@ struct Options {
     bool noGround = false, closeUp = false;
     double stepDegrees = 0.25, selfDistance = 1e-3;
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};
-    std::string lighting = "canopy", model;
+    std::string lighting = "canopy", model, lookup;
     std::string cameraPos, cameraTarget;
 };
 
@@ -81,7 +81,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
         if (a == "--help" || a == "-h") {
             std::printf("usage: canopy_light_flicker [--leaves N] [--seed S] [--no-ground] [--width W] [--height H]\n"
                         "       [--light-map-size N] [--frames F] [--step DEG] [--light-dir x,y,z] [--lighting canopy|baseline]\n"
-                        "       [--model NAME] [--close-up | --camera-pos x,y,z --camera-target x,y,z] [--stride K]\n");
+                        "       [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z] [--stride K]\n");
             std::exit(0);
         }
         if (i + 1 >= argc) return std::fprintf(stderr, "canopy_light_flicker: error: %s needs a value\n", a.c_str()), false;
@@ -99,6 +99,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
         else if (a == "--light-dir") ok = parseVec3(v, &o->lightDirection) && glm::length(o->lightDirection) > 1e-6f;
         else if (a == "--lighting") ok = (o->lighting = v) == "canopy" || o->lighting == "baseline";
         else if (a == "--model") o->model = v;
+        else if (a == "--lookup") ok = (o->lookup = v) == "nearest" || o->lookup == "filtered" || o->lookup == "smooth";
         else if (a == "--camera-pos") o->cameraPos = v;
         else if (a == "--camera-target") o->cameraTarget = v;
         else ok = false;
@@ -119,6 +120,10 @@ bool settingsFrom(const Options& o, render::RenderSettings* s, std::string* erro
     s->lightMapSize = o.lightMapSize;
     s->lighting = o.lighting == "canopy" ? render::Lighting::Canopy : render::Lighting::Baseline;
     if (!o.model.empty() && !modelFromName(o.model, &s->model)) return (*error = "--model " + o.model + ": unknown model"), false;
+    if (!o.lookup.empty())
+        s->lightLookup = o.lookup == "smooth"     ? render::LightLookup::Smooth
+                         : o.lookup == "filtered" ? render::LightLookup::Filtered
+                                                  : render::LightLookup::Nearest;
     s->aovs = true;
     glm::vec3 v;
     if (!o.cameraPos.empty()) {
@@ -223,9 +228,9 @@ void print(const Options& o, const render::RenderSettings& settings, const Sums&
     const char* model = settings.lighting == render::Lighting::Baseline ? "baseline" : render::modelName(settings.model);
     const double vf = ratio(s.vFlicker, double(s.flickerPixels)), ef = ratio(s.exactFlicker, double(s.flickerPixels));
     std::printf("flicker lighting=%s model=%s view=%s frames=%u step_deg=%g map=%u pixels=%zu v_flicker=%.5f exact_flicker=%.5f "
-                "foliage_flicker_vs_exact=%.3f\n",
+                "foliage_flicker_vs_exact=%.3f lookup=%s\n",
                 o.lighting.c_str(), model, o.closeUp ? "close_up" : "default", o.frames, o.stepDegrees, o.lightMapSize,
-                s.flickerPixels, vf, ef, ratio(vf, ef));
+                s.flickerPixels, vf, ef, ratio(vf, ef), o.lookup.empty() ? "nearest" : o.lookup.c_str());
     std::printf("acne lighting=%s model=%s view=%s lit_pixels=%zu dark_pixels=%zu acne_fraction=%.5f\n", o.lighting.c_str(), model,
                 o.closeUp ? "close_up" : "default", s.lit, s.dark, ratio(double(s.dark), double(s.lit)));
     std::printf("self_shadow lighting=%s model=%s view=%s shadowed_pixels=%zu mean_exact=%.4f mean_v=%.4f mae=%.4f\n",

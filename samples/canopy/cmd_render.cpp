@@ -30,7 +30,7 @@ struct RenderOptions {
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
     std::vector<std::string> lights;  // --light, repeatable (light_options.h)
-    std::string lighting = "canopy", terms = "complete", model = "stepped";
+    std::string lighting = "canopy", terms = "complete", model = "stepped", lightLookup = "nearest";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     bool noPcf = false;
     uint32_t bakeResolution = 256;
@@ -159,6 +159,9 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
                       : o.terms == "direct"  ? render::Terms::Direct
                                              : render::Terms::Complete;
     settings->model = modelFromName(o.model);
+    settings->lightLookup = o.lightLookup == "smooth"     ? render::LightLookup::Smooth
+                            : o.lightLookup == "filtered" ? render::LightLookup::Filtered
+                                                          : render::LightLookup::Nearest;
     settings->lightMapSize = o.lightMapSize;
     settings->shadowMapSize = o.shadowMapSize;
     settings->pcf = !o.noPcf;
@@ -476,6 +479,11 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--terms", options->terms,
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
+    cmd->add_option("--light-lookup", options->lightLookup,
+                    "Canopy: how the sun's light map is read: nearest (default, the paper's one texel), filtered (the "
+                    "model on 2x2 texels, blended) or smooth (4x4 texels, B-spline weights): less shimmer under a "
+                    "moving sun (docs/lights.md)")
+        ->check(CLI::IsMember({"nearest", "filtered", "smooth"}))->capture_default_str();
     cmd->add_option("--model", options->model,
                     "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
                     "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")

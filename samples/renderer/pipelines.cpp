@@ -69,7 +69,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                                 int32_t(s.model), plan.depthPass ? 1 : 0,
                                                 s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
                                                 plan.wind ? 1 : 0, int32_t(plan.lightCount), plan.spotLights ? 1 : 0,
-                                                plan.pointLights ? 1 : 0};
+                                                plan.pointLights ? 1 : 0, plan.canopyLighting ? int32_t(s.lightLookup) : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};

@@ -21,6 +21,10 @@ enum class Lighting { Baseline, Canopy };
 enum class Terms { None, Ambient, Direct, Complete };
 // The values are scene_main.frag's kModel specialization constant.
 enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
+// How directional light maps are read (docs/lights.md, "The moving sun"): the paper's one nearest
+// texel, or the model evaluated on the 2x2 texels around the point and blended bilinearly, or on 4x4
+// texels with cubic B-spline weights (canopy_lights.glsl). The values are kLightFilter.
+enum class LightLookup { Nearest = 0, Filtered = 1, Smooth = 2 };
 
 const char* lightingName(Lighting);
 const char* termsName(Terms);
@@ -45,6 +49,7 @@ struct RenderSettings {
     Lighting lighting = Lighting::Canopy;
     Terms terms = Terms::Complete;
     Model model = Model::Stepped;
+    LightLookup lightLookup = LightLookup::Nearest;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode

@@ -79,13 +79,14 @@ inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBin
 // gl_VertexIndex in scene_main.vert; one zero record without wind).
 inline constexpr uint32_t kBindingWindVertices = 3, kBindingLights = 4;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..11, in this order. light_count: the
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..12, in this order. light_count: the
 // lights shaded (1..kShaderMaxLights); spot_lights / point_lights: 1 when some light is of that kind (0
 // leaves that kind's code out of the pipeline).
-inline constexpr uint32_t kMainVariantCount = 12;
+// light_filter: 1 = the filtered lookup of directional light maps (RenderSettings::lightLookup).
+inline constexpr uint32_t kMainVariantCount = 13;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
     "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "wind", "light_count", "spot_lights",
-    "point_lights"};
+    "point_lights", "light_filter"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
