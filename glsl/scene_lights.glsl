@@ -1,7 +1,7 @@
 // The sample renderer's lights (samples/renderer/shader_interface.h: SceneLightsBlock, ShaderLight),
 // set 1: binding 2 one Canopy light map per light (a sampler2DArray each: a sun's one layer, a spot's
 // one perspective layer, a point light's six faces; slots past the lights hold an empty map),
-// binding 4 the lights. What a light brings to a point: the direction towards it, its radiance there
+// binding 3 the lights. What a light brings to a point: the direction towards it, its radiance there
 // (a spot's cone, the inverse square of spot and point lights, cut smoothly to 0 at their range) and
 // Canopy's sample of its map (glsl/canopy_lights.glsl).
 #ifndef SCENE_LIGHTS_GLSL
@@ -21,7 +21,7 @@ struct SceneLight {
 };
 
 layout(set = 1, binding = 2) uniform sampler2DArray lightMaps[kSceneMaxLights];
-layout(set = 1, binding = 4, std140) uniform SceneLights {
+layout(set = 1, binding = 3, std140) uniform SceneLights {
     vec4 count;
     SceneLight lights[kSceneMaxLights];
 } sceneLights;

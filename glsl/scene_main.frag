@@ -34,14 +34,19 @@ layout(constant_id = 6) const int kSurface = 0;
 // 1 = also write the per-pixel AOVs (samples/renderer/shader_interface.h, kAovLocation*): world
 // position + class, world shading normal, and V of each light, the transmittance applied to its direct light.
 layout(constant_id = 7) const int kAovs = 0;
-// constant_id 8 is scene_main.vert's kWind.
-layout(constant_id = 9) const int kLightCount = 1;    // lights shaded, 1..8
-layout(constant_id = 10) const int kSpotLights = 0;   // 1 = some light is a spot light
-layout(constant_id = 11) const int kPointLights = 0;  // 1 = some light is a point light
+// Light-map and depth-map cascades (FramePlan::cascades): 1 = one map fitted to the scene, read with
+// one fetch and no cascade choice (a lane-masked SIMD rasteriser runs every path it is given).
+layout(constant_id = 8) const int kCascades = 1;
+// 1 = some draw of the scene has a tangent-space normal map (draw.surface.y says which); 0 = no
+// normal-map code at all.
+layout(constant_id = 10) const int kNormalMaps = 0;
+layout(constant_id = 11) const int kLightCount = 1;   // lights shaded, 1..8
+layout(constant_id = 12) const int kSpotLights = 0;   // 1 = some light is a spot light
+layout(constant_id = 13) const int kPointLights = 0;  // 1 = some light is a point light
 // 0 = the paper's lookup (one nearest texel); 1 = directional lights read the model over the 2x2
 // texels around the point, blended bilinearly; 2 = over 4x4 texels with cubic B-spline weights
-// (canopy_lights.glsl, "a filtered lookup").
-layout(constant_id = 12) const int kLightFilter = 0;
+// (canopy_lights.glsl, "a filtered lookup"). One cascade only (a single tree's map).
+layout(constant_id = 14) const int kLightFilter = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -53,6 +58,8 @@ layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
 layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
+layout(location = 5) in vec4 inTangent;         // xyz world tangent, w handedness (kNormalMaps)
+layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormalMaps)
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
@@ -60,18 +67,45 @@ layout(location = 2) out vec4 outAovNormal;       // xyz world shading normal
 layout(location = 3) out vec4 outAovVisibility;   // V of lights 0..3 (x = light 0)
 layout(location = 4) out vec4 outAovVisibility4;  // V of lights 4..7 (only with more than 4 lights)
 
-// 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit.
+// The glTF tangent-space normal: n = normalize(T x + B y + N z) with (x, y, z) = (2 texel - 1) scaled
+// by (scale, scale, 1), B = cross(N, T) * handedness, T made orthogonal to the interpolated N.
+vec3 normalMapped(vec3 geometricNormal) {
+    if (kNormalMaps == 0 || draw.surface.y < 0.5) return geometricNormal;
+    vec3 t = inTangent.xyz - geometricNormal * dot(geometricNormal, inTangent.xyz);
+    if (!(dot(t, t) > 1e-12)) return geometricNormal;
+    t = normalize(t);
+    vec3 b = cross(geometricNormal, t) * (inTangent.w < 0.0 ? -1.0 : 1.0);
+    vec3 m = texture(normalMap, inNormalTexcoord).xyz * 2.0 - 1.0;
+    m.xy *= draw.surface.x;
+    vec3 n = t * m.x + b * m.y + geometricNormal * m.z;
+    return dot(n, n) > 1e-12 ? normalize(n) : geometricNormal;
+}
+
+// 1 = lit, 0 = in shadow. Points outside the map's footprint or depth range are lit. With
+// cascades: the first layer whose window, less its margin, holds the point (none: lit); the loop
+// has a constant bound and constant indices (no divergence, no indexed uniform reads).
 float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
-    vec4 clip = frame.lightViewProj * vec4(worldPosition + normalTowardsLight * frame.toLight.w, 1.0);
+    int chosen = -1;
+    vec4 params = vec4(0.0), clip = vec4(0.0, 0.0, 0.0, 1.0);
+    for (int c = kCascades - 1; c >= 0; --c) {
+        const vec4 p = frame.shadowViewProj[c] * vec4(worldPosition + normalTowardsLight * frame.shadowParams[c].x, 1.0);
+        // One layer: its whole window (tested below); cascades: the first whose window less its margin holds it.
+        if (kCascades == 1 || (c < int(frame.cameraPosition.w) && max(abs(p.x), abs(p.y)) <= 1.0 - frame.shadowParams[c].w)) {
+            chosen = c;
+            params = frame.shadowParams[c];
+            clip = p;
+        }
+    }
+    if (chosen < 0) return 1.0;
     vec3 ndc = clip.xyz / clip.w;
     vec2 uv = ndc.xy * 0.5 + 0.5;
-    float depth = ndc.z - frame.lightColor.w;
+    float depth = ndc.z - params.y;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || depth > 1.0) return 1.0;
-    if (kPcf == 0) return texture(shadowMap, vec3(uv, depth));
+    if (kPcf == 0) return texture(shadowMap, vec4(uv, float(chosen), depth));
     float sum = 0.0;
     for (int y = -1; y <= 1; ++y)
         for (int x = -1; x <= 1; ++x)
-            sum += texture(shadowMap, vec3(uv + vec2(x, y) * frame.options.z, depth));
+            sum += texture(shadowMap, vec4(uv + vec2(x, y) * params.z, float(chosen), depth));
     return sum / 9.0;
 }
 
@@ -106,7 +140,7 @@ float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
 // directional light with kLightFilter the model on the 2x2 (4x4) texels around the point, blended
 // (canopy_lights.glsl, "a filtered lookup"), with the acne rule below.
 float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode, bool pointCode) {
-    if (kLightFilter != 0 && sceneLightKind(k) == kKindDirectional) {
+    if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kKindDirectional) {
         const CascadeShading block = sceneLights.lights[k].canopy;
         const vec2 size = vec2(textureSize(map, 0).xy);
         float sum = 0.0;
@@ -130,6 +164,21 @@ float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode
             if (nearest >= 0.999) return nearest;
         }
         return sum;
+    }
+    if (kCascades > 1 && sceneLightKind(k) == kKindDirectional) {
+        // The sun's cascades (a forest): the cascade holding the point and the next one in the blend
+        // band (canopy_cascades.glsl), each with the leaf's plane met on its own texel ray.
+        const CascadeShading block = sceneLights.lights[k].canopy;
+        CanopyLightSample first, next;
+        float blend;
+        const int c = canopyCascadeSamples(map, block, sf.position, first, next, blend);
+        if (c < 0) return 1.0;
+        const vec2 size = vec2(textureSize(map, 0).xy);
+        const bool stepped = kModel == 2 && sf.isLeaf;
+        const float v = canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf);
+        if (!(blend > 0.0)) return v;
+        return mix(v, canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf),
+                   blend);
     }
     const CanopyLightSample s = sceneLightSample(k, map, sf.position, spotCode, pointCode);
     // The stepped model: the leaf's own plane (the face normal from the position derivatives, not the
@@ -181,8 +230,9 @@ void main() {
     sf.geometricNormal = normalize(inNormal);
     vec3 toCamera = normalize(frame.cameraPosition.xyz - inWorldPosition);
     bool frontSideSeen = dot(sf.geometricNormal, toCamera) >= 0.0;
-    sf.n = sf.geometricNormal;
-    // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees.
+    sf.n = normalMapped(sf.geometricNormal);
+    // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees (the whole
+    // tangent frame turns with it, as glTF's back faces do).
     if (draw.params.w > 0.5 && !frontSideSeen) sf.n = -sf.n;
     sf.faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
     if (!(dot(sf.faceNormal, sf.faceNormal) > 0.0)) sf.faceNormal = sf.geometricNormal;

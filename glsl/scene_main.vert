@@ -8,35 +8,61 @@
 // renderer packs a 32-byte vertex and aliases them onto the position; the driver drops the fetch).
 layout(constant_id = 5) const int kBakedAmbient = 0;
 // RenderSettings::wind: the vertex is posed by glsl/canopy_wind.glsl exactly as Canopy's light pass
-// poses it (the scene is in world space: identity rows), so the leaves drawn are the leaves shadowed.
-layout(constant_id = 8) const int kWind = 0;
+// poses it (in object space, the wind's direction turned into the instance's frame), so the leaves
+// drawn are the leaves shadowed.
+layout(constant_id = 9) const int kWind = 0;
+// 1 = some draw has a normal map: the tangent and the normal map's uvs are passed on (else the two
+// inputs alias the position and are never read).
+layout(constant_id = 10) const int kNormalMaps = 0;
 
-layout(location = 0) in vec3 inPosition;
+layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
 layout(location = 2) in vec2 inTexcoord;
 layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
+layout(location = 5) in vec4 inTangent;         // as stored (object space for an instanced asset), w handedness
+layout(location = 6) in vec2 inNormalTexcoord;
+// The instance (samples/renderer/shader_interface.h, InstanceRecord): object -> world rows, normal rows.
+layout(location = 7) in vec4 inRow0;
+layout(location = 8) in vec4 inRow1;
+layout(location = 9) in vec4 inRow2;
+layout(location = 10) in vec4 inNormalRow0;
+layout(location = 11) in vec4 inNormalRow1;
+layout(location = 12) in vec4 inNormalRow2;
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
 layout(location = 2) out vec2 outTexcoord;
 layout(location = 3) out vec3 outAmbientFront;
 layout(location = 4) out vec3 outAmbientBack;
+layout(location = 5) out vec4 outTangent;
+layout(location = 6) out vec2 outNormalTexcoord;
 
 vec3 posedPosition() {
     if (kWind == 0) return inPosition;
-    const vec3 direction =
-        canopyWindObjectDirection(vec4(1.0, 0.0, 0.0, 0.0), vec4(0.0, 1.0, 0.0, 0.0), vec4(0.0, 0.0, 1.0, 0.0), frame.windDirection.xyz);
+    const vec3 direction = canopyWindObjectDirection(inRow0, inRow1, inRow2, frame.windDirection.xyz);
     return canopyWindPose(inPosition, windVertices[2 * gl_VertexIndex], windVertices[2 * gl_VertexIndex + 1], direction,
                           frame.windDirection.w, frame.windPhases);
 }
 
 void main() {
-    const vec3 position = posedPosition();
-    outWorldPosition = position;
-    outNormal = inNormal;
+    const vec4 p = vec4(posedPosition(), 1.0);
+    outWorldPosition = vec3(dot(inRow0, p), dot(inRow1, p), dot(inRow2, p));
+    const vec3 n = vec3(dot(inNormalRow0.xyz, inNormal), dot(inNormalRow1.xyz, inNormal), dot(inNormalRow2.xyz, inNormal));
+    // A flattened instance maps some normals to zero: keep the object's direction (never a NaN downstream).
+    outNormal = dot(n, n) > 1e-30 ? n : (dot(inNormal, inNormal) > 1e-30 ? inNormal : vec3(0.0, 1.0, 0.0));
     outTexcoord = inTexcoord;
     outAmbientFront = kBakedAmbient != 0 ? inAmbientFront : vec3(0.0);
     outAmbientBack = kBakedAmbient != 0 ? inAmbientBack : vec3(0.0);
-    gl_Position = frame.viewProj * vec4(position, 1.0);
+    if (kNormalMaps != 0) {
+        // The tangent turns with the instance (the rows); a mirror flips the handedness, as
+        // scene::transformPrimitive does for flattened copies.
+        const vec3 t = vec3(dot(inRow0.xyz, inTangent.xyz), dot(inRow1.xyz, inTangent.xyz), dot(inRow2.xyz, inTangent.xyz));
+        const float det = dot(cross(inRow0.xyz, inRow1.xyz), inRow2.xyz);
+        outTangent = vec4(t, det < 0.0 ? -inTangent.w : inTangent.w);
+    } else {
+        outTangent = vec4(0.0);
+    }
+    outNormalTexcoord = kNormalMaps != 0 ? inNormalTexcoord : vec2(0.0);
+    gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

@@ -42,11 +42,26 @@ void boundsOf(const Scene& scene, const SurfaceClass* only, glm::vec3* lo, glm::
     bool any = false;
     for (const Primitive& p : scene.primitives) {
         if (only && p.surface != *only) continue;
+        glm::vec3 plo(INFINITY), phi(-INFINITY);
         for (const glm::vec3& v : p.positions) {
-            mn = glm::min(mn, v);
-            mx = glm::max(mx, v);
-            any = true;
+            plo = glm::min(plo, v);
+            phi = glm::max(phi, v);
         }
+        if (p.positions.empty()) continue;
+        any = true;
+        if (p.instanceSet < 0 || size_t(p.instanceSet) >= scene.instanceSets.size()) {
+            mn = glm::min(mn, plo);
+            mx = glm::max(mx, phi);
+            continue;
+        }
+        // Instanced: the object box's corners through every transform (a box that holds the instances).
+        for (const glm::mat4& m : scene.instanceSets[size_t(p.instanceSet)].transforms)
+            for (int c = 0; c < 8; ++c) {
+                const glm::vec3 corner(c & 1 ? phi.x : plo.x, c & 2 ? phi.y : plo.y, c & 4 ? phi.z : plo.z);
+                const glm::vec3 w(m * glm::vec4(corner, 1.f));
+                mn = glm::min(mn, w);
+                mx = glm::max(mx, w);
+            }
     }
     if (!any) mn = mx = glm::vec3(0.f);
     if (lo) *lo = mn;
@@ -95,6 +110,17 @@ glm::mat3 TextureTransform::matrix() const {
     sc[0][0] = scale.x;
     sc[1][1] = scale.y;
     return t * r * sc;
+}
+
+std::vector<glm::vec2> baseColorTexcoords(const Scene& scene, const Primitive& p) {
+    const Material* m = p.material >= 0 && size_t(p.material) < scene.materials.size() ? &scene.materials[size_t(p.material)] : nullptr;
+    const std::vector<glm::vec2>& uvs = m && m->baseColorTexCoord == 1 ? p.texcoords1 : p.texcoords;
+    if (uvs.size() != p.positions.size()) return {};
+    if (!m || !m->baseColorTransform.present) return uvs;
+    const glm::mat3 transform = m->baseColorTransform.matrix();
+    std::vector<glm::vec2> out(uvs.size());
+    for (size_t v = 0; v < uvs.size(); ++v) out[v] = glm::vec2(transform * glm::vec3(uvs[v], 1.f));
+    return out;
 }
 
 void generateTangents(Primitive& p, int texCoord) {
@@ -280,7 +306,8 @@ CanopyGeometry buildCanopyGeometry(const Scene& scene, bool includeOccluders, ui
 
         // Does this primitive sample an alpha mask?
         uint32_t layer = kNoMask;
-        if (foliage && prim.texcoords.size() == vertexCount && prim.material >= 0 &&
+        const std::vector<glm::vec2> uvs = baseColorTexcoords(scene, prim);
+        if (foliage && uvs.size() == vertexCount && prim.material >= 0 &&
             size_t(prim.material) < scene.materials.size()) {
             const Material& m = scene.materials[size_t(prim.material)];
             const int t = m.baseColorTexture;
@@ -305,7 +332,7 @@ CanopyGeometry buildCanopyGeometry(const Scene& scene, bool includeOccluders, ui
         for (uint32_t v = 0; v < vertexCount; ++v) {
             const glm::vec3& p = prim.positions[v];
             out.positions.insert(out.positions.end(), {p.x, p.y, p.z});
-            const glm::vec2 uv = v < prim.texcoords.size() ? prim.texcoords[v] : glm::vec2(0.f);
+            const glm::vec2 uv = v < uvs.size() ? uvs[v] : glm::vec2(0.f);
             out.texcoords.insert(out.texcoords.end(), {uv.x, uv.y});
             out.leafIds.push_back(foliage && v < prim.leafIds.size() ? prim.leafIds[v] : 0u);
             out.maskLayers.push_back(layer);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "forest_options.h"
 #include "image_io.h"
 #include "light_options.h"
 #include "scene_bake.h"
@@ -45,6 +46,7 @@ struct RenderOptions {
     bool forceAllPaths = false;
     uint32_t leaves = 4000, seed = 1;
     bool noGround = false;
+    canopy::runner::ForestOptions forest;
     std::vector<std::string> foliage, occluder, receiver;
     std::string device;
     bool validation = false;
@@ -176,22 +178,31 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
 }
 
 bool loadScene(const RenderOptions& o, scene::Scene* scene, std::string* error) {
+    if (!runner::checkForestOptions(o.forest, !o.scenePath.empty(), error)) return false;
     if (o.scenePath.empty()) {
         scene::ProceduralTreeParams params;
         params.leafCount = o.leaves;
         params.seed = o.seed;
         params.ground = !o.noGround;
-        *scene = scene::makeProceduralTree(params);
+        *scene = o.forest.trees > 0 ? scene::makeProceduralForest(runner::forestParams(o.forest, params))
+                                    : scene::makeProceduralTree(params);
         return true;
     }
     if (!std::filesystem::exists(o.scenePath)) return (*error = o.scenePath + ": no such file"), false;
     gltf::LoadOptions load;
     load.rules.addOverrides(o.foliage, o.occluder, o.receiver);
+    load.keepInstances = true;  // node and EXT_mesh_gpu_instancing instances drawn instanced, baked once per asset
     if (gltf::loadScene(o.scenePath, load, scene, error) != Result::Success) {
         if (error->find(o.scenePath) == std::string::npos) *error = o.scenePath + ": " + *error;
         return false;
     }
     for (const std::string& w : scene->warnings) std::fprintf(stderr, "canopy render: warning: %s\n", w.c_str());
+    // The sample renderer is diffuse (Lambert, the paper's Eq. 6): say what of the file it reads but does not shade.
+    size_t metallicRoughness = 0;
+    for (const scene::Material& m : scene->materials) metallicRoughness += m.metallicRoughnessTexture >= 0 || m.metallic > 0.f;
+    if (metallicRoughness)
+        std::fprintf(stderr, "canopy render: note: diffuse shading only: the metallic-roughness of %zu material(s) is read, not shaded\n",
+                     metallicRoughness);
     return true;
 }
 
@@ -415,6 +426,9 @@ void printSummary(const RenderOptions& o, const host::VulkanHost& host, const re
     std::fprintf(stderr, "canopy render: device: %s\n", host.deviceDescription().c_str());
     std::fprintf(stderr, "canopy render: scene: %s (%zu primitives, %zu triangles, %zu foliage triangles, %zu leaves, %zu textures)\n",
                  sceneLabel.c_str(), c.primitives, c.triangles, c.foliageTriangles, c.leaves, c.textures);
+    if (c.instanceSets > 0)
+        std::fprintf(stderr, "canopy render: instancing: %zu tree asset(s) drawn %zu times (%zu triangles drawn), geometry stored once\n",
+                     c.instanceSets, c.instances, c.drawnTriangles);
     std::fprintf(stderr, "canopy render: lighting: %s, terms %s, model %s; camera (%.3g, %.3g, %.3g) -> (%.3g, %.3g, %.3g)\n",
                  render::lightingName(settings.lighting), render::termsName(settings.terms),
                  render::modelName(settings.model), camera.position.x, camera.position.y, camera.position.z,
@@ -520,7 +534,8 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--leaves", options->leaves, "Embedded tree: number of leaves (1..2000000)")
         ->check(CLI::Range(1u, 2000000u))->capture_default_str();
     cmd->add_option("--seed", options->seed, "Embedded tree: random seed")->capture_default_str();
-    cmd->add_flag("--no-ground", options->noGround, "Embedded tree: leave out the ground plane");
+    cmd->add_flag("--no-ground", options->noGround, "Embedded tree or forest: leave out the ground plane");
+    canopy::runner::addForestOptions(cmd, &options->forest, "rendered");
     cmd->add_option("--foliage", options->foliage,
                     "glTF: force meshes/materials whose name contains NAME to foliage (repeatable; docs/assets.md)");
     cmd->add_option("--occluder", options->occluder, "glTF: force names containing NAME to occluder (repeatable)");

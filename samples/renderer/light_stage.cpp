@@ -3,14 +3,13 @@
 #include <canopy/lighting.h>
 #include <canopy/scene_wind.h>
 
-#include <glm/gtc/matrix_transform.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 
 #include "camera.h"
+#include "foliage_assets.h"
 
 namespace canopy::render {
 
@@ -26,11 +25,22 @@ float meanLeafTransparency(const scene::Scene& scene) {
     return float(sum / double(scene.leaves.size()));
 }
 
+bool sameWind(const WindDesc& a, const WindDesc& b) {
+    return a.time == b.time && a.direction[0] == b.direction[0] && a.direction[1] == b.direction[1] &&
+           a.direction[2] == b.direction[2] && a.strength == b.strength && a.gust == b.gust;
+}
+
+bool sameView(const CascadeView& a, const CascadeView& b) {
+    return a.position == b.position && a.forward == b.forward && a.tanHalfFovY == b.tanHalfFovY && a.aspect == b.aspect &&
+           a.nearDistance == b.nearDistance && a.shadowDistance == b.shadowDistance;
+}
+
 }  // namespace
 
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const RenderSettings& settings, FeatureReport* report)
-    : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize), sunColor_(settings.lightColor) {
+    : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
+      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), sunColor_(settings.lightColor) {
     Bounds foliage;
     for (const scene::Primitive& p : scene.primitives)
         if (p.surface == scene::SurfaceClass::Foliage)
@@ -39,9 +49,9 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
     for (const SceneLight& light : createdLights(settings))
         lights_.push_back(resolveLight(light, sunColor_, packed.all.lo, packed.all.hi, foliageCentre_));
     const float model = float(int(settings.model));  // FrameUniforms::canopy.y (scene_frame.glsl)
-    createEmptyLightMap(report);
+    createEmptyLightMap(report);  // every light slot without a map reads it
     if (plan.lightPass) {
-        canopy_ = std::make_unique<CanopyLightPasses>(host, scene, lights_, settings, plan.translucentLeaves, plan.wind, report);
+        createCanopy(scene, settings, report);
         const float alpha = meanLeafTransparency(scene);
         canopyParams_ = glm::vec4(1.f, model, alpha, scene.hasBakedAmbient() ? 1.f : 0.f);
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(alpha);
@@ -52,28 +62,77 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
     }
     createShadowMap(settings, report);
     prepareStandIns();
-    setLights(lights_);
+    fillShaderLights();
 }
 
-// The Canopy passes go first, before the objects (and the empty map) they were created beside.
-LightStage::~LightStage() { canopy_.reset(); }
+// assets_ (declared after objects_) goes first, with its meshes; then objects_: the pass, the context.
+LightStage::~LightStage() = default;
 
-void LightStage::setWind(const WindDesc& wind) {
-    if (plan_.wind && canopy_) canopy_->setWind(wind);
+void LightStage::collectMessage(MessageSeverity, const char* message, void* user) {
+    auto* text = static_cast<std::string*>(user);
+    if (!text->empty()) *text += "; ";
+    *text += message;
+}
+
+void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report) {
+    report->canopyContext = true;
+    if (createContext(objects_.host().contextDesc(&LightStage::collectMessage, &messages_), &context_) != Result::Success)
+        throw std::runtime_error("canopy::createContext refused the device: " + messages_);
+    objects_.add([context = context_] { destroyContext(context); });
+    // The wind weights of the whole scene, as main's single tree: the assets are in object space, each
+    // tree's root near its own origin (canopy/scene_wind.h).
+    const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
+    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, report,
+                                              &messages_);
+    for (const SceneLight& light : lights_) createPass(light, settings, report);
+}
+
+// Light 0 keeps the names of the single-light renderer ("canopy.light_pass"); light k > 0 is "canopy.light_pass_k".
+void LightStage::createPass(const SceneLight& light, const RenderSettings& settings, FeatureReport* report) {
+    const size_t k = passes_.size();
+    const std::string name = k == 0 ? std::string("canopy.light_pass") : "canopy.light_pass_" + std::to_string(k);
+    InstancedLightPassDesc desc;
+    desc.width = desc.height = settings.lightMapSize;
+    desc.lightType = light.kind == LightKind::Spot ? LightType::Spot : light.kind == LightKind::Point ? LightType::Point
+                                                                                                      : LightType::Directional;
+    desc.cascadeCount = cascades_;  // spot, point: their layers whatever this says
+    // One map over everything (a single tree): fitted to the leaves' outline as the single-tree pass's
+    // default (LightPassDesc::fit); with cascades each layer follows the camera whatever this says.
+    desc.fit = cascades_ == 1 ? LightMapFit::Foliage : LightMapFit::Bounds;
+    desc.maxInstances = std::max(assets_->instanceCount(), 1u);
+    desc.framesInFlight = 1;  // VulkanHost::submitAndWait: one frame pending at a time
+    MemoryReport memory;
+    if (queryInstancedLightPassMemory(context_, desc, &memory) == Result::Success)
+        for (uint32_t i = 0; i < memory.count; ++i) {
+            std::string entry = memory.entries[i].name;  // "light_pass.light_map" -> "<name>.light_map"
+            entry = entry.rfind("light_pass", 0) == 0 ? name + entry.substr(std::string("light_pass").size()) : "canopy." + entry;
+            report->resources.push_back({entry, uint64_t(memory.entries[i].bytes)});
+        }
+    Pass pass;
+    pass.kind = light.kind;
+    if (createInstancedLightPass(context_, desc, &pass.pass) != Result::Success)
+        throw std::runtime_error(std::string("canopy::createInstancedLightPass (") + lightKindName(light.kind) +
+                                 ") failed: " + messages_);
+    objects_.add([p = pass.pass] { destroyLightPass(p); });
+    passes_.push_back(pass);
+    for (const FoliageDraw& d : assets_->draws())
+        if (prepareLightPassMesh(pass.pass, d.mesh) != Result::Success)
+            throw std::runtime_error("canopy::prepareLightPassMesh failed: " + messages_);
+    PipelineUse use{name, {{"use_alpha_mask", assets_->alphaMasks() ? 1 : 0},
+                           {"count_weighting", assets_->countWeighting() ? 1 : 0},
+                           {"wind", plan_.wind ? 1 : 0}}};
+    if (k > 0) use.specConstants.push_back({"light_type", int(desc.lightType)});
+    report->pipelines.push_back(use);
+    // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
+    if (lightPassFeatures(pass.pass).initByDraw && !report->hasPipeline("canopy.light_map_init"))
+        report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
 }
 
 void LightStage::createEmptyLightMap(FeatureReport* report) {
-    // Bound to every light slot without a map: Zn = 1 > Zf = 0, count 0 ("no foliage here").
     emptyLightMap_ = objects_.image(VK_FORMAT_R32G32B32A32_SFLOAT, {1, 1},
-                                    VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
+                                    VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT, 1,
+                                    /*arrayView*/ true);
     report->resources.push_back({"renderer.empty_light_map", deviceBytes(objects_.device(), emptyLightMap_)});
-    VkImageViewCreateInfo view{.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-    view.image = emptyLightMap_.image;
-    view.viewType = VK_IMAGE_VIEW_TYPE_2D_ARRAY;
-    view.format = VK_FORMAT_R32G32B32A32_SFLOAT;
-    view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    check(vkCreateImageView(objects_.device(), &view, nullptr, &emptyLightMapArray_), "vkCreateImageView (empty light map)");
-    objects_.add([device = objects_.device(), v = emptyLightMapArray_] { vkDestroyImageView(device, v, nullptr); });
     VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     info.magFilter = info.minFilter = VK_FILTER_NEAREST;
     info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
@@ -82,13 +141,22 @@ void LightStage::createEmptyLightMap(FeatureReport* report) {
 
 void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* report) {
     // Without a depth pass the shadow map is never rendered nor sampled (kDepthMap = 0): a 1x1
-    // stand-in keeps the descriptor set complete instead of shadowMapSize^2 texels.
+    // stand-in keeps the descriptor set complete instead of shadowMapSize^2 texels per layer.
     const VkExtent2D extent = plan_.depthPass ? VkExtent2D{shadowMapSize_, shadowMapSize_} : VkExtent2D{1, 1};
-    shadowMap_ = objects_.image(kDepthFormat, extent,
-                                VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
-                                VK_IMAGE_ASPECT_DEPTH_BIT);
+    const uint32_t layers = plan_.depthPass ? cascades_ : 1;
+    shadowMap_ = objects_.image(kDepthFormat, extent, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT,
+                                VK_IMAGE_ASPECT_DEPTH_BIT, layers, /*arrayView*/ true);
+    if (plan_.depthPass)
+        for (uint32_t c = 0; c < layers; ++c) shadowLayers_.push_back(objects_.layerView(shadowMap_, VK_IMAGE_ASPECT_DEPTH_BIT, c));
     report->resources.push_back({plan_.depthPass ? "renderer.shadow_map" : "renderer.shadow_map (1x1 stand-in)",
                                  deviceBytes(objects_.device(), shadowMap_)});
+    if (plan_.depthPass && layers > 1) {
+        size_t perLayer = 0;  // every caster draw's instances, once per layer at most
+        for (const Draw& d : packed_.draws) perLayer += d.caster ? d.instanceCount : 0;
+        const size_t records = layers * std::max<size_t>(perLayer, 1);
+        depthInstances_ = objects_.buffer(records * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+        report->resources.push_back({"renderer.shadow_instances", deviceBytes(objects_.device(), depthInstances_)});
+    }
     // Compare sampler: linear filtering gives the hardware 2x2 PCF; outside = lit (the shader checks
     // too). Without PCF the shadow test is ONE nearest tap (the fair counterpart of the light map's
     // one texelFetch); with PCF each of the 3x3 taps is a hardware-filtered 2x2 compare.
@@ -104,16 +172,18 @@ void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* 
 // their contents and read layout once.
 void LightStage::prepareStandIns() {
     check(objects_.host().submitAndWait([&](VkCommandBuffer cmd) {
-        host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                           VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
-                           VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-        const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};  // Zn = 1 > Zf = 0, count 0
-        const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        vkCmdClearColorImage(cmd, emptyLightMap_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
-        host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                           VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT,
-                           VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
-                           VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        {
+            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                               VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
+                               VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};  // Zn = 1 > Zf = 0, count 0
+            const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+            vkCmdClearColorImage(cmd, emptyLightMap_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
+            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT,
+                               VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                               VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        }
         if (!plan_.depthPass)
             host::imageBarrier(cmd, shadowMap_.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                                VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
@@ -121,18 +191,118 @@ void LightStage::prepareStandIns() {
     }), "light stage stand-ins");
 }
 
-void LightStage::setLights(const std::vector<SceneLight>& lights) {
+void LightStage::setWind(const WindDesc& wind) {
+    if (plan_.wind) wind_ = wind;
+}
+
+const LightFrame& LightStage::beginFrame(const std::vector<SceneLight>& lights, const CascadeView& view) {
     for (size_t k = 0; k < lights_.size() && k < lights.size(); ++k)
         lights_[k] = resolveLight(lights[k], sunColor_, packed_.all.lo, packed_.all.hi, foliageCentre_);
+    view_ = view;
     const SceneLight& first = lights_.front();
     frame_.toLight = first.kind == LightKind::Directional ? -glm::normalize(first.direction)
                                                           : glm::normalize(first.position - foliageCentre_);
-    fitShadowMap(frame_.toLight);
-    if (canopy_) canopy_->place(lights_);
+    frame_.shadow = cascades_ == 1 ? fitShadowMap(frame_.toLight, packed_.casters, packed_.all, shadowMapSize_)
+                                   : fitShadowCascades(frame_.toLight, view, packed_.all, shadowMapSize_, cascades_);
+    if (depthInstances_.buffer) cullDepthCasters();
+    return frame_;
 }
 
+namespace {
+
+// Whether an object box placed by `record` reaches the layer's window (x, y of its clip space).
+bool reachesWindow(const Bounds& box, const InstanceRecord& record, const glm::mat4& viewProj) {
+    glm::vec2 lo(INFINITY), hi(-INFINITY);
+    for (int c = 0; c < 8; ++c) {
+        const glm::vec4 p((c & 1) ? box.hi.x : box.lo.x, (c & 2) ? box.hi.y : box.lo.y, (c & 4) ? box.hi.z : box.lo.z, 1.f);
+        const glm::vec4 world(glm::dot(record.rows[0], p), glm::dot(record.rows[1], p), glm::dot(record.rows[2], p), 1.f);
+        const glm::vec2 clip(viewProj * world);
+        lo = glm::min(lo, clip);
+        hi = glm::max(hi, clip);
+    }
+    return lo.x <= 1.f && hi.x >= -1.f && lo.y <= 1.f && hi.y >= -1.f;
+}
+
+}  // namespace
+
+// The engine's usual per-cascade culling, so the cascaded depth map (the forest baseline) draws
+// what its layer covers, as Canopy's light pass does.
+void LightStage::cullDepthCasters() {
+    auto* out = static_cast<InstanceRecord*>(depthInstances_.mapped);
+    const size_t draws = packed_.draws.size();
+    depthRanges_.assign(frame_.shadow.count * draws, {0u, 0u});
+    uint32_t next = 0;
+    for (uint32_t c = 0; c < frame_.shadow.count; ++c)
+        for (size_t d = 0; d < draws; ++d) {
+            const Draw& draw = packed_.draws[d];
+            if (!draw.caster || draw.objectBounds.empty()) continue;
+            const uint32_t first = next;
+            for (uint32_t i = draw.firstInstance; i < draw.firstInstance + draw.instanceCount; ++i)
+                if (reachesWindow(draw.objectBounds, packed_.instances[i], frame_.shadow.viewProj[c])) out[next++] = packed_.instances[i];
+            depthRanges_[c * draws + d] = {first, next - first};
+        }
+}
+
+ImageState LightStage::lightMapConsumer() {
+    ImageState consumer;
+    consumer.layout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+    consumer.stage = VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT;
+    consumer.access = VK_ACCESS_2_SHADER_SAMPLED_READ_BIT;
+    return consumer;
+}
+
+namespace {
+
+bool sameLight(const LightDesc& a, const LightDesc& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// The Canopy light of a resolved scene light. A spot's inner cone (full strength) is 0.8 of the outer.
+LightDesc canopyLight(const SceneLight& light) {
+    LightDesc d;
+    d.type = light.kind == LightKind::Spot ? LightType::Spot : light.kind == LightKind::Point ? LightType::Point
+                                                                                              : LightType::Directional;
+    for (int k = 0; k < 3; ++k) d.position[k] = light.position[k], d.direction[k] = light.direction[k];
+    d.range = light.range.value_or(1.f);
+    d.outerConeDegrees = light.halfAngleDegrees;
+    d.innerConeDegrees = 0.8f * light.halfAngleDegrees;
+    return d;
+}
+
+}  // namespace
+
 void LightStage::recordLightPasses(VkCommandBuffer cmd) {
-    if (canopy_) canopy_->record(cmd);
+    CascadeCamera camera;
+    for (int k = 0; k < 3; ++k) {
+        camera.position[k] = view_.position[k];
+        camera.forward[k] = view_.forward[k];
+    }
+    camera.tanHalfFovY = view_.tanHalfFovY;
+    camera.aspect = view_.aspect;
+    camera.nearDistance = view_.nearDistance;
+    camera.shadowDistance = view_.shadowDistance;
+    camera.splitLambda = view_.splitLambda;
+    for (size_t k = 0; k < passes_.size(); ++k) {
+        Pass& pass = passes_[k];
+        LightPassFrame frame;
+        frame.light = canopyLight(lights_[k]);
+        const bool follows = pass.kind == LightKind::Directional && cascades_ > 1;
+        // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades) the camera moved.
+        if (reuseMap_ && pass.recorded && sameLight(pass.recordedLight, frame.light) && (!follows || sameView(pass.recordedView, view_)) &&
+            (!plan_.wind || sameWind(pass.recordedWind, wind_)))
+            continue;
+        frame.camera = follows ? &camera : nullptr;  // one cascade: the map fitted to the foliage
+        frame.draws = assets_->draws().data();
+        frame.drawCount = uint32_t(assets_->draws().size());
+        frame.consumer = lightMapConsumer();
+        frame.wind = plan_.wind ? &wind_ : nullptr;  // null: every mesh at rest, no wind code
+        const Result r = recordLightPassFrame(pass.pass, cmd, frame);
+        if (r != Result::Success)
+            throw std::runtime_error(std::string("canopy::recordLightPassFrame (") + lightKindName(pass.kind) + ") failed (" +
+                                     resultString(r) + "): " + messages_);
+        pass.recorded = true;
+        pass.recordedLight = frame.light;
+        pass.recordedView = view_;
+        pass.recordedWind = wind_;
+    }
     fillShaderLights();
 }
 
@@ -140,48 +310,21 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
 void LightStage::fillShaderLights() {
     frame_.lights = {};
     frame_.lights.count = glm::vec4(float(lights_.size()), 0.f, 0.f, 0.f);
-    frame_.worldToLight = glm::mat4(1.f);
     for (size_t k = 0; k < lights_.size() && k < kShaderMaxLights; ++k) {
         const SceneLight& light = lights_[k];
         ShaderLight& out = frame_.lights.lights[k];
         const float kind = float(uint32_t(light.kind));
         out.toLight = light.kind == LightKind::Directional ? glm::vec4(-glm::normalize(light.direction), kind)
                                                            : glm::vec4(light.position, kind);
-        out.color = glm::vec4(*light.color, light.range.value_or(0.f));
+        out.color = glm::vec4(light.color.value_or(sunColor_), light.range.value_or(0.f));
         const float outer = glm::radians(light.halfAngleDegrees), inner = 0.8f * outer;
         out.spot = glm::vec4(glm::normalize(light.direction), std::cos(outer));
         // The inverse square stops growing within 1% of the scene's size of the light.
         out.falloff = glm::vec4(std::cos(inner), 0.01f * glm::length(packed_.all.hi - packed_.all.lo), 0.f, 0.f);
-        if (!canopy_) continue;
-        const LightCascadesInfo info = canopy_->info(uint32_t(k));
+        if (k >= passes_.size()) continue;
+        const LightCascadesInfo info = lightCascadesInfo(passes_[k].pass);
         std::memcpy(&out.canopy, &info.shading, sizeof out.canopy);
-        if (k == 0) std::memcpy(&frame_.worldToLight[0][0], info.cascades[0].worldToLight, sizeof(glm::mat4));
     }
-}
-
-// Orthographic along the light: x/y fitted to the casters, depth to the whole scene (receivers included).
-void LightStage::fitShadowMap(const glm::vec3& toLight) {
-    const Bounds& all = packed_.all;
-    const Bounds& fit = packed_.casters.empty() ? all : packed_.casters;
-    const glm::vec3 center = 0.5f * (all.lo + all.hi);
-    const float radius = std::max(0.5f * glm::length(all.hi - all.lo), 1e-3f);
-    const glm::vec3 lightUp = std::abs(toLight.y) > 0.99f ? glm::vec3(0.f, 0.f, 1.f) : glm::vec3(0.f, 1.f, 0.f);
-    const glm::mat4 lightView = glm::lookAt(center + toLight * radius * 2.f, center, lightUp);
-    Bounds window, depth;
-    for (int corner = 0; corner < 8; ++corner) {
-        auto pick = [corner](const Bounds& b) {
-            return glm::vec3((corner & 1) ? b.hi.x : b.lo.x, (corner & 2) ? b.hi.y : b.lo.y, (corner & 4) ? b.hi.z : b.lo.z);
-        };
-        window.add(glm::vec3(lightView * glm::vec4(pick(fit), 1.f)));
-        depth.add(glm::vec3(lightView * glm::vec4(pick(all), 1.f)));
-    }
-    const float pad = 0.02f * std::max(window.hi.x - window.lo.x, window.hi.y - window.lo.y) + 1e-3f;
-    const glm::vec3 lo = window.lo - glm::vec3(pad), hi = window.hi + glm::vec3(pad);
-    const float depthNear = -depth.hi.z - pad, depthFar = -depth.lo.z + pad;
-    frame_.shadowViewProj = orthoVk(lo.x, hi.x, lo.y, hi.y, depthNear, depthFar) * lightView;
-    const float texelWorld = std::max(hi.x - lo.x, hi.y - lo.y) / float(shadowMapSize_);
-    frame_.normalOffset = 1.5f * texelWorld;
-    frame_.depthBias = 2.f * texelWorld / (depthFar - depthNear);
 }
 
 void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const {
@@ -189,35 +332,47 @@ void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene)
     const VkImageAspectFlags depthAspect = VK_IMAGE_ASPECT_DEPTH_BIT;
     const VkPipelineStageFlags2 depthStages =
         VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
+    const uint32_t layers = uint32_t(shadowLayers_.size());
     host::imageBarrier(cmd, shadowMap_.image, depthAspect, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                        VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE, depthStages,
-                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
-    VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    depth.imageView = shadowMap_.view;
-    depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
-    depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    depth.clearValue.depthStencil = {1.f, 0};
-    const VkRenderingInfo rendering{.sType = VK_STRUCTURE_TYPE_RENDERING_INFO, .renderArea = {{0, 0}, shadowMap_.extent},
-                                    .layerCount = 1, .pDepthAttachment = &depth};
-    vkCmdBeginRendering(cmd, &rendering);
-    setViewport(cmd, shadowMap_.extent);
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, scene.pipelines.shadowPass());
-    scene.resources.bindGeometry(cmd);
+                       VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, layers);
     const VkPipelineLayout layout = scene.layouts.shadowPass;
-    for (const Draw& d : scene.packed.draws) {
-        if (!d.caster) continue;
-        DrawPush push = d.push;
-        push.lightViewProj = frame_.shadowViewProj;
-        const VkDescriptorSet set = scene.resources.textureSet(d.texture);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
-        vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
-        vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);
+    for (uint32_t c = 0; c < layers; ++c) {
+        VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
+        depth.imageView = shadowLayers_[c];
+        depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
+        depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+        depth.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+        depth.clearValue.depthStencil = {1.f, 0};
+        const VkRenderingInfo rendering{.sType = VK_STRUCTURE_TYPE_RENDERING_INFO, .renderArea = {{0, 0}, shadowMap_.extent},
+                                        .layerCount = 1, .pDepthAttachment = &depth};
+        vkCmdBeginRendering(cmd, &rendering);
+        setViewport(cmd, shadowMap_.extent);
+        vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, scene.pipelines.shadowPass());
+        scene.resources.bindGeometry(cmd);
+        const bool culled = depthInstances_.buffer != VK_NULL_HANDLE;
+        if (culled) {
+            const VkDeviceSize zero = 0;
+            vkCmdBindVertexBuffers(cmd, kBindingInstance, 1, &depthInstances_.buffer, &zero);
+        }
+        for (size_t k = 0; k < scene.packed.draws.size(); ++k) {
+            const Draw& d = scene.packed.draws[k];
+            if (!d.caster) continue;
+            const std::pair<uint32_t, uint32_t> range =
+                culled ? depthRanges_[c * scene.packed.draws.size() + k] : std::make_pair(d.firstInstance, d.instanceCount);
+            if (range.second == 0) continue;
+            DrawPush push = d.push;
+            push.lightViewProj = frame_.shadow.viewProj[c];
+            const VkDescriptorSet set = scene.resources.textureSet(d);
+            vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
+            vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof push, &push);
+            vkCmdDrawIndexed(cmd, d.indexCount, range.second, d.firstIndex, d.vertexOffset, range.first);
+        }
+        vkCmdEndRendering(cmd);
     }
-    vkCmdEndRendering(cmd);
     host::imageBarrier(cmd, shadowMap_.image, depthAspect, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                        VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, depthStages, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+                       VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT, layers);
 }
 
 VkDescriptorImageInfo LightStage::shadowMapBinding() const {
@@ -225,15 +380,30 @@ VkDescriptorImageInfo LightStage::shadowMapBinding() const {
 }
 
 VkDescriptorImageInfo LightStage::lightMapBinding(uint32_t k) const {
-    if (!canopy_ || k >= canopy_->count()) return {nearestSampler_, emptyLightMapArray_, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    return canopy_->binding(k);
+    if (k >= passes_.size()) return {nearestSampler_, emptyLightMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    const LightCascadesInfo info = lightCascadesInfo(passes_[k].pass);
+    return {info.sampler, info.arrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
 }
 
-const LightPass* LightStage::lightPass(uint32_t k) const { return canopy_ && k < canopy_->count() ? canopy_->pass(k) : nullptr; }
+LightMapInfo LightStage::firstLayerInfo() const {
+    LightMapInfo out{};
+    if (passes_.empty()) return out;
+    const LightCascadesInfo info = lightCascadesInfo(passes_.front().pass);
+    out.image = info.image;
+    out.view = info.arrayView;
+    out.sampler = info.sampler;
+    out.layout = info.layout;
+    out.extent = info.extent;
+    std::memcpy(out.worldToLight, info.cascades[0].worldToLight, sizeof out.worldToLight);
+    std::memcpy(out.lightDirection, info.lightDirection, sizeof out.lightDirection);
+    return out;
+}
 
 LightPassOutcome LightStage::outcome(uint64_t frames) const {
-    if (canopy_) return canopy_->outcome(frames);
     LightPassOutcome o;
+    o.created = !passes_.empty();
+    o.countWeighting = o.created && assets_->countWeighting();
+    for (const Pass& p : passes_) o.rasters += lightPassRasterCount(p.pass);
     o.frames = frames;
     return o;
 }

@@ -1,16 +1,18 @@
-// The light stage: everything that looks at the scene from the lights, created once per scene and
+// The light stage: everything that looks at the scene from the light, created once per scene and
 // driven per frame the way an engine drives Canopy.
-//   * Canopy (when the plan has a light pass): one canopy::Context and, per light, one
-//     canopy::LightPass over the foliage (canopy_light_passes.h: directional through the single-tree
-//     API, spot and point through the instanced API), each with its own map. Each frame the lights
-//     are placed (setLights) and their passes recorded into the frame's command buffer, leaving every
-//     map ready for the main pass's fragment shader. Without a light pass: a 1x1 empty map (Zn = 1 >
-//     Zf = 0, count 0: "no foliage here") keeps the main pass's bindings valid.
-//   * The depth shadow map of the baseline (all casters) or of Canopy's occluder shadows: an
-//     orthographic map along light 0 (directional) fitted per frame to the casters; a 1x1 stand-in
-//     when the plan renders none. The other lights get no wood shadow.
-// What the main pass reads per frame is LightFrame: light 0's shadow-map fit and every light's
-// shading data (SceneLightsBlock), complete after recordLightPasses.
+//   * Canopy (when the plan has a light pass): one canopy::Context, the foliage as one
+//     canopy::FoliageMesh per tree asset (foliage_assets.h) and one instanced light pass. Each frame
+//     one canopy::recordLightPassFrame: the light, the camera the cascades follow (a forest) or none
+//     (a single tree: one map fitted to it), one FoliageDraw per asset; the map is left ready for
+//     the main pass's fragment shader, which reads it through glsl/canopy_cascades.glsl. Without a
+//     light pass: a 1x1 empty map (Zn = 1 > Zf = 0, count 0: "no foliage here") keeps the binding valid.
+//   * The depth shadow map of the baseline (all casters) or of Canopy's occluder shadows
+//     (shadow_cascades.h): one layer fitted to the casters, or the same number of camera-following
+//     cascades as Canopy's map; a 1x1 stand-in when the plan renders none.
+// Several lights (scene_lights.h): one instanced light pass per light over the same FoliageAssets:
+// a directional light's cascades (or one fitted map), a spot's perspective layer, a point light's
+// six faces; every light's shading data goes to the main pass in SceneLightsBlock. The depth shadow
+// map follows light 0 (directional: its direction; otherwise the way from it to the foliage).
 #pragma once
 
 #include <canopy/canopy.h>
@@ -22,23 +24,23 @@
 #include <string>
 #include <vector>
 
-#include "canopy_light_passes.h"
 #include "device_objects.h"
 #include "frame_plan.h"
 #include "render_settings.h"
 #include "scene_drawing.h"
+#include "scene_lights.h"
 #include "shader_interface.h"
+#include "shadow_cascades.h"
 
 namespace canopy::render {
 
+class FoliageAssets;
+
 // What the main pass reads of the light stage in one frame.
 struct LightFrame {
-    glm::vec3 toLight{0.f, 1.f, 0.f};  // light 0: unit vector towards it (directional), or towards the foliage's centre
-    glm::mat4 shadowViewProj{1.f};     // world -> depth shadow map clip (along light 0)
-    float normalOffset = 0.f;          // shadow lookups: world units along the normal
-    float depthBias = 0.f;             // shadow map depth units
-    glm::mat4 worldToLight{1.f};       // light 0's Canopy map (identity without one)
-    SceneLightsBlock lights{};         // every light as the shader reads it
+    glm::vec3 toLight{0.f, 1.f, 0.f};  // light 0: unit vector towards it (directional), or from the foliage's centre to it
+    ShadowCascades shadow;             // the depth map's layers (along toLight)
+    SceneLightsBlock lights{};         // every light as the shader reads it (complete after recordLightPasses)
 };
 
 class LightStage {
@@ -49,25 +51,29 @@ public:
     LightStage(const LightStage&) = delete;
     LightStage& operator=(const LightStage&) = delete;
 
-    // Per frame, before setLights: the frame's wind (canopy::setWind / LightPassFrame::wind; nothing when the plan has no wind).
+    // Per frame, before beginFrame: the frame's wind (LightPassFrame::wind; nothing when the plan has no wind).
     void setWind(const WindDesc& wind);
-    // Per frame, before recording: places the lights (as many and of the kinds made; frameLights).
-    void setLights(const std::vector<SceneLight>& lights);
-    // Records the Canopy light passes; the command buffer's bindings are undefined afterwards. After it,
+    // Per frame, before recording: the lights (as many and of the kinds made) and the camera the
+    // cascades follow; fits the depth map.
+    const LightFrame& beginFrame(const std::vector<SceneLight>& lights, const CascadeView& view);
+    // Records every light's Canopy pass (each skipped while RenderSettings::reuseLightMap holds and
+    // nothing it depends on moved); the command buffer's bindings are undefined afterwards. After it,
     // frame() holds every light's shading data.
     void recordLightPasses(VkCommandBuffer cmd);
-    // Records the depth shadow map when the plan has one (else nothing).
-    void recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     const LightFrame& frame() const { return frame_; }
-
+    // Records the depth shadow map's layers when the plan has one (else nothing).
+    void recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     VkDescriptorImageInfo shadowMapBinding() const;
     // Light k's map as a sampler2DArray (k past the lights, or without a light pass: the empty map).
     VkDescriptorImageInfo lightMapBinding(uint32_t k) const;
-    // Light k's Canopy pass (null without a light pass or past the lights), in the main pass's read state after a frame.
-    const LightPass* lightPass(uint32_t k = 0) const;
+    // Light k's Canopy pass (null without a light pass or past the lights), and light 0's first layer
+    // as a single map (the dump).
+    const LightPass* lightPass(uint32_t k = 0) const { return k < passes_.size() ? passes_[k].pass : nullptr; }
+    LightMapInfo firstLayerInfo() const;
     uint32_t lightCount() const { return uint32_t(lights_.size()); }
-    // Where the light maps are left after each frame (the consumer state given to Canopy).
-    static ImageState lightMapConsumer() { return CanopyLightPasses::consumer(); }
+    uint32_t cascadeCount() const { return cascades_; }
+    // Where the light map is left after each frame (the consumer state given to recordLightPassFrame).
+    static ImageState lightMapConsumer();
     LightPassOutcome outcome(uint64_t frames) const;
     // Scene-wide constants of Canopy's shading: x Canopy lighting, y model, z the receivers'
     // representative leaf transparency, w baked ambient; and that transparency's log(a)/(1-a).
@@ -75,26 +81,49 @@ public:
     float receiverLogOverOpacity() const { return receiverLogOverOpacity_; }
 
 private:
+    void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
+    void createPass(const SceneLight& light, const RenderSettings& settings, FeatureReport* report);
+    void fillShaderLights();
     void createEmptyLightMap(FeatureReport* report);
     void createShadowMap(const RenderSettings& settings, FeatureReport* report);
+    void cullDepthCasters();
     void prepareStandIns();
-    void fitShadowMap(const glm::vec3& toLight);
-    void fillShaderLights();
+    static void collectMessage(MessageSeverity, const char* message, void* user);
 
+    std::string messages_;  // before the Canopy objects: Canopy may report while being destroyed
     DeviceObjects objects_;
     const PackedScene& packed_;
     const FramePlan& plan_;
     uint32_t shadowMapSize_;
-    glm::vec3 sunColor_;
+    uint32_t cascades_ = 1;
+    bool reuseMap_ = false;
+    Context* context_ = nullptr;
+    std::unique_ptr<FoliageAssets> assets_;
+    // One pass per light, with what its last record was made of (RenderSettings::reuseLightMap).
+    struct Pass {
+        LightKind kind = LightKind::Directional;
+        LightPass* pass = nullptr;
+        bool recorded = false;
+        LightDesc recordedLight{};
+        CascadeView recordedView;
+        WindDesc recordedWind{};
+    };
+    std::vector<Pass> passes_;
+    glm::vec3 sunColor_{1.f};
     glm::vec3 foliageCentre_{0.f};
     std::vector<SceneLight> lights_;  // this frame's, resolved
-    std::unique_ptr<CanopyLightPasses> canopy_;
     host::HostImage emptyLightMap_{}, shadowMap_{};
-    VkImageView emptyLightMapArray_ = VK_NULL_HANDLE;
+    std::vector<VkImageView> shadowLayers_;  // a render target per depth-map layer
+    // Cascaded depth map: per layer, the caster instances whose box reaches its window, compacted
+    // into one host-visible buffer of records each frame; ranges [layer * draws + draw] = (first, count).
+    host::HostBuffer depthInstances_{};
+    std::vector<std::pair<uint32_t, uint32_t>> depthRanges_;
     VkSampler nearestSampler_ = VK_NULL_HANDLE, shadowSampler_ = VK_NULL_HANDLE;
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;
     LightFrame frame_;
+    CascadeView view_;
+    WindDesc wind_{};                 // this frame's (FramePlan::wind)
 };
 
 }  // namespace canopy::render

@@ -1,5 +1,7 @@
 #include "main_pass.h"
 
+#include <canopy/canopy_layouts.h>
+
 #include <cstring>
 
 #include "camera.h"
@@ -66,13 +68,15 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     const LightFrame& light = lighting.light;
     FrameUniforms u{};
     u.viewProj = cameraViewProj(camera, float(s.width) / float(s.height), packed_.all.lo, packed_.all.hi);
-    u.lightViewProj = light.shadowViewProj;
-    u.cameraPosition = glm::vec4(camera.position, 1.f);
-    u.toLight = glm::vec4(light.toLight, light.normalOffset);
-    u.lightColor = glm::vec4(lighting.lightColor, light.depthBias);
+    for (uint32_t c = 0; c < kMaxShadowCascades; ++c) {
+        u.shadowViewProj[c] = light.shadow.viewProj[c];
+        u.shadowParams[c] = light.shadow.params[c];
+    }
+    u.cameraPosition = glm::vec4(camera.position, float(light.shadow.count));
+    u.toLight = glm::vec4(light.toLight, 0.f);
+    u.lightColor = glm::vec4(lighting.lightColor, 0.f);
     u.ambientColor = glm::vec4(s.ambientColor, lights.receiverLogOverOpacity());
-    u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 1.f / float(s.shadowMapSize), plan_.depthPass ? 1.f : 0.f);
-    u.worldToLight = light.worldToLight;
+    u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 0.f, plan_.depthPass ? 1.f : 0.f);
     u.canopy = lights.canopyParams();
     u.windDirection = lighting.wind.direction;
     u.windPhases = lighting.wind.phases;
@@ -146,10 +150,10 @@ void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
     for (const Draw& d : scene.packed.draws) {
         const VkPipeline wanted = scene.pipelines.mainPassFor(d);
         if (wanted != bound) vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bound = wanted);
-        const VkDescriptorSet set = scene.resources.textureSet(d.texture);
+        const VkDescriptorSet set = scene.resources.textureSet(d);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetTexture, 1, &set, 0, nullptr);
         vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof d.push, &d.push);
-        vkCmdDrawIndexed(cmd, d.indexCount, 1, d.firstIndex, d.vertexOffset, 0);
+        vkCmdDrawIndexed(cmd, d.indexCount, d.instanceCount, d.firstIndex, d.vertexOffset, d.firstInstance);
     }
     vkCmdEndRendering(cmd);
 }

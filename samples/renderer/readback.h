@@ -55,6 +55,7 @@ struct RenderedImage {
     std::vector<uint8_t> rgba8;  // tonemapped sRGB, see tonemapToSrgb8
     LightMapDump lightMap;       // when the frame asked for it (Canopy mode)
     AovImages aov;               // when the renderer has AOVs (RenderSettings::aovs)
+    size_t nonFiniteValues = 0;  // NaN/Inf the frame produced (colour and AOVs), replaced by 0 in rgba/aov
 };
 
 // Tonemap to 8 bits: clamp linear RGB to [0,1], apply the sRGB OETF (IEC 61966-2-1 piecewise
@@ -97,8 +98,8 @@ public:
     // The "color" copy as linear floats (NaN/Inf become black) and its tonemapped sRGB bytes.
     void readColor(VkExtent2D extent, RenderedImage* out) const;
     // The AOV copies ("aov_position", "aov_normal", "aov_visibility" and, past 4 lights,
-    // "aov_visibility_1"); non-finite values become 0.
-    void readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const;
+    // "aov_visibility_1"); non-finite values become 0. Returns how many values were not finite.
+    size_t readAovs(VkExtent2D extent, uint32_t lightCount, AovImages* out) const;
 
 private:
     DeviceObjects objects_;

@@ -4,8 +4,8 @@
 # Included by samples/CMakeLists.txt.
 add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/camera.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/canopy_light_passes.cpp
   ${CMAKE_CURRENT_LIST_DIR}/device_objects.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/foliage_assets.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_plan.cpp
   ${CMAKE_CURRENT_LIST_DIR}/light_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/main_pass.cpp
@@ -15,6 +15,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/scene_lights.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_renderer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_resources.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/shadow_cascades.cpp
   ${CMAKE_CURRENT_LIST_DIR}/wind_stream.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../common/scene_bake.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../common/pose_bake.cpp)

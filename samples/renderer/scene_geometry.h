@@ -1,7 +1,10 @@
 // The CPU side of a scene as the renderer draws it: one interleaved vertex stream, one index
-// stream and one draw per primitive (its push constants, texture and class), plus the bounds the
-// cameras and the light fit need. Built once per scene; checked here (bad indices, non-finite
-// positions) so that nothing later can read out of range.
+// stream and one draw per primitive (its push constants, texture and class), the instance records
+// (the identity, then every instance set's transforms), plus the bounds the cameras and the light
+// fit need. An instanced tree asset's primitives are packed once, in object space, and drawn
+// instanced; the bytes do not grow with the instance count (only the 96-byte records do). Built
+// once per scene; checked here (bad indices, non-finite positions or transforms) so that nothing
+// later can read out of range.
 #pragma once
 
 #include <canopy/scene.h>
@@ -17,17 +20,6 @@
 
 namespace canopy::render {
 
-struct Draw {
-    uint32_t firstIndex = 0, indexCount = 0;
-    int32_t vertexOffset = 0;
-    int texture = -1;    // scene texture index, -1 = none
-    uint32_t primitive = 0;  // the scene primitive drawn (Scene::primitives index)
-    DrawPush push{};
-    scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
-    bool caster = false;  // drawn into the depth shadow map
-    bool isLeaf() const { return surface == scene::SurfaceClass::Foliage; }
-};
-
 struct Bounds {
     glm::vec3 lo{INFINITY}, hi{-INFINITY};
     bool empty() const { return !(lo.x <= hi.x); }
@@ -37,22 +29,44 @@ struct Bounds {
     }
 };
 
+struct Draw {
+    uint32_t firstIndex = 0, indexCount = 0;
+    int32_t vertexOffset = 0;
+    uint32_t firstInstance = 0, instanceCount = 1;  // records in PackedScene::instances (0 = the identity)
+    Bounds objectBounds;                            // of the vertices as stored (object space when instanced)
+    int texture = -1;        // base colour: scene texture index, -1 = none
+    int normalTexture = -1;  // tangent-space normal map: scene texture index, -1 = none
+    uint32_t primitive = 0;  // the scene primitive drawn (Scene::primitives index)
+    DrawPush push{};
+    scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
+    bool caster = false;  // drawn into the depth shadow map
+    bool isLeaf() const { return surface == scene::SurfaceClass::Foliage; }
+};
+
 struct SceneCounts {
-    size_t primitives = 0, triangles = 0, foliageTriangles = 0, leaves = 0, textures = 0;
+    size_t primitives = 0, triangles = 0, foliageTriangles = 0, leaves = 0, textures = 0;  // stored once
+    size_t instanceSets = 0, instances = 0;  // tree assets drawn instanced, and their instances
+    size_t drawnTriangles = 0;               // triangles over every instance
 };
 
 struct PackedScene {
     std::vector<Vertex> vertices;
     std::vector<uint32_t> indices;
     std::vector<Draw> draws;
-    std::vector<int> usedTextures;  // scene texture indices some draw samples, in first-use order
+    std::vector<InstanceRecord> instances;  // [0] = identity, then each set's (setFirstInstance)
+    std::vector<uint32_t> setFirstInstance;
+    std::vector<int> usedTextures;  // scene texture indices some draw samples as base colour, in first-use order
+    std::vector<int> usedNormalTextures;  // ... as a normal map (the same image may be in both: its own upload)
     Bounds casters, all;
     SceneCounts counts;
 };
 
 // `canopyLighting` decides which draws cast into the depth shadow map: every non-receiver in the
 // baseline, the occluders only under Canopy lighting (foliage shadows come from the light map).
-// False with `error` naming the primitive when the scene is malformed or has no triangle.
+// False with `error` naming the primitive (or the instance) when the scene is malformed or has no triangle.
 bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* packed, std::string* error);
+
+// The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
+InstanceRecord instanceRecord(const glm::mat4& objectToWorld);
 
 }  // namespace canopy::render

@@ -1,5 +1,6 @@
 #include "scene_renderer.h"
 
+#include <cmath>
 #include <exception>
 
 #include "light_stage.h"
@@ -102,6 +103,19 @@ bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) co
     return checkLight(frame->lightDirection, error) && resolveCamera(defaultCamera_, position, target, &frame->camera, error);
 }
 
+CascadeView SceneRenderer::cascadeView(const Camera& camera) const {
+    CascadeView v;
+    v.position = camera.position;
+    v.forward = glm::normalize(camera.target - camera.position);
+    v.tanHalfFovY = std::tan(glm::radians(camera.fovYDegrees) * 0.5f);
+    v.aspect = float(settings_.width) / float(settings_.height);
+    float zNear = 0.f, zFar = 0.f;
+    cameraDepthRange(camera, packed_.all.lo, packed_.all.hi, &zNear, &zFar);
+    v.nearDistance = zNear;
+    v.shadowDistance = std::max(settings_.shadowDistance > 0.f ? settings_.shadowDistance : zFar, zNear * 1.01f);
+    return v;
+}
+
 void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera) {
     const SceneDrawing scene{packed_, *resources_, *layouts_, *pipelines_};
     readback_->beginFrame(cmd, frame.timed);
@@ -126,7 +140,7 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame, c
                                         VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
     }
     if (frame.captureLightMap && lights_->lightPass()) {
-        const LightMapInfo info = lightMapInfo(lights_->lightPass());
+        const LightMapInfo info = lights_->firstLayerInfo();
         const ImageState consumer = LightStage::lightMapConsumer();
         readback_->recordCopy(cmd, {"light_map", info.image, info.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT, consumer.layout,
                                     consumer.stage, consumer.access});
@@ -143,7 +157,7 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
         lights_->setWind(frame.wind);
-        lights_->setLights(lights);
+        lights_->beginFrame(lights, cascadeView(camera));
         check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame, camera); }), "frame submission");
         ++frames_;
         if (timing && frame.timed) *timing = readback_->readTiming();
@@ -151,10 +165,10 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
             readback_->readColor(mainPass_->targets().extent, image);
             image->aov = {};
             if (!mainPass_->targets().aovs.empty())
-                readback_->readAovs(mainPass_->targets().extent, lights_->lightCount(), &image->aov);
+                image->nonFiniteValues += readback_->readAovs(mainPass_->targets().extent, lights_->lightCount(), &image->aov);
             image->lightMap = {};
             if (frame.captureLightMap && lights_->lightPass())
-                image->lightMap = readback_->decodeLightMap(lightMapInfo(lights_->lightPass()));
+                image->lightMap = readback_->decodeLightMap(lights_->firstLayerInfo());
         }
     } catch (const std::exception& e) {
         vkDeviceWaitIdle(host_.device());
