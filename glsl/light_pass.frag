@@ -44,9 +44,10 @@ void main() {
     }
     float z = gl_FragCoord.z;
     if (kLightType != kLightDirectional) {
-        z = (length(vFromLight) - pc.maskCutoff.y) * pc.localLight.w;
+        z = (length(vFromLight) - pc.maskCutoff.w) * pc.localLight.w;
         if (!(z >= 0.0 && z <= 1.0)) discard;
     }
-    const float weight = kCountWeighting ? vOpacity : 1.0;
+    // Opaque meshes: each leaf weighs the draw's count weight scale (1 without level of detail).
+    const float weight = kCountWeighting ? vOpacity : pc.maskCutoff.y;
     outLightMap = vec4(z, 1.0 - z, z, kEncoding == kLightMapRgba16Unorm ? weight * (1.0 / kLightMapUnormCountRange) : weight);
 }

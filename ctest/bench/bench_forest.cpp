@@ -46,7 +46,7 @@
 #include <vector>
 
 #include "bench_common.h"
-#include "cascade_eval_comp.h"
+#include "forest_view.h"
 #include "gpu_helpers.h"
 #include "instanced_scene.h"
 
@@ -136,38 +136,6 @@ bool parseArgs(int argc, char** argv, Options* o) {
         if (!ok) return false;
     }
     return true;
-}
-
-// `count` trees on a square grid about the origin, nearest cells first (so every count holds the
-// same trees near the camera and the forest grows outwards), random yaw and scale 0.8..1.2.
-std::vector<Transform34> plantForest(uint32_t count, float spacing, uint32_t seed) {
-    const int side = int(std::ceil(std::sqrt(double(count)))) + 1;
-    std::vector<glm::ivec2> cells;
-    for (int i = -side; i <= side; ++i)
-        for (int j = -side; j <= side; ++j) cells.push_back({i, j});
-    std::stable_sort(cells.begin(), cells.end(), [](glm::ivec2 a, glm::ivec2 b) { return a.x * a.x + a.y * a.y < b.x * b.x + b.y * b.y; });
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> yaw(0.0, 6.283185), scale(0.8, 1.2), jitter(-0.15, 0.15);
-    std::vector<Transform34> out;
-    for (uint32_t i = 0; i < count; ++i) {
-        const double x = (cells[i].x + 0.5 + jitter(rng)) * spacing, z = (cells[i].y + 0.5 + jitter(rng)) * spacing;
-        const double s = scale(rng);
-        out.push_back(reference::trsTransform(yaw(rng), glm::dvec3(s), glm::dvec3(x, 0.0, z)));
-    }
-    return out;
-}
-
-// The fixed camera: in the middle of the forest (between four trees), eye height, looking diagonally.
-CascadeCamera forestCamera(const Options& o) {
-    CascadeCamera c;
-    c.position[0] = 0.f, c.position[1] = 1.7f, c.position[2] = 0.f;
-    const glm::vec3 forward = glm::normalize(glm::vec3(1.f, -0.05f, 0.6f));
-    for (int k = 0; k < 3; ++k) c.forward[k] = forward[k];
-    c.tanHalfFovY = 0.5f;
-    c.aspect = 16.f / 9.f;
-    c.nearDistance = 0.1f;
-    c.shadowDistance = o.shadowDistance;
-    return c;
 }
 
 test::FoliageMeshPtr makeMesh(Context* context, const bench::Foliage& tree) {
@@ -265,8 +233,8 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
     const uint32_t most = *std::max_element(o.instances.begin(), o.instances.end());
     test::LightPassPtr pass = makePass(context, o, o.cascades, most);
     if (!mesh || !pass) return 1;
-    const std::vector<Transform34> forest = plantForest(most, o.spacing, 7);
-    const CascadeCamera camera = forestCamera(o);
+    const std::vector<Transform34> forest = bench::plantForest(most, o.spacing, 7);
+    const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
     std::vector<std::vector<double>> ns(o.instances.size()), cpu(o.instances.size());
     std::vector<std::string> drawn(o.instances.size());
     for (uint32_t rep = 0; rep < o.warmup + o.reps; ++rep)
@@ -306,24 +274,14 @@ int runCrowns(host::VulkanHost& host, Context* context, const Options& o);
 int main(int argc, char** argv) {
     Options o;
     if (!parseArgs(argc, argv, &o)) return 2;
-    std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
-    int rc = 0;
-    {
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
+    const int rc = [&] {  // the context goes before the validation count is read
         bench::ContextPtr context = bench::makeContext(*host);
         if (!context) return 1;
-        rc = o.crowns ? runCrowns(*host, context.get(), o) : runTiming(*host, context.get(), o);
-    }
-    if (bench::validationErrors() > 0) {
-        std::fprintf(stderr, "error: %d validation errors\n", bench::validationErrors());
-        return 1;
-    }
-    return rc;
+        return o.crowns ? runCrowns(*host, context.get(), o) : runTiming(*host, context.get(), o);
+    }();
+    return bench::exitStatus("canopy_bench_forest", true) != 0 ? 1 : rc;
 }
 
 // ---- --crowns ----
@@ -357,36 +315,11 @@ std::vector<Sample> samplePoints(const bench::Foliage& tree, const std::vector<T
     return out;
 }
 
-// Product of the transparencies of every leaf the ray from p towards the light meets (p's own leaf,
-// at t ~ 0, excluded).
-double exactTransmittance(const reference::InstancedScene& scene, const std::vector<float>& transparency, const glm::dvec3& p,
-                          const glm::dvec3& toLight) {
-    double t = 1.0;
-    for (const reference::Hit& hit : scene.allHits(p, toLight))
-        if (hit.t > 1e-4) t *= double(transparency[hit.leafId - 1]);
-    return t;
-}
-
 // canopy_cascades.glsl at the samples: results (cascade, blend, leaf T, receiver V) per point.
 std::vector<glm::vec4> evaluate(host::VulkanHost& host, LightPass* pass, const std::vector<Sample>& samples) {
-    const LightCascadesInfo info = lightCascadesInfo(pass);
-    const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-    host::HostBuffer points = host.createBuffer(samples.size() * 16, storage, true);
-    host::HostBuffer block = host.createBuffer(sizeof info.shading, storage, true);
-    host::HostBuffer results = host.createBuffer(samples.size() * 16, storage, true);
-    for (size_t i = 0; i < samples.size(); ++i) std::memcpy(static_cast<char*>(points.mapped) + 16 * i, &samples[i].point, 16);
-    std::memcpy(block.mapped, &info.shading, sizeof info.shading);
-    {
-        test::ComputeKernel kernel(host, cascade_eval_comp, sizeof cascade_eval_comp, 3, true, 32);
-        const VkDescriptorImageInfo image{info.sampler, info.arrayView, info.layout};
-        kernel.bind({points.buffer, block.buffer, results.buffer}, &image);
-        const glm::uvec4 push[2] = {glm::uvec4(uint32_t(samples.size()), 0, 0, 0), glm::uvec4(0)};  // mode 0: transmittance
-        host.submitAndWait([&](VkCommandBuffer cmd) { kernel.record(cmd, &push, sizeof push, uint32_t(samples.size())); });
-    }
-    std::vector<glm::vec4> out(samples.size());
-    std::memcpy(out.data(), results.mapped, samples.size() * 16);
-    for (host::HostBuffer* b : {&points, &block, &results}) host.destroy(*b);
-    return out;
+    std::vector<glm::vec4> points;
+    for (const Sample& s : samples) points.push_back(s.point);
+    return test::evaluateCascades(host, lightCascadesInfo(pass), points);
 }
 
 bool renderFrame(host::VulkanHost& host, LightPass* pass, const LightPassFrame& frame) {
@@ -404,8 +337,8 @@ int runCrowns(host::VulkanHost& host, Context* context, const Options& o) {
     const uint32_t count = o.instances.back();
     test::LightPassPtr cascades = makePass(context, o, o.cascades, count), alone = makePass(context, o, 1, 1);
     if (!mesh || !cascades || !alone) return 1;
-    const std::vector<Transform34> forest = plantForest(count, o.spacing, 7);
-    const CascadeCamera camera = forestCamera(o);
+    const std::vector<Transform34> forest = bench::plantForest(count, o.spacing, 7);
+    const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
     // The sampled trees: the ones nearest the camera among those it sees (trunk in the view cone).
     const glm::dvec3 eye(camera.position[0], camera.position[1], camera.position[2]);
     const glm::dvec3 forward(camera.forward[0], camera.forward[1], camera.forward[2]);
@@ -432,8 +365,8 @@ int runCrowns(host::VulkanHost& host, Context* context, const Options& o) {
         // Own: through the sample's own tree only (ground samples: through their tree's column too).
         const size_t t = i < leafSamples ? i / per : (i - leafSamples) / 81;
         const reference::InstancedScene own(g.positions, g.indices, g.leafIds, {sampled[t]});
-        samples[i].exactOwn = exactTransmittance(own, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
-        samples[i].exactForest = exactTransmittance(all, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
+        samples[i].exactOwn = reference::transmittance(own, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
+        samples[i].exactForest = reference::transmittance(all, g.leafTransparency, glm::dvec3(samples[i].point), toLight);
     }
     // alone: each sampled tree in its own fitted map; own: each alone in the forest's cascades.
     double aloneError = 0.0;

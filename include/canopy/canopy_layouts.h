@@ -48,7 +48,8 @@ CANOPY_CONST(uint, kVertexBindingOpacity, 3u)
 CANOPY_CONST(uint, kVertexBindingInstance, 4u)   // instance rate: the object -> world rows below
 CANOPY_CONST(uint, kVertexBindingWindPivot, 5u)  // per vertex: WindVertex::pivot (glsl/canopy_wind.glsl)
 CANOPY_CONST(uint, kVertexBindingWindWeights, 6u)  // per vertex: WindVertex::weights
-CANOPY_CONST(uint, kLightPassVertexBindings, 7u)
+CANOPY_CONST(uint, kVertexBindingLeafCentre, 7u) // level of detail: each vertex's leaf centre (leaves grow about it)
+CANOPY_CONST(uint, kLightPassVertexBindings, 8u)
 // Per instance, three vec4 rows of the 3x4 object -> world affine (R32G32B32A32_SFLOAT at 0, 16, 32).
 CANOPY_CONST(uint, kAttrInstanceRow0, 5u)
 CANOPY_CONST(uint, kAttrInstanceRow1, 6u)
@@ -57,9 +58,13 @@ CANOPY_CONST(uint, kInstanceStride, 48u)
 // Per vertex, the wind data of glsl/canopy_wind.glsl (WindVertex below), read only when kSpecWind is on.
 CANOPY_CONST(uint, kAttrWindPivot, 8u)
 CANOPY_CONST(uint, kAttrWindWeights, 9u)
+// Per vertex, the centre of its leaf in object space (R32G32B32_SFLOAT or as the host gives it):
+// read only by meshes made with FoliageMeshDesc::leafGrowth (kSpecLeafGrowth).
+CANOPY_CONST(uint, kAttrLeafCentre, 10u)
 // The pass's constant stream (stride 0) for absent host attributes and the single-tree identity instance:
 //   offset 0: identity rows (48 bytes), 48: texcoord (0, 0), 56: mask layer kMaskNone, 60: opacity 1,
-//   64: a WindVertex of zeros (no wind: 32 bytes).
+//   64: a WindVertex of zeros (no wind: 32 bytes). A mesh without leaf centres reads offset 0 as its
+//   (unused) leaf centre.
 CANOPY_CONST(uint, kDefaultsOffsetTexcoord, 48u)
 CANOPY_CONST(uint, kDefaultsOffsetMaskLayer, 56u)
 CANOPY_CONST(uint, kDefaultsOffsetOpacity, 60u)
@@ -99,7 +104,8 @@ CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves
 CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that writes the empty texel over the whole map
 CANOPY_CONST(uint, kSpecWind, 5u)              // bool: light pass poses the vertices with glsl/canopy_wind.glsl
 CANOPY_CONST(uint, kSpecLightMapEncoding, 6u)  // uint: light pass encoding (kLightMapRgba32f ...)
-CANOPY_CONST(uint, kSpecLightType, 7u)         // uint: light pass light type (kLightDirectional, kLightSpot, kLightPoint)
+CANOPY_CONST(uint, kSpecLeafGrowth, 7u)        // bool: light pass reads the leaf-centre stream (leaves may grow, docs/lod.md)
+CANOPY_CONST(uint, kSpecLightType, 8u)         // uint: light pass light type (kLightDirectional, kLightSpot, kLightPoint)
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {
@@ -113,14 +119,17 @@ CANOPY_STRUCT(BakeCountPush) {
 
 CANOPY_STRUCT(LightPassPush) {
     mat4 worldToLight;    // world -> light clip: x,y in [-1,1], z in [0,1]
-    vec4 maskCutoff;      // x = alpha cutoff
+    // x = alpha cutoff; y, z = the draw's level of detail (docs/lod.md): y the count weight scale
+    // (multiplies each leaf's opacity in A), z the leaf growth (each leaf scaled about its centre);
+    // (1, 1) = the leaves as given; w = the spot or point light's near distance (kSpecLightType)
+    vec4 maskCutoff;
     // Wind (kSpecWind): xyz = the wind direction in the space the instance rows map to (world for
     // host transforms; L^-T w for rows folded with the cascade's linear part L), w = strength.
     vec4 windVector;
     vec4 windPhases;      // WindFrame::phases
     // Spot, point (kSpecLightType): xyz = the light's position in the space the instance rows map to
     // (world for host transforms; 0 for CPU rows, folded light-relative), w = 1 / (range - near);
-    // maskCutoff.y = near. The fragment's depth is (|row position - xyz| - near) * w.
+    // maskCutoff.w = near. The fragment's depth is (|row position - xyz| - near) * w.
     vec4 localLight;
 };
 

@@ -8,6 +8,9 @@
 // format. An absent attribute reads the pass's constant stream (stride 0): texcoord (0, 0), no mask,
 // opacity 1, no wind. The formats are pipeline state, so each format tuple gets its own pipeline
 // (light_pass.cpp keeps a small cache keyed by MeshVertexFormat).
+// Level of detail (docs/lod.md): a mesh made with leafGrowth has a fifth stream, each vertex's leaf
+// centre, about which a draw's FoliageDraw::leafGrowth scales the leaf (CpuArrays: computed here as
+// the mean of the vertices carrying the leaf id; HostBuffers: the host's stream).
 // Wind: CpuArrays with GeometryDesc::wind keep the WindVertex records after the packed vertices (two
 // more streams of the same buffer); host meshes may give windPivot/windWeights streams. The wind
 // specialisation is chosen per draw: on only when the mesh has wind streams AND the frame has wind.
@@ -18,6 +21,8 @@
 #include <cmath>
 #include <cstring>
 #include <iterator>
+#include <new>
+#include <vector>
 
 #include "light_pass_internal.h"
 
@@ -85,10 +90,16 @@ Result checkHostGeometry(const Context* context, const HostGeometryDesc& g, cons
     if (r == Result::Success) r = checkAttribute(context, owner, "texcoord", g.texcoord, kTexcoordFormats, false);
     if (r == Result::Success) r = checkAttribute(context, owner, "maskLayer", g.maskLayer, kMaskLayerFormats, false);
     if (r == Result::Success && !bake) r = checkAttribute(context, owner, "opacity", g.opacity, kOpacityFormats, false);
+    if (r == Result::Success && !bake) r = checkAttribute(context, owner, "leafCentre", g.leafCentre, kPositionFormats, false);
     if (r == Result::Success && bake) r = checkAttribute(context, owner, "leafId", g.leafId, kLeafIdFormats, true);
     if (r == Result::Success && !bake) r = checkAttribute(context, owner, "windPivot", g.windPivot, kWindFormats, false);
     if (r == Result::Success && !bake) r = checkAttribute(context, owner, "windWeights", g.windWeights, kWindFormats, false);
     if (r != Result::Success) return r;
+    if (!bake && g.leafCentre.buffer && !(std::isfinite(g.leafRadius) && g.leafRadius > 0.f)) {
+        context->message(MessageSeverity::Error,
+                         "%s: buffers.leafRadius must be finite and > 0 with buffers.leafCentre (it bounds grown leaves)", owner);
+        return Result::InvalidArgument;
+    }
     if (!bake && (g.windPivot.buffer != VK_NULL_HANDLE) != (g.windWeights.buffer != VK_NULL_HANDLE)) {
         context->message(MessageSeverity::Error, "%s: buffers.windPivot and buffers.windWeights are given together or not at all",
                          owner);
@@ -135,6 +146,10 @@ Result checkDesc(const Context* context, const FoliageMeshDesc& desc, const char
         context->message(MessageSeverity::Error, "%s: masks.cutoff %g is outside [0, 1]", owner, double(desc.masks.cutoff));
         return Result::InvalidArgument;
     }
+    if (desc.leafGrowth && desc.source == GeometrySource::HostBuffers && !desc.buffers.leafCentre.buffer) {
+        context->message(MessageSeverity::Error, "%s: leafGrowth with HostBuffers needs buffers.leafCentre (the leaf centres)", owner);
+        return Result::InvalidArgument;
+    }
     return desc.source == GeometrySource::HostBuffers ? checkHostGeometry(context, desc.buffers, owner, false) : Result::Success;
 }
 
@@ -144,6 +159,47 @@ bool anyTranslucentLeaf(const GeometryDesc& geometry) {
     for (uint32_t i = 0; i < geometry.leafCount; ++i)
         if (!(geometry.leafTransparency[i] <= 0.f)) return true;  // NaN counts as translucent: the upload clamps it
     return false;
+}
+
+constexpr VkBufferUsageFlags kLeafCentreUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+
+VkDeviceSize leafCentreBytes(const GeometryDesc& g) { return VkDeviceSize(g.vertexCount) * 3 * sizeof(float); }
+
+// Each vertex's leaf centre: the mean of the vertices carrying its leaf id (a vertex of no leaf keeps
+// its own position; its triangles are not drawn). *radius: the largest vertex distance from its centre.
+void computeLeafCentres(const GeometryDesc& g, float* out, float* radius) {
+    std::vector<glm::dvec4> sums(size_t(g.leafCount) + 1, glm::dvec4(0.0));
+    for (uint32_t v = 0; v < g.vertexCount; ++v) {
+        const uint32_t id = g.leafIds ? g.leafIds[v] : 0u;
+        sums[id] += glm::dvec4(g.positions[3 * v], g.positions[3 * v + 1], g.positions[3 * v + 2], 1.0);
+    }
+    double largest = 0.0;
+    for (uint32_t v = 0; v < g.vertexCount; ++v) {
+        const uint32_t id = g.leafIds ? g.leafIds[v] : 0u;
+        const glm::dvec3 p(g.positions[3 * v], g.positions[3 * v + 1], g.positions[3 * v + 2]);
+        const glm::dvec3 c = id > 0 ? glm::dvec3(sums[id]) / sums[id].w : p;
+        for (int k = 0; k < 3; ++k) out[3 * v + k] = float(c[k]);
+        if (id > 0) largest = std::max(largest, glm::length(p - glm::dvec3(out[3 * v], out[3 * v + 1], out[3 * v + 2])));
+    }
+    *radius = float(largest);
+}
+
+// CpuArrays with leafGrowth: the leaf-centre stream, in staging until the first record copies it.
+Result createLeafCentres(FoliageMesh* mesh, const GeometryDesc& g) {
+    const Context* context = mesh->context;
+    const VkDeviceSize bytes = leafCentreBytes(g);
+    Result r = createBuffer(context, bytes, kLeafCentreUsage, MemoryKind::DeviceLocal, "foliage mesh leaf centres", &mesh->leafCentres);
+    if (r == Result::Success)
+        r = createBuffer(context, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryKind::HostUpload, "foliage mesh leaf centre staging",
+                         &mesh->leafCentreStaging);
+    if (r != Result::Success) return r;
+    try {
+        computeLeafCentres(g, static_cast<float*>(mesh->leafCentreStaging.mapped), &mesh->leafRadius);
+    } catch (const std::bad_alloc&) {
+        context->message(MessageSeverity::Error, "foliage_mesh: out of host memory computing leaf centres");
+        return Result::OutOfHostMemory;
+    }
+    return Result::Success;
 }
 
 // The mean of 1 - transparency over the leaves (1 without transparencies): the weight a stencil-
@@ -181,6 +237,8 @@ void buildOutline(const GeometryDesc& g, const float boundsMin[3], const float b
 
 void destroyMesh(FoliageMesh* mesh) {
     const Context* context = mesh->context;
+    destroyBuffer(context, &mesh->leafCentres);
+    destroyBuffer(context, &mesh->leafCentreStaging);
     if (mesh->outline) hostDelete(context, mesh->outline);
     if (mesh->descriptorPool) context->vk.vkDestroyDescriptorPool(context->device(), mesh->descriptorPool, context->allocator());
     if (mesh->setLayout) context->vk.vkDestroyDescriptorSetLayout(context->device(), mesh->setLayout, context->allocator());
@@ -214,7 +272,14 @@ Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc
     Result r = checkDesc(context, desc, owner);
     if (r != Result::Success) return r;
     if (desc.source == GeometrySource::HostBuffers) return queryMaskMemory(context, desc.masks, owner, report);
-    return queryGeometryMemory(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, report);
+    r = queryGeometryMemory(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, report);
+    if (r == Result::Success && desc.leafGrowth) {
+        const VkDeviceSize bytes = leafCentreBytes(desc.arrays);
+        addMemoryEntry(report, "foliage_mesh.leaf_centres", bufferMemorySize(context, bytes, kLeafCentreUsage), false);
+        addMemoryEntry(report, "foliage_mesh.leaf_centre_staging",
+                       bufferMemorySize(context, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT), true);
+    }
+    return r;
 }
 
 Result queryFoliageMeshMemory(Context* context, const FoliageMeshDesc& desc, MemoryReport* outReport) noexcept {
@@ -239,6 +304,8 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         r = createGeometryBuffers(context, desc.arrays, desc.masks, /*foliageOnly*/ true, owner, &mesh->buffers);
         mesh->format.alphaMasks = mesh->buffers.hasMasks;
         mesh->format.countWeighting = desc.forceCountWeighting || anyTranslucentLeaf(desc.arrays);
+        mesh->format.leafGrowth = desc.leafGrowth;
+        if (r == Result::Success && desc.leafGrowth) r = createLeafCentres(mesh, desc.arrays);
         mesh->indexCount = mesh->buffers.indexCount;
         mesh->hasWind = mesh->buffers.hasWind;
         mesh->windReach = mesh->buffers.windReach;
@@ -262,6 +329,9 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
         if (g.texcoord.buffer) mesh->format.texcoord = g.texcoord.format;
         if (g.maskLayer.buffer) mesh->format.maskLayer = g.maskLayer.format;
         if (g.opacity.buffer) mesh->format.opacity = g.opacity.format;
+        if (g.leafCentre.buffer) mesh->format.leafCentre = g.leafCentre.format;
+        mesh->format.leafGrowth = g.leafCentre.buffer != VK_NULL_HANDLE;
+        mesh->leafRadius = g.leafCentre.buffer ? g.leafRadius : 0.f;
         if (g.windPivot.buffer) mesh->format.windPivot = g.windPivot.format, mesh->format.windWeights = g.windWeights.format;
         mesh->hasWind = g.windPivot.buffer != VK_NULL_HANDLE;
         mesh->format.alphaMasks = mesh->buffers.hasMasks && g.maskLayer.buffer;
@@ -327,14 +397,33 @@ void lightPassVertexInput(const MeshVertexFormat& format, VkVertexInputBindingDe
     for (uint32_t row = 0; row < 3; ++row)
         attributes[4 + row] = {layout::kAttrInstanceRow0 + row, layout::kVertexBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
                                16 * row};
+    // Described for every mesh, as the opacity (kSpecLeafGrowth = false leaves it unread).
     attributes[7] = {layout::kAttrWindPivot, layout::kVertexBindingWindPivot, format.windPivot, 0};
     attributes[8] = {layout::kAttrWindWeights, layout::kVertexBindingWindWeights, format.windWeights, 0};
+    attributes[9] = {layout::kAttrLeafCentre, layout::kVertexBindingLeafCentre, format.leafCentre, 0};
+}
+
+void recordFoliageMeshUpload(const Context* context, VkCommandBuffer cmd, FoliageMesh* mesh) noexcept {
+    if (mesh->leafCentres.buffer && !mesh->leafCentresUploaded) {
+        const VkBufferCopy copy{0, 0, mesh->leafCentres.size};
+        context->vk.vkCmdCopyBuffer(cmd, mesh->leafCentreStaging.buffer, mesh->leafCentres.buffer, 1, &copy);
+        mesh->leafCentresUploaded = true;
+        // The geometry's first upload below ends with the copy -> vertex input barrier, which covers this copy too.
+        if (mesh->buffers.uploaded)
+            memoryBarrier(context, cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                          VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT, VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT);
+    }
+    recordGeometryUpload(context, cmd, &mesh->buffers);
 }
 
 void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageMesh* mesh, VkBuffer defaults,
                      VkBuffer instances, VkDeviceSize instanceOffset, VkDeviceSize instanceStride) noexcept {
     VkBuffer buffers[layout::kLightPassVertexBindings];
     VkDeviceSize offsets[layout::kLightPassVertexBindings], strides[layout::kLightPassVertexBindings];
+    // Without leaf centres the (unread) stream is the constant one.
+    buffers[layout::kVertexBindingLeafCentre] = defaults;
+    offsets[layout::kVertexBindingLeafCentre] = 0;
+    strides[layout::kVertexBindingLeafCentre] = 0;
     const uint32_t windBindings[2] = {layout::kVertexBindingWindPivot, layout::kVertexBindingWindWeights};
     for (int w = 0; w < 2; ++w) {  // no wind: the zero record of the constant stream
         buffers[windBindings[w]] = defaults;
@@ -349,12 +438,21 @@ void bindMeshStreams(const Context* context, VkCommandBuffer cmd, const FoliageM
             offsets[s] = packed[s];
             strides[s] = layout::kVertexStride;
         }
+        if (mesh->leafCentres.buffer) {
+            buffers[layout::kVertexBindingLeafCentre] = mesh->leafCentres.buffer;
+            strides[layout::kVertexBindingLeafCentre] = 3 * sizeof(float);
+        }
         for (int w = 0; w < 2 && mesh->hasWind; ++w) {
             buffers[windBindings[w]] = mesh->buffers.vertices.buffer;
             offsets[windBindings[w]] = mesh->buffers.windOffset + 16 * w;
             strides[windBindings[w]] = sizeof(layout::WindVertex);
         }
     } else {
+        if (mesh->host.leafCentre.buffer) {
+            buffers[layout::kVertexBindingLeafCentre] = mesh->host.leafCentre.buffer;
+            offsets[layout::kVertexBindingLeafCentre] = mesh->host.leafCentre.offset;
+            strides[layout::kVertexBindingLeafCentre] = mesh->host.leafCentre.stride;
+        }
         const HostVertexAttribute* streams[4] = {&mesh->host.position, &mesh->host.texcoord, &mesh->host.maskLayer,
                                                  &mesh->host.opacity};
         const VkDeviceSize fallback[4] = {0, layout::kDefaultsOffsetTexcoord, layout::kDefaultsOffsetMaskLayer,

@@ -194,16 +194,18 @@ void destroyLightMap(LightPass* pass) {
 // The stencil encodings count fragments: there the weight is not compiled in (A is not written).
 Result createMapPipeline(const LightPass* pass, const MeshVertexFormat& format, bool initDraw, VkPipeline* out) {
     const bool stencil = pass->stencilFormat != VK_FORMAT_UNDEFINED;
-    const uint32_t specValues[6] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
+    const uint32_t specValues[7] = {format.alphaMasks ? VK_TRUE : VK_FALSE,
                                     format.countWeighting && !stencil ? VK_TRUE : VK_FALSE, initDraw ? VK_TRUE : VK_FALSE,
-                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding), uint32_t(pass->lightType)};
-    const VkSpecializationMapEntry specEntries[6] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
+                                    format.wind ? VK_TRUE : VK_FALSE, uint32_t(pass->encoding),
+                                    format.leafGrowth ? VK_TRUE : VK_FALSE, uint32_t(pass->lightType)};
+    const VkSpecializationMapEntry specEntries[7] = {{layout::kSpecUseAlphaMask, 0, sizeof(VkBool32)},
                                                      {layout::kSpecCountWeighting, 4, sizeof(VkBool32)},
                                                      {layout::kSpecLightMapInitDraw, 8, sizeof(VkBool32)},
                                                      {layout::kSpecWind, 12, sizeof(VkBool32)},
                                                      {layout::kSpecLightMapEncoding, 16, sizeof(uint32_t)},
-                                                     {layout::kSpecLightType, 20, sizeof(uint32_t)}};
-    const VkSpecializationInfo spec{6, specEntries, sizeof specValues, specValues};
+                                                     {layout::kSpecLeafGrowth, 20, sizeof(VkBool32)},
+                                                     {layout::kSpecLightType, 24, sizeof(uint32_t)}};
+    const VkSpecializationInfo spec{7, specEntries, sizeof specValues, specValues};
 
     VkVertexInputBindingDescription bindings[layout::kLightPassVertexBindings];
     VkVertexInputAttributeDescription attributes[kLightPassAttributes];

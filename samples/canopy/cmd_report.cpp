@@ -1,6 +1,7 @@
 // `canopy report`: runs the measurement tools (canopy_bake_error, canopy_lighting_error,
-// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind)
-// as child processes, adds a growth sweep over the leaf count, and writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
+// canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest,
+// canopy_bench_wind, canopy_bench_lod) as child processes, adds a growth sweep over the leaf count, and
+// writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
 // DIR/data/) and every tool's raw output (DIR/raw/). Ends by printing the headline figures as
 // `name: value` lines followed by PASS/MISS against the goals (kGoals, the one table of them).
 //
@@ -45,6 +46,8 @@ constexpr Goal kGoals[] = {
     {"forest_light_pass_growth_100x_instances", 100.0, Better::Lower, "docs/forest.md"},
     {"light_pass_wind_vs_rest", 1.05, Better::Lower, "docs/wind.md"},
     {"wind_posed_v_error_vs_rest", 1.1, Better::Lower, "docs/wind.md"},
+    {"lod_forest_speedup", 3.0, Better::Higher, "docs/lod.md"},
+    {"lod_error_growth_beyond_30m", 0.01, Better::Lower, "docs/lod.md"},
 };
 
 const Goal& goal(const char* name) {
@@ -63,7 +66,7 @@ struct ReportOptions {
 
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
-    std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind;
+    std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind, benchLod;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -90,7 +93,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->peers, "canopy_peers"},
                                                         {&out->forestFigures, "canopy_forest_figures"},
                                                         {&out->benchForest, "canopy_bench_forest"},
-                                                        {&out->benchWind, "canopy_bench_wind"}};
+                                                        {&out->benchWind, "canopy_bench_wind"},
+                                                        {&out->benchLod, "canopy_bench_lod"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -152,6 +156,12 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
     m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
     m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
+    for (size_t i = 0; i < sweep.lodSettings.size(); ++i) {
+        const std::vector<std::string>& setting = sweep.lodSettings[i].args;
+        m->lodTime.push_back(runTool("lod_time_" + std::to_string(i), tools.benchLod, with(sweep.lodTime, setting), rawDir));
+        m->lodErrors.push_back(runTool("lod_errors_" + std::to_string(i), tools.benchLod, with(sweep.lodErrors, setting), rawDir));
+    }
+    m->lodImages = runTool("lod_images", tools.benchLod, with({"--images", rawDir.parent_path().string()}, sweep.lodImages), rawDir);
     m->loadAfter = loadAverage();
     return true;
 }
@@ -201,6 +211,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
     for (Headline& h : forestHeadlines(m, &goal)) out.push_back(std::move(h));
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
     for (Headline& h : windHeadlines(m, goal("light_pass_wind_vs_rest"), goal("wind_posed_v_error_vs_rest"))) out.push_back(std::move(h));
+    for (Headline& h : lodHeadlines(m, goal("lod_forest_speedup"), goal("lod_error_growth_beyond_30m"))) out.push_back(std::move(h));
     return out;
 }
 
@@ -263,6 +274,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writeForestSection(md, in);
     writePeersSection(md, in);
     writeWindSection(md, in);
+    writeLodSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
     return md.str();
 }
@@ -348,7 +360,8 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("-o,--output", options->outDir, "Output folder (created)")->capture_default_str();
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
-                    "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind (default: $CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
+                    "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind, canopy_bench_lod (default: "
+                    "$CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });
 }

@@ -86,6 +86,14 @@ struct Sweep {
     std::vector<std::string> peers;  // arguments besides --scene
     std::vector<std::string> wind;   // canopy_bench_wind
     uint32_t peerHeadlineMap = 1024; // peer_best_error_per_ms is read at this map size
+    // Level of detail (canopy_bench_lod): one timing and one error run per setting (the first is the
+    // headlines'), arguments common to all, and the image run's.
+    struct LodSetting {
+        std::string label;
+        std::vector<std::string> args;
+    };
+    std::vector<LodSetting> lodSettings;
+    std::vector<std::string> lodTime, lodErrors, lodImages;
     // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
     std::vector<std::string> forestFigures, forestTime;
 };
@@ -96,6 +104,8 @@ struct Measurements {
     ToolRun bake, lighting, light, frame, growthLight, growthLightPaired;
     std::vector<ToolRun> growthBake, growthFrame;   // one per growth leaf count
     std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
+    std::vector<ToolRun> lodTime, lodErrors;        // one per Sweep::lodSettings entry
+    ToolRun lodImages;
     ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
     ToolRun wind;                                   // canopy_bench_wind
     std::string loadBefore, loadAfter;

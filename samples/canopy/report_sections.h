@@ -46,6 +46,10 @@ void writeGrowthSection(std::ostream& md, ReportInput& in, const GrowthData& gro
 void writeSizesSection(std::ostream& md, ReportInput& in);
 void writeCommandsSection(std::ostream& md, ReportInput& in, bool haveGnuplot);
 
+// ---- level of detail (report_lod.cpp) ----
+void writeLodSection(std::ostream& md, ReportInput& in);
+// lod_forest_speedup and lod_error_growth_beyond_30m, against their goals.
+std::vector<Headline> lodHeadlines(const Measurements& m, const Goal& speedup, const Goal& errorGrowth);
 // ---- forests (report_forest.cpp) ----
 void writeForestSection(std::ostream& md, ReportInput& in);
 // forest_v_error_*_vs_tree_near, forest_geometry_bytes_growth_100x_instances,

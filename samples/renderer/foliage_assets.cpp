@@ -44,7 +44,7 @@ void appendTransformRows(const float* m, std::vector<float>* rows) {
 }
 
 FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting,
-                             const scene::SceneWind* wind, FeatureReport* report, const std::string* messages) {
+                             const scene::SceneWind* wind, bool leafGrowth, FeatureReport* report, const std::string* messages) {
     const scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 256);
     // Asset k + 1 = instance set k; asset 0 = the world-space foliage.
     const size_t assetCount = scene.instanceSets.size() + 1;
@@ -77,6 +77,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         desc.arrays.wind = wind ? arr.wind.data() : nullptr;
         desc.masks = g.masks();
         desc.forceCountWeighting = forceCountWeighting;
+        desc.leafGrowth = leafGrowth && a > 0;
         const std::string label = a == 0 ? std::string("world-space foliage") : scene.instanceSets[a - 1].name;
         MemoryReport memory;
         if (queryFoliageMeshMemory(context, desc, &memory) == Result::Success)
@@ -98,6 +99,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         draw.instanceCount = uint32_t(transforms_.back().size() / 12);
         instances_ += draw.instanceCount;
         draws_.push_back(draw);
+        drawSets_.push_back(int(a) - 1);
         countWeighting_ = countWeighting_ || forceCountWeighting ||
                           std::any_of(arr.leafIds.begin(), arr.leafIds.end(), [&](uint32_t id) {
                               return id > 0 && id <= g.leafCount && g.leafTransparency[id - 1] > 0.f;

@@ -122,6 +122,18 @@ FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
                               : "occluderShadows off (or no occluder): a 1x1 stand-in instead of the shadow map"};
 }
 
+FeatureDecision decideLevelOfDetail(const FramePlan& p, const RenderSettings& s) {
+    const std::string fullDetail = p.lodSetsAtFullDetail > 0 ? "; " + std::to_string(p.lodSetsAtFullDetail) +
+                                                                   " asset(s) with foliage over several primitives at full detail"
+                                                             : "";
+    return {"level_of_detail", p.lod,
+            !s.lod           ? "off (RenderSettings::lod, --lod on): every leaf of every instance"
+            : p.lodAssets == 0 ? "on, but no tree asset is drawn instanced with its foliage in one primitive: full detail" + fullDetail
+                             : "on: " + std::to_string(p.lodAssets) + " tree asset(s) drop leaves by their projected size, " +
+                                   (s.lodLightFullDetail ? "in shading (the light pass draws every leaf)" : "in the light pass and in shading") +
+                                   fullDetail};
+}
+
 }  // namespace
 
 std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const LightPassOutcome& outcome) const {
@@ -134,6 +146,7 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideLightMapReuse(s, outcome),
             decideOccluderDepthMap(*this),
             decideWind(*this, s),
+            decideLevelOfDetail(*this, s),
             decideNormalMaps(*this, s),
             decideLocalLights(*this, LightKind::Spot),
             decideLocalLights(*this, LightKind::Point)};
@@ -169,6 +182,10 @@ std::string featuresJson(const FeatureReport& report) {
     }
     json += "\n  },\n  \"canopy_context\": " + std::string(report.canopyContext ? "true" : "false") + ",";
     json += "\n  \"light_pass_rasters\": " + std::to_string(report.lightPassRasters) + ",";
+    json += "\n  \"lod\": {";
+    for (size_t i = 0; i < report.lod.size(); ++i)
+        json += std::string(i ? ", " : "") + quote(report.lod[i].first) + ": " + report.lod[i].second;
+    json += "},";
     json += "\n  \"resources\": [";
     for (size_t i = 0; i < report.resources.size(); ++i)
         json += std::string(i ? "," : "") + "\n    {\"name\": " + quote(report.resources[i].name) +

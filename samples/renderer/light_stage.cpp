@@ -10,6 +10,7 @@
 
 #include "camera.h"
 #include "foliage_assets.h"
+#include "lod_stage.h"
 
 namespace canopy::render {
 
@@ -38,9 +39,9 @@ bool sameView(const CascadeView& a, const CascadeView& b) {
 }  // namespace
 
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
-                       const RenderSettings& settings, FeatureReport* report)
+                       const RenderSettings& settings, const LodStage* lod, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
-      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), sunColor_(settings.lightColor) {
+      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod), sunColor_(settings.lightColor) {
     Bounds foliage;
     for (const scene::Primitive& p : scene.primitives)
         if (p.surface == scene::SurfaceClass::Foliage)
@@ -82,8 +83,8 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     // The wind weights of the whole scene, as main's single tree: the assets are in object space, each
     // tree's root near its own origin (canopy/scene_wind.h).
     const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
-    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, report,
-                                              &messages_);
+    assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, lod_ != nullptr,
+                                              report, &messages_);
     for (const SceneLight& light : lights_) createPass(light, settings, report);
 }
 
@@ -280,18 +281,24 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     camera.nearDistance = view_.nearDistance;
     camera.shadowDistance = view_.shadowDistance;
     camera.splitLambda = view_.splitLambda;
+    // With level of detail every light's pass draws this frame's shading levels (LodStage::build builds
+    // them without per-cascade detail, so a point light's six faces and a spot's layer read the same).
+    static const std::vector<FoliageDraw> kNoDraws;
+    const std::vector<FoliageDraw>& draws = passes_.empty() ? kNoDraws : lod_ ? lodDraws() : assets_->draws();
     for (size_t k = 0; k < passes_.size(); ++k) {
         Pass& pass = passes_[k];
         LightPassFrame frame;
         frame.light = canopyLight(lights_[k]);
         const bool follows = pass.kind == LightKind::Directional && cascades_ > 1;
-        // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades) the camera moved.
-        if (reuseMap_ && pass.recorded && sameLight(pass.recordedLight, frame.light) && (!follows || sameView(pass.recordedView, view_)) &&
+        // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades)
+        // the camera moved. With level of detail the camera also picks the levels drawn.
+        if (reuseMap_ && pass.recorded && sameLight(pass.recordedLight, frame.light) &&
+            ((!follows && !lod_) || sameView(pass.recordedView, view_)) &&
             (!plan_.wind || sameWind(pass.recordedWind, wind_)))
             continue;
         frame.camera = follows ? &camera : nullptr;  // one cascade: the map fitted to the foliage
-        frame.draws = assets_->draws().data();
-        frame.drawCount = uint32_t(assets_->draws().size());
+        frame.draws = draws.data();
+        frame.drawCount = uint32_t(draws.size());
         frame.consumer = lightMapConsumer();
         frame.wind = plan_.wind ? &wind_ : nullptr;  // null: every mesh at rest, no wind code
         const Result r = recordLightPassFrame(pass.pass, cmd, frame);
@@ -325,6 +332,24 @@ void LightStage::fillShaderLights() {
         const LightCascadesInfo info = lightCascadesInfo(passes_[k].pass);
         std::memcpy(&out.canopy, &info.shading, sizeof out.canopy);
     }
+}
+
+// The assets' draws with each LOD asset's replaced by its level groups (LodStage::build, this frame).
+const std::vector<FoliageDraw>& LightStage::lodDraws() {
+    lodLightDraws_.clear();
+    for (size_t k = 0; k < assets_->draws().size(); ++k) {
+        const FoliageDraw& whole = assets_->draws()[k];
+        const int asset = lod_->assetOfSet(assets_->drawSet(k));
+        if (asset < 0) {
+            lodLightDraws_.push_back(whole);
+            continue;
+        }
+        for (FoliageDraw d : lod_->draws(size_t(asset)).lightDraws()) {
+            d.mesh = whole.mesh;
+            lodLightDraws_.push_back(d);
+        }
+    }
+    return lodLightDraws_;
 }
 
 void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const {

@@ -3,6 +3,7 @@
 // specialised on them. What may change every frame is in FrameParams (scene_renderer.h).
 #pragma once
 
+#include <canopy/lod.h>
 #include <canopy/scene.h>
 
 #include <glm/glm.hpp>
@@ -83,6 +84,14 @@ struct RenderSettings {
     // with glsl/canopy_wind.glsl at FrameParams::wind. Off: no wind data, no wind code.
     bool wind = false;
     WindDesc windDesc{};  // the wind frameFromSettings gives the frame (canopy render --wind/--time)
+    // Foliage level of detail for the tree assets drawn instanced (docs/lod.md, lod_stage.h): each
+    // instance's leaves fall with its projected leaf size (lodSettings), in the light pass and in
+    // shading alike. Off: every leaf of every instance, as without LOD.
+    bool lod = false;
+    scene::LodSettings lodSettings;
+    // With lod: the light pass draws every leaf (shading alone drops leaves: the light map keeps
+    // which leaf lies on which light ray, the light pass keeps its full cost; docs/lod.md).
+    bool lodLightFullDetail = false;
 };
 
 }  // namespace canopy::render

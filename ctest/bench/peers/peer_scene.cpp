@@ -122,23 +122,9 @@ void addLeafPoints(const PeerScene& s, uint32_t extra, std::vector<SamplePoint>*
     }
 }
 
-constexpr uint32_t kGroundGrid = 64;
-
 void addGroundPoints(const PeerScene& s, const glm::dvec3& light, std::vector<SamplePoint>* out) {
-    const auto& pos = s.foliage.positions;
-    if (!(std::abs(light.y) > 1e-6) || pos.empty()) return;
-    glm::dvec2 lo(INFINITY), hi(-INFINITY);
-    for (size_t v = 0; v + 2 < pos.size(); v += 3) {
-        const glm::dvec3 p(pos[v], pos[v + 1], pos[v + 2]);
-        const glm::dvec3 q = p - light * (p.y / light.y);  // along the light down to y = 0
-        lo = glm::min(lo, glm::dvec2(q.x, q.z));
-        hi = glm::max(hi, glm::dvec2(q.x, q.z));
-    }
-    for (uint32_t j = 0; j < kGroundGrid; ++j)
-        for (uint32_t i = 0; i < kGroundGrid; ++i) {
-            const double x = lo.x + (hi.x - lo.x) * (i + 0.5) / kGroundGrid, z = lo.y + (hi.y - lo.y) * (j + 0.5) / kGroundGrid;
-            out->push_back({glm::dvec3(x, 0.0, z), PointKind::Ground, 0, 0, s.sceneAlpha});
-        }
+    for (const glm::dvec3& p : bench::groundGrid(s.foliage.positions, light))
+        out->push_back({p, PointKind::Ground, 0, 0, s.sceneAlpha});
 }
 
 void addWoodPoints(const PeerScene& s, uint32_t count, std::vector<SamplePoint>* out) {
@@ -178,6 +164,14 @@ bool loadPeerScene(const std::string& which, uint32_t leaves, PeerScene* out, st
         if (leaves > 0) params.leafCount = leaves;
         params.ground = false;
         out->scene = scene::makeProceduralTree(params);
+    } else if (which == "forest") {
+        // A stand of nine trees from three assets, 6 m apart (scene::makeProceduralForest), flattened:
+        // every method here fits one map over all of it, so crowns share light rays.
+        scene::ProceduralForestParams params;
+        params.treeCount = 9;
+        params.tree.leafCount = leaves > 0 ? leaves : 2000;
+        params.ground = false;
+        out->scene = scene::expandInstances(scene::makeProceduralForest(params));
     } else if (which == "birch") {
         if (!loadGltf(birchPath(), true, &out->scene, error)) return false;
     } else if (!loadGltf(which, false, &out->scene, error)) {

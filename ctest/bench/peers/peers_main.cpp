@@ -62,12 +62,13 @@ struct Options {
 
 void usage() {
     std::printf(
-        "usage: canopy_peers [--scene default|birch|FILE.gltf] [--leaves N] [--sizes 512,1024,2048]\n"
+        "usage: canopy_peers [--scene default|birch|forest|FILE.gltf] [--leaves N] [--sizes 512,1024,2048]\n"
         "                    [--methods all|NAME,NAME] [--points-per-leaf 2] [--wood-points 2000] [--reps 5]\n"
         "                    [--warmup 1] [--shade-lookups 1048576] [--flicker-frames 16] [--flicker-step 0.25]\n"
         "                    [--light x,y,z] [--maps 16f|32f] [--deep-layer 0.08]\n"
         "                    [--bias-texels 2] [--slope-bias 2]\n"
-        "  --scene          the procedural default tree, the birch (ctest/data/birch), or a glTF file\n"
+        "  --scene          the procedural default tree, the birch (ctest/data/birch), a stand of nine procedural\n"
+        "                   trees 6 m apart (forest; --leaves per tree asset, default 2000), or a glTF file\n"
         "  --methods        a subset of the methods (at least one canopy_* method):");
     for (const MethodSpec& m : allMethods()) std::printf(" %s", m.name);
     std::printf(
@@ -332,12 +333,9 @@ void describe(const Study& st) {
 }
 
 int run(const Options& options) {
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
     std::string error;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHost(&error);
-    if (!host) {
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
-        return 0;
-    }
     bench::ContextPtr context = bench::makeContext(*host);
     if (!context) return 1;
     Study st{options, {}, {}, glm::normalize(glm::dvec3(options.light[0], options.light[1], options.light[2])), {}, {}, {}};
@@ -345,7 +343,6 @@ int run(const Options& options) {
         std::fprintf(stderr, "canopy_peers: error: %s\n", error.c_str());
         return 1;
     }
-    std::printf("device: %s\n", host->deviceDescription().c_str());
     st.points = makePoints(st.scene, st.light, options.pointsPerLeaf, options.woodPoints);
     const ExactReference exact(st.scene);
     exact.transmittance(st.light, st.points.points, &st.exact, &st.exactFoliage);
@@ -359,9 +356,7 @@ int run(const Options& options) {
     const int status = runSizes(*host, context.get(), st);
     context.reset();
     host.reset();  // the validation layer reports leaks at device destruction: count those too
-    const int errors = bench::validationErrors();
-    if (errors > 0) std::fprintf(stderr, "error: %d validation error(s)\n", errors);
-    return status != 0 || errors > 0 ? 1 : 0;
+    return bench::exitStatus("canopy_peers", status == 0);
 }
 
 }  // namespace
