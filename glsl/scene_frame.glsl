@@ -25,12 +25,9 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.
 layout(set = 1, binding = 1) uniform sampler2DArrayShadow shadowMap;
-// Canopy's light map (lightCascadesInfo: one layer per cascade; a 1x1 empty layer without a light
-// pass) and its per-cascade matrices (canopy::CascadeShadingBlock), read through canopy_cascades.glsl.
-layout(set = 1, binding = 2) uniform sampler2DArray lightMap;
-layout(set = 1, binding = 3, std140) uniform LightCascades {
-    CascadeShading lightCascades;
-};
+// Binding 2: the lights' Canopy maps (one sampler2DArray each: a sun's cascades, a spot's layer, a
+// point light's six faces); binding 3: the lights with each one's canopy::CascadeShadingBlock
+// (scene_lights.glsl).
 // The wind weights per packed vertex (RenderSettings::wind; one zero record without), in the
 // vertex's own space (object space for an instanced asset).
 layout(set = 1, binding = 4, std430) readonly buffer WindVertices {

@@ -2,18 +2,21 @@
 #extension GL_GOOGLE_include_directive : require
 // The scene renderer's shading.
 //  Baseline: Lambert (two-sided for leaves) x depth shadow map + constant ambient.
-//  Canopy:   leaves  L_o = A + albedo * light * f_r, with f_r = Eq. 6 of L_i = Eq. 4 (or the
-//            transmittance or stepped variant) and A = albedo * baked ambient (Eq. 3, front/back) when the
-//            scene has it, else albedo * constant ambient (Eq. 2);
-//            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3);
-//            the trunk's own shadow comes from the depth shadow map (occluders only) when the host
-//            rendered it (frame.options.w = 1), else receivers get the light map's term alone.
+//  Canopy:   leaves  L_o = A + albedo * sum over the lights of light_k * f_r,k, with f_r = Eq. 6 of
+//            L_i = Eq. 4 (or the transmittance or stepped variant) from light k's own map, and A = albedo *
+//            baked ambient (Eq. 3, front/back) when the scene has it, else albedo * constant ambient (Eq. 2);
+//            receivers (ground, trunk) Lambert x light-map visibility (sect. 3.3), summed the same way;
+//            the trunk's own shadow (light 0, when it is directional) comes from the depth shadow map
+//            (occluders only) when the host rendered it (frame.options.w = 1), else receivers get the
+//            light map's term alone.
+//  Lights (scene_lights.glsl): up to 8, directional, spot or point, each with its own Canopy map; the
+//  loop over them is unrolled at compile time (kLightCount), and the spot and point code exists only in
+//  pipelines whose scene has such a light (kSpotLights, kPointLights).
 //  Baked ambient already holds the leaf's base colour factor (C of Eq. 3): it is modulated by the
 //  base colour texture only, so the factor is not applied twice.
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
-#include "canopy_lighting.glsl"
-#include "canopy_cascades.glsl"
+#include "scene_lights.glsl"
 
 // The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
 // compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
@@ -29,7 +32,7 @@ layout(constant_id = 5) const int kBakedAmbient = 0;  // 1 = per-vertex baked am
 // the receiver path at all; a leaf-only pipeline carries no receiver code and vice versa.
 layout(constant_id = 6) const int kSurface = 0;
 // 1 = also write the per-pixel AOVs (samples/renderer/shader_interface.h, kAovLocation*): world
-// position + class, world shading normal, and V, the transmittance applied to the direct light.
+// position + class, world shading normal, and V of each light, the transmittance applied to its direct light.
 layout(constant_id = 7) const int kAovs = 0;
 // Light-map and depth-map cascades (FramePlan::cascades): 1 = one map fitted to the scene, read with
 // one fetch and no cascade choice (a lane-masked SIMD rasteriser runs every path it is given).
@@ -37,6 +40,13 @@ layout(constant_id = 8) const int kCascades = 1;
 // 1 = some draw of the scene has a tangent-space normal map (draw.surface.y says which); 0 = no
 // normal-map code at all.
 layout(constant_id = 10) const int kNormalMaps = 0;
+layout(constant_id = 11) const int kLightCount = 1;   // lights shaded, 1..8
+layout(constant_id = 12) const int kSpotLights = 0;   // 1 = some light is a spot light
+layout(constant_id = 13) const int kPointLights = 0;  // 1 = some light is a point light
+// 0 = the paper's lookup (one nearest texel); 1 = directional lights read the model over the 2x2
+// texels around the point, blended bilinearly; 2 = over 4x4 texels with cubic B-spline weights
+// (canopy_lights.glsl, "a filtered lookup"). One cascade only (a single tree's map).
+layout(constant_id = 14) const int kLightFilter = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -52,9 +62,10 @@ layout(location = 5) in vec4 inTangent;         // xyz world tangent, w handedne
 layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormalMaps)
 
 layout(location = 0) out vec4 outColor;
-layout(location = 1) out vec4 outAovPosition;    // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
-layout(location = 2) out vec4 outAovNormal;      // xyz world shading normal
-layout(location = 3) out vec4 outAovVisibility;  // x: V of light 0 (y, z, w: lights 1-3 when there are more)
+layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
+layout(location = 2) out vec4 outAovNormal;       // xyz world shading normal
+layout(location = 3) out vec4 outAovVisibility;   // V of lights 0..3 (x = light 0)
+layout(location = 4) out vec4 outAovVisibility4;  // V of lights 4..7 (only with more than 4 lights)
 
 // The glTF tangent-space normal: n = normalize(T x + B y + N z) with (x, y, z) = (2 texel - 1) scaled
 // by (scale, scale, 1), B = cross(N, T) * handedness, T made orthogonal to the interpolated N.
@@ -98,126 +109,166 @@ float shadowFactor(vec3 worldPosition, vec3 normalTowardsLight) {
     return sum / 9.0;
 }
 
-// Canopy's light map at a point: the cascade's sample and the next one's with the blend weight
-// (canopy_cascades.glsl). One cascade (a single tree's fitted map): its texel, no window margin, as
-// canopyFetchLightMap reads a single map.
-int lightMapSamples(vec3 worldPosition, out CanopyLightSample first, out CanopyLightSample next, out float blend) {
-    if (kCascades == 1) {
-        first = canopyFetchCascade(lightMap, lightCascades.worldToLight[0], 0, worldPosition);
-        next = first;
-        blend = 0.0;
-        return 0;
-    }
-    return canopyCascadeSamples(lightMap, lightCascades, worldPosition, first, next, blend);
-}
+// What the shading of one fragment needs from its surface.
+struct Surface {
+    vec3 position;
+    vec3 geometricNormal;
+    vec3 n;      // the shading normal (a two-sided leaf's turned to the camera)
+    vec3 faceNormal;  // the triangle's plane (position derivatives), either side
+    bool isLeaf;
+};
 
-// L_i of a leaf (before the occluders' shadow) from its sample on layer `layer` (-1: outside every
-// cascade): Eq. 4 clamped, the transmittance model, or the stepped model.
-float leafLight(CanopyLightSample s, int layer, vec3 faceNormal) {
-    const float alpha = draw.leaf.x;
-    // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
-    // [0, 1] (a darkening factor, as the paper describes it).
-    if (kModel == 0) return clamp(canopyEq4(s, alpha), 0.0, 1.0);
-    if (kModel == 2) {
-        if (layer < 0) return 1.0;
-        // The leaf's own plane extrapolated to the texel centre of the layer it is read from.
-        // Layer `layer`'s matrix picked with constant indices (as the cascade choice): no indexed
-        // uniform read, which a lane-masked SIMD rasteriser turns into a gather per lane.
-        mat4 worldToLight = lightCascades.worldToLight[0];
-        for (int k = 1; k < kCascades; ++k)
-            if (k == layer) worldToLight = lightCascades.worldToLight[k];
-        const vec2 leafDepth =
-            canopyLeafDepthAtTexelCentreOfSize(vec2(textureSize(lightMap, 0).xy), worldToLight, inWorldPosition, faceNormal) +
-            vec2(0.0, canopyLightMapDepthTolerance(canopyCascadeEncoding(lightCascades)));
-        // The leaves in front are represented by the scene's mean transparency (the receivers' constants).
-        return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - alpha, 1.0 - frame.canopy.z, frame.ambientColor.w);
+// Canopy's transmittance from one sample of light k's map: a leaf's L_i (clamped Eq. 4, the
+// transmittance variant or the stepped model with the leaf's depth on that texel's ray) or a
+// receiver's visibility.
+float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
+    if (isLeaf) {
+        // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
+        // [0, 1] (a darkening factor, as the paper describes it).
+        if (kModel == 0) return clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0);
+        // The stepped model: the leaves in front are represented by the scene's mean transparency
+        // (the receivers' constants).
+        if (kModel == 2) return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - draw.leaf.x, 1.0 - frame.canopy.z, frame.ambientColor.w);
+        return canopyIsEmpty(s) ? 1.0 : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
     }
-    return canopyIsEmpty(s) ? 1.0
-                            : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
-}
-
-// The receivers' visibility (sect. 3.3).
-float receiverLight(CanopyLightSample s) {
     if (kModel == 2) return canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w);
     return canopyIsEmpty(s) ? 1.0
-                            : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar),
-                                                   frame.ambientColor.w);
+                            : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
 }
+
+// Canopy's transmittance of light k at the surface: the nearest texel (the paper's lookup), or for a
+// directional light with kLightFilter the model on the 2x2 (4x4) texels around the point, blended
+// (canopy_lights.glsl, "a filtered lookup"), with the acne rule below.
+float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode, bool pointCode) {
+    if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kKindDirectional) {
+        const CascadeShading block = sceneLights.lights[k].canopy;
+        const vec2 size = vec2(textureSize(map, 0).xy);
+        float sum = 0.0;
+        const int side = kLightFilter == 2 ? 4 : 2;
+        for (int t = 0; t < side * side; ++t) {
+            float weight;
+            vec2 toCentre;
+            const CanopyLightSample s = canopyFootprintSample(map, block, 0, sf.position, t, side, weight, toCentre);
+            const vec2 leafDepth = kModel == 2 && sf.isLeaf ? canopyLeafDepthAtOffset(block, 0, size, sf.position, sf.faceNormal, toCentre)
+                                                            : vec2(0.0);
+            sum += weight * canopyTerm(s, leafDepth, sf.isLeaf);
+        }
+        // The acne rule: a leaf that its own texel sees at the front of the foliage (V = 1 from the
+        // nearest texel, the paper's lookup) stays lit. A neighbouring texel's Zn may belong to another
+        // leaf on ITS ray that is not on this point's ray; without the rule the blend darkens 4.5 % of
+        // the exactly lit leaf pixels instead of 0.8 % (docs/lights.md, "The moving sun").
+        if (sf.isLeaf) {
+            const CanopyLightSample own = sceneLightSample(k, map, sf.position, spotCode, pointCode);
+            const vec2 ownDepth = kModel == 2 ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode) : vec2(0.0);
+            const float nearest = canopyTerm(own, ownDepth, true);
+            if (nearest >= 0.999) return nearest;
+        }
+        return sum;
+    }
+    if (kCascades > 1 && sceneLightKind(k) == kKindDirectional) {
+        // The sun's cascades (a forest): the cascade holding the point and the next one in the blend
+        // band (canopy_cascades.glsl), each with the leaf's plane met on its own texel ray.
+        const CascadeShading block = sceneLights.lights[k].canopy;
+        CanopyLightSample first, next;
+        float blend;
+        const int c = canopyCascadeSamples(map, block, sf.position, first, next, blend);
+        if (c < 0) return 1.0;
+        const vec2 size = vec2(textureSize(map, 0).xy);
+        const bool stepped = kModel == 2 && sf.isLeaf;
+        const float v = canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf);
+        if (!(blend > 0.0)) return v;
+        return mix(v, canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf),
+                   blend);
+    }
+    const CanopyLightSample s = sceneLightSample(k, map, sf.position, spotCode, pointCode);
+    // The stepped model: the leaf's own plane (the face normal from the position derivatives, not the
+    // shading normal) met at the ray of the texel the map was rasterised at.
+    const vec2 leafDepth = kModel == 2 && sf.isLeaf ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode)
+                                                    : vec2(0.0);
+    return canopyTerm(s, leafDepth, sf.isLeaf);
+}
+
+// Light k's direct contribution to the fragment (to be multiplied by the albedo) and V, the
+// transmittance applied to it (the AOV). `map` is lightMaps[k].
+vec3 directFromLight(int k, sampler2DArray map, Surface sf, out float visibility) {
+    const bool spotCode = kSpotLights != 0, pointCode = kPointLights != 0;
+    vec3 radiance;
+    const vec3 l = sceneLightToward(k, sf.position, spotCode, pointCode, radiance);
+    const float nDotL = max(dot(sf.n, l), 0.0);
+    if (kLighting == 0) {
+        // Baseline: one directional light. The AOV wants the shadow map's visibility also where the
+        // surface faces away from the light.
+        visibility = nDotL > 0.0 || kAovs != 0 ? shadowFactor(sf.position, sf.n) : 1.0;
+        return nDotL > 0.0 ? radiance * nDotL * visibility : vec3(0.0);
+    }
+    float occluderShadow = 1.0;
+    if (kDepthMap != 0 && k == 0 && sceneLightKind(0) == kKindDirectional) {
+        const vec3 n2l = dot(sf.geometricNormal, l) >= 0.0 ? sf.geometricNormal : -sf.geometricNormal;
+        occluderShadow = shadowFactor(sf.position, n2l);
+    }
+    visibility = canopyTransmittanceOf(k, map, sf, spotCode, pointCode) * occluderShadow;
+    // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w is
+    // e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
+    return sf.isLeaf ? radiance * canopyEq6K(visibility, sf.n, l, draw.leaf.w) : radiance * nDotL * visibility;
+}
+
+// Every light, unrolled (the map of each is a constant index into lightMaps).
+#define CANOPY_ADD_LIGHT(k, aov, component)                 \
+    if (k < kLightCount) {                                  \
+        float v;                                            \
+        direct += directFromLight(k, lightMaps[k], sf, v); \
+        aov[component] = v;                                 \
+    }
 
 void main() {
     vec4 textureColor = draw.params.z > 0.5 ? texture(baseColorTexture, inTexcoord) : vec4(1.0);
     vec4 albedo = draw.baseColor * textureColor;
     if (alphaRejected(albedo.a)) discard;
 
-    vec3 geometricNormal = normalize(inNormal);
+    Surface sf;
+    sf.position = inWorldPosition;
+    sf.geometricNormal = normalize(inNormal);
     vec3 toCamera = normalize(frame.cameraPosition.xyz - inWorldPosition);
-    bool frontSideSeen = dot(geometricNormal, toCamera) >= 0.0;
-    vec3 n = normalMapped(geometricNormal);
+    bool frontSideSeen = dot(sf.geometricNormal, toCamera) >= 0.0;
+    sf.n = normalMapped(sf.geometricNormal);
     // Two-sided surfaces (leaves) are shaded with the normal of the side the camera sees (the whole
     // tangent frame turns with it, as glTF's back faces do).
-    if (draw.params.w > 0.5 && !frontSideSeen) n = -n;
-    vec3 l = frame.toLight.xyz;
-    float nDotL = max(dot(n, l), 0.0);
+    if (draw.params.w > 0.5 && !frontSideSeen) sf.n = -sf.n;
+    sf.faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
+    if (!(dot(sf.faceNormal, sf.faceNormal) > 0.0)) sf.faceNormal = sf.geometricNormal;
+    sf.isLeaf = kLighting != 0 && (kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5);
 
     const int terms = kTerms;
     const bool wantAmbient = terms == 1 || terms == 3;
     const bool wantDirect = terms == 2 || terms == 3;
     vec3 color = vec3(0.0);
-    // The transmittance applied to the direct light (the AOV's V): 1 where nothing attenuates it.
-    float directVisibility = 1.0;
+    // The transmittance applied to each light's direct light (the AOV's V): 1 where nothing attenuates it.
+    vec4 visibility = vec4(1.0), visibility4 = vec4(1.0);
     if (terms == 0) {
         color = albedo.rgb;
-    } else if (kLighting == 0) {
-        if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
-        // The AOV wants the shadow map's visibility also where the surface faces away from the light.
-        if (wantDirect && (nDotL > 0.0 || kAovs != 0)) directVisibility = shadowFactor(inWorldPosition, n);
-        if (wantDirect && nDotL > 0.0) color += albedo.rgb * frame.lightColor.rgb * nDotL * directVisibility;
     } else {
-        bool isLeaf = kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5;
+        if (wantAmbient)
+            color += sf.isLeaf && kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
+                                                     : albedo.rgb * frame.ambientColor.rgb;
         // Ambient-only frames read no light map at all.
-        CanopyLightSample s, sNext;
-        s.inside = false;
-        sNext.inside = false;
-        float blend = 0.0;
-        float occluderShadow = 1.0;
-        int layer = -1;
-        // The stepped model's leaf plane: the face normal from the position derivatives (not the
-        // shading normal), taken here in uniform control flow.
-        vec3 faceNormal = geometricNormal;
-        if (kModel == 2) {
-            faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
-            faceNormal = dot(faceNormal, faceNormal) > 0.0 ? faceNormal : geometricNormal;
-        }
         if (wantDirect) {
-            layer = lightMapSamples(inWorldPosition, s, sNext, blend);
-            vec3 n2l = dot(geometricNormal, l) >= 0.0 ? geometricNormal : -geometricNormal;
-            if (kDepthMap != 0) occluderShadow = shadowFactor(inWorldPosition, n2l);
-        }
-        if (isLeaf) {
-            float li = leafLight(s, layer, faceNormal);
-            if (kCascades > 1 && blend > 0.0) li = mix(li, leafLight(sNext, layer + 1, faceNormal), blend);
-            li *= occluderShadow;
-            if (wantDirect) directVisibility = li;
-            // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w
-            // is e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
-            float direct = canopyEq6K(li, n, l, draw.leaf.w);
-            if (wantAmbient)
-                color += kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
-                                              : albedo.rgb * frame.ambientColor.rgb;
-            if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * direct;
-        } else {
-            float visibility = receiverLight(s);
-            if (kCascades > 1 && blend > 0.0) visibility = mix(visibility, receiverLight(sNext), blend);
-            visibility *= occluderShadow;
-            if (wantDirect) directVisibility = visibility;
-            if (wantAmbient) color += albedo.rgb * frame.ambientColor.rgb;
-            if (wantDirect) color += albedo.rgb * frame.lightColor.rgb * nDotL * visibility;
+            vec3 direct = vec3(0.0);
+            CANOPY_ADD_LIGHT(0, visibility, 0)
+            CANOPY_ADD_LIGHT(1, visibility, 1)
+            CANOPY_ADD_LIGHT(2, visibility, 2)
+            CANOPY_ADD_LIGHT(3, visibility, 3)
+            CANOPY_ADD_LIGHT(4, visibility4, 0)
+            CANOPY_ADD_LIGHT(5, visibility4, 1)
+            CANOPY_ADD_LIGHT(6, visibility4, 2)
+            CANOPY_ADD_LIGHT(7, visibility4, 3)
+            color += albedo.rgb * direct;
         }
     }
     outColor = vec4(color, 1.0);
     if (kAovs != 0) {
         outAovPosition = vec4(inWorldPosition, draw.params.y + 1.0);  // class: 1 foliage, 2 occluder, 3 receiver
-        outAovNormal = vec4(n, 0.0);
-        outAovVisibility = vec4(directVisibility, 1.0, 1.0, 1.0);
+        outAovNormal = vec4(sf.n, 0.0);
+        outAovVisibility = visibility;
+        if (kLightCount > 4) outAovVisibility4 = visibility4;
     }
 }

@@ -105,6 +105,7 @@ CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that
 CANOPY_CONST(uint, kSpecWind, 5u)              // bool: light pass poses the vertices with glsl/canopy_wind.glsl
 CANOPY_CONST(uint, kSpecLightMapEncoding, 6u)  // uint: light pass encoding (kLightMapRgba32f ...)
 CANOPY_CONST(uint, kSpecLeafGrowth, 7u)        // bool: light pass reads the leaf-centre stream (leaves may grow, docs/lod.md)
+CANOPY_CONST(uint, kSpecLightType, 8u)         // uint: light pass light type (kLightDirectional, kLightSpot, kLightPoint)
 
 // ---- push constants ----
 CANOPY_STRUCT(BakeRasterPush) {
@@ -120,12 +121,16 @@ CANOPY_STRUCT(LightPassPush) {
     mat4 worldToLight;    // world -> light clip: x,y in [-1,1], z in [0,1]
     // x = alpha cutoff; y, z = the draw's level of detail (docs/lod.md): y the count weight scale
     // (multiplies each leaf's opacity in A), z the leaf growth (each leaf scaled about its centre);
-    // (1, 1) = the leaves as given
+    // (1, 1) = the leaves as given; w = the spot or point light's near distance (kSpecLightType)
     vec4 maskCutoff;
     // Wind (kSpecWind): xyz = the wind direction in the space the instance rows map to (world for
     // host transforms; L^-T w for rows folded with the cascade's linear part L), w = strength.
     vec4 windVector;
     vec4 windPhases;      // WindFrame::phases
+    // Spot, point (kSpecLightType): xyz = the light's position in the space the instance rows map to
+    // (world for host transforms; 0 for CPU rows, folded light-relative), w = 1 / (range - near);
+    // maskCutoff.w = near. The fragment's depth is (|row position - xyz| - near) * w.
+    vec4 localLight;
 };
 
 // ---- wind (glsl/canopy_wind.glsl; the CPU twin is canopy/wind.h) ----
@@ -162,10 +167,16 @@ CANOPY_CONST(float, kWindMaxStrength, 4.0f)
 // ---- cascaded light maps, for shading (glsl/canopy_cascades.glsl; canopy::CascadeShadingBlock) ----
 CANOPY_CONST(uint, kMaxLightCascades, 4u)
 CANOPY_STRUCT(CascadeShading) {
-    mat4 worldToLight[4];  // kMaxLightCascades; world -> light clip of each layer
-    vec4 selection;        // x = cascade count, y = blend band, z = window margin (clip units), w = 0
+    mat4 worldToLight[4];  // kMaxLightCascades; world -> light clip of each layer (spot: [0], the perspective layer)
+    vec4 selection;        // x = cascade count (layers), y = blend band, z = window margin (clip units), w = light type (kLight*)
     vec4 decode;           // x = countScale, y = the encoding (kLightMapRgba32f ...), z = w = 0
+    vec4 local;            // spot, point: xyz = light position (world), w = nearDistance
+    vec4 localRange;       // spot, point: x = 1 / (range - near), y = range, z = cos(outer cone), w = cos(inner cone) (spot)
 };
+// CascadeShading::selection.w (canopy::LightType)
+CANOPY_CONST(uint, kLightDirectional, 0u)
+CANOPY_CONST(uint, kLightSpot, 1u)
+CANOPY_CONST(uint, kLightPoint, 2u)
 
 #ifdef __cplusplus
 struct PackedVertex {
@@ -182,10 +193,10 @@ static_assert(offsetof(PackedVertex, leafId) == kOffsetLeafId);
 static_assert(offsetof(PackedVertex, maskLayer) == kOffsetMaskLayer);
 static_assert(offsetof(PackedVertex, opacity) == kOffsetOpacity);
 static_assert(sizeof(BakeRasterPush) == 80);
-static_assert(sizeof(LightPassPush) == 112);
+static_assert(sizeof(LightPassPush) == 128);  // the guaranteed maxPushConstantsSize
 static_assert(sizeof(WindVertex) == 32);
 static_assert(sizeof(WindFrame) == 32);
-static_assert(sizeof(CascadeShading) == 4 * 64 + 2 * 16);
+static_assert(sizeof(CascadeShading) == 4 * 64 + 4 * 16);
 }  // namespace canopy::layout
 #endif
 #undef CANOPY_CONST

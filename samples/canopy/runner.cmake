@@ -12,6 +12,7 @@ add_executable(canopy_runner
   ${CMAKE_CURRENT_LIST_DIR}/cmd_bake.cpp
   ${CMAKE_CURRENT_LIST_DIR}/forest_options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/wind_options.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/light_options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_animate.cpp
   ${CMAKE_CURRENT_LIST_DIR}/webp_animation.cpp)
 set_target_properties(canopy_runner PROPERTIES OUTPUT_NAME canopy RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/samples)

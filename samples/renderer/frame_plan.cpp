@@ -38,6 +38,12 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.normalMaps = plan.normalMaps && s.terms != Terms::None;
     plan.vertexStride = plan.normalMaps ? kNormalMappedVertexStride : plan.bakedAmbient ? kBakedVertexStride : kUnbakedVertexStride;
     plan.cascades = s.cascades > 0 ? std::min(s.cascades, kMaxShadowCascades) : scene.instanceSets.empty() ? 1u : 3u;
+    const std::vector<SceneLight> lights = createdLights(s);
+    plan.lightCount = uint32_t(lights.size());
+    for (const SceneLight& light : lights) {
+        plan.spotLights |= light.kind == LightKind::Spot;
+        plan.pointLights |= light.kind == LightKind::Point;
+    }
     plan.wind = s.wind && scene.hasFoliage();
     return plan;
 }
@@ -49,7 +55,7 @@ FeatureDecision decideSelfShadowing(const FramePlan& p, const RenderSettings& s)
             !p.canopyLighting  ? "baseline lighting: foliage shadows come from the depth shadow map"
             : !p.canopyFoliage ? "the scene has no foliage: no Canopy pass, no Canopy allocation, no Context"
             : !p.directTerm    ? "no direct term is shown (terms = " + std::string(termsName(s.terms)) + "): no light pass"
-                               : "foliage lit by a directional light: the light pass builds the light map"};
+                               : "foliage lit by " + std::to_string(p.lightCount) + " light(s): one light pass and map per light"};
 }
 
 FeatureDecision decideReceiverShadows(const FramePlan& p) {
@@ -82,6 +88,15 @@ FeatureDecision decideLightMapReuse(const RenderSettings& s, const LightPassOutc
             : s.reuseLightMap ? "static light and foliage: the light map is rasterised once and reused (" +
                                     std::to_string(o.rasters) + " raster(s) for " + std::to_string(o.frames) + " frame(s))"
                               : "re-rasterised every frame (RenderSettings::reuseLightMap off: a moving light)"};
+}
+
+FeatureDecision decideLocalLights(const FramePlan& p, LightKind kind) {
+    const bool some = kind == LightKind::Spot ? p.spotLights : p.pointLights;
+    const std::string name = lightKindName(kind);
+    const std::string map = kind == LightKind::Spot ? "one perspective light map" : "six cube-face light maps";
+    return {name + "_lights", some,
+            some ? "a " + name + " light: its pass renders " + map + "; the " + name + " lookup is compiled into the main pipelines"
+                 : "no " + name + " light: no " + name + " light pass, and the main pipelines carry no " + name + " code"};
 }
 
 FeatureDecision decideWind(const FramePlan& p, const RenderSettings& s) {
@@ -132,7 +147,9 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideOccluderDepthMap(*this),
             decideWind(*this, s),
             decideLevelOfDetail(*this, s),
-            decideNormalMaps(*this, s)};
+            decideNormalMaps(*this, s),
+            decideLocalLights(*this, LightKind::Spot),
+            decideLocalLights(*this, LightKind::Point)};
 }
 
 namespace {

@@ -64,6 +64,8 @@ struct FramePlan {
     bool onePipeline = false;       // one main pipeline with every surface path (baseline, forceAllPaths)
     bool depthPass = false;         // the depth shadow map is rendered (baseline; Canopy with occluderShadows)
     uint32_t vertexStride = kUnbakedVertexStride;
+    uint32_t lightCount = 1;        // lights shaded (RenderSettings::lights or its shorthand)
+    bool spotLights = false, pointLights = false;  // some light is a spot / point light (their code is compiled in)
     // Light-map and depth-map cascades: 1 = one map fitted to the scene (a single tree), 2..4 =
     // camera-following cascades (a forest: the scene has instance sets); RenderSettings::cascades forces it.
     uint32_t cascades = 1;

@@ -4,6 +4,7 @@
 #include <canopy/scene_wind.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -40,23 +41,29 @@ bool sameView(const CascadeView& a, const CascadeView& b) {
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const RenderSettings& settings, const LodStage* lod, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
-      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod) {
+      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod), sunColor_(settings.lightColor) {
+    Bounds foliage;
+    for (const scene::Primitive& p : scene.primitives)
+        if (p.surface == scene::SurfaceClass::Foliage)
+            for (const glm::vec3& q : p.positions) foliage.add(q);
+    foliageCentre_ = foliage.empty() ? 0.5f * (packed.all.lo + packed.all.hi) : 0.5f * (foliage.lo + foliage.hi);
+    for (const SceneLight& light : createdLights(settings))
+        lights_.push_back(resolveLight(light, sunColor_, packed.all.lo, packed.all.hi, foliageCentre_));
     const float model = float(int(settings.model));  // FrameUniforms::canopy.y (scene_frame.glsl)
+    createEmptyLightMap(report);  // every light slot without a map reads it
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
         const float alpha = meanLeafTransparency(scene);
         canopyParams_ = glm::vec4(1.f, model, alpha, scene.hasBakedAmbient() ? 1.f : 0.f);
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(alpha);
-    } else {
-        // Baseline, or Canopy with nothing to shadow (no foliage / no direct term).
-        createEmptyLightMap(report);
-        if (plan.canopyLighting) {
-            canopyParams_ = glm::vec4(1.f, model, kDefaultLeafTransparency, 0.f);
-            receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
-        }
+    } else if (plan.canopyLighting) {
+        // Canopy with nothing to shadow (no foliage / no direct term).
+        canopyParams_ = glm::vec4(1.f, model, kDefaultLeafTransparency, 0.f);
+        receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
     }
     createShadowMap(settings, report);
     prepareStandIns();
+    fillShaderLights();
 }
 
 // assets_ (declared after objects_) goes first, with its meshes; then objects_: the pass, the context.
@@ -78,9 +85,18 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
     assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, lod_ != nullptr,
                                               report, &messages_);
+    for (const SceneLight& light : lights_) createPass(light, settings, report);
+}
+
+// Light 0 keeps the names of the single-light renderer ("canopy.light_pass"); light k > 0 is "canopy.light_pass_k".
+void LightStage::createPass(const SceneLight& light, const RenderSettings& settings, FeatureReport* report) {
+    const size_t k = passes_.size();
+    const std::string name = k == 0 ? std::string("canopy.light_pass") : "canopy.light_pass_" + std::to_string(k);
     InstancedLightPassDesc desc;
     desc.width = desc.height = settings.lightMapSize;
-    desc.cascadeCount = cascades_;
+    desc.lightType = light.kind == LightKind::Spot ? LightType::Spot : light.kind == LightKind::Point ? LightType::Point
+                                                                                                      : LightType::Directional;
+    desc.cascadeCount = cascades_;  // spot, point: their layers whatever this says
     // One map over everything (a single tree): fitted to the leaves' outline as the single-tree pass's
     // default (LightPassDesc::fit); with cascades each layer follows the camera whatever this says.
     desc.fit = cascades_ == 1 ? LightMapFit::Foliage : LightMapFit::Bounds;
@@ -88,19 +104,29 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     desc.framesInFlight = 1;  // VulkanHost::submitAndWait: one frame pending at a time
     MemoryReport memory;
     if (queryInstancedLightPassMemory(context_, desc, &memory) == Result::Success)
-        for (uint32_t i = 0; i < memory.count; ++i)
-            report->resources.push_back({std::string("canopy.") + memory.entries[i].name, uint64_t(memory.entries[i].bytes)});
-    if (createInstancedLightPass(context_, desc, &pass_) != Result::Success)
-        throw std::runtime_error("canopy::createInstancedLightPass failed: " + messages_);
-    objects_.add([pass = pass_] { destroyLightPass(pass); });
+        for (uint32_t i = 0; i < memory.count; ++i) {
+            std::string entry = memory.entries[i].name;  // "light_pass.light_map" -> "<name>.light_map"
+            entry = entry.rfind("light_pass", 0) == 0 ? name + entry.substr(std::string("light_pass").size()) : "canopy." + entry;
+            report->resources.push_back({entry, uint64_t(memory.entries[i].bytes)});
+        }
+    Pass pass;
+    pass.kind = light.kind;
+    if (createInstancedLightPass(context_, desc, &pass.pass) != Result::Success)
+        throw std::runtime_error(std::string("canopy::createInstancedLightPass (") + lightKindName(light.kind) +
+                                 ") failed: " + messages_);
+    objects_.add([p = pass.pass] { destroyLightPass(p); });
+    passes_.push_back(pass);
     for (const FoliageDraw& d : assets_->draws())
-        if (prepareLightPassMesh(pass_, d.mesh) != Result::Success)
+        if (prepareLightPassMesh(pass.pass, d.mesh) != Result::Success)
             throw std::runtime_error("canopy::prepareLightPassMesh failed: " + messages_);
-    report->pipelines.push_back({"canopy.light_pass", {{"use_alpha_mask", assets_->alphaMasks() ? 1 : 0},
-                                                       {"count_weighting", assets_->countWeighting() ? 1 : 0},
-                                                       {"wind", plan_.wind ? 1 : 0}}});
+    PipelineUse use{name, {{"use_alpha_mask", assets_->alphaMasks() ? 1 : 0},
+                           {"count_weighting", assets_->countWeighting() ? 1 : 0},
+                           {"wind", plan_.wind ? 1 : 0}}};
+    if (k > 0) use.specConstants.push_back({"light_type", int(desc.lightType)});
+    report->pipelines.push_back(use);
     // The map-initialising draw exists only where Canopy chose it (CPU devices, LightMapInit).
-    if (lightPassFeatures(pass_).initByDraw) report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
+    if (lightPassFeatures(pass.pass).initByDraw && !report->hasPipeline("canopy.light_map_init"))
+        report->pipelines.push_back({"canopy.light_map_init", {{"init_by_draw", 1}}});
 }
 
 void LightStage::createEmptyLightMap(FeatureReport* report) {
@@ -146,9 +172,8 @@ void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* 
 // The stand-ins are never written by a frame but statically used by the main shader: give them
 // their contents and read layout once.
 void LightStage::prepareStandIns() {
-    if (pass_ && plan_.depthPass) return;
     check(objects_.host().submitAndWait([&](VkCommandBuffer cmd) {
-        if (!pass_) {
+        {
             host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
                                VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
                                VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
@@ -171,10 +196,13 @@ void LightStage::setWind(const WindDesc& wind) {
     if (plan_.wind) wind_ = wind;
 }
 
-const LightFrame& LightStage::beginFrame(const glm::vec3& direction, const CascadeView& view) {
-    direction_ = direction;
+const LightFrame& LightStage::beginFrame(const std::vector<SceneLight>& lights, const CascadeView& view) {
+    for (size_t k = 0; k < lights_.size() && k < lights.size(); ++k)
+        lights_[k] = resolveLight(lights[k], sunColor_, packed_.all.lo, packed_.all.hi, foliageCentre_);
     view_ = view;
-    frame_.toLight = -glm::normalize(direction);
+    const SceneLight& first = lights_.front();
+    frame_.toLight = first.kind == LightKind::Directional ? -glm::normalize(first.direction)
+                                                          : glm::normalize(first.position - foliageCentre_);
     frame_.shadow = cascades_ == 1 ? fitShadowMap(frame_.toLight, packed_.casters, packed_.all, shadowMapSize_)
                                    : fitShadowCascades(frame_.toLight, view, packed_.all, shadowMapSize_, cascades_);
     if (depthInstances_.buffer) cullDepthCasters();
@@ -224,13 +252,25 @@ ImageState LightStage::lightMapConsumer() {
     return consumer;
 }
 
+namespace {
+
+bool sameLight(const LightDesc& a, const LightDesc& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// The Canopy light of a resolved scene light. A spot's inner cone (full strength) is 0.8 of the outer.
+LightDesc canopyLight(const SceneLight& light) {
+    LightDesc d;
+    d.type = light.kind == LightKind::Spot ? LightType::Spot : light.kind == LightKind::Point ? LightType::Point
+                                                                                              : LightType::Directional;
+    for (int k = 0; k < 3; ++k) d.position[k] = light.position[k], d.direction[k] = light.direction[k];
+    d.range = light.range.value_or(1.f);
+    d.outerConeDegrees = light.halfAngleDegrees;
+    d.innerConeDegrees = 0.8f * light.halfAngleDegrees;
+    return d;
+}
+
+}  // namespace
+
 void LightStage::recordLightPasses(VkCommandBuffer cmd) {
-    if (!pass_) return;
-    // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades) the camera moved.
-    // With level of detail the camera also picks the levels drawn.
-    if (reuseMap_ && recorded_ && recordedDirection_ == direction_ && ((cascades_ == 1 && !lod_) || sameView(recordedView_, view_)) &&
-        (!plan_.wind || sameWind(recordedWind_, wind_)))
-        return;
     CascadeCamera camera;
     for (int k = 0; k < 3; ++k) {
         camera.position[k] = view_.position[k];
@@ -241,21 +281,57 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
     camera.nearDistance = view_.nearDistance;
     camera.shadowDistance = view_.shadowDistance;
     camera.splitLambda = view_.splitLambda;
-    LightPassFrame frame;
-    for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction_[k];
-    frame.camera = cascades_ > 1 ? &camera : nullptr;  // one cascade: the map fitted to the foliage
-    const std::vector<FoliageDraw>& draws = lod_ ? lodDraws() : assets_->draws();
-    frame.draws = draws.data();
-    frame.drawCount = uint32_t(draws.size());
-    frame.consumer = lightMapConsumer();
-    frame.wind = plan_.wind ? &wind_ : nullptr;  // null: every mesh at rest, no wind code
-    const Result r = recordLightPassFrame(pass_, cmd, frame);
-    if (r != Result::Success)
-        throw std::runtime_error(std::string("canopy::recordLightPassFrame failed (") + resultString(r) + "): " + messages_);
-    recorded_ = true;
-    recordedDirection_ = direction_;
-    recordedView_ = view_;
-    recordedWind_ = wind_;
+    // With level of detail every light's pass draws this frame's shading levels (LodStage::build builds
+    // them without per-cascade detail, so a point light's six faces and a spot's layer read the same).
+    static const std::vector<FoliageDraw> kNoDraws;
+    const std::vector<FoliageDraw>& draws = passes_.empty() ? kNoDraws : lod_ ? lodDraws() : assets_->draws();
+    for (size_t k = 0; k < passes_.size(); ++k) {
+        Pass& pass = passes_[k];
+        LightPassFrame frame;
+        frame.light = canopyLight(lights_[k]);
+        const bool follows = pass.kind == LightKind::Directional && cascades_ > 1;
+        // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades)
+        // the camera moved. With level of detail the camera also picks the levels drawn.
+        if (reuseMap_ && pass.recorded && sameLight(pass.recordedLight, frame.light) &&
+            ((!follows && !lod_) || sameView(pass.recordedView, view_)) &&
+            (!plan_.wind || sameWind(pass.recordedWind, wind_)))
+            continue;
+        frame.camera = follows ? &camera : nullptr;  // one cascade: the map fitted to the foliage
+        frame.draws = draws.data();
+        frame.drawCount = uint32_t(draws.size());
+        frame.consumer = lightMapConsumer();
+        frame.wind = plan_.wind ? &wind_ : nullptr;  // null: every mesh at rest, no wind code
+        const Result r = recordLightPassFrame(pass.pass, cmd, frame);
+        if (r != Result::Success)
+            throw std::runtime_error(std::string("canopy::recordLightPassFrame (") + lightKindName(pass.kind) + ") failed (" +
+                                     resultString(r) + "): " + messages_);
+        pass.recorded = true;
+        pass.recordedLight = frame.light;
+        pass.recordedView = view_;
+        pass.recordedWind = wind_;
+    }
+    fillShaderLights();
+}
+
+// Every light as scene_lights.glsl reads it; Canopy's shading block from the pass just recorded.
+void LightStage::fillShaderLights() {
+    frame_.lights = {};
+    frame_.lights.count = glm::vec4(float(lights_.size()), 0.f, 0.f, 0.f);
+    for (size_t k = 0; k < lights_.size() && k < kShaderMaxLights; ++k) {
+        const SceneLight& light = lights_[k];
+        ShaderLight& out = frame_.lights.lights[k];
+        const float kind = float(uint32_t(light.kind));
+        out.toLight = light.kind == LightKind::Directional ? glm::vec4(-glm::normalize(light.direction), kind)
+                                                           : glm::vec4(light.position, kind);
+        out.color = glm::vec4(light.color.value_or(sunColor_), light.range.value_or(0.f));
+        const float outer = glm::radians(light.halfAngleDegrees), inner = 0.8f * outer;
+        out.spot = glm::vec4(glm::normalize(light.direction), std::cos(outer));
+        // The inverse square stops growing within 1% of the scene's size of the light.
+        out.falloff = glm::vec4(std::cos(inner), 0.01f * glm::length(packed_.all.hi - packed_.all.lo), 0.f, 0.f);
+        if (k >= passes_.size()) continue;
+        const LightCascadesInfo info = lightCascadesInfo(passes_[k].pass);
+        std::memcpy(&out.canopy, &info.shading, sizeof out.canopy);
+    }
 }
 
 // The assets' draws with each LOD asset's replaced by its level groups (LodStage::build, this frame).
@@ -274,11 +350,6 @@ const std::vector<FoliageDraw>& LightStage::lodDraws() {
         }
     }
     return lodLightDraws_;
-}
-
-CascadeShadingBlock LightStage::cascadeShading() const {
-    if (pass_) return lightCascadesInfo(pass_).shading;
-    return CascadeShadingBlock{};  // count 0: every point unshadowed, the empty map is never fetched
 }
 
 void LightStage::recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const {
@@ -333,16 +404,16 @@ VkDescriptorImageInfo LightStage::shadowMapBinding() const {
     return {shadowSampler_, shadowMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
 }
 
-VkDescriptorImageInfo LightStage::lightMapBinding() const {
-    if (!pass_) return {nearestSampler_, emptyLightMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-    const LightCascadesInfo info = lightCascadesInfo(pass_);
+VkDescriptorImageInfo LightStage::lightMapBinding(uint32_t k) const {
+    if (k >= passes_.size()) return {nearestSampler_, emptyLightMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    const LightCascadesInfo info = lightCascadesInfo(passes_[k].pass);
     return {info.sampler, info.arrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
 }
 
 LightMapInfo LightStage::firstLayerInfo() const {
     LightMapInfo out{};
-    if (!pass_) return out;
-    const LightCascadesInfo info = lightCascadesInfo(pass_);
+    if (passes_.empty()) return out;
+    const LightCascadesInfo info = lightCascadesInfo(passes_.front().pass);
     out.image = info.image;
     out.view = info.arrayView;
     out.sampler = info.sampler;
@@ -355,9 +426,9 @@ LightMapInfo LightStage::firstLayerInfo() const {
 
 LightPassOutcome LightStage::outcome(uint64_t frames) const {
     LightPassOutcome o;
-    o.created = pass_ != nullptr;
+    o.created = !passes_.empty();
     o.countWeighting = o.created && assets_->countWeighting();
-    o.rasters = o.created ? lightPassRasterCount(pass_) : 0;
+    for (const Pass& p : passes_) o.rasters += lightPassRasterCount(p.pass);
     o.frames = frames;
     return o;
 }

@@ -9,7 +9,10 @@
 //   * The depth shadow map of the baseline (all casters) or of Canopy's occluder shadows
 //     (shadow_cascades.h): one layer fitted to the casters, or the same number of camera-following
 //     cascades as Canopy's map; a 1x1 stand-in when the plan renders none.
-// One directional light today; more lights add passes (and AOV visibility components) here.
+// Several lights (scene_lights.h): one instanced light pass per light over the same FoliageAssets:
+// a directional light's cascades (or one fitted map), a spot's perspective layer, a point light's
+// six faces; every light's shading data goes to the main pass in SceneLightsBlock. The depth shadow
+// map follows light 0 (directional: its direction; otherwise the way from it to the foliage).
 #pragma once
 
 #include <canopy/canopy.h>
@@ -25,6 +28,8 @@
 #include "frame_plan.h"
 #include "render_settings.h"
 #include "scene_drawing.h"
+#include "scene_lights.h"
+#include "shader_interface.h"
 #include "shadow_cascades.h"
 
 namespace canopy::render {
@@ -34,13 +39,15 @@ class LodStage;
 
 // What the main pass reads of the light stage in one frame.
 struct LightFrame {
-    glm::vec3 toLight{0.f, 1.f, 0.f};  // unit vector towards the light
-    ShadowCascades shadow;             // the depth map's layers
+    glm::vec3 toLight{0.f, 1.f, 0.f};  // light 0: unit vector towards it (directional), or from the foliage's centre to it
+    ShadowCascades shadow;             // the depth map's layers (along toLight)
+    SceneLightsBlock lights{};         // every light as the shader reads it (complete after recordLightPasses)
 };
 
 class LightStage {
 public:
-    // `lod` (null without level of detail) is read by every recordLightPasses: its last build's groups.
+    // `lod` (null without level of detail) is read by every recordLightPasses: its last build's
+    // groups (the shading level, in every light's pass).
     LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                const RenderSettings& settings, const LodStage* lod, FeatureReport* report);
     ~LightStage();
@@ -49,21 +56,24 @@ public:
 
     // Per frame, before beginFrame: the frame's wind (LightPassFrame::wind; nothing when the plan has no wind).
     void setWind(const WindDesc& wind);
-    // Per frame, before recording: the light and the camera the cascades follow; fits the depth map.
-    const LightFrame& beginFrame(const glm::vec3& direction, const CascadeView& view);
-    // Records Canopy's light pass (skipped while RenderSettings::reuseLightMap holds and nothing
-    // moved); the command buffer's bindings are undefined afterwards.
+    // Per frame, before recording: the lights (as many and of the kinds made) and the camera the
+    // cascades follow; fits the depth map.
+    const LightFrame& beginFrame(const std::vector<SceneLight>& lights, const CascadeView& view);
+    // Records every light's Canopy pass (each skipped while RenderSettings::reuseLightMap holds and
+    // nothing it depends on moved); the command buffer's bindings are undefined afterwards. After it,
+    // frame() holds every light's shading data.
     void recordLightPasses(VkCommandBuffer cmd);
+    const LightFrame& frame() const { return frame_; }
     // Records the depth shadow map's layers when the plan has one (else nothing).
     void recordDepthPass(VkCommandBuffer cmd, const SceneDrawing& scene) const;
-    // After recordLightPasses: the cascade block shading reads (count 0 without a light pass).
-    CascadeShadingBlock cascadeShading() const;
-
     VkDescriptorImageInfo shadowMapBinding() const;
-    VkDescriptorImageInfo lightMapBinding() const;
-    // The Canopy light pass (null without one), and its first layer as a single map (the dump).
-    const LightPass* lightPass() const { return pass_; }
+    // Light k's map as a sampler2DArray (k past the lights, or without a light pass: the empty map).
+    VkDescriptorImageInfo lightMapBinding(uint32_t k) const;
+    // Light k's Canopy pass (null without a light pass or past the lights), and light 0's first layer
+    // as a single map (the dump).
+    const LightPass* lightPass(uint32_t k = 0) const { return k < passes_.size() ? passes_[k].pass : nullptr; }
     LightMapInfo firstLayerInfo() const;
+    uint32_t lightCount() const { return uint32_t(lights_.size()); }
     uint32_t cascadeCount() const { return cascades_; }
     // Where the light map is left after each frame (the consumer state given to recordLightPassFrame).
     static ImageState lightMapConsumer();
@@ -75,6 +85,8 @@ public:
 
 private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
+    void createPass(const SceneLight& light, const RenderSettings& settings, FeatureReport* report);
+    void fillShaderLights();
     void createEmptyLightMap(FeatureReport* report);
     void createShadowMap(const RenderSettings& settings, FeatureReport* report);
     void cullDepthCasters();
@@ -92,8 +104,20 @@ private:
     Context* context_ = nullptr;
     std::unique_ptr<FoliageAssets> assets_;
     const LodStage* lod_ = nullptr;
-    std::vector<FoliageDraw> lodLightDraws_;  // this frame's draws with level of detail
-    LightPass* pass_ = nullptr;
+    std::vector<FoliageDraw> lodLightDraws_;  // this frame's draws with level of detail (every light's)
+    // One pass per light, with what its last record was made of (RenderSettings::reuseLightMap).
+    struct Pass {
+        LightKind kind = LightKind::Directional;
+        LightPass* pass = nullptr;
+        bool recorded = false;
+        LightDesc recordedLight{};
+        CascadeView recordedView;
+        WindDesc recordedWind{};
+    };
+    std::vector<Pass> passes_;
+    glm::vec3 sunColor_{1.f};
+    glm::vec3 foliageCentre_{0.f};
+    std::vector<SceneLight> lights_;  // this frame's, resolved
     host::HostImage emptyLightMap_{}, shadowMap_{};
     std::vector<VkImageView> shadowLayers_;  // a render target per depth-map layer
     // Cascaded depth map: per layer, the caster instances whose box reaches its window, compacted
@@ -104,13 +128,8 @@ private:
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;
     LightFrame frame_;
-    glm::vec3 direction_{0.f, -1.f, 0.f};
     CascadeView view_;
     WindDesc wind_{};                 // this frame's (FramePlan::wind)
-    bool recorded_ = false;           // the map holds a frame's raster
-    glm::vec3 recordedDirection_{0.f};
-    CascadeView recordedView_;
-    WindDesc recordedWind_{};
 };
 
 }  // namespace canopy::render

@@ -27,7 +27,11 @@ void MainPass::createTargets(FeatureReport* report) {
     report->resources.push_back({"renderer.color", deviceBytes(objects_.device(), targets_.color.image)});
     report->resources.push_back({"renderer.depth", deviceBytes(objects_.device(), targets_.depth.image)});
     if (!settings_.aovs) return;
-    for (const char* name : {"aov_position", "aov_normal", "aov_visibility"}) {
+    // Position, normal, then one visibility attachment per kAovLightsPerAttachment lights.
+    static const char* const kNames[] = {"aov_position", "aov_normal", "aov_visibility", "aov_visibility_1"};
+    const uint32_t count = 2 + aovVisibilityAttachments(plan_.lightCount);
+    for (uint32_t i = 0; i < count; ++i) {
+        const char* name = kNames[i];
         targets_.aovs.push_back({name, objects_.image(kColorFormat, targets_.extent,
                                                       VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
                                                       VK_IMAGE_ASPECT_COLOR_BIT)});
@@ -37,26 +41,21 @@ void MainPass::createTargets(FeatureReport* report) {
 
 void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureReport* report) {
     frame_.uniforms = objects_.buffer(sizeof(FrameUniforms), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-    frame_.cascades = objects_.buffer(sizeof(CascadeShadingBlock), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+    frame_.lights = objects_.buffer(sizeof(SceneLightsBlock), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
-    report->resources.push_back({"renderer.light_cascades", deviceBytes(objects_.device(), frame_.cascades)});
+    report->resources.push_back({"renderer.light_uniforms", deviceBytes(objects_.device(), frame_.lights)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2}, {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + kShaderMaxLights}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
+            {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
-    const VkDescriptorBufferInfo buffers[2] = {{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)},
-                                               {frame_.cascades.buffer, 0, sizeof(CascadeShadingBlock)}};
-    VkWriteDescriptorSet writes[2];
-    for (uint32_t i = 0; i < 2; ++i)
-        writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
-                     .dstBinding = i == 0 ? kBindingFrameUniforms : kBindingLightCascades, .descriptorCount = 1,
-                     .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &buffers[i]};
+    const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
+    const VkDescriptorBufferInfo lights{frame_.lights.buffer, 0, sizeof(SceneLightsBlock)};
+    const VkWriteDescriptorSet writes[2] = {
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingFrameUniforms,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &uniforms},
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLights,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, .pBufferInfo = &lights}};
     vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
-    writeLightCascades(CascadeShadingBlock{});
-}
-
-void MainPass::writeLightCascades(const CascadeShadingBlock& block) {
-    static_assert(sizeof(CascadeShadingBlock) == sizeof(layout::CascadeShading));
-    std::memcpy(frame_.cascades.mapped, &block, sizeof block);
 }
 
 void MainPass::bindWindVertices(const VkDescriptorBufferInfo& windVertices) {
@@ -84,14 +83,17 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.windDirection = lighting.wind.direction;
     u.windPhases = lighting.wind.phases;
     std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
+    std::memcpy(frame_.lights.mapped, &light.lights, sizeof light.lights);
 
     // The maps are rebound every frame: a light map replaced by resizeLightMap has a new view.
-    const VkDescriptorImageInfo maps[2] = {lights.shadowMapBinding(), lights.lightMapBinding()};
-    VkWriteDescriptorSet writes[2];
-    for (uint32_t i = 0; i < 2; ++i)
-        writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
-                     .dstBinding = i == 0 ? kBindingShadowMap : kBindingLightMap, .descriptorCount = 1,
-                     .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &maps[i]};
+    const VkDescriptorImageInfo shadow = lights.shadowMapBinding();
+    VkDescriptorImageInfo maps[kShaderMaxLights];
+    for (uint32_t k = 0; k < kShaderMaxLights; ++k) maps[k] = lights.lightMapBinding(k);
+    const VkWriteDescriptorSet writes[2] = {
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingShadowMap,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &shadow},
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLightMaps,
+         .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = maps}};
     vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
 }
 

@@ -41,7 +41,7 @@ struct RenderTargets {
 
 struct FrameState {
     host::HostBuffer uniforms;   // FrameUniforms, host-visible
-    host::HostBuffer cascades;   // canopy::CascadeShadingBlock (the light map's cascades), host-visible
+    host::HostBuffer lights;     // SceneLightsBlock, host-visible
     VkDescriptorSet frameSet = VK_NULL_HANDLE;
 };
 
@@ -59,11 +59,10 @@ public:
     MainPass(host::VulkanHost& host, const SceneLayouts& layouts, const PackedScene& packed, const FramePlan& plan,
              const RenderSettings& settings, FeatureReport* report);
 
-    // Before recording: this frame's uniforms and set 1 (the light stage's current maps).
+    // This frame's uniforms and set 1 (the light stage's current maps and lights): after the light
+    // stage recorded its passes (the spot and point matrices are Canopy's fit of that record) and
+    // before record().
     void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
-    // After the light pass is recorded (its cascades are fitted then), before submission: the block
-    // the shading reads the light map's cascades from.
-    void writeLightCascades(const CascadeShadingBlock& block);
     // Set 1's wind weights (WindStream), written once after construction.
     void bindWindVertices(const VkDescriptorBufferInfo& windVertices);
     // Level of detail (lod_stage.h), once after construction: the leaf-centre stream and the buffer

@@ -10,6 +10,9 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
+
+#include "scene_lights.h"
 
 namespace canopy::render {
 
@@ -19,6 +22,10 @@ enum class Lighting { Baseline, Canopy };
 enum class Terms { None, Ambient, Direct, Complete };
 // The values are scene_main.frag's kModel specialization constant.
 enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
+// How directional light maps are read (docs/lights.md, "The moving sun"): the paper's one nearest
+// texel, or the model evaluated on the 2x2 texels around the point and blended bilinearly, or on 4x4
+// texels with cubic B-spline weights (canopy_lights.glsl). The values are kLightFilter.
+enum class LightLookup { Nearest = 0, Filtered = 1, Smooth = 2 };
 
 const char* lightingName(Lighting);
 const char* termsName(Terms);
@@ -31,6 +38,11 @@ struct RenderSettings {
     float fovYDegrees = 40.f;
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction the light travels
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
+    // The lights (scene_lights.h), at most kMaxSceneLights. Empty: one directional light along
+    // lightDirection with lightColor (the shorthand). Their number and kinds are fixed for the
+    // renderer's life (a Canopy pass and map each); where they are may change every frame
+    // (FrameParams::lights). Baseline lighting renders one directional light.
+    std::vector<SceneLight> lights;
     glm::vec3 ambientColor = scene::kDefaultAmbientColor;  // constant ambient (sky): also every bake's default I
     glm::vec3 background{0.55f, 0.70f, 0.90f};         // linear sky colour
     // The product's defaults: Canopy lighting with the stepped model (the baseline stays
@@ -38,6 +50,7 @@ struct RenderSettings {
     Lighting lighting = Lighting::Canopy;
     Terms terms = Terms::Complete;
     Model model = Model::Stepped;
+    LightLookup lightLookup = LightLookup::Nearest;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer

@@ -14,6 +14,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/pipelines.cpp
   ${CMAKE_CURRENT_LIST_DIR}/readback.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_geometry.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/scene_lights.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_renderer.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene_resources.cpp
   ${CMAKE_CURRENT_LIST_DIR}/shadow_cascades.cpp

@@ -16,6 +16,14 @@ namespace canopy::render {
 
 namespace {
 
+bool checkLight(const glm::vec3& direction, std::string* error) {
+    if (!isFinite(direction) || glm::length(direction) < 1e-6f) {
+        *error = "the light direction must be a finite, non-zero vector";
+        return false;
+    }
+    return true;
+}
+
 bool checkSettings(const RenderSettings& s, std::string* error) {
     if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) {
         *error = "image size " + std::to_string(s.width) + "x" + std::to_string(s.height) + " is out of range (1..16384)";
@@ -25,16 +33,20 @@ bool checkSettings(const RenderSettings& s, std::string* error) {
         *error = "shadow map size " + std::to_string(s.shadowMapSize) + " is out of range (16..8192)";
         return false;
     }
-    if (s.lod && !scene::lodSettingsError(s.lodSettings).empty()) {
-        *error = "level of detail: " + scene::lodSettingsError(s.lodSettings);
+    if (s.lights.size() > kMaxSceneLights) {
+        *error = std::to_string(s.lights.size()) + " lights: a frame shades at most " + std::to_string(kMaxSceneLights);
         return false;
     }
-    return true;
-}
-
-bool checkLight(const glm::vec3& direction, std::string* error) {
-    if (!isFinite(direction) || glm::length(direction) < 1e-6f) {
-        *error = "the light direction must be a finite, non-zero vector";
+    for (size_t k = 0; k < s.lights.size(); ++k)
+        if (!checkSceneLight(s.lights[k], "light " + std::to_string(k), error)) return false;
+    const std::vector<SceneLight> lights = createdLights(s);
+    if (s.lighting == Lighting::Baseline && (lights.size() != 1 || lights.front().kind != LightKind::Directional)) {
+        *error = "baseline lighting (one depth shadow map) renders one directional light; spot, point and several lights "
+                 "need --lighting canopy";
+        return false;
+    }
+    if (s.lod && !scene::lodSettingsError(s.lodSettings).empty()) {
+        *error = "level of detail: " + scene::lodSettingsError(s.lodSettings);
         return false;
     }
     return true;
@@ -78,7 +90,7 @@ const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model
 
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
                                                      const RenderSettings& settings, std::string* error) {
-    if (!checkSettings(settings, error)) return nullptr;
+    if (!checkSettings(settings, error) || (settings.lights.empty() && !checkLight(settings.lightDirection, error))) return nullptr;
     std::unique_ptr<SceneRenderer> renderer(new SceneRenderer(host, settings));
     // Level of detail draws a copy whose tree assets' foliage triangles follow the leaf order.
     std::optional<scene::Scene> ordered;
@@ -117,14 +129,16 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     readback_ = std::make_unique<Readback>(host_);
 }
 
-SceneRenderer::SceneRenderer(host::VulkanHost& host, const RenderSettings& settings) : host_(host), settings_(settings) {}
+SceneRenderer::SceneRenderer(host::VulkanHost& host, const RenderSettings& settings)
+    : host_(host), settings_(settings), createdLights_(createdLights(settings)) {}
 
 SceneRenderer::~SceneRenderer() { vkDeviceWaitIdle(host_.device()); }
 
 bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) const {
     *frame = {};
-    frame->lightDirection = settings_.lightDirection;
-    frame->lightColor = settings_.lightColor;
+    const std::vector<SceneLight> lights = createdLights(settings_);
+    frame->lightDirection = lights.front().kind == LightKind::Directional ? lights.front().direction : settings_.lightDirection;
+    frame->lightColor = lights.front().color.value_or(settings_.lightColor);
     frame->captureLightMap = settings_.captureLightMap;
     frame->wind = settings_.windDesc;
     const glm::vec3* position = settings_.cameraPosition ? &*settings_.cameraPosition : nullptr;
@@ -145,12 +159,14 @@ CascadeView SceneRenderer::cascadeView(const Camera& camera) const {
     return v;
 }
 
-void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
+void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera) {
     const SceneDrawing scene{packed_, *resources_, *layouts_, *pipelines_};
     readback_->beginFrame(cmd, frame.timed);
     readback_->recordTimestamp(cmd, FrameMark::Start);
     lights_->recordLightPasses(cmd);  // first: Canopy leaves the command buffer's bindings undefined
-    mainPass_->writeLightCascades(lights_->cascadeShading());  // fitted by the record, read after submission
+    // The uniforms after the light passes (the spot and point matrices are the fit of this record),
+    // before the main pass binds them; host writes before the submission need no barrier.
+    mainPass_->prepareFrame(camera, {lights_->frame(), frame.lightColor, wind_->frameBlock(frame.wind)}, *lights_);
     readback_->recordTimestamp(cmd, FrameMark::LightPassDone);
     lights_->recordDepthPass(cmd, scene);
     readback_->recordTimestamp(cmd, FrameMark::DepthPassDone);
@@ -178,7 +194,8 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame) {
 bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, FrameTiming* timing, std::string* error) {
     std::string localError;
     if (!error) error = &localError;
-    if (!checkLight(frame.lightDirection, error)) return false;
+    std::vector<SceneLight> lights;
+    if (!frameLights(createdLights_, frame, &lights, error)) return false;
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
     try {
@@ -187,16 +204,15 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
             mainPass_->prepareLod(*lod_);
         }
         lights_->setWind(frame.wind);
-        const LightFrame& light = lights_->beginFrame(frame.lightDirection, cascadeView(camera));
-        mainPass_->prepareFrame(camera, {light, frame.lightColor, wind_->frameBlock(frame.wind)}, *lights_);
-        check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame); }), "frame submission");
+        lights_->beginFrame(lights, cascadeView(camera));
+        check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame, camera); }), "frame submission");
         ++frames_;
         if (timing && frame.timed) *timing = readback_->readTiming();
         if (image && frame.readBack) {
             readback_->readColor(mainPass_->targets().extent, image);
             image->aov = {};
             if (!mainPass_->targets().aovs.empty())
-                image->nonFiniteValues += readback_->readAovs(mainPass_->targets().extent, 1, &image->aov);
+                image->nonFiniteValues += readback_->readAovs(mainPass_->targets().extent, lights_->lightCount(), &image->aov);
             image->lightMap = {};
             if (frame.captureLightMap && lights_->lightPass())
                 image->lightMap = readback_->decodeLightMap(lights_->firstLayerInfo());
@@ -229,7 +245,7 @@ bool renderScene(host::VulkanHost& host, const scene::Scene& scene, const Render
     RenderStats localStats;
     if (!stats) stats = &localStats;
     *stats = {};
-    if (!checkSettings(settings, error) || !checkLight(settings.lightDirection, error)) return false;
+    if (!checkSettings(settings, error)) return false;
     std::unique_ptr<SceneRenderer> renderer = SceneRenderer::create(host, scene, settings, error);
     if (!renderer) return false;
     FrameParams frame;

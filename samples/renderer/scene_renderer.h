@@ -52,8 +52,12 @@ namespace canopy::render {
 // What may change every frame.
 struct FrameParams {
     Camera camera;
-    glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction the light travels
+    glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction light 0 travels (when it is directional)
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
+    // Every light this frame, as many and of the kinds the renderer was made with (scene_lights.h,
+    // frameLights). Empty: the renderer's lights, light 0 (when directional) along lightDirection
+    // with lightColor.
+    std::vector<SceneLight> lights;
     bool readBack = true;          // copy the colour target into the RenderedImage
     bool captureLightMap = false;  // also the decoded light map (Canopy mode with a light pass)
     bool timed = false;            // GPU timestamps around the stages, into FrameTiming
@@ -97,12 +101,13 @@ public:
 private:
     SceneRenderer(host::VulkanHost& host, const RenderSettings& settings);
     void build(const scene::Scene& scene, SceneLod* lod);
-    void recordFrame(VkCommandBuffer cmd, const FrameParams& frame);
+    void recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera);
     // The frustum the cascades follow for `camera` (its near plane, the shadow distance).
     CascadeView cascadeView(const Camera& camera) const;
 
     host::VulkanHost& host_;
     RenderSettings settings_;
+    std::vector<SceneLight> createdLights_;  // createdLights(settings_): their number and kinds are fixed
     PackedScene packed_;
     FramePlan plan_;
     FeatureReport created_;  // resources and pipelines, as the parts made them
