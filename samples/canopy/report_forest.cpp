@@ -80,6 +80,7 @@ void writeLightPassTime(std::ostream& md, ReportInput& in) {
            << " | " << r->text("drawn") << " |\n";
         dat << r->text("instances") << " " << datNumber(r->number("light_pass_ms")) << "\n";
     }
+    dat.close();  // gnuplot reads the file next
     md << "\n";
     for (const Record* r : run.select("forest_growth"))
         md << "* " << r->text("instances") << " → " << r->text("to") << " instances: ×" << fixed(r->number("ratio"), 2) << "\n";
