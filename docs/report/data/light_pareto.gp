@@ -11,5 +11,6 @@ set xlabel 'light pass GPU time (ms)'
 set ylabel 'MAE against the exact ray cast'
 plot '/work/main/docs/report/data/light_pareto.dat' index 0 using 2:3 with linespoints pt 7 title 'leaves, Eq. 4 (paper)', \
      '' index 1 using 2:3 with linespoints pt 5 title 'leaves, transmittance', \
-     '' index 2 using 2:3 with linespoints pt 9 title 'ground receivers', \
-     '' index 1 using 2:3:(sprintf('%d', $1)) with labels offset 0,1 font ',9' notitle
+     '' index 2 using 2:3 with linespoints pt 11 title 'leaves, stepped', \
+     '' index 3 using 2:3 with linespoints pt 9 title 'ground receivers', \
+     '' index 2 using 2:3:(sprintf('%d', $1)) with labels offset 0,1 font ',9' notitle
