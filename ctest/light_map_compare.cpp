@@ -37,6 +37,25 @@ EncodingSlack slackOf(LightMapEncoding encoding) {
     return slack;
 }
 
+glm::dmat4 matrixOf(const double m[16]) {
+    glm::dmat4 out;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) out[c][r] = m[4 * c + r];
+    return out;
+}
+
+void expectTexel(const float* t, const TexelReference& r, uint32_t x, uint32_t y, CompareStats* stats) {
+    ++stats->compared;
+    if (r.hits == 0) {
+        EXPECT_TRUE(isEmptyTexel(t)) << "texel " << x << "," << y << " should be empty: " << t[0] << " " << t[1] << " " << t[3];
+        return;
+    }
+    ++stats->nonEmpty;
+    EXPECT_NEAR(t[0], r.zNear, r.nearTolerance) << "Zn at texel " << x << "," << y;
+    EXPECT_NEAR(1.0 - double(t[1]), r.zFar, r.farTolerance) << "Zf at texel " << x << "," << y;
+    EXPECT_NEAR(t[3], r.weight, 1e-6 * r.hits + 1e-6) << "weighted count at texel " << x << "," << y;
+}
+
 double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
     const glm::dvec2 ab = b - a;
     const double len2 = glm::dot(ab, ab);
@@ -50,9 +69,7 @@ double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
 // by float rounding of light-clip coordinates of this magnitude.
 CompareStats compareLayer(const reference::InstancedScene& scene, const std::vector<float>& transparency, const double matrix[16],
                           VkExtent2D extent, const std::vector<float>& texels, const EncodingSlack& slack) {
-    glm::dmat4 m;
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) m[c][r] = matrix[4 * c + r];
+    const glm::dmat4 m = matrixOf(matrix);
     const glm::dmat4 inv = glm::inverse(m);
     const uint32_t W = extent.width, H = extent.height;
     const double snap = std::max(1e-4, std::ldexp(1.0, -int(testHost()->properties().limits.subPixelPrecisionBits)));
@@ -102,19 +119,10 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
                 ++stats.excluded;
                 continue;
             }
-            ++stats.compared;
-            const float* t = &texels[4 * (size_t(y) * W + x)];
-            if (hits == 0) {
-                EXPECT_TRUE(isEmptyTexel(t)) << "texel " << x << "," << y << " should be empty: " << t[0] << " " << t[1] << " "
-                                                   << t[3];
-                continue;
-            }
-            ++stats.nonEmpty;
-            EXPECT_NEAR(t[0], zNear, nearTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(zNear))
-                << "Zn at texel " << x << "," << y;
-            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(1.0 - zFar))
-                << "Zf at texel " << x << "," << y;
-            EXPECT_NEAR(t[3], weight, 1e-6 * hits + 1e-6) << "weighted count at texel " << x << "," << y;
+            expectTexel(&texels[4 * (size_t(y) * W + x)],
+                        {hits, zNear, nearTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(zNear), zFar,
+                         farTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(1.0 - zFar), weight},
+                        x, y, &stats);
         }
     EXPECT_LE(stats.excluded, W * H / 20 + 2) << "too many texel centres near an edge to call the comparison exact";
     return stats;

@@ -30,6 +30,18 @@ struct CompareStats {
     uint32_t compared = 0, excluded = 0, nonEmpty = 0;
 };
 
+// What the reference's rays met at one texel: the nearest and farthest depths with their tolerances
+// and the weighted count of the leaves crossed.
+struct TexelReference {
+    uint32_t hits = 0;
+    double zNear = 0, nearTolerance = 0, zFar = 0, farTolerance = 0, weight = 0;
+};
+// One compared texel (RGBA floats: Zn, 1 - Zf, -, weighted count) against `r`: empty when no ray hit,
+// else Zn, Zf and the count within their tolerances; counted in `stats`.
+void expectTexel(const float* t, const TexelReference& r, uint32_t x, uint32_t y, CompareStats* stats);
+// A column-major double matrix (LightCascade::worldToLightPrecise) as GLM's.
+glm::dmat4 matrixOf(const double m[16]);
+
 // What an encoding adds to the comparison (as test_light_pass.cpp states them): RGBA16F depths one step
 // of the 10-bit mantissa (lavapipe truncates), the 16-bit UNORM depths half a step of 1/65535; counts
 // of opaque leaves are whole and exact in every encoding.

@@ -90,7 +90,6 @@ FoliageDraw cpuDraw(const FoliageMesh* mesh, const std::vector<Transform34>& tra
     return draw;
 }
 
-bool emptyTexel(const float* t) { return t[0] == 1.f && t[1] == 1.f && t[3] == 0.f; }
 
 // Closest approach of the ray origin + s d (s > 0, d unit) to segment [a, b], as an angle seen
 // from the origin (radians); a large value when the segment lies behind.
@@ -116,9 +115,7 @@ double angleToSegment(const glm::dvec3& origin, const glm::dvec3& d, const glm::
     return best;
 }
 
-struct LayerStats {
-    uint32_t compared = 0, excluded = 0, nonEmpty = 0;
-};
+using LayerStats = test::CompareStats;
 
 // One texel ray against the scene: what the map must hold, or "excluded" near a leaf edge.
 // texelAngle: the layer's largest texel as an angle (the exclusion and the depth slope scale with it).
@@ -158,27 +155,12 @@ LayerStats compareTexelRays(const reference::InstancedScene& scene, const std::v
                 ++stats.excluded;
                 continue;
             }
-            ++stats.compared;
-            const float* t = &texels[4 * (size_t(y) * extent.width + x)];
-            if (hits == 0) {
-                EXPECT_TRUE(emptyTexel(t)) << "texel " << x << "," << y << " should be empty: " << t[0] << " " << t[1] << " " << t[3];
-                continue;
-            }
-            ++stats.nonEmpty;
-            EXPECT_NEAR(t[0], zNear, nearTol) << "Zn at texel " << x << "," << y;
-            EXPECT_NEAR(1.0 - double(t[1]), zFar, farTol) << "Zf at texel " << x << "," << y;
-            EXPECT_NEAR(t[3], weight, 1e-6 * hits + 1e-6) << "count at texel " << x << "," << y;
+            test::expectTexel(&texels[4 * (size_t(y) * extent.width + x)], {hits, zNear, nearTol, zFar, farTol, weight}, x, y, &stats);
         }
     EXPECT_LE(stats.excluded, extent.width * extent.height / 10 + 2) << "too many texel rays near an edge to call it exact";
     return stats;
 }
 
-glm::dmat4 matrixOf(const double m[16]) {
-    glm::dmat4 out;
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) out[c][r] = m[4 * c + r];
-    return out;
-}
 
 // Every layer of a spot or point pass against the reference.
 std::vector<LayerStats> compareLocalPass(LightPass* pass, const LightDesc& light, const test::LeafMesh& mesh,
@@ -191,7 +173,7 @@ std::vector<LayerStats> compareLocalPass(LightPass* pass, const LightDesc& light
     std::vector<LayerStats> out;
     const VkExtent2D extent = info.extent;
     if (light.type == LightType::Spot) {
-        const glm::dmat4 m = matrixOf(info.cascades[0].worldToLightPrecise);
+        const glm::dmat4 m = test::matrixOf(info.cascades[0].worldToLightPrecise);
         const double texelAngle = 2.0 * std::tan(double(light.outerConeDegrees) * M_PI / 180.0) / extent.width;
         out.push_back(compareTexelRays(scene, mesh.transparency, light, nearDistance, texelAngle, extent, layers[0],
                                        [&](uint32_t x, uint32_t y) {
@@ -330,9 +312,9 @@ TEST(LocalLights, OneLeafInFrontOfASpot) {
             const bool inside = std::abs(cx) < k && std::abs(cy) < k;
             const float* t = &layers[0][4 * (y * S + x)];
             expected += inside;
-            covered += !emptyTexel(t);
+            covered += !test::isEmptyTexel(t);
             if (!inside) {
-                wrong += !emptyTexel(t);
+                wrong += !test::isEmptyTexel(t);
                 continue;
             }
             const double tx = cx * tanOuter, ty = cy * tanOuter;
@@ -417,7 +399,7 @@ TEST(LocalLights, LightOnALeaf) {
         for (size_t i = 0; i < layer.size() / 4; ++i) {
             const float* t = &layer[4 * i];
             for (int c2 = 0; c2 < 4; ++c2) ASSERT_TRUE(std::isfinite(t[c2]));
-            if (emptyTexel(t)) continue;
+            if (test::isEmptyTexel(t)) continue;
             ++nonEmpty;
             EXPECT_GE(t[0], 0.f);
             EXPECT_LE(1.f - t[1], 1.f);
