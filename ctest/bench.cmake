@@ -8,13 +8,19 @@ add_library(canopy_bench_common STATIC ${CANOPY_BENCH_DIR}/bench_common.cpp)
 target_include_directories(canopy_bench_common PUBLIC ${CANOPY_BENCH_DIR})
 target_link_libraries(canopy_bench_common PUBLIC canopy_test_support canopy_sample_host canopy::canopy glm::glm)
 
-add_executable(canopy_bench_light ${CANOPY_BENCH_DIR}/bench_light_pass.cpp)
-target_link_libraries(canopy_bench_light PRIVATE canopy_bench_common)
-target_compile_options(canopy_bench_light PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
-canopy_embed_shaders(TARGET canopy_bench_light
+# The host-side raster passes (host_raster.h): the depth-only shadow pass Canopy's pass is measured
+# against, and host replicas of Canopy's pass (canopy_bench_light, canopy_lights_figures).
+add_library(canopy_bench_raster STATIC ${CANOPY_BENCH_DIR}/host_raster.cpp)
+target_link_libraries(canopy_bench_raster PUBLIC canopy_bench_common)
+target_compile_options(canopy_bench_raster PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
+canopy_embed_shaders(TARGET canopy_bench_raster
   SOURCES ${CANOPY_BENCH_DIR}/bench_raster.vert ${CANOPY_BENCH_DIR}/bench_position.vert
           ${CANOPY_BENCH_DIR}/bench_colour.frag ${CANOPY_BENCH_DIR}/bench_depth.frag
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+
+add_executable(canopy_bench_light ${CANOPY_BENCH_DIR}/bench_light_pass.cpp)
+target_link_libraries(canopy_bench_light PRIVATE canopy_bench_raster)
+target_compile_options(canopy_bench_light PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
 
 add_executable(canopy_lighting_error ${CANOPY_BENCH_DIR}/lighting_error.cpp)
 target_link_libraries(canopy_lighting_error PRIVATE canopy_bench_common canopy_reference)

@@ -14,7 +14,7 @@ endif()
 # against the instance count, the frame against a cascaded shadow map); forest_figures_smoke runs it
 # --quick under validation and checks the form of its lines.
 add_executable(canopy_forest_figures ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures.cpp)
-target_link_libraries(canopy_forest_figures PRIVATE canopy_sample_renderer canopy_bench_common canopy_test_support canopy_reference)
+target_link_libraries(canopy_forest_figures PRIVATE canopy_renderer_figures)
 target_compile_options(canopy_forest_figures PRIVATE ${CANOPY_WARNINGS})
 add_test(NAME forest_figures_smoke
   COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_forest_figures> -P ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures_smoke.cmake)

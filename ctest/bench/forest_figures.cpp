@@ -43,6 +43,7 @@
 
 #include "aov_reference.h"
 #include "bench_common.h"
+#include "renderer_figures.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 
@@ -125,20 +126,6 @@ render::RenderSettings settingsFor(const Options& o, const View& v) {
     return s;
 }
 
-// The AOV planes, optionally only the pixels whose P lies within `radius` of `centre` (others: class 0).
-test::AovPlanes planesOf(const render::AovImages& a, const glm::vec3* centre, float radius) {
-    test::AovPlanes p;
-    p.width = a.width;
-    p.height = a.height;
-    for (size_t i = 0; i < size_t(a.width) * a.height; ++i) {
-        glm::vec4 pc(a.position[4 * i], a.position[4 * i + 1], a.position[4 * i + 2], a.position[4 * i + 3]);
-        if (centre && glm::distance(glm::vec3(pc), *centre) > radius) pc.w = 0.f;
-        p.positionClass.push_back(pc);
-        p.v.push_back(a.visibility[4 * i]);
-    }
-    return p;
-}
-
 struct VError {
     test::AovError all, near;
 };
@@ -149,8 +136,8 @@ bool measureV(host::VulkanHost& host, const Options& o, const scene::Scene& s, c
     render::RenderedImage img;
     if (!render::renderScene(host, s, settings, &img, nullptr, error)) return false;
     const glm::dvec3 light(settings.lightDirection);
-    out->all = test::aovError(planesOf(img.aov, nullptr, 0.f), casters, light, 1e-3);
-    out->near = test::aovError(planesOf(img.aov, &v.position, o.near), casters, light, 1e-3);
+    out->all = test::aovError(bench::aovPlanesOf(img.aov), casters, light, 1e-3);
+    out->near = test::aovError(bench::aovPlanesOf(img.aov, 0, &v.position, o.near), casters, light, 1e-3);
     std::printf("forest_v_error scene=%s view=%s foliage_pixels=%zu foliage_mae=%.4f receiver_pixels=%zu receiver_mae=%.4f "
                 "shadowed_receiver_pixels=%zu shadowed_receiver_mae=%.4f near_foliage_pixels=%zu near_foliage_mae=%.4f "
                 "near_receiver_pixels=%zu near_receiver_mae=%.4f near_shadowed_receiver_mae=%.4f non_finite=%zu\n",
@@ -217,32 +204,6 @@ bool geometryBytes(host::VulkanHost& host, const Options& o, std::string* error)
     return true;
 }
 
-struct Times {
-    std::vector<double> light, depth, main, total;
-};
-
-bool timeFrames(render::SceneRenderer& r, uint32_t frames, Times* t, std::string* error) {
-    render::FrameParams frame;
-    if (!r.frameFromSettings(&frame, error)) return false;
-    frame.readBack = false;
-    if (!r.renderFrame(frame, nullptr, nullptr, error)) return false;
-    frame.timed = true;
-    std::vector<double> light, depth, mainPass, total;
-    for (uint32_t f = 0; f < frames; ++f) {
-        render::FrameTiming timing;
-        if (!r.renderFrame(frame, nullptr, &timing, error)) return false;
-        light.push_back(timing.lightPassNs * 1e-6);
-        depth.push_back(timing.depthPassNs * 1e-6);
-        mainPass.push_back(timing.mainPassNs * 1e-6);
-        total.push_back(timing.totalNs() * 1e-6);
-    }
-    t->light.push_back(bench::median(light));
-    t->depth.push_back(bench::median(depth));
-    t->main.push_back(bench::median(mainPass));
-    t->total.push_back(bench::median(total));
-    return true;
-}
-
 bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
     const scene::Scene trees = forest(o.trees, o.leaves);
     const View ground{"ground", {3.f, 1.7f, 3.f}, {-7.f, 3.f, -14.f}, true};
@@ -266,11 +227,11 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
         renderers.push_back(render::SceneRenderer::create(host, trees, s, error));
         if (!renderers.back()) return false;
     }
-    Times times[3];
+    bench::FrameTimes times[3];
     for (uint32_t rep = 0; rep < o.reps; ++rep)
         for (int k = 0; k < 3; ++k) {
             const int c = rep % 2 ? 2 - k : k;  // interleaved: drift lands on every configuration alike
-            if (!timeFrames(*renderers[size_t(c)], o.frames, &times[c], error)) return false;
+            if (!bench::timeFrames(*renderers[size_t(c)], o.frames, &times[c], error)) return false;
         }
     for (int c = 0; c < 3; ++c)
         std::printf("forest_frame config=%s trees=%u size=%ux%u map=%u cascades=3 light_pass_ms=%.3f depth_pass_ms=%.3f "

@@ -1,0 +1,448 @@
+// canopy_lights_figures: the lights' figures of `canopy report` (issue 15 item 4): directional, spot
+// and point lights on the procedural default tree and on the embedded forest (`canopy render --forest K`).
+//
+//   1. V against the exact ray cast, per light type: one frame of the sample renderer per scene with
+//      four lights (the sun; a spot from below-side, 30 degrees, aimed at the crown; a point light
+//      inside the crown; a point light outside it, above-side), each light's V from the AOVs
+//      (V0..V3) against ctest/aov_reference.h from every pixel's P towards that light (a spot's
+//      pixels outside its cone left out). "The crown": the tree's foliage bounds; in the forest the
+//      tree nearest the middle, the camera framing it as the default camera frames the lone tree.
+//        lights_v_error scene=tree|forest light=directional|spot_below|point_inside|point_outside
+//                       foliage_pixels=.. foliage_mae=.. foliage_mean_exact=.. receiver_pixels=.. receiver_mae=..
+//                       shadowed_receiver_pixels=.. shadowed_receiver_mae=.. non_finite=..
+//   2. The cost of each light type's Canopy pass (createInstancedLightPass of that type, one
+//      identity instance of the default tree, --map per layer) against a depth-only shadow map of
+//      the same type over the same foliage stream and map size (host_raster.h, the depth pass of
+//      canopy_bench_light: D32, LESS + write, alpha-tested when the foliage has masks, --masks):
+//      directional: one orthographic pass with Canopy's fitted matrix; spot: one perspective pass
+//      with Canopy's layer matrix (the same window and near/far); point: a cube shadow map, six
+//      90-degree perspective faces about the light, one submission. GPU timestamps around each,
+//      interleaved (order alternating), the median of the per-repetition ratios:
+//        light_cost type=directional|spot|point leaves=.. map=.. layers=1|6 masks=none|synthetic
+//                   light_pass_ms=.. depth_pass_ms=.. light_pass_vs_depth_pass=..
+//        spot_pass_vs_spot_shadow_map: R
+//        point_pass_vs_cube_shadow_map: R
+//   3. The frame (every light's Canopy pass + the main pass, the sample renderer, default tree)
+//      against the number of lights, 1, 2, 4, 8, MIXED: light 0 the sun, then spot and point lights
+//      alternating (a spot below-side at a new azimuth each, the points inside the crown and around
+//      it); all renderers timed in every repetition (order alternating), ratios paired:
+//        lights_frame lights=N kinds=d+s+p.. size=WxH map=.. light_pass_ms=.. main_pass_ms=.. frame_ms=.. frame_vs_one_light=..
+// Options: --leaves N (4000) --trees K (9) --size WxH (320x240, part 1) --map M (1024, parts 1 and 2)
+//          --reps R (7, part 2) --warmup W (2) --masks; part 3: --frame-size WxH (640x360) --frame-map M (512)
+//          --frame-reps R (5) --frames F (1 per repetition) --counts 1,2,4,8; --only v|cost|frame --quick. A measurement tool: the smoke test checks the form of its
+//          lines and that the V errors are small (a broken pass shows there), never a timing.
+#include <canopy/scene.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aov_reference.h"
+#include "bench_common.h"
+#include "host_raster.h"
+#include "renderer_figures.h"
+#include "scene_renderer.h"
+
+using namespace canopy;
+
+namespace {
+
+struct Options {
+    uint32_t leaves = 4000, trees = 9, width = 320, height = 240, map = 1024;
+    uint32_t frameWidth = 640, frameHeight = 360, frameMap = 512, reps = 7, warmup = 2, frameReps = 5, frames = 1;
+    std::vector<uint32_t> counts{1, 2, 4, 8};  // part 3: the numbers of lights
+    bool masks = false;
+    std::string only;  // "v", "cost" or "frame": that part alone
+};
+
+bool parseArgs(int argc, char** argv, Options* o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
+        bool ok = true;
+        if (a == "--leaves") ok = bench::parseUint(next(), "--leaves", &o->leaves) && o->leaves > 0;
+        else if (a == "--trees") ok = bench::parseUint(next(), "--trees", &o->trees) && o->trees > 0 && o->trees <= 400;
+        else if (a == "--map") ok = bench::parseUint(next(), "--map", &o->map) && o->map >= 16 && o->map <= 4096;
+        else if (a == "--frame-map") ok = bench::parseUint(next(), "--frame-map", &o->frameMap) && o->frameMap >= 16 && o->frameMap <= 4096;
+        else if (a == "--reps") ok = bench::parseUint(next(), "--reps", &o->reps) && o->reps > 0 && o->reps <= 1000;
+        else if (a == "--warmup") ok = bench::parseUint(next(), "--warmup", &o->warmup) && o->warmup <= 100;
+        else if (a == "--frames") ok = bench::parseUint(next(), "--frames", &o->frames) && o->frames > 0 && o->frames <= 1000;
+        else if (a == "--frame-reps") ok = bench::parseUint(next(), "--frame-reps", &o->frameReps) && o->frameReps > 0 && o->frameReps <= 1000;
+        else if (a == "--counts") {
+            ok = bench::parseList(next(), "--counts", &o->counts) && !o->counts.empty() && o->counts.front() == 1;
+            for (uint32_t n : o->counts) ok = ok && n >= 1 && n <= render::kMaxSceneLights;
+        }
+        else if (a == "--size") ok = std::sscanf(next().c_str(), "%ux%u", &o->width, &o->height) == 2;
+        else if (a == "--frame-size") ok = std::sscanf(next().c_str(), "%ux%u", &o->frameWidth, &o->frameHeight) == 2;
+        else if (a == "--masks") o->masks = true;
+        else if (a == "--only") ok = (o->only = next()) == "v" || o->only == "cost" || o->only == "frame";
+        else if (a == "--quick") {
+            o->leaves = 500, o->trees = 4, o->width = 160, o->height = 120, o->map = 256;
+            o->frameWidth = 160, o->frameHeight = 90, o->frameMap = 128, o->reps = 2, o->warmup = 1, o->frameReps = 2, o->frames = 1;
+        } else ok = false;
+        if (!ok || o->width < 8 || o->height < 8 || o->width > 4096 || o->height > 4096 || o->frameWidth < 8 ||
+            o->frameHeight < 8 || o->frameWidth > 4096 || o->frameHeight > 4096) {
+            std::fprintf(stderr, "canopy_lights_figures: error: bad argument '%s'\n", a.c_str());
+            return false;
+        }
+    }
+    return true;
+}
+
+// ---- the scenes and their lights ----
+
+struct Crown {
+    glm::vec3 centre{0.f}, half{1.f};
+    float radius() const { return glm::length(half); }  // of the box's bounding sphere
+};
+
+glm::vec3 boxCentre(const glm::vec3& lo, const glm::vec3& hi) { return 0.5f * (lo + hi); }
+
+// The foliage bounds of the scene's tree nearest the middle of all its foliage (the flattened
+// scene's foliage primitives: one per tree instance).
+Crown middleCrown(const scene::Scene& s) {
+    glm::vec3 lo, hi;
+    s.bounds(scene::SurfaceClass::Foliage, &lo, &hi);
+    const glm::vec3 middle = boxCentre(lo, hi);
+    const scene::Scene flat = scene::expandInstances(s);
+    Crown best{middle, 0.5f * (hi - lo)};
+    float nearest = INFINITY;
+    for (const scene::Primitive& p : flat.primitives) {
+        if (p.surface != scene::SurfaceClass::Foliage || p.positions.empty()) continue;
+        glm::vec3 plo(INFINITY), phi(-INFINITY);
+        for (const glm::vec3& q : p.positions) plo = glm::min(plo, q), phi = glm::max(phi, q);
+        const glm::vec2 offset(boxCentre(plo, phi).x - middle.x, boxCentre(plo, phi).z - middle.z);
+        if (glm::length(offset) < nearest) nearest = glm::length(offset), best = {boxCentre(plo, phi), 0.5f * (phi - plo)};
+    }
+    return best;
+}
+
+render::SceneLight directional() {
+    render::SceneLight l;
+    l.kind = render::LightKind::Directional;
+    l.direction = render::RenderSettings{}.lightDirection;
+    return l;
+}
+
+// A spot below-side of the crown at `azimuthDegrees` (0: the docs' -x, +z side), aimed at its
+// centre, 30 degrees half angle, 1.6 crown radii away.
+render::SceneLight spotBelow(const Crown& c, float azimuthDegrees) {
+    const float a = glm::radians(azimuthDegrees);
+    const glm::vec3 side(-0.6f * std::cos(a) - 0.4f * std::sin(a), -0.5f, 0.4f * std::cos(a) - 0.6f * std::sin(a));
+    render::SceneLight l;
+    l.kind = render::LightKind::Spot;
+    l.position = c.centre + 1.6f * c.radius() * glm::normalize(side);
+    l.direction = c.centre - l.position;
+    l.halfAngleDegrees = 30.f;
+    return l;
+}
+
+// A point light inside the crown, in its outer part (a lantern hung in the tree): halfway from the
+// centre to the bounds on the side the cameras look from (a light at the centre of a dense crown
+// leaves every leaf seen from outside nearly black: V = 0 would score well there).
+render::SceneLight pointInside(const Crown& c) {
+    render::SceneLight l;
+    l.kind = render::LightKind::Point;
+    l.position = c.centre + c.half * glm::vec3(0.35f, 0.2f, 0.45f);
+    return l;
+}
+
+// A point light outside the crown, above-side at `azimuthDegrees`, 1.4 crown radii from its centre.
+render::SceneLight pointOutside(const Crown& c, float azimuthDegrees) {
+    const float a = glm::radians(azimuthDegrees);
+    render::SceneLight l;
+    l.kind = render::LightKind::Point;
+    l.position = c.centre + 1.4f * c.radius() * glm::normalize(glm::vec3(0.6f * std::cos(a), 0.55f, 0.6f * std::sin(a)));
+    return l;
+}
+
+test::AovLight aovLightOf(const render::SceneLight& l) {
+    test::AovLight a;
+    a.kind = l.kind == render::LightKind::Spot    ? test::AovLight::Kind::Spot
+             : l.kind == render::LightKind::Point ? test::AovLight::Kind::Point
+                                                  : test::AovLight::Kind::Directional;
+    a.direction = glm::dvec3(l.direction);
+    a.position = glm::dvec3(l.position);
+    a.halfAngleDegrees = l.halfAngleDegrees;
+    if (l.range) a.range = *l.range;  // unset: the renderer's reaches past the whole scene
+    return a;
+}
+
+scene::Scene defaultTree(uint32_t leaves) {
+    scene::ProceduralTreeParams params;
+    params.leafCount = leaves;
+    return scene::makeProceduralTree(params);
+}
+
+scene::Scene embeddedForest(uint32_t trees, uint32_t leaves) {  // as `canopy render --forest K`
+    scene::ProceduralForestParams params;
+    params.treeCount = trees;
+    params.tree.leafCount = leaves;
+    return scene::makeProceduralForest(params);
+}
+
+// ---- 1. V against the exact ray cast ----
+
+void printVError(const char* sceneName, const char* lightName, const test::AovError& e, size_t nonFinite) {
+    std::printf("lights_v_error scene=%s light=%s foliage_pixels=%zu foliage_mae=%.4f foliage_mean_exact=%.4f receiver_pixels=%zu "
+                "receiver_mae=%.4f shadowed_receiver_pixels=%zu shadowed_receiver_mae=%.4f non_finite=%zu\n",
+                sceneName, lightName, e.foliage.pixels, e.foliage.meanAbsolute, e.foliage.meanExact, e.receiver.pixels,
+                e.receiver.meanAbsolute, e.receiverShadowed.pixels, e.receiverShadowed.meanAbsolute, nonFinite);
+}
+
+// One frame of `s` from `eye` towards `at` with the four lights, each light's V against the ray cast.
+bool vErrorsOf(host::VulkanHost& host, const Options& o, const scene::Scene& s, const char* sceneName, const Crown& crown,
+               const glm::vec3& eye, const glm::vec3& at, std::string* error) {
+    static const char* const kNames[4] = {"directional", "spot_below", "point_inside", "point_outside"};
+    render::RenderSettings settings;
+    settings.width = o.width;
+    settings.height = o.height;
+    settings.lightMapSize = o.map;
+    settings.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
+    settings.aovs = true;
+    settings.lights = {directional(), spotBelow(crown, 0.f), pointInside(crown), pointOutside(crown, 40.f)};
+    settings.cameraPosition = eye;
+    settings.cameraTarget = at;
+    render::RenderedImage image;
+    if (!render::renderScene(host, s, settings, &image, nullptr, error)) return false;
+    std::printf("lights_view scene=%s crown_centre=%.2f,%.2f,%.2f crown_radius=%.2f camera=%.2f,%.2f,%.2f target=%.2f,%.2f,%.2f\n",
+                sceneName, crown.centre.x, crown.centre.y, crown.centre.z, crown.radius(), eye.x, eye.y, eye.z, at.x, at.y, at.z);
+    for (const render::SceneLight& l : settings.lights)
+        std::printf("lights_light scene=%s type=%s position=%.2f,%.2f,%.2f direction=%.2f,%.2f,%.2f half_angle=%.0f\n", sceneName,
+                    render::lightKindName(l.kind), l.position.x, l.position.y, l.position.z, l.direction.x, l.direction.y, l.direction.z,
+                    double(l.halfAngleDegrees));
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(s);
+    for (uint32_t k = 0; k < 4; ++k) {
+        const test::AovError e =
+            test::aovError(bench::aovPlanesOf(image.aov, k), *casters, aovLightOf(settings.lights[k]), 1e-3);
+        printVError(sceneName, kNames[k], e, image.nonFiniteValues);
+    }
+    std::fflush(stdout);
+    return true;
+}
+
+bool vErrors(host::VulkanHost& host, const Options& o, std::string* error) {
+    const scene::Scene tree = defaultTree(o.leaves), forest = embeddedForest(o.trees, o.leaves);
+    const Crown treeCrown = middleCrown(tree), forestCrown = middleCrown(forest);
+    // The lone tree: the default camera. The forest: its middle tree from higher up (37 degrees
+    // down, 4.5 crown radii away), over the neighbours that would hide it from the tree's framing.
+    const render::Camera treeView = render::defaultCamera(tree, float(o.width) / float(o.height));
+    render::Camera forestView;
+    forestView.target = forestCrown.centre;
+    forestView.position = forestCrown.centre + 4.5f * forestCrown.radius() * glm::normalize(glm::vec3(0.45f, 0.8f, 0.55f));
+    return vErrorsOf(host, o, tree, "tree", treeCrown, treeView.position, treeView.target, error) &&
+           vErrorsOf(host, o, forest, "forest", forestCrown, forestView.position, forestView.target, error);
+}
+
+// ---- 2. each light type's pass against a depth-only shadow map of the same type ----
+
+const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
+                                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+
+// One recorded, submitted and timed frame of an instanced pass (GPU ns), -1 when anything failed.
+double timePassFrame(host::VulkanHost& host, LightPass* pass, const LightPassFrame& frame) {
+    Result r = Result::Success;
+    if (host.submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass, cmd, frame); }) != VK_SUCCESS ||
+        r != Result::Success)
+        return -1.0;
+    double ns = -1.0;
+    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+}
+
+LightDesc lightDescOf(const render::SceneLight& l, const Crown& crown) {
+    LightDesc d;
+    d.type = l.kind == render::LightKind::Spot ? LightType::Spot : l.kind == render::LightKind::Point ? LightType::Point
+                                                                                                       : LightType::Directional;
+    std::memcpy(d.direction, glm::value_ptr(l.direction), sizeof d.direction);
+    std::memcpy(d.position, glm::value_ptr(l.position), sizeof d.position);
+    // Far enough for the whole crown (the renderer's own rule reaches past the scene's corners).
+    d.range = glm::distance(l.position, crown.centre) + 1.5f * crown.radius();
+    d.outerConeDegrees = l.halfAngleDegrees;
+    d.innerConeDegrees = 0.8f * l.halfAngleDegrees;
+    return d;
+}
+
+// The depth pass's layers: Canopy's matrix for the directional and the spot layer (the same window,
+// near and far); for a point light the six faces of a cube shadow map, 90-degree perspective
+// projections about the light from its resolved near distance to its range.
+std::vector<glm::mat4> depthLayers(const LightCascadesInfo& info, LightType type) {
+    if (type != LightType::Point) return {glm::make_mat4(info.cascades[0].worldToLight)};
+    const glm::vec3 at(info.shading.local[0], info.shading.local[1], info.shading.local[2]);
+    const float nearDistance = info.shading.local[3], range = info.shading.localRange[1];
+    const glm::mat4 projection = glm::perspectiveRH_ZO(glm::radians(90.f), 1.f, nearDistance, range);
+    static const glm::vec3 kAxes[6][2] = {{{1, 0, 0}, {0, -1, 0}}, {{-1, 0, 0}, {0, -1, 0}}, {{0, 1, 0}, {0, 0, 1}},
+                                         {{0, -1, 0}, {0, 0, -1}}, {{0, 0, 1}, {0, -1, 0}}, {{0, 0, -1}, {0, -1, 0}}};
+    std::vector<glm::mat4> faces;
+    for (const auto& [axis, up] : kAxes) faces.push_back(projection * glm::lookAtRH(at, at + axis, up));
+    return faces;
+}
+
+struct CostRow {
+    LightType type;
+    uint32_t layers = 1;
+    std::vector<double> canopyNs, depthNs;
+};
+
+const char* typeName(LightType t) { return t == LightType::Spot ? "spot" : t == LightType::Point ? "point" : "directional"; }
+
+bool printCosts(const Options& o, const bench::Foliage& tree, const std::vector<CostRow>& rows, std::string* error) {
+    for (const CostRow& r : rows) {
+        for (size_t i = 0; i < r.canopyNs.size(); ++i)
+            if (!(r.canopyNs[i] > 0) || !(r.depthNs[i] > 0)) return (*error = std::string("a timed ") + typeName(r.type) + " pass failed"), false;
+        std::printf("light_cost type=%s leaves=%u map=%u layers=%u masks=%s light_pass_ms=%.3f depth_pass_ms=%.3f "
+                    "light_pass_vs_depth_pass=%.3f\n",
+                    typeName(r.type), tree.leafCount, o.map, r.layers, o.masks ? "synthetic" : "none", bench::median(r.canopyNs) * 1e-6,
+                    bench::median(r.depthNs) * 1e-6, bench::medianOfPairedRatios(r.canopyNs, r.depthNs));
+    }
+    for (const CostRow& r : rows)
+        if (r.type != LightType::Directional)
+            std::printf("%s: %.3f\n", r.type == LightType::Spot ? "spot_pass_vs_spot_shadow_map" : "point_pass_vs_cube_shadow_map",
+                        bench::medianOfPairedRatios(r.canopyNs, r.depthNs));
+    std::fflush(stdout);
+    return true;
+}
+
+// The crown's centre must land inside the depth pass's layer (clip x, y in [-w, w], z in [0, w]):
+// else the two passes would not raster the same foliage.
+bool framesCrown(const glm::mat4& worldToClip, const Crown& crown) {
+    const glm::vec4 c = worldToClip * glm::vec4(crown.centre, 1.f);
+    return c.w > 0.f && std::abs(c.x) <= c.w && std::abs(c.y) <= c.w && c.z >= 0.f && c.z <= c.w;
+}
+
+bool passCosts(host::VulkanHost& host, const Options& o, std::string* error) {
+    bench::Foliage tree = bench::makeTree(o.leaves);
+    if (o.masks) bench::addSyntheticMask(&tree.geometry);
+    bench::ContextPtr context = bench::makeContext(host);
+    if (!context) return (*error = "createContext failed"), false;
+    FoliageMeshDesc meshDesc;
+    meshDesc.arrays = tree.geometry.geometry();
+    meshDesc.masks = tree.geometry.masks();
+    FoliageMesh* rawMesh = nullptr;
+    if (createFoliageMesh(context.get(), meshDesc, &rawMesh) != Result::Success) return (*error = "createFoliageMesh failed"), false;
+    const test::FoliageMeshPtr mesh(rawMesh);
+    const Crown crown = middleCrown(tree.scene);
+    const float identity[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+    FoliageDraw draw;
+    draw.mesh = mesh.get();
+    draw.instanceCount = 1;
+    draw.transforms = identity;
+    bench::HostPasses depth(host, tree, o.masks);
+    depth.setMapSize(o.map);
+    const float opacity = bench::meanOpacity(tree.geometry);
+    const render::SceneLight lights[3] = {directional(), spotBelow(crown, 0.f), pointInside(crown)};
+    std::vector<CostRow> rows;
+    std::vector<test::LightPassPtr> passes;
+    std::vector<LightPassFrame> frames;
+    std::vector<std::vector<glm::mat4>> layers;
+    for (const render::SceneLight& l : lights) {
+        InstancedLightPassDesc desc;
+        desc.width = desc.height = o.map;
+        desc.cascadeCount = 1;
+        desc.maxInstances = 1;
+        desc.fit = LightPassDesc{}.fit;  // the single-tree default: fitted to the foliage
+        desc.lightType = lightDescOf(l, crown).type;
+        LightPass* rawPass = nullptr;
+        if (createInstancedLightPass(context.get(), desc, &rawPass) != Result::Success)
+            return (*error = "createInstancedLightPass failed"), false;
+        passes.emplace_back(rawPass);
+        LightPassFrame frame;
+        frame.light = lightDescOf(l, crown);
+        frame.draws = &draw;
+        frame.drawCount = 1;
+        frame.consumer = kShaderConsumer;
+        frames.push_back(frame);
+        if (!(timePassFrame(host, rawPass, frame) > 0)) return (*error = "the first light pass failed"), false;
+        layers.push_back(depthLayers(lightCascadesInfo(rawPass), desc.lightType));
+        if (desc.lightType != LightType::Point && !framesCrown(layers.back()[0], crown))
+            return (*error = std::string("the ") + typeName(desc.lightType) + " layer's matrix does not frame the crown"), false;
+        rows.push_back({desc.lightType, uint32_t(layers.back().size()), {}, {}});
+    }
+    const auto depthRun = [&](size_t k) {
+        std::vector<const float*> matrices;
+        for (const glm::mat4& m : layers[k]) matrices.push_back(glm::value_ptr(m));
+        return depth.runLayers(bench::kDepthPass, matrices, opacity);
+    };
+    for (uint32_t w = 0; w < o.warmup; ++w)
+        for (size_t k = 0; k < rows.size(); ++k) timePassFrame(host, passes[k].get(), frames[k]), depthRun(k);
+    for (uint32_t rep = 0; rep < o.reps; ++rep)
+        for (size_t k = 0; k < rows.size(); ++k) {
+            // Interleaved, order alternating, so drift (other load) hits both alike.
+            if (rep % 2 == 0) rows[k].canopyNs.push_back(timePassFrame(host, passes[k].get(), frames[k]));
+            rows[k].depthNs.push_back(depthRun(k));
+            if (rep % 2 == 1) rows[k].canopyNs.push_back(timePassFrame(host, passes[k].get(), frames[k]));
+        }
+    return printCosts(o, tree, rows, error);
+}
+
+// ---- 3. the frame against the number of lights ----
+
+// Light k of the mixed set: the sun, then spot and point lights alternating; the spots below-side at
+// a new azimuth each, the points inside the crown, then outside it at new azimuths.
+render::SceneLight mixedLight(uint32_t k, const Crown& crown) {
+    if (k == 0) return directional();
+    if (k % 2 == 1) return spotBelow(crown, 90.f * float(k / 2));
+    return k == 2 ? pointInside(crown) : pointOutside(crown, 40.f + 120.f * float(k / 2));
+}
+
+std::string kindsOf(const std::vector<render::SceneLight>& lights) {
+    std::string kinds;
+    for (const render::SceneLight& l : lights)
+        kinds += std::string(kinds.empty() ? "" : "+") + (l.kind == render::LightKind::Spot ? "s" : l.kind == render::LightKind::Point ? "p" : "d");
+    return kinds;
+}
+
+bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
+    const scene::Scene tree = defaultTree(o.leaves);
+    const Crown crown = middleCrown(tree);
+    const std::vector<uint32_t>& counts = o.counts;
+    std::vector<std::unique_ptr<render::SceneRenderer>> renderers;
+    for (uint32_t n : counts) {
+        render::RenderSettings s;
+        s.width = o.frameWidth;
+        s.height = o.frameHeight;
+        s.lightMapSize = o.frameMap;
+        for (uint32_t k = 0; k < n; ++k) s.lights.push_back(mixedLight(k, crown));
+        renderers.push_back(render::SceneRenderer::create(host, tree, s, error));
+        if (!renderers.back()) return false;
+    }
+    const size_t n = counts.size();
+    std::vector<bench::FrameTimes> times(n);
+    for (uint32_t rep = 0; rep < o.frameReps; ++rep)
+        for (size_t k = 0; k < n; ++k) {
+            const size_t c = rep % 2 ? n - 1 - k : k;  // interleaved: drift lands on every count alike
+            if (!bench::timeFrames(*renderers[c], o.frames, &times[c], error)) return false;
+        }
+    for (size_t c = 0; c < n; ++c)
+        std::printf("lights_frame lights=%u kinds=%s size=%ux%u map=%u light_pass_ms=%.3f main_pass_ms=%.3f frame_ms=%.3f "
+                    "frame_vs_one_light=%.3f\n",
+                    counts[c], kindsOf(renderers[c]->settings().lights).c_str(), o.frameWidth, o.frameHeight, o.frameMap,
+                    bench::median(times[c].light), bench::median(times[c].main), bench::median(times[c].total),
+                    bench::medianOfPairedRatios(times[c].total, times[0].total));
+    std::fflush(stdout);
+    return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    if (!parseArgs(argc, argv, &o)) return 2;
+    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
+    if (!host) return 0;
+    std::string error;
+    std::printf("lights_scene leaves=%u forest_trees=%u size=%ux%u map=%u frame_size=%ux%u frame_map=%u reps=%u model=%s\n", o.leaves,
+                o.trees, o.width, o.height, o.map, o.frameWidth, o.frameHeight, o.frameMap, o.reps,
+                render::modelName(render::RenderSettings{}.model));
+    const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
+    const bool ok = (!part("v") || vErrors(*host, o, &error)) && (!part("cost") || passCosts(*host, o, &error)) &&
+                    (!part("frame") || frameTimes(*host, o, &error));
+    if (!ok) std::fprintf(stderr, "canopy_lights_figures: error: %s\n", error.c_str());
+    host.reset();  // the validation layer reports leaks at device destruction: count those too
+    return bench::exitStatus("canopy_lights_figures", ok);
+}

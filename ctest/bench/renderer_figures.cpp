@@ -1,0 +1,47 @@
+#include "renderer_figures.h"
+
+#include "bench_common.h"
+
+namespace canopy::bench {
+
+test::AovPlanes aovPlanesOf(const render::AovImages& a, uint32_t light, const glm::vec3* centre, float radius) {
+    test::AovPlanes p;
+    p.width = a.width;
+    p.height = a.height;
+    for (uint32_t y = 0; y < a.height; ++y)
+        for (uint32_t x = 0; x < a.width; ++x) {
+            const size_t i = size_t(y) * a.width + x;
+            glm::vec4 pc(a.position[4 * i], a.position[4 * i + 1], a.position[4 * i + 2], a.position[4 * i + 3]);
+            if (centre && glm::distance(glm::vec3(pc), *centre) > radius) pc.w = 0.f;
+            p.positionClass.push_back(pc);
+            p.v.push_back(a.v(x, y, light));
+        }
+    return p;
+}
+
+bool timeFrames(render::SceneRenderer& r, uint32_t frames, FrameTimes* t, std::string* error) {
+    render::FrameParams frame;
+    return r.frameFromSettings(&frame, error) && timeFrames(r, frame, frames, t, error);
+}
+
+bool timeFrames(render::SceneRenderer& r, render::FrameParams frame, uint32_t frames, FrameTimes* t, std::string* error) {
+    frame.readBack = false;
+    if (!r.renderFrame(frame, nullptr, nullptr, error)) return false;
+    frame.timed = true;
+    std::vector<double> light, depth, mainPass, total;
+    for (uint32_t f = 0; f < frames; ++f) {
+        render::FrameTiming timing;
+        if (!r.renderFrame(frame, nullptr, &timing, error)) return false;
+        light.push_back(timing.lightPassNs * 1e-6);
+        depth.push_back(timing.depthPassNs * 1e-6);
+        mainPass.push_back(timing.mainPassNs * 1e-6);
+        total.push_back(timing.totalNs() * 1e-6);
+    }
+    t->light.push_back(median(light));
+    t->depth.push_back(median(depth));
+    t->main.push_back(median(mainPass));
+    t->total.push_back(median(total));
+    return true;
+}
+
+}  // namespace canopy::bench
