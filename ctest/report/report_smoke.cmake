@@ -9,7 +9,7 @@ foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs
              light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_v_error_foliage_vs_tree_near
              forest_v_error_receiver_vs_tree_near forest_geometry_bytes_growth_100x_instances
              forest_frame_vs_cascaded_shadowmap_frame forest_light_pass_growth_100x_instances light_pass_wind_vs_rest
-             wind_posed_v_error_vs_rest)
+             wind_posed_v_error_vs_rest foliage_flicker_vs_exact foliage_acne_lit_pixels_percent)
   if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
     message(FATAL_ERROR "canopy report: no numeric headline line '${name}: <number>'\n${err}")
   endif()
@@ -24,6 +24,12 @@ endif()
 if(NOT out MATCHES "\nlod_error_growth_beyond_30m: -?${num}\n" OR NOT out MATCHES "\n(PASS|MISS) lod_error_growth_beyond_30m -?${num} \\(goal <= ${num} on lavapipe\\)\n")
   message(FATAL_ERROR "canopy report: no headline and PASS/MISS line for 'lod_error_growth_beyond_30m'\n${err}")
 endif()
+# The lights' costs per type: findings without a goal, numbers.
+foreach(name spot_pass_vs_spot_shadow_map point_pass_vs_cube_shadow_map)
+  if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
+    message(FATAL_ERROR "canopy report: no numeric finding line '${name}: <number>'\n${err}")
+  endif()
+endforeach()
 # The peers' findings (no goal): the dominating methods (or none) and the best error per ms.
 if(NOT out MATCHES "(^|\n)peer_pareto_dominated_by: (none|[a-z0-9_]+(,[a-z0-9_]+)*)\n")
   message(FATAL_ERROR "canopy report: no 'peer_pareto_dominated_by: none|METHOD,...' line\n${err}")
@@ -46,7 +52,7 @@ foreach(section "# Canopy measurement report" "## Machine" "## Headlines" "## Ba
                 "## Light map: self-shadow error" "## Light pass against a depth-only shadow pass"
                 "## Whole frame" "## Growth with the leaf count" "## Cube and map size"
                 "## Forests: instances, cascades, V against the ray cast" "## Against its peers"
-                "### default tree" "### birch" "## Foliage in the wind" "## Level of detail" "## Commands run")
+                "### default tree" "### birch" "## Foliage in the wind" "## Level of detail" "## Lights: sun, spot and point" "## Commands run")
   string(FIND "${md}" "${section}" at)
   if(at LESS 0)
     message(FATAL_ERROR "canopy report: report.md has no section '${section}'")
@@ -65,12 +71,16 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
                 "\n\\| 256 \\| `canopy_transmittance` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
                 "\n\\| 256 \\| `canopy_stepped` \\| 1 \\| 16 \\| ${cell} \\| ${cell} \\| ${cell} \\| ${cell} \\|"
                 "\n\\| 256 \\| `deep_opacity_maps_3` \\| 2 \\| 12 \\| ${cell} \\|"
-                "\n\\| forest \\| ground \\| [0-9]+ \\| ${cell} \\|" "\n\\| 10000 \\| ${cell} \\| ${cell} \\| [0-9]+/[0-9]+/[0-9]+ \\|")
+                "\n\\| forest \\| ground \\| [0-9]+ \\| ${cell} \\|" "\n\\| 10000 \\| ${cell} \\| ${cell} \\| [0-9]+/[0-9]+/[0-9]+ \\|"
+                "\n\\| forest \\| point inside the crown \\| [0-9]+ \\| ${cell} \\| ${cell} \\|"
+                "\n\\| point \\| cube shadow map [^|]* \\| 6 \\| 256² \\| synthetic ellipse, alpha-tested \\| ${cell} \\| ${cell} \\| \\*\\*${cell}\\*\\* \\|"
+                "\n\\| 8 \\| d\\+s\\+p\\+s\\+p\\+s\\+p\\+s \\| " "\n\\| close_up \\| nearest \\| 3 \\| ")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")
   endif()
 endforeach()
-foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time bench_wind)
+foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time bench_wind
+            lights_figures lights_masks light_flicker light_flicker_close_up)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()

@@ -1,6 +1,6 @@
 // `canopy report`: runs the measurement tools (canopy_bake_error, canopy_lighting_error,
 // canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest,
-// canopy_bench_wind, canopy_bench_lod) as child processes, adds a growth sweep over the leaf count, and
+// canopy_bench_wind, canopy_bench_lod, canopy_lights_figures, canopy_light_flicker) as child processes, adds a growth sweep over the leaf count, and
 // writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
 // DIR/data/) and every tool's raw output (DIR/raw/). Ends by printing the headline figures as
 // `name: value` lines followed by PASS/MISS against the goals (kGoals, the one table of them).
@@ -48,6 +48,8 @@ constexpr Goal kGoals[] = {
     {"wind_posed_v_error_vs_rest", 1.1, Better::Lower, "docs/wind.md"},
     {"lod_forest_speedup", 3.0, Better::Higher, "docs/lod.md"},
     {"lod_error_growth_beyond_30m", 0.01, Better::Lower, "docs/lod.md"},
+    {"foliage_flicker_vs_exact", 1.5, Better::Lower, "docs/lights.md"},
+    {"foliage_acne_lit_pixels_percent", 1.0, Better::Lower, "docs/lights.md"},
 };
 
 const Goal& goal(const char* name) {
@@ -67,6 +69,7 @@ struct ReportOptions {
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
     std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind, benchLod;
+    std::string lightsFigures, lightFlicker;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -94,7 +97,9 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->forestFigures, "canopy_forest_figures"},
                                                         {&out->benchForest, "canopy_bench_forest"},
                                                         {&out->benchWind, "canopy_bench_wind"},
-                                                        {&out->benchLod, "canopy_bench_lod"}};
+                                                        {&out->benchLod, "canopy_bench_lod"},
+                                                        {&out->lightsFigures, "canopy_lights_figures"},
+                                                        {&out->lightFlicker, "canopy_light_flicker"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -162,6 +167,10 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
         m->lodErrors.push_back(runTool("lod_errors_" + std::to_string(i), tools.benchLod, with(sweep.lodErrors, setting), rawDir));
     }
     m->lodImages = runTool("lod_images", tools.benchLod, with({"--images", rawDir.parent_path().string()}, sweep.lodImages), rawDir);
+    m->lightsFigures = runTool("lights_figures", tools.lightsFigures, sweep.lightsFigures, rawDir);
+    m->lightsMasks = runTool("lights_masks", tools.lightsFigures, sweep.lightsMasks, rawDir);
+    m->flicker = runTool("light_flicker", tools.lightFlicker, sweep.flicker, rawDir);
+    m->flickerCloseUp = runTool("light_flicker_close_up", tools.lightFlicker, sweep.flickerCloseUp, rawDir);
     m->loadAfter = loadAverage();
     return true;
 }
@@ -212,6 +221,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
     for (Headline& h : windHeadlines(m, goal("light_pass_wind_vs_rest"), goal("wind_posed_v_error_vs_rest"))) out.push_back(std::move(h));
     for (Headline& h : lodHeadlines(m, goal("lod_forest_speedup"), goal("lod_error_growth_beyond_30m"))) out.push_back(std::move(h));
+    for (Headline& h : lightsHeadlines(m, goal("foliage_flicker_vs_exact"), goal("foliage_acne_lit_pixels_percent"))) out.push_back(std::move(h));
     return out;
 }
 
@@ -241,7 +251,7 @@ void writeHeadlines(std::ostream& md, const std::vector<Headline>& hs) {
     for (const Headline& h : hs) {
         const std::string goalText =
             h.goal ? std::string(h.goal->direction == Better::Lower ? "≤ " : "≥ ") + fmt(h.goal->threshold) : "—";
-        const std::string doc = h.goal ? h.goal->doc : "docs/peers.md";
+        const std::string doc = h.goal ? h.goal->doc : h.doc ? h.doc : "docs/peers.md";
         // report.md lives in docs/report/: docs/X.md is ../X.md from there.
         const std::string link = doc.rfind("docs/", 0) == 0 ? "../" + doc.substr(5) : "../../" + doc;
         md << "| `" << h.name << "` | " << h.valueText() << " | " << goalText << " | "
@@ -275,6 +285,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writePeersSection(md, in);
     writeWindSection(md, in);
     writeLodSection(md, in);
+    writeLightsSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
     return md.str();
 }
@@ -360,7 +371,8 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("-o,--output", options->outDir, "Output folder (created)")->capture_default_str();
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
-                    "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind, canopy_bench_lod (default: "
+                    "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind, canopy_bench_lod, "
+                    "canopy_lights_figures, canopy_light_flicker (default: "
                     "$CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });

@@ -253,6 +253,13 @@ Sweep makeSweep(bool quick) {
     s.wind = pick(Args{"--leaves", "4000", "--map", "1024", "--reps", "7", "--frames", "24", "--bake-n", "256", "--rebake", "32,64,128"},
                   Args{"--leaves", "1000", "--map", "256", "--reps", "2", "--frames", "3", "--bake-n", "64", "--rebake", "32", "--size",
                        "160x120"});
+    s.lightsFigures = pick(Args{}, Args{"--quick"});
+    s.lightsMasks = pick(Args{"--only", "cost", "--masks"}, Args{"--quick", "--only", "cost", "--masks"});
+    // docs/lights.md's figures: 4 frames of 0.25 degrees at 200x150 (the close-up: the front of the crown).
+    s.flicker = pick(Args{"--frames", "4", "--width", "200", "--height", "150"},
+                     Args{"--frames", "3", "--width", "100", "--height", "75", "--leaves", "1000", "--light-map-size", "256"});
+    s.flickerCloseUp = s.flicker;
+    s.flickerCloseUp.push_back("--close-up");
     return s;
 }
 
@@ -269,6 +276,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&forestFigures);
     out.push_back(&forestTime);
     out.push_back(&wind);
+    for (const ToolRun* r : {&lightsFigures, &lightsMasks, &flicker, &flickerCloseUp}) out.push_back(r);
     return out;
 }
 

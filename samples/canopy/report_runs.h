@@ -96,6 +96,9 @@ struct Sweep {
     std::vector<std::string> lodTime, lodErrors, lodImages;
     // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
     std::vector<std::string> forestFigures, forestTime;
+    // Lights (report_lights.cpp): canopy_lights_figures (all parts; the cost part again with leaf
+    // masks) and canopy_light_flicker (the default view and the close-up).
+    std::vector<std::string> lightsFigures, lightsMasks, flicker, flickerCloseUp;
 };
 Sweep makeSweep(bool quick);
 
@@ -108,6 +111,8 @@ struct Measurements {
     ToolRun lodImages;
     ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
     ToolRun wind;                                   // canopy_bench_wind
+    ToolRun lightsFigures, lightsMasks;             // canopy_lights_figures: all parts; the cost part with masks
+    ToolRun flicker, flickerCloseUp;                // canopy_light_flicker: the default view, the close-up
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

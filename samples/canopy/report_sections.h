@@ -25,6 +25,7 @@ struct Headline {
     double value = std::nan("");
     std::string text;             // findings only
     std::string measuredOn;
+    const char* doc = nullptr;    // findings only: where explained (a goal names its own; unset: docs/peers.md)
     std::string verdict() const;  // PASS / MISS / n/a; "" for a finding
     std::string valueText() const;
 };
@@ -60,6 +61,12 @@ std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalO
 void writePeersSection(std::ostream& md, ReportInput& in);
 // peer_pareto_dominated_by and peer_best_error_per_ms.
 std::vector<Headline> peerHeadlines(const Measurements& m, const Sweep& sweep);
+
+// ---- lights (report_lights.cpp) ----
+void writeLightsSection(std::ostream& md, ReportInput& in);
+// foliage_flicker_vs_exact and foliage_acne_lit_pixels_percent against their goals (kGoals), and the
+// findings spot_pass_vs_spot_shadow_map and point_pass_vs_cube_shadow_map (no goal).
+std::vector<Headline> lightsHeadlines(const Measurements& m, const Goal& flicker, const Goal& acne);
 
 // ---- wind (report_wind.cpp) ----
 void writeWindSection(std::ostream& md, ReportInput& in);
