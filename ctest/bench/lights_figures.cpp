@@ -3,10 +3,13 @@
 //
 //   1. V against the exact ray cast, per light type: one frame of the sample renderer per scene with
 //      four lights (the sun; a spot from below-side, 30 degrees, aimed at the crown; a point light
-//      inside the crown; a point light outside it, above-side), each light's V from the AOVs
-//      (V0..V3) against ctest/aov_reference.h from every pixel's P towards that light (a spot's
-//      pixels outside its cone left out). "The crown": the tree's foliage bounds; in the forest the
-//      tree nearest the middle, the camera framing it as the default camera frames the lone tree.
+//      inside the crown, in its outer part; a point light outside it, above-side), each light's V
+//      from the AOVs (V0..V3) against ctest/aov_reference.h from every pixel's P towards that light
+//      (a spot's pixels outside its cone left out). "The crown": the tree's foliage bounds; in the
+//      forest the tree nearest the middle. The tree from the default camera, the forest's middle tree
+//      from 37 degrees above; their placement printed:
+//        lights_view scene=.. crown_centre=x,y,z crown_radius=.. camera=x,y,z target=x,y,z
+//        lights_light scene=.. type=.. position=x,y,z direction=x,y,z half_angle=..
 //        lights_v_error scene=tree|forest light=directional|spot_below|point_inside|point_outside
 //                       foliage_pixels=.. foliage_mae=.. foliage_mean_exact=.. receiver_pixels=.. receiver_mae=..
 //                       shadowed_receiver_pixels=.. shadowed_receiver_mae=.. non_finite=..
@@ -29,8 +32,9 @@
 //        lights_frame lights=N kinds=d+s+p.. size=WxH map=.. light_pass_ms=.. main_pass_ms=.. frame_ms=.. frame_vs_one_light=..
 // Options: --leaves N (4000) --trees K (9) --size WxH (320x240, part 1) --map M (1024, parts 1 and 2)
 //          --reps R (7, part 2) --warmup W (2) --masks; part 3: --frame-size WxH (640x360) --frame-map M (512)
-//          --frame-reps R (5) --frames F (1 per repetition) --counts 1,2,4,8; --only v|cost|frame --quick. A measurement tool: the smoke test checks the form of its
-//          lines and that the V errors are small (a broken pass shows there), never a timing.
+//          --frame-reps R (5) --frames F (1 per repetition) --counts 1,2,4,8 (1 first); --only v|cost|frame;
+//          --quick. A measurement tool: the smoke test checks the form of its lines and that the V
+//          errors are small (a broken pass shows there), never a timing.
 #include <canopy/scene.h>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -363,11 +367,20 @@ bool passCosts(host::VulkanHost& host, const Options& o, std::string* error) {
             return (*error = std::string("the ") + typeName(desc.lightType) + " layer's matrix does not frame the crown"), false;
         rows.push_back({desc.lightType, uint32_t(layers.back().size()), {}, {}});
     }
-    const auto depthRun = [&](size_t k) {
+    const auto depthRun = [&](size_t k, uint64_t* fragments = nullptr) {
         std::vector<const float*> matrices;
         for (const glm::mat4& m : layers[k]) matrices.push_back(glm::value_ptr(m));
-        return depth.runLayers(bench::kDepthPass, matrices, opacity);
+        return depth.runLayers(bench::kDepthPass, matrices, opacity, fragments);
     };
+    // Every depth pass must raster the foliage (an occlusion query over its layers): a cube face
+    // set or window that missed the tree would make the comparison meaningless.
+    for (size_t k = 0; k < rows.size(); ++k) {
+        uint64_t fragments = 0;
+        if (!(depthRun(k, &fragments) > 0) || fragments < uint64_t(o.map) * o.map / 100)
+            return (*error = std::string("the ") + typeName(rows[k].type) + " depth pass drew " + std::to_string(fragments) +
+                             " fragments: its layers miss the foliage"),
+                   false;
+    }
     for (uint32_t w = 0; w < o.warmup; ++w)
         for (size_t k = 0; k < rows.size(); ++k) timePassFrame(host, passes[k].get(), frames[k]), depthRun(k);
     for (uint32_t rep = 0; rep < o.reps; ++rep)
