@@ -277,6 +277,32 @@ TEST(LocalLights, PointMapMatchesTheTexelRaysOnEveryFace) {
     EXPECT_EQ(lightCascadesInfo(pass.get()).shading.selection[3], float(LightType::Point));
 }
 
+// Per-face culling: each face draws only the crowns its pyramid reaches, and a crown beyond the
+// range is drawn nowhere; the map still holds every texel ray (against the reference, every face).
+TEST(LocalLights, PointFacesDrawOnlyTheCrownsTheyReach) {
+    CANOPY_REQUIRE_DEVICE();
+    test::ContextPtr context = test::makeContext();
+    ASSERT_TRUE(context);
+    const test::LeafMesh leaves = test::crownLeaves(80, 41, 1.0f, 0.08f, 0.2f, true);
+    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::LightPassPtr pass = makePass(context.get(), LightType::Point, 32);
+    ASSERT_TRUE(mesh && pass);
+    // Crowns of radius ~1.2 (unrotated: tight boxes) on the +X and -Z axes, 4 m from the light; one 20 m away, beyond the range.
+    const std::vector<Transform34> transforms = {reference::trsTransform(0.0, glm::dvec3(1.0), {4.0, 1.0, 0.0}),
+                                                 reference::trsTransform(0.0, glm::dvec3(1.0), {0.0, 1.0, -4.0}),
+                                                 reference::trsTransform(0.0, glm::dvec3(1.0), {20.0, 1.0, 0.0})};
+    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const LightDesc light = pointAt({0.f, 1.f, 0.f}, 8.f);
+    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    ASSERT_EQ(layers.size(), 6u);
+    const std::vector<LayerStats> stats = compareLocalPass(pass.get(), light, leaves, transforms, layers);
+    EXPECT_GT(stats[0].nonEmpty, 20u) << "+X holds the first crown";
+    EXPECT_GT(stats[5].nonEmpty, 20u) << "-Z holds the second";
+    const LightCascadesInfo info = lightCascadesInfo(pass.get());
+    const uint32_t expected[6] = {1, 0, 0, 0, 0, 1};  // +X, -X, +Y, -Y, +Z, -Z
+    for (uint32_t f = 0; f < 6; ++f) EXPECT_EQ(info.cascades[f].instancesDrawn, expected[f]) << "face " << f;
+}
+
 // ---- analytic ----
 
 // One opaque square leaf of half size h at distance D on a spot's axis (straight down), its edges

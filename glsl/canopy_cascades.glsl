@@ -33,6 +33,17 @@
 // The encoding of the cascades (LightMapEncoding: kLightMapRgba32f ...).
 uint canopyCascadeEncoding(CascadeShading cascades) { return uint(cascades.decode.y + 0.5); }
 
+// Layer `layer`'s matrix, picked with constant indices. An array indexed by a value known only per
+// fragment makes a CPU rasteriser (lavapipe) copy the whole block to memory for every fragment and a
+// GPU read the buffer with an indexed load; kMaxLightCascades selects cost less than either (the
+// forest frame's main pass: docs/forest.md).
+mat4 canopyCascadeMatrix(CascadeShading cascades, int layer) {
+    mat4 m = cascades.worldToLight[0];
+    for (int c = 1; c < int(kMaxLightCascades); ++c)
+        if (c == layer) m = cascades.worldToLight[c];
+    return m;
+}
+
 // The sample of layer `layer` at a point already in that layer's light clip space, as stored
 // (count scale 1, no decode).
 CanopyLightSample canopyFetchCascadeClip(sampler2DArray map, vec3 clip, int layer) {
@@ -55,7 +66,7 @@ CanopyLightSample canopyFetchCascadeEncodedClip(sampler2DArray map, CascadeShadi
 }
 
 CanopyLightSample canopyFetchCascadeEncoded(sampler2DArray map, CascadeShading cascades, int layer, vec3 worldPos) {
-    return canopyFetchCascadeEncodedClip(map, cascades, layer, (cascades.worldToLight[layer] * vec4(worldPos, 1.0)).xyz);
+    return canopyFetchCascadeEncodedClip(map, cascades, layer, (canopyCascadeMatrix(cascades, layer) * vec4(worldPos, 1.0)).xyz);
 }
 
 // Layer `layer` of the stencil encodings: the depths from `depths`, W = N x the block's count scale.
@@ -70,7 +81,7 @@ CanopyLightSample canopyFetchCascadeStencilClip(sampler2DArray depths, usampler2
 
 CanopyLightSample canopyFetchCascadeStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading cascades, int layer,
                                             vec3 worldPos) {
-    return canopyFetchCascadeStencilClip(depths, counts, cascades, layer, (cascades.worldToLight[layer] * vec4(worldPos, 1.0)).xyz);
+    return canopyFetchCascadeStencilClip(depths, counts, cascades, layer, (canopyCascadeMatrix(cascades, layer) * vec4(worldPos, 1.0)).xyz);
 }
 
 // The point in every layer's clip space at once, and the choice below: the loop runs over all
@@ -175,7 +186,7 @@ float canopyCascadeReceiverVisibilityStencil(sampler2DArray depths, usampler2DAr
 
 // The leaf's depth on layer c's texel ray with the encoding's tolerance (canopyLeafDepthAtTexelCentre).
 vec2 canopyCascadeLeafDepth(CascadeShading cascades, vec2 layerSize, int c, vec3 worldPos, vec3 worldNormal) {
-    return canopyLeafDepthAtTexelCentreOfSize(layerSize, cascades.worldToLight[c], worldPos, worldNormal) +
+    return canopyLeafDepthAtTexelCentreOfSize(layerSize, canopyCascadeMatrix(cascades, c), worldPos, worldNormal) +
            vec2(0.0, canopyLightMapDepthTolerance(canopyCascadeEncoding(cascades)));
 }
 

@@ -531,6 +531,8 @@ struct CascadeCamera {
 };
 
 inline constexpr uint32_t kMaxCascades = 4;
+// Layers of a pass's map: the cascades of a directional light, a spot's one perspective layer, a point's six faces.
+inline constexpr uint32_t kMaxLightLayers = 6;
 
 struct InstancedLightPassDesc {
     uint32_t width = 1024, height = 1024;  // of each cascade layer, 8..maxImageDimension2D
@@ -607,7 +609,7 @@ struct LightCascadesInfo {
     VkImage countImage;
     VkImageView countArrayView;
     VkFormat countFormat;
-    LightCascade cascades[kMaxCascades];
+    LightCascade cascades[kMaxLightLayers];  // the first cascadeCount (a point light: its six faces)
     CascadeShadingBlock shading;
     float lightDirection[3];
 };

@@ -398,7 +398,39 @@ void fitLocalLight(LightPass* pass, const LightDesc& light) {
         layer.instancesDrawn = layer.drawsRecorded = 0;
         pass->windows[c] = LightWindow{};
     }
-    pass->fitWithCamera = false;  // every instance is drawn into every layer
+    pass->fitWithCamera = false;  // each layer draws the instances that reach it (localLayerMayHold)
+}
+
+// Whether a box in the light basis can reach layer c of a spot or point light. Its clip space has
+// x = u.r, y = v.r, w = a.r for r = p - light (localLayerProjection): the layer holds |x| <= w and
+// |y| <= w, four planes through the light, and a box whose eight corners all lie outside one of them
+// misses the layer (a linear function's extremes on a box are at its corners). A box wholly beyond
+// the range misses every layer. So a point light's instances go to the faces they reach, and spot
+// and point lights skip the trees beyond their range.
+bool localLayerMayHold(const LightPass* pass, uint32_t c, const LightBox& box) {
+    const glm::dvec3 light(pass->localLight.position[0], pass->localLight.position[1], pass->localLight.position[2]);
+    const glm::dvec3 lightInBasis(glm::dot(light, pass->basis.x), glm::dot(light, pass->basis.y), glm::dot(light, pass->basis.z));
+    if (glm::length(glm::clamp(lightInBasis, box.lo, box.hi) - lightInBasis) > double(pass->localLight.range)) return false;
+    const double* m = pass->cascades[c].worldToLightPrecise;
+    bool inside[4] = {false, false, false, false};  // some corner inside w - x, w + x, w - y, w + y >= 0
+    for (int k = 0; k < 8; ++k) {
+        const glm::dvec3 b(k & 1 ? box.hi.x : box.lo.x, k & 2 ? box.hi.y : box.lo.y, k & 4 ? box.hi.z : box.lo.z);
+        const glm::dvec3 p = b.x * pass->basis.x + b.y * pass->basis.y + b.z * pass->basis.z;
+        double clip[4];
+        for (int row = 0; row < 4; ++row) clip[row] = m[row] * p.x + m[4 + row] * p.y + m[8 + row] * p.z + m[12 + row];
+        inside[0] |= clip[3] - clip[0] >= 0.0;
+        inside[1] |= clip[3] + clip[0] >= 0.0;
+        inside[2] |= clip[3] - clip[1] >= 0.0;
+        inside[3] |= clip[3] + clip[1] >= 0.0;
+    }
+    return inside[0] && inside[1] && inside[2] && inside[3];
+}
+
+// Whether layer c draws what lies in `box`: the cascade's window (a camera-fitted sun), the layer's
+// pyramid and range (spot, point), or everything (a sun fitted to the whole foliage).
+bool layerMayHold(const LightPass* pass, uint32_t c, const LightBox& box) {
+    if (pass->lightType != LightType::Directional) return localLayerMayHold(pass, c, box);
+    return !pass->fitWithCamera || pass->windows[c].overlaps(box, pass->lightMap.extent.width, pass->lightMap.extent.height);
 }
 
 // The three light-clip rows of instance `t` in cascade `c`: the cascade's matrix times the
@@ -507,7 +539,6 @@ constexpr float kIdentity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}
 // The draws of one cascade. `ringBase` is this cascade's region of the record's ring slot.
 void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& frame, uint32_t c, VkDeviceSize ringBase) {
     const auto& vk = pass->context->vk;
-    const uint32_t W = pass->lightMap.extent.width, H = pass->lightMap.extent.height;
     LightCascade& stats = pass->cascades[c];
     auto* ring = static_cast<uint8_t*>(pass->ring.mapped);
     uint32_t written = 0;  // instances written into this cascade's region so far
@@ -528,7 +559,7 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         VkBuffer instanceBuffer = draw.transformBuffer;
         VkDeviceSize instanceOffset = draw.transformOffset, instanceStride = draw.transformStride;
         if (draw.transformBuffer) {
-            if (!pass->fitWithCamera || pass->windows[c].overlaps(drawBox(pass->basis, draw), W, H)) instances = draw.instanceCount;
+            if (layerMayHold(pass, c, drawBox(pass->basis, draw).grown(layerDetail(draw, c).leafGrowth))) instances = draw.instanceCount;
         } else {
             instanceBuffer = pass->ring.buffer;
             instanceOffset = ringBase + VkDeviceSize(written) * layout::kInstanceStride;
@@ -538,7 +569,7 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
             const double growth = layerDetail(draw, c).leafGrowth;
             for (uint32_t i = 0; i < draw.instanceCount; ++i) {
                 const float* t = draw.transforms + 12 * size_t(i);
-                if (pass->fitWithCamera && !pass->windows[c].overlaps(box[i].grown(growth), W, H)) continue;
+                if (!layerMayHold(pass, c, box[i].grown(growth))) continue;
                 float rows[12];
                 foldInstance(pass->worldToLight[c], t, rows);
                 std::memcpy(ring + instanceOffset + VkDeviceSize(instances) * layout::kInstanceStride, rows, sizeof rows);

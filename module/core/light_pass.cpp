@@ -587,11 +587,11 @@ LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
     info.countFormat = pass->stencilFormat;
     info.shading.decode[0] = pass->countScale;
     info.shading.decode[1] = float(uint32_t(pass->encoding));
-    // A point light's six face matrices are not needed to shade (the face follows from the direction):
-    // the first four are listed, the block's stay zero.
-    for (uint32_t c = 0; c < pass->cascadeCount && c < kMaxCascades; ++c) {
+    // Every layer is listed (a point light's six faces); the shading block does not need a point
+    // light's face matrices (the face follows from the direction), so its stay zero.
+    for (uint32_t c = 0; c < pass->cascadeCount; ++c) {
         info.cascades[c] = pass->cascades[c];
-        if (pass->lightType != LightType::Point)
+        if (pass->lightType != LightType::Point && c < kMaxCascades)
             std::memcpy(info.shading.worldToLight[c], pass->cascades[c].worldToLight, sizeof info.shading.worldToLight[c]);
     }
     // Lookups stay two texels inside a layer's window: the fit keeps at least one texel of margin.

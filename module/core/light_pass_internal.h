@@ -162,8 +162,6 @@ void localLayerProjection(LightType type, const LightBasis& basis, uint32_t laye
 
 // ---- the pass ----
 inline constexpr uint32_t kMaxLightPassPipelines = 16;
-// Layers of a pass's map: the cascades of a directional light, a spot's one perspective layer, a point's six faces.
-inline constexpr uint32_t kMaxLightLayers = 6;
 uint32_t lightLayerCount(LightType type, uint32_t cascadeCount) noexcept;
 
 struct LightPass {
