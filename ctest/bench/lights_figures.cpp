@@ -18,8 +18,8 @@
 //      the same type over the same foliage stream and map size (host_raster.h, the depth pass of
 //      canopy_bench_light: D32, LESS + write, alpha-tested when the foliage has masks, --masks):
 //      directional: one orthographic pass with Canopy's fitted matrix; spot: one perspective pass
-//      with Canopy's layer matrix (the same window and near/far); point: a cube shadow map, six
-//      90-degree perspective faces about the light, one submission. GPU timestamps around each,
+//      with Canopy's layer matrix (the same window and near/far); point: a cube shadow map, the six
+//      90-degree faces with Canopy's face matrices, in one submission. GPU timestamps around each,
 //      interleaved (order alternating), the median of the per-repetition ratios:
 //        light_cost type=directional|spot|point leaves=.. map=.. layers=1|6 masks=none|synthetic
 //                   light_pass_ms=.. depth_pass_ms=.. light_pass_vs_depth_pass=..
@@ -37,7 +37,6 @@
 //          errors are small (a broken pass shows there), never a timing.
 #include <canopy/scene.h>
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
 #include <cmath>
@@ -272,19 +271,13 @@ LightDesc lightDescOf(const render::SceneLight& l, const Crown& crown) {
     return d;
 }
 
-// The depth pass's layers: Canopy's matrix for the directional and the spot layer (the same window,
-// near and far); for a point light the six faces of a cube shadow map, 90-degree perspective
-// projections about the light from its resolved near distance to its range.
+// The depth pass's layers: Canopy's own layer matrices (world -> clip, perspective for the spot and
+// the six cube faces of a point light: the same windows, near and far), so that both passes raster
+// the same foliage into the same texels.
 std::vector<glm::mat4> depthLayers(const LightCascadesInfo& info, LightType type) {
-    if (type != LightType::Point) return {glm::make_mat4(info.cascades[0].worldToLight)};
-    const glm::vec3 at(info.shading.local[0], info.shading.local[1], info.shading.local[2]);
-    const float nearDistance = info.shading.local[3], range = info.shading.localRange[1];
-    const glm::mat4 projection = glm::perspectiveRH_ZO(glm::radians(90.f), 1.f, nearDistance, range);
-    static const glm::vec3 kAxes[6][2] = {{{1, 0, 0}, {0, -1, 0}}, {{-1, 0, 0}, {0, -1, 0}}, {{0, 1, 0}, {0, 0, 1}},
-                                         {{0, -1, 0}, {0, 0, -1}}, {{0, 0, 1}, {0, -1, 0}}, {{0, 0, -1}, {0, -1, 0}}};
-    std::vector<glm::mat4> faces;
-    for (const auto& [axis, up] : kAxes) faces.push_back(projection * glm::lookAtRH(at, at + axis, up));
-    return faces;
+    std::vector<glm::mat4> layers;
+    for (uint32_t c = 0; c < (type == LightType::Point ? 6u : 1u); ++c) layers.push_back(glm::make_mat4(info.cascades[c].worldToLight));
+    return layers;
 }
 
 struct CostRow {
