@@ -15,3 +15,8 @@ if(TARGET canopy_runner)
     add_dependencies(test_scene_lights canopy_aov_error)
   endif()
 endif()
+
+# Every light-map encoding through the sample renderer (issue 16 item 4): V of a sun, spot and point
+# light, the cascades and the filtered lookup against the exact ray cast, per encoding.
+canopy_add_test(NAME test_light_map_encodings SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_light_map_encodings.cpp
+  LIBS canopy_sample_renderer canopy_test_support canopy_reference GPU)

@@ -16,6 +16,11 @@
 //
 // Lookups read one texel (texelFetch), the one whose area holds the point, as the directional
 // functions do: the texel the rasteriser wrote for that point's ray.
+//
+// The stencil encodings (InstancedLightPassDesc::encoding Rg32fStencil, Rg16UnormStencil) also bind
+// LightCascadesInfo::countArrayView as a usampler2DArray and call the *Stencil forms
+// (canopyFetchSpotStencil, canopyFetchPointStencil, canopyFootprintSampleStencil,
+// canopyFetchAnyLightStencil): the same texel, its depths from the map, N from the counts.
 #ifndef CANOPY_LIGHTS_GLSL
 #define CANOPY_LIGHTS_GLSL
 
@@ -28,26 +33,61 @@ float canopyLocalDepth(CascadeShading light, vec3 worldPos) {
 }
 
 // A sample from layer `layer` at texel position texelPos (in texels), `inFront` false when the point
-// cannot be in the layer (behind a spot light).
-// The RGBA encodings, decoded by the block (CascadeShading::decode: count scale, encoding), as
-// canopyFetchCascadeEncoded does for the sun's layers.
-CanopyLightSample canopyLocalSample(sampler2DArray map, CascadeShading light, int layer, vec2 texelPos, bool inFront,
-                                    float zFragment) {
-    const ivec2 size = textureSize(map, 0).xy;
+// cannot be in the layer (behind a spot light): the texel read (clamped into the layer) and whether
+// the point lies in it.
+ivec2 canopyLocalTexel(ivec2 size, vec2 texelPos, bool inFront, out bool inside) {
     const ivec2 texel = ivec2(floor(texelPos));
-    const bool inside = inFront && all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
-    const vec4 m = texelFetch(map, ivec3(clamp(texel, ivec2(0), size - 1), layer), 0);
-    const CanopyLightSample s = canopyLightSampleOf(m.rg, m.a * light.decode.x, inside, zFragment);
+    inside = inFront && all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
+    return clamp(texel, ivec2(0), size - 1);
+}
+
+// The sample of a texel's stored depths (Zn, 1 - Zf) and count, decoded by the block
+// (CascadeShading::decode: count scale, encoding), as canopyFetchCascadeEncoded does for the sun's
+// layers. Every local and footprint fetch below, RGBA or stencil, ends here.
+CanopyLightSample canopyDecodedSample(CascadeShading light, vec2 nearAndOneMinusFar, float storedCount, bool inside,
+                                      float zFragment) {
+    const CanopyLightSample s = canopyLightSampleOf(nearAndOneMinusFar, storedCount * light.decode.x, inside, zFragment);
     return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(light));
 }
 
-// Spot light: the perspective layer 0 (worldToLight[0], w = the distance along the axis).
-CanopyLightSample canopyFetchSpot(sampler2DArray map, CascadeShading light, vec3 worldPos) {
+// The RGBA encodings: depths and count from one texel.
+CanopyLightSample canopyLocalSample(sampler2DArray map, CascadeShading light, int layer, vec2 texelPos, bool inFront,
+                                    float zFragment) {
+    bool inside;
+    const ivec2 texel = canopyLocalTexel(textureSize(map, 0).xy, texelPos, inFront, inside);
+    const vec4 m = texelFetch(map, ivec3(texel, layer), 0);
+    return canopyDecodedSample(light, m.rg, m.a, inside, zFragment);
+}
+
+// The stencil encodings: the depths from `depths`, the count N from the same texel of `counts`.
+CanopyLightSample canopyLocalSampleStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading light, int layer,
+                                           vec2 texelPos, bool inFront, float zFragment) {
+    bool inside;
+    const ivec2 texel = canopyLocalTexel(textureSize(depths, 0).xy, texelPos, inFront, inside);
+    const vec2 m = texelFetch(depths, ivec3(texel, layer), 0).rg;
+    const uint n = texelFetch(counts, ivec3(texel, layer), 0).r;
+    return canopyDecodedSample(light, m, float(n), inside, zFragment);
+}
+
+// Spot light: where the perspective layer 0 (worldToLight[0], w = the distance along the axis) holds
+// the point, in texels; inFront false behind the light.
+vec2 canopySpotTexelPos(ivec2 size, CascadeShading light, vec3 worldPos, out bool inFront) {
     const vec4 clip = light.worldToLight[0] * vec4(worldPos, 1.0);
-    const bool inFront = clip.w > 0.0;
+    inFront = clip.w > 0.0;
     const vec2 ndc = inFront ? clip.xy / clip.w : vec2(2.0);
-    const vec2 texelPos = (ndc * 0.5 + 0.5) * vec2(textureSize(map, 0).xy);
+    return (ndc * 0.5 + 0.5) * vec2(size);
+}
+
+CanopyLightSample canopyFetchSpot(sampler2DArray map, CascadeShading light, vec3 worldPos) {
+    bool inFront;
+    const vec2 texelPos = canopySpotTexelPos(textureSize(map, 0).xy, light, worldPos, inFront);
     return canopyLocalSample(map, light, 0, texelPos, inFront, canopyLocalDepth(light, worldPos));
+}
+
+CanopyLightSample canopyFetchSpotStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading light, vec3 worldPos) {
+    bool inFront;
+    const vec2 texelPos = canopySpotTexelPos(textureSize(depths, 0).xy, light, worldPos, inFront);
+    return canopyLocalSampleStencil(depths, counts, light, 0, texelPos, inFront, canopyLocalDepth(light, worldPos));
 }
 
 // The cube face (layer 0..5: +X, -X, +Y, -Y, +Z, -Z) of a direction and its (s, t) in [0, 1]^2, as
@@ -77,12 +117,25 @@ int canopyCubeFace(vec3 r, out vec2 st) {
     return face;
 }
 
-// Point light: the face the direction from the light falls in.
-CanopyLightSample canopyFetchPoint(sampler2DArray map, CascadeShading light, vec3 worldPos) {
+// Point light: the face the direction from the light falls in (the result) and the point's position
+// on it, in texels.
+int canopyPointTexelPos(ivec2 size, CascadeShading light, vec3 worldPos, out vec2 texelPos) {
     vec2 st;
     const int face = canopyCubeFace(worldPos - light.local.xyz, st);
-    const vec2 texelPos = min(st * vec2(textureSize(map, 0).xy), vec2(textureSize(map, 0).xy) - 0.5);
+    texelPos = min(st * vec2(size), vec2(size) - 0.5);
+    return face;
+}
+
+CanopyLightSample canopyFetchPoint(sampler2DArray map, CascadeShading light, vec3 worldPos) {
+    vec2 texelPos;
+    const int face = canopyPointTexelPos(textureSize(map, 0).xy, light, worldPos, texelPos);
     return canopyLocalSample(map, light, face, texelPos, true, canopyLocalDepth(light, worldPos));
+}
+
+CanopyLightSample canopyFetchPointStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading light, vec3 worldPos) {
+    vec2 texelPos;
+    const int face = canopyPointTexelPos(textureSize(depths, 0).xy, light, worldPos, texelPos);
+    return canopyLocalSampleStencil(depths, counts, light, face, texelPos, true, canopyLocalDepth(light, worldPos));
 }
 
 // ---- the stepped model's leaf depth on the texel's own ray (canopyLeafDepthAtTexelCentre for local lights) ----
@@ -90,7 +143,8 @@ CanopyLightSample canopyFetchPoint(sampler2DArray map, CascadeShading light, vec
 // leaf's plane has on the ray through that centre. For a local light the ray starts at the light:
 // its depth is the distance at which the ray meets the plane (through worldPos, normal worldNormal),
 // normalised as the map's. x = depth, y = the tolerance of comparing it with the map's depths (the
-// rasteriser's 1/256-texel vertex snap on the depth's change per texel, plus float rounding). A plane
+// rasteriser's 1/256-texel vertex snap on the depth's change per texel, float rounding, and the
+// encoding's step). A plane
 // the ray meets at a grazing angle, or behind the light, keeps the point's own depth, with a
 // tolerance of the change to the centre.
 float canopyRayPlaneDistance(vec3 origin, vec3 direction, vec3 pointOnPlane, vec3 normal, float fallback) {
@@ -109,7 +163,9 @@ vec2 canopyLocalLeafDepthOfRays(CascadeShading light, vec3 centre, vec3 nextX, v
     // At most half the depth range per texel (an edge-on leaf), as the directional form bounds it.
     const float slope = min(abs(dx - dc) * scale, 0.5) + min(abs(dy - dc) * scale, 0.5);
     const float depth = clamp((dc - own) * scale, -0.5, 0.5) + (own - light.local.w) * scale;
-    return vec2(depth, 2.0e-6 + 1.0e-6 * own * scale + slope * (1.0 / 128.0));
+    // Plus the encoding's depth step, as the directional forms add it (canopyCascadeLeafDepth): a 16-bit
+    // map rounds Zn and Zf by up to one step.
+    return vec2(depth, 2.0e-6 + 1.0e-6 * own * scale + slope * (1.0 / 128.0) + canopyLightMapDepthTolerance(canopyCascadeEncoding(light)));
 }
 
 // The ray direction of a spot layer's clip-space (x, y) (after the divide): the light sits at the
@@ -176,11 +232,11 @@ float canopyBSpline(float d) {
     return (4.0 - 6.0 * x * x + 3.0 * x * x * x) / 6.0;
 }
 
-// `side` 2: texel k of 4, bilinear weights; side 4: texel k of 16, B-spline weights.
-CanopyLightSample canopyFootprintSample(sampler2DArray map, CascadeShading light, int layer, vec3 worldPos, int k, int side,
-                                        out float weight, out vec2 toCentre) {
+// `side` 2: texel k of 4, bilinear weights; side 4: texel k of 16, B-spline weights. The texel
+// (clamped into the layer), whether it lies in the layer, and the point's depth in the layer.
+ivec2 canopyFootprintTexel(ivec2 size, CascadeShading light, int layer, vec3 worldPos, int k, int side, out float weight,
+                           out vec2 toCentre, out bool inside, out float zFragment) {
     const vec4 clip = light.worldToLight[layer] * vec4(worldPos, 1.0);
-    const ivec2 size = textureSize(map, 0).xy;
     const vec2 texelPos = (clip.xy * 0.5 + 0.5) * vec2(size);
     const vec2 base = floor(texelPos - 0.5) - float(side / 2 - 1);
     const ivec2 corner = ivec2(k % side, k / side);
@@ -192,10 +248,28 @@ CanopyLightSample canopyFootprintSample(sampler2DArray map, CascadeShading light
     } else {
         weight = canopyBSpline(toCentre.x) * canopyBSpline(toCentre.y);
     }
-    const bool inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
-    const vec4 m = texelFetch(map, ivec3(clamp(texel, ivec2(0), size - 1), layer), 0);
-    const CanopyLightSample s = canopyLightSampleOf(m.rg, m.a * light.decode.x, inside, clip.z);
-    return canopyOneLayerWithinSteps(s, canopyCascadeEncoding(light));
+    inside = all(greaterThanEqual(texel, ivec2(0))) && all(lessThan(texel, size));
+    zFragment = clip.z;
+    return clamp(texel, ivec2(0), size - 1);
+}
+
+CanopyLightSample canopyFootprintSample(sampler2DArray map, CascadeShading light, int layer, vec3 worldPos, int k, int side,
+                                        out float weight, out vec2 toCentre) {
+    bool inside;
+    float z;
+    const ivec2 texel = canopyFootprintTexel(textureSize(map, 0).xy, light, layer, worldPos, k, side, weight, toCentre, inside, z);
+    const vec4 m = texelFetch(map, ivec3(texel, layer), 0);
+    return canopyDecodedSample(light, m.rg, m.a, inside, z);
+}
+
+CanopyLightSample canopyFootprintSampleStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading light, int layer,
+                                               vec3 worldPos, int k, int side, out float weight, out vec2 toCentre) {
+    bool inside;
+    float z;
+    const ivec2 texel = canopyFootprintTexel(textureSize(depths, 0).xy, light, layer, worldPos, k, side, weight, toCentre, inside, z);
+    const vec2 m = texelFetch(depths, ivec3(texel, layer), 0).rg;
+    const uint n = texelFetch(counts, ivec3(texel, layer), 0).r;
+    return canopyDecodedSample(light, m, float(n), inside, z);
 }
 
 // The stepped model's leaf depth at a texel centre `toCentre` texels from the point (up to 1.5 for
@@ -222,6 +296,16 @@ CanopyLightSample canopyFetchAnyLight(sampler2DArray map, CascadeShading light, 
     CanopyLightSample first, next;
     float blend;
     canopyCascadeSamples(map, light, worldPos, first, next, blend);
+    return first;
+}
+
+CanopyLightSample canopyFetchAnyLightStencil(sampler2DArray depths, usampler2DArray counts, CascadeShading light, vec3 worldPos) {
+    const uint type = uint(light.selection.w);
+    if (type == kLightSpot) return canopyFetchSpotStencil(depths, counts, light, worldPos);
+    if (type == kLightPoint) return canopyFetchPointStencil(depths, counts, light, worldPos);
+    CanopyLightSample first, next;
+    float blend;
+    canopyCascadeSamplesStencil(depths, counts, light, worldPos, first, next, blend);
     return first;
 }
 

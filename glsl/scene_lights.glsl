@@ -1,7 +1,9 @@
 // The sample renderer's lights (samples/renderer/shader_interface.h: SceneLightsBlock, ShaderLight),
 // set 1: binding 2 one Canopy light map per light (a sampler2DArray each: a sun's one layer, a spot's
 // one perspective layer, a point light's six faces; slots past the lights hold an empty map),
-// binding 3 the lights. What a light brings to a point: the direction towards it, its radiance there
+// binding 3 the lights, binding 5 each light's count image (a usampler2DArray: the stencil count of the
+// stencil encodings, LightCascadesInfo::countArrayView; an empty 1x1 one for the RGBA encodings and
+// past the lights). What a light brings to a point: the direction towards it, its radiance there
 // (a spot's cone, the inverse square of spot and point lights, cut smoothly to 0 at their range) and
 // Canopy's sample of its map (glsl/canopy_lights.glsl).
 #ifndef SCENE_LIGHTS_GLSL
@@ -21,6 +23,7 @@ struct SceneLight {
 };
 
 layout(set = 1, binding = 2) uniform sampler2DArray lightMaps[kSceneMaxLights];
+layout(set = 1, binding = 5) uniform usampler2DArray lightCounts[kSceneMaxLights];
 layout(set = 1, binding = 3, std140) uniform SceneLights {
     vec4 count;
     SceneLight lights[kSceneMaxLights];
@@ -48,12 +51,17 @@ vec3 sceneLightToward(int k, vec3 p, bool spotCode, bool pointCode, out vec3 rad
     return l;
 }
 
-// Canopy's sample of light k's map at p (map = lightMaps[k]).
-CanopyLightSample sceneLightSample(int k, sampler2DArray map, vec3 p, bool spotCode, bool pointCode) {
+// Canopy's sample of light k's map at p (map = lightMaps[k], counts = lightCounts[k]; stencilCode: the
+// stencil encodings, the count read from `counts`).
+CanopyLightSample sceneLightSample(int k, sampler2DArray map, usampler2DArray counts, vec3 p, bool spotCode, bool pointCode,
+                                   bool stencilCode) {
     const int kind = sceneLightKind(k);
-    if (spotCode && kind == kKindSpot) return canopyFetchSpot(map, sceneLights.lights[k].canopy, p);
-    if (pointCode && kind == kKindPoint) return canopyFetchPoint(map, sceneLights.lights[k].canopy, p);
-    return canopyFetchCascadeEncoded(map, sceneLights.lights[k].canopy, 0, p);
+    const CascadeShading block = sceneLights.lights[k].canopy;
+    if (spotCode && kind == kKindSpot)
+        return stencilCode ? canopyFetchSpotStencil(map, counts, block, p) : canopyFetchSpot(map, block, p);
+    if (pointCode && kind == kKindPoint)
+        return stencilCode ? canopyFetchPointStencil(map, counts, block, p) : canopyFetchPoint(map, block, p);
+    return stencilCode ? canopyFetchCascadeStencil(map, counts, block, 0, p) : canopyFetchCascadeEncoded(map, block, 0, p);
 }
 
 // The stepped model's leaf depth on light k's texel ray (canopy_lights.glsl, canopy_cascades.glsl).

@@ -47,6 +47,9 @@ layout(constant_id = 13) const int kPointLights = 0;  // 1 = some light is a poi
 // texels around the point, blended bilinearly; 2 = over 4x4 texels with cubic B-spline weights
 // (canopy_lights.glsl, "a filtered lookup"). One cascade only (a single tree's map).
 layout(constant_id = 14) const int kLightFilter = 0;
+// 1 = the light maps are a stencil encoding (Rg32fStencil, Rg16UnormStencil): each texel's count N
+// comes from lightCounts[k] (scene_lights.glsl); 0 = an RGBA encoding, the count in the map's alpha.
+layout(constant_id = 15) const int kStencilCounts = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -139,7 +142,8 @@ float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
 // Canopy's transmittance of light k at the surface: the nearest texel (the paper's lookup), or for a
 // directional light with kLightFilter the model on the 2x2 (4x4) texels around the point, blended
 // (canopy_lights.glsl, "a filtered lookup"), with the acne rule below.
-float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode, bool pointCode) {
+float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, Surface sf, bool spotCode, bool pointCode) {
+    const bool stencilCode = kStencilCounts != 0;
     if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kKindDirectional) {
         const CascadeShading block = sceneLights.lights[k].canopy;
         const vec2 size = vec2(textureSize(map, 0).xy);
@@ -148,7 +152,8 @@ float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode
         for (int t = 0; t < side * side; ++t) {
             float weight;
             vec2 toCentre;
-            const CanopyLightSample s = canopyFootprintSample(map, block, 0, sf.position, t, side, weight, toCentre);
+            const CanopyLightSample s = stencilCode ? canopyFootprintSampleStencil(map, counts, block, 0, sf.position, t, side, weight, toCentre)
+                                                    : canopyFootprintSample(map, block, 0, sf.position, t, side, weight, toCentre);
             const vec2 leafDepth = kModel == 2 && sf.isLeaf ? canopyLeafDepthAtOffset(block, 0, size, sf.position, sf.faceNormal, toCentre)
                                                             : vec2(0.0);
             sum += weight * canopyTerm(s, leafDepth, sf.isLeaf);
@@ -158,7 +163,7 @@ float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode
         // leaf on ITS ray that is not on this point's ray; without the rule the blend darkens 4.5 % of
         // the exactly lit leaf pixels instead of 0.8 % (docs/lights.md, "The moving sun").
         if (sf.isLeaf) {
-            const CanopyLightSample own = sceneLightSample(k, map, sf.position, spotCode, pointCode);
+            const CanopyLightSample own = sceneLightSample(k, map, counts, sf.position, spotCode, pointCode, stencilCode);
             const vec2 ownDepth = kModel == 2 ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode) : vec2(0.0);
             const float nearest = canopyTerm(own, ownDepth, true);
             if (nearest >= 0.999) return nearest;
@@ -171,7 +176,8 @@ float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode
         const CascadeShading block = sceneLights.lights[k].canopy;
         CanopyLightSample first, next;
         float blend;
-        const int c = canopyCascadeSamples(map, block, sf.position, first, next, blend);
+        const int c = stencilCode ? canopyCascadeSamplesStencil(map, counts, block, sf.position, first, next, blend)
+                                  : canopyCascadeSamples(map, block, sf.position, first, next, blend);
         if (c < 0) return 1.0;
         const vec2 size = vec2(textureSize(map, 0).xy);
         const bool stepped = kModel == 2 && sf.isLeaf;
@@ -180,7 +186,7 @@ float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode
         return mix(v, canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf),
                    blend);
     }
-    const CanopyLightSample s = sceneLightSample(k, map, sf.position, spotCode, pointCode);
+    const CanopyLightSample s = sceneLightSample(k, map, counts, sf.position, spotCode, pointCode, stencilCode);
     // The stepped model: the leaf's own plane (the face normal from the position derivatives, not the
     // shading normal) met at the ray of the texel the map was rasterised at.
     const vec2 leafDepth = kModel == 2 && sf.isLeaf ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode)
@@ -189,8 +195,8 @@ float canopyTransmittanceOf(int k, sampler2DArray map, Surface sf, bool spotCode
 }
 
 // Light k's direct contribution to the fragment (to be multiplied by the albedo) and V, the
-// transmittance applied to it (the AOV). `map` is lightMaps[k].
-vec3 directFromLight(int k, sampler2DArray map, Surface sf, out float visibility) {
+// transmittance applied to it (the AOV). `map` is lightMaps[k], `counts` lightCounts[k].
+vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface sf, out float visibility) {
     const bool spotCode = kSpotLights != 0, pointCode = kPointLights != 0;
     vec3 radiance;
     const vec3 l = sceneLightToward(k, sf.position, spotCode, pointCode, radiance);
@@ -206,18 +212,18 @@ vec3 directFromLight(int k, sampler2DArray map, Surface sf, out float visibility
         const vec3 n2l = dot(sf.geometricNormal, l) >= 0.0 ? sf.geometricNormal : -sf.geometricNormal;
         occluderShadow = shadowFactor(sf.position, n2l);
     }
-    visibility = canopyTransmittanceOf(k, map, sf, spotCode, pointCode) * occluderShadow;
+    visibility = canopyTransmittanceOf(k, map, counts, sf, spotCode, pointCode) * occluderShadow;
     // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w is
     // e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
     return sf.isLeaf ? radiance * canopyEq6K(visibility, sf.n, l, draw.leaf.w) : radiance * nDotL * visibility;
 }
 
-// Every light, unrolled (the map of each is a constant index into lightMaps).
-#define CANOPY_ADD_LIGHT(k, aov, component)                 \
-    if (k < kLightCount) {                                  \
-        float v;                                            \
-        direct += directFromLight(k, lightMaps[k], sf, v); \
-        aov[component] = v;                                 \
+// Every light, unrolled (the map and counts of each are constant indices into lightMaps, lightCounts).
+#define CANOPY_ADD_LIGHT(k, aov, component)                                \
+    if (k < kLightCount) {                                                 \
+        float v;                                                           \
+        direct += directFromLight(k, lightMaps[k], lightCounts[k], sf, v); \
+        aov[component] = v;                                                \
     }
 
 void main() {

@@ -33,6 +33,7 @@ struct RenderOptions {
     std::vector<std::string> lights;  // --light, repeatable (light_options.h)
     std::string lighting = "canopy", terms = "complete", model = "stepped", lightLookup = "nearest";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
+    std::string lightMapEncoding;  // empty: the renderer's default (render::kDefaultLightMapEncoding)
     bool noPcf = false;
     uint32_t bakeResolution = 256;
     bool noBake = false;
@@ -188,6 +189,13 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
                             : o.lightLookup == "filtered" ? render::LightLookup::Filtered
                                                           : render::LightLookup::Nearest;
     settings->lightMapSize = o.lightMapSize;
+    if (!o.lightMapEncoding.empty()) {
+        LightMapEncoding encoding;
+        if (!render::lightMapEncodingFromName(o.lightMapEncoding, &encoding))
+            return (*error = "--light-map-encoding: '" + o.lightMapEncoding + "' is not rgba32f, rgba16f, unorm16, stencil or stencil16"),
+                   false;
+        settings->lightMapEncoding = encoding;
+    }
     settings->shadowMapSize = o.shadowMapSize;
     settings->pcf = !o.noPcf;
     settings->occluderShadows = o.occluderShadows;
@@ -528,6 +536,12 @@ void addRenderCommand(CLI::App& app) {
         ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
+    cmd->add_option("--light-map-encoding", options->lightMapEncoding,
+                    std::string("Canopy: how the light maps store Zn, Zf and the count (docs/lighting.md, \"Encodings\"): rgba32f, "
+                                "rgba16f, unorm16, stencil (RG32F + stencil count) or stencil16 (R16G16_UNORM + stencil count). "
+                                "Default ") + render::lightMapEncodingName(render::kDefaultLightMapEncoding) +
+                        ", or rgba32f where the device samples no stencil format")
+        ->check(CLI::IsMember({"rgba32f", "rgba16f", "unorm16", "stencil", "stencil16"}));
     cmd->add_option("--shadow-map-size", options->shadowMapSize, "Baseline shadow map size N (NxN, 16..8192)")
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_flag("--no-pcf", options->noPcf, "Baseline: one shadow-map tap instead of 3x3 PCF");

@@ -134,6 +134,17 @@ FeatureDecision decideLevelOfDetail(const FramePlan& p, const RenderSettings& s)
                                    fullDetail};
 }
 
+FeatureDecision decideStencilCounts(const LightPassOutcome& o) {
+    const std::string name = lightMapEncodingName(o.encoding);
+    return {"stencil_counts", o.created && isStencilEncoding(o.encoding),
+            !o.created                    ? "no light pass"
+            : !o.encodingFallback.empty() ? "light maps in rgba32f: " + o.encodingFallback
+            : isStencilEncoding(o.encoding)
+                ? "light maps in " + name + ": depths in the map, each texel's leaf count in a stencil image the main pipelines "
+                                            "read as a second view (stencil_counts = 1)"
+                : "light maps in " + name + ": the count in the map's alpha channel, one view per light"};
+}
+
 }  // namespace
 
 std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const LightPassOutcome& outcome) const {
@@ -149,7 +160,8 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideLevelOfDetail(*this, s),
             decideNormalMaps(*this, s),
             decideLocalLights(*this, LightKind::Spot),
-            decideLocalLights(*this, LightKind::Point)};
+            decideLocalLights(*this, LightKind::Point),
+            decideStencilCounts(outcome)};
 }
 
 namespace {

@@ -51,6 +51,8 @@ struct LightPassOutcome {
     bool countWeighting = false;  // canopy::lightPassFeatures: the opacity-weighted count was compiled in
     uint64_t rasters = 0;         // canopy::lightPassRasterCount
     uint64_t frames = 0;          // frames rendered so far
+    LightMapEncoding encoding = LightMapEncoding::Rgba32f;  // the light maps' encoding (after any fallback)
+    std::string encodingFallback;  // why the default stencil encoding fell back to Rgba32f (empty: it did not)
 };
 
 struct FramePlan {
@@ -71,6 +73,9 @@ struct FramePlan {
     uint32_t cascades = 1;
     bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
     bool normalMaps = false;        // some draw has a tangent-space normal map: 80-byte vertices, kNormalMaps pipelines
+    // The light maps are a stencil encoding (RenderSettings::lightMapEncoding, as the light stage made
+    // them): stencil_counts pipelines, which read each light's count image (kBindingLightCounts).
+    bool stencilCounts = false;
     // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
     // their foliage in one primitive), and the sets left at full detail (foliage over several).
     bool lod = false;

@@ -41,7 +41,8 @@ bool sameView(const CascadeView& a, const CascadeView& b) {
 LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const RenderSettings& settings, const LodStage* lod, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), shadowMapSize_(settings.shadowMapSize),
-      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod), sunColor_(settings.lightColor) {
+      cascades_(plan.cascades), reuseMap_(settings.reuseLightMap), lod_(lod), sunColor_(settings.lightColor),
+      encoding_(settings.lightMapEncoding.value_or(kDefaultLightMapEncoding)) {
     Bounds foliage;
     for (const scene::Primitive& p : scene.primitives)
         if (p.surface == scene::SurfaceClass::Foliage)
@@ -102,6 +103,23 @@ void LightStage::createPass(const SceneLight& light, const RenderSettings& setti
     desc.fit = cascades_ == 1 ? LightMapFit::Foliage : LightMapFit::Bounds;
     desc.maxInstances = std::max(assets_->instanceCount(), 1u);
     desc.framesInFlight = 1;  // VulkanHost::submitAndWait: one frame pending at a time
+    desc.encoding = encoding_;
+    Pass pass;
+    pass.kind = light.kind;
+    Result created = createInstancedLightPass(context_, desc, &pass.pass);
+    // The default stencil encoding needs a sampled stencil format: without one (Canopy refuses it by
+    // name, Unsupported) the renderer falls back to Rgba32f and says so; an encoding asked for is not replaced.
+    if (created == Result::Unsupported && k == 0 && !settings.lightMapEncoding && isStencilEncoding(encoding_)) {
+        encodingFallback_ = std::string("the default ") + lightMapEncodingName(encoding_) + " was refused (" + messages_ + ")";
+        messages_.clear();
+        encoding_ = desc.encoding = LightMapEncoding::Rgba32f;
+        created = createInstancedLightPass(context_, desc, &pass.pass);
+    }
+    if (created != Result::Success)
+        throw std::runtime_error(std::string("canopy::createInstancedLightPass (") + lightKindName(light.kind) + ", encoding " +
+                                 lightMapEncodingName(encoding_) + ") failed: " + messages_);
+    objects_.add([p = pass.pass] { destroyLightPass(p); });
+    passes_.push_back(pass);
     MemoryReport memory;
     if (queryInstancedLightPassMemory(context_, desc, &memory) == Result::Success)
         for (uint32_t i = 0; i < memory.count; ++i) {
@@ -109,13 +127,6 @@ void LightStage::createPass(const SceneLight& light, const RenderSettings& setti
             entry = entry.rfind("light_pass", 0) == 0 ? name + entry.substr(std::string("light_pass").size()) : "canopy." + entry;
             report->resources.push_back({entry, uint64_t(memory.entries[i].bytes)});
         }
-    Pass pass;
-    pass.kind = light.kind;
-    if (createInstancedLightPass(context_, desc, &pass.pass) != Result::Success)
-        throw std::runtime_error(std::string("canopy::createInstancedLightPass (") + lightKindName(light.kind) +
-                                 ") failed: " + messages_);
-    objects_.add([p = pass.pass] { destroyLightPass(p); });
-    passes_.push_back(pass);
     for (const FoliageDraw& d : assets_->draws())
         if (prepareLightPassMesh(pass.pass, d.mesh) != Result::Success)
             throw std::runtime_error("canopy::prepareLightPassMesh failed: " + messages_);
@@ -134,6 +145,10 @@ void LightStage::createEmptyLightMap(FeatureReport* report) {
                                     VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT, 1,
                                     /*arrayView*/ true);
     report->resources.push_back({"renderer.empty_light_map", deviceBytes(objects_.device(), emptyLightMap_)});
+    // The count slots of the RGBA encodings and past the lights (stencil_counts pipelines read N = 0 there).
+    emptyCountMap_ = objects_.image(VK_FORMAT_R8_UINT, {1, 1}, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                                    VK_IMAGE_ASPECT_COLOR_BIT, 1, /*arrayView*/ true);
+    report->resources.push_back({"renderer.empty_count_map", deviceBytes(objects_.device(), emptyCountMap_)});
     VkSamplerCreateInfo info{.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
     info.magFilter = info.minFilter = VK_FILTER_NEAREST;
     info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
@@ -173,17 +188,17 @@ void LightStage::createShadowMap(const RenderSettings& settings, FeatureReport* 
 // their contents and read layout once.
 void LightStage::prepareStandIns() {
     check(objects_.host().submitAndWait([&](VkCommandBuffer cmd) {
-        {
-            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                               VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE,
-                               VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-            const VkClearColorValue empty{{1.f, 1.f, 1.f, 0.f}};  // Zn = 1 > Zf = 0, count 0
-            const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-            vkCmdClearColorImage(cmd, emptyLightMap_.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &empty, 1, &range);
-            host::imageBarrier(cmd, emptyLightMap_.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT,
-                               VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
-                               VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+        const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        const VkClearColorValue emptyMap{{1.f, 1.f, 1.f, 0.f}};  // Zn = 1 > Zf = 0, count 0
+        VkClearColorValue noLeaves{};                              // N = 0
+        for (const auto& [image, value] : {std::pair{emptyLightMap_.image, emptyMap}, std::pair{emptyCountMap_.image, noLeaves}}) {
+            host::imageBarrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                               VK_PIPELINE_STAGE_2_NONE, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_CLEAR_BIT,
+                               VK_ACCESS_2_TRANSFER_WRITE_BIT);
+            vkCmdClearColorImage(cmd, image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &value, 1, &range);
+            host::imageBarrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                               VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
         }
         if (!plan_.depthPass)
             host::imageBarrier(cmd, shadowMap_.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
@@ -410,6 +425,14 @@ VkDescriptorImageInfo LightStage::lightMapBinding(uint32_t k) const {
     return {info.sampler, info.arrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
 }
 
+VkDescriptorImageInfo LightStage::lightCountBinding(uint32_t k) const {
+    const LightCascadesInfo info = k < passes_.size() ? lightCascadesInfo(passes_[k].pass) : LightCascadesInfo{};
+    if (info.countArrayView == VK_NULL_HANDLE) return {nearestSampler_, emptyCountMap_.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    return {info.sampler, info.countArrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+}
+
+bool LightStage::stencilCounts() const { return !passes_.empty() && isStencilEncoding(encoding_); }
+
 LightMapInfo LightStage::firstLayerInfo() const {
     LightMapInfo out{};
     if (passes_.empty()) return out;
@@ -419,6 +442,12 @@ LightMapInfo LightStage::firstLayerInfo() const {
     out.sampler = info.sampler;
     out.layout = info.layout;
     out.extent = info.extent;
+    out.encoding = info.encoding;
+    out.format = info.format;
+    out.countScale = info.countScale;
+    out.countImage = info.countImage;
+    out.countView = info.countArrayView;
+    out.countFormat = info.countFormat;
     std::memcpy(out.worldToLight, info.cascades[0].worldToLight, sizeof out.worldToLight);
     std::memcpy(out.lightDirection, info.lightDirection, sizeof out.lightDirection);
     return out;
@@ -430,6 +459,8 @@ LightPassOutcome LightStage::outcome(uint64_t frames) const {
     o.countWeighting = o.created && assets_->countWeighting();
     for (const Pass& p : passes_) o.rasters += lightPassRasterCount(p.pass);
     o.frames = frames;
+    o.encoding = encoding_;
+    o.encodingFallback = encodingFallback_;
     return o;
 }
 

@@ -69,8 +69,15 @@ public:
     VkDescriptorImageInfo shadowMapBinding() const;
     // Light k's map as a sampler2DArray (k past the lights, or without a light pass: the empty map).
     VkDescriptorImageInfo lightMapBinding(uint32_t k) const;
+    // Light k's count image as a usampler2DArray (the stencil encodings' countArrayView; otherwise, k
+    // past the lights, or without a light pass: an empty 1x1 R8_UINT one).
+    VkDescriptorImageInfo lightCountBinding(uint32_t k) const;
+    // The light maps' encoding (RenderSettings::lightMapEncoding, or Rgba32f where the default stencil
+    // encoding fell back) and whether the main pass reads counts from lightCountBinding.
+    LightMapEncoding encoding() const { return encoding_; }
+    bool stencilCounts() const;
     // Light k's Canopy pass (null without a light pass or past the lights), and light 0's first layer
-    // as a single map (the dump).
+    // as a single map (the dump; its count image is the whole count array).
     const LightPass* lightPass(uint32_t k = 0) const { return k < passes_.size() ? passes_[k].pass : nullptr; }
     LightMapInfo firstLayerInfo() const;
     uint32_t lightCount() const { return uint32_t(lights_.size()); }
@@ -118,7 +125,9 @@ private:
     glm::vec3 sunColor_{1.f};
     glm::vec3 foliageCentre_{0.f};
     std::vector<SceneLight> lights_;  // this frame's, resolved
-    host::HostImage emptyLightMap_{}, shadowMap_{};
+    LightMapEncoding encoding_;
+    std::string encodingFallback_;  // why the default stencil encoding was replaced by Rgba32f (empty: it was not)
+    host::HostImage emptyLightMap_{}, emptyCountMap_{}, shadowMap_{};
     std::vector<VkImageView> shadowLayers_;  // a render target per depth-map layer
     // Cascaded depth map: per layer, the caster instances whose box reaches its window, compacted
     // into one host-visible buffer of records each frame; ranges [layer * draws + draw] = (first, count).

@@ -45,7 +45,7 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
     report->resources.push_back({"renderer.light_uniforms", deviceBytes(objects_.device(), frame_.lights)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + kShaderMaxLights}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + 2 * kShaderMaxLights}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
             {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
     const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
@@ -87,14 +87,16 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
 
     // The maps are rebound every frame: a light map replaced by resizeLightMap has a new view.
     const VkDescriptorImageInfo shadow = lights.shadowMapBinding();
-    VkDescriptorImageInfo maps[kShaderMaxLights];
-    for (uint32_t k = 0; k < kShaderMaxLights; ++k) maps[k] = lights.lightMapBinding(k);
-    const VkWriteDescriptorSet writes[2] = {
+    VkDescriptorImageInfo maps[kShaderMaxLights], counts[kShaderMaxLights];
+    for (uint32_t k = 0; k < kShaderMaxLights; ++k) maps[k] = lights.lightMapBinding(k), counts[k] = lights.lightCountBinding(k);
+    const VkWriteDescriptorSet writes[3] = {
         {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingShadowMap,
          .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &shadow},
         {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLightMaps,
-         .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = maps}};
-    vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
+         .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = maps},
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLightCounts,
+         .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = counts}};
+    vkUpdateDescriptorSets(objects_.device(), 3, writes, 0, nullptr);
 }
 
 namespace {

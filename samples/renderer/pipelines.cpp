@@ -17,7 +17,8 @@ SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
          {kBindingShadowMap, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
          {kBindingLightMaps, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kShaderMaxLights, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
          {kBindingLights, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
-         {kBindingWindVertices, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr}});
+         {kBindingWindVertices, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr},
+         {kBindingLightCounts, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kShaderMaxLights, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
     shadowPass = objects_.pipelineLayout({textureSet}, kPush);  // the shadow pass reads textures only
     mainPass = objects_.pipelineLayout({textureSet, frameSet}, kPush);
 }
@@ -74,7 +75,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                                 s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
                                                 int32_t(plan.cascades), plan.wind ? 1 : 0, plan.normalMaps ? 1 : 0,
                                                 int32_t(plan.lightCount), plan.spotLights ? 1 : 0, plan.pointLights ? 1 : 0,
-                                                plan.canopyLighting ? int32_t(s.lightLookup) : 0};
+                                                plan.canopyLighting ? int32_t(s.lightLookup) : 0, plan.stencilCounts ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};

@@ -5,6 +5,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <glm/gtc/packing.hpp>
+
 namespace canopy::render {
 
 namespace {
@@ -31,14 +33,15 @@ void Readback::recordCopy(VkCommandBuffer cmd, const ReadbackSource& s) {
     const VkDeviceSize size = VkDeviceSize(s.extent.width) * s.extent.height * s.bytesPerTexel;
     host::HostBuffer& buffer = buffers_[s.name];
     if (buffer.size < size) buffer = objects_.buffer(size, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
-    host::imageBarrier(cmd, s.image, s.aspect, s.layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, s.stage, s.access,
+    const VkImageAspectFlags barrierAspect = s.barrierAspect ? s.barrierAspect : s.aspect;
+    host::imageBarrier(cmd, s.image, barrierAspect, s.layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, s.stage, s.access,
                        VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
     VkBufferImageCopy region{};
     region.imageSubresource = {s.aspect, 0, 0, 1};
     region.imageExtent = {s.extent.width, s.extent.height, 1};
     vkCmdCopyImageToBuffer(cmd, s.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, buffer.buffer, 1, &region);
     // Back to where the frame left it, for whoever reads it next (the light map: the next light pass).
-    host::imageBarrier(cmd, s.image, s.aspect, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, s.layout, VK_PIPELINE_STAGE_2_COPY_BIT,
+    host::imageBarrier(cmd, s.image, barrierAspect, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, s.layout, VK_PIPELINE_STAGE_2_COPY_BIT,
                        VK_ACCESS_2_TRANSFER_READ_BIT, s.stage, s.access);
 }
 
@@ -78,17 +81,62 @@ FrameTiming Readback::readTiming() const {
     return t;
 }
 
+namespace {
+
+// Bytes per texel of a light map's colour image, by encoding.
+uint32_t lightMapTexelBytes(LightMapEncoding e) {
+    switch (e) {
+        case LightMapEncoding::Rgba32f: return 16;
+        case LightMapEncoding::Rgba16f:
+        case LightMapEncoding::Rgba16Unorm:
+        case LightMapEncoding::Rg32fStencil: return 8;
+        case LightMapEncoding::Rg16UnormStencil: return 4;
+    }
+    return 16;
+}
+
+// Channel c of texel i as stored: a float, a half float or a 16-bit UNORM.
+float storedChannel(const uint8_t* texels, LightMapEncoding e, size_t i, uint32_t channels, uint32_t c) {
+    if (e == LightMapEncoding::Rgba32f || e == LightMapEncoding::Rg32fStencil) {
+        float v;
+        std::memcpy(&v, texels + (i * channels + c) * 4, 4);
+        return v;
+    }
+    uint16_t v;
+    std::memcpy(&v, texels + (i * channels + c) * 2, 2);
+    return e == LightMapEncoding::Rgba16f ? glm::unpackHalf1x16(v) : float(v) / 65535.f;
+}
+
+}  // namespace
+
+void Readback::recordLightMapCopy(VkCommandBuffer cmd, const LightMapInfo& info, const ImageState& consumer) {
+    recordCopy(cmd, {"light_map", info.image, info.extent, lightMapTexelBytes(info.encoding), VK_IMAGE_ASPECT_COLOR_BIT,
+                     consumer.layout, consumer.stage, consumer.access});
+    if (info.countImage == VK_NULL_HANDLE) return;
+    // The count image's barriers name every aspect of its format (Canopy does the same: light_pass.cpp).
+    const VkImageAspectFlags every = info.countFormat == VK_FORMAT_S8_UINT
+                                         ? VkImageAspectFlags(VK_IMAGE_ASPECT_STENCIL_BIT)
+                                         : VkImageAspectFlags(VK_IMAGE_ASPECT_DEPTH_BIT | VK_IMAGE_ASPECT_STENCIL_BIT);
+    recordCopy(cmd, {"light_map_counts", info.countImage, info.extent, 1, VK_IMAGE_ASPECT_STENCIL_BIT, consumer.layout,
+                     consumer.stage, consumer.access, every});
+}
+
 LightMapDump Readback::decodeLightMap(const LightMapInfo& info) const {
     LightMapDump dump;
     dump.width = info.extent.width;
     dump.height = info.extent.height;
-    dump.rgba.resize(size_t(dump.width) * dump.height * 4);
-    const float* texels = reinterpret_cast<const float*>(bytes("light_map"));
-    for (size_t i = 0; i < dump.rgba.size(); i += 4) {
-        dump.rgba[i + 0] = texels[i + 0];
-        dump.rgba[i + 1] = 1.f - texels[i + 1];
-        dump.rgba[i + 2] = texels[i + 3];
-        dump.rgba[i + 3] = 1.f;
+    const size_t texelCount = size_t(dump.width) * dump.height;
+    dump.rgba.resize(texelCount * 4);
+    const uint8_t* texels = bytes("light_map");
+    const bool stencil = info.countImage != VK_NULL_HANDLE;
+    const uint8_t* counts = stencil ? bytes("light_map_counts") : nullptr;
+    const uint32_t channels = stencil ? 2 : 4;
+    const float scale = info.countScale > 0.f ? info.countScale : 1.f;
+    for (size_t i = 0; i < texelCount; ++i) {
+        dump.rgba[i * 4 + 0] = storedChannel(texels, info.encoding, i, channels, 0);
+        dump.rgba[i * 4 + 1] = 1.f - storedChannel(texels, info.encoding, i, channels, 1);
+        dump.rgba[i * 4 + 2] = (stencil ? float(counts[i]) : storedChannel(texels, info.encoding, i, channels, 3)) * scale;
+        dump.rgba[i * 4 + 3] = 1.f;
     }
     std::memcpy(dump.worldToLight, info.worldToLight, sizeof dump.worldToLight);
     std::memcpy(dump.lightDirection, info.lightDirection, sizeof dump.lightDirection);

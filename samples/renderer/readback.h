@@ -68,10 +68,11 @@ struct ReadbackSource {
     VkImage image = VK_NULL_HANDLE;
     VkExtent2D extent{};
     uint32_t bytesPerTexel = 16;
-    VkImageAspectFlags aspect = VK_IMAGE_ASPECT_COLOR_BIT;
+    VkImageAspectFlags aspect = VK_IMAGE_ASPECT_COLOR_BIT;  // the aspect copied
     VkImageLayout layout = VK_IMAGE_LAYOUT_UNDEFINED;
     VkPipelineStageFlags2 stage = VK_PIPELINE_STAGE_2_NONE;
     VkAccessFlags2 access = VK_ACCESS_2_NONE;
+    VkImageAspectFlags barrierAspect = 0;  // the barriers' aspects (0: `aspect`); a depth/stencil format names both
 };
 
 // Timestamps a frame writes: before the light pass, after it, after the depth pass, after the main pass.
@@ -93,7 +94,11 @@ public:
     void recordTimestamp(VkCommandBuffer cmd, FrameMark mark) const;
     FrameTiming readTiming() const;
 
-    // Decodes a light map copied as "light_map" (canopy_layouts.h: Zn = R, Zf = 1 - G, count = A).
+    // Copies light map `info` (its first layer) as "light_map" and, for the stencil encodings, its count
+    // image's stencil aspect as "light_map_counts", then back to `consumer`.
+    void recordLightMapCopy(VkCommandBuffer cmd, const LightMapInfo& info, const ImageState& consumer);
+    // Decodes those copies in any encoding (canopy_layouts.h: Zn = R, Zf = 1 - G, W = the stored count x
+    // info.countScale: A, or the stencil count N).
     LightMapDump decodeLightMap(const LightMapInfo& info) const;
     // The "color" copy as linear floats (NaN/Inf become black) and its tonemapped sRGB bytes.
     void readColor(VkExtent2D extent, RenderedImage* out) const;

@@ -3,6 +3,7 @@
 // specialised on them. What may change every frame is in FrameParams (scene_renderer.h).
 #pragma once
 
+#include <canopy/canopy.h>
 #include <canopy/lod.h>
 #include <canopy/scene.h>
 
@@ -10,6 +11,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "scene_lights.h"
@@ -26,6 +28,15 @@ enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
 // texel, or the model evaluated on the 2x2 texels around the point and blended bilinearly, or on 4x4
 // texels with cubic B-spline weights (canopy_lights.glsl). The values are kLightFilter.
 enum class LightLookup { Nearest = 0, Filtered = 1, Smooth = 2 };
+
+// The renderer's light-map encoding (RenderSettings::lightMapEncoding unset). Rgba32f stays selectable.
+inline constexpr LightMapEncoding kDefaultLightMapEncoding = LightMapEncoding::Rgba32f;
+// `canopy render --light-map-encoding` names: rgba32f, rgba16f, unorm16, stencil, stencil16.
+const char* lightMapEncodingName(LightMapEncoding);
+bool lightMapEncodingFromName(const std::string& name, LightMapEncoding* out);
+inline bool isStencilEncoding(LightMapEncoding e) {
+    return e == LightMapEncoding::Rg32fStencil || e == LightMapEncoding::Rg16UnormStencil;
+}
 
 const char* lightingName(Lighting);
 const char* termsName(Terms);
@@ -54,6 +65,10 @@ struct RenderSettings {
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer
+    // Canopy mode: how the light maps store Zn, Zf and the count (canopy::LightMapEncoding,
+    // docs/lighting.md "Encodings"). Unset: kDefaultLightMapEncoding, falling back to Rgba32f (said in
+    // the features report) where the device samples no stencil format; set: that encoding or a refusal.
+    std::optional<LightMapEncoding> lightMapEncoding;
     // Light map and depth map cascades (docs/forest.md): 0 = automatic, one map fitted to the scene
     // for a scene without instance sets (a single tree), 3 camera-following cascades for a forest;
     // 1..4 forces the count (1 = the fitted map).

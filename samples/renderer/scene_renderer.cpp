@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <optional>
 #include <exception>
+#include <utility>
 
 #include "light_stage.h"
 #include "lod_stage.h"
@@ -86,6 +87,22 @@ const char* termsName(Terms t) {
         default: return "complete";
     }
 }
+namespace {
+constexpr std::pair<LightMapEncoding, const char*> kEncodingNames[] = {
+    {LightMapEncoding::Rgba32f, "rgba32f"}, {LightMapEncoding::Rgba16f, "rgba16f"}, {LightMapEncoding::Rgba16Unorm, "unorm16"},
+    {LightMapEncoding::Rg32fStencil, "stencil"}, {LightMapEncoding::Rg16UnormStencil, "stencil16"}};
+}  // namespace
+
+const char* lightMapEncodingName(LightMapEncoding e) {
+    for (const auto& [encoding, name] : kEncodingNames)
+        if (encoding == e) return name;
+    return "unknown";
+}
+bool lightMapEncodingFromName(const std::string& text, LightMapEncoding* out) {
+    for (const auto& [encoding, name] : kEncodingNames)
+        if (text == name) return (*out = encoding), true;
+    return false;
+}
 const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model::Stepped ? "stepped" : "transmittance"; }
 
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
@@ -121,6 +138,7 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);
     lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, settings_.lodLightFullDetail ? nullptr : lod_.get(),
                                            &created_);
+    plan_.stencilCounts = lights_->stencilCounts();  // the encoding the light stage made (after any fallback)
     pipelines_ = std::make_unique<ScenePipelines>(host_, *layouts_, plan_, settings_, &created_);
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
     wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
@@ -183,10 +201,7 @@ void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame, c
                                         VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT});
     }
     if (frame.captureLightMap && lights_->lightPass()) {
-        const LightMapInfo info = lights_->firstLayerInfo();
-        const ImageState consumer = LightStage::lightMapConsumer();
-        readback_->recordCopy(cmd, {"light_map", info.image, info.extent, 16, VK_IMAGE_ASPECT_COLOR_BIT, consumer.layout,
-                                    consumer.stage, consumer.access});
+        readback_->recordLightMapCopy(cmd, lights_->firstLayerInfo(), LightStage::lightMapConsumer());
     }
     Readback::recordHostVisibility(cmd);
 }

@@ -109,14 +109,19 @@ inline constexpr uint32_t kBindingFrameUniforms = 0, kBindingShadowMap = 1, kBin
 // Set 1, binding 4: the wind weights, one canopy_layouts.h WindVertex per packed vertex (read by
 // gl_VertexIndex in scene_main.vert, in object space for instanced assets; one zero record without wind).
 inline constexpr uint32_t kBindingWindVertices = 4;
+// Set 1, binding 5: an array of kShaderMaxLights usampler2DArray, light k's count image
+// (LightCascadesInfo::countArrayView, the stencil aspect) for the stencil encodings; an empty 1x1
+// R8_UINT one for the RGBA encodings and the slots past the lights (read only with stencil_counts = 1).
+inline constexpr uint32_t kBindingLightCounts = 5;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..14, in this order. light_count:
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..15, in this order. light_count:
 // the lights shaded (1..kShaderMaxLights); spot_lights / point_lights: 1 when some light is of that
-// kind (0 leaves that kind's code out of the pipeline); light_filter: RenderSettings::lightLookup.
-inline constexpr uint32_t kMainVariantCount = 15;
+// kind (0 leaves that kind's code out of the pipeline); light_filter: RenderSettings::lightLookup;
+// stencil_counts: 1 when the light maps are a stencil encoding (the counts from kBindingLightCounts).
+inline constexpr uint32_t kMainVariantCount = 16;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
     "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "cascades", "wind", "normal_maps",
-    "light_count", "spot_lights", "point_lights", "light_filter"};
+    "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class

@@ -1,0 +1,160 @@
+// The sample renderer reads every light-map encoding (issue 16 item 4): the same scene rendered with
+// RenderSettings::lightMapEncoding rgba32f, rgba16f, unorm16, stencil and stencil16 gives V (the AOV)
+// within a stated tolerance of the exact ray cast (ctest/aov_reference.h) -- for a sun, a spot and a
+// point light, the sun's cascades and the filtered lookup, i.e. every fetch form of the main shader --
+// and the stencil encodings are read through their count image (stencil_counts = 1 in the pipelines).
+#include <gtest/gtest.h>
+
+#include <canopy/canopy.h>
+
+#include <glm/glm.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "aov_reference.h"
+#include "scene_renderer.h"
+#include "test_host.h"
+#include "test_scenes.h"
+
+using namespace canopy;
+
+namespace {
+
+const std::vector<LightMapEncoding> kEveryEncoding = {LightMapEncoding::Rgba32f, LightMapEncoding::Rgba16f, LightMapEncoding::Rgba16Unorm,
+                                                     LightMapEncoding::Rg32fStencil, LightMapEncoding::Rg16UnormStencil};
+// The stencil encodings alone (the forms the RGBA ones share with rgba32f are read by the test above).
+const std::vector<LightMapEncoding> kStencilEncodings = {LightMapEncoding::Rg32fStencil, LightMapEncoding::Rg16UnormStencil};
+
+render::RenderSettings small() {
+    render::RenderSettings s;
+    s.width = 96;
+    s.height = 72;
+    s.lightMapSize = 256;
+    s.shadowMapSize = 256;
+    s.aovs = true;
+    return s;
+}
+
+render::SceneLight spotLight() {
+    render::SceneLight l;
+    l.kind = render::LightKind::Spot;
+    l.position = {-3.f, 1.f, 2.f};
+    l.direction = {0.6f, 0.5f, -0.4f};
+    l.halfAngleDegrees = 30.f;
+    return l;
+}
+
+render::SceneLight pointLight() {
+    render::SceneLight l;
+    l.kind = render::LightKind::Point;
+    l.position = {1.5f, 3.5f, 1.5f};
+    return l;
+}
+
+test::AovLight aovLight(const render::SceneLight& l) {
+    test::AovLight a;
+    a.kind = l.kind == render::LightKind::Spot    ? test::AovLight::Kind::Spot
+             : l.kind == render::LightKind::Point ? test::AovLight::Kind::Point
+                                                  : test::AovLight::Kind::Directional;
+    a.direction = glm::dvec3(l.direction);
+    a.position = glm::dvec3(l.position);
+    a.halfAngleDegrees = l.halfAngleDegrees;
+    return a;
+}
+
+// Light k's V plane of a frame.
+test::AovPlanes planesOf(const render::AovImages& a, uint32_t k) {
+    test::AovPlanes p;
+    p.width = a.width;
+    p.height = a.height;
+    for (uint32_t y = 0; y < a.height; ++y)
+        for (uint32_t x = 0; x < a.width; ++x) {
+            const size_t i = size_t(y) * a.width + x;
+            p.positionClass.emplace_back(a.position[4 * i], a.position[4 * i + 1], a.position[4 * i + 2], a.position[4 * i + 3]);
+            p.v.push_back(a.v(x, y, k));
+        }
+    return p;
+}
+
+struct EncodingError {
+    std::vector<test::AovError> perLight;
+    std::string features;
+};
+
+EncodingError renderAndMeasure(const scene::Scene& scene, const reference::LightCasters& casters, render::RenderSettings s,
+                               LightMapEncoding encoding) {
+    s.lightMapEncoding = encoding;
+    render::RenderedImage img;
+    render::RenderStats stats;
+    std::string error;
+    EncodingError out;
+    EXPECT_TRUE(render::renderScene(*test::testHost(), scene, s, &img, &stats, &error)) << error;
+    EXPECT_EQ(img.nonFiniteValues, 0u);
+    out.features = render::featuresJson(stats.features);
+    const std::vector<render::SceneLight> lights = render::createdLights(s);
+    for (uint32_t k = 0; k < lights.size() && !img.aov.empty(); ++k)
+        out.perLight.push_back(test::aovError(planesOf(img.aov, k), casters, aovLight(lights[k]), 1e-3));
+    return out;
+}
+
+// Each encoding against rgba32f's own error: the foliage and the shadowed receivers of every light
+// within `leafSlack` / `groundSlack` of it (the encoding's added error), and a stencil encoding's
+// pipelines read the counts. A count image not read (N = 0: V = 1 everywhere) misses by ~0.4.
+void expectEncodingsNearTheRayCast(const scene::Scene& scene, const render::RenderSettings& s,
+                                   const std::vector<LightMapEncoding>& encodings, double leafSlack, double groundSlack) {
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    const EncodingError base = renderAndMeasure(scene, *casters, s, LightMapEncoding::Rgba32f);
+    ASSERT_EQ(base.perLight.size(), render::createdLights(s).size());
+    for (LightMapEncoding encoding : encodings) {
+        const EncodingError e = renderAndMeasure(scene, *casters, s, encoding);
+        const std::string name = render::lightMapEncodingName(encoding);
+        const bool stencil = render::isStencilEncoding(encoding);
+        EXPECT_NE(e.features.find(stencil ? "\"stencil_counts\": 1}" : "\"stencil_counts\": 0}"), std::string::npos) << name << e.features;
+        EXPECT_NE(e.features.find(std::string("\"stencil_counts\": {\"enabled\": ") + (stencil ? "true" : "false")), std::string::npos)
+            << name;
+        ASSERT_EQ(e.perLight.size(), base.perLight.size()) << name;
+        for (size_t k = 0; k < e.perLight.size(); ++k) {
+            const test::AovError& got = e.perLight[k];
+            const test::AovError& ref = base.perLight[k];
+            EXPECT_GT(got.foliage.pixels, 300u) << name << " light " << k;
+            EXPECT_LE(got.foliage.meanAbsolute, ref.foliage.meanAbsolute + leafSlack)
+                << name << " light " << k << ": foliage MAE " << got.foliage.meanAbsolute << " against rgba32f's " << ref.foliage.meanAbsolute;
+            EXPECT_LT(got.foliage.meanAbsolute, 0.08) << name << " light " << k;
+            EXPECT_LE(got.receiverShadowed.meanAbsolute, ref.receiverShadowed.meanAbsolute + groundSlack)
+                << name << " light " << k << ": shadowed-ground MAE " << got.receiverShadowed.meanAbsolute << " against rgba32f's "
+                << ref.receiverShadowed.meanAbsolute;
+            std::printf("encoding=%s light=%zu foliage_mae=%.4f shadowed_ground_mae=%.4f (rgba32f %.4f / %.4f)\n", name.c_str(), k,
+                        got.foliage.meanAbsolute, got.receiverShadowed.meanAbsolute, ref.foliage.meanAbsolute,
+                        ref.receiverShadowed.meanAbsolute);
+        }
+    }
+}
+
+}  // namespace
+
+// A sun, a spot and a point light on one tree (one leaf transparency): the single-map, spot and point
+// fetches. With one leaf transparency no encoding adds more than 0.005 to the foliage or ground MAE
+// (docs/lighting.md, "Encodings": the stencil's unweighted count is exact then; mixed transparencies
+// are measured by canopy_lighting_error --mixed-transparency).
+TEST(LightMapEncodings, SunSpotAndPointReadEveryEncoding) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene tree = test::makeTestTree(400, 3, true);
+    render::RenderSettings s = small();
+    s.lights = {render::SceneLight{}, spotLight(), pointLight()};
+    expectEncodingsNearTheRayCast(tree, s, kEveryEncoding, 0.005, 0.005);
+}
+
+// The sun's camera-following cascades (the forest path, forced on one tree) and the filtered lookup
+// (the 2x2 footprint of the single map): the cascade and footprint fetches of the stencil encodings.
+TEST(LightMapEncodings, CascadesAndFilteredLookupReadTheStencilEncodings) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene tree = test::makeTestTree(400, 3, true);
+    render::RenderSettings cascaded = small();
+    cascaded.cascades = 2;
+    expectEncodingsNearTheRayCast(tree, cascaded, kStencilEncodings, 0.005, 0.005);
+    render::RenderSettings filtered = small();
+    filtered.lightLookup = render::LightLookup::Filtered;
+    expectEncodingsNearTheRayCast(tree, filtered, kStencilEncodings, 0.005, 0.005);
+}
