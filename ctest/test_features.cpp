@@ -155,7 +155,7 @@ TEST(Features, WindIsCompiledInOnlyWhenAsked) {
     const render::RenderedImage rest = renderOrFail(scene, smallCanopy(), &still);
     ASSERT_TRUE(still.features.find("wind"));
     EXPECT_FALSE(still.features.find("wind")->enabled);
-    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"cascades\": 1, \"wind\": 0, \"normal_maps\": 0, \"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 0}"), std::string::npos);
+    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"cascades\": 1, \"wind\": 0, \"normal_maps\": 0, \"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1}"), std::string::npos);
     render::RenderSettings s = smallCanopy();
     s.wind = true;
     render::RenderStats calmStats;
@@ -401,7 +401,7 @@ TEST(Features, RunnerWritesTheFeaturesJson) {
     std::filesystem::remove(json);
     const std::string command = std::string(CANOPY_RUNNER_PATH) + " render -o " + png +
                                 " --width 64 --height 48 --leaves 300 --light-map-size 128 --bake-resolution 32"
-                                " --validation --features-json " + json + " 2> " + dir + "/stderr.txt";
+                                " --light-map-encoding rgba32f --validation --features-json " + json + " 2> " + dir + "/stderr.txt";
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
     std::ifstream in(json);
     ASSERT_TRUE(in) << json;
@@ -423,7 +423,7 @@ TEST(Features, RunnerWritesTheFeaturesJson) {
     uint64_t sum = 0;
     for (const auto& r : doc["resources"]) {
         sum += r["bytes"].get<uint64_t>();
-        // 128^2 RGBA32F: at least 256 KiB of device memory.
+        // 128^2 RGBA32F (the encoding pinned above): at least 256 KiB of device memory.
         if (r["name"] == "canopy.light_pass.light_map") lightMap = r["bytes"].get<uint64_t>() >= 128u * 128u * 16u;
     }
     EXPECT_TRUE(lightMap);

@@ -9,6 +9,7 @@
 
 #include <glm/glm.hpp>
 
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -158,3 +159,15 @@ TEST(LightMapEncodings, CascadesAndFilteredLookupReadTheStencilEncodings) {
     filtered.lightLookup = render::LightLookup::Filtered;
     expectEncodingsNearTheRayCast(tree, filtered, kStencilEncodings, 0.005, 0.005);
 }
+
+#ifdef CANOPY_RUNNER_PATH
+// canopy render --light-map-encoding: a name that is not one of the five is refused naming the
+// option, with a non-zero exit and no image written.
+TEST(LightMapEncodingsRunner, UnknownEncodingIsRefusedWithNothingWritten) {
+    const std::filesystem::path png = test::processTempDir() / "encoding.png";
+    std::string err;
+    EXPECT_NE(test::runCommand(std::string(CANOPY_RUNNER_PATH) + " render -o " + png.string() + " --light-map-encoding rgb8", &err), 0);
+    EXPECT_NE(err.find("--light-map-encoding"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(png));
+}
+#endif

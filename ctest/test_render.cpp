@@ -621,8 +621,9 @@ TEST(Runner, CanopyLightingDumpsTheLightMap) {
     CANOPY_REQUIRE_DEVICE();
     const std::string out = outDir() + "/canopy.exr", lm = outDir() + "/lm.exr", json = outDir() + "/lm.json";
     for (const std::string& f : {out, lm, json}) std::filesystem::remove(f);
+    // The raw contents are checked: the float encoding pinned (16-bit ones round Zn and Zf a step apart).
     const RunResult r = runCanopy("render -o " + out + " --width 64 --height 48 --lighting canopy --light-map-size 64 "
-                                  "--leaves 500 --dump-light-map " + lm + " --validation");
+                                  "--leaves 500 --light-map-encoding rgba32f --dump-light-map " + lm + " --validation");
     ASSERT_EQ(r.exitCode, 0) << r.stderrText;
     uint32_t w = 0, h = 0;
     std::vector<float> map;

@@ -1,5 +1,7 @@
-// canopy_bench_light: Canopy's light pass (min/max/count into one RGBA32F target, blend MIN/ADD,
-// no depth buffer) against a plain depth-only shadow pass written here on the host side: D32
+// canopy_bench_light: Canopy's light pass (min/max into R16G16_UNORM with blend MIN and the count in
+// a stencil image, the renderer's default encoding; --encodings for the others, e.g. rgba32f's
+// min/max/count in one RGBA32F target, blend MIN/ADD; no depth buffer) against a plain depth-only
+// shadow pass written here on the host side: D32
 // attachment only, depth test LESS + write, the same 32-byte vertex stream, the same alpha test
 // (discard) when the foliage has masks, the same map size, foliage and light matrix
 // (lightMapInfo().worldToLight). Both are timed with GPU timestamps around their raster pass,
@@ -14,6 +16,7 @@
 //   device: <name>
 //   tree leaves=<n> triangles=<n> map=<n> light_pass_ms=<x> depth_pass_ms=<x> light_pass_vs_depth_pass: <r>
 //   light_pass_memory leaves=<n> map=<n> bytes=<n>      (queryLightPassMemory total, for `canopy report`)
+//   encoding leaves=<n> map=<n> name=<e> light_pass_ms=<x> vs_depth_pass=<r> vs_first=<r>   (two or more --encodings)
 //   variant leaves=<n> map=<n> name=<name> ms=<x> vs_depth_pass=<r>
 //   fragments leaves=<n> map=<n> rasterised=<n> depth_pass_passed=<n> ratio=<r>
 // With --growth instead:
@@ -53,8 +56,9 @@ struct Options {
     bool growth = false;
     LightMapInit init = LightMapInit::Auto;  // how Canopy's pass starts the map empty (--init)
     // Canopy's pass in each of these encodings (--encodings), timed side by side; the first one
-    // gives the light_pass_vs_depth_pass line.
-    std::vector<LightMapEncoding> encodings{LightMapEncoding::Rgba32f};
+    // gives the light_pass_vs_depth_pass line. Default: the sample renderer's encoding
+    // (render::kDefaultLightMapEncoding, stencil16), the one `canopy render` draws.
+    std::vector<LightMapEncoding> encodings{LightMapEncoding::Rg16UnormStencil};
     LightMapFit fit = LightPassDesc{}.fit;  // the library's default
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
 };
@@ -71,7 +75,8 @@ void usage() {
         "  --variants also time host-side variants of the light pass and count fragments\n"
         "  --init     auto|clear|draw: how Canopy's pass starts the map empty (LightPassDesc::init)\n"
         "  --encodings  Canopy's pass in each light-map encoding (LightPassDesc::encoding), interleaved;\n"
-        "             prints an encoding line per encoding with its ratio to the depth pass and to the first\n"
+        "             prints an encoding line per encoding with its ratio to the depth pass and to the first.\n"
+        "             Default stencil16 (the sample renderer's); the first gives light_pass_vs_depth_pass\n"
         "  --fit      LightPassDesc::fit of Canopy's pass (the depth pass uses the same matrix)\n"
         "  --growth   time only Canopy's pass for every --leaves count at the first --sizes, all counts\n"
         "             interleaved in each repetition (order rotating), and print the paired ratio of\n"

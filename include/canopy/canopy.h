@@ -287,6 +287,19 @@ enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
 //                 count N, clamped at 255; W = N * LightMapInfo::countScale (the foliage's mean opacity,
 //                 exact when all leaves share one transparency). 9 bytes; the shader reads two images.
 //   Rg16UnormStencil: the same with R16G16_UNORM depths (to 1/65535 of the fitted range). 5 bytes.
+// Which to choose (docs/lighting.md, "Encodings", measured on lavapipe): Rg16UnormStencil's pass costs
+// 0.65-0.81x Rgba32f's and adds no measurable error with one leaf transparency (~0.005 at the leaves,
+// ~0.01-0.015 at the ground with mixed ones, below the map's own error); the sample renderer uses it by
+// default. The module's default stays Rgba32f, because a stencil encoding changes what the host binds:
+//   * a second view: LightMapInfo::countView (LightCascadesInfo::countArrayView) as a usampler2D
+//     (usampler2DArray) beside the map, read by the *Stencil fetch forms -- a host binding only `view`
+//     would read an RG image whose alpha is 1, a wrong count without any error;
+//   * a sampled stencil format (S8_UINT, else D24_UNORM_S8_UINT or D32_SFLOAT_S8_UINT as a sampled
+//     depth/stencil attachment): createLightPass / createInstancedLightPass return Unsupported naming
+//     the encoding and the formats where the device has none; the host then falls back to Rgba32f
+//     (as the sample renderer does for its default) or refuses;
+//   * the gain was measured on a CPU rasteriser; on a GPU the load-op clear and bandwidth differ.
+// So opt in by setting `encoding` where the shaders bind the count view.
 enum class LightMapEncoding : uint32_t { Rgba32f = 0, Rgba16f = 1, Rgba16Unorm = 2, Rg32fStencil = 3, Rg16UnormStencil = 4 };
 
 struct LightPassDesc {
@@ -303,6 +316,8 @@ struct LightPassDesc {
     bool reuseUnchangedMap = false;
     LightMapInit init = LightMapInit::Auto;
     LightMapFit fit = LightMapFit::Foliage;
+    // Rgba32f: one view to bind, every device. Rg16UnormStencil is faster (LightMapEncoding above: it
+    // needs countView bound and a sampled stencil format).
     LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 
@@ -554,7 +569,8 @@ struct InstancedLightPassDesc {
     // stencil count image with one layer per cascade. Their countScale is the mean opacity of the
     // leaves the frame draws (per mesh, weighted by its drawn indices x instances; exact when all
     // share one transparency), so a host-buffer mesh with an opacity stream (which Canopy cannot
-    // read) is refused by them.
+    // read) is refused by them. Default Rgba32f for the reasons above LightMapEncoding (the stencil
+    // encodings need countArrayView bound and a sampled stencil format).
     LightMapEncoding encoding = LightMapEncoding::Rgba32f;
 };
 

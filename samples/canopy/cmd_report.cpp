@@ -126,7 +126,9 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     m->bake = runTool("bake_error", tools.bakeError, sweep.bakeError, rawDir);
     if (m->bake.noDevice) return false;
     m->lighting = runTool("lighting_error", tools.lightingError, sweep.lightingError, rawDir);
-    m->light = runTool("bench_light", tools.benchLight, with({"--leaves", "4000"}, sweep.benchLight), rawDir);
+    // The headline measures the renderer's default encoding (the first); rgba32f beside it for the table.
+    m->light = runTool("bench_light", tools.benchLight, with({"--leaves", "4000", "--encodings", "stencil16,rgba32f"}, sweep.benchLight),
+                       rawDir);
     m->frame = runTool("bench_frame", tools.benchFrame, sweep.benchFrame, rawDir);
     // Growth sweep: one bake per leaf count (the --reference 16 bake is only there because the tool
     // always makes one; its errors are ignored here), one light-pass run over all counts, one frame
@@ -173,7 +175,8 @@ Headline lightPassHeadline(const Measurements& m, const Sweep& sweep) {
     for (const Record* r : m.light.select("tree"))
         if (r->number("map") == sweep.headlineMap) {
             h.value = r->number("light_pass_vs_depth_pass");
-            h.measuredOn = "canopy_bench_light, default tree (" + r->text("leaves") + " leaves), map " + r->text("map");
+            h.measuredOn = "canopy_bench_light, default tree (" + r->text("leaves") + " leaves), map " + r->text("map") +
+                           ", the renderer's default encoding (stencil16)";
         }
     return h;
 }

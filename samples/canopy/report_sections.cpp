@@ -147,6 +147,15 @@ void writeLightPassSection(std::ostream& md, ReportInput& in) {
            << fmt(r->number("light_pass_ms")) << " | " << fmt(r->number("depth_pass_ms")) << " | "
            << fixed(r->number("light_pass_vs_depth_pass"), 3) << " |\n";
     md << "\n";
+    // Every encoding timed (--encodings; the first is the one above, the renderer's default).
+    const std::vector<const Record*> encodings = light.select("encoding");
+    if (encodings.empty()) return;
+    md << "Per light-map encoding (docs/lighting.md, \"Encodings\"; the first is the one above):\n\n";
+    md << "| leaves | map | encoding | light pass ms | ÷ depth pass | ÷ first encoding |\n|---|---|---|---|---|---|\n";
+    for (const Record* r : encodings)
+        md << "| " << r->text("leaves") << " | " << r->text("map") << " | " << r->text("name") << " | " << fmt(r->number("light_pass_ms"))
+           << " | " << fixed(r->number("vs_depth_pass"), 3) << " | " << fixed(r->number("vs_first"), 3) << " |\n";
+    md << "\n";
 }
 
 void writeFrameSection(std::ostream& md, ReportInput& in) {

@@ -29,8 +29,11 @@ enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
 // texels with cubic B-spline weights (canopy_lights.glsl). The values are kLightFilter.
 enum class LightLookup { Nearest = 0, Filtered = 1, Smooth = 2 };
 
-// The renderer's light-map encoding (RenderSettings::lightMapEncoding unset). Rgba32f stays selectable.
-inline constexpr LightMapEncoding kDefaultLightMapEncoding = LightMapEncoding::Rgba32f;
+// The renderer's light-map encoding (RenderSettings::lightMapEncoding unset): R16G16_UNORM depths and
+// the stencil count, the fastest light pass with no error added for one leaf transparency and less
+// than the map's own with mixed ones (docs/lighting.md, "Encodings"). Rgba32f stays selectable, and is
+// what the renderer falls back to where the device samples no stencil format.
+inline constexpr LightMapEncoding kDefaultLightMapEncoding = LightMapEncoding::Rg16UnormStencil;
 // `canopy render --light-map-encoding` names: rgba32f, rgba16f, unorm16, stencil, stencil16.
 const char* lightMapEncodingName(LightMapEncoding);
 bool lightMapEncodingFromName(const std::string& name, LightMapEncoding* out);
