@@ -3,6 +3,7 @@
 // specialised on them. What may change every frame is in FrameParams (scene_renderer.h).
 #pragma once
 
+#include <canopy/canopy.h>
 #include <canopy/lod.h>
 #include <canopy/scene.h>
 
@@ -10,6 +11,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "scene_lights.h"
@@ -26,6 +28,18 @@ enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
 // texel, or the model evaluated on the 2x2 texels around the point and blended bilinearly, or on 4x4
 // texels with cubic B-spline weights (canopy_lights.glsl). The values are kLightFilter.
 enum class LightLookup { Nearest = 0, Filtered = 1, Smooth = 2 };
+
+// The renderer's light-map encoding (RenderSettings::lightMapEncoding unset): R16G16_UNORM depths and
+// the stencil count, the fastest light pass with no error added for one leaf transparency and less
+// than the map's own with mixed ones (docs/lighting.md, "Encodings"). Rgba32f stays selectable, and is
+// what the renderer falls back to where the device samples no stencil format.
+inline constexpr LightMapEncoding kDefaultLightMapEncoding = LightMapEncoding::Rg16UnormStencil;
+// `canopy render --light-map-encoding` names: rgba32f, rgba16f, unorm16, stencil, stencil16.
+const char* lightMapEncodingName(LightMapEncoding);
+bool lightMapEncodingFromName(const std::string& name, LightMapEncoding* out);
+inline bool isStencilEncoding(LightMapEncoding e) {
+    return e == LightMapEncoding::Rg32fStencil || e == LightMapEncoding::Rg16UnormStencil;
+}
 
 const char* lightingName(Lighting);
 const char* termsName(Terms);
@@ -54,6 +68,10 @@ struct RenderSettings {
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer
+    // Canopy mode: how the light maps store Zn, Zf and the count (canopy::LightMapEncoding,
+    // docs/lighting.md "Encodings"). Unset: kDefaultLightMapEncoding, falling back to Rgba32f (said in
+    // the features report) where the device samples no stencil format; set: that encoding or a refusal.
+    std::optional<LightMapEncoding> lightMapEncoding;
     // Light map and depth map cascades (docs/forest.md): 0 = automatic, one map fitted to the scene
     // for a scene without instance sets (a single tree), 3 camera-following cascades for a forest;
     // 1..4 forces the count (1 = the fitted map).
