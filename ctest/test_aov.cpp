@@ -201,19 +201,6 @@ TEST(Aov, QuadBehindQuadMatchesTheRayCast) {
 #include <canopy/exr.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
-
-namespace {
-
-std::string readText(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-}  // namespace
 
 TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
     CANOPY_REQUIRE_DEVICE();
@@ -252,7 +239,7 @@ TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
     EXPECT_GT(counts[1], 100u) << "leaves";
     EXPECT_GT(counts[3], 100u) << "ground";
     EXPECT_GT(shadowedGround, 10u) << "the crown shadows the ground under it";
-    const std::string text = readText(json);
+    const std::string text = test::readText(json);
     for (const char* key : {"\"lights\": [{\"type\": \"directional\", \"direction\": [0, -1, 0], \"color\": [1, 0.959999979, 0.899999976], \"channel\": \"V0\"}]",
                             "\"leaf_transparency\": {\"leaf\": 0.3",
                             "\"model\": \"stepped\"", "\"image\": [64, 48]"})

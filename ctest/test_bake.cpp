@@ -461,9 +461,7 @@ TEST_F(BakeTest, RefusesOutOfRangeResolutionAndNamesTheField) {
         EXPECT_EQ(bake, nullptr);
         MemoryReport report;
         EXPECT_EQ(queryBakeMemory(context.get(), desc, &report), Result::InvalidArgument);
-        bool named = false;
-        for (const std::string& m : test::canopyMessages()) named |= m.find(c.field) != std::string::npos;
-        EXPECT_TRUE(named) << "no message names " << c.field;
+        EXPECT_TRUE(test::canopyMessageContains(c.field)) << "no message names " << c.field;
     }
 }
 

@@ -10,12 +10,6 @@ using namespace canopy;
 
 namespace {
 
-bool anyMessageContains(const char* needle) {
-    for (const auto& m : test::canopyMessages())
-        if (m.find(needle) != std::string::npos) return true;
-    return false;
-}
-
 PFN_vkGetDeviceProcAddr gRealGetDeviceProcAddr = nullptr;
 const char* gHiddenFunction = nullptr;
 PFN_vkVoidFunction VKAPI_CALL hidingGetDeviceProcAddr(VkDevice device, const char* name) {
@@ -53,7 +47,7 @@ TEST(Context, RefusesNullHandles) {
     Context* context = nullptr;
     EXPECT_EQ(createContext(desc, &context), Result::InvalidArgument);
     EXPECT_EQ(context, nullptr);
-    EXPECT_TRUE(anyMessageContains("instance"));
+    EXPECT_TRUE(test::canopyMessageContains("instance"));
 }
 
 TEST(Context, RefusesMissingProcAddr) {
@@ -63,7 +57,7 @@ TEST(Context, RefusesMissingProcAddr) {
     desc.getDeviceProcAddr = nullptr;
     Context* context = nullptr;
     EXPECT_EQ(createContext(desc, &context), Result::MissingFunction);
-    EXPECT_TRUE(anyMessageContains("vkGetDeviceProcAddr"));
+    EXPECT_TRUE(test::canopyMessageContains("vkGetDeviceProcAddr"));
 }
 
 TEST(Context, RefusesMissingDeviceFunctionAndNamesIt) {
@@ -76,7 +70,7 @@ TEST(Context, RefusesMissingDeviceFunctionAndNamesIt) {
     Context* context = nullptr;
     EXPECT_EQ(createContext(desc, &context), Result::MissingFunction);
     EXPECT_EQ(context, nullptr);
-    EXPECT_TRUE(anyMessageContains("vkCmdPipelineBarrier2"));
+    EXPECT_TRUE(test::canopyMessageContains("vkCmdPipelineBarrier2"));
     gHiddenFunction = nullptr;
 }
 
@@ -94,7 +88,7 @@ void expectRefusedWithout(void (*disable)(host::HostOptions*), const char* featu
     Context* context = nullptr;
     EXPECT_EQ(createContext(limited->contextDesc(test::recordCanopyMessage), &context), Result::Unsupported);
     EXPECT_EQ(context, nullptr);
-    EXPECT_TRUE(anyMessageContains(feature)) << feature;
+    EXPECT_TRUE(test::canopyMessageContains(feature)) << feature;
 }
 
 }  // namespace
@@ -116,5 +110,5 @@ TEST(Context, RefusesOutOfRangeQueueFamily) {
     desc.queueFamilyIndex = 1000;
     Context* context = nullptr;
     EXPECT_EQ(createContext(desc, &context), Result::InvalidArgument);
-    EXPECT_TRUE(anyMessageContains("queueFamilyIndex"));
+    EXPECT_TRUE(test::canopyMessageContains("queueFamilyIndex"));
 }

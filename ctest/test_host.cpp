@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <mutex>
 
 #include <errno.h>
@@ -69,17 +71,15 @@ int runCommand(const std::string& command, std::string* stderrText) {
     static int serial = 0;
     const std::filesystem::path errPath = processTempDir() / ("stderr-" + std::to_string(++serial) + ".txt");
     const int status = std::system((command + " 2> '" + errPath.string() + "'").c_str());
-    if (stderrText) {
-        std::FILE* f = std::fopen(errPath.c_str(), "rb");
-        stderrText->clear();
-        if (f) {
-            char buffer[4096];
-            size_t n = 0;
-            while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) stderrText->append(buffer, n);
-            std::fclose(f);
-        }
-    }
+    if (stderrText) *stderrText = readText(errPath);
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string readText(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
 }
 
 std::string env(const char* name, const char* fallback) {
@@ -108,6 +108,12 @@ host::VulkanHost* testHost() {
 int validationErrorCount() { return gErrors; }
 
 const std::vector<std::string>& canopyMessages() { return gCanopyMessages; }
+
+bool canopyMessageContains(const std::string& needle) {
+    for (const std::string& m : gCanopyMessages)
+        if (m.find(needle) != std::string::npos) return true;
+    return false;
+}
 void clearCanopyMessages() { gCanopyMessages.clear(); }
 
 void recordCanopyMessage(MessageSeverity severity, const char* message, void*) {

@@ -24,6 +24,8 @@ int validationErrorCount();
 // Messages Canopy sent to its callback in the current process (most recent last).
 const std::vector<std::string>& canopyMessages();
 void clearCanopyMessages();
+// Whether one of those messages contains `needle` (a refusal naming what it refuses).
+bool canopyMessageContains(const std::string& needle);
 
 struct ContextDeleter {
     void operator()(Context* c) const { destroyContext(c); }
@@ -41,6 +43,9 @@ std::filesystem::path processTempDir();
 // Runs `command` through the shell with its stderr captured into `stderrText` (may be null); returns
 // its exit status, -1 when it did not exit normally.
 int runCommand(const std::string& command, std::string* stderrText);
+
+// The whole file as text; empty when it cannot be read.
+std::string readText(const std::filesystem::path& path);
 
 // Environment variable or fallback.
 std::string env(const char* name, const char* fallback = "");

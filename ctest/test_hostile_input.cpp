@@ -518,11 +518,6 @@ struct Geometry {
     }
 };
 
-bool messageContains(const std::string& needle) {
-    for (const auto& m : test::canopyMessages())
-        if (m.find(needle) != std::string::npos) return true;
-    return false;
-}
 
 // Both creators refuse `g` with InvalidArgument, leave the out pointer null and say `problem`.
 void expectRefused(Context* context, const Geometry& g, const std::string& problem) {
@@ -534,8 +529,8 @@ void expectRefused(Context* context, const Geometry& g, const std::string& probl
     Bake* b = reinterpret_cast<Bake*>(uintptr_t(1));
     EXPECT_EQ(createBake(context, bake, &b), Result::InvalidArgument);
     EXPECT_EQ(b, nullptr);
-    EXPECT_TRUE(messageContains("createBake") || messageContains("bake")) << "no message names the bake";
-    EXPECT_TRUE(messageContains(problem)) << "no message says '" << problem << "'";
+    EXPECT_TRUE(test::canopyMessageContains("createBake") || test::canopyMessageContains("bake")) << "no message names the bake";
+    EXPECT_TRUE(test::canopyMessageContains(problem)) << "no message says '" << problem << "'";
     for (const auto& m : test::canopyMessages()) EXPECT_FALSE(mentionsNan(m)) << m;
     if (b && b != reinterpret_cast<Bake*>(uintptr_t(1))) destroyBake(b);
 
@@ -546,7 +541,7 @@ void expectRefused(Context* context, const Geometry& g, const std::string& probl
     LightPass* p = reinterpret_cast<LightPass*>(uintptr_t(1));
     EXPECT_EQ(createLightPass(context, light, &p), Result::InvalidArgument);
     EXPECT_EQ(p, nullptr);
-    EXPECT_TRUE(messageContains(problem)) << "no message says '" << problem << "'";
+    EXPECT_TRUE(test::canopyMessageContains(problem)) << "no message says '" << problem << "'";
     if (p && p != reinterpret_cast<LightPass*>(uintptr_t(1))) destroyLightPass(p);
 }
 

@@ -15,7 +15,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <sstream>
 
 #include "image_diff.h"
 #include "image_io.h"
@@ -56,12 +55,17 @@ void expectNear(glm::vec3 actual, glm::vec3 expected, float tol, const char* wha
     EXPECT_NEAR(actual.b, expected.b, tol) << what;
 }
 
-render::RenderSettings groundSettings() {
+// The baseline renderer at this image and shadow-map size, everything else the defaults.
+render::RenderSettings baseline(uint32_t width, uint32_t height, uint32_t shadowMapSize) {
     render::RenderSettings s;
     s.lighting = render::Lighting::Baseline;  // the product default is Canopy
-    s.width = 64;
-    s.height = 48;
-    s.shadowMapSize = 256;
+    s.width = width, s.height = height;
+    s.shadowMapSize = shadowMapSize;
+    return s;
+}
+
+render::RenderSettings groundSettings() {
+    render::RenderSettings s = baseline(64, 48, 256);
     s.lightDirection = glm::vec3(0, -1, 0);
     s.cameraPosition = glm::vec3(5, 3, 0);  // slanted: the board does not hide the ground's centre
     s.cameraTarget = glm::vec3(0, 0, 0);
@@ -219,11 +223,7 @@ TEST(Baseline, AlphaMaskCutsLeavesInTheImageAndTheShadow) {
     scene.primitives.push_back(p);
     scene.leaves.push_back({1, 0, 2, 0.3f});
 
-    render::RenderSettings s;
-    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
-    s.width = 64;
-    s.height = 64;
-    s.shadowMapSize = 256;
+    render::RenderSettings s = baseline(64, 64, 256);
     s.pcf = false;
     s.lightDirection = glm::vec3(0, -1, 0);
     s.cameraPosition = glm::vec3(0, 10, 0.001f);  // straight down onto the leaf
@@ -353,25 +353,15 @@ TEST(Tonemap, ClampAndSrgbOetf) {
 
 TEST(Golden, DefaultTreeBaseline) {
     CANOPY_REQUIRE_DEVICE();
-    render::RenderSettings s;
-    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
-    s.width = 160;
-    s.height = 120;
-    s.shadowMapSize = 1024;
     const scene::Scene tree = scene::makeProceduralTree();
-    const render::RenderedImage img = renderOrFail(tree, s);
+    const render::RenderedImage img = renderOrFail(tree, baseline(160, 120, 1024));
     ASSERT_EQ(img.rgba8.size(), size_t(160 * 120 * 4));
     EXPECT_TRUE(test::compareToGolden("baseline_default_tree", 160, 120, img.rgba8.data(), {4.0, 0.005}));
 }
 
 TEST(Golden, TestTreeBaselineFloat) {
     CANOPY_REQUIRE_DEVICE();
-    render::RenderSettings s;
-    s.lighting = render::Lighting::Baseline;  // the product default is Canopy
-    s.width = 96;
-    s.height = 72;
-    s.shadowMapSize = 512;
-    const render::RenderedImage img = renderOrFail(test::makeTestTree(), s);
+    const render::RenderedImage img = renderOrFail(test::makeTestTree(), baseline(96, 72, 512));
     ASSERT_EQ(img.rgba.size(), size_t(96 * 72 * 4));
     EXPECT_TRUE(test::compareToGolden("baseline_test_tree", 96, 72, img.rgba.data(), {0.02, 0.005}));
 }
@@ -552,15 +542,8 @@ std::string outDir() {
 }
 
 RunResult runCanopy(const std::string& args) {
-    const std::string errPath = outDir() + "/stderr.txt";
-    const std::string command = std::string(CANOPY_RUNNER_PATH) + " " + args + " 2> " + errPath;
-    const int status = std::system(command.c_str());
     RunResult r;
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(errPath);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.stderrText = ss.str();
+    r.exitCode = test::runCommand(std::string(CANOPY_RUNNER_PATH) + " " + args, &r.stderrText);
     return r;
 }
 
@@ -638,12 +621,10 @@ TEST(Runner, CanopyLightingDumpsTheLightMap) {
             EXPECT_LE(map[i], map[i + 1] + 1e-6f);
         }
     EXPECT_GT(covered, size_t(64 * 64 / 10));
-    std::ifstream in(json);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    EXPECT_NE(ss.str().find("\"world_to_light\""), std::string::npos) << ss.str();
-    EXPECT_NE(ss.str().find("\"size\": [64, 64]"), std::string::npos) << ss.str();
-    EXPECT_EQ(ss.str().find("nan"), std::string::npos);
+    const std::string text = test::readText(json);
+    EXPECT_NE(text.find("\"world_to_light\""), std::string::npos) << text;
+    EXPECT_NE(text.find("\"size\": [64, 64]"), std::string::npos) << text;
+    EXPECT_EQ(text.find("nan"), std::string::npos);
 }
 
 TEST(Runner, BadInputFailsWithoutWritingOutput) {
@@ -672,11 +653,9 @@ TEST(Runner, BadInputFailsWithoutWritingOutput) {
     EXPECT_EQ(r.exitCode, 0);
     r = runCanopy("render --help > " + outDir() + "/help.txt");
     EXPECT_EQ(r.exitCode, 0);
-    std::ifstream help(outDir() + "/help.txt");
-    std::stringstream ss;
-    ss << help.rdbuf();
+    const std::string help = test::readText(outDir() + "/help.txt");
     for (const char* option : {"--camera-pos", "--lighting", "--terms", "--model", "--dump-light-map", "--foliage"})
-        EXPECT_NE(ss.str().find(option), std::string::npos) << option;
+        EXPECT_NE(help.find(option), std::string::npos) << option;
 }
 
 TEST(Runner, TruncatedGlbAndFoliagelessSceneFail) {

@@ -245,12 +245,6 @@ Measured measureAgainstReference(const Foliage& f, const LightMapInfo& info, con
 
 class StiffLight : public test::ContextTest {};
 
-bool anyMessageContains(const char* needle) {
-    for (const std::string& m : test::canopyMessages())
-        if (m.find(needle) != std::string::npos) return true;
-    return false;
-}
-
 }  // namespace
 
 // =============================================================================================
@@ -552,7 +546,7 @@ TEST_F(StiffLight, NoFoliageRefusedWithMessage) {
     test::clearCanopyMessages();
     EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
     EXPECT_EQ(raw, nullptr);
-    EXPECT_TRUE(anyMessageContains("foliage")) << "the message names the missing foliage";
+    EXPECT_TRUE(test::canopyMessageContains("foliage")) << "the message names the missing foliage";
 
     // A procedural tree stripped of its leaves, through buildCanopyGeometry (foliage only): empty arrays.
     scene::ProceduralTreeParams params;
