@@ -41,16 +41,7 @@ scene::Scene load(const std::filesystem::path& path, bool keepInstances) {
 }
 
 render::RenderSettings forestSettings() {
-    render::RenderSettings s;
-    s.width = 96;
-    s.height = 72;
-    s.lightMapSize = 256;
-    s.shadowMapSize = 256;
-    s.cascades = 3;  // the flattened scene would get one fitted map
-    s.terms = render::Terms::Direct;  // no bake: the picture is the light map's
-    s.cameraPosition = glm::vec3(14.f, 9.f, 16.f);
-    s.cameraTarget = glm::vec3(0.f, 2.5f, 0.f);
-    return s;
+    return test::directForestView(96, 72, glm::vec3(14.f, 9.f, 16.f), glm::vec3(0.f, 2.5f, 0.f), 256);
 }
 
 using Frame = test::RenderedFrame;

@@ -16,8 +16,6 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "render_frame.h"
 #include "scene_renderer.h"
@@ -28,16 +26,16 @@ using namespace canopy;
 namespace {
 
 render::RenderSettings forestView() {
-    render::RenderSettings s;
-    s.width = 240;
-    s.height = 135;
-    s.lightMapSize = 256;
-    s.cascades = 3;
-    s.terms = render::Terms::Direct;  // no bake: the picture is the light map's
-    s.aovs = true;
     // From the forest's corner, across it: trees from 10 m to 70 m, at every level.
-    s.cameraPosition = glm::vec3(-30.f, 5.f, -30.f);
-    s.cameraTarget = glm::vec3(0.f, 3.f, 0.f);
+    render::RenderSettings s = test::directForestView(240, 135, glm::vec3(-30.f, 5.f, -30.f), glm::vec3(0.f, 3.f, 0.f));
+    s.aovs = true;
+    return s;
+}
+
+// The same view with LOD on, at the default thresholds.
+render::RenderSettings lodView() {
+    render::RenderSettings s = forestView();
+    s.lod = true;
     return s;
 }
 
@@ -105,8 +103,7 @@ TEST(LodRender, FullDetailThroughTheLodPathIsTheFullDetailPicture) {
     CANOPY_REQUIRE_DEVICE();
     const scene::Scene trees = forest();
     const Frame off = renderOrFail(trees, forestView());
-    render::RenderSettings s = forestView();
-    s.lod = true;
+    render::RenderSettings s = lodView();
     s.lodSettings.fullDetailPixels = s.lodSettings.lowestDetailPixels = 1e-6f;  // no leaf projects below it
     const Frame on = renderOrFail(trees, s);
     ASSERT_TRUE(on.stats.features.find("level_of_detail")->enabled);
@@ -122,8 +119,7 @@ TEST(LodRender, FarTreesDropLeavesAndKeepCoverageAndLight) {
     CANOPY_REQUIRE_DEVICE();
     const scene::Scene trees = forest();
     const Frame off = renderOrFail(trees, forestView());
-    render::RenderSettings s = forestView();
-    s.lod = true;
+    render::RenderSettings s = lodView();
     const Frame on = renderOrFail(trees, s);
     const uint64_t full = lodNumber(on.stats.features, "full_detail_leaves");
     const uint64_t drawn = lodNumber(on.stats.features, "shading_leaves");
@@ -159,8 +155,7 @@ TEST(LodRender, SceneWithoutInstanceSetsIsDrawnAsWithoutLod) {
 
 TEST(LodRender, BadSettingsAreRefusedByTheRenderer) {
     CANOPY_REQUIRE_DEVICE();
-    render::RenderSettings s = forestView();
-    s.lod = true;
+    render::RenderSettings s = lodView();
     s.lodSettings.lowestDetailPixels = 8.f;  // above fullDetailPixels 4
     std::string error;
     EXPECT_FALSE(render::renderScene(*test::testHost(), forest(), s, nullptr, nullptr, &error));
@@ -172,17 +167,6 @@ TEST(LodRender, BadSettingsAreRefusedByTheRenderer) {
 }
 
 #ifdef CANOPY_RUNNER_PATH
-namespace {
-
-std::string readText(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
-
-}  // namespace
-
 TEST(LodRunner, LodOnAndOffInTheFeaturesJson) {
     CANOPY_REQUIRE_DEVICE();
     const std::filesystem::path dir = test::processTempDir();
@@ -197,7 +181,7 @@ TEST(LodRunner, LodOnAndOffInTheFeaturesJson) {
         std::string err;
         ASSERT_EQ(test::runCommand(command, &err), 0) << command << "\n" << err;
         EXPECT_TRUE(std::filesystem::exists(png));
-        const std::string text = readText(json);
+        const std::string text = test::readText(json);
         const bool on = std::string(mode) != "off", lightFull = std::string(mode).find("full") != std::string::npos;
         if (on) {
             EXPECT_NE(text.find(lightFull ? "\"light_level\": \"full detail\"" : "\"light_level\": \"the shading level\""),

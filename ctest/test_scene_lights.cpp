@@ -13,12 +13,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <regex>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "render_frame.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 #include "test_scenes.h"
@@ -27,14 +26,7 @@ using namespace canopy;
 
 namespace {
 
-render::RenderSettings small() {
-    render::RenderSettings s;
-    s.width = 96;
-    s.height = 72;
-    s.lightMapSize = 128;
-    s.shadowMapSize = 256;
-    return s;
-}
+render::RenderSettings small() { return test::smallRender(96, 72, 128, 256); }
 
 render::SceneLight spotLight(glm::vec3 position, glm::vec3 direction, float halfAngle) {
     render::SceneLight l;
@@ -120,13 +112,6 @@ TEST(SceneLights, DirectLightOfTwoLightsIsTheSumOfEach) {
 #ifdef CANOPY_RUNNER_PATH
 namespace {
 
-std::string readText(const std::filesystem::path& path) {
-    std::ifstream in(path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 std::string runner() { return std::string(CANOPY_RUNNER_PATH); }
 
 }  // namespace
@@ -145,7 +130,7 @@ TEST(SceneLightsRunner, EveryLightHasItsAovAgainstTheRayCast) {
                                &err),
               0)
         << err;
-    const std::string json = readText(dir / "lights.json");
+    const std::string json = test::readText(dir / "lights.json");
     for (const char* key : {"{\"type\": \"directional\", \"direction\": [", "\"channel\": \"V0\"}", "{\"type\": \"spot\", \"direction\": [",
                             "\"position\": [-3, 1, 2], \"half_angle_degrees\": 30", "\"channel\": \"V1\"}",
                             "{\"type\": \"point\", \"position\": [1.5, 3.5, 1.5]", "\"channel\": \"V2\"}"})
@@ -154,7 +139,7 @@ TEST(SceneLightsRunner, EveryLightHasItsAovAgainstTheRayCast) {
     std::string out;
     const std::string command = std::string(CANOPY_AOV_ERROR_PATH) + " " + exr + " --leaves 1500 > " + (dir / "aov_error.txt").string();
     ASSERT_EQ(test::runCommand(command, &err), 0) << err;
-    out = readText(dir / "aov_error.txt");
+    out = test::readText(dir / "aov_error.txt");
     const std::regex line("aov_error light=([0-9]) type=([a-z]+) class=foliage pixels=([0-9]+) mae=([0-9.]+)");
     uint32_t seen = 0;
     for (std::sregex_iterator it(out.begin(), out.end(), line), end; it != end; ++it, ++seen) {
