@@ -26,25 +26,24 @@ uint32_t LeafMesh::vertex(const glm::dvec3& p, uint32_t leafId) {
     return uint32_t(leafIds.size() - 1);
 }
 
+void LeafMesh::quad(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d, uint32_t leafId) {
+    const uint32_t ia = vertex(a, leafId), ib = vertex(b, leafId), ic = vertex(c, leafId), id = vertex(d, leafId);
+    indices.insert(indices.end(), {ia, ib, ic, ia, ic, id});
+}
+
 LeafMesh crownLeaves(uint32_t count, uint32_t seed, float radius, float halfMin, float halfMax, bool mixedTransparency) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> unit(-1.0, 1.0), size(halfMin, halfMax), alpha(0.0, 0.9);
     LeafMesh mesh;
     mesh.leafCount = count;
     for (uint32_t leaf = 0; leaf < count; ++leaf) {
-        glm::dvec3 centre, n;
+        glm::dvec3 centre;
         do centre = glm::dvec3(unit(rng), unit(rng), unit(rng));
         while (glm::length(centre) > 1.0);
-        do n = glm::dvec3(unit(rng), unit(rng), unit(rng));
-        while (glm::length(n) < 0.1 || glm::length(n) > 1.0);
-        n = glm::normalize(n);
-        const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-        const glm::dvec3 u = glm::normalize(glm::cross(n, helper)), v = glm::cross(n, u);
+        const LeafFrame<glm::dvec3> frame = randomLeafFrame<glm::dvec3>(rng, unit);
         const double s = size(rng);
-        const uint32_t base = uint32_t(mesh.leafIds.size());
-        const double corners[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
-        for (const auto& c : corners) mesh.vertex(double(radius) * centre + s * (c[0] * u + c[1] * v), leaf + 1);
-        mesh.indices.insert(mesh.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+        const auto corner = [&](double cu, double cv) { return double(radius) * centre + s * (cu * frame.u + cv * frame.v); };
+        mesh.quad(corner(-1, -1), corner(1, -1), corner(1, 1), corner(-1, 1), leaf + 1);
         if (mixedTransparency) mesh.transparency.push_back(leaf % 5 == 0 ? 0.f : float(alpha(rng)));
     }
     return mesh;

@@ -7,6 +7,7 @@
 
 #include <glm/glm.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -23,7 +24,29 @@ struct LeafMesh {
     GeometryDesc desc() const;
     // Appends a vertex at p (texcoord (0, 0), no mask layer) of leaf `leafId`; returns its index.
     uint32_t vertex(const glm::dvec3& p, uint32_t leafId);
+    // Appends the quad a, b, c, d of leaf `leafId`: its four vertices and the triangles (a, b, c), (a, c, d).
+    void quad(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d, uint32_t leafId);
 };
+
+// A random leaf orientation in Vec's precision: the normal drawn from `unit` (uniform in [-1, 1])
+// until it lies in the unit ball and is not too short, normalised; u = normalize(normal x an axis
+// away from it), v = normal x u.
+template <class Vec>
+struct LeafFrame {
+    Vec normal, u, v;
+};
+template <class Vec, class Rng, class Dist>
+LeafFrame<Vec> randomLeafFrame(Rng& rng, Dist& unit) {
+    using T = typename Vec::value_type;
+    LeafFrame<Vec> f;
+    do f.normal = Vec(unit(rng), unit(rng), unit(rng));
+    while (glm::length(f.normal) < T(0.1) || glm::length(f.normal) > T(1));
+    f.normal = glm::normalize(f.normal);
+    const Vec helper = std::abs(f.normal.x) < T(0.9) ? Vec(1, 0, 0) : Vec(0, 1, 0);
+    f.u = glm::normalize(glm::cross(f.normal, helper));
+    f.v = glm::cross(f.normal, f.u);
+    return f;
+}
 
 // `count` square leaves (two triangles each, 4 vertices) with centres uniform in a ball of radius
 // `radius` about the origin, random orientations, half edges in [halfMin, halfMax]; with

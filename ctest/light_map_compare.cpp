@@ -63,6 +63,16 @@ double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
     return glm::length(p - (a + s * ab));
 }
 
+glm::dvec3 toTexel(const glm::dmat4& worldToLight, const glm::dvec3& w, uint32_t W, uint32_t H) {
+    const glm::dvec4 c = worldToLight * glm::dvec4(w, 1.0);
+    return glm::dvec3((c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H, c.z);
+}
+
+std::array<glm::dvec2, 3> texelCorners(const reference::Triangle& tri, const glm::dmat4& worldToLight, uint32_t W, uint32_t H) {
+    return {glm::dvec2(toTexel(worldToLight, tri.a, W, H)), glm::dvec2(toTexel(worldToLight, tri.b, W, H)),
+            glm::dvec2(toTexel(worldToLight, tri.c, W, H))};
+}
+
 // One layer against the reference at every texel centre, through the cascade's matrix in double
 // (LightCascade::worldToLightPrecise). `transparency` per leaf (empty: opaque). Excluded: centres
 // within the rasteriser's vertex snap (2^-subPixelPrecisionBits texel) of a projected edge, widened
@@ -76,10 +86,7 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
     const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));
     const double texelWorld = std::max(glm::length(glm::dvec3(inv * glm::dvec4(2.0 / W, 0, 0, 0))),
                                        glm::length(glm::dvec3(inv * glm::dvec4(0, 2.0 / H, 0, 0))));
-    auto toTexel = [&](const glm::dvec3& w) {
-        const glm::dvec4 c = m * glm::dvec4(w, 1.0);
-        return glm::dvec3((c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H, c.z);
-    };
+    const auto texel = [&](const glm::dvec3& w) { return toTexel(m, w, W, H); };
     CompareStats stats;
     for (uint32_t y = 0; y < H; ++y)
         for (uint32_t x = 0; x < W; ++x) {
@@ -89,13 +96,12 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
             const double roundXY = std::ldexp(4.0, -23) * 0.5 * std::max(W, H), roundZ = std::ldexp(4.0, -23);
             const double exclusion = snap + roundXY;
             bool nearEdge = false;
-            double zNear = 2, zFar = -2, weight = 0, nearTolerance = 0, farTolerance = 0;
-            uint32_t hits = 0;
+            TexelReference r;
             reference::Hit hit;
             for (uint32_t i : scene.candidates(origin, direction, 2.0 * texelWorld)) {
                 for (size_t t = 0; t < scene.trianglesPerInstance(); ++t) {
                     const reference::Triangle& tri = scene.triangle(i, t);
-                    const glm::dvec3 a = toTexel(tri.a), b = toTexel(tri.b), c = toTexel(tri.c);
+                    const glm::dvec3 a = texel(tri.a), b = texel(tri.b), c = texel(tri.c);
                     for (int e = 0; e < 3 && !nearEdge; ++e) {
                         const glm::dvec3* p[3] = {&a, &b, &c};
                         nearEdge = segmentDistance(centre, glm::dvec2(*p[e]), glm::dvec2(*p[(e + 1) % 3])) < exclusion;
@@ -108,21 +114,16 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
                     if (det != 0.0)
                         slope = std::abs(((b.z - a.z) * e2.y - (c.z - a.z) * e1.y) / det) +
                                 std::abs(((c.z - a.z) * e1.x - (b.z - a.z) * e2.x) / det);
-                    const double z = -0.5 + hit.t, tolerance = 1e-5 + 2.0 * exclusion * slope + roundZ;
-                    if (z < zNear) zNear = z, nearTolerance = tolerance;
-                    if (z > zFar) zFar = z, farTolerance = tolerance;
-                    weight += transparency.empty() ? 1.0 : 1.0 - double(transparency[tri.leafId - 1]);
-                    ++hits;
+                    r.add(-0.5 + hit.t, 1e-5 + 2.0 * exclusion * slope + roundZ, leafWeight(transparency, tri.leafId));
                 }
             }
             if (nearEdge) {
                 ++stats.excluded;
                 continue;
             }
-            expectTexel(&texels[4 * (size_t(y) * W + x)],
-                        {hits, zNear, nearTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(zNear), zFar,
-                         farTolerance + slack.depthAbsolute + slack.depthRelative * std::abs(1.0 - zFar), weight},
-                        x, y, &stats);
+            r.nearTolerance += slack.depthAbsolute + slack.depthRelative * std::abs(r.zNear);
+            r.farTolerance += slack.depthAbsolute + slack.depthRelative * std::abs(1.0 - r.zFar);
+            expectTexel(&texels[4 * (size_t(y) * W + x)], r, x, y, &stats);
         }
     EXPECT_LE(stats.excluded, W * H / 20 + 2) << "too many texel centres near an edge to call the comparison exact";
     return stats;

@@ -10,6 +10,7 @@
 
 #include <glm/glm.hpp>
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -25,6 +26,11 @@ std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFram
 std::vector<std::vector<float>> readLayers(const LightPass* pass);
 
 double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b);
+// Where `worldToLight` puts the world point `w` on a W x H map: texel coordinates x in [0, W], y in
+// [0, H] and the clip depth z.
+glm::dvec3 toTexel(const glm::dmat4& worldToLight, const glm::dvec3& w, uint32_t W, uint32_t H);
+// The corners of `tri` on that map (texel coordinates).
+std::array<glm::dvec2, 3> texelCorners(const reference::Triangle& tri, const glm::dmat4& worldToLight, uint32_t W, uint32_t H);
 
 struct CompareStats {
     uint32_t compared = 0, excluded = 0, nonEmpty = 0;
@@ -34,8 +40,19 @@ struct CompareStats {
 // and the weighted count of the leaves crossed.
 struct TexelReference {
     uint32_t hits = 0;
-    double zNear = 0, nearTolerance = 0, zFar = 0, farTolerance = 0, weight = 0;
+    double zNear = 2, nearTolerance = 0, zFar = -2, farTolerance = 0, weight = 0;  // nothing met yet
+    // One more leaf the ray crossed: at depth z (within `tolerance`), `leafWeight` of the count.
+    void add(double z, double tolerance, double leafWeight) {
+        if (z < zNear) zNear = z, nearTolerance = tolerance;
+        if (z > zFar) zFar = z, farTolerance = tolerance;
+        weight += leafWeight;
+        ++hits;
+    }
 };
+// A leaf's share of the weighted count, 1 - its transparency (`transparency` per leaf id - 1; empty: opaque).
+inline double leafWeight(const std::vector<float>& transparency, uint32_t leafId) {
+    return transparency.empty() ? 1.0 : 1.0 - double(transparency[leafId - 1]);
+}
 // One compared texel (RGBA floats: Zn, 1 - Zf, -, weighted count) against `r`: empty when no ray hit,
 // else Zn, Zf and the count within their tolerances; counted in `stats`.
 void expectTexel(const float* t, const TexelReference& r, uint32_t x, uint32_t y, CompareStats* stats);

@@ -18,6 +18,8 @@
 
 #include "gpu_helpers.h"
 #include "leaf_fixtures.h"
+#include "pass_fixtures.h"
+#include "render_frame.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "test_host.h"
@@ -27,14 +29,7 @@ using namespace canopy;
 
 namespace {
 
-render::RenderSettings smallCanopy() {
-    render::RenderSettings s;
-    s.width = 96;
-    s.height = 72;
-    s.lightMapSize = 128;
-    s.shadowMapSize = 256;
-    return s;
-}
+render::RenderSettings smallCanopy() { return test::smallRender(96, 72, 128, 256); }
 
 render::RenderedImage renderOrFail(const scene::Scene& scene, const render::RenderSettings& s, render::RenderStats* stats) {
     render::RenderedImage img;
@@ -191,16 +186,10 @@ TEST(Features, LightPassVariantFollowsTheLeaves) {
             test::LeafMesh mesh;
             mesh.leafCount = 1;
             mesh.transparency = {alpha};
-            const uint32_t a = mesh.vertex({-1, 0, -1}, 1), b = mesh.vertex({1, 0, -1}, 1), c = mesh.vertex({1, 0, 1}, 1),
-                           d = mesh.vertex({-1, 0, 1}, 1);
-            mesh.indices = {a, b, c, a, c, d};
-            LightPassDesc desc;
-            desc.geometry = mesh.desc();
-            desc.width = desc.height = 16;
-            desc.forceCountWeighting = force;
-            LightPass* raw = nullptr;
-            ASSERT_EQ(createLightPass(context.get(), desc, &raw), Result::Success);
-            test::LightPassPtr pass(raw);
+            mesh.quad({-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}, 1);
+            const LightPassDesc desc{.geometry = mesh.desc(), .width = 16, .height = 16, .forceCountWeighting = force};
+            test::LightPassPtr pass = test::makeLightPass(context.get(), desc);
+            ASSERT_TRUE(pass);
             EXPECT_EQ(lightPassFeatures(pass.get()).countWeighting, force || alpha > 0.f);
             EXPECT_FALSE(lightPassFeatures(pass.get()).alphaMasks);
             ASSERT_EQ(setLight(pass.get(), DirectionalLight{{0.f, -1.f, 0.f}}), Result::Success);
@@ -304,21 +293,14 @@ TEST(Features, StaticLightMapIsRasterisedOnce) {
     mesh.transparency = {0.f, 0.5f};
     for (uint32_t leaf = 1; leaf <= 2; ++leaf) {
         const float y = float(leaf);
-        const uint32_t a = mesh.vertex({-1, y, -1}, leaf), b = mesh.vertex({1, y, -1}, leaf),
-                       c = mesh.vertex({1, y, 1}, leaf), d = mesh.vertex({-1, y, 1}, leaf);
-        mesh.indices.insert(mesh.indices.end(), {a, b, c, a, c, d});
+        mesh.quad({-1, y, -1}, {1, y, -1}, {1, y, 1}, {-1, y, 1}, leaf);
     }
-    LightPassDesc desc;
-    desc.geometry = mesh.desc();
-    desc.width = desc.height = 16;
-    desc.reuseUnchangedMap = true;
-    LightPass* raw = nullptr;
-    ASSERT_EQ(createLightPass(context.get(), desc, &raw), Result::Success);
-    test::LightPassPtr pass(raw);
+    LightPassDesc desc{.geometry = mesh.desc(), .width = 16, .height = 16, .reuseUnchangedMap = true};
+    test::LightPassPtr pass = test::makeLightPass(context.get(), desc);
+    ASSERT_TRUE(pass);
     desc.reuseUnchangedMap = false;  // the default: every record rasterises
-    LightPass* rawEager = nullptr;
-    ASSERT_EQ(createLightPass(context.get(), desc, &rawEager), Result::Success);
-    test::LightPassPtr eager(rawEager);
+    test::LightPassPtr eager = test::makeLightPass(context.get(), desc);
+    ASSERT_TRUE(eager);
     host::VulkanHost& h = *test::testHost();
     const ImageState shader{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                             VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};

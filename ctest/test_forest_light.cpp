@@ -27,6 +27,7 @@
 #include "instanced_scene.h"
 #include "leaf_fixtures.h"
 #include "light_map_compare.h"
+#include "pass_fixtures.h"
 #include "test_host.h"
 
 using namespace canopy;
@@ -34,45 +35,23 @@ using reference::Transform34;
 using test::compareAllLayers;
 using test::compareLayer;
 using test::CompareStats;
+using test::cpuDraw;
+using test::directionalFrame;
+using test::kComputeSampledConsumer;
+using test::kTransferConsumer;
+using test::makeFoliageMesh;
 using test::readLayers;
 using test::segmentDistance;
 
+// The tests that need a context on the test host (skipped without a device).
+class ForestLight : public test::ContextTest {};
+
 namespace {
 
-const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                   VK_ACCESS_2_TRANSFER_READ_BIT};
-const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
-
-test::FoliageMeshPtr makeMesh(Context* context, const test::LeafMesh& leaves) {
-    FoliageMeshDesc desc;
-    desc.arrays = leaves.desc();
-    FoliageMesh* mesh = nullptr;
-    const Result r = createFoliageMesh(context, desc, &mesh);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::FoliageMeshPtr(mesh);
-}
-
+// These tests read the map in the full-precision encoding unless they name another.
 test::LightPassPtr makePass(Context* context, uint32_t size, uint32_t cascades, uint32_t maxInstances,
                             LightMapEncoding encoding = LightMapEncoding::Rgba32f, LightMapFit fit = InstancedLightPassDesc{}.fit) {
-    InstancedLightPassDesc desc;
-    desc.width = desc.height = size;
-    desc.cascadeCount = cascades;
-    desc.maxInstances = maxInstances;
-    desc.encoding = encoding;
-    desc.fit = fit;
-    LightPass* pass = nullptr;
-    const Result r = createInstancedLightPass(context, desc, &pass);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::LightPassPtr(pass);
-}
-
-FoliageDraw cpuDraw(const FoliageMesh* mesh, const std::vector<Transform34>& transforms) {
-    FoliageDraw draw;
-    draw.mesh = mesh;
-    draw.instanceCount = uint32_t(transforms.size());
-    draw.transforms = transforms.empty() ? nullptr : transforms.front().data();
-    return draw;
+    return test::makeInstancedPass(context, size, cascades, maxInstances, encoding, fit);
 }
 
 CascadeCamera cameraAt(glm::dvec3 position, glm::dvec3 forward, float shadowDistance, float tanHalfFovY = 0.6f) {
@@ -84,16 +63,6 @@ CascadeCamera cameraAt(glm::dvec3 position, glm::dvec3 forward, float shadowDist
     c.nearDistance = 0.2f;
     c.shadowDistance = shadowDistance;
     return c;
-}
-
-LightPassFrame frameOf(glm::vec3 direction, const CascadeCamera* camera, const FoliageDraw* draws, uint32_t drawCount) {
-    LightPassFrame frame;
-    for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction[k];
-    frame.camera = camera;
-    frame.draws = draws;
-    frame.drawCount = drawCount;
-    frame.consumer = kTransferConsumer;
-    return frame;
 }
 
 using test::renderFrame;
@@ -166,12 +135,9 @@ std::vector<glm::vec4> evaluateCascades(CascadeKernels& kernels, const LightCasc
 
 }  // namespace
 
-TEST(ForestLight, CascadesMatchRayReference) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, CascadesMatchRayReference) {
     const test::LeafMesh leaves = test::crownLeaves(40, 3, 1.f, 0.08f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     ASSERT_TRUE(mesh);
     const std::vector<Transform34> transforms = grove(5, 2.5, glm::dvec3(0.0), 11);
     test::LightPassPtr pass = makePass(context.get(), 64, 3, 64);
@@ -180,7 +146,7 @@ TEST(ForestLight, CascadesMatchRayReference) {
     const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
     for (glm::vec3 d : {glm::vec3(0.3f, -1.f, 0.2f), glm::vec3(-0.5f, -0.6f, 0.4f)}) {
         SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
-        const auto layers = renderFrame(pass.get(), frameOf(d, &camera, &draw, 1));
+        const auto layers = renderFrame(pass.get(), directionalFrame(d, &camera, &draw, 1));
         compareAllLayers(leaves, transforms, pass.get(), layers, 20);
         const LightCascadesInfo info = lightCascadesInfo(pass.get());
         for (uint32_t c = 0; c < 3; ++c)
@@ -199,12 +165,9 @@ TEST(ForestLight, CascadesMatchRayReference) {
 
 // B is A translated by whole texels across the light: B's texels are A's, shifted by that many texels
 // (counts exactly, depths to float rounding), and A's own texels do not change.
-TEST(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
     const test::LeafMesh leaves = test::crownLeaves(30, 5, 0.5f, 0.05f, 0.12f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), 64, 1, 4);
     ASSERT_TRUE(mesh && pass);
     // Light straight down: light x = world x, light y = world z (the basis of canopy.h's fit).
@@ -212,7 +175,7 @@ TEST(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
     const CascadeCamera camera = cameraAt({0.0, 2.0, 0.0}, {0.0, 0.0, 1.0}, 3.f, 0.3f);
     std::vector<Transform34> one = {reference::trsTransform(0.4, glm::dvec3(1.0), {-1.1, 2.0, 1.2})};
     FoliageDraw draw = cpuDraw(mesh.get(), one);
-    const auto alone = renderFrame(pass.get(), frameOf(down, &camera, &draw, 1));
+    const auto alone = renderFrame(pass.get(), directionalFrame(down, &camera, &draw, 1));
     const LightCascadesInfo first = lightCascadesInfo(pass.get());
     const double texel = first.cascades[0].texelSize;
     const int shiftX = 18, shiftY = 7;
@@ -222,7 +185,7 @@ TEST(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
     two[1][11] = float(double(one[0][11]) + shiftY * texel);
     ASSERT_EQ(double(two[1][3]) - double(one[0][3]), shiftX * texel) << "the move must be exact in float";
     draw = cpuDraw(mesh.get(), two);
-    const auto both = renderFrame(pass.get(), frameOf(down, &camera, &draw, 1));
+    const auto both = renderFrame(pass.get(), directionalFrame(down, &camera, &draw, 1));
     const LightCascadesInfo second = lightCascadesInfo(pass.get());
     ASSERT_EQ(std::memcmp(first.cascades[0].worldToLight, second.cascades[0].worldToLight, 64), 0)
         << "same camera, same heights: the same window";
@@ -233,13 +196,7 @@ TEST(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
     const double snap = std::ldexp(1.0, -int(test::testHost()->properties().limits.subPixelPrecisionBits)) + 1e-4;
     std::vector<bool> nearEdge(size_t(W) * H, false);
     for (size_t t = 0; t < scene.trianglesPerInstance(); ++t) {
-        const reference::Triangle& tri = scene.triangle(0, t);
-        glm::dvec2 p[3];
-        const glm::dvec3* v[3] = {&tri.a, &tri.b, &tri.c};
-        for (int k = 0; k < 3; ++k) {
-            const glm::dvec4 c = m * glm::dvec4(*v[k], 1.0);
-            p[k] = {(c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H};
-        }
+        const std::array<glm::dvec2, 3> p = test::texelCorners(scene.triangle(0, t), m, W, H);
         for (uint32_t y = 0; y < H; ++y)
             for (uint32_t x = 0; x < W; ++x)
                 for (int e = 0; e < 3; ++e)
@@ -276,10 +233,7 @@ TEST(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
 // transforms (stride 64), writes them each frame with a copy, and records the barriers canopy.h
 // states; synchronization validation (test_forest_light.sync) checks them. The second frame deforms
 // the mesh (a sway): the map follows with nothing re-created.
-TEST(ForestLight, HostBufferGeometryAndTransforms) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, HostBufferGeometryAndTransforms) {
     host::VulkanHost* h = test::testHost();
     test::LeafMesh leaves = test::crownLeaves(24, 9, 0.8f, 0.08f, 0.2f, true);
     const uint32_t vertexCount = uint32_t(leaves.leafIds.size());
@@ -317,28 +271,19 @@ TEST(ForestLight, HostBufferGeometryAndTransforms) {
         EXPECT_STRNE(meshMemory.entries[i].name, "foliage_mesh.vertices") << "host geometry is never copied";
         EXPECT_STRNE(meshMemory.entries[i].name, "foliage_mesh.indices");
     }
-    FoliageMesh* rawMesh = nullptr;
-    ASSERT_EQ(createFoliageMesh(context.get(), desc, &rawMesh), Result::Success);
-    test::FoliageMeshPtr mesh(rawMesh);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), desc);
+    ASSERT_TRUE(mesh);
     EXPECT_EQ(foliageMeshIndexCount(mesh.get()), indices.size());
     test::LightPassPtr pass = makePass(context.get(), 64, 1, 0);
     ASSERT_TRUE(pass);
 
-    FoliageDraw draw;
-    draw.mesh = mesh.get();
-    draw.instanceCount = uint32_t(transforms.size());
-    draw.transformBuffer = instances.buffer;
-    draw.transformStride = 64;
+    FoliageDraw draw = test::bufferDraw(mesh.get(), uint32_t(transforms.size()), instances.buffer, 64);
     // World bounds enclosing both instances (their transformed mesh boxes).
-    for (int k = 0; k < 3; ++k) draw.worldBoundsMin[k] = 1e30f, draw.worldBoundsMax[k] = -1e30f;
     for (const Transform34& t : transforms)
         for (int corner = 0; corner < 8; ++corner) {
             const glm::dvec3 p = reference::transformPoint(
                 t, glm::dvec3(corner & 1 ? 1.2 : -1.2, corner & 2 ? 1.2 : -1.2, corner & 4 ? 1.2 : -1.2));
-            for (int k = 0; k < 3; ++k) {
-                draw.worldBoundsMin[k] = std::min(draw.worldBoundsMin[k], float(p[k]) - 1e-3f);
-                draw.worldBoundsMax[k] = std::max(draw.worldBoundsMax[k], float(p[k]) + 1e-3f);
-            }
+            test::includeInWorldBounds(&draw, glm::vec3(p), 1e-3f);
         }
     const glm::vec3 light(0.2f, -1.f, 0.3f);
     for (int frameIndex = 0; frameIndex < 2; ++frameIndex) {
@@ -358,20 +303,13 @@ TEST(ForestLight, HostBufferGeometryAndTransforms) {
             // The previous frame's light pass read these buffers: write-after-read, an execution dependency.
             host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT,
                                 VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_NONE);
-            VkDeviceSize offset = 0;
-            for (auto [buffer, size] : {std::pair{positions.buffer, VkDeviceSize(16) * vertexCount},
-                                        std::pair{opacities.buffer, VkDeviceSize(vertexCount)},
-                                        std::pair{indexBuffer.buffer, VkDeviceSize(indices.size() * 2)},
-                                        std::pair{instances.buffer, VkDeviceSize(64 * transforms.size())}}) {
-                const VkBufferCopy copy{offset, 0, size};
-                vkCmdCopyBuffer(cmd, staging.buffer, buffer, 1, &copy);
-                offset += size;
-            }
-            // canopy.h: the host's writes -> Canopy's vertex and index reads.
-            host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                                VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT,
-                                VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT);
-            r = recordLightPassFrame(pass.get(), cmd, frameOf(light, nullptr, &draw, 1));
+            // The copies, then canopy.h's barrier: the host's writes -> Canopy's vertex and index reads.
+            test::copyToHostBuffers(cmd, staging.buffer,
+                                    {{positions.buffer, VkDeviceSize(16) * vertexCount},
+                                     {opacities.buffer, VkDeviceSize(vertexCount)},
+                                     {indexBuffer.buffer, VkDeviceSize(indices.size() * 2)},
+                                     {instances.buffer, VkDeviceSize(64 * transforms.size())}});
+            r = recordLightPassFrame(pass.get(), cmd, directionalFrame(light, nullptr, &draw, 1));
         }), VK_SUCCESS);
         ASSERT_EQ(r, Result::Success) << resultString(r);
         const LightCascadesInfo info = lightCascadesInfo(pass.get());
@@ -388,10 +326,7 @@ TEST(ForestLight, HostBufferGeometryAndTransforms) {
 
 // Geometry bytes belong to the mesh and do not grow with instances; the pass's per-instance bytes
 // are its ring: 48 bytes x cascades x frames in flight per instance of capacity.
-TEST(ForestLight, MemoryPerAssetAndPerInstance) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, MemoryPerAssetAndPerInstance) {
     const test::LeafMesh leaves = test::crownLeaves(50, 1, 1.f, 0.05f, 0.1f, false);
     FoliageMeshDesc desc;
     desc.arrays = leaves.desc();
@@ -434,12 +369,9 @@ TEST(ForestLight, MemoryPerAssetAndPerInstance) {
 
 // An instance whose box misses a cascade's window is not drawn there; the count of drawn instances
 // per cascade equals the count of boxes overlapping the window of the published matrix.
-TEST(ForestLight, CascadeCulling) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, CascadeCulling) {
     const test::LeafMesh leaves = test::crownLeaves(20, 2, 1.f, 0.1f, 0.2f, false);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), 64, 3, 16);
     ASSERT_TRUE(mesh && pass);
     std::vector<Transform34> transforms;
@@ -447,7 +379,7 @@ TEST(ForestLight, CascadeCulling) {
     transforms.push_back(reference::trsTransform(0.0, glm::dvec3(1.0), {500.0, 0.0, 10.0}));
     const CascadeCamera camera = cameraAt({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 60.f);
     const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
-    const auto layers = renderFrame(pass.get(), frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1));
+    const auto layers = renderFrame(pass.get(), directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1));
     const LightCascadesInfo info = lightCascadesInfo(pass.get());
     const reference::InstancedScene scene(leaves.positions, leaves.indices, leaves.leafIds, transforms);
     uint32_t drawnSomewhere[5] = {};
@@ -481,20 +413,17 @@ TEST(ForestLight, CascadeCulling) {
 
 // canopy_cascades.glsl on the GPU: the chosen cascade is the first whose window (less the margin)
 // holds the point, the blend weight follows the band, and leaves under crowns are shadowed.
-TEST(ForestLight, ShadingPicksAndBlendsCascades) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, ShadingPicksAndBlendsCascades) {
     host::VulkanHost* h = test::testHost();
     const test::LeafMesh leaves = test::crownLeaves(60, 4, 1.f, 0.1f, 0.25f, false);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), 64, 3, 64);
     ASSERT_TRUE(mesh && pass);
     const std::vector<Transform34> transforms = grove(6, 3.0, glm::dvec3(-6.0, 0.0, 0.0), 5);
     const CascadeCamera camera = cameraAt({0.0, 1.0, -2.0}, {0.1, 0.0, 1.0}, 30.f);
     const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
-    LightPassFrame frame = frameOf({0.2f, -1.f, 0.1f}, &camera, &draw, 1);
-    frame.consumer = kShaderConsumer;
+    LightPassFrame frame = directionalFrame({0.2f, -1.f, 0.1f}, &camera, &draw, 1);
+    frame.consumer = kComputeSampledConsumer;
     Result r = Result::VulkanError;
     ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frame); }), VK_SUCCESS);
     ASSERT_EQ(r, Result::Success);
@@ -532,12 +461,9 @@ TEST(ForestLight, ShadingPicksAndBlendsCascades) {
     EXPECT_GT(shadowedGround, 16u) << "the ground under the grove is shadowed";
 }
 
-TEST(ForestLight, RefusesBadFramesAndRecordsNothing) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, RefusesBadFramesAndRecordsNothing) {
     const test::LeafMesh leaves = test::crownLeaves(10, 6, 1.f, 0.1f, 0.2f, false);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), 32, 2, 4);
     ASSERT_TRUE(mesh && pass);
     const CascadeCamera camera = cameraAt({0.0, 0.0, 0.0}, {0.0, 0.0, 1.0}, 30.f);
@@ -548,37 +474,35 @@ TEST(ForestLight, RefusesBadFramesAndRecordsNothing) {
         Result r = Result::Success;
         EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frame); }), VK_SUCCESS);
         EXPECT_EQ(r, Result::InvalidArgument) << needle;
-        bool found = false;
-        for (const auto& m : test::canopyMessages()) found = found || m.find(needle) != std::string::npos;
-        EXPECT_TRUE(found) << "no message names '" << needle << "'";
+        EXPECT_TRUE(test::canopyMessageContains(needle)) << "no message names '" << needle << "'";
         EXPECT_EQ(lightCascadesInfo(pass.get()).layout, VK_IMAGE_LAYOUT_UNDEFINED) << "a refused frame recorded something";
     };
     std::vector<Transform34> bad = good;
     bad[1][5] = std::nanf("");
     FoliageDraw draw = cpuDraw(mesh.get(), bad);
-    refused(frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1), "draws[0] instance 1: the transform has a non-finite entry");
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "draws[0] instance 1: the transform has a non-finite entry");
     bad = good;
     bad[1][7] = 2e18f;
     draw = cpuDraw(mesh.get(), bad);
-    refused(frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1), "beyond 1e18");
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "beyond 1e18");
     std::vector<Transform34> many(5, good[0]);
     draw = cpuDraw(mesh.get(), many);
-    refused(frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1), "maxInstances");
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "maxInstances");
     draw = cpuDraw(mesh.get(), good);
-    refused(frameOf({0.f, -1.f, 0.f}, nullptr, &draw, 1), "camera is null");
-    refused(frameOf({0.f, 0.f, 0.f}, &camera, &draw, 1), "light direction");
+    refused(directionalFrame({0.f, -1.f, 0.f}, nullptr, &draw, 1), "camera is null");
+    refused(directionalFrame({0.f, 0.f, 0.f}, &camera, &draw, 1), "light direction");
     CascadeCamera badCamera = camera;
     badCamera.shadowDistance = 0.1f;
-    refused(frameOf({0.f, -1.f, 0.f}, &badCamera, &draw, 1), "nearDistance < shadowDistance");
+    refused(directionalFrame({0.f, -1.f, 0.f}, &badCamera, &draw, 1), "nearDistance < shadowDistance");
     draw.indexCount = 7;
-    refused(frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1), "indexCount");
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "indexCount");
     draw.indexCount = 0;
     draw.transformBuffer = reinterpret_cast<VkBuffer>(uintptr_t(1));  // never used: refused first
-    refused(frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1), "exactly one of transforms");
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "exactly one of transforms");
     draw.transformBuffer = VK_NULL_HANDLE;
     draw.mesh = nullptr;
-    refused(frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1), "draws[0].mesh");
-    LightPassFrame typed = frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1);
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "draws[0].mesh");
+    LightPassFrame typed = directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1);
     typed.light.type = static_cast<LightType>(3);
     refused(typed, "light.type");
     // The single-tree calls name the instanced ones.
@@ -602,12 +526,9 @@ TEST(ForestLight, RefusesBadFramesAndRecordsNothing) {
 
 // Zero scale collapses an instance (it draws nothing), a negative scale mirrors it, a huge scale
 // covers the windows: each map is finite and matches the reference.
-TEST(ForestLight, ZeroNegativeAndHugeScales) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, ZeroNegativeAndHugeScales) {
     const test::LeafMesh leaves = test::crownLeaves(30, 8, 1.f, 0.1f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), 64, 2, 8);
     ASSERT_TRUE(mesh && pass);
     const CascadeCamera camera = cameraAt({0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}, 25.f);
@@ -623,7 +544,7 @@ TEST(ForestLight, ZeroNegativeAndHugeScales) {
     for (const std::vector<Transform34>& set : sets) {
         SCOPED_TRACE(testing::Message() << set.size() << " instances");
         const FoliageDraw draw = cpuDraw(mesh.get(), set);
-        const auto layers = renderFrame(pass.get(), frameOf({0.3f, -1.f, 0.2f}, &camera, &draw, 1));
+        const auto layers = renderFrame(pass.get(), directionalFrame({0.3f, -1.f, 0.2f}, &camera, &draw, 1));
         for (const auto& layer : layers)
             for (float v : layer) ASSERT_TRUE(std::isfinite(v));
         const LightCascadesInfo info = lightCascadesInfo(pass.get());
@@ -643,12 +564,9 @@ TEST(ForestLight, ZeroNegativeAndHugeScales) {
 
 // 10,000 instances 1e4 m from the origin: the CPU folds each instance with the cascade matrix in
 // double, so the map still matches the reference texel by texel.
-TEST(ForestLight, TenThousandInstancesFarFromTheOrigin) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, TenThousandInstancesFarFromTheOrigin) {
     const test::LeafMesh leaves = test::crownLeaves(12, 12, 0.9f, 0.12f, 0.25f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), 64, 3, 10000);
     ASSERT_TRUE(mesh && pass);
     const glm::dvec3 centre(1e4, 0.0, 1e4);
@@ -656,37 +574,31 @@ TEST(ForestLight, TenThousandInstancesFarFromTheOrigin) {
     ASSERT_EQ(transforms.size(), 10000u);
     const CascadeCamera camera = cameraAt(centre + glm::dvec3(0.4, 1.7, 0.2), {1.0, -0.05, 0.3}, 40.f);
     const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
-    const auto layers = renderFrame(pass.get(), frameOf({0.4f, -1.f, 0.3f}, &camera, &draw, 1));
+    const auto layers = renderFrame(pass.get(), directionalFrame({0.4f, -1.f, 0.3f}, &camera, &draw, 1));
     compareAllLayers(leaves, transforms, pass.get(), layers, 100);
     const LightCascadesInfo info = lightCascadesInfo(pass.get());
     EXPECT_LT(info.cascades[2].instancesDrawn, 2000u) << "culling keeps far crowns out";
 }
 
-TEST(ForestLight, CameraInsideACrown) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, CameraInsideACrown) {
     const test::LeafMesh leaves = test::crownLeaves(80, 14, 1.5f, 0.08f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), 64, 3, 32);
     ASSERT_TRUE(mesh && pass);
     const std::vector<Transform34> transforms = grove(3, 3.5, glm::dvec3(-3.5, 0.0, -3.5), 2);
     // The camera sits at the centre of the middle crown.
     const CascadeCamera camera = cameraAt(reference::transformPoint(transforms[4], glm::dvec3(0.0)), {0.3, 0.2, 1.0}, 15.f);
     const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
-    const auto layers = renderFrame(pass.get(), frameOf({-0.2f, -1.f, 0.4f}, &camera, &draw, 1));
+    const auto layers = renderFrame(pass.get(), directionalFrame({-0.2f, -1.f, 0.4f}, &camera, &draw, 1));
     compareAllLayers(leaves, transforms, pass.get(), layers, 20);
     EXPECT_GE(lightCascadesInfo(pass.get()).cascades[0].instancesDrawn, 1u);
 }
 
 // Every layer starts empty at every record: a frame without draws (or whose instances are all culled)
 // leaves only empty texels, after a frame that filled them. Both initialisations.
-TEST(ForestLight, EveryLayerStartsEmpty) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, EveryLayerStartsEmpty) {
     const test::LeafMesh leaves = test::crownLeaves(40, 15, 1.f, 0.1f, 0.25f, false);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     ASSERT_TRUE(mesh);
     const CascadeCamera camera = cameraAt({0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}, 20.f);
     const std::vector<Transform34> near = {reference::trsTransform(0.0, glm::dvec3(1.0), {0.0, 1.0, 3.0})};
@@ -705,7 +617,7 @@ TEST(ForestLight, EveryLayerStartsEmpty) {
         const FoliageDraw full = cpuDraw(mesh.get(), near), culled = cpuDraw(mesh.get(), far);
         for (const auto& [draw, drawCount, expectEmpty] : {std::tuple{&full, 1u, false}, std::tuple{&full, 0u, true},
                                                            std::tuple{&full, 1u, false}, std::tuple{&culled, 1u, true}}) {
-            const auto layers = renderFrame(pass.get(), frameOf({0.f, -1.f, 0.f}, &camera, draw, drawCount));
+            const auto layers = renderFrame(pass.get(), directionalFrame({0.f, -1.f, 0.f}, &camera, draw, drawCount));
             for (uint32_t c = 0; c < 3; ++c) {
                 uint32_t filled = 0;
                 for (size_t i = 0; i < layers[c].size(); i += 4) filled += test::isEmptyTexel(&layers[c][i]) ? 0u : 1u;
@@ -721,30 +633,12 @@ TEST(ForestLight, EveryLayerStartsEmpty) {
 
 // Host-buffer meshes are validated by their description (Canopy cannot read the buffers): every bad
 // field is refused by name and nothing is created.
-TEST(ForestLight, RefusesBadHostGeometry) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, RefusesBadHostGeometry) {
     host::VulkanHost* h = test::testHost();
     host::HostBuffer buffer = h->createBuffer(4096, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_INDEX_BUFFER_BIT, false);
-    FoliageMeshDesc good;
-    good.source = GeometrySource::HostBuffers;
-    good.buffers.position = {buffer.buffer, 0, 12, VK_FORMAT_R32G32B32_SFLOAT};
-    good.buffers.indexBuffer = buffer.buffer;
-    good.buffers.indexCount = 6;
-    for (int k = 0; k < 3; ++k) good.buffers.boundsMin[k] = -1.f, good.buffers.boundsMax[k] = 1.f;
-    FoliageMesh* mesh = nullptr;
-    ASSERT_EQ(createFoliageMesh(context.get(), good, &mesh), Result::Success);
-    destroyFoliageMesh(mesh);
-    auto refused = [&](const FoliageMeshDesc& desc, const char* needle) {
-        test::clearCanopyMessages();
-        FoliageMesh* out = reinterpret_cast<FoliageMesh*>(uintptr_t(8));
-        EXPECT_EQ(createFoliageMesh(context.get(), desc, &out), Result::InvalidArgument) << needle;
-        EXPECT_EQ(out, nullptr);
-        bool found = false;
-        for (const auto& m : test::canopyMessages()) found = found || m.find(needle) != std::string::npos;
-        EXPECT_TRUE(found) << "no message names '" << needle << "'";
-    };
+    const FoliageMeshDesc good = test::hostBufferMeshDesc(buffer.buffer);
+    ASSERT_TRUE(makeFoliageMesh(context.get(), good));
+    auto refused = [&](const FoliageMeshDesc& desc, const char* needle) { test::expectMeshRefused(context.get(), desc, needle); };
     FoliageMeshDesc d = good;
     d.buffers.position.buffer = VK_NULL_HANDLE;
     refused(d, "buffers.position.buffer");
@@ -799,12 +693,9 @@ bool memoryEntry(const MemoryReport& report, const char* name, VkDeviceSize* byt
 // opaque leaves (whole counts, exact in every encoding), depths within the encoding's step. The
 // stencil encodings count in a stencil image with one layer per cascade. Plus the info's encoding
 // fields, the shading block's decode and the memory entries.
-TEST(ForestLight, EveryEncodingInEveryLayerMatchesRayReference) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, EveryEncodingInEveryLayerMatchesRayReference) {
     const test::LeafMesh leaves = test::crownLeaves(40, 3, 1.f, 0.08f, 0.2f, false);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     ASSERT_TRUE(mesh);
     const std::vector<Transform34> transforms = grove(4, 2.5, glm::dvec3(0.0), 11);
     const CascadeCamera camera = cameraAt({-2.0, 1.8, -2.0}, {1.0, -0.1, 1.0}, 16.f);
@@ -815,7 +706,7 @@ TEST(ForestLight, EveryEncodingInEveryLayerMatchesRayReference) {
         SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding));
         test::LightPassPtr pass = makePass(context.get(), 64, 3, 64, encoding);
         ASSERT_TRUE(pass);
-        const auto layers = renderFrame(pass.get(), frameOf({0.3f, -1.f, 0.2f}, &camera, &draw, 1));
+        const auto layers = renderFrame(pass.get(), directionalFrame({0.3f, -1.f, 0.2f}, &camera, &draw, 1));
         compareAllLayers(leaves, transforms, pass.get(), layers, 20);
         const LightCascadesInfo info = lightCascadesInfo(pass.get());
         const bool stencil = stencilEncoding(encoding);
@@ -849,13 +740,10 @@ TEST(ForestLight, EveryEncodingInEveryLayerMatchesRayReference) {
 // draws (each mesh's own mean over its leaves, weighted by the indices it draws times its
 // instances), refreshed every record; the stencil itself holds the exact unweighted count. A
 // host-buffer mesh with an opacity stream is refused by them, naming why.
-TEST(ForestLight, StencilCountScaleFollowsTheFrame) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, StencilCountScaleFollowsTheFrame) {
     const test::LeafMesh mixed = test::crownLeaves(30, 5, 1.f, 0.08f, 0.2f, true);
     const test::LeafMesh opaque = test::crownLeaves(20, 6, 1.f, 0.08f, 0.2f, false);
-    test::FoliageMeshPtr meshA = makeMesh(context.get(), mixed), meshB = makeMesh(context.get(), opaque);
+    test::FoliageMeshPtr meshA = makeFoliageMesh(context.get(), mixed), meshB = makeFoliageMesh(context.get(), opaque);
     test::LightPassPtr pass = makePass(context.get(), 48, 1, 16, LightMapEncoding::Rg32fStencil);
     ASSERT_TRUE(meshA && meshB && pass);
     double meanA = 0.0;
@@ -868,9 +756,9 @@ TEST(ForestLight, StencilCountScaleFollowsTheFrame) {
                                             reference::trsTransform(2.0, glm::dvec3(1.0), {2.0, 2.2, 1.4})};
     const glm::vec3 light(0.2f, -1.f, 0.3f);
     FoliageDraw draws[2] = {cpuDraw(meshA.get(), two), cpuDraw(meshB.get(), three)};
-    renderFrame(pass.get(), frameOf(light, nullptr, draws, 1));
+    renderFrame(pass.get(), directionalFrame(light, nullptr, draws, 1));
     EXPECT_NEAR(lightCascadesInfo(pass.get()).countScale, meanA, 1e-6);
-    const auto layers = renderFrame(pass.get(), frameOf(light, nullptr, draws, 2));
+    const auto layers = renderFrame(pass.get(), directionalFrame(light, nullptr, draws, 2));
     const double wA = double(mixed.indices.size()) * 2.0, wB = double(opaque.indices.size()) * 3.0;
     const LightCascadesInfo info = lightCascadesInfo(pass.get());
     EXPECT_NEAR(info.countScale, (wA * meanA + wB) / (wA + wB), 1e-6) << "the second record's frame";
@@ -907,20 +795,17 @@ TEST(ForestLight, StencilCountScaleFollowsTheFrame) {
     desc.buffers.indexBuffer = buffer.buffer;
     desc.buffers.indexCount = 6;
     for (int k = 0; k < 3; ++k) desc.buffers.boundsMin[k] = -1.f, desc.buffers.boundsMax[k] = 1.f;
-    FoliageMesh* rawHostMesh = nullptr;
-    ASSERT_EQ(createFoliageMesh(context.get(), desc, &rawHostMesh), Result::Success);
-    test::FoliageMeshPtr hostMesh(rawHostMesh);
+    test::FoliageMeshPtr hostMesh = makeFoliageMesh(context.get(), desc);
+    ASSERT_TRUE(hostMesh);
     const std::vector<Transform34> one(1, two[0]);
     const FoliageDraw hostDraw = cpuDraw(hostMesh.get(), one);
     test::clearCanopyMessages();
     const VkImageLayout before = lightCascadesInfo(pass.get()).layout;
     Result r = Result::Success;
-    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frameOf(light, nullptr, &hostDraw, 1)); }),
-              VK_SUCCESS);
+    const LightPassFrame frame = directionalFrame(light, nullptr, &hostDraw, 1);
+    EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frame); }), VK_SUCCESS);
     EXPECT_EQ(r, Result::InvalidArgument);
-    bool named = false;
-    for (const auto& m : test::canopyMessages()) named = named || m.find("stencil encoding") != std::string::npos;
-    EXPECT_TRUE(named) << "the refusal names the stencil encoding";
+    EXPECT_TRUE(test::canopyMessageContains("stencil encoding")) << "the refusal names the stencil encoding";
     EXPECT_EQ(lightCascadesInfo(pass.get()).layout, before);
     hostMesh.reset();
     h->destroy(buffer);
@@ -930,13 +815,10 @@ TEST(ForestLight, StencilCountScaleFollowsTheFrame) {
 // outline through its transform, so the window is tighter than the one over the instances' boxes
 // (Bounds) yet holds every vertex inside its margin, and the map matches the reference. A
 // host-transform draw (transforms Canopy cannot read) keeps its box: both fits give one matrix.
-TEST(ForestLight, FoliageFitWithoutCamera) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, FoliageFitWithoutCamera) {
     host::VulkanHost* h = test::testHost();
     const test::LeafMesh leaves = test::crownLeaves(80, 12, 1.f, 0.05f, 0.12f, false);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     const uint32_t W = 64;
     test::LightPassPtr tight = makePass(context.get(), W, 1, 8, LightMapEncoding::Rgba32f, LightMapFit::Foliage);
     test::LightPassPtr loose = makePass(context.get(), W, 1, 8, LightMapEncoding::Rgba32f, LightMapFit::Bounds);
@@ -945,14 +827,12 @@ TEST(ForestLight, FoliageFitWithoutCamera) {
                                                  reference::trsTransform(-0.9, glm::dvec3(1.3, 0.8, 1.1), {2.5, 2.2, 0.7})};
     const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
     const glm::vec3 light(0.3f, -1.f, 0.2f);
-    const auto layers = renderFrame(tight.get(), frameOf(light, nullptr, &draw, 1));
-    renderFrame(loose.get(), frameOf(light, nullptr, &draw, 1));
+    const auto layers = renderFrame(tight.get(), directionalFrame(light, nullptr, &draw, 1));
+    renderFrame(loose.get(), directionalFrame(light, nullptr, &draw, 1));
     const LightCascadesInfo fitted = lightCascadesInfo(tight.get()), boxed = lightCascadesInfo(loose.get());
     std::printf("texel: foliage %.4g, bounds %.4g\n", double(fitted.cascades[0].texelSize), double(boxed.cascades[0].texelSize));
     EXPECT_LT(fitted.cascades[0].texelSize, 0.9f * boxed.cascades[0].texelSize) << "a ball crown's box corners project wider";
-    glm::dmat4 m;
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) m[c][r] = fitted.cascades[0].worldToLightPrecise[4 * c + r];
+    const glm::dmat4 m = test::matrixOf(fitted.cascades[0].worldToLightPrecise);
     for (const Transform34& t : transforms)
         for (size_t v = 0; v < leaves.leafIds.size(); ++v) {
             const glm::dvec3 p = reference::transformPoint(t, glm::dvec3(leaves.positions[3 * v], leaves.positions[3 * v + 1],
@@ -972,8 +852,8 @@ TEST(ForestLight, FoliageFitWithoutCamera) {
     hostDraw.instanceCount = uint32_t(transforms.size());
     hostDraw.transformBuffer = instances.buffer;
     for (int k = 0; k < 3; ++k) hostDraw.worldBoundsMin[k] = -3.f, hostDraw.worldBoundsMax[k] = 5.f;
-    renderFrame(tight.get(), frameOf(light, nullptr, &hostDraw, 1));
-    renderFrame(loose.get(), frameOf(light, nullptr, &hostDraw, 1));
+    renderFrame(tight.get(), directionalFrame(light, nullptr, &hostDraw, 1));
+    renderFrame(loose.get(), directionalFrame(light, nullptr, &hostDraw, 1));
     EXPECT_EQ(std::memcmp(lightCascadesInfo(tight.get()).cascades[0].worldToLightPrecise,
                           lightCascadesInfo(loose.get()).cascades[0].worldToLightPrecise, 16 * sizeof(double)),
               0);
@@ -1072,12 +952,9 @@ glm::dvec2 leafDepthAtTexelCentre(const LightCascadesInfo& info, uint32_t c, glm
 // decodes for the chosen cascade and the next equals the layer read back and decoded on the CPU, and
 // the transmittance variant and the stepped model through the cascades equal their single-map
 // formulas (CPU forms above) on those samples, mixed by the blend weight.
-TEST(ForestLight, ShadingDecodesEveryEncodingAndBothModels) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(ForestLight, ShadingDecodesEveryEncodingAndBothModels) {
     const test::LeafMesh leaves = test::crownLeaves(60, 4, 1.f, 0.1f, 0.25f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     ASSERT_TRUE(mesh);
     const std::vector<Transform34> transforms = grove(5, 3.0, glm::dvec3(-6.0, 0.0, 0.0), 5);
     const CascadeCamera camera = cameraAt({0.0, 1.0, -2.0}, {0.1, 0.0, 1.0}, 24.f);
@@ -1096,8 +973,8 @@ TEST(ForestLight, ShadingDecodesEveryEncodingAndBothModels) {
         SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding));
         test::LightPassPtr pass = makePass(context.get(), 64, 3, 64, encoding);
         ASSERT_TRUE(pass);
-        LightPassFrame frame = frameOf(light, &camera, &draw, 1);
-        frame.consumer = kShaderConsumer;
+        LightPassFrame frame = directionalFrame(light, &camera, &draw, 1);
+        frame.consumer = kComputeSampledConsumer;
         Result r = Result::VulkanError;
         ASSERT_EQ(test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frame); }),
                   VK_SUCCESS);

@@ -32,13 +32,11 @@
 #include "test_host.h"
 
 using namespace canopy;
+using reference::kIdentityTransform;
 using reference::Transform34;
+using test::kTransferConsumer;
 
 namespace {
-
-const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                   VK_ACCESS_2_TRANSFER_READ_BIT};
-const Transform34 kIdentity = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
 // The reference of what the light pass must draw: the CPU-posed vertices, the masked-out leaves
 // dropped, the transparency the host's half-float opacity holds.
@@ -91,7 +89,7 @@ TEST_F(HostGeometry, EveryAttributeThroughTheLightPass) {
     FoliageDraw draw;
     draw.mesh = mesh.get();
     draw.instanceCount = 1;
-    draw.transforms = kIdentity.data();
+    draw.transforms = kIdentityTransform.data();
     LightPassFrame frame;
     frame.light.direction[0] = 0.25f, frame.light.direction[1] = -1.f, frame.light.direction[2] = 0.35f;
     frame.draws = &draw;
@@ -108,7 +106,7 @@ TEST_F(HostGeometry, EveryAttributeThroughTheLightPass) {
         }), VK_SUCCESS);
         ASSERT_EQ(r, Result::Success) << resultString(r);
         EXPECT_TRUE(lightPassFeatures(pass.get()).wind);
-        test::compareAllLayers(expectedLeaves(tree, test::posedPositions(tree, wind)), {kIdentity}, pass.get(),
+        test::compareAllLayers(expectedLeaves(tree, test::posedPositions(tree, wind)), {kIdentityTransform}, pass.get(),
                                test::readLayers(pass.get()), 150);
     }
 }

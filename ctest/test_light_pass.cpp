@@ -42,12 +42,8 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, bool mixedTransparency, floa
     f.leafCount = count;
     for (uint32_t leaf = 0; leaf < count; ++leaf) {
         const glm::vec3 centre(unit(rng), unit(rng), unit(rng));
-        glm::vec3 n;
-        do n = glm::vec3(unit(rng), unit(rng), unit(rng));
-        while (glm::length(n) < 0.1f || glm::length(n) > 1.f);
-        n = glm::normalize(n);
-        const glm::vec3 helper = std::abs(n.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
-        const glm::vec3 u = glm::normalize(glm::cross(n, helper)), v = glm::cross(n, u);
+        const test::LeafFrame<glm::vec3> frame = test::randomLeafFrame<glm::vec3>(rng, unit);
+        const glm::vec3 u = frame.u, v = frame.v;
         const float s = size(rng);
         const uint32_t base = uint32_t(f.leafIds.size());
         const float corners[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
@@ -573,11 +569,6 @@ TEST(LightPass, RefusesBadInput) {
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
     const Foliage foliage = randomLeaves(10, 2, false);
-    auto anyMessageContains = [](const char* needle) {
-        for (const auto& m : test::canopyMessages())
-            if (m.find(needle) != std::string::npos) return true;
-        return false;
-    };
 
     LightPassDesc desc;
     // `desc` as it stands is refused: InvalidArgument, no pass, a message naming `what`.
@@ -586,7 +577,7 @@ TEST(LightPass, RefusesBadInput) {
         test::clearCanopyMessages();
         EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument) << what;
         EXPECT_EQ(raw, nullptr) << what;
-        EXPECT_TRUE(anyMessageContains(what)) << what;
+        EXPECT_TRUE(test::canopyMessageContains(what)) << what;
     };
     desc.geometry = foliage.desc();
     desc.width = 0;
@@ -616,13 +607,13 @@ TEST(LightPass, RefusesBadInput) {
     test::clearCanopyMessages();
     h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass.get(), cmd, kShaderConsumer); });
     EXPECT_EQ(r, Result::InvalidArgument) << "recordLightPass before setLight";
-    EXPECT_TRUE(anyMessageContains("setLight"));
+    EXPECT_TRUE(test::canopyMessageContains("setLight"));
 
     DirectionalLight zero;
     zero.direction[0] = zero.direction[1] = zero.direction[2] = 0.f;
     test::clearCanopyMessages();
     EXPECT_EQ(setLight(pass.get(), zero), Result::InvalidArgument);
-    EXPECT_TRUE(anyMessageContains("direction"));
+    EXPECT_TRUE(test::canopyMessageContains("direction"));
     DirectionalLight nan;
     nan.direction[1] = std::nanf("");
     EXPECT_EQ(setLight(pass.get(), nan), Result::InvalidArgument);

@@ -23,25 +23,20 @@
 #include "leaf_fixtures.h"
 #include "light_map_compare.h"
 #include "local_light_rays.h"
+#include "pass_fixtures.h"
 #include "test_host.h"
 
 using namespace canopy;
+using reference::kIdentityTransform;
 using reference::Transform34;
+using test::cpuDraw;
+using test::kTransferConsumer;
+using test::makeFoliageMesh;
+
+// The tests that need a context on the test host (skipped without a device).
+class LocalLights : public test::ContextTest {};
 
 namespace {
-
-const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                   VK_ACCESS_2_TRANSFER_READ_BIT};
-const Transform34 kIdentityRows = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
-
-test::FoliageMeshPtr makeMesh(Context* context, const test::LeafMesh& leaves) {
-    FoliageMeshDesc desc;
-    desc.arrays = leaves.desc();
-    FoliageMesh* mesh = nullptr;
-    const Result r = createFoliageMesh(context, desc, &mesh);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::FoliageMeshPtr(mesh);
-}
 
 test::LightPassPtr makePass(Context* context, LightType type, uint32_t size, uint32_t maxInstances = 4) {
     InstancedLightPassDesc desc;
@@ -49,10 +44,7 @@ test::LightPassPtr makePass(Context* context, LightType type, uint32_t size, uin
     desc.lightType = type;
     desc.maxInstances = maxInstances;
     desc.framesInFlight = 1;
-    LightPass* pass = nullptr;
-    const Result r = createInstancedLightPass(context, desc, &pass);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::LightPassPtr(pass);
+    return test::makeInstancedPass(context, desc);
 }
 
 LightDesc spotAt(glm::vec3 position, glm::vec3 direction, float range, float outerDegrees) {
@@ -80,14 +72,6 @@ LightPassFrame frameOf(const LightDesc& light, const FoliageDraw* draws, uint32_
     frame.drawCount = drawCount;
     frame.consumer = kTransferConsumer;
     return frame;
-}
-
-FoliageDraw cpuDraw(const FoliageMesh* mesh, const std::vector<Transform34>& transforms) {
-    FoliageDraw draw;
-    draw.mesh = mesh;
-    draw.instanceCount = uint32_t(transforms.size());
-    draw.transforms = transforms.front().data();
-    return draw;
 }
 
 
@@ -131,8 +115,7 @@ LayerStats compareTexelRays(const reference::InstancedScene& scene, const std::v
         for (uint32_t x = 0; x < extent.width; ++x) {
             const glm::dvec3 d = rayOf(x, y);
             bool nearEdge = false;
-            double zNear = 2, zFar = -2, weight = 0, nearTol = 0, farTol = 0;
-            uint32_t hits = 0;
+            test::TexelReference r;
             for (uint32_t i : scene.candidates(origin, d, 0.05 * range))
                 for (size_t t = 0; t < scene.trianglesPerInstance(); ++t) {
                     const reference::Triangle& tri = scene.triangle(i, t);
@@ -144,18 +127,14 @@ LayerStats compareTexelRays(const reference::InstancedScene& scene, const std::v
                     const double cosI = std::max(std::abs(glm::dot(n, d)), 0.05);
                     // Distance change across the snap, float interpolation of the light-relative position.
                     const double slope = hit.t * texelAngle * std::sqrt(1.0 - cosI * cosI) / cosI * scale;
-                    const double tolerance = 2e-6 + 4e-6 * hit.t * scale + 2.0 * (snap + 4e-3) * slope;
-                    const double z = (hit.t - nearDistance) * scale;
-                    if (z < zNear) zNear = z, nearTol = tolerance;
-                    if (z > zFar) zFar = z, farTol = tolerance;
-                    weight += transparency.empty() ? 1.0 : 1.0 - double(transparency[tri.leafId - 1]);
-                    ++hits;
+                    r.add((hit.t - nearDistance) * scale, 2e-6 + 4e-6 * hit.t * scale + 2.0 * (snap + 4e-3) * slope,
+                          test::leafWeight(transparency, tri.leafId));
                 }
             if (nearEdge) {
                 ++stats.excluded;
                 continue;
             }
-            test::expectTexel(&texels[4 * (size_t(y) * extent.width + x)], {hits, zNear, nearTol, zFar, farTol, weight}, x, y, &stats);
+            test::expectTexel(&texels[4 * (size_t(y) * extent.width + x)], r, x, y, &stats);
         }
     EXPECT_LE(stats.excluded, extent.width * extent.height / 10 + 2) << "too many texel rays near an edge to call it exact";
     return stats;
@@ -232,12 +211,9 @@ std::string joinedMessages() {
 
 // ---- against the ray reference ----
 
-TEST(LocalLights, SpotMapMatchesTheTexelRays) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LocalLights, SpotMapMatchesTheTexelRays) {
     const test::LeafMesh leaves = test::crownLeaves(120, 21, 1.2f, 0.08f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), LightType::Spot, 48);
     ASSERT_TRUE(mesh && pass);
     // Two crowns, the light below-side of them, looking up at the first.
@@ -256,12 +232,9 @@ TEST(LocalLights, SpotMapMatchesTheTexelRays) {
     EXPECT_NEAR(info.shading.localRange[2], std::cos(40.0 * M_PI / 180.0), 1e-6);
 }
 
-TEST(LocalLights, PointMapMatchesTheTexelRaysOnEveryFace) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LocalLights, PointMapMatchesTheTexelRaysOnEveryFace) {
     const test::LeafMesh leaves = test::crownLeaves(150, 33, 1.5f, 0.08f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr pass = makePass(context.get(), LightType::Point, 32);
     ASSERT_TRUE(mesh && pass);
     // The light inside the crown's bounds (off its centre), a second crown beside it.
@@ -282,22 +255,17 @@ TEST(LocalLights, PointMapMatchesTheTexelRaysOnEveryFace) {
 // One opaque square leaf of half size h at distance D on a spot's axis (straight down), its edges
 // along the spot basis (x, z): exactly the texels whose centre ray crosses it, |ndc| < h / (D tan
 // outer) on both axes, hold count 1 and Zn = Zf = D sqrt(1 + tan^2 x + tan^2 y) normalised.
-TEST(LocalLights, OneLeafInFrontOfASpot) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LocalLights, OneLeafInFrontOfASpot) {
     const double D = 2.0, h = 0.43, range = 5.0;
     test::LeafMesh leaf;
-    const uint32_t a = leaf.vertex({-h, -D, -h}, 1), b = leaf.vertex({h, -D, -h}, 1), c = leaf.vertex({h, -D, h}, 1),
-                   d = leaf.vertex({-h, -D, h}, 1);
-    leaf.indices = {a, b, c, a, c, d};
+    leaf.quad({-h, -D, -h}, {h, -D, -h}, {h, -D, h}, {-h, -D, h}, 1);
     leaf.transparency = {0.f};
     leaf.leafCount = 1;
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaf);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaf);
     const uint32_t S = 40;
     test::LightPassPtr pass = makePass(context.get(), LightType::Spot, S);
     ASSERT_TRUE(mesh && pass);
-    const std::vector<Transform34> identity = {kIdentityRows};
+    const std::vector<Transform34> identity = {kIdentityTransform};
     const FoliageDraw draw = cpuDraw(mesh.get(), identity);
     const float outer = 30.f;
     LightDesc light = spotAt({0.f, 0.f, 0.f}, {0.f, -1.f, 0.f}, float(range), outer);
@@ -332,19 +300,16 @@ TEST(LocalLights, OneLeafInFrontOfASpot) {
 // 0.5 at 2R): every texel of every face counts exactly 1 + 0.5 (the rasteriser's shared-edge rule
 // gives each texel centre to exactly one triangle of each sphere), Zn between R cos(facet) and R,
 // Zf between 2R cos(facet) and 2R.
-TEST(LocalLights, PointLightInsideSpheresCountsTheSameEveryWay) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LocalLights, PointLightInsideSpheresCountsTheSameEveryWay) {
     const glm::dvec3 centre(0.5, 1.0, -0.25);
     const double R = 1.0, range = 3.0;
     const uint32_t rings = 24, segments = 48;
     test::LeafMesh spheres = sphereOfLeaves(centre, R, rings, segments, 0.f);
     append(&spheres, sphereOfLeaves(centre, 2.0 * R, rings, segments, 0.5f));
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), spheres);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), spheres);
     test::LightPassPtr pass = makePass(context.get(), LightType::Point, 24);
     ASSERT_TRUE(mesh && pass);
-    const std::vector<Transform34> identity = {kIdentityRows};
+    const std::vector<Transform34> identity = {kIdentityTransform};
     const FoliageDraw draw = cpuDraw(mesh.get(), identity);
     LightDesc light = pointAt(glm::vec3(centre), float(range));
     light.nearDistance = 0.25f;
@@ -373,23 +338,17 @@ TEST(LocalLights, PointLightInsideSpheresCountsTheSameEveryWay) {
 
 // A leaf through the light's own position: the parts nearer than nearDistance are not in the map,
 // the rest is, and nothing is NaN.
-TEST(LocalLights, LightOnALeaf) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LocalLights, LightOnALeaf) {
     test::LeafMesh leaf;
     // A vertical leaf in the plane z = 0 through the light at the origin, and one leaf above it.
-    const uint32_t a = leaf.vertex({-1, -1, 0}, 1), b = leaf.vertex({1, -1, 0}, 1), c = leaf.vertex({1, 1, 0}, 1),
-                   d = leaf.vertex({-1, 1, 0}, 1);
-    const uint32_t e = leaf.vertex({-0.5, 1.5, -0.5}, 2), f = leaf.vertex({0.5, 1.5, -0.5}, 2), g = leaf.vertex({0.5, 1.5, 0.5}, 2),
-                   k = leaf.vertex({-0.5, 1.5, 0.5}, 2);
-    leaf.indices = {a, b, c, a, c, d, e, f, g, e, g, k};
+    leaf.quad({-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, 1);
+    leaf.quad({-0.5, 1.5, -0.5}, {0.5, 1.5, -0.5}, {0.5, 1.5, 0.5}, {-0.5, 1.5, 0.5}, 2);
     leaf.transparency = {0.f, 0.f};
     leaf.leafCount = 2;
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaf);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaf);
     test::LightPassPtr pass = makePass(context.get(), LightType::Point, 16);
     ASSERT_TRUE(mesh && pass);
-    const std::vector<Transform34> identity = {kIdentityRows};
+    const std::vector<Transform34> identity = {kIdentityTransform};
     const FoliageDraw draw = cpuDraw(mesh.get(), identity);
     const LightDesc light = pointAt({0.f, 0.f, 0.f}, 4.f);
     const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
@@ -412,16 +371,13 @@ TEST(LocalLights, LightOnALeaf) {
 
 // ---- refusals ----
 
-TEST(LocalLights, RefusesBadLightsByName) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LocalLights, RefusesBadLightsByName) {
     const test::LeafMesh leaves = test::crownLeaves(10, 6, 1.f, 0.1f, 0.2f, false);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), leaves);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
     test::LightPassPtr spot = makePass(context.get(), LightType::Spot, 16);
     test::LightPassPtr point = makePass(context.get(), LightType::Point, 16);
     ASSERT_TRUE(mesh && spot && point);
-    const std::vector<Transform34> identity = {kIdentityRows};
+    const std::vector<Transform34> identity = {kIdentityTransform};
     const FoliageDraw draw = cpuDraw(mesh.get(), identity);
     host::VulkanHost* h = test::testHost();
     auto refused = [&](LightPass* pass, const LightDesc& light, const char* needle) {
@@ -483,10 +439,7 @@ TEST(LocalLights, RefusesBadLightsByName) {
 
 // ---- memory: the layers by type ----
 
-TEST(LocalLights, MemoryCountsTheLayersOfEachType) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LocalLights, MemoryCountsTheLayersOfEachType) {
     auto mapBytes = [&](LightType type, uint32_t cascades) {
         InstancedLightPassDesc desc;
         desc.width = desc.height = 64;

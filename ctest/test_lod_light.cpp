@@ -31,57 +31,22 @@
 #include "instanced_scene.h"
 #include "leaf_fixtures.h"
 #include "light_map_compare.h"
+#include "pass_fixtures.h"
 #include "test_host.h"
 
 using namespace canopy;
 using reference::Transform34;
+using test::directionalFrame;
+using test::kComputeSampledConsumer;
+using test::kTransferConsumer;
+using test::makeInstancedPass;
+
+// The tests that need a context on the test host (skipped without a device).
+class LodLight : public test::ContextTest {};
 
 namespace {
 
-// ---- passes and frames as the tests make them ----
-const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                   VK_ACCESS_2_TRANSFER_READ_BIT};
-
-// createInstancedLightPass with square layers (fails the current test on a refusal).
-test::LightPassPtr makePass(Context* context, uint32_t size, uint32_t cascades, uint32_t maxInstances) {
-    InstancedLightPassDesc desc;
-    desc.width = desc.height = size;
-    desc.cascadeCount = cascades;
-    desc.maxInstances = maxInstances;
-    LightPass* pass = nullptr;
-    const Result r = createInstancedLightPass(context, desc, &pass);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::LightPassPtr(pass);
-}
-
-// A frame with the light travelling along `direction`, leaving the map ready for a copy (or `consumer`).
-LightPassFrame frameOf(glm::vec3 direction, const CascadeCamera* camera, const FoliageDraw* draws, uint32_t drawCount,
-                       const ImageState& consumer = kTransferConsumer) {
-    LightPassFrame frame;
-    for (int k = 0; k < 3; ++k) frame.light.direction[k] = direction[k];
-    frame.camera = camera;
-    frame.draws = draws;
-    frame.drawCount = drawCount;
-    frame.consumer = consumer;
-    return frame;
-}
-
-// The host's side of host-buffer geometry: copies consecutive ranges of `staging` (from offset 0)
-// into each (buffer, size), then the barrier canopy.h asks for before recordLightPassFrame reads them.
-void copyToHostBuffers(VkCommandBuffer cmd, VkBuffer staging, std::initializer_list<std::pair<VkBuffer, VkDeviceSize>> targets) {
-    VkDeviceSize offset = 0;
-    for (auto [buffer, size] : targets) {
-        const VkBufferCopy copy{offset, 0, size};
-        vkCmdCopyBuffer(cmd, staging, buffer, 1, &copy);
-        offset += size;
-    }
-    host::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                        VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT,
-                        VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_2_INDEX_READ_BIT);
-}
-
-const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                                 VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+// ---- passes and frames as the tests make them (and pass_fixtures.h) ----
 
 scene::CanopyGeometry geometryOf(const test::LeafMesh& leaves) {
     scene::CanopyGeometry g;
@@ -106,17 +71,11 @@ test::FoliageMeshPtr makeMesh(Context* context, const scene::CanopyGeometry& g, 
     FoliageMeshDesc desc;
     desc.arrays = g.geometry();
     desc.leafGrowth = leafGrowth;
-    FoliageMesh* mesh = nullptr;
-    const Result r = createFoliageMesh(context, desc, &mesh);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::FoliageMeshPtr(mesh);
+    return test::makeFoliageMesh(context, desc);
 }
 
 FoliageDraw drawOf(const FoliageMesh* mesh, const std::vector<Transform34>& transforms, const scene::LodLevel* level = nullptr) {
-    FoliageDraw draw;
-    draw.mesh = mesh;
-    draw.instanceCount = uint32_t(transforms.size());
-    draw.transforms = transforms.front().data();
+    FoliageDraw draw = test::cpuDraw(mesh, transforms);
     if (level) {
         draw.indexCount = level->indexCount;
         draw.leafGrowth = level->leafGrowth;
@@ -263,16 +222,13 @@ double texelArea(const LightPass* pass, uint32_t size) {
 
 // LOD at 100% (every index, growth 1, weight 1, the same level in every cascade) through a mesh made
 // with leaf centres is the map of the plain mesh, bit for bit.
-TEST(LodLight, FullDetailIsBitIdenticalToNoLod) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, FullDetailIsBitIdenticalToNoLod) {
     for (float transparency : {0.3f, 0.f}) {
         SCOPED_TRACE(testing::Message() << "transparency " << transparency);
         scene::CanopyGeometry g = treeGeometry(600, transparency);
         const scene::FoliageLod lod = scene::orderFoliageForLod(g);
         test::FoliageMeshPtr plain = makeMesh(context.get(), g, false), withLod = makeMesh(context.get(), g, true);
-        test::LightPassPtr pass = makePass(context.get(), 64, 3, 8);
+        test::LightPassPtr pass = makeInstancedPass(context.get(), 64, 3, 8);
         ASSERT_TRUE(plain && withLod && pass);
         const std::vector<Transform34> transforms = {reference::trsTransform(0.3, glm::dvec3(1.0), {0.0, 0.0, 6.0}),
                                                      reference::trsTransform(2.1, glm::dvec3(0.9), {4.0, 0.0, 9.0}),
@@ -284,10 +240,10 @@ TEST(LodLight, FullDetailIsBitIdenticalToNoLod) {
                                              {full.indexCount, full.countWeightScale, full.leafGrowth}};
         const FoliageDraw reference = drawOf(plain.get(), transforms);
         FoliageDraw lodDraw = drawOf(withLod.get(), transforms, &full);
-        const auto expected = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, &camera, &reference, 1));
-        const auto actual = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, &camera, &lodDraw, 1));
+        const auto expected = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, &camera, &reference, 1));
+        const auto actual = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, &camera, &lodDraw, 1));
         lodDraw.cascadeDetail = perCascade;
-        const auto actualPerCascade = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, &camera, &lodDraw, 1));
+        const auto actualPerCascade = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, &camera, &lodDraw, 1));
         ASSERT_EQ(expected.size(), 3u);
         for (size_t c = 0; c < 3; ++c) {
             EXPECT_GT(statsOf(expected[c]).covered, 20u) << "layer " << c;
@@ -297,7 +253,7 @@ TEST(LodLight, FullDetailIsBitIdenticalToNoLod) {
         // And the comparison can fail: half the leaves give another map.
         const scene::LodLevel half = scene::lodLevel(lod, lod.leafCount / 2);
         const FoliageDraw halfDraw = drawOf(withLod.get(), transforms, &half);
-        const auto other = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, &camera, &halfDraw, 1));
+        const auto other = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, &camera, &halfDraw, 1));
         EXPECT_NE(std::memcmp(expected[0].data(), other[0].data(), expected[0].size() * 4), 0);
     }
 }
@@ -340,16 +296,13 @@ scene::CanopyGeometry stacks(uint32_t side, uint32_t perStack, uint32_t kept, gl
 
 // The count weight conserves the count texel by texel where the dropped leaves lie behind the kept
 // ones along the light: one leaf of each 4-leaf stack, weighted 4, reads the whole stack's count.
-TEST(LodLight, CountWeightConservesTheCountPerTexel) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, CountWeightConservesTheCountPerTexel) {
     const uint32_t side = 6, perStack = 4, size = 64;
     for (glm::dvec3 light : {glm::dvec3(0.0, -1.0, 0.0), glm::dvec3(0.3, -1.0, 0.2)}) {
         SCOPED_TRACE(testing::Message() << "light " << light.x << "," << light.y << "," << light.z);
         const scene::CanopyGeometry g = stacks(side, perStack, 1, light);
         test::FoliageMeshPtr mesh = makeMesh(context.get(), g, false);
-        test::LightPassPtr pass = makePass(context.get(), size, 1, 1);
+        test::LightPassPtr pass = makeInstancedPass(context.get(), size, 1, 1);
         ASSERT_TRUE(mesh && pass);
         const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
         const FoliageDraw fullDraw = drawOf(mesh.get(), one);
@@ -357,35 +310,24 @@ TEST(LodLight, CountWeightConservesTheCountPerTexel) {
         lodDraw.indexCount = side * side * 6;
         lodDraw.countWeightScale = float(perStack);  // = sum of all opacities / sum of the kept ones
         const glm::vec3 direction(light);
-        const auto full = test::renderFrame(pass.get(), frameOf(direction, nullptr, &fullDraw, 1));
+        const auto full = test::renderFrame(pass.get(), directionalFrame(direction, nullptr, &fullDraw, 1));
         const LightCascadesInfo info = lightCascadesInfo(pass.get());
         // The full map is the ray reference's, texel by texel.
         const reference::InstancedScene scene(g.positions, g.indices, g.leafIds, one);
         const test::CompareStats stats =
             test::compareLayer(scene, g.leafTransparency, info.cascades[0].worldToLightPrecise, info.extent, full[0]);
         EXPECT_GT(stats.nonEmpty, 200u);
-        const auto lod = test::renderFrame(pass.get(), frameOf(direction, nullptr, &lodDraw, 1));
+        const auto lod = test::renderFrame(pass.get(), directionalFrame(direction, nullptr, &lodDraw, 1));
         ASSERT_EQ(std::memcmp(info.cascades[0].worldToLight, lightCascadesInfo(pass.get()).cascades[0].worldToLight, 64), 0)
             << "the same bounds must give the same window";
         // Texel centres within the vertex snap of a leaf edge may go either way in either map.
-        const glm::dmat4 m = [&] {
-            glm::dmat4 out;
-            for (int c = 0; c < 4; ++c)
-                for (int r = 0; r < 4; ++r) out[c][r] = info.cascades[0].worldToLightPrecise[4 * c + r];
-            return out;
-        }();
+        const glm::dmat4 m = test::matrixOf(info.cascades[0].worldToLightPrecise);
         uint32_t compared = 0, covered = 0;
         for (uint32_t y = 0; y < size; ++y)
             for (uint32_t x = 0; x < size; ++x) {
                 bool nearEdge = false;
                 for (size_t t = 0; t < scene.trianglesPerInstance() && !nearEdge; ++t) {
-                    const reference::Triangle& tri = scene.triangle(0, t);
-                    glm::dvec2 p[3];
-                    const glm::dvec3* v[3] = {&tri.a, &tri.b, &tri.c};
-                    for (int k = 0; k < 3; ++k) {
-                        const glm::dvec4 c = m * glm::dvec4(*v[k], 1.0);
-                        p[k] = {(c.x + 1.0) * 0.5 * size, (c.y + 1.0) * 0.5 * size};
-                    }
+                    const std::array<glm::dvec2, 3> p = test::texelCorners(scene.triangle(0, t), m, size, size);
                     for (int e = 0; e < 3 && !nearEdge; ++e) nearEdge = test::segmentDistance({x + 0.5, y + 0.5}, p[e], p[(e + 1) % 3]) < 1e-3;
                 }
                 if (nearEdge) continue;
@@ -407,13 +349,10 @@ TEST(LodLight, CountWeightConservesTheCountPerTexel) {
 // A draw's leafGrowth scales each leaf about its centre: the map is the ray reference of the leaves
 // scaled on the CPU, texel by texel, with the count weight applied (CPU instances through cascades;
 // the cascades' depth fit makes room for the grown leaves).
-TEST(LodLight, GrownLeavesAreTheLeavesScaledAboutTheirCentres) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, GrownLeavesAreTheLeavesScaledAboutTheirCentres) {
     const scene::CanopyGeometry g = geometryOf(test::crownLeaves(40, 17, 1.f, 0.06f, 0.16f, true));
     test::FoliageMeshPtr mesh = makeMesh(context.get(), g, true);
-    test::LightPassPtr pass = makePass(context.get(), 64, 2, 4);
+    test::LightPassPtr pass = makeInstancedPass(context.get(), 64, 2, 4);
     ASSERT_TRUE(mesh && pass);
     const std::vector<Transform34> transforms = {reference::trsTransform(0.4, glm::dvec3(1.0), {0.0, 2.0, 4.0}),
                                                  reference::trsTransform(-0.8, glm::dvec3(1.3, 0.9, 1.1), {1.5, 2.2, 6.5})};
@@ -424,7 +363,7 @@ TEST(LodLight, GrownLeavesAreTheLeavesScaledAboutTheirCentres) {
         draw.leafGrowth = growth;
         draw.countWeightScale = 0.6f;
         const glm::vec3 light(-0.3f, -1.f, 0.45f);
-        const auto layers = test::renderFrame(pass.get(), frameOf(light, &camera, &draw, 1));
+        const auto layers = test::renderFrame(pass.get(), directionalFrame(light, &camera, &draw, 1));
         const WorldLeaves grown = grownInWorld(g, transforms, growth);
         const reference::InstancedScene scene(grown.positions, grown.indices, grown.leafIds, kIdentity);
         const std::vector<float> transparency = weightedTransparency(g, 0.6f);
@@ -440,21 +379,18 @@ TEST(LodLight, GrownLeavesAreTheLeavesScaledAboutTheirCentres) {
 
 // A grown leaf reaches beyond the mesh's box: the fit (window and depth range, with and without a
 // camera) makes room for it, so no part of it is clipped away.
-TEST(LodLight, GrownLeafIsNotClippedByTheFit) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, GrownLeafIsNotClippedByTheFit) {
     const scene::CanopyGeometry g = geometryOf(test::crownLeaves(1, 4, 0.f, 0.2f, 0.2f, false));
     test::FoliageMeshPtr mesh = makeMesh(context.get(), g, true);
     ASSERT_TRUE(mesh);
     const std::vector<Transform34> one = {reference::trsTransform(0.3, glm::dvec3(1.0), {0.0, 2.0, 3.0})};
     const CascadeCamera camera = cameraLooking({0.0, 1.7, 0.0}, {0.0, 2.0, 3.0}, 8.f);
     for (const CascadeCamera* cam : {static_cast<const CascadeCamera*>(nullptr), &camera}) {
-        test::LightPassPtr pass = makePass(context.get(), 64, 1, 1);
+        test::LightPassPtr pass = makeInstancedPass(context.get(), 64, 1, 1);
         FoliageDraw draw = drawOf(mesh.get(), one);
         draw.leafGrowth = 3.f;
         const glm::vec3 light(0.5f, -1.f, 0.7f);
-        const auto layers = test::renderFrame(pass.get(), frameOf(light, cam, &draw, 1));
+        const auto layers = test::renderFrame(pass.get(), directionalFrame(light, cam, &draw, 1));
         const WorldLeaves grown = grownInWorld(g, one, 3.0);
         const reference::InstancedScene scene(grown.positions, grown.indices, grown.leafIds, kIdentity);
         const LightCascadesInfo info = lightCascadesInfo(pass.get());
@@ -475,10 +411,7 @@ TEST(LodLight, GrownLeafIsNotClippedByTheFit) {
 
 // The same through host buffers: positions, the host's leaf-centre stream and its transforms, with
 // the barriers canopy.h states (checked by synchronization validation in test_lod_light.sync).
-TEST(LodLight, GrownLeavesFromHostBuffers) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, GrownLeavesFromHostBuffers) {
     host::VulkanHost* h = test::testHost();
     scene::CanopyGeometry g = treeGeometry(120, 0.4f, 8);
     std::vector<float> centres;
@@ -510,30 +443,23 @@ TEST(LodLight, GrownLeavesFromHostBuffers) {
     desc.buffers.indexBuffer = indices.buffer;
     desc.buffers.indexCount = uint32_t(g.indices.size());
     for (int k = 0; k < 3; ++k) desc.buffers.boundsMin[k] = -4.f, desc.buffers.boundsMax[k] = 8.f;
-    FoliageMesh* raw = nullptr;
-    ASSERT_EQ(createFoliageMesh(context.get(), desc, &raw), Result::Success);
-    test::FoliageMeshPtr mesh(raw);
-    test::LightPassPtr pass = makePass(context.get(), 64, 1, 0);
+    test::FoliageMeshPtr mesh = test::makeFoliageMesh(context.get(), desc);
+    ASSERT_TRUE(mesh);
+    test::LightPassPtr pass = makeInstancedPass(context.get(), 64, 1, 0);
     ASSERT_TRUE(pass);
-    FoliageDraw draw;
-    draw.mesh = mesh.get();
-    draw.instanceCount = uint32_t(transforms.size());
-    draw.transformBuffer = instances.buffer;
+    FoliageDraw draw = test::bufferDraw(mesh.get(), uint32_t(transforms.size()), instances.buffer);
     draw.leafGrowth = 2.5f;
     // The host's world bounds enclose the grown leaves of both instances (canopy.h).
     const glm::vec3 light(0.35f, -1.f, 0.25f);
     const WorldLeaves grown = grownInWorld(g, transforms, 2.5);
-    for (int k = 0; k < 3; ++k) draw.worldBoundsMin[k] = 1e30f, draw.worldBoundsMax[k] = -1e30f;
-    for (size_t i = 0; i < grown.positions.size(); ++i) {
-        draw.worldBoundsMin[i % 3] = std::min(draw.worldBoundsMin[i % 3], grown.positions[i] - 1e-3f);
-        draw.worldBoundsMax[i % 3] = std::max(draw.worldBoundsMax[i % 3], grown.positions[i] + 1e-3f);
-    }
+    for (size_t i = 0; i + 2 < grown.positions.size(); i += 3)
+        test::includeInWorldBounds(&draw, {grown.positions[i], grown.positions[i + 1], grown.positions[i + 2]}, 1e-3f);
     Result r = Result::VulkanError;
     ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) {
-        copyToHostBuffers(cmd, staging.buffer,
+        test::copyToHostBuffers(cmd, staging.buffer,
                                 {{positions.buffer, vertexBytes}, {leafCentres.buffer, vertexBytes}, {indices.buffer, indexBytes},
                                  {instances.buffer, VkDeviceSize(48 * transforms.size())}});
-        r = recordLightPassFrame(pass.get(), cmd, frameOf(light, nullptr, &draw, 1));
+        r = recordLightPassFrame(pass.get(), cmd, directionalFrame(light, nullptr, &draw, 1));
     }), VK_SUCCESS);
     ASSERT_EQ(r, Result::Success) << resultString(r);
     const LightCascadesInfo info = lightCascadesInfo(pass.get());
@@ -549,34 +475,31 @@ TEST(LodLight, GrownLeavesFromHostBuffers) {
 // under the crown receives in total), its coverage and the crown's depths; stated: integral within
 // 4%, covered texels within 10%, mean Zn / Zf drift within 0.15 m (of a 4.4 m deep crown), at
 // 1/2 .. 1/16 of the leaves; without growth and weight the integral falls with k / N.
-TEST(LodLight, LevelsKeepTheIntegralAndCoverageOfTheMap) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, LevelsKeepTheIntegralAndCoverageOfTheMap) {
     scene::CanopyGeometry g = treeGeometry(2000, 0.3f);
     const scene::FoliageLod lod = scene::orderFoliageForLod(g);
     test::FoliageMeshPtr mesh = makeMesh(context.get(), g, true);
     const uint32_t size = 256;
-    test::LightPassPtr pass = makePass(context.get(), size, 1, 1);
+    test::LightPassPtr pass = makeInstancedPass(context.get(), size, 1, 1);
     ASSERT_TRUE(mesh && pass);
     // The camera fixes the window: every level is drawn into the same texels.
     const CascadeCamera camera = cameraLooking({0.0, 4.0, -7.0}, {0.0, 4.0, 0.0}, 10.f);
     const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
     const glm::vec3 light(0.35f, -1.f, 0.25f);
     const FoliageDraw fullDraw = drawOf(mesh.get(), one);
-    const auto full = test::renderFrame(pass.get(), frameOf(light, &camera, &fullDraw, 1));
+    const auto full = test::renderFrame(pass.get(), directionalFrame(light, &camera, &fullDraw, 1));
     const MapStats f = statsOf(full[0]);
     const LightCascadesInfo fullInfo = lightCascadesInfo(pass.get());
     ASSERT_GT(f.covered, 2000u);
     for (uint32_t divisor : {2u, 4u, 8u, 16u}) {
         const scene::LodLevel level = scene::lodLevel(lod, lod.leafCount / divisor);
         const FoliageDraw draw = drawOf(mesh.get(), one, &level);
-        const auto lodMap = test::renderFrame(pass.get(), frameOf(light, &camera, &draw, 1));
+        const auto lodMap = test::renderFrame(pass.get(), directionalFrame(light, &camera, &draw, 1));
         const MapStats l = statsOf(lodMap[0]);
         const DepthDrift drift = depthDrift(fullInfo, full[0], lightCascadesInfo(pass.get()), lodMap[0]);
         FoliageDraw bare = draw;
         bare.leafGrowth = 1.f, bare.countWeightScale = 1.f;
-        const MapStats b = statsOf(test::renderFrame(pass.get(), frameOf(light, &camera, &bare, 1))[0]);
+        const MapStats b = statsOf(test::renderFrame(pass.get(), directionalFrame(light, &camera, &bare, 1))[0]);
         const double integral = l.integral / f.integral, coverage = double(l.covered) / f.covered;
         std::printf("lod_map leaves=1/%u growth=%.3f weight=%.3f integral=%.4f coverage=%.4f block4=%.3f block16=%.3f "
                     "zn_drift_m=%.3f zf_drift_m=%.3f bare_integral=%.4f bare_coverage=%.4f\n",
@@ -594,27 +517,24 @@ TEST(LodLight, LevelsKeepTheIntegralAndCoverageOfTheMap) {
 
 // A coarser level in the last cascade only (FoliageDraw::cascadeDetail): the other layers are the
 // full map's bit for bit, the last keeps its integral.
-TEST(LodLight, CascadeDetailChangesOnlyItsLayer) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, CascadeDetailChangesOnlyItsLayer) {
     scene::CanopyGeometry g = treeGeometry(1000, 0.3f);
     const scene::FoliageLod lod = scene::orderFoliageForLod(g);
     test::FoliageMeshPtr mesh = makeMesh(context.get(), g, true);
-    test::LightPassPtr pass = makePass(context.get(), 96, 3, 16);
+    test::LightPassPtr pass = makeInstancedPass(context.get(), 96, 3, 16);
     ASSERT_TRUE(mesh && pass);
     std::vector<Transform34> grove;
     for (int i = 0; i < 9; ++i) grove.push_back(reference::trsTransform(0.7 * i, glm::dvec3(1.0), {5.0 * (i % 3) - 5.0, 0.0, 6.0 + 5.0 * (i / 3)}));
     const CascadeCamera camera = cameraLooking({0.0, 1.7, 0.0}, {0.0, 2.5, 10.0}, 40.f);
     const FoliageDraw fullDraw = drawOf(mesh.get(), grove);
-    const auto full = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, &camera, &fullDraw, 1));
+    const auto full = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, &camera, &fullDraw, 1));
     const scene::LodLevel all = scene::lodLevel(lod, lod.leafCount), coarse = scene::lodLevel(lod, lod.leafCount / 8);
     const FoliageDetail detail[3] = {{all.indexCount, all.countWeightScale, all.leafGrowth},
                                      {all.indexCount, all.countWeightScale, all.leafGrowth},
                                      {coarse.indexCount, coarse.countWeightScale, coarse.leafGrowth}};
     FoliageDraw draw = fullDraw;
     draw.cascadeDetail = detail;
-    const auto mixed = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, &camera, &draw, 1));
+    const auto mixed = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, &camera, &draw, 1));
     for (size_t c = 0; c < 2; ++c)
         EXPECT_EQ(std::memcmp(full[c].data(), mixed[c].data(), full[c].size() * 4), 0) << "layer " << c << " changed";
     EXPECT_NE(std::memcmp(full[2].data(), mixed[2].data(), full[2].size() * 4), 0) << "the last layer kept every leaf";
@@ -629,16 +549,13 @@ TEST(LodLight, CascadeDetailChangesOnlyItsLayer) {
 // nearest it) as well as the kept leaves agree among themselves, its error against the exact ray
 // cast must be no worse than theirs, it must not fall into a hole of the map (read 1 where the exact
 // light is mostly gone), and the leaves nothing shades must stay lit (not read as behind themselves).
-TEST(LodLight, LeafAbsentFromTheMapReadsItsNeighboursTransmittance) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, LeafAbsentFromTheMapReadsItsNeighboursTransmittance) {
     host::VulkanHost* h = test::testHost();
     const float alpha = 0.3f;
     scene::CanopyGeometry g = treeGeometry(2000, alpha);
     const scene::FoliageLod lod = scene::orderFoliageForLod(g);
     test::FoliageMeshPtr mesh = makeMesh(context.get(), g, true);
-    test::LightPassPtr pass = makePass(context.get(), 256, 1, 1);
+    test::LightPassPtr pass = makeInstancedPass(context.get(), 256, 1, 1);
     ASSERT_TRUE(mesh && pass);
     const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
     const glm::dvec3 light = glm::normalize(glm::dvec3(0.35, -1.0, 0.25));
@@ -666,7 +583,7 @@ TEST(LodLight, LeafAbsentFromTheMapReadsItsNeighboursTransmittance) {
         const FoliageDraw draw = drawOf(mesh.get(), one, &level);
         Result r = Result::VulkanError;
         ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) {
-            r = recordLightPassFrame(pass.get(), cmd, frameOf(glm::vec3(light), nullptr, &draw, 1, kShaderConsumer));
+            r = recordLightPassFrame(pass.get(), cmd, directionalFrame(glm::vec3(light), nullptr, &draw, 1, kComputeSampledConsumer));
         }), VK_SUCCESS);
         ASSERT_EQ(r, Result::Success);
         const std::vector<glm::vec4> out = test::evaluateCascades(*h, lightCascadesInfo(pass.get()), points);
@@ -696,13 +613,10 @@ TEST(LodLight, LeafAbsentFromTheMapReadsItsNeighboursTransmittance) {
     }
 }
 
-TEST(LodLight, RefusesBadDetailByName) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, RefusesBadDetailByName) {
     scene::CanopyGeometry g = treeGeometry(50, 0.3f);
     test::FoliageMeshPtr plain = makeMesh(context.get(), g, false), withLod = makeMesh(context.get(), g, true);
-    test::LightPassPtr pass = makePass(context.get(), 32, 2, 4);
+    test::LightPassPtr pass = makeInstancedPass(context.get(), 32, 2, 4);
     ASSERT_TRUE(plain && withLod && pass);
     const CascadeCamera camera = cameraLooking({0.0, 1.7, -6.0}, {0.0, 3.0, 0.0}, 20.f);
     const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
@@ -710,15 +624,11 @@ TEST(LodLight, RefusesBadDetailByName) {
     auto refused = [&](const FoliageDraw& draw, const char* needle) {
         test::clearCanopyMessages();
         Result r = Result::Success;
-        EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frameOf({0.f, -1.f, 0.f}, &camera, &draw, 1)); }),
-                  VK_SUCCESS);
+        const LightPassFrame frame = directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1);
+        EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frame); }), VK_SUCCESS);
         EXPECT_EQ(r, Result::InvalidArgument) << needle;
-        bool found = false;
-        for (const auto& m : test::canopyMessages()) {
-            found = found || m.find(needle) != std::string::npos;
-            EXPECT_EQ(m.find("nan"), std::string::npos) << m;
-        }
-        EXPECT_TRUE(found) << "no message names '" << needle << "'";
+        for (const auto& m : test::canopyMessages()) EXPECT_EQ(m.find("nan"), std::string::npos) << m;
+        EXPECT_TRUE(test::canopyMessageContains(needle)) << "no message names '" << needle << "'";
         EXPECT_EQ(lightCascadesInfo(pass.get()).layout, VK_IMAGE_LAYOUT_UNDEFINED) << "a refused frame recorded something";
     };
     FoliageDraw d = drawOf(plain.get(), one);
@@ -748,21 +658,8 @@ TEST(LodLight, RefusesBadDetailByName) {
 
     // Host-buffer meshes: growth needs the leaf-centre stream and a leaf radius.
     host::HostBuffer buffer = h->createBuffer(4096, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_INDEX_BUFFER_BIT, false);
-    FoliageMeshDesc desc;
-    desc.source = GeometrySource::HostBuffers;
-    desc.buffers.position = {buffer.buffer, 0, 12, VK_FORMAT_R32G32B32_SFLOAT};
-    desc.buffers.indexBuffer = buffer.buffer;
-    desc.buffers.indexCount = 6;
-    for (int k = 0; k < 3; ++k) desc.buffers.boundsMin[k] = -1.f, desc.buffers.boundsMax[k] = 1.f;
-    auto meshRefused = [&](const FoliageMeshDesc& m, const char* needle) {
-        test::clearCanopyMessages();
-        FoliageMesh* out = nullptr;
-        EXPECT_EQ(createFoliageMesh(context.get(), m, &out), Result::InvalidArgument) << needle;
-        EXPECT_EQ(out, nullptr);
-        bool found = false;
-        for (const auto& msg : test::canopyMessages()) found = found || msg.find(needle) != std::string::npos;
-        EXPECT_TRUE(found) << "no message names '" << needle << "'";
-    };
+    const FoliageMeshDesc desc = test::hostBufferMeshDesc(buffer.buffer);
+    auto meshRefused = [&](const FoliageMeshDesc& m, const char* needle) { test::expectMeshRefused(context.get(), m, needle); };
     FoliageMeshDesc m = desc;
     m.leafGrowth = true;
     meshRefused(m, "buffers.leafCentre");
@@ -792,17 +689,14 @@ TEST(LodLight, RefusesBadDetailByName) {
 // Stability: the camera inside the crown (0 m) chooses full detail, bit-identical to no LOD; a tree
 // 1e5 m away gets the lowest level, its map finite and its integral the full tree's; a tree of one
 // leaf stays one leaf, bit-identical.
-TEST(LodLight, TreeAtZeroAndFarAndOfOneLeaf) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LodLight, TreeAtZeroAndFarAndOfOneLeaf) {
     const scene::LodSettings settings;
     for (uint32_t leaves : {1000u, 1u}) {
         SCOPED_TRACE(testing::Message() << leaves << " leaves");
         scene::CanopyGeometry g = treeGeometry(leaves, 0.3f);
         const scene::FoliageLod lod = scene::orderFoliageForLod(g);
         test::FoliageMeshPtr plain = makeMesh(context.get(), g, false), withLod = makeMesh(context.get(), g, true);
-        test::LightPassPtr pass = makePass(context.get(), 64, 1, 1);
+        test::LightPassPtr pass = makeInstancedPass(context.get(), 64, 1, 1);
         ASSERT_TRUE(plain && withLod && pass);
         for (double distance : {0.0, 1e5}) {
             SCOPED_TRACE(testing::Message() << "distance " << distance);
@@ -817,9 +711,9 @@ TEST(LodLight, TreeAtZeroAndFarAndOfOneLeaf) {
                 EXPECT_EQ(level.leaves, uint32_t(std::ceil(lod.leafCount / 64.0)));
             }
             const FoliageDraw plainDraw = drawOf(plain.get(), one), lodDraw = drawOf(withLod.get(), one, &level);
-            const auto expected = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, nullptr, &plainDraw, 1));
+            const auto expected = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, nullptr, &plainDraw, 1));
             const double expectedArea = texelArea(pass.get(), 64);
-            const auto actual = test::renderFrame(pass.get(), frameOf({0.35f, -1.f, 0.25f}, nullptr, &lodDraw, 1));
+            const auto actual = test::renderFrame(pass.get(), directionalFrame({0.35f, -1.f, 0.25f}, nullptr, &lodDraw, 1));
             for (float v : actual[0]) ASSERT_TRUE(std::isfinite(v));
             if (level.leaves == lod.leafCount) {
                 EXPECT_EQ(std::memcmp(expected[0].data(), actual[0].data(), expected[0].size() * 4), 0);

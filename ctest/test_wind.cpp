@@ -23,16 +23,20 @@
 #include "instanced_scene.h"
 #include "leaf_fixtures.h"
 #include "light_map_compare.h"
+#include "pass_fixtures.h"
 #include "test_host.h"
 #include "wind_eval_comp.h"
 
 using namespace canopy;
+using reference::kIdentityTransform;
 using reference::Transform34;
+using test::kTransferConsumer;
+
+// The tests that need a context on the test host (skipped without a device).
+class WindLight : public test::ContextTest {};
 
 namespace {
 
-const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-                                   VK_ACCESS_2_TRANSFER_READ_BIT};
 const glm::vec3 kLight(0.3f, -1.f, 0.2f);
 
 // A small procedural tree's foliage (object space = the scene's world space) with its wind weights.
@@ -68,21 +72,12 @@ test::FoliageMeshPtr makeMesh(Context* context, const WindTree& tree, bool withW
     FoliageMeshDesc desc;
     desc.arrays = tree.mesh.desc();
     if (withWind) desc.arrays.wind = tree.windFloats.data();
-    FoliageMesh* mesh = nullptr;
-    const Result r = createFoliageMesh(context, desc, &mesh);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::FoliageMeshPtr(mesh);
+    return test::makeFoliageMesh(context, desc);
 }
 
+// One cascade of square layers.
 test::LightPassPtr makePass(Context* context, uint32_t size, uint32_t maxInstances) {
-    InstancedLightPassDesc desc;
-    desc.width = desc.height = size;
-    desc.cascadeCount = 1;
-    desc.maxInstances = maxInstances;
-    LightPass* pass = nullptr;
-    const Result r = createInstancedLightPass(context, desc, &pass);
-    EXPECT_EQ(r, Result::Success) << resultString(r);
-    return test::LightPassPtr(pass);
+    return test::makeInstancedPass(context, size, 1, maxInstances);
 }
 
 LightPassFrame frameOf(const FoliageDraw* draw, const WindDesc* wind) {
@@ -93,6 +88,24 @@ LightPassFrame frameOf(const FoliageDraw* draw, const WindDesc* wind) {
     frame.wind = wind;
     frame.consumer = kTransferConsumer;
     return frame;
+}
+
+// What the stability tests draw: the tree (`leaves` leaves, `seed`) as a mesh with its wind, one
+// instance of it where it stands, and a one-cascade pass of `size`^2 texels.
+struct WindSetUp {
+    WindTree tree;
+    test::FoliageMeshPtr mesh;
+    test::LightPassPtr pass;
+    FoliageDraw draw;
+};
+WindSetUp windSetUp(Context* context, uint32_t leaves, uint32_t seed, uint32_t size) {
+    WindSetUp s{makeTree(leaves, seed), nullptr, nullptr, {}};
+    s.mesh = makeMesh(context, s.tree);
+    s.pass = makePass(context, size, 1);
+    s.draw.mesh = s.mesh.get();
+    s.draw.instanceCount = 1;
+    s.draw.transforms = kIdentityTransform.data();
+    return s;
 }
 
 WindDesc windAt(double time, float strength, float gust = 0.3f, glm::vec3 direction = {1.f, 0.f, 0.4f}) {
@@ -130,7 +143,6 @@ test::LeafMesh posedWorld(const WindTree& tree, const std::vector<Transform34>& 
     return out;
 }
 
-const Transform34 kIdentity = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
 // The posed light map of `transforms` against the reference on the CPU-posed geometry.
 void checkPosedAgainstReference(Context* context, const WindTree& tree, const std::vector<Transform34>& transforms,
@@ -144,7 +156,7 @@ void checkPosedAgainstReference(Context* context, const WindTree& tree, const st
     draw.transforms = transforms.front().data();
     const auto layers = test::renderFrame(pass.get(), frameOf(&draw, &wind));
     EXPECT_TRUE(lightPassFeatures(pass.get()).wind);
-    test::compareAllLayers(posedWorld(tree, transforms, wind), {kIdentity}, pass.get(), layers, 200);
+    test::compareAllLayers(posedWorld(tree, transforms, wind), {kIdentityTransform}, pass.get(), layers, 200);
 }
 
 }  // namespace
@@ -218,14 +230,11 @@ TEST(WindTwin, GlslMatchesCpuOnTheDevice) {
 
 // ---- the light map of a posed tree against the ray caster on the CPU-posed geometry ----
 
-TEST(WindLight, PosedTreeMatchesRayReference) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(WindLight, PosedTreeMatchesRayReference) {
     const WindTree tree = makeTree(300, 2);
     {
         SCOPED_TRACE("one tree at the origin, strength 1.5, t = 2.3 s");
-        checkPosedAgainstReference(context.get(), tree, {kIdentity}, windAt(2.3, 1.5));
+        checkPosedAgainstReference(context.get(), tree, {kIdentityTransform}, windAt(2.3, 1.5));
     }
     {
         // Rotated and scaled instances: the vertex stage derives each instance's object-space wind
@@ -239,10 +248,7 @@ TEST(WindLight, PosedTreeMatchesRayReference) {
 }
 
 // The single-tree layer (createLightPass + setWind) poses the same way.
-TEST(WindLight, SingleTreeLayerPoses) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(WindLight, SingleTreeLayerPoses) {
     const WindTree tree = makeTree(200, 5);
     LightPassDesc desc;
     desc.geometry = tree.mesh.desc();
@@ -261,12 +267,13 @@ TEST(WindLight, SingleTreeLayerPoses) {
               VK_SUCCESS);
     ASSERT_EQ(r, Result::Success);
     EXPECT_TRUE(lightPassFeatures(pass.get()).wind);
-    test::compareAllLayers(posedWorld(tree, {kIdentity}, wind), {kIdentity}, pass.get(), test::readLayers(pass.get()), 200);
+    test::compareAllLayers(posedWorld(tree, {kIdentityTransform}, wind), {kIdentityTransform}, pass.get(), test::readLayers(pass.get()),
+                           200);
     // LightPassDesc::fit (Foliage by default) fits the rest pose's outline grown by the wind's reach:
     // every posed vertex lies inside the window, with its texel of margin, and inside the depth range.
     ASSERT_EQ(desc.fit, LightMapFit::Foliage);
     const LightMapInfo info = lightMapInfo(pass.get());
-    const test::LeafMesh posedLeaves = posedWorld(tree, {kIdentity}, wind);
+    const test::LeafMesh posedLeaves = posedWorld(tree, {kIdentityTransform}, wind);
     for (size_t v = 0; 3 * v < posedLeaves.positions.size(); ++v) {
         const glm::dvec4 clip = test::matrixOf(info) *
                                 glm::dvec4(posedLeaves.positions[3 * v], posedLeaves.positions[3 * v + 1], posedLeaves.positions[3 * v + 2], 1.0);
@@ -275,7 +282,7 @@ TEST(WindLight, SingleTreeLayerPoses) {
     }
     // The CPU scene posed by the twin is the same geometry.
     const scene::Scene posed = scene::poseScene(tree.scene, scene::computeWindWeights(tree.scene), wind);
-    const test::LeafMesh reference = posedWorld(tree, {kIdentity}, wind);
+    const test::LeafMesh reference = posedWorld(tree, {kIdentityTransform}, wind);
     scene::CanopyGeometry g = scene::buildCanopyGeometry(posed, false);
     ASSERT_EQ(g.positions.size(), reference.positions.size());
     EXPECT_EQ(std::memcmp(g.positions.data(), reference.positions.data(), g.positions.size() * sizeof(float)), 0);
@@ -289,27 +296,21 @@ TEST(WindStability, StrengthZeroIsTheRestPoseBitForBit) {
     CANOPY_REQUIRE_DEVICE();
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
-    const WindTree tree = makeTree(300, 3);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), tree);
-    test::LightPassPtr pass = makePass(context.get(), 96, 1);
-    ASSERT_TRUE(mesh && pass);
-    FoliageDraw draw;
-    draw.mesh = mesh.get();
-    draw.instanceCount = 1;
-    draw.transforms = kIdentity.data();
-    const auto rest = test::renderFrame(pass.get(), frameOf(&draw, nullptr));
-    EXPECT_FALSE(lightPassFeatures(pass.get()).wind);
-    const LightCascadesInfo restInfo = lightCascadesInfo(pass.get());
+    const WindSetUp set = windSetUp(context.get(), 300, 3, 96);
+    ASSERT_TRUE(set.mesh && set.pass);
+    const auto rest = test::renderFrame(set.pass.get(), frameOf(&set.draw, nullptr));
+    EXPECT_FALSE(lightPassFeatures(set.pass.get()).wind);
+    const LightCascadesInfo restInfo = lightCascadesInfo(set.pass.get());
     const WindDesc calm = windAt(123.4, 0.f, 1.f);
-    const auto still = test::renderFrame(pass.get(), frameOf(&draw, &calm));
-    EXPECT_TRUE(lightPassFeatures(pass.get()).wind) << "the wind pipeline ran, at strength 0";
-    const LightCascadesInfo stillInfo = lightCascadesInfo(pass.get());
+    const auto still = test::renderFrame(set.pass.get(), frameOf(&set.draw, &calm));
+    EXPECT_TRUE(lightPassFeatures(set.pass.get()).wind) << "the wind pipeline ran, at strength 0";
+    const LightCascadesInfo stillInfo = lightCascadesInfo(set.pass.get());
     ASSERT_EQ(rest[0].size(), still[0].size());
     EXPECT_EQ(std::memcmp(rest[0].data(), still[0].data(), rest[0].size() * sizeof(float)), 0) << "the light maps differ";
     EXPECT_EQ(std::memcmp(restInfo.cascades[0].worldToLight, stillInfo.cascades[0].worldToLight, 64), 0);
-    const scene::Scene posed = scene::poseScene(tree.scene, scene::computeWindWeights(tree.scene), calm);
+    const scene::Scene posed = scene::poseScene(set.tree.scene, scene::computeWindWeights(set.tree.scene), calm);
     for (size_t p = 0; p < posed.primitives.size(); ++p)
-        EXPECT_EQ(std::memcmp(posed.primitives[p].positions.data(), tree.scene.primitives[p].positions.data(),
+        EXPECT_EQ(std::memcmp(posed.primitives[p].positions.data(), set.tree.scene.primitives[p].positions.data(),
                               posed.primitives[p].positions.size() * sizeof(glm::vec3)),
                   0);
 }
@@ -326,7 +327,7 @@ TEST(WindStability, HugeStrengthIsFiniteAndBounded) {
         SCOPED_TRACE(testing::Message() << "strength " << strength);
         const WindDesc storm = windAt(5.0, strength, 1.f);
         EXPECT_EQ(wind::frameBlock(storm).direction.w, layout::kWindMaxStrength);
-        const test::LeafMesh posed = posedWorld(tree, {kIdentity}, storm);
+        const test::LeafMesh posed = posedWorld(tree, {kIdentityTransform}, storm);
         float largest = 0.f;
         for (size_t v = 0; v < tree.wind.size(); ++v) {
             const glm::vec3 rest(tree.mesh.positions[3 * v], tree.mesh.positions[3 * v + 1], tree.mesh.positions[3 * v + 2]);
@@ -339,7 +340,7 @@ TEST(WindStability, HugeStrengthIsFiniteAndBounded) {
         std::printf("strength %g: largest displacement %.3f m (tree height %.2f m)\n", double(strength), double(largest), 6.0);
         EXPECT_GT(largest, 0.1f);
         EXPECT_LT(largest, 3.f);
-        checkPosedAgainstReference(context.get(), tree, {kIdentity}, storm);
+        checkPosedAgainstReference(context.get(), tree, {kIdentityTransform}, storm);
     }
 }
 
@@ -378,7 +379,7 @@ TEST(WindStability, TenMillionSecondsKeepsItsPrecision) {
     CANOPY_REQUIRE_DEVICE();
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
-    checkPosedAgainstReference(context.get(), tree, {kIdentity}, windAt(1e7 + 0.37, 1.2f));
+    checkPosedAgainstReference(context.get(), tree, {kIdentityTransform}, windAt(1e7 + 0.37, 1.2f));
 }
 
 // A bad wind is refused naming the field, and nothing is recorded.
@@ -386,13 +387,7 @@ TEST(WindStability, RefusesBadWind) {
     CANOPY_REQUIRE_DEVICE();
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
-    const WindTree tree = makeTree(50, 1);
-    test::FoliageMeshPtr mesh = makeMesh(context.get(), tree);
-    test::LightPassPtr pass = makePass(context.get(), 32, 1);
-    FoliageDraw draw;
-    draw.mesh = mesh.get();
-    draw.instanceCount = 1;
-    draw.transforms = kIdentity.data();
+    const WindSetUp set = windSetUp(context.get(), 50, 1, 32);
     const std::pair<WindDesc, const char*> bad[] = {{windAt(NAN, 1.f), "time"},
                                                     {windAt(1.0, -1.f), "strength"},
                                                     {windAt(1.0, INFINITY), "strength"},
@@ -401,13 +396,14 @@ TEST(WindStability, RefusesBadWind) {
     for (const auto& [wind, field] : bad) {
         test::clearCanopyMessages();
         Result r = Result::Success;
-        ASSERT_EQ(test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frameOf(&draw, &wind)); }),
+        const LightPassFrame frame = frameOf(&set.draw, &wind);
+        ASSERT_EQ(test::testHost()->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(set.pass.get(), cmd, frame); }),
                   VK_SUCCESS);
         EXPECT_EQ(r, Result::InvalidArgument);
         ASSERT_FALSE(test::canopyMessages().empty());
         EXPECT_NE(test::canopyMessages().back().find(std::string("WindDesc.") + field), std::string::npos) << test::canopyMessages().back();
     }
-    EXPECT_EQ(lightPassRasterCount(pass.get()), 0u);
+    EXPECT_EQ(lightPassRasterCount(set.pass.get()), 0u);
 }
 
 // ---- the weights ----

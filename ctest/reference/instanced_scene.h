@@ -15,6 +15,7 @@ namespace canopy::reference {
 
 // Row-major 3x4 object -> world affine: [m00 m01 m02 tx | m10 m11 m12 ty | m20 m21 m22 tz].
 using Transform34 = std::array<float, 12>;
+inline constexpr Transform34 kIdentityTransform = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 
 struct InstancedScene {
     // Builds world triangles and boxes. Triangle::index is the triangle's index in the object list;
