@@ -134,6 +134,25 @@ ErrorStats errorStats(const std::vector<double>& absErrors) {
     return s;
 }
 
+bool ArgCursor::next() {
+    if (++index_ >= argc_) return false;
+    arg_ = argv_[index_];
+    if (arg_ == "--help" || arg_ == "-h") {
+        std::fputs(usage_, stdout);
+        std::exit(0);
+    }
+    return true;
+}
+
+bool ArgCursor::value(std::string* out) {
+    if (index_ + 1 >= argc_) {
+        std::fprintf(stderr, "error: %s needs a value\n", arg_.c_str());
+        return false;
+    }
+    *out = argv_[++index_];
+    return true;
+}
+
 bool parseUint(const std::string& text, const char* what, uint32_t* out) {
     char* end = nullptr;
     errno = 0;
@@ -191,6 +210,43 @@ bool parseVec3(const std::string& text, const char* what, float out[3]) {
         return false;
     }
     return true;
+}
+
+namespace {
+
+struct EncodingName {
+    const char* name;
+    LightMapEncoding encoding;
+};
+constexpr EncodingName kEncodingNames[] = {{"rgba32f", LightMapEncoding::Rgba32f},
+                                           {"rgba16f", LightMapEncoding::Rgba16f},
+                                           {"unorm16", LightMapEncoding::Rgba16Unorm},
+                                           {"stencil", LightMapEncoding::Rg32fStencil},
+                                           {"stencil16", LightMapEncoding::Rg16UnormStencil}};
+
+}  // namespace
+
+bool parseFit(const std::string& text, const char* what, LightMapFit* out) {
+    if (text == "bounds") *out = LightMapFit::Bounds;
+    else if (text == "foliage") *out = LightMapFit::Foliage;
+    else {
+        std::fprintf(stderr, "error: %s: '%s' is not bounds or foliage\n", what, text.c_str());
+        return false;
+    }
+    return true;
+}
+
+const char* encodingName(LightMapEncoding encoding) {
+    for (const EncodingName& n : kEncodingNames)
+        if (n.encoding == encoding) return n.name;
+    return "?";
+}
+
+bool parseEncoding(const std::string& text, const char* what, LightMapEncoding* out) {
+    for (const EncodingName& n : kEncodingNames)
+        if (text == n.name) return (*out = n.encoding), true;
+    std::fprintf(stderr, "error: %s: '%s' is not rgba32f, rgba16f, unorm16, stencil or stencil16\n", what, text.c_str());
+    return false;
 }
 
 }  // namespace canopy::bench

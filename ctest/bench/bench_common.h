@@ -107,11 +107,35 @@ ErrorStats errorStats(const std::vector<double>& absErrors);
 // same ratio instead of in one of two separate medians. Pairs with a non-positive term are skipped.
 double medianOfPairedRatios(const std::vector<double>& numerator, const std::vector<double>& denominator);
 
+// A tool's command line, one argument at a time: `while (args.next())` visits each (arg()); --help
+// and -h print `usage` on stdout and exit 0. value() takes the argument after the current one; when
+// there is none it prints "error: <argument> needs a value" on stderr and returns false.
+class ArgCursor {
+public:
+    ArgCursor(int argc, char** argv, const char* usage) : argc_(argc), argv_(argv), usage_(usage) {}
+    bool next();
+    const std::string& arg() const { return arg_; }
+    bool value(std::string* out);
+
+private:
+    int argc_;
+    char** argv_;
+    const char* usage_;
+    int index_ = 0;
+    std::string arg_;
+};
+
 // "1024,2048" -> {1024, 2048}; false (with a message on stderr naming `what`) on anything else.
 bool parseList(const std::string& text, const char* what, std::vector<uint32_t>* out);
 bool parseUint(const std::string& text, const char* what, uint32_t* out);
 // A number in [lo, hi]; false with a message naming `what` otherwise (NaN included).
 bool parseFloat(const std::string& text, const char* what, float lo, float hi, float* out);
 bool parseVec3(const std::string& text, const char* what, float out[3]);
+// The tools' names of LightPassDesc::fit: bounds, foliage.
+bool parseFit(const std::string& text, const char* what, LightMapFit* out);
+// The tools' names of the light-map encodings: rgba32f, rgba16f, unorm16, stencil, stencil16 ("?" for
+// any other value); parseEncoding refuses other names with a message naming `what`.
+const char* encodingName(LightMapEncoding encoding);
+bool parseEncoding(const std::string& text, const char* what, LightMapEncoding* out);
 
 }  // namespace canopy::bench

@@ -55,6 +55,11 @@ using reference::Transform34;
 
 namespace {
 
+constexpr const char* kUsage =
+    "usage: canopy_bench_forest [--instances 100,1000,10000] [--leaves 2000] [--map 1024] [--cascades 3]\n"
+    "                           [--spacing 5] [--shadow-distance 60] [--light x,y,z] [--reps 5] [--warmup 1]\n"
+    "                           [--crowns [--crown-trees 3]]\n";
+
 struct Options {
     std::vector<uint32_t> instances{100, 1000, 10000};
     uint32_t leaves = 2000;
@@ -68,58 +73,41 @@ struct Options {
     uint32_t crownTrees = 3;  // sampled trees (nearest the camera)
 };
 
-void usage() {
-    std::printf(
-        "usage: canopy_bench_forest [--instances 100,1000,10000] [--leaves 2000] [--map 1024] [--cascades 3]\n"
-        "                           [--spacing 5] [--shadow-distance 60] [--light x,y,z] [--reps 5] [--warmup 1]\n"
-        "                           [--crowns [--crown-trees 3]]\n");
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        auto value = [&](std::string* out) {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "error: %s needs a value\n", a.c_str());
-                return false;
-            }
-            *out = argv[++i];
-            return true;
-        };
+    bench::ArgCursor args(argc, argv, kUsage);
+    while (args.next()) {
+        const std::string& a = args.arg();
         std::string v;
         bool ok = true;
-        if (a == "--help" || a == "-h") {
-            usage();
-            std::exit(0);
-        } else if (a == "--crowns") {
+        if (a == "--crowns") {
             o->crowns = true;
         } else if (a == "--instances") {
-            ok = value(&v) && bench::parseList(v, "--instances", &o->instances);
+            ok = args.value(&v) && bench::parseList(v, "--instances", &o->instances);
             for (uint32_t n : o->instances) ok = ok && n >= 1 && n <= 1000000;
             if (!ok) std::fprintf(stderr, "error: --instances: counts must be in 1..1000000\n");
         } else if (a == "--leaves") {
-            ok = value(&v) && bench::parseUint(v, "--leaves", &o->leaves) && o->leaves >= 1;
+            ok = args.value(&v) && bench::parseUint(v, "--leaves", &o->leaves) && o->leaves >= 1;
         } else if (a == "--map") {
-            ok = value(&v) && bench::parseUint(v, "--map", &o->map) && o->map >= 8 && o->map <= 4096;
+            ok = args.value(&v) && bench::parseUint(v, "--map", &o->map) && o->map >= 8 && o->map <= 4096;
             if (!ok) std::fprintf(stderr, "error: --map must be in 8..4096\n");
         } else if (a == "--cascades") {
-            ok = value(&v) && bench::parseUint(v, "--cascades", &o->cascades) && o->cascades >= 1 && o->cascades <= kMaxCascades;
+            ok = args.value(&v) && bench::parseUint(v, "--cascades", &o->cascades) && o->cascades >= 1 && o->cascades <= kMaxCascades;
             if (!ok) std::fprintf(stderr, "error: --cascades must be in 1..%u\n", kMaxCascades);
         } else if (a == "--crown-trees") {
-            ok = value(&v) && bench::parseUint(v, "--crown-trees", &o->crownTrees) && o->crownTrees >= 1;
+            ok = args.value(&v) && bench::parseUint(v, "--crown-trees", &o->crownTrees) && o->crownTrees >= 1;
         } else if (a == "--reps") {
-            ok = value(&v) && bench::parseUint(v, "--reps", &o->reps) && o->reps >= 1;
+            ok = args.value(&v) && bench::parseUint(v, "--reps", &o->reps) && o->reps >= 1;
         } else if (a == "--warmup") {
-            ok = value(&v) && bench::parseUint(v, "--warmup", &o->warmup);
+            ok = args.value(&v) && bench::parseUint(v, "--warmup", &o->warmup);
         } else if (a == "--spacing") {
-            ok = value(&v) && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
+            ok = args.value(&v) && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
         } else if (a == "--shadow-distance") {
-            ok = value(&v) && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
+            ok = args.value(&v) && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
         } else if (a == "--light") {
-            ok = value(&v) && bench::parseVec3(v, "--light", o->light);
+            ok = args.value(&v) && bench::parseVec3(v, "--light", o->light);
         } else {
             std::fprintf(stderr, "error: unknown argument %s\n", a.c_str());
-            usage();
+            std::fputs(kUsage, stdout);
             return false;
         }
         if (!ok) return false;

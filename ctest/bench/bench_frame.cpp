@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "bench_common.h"
+#include "frame_timing.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
@@ -75,33 +76,6 @@ bool parseSizes(const std::string& text, std::vector<Size>* out) {
         pos = comma + 1;
     }
     return !out->empty();
-}
-
-struct Part {
-    std::vector<double> light, depth, main, total;
-};
-
-// One repetition: an untimed frame, then `frames` timed ones; the medians go into `part`.
-bool timeRepetition(render::SceneRenderer& renderer, uint32_t frames, Part* part, std::string* error) {
-    render::FrameParams frame;
-    if (!renderer.frameFromSettings(&frame, error)) return false;
-    frame.readBack = false;
-    if (!renderer.renderFrame(frame, nullptr, nullptr, error)) return false;
-    frame.timed = true;
-    std::vector<double> light, depth, mainPass, total;
-    for (uint32_t f = 0; f < frames; ++f) {
-        render::FrameTiming t;
-        if (!renderer.renderFrame(frame, nullptr, &t, error)) return false;
-        light.push_back(t.lightPassNs * 1e-6);
-        depth.push_back(t.depthPassNs * 1e-6);
-        mainPass.push_back(t.mainPassNs * 1e-6);
-        total.push_back(t.totalNs() * 1e-6);
-    }
-    part->light.push_back(bench::median(light));
-    part->depth.push_back(bench::median(depth));
-    part->main.push_back(bench::median(mainPass));
-    part->total.push_back(bench::median(total));
-    return true;
 }
 
 }  // namespace
@@ -184,12 +158,12 @@ int main(int argc, char** argv) {
                 return 1;
             }
         }
-        std::vector<Part> parts(configs.size());
+        std::vector<bench::FrameTimes> parts(configs.size());
         for (uint32_t rep = 0; rep < o.reps; ++rep) {
             for (size_t k = 0; k < configs.size(); ++k) {
                 // Alternate the order every repetition: a, b, (c), then (c), b, a, ...
                 const size_t c = rep % 2 ? configs.size() - 1 - k : k;
-                if (!timeRepetition(*renderers[c], o.frames, &parts[c], &error)) {
+                if (!bench::timeRepetition(*renderers[c], o.frames, &parts[c], &error)) {
                     std::fprintf(stderr, "canopy_bench_frame: error: %s: %s\n", configs[c].name, error.c_str());
                     return 1;
                 }

@@ -43,6 +43,23 @@ using namespace canopy;
 
 namespace {
 
+constexpr const char* kUsage =
+    "usage: canopy_bench_light [--leaves 0,40000] [--sizes 1024,2048] [--reps 7] [--warmup 2]\n"
+    "                          [--light x,y,z] [--masks] [--variants] [--init auto|clear|draw] [--growth]\n"
+    "                          [--encodings rgba32f,rgba16f,unorm16,stencil,stencil16] [--fit bounds|foliage]\n"
+    "  --leaves   leaf counts of the procedural default tree (0 = its default count)\n"
+    "  --sizes    light map sizes (square), 8..4096\n"
+    "  --reps     timed repetitions per pass (>= 1; the median is printed)\n"
+    "  --masks    give every leaf a synthetic elliptic alpha mask (both passes alpha-test)\n"
+    "  --variants also time host-side variants of the light pass and count fragments\n"
+    "  --init     auto|clear|draw: how Canopy's pass starts the map empty (LightPassDesc::init)\n"
+    "  --encodings  Canopy's pass in each light-map encoding (LightPassDesc::encoding), interleaved;\n"
+    "             prints an encoding line per encoding with its ratio to the depth pass and to the first\n"
+    "  --fit      LightPassDesc::fit of Canopy's pass (the depth pass uses the same matrix)\n"
+    "  --growth   time only Canopy's pass for every --leaves count at the first --sizes, all counts\n"
+    "             interleaved in each repetition (order rotating), and print the paired ratio of\n"
+    "             consecutive counts\n";
+
 struct Options {
     std::vector<uint32_t> leaves{0, 40000};  // 0 = the default tree's count
     std::vector<uint32_t> sizes{1024, 2048};
@@ -59,58 +76,30 @@ struct Options {
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
 };
 
-void usage() {
-    std::printf(
-        "usage: canopy_bench_light [--leaves 0,40000] [--sizes 1024,2048] [--reps 7] [--warmup 2]\n"
-        "                          [--light x,y,z] [--masks] [--variants] [--init auto|clear|draw] [--growth]\n"
-        "                          [--encodings rgba32f,rgba16f,unorm16,stencil,stencil16] [--fit bounds|foliage]\n"
-        "  --leaves   leaf counts of the procedural default tree (0 = its default count)\n"
-        "  --sizes    light map sizes (square), 8..4096\n"
-        "  --reps     timed repetitions per pass (>= 1; the median is printed)\n"
-        "  --masks    give every leaf a synthetic elliptic alpha mask (both passes alpha-test)\n"
-        "  --variants also time host-side variants of the light pass and count fragments\n"
-        "  --init     auto|clear|draw: how Canopy's pass starts the map empty (LightPassDesc::init)\n"
-        "  --encodings  Canopy's pass in each light-map encoding (LightPassDesc::encoding), interleaved;\n"
-        "             prints an encoding line per encoding with its ratio to the depth pass and to the first\n"
-        "  --fit      LightPassDesc::fit of Canopy's pass (the depth pass uses the same matrix)\n"
-        "  --growth   time only Canopy's pass for every --leaves count at the first --sizes, all counts\n"
-        "             interleaved in each repetition (order rotating), and print the paired ratio of\n"
-        "             consecutive counts\n");
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        auto value = [&](const char* name) -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "error: %s needs a value\n", name);
-                return nullptr;
-            }
-            return argv[++i];
-        };
-        const char* v = nullptr;
-        if (a == "--help" || a == "-h") {
-            usage();
-            std::exit(0);
-        } else if (a == "--leaves") {
-            if (!(v = value("--leaves")) || !bench::parseList(v, "--leaves", &o->leaves)) return false;
+    bench::ArgCursor args(argc, argv, kUsage);
+    std::string v;
+    while (args.next()) {
+        const std::string& a = args.arg();
+        if (a == "--leaves") {
+            if (!args.value(&v) || !bench::parseList(v, "--leaves", &o->leaves)) return false;
         } else if (a == "--sizes") {
-            if (!(v = value("--sizes")) || !bench::parseList(v, "--sizes", &o->sizes)) return false;
+            if (!args.value(&v) || !bench::parseList(v, "--sizes", &o->sizes)) return false;
             for (uint32_t s : o->sizes)
                 if (s < 8 || s > 4096) {
                     std::fprintf(stderr, "error: --sizes: %u is outside 8..4096\n", s);
                     return false;
                 }
         } else if (a == "--reps") {
-            if (!(v = value("--reps")) || !bench::parseUint(v, "--reps", &o->reps)) return false;
+            if (!args.value(&v) || !bench::parseUint(v, "--reps", &o->reps)) return false;
             if (o->reps < 1 || o->reps > 1000) {
                 std::fprintf(stderr, "error: --reps: %u is outside 1..1000\n", o->reps);
                 return false;
             }
         } else if (a == "--warmup") {
-            if (!(v = value("--warmup")) || !bench::parseUint(v, "--warmup", &o->warmup)) return false;
+            if (!args.value(&v) || !bench::parseUint(v, "--warmup", &o->warmup)) return false;
         } else if (a == "--light") {
-            if (!(v = value("--light")) || !bench::parseVec3(v, "--light", o->light)) return false;
+            if (!args.value(&v) || !bench::parseVec3(v, "--light", o->light)) return false;
         } else if (a == "--masks") {
             o->masks = true;
         } else if (a == "--variants") {
@@ -118,41 +107,27 @@ bool parseArgs(int argc, char** argv, Options* o) {
         } else if (a == "--growth") {
             o->growth = true;
         } else if (a == "--encodings") {
-            if (!(v = value("--encodings"))) return false;
+            if (!args.value(&v)) return false;
             o->encodings.clear();
             std::string list = v;
             size_t begin = 0;
             while (begin <= list.size()) {
                 const size_t end = std::min(list.find(',', begin), list.size());
-                const std::string name = list.substr(begin, end - begin);
-                if (name == "rgba32f") o->encodings.push_back(LightMapEncoding::Rgba32f);
-                else if (name == "rgba16f") o->encodings.push_back(LightMapEncoding::Rgba16f);
-                else if (name == "unorm16") o->encodings.push_back(LightMapEncoding::Rgba16Unorm);
-                else if (name == "stencil") o->encodings.push_back(LightMapEncoding::Rg32fStencil);
-                else if (name == "stencil16") o->encodings.push_back(LightMapEncoding::Rg16UnormStencil);
-                else {
-                    std::fprintf(stderr, "error: --encodings: '%s' is not rgba32f, rgba16f, unorm16, stencil or stencil16\n", name.c_str());
-                    return false;
-                }
+                LightMapEncoding encoding = LightMapEncoding::Rgba32f;
+                if (!bench::parseEncoding(list.substr(begin, end - begin), "--encodings", &encoding)) return false;
+                o->encodings.push_back(encoding);
                 begin = end + 1;
             }
         } else if (a == "--fit") {
-            if (!(v = value("--fit"))) return false;
-            const std::string fit = v;
-            if (fit == "bounds") o->fit = LightMapFit::Bounds;
-            else if (fit == "foliage") o->fit = LightMapFit::Foliage;
-            else {
-                std::fprintf(stderr, "error: --fit: '%s' is not bounds or foliage\n", v);
-                return false;
-            }
+            if (!args.value(&v) || !bench::parseFit(v, "--fit", &o->fit)) return false;
         } else if (a == "--init") {
-            if (!(v = value("--init"))) return false;
+            if (!args.value(&v)) return false;
             const std::string mode = v;
             if (mode == "auto") o->init = LightMapInit::Auto;
             else if (mode == "clear") o->init = LightMapInit::LoadOpClear;
             else if (mode == "draw") o->init = LightMapInit::Draw;
             else {
-                std::fprintf(stderr, "error: --init: '%s' is not auto, clear or draw\n", v);
+                std::fprintf(stderr, "error: --init: '%s' is not auto, clear or draw\n", v.c_str());
                 return false;
             }
         } else {
@@ -683,10 +658,9 @@ int main(int argc, char** argv) {
                     std::printf("light_pass_memory leaves=%u map=%u bytes=%llu\n", foliage.leafCount, size,
                                 (unsigned long long)memory.totalBytes);
             }
-            static const char* const kEncodingNames[] = {"rgba32f", "rgba16f", "unorm16", "stencil", "stencil16"};
             for (size_t e = 0; e < passes.size() && options.encodings.size() > 1; ++e)
                 std::printf("encoding leaves=%u map=%u name=%s light_pass_ms=%.3f vs_depth_pass=%.3f vs_first=%.3f\n",
-                            foliage.leafCount, size, kEncodingNames[uint32_t(options.encodings[e])],
+                            foliage.leafCount, size, bench::encodingName(options.encodings[e]),
                             bench::median(encodingNs[e]) * 1e-6, bench::medianOfPairedRatios(encodingNs[e], hostNs[0]),
                             bench::medianOfPairedRatios(encodingNs[e], encodingNs[0]));
             for (size_t c = 1; c < configs.size(); ++c) {

@@ -42,6 +42,13 @@ using reference::Transform34;
 
 namespace {
 
+constexpr const char* kUsage =
+    "usage: canopy_bench_lod [--instances 1000] [--leaves 2000] [--map 1024] [--cascades 3] [--spacing 5]\n"
+    "                        [--shadow-distance 60] [--light x,y,z] [--size 1280x720] [--reps 5] [--warmup 1]\n"
+    "                        [--lod-full-px 4] [--lod-lowest-px 0.5] [--lod-light-texels 0] [--lod-light-own]\n"
+    "                        [--lod-passes both|light|shading]\n"
+    "                        [--errors [--bin-trees 3]] [--images DIR]\n";
+
 struct Options {
     uint32_t instances = 1000, leaves = 2000, map = 1024, cascades = 3, reps = 5, warmup = 1, binTrees = 3;
     uint32_t width = 1280, height = 720;  // the main pass's image (its height is the LOD's viewport)
@@ -54,69 +61,50 @@ struct Options {
     std::string passes = "both";
 };
 
-void usage() {
-    std::printf(
-        "usage: canopy_bench_lod [--instances 1000] [--leaves 2000] [--map 1024] [--cascades 3] [--spacing 5]\n"
-        "                        [--shadow-distance 60] [--light x,y,z] [--size 1280x720] [--reps 5] [--warmup 1]\n"
-        "                        [--lod-full-px 4] [--lod-lowest-px 0.5] [--lod-light-texels 0] [--lod-light-own]\n"
-        "                        [--lod-passes both|light|shading]\n"
-        "                        [--errors [--bin-trees 3]] [--images DIR]\n");
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
+    bench::ArgCursor args(argc, argv, kUsage);
+    while (args.next()) {
+        const std::string& a = args.arg();
         std::string v;
-        auto value = [&]() {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "error: %s needs a value\n", a.c_str());
-                return false;
-            }
-            v = argv[++i];
-            return true;
-        };
         bool ok = true;
-        if (a == "--help" || a == "-h") {
-            usage();
-            std::exit(0);
-        } else if (a == "--errors") {
+        if (a == "--errors") {
             o->errors = true;
         } else if (a == "--lod-light-own") {
             o->lod.lightFollowsShading = false;
         } else if (a == "--lod-passes") {
-            ok = value() && (v == "both" || v == "light" || v == "shading");
+            ok = args.value(&v) && (v == "both" || v == "light" || v == "shading");
             o->passes = v;
         } else if (a == "--instances") {
-            ok = value() && bench::parseUint(v, "--instances", &o->instances) && o->instances >= 1 && o->instances <= 100000;
+            ok = args.value(&v) && bench::parseUint(v, "--instances", &o->instances) && o->instances >= 1 && o->instances <= 100000;
         } else if (a == "--leaves") {
-            ok = value() && bench::parseUint(v, "--leaves", &o->leaves) && o->leaves >= 1;
+            ok = args.value(&v) && bench::parseUint(v, "--leaves", &o->leaves) && o->leaves >= 1;
         } else if (a == "--map") {
-            ok = value() && bench::parseUint(v, "--map", &o->map) && o->map >= 8 && o->map <= 4096;
+            ok = args.value(&v) && bench::parseUint(v, "--map", &o->map) && o->map >= 8 && o->map <= 4096;
         } else if (a == "--cascades") {
-            ok = value() && bench::parseUint(v, "--cascades", &o->cascades) && o->cascades >= 1 && o->cascades <= kMaxCascades;
+            ok = args.value(&v) && bench::parseUint(v, "--cascades", &o->cascades) && o->cascades >= 1 && o->cascades <= kMaxCascades;
         } else if (a == "--reps" || a == "--warmup" || a == "--bin-trees") {
             uint32_t* out = a == "--reps" ? &o->reps : (a == "--warmup" ? &o->warmup : &o->binTrees);
-            ok = value() && bench::parseUint(v, a.c_str(), out) && (a == "--warmup" || *out >= 1);
+            ok = args.value(&v) && bench::parseUint(v, a.c_str(), out) && (a == "--warmup" || *out >= 1);
         } else if (a == "--spacing") {
-            ok = value() && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
+            ok = args.value(&v) && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
         } else if (a == "--shadow-distance") {
-            ok = value() && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
+            ok = args.value(&v) && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
         } else if (a == "--size") {
             char tail = 0;
-            ok = value() && std::sscanf(v.c_str(), "%ux%u%c", &o->width, &o->height, &tail) == 2 && o->width >= 8 && o->height >= 8 &&
-                 o->width <= 8192 && o->height <= 8192;
+            ok = args.value(&v) && std::sscanf(v.c_str(), "%ux%u%c", &o->width, &o->height, &tail) == 2 && o->width >= 8 &&
+                 o->height >= 8 && o->width <= 8192 && o->height <= 8192;
         } else if (a == "--images") {
-            ok = value() && !v.empty();
+            ok = args.value(&v) && !v.empty();
             o->imagesDir = v;
         } else if (a == "--light") {
-            ok = value() && bench::parseVec3(v, "--light", o->light);
+            ok = args.value(&v) && bench::parseVec3(v, "--light", o->light);
         } else if (a == "--lod-full-px" || a == "--lod-lowest-px" || a == "--lod-light-texels") {
             float* out = a == "--lod-full-px" ? &o->lod.fullDetailPixels
                                               : (a == "--lod-lowest-px" ? &o->lod.lowestDetailPixels : &o->lod.lightTexels);
-            ok = value() && bench::parseFloat(v, a.c_str(), -1e30f, 1e30f, out);
+            ok = args.value(&v) && bench::parseFloat(v, a.c_str(), -1e30f, 1e30f, out);
         } else {
             std::fprintf(stderr, "error: unknown argument %s\n", a.c_str());
-            usage();
+            std::fputs(kUsage, stdout);
             return false;
         }
         if (!ok) {

@@ -1,25 +1,14 @@
 # light_flicker_smoke: canopy_light_flicker tiny, under validation; checks the FORM of its lines and
 # that the exact transmittance itself changes under the turning light (else the ratio means nothing),
 # never a timing.
-execute_process(COMMAND ${TOOL} --leaves 300 --width 64 --height 48 --frames 3 --light-map-size 128 --step 1
-                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}")
-if(out MATCHES "CANOPY_NO_DEVICE")
-  return()
-endif()
-if(NOT rc EQUAL 0)
-  message(FATAL_ERROR "canopy_light_flicker exited with ${rc}\n${err}")
-endif()
-set(num "[0-9]+\\.[0-9]+")
-foreach(line "flicker lighting=canopy model=[a-z]+ view=default frames=3 step_deg=1 map=128 pixels=[0-9]+ v_flicker=${num} exact_flicker=${num} foliage_flicker_vs_exact=${num} lookup=nearest"
-             "acne lighting=canopy model=[a-z]+ view=default lit_pixels=[0-9]+ dark_pixels=[0-9]+ acne_fraction=${num}"
-             "self_shadow lighting=canopy model=[a-z]+ view=default shadowed_pixels=[0-9]+ mean_exact=${num} mean_v=${num} mae=${num}"
-             "foliage lighting=canopy model=[a-z]+ view=default pixels=[0-9]+ mae=${num}"
-             "picture lighting=canopy model=[a-z]+ view=default mean_abs_255=${num} jumps_over_32_pct=${num}")
-  if(NOT out MATCHES "${line}\n")
-    message(FATAL_ERROR "no line of the form: ${line}")
-  endif()
-endforeach()
+include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
+canopy_smoke_run(${TOOL} --leaves 300 --width 64 --height 48 --frames 3 --light-map-size 128 --step 1)
+canopy_smoke_expect(canopy_light_flicker
+    "flicker lighting=canopy model=[a-z]+ view=default frames=3 step_deg=1 map=128 pixels=[0-9]+ v_flicker=${num} exact_flicker=${num} foliage_flicker_vs_exact=${num} lookup=nearest\n"
+    "acne lighting=canopy model=[a-z]+ view=default lit_pixels=[0-9]+ dark_pixels=[0-9]+ acne_fraction=${num}\n"
+    "self_shadow lighting=canopy model=[a-z]+ view=default shadowed_pixels=[0-9]+ mean_exact=${num} mean_v=${num} mae=${num}\n"
+    "foliage lighting=canopy model=[a-z]+ view=default pixels=[0-9]+ mae=${num}\n"
+    "picture lighting=canopy model=[a-z]+ view=default mean_abs_255=${num} jumps_over_32_pct=${num}\n")
 string(REGEX MATCH "exact_flicker=(${num})" m "${out}")
 if(NOT CMAKE_MATCH_1 GREATER 0)
   message(FATAL_ERROR "the exact transmittance did not change under the turning light: ${m}")
@@ -41,7 +30,5 @@ string(REGEX MATCH "acne_fraction=(${num})" m "${smooth}")
 if(CMAKE_MATCH_1 GREATER nearest_acne)
   message(FATAL_ERROR "the smooth lookup has more acne than the nearest (${nearest_acne}): ${m}")
 endif()
-execute_process(COMMAND ${TOOL} --frames 1 RESULT_VARIABLE rc ERROR_VARIABLE err)
-if(rc EQUAL 0 OR NOT err MATCHES "--frames")
-  message(FATAL_ERROR "--frames 1 (no frame pair) was not refused by name: ${err}")
-endif()
+# --frames 1: no frame pair.
+canopy_smoke_refused(--frames ${TOOL} --frames 1)

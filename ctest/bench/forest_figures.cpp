@@ -43,6 +43,7 @@
 
 #include "aov_reference.h"
 #include "bench_common.h"
+#include "frame_timing.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 
@@ -217,32 +218,6 @@ bool geometryBytes(host::VulkanHost& host, const Options& o, std::string* error)
     return true;
 }
 
-struct Times {
-    std::vector<double> light, depth, main, total;
-};
-
-bool timeFrames(render::SceneRenderer& r, uint32_t frames, Times* t, std::string* error) {
-    render::FrameParams frame;
-    if (!r.frameFromSettings(&frame, error)) return false;
-    frame.readBack = false;
-    if (!r.renderFrame(frame, nullptr, nullptr, error)) return false;
-    frame.timed = true;
-    std::vector<double> light, depth, mainPass, total;
-    for (uint32_t f = 0; f < frames; ++f) {
-        render::FrameTiming timing;
-        if (!r.renderFrame(frame, nullptr, &timing, error)) return false;
-        light.push_back(timing.lightPassNs * 1e-6);
-        depth.push_back(timing.depthPassNs * 1e-6);
-        mainPass.push_back(timing.mainPassNs * 1e-6);
-        total.push_back(timing.totalNs() * 1e-6);
-    }
-    t->light.push_back(bench::median(light));
-    t->depth.push_back(bench::median(depth));
-    t->main.push_back(bench::median(mainPass));
-    t->total.push_back(bench::median(total));
-    return true;
-}
-
 bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
     const scene::Scene trees = forest(o.trees, o.leaves);
     const View ground{"ground", {3.f, 1.7f, 3.f}, {-7.f, 3.f, -14.f}, true};
@@ -266,11 +241,11 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
         renderers.push_back(render::SceneRenderer::create(host, trees, s, error));
         if (!renderers.back()) return false;
     }
-    Times times[3];
+    bench::FrameTimes times[3];
     for (uint32_t rep = 0; rep < o.reps; ++rep)
         for (int k = 0; k < 3; ++k) {
             const int c = rep % 2 ? 2 - k : k;  // interleaved: drift lands on every configuration alike
-            if (!timeFrames(*renderers[size_t(c)], o.frames, &times[c], error)) return false;
+            if (!bench::timeRepetition(*renderers[size_t(c)], o.frames, &times[c], error)) return false;
         }
     for (int c = 0; c < 3; ++c)
         std::printf("forest_frame config=%s trees=%u size=%ux%u map=%u cascades=3 light_pass_ms=%.3f depth_pass_ms=%.3f "

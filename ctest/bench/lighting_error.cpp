@@ -75,21 +75,6 @@ struct Options {
     bool mixedTransparency = false;  // per-leaf transparencies spread over [0.1, 0.6] instead of 0.3
 };
 
-struct EncodingName {
-    const char* name;
-    LightMapEncoding encoding;
-};
-constexpr EncodingName kEncodings[] = {{"rgba32f", LightMapEncoding::Rgba32f},
-                                       {"rgba16f", LightMapEncoding::Rgba16f},
-                                       {"unorm16", LightMapEncoding::Rgba16Unorm},
-                                       {"stencil", LightMapEncoding::Rg32fStencil},
-                                       {"stencil16", LightMapEncoding::Rg16UnormStencil}};
-const char* encodingName(LightMapEncoding e) {
-    for (const EncodingName& n : kEncodings)
-        if (n.encoding == e) return n.name;
-    return "?";
-}
-
 bool parseCrowns(const std::string& text, std::vector<const CrownShape*>* out) {
     out->clear();
     size_t begin = 0;
@@ -160,24 +145,9 @@ bool parseArgs(int argc, char** argv, Options* o) {
         } else if (a == "--light") {
             if (!needValue() || !bench::parseVec3(argv[++i], "--light", o->light)) return false;
         } else if (a == "--fit") {
-            if (!needValue()) return false;
-            const std::string fit = argv[++i];
-            if (fit == "bounds") o->fit = LightMapFit::Bounds;
-            else if (fit == "foliage") o->fit = LightMapFit::Foliage;
-            else {
-                std::fprintf(stderr, "error: --fit: '%s' is not bounds or foliage\n", fit.c_str());
-                return false;
-            }
+            if (!needValue() || !bench::parseFit(argv[++i], "--fit", &o->fit)) return false;
         } else if (a == "--encoding") {
-            if (!needValue()) return false;
-            const std::string name = argv[++i];
-            bool found = false;
-            for (const EncodingName& n : kEncodings)
-                if (name == n.name) o->encoding = n.encoding, found = true;
-            if (!found) {
-                std::fprintf(stderr, "error: --encoding: '%s' is not rgba32f, rgba16f, unorm16, stencil or stencil16\n", name.c_str());
-                return false;
-            }
+            if (!needValue() || !bench::parseEncoding(argv[++i], "--encoding", &o->encoding)) return false;
         } else if (a == "--mixed-transparency") {
             o->mixedTransparency = true;
         } else if (a == "--markdown") {
@@ -603,7 +573,7 @@ bool measureCrown(host::VulkanHost& host, Context* context, const Options& optio
                 crown.name, foliage.leafCount, foliage.triangleCount, double(crown.radius),
                 double(crown.halfHeight > 0 ? crown.halfHeight : 0.35f * crown.height), double(crown.radius),
                 lightDirection.x, lightDirection.y, lightDirection.z, ps.leafEnd, options.pointsPerLeaf,
-                encodingName(options.encoding), options.fit == LightMapFit::Foliage ? "foliage" : "bounds",
+                bench::encodingName(options.encoding), options.fit == LightMapFit::Foliage ? "foliage" : "bounds",
                 options.mixedTransparency ? "mixed(0.1..0.6)" : "0.3");
     std::printf("crown=%s receiver_points ground=%zu ground_grid=%ux%u wood=%zu scene_alpha=%.3f (ground: y = 0 under the "
                 "crown; wood: trunk and branches)\n",
