@@ -47,6 +47,20 @@ test::LightPassPtr makePass(Context* context, LightType type, uint32_t size, uin
     return test::makeInstancedPass(context, desc);
 }
 
+// A crown of `count` random leaves (half sizes 0.08 to 0.2, mixed transparency) as a mesh, and a pass
+// for lights of `type` with `size`^2 layers.
+struct CrownSetUp {
+    test::LeafMesh leaves;
+    test::FoliageMeshPtr mesh;
+    test::LightPassPtr pass;
+};
+CrownSetUp crownSetUp(Context* context, uint32_t count, uint32_t seed, float radius, LightType type, uint32_t size) {
+    CrownSetUp s{test::crownLeaves(count, seed, radius, 0.08f, 0.2f, true), nullptr, nullptr};
+    s.mesh = makeFoliageMesh(context, s.leaves);
+    s.pass = makePass(context, type, size);
+    return s;
+}
+
 LightDesc spotAt(glm::vec3 position, glm::vec3 direction, float range, float outerDegrees) {
     LightDesc light;
     light.type = LightType::Spot;
@@ -212,20 +226,18 @@ std::string joinedMessages() {
 // ---- against the ray reference ----
 
 TEST_F(LocalLights, SpotMapMatchesTheTexelRays) {
-    const test::LeafMesh leaves = test::crownLeaves(120, 21, 1.2f, 0.08f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
-    test::LightPassPtr pass = makePass(context.get(), LightType::Spot, 48);
-    ASSERT_TRUE(mesh && pass);
+    const CrownSetUp set = crownSetUp(context.get(), 120, 21, 1.2f, LightType::Spot, 48);
+    ASSERT_TRUE(set.mesh && set.pass);
     // Two crowns, the light below-side of them, looking up at the first.
     const std::vector<Transform34> transforms = {reference::trsTransform(0.3, glm::dvec3(1.0), {0.0, 3.0, 0.0}),
                                                  reference::trsTransform(1.1, glm::dvec3(0.8, 1.2, 0.9), {1.5, 4.5, 0.5})};
-    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const FoliageDraw draw = cpuDraw(set.mesh.get(), transforms);
     const LightDesc light = spotAt({-1.5f, 0.2f, 0.4f}, glm::normalize(glm::vec3(0.5f, 1.f, -0.1f)), 9.f, 40.f);
-    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    const std::vector<std::vector<float>> layers = test::renderFrame(set.pass.get(), frameOf(light, &draw, 1));
     ASSERT_EQ(layers.size(), 1u);
-    const std::vector<LayerStats> stats = compareLocalPass(pass.get(), light, leaves, transforms, layers);
+    const std::vector<LayerStats> stats = compareLocalPass(set.pass.get(), light, set.leaves, transforms, layers);
     EXPECT_GT(stats[0].nonEmpty, 200u);
-    const LightCascadesInfo info = lightCascadesInfo(pass.get());
+    const LightCascadesInfo info = lightCascadesInfo(set.pass.get());
     EXPECT_EQ(info.cascadeCount, 1u);
     EXPECT_EQ(info.shading.selection[3], float(LightType::Spot));
     EXPECT_FLOAT_EQ(info.shading.localRange[1], 9.f);
@@ -233,42 +245,38 @@ TEST_F(LocalLights, SpotMapMatchesTheTexelRays) {
 }
 
 TEST_F(LocalLights, PointMapMatchesTheTexelRaysOnEveryFace) {
-    const test::LeafMesh leaves = test::crownLeaves(150, 33, 1.5f, 0.08f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
-    test::LightPassPtr pass = makePass(context.get(), LightType::Point, 32);
-    ASSERT_TRUE(mesh && pass);
+    const CrownSetUp set = crownSetUp(context.get(), 150, 33, 1.5f, LightType::Point, 32);
+    ASSERT_TRUE(set.mesh && set.pass);
     // The light inside the crown's bounds (off its centre), a second crown beside it.
     const std::vector<Transform34> transforms = {reference::trsTransform(0.0, glm::dvec3(1.0), {0.0, 2.0, 0.0}),
                                                  reference::trsTransform(2.0, glm::dvec3(1.0), {3.2, 2.5, 0.0})};
-    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const FoliageDraw draw = cpuDraw(set.mesh.get(), transforms);
     const LightDesc light = pointAt({0.3f, 2.2f, -0.2f}, 8.f);
-    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    const std::vector<std::vector<float>> layers = test::renderFrame(set.pass.get(), frameOf(light, &draw, 1));
     ASSERT_EQ(layers.size(), 6u);
-    const std::vector<LayerStats> stats = compareLocalPass(pass.get(), light, leaves, transforms, layers);
+    const std::vector<LayerStats> stats = compareLocalPass(set.pass.get(), light, set.leaves, transforms, layers);
     for (uint32_t f = 0; f < 6; ++f) EXPECT_GT(stats[f].nonEmpty, 50u) << "face " << f;
-    EXPECT_EQ(lightCascadesInfo(pass.get()).cascadeCount, 6u);
-    EXPECT_EQ(lightCascadesInfo(pass.get()).shading.selection[3], float(LightType::Point));
+    EXPECT_EQ(lightCascadesInfo(set.pass.get()).cascadeCount, 6u);
+    EXPECT_EQ(lightCascadesInfo(set.pass.get()).shading.selection[3], float(LightType::Point));
 }
 
 // Per-face culling: each face draws only the crowns its pyramid reaches, and a crown beyond the
 // range is drawn nowhere; the map still holds every texel ray (against the reference, every face).
 TEST_F(LocalLights, PointFacesDrawOnlyTheCrownsTheyReach) {
-    const test::LeafMesh leaves = test::crownLeaves(80, 41, 1.0f, 0.08f, 0.2f, true);
-    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
-    test::LightPassPtr pass = makePass(context.get(), LightType::Point, 32);
-    ASSERT_TRUE(mesh && pass);
+    const CrownSetUp set = crownSetUp(context.get(), 80, 41, 1.0f, LightType::Point, 32);
+    ASSERT_TRUE(set.mesh && set.pass);
     // Crowns of radius ~1.2 (unrotated: tight boxes) on the +X and -Z axes, 4 m from the light; one 20 m away, beyond the range.
     const std::vector<Transform34> transforms = {reference::trsTransform(0.0, glm::dvec3(1.0), {4.0, 1.0, 0.0}),
                                                  reference::trsTransform(0.0, glm::dvec3(1.0), {0.0, 1.0, -4.0}),
                                                  reference::trsTransform(0.0, glm::dvec3(1.0), {20.0, 1.0, 0.0})};
-    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const FoliageDraw draw = cpuDraw(set.mesh.get(), transforms);
     const LightDesc light = pointAt({0.f, 1.f, 0.f}, 8.f);
-    const std::vector<std::vector<float>> layers = test::renderFrame(pass.get(), frameOf(light, &draw, 1));
+    const std::vector<std::vector<float>> layers = test::renderFrame(set.pass.get(), frameOf(light, &draw, 1));
     ASSERT_EQ(layers.size(), 6u);
-    const std::vector<LayerStats> stats = compareLocalPass(pass.get(), light, leaves, transforms, layers);
+    const std::vector<LayerStats> stats = compareLocalPass(set.pass.get(), light, set.leaves, transforms, layers);
     EXPECT_GT(stats[0].nonEmpty, 20u) << "+X holds the first crown";
     EXPECT_GT(stats[5].nonEmpty, 20u) << "-Z holds the second";
-    const LightCascadesInfo info = lightCascadesInfo(pass.get());
+    const LightCascadesInfo info = lightCascadesInfo(set.pass.get());
     const uint32_t expected[6] = {1, 0, 0, 0, 0, 1};  // +X, -X, +Y, -Y, +Z, -Z
     for (uint32_t f = 0; f < 6; ++f) EXPECT_EQ(info.cascades[f].instancesDrawn, expected[f]) << "face " << f;
 }
