@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "bench_common.h"
-#include "frame_timing.h"
+#include "renderer_figures.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
@@ -163,7 +163,7 @@ int main(int argc, char** argv) {
             for (size_t k = 0; k < configs.size(); ++k) {
                 // Alternate the order every repetition: a, b, (c), then (c), b, a, ...
                 const size_t c = rep % 2 ? configs.size() - 1 - k : k;
-                if (!bench::timeRepetition(*renderers[c], o.frames, &parts[c], &error)) {
+                if (!bench::timeFrames(*renderers[c], o.frames, &parts[c], &error)) {
                     std::fprintf(stderr, "canopy_bench_frame: error: %s: %s\n", configs[c].name, error.c_str());
                     return 1;
                 }

@@ -43,7 +43,7 @@
 
 #include "aov_reference.h"
 #include "bench_common.h"
-#include "frame_timing.h"
+#include "renderer_figures.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 
@@ -126,20 +126,6 @@ render::RenderSettings settingsFor(const Options& o, const View& v) {
     return s;
 }
 
-// The AOV planes, optionally only the pixels whose P lies within `radius` of `centre` (others: class 0).
-test::AovPlanes planesOf(const render::AovImages& a, const glm::vec3* centre, float radius) {
-    test::AovPlanes p;
-    p.width = a.width;
-    p.height = a.height;
-    for (size_t i = 0; i < size_t(a.width) * a.height; ++i) {
-        glm::vec4 pc(a.position[4 * i], a.position[4 * i + 1], a.position[4 * i + 2], a.position[4 * i + 3]);
-        if (centre && glm::distance(glm::vec3(pc), *centre) > radius) pc.w = 0.f;
-        p.positionClass.push_back(pc);
-        p.v.push_back(a.visibility[4 * i]);
-    }
-    return p;
-}
-
 struct VError {
     test::AovError all, near;
 };
@@ -150,8 +136,8 @@ bool measureV(host::VulkanHost& host, const Options& o, const scene::Scene& s, c
     render::RenderedImage img;
     if (!render::renderScene(host, s, settings, &img, nullptr, error)) return false;
     const glm::dvec3 light(settings.lightDirection);
-    out->all = test::aovError(planesOf(img.aov, nullptr, 0.f), casters, light, 1e-3);
-    out->near = test::aovError(planesOf(img.aov, &v.position, o.near), casters, light, 1e-3);
+    out->all = test::aovError(bench::aovPlanesOf(img.aov), casters, light, 1e-3);
+    out->near = test::aovError(bench::aovPlanesOf(img.aov, 0, &v.position, o.near), casters, light, 1e-3);
     std::printf("forest_v_error scene=%s view=%s foliage_pixels=%zu foliage_mae=%.4f receiver_pixels=%zu receiver_mae=%.4f "
                 "shadowed_receiver_pixels=%zu shadowed_receiver_mae=%.4f near_foliage_pixels=%zu near_foliage_mae=%.4f "
                 "near_receiver_pixels=%zu near_receiver_mae=%.4f near_shadowed_receiver_mae=%.4f non_finite=%zu\n",
@@ -245,7 +231,7 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
     for (uint32_t rep = 0; rep < o.reps; ++rep)
         for (int k = 0; k < 3; ++k) {
             const int c = rep % 2 ? 2 - k : k;  // interleaved: drift lands on every configuration alike
-            if (!bench::timeRepetition(*renderers[size_t(c)], o.frames, &times[c], error)) return false;
+            if (!bench::timeFrames(*renderers[size_t(c)], o.frames, &times[c], error)) return false;
         }
     for (int c = 0; c < 3; ++c)
         std::printf("forest_frame config=%s trees=%u size=%ux%u map=%u cascades=3 light_pass_ms=%.3f depth_pass_ms=%.3f "
