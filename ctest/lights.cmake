@@ -19,7 +19,7 @@ endif()
 # Every light-map encoding through the sample renderer (issue 16 item 4): V of a sun, spot and point
 # light, the cascades and the filtered lookup against the exact ray cast, per encoding.
 canopy_add_test(NAME test_light_map_encodings SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_light_map_encodings.cpp
-  LIBS canopy_sample_renderer canopy_test_support canopy_reference GPU)
+  LIBS canopy_sample_renderer canopy_renderer_figures canopy_test_support canopy_reference GPU)
 if(TARGET canopy_runner)
   target_compile_definitions(test_light_map_encodings PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
   add_dependencies(test_light_map_encodings canopy_runner)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "aov_reference.h"
+#include "bench/renderer_figures.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 #include "test_scenes.h"
@@ -54,31 +55,6 @@ render::SceneLight pointLight() {
     return l;
 }
 
-test::AovLight aovLight(const render::SceneLight& l) {
-    test::AovLight a;
-    a.kind = l.kind == render::LightKind::Spot    ? test::AovLight::Kind::Spot
-             : l.kind == render::LightKind::Point ? test::AovLight::Kind::Point
-                                                  : test::AovLight::Kind::Directional;
-    a.direction = glm::dvec3(l.direction);
-    a.position = glm::dvec3(l.position);
-    a.halfAngleDegrees = l.halfAngleDegrees;
-    return a;
-}
-
-// Light k's V plane of a frame.
-test::AovPlanes planesOf(const render::AovImages& a, uint32_t k) {
-    test::AovPlanes p;
-    p.width = a.width;
-    p.height = a.height;
-    for (uint32_t y = 0; y < a.height; ++y)
-        for (uint32_t x = 0; x < a.width; ++x) {
-            const size_t i = size_t(y) * a.width + x;
-            p.positionClass.emplace_back(a.position[4 * i], a.position[4 * i + 1], a.position[4 * i + 2], a.position[4 * i + 3]);
-            p.v.push_back(a.v(x, y, k));
-        }
-    return p;
-}
-
 struct EncodingError {
     std::vector<test::AovError> perLight;
     std::string features;
@@ -96,7 +72,7 @@ EncodingError renderAndMeasure(const scene::Scene& scene, const reference::Light
     out.features = render::featuresJson(stats.features);
     const std::vector<render::SceneLight> lights = render::createdLights(s);
     for (uint32_t k = 0; k < lights.size() && !img.aov.empty(); ++k)
-        out.perLight.push_back(test::aovError(planesOf(img.aov, k), casters, aovLight(lights[k]), 1e-3));
+        out.perLight.push_back(test::aovError(bench::aovPlanesOf(img.aov, k), casters, bench::aovLightOf(lights[k]), 1e-3));
     return out;
 }
 

@@ -165,18 +165,6 @@ render::SceneLight pointOutside(const Crown& c, float azimuthDegrees) {
     return l;
 }
 
-test::AovLight aovLightOf(const render::SceneLight& l) {
-    test::AovLight a;
-    a.kind = l.kind == render::LightKind::Spot    ? test::AovLight::Kind::Spot
-             : l.kind == render::LightKind::Point ? test::AovLight::Kind::Point
-                                                  : test::AovLight::Kind::Directional;
-    a.direction = glm::dvec3(l.direction);
-    a.position = glm::dvec3(l.position);
-    a.halfAngleDegrees = l.halfAngleDegrees;
-    if (l.range) a.range = *l.range;  // unset: the renderer's reaches past the whole scene
-    return a;
-}
-
 scene::Scene defaultTree(uint32_t leaves) {
     scene::ProceduralTreeParams params;
     params.leafCount = leaves;
@@ -223,7 +211,7 @@ bool vErrorsOf(host::VulkanHost& host, const Options& o, const scene::Scene& s, 
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(s);
     for (uint32_t k = 0; k < 4; ++k) {
         const test::AovError e =
-            test::aovError(bench::aovPlanesOf(image.aov, k), *casters, aovLightOf(settings.lights[k]), 1e-3);
+            test::aovError(bench::aovPlanesOf(image.aov, k), *casters, bench::aovLightOf(settings.lights[k]), 1e-3);
         printVError(sceneName, kNames[k], e, image.nonFiniteValues);
     }
     std::fflush(stdout);

@@ -19,6 +19,18 @@ test::AovPlanes aovPlanesOf(const render::AovImages& a, uint32_t light, const gl
     return p;
 }
 
+test::AovLight aovLightOf(const render::SceneLight& l) {
+    test::AovLight a;
+    a.kind = l.kind == render::LightKind::Spot    ? test::AovLight::Kind::Spot
+             : l.kind == render::LightKind::Point ? test::AovLight::Kind::Point
+                                                  : test::AovLight::Kind::Directional;
+    a.direction = glm::dvec3(l.direction);
+    a.position = glm::dvec3(l.position);
+    a.halfAngleDegrees = l.halfAngleDegrees;
+    if (l.range) a.range = *l.range;
+    return a;
+}
+
 bool timeFrames(render::SceneRenderer& r, uint32_t frames, FrameTimes* t, std::string* error) {
     render::FrameParams frame;
     return r.frameFromSettings(&frame, error) && timeFrames(r, frame, frames, t, error);

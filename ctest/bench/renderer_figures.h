@@ -19,6 +19,10 @@ namespace canopy::bench {
 test::AovPlanes aovPlanesOf(const render::AovImages& aov, uint32_t light = 0, const glm::vec3* centre = nullptr,
                             float radius = 0.f);
 
+// A renderer light as the exact ray cast of ctest/aov_reference.h takes it (an unset range: the
+// renderer's, which reaches past the whole scene).
+test::AovLight aovLightOf(const render::SceneLight& light);
+
 // Per call of timeFrames, the median over its frames of each stage (ms), appended.
 struct FrameTimes {
     std::vector<double> light, depth, main, total;
