@@ -61,6 +61,15 @@ function(canopy_add_test)
   endforeach()
 endfunction()
 
+# A test that runs one of the project's executables: its path as the compile definition `definition`,
+# built before the test. Nothing where that executable is not built.
+function(canopy_test_runs test_target tool_target definition)
+  if(TARGET ${tool_target})
+    target_compile_definitions(${test_target} PRIVATE ${definition}="$<TARGET_FILE:${tool_target}>")
+    add_dependencies(${test_target} ${tool_target})
+  endif()
+endfunction()
+
 canopy_add_test(NAME test_context SOURCES test_context.cpp GPU)
 
 file(GLOB area_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)

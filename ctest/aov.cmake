@@ -3,10 +3,7 @@
 canopy_add_test(NAME test_aov SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_aov.cpp
   LIBS canopy_sample_renderer canopy_test_support canopy_reference GPU)
 target_link_libraries(test_aov PRIVATE canopy::exr)
-if(TARGET canopy_runner)
-  target_compile_definitions(test_aov PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
-  add_dependencies(test_aov canopy_runner)
-endif()
+canopy_test_runs(test_aov canopy_runner CANOPY_RUNNER_PATH)
 
 # canopy_aov_error: V of an AOV file against the exact ray cast, per class (the report's forest figures).
 if(CANOPY_WITH_GLTF)

@@ -7,8 +7,7 @@ canopy_add_test(NAME test_ambient SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_ambient
 # reloads the output with canopy::gltf and checks it against the CSV and analytic areas, and against
 # the render-time bake and the renderer (one bake driver, one ambient).
 canopy_add_test(NAME test_bake_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake_cli.cpp LIBS canopy::gltf canopy_sample_renderer GPU)
-target_compile_definitions(test_bake_cli PRIVATE CANOPY_RUNNER_EXE="$<TARGET_FILE:canopy_runner>")
-add_dependencies(test_bake_cli canopy_runner)
+canopy_test_runs(test_bake_cli canopy_runner CANOPY_RUNNER_EXE)
 
 # canopy_bake_error: bake error against run time (a measurement tool, not a test); bake_smoke runs
 # it tiny under validation and checks the form of its output lines only.

@@ -4,10 +4,7 @@
 if(CANOPY_WITH_GLTF)
   canopy_add_test(NAME test_forest_render SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_render.cpp
     LIBS canopy_sample_renderer canopy::gltf canopy_gltf_test_assets GPU LABELS stability)
-  if(TARGET canopy_runner)  # the runner's --forest (render and bake)
-    target_compile_definitions(test_forest_render PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
-    add_dependencies(test_forest_render canopy_runner)
-  endif()
+  canopy_test_runs(test_forest_render canopy_runner CANOPY_RUNNER_PATH)  # the runner's --forest (render and bake)
 endif()
 
 # canopy_forest_figures: the report's forest figures (V error against the ray cast, geometry bytes

@@ -27,7 +27,4 @@ set_tests_properties(lod_bench_smoke PROPERTIES
 # Level of detail through the sample renderer and `canopy render --lod on|off` (test_lod_render).
 canopy_add_test(NAME test_lod_render SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_lod_render.cpp
   LIBS canopy_sample_renderer canopy_test_support GPU LABELS stability)
-if(TARGET canopy_runner)
-  target_compile_definitions(test_lod_render PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
-  add_dependencies(test_lod_render canopy_runner)
-endif()
+canopy_test_runs(test_lod_render canopy_runner CANOPY_RUNNER_PATH)

@@ -4,10 +4,7 @@ canopy_add_test(NAME test_render
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_render.cpp ${CMAKE_CURRENT_LIST_DIR}/image_diff.cpp
   LIBS canopy_sample_renderer canopy_test_support
   GPU)
-if(TARGET canopy_runner)
-  target_compile_definitions(test_render PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
-  add_dependencies(test_render canopy_runner)
-endif()
+canopy_test_runs(test_render canopy_runner CANOPY_RUNNER_PATH)
 
 # The host-integration example as a test: its own volk host, Canopy recorded into its command
 # buffers; fails on any validation error. Also under synchronization validation.

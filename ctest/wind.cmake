@@ -30,6 +30,5 @@ if(TARGET canopy_runner)
   pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux)
   canopy_add_test(NAME test_wind_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_wind_cli.cpp
     LIBS canopy::gltf canopy_sample_image PkgConfig::WEBPDEMUX)
-  target_compile_definitions(test_wind_cli PRIVATE CANOPY_RUNNER_PATH="$<TARGET_FILE:canopy_runner>")
-  add_dependencies(test_wind_cli canopy_runner)
+  canopy_test_runs(test_wind_cli canopy_runner CANOPY_RUNNER_PATH)
 endif()

@@ -8,6 +8,7 @@
 #include <canopy/scene.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,6 +32,22 @@ std::unique_ptr<host::VulkanHost> makeHostOrSkip(const std::string& note = "");
 // A tool's exit status: 1 when `ok` is false or validation reported ERRORs (their count named on
 // stderr after `tool`), else 0. Call it after the host is gone: the layer reports leaks then.
 int exitStatus(const char* tool, bool ok);
+
+// The main of a measurement tool: parse the options (exit 2 on a bad one), make the host or skip (exit 0
+// without a device), run(host, options, &error), print the error it names, release the host, then
+// exitStatus. `Options` is default-constructed; parse(argc, argv, &options) and run return false on failure.
+template <class Options, class Parse, class Run>
+int runTool(const char* tool, int argc, char** argv, Parse&& parse, Run&& run) {
+    Options options;
+    if (!parse(argc, argv, &options)) return 2;
+    std::unique_ptr<host::VulkanHost> host = makeHostOrSkip();
+    if (!host) return 0;
+    std::string error;
+    const bool ok = run(*host, options, &error);
+    if (!ok && !error.empty()) std::fprintf(stderr, "%s: error: %s\n", tool, error.c_str());
+    host.reset();  // the validation layer reports leaks at device destruction: count those too
+    return exitStatus(tool, ok);
+}
 
 struct ContextDeleter {
     void operator()(Context* c) const { destroyContext(c); }

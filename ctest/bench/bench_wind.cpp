@@ -315,13 +315,10 @@ bool measureBake(host::VulkanHost& host, const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    Options o;
-    if (!parseArgs(argc, argv, &o)) return 2;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
-    if (!host) return 0;
-    bool ok = true;
-    if (o.only.empty() || o.only == "light") ok = ok && measureLightPass(*host, o);
-    if (o.only.empty() || o.only == "v") ok = ok && measureV(*host, o);
-    if (o.only.empty() || o.only == "bake") ok = ok && measureBake(*host, o);
-    return bench::exitStatus("canopy_bench_wind", ok);
+    // The measurements print their own errors.
+    return bench::runTool<Options>("canopy_bench_wind", argc, argv, parseArgs, [](host::VulkanHost& host, const Options& o, std::string*) {
+        const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
+        return (!part("light") || measureLightPass(host, o)) && (!part("v") || measureV(host, o)) &&
+               (!part("bake") || measureBake(host, o));
+    });
 }

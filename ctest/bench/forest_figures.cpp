@@ -356,22 +356,12 @@ bool bakeLoss(host::VulkanHost& host, const Options& o, std::string* error) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    Options o;
-    if (!parseArgs(argc, argv, &o)) return 2;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
-    if (!host) return 0;
-    std::string error;
-    std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u model=%s\n", o.trees, o.leaves, o.width, o.height,
-                o.map, render::modelName(o.model));
-    const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
-    if ((part("v") && !vErrors(*host, o, &error)) || (part("memory") && !geometryBytes(*host, o, &error)) ||
-        (part("frame") && !frameTimes(*host, o, &error)) || (o.only == "bake" && !bakeLoss(*host, o, &error))) {
-        std::fprintf(stderr, "canopy_forest_figures: error: %s\n", error.c_str());
-        return 1;
-    }
-    if (bench::validationErrors() > 0) {
-        std::fprintf(stderr, "canopy_forest_figures: %d validation error(s)\n", bench::validationErrors());
-        return 1;
-    }
-    return 0;
+    return bench::runTool<Options>("canopy_forest_figures", argc, argv, parseArgs,
+                                   [](host::VulkanHost& host, const Options& o, std::string* error) {
+        std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u model=%s\n", o.trees, o.leaves, o.width,
+                    o.height, o.map, render::modelName(o.model));
+        const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
+        return (!part("v") || vErrors(host, o, error)) && (!part("memory") || geometryBytes(host, o, error)) &&
+               (!part("frame") || frameTimes(host, o, error)) && (o.only != "bake" || bakeLoss(host, o, error));
+    });
 }

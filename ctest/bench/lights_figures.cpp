@@ -425,18 +425,13 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    Options o;
-    if (!parseArgs(argc, argv, &o)) return 2;
-    std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
-    if (!host) return 0;
-    std::string error;
-    std::printf("lights_scene leaves=%u forest_trees=%u size=%ux%u map=%u frame_size=%ux%u frame_map=%u reps=%u model=%s\n", o.leaves,
-                o.trees, o.width, o.height, o.map, o.frameWidth, o.frameHeight, o.frameMap, o.reps,
-                render::modelName(render::RenderSettings{}.model));
-    const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
-    const bool ok = (!part("v") || vErrors(*host, o, &error)) && (!part("cost") || passCosts(*host, o, &error)) &&
-                    (!part("frame") || frameTimes(*host, o, &error));
-    if (!ok) std::fprintf(stderr, "canopy_lights_figures: error: %s\n", error.c_str());
-    host.reset();  // the validation layer reports leaks at device destruction: count those too
-    return bench::exitStatus("canopy_lights_figures", ok);
+    return bench::runTool<Options>("canopy_lights_figures", argc, argv, parseArgs,
+                                   [](host::VulkanHost& host, const Options& o, std::string* error) {
+        std::printf("lights_scene leaves=%u forest_trees=%u size=%ux%u map=%u frame_size=%ux%u frame_map=%u reps=%u model=%s\n",
+                    o.leaves, o.trees, o.width, o.height, o.map, o.frameWidth, o.frameHeight, o.frameMap, o.reps,
+                    render::modelName(render::RenderSettings{}.model));
+        const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
+        return (!part("v") || vErrors(host, o, error)) && (!part("cost") || passCosts(host, o, error)) &&
+               (!part("frame") || frameTimes(host, o, error));
+    });
 }
