@@ -33,6 +33,9 @@
 //          --model paper|transmittance|stepped (the renderer's default) --quick. A measurement tool: the smoke test checks the form of its lines only.
 #include <canopy/scene.h>
 
+#include <glm/gtc/type_ptr.hpp>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -128,13 +131,66 @@ render::RenderSettings settingsFor(const Options& o, const View& v) {
 
 struct VError {
     test::AovError all, near;
+    double nearReceiverTexel = 0.0;  // mean texel (world units) of the layers the near shadowed receivers read
 };
+
+// The layer a point reads: the first whose window holds it, two texels inside the edge (as
+// canopy_cascades.glsl chooses; the blend band left aside); -1 outside all.
+int layerHolding(const std::vector<render::FeatureReport::MapLayer>& layers, const glm::vec3& p, uint32_t mapSize) {
+    for (size_t c = 0; c < layers.size(); ++c) {
+        const glm::vec4 clip = glm::make_mat4(layers[c].worldToLight) * glm::vec4(p, 1.f);
+        if (std::max(std::abs(clip.x), std::abs(clip.y)) < 1.f - 4.f / float(mapSize)) return int(c);
+    }
+    return -1;
+}
+
+// The shadowed receivers near the camera, by distance from it: where their error lies and which
+// texels they read (docs/forest.md, "Receivers near the camera").
+double printReceiverRings(const render::RenderedImage& img, const render::RenderStats& stats, const reference::LightCasters& casters,
+                          const glm::dvec3& light, const char* sceneName, const View& v, const Options& o) {
+    const float edges[4] = {0.f, 6.f, 10.f, 15.f};
+    struct Ring {
+        double pixels = 0, error = 0, tooLight = 0, tooDark = 0, texel = 0;
+    } rings[3];
+    const std::vector<render::FeatureReport::MapLayer>& layers = stats.features.firstLightLayers;
+    for (uint32_t y = 0; y < img.aov.height; ++y)
+        for (uint32_t x = 0; x < img.aov.width; ++x) {
+            const size_t i = size_t(y) * img.aov.width + x;
+            const glm::vec3 p(img.aov.position[4 * i], img.aov.position[4 * i + 1], img.aov.position[4 * i + 2]);
+            const float d = glm::distance(p, v.position);
+            if (std::lround(img.aov.position[4 * i + 3]) != 3 || !(d < edges[3])) continue;
+            const double rendered = img.aov.v(x, y, 0), exact = casters.transmittance(glm::dvec3(p), light, 1e-3);
+            if (!(rendered < 0.99 || exact < 0.99)) continue;
+            Ring& r = rings[d < edges[1] ? 0 : d < edges[2] ? 1 : 2];
+            const int layer = layerHolding(layers, p, o.map);
+            r.pixels += 1;
+            r.error += std::abs(rendered - exact);
+            (rendered > exact ? r.tooLight : r.tooDark) += std::abs(rendered - exact);
+            r.texel += layer < 0 ? 0.0 : layers[size_t(layer)].texelSize;
+        }
+    double pixels = 0, texel = 0;
+    for (int k = 0; k < 3; ++k) {
+        const Ring& r = rings[k];
+        const double n = std::max(r.pixels, 1.0);
+        std::printf("forest_receiver_ring scene=%s view=%s from=%g to=%g pixels=%.0f mae=%.4f too_light=%.4f too_dark=%.4f "
+                    "mean_texel_cm=%.2f\n",
+                    sceneName, v.name, edges[k], edges[k + 1], r.pixels, r.error / n, r.tooLight / n, r.tooDark / n, 100.0 * r.texel / n);
+        pixels += r.pixels;
+        texel += r.texel;
+    }
+    std::printf("forest_map_layers scene=%s view=%s map=%u layers=%zu", sceneName, v.name, o.map, layers.size());
+    for (size_t c = 0; c < layers.size(); ++c)
+        std::printf(" split%zu=%.2f texel%zu_cm=%.2f", c, layers[c].splitDistance, c, 100.0 * layers[c].texelSize);
+    std::printf("\n");
+    return pixels > 0 ? texel / pixels : 0.0;
+}
 
 bool measureV(host::VulkanHost& host, const Options& o, const scene::Scene& s, const reference::LightCasters& casters,
               const char* sceneName, const View& v, VError* out, std::string* error) {
     const render::RenderSettings settings = settingsFor(o, v);
     render::RenderedImage img;
-    if (!render::renderScene(host, s, settings, &img, nullptr, error)) return false;
+    render::RenderStats stats;
+    if (!render::renderScene(host, s, settings, &img, &stats, error)) return false;
     const glm::dvec3 light(settings.lightDirection);
     out->all = test::aovError(bench::aovPlanesOf(img.aov), casters, light, 1e-3);
     out->near = test::aovError(bench::aovPlanesOf(img.aov, 0, &v.position, o.near), casters, light, 1e-3);
@@ -145,7 +201,26 @@ bool measureV(host::VulkanHost& host, const Options& o, const scene::Scene& s, c
                 out->all.receiver.meanAbsolute, out->all.receiverShadowed.pixels, out->all.receiverShadowed.meanAbsolute,
                 out->near.foliage.pixels, out->near.foliage.meanAbsolute, out->near.receiver.pixels,
                 out->near.receiver.meanAbsolute, out->near.receiverShadowed.meanAbsolute, img.nonFiniteValues);
+    if (v.near) out->nearReceiverTexel = printReceiverRings(img, stats, casters, light, sceneName, v, o);
     std::fflush(stdout);
+    return true;
+}
+
+// The single tree again, its fitted map sized so that its texel is the mean texel the forest's near
+// shadowed receivers read: what the forest does to the estimate at equal resolution, apart from
+// what the cascades' coarser texels do (docs/forest.md, "Receivers near the camera").
+bool texelMatched(host::VulkanHost& host, const Options& o, const scene::Scene& tree, const reference::LightCasters& casters,
+                  const View& view, const VError& forestError, const VError& treeError, std::string* error) {
+    if (!(forestError.nearReceiverTexel > 0.0) || !(treeError.nearReceiverTexel > 0.0)) return true;
+    Options matched = o;
+    matched.map = uint32_t(std::clamp(std::lround(o.map * treeError.nearReceiverTexel / forestError.nearReceiverTexel), 16l, 8192l));
+    VError t;
+    if (!measureV(host, matched, tree, casters, "tree_texel_matched", view, &t, error)) return false;
+    const test::AovError& fe = forestError.near;
+    std::printf("forest_v_error_vs_tree_texel_matched view=%s tree_map=%u tree_texel_cm=%.2f forest_near_texel_cm=%.2f foliage=%.3f "
+                "shadowed_receiver=%.3f\n",
+                view.name, matched.map, 100.0 * t.nearReceiverTexel, 100.0 * forestError.nearReceiverTexel,
+                fe.foliage.meanAbsolute / t.all.foliage.meanAbsolute, fe.receiverShadowed.meanAbsolute / t.all.receiverShadowed.meanAbsolute);
     return true;
 }
 
@@ -172,6 +247,7 @@ bool vErrors(host::VulkanHost& host, const Options& o, std::string* error) {
                     fe.foliage.meanAbsolute / t.all.foliage.meanAbsolute,
                     fe.receiverShadowed.meanAbsolute / t.all.receiverShadowed.meanAbsolute,
                     fe.receiver.meanAbsolute / t.all.receiver.meanAbsolute);
+        if (forestViews[k].near && !texelMatched(host, o, tree, *treeCasters, treeViews[k], f, t, error)) return false;
     }
     return true;
 }

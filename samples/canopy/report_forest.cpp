@@ -52,6 +52,37 @@ void writeVErrorTable(std::ostream& md, const ToolRun& run) {
     md << "\n";
 }
 
+// Where the near shadowed receivers' error lies (by distance from the ground camera, with the texels
+// they read) and the single tree at the forest's texel (canopy_forest_figures' texel-matched run).
+void writeReceiverRings(std::ostream& md, const ToolRun& run) {
+    md << "**Receivers near the camera, by distance** (ground views; the texel is the mean, over the shadowed receiver "
+          "pixels, of the texel of the layer each reads):\n\n"
+          "| scene | distance | shadowed receiver px | MAE | too light | too dark | texel read |\n|---|---|---|---|---|---|---|\n";
+    for (const Record* r : run.select("forest_receiver_ring")) {
+        if (r->number("pixels") <= 0) continue;
+        const std::string scene = r->text("scene");
+        md << "| " << (scene == "forest" ? "forest" : scene == "tree" ? "single tree" : "single tree, texel-matched map") << " | "
+           << r->text("from") << "–" << r->text("to") << " m | " << r->text("pixels") << " | " << fixed(r->number("mae"), 4) << " | "
+           << fixed(r->number("too_light"), 4) << " | " << fixed(r->number("too_dark"), 4) << " | " << fixed(r->number("mean_texel_cm"), 2)
+           << " cm |\n";
+    }
+    md << "\n";
+    for (const Record* r : run.select("forest_map_layers")) {
+        md << "* " << r->text("scene") << " (" << r->text("view") << "), map " << r->text("map") << "²:";
+        for (int c = 0; r->has("texel" + std::to_string(c) + "_cm"); ++c)
+            md << " layer " << c << " texel " << fixed(r->number("texel" + std::to_string(c) + "_cm"), 2) << " cm"
+               << (r->number("split" + std::to_string(c)) > 0 ? " to " + fixed(r->number("split" + std::to_string(c)), 1) + " m" : "")
+               << (r->has("texel" + std::to_string(c + 1) + "_cm") ? "," : "");
+        md << "\n";
+    }
+    for (const Record* r : run.select("forest_v_error_vs_tree_texel_matched"))
+        md << "* the single tree with its fitted map at " << r->text("tree_map") << "² (texel " << fixed(r->number("tree_texel_cm"), 2)
+           << " cm, the forest's near receivers read " << fixed(r->number("forest_near_texel_cm"), 2) << " cm): forest ÷ tree, near "
+           << "the camera, foliage ×" << fixed(r->number("foliage"), 2) << ", shadowed receivers ×" << fixed(r->number("shadowed_receiver"), 2)
+           << " (`forest_v_error_receiver_vs_tree_texel_matched`)\n";
+    md << "\n";
+}
+
 void writeMemoryAndFrame(std::ostream& md, const ToolRun& run) {
     md << "| instances | geometry bytes | per-instance bytes | map bytes |\n|---|---|---|---|\n";
     for (const Record* r : run.select("forest_memory"))
@@ -114,6 +145,7 @@ void writeForestSection(std::ostream& md, ReportInput& in) {
           "both are 1, would favour the lone tree. *Near the camera*: within 15 m of a ground-level camera standing among "
           "the trees. Goal: the forest within 1.5× of the single tree near the camera.\n\n";
     writeVErrorTable(md, run);
+    writeReceiverRings(md, run);
     md << "**Geometry against the instance count** (the renderer's and Canopy's resources for the same assets, less the "
           "per-instance records and the maps), and **the frame** against a cascaded shadow map with the same cascades and map "
           "size (an alpha-tested depth-only caster pass per cascade, culled per cascade, one set of PCF taps):\n\n";
@@ -141,7 +173,16 @@ std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalO
     Headline time{"forest_light_pass_growth_100x_instances", &goalOf("forest_light_pass_growth_100x_instances"),
                   lightPassGrowth(m.forestTime, &from, &to), ""};
     time.measuredOn = "canopy_bench_forest: light-pass GPU time, " + integer(from) + " → " + integer(to) + " instances, fixed camera";
-    return {foliage, receivers, bytes, frame, time};
+    // At equal texels (no goal): what the forest itself does to the receivers' estimate (docs/forest.md).
+    Headline matched{"forest_v_error_receiver_vs_tree_texel_matched", nullptr, std::nan(""), "n/a", "", "docs/forest.md"};
+    for (const Record* r : run.select("forest_v_error_vs_tree_texel_matched")) {
+        matched.value = r->number("shadowed_receiver");
+        matched.text = fixed(matched.value, 3);
+        matched.measuredOn = "canopy_forest_figures: as the line above, the single tree's map at " + r->text("tree_map") +
+                             "² so that its texel is the forest's near receivers' (" + fixed(r->number("forest_near_texel_cm"), 2) +
+                             " cm); no goal";
+    }
+    return {foliage, receivers, matched, bytes, frame, time};
 }
 
 }  // namespace canopy::report

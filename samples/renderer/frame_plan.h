@@ -38,6 +38,14 @@ struct FeatureReport {
     uint64_t lightPassRasters = 0;  // canopy::lightPassRasterCount after the last frame
     // "lod": the level-of-detail settings and the last frame's leaf counts, as JSON values by name.
     std::vector<std::pair<std::string, std::string>> lod;
+    // The first light's map layers after the last frame (a sun's cascades; one entry for a fitted
+    // map): world -> light clip (column-major), the view distance each reaches (0 without a camera)
+    // and its texel in world units.
+    struct MapLayer {
+        float worldToLight[16] = {};
+        float splitDistance = 0.f, texelSize = 0.f;
+    };
+    std::vector<MapLayer> firstLightLayers;
     const FeatureDecision* find(const std::string& name) const;
     bool hasPipeline(const std::string& name) const;
     uint64_t totalBytes() const;
@@ -53,6 +61,7 @@ struct LightPassOutcome {
     uint64_t frames = 0;          // frames rendered so far
     LightMapEncoding encoding = LightMapEncoding::Rgba32f;  // the light maps' encoding (after any fallback)
     std::string encodingFallback;  // why the default stencil encoding fell back to Rgba32f (empty: it did not)
+    std::vector<FeatureReport::MapLayer> firstLightLayers;  // FeatureReport::firstLightLayers
 };
 
 struct FramePlan {

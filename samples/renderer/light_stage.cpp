@@ -461,6 +461,16 @@ LightPassOutcome LightStage::outcome(uint64_t frames) const {
     o.frames = frames;
     o.encoding = encoding_;
     o.encodingFallback = encodingFallback_;
+    if (o.created) {
+        const LightCascadesInfo info = lightCascadesInfo(passes_.front().pass);
+        for (uint32_t c = 0; c < info.cascadeCount; ++c) {
+            FeatureReport::MapLayer layer;
+            std::memcpy(layer.worldToLight, info.cascades[c].worldToLight, sizeof layer.worldToLight);
+            layer.splitDistance = info.cascades[c].splitDistance;
+            layer.texelSize = info.cascades[c].texelSize;
+            o.firstLightLayers.push_back(layer);
+        }
+    }
     return o;
 }
 

@@ -249,6 +249,7 @@ FeatureReport SceneRenderer::featureReport() const {
     const LightPassOutcome outcome = lights_->outcome(frames_);
     report.features = plan_.features(settings_, outcome);
     report.lightPassRasters = outcome.rasters;
+    report.firstLightLayers = outcome.firstLightLayers;
     report.lod = lodJson(settings_, lod_.get());
     return report;
 }
