@@ -15,3 +15,8 @@ canopy_test_runs(test_scene_lights canopy_aov_error CANOPY_AOV_ERROR_PATH)  # re
 canopy_add_test(NAME test_light_map_encodings SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_light_map_encodings.cpp
   LIBS canopy_sample_renderer canopy_renderer_figures canopy_test_support canopy_reference GPU)
 canopy_test_runs(test_light_map_encodings canopy_runner CANOPY_RUNNER_PATH)
+
+# Temporal V in the sample renderer (issue 15 item 3): a turning sun's flicker of V against the exact
+# ray cast's, with and without RenderSettings::temporalV, and the history rejected after a camera jump.
+canopy_add_test(NAME test_temporal_v SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_temporal_v.cpp
+  LIBS canopy_sample_renderer canopy_test_support canopy_reference GPU)

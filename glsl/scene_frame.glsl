@@ -21,6 +21,10 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
     vec4 windDirection;   // canopy_layouts.h WindFrame: xyz the way the wind blows (world), w strength
     vec4 windPhases;      // WindFrame::phases
+    // Temporal V (scene_main.frag, temporal_v = 1): last frame's world -> camera clip; x the weight of
+    // this frame's V, y 1 = the history holds last frame, z the rejection tolerance per unit distance.
+    mat4 prevViewProj;
+    vec4 temporal;
 } frame;
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.

@@ -50,6 +50,10 @@ layout(constant_id = 14) const int kLightFilter = 0;
 // 1 = the light maps are a stencil encoding (Rg32fStencil, Rg16UnormStencil): each texel's count N
 // comes from lightCounts[k] (scene_lights.glsl); 0 = an RGBA encoding, the count in the map's alpha.
 layout(constant_id = 15) const int kStencilCounts = 0;
+// 1 = temporal V (RenderSettings::temporalV, docs/lights.md "The moving sun"): each light's V is
+// blended with its own history, last frame's V at the same surface point, reprojected through last
+// frame's view-projection; the blend is what the BRDF and the AOV use, and what the history keeps.
+layout(constant_id = 16) const int kTemporalV = 0;
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -69,6 +73,35 @@ layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class
 layout(location = 2) out vec4 outAovNormal;       // xyz world shading normal
 layout(location = 3) out vec4 outAovVisibility;   // V of lights 0..3 (x = light 0)
 layout(location = 4) out vec4 outAovVisibility4;  // V of lights 4..7 (only with more than 4 lights)
+// Temporal V (samples/renderer/shader_interface.h, kTemporalLocation*): this frame's history.
+layout(location = 5) out vec4 outHistoryVisibility;   // the blended V of lights 0..3
+layout(location = 6) out vec4 outHistoryVisibility4;  // lights 4..7 (only with more than 4 lights)
+layout(location = 7) out vec4 outHistoryPosition;     // xyz world position, w 1 = a surface
+// Last frame's history (kBindingTemporalHistory): [0] V of lights 0..3, [1] of 4..7, [2] the position.
+layout(set = 1, binding = 6) uniform sampler2DArray temporalHistory[3];
+
+// Last frame's V of every light at this fragment's surface point, or false (and -1) where there is none: the
+// point projected through last frame's view-projection, the texel it falls in (nearest) kept only when
+// it lies on screen and holds a position within the tolerance (temporal.z per unit of camera distance:
+// a few pixel footprints) of this point. A camera that moved, or turned, shows other surfaces there:
+// rejected, the current V alone (no ghosting); a static camera finds the same point in the same texel.
+bool temporalHistoryAt(vec3 p, out vec4 history, out vec4 history4) {
+    history = vec4(-1.0);
+    history4 = vec4(-1.0);
+    if (kTemporalV == 0 || !(frame.temporal.y > 0.5)) return false;
+    const vec4 clip = frame.prevViewProj * vec4(p, 1.0);
+    if (!(clip.w > 0.0)) return false;
+    const vec2 size = vec2(textureSize(temporalHistory[2], 0).xy);
+    const vec2 pixel = (clip.xy / clip.w * 0.5 + 0.5) * size;
+    if (any(lessThan(pixel, vec2(0.0))) || any(greaterThanEqual(pixel, size))) return false;
+    const ivec3 texel = ivec3(ivec2(pixel), 0);
+    const vec4 stored = texelFetch(temporalHistory[2], texel, 0);
+    const float tolerance = frame.temporal.z * distance(p, frame.cameraPosition.xyz);
+    if (!(stored.w > 0.5) || !(distance(stored.xyz, p) <= tolerance)) return false;
+    history = texelFetch(temporalHistory[0], texel, 0);
+    if (kLightCount > 4) history4 = texelFetch(temporalHistory[1], texel, 0);
+    return true;
+}
 
 // The glTF tangent-space normal: n = normalize(T x + B y + N z) with (x, y, z) = (2 texel - 1) scaled
 // by (scale, scale, 1), B = cross(N, T) * handedness, T made orthogonal to the interpolated N.
@@ -196,7 +229,8 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
 
 // Light k's direct contribution to the fragment (to be multiplied by the albedo) and V, the
 // transmittance applied to it (the AOV). `map` is lightMaps[k], `counts` lightCounts[k].
-vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface sf, out float visibility) {
+// With temporal V and a history (`history` >= 0), V is blended with it before the BRDF uses it.
+vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface sf, float history, out float visibility) {
     const bool spotCode = kSpotLights != 0, pointCode = kPointLights != 0;
     vec3 radiance;
     const vec3 l = sceneLightToward(k, sf.position, spotCode, pointCode, radiance);
@@ -213,17 +247,23 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         occluderShadow = shadowFactor(sf.position, n2l);
     }
     visibility = canopyTransmittanceOf(k, map, counts, sf, spotCode, pointCode) * occluderShadow;
+    // The acne rule in time: V = 1 (the texel sees the point at the front of the foliage) is taken as
+    // it is, and so kept in the history; blending it with a darker history would spread one frame's
+    // dark texel over the next frames (3.7 % of the exactly lit pixels below 0.9 instead of 1.0 %,
+    // docs/lights.md "The moving sun").
+    if (kTemporalV != 0 && history >= 0.0 && visibility < 0.999) visibility = mix(history, visibility, frame.temporal.x);
     // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w is
     // e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
     return sf.isLeaf ? radiance * canopyEq6K(visibility, sf.n, l, draw.leaf.w) : radiance * nDotL * visibility;
 }
 
 // Every light, unrolled (the map and counts of each are constant indices into lightMaps, lightCounts).
-#define CANOPY_ADD_LIGHT(k, aov, component)                                \
-    if (k < kLightCount) {                                                 \
-        float v;                                                           \
-        direct += directFromLight(k, lightMaps[k], lightCounts[k], sf, v); \
-        aov[component] = v;                                                \
+// `history`: the light's V history (temporal V; -1: none).
+#define CANOPY_ADD_LIGHT(k, aov, history, component)                                           \
+    if (k < kLightCount) {                                                                     \
+        float v;                                                                               \
+        direct += directFromLight(k, lightMaps[k], lightCounts[k], sf, history[component], v); \
+        aov[component] = v;                                                                    \
     }
 
 void main() {
@@ -250,6 +290,9 @@ void main() {
     vec3 color = vec3(0.0);
     // The transmittance applied to each light's direct light (the AOV's V): 1 where nothing attenuates it.
     vec4 visibility = vec4(1.0), visibility4 = vec4(1.0);
+    // Temporal V: each light's history at this point (-1: none, the current V alone).
+    vec4 history = vec4(-1.0), history4 = vec4(-1.0);
+    if (kTemporalV != 0 && wantDirect) temporalHistoryAt(inWorldPosition, history, history4);
     if (terms == 0) {
         color = albedo.rgb;
     } else {
@@ -259,14 +302,14 @@ void main() {
         // Ambient-only frames read no light map at all.
         if (wantDirect) {
             vec3 direct = vec3(0.0);
-            CANOPY_ADD_LIGHT(0, visibility, 0)
-            CANOPY_ADD_LIGHT(1, visibility, 1)
-            CANOPY_ADD_LIGHT(2, visibility, 2)
-            CANOPY_ADD_LIGHT(3, visibility, 3)
-            CANOPY_ADD_LIGHT(4, visibility4, 0)
-            CANOPY_ADD_LIGHT(5, visibility4, 1)
-            CANOPY_ADD_LIGHT(6, visibility4, 2)
-            CANOPY_ADD_LIGHT(7, visibility4, 3)
+            CANOPY_ADD_LIGHT(0, visibility, history, 0)
+            CANOPY_ADD_LIGHT(1, visibility, history, 1)
+            CANOPY_ADD_LIGHT(2, visibility, history, 2)
+            CANOPY_ADD_LIGHT(3, visibility, history, 3)
+            CANOPY_ADD_LIGHT(4, visibility4, history4, 0)
+            CANOPY_ADD_LIGHT(5, visibility4, history4, 1)
+            CANOPY_ADD_LIGHT(6, visibility4, history4, 2)
+            CANOPY_ADD_LIGHT(7, visibility4, history4, 3)
             color += albedo.rgb * direct;
         }
     }
@@ -276,5 +319,11 @@ void main() {
         outAovNormal = vec4(sf.n, 0.0);
         outAovVisibility = visibility;
         if (kLightCount > 4) outAovVisibility4 = visibility4;
+    }
+    if (kTemporalV != 0) {
+        // The history keeps the V shaded (the blend, or a lit reading as it is).
+        outHistoryVisibility = visibility;
+        if (kLightCount > 4) outHistoryVisibility4 = visibility4;
+        outHistoryPosition = vec4(inWorldPosition, 1.0);
     }
 }

@@ -6,11 +6,17 @@
 //                        [--frames F] [--step DEGREES] [--light-dir x,y,z] [--lighting canopy|baseline]
 //                        [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z]
 //                        [--stride K] [--self-distance D]
+//                        [--temporal [--temporal-alpha A] [--temporal-reject PIXELS]] [--warm-up N] [--camera-orbit DEG]
 //
 // The camera stays fixed (the default framing, or a close-up of the front of the crown); the light
 // turns by --step degrees per frame about the vertical, starting from --light-dir. Every frame is
 // rendered with AOVs (P, class, V of light 0). From every foliage pixel's P a ray goes towards that
-// frame's light through the same scene (ctest/aov_reference.h): exact V. Printed:
+// frame's light through the same scene (ctest/aov_reference.h): exact V. --temporal renders with
+// RenderSettings::temporalV (V blended with its reprojected history, weight A); --warm-up renders N
+// frames before the measured ones (the sun reaching the first measured frame's direction, so the
+// measured frames see the same sun as without it, each with a history behind it); --camera-orbit
+// turns the camera about the vertical through its target by DEG every frame (the history's rejection
+// at work: foliage MAE shows any ghosting). Printed:
 //   flicker ... v_flicker=X exact_flicker=X foliage_flicker_vs_exact=R
 //       mean |V(f + 1) - V(f)| over the frame pairs and the pixels that are foliage in both frames,
 //       for the rendered V and for the exact V at the same pixels, and their ratio;
@@ -46,9 +52,10 @@ using namespace canopy;
 namespace {
 
 struct Options {
-    uint32_t leaves = 4000, seed = 1, width = 320, height = 240, lightMapSize = 1024, frames = 8, stride = 1;
-    bool noGround = false, closeUp = false;
-    double stepDegrees = 0.25, selfDistance = 1e-3;
+    uint32_t leaves = 4000, seed = 1, width = 320, height = 240, lightMapSize = 1024, frames = 8, stride = 1, warmUp = 0;
+    bool noGround = false, closeUp = false, temporal = false;
+    double stepDegrees = 0.25, selfDistance = 1e-3, orbitDegrees = 0.0;
+    float temporalAlpha = render::RenderSettings{}.temporalAlpha, temporalReject = render::RenderSettings{}.temporalRejectPixels;
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};
     std::string lighting = "canopy", model, lookup;
     std::string cameraPos, cameraTarget;
@@ -71,17 +78,26 @@ bool parseUint(const char* text, uint32_t lo, uint32_t hi, uint32_t* out) {
     return true;
 }
 
+bool parseFloat(const char* text, float lo, float hi, float* out) {
+    char* end = nullptr;
+    const float v = std::strtof(text, &end);
+    if (!text[0] || *end || !(v >= lo && v <= hi)) return false;
+    *out = v;
+    return true;
+}
+
 bool parseArgs(int argc, char** argv, Options* o) {
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        if (a == "--no-ground" || a == "--close-up") {
-            (a == "--no-ground" ? o->noGround : o->closeUp) = true;
+        if (a == "--no-ground" || a == "--close-up" || a == "--temporal") {
+            (a == "--no-ground" ? o->noGround : a == "--close-up" ? o->closeUp : o->temporal) = true;
             continue;
         }
         if (a == "--help" || a == "-h") {
             std::printf("usage: canopy_light_flicker [--leaves N] [--seed S] [--no-ground] [--width W] [--height H]\n"
                         "       [--light-map-size N] [--frames F] [--step DEG] [--light-dir x,y,z] [--lighting canopy|baseline]\n"
-                        "       [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z] [--stride K]\n");
+                        "       [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z] [--stride K]\n"
+                        "       [--temporal [--temporal-alpha A] [--temporal-reject PIXELS]] [--warm-up N] [--camera-orbit DEG]\n");
             std::exit(0);
         }
         if (i + 1 >= argc) return std::fprintf(stderr, "canopy_light_flicker: error: %s needs a value\n", a.c_str()), false;
@@ -100,6 +116,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
         else if (a == "--lighting") ok = (o->lighting = v) == "canopy" || o->lighting == "baseline";
         else if (a == "--model") o->model = v;
         else if (a == "--lookup") ok = (o->lookup = v) == "nearest" || o->lookup == "filtered" || o->lookup == "smooth";
+        else if (a == "--warm-up") ok = parseUint(v, 0, 1000, &o->warmUp);
+        else if (a == "--temporal-alpha") ok = parseFloat(v, 1e-3f, 1.f, &o->temporalAlpha);
+        else if (a == "--temporal-reject") ok = parseFloat(v, 0.f, 1e6f, &o->temporalReject);
+        else if (a == "--camera-orbit") ok = std::isfinite(o->orbitDegrees = std::strtod(v, nullptr)) && std::abs(o->orbitDegrees) <= 90.0;
         else if (a == "--camera-pos") o->cameraPos = v;
         else if (a == "--camera-target") o->cameraTarget = v;
         else ok = false;
@@ -125,6 +145,9 @@ bool settingsFrom(const Options& o, render::RenderSettings* s, std::string* erro
                          : o.lookup == "filtered" ? render::LightLookup::Filtered
                                                   : render::LightLookup::Nearest;
     s->aovs = true;
+    s->temporalV = o.temporal;
+    s->temporalAlpha = o.temporalAlpha;
+    s->temporalRejectPixels = o.temporalReject;
     glm::vec3 v;
     if (!o.cameraPos.empty()) {
         if (!parseVec3(o.cameraPos.c_str(), &v)) return (*error = "--camera-pos " + o.cameraPos + ": not x,y,z"), false;
@@ -227,10 +250,13 @@ double ratio(double a, double b) { return b > 0.0 ? a / b : 0.0; }
 void print(const Options& o, const render::RenderSettings& settings, const Sums& s) {
     const char* model = settings.lighting == render::Lighting::Baseline ? "baseline" : render::modelName(settings.model);
     const double vf = ratio(s.vFlicker, double(s.flickerPixels)), ef = ratio(s.exactFlicker, double(s.flickerPixels));
+    char temporal[32] = "off";
+    if (o.temporal) std::snprintf(temporal, sizeof temporal, "%g", double(o.temporalAlpha));
     std::printf("flicker lighting=%s model=%s view=%s frames=%u step_deg=%g map=%u pixels=%zu v_flicker=%.5f exact_flicker=%.5f "
-                "foliage_flicker_vs_exact=%.3f lookup=%s\n",
+                "foliage_flicker_vs_exact=%.3f lookup=%s temporal=%s warm_up=%u orbit_deg=%g\n",
                 o.lighting.c_str(), model, o.closeUp ? "close_up" : "default", o.frames, o.stepDegrees, o.lightMapSize,
-                s.flickerPixels, vf, ef, ratio(vf, ef), o.lookup.empty() ? "nearest" : o.lookup.c_str());
+                s.flickerPixels, vf, ef, ratio(vf, ef), o.lookup.empty() ? "nearest" : o.lookup.c_str(), temporal, o.warmUp,
+                o.orbitDegrees);
     std::printf("acne lighting=%s model=%s view=%s lit_pixels=%zu dark_pixels=%zu acne_fraction=%.5f\n", o.lighting.c_str(), model,
                 o.closeUp ? "close_up" : "default", s.lit, s.dark, ratio(double(s.dark), double(s.lit)));
     std::printf("self_shadow lighting=%s model=%s view=%s shadowed_pixels=%zu mean_exact=%.4f mean_v=%.4f mae=%.4f\n",
@@ -285,19 +311,26 @@ int main(int argc, char** argv) {
 
     Sums sums;
     FrameData previous;
-    for (uint32_t f = 0; f < o.frames; ++f) {
-        // The sun turns about the vertical.
-        const float angle = float(glm::radians(o.stepDegrees * double(f)));
-        frame.lightDirection = glm::vec3(glm::rotate(glm::mat4(1.f), angle, glm::vec3(0, 1, 0)) * glm::vec4(o.lightDirection, 0.f));
+    const render::Camera startCamera = frame.camera;
+    for (uint32_t f = 0; f < o.warmUp + o.frames; ++f) {
+        // The sun turns about the vertical (the first measured frame at --light-dir), the camera
+        // about the vertical through its target (--camera-orbit).
+        const double step = double(f) - double(o.warmUp);
+        const glm::mat4 sunTurn = glm::rotate(glm::mat4(1.f), float(glm::radians(o.stepDegrees * step)), glm::vec3(0, 1, 0));
+        frame.lightDirection = glm::vec3(sunTurn * glm::vec4(o.lightDirection, 0.f));
+        const glm::mat4 orbit = glm::rotate(glm::mat4(1.f), float(glm::radians(o.orbitDegrees * step)), glm::vec3(0, 1, 0));
+        frame.camera.position = startCamera.target + glm::vec3(orbit * glm::vec4(startCamera.position - startCamera.target, 0.f));
+        frame.readBack = f >= o.warmUp;
         render::RenderedImage image;
         if (!renderer->renderFrame(frame, &image, nullptr, &error))
             return std::fprintf(stderr, "canopy_light_flicker: error: %s\n", error.c_str()), 1;
+        if (f < o.warmUp) continue;
         FrameData data = frameData(image, *casters, glm::dvec3(frame.lightDirection), o);
         addFrame(data, &sums);
-        if (f > 0) addPair(previous, data, &sums);
+        if (f > o.warmUp) addPair(previous, data, &sums);
         previous = std::move(data);
     }
-    const glm::vec3 c = frame.camera.position, t = frame.camera.target;
+    const glm::vec3 c = startCamera.position, t = startCamera.target;
     std::printf("scene: default tree leaves=%zu image=%ux%u camera=(%.3f,%.3f,%.3f)->(%.3f,%.3f,%.3f) light=(%.3f,%.3f,%.3f)\n",
                 tree.leaves.size(), o.width, o.height, c.x, c.y, c.z, t.x, t.y, t.z, o.lightDirection.x, o.lightDirection.y,
                 o.lightDirection.z);

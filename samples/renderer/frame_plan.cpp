@@ -45,6 +45,7 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
         plan.pointLights |= light.kind == LightKind::Point;
     }
     plan.wind = s.wind && scene.hasFoliage();
+    plan.temporalV = s.temporalV && plan.canopyLighting && plan.directTerm;
     return plan;
 }
 
@@ -145,6 +146,16 @@ FeatureDecision decideStencilCounts(const LightPassOutcome& o) {
                 : "light maps in " + name + ": the count in the map's alpha channel, one view per light"};
 }
 
+FeatureDecision decideTemporalV(const FramePlan& p, const RenderSettings& s) {
+    return {"temporal_v", p.temporalV,
+            p.temporalV          ? "each light's V is blended with its history reprojected from the last frame (weight "
+                                   "temporalAlpha, rejected beyond temporalRejectPixels pixel footprints): history "
+                                   "attachments, temporal_v = 1"
+            : !s.temporalV       ? "off (RenderSettings::temporalV): V of this frame alone, no history attachments"
+            : !p.canopyLighting  ? "baseline lighting: the depth shadow map's V is not blended"
+                                 : "no direct term is shown: no V to blend"};
+}
+
 }  // namespace
 
 std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const LightPassOutcome& outcome) const {
@@ -161,7 +172,8 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideNormalMaps(*this, s),
             decideLocalLights(*this, LightKind::Spot),
             decideLocalLights(*this, LightKind::Point),
-            decideStencilCounts(outcome)};
+            decideStencilCounts(outcome),
+            decideTemporalV(*this, s)};
 }
 
 namespace {

@@ -76,6 +76,9 @@ struct FramePlan {
     // The light maps are a stencil encoding (RenderSettings::lightMapEncoding, as the light stage made
     // them): stencil_counts pipelines, which read each light's count image (kBindingLightCounts).
     bool stencilCounts = false;
+    // RenderSettings::temporalV with Canopy lighting and a direct term: the V history attachments and
+    // the temporal_v pipelines (docs/lights.md, "The moving sun").
+    bool temporalV = false;
     // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
     // their foliage in one primitive), and the sets left at full detail (foliage over several).
     bool lod = false;

@@ -69,6 +69,8 @@ public:
     VkDescriptorImageInfo shadowMapBinding() const;
     // Light k's map as a sampler2DArray (k past the lights, or without a light pass: the empty map).
     VkDescriptorImageInfo lightMapBinding(uint32_t k) const;
+    // The 1x1 empty map (RGBA32F sampler2DArray, nearest): the stand-in of every unused map slot.
+    VkDescriptorImageInfo emptyMapBinding() const { return lightMapBinding(kShaderMaxLights); }
     // Light k's count image as a usampler2DArray (the stencil encodings' countArrayView; otherwise, k
     // past the lights, or without a light pass: an empty 1x1 R8_UINT one).
     VkDescriptorImageInfo lightCountBinding(uint32_t k) const;

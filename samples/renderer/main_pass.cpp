@@ -3,7 +3,10 @@
 #include <canopy/canopy_layouts.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 #include "camera.h"
 #include "lod_stage.h"
@@ -14,7 +17,37 @@ MainPass::MainPass(host::VulkanHost& host, const SceneLayouts& layouts, const Pa
                    const RenderSettings& settings, FeatureReport* report)
     : objects_(host), packed_(packed), plan_(plan), settings_(settings) {
     createTargets(report);
+    createHistory(report);
     createFrameState(layouts.frameSet, report);
+}
+
+void MainPass::createHistory(FeatureReport* report) {
+    if (!plan_.temporalV) return;
+    const VkPhysicalDeviceLimits& limits = objects_.host().properties().limits;
+    if (limits.maxColorAttachments < kTemporalColorAttachments)
+        throw std::runtime_error("temporal V needs " + std::to_string(kTemporalColorAttachments) +
+                                 " colour attachments; the device offers " + std::to_string(limits.maxColorAttachments));
+    const VkImageUsageFlags usage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
+    for (uint32_t set = 0; set < 2; ++set) {
+        HistorySet& h = history_[set];
+        const std::string suffix = set == 0 ? "_a" : "_b";
+        h.visibility = objects_.image(kTemporalVisibilityFormat, targets_.extent, usage, VK_IMAGE_ASPECT_COLOR_BIT, 1, true);
+        report->resources.push_back({"renderer.temporal_v" + suffix, deviceBytes(objects_.device(), h.visibility)});
+        if (plan_.lightCount > kAovLightsPerAttachment) {
+            h.visibility4 = objects_.image(kTemporalVisibilityFormat, targets_.extent, usage, VK_IMAGE_ASPECT_COLOR_BIT, 1, true);
+            report->resources.push_back({"renderer.temporal_v_1" + suffix, deviceBytes(objects_.device(), h.visibility4)});
+        }
+        h.position = objects_.image(kTemporalPositionFormat, targets_.extent, usage, VK_IMAGE_ASPECT_COLOR_BIT, 1, true);
+        report->resources.push_back({"renderer.temporal_position" + suffix, deviceBytes(objects_.device(), h.position)});
+    }
+    for (uint32_t location = 0; location < kTemporalColorAttachments; ++location) {
+        if (!temporalGapLocation(location, settings_.aovs, plan_.lightCount)) continue;
+        historyGaps_.push_back({location, objects_.image(kTemporalGapFormat, targets_.extent,
+                                                         VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSIENT_ATTACHMENT_BIT,
+                                                         VK_IMAGE_ASPECT_COLOR_BIT)});
+        report->resources.push_back({"renderer.temporal_gap_" + std::to_string(location),
+                                     deviceBytes(objects_.device(), historyGaps_.back().second)});
+    }
 }
 
 void MainPass::createTargets(FeatureReport* report) {
@@ -45,7 +78,7 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
     report->resources.push_back({"renderer.light_uniforms", deviceBytes(objects_.device(), frame_.lights)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + 2 * kShaderMaxLights}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + 2 * kShaderMaxLights + kTemporalHistoryImages}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
             {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
     const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
@@ -70,6 +103,18 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     const LightFrame& light = lighting.light;
     FrameUniforms u{};
     u.viewProj = cameraViewProj(camera, float(s.width) / float(s.height), packed_.all.lo, packed_.all.hi);
+    // Temporal V: this frame writes one history set and reads the other, which holds last frame's
+    // surfaces from the second frame on. The tolerance: temporalRejectPixels footprints of a pixel at
+    // distance 1 (the height of the view at distance 1 over the image's rows).
+    historyWrite_ = uint32_t(historyFrames_ % 2);
+    historyValid_ = plan_.temporalV && historyFrames_ > 0;
+    if (plan_.temporalV) {
+        const float pixelAtUnitDistance = 2.f * std::tan(glm::radians(camera.fovYDegrees) * 0.5f) / float(s.height);
+        u.prevViewProj = historyValid_ ? previousViewProj_ : u.viewProj;
+        u.temporal = glm::vec4(s.temporalAlpha, historyValid_ ? 1.f : 0.f, s.temporalRejectPixels * pixelAtUnitDistance, 0.f);
+        previousViewProj_ = u.viewProj;
+        ++historyFrames_;
+    }
     for (uint32_t c = 0; c < kMaxShadowCascades; ++c) {
         u.shadowViewProj[c] = light.shadow.viewProj[c];
         u.shadowParams[c] = light.shadow.params[c];
@@ -96,14 +141,28 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
          .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = maps},
         {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLightCounts,
          .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = counts}};
+    // The history last frame wrote (the empty map where there is none: without temporal V, or the
+    // second V image with at most 4 lights; the shader reads them only under temporal_v).
+    const VkDescriptorImageInfo empty = lights.emptyMapBinding();
+    VkDescriptorImageInfo history[kTemporalHistoryImages] = {empty, empty, empty};
+    if (plan_.temporalV) {
+        const HistorySet& read = history_[1 - historyWrite_];
+        history[0] = {empty.sampler, read.visibility.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+        if (read.visibility4.image) history[1] = {empty.sampler, read.visibility4.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+        history[2] = {empty.sampler, read.position.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    }
+    const VkWriteDescriptorSet historyWrite{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
+                                            .dstBinding = kBindingTemporalHistory, .descriptorCount = kTemporalHistoryImages,
+                                            .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = history};
     vkUpdateDescriptorSets(objects_.device(), 3, writes, 0, nullptr);
+    vkUpdateDescriptorSets(objects_.device(), 1, &historyWrite, 0, nullptr);
 }
 
 namespace {
 
-VkRenderingAttachmentInfo colorAttachment(const RenderTarget& target, const VkClearColorValue& clear) {
+VkRenderingAttachmentInfo colorAttachment(VkImageView view, const VkClearColorValue& clear) {
     VkRenderingAttachmentInfo a{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    a.imageView = target.image.view;
+    a.imageView = view;
     a.imageLayout = MainPass::kColorLayout;
     a.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
     a.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
@@ -111,7 +170,54 @@ VkRenderingAttachmentInfo colorAttachment(const RenderTarget& target, const VkCl
     return a;
 }
 
+std::vector<VkImage> imagesOf(const host::HostImage* const* images, size_t count) {
+    std::vector<VkImage> out;
+    for (size_t i = 0; i < count; ++i)
+        if (images[i]->image) out.push_back(images[i]->image);
+    return out;
+}
+
 }  // namespace
+
+void MainPass::recordHistoryBarriers(VkCommandBuffer cmd) const {
+    const HistorySet &write = history_[historyWrite_], &read = history_[1 - historyWrite_];
+    const host::HostImage* written[3] = {&write.visibility, &write.visibility4, &write.position};
+    const host::HostImage* sampled[3] = {&read.visibility, &read.visibility4, &read.position};
+    // This frame's set: its old contents are dropped (the pass clears it); last frame sampled it.
+    for (VkImage image : imagesOf(written, 3))
+        host::imageBarrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, kColorLayout,
+                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_NONE,
+                           VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    // The stand-ins: nothing kept (their load and store ops are DONT_CARE).
+    for (const auto& [location, image] : historyGaps_)
+        host::imageBarrier(cmd, image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, kColorLayout,
+                           VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                           VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    // Last frame's set: its attachment writes made visible to this frame's fragment shader. On the
+    // first frame it holds nothing (never read: temporal.y = 0) but must be in the sampled layout.
+    for (VkImage image : imagesOf(sampled, 3))
+        host::imageBarrier(cmd, image, VK_IMAGE_ASPECT_COLOR_BIT, historyValid_ ? kColorLayout : VK_IMAGE_LAYOUT_UNDEFINED,
+                           VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                           historyValid_ ? VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT : VK_ACCESS_2_NONE,
+                           VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+}
+
+// The history attachments at their fixed locations (kTemporalLocation*), the stand-ins
+// between the AOVs' and them. Clears: V = 1, position w = 0 (nothing: never accepted as history).
+void MainPass::appendHistoryAttachments(std::vector<VkRenderingAttachmentInfo>* attachments) const {
+    attachments->resize(kTemporalColorAttachments, VkRenderingAttachmentInfo{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO});
+    const HistorySet& write = history_[historyWrite_];
+    const VkClearColorValue unshadowed{{1.f, 1.f, 1.f, 1.f}}, nothing{{0.f, 0.f, 0.f, 0.f}};
+    (*attachments)[kTemporalLocationVisibility] = colorAttachment(write.visibility.view, unshadowed);
+    if (write.visibility4.image) (*attachments)[kTemporalLocationVisibility4] = colorAttachment(write.visibility4.view, unshadowed);
+    (*attachments)[kTemporalLocationPosition] = colorAttachment(write.position.view, nothing);
+    for (const auto& [location, image] : historyGaps_) {
+        VkRenderingAttachmentInfo& gap = (*attachments)[location];
+        gap = colorAttachment(image.view, nothing);
+        gap.loadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+        gap.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    }
+}
 
 void MainPass::beginRendering(VkCommandBuffer cmd) const {
     std::vector<const RenderTarget*> colors{&targets_.color};
@@ -126,12 +232,16 @@ void MainPass::beginRendering(VkCommandBuffer cmd) const {
                        VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
     std::vector<VkRenderingAttachmentInfo> attachments;
     attachments.push_back(
-        colorAttachment(targets_.color, {{settings_.background.r, settings_.background.g, settings_.background.b, 0.f}}));
+        colorAttachment(targets_.color.image.view, {{settings_.background.r, settings_.background.g, settings_.background.b, 0.f}}));
     // AOV clears: nothing there (class 0, zero position and normal), V = 1 (unshadowed).
     for (size_t i = 0; i < targets_.aovs.size(); ++i)
-        attachments.push_back(colorAttachment(targets_.aovs[i], i + kAovLocationPosition >= kAovLocationVisibility
+        attachments.push_back(colorAttachment(targets_.aovs[i].image.view, i + kAovLocationPosition >= kAovLocationVisibility
                                                                      ? VkClearColorValue{{1.f, 1.f, 1.f, 1.f}}
                                                                      : VkClearColorValue{{0.f, 0.f, 0.f, 0.f}}));
+    if (plan_.temporalV) {
+        recordHistoryBarriers(cmd);
+        appendHistoryAttachments(&attachments);
+    }
     VkRenderingAttachmentInfo depth{.sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
     depth.imageView = targets_.depth.image.view;
     depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;

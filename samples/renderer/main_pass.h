@@ -5,7 +5,9 @@
 //
 // RenderTargets are the attachments the pass renders: the linear RGBA32F colour, a D32 depth and,
 // with RenderSettings::aovs, the AOV attachments (shader_interface.h, kAovLocation*), read back by
-// name. FrameState is what one frame in flight owns (its uniform buffer and set 1);
+// name. With RenderSettings::temporalV (FramePlan::temporalV) two sets of V history attachments
+// (kTemporalLocation*) take turns: one frame writes one set while it reads the other, last frame's,
+// through kBindingTemporalHistory (docs/lights.md, "The moving sun"). FrameState is what one frame in flight owns (its uniform buffer and set 1);
 // VulkanHost::submitAndWait keeps one frame in flight, an engine with N frames in flight keeps N.
 #pragma once
 
@@ -77,7 +79,18 @@ public:
     static constexpr VkImageLayout kColorLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
 
 private:
+    // One set of the V history: V of lights 0..3 and 4..7 (the latter only with more than 4 lights;
+    // else a null image) and the world position, each a one-layer array image (the view both the
+    // attachment and the sampler2DArray use).
+    struct HistorySet {
+        host::HostImage visibility{}, visibility4{}, position{};
+    };
+
     void createTargets(FeatureReport* report);
+    void createHistory(FeatureReport* report);
+    // The history barriers of this frame: last frame's set to be sampled, this frame's to be written.
+    void recordHistoryBarriers(VkCommandBuffer cmd) const;
+    void appendHistoryAttachments(std::vector<VkRenderingAttachmentInfo>* attachments) const;
     void createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureReport* report);
     void beginRendering(VkCommandBuffer cmd) const;
 
@@ -92,6 +105,14 @@ private:
     std::vector<int> lodAssetOfDraw_;
     host::HostBuffer leafCentres_{}, lodInstances_{};
     std::vector<std::pair<Draw, bool>> frameDraws_;
+    // Temporal V: the two sets, the frames rendered so far, this frame's written set, whether the
+    // other holds last frame, and last frame's world -> clip.
+    HistorySet history_[2];
+    std::vector<std::pair<uint32_t, host::HostImage>> historyGaps_;  // temporalGapLocation's stand-ins by location
+    uint64_t historyFrames_ = 0;
+    uint32_t historyWrite_ = 0;
+    bool historyValid_ = false;
+    glm::mat4 previousViewProj_{1.f};
 };
 
 }  // namespace canopy::render

@@ -18,7 +18,9 @@ SceneLayouts::SceneLayouts(host::VulkanHost& host) : objects_(host) {
          {kBindingLightMaps, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kShaderMaxLights, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
          {kBindingLights, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
          {kBindingWindVertices, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_VERTEX_BIT, nullptr},
-         {kBindingLightCounts, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kShaderMaxLights, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}});
+         {kBindingLightCounts, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kShaderMaxLights, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+         {kBindingTemporalHistory, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, kTemporalHistoryImages, VK_SHADER_STAGE_FRAGMENT_BIT,
+          nullptr}});
     shadowPass = objects_.pipelineLayout({textureSet}, kPush);  // the shadow pass reads textures only
     mainPass = objects_.pipelineLayout({textureSet, frameSet}, kPush);
 }
@@ -75,7 +77,8 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                                 s.pcf ? 1 : 0, plan.bakedAmbient ? 1 : 0, int32_t(surface), s.aovs ? 1 : 0,
                                                 int32_t(plan.cascades), plan.wind ? 1 : 0, plan.normalMaps ? 1 : 0,
                                                 int32_t(plan.lightCount), plan.spotLights ? 1 : 0, plan.pointLights ? 1 : 0,
-                                                plan.canopyLighting ? int32_t(s.lightLookup) : 0, plan.stencilCounts ? 1 : 0};
+                                                plan.canopyLighting ? int32_t(s.lightLookup) : 0, plan.stencilCounts ? 1 : 0,
+                                                plan.temporalV ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};
@@ -118,6 +121,14 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
     desc.colorFormats = {kColorFormat};
     // kAovLocation*: position, normal, then the visibility attachments of the lights.
     if (s.aovs) desc.colorFormats.insert(desc.colorFormats.end(), 2 + aovVisibilityAttachments(plan.lightCount), kColorFormat);
+    // The V history at its fixed locations, stand-ins in the locations between (their contents
+    // are dropped: DONT_CARE; a write mask would need the independentBlend feature).
+    if (plan.temporalV) {
+        desc.colorFormats.resize(kTemporalColorAttachments, kTemporalGapFormat);
+        desc.colorFormats[kTemporalLocationVisibility] = kTemporalVisibilityFormat;
+        if (plan.lightCount > kAovLightsPerAttachment) desc.colorFormats[kTemporalLocationVisibility4] = kTemporalVisibilityFormat;
+        desc.colorFormats[kTemporalLocationPosition] = kTemporalPositionFormat;
+    }
     desc.depthFormat = kDepthFormat;
     VkPipeline pipeline = VK_NULL_HANDLE;
     check(host::createGraphicsPipeline(objects_.device(), desc, &pipeline), "vkCreateGraphicsPipelines (main)");

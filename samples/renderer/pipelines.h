@@ -17,6 +17,11 @@ namespace canopy::render {
 
 inline constexpr VkFormat kColorFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
 inline constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
+// The V history (RenderSettings::temporalV): V in [0, 1] to half precision (a step of 2^-11 near 1),
+// the world position to full precision (the rejection compares it to a fraction of a pixel).
+inline constexpr VkFormat kTemporalVisibilityFormat = VK_FORMAT_R16G16B16A16_SFLOAT;
+inline constexpr VkFormat kTemporalPositionFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+inline constexpr VkFormat kTemporalGapFormat = VK_FORMAT_R8_UNORM;  // temporalGapLocation's stand-ins, never stored
 
 class SceneLayouts {
 public:

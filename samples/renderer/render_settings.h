@@ -65,6 +65,17 @@ struct RenderSettings {
     Terms terms = Terms::Complete;
     Model model = Model::Stepped;
     LightLookup lightLookup = LightLookup::Nearest;
+    // Canopy lighting over a sequence of frames (renderFrame after renderFrame): V of every light is
+    // blended with its own history, reprojected from the last frame (docs/lights.md, "The moving
+    // sun": temporal reprojection), before the BRDF and the AOV use it. A history texel is used only
+    // where it holds the same surface point (within temporalRejectPixels pixel footprints at the
+    // point's distance) and lies on screen; elsewhere, and on the first frame, V alone. Off by default:
+    // `canopy render` makes one frame, and a frame sequence is the host's to declare.
+    bool temporalV = false;
+    float temporalAlpha = 0.2f;           // the weight of this frame's V in the blend, (0, 1]
+    // The rejection tolerance, in pixel footprints at the point's distance: a quarter (2 let a moving camera
+    // blend neighbouring texel rays: foliage MAE 0.054 instead of 0.042 at 0.5 degrees of orbit a frame).
+    float temporalRejectPixels = 0.25f;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer

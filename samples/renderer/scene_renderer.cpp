@@ -25,6 +25,12 @@ bool checkLight(const glm::vec3& direction, std::string* error) {
     return true;
 }
 
+std::string number(double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.9g", value);
+    return text;
+}
+
 bool checkSettings(const RenderSettings& s, std::string* error) {
     if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384) {
         *error = "image size " + std::to_string(s.width) + "x" + std::to_string(s.height) + " is out of range (1..16384)";
@@ -46,6 +52,12 @@ bool checkSettings(const RenderSettings& s, std::string* error) {
                  "need --lighting canopy";
         return false;
     }
+    if (s.temporalV && (!(s.temporalAlpha > 0.f && s.temporalAlpha <= 1.f) || !(s.temporalRejectPixels >= 0.f) ||
+                        !std::isfinite(s.temporalRejectPixels))) {
+        *error = "temporal V: the blend weight " + number(s.temporalAlpha) + " must be in (0, 1] and the rejection tolerance " +
+                 number(s.temporalRejectPixels) + " pixels finite and >= 0";
+        return false;
+    }
     if (s.lod && !scene::lodSettingsError(s.lodSettings).empty()) {
         *error = "level of detail: " + scene::lodSettingsError(s.lodSettings);
         return false;
@@ -53,11 +65,6 @@ bool checkSettings(const RenderSettings& s, std::string* error) {
     return true;
 }
 
-std::string number(double value) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.9g", value);
-    return text;
-}
 
 // FeatureReport::lod: the settings, and the leaves the last frame's shading drew of the LOD assets.
 std::vector<std::pair<std::string, std::string>> lodJson(const RenderSettings& s, const LodStage* lod) {

@@ -39,8 +39,13 @@ struct FrameUniforms {
     glm::vec4 canopy;          // x Canopy lighting, y model, z scene leaf transparency, w baked ambient
     glm::vec4 windDirection;   // canopy_layouts.h WindFrame::direction (xyz world, w strength), zero without wind
     glm::vec4 windPhases;      // WindFrame::phases
+    // RenderSettings::temporalV (constant temporal_v = 1): last frame's world -> clip, and x the blend
+    // weight of this frame's V, y 1 = the history images hold last frame (0: first frame, V alone),
+    // z the rejection tolerance per unit of camera distance, w 0. Zero without the setting.
+    glm::mat4 prevViewProj;
+    glm::vec4 temporal;
 };
-static_assert(sizeof(FrameUniforms) == 64 * 5 + 16 * 12);
+static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 13);
 
 // One light of the frame as glsl/scene_lights.glsl reads it (std140: Canopy's block, then vec4s).
 inline constexpr uint32_t kShaderMaxLights = 8;  // kMaxSceneLights (scene_lights.h)
@@ -113,15 +118,23 @@ inline constexpr uint32_t kBindingWindVertices = 4;
 // (LightCascadesInfo::countArrayView, the stencil aspect) for the stencil encodings; an empty 1x1
 // R8_UINT one for the RGBA encodings and the slots past the lights (read only with stencil_counts = 1).
 inline constexpr uint32_t kBindingLightCounts = 5;
+// Set 1, binding 6: the temporal history of V (RenderSettings::temporalV), an array of
+// kTemporalHistoryImages sampler2DArray (one layer each), last frame's kTemporalLocation* attachments:
+// [0] V of lights 0..3, [1] V of lights 4..7, [2] world position (w 1 = a surface). Without the
+// setting, and [1] with at most 4 lights, the light stage's 1x1 empty map stands in (never read).
+inline constexpr uint32_t kBindingTemporalHistory = 6;
+inline constexpr uint32_t kTemporalHistoryImages = 3;
 
 // Specialization constants of scene_main.{vert,frag}, constant_id 0..15, in this order. light_count:
 // the lights shaded (1..kShaderMaxLights); spot_lights / point_lights: 1 when some light is of that
 // kind (0 leaves that kind's code out of the pipeline); light_filter: RenderSettings::lightLookup;
-// stencil_counts: 1 when the light maps are a stencil encoding (the counts from kBindingLightCounts).
-inline constexpr uint32_t kMainVariantCount = 16;
+// stencil_counts: 1 when the light maps are a stencil encoding (the counts from kBindingLightCounts);
+// temporal_v: 1 = RenderSettings::temporalV (the V history is read, blended and written; 0: no
+// temporal code and no history attachments).
+inline constexpr uint32_t kMainVariantCount = 17;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
     "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "cascades", "wind", "normal_maps",
-    "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts"};
+    "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts", "temporal_v"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
@@ -134,6 +147,22 @@ inline constexpr uint32_t kAovLightsPerAttachment = 4;
 inline constexpr uint32_t kAovMaxLights = kShaderMaxLights;  // the shader's declared visibility outputs (two attachments)
 inline constexpr uint32_t aovVisibilityAttachments(uint32_t lights) {
     return (lights + kAovLightsPerAttachment - 1) / kAovLightsPerAttachment;
+}
+// The temporal history of V (constant temporal_v = 1): colour attachments at fixed locations after
+// the AOVs' (the locations without an attachment are unused: VK_FORMAT_UNDEFINED in the pipeline, a
+// null view in the pass). V of lights 0..3 and 4..7 (RGBA16F, as kAovLocationVisibility* hold it, the
+// blended V), the world position (RGBA32F, w 1 = a surface; the clear value 0 = nothing). Location
+// kTemporalLocationVisibility4 only with more than 4 lights.
+inline constexpr uint32_t kTemporalLocationVisibility = 5, kTemporalLocationVisibility4 = 6, kTemporalLocationPosition = 7;
+inline constexpr uint32_t kTemporalColorAttachments = kTemporalLocationPosition + 1;  // the pass's count with the history
+// With the history, the locations before kTemporalLocationPosition that hold no attachment (no AOVs,
+// or no second V image with at most 4 lights): each gets an R8 stand-in (its contents dropped), so that every
+// output the shader declares there meets a colour format.
+inline constexpr bool temporalGapLocation(uint32_t location, bool aovs, uint32_t lightCount) {
+    const bool aovLocation = location >= kAovLocationPosition && location < kTemporalLocationVisibility;
+    const bool secondV = lightCount > kAovLightsPerAttachment;
+    if (aovLocation) return !aovs || location >= kAovLocationVisibility + (secondV ? 2u : 1u);
+    return location == kTemporalLocationVisibility4 && !secondV;
 }
 inline constexpr float kAovClassNothing = 0.f, kAovClassFoliage = 1.f, kAovClassOccluder = 2.f, kAovClassReceiver = 3.f;
 // The `surface` constant: which draws a main pipeline serves.
