@@ -150,7 +150,7 @@ TEST(Features, WindIsCompiledInOnlyWhenAsked) {
     const render::RenderedImage rest = renderOrFail(scene, smallCanopy(), &still);
     ASSERT_TRUE(still.features.find("wind"));
     EXPECT_FALSE(still.features.find("wind")->enabled);
-    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"cascades\": 1, \"wind\": 0, \"normal_maps\": 0, \"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1}"), std::string::npos);
+    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"cascades\": 1, \"wind\": 0, \"normal_maps\": 0, \"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0}"), std::string::npos);
     render::RenderSettings s = smallCanopy();
     s.wind = true;
     render::RenderStats calmStats;

@@ -27,12 +27,13 @@ namespace {
 
 constexpr double kStepDegrees = 0.25;
 constexpr uint32_t kFrames = 8;
-// Measured (lavapipe): 1.66 with temporal V (weight 0.2), 4.33 without; MAE 0.0350 against 0.0298.
-constexpr double kFlickerBound = 2.5;
-constexpr double kMaeGrowth = 1.25;
-// After the jump (lavapipe): 1.5 % of the foliage pixels keep a history (the same points, seen from
-// both views), against 44 % with no rejection.
-constexpr double kJumpedShareBound = 0.03;
+// Measured (lavapipe): 1.45 with temporal V (the default weight 0.15), 4.33 without; foliage MAE
+// 0.0359 against 0.0298 (the history lags the sun: docs/lights.md gives the weight's trade-off).
+constexpr double kFlickerBound = 2.0;
+constexpr double kMaeGrowth = 1.3;
+// After the jump (lavapipe): no foliage pixel keeps a history at the default tolerance (0.1 pixel; 1.5 %
+// at 0.25: the same points, seen from both views), against 44 % with no rejection.
+constexpr double kJumpedShareBound = 0.01;
 constexpr glm::vec3 kSun{-0.45f, -1.0f, -0.35f};
 
 const scene::Scene& tree() {
@@ -153,6 +154,8 @@ TEST(TemporalV, TurningSunFlickersLikeTheExactWithoutLosingAccuracy) {
     CANOPY_REQUIRE_DEVICE();
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(tree());
     const Shimmer plain = shimmer(false, *casters), temporal = shimmer(true, *casters);
+    std::printf("flicker / exact: %.3f (without temporal V %.3f); foliage MAE %.4f (%.4f)\n", temporal.flickerRatio,
+                plain.flickerRatio, temporal.mae, plain.mae);
     EXPECT_GT(plain.flickerRatio, kFlickerBound) << "the bound no longer tells the renderer without temporal V apart";
     EXPECT_LT(temporal.flickerRatio, kFlickerBound) << "without temporal V: " << plain.flickerRatio;
     EXPECT_LT(temporal.mae, kMaeGrowth * plain.mae) << "plain MAE " << plain.mae;

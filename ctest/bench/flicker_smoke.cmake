@@ -4,7 +4,7 @@
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 canopy_smoke_run(${TOOL} --leaves 300 --width 64 --height 48 --frames 3 --light-map-size 128 --step 1)
 canopy_smoke_expect(canopy_light_flicker
-    "flicker lighting=canopy model=[a-z]+ view=default frames=3 step_deg=1 map=128 pixels=[0-9]+ v_flicker=${num} exact_flicker=${num} foliage_flicker_vs_exact=${num} lookup=nearest\n"
+    "flicker lighting=canopy model=[a-z]+ view=default frames=3 step_deg=1 map=128 pixels=[0-9]+ v_flicker=${num} exact_flicker=${num} foliage_flicker_vs_exact=${num} lookup=nearest temporal=off warm_up=0 orbit_deg=0\n"
     "acne lighting=canopy model=[a-z]+ view=default lit_pixels=[0-9]+ dark_pixels=[0-9]+ acne_fraction=${num}\n"
     "self_shadow lighting=canopy model=[a-z]+ view=default shadowed_pixels=[0-9]+ mean_exact=${num} mean_v=${num} mae=${num}\n"
     "foliage lighting=canopy model=[a-z]+ view=default pixels=[0-9]+ mae=${num}\n"

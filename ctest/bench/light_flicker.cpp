@@ -7,6 +7,7 @@
 //                        [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z]
 //                        [--stride K] [--self-distance D]
 //                        [--temporal [--temporal-alpha A] [--temporal-reject PIXELS]] [--warm-up N] [--camera-orbit DEG]
+//                        [--timed]
 //
 // The camera stays fixed (the default framing, or a close-up of the front of the crown); the light
 // turns by --step degrees per frame about the vertical, starting from --light-dir. Every frame is
@@ -28,13 +29,15 @@
 //       as mean_v rising above mean_exact;
 //   foliage ... mae=X   every foliage pixel of every frame;
 //   picture ... mean_abs_255=X jumps_over_32_pct=X
-//       the colour image's own change per frame (8-bit, every pixel), as a user sees it.
+//       the colour image's own change per frame (8-bit, every pixel), as a user sees it;
+//   timing ... main_pass_ms_median=X   (--timed) the main pass's GPU time, the median over every frame.
 // Deterministic on lavapipe. A measurement tool: the smoke test checks the form of the output only.
 #include <canopy/scene.h>
 
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -53,7 +56,7 @@ namespace {
 
 struct Options {
     uint32_t leaves = 4000, seed = 1, width = 320, height = 240, lightMapSize = 1024, frames = 8, stride = 1, warmUp = 0;
-    bool noGround = false, closeUp = false, temporal = false;
+    bool noGround = false, closeUp = false, temporal = false, timed = false;
     double stepDegrees = 0.25, selfDistance = 1e-3, orbitDegrees = 0.0;
     float temporalAlpha = render::RenderSettings{}.temporalAlpha, temporalReject = render::RenderSettings{}.temporalRejectPixels;
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};
@@ -89,15 +92,15 @@ bool parseFloat(const char* text, float lo, float hi, float* out) {
 bool parseArgs(int argc, char** argv, Options* o) {
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        if (a == "--no-ground" || a == "--close-up" || a == "--temporal") {
-            (a == "--no-ground" ? o->noGround : a == "--close-up" ? o->closeUp : o->temporal) = true;
+        if (a == "--no-ground" || a == "--close-up" || a == "--temporal" || a == "--timed") {
+            (a == "--no-ground" ? o->noGround : a == "--close-up" ? o->closeUp : a == "--temporal" ? o->temporal : o->timed) = true;
             continue;
         }
         if (a == "--help" || a == "-h") {
             std::printf("usage: canopy_light_flicker [--leaves N] [--seed S] [--no-ground] [--width W] [--height H]\n"
                         "       [--light-map-size N] [--frames F] [--step DEG] [--light-dir x,y,z] [--lighting canopy|baseline]\n"
                         "       [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z] [--stride K]\n"
-                        "       [--temporal [--temporal-alpha A] [--temporal-reject PIXELS]] [--warm-up N] [--camera-orbit DEG]\n");
+                        "       [--temporal [--temporal-alpha A] [--temporal-reject PIXELS]] [--warm-up N] [--camera-orbit DEG] [--timed]\n");
             std::exit(0);
         }
         if (i + 1 >= argc) return std::fprintf(stderr, "canopy_light_flicker: error: %s needs a value\n", a.c_str()), false;
@@ -311,6 +314,7 @@ int main(int argc, char** argv) {
 
     Sums sums;
     FrameData previous;
+    std::vector<double> mainPassMs;
     const render::Camera startCamera = frame.camera;
     for (uint32_t f = 0; f < o.warmUp + o.frames; ++f) {
         // The sun turns about the vertical (the first measured frame at --light-dir), the camera
@@ -321,9 +325,12 @@ int main(int argc, char** argv) {
         const glm::mat4 orbit = glm::rotate(glm::mat4(1.f), float(glm::radians(o.orbitDegrees * step)), glm::vec3(0, 1, 0));
         frame.camera.position = startCamera.target + glm::vec3(orbit * glm::vec4(startCamera.position - startCamera.target, 0.f));
         frame.readBack = f >= o.warmUp;
+        frame.timed = o.timed;
         render::RenderedImage image;
-        if (!renderer->renderFrame(frame, &image, nullptr, &error))
+        render::FrameTiming timing;
+        if (!renderer->renderFrame(frame, &image, &timing, &error))
             return std::fprintf(stderr, "canopy_light_flicker: error: %s\n", error.c_str()), 1;
+        mainPassMs.push_back(timing.mainPassNs * 1e-6);
         if (f < o.warmUp) continue;
         FrameData data = frameData(image, *casters, glm::dvec3(frame.lightDirection), o);
         addFrame(data, &sums);
@@ -335,6 +342,11 @@ int main(int argc, char** argv) {
                 tree.leaves.size(), o.width, o.height, c.x, c.y, c.z, t.x, t.y, t.z, o.lightDirection.x, o.lightDirection.y,
                 o.lightDirection.z);
     print(o, settings, sums);
+    if (o.timed) {
+        std::sort(mainPassMs.begin(), mainPassMs.end());
+        std::printf("timing lighting=%s temporal=%s frames=%zu main_pass_ms_median=%.3f\n", o.lighting.c_str(), o.temporal ? "on" : "off",
+                    mainPassMs.size(), mainPassMs[mainPassMs.size() / 2]);
+    }
     if (validationErrors > 0) return std::fprintf(stderr, "canopy_light_flicker: %d validation error(s)\n", validationErrors), 1;
     return 0;
 }

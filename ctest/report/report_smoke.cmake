@@ -80,7 +80,7 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
   endif()
 endforeach()
 foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time bench_wind
-            lights_figures lights_masks light_flicker light_flicker_close_up)
+            lights_figures lights_masks light_flicker light_flicker_close_up light_flicker_temporal light_flicker_temporal_close_up)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()

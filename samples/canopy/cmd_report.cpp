@@ -173,6 +173,8 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     m->lightsMasks = runTool("lights_masks", tools.lightsFigures, sweep.lightsMasks, rawDir);
     m->flicker = runTool("light_flicker", tools.lightFlicker, sweep.flicker, rawDir);
     m->flickerCloseUp = runTool("light_flicker_close_up", tools.lightFlicker, sweep.flickerCloseUp, rawDir);
+    m->flickerTemporal = runTool("light_flicker_temporal", tools.lightFlicker, sweep.flickerTemporal, rawDir);
+    m->flickerTemporalCloseUp = runTool("light_flicker_temporal_close_up", tools.lightFlicker, sweep.flickerTemporalCloseUp, rawDir);
     m->loadAfter = loadAverage();
     return true;
 }

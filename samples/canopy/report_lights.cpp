@@ -2,7 +2,8 @@
 // (V against the exact ray cast per light type on the default tree and the embedded forest, each
 // light type's pass against a depth-only shadow map of the same type, the frame against the number of
 // lights) and canopy_light_flicker (the moving sun's flicker of V against the exact's, and the acne of
-// the lit leaves, with the renderer's default light-map lookup). Every number is a line those tools printed.
+// the lit leaves, with the renderer's default light-map lookup, without and with temporal V). Every
+// number is a line those tools printed.
 #include "report_sections.h"
 
 namespace canopy::report {
@@ -82,21 +83,31 @@ const Record* firstOf(const ToolRun& run, const std::string& kind) {
     return rows.empty() ? nullptr : rows.front();
 }
 
+// "off", or temporal V's weight and the frames rendered before the measured ones.
+std::string temporalLabel(const Record& flicker) {
+    if (!flicker.has("temporal") || flicker.text("temporal") == "off") return "off";
+    return "weight " + flicker.text("temporal") + ", after " + flicker.text("warm_up") + " frames";
+}
+
 void writeFlicker(std::ostream& md, const std::vector<const ToolRun*>& runs) {
     md << "**The moving sun** (issue 15 item 3; `canopy_light_flicker`, the renderer's default light-map lookup): the "
           "default tree, the camera fixed, the sun turning about the vertical each frame. *Flicker*: the mean |ΔV| per frame "
           "of the foliage pixels, against the same measure on the exact ray cast at the same pixels. *Acne*: of the foliage "
           "pixels whose exact V is 1 (nothing between them and the light), the share with V < 0.9. *Self-shadowed*: the "
-          "foliage pixels whose exact V is below 1, their mean V and the ray cast's (what a bias against acne would cost).\n\n";
-    md << "| view | lookup | frames | step | V flicker | exact flicker | flicker ÷ exact | acne | self-shadowed mean V (exact) |\n"
-          "|---|---|---|---|---|---|---|---|---|\n";
+          "foliage pixels whose exact V is below 1, their mean V and the ray cast's (what a bias against acne would cost). "
+          "*Temporal V* (`--temporal`, RenderSettings::temporalV, off by default): V blended with its history reprojected "
+          "from the last frame, measured after frames that give every measured frame a history.\n\n";
+    md << "| view | lookup | frames | step | V flicker | exact flicker | flicker ÷ exact | acne | self-shadowed mean V (exact) | "
+          "foliage MAE | temporal V |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const ToolRun* run : runs) {
-        const Record *f = firstOf(*run, "flicker"), *a = firstOf(*run, "acne"), *s = firstOf(*run, "self_shadow");
-        if (!f || !a || !s) continue;
+        const Record *f = firstOf(*run, "flicker"), *a = firstOf(*run, "acne"), *s = firstOf(*run, "self_shadow"),
+                     *e = firstOf(*run, "foliage");
+        if (!f || !a || !s || !e) continue;
         md << "| " << f->text("view") << " | " << f->text("lookup") << " | " << f->text("frames") << " | " << f->text("step_deg")
            << "° | " << fixed(f->number("v_flicker"), 4) << " | " << fixed(f->number("exact_flicker"), 4) << " | **"
            << fixed(f->number("foliage_flicker_vs_exact"), 2) << "** | " << fixed(100.0 * a->number("acne_fraction"), 2) << " % | "
-           << fixed(s->number("mean_v"), 3) << " (" << fixed(s->number("mean_exact"), 3) << ") |\n";
+           << fixed(s->number("mean_v"), 3) << " (" << fixed(s->number("mean_exact"), 3) << ") | " << fixed(e->number("mae"), 4)
+           << " | " << temporalLabel(*f) << " |\n";
     }
     md << "\n";
 }
@@ -107,26 +118,33 @@ void writeLightsSection(std::ostream& md, ReportInput& in) {
     const Measurements& m = in.m;
     md << "## Lights: sun, spot and point\n\n";
     md << "`" << m.lightsFigures.command << "`, `" << m.lightsMasks.command << "` (ctest/bench/lights_figures.cpp) and `"
-       << m.flicker.command << "`, `" << m.flickerCloseUp.command
-       << "` (ctest/bench/light_flicker.cpp); docs/lights.md explains the light types and these figures.\n\n";
+       << m.flicker.command << "`, `" << m.flickerCloseUp.command << "`, `" << m.flickerTemporal.command << "`, `"
+       << m.flickerTemporalCloseUp.command << "` (ctest/bench/light_flicker.cpp); docs/lights.md explains the light types and these "
+       << "figures.\n\n";
     if (!m.lightsFigures.ok()) md << "canopy_lights_figures did not finish (see the Commands table).\n\n";
     writeVErrors(md, m.lightsFigures);
     writeCosts(md, {&m.lightsFigures, &m.lightsMasks});
     writeFrames(md, m.lightsFigures);
-    writeFlicker(md, {&m.flicker, &m.flickerCloseUp});
+    writeFlicker(md, {&m.flicker, &m.flickerCloseUp, &m.flickerTemporal, &m.flickerTemporalCloseUp});
 }
 
+// The flicker and acne headlines come from the temporal V runs (the renderer's answer to the moving
+// sun for a frame sequence; RenderSettings::temporalV is off by default, as `canopy render` makes one
+// frame), and say so; the runs without it stay rows of the table.
 std::vector<Headline> lightsHeadlines(const Measurements& m, const Goal& flicker, const Goal& acne) {
     Headline f{"foliage_flicker_vs_exact", &flicker};
-    if (const Record* r = firstOf(m.flicker, "flicker")) {
+    if (const Record* r = firstOf(m.flickerTemporal, "flicker")) {
         f.value = r->number("foliage_flicker_vs_exact");
-        f.measuredOn = "canopy_light_flicker, default tree, the sun turning " + r->text("step_deg") + "° a frame, " +
-                       r->text("frames") + " frames, lookup " + r->text("lookup");
+        f.measuredOn = "canopy_light_flicker --temporal (temporal V, " + temporalLabel(*r) + "; off by default), default tree, the " +
+                       "sun turning " + r->text("step_deg") + "° a frame, " + r->text("frames") + " frames, lookup " + r->text("lookup");
+        if (const Record* plain = firstOf(m.flicker, "flicker"))
+            f.measuredOn += "; without temporal V " + fixed(plain->number("foliage_flicker_vs_exact"), 2);
     }
     Headline a{"foliage_acne_lit_pixels_percent", &acne};
-    if (const Record* r = firstOf(m.flickerCloseUp, "acne")) {
+    if (const Record* r = firstOf(m.flickerTemporalCloseUp, "acne")) {
         a.value = 100.0 * r->number("acne_fraction");
-        a.measuredOn = "canopy_light_flicker --close-up: of " + r->text("lit_pixels") + " exactly lit foliage pixels, % with V < 0.9";
+        a.measuredOn = "canopy_light_flicker --close-up --temporal: of " + r->text("lit_pixels") +
+                       " exactly lit foliage pixels, % with V < 0.9";
     }
     std::vector<Headline> out{f, a};
     // The types' costs: findings without a goal (docs/lights.md says why), from the alpha-tested run.

@@ -260,6 +260,12 @@ Sweep makeSweep(bool quick) {
                      Args{"--frames", "3", "--width", "100", "--height", "75", "--leaves", "1000", "--light-map-size", "256"});
     s.flickerCloseUp = s.flicker;
     s.flickerCloseUp.push_back("--close-up");
+    // Temporal V (the headline's run): the same frames, measured after WARM_UP frames of the sun
+    // turning towards them, so that every measured frame has a history (the steady state of a sequence).
+    for (auto [plain, temporal] : {std::pair{&s.flicker, &s.flickerTemporal}, std::pair{&s.flickerCloseUp, &s.flickerTemporalCloseUp}}) {
+        *temporal = *plain;
+        temporal->insert(temporal->end(), {"--temporal", "--warm-up", quick ? "4" : "12"});
+    }
     return s;
 }
 
@@ -276,7 +282,8 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&forestFigures);
     out.push_back(&forestTime);
     out.push_back(&wind);
-    for (const ToolRun* r : {&lightsFigures, &lightsMasks, &flicker, &flickerCloseUp}) out.push_back(r);
+    for (const ToolRun* r : {&lightsFigures, &lightsMasks, &flicker, &flickerCloseUp, &flickerTemporal, &flickerTemporalCloseUp})
+        out.push_back(r);
     return out;
 }
 

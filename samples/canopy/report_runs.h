@@ -97,8 +97,9 @@ struct Sweep {
     // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
     std::vector<std::string> forestFigures, forestTime;
     // Lights (report_lights.cpp): canopy_lights_figures (all parts; the cost part again with leaf
-    // masks) and canopy_light_flicker (the default view and the close-up).
-    std::vector<std::string> lightsFigures, lightsMasks, flicker, flickerCloseUp;
+    // masks) and canopy_light_flicker (the default view and the close-up, each without and with
+    // temporal V).
+    std::vector<std::string> lightsFigures, lightsMasks, flicker, flickerCloseUp, flickerTemporal, flickerTemporalCloseUp;
 };
 Sweep makeSweep(bool quick);
 
@@ -113,6 +114,7 @@ struct Measurements {
     ToolRun wind;                                   // canopy_bench_wind
     ToolRun lightsFigures, lightsMasks;             // canopy_lights_figures: all parts; the cost part with masks
     ToolRun flicker, flickerCloseUp;                // canopy_light_flicker: the default view, the close-up
+    ToolRun flickerTemporal, flickerTemporalCloseUp;  // the same with --temporal (RenderSettings::temporalV)
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

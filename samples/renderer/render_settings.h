@@ -72,10 +72,15 @@ struct RenderSettings {
     // point's distance) and lies on screen; elsewhere, and on the first frame, V alone. Off by default:
     // `canopy render` makes one frame, and a frame sequence is the host's to declare.
     bool temporalV = false;
-    float temporalAlpha = 0.2f;           // the weight of this frame's V in the blend, (0, 1]
-    // The rejection tolerance, in pixel footprints at the point's distance: a quarter (2 let a moving camera
-    // blend neighbouring texel rays: foliage MAE 0.054 instead of 0.042 at 0.5 degrees of orbit a frame).
-    float temporalRejectPixels = 0.25f;
+    // The weight of this frame's V in the blend, (0, 1]. 0.15: the default view's flicker 1.34x the
+    // exact's (goal 1.5) for a foliage MAE of 0.039 instead of 0.032 (the history lags the sun); 0.2
+    // gives 1.51x and 0.037, 0.1 1.03x and 0.041 (docs/lights.md, "The moving sun").
+    float temporalAlpha = 0.15f;
+    // The rejection tolerance, in pixel footprints at the point's distance. A fixed camera finds the
+    // very point again; a moving one only neighbours, a light-map texel or two away, whose V blended
+    // in lifts the shadowed leaves (at 0.5 degrees of orbit a frame: foliage MAE 0.042 at 0.25, 0.054
+    // at 2, 0.034 at 0.1, against 0.032 without temporal V).
+    float temporalRejectPixels = 0.1f;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer
