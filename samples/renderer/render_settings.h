@@ -74,11 +74,11 @@ struct RenderSettings {
     bool temporalV = false;
     // The weight of this frame's V in the blend, (0, 1]. 0.15: the default view's flicker 1.34x the
     // exact's (goal 1.5) for a foliage MAE of 0.039 instead of 0.032 (the history lags the sun); 0.2
-    // gives 1.51x and 0.037, 0.1 1.03x and 0.041 (docs/lights.md, "The moving sun").
+    // gives 1.51x and 0.037, 0.1 1.12x and 0.043 (docs/lights.md, "The moving sun").
     float temporalAlpha = 0.15f;
     // The rejection tolerance, in pixel footprints at the point's distance. A fixed camera finds the
     // very point again; a moving one only neighbours, a light-map texel or two away, whose V blended
-    // in lifts the shadowed leaves (at 0.5 degrees of orbit a frame: foliage MAE 0.042 at 0.25, 0.054
+    // in lifts the shadowed leaves (at 0.5 degrees of orbit a frame: foliage MAE 0.044 at 0.25, 0.057
     // at 2, 0.034 at 0.1, against 0.032 without temporal V).
     float temporalRejectPixels = 0.1f;
     uint32_t shadowMapSize = 2048;
