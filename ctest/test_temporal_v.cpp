@@ -7,11 +7,14 @@
 //  * a camera jump: the frame after it shows other surfaces at every pixel, so its history is rejected
 //    and its V is the V of the renderer without temporal V, pixel for pixel; with the rejection
 //    disabled (an unbounded tolerance) it is not (the test sees the rejection, not a blend that
-//    happens to be idle). The first frame, with no history, equals the plain renderer's too.
+//    happens to be idle). The first frame, with no history, equals the plain renderer's too;
+//  * six lights (both V history images): with everything still, each light's blended V equals the
+//    plain renderer's V of that light (a history read from another light's slot would not).
 #include <canopy/scene.h>
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -91,6 +94,7 @@ public:
         std::string error;
         EXPECT_TRUE(renderer_->renderFrame(frame_, &image, nullptr, &error)) << error;
         const render::AovImages& aov = image.aov;
+        aov_ = aov;
         const size_t pixels = size_t(aov.width) * aov.height;
         out.v.resize(pixels);
         out.exact.assign(pixels, NAN);
@@ -102,8 +106,20 @@ public:
         }
         return out;
     }
+    // The last frame's AOVs (every light's V).
+    const render::AovImages& aov() const { return aov_; }
+    // A frame with its lights as created (still lights: RenderSettings::lights).
+    void renderStill() {
+        if (!renderer_) return;
+        render::FrameParams frame = frame_;
+        render::RenderedImage image;
+        std::string error;
+        EXPECT_TRUE(renderer_->renderFrame(frame, &image, nullptr, &error)) << error;
+        aov_ = image.aov;
+    }
 
 private:
+    render::AovImages aov_;
     std::unique_ptr<render::SceneRenderer> renderer_;
     render::FrameParams frame_;
     render::Camera start_;
@@ -183,4 +199,40 @@ TEST(TemporalV, CameraJumpRejectsTheHistory) {
     // The few left are points the old view saw too, within the tolerance: their history is theirs.
     EXPECT_LT(rejectedShare, kJumpedShareBound);
     EXPECT_GT(unrejectedShare, 10 * kJumpedShareBound) << "with no rejection the jump should blend other surfaces' V";
+}
+
+TEST(TemporalV, EveryLightKeepsItsOwnHistory) {
+    CANOPY_REQUIRE_DEVICE();
+    // Six suns from around the tree: lights 0..3 in the first V history image, 4 and 5 in the second.
+    const auto sixLights = [](bool temporal) {
+        render::RenderSettings s = settings(temporal);
+        s.width = 64;
+        s.height = 48;
+        s.lightMapSize = 256;
+        for (int k = 0; k < 6; ++k) {
+            render::SceneLight light;
+            light.direction = sunAt(k * 60.0 / kStepDegrees) * glm::vec3(1.f, 0.6f + 0.1f * float(k), 1.f);
+            s.lights.push_back(light);
+        }
+        return s;
+    };
+    Sequence temporal(sixLights(true)), plain(sixLights(false));
+    for (int f = 0; f < 3; ++f) temporal.renderStill();
+    plain.renderStill();
+    const render::AovImages &a = temporal.aov(), &b = plain.aov();
+    ASSERT_EQ(a.lightCount, 6u);
+    ASSERT_EQ(b.lightCount, 6u);
+    for (uint32_t k = 0; k < 6; ++k) {
+        double worst = 0.0;
+        size_t shadowed = 0;
+        for (uint32_t y = 0; y < a.height; ++y)
+            for (uint32_t x = 0; x < a.width; ++x) {
+                if (std::lround(b.surfaceClass(x, y)) != 1) continue;
+                shadowed += b.v(x, y, k) < 0.9f;
+                worst = std::max(worst, double(std::abs(a.v(x, y, k) - b.v(x, y, k))));
+            }
+        EXPECT_GT(shadowed, 50u) << "light " << k << " shadows too few leaves to tell the histories apart";
+        // The history is half precision: a still V settles within a few of its steps (2^-11 near 1).
+        EXPECT_LT(worst, 4e-3) << "light " << k;
+    }
 }

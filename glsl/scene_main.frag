@@ -80,11 +80,12 @@ layout(location = 7) out vec4 outHistoryPosition;     // xyz world position, w 1
 // Last frame's history (kBindingTemporalHistory): [0] V of lights 0..3, [1] of 4..7, [2] the position.
 layout(set = 1, binding = 6) uniform sampler2DArray temporalHistory[3];
 
-// Last frame's V of every light at this fragment's surface point, or false (and -1) where there is none: the
-// point projected through last frame's view-projection, the texel it falls in (nearest) kept only when
-// it lies on screen and holds a position within the tolerance (temporal.z per unit of camera distance:
-// a few pixel footprints) of this point. A camera that moved, or turned, shows other surfaces there:
-// rejected, the current V alone (no ghosting); a static camera finds the same point in the same texel.
+// Last frame's V of every light at this fragment's surface point, or false (and -1) where there is
+// none: the point projected through last frame's view-projection, the texel it falls in (nearest) kept
+// only when it lies on screen and holds a position within the tolerance (temporal.z per unit of camera
+// distance: RenderSettings::temporalRejectPixels pixel footprints) of this point. A camera that moved
+// shows other points there: rejected, the current V alone (no ghosting); a static camera finds the
+// same point in the same texel. Moving geometry (wind, LOD growth) is rejected the same way.
 bool temporalHistoryAt(vec3 p, out vec4 history, out vec4 history4) {
     history = vec4(-1.0);
     history4 = vec4(-1.0);
