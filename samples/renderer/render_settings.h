@@ -65,6 +65,22 @@ struct RenderSettings {
     Terms terms = Terms::Complete;
     Model model = Model::Stepped;
     LightLookup lightLookup = LightLookup::Nearest;
+    // Canopy lighting over a sequence of frames (renderFrame after renderFrame): V of every light is
+    // blended with its own history, reprojected from the last frame (docs/lights.md, "The moving
+    // sun": temporal reprojection), before the BRDF and the AOV use it. A history texel is used only
+    // where it holds the same surface point (within temporalRejectPixels pixel footprints at the
+    // point's distance) and lies on screen; elsewhere, and on the first frame, V alone. Off by default:
+    // `canopy render` makes one frame, and a frame sequence is the host's to declare.
+    bool temporalV = false;
+    // The weight of this frame's V in the blend, (0, 1]. 0.15: the default view's flicker 1.34x the
+    // exact's (goal 1.5) for a foliage MAE of 0.039 instead of 0.032 (the history lags the sun); 0.2
+    // gives 1.51x and 0.037, 0.1 1.12x and 0.043 (docs/lights.md, "The moving sun").
+    float temporalAlpha = 0.15f;
+    // The rejection tolerance, in pixel footprints at the point's distance. A fixed camera finds the
+    // very point again; a moving one only neighbours, a light-map texel or two away, whose V blended
+    // in lifts the shadowed leaves (at 0.5 degrees of orbit a frame: foliage MAE 0.044 at 0.25, 0.057
+    // at 2, 0.034 at 0.1, against 0.032 without temporal V).
+    float temporalRejectPixels = 0.1f;
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer
