@@ -22,7 +22,7 @@ endif()
 # canopy_light_flicker: the foliage transmittance's change per frame under a turning sun and the acne
 # on lit leaves, from the renderer's AOVs against the exact ray cast at the same pixels (issue 15).
 add_executable(canopy_light_flicker ${CMAKE_CURRENT_LIST_DIR}/bench/light_flicker.cpp)
-target_link_libraries(canopy_light_flicker PRIVATE canopy_sample_renderer canopy_test_support canopy_reference)
+target_link_libraries(canopy_light_flicker PRIVATE canopy_sample_renderer canopy_bench_common canopy_reference)
 target_compile_options(canopy_light_flicker PRIVATE ${CANOPY_WARNINGS})
 add_test(NAME light_flicker_smoke
   COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_light_flicker> -P ${CMAKE_CURRENT_LIST_DIR}/bench/flicker_smoke.cmake)

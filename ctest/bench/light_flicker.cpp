@@ -47,6 +47,7 @@
 #include <vector>
 
 #include "aov_reference.h"
+#include "bench_common.h"
 #include "scene_renderer.h"
 #include "vulkan_host.h"
 
@@ -81,14 +82,6 @@ bool parseUint(const char* text, uint32_t lo, uint32_t hi, uint32_t* out) {
     return true;
 }
 
-bool parseFloat(const char* text, float lo, float hi, float* out) {
-    char* end = nullptr;
-    const float v = std::strtof(text, &end);
-    if (!text[0] || *end || !(v >= lo && v <= hi)) return false;
-    *out = v;
-    return true;
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -120,8 +113,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
         else if (a == "--model") o->model = v;
         else if (a == "--lookup") ok = (o->lookup = v) == "nearest" || o->lookup == "filtered" || o->lookup == "smooth";
         else if (a == "--warm-up") ok = parseUint(v, 0, 1000, &o->warmUp);
-        else if (a == "--temporal-alpha") ok = parseFloat(v, 1e-3f, 1.f, &o->temporalAlpha);
-        else if (a == "--temporal-reject") ok = parseFloat(v, 0.f, 1e6f, &o->temporalReject);
+        else if (a == "--temporal-alpha") ok = bench::parseFloat(v, "--temporal-alpha", 1e-3f, 1.f, &o->temporalAlpha);
+        else if (a == "--temporal-reject") ok = bench::parseFloat(v, "--temporal-reject", 0.f, 1e6f, &o->temporalReject);
         else if (a == "--camera-orbit") ok = std::isfinite(o->orbitDegrees = std::strtod(v, nullptr)) && std::abs(o->orbitDegrees) <= 90.0;
         else if (a == "--camera-pos") o->cameraPos = v;
         else if (a == "--camera-target") o->cameraTarget = v;
