@@ -2,9 +2,12 @@
 #extension GL_GOOGLE_include_directive : require
 // Bake count (paper sect. 3.1): counts the pixels of every leaf side over the six ID layers.
 // counts[id] += 1 for every texel with id != 0 (index = id = 2 * leafId + back).
-// Each invocation walks a horizontal segment of kRunLength (<= 32) texels and adds one atomic per
-// run of equal ids in it (a leaf covers neighbouring texels): exact, and far fewer atomics than one
-// per texel. The atomics sit outside the per-texel loop (docs/bake.md, "Count pass speed").
+// Each invocation walks a vertical segment of kRunLength (<= 32) texels of one column and adds one
+// atomic per run of equal ids in it (a leaf covers neighbouring texels): exact, and far fewer
+// atomics than one per texel. Neighbouring invocations of a workgroup row take neighbouring
+// columns, so the ids that the lanes of one SIMD vector (llvmpipe) or one warp (a GPU) load
+// together are neighbours in memory: on lavapipe an image load of 8 lanes then touches one cache
+// line, not 8 (docs/bake.md, "Count pass speed": 3-4x faster on an AMD EPYC).
 #include "canopy/canopy_layouts.h"
 
 // Workgroup kWorkgroup x kWorkgroup (specialised; LocalSizeId needs maintenance4, which the
@@ -17,30 +20,29 @@ layout(set = 0, binding = kBindingCounts, std430) buffer Counts { uint counts[];
 layout(push_constant) uniform Push { BakeCountPush push; };
 
 void main() {
-    const uint y = gl_GlobalInvocationID.y;
+    const uint x = gl_GlobalInvocationID.x;
+    const uint y0 = gl_GlobalInvocationID.y * kRunLength;
     const uint face = gl_GlobalInvocationID.z;
-    const uint x0 = gl_GlobalInvocationID.x * kRunLength;
-    if (y >= push.extent.y || face >= push.extent.z || x0 >= push.extent.x) return;
-    const uint x1 = min(x0 + kRunLength, push.extent.x);
+    if (x >= push.extent.x || face >= push.extent.z || y0 >= push.extent.y) return;
     // Ids beyond the buffer cannot occur (leaf ids are validated); the guard keeps the atomics in bounds.
     const uint kMaxId = 2u * push.extent.w + 2u;
-    const uint n = x1 - x0;  // <= 32: one bit per texel of the run
-    // Pass 1, branch-free: bit i set where texel x0 + i starts a run of equal ids (bit 0 always).
+    const uint n = min(y0 + kRunLength, push.extent.y) - y0;  // <= 32: one bit per texel of the segment
+    // Pass 1, branch-free: bit i set where texel y0 + i starts a run of equal ids (bit 0 always).
     uint runStarts = 0u;
     uint previousId = 0xFFFFFFFFu;  // no id: texel 0 always starts a run
     for (uint i = 0u; i < n; ++i) {
-        const uint id = imageLoad(idCube, ivec3(int(x0 + i), int(y), int(face))).r;
+        const uint id = imageLoad(idCube, ivec3(int(x), int(y0 + i), int(face))).r;
         runStarts |= uint(id != previousId) << i;
         previousId = id;
     }
     // Pass 2: one atomic per run. The loop runs as often as the invocation has runs (a leaf is
-    // usually wider than a few texels), so atomics -- which a CPU driver serialises lane by lane --
+    // usually taller than a few texels), so atomics -- which a CPU driver serialises lane by lane --
     // stay out of the per-texel loop.
     while (runStarts != 0u) {
         const uint begin = uint(findLSB(runStarts));
         runStarts &= runStarts - 1u;
         const uint end = runStarts != 0u ? uint(findLSB(runStarts)) : n;
-        const uint id = imageLoad(idCube, ivec3(int(x0 + begin), int(y), int(face))).r;
+        const uint id = imageLoad(idCube, ivec3(int(x), int(y0 + begin), int(face))).r;
         if (id != kIdNoLeaf && id < kMaxId) atomicAdd(counts[id], end - begin);
     }
 }

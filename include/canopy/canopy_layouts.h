@@ -99,7 +99,7 @@ CANOPY_CONST(uint, kBindingCounts, 2u)         // buffer of uint counts [2 * lea
 // ---- specialization constants ----
 CANOPY_CONST(uint, kSpecUseAlphaMask, 0u)      // bool: alpha-masked leaves present
 CANOPY_CONST(uint, kSpecCountWorkgroup, 1u)    // uint: count pass local size x (and y)
-CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation along a row
+CANOPY_CONST(uint, kSpecCountRunLength, 2u)    // uint: count pass texels per invocation down a column
 CANOPY_CONST(uint, kSpecCountWeighting, 3u)    // bool: light pass weighs leaves by opacity (false: all opaque)
 CANOPY_CONST(uint, kSpecLightMapInitDraw, 4u)  // bool: light pass pipeline that writes the empty texel over the whole map
 CANOPY_CONST(uint, kSpecWind, 5u)              // bool: light pass poses the vertices with glsl/canopy_wind.glsl

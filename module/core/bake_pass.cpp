@@ -33,7 +33,8 @@ namespace {
 
 constexpr uint32_t kMinResolution = 16, kMaxResolution = 4096, kMaxFaceSize = 8192;
 // Count pass shape (specialisation constants of bake_count.comp): a kCountWorkgroup^2 workgroup,
-// each invocation walking kCountRunLength texels of a row. See docs/bake.md for the measurements.
+// each invocation walking kCountRunLength texels down one column (neighbouring invocations take
+// neighbouring columns). See docs/bake.md for the measurements.
 constexpr uint32_t kCountWorkgroup = 16;
 constexpr uint32_t kCountRunLength = 32;
 static_assert(kCountRunLength >= 1 && kCountRunLength <= 32, "bake_count.comp keeps one bit per texel of a segment in a uint");
@@ -540,9 +541,10 @@ Result recordBake(Bake* bake, VkCommandBuffer cmd) noexcept {
     layout::BakeCountPush countPush{};
     countPush.extent = glm::uvec4(bake->faceSize, bake->faceSize, 6u, bake->leafCount);
     vk.vkCmdPushConstants(cmd, bake->countLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof countPush, &countPush);
-    const uint32_t runsPerRow = (bake->faceSize + bake->countRunLength - 1) / bake->countRunLength;
-    vk.vkCmdDispatch(cmd, (runsPerRow + bake->countWorkgroup - 1) / bake->countWorkgroup,
-                     (bake->faceSize + bake->countWorkgroup - 1) / bake->countWorkgroup, 6);
+    // x: one invocation per column; y: one per segment of countRunLength rows.
+    const uint32_t segmentsPerColumn = (bake->faceSize + bake->countRunLength - 1) / bake->countRunLength;
+    vk.vkCmdDispatch(cmd, (bake->faceSize + bake->countWorkgroup - 1) / bake->countWorkgroup,
+                     (segmentsPerColumn + bake->countWorkgroup - 1) / bake->countWorkgroup, 6);
     writeTimestamp(bake, cmd, kQueryCountEnd);
 
     // Atomics -> copy to the readback buffer -> host.
