@@ -19,6 +19,20 @@ layout(set = 0, binding = kBindingIdCube, r32ui) uniform readonly uimage2DArray 
 layout(set = 0, binding = kBindingCounts, std430) buffer Counts { uint counts[]; };
 layout(push_constant) uniform Push { BakeCountPush push; };
 
+// Bit i set where texel (x, y0 + i) starts a run of equal ids (bit 0 always), for i < count.
+// Branch-free; called with the constant kRunLength for every whole segment, so that the compiler
+// can unroll the loop (on lavapipe that is 20 % of the pass), and with the remainder at the edge.
+uint runStartsOf(uint x, uint y0, uint face, uint count) {
+    uint runStarts = 0u;
+    uint previousId = 0xFFFFFFFFu;  // no id: texel 0 always starts a run
+    for (uint i = 0u; i < count; ++i) {
+        const uint id = imageLoad(idCube, ivec3(int(x), int(y0 + i), int(face))).r;
+        runStarts |= uint(id != previousId) << i;
+        previousId = id;
+    }
+    return runStarts;
+}
+
 void main() {
     const uint x = gl_GlobalInvocationID.x;
     const uint y0 = gl_GlobalInvocationID.y * kRunLength;
@@ -26,15 +40,9 @@ void main() {
     if (x >= push.extent.x || face >= push.extent.z || y0 >= push.extent.y) return;
     // Ids beyond the buffer cannot occur (leaf ids are validated); the guard keeps the atomics in bounds.
     const uint kMaxId = 2u * push.extent.w + 2u;
-    const uint n = min(y0 + kRunLength, push.extent.y) - y0;  // <= 32: one bit per texel of the segment
-    // Pass 1, branch-free: bit i set where texel y0 + i starts a run of equal ids (bit 0 always).
-    uint runStarts = 0u;
-    uint previousId = 0xFFFFFFFFu;  // no id: texel 0 always starts a run
-    for (uint i = 0u; i < n; ++i) {
-        const uint id = imageLoad(idCube, ivec3(int(x), int(y0 + i), int(face))).r;
-        runStarts |= uint(id != previousId) << i;
-        previousId = id;
-    }
+    const uint n = min(kRunLength, push.extent.y - y0);  // <= 32: one bit per texel of the segment
+    // Pass 1: the run starts as a bitmask.
+    uint runStarts = n == kRunLength ? runStartsOf(x, y0, face, kRunLength) : runStartsOf(x, y0, face, n);
     // Pass 2: one atomic per run. The loop runs as often as the invocation has runs (a leaf is
     // usually taller than a few texels), so atomics -- which a CPU driver serialises lane by lane --
     // stay out of the per-texel loop.
