@@ -41,7 +41,7 @@ render::RenderSettings small() {
 
 render::SceneLight spotLight() {
     render::SceneLight l;
-    l.kind = render::LightKind::Spot;
+    l.kind = canopy::LightType::Spot;
     l.position = {-3.f, 1.f, 2.f};
     l.direction = {0.6f, 0.5f, -0.4f};
     l.halfAngleDegrees = 30.f;
@@ -50,7 +50,7 @@ render::SceneLight spotLight() {
 
 render::SceneLight pointLight() {
     render::SceneLight l;
-    l.kind = render::LightKind::Point;
+    l.kind = canopy::LightType::Point;
     l.position = {1.5f, 3.5f, 1.5f};
     return l;
 }

@@ -30,7 +30,7 @@ render::RenderSettings small() { return test::smallRender(96, 72, 128, 256); }
 
 render::SceneLight spotLight(glm::vec3 position, glm::vec3 direction, float halfAngle) {
     render::SceneLight l;
-    l.kind = render::LightKind::Spot;
+    l.kind = canopy::LightType::Spot;
     l.position = position;
     l.direction = direction;
     l.halfAngleDegrees = halfAngle;
@@ -39,7 +39,7 @@ render::SceneLight spotLight(glm::vec3 position, glm::vec3 direction, float half
 
 render::SceneLight pointLight(glm::vec3 position) {
     render::SceneLight l;
-    l.kind = render::LightKind::Point;
+    l.kind = canopy::LightType::Point;
     l.position = position;
     return l;
 }

@@ -12,14 +12,13 @@
 #include "canopy_lights.glsl"
 
 const int kSceneMaxLights = 8;  // kShaderMaxLights
-const int kKindDirectional = 0, kKindSpot = 1, kKindPoint = 2;
 
 struct SceneLight {
     CascadeShading canopy;  // Canopy's shading block of this light's map
     vec4 toLight;           // xyz: directional: unit vector towards the light; spot, point: position. w: kind
     vec4 color;             // rgb: radiance (directional) or intensity at distance 1 (spot, point); w: range
-    vec4 spot;              // xyz: the spot's axis (the way it shines); w: cos(outer half angle)
-    vec4 falloff;           // x: cos(inner half angle), y: the distance below which the inverse square stops growing
+    vec4 spot;              // xyz: the spot's axis (the way it shines); w unused (the cone is the module's)
+    vec4 falloff;           // x unused, y: the distance below which the inverse square stops growing
 };
 
 layout(set = 1, binding = 2) uniform sampler2DArray lightMaps[kSceneMaxLights];
@@ -29,13 +28,14 @@ layout(set = 1, binding = 3, std140) uniform SceneLights {
     SceneLight lights[kSceneMaxLights];
 } sceneLights;
 
-int sceneLightKind(int k) { return int(sceneLights.lights[k].toLight.w + 0.5); }
+// The light's type in the module's vocabulary (canopy_layouts.h: kLightDirectional, kLightSpot, kLightPoint).
+uint sceneLightKind(int k) { return uint(sceneLights.lights[k].toLight.w + 0.5); }
 
 // Unit vector from `p` towards light k, and the light's radiance arriving at p (no shadowing).
 vec3 sceneLightToward(int k, vec3 p, bool spotCode, bool pointCode, out vec3 radiance) {
     const SceneLight light = sceneLights.lights[k];
-    const int kind = sceneLightKind(k);
-    if (!(spotCode && kind == kKindSpot) && !(pointCode && kind == kKindPoint)) {
+    const uint kind = sceneLightKind(k);
+    if (!(spotCode && kind == kLightSpot) && !(pointCode && kind == kLightPoint)) {
         radiance = light.color.rgb;
         return light.toLight.xyz;
     }
@@ -47,7 +47,7 @@ vec3 sceneLightToward(int k, vec3 p, bool spotCode, bool pointCode, out vec3 rad
     const float nearest = max(light.falloff.y, 1.0e-6);
     radiance = light.color.rgb * (window * window / max(d * d, nearest * nearest));
     const vec3 l = offset / d;
-    if (spotCode && kind == kKindSpot) radiance *= smoothstep(light.spot.w, light.falloff.x, dot(light.spot.xyz, -l));
+    if (spotCode && kind == kLightSpot) radiance *= canopySpotCone(light.canopy, light.spot.xyz, -l);
     return l;
 }
 
@@ -55,21 +55,21 @@ vec3 sceneLightToward(int k, vec3 p, bool spotCode, bool pointCode, out vec3 rad
 // stencil encodings, the count read from `counts`).
 CanopyLightSample sceneLightSample(int k, sampler2DArray map, usampler2DArray counts, vec3 p, bool spotCode, bool pointCode,
                                    bool stencilCode) {
-    const int kind = sceneLightKind(k);
+    const uint kind = sceneLightKind(k);
     const CascadeShading block = sceneLights.lights[k].canopy;
-    if (spotCode && kind == kKindSpot)
+    if (spotCode && kind == kLightSpot)
         return stencilCode ? canopyFetchSpotStencil(map, counts, block, p) : canopyFetchSpot(map, block, p);
-    if (pointCode && kind == kKindPoint)
+    if (pointCode && kind == kLightPoint)
         return stencilCode ? canopyFetchPointStencil(map, counts, block, p) : canopyFetchPoint(map, block, p);
     return stencilCode ? canopyFetchCascadeStencil(map, counts, block, 0, p) : canopyFetchCascadeEncoded(map, block, 0, p);
 }
 
 // The stepped model's leaf depth on light k's texel ray (canopy_lights.glsl, canopy_cascades.glsl).
 vec2 sceneLightLeafDepth(int k, sampler2DArray map, vec3 p, vec3 faceNormal, bool spotCode, bool pointCode) {
-    const int kind = sceneLightKind(k);
+    const uint kind = sceneLightKind(k);
     const CascadeShading block = sceneLights.lights[k].canopy;
-    if (spotCode && kind == kKindSpot) return canopySpotLeafDepth(map, block, p, faceNormal);
-    if (pointCode && kind == kKindPoint) return canopyPointLeafDepth(map, block, p, faceNormal);
+    if (spotCode && kind == kLightSpot) return canopySpotLeafDepth(map, block, p, faceNormal);
+    if (pointCode && kind == kLightPoint) return canopyPointLeafDepth(map, block, p, faceNormal);
     return canopyCascadeLeafDepth(block, vec2(textureSize(map, 0).xy), 0, p, faceNormal);
 }
 

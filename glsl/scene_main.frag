@@ -178,7 +178,7 @@ float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
 // (canopy_lights.glsl, "a filtered lookup"), with the acne rule below.
 float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, Surface sf, bool spotCode, bool pointCode) {
     const bool stencilCode = kStencilCounts != 0;
-    if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kKindDirectional) {
+    if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kLightDirectional) {
         const CascadeShading block = sceneLights.lights[k].canopy;
         const vec2 size = vec2(textureSize(map, 0).xy);
         float sum = 0.0;
@@ -204,7 +204,7 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         }
         return sum;
     }
-    if (kCascades > 1 && sceneLightKind(k) == kKindDirectional) {
+    if (kCascades > 1 && sceneLightKind(k) == kLightDirectional) {
         // The sun's cascades (a forest): the cascade holding the point and the next one in the blend
         // band (canopy_cascades.glsl), each with the leaf's plane met on its own texel ray.
         const CascadeShading block = sceneLights.lights[k].canopy;
@@ -243,7 +243,7 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         return nDotL > 0.0 ? radiance * nDotL * visibility : vec3(0.0);
     }
     float occluderShadow = 1.0;
-    if (kDepthMap != 0 && k == 0 && sceneLightKind(0) == kKindDirectional) {
+    if (kDepthMap != 0 && k == 0 && sceneLightKind(0) == kLightDirectional) {
         const vec3 n2l = dot(sf.geometricNormal, l) >= 0.0 ? sf.geometricNormal : -sf.geometricNormal;
         occluderShadow = shadowFactor(sf.position, n2l);
     }

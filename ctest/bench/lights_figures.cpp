@@ -128,7 +128,7 @@ Crown middleCrown(const scene::Scene& s) {
 
 render::SceneLight directional() {
     render::SceneLight l;
-    l.kind = render::LightKind::Directional;
+    l.kind = canopy::LightType::Directional;
     l.direction = render::RenderSettings{}.lightDirection;
     return l;
 }
@@ -139,7 +139,7 @@ render::SceneLight spotBelow(const Crown& c, float azimuthDegrees) {
     const float a = glm::radians(azimuthDegrees);
     const glm::vec3 side(-0.6f * std::cos(a) - 0.4f * std::sin(a), -0.5f, 0.4f * std::cos(a) - 0.6f * std::sin(a));
     render::SceneLight l;
-    l.kind = render::LightKind::Spot;
+    l.kind = canopy::LightType::Spot;
     l.position = c.centre + 1.6f * c.radius() * glm::normalize(side);
     l.direction = c.centre - l.position;
     l.halfAngleDegrees = 30.f;
@@ -151,7 +151,7 @@ render::SceneLight spotBelow(const Crown& c, float azimuthDegrees) {
 // leaves every leaf seen from outside nearly black: V = 0 would score well there).
 render::SceneLight pointInside(const Crown& c) {
     render::SceneLight l;
-    l.kind = render::LightKind::Point;
+    l.kind = canopy::LightType::Point;
     l.position = c.centre + c.half * glm::vec3(0.35f, 0.2f, 0.45f);
     return l;
 }
@@ -160,7 +160,7 @@ render::SceneLight pointInside(const Crown& c) {
 render::SceneLight pointOutside(const Crown& c, float azimuthDegrees) {
     const float a = glm::radians(azimuthDegrees);
     render::SceneLight l;
-    l.kind = render::LightKind::Point;
+    l.kind = canopy::LightType::Point;
     l.position = c.centre + 1.4f * c.radius() * glm::normalize(glm::vec3(0.6f * std::cos(a), 0.55f, 0.6f * std::sin(a)));
     return l;
 }
@@ -206,7 +206,7 @@ bool vErrorsOf(host::VulkanHost& host, const Options& o, const scene::Scene& s, 
                 sceneName, crown.centre.x, crown.centre.y, crown.centre.z, crown.radius(), eye.x, eye.y, eye.z, at.x, at.y, at.z);
     for (const render::SceneLight& l : settings.lights)
         std::printf("lights_light scene=%s type=%s position=%.2f,%.2f,%.2f direction=%.2f,%.2f,%.2f half_angle=%.0f\n", sceneName,
-                    render::lightKindName(l.kind), l.position.x, l.position.y, l.position.z, l.direction.x, l.direction.y, l.direction.z,
+                    render::lightTypeName(l.kind), l.position.x, l.position.y, l.position.z, l.direction.x, l.direction.y, l.direction.z,
                     double(l.halfAngleDegrees));
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(s);
     for (uint32_t k = 0; k < 4; ++k) {
@@ -248,7 +248,7 @@ double timePassFrame(host::VulkanHost& host, LightPass* pass, const LightPassFra
 
 LightDesc lightDescOf(const render::SceneLight& l, const Crown& crown) {
     LightDesc d;
-    d.type = l.kind == render::LightKind::Spot ? LightType::Spot : l.kind == render::LightKind::Point ? LightType::Point
+    d.type = l.kind == canopy::LightType::Spot ? LightType::Spot : l.kind == canopy::LightType::Point ? LightType::Point
                                                                                                        : LightType::Directional;
     std::memcpy(d.direction, glm::value_ptr(l.direction), sizeof d.direction);
     std::memcpy(d.position, glm::value_ptr(l.position), sizeof d.position);
@@ -387,7 +387,7 @@ render::SceneLight mixedLight(uint32_t k, const Crown& crown) {
 std::string kindsOf(const std::vector<render::SceneLight>& lights) {
     std::string kinds;
     for (const render::SceneLight& l : lights)
-        kinds += std::string(kinds.empty() ? "" : "+") + (l.kind == render::LightKind::Spot ? "s" : l.kind == render::LightKind::Point ? "p" : "d");
+        kinds += std::string(kinds.empty() ? "" : "+") + (l.kind == canopy::LightType::Spot ? "s" : l.kind == canopy::LightType::Point ? "p" : "d");
     return kinds;
 }
 

@@ -21,8 +21,8 @@ test::AovPlanes aovPlanesOf(const render::AovImages& a, uint32_t light, const gl
 
 test::AovLight aovLightOf(const render::SceneLight& l) {
     test::AovLight a;
-    a.kind = l.kind == render::LightKind::Spot    ? test::AovLight::Kind::Spot
-             : l.kind == render::LightKind::Point ? test::AovLight::Kind::Point
+    a.kind = l.kind == canopy::LightType::Spot    ? test::AovLight::Kind::Spot
+             : l.kind == canopy::LightType::Point ? test::AovLight::Kind::Point
                                                   : test::AovLight::Kind::Directional;
     a.direction = glm::dvec3(l.direction);
     a.position = glm::dvec3(l.position);

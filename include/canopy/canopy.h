@@ -68,6 +68,24 @@ struct Version {
 Version runtimeVersion() noexcept;
 
 // ---------------------------------------------------------------------------------------------
+// Limits. Every check of Canopy's and of its tools (the runner's option ranges) uses these; a
+// device limit below them wins, and the refusal names it.
+// ---------------------------------------------------------------------------------------------
+inline constexpr uint32_t kMinBakeResolution = 16;    // BakeDesc::resolution, N texels per cube face
+inline constexpr uint32_t kMaxBakeResolution = 4096;
+inline constexpr uint32_t kMaxBakeFaceSize = 8192;    // N x supersample (and the device's image/framebuffer limits)
+inline constexpr uint32_t kMaxAlphaMaskSize = 4096;   // an alpha mask's width and height
+inline constexpr uint32_t kMinLightMapSize = 8;       // a light map's width and height (and maxImageDimension2D)
+inline constexpr uint32_t kMaxLightMapSize = 8192;
+inline constexpr float kMaxSpotConeDegrees = 80.f;    // LightDesc::outerConeDegrees (one perspective layer)
+
+// True when N = `resolution` and `supersample` make a bake Canopy takes (before the device's limits).
+constexpr bool bakeSizeSupported(uint32_t resolution, uint32_t supersample) noexcept {
+    return resolution >= kMinBakeResolution && resolution <= kMaxBakeResolution && supersample >= 1 &&
+           uint64_t(resolution) * supersample <= kMaxBakeFaceSize;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Context
 // ---------------------------------------------------------------------------------------------
 struct ContextDesc {
@@ -473,7 +491,6 @@ void destroyFoliageMesh(FoliageMesh* mesh) noexcept;
 // leaf fragment (the light-relative position is interpolated, perspective-correct). Leaf parts nearer
 // than nearDistance or beyond range are not in the map (a receiver beyond range reads "no foliage").
 enum class LightType : uint32_t { Directional = 0, Spot = 1, Point = 2 };
-inline constexpr float kMaxSpotConeDegrees = 80.f;
 struct LightDesc {
     LightType type = LightType::Directional;
     float direction[3] = {0.f, -1.f, 0.f};  // Directional, Spot: the way the light travels; finite, non-zero (normalised)

@@ -31,7 +31,6 @@ namespace canopy {
 
 namespace {
 
-constexpr uint32_t kMinResolution = 16, kMaxResolution = 4096, kMaxFaceSize = 8192;
 // Count pass shape (specialisation constants of bake_count.comp): a kCountWorkgroup^2 workgroup,
 // each invocation walking kCountRunLength texels down one column (neighbouring invocations take
 // neighbouring columns). See docs/bake.md for the measurements.
@@ -111,9 +110,9 @@ Result validateDesc(const Context* context, const BakeDesc& desc, uint32_t* outF
         const Result r = checkHostGeometry(context, desc.buffers, "BakeDesc", /*bake*/ true);
         if (r != Result::Success) return r;
     }
-    if (desc.resolution < kMinResolution || desc.resolution > kMaxResolution) {
-        context->message(MessageSeverity::Error, "BakeDesc.resolution %u is outside %u..%u", desc.resolution, kMinResolution,
-                         kMaxResolution);
+    if (desc.resolution < kMinBakeResolution || desc.resolution > kMaxBakeResolution) {
+        context->message(MessageSeverity::Error, "BakeDesc.resolution %u is outside %u..%u", desc.resolution, kMinBakeResolution,
+                         kMaxBakeResolution);
         return Result::InvalidArgument;
     }
     if (desc.supersample < 1) {
@@ -121,15 +120,16 @@ Result validateDesc(const Context* context, const BakeDesc& desc, uint32_t* outF
         return Result::InvalidArgument;
     }
     const VkPhysicalDeviceLimits& limits = context->properties.limits;
-    const uint64_t limit = std::min<uint64_t>({kMaxFaceSize, limits.maxImageDimension2D, limits.maxFramebufferWidth,
+    const uint64_t limit = std::min<uint64_t>({kMaxBakeFaceSize, limits.maxImageDimension2D, limits.maxFramebufferWidth,
                                                limits.maxFramebufferHeight, limits.maxViewportDimensions[0],
                                                limits.maxViewportDimensions[1]});
     const uint64_t faceSize = uint64_t(desc.resolution) * desc.supersample;
     if (faceSize > limit) {
         context->message(MessageSeverity::Error,
                          "BakeDesc.supersample %u: resolution * supersample = %llu exceeds the face size limit %llu "
-                         "(8192 or the device's image/framebuffer limit)",
-                         desc.supersample, static_cast<unsigned long long>(faceSize), static_cast<unsigned long long>(limit));
+                         "(kMaxBakeFaceSize %u or the device's image/framebuffer limit)",
+                         desc.supersample, static_cast<unsigned long long>(faceSize), static_cast<unsigned long long>(limit),
+                         kMaxBakeFaceSize);
         return Result::InvalidArgument;
     }
     if (desc.masks.alpha && !(desc.masks.cutoff >= 0.f && desc.masks.cutoff <= 1.f)) {

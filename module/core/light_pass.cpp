@@ -51,7 +51,6 @@ constexpr VkBufferUsageFlags kDefaultsUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
 constexpr VkBufferUsageFlags kRingUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
 // The fit keeps one whole texel of margin on each side (see snappedWindow): below this the map
 // would be mostly margin.
-constexpr uint32_t kMinMapSize = 8;
 constexpr uint32_t kMaxFramesInFlight = 8;
 
 VkFormat colourFormatOf(LightMapEncoding encoding) {
@@ -116,10 +115,10 @@ VkImageAspectFlags countBarrierAspect(VkFormat stencilFormat) {
 }
 
 Result checkMapSize(const Context* context, const char* what, uint32_t width, uint32_t height) {
-    const uint32_t maxSize = context->properties.limits.maxImageDimension2D;
-    if (width < kMinMapSize || height < kMinMapSize || width > maxSize || height > maxSize) {
+    const uint32_t maxSize = std::min(kMaxLightMapSize, context->properties.limits.maxImageDimension2D);
+    if (width < kMinLightMapSize || height < kMinLightMapSize || width > maxSize || height > maxSize) {
         context->message(MessageSeverity::Error, "%s: light map size %ux%u is outside %u..%u", what, width, height,
-                         kMinMapSize, maxSize);
+                         kMinLightMapSize, maxSize);
         return Result::InvalidArgument;
     }
     return Result::Success;

@@ -35,12 +35,15 @@ bool finiteNonNegative(const glm::dvec3& c) {
 }
 
 Result checkSettings(const SceneBakeSettings& s, std::string* error) {
-    if (s.resolution < 16 || s.resolution > 4096)
-        return refuse(error, "bake resolution " + std::to_string(s.resolution) + " is out of range (16..4096)");
-    if (s.supersample < 1 || uint64_t(s.resolution) * s.supersample > 8192)
-        return refuse(error, "bake supersample " + std::to_string(s.supersample) + " must be >= 1 with N * s <= 8192");
-    if (s.maskSize < 1 || s.maskSize > 4096)
-        return refuse(error, "bake mask size " + std::to_string(s.maskSize) + " is out of range (1..4096)");
+    if (s.resolution < kMinBakeResolution || s.resolution > kMaxBakeResolution)
+        return refuse(error, "bake resolution " + std::to_string(s.resolution) + " is out of range (" +
+                                 std::to_string(kMinBakeResolution) + ".." + std::to_string(kMaxBakeResolution) + ")");
+    if (!bakeSizeSupported(s.resolution, s.supersample))
+        return refuse(error, "bake supersample " + std::to_string(s.supersample) + " must be >= 1 with N * s <= " +
+                                 std::to_string(kMaxBakeFaceSize));
+    if (s.maskSize < 1 || s.maskSize > kMaxAlphaMaskSize)
+        return refuse(error, "bake mask size " + std::to_string(s.maskSize) + " is out of range (1.." +
+                                 std::to_string(kMaxAlphaMaskSize) + ")");
     if (!std::isfinite(s.exponent) || !(s.exponent > 0.0)) return refuse(error, "the Eq. 3 exponent n must be finite and > 0");
     if (!std::isfinite(s.referenceCount) || s.referenceCount < 0.0)
         return refuse(error, "the reference count V0 must be finite and >= 0 (0 = the median leaf)");

@@ -167,9 +167,10 @@ void addAnimateCommand(CLI::App& app) {
     cmd->add_option("--preview", o->preview, "Animated WebP preview (default DIR/preview.webp; 'none' for frames only)");
     runner::addWindOptions(cmd, &o->wind);
     cmd->add_option("--rebake-per-frame", o->rebakePerFrame,
-                    "Re-bake the ambient at every pose at resolution N (16..4096; 0 = the rest pose's bake for every frame)")
-        ->check(CLI::Range(0u, 4096u));
-    cmd->add_option("--bake-resolution", o->bakeResolution, "N of the rest-pose bake")->check(CLI::Range(16u, 4096u))->capture_default_str();
+                    "Re-bake the ambient at every pose at resolution N (0 = the rest pose's bake for every frame)")
+        ->check(CLI::Range(0u, 0u) | CLI::Range(kMinBakeResolution, kMaxBakeResolution));
+    cmd->add_option("--bake-resolution", o->bakeResolution, "N of the rest-pose bake")
+        ->check(CLI::Range(kMinBakeResolution, kMaxBakeResolution))->capture_default_str();
     cmd->add_flag("--no-bake", o->noBake, "No ambient bake (constant ambient)");
     cmd->add_option("--leaves", o->leaves, "Embedded tree: number of leaves")->check(CLI::Range(1u, 2000000u))->capture_default_str();
     cmd->add_option("--seed", o->seed, "Embedded tree: random seed")->capture_default_str();

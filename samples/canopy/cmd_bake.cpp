@@ -166,15 +166,18 @@ int readEnvironment(const BakeOptions& o, scene::SceneBakeSettings* settings, En
 // The driver's settings from the options; `environment` must outlive `settings`.
 int bakeSettingsFrom(const BakeOptions& o, const Progress& progress, scene::SceneBakeSettings* settings,
                      Environment* environment) {
-    if (o.resolution < 16 || o.resolution > 4096)
-        return fail("--resolution " + std::to_string(o.resolution) + ": N must be in 16..4096");
-    if (o.supersample < 1 || uint64_t(o.resolution) * o.supersample > 8192)
-        return fail("--supersample " + std::to_string(o.supersample) + ": must be >= 1 with resolution * supersample <= 8192");
+    if (o.resolution < kMinBakeResolution || o.resolution > kMaxBakeResolution)
+        return fail("--resolution " + std::to_string(o.resolution) + ": N must be in " + std::to_string(kMinBakeResolution) +
+                    ".." + std::to_string(kMaxBakeResolution));
+    if (!bakeSizeSupported(o.resolution, o.supersample))
+        return fail("--supersample " + std::to_string(o.supersample) + ": must be >= 1 with resolution * supersample <= " +
+                    std::to_string(kMaxBakeFaceSize));
     if (!std::isfinite(o.exponent) || !(o.exponent > 0.0))
         return fail("--exponent " + number(o.exponent) + ": n must be finite and > 0");
     if (!std::isfinite(o.leafTransparency) || o.leafTransparency < 0.0 || o.leafTransparency > 1.0)
         return fail("--leaf-transparency " + number(o.leafTransparency) + ": must be in [0, 1]");
-    if (o.maskSize < 1 || o.maskSize > 4096) return fail("--mask-size " + std::to_string(o.maskSize) + ": must be in 1..4096");
+    if (o.maskSize < 1 || o.maskSize > kMaxAlphaMaskSize)
+        return fail("--mask-size " + std::to_string(o.maskSize) + ": must be in 1.." + std::to_string(kMaxAlphaMaskSize));
     if (o.normalisation == "per-leaf") settings->normalisation = Normalisation::PerLeaf;
     else if (o.normalisation == "paper") settings->normalisation = Normalisation::Paper;
     else return fail("--normalisation " + o.normalisation + ": expected per-leaf or paper");

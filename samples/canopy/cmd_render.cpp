@@ -145,7 +145,7 @@ bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std:
         return (*error = "--light-dir is the shorthand for one --light directional:DIR; give one or the other"), false;
     if (!runner::parseLightOptions(o.lights, &settings->lights, error)) return false;
     if (!settings->lights.empty() && o.lighting != "canopy" &&
-        (settings->lights.size() > 1 || settings->lights.front().kind != render::LightKind::Directional))
+        (settings->lights.size() > 1 || settings->lights.front().kind != canopy::LightType::Directional))
         return (*error = "--light: baseline lighting renders one directional light; spot, point and several lights need "
                          "--lighting canopy"),
                false;
@@ -356,10 +356,10 @@ std::string jsonVector(const glm::vec3& v) { return "[" + jsonNumber(v.x) + ", "
 
 // One light of AOV.json: its type, where it is, and the AOV channel holding its V.
 std::string lightJson(const render::SceneLight& light, size_t k) {
-    std::string json = "{\"type\": " + jsonString(render::lightKindName(light.kind));
-    if (light.kind != render::LightKind::Point) json += ", \"direction\": " + jsonVector(glm::normalize(light.direction));
-    if (light.kind != render::LightKind::Directional) json += ", \"position\": " + jsonVector(light.position);
-    if (light.kind == render::LightKind::Spot) json += ", \"half_angle_degrees\": " + jsonNumber(light.halfAngleDegrees);
+    std::string json = "{\"type\": " + jsonString(render::lightTypeName(light.kind));
+    if (light.kind != canopy::LightType::Point) json += ", \"direction\": " + jsonVector(glm::normalize(light.direction));
+    if (light.kind != canopy::LightType::Directional) json += ", \"position\": " + jsonVector(light.position);
+    if (light.kind == canopy::LightType::Spot) json += ", \"half_angle_degrees\": " + jsonNumber(light.halfAngleDegrees);
     if (light.range) json += ", \"range\": " + jsonNumber(*light.range);
     if (light.color) json += ", \"color\": " + jsonVector(*light.color);
     return json + ", \"channel\": \"V" + std::to_string(k) + "\"}";
@@ -534,8 +534,8 @@ void addRenderCommand(CLI::App& app) {
                     "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
                     "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")
         ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
-    cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels, 16..8192)")
-        ->check(CLI::Range(16u, 8192u))->capture_default_str();
+    cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels; at most the device's image size)")
+        ->check(CLI::Range(kMinLightMapSize, kMaxLightMapSize))->capture_default_str();
     cmd->add_option("--light-map-encoding", options->lightMapEncoding,
                     std::string("Canopy: how the light maps store Zn, Zf and the count (docs/lighting.md, \"Encodings\"): rgba32f, "
                                 "rgba16f, unorm16, stencil (RG32F + stencil count) or stencil16 (R16G16_UNORM + stencil count). "
@@ -546,8 +546,8 @@ void addRenderCommand(CLI::App& app) {
         ->check(CLI::Range(16u, 8192u))->capture_default_str();
     cmd->add_flag("--no-pcf", options->noPcf, "Baseline: one shadow-map tap instead of 3x3 PCF");
     cmd->add_option("--bake-resolution", options->bakeResolution,
-                    "Canopy: N of the render-time ambient bake (six NxN views) when the scene has no baked ambient (16..4096)")
-        ->check(CLI::Range(16u, 4096u))->capture_default_str();
+                    "Canopy: N of the render-time ambient bake (six NxN views) when the scene has no baked ambient")
+        ->check(CLI::Range(kMinBakeResolution, kMaxBakeResolution))->capture_default_str();
     cmd->add_flag("--allow-no-foliage", options->allowNoFoliage,
                   "Render a scene without foliage (lit normally, no Canopy work) instead of refusing it");
     cmd->add_flag("--no-bake", options->noBake,

@@ -52,17 +52,17 @@ bool parseLightOption(const std::string& text, render::SceneLight* out, std::str
         return true;
     };
     if (parts[0] == "directional") {
-        light.kind = render::LightKind::Directional;
+        light.kind = canopy::LightType::Directional;
         if (!triple("DIR", &light.direction)) return false;
     } else if (parts[0] == "spot") {
-        light.kind = render::LightKind::Spot;
+        light.kind = canopy::LightType::Spot;
         if (!triple("POS", &light.position) || !triple("DIR", &light.direction)) return false;
         if (next >= parts.size()) return bad("missing HALF_ANGLE_DEGREES (spot:POS:DIR:HALF_ANGLE_DEGREES[:RGB])");
         if (!parseNumber(parts[next], &light.halfAngleDegrees))
             return bad("HALF_ANGLE_DEGREES '" + parts[next] + "' is not a finite number");
         ++next;
     } else if (parts[0] == "point") {
-        light.kind = render::LightKind::Point;
+        light.kind = canopy::LightType::Point;
         if (!triple("POS", &light.position)) return false;
     } else {
         return bad("unknown light type '" + parts[0] + "': expected " + kForms);

@@ -41,8 +41,8 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     const std::vector<SceneLight> lights = createdLights(s);
     plan.lightCount = uint32_t(lights.size());
     for (const SceneLight& light : lights) {
-        plan.spotLights |= light.kind == LightKind::Spot;
-        plan.pointLights |= light.kind == LightKind::Point;
+        plan.spotLights |= light.kind == LightType::Spot;
+        plan.pointLights |= light.kind == LightType::Point;
     }
     plan.wind = s.wind && scene.hasFoliage();
     plan.temporalV = s.temporalV && plan.canopyLighting && plan.directTerm;
@@ -91,10 +91,10 @@ FeatureDecision decideLightMapReuse(const RenderSettings& s, const LightPassOutc
                               : "re-rasterised every frame (RenderSettings::reuseLightMap off: a moving light)"};
 }
 
-FeatureDecision decideLocalLights(const FramePlan& p, LightKind kind) {
-    const bool some = kind == LightKind::Spot ? p.spotLights : p.pointLights;
-    const std::string name = lightKindName(kind);
-    const std::string map = kind == LightKind::Spot ? "one perspective light map" : "six cube-face light maps";
+FeatureDecision decideLocalLights(const FramePlan& p, LightType kind) {
+    const bool some = kind == LightType::Spot ? p.spotLights : p.pointLights;
+    const std::string name = lightTypeName(kind);
+    const std::string map = kind == LightType::Spot ? "one perspective light map" : "six cube-face light maps";
     return {name + "_lights", some,
             some ? "a " + name + " light: its pass renders " + map + "; the " + name + " lookup is compiled into the main pipelines"
                  : "no " + name + " light: no " + name + " light pass, and the main pipelines carry no " + name + " code"};
@@ -170,8 +170,8 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideWind(*this, s),
             decideLevelOfDetail(*this, s),
             decideNormalMaps(*this, s),
-            decideLocalLights(*this, LightKind::Spot),
-            decideLocalLights(*this, LightKind::Point),
+            decideLocalLights(*this, LightType::Spot),
+            decideLocalLights(*this, LightType::Point),
             decideStencilCounts(outcome),
             decideTemporalV(*this, s)};
 }

@@ -95,8 +95,7 @@ void LightStage::createPass(const SceneLight& light, const RenderSettings& setti
     const std::string name = k == 0 ? std::string("canopy.light_pass") : "canopy.light_pass_" + std::to_string(k);
     InstancedLightPassDesc desc;
     desc.width = desc.height = settings.lightMapSize;
-    desc.lightType = light.kind == LightKind::Spot ? LightType::Spot : light.kind == LightKind::Point ? LightType::Point
-                                                                                                      : LightType::Directional;
+    desc.lightType = light.kind;
     desc.cascadeCount = cascades_;  // spot, point: their layers whatever this says
     // One map over everything (a single tree): fitted to the leaves' outline as the single-tree pass's
     // default (LightPassDesc::fit); with cascades each layer follows the camera whatever this says.
@@ -116,7 +115,7 @@ void LightStage::createPass(const SceneLight& light, const RenderSettings& setti
         created = createInstancedLightPass(context_, desc, &pass.pass);
     }
     if (created != Result::Success)
-        throw std::runtime_error(std::string("canopy::createInstancedLightPass (") + lightKindName(light.kind) + ", encoding " +
+        throw std::runtime_error(std::string("canopy::createInstancedLightPass (") + lightTypeName(light.kind) + ", encoding " +
                                  lightMapEncodingName(encoding_) + ") failed: " + messages_);
     objects_.add([p = pass.pass] { destroyLightPass(p); });
     passes_.push_back(pass);
@@ -216,7 +215,7 @@ const LightFrame& LightStage::beginFrame(const std::vector<SceneLight>& lights, 
         lights_[k] = resolveLight(lights[k], sunColor_, packed_.all.lo, packed_.all.hi, foliageCentre_);
     view_ = view;
     const SceneLight& first = lights_.front();
-    frame_.toLight = first.kind == LightKind::Directional ? -glm::normalize(first.direction)
+    frame_.toLight = first.kind == LightType::Directional ? -glm::normalize(first.direction)
                                                           : glm::normalize(first.position - foliageCentre_);
     frame_.shadow = cascades_ == 1 ? fitShadowMap(frame_.toLight, packed_.casters, packed_.all, shadowMapSize_)
                                    : fitShadowCascades(frame_.toLight, view, packed_.all, shadowMapSize_, cascades_);
@@ -271,15 +270,15 @@ namespace {
 
 bool sameLight(const LightDesc& a, const LightDesc& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-// The Canopy light of a resolved scene light. A spot's inner cone (full strength) is 0.8 of the outer.
+// The Canopy light of a resolved scene light. A spot's inner cone (full strength) is
+// kSpotInnerConeFraction of the outer; the main pass's cone is the module's (canopySpotCone).
 LightDesc canopyLight(const SceneLight& light) {
     LightDesc d;
-    d.type = light.kind == LightKind::Spot ? LightType::Spot : light.kind == LightKind::Point ? LightType::Point
-                                                                                              : LightType::Directional;
+    d.type = light.kind;
     for (int k = 0; k < 3; ++k) d.position[k] = light.position[k], d.direction[k] = light.direction[k];
     d.range = light.range.value_or(1.f);
     d.outerConeDegrees = light.halfAngleDegrees;
-    d.innerConeDegrees = 0.8f * light.halfAngleDegrees;
+    d.innerConeDegrees = kSpotInnerConeFraction * light.halfAngleDegrees;
     return d;
 }
 
@@ -304,7 +303,7 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
         Pass& pass = passes_[k];
         LightPassFrame frame;
         frame.light = canopyLight(lights_[k]);
-        const bool follows = pass.kind == LightKind::Directional && cascades_ > 1;
+        const bool follows = pass.kind == LightType::Directional && cascades_ > 1;
         // Rasterised every frame unless reuseLightMap and neither the light, the wind nor (with cascades)
         // the camera moved. With level of detail the camera also picks the levels drawn.
         if (reuseMap_ && pass.recorded && sameLight(pass.recordedLight, frame.light) &&
@@ -318,7 +317,7 @@ void LightStage::recordLightPasses(VkCommandBuffer cmd) {
         frame.wind = plan_.wind ? &wind_ : nullptr;  // null: every mesh at rest, no wind code
         const Result r = recordLightPassFrame(pass.pass, cmd, frame);
         if (r != Result::Success)
-            throw std::runtime_error(std::string("canopy::recordLightPassFrame (") + lightKindName(pass.kind) + ") failed (" +
+            throw std::runtime_error(std::string("canopy::recordLightPassFrame (") + lightTypeName(pass.kind) + ") failed (" +
                                      resultString(r) + "): " + messages_);
         pass.recorded = true;
         pass.recordedLight = frame.light;
@@ -336,13 +335,13 @@ void LightStage::fillShaderLights() {
         const SceneLight& light = lights_[k];
         ShaderLight& out = frame_.lights.lights[k];
         const float kind = float(uint32_t(light.kind));
-        out.toLight = light.kind == LightKind::Directional ? glm::vec4(-glm::normalize(light.direction), kind)
+        out.toLight = light.kind == LightType::Directional ? glm::vec4(-glm::normalize(light.direction), kind)
                                                            : glm::vec4(light.position, kind);
         out.color = glm::vec4(light.color.value_or(sunColor_), light.range.value_or(0.f));
-        const float outer = glm::radians(light.halfAngleDegrees), inner = 0.8f * outer;
-        out.spot = glm::vec4(glm::normalize(light.direction), std::cos(outer));
+        // The cone's angles are in Canopy's block (canopySpotCone reads them there).
+        out.spot = glm::vec4(glm::normalize(light.direction), 0.f);
         // The inverse square stops growing within 1% of the scene's size of the light.
-        out.falloff = glm::vec4(std::cos(inner), 0.01f * glm::length(packed_.all.hi - packed_.all.lo), 0.f, 0.f);
+        out.falloff = glm::vec4(0.f, 0.01f * glm::length(packed_.all.hi - packed_.all.lo), 0.f, 0.f);
         if (k >= passes_.size()) continue;
         const LightCascadesInfo info = lightCascadesInfo(passes_[k].pass);
         std::memcpy(&out.canopy, &info.shading, sizeof out.canopy);

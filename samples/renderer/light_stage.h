@@ -116,7 +116,7 @@ private:
     std::vector<FoliageDraw> lodLightDraws_;  // this frame's draws with level of detail (every light's)
     // One pass per light, with what its last record was made of (RenderSettings::reuseLightMap).
     struct Pass {
-        LightKind kind = LightKind::Directional;
+        LightType kind = LightType::Directional;
         LightPass* pass = nullptr;
         bool recorded = false;
         LightDesc recordedLight{};

@@ -7,10 +7,10 @@
 
 namespace canopy::render {
 
-const char* lightKindName(LightKind kind) {
+const char* lightTypeName(LightType kind) {
     switch (kind) {
-        case LightKind::Spot: return "spot";
-        case LightKind::Point: return "point";
+        case LightType::Spot: return "spot";
+        case LightType::Point: return "point";
         default: return "directional";
     }
 }
@@ -26,12 +26,12 @@ bool checkSceneLight(const SceneLight& light, const std::string& what, std::stri
         *error = what + ": " + why;
         return false;
     };
-    if (light.kind != LightKind::Point && (!finite(light.direction) || glm::length(light.direction) < 1e-6f))
+    if (light.kind != LightType::Point && (!finite(light.direction) || glm::length(light.direction) < 1e-6f))
         return bad("the direction must be a finite, non-zero vector");
-    if (light.kind != LightKind::Directional && !finite(light.position)) return bad("the position must be finite");
-    if (light.kind == LightKind::Spot && !(light.halfAngleDegrees > 0.f && light.halfAngleDegrees <= kMaxSpotHalfAngleDegrees))
+    if (light.kind != LightType::Directional && !finite(light.position)) return bad("the position must be finite");
+    if (light.kind == LightType::Spot && !(light.halfAngleDegrees > 0.f && light.halfAngleDegrees <= kMaxSpotConeDegrees))
         return bad("the spot's half angle " + std::to_string(light.halfAngleDegrees) + " degrees is outside (0, " +
-                   std::to_string(int(kMaxSpotHalfAngleDegrees)) +
+                   std::to_string(int(kMaxSpotConeDegrees)) +
                    "]: one perspective map covers at most that (for a wider cone use a point light)");
     if (light.color && !(finite(*light.color) && light.color->x >= 0.f && light.color->y >= 0.f && light.color->z >= 0.f))
         return bad("the colour must be finite and non-negative");
@@ -51,7 +51,7 @@ bool frameLights(const std::vector<SceneLight>& created, const FrameParams& fram
                  std::string* error) {
     if (frame.lights.empty()) {
         *out = created;
-        if (!out->empty() && out->front().kind == LightKind::Directional) {
+        if (!out->empty() && out->front().kind == LightType::Directional) {
             out->front().direction = frame.lightDirection;
             out->front().color = frame.lightColor;
         }
@@ -65,8 +65,8 @@ bool frameLights(const std::vector<SceneLight>& created, const FrameParams& fram
     }
     for (size_t k = 0; k < out->size(); ++k) {
         if ((*out)[k].kind != created[k].kind) {
-            *error = "light " + std::to_string(k) + " is " + lightKindName((*out)[k].kind) + " in the frame but was made " +
-                     lightKindName(created[k].kind);
+            *error = "light " + std::to_string(k) + " is " + lightTypeName((*out)[k].kind) + " in the frame but was made " +
+                     lightTypeName(created[k].kind);
             return false;
         }
         if (!checkSceneLight((*out)[k], "light " + std::to_string(k), error)) return false;
@@ -77,8 +77,8 @@ bool frameLights(const std::vector<SceneLight>& created, const FrameParams& fram
 SceneLight resolveLight(const SceneLight& light, const glm::vec3& sunColor, const glm::vec3& sceneLo, const glm::vec3& sceneHi,
                         const glm::vec3& foliageCentre) {
     SceneLight out = light;
-    out.direction = light.kind == LightKind::Point ? glm::vec3(0.f, -1.f, 0.f) : glm::normalize(light.direction);
-    if (light.kind == LightKind::Directional) {
+    out.direction = light.kind == LightType::Point ? glm::vec3(0.f, -1.f, 0.f) : glm::normalize(light.direction);
+    if (light.kind == LightType::Directional) {
         if (!out.color) out.color = sunColor;
         return out;
     }

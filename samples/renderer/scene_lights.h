@@ -3,6 +3,8 @@
 // runner's `--light` option (samples/canopy/light_options.cpp) builds these.
 #pragma once
 
+#include <canopy/canopy.h>
+
 #include <glm/glm.hpp>
 
 #include <cstdint>
@@ -12,14 +14,14 @@
 
 namespace canopy::render {
 
-enum class LightKind : uint32_t { Directional = 0, Spot = 1, Point = 2 };
-const char* lightKindName(LightKind kind);
+// The kinds of light are the module's (canopy::LightType): one vocabulary from the command line to the pass.
+const char* lightTypeName(LightType kind);
 
 // The most lights one frame shades (the main pass's light block and map bindings).
 inline constexpr uint32_t kMaxSceneLights = 8;
 
 struct SceneLight {
-    LightKind kind = LightKind::Directional;
+    LightType kind = LightType::Directional;
     glm::vec3 direction{-0.45f, -1.0f, -0.35f};  // directional, spot: the way the light travels
     glm::vec3 position{0.f};                     // spot, point: world position
     float halfAngleDegrees = 30.f;               // spot: the cone's half angle (its map covers it)
@@ -32,10 +34,12 @@ struct SceneLight {
     std::optional<float> range;
 };
 
-// Checks one light: finite vectors, a non-zero direction, a spot half angle in (0, kMaxSpotHalfAngle],
+// Checks one light: finite vectors, a non-zero direction, a spot half angle in (0, kMaxSpotConeDegrees],
 // a colour of finite non-negative values, a positive range. Names the light (`what`) in the message.
 bool checkSceneLight(const SceneLight& light, const std::string& what, std::string* error);
-inline constexpr float kMaxSpotHalfAngleDegrees = 80.f;
+
+// A spot's inner cone (full strength) as a fraction of its half angle (LightDesc::innerConeDegrees).
+inline constexpr float kSpotInnerConeFraction = 0.8f;
 
 }  // namespace canopy::render
 

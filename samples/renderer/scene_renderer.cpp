@@ -47,7 +47,7 @@ bool checkSettings(const RenderSettings& s, std::string* error) {
     for (size_t k = 0; k < s.lights.size(); ++k)
         if (!checkSceneLight(s.lights[k], "light " + std::to_string(k), error)) return false;
     const std::vector<SceneLight> lights = createdLights(s);
-    if (s.lighting == Lighting::Baseline && (lights.size() != 1 || lights.front().kind != LightKind::Directional)) {
+    if (s.lighting == Lighting::Baseline && (lights.size() != 1 || lights.front().kind != LightType::Directional)) {
         *error = "baseline lighting (one depth shadow map) renders one directional light; spot, point and several lights "
                  "need --lighting canopy";
         return false;
@@ -162,7 +162,7 @@ SceneRenderer::~SceneRenderer() { vkDeviceWaitIdle(host_.device()); }
 bool SceneRenderer::frameFromSettings(FrameParams* frame, std::string* error) const {
     *frame = {};
     const std::vector<SceneLight> lights = createdLights(settings_);
-    frame->lightDirection = lights.front().kind == LightKind::Directional ? lights.front().direction : settings_.lightDirection;
+    frame->lightDirection = lights.front().kind == LightType::Directional ? lights.front().direction : settings_.lightDirection;
     frame->lightColor = lights.front().color.value_or(settings_.lightColor);
     frame->captureLightMap = settings_.captureLightMap;
     frame->wind = settings_.windDesc;

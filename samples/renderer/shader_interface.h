@@ -51,10 +51,10 @@ static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 13);
 inline constexpr uint32_t kShaderMaxLights = 8;  // kMaxSceneLights (scene_lights.h)
 struct ShaderLight {
     layout::CascadeShading canopy;  // this light's Canopy shading block (LightCascadesInfo::shading); zero in baseline
-    glm::vec4 toLight;   // xyz: directional: the unit vector towards the light; spot, point: its position. w: LightKind
+    glm::vec4 toLight;   // xyz: directional: the unit vector towards the light; spot, point: its position. w: LightType
     glm::vec4 color;     // rgb: directional: radiance; spot, point: intensity (irradiance at distance 1). w: range
-    glm::vec4 spot;      // xyz: the spot's axis (the way it shines), w: cos(outer half angle)
-    glm::vec4 falloff;   // x: cos(inner half angle), y: the distance below which the inverse square stops growing
+    glm::vec4 spot;      // xyz: the spot's axis (the way it shines); w unused (the cone is in `canopy`: canopySpotCone)
+    glm::vec4 falloff;   // x unused, y: the distance below which the inverse square stops growing
 };
 static_assert(sizeof(ShaderLight) % 16 == 0);
 // SceneLights in scene_lights.glsl (set 1, kBindingLights).
