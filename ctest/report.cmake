@@ -17,3 +17,13 @@ if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
   set_tests_properties(report_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV}" LABELS "gpu;bench;report"
     TIMEOUT 400 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
 endif()
+
+# The report's paired headlines (median, min-max, NOISE) read back from the tools' lines, and the one
+# device choice of every host (CANOPY_VK_DEVICE): analytic cases, no measurement.
+if(TARGET canopy_runner)
+  canopy_add_test(NAME test_report_paired GPU
+    SOURCES test_report_paired.cpp ${PROJECT_SOURCE_DIR}/samples/canopy/report_runs.cpp
+            ${PROJECT_SOURCE_DIR}/samples/canopy/report_sections.cpp
+    LIBS canopy_bench_common)
+  target_include_directories(test_report_paired PRIVATE ${PROJECT_SOURCE_DIR}/samples/canopy)
+endif()

@@ -37,10 +37,18 @@ int validationErrors() { return gValidationErrors; }
 std::unique_ptr<host::VulkanHost> makeHostOrSkip(const std::string& note) {
     std::string error;
     std::unique_ptr<host::VulkanHost> host = makeHost(&error);
-    if (host)
+    if (host) {
         std::printf("device: %s%s\n", host->deviceDescription().c_str(), note.c_str());
-    else
-        std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
+        return host;
+    }
+    // A device asked for by name that is not there is the caller's mistake, not a machine without
+    // Vulkan: fail (exit 3, the devices present named) instead of skipping.
+    if (const char* wanted = std::getenv("CANOPY_VK_DEVICE"); wanted && *wanted) {
+        std::fprintf(stderr, "error: %s\n", error.c_str());
+        std::fflush(stdout);
+        std::exit(3);
+    }
+    std::printf("CANOPY_NO_DEVICE: %s\n", error.c_str());
     return host;
 }
 
@@ -107,10 +115,33 @@ std::vector<glm::dvec3> groundGrid(const std::vector<float>& positions, const gl
 double median(std::vector<double> values) { return percentile(std::move(values), 0.5); }
 
 double medianOfPairedRatios(const std::vector<double>& numerator, const std::vector<double>& denominator) {
+    return pairedRatios(numerator, denominator).median;
+}
+
+PairedRatios pairedRatios(const std::vector<double>& numerator, const std::vector<double>& denominator) {
     std::vector<double> ratios;
     for (size_t i = 0; i < std::min(numerator.size(), denominator.size()); ++i)
         if (numerator[i] > 0.0 && denominator[i] > 0.0) ratios.push_back(numerator[i] / denominator[i]);
-    return median(std::move(ratios));
+    PairedRatios r;
+    if (ratios.empty()) return r;
+    const auto [lo, hi] = std::minmax_element(ratios.begin(), ratios.end());
+    r.min = *lo;
+    r.max = *hi;
+    r.pairs = ratios.size();
+    r.median = median(std::move(ratios));
+    return r;
+}
+
+std::string pairedText(const PairedRatios& r) {
+    char b[128];
+    std::snprintf(b, sizeof b, "%.3f (%.3f-%.3f, %zu pairs)", r.median, r.min, r.max, r.pairs);
+    return b;
+}
+
+std::string pairedFields(const char* key, const PairedRatios& r) {
+    char b[256];
+    std::snprintf(b, sizeof b, "%s=%.3f %s_min=%.3f %s_max=%.3f %s_pairs=%zu", key, r.median, key, r.min, key, r.max, key, r.pairs);
+    return b;
 }
 
 double percentile(std::vector<double> values, double p) {

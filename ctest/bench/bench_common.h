@@ -123,6 +123,18 @@ ErrorStats errorStats(const std::vector<double>& absErrors);
 // machine (a shared CPU device drifts by tens of percent over seconds) lands in both terms of the
 // same ratio instead of in one of two separate medians. Pairs with a non-positive term are skipped.
 double medianOfPairedRatios(const std::vector<double>& numerator, const std::vector<double>& denominator);
+// The same per-repetition ratios summarised with their spread: the median, the smallest and the
+// largest ratio and how many pairs there were (0 pairs: all zero). A headline prints all of it, so
+// the reader sees whether the goal lies inside the spread (canopy report's NOISE verdict).
+struct PairedRatios {
+    double median = 0, min = 0, max = 0;
+    size_t pairs = 0;
+};
+PairedRatios pairedRatios(const std::vector<double>& numerator, const std::vector<double>& denominator);
+// "1.210 (1.170-1.300, 7 pairs)": the form `canopy report` reads after a `name:` (report_runs.cpp,
+// parseLine), and its key=value twin "KEY=1.210 KEY_min=1.170 KEY_max=1.300 KEY_pairs=7".
+std::string pairedText(const PairedRatios& r);
+std::string pairedFields(const char* key, const PairedRatios& r);
 
 // A tool's command line, one argument at a time: `while (args.next())` visits each (arg()); --help
 // and -h print `usage` on stdout and exit 0. value() takes the argument after the current one; when

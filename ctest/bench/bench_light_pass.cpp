@@ -6,7 +6,13 @@
 // (discard) when the foliage has masks, the same map size, foliage and light matrix
 // (lightMapInfo().worldToLight). Both are timed with GPU timestamps around their raster pass,
 // interleaved (order alternating every repetition), median of --reps repetitions, in one process;
-// the ratio is the median of the per-repetition ratios (bench::medianOfPairedRatios).
+// the ratio is the median of the per-repetition ratios (bench::pairedRatios), printed with its
+// min-max and the pair count.
+//
+// The floor, timed in the same repetitions: a host pass over the same geometry, alpha test, map and
+// layer that writes only what no min/max pass can avoid, the two depths (nearest z, 1 - farthest z)
+// into R16G16_UNORM with blend MIN -- the default encoding's depth target without its count.
+// light_pass_vs_floor is what Canopy adds beyond writing min and max.
 //
 // --variants adds host-side variants of the light pass that isolate what it costs (another target
 // format, no blending, position-only input, a depth pass without early-z rejection) and the
@@ -14,14 +20,16 @@
 //
 // Output lines (the smoke test checks their form):
 //   device: <name>
-//   tree leaves=<n> triangles=<n> map=<n> light_pass_ms=<x> depth_pass_ms=<x> light_pass_vs_depth_pass: <r>
+//   tree leaves=<n> triangles=<n> map=<n> light_pass_ms=<x> depth_pass_ms=<x> floor_pass_ms=<x>
+//        light_pass_vs_depth_pass: <r> (<min>-<max>, <n> pairs) light_pass_vs_floor: <r> (<min>-<max>, <n> pairs)
 //   light_pass_memory leaves=<n> map=<n> bytes=<n>      (queryLightPassMemory total, for `canopy report`)
 //   encoding leaves=<n> map=<n> name=<e> light_pass_ms=<x> vs_depth_pass=<r> vs_first=<r>   (two or more --encodings)
 //   variant leaves=<n> map=<n> name=<name> ms=<x> vs_depth_pass=<r>
 //   fragments leaves=<n> map=<n> rasterised=<n> depth_pass_passed=<n> ratio=<r>
 // With --growth instead:
 //   growth_time leaves=<n> map=<n> light_pass_ms=<x>           (median over the repetitions)
-//   growth leaves=<n> to=<m> map=<n> ratio=<r>                 (median of per-repetition time(m)/time(n))
+//   growth leaves=<n> to=<m> map=<n> ratio=<r> ratio_min=<r> ratio_max=<r> ratio_pairs=<n>
+//                                      (median, min and max of per-repetition time(m)/time(n))
 #include <canopy/canopy.h>
 #include <canopy/canopy_layouts.h>
 
@@ -141,6 +149,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
 using bench::HostPasses;
 using bench::RasterConfig;
 using bench::kDepthPass;
+
+// The floor of any min/max pass on this device: the two depths alone, R16G16_UNORM, blend MIN
+// (the colour shader writes z and 1 - z to R and G), the same alpha test as the light pass.
+const RasterConfig kFloorPass{"floor_rg16_min", VK_FORMAT_R16G16_UNORM, true};
 using bench::addSyntheticMask;
 using bench::meanOpacity;
 
@@ -219,8 +231,8 @@ int runGrowth(host::VulkanHost& host, Context* context, const Options& options, 
                     bench::median(e.ns) * 1e-6);
     }
     for (size_t k = 1; k < n; ++k)
-        std::printf("growth leaves=%u to=%u map=%u ratio=%.3f\n", entries[k - 1].foliage.leafCount,
-                    entries[k].foliage.leafCount, size, bench::medianOfPairedRatios(entries[k].ns, entries[k - 1].ns));
+        std::printf("growth leaves=%u to=%u map=%u %s\n", entries[k - 1].foliage.leafCount, entries[k].foliage.leafCount,
+                    size, bench::pairedFields("ratio", bench::pairedRatios(entries[k].ns, entries[k - 1].ns)).c_str());
     std::fflush(stdout);
     return 0;
 }
@@ -296,7 +308,8 @@ int main(int argc, char** argv) {
                     encodingNs[e].push_back(timeLightPass(*host, passes[e].get(), consumer));
                 }
             };
-            std::vector<const RasterConfig*> configs{&kDepthPass};
+            // The depth pass first (every ratio's denominator), the floor second.
+            std::vector<const RasterConfig*> configs{&kDepthPass, &kFloorPass};
             if (options.variants)
                 for (const RasterConfig& v : kVariants) configs.push_back(&v);
 
@@ -308,11 +321,16 @@ int main(int argc, char** argv) {
             for (auto& ns : encodingNs) ns.clear();
             std::vector<std::vector<double>> hostNs(configs.size());
             for (uint32_t rep = 0; rep < options.reps; ++rep) {
-                // Interleaved, order alternating, so drift (thermal, other load) hits both alike.
+                // Interleaved, order alternating, so drift (thermal, other load) hits both alike; the
+                // floor sits next to Canopy's pass either way (canopy, floor, depth, ... / ..., depth,
+                // floor, canopy), the depth pass one step further.
                 const bool canopyFirst = rep % 2 == 0;
                 if (canopyFirst) runEncodings(rep);
-                for (size_t c = 0; c < configs.size(); ++c)
+                for (size_t k = 0; k < configs.size(); ++k) {
+                    const size_t step = canopyFirst ? k : configs.size() - 1 - k;
+                    const size_t c = step < 2 ? 1 - step : step;  // floor (1) before depth (0), then the variants
                     hostNs[c].push_back(hostPasses.run(*configs[c], info.worldToLight, opacity));
+                }
                 if (!canopyFirst) runEncodings(rep);
             }
             const std::vector<double>& canopyNs = encodingNs.front();
@@ -328,10 +346,11 @@ int main(int argc, char** argv) {
             }
             const double lightMs = bench::median(canopyNs) * 1e-6;
             const double depthMs = bench::median(hostNs[0]) * 1e-6;
-            std::printf("tree leaves=%u triangles=%u map=%u light_pass_ms=%.3f depth_pass_ms=%.3f "
-                        "light_pass_vs_depth_pass: %.3f\n",
-                        foliage.leafCount, foliage.triangleCount, size, lightMs, depthMs,
-                        bench::medianOfPairedRatios(canopyNs, hostNs[0]));
+            std::printf("tree leaves=%u triangles=%u map=%u light_pass_ms=%.3f depth_pass_ms=%.3f floor_pass_ms=%.3f "
+                        "light_pass_vs_depth_pass: %s light_pass_vs_floor: %s\n",
+                        foliage.leafCount, foliage.triangleCount, size, lightMs, depthMs, bench::median(hostNs[1]) * 1e-6,
+                        bench::pairedText(bench::pairedRatios(canopyNs, hostNs[0])).c_str(),
+                        bench::pairedText(bench::pairedRatios(canopyNs, hostNs[1])).c_str());
             {
                 // Canopy's own account of its memory at this map size (MemoryReport), for `canopy report`.
                 LightPassDesc sized = desc;
@@ -346,7 +365,7 @@ int main(int argc, char** argv) {
                             foliage.leafCount, size, bench::encodingName(options.encodings[e]),
                             bench::median(encodingNs[e]) * 1e-6, bench::medianOfPairedRatios(encodingNs[e], hostNs[0]),
                             bench::medianOfPairedRatios(encodingNs[e], encodingNs[0]));
-            for (size_t c = 1; c < configs.size(); ++c) {
+            for (size_t c = 2; c < configs.size(); ++c) {
                 const double ms = bench::median(hostNs[c]) * 1e-6;
                 std::printf("variant leaves=%u map=%u name=%s ms=%.3f vs_depth_pass=%.3f\n", foliage.leafCount, size,
                             configs[c]->name, ms, ms / depthMs);

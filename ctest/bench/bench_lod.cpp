@@ -271,7 +271,7 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
     for (const bench::MainDraw& d : mainOn) drawnOn += d.indexCount / 6;
     std::printf("lod_shading_leaves off=%llu on=%llu ratio=%.3f\n", static_cast<unsigned long long>(drawnOff),
                 static_cast<unsigned long long>(drawnOn), double(drawnOff) / double(std::max<uint64_t>(1, drawnOn)));
-    std::printf("lod_forest_speedup: %.3f\n", bench::medianOfPairedRatios(frameMs[0], frameMs[1]));
+    std::printf("lod_forest_speedup: %s\n", bench::pairedText(bench::pairedRatios(frameMs[0], frameMs[1])).c_str());
     return 0;
 }
 

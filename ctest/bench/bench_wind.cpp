@@ -158,10 +158,11 @@ bool measureLightPass(host::VulkanHost& host, const Options& o) {
             sameFit = sameFit && std::memcmp(fit, info.cascades[0].worldToLight, sizeof fit) == 0;
         }
     }
-    const double ratio = bench::medianOfPairedRatios(windy, rest);
+    const bench::PairedRatios paired = bench::pairedRatios(windy, rest);
+    const double ratio = paired.median;
     std::printf("wind kind=light_pass leaves=%u map=%u reps=%u rest_ms=%.3f wind_ms=%.3f ratio=%.4f same_fit=%d\n", tree.leafCount, o.map,
                 o.reps, bench::median(rest), bench::median(windy), ratio, sameFit ? 1 : 0);
-    std::printf("light_pass_wind_vs_rest: %.4f\n", ratio);
+    std::printf("light_pass_wind_vs_rest: %s\n", bench::pairedText(paired).c_str());
     rig.pass.reset();
     rig.mesh.reset();
     host.destroy(rig.identity);

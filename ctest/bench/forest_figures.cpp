@@ -314,7 +314,8 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
                     "main_pass_ms=%.3f frame_ms=%.3f\n",
                     configs[c].name, o.trees, o.width, o.height, o.map, bench::median(times[c].light),
                     bench::median(times[c].depth), bench::median(times[c].main), bench::median(times[c].total));
-    std::printf("forest_frame_vs_cascaded_shadowmap_frame: %.3f\n", bench::medianOfPairedRatios(times[0].total, times[1].total));
+    std::printf("forest_frame_vs_cascaded_shadowmap_frame: %s\n",
+                bench::pairedText(bench::pairedRatios(times[0].total, times[1].total)).c_str());
     std::printf("forest_frame_vs_cascaded_shadowmap_frame_one_tap: %.3f\n",
                 bench::medianOfPairedRatios(times[0].total, times[2].total));
     return true;

@@ -14,7 +14,7 @@ canopy_smoke_expect(canopy_forest_figures
     "forest_geometry_bytes_growth_100x_instances: 1.000\n"
     "forest_frame config=canopy trees=25 "
     "forest_frame config=shadowmap_pcf "
-    "forest_frame_vs_cascaded_shadowmap_frame: ${num}\n")
+    "forest_frame_vs_cascaded_shadowmap_frame: ${paired}\n")
 
 # --only bake (docs/bake.md: what one bake per tree asset loses), small: the form of its lines.
 canopy_smoke_run(${TOOL} --only bake --leaves 300 --bake-face 256)

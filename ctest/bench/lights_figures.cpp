@@ -287,8 +287,8 @@ bool printCosts(const Options& o, const bench::Foliage& tree, const std::vector<
     }
     for (const CostRow& r : rows)
         if (r.type != LightType::Directional)
-            std::printf("%s: %.3f\n", r.type == LightType::Spot ? "spot_pass_vs_spot_shadow_map" : "point_pass_vs_cube_shadow_map",
-                        bench::medianOfPairedRatios(r.canopyNs, r.depthNs));
+            std::printf("%s: %s\n", r.type == LightType::Spot ? "spot_pass_vs_spot_shadow_map" : "point_pass_vs_cube_shadow_map",
+                        bench::pairedText(bench::pairedRatios(r.canopyNs, r.depthNs)).c_str());
     std::fflush(stdout);
     return true;
 }

@@ -45,8 +45,8 @@ canopy_smoke_expect(canopy_lights_figures
     "light_cost type=directional leaves=500 map=256 layers=1 masks=none light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass=${num}\n"
     "light_cost type=spot leaves=500 map=256 layers=1 masks=none light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass=${num}\n"
     "light_cost type=point leaves=500 map=256 layers=6 masks=none light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass=${num}\n"
-    "\nspot_pass_vs_spot_shadow_map: ${num}\n"
-    "\npoint_pass_vs_cube_shadow_map: ${num}\n"
+    "\nspot_pass_vs_spot_shadow_map: ${paired}\n"
+    "\npoint_pass_vs_cube_shadow_map: ${paired}\n"
     "lights_frame lights=1 kinds=d size=160x90 map=128 light_pass_ms=${num} main_pass_ms=${num} frame_ms=${num} frame_vs_one_light=1.000\n"
     "lights_frame lights=4 kinds=d\\+s\\+p\\+s size=160x90 map=128 light_pass_ms=${num} main_pass_ms=${num} frame_ms=${num} frame_vs_one_light=${num}\n")
 

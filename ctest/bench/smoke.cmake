@@ -3,22 +3,23 @@
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 
 set(num "[0-9]+\\.[0-9]+")
+set(paired "${num} \\(${num}-${num}, [1-9][0-9]* pairs\\)")
 canopy_smoke_check(canopy_bench_light
   COMMAND ${BENCH} --leaves 300 --sizes 64,128 --reps 2 --warmup 1 --variants
   EXPECT "device: "
-         "tree leaves=300 triangles=600 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n"
-         "tree leaves=300 triangles=600 map=128 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n"
+         "tree leaves=300 triangles=600 map=64 light_pass_ms=${num} depth_pass_ms=${num} floor_pass_ms=${num} light_pass_vs_depth_pass: ${paired} light_pass_vs_floor: ${paired}\n"
+         "tree leaves=300 triangles=600 map=128 light_pass_ms=${num} depth_pass_ms=${num} floor_pass_ms=${num} light_pass_vs_depth_pass: ${paired} light_pass_vs_floor: ${paired}\n"
          "variant leaves=300 map=128 name=rgba16f_min_add ms=${num} vs_depth_pass=${num}\n"
          "fragments leaves=300 map=64 rasterised=[1-9][0-9]* depth_pass_passed=[1-9][0-9]* ratio=${num}\n")
 canopy_smoke_check(canopy_bench_light_masks
   COMMAND ${BENCH} --leaves 200 --sizes 64 --reps 1 --warmup 0 --masks
-  EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n")
+  EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} floor_pass_ms=${num} light_pass_vs_depth_pass: ${paired} light_pass_vs_floor: ${paired}\n")
 canopy_smoke_check(canopy_bench_light_init_clear
   COMMAND ${BENCH} --leaves 100 --sizes 64 --reps 1 --warmup 0 --init clear
-  EXPECT "tree leaves=100 triangles=200 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n")
+  EXPECT "tree leaves=100 triangles=200 map=64 light_pass_ms=${num} depth_pass_ms=${num} floor_pass_ms=${num} light_pass_vs_depth_pass: ${paired} light_pass_vs_floor: ${paired}\n")
 canopy_smoke_check(canopy_bench_light_encodings
   COMMAND ${BENCH} --leaves 200 --sizes 64 --reps 2 --warmup 1 --encodings rgba32f,rgba16f,unorm16,stencil,stencil16 --fit foliage
-  EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} light_pass_vs_depth_pass: ${num}\n"
+  EXPECT "tree leaves=200 triangles=400 map=64 light_pass_ms=${num} depth_pass_ms=${num} floor_pass_ms=${num} light_pass_vs_depth_pass: ${paired} light_pass_vs_floor: ${paired}\n"
          "encoding leaves=200 map=64 name=rgba16f light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n"
          "encoding leaves=200 map=64 name=stencil light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n"
          "encoding leaves=200 map=64 name=stencil16 light_pass_ms=${num} vs_depth_pass=${num} vs_first=${num}\n")
@@ -30,7 +31,7 @@ canopy_smoke_check(canopy_bench_light_growth
   COMMAND ${BENCH} --growth --leaves 100,1000 --sizes 64 --reps 2 --warmup 1
   EXPECT "growth_time leaves=100 map=64 light_pass_ms=${num}\n"
          "growth_time leaves=1000 map=64 light_pass_ms=${num}\n"
-         "growth leaves=100 to=1000 map=64 ratio=${num}\n")
+         "growth leaves=100 to=1000 map=64 ratio=${num} ratio_min=${num} ratio_max=${num} ratio_pairs=2\n")
 canopy_smoke_check(canopy_lighting_error
   COMMAND ${ERROR_TOOL} --leaves 300 --sizes 64,128 --points-per-leaf 1 --wood-points 200 --reps 1
   EXPECT "samples=600 "

@@ -1,7 +1,8 @@
 # canopy_smoke_run(<tool> <args...>): for the smoke scripts of the measurement tools (-P scripts).
 # Runs the tool, prints its stdout, ends the calling script when no Vulkan device exists (the test
 # then shows as skipped: SKIP_REGULAR_EXPRESSION CANOPY_NO_DEVICE) and fails on a non-zero exit.
-# Leaves stdout in `out`, stderr in `err`, and `num` as the pattern of a printed decimal number.
+# Leaves stdout in `out`, stderr in `err`, `num` as the pattern of a printed decimal number and
+# `paired` as that of a paired figure with its spread, "1.210 (1.170-1.300, 7 pairs)" (bench::pairedText).
 macro(canopy_smoke_run)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   message("${out}")
@@ -13,6 +14,7 @@ macro(canopy_smoke_run)
     message(FATAL_ERROR "${ARGV0} ${ARGV1} exited with ${rc}\n${err}")
   endif()
   set(num "[0-9]+\\.[0-9]+")
+  set(paired "${num} \\(${num}-${num}, [1-9][0-9]* pairs\\)")
 endmacro()
 
 # canopy_smoke_expect(<label> <pattern...>): fails unless every pattern matches somewhere in `out`.

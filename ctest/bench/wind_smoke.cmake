@@ -5,7 +5,7 @@ canopy_smoke_run(${BENCH} --leaves 150 --map 64 --reps 2 --frames 2 --bake-n 32 
 canopy_smoke_expect(canopy_bench_wind
     "device: "
     "wind kind=light_pass leaves=150 map=64 reps=2 rest_ms=${num} wind_ms=${num} ratio=${num} same_fit=1\n"
-    "light_pass_wind_vs_rest: ${num}\n"
+    "light_pass_wind_vs_rest: ${paired}\n"
     "wind kind=v_error pose=rest time=0.000 class=foliage pixels=[0-9]+ mae=${num}"
     "wind kind=v_error pose=posed time=0.700 class=receiver pixels=[0-9]+ mae=${num}"
     "wind kind=v_summary strength=1 map=64 size=64x48 rest_mae=${num} posed_mae=${num} ratio=${num}\n"

@@ -5,31 +5,48 @@
 file(REMOVE_RECURSE "${OUT}")
 include(${CMAKE_CURRENT_LIST_DIR}/../bench/smoke_run.cmake)
 canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
-foreach(name light_pass_vs_depth_pass lit_frame_vs_shadowmap_frame bake_count_vs_copy bake_time_growth_10x_leaves
-             light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_v_error_foliage_vs_tree_near
+# Timing headlines: the median of the paired repetitions with its spread; the verdict NOISE when the
+# spread straddles the goal. Correctness headlines (and the figures no paired run gives yet): one value.
+set(verdict "(PASS|MISS|NOISE)")
+foreach(name light_pass_vs_depth_pass light_pass_vs_floor lit_frame_vs_shadowmap_frame shading_lookup_vs_shadow_lookup
+             light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_frame_vs_cascaded_shadowmap_frame
+             light_pass_wind_vs_rest)
+  if(NOT out MATCHES "(^|\n)${name}: ${paired}\n")
+    message(FATAL_ERROR "canopy report: no paired headline line '${name}: <median> (<min>-<max>, <n> pairs)'\n${err}")
+  endif()
+  if(NOT out MATCHES "\n${verdict} ${name} ${paired} \\(goal <= [0-9]+(\\.[0-9]+)? on lavapipe\\)\n")
+    message(FATAL_ERROR "canopy report: no PASS/MISS/NOISE line with the spread for '${name}'\n${err}")
+  endif()
+endforeach()
+# bake_count_vs_copy: its spread once canopy_bake_error prints one.
+foreach(name bake_count_vs_copy bake_time_growth_10x_leaves forest_v_error_foliage_vs_tree_near
              forest_v_error_receiver_vs_tree_near forest_geometry_bytes_growth_100x_instances
-             forest_frame_vs_cascaded_shadowmap_frame forest_light_pass_growth_100x_instances light_pass_wind_vs_rest
-             wind_posed_v_error_vs_rest foliage_flicker_vs_exact foliage_acne_lit_pixels_percent)
-  if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
+             forest_light_pass_growth_100x_instances wind_posed_v_error_vs_rest foliage_flicker_vs_exact
+             foliage_acne_lit_pixels_percent)
+  if(NOT out MATCHES "(^|\n)${name}: ${num}( \\(${num}-${num}, [0-9]+ pairs\\))?\n")
     message(FATAL_ERROR "canopy report: no numeric headline line '${name}: <number>'\n${err}")
   endif()
-  if(NOT out MATCHES "\n(PASS|MISS) ${name} ${num} \\(goal <= [0-9]+(\\.[0-9]+)? on lavapipe\\)\n")
+  if(NOT out MATCHES "\n${verdict} ${name} ${num}( \\([^)]*\\))? \\(goal <= [0-9]+(\\.[0-9]+)? on lavapipe\\)\n")
     message(FATAL_ERROR "canopy report: no PASS/MISS line for '${name}'\n${err}")
   endif()
 endforeach()
 # Level of detail: the speedup's goal is a floor, the error growth's a ceiling.
-if(NOT out MATCHES "\nlod_forest_speedup: ${num}\n" OR NOT out MATCHES "\n(PASS|MISS) lod_forest_speedup ${num} \\(goal >= ${num} on lavapipe\\)\n")
-  message(FATAL_ERROR "canopy report: no headline and PASS/MISS line for 'lod_forest_speedup'\n${err}")
+if(NOT out MATCHES "\nlod_forest_speedup: ${paired}\n" OR NOT out MATCHES "\n${verdict} lod_forest_speedup ${paired} \\(goal >= ${num} on lavapipe\\)\n")
+  message(FATAL_ERROR "canopy report: no headline and PASS/MISS/NOISE line for 'lod_forest_speedup'\n${err}")
 endif()
 if(NOT out MATCHES "\nlod_error_growth_beyond_30m: -?${num}\n" OR NOT out MATCHES "\n(PASS|MISS) lod_error_growth_beyond_30m -?${num} \\(goal <= ${num} on lavapipe\\)\n")
   message(FATAL_ERROR "canopy report: no headline and PASS/MISS line for 'lod_error_growth_beyond_30m'\n${err}")
 endif()
-# The lights' costs per type: findings without a goal, numbers.
+# The lights' costs per type: findings without a goal, paired numbers.
 foreach(name spot_pass_vs_spot_shadow_map point_pass_vs_cube_shadow_map)
-  if(NOT out MATCHES "(^|\n)${name}: ${num}\n")
-    message(FATAL_ERROR "canopy report: no numeric finding line '${name}: <number>'\n${err}")
+  if(NOT out MATCHES "(^|\n)${name}: ${paired}\n")
+    message(FATAL_ERROR "canopy report: no numeric finding line '${name}: <number> (<min>-<max>, <n> pairs)'\n${err}")
   endif()
 endforeach()
+# The machine's load before and after the run.
+if(NOT out MATCHES "(^|\n)load: before [0-9.]+ [0-9.]+ [0-9.]+, after [0-9.]+ [0-9.]+ [0-9.]+\n")
+  message(FATAL_ERROR "canopy report: no 'load: before L1 L5 L15, after L1 L5 L15' line\n${err}")
+endif()
 # The peers' findings (no goal): the dominating methods (or none) and the best error per ms.
 if(NOT out MATCHES "(^|\n)peer_pareto_dominated_by: (none|[a-z0-9_]+(,[a-z0-9_]+)*)\n")
   message(FATAL_ERROR "canopy report: no 'peer_pareto_dominated_by: none|METHOD,...' line\n${err}")
@@ -111,4 +128,23 @@ endif()
 execute_process(COMMAND ${RUNNER} report --quick -o ${OUT}/report.md RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "report.md exists and is not a directory")
   message(FATAL_ERROR "canopy report -o FILE was not refused by name: rc ${rc}, '${err}'")
+endif()
+
+# A named Vulkan device (--device sets CANOPY_VK_DEVICE for every tool): the timing tools alone, written
+# as that device's column of timing.md beside the others measured into the same folder.
+execute_process(COMMAND ${RUNNER} report --quick --timing-only --device llvmpipe -o ${OUT}/timing-run
+                RESULT_VARIABLE rc OUTPUT_VARIABLE tout ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT tout MATCHES "\nlight_pass_vs_floor: ${paired}\n" OR NOT tout MATCHES "(^|\n)device: llvmpipe"
+   OR tout MATCHES "foliage_flicker_vs_exact")
+  message(FATAL_ERROR "canopy report --timing-only --device llvmpipe: rc ${rc}\n${tout}\n${err}")
+endif()
+file(READ "${OUT}/timing-run/timing.md" timing)
+if(NOT timing MATCHES "\\| figure \\| llvmpipe [^|]*\\|" OR NOT timing MATCHES "\\| `light_pass_vs_floor` \\| ${paired} (PASS|MISS|NOISE) \\|")
+  message(FATAL_ERROR "canopy report --timing-only: timing.md has no llvmpipe column\n${timing}")
+endif()
+# A device name that is not present fails, naming it and listing the devices there are.
+execute_process(COMMAND ${RUNNER} report --quick --timing-only --device no-such-gpu -o ${OUT}/unused
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT err MATCHES "CANOPY_VK_DEVICE=no-such-gpu \\(devices present: 0: ")
+  message(FATAL_ERROR "canopy report --device no-such-gpu was not refused with the devices present: rc ${rc}, '${err}'")
 endif()

@@ -13,9 +13,13 @@
 #include <sys/utsname.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -34,7 +38,9 @@ namespace {
 // ---- the goals: every threshold of the report, and where each figure is explained ----------------
 constexpr Goal kGoals[] = {
     {"light_pass_vs_depth_pass", 1.25, Better::Lower, "docs/lighting.md"},
+    {"light_pass_vs_floor", 1.05, Better::Lower, "docs/lighting.md"},
     {"lit_frame_vs_shadowmap_frame", 1.10, Better::Lower, "docs/lighting.md"},
+    {"shading_lookup_vs_shadow_lookup", 1.10, Better::Lower, "docs/lighting.md"},
     {"bake_count_vs_copy", 2.0, Better::Lower, "docs/bake.md"},
     {"bake_time_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
     {"light_pass_growth_10x_leaves", 10.0, Better::Lower, "docs/reading-the-report.md"},
@@ -64,6 +70,8 @@ struct ReportOptions {
     std::string outDir = "docs/report";
     std::string toolsDir;
     std::string gnuplot = "gnuplot";
+    std::string device;      // --device: CANOPY_VK_DEVICE for every tool (a name substring or an index)
+    bool timingOnly = false; // --timing-only: the timing tools alone, DIR/timing/<device>.txt and DIR/timing.md
 };
 
 // ---- the tools, found at run time -------------------------------------------------------------------
@@ -125,11 +133,63 @@ std::vector<std::string> with(std::vector<std::string> first, const std::vector<
     return first;
 }
 
+// The first tool's run: false, with the tool's message on stderr, when there is no device to measure
+// on: none at all, or not the one CANOPY_VK_DEVICE names (the tools exit 3 and list the devices).
+bool deviceFound(const ToolRun& first, const fs::path& rawDir) {
+    if (first.exitCode == 3) {
+        std::ifstream err(rawDir / (first.name + ".stderr"));
+        for (std::string line; std::getline(err, line);) std::fprintf(stderr, "canopy report: %s\n", line.c_str());
+        return false;
+    }
+    return !first.noDevice;
+}
+
+// "1000,10000,...": the growth sweep's leaf counts as one argument.
+std::string leavesArgument(const Sweep& sweep) {
+    std::string list;
+    for (uint32_t n : sweep.growthLeaves) list += (list.empty() ? "" : ",") + std::to_string(n);
+    return list;
+}
+
+// The growth runs that time every leaf count in each repetition (the light pass, the Canopy frame):
+// the growth headlines' medians and spreads.
+void runPairedGrowth(const Tools& tools, const Sweep& sweep, const fs::path& rawDir, Measurements* m) {
+    const std::string leavesList = leavesArgument(sweep);
+    m->growthLightPaired = runTool("growth_light_paired", tools.benchLight,
+                                   {"--growth", "--leaves", leavesList, "--sizes", sweep.growthLightMap, "--reps",
+                                    sweep.growthRepsLightPaired, "--warmup", "1"},
+                                   rawDir);
+    m->growthFrame = runTool("growth_frame", tools.benchFrame,
+                             {"--growth", leavesList, "--sizes", sweep.growthFrameSize, "--reps", sweep.growthRepsFrame,
+                              "--frames", "1"},
+                             rawDir);
+}
+
+// --timing-only: the tools whose headlines are timings, at the sweep's settings (the bake at its
+// largest face only, against a trivial reference: its errors are not read here).
+bool runTimingMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& rawDir, Measurements* m) {
+    m->loadBefore = loadAverage();
+    m->light = runTool("bench_light", tools.benchLight, with({"--leaves", "4000", "--encodings", "stencil16,rgba32f"}, sweep.benchLight),
+                       rawDir);
+    if (!deviceFound(m->light, rawDir)) return false;
+    m->frame = runTool("bench_frame", tools.benchFrame, sweep.benchFrame, rawDir);
+    m->bake = runTool("bake_error", tools.bakeError,
+                      {"--sizes", sweep.timingBakeFace, "--supersample-at", "16", "--reference", "16", "--reps", "5"}, rawDir);
+    runPairedGrowth(tools, sweep, rawDir, m);
+    m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
+    m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
+    m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
+    m->lodTime.push_back(runTool("lod_time_0", tools.benchLod, with(sweep.lodTime, sweep.lodSettings.front().args), rawDir));
+    m->lightsMasks = runTool("lights_masks", tools.lightsFigures, sweep.lightsMasks, rawDir);
+    m->loadAfter = loadAverage();
+    return true;
+}
+
 // False when the tools found no Vulkan device (nothing else is run then).
 bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& rawDir, Measurements* m) {
     m->loadBefore = loadAverage();
     m->bake = runTool("bake_error", tools.bakeError, sweep.bakeError, rawDir);
-    if (m->bake.noDevice) return false;
+    if (!deviceFound(m->bake, rawDir)) return false;
     m->lighting = runTool("lighting_error", tools.lightingError, sweep.lightingError, rawDir);
     // The headline measures the renderer's default encoding (the first); rgba32f beside it for the table.
     m->light = runTool("bench_light", tools.benchLight, with({"--leaves", "4000", "--encodings", "stencil16,rgba32f"}, sweep.benchLight),
@@ -137,9 +197,8 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     m->frame = runTool("bench_frame", tools.benchFrame, sweep.benchFrame, rawDir);
     // Growth sweep: one bake per leaf count (the --reference 16 bake is only there because the tool
     // always makes one; its errors are ignored here), one light-pass run over all counts, one frame
-    // run per count.
-    std::string leavesList;
-    for (uint32_t n : sweep.growthLeaves) leavesList += (leavesList.empty() ? "" : ",") + std::to_string(n);
+    // run over all counts (paired, as the light pass's second run).
+    const std::string leavesList = leavesArgument(sweep);
     for (uint32_t n : sweep.growthLeaves)
         m->growthBake.push_back(runTool("growth_bake_" + std::to_string(n), tools.bakeError,
                                         {"--leaves", std::to_string(n), "--sizes", sweep.growthBakeFace, "--supersample-at",
@@ -149,15 +208,7 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
                              {"--leaves", leavesList, "--sizes", sweep.growthLightMap, "--reps", sweep.growthRepsLight,
                               "--warmup", "1"},
                              rawDir);
-    m->growthLightPaired = runTool("growth_light_paired", tools.benchLight,
-                                   {"--growth", "--leaves", leavesList, "--sizes", sweep.growthLightMap, "--reps",
-                                    sweep.growthRepsLightPaired, "--warmup", "1"},
-                                   rawDir);
-    for (uint32_t n : sweep.growthLeaves)
-        m->growthFrame.push_back(runTool("growth_frame_" + std::to_string(n), tools.benchFrame,
-                                         {"--leaves", std::to_string(n), "--sizes", sweep.growthFrameSize, "--reps",
-                                          sweep.growthRepsFrame, "--frames", "1"},
-                                         rawDir));
+    runPairedGrowth(tools, sweep, rawDir, m);
     for (const std::string& scene : sweep.peerScenes)
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
     m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
@@ -181,23 +232,27 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
 
 // ---- headlines --------------------------------------------------------------------------------------
 
-Headline lightPassHeadline(const Measurements& m, const Sweep& sweep) {
-    Headline h{"light_pass_vs_depth_pass", &goal("light_pass_vs_depth_pass")};
+// light_pass_vs_depth_pass, or with `key` light_pass_vs_floor: the same row of canopy_bench_light.
+Headline lightPassHeadline(const Measurements& m, const Sweep& sweep, const char* key) {
+    Headline h{key, &goal(key)};
     for (const Record* r : m.light.select("tree"))
         if (r->number("map") == sweep.headlineMap) {
-            h.value = r->number("light_pass_vs_depth_pass");
+            h.setPaired(pairedOf(*r, key));
             h.measuredOn = "canopy_bench_light, default tree (" + r->text("leaves") + " leaves), map " + r->text("map") +
-                           ", the renderer's default encoding (stencil16)";
+                           ", the renderer's default encoding (stencil16)" +
+                           (std::string(key) == "light_pass_vs_floor" ? " ÷ the two depths alone (R16G16 MIN)" : "");
         }
     return h;
 }
 
-Headline frameHeadline(const Measurements& m) {
-    Headline h{"lit_frame_vs_shadowmap_frame", &goal("lit_frame_vs_shadowmap_frame")};
+// lit_frame_vs_shadowmap_frame, or shading_lookup_vs_shadow_lookup: canopy_bench_frame's first size.
+Headline frameHeadline(const Measurements& m, const char* key) {
+    Headline h{key, &goal(key)};
     for (const Record& r : m.frame.records)
-        if (r.has("lit_frame_vs_shadowmap_frame")) {
-            h.value = r.number("lit_frame_vs_shadowmap_frame");
-            h.measuredOn = "canopy_bench_frame, default tree, " + r.text("size");
+        if (r.has(key)) {
+            h.setPaired(pairedOf(r, key));
+            h.measuredOn = "canopy_bench_frame, default tree, " + r.text("size") +
+                           (std::string(key) == "shading_lookup_vs_shadow_lookup" ? ", main pass ÷ the shadow-map frame's" : "");
             break;  // the first (largest) size
         }
     return h;
@@ -206,22 +261,35 @@ Headline frameHeadline(const Measurements& m) {
 Headline bakeCountHeadline(const Measurements& m) {
     Headline h{"bake_count_vs_copy", &goal("bake_count_vs_copy")};
     for (const Record& r : m.bake.records)
-        if (r.has("bake_count_vs_copy")) h.value = r.number("bake_count_vs_copy");
+        if (r.has("bake_count_vs_copy")) h.setPaired(pairedOf(r, "bake_count_vs_copy"));
     const auto rows = m.bake.select("bake");
     if (!rows.empty()) h.measuredOn = "canopy_bake_error, default tree, face " + rows.back()->text("face");
     return h;
 }
 
+// The worst decade of a growth: the paired run's (median and spread of that decade) when it is
+// complete, else the ratio of the medians.
+Headline growthHeadline(const char* name, const Growth& growth, const std::string& measuredOn) {
+    Headline h{name, &goal(name)};
+    if (growth.paired.empty()) h.value = growth.worst();
+    else h.setPaired(growth.worstPaired());
+    h.measuredOn = measuredOn;
+    return h;
+}
+
 std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const GrowthData& g) {
-    std::vector<Headline> out{lightPassHeadline(m, sweep), frameHeadline(m), bakeCountHeadline(m)};
+    std::vector<Headline> out{lightPassHeadline(m, sweep, "light_pass_vs_depth_pass"),
+                              lightPassHeadline(m, sweep, "light_pass_vs_floor"),
+                              frameHeadline(m, "lit_frame_vs_shadowmap_frame"),
+                              frameHeadline(m, "shading_lookup_vs_shadow_lookup"), bakeCountHeadline(m)};
     const std::string range = leavesLabel(sweep.growthLeaves.front()) + "–" + leavesLabel(sweep.growthLeaves.back());
     out.push_back({"bake_time_growth_10x_leaves", &goal("bake_time_growth_10x_leaves"), g.bake.worst(), "",
                    "canopy_bake_error GPU raster+count, face " + sweep.growthBakeFace + ", worst decade of " + range});
-    out.push_back({"light_pass_growth_10x_leaves", &goal("light_pass_growth_10x_leaves"),
-                   g.light.paired.empty() ? g.light.worst() : g.light.worstPaired(), "",
-                   "canopy_bench_light --growth (paired), map " + sweep.growthLightMap + ", worst decade of " + range});
-    out.push_back({"frame_time_growth_10x_leaves", &goal("frame_time_growth_10x_leaves"), g.frame.worst(), "",
-                   "canopy_bench_frame Canopy frame, " + sweep.growthFrameSize + ", worst decade of " + range});
+    out.push_back(growthHeadline("light_pass_growth_10x_leaves", g.light,
+                                 "canopy_bench_light --growth (paired), map " + sweep.growthLightMap + ", worst decade of " + range));
+    out.push_back(growthHeadline("frame_time_growth_10x_leaves", g.frame,
+                                 "canopy_bench_frame --growth (paired) Canopy frame, " + sweep.growthFrameSize +
+                                     ", worst decade of " + range));
     for (Headline& h : forestHeadlines(m, &goal)) out.push_back(std::move(h));
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
     for (Headline& h : windHeadlines(m, goal("light_pass_wind_vs_rest"), goal("wind_posed_v_error_vs_rest"))) out.push_back(std::move(h));
@@ -262,6 +330,10 @@ void writeHeadlines(std::ostream& md, const std::vector<Headline>& hs) {
         md << "| `" << h.name << "` | " << h.valueText() << " | " << goalText << " | "
            << (h.goal ? "**" + h.verdict() + "**" : "—") << " | " << h.measuredOn << " | [" << doc << "](" << link << ") |\n";
     }
+    md << "\nA timing figure is the median of its paired repetitions (both sides timed back to back in each) with their "
+          "min-max and the pair count; its verdict is PASS or MISS only when the whole min-max lies on that side of the "
+          "goal, NOISE when the goal lies inside it (a rerun on an idle machine decides). Errors against the ray cast "
+          "are single deterministic values.\n";
     md << "\nWhat each figure costs and, where one misses, what limits it (profiles and variants): the light pass and the "
           "frame in [docs/lighting.md](../lighting.md), the count pass in [docs/bake.md](../bake.md), the growth "
           "statistics in [docs/reading-the-report.md](../reading-the-report.md), the peers in "
@@ -295,12 +367,90 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     return md.str();
 }
 
-void printHeadlines(const std::string& device, const std::vector<Headline>& hs) {
-    std::printf("device: %s\n", device.empty() ? "n/a" : device.c_str());
-    for (const Headline& h : hs) std::printf("%s: %s\n", h.name.c_str(), h.valueText().c_str());
+// The headlines that are timings: the ones --timing-only measures and DIR/timing.md sets side by side
+// per device (bake_time_growth_10x_leaves needs the growth bakes, which --timing-only leaves out).
+constexpr const char* kTimingHeadlines[] = {
+    "light_pass_vs_depth_pass", "light_pass_vs_floor", "lit_frame_vs_shadowmap_frame", "shading_lookup_vs_shadow_lookup",
+    "bake_count_vs_copy", "light_pass_growth_10x_leaves", "frame_time_growth_10x_leaves",
+    "forest_frame_vs_cascaded_shadowmap_frame", "forest_light_pass_growth_100x_instances", "light_pass_wind_vs_rest",
+    "lod_forest_speedup", "spot_pass_vs_spot_shadow_map", "point_pass_vs_cube_shadow_map"};
+
+bool isTiming(const std::string& name) {
+    for (const char* t : kTimingHeadlines)
+        if (name == t) return true;
+    return false;
+}
+
+// The device's name out of VulkanHost::deviceDescription(), "NAME (TYPE; DRIVER; Vulkan X.Y.Z)" (the
+// name itself may hold parentheses, as llvmpipe's does).
+std::string deviceName(const std::string& description) {
+    const size_t type = description.rfind(" (", description.find("; "));
+    return type == std::string::npos ? description : description.substr(0, type);
+}
+
+// "llvmpipe (LLVM 15.0.6, 256 bits)" -> "llvmpipe-llvm-15-0-6-256-bits": a file name per device.
+std::string deviceSlug(const std::string& device) {
+    std::string slug;
+    for (char c : deviceName(device)) {
+        const bool keep = std::isalnum(static_cast<unsigned char>(c)) != 0;
+        if (keep) slug += char(std::tolower(static_cast<unsigned char>(c)));
+        else if (!slug.empty() && slug.back() != '-') slug += '-';
+    }
+    while (!slug.empty() && slug.back() == '-') slug.pop_back();
+    return slug.empty() ? "unknown-device" : slug;
+}
+
+// DIR/timing/<device>.txt: the device, the load and one `name: value VERDICT` line per timing
+// headline; then DIR/timing.md rebuilt from every such file, one column per device.
+bool writeTimingColumn(const fs::path& outDir, const Measurements& m, const std::vector<Headline>& hs, std::string* error) {
+    std::ostringstream txt;
+    txt << "device: " << m.device() << "\nload: before " << m.loadBefore << ", after " << m.loadAfter << "\n";
     for (const Headline& h : hs)
-        if (h.goal)
-            std::printf("%s %s %s (goal %s %s on lavapipe)\n", h.verdict().c_str(), h.name.c_str(), fixed(h.value, 3).c_str(),
+        if (isTiming(h.name)) txt << h.name << ": " << h.valueText() << (h.goal ? " " + h.verdict() : "") << "\n";
+    std::error_code ec;
+    fs::create_directories(outDir / "timing", ec);
+    if (!image::writeTextFile((outDir / "timing" / (deviceSlug(m.device()) + ".txt")).string(), txt.str(), error)) return false;
+    std::vector<fs::path> files;
+    for (const auto& entry : fs::directory_iterator(outDir / "timing", ec))
+        if (entry.path().extension() == ".txt") files.push_back(entry.path());
+    std::sort(files.begin(), files.end());
+    std::vector<std::map<std::string, std::string>> columns;
+    for (const fs::path& f : files) {
+        std::ifstream in(f);
+        std::map<std::string, std::string> column;
+        for (std::string line; std::getline(in, line);)
+            if (const size_t colon = line.find(": "); colon != std::string::npos) column[line.substr(0, colon)] = line.substr(colon + 2);
+        columns.push_back(std::move(column));
+    }
+    std::ostringstream md;
+    md << "# Timing headlines per Vulkan device\n\nOne column per `canopy report` (full, or `--timing-only --device NAME`) "
+          "written to this folder; each cell is the median of the paired repetitions with its min-max and the verdict "
+          "against the lavapipe goal (docs/reading-the-report.md). Rebuilt from timing/*.txt on every run.\n\n| figure |";
+    for (auto& c : columns) md << " " << deviceName(c["device"]) << " |";
+    md << "\n|---|";
+    for (size_t i = 0; i < columns.size(); ++i) md << "---|";
+    md << "\n| device (driver) |";
+    for (auto& c : columns) md << " " << c["device"] << " |";
+    md << "\n| load before, after |";
+    for (auto& c : columns) md << " " << c["load"] << " |";
+    md << "\n";
+    for (const char* name : kTimingHeadlines) {
+        md << "| `" << name << "` |";
+        for (auto& c : columns) md << " " << (c.count(name) ? c[name] : std::string("—")) << " |";
+        md << "\n";
+    }
+    return image::writeTextFile((outDir / "timing.md").string(), md.str(), error);
+}
+
+void printHeadlines(const Measurements& m, const std::vector<Headline>& hs, bool timingOnly) {
+    const std::string device = m.device();
+    std::printf("device: %s\n", device.empty() ? "n/a" : device.c_str());
+    std::printf("load: before %s, after %s\n", m.loadBefore.c_str(), m.loadAfter.c_str());
+    for (const Headline& h : hs)
+        if (!timingOnly || isTiming(h.name)) std::printf("%s: %s\n", h.name.c_str(), h.valueText().c_str());
+    for (const Headline& h : hs)
+        if (h.goal && (!timingOnly || isTiming(h.name)))
+            std::printf("%s %s %s (goal %s %s on lavapipe)\n", h.verdict().c_str(), h.name.c_str(), h.valueText().c_str(),
                         h.goal->direction == Better::Lower ? "<=" : ">=", fmt(h.goal->threshold).c_str());
 }
 
@@ -321,17 +471,47 @@ bool prepareOutput(const ReportOptions& o, fs::path* outDir) {
     return true;
 }
 
+// --timing-only: the timing headlines on stdout and as this device's column of DIR/timing.md.
+int finishTimingOnly(const ReportOptions& o, const fs::path& outDir, const Measurements& m, const Sweep& sweep,
+                     std::chrono::steady_clock::time_point start) {
+    const GrowthData growth = growthData(m, sweep);
+    const std::vector<Headline> hs = headlines(m, sweep, growth);
+    std::string error;
+    if (!writeTimingColumn(outDir, m, hs, &error)) {
+        std::fprintf(stderr, "canopy report: error: %s\n", error.c_str());
+        return 1;
+    }
+    printHeadlines(m, hs, true);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("report: %s (%s, %.0f s)\n", (outDir / "timing.md").c_str(), o.quick ? "timing only, quick" : "timing only", seconds);
+    bool allOk = true;
+    for (const ToolRun* r : {&m.light, &m.frame, &m.bake, &m.growthLightPaired, &m.growthFrame, &m.forestFigures, &m.forestTime,
+                             &m.wind, &m.lightsMasks})
+        allOk = allOk && r->ok();
+    for (const ToolRun& r : m.lodTime) allOk = allOk && r.ok();
+    return allOk ? 0 : 1;
+}
+
 int runReport(const ReportOptions& o) {
     const auto start = std::chrono::steady_clock::now();
     Tools tools;
     fs::path outDir;
     if (!locateTools(o, &tools) || !prepareOutput(o, &outDir)) return 1;
     const Sweep sweep = makeSweep(o.quick);
+    // Every tool is a child process: the variable reaches each one's VulkanHost (choosePhysicalDevice).
+    if (!o.device.empty()) setenv("CANOPY_VK_DEVICE", o.device.c_str(), 1);
     Measurements m;
-    if (!runMeasurements(tools, sweep, outDir / "raw", &m)) {
+    const bool measured = o.timingOnly ? runTimingMeasurements(tools, sweep, outDir / "raw", &m)
+                                       : runMeasurements(tools, sweep, outDir / "raw", &m);
+    if (!measured) {
+        if (const char* wanted = std::getenv("CANOPY_VK_DEVICE"); wanted && *wanted) {
+            std::fprintf(stderr, "canopy report: error: no Vulkan device matches '%s' (--device / CANOPY_VK_DEVICE)\n", wanted);
+            return 1;
+        }
         std::printf("CANOPY_NO_DEVICE: the measurement tools found no Vulkan device\n");
         return 1;
     }
+    if (o.timingOnly) return finishTimingOnly(o, outDir, m, sweep, start);
     Plotter plotter;
     plotter.gnuplot = o.gnuplot;
     plotter.outDir = outDir;
@@ -353,7 +533,11 @@ int runReport(const ReportOptions& o) {
         std::fprintf(stderr, "canopy report: error: %s\n", error.c_str());
         return 1;
     }
-    printHeadlines(m.device(), hs);
+    if (!writeTimingColumn(outDir, m, hs, &error)) {
+        std::fprintf(stderr, "canopy report: error: %s\n", error.c_str());
+        return 1;
+    }
+    printHeadlines(m, hs, false);
     std::printf("report: %s (%zu plots, %.0f s)\n", reportPath.c_str(), plotter.written.size(), seconds);
     bool allOk = true;
     for (const ToolRun* r : m.inOrder()) allOk = allOk && r->ok();
@@ -380,5 +564,11 @@ void addReportCommand(CLI::App& app) {
                     "canopy_lights_figures, canopy_light_flicker (default: "
                     "$CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
+    cmd->add_option("--device", options->device,
+                    "Vulkan device for every tool: a substring of its name or its index (sets CANOPY_VK_DEVICE; "
+                    "an absent name fails, listing the devices present)");
+    cmd->add_flag("--timing-only", options->timingOnly,
+                  "Only the timing tools: writes DIR/timing/<device>.txt and DIR/timing.md (one column per device "
+                  "measured into DIR), not report.md");
     cmd->callback([options] { canopy::runner::setExitCode(canopy::report::runReport(*options)); });
 }

@@ -167,8 +167,8 @@ std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalO
                    field(run, "forest_geometry_bytes_growth_100x_instances"), "",
                    "canopy_forest_figures: renderer + Canopy bytes less per-instance data and maps, 100× the instances"};
     Headline frame{"forest_frame_vs_cascaded_shadowmap_frame", &goalOf("forest_frame_vs_cascaded_shadowmap_frame"),
-                   field(run, "forest_frame_vs_cascaded_shadowmap_frame"), "",
-                   "canopy_forest_figures: forest frame, 3 cascades, against 3×3-PCF cascaded shadow map"};
+                   std::nan(""), "", "canopy_forest_figures: forest frame, 3 cascades, against 3×3-PCF cascaded shadow map"};
+    frame.setPaired(pairedField(run, "forest_frame_vs_cascaded_shadowmap_frame"));
     double from = 0, to = 0;
     Headline time{"forest_light_pass_growth_100x_instances", &goalOf("forest_light_pass_growth_100x_instances"),
                   lightPassGrowth(m.forestTime, &from, &to), ""};

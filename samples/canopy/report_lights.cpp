@@ -152,8 +152,8 @@ std::vector<Headline> lightsHeadlines(const Measurements& m, const Goal& flicker
         Headline h{name, nullptr, std::nan(""), "n/a", "", "docs/lights.md"};
         for (const Record& r : m.lightsMasks.records)
             if (r.has(name)) {
-                h.value = r.number(name);
-                h.text = fixed(h.value, 3);
+                h.setPaired(pairedOf(r, name));
+                h.text = fixed(h.value, 3) + (h.hasSpread() ? " " + h.spreadText() : "");
             }
         for (const Record* r : m.lightsMasks.select("light_cost"))
             if (r->text("type") == (std::string(name).rfind("spot", 0) == 0 ? "spot" : "point"))

@@ -11,12 +11,6 @@ const Record* first(const ToolRun& run, const std::string& kind) {
     return rows.empty() ? nullptr : rows.front();
 }
 
-// The value of a `name: value` line of the run.
-double headlineOf(const ToolRun& run, const std::string& name) {
-    for (const Record& r : run.records)
-        if (r.has(name)) return r.number(name);
-    return std::nan("");
-}
 
 void writeTimeTable(std::ostream& md, const Sweep& sweep, const Measurements& m) {
     md << "| setting | light pass ms off → on | × | main pass ms off → on | × | light + main × | leaves in the far "
@@ -99,7 +93,7 @@ std::vector<Headline> lodHeadlines(const Measurements& m, const Goal& speedup, c
     Headline time{"lod_forest_speedup", &speedup};
     Headline error{"lod_error_growth_beyond_30m", &errorGrowth};
     if (!m.lodTime.empty()) {
-        time.value = headlineOf(m.lodTime.front(), "lod_forest_speedup");
+        time.setPaired(pairedField(m.lodTime.front(), "lod_forest_speedup"));
         if (const Record* r = first(m.lodTime.front(), "lod_time"))
             time.measuredOn = "canopy_bench_lod, default settings, " + r->text("instances") + " trees, light + main pass";
     }

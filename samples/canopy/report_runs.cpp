@@ -25,6 +25,26 @@ double Record::number(const std::string& key) const {
     return (end && *end == '\0' && !it->second.empty()) ? v : std::nan("");
 }
 
+namespace {
+// After `name: value`, a paired figure's spread "(MIN-MAX, N pairs)" (bench::pairedText) as three
+// tokens from `at`; stored as the fields name_min, name_max and name_pairs, the names its key=value
+// twin (bench::pairedFields) prints. False, nothing stored, when the tokens are not that form.
+bool readSpread(const std::vector<std::string>& tokens, size_t at, const std::string& name, Record* r) {
+    if (at + 2 >= tokens.size() || tokens[at + 2] != "pairs)") return false;
+    const std::string& range = tokens[at];
+    if (range.size() < 5 || range.front() != '(' || range.back() != ',') return false;
+    const std::string inner = range.substr(1, range.size() - 2);
+    char* end = nullptr;
+    std::strtod(inner.c_str(), &end);
+    if (!end || *end != '-') return false;
+    const size_t dash = size_t(end - inner.c_str());
+    r->fields[name + "_min"] = inner.substr(0, dash);
+    r->fields[name + "_max"] = inner.substr(dash + 1);
+    r->fields[name + "_pairs"] = tokens[at + 1];
+    return true;
+}
+}  // namespace
+
 Record parseLine(const std::string& line) {
     Record r;
     std::istringstream words(line);
@@ -36,13 +56,33 @@ Record parseLine(const std::string& line) {
         if (eq != std::string::npos && eq > 0) {
             r.fields[t.substr(0, eq)] = t.substr(eq + 1);
         } else if (t.size() > 1 && t.back() == ':' && i + 1 < tokens.size()) {
-            r.fields[t.substr(0, t.size() - 1)] = tokens[i + 1];
+            const std::string name = t.substr(0, t.size() - 1);
+            r.fields[name] = tokens[i + 1];
             ++i;
+            if (readSpread(tokens, i + 1, name, &r)) i += 3;
         } else if (i == 0) {
             r.kind = t;
         }
     }
     return r;
+}
+
+Paired pairedOf(const Record& r, const std::string& key) {
+    Paired p;
+    p.value = r.number(key);
+    const double pairs = r.number(key + "_pairs");
+    if (std::isfinite(pairs) && pairs >= 1) {
+        p.min = r.number(key + "_min");
+        p.max = r.number(key + "_max");
+        p.pairs = int(pairs);
+    }
+    return p;
+}
+
+Paired pairedField(const ToolRun& run, const std::string& key) {
+    for (const Record& r : run.records)
+        if (r.has(key)) return pairedOf(r, key);
+    return {};
 }
 
 std::vector<const Record*> ToolRun::select(const std::string& kind) const {
@@ -226,10 +266,11 @@ Sweep makeSweep(bool quick) {
     s.growthBakeFace = pick("512", "256");
     s.growthLightMap = pick("1024", "512");
     s.growthFrameSize = pick("640x360", "320x180");
+    s.timingBakeFace = pick("2048", "256");
     s.growthRepsBake = pick("3", "1");
     s.growthRepsLight = pick("5", "2");
     s.growthRepsLightPaired = pick("9", "2");
-    s.growthRepsFrame = pick("3", "2");
+    s.growthRepsFrame = pick("5", "2");
     s.headlineMap = pick(1024u, 512u);
     s.peerScenes = {"default", "birch", "forest"};
     s.peers = pick(Args{"--sizes", "512,1024,2048", "--reps", "5", "--warmup", "1", "--flicker-frames", "8"},
@@ -274,7 +315,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     for (const ToolRun& r : growthBake) out.push_back(&r);
     out.push_back(&growthLight);
     out.push_back(&growthLightPaired);
-    for (const ToolRun& r : growthFrame) out.push_back(&r);
+    out.push_back(&growthFrame);
     for (const ToolRun& r : peers) out.push_back(&r);
     for (const ToolRun& r : lodTime) out.push_back(&r);
     for (const ToolRun& r : lodErrors) out.push_back(&r);
@@ -302,6 +343,13 @@ std::vector<double> Growth::ratios() const {
     return out;
 }
 
+Paired Growth::worstPaired() const {
+    Paired worst;
+    for (const Paired& p : paired)
+        if (std::isfinite(p.value) && !(worst.value >= p.value)) worst = p;
+    return worst;
+}
+
 double Growth::at(double leaves) const {
     for (const auto& [n, t] : points)
         if (n == leaves) return t;
@@ -310,11 +358,14 @@ double Growth::at(double leaves) const {
 
 GrowthData growthData(const Measurements& m, const Sweep& sweep) {
     GrowthData g;
-    for (size_t i = 0; i < sweep.growthLeaves.size() && i < m.growthBake.size() && i < m.growthFrame.size(); ++i) {
+    // Every count of the sweep; a run that is missing (--timing-only runs no growth bake) gives none.
+    for (size_t i = 0; i < sweep.growthLeaves.size(); ++i) {
         const double n = sweep.growthLeaves[i];
-        const auto rows = m.growthBake[i].select("bake");
+        const ToolRun none;
+        const ToolRun& bake = i < m.growthBake.size() ? m.growthBake[i] : none;
+        const auto rows = bake.select("bake");
         double memory = std::nan("");
-        for (const Record* r : m.growthBake[i].select("bake_memory")) memory = r->number("bytes");
+        for (const Record* r : bake.select("bake_memory")) memory = r->number("bytes");
         g.bakeMemory.push_back(memory);
         if (!rows.empty()) {
             g.bake.points.push_back({n, rows.back()->number("raster_ms") + rows.back()->number("count_ms")});
@@ -329,15 +380,16 @@ GrowthData growthData(const Measurements& m, const Sweep& sweep) {
                 g.light.points.push_back({n, r->number("light_pass_ms")});
                 g.depth.points.push_back({n, r->number("depth_pass_ms")});
             }
-        for (const Record& r : m.growthFrame[i].records)
-            if (r.text("config") == "canopy") {
-                g.frame.points.push_back({n, r.number("frame_ms")});
-                g.shading.points.push_back({n, r.number("main_pass_ms")});
-                break;
+        for (const Record* r : m.growthFrame.select("growth_frame"))
+            if (r->number("leaves") == n) {
+                g.frame.points.push_back({n, r->number("frame_ms")});
+                g.shading.points.push_back({n, r->number("main_pass_ms")});
             }
     }
-    for (const Record* r : m.growthLightPaired.select("growth")) g.light.paired.push_back(r->number("ratio"));
-    if (g.light.paired.size() + 1 != g.light.points.size()) g.light.paired.clear();  // incomplete: fall back
+    for (const Record* r : m.growthLightPaired.select("growth")) g.light.paired.push_back(pairedOf(*r, "ratio"));
+    if (g.light.paired.size() + 1 != sweep.growthLeaves.size()) g.light.paired.clear();  // incomplete: fall back
+    for (const Record* r : m.growthFrame.select("growth")) g.frame.paired.push_back(pairedOf(*r, "ratio"));
+    if (g.frame.paired.size() + 1 != sweep.growthLeaves.size()) g.frame.paired.clear();
     return g;
 }
 

@@ -26,6 +26,18 @@ struct Record {
 };
 Record parseLine(const std::string& line);
 
+// A paired figure (two sides timed back to back in each repetition): the median of the
+// per-repetition ratios, their smallest and largest and the pair count; pairs == 0 for a single
+// value without a spread (a deterministic figure, or a tool that printed no spread).
+struct Paired {
+    double value = std::nan(""), min = std::nan(""), max = std::nan("");
+    int pairs = 0;
+};
+// `key` of the record with its spread fields key_min, key_max, key_pairs when it has them.
+Paired pairedOf(const Record& r, const std::string& key);
+// The first record of the run that has `key`, as pairedOf (NaN, no spread, when none has).
+Paired pairedField(const struct ToolRun& run, const std::string& key);
+
 struct ToolRun {
     std::string name;      // file stem under raw/
     std::string command;   // as run (shown in the report)
@@ -78,6 +90,7 @@ struct Sweep {
     // Growth: leaves, and the per-leaf-count arguments.
     std::vector<uint32_t> growthLeaves;
     std::string growthBakeFace, growthLightMap, growthFrameSize;
+    std::string timingBakeFace;    // --timing-only: the one bake face (bake_count_vs_copy)
     std::string growthRepsBake, growthRepsLight, growthRepsLightPaired, growthRepsFrame;
     uint32_t headlineMap = 1024;   // light_pass_vs_depth_pass is read at this map size
     // Peers (canopy_peers): one run per scene. The forest joins this list when canopy_peers accepts
@@ -106,7 +119,8 @@ Sweep makeSweep(bool quick);
 // Every tool run of one report, in the order they ran.
 struct Measurements {
     ToolRun bake, lighting, light, frame, growthLight, growthLightPaired;
-    std::vector<ToolRun> growthBake, growthFrame;   // one per growth leaf count
+    ToolRun growthFrame;                            // canopy_bench_frame --growth: every count, paired
+    std::vector<ToolRun> growthBake;                // one per growth leaf count
     std::vector<ToolRun> peers;                     // one per Sweep::peerScenes entry
     std::vector<ToolRun> lodTime, lodErrors;        // one per Sweep::lodSettings entry
     ToolRun lodImages;
@@ -125,10 +139,10 @@ struct Growth {
     std::vector<std::pair<double, double>> points;   // leaves, time
     // Where the tool measured the decades side by side (canopy_bench_light --growth: every count timed
     // in each repetition, median of the per-repetition ratios), those ratios; empty otherwise.
-    std::vector<double> paired;
+    std::vector<Paired> paired;
     std::vector<double> ratios() const;
     double worst() const { return largestFinite(ratios()); }
-    double worstPaired() const { return largestFinite(paired); }
+    Paired worstPaired() const;                      // the decade with the largest median
     double at(double leaves) const;                  // NaN when that count is missing
 };
 struct GrowthData {

@@ -10,11 +10,31 @@ namespace canopy::report {
 std::string Headline::verdict() const {
     if (!goal) return "";
     if (!std::isfinite(value)) return "n/a";
-    const bool pass = goal->direction == Better::Lower ? value <= goal->threshold : value >= goal->threshold;
-    return pass ? "PASS" : "MISS";
+    auto passes = [this](double v) { return goal->direction == Better::Lower ? v <= goal->threshold : v >= goal->threshold; };
+    if (!hasSpread()) return passes(value) ? "PASS" : "MISS";
+    // A paired figure: a verdict only when the whole spread lies on one side of the goal.
+    if (passes(min) && passes(max)) return "PASS";
+    if (!passes(min) && !passes(max)) return "MISS";
+    return "NOISE";
 }
 
-std::string Headline::valueText() const { return goal ? fixed(value, 3) : text; }
+bool Headline::hasSpread() const { return pairs > 0 && std::isfinite(min) && std::isfinite(max); }
+
+void Headline::setPaired(const Paired& p) {
+    value = p.value;
+    min = p.min;
+    max = p.max;
+    pairs = p.pairs;
+}
+
+std::string Headline::spreadText() const {
+    return hasSpread() ? "(" + fixed(min, 3) + "-" + fixed(max, 3) + ", " + std::to_string(pairs) + " pairs)" : "";
+}
+
+std::string Headline::valueText() const {
+    if (!goal) return text;
+    return hasSpread() ? fixed(value, 3) + " " + spreadText() : fixed(value, 3);
+}
 
 void writeBakeSection(std::ostream& md, ReportInput& in) {
     const ToolRun& bake = in.m.bake;
@@ -137,15 +157,27 @@ void writeReceiverSection(std::ostream& md, ReportInput& in) {
     md << "\n";
 }
 
+namespace {
+// A paired ratio of a record as a table cell: "1.210 (1.170-1.300, 7 pairs)", "1.210" without a spread.
+std::string pairedCell(const Record& r, const std::string& key) {
+    Headline h{key, nullptr};
+    h.setPaired(pairedOf(r, key));
+    return fixed(h.value, 3) + (h.hasSpread() ? " " + h.spreadText() : "");
+}
+}  // namespace
+
 void writeLightPassSection(std::ostream& md, ReportInput& in) {
     const ToolRun& light = in.m.light;
     md << "## Light pass against a depth-only shadow pass\n\n";
-    md << "`" << light.command << "` — same foliage, light matrix and map size; GPU timestamps.\n\n";
-    md << "| leaves | triangles | map | light pass ms | depth pass ms | light_pass_vs_depth_pass |\n|---|---|---|---|---|---|\n";
+    md << "`" << light.command << "` — same foliage, light matrix and map size; GPU timestamps. The floor: the same "
+          "geometry, alpha test and map writing only the two depths (R16G16_UNORM, blend MIN), timed in the same "
+          "repetitions next to the light pass. Ratios: median of the paired repetitions (min-max, pairs).\n\n";
+    md << "| leaves | triangles | map | light pass ms | depth pass ms | floor ms | light_pass_vs_depth_pass | light_pass_vs_floor |\n"
+          "|---|---|---|---|---|---|---|---|\n";
     for (const Record* r : light.select("tree"))
         md << "| " << r->text("leaves") << " | " << r->text("triangles") << " | " << r->text("map") << " | "
-           << fmt(r->number("light_pass_ms")) << " | " << fmt(r->number("depth_pass_ms")) << " | "
-           << fixed(r->number("light_pass_vs_depth_pass"), 3) << " |\n";
+           << fmt(r->number("light_pass_ms")) << " | " << fmt(r->number("depth_pass_ms")) << " | " << fmt(r->number("floor_pass_ms"))
+           << " | " << pairedCell(*r, "light_pass_vs_depth_pass") << " | " << pairedCell(*r, "light_pass_vs_floor") << " |\n";
     md << "\n";
     // Every encoding timed (--encodings; the first is the one above, the renderer's default).
     const std::vector<const Record*> encodings = light.select("encoding");
@@ -172,7 +204,8 @@ void writeFrameSection(std::ostream& md, ReportInput& in) {
     md << "\n";
     for (const Record& r : frame.records)
         if (r.has("lit_frame_vs_shadowmap_frame"))
-            md << "* " << r.text("size") << ": `lit_frame_vs_shadowmap_frame` = " << fixed(r.number("lit_frame_vs_shadowmap_frame"), 3)
+            md << "* " << r.text("size") << ": `lit_frame_vs_shadowmap_frame` = " << pairedCell(r, "lit_frame_vs_shadowmap_frame")
+               << "; `shading_lookup_vs_shadow_lookup` (main pass ÷ main pass) = " << pairedCell(r, "shading_lookup_vs_shadow_lookup")
                << "\n";
     // A light pass that costs nothing means the renderer reused the light map (static light): say so,
     // the ratio then compares shading only, not the light pass against the depth pass.
@@ -188,6 +221,14 @@ void writeFrameSection(std::ostream& md, ReportInput& in) {
 }
 
 namespace {
+
+// One decade of a paired growth column: "×9.61 (9.20-10.30, 9 pairs)", or "n/a".
+std::string decadeCell(const std::vector<Paired>& paired, size_t i) {
+    if (i >= paired.size()) return "n/a";
+    Headline h{"", nullptr};
+    h.setPaired(paired[i]);
+    return "×" + fmt(h.value) + (h.hasSpread() ? " " + h.spreadText() : "");
+}
 
 void writeGrowthTables(std::ostream& md, ReportInput& in, const GrowthData& g) {
     const Sweep& sweep = in.sweep;
@@ -206,14 +247,15 @@ void writeGrowthTables(std::ostream& md, ReportInput& in, const GrowthData& g) {
             << datNumber(g.depth.at(n)) << " " << datNumber(g.frame.at(n)) << "\n";
     }
     md << "\nTime ratio per ×10 leaves (goal ≤ 10, i.e. at most linear):\n\n";
-    md << "| step | bake GPU | bake wall | light pass | light pass, paired | depth pass | Canopy frame |\n"
-          "|---|---|---|---|---|---|---|\n";
+    md << "| step | bake GPU | bake wall | light pass | light pass, paired | depth pass | Canopy frame | Canopy frame, paired |\n"
+          "|---|---|---|---|---|---|---|---|\n";
     const auto b = g.bake.ratios(), bw = g.bakeWall.ratios(), l = g.light.ratios(), d = g.depth.ratios(), f = g.frame.ratios();
     auto get = [](const std::vector<double>& v, size_t i) { return i < v.size() ? v[i] : std::nan(""); };
     for (size_t i = 1; i < sweep.growthLeaves.size(); ++i)
         md << "| " << leavesLabel(sweep.growthLeaves[i - 1]) << " → " << leavesLabel(sweep.growthLeaves[i]) << " | ×"
            << fmt(get(b, i - 1)) << " | ×" << fmt(get(bw, i - 1)) << " | ×" << fmt(get(l, i - 1)) << " | ×"
-           << fmt(get(g.light.paired, i - 1)) << " | ×" << fmt(get(d, i - 1)) << " | ×" << fmt(get(f, i - 1)) << " |\n";
+           << decadeCell(g.light.paired, i - 1) << " | ×" << fmt(get(d, i - 1)) << " | ×" << fmt(get(f, i - 1)) << " | "
+           << decadeCell(g.frame.paired, i - 1) << " |\n";
 }
 
 }  // namespace
@@ -224,16 +266,17 @@ void writeGrowthSection(std::ostream& md, ReportInput& in, const GrowthData& g) 
     md << "## Growth with the leaf count\n\n";
     md << "Procedural trees of " << range << " leaves (trunk and branches included in the bake). Bake: `canopy_bake_error "
           "--sizes " << sweep.growthBakeFace << "` (GPU = raster + count; wall = one whole bake with its readback); light "
-          "pass: `" << in.m.growthLight.command << "`; frame: `canopy_bench_frame --sizes " << sweep.growthFrameSize
+          "pass: `" << in.m.growthLight.command << "`; frame: `" << in.m.growthFrame.command
        << "` (Canopy configuration; shading = its main pass, every surface lit with the light map). Memory is Canopy's own "
           "MemoryReport: what createBake allocated (bakeAllocatedMemory, at that face) and what the light pass needs at that "
           "map (queryLightPassMemory). A ratio near 10 per decade is linear; the verdicts are strict (×10.03 would be a MISS).\n\n";
     writeGrowthTables(md, in, g);
-    md << "\nThe light pass's headline uses the paired column (`" << in.m.growthLightPaired.command
+    md << "\nThe light pass's and the frame's headlines use the paired columns (`" << in.m.growthLightPaired.command << "`, `"
+       << in.m.growthFrame.command
        << "`): every leaf count is timed in each repetition, back to back, and each decade's ratio is the median of the "
-          "per-repetition ratios, as the other headline ratios are. The column before it divides medians taken over "
-          "the sweep of the table above, one count after the other, so a slow stretch of the machine lands on one "
-          "count only.\n";
+          "per-repetition ratios with their min-max, as the other headline ratios are. The light pass's unpaired column "
+          "divides medians taken over the sweep of the table above, one count after the other, so a slow stretch of the "
+          "machine lands on one count only; the frame's unpaired column divides the medians of the paired run.\n";
     const double first = sweep.growthLeaves.front(), last = sweep.growthLeaves.back();
     const double firstLight = std::isfinite(g.light.at(first)) ? g.light.at(first) : 1.0;
     const std::string plot = in.plotter.plot(

@@ -26,8 +26,16 @@ struct Headline {
     std::string text;             // findings only
     std::string measuredOn;
     const char* doc = nullptr;    // findings only: where explained (a goal names its own; unset: docs/peers.md)
-    std::string verdict() const;  // PASS / MISS / n/a; "" for a finding
-    std::string valueText() const;
+    // A timing headline's spread over its paired repetitions (pairs == 0: a single value).
+    double min = std::nan(""), max = std::nan("");
+    int pairs = 0;
+    // PASS / MISS / n/a; "" for a finding. With a spread, PASS or MISS only when min and max both
+    // lie on that side of the goal, else NOISE.
+    std::string verdict() const;
+    std::string valueText() const;   // "1.210 (1.170-1.300, 7 pairs)" with a spread, "1.210" without
+    std::string spreadText() const;  // "(1.170-1.300, 7 pairs)", or "" without a spread
+    bool hasSpread() const;
+    void setPaired(const Paired& p);
 };
 
 // Everything a section writer reads.

@@ -107,7 +107,7 @@ std::vector<Headline> windHeadlines(const Measurements& m, const Goal& lightPass
     Headline light{"light_pass_wind_vs_rest", &lightPass};
     Headline v{"wind_posed_v_error_vs_rest", &vError};
     for (const Record& r : m.wind.records) {
-        if (r.has("light_pass_wind_vs_rest")) light.value = r.number("light_pass_wind_vs_rest");
+        if (r.has("light_pass_wind_vs_rest")) light.setPaired(pairedOf(r, "light_pass_wind_vs_rest"));
         if (r.has("wind_posed_v_error_vs_rest")) v.value = r.number("wind_posed_v_error_vs_rest");
     }
     for (const Record* r : m.wind.select("wind")) {

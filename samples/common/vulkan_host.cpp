@@ -43,6 +43,37 @@ const char* deviceTypeName(VkPhysicalDeviceType t) {
 
 }  // namespace
 
+VkPhysicalDevice choosePhysicalDevice(VkInstance instance, bool preferCpu, const char* wanted, std::string* error) {
+    uint32_t count = 0;
+    vkEnumeratePhysicalDevices(instance, &count, nullptr);
+    std::vector<VkPhysicalDevice> devices(count);
+    vkEnumeratePhysicalDevices(instance, &count, devices.data());
+    if (devices.empty()) {
+        *error = "no Vulkan physical device";
+        return VK_NULL_HANDLE;
+    }
+    const bool named = wanted && *wanted;
+    std::vector<VkPhysicalDeviceProperties> props(devices.size());
+    for (size_t i = 0; i < devices.size(); ++i) vkGetPhysicalDeviceProperties(devices[i], &props[i]);
+    auto usable = [&](size_t i) { return props[i].apiVersion >= VK_API_VERSION_1_3; };
+    for (size_t i = 0; i < devices.size(); ++i) {
+        if (!usable(i)) continue;
+        if (named ? std::to_string(i) == wanted || std::strstr(props[i].deviceName, wanted)
+                  : !preferCpu || props[i].deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU)
+            return devices[i];
+    }
+    for (size_t i = 0; i < devices.size() && !named; ++i)
+        if (usable(i)) return devices[i];
+    // Name what is there, so a misspelt CANOPY_VK_DEVICE can be corrected from the message alone.
+    std::string present;
+    for (size_t i = 0; i < devices.size(); ++i)
+        present += (present.empty() ? "" : ", ") + std::to_string(i) + ": " + props[i].deviceName + " [" +
+                   deviceTypeName(props[i].deviceType) + (usable(i) ? "" : ", below Vulkan 1.3") + "]";
+    *error = (named ? std::string("no Vulkan 1.3 device matches CANOPY_VK_DEVICE=") + wanted : std::string("no Vulkan 1.3 device")) +
+             " (devices present: " + present + ")";
+    return VK_NULL_HANDLE;
+}
+
 void layoutBarrier(VkCommandBuffer cmd, VkImage image, const VkImageSubresourceRange& range, VkImageLayout from,
                    VkImageLayout to, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
                    VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
@@ -140,32 +171,11 @@ std::unique_ptr<VulkanHost> VulkanHost::create(const HostOptions& options, std::
         host->destroyMessenger_ = vkDestroyDebugUtilsMessengerEXT;
     }
 
+    std::string chooseError;
+    const VkPhysicalDevice chosen =
+        choosePhysicalDevice(host->instance_, options.preferCpuDevice, std::getenv("CANOPY_VK_DEVICE"), &chooseError);
+    if (!chosen) return fail(chooseError);
     uint32_t count = 0;
-    vkEnumeratePhysicalDevices(host->instance_, &count, nullptr);
-    std::vector<VkPhysicalDevice> devices(count);
-    vkEnumeratePhysicalDevices(host->instance_, &count, devices.data());
-    if (devices.empty()) return fail("no Vulkan physical device");
-
-    // Choice: CANOPY_VK_DEVICE (index or name substring) > CPU device type (lavapipe) > first 1.3 device.
-    const char* wanted = std::getenv("CANOPY_VK_DEVICE");
-    VkPhysicalDevice chosen = VK_NULL_HANDLE;
-    for (size_t i = 0; i < devices.size() && !chosen; ++i) {
-        VkPhysicalDeviceProperties p{};
-        vkGetPhysicalDeviceProperties(devices[i], &p);
-        if (p.apiVersion < VK_API_VERSION_1_3) continue;
-        if (wanted && *wanted) {
-            if (std::to_string(i) == wanted || std::strstr(p.deviceName, wanted)) chosen = devices[i];
-        } else if (!options.preferCpuDevice || p.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU) {
-            chosen = devices[i];
-        }
-    }
-    for (size_t i = 0; i < devices.size() && !chosen && !(wanted && *wanted); ++i) {
-        VkPhysicalDeviceProperties p{};
-        vkGetPhysicalDeviceProperties(devices[i], &p);
-        if (p.apiVersion >= VK_API_VERSION_1_3) chosen = devices[i];
-    }
-    if (!chosen) return fail(wanted && *wanted ? std::string("no Vulkan 1.3 device matches CANOPY_VK_DEVICE=") + wanted
-                                               : "no Vulkan 1.3 device");
     host->physicalDevice_ = chosen;
     vkGetPhysicalDeviceProperties(chosen, &host->properties_);
     vkGetPhysicalDeviceMemoryProperties(chosen, &host->memory_);

@@ -52,6 +52,12 @@ void imageBarrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect,
 void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
                    VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess);
 
+// The one device choice of every host built on VulkanHost (the runner, the tests, the bench tools):
+// CANOPY_VK_DEVICE (`wanted`: an index or a substring of the device name) > the CPU device type
+// (lavapipe) when preferCpu > the first Vulkan 1.3 device. Null with `error` set when nothing fits;
+// when a named device is absent the error lists the devices present ("0: llvmpipe (...) [cpu]").
+VkPhysicalDevice choosePhysicalDevice(VkInstance instance, bool preferCpu, const char* wanted, std::string* error);
+
 class VulkanHost {
 public:
     // Returns null with `error` set when no instance or no Vulkan 1.3 device can be had.
