@@ -234,8 +234,13 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
         std::printf("forest_time instances=%u map=%u cascades=%u light_pass_ms=%.3f record_ms=%.3f drawn=%s\n", o.instances[n],
                     o.map, o.cascades, bench::median(ns[n]) * 1e-6, bench::median(cpu[n]) * 1e-6, drawn[n].c_str());
     for (size_t n = 1; n < o.instances.size(); ++n)
-        std::printf("forest_growth instances=%u to=%u ratio=%.3f\n", o.instances[n - 1], o.instances[n],
-                    bench::medianOfPairedRatios(ns[n], ns[n - 1]));
+        std::printf("forest_growth instances=%u to=%u %s\n", o.instances[n - 1], o.instances[n],
+                    bench::pairedFields("ratio", bench::pairedRatios(ns[n], ns[n - 1])).c_str());
+    // The smallest count to the largest, paired in the same repetitions (the report's
+    // forest_light_pass_growth_100x_instances when they are 100 and 10,000).
+    if (o.instances.size() > 1)
+        std::printf("forest_growth_span instances=%u to=%u %s\n", o.instances.front(), o.instances.back(),
+                    bench::pairedFields("ratio", bench::pairedRatios(ns.back(), ns.front())).c_str());
     std::vector<VkDeviceSize> geometry(o.instances.size());
     for (size_t n = 0; n < o.instances.size(); ++n) printMemory(context, tree, o, o.instances[n], &geometry[n]);
     if (o.instances.size() > 1 && geometry.front() > 0)

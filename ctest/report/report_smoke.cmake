@@ -10,7 +10,7 @@ canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
 set(verdict "(PASS|MISS|NOISE)")
 foreach(name light_pass_vs_depth_pass light_pass_vs_floor lit_frame_vs_shadowmap_frame shading_lookup_vs_shadow_lookup
              light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_frame_vs_cascaded_shadowmap_frame
-             light_pass_wind_vs_rest)
+             forest_light_pass_growth_100x_instances light_pass_wind_vs_rest)
   if(NOT out MATCHES "(^|\n)${name}: ${paired}\n")
     message(FATAL_ERROR "canopy report: no paired headline line '${name}: <median> (<min>-<max>, <n> pairs)'\n${err}")
   endif()
@@ -20,8 +20,7 @@ foreach(name light_pass_vs_depth_pass light_pass_vs_floor lit_frame_vs_shadowmap
 endforeach()
 # bake_count_vs_copy: its spread once canopy_bake_error prints one.
 foreach(name bake_count_vs_copy bake_time_growth_10x_leaves forest_v_error_foliage_vs_tree_near
-             forest_v_error_receiver_vs_tree_near forest_geometry_bytes_growth_100x_instances
-             forest_light_pass_growth_100x_instances wind_posed_v_error_vs_rest foliage_flicker_vs_exact
+             forest_v_error_receiver_vs_tree_near forest_geometry_bytes_growth_100x_instances wind_posed_v_error_vs_rest foliage_flicker_vs_exact
              foliage_acne_lit_pixels_percent)
   if(NOT out MATCHES "(^|\n)${name}: ${num}( \\(${num}-${num}, [0-9]+ pairs\\))?\n")
     message(FATAL_ERROR "canopy report: no numeric headline line '${name}: <number>'\n${err}")

@@ -114,7 +114,9 @@ void writeLightPassTime(std::ostream& md, ReportInput& in) {
     dat.close();  // gnuplot reads the file next
     md << "\n";
     for (const Record* r : run.select("forest_growth"))
-        md << "* " << r->text("instances") << " → " << r->text("to") << " instances: ×" << fixed(r->number("ratio"), 2) << "\n";
+        md << "* " << r->text("instances") << " → " << r->text("to") << " instances: ×" << fixed(r->number("ratio"), 2) << " ("
+           << fixed(r->number("ratio_min"), 2) << "-" << fixed(r->number("ratio_max"), 2) << ", " << r->text("ratio_pairs")
+           << " pairs)\n";
     md << "\n";
     const std::string plot = in.plotter.plot(
         "forest_time", "set logscale xy\nset xlabel 'instances'\nset ylabel 'light pass, GPU ms'\nset key off\n"
@@ -123,13 +125,17 @@ void writeLightPassTime(std::ostream& md, ReportInput& in) {
     if (!plot.empty()) md << "![forest light pass time](" << plot << ")\n\n";
 }
 
-// Light-pass time at the largest count over the smallest.
-double lightPassGrowth(const ToolRun& run, double* from, double* to) {
+// Light-pass time at the largest count over the smallest: the paired span (forest_growth_span, the
+// same repetitions) when the tool printed it, else the ratio of the two medians.
+Paired lightPassGrowth(const ToolRun& run, double* from, double* to) {
     const std::vector<const Record*> rows = run.select("forest_time");
-    if (rows.size() < 2) return std::nan("");
+    if (rows.size() < 2) return {};
     *from = rows.front()->number("instances");
     *to = rows.back()->number("instances");
-    return rows.back()->number("light_pass_ms") / rows.front()->number("light_pass_ms");
+    for (const Record* span : run.select("forest_growth_span")) return pairedOf(*span, "ratio");
+    Paired p;
+    p.value = rows.back()->number("light_pass_ms") / rows.front()->number("light_pass_ms");
+    return p;
 }
 
 }  // namespace
@@ -170,8 +176,8 @@ std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalO
                    std::nan(""), "", "canopy_forest_figures: forest frame, 3 cascades, against 3×3-PCF cascaded shadow map"};
     frame.setPaired(pairedField(run, "forest_frame_vs_cascaded_shadowmap_frame"));
     double from = 0, to = 0;
-    Headline time{"forest_light_pass_growth_100x_instances", &goalOf("forest_light_pass_growth_100x_instances"),
-                  lightPassGrowth(m.forestTime, &from, &to), ""};
+    Headline time{"forest_light_pass_growth_100x_instances", &goalOf("forest_light_pass_growth_100x_instances")};
+    time.setPaired(lightPassGrowth(m.forestTime, &from, &to));
     time.measuredOn = "canopy_bench_forest: light-pass GPU time, " + integer(from) + " → " + integer(to) + " instances, fixed camera";
     // At equal texels (no goal): what the forest itself does to the receivers' estimate (docs/forest.md).
     Headline matched{"forest_v_error_receiver_vs_tree_texel_matched", nullptr, std::nan(""), "n/a", "", "docs/forest.md"};
