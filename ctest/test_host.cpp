@@ -99,7 +99,12 @@ host::VulkanHost* testHost() {
         if (gHost)
             std::fprintf(stderr, "test host: %s, validation %s%s\n", gHost->deviceDescription().c_str(),
                          options.validation ? "on" : "off", options.synchronizationValidation ? " + synchronization" : "");
-        else
+        else if (!env("CANOPY_VK_DEVICE").empty()) {
+            // A device asked for by name that is not there: fail (the devices present are in the
+            // message) rather than skip, so a misspelt name cannot turn the suite into skips.
+            std::fprintf(stderr, "error: %s\n", error.c_str());
+            std::exit(3);
+        } else
             std::fprintf(stderr, "CANOPY_NO_DEVICE: %s\n", error.c_str());
     }
     return gHost.get();
