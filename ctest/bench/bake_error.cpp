@@ -5,6 +5,10 @@
 // (timestamps, best of --reps), the wall time of one bake, and count / ID-copy.
 // The reference is a GPU bake at face size --reference (default 8192 = 4 x 2048): the CPU ray
 // caster would need ~10^9 rays for the same pixel density, far slower on lavapipe's host.
+// With --growth L1,L2,...: one bake per leaf count at the first --sizes face, every count timed in
+// every repetition (the first count rotating), for the report's bake_time_growth_10x_leaves:
+//   growth_bake leaves=N face=F gpu_ms=.. wall_ms=.. bytes=..    (medians: raster + count, the submission)
+//   growth leaves=N to=M face=F ratio=R ratio_min=.. ratio_max=.. ratio_pairs=..   (GPU time M / N)
 // Not a test; bake_smoke runs it tiny and checks the form of its lines. Results: docs/bake.md.
 #include <canopy/ambient.h>
 #include <canopy/canopy.h>
@@ -28,7 +32,8 @@ using namespace canopy;
 struct BakeRun {
     std::vector<uint32_t> counts;   // 2 per leaf
     double texelArea = 0;
-    double rasterMs = 0, countMs = 0, copyMs = 0, wallMs = 0;
+    double rasterMs = 0, countMs = 0, copyMs = 0, wallMs = 0;   // best of the repetitions
+    std::vector<double> countRepMs, copyRepMs;                     // each repetition's, paired (same submission)
     unsigned long long memoryBytes = 0;   // bakeAllocatedMemory total (Canopy's MemoryReport)
 };
 
@@ -36,9 +41,9 @@ struct BakeDeleter {
     void operator()(Bake* b) const { destroyBake(b); }
 };
 
-bool runBake(host::VulkanHost& host, Context* context, const scene::CanopyGeometry& geometry, uint32_t resolution,
-             uint32_t supersample, uint32_t reps, bool withCopy, BakeRun* out) {
-    const auto t0 = std::chrono::steady_clock::now();
+using BakePtr = std::unique_ptr<Bake, BakeDeleter>;
+
+BakePtr makeBake(Context* context, const scene::CanopyGeometry& geometry, uint32_t resolution, uint32_t supersample) {
     BakeDesc desc;
     desc.geometry = geometry.geometry();
     desc.masks = geometry.masks();
@@ -47,9 +52,16 @@ bool runBake(host::VulkanHost& host, Context* context, const scene::CanopyGeomet
     Bake* raw = nullptr;
     if (createBake(context, desc, &raw) != Result::Success) {
         std::fprintf(stderr, "canopy_bake_error: createBake N=%u s=%u failed\n", resolution, supersample);
-        return false;
+        return nullptr;
     }
-    std::unique_ptr<Bake, BakeDeleter> bake(raw);
+    return BakePtr(raw);
+}
+
+bool runBake(host::VulkanHost& host, Context* context, const scene::CanopyGeometry& geometry, uint32_t resolution,
+             uint32_t supersample, uint32_t reps, bool withCopy, BakeRun* out) {
+    const auto t0 = std::chrono::steady_clock::now();
+    BakePtr bake = makeBake(context, geometry, resolution, supersample);
+    if (!bake) return false;
     out->rasterMs = out->countMs = out->copyMs = 1e300;
     for (uint32_t rep = 0; rep < std::max(reps, 1u); ++rep) {
         Result recorded = Result::Success;
@@ -72,6 +84,8 @@ bool runBake(host::VulkanHost& host, Context* context, const scene::CanopyGeomet
         out->rasterMs = std::min(out->rasterMs, raster * 1e-6);
         out->countMs = std::min(out->countMs, count * 1e-6);
         out->copyMs = std::min(out->copyMs, copy * 1e-6);
+        out->countRepMs.push_back(count * 1e-6);
+        out->copyRepMs.push_back(copy * 1e-6);
     }
     out->texelArea = bakeFraming(bake.get()).texelArea;
     // What Canopy allocated for this bake (MemoryReport), after the records: `canopy report`'s growth table.
@@ -138,11 +152,56 @@ void printStats(const char* label, std::vector<double> v) {
                 bench::percentile(v, 0.5), bench::percentile(v, 0.9));
 }
 
+// --growth: one tree and bake per leaf count, all timed in every repetition (see the header).
+bool runGrowth(host::VulkanHost& host, Context* context, const std::vector<uint32_t>& leafCounts, uint32_t face,
+               uint32_t reps) {
+    struct Entry {
+        scene::CanopyGeometry geometry;
+        BakePtr bake;
+        std::vector<double> gpuMs, wallMs;  // raster + count, and the whole submission, per repetition
+        unsigned long long bytes = 0;
+    };
+    std::vector<Entry> entries(leafCounts.size());
+    for (size_t i = 0; i < entries.size(); ++i) {
+        scene::ProceduralTreeParams params;
+        params.leafCount = leafCounts[i];
+        entries[i].geometry = scene::buildCanopyGeometry(scene::makeProceduralTree(params), /*includeOccluders*/ true);
+        entries[i].bake = makeBake(context, entries[i].geometry, face, 1);
+        if (!entries[i].bake) return false;
+        MemoryReport memory{};
+        if (bakeAllocatedMemory(entries[i].bake.get(), &memory) == Result::Success) entries[i].bytes = memory.totalBytes;
+    }
+    // One untimed round first (first records pay for uploads), then every count in each repetition.
+    const size_t n = entries.size();
+    for (uint32_t rep = 0; rep <= std::max(reps, 1u); ++rep)
+        for (size_t k = 0; k < n; ++k) {
+            Entry& e = entries[(k + rep) % n];
+            Result recorded = Result::Success;
+            const auto t0 = std::chrono::steady_clock::now();
+            if (host.submitAndWait([&](VkCommandBuffer cmd) { recorded = recordBake(e.bake.get(), cmd); }) != VK_SUCCESS ||
+                recorded != Result::Success)
+                return std::fprintf(stderr, "canopy_bake_error: growth bake failed\n"), false;
+            double raster = 0, count = 0;
+            readBakeTimings(e.bake.get(), &raster, &count);
+            if (rep == 0) continue;
+            e.gpuMs.push_back((raster + count) * 1e-6);
+            e.wallMs.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        }
+    for (size_t c = 0; c < n; ++c)
+        std::printf("growth_bake leaves=%u face=%u gpu_ms=%.3f wall_ms=%.3f bytes=%llu\n", entries[c].geometry.leafCount, face,
+                    bench::median(entries[c].gpuMs), bench::median(entries[c].wallMs), entries[c].bytes);
+    for (size_t c = 1; c < n; ++c)
+        std::printf("growth leaves=%u to=%u face=%u %s\n", entries[c - 1].geometry.leafCount, entries[c].geometry.leafCount, face,
+                    bench::pairedFields("ratio", bench::pairedRatios(entries[c].gpuMs, entries[c - 1].gpuMs)).c_str());
+    std::fflush(stdout);
+    return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     uint32_t leaves = 4000, reps = 3, referenceFace = 8192;
-    std::vector<uint32_t> sizes{64, 128, 256, 512, 1024, 2048}, supersampleAt{256, 1024};
+    std::vector<uint32_t> sizes{64, 128, 256, 512, 1024, 2048}, supersampleAt{256, 1024}, growth;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         const bool hasValue = i + 1 < argc;
@@ -152,10 +211,11 @@ int main(int argc, char** argv) {
         else if (a == "--reference" && hasValue) ok = bench::parseUint(argv[++i], "--reference", &referenceFace);
         else if (a == "--sizes" && hasValue) ok = bench::parseList(argv[++i], "--sizes", &sizes);
         else if (a == "--supersample-at" && hasValue) ok = bench::parseList(argv[++i], "--supersample-at", &supersampleAt);
+        else if (a == "--growth" && hasValue) ok = bench::parseList(argv[++i], "--growth", &growth);
         else {
             std::fprintf(stderr,
                          "usage: canopy_bake_error [--leaves N] [--sizes 64,128,..] [--supersample-at 256,1024] "
-                         "[--reference FACE] [--reps R]\n(unknown or incomplete argument '%s')\n",
+                         "[--reference FACE] [--reps R] [--growth 1000,10000,..]\n(unknown or incomplete argument '%s')\n",
                          a.c_str());
             return 2;
         }
@@ -163,6 +223,9 @@ int main(int argc, char** argv) {
     }
     for (uint32_t n : sizes)
         if (n < 16 || n > 4096) return std::fprintf(stderr, "canopy_bake_error: --sizes %u is outside 16..4096\n", n), 2;
+    for (uint32_t n : growth)
+        if (n < 1 || n > 2000000) return std::fprintf(stderr, "canopy_bake_error: --growth %u is outside 1..2000000\n", n), 2;
+    if (growth.size() == 1) return std::fprintf(stderr, "canopy_bake_error: --growth needs two leaf counts or more\n"), 2;
     if (referenceFace < 16 || referenceFace > 8192)
         return std::fprintf(stderr, "canopy_bake_error: --reference %u is outside 16..8192\n", referenceFace), 2;
 
@@ -170,6 +233,8 @@ int main(int argc, char** argv) {
     if (!host) return 0;
     bench::ContextPtr context = bench::makeContext(*host);
     if (!context) return 1;
+    if (!growth.empty())
+        return runGrowth(*host, context.get(), growth, sizes.front(), reps) ? bench::exitStatus("canopy_bake_error", true) : 1;
 
     scene::ProceduralTreeParams params;
     params.leafCount = leaves;
@@ -195,17 +260,19 @@ int main(int argc, char** argv) {
         configs.push_back({n, 1});
         if (std::find(supersampleAt.begin(), supersampleAt.end(), n) != supersampleAt.end()) configs.push_back({n, 2});
     }
-    double lastRatio = 0;
+    bench::PairedRatios lastRatio;
     for (const Config& c : configs) {
         BakeRun run;
         if (!runBake(*host, context.get(), geometry, c.n, c.s, reps, true, &run)) return 1;
         const std::vector<LeafSample> samples = leafSamples(tree, geometry, run.counts);
         const double areaError = relativeL1(areas(run), refArea);
         const double ambientError = relativeL1(frontBack(ambient(samples, run.texelArea, Normalisation::PerLeaf)), refAmbient);
-        lastRatio = run.copyMs > 0 ? run.countMs / run.copyMs : 0.0;
+        // The count pass and the ID copy run in the same submission, back to back: each repetition is a pair.
+        lastRatio = bench::pairedRatios(run.countRepMs, run.copyRepMs);
         std::printf("bake N=%u s=%u face=%u area_l1=%.5f ambient_l1=%.5f raster_ms=%.3f count_ms=%.3f copy_ms=%.3f "
-                    "count_vs_copy=%.3f wall_ms=%.1f\n",
-                    c.n, c.s, c.n * c.s, areaError, ambientError, run.rasterMs, run.countMs, run.copyMs, lastRatio, run.wallMs);
+                    "%s wall_ms=%.1f\n",
+                    c.n, c.s, c.n * c.s, areaError, ambientError, run.rasterMs, run.countMs, run.copyMs,
+                    bench::pairedFields("count_vs_copy", lastRatio).c_str(), run.wallMs);
         std::printf("bake_memory N=%u s=%u face=%u bytes=%llu\n", c.n, c.s, c.n * c.s, run.memoryBytes);
         if (&c == &configs.back()) {
             // Normalisation difference on the same counts.
@@ -213,6 +280,6 @@ int main(int argc, char** argv) {
             printStats("paper", frontBack(ambient(samples, run.texelArea, Normalisation::Paper)));
         }
     }
-    std::printf("bake_count_vs_copy: %.3f\n", lastRatio);
+    std::printf("bake_count_vs_copy: %s\n", bench::pairedText(lastRatio).c_str());
     return bench::exitStatus("canopy_bake_error", true);
 }

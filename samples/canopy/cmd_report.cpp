@@ -199,11 +199,9 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     // always makes one; its errors are ignored here), one light-pass run over all counts, one frame
     // run over all counts (paired, as the light pass's second run).
     const std::string leavesList = leavesArgument(sweep);
-    for (uint32_t n : sweep.growthLeaves)
-        m->growthBake.push_back(runTool("growth_bake_" + std::to_string(n), tools.bakeError,
-                                        {"--leaves", std::to_string(n), "--sizes", sweep.growthBakeFace, "--supersample-at",
-                                         "16", "--reference", "16", "--reps", sweep.growthRepsBake},
-                                        rawDir));
+    m->growthBake.push_back(runTool("growth_bake", tools.bakeError,
+                                    {"--growth", leavesList, "--sizes", sweep.growthBakeFace, "--reps", sweep.growthRepsBake},
+                                    rawDir));
     m->growthLight = runTool("growth_light", tools.benchLight,
                              {"--leaves", leavesList, "--sizes", sweep.growthLightMap, "--reps", sweep.growthRepsLight,
                               "--warmup", "1"},
@@ -283,8 +281,9 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
                               frameHeadline(m, "lit_frame_vs_shadowmap_frame"),
                               frameHeadline(m, "shading_lookup_vs_shadow_lookup"), bakeCountHeadline(m)};
     const std::string range = leavesLabel(sweep.growthLeaves.front()) + "–" + leavesLabel(sweep.growthLeaves.back());
-    out.push_back({"bake_time_growth_10x_leaves", &goal("bake_time_growth_10x_leaves"), g.bake.worst(), "",
-                   "canopy_bake_error GPU raster+count, face " + sweep.growthBakeFace + ", worst decade of " + range});
+    out.push_back(growthHeadline("bake_time_growth_10x_leaves", g.bake,
+                                 "canopy_bake_error --growth (paired) GPU raster+count, face " + sweep.growthBakeFace +
+                                     ", worst decade of " + range));
     out.push_back(growthHeadline("light_pass_growth_10x_leaves", g.light,
                                  "canopy_bench_light --growth (paired), map " + sweep.growthLightMap + ", worst decade of " + range));
     out.push_back(growthHeadline("frame_time_growth_10x_leaves", g.frame,

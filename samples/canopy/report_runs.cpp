@@ -254,7 +254,7 @@ Sweep makeSweep(bool quick) {
     using Args = std::vector<std::string>;
     auto pick = [quick](auto full, auto small) { return quick ? small : full; };
     Sweep s;
-    s.bakeError = pick(Args{"--sizes", "64,128,256,512,1024,2048", "--supersample-at", "256,1024", "--reference", "8192", "--reps", "3"},
+    s.bakeError = pick(Args{"--sizes", "64,128,256,512,1024,2048", "--supersample-at", "256,1024", "--reference", "8192", "--reps", "7"},
                        Args{"--sizes", "64,128,256", "--supersample-at", "128", "--reference", "1024", "--reps", "1"});
     s.lightingError = pick(Args{"--sizes", "256,512,1024,2048", "--reps", "3"},
                            Args{"--sizes", "128,256", "--points-per-leaf", "1", "--reps", "1"});
@@ -267,7 +267,7 @@ Sweep makeSweep(bool quick) {
     s.growthLightMap = pick("1024", "512");
     s.growthFrameSize = pick("640x360", "320x180");
     s.timingBakeFace = pick("2048", "256");
-    s.growthRepsBake = pick("3", "1");
+    s.growthRepsBake = pick("5", "1");
     s.growthRepsLight = pick("5", "2");
     s.growthRepsLightPaired = pick("9", "2");
     s.growthRepsFrame = pick("5", "2");
@@ -361,16 +361,15 @@ GrowthData growthData(const Measurements& m, const Sweep& sweep) {
     // Every count of the sweep; a run that is missing (--timing-only runs no growth bake) gives none.
     for (size_t i = 0; i < sweep.growthLeaves.size(); ++i) {
         const double n = sweep.growthLeaves[i];
-        const ToolRun none;
-        const ToolRun& bake = i < m.growthBake.size() ? m.growthBake[i] : none;
-        const auto rows = bake.select("bake");
         double memory = std::nan("");
-        for (const Record* r : bake.select("bake_memory")) memory = r->number("bytes");
+        for (const ToolRun& bake : m.growthBake)
+            for (const Record* r : bake.select("growth_bake"))
+                if (r->number("leaves") == n) {
+                    memory = r->number("bytes");
+                    g.bake.points.push_back({n, r->number("gpu_ms")});
+                    g.bakeWall.points.push_back({n, r->number("wall_ms")});
+                }
         g.bakeMemory.push_back(memory);
-        if (!rows.empty()) {
-            g.bake.points.push_back({n, rows.back()->number("raster_ms") + rows.back()->number("count_ms")});
-            g.bakeWall.points.push_back({n, rows.back()->number("wall_ms")});
-        }
         double lightMemory = std::nan("");
         for (const Record* r : m.growthLight.select("light_pass_memory"))
             if (r->number("leaves") == n) lightMemory = r->number("bytes");
@@ -388,6 +387,9 @@ GrowthData growthData(const Measurements& m, const Sweep& sweep) {
     }
     for (const Record* r : m.growthLightPaired.select("growth")) g.light.paired.push_back(pairedOf(*r, "ratio"));
     if (g.light.paired.size() + 1 != sweep.growthLeaves.size()) g.light.paired.clear();  // incomplete: fall back
+    for (const ToolRun& bake : m.growthBake)
+        for (const Record* r : bake.select("growth")) g.bake.paired.push_back(pairedOf(*r, "ratio"));
+    if (g.bake.paired.size() + 1 != sweep.growthLeaves.size()) g.bake.paired.clear();
     for (const Record* r : m.growthFrame.select("growth")) g.frame.paired.push_back(pairedOf(*r, "ratio"));
     if (g.frame.paired.size() + 1 != sweep.growthLeaves.size()) g.frame.paired.clear();
     return g;
