@@ -39,7 +39,8 @@ set_tests_properties(bench_light_smoke PROPERTIES
   SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
 
 # canopy_peers (issue 16): Canopy against the peer techniques (depth shadow map + PCF, opacity
-# shadow maps, deep opacity maps, Fourier opacity maps) on the same foliage, light and map size;
+# shadow maps, deep opacity maps, Fourier opacity maps; issue 27: moment shadow maps for translucent
+# occluders, hashed shadow maps with and without temporal accumulation) on the same foliage, light and map size;
 # light-pass and shading GPU time, light error against the exact ray cast, flicker under a turning
 # light. Written here from the papers (docs/peers.md); `canopy report` tabulates it.
 # It reads the birch and any glTF scene through canopy::gltf, so it is built with it (CANOPY_WITH_GLTF).
@@ -57,7 +58,8 @@ if(CANOPY_WITH_GLTF)
     SOURCES ${CANOPY_BENCH_DIR}/bench_raster.vert ${CANOPY_BENCH_DIR}/bench_position.vert ${CANOPY_BENCH_DIR}/bench_depth.frag
             ${CANOPY_PEERS_DIR}/peers_opacity_slices.frag ${CANOPY_PEERS_DIR}/peers_deep_opacity.frag
             ${CANOPY_PEERS_DIR}/peers_fourier.frag ${CANOPY_PEERS_DIR}/peers_init.vert ${CANOPY_PEERS_DIR}/peers_init.frag
-            ${CANOPY_PEERS_DIR}/peers_eval.comp
+            ${CANOPY_PEERS_DIR}/peers_eval.comp ${CANOPY_PEERS_DIR}/peers_moments.frag ${CANOPY_PEERS_DIR}/peers_hashed.vert
+            ${CANOPY_PEERS_DIR}/peers_hashed.frag
     INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include ${CANOPY_PEERS_DIR})
   add_executable(canopy_peers ${CANOPY_PEERS_DIR}/peers_main.cpp)
   target_link_libraries(canopy_peers PRIVATE canopy_peers_core)

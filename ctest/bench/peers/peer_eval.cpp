@@ -1,4 +1,5 @@
 // PeerEvaluator: peers_eval.comp over the sample points (errors) or over many lookups (shading time).
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -183,6 +184,20 @@ bool PeerEvaluator::evaluate(const MethodSpec& m, const PeerPasses& passes, bool
 double PeerEvaluator::timeShading(const MethodSpec& m, const PeerPasses& passes, uint32_t invocations) {
     double ns = -1.0;
     return impl_->run(m, passes, /*wood*/ false, invocations, &ns) ? ns : -1.0;
+}
+
+bool TemporalWindow::frame(PeerPasses& passes, PeerEvaluator& evaluator, const MethodSpec& method, uint32_t frame,
+                           bool applyWood, std::vector<float>* out) {
+    std::vector<float> values;
+    passes.setFrame(frame);
+    if (passes.render(method) < 0 || !evaluator.evaluate(method, passes, applyWood, &values)) return false;
+    frames_.push_back(std::move(values));
+    const size_t window = std::max<uint32_t>(method.parameter, 1);
+    if (frames_.size() > window) frames_.erase(frames_.begin());
+    out->assign(frames_.back().size(), 0.f);
+    for (const std::vector<float>& f : frames_)
+        for (size_t i = 0; i < f.size(); ++i) (*out)[i] += f[i] / float(frames_.size());
+    return true;
 }
 
 }  // namespace canopy::peers

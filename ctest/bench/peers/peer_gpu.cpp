@@ -16,8 +16,11 @@
 #include "peer_vk.h"
 #include "peers_deep_opacity_frag.h"
 #include "peers_fourier_frag.h"
+#include "peers_hashed_frag.h"
+#include "peers_hashed_vert.h"
 #include "peers_init_frag.h"
 #include "peers_init_vert.h"
+#include "peers_moments_frag.h"
 #include "peers_opacity_slices_frag.h"
 
 namespace canopy::peers {
@@ -32,6 +35,9 @@ const std::vector<MethodSpec>& allMethods() {
         {"opacity_shadow_maps_16", "opacity shadow maps, 16 slices", Technique::OpacitySlices, 16},
         {"deep_opacity_maps_3", "deep opacity maps, 3 layers", Technique::DeepOpacity, 3},
         {"fourier_opacity_maps_7", "Fourier opacity maps, 7 coefficients", Technique::Fourier, 7},
+        {"moment_shadow_maps_4", "moment shadow maps, 4 moments (translucent occluders)", Technique::Moments, 4},
+        {"hashed_shadow_map", "hashed shadow map, 3x3 PCF", Technique::Hashed, 1},
+        {"hashed_shadow_map_temporal", "hashed shadow map, 8-frame temporal mean", Technique::HashedTemporal, 8},
     };
     return methods;
 }
@@ -44,11 +50,13 @@ uint32_t colourLayersOf(const MethodSpec& m) {
         case Technique::OpacitySlices: return m.parameter / 4;
         case Technique::DeepOpacity: return 1;
         case Technique::Fourier: return 2;
+        case Technique::Moments: return 1;  // RGBA32F moments (and the R32F zeroth moment, Targets::zeroth)
         default: return 0;
     }
 }
 bool hasDepthTarget(const MethodSpec& m) {
-    return m.technique == Technique::DepthPcf || m.technique == Technique::DeepOpacity;
+    return m.technique == Technique::DepthPcf || m.technique == Technique::DeepOpacity || m.technique == Technique::Hashed ||
+           m.technique == Technique::HashedTemporal;
 }
 
 double rowLength(const float m[16], int row) {
@@ -57,7 +65,13 @@ double rowLength(const float m[16], int row) {
 
 struct Targets {
     LayeredImage colour, depth;
+    LayeredImage zeroth;  // moment shadow maps: the zeroth moment (total optical depth), R32F
 };
+
+// Moment shadow maps keep 32-bit moments whatever --maps says: the fourth power of depth in 16 bits
+// would need the papers' quantisation transform, which is not implemented here.
+constexpr VkFormat kMomentFormat = VK_FORMAT_R32G32B32A32_SFLOAT;
+constexpr VkFormat kZerothMomentFormat = VK_FORMAT_R32_SFLOAT;
 
 constexpr VkImageUsageFlags kColourUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
 constexpr VkImageUsageFlags kDepthUsage = VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT;
@@ -69,6 +83,9 @@ MethodCost costOf(const MethodSpec& m, uint32_t colourTexelBytes) {
         case Technique::Canopy: return {1, 1, 16};   // RGBA32F (canopy_layouts.h)
         case Technique::DepthPcf: return {1, 1, 4};  // D32
         case Technique::DeepOpacity: return {2, 2, 4 + colourTexelBytes};
+        case Technique::Moments: return {1, 2, 16 + 4};  // RGBA32F + R32F
+        case Technique::Hashed:
+        case Technique::HashedTemporal: return {1, 1, 4};  // D32 (the temporal mean lives in the engine's TAA history)
         case Technique::WoodOnly: return {0, 0, 0};
         default: return {1, colourLayersOf(m), colourLayersOf(m) * colourTexelBytes};
     }
@@ -124,6 +141,8 @@ struct PeerPasses::Impl {
     float deepLayerSize = 0.08f;
     float biasTexels = 2.f;
     float slopeBias = 2.f;
+    float hashCell = 0.f;   // hashed shadow maps: the hash grid's cell (world units), set per render
+    uint32_t hashSeed = 0;  // hashed shadow maps: the frame's seed, set per render
 
     Impl(host::VulkanHost& h, Context* c, const PeerScene& s, VkFormat format)
         : host(h), context(c), scene(s), colourFormat(format), stamps(h) {}
@@ -138,9 +157,10 @@ struct PeerPasses::Impl {
     Targets& targetsFor(const MethodSpec& m, uint32_t size);
     void destroyTargets();
 
-    void beginRendering(VkCommandBuffer cmd, const LayeredImage* colour, const LayeredImage* depth, uint32_t size) const;
+    void beginRendering(VkCommandBuffer cmd, const LayeredImage* colour, const LayeredImage* depth, uint32_t size,
+                        const LayeredImage* extraColour = nullptr) const;
     void drawFoliage(VkCommandBuffer cmd, VkPipeline p, const float worldToLight[16], uint32_t size) const;
-    void drawInit(VkCommandBuffer cmd, uint32_t layers, uint32_t size);
+    void drawInit(VkCommandBuffer cmd, const std::string& key);
     void recordPeer(VkCommandBuffer cmd, const MethodSpec& m, Targets& t, const float worldToLight[16], uint32_t size);
 };
 
@@ -163,10 +183,11 @@ PeerPasses::Impl::~Impl() {
 void PeerPasses::Impl::uploadGeometry() {
     const std::vector<bench::PackedVertex> vertices = bench::packVertices(scene.foliage);
     foliageVertices = host.createBuffer(std::max<size_t>(vertices.size(), 1) * sizeof vertices[0], VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true);
-    std::memcpy(foliageVertices.mapped, vertices.data(), vertices.size() * sizeof vertices[0]);
+    // memcpy from an empty vector's data() (null) is undefined even for 0 bytes (UBSan): copy only what exists.
+    if (!vertices.empty()) std::memcpy(foliageVertices.mapped, vertices.data(), vertices.size() * sizeof vertices[0]);
     const auto& indices = scene.foliage.indices;
     foliageIndices = host.createBuffer(std::max<size_t>(indices.size(), 1) * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, true);
-    std::memcpy(foliageIndices.mapped, indices.data(), indices.size() * 4);
+    if (!indices.empty()) std::memcpy(foliageIndices.mapped, indices.data(), indices.size() * 4);
     foliageIndexCount = uint32_t(indices.size());
     // The wood: position only (the occluder map reads nothing else), one vertex per corner.
     std::vector<bench::PackedVertex> woodPacked(scene.wood.size());
@@ -177,7 +198,8 @@ void PeerPasses::Impl::uploadGeometry() {
     }
     woodVertices = host.createBuffer(std::max<size_t>(woodPacked.size(), 1) * sizeof(bench::PackedVertex),
                                      VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true);
-    std::memcpy(woodVertices.mapped, woodPacked.data(), woodPacked.size() * sizeof(bench::PackedVertex));
+    if (!woodPacked.empty())  // a scene without wood (the analytic stacks) has none to copy
+        std::memcpy(woodVertices.mapped, woodPacked.data(), woodPacked.size() * sizeof(bench::PackedVertex));
     woodVertexCount = uint32_t(woodPacked.size());
 }
 
@@ -244,14 +266,16 @@ namespace {
 // What a pipeline of canopy_peers is made of, by key: "depth" (foliage, alpha-tested: the deep
 // opacity maps' z0), "shadow" (the same with slope-scaled depth bias: the depth shadow map), "wood"
 // (position only, slope-scaled bias: the occluder map), "slices8", "slices16", "deep", "fourier", "init1".."init4" (the zero-initialising
-// draw over N colour layers).
+// draw over N colour layers), "moments" and "init_moments" (the moment shadow map's RGBA32F + R32F
+// targets), "hashed" (the hashed shadow map: depth, slope-scaled bias, the hash in the fragment stage).
 struct PipelineRecipe {
     const uint32_t* vs = bench_raster_vert;
     size_t vsBytes = sizeof bench_raster_vert;
     const uint32_t* fs = nullptr;  // none: no fragment stage (depth only, without masks)
     size_t fsBytes = 0;
-    uint32_t colourCount = 0, slices = 0, vertexAttributes = 4;  // 0: no vertex input, 1: position
+    uint32_t colourCount = 0, slices = 0, vertexAttributes = 4;  // 0: no vertex input, 1: position, 5: + leaf id
     bool depth = false, blend = true, alphaWritten = true;
+    bool momentTargets = false;  // attachments kMomentFormat + kZerothMomentFormat instead of the peers' colour format
     bool slopeBias = false;  // the rasteriser's slope-scaled depth bias (shadow maps, not the deep opacity z0)
 };
 
@@ -270,8 +294,16 @@ PipelineRecipe recipeFor(const std::string& key, bool masks) {
         r.alphaWritten = false;  // three layers in RGB
     } else if (key == "fourier") {
         r.colourCount = 2, r.fs = peers_fourier_frag, r.fsBytes = sizeof peers_fourier_frag;
+    } else if (key == "moments") {
+        r.colourCount = 2, r.fs = peers_moments_frag, r.fsBytes = sizeof peers_moments_frag, r.momentTargets = true;
+    } else if (key == "hashed") {
+        r.depth = r.slopeBias = true;
+        r.vs = peers_hashed_vert, r.vsBytes = sizeof peers_hashed_vert, r.vertexAttributes = 5;
+        r.fs = peers_hashed_frag, r.fsBytes = sizeof peers_hashed_frag;
     } else if (key.rfind("init", 0) == 0) {
-        r.colourCount = uint32_t(std::stoul(key.substr(4))), r.fs = peers_init_frag, r.fsBytes = sizeof peers_init_frag;
+        r.momentTargets = key == "init_moments";
+        r.colourCount = r.momentTargets ? 2 : uint32_t(std::stoul(key.substr(4)));
+        r.fs = peers_init_frag, r.fsBytes = sizeof peers_init_frag;
         r.vs = peers_init_vert, r.vsBytes = sizeof peers_init_vert, r.vertexAttributes = 0, r.blend = false;
     } else {
         throw std::runtime_error("canopy_peers: no pipeline " + key);
@@ -298,6 +330,7 @@ VkPipeline PeerPasses::Impl::createPipeline(const std::string& key) {
         {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, layout::kOffsetTexcoord},
         {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, layout::kOffsetMaskLayer},
         {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, layout::kOffsetOpacity},
+        {layout::kAttrLeafId, 0, VK_FORMAT_R32_UINT, layout::kOffsetLeafId},  // the hashed map's only
     };
     const VkPipelineVertexInputStateCreateInfo vertexInput{
         .sType = VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO,
@@ -330,7 +363,8 @@ VkPipeline PeerPasses::Impl::createPipeline(const std::string& key) {
     const VkDynamicState dynamicStates[] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
     const VkPipelineDynamicStateCreateInfo dyn{.sType = VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO,
                                                .dynamicStateCount = 2, .pDynamicStates = dynamicStates};
-    const VkFormat formats[4] = {colourFormat, colourFormat, colourFormat, colourFormat};
+    const VkFormat formats[4] = {r.momentTargets ? kMomentFormat : colourFormat, r.momentTargets ? kZerothMomentFormat : colourFormat,
+                                 colourFormat, colourFormat};
     const VkPipelineRenderingCreateInfo rendering{.sType = VK_STRUCTURE_TYPE_PIPELINE_RENDERING_CREATE_INFO,
                                                   .colorAttachmentCount = r.colourCount, .pColorAttachmentFormats = formats,
                                                   .depthAttachmentFormat = r.depth ? VK_FORMAT_D32_SFLOAT : VK_FORMAT_UNDEFINED};
@@ -351,7 +385,12 @@ Targets& PeerPasses::Impl::targetsFor(const MethodSpec& m, uint32_t size) {
     auto it = targets.find(m.name);
     if (it != targets.end()) return it->second;
     Targets t;
-    if (const uint32_t layers = colourLayersOf(m)) t.colour = createLayeredImage(host, colourFormat, size, size, layers, kColourUsage);
+    if (m.technique == Technique::Moments) {
+        t.colour = createLayeredImage(host, kMomentFormat, size, size, 1, kColourUsage);
+        t.zeroth = createLayeredImage(host, kZerothMomentFormat, size, size, 1, kColourUsage);
+    } else if (const uint32_t layers = colourLayersOf(m)) {
+        t.colour = createLayeredImage(host, colourFormat, size, size, layers, kColourUsage);
+    }
     if (hasDepthTarget(m)) t.depth = createLayeredImage(host, VK_FORMAT_D32_SFLOAT, size, size, 1, kDepthUsage);
     return targets[m.name] = t;
 }
@@ -362,17 +401,19 @@ void PeerPasses::Impl::destroyTargets() {
     for (auto& [name, t] : targets) {
         peers::destroy(host, t.colour);
         peers::destroy(host, t.depth);
+        peers::destroy(host, t.zeroth);
     }
     targets.clear();
 }
 
 void PeerPasses::Impl::beginRendering(VkCommandBuffer cmd, const LayeredImage* colour, const LayeredImage* depth,
-                                      uint32_t size) const {
+                                      uint32_t size, const LayeredImage* extraColour) const {
     VkRenderingAttachmentInfo colourAttachments[4]{};
-    const uint32_t colourCount = colour ? colour->layers : 0;
+    const uint32_t layers = colour ? colour->layers : 0;
+    const uint32_t colourCount = layers + (extraColour ? 1 : 0);  // the extra one (a single layer) after the layers
     for (uint32_t a = 0; a < colourCount; ++a) {
         colourAttachments[a].sType = VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO;
-        colourAttachments[a].imageView = colour->layerViews[a];
+        colourAttachments[a].imageView = a < layers ? colour->layerViews[a] : extraColour->layerViews[0];
         colourAttachments[a].imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
         // On a CPU device the map starts at zero by a draw (drawInit), as Canopy's does.
         colourAttachments[a].loadOp = initByDraw ? VK_ATTACHMENT_LOAD_OP_DONT_CARE : VK_ATTACHMENT_LOAD_OP_CLEAR;
@@ -406,6 +447,7 @@ void PeerPasses::Impl::drawFoliage(VkCommandBuffer cmd, VkPipeline p, const floa
     layout::LightPassPush push{};
     push.worldToLight = glm::make_mat4(worldToLight);
     push.maskCutoff = glm::vec4(scene.foliage.maskCutoff, 0.f, deepLayerSize, 0.f);
+    push.windVector = glm::vec4(hashCell, float(hashSeed), 0.f, 0.f);  // the hashed map's (peers_hashed.frag)
     vkCmdPushConstants(cmd, raster.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
     const VkDeviceSize offset = 0;
     vkCmdBindVertexBuffers(cmd, 0, 1, &foliageVertices.buffer, &offset);
@@ -413,9 +455,9 @@ void PeerPasses::Impl::drawFoliage(VkCommandBuffer cmd, VkPipeline p, const floa
     vkCmdDrawIndexed(cmd, foliageIndexCount, 1, 0, 0, 0);
 }
 
-void PeerPasses::Impl::drawInit(VkCommandBuffer cmd, uint32_t layers, uint32_t) {
+void PeerPasses::Impl::drawInit(VkCommandBuffer cmd, const std::string& key) {
     if (!initByDraw) return;
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline("init" + std::to_string(layers)));
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline(key));
     vkCmdDraw(cmd, 3, 1, 0, 0);
 }
 
@@ -451,21 +493,25 @@ void toShaderRead(VkCommandBuffer cmd, const LayeredImage& image) {
 // The raster passes of one peer between the two timestamps.
 void PeerPasses::Impl::recordPeer(VkCommandBuffer cmd, const MethodSpec& m, Targets& t, const float worldToLight[16],
                                   uint32_t size) {
-    if (t.depth.image) {  // depth shadow map, or the deep opacity map's first pass (z0)
+    if (t.depth.image) {  // depth shadow map, hashed shadow map, or the deep opacity map's first pass (z0)
+        const bool hashed = m.technique == Technique::Hashed || m.technique == Technique::HashedTemporal;
         beginRendering(cmd, nullptr, &t.depth, size);
-        drawFoliage(cmd, pipeline(m.technique == Technique::DepthPcf ? "shadow" : "depth"), worldToLight, size);
+        drawFoliage(cmd, pipeline(m.technique == Technique::DepthPcf ? "shadow" : hashed ? "hashed" : "depth"), worldToLight, size);
         vkCmdEndRendering(cmd);
         toShaderRead(cmd, t.depth);
     }
     if (!t.colour.image) return;
+    const bool moments = m.technique == Technique::Moments;
     const char* key = m.technique == Technique::OpacitySlices ? (m.parameter == 8 ? "slices8" : "slices16")
                       : m.technique == Technique::DeepOpacity ? "deep"
+                      : moments                               ? "moments"
                                                               : "fourier";
-    beginRendering(cmd, &t.colour, nullptr, size);
-    drawInit(cmd, t.colour.layers, size);
+    beginRendering(cmd, &t.colour, nullptr, size, moments ? &t.zeroth : nullptr);
+    drawInit(cmd, moments ? std::string("init_moments") : "init" + std::to_string(t.colour.layers));
     drawFoliage(cmd, pipeline(key), worldToLight, size);
     vkCmdEndRendering(cmd);
     toShaderRead(cmd, t.colour);
+    if (moments) toShaderRead(cmd, t.zeroth);
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -566,9 +612,13 @@ double PeerPasses::render(const MethodSpec& m) {
     }
     Targets& t = s.targetsFor(m, size_);
     if (m.technique == Technique::DeepOpacity) s.bindFirstDepth(t.depth.layerViews[0]);
+    // The hash grid: one light texel across (world units); the temporal row's seed is the frame's.
+    s.hashCell = float(2.0 / (double(size_) * rowLength(worldToLight_, 0)));
+    s.hashSeed = m.technique == Technique::HashedTemporal ? frame_ : 0u;
     const VkResult vr = s.host.submitAndWait([&](VkCommandBuffer cmd) {
         if (t.depth.image) toAttachment(cmd, t.depth);
         if (t.colour.image) toAttachment(cmd, t.colour);
+        if (t.zeroth.image) toAttachment(cmd, t.zeroth);
         s.stamps.begin(cmd);
         s.recordPeer(cmd, m, t, worldToLight_, size_);
         s.stamps.end(cmd);
@@ -609,7 +659,9 @@ MethodImages PeerPasses::images(const MethodSpec& m) const {
     auto it = impl_->targets.find(m.name);
     if (it == impl_->targets.end()) return out;
     out.layered = it->second.colour.arrayView;
-    out.depth = it->second.depth.image ? it->second.depth.layerViews[0] : VK_NULL_HANDLE;
+    out.depth = it->second.depth.image    ? it->second.depth.layerViews[0]
+                : it->second.zeroth.image ? it->second.zeroth.layerViews[0]  // moment shadow maps: b0 in the depth slot
+                                          : VK_NULL_HANDLE;
     return out;
 }
 

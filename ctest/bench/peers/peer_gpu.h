@@ -20,7 +20,10 @@ namespace canopy::peers {
 
 // Shared with peers.glsl (kPeer*): the kTechnique specialisation constant of peers_eval.comp.
 // WoodOnly is no method: transmittance 1 times the wood's shadow (the floor every method shares).
-enum class Technique : uint32_t { Canopy = 0, DepthPcf = 1, OpacitySlices = 2, DeepOpacity = 3, Fourier = 4, WoodOnly = 5 };
+enum class Technique : uint32_t {
+    Canopy = 0, DepthPcf = 1, OpacitySlices = 2, DeepOpacity = 3, Fourier = 4, WoodOnly = 5,
+    Moments = 6, Hashed = 7, HashedTemporal = 8
+};
 
 // One row of the comparison. To add a Canopy variant (another model of canopy_lighting.glsl, or a
 // light pass built with another LightPassDesc), add a row here with its own `parameter` (the model
@@ -30,7 +33,8 @@ struct MethodSpec {
     const char* name;       // key in the tool's output and the report (`method=`)
     const char* label;      // for tables
     Technique technique;
-    uint32_t parameter;     // Canopy: model id (0 transmittance, 1 Eq. 4, 2 stepped); OpacitySlices: K; DeepOpacity: layers; Fourier: coefficients
+    uint32_t parameter;     // Canopy: model id (0 transmittance, 1 Eq. 4, 2 stepped); OpacitySlices: K; DeepOpacity: layers;
+                            // Fourier: coefficients; Moments: moments; HashedTemporal: frames in its window
     void (*configure)(LightPassDesc*) = nullptr;  // Canopy only: changes to the default LightPassDesc
 };
 const std::vector<MethodSpec>& allMethods();
@@ -94,6 +98,9 @@ public:
 
     // Renders `method`'s light pass(es) with the current light; GPU time in ns, -1 on failure.
     double render(const MethodSpec& method);
+    // The frame whose hash seed hashed_shadow_map_temporal's next render uses (the plain hashed map
+    // keeps seed 0: it is stable from frame to frame).
+    void setFrame(uint32_t frame) { frame_ = frame; }
     MethodImages images(const MethodSpec& method) const;
     VkImageView woodView() const;
     VkSampler sampler() const;  // nearest, clamp: how every map is read
@@ -107,6 +114,7 @@ private:
     glm::dvec3 direction_{0, -1, 0};
     bool haveLight_ = false;
     double woodNs_ = -1.0;
+    uint32_t frame_ = 0;
     float worldToLight_[16] = {};
     float worldToWood_[16] = {};
 };
@@ -130,6 +138,20 @@ public:
 private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
+};
+
+// hashed_shadow_map_temporal as an engine's temporal accumulation (TAA) sees it: each frame its pass
+// is rendered with that frame's seed and looked up, and the value is the mean over the last
+// MethodSpec::parameter frames (a box window).
+class TemporalWindow {
+public:
+    void clear() { frames_.clear(); }
+    // Renders and evaluates `method` with seed `frame`; `out` = the mean of the window's frames.
+    bool frame(PeerPasses& passes, PeerEvaluator& evaluator, const MethodSpec& method, uint32_t frame, bool applyWood,
+               std::vector<float>* out);
+
+private:
+    std::vector<std::vector<float>> frames_;  // oldest first
 };
 
 }  // namespace canopy::peers

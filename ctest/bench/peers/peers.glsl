@@ -12,6 +12,9 @@ const uint kPeerDepthPcf = 1u;
 const uint kPeerOpacitySlices = 2u;
 const uint kPeerDeepOpacity = 3u;
 const uint kPeerFourier = 4u;
+const uint kPeerMoments = 6u;          // 5 is the wood-only floor (no lookup of its own)
+const uint kPeerHashed = 7u;
+const uint kPeerHashedTemporal = 8u;
 
 const float kPeerTwoPi = 6.283185307179586;
 
@@ -81,6 +84,73 @@ float peerFourierDepth(float z, vec4 first, vec4 second) {
         tau += (a[k - 1] * sin(w * d) + b[k - 1] * (1.0 - cos(w * d))) / w;
     }
     return max(tau, 0.0);
+}
+
+// ---- Moment shadow maps for translucent occluders (Peters, Münstermann, Wetzstein & Klein 2016) ----
+// The absorbance distribution along the ray, sum_i tau_i delta(z - z_i), by its power moments: each
+// fragment adds tau (the zeroth moment b0, an R32F target) and tau * (z, z^2, z^3, z^4) (an RGBA32F
+// target), additive blending. At a point the moments are normalised by b0 (a distribution of unit
+// mass on [0, 1]), the Hamburger four-moment reconstruction (Peters & Klein 2015, Algorithm 2) gives
+// the fraction G of it in front of the point's depth, and T = exp(-b0 G).
+vec4 peerMomentsOf(float z, float tau) {
+    const float z2 = z * z;
+    return tau * vec4(z, z2, z2 * z, z2 * z2);
+}
+
+// The moment bias: b' = (1 - a) b + a (0.5, 0.5, 0.5, 0.5), which keeps the Hankel matrix below
+// positive definite under rounding (Peters & Klein 2015, Sec. 5, their value for 64-bit moments;
+// with 32-bit moments, as here, it is on the safe side).
+const float kPeerMomentBias = 3.0e-5;
+
+// Hamburger 4MSM: with B = [[1, b1, b2], [b1, b2, b3], [b2, b3, b4]] (Cholesky B = L L^T) solve
+// B c = (1, zf, zf^2); the roots z2 < z3 of c3 x^2 + c2 x + c1 are, with zf, the support of the
+// three-atom distribution with these moments; G = the weight of its atoms in front of zf (the sharp
+// lower bound of the fraction in front: the atom at zf itself, e.g. a leaf point's own leaf, is not).
+float peerMomentFractionInFront(vec4 moments, float zf) {
+    const vec4 b = mix(moments, vec4(0.5), kPeerMomentBias);
+    const float l22 = sqrt(max(b.y - b.x * b.x, 1.0e-12));
+    const float l32 = (b.z - b.x * b.y) / l22;
+    const float l33 = sqrt(max(b.w - b.y * b.y - l32 * l32, 1.0e-12));
+    const float y2 = (zf - b.x) / l22;
+    const float y3 = (zf * zf - b.y - l32 * y2) / l33;
+    const float c3 = y3 / l33;
+    const float c2 = (y2 - l32 * c3) / l22;
+    const float c1 = 1.0 - b.x * c2 - b.y * c3;
+    if (abs(c3) < 1.0e-20) return 0.0;  // zf at the distribution's own mean and spread: nothing resolved
+    const float p = c2 / c3, q = c1 / c3;
+    const float r = sqrt(max(0.25 * p * p - q, 0.0));
+    const float z2 = -0.5 * p - r, z3 = -0.5 * p + r;
+    if (zf <= z2) return 0.0;
+    if (zf <= z3) return clamp((zf * z3 - b.x * (zf + z3) + b.y) / ((z3 - z2) * (zf - z2)), 0.0, 1.0);
+    return clamp(1.0 - (z2 * z3 - b.x * (z2 + z3) + b.y) / ((zf - z2) * (zf - z3)), 0.0, 1.0);
+}
+
+// `zeroth` = b0 = the texel's total optical depth, `weighted` = b0 * (b1, b2, b3, b4).
+float peerMomentTransmittance(float z, float zeroth, vec4 weighted) {
+    if (!(zeroth > 1.0e-4)) return 1.0;  // no leaf on this texel (or only a negligible one)
+    // Depth is not clamped to the map's [0, 1]: a receiver beyond the farthest leaf must not sit on it.
+    return peerTransmittance(zeroth * peerMomentFractionInFront(weighted / zeroth, z));
+}
+
+// ---- Hashed (stochastic) alpha shadows (Wyman & McGuire 2017; McGuire & Enderton 2011) ----
+// One depth map in which a leaf fragment survives with probability opacity = 1 - transparency, by a
+// hash of (its world position on a grid of `cell`, its leaf id, the frame's seed): stable while the
+// leaf and seed stay (the grid moves with nothing), independent between leaves, texels and seeds.
+uint peerHashStep(uint h, uint v) {
+    h = (h ^ v) * 0x9E3779B1u;
+    return h ^ (h >> 15);
+}
+float peerHashUnit(vec3 world, float cell, uint leaf, uint seed) {
+    const ivec3 c = ivec3(floor(world / cell));
+    uint h = peerHashStep(peerHashStep(peerHashStep(0x2545F491u, uint(c.x)), uint(c.y)), uint(c.z));
+    h = peerHashStep(peerHashStep(h, leaf), seed);
+    h ^= h >> 13;
+    h *= 0x85EBCA77u;
+    h ^= h >> 16;
+    return float(h >> 8) * (1.0 / 16777216.0);  // [0, 1) in 24 bits
+}
+bool peerHashedSurvives(vec3 world, float cell, uint leaf, uint seed, float opacity) {
+    return peerHashUnit(world, cell, leaf, seed) < opacity;
 }
 
 #endif  // PEERS_GLSL

@@ -22,7 +22,7 @@ struct PeerPoint {
 layout(std430, set = 0, binding = 0) readonly buffer Points { PeerPoint points[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer Results { float results[]; };
 layout(set = 0, binding = 2) uniform sampler2DArray layeredMap;  // slices / layers / coefficients
-layout(set = 0, binding = 3) uniform sampler2D depthMap;         // depth shadow map / deep opacity z0
+layout(set = 0, binding = 3) uniform sampler2D depthMap;         // depth shadow map / deep opacity z0 / zeroth moment
 layout(set = 0, binding = 4) uniform sampler2D canopyMap;        // Canopy's light map
 layout(set = 0, binding = 5) uniform sampler2D woodMap;          // the shared occluder depth map
 
@@ -108,6 +108,13 @@ float fourierValue(vec3 clip) {
     return peerTransmittance(peerFourierDepth(clip.z, first, second));
 }
 
+float momentsValue(vec3 clip) {
+    const ivec2 size = textureSize(depthMap, 0);
+    const ivec2 t = texelOf(clip, size);
+    if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) return 1.0;
+    return peerMomentTransmittance(clip.z, texelFetch(depthMap, t, 0).r, texelFetch(layeredMap, ivec3(t, 0), 0));
+}
+
 void main() {
     const uint i = gl_GlobalInvocationID.x;
     if (i >= pc.counts.y) return;
@@ -121,6 +128,8 @@ void main() {
     else if (kTechnique == kPeerOpacitySlices) v = opacitySlicesValue(clip);
     else if (kTechnique == kPeerDeepOpacity) v = deepOpacityValue(clip);
     else if (kTechnique == kPeerFourier) v = fourierValue(clip);
+    else if (kTechnique == kPeerMoments) v = momentsValue(clip);
+    else if (kTechnique == kPeerHashed || kTechnique == kPeerHashedTemporal) v = pcf3x3(depthMap, clip, pc.params.x);
     if (kApplyWood) v *= pcf3x3(woodMap, clipOf(pc.woodRows, p), pc.params.y);
     results[i] = v;
 }

@@ -8,6 +8,10 @@
 //   opacity_shadow_maps_8, _16        Kim & Neumann 2001, K slices along the light
 //   deep_opacity_maps_3               Yuksel & Keyser 2008, depth pass + 3 layers from the first depth
 //   fourier_opacity_maps_7            Jansen & Bavoil 2010, 7 Fourier coefficients of the absorption
+//   moment_shadow_maps_4              Peters et al. 2016, translucent occluders: 4 power moments + b0
+//   hashed_shadow_map, _temporal      a depth map whose leaf fragments survive with probability opacity by
+//                                     a stable hash (Wyman & McGuire 2017), 3x3 PCF; the temporal row is
+//                                     the mean of 8 frames with their own seeds (as a TAA history holds)
 // Each light pass is a real Vulkan pass (shaders in ctest/bench/peers/), timed with GPU timestamps;
 // peers_eval.comp reads each method's maps at the points canopy_lighting_error uses (leaf points,
 // ground grid, wood points) and compares the light transmittance with the exact ray cast
@@ -189,7 +193,18 @@ struct Row {
     std::vector<double> lightNs, shadeNs;
     bench::ErrorStats foliage, receivers;
     std::vector<std::vector<double>> frames;   // flicker: V per frame at the leaf points
+    TemporalWindow window;                     // hashed_shadow_map_temporal: its last frames
 };
+
+// The row's values at every point with the current light: one lookup of its maps, or for the
+// temporal row the mean of its window, filled with the seeds firstSeed.. (each frame rendered).
+bool evaluateRow(PeerPasses& passes, PeerEvaluator& evaluator, Row& r, uint32_t firstSeed, uint32_t frames, bool wood,
+                 std::vector<float>* values) {
+    if (r.method->technique != Technique::HashedTemporal) return evaluator.evaluate(*r.method, passes, wood, values);
+    for (uint32_t f = 0; f < frames; ++f)
+        if (!r.window.frame(passes, evaluator, *r.method, firstSeed + f, wood, values)) return false;
+    return true;
+}
 
 // The inputs every map size shares: the scene, its points and their exact values.
 struct Study {
@@ -227,7 +242,9 @@ bool timeAndMeasure(const Study& st, PeerPasses& passes, PeerEvaluator& evaluato
     std::vector<float> values;
     for (size_t k = 0; k < rows.size(); ++k) {
         Row& r = rows[k];
-        if (!renderOnce(passes, rows, k) || !evaluator.evaluate(*r.method, passes, true, &values)) return false;
+        // The temporal row converged: a full window of seeds 0..N-1 under this light.
+        r.window.clear();
+        if (!renderOnce(passes, rows, k) || !evaluateRow(passes, evaluator, r, 0, r.method->parameter, true, &values)) return false;
         const size_t leaves = st.points.leaves, all = st.points.points.size();
         r.foliage = errorOver(values, st.exact, 0, leaves);
         r.receivers = errorOver(values, st.exact, leaves, all);
@@ -241,10 +258,16 @@ bool timeAndMeasure(const Study& st, PeerPasses& passes, PeerEvaluator& evaluato
 
 bool measureFlicker(const Study& st, PeerPasses& passes, PeerEvaluator& evaluator, std::vector<Row>& rows) {
     std::vector<float> values;
+    for (Row& r : rows) r.window.clear();
     for (uint32_t f = 0; f < st.options.flickerFrames; ++f) {
         if (!passes.setLight(turned(st.light, f * st.options.flickerStepDegrees))) return false;
         for (size_t k = 0; k < rows.size(); ++k) {
-            if (!renderOnce(passes, rows, k) || !evaluator.evaluate(*rows[k].method, passes, false, &values)) return false;
+            // The temporal row: a full window under the first light, then one new seed per frame
+            // (its earlier frames, under the earlier lights, stay in the window as in a TAA history).
+            const uint32_t window = rows[k].method->parameter;
+            const uint32_t firstSeed = f == 0 ? 0 : window + f - 1, frames = f == 0 ? window : 1;
+            if (!renderOnce(passes, rows, k) || !evaluateRow(passes, evaluator, rows[k], firstSeed, frames, false, &values))
+                return false;
             rows[k].frames.emplace_back(values.begin(), values.begin() + long(st.points.leaves));
         }
     }
@@ -296,7 +319,7 @@ int runSizes(host::VulkanHost& host, Context* context, const Study& st) {
             return 1;
         }
         std::vector<Row> rows;
-        for (const MethodSpec& m : methods) rows.push_back({&m, {}, {}, {}, {}, {}});
+        for (const MethodSpec& m : methods) rows.push_back({&m, {}, {}, {}, {}, {}, {}});
         if (!timeAndMeasure(st, passes, evaluator, rows) || !measureFlicker(st, passes, evaluator, rows)) {
             std::fprintf(stderr, "error: a light pass or an evaluation failed at map %u\n", size);
             return 1;

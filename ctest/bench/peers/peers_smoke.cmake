@@ -8,10 +8,12 @@ canopy_smoke_run(${PEERS} --sizes 64,128 --reps 1 --warmup 0 --points-per-leaf 1
 canopy_smoke_expect(canopy_peers
   "peers_scene scene=default leaves=4000 triangles=8000 wood_triangles=[1-9][0-9]* masks=0 foliage_points=8000 receiver_points=4296 "
   "peers_wood scene=default map=128 occluder_map_ms=${num} floor_foliage_mae=${num} floor_receiver_mae=${num}\n")
-# Loose error bounds per method at map 128 (measured: 0.06-0.13 foliage, 0.03-0.07 receivers; Eq. 4
-# is not a transmittance and only gets an upper bound of its own).
+# Loose error bounds per method at map 128 (measured: 0.06-0.13 foliage, 0.03-0.07 receivers; the
+# moment shadow maps 0.17 foliage, whose lower bound leaks light inside dense crowns; Eq. 4 is not a
+# transmittance and only gets an upper bound of its own).
 foreach(entry canopy_stepped:0.2:0.1 canopy_transmittance:0.2:0.1 canopy_eq4:1.0:0.2 shadow_map_pcf:0.2:0.12 opacity_shadow_maps_8:0.2:0.1
-              opacity_shadow_maps_16:0.2:0.1 deep_opacity_maps_3:0.2:0.1 fourier_opacity_maps_7:0.2:0.1)
+              opacity_shadow_maps_16:0.2:0.1 deep_opacity_maps_3:0.2:0.1 fourier_opacity_maps_7:0.2:0.1
+              moment_shadow_maps_4:0.25:0.1 hashed_shadow_map:0.2:0.12 hashed_shadow_map_temporal:0.2:0.12)
   string(REPLACE ":" ";" parts "${entry}")
   list(GET parts 0 method)
   list(GET parts 1 foliage_bound)

@@ -4,13 +4,16 @@
 // maps hold at that texel: the layers' depths and optical depths) and compared with what the GPU
 // passes + peers_eval.comp give; below all layers the opacity methods must give the exact product
 // of the transparencies. Catches a wrong slice, layer or coefficient encoding, a wrong interpolation,
-// a map not started empty, or a wrong depth bias.
+// a map not started empty, or a wrong depth bias. The moment and hashed shadow maps (issue 27) are
+// checked on the leaf stacks the issue names (one leaf, two leaves, a dense slab) against the exact
+// product of the transparencies in front (and, for the moments, against their reconstruction done here).
 #include <gtest/gtest.h>
 
 #include <glm/glm.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -27,13 +30,14 @@ constexpr float kAlpha = 0.3f;                            // the layers' transpa
 constexpr double kLayerHeights[] = {2.5, 2.0, 1.5, 1.0};  // nearest to the light first
 constexpr double kTwoPi = 6.283185307179586;
 
-PeerScene stackOfLayers() {
+// Horizontal square leaves (half side 2 m) at `heights`, transparency kAlpha each.
+PeerScene stackOfLayers(const std::vector<double>& heights) {
     PeerScene s;
     s.name = "stack";
     scene::Primitive p;
     p.name = "layers";
     p.surface = scene::SurfaceClass::Foliage;
-    for (double y : kLayerHeights) {
+    for (double y : heights) {
         const uint32_t base = uint32_t(p.positions.size());
         for (const auto& c : {glm::vec2(-2, -2), glm::vec2(2, -2), glm::vec2(2, 2), glm::vec2(-2, 2)})
             p.positions.push_back(glm::vec3(c.x, float(y), c.y));
@@ -116,7 +120,7 @@ TEST(PeerPasses, StackOfLayersMatchesEachMethodsFormula) {
     CANOPY_REQUIRE_DEVICE();
     host::VulkanHost& host = *test::testHost();
     test::ContextPtr context = test::makeContext();
-    const PeerScene scene = stackOfLayers();
+    const PeerScene scene = stackOfLayers({std::begin(kLayerHeights), std::end(kLayerHeights)});
     ASSERT_EQ(scene.foliage.leafCount, 4u);
 
     // Receivers (no own leaf) at one spot: above, between the layers (in each of the deep opacity
@@ -169,6 +173,158 @@ TEST(PeerPasses, StackOfLayersMatchesEachMethodsFormula) {
             // Behind every layer the opacity methods and Canopy hold the exact product.
             if (i + 1 == points.size() && m.technique != Technique::DepthPcf) {
                 EXPECT_NEAR(values[i], exactBelowAll, 0.002);
+            }
+        }
+    }
+}
+
+namespace {
+
+// The leaf stacks of issue 27: one leaf, two leaves at known depths, a dense slab (ten leaves 10 cm
+// apart). Test points are receivers on the light's axis side, between the leaves and below them.
+struct LeafStack {
+    const char* name;
+    std::vector<double> heights;  // nearest to the light first
+    std::vector<double> probes;   // heights of the test points
+};
+std::vector<LeafStack> leafStacks() {
+    std::vector<double> slab;
+    for (int k = 0; k < 10; ++k) slab.push_back(2.5 - 0.1 * k);
+    return {{"one leaf", {2.0}, {2.6, 1.5}},
+            {"two leaves", {2.5, 1.5}, {2.8, 2.0, 1.0}},
+            {"dense slab", slab, {2.7, 2.25, 2.05, 1.75, 1.2}}};
+}
+
+// The exact transmittance below `y`: the product of the transparencies of the leaves above it.
+double exactBelow(const std::vector<double>& heights, double y) {
+    double t = 1.0;
+    for (double h : heights) t *= h > y ? double(kAlpha) : 1.0;
+    return t;
+}
+
+// Moment shadow maps on the CPU, in double, from the papers' equations: the moments of the stack's
+// absorbance at depth z (Peters et al. 2016), the Hamburger 4MSM (Peters & Klein 2015, Algorithm 2)
+// with the moment bias 3e-5 towards 0.5, and T = exp(-b0 G).
+double momentsT(const std::vector<double>& layers, double z) {
+    const double b0 = tauOf() * double(layers.size());
+    double b[4] = {0, 0, 0, 0};
+    for (double zl : layers)
+        for (int j = 0; j < 4; ++j) b[j] += tauOf() * std::pow(zl, j + 1) / b0;
+    for (double& v : b) v = (1 - 3.0e-5) * v + 3.0e-5 * 0.5;
+    const double zf = z;  // not clamped to [0, 1], as in peers.glsl
+    // B = [[1, b1, b2], [b1, b2, b3], [b2, b3, b4]]: solved here by Cramer's rule (the shader uses Cholesky).
+    const double B[3][3] = {{1, b[0], b[1]}, {b[0], b[1], b[2]}, {b[1], b[2], b[3]}}, rhs[3] = {1, zf, zf * zf};
+    auto det = [](const double m[3][3]) {
+        return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+               m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    };
+    double c[3];
+    for (int col = 0; col < 3; ++col) {
+        double m[3][3];
+        for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k) m[r][k] = k == col ? rhs[r] : B[r][k];
+        c[col] = det(m) / det(B);
+    }
+    const double disc = std::sqrt(std::max(c[1] * c[1] - 4 * c[2] * c[0], 0.0));
+    const double z2 = std::min((-c[1] - disc) / (2 * c[2]), (-c[1] + disc) / (2 * c[2]));
+    const double z3 = std::max((-c[1] - disc) / (2 * c[2]), (-c[1] + disc) / (2 * c[2]));
+    double g = 0;
+    if (zf <= z2) g = 0;
+    else if (zf <= z3) g = (zf * z3 - b[0] * (zf + z3) + b[1]) / ((z3 - z2) * (zf - z2));
+    else g = 1 - (z2 * z3 - b[0] * (z2 + z3) + b[1]) / ((zf - z2) * (zf - z3));
+    return std::exp(-b0 * std::clamp(g, 0.0, 1.0));
+}
+
+const MethodSpec& methodNamed(const char* name) {
+    for (const MethodSpec& m : allMethods())
+        if (std::string(m.name) == name) return m;
+    throw std::runtime_error(std::string("no method ") + name);
+}
+
+}  // namespace
+
+TEST(PeerPasses, MomentShadowMapsOnLeafStacks) {
+    CANOPY_REQUIRE_DEVICE();
+    host::VulkanHost& host = *test::testHost();
+    test::ContextPtr context = test::makeContext();
+    const MethodSpec& moments = methodNamed("moment_shadow_maps_4");
+    const std::vector<MethodSpec> methods = {methodNamed("canopy_stepped"), moments};
+    for (const LeafStack& stack : leafStacks()) {
+        SCOPED_TRACE(stack.name);
+        const PeerScene scene = stackOfLayers(stack.heights);
+        std::vector<SamplePoint> points;
+        for (double y : stack.probes) points.push_back({glm::dvec3(0.1037, y, -0.0713), PointKind::Ground, 0, 0, kAlpha});
+        PeerOptions options;
+        options.firstSize = 128;
+        PeerPasses passes(host, context.get(), scene, methods, options);
+        ASSERT_TRUE(passes.ok());
+        ASSERT_TRUE(passes.setLight(glm::dvec3(0, -1, 0)));
+        PeerEvaluator evaluator(host, points, 64, kAlpha);
+        std::vector<double> layers;
+        for (double y : stack.heights) layers.push_back(depthOf(passes.worldToLight(), glm::dvec3(0, y, 0)));
+        // Twice: a map that is not started empty would hold both passes' moments.
+        ASSERT_GE(passes.render(moments), 0.0);
+        ASSERT_GE(passes.render(moments), 0.0);
+        std::vector<float> values;
+        ASSERT_TRUE(evaluator.evaluate(moments, passes, true, &values));
+        for (size_t i = 0; i < points.size(); ++i) {
+            const double y = points[i].position.y, exact = exactBelow(stack.heights, y);
+            SCOPED_TRACE("point at y = " + std::to_string(y) + ", exact " + std::to_string(exact));
+            // The reconstruction (32-bit moments on the GPU, double here).
+            EXPECT_NEAR(values[i], momentsT(layers, depthOf(passes.worldToLight(), points[i].position)), 0.01);
+            // Above and below every leaf, and with one or two leaves everywhere, four moments pin the
+            // answer down (up to the bias); inside the slab they do not (the lower bound leaks light).
+            if (stack.heights.size() <= 2 || y > stack.heights.front() || y < stack.heights.back()) {
+                EXPECT_NEAR(values[i], exact, 0.01);
+            }
+        }
+    }
+}
+
+// The hashed shadow map is random per texel: its mean over many points far apart (each 3x3 PCF
+// footprint its own texels) must be the exact transmittance, and the temporal row's mean over its
+// window of seeds must stay there while its spread about the exact answer shrinks.
+TEST(PeerPasses, HashedShadowMapsOnLeafStacks) {
+    CANOPY_REQUIRE_DEVICE();
+    host::VulkanHost& host = *test::testHost();
+    test::ContextPtr context = test::makeContext();
+    const MethodSpec& hashed = methodNamed("hashed_shadow_map");
+    const MethodSpec& temporal = methodNamed("hashed_shadow_map_temporal");
+    const std::vector<MethodSpec> methods = {methodNamed("canopy_stepped"), hashed, temporal};
+    for (const LeafStack& stack : leafStacks()) {
+        SCOPED_TRACE(stack.name);
+        const PeerScene scene = stackOfLayers(stack.heights);
+        PeerOptions options;
+        options.firstSize = 256;  // texels of 1.6 cm; the points below are 15 cm (9 texels) apart
+        PeerPasses passes(host, context.get(), scene, methods, options);
+        ASSERT_TRUE(passes.ok());
+        ASSERT_TRUE(passes.setLight(glm::dvec3(0, -1, 0)));
+        for (double y : stack.probes) {
+            const double exact = exactBelow(stack.heights, y);
+            SCOPED_TRACE("points at y = " + std::to_string(y) + ", exact " + std::to_string(exact));
+            std::vector<SamplePoint> points;
+            for (int i = 0; i < 24; ++i)
+                for (int k = 0; k < 24; ++k)
+                    points.push_back({glm::dvec3(-1.72 + 0.15 * i, y, -1.71 + 0.15 * k), PointKind::Ground, 0, 0, kAlpha});
+            PeerEvaluator evaluator(host, points, 1024, kAlpha);
+            std::vector<float> single, mean;
+            ASSERT_GE(passes.render(hashed), 0.0);
+            ASSERT_TRUE(evaluator.evaluate(hashed, passes, true, &single));
+            TemporalWindow window;
+            for (uint32_t f = 0; f < temporal.parameter; ++f) ASSERT_TRUE(window.frame(passes, evaluator, temporal, f, true, &mean));
+            double singleMean = 0, temporalMean = 0, singleSpread = 0, temporalSpread = 0;
+            for (size_t i = 0; i < points.size(); ++i) {
+                singleMean += single[i] / double(points.size());
+                temporalMean += mean[i] / double(points.size());
+                singleSpread += (single[i] - exact) * (single[i] - exact) / double(points.size());
+                temporalSpread += (mean[i] - exact) * (mean[i] - exact) / double(points.size());
+            }
+            // 576 points of ~9 texels each: the mean's standard error is ~0.01 at transmittance 0.3.
+            EXPECT_NEAR(singleMean, exact, 0.03);
+            EXPECT_NEAR(temporalMean, exact, 0.02);
+            // Eight independent seeds: the spread shrinks by ~sqrt(8) where there is any (0 < T < 1).
+            if (exact > 0.01 && exact < 0.99) {
+                EXPECT_LT(std::sqrt(temporalSpread), 0.6 * std::sqrt(singleSpread));
             }
         }
     }
