@@ -117,8 +117,10 @@ void writeParetoPlot(std::ostream& md, ReportInput& in) {
         for (const std::string& m : methods) names += (names.empty() ? "" : " ") + m;
         body += "set title 'Against its peers: " + sceneLabel(sceneOf(run)) + " (labels: map size)' noenhanced\n"
                 "names = '" + names + "'\n"
+                // gnuplot's default colours repeat after eight lines; eleven methods need their own.
+                "colours = '#9400d3 #009e73 #56b4e9 #e69f00 #c8b400 #0072b2 #e51e10 #000000 #d55e00 #cc79a7 #707070 #8b4513'\n"
                 "plot for [i=1:words(names)] " + in.plotter.data(data) +
-                " index (i-1) using 2:3 with linespoints pt (i+4) title word(names, i), \\\n"
+                " index (i-1) using 2:3 with linespoints pt (i+4) lc rgb word(colours, (i-1)%12+1) title word(names, i), \\\n"
                 "     for [i=1:words(names)] '' index (i-1) using 2:3:(sprintf('%d', $1)) with labels offset 0,0.8 "
                 "font ',8' notitle\n";
     }

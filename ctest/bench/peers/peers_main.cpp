@@ -78,7 +78,7 @@ void usage() {
     std::printf(
         "\n  --shade-lookups  lookups per shading-time run (each method's lookup alone, GPU time)\n"
         "  --flicker-frames frames of the turning light (0: no flicker columns); --flicker-step degrees per frame\n"
-        "  --maps           the peers' colour maps in RGBA16F (default) or RGBA32F\n"
+        "  --maps           the peers' colour maps in RGBA16F (default) or RGBA32F (moment shadow maps: always 32-bit)\n"
         "  --deep-layer     deep opacity maps: layer size in light-clip depth (the map's z spans 0..1)\n"
         "  --bias-texels    depth maps (shadow map, occluder map): lookup bias in texel widths of depth\n"
         "  --slope-bias     depth maps: the rasteriser's slope-scaled depth bias (depthBiasSlopeFactor)\n");
