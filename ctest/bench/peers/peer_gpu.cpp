@@ -330,7 +330,7 @@ VkPipeline PeerPasses::Impl::createPipeline(const std::string& key) {
         {layout::kAttrTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, layout::kOffsetTexcoord},
         {layout::kAttrMaskLayer, 0, VK_FORMAT_R32_UINT, layout::kOffsetMaskLayer},
         {layout::kAttrOpacity, 0, VK_FORMAT_R32_SFLOAT, layout::kOffsetOpacity},
-        {layout::kAttrLeafId, 0, VK_FORMAT_R32_UINT, layout::kOffsetLeafId},  // the hashed map's only
+        {layout::kAttrLeafId, 0, VK_FORMAT_R32_UINT, layout::kOffsetLeafId},  // read by the hashed map alone (5 attributes)
     };
     const VkPipelineVertexInputStateCreateInfo vertexInput{
         .sType = VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO,

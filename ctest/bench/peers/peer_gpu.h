@@ -34,7 +34,7 @@ struct MethodSpec {
     const char* label;      // for tables
     Technique technique;
     uint32_t parameter;     // Canopy: model id (0 transmittance, 1 Eq. 4, 2 stepped); OpacitySlices: K; DeepOpacity: layers;
-                            // Fourier: coefficients; Moments: moments; HashedTemporal: frames in its window
+                            // Fourier: coefficients; Moments: moments; Hashed: 1 (one frame); HashedTemporal: frames in its window
     void (*configure)(LightPassDesc*) = nullptr;  // Canopy only: changes to the default LightPassDesc
 };
 const std::vector<MethodSpec>& allMethods();

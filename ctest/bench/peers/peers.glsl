@@ -98,8 +98,8 @@ vec4 peerMomentsOf(float z, float tau) {
 }
 
 // The moment bias: b' = (1 - a) b + a (0.5, 0.5, 0.5, 0.5), which keeps the Hankel matrix below
-// positive definite under rounding (Peters & Klein 2015, Sec. 5, their value for 64-bit moments;
-// with 32-bit moments, as here, it is on the safe side).
+// positive definite under rounding (the value of Peters & Klein 2015 for their 64-bit moments as we
+// read it; docs/peers.md says what was not re-checked). With 32-bit moments, as here, it errs on the safe side.
 const float kPeerMomentBias = 3.0e-5;
 
 // Hamburger 4MSM: with B = [[1, b1, b2], [b1, b2, b3], [b2, b3, b4]] (Cholesky B = L L^T) solve
