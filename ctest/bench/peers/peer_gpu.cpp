@@ -35,7 +35,8 @@ const std::vector<MethodSpec>& allMethods() {
         {"opacity_shadow_maps_16", "opacity shadow maps, 16 slices", Technique::OpacitySlices, 16},
         {"deep_opacity_maps_3", "deep opacity maps, 3 layers", Technique::DeepOpacity, 3},
         {"fourier_opacity_maps_7", "Fourier opacity maps, 7 coefficients", Technique::Fourier, 7},
-        {"moment_shadow_maps_4", "moment shadow maps, 4 moments (translucent occluders)", Technique::Moments, 4},
+        {"moment_shadow_maps_4", "moment shadow maps, 4 moments (translucent occluders)", Technique::Moments, 0},
+        {"moment_shadow_maps_4_interp", "moment shadow maps, 4 moments, overestimation 0.25", Technique::Moments, 25},
         {"hashed_shadow_map", "hashed shadow map, 3x3 PCF", Technique::Hashed, 1},
         {"hashed_shadow_map_temporal", "hashed shadow map, 8-frame temporal mean", Technique::HashedTemporal, 8},
     };

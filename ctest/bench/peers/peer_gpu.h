@@ -34,7 +34,8 @@ struct MethodSpec {
     const char* label;      // for tables
     Technique technique;
     uint32_t parameter;     // Canopy: model id (0 transmittance, 1 Eq. 4, 2 stepped); OpacitySlices: K; DeepOpacity: layers;
-                            // Fourier: coefficients; Moments: moments; Hashed: 1 (one frame); HashedTemporal: frames in its window
+                            // Fourier: coefficients; Moments (always 4): overestimation weight in hundredths (0: the lower
+                            // bound); Hashed: 1 (one frame); HashedTemporal: frames in its window
     void (*configure)(LightPassDesc*) = nullptr;  // Canopy only: changes to the default LightPassDesc
 };
 const std::vector<MethodSpec>& allMethods();

@@ -99,14 +99,19 @@ vec4 peerMomentsOf(float z, float tau) {
 
 // The moment bias: b' = (1 - a) b + a (0.5, 0.5, 0.5, 0.5), which keeps the Hankel matrix below
 // positive definite under rounding (the value of Peters & Klein 2015 for their 64-bit moments as we
-// read it; docs/peers.md says what was not re-checked). With 32-bit moments, as here, it errs on the safe side.
+// read it; docs/peers.md says what was not re-checked). With 32-bit moments, as here, it errs on the safe
+// side; on test_peers' dense slab it moves T by < 1e-4 (the lower bound is the bound itself, not the bias).
 const float kPeerMomentBias = 3.0e-5;
 
 // Hamburger 4MSM: with B = [[1, b1, b2], [b1, b2, b3], [b2, b3, b4]] (Cholesky B = L L^T) solve
 // B c = (1, zf, zf^2); the roots z2 < z3 of c3 x^2 + c2 x + c1 are, with zf, the support of the
-// three-atom distribution with these moments; G = the weight of its atoms in front of zf (the sharp
-// lower bound of the fraction in front: the atom at zf itself, e.g. a leaf point's own leaf, is not).
-float peerMomentFractionInFront(vec4 moments, float zf) {
+// three-atom distribution with these moments. Its weights, by the Lagrange polynomials through the
+// support integrated against (1, b1, b2): w0 = (b2 - b1 (z2 + z3) + z2 z3) / ((zf - z2)(zf - z3)) at zf,
+// the others likewise. The atoms strictly in front of zf sum to the sharp lower bound L of the fraction
+// in front, L + w0 is the sharp upper bound; G = L + overestimation * w0 (0: the lower bound of the 2015/
+// 2016 papers, which excludes a leaf point's own leaf; 0.25: Münstermann et al. 2018's compromise for
+// translucent layers, whose lower bound lets light through the front of dense stacks).
+float peerMomentFractionInFront(vec4 moments, float zf, float overestimation) {
     const vec4 b = mix(moments, vec4(0.5), kPeerMomentBias);
     const float l22 = sqrt(max(b.y - b.x * b.x, 1.0e-12));
     const float l32 = (b.z - b.x * b.y) / l22;
@@ -120,16 +125,18 @@ float peerMomentFractionInFront(vec4 moments, float zf) {
     const float p = c2 / c3, q = c1 / c3;
     const float r = sqrt(max(0.25 * p * p - q, 0.0));
     const float z2 = -0.5 * p - r, z3 = -0.5 * p + r;
-    if (zf <= z2) return 0.0;
-    if (zf <= z3) return clamp((zf * z3 - b.x * (zf + z3) + b.y) / ((z3 - z2) * (zf - z2)), 0.0, 1.0);
-    return clamp(1.0 - (z2 * z3 - b.x * (z2 + z3) + b.y) / ((zf - z2) * (zf - z3)), 0.0, 1.0);
+    const float atZf = (z2 * z3 - b.x * (z2 + z3) + b.y) / ((zf - z2) * (zf - z3));
+    float g = overestimation * atZf;                                                          // zf <= z2: L = 0
+    if (zf > z3) g = 1.0 - (1.0 - overestimation) * atZf;                                    // L = 1 - w0
+    else if (zf > z2) g += (zf * z3 - b.x * (zf + z3) + b.y) / ((z3 - z2) * (zf - z2));     // L = w2
+    return g > 0.0 ? min(g, 1.0) : 0.0;  // rounding (and NaN, where zf meets a root) -> 0
 }
 
 // `zeroth` = b0 = the texel's total optical depth, `weighted` = b0 * (b1, b2, b3, b4).
-float peerMomentTransmittance(float z, float zeroth, vec4 weighted) {
+float peerMomentTransmittance(float z, float zeroth, vec4 weighted, float overestimation) {
     if (!(zeroth > 1.0e-4)) return 1.0;  // no leaf on this texel (or only a negligible one)
     // Depth is not clamped to the map's [0, 1]: a receiver beyond the farthest leaf must not sit on it.
-    return peerTransmittance(zeroth * peerMomentFractionInFront(weighted / zeroth, z));
+    return peerTransmittance(zeroth * peerMomentFractionInFront(weighted / zeroth, z, overestimation));
 }
 
 // ---- Hashed (stochastic) alpha shadows (Wyman & McGuire 2017; McGuire & Enderton 2011) ----

@@ -112,7 +112,9 @@ float momentsValue(vec3 clip) {
     const ivec2 size = textureSize(depthMap, 0);
     const ivec2 t = texelOf(clip, size);
     if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) return 1.0;
-    return peerMomentTransmittance(clip.z, texelFetch(depthMap, t, 0).r, texelFetch(layeredMap, ivec3(t, 0), 0));
+    // kParameter: the overestimation weight between the reconstruction's bounds, in hundredths.
+    return peerMomentTransmittance(clip.z, texelFetch(depthMap, t, 0).r, texelFetch(layeredMap, ivec3(t, 0), 0),
+                                   float(kParameter) * 0.01);
 }
 
 void main() {

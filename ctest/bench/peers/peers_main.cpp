@@ -9,6 +9,7 @@
 //   deep_opacity_maps_3               Yuksel & Keyser 2008, depth pass + 3 layers from the first depth
 //   fourier_opacity_maps_7            Jansen & Bavoil 2010, 7 Fourier coefficients of the absorption
 //   moment_shadow_maps_4              Peters et al. 2016, translucent occluders: 4 power moments + b0
+//   moment_shadow_maps_4_interp       the same, G between the bounds with overestimation 0.25 (Münstermann et al. 2018)
 //   hashed_shadow_map, _temporal      a depth map whose leaf fragments survive with probability opacity by
 //                                     a stable hash (Wyman & McGuire 2017), 3x3 PCF; the temporal row is
 //                                     the mean of 8 frames with their own seeds (as a TAA history holds)

@@ -13,7 +13,7 @@ canopy_smoke_expect(canopy_peers
 # transmittance and only gets an upper bound of its own).
 foreach(entry canopy_stepped:0.2:0.1 canopy_transmittance:0.2:0.1 canopy_eq4:1.0:0.2 shadow_map_pcf:0.2:0.12 opacity_shadow_maps_8:0.2:0.1
               opacity_shadow_maps_16:0.2:0.1 deep_opacity_maps_3:0.2:0.1 fourier_opacity_maps_7:0.2:0.1
-              moment_shadow_maps_4:0.25:0.1 hashed_shadow_map:0.2:0.12 hashed_shadow_map_temporal:0.2:0.12)
+              moment_shadow_maps_4:0.25:0.1 moment_shadow_maps_4_interp:0.25:0.1 hashed_shadow_map:0.2:0.12 hashed_shadow_map_temporal:0.2:0.12)
   string(REPLACE ":" ";" parts "${entry}")
   list(GET parts 0 method)
   list(GET parts 1 foliage_bound)

@@ -204,35 +204,46 @@ double exactBelow(const std::vector<double>& heights, double y) {
 
 // Moment shadow maps on the CPU, in double, from the papers' equations: the moments of the stack's
 // absorbance at depth z (Peters et al. 2016), the Hamburger 4MSM (Peters & Klein 2015, Algorithm 2)
-// with the moment bias 3e-5 towards 0.5, and T = exp(-b0 G).
-double momentsT(const std::vector<double>& layers, double z) {
+// with the moment bias 3e-5 towards 0.5, the fraction in front between the bounds (Muenstermann et
+// al. 2018: lower bound + overestimation x the weight at z), and T = exp(-b0 G). Written apart from the
+// shader: Cramer's rule for the Hankel system, and the bounds by the CDF of the three-atom
+// distribution (weights from its moments by solving the Vandermonde system) instead of closed forms.
+double momentsT(const std::vector<double>& layers, double z, double overestimation) {
     const double b0 = tauOf() * double(layers.size());
     double b[4] = {0, 0, 0, 0};
     for (double zl : layers)
         for (int j = 0; j < 4; ++j) b[j] += tauOf() * std::pow(zl, j + 1) / b0;
     for (double& v : b) v = (1 - 3.0e-5) * v + 3.0e-5 * 0.5;
     const double zf = z;  // not clamped to [0, 1], as in peers.glsl
-    // B = [[1, b1, b2], [b1, b2, b3], [b2, b3, b4]]: solved here by Cramer's rule (the shader uses Cholesky).
-    const double B[3][3] = {{1, b[0], b[1]}, {b[0], b[1], b[2]}, {b[1], b[2], b[3]}}, rhs[3] = {1, zf, zf * zf};
     auto det = [](const double m[3][3]) {
         return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
                m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
     };
+    // Solves M x = rhs by Cramer's rule.
+    auto solve = [&det](const double M[3][3], const double rhs[3], double x[3]) {
+        for (int col = 0; col < 3; ++col) {
+            double m[3][3];
+            for (int r = 0; r < 3; ++r)
+                for (int k = 0; k < 3; ++k) m[r][k] = k == col ? rhs[r] : M[r][k];
+            x[col] = det(m) / det(M);
+        }
+    };
+    // B = [[1, b1, b2], [b1, b2, b3], [b2, b3, b4]], B c = (1, zf, zf^2).
+    const double B[3][3] = {{1, b[0], b[1]}, {b[0], b[1], b[2]}, {b[1], b[2], b[3]}}, rhs[3] = {1, zf, zf * zf};
     double c[3];
-    for (int col = 0; col < 3; ++col) {
-        double m[3][3];
-        for (int r = 0; r < 3; ++r)
-            for (int k = 0; k < 3; ++k) m[r][k] = k == col ? rhs[r] : B[r][k];
-        c[col] = det(m) / det(B);
-    }
+    solve(B, rhs, c);
     const double disc = std::sqrt(std::max(c[1] * c[1] - 4 * c[2] * c[0], 0.0));
-    const double z2 = std::min((-c[1] - disc) / (2 * c[2]), (-c[1] + disc) / (2 * c[2]));
-    const double z3 = std::max((-c[1] - disc) / (2 * c[2]), (-c[1] + disc) / (2 * c[2]));
-    double g = 0;
-    if (zf <= z2) g = 0;
-    else if (zf <= z3) g = (zf * z3 - b[0] * (zf + z3) + b[1]) / ((z3 - z2) * (zf - z2));
-    else g = 1 - (z2 * z3 - b[0] * (z2 + z3) + b[1]) / ((zf - z2) * (zf - z3));
-    return std::exp(-b0 * std::clamp(g, 0.0, 1.0));
+    const double support[3] = {zf, std::min((-c[1] - disc) / (2 * c[2]), (-c[1] + disc) / (2 * c[2])),
+                               std::max((-c[1] - disc) / (2 * c[2]), (-c[1] + disc) / (2 * c[2]))};
+    // The atoms' weights w reproduce (1, b1, b2): sum_i w_i support_i^k = b_k, k = 0, 1, 2.
+    const double V[3][3] = {{1, 1, 1}, {support[0], support[1], support[2]},
+                            {support[0] * support[0], support[1] * support[1], support[2] * support[2]}},
+                 moments[3] = {1, b[0], b[1]};
+    double w[3];
+    solve(V, moments, w);
+    double lower = 0;
+    for (int i = 1; i < 3; ++i) lower += support[i] < zf ? w[i] : 0.0;
+    return std::exp(-b0 * std::clamp(lower + overestimation * w[0], 0.0, 1.0));
 }
 
 const MethodSpec& methodNamed(const char* name) {
@@ -247,8 +258,11 @@ TEST(PeerPasses, MomentShadowMapsOnLeafStacks) {
     CANOPY_REQUIRE_DEVICE();
     host::VulkanHost& host = *test::testHost();
     test::ContextPtr context = test::makeContext();
-    const MethodSpec& moments = methodNamed("moment_shadow_maps_4");
-    const std::vector<MethodSpec> methods = {methodNamed("canopy_stepped"), moments};
+    const MethodSpec& lowerBound = methodNamed("moment_shadow_maps_4");
+    const MethodSpec& interpolated = methodNamed("moment_shadow_maps_4_interp");
+    ASSERT_EQ(lowerBound.parameter, 0u);
+    ASSERT_EQ(interpolated.parameter, 25u);  // the overestimation weight 0.25, in hundredths
+    const std::vector<MethodSpec> methods = {methodNamed("canopy_stepped"), lowerBound, interpolated};
     for (const LeafStack& stack : leafStacks()) {
         SCOPED_TRACE(stack.name);
         const PeerScene scene = stackOfLayers(stack.heights);
@@ -262,20 +276,38 @@ TEST(PeerPasses, MomentShadowMapsOnLeafStacks) {
         PeerEvaluator evaluator(host, points, 64, kAlpha);
         std::vector<double> layers;
         for (double y : stack.heights) layers.push_back(depthOf(passes.worldToLight(), glm::dvec3(0, y, 0)));
-        // Twice: a map that is not started empty would hold both passes' moments.
-        ASSERT_GE(passes.render(moments), 0.0);
-        ASSERT_GE(passes.render(moments), 0.0);
-        std::vector<float> values;
-        ASSERT_TRUE(evaluator.evaluate(moments, passes, true, &values));
+        std::vector<float> values[2];
+        for (int row = 0; row < 2; ++row) {
+            const MethodSpec& m = row == 0 ? lowerBound : interpolated;
+            // Twice: a map that is not started empty would hold both passes' moments.
+            ASSERT_GE(passes.render(m), 0.0);
+            ASSERT_GE(passes.render(m), 0.0);
+            ASSERT_TRUE(evaluator.evaluate(m, passes, true, &values[row]));
+        }
         for (size_t i = 0; i < points.size(); ++i) {
             const double y = points[i].position.y, exact = exactBelow(stack.heights, y);
+            const double z = depthOf(passes.worldToLight(), points[i].position);
             SCOPED_TRACE("point at y = " + std::to_string(y) + ", exact " + std::to_string(exact));
             // The reconstruction (32-bit moments on the GPU, double here).
-            EXPECT_NEAR(values[i], momentsT(layers, depthOf(passes.worldToLight(), points[i].position)), 0.01);
-            // Above and below every leaf, and with one or two leaves everywhere, four moments pin the
-            // answer down (up to the bias); inside the slab they do not (the lower bound leaks light).
-            if (stack.heights.size() <= 2 || y > stack.heights.front() || y < stack.heights.back()) {
-                EXPECT_NEAR(values[i], exact, 0.01);
+            EXPECT_NEAR(values[0][i], momentsT(layers, z, 0.0), 0.01);
+            EXPECT_NEAR(values[1][i], momentsT(layers, z, 0.25), 0.01);
+            // With one or two leaves four moments pin the answer down (up to the bias), and the weight
+            // of the reconstruction at a point off the leaves is 0: the overestimation changes nothing.
+            // Below the whole slab both rows are exact too.
+            const bool inFront = y > stack.heights.front(), behind = y < stack.heights.back();
+            if (stack.heights.size() <= 2 || behind) {
+                EXPECT_NEAR(values[0][i], exact, 0.01);
+                EXPECT_NEAR(values[1][i], exact, 0.01);
+            } else if (inFront) {
+                // In front of the slab the lower bound is exact (1); the overestimation's cost: the
+                // weight at the point is not 0 (0.036 here), a quarter of it darkens the point to 0.90.
+                EXPECT_NEAR(values[0][i], exact, 0.01);
+                EXPECT_LT(values[1][i], 0.95);
+            } else {
+                // Inside the slab the lower bound leaks light (0.61 behind three leaves, exact 0.027);
+                // counting a quarter of the weight at the point moves it towards the exact answer.
+                EXPECT_GT(values[0][i], exact);
+                EXPECT_LT(std::abs(values[1][i] - exact), std::abs(values[0][i] - exact));
             }
         }
     }
