@@ -135,7 +135,9 @@ bool PeerEvaluator::Impl::run(const MethodSpec& m, const PeerPasses& passes, boo
     const LookupParams lp = passes.lookupParams();
     push.params[0] = lp.depthBias;
     push.params[1] = lp.woodBias;
-    push.params[2] = lp.deepLayerSize;
+    // The technique's own parameter: the deep opacity maps' layer size, the moment maps' overestimation.
+    const bool interpolatedMoments = m.technique == Technique::Moments && m.parameter != 0;
+    push.params[2] = m.technique == Technique::Moments ? (interpolatedMoments ? lp.momentOverestimation : 0.f) : lp.deepLayerSize;
     push.params[3] = sceneAlpha;
     push.counts[0] = pointCount;
     push.counts[1] = invocations;

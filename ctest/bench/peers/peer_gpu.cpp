@@ -36,7 +36,7 @@ const std::vector<MethodSpec>& allMethods() {
         {"deep_opacity_maps_3", "deep opacity maps, 3 layers", Technique::DeepOpacity, 3},
         {"fourier_opacity_maps_7", "Fourier opacity maps, 7 coefficients", Technique::Fourier, 7},
         {"moment_shadow_maps_4", "moment shadow maps, 4 moments (translucent occluders)", Technique::Moments, 0},
-        {"moment_shadow_maps_4_interp", "moment shadow maps, 4 moments, overestimation 0.25", Technique::Moments, 25},
+        {"moment_shadow_maps_4_interp", "moment shadow maps, 4 moments, between the bounds", Technique::Moments, 1},
         {"hashed_shadow_map", "hashed shadow map, 3x3 PCF", Technique::Hashed, 1},
         {"hashed_shadow_map_temporal", "hashed shadow map, 8-frame temporal mean", Technique::HashedTemporal, 8},
     };
@@ -140,6 +140,7 @@ struct PeerPasses::Impl {
     TimestampPair stamps;
     bool initByDraw = true;
     float deepLayerSize = 0.08f;
+    float momentOverestimation = 0.25f;
     float biasTexels = 2.f;
     float slopeBias = 2.f;
     float hashCell = 0.f;   // hashed shadow maps: the hash grid's cell (world units), set per render
@@ -522,6 +523,7 @@ PeerPasses::PeerPasses(host::VulkanHost& host, Context* context, const PeerScene
     : impl_(std::make_unique<Impl>(host, context, scene,
                                    options.sixteenBitMaps ? VK_FORMAT_R16G16B16A16_SFLOAT : VK_FORMAT_R32G32B32A32_SFLOAT)) {
     impl_->deepLayerSize = options.deepLayerSize;
+    impl_->momentOverestimation = options.momentOverestimation;
     impl_->biasTexels = options.biasTexels;
     impl_->slopeBias = options.slopeBias;
     impl_->uploadGeometry();
@@ -591,7 +593,7 @@ LookupParams PeerPasses::lookupParams() const {
         const double texelWorld = 2.0 / (double(size_) * rowLength(m, 0));
         return float(double(impl_->biasTexels) * texelWorld * rowLength(m, 2));
     };
-    return {bias(worldToLight_), bias(worldToWood_), impl_->deepLayerSize};
+    return {bias(worldToLight_), bias(worldToWood_), impl_->deepLayerSize, impl_->momentOverestimation};
 }
 
 double PeerPasses::render(const MethodSpec& m) {

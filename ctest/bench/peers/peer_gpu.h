@@ -34,8 +34,8 @@ struct MethodSpec {
     const char* label;      // for tables
     Technique technique;
     uint32_t parameter;     // Canopy: model id (0 transmittance, 1 Eq. 4, 2 stepped); OpacitySlices: K; DeepOpacity: layers;
-                            // Fourier: coefficients; Moments (always 4): overestimation weight in hundredths (0: the lower
-                            // bound); Hashed: 1 (one frame); HashedTemporal: frames in its window
+                            // Fourier: coefficients; Moments (always 4): 0 the lower bound, 1 between the bounds with
+                            // PeerOptions::momentOverestimation; Hashed: 1 (one frame); HashedTemporal: frames in its window
     void (*configure)(LightPassDesc*) = nullptr;  // Canopy only: changes to the default LightPassDesc
 };
 const std::vector<MethodSpec>& allMethods();
@@ -52,14 +52,16 @@ struct PeerOptions {
     uint32_t firstSize = 1024;     // map size the passes are created with
     bool sixteenBitMaps = true;    // the peers' colour maps in RGBA16F (else RGBA32F)
     float deepLayerSize = 0.08f;   // deep opacity maps: layer thickness in light-clip depth (the map's z spans [0, 1])
+    float momentOverestimation = 0.25f;  // moment_shadow_maps_4_interp: G = lower bound + this x the weight at the point
     float biasTexels = 2.f;        // depth maps' lookup bias: this many texel widths of depth (slope 1)
     float slopeBias = 2.f;         // depth maps' slope-scaled raster bias (depthBiasSlopeFactor)
 };
 
 // What the lookups need besides the maps: the depth maps' bias in their own clip depth
-// (PeerOptions::biasTexels texel widths) and the deep opacity maps' layer size.
+// (PeerOptions::biasTexels texel widths), the deep opacity maps' layer size and the interpolating moment
+// maps' overestimation weight.
 struct LookupParams {
-    float depthBias, woodBias, deepLayerSize;
+    float depthBias, woodBias, deepLayerSize, momentOverestimation;
 };
 
 // An orthographic world -> clip matrix (column-major, z in [0, 1]) along `direction` fitted to a box:

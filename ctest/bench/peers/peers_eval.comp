@@ -29,7 +29,8 @@ layout(set = 0, binding = 5) uniform sampler2D woodMap;          // the shared o
 layout(push_constant) uniform Push {
     vec4 lightRows[3];  // rows of LightMapInfo::worldToLight (orthographic: the last row is 0 0 0 1)
     vec4 woodRows[3];   // rows of the occluder map's world -> clip
-    vec4 params;        // x = depth bias (light z), y = wood bias (wood z), z = deep-opacity layer size,
+    vec4 params;        // x = depth bias (light z), y = wood bias (wood z), z = deep-opacity layer size or
+                        // the moment maps' overestimation weight (0: their lower bound),
                         // w = the scene's mean leaf transparency (the stepped model's leaves in front)
     uvec4 counts;       // x = points, y = invocations (i reads point i % points)
 } pc;
@@ -112,9 +113,8 @@ float momentsValue(vec3 clip) {
     const ivec2 size = textureSize(depthMap, 0);
     const ivec2 t = texelOf(clip, size);
     if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, size))) return 1.0;
-    // kParameter: the overestimation weight between the reconstruction's bounds, in hundredths.
     return peerMomentTransmittance(clip.z, texelFetch(depthMap, t, 0).r, texelFetch(layeredMap, ivec3(t, 0), 0),
-                                   float(kParameter) * 0.01);
+                                   pc.params.z);
 }
 
 void main() {

@@ -9,7 +9,7 @@
 //   deep_opacity_maps_3               Yuksel & Keyser 2008, depth pass + 3 layers from the first depth
 //   fourier_opacity_maps_7            Jansen & Bavoil 2010, 7 Fourier coefficients of the absorption
 //   moment_shadow_maps_4              Peters et al. 2016, translucent occluders: 4 power moments + b0
-//   moment_shadow_maps_4_interp       the same, G between the bounds with overestimation 0.25 (Münstermann et al. 2018)
+//   moment_shadow_maps_4_interp       the same, G between the bounds, overestimation 0.25 (Münstermann et al. 2018)
 //   hashed_shadow_map, _temporal      a depth map whose leaf fragments survive with probability opacity by
 //                                     a stable hash (Wyman & McGuire 2017), 3x3 PCF; the temporal row is
 //                                     the mean of 8 frames with their own seeds (as a TAA history holds)
@@ -70,7 +70,7 @@ void usage() {
         "usage: canopy_peers [--scene default|birch|forest|FILE.gltf] [--leaves N] [--sizes 512,1024,2048]\n"
         "                    [--methods all|NAME,NAME] [--points-per-leaf 2] [--wood-points 2000] [--reps 5]\n"
         "                    [--warmup 1] [--shade-lookups 1048576] [--flicker-frames 16] [--flicker-step 0.25]\n"
-        "                    [--light x,y,z] [--maps 16f|32f] [--deep-layer 0.08]\n"
+        "                    [--light x,y,z] [--maps 16f|32f] [--deep-layer 0.08] [--moment-overestimation 0.25]\n"
         "                    [--bias-texels 2] [--slope-bias 2]\n"
         "  --scene          the procedural default tree, the birch (ctest/data/birch), a stand of nine procedural\n"
         "                   trees 6 m apart (forest; --leaves per tree asset, default 2000), or a glTF file\n"
@@ -81,6 +81,8 @@ void usage() {
         "  --flicker-frames frames of the turning light (0: no flicker columns); --flicker-step degrees per frame\n"
         "  --maps           the peers' colour maps in RGBA16F (default) or RGBA32F (moment shadow maps: always 32-bit)\n"
         "  --deep-layer     deep opacity maps: layer size in light-clip depth (the map's z spans 0..1)\n"
+        "  --moment-overestimation  moment_shadow_maps_4_interp: the fraction in front = the lower bound + this\n"
+        "                   x the reconstruction's weight at the point (0: the lower bound, 1: the upper bound)\n"
         "  --bias-texels    depth maps (shadow map, occluder map): lookup bias in texel widths of depth\n"
         "  --slope-bias     depth maps: the rasteriser's slope-scaled depth bias (depthBiasSlopeFactor)\n");
 }
@@ -145,6 +147,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
         else if (a == "--bias-texels") ok = need() && parseDouble(v, "--bias-texels", 0.0, 64.0, &d) && (o->peer.biasTexels = float(d), true);
         else if (a == "--slope-bias") ok = need() && parseDouble(v, "--slope-bias", 0.0, 64.0, &d) && (o->peer.slopeBias = float(d), true);
         else if (a == "--deep-layer") ok = need() && parseDouble(v, "--deep-layer", 1e-3, 1.0, &d) && (o->peer.deepLayerSize = float(d), true);
+        else if (a == "--moment-overestimation")
+            ok = need() && parseDouble(v, "--moment-overestimation", 0.0, 1.0, &d) && (o->peer.momentOverestimation = float(d), true);
         else {
             std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
             return false;

@@ -37,7 +37,8 @@ endif()
 foreach(case "--methods;no_such_method@unknown method 'no_such_method'"
              "--methods;shadow_map_pcf@no Canopy method selected"
              "--scene;/no/such/tree.gltf@/no/such/tree.gltf: no such file"
-             "--sizes;3@--sizes: 3 is outside")
+             "--sizes;3@--sizes: 3 is outside"
+             "--moment-overestimation;1.5@--moment-overestimation: '1.5' is not a number in 0..1")
   string(REPLACE "@" ";" parts "${case}")
   list(GET parts 0 flag)
   list(GET parts 1 value)

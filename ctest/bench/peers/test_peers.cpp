@@ -260,8 +260,6 @@ TEST(PeerPasses, MomentShadowMapsOnLeafStacks) {
     test::ContextPtr context = test::makeContext();
     const MethodSpec& lowerBound = methodNamed("moment_shadow_maps_4");
     const MethodSpec& interpolated = methodNamed("moment_shadow_maps_4_interp");
-    ASSERT_EQ(lowerBound.parameter, 0u);
-    ASSERT_EQ(interpolated.parameter, 25u);  // the overestimation weight 0.25, in hundredths
     const std::vector<MethodSpec> methods = {methodNamed("canopy_stepped"), lowerBound, interpolated};
     for (const LeafStack& stack : leafStacks()) {
         SCOPED_TRACE(stack.name);
@@ -274,6 +272,7 @@ TEST(PeerPasses, MomentShadowMapsOnLeafStacks) {
         ASSERT_TRUE(passes.ok());
         ASSERT_TRUE(passes.setLight(glm::dvec3(0, -1, 0)));
         PeerEvaluator evaluator(host, points, 64, kAlpha);
+        ASSERT_EQ(passes.lookupParams().momentOverestimation, 0.25f);  // Münstermann et al.'s weight, the default
         std::vector<double> layers;
         for (double y : stack.heights) layers.push_back(depthOf(passes.worldToLight(), glm::dvec3(0, y, 0)));
         std::vector<float> values[2];
