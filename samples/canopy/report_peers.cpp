@@ -117,7 +117,7 @@ void writeParetoPlot(std::ostream& md, ReportInput& in) {
         for (const std::string& m : methods) names += (names.empty() ? "" : " ") + m;
         body += "set title 'Against its peers: " + sceneLabel(sceneOf(run)) + " (labels: map size)' noenhanced\n"
                 "names = '" + names + "'\n"
-                // gnuplot's default colours repeat after eight lines; eleven methods need their own.
+                // gnuplot's default colours repeat after eight lines; the twelve methods need their own.
                 "colours = '#9400d3 #009e73 #56b4e9 #e69f00 #c8b400 #0072b2 #e51e10 #000000 #d55e00 #cc79a7 #707070 #8b4513'\n"
                 "plot for [i=1:words(names)] " + in.plotter.data(data) +
                 " index (i-1) using 2:3 with linespoints pt (i+4) lc rgb word(colours, (i-1)%12+1) title word(names, i), \\\n"
@@ -139,7 +139,8 @@ void writePeersSection(std::ostream& md, ReportInput& in) {
           "published techniques written here from their papers — depth shadow map with alpha-tested leaves and 3×3 PCF, "
           "opacity shadow maps (Kim & Neumann 2001; 8, 16 slices), deep opacity maps (Yuksel & Keyser 2008; 3 layers), "
           "Fourier opacity maps (Jansen & Bavoil 2010; 7 coefficients), moment shadow maps for translucent occluders "
-          "(Peters et al. 2016; 4 moments), hashed shadow maps (Wyman & McGuire 2017; alone and as an 8-frame temporal "
+          "(Peters et al. 2016; 4 moments; the lower bound, and between the bounds with Münstermann et al. 2018's "
+          "overestimation 0.25), hashed shadow maps (Wyman & McGuire 2017; alone and as an 8-frame temporal "
           "mean) — each a real Vulkan light pass on the same foliage, "
           "light matrix, map size and leaf transparency. The error is the light transmittance against the exact ray cast "
           "(product of the leaf transparencies along the ray, alpha masks honoured, wood opaque) at the points of "
