@@ -144,4 +144,73 @@ void compareAllLayers(const LeafMesh& mesh, const std::vector<Transform34>& tran
     }
 }
 
+// Closest approach of the ray origin + s d (s > 0, d unit) to segment [a, b], as an angle seen
+// from the origin (radians); a large value when the segment lies behind.
+namespace {
+
+double angleToSegment(const glm::dvec3& origin, const glm::dvec3& d, const glm::dvec3& a, const glm::dvec3& b) {
+    double best = 1e9;
+    for (int i = 0; i <= 64; ++i) {  // sampled: the exclusion only needs to be conservative
+        const glm::dvec3 p = a + (b - a) * (double(i) / 64.0) - origin;
+        const double s = glm::dot(p, d);
+        if (s <= 0.0) continue;
+        best = std::min(best, glm::length(p - s * d) / s);
+    }
+    const glm::dvec3 e = b - a;
+    // Refine on the segment's closest point to the ray line.
+    const glm::dvec3 w = a - origin;
+    const double ee = glm::dot(e, e), ed = glm::dot(e, d), we = glm::dot(w, e), wd = glm::dot(w, d);
+    const double denom = ee - ed * ed;
+    if (denom > 1e-30) {
+        const double u = std::clamp((ed * wd - we) / denom, 0.0, 1.0);
+        const glm::dvec3 p = a + e * u - origin;
+        const double s = glm::dot(p, d);
+        if (s > 0.0) best = std::min(best, glm::length(p - s * d) / s);
+    }
+    return best;
+}
+
+using CompareStats = CompareStats;
+
+}  // namespace
+
+// One texel ray against the scene: what the map must hold, or "excluded" near a leaf edge.
+// texelAngle: the layer's largest texel as an angle (the exclusion and the depth slope scale with it).
+CompareStats compareTexelRays(const reference::InstancedScene& scene, const std::vector<float>& transparency, const LightDesc& light,
+                            double nearDistance, double texelAngle, VkExtent2D extent, const std::vector<float>& texels,
+                            const std::function<glm::dvec3(uint32_t, uint32_t)>& rayOf) {
+    const glm::dvec3 origin(light.position[0], light.position[1], light.position[2]);
+    const double range = light.range, scale = 1.0 / (range - nearDistance);
+    const double snap = std::max(1e-4, std::ldexp(1.0, -int(testHost()->properties().limits.subPixelPrecisionBits)));
+    const double exclusion = (snap + 4e-3) * texelAngle;  // the vertex snap plus float rounding of clip coordinates
+    CompareStats stats;
+    for (uint32_t y = 0; y < extent.height; ++y)
+        for (uint32_t x = 0; x < extent.width; ++x) {
+            const glm::dvec3 d = rayOf(x, y);
+            bool nearEdge = false;
+            TexelReference r;
+            for (uint32_t i : scene.candidates(origin, d, 0.05 * range))
+                for (size_t t = 0; t < scene.trianglesPerInstance(); ++t) {
+                    const reference::Triangle& tri = scene.triangle(i, t);
+                    const glm::dvec3* v[3] = {&tri.a, &tri.b, &tri.c};
+                    for (int e = 0; e < 3 && !nearEdge; ++e) nearEdge = angleToSegment(origin, d, *v[e], *v[(e + 1) % 3]) < exclusion;
+                    reference::Hit hit;
+                    if (!reference::intersect(origin, d, tri, &hit) || hit.t < nearDistance || hit.t > range) continue;
+                    const glm::dvec3 n = glm::normalize(glm::cross(tri.b - tri.a, tri.c - tri.a));
+                    const double cosI = std::max(std::abs(glm::dot(n, d)), 0.05);
+                    // Distance change across the snap, float interpolation of the light-relative position.
+                    const double slope = hit.t * texelAngle * std::sqrt(1.0 - cosI * cosI) / cosI * scale;
+                    r.add((hit.t - nearDistance) * scale, 2e-6 + 4e-6 * hit.t * scale + 2.0 * (snap + 4e-3) * slope,
+                          leafWeight(transparency, tri.leafId));
+                }
+            if (nearEdge) {
+                ++stats.excluded;
+                continue;
+            }
+            expectTexel(&texels[4 * (size_t(y) * extent.width + x)], r, x, y, &stats);
+        }
+    EXPECT_LE(stats.excluded, extent.width * extent.height / 10 + 2) << "too many texel rays near an edge to call it exact";
+    return stats;
+}
+
 }  // namespace canopy::test

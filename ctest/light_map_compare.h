@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "instanced_scene.h"
@@ -75,5 +76,13 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
 // slack of the pass's encoding; each layer must have at least `minNonEmpty` non-empty texels compared.
 void compareAllLayers(const LeafMesh& mesh, const std::vector<reference::Transform34>& transforms, LightPass* pass,
                       const std::vector<std::vector<float>>& layers, uint32_t minNonEmpty = 1);
+
+// Every texel ray of a spot or point layer (`rayOf(x, y)`: the unit direction from the light through
+// texel (x, y)) against `scene`: what the map must hold (distances normalised to [nearDistance,
+// light.range]), texel rays passing within the vertex snap of a leaf edge excluded. texelAngle: the
+// layer's largest texel as an angle (the exclusion and the depth slope scale with it).
+CompareStats compareTexelRays(const reference::InstancedScene& scene, const std::vector<float>& transparency, const LightDesc& light,
+                              double nearDistance, double texelAngle, VkExtent2D extent, const std::vector<float>& texels,
+                              const std::function<glm::dvec3(uint32_t, uint32_t)>& rayOf);
 
 }  // namespace canopy::test

@@ -6,6 +6,12 @@ canopy_add_test(NAME test_render
   GPU)
 canopy_test_runs(test_render canopy_runner CANOPY_RUNNER_PATH)
 
+# docs/integration.md's walkthrough is the host-integration example's code (regions marked in its
+# sources): fails when a block of the doc differs from the region it shows.
+add_test(NAME integration_walkthrough COMMAND ${CMAKE_COMMAND}
+  -DSAMPLE=${PROJECT_SOURCE_DIR}/samples/host_integration/main.cpp,${PROJECT_SOURCE_DIR}/samples/host_integration/shaders/host_leaves.frag
+  -DDOC=${PROJECT_SOURCE_DIR}/docs/integration.md -P ${PROJECT_SOURCE_DIR}/samples/host_integration/check_walkthrough.cmake)
+
 # The host-integration example as a test: its own volk host, Canopy recorded into its command
 # buffers; fails on any validation error. Also under synchronization validation.
 if(TARGET canopy_host_integration)
@@ -16,4 +22,11 @@ if(TARGET canopy_host_integration)
   set_tests_properties(host_integration.sync PROPERTIES
     ENVIRONMENT "${CANOPY_TEST_ENV};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT"
     LABELS "gpu;sync" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "no Vulkan 1.3 device;no Vulkan loader")
+  # Its two light maps (sun, spot) texel by texel against the ray cast of its four trees.
+  canopy_add_test(NAME test_host_integration SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_host_integration.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
+    LIBS canopy_test_support canopy_reference canopy::scene
+    GPU)
+  target_include_directories(test_host_integration PRIVATE ${PROJECT_SOURCE_DIR}/samples/host_integration)
+  canopy_test_runs(test_host_integration canopy_host_integration CANOPY_HOST_INTEGRATION_PATH)
 endif()
