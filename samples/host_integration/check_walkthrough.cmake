@@ -2,7 +2,7 @@
 # docs/integration.md's walkthrough is the example host's code: every region of the sample's files
 # (SAMPLE, comma-separated) marked
 #     // [walkthrough:NAME]  ...  // [/walkthrough]
-# must appear in the doc, character for character, as the ```cpp block that follows the line
+# must appear in the doc, character for character, as the ``` block (```cpp, ```glsl) that follows the line
 #     <!-- walkthrough:NAME -->
 # and every such line of the doc must name a region of the sample. Fails naming the region and the
 # first line that differs (ctest: integration_walkthrough).
@@ -88,10 +88,11 @@ foreach(name IN LISTS regions)
     message(FATAL_ERROR "${DOC} has no `<!-- walkthrough:${name} -->` for the region ${name} of ${SAMPLE}")
   endif()
   after("${doc}" "<!-- walkthrough:${name} -->" block found)
-  after("${block}" "```cpp\n" block found)
+  after("${block}" "```" block found)  # the fence and its language (cpp, glsl), to the end of the line
   if(found EQUAL -1)
-    message(FATAL_ERROR "${DOC}: no ```cpp block after `<!-- walkthrough:${name} -->`")
+    message(FATAL_ERROR "${DOC}: no ``` block after `<!-- walkthrough:${name} -->`")
   endif()
+  after("${block}" "\n" block found)
   before("${block}" "\n```" "${DOC}: the block of ${name}" shown)
   if(NOT "${code}" STREQUAL "${shown}")
     first_difference("${code}\n" "${shown}\n" where)
