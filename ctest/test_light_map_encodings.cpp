@@ -9,6 +9,8 @@
 
 #include <glm/glm.hpp>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -134,6 +136,50 @@ TEST(LightMapEncodings, CascadesAndFilteredLookupReadTheStencilEncodings) {
     render::RenderSettings filtered = small();
     filtered.lightLookup = render::LightLookup::Filtered;
     expectEncodingsNearTheRayCast(tree, filtered, kStencilEncodings, 0.005, 0.005);
+}
+
+// --light-lookup acts on the sun's cascades too (issue 25 item 3: on an instanced forest it used to
+// write a V byte-identical to the nearest lookup's). The filtered and smooth lookups through two
+// cascades change V on the foliage, and stay within 0.02 of the nearest lookup's error against the
+// exact ray cast (the footprints trade a little per-frame error for less flicker, docs/lights.md; on
+// two 256^2 cascades, coarser than the one fitted map, measured +0.006 filtered, +0.014 smooth).
+// Fails when the cascade path ignores the option (no pixel differs).
+TEST(LightMapEncodings, FilteredAndSmoothLookupsActOnTheCascades) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene tree = test::makeTestTree(400, 3, true);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(tree);
+    auto render = [&](render::LightLookup lookup, test::AovError* error) {
+        render::RenderSettings s = small();
+        s.cascades = 2;
+        s.lightLookup = lookup;
+        render::RenderedImage img;
+        render::RenderStats stats;
+        std::string message;
+        EXPECT_TRUE(render::renderScene(*test::testHost(), tree, s, &img, &stats, &message)) << message;
+        const test::AovPlanes planes = bench::aovPlanesOf(img.aov, 0);
+        *error = test::aovError(planes, *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
+        return planes;
+    };
+    test::AovError nearestError;
+    const test::AovPlanes nearest = render(render::LightLookup::Nearest, &nearestError);
+    for (render::LightLookup lookup : {render::LightLookup::Filtered, render::LightLookup::Smooth}) {
+        test::AovError error;
+        const test::AovPlanes planes = render(lookup, &error);
+        ASSERT_EQ(planes.v.size(), nearest.v.size());
+        size_t changed = 0, foliage = 0;
+        for (size_t i = 0; i < planes.v.size(); ++i) {
+            if (nearest.positionClass[i].w != 1.f) continue;
+            ++foliage;
+            changed += std::abs(planes.v[i] - nearest.v[i]) > 0.01f;
+        }
+        EXPECT_GT(foliage, 300u);
+        EXPECT_GT(changed, foliage / 20) << "lookup " << int(lookup) << ": " << changed << " of " << foliage << " foliage pixels changed";
+        EXPECT_LE(error.foliage.meanAbsolute, nearestError.foliage.meanAbsolute + 0.02)
+            << "lookup " << int(lookup) << ": foliage MAE " << error.foliage.meanAbsolute << " against the nearest lookup's "
+            << nearestError.foliage.meanAbsolute;
+        std::printf("cascades=2 lookup=%d foliage_changed=%zu/%zu foliage_mae=%.4f (nearest %.4f)\n", int(lookup), changed, foliage,
+                    error.foliage.meanAbsolute, nearestError.foliage.meanAbsolute);
+    }
 }
 
 #ifdef CANOPY_RUNNER_PATH

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "render_frame.h"
@@ -196,6 +197,19 @@ TEST(LodRunner, LodOnAndOffInTheFeaturesJson) {
         EXPECT_EQ(text.find("\"shading_leaves\""), on ? text.find("\"shading_leaves\"") : std::string::npos) << text;
         if (on) {
             EXPECT_NE(text.find("\"renderer.lod_leaf_centres\""), std::string::npos) << text;
+        }
+        // What the runner says was drawn (issue 25 item 3: it printed the full triangle count as drawn):
+        // with LOD, the shading pass's leaves, fewer than at full detail and the JSON's shading_leaves.
+        const size_t said = err.find("level of detail: the shading pass drew ");
+        EXPECT_EQ(said != std::string::npos, on) << err;
+        EXPECT_EQ(err.find("triangles at full detail)") != std::string::npos, on) << err;
+        if (on && said != std::string::npos) {
+            unsigned long long drew = 0, full = 0;
+            ASSERT_EQ(std::sscanf(err.c_str() + said, "level of detail: the shading pass drew %llu of the %llu", &drew, &full), 2) << err;
+            EXPECT_GT(drew, 0u);
+            EXPECT_LT(drew, full) << err;
+            EXPECT_NE(text.find("\"shading_leaves\": " + std::to_string(drew)), std::string::npos) << text;
+            EXPECT_NE(text.find("\"full_detail_leaves\": " + std::to_string(full)), std::string::npos) << text;
         }
     }
 }

@@ -173,36 +173,46 @@ float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
                             : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
 }
 
+// The filtered lookup (kLightFilter) of a directional light in `layer` (the one fitted map, or a
+// cascade): the model on the 2x2 (4x4) texels around the point, blended (canopy_lights.glsl, "a
+// filtered lookup"). `nearest` is the nearest texel's term (the paper's lookup) in the same layer.
+// The acne rule: a leaf that its own texel sees at the front of the foliage (V = 1 from the nearest
+// texel) stays lit. A neighbouring texel's Zn may belong to another leaf on ITS ray that is not on
+// this point's ray; without the rule the blend darkens 4.5 % of the exactly lit leaf pixels instead
+// of 0.8 % (docs/lights.md, "The moving sun").
+float canopyFilteredTerm(CascadeShading block, sampler2DArray map, usampler2DArray counts, Surface sf, int layer, float nearest) {
+    if (sf.isLeaf && nearest >= 0.999) return nearest;
+    const bool stencilCode = kStencilCounts != 0;
+    const vec2 size = vec2(textureSize(map, 0).xy);
+    float sum = 0.0;
+    const int side = kLightFilter == 2 ? 4 : 2;
+    for (int t = 0; t < side * side; ++t) {
+        float weight;
+        vec2 toCentre;
+        const CanopyLightSample s = stencilCode ? canopyFootprintSampleStencil(map, counts, block, layer, sf.position, t, side, weight, toCentre)
+                                                : canopyFootprintSample(map, block, layer, sf.position, t, side, weight, toCentre);
+        const vec2 leafDepth = kModel == 2 && sf.isLeaf ? canopyLeafDepthAtOffset(block, layer, size, sf.position, sf.faceNormal, toCentre)
+                                                        : vec2(0.0);
+        sum += weight * canopyTerm(s, leafDepth, sf.isLeaf);
+    }
+    return sum;
+}
+
 // Canopy's transmittance of light k at the surface: the nearest texel (the paper's lookup), or for a
-// directional light with kLightFilter the model on the 2x2 (4x4) texels around the point, blended
-// (canopy_lights.glsl, "a filtered lookup"), with the acne rule below.
+// directional light with kLightFilter the filtered lookup above, in the one map or in each cascade
+// the point reads (a forest).
 float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, Surface sf, bool spotCode, bool pointCode) {
     const bool stencilCode = kStencilCounts != 0;
     if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kLightDirectional) {
         const CascadeShading block = sceneLights.lights[k].canopy;
-        const vec2 size = vec2(textureSize(map, 0).xy);
-        float sum = 0.0;
-        const int side = kLightFilter == 2 ? 4 : 2;
-        for (int t = 0; t < side * side; ++t) {
-            float weight;
-            vec2 toCentre;
-            const CanopyLightSample s = stencilCode ? canopyFootprintSampleStencil(map, counts, block, 0, sf.position, t, side, weight, toCentre)
-                                                    : canopyFootprintSample(map, block, 0, sf.position, t, side, weight, toCentre);
-            const vec2 leafDepth = kModel == 2 && sf.isLeaf ? canopyLeafDepthAtOffset(block, 0, size, sf.position, sf.faceNormal, toCentre)
-                                                            : vec2(0.0);
-            sum += weight * canopyTerm(s, leafDepth, sf.isLeaf);
-        }
-        // The acne rule: a leaf that its own texel sees at the front of the foliage (V = 1 from the
-        // nearest texel, the paper's lookup) stays lit. A neighbouring texel's Zn may belong to another
-        // leaf on ITS ray that is not on this point's ray; without the rule the blend darkens 4.5 % of
-        // the exactly lit leaf pixels instead of 0.8 % (docs/lights.md, "The moving sun").
+        // The nearest texel's term, for the acne rule (only leaves use it).
+        float nearest = 0.0;
         if (sf.isLeaf) {
             const CanopyLightSample own = sceneLightSample(k, map, counts, sf.position, spotCode, pointCode, stencilCode);
             const vec2 ownDepth = kModel == 2 ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode) : vec2(0.0);
-            const float nearest = canopyTerm(own, ownDepth, true);
-            if (nearest >= 0.999) return nearest;
+            nearest = canopyTerm(own, ownDepth, true);
         }
-        return sum;
+        return canopyFilteredTerm(block, map, counts, sf, 0, nearest);
     }
     if (kCascades > 1 && sceneLightKind(k) == kLightDirectional) {
         // The sun's cascades (a forest): the cascade holding the point and the next one in the blend
@@ -215,10 +225,12 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         if (c < 0) return 1.0;
         const vec2 size = vec2(textureSize(map, 0).xy);
         const bool stepped = kModel == 2 && sf.isLeaf;
-        const float v = canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf);
+        float v = canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf);
+        if (kLightFilter != 0) v = canopyFilteredTerm(block, map, counts, sf, c, v);
         if (!(blend > 0.0)) return v;
-        return mix(v, canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf),
-                   blend);
+        float w = canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf);
+        if (kLightFilter != 0) w = canopyFilteredTerm(block, map, counts, sf, c + 1, w);
+        return mix(v, w, blend);
     }
     const CanopyLightSample s = sceneLightSample(k, map, counts, sf.position, spotCode, pointCode, stencilCode);
     // The stepped model: the leaf's own plane (the face normal from the position derivatives, not the

@@ -454,13 +454,17 @@ void printSummary(const RenderOptions& o, const host::VulkanHost& host, const re
                      r.timings.size(), light / n, depth / n, main / n, (light + depth + main) / n);
     }
     const render::SceneCounts& c = r.counts;
+    const bool lod = c.lodFullDetailLeaves > 0;
     const render::Camera& camera = r.frame.camera;
     std::fprintf(stderr, "canopy render: device: %s\n", host.deviceDescription().c_str());
     std::fprintf(stderr, "canopy render: scene: %s (%zu primitives, %zu triangles, %zu foliage triangles, %zu leaves, %zu textures)\n",
                  sceneLabel.c_str(), c.primitives, c.triangles, c.foliageTriangles, c.leaves, c.textures);
     if (c.instanceSets > 0)
-        std::fprintf(stderr, "canopy render: instancing: %zu tree asset(s) drawn %zu times (%zu triangles drawn), geometry stored once\n",
-                     c.instanceSets, c.instances, c.drawnTriangles);
+        std::fprintf(stderr, "canopy render: instancing: %zu tree asset(s) drawn %zu times (%zu triangles %s), geometry stored once\n",
+                     c.instanceSets, c.instances, c.drawnTriangles, lod ? "at full detail" : "drawn");
+    if (lod)
+        std::fprintf(stderr, "canopy render: level of detail: the shading pass drew %zu of the %zu leaves at full detail (%.1f %%)\n",
+                     c.lodShadingLeaves, c.lodFullDetailLeaves, 100.0 * double(c.lodShadingLeaves) / double(c.lodFullDetailLeaves));
     std::fprintf(stderr, "canopy render: lighting: %s, terms %s, model %s; camera (%.3g, %.3g, %.3g) -> (%.3g, %.3g, %.3g)\n",
                  render::lightingName(settings.lighting), render::termsName(settings.terms),
                  render::modelName(settings.model), camera.position.x, camera.position.y, camera.position.z,

@@ -46,7 +46,10 @@ struct Draw {
 struct SceneCounts {
     size_t primitives = 0, triangles = 0, foliageTriangles = 0, leaves = 0, textures = 0;  // stored once
     size_t instanceSets = 0, instances = 0;  // tree assets drawn instanced, and their instances
-    size_t drawnTriangles = 0;               // triangles over every instance
+    size_t drawnTriangles = 0;               // triangles over every instance, at full detail
+    // Level of detail (SceneRenderer::counts, after a frame): the leaves of the LOD assets over every
+    // instance at full detail, and those the last frame's shading pass drew. 0 and 0 without LOD.
+    size_t lodFullDetailLeaves = 0, lodShadingLeaves = 0;
 };
 
 struct PackedScene {

@@ -261,6 +261,15 @@ FeatureReport SceneRenderer::featureReport() const {
     return report;
 }
 
+SceneCounts SceneRenderer::counts() const {
+    SceneCounts c = packed_.counts;
+    if (lod_) {
+        c.lodFullDetailLeaves = size_t(lod_->fullDetailLeaves());
+        c.lodShadingLeaves = size_t(lod_->shadingLeaves());
+    }
+    return c;
+}
+
 bool renderScene(host::VulkanHost& host, const scene::Scene& scene, const RenderSettings& settings, RenderedImage* out,
                  RenderStats* stats, std::string* error) {
     std::string localError;

@@ -94,7 +94,8 @@ public:
 
     // The feature plan with its reasons, the resources and pipelines created, Canopy's raster count.
     FeatureReport featureReport() const;
-    const SceneCounts& counts() const { return packed_.counts; }
+    // What the scene stores and draws; with level of detail, what the last frame's shading drew.
+    SceneCounts counts() const;
     const Camera& defaultCamera() const { return defaultCamera_; }
     const RenderSettings& settings() const { return settings_; }
 
