@@ -12,9 +12,10 @@ target_link_libraries(canopy_test_host PUBLIC canopy_sample_host canopy::canopy 
 
 # The independent CPU reference (ray casting written for the tests; no module code).
 add_library(canopy_reference STATIC reference/ray_cast.cpp reference/instanced_scene.cpp reference/light_transmittance.cpp
-  reference/local_light_rays.cpp)
+  reference/local_light_rays.cpp reference/path_tracer.cpp)
 target_include_directories(canopy_reference PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/reference)
-target_link_libraries(canopy_reference PUBLIC glm::glm)
+find_package(Threads REQUIRED)
+target_link_libraries(canopy_reference PUBLIC glm::glm Threads::Threads)
 
 # Environment every Vulkan test runs under: lavapipe on one thread per test (ctest runs tests in
 # parallel), its shader cache inside the build tree, goldens and outputs located.

@@ -12,10 +12,10 @@ constexpr uint32_t kLeafSize = 8;
 
 glm::dvec3 centroid(const Triangle& t) { return (t.a + t.b + t.c) / 3.0; }
 
-// Slab test of the line origin + t * direction against a box, for t in [tMin, inf).
+// Slab test of the line origin + t * direction against a box, for t in [tMin, tMax).
 bool crossesBox(const glm::dvec3& origin, const glm::dvec3& inverse, const glm::dvec3& lo, const glm::dvec3& hi,
-                double tMin) {
-    double t0 = tMin, t1 = std::numeric_limits<double>::infinity();
+                double tMin, double tMax = std::numeric_limits<double>::infinity()) {
+    double t0 = tMin, t1 = tMax;
     for (int k = 0; k < 3; ++k) {
         double a = (lo[k] - origin[k]) * inverse[k], b = (hi[k] - origin[k]) * inverse[k];
         if (std::isnan(a) || std::isnan(b)) {  // parallel to the slab, on its boundary plane
@@ -90,6 +90,37 @@ void LightCasters::hits(const glm::dvec3& origin, const glm::dvec3& direction, d
                 (!holds_ || holds_(triangles_[i].index, hit)))
                 out->push_back(hit);
     }
+}
+
+bool LightCasters::nearest(const glm::dvec3& origin, const glm::dvec3& direction, double minDistance, double maxDistance,
+                           Hit* out) const {
+    if (nodes_.empty()) return false;
+    const glm::dvec3 inverse = 1.0 / direction;
+    // A fixed stack: the tree is at most 50 levels deep (build's depth limit), so 2 per level suffice.
+    uint32_t stack[128];
+    uint32_t size = 0;
+    stack[size++] = 0;
+    double closest = maxDistance;
+    bool found = false;
+    Hit hit;
+    while (size > 0) {
+        const Node& node = nodes_[stack[--size]];
+        // Boxes beyond the closest hit so far are skipped: the search narrows as it finds hits.
+        if (!crossesBox(origin, inverse, node.lo, node.hi, minDistance, closest)) continue;
+        if (node.count == 0) {
+            stack[size++] = node.left;
+            stack[size++] = node.right;
+            continue;
+        }
+        for (uint32_t i = node.first; i < node.first + node.count; ++i)
+            if (intersect(origin, direction, triangles_[i], &hit) && hit.t >= minDistance && hit.t < closest &&
+                (!holds_ || holds_(triangles_[i].index, hit))) {
+                closest = hit.t;
+                *out = hit;
+                found = true;
+            }
+    }
+    return found;
 }
 
 double LightCasters::transmittanceAlong(const glm::dvec3& point, const glm::dvec3& toLight, double minDistance,

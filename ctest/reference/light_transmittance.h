@@ -34,7 +34,12 @@ public:
     double transmittanceFrom(const glm::dvec3& point, const glm::dvec3& lightPosition, double minDistance) const;
     // Every hit along the ray origin + t * direction (unit), t >= minDistance, unsorted.
     void hits(const glm::dvec3& origin, const glm::dvec3& direction, double minDistance, std::vector<Hit>* out) const;
+    // The nearest hit along origin + t * direction (unit) with minDistance <= t < maxDistance (the
+    // masks' holes skipped): what a path tracer follows (ctest/reference/path_tracer.h).
+    bool nearest(const glm::dvec3& origin, const glm::dvec3& direction, double minDistance, double maxDistance, Hit* out) const;
     size_t triangleCount() const { return triangles_.size(); }
+    // The triangles, in the BVH's order (Triangle::index says which one each was).
+    const std::vector<Triangle>& triangles() const { return triangles_; }
 
 private:
     struct Node {

@@ -1,0 +1,333 @@
+// The reference path tracer (ctest/reference/path_tracer.h) against analytic answers (issue 23
+// item 5): a closed furnace, a single thin leaf under the sun, a stack of leaf layers against the
+// adding solution of one-dimensional diffuse transport, the ground under such a stack, holes that
+// let the sun straight through, and the camera's pixel-centre rays against glm's projection.
+// CPU only.
+#include <gtest/gtest.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "path_tracer.h"
+
+using namespace canopy::reference;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct SceneBuilder {
+    std::vector<Triangle> triangles;
+    std::vector<PathSurface> surfaces;
+
+    void triangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const PathSurface& s) {
+        Triangle t;
+        t.a = a, t.b = b, t.c = c;
+        t.index = uint32_t(triangles.size());
+        triangles.push_back(t);
+        surfaces.push_back(s);
+    }
+    // A horizontal square of half-size `half` at height y, centred on the y axis.
+    void square(double y, double half, const PathSurface& s) {
+        const glm::dvec3 a(-half, y, -half), b(-half, y, half), c(half, y, half), d(half, y, -half);
+        triangle(a, b, c, s);
+        triangle(a, c, d, s);
+    }
+    // The inside of the cube [-1, 1]^3, every face the surface `s`.
+    void closedBox(const PathSurface& s) {
+        for (int axis = 0; axis < 3; ++axis)
+            for (double side : {-1.0, 1.0}) {
+                auto corner = [&](double u, double v) {
+                    glm::dvec3 p;
+                    p[axis] = side;
+                    p[(axis + 1) % 3] = u;
+                    p[(axis + 2) % 3] = v;
+                    return p;
+                };
+                triangle(corner(-1, -1), corner(1, -1), corner(1, 1), s);
+                triangle(corner(-1, -1), corner(1, 1), corner(-1, 1), s);
+            }
+    }
+    std::unique_ptr<LightCasters> casters(std::function<bool(uint32_t, const Hit&)> holds = nullptr) const {
+        return std::make_unique<LightCasters>(triangles, std::vector<double>{}, std::move(holds));
+    }
+};
+
+struct Estimate {
+    glm::dvec3 mean{0.0}, standardError{0.0};
+};
+
+// The mean of n samples along one ray and its standard error per channel.
+Estimate estimate(const PathTracer& tracer, const glm::dvec3& origin, const glm::dvec3& direction, PathPass pass, uint32_t n,
+                  uint64_t seed) {
+    PathRandom random(seed);
+    glm::dvec3 sum(0.0), squares(0.0);
+    for (uint32_t i = 0; i < n; ++i) {
+        const glm::dvec3 s = tracer.sample(origin, glm::normalize(direction), pass, random);
+        sum += s;
+        squares += s * s;
+    }
+    Estimate e;
+    e.mean = sum / double(n);
+    e.standardError = glm::sqrt(glm::max(squares / double(n) - e.mean * e.mean, glm::dvec3(0.0)) / double(n));
+    return e;
+}
+
+// Within 4 standard errors of the analytic value, and the estimate precise enough (1 % of the value)
+// for that to mean something.
+void expectWithinNoise(const Estimate& e, const glm::dvec3& exact, const char* what) {
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_LT(e.standardError[c], 0.01 * exact[c]) << what << " channel " << c;
+        EXPECT_NEAR(e.mean[c], exact[c], 4.0 * e.standardError[c] + 1e-9)
+            << what << " channel " << c << ": " << e.mean[c] << " +- " << e.standardError[c] << " against " << exact[c];
+    }
+}
+
+void expectExact(const glm::dvec3& got, const glm::dvec3& exact, const char* what) {
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], exact[c], 1e-9) << what << " channel " << c;
+}
+
+PathSurface leaf(const glm::dvec3& r, const glm::dvec3& t) {
+    PathSurface s;
+    s.reflectance = r;
+    s.transmittance = t;
+    return s;
+}
+
+// Canopy's default leaf and sun: R = the leaf colour, T = 0.3 R, E = pi * the light colour.
+const glm::dvec3 kLeafColour(0.25, 0.50, 0.15);
+const glm::dvec3 kSunIrradiance = kPi * glm::dvec3(1.0, 0.96, 0.9);
+
+TEST(PathTracer, FurnaceReturnsTheEmissionOverOneMinusTheAlbedo) {
+    // A closed box whose walls reflect a and emit Le: every path stays inside, L = Le / (1 - a).
+    SceneBuilder b;
+    PathSurface wall;
+    wall.reflectance = glm::dvec3(0.7);
+    wall.emission = glm::dvec3(1.0, 0.5, 0.25);
+    b.closedBox(wall);
+    const auto casters = b.casters();
+    PathSettings settings;
+    settings.maxDepth = 100000;  // no cut: the whole series
+    const PathTracer tracer(*casters, b.surfaces, PathLights{}, settings);
+    expectWithinNoise(estimate(tracer, glm::dvec3(0.1, -0.2, 0.3), glm::dvec3(0.3, 0.5, -0.8), PathPass::Sky, 40000, 7),
+                      wall.emission / (1.0 - 0.7), "furnace");
+}
+
+TEST(PathTracer, FurnaceCutAtDepthNIsTheGeometricPartialSum) {
+    // Without roulette every path of a closed box carries exactly a^k after k events: the cut at N
+    // events gives Le (1 + a + ... + a^N), with no noise at all.
+    SceneBuilder b;
+    PathSurface wall;
+    wall.reflectance = glm::dvec3(0.6, 0.7, 0.8);
+    wall.emission = glm::dvec3(1.0);
+    b.closedBox(wall);
+    const auto casters = b.casters();
+    for (uint32_t depth : {0u, 1u, 3u, 12u}) {
+        PathSettings settings;
+        settings.maxDepth = depth;
+        settings.rouletteFrom = depth + 1;
+        const PathTracer tracer(*casters, b.surfaces, PathLights{}, settings);
+        const glm::dvec3 a = wall.reflectance;
+        const glm::dvec3 exact = (1.0 - glm::pow(a, glm::dvec3(double(depth + 1)))) / (1.0 - a);
+        PathRandom random(3);
+        expectExact(tracer.sample(glm::dvec3(0.0), glm::normalize(glm::dvec3(1, 2, 3)), PathPass::Sky, random), exact, "partial sum");
+    }
+}
+
+TEST(PathTracer, SingleLeafReflectsAndTransmitsTheSunExactly) {
+    // One leaf alone: what the sun's NEE gives at the first event is all (every later ray escapes).
+    SceneBuilder b;
+    const PathSurface thin = leaf(kLeafColour, 0.3 * kLeafColour);
+    b.square(0.0, 1.0, thin);
+    const auto casters = b.casters();
+    PathLights lights;
+    lights.sunDirection = glm::normalize(glm::dvec3(-0.45, -1.0, -0.35));
+    lights.sunIrradiance = kSunIrradiance;
+    const PathTracer tracer(*casters, b.surfaces, lights, PathSettings{});
+    const double cosine = -lights.sunDirection.y;
+    const glm::dvec3 target(0.1, 0.0, -0.2);
+    PathRandom random(1);
+    const glm::dvec3 lit = tracer.sample(glm::dvec3(0.5, 2.0, 0.7), glm::normalize(target - glm::dvec3(0.5, 2.0, 0.7)), PathPass::Sun, random);
+    const glm::dvec3 behind = tracer.sample(glm::dvec3(-0.3, -1.5, 0.4), glm::normalize(target - glm::dvec3(-0.3, -1.5, 0.4)), PathPass::Sun, random);
+    expectExact(lit, thin.reflectance * kSunIrradiance * cosine / kPi, "lit side");
+    expectExact(behind, thin.transmittance * kSunIrradiance * cosine / kPi, "side away from the sun");
+    // Canopy's units: the lit side is R * colour * cos.
+    EXPECT_NEAR(lit.y, 0.5 * 0.96 * cosine, 1e-12);
+}
+
+TEST(PathTracer, SingleLeafUnderTheSkyShowsReflectionPlusTransmission) {
+    // Either side sees the sky's pi L on itself (R back) and on the other side (T through).
+    SceneBuilder b;
+    const PathSurface thin = leaf(kLeafColour, 0.3 * kLeafColour);
+    b.square(0.0, 1.0, thin);
+    const auto casters = b.casters();
+    PathLights lights;
+    lights.skyRadiance = glm::dvec3(0.22, 0.25, 0.30);
+    PathSettings settings;
+    settings.maxDepth = 1;
+    const PathTracer tracer(*casters, b.surfaces, lights, settings);
+    for (double y : {2.0, -2.0}) {
+        const Estimate e = estimate(tracer, glm::dvec3(0.0, y, 0.0), glm::dvec3(0.1, -y, 0.05), PathPass::Sky, 2000, 5);
+        expectExact(e.mean, (thin.reflectance + thin.transmittance) * lights.skyRadiance, y > 0 ? "top" : "bottom");
+    }
+}
+
+// n identical symmetric diffuse layers (reflectance r, transmittance t of any incident flux) as one
+// layer: the adding equations of one-dimensional transport, exact for infinite planes.
+void addLayers(double r, double t, uint32_t n, double* rn, double* tn) {
+    *rn = 0.0, *tn = 1.0;  // no layer at all
+    for (uint32_t i = 0; i < n; ++i) {
+        const double bounce = 1.0 / (1.0 - *rn * r);
+        *rn = *rn + *tn * *tn * r * bounce;
+        *tn = *tn * t * bounce;
+    }
+}
+
+glm::dvec3 perChannel(const glm::dvec3& r, const glm::dvec3& t, uint32_t n, bool reflected) {
+    glm::dvec3 out;
+    for (int c = 0; c < 3; ++c) {
+        double rn = 0, tn = 0;
+        addLayers(r[c], t[c], n, &rn, &tn);
+        out[c] = reflected ? rn : tn;
+    }
+    return out;
+}
+
+// A stack of n leaf layers 0.2 apart, the top at y = 1 + 0.2 (n - 1), wide enough to be infinite.
+constexpr double kWide = 1e5, kSpacing = 0.2;
+// Enough samples for a standard error under 1 % of every channel (the sky under 3 layers needs most).
+constexpr uint32_t kSlabSamples = 200000;
+void stack(SceneBuilder& b, uint32_t n, const PathSurface& layer) {
+    for (uint32_t i = 0; i < n; ++i) b.square(1.0 + kSpacing * double(i), kWide, layer);
+}
+
+// A bright leaf, so that most of the light scatters many times.
+const PathSurface kBrightLeaf = leaf(glm::dvec3(0.45, 0.50, 0.30), glm::dvec3(0.40, 0.45, 0.20));
+
+PathSettings unlimited() {
+    PathSettings s;
+    s.maxDepth = 100000;
+    return s;
+}
+
+TEST(PathTracer, StackOfLeavesMatchesTheAddingSolution) {
+    for (uint32_t n : {1u, 2u, 5u}) {
+        SceneBuilder b;
+        stack(b, n, kBrightLeaf);
+        const auto casters = b.casters();
+        PathLights lights;
+        lights.sunDirection = glm::normalize(glm::dvec3(0.5, -1.0, 0.3));
+        lights.sunIrradiance = kSunIrradiance;
+        const PathTracer tracer(*casters, b.surfaces, lights, unlimited());
+        const glm::dvec3 onTop = kSunIrradiance * -lights.sunDirection.y;  // the flux on the top layer
+        const double top = 1.0 + kSpacing * double(n - 1);
+        // Every layer sends out diffuse light: radiance = flux / pi, whatever the viewing direction.
+        const Estimate up = estimate(tracer, glm::dvec3(0.0, top + 1.0, 0.0), glm::dvec3(0.2, -1.0, 0.1), PathPass::Sun, kSlabSamples, 11 + n);
+        const Estimate down = estimate(tracer, glm::dvec3(0.0, 0.0, 0.0), glm::dvec3(-0.1, 1.0, 0.3), PathPass::Sun, kSlabSamples, 17 + n);
+        SCOPED_TRACE("layers " + std::to_string(n));
+        expectWithinNoise(up, onTop * perChannel(kBrightLeaf.reflectance, kBrightLeaf.transmittance, n, true) / kPi, "upward flux above");
+        expectWithinNoise(down, onTop * perChannel(kBrightLeaf.reflectance, kBrightLeaf.transmittance, n, false) / kPi,
+                          "downward flux under");
+    }
+}
+
+TEST(PathTracer, GroundUnderLeavesGetsWhatTheStackPassesDown) {
+    // Ground albedo g under the stack: irradiance T_n E / (1 - R_n g) (light bounced between the
+    // two included), seen as radiance g E_ground / pi; the sun at an angle, and the sky.
+    const glm::dvec3 ground(0.35, 0.33, 0.28);
+    for (uint32_t n : {1u, 3u}) {
+        SceneBuilder b;
+        stack(b, n, kBrightLeaf);
+        PathSurface soil;
+        soil.reflectance = ground;
+        b.square(0.0, kWide, soil);
+        const auto casters = b.casters();
+        PathLights lights;
+        lights.sunDirection = glm::normalize(glm::dvec3(-0.45, -1.0, -0.35));
+        lights.sunIrradiance = kSunIrradiance;
+        lights.skyRadiance = glm::dvec3(0.22, 0.25, 0.30);
+        const PathTracer tracer(*casters, b.surfaces, lights, unlimited());
+        const glm::dvec3 rn = perChannel(kBrightLeaf.reflectance, kBrightLeaf.transmittance, n, true);
+        const glm::dvec3 tn = perChannel(kBrightLeaf.reflectance, kBrightLeaf.transmittance, n, false);
+        const glm::dvec3 passedDown = tn / (1.0 - rn * ground);
+        const glm::dvec3 eye(0.0, 0.5, 0.0), look(0.3, -1.0, 0.2);
+        SCOPED_TRACE("layers " + std::to_string(n));
+        expectWithinNoise(estimate(tracer, eye, look, PathPass::Sun, kSlabSamples, 23 + n),
+                          ground * kSunIrradiance * -lights.sunDirection.y * passedDown / kPi, "ground, sun");
+        expectWithinNoise(estimate(tracer, eye, look, PathPass::Sky, kSlabSamples, 29 + n), ground * lights.skyRadiance * passedDown,
+                          "ground, sky");
+    }
+}
+
+TEST(PathTracer, HolesLetTheSunStraightThrough) {
+    // A black leaf (nothing reflected or transmitted) over a ground, holes where x < 0: the ground
+    // under a hole gets the whole sun, the ground under the leaf none.
+    SceneBuilder b;
+    b.square(1.0, 2.0, leaf(glm::dvec3(0.0), glm::dvec3(0.0)));
+    PathSurface soil;
+    soil.reflectance = glm::dvec3(0.35, 0.33, 0.28);
+    b.square(0.0, 50.0, soil);
+    // The leaf is triangles 0 and 1; holds() sees the hit, so it finds x from the barycentrics.
+    const std::vector<Triangle> tris = b.triangles;
+    const auto casters = b.casters([tris](uint32_t index, const Hit& hit) {
+        if (index > 1) return true;
+        const Triangle& t = tris[index];
+        const double x = (1.0 - hit.u - hit.v) * t.a.x + hit.u * t.b.x + hit.v * t.c.x;
+        return x >= 0.0;
+    });
+    PathLights lights;
+    lights.sunIrradiance = kSunIrradiance;  // straight down
+    const PathTracer tracer(*casters, b.surfaces, lights, PathSettings{});
+    PathRandom random(9);
+    const glm::dvec3 underHole = tracer.sample(glm::dvec3(-1.0, 3.0, 0.0), glm::dvec3(0.0, -1.0, 0.0), PathPass::Sun, random);
+    const glm::dvec3 underLeaf = tracer.sample(glm::dvec3(1.0, 0.5, 0.0), glm::dvec3(0.0, -1.0, 0.0), PathPass::Sun, random);
+    expectExact(underHole, soil.reflectance * kSunIrradiance / kPi, "ground seen through a hole");
+    expectExact(underLeaf, glm::dvec3(0.0), "ground in the leaf's shadow");
+}
+
+TEST(PathTracer, CameraRaysPassThroughPixelCentresAsTheRasteriserSamples) {
+    // glm's look-at + perspective (OpenGL clip, y up) must put the ray through pixel (x, y) at that
+    // pixel's centre, row 0 at the top.
+    PathCamera camera;
+    camera.position = glm::dvec3(4.0, 3.0, 5.0);
+    camera.target = glm::dvec3(0.0, 2.0, 0.0);
+    camera.fovYDegrees = 40.0;
+    camera.width = 24, camera.height = 18;
+    const glm::dmat4 viewProj = glm::perspective(glm::radians(40.0), 24.0 / 18.0, 0.1, 100.0) *
+                                glm::lookAt(camera.position, camera.target, camera.up);
+    for (uint32_t y : {0u, 7u, 17u})
+        for (uint32_t x : {0u, 11u, 23u}) {
+            const glm::dvec4 clip = viewProj * glm::dvec4(camera.position + 10.0 * camera.rayThrough(x, y), 1.0);
+            EXPECT_NEAR(clip.x / clip.w, 2.0 * (x + 0.5) / 24.0 - 1.0, 1e-9) << x << "," << y;
+            EXPECT_NEAR(clip.y / clip.w, 1.0 - 2.0 * (y + 0.5) / 18.0, 1e-9) << x << "," << y;
+        }
+}
+
+TEST(PathTracer, ImagesAreTheSameWhateverTheThreadCount) {
+    SceneBuilder b;
+    b.square(0.0, 1.0, leaf(kLeafColour, glm::dvec3(0.1, 0.3, 0.05)));
+    PathSurface soil;
+    soil.reflectance = glm::dvec3(0.35);
+    b.square(-1.0, 5.0, soil);
+    const auto casters = b.casters();
+    PathLights lights;
+    lights.sunIrradiance = kSunIrradiance;
+    lights.skyRadiance = glm::dvec3(0.2);
+    const PathTracer tracer(*casters, b.surfaces, lights, PathSettings{});
+    PathCamera camera;
+    camera.position = glm::dvec3(2.0, 2.0, 3.0);
+    camera.target = glm::dvec3(0.0);
+    camera.width = 12, camera.height = 9;
+    for (PathPass pass : {PathPass::Sun, PathPass::Sky}) {
+        const auto one = renderPass(tracer, camera, pass, 16, 42, 1);
+        const auto three = renderPass(tracer, camera, pass, 16, 42, 3);
+        const auto other = renderPass(tracer, camera, pass, 16, 43, 3);
+        EXPECT_EQ(one, three);
+        EXPECT_NE(one, other);  // the seed matters
+    }
+}
+
+}  // namespace
