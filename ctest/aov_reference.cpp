@@ -35,7 +35,7 @@ const scene::Texture* maskTexture(const scene::Scene& s, const scene::Primitive&
 
 }  // namespace
 
-std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced) {
+std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced, bool withReceivers, std::vector<int>* materialOf) {
     // Instance sets are flattened: every instance's triangles in world space, its leaves its own.
     const scene::Scene flat = instanced.instanceSets.empty() ? scene::Scene{} : scene::expandInstances(instanced);
     const scene::Scene& s = instanced.instanceSets.empty() ? instanced : flat;
@@ -44,7 +44,7 @@ std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced
     for (size_t i = 0; i < s.leaves.size(); ++i) transparency[i] = s.leaves[i].transparency;
     auto masked = std::make_shared<std::vector<MaskedTriangle>>();
     for (const scene::Primitive& p : s.primitives) {
-        if (p.surface == scene::SurfaceClass::Receiver) continue;
+        if (p.surface == scene::SurfaceClass::Receiver && !withReceivers) continue;
         const bool leaf = p.surface == scene::SurfaceClass::Foliage;
         float cutoff = 0.5f;
         const scene::Texture* mask = leaf ? maskTexture(s, p, &cutoff) : nullptr;
@@ -67,6 +67,7 @@ std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced
             }
             masked->push_back(m);
             triangles.push_back(tri);
+            if (materialOf) materialOf->push_back(p.material);
         }
     }
     // The textures outlive `s` when it is the flattened copy: the masks keep their own.

@@ -18,8 +18,11 @@ namespace canopy::test {
 
 // Foliage triangles (leaf id, the leaf's transparency; alpha-masked materials are tested at the
 // hit's uv) and occluder triangles (opaque) of `scene` in world space (instance sets flattened);
-// receivers do not cast.
-std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& scene);
+// receivers do not cast, unless `withReceivers` (the path tracer's scene: every surface, receivers
+// as opaque triangles of leaf id 0). `materialOf`, when given, receives each triangle's material
+// (Scene::materials index, -1 = default) by Triangle::index.
+std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& scene, bool withReceivers = false,
+                                                   std::vector<int>* materialOf = nullptr);
 
 // Per-pixel AOV planes as canopy render writes them: P + class and V, row-major.
 struct AovPlanes {

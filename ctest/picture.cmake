@@ -1,3 +1,24 @@
 # The picture against a path tracer (issue 23, docs/picture.md): the reference path tracer of
 # ctest/reference/path_tracer.h against analytic answers (CPU only, no device).
 canopy_add_test(NAME test_path_tracer SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_path_tracer.cpp LIBS canopy_reference)
+
+# canopy_picture: Canopy's and the baseline's picture of the default scene against the path tracer,
+# per class (docs/picture.md). picture_smoke runs it tiny and checks the form of its lines, under
+# validation and, in its .sync twin, synchronization validation too.
+add_executable(canopy_picture ${CMAKE_CURRENT_LIST_DIR}/bench/picture_reference.cpp)
+target_link_libraries(canopy_picture PRIVATE canopy_sample_renderer canopy_bench_common canopy_reference)
+target_compile_options(canopy_picture PRIVATE ${CANOPY_WARNINGS})
+foreach(variant plain sync)
+  set(test_name picture_smoke)
+  set(extra_env)
+  set(labels gpu bench)
+  if(variant STREQUAL "sync")
+    set(test_name picture_smoke.sync)
+    set(extra_env "CANOPY_SYNC_VALIDATION=1")
+    list(APPEND labels sync)
+  endif()
+  add_test(NAME ${test_name}
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_picture> -P ${CMAKE_CURRENT_LIST_DIR}/bench/picture_smoke.cmake)
+  set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1;${extra_env}"
+    LABELS "${labels}" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
+endforeach()

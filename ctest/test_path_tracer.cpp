@@ -137,8 +137,9 @@ TEST(PathTracer, FurnaceCutAtDepthNIsTheGeometricPartialSum) {
     }
 }
 
-TEST(PathTracer, SingleLeafReflectsAndTransmitsTheSunExactly) {
+TEST(PathTracer, SingleLeafReflectsAndTransmitsExactly) {
     // One leaf alone: what the sun's NEE gives at the first event is all (every later ray escapes).
+    // Under the sky either side sees pi L_sky on itself (R back) and on the other side (T through).
     SceneBuilder b;
     const PathSurface thin = leaf(kLeafColour, 0.3 * kLeafColour);
     b.square(0.0, 1.0, thin);
@@ -146,32 +147,21 @@ TEST(PathTracer, SingleLeafReflectsAndTransmitsTheSunExactly) {
     PathLights lights;
     lights.sunDirection = glm::normalize(glm::dvec3(-0.45, -1.0, -0.35));
     lights.sunIrradiance = kSunIrradiance;
+    lights.skyRadiance = glm::dvec3(0.22, 0.25, 0.30);
     const PathTracer tracer(*casters, b.surfaces, lights, PathSettings{});
     const double cosine = -lights.sunDirection.y;
-    const glm::dvec3 target(0.1, 0.0, -0.2);
+    const glm::dvec3 target(0.1, 0.0, -0.2), above(0.5, 2.0, 0.7), below(-0.3, -1.5, 0.4);
     PathRandom random(1);
-    const glm::dvec3 lit = tracer.sample(glm::dvec3(0.5, 2.0, 0.7), glm::normalize(target - glm::dvec3(0.5, 2.0, 0.7)), PathPass::Sun, random);
-    const glm::dvec3 behind = tracer.sample(glm::dvec3(-0.3, -1.5, 0.4), glm::normalize(target - glm::dvec3(-0.3, -1.5, 0.4)), PathPass::Sun, random);
+    const glm::dvec3 lit = tracer.sample(above, glm::normalize(target - above), PathPass::Sun, random);
+    const glm::dvec3 behind = tracer.sample(below, glm::normalize(target - below), PathPass::Sun, random);
     expectExact(lit, thin.reflectance * kSunIrradiance * cosine / kPi, "lit side");
     expectExact(behind, thin.transmittance * kSunIrradiance * cosine / kPi, "side away from the sun");
     // Canopy's units: the lit side is R * colour * cos.
     EXPECT_NEAR(lit.y, 0.5 * 0.96 * cosine, 1e-12);
-}
-
-TEST(PathTracer, SingleLeafUnderTheSkyShowsReflectionPlusTransmission) {
-    // Either side sees the sky's pi L on itself (R back) and on the other side (T through).
-    SceneBuilder b;
-    const PathSurface thin = leaf(kLeafColour, 0.3 * kLeafColour);
-    b.square(0.0, 1.0, thin);
-    const auto casters = b.casters();
-    PathLights lights;
-    lights.skyRadiance = glm::dvec3(0.22, 0.25, 0.30);
-    PathSettings settings;
-    settings.maxDepth = 1;
-    const PathTracer tracer(*casters, b.surfaces, lights, settings);
-    for (double y : {2.0, -2.0}) {
-        const Estimate e = estimate(tracer, glm::dvec3(0.0, y, 0.0), glm::dvec3(0.1, -y, 0.05), PathPass::Sky, 2000, 5);
-        expectExact(e.mean, (thin.reflectance + thin.transmittance) * lights.skyRadiance, y > 0 ? "top" : "bottom");
+    // T = 0.3 R: the lobe weights R / p and T / (1 - p) are both R + T, so the sky has no noise.
+    for (const glm::dvec3& eye : {above, below}) {
+        const Estimate e = estimate(tracer, eye, target - eye, PathPass::Sky, 2000, 5);
+        expectExact(e.mean, (thin.reflectance + thin.transmittance) * lights.skyRadiance, eye.y > 0 ? "sky, top" : "sky, bottom");
     }
 }
 

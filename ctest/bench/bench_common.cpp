@@ -22,6 +22,9 @@ std::unique_ptr<host::VulkanHost> makeHost(std::string* error) {
     host::HostOptions options;
     const char* validation = std::getenv("CANOPY_VALIDATION");
     options.validation = validation && std::strcmp(validation, "1") == 0;
+    // CANOPY_SYNC_VALIDATION=1 (a smoke test's sync twin, as canopy_add_test's): synchronization validation too.
+    const char* sync = std::getenv("CANOPY_SYNC_VALIDATION");
+    options.synchronizationValidation = options.validation && sync && std::strcmp(sync, "1") == 0;
     options.onValidationMessage = [](VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* id,
                                      const char* message) {
         if (!(severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)) return;

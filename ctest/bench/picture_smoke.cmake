@@ -1,0 +1,28 @@
+# picture_smoke: canopy_picture tiny (a small tree, 48x36, 4 samples per pixel), under validation;
+# checks the FORM of its lines, that the lit open ground agrees with the path tracer (the units of
+# the sun and the sky: Lambert C * colour * cos + C * ambient, the one place where Canopy, the
+# baseline and the truth must agree), and that bad options are refused by name. Never a timing.
+include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
+canopy_smoke_run(${TOOL} --width 48 --height 36 --leaves 300 --spp 4 --splits --bake-resolution 64)
+canopy_smoke_expect(canopy_picture
+    "picture scene=procedural[^ ]* leaves=300 image=48x36 spp=4 depth=12 matched=[0-9]+ pixels=[0-9]+ reference_s=${num}\n"
+    "picture_noise class=foliage pixels=[0-9]+ reference_noise=${num} mean_reference=${num}\n"
+    "picture_single_scatter class=foliage sun_after_one_event=${num}\n")
+foreach(shading canopy baseline)
+  foreach(terms complete ambient direct)
+    foreach(cls foliage foliage_dark wood ground_under_crown ground_shadowed open_ground)
+      canopy_smoke_expect(canopy_picture
+          "picture_error shading=${shading} terms=${terms} class=${cls} pixels=[0-9]+ rel_mae=${num} mean_ratio=${num}\n")
+    endforeach()
+  endforeach()
+endforeach()
+# Open ground, complete: within 5 % in the mean (measured 1.013 Canopy, 1.004 baseline at 4 samples).
+foreach(shading canopy baseline)
+  string(REGEX MATCH "shading=${shading} terms=complete class=open_ground pixels=([0-9]+) rel_mae=${num} mean_ratio=(${num})" m "${out}")
+  if(CMAKE_MATCH_1 LESS 300 OR CMAKE_MATCH_2 LESS 0.95 OR CMAKE_MATCH_2 GREATER 1.05)
+    message(FATAL_ERROR "${shading}'s open ground does not agree with the path tracer: ${m}")
+  endif()
+endforeach()
+canopy_smoke_refused(--spp ${TOOL} --spp 3)
+canopy_smoke_refused(--width ${TOOL} --width 2)
+canopy_smoke_refused(--bogus ${TOOL} --bogus)
