@@ -6,7 +6,7 @@ canopy_add_test(NAME test_path_tracer SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_pat
 # per class (docs/picture.md). picture_smoke runs it tiny and checks the form of its lines, under
 # validation and, in its .sync twin, synchronization validation too.
 add_executable(canopy_picture ${CMAKE_CURRENT_LIST_DIR}/bench/picture_reference.cpp)
-target_link_libraries(canopy_picture PRIVATE canopy_sample_renderer canopy_bench_common canopy_reference)
+target_link_libraries(canopy_picture PRIVATE canopy_sample_renderer canopy_bench_common canopy_reference canopy::exr)
 target_compile_options(canopy_picture PRIVATE ${CANOPY_WARNINGS})
 foreach(variant plain sync)
   set(test_name picture_smoke)
@@ -18,7 +18,8 @@ foreach(variant plain sync)
     list(APPEND labels sync)
   endif()
   add_test(NAME ${test_name}
-    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_picture> -P ${CMAKE_CURRENT_LIST_DIR}/bench/picture_smoke.cmake)
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_picture> -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR}/${test_name}
+            -P ${CMAKE_CURRENT_LIST_DIR}/bench/picture_smoke.cmake)
   set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1;${extra_env}"
     LABELS "${labels}" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
 endforeach()

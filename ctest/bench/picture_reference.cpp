@@ -6,7 +6,7 @@
 // renderer's light colour and ambient) through the same pixel centres.
 //
 //   canopy_picture [--width W --height H] [--leaves N --seed S] [--spp N] [--threads N] [--depth N]
-//                  [--splits] [--bake-resolution N] [--match-distance D]
+//                  [--splits] [--bake-resolution N] [--match-distance D] [--exr OUT.exr]
 //
 // Pixels are compared where the renderer's AOV P and the path tracer's first hit agree within D
 // (default 0.02 m), in classes from the AOV: foliage, foliage_dark (foliage whose AOV V < 0.1), wood
@@ -25,7 +25,11 @@
 //   picture_single_scatter class=C sun_after_one_event=X
 //       the part of the sun's light that reaches the camera after one scattering event (the rest
 //       was reflected or transmitted by other surfaces first).
+// --exr writes the pictures (linear, top row first) for a look or an image metric: channels
+// canopy.{R,G,B} and baseline.{R,G,B} (complete), sun.{R,G,B} and sky.{R,G,B} (the reference's passes,
+// their sum the picture) and class (the bits of the classes above, 0 unmatched).
 // Deterministic per seed. A measurement tool: the smoke test checks the form of the lines only.
+#include <canopy/exr.h>
 #include <canopy/scene.h>
 
 #include <glm/glm.hpp>
@@ -33,6 +37,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,11 +58,12 @@ struct Options {
     uint32_t width = 240, height = 180, leaves = 4000, seed = 1, spp = 64, threads = 2, depth = 12, bakeResolution = 256;
     bool splits = false;
     float matchDistance = 0.02f;
+    std::string exrPath;
 };
 
 const char* kUsage =
     "usage: canopy_picture [--width W] [--height H] [--leaves N] [--seed S] [--spp N] [--threads N] [--depth N]\n"
-    "                      [--splits] [--bake-resolution N] [--match-distance D]\n";
+    "                      [--splits] [--bake-resolution N] [--match-distance D] [--exr OUT.exr]\n";
 
 bool parseBounded(const std::string& text, const std::string& what, uint32_t lo, uint32_t hi, uint32_t* out) {
     if (!bench::parseUint(text, what.c_str(), out)) return false;
@@ -65,6 +71,18 @@ bool parseBounded(const std::string& text, const std::string& what, uint32_t lo,
         return std::fprintf(stderr, "canopy_picture: error: %s %s: not in [%u, %u]\n", what.c_str(), text.c_str(), lo, hi), false;
     return true;
 }
+
+struct CountOption {
+    const char* name;
+    uint32_t Options::*field;
+    uint32_t lo, hi;
+};
+const CountOption kCountOptions[] = {
+    {"--width", &Options::width, 8, 8192},      {"--height", &Options::height, 8, 8192},
+    {"--leaves", &Options::leaves, 1, 2000000}, {"--seed", &Options::seed, 0, 0xFFFFFFFFu},
+    {"--spp", &Options::spp, 2, 1000000},       {"--threads", &Options::threads, 1, 64},
+    {"--depth", &Options::depth, 1, 100000},    {"--bake-resolution", &Options::bakeResolution, 16, 4096},
+};
 
 bool parseArgs(int argc, char** argv, Options* o) {
     bench::ArgCursor args(argc, argv, kUsage);
@@ -76,15 +94,13 @@ bool parseArgs(int argc, char** argv, Options* o) {
         }
         std::string v;
         bool ok = false;
-        if (a == "--width" || a == "--height" || a == "--leaves" || a == "--seed" || a == "--spp" || a == "--threads" ||
-            a == "--depth" || a == "--bake-resolution") {
-            const uint32_t lo = a == "--seed" ? 0u : a == "--width" || a == "--height" ? 8u : a == "--spp" ? 2u
-                                : a == "--bake-resolution"                           ? 16u
-                                                                                     : 1u;
-            uint32_t* field = a == "--width" ? &o->width : a == "--height" ? &o->height : a == "--leaves" ? &o->leaves
-                              : a == "--seed" ? &o->seed : a == "--spp" ? &o->spp : a == "--threads" ? &o->threads
-                              : a == "--depth" ? &o->depth : &o->bakeResolution;
-            ok = args.value(&v) && parseBounded(v, a, lo, a == "--seed" ? 0xFFFFFFFFu : a == "--threads" ? 64u : 1000000u, field);
+        const CountOption* count = nullptr;
+        for (const CountOption& c : kCountOptions)
+            if (a == c.name) count = &c;
+        if (count) {
+            ok = args.value(&v) && parseBounded(v, a, count->lo, count->hi, &(o->*count->field));
+        } else if (a == "--exr") {
+            ok = args.value(&o->exrPath);
         } else if (a == "--match-distance") {
             ok = args.value(&v) && bench::parseFloat(v, "--match-distance", 1e-6f, 10.f, &o->matchDistance);
         } else {
@@ -93,6 +109,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
         if (!ok) return false;
     }
     if (o->spp % 2) return std::fprintf(stderr, "canopy_picture: error: --spp %u: must be even (two halves)\n", o->spp), false;
+    // Refused before the minutes of rendering, not after them.
+    const std::filesystem::path folder = std::filesystem::path(o->exrPath).parent_path();
+    if (!o->exrPath.empty() && !folder.empty() && !std::filesystem::is_directory(folder))
+        return std::fprintf(stderr, "canopy_picture: error: --exr %s: no folder %s\n", o->exrPath.c_str(), folder.string().c_str()), false;
     return true;
 }
 
@@ -266,6 +286,27 @@ void printReferenceFigures(const std::vector<uint32_t>& classes, const Reference
     }
 }
 
+// --exr: the complete pictures of Canopy and the baseline, the reference's passes and the classes.
+bool writePictures(const std::string& path, const std::vector<render::RenderedImage>& images, const ReferenceImages& ref,
+                   const std::vector<uint32_t>& classes, uint32_t width, uint32_t height, std::string* error) {
+    const char* const names[] = {"canopy.R", "canopy.G", "canopy.B", "baseline.R", "baseline.G", "baseline.B", "sun.R",
+                                 "sun.G",    "sun.B",    "sky.R",    "sky.G",      "sky.B",      "class"};
+    constexpr uint32_t kChannels = 13;
+    std::vector<float> data(size_t(width) * height * kChannels);
+    for (size_t i = 0; i < classes.size(); ++i) {
+        float* out = &data[i * kChannels];
+        const glm::dvec3 sun = ref.sunAt(i), sky = ref.skyAt(i);
+        for (int c = 0; c < 3; ++c) {
+            out[c] = images[0].rgba[i * 4 + size_t(c)];
+            out[3 + c] = images[1].rgba[i * 4 + size_t(c)];
+            out[6 + c] = float(sun[c]);
+            out[9 + c] = float(sky[c]);
+        }
+        out[12] = float(classes[i]);
+    }
+    return exr::writeExr(path, width, height, kChannels, data.data(), names, error) == Result::Success;
+}
+
 bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     scene::ProceduralTreeParams params;
     params.leafCount = o.leaves;
@@ -312,7 +353,7 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
                 tree.source.c_str(), tree.leaves.size(), o.width, o.height, o.spp, o.depth, matched, covered, ref.seconds);
     printReferenceFigures(classes, ref);
     for (size_t k = 0; k < shadings.size(); ++k) printErrors(shadings[k], images[k], classes, ref);
-    return true;
+    return o.exrPath.empty() || writePictures(o.exrPath, images, ref, classes, o.width, o.height, error);
 }
 
 }  // namespace

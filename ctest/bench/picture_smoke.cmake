@@ -1,9 +1,15 @@
 # picture_smoke: canopy_picture tiny (a small tree, 48x36, 4 samples per pixel), under validation;
 # checks the FORM of its lines, that the lit open ground agrees with the path tracer (the units of
 # the sun and the sky: Lambert C * colour * cos + C * ambient, the one place where Canopy, the
-# baseline and the truth must agree), and that bad options are refused by name. Never a timing.
+# baseline and the truth must agree), that --exr writes its file, and that bad options are refused by
+# name. Never a timing.
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
-canopy_smoke_run(${TOOL} --width 48 --height 36 --leaves 300 --spp 4 --splits --bake-resolution 64)
+file(MAKE_DIRECTORY "${WORK_DIR}")
+file(REMOVE "${WORK_DIR}/picture.exr")
+canopy_smoke_run(${TOOL} --width 48 --height 36 --leaves 300 --spp 4 --splits --bake-resolution 64 --exr ${WORK_DIR}/picture.exr)
+if(NOT EXISTS "${WORK_DIR}/picture.exr")
+  message(FATAL_ERROR "--exr ${WORK_DIR}/picture.exr was not written")
+endif()
 canopy_smoke_expect(canopy_picture
     "picture scene=procedural[^ ]* leaves=300 image=48x36 spp=4 depth=12 matched=[0-9]+ pixels=[0-9]+ reference_s=${num}\n"
     "picture_noise class=foliage pixels=[0-9]+ reference_noise=${num} mean_reference=${num}\n"
@@ -26,3 +32,4 @@ endforeach()
 canopy_smoke_refused(--spp ${TOOL} --spp 3)
 canopy_smoke_refused(--width ${TOOL} --width 2)
 canopy_smoke_refused(--bogus ${TOOL} --bogus)
+canopy_smoke_refused(no-such-folder ${TOOL} --exr ${WORK_DIR}/no-such-folder/picture.exr)
