@@ -24,11 +24,14 @@ if(TARGET canopy_sample_renderer)
     SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
 endif()
 
-# The runner's wind options and `canopy animate` through the executable (libwebpdemux decodes the preview).
+# The runner's wind options and `canopy animate` through the executable (libwebpdemux decodes the preview);
+# test_animate_cli: animate's sun, camera, temporal V, light lookup and AOV options.
 if(TARGET canopy_runner)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux)
   canopy_add_test(NAME test_wind_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_wind_cli.cpp
     LIBS canopy::gltf canopy_sample_image PkgConfig::WEBPDEMUX)
   canopy_test_runs(test_wind_cli canopy_runner CANOPY_RUNNER_PATH)
+  canopy_add_test(NAME test_animate_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_animate_cli.cpp LIBS canopy::exr GPU)
+  canopy_test_runs(test_animate_cli canopy_runner CANOPY_RUNNER_PATH)
 endif()

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "aov_output.h"
 #include "forest_options.h"
 #include "image_io.h"
 #include "light_options.h"
@@ -57,30 +58,6 @@ struct RenderOptions {
     canopy::runner::WindOptions wind;
     std::string savePosed;
 };
-
-// "x,y,z" -> vec3; false with a message naming the option when malformed or not finite.
-bool parseVec3(const std::string& text, const char* option, glm::vec3* out, std::string* error) {
-    std::stringstream in(text);
-    std::string part;
-    float v[3];
-    int n = 0;
-    while (std::getline(in, part, ',')) {
-        if (n == 3) break;
-        char* end = nullptr;
-        v[n] = std::strtof(part.c_str(), &end);
-        if (part.empty() || end == part.c_str() || *end != '\0' || !std::isfinite(v[n])) {
-            *error = std::string(option) + ": '" + text + "' is not three finite numbers x,y,z";
-            return false;
-        }
-        ++n;
-    }
-    if (n != 3 || in.rdbuf()->in_avail() > 0 || std::count(text.begin(), text.end(), ',') != 2) {
-        *error = std::string(option) + ": '" + text + "' is not three finite numbers x,y,z";
-        return false;
-    }
-    *out = glm::vec3(v[0], v[1], v[2]);
-    return true;
-}
 
 int fail(const std::string& message) {
     std::fprintf(stderr, "canopy render: error: %s\n", message.c_str());
@@ -127,20 +104,7 @@ bool checkOutputs(const RenderOptions& o, std::string* error) {
 }
 
 bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
-    glm::vec3 v;
-    if (!o.cameraPos.empty()) {
-        if (!parseVec3(o.cameraPos, "--camera-pos", &v, error)) return false;
-        settings->cameraPosition = v;
-    }
-    if (!o.cameraTarget.empty()) {
-        if (!parseVec3(o.cameraTarget, "--camera-target", &v, error)) return false;
-        settings->cameraTarget = v;
-    }
-    if (!o.lightDir.empty()) {
-        if (!parseVec3(o.lightDir, "--light-dir", &v, error)) return false;
-        if (glm::length(v) < 1e-6f) return (*error = "--light-dir: the direction must not be zero"), false;
-        settings->lightDirection = v;
-    }
+    if (!runner::viewFromOptions({o.lightDir, o.cameraPos, o.cameraTarget}, settings, error)) return false;
     if (!o.lights.empty() && !o.lightDir.empty())
         return (*error = "--light-dir is the shorthand for one --light directional:DIR; give one or the other"), false;
     if (!runner::parseLightOptions(o.lights, &settings->lights, error)) return false;
@@ -149,9 +113,6 @@ bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std:
         return (*error = "--light: baseline lighting renders one directional light; spot, point and several lights need "
                          "--lighting canopy"),
                false;
-    if (settings->cameraPosition && settings->cameraTarget &&
-        glm::length(*settings->cameraPosition - *settings->cameraTarget) < 1e-6f)
-        return (*error = "--camera-pos and --camera-target must differ"), false;
     return true;
 }
 
@@ -185,9 +146,7 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
                       : o.terms == "direct"  ? render::Terms::Direct
                                              : render::Terms::Complete;
     settings->model = modelFromName(o.model);
-    settings->lightLookup = o.lightLookup == "smooth"     ? render::LightLookup::Smooth
-                            : o.lightLookup == "filtered" ? render::LightLookup::Filtered
-                                                          : render::LightLookup::Nearest;
+    settings->lightLookup = runner::lightLookupFromName(o.lightLookup);
     settings->lightMapSize = o.lightMapSize;
     if (!o.lightMapEncoding.empty()) {
         LightMapEncoding encoding;
@@ -336,92 +295,6 @@ std::string lightMapJson(const render::LightMapDump& lm) {
     return json;
 }
 
-std::string jsonNumber(double v) {
-    char number[64];
-    std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? v : 0.0);
-    return number;
-}
-
-std::string jsonString(const std::string& text) {
-    std::string out = "\"";
-    for (char c : text) {
-        if (c == '"' || c == '\\') out += '\\';
-        if (static_cast<unsigned char>(c) >= 0x20) out += c;
-    }
-    return out + "\"";
-}
-
-// AOV.json: what the AOV channels need to be checked against a ray cast (docs/forest.md, "AOVs").
-std::string jsonVector(const glm::vec3& v) { return "[" + jsonNumber(v.x) + ", " + jsonNumber(v.y) + ", " + jsonNumber(v.z) + "]"; }
-
-// One light of AOV.json: its type, where it is, and the AOV channel holding its V.
-std::string lightJson(const render::SceneLight& light, size_t k) {
-    std::string json = "{\"type\": " + jsonString(render::lightTypeName(light.kind));
-    if (light.kind != canopy::LightType::Point) json += ", \"direction\": " + jsonVector(glm::normalize(light.direction));
-    if (light.kind != canopy::LightType::Directional) json += ", \"position\": " + jsonVector(light.position);
-    if (light.kind == canopy::LightType::Spot) json += ", \"half_angle_degrees\": " + jsonNumber(light.halfAngleDegrees);
-    if (light.range) json += ", \"range\": " + jsonNumber(*light.range);
-    if (light.color) json += ", \"color\": " + jsonVector(*light.color);
-    return json + ", \"channel\": \"V" + std::to_string(k) + "\"}";
-}
-
-std::string aovJson(const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r) {
-    std::string json = "{\n  \"lights\": [";
-    for (size_t k = 0; k < r.lights.size(); ++k) json += (k ? ", " : "") + lightJson(r.lights[k], k);
-    json += "],\n  \"leaf_transparency\": {";
-    std::vector<std::string> named;
-    for (const scene::Primitive& p : scene.primitives) {
-        if (p.surface != scene::SurfaceClass::Foliage) continue;
-        const scene::Material* m =
-            p.material >= 0 && size_t(p.material) < scene.materials.size() ? &scene.materials[size_t(p.material)] : nullptr;
-        const std::string name = m ? m->name : "default";
-        if (std::find(named.begin(), named.end(), name) != named.end()) continue;
-        json += std::string(named.empty() ? "" : ", ") + jsonString(name) + ": " + jsonNumber(m ? m->transparency : 0.3);
-        named.push_back(name);
-    }
-    const bool baseline = settings.lighting == render::Lighting::Baseline;
-    json += "},\n  \"model\": " + jsonString(baseline ? "baseline" : render::modelName(settings.model)) + ",\n";
-    json += "  \"lighting\": " + jsonString(render::lightingName(settings.lighting)) + ",\n";
-    json += "  \"terms\": " + jsonString(render::termsName(settings.terms)) + ",\n";
-    json += "  \"image\": [" + std::to_string(r.image.aov.width) + ", " + std::to_string(r.image.aov.height) + "],\n";
-    json += "  \"channels\": [\"P.X\", \"P.Y\", \"P.Z\", \"N.X\", \"N.Y\", \"N.Z\", \"class\"";
-    for (size_t k = 0; k < r.lights.size(); ++k) json += ", \"V" + std::to_string(k) + "\"";
-    json += "],\n";
-    json += "  \"classes\": {\"nothing\": 0, \"foliage\": 1, \"occluder\": 2, \"receiver\": 3},\n";
-    const render::Camera& c = r.frame.camera;
-    json += "  \"camera\": {\"position\": [" + jsonNumber(c.position.x) + ", " + jsonNumber(c.position.y) + ", " +
-            jsonNumber(c.position.z) + "], \"target\": [" + jsonNumber(c.target.x) + ", " + jsonNumber(c.target.y) + ", " +
-            jsonNumber(c.target.z) + "], \"fov_y_degrees\": " + jsonNumber(c.fovYDegrees) + "},\n";
-    json += "  \"scene\": " + jsonString(scene.source) + "\n}\n";
-    return json;
-}
-
-// AOV.exr (P.X P.Y P.Z N.X N.Y N.Z class V0 V1 ..., float: V of each light) and AOV.json beside it.
-bool writeAovs(const std::string& path, const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r,
-               std::string* error) {
-    const render::AovImages& aov = r.image.aov;
-    if (aov.empty()) return (*error = "--aov " + path + ": the renderer made no AOVs"), false;
-    static const char* const kChannels[7 + render::kMaxSceneLights] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class",
-                                                                       "V0",  "V1",  "V2",  "V3",  "V4",  "V5",  "V6", "V7"};
-    const uint32_t lights = std::min<uint32_t>(aov.lightCount, render::kMaxSceneLights), channels = 7 + lights;
-    const size_t pixels = size_t(aov.width) * aov.height;
-    std::vector<float> data(pixels * channels);
-    for (size_t i = 0; i < pixels; ++i) {
-        float* out = &data[i * channels];
-        for (int k = 0; k < 3; ++k) out[k] = aov.position[i * 4 + size_t(k)];
-        for (int k = 0; k < 3; ++k) out[3 + k] = aov.normal[i * 4 + size_t(k)];
-        out[6] = aov.position[i * 4 + 3];
-        for (uint32_t k = 0; k < lights; ++k) out[7 + k] = aov.v(uint32_t(i % aov.width), uint32_t(i / aov.width), k);
-    }
-    const std::string jsonPath = std::filesystem::path(path).replace_extension(".json").string();
-    if (exr::writeExr(path, aov.width, aov.height, channels, data.data(), kChannels, error) != Result::Success ||
-        !image::writeTextFile(jsonPath, aovJson(scene, settings, r), error))
-        return false;
-    std::fprintf(stderr, "canopy render: wrote AOVs %s (%ux%u: P, N, class, V0..V%u) and %s\n", path.c_str(), aov.width,
-                 aov.height, lights - 1, jsonPath.c_str());
-    return true;
-}
-
 bool writeOutputs(const RenderOptions& o, const Rendered& r, std::string* error) {
     const render::RenderedImage& image = r.image;
     const bool png = image::extensionOf(o.output) == ".png";
@@ -491,7 +364,9 @@ int runRender(const RenderOptions& o) {
     if (validationErrors > 0)
         return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
     if (!writeOutputs(o, rendered, &error)) return fail(error);
-    if (!o.aovPath.empty() && !writeAovs(o.aovPath, scene, settings, rendered, &error)) return fail(error);
+    if (!o.aovPath.empty() &&
+        !runner::writeAovs(o.aovPath, scene, settings, {rendered.image, rendered.lights, rendered.frame.camera}, "canopy render", &error))
+        return fail(error);
     if (!o.savePosed.empty() && !runner::savePosedScene(scene, settings.windDesc, o.savePosed, &error)) return fail(error);
     printSummary(o, *host, settings, sceneLabel, rendered);
     return 0;

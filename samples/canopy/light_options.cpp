@@ -35,6 +35,36 @@ const char* kForms = "directional:DIR[:RGB], spot:POS:DIR:HALF_ANGLE_DEGREES[:RG
 
 }  // namespace
 
+bool parseVec3Option(const std::string& text, const char* option, glm::vec3* out, std::string* error) {
+    if (parseTriple(text, out)) return true;
+    *error = std::string(option) + ": '" + text + "' is not three finite numbers x,y,z";
+    return false;
+}
+
+bool viewFromOptions(const ViewOptions& o, render::RenderSettings* settings, std::string* error) {
+    glm::vec3 v;
+    if (!o.cameraPos.empty()) {
+        if (!parseVec3Option(o.cameraPos, "--camera-pos", &v, error)) return false;
+        settings->cameraPosition = v;
+    }
+    if (!o.cameraTarget.empty()) {
+        if (!parseVec3Option(o.cameraTarget, "--camera-target", &v, error)) return false;
+        settings->cameraTarget = v;
+    }
+    if (settings->cameraPosition && settings->cameraTarget && glm::length(*settings->cameraPosition - *settings->cameraTarget) < 1e-6f)
+        return (*error = "--camera-pos and --camera-target must differ"), false;
+    if (o.lightDir.empty()) return true;
+    if (!parseVec3Option(o.lightDir, "--light-dir", &v, error)) return false;
+    if (glm::length(v) < 1e-6f) return (*error = "--light-dir: the direction must not be zero"), false;
+    settings->lightDirection = v;
+    return true;
+}
+
+render::LightLookup lightLookupFromName(const std::string& name) {
+    if (name == "smooth") return render::LightLookup::Smooth;
+    return name == "filtered" ? render::LightLookup::Filtered : render::LightLookup::Nearest;
+}
+
 bool parseLightOption(const std::string& text, render::SceneLight* out, std::string* error) {
     const std::vector<std::string> parts = split(text, ':');
     const std::string what = "--light " + text;

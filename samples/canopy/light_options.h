@@ -6,12 +6,25 @@
 #include <string>
 #include <vector>
 
+#include "render_settings.h"
 #include "scene_lights.h"
 
 namespace canopy::runner {
 
 // One `--light` value; false with a message naming the value and the part that is wrong.
 bool parseLightOption(const std::string& text, render::SceneLight* out, std::string* error);
+// An x,y,z option value (--camera-pos, --light-dir, ...): three finite numbers; false with a message
+// naming `option` and the value otherwise.
+bool parseVec3Option(const std::string& text, const char* option, glm::vec3* out, std::string* error);
+// The view both `canopy render` and `canopy animate` take: --light-dir, --camera-pos, --camera-target
+// (each "x,y,z"; empty: the renderer's default) into the settings; refused by name when malformed, the
+// light direction zero or the camera at its target.
+struct ViewOptions {
+    std::string lightDir, cameraPos, cameraTarget;
+};
+bool viewFromOptions(const ViewOptions& options, render::RenderSettings* settings, std::string* error);
+// --light-lookup's value (CLI11 has checked it is nearest, filtered or smooth).
+render::LightLookup lightLookupFromName(const std::string& name);
 // Every `--light` value in order; at most render::kMaxSceneLights.
 bool parseLightOptions(const std::vector<std::string>& texts, std::vector<render::SceneLight>* out, std::string* error);
 

@@ -14,6 +14,7 @@ add_executable(canopy_runner
   ${CMAKE_CURRENT_LIST_DIR}/wind_options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/light_options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/cmd_animate.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/aov_output.cpp
   ${CMAKE_CURRENT_LIST_DIR}/webp_animation.cpp)
 set_target_properties(canopy_runner PROPERTIES OUTPUT_NAME canopy RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/samples)
 target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::gltf canopy::exr canopy::files CLI11::CLI11 PkgConfig::WEBPMUX)
