@@ -6,6 +6,7 @@
 #pragma once
 
 #include <canopy/canopy.h>
+#include <canopy/single_tree.h>  // LightMapInfo (readLightMap)
 
 #include <glm/glm.hpp>
 

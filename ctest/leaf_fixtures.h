@@ -3,7 +3,9 @@
 // and empty texels the way canopy.h documents them (restated here, not taken from the module).
 #pragma once
 
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
+#include <canopy/single_tree.h>
 
 #include <glm/glm.hpp>
 
@@ -60,8 +62,10 @@ using FoliageMeshPtr = std::unique_ptr<FoliageMesh, FoliageMeshDeleter>;
 
 struct LightPassDeleter {
     void operator()(LightPass* p) const { destroyLightPass(p); }
+    void operator()(SingleTreeLightPass* p) const { destroyLightPass(p); }
 };
 using LightPassPtr = std::unique_ptr<LightPass, LightPassDeleter>;
+using SingleTreePassPtr = std::unique_ptr<SingleTreeLightPass, LightPassDeleter>;
 
 struct BakeDeleter {
     void operator()(Bake* b) const { destroyBake(b); }

@@ -144,6 +144,18 @@ void compareAllLayers(const LeafMesh& mesh, const std::vector<Transform34>& tran
     }
 }
 
+void compareSingleTreeMap(const LeafMesh& mesh, const std::vector<Transform34>& transforms, const SingleTreeLightPass* pass,
+                          uint32_t minNonEmpty) {
+    const reference::InstancedScene scene(mesh.positions, mesh.indices, mesh.leafIds, transforms);
+    const LightMapInfo info = lightMapInfo(pass);
+    double matrix[16];
+    for (int k = 0; k < 16; ++k) matrix[k] = double(info.worldToLight[k]);
+    const CompareStats s =
+        compareLayer(scene, mesh.transparency, matrix, info.extent, readLightMap(*testHost(), info), slackOf(info.encoding));
+    std::printf("single-tree map: %u texels compared, %u non-empty, %u excluded\n", s.compared, s.nonEmpty, s.excluded);
+    EXPECT_GE(s.nonEmpty, minNonEmpty);
+}
+
 // Closest approach of the ray origin + s d (s > 0, d unit) to segment [a, b], as an angle seen
 // from the origin (radians); a large value when the segment lies behind.
 namespace {

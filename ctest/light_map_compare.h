@@ -76,6 +76,10 @@ CompareStats compareLayer(const reference::InstancedScene& scene, const std::vec
 // slack of the pass's encoding; each layer must have at least `minNonEmpty` non-empty texels compared.
 void compareAllLayers(const LeafMesh& mesh, const std::vector<reference::Transform34>& transforms, LightPass* pass,
                       const std::vector<std::vector<float>>& layers, uint32_t minNonEmpty = 1);
+// The single-tree helper's one map (recorded with a transfer-source consumer, read back here) the same
+// way, through its lightMapInfo matrix.
+void compareSingleTreeMap(const LeafMesh& mesh, const std::vector<reference::Transform34>& transforms,
+                          const SingleTreeLightPass* pass, uint32_t minNonEmpty = 1);
 
 // Every texel ray of a spot or point layer (`rayOf(x, y)`: the unit direction from the light through
 // texel (x, y)) against `scene`: what the map must hold (distances normalised to [nearDistance,

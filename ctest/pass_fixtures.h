@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 
@@ -75,15 +76,15 @@ inline std::vector<uint32_t> faceIds(Bake* bake, uint32_t face) {
     return ids;
 }
 
-inline LightPassPtr makeLightPass(Context* context, const LightPassDesc& desc) {
-    return created<LightPassPtr>(context, desc, &createLightPass);
+inline SingleTreePassPtr makeLightPass(Context* context, const LightPassDesc& desc) {
+    return created<SingleTreePassPtr>(context, desc, &createLightPass);
 }
 
 inline const ImageState kTransferConsumer{VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
                                           VK_ACCESS_2_TRANSFER_READ_BIT};
 
 // Records the pass (consumer: transfer), submits, reads the map back as RGBA floats.
-inline std::vector<float> renderMap(LightPass* pass) {
+inline std::vector<float> renderMap(SingleTreeLightPass* pass) {
     host::VulkanHost* h = testHost();
     Result r = Result::VulkanError;
     EXPECT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, kTransferConsumer); }), VK_SUCCESS);

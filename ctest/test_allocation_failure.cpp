@@ -6,7 +6,9 @@
 // wrappers count live allocations, which must be zero after each failure and after destroy*.
 // Leaked Vulkan objects are also reported by the validation layer when the test device is
 // destroyed (the test host fails the process on those). The host carries on after each failure.
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
+#include <canopy/single_tree.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -346,7 +348,7 @@ void sweepEveryCreation(Faults faults, Context* context, uint64_t minFailures) {
     Bake* bakeAgain = nullptr;
     EXPECT_EQ(createBake(context, bake, &bakeAgain), Result::Success);
     destroyBake(bakeAgain);
-    LightPass* lightAgain = nullptr;
+    SingleTreeLightPass* lightAgain = nullptr;
     EXPECT_EQ(createLightPass(context, light, &lightAgain), Result::Success);
     destroyLightPass(lightAgain);
 }

@@ -1,6 +1,7 @@
 // The bake (paper sect. 3.1): ID cube raster + count pass.
 // Checked against the independent CPU ray caster (ctest/reference) pixel by pixel, against
 // analytic projected areas, and the count pass against a histogram of the ID images it read.
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 #include <canopy/scene.h>

@@ -188,7 +188,7 @@ TEST(Features, LightPassVariantFollowsTheLeaves) {
             mesh.transparency = {alpha};
             mesh.quad({-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}, 1);
             const LightPassDesc desc{.geometry = mesh.desc(), .width = 16, .height = 16, .forceCountWeighting = force};
-            test::LightPassPtr pass = test::makeLightPass(context.get(), desc);
+            test::SingleTreePassPtr pass = test::makeLightPass(context.get(), desc);
             ASSERT_TRUE(pass);
             EXPECT_EQ(lightPassFeatures(pass.get()).countWeighting, force || alpha > 0.f);
             EXPECT_FALSE(lightPassFeatures(pass.get()).alphaMasks);
@@ -296,10 +296,10 @@ TEST(Features, StaticLightMapIsRasterisedOnce) {
         mesh.quad({-1, y, -1}, {1, y, -1}, {1, y, 1}, {-1, y, 1}, leaf);
     }
     LightPassDesc desc{.geometry = mesh.desc(), .width = 16, .height = 16, .reuseUnchangedMap = true};
-    test::LightPassPtr pass = test::makeLightPass(context.get(), desc);
+    test::SingleTreePassPtr pass = test::makeLightPass(context.get(), desc);
     ASSERT_TRUE(pass);
     desc.reuseUnchangedMap = false;  // the default: every record rasterises
-    test::LightPassPtr eager = test::makeLightPass(context.get(), desc);
+    test::SingleTreePassPtr eager = test::makeLightPass(context.get(), desc);
     ASSERT_TRUE(eager);
     host::VulkanHost& h = *test::testHost();
     const ImageState shader{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,

@@ -505,11 +505,7 @@ TEST_F(ForestLight, RefusesBadFramesAndRecordsNothing) {
     LightPassFrame typed = directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1);
     typed.light.type = static_cast<LightType>(3);
     refused(typed, "light.type");
-    // The single-tree calls name the instanced ones.
-    EXPECT_EQ(setLight(pass.get(), DirectionalLight{}), Result::InvalidArgument);
-    Result r = Result::Success;
-    h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass.get(), cmd, kTransferConsumer); });
-    EXPECT_EQ(r, Result::InvalidArgument);
+    // The single-tree setters do not take a frame pass at all: test_light_pass.cpp, LightPassTypes.FrameAndSingleTreePassesDoNotMix.
 
     InstancedLightPassDesc desc;
     desc.cascadeCount = 5;

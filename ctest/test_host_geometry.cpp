@@ -11,6 +11,7 @@
 //     then, re-recorded after the host wrote a posed copy into the same buffers, the counts of a bake
 //     of the posed geometry (nothing re-created, nothing copied: no bake.vertices memory);
 //   * refusals naming the field.
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 #include <canopy/scene_wind.h>

@@ -2,7 +2,9 @@
 // GeometryDesc handed to createBake / createLightPass. Every case must come back as an error that
 // names the file (or the argument) and the problem -- no crash, no hang (each load runs under a
 // 20 s watchdog), no NaN in a message.
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
+#include <canopy/single_tree.h>
 #include <canopy/exr.h>
 #include <canopy/gltf.h>
 
@@ -538,11 +540,11 @@ void expectRefused(Context* context, const Geometry& g, const std::string& probl
     LightPassDesc light;
     light.geometry = g.desc();
     light.width = light.height = 16;
-    LightPass* p = reinterpret_cast<LightPass*>(uintptr_t(1));
+    SingleTreeLightPass* p = reinterpret_cast<SingleTreeLightPass*>(uintptr_t(1));
     EXPECT_EQ(createLightPass(context, light, &p), Result::InvalidArgument);
     EXPECT_EQ(p, nullptr);
     EXPECT_TRUE(test::canopyMessageContains(problem)) << "no message says '" << problem << "'";
-    if (p && p != reinterpret_cast<LightPass*>(uintptr_t(1))) destroyLightPass(p);
+    if (p && p != reinterpret_cast<SingleTreeLightPass*>(uintptr_t(1))) destroyLightPass(p);
 }
 
 }  // namespace
@@ -561,7 +563,7 @@ TEST(HostileGeometry, ValidGeometryIsAccepted) {
     LightPassDesc light;
     light.geometry = g.desc();
     light.width = light.height = 16;
-    LightPass* p = nullptr;
+    SingleTreeLightPass* p = nullptr;
     ASSERT_EQ(createLightPass(context.get(), light, &p), Result::Success);
     destroyLightPass(p);
 }

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <initializer_list>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include "gpu_helpers.h"
@@ -59,9 +60,9 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, bool mixedTransparency, floa
     return f;
 }
 
-using test::LightPassPtr;
+using test::SingleTreePassPtr;
 
-LightPassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
+SingleTreePassPtr makePass(Context* context, const Foliage& foliage, uint32_t width, uint32_t height,
                       const AlphaMaskDesc& masks = {}, LightMapInit init = LightMapInit::Auto,
                       LightMapFit fit = LightMapFit::Bounds, LightMapEncoding encoding = LightMapEncoding::Rgba32f) {
     return test::makeLightPass(context, {.geometry = foliage.desc(), .masks = masks, .width = width, .height = height,
@@ -310,14 +311,14 @@ const glm::vec3 kDirections[] = {
     {0.f, -1.f, 0.f}, {1.f, 0.f, 0.f}, {0.f, 0.f, -1.f}, {0.3f, -0.8f, 0.5f}, {-0.6f, -0.3f, 0.74f}, {0.05f, 0.99f, -0.1f},
 };
 
-void setDirection(LightPass* pass, glm::vec3 d) {
+void setDirection(SingleTreeLightPass* pass, glm::vec3 d) {
     DirectionalLight light;
     light.direction[0] = d.x, light.direction[1] = d.y, light.direction[2] = d.z;
     ASSERT_EQ(setLight(pass, light), Result::Success);
 }
 
 // The pass's map, lit from each of `directions` in turn, against the ray reference.
-void compareAtDirections(LightPass* pass, const Foliage& foliage, std::initializer_list<glm::vec3> directions) {
+void compareAtDirections(SingleTreeLightPass* pass, const Foliage& foliage, std::initializer_list<glm::vec3> directions) {
     for (glm::vec3 d : directions) {
         setDirection(pass, d);
         compareWithReference(foliage, lightMapInfo(pass), renderMap(pass));
@@ -331,7 +332,7 @@ TEST(LightPass, OpaqueLeavesMatchRayReference) {
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
     const Foliage foliage = randomLeaves(100, 7, false);
-    LightPassPtr pass = makePass(context.get(), foliage, 64, 64);
+    SingleTreePassPtr pass = makePass(context.get(), foliage, 64, 64);
     ASSERT_TRUE(pass);
     for (glm::vec3 d : kDirections) {
         SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
@@ -357,7 +358,7 @@ TEST(LightPass, BothInitialisationsMatchRayReference) {
     const Foliage foliage = randomLeaves(100, 13, true);
     for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw, LightMapInit::Auto}) {
         SCOPED_TRACE(testing::Message() << "LightMapInit " << uint32_t(init));
-        LightPassPtr pass = makePass(context.get(), foliage, 96, 64, {}, init);
+        SingleTreePassPtr pass = makePass(context.get(), foliage, 96, 64, {}, init);
         ASSERT_TRUE(pass);
         const bool cpuDevice = test::testHost()->properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
         const bool expectDraw = init == LightMapInit::Draw || (init == LightMapInit::Auto && cpuDevice);
@@ -371,7 +372,7 @@ TEST(LightPass, MixedTransparencyWeightsTheCount) {
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
     const Foliage foliage = randomLeaves(120, 11, true);
-    LightPassPtr pass = makePass(context.get(), foliage, 128, 128);
+    SingleTreePassPtr pass = makePass(context.get(), foliage, 128, 128);
     ASSERT_TRUE(pass);
     compareAtDirections(pass.get(), foliage, {kDirections[0], kDirections[3]});
 }
@@ -391,7 +392,7 @@ TEST(LightPass, AlphaMaskedTexelsAreDiscarded) {
     masks.height = 1;
     masks.layers = 1;
     masks.cutoff = 0.5f;
-    LightPassPtr pass = makePass(context.get(), foliage, 64, 64, masks);
+    SingleTreePassPtr pass = makePass(context.get(), foliage, 64, 64, masks);
     ASSERT_TRUE(pass);
     setDirection(pass.get(), kDirections[4]);
     MaskRef maskRef;
@@ -404,7 +405,7 @@ TEST(LightPass, ResizeRefitsAndStaysCorrect) {
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
     const Foliage foliage = randomLeaves(80, 5, false);
-    LightPassPtr pass = makePass(context.get(), foliage, 64, 64);
+    SingleTreePassPtr pass = makePass(context.get(), foliage, 64, 64);
     ASSERT_TRUE(pass);
     setDirection(pass.get(), kDirections[3]);
     renderMap(pass.get());
@@ -434,8 +435,8 @@ TEST(LightPass, FoliageFitIsTightAndMatchesRayReference) {
         if (r > 1.f) p /= r;
         for (int k = 0; k < 3; ++k) foliage.positions[i + k] = p[k];
     }
-    LightPassPtr tight = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Foliage);
-    LightPassPtr bounds = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Bounds);
+    SingleTreePassPtr tight = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Foliage);
+    SingleTreePassPtr bounds = makePass(context.get(), foliage, 96, 80, {}, LightMapInit::Auto, LightMapFit::Bounds);
     ASSERT_TRUE(tight && bounds);
     for (glm::vec3 d : kDirections) {
         SCOPED_TRACE(testing::Message() << "direction " << d.x << "," << d.y << "," << d.z);
@@ -466,7 +467,7 @@ TEST(LightPass, SnappingKeepsTheTexelGrid) {
     for (LightMapFit fit : {LightMapFit::Bounds, LightMapFit::Foliage})
     for (glm::vec3 d : kDirections) {
         SCOPED_TRACE(testing::Message() << "fit " << uint32_t(fit) << " direction " << d.x << "," << d.y << "," << d.z);
-        LightPassPtr reference = makePass(context.get(), original, W, H, {}, LightMapInit::Auto, fit);
+        SingleTreePassPtr reference = makePass(context.get(), original, W, H, {}, LightMapInit::Auto, fit);
         ASSERT_TRUE(reference);
         setDirection(reference.get(), d);
         const LightMapInfo first = lightMapInfo(reference.get());
@@ -484,7 +485,7 @@ TEST(LightPass, SnappingKeepsTheTexelGrid) {
         for (glm::vec3 t : moves) {
             Foliage moved = original;
             moved.translate(t);
-            LightPassPtr pass = makePass(context.get(), moved, W, H, {}, LightMapInit::Auto, fit);
+            SingleTreePassPtr pass = makePass(context.get(), moved, W, H, {}, LightMapInit::Auto, fit);
             ASSERT_TRUE(pass);
             setDirection(pass.get(), d);
             const LightMapInfo info = lightMapInfo(pass.get());
@@ -507,7 +508,7 @@ TEST(LightPass, StateContractAndTiming) {
     test::ContextPtr context = test::makeContext();
     ASSERT_TRUE(context);
     const Foliage foliage = randomLeaves(40, 9, true);
-    LightPassPtr pass = makePass(context.get(), foliage, 32, 32);
+    SingleTreePassPtr pass = makePass(context.get(), foliage, 32, 32);
     ASSERT_TRUE(pass);
     double ns = 0;
     EXPECT_EQ(readLightPassTiming(pass.get(), &ns), Result::NotReady);
@@ -573,7 +574,7 @@ TEST(LightPass, RefusesBadInput) {
     LightPassDesc desc;
     // `desc` as it stands is refused: InvalidArgument, no pass, a message naming `what`.
     auto expectRefused = [&](const char* what) {
-        LightPass* raw = nullptr;
+        SingleTreeLightPass* raw = nullptr;
         test::clearCanopyMessages();
         EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument) << what;
         EXPECT_EQ(raw, nullptr) << what;
@@ -600,7 +601,7 @@ TEST(LightPass, RefusesBadInput) {
     desc.width = desc.height = 64;
     expectRefused("light_pass");
 
-    LightPassPtr pass = makePass(context.get(), foliage, 64, 64);
+    SingleTreePassPtr pass = makePass(context.get(), foliage, 64, 64);
     ASSERT_TRUE(pass);
     host::VulkanHost* h = test::testHost();
     Result r = Result::Success;
@@ -640,7 +641,7 @@ TEST(LightPass, EveryEncodingMatchesRayReference) {
         for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw, LightMapInit::Auto}) {
             SCOPED_TRACE(testing::Message() << "encoding " << uint32_t(encoding) << " init " << uint32_t(init));
             for (const Foliage* foliage : {&opaque, &mixed}) {
-                LightPassPtr pass = makePass(context.get(), *foliage, 80, 64, {}, init, LightMapFit::Bounds, encoding);
+                SingleTreePassPtr pass = makePass(context.get(), *foliage, 80, 64, {}, init, LightMapFit::Bounds, encoding);
                 ASSERT_TRUE(pass);
                 const LightMapInfo info = lightMapInfo(pass.get());
                 EXPECT_EQ(info.encoding, encoding);
@@ -689,7 +690,7 @@ TEST(LightPass, Benchmark) {
     host::VulkanHost* h = test::testHost();
     for (uint32_t leaves : {4000u, 40000u}) {
         const Foliage foliage = randomLeaves(leaves, 99, true, 0.02f, 0.06f);
-        LightPassPtr pass = makePass(context.get(), foliage, 1024, 1024);
+        SingleTreePassPtr pass = makePass(context.get(), foliage, 1024, 1024);
         ASSERT_TRUE(pass);
         setDirection(pass.get(), kDirections[3]);
         std::vector<double> times;
@@ -704,4 +705,33 @@ TEST(LightPass, Benchmark) {
                     leaves, leaves * 2, times[times.size() / 2] * 1e-6, times.front() * 1e-6, times.back() * 1e-6,
                     h->deviceDescription().c_str());
     }
+}
+
+// The two ways of driving a light pass do not mix, by type: each call below compiles for its own
+// handle only (a frame pass handed to the setters, or a single-tree pass to recordLightPassFrame, is a
+// compile error, where both once shared LightPass* and were told apart at run time).
+template <class Pass>
+concept RecordsSingleTree = requires(Pass* pass, VkCommandBuffer cmd, ImageState consumer) { recordLightPass(pass, cmd, consumer); };
+template <class Pass>
+concept SetsLight = requires(Pass* pass, DirectionalLight light) { setLight(pass, light); };
+template <class Pass>
+concept SetsWind = requires(Pass* pass, const WindDesc* wind) { setWind(pass, wind); };
+template <class Pass>
+concept ReadsLightMapInfo = requires(const Pass* pass) { lightMapInfo(pass); };
+template <class Pass>
+concept RecordsFrame = requires(Pass* pass, VkCommandBuffer cmd, const LightPassFrame& frame) {
+    recordLightPassFrame(pass, cmd, frame);
+};
+template <class Pass>
+concept ReadsCascades = requires(const Pass* pass) { lightCascadesInfo(pass); };
+
+TEST(LightPassTypes, FrameAndSingleTreePassesDoNotMix) {
+    static_assert(RecordsSingleTree<SingleTreeLightPass> && !RecordsSingleTree<LightPass>);
+    static_assert(SetsLight<SingleTreeLightPass> && !SetsLight<LightPass>);
+    static_assert(SetsWind<SingleTreeLightPass> && !SetsWind<LightPass>);
+    static_assert(ReadsLightMapInfo<SingleTreeLightPass> && !ReadsLightMapInfo<LightPass>);
+    static_assert(RecordsFrame<LightPass> && !RecordsFrame<SingleTreeLightPass>);
+    static_assert(ReadsCascades<LightPass> && !ReadsCascades<SingleTreeLightPass>);
+    static_assert(!std::is_convertible_v<SingleTreeLightPass*, LightPass*> && !std::is_convertible_v<LightPass*, SingleTreeLightPass*>);
+    SUCCEED() << "checked at compile time";
 }

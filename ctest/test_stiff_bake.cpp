@@ -3,6 +3,7 @@
 // leaves on the cube boundary and on pixel edges, coplanar ties, degenerate and edge-on triangles,
 // occluder-only sets, one leaf, a point-sized set. Listed in docs/stability-cases.md.
 #include <canopy/ambient.h>
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 

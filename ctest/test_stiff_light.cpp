@@ -128,11 +128,11 @@ Foliage randomLeaves(uint32_t count, uint32_t seed, double hmin, double hmax, do
     return f;
 }
 
-using test::LightPassPtr;
+using test::SingleTreePassPtr;
 
-LightPassPtr makePass(Context* context, const GeometryDesc& geometry, uint32_t w, uint32_t h, glm::vec3 direction,
+SingleTreePassPtr makePass(Context* context, const GeometryDesc& geometry, uint32_t w, uint32_t h, glm::vec3 direction,
                       LightMapFit fit = LightMapFit::Bounds, LightMapEncoding encoding = LightMapEncoding::Rgba32f) {
-    LightPassPtr pass = test::makeLightPass(context, {.geometry = geometry, .width = w, .height = h, .fit = fit,
+    SingleTreePassPtr pass = test::makeLightPass(context, {.geometry = geometry, .width = w, .height = h, .fit = fit,
                                                       .encoding = encoding});
     if (!pass) return nullptr;
     DirectionalLight light;
@@ -542,7 +542,7 @@ TEST_F(StiffLight, NoFoliageRefusedWithMessage) {
     desc.geometry.leafCount = 0;
     desc.geometry.leafTransparency = nullptr;
     desc.width = desc.height = 16;
-    LightPass* raw = nullptr;
+    SingleTreeLightPass* raw = nullptr;
     test::clearCanopyMessages();
     EXPECT_EQ(createLightPass(context.get(), desc, &raw), Result::InvalidArgument);
     EXPECT_EQ(raw, nullptr);
@@ -566,7 +566,7 @@ TEST_F(StiffLight, NoFoliageRefusedWithMessage) {
 TEST_F(StiffLight, SingleLeafFlatDepthRange) {
     Foliage f;
     f.addQuad({-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}, 0.25f);   // horizontal, light straight down
-    LightPassPtr pass = makePass(context.get(), f.desc(), 16, 16, {0, -1, 0});
+    SingleTreePassPtr pass = makePass(context.get(), f.desc(), 16, 16, {0, -1, 0});
     ASSERT_TRUE(pass);
     const std::vector<float> texels = renderMap(pass.get());
     const LightMapInfo info = lightMapInfo(pass.get());
@@ -590,7 +590,7 @@ TEST_P(StiffLightScale, MatchesRayReference) {
     const double scale = GetParam();
     // Texel ~ 2.2 / 60 world units at scale 1: half edges 0.004 .. 0.035 = 0.1 .. 1 texel.
     const Foliage f = randomLeaves(400, 77, 0.004, 0.035, scale, {0.5, 0.25, -0.75});
-    LightPassPtr pass = makePass(context.get(), f.desc(), 64, 64, {0.3f, -0.8f, 0.5f});
+    SingleTreePassPtr pass = makePass(context.get(), f.desc(), 64, 64, {0.3f, -0.8f, 0.5f});
     ASSERT_TRUE(pass);
     const std::vector<float> texels = renderMap(pass.get());
     expectSaneMap(texels);
@@ -624,7 +624,7 @@ TEST_F(StiffLight, MillionLeafColumnCountIsExact) {
             const double y = 1.0 - 2.0 * double(i) / kLeaves;   // one leaf per depth step, light along -y
             f.addTriangle({0, y, 0}, {0, y, 1}, {1, y, 0}, alpha);
         }
-        LightPassPtr pass = makePass(context.get(), f.desc(), 8, 8, {0, -1, 0});
+        SingleTreePassPtr pass = makePass(context.get(), f.desc(), 8, 8, {0, -1, 0});
         ASSERT_TRUE(pass);
         const auto start = std::chrono::steady_clock::now();
         const std::vector<float> texels = renderMap(pass.get());
@@ -673,7 +673,7 @@ TEST_F(StiffLight, MillionLeafProceduralTree) {
     ASSERT_EQ(g.leafCount, 1000000u);
     const glm::vec3 direction = glm::normalize(glm::vec3(0.3f, -0.8f, 0.5f));
     const auto t1 = std::chrono::steady_clock::now();
-    LightPassPtr pass = makePass(context.get(), g.geometry(), 256, 256, direction);
+    SingleTreePassPtr pass = makePass(context.get(), g.geometry(), 256, 256, direction);
     ASSERT_TRUE(pass);
     const std::vector<float> texels = renderMap(pass.get());
     const auto t2 = std::chrono::steady_clock::now();
@@ -717,14 +717,14 @@ TEST_F(StiffLight, LeavesOnTexelCentresCountedOnce) {
     Foliage anchors;
     anchors.addTriangle({-1, 1, -1}, {-0.999, 1, -1}, {-1, 1, -0.999});
     anchors.addTriangle({1, -1, 1}, {0.999, -1, 1}, {1, -1, 0.999});
-    LightPassPtr probe = makePass(context.get(), anchors.desc(), 64, 64, direction);
+    SingleTreePassPtr probe = makePass(context.get(), anchors.desc(), 64, 64, direction);
     ASSERT_TRUE(probe);
     const LightMapInfo probeInfo = lightMapInfo(probe.get());
     Foliage f = anchors;
     auto at = [&](double tx, double ty, double z) { return worldAt(probeInfo, tx, ty, z); };
     f.addQuad(at(10.5, 10.5, 0.3), at(20.5, 10.5, 0.3), at(20.5, 20.5, 0.3), at(10.5, 20.5, 0.3));
     f.addQuad(at(20.5, 10.5, 0.6), at(30.5, 10.5, 0.6), at(30.5, 20.5, 0.6), at(20.5, 20.5, 0.6));
-    LightPassPtr pass = makePass(context.get(), f.desc(), 64, 64, direction);
+    SingleTreePassPtr pass = makePass(context.get(), f.desc(), 64, 64, direction);
     ASSERT_TRUE(pass);
     ASSERT_EQ(std::memcmp(lightMapInfo(pass.get()).worldToLight, probeInfo.worldToLight, 64), 0)
         << "precondition: same bounds, same fit";
@@ -757,7 +757,7 @@ TEST_F(StiffLight, CoplanarOverlappingLeavesBothCount) {
         }
         f.addQuad(p[0], p[1], p[2], p[3], 0.5f);
     }
-    LightPassPtr pass = makePass(context.get(), f.desc(), 64, 64, {0.3f, -0.8f, 0.5f});
+    SingleTreePassPtr pass = makePass(context.get(), f.desc(), 64, 64, {0.3f, -0.8f, 0.5f});
     ASSERT_TRUE(pass);
     const std::vector<float> texels = renderMap(pass.get());
     const Measured m = measureAgainstReference(f, lightMapInfo(pass.get()), texels);
@@ -774,7 +774,7 @@ TEST_F(StiffLight, DegenerateAndEdgeOnTrianglesContributeNothing) {
     f.addTriangle({-0.5, 0.9, 0}, {-0.5, 0.9, 0}, {0.4, -0.2, 0.3});  // repeated vertex
     const glm::dvec3 d = glm::normalize(glm::dvec3(0.3, -0.8, 0.5));
     f.addQuad({0, 0, 0}, glm::dvec3(0.3, 0, 0), glm::dvec3(0.3, 0, 0) + 0.5 * d, 0.5 * d);   // contains the light direction
-    LightPassPtr pass = makePass(context.get(), f.desc(), 64, 64, glm::vec3(d));
+    SingleTreePassPtr pass = makePass(context.get(), f.desc(), 64, 64, glm::vec3(d));
     ASSERT_TRUE(pass);
     const std::vector<float> texels = renderMap(pass.get());
     expectSaneMap(texels);
@@ -786,7 +786,7 @@ TEST_F(StiffLight, DegenerateAndEdgeOnTrianglesContributeNothing) {
     Foliage only;
     only.addTriangle({0, 0, 0}, {1, 1, 1}, {2, 2, 2});
     only.addTriangle({0, 1, 0}, {0, 1, 0}, {0, 1, 0});
-    LightPassPtr degenerate = makePass(context.get(), only.desc(), 16, 16, {0, -1, 0});
+    SingleTreePassPtr degenerate = makePass(context.get(), only.desc(), 16, 16, {0, -1, 0});
     ASSERT_TRUE(degenerate);
     const std::vector<float> empty = renderMap(degenerate.get());
     for (size_t i = 0; i < empty.size(); i += 4) EXPECT_TRUE(isEmptyTexel(&empty[i])) << "texel " << i / 4;
@@ -797,7 +797,7 @@ TEST_F(StiffLight, DegenerateAndEdgeOnTrianglesContributeNothing) {
 TEST_F(StiffLight, FoliagePlaneAlongTheLight) {
     Foliage f;
     for (int i = 0; i < 5; ++i) f.addQuad({i * 0.1, -1, 0}, {i * 0.1 + 0.05, -1, 0}, {i * 0.1 + 0.05, 1, 0}, {i * 0.1, 1, 0});
-    LightPassPtr pass = makePass(context.get(), f.desc(), 16, 16, {0, -1, 0});
+    SingleTreePassPtr pass = makePass(context.get(), f.desc(), 16, 16, {0, -1, 0});
     ASSERT_TRUE(pass);
     for (float v : lightMapInfo(pass.get()).worldToLight) EXPECT_TRUE(std::isfinite(v));
     const std::vector<float> texels = renderMap(pass.get());
@@ -813,7 +813,7 @@ TEST_F(StiffLight, TransparencyStackWeights) {
         const double y = 0.9 - 0.6 * i;
         f.addQuad({-1, y, -1}, {1, y, -1}, {1, y, 1}, {-1, y, 1}, alphas[i]);
     }
-    LightPassPtr pass = makePass(context.get(), f.desc(), 16, 16, {0, -1, 0});
+    SingleTreePassPtr pass = makePass(context.get(), f.desc(), 16, 16, {0, -1, 0});
     ASSERT_TRUE(pass);
     const std::vector<float> texels = renderMap(pass.get());
     const Measured m = measureAgainstReference(f, lightMapInfo(pass.get()), texels);
@@ -846,7 +846,7 @@ TEST_F(StiffLight, FoliageFitDegenerateSets) {
     for (const Case& c : {Case{"flat leaf", &flat, {0, -1, 0}}, Case{"flat leaf, oblique light", &flat, {0.3f, -0.8f, 0.5f}},
                           Case{"plane along the light", &alongLight, {0, -1, 0}}, Case{"point", &point, {0.2f, -1.f, 0.1f}}}) {
         SCOPED_TRACE(c.name);
-        LightPassPtr pass = makePass(context.get(), c.foliage->desc(), 16, 16, c.direction, LightMapFit::Foliage);
+        SingleTreePassPtr pass = makePass(context.get(), c.foliage->desc(), 16, 16, c.direction, LightMapFit::Foliage);
         ASSERT_TRUE(pass);
         const std::vector<float> texels = renderMap(pass.get());
         for (float v : lightMapInfo(pass.get()).worldToLight) EXPECT_TRUE(std::isfinite(v));
@@ -862,7 +862,7 @@ TEST_F(StiffLight, FoliageFitDegenerateSets) {
     for (double scale : {1e-3, 1e4}) {
         SCOPED_TRACE(testing::Message() << "scale " << scale);
         const Foliage f = randomLeaves(400, 77, 0.004, 0.035, scale, {0.5, 0.25, -0.75});
-        LightPassPtr pass = makePass(context.get(), f.desc(), 64, 64, {0.3f, -0.8f, 0.5f}, LightMapFit::Foliage);
+        SingleTreePassPtr pass = makePass(context.get(), f.desc(), 64, 64, {0.3f, -0.8f, 0.5f}, LightMapFit::Foliage);
         ASSERT_TRUE(pass);
         const std::vector<float> texels = renderMap(pass.get());
         expectSaneMap(texels);
@@ -899,7 +899,7 @@ TEST_F(StiffLight, EncodingCountLimits) {
             const double y = 1.0 - 2.0 * double(i) / c.leaves;
             f.addTriangle({0, y, 0}, {0, y, 1}, {1, y, 0}, 0.f);
         }
-        LightPassPtr pass = makePass(context.get(), f.desc(), 8, 8, {0, -1, 0}, LightMapFit::Bounds, c.encoding);
+        SingleTreePassPtr pass = makePass(context.get(), f.desc(), 8, 8, {0, -1, 0}, LightMapFit::Bounds, c.encoding);
         ASSERT_TRUE(pass);
         const std::vector<float> texels = renderMap(pass.get());
         expectSaneMap(texels);

@@ -8,6 +8,7 @@
 // Canopy's own upload (alpha masks), whose closing barrier would also cover the host's copy.
 #include <gtest/gtest.h>
 
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/wind.h>
 

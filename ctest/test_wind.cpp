@@ -254,9 +254,9 @@ TEST_F(WindLight, SingleTreeLayerPoses) {
     desc.geometry = tree.mesh.desc();
     desc.geometry.wind = tree.windFloats.data();
     desc.width = desc.height = 96;
-    LightPass* raw = nullptr;
+    SingleTreeLightPass* raw = nullptr;
     ASSERT_EQ(createLightPass(context.get(), desc, &raw), Result::Success);
-    test::LightPassPtr pass(raw);
+    test::SingleTreePassPtr pass(raw);
     DirectionalLight light;
     for (int k = 0; k < 3; ++k) light.direction[k] = kLight[k];
     ASSERT_EQ(setLight(pass.get(), light), Result::Success);
@@ -267,8 +267,7 @@ TEST_F(WindLight, SingleTreeLayerPoses) {
               VK_SUCCESS);
     ASSERT_EQ(r, Result::Success);
     EXPECT_TRUE(lightPassFeatures(pass.get()).wind);
-    test::compareAllLayers(posedWorld(tree, {kIdentityTransform}, wind), {kIdentityTransform}, pass.get(), test::readLayers(pass.get()),
-                           200);
+    test::compareSingleTreeMap(posedWorld(tree, {kIdentityTransform}, wind), {kIdentityTransform}, pass.get(), 200);
     // LightPassDesc::fit (Foliage by default) fits the rest pose's outline grown by the wind's reach:
     // every posed vertex lies inside the window, with its texel of margin, and inside the depth range.
     ASSERT_EQ(desc.fit, LightMapFit::Foliage);

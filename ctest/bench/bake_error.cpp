@@ -11,6 +11,7 @@
 //   growth leaves=N to=M face=F ratio=R ratio_min=.. ratio_max=.. ratio_pairs=..   (GPU time M / N)
 // Not a test; bake_smoke runs it tiny and checks the form of its lines. Results: docs/bake.md.
 #include <canopy/ambient.h>
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 #include <canopy/scene.h>

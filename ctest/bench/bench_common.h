@@ -4,6 +4,7 @@
 #pragma once
 
 #include <canopy/canopy.h>
+#include <canopy/single_tree.h>
 #include <canopy/canopy_layouts.h>
 #include <canopy/scene.h>
 
@@ -56,6 +57,7 @@ using ContextPtr = std::unique_ptr<Context, ContextDeleter>;
 ContextPtr makeContext(host::VulkanHost& host);
 
 using test::LightPassPtr;
+using test::SingleTreePassPtr;
 
 // The procedural default tree (makeProceduralTree) with `leafCount` leaves (0 = the default
 // count), packed foliage-only the way the light pass gets it (buildCanopyGeometry).

@@ -171,7 +171,7 @@ const RasterConfig kVariants[] = {
 };
 
 // One recorded, submitted and timed light pass (GPU timestamps); -1 when anything failed.
-double timeLightPass(host::VulkanHost& host, LightPass* pass, const ImageState& consumer) {
+double timeLightPass(host::VulkanHost& host, SingleTreeLightPass* pass, const ImageState& consumer) {
     Result r = Result::Success;
     if (host.submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, consumer); }) != VK_SUCCESS ||
         r != Result::Success)
@@ -188,7 +188,7 @@ double timeLightPass(host::VulkanHost& host, LightPass* pass, const ImageState& 
 int runGrowth(host::VulkanHost& host, Context* context, const Options& options, const ImageState& consumer) {
     struct Entry {
         bench::Foliage foliage;
-        bench::LightPassPtr pass;
+        bench::SingleTreePassPtr pass;
         std::vector<double> ns;
     };
     const uint32_t size = options.sizes.front();
@@ -203,7 +203,7 @@ int runGrowth(host::VulkanHost& host, Context* context, const Options& options, 
         desc.init = options.init;
         desc.fit = options.fit;
         desc.encoding = options.encodings.front();
-        LightPass* rawPass = nullptr;
+        SingleTreeLightPass* rawPass = nullptr;
         if (createLightPass(context, desc, &rawPass) != Result::Success) {
             std::fprintf(stderr, "error: createLightPass failed for %u leaves\n", e.foliage.leafCount);
             return 1;
@@ -277,10 +277,10 @@ int main(int argc, char** argv) {
         desc.init = options.init;
         desc.fit = options.fit;
         // One pass per encoding; they share the fit, so the depth pass's matrix is every pass's.
-        std::vector<bench::LightPassPtr> passes;
+        std::vector<bench::SingleTreePassPtr> passes;
         for (LightMapEncoding encoding : options.encodings) {
             desc.encoding = encoding;
-            LightPass* rawPass = nullptr;
+            SingleTreeLightPass* rawPass = nullptr;
             if (createLightPass(context.get(), desc, &rawPass) != Result::Success) {
                 std::fprintf(stderr, "error: createLightPass failed for %u leaves (encoding %u)\n", foliage.leafCount,
                              uint32_t(encoding));
@@ -292,11 +292,11 @@ int main(int argc, char** argv) {
             if (setLight(rawPass, light) != Result::Success) return 1;
         }
         desc.encoding = options.encodings.front();
-        bench::LightPassPtr& pass = passes.front();
+        bench::SingleTreePassPtr& pass = passes.front();
         HostPasses hostPasses(*host, foliage, options.masks);
 
         for (uint32_t size : options.sizes) {
-            for (bench::LightPassPtr& p : passes)
+            for (bench::SingleTreePassPtr& p : passes)
                 if (resizeLightMap(p.get(), size, size) != Result::Success) return 1;
             hostPasses.setMapSize(size);
             const LightMapInfo info = lightMapInfo(pass.get());

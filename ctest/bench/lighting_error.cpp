@@ -586,12 +586,12 @@ bool measureCrown(host::VulkanHost& host, Context* context, const Options& optio
     const uint32_t firstSize = options.sizes.front();
     const LightPassDesc desc{.geometry = foliage.geometry.geometry(), .masks = foliage.geometry.masks(), .width = firstSize,
                              .height = firstSize, .fit = options.fit, .encoding = options.encoding};
-    LightPass* rawPass = nullptr;
+    SingleTreeLightPass* rawPass = nullptr;
     if (createLightPass(context, desc, &rawPass) != Result::Success) {
         std::fprintf(stderr, "error: createLightPass failed\n");
         return false;
     }
-    bench::LightPassPtr pass(rawPass);
+    bench::SingleTreePassPtr pass(rawPass);
     DirectionalLight light;
     std::memcpy(light.direction, options.light, sizeof light.direction);
     if (setLight(pass.get(), light) != Result::Success) return false;

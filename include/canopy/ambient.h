@@ -21,6 +21,7 @@
 // n must be finite and > 0 (InvalidArgument otherwise), which makes pow(ratio, n) well defined.
 #pragma once
 
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 
 #include <glm/glm.hpp>

@@ -26,8 +26,17 @@
 //     it, and the message callback of ContextDesc receives a sentence naming the missing feature,
 //     format, function or bad argument.
 //
-// Threading
-//   * A Context and the objects made from it are externally synchronised: one thread at a time.
+// Thread safety (stated per call below, in the words VMA uses)
+//   * A Context and every object made from it (FoliageMesh, LightPass; Bake in canopy/bake.h) form one
+//     group that is EXTERNALLY SYNCHRONIZED: the host makes sure no two calls on the group run at the
+//     same time (one thread at a time, or its own lock). Canopy keeps no global state, so two Contexts
+//     may be used from two threads without any lock.
+//   * Calls that only read (lightCascadesInfo, lightPassFeatures, lightPassRasterCount,
+//     foliageMeshIndexCount, resultString, runtimeVersion) may run beside each other, never beside
+//     a create, record or destroy on the same group.
+//   * resultString and runtimeVersion are thread-safe: they may be called from any thread at any time.
+//   * The command buffers Canopy records into follow Vulkan's rule: the host synchronizes its own
+//     VkCommandBuffer and its pool; Canopy records nothing outside the call that was given it.
 #pragma once
 
 #include <vulkan/vulkan_core.h>
@@ -78,12 +87,7 @@ inline constexpr uint32_t kMaxAlphaMaskSize = 4096;   // an alpha mask's width a
 inline constexpr uint32_t kMinLightMapSize = 8;       // a light map's width and height (and maxImageDimension2D)
 inline constexpr uint32_t kMaxLightMapSize = 8192;
 inline constexpr float kMaxSpotConeDegrees = 80.f;    // LightDesc::outerConeDegrees (one perspective layer)
-
-// True when N = `resolution` and `supersample` make a bake Canopy takes (before the device's limits).
-constexpr bool bakeSizeSupported(uint32_t resolution, uint32_t supersample) noexcept {
-    return resolution >= kMinBakeResolution && resolution <= kMaxBakeResolution && supersample >= 1 &&
-           uint64_t(resolution) * supersample <= kMaxBakeFaceSize;
-}
+// (The bake's size rule, bakeSizeSupported, is in canopy/bake.h beside the bake.)
 
 // ---------------------------------------------------------------------------------------------
 // Context
@@ -111,6 +115,9 @@ struct Context;
 // and sampling, R32_UINT colour attachment and storage, D32 depth attachment, compute on the
 // queue family, storage-buffer atomics, limits) and loads every function Canopy calls. Refuses
 // with Unsupported / MissingFunction and a message naming what is missing.
+// Thread safety: createContext is thread-safe (it touches only `desc`'s device, which the host must
+// not destroy meanwhile). destroyContext is externally synchronized with every call on the context's
+// group; destroy every object made from the context first.
 Result createContext(const ContextDesc& desc, Context** outContext) noexcept;
 void destroyContext(Context* context) noexcept;
 
@@ -217,64 +224,16 @@ struct AlphaMaskDesc {
     float cutoff = 0.5f;             // texels with alpha < cutoff are discarded (MASK; BLEND treated alike)
 };
 
-// ---------------------------------------------------------------------------------------------
-// Bake (paper sect. 3.1): unique-ID cube raster + compute count of visible pixels per leaf side
-// ---------------------------------------------------------------------------------------------
-struct BakeDesc {
-    // CpuArrays: `geometry` is copied at create time. HostBuffers: `buffers` (position, leafId and an
-    // index buffer required, texcoord and maskLayer optional, buffers.leafCount the number of leaves;
-    // opacity and the wind streams are not read) are read in place by every recordBake, never copied:
-    // a host that poses its trees every frame re-bakes the pose it drew without re-creating the bake.
-    // The host records the barrier stated above HostVertexAttribute before recordBake. The six views
-    // frame buffers.boundsMin/Max, which must enclose every pose baked (the framing stays fixed).
-    GeometrySource source = GeometrySource::CpuArrays;
-    GeometryDesc geometry;           // leaves (leafIds > 0) and occluders (leafIds == 0)
-    HostGeometryDesc buffers;        // HostBuffers
-    AlphaMaskDesc masks;
-    uint32_t resolution = 256;       // N per cube face, 16..4096
-    uint32_t supersample = 1;        // s: faces are rasterised at N*s (counts are at N*s pixels)
-};
 
-// The six orthographic views frame the bounding cube of the bake set. Face f is the view from
-// OUTSIDE the cube through its face on axis f, looking inwards: rays travel along -axis_f, so the
-// "+X" view (face 0) sees the surfaces whose normal has a positive x component. Each view is a
-// right-handed camera (right x up = axis_f, the direction towards the viewer):
-//   face 0 +X: right = -Z, up = +Y        face 1 -X: right = +Z, up = +Y
-//   face 2 +Y: right = +X, up = -Z        face 3 -Y: right = +X, up = +Z
-//   face 4 +Z: right = +X, up = +Y        face 5 -Z: right = -X, up = +Y
-// Pixel (x, y) of a face (row 0 at the top, i.e. towards +up) has its centre at
-//   center + right * h * ((2x + 1) / S - 1) + up * h * (1 - (2y + 1) / S),    S = faceSize.
-// Front faces are glTF's: counter-clockwise as seen by the viewer.
-struct BakeFraming {
-    float center[3];   // centre of the bounding cube of the bake set
-    float halfExtent;  // half the cube edge (scene units); each face spans [-h, h]^2
-    float texelArea;   // area of one counted pixel in scene units^2: (2h / (N*s))^2
-    uint32_t faceSize; // pixels per face side, N*s
-};
+// =============================================================================================
+// THE LIGHT PASS: foliage meshes (one per tree asset), instances per frame, one LightPassFrame per
+// record. This is the one way to drive Canopy's runtime pass (paper sect. 3.2-3.3); a single tree
+// is one mesh drawn once (canopy/single_tree.h wraps exactly that, with its own handle type).
+// The offline bake (sect. 3.1) is in canopy/bake.h, the diagnostics in canopy/diagnostics.h, Eq. 3
+// on the CPU in canopy/ambient.h: an engine that ships baked assets needs none of them.
+// =============================================================================================
 
-struct Bake;
-Result queryBakeMemory(Context* context, const BakeDesc& desc, MemoryReport* outReport) noexcept;
-Result createBake(Context* context, const BakeDesc& desc, Bake** outBake) noexcept;
-// Records: geometry upload (first call only), six orthographic ID views (+X,-X,+Y,-Y,+Z,-Z), the
-// count compute pass, and the copy of the counts into Canopy's readback buffer, with timestamps.
-Result recordBake(Bake* bake, VkCommandBuffer commandBuffer) noexcept;
-// After the host's submission of recordBake has completed: 2 counts per leaf, [front, back] for
-// leaf id 1 first. Exact integers. NotReady when never recorded or the GPU has not finished.
-Result readBakeCounts(const Bake* bake, uint32_t* outFrontBack, size_t count) noexcept;
-// GPU time of the raster (six views) and count passes of the last completed recordBake, in ns.
-Result readBakeTimings(const Bake* bake, double* outRasterNs, double* outCountNs) noexcept;
-BakeFraming bakeFraming(const Bake* bake) noexcept;
-void destroyBake(Bake* bake) noexcept;
-
-// Diagnostics (ID readback, a copy-bandwidth probe, what was allocated) are in canopy/diagnostics.h:
-// tools and tests use them; an engine does not need them.
-
-// Eq. 3 (CPU, double precision) -- see canopy/ambient.h.
-
-// ---------------------------------------------------------------------------------------------
-// Runtime light-space pass (paper sect. 3.2-3.3)
-// ---------------------------------------------------------------------------------------------
-// How recordLightPass sets every texel to the empty value before the leaves are drawn.
+// How a record (recordLightPassFrame) sets every texel to the empty value before the leaves are drawn.
 //   Auto:        Draw on a CPU device (VK_PHYSICAL_DEVICE_TYPE_CPU) for the 8- and 16-byte texels,
 //                LoadOpClear elsewhere (and for Rg16UnormStencil's 4-byte texels, which lavapipe fills fast).
 //   LoadOpClear: the attachment's load-op clear (GPUs clear without touching every texel).
@@ -283,11 +242,11 @@ void destroyBake(Bake* bake) noexcept;
 //                ~1.5x faster (docs/lighting.md, "Initialising the map").
 enum class LightMapInit : uint32_t { Auto = 0, LoadOpClear = 1, Draw = 2 };
 
-// What setLight fits the light projection to (x, y window and depth range).
+// What a frame without a camera fits the light projection to (x, y window and depth range).
 //   Bounds:  the corners of the foliage's axis-aligned bounding box. They project up to ~1.7x wider
 //            than the foliage per axis (docs/lighting.md), so texels and the depth range are coarser
 //            than needed.
-//   Foliage (LightPassDesc's default): a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
+//   Foliage (the single-tree helper's default): a conservative outline of the foliage's vertices (per column of a 64 x 64 grid across
 //            the bounds, the least and greatest x; 32 KiB in each CpuArrays FoliageMesh, built at its
 //            creation in object space, 4096 column boxes projected per fit): the map spans the
 //            foliage itself, at most one grid cell wider.
@@ -302,42 +261,23 @@ enum class LightMapFit : uint32_t { Bounds = 0, Foliage = 1 };
 //                 count clamps at 255 (weighted) leaves and each weight is rounded to 1/257. 8 bytes.
 //   Rg32fStencil: RG32F (Zn, 1 - Zf) plus a stencil image (S8_UINT where the device samples it) that
 //                 every leaf fragment increments (INCREMENT_AND_CLAMP, no depth test): the unweighted
-//                 count N, clamped at 255; W = N * LightMapInfo::countScale (the foliage's mean opacity,
+//                 count N, clamped at 255; W = N * LightCascadesInfo::countScale (the foliage's mean opacity,
 //                 exact when all leaves share one transparency). 9 bytes; the shader reads two images.
 //   Rg16UnormStencil: the same with R16G16_UNORM depths (to 1/65535 of the fitted range). 5 bytes.
 // Which to choose (docs/lighting.md, "Encodings", measured on lavapipe): Rg16UnormStencil's pass costs
 // 0.65-0.81x Rgba32f's and adds no measurable error with one leaf transparency (~0.005 at the leaves,
 // ~0.01-0.015 at the ground with mixed ones, below the map's own error); the sample renderer uses it by
 // default. The module's default stays Rgba32f, because a stencil encoding changes what the host binds:
-//   * a second view: LightMapInfo::countView (LightCascadesInfo::countArrayView) as a usampler2D
+//   * a second view: LightCascadesInfo::countArrayView (single_tree.h: LightMapInfo::countView) as a usampler2D
 //     (usampler2DArray) beside the map, read by the *Stencil fetch forms -- a host binding only `view`
 //     would read an RG image whose alpha is 1, a wrong count without any error;
 //   * a sampled stencil format (S8_UINT, else D24_UNORM_S8_UINT or D32_SFLOAT_S8_UINT as a sampled
-//     depth/stencil attachment): createLightPass / createInstancedLightPass return Unsupported naming
+//     depth/stencil attachment): createInstancedLightPass (and the single-tree helper) return Unsupported naming
 //     the encoding and the formats where the device has none; the host then falls back to Rgba32f
 //     (as the sample renderer does for its default) or refuses;
 //   * the gain was measured on a CPU rasteriser; on a GPU the load-op clear and bandwidth differ.
 // So opt in by setting `encoding` where the shaders bind the count view.
 enum class LightMapEncoding : uint32_t { Rgba32f = 0, Rgba16f = 1, Rgba16Unorm = 2, Rg32fStencil = 3, Rg16UnormStencil = 4 };
-
-struct LightPassDesc {
-    GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
-    AlphaMaskDesc masks;
-    uint32_t width = 1024, height = 1024;   // light map size; change with resizeLightMap
-    // Count weighting (the A channel sums 1 - transparency) is compiled in only when some leaf is
-    // translucent; with every leaf opaque the weight is the constant 1 and the opacity attribute is
-    // not fetched (docs/features.md). true forces the weighted variant (tests, comparisons).
-    bool forceCountWeighting = false;
-    // Static light and foliage: recordLightPass reuses the map while nothing changed (see
-    // invalidateLightMap). Off by default so a host timing or re-recording every frame (benchmarks)
-    // keeps getting a raster per record; docs/features.md.
-    bool reuseUnchangedMap = false;
-    LightMapInit init = LightMapInit::Auto;
-    LightMapFit fit = LightMapFit::Foliage;
-    // Rgba32f: one view to bind, every device. Rg16UnormStencil is faster (LightMapEncoding above: it
-    // needs countView bound and a sampled stencil format).
-    LightMapEncoding encoding = LightMapEncoding::Rgba32f;
-};
 
 // ---- Wind (glsl/canopy_wind.glsl; the CPU twin and the per-frame block: canopy/wind.h; docs/wind.md) ----
 // The wind of one frame. The vertices of meshes with wind data (GeometryDesc::wind, or the host's
@@ -351,86 +291,6 @@ struct WindDesc {
     float gust = 0.f;                      // [0, 1]: the strength varies between strength and strength * (1 + gust)
 };
 
-struct DirectionalLight {
-    float direction[3] = {0.f, -1.f, 0.f};  // direction the light travels (towards the scene)
-};
-
-// What shading needs to read the light map (bind `view` with `sampler`, layout `layout`).
-struct LightMapInfo {
-    VkImage image;
-    VkImageView view;
-    VkSampler sampler;         // nearest, clamp to edge (the map is not filterable in a meaningful way)
-    VkImageLayout layout;      // layout after recordLightPass: the consumer layout asked for
-    VkExtent2D extent;
-    float worldToLight[16];    // column-major; world -> light clip space: x,y in [-1,1] span the map, z in [0,1]
-    float lightDirection[3];
-    LightMapEncoding encoding;
-    VkFormat format;           // the format of `image` (R32G32B32A32_SFLOAT for Rgba32f, ...)
-    // W = the stored count x countScale: 1 (Rgba32f, Rgba16f), 255 (Rgba16Unorm), the foliage's mean
-    // opacity (Rg32fStencil, Rg16UnormStencil). canopy_lighting.glsl's fetch functions take it.
-    float countScale;
-    // Rg32fStencil, Rg16UnormStencil: the stencil image holding N and its stencil-aspect view (bind as a usampler2D with
-    // `sampler`, same layout as `view`); VK_NULL_HANDLE for the other encodings.
-    VkImage countImage;
-    VkImageView countView;
-    VkFormat countFormat;      // the stencil format chosen (S8_UINT where sampled), or UNDEFINED
-};
-
-struct LightPass;
-Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept;
-Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept;
-// Fits an orthographic projection to the foliage along the light (LightPassDesc::fit) and snaps it
-// to texels: the light basis depends only on the direction, the texel size only on the fit points'
-// extent (rounded up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
-// the camera never moves the grid and translating the foliage moves it by whole texels only.
-// Must be called before the first recordLightPass (else InvalidArgument). The direction must be
-// finite and non-zero (it is normalised).
-Result setLight(LightPass* pass, const DirectionalLight& light) noexcept;
-// Replaces the light map (8..maxImageDimension2D per side) and refits the projection. The host must
-// make sure no pending command buffer still uses the old map (wait for its fence): its image and view
-// are destroyed. The new map starts UNDEFINED; LightMapInfo's handles change.
-Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept;
-// Records the geometry upload (first call only) and the one raster pass writing
-// R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the map (or, for
-// Rg32fStencil, RG and the stencil count), then leaves the map -- and the count image -- in `consumer`
-// (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
-// The next call starts from that consumer state (the map's usage includes TRANSFER_SRC for readback).
-Result recordLightPass(LightPass* pass, VkCommandBuffer commandBuffer, const ImageState& consumer) noexcept;
-LightMapInfo lightMapInfo(const LightPass* pass) noexcept;
-// GPU time of the last completed light pass in ns (timestamps written around the raster pass).
-Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept;
-
-// The single-tree layer's wind (LightPassFrame::wind of the instanced API): the wind of the next
-// records, copied; null = none (the rest pose, no wind code). The geometry needs GeometryDesc::wind.
-// Marks the map stale (light-map reuse). InvalidArgument naming the field for a bad description.
-Result setWind(LightPass* pass, const WindDesc* wind) noexcept;
-
-// ---- Light-map reuse (static light, static foliage; docs/features.md) ----
-// With LightPassDesc::reuseUnchangedMap, recordLightPass rasterises only when the map is stale: never recorded, or since the last record
-// setLight changed the direction (the same direction again is a no-op), resizeLightMap was called,
-// or the host called invalidateLightMap. Otherwise it records no draw and no timestamps, only the
-// layout transition to the new consumer state when it differs (contents kept). Call
-// invalidateLightMap when the foliage moved (or when a recorded command buffer was never submitted).
-void invalidateLightMap(LightPass* pass) noexcept;
-// Without reuseUnchangedMap every record rasterises. readLightPassTiming keeps reporting the last
-// raster. How many times recordLightPass recorded the raster pass (not the skipped records):
-uint64_t lightPassRasterCount(const LightPass* pass) noexcept;
-// Which variant createLightPass chose (from the geometry given).
-struct LightPassFeatures {
-    bool countWeighting;  // the opacity attribute is fetched (some leaf translucent, or forced)
-    bool alphaMasks;      // the alpha-mask fetch is compiled in (some vertex has a mask layer)
-    bool initByDraw;      // the map is initialised by a full-map draw (LightMapInit resolved)
-    bool wind;            // the last record posed the foliage (kSpecWind: wind data and a wind set)
-};
-LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept;
-void destroyLightPass(LightPass* pass) noexcept;
-
-// =============================================================================================
-// Forests: foliage meshes (one per tree asset), instances per frame, cascaded light maps.
-// THESE ARE THE ENTRY POINTS TO USE. The single-tree calls above (createLightPass with world-space
-// geometry, setLight, recordLightPass, lightMapInfo) stay, as a thin layer over these: one mesh in
-// world space, one identity instance, one map fitted to its bounds.
-// =============================================================================================
 
 // ---- Foliage mesh: geometry given once per tree asset, in OBJECT space ----
 // Two sources. CpuArrays: a GeometryDesc in object space, copied into Canopy's packed vertex buffer
@@ -444,7 +304,8 @@ struct FoliageMeshDesc {
     GeometryDesc arrays;        // CpuArrays: object space
     HostGeometryDesc buffers;   // HostBuffers
     AlphaMaskDesc masks;        // copied for both sources
-    // As LightPassDesc::forceCountWeighting: the weighted variant even when every leaf is opaque.
+    // Count weighting (the A channel sums 1 - transparency) is compiled in only where a leaf is
+    // translucent (docs/features.md); true forces the weighted variant even when every leaf is opaque.
     // (CpuArrays: weighting is compiled in when some leaf is translucent; HostBuffers: when an
     // opacity attribute is given.)
     bool forceCountWeighting = false;
@@ -458,6 +319,9 @@ struct FoliageMesh;
 // Memory entries "foliage_mesh.vertices", ".indices", ".alpha_masks", ".staging" (and with leafGrowth,
 // ".leaf_centres", ".leaf_centre_staging"): the bytes of one asset, the same whatever the number of
 // instances drawn (HostBuffers: only the masks).
+// Thread safety: query*, create* and destroy* of meshes are externally synchronized with the other
+// calls on `context`'s group (they allocate from the context). A mesh is read by every record that
+// draws it, so destroying it must wait for those command buffers (the host's fences), as above.
 Result queryFoliageMeshMemory(Context* context, const FoliageMeshDesc& desc, MemoryReport* outReport) noexcept;
 Result createFoliageMesh(Context* context, const FoliageMeshDesc& desc, FoliageMesh** outMesh) noexcept;
 // The indices a draw of the whole mesh reads (CpuArrays: after dropping non-foliage triangles).
@@ -576,13 +440,13 @@ struct InstancedLightPassDesc {
     LightType lightType = LightType::Directional;
     LightMapInit init = LightMapInit::Auto;
     float cascadeBlendBand = 0.1f;         // fraction of a cascade's half window over which shading blends into the next, [0, 0.5]
-    // As LightPassDesc::fit, for frames without a camera (one map over everything drawn): Foliage fits
+    // LightMapFit above, for frames without a camera (one map over everything drawn): Foliage fits
     // each instance whose transform Canopy sees (CPU arrays) by its mesh's outline (CpuArrays meshes;
     // ~4096 column boxes per instance and record on the CPU), the others by their boxes. Frames with
     // a camera fit each cascade to its frustum sphere whatever this says. Bounds by default here: the
     // outline's cost grows with the instances of a record (the single-tree pass has one).
     LightMapFit fit = LightMapFit::Bounds;
-    // As LightPassDesc::encoding. Every layer has the same encoding; the stencil encodings have a
+    // LightMapEncoding above. Every layer has the same encoding; the stencil encodings have a
     // stencil count image with one layer per cascade. Their countScale is the mean opacity of the
     // leaves the frame draws (per mesh, weighted by its drawn indices x instances; exact when all
     // share one transparency), so a host-buffer mesh with an opacity stream (which Canopy cannot
@@ -595,7 +459,7 @@ struct InstancedLightPassDesc {
 struct LightPassFrame {
     LightDesc light;
     // The camera the cascades follow. Null: one map fitted to the bounds of every instance drawn
-    // (the single-tree fit of setLight; the pass must have cascadeCount 1).
+    // (a single tree: one mesh, one identity instance; the pass must have cascadeCount 1).
     const CascadeCamera* camera = nullptr;
     const FoliageDraw* draws = nullptr;
     uint32_t drawCount = 0;
@@ -636,7 +500,7 @@ struct LightCascadesInfo {
     uint32_t cascadeCount;
     LightMapEncoding encoding;
     VkFormat format;
-    float countScale;           // as LightMapInfo::countScale (also shading.decode[0]); per record for the stencil encodings
+    float countScale;           // W = stored count x countScale: 1 (Rgba32f, Rgba16f), 255 (Rgba16Unorm), the mean opacity (stencil encodings) (also shading.decode[0]); per record for the stencil encodings
     // Stencil encodings: the count image (one layer per cascade, same layout as `image`) and a 2D-array
     // view of its stencil aspect (bind as a usampler2DArray with `sampler`); VK_NULL_HANDLE otherwise.
     VkImage countImage;
@@ -650,6 +514,12 @@ struct LightCascadesInfo {
 // Memory: "light_pass.light_map" (all layers), "light_pass.instance_ring" (host-visible:
 // maxInstances x cascadeCount x framesInFlight x 48 bytes; MemoryReport::bytesPerInstance says how
 // much one instance of capacity adds), "light_pass.vertex_defaults". Geometry is the meshes' own.
+// A light pass: one light map (its layers), the pipelines and the per-frame instance ring.
+struct LightPass;
+// Thread safety: every call taking a LightPass* (records, prepareLightPassMesh, destroy) is externally
+// synchronized on that pass AND its context's group; the reads (lightCascadesInfo, the counters) may
+// run beside each other. Ownership: the pass owns its map, pipelines and instance ring; the meshes
+// and host buffers a frame names stay their owners' and must outlive the command buffer recorded.
 Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassDesc& desc, MemoryReport* outReport) noexcept;
 Result createInstancedLightPass(Context* context, const InstancedLightPassDesc& desc, LightPass** outPass) noexcept;
 // Records, outside any render pass: the upload of meshes drawn for the first time (CpuArrays), then
@@ -664,5 +534,22 @@ Result recordLightPassFrame(LightPass* pass, VkCommandBuffer commandBuffer, cons
 Result prepareLightPassMesh(LightPass* pass, const FoliageMesh* mesh) noexcept;
 // The map and the cascades of the last recordLightPassFrame (matrices are valid right after the call).
 LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept;
+
+// The timing, counters and variant of a pass (light passes and the single-tree helper alike).
+// GPU time of the last completed record in ns (timestamps around its renderings).
+Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept;
+// How many records rasterised the map.
+uint64_t lightPassRasterCount(const LightPass* pass) noexcept;
+// Which variant the pass compiled (single-tree helper: from its geometry; frame passes: init and wind only).
+struct LightPassFeatures {
+    bool countWeighting;  // the opacity attribute is fetched (some leaf translucent, or forced)
+    bool alphaMasks;      // the alpha-mask fetch is compiled in (some vertex has a mask layer)
+    bool initByDraw;      // the map is initialised by a full-map draw (LightMapInit resolved)
+    bool wind;            // the last record posed the foliage (kSpecWind: wind data and a wind set)
+};
+LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept;
+// Thread safety: externally synchronized with every record of `pass`. Wait for the fence of every
+// command buffer that used the pass first.
+void destroyLightPass(LightPass* pass) noexcept;
 
 }  // namespace canopy

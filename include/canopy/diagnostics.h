@@ -6,6 +6,7 @@
 // The same rules as canopy.h hold: record-only, no exceptions, Result codes, one thread at a time.
 #pragma once
 
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 
 namespace canopy {

@@ -9,6 +9,7 @@
 // formats, absent texcoord / mask layer read from a small constant buffer with stride 0. The six
 // views then frame the host's bounds, fixed for the bake's life, so re-baking a moving pose every
 // frame (the wind's per-frame re-bake, docs/wind.md) needs no re-creation and no copy.
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/diagnostics.h>
 #include <canopy/canopy_layouts.h>

@@ -14,6 +14,7 @@
 // bounds. The frame itself (validation, culling, instances, draws) is light_frame.cpp; the fit is
 // light_cascades.cpp.
 #include <canopy/canopy_layouts.h>
+#include <canopy/single_tree.h>
 #include <canopy/wind.h>
 
 #include <algorithm>
@@ -425,14 +426,14 @@ LightPassFrame singleTreeFrame(const LightPass* pass, FoliageDraw* draw, const I
 
 // Both creations: the argument and description checks, the object, `build` (its resources), and
 // on any failure the object destroyed again (nothing returned, nothing leaked).
-template <class Desc, class Build>
-Result createPass(Context* context, const Desc& desc, const char* what, LightPass** outPass, Build&& build) {
+template <class Pass, class Desc, class Build>
+Result createPass(Context* context, const Desc& desc, const char* what, Pass** outPass, Build&& build) {
     if (!outPass) return Result::InvalidArgument;
     *outPass = nullptr;
     if (!context) return Result::InvalidArgument;
     Result r = checkDesc(context, desc);
     if (r != Result::Success) return r;
-    LightPass* pass = hostNew<LightPass>(context);
+    Pass* pass = hostNew<Pass>(context);
     if (!pass) {
         context->message(MessageSeverity::Error, "%s: out of host memory", what);
         return Result::OutOfHostMemory;
@@ -612,7 +613,9 @@ LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
     return info;
 }
 
-// ---- the single-tree API ----
+// ---- the single-tree helper (canopy/single_tree.h) ----
+// Its own handle type over the same pass object; every record goes through the frame path's fit and
+// record (fitLightPassFrame, recordFrame) with the identity instance of the pass's constant stream.
 
 Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept {
     if (!context || !outReport) return Result::InvalidArgument;
@@ -624,8 +627,8 @@ Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryR
     return addPassEntries(context, "LightPassDesc", desc.encoding, desc.width, desc.height, 1, 0, outReport);
 }
 
-Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** outPass) noexcept {
-    return createPass(context, desc, "createLightPass", outPass, [&](LightPass* pass) {
+Result createLightPass(Context* context, const LightPassDesc& desc, SingleTreeLightPass** outPass) noexcept {
+    return createPass(context, desc, "createLightPass", outPass, [&](SingleTreeLightPass* pass) {
         pass->reuseUnchangedMap = desc.reuseUnchangedMap;
         FoliageMeshDesc meshDesc;
         meshDesc.arrays = desc.geometry;
@@ -641,12 +644,7 @@ Result createLightPass(Context* context, const LightPassDesc& desc, LightPass** 
 }
 
 // Fits the single-tree frame now, so lightMapInfo is valid right after setLight (and before a record).
-static Result refit(LightPass* pass) {
-    if (!pass->singleMesh) {
-        pass->context->message(MessageSeverity::Error,
-                               "setLight: this pass was made by createInstancedLightPass; pass the light in LightPassFrame::light");
-        return Result::InvalidArgument;
-    }
+static Result refit(SingleTreeLightPass* pass) {
     FoliageDraw draw;
     const LightPassFrame frame = singleTreeFrame(pass, &draw, pass->mapState);
     const Result r = fitLightPassFrame(pass, frame, "setLight");
@@ -654,13 +652,8 @@ static Result refit(LightPass* pass) {
     return r;
 }
 
-Result setWind(LightPass* pass, const WindDesc* wind) noexcept {
+Result setWind(SingleTreeLightPass* pass, const WindDesc* wind) noexcept {
     if (!pass) return Result::InvalidArgument;
-    if (!pass->singleMesh) {
-        pass->context->message(MessageSeverity::Error,
-                               "setWind: this pass was made by createInstancedLightPass; pass the wind in LightPassFrame::wind");
-        return Result::InvalidArgument;
-    }
     if (wind) {
         if (const char* problem = wind::problem(*wind)) {
             pass->context->message(MessageSeverity::Error, "setWind: %s", problem);
@@ -673,9 +666,8 @@ Result setWind(LightPass* pass, const WindDesc* wind) noexcept {
     return pass->lightSet ? refit(pass) : Result::Success;
 }
 
-Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
+Result setLight(SingleTreeLightPass* pass, const DirectionalLight& light) noexcept {
     if (!pass) return Result::InvalidArgument;
-    if (!pass->singleMesh) return refit(pass);  // names the instanced API
     const glm::dvec3 d(light.direction[0], light.direction[1], light.direction[2]);
     const double length = glm::length(d);
     if (!std::isfinite(length) || length < 1e-12) {
@@ -699,7 +691,7 @@ Result setLight(LightPass* pass, const DirectionalLight& light) noexcept {
 // The host must make sure no pending command buffer still uses the old light map (wait for its
 // fence): the image, its view and its contents are replaced; the map starts UNDEFINED again and
 // the projection is refitted to the new size.
-Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept {
+Result resizeLightMap(SingleTreeLightPass* pass, uint32_t width, uint32_t height) noexcept {
     if (!pass) return Result::InvalidArgument;
     Result r = checkMapSize(pass->context, "resizeLightMap", width, height);
     if (r != Result::Success) return r;
@@ -709,14 +701,9 @@ Result resizeLightMap(LightPass* pass, uint32_t width, uint32_t height) noexcept
     return pass->lightSet ? refit(pass) : Result::Success;
 }
 
-Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& consumer) noexcept {
+Result recordLightPass(SingleTreeLightPass* pass, VkCommandBuffer cmd, const ImageState& consumer) noexcept {
     if (!pass || !cmd) return Result::InvalidArgument;
     const Context* context = pass->context;
-    if (!pass->singleMesh) {
-        context->message(MessageSeverity::Error,
-                         "recordLightPass: this pass was made by createInstancedLightPass; record it with recordLightPassFrame");
-        return Result::InvalidArgument;
-    }
     if (!pass->lightSet) {
         context->message(MessageSeverity::Error, "recordLightPass: call setLight before recording the light pass");
         return Result::InvalidArgument;
@@ -745,7 +732,7 @@ Result recordLightPass(LightPass* pass, VkCommandBuffer cmd, const ImageState& c
     return r;
 }
 
-LightMapInfo lightMapInfo(const LightPass* pass) noexcept {
+LightMapInfo lightMapInfo(const SingleTreeLightPass* pass) noexcept {
     LightMapInfo info{};
     if (!pass) return info;
     info.image = pass->lightMap.image;
@@ -782,11 +769,18 @@ Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept {
     return Result::Success;
 }
 
-void invalidateLightMap(LightPass* pass) noexcept {
+void invalidateLightMap(SingleTreeLightPass* pass) noexcept {
     if (pass) pass->mapStale = true;
 }
 
 uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pass->rasterCount : 0; }
+uint64_t lightPassRasterCount(const SingleTreeLightPass* pass) noexcept { return lightPassRasterCount(static_cast<const LightPass*>(pass)); }
+Result readLightPassTiming(const SingleTreeLightPass* pass, double* outNs) noexcept {
+    return readLightPassTiming(static_cast<const LightPass*>(pass), outNs);
+}
+LightPassFeatures lightPassFeatures(const SingleTreeLightPass* pass) noexcept {
+    return lightPassFeatures(static_cast<const LightPass*>(pass));
+}
 
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
     if (!pass) return {false, false, false, false};
@@ -795,8 +789,8 @@ LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
             pass->initByDraw, pass->lastRecordWind};
 }
 
-void destroyLightPass(LightPass* pass) noexcept {
-    if (!pass) return;
+// Everything a pass owns but the pass object itself (both handle types).
+static void destroyPassObjects(LightPass* pass) noexcept {
     const Context* context = pass->context;
     const VkDevice device = context->device();
     const auto& vk = context->vk;
@@ -813,7 +807,18 @@ void destroyLightPass(LightPass* pass) noexcept {
     destroyBuffer(context, &pass->ring);
     hostFree(context, pass->instanceBoxes);
     destroyFoliageMesh(pass->singleMesh);
-    hostDelete(context, pass);
+}
+
+void destroyLightPass(LightPass* pass) noexcept {
+    if (!pass) return;
+    destroyPassObjects(pass);
+    hostDelete(pass->context, pass);
+}
+
+void destroyLightPass(SingleTreeLightPass* pass) noexcept {
+    if (!pass) return;
+    destroyPassObjects(pass);
+    hostDelete(pass->context, pass);
 }
 
 }  // namespace canopy

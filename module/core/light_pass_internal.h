@@ -227,6 +227,10 @@ struct LightPass {
     bool reuseUnchangedMap = false;
 };
 
+// canopy/single_tree.h's handle: the same pass object under its own type, so the host cannot hand a
+// single-tree pass to the frame path or a frame pass to the setters (the type is opaque outside).
+struct SingleTreeLightPass : LightPass {};
+
 // light_pass.cpp: the pipeline drawing meshes of `format` (created on first use).
 Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipeline* out) noexcept;
 // Begins the rendering into layer `layer` (initialising it as the pass's LightMapInit says; the

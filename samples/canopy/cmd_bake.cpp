@@ -7,6 +7,7 @@
 // (canopy::files::StagedFiles), so a failure leaves none of them behind.
 #include <canopy/ambient.h>
 #include <canopy/atomic_file.h>
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/exr.h>
 #include <canopy/gltf.h>

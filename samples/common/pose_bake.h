@@ -7,6 +7,7 @@
 // strength, so the framing (and the texel area of Eq. 3) is the same at every pose.
 #pragma once
 
+#include <canopy/bake.h>
 #include <canopy/canopy.h>
 #include <canopy/scene.h>
 #include <canopy/scene_bake.h>

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <canopy/canopy.h>
+#include <canopy/single_tree.h>  // LightMapInfo: the one-layer view the dumps read
 #include <canopy/scene.h>
 
 #include <glm/glm.hpp>

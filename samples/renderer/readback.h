@@ -5,6 +5,7 @@
 #pragma once
 
 #include <canopy/canopy.h>
+#include <canopy/single_tree.h>  // LightMapInfo: the one-layer view the dumps read
 
 #include <cstdint>
 #include <map>

@@ -134,7 +134,7 @@ struct PeerPasses::Impl {
     VkSampler maskSampler = VK_NULL_HANDLE, mapSampler = VK_NULL_HANDLE;
     SetAndLayout raster;   // binding 0: alpha masks, 1: the deep opacity pass's z0
     std::map<std::string, VkPipeline> pipelines;
-    std::vector<std::pair<void (*)(LightPassDesc*), bench::LightPassPtr>> canopyPasses;
+    std::vector<std::pair<void (*)(LightPassDesc*), bench::SingleTreePassPtr>> canopyPasses;
     std::map<std::string, Targets> targets;
     LayeredImage wood;
     TimestampPair stamps;
@@ -539,12 +539,12 @@ PeerPasses::PeerPasses(host::VulkanHost& host, Context* context, const PeerScene
         desc.masks = scene.foliage.masks();
         desc.width = desc.height = options.firstSize;
         if (m.configure) m.configure(&desc);
-        LightPass* raw = nullptr;
+        SingleTreeLightPass* raw = nullptr;
         if (createLightPass(context, desc, &raw) != Result::Success) {
             std::fprintf(stderr, "canopy_peers: error: createLightPass failed for %s\n", m.name);
             return;
         }
-        impl_->canopyPasses.emplace_back(m.configure, bench::LightPassPtr(raw));
+        impl_->canopyPasses.emplace_back(m.configure, bench::SingleTreePassPtr(raw));
     }
     if (impl_->canopyPasses.empty()) {
         std::fprintf(stderr, "canopy_peers: error: no Canopy method selected (its pass gives everyone's light matrix)\n");
