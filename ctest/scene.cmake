@@ -5,7 +5,11 @@ if(CANOPY_WITH_GLTF)
   add_library(canopy_gltf_test_assets STATIC ${CMAKE_CURRENT_LIST_DIR}/gltf_test_assets.cpp)
   target_link_libraries(canopy_gltf_test_assets PUBLIC canopy::scene nlohmann_json::nlohmann_json)
   target_compile_options(canopy_gltf_test_assets PRIVATE ${CANOPY_WARNINGS})
-  canopy_add_test(NAME test_gltf SOURCES test_gltf.cpp LIBS canopy::gltf canopy_gltf_test_assets)
+  # The loader and writer by idea (shared helpers in gltf_test_helpers.h): loading, saving,
+  # classification, fidelity.
+  foreach(gltf_test IN ITEMS test_gltf test_gltf_save test_gltf_classify test_gltf_fidelity)
+    canopy_add_test(NAME ${gltf_test} SOURCES ${gltf_test}.cpp LIBS canopy::gltf canopy_gltf_test_assets)
+  endforeach()
   # What Canopy writes against the Khronos glTF-Validator and three.js's GLTFLoader (npm packages
   # pinned in ctest/gltf_tools/package.json, installed there by scripts/install-deps; skipped
   # without node). The `canopy bake` cases run the runner on lavapipe.
