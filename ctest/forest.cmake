@@ -1,12 +1,16 @@
 # Forests (issue 13): foliage meshes, instanced light passes and cascaded light maps, against the
 # reference ray caster for instanced scenes (ctest/reference/instanced_scene.h); the shading include
 # glsl/canopy_cascades.glsl evaluated on the GPU by a test-only compute shader (glsl/cascade_eval.comp).
-canopy_add_test(NAME test_forest_light SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_forest_light.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
-  LIBS canopy_reference canopy_test_support GPU LABELS stability)
-canopy_embed_shaders(TARGET test_forest_light
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval_stencil.comp
-  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+# By idea (shared helpers in forest_light_helpers.h): the maps against the reference, every encoding,
+# the shading include.
+foreach(forest_test IN ITEMS test_forest_light test_forest_light_encodings test_forest_light_shading)
+  canopy_add_test(NAME ${forest_test} SOURCES ${CMAKE_CURRENT_LIST_DIR}/${forest_test}.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
+    LIBS canopy_reference canopy_test_support GPU LABELS stability)
+  canopy_embed_shaders(TARGET ${forest_test}
+    SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval.comp ${CMAKE_CURRENT_LIST_DIR}/glsl/cascade_eval_stencil.comp
+    INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+endforeach()
 
 # canopy_bench_forest: light-pass time and memory against the instance count for a fixed camera,
 # and the error several crowns on one light ray add to the self-shadowing estimate (--crowns).
