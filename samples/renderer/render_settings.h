@@ -128,4 +128,14 @@ struct RenderSettings {
     bool lodLightFullDetail = false;
 };
 
+// The lights a renderer made with `settings` shades: RenderSettings::lights, or the shorthand (one
+// directional light along lightDirection with lightColor).
+inline std::vector<SceneLight> createdLights(const RenderSettings& settings) {
+    if (!settings.lights.empty()) return settings.lights;
+    SceneLight sun;
+    sun.direction = settings.lightDirection;
+    sun.color = settings.lightColor;
+    return {sun};
+}
+
 }  // namespace canopy::render

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "scene_renderer.h"
-
 namespace canopy::render {
 
 const char* lightTypeName(LightType kind) {
@@ -36,41 +34,6 @@ bool checkSceneLight(const SceneLight& light, const std::string& what, std::stri
     if (light.color && !(finite(*light.color) && light.color->x >= 0.f && light.color->y >= 0.f && light.color->z >= 0.f))
         return bad("the colour must be finite and non-negative");
     if (light.range && !(std::isfinite(*light.range) && *light.range > 0.f)) return bad("the range must be finite and > 0");
-    return true;
-}
-
-std::vector<SceneLight> createdLights(const RenderSettings& settings) {
-    if (!settings.lights.empty()) return settings.lights;
-    SceneLight sun;
-    sun.direction = settings.lightDirection;
-    sun.color = settings.lightColor;
-    return {sun};
-}
-
-bool frameLights(const std::vector<SceneLight>& created, const FrameParams& frame, std::vector<SceneLight>* out,
-                 std::string* error) {
-    if (frame.lights.empty()) {
-        *out = created;
-        if (!out->empty() && out->front().kind == LightType::Directional) {
-            out->front().direction = frame.lightDirection;
-            out->front().color = frame.lightColor;
-        }
-    } else {
-        *out = frame.lights;
-    }
-    if (out->size() != created.size()) {
-        *error = "the frame has " + std::to_string(out->size()) + " light(s); the renderer was made for " +
-                 std::to_string(created.size()) + " (each light has its own light pass and map)";
-        return false;
-    }
-    for (size_t k = 0; k < out->size(); ++k) {
-        if ((*out)[k].kind != created[k].kind) {
-            *error = "light " + std::to_string(k) + " is " + lightTypeName((*out)[k].kind) + " in the frame but was made " +
-                     lightTypeName(created[k].kind);
-            return false;
-        }
-        if (!checkSceneLight((*out)[k], "light " + std::to_string(k), error)) return false;
-    }
     return true;
 }
 

@@ -45,19 +45,6 @@ inline constexpr float kSpotInnerConeFraction = 0.8f;
 
 namespace canopy::render {
 
-struct RenderSettings;
-struct FrameParams;
-
-// The lights a renderer made with `settings` shades: RenderSettings::lights, or the shorthand (one
-// directional light along lightDirection with lightColor).
-std::vector<SceneLight> createdLights(const RenderSettings& settings);
-
-// The lights of one frame: FrameParams::lights, or the created ones with light 0 (when directional)
-// along frame.lightDirection with frame.lightColor. False when their number or kinds differ from
-// `created` (a light's kind and count are fixed: each has its own pass and map).
-bool frameLights(const std::vector<SceneLight>& created, const FrameParams& frame, std::vector<SceneLight>* out,
-                 std::string* error);
-
 // What the renderer fills in for the scene: the range (unset: just beyond the farthest corner of the
 // scene's bounds from the light) and the colour (directional unset: `sunColor`; spot and point unset:
 // sunColor x d^2 with d the distance to `foliageCentre`, so the irradiance there is the sun's).

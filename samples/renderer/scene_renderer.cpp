@@ -112,6 +112,33 @@ bool lightMapEncodingFromName(const std::string& text, LightMapEncoding* out) {
 }
 const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model::Stepped ? "stepped" : "transmittance"; }
 
+bool frameLights(const std::vector<SceneLight>& created, const FrameParams& frame, std::vector<SceneLight>* out,
+                 std::string* error) {
+    if (frame.lights.empty()) {
+        *out = created;
+        if (!out->empty() && out->front().kind == LightType::Directional) {
+            out->front().direction = frame.lightDirection;
+            out->front().color = frame.lightColor;
+        }
+    } else {
+        *out = frame.lights;
+    }
+    if (out->size() != created.size()) {
+        *error = "the frame has " + std::to_string(out->size()) + " light(s); the renderer was made for " +
+                 std::to_string(created.size()) + " (each light has its own light pass and map)";
+        return false;
+    }
+    for (size_t k = 0; k < out->size(); ++k) {
+        if ((*out)[k].kind != created[k].kind) {
+            *error = "light " + std::to_string(k) + " is " + lightTypeName((*out)[k].kind) + " in the frame but was made " +
+                     lightTypeName(created[k].kind);
+            return false;
+        }
+        if (!checkSceneLight((*out)[k], "light " + std::to_string(k), error)) return false;
+    }
+    return true;
+}
+
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
                                                      const RenderSettings& settings, std::string* error) {
     if (!checkSettings(settings, error) || (settings.lights.empty() && !checkLight(settings.lightDirection, error))) return nullptr;

@@ -55,7 +55,7 @@ struct FrameParams {
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};  // direction light 0 travels (when it is directional)
     glm::vec3 lightColor{1.0f, 0.96f, 0.9f};
     // Every light this frame, as many and of the kinds the renderer was made with (scene_lights.h,
-    // frameLights). Empty: the renderer's lights, light 0 (when directional) along lightDirection
+    // frameLights below). Empty: the renderer's lights, light 0 (when directional) along lightDirection
     // with lightColor.
     std::vector<SceneLight> lights;
     bool readBack = true;          // copy the colour target into the RenderedImage
@@ -63,6 +63,12 @@ struct FrameParams {
     bool timed = false;            // GPU timestamps around the stages, into FrameTiming
     WindDesc wind{};               // RenderSettings::wind: this frame's wind (time, direction, strength, gust)
 };
+
+// The lights of one frame: FrameParams::lights, or the created ones with light 0 (when directional)
+// along frame.lightDirection with frame.lightColor. False when their number or kinds differ from
+// `created` (a light's kind and count are fixed: each has its own pass and map).
+bool frameLights(const std::vector<SceneLight>& created, const FrameParams& frame, std::vector<SceneLight>* out,
+                 std::string* error);
 
 class SceneLayouts;
 class SceneResources;
