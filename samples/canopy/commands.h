@@ -1,5 +1,5 @@
 // Subcommands of the `canopy` runner. Each add*Command registers a subcommand on the app with its
-// options and a callback; a callback reports failure through canopy::runner::setExitCode (CLI11
+// options and a callback; a callback reports its status through canopy::runner::setExitCode (CLI11
 // callbacks return void). Messages go to stderr; an error names the file or option and the problem.
 #pragma once
 
@@ -16,7 +16,10 @@ void addBakeCommand(CLI::App& app);
 void addReportCommand(CLI::App& app);
 
 namespace canopy::runner {
-// Exit status of the process (0 unless a command set it).
-void setExitCode(int code);
-int exitCode();
+// A command's exit status, given at the end of its callback: a non-zero code leaves CLI::App::parse as
+// CLI::RuntimeError(code), which main returns through app.exit (printing nothing: the command has said
+// why). No global status: main depends on the commands, the commands on nothing of main's.
+inline void setExitCode(int code) {
+    if (code != 0) throw CLI::RuntimeError(code);
+}
 }  // namespace canopy::runner

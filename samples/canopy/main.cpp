@@ -3,14 +3,6 @@
 
 #include "commands.h"
 
-namespace canopy::runner {
-namespace {
-int gExitCode = 0;
-}
-void setExitCode(int code) { gExitCode = code; }
-int exitCode() { return gExitCode; }
-}  // namespace canopy::runner
-
 int main(int argc, char** argv) {
     CLI::App app{"canopy — real-time foliage lighting from depth maps (Gumbau et al. 2008).\n"
                  "Renders scenes with Canopy or baseline shadow-map lighting, and bakes per-vertex ambient."};
@@ -25,7 +17,9 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
+        // A command's failure arrives here as CLI::RuntimeError (commands.h, setExitCode): app.exit returns
+        // its code without printing.
         return app.exit(e);
     }
-    return canopy::runner::exitCode();
+    return 0;
 }
