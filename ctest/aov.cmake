@@ -2,7 +2,8 @@
 # cast (ctest/aov_reference.h over ctest/reference/light_transmittance.h).
 canopy_add_test(NAME test_aov SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_aov.cpp
   LIBS canopy_sample_renderer canopy_test_support canopy_reference GPU)
-target_link_libraries(test_aov PRIVATE canopy::exr)
+find_package(nlohmann_json CONFIG REQUIRED)  # the runner's AOV.json, parsed
+target_link_libraries(test_aov PRIVATE canopy::exr nlohmann_json::nlohmann_json)
 canopy_test_runs(test_aov canopy_runner CANOPY_RUNNER_PATH)
 
 # canopy_aov_error: V of an AOV file against the exact ray cast, per class (the report's forest figures).

@@ -8,6 +8,8 @@ canopy_add_test(NAME test_local_lights SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_lo
 canopy_add_test(NAME test_scene_lights SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_scene_lights.cpp
   LIBS canopy_sample_renderer canopy_test_support GPU)
 canopy_test_runs(test_scene_lights canopy_runner CANOPY_RUNNER_PATH)
+find_package(nlohmann_json CONFIG REQUIRED)  # the runner's AOV.json, parsed
+target_link_libraries(test_scene_lights PRIVATE nlohmann_json::nlohmann_json)
 canopy_test_runs(test_scene_lights canopy_aov_error CANOPY_AOV_ERROR_PATH)  # read only inside the runner's tests
 
 # Every light-map encoding through the sample renderer (issue 16 item 4): V of a sun, spot and point

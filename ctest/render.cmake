@@ -5,6 +5,8 @@ canopy_add_test(NAME test_render
   LIBS canopy_sample_renderer canopy_test_support
   GPU)
 canopy_test_runs(test_render canopy_runner CANOPY_RUNNER_PATH)
+find_package(nlohmann_json CONFIG REQUIRED)  # the runner's light-map JSON, parsed
+target_link_libraries(test_render PRIVATE nlohmann_json::nlohmann_json)
 
 # docs/integration.md's walkthrough is the host-integration example's code (regions marked in its
 # sources): fails when a block of the doc differs from the region it shows.

@@ -200,6 +200,8 @@ TEST(Aov, QuadBehindQuadMatchesTheRayCast) {
 #ifdef CANOPY_RUNNER_PATH
 #include <canopy/exr.h>
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 
 TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
@@ -240,10 +242,18 @@ TEST(Runner, AovFileHasEveryChannelAndItsDescription) {
     EXPECT_GT(counts[3], 100u) << "ground";
     EXPECT_GT(shadowedGround, 10u) << "the crown shadows the ground under it";
     const std::string text = test::readText(json);
-    for (const char* key : {"\"lights\": [{\"type\": \"directional\", \"direction\": [0, -1, 0], \"color\": [1, 0.959999979, 0.899999976], \"channel\": \"V0\"}]",
-                            "\"leaf_transparency\": {\"leaf\": 0.3",
-                            "\"model\": \"stepped\"", "\"image\": [64, 48]"})
-        EXPECT_NE(text.find(key), std::string::npos) << key << " in " << text;
+    const auto doc = nlohmann::ordered_json::parse(text, nullptr, /*allow_exceptions*/ false);
+    ASSERT_TRUE(doc.is_object()) << text;
+    ASSERT_EQ(doc["lights"].size(), 1u) << text;
+    const auto& sun = doc["lights"][0];  // its keys in this order, the colour the runner's default sun
+    EXPECT_EQ(sun.dump(), R"({"type":"directional","direction":[0.0,-1.0,0.0],"color":[1.0,0.9599999785423279,0.8999999761581421],"channel":"V0"})")
+        << text;
+    EXPECT_EQ(sun["color"][1].get<float>(), 0.96f);
+    ASSERT_TRUE(doc["leaf_transparency"].is_object() && !doc["leaf_transparency"].empty()) << text;
+    EXPECT_EQ(doc["leaf_transparency"].begin().key(), "leaf") << text;
+    EXPECT_FLOAT_EQ(doc["leaf_transparency"]["leaf"].get<float>(), 0.3f) << text;
+    EXPECT_EQ(doc["model"], "stepped") << text;
+    EXPECT_EQ(doc["image"], nlohmann::ordered_json({64, 48})) << text;
 }
 
 TEST(Runner, BadAovPathFailsWithoutWriting) {

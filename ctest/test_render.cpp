@@ -9,6 +9,8 @@
 //    stderr names the file, nothing written.
 #include <canopy/scene.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -623,8 +625,10 @@ TEST(Runner, CanopyLightingDumpsTheLightMap) {
         }
     EXPECT_GT(covered, size_t(64 * 64 / 10));
     const std::string text = test::readText(json);
-    EXPECT_NE(text.find("\"world_to_light\""), std::string::npos) << text;
-    EXPECT_NE(text.find("\"size\": [64, 64]"), std::string::npos) << text;
+    const nlohmann::json doc = nlohmann::json::parse(text, nullptr, /*allow_exceptions*/ false);
+    ASSERT_TRUE(doc.is_object()) << text;
+    EXPECT_EQ(doc["world_to_light"].size(), 16u) << text;
+    EXPECT_EQ(doc["size"], nlohmann::json({64, 64})) << text;
     EXPECT_EQ(text.find("nan"), std::string::npos);
 }
 

@@ -9,6 +9,8 @@
 
 #include <glm/glm.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -131,10 +133,27 @@ TEST(SceneLightsRunner, EveryLightHasItsAovAgainstTheRayCast) {
               0)
         << err;
     const std::string json = test::readText(dir / "lights.json");
-    for (const char* key : {"{\"type\": \"directional\", \"direction\": [", "\"channel\": \"V0\"}", "{\"type\": \"spot\", \"direction\": [",
-                            "\"position\": [-3, 1, 2], \"half_angle_degrees\": 30", "\"channel\": \"V1\"}",
-                            "{\"type\": \"point\", \"position\": [1.5, 3.5, 1.5]", "\"channel\": \"V2\"}"})
-        EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+    const auto doc = nlohmann::ordered_json::parse(json, nullptr, /*allow_exceptions*/ false);
+    ASSERT_TRUE(doc.is_object() && doc["lights"].size() == 3u) << json;
+    // Each light's keys in the order the runner writes them: type, where it is, its cone, its channel.
+    auto keysOf = [](const nlohmann::ordered_json& light) {
+        std::string keys;
+        for (const auto& item : light.items()) keys += item.key() + " ";
+        return keys;
+    };
+    const auto& lightsJson = doc["lights"];
+    EXPECT_EQ(lightsJson[0]["type"], "directional");
+    EXPECT_EQ(keysOf(lightsJson[0]).rfind("type direction ", 0), 0u) << json;
+    EXPECT_EQ(lightsJson[0]["channel"], "V0");
+    EXPECT_EQ(keysOf(lightsJson[1]).rfind("type direction position half_angle_degrees ", 0), 0u) << json;
+    EXPECT_EQ(lightsJson[1]["type"], "spot");
+    EXPECT_EQ(lightsJson[1]["position"], nlohmann::ordered_json({-3, 1, 2})) << json;
+    EXPECT_EQ(lightsJson[1]["half_angle_degrees"], 30) << json;
+    EXPECT_EQ(lightsJson[1]["channel"], "V1");
+    EXPECT_EQ(keysOf(lightsJson[2]).rfind("type position ", 0), 0u) << json;
+    EXPECT_EQ(lightsJson[2]["type"], "point");
+    EXPECT_EQ(lightsJson[2]["position"], nlohmann::ordered_json({1.5, 3.5, 1.5})) << json;
+    EXPECT_EQ(lightsJson[2]["channel"], "V2");
 #ifdef CANOPY_AOV_ERROR_PATH
     std::string out;
     const std::string command = std::string(CANOPY_AOV_ERROR_PATH) + " " + exr + " --leaves 1500 > " + (dir / "aov_error.txt").string();

@@ -3,6 +3,8 @@
 #include <canopy/gltf.h>
 #include <canopy/scene.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -320,80 +322,70 @@ bool renderFrames(host::VulkanHost& host, const scene::Scene& scene, const rende
     return true;
 }
 
+// The JSON files beside the images, keys in the order written (ordered_json). Non-finite floats are
+// written 0: JSON has no NaN, and a reader must never see one.
+using Json = nlohmann::ordered_json;
+
+double finiteOrZero(double v) { return std::isfinite(v) ? v : 0.0; }
+Json jsonVector(const glm::vec3& v) { return Json::array({finiteOrZero(v.x), finiteOrZero(v.y), finiteOrZero(v.z)}); }
+std::string dumped(const Json& json) { return json.dump(2) + "\n"; }
+
 std::string lightMapJson(const render::LightMapDump& lm) {
-    std::string json = "{\n  \"encoding\": \"R = Zn (nearest foliage light depth), G = Zf (farthest), B = opacity-weighted leaf count\",\n";
-    auto num = [](float v) {
-        char number[64];
-        std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? double(v) : 0.0);
-        return std::string(number);
-    };
-    json += "  \"world_to_light\": [";
-    for (int i = 0; i < 16; ++i) json += (i ? ", " : "") + num(lm.worldToLight[i]);
-    json += "],\n  \"world_to_light_layout\": \"column-major; x,y in [-1,1] span the map, z in [0,1]\",\n";
-    json += "  \"size\": [" + std::to_string(lm.width) + ", " + std::to_string(lm.height) + "],\n";
-    json += "  \"light_direction\": [" + num(lm.lightDirection[0]) + ", " + num(lm.lightDirection[1]) + ", " +
-            num(lm.lightDirection[2]) + "]\n}\n";
+    Json worldToLight = Json::array();
+    for (float v : lm.worldToLight) worldToLight.push_back(finiteOrZero(v));
+    Json json;
+    json["encoding"] = "R = Zn (nearest foliage light depth), G = Zf (farthest), B = opacity-weighted leaf count";
+    json["world_to_light"] = worldToLight;
+    json["world_to_light_layout"] = "column-major; x,y in [-1,1] span the map, z in [0,1]";
+    json["size"] = {lm.width, lm.height};
+    json["light_direction"] = jsonVector(glm::vec3(lm.lightDirection[0], lm.lightDirection[1], lm.lightDirection[2]));
+    return dumped(json);
+}
+
+// One light of AOV.json: its type, where it is, and the AOV channel holding its V.
+Json lightJson(const render::SceneLight& light, size_t k) {
+    Json json;
+    json["type"] = render::lightTypeName(light.kind);
+    if (light.kind != canopy::LightType::Point) json["direction"] = jsonVector(glm::normalize(light.direction));
+    if (light.kind != canopy::LightType::Directional) json["position"] = jsonVector(light.position);
+    if (light.kind == canopy::LightType::Spot) json["half_angle_degrees"] = finiteOrZero(light.halfAngleDegrees);
+    if (light.range) json["range"] = finiteOrZero(*light.range);
+    if (light.color) json["color"] = jsonVector(*light.color);
+    json["channel"] = "V" + std::to_string(k);
     return json;
 }
 
-std::string jsonNumber(double v) {
-    char number[64];
-    std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? v : 0.0);
-    return number;
-}
-
-std::string jsonString(const std::string& text) {
-    std::string out = "\"";
-    for (char c : text) {
-        if (c == '"' || c == '\\') out += '\\';
-        if (static_cast<unsigned char>(c) >= 0x20) out += c;
-    }
-    return out + "\"";
-}
-
-// AOV.json: what the AOV channels need to be checked against a ray cast (docs/forest.md, "AOVs").
-std::string jsonVector(const glm::vec3& v) { return "[" + jsonNumber(v.x) + ", " + jsonNumber(v.y) + ", " + jsonNumber(v.z) + "]"; }
-
-// One light of AOV.json: its type, where it is, and the AOV channel holding its V.
-std::string lightJson(const render::SceneLight& light, size_t k) {
-    std::string json = "{\"type\": " + jsonString(render::lightTypeName(light.kind));
-    if (light.kind != canopy::LightType::Point) json += ", \"direction\": " + jsonVector(glm::normalize(light.direction));
-    if (light.kind != canopy::LightType::Directional) json += ", \"position\": " + jsonVector(light.position);
-    if (light.kind == canopy::LightType::Spot) json += ", \"half_angle_degrees\": " + jsonNumber(light.halfAngleDegrees);
-    if (light.range) json += ", \"range\": " + jsonNumber(*light.range);
-    if (light.color) json += ", \"color\": " + jsonVector(*light.color);
-    return json + ", \"channel\": \"V" + std::to_string(k) + "\"}";
-}
-
-std::string aovJson(const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r) {
-    std::string json = "{\n  \"lights\": [";
-    for (size_t k = 0; k < r.lights.size(); ++k) json += (k ? ", " : "") + lightJson(r.lights[k], k);
-    json += "],\n  \"leaf_transparency\": {";
-    std::vector<std::string> named;
+// Each foliage material's leaf transparency, by name (materialless foliage: "default", 0.3).
+Json leafTransparencyJson(const scene::Scene& scene) {
+    Json json = Json::object();
     for (const scene::Primitive& p : scene.primitives) {
         if (p.surface != scene::SurfaceClass::Foliage) continue;
         const scene::Material* m =
             p.material >= 0 && size_t(p.material) < scene.materials.size() ? &scene.materials[size_t(p.material)] : nullptr;
         const std::string name = m ? m->name : "default";
-        if (std::find(named.begin(), named.end(), name) != named.end()) continue;
-        json += std::string(named.empty() ? "" : ", ") + jsonString(name) + ": " + jsonNumber(m ? m->transparency : 0.3);
-        named.push_back(name);
+        if (!json.contains(name)) json[name] = finiteOrZero(m ? m->transparency : 0.3);
     }
-    const bool baseline = settings.lighting == render::Lighting::Baseline;
-    json += "},\n  \"model\": " + jsonString(baseline ? "baseline" : render::modelName(settings.model)) + ",\n";
-    json += "  \"lighting\": " + jsonString(render::lightingName(settings.lighting)) + ",\n";
-    json += "  \"terms\": " + jsonString(render::termsName(settings.terms)) + ",\n";
-    json += "  \"image\": [" + std::to_string(r.image.aov.width) + ", " + std::to_string(r.image.aov.height) + "],\n";
-    json += "  \"channels\": [\"P.X\", \"P.Y\", \"P.Z\", \"N.X\", \"N.Y\", \"N.Z\", \"class\"";
-    for (size_t k = 0; k < r.lights.size(); ++k) json += ", \"V" + std::to_string(k) + "\"";
-    json += "],\n";
-    json += "  \"classes\": {\"nothing\": 0, \"foliage\": 1, \"occluder\": 2, \"receiver\": 3},\n";
-    const render::Camera& c = r.frame.camera;
-    json += "  \"camera\": {\"position\": [" + jsonNumber(c.position.x) + ", " + jsonNumber(c.position.y) + ", " +
-            jsonNumber(c.position.z) + "], \"target\": [" + jsonNumber(c.target.x) + ", " + jsonNumber(c.target.y) + ", " +
-            jsonNumber(c.target.z) + "], \"fov_y_degrees\": " + jsonNumber(c.fovYDegrees) + "},\n";
-    json += "  \"scene\": " + jsonString(scene.source) + "\n}\n";
     return json;
+}
+
+// AOV.json: what the AOV channels need to be checked against a ray cast (docs/forest.md, "AOVs").
+std::string aovJson(const scene::Scene& scene, const render::RenderSettings& settings, const Rendered& r) {
+    Json json;
+    json["lights"] = Json::array();
+    for (size_t k = 0; k < r.lights.size(); ++k) json["lights"].push_back(lightJson(r.lights[k], k));
+    json["leaf_transparency"] = leafTransparencyJson(scene);
+    const bool baseline = settings.lighting == render::Lighting::Baseline;
+    json["model"] = baseline ? "baseline" : render::modelName(settings.model);
+    json["lighting"] = render::lightingName(settings.lighting);
+    json["terms"] = render::termsName(settings.terms);
+    json["image"] = {r.image.aov.width, r.image.aov.height};
+    json["channels"] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class"};
+    for (size_t k = 0; k < r.lights.size(); ++k) json["channels"].push_back("V" + std::to_string(k));
+    json["classes"] = {{"nothing", 0}, {"foliage", 1}, {"occluder", 2}, {"receiver", 3}};
+    const render::Camera& c = r.frame.camera;
+    json["camera"] = {{"position", jsonVector(c.position)}, {"target", jsonVector(c.target)}, {"fov_y_degrees", finiteOrZero(c.fovYDegrees)}};
+    json["scene"] = scene.source;
+    return dumped(json);
 }
 
 // AOV.exr (P.X P.Y P.Z N.X N.Y N.Z class V0 V1 ..., float: V of each light) and AOV.json beside it.

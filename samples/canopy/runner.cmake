@@ -2,6 +2,8 @@
 # Subcommands: render (cmd_render.cpp), bake (cmd_bake.cpp), and report (cmd_report.cpp) when the
 # tests are built, because it runs the test suite's measurement tools.
 find_package(CLI11 CONFIG REQUIRED)
+# nlohmann-json (Debian nlohmann-json3-dev): the JSON files `canopy render` writes beside its images.
+find_package(nlohmann_json CONFIG REQUIRED)
 # libwebpmux (Debian libwebp-dev): WebPAnimEncoder for `canopy animate`'s animated preview.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(WEBPMUX REQUIRED IMPORTED_TARGET libwebpmux)
@@ -16,7 +18,8 @@ add_executable(canopy_runner
   ${CMAKE_CURRENT_LIST_DIR}/cmd_animate.cpp
   ${CMAKE_CURRENT_LIST_DIR}/webp_animation.cpp)
 set_target_properties(canopy_runner PROPERTIES OUTPUT_NAME canopy RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/samples)
-target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::gltf canopy::exr canopy::files CLI11::CLI11 PkgConfig::WEBPMUX)
+target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::gltf canopy::exr canopy::files CLI11::CLI11 PkgConfig::WEBPMUX
+  nlohmann_json::nlohmann_json)
 target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})
 
 # `canopy report` (cmd_report.cpp, report_*.cpp) runs the test suite's measurement tools, so it is built
