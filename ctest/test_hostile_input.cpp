@@ -140,7 +140,9 @@ Doc validTriangle() {
 }
 
 void putU32(std::vector<uint8_t>& b, size_t at, uint32_t v) {
-    for (int k = 0; k < 4; ++k) b[at + size_t(k)] = uint8_t(v >> (8 * k));
+    // at(), not []: a patch past the file's end is a broken test, and GCC 12 at -O3 warned
+    // -Wstringop-overflow on the unchecked write into a copy whose size it could not bound.
+    for (int k = 0; k < 4; ++k) b.at(at + size_t(k)) = uint8_t(v >> (8 * k));
 }
 
 }  // namespace

@@ -25,7 +25,13 @@ bool writeBytes(const std::string& file, const std::string& text, const std::str
 
 std::string temporaryPathFor(const std::string& path) {
     const fs::path p(path);
-    const std::string name = "." + p.stem().string() + ".tmp-" + std::to_string(::getpid()) + p.extension().string();
+    // Appended piece by piece: `"." + std::string` (operator+(const char*, string&&)) makes GCC 12 at -O3 warn
+    // -Wrestrict inside libstdc++'s insert, a false positive (GCC bug 105329).
+    std::string name = ".";
+    name += p.stem().string();
+    name += ".tmp-";
+    name += std::to_string(::getpid());
+    name += p.extension().string();
     return (p.parent_path() / name).string();
 }
 

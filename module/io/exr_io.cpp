@@ -216,7 +216,9 @@ Result readExr(const std::string& path, uint32_t* width, uint32_t* height, std::
             source[0] = grey;
             source[1] = has("G") ? "G" : grey;
             source[2] = has("B") ? "B" : grey;
-            source[3] = has("A") ? "A" : "";
+            // A string moved in, not assigned from a literal: GCC 12 at -O3 warns -Wrestrict inside
+            // basic_string::assign(const char*) here, a false positive (GCC bug 105651).
+            source[3] = has("A") ? std::string("A") : std::string();
         } else {
             int slot = 0;
             for (auto it = list.begin(); it != list.end() && slot < 4; ++it) source[slot++] = it.name();

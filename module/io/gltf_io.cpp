@@ -273,8 +273,16 @@ std::map<InstanceKey, int> assignMeshes(tinygltf::Model& model, const scene::Sce
         int mesh = p.gltfMesh;
         if (meshTaken[p.gltfMesh]) {
             tinygltf::Mesh copy = model.meshes[size_t(p.gltfMesh)];
-            copy.name += (copy.name.empty() ? "" : " ") + std::string("(node ") + std::to_string(p.gltfNode) +
-                         (p.gltfInstance >= 0 ? " instance " + std::to_string(p.gltfInstance) : std::string()) + ")";
+            // Appended piece by piece: `const char* + std::string` makes GCC 12 at -O3 warn -Wrestrict inside
+            // libstdc++'s insert, a false positive (GCC bug 105329).
+            if (!copy.name.empty()) copy.name += ' ';
+            copy.name += "(node ";
+            copy.name += std::to_string(p.gltfNode);
+            if (p.gltfInstance >= 0) {
+                copy.name += " instance ";
+                copy.name += std::to_string(p.gltfInstance);
+            }
+            copy.name += ')';
             model.meshes.push_back(std::move(copy));
             mesh = int(model.meshes.size() - 1);
         }
