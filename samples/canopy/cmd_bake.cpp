@@ -13,6 +13,8 @@
 #include <canopy/scene.h>
 #include <canopy/scene_bake.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -81,8 +83,6 @@ std::string number(double v) {
     std::snprintf(buffer, sizeof buffer, "%.9g", v);
     return buffer;
 }
-
-using canopy::text::jsonString;
 
 // Progress lines on stderr with the elapsed time, so a long bake shows where it is.
 class Progress {
@@ -300,27 +300,33 @@ BakeSummary summarise(const scene::SceneBakeResult& r) {
     return s;
 }
 
+// The bake report (--report FILE.json), keys in the order written (ordered_json); a non-finite number is
+// written null, as JSON has no NaN.
 std::string reportJson(const BakeOptions& o, const std::string& label, const std::string& device,
                        const scene::SceneBakeResult& r, const BakeSummary& s) {
+    using Json = nlohmann::ordered_json;
+    auto finite = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
     const BakeFraming& f = r.framing;
-    std::string j = "{\n";
-    j += "  \"scene\": " + jsonString(label) + ",\n";
-    j += "  \"device\": " + jsonString(device) + ",\n";
-    j += "  \"resolution\": " + std::to_string(o.resolution) + ", \"supersample\": " + std::to_string(o.supersample) +
-         ", \"face_size\": " + std::to_string(f.faceSize) + ",\n";
-    j += "  \"framing\": {\"center\": [" + number(f.center[0]) + ", " + number(f.center[1]) + ", " + number(f.center[2]) +
-         "], \"half_extent\": " + number(f.halfExtent) + ", \"texel_area\": " + number(f.texelArea) + "},\n";
-    j += "  \"exponent\": " + number(o.exponent) + ", \"normalisation\": " + jsonString(o.normalisation) + ",\n";
-    j += "  \"timing_ms\": {\"raster\": " + number(r.rasterNs * 1e-6) + ", \"count\": " + number(r.countNs * 1e-6) +
-         ", \"id_copy\": " + number(r.idCopyNs * 1e-6) + "},\n";
-    j += "  \"bake_count_vs_copy\": " + number(s.countVsCopy) + ",\n";
-    j += "  \"leaves\": " + std::to_string(r.leafCount) + ", \"leaves_seen\": " + std::to_string(s.seen) + ",\n";
-    j += "  \"mean_ratio\": {\"front\": " + number(s.meanFront) + ", \"back\": " + number(s.meanBack) + "},\n";
-    j += "  \"counts_front_back\": [";   // per leaf id 1.., [front, back] visible pixels
-    for (uint32_t l = 0; l < r.leafCount; ++l)
-        j += std::string(l ? ", " : "") + "[" + std::to_string(r.samples[l].visibleFront) + ", " +
-             std::to_string(r.samples[l].visibleBack) + "]";
-    return j + "]\n}\n";
+    Json j;
+    j["scene"] = label;
+    j["device"] = device;
+    j["resolution"] = o.resolution;
+    j["supersample"] = o.supersample;
+    j["face_size"] = f.faceSize;
+    j["framing"] = {{"center", {finite(f.center[0]), finite(f.center[1]), finite(f.center[2])}},
+                    {"half_extent", finite(f.halfExtent)},
+                    {"texel_area", finite(f.texelArea)}};
+    j["exponent"] = finite(o.exponent);
+    j["normalisation"] = o.normalisation;
+    j["timing_ms"] = {{"raster", finite(r.rasterNs * 1e-6)}, {"count", finite(r.countNs * 1e-6)}, {"id_copy", finite(r.idCopyNs * 1e-6)}};
+    j["bake_count_vs_copy"] = finite(s.countVsCopy);
+    j["leaves"] = r.leafCount;
+    j["leaves_seen"] = s.seen;
+    j["mean_ratio"] = {{"front", finite(s.meanFront)}, {"back", finite(s.meanBack)}};
+    Json counts = Json::array();  // per leaf id 1.., [front, back] visible pixels
+    for (uint32_t l = 0; l < r.leafCount; ++l) counts.push_back({r.samples[l].visibleFront, r.samples[l].visibleBack});
+    j["counts_front_back"] = std::move(counts);
+    return j.dump(2) + "\n";
 }
 
 // All outputs to temporaries, renamed together once every one was written.
