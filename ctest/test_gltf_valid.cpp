@@ -36,7 +36,14 @@ fs::path assetsDir() {
     return dir ? fs::path(dir) : fs::path("ctest/data");
 }
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+// Appended, not `"'" + p.string()`: const char* + std::string makes GCC 12 at -O3 warn -Wrestrict inside
+// libstdc++'s insert, a false positive (GCC bug 105329).
+std::string quoted(const fs::path& p) {
+    std::string out = "'";
+    out += p.string();
+    out += '\'';
+    return out;
+}
 
 // Runs a shell command, its stdout (and with `withStderr` its stderr) into `out`; returns the exit status.
 int run(const std::string& command, std::string* out, bool withStderr = false) {
@@ -65,8 +72,9 @@ bool nodeToolsPresent() {
 
 // One JSON object per file, in order.
 std::vector<json> runNodeTool(const char* script, const std::vector<fs::path>& files) {
-    std::string command = "node " + quoted(toolsDir() / script);
-    for (const fs::path& f : files) command += " " + quoted(f);
+    std::string command = "node ";  // appended, as in quoted() (GCC bug 105329)
+    command += quoted(toolsDir() / script);
+    for (const fs::path& f : files) (command += ' ') += quoted(f);
     std::string out;
     EXPECT_EQ(run(command, &out), 0) << command;
     std::vector<json> reports;

@@ -153,7 +153,10 @@ std::vector<Headline> lightsHeadlines(const Measurements& m, const Goal& flicker
         for (const Record& r : m.lightsMasks.records)
             if (r.has(name)) {
                 h.setPaired(pairedOf(r, name));
-                h.text = fixed(h.value, 3) + (h.hasSpread() ? " " + h.spreadText() : "");
+                // Appended, not `" " + h.spreadText()`: const char* + std::string makes GCC 12 at -O3 warn
+                // -Wrestrict inside libstdc++'s insert, a false positive (GCC bug 105329).
+                h.text = fixed(h.value, 3);
+                if (h.hasSpread()) (h.text += ' ') += h.spreadText();
             }
         for (const Record* r : m.lightsMasks.select("light_cost"))
             if (r->text("type") == (std::string(name).rfind("spot", 0) == 0 ? "spot" : "point"))
