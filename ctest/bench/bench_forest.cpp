@@ -228,7 +228,8 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
             const LightCascadesInfo info = lightCascadesInfo(pass.get());
             drawn[n].clear();
             for (uint32_t c = 0; c < info.cascadeCount; ++c)
-                drawn[n] += (c ? "/" : "") + std::to_string(info.cascades[c].instancesDrawn);
+                // Appended, not `"/" + std::to_string(...)` (GCC 12 -O3 -Wrestrict false positive, GCC bug 105329).
+                (drawn[n] += c ? "/" : "") += std::to_string(info.cascades[c].instancesDrawn);
         }
     for (size_t n = 0; n < o.instances.size(); ++n)
         std::printf("forest_time instances=%u map=%u cascades=%u light_pass_ms=%.3f record_ms=%.3f drawn=%s\n", o.instances[n],
