@@ -3,6 +3,8 @@
 #include <canopy/gltf.h>
 #include <canopy/scene.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -279,20 +281,24 @@ bool renderFrames(host::VulkanHost& host, const scene::Scene& scene, const rende
     return true;
 }
 
+// The JSON files beside the images, keys in the order written (ordered_json). Non-finite floats are
+// written 0: JSON has no NaN, and a reader must never see one.
+using Json = nlohmann::ordered_json;
+
+double finiteOrZero(double v) { return std::isfinite(v) ? v : 0.0; }
+Json jsonVector(const glm::vec3& v) { return Json::array({finiteOrZero(v.x), finiteOrZero(v.y), finiteOrZero(v.z)}); }
+std::string dumped(const Json& json) { return json.dump(2) + "\n"; }
+
 std::string lightMapJson(const render::LightMapDump& lm) {
-    std::string json = "{\n  \"encoding\": \"R = Zn (nearest foliage light depth), G = Zf (farthest), B = opacity-weighted leaf count\",\n";
-    auto num = [](float v) {
-        char number[64];
-        std::snprintf(number, sizeof number, "%.9g", std::isfinite(v) ? double(v) : 0.0);
-        return std::string(number);
-    };
-    json += "  \"world_to_light\": [";
-    for (int i = 0; i < 16; ++i) json += (i ? ", " : "") + num(lm.worldToLight[i]);
-    json += "],\n  \"world_to_light_layout\": \"column-major; x,y in [-1,1] span the map, z in [0,1]\",\n";
-    json += "  \"size\": [" + std::to_string(lm.width) + ", " + std::to_string(lm.height) + "],\n";
-    json += "  \"light_direction\": [" + num(lm.lightDirection[0]) + ", " + num(lm.lightDirection[1]) + ", " +
-            num(lm.lightDirection[2]) + "]\n}\n";
-    return json;
+    Json worldToLight = Json::array();
+    for (float v : lm.worldToLight) worldToLight.push_back(finiteOrZero(v));
+    Json json;
+    json["encoding"] = "R = Zn (nearest foliage light depth), G = Zf (farthest), B = opacity-weighted leaf count";
+    json["world_to_light"] = worldToLight;
+    json["world_to_light_layout"] = "column-major; x,y in [-1,1] span the map, z in [0,1]";
+    json["size"] = {lm.width, lm.height};
+    json["light_direction"] = jsonVector(glm::vec3(lm.lightDirection[0], lm.lightDirection[1], lm.lightDirection[2]));
+    return dumped(json);
 }
 
 bool writeOutputs(const RenderOptions& o, const Rendered& r, std::string* error) {
