@@ -12,4 +12,9 @@ if(CANOPY_WITH_GLTF AND CANOPY_WITH_EXR)
   target_include_directories(test_fuzz_regressions PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
 endif()
 
+# The readers under a low address-space limit (forked children): refusals by size, not bad_alloc.
+if(CANOPY_WITH_EXR AND TARGET canopy_sample_image)
+  canopy_add_test(NAME test_reader_limits SOURCES test_reader_limits.cpp LIBS canopy::exr canopy_sample_image LABELS stability TIMEOUT 120)
+endif()
+
 canopy_add_test(NAME test_allocation_failure SOURCES test_allocation_failure.cpp GPU LABELS stability TIMEOUT 300)

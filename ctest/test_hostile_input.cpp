@@ -23,6 +23,7 @@
 #include <limits>
 #include <thread>
 
+#include "exr_header_builder.h"
 #include "gltf_test_assets.h"
 #include "test_host.h"
 
@@ -464,34 +465,10 @@ TEST(HostileExr, TruncatedAndCorrupted) {
 
 TEST(HostileExr, HugeDataWindowIsRefusedBeforeAllocating) {
     // A hand-written uncompressed header declaring 65536 x 65536 pixels (64 GiB as RGBA floats).
-    std::vector<uint8_t> f = {0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0};
-    const auto attr = [&](const char* name, const char* type, const std::vector<uint8_t>& data) {
-        f.insert(f.end(), name, name + std::strlen(name) + 1);
-        f.insert(f.end(), type, type + std::strlen(type) + 1);
-        const uint32_t n = uint32_t(data.size());
-        for (int k = 0; k < 4; ++k) f.push_back(uint8_t(n >> (8 * k)));
-        f.insert(f.end(), data.begin(), data.end());
-    };
-    const auto i32s = [](std::initializer_list<int32_t> v) {
-        std::vector<uint8_t> out;
-        for (int32_t x : v)
-            for (int k = 0; k < 4; ++k) out.push_back(uint8_t(uint32_t(x) >> (8 * k)));
-        return out;
-    };
-    std::vector<uint8_t> chlist = {'R', 0};
-    const std::vector<uint8_t> type = i32s({2, 0, 1, 1});  // FLOAT, pLinear + reserved, xSampling, ySampling
-    chlist.insert(chlist.end(), type.begin(), type.end());
-    chlist.push_back(0);
-    attr("channels", "chlist", chlist);
-    attr("compression", "compression", {0});
-    attr("dataWindow", "box2i", i32s({0, 0, 65535, 65535}));
-    attr("displayWindow", "box2i", i32s({0, 0, 65535, 65535}));
-    attr("lineOrder", "lineOrder", {0});
-    attr("pixelAspectRatio", "float", i32s({0x3f800000}));
-    attr("screenWindowCenter", "v2f", i32s({0, 0}));
-    attr("screenWindowWidth", "float", i32s({0x3f800000}));
-    f.push_back(0);
-    f.resize(f.size() + 65536 * 8, 0);  // an offset table of zeros: every chunk "missing"
+    test::ExrHeaderBuilder header;
+    header.floatChannels(1);
+    header.standardAttributes(/*NO_COMPRESSION*/ 0, 65536, 65536);
+    const std::vector<uint8_t> f = header.finish(header.bytes.size() + 1 + 65536 * 8);  // every chunk "missing"
     writeFile(tempDir() / "huge_window.exr", f);
     expectExrError(tempDir() / "huge_window.exr", "unsupported data window 65536x65536");
 }

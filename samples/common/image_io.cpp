@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -29,6 +30,10 @@ bool fail(std::string* error, const std::string& message) {
     if (error) *error = message;
     return false;
 }
+
+// The largest PNG read: 16384 per side, 2^26 pixels (256 MiB as RGBA8).
+constexpr int kMaxPngSide = 16384;
+constexpr int64_t kMaxPngPixels = int64_t(1) << 26;
 
 void stbWriteToFile(void* context, void* data, int size) {
     auto* file = static_cast<std::FILE*>(context);
@@ -61,6 +66,12 @@ bool writePng(const std::string& path, uint32_t width, uint32_t height, const ui
 bool readPng(const std::string& path, uint32_t* width, uint32_t* height, std::vector<uint8_t>* rgba8,
              std::string* error) {
     int w = 0, h = 0, channels = 0;
+    // stb allocates the whole RGBA8 image from the header's size before it inflates a byte, so a
+    // few hundred bytes can make it ask for gigabytes: the size is looked at first.
+    if (!stbi_info(path.c_str(), &w, &h, &channels)) return fail(error, path + ": cannot read PNG (" + stbi_failure_reason() + ")");
+    if (w <= 0 || h <= 0 || w > kMaxPngSide || h > kMaxPngSide || int64_t(w) * h > kMaxPngPixels)
+        return fail(error, path + ": PNG declares " + std::to_string(w) + "x" + std::to_string(h) +
+                               " pixels (at most 16384 per side and 2^26 in all)");
     stbi_uc* pixels = stbi_load(path.c_str(), &w, &h, &channels, 4);
     if (!pixels) return fail(error, path + ": cannot read PNG (" + stbi_failure_reason() + ")");
     *width = uint32_t(w);
