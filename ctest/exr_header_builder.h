@@ -48,6 +48,14 @@ struct ExrHeaderBuilder {
         attribute("screenWindowCenter", "v2f", i32s({0, 0}));
         attribute("screenWindowWidth", "float", i32s({0x3f800000}));
     }
+    // Makes the file single-part tiled (version flag 0x200) with tileWidth x tileHeight tiles and
+    // `levelMode` 0 (one level), 1 (mipmap) or 2 (ripmap), rounding down.
+    void tiles(uint32_t tileWidth, uint32_t tileHeight, uint8_t levelMode) {
+        bytes[5] |= 0x02;
+        std::vector<uint8_t> description = i32s({int32_t(tileWidth), int32_t(tileHeight)});
+        description.push_back(levelMode);
+        attribute("tiles", "tiledesc", description);
+    }
     // Ends the header and pads the file with zeros (an offset table of "missing" chunks) to `fileBytes`.
     std::vector<uint8_t> finish(size_t fileBytes) {
         bytes.push_back(0);

@@ -182,6 +182,23 @@ TEST_F(ReaderLimits, ExrChunkLargerThanTheLimitIsRefused) {
     EXPECT_EQ(message.find("bad_alloc"), std::string::npos) << message;
 }
 
+// A tiled 8192 x 8192 image of 1 x 1 ripmap tiles in 512 KiB: enough for the compression bound
+// of its 256 MiB of pixels, but not for the 8-byte offset-table entry each of its 2^26 full-size
+// tiles needs. Refused by that count before OpenEXR opens the file (OpenEXR itself would read the
+// table until the file ends: "Early end of file").
+TEST_F(ReaderLimits, ExrTileCountBeyondTheFileIsRefused) {
+    test::ExrHeaderBuilder header;
+    header.floatChannels(1);
+    header.standardAttributes(/*NO_COMPRESSION*/ 0, 8192, 8192);
+    header.tiles(1, 1, /*RIPMAP_LEVELS*/ 2);
+    const fs::path path = test::processTempDir() / "ripmap_1x1.exr";
+    writeBytes(path, header.finish(512 << 10));
+    const std::string message = readUnderAddressLimit([&] { return readExrMessage(path); });
+    EXPECT_NE(message.find(path.string() + ": truncated or corrupt EXR: 524288 bytes cannot hold a 8192x8192 image"), std::string::npos)
+        << message;
+    EXPECT_EQ(message.find("bad_alloc"), std::string::npos) << message;
+}
+
 // A 30000 x 30000 grey PNG in 70 bytes: stb's own check (at most 2^30 bytes in the file's
 // channels) lets it through, then stb allocates 3.6 GB of RGBA8 before it inflates a byte.
 TEST_F(ReaderLimits, PngSizeIsRefusedBeforeDecoding) {
