@@ -133,6 +133,13 @@ std::vector<uint8_t> pngDeclaring(uint32_t width, uint32_t height) {
     return png;
 }
 
+// Reads `path` under the limit and expects "<path>: <refusal>", never a bad_alloc.
+void expectExrRefusedUnderLimit(const fs::path& path, const std::string& refusal) {
+    const std::string message = readUnderAddressLimit([&] { return readExrMessage(path); });
+    EXPECT_NE(message.find(path.string() + ": " + refusal), std::string::npos) << message;
+    EXPECT_EQ(message.find("bad_alloc"), std::string::npos) << message;
+}
+
 class ReaderLimits : public ::testing::Test {
 protected:
     void SetUp() override {
@@ -162,9 +169,7 @@ TEST_F(ReaderLimits, ExrDataWindowIsRefusedNotBadAlloc) {
     ASSERT_NE(source, nullptr);
     const fs::path path = fs::path(source) / "ctest/fuzz/regressions/exr/fuzz-exr-oom-2GiB-header.exr";
     ASSERT_TRUE(fs::exists(path)) << path;
-    const std::string message = readUnderAddressLimit([&] { return readExrMessage(path); });
-    EXPECT_NE(message.find(path.string() + ": unsupported data window 16746497x1"), std::string::npos) << message;
-    EXPECT_EQ(message.find("bad_alloc"), std::string::npos) << message;
+    expectExrRefusedUnderLimit(path, "unsupported data window 16746497x1");
 }
 
 // A data window within the limits (2^20 x 64 = 2^26 pixels) whose one FLOAT channel under DWAB
@@ -177,9 +182,7 @@ TEST_F(ReaderLimits, ExrChunkLargerThanTheLimitIsRefused) {
     header.standardAttributes(/*DWAB_COMPRESSION*/ 9, 1 << 20, 64);
     const fs::path path = test::processTempDir() / "dwab_wide.exr";
     writeBytes(path, header.finish(64 << 10));
-    const std::string message = readUnderAddressLimit([&] { return readExrMessage(path); });
-    EXPECT_NE(message.find(path.string() + ": one chunk of scan lines takes 1073741824 bytes"), std::string::npos) << message;
-    EXPECT_EQ(message.find("bad_alloc"), std::string::npos) << message;
+    expectExrRefusedUnderLimit(path, "one chunk of scan lines takes 1073741824 bytes");
 }
 
 // A tiled 8192 x 8192 image of 1 x 1 ripmap tiles in 512 KiB: enough for the compression bound
@@ -193,14 +196,12 @@ TEST_F(ReaderLimits, ExrTileCountBeyondTheFileIsRefused) {
     header.tiles(1, 1, /*RIPMAP_LEVELS*/ 2);
     const fs::path path = test::processTempDir() / "ripmap_1x1.exr";
     writeBytes(path, header.finish(512 << 10));
-    const std::string message = readUnderAddressLimit([&] { return readExrMessage(path); });
-    EXPECT_NE(message.find(path.string() + ": truncated or corrupt EXR: 524288 bytes cannot hold a 8192x8192 image"), std::string::npos)
-        << message;
-    EXPECT_EQ(message.find("bad_alloc"), std::string::npos) << message;
+    expectExrRefusedUnderLimit(path, "truncated or corrupt EXR: 524288 bytes cannot hold a 8192x8192 image");
 }
 
 // A 30000 x 30000 grey PNG in 70 bytes: stb's own check (at most 2^30 bytes in the file's
-// channels) lets it through, then stb allocates 3.6 GB of RGBA8 before it inflates a byte.
+// channels) lets it through, then stb allocates 3.6 GB of RGBA8 before it inflates a byte (the
+// reader before issue 26 died of SIGSEGV here).
 TEST_F(ReaderLimits, PngSizeIsRefusedBeforeDecoding) {
     const fs::path control = test::processTempDir() / "small.png";
     writeBytes(control, pngDeclaring(1, 1));
