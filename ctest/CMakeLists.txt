@@ -76,3 +76,16 @@ file(GLOB area_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(area IN LISTS area_files)
   include(${area})
 endforeach()
+
+# The CI-sized sanitizer share (`scripts/asan-tests --ci`, run by .ci/run): the EXR reader, hostile
+# glTF/EXR/GeometryDesc input (its GPU cases go through createBake and createLightPass), the fuzz
+# regressions (the glTF and EXR corpora too) and context creation, each with its sync twin,
+# labelled `asan-ci` here once every area has added its tests. test_gltf and test_bake were left
+# out: their sources alone were a sixth of the share's compile time, past its ~3 minutes on 2 cores.
+foreach(test_name IN ITEMS test_exr test_atomic_file test_hostile_input test_fuzz_regressions test_context)
+  foreach(variant IN ITEMS ${test_name} ${test_name}.sync)
+    if(TEST ${variant})
+      set_property(TEST ${variant} APPEND PROPERTY LABELS asan-ci)
+    endif()
+  endforeach()
+endforeach()
