@@ -19,18 +19,25 @@ layout(set = 0, binding = kBindingIdCube, r32ui) uniform readonly uimage2DArray 
 layout(set = 0, binding = kBindingCounts, std430) buffer Counts { uint counts[]; };
 layout(push_constant) uniform Push { BakeCountPush push; };
 
-// Bit i set where texel (x, y0 + i) starts a run of equal ids (bit 0 always), for i < count.
+// One segment's runs: bit i of `starts` set where texel (x, y0 + i) starts a run of equal ids
+// (bit 0 always), for i < count, and the ids of its first and last texels.
+struct SegmentRuns { uint starts; uint firstId; uint lastId; };
+
 // Branch-free; called with the constant kRunLength for every whole segment, so that the compiler
-// can unroll the loop (on lavapipe that is 20 % of the pass), and with the remainder at the edge.
-uint runStartsOf(uint x, uint y0, uint face, uint count) {
-    uint runStarts = 0u;
-    uint previousId = 0xFFFFFFFFu;  // no id: texel 0 always starts a run
+// can unroll the loop (on lavapipe a fifth of the pass), and with the remainder at the edge.
+SegmentRuns segmentRuns(uint x, uint y0, uint face, uint count) {
+    SegmentRuns runs = SegmentRuns(0u, 0u, 0xFFFFFFFFu);  // lastId: no id, so texel 0 starts a run
     for (uint i = 0u; i < count; ++i) {
         const uint id = imageLoad(idCube, ivec3(int(x), int(y0 + i), int(face))).r;
-        runStarts |= uint(id != previousId) << i;
-        previousId = id;
+        runs.starts |= uint(id != runs.lastId) << i;
+        runs.lastId = id;
+        if (i == 0u) runs.firstId = id;
     }
-    return runStarts;
+    return runs;
+}
+
+void addRun(uint id, uint length, uint maxId) {
+    if (id != kIdNoLeaf && id < maxId) atomicAdd(counts[id], length);
 }
 
 void main() {
@@ -42,15 +49,18 @@ void main() {
     const uint kMaxId = 2u * push.extent.w + 2u;
     const uint n = min(kRunLength, push.extent.y - y0);  // <= 32: one bit per texel of the segment
     // Pass 1: the run starts as a bitmask.
-    uint runStarts = n == kRunLength ? runStartsOf(x, y0, face, kRunLength) : runStartsOf(x, y0, face, n);
-    // Pass 2: one atomic per run. The loop runs as often as the invocation has runs (a leaf is
-    // usually taller than a few texels), so atomics -- which a CPU driver serialises lane by lane --
-    // stay out of the per-texel loop.
-    while (runStarts != 0u) {
-        const uint begin = uint(findLSB(runStarts));
-        runStarts &= runStarts - 1u;
-        const uint end = runStarts != 0u ? uint(findLSB(runStarts)) : n;
-        const uint id = imageLoad(idCube, ivec3(int(x), int(y0 + begin), int(face))).r;
-        if (id != kIdNoLeaf && id < kMaxId) atomicAdd(counts[id], end - begin);
+    SegmentRuns runs = n == kRunLength ? segmentRuns(x, y0, face, kRunLength) : segmentRuns(x, y0, face, n);
+    // Pass 2: one atomic per run, outside the per-texel loop (atomics -- which a CPU driver
+    // serialises lane by lane -- run as often as the invocation has runs, not once per texel).
+    // The first and the last run take the ids pass 1 kept; only a run in between reloads its id.
+    uint begin = 0u, id = runs.firstId;
+    uint starts = runs.starts & (runs.starts - 1u);  // bit 0 is the first run
+    while (starts != 0u) {
+        const uint end = uint(findLSB(starts));
+        starts &= starts - 1u;
+        addRun(id, end - begin, kMaxId);
+        begin = end;
+        id = starts != 0u ? imageLoad(idCube, ivec3(int(x), int(y0 + begin), int(face))).r : runs.lastId;
     }
+    addRun(id, n - begin, kMaxId);
 }

@@ -85,6 +85,9 @@ bool runBake(host::VulkanHost& host, Context* context, const scene::CanopyGeomet
         out->rasterMs = std::min(out->rasterMs, raster * 1e-6);
         out->countMs = std::min(out->countMs, count * 1e-6);
         out->copyMs = std::min(out->copyMs, copy * 1e-6);
+        // The first repetition is the warm-up of the pairs (first touches of the readback and copy
+        // buffers); the best-of figures above keep it.
+        if (rep == 0 && reps > 1) continue;
         out->countRepMs.push_back(count * 1e-6);
         out->copyRepMs.push_back(copy * 1e-6);
     }

@@ -254,7 +254,7 @@ Sweep makeSweep(bool quick) {
     using Args = std::vector<std::string>;
     auto pick = [quick](auto full, auto small) { return quick ? small : full; };
     Sweep s;
-    s.bakeError = pick(Args{"--sizes", "64,128,256,512,1024,2048", "--supersample-at", "256,1024", "--reference", "8192", "--reps", "7"},
+    s.bakeError = pick(Args{"--sizes", "64,128,256,512,1024,2048", "--supersample-at", "256,1024", "--reference", "8192", "--reps", "8"},
                        Args{"--sizes", "64,128,256", "--supersample-at", "128", "--reference", "1024", "--reps", "1"});
     s.lightingError = pick(Args{"--sizes", "256,512,1024,2048", "--reps", "3"},
                            Args{"--sizes", "128,256", "--points-per-leaf", "1", "--reps", "1"});
