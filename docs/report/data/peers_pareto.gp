@@ -11,15 +11,18 @@ set xlabel 'light pass + shading, GPU ms'
 set ylabel 'foliage light MAE against the exact ray cast'
 set multiplot layout 1,3
 set title 'Against its peers: default tree (labels: map size)' noenhanced
-names = 'canopy_stepped canopy_transmittance canopy_eq4 shadow_map_pcf opacity_shadow_maps_8 opacity_shadow_maps_16 deep_opacity_maps_3 fourier_opacity_maps_7'
-plot for [i=1:words(names)] '/work/main/docs/report/data/peers_default.dat' index (i-1) using 2:3 with linespoints pt (i+4) title word(names, i), \
+names = 'canopy_stepped canopy_transmittance canopy_eq4 shadow_map_pcf opacity_shadow_maps_8 opacity_shadow_maps_16 deep_opacity_maps_3 fourier_opacity_maps_7 moment_shadow_maps_4 moment_shadow_maps_4_interp hashed_shadow_map hashed_shadow_map_temporal'
+colours = '#9400d3 #009e73 #56b4e9 #e69f00 #c8b400 #0072b2 #e51e10 #000000 #d55e00 #cc79a7 #707070 #8b4513'
+plot for [i=1:words(names)] '/work/main/docs/report/data/peers_default.dat' index (i-1) using 2:3 with linespoints pt (i+4) lc rgb word(colours, (i-1)%12+1) title word(names, i), \
      for [i=1:words(names)] '' index (i-1) using 2:3:(sprintf('%d', $1)) with labels offset 0,0.8 font ',8' notitle
 set title 'Against its peers: birch (labels: map size)' noenhanced
-names = 'canopy_stepped canopy_transmittance canopy_eq4 shadow_map_pcf opacity_shadow_maps_8 opacity_shadow_maps_16 deep_opacity_maps_3 fourier_opacity_maps_7'
-plot for [i=1:words(names)] '/work/main/docs/report/data/peers_birch.dat' index (i-1) using 2:3 with linespoints pt (i+4) title word(names, i), \
+names = 'canopy_stepped canopy_transmittance canopy_eq4 shadow_map_pcf opacity_shadow_maps_8 opacity_shadow_maps_16 deep_opacity_maps_3 fourier_opacity_maps_7 moment_shadow_maps_4 moment_shadow_maps_4_interp hashed_shadow_map hashed_shadow_map_temporal'
+colours = '#9400d3 #009e73 #56b4e9 #e69f00 #c8b400 #0072b2 #e51e10 #000000 #d55e00 #cc79a7 #707070 #8b4513'
+plot for [i=1:words(names)] '/work/main/docs/report/data/peers_birch.dat' index (i-1) using 2:3 with linespoints pt (i+4) lc rgb word(colours, (i-1)%12+1) title word(names, i), \
      for [i=1:words(names)] '' index (i-1) using 2:3:(sprintf('%d', $1)) with labels offset 0,0.8 font ',8' notitle
 set title 'Against its peers: forest (labels: map size)' noenhanced
-names = 'canopy_stepped canopy_transmittance canopy_eq4 shadow_map_pcf opacity_shadow_maps_8 opacity_shadow_maps_16 deep_opacity_maps_3 fourier_opacity_maps_7'
-plot for [i=1:words(names)] '/work/main/docs/report/data/peers_forest.dat' index (i-1) using 2:3 with linespoints pt (i+4) title word(names, i), \
+names = 'canopy_stepped canopy_transmittance canopy_eq4 shadow_map_pcf opacity_shadow_maps_8 opacity_shadow_maps_16 deep_opacity_maps_3 fourier_opacity_maps_7 moment_shadow_maps_4 moment_shadow_maps_4_interp hashed_shadow_map hashed_shadow_map_temporal'
+colours = '#9400d3 #009e73 #56b4e9 #e69f00 #c8b400 #0072b2 #e51e10 #000000 #d55e00 #cc79a7 #707070 #8b4513'
+plot for [i=1:words(names)] '/work/main/docs/report/data/peers_forest.dat' index (i-1) using 2:3 with linespoints pt (i+4) lc rgb word(colours, (i-1)%12+1) title word(names, i), \
      for [i=1:words(names)] '' index (i-1) using 2:3:(sprintf('%d', $1)) with labels offset 0,0.8 font ',8' notitle
 unset multiplot
