@@ -78,34 +78,14 @@ LodMainPass::LodMainPass(host::VulkanHost& host, const scene::CanopyGeometry& ge
                               VK_IMAGE_ASPECT_COLOR_BIT);
     depth_ = host.createImage(VK_FORMAT_D32_SFLOAT, extent, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
 
-    const VkDescriptorSetLayoutBinding bindings[2] = {
-        {0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
-        {1, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
-    VkDescriptorSetLayoutCreateInfo sli{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    sli.bindingCount = 2;
-    sli.pBindings = bindings;
-    vkCreateDescriptorSetLayout(device, &sli, nullptr, &setLayout_);
-    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}, {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1}};
-    VkDescriptorPoolCreateInfo pi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-    pi.maxSets = 1;
-    pi.poolSizeCount = 2;
-    pi.pPoolSizes = sizes;
-    vkCreateDescriptorPool(device, &pi, nullptr, &pool_);
-    VkDescriptorSetAllocateInfo ai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-    ai.descriptorPool = pool_;
-    ai.descriptorSetCount = 1;
-    ai.pSetLayouts = &setLayout_;
-    vkAllocateDescriptorSets(device, &ai, &set_);
-    const VkPushConstantRange push{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(Push)};
-    VkPipelineLayoutCreateInfo li{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    li.setLayoutCount = 1;
-    li.pSetLayouts = &setLayout_;
-    li.pushConstantRangeCount = 1;
-    li.pPushConstantRanges = &push;
-    vkCreatePipelineLayout(device, &li, nullptr, &layout_);
+    // Its result unchecked, as the buffer and image creations above: what failed stays null.
+    test::createSetAndLayout(device,
+                             {{0, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+                              {1, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}},
+                             VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, sizeof(Push), &sets_);
 
     host::GraphicsPipelineDesc desc;
-    desc.layout = layout_;
+    desc.layout = sets_.layout;
     desc.vertexShader = shaderModule(device, lod_main_vert, sizeof lod_main_vert);
     desc.fragmentShader = shaderModule(device, lod_main_frag, sizeof lod_main_frag);
     desc.vertexStride = sizeof(Vertex);
@@ -125,9 +105,7 @@ LodMainPass::~LodMainPass() {
     const VkDevice device = host_.device();
     vkDestroyQueryPool(device, queries_, nullptr);
     vkDestroyPipeline(device, pipeline_, nullptr);
-    vkDestroyPipelineLayout(device, layout_, nullptr);
-    vkDestroyDescriptorPool(device, pool_, nullptr);
-    vkDestroyDescriptorSetLayout(device, setLayout_, nullptr);
+    test::destroy(device, sets_);
     for (host::HostImage* i : {&color_, &depth_}) host_.destroy(*i);
     for (host::HostBuffer* b : {&vertices_, &indices_, &block_}) host_.destroy(*b);
 }
@@ -141,7 +119,7 @@ double LodMainPass::render(const glm::mat4& viewProj, const std::vector<MainDraw
     const VkDescriptorImageInfo image{cascades.sampler, cascades.arrayView, cascades.layout};
     const VkDescriptorBufferInfo buffer{block_.buffer, 0, sizeof(Block)};
     VkWriteDescriptorSet writes[2] = {{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET}, {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET}};
-    writes[0].dstSet = writes[1].dstSet = set_;
+    writes[0].dstSet = writes[1].dstSet = sets_.set;
     writes[0].dstBinding = 0, writes[0].descriptorCount = 1, writes[0].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
     writes[0].pImageInfo = &image;
     writes[1].dstBinding = 1, writes[1].descriptorCount = 1, writes[1].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
@@ -182,7 +160,7 @@ double LodMainPass::render(const glm::mat4& viewProj, const std::vector<MainDraw
         vkCmdSetViewport(cmd, 0, 1, &viewport);
         vkCmdSetScissor(cmd, 0, 1, &scissor);
         vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
-        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, sets_.layout, 0, 1, &sets_.set, 0, nullptr);
         const VkDeviceSize zero = 0;
         vkCmdBindVertexBuffers(cmd, 0, 1, &vertices_.buffer, &zero);
         vkCmdBindIndexBuffer(cmd, indices_.buffer, 0, VK_INDEX_TYPE_UINT32);
@@ -191,7 +169,7 @@ double LodMainPass::render(const glm::mat4& viewProj, const std::vector<MainDraw
             push.viewProj = viewProj;
             std::memcpy(push.rows, d.transform, 48);
             push.params = glm::vec4(d.leafGrowth, transparency_, 0.f, 0.f);
-            vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
+            vkCmdPushConstants(cmd, sets_.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
             vkCmdDrawIndexed(cmd, d.indexCount, 1, 0, 0, 0);
         }
         vkCmdEndRendering(cmd);

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "gpu_helpers.h"
 #include "vulkan_host.h"
 
 namespace canopy::bench {
@@ -47,10 +48,7 @@ private:
     float transparency_ = 0.3f;
     host::HostImage color_{}, depth_{};
     host::HostBuffer vertices_{}, indices_{}, block_{};
-    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
-    VkDescriptorPool pool_ = VK_NULL_HANDLE;
-    VkDescriptorSet set_ = VK_NULL_HANDLE;
-    VkPipelineLayout layout_ = VK_NULL_HANDLE;
+    test::SetAndLayout sets_;
     VkPipeline pipeline_ = VK_NULL_HANDLE;
     VkQueryPool queries_ = VK_NULL_HANDLE;
 };
