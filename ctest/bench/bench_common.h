@@ -169,4 +169,15 @@ bool parseFit(const std::string& text, const char* what, LightMapFit* out);
 const char* encodingName(LightMapEncoding encoding);
 bool parseEncoding(const std::string& text, const char* what, LightMapEncoding* out);
 
+// One light pass recorded by `record` (a call returning the module's Result), submitted and waited
+// for, then its GPU time in ns; -1 when the submission, the record or the timing read failed. Pass is
+// LightPass or SingleTreeLightPass: each has its readLightPassTiming.
+template <class Pass, class Record>
+double submitAndTime(host::VulkanHost& host, const Pass* pass, Record&& record) {
+    Result r = Result::Success;
+    if (host.submitAndWait([&](VkCommandBuffer cmd) { r = record(cmd); }) != VK_SUCCESS || r != Result::Success) return -1.0;
+    double ns = -1.0;
+    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+}
+
 }  // namespace canopy::bench

@@ -164,16 +164,12 @@ const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PI
 // One recorded, submitted and timed frame (GPU ns; *recordNs: the CPU time of the record call, the
 // culling and the ring writes); -1 when anything failed.
 double timeFrame(host::VulkanHost& host, LightPass* pass, const LightPassFrame& frame, double* recordNs) {
-    Result r = Result::Success;
-    if (host.submitAndWait([&](VkCommandBuffer cmd) {
-            const auto start = std::chrono::steady_clock::now();
-            r = recordLightPassFrame(pass, cmd, frame);
-            *recordNs = double(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
-        }) != VK_SUCCESS ||
-        r != Result::Success)
-        return -1.0;
-    double ns = -1.0;
-    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+    return bench::submitAndTime(host, pass, [&](VkCommandBuffer cmd) {
+        const auto start = std::chrono::steady_clock::now();
+        const Result r = recordLightPassFrame(pass, cmd, frame);
+        *recordNs = double(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start).count());
+        return r;
+    });
 }
 
 VkDeviceSize entryBytes(const MemoryReport& report, const char* name) {

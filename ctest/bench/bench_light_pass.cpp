@@ -172,12 +172,7 @@ const RasterConfig kVariants[] = {
 
 // One recorded, submitted and timed light pass (GPU timestamps); -1 when anything failed.
 double timeLightPass(host::VulkanHost& host, SingleTreeLightPass* pass, const ImageState& consumer) {
-    Result r = Result::Success;
-    if (host.submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass, cmd, consumer); }) != VK_SUCCESS ||
-        r != Result::Success)
-        return -1.0;
-    double ns = -1.0;
-    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+    return bench::submitAndTime(host, pass, [&](VkCommandBuffer cmd) { return recordLightPass(pass, cmd, consumer); });
 }
 
 // --growth: the cost of the pass as the leaves grow, measured side by side. Every leaf count has its

@@ -170,11 +170,7 @@ double recordFrame(host::VulkanHost& host, LightPass* pass, const Options& o, co
     frame.draws = draws.data();
     frame.drawCount = uint32_t(draws.size());
     frame.consumer = kShaderConsumer;
-    Result r = Result::Success;
-    if (host.submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass, cmd, frame); }) != VK_SUCCESS || r != Result::Success)
-        return -1.0;
-    double ns = -1.0;
-    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+    return bench::submitAndTime(host, pass, [&](VkCommandBuffer cmd) { return recordLightPassFrame(pass, cmd, frame); });
 }
 
 render::LodView viewOf(const CascadeCamera& camera, const Options& o) {

@@ -238,12 +238,7 @@ const ImageState kShaderConsumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PI
 
 // One recorded, submitted and timed frame of an instanced pass (GPU ns), -1 when anything failed.
 double timePassFrame(host::VulkanHost& host, LightPass* pass, const LightPassFrame& frame) {
-    Result r = Result::Success;
-    if (host.submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass, cmd, frame); }) != VK_SUCCESS ||
-        r != Result::Success)
-        return -1.0;
-    double ns = -1.0;
-    return readLightPassTiming(pass, &ns) == Result::Success ? ns : -1.0;
+    return bench::submitAndTime(host, pass, [&](VkCommandBuffer cmd) { return recordLightPassFrame(pass, cmd, frame); });
 }
 
 LightDesc lightDescOf(const render::SceneLight& l, const Crown& crown) {
