@@ -44,6 +44,14 @@ T* hostNew(const Context* context, Args&&... args) noexcept {
     void* memory = hostAllocate(context, sizeof(T), alignof(T));
     return memory ? new (memory) T(static_cast<Args&&>(args)...) : nullptr;
 }
+// hostNew<T>() for the create call `what`: on failure "<what>: out of host memory" to the message
+// callback (the caller returns OutOfHostMemory) and nullptr.
+template <class T>
+T* hostNewReported(const Context* context, const char* what) noexcept {
+    T* object = hostNew<T>(context);
+    if (!object) context->message(MessageSeverity::Error, "%s: out of host memory", what);
+    return object;
+}
 template <class T>
 void hostDelete(const Context* context, T* object) noexcept {
     if (!object) return;

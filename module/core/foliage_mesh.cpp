@@ -292,11 +292,8 @@ Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, con
     *outMesh = nullptr;
     Result r = checkDesc(context, desc, owner);
     if (r != Result::Success) return r;
-    FoliageMesh* mesh = hostNew<FoliageMesh>(context);
-    if (!mesh) {
-        context->message(MessageSeverity::Error, "%s: out of host memory", owner);
-        return Result::OutOfHostMemory;
-    }
+    FoliageMesh* mesh = hostNewReported<FoliageMesh>(context, owner);
+    if (!mesh) return Result::OutOfHostMemory;
     mesh->context = context;
     mesh->source = desc.source;
     mesh->maskCutoff = desc.masks.cutoff;

@@ -433,11 +433,8 @@ Result createPass(Context* context, const Desc& desc, const char* what, Pass** o
     if (!context) return Result::InvalidArgument;
     Result r = checkDesc(context, desc);
     if (r != Result::Success) return r;
-    Pass* pass = hostNew<Pass>(context);
-    if (!pass) {
-        context->message(MessageSeverity::Error, "%s: out of host memory", what);
-        return Result::OutOfHostMemory;
-    }
+    Pass* pass = hostNewReported<Pass>(context, what);
+    if (!pass) return Result::OutOfHostMemory;
     pass->context = context;
     pass->initByDraw = resolveInitByDraw(context, desc.init, desc.encoding);
     pass->encoding = desc.encoding;
