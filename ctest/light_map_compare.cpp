@@ -63,6 +63,12 @@ double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
     return glm::length(p - (a + s * ab));
 }
 
+bool nearTriangleEdge(glm::dvec2 p, std::span<const glm::dvec2, 3> corners, double distance) {
+    for (int e = 0; e < 3; ++e)
+        if (segmentDistance(p, corners[e], corners[(e + 1) % 3]) < distance) return true;
+    return false;
+}
+
 glm::dvec3 toTexel(const glm::dmat4& worldToLight, const glm::dvec3& w, uint32_t W, uint32_t H) {
     const glm::dvec4 c = worldToLight * glm::dvec4(w, 1.0);
     return glm::dvec3((c.x + 1.0) * 0.5 * W, (c.y + 1.0) * 0.5 * H, c.z);

@@ -13,6 +13,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "instanced_scene.h"
@@ -27,6 +28,9 @@ std::vector<std::vector<float>> renderFrame(LightPass* pass, const LightPassFram
 std::vector<std::vector<float>> readLayers(const LightPass* pass);
 
 double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b);
+// Whether `p` lies closer than `distance` to an edge of the triangle `corners` (texel units): the
+// texel centres that the rasteriser's vertex snap may put on either side of a leaf's edge.
+bool nearTriangleEdge(glm::dvec2 p, std::span<const glm::dvec2, 3> corners, double distance);
 // Where `worldToLight` puts the world point `w` on a W x H map: texel coordinates x in [0, W], y in
 // [0, H] and the clip depth z.
 glm::dvec3 toTexel(const glm::dmat4& worldToLight, const glm::dvec3& w, uint32_t W, uint32_t H);

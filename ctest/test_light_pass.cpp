@@ -19,6 +19,7 @@
 
 #include "gpu_helpers.h"
 #include "leaf_fixtures.h"
+#include "light_map_compare.h"
 #include "pass_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
@@ -150,12 +151,6 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
         }
         tris2[t] = {{glm::dvec2(a), glm::dvec2(b), glm::dvec2(c)}, slope};
     }
-    auto segmentDistance = [](glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
-        const glm::dvec2 ab = b - a;
-        const double len2 = glm::dot(ab, ab);
-        const double s = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
-        return glm::length(p - (a + s * ab));
-    };
 
     const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));  // one unit of light z
     const double kEdgeExclusionTexels = edgeExclusionTexels();
@@ -166,12 +161,8 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
     for (uint32_t y = 0; y < H; ++y) {
         for (uint32_t x = 0; x < W; ++x) {
             const glm::dvec2 centre(x + 0.5, y + 0.5);
-            bool nearEdge = false;
-            for (const Tri2& t : tris2) {
-                for (int e = 0; e < 3 && !nearEdge; ++e)
-                    nearEdge = segmentDistance(centre, t.p[e], t.p[(e + 1) % 3]) < kEdgeExclusionTexels;
-                if (nearEdge) break;
-            }
+            bool nearEdge = std::any_of(tris2.begin(), tris2.end(),
+                                        [&](const Tri2& t) { return test::nearTriangleEdge(centre, t.p, kEdgeExclusionTexels); });
             const double cx = -1.0 + (2.0 * x + 1.0) / W, cy = -1.0 + (2.0 * y + 1.0) / H;
             const glm::dvec3 origin = glm::dvec3(inv * glm::dvec4(cx, cy, -0.5, 1.0));
             std::vector<reference::Hit> hits = reference::allHits(origin, direction, tris);

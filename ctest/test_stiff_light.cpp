@@ -25,6 +25,7 @@
 #include "eval_checks.h"
 #include "gpu_helpers.h"
 #include "leaf_fixtures.h"
+#include "light_map_compare.h"
 #include "pass_fixtures.h"
 #include "ray_cast.h"
 #include "test_host.h"
@@ -194,24 +195,17 @@ Measured measureAgainstReference(const Foliage& f, const LightMapInfo& info, con
         tris2.push_back(q);
     }
     const double band = std::max(1e-4, std::ldexp(1.0, -int(test::testHost()->properties().limits.subPixelPrecisionBits)));
-    auto segmentDistance = [](glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
-        const glm::dvec2 ab = b - a;
-        const double len2 = glm::dot(ab, ab);
-        const double s = len2 > 0 ? std::clamp(glm::dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
-        return glm::length(p - (a + s * ab));
-    };
     const glm::dvec3 direction = glm::dvec3(inv * glm::dvec4(0, 0, 1, 0));
     Measured s;
     for (uint32_t y = 0; y < H; ++y) {
         for (uint32_t x = 0; x < W; ++x) {
             const glm::dvec2 centre(x + 0.5, y + 0.5);
-            bool nearEdge = false;
-            for (const Tri2& t : tris2) {
+            const bool nearEdge = std::any_of(tris2.begin(), tris2.end(), [&](const Tri2& t) {
+                // Outside the triangle's box grown by `band` no edge is that near: the distances are skipped.
                 if (centre.x < t.lo.x - band || centre.y < t.lo.y - band || centre.x > t.hi.x + band || centre.y > t.hi.y + band)
-                    continue;
-                for (int e = 0; e < 3 && !nearEdge; ++e) nearEdge = segmentDistance(centre, t.p[e], t.p[(e + 1) % 3]) < band;
-                if (nearEdge) break;
-            }
+                    return false;
+                return test::nearTriangleEdge(centre, t.p, band);
+            });
             if (nearEdge) {
                 ++s.excluded;
                 continue;
