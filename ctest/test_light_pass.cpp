@@ -225,14 +225,25 @@ CompareStats compareWithReference(const Foliage& foliage, const LightMapInfo& in
     return stats;
 }
 
-// The 8 corners of the foliage's box in light clip space: inside [-1,1]^2 x [0,1] and tight.
-void expectTightFit(const Foliage& foliage, const LightMapInfo& info) {
-    glm::dvec3 lo(1e30), hi(-1e30);
+// The box of the foliage's vertices after `m` (by default none: world space).
+struct Bounds {
+    glm::dvec3 lo = glm::dvec3(1e30), hi = glm::dvec3(-1e30);
+};
+Bounds vertexBounds(const Foliage& foliage, const glm::dmat4& m = glm::dmat4(1.0)) {
+    Bounds b;
     for (size_t i = 0; i < foliage.positions.size(); i += 3) {
         const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
-        lo = glm::min(lo, p);
-        hi = glm::max(hi, p);
+        const glm::dvec3 q = glm::dvec3(m * glm::dvec4(p, 1.0));
+        b.lo = glm::min(b.lo, q);
+        b.hi = glm::max(b.hi, q);
     }
+    return b;
+}
+
+// The 8 corners of the foliage's box in light clip space: inside [-1,1]^2 x [0,1] and tight.
+void expectTightFit(const Foliage& foliage, const LightMapInfo& info) {
+    const Bounds world = vertexBounds(foliage);
+    const glm::dvec3 lo = world.lo, hi = world.hi;
     const glm::dmat4 m = matrixOf(info);
     glm::dvec3 clo(1e30), chi(-1e30);
     for (int c = 0; c < 8; ++c) {
@@ -259,21 +270,11 @@ void expectTightFit(const Foliage& foliage, const LightMapInfo& info) {
 // margin, and span the map but for the margins, the texel-size quantisation and the outline's slack
 // (one grid cell of the bounds, 1/64, across y and z on each side).
 void expectFoliageFit(const Foliage& foliage, const LightMapInfo& info) {
-    glm::dvec3 lo(1e30), hi(-1e30);
-    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
-        const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
-        lo = glm::min(lo, p);
-        hi = glm::max(hi, p);
-    }
-    const glm::dvec3 cell = (hi - lo) / 64.0;
+    const Bounds world = vertexBounds(foliage);
+    const glm::dvec3 cell = (world.hi - world.lo) / 64.0;
     const glm::dmat4 m = matrixOf(info);
-    glm::dvec3 clo(1e30), chi(-1e30);
-    for (size_t i = 0; i < foliage.positions.size(); i += 3) {
-        const glm::dvec3 p(foliage.positions[i], foliage.positions[i + 1], foliage.positions[i + 2]);
-        const glm::dvec3 q = glm::dvec3(m * glm::dvec4(p, 1.0));
-        clo = glm::min(clo, q);
-        chi = glm::max(chi, q);
-    }
+    const Bounds clip = vertexBounds(foliage, m);
+    const glm::dvec3 clo = clip.lo, chi = clip.hi;
     const double W = info.extent.width, H = info.extent.height;
     EXPECT_GE(clo.x, -1.0 + 1.0 / W);
     EXPECT_LE(chi.x, 1.0 - 1.0 / W);
