@@ -319,10 +319,14 @@ void compareAtDirections(SingleTreeLightPass* pass, const Foliage& foliage, std:
 
 }  // namespace
 
-TEST(LightPass, OpaqueLeavesMatchRayReference) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+// The suite's fixture lives in a namespace of its own: at global scope its name would clash with
+// canopy::LightPass (using namespace canopy) and the test names (LightPass.*) stay as they were.
+namespace light_pass_suite {
+
+// Every test here needs the device and a context (test::ContextTest makes both or skips).
+class LightPass : public test::ContextTest {};
+
+TEST_F(LightPass, OpaqueLeavesMatchRayReference) {
     const Foliage foliage = randomLeaves(100, 7, false);
     SingleTreePassPtr pass = makePass(context.get(), foliage, 64, 64);
     ASSERT_TRUE(pass);
@@ -343,10 +347,7 @@ TEST(LightPass, OpaqueLeavesMatchRayReference) {
 // Both ways of starting the map empty (load-op clear, full-map draw) give the reference map; the
 // pass renders several directions into the same image, so a texel left uninitialised would keep a
 // value of the previous direction (or of fresh memory) and fail the empty-texel check.
-TEST(LightPass, BothInitialisationsMatchRayReference) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, BothInitialisationsMatchRayReference) {
     const Foliage foliage = randomLeaves(100, 13, true);
     for (LightMapInit init : {LightMapInit::LoadOpClear, LightMapInit::Draw, LightMapInit::Auto}) {
         SCOPED_TRACE(testing::Message() << "LightMapInit " << uint32_t(init));
@@ -359,20 +360,14 @@ TEST(LightPass, BothInitialisationsMatchRayReference) {
     }
 }
 
-TEST(LightPass, MixedTransparencyWeightsTheCount) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, MixedTransparencyWeightsTheCount) {
     const Foliage foliage = randomLeaves(120, 11, true);
     SingleTreePassPtr pass = makePass(context.get(), foliage, 128, 128);
     ASSERT_TRUE(pass);
     compareAtDirections(pass.get(), foliage, {kDirections[0], kDirections[3]});
 }
 
-TEST(LightPass, AlphaMaskedTexelsAreDiscarded) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, AlphaMaskedTexelsAreDiscarded) {
     Foliage foliage = randomLeaves(60, 23, false, 0.12f, 0.25f);
     foliage.maskLayers.assign(foliage.leafIds.size(), 0u);
     // 16x1 mask, one layer: 0 for u < 0.5, 255 from there (texcoords stay in [0.1, 0.9], away from the wrap).
@@ -392,10 +387,7 @@ TEST(LightPass, AlphaMaskedTexelsAreDiscarded) {
     compareWithReference(foliage, lightMapInfo(pass.get()), renderMap(pass.get()), maskRef);
 }
 
-TEST(LightPass, ResizeRefitsAndStaysCorrect) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, ResizeRefitsAndStaysCorrect) {
     const Foliage foliage = randomLeaves(80, 5, false);
     SingleTreePassPtr pass = makePass(context.get(), foliage, 64, 64);
     ASSERT_TRUE(pass);
@@ -415,10 +407,7 @@ TEST(LightPass, ResizeRefitsAndStaysCorrect) {
 
 // LightMapFit::Foliage fits the map to the leaves, not to their box: tight around the vertices, finer
 // texels than the Bounds fit for a round crown, and the map still matches the ray reference.
-TEST(LightPass, FoliageFitIsTightAndMatchesRayReference) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, FoliageFitIsTightAndMatchesRayReference) {
     // Leaves inside a ball: its box's corners project ~1.4-1.7x wider than the ball along most directions.
     Foliage foliage = randomLeaves(150, 31, true);
     for (size_t i = 0; i < foliage.positions.size(); i += 3) {
@@ -450,10 +439,7 @@ TEST(LightPass, FoliageFitIsTightAndMatchesRayReference) {
 }
 
 // The texel grid depends on the light direction and the foliage only.
-TEST(LightPass, SnappingKeepsTheTexelGrid) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, SnappingKeepsTheTexelGrid) {
     const uint32_t W = 64, H = 64;
     const Foliage original = randomLeaves(50, 3, false);
     for (LightMapFit fit : {LightMapFit::Bounds, LightMapFit::Foliage})
@@ -495,10 +481,7 @@ TEST(LightPass, SnappingKeepsTheTexelGrid) {
     }
 }
 
-TEST(LightPass, StateContractAndTiming) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, StateContractAndTiming) {
     const Foliage foliage = randomLeaves(40, 9, true);
     SingleTreePassPtr pass = makePass(context.get(), foliage, 32, 32);
     ASSERT_TRUE(pass);
@@ -533,10 +516,7 @@ TEST(LightPass, StateContractAndTiming) {
     compareWithReference(foliage, info, texels);
 }
 
-TEST(LightPass, MemoryQueryNamesTheLightMap) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, MemoryQueryNamesTheLightMap) {
     const Foliage foliage = randomLeaves(10, 1, false);
     LightPassDesc desc;
     desc.geometry = foliage.desc();
@@ -557,10 +537,7 @@ TEST(LightPass, MemoryQueryNamesTheLightMap) {
     EXPECT_EQ(sum, report.totalBytes);
 }
 
-TEST(LightPass, RefusesBadInput) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, RefusesBadInput) {
     const Foliage foliage = randomLeaves(10, 2, false);
 
     LightPassDesc desc;
@@ -623,10 +600,7 @@ TEST(LightPass, RefusesBadInput) {
 // Every encoding (LightMapEncoding) against the ray reference: opaque leaves (whole counts, exact in
 // every encoding) and mixed transparency (the encodings' stated count tolerances; the stencil
 // counts the leaves themselves), both initialisations, the info's encoding fields and the memory query.
-TEST(LightPass, EveryEncodingMatchesRayReference) {
-    CANOPY_REQUIRE_DEVICE();
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
+TEST_F(LightPass, EveryEncodingMatchesRayReference) {
     const Foliage opaque = randomLeaves(100, 41, false), mixed = randomLeaves(100, 43, true);
     for (LightMapEncoding encoding : {LightMapEncoding::Rgba32f, LightMapEncoding::Rgba16f, LightMapEncoding::Rgba16Unorm,
                                       LightMapEncoding::Rg32fStencil, LightMapEncoding::Rg16UnormStencil})
@@ -674,11 +648,8 @@ TEST(LightPass, EveryEncodingMatchesRayReference) {
 }
 
 // CANOPY_LIGHT_BENCH=1: GPU time of the pass for 4000 and 40000 random leaf quads at 1024^2.
-TEST(LightPass, Benchmark) {
-    CANOPY_REQUIRE_DEVICE();
+TEST_F(LightPass, Benchmark) {
     if (test::env("CANOPY_LIGHT_BENCH") != "1") GTEST_SKIP() << "set CANOPY_LIGHT_BENCH=1 to time the pass";
-    test::ContextPtr context = test::makeContext();
-    ASSERT_TRUE(context);
     host::VulkanHost* h = test::testHost();
     for (uint32_t leaves : {4000u, 40000u}) {
         const Foliage foliage = randomLeaves(leaves, 99, true, 0.02f, 0.06f);
@@ -698,6 +669,7 @@ TEST(LightPass, Benchmark) {
                     h->deviceDescription().c_str());
     }
 }
+}  // namespace light_pass_suite
 
 // The two ways of driving a light pass do not mix, by type: each call below compiles for its own
 // handle only (a frame pass handed to the setters, or a single-tree pass to recordLightPassFrame, is a
