@@ -8,26 +8,31 @@ canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
 # Timing headlines: the median of the paired repetitions with its spread; the verdict NOISE when the
 # spread straddles the goal. Correctness headlines (and the figures no paired run gives yet): one value.
 set(verdict "(PASS|MISS|NOISE)")
+# The runner's output must match `regex`, else the test fails with `what` (and the tool's stderr).
+function(expect_out regex what)
+  if(NOT out MATCHES "${regex}")
+    message(FATAL_ERROR "canopy report: ${what}\n${err}")
+  endif()
+endfunction()
+# A headline with a ceiling goal: its line `name: VALUE` and its verdict line `VERDICT name
+# VERDICT_VALUE (goal <= G on lavapipe)`; each missing one fails with its message (and the tool's stderr).
+function(expect_ceiling_headline name value verdict_value line_message verdict_message)
+  expect_out("(^|\n)${name}: ${value}\n" "${line_message}")
+  expect_out("\n${verdict} ${name} ${verdict_value} \\(goal <= [0-9]+(\\.[0-9]+)? on lavapipe\\)\n" "${verdict_message}")
+endfunction()
 foreach(name light_pass_vs_depth_pass light_pass_vs_floor lit_frame_vs_shadowmap_frame shading_lookup_vs_shadow_lookup
              light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_frame_vs_cascaded_shadowmap_frame
              forest_light_pass_growth_100x_instances light_pass_wind_vs_rest)
-  if(NOT out MATCHES "(^|\n)${name}: ${paired}\n")
-    message(FATAL_ERROR "canopy report: no paired headline line '${name}: <median> (<min>-<max>, <n> pairs)'\n${err}")
-  endif()
-  if(NOT out MATCHES "\n${verdict} ${name} ${paired} \\(goal <= [0-9]+(\\.[0-9]+)? on lavapipe\\)\n")
-    message(FATAL_ERROR "canopy report: no PASS/MISS/NOISE line with the spread for '${name}'\n${err}")
-  endif()
+  expect_ceiling_headline(${name} "${paired}" "${paired}"
+    "no paired headline line '${name}: <median> (<min>-<max>, <n> pairs)'"
+    "no PASS/MISS/NOISE line with the spread for '${name}'")
 endforeach()
 # bake_count_vs_copy: its spread once canopy_bake_error prints one.
 foreach(name bake_count_vs_copy bake_time_growth_10x_leaves forest_v_error_foliage_vs_tree_near
              forest_v_error_receiver_vs_tree_near forest_geometry_bytes_growth_100x_instances wind_posed_v_error_vs_rest foliage_flicker_vs_exact
              foliage_acne_lit_pixels_percent)
-  if(NOT out MATCHES "(^|\n)${name}: ${num}( \\(${num}-${num}, [0-9]+ pairs\\))?\n")
-    message(FATAL_ERROR "canopy report: no numeric headline line '${name}: <number>'\n${err}")
-  endif()
-  if(NOT out MATCHES "\n${verdict} ${name} ${num}( \\([^)]*\\))? \\(goal <= [0-9]+(\\.[0-9]+)? on lavapipe\\)\n")
-    message(FATAL_ERROR "canopy report: no PASS/MISS line for '${name}'\n${err}")
-  endif()
+  expect_ceiling_headline(${name} "${num}( \\(${num}-${num}, [0-9]+ pairs\\))?" "${num}( \\([^)]*\\))?"
+    "no numeric headline line '${name}: <number>'" "no PASS/MISS line for '${name}'")
 endforeach()
 # Level of detail: the speedup's goal is a floor, the error growth's a ceiling.
 if(NOT out MATCHES "\nlod_forest_speedup: ${paired}\n" OR NOT out MATCHES "\n${verdict} lod_forest_speedup ${paired} \\(goal >= ${num} on lavapipe\\)\n")
@@ -38,18 +43,13 @@ if(NOT out MATCHES "\nlod_error_growth_beyond_30m: -?${num}\n" OR NOT out MATCHE
 endif()
 # The lights' costs per type: findings without a goal, paired numbers.
 foreach(name spot_pass_vs_spot_shadow_map point_pass_vs_cube_shadow_map)
-  if(NOT out MATCHES "(^|\n)${name}: ${paired}\n")
-    message(FATAL_ERROR "canopy report: no numeric finding line '${name}: <number> (<min>-<max>, <n> pairs)'\n${err}")
-  endif()
+  expect_out("(^|\n)${name}: ${paired}\n" "no numeric finding line '${name}: <number> (<min>-<max>, <n> pairs)'")
 endforeach()
 # The machine's load before and after the run.
-if(NOT out MATCHES "(^|\n)load: before [0-9.]+ [0-9.]+ [0-9.]+, after [0-9.]+ [0-9.]+ [0-9.]+\n")
-  message(FATAL_ERROR "canopy report: no 'load: before L1 L5 L15, after L1 L5 L15' line\n${err}")
-endif()
+expect_out("(^|\n)load: before [0-9.]+ [0-9.]+ [0-9.]+, after [0-9.]+ [0-9.]+ [0-9.]+\n"
+           "no 'load: before L1 L5 L15, after L1 L5 L15' line")
 # The peers' findings (no goal): the dominating methods (or none) and the best error per ms.
-if(NOT out MATCHES "(^|\n)peer_pareto_dominated_by: (none|[a-z0-9_]+(,[a-z0-9_]+)*)\n")
-  message(FATAL_ERROR "canopy report: no 'peer_pareto_dominated_by: none|METHOD,...' line\n${err}")
-endif()
+expect_out("(^|\n)peer_pareto_dominated_by: (none|[a-z0-9_]+(,[a-z0-9_]+)*)\n" "no 'peer_pareto_dominated_by: none|METHOD,...' line")
 if(NOT out MATCHES "(^|\n)peer_best_error_per_ms: [a-z0-9_]+\n" OR out MATCHES "peer_best_error_per_ms: n/a")
   message(FATAL_ERROR "canopy report: no 'peer_best_error_per_ms: METHOD' line\n${err}")
 endif()
