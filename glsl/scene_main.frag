@@ -225,10 +225,14 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         if (c < 0) return 1.0;
         const vec2 size = vec2(textureSize(map, 0).xy);
         const bool stepped = kModel == 2 && sf.isLeaf;
-        float v = canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf);
+        // The nearest texel's term: the lookup itself, or with kLightFilter only a leaf's acne rule.
+        const bool nearestUsed = kLightFilter == 0 || sf.isLeaf;
+        float v = nearestUsed ? canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf)
+                              : 0.0;
         if (kLightFilter != 0) v = canopyFilteredTerm(block, map, counts, sf, c, v);
         if (!(blend > 0.0)) return v;
-        float w = canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf);
+        float w = nearestUsed ? canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf)
+                              : 0.0;
         if (kLightFilter != 0) w = canopyFilteredTerm(block, map, counts, sf, c + 1, w);
         return mix(v, w, blend);
     }

@@ -295,10 +295,7 @@ void addAnimateCommand(CLI::App& app) {
     cmd->add_option("--camera-orbit", o->cameraOrbit,
                     "Camera path: the camera's position turned about the vertical through its target by this many degrees every "
                     "frame, [-180, 180] (default 0: a still camera)");
-    cmd->add_option("--light-lookup", o->lightLookup,
-                    "How the sun's light map is read: nearest (default), filtered (2x2 texels) or smooth (4x4, B-spline), as "
-                    "canopy render (docs/lights.md)")
-        ->check(CLI::IsMember({"nearest", "filtered", "smooth"}))->capture_default_str();
+    runner::addLightLookupOption(cmd, &o->lightLookup);
     CLI::Option* temporal = cmd->add_flag("--temporal", o->temporal,
                                           "Temporal V: blend each pixel's V with its history reprojected from the last frame "
                                           "(docs/lights.md, \"Temporal V\")");

@@ -410,11 +410,7 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--terms", options->terms,
                     "Lit terms: none (albedo), ambient (ambient only), direct (direct only), complete (both)")
         ->check(CLI::IsMember({"none", "ambient", "direct", "complete"}))->capture_default_str();
-    cmd->add_option("--light-lookup", options->lightLookup,
-                    "Canopy: how the sun's light map is read: nearest (default, the paper's one texel), filtered (the "
-                    "model on 2x2 texels, blended) or smooth (4x4 texels, B-spline weights): less shimmer under a "
-                    "moving sun (docs/lights.md)")
-        ->check(CLI::IsMember({"nearest", "filtered", "smooth"}))->capture_default_str();
+    runner::addLightLookupOption(cmd, &options->lightLookup);
     cmd->add_option("--model", options->model,
                     "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
                     "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")

@@ -60,6 +60,14 @@ bool viewFromOptions(const ViewOptions& o, render::RenderSettings* settings, std
     return true;
 }
 
+void addLightLookupOption(CLI::App* cmd, std::string* value) {
+    cmd->add_option("--light-lookup", *value,
+                    "Canopy: how the sun's light map is read: nearest (default, the paper's one texel), filtered (the "
+                    "model on 2x2 texels, blended) or smooth (4x4 texels, B-spline weights): less shimmer under a "
+                    "moving sun; in every cascade of a forest too (docs/lights.md)")
+        ->check(CLI::IsMember({"nearest", "filtered", "smooth"}))->capture_default_str();
+}
+
 render::LightLookup lightLookupFromName(const std::string& name) {
     if (name == "smooth") return render::LightLookup::Smooth;
     return name == "filtered" ? render::LightLookup::Filtered : render::LightLookup::Nearest;

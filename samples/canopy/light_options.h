@@ -3,6 +3,8 @@
 // with DIR, POS, RGB as x,y,z. `--light-dir x,y,z` stays as the shorthand for one directional light.
 #pragma once
 
+#include <CLI/CLI.hpp>
+
 #include <string>
 #include <vector>
 
@@ -23,7 +25,9 @@ struct ViewOptions {
     std::string lightDir, cameraPos, cameraTarget;
 };
 bool viewFromOptions(const ViewOptions& options, render::RenderSettings* settings, std::string* error);
-// --light-lookup's value (CLI11 has checked it is nearest, filtered or smooth).
+// --light-lookup, the same for `canopy render` and `canopy animate`: nearest (the default), filtered or
+// smooth into `value`; lightLookupFromName turns the checked value into the renderer's setting.
+void addLightLookupOption(CLI::App* cmd, std::string* value);
 render::LightLookup lightLookupFromName(const std::string& name);
 // Every `--light` value in order; at most render::kMaxSceneLights.
 bool parseLightOptions(const std::vector<std::string>& texts, std::vector<render::SceneLight>* out, std::string* error);
