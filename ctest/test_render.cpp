@@ -653,7 +653,18 @@ TEST(Runner, BadInputFailsWithoutWritingOutput) {
     EXPECT_NE(r.exitCode, 0);
     r = runCanopy("render -o " + out + " --terms sideways");
     EXPECT_NE(r.exitCode, 0);
+    // --light-map-size takes the module's range (kMinLightMapSize..kMaxLightMapSize), no other.
+    for (uint32_t size : {canopy::kMinLightMapSize - 1, canopy::kMaxLightMapSize + 1}) {
+        r = runCanopy("render -o " + out + " --light-map-size " + std::to_string(size));
+        EXPECT_NE(r.exitCode, 0) << size;
+        EXPECT_NE(r.stderrText.find("--light-map-size"), std::string::npos) << r.stderrText;
+    }
     EXPECT_FALSE(std::filesystem::exists(out));
+    const std::string smallest = outDir() + "/smallest-map.png";
+    r = runCanopy("render -o " + smallest + " --width 32 --height 24 --leaves 200 --bake-resolution 16 --light-map-size " +
+                  std::to_string(canopy::kMinLightMapSize));
+    EXPECT_EQ(r.exitCode, 0) << r.stderrText;
+    EXPECT_TRUE(std::filesystem::exists(smallest));
     r = runCanopy("--help");
     EXPECT_EQ(r.exitCode, 0);
     r = runCanopy("render --help > " + outDir() + "/help.txt");
