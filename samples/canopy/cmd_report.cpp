@@ -77,7 +77,7 @@ struct ReportOptions {
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
     std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind, benchLod;
-    std::string lightsFigures, lightFlicker;
+    std::string lightsFigures, lightFlicker, forestRings;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -107,7 +107,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->benchWind, "canopy_bench_wind"},
                                                         {&out->benchLod, "canopy_bench_lod"},
                                                         {&out->lightsFigures, "canopy_lights_figures"},
-                                                        {&out->lightFlicker, "canopy_light_flicker"}};
+                                                        {&out->lightFlicker, "canopy_light_flicker"},
+                                                        {&out->forestRings, "canopy_forest_rings"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -211,6 +212,7 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
     m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
     m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
+    m->forestRings = runTool("forest_rings", tools.forestRings, sweep.forestRings, rawDir);
     m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
     for (size_t i = 0; i < sweep.lodSettings.size(); ++i) {
         const std::vector<std::string>& setting = sweep.lodSettings[i].args;

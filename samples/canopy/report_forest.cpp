@@ -99,6 +99,28 @@ void writeMemoryAndFrame(std::ostream& md, const ToolRun& run) {
        << fixed(field(run, "forest_frame_vs_cascaded_shadowmap_frame_one_tap"), 3) << "\n\n";
 }
 
+// The foliage V error by distance ring on the forest seen toward its edge, LOD off and on, beside the
+// same tree alone near the camera (canopy_forest_rings, docs/forest.md "The light at every distance").
+void writeForestRings(std::ostream& md, const ToolRun& run) {
+    if (run.records.empty()) return;
+    md << "**V by distance, the forest seen toward its edge** (`" << run.command
+       << "`, ctest/bench/forest_rings.cpp): the camera above and outside the forest's edge looking in; per ring of distance "
+          "from the camera, the foliage MAE of V against the exact ray cast and the mean V of both. Goal (issue 24): every "
+          "ring's MAE within 1.5× the lone tree's + 0.01, its mean V within 0.02 of the exact, LOD on.\n\n"
+          "| LOD | ring (m) | foliage px | MAE | mean V | mean exact |\n|---|---|---|---|---|---|\n";
+    for (const Record* r : run.select("forest_ring"))
+        md << "| " << r->text("lod") << " | " << r->text("from") << "–" << r->text("to") << " | " << r->text("pixels") << " | "
+           << fixed(r->number("mae"), 4) << " | " << fixed(r->number("mean_v"), 4) << " | " << fixed(r->number("mean_exact"), 4) << " |\n";
+    for (const Record* r : run.select("forest_ring_tree"))
+        md << "| " << r->text("lod") << " | lone tree | " << r->text("pixels") << " | " << fixed(r->number("mae"), 4) << " | "
+           << fixed(r->number("mean_v"), 4) << " | " << fixed(r->number("mean_exact"), 4) << " |\n";
+    md << "\n";
+    for (const Record* r : run.select("forest_ring_goal"))
+        md << "* LOD " << r->text("lod") << ": worst ring MAE ÷ (1.5 × lone tree + 0.01) = " << fixed(r->number("worst_mae_ratio"), 2)
+           << " (≤ 1 meets it); worst |mean V − mean exact| = " << fixed(r->number("worst_mean_gap"), 4) << " (goal ≤ 0.02)\n";
+    md << "\n";
+}
+
 void writeLightPassTime(std::ostream& md, ReportInput& in) {
     const ToolRun& run = in.m.forestTime;
     md << "`" << run.command << "` — the instanced light pass alone, a fixed camera standing in the forest; a larger "
@@ -152,6 +174,7 @@ void writeForestSection(std::ostream& md, ReportInput& in) {
           "the trees. Goal: the forest within 1.5× of the single tree near the camera.\n\n";
     writeVErrorTable(md, run);
     writeReceiverRings(md, run);
+    writeForestRings(md, in.m.forestRings);
     md << "**Geometry against the instance count** (the renderer's and Canopy's resources for the same assets, less the "
           "per-instance records and the maps), and **the frame** against a cascaded shadow map with the same cascades and map "
           "size (an alpha-tested depth-only caster pass per cascade, culled per cascade, one set of PCF taps):\n\n";

@@ -291,6 +291,9 @@ Sweep makeSweep(bool quick) {
     s.forestFigures = pick(Args{}, Args{"--quick"});
     s.forestTime = pick(Args{"--instances", "100,1000,10000", "--leaves", "2000", "--map", "1024", "--reps", "5", "--warmup", "1"},
                         Args{"--instances", "100,10000", "--leaves", "20", "--map", "64", "--reps", "1", "--warmup", "1"});
+    // Kept to about a minute on 2 cores (the forest's render and ray cast, LOD off and on).
+    s.forestRings = pick(Args{"--trees", "900", "--leaves", "1000", "--size", "480x270", "--stride", "2"},
+                         Args{"--trees", "36", "--leaves", "200", "--size", "160x90", "--map", "256", "--outside", "5", "--height", "10"});
     s.wind = pick(Args{"--leaves", "4000", "--map", "1024", "--reps", "7", "--frames", "24", "--bake-n", "256", "--rebake", "32,64,128"},
                   Args{"--leaves", "1000", "--map", "256", "--reps", "2", "--frames", "3", "--bake-n", "64", "--rebake", "32", "--size",
                        "160x120"});
@@ -322,6 +325,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&lodImages);
     out.push_back(&forestFigures);
     out.push_back(&forestTime);
+    out.push_back(&forestRings);
     out.push_back(&wind);
     for (const ToolRun* r : {&lightsFigures, &lightsMasks, &flicker, &flickerCloseUp, &flickerTemporal, &flickerTemporalCloseUp})
         out.push_back(r);

@@ -109,6 +109,7 @@ struct Sweep {
     std::vector<std::string> lodTime, lodErrors, lodImages;
     // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
     std::vector<std::string> forestFigures, forestTime;
+    std::vector<std::string> forestRings;  // canopy_forest_rings: V by distance ring, the forest seen toward its edge
     // Lights (report_lights.cpp): canopy_lights_figures (all parts; the cost part again with leaf
     // masks) and canopy_light_flicker (the default view and the close-up, each without and with
     // temporal V).
@@ -125,6 +126,7 @@ struct Measurements {
     std::vector<ToolRun> lodTime, lodErrors;        // one per Sweep::lodSettings entry
     ToolRun lodImages;
     ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
+    ToolRun forestRings;                            // canopy_forest_rings
     ToolRun wind;                                   // canopy_bench_wind
     ToolRun lightsFigures, lightsMasks;             // canopy_lights_figures: all parts; the cost part with masks
     ToolRun flicker, flickerCloseUp;                // canopy_light_flicker: the default view, the close-up
