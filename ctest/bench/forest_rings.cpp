@@ -17,7 +17,7 @@
 //                     mean_others=.. others_shadowed=.. wood_skipped=..
 // Options: --trees K (2500) --leaves N (1000) --size WxH (960x540) --map M (1024) --stride S (2)
 //          --lod off|on|both (both) --height H (40) --outside D (30) --look-in L (60: the camera looks at the ground L m inside the edge)
-//          --buckets K,.. --model paper|transmittance|stepped.
+//          --buckets K,.. --light x,y,z (the renderer's default sun) --model paper|transmittance|stepped.
 #include <canopy/scene.h>
 
 #include <CLI/CLI.hpp>
@@ -45,6 +45,7 @@ struct Options {
     uint32_t trees = 2500, leaves = 1000, width = 960, height = 540, map = 1024, stride = 2;
     std::string lod = "both", model = "stepped", size = "960x540";
     float cameraHeight = 40.f, outside = 30.f, lookIn = 60.f;
+    std::vector<float> light;       // --light x,y,z: the way the sun travels (empty: the renderer's default)
     std::vector<uint32_t> buckets;  // --buckets: the per-asset self-shadow study's bucket counts (none: no study)
 };
 
@@ -60,6 +61,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
     app.add_option("--height", o->cameraHeight, "camera height (m)")->check(CLI::Range(0.5f, 1000.f));
     app.add_option("--outside", o->outside, "camera distance outside the forest's edge (m)")->check(CLI::Range(0.f, 10000.f));
     app.add_option("--look-in", o->lookIn, "the camera looks at the ground this far inside the edge (m)")->check(CLI::Range(0.f, 100000.f));
+    app.add_option("--light", o->light, "the way the sun travels, x,y,z (downwards)")->delimiter(',')->expected(3);
     app.add_option("--buckets", o->buckets, "self-shadow study: light-direction bucket counts, e.g. 8,16,32")
         ->delimiter(',')
         ->check(CLI::Range(1u, 4096u));
@@ -67,6 +69,10 @@ bool parseArgs(int argc, char** argv, Options* o) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         app.exit(e);
+        return false;
+    }
+    if (!o->light.empty() && !(o->light[1] < 0.f && std::isfinite(o->light[0]) && std::isfinite(o->light[2]))) {
+        std::fprintf(stderr, "canopy_forest_rings: error: --light must be finite and point down (y < 0)\n");
         return false;
     }
     if (std::sscanf(o->size.c_str(), "%ux%u", &o->width, &o->height) != 2 || o->width < 8 || o->height < 8 || o->width > 4096 ||
@@ -274,6 +280,7 @@ render::RenderSettings settingsFor(const Options& o, bool lod, const glm::vec3& 
     s.lod = lod;
     s.cameraPosition = eye;
     s.cameraTarget = target;
+    if (!o.light.empty()) s.lightDirection = glm::normalize(glm::vec3(o.light[0], o.light[1], o.light[2]));
     return s;
 }
 

@@ -90,13 +90,15 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
                 "\n\\| forest \\| ground \\| [0-9]+ \\| ${cell} \\|" "\n\\| 10000 \\| ${cell} \\| ${cell} \\| [0-9]+/[0-9]+/[0-9]+ \\|"
                 "\n\\| forest \\| point inside the crown \\| [0-9]+ \\| ${cell} \\| ${cell} \\|"
                 "\n\\| point \\| cube shadow map [^|]* \\| 6 \\| 256² \\| synthetic ellipse, alpha-tested \\| ${cell} \\| ${cell} \\| \\*\\*${cell}\\*\\* \\|"
+                "\n\\| off \\| 120–inf \\| [0-9]+ \\| ${cell} \\|"
                 "\n\\| 8 \\| d\\+s\\+p\\+s\\+p\\+s\\+p\\+s \\| " "\n\\| close_up \\| nearest \\| 3 \\| ")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")
   endif()
 endforeach()
 foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time bench_wind
-            lights_figures lights_masks light_flicker light_flicker_close_up light_flicker_temporal light_flicker_temporal_close_up)
+            lights_figures lights_masks light_flicker light_flicker_close_up light_flicker_temporal light_flicker_temporal_close_up
+            forest_rings)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()
