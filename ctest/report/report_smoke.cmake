@@ -90,7 +90,7 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
                 "\n\\| forest \\| ground \\| [0-9]+ \\| ${cell} \\|" "\n\\| 10000 \\| ${cell} \\| ${cell} \\| [0-9]+/[0-9]+/[0-9]+ \\|"
                 "\n\\| forest \\| point inside the crown \\| [0-9]+ \\| ${cell} \\| ${cell} \\|"
                 "\n\\| point \\| cube shadow map [^|]* \\| 6 \\| 256² \\| synthetic ellipse, alpha-tested \\| ${cell} \\| ${cell} \\| \\*\\*${cell}\\*\\* \\|"
-                "\n\\| off \\| 120–inf \\| [0-9]+ \\| ${cell} \\|"
+                "\n\\| on \\| 20–40 \\| [0-9]+ \\| ${cell} \\|"
                 "\n\\| 8 \\| d\\+s\\+p\\+s\\+p\\+s\\+p\\+s \\| " "\n\\| close_up \\| nearest \\| 3 \\| ")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")

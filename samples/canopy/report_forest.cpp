@@ -108,9 +108,12 @@ void writeForestRings(std::ostream& md, const ToolRun& run) {
           "from the camera, the foliage MAE of V against the exact ray cast and the mean V of both. Goal (issue 24): every "
           "ring's MAE within 1.5× the lone tree's + 0.01, its mean V within 0.02 of the exact, LOD on.\n\n"
           "| LOD | ring (m) | foliage px | MAE | mean V | mean exact |\n|---|---|---|---|---|---|\n";
-    for (const Record* r : run.select("forest_ring"))
+    for (const Record* r : run.select("forest_ring")) {
+        const bool empty = !(r->number("pixels") > 0);  // no foliage at that distance on this view
+        const auto cell = [&](const char* key) { return empty ? std::string("—") : fixed(r->number(key), 4); };
         md << "| " << r->text("lod") << " | " << r->text("from") << "–" << r->text("to") << " | " << r->text("pixels") << " | "
-           << fixed(r->number("mae"), 4) << " | " << fixed(r->number("mean_v"), 4) << " | " << fixed(r->number("mean_exact"), 4) << " |\n";
+           << cell("mae") << " | " << cell("mean_v") << " | " << cell("mean_exact") << " |\n";
+    }
     for (const Record* r : run.select("forest_ring_tree"))
         md << "| " << r->text("lod") << " | lone tree | " << r->text("pixels") << " | " << fixed(r->number("mae"), 4) << " | "
            << fixed(r->number("mean_v"), 4) << " | " << fixed(r->number("mean_exact"), 4) << " |\n";

@@ -293,7 +293,8 @@ Sweep makeSweep(bool quick) {
                         Args{"--instances", "100,10000", "--leaves", "20", "--map", "64", "--reps", "1", "--warmup", "1"});
     // Kept to about a minute on 2 cores (the forest's render and ray cast, LOD off and on).
     s.forestRings = pick(Args{"--trees", "900", "--leaves", "1000", "--size", "480x270", "--stride", "2"},
-                         Args{"--trees", "36", "--leaves", "200", "--size", "160x90", "--map", "256", "--outside", "5", "--height", "10"});
+                         Args{"--trees", "36", "--leaves", "200", "--size", "128x72", "--map", "256", "--outside", "5", "--height", "10",
+                              "--lod", "on"});
     s.wind = pick(Args{"--leaves", "4000", "--map", "1024", "--reps", "7", "--frames", "24", "--bake-n", "256", "--rebake", "32,64,128"},
                   Args{"--leaves", "1000", "--map", "256", "--reps", "2", "--frames", "3", "--bake-n", "64", "--rebake", "32", "--size",
                        "160x120"});
