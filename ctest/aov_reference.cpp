@@ -35,7 +35,8 @@ const scene::Texture* maskTexture(const scene::Scene& s, const scene::Primitive&
 
 }  // namespace
 
-std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced, bool withReceivers, std::vector<int>* materialOf) {
+std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced, bool withReceivers, std::vector<int>* materialOf,
+                                                   std::vector<CasterSource>* sourceOf) {
     // Instance sets are flattened: every instance's triangles in world space, its leaves its own.
     const scene::Scene flat = instanced.instanceSets.empty() ? scene::Scene{} : scene::expandInstances(instanced);
     const scene::Scene& s = instanced.instanceSets.empty() ? instanced : flat;
@@ -43,7 +44,8 @@ std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced
     std::vector<double> transparency(s.leaves.size());
     for (size_t i = 0; i < s.leaves.size(); ++i) transparency[i] = s.leaves[i].transparency;
     auto masked = std::make_shared<std::vector<MaskedTriangle>>();
-    for (const scene::Primitive& p : s.primitives) {
+    for (size_t primitive = 0; primitive < s.primitives.size(); ++primitive) {
+        const scene::Primitive& p = s.primitives[primitive];
         if (p.surface == scene::SurfaceClass::Receiver && !withReceivers) continue;
         const bool leaf = p.surface == scene::SurfaceClass::Foliage;
         float cutoff = 0.5f;
@@ -68,6 +70,7 @@ std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& instanced
             masked->push_back(m);
             triangles.push_back(tri);
             if (materialOf) materialOf->push_back(p.material);
+            if (sourceOf) sourceOf->push_back({uint32_t(primitive), uint32_t(t)});
         }
     }
     // The textures outlive `s` when it is the flattened copy: the masks keep their own.

@@ -20,9 +20,15 @@ namespace canopy::test {
 // hit's uv) and occluder triangles (opaque) of `scene` in world space (instance sets flattened);
 // receivers do not cast, unless `withReceivers` (the path tracer's scene: every surface, receivers
 // as opaque triangles of leaf id 0). `materialOf`, when given, receives each triangle's material
-// (Scene::materials index, -1 = default) by Triangle::index.
+// (Scene::materials index, -1 = default) by Triangle::index; `sourceOf`, when given, where each came
+// from in a scene WITHOUT instance sets (flatten first with scene::expandInstances to read it).
+struct CasterSource {
+    uint32_t primitive = 0;   // Scene::primitives index
+    uint32_t firstIndex = 0;  // the triangle's first entry in Primitive::indices
+};
 std::unique_ptr<reference::LightCasters> castersOf(const scene::Scene& scene, bool withReceivers = false,
-                                                   std::vector<int>* materialOf = nullptr);
+                                                   std::vector<int>* materialOf = nullptr,
+                                                   std::vector<CasterSource>* sourceOf = nullptr);
 
 // Per-pixel AOV planes as canopy render writes them: P + class and V, row-major.
 struct AovPlanes {

@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "path_scene.h"
 #include "path_tracer.h"
 
 using namespace canopy::reference;
@@ -318,6 +319,108 @@ TEST(PathTracer, ImagesAreTheSameWhateverTheThreadCount) {
         EXPECT_EQ(one, three);
         EXPECT_NE(one, other);  // the seed matters
     }
+}
+
+// ---- the scene model as the path tracer sees it (ctest/path_scene.h): textures and COLOR_0 ----
+
+// One square leaf (two triangles, leaf 1) at y = 0 facing +Y, half-size 1, uvs (0,0)..(1,1) over x, z
+// in [-1, 1], with material 0; COLOR_0 per corner when `colours` has 4.
+canopy::scene::Scene texturedLeafScene(const canopy::scene::Material& material, const std::vector<glm::vec4>& colours) {
+    canopy::scene::Scene s;
+    canopy::scene::Primitive p;
+    p.name = "leaf";
+    p.surface = canopy::scene::SurfaceClass::Foliage;
+    p.material = 0;
+    p.positions = {{-1.f, 0.f, -1.f}, {-1.f, 0.f, 1.f}, {1.f, 0.f, 1.f}, {1.f, 0.f, -1.f}};
+    p.normals.assign(4, glm::vec3(0.f, 1.f, 0.f));
+    p.texcoords = {{0.f, 0.f}, {0.f, 1.f}, {1.f, 1.f}, {1.f, 0.f}};
+    p.colors = colours;
+    p.indices = {0, 1, 2, 0, 2, 3};
+    p.leafIds.assign(4, 1u);
+    s.primitives.push_back(p);
+    s.materials.push_back(material);
+    canopy::scene::Leaf leaf;
+    leaf.triangleCount = 2;
+    leaf.transparency = material.transparency;
+    s.leaves.push_back(leaf);
+    return s;
+}
+
+canopy::scene::Texture solidTexture(uint8_t r, uint8_t g, uint8_t b) {
+    canopy::scene::Texture t;
+    t.width = t.height = 2;
+    for (int i = 0; i < 4; ++i) t.rgba.insert(t.rgba.end(), {r, g, b, 255});
+    return t;
+}
+
+TEST(PathScene, SrgbTexelsDecodeAndFilterBilinearlyWithRepeat) {
+    // The IEC 61966-2-1 curve at its ends and at a value on each branch.
+    EXPECT_EQ(canopy::test::srgbToLinear(0), 0.0);
+    EXPECT_NEAR(canopy::test::srgbToLinear(255), 1.0, 1e-15);
+    EXPECT_NEAR(canopy::test::srgbToLinear(10), 10.0 / 255.0 / 12.92, 1e-15);
+    EXPECT_NEAR(canopy::test::srgbToLinear(188), std::pow((188.0 / 255.0 + 0.055) / 1.055, 2.4), 1e-15);
+    EXPECT_NEAR(canopy::test::srgbToLinear(188), 0.5029, 1e-4);  // sRGB 188 is about half the light
+    // A 2x1 texture, black and white: at texel centres the texel, halfway between them the mean of
+    // the LINEAR values, and across the seam (u = 0 and u = 1) the mean too (repeat).
+    canopy::scene::Texture t;
+    t.width = 2, t.height = 1;
+    t.rgba = {0, 0, 0, 255, 255, 188, 10, 255};
+    const glm::dvec3 white(1.0, canopy::test::srgbToLinear(188), canopy::test::srgbToLinear(10));
+    expectExact(canopy::test::bilinearLinearRgb(t, {0.25, 0.5}), glm::dvec3(0.0), "texel 0's centre");
+    expectExact(canopy::test::bilinearLinearRgb(t, {0.75, 0.5}), white, "texel 1's centre");
+    expectExact(canopy::test::bilinearLinearRgb(t, {0.5, 0.5}), 0.5 * white, "between the texels");
+    expectExact(canopy::test::bilinearLinearRgb(t, {0.0, 0.5}), 0.5 * white, "the seam, u = 0");
+    expectExact(canopy::test::bilinearLinearRgb(t, {1.0, 0.9}), 0.5 * white, "the seam, u = 1");
+    expectExact(canopy::test::bilinearLinearRgb(t, {-1.75, 7.5}), glm::dvec3(0.0), "texel 0 a few repeats away");
+}
+
+TEST(PathScene, TexturedLeafReflectsAndTransmitsFactorTimesTexelTimesVertexColour) {
+    // A textured, vertex-coloured leaf under the sun, seen from above (lit) and below: R = C and
+    // T = t C with C = factor x linear(texel) x COLOR_0, exactly (every later ray escapes).
+    canopy::scene::Material material;
+    material.baseColor = glm::vec4(0.8f, 0.6f, 0.5f, 1.f);
+    material.baseColorTexture = 0;
+    material.transparency = 0.3f;
+    const std::vector<glm::vec4> colours(4, glm::vec4(0.5f, 1.f, 0.25f, 1.f));
+    canopy::scene::Scene s = texturedLeafScene(material, colours);
+    s.textures.push_back(solidTexture(200, 100, 50));
+    const canopy::test::PathScene scene = canopy::test::pathSceneOf(s);
+    EXPECT_EQ(scene.texturedTriangles, 2u);
+    EXPECT_EQ(scene.colouredTriangles, 2u);
+    PathLights lights;
+    lights.sunDirection = glm::normalize(glm::dvec3(0.3, -1.0, 0.2));
+    lights.sunIrradiance = kSunIrradiance;
+    const PathTracer tracer(*scene.geometry, scene.surfaces, lights, PathSettings{}, scene.tint);
+    using canopy::test::srgbToLinear;
+    const glm::dvec3 texel(srgbToLinear(200), srgbToLinear(100), srgbToLinear(50));
+    // The factor as the material stores it (float).
+    const glm::dvec3 c = glm::dvec3(glm::vec3(material.baseColor)) * texel * glm::dvec3(0.5, 1.0, 0.25);
+    const double cosine = -lights.sunDirection.y;
+    const glm::dvec3 target(0.2, 0.0, -0.4);
+    PathRandom random(3);
+    expectExact(tracer.sample(target + glm::dvec3(0.1, 2.0, 0.3), glm::normalize(glm::dvec3(-0.1, -2.0, -0.3)), PathPass::Sun, random),
+                c * kSunIrradiance * cosine / kPi, "lit side");
+    expectExact(tracer.sample(target - glm::dvec3(0.2, 1.5, 0.1), glm::normalize(glm::dvec3(0.2, 1.5, 0.1)), PathPass::Sun, random),
+                double(material.transparency) * c * kSunIrradiance * cosine / kPi, "side away from the sun");
+}
+
+TEST(PathScene, VertexColoursAreInterpolatedOverTheTriangle) {
+    // COLOR_0 red at (x, z) = (-1, -1), green at (1, 1), blue at the other two corners: C = factor x
+    // the barycentric blend of the corners' colours, in each of the two triangles. No texture.
+    canopy::scene::Material material;
+    material.baseColor = glm::vec4(0.6f, 0.8f, 0.4f, 1.f);
+    const std::vector<glm::vec4> colours = {{1.f, 0.f, 0.f, 1.f}, {0.f, 0.f, 1.f, 1.f}, {0.f, 1.f, 0.f, 1.f}, {0.f, 0.f, 1.f, 1.f}};
+    const canopy::test::PathScene scene = canopy::test::pathSceneOf(texturedLeafScene(material, colours));
+    EXPECT_EQ(scene.texturedTriangles, 0u);
+    PathLights lights;
+    lights.sunIrradiance = kSunIrradiance;  // straight down
+    const PathTracer tracer(*scene.geometry, scene.surfaces, lights, PathSettings{}, scene.tint);
+    PathRandom random(5);
+    const glm::dvec3 down(0.0, -1.0, 0.0), factor(glm::vec3(material.baseColor));  // the factor as stored (float)
+    expectExact(tracer.sample(glm::dvec3(0.0, 1.0, 0.5), down, PathPass::Sun, random),
+                factor * glm::dvec3(0.25, 0.5, 0.25) * kSunIrradiance / kPi, "(0, 0.5): 1/4 red, 1/2 green, 1/4 blue");
+    expectExact(tracer.sample(glm::dvec3(0.5, 1.0, -0.5), down, PathPass::Sun, random),
+                factor * glm::dvec3(0.25, 0.25, 0.5) * kSunIrradiance / kPi, "a quarter of the way to (1, -1)");
 }
 
 }  // namespace

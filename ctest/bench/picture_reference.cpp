@@ -1,12 +1,19 @@
 // canopy_picture: the picture a user sees against the light that really arrives (issue 23 item 2,
-// docs/picture.md). The default scene (the embedded procedural tree and its ground, `canopy
-// render`'s defaults) is rendered by the sample renderer with Canopy and with the baseline, and by
-// the reference path tracer (ctest/reference/path_tracer.h: thin leaves with diffuse R = C and
-// T = t C, t the leaf transparency, full multiple scattering, the sun and the uniform sky of the
-// renderer's light colour and ambient) through the same pixel centres.
+// docs/picture.md). A scene (--scene: the embedded procedural tree and its ground, `canopy render`'s
+// defaults; the birch; the Quaternius tree; a patch of the embedded forest) is rendered by the sample
+// renderer with Canopy and with the baseline, and by the reference path tracer
+// (ctest/reference/path_tracer.h: thin leaves with diffuse R = C and T = t C, t the leaf transparency,
+// C the base colour factor x texture x COLOR_0 (ctest/path_scene.h), full multiple scattering, the
+// sun and the uniform sky of the renderer's light colour and ambient) through the same pixel centres.
 //
-//   canopy_picture [--width W --height H] [--leaves N --seed S] [--spp N] [--threads N] [--depth N]
-//                  [--splits] [--bake-resolution N] [--match-distance D] [--exr OUT.exr]
+//   canopy_picture [--scene default|birch|quaternius|forest] [--width W --height H] [--leaves N --seed S]
+//                  [--spp N] [--threads N] [--depth N] [--splits] [--bake-resolution N]
+//                  [--match-distance D] [--exr OUT.exr] [--flip-dir DIR]
+//
+// The birch and the Quaternius tree (ctest/data, found through CANOPY_ASSETS_DIR or the source tree)
+// have no ground: a square receiver of the procedural ground's colour, four times the tree's widest
+// extent across, is put under them at the tree's lowest point. The forest patch is four trees of
+// the embedded forest (scene::makeProceduralForest: three assets, 6 m apart) on its ground.
 //
 // Pixels are compared where the renderer's AOV P and the path tracer's first hit agree within D
 // (default 0.02 m), in classes from the AOV: foliage, foliage_dark (foliage whose AOV V < 0.1), wood
@@ -15,6 +22,9 @@
 // other receivers). The two ground classes under the tree overlap.
 // Luminance is Rec. 709 of the linear colour. Printed, one line each:
 //   picture scene=... leaves=N image=WxH spp=N depth=N matched=M pixels=P reference_s=X
+//   picture_frame shading=S terms=T gpu_ms=X
+//       the renderer's GPU time of that frame (one frame: indicative; the report's frame-time
+//       sections are the paired measurement);
 //   picture_noise class=C pixels=N reference_noise=X mean_reference=X
 //       the reference's own relative error: the relative MAE between its two halves (each spp / 2)
 //       over 2, which is what the full reference's error is for independent Gaussian noise;
@@ -25,18 +35,25 @@
 //   picture_single_scatter class=C sun_after_one_event=X
 //       the part of the sun's light that reaches the camera after one scattering event (the rest
 //       was reflected or transmitted by other surfaces first).
-// --exr writes the pictures (linear, top row first) for a look or an image metric: channels
-// canopy.{R,G,B} and baseline.{R,G,B} (complete), sun.{R,G,B} and sky.{R,G,B} (the reference's passes,
-// their sum the picture) and class (the bits of the classes above, 0 unmatched).
+// --exr writes the pictures (linear, top row first) for a look: channels canopy.{R,G,B} and
+// baseline.{R,G,B} (complete), sun.{R,G,B} and sky.{R,G,B} (the reference's passes, their sum the
+// picture) and class (the bits of the classes above, 0 unmatched).
+// --flip-dir writes the same as one RGB EXR per picture, for FLIP (ctest/flip/picture_flip.py):
+// reference_{complete,ambient,direct}.exr (sun + sky, sky, sun), {canopy,baseline}_TERMS.exr for
+// every shading rendered, class.exr (the class bits in R, G and B).
 // Deterministic per seed. A measurement tool: the smoke test checks the form of the lines only.
+#include <CLI/CLI.hpp>
 #include <canopy/exr.h>
+#include <canopy/gltf.h>
 #include <canopy/scene.h>
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -44,6 +61,7 @@
 
 #include "aov_reference.h"
 #include "bench_common.h"
+#include "path_scene.h"
 #include "path_tracer.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
@@ -55,92 +73,113 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 struct Options {
-    uint32_t width = 240, height = 180, leaves = 4000, seed = 1, spp = 64, threads = 2, depth = 12, bakeResolution = 256;
+    std::string scene = "default";
+    uint32_t width = 240, height = 180, leaves = 0, seed = 1, spp = 64, threads = 2, depth = 12, bakeResolution = 256;
     bool splits = false;
     float matchDistance = 0.02f;
-    std::string exrPath;
+    std::string exrPath, flipDir;
 };
 
-const char* kUsage =
-    "usage: canopy_picture [--width W] [--height H] [--leaves N] [--seed S] [--spp N] [--threads N] [--depth N]\n"
-    "                      [--splits] [--bake-resolution N] [--match-distance D] [--exr OUT.exr]\n";
-
-bool parseBounded(const std::string& text, const std::string& what, uint32_t lo, uint32_t hi, uint32_t* out) {
-    if (!bench::parseUint(text, what.c_str(), out)) return false;
-    if (*out < lo || *out > hi)
-        return std::fprintf(stderr, "canopy_picture: error: %s %s: not in [%u, %u]\n", what.c_str(), text.c_str(), lo, hi), false;
+// Refused before the minutes of rendering, not after them: what CLI11's checks cannot say.
+bool checkOptions(const Options& o) {
+    if (o.spp % 2) return std::fprintf(stderr, "canopy_picture: error: --spp %u: must be even (two halves)\n", o.spp), false;
+    const std::filesystem::path folder = std::filesystem::path(o.exrPath).parent_path();
+    if (!o.exrPath.empty() && !folder.empty() && !std::filesystem::is_directory(folder))
+        return std::fprintf(stderr, "canopy_picture: error: --exr %s: no folder %s\n", o.exrPath.c_str(), folder.string().c_str()), false;
+    if (!o.flipDir.empty() && !std::filesystem::is_directory(o.flipDir))
+        return std::fprintf(stderr, "canopy_picture: error: --flip-dir %s: no such folder\n", o.flipDir.c_str()), false;
     return true;
 }
 
-struct CountOption {
-    const char* name;
-    uint32_t Options::*field;
-    uint32_t lo, hi;
-};
-const CountOption kCountOptions[] = {
-    {"--width", &Options::width, 8, 8192},      {"--height", &Options::height, 8, 8192},
-    {"--leaves", &Options::leaves, 1, 2000000}, {"--seed", &Options::seed, 0, 0xFFFFFFFFu},
-    {"--spp", &Options::spp, 2, 1000000},       {"--threads", &Options::threads, 1, 64},
-    {"--depth", &Options::depth, 1, 100000},    {"--bake-resolution", &Options::bakeResolution, 16, 4096},
-};
-
-bool parseArgs(int argc, char** argv, Options* o) {
-    bench::ArgCursor args(argc, argv, kUsage);
-    while (args.next()) {
-        const std::string a = args.arg();
-        if (a == "--splits") {
-            o->splits = true;
-            continue;
-        }
-        std::string v;
-        bool ok = false;
-        const CountOption* count = nullptr;
-        for (const CountOption& c : kCountOptions)
-            if (a == c.name) count = &c;
-        if (count) {
-            ok = args.value(&v) && parseBounded(v, a, count->lo, count->hi, &(o->*count->field));
-        } else if (a == "--exr") {
-            ok = args.value(&o->exrPath);
-        } else if (a == "--match-distance") {
-            ok = args.value(&v) && bench::parseFloat(v, "--match-distance", 1e-6f, 10.f, &o->matchDistance);
-        } else {
-            std::fprintf(stderr, "canopy_picture: error: unknown option %s\n%s", a.c_str(), kUsage);
-        }
-        if (!ok) return false;
+// 0: parsed, go on; otherwise the exit status (0 after --help, CLI11's for a refused option).
+int parseArgs(int argc, char** argv, Options* o) {
+    CLI::App app{"canopy_picture: Canopy's and the baseline's picture against a path-traced reference, per class (docs/picture.md)"};
+    app.add_option("--scene", o->scene, "default (the embedded tree), birch, quaternius (ctest/data) or forest (a patch of 4 trees)")
+        ->check(CLI::IsMember({"default", "birch", "quaternius", "forest"}))->capture_default_str();
+    app.add_option("--width", o->width, "image width")->check(CLI::Range(8u, 8192u))->capture_default_str();
+    app.add_option("--height", o->height, "image height")->check(CLI::Range(8u, 8192u))->capture_default_str();
+    app.add_option("--leaves", o->leaves, "default, forest: leaves per tree (0 = the scene's own: 4000, 2000)")
+        ->check(CLI::Range(0u, 2000000u))->capture_default_str();
+    app.add_option("--seed", o->seed, "procedural trees' seed, and the path tracer's")->capture_default_str();
+    app.add_option("--spp", o->spp, "path-traced samples per pixel (even: two halves)")->check(CLI::Range(2u, 1000000u))->capture_default_str();
+    app.add_option("--threads", o->threads, "path tracer threads")->check(CLI::Range(1u, 64u))->capture_default_str();
+    app.add_option("--depth", o->depth, "scattering events per path")->check(CLI::Range(1u, 100000u))->capture_default_str();
+    app.add_flag("--splits", o->splits, "also ambient only against the sky pass and direct only against the sun pass");
+    app.add_option("--bake-resolution", o->bakeResolution, "Canopy's render-time bake N")->check(CLI::Range(16u, 4096u))->capture_default_str();
+    app.add_option("--match-distance", o->matchDistance, "metres between the AOV's P and the first hit for a pixel to count")
+        ->check(CLI::Range(1e-6f, 10.f))->capture_default_str();
+    app.add_option("--exr", o->exrPath, "write the pictures and classes to OUT.exr (multi-channel)");
+    app.add_option("--flip-dir", o->flipDir, "write one RGB EXR per picture and class.exr into DIR (an existing folder), for FLIP");
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int status = app.exit(e);
+        return status != 0 ? status : -1;  // -1: --help, printed; exit 0
     }
-    if (o->spp % 2) return std::fprintf(stderr, "canopy_picture: error: --spp %u: must be even (two halves)\n", o->spp), false;
-    // Refused before the minutes of rendering, not after them.
-    const std::filesystem::path folder = std::filesystem::path(o->exrPath).parent_path();
-    if (!o->exrPath.empty() && !folder.empty() && !std::filesystem::is_directory(folder))
-        return std::fprintf(stderr, "canopy_picture: error: --exr %s: no folder %s\n", o->exrPath.c_str(), folder.string().c_str()), false;
-    return true;
+    return checkOptions(*o) ? 0 : 2;
 }
 
 double luminance(const glm::dvec3& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 
-// ---- the reference ----
+// ---- the scenes ----
 
-// The path tracer's scene: every surface of `s` (receivers too), leaves as R = C, T = t C.
-struct ReferenceScene {
-    std::unique_ptr<reference::LightCasters> geometry;
-    std::vector<reference::PathSurface> surfaces;
-};
-
-ReferenceScene referenceScene(const scene::Scene& s) {
-    ReferenceScene r;
-    std::vector<int> materialOf;
-    r.geometry = test::castersOf(s, true, &materialOf);
-    r.surfaces.resize(materialOf.size());
-    for (const reference::Triangle& t : r.geometry->triangles()) {
-        const int m = materialOf[t.index];
-        const scene::Material material = m >= 0 && size_t(m) < s.materials.size() ? s.materials[size_t(m)] : scene::Material{};
-        const glm::dvec3 colour(material.baseColor);
-        r.surfaces[t.index].reflectance = colour;
-        // A leaf transmits t C diffusely (Leaf::transparency: the material's, the one Eq. 3 assumes).
-        if (t.leafId > 0) r.surfaces[t.index].transmittance = double(s.leaves[t.leafId - 1].transparency) * colour;
-    }
-    return r;
+std::filesystem::path assetPath(const char* relative) {
+    const char* dir = std::getenv("CANOPY_ASSETS_DIR");
+    return std::filesystem::path(dir ? dir : CANOPY_PICTURE_ASSETS_DIR) / relative;
 }
+
+// A receiver square under a loaded tree (which has none): the procedural ground's colour, at the
+// tree's lowest point, four times its widest horizontal extent across.
+void addGround(scene::Scene& s) {
+    glm::vec3 lo, hi;
+    s.boundsAll(&lo, &hi);
+    const glm::vec2 centre(0.5f * (lo.x + hi.x), 0.5f * (lo.z + hi.z));
+    const float half = 2.f * std::max(hi.x - lo.x, hi.z - lo.z);
+    scene::Material ground;
+    ground.name = "picture ground";
+    ground.baseColor = glm::vec4(0.35f, 0.33f, 0.28f, 1.f);
+    s.materials.push_back(ground);
+    scene::Primitive g;
+    g.name = "ground";
+    g.surface = scene::SurfaceClass::Receiver;
+    g.classReason = "canopy_picture's ground";
+    g.material = int(s.materials.size() - 1);
+    g.positions = {{centre.x - half, lo.y, centre.y - half}, {centre.x - half, lo.y, centre.y + half},
+                   {centre.x + half, lo.y, centre.y + half}, {centre.x + half, lo.y, centre.y - half}};
+    g.normals.assign(4, glm::vec3(0.f, 1.f, 0.f));
+    g.texcoords = {{0.f, 0.f}, {0.f, 1.f}, {1.f, 1.f}, {1.f, 0.f}};
+    g.indices = {0, 1, 2, 0, 2, 3};
+    s.primitives.push_back(std::move(g));
+}
+
+bool loadTree(const std::filesystem::path& path, scene::Scene* out, std::string* error) {
+    if (!std::filesystem::is_regular_file(path))
+        return (*error = path.string() + ": no such file (set CANOPY_ASSETS_DIR to the folder holding it)"), false;
+    if (gltf::loadScene(path.string(), gltf::LoadOptions{}, out, error) != Result::Success) return false;
+    if (!out->hasFoliage()) return (*error = path.string() + ": the scene has no foliage"), false;
+    if (!out->hasReceivers()) addGround(*out);
+    return true;
+}
+
+bool makeScene(const Options& o, scene::Scene* out, std::string* error) {
+    if (o.scene == "birch") return loadTree(assetPath("birch/scene.gltf"), out, error);
+    if (o.scene == "quaternius") return loadTree(assetPath("quaternius-commontree1/CommonTree_1.gltf"), out, error);
+    if (o.scene == "forest") {
+        scene::ProceduralForestParams params;
+        params.treeCount = 4;
+        params.seed = o.seed;
+        params.tree.leafCount = o.leaves > 0 ? o.leaves : 2000;
+        *out = scene::makeProceduralForest(params);
+        return true;
+    }
+    scene::ProceduralTreeParams params;
+    if (o.leaves > 0) params.leafCount = o.leaves;
+    params.seed = o.seed;
+    *out = scene::makeProceduralTree(params);
+    return true;
+}
+
+// ---- the reference ----
 
 // The four passes of the reference (sun and sky, two halves each) and the single-scattering sun.
 struct ReferenceImages {
@@ -150,7 +189,7 @@ struct ReferenceImages {
     glm::dvec3 skyAt(size_t i) const { return 0.5 * (sky[0][i] + sky[1][i]); }
 };
 
-ReferenceImages renderReference(const ReferenceScene& scene, const reference::PathCamera& camera,
+ReferenceImages renderReference(const test::PathScene& scene, const reference::PathCamera& camera,
                                 const render::RenderSettings& settings, const Options& o) {
     reference::PathLights lights;
     lights.sunDirection = glm::dvec3(settings.lightDirection);
@@ -158,10 +197,10 @@ ReferenceImages renderReference(const ReferenceScene& scene, const reference::Pa
     lights.skyRadiance = glm::dvec3(settings.ambientColor);
     reference::PathSettings path;
     path.maxDepth = o.depth;
-    const reference::PathTracer tracer(*scene.geometry, scene.surfaces, lights, path);
+    const reference::PathTracer tracer(*scene.geometry, scene.surfaces, lights, path, scene.tint);
     reference::PathSettings once = path;
     once.maxDepth = 1;
-    const reference::PathTracer single(*scene.geometry, scene.surfaces, lights, once);
+    const reference::PathTracer single(*scene.geometry, scene.surfaces, lights, once, scene.tint);
     const auto start = std::chrono::steady_clock::now();
     ReferenceImages r;
     const uint32_t half = o.spp / 2;
@@ -186,7 +225,7 @@ uint32_t bit(PixelClass c) { return 1u << c; }
 // (within the match distance), else kUnmatched. A pixel may be in several: foliage_dark pixels are
 // foliage too; ground_under_crown (foliage or wood straight above) and ground_shadowed (the sun's
 // ray meets a leaf or wood) overlap; open_ground is the ground in neither.
-std::vector<uint32_t> classify(const render::AovImages& aov, const ReferenceScene& scene, const reference::PathCamera& camera,
+std::vector<uint32_t> classify(const render::AovImages& aov, const test::PathScene& scene, const reference::PathCamera& camera,
                           const glm::dvec3& sunDirection, double matchDistance) {
     std::vector<uint32_t> classes(size_t(aov.width) * aov.height, kUnmatched);
     for (uint32_t y = 0; y < aov.height; ++y)
@@ -240,9 +279,11 @@ struct Shading {
     render::Terms terms;
 };
 
-// The renderer's frame for `shading`: its colour and AOVs.
+// The renderer's frame for `shading`: its colour and AOVs, then `kTimedFrames` more, timed, without
+// readback: `gpuMs` is their median GPU time (light pass + depth pass + main pass).
+constexpr int kTimedFrames = 5;
 bool renderShading(host::VulkanHost& host, const scene::Scene& scene, render::RenderSettings settings, const Shading& shading,
-                   render::RenderedImage* image, render::Camera* camera, std::string* error) {
+                   render::RenderedImage* image, render::Camera* camera, double* gpuMs, std::string* error) {
     settings.lighting = shading.lighting;
     settings.terms = shading.terms;
     settings.aovs = true;
@@ -251,6 +292,16 @@ bool renderShading(host::VulkanHost& host, const scene::Scene& scene, render::Re
     if (!renderer || !renderer->frameFromSettings(&frame, error) || !renderer->renderFrame(frame, image, nullptr, error)) return false;
     *camera = frame.camera;
     if (image->nonFiniteValues > 0) return (*error = std::to_string(image->nonFiniteValues) + " non-finite values in the frame"), false;
+    frame.timed = true;
+    frame.readBack = false;
+    std::vector<double> ms;
+    for (int k = 0; k < kTimedFrames; ++k) {
+        render::FrameTiming timing;
+        if (!renderer->renderFrame(frame, nullptr, &timing, error)) return false;
+        ms.push_back(timing.totalNs() * 1e-6);
+    }
+    std::nth_element(ms.begin(), ms.begin() + kTimedFrames / 2, ms.end());
+    *gpuMs = ms[kTimedFrames / 2];
     return true;
 }
 
@@ -264,7 +315,7 @@ void printErrors(const Shading& shading, const render::RenderedImage& image, con
     for (int c = 0; c < kClassCount; ++c) {
         const Sums s = compare(classes, c, rendered, truth);
         std::printf("picture_error shading=%s terms=%s class=%s pixels=%zu rel_mae=%.4f mean_ratio=%.4f\n",
-                    shading.lighting == render::Lighting::Canopy ? "canopy" : "baseline", render::termsName(shading.terms),
+                    render::lightingName(shading.lighting), render::termsName(shading.terms),
                     kClassNames[c], s.pixels, ratio(s.absolute, s.reference), ratio(s.rendered, s.reference));
     }
 }
@@ -307,11 +358,35 @@ bool writePictures(const std::string& path, const std::vector<render::RenderedIm
     return exr::writeExr(path, width, height, kChannels, data.data(), names, error) == Result::Success;
 }
 
+// --flip-dir: one RGB EXR per picture (FLIP reads three channels), and the classes.
+bool writeFlipPictures(const std::string& dir, const std::vector<Shading>& shadings, const std::vector<render::RenderedImage>& images,
+                       const ReferenceImages& ref, const std::vector<uint32_t>& classes, uint32_t width, uint32_t height,
+                       std::string* error) {
+    const char* const names[] = {"R", "G", "B"};
+    auto write = [&](const std::string& name, auto colourAt) {
+        std::vector<float> data(classes.size() * 3);
+        for (size_t i = 0; i < classes.size(); ++i) {
+            const glm::dvec3 c = colourAt(i);
+            for (int k = 0; k < 3; ++k) data[i * 3 + size_t(k)] = float(c[k]);
+        }
+        return exr::writeExr((std::filesystem::path(dir) / (name + ".exr")).string(), width, height, 3, data.data(), names, error) ==
+               Result::Success;
+    };
+    bool ok = write("class", [&](size_t i) { return glm::dvec3(double(classes[i])); }) &&
+              write("reference_complete", [&](size_t i) { return ref.sunAt(i) + ref.skyAt(i); }) &&
+              write("reference_ambient", [&](size_t i) { return ref.skyAt(i); }) &&
+              write("reference_direct", [&](size_t i) { return ref.sunAt(i); });
+    for (size_t k = 0; ok && k < shadings.size(); ++k)
+        ok = write(std::string(render::lightingName(shadings[k].lighting)) + "_" + render::termsName(shadings[k].terms), [&](size_t i) {
+            const float* c = &images[k].rgba[i * 4];
+            return glm::dvec3(c[0], c[1], c[2]);
+        });
+    return ok;
+}
+
 bool run(host::VulkanHost& host, const Options& o, std::string* error) {
-    scene::ProceduralTreeParams params;
-    params.leafCount = o.leaves;
-    params.seed = o.seed;
-    const scene::Scene tree = scene::makeProceduralTree(params);
+    scene::Scene tree;
+    if (!makeScene(o, &tree, error)) return false;
     // Canopy's picture has its render-time bake (Eq. 3), as `canopy render` makes it.
     scene::Scene baked = tree;
     render::SceneBakeSettings bake;
@@ -327,13 +402,14 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
         for (render::Terms t : {render::Terms::Ambient, render::Terms::Direct})
             for (render::Lighting l : {render::Lighting::Canopy, render::Lighting::Baseline}) shadings.push_back({l, t});
     std::vector<render::RenderedImage> images(shadings.size());
+    std::vector<double> gpuMs(shadings.size());
     render::Camera camera;
     for (size_t k = 0; k < shadings.size(); ++k)
         if (!renderShading(host, shadings[k].lighting == render::Lighting::Canopy ? baked : tree, settings, shadings[k], &images[k],
-                           &camera, error))
+                           &camera, &gpuMs[k], error))
             return false;
 
-    const ReferenceScene scene = referenceScene(tree);
+    const test::PathScene scene = test::pathSceneOf(tree);
     reference::PathCamera pathCamera;
     pathCamera.position = glm::dvec3(camera.position);
     pathCamera.target = glm::dvec3(camera.target);
@@ -349,15 +425,23 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
         matched += classes[i] != kUnmatched;
         covered += images[0].aov.position[i * 4 + 3] > 0.5f;
     }
-    std::printf("picture scene=%s leaves=%zu image=%ux%u spp=%u depth=%u matched=%zu pixels=%zu reference_s=%.1f\n",
-                tree.source.c_str(), tree.leaves.size(), o.width, o.height, o.spp, o.depth, matched, covered, ref.seconds);
+    std::printf("picture scene=%s leaves=%zu image=%ux%u spp=%u depth=%u matched=%zu pixels=%zu reference_s=%.1f textured=%zu coloured=%zu\n",
+                o.scene.c_str(), tree.leaves.size(), o.width, o.height, o.spp,
+                o.depth, matched, covered, ref.seconds, scene.texturedTriangles, scene.colouredTriangles);
+    for (size_t k = 0; k < shadings.size(); ++k)
+        std::printf("picture_frame shading=%s terms=%s gpu_ms=%.3f\n", render::lightingName(shadings[k].lighting),
+                    render::termsName(shadings[k].terms), gpuMs[k]);
     printReferenceFigures(classes, ref);
     for (size_t k = 0; k < shadings.size(); ++k) printErrors(shadings[k], images[k], classes, ref);
+    if (!o.flipDir.empty() && !writeFlipPictures(o.flipDir, shadings, images, ref, classes, o.width, o.height, error)) return false;
     return o.exrPath.empty() || writePictures(o.exrPath, images, ref, classes, o.width, o.height, error);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    return bench::runTool<Options>("canopy_picture", argc, argv, parseArgs, run);
+    Options parsed;
+    if (const int status = parseArgs(argc, argv, &parsed)) return status < 0 ? 0 : status;
+    return bench::runTool<Options>(
+        "canopy_picture", argc, argv, [&](int, char**, Options* o) { return *o = parsed, true; }, run);
 }

@@ -2,7 +2,7 @@
 # checks the FORM of its lines, that the lit open ground agrees with the path tracer (the units of
 # the sun and the sky: Lambert C * colour * cos + C * ambient, the one place where Canopy, the
 # baseline and the truth must agree), that --exr writes its file, and that bad options are refused by
-# name. Never a timing.
+# name; a small run of the Quaternius tree (textures, COLOR_0). Never a timing.
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 file(MAKE_DIRECTORY "${WORK_DIR}")
 file(REMOVE "${WORK_DIR}/picture.exr")
@@ -11,7 +11,8 @@ if(NOT EXISTS "${WORK_DIR}/picture.exr")
   message(FATAL_ERROR "--exr ${WORK_DIR}/picture.exr was not written")
 endif()
 canopy_smoke_expect(canopy_picture
-    "picture scene=procedural[^ ]* leaves=300 image=48x36 spp=4 depth=12 matched=[0-9]+ pixels=[0-9]+ reference_s=${num}\n"
+    "picture scene=default leaves=300 image=48x36 spp=4 depth=12 matched=[0-9]+ pixels=[0-9]+ reference_s=${num} textured=0 coloured=0\n"
+    "picture_frame shading=canopy terms=complete gpu_ms=${num}\n"
     "picture_noise class=foliage pixels=[0-9]+ reference_noise=${num} mean_reference=${num}\n"
     "picture_single_scatter class=foliage sun_after_one_event=${num}\n")
 foreach(shading canopy baseline)
@@ -29,7 +30,12 @@ foreach(shading canopy baseline)
     message(FATAL_ERROR "${shading}'s open ground does not agree with the path tracer: ${m}")
   endif()
 endforeach()
+# A textured, vertex-coloured tree (ctest/data): the reference takes its textures and COLOR_0.
+canopy_smoke_check(canopy_picture COMMAND ${TOOL} --scene quaternius --width 32 --height 24 --spp 2 --bake-resolution 32
+    EXPECT "picture scene=quaternius leaves=[1-9][0-9]* image=32x24 spp=2 depth=12 matched=[1-9][0-9]* pixels=[0-9]+ reference_s=${num} textured=[1-9][0-9]* coloured=[1-9][0-9]*\n"
+           "picture_error shading=baseline terms=complete class=foliage pixels=[1-9][0-9]* rel_mae=${num} mean_ratio=${num}\n")
 canopy_smoke_refused(--spp ${TOOL} --spp 3)
+canopy_smoke_refused(--scene ${TOOL} --scene oak)
 canopy_smoke_refused(--width ${TOOL} --width 2)
 canopy_smoke_refused(--bogus ${TOOL} --bogus)
 canopy_smoke_refused(no-such-folder ${TOOL} --exr ${WORK_DIR}/no-such-folder/picture.exr)

@@ -39,8 +39,8 @@ uint64_t PathRandom::next() {
 }
 
 PathTracer::PathTracer(const LightCasters& geometry, std::vector<PathSurface> surfaces, const PathLights& lights,
-                       const PathSettings& settings)
-    : geometry_(geometry), surfaces_(std::move(surfaces)), lights_(lights), settings_(settings) {
+                       const PathSettings& settings, PathTint tint)
+    : geometry_(geometry), surfaces_(std::move(surfaces)), lights_(lights), settings_(settings), tint_(std::move(tint)) {
     lights_.sunDirection = glm::normalize(lights_.sunDirection);
     for (const Triangle& t : geometry_.triangles()) {
         if (t.index >= normals_.size()) normals_.resize(size_t(t.index) + 1, glm::dvec3(0.0, 1.0, 0.0));
@@ -63,6 +63,15 @@ glm::dvec3 PathTracer::sunAt(const glm::dvec3& point, const glm::dvec3& facing, 
     return lobe / kPi * lights_.sunIrradiance * std::abs(cosine);
 }
 
+PathSurface PathTracer::surfaceAt(const Hit& hit) const {
+    PathSurface surface = surfaces_[hit.triangle];
+    if (!tint_) return surface;
+    const glm::dvec3 factor = tint_(hit.triangle, hit.u, hit.v);
+    surface.reflectance *= factor;
+    surface.transmittance *= factor;
+    return surface;
+}
+
 glm::dvec3 PathTracer::sample(const glm::dvec3& origin, const glm::dvec3& direction, PathPass pass, PathRandom& random) const {
     glm::dvec3 radiance(0.0), throughput(1.0), from = origin, along = direction;
     double minDistance = 0.0;  // the camera's ray starts on no surface
@@ -72,7 +81,7 @@ glm::dvec3 PathTracer::sample(const glm::dvec3& origin, const glm::dvec3& direct
             if (pass == PathPass::Sky) radiance += throughput * lights_.skyRadiance;
             break;
         }
-        const PathSurface& surface = surfaces_[hit.triangle];
+        const PathSurface surface = surfaceAt(hit);
         if (pass == PathPass::Sky) radiance += throughput * surface.emission;
         if (events == settings_.maxDepth) break;  // no scattering event left
         const glm::dvec3 point = from + hit.t * along;

@@ -9,6 +9,8 @@
 //     other side), whichever side the light arrives at;
 //   * an opaque Lambert surface (ground, bark): T = 0, reflection R on the side it is seen from;
 //   * emission (tests only: the furnace), the same radiance from both sides.
+// A PathTint, when given, multiplies R and T at each hit (a base-colour texture, vertex colours:
+// what varies over a triangle); the surface's R and T are then the material's constant factors.
 // Lights: a directional sun of irradiance E on a surface facing it (E = pi * Canopy's light colour,
 // since Canopy shades a lit Lambert surface albedo * colour * cos), sampled by next-event estimation
 // at every scattering event; a uniform sky of radiance L_sky (Canopy's constant ambient colour)
@@ -23,6 +25,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "light_transmittance.h"
@@ -40,6 +43,10 @@ struct PathLights {
     glm::dvec3 sunIrradiance{0.0};            // on a surface facing the sun
     glm::dvec3 skyRadiance{0.0};              // uniform over the whole sphere of directions
 };
+
+// The factor R and T are multiplied by at a hit: triangle (Triangle::index) and the barycentrics u, v
+// of its second and third corners (Hit::u, Hit::v). Not applied to the emission.
+using PathTint = std::function<glm::dvec3(uint32_t triangle, double u, double v)>;
 
 // Sun: the sun's light only (NEE). Sky: the sky's light and the surfaces' emission.
 enum class PathPass { Sun, Sky };
@@ -64,8 +71,9 @@ private:
 class PathTracer {
 public:
     // `surfaces[i]` is what the triangle with Triangle::index i is; `geometry` must outlive the tracer.
+    // `tint` (optional) varies R and T over the triangles.
     PathTracer(const LightCasters& geometry, std::vector<PathSurface> surfaces, const PathLights& lights,
-               const PathSettings& settings);
+               const PathSettings& settings, PathTint tint = nullptr);
 
     // One sample of the radiance arriving at `origin` along -`direction` (the ray travels along
     // `direction`, unit), in one pass.
@@ -74,12 +82,14 @@ public:
 
 private:
     glm::dvec3 sunAt(const glm::dvec3& point, const glm::dvec3& facing, const PathSurface& surface) const;
+    PathSurface surfaceAt(const Hit& hit) const;  // the triangle's surface, tinted at the hit
 
     const LightCasters& geometry_;
     std::vector<PathSurface> surfaces_;
     std::vector<glm::dvec3> normals_;  // unit geometric normal per Triangle::index
     PathLights lights_;
     PathSettings settings_;
+    PathTint tint_;
 };
 
 // A pinhole camera as the sample renderer's (samples/renderer/camera.h): look-at, vertical field of
