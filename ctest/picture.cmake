@@ -15,7 +15,8 @@ target_link_libraries(canopy_picture PRIVATE canopy_sample_renderer canopy_bench
 target_compile_options(canopy_picture PRIVATE ${CANOPY_WARNINGS})
 find_package(CLI11 CONFIG REQUIRED)
 target_link_libraries(canopy_picture PRIVATE CLI11::CLI11 canopy::gltf)
-target_compile_definitions(canopy_picture PRIVATE CANOPY_PICTURE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/ctest/data")
+target_compile_definitions(canopy_picture PRIVATE CANOPY_PICTURE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/ctest/data"
+  CANOPY_FLIP_PYTHON="${PROJECT_SOURCE_DIR}/ctest/flip/venv/bin/python" CANOPY_FLIP_SCRIPT="${PROJECT_SOURCE_DIR}/ctest/flip/picture_flip.py")
 foreach(variant plain sync)
   set(test_name picture_smoke)
   set(extra_env)

@@ -8,7 +8,7 @@
 //
 //   canopy_picture [--scene default|birch|quaternius|forest] [--width W --height H] [--leaves N --seed S]
 //                  [--spp N] [--threads N] [--depth N] [--splits] [--bake-resolution N]
-//                  [--match-distance D] [--exr OUT.exr] [--flip-dir DIR]
+//                  [--match-distance D] [--exr OUT.exr] [--flip-dir DIR] [--flip]
 //
 // The birch and the Quaternius tree (ctest/data, found through CANOPY_ASSETS_DIR or the source tree)
 // have no ground: a square receiver of the procedural ground's colour, four times the tree's widest
@@ -39,8 +39,12 @@
 // baseline.{R,G,B} (complete), sun.{R,G,B} and sky.{R,G,B} (the reference's passes, their sum the
 // picture) and class (the bits of the classes above, 0 unmatched).
 // --flip-dir writes the same as one RGB EXR per picture, for FLIP (ctest/flip/picture_flip.py):
-// reference_{complete,ambient,direct}.exr (sun + sky, sky, sun), {canopy,baseline}_TERMS.exr for
-// every shading rendered, class.exr (the class bits in R, G and B).
+// reference_{complete,ambient,direct}.exr (sun + sky, sky, sun), reference_half_{a,b}.exr (the two
+// independent halves' sun + sky: FLIP between them is the reference's own), {canopy,baseline}_TERMS.exr
+// for every shading rendered, class.exr (the class bits in R, G and B).
+// --flip runs ctest/flip/picture_flip.py on them (in a temporary folder without --flip-dir) and
+// relays its lines: picture_flip shading=S terms=T class=C pixels=N mean_flip=X (LDR-FLIP on the
+// PNG's tone map; shading=reference_halves: the reference's own, between its two halves).
 // Deterministic per seed. A measurement tool: the smoke test checks the form of the lines only.
 #include <CLI/CLI.hpp>
 #include <canopy/exr.h>
@@ -59,6 +63,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "aov_reference.h"
 #include "bench_common.h"
 #include "path_scene.h"
@@ -75,10 +81,17 @@ constexpr double kPi = 3.14159265358979323846;
 struct Options {
     std::string scene = "default";
     uint32_t width = 240, height = 180, leaves = 0, seed = 1, spp = 64, threads = 2, depth = 12, bakeResolution = 256;
-    bool splits = false;
+    bool splits = false, flip = false;
     float matchDistance = 0.02f;
     std::string exrPath, flipDir;
 };
+
+// FLIP (ctest/flip/picture_flip.py) runs in the venv scripts/install-deps makes; CANOPY_FLIP_PYTHON
+// names another Python that has flip_evaluator and numpy.
+std::string flipPython() {
+    const char* python = std::getenv("CANOPY_FLIP_PYTHON");
+    return python && *python ? python : CANOPY_FLIP_PYTHON;
+}
 
 // Refused before the minutes of rendering, not after them: what CLI11's checks cannot say.
 bool checkOptions(const Options& o) {
@@ -88,6 +101,10 @@ bool checkOptions(const Options& o) {
         return std::fprintf(stderr, "canopy_picture: error: --exr %s: no folder %s\n", o.exrPath.c_str(), folder.string().c_str()), false;
     if (!o.flipDir.empty() && !std::filesystem::is_directory(o.flipDir))
         return std::fprintf(stderr, "canopy_picture: error: --flip-dir %s: no such folder\n", o.flipDir.c_str()), false;
+    if (o.flip && access(flipPython().c_str(), X_OK) != 0)
+        return std::fprintf(stderr, "canopy_picture: error: --flip: no Python at %s (scripts/install-deps makes the venv; or set CANOPY_FLIP_PYTHON)\n",
+                            flipPython().c_str()),
+               false;
     return true;
 }
 
@@ -110,6 +127,7 @@ int parseArgs(int argc, char** argv, Options* o) {
         ->check(CLI::Range(1e-6f, 10.f))->capture_default_str();
     app.add_option("--exr", o->exrPath, "write the pictures and classes to OUT.exr (multi-channel)");
     app.add_option("--flip-dir", o->flipDir, "write one RGB EXR per picture and class.exr into DIR (an existing folder), for FLIP");
+    app.add_flag("--flip", o->flip, "mean FLIP per class (ctest/flip/picture_flip.py on those pictures; a temporary folder without --flip-dir)");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -375,13 +393,29 @@ bool writeFlipPictures(const std::string& dir, const std::vector<Shading>& shadi
     bool ok = write("class", [&](size_t i) { return glm::dvec3(double(classes[i])); }) &&
               write("reference_complete", [&](size_t i) { return ref.sunAt(i) + ref.skyAt(i); }) &&
               write("reference_ambient", [&](size_t i) { return ref.skyAt(i); }) &&
-              write("reference_direct", [&](size_t i) { return ref.sunAt(i); });
+              write("reference_direct", [&](size_t i) { return ref.sunAt(i); }) &&
+              write("reference_half_a", [&](size_t i) { return ref.sun[0][i] + ref.sky[0][i]; }) &&
+              write("reference_half_b", [&](size_t i) { return ref.sun[1][i] + ref.sky[1][i]; });
     for (size_t k = 0; ok && k < shadings.size(); ++k)
         ok = write(std::string(render::lightingName(shadings[k].lighting)) + "_" + render::termsName(shadings[k].terms), [&](size_t i) {
             const float* c = &images[k].rgba[i * 4];
             return glm::dvec3(c[0], c[1], c[2]);
         });
     return ok;
+}
+
+// FLIP on the pictures in `folder`: the script's lines, relayed to stdout.
+bool runFlip(const std::filesystem::path& folder, std::string* error) {
+    std::fflush(stdout);
+    const std::string command = "'" + flipPython() + "' '" + CANOPY_FLIP_SCRIPT + "' '" + folder.string() + "'";
+    if (folder.string().find('\'') != std::string::npos) return (*error = folder.string() + ": a quote in the FLIP folder's name"), false;
+    FILE* pipe = popen(command.c_str(), "r");
+    if (!pipe) return (*error = "cannot run " + command), false;
+    char line[512];
+    while (std::fgets(line, sizeof line, pipe)) std::fputs(line, stdout);
+    const int status = pclose(pipe);
+    if (status != 0) return (*error = "FLIP (" + command + ") failed with status " + std::to_string(status)), false;
+    return true;
 }
 
 bool run(host::VulkanHost& host, const Options& o, std::string* error) {
@@ -433,8 +467,17 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
                     render::termsName(shadings[k].terms), gpuMs[k]);
     printReferenceFigures(classes, ref);
     for (size_t k = 0; k < shadings.size(); ++k) printErrors(shadings[k], images[k], classes, ref);
-    if (!o.flipDir.empty() && !writeFlipPictures(o.flipDir, shadings, images, ref, classes, o.width, o.height, error)) return false;
-    return o.exrPath.empty() || writePictures(o.exrPath, images, ref, classes, o.width, o.height, error);
+    if (!o.exrPath.empty() && !writePictures(o.exrPath, images, ref, classes, o.width, o.height, error)) return false;
+    if (o.flipDir.empty() && !o.flip) return true;
+    // Without --flip-dir the pictures go to a folder of this process's own, removed afterwards.
+    const std::filesystem::path folder =
+        o.flipDir.empty() ? std::filesystem::temp_directory_path() / ("canopy_picture_flip_" + std::to_string(getpid())) : std::filesystem::path(o.flipDir);
+    std::error_code ec;
+    if (o.flipDir.empty() && !std::filesystem::create_directory(folder, ec))
+        return (*error = folder.string() + ": cannot make the FLIP folder: " + ec.message()), false;
+    bool ok = writeFlipPictures(folder.string(), shadings, images, ref, classes, o.width, o.height, error) && (!o.flip || runFlip(folder, error));
+    if (o.flipDir.empty()) std::filesystem::remove_all(folder, ec);
+    return ok;
 }
 
 }  // namespace

@@ -2,11 +2,11 @@
 # checks the FORM of its lines, that the lit open ground agrees with the path tracer (the units of
 # the sun and the sky: Lambert C * colour * cos + C * ambient, the one place where Canopy, the
 # baseline and the truth must agree), that --exr writes its file, and that bad options are refused by
-# name; a small run of the Quaternius tree (textures, COLOR_0). Never a timing.
+# name; FLIP per class; a small run of the Quaternius tree (textures, COLOR_0). Never a timing.
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 file(MAKE_DIRECTORY "${WORK_DIR}")
 file(REMOVE "${WORK_DIR}/picture.exr")
-canopy_smoke_run(${TOOL} --width 48 --height 36 --leaves 300 --spp 4 --splits --bake-resolution 64 --exr ${WORK_DIR}/picture.exr)
+canopy_smoke_run(${TOOL} --width 48 --height 36 --leaves 300 --spp 4 --splits --bake-resolution 64 --exr ${WORK_DIR}/picture.exr --flip)
 if(NOT EXISTS "${WORK_DIR}/picture.exr")
   message(FATAL_ERROR "--exr ${WORK_DIR}/picture.exr was not written")
 endif()
@@ -23,6 +23,13 @@ foreach(shading canopy baseline)
     endforeach()
   endforeach()
 endforeach()
+# FLIP per class (ctest/flip/picture_flip.py in the venv scripts/install-deps makes), the reference's own too.
+foreach(shading canopy baseline)
+  foreach(terms complete ambient direct)
+    canopy_smoke_expect(canopy_picture "picture_flip shading=${shading} terms=${terms} class=foliage pixels=[1-9][0-9]* mean_flip=${num}\n")
+  endforeach()
+endforeach()
+canopy_smoke_expect(canopy_picture "picture_flip shading=reference_halves terms=complete class=open_ground pixels=[1-9][0-9]* mean_flip=${num}\n")
 # Open ground, complete: within 5 % in the mean (measured 1.013 Canopy, 1.004 baseline at 4 samples).
 foreach(shading canopy baseline)
   string(REGEX MATCH "shading=${shading} terms=complete class=open_ground pixels=([0-9]+) rel_mae=${num} mean_ratio=(${num})" m "${out}")
@@ -36,6 +43,12 @@ canopy_smoke_check(canopy_picture COMMAND ${TOOL} --scene quaternius --width 32 
            "picture_error shading=baseline terms=complete class=foliage pixels=[1-9][0-9]* rel_mae=${num} mean_ratio=${num}\n")
 canopy_smoke_refused(--spp ${TOOL} --spp 3)
 canopy_smoke_refused(--scene ${TOOL} --scene oak)
+canopy_smoke_refused(--flip-dir ${TOOL} --flip-dir ${WORK_DIR}/no-such-folder)
+execute_process(COMMAND ${CMAKE_COMMAND} -E env CANOPY_FLIP_PYTHON=${WORK_DIR}/no-python ${TOOL} --flip
+                RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(rc EQUAL 0 OR NOT err MATCHES "--flip: no Python at .*no-python")
+  message(FATAL_ERROR "canopy_picture --flip without its Python was not refused by name: rc ${rc}, '${err}'")
+endif()
 canopy_smoke_refused(--width ${TOOL} --width 2)
 canopy_smoke_refused(--bogus ${TOOL} --bogus)
 canopy_smoke_refused(no-such-folder ${TOOL} --exr ${WORK_DIR}/no-such-folder/picture.exr)
