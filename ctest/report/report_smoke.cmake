@@ -68,7 +68,7 @@ foreach(section "# Canopy measurement report" "## Machine" "## Headlines" "## Ba
                 "## Light map: self-shadow error" "## Light pass against a depth-only shadow pass"
                 "## Whole frame" "## Growth with the leaf count" "## Cube and map size"
                 "## Forests: instances, cascades, V against the ray cast" "## Against its peers"
-                "### default tree" "### birch" "## Foliage in the wind" "## Level of detail" "## Lights: sun, spot and point" "## Commands run")
+                "### default tree" "### birch" "## Foliage in the wind" "## Level of detail" "## Lights: sun, spot and point" "## The picture against a path tracer" "### picture: default" "## Commands run")
   string(FIND "${md}" "${section}" at)
   if(at LESS 0)
     message(FATAL_ERROR "canopy report: report.md has no section '${section}'")
@@ -90,13 +90,17 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
                 "\n\\| forest \\| ground \\| [0-9]+ \\| ${cell} \\|" "\n\\| 10000 \\| ${cell} \\| ${cell} \\| [0-9]+/[0-9]+/[0-9]+ \\|"
                 "\n\\| forest \\| point inside the crown \\| [0-9]+ \\| ${cell} \\| ${cell} \\|"
                 "\n\\| point \\| cube shadow map [^|]* \\| 6 \\| 256² \\| synthetic ellipse, alpha-tested \\| ${cell} \\| ${cell} \\| \\*\\*${cell}\\*\\* \\|"
-                "\n\\| 8 \\| d\\+s\\+p\\+s\\+p\\+s\\+p\\+s \\| " "\n\\| close_up \\| nearest \\| 3 \\| ")
+                "\n\\| 8 \\| d\\+s\\+p\\+s\\+p\\+s\\+p\\+s \\| " "\n\\| close_up \\| nearest \\| 3 \\| "
+                "\n\\| Canopy \\| complete vs sun \\+ sky \\| ${cell} \\| ${cell} / ${cell} / ${cell} \\|"
+                "\n\\| baseline \\| direct only vs the sun alone \\| ${cell} \\| ${cell} / ${cell} / ${cell} \\|"
+                "\n\\| the reference's own noise \\| its two halves \\| — \\| ${cell} / — / ${cell} \\|")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")
   endif()
 endforeach()
 foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time bench_wind
-            lights_figures lights_masks light_flicker light_flicker_close_up light_flicker_temporal light_flicker_temporal_close_up)
+            lights_figures lights_masks light_flicker light_flicker_close_up light_flicker_temporal light_flicker_temporal_close_up
+            picture_default)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()

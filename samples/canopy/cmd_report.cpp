@@ -1,6 +1,6 @@
 // `canopy report`: runs the measurement tools (canopy_bake_error, canopy_lighting_error,
 // canopy_bench_light, canopy_bench_frame, canopy_peers, canopy_forest_figures, canopy_bench_forest,
-// canopy_bench_wind, canopy_bench_lod, canopy_lights_figures, canopy_light_flicker) as child processes, adds a growth sweep over the leaf count, and
+// canopy_bench_wind, canopy_bench_lod, canopy_lights_figures, canopy_light_flicker, canopy_picture) as child processes, adds a growth sweep over the leaf count, and
 // writes DIR/report.md with tables, gnuplot plots (DIR/*.png, data and scripts in
 // DIR/data/) and every tool's raw output (DIR/raw/). Ends by printing the headline figures as
 // `name: value` lines followed by PASS/MISS against the goals (kGoals, the one table of them).
@@ -77,7 +77,7 @@ struct ReportOptions {
 // ---- the tools, found at run time -------------------------------------------------------------------
 struct Tools {
     std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind, benchLod;
-    std::string lightsFigures, lightFlicker;
+    std::string lightsFigures, lightFlicker, picture;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -107,7 +107,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->benchWind, "canopy_bench_wind"},
                                                         {&out->benchLod, "canopy_bench_lod"},
                                                         {&out->lightsFigures, "canopy_lights_figures"},
-                                                        {&out->lightFlicker, "canopy_light_flicker"}};
+                                                        {&out->lightFlicker, "canopy_light_flicker"},
+                                                        {&out->picture, "canopy_picture"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -224,6 +225,8 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     m->flickerCloseUp = runTool("light_flicker_close_up", tools.lightFlicker, sweep.flickerCloseUp, rawDir);
     m->flickerTemporal = runTool("light_flicker_temporal", tools.lightFlicker, sweep.flickerTemporal, rawDir);
     m->flickerTemporalCloseUp = runTool("light_flicker_temporal_close_up", tools.lightFlicker, sweep.flickerTemporalCloseUp, rawDir);
+    for (const auto& [scene, args] : sweep.pictures)
+        m->pictures.push_back(runTool("picture_" + scene, tools.picture, with({"--scene", scene}, args), rawDir));
     m->loadAfter = loadAverage();
     return true;
 }
@@ -362,6 +365,7 @@ std::string reportMarkdown(const ReportOptions& o, ReportInput& in, const std::v
     writeWindSection(md, in);
     writeLodSection(md, in);
     writeLightsSection(md, in);
+    writePictureSection(md, in);
     writeCommandsSection(md, in, haveGnuplot);
     return md.str();
 }
@@ -560,7 +564,7 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
                     "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind, canopy_bench_lod, "
-                    "canopy_lights_figures, canopy_light_flicker (default: "
+                    "canopy_lights_figures, canopy_light_flicker, canopy_picture (default: "
                     "$CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->add_option("--device", options->device,

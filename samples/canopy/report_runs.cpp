@@ -307,6 +307,13 @@ Sweep makeSweep(bool quick) {
         *temporal = *plain;
         temporal->insert(temporal->end(), {"--temporal", "--warm-up", quick ? "4" : "12"});
     }
+    // The default tree with the splits (sky alone, sun alone), the other scenes complete only, smaller:
+    // together about a minute on the 2-core machine (docs/picture.md has the large figures).
+    s.pictures = {{"default", pick(Args{"--width", "160", "--height", "120", "--spp", "32", "--splits", "--flip"},
+                                   Args{"--width", "48", "--height", "36", "--spp", "4", "--splits", "--bake-resolution", "64", "--flip"})}};
+    if (!quick)
+        for (const char* scene : {"birch", "quaternius", "forest"})
+            s.pictures.push_back({scene, Args{"--width", "120", "--height", "90", "--spp", "16", "--flip"}});
     return s;
 }
 
@@ -325,6 +332,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&wind);
     for (const ToolRun* r : {&lightsFigures, &lightsMasks, &flicker, &flickerCloseUp, &flickerTemporal, &flickerTemporalCloseUp})
         out.push_back(r);
+    for (const ToolRun& r : pictures) out.push_back(&r);
     return out;
 }
 

@@ -113,6 +113,9 @@ struct Sweep {
     // masks) and canopy_light_flicker (the default view and the close-up, each without and with
     // temporal V).
     std::vector<std::string> lightsFigures, lightsMasks, flicker, flickerCloseUp, flickerTemporal, flickerTemporalCloseUp;
+    // The picture against a path tracer (report_picture.cpp): one canopy_picture run per scene, its
+    // arguments besides --scene (small sizes and sample counts: the section costs about a minute).
+    std::vector<std::pair<std::string, std::vector<std::string>>> pictures;
 };
 Sweep makeSweep(bool quick);
 
@@ -129,6 +132,7 @@ struct Measurements {
     ToolRun lightsFigures, lightsMasks;             // canopy_lights_figures: all parts; the cost part with masks
     ToolRun flicker, flickerCloseUp;                // canopy_light_flicker: the default view, the close-up
     ToolRun flickerTemporal, flickerTemporalCloseUp;  // the same with --temporal (RenderSettings::temporalV)
+    std::vector<ToolRun> pictures;                  // canopy_picture, one per Sweep::pictures entry
     std::string loadBefore, loadAfter;
     std::vector<const ToolRun*> inOrder() const;
     std::string device() const;                     // the first tool's device line

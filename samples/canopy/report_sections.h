@@ -81,4 +81,7 @@ void writeWindSection(std::ostream& md, ReportInput& in);
 // light_pass_wind_vs_rest and wind_posed_v_error_vs_rest, with their goals from kGoals.
 std::vector<Headline> windHeadlines(const Measurements& m, const Goal& lightPass, const Goal& vError);
 
+// ---- the picture against a path tracer (report_picture.cpp) ----
+void writePictureSection(std::ostream& md, ReportInput& in);
+
 }  // namespace canopy::report

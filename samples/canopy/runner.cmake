@@ -30,6 +30,7 @@ if(CANOPY_BUILD_TESTS)
   target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp ${CMAKE_CURRENT_LIST_DIR}/report_runs.cpp
                                        ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp
                                        ${CMAKE_CURRENT_LIST_DIR}/report_forest.cpp ${CMAKE_CURRENT_LIST_DIR}/report_wind.cpp
-                                       ${CMAKE_CURRENT_LIST_DIR}/report_lod.cpp ${CMAKE_CURRENT_LIST_DIR}/report_lights.cpp)
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_lod.cpp ${CMAKE_CURRENT_LIST_DIR}/report_lights.cpp
+                                       ${CMAKE_CURRENT_LIST_DIR}/report_picture.cpp)
   target_compile_definitions(canopy_runner PRIVATE CANOPY_HAS_REPORT_COMMAND)
 endif()
