@@ -17,8 +17,16 @@ canopy_test_runs(test_scene_lights canopy_aov_error CANOPY_AOV_ERROR_PATH)  # re
 canopy_add_test(NAME test_light_map_encodings SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_light_map_encodings.cpp
   LIBS canopy_sample_renderer canopy_renderer_figures canopy_test_support canopy_reference GPU)
 canopy_test_runs(test_light_map_encodings canopy_runner CANOPY_RUNNER_PATH)
+target_link_libraries(test_light_map_encodings PRIVATE nlohmann_json::nlohmann_json)  # json_text.h
 
 # Temporal V in the sample renderer (issue 15 item 3): a turning sun's flicker of V against the exact
 # ray cast's, with and without RenderSettings::temporalV, and the history rejected after a camera jump.
 canopy_add_test(NAME test_temporal_v SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_temporal_v.cpp
   LIBS canopy_sample_renderer canopy_test_support canopy_reference GPU)
+# glsl/canopy_temporal.glsl, the include a host calls for temporal V, on the GPU against analytic
+# cases and a CPU twin (a test-only compute shader, glsl/temporal_eval.comp).
+canopy_add_test(NAME test_temporal_include SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_temporal_include.cpp
+  LIBS canopy_test_support GPU)
+canopy_embed_shaders(TARGET test_temporal_include
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/glsl/temporal_eval.comp
+  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)

@@ -568,16 +568,16 @@ TEST_F(LightPass, RefusesBadInput) {
     std::fill(occluders.leafIds.begin(), occluders.leafIds.end(), 0u);
     desc.geometry = occluders.desc();
     desc.width = desc.height = 64;
-    expectRefused("light_pass");
+    expectRefused("no foliage triangles");  // the helper's mesh is a FoliageMesh: createFoliageMesh names the problem
 
     SingleTreePassPtr pass = makePass(context.get(), foliage, 64, 64);
     ASSERT_TRUE(pass);
     host::VulkanHost* h = test::testHost();
     Result r = Result::Success;
-    test::clearCanopyMessages();
+    // No ordering rule: before any setLight the helper draws the default light, straight down.
     h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPass(pass.get(), cmd, kShaderConsumer); });
-    EXPECT_EQ(r, Result::InvalidArgument) << "recordLightPass before setLight";
-    EXPECT_TRUE(test::canopyMessageContains("setLight"));
+    EXPECT_EQ(r, Result::Success) << "recordLightPass before setLight";
+    EXPECT_EQ(lightMapInfo(pass.get()).lightDirection[1], -1.f);
 
     DirectionalLight zero;
     zero.direction[0] = zero.direction[1] = zero.direction[2] = 0.f;
@@ -595,6 +595,54 @@ TEST_F(LightPass, RefusesBadInput) {
     EXPECT_EQ(resizeLightMap(pass.get(), 4, 64), Result::InvalidArgument);
     EXPECT_EQ(resizeLightMap(pass.get(), 64, 1u << 30), Result::InvalidArgument);
     EXPECT_EQ(lightMapInfo(pass.get()).extent.width, 64u) << "a refused resize keeps the map";
+}
+
+// The frame path's calls the single-tree helper is written over: fitLightPassFrame gives, before any
+// record, the matrix the record then draws with (and records nothing); LightPassFrame::keepMap is
+// refused before a first raster and afterwards only moves the map to the new consumer state.
+TEST_F(LightPass, FramePathFitsBeforeRecordingAndKeepsTheMap) {
+    const Foliage foliage = randomLeaves(40, 5, false);
+    test::FoliageMeshPtr mesh = test::makeFoliageMesh(context.get(), foliage);
+    test::LightPassPtr pass = test::makeInstancedPass(context.get(), 32, 1, 1);
+    ASSERT_TRUE(mesh && pass);
+    const float identity[12] = {1.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f};
+    FoliageDraw draw;
+    draw.mesh = mesh.get();
+    draw.instanceCount = 1;
+    draw.transforms = identity;
+    LightPassFrame frame;
+    frame.light.direction[0] = 0.3f;
+    frame.light.direction[2] = 0.2f;
+    frame.draws = &draw;
+    frame.drawCount = 1;
+    frame.consumer = kShaderConsumer;
+    host::VulkanHost* h = test::testHost();
+    Result r = Result::Success;
+    auto record = [&] { ASSERT_EQ(h->submitAndWait([&](VkCommandBuffer cmd) { r = recordLightPassFrame(pass.get(), cmd, frame); }), VK_SUCCESS); };
+    frame.keepMap = true;
+    test::clearCanopyMessages();
+    record();
+    EXPECT_EQ(r, Result::InvalidArgument) << "keepMap before the first raster";
+    EXPECT_TRUE(test::canopyMessageContains("keepMap"));
+    frame.keepMap = false;
+    ASSERT_EQ(fitLightPassFrame(pass.get(), frame), Result::Success);
+    const LightCascadesInfo fitted = lightCascadesInfo(pass.get());
+    EXPECT_EQ(lightPassRasterCount(pass.get()), 0u) << "a fit records nothing";
+    EXPECT_NE(fitted.cascades[0].texelSize, 0.f);
+    record();
+    ASSERT_EQ(r, Result::Success);
+    const LightCascadesInfo drawn = lightCascadesInfo(pass.get());
+    EXPECT_EQ(std::memcmp(fitted.cascades[0].worldToLight, drawn.cascades[0].worldToLight, sizeof drawn.cascades[0].worldToLight), 0);
+    EXPECT_NE(drawn.layerViews[0], VkImageView(VK_NULL_HANDLE));
+    const std::vector<uint8_t> before = h->readImage(drawn.image, VK_FORMAT_R32G32B32A32_SFLOAT, drawn.extent, drawn.layout);
+    frame.keepMap = true;
+    frame.consumer = kTransferConsumer;
+    record();
+    EXPECT_EQ(r, Result::Success);
+    EXPECT_EQ(lightPassRasterCount(pass.get()), 1u) << "a kept map is not rasterised again";
+    const LightCascadesInfo kept = lightCascadesInfo(pass.get());
+    EXPECT_EQ(kept.layout, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    EXPECT_TRUE(h->readImage(kept.image, VK_FORMAT_R32G32B32A32_SFLOAT, kept.extent, kept.layout) == before) << "contents kept";
 }
 
 // Every encoding (LightMapEncoding) against the ray reference: opaque leaves (whole counts, exact in

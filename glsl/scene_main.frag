@@ -17,6 +17,7 @@
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
 #include "scene_lights.glsl"
+#include "canopy_temporal.glsl"
 
 // The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
 // compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
@@ -90,15 +91,9 @@ bool temporalHistoryAt(vec3 p, out vec4 history, out vec4 history4) {
     history = vec4(-1.0);
     history4 = vec4(-1.0);
     if (kTemporalV == 0 || !(frame.temporal.y > 0.5)) return false;
-    const vec4 clip = frame.prevViewProj * vec4(p, 1.0);
-    if (!(clip.w > 0.0)) return false;
-    const vec2 size = vec2(textureSize(temporalHistory[2], 0).xy);
-    const vec2 pixel = (clip.xy / clip.w * 0.5 + 0.5) * size;
-    if (any(lessThan(pixel, vec2(0.0))) || any(greaterThanEqual(pixel, size))) return false;
-    const ivec3 texel = ivec3(ivec2(pixel), 0);
-    const vec4 stored = texelFetch(temporalHistory[2], texel, 0);
-    const float tolerance = frame.temporal.z * distance(p, frame.cameraPosition.xyz);
-    if (!(stored.w > 0.5) || !(distance(stored.xyz, p) <= tolerance)) return false;
+    ivec3 texel;
+    if (!canopyTemporalHistoryTexel(temporalHistory[2], 0, p, frame.prevViewProj, frame.cameraPosition.xyz, frame.temporal.z, texel))
+        return false;
     history = texelFetch(temporalHistory[0], texel, 0);
     if (kLightCount > 4) history4 = texelFetch(temporalHistory[1], texel, 0);
     return true;
@@ -264,11 +259,7 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         occluderShadow = shadowFactor(sf.position, n2l);
     }
     visibility = canopyTransmittanceOf(k, map, counts, sf, spotCode, pointCode) * occluderShadow;
-    // The acne rule in time: V = 1 (the texel sees the point at the front of the foliage) is taken as
-    // it is, and so kept in the history; blending it with a darker history would spread one frame's
-    // dark texel over the next frames (3.7 % of the exactly lit pixels below 0.9 instead of 1.0 %,
-    // docs/lights.md "The moving sun").
-    if (kTemporalV != 0 && history >= 0.0 && visibility < 0.999) visibility = mix(history, visibility, frame.temporal.x);
+    if (kTemporalV != 0) visibility = canopyTemporalBlend(visibility, history, frame.temporal.x);  // with its acne rule
     // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w is
     // e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
     return sf.isLeaf ? radiance * canopyEq6K(visibility, sf.n, l, draw.leaf.w) : radiance * nDotL * visibility;

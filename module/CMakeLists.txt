@@ -24,6 +24,7 @@ add_library(canopy STATIC
   core/ambient_term.cpp
   core/light_pass.cpp
   core/light_frame.cpp
+  core/single_tree.cpp
   core/light_cascades.cpp
   core/foliage_mesh.cpp
   core/lighting_constants.cpp

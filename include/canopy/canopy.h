@@ -228,7 +228,7 @@ struct AlphaMaskDesc {
 // =============================================================================================
 // THE LIGHT PASS: foliage meshes (one per tree asset), instances per frame, one LightPassFrame per
 // record. This is the one way to drive Canopy's runtime pass (paper sect. 3.2-3.3); a single tree
-// is one mesh drawn once (canopy/single_tree.h wraps exactly that, with its own handle type).
+// is one mesh drawn once (canopy/single_tree.h is a helper written over these public calls only).
 // The offline bake (sect. 3.1) is in canopy/bake.h, the diagnostics in canopy/diagnostics.h, Eq. 3
 // on the CPU in canopy/ambient.h: an engine that ships baked assets needs none of them.
 // =============================================================================================
@@ -469,6 +469,12 @@ struct LightPassFrame {
     const WindDesc* wind = nullptr;
     ImageState consumer{VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
                         VK_ACCESS_2_SHADER_SAMPLED_READ_BIT};
+    // A static light over static foliage: true when nothing the map depends on (light, camera, draws,
+    // wind, the meshes' contents) changed since the last record that rasterised it. The record then
+    // draws nothing and writes no timestamps, only moves the map from its last consumer state to
+    // `consumer` (contents kept; the other fields are not read and lightCascadesInfo keeps the last
+    // fit). Refused (InvalidArgument) before the pass has rasterised once.
+    bool keepMap = false;
 };
 
 // The per-cascade (per-layer) data shading needs, laid out as canopy_layouts.h's CascadeShading
@@ -506,6 +512,10 @@ struct LightCascadesInfo {
     VkImage countImage;
     VkImageView countArrayView;
     VkFormat countFormat;
+    // A 2D view of each layer (the first cascadeCount), to bind one layer as a sampler2D (a single
+    // map's only layer, a spot light's); stencil encodings: the same of the count image's stencil aspect.
+    VkImageView layerViews[kMaxLightLayers];
+    VkImageView countLayerViews[kMaxLightLayers];
     LightCascade cascades[kMaxLightLayers];  // the first cascadeCount (a point light: its six faces)
     CascadeShadingBlock shading;
     float lightDirection[3];
@@ -516,7 +526,7 @@ struct LightCascadesInfo {
 // much one instance of capacity adds), "light_pass.vertex_defaults". Geometry is the meshes' own.
 // A light pass: one light map (its layers), the pipelines and the per-frame instance ring.
 struct LightPass;
-// Thread safety: every call taking a LightPass* (records, prepareLightPassMesh, destroy) is externally
+// Thread safety: every call taking a LightPass* (records, fits, prepareLightPassMesh, destroy) is externally
 // synchronized on that pass AND its context's group; the reads (lightCascadesInfo, the counters) may
 // run beside each other. Ownership: the pass owns its map, pipelines and instance ring; the meshes
 // and host buffers a frame names stay their owners' and must outlive the command buffer recorded.
@@ -532,18 +542,23 @@ Result createInstancedLightPass(Context* context, const InstancedLightPassDesc& 
 Result recordLightPassFrame(LightPass* pass, VkCommandBuffer commandBuffer, const LightPassFrame& frame) noexcept;
 // Creates the pipeline `mesh` needs in `pass` now instead of at its first record.
 Result prepareLightPassMesh(LightPass* pass, const FoliageMesh* mesh) noexcept;
-// The map and the cascades of the last recordLightPassFrame (matrices are valid right after the call).
+// Validates `frame` and fits its cascades as recordLightPassFrame would, recording nothing: the
+// matrices shading needs are known before the record (e.g. to fill the host's uniform buffer first).
+// The next record fits the frame it is given again. Same refusals and messages as the record.
+Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame) noexcept;
+// The map and the cascades of the last recordLightPassFrame or fitLightPassFrame (matrices are valid
+// right after the call).
 LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept;
 
-// The timing, counters and variant of a pass (light passes and the single-tree helper alike).
+// The timing, counters and variant of a pass (single_tree.h forwards its own to these).
 // GPU time of the last completed record in ns (timestamps around its renderings).
 Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept;
 // How many records rasterised the map.
 uint64_t lightPassRasterCount(const LightPass* pass) noexcept;
-// Which variant the pass compiled (single-tree helper: from its geometry; frame passes: init and wind only).
+// Which variants the pass compiled: for the meshes it has drawn or prepared (prepareLightPassMesh), the init and the last record's wind.
 struct LightPassFeatures {
-    bool countWeighting;  // the opacity attribute is fetched (some leaf translucent, or forced)
-    bool alphaMasks;      // the alpha-mask fetch is compiled in (some vertex has a mask layer)
+    bool countWeighting;  // some pipeline fetches the opacity attribute (a mesh with a translucent leaf, or forced)
+    bool alphaMasks;      // some pipeline has the alpha-mask fetch compiled in (a mesh with a mask layer)
     bool initByDraw;      // the map is initialised by a full-map draw (LightMapInit resolved)
     bool wind;            // the last record posed the foliage (kSpecWind: wind data and a wind set)
 };

@@ -1,24 +1,32 @@
 // Canopy -- the single-tree helper: one foliage mesh in world space, drawn once (the identity
 // instance), into one light map fitted to it, driven by setters (setLight, setWind, resizeLightMap)
-// and recordLightPass. A convenience over canopy.h's frame path for tools, tests and the paper's
-// one-tree figures; an engine drives createFoliageMesh + createInstancedLightPass +
-// recordLightPassFrame instead.
+// and recordLightPass. A convenience for tools, tests and the paper's one-tree figures, written over
+// canopy.h's public frame calls only (module/core/single_tree.cpp: createFoliageMesh +
+// createInstancedLightPass + fitLightPassFrame + recordLightPassFrame + lightCascadesInfo), so it
+// is also a worked example of them; an engine drives those calls itself.
 //
 // Its handle is its own type, SingleTreeLightPass: a LightPass from createInstancedLightPass cannot
 // be handed to setLight / recordLightPass, nor a SingleTreeLightPass to recordLightPassFrame (a
 // compile error, where the two shared LightPass* and were told apart only at run time before).
 //
-// Ownership: the helper owns its mesh, map and pipelines and destroys them in destroyLightPass.
+// Ownership: the helper owns its mesh and its frame pass (map, pipelines, a one-instance ring) and
+// destroys them in destroyLightPass. Its own handle (a few hundred bytes) comes from operator new,
+// not ContextDesc::allocator (the helper sits above the context and sees only its public calls);
+// everything the mesh and the pass allocate goes through the context's callbacks as usual.
 // Thread safety: a SingleTreeLightPass is externally synchronized: every call on it, record and
 // setters alike, one thread at a time (its Context's rule). lightMapInfo, lightPassFeatures and
 // lightPassRasterCount only read and may run beside each other. setLight, setWind and resizeLightMap
 // change what the NEXT record draws; resizeLightMap also destroys the old map, so the host must
 // first wait for every pending command buffer that used it.
+// Records in flight: the identity instance is a CPU transform, written into the frame pass's ring
+// at record time, so at most kSingleTreeRecordsInFlight records may be pending on the GPU at once.
 #pragma once
 
 #include <canopy/canopy.h>
 
 namespace canopy {
+
+inline constexpr uint32_t kSingleTreeRecordsInFlight = 8;
 
 struct LightPassDesc {
     GeometryDesc geometry;   // foliage only (every vertex with a leaf id > 0 is drawn)
@@ -67,20 +75,25 @@ struct LightMapInfo {
 
 
 struct SingleTreeLightPass;
+// Memory entries: the mesh's ("foliage_mesh.vertices", ...) and the frame pass's ("light_pass.light_map",
+// "light_pass.vertex_defaults", "light_pass.instance_ring": kSingleTreeRecordsInFlight x 48 bytes).
 Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept;
+// Creates the mesh and the pass and fits the map to the default light (DirectionalLight{}: straight
+// down), so lightMapInfo's matrix is valid from here on and a record before any setLight draws that light.
 Result createLightPass(Context* context, const LightPassDesc& desc, SingleTreeLightPass** outPass) noexcept;
 // Fits an orthographic projection to the foliage along the light (LightPassDesc::fit) and snaps it
 // to texels: the light basis depends only on the direction, the texel size only on the fit points'
 // extent (rounded up to 7 significant bits, <= 1/64 wasted), and the window origin is a whole number of texels, so
 // the camera never moves the grid and translating the foliage moves it by whole texels only.
-// Must be called before the first recordLightPass (else InvalidArgument). The direction must be
-// finite and non-zero (it is normalised).
+// lightMapInfo's matrix is the new fit right after the call. The direction must be finite and
+// non-zero (it is normalised); a refused light keeps the previous one.
 Result setLight(SingleTreeLightPass* pass, const DirectionalLight& light) noexcept;
-// Replaces the light map (8..maxImageDimension2D per side) and refits the projection. The host must
-// make sure no pending command buffer still uses the old map (wait for its fence): its image and view
-// are destroyed. The new map starts UNDEFINED; LightMapInfo's handles change.
+// Replaces the light map (8..maxImageDimension2D per side) and refits the projection: a new frame pass
+// of that size (its pipelines made again, a few ms), the old one destroyed once the new one exists (a
+// refused size keeps the old map). The host must make sure no pending command buffer still uses the
+// old map (wait for its fence). The new map starts UNDEFINED; LightMapInfo's handles change.
 Result resizeLightMap(SingleTreeLightPass* pass, uint32_t width, uint32_t height) noexcept;
-// Records the geometry upload (first call only) and the one raster pass writing
+// Records (recordLightPassFrame) the geometry upload (first call only) and the one raster pass writing
 // R = min z, G = min (1 - z), A = sum of leaf opacity (1 - transparency) into the map (or, for
 // Rg32fStencil, RG and the stencil count), then leaves the map -- and the count image -- in `consumer`
 // (e.g. SHADER_READ_ONLY_OPTIMAL, FRAGMENT_SHADER, SHADER_SAMPLED_READ).
@@ -97,16 +110,18 @@ Result setWind(SingleTreeLightPass* pass, const WindDesc* wind) noexcept;
 
 // ---- Light-map reuse (static light, static foliage; docs/features.md) ----
 // With LightPassDesc::reuseUnchangedMap, recordLightPass rasterises only when the map is stale: never recorded, or since the last record
-// setLight changed the direction (the same direction again is a no-op), resizeLightMap was called,
-// or the host called invalidateLightMap. Otherwise it records no draw and no timestamps, only the
-// layout transition to the new consumer state when it differs (contents kept). Call
+// setLight changed the direction (the same direction again is a no-op), setWind was called,
+// resizeLightMap was called, or the host called invalidateLightMap. Otherwise it records a frame
+// with LightPassFrame::keepMap: no draw and no timestamps, only the layout transition to the new
+// consumer state when it differs (contents kept). Call
 // invalidateLightMap when the foliage moved (or when a recorded command buffer was never submitted).
 void invalidateLightMap(SingleTreeLightPass* pass) noexcept;
 // Without reuseUnchangedMap every record rasterises. readLightPassTiming keeps reporting the last
-// raster. How many times recordLightPass recorded the raster pass (not the skipped records):
+// raster. How many times recordLightPass recorded the raster pass (not the skipped records; the
+// count carries on across resizeLightMap):
 uint64_t lightPassRasterCount(const SingleTreeLightPass* pass) noexcept;
-// Which variant the helper compiled (from the geometry given), as lightPassFeatures of a frame pass
-// plus the mesh's count weighting and alpha masks.
+// Which variant the helper compiled (from the geometry given): lightPassFeatures of its frame pass,
+// whose one mesh is prepared at creation.
 LightPassFeatures lightPassFeatures(const SingleTreeLightPass* pass) noexcept;
 // Thread safety: externally synchronized with every other call on `pass`.
 void destroyLightPass(SingleTreeLightPass* pass) noexcept;

@@ -169,7 +169,7 @@ struct GeometryBuffers {
 Result createGeometryBuffers(const Context* context, const GeometryDesc& geometry, const AlphaMaskDesc& masks,
                              bool foliageOnly, const char* owner, GeometryBuffers* out) noexcept;
 // Memory the same call would allocate, added to `report` under "<owner>.vertices" etc. (owner is
-// "bake", "light_pass" or "foliage_mesh").
+// "bake" or "foliage_mesh").
 Result queryGeometryMemory(const Context* context, const GeometryDesc& geometry, const AlphaMaskDesc& masks,
                            bool foliageOnly, const char* owner, MemoryReport* report) noexcept;
 // Only the alpha-mask array (and its staging): meshes whose geometry lives in host buffers.

@@ -134,8 +134,6 @@ struct EntryNames {
     const char *vertices, *indices, *masks, *staging;
 };
 EntryNames entryNames(const char* owner) {
-    if (std::strcmp(owner, "light_pass") == 0)
-        return {"light_pass.vertices", "light_pass.indices", "light_pass.alpha_masks", "light_pass.staging"};
     if (std::strcmp(owner, "foliage_mesh") == 0)
         return {"foliage_mesh.vertices", "foliage_mesh.indices", "foliage_mesh.alpha_masks", "foliage_mesh.staging"};
     return {"bake.vertices", "bake.indices", "bake.alpha_masks", "bake.staging"};

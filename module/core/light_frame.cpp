@@ -306,8 +306,7 @@ void forEachBox(const LightPass* pass, const LightPassFrame& frame, Visit&& visi
 
 // The box a frame without a camera is fitted to: every instance's mesh box through its transform,
 // or with LightMapFit::Foliage the outline of its mesh where Canopy knows the transform on the CPU
-// (CPU-array instances, and the identity instance of the single-tree API: the pass's own constant
-// stream, which no host can name).
+// (CPU-array instances).
 LightBox fitBoxWithoutCamera(const LightPass* pass, const LightPassFrame& frame) {
     LightBox all;
     uint32_t next = 0;
@@ -318,10 +317,7 @@ LightBox fitBoxWithoutCamera(const LightPass* pass, const LightPassFrame& frame)
         const double grow = windGrowth(draw.mesh, frame.wind);  // the outline is of the rest pose
         const float leafGrowth = layerDetail(draw, 0).leafGrowth;  // and of the leaves as given
         if (draw.transformBuffer) {
-            const bool identity = draw.transformBuffer == pass->defaults.buffer;
-            // Host transforms: their world bounds hold grown leaves (canopy.h).
-            all.add(outline && identity && leafGrowth == 1.f ? lightBoxOfOutline(pass->basis, *outline, nullptr, grow)
-                                                             : drawBox(pass->basis, draw));
+            all.add(drawBox(pass->basis, draw));  // host transforms: their world bounds hold grown leaves (canopy.h)
             continue;
         }
         for (uint32_t i = 0; i < draw.instanceCount; ++i, ++next) {
@@ -442,6 +438,21 @@ void foldInstance(const double m[16], const float t[12], float out[12]) {
             for (int i = 0; i < 3; ++i) v += m[4 * i + row] * double(t[4 * i + col]);
             out[4 * row + col] = float(v);
         }
+}
+
+// LightPassFrame::keepMap: the map as the last raster left it, moved to the new consumer state only
+// (when it differs).
+Result recordKeptMap(LightPass* pass, VkCommandBuffer cmd, const ImageState& consumer, const char* caller) {
+    if (pass->rasterCount == 0) {
+        pass->context->message(MessageSeverity::Error, "%s: frame.keepMap before the pass has rasterised its map once", caller);
+        return Result::InvalidArgument;
+    }
+    const ImageState from{pass->mapState.layout, pass->mapState.stage, VK_ACCESS_2_NONE};
+    if (from.layout != consumer.layout || from.stage != consumer.stage || pass->mapState.access != consumer.access)
+        mapBarriers(pass, cmd, from, from, consumer, consumer);
+    pass->mapState = consumer;
+    pass->lightMap.layout = consumer.layout;
+    return Result::Success;
 }
 
 }  // namespace
@@ -603,15 +614,12 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
 
 Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& frame, const char* caller) noexcept {
     const Context* context = pass->context;
-    if (!pass->lightMap.image) {
-        context->message(MessageSeverity::Error, "%s: the light map is missing (a failed resizeLightMap?)", caller);
-        return Result::InvalidArgument;
-    }
     const ImageState& consumer = frame.consumer;
     if (consumer.layout == VK_IMAGE_LAYOUT_UNDEFINED || consumer.layout == VK_IMAGE_LAYOUT_PREINITIALIZED) {
         context->message(MessageSeverity::Error, "%s: consumer.layout %d cannot be a destination layout", caller, int(consumer.layout));
         return Result::InvalidArgument;
     }
+    if (frame.keepMap) return recordKeptMap(pass, cmd, consumer, caller);
     Result r = fitLightPassFrame(pass, frame, caller);
     if (r == Result::Success) r = preparePipelines(pass, frame);
     if (r != Result::Success) return r;

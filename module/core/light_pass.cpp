@@ -8,20 +8,16 @@
 // a first full-map draw with the same shaders specialised (LightMapInit).
 //
 // This file holds the pass object: its map (one layer per cascade), its pipelines (one per mesh
-// vertex format, made on first use), the rendering of one layer, and the single-tree API
-// (createLightPass / setLight / recordLightPass / lightMapInfo) as a thin layer over
-// recordLightPassFrame: one mesh in world space, one identity instance, one map fitted to its
-// bounds. The frame itself (validation, culling, instances, draws) is light_frame.cpp; the fit is
-// light_cascades.cpp.
+// vertex format, made on first use) and the rendering of one layer. The frame itself (validation,
+// culling, instances, draws) is light_frame.cpp; the fit is light_cascades.cpp; the single-tree
+// helper (canopy/single_tree.h) is single_tree.cpp, over the public calls only.
 #include <canopy/canopy_layouts.h>
-#include <canopy/single_tree.h>
 #include <canopy/wind.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
-#include <type_traits>
 
 #include "light_pass_frag.h"
 #include "light_pass_internal.h"
@@ -172,7 +168,6 @@ Result createLayeredImage(const Context* context, VkFormat format, VkExtent2D ex
 // are of the stencil aspect: what a usampler reads and the attachment writes).
 Result createLightMap(LightPass* pass, uint32_t width, uint32_t height) {
     pass->mapState = {};
-    pass->mapStale = true;
     Result r = createLayeredImage(pass->context, pass->colourFormat, {width, height}, pass->cascadeCount, kLightMapUsage,
                                   VK_IMAGE_ASPECT_COLOR_BIT, "light_pass.light_map", &pass->lightMap, &pass->arrayView,
                                   pass->layerViews);
@@ -342,16 +337,6 @@ Result checkInitFitEncoding(const Context* context, const char* what, LightMapIn
     return Result::Success;
 }
 
-Result checkDesc(const Context* context, const LightPassDesc& desc) {
-    Result r = checkMapSize(context, "LightPassDesc", desc.width, desc.height);
-    if (r != Result::Success) return r;
-    if (desc.masks.alpha && !(desc.masks.cutoff >= 0.f && desc.masks.cutoff <= 1.f)) {
-        context->message(MessageSeverity::Error, "LightPassDesc.masks.cutoff %g is outside [0, 1]", double(desc.masks.cutoff));
-        return Result::InvalidArgument;
-    }
-    return checkInitFitEncoding(context, "LightPassDesc", desc.init, desc.fit, desc.encoding);
-}
-
 Result checkDesc(const Context* context, const InstancedLightPassDesc& desc) {
     Result r = checkMapSize(context, "InstancedLightPassDesc", desc.width, desc.height);
     if (r != Result::Success) return r;
@@ -406,34 +391,16 @@ Result addPassEntries(Context* context, const char* what, LightMapEncoding encod
     return Result::Success;
 }
 
-// The single-tree frame: the pass's own mesh, once, with the identity instance of the constant stream.
-LightPassFrame singleTreeFrame(const LightPass* pass, FoliageDraw* draw, const ImageState& consumer) {
-    *draw = {};
-    draw->mesh = pass->singleMesh;
-    draw->instanceCount = 1;
-    draw->transformBuffer = pass->defaults.buffer;
-    draw->transformStride = layout::kInstanceStride;
-    const WindDesc* wind = pass->windSet ? &pass->wind : nullptr;
-    meshBounds(pass->singleMesh, wind, draw->worldBoundsMin, draw->worldBoundsMax);
-    LightPassFrame frame;
-    frame.wind = wind;
-    std::memcpy(frame.light.direction, pass->lightDirection, sizeof frame.light.direction);
-    frame.draws = draw;
-    frame.drawCount = 1;
-    frame.consumer = consumer;
-    return frame;
-}
-
-// Both creations: the argument and description checks, the object, `build` (its resources), and
-// on any failure the object destroyed again (nothing returned, nothing leaked).
-template <class Pass, class Desc, class Build>
-Result createPass(Context* context, const Desc& desc, const char* what, Pass** outPass, Build&& build) {
+// The creation: the argument and description checks, the object, `build` (its resources), and on
+// any failure the object destroyed again (nothing returned, nothing leaked).
+template <class Build>
+Result createPass(Context* context, const InstancedLightPassDesc& desc, const char* what, LightPass** outPass, Build&& build) {
     if (!outPass) return Result::InvalidArgument;
     *outPass = nullptr;
     if (!context) return Result::InvalidArgument;
     Result r = checkDesc(context, desc);
     if (r != Result::Success) return r;
-    Pass* pass = hostNewReported<Pass>(context, what);
+    LightPass* pass = hostNewReported<LightPass>(context, what);
     if (!pass) return Result::OutOfHostMemory;
     pass->context = context;
     pass->initByDraw = resolveInitByDraw(context, desc.init, desc.encoding);
@@ -441,8 +408,7 @@ Result createPass(Context* context, const Desc& desc, const char* what, Pass** o
     pass->fit = desc.fit;
     // Rgba16Unorm stores W / 255; the stencil encodings' scale is the foliage's mean opacity (per frame).
     pass->countScale = desc.encoding == LightMapEncoding::Rgba16Unorm ? layout::kLightMapUnormCountRange : 1.f;
-    const char* descName = std::is_same_v<Desc, LightPassDesc> ? "LightPassDesc" : "InstancedLightPassDesc";
-    r = chooseFormats(context, descName, desc.encoding, &pass->colourFormat, &pass->stencilFormat);
+    r = chooseFormats(context, "InstancedLightPassDesc", desc.encoding, &pass->colourFormat, &pass->stencilFormat);
     if (r == Result::Success) r = build(pass);
     if (r != Result::Success) {
         destroyLightPass(pass);
@@ -567,6 +533,11 @@ Result recordLightPassFrame(LightPass* pass, VkCommandBuffer cmd, const LightPas
     return recordFrame(pass, cmd, frame, "recordLightPassFrame");
 }
 
+Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame) noexcept {
+    if (!pass) return Result::InvalidArgument;
+    return fitLightPassFrame(pass, frame, "fitLightPassFrame");
+}
+
 LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
     LightCascadesInfo info{};
     if (!pass) return info;
@@ -582,6 +553,8 @@ LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
     info.countImage = pass->countMap.image;
     info.countArrayView = pass->countArrayView;
     info.countFormat = pass->stencilFormat;
+    std::memcpy(info.layerViews, pass->layerViews, sizeof info.layerViews);
+    std::memcpy(info.countLayerViews, pass->countLayerViews, sizeof info.countLayerViews);
     info.shading.decode[0] = pass->countScale;
     info.shading.decode[1] = float(uint32_t(pass->encoding));
     // Every layer is listed (a point light's six faces); the shading block does not need a point
@@ -610,144 +583,6 @@ LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
     return info;
 }
 
-// ---- the single-tree helper (canopy/single_tree.h) ----
-// Its own handle type over the same pass object; every record goes through the frame path's fit and
-// record (fitLightPassFrame, recordFrame) with the identity instance of the pass's constant stream.
-
-Result queryLightPassMemory(Context* context, const LightPassDesc& desc, MemoryReport* outReport) noexcept {
-    if (!context || !outReport) return Result::InvalidArgument;
-    *outReport = {};
-    Result r = checkDesc(context, desc);
-    if (r != Result::Success) return r;
-    r = queryGeometryMemory(context, desc.geometry, desc.masks, /*foliageOnly*/ true, "light_pass", outReport);
-    if (r != Result::Success) return r;
-    return addPassEntries(context, "LightPassDesc", desc.encoding, desc.width, desc.height, 1, 0, outReport);
-}
-
-Result createLightPass(Context* context, const LightPassDesc& desc, SingleTreeLightPass** outPass) noexcept {
-    return createPass(context, desc, "createLightPass", outPass, [&](SingleTreeLightPass* pass) {
-        pass->reuseUnchangedMap = desc.reuseUnchangedMap;
-        FoliageMeshDesc meshDesc;
-        meshDesc.arrays = desc.geometry;
-        meshDesc.masks = desc.masks;
-        meshDesc.forceCountWeighting = desc.forceCountWeighting;
-        Result r = createFoliageMeshNamed(context, meshDesc, "light_pass", &pass->singleMesh);
-        // The stencil counts fragments: every leaf weighs 1 there, W = N x the foliage's mean opacity.
-        if (r == Result::Success && countsWithStencil(desc.encoding)) pass->countScale = pass->singleMesh->meanOpacity;
-        if (r == Result::Success) r = createPassObjects(pass, desc.width, desc.height);
-        if (r == Result::Success) r = prepareLightPassMesh(pass, pass->singleMesh);
-        return r;
-    });
-}
-
-// Fits the single-tree frame now, so lightMapInfo is valid right after setLight (and before a record).
-static Result refit(SingleTreeLightPass* pass) {
-    FoliageDraw draw;
-    const LightPassFrame frame = singleTreeFrame(pass, &draw, pass->mapState);
-    const Result r = fitLightPassFrame(pass, frame, "setLight");
-    pass->lightSet = r == Result::Success;
-    return r;
-}
-
-Result setWind(SingleTreeLightPass* pass, const WindDesc* wind) noexcept {
-    if (!pass) return Result::InvalidArgument;
-    if (wind) {
-        if (const char* problem = wind::problem(*wind)) {
-            pass->context->message(MessageSeverity::Error, "setWind: %s", problem);
-            return Result::InvalidArgument;
-        }
-        pass->wind = *wind;
-    }
-    pass->windSet = wind != nullptr;
-    pass->mapStale = true;
-    return pass->lightSet ? refit(pass) : Result::Success;
-}
-
-Result setLight(SingleTreeLightPass* pass, const DirectionalLight& light) noexcept {
-    if (!pass) return Result::InvalidArgument;
-    const glm::dvec3 d(light.direction[0], light.direction[1], light.direction[2]);
-    const double length = glm::length(d);
-    if (!std::isfinite(length) || length < 1e-12) {
-        pass->context->message(MessageSeverity::Error,
-                               "setLight: DirectionalLight.direction (%g, %g, %g) must be finite and non-zero",
-                               double(light.direction[0]), double(light.direction[1]), double(light.direction[2]));
-        return Result::InvalidArgument;
-    }
-    const glm::dvec3 unit = d / length;
-    float next[3];
-    for (int k = 0; k < 3; ++k) next[k] = float(unit[k]);
-    // The same direction again changes nothing: the map recorded for it stays valid.
-    if (pass->lightSet && next[0] == pass->lightDirection[0] && next[1] == pass->lightDirection[1] &&
-        next[2] == pass->lightDirection[2])
-        return Result::Success;
-    std::memcpy(pass->lightDirection, next, sizeof next);
-    pass->mapStale = true;
-    return refit(pass);
-}
-
-// The host must make sure no pending command buffer still uses the old light map (wait for its
-// fence): the image, its view and its contents are replaced; the map starts UNDEFINED again and
-// the projection is refitted to the new size.
-Result resizeLightMap(SingleTreeLightPass* pass, uint32_t width, uint32_t height) noexcept {
-    if (!pass) return Result::InvalidArgument;
-    Result r = checkMapSize(pass->context, "resizeLightMap", width, height);
-    if (r != Result::Success) return r;
-    destroyLightMap(pass);
-    r = createLightMap(pass, width, height);
-    if (r != Result::Success) return r;
-    return pass->lightSet ? refit(pass) : Result::Success;
-}
-
-Result recordLightPass(SingleTreeLightPass* pass, VkCommandBuffer cmd, const ImageState& consumer) noexcept {
-    if (!pass || !cmd) return Result::InvalidArgument;
-    const Context* context = pass->context;
-    if (!pass->lightSet) {
-        context->message(MessageSeverity::Error, "recordLightPass: call setLight before recording the light pass");
-        return Result::InvalidArgument;
-    }
-    if (!pass->lightMap.image) {
-        context->message(MessageSeverity::Error, "recordLightPass: the light map is missing (a failed resizeLightMap?)");
-        return Result::InvalidArgument;
-    }
-    if (consumer.layout == VK_IMAGE_LAYOUT_UNDEFINED || consumer.layout == VK_IMAGE_LAYOUT_PREINITIALIZED) {
-        context->message(MessageSeverity::Error, "recordLightPass: consumer.layout %d cannot be a destination layout",
-                         int(consumer.layout));
-        return Result::InvalidArgument;
-    }
-    if (pass->reuseUnchangedMap && !pass->mapStale && pass->mapState.layout != VK_IMAGE_LAYOUT_UNDEFINED) {
-        // Reuse: nothing changed since the last raster. Only move the map to the new consumer state.
-        const ImageState from{pass->mapState.layout, pass->mapState.stage, VK_ACCESS_2_NONE};
-        if (from.layout != consumer.layout || from.stage != consumer.stage || pass->mapState.access != consumer.access)
-            mapBarriers(pass, cmd, from, from, consumer, consumer);
-        pass->mapState = consumer;
-        pass->lightMap.layout = consumer.layout;
-        return Result::Success;
-    }
-    FoliageDraw draw;
-    const Result r = recordFrame(pass, cmd, singleTreeFrame(pass, &draw, consumer), "recordLightPass");
-    if (r == Result::Success) pass->mapStale = false;
-    return r;
-}
-
-LightMapInfo lightMapInfo(const SingleTreeLightPass* pass) noexcept {
-    LightMapInfo info{};
-    if (!pass) return info;
-    info.image = pass->lightMap.image;
-    info.view = pass->layerViews[0];
-    info.sampler = pass->lightMapSampler;
-    info.layout = pass->mapState.layout;
-    info.extent = pass->lightMap.extent;
-    std::memcpy(info.worldToLight, pass->cascades[0].worldToLight, sizeof info.worldToLight);
-    std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
-    info.encoding = pass->encoding;
-    info.format = pass->colourFormat;
-    info.countFormat = pass->stencilFormat;
-    info.countScale = pass->countScale;
-    info.countImage = pass->countMap.image;
-    info.countView = pass->countLayerViews[0];
-    return info;
-}
-
 Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept {
     if (!pass || !outNs) return Result::InvalidArgument;
     const Context* context = pass->context;
@@ -766,27 +601,20 @@ Result readLightPassTiming(const LightPass* pass, double* outNs) noexcept {
     return Result::Success;
 }
 
-void invalidateLightMap(SingleTreeLightPass* pass) noexcept {
-    if (pass) pass->mapStale = true;
-}
-
 uint64_t lightPassRasterCount(const LightPass* pass) noexcept { return pass ? pass->rasterCount : 0; }
-uint64_t lightPassRasterCount(const SingleTreeLightPass* pass) noexcept { return lightPassRasterCount(static_cast<const LightPass*>(pass)); }
-Result readLightPassTiming(const SingleTreeLightPass* pass, double* outNs) noexcept {
-    return readLightPassTiming(static_cast<const LightPass*>(pass), outNs);
-}
-LightPassFeatures lightPassFeatures(const SingleTreeLightPass* pass) noexcept {
-    return lightPassFeatures(static_cast<const LightPass*>(pass));
-}
 
 LightPassFeatures lightPassFeatures(const LightPass* pass) noexcept {
     if (!pass) return {false, false, false, false};
-    if (!pass->singleMesh) return {false, false, pass->initByDraw, pass->lastRecordWind};
-    return {pass->singleMesh->format.countWeighting && !countsWithStencil(pass->encoding), pass->singleMesh->format.alphaMasks,
-            pass->initByDraw, pass->lastRecordWind};
+    LightPassFeatures features{false, false, pass->initByDraw, pass->lastRecordWind};
+    for (uint32_t i = 0; i < pass->pipelineCount; ++i) {
+        // The stencil encodings count fragments: their pipelines never fetch the weight.
+        features.countWeighting |= pass->pipelines[i].format.countWeighting && !countsWithStencil(pass->encoding);
+        features.alphaMasks |= pass->pipelines[i].format.alphaMasks;
+    }
+    return features;
 }
 
-// Everything a pass owns but the pass object itself (both handle types).
+// Everything a pass owns but the pass object itself.
 static void destroyPassObjects(LightPass* pass) noexcept {
     const Context* context = pass->context;
     const VkDevice device = context->device();
@@ -803,16 +631,9 @@ static void destroyPassObjects(LightPass* pass) noexcept {
     destroyBuffer(context, &pass->defaults);
     destroyBuffer(context, &pass->ring);
     hostFree(context, pass->instanceBoxes);
-    destroyFoliageMesh(pass->singleMesh);
 }
 
 void destroyLightPass(LightPass* pass) noexcept {
-    if (!pass) return;
-    destroyPassObjects(pass);
-    hostDelete(pass->context, pass);
-}
-
-void destroyLightPass(SingleTreeLightPass* pass) noexcept {
     if (!pass) return;
     destroyPassObjects(pass);
     hostDelete(pass->context, pass);

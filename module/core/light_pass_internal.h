@@ -1,5 +1,5 @@
 // Internal: the light pass object, foliage meshes and the cascade fitting they share.
-//   light_pass.cpp      the pass: map, pipelines (one per mesh vertex format), the single-tree API
+//   light_pass.cpp      the pass: map, pipelines (one per mesh vertex format), its public calls
 //   light_frame.cpp     recordLightPassFrame: validation, per-cascade culling, the instance ring, draws
 //   light_cascades.cpp  CPU math: light basis, texel-snapped windows, cascade spheres, instance boxes
 //   foliage_mesh.cpp    meshes from CPU arrays (packed, uploaded) or host buffers (read in place)
@@ -81,8 +81,7 @@ void meshBounds(const FoliageMesh* mesh, const WindDesc* wind, float lo[3], floa
 // How far `wind` may move any vertex of the mesh along any axis (0 at rest): windReach * peak strength.
 float windGrowth(const FoliageMesh* mesh, const WindDesc* wind) noexcept;
 
-// `owner` names the mesh in messages and memory entries ("foliage_mesh"; "light_pass" for the mesh
-// the single-tree createLightPass makes).
+// `owner` names the mesh in messages and memory entries ("foliage_mesh").
 Result createFoliageMeshNamed(Context* context, const FoliageMeshDesc& desc, const char* owner, FoliageMesh** outMesh) noexcept;
 Result queryFoliageMeshMemoryNamed(Context* context, const FoliageMeshDesc& desc, const char* owner,
                                    MemoryReport* report) noexcept;
@@ -202,7 +201,7 @@ struct LightPass {
     bool initByDraw = false;   // LightMapInit resolved: initPipeline exists and the load op is DONT_CARE
     uint64_t rasterCount = 0;
 
-    // The last fitted frame (matrices valid right after recordLightPassFrame / setLight).
+    // The last fitted frame (matrices valid right after recordLightPassFrame / fitLightPassFrame).
     LightCascade cascades[kMaxLightLayers]{};
     // What CPU instances are folded with, in double: directional: the layer's world -> light clip;
     // spot, point: the translation by -position (the rows become light-relative).
@@ -218,18 +217,7 @@ struct LightPass {
 
     bool lastRecordWind = false;               // some draw of the last record was posed (LightPassFeatures::wind)
 
-    // The single-tree API (createLightPass): its own mesh, light, wind and reuse state.
-    FoliageMesh* singleMesh = nullptr;
-    WindDesc wind{};
-    bool windSet = false;
-    bool lightSet = false;
-    bool mapStale = true;      // the next record must rasterise (docs/features.md: light-map reuse)
-    bool reuseUnchangedMap = false;
 };
-
-// canopy/single_tree.h's handle: the same pass object under its own type, so the host cannot hand a
-// single-tree pass to the frame path or a frame pass to the setters (the type is opaque outside).
-struct SingleTreeLightPass : LightPass {};
 
 // light_pass.cpp: the pipeline drawing meshes of `format` (created on first use).
 Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipeline* out) noexcept;
