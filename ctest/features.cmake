@@ -1,6 +1,8 @@
 # Issue 7 (docs/features.md): what a scene leaves out, and the core library alone.
 canopy_add_test(NAME test_features SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_features.cpp
   LIBS canopy_sample_renderer canopy_test_support GPU)
+find_package(nlohmann_json CONFIG REQUIRED)  # json_text.h: the features JSON searched in its compact form
+target_link_libraries(test_features PRIVATE nlohmann_json::nlohmann_json)
 
 # The core library configures, builds and links with neither tinygltf nor OpenEXR: a fresh
 # configure in a temporary build directory with both off, samples and tests off, building only

@@ -28,3 +28,5 @@ set_tests_properties(lod_bench_smoke PROPERTIES
 canopy_add_test(NAME test_lod_render SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_lod_render.cpp
   LIBS canopy_sample_renderer canopy_test_support GPU LABELS stability)
 canopy_test_runs(test_lod_render canopy_runner CANOPY_RUNNER_PATH)
+find_package(nlohmann_json CONFIG REQUIRED)  # json_text.h: the features JSON searched in its compact form
+target_link_libraries(test_lod_render PRIVATE nlohmann_json::nlohmann_json)

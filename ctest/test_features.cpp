@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "gpu_helpers.h"
+#include "json_text.h"
 #include "leaf_fixtures.h"
 #include "pass_fixtures.h"
 #include "render_frame.h"
@@ -121,8 +122,8 @@ TEST(Features, OpaqueLeavesDropTheCountWeighting) {
     const render::RenderedImage img = renderOrFail(opaque, s, &stats);
     ASSERT_TRUE(stats.features.find("back_side_term"));
     EXPECT_FALSE(stats.features.find("back_side_term")->enabled);
-    const std::string json = render::featuresJson(stats.features);
-    EXPECT_NE(json.find("\"canopy.light_pass\", \"spec_constants\": {\"use_alpha_mask\": 1, \"count_weighting\": 0, \"wind\": 0}"),
+    const std::string json = test::compactJson(render::featuresJson(stats.features));
+    EXPECT_NE(json.find("\"canopy.light_pass\",\"spec_constants\":{\"use_alpha_mask\":1,\"count_weighting\":0,\"wind\":0}"),
               std::string::npos) << json;
 
     // Forced on: a weight of 1 - 0 per leaf, so light map and image are identical.
@@ -150,15 +151,15 @@ TEST(Features, WindIsCompiledInOnlyWhenAsked) {
     const render::RenderedImage rest = renderOrFail(scene, smallCanopy(), &still);
     ASSERT_TRUE(still.features.find("wind"));
     EXPECT_FALSE(still.features.find("wind")->enabled);
-    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"cascades\": 1, \"wind\": 0, \"normal_maps\": 0, \"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0}"), std::string::npos);
+    EXPECT_NE(test::compactJson(render::featuresJson(still.features)).find("\"aovs\":0,\"cascades\":1,\"wind\":0,\"normal_maps\":0,\"light_count\":1,\"spot_lights\":0,\"point_lights\":0,\"light_filter\":0,\"stencil_counts\":1,\"temporal_v\":0}"), std::string::npos);
     render::RenderSettings s = smallCanopy();
     s.wind = true;
     render::RenderStats calmStats;
     const render::RenderedImage calm = renderOrFail(scene, s, &calmStats);  // windDesc: strength 0
     EXPECT_TRUE(calmStats.features.find("wind")->enabled);
-    const std::string json = render::featuresJson(calmStats.features);
-    EXPECT_NE(json.find("\"count_weighting\": 1, \"wind\": 1}"), std::string::npos) << json;
-    EXPECT_NE(json.find("\"aovs\": 0, \"cascades\": 1, \"wind\": 1, \"normal_maps\": 0, \"light_count\": 1"), std::string::npos) << json;
+    const std::string json = test::compactJson(render::featuresJson(calmStats.features));
+    EXPECT_NE(json.find("\"count_weighting\":1,\"wind\":1}"), std::string::npos) << json;
+    EXPECT_NE(json.find("\"aovs\":0,\"cascades\":1,\"wind\":1,\"normal_maps\":0,\"light_count\":1"), std::string::npos) << json;
     EXPECT_EQ(maxDifference(rest, calm), 0.f) << "strength 0 must be the rest pose, bit for bit";
     s.windDesc.strength = 2.f;
     s.windDesc.time = 1.3;
@@ -218,7 +219,7 @@ TEST(Features, NoBakedAmbientNoAmbientAttributes) {
         if (r.name.rfind("renderer.vertices", 0) == 0) {
             EXPECT_GE(r.bytes, vertices * 32u);
         }
-    EXPECT_NE(render::featuresJson(stats.features).find("\"baked_ambient\": 0"), std::string::npos);
+    EXPECT_NE(test::compactJson(render::featuresJson(stats.features)).find("\"baked_ambient\":0"), std::string::npos);
 
     render::SceneBakeSettings bake;
     bake.resolution = 32;
@@ -230,7 +231,7 @@ TEST(Features, NoBakedAmbientNoAmbientAttributes) {
     renderOrFail(scene, smallCanopy(), &bakedStats);
     EXPECT_TRUE(bakedStats.features.find("baked_ambient")->enabled);
     EXPECT_TRUE(hasResourceContaining(bakedStats.features, "renderer.vertices (56 B"));
-    EXPECT_NE(render::featuresJson(bakedStats.features).find("\"baked_ambient\": 1"), std::string::npos);
+    EXPECT_NE(test::compactJson(render::featuresJson(bakedStats.features)).find("\"baked_ambient\":1"), std::string::npos);
 }
 
 // ---- constant ambient: no environment resources ----

@@ -18,6 +18,7 @@
 
 #include "aov_reference.h"
 #include "bench/renderer_figures.h"
+#include "json_text.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 #include "test_scenes.h"
@@ -71,7 +72,7 @@ EncodingError renderAndMeasure(const scene::Scene& scene, const reference::Light
     EncodingError out;
     EXPECT_TRUE(render::renderScene(*test::testHost(), scene, s, &img, &stats, &error)) << error;
     EXPECT_EQ(img.nonFiniteValues, 0u);
-    out.features = render::featuresJson(stats.features);
+    out.features = test::compactJson(render::featuresJson(stats.features));
     const std::vector<render::SceneLight> lights = render::createdLights(s);
     for (uint32_t k = 0; k < lights.size() && !img.aov.empty(); ++k)
         out.perLight.push_back(test::aovError(bench::aovPlanesOf(img.aov, k), casters, bench::aovLightOf(lights[k]), 1e-3));
@@ -90,8 +91,8 @@ void expectEncodingsNearTheRayCast(const scene::Scene& scene, const render::Rend
         const EncodingError e = renderAndMeasure(scene, *casters, s, encoding);
         const std::string name = render::lightMapEncodingName(encoding);
         const bool stencil = render::isStencilEncoding(encoding);
-        EXPECT_NE(e.features.find(stencil ? "\"stencil_counts\": 1, \"temporal_v\": 0}" : "\"stencil_counts\": 0, \"temporal_v\": 0}"), std::string::npos) << name << e.features;
-        EXPECT_NE(e.features.find(std::string("\"stencil_counts\": {\"enabled\": ") + (stencil ? "true" : "false")), std::string::npos)
+        EXPECT_NE(e.features.find(stencil ? "\"stencil_counts\":1,\"temporal_v\":0}" : "\"stencil_counts\":0,\"temporal_v\":0}"), std::string::npos) << name << e.features;
+        EXPECT_NE(e.features.find(std::string("\"stencil_counts\":{\"enabled\":") + (stencil ? "true" : "false")), std::string::npos)
             << name;
         ASSERT_EQ(e.perLight.size(), base.perLight.size()) << name;
         for (size_t k = 0; k < e.perLight.size(); ++k) {

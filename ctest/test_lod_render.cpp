@@ -19,6 +19,7 @@
 #include <filesystem>
 
 #include "render_frame.h"
+#include "json_text.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -182,16 +183,16 @@ TEST(LodRunner, LodOnAndOffInTheFeaturesJson) {
         std::string err;
         ASSERT_EQ(test::runCommand(command, &err), 0) << command << "\n" << err;
         EXPECT_TRUE(std::filesystem::exists(png));
-        const std::string text = test::readText(json);
+        const std::string text = test::compactJson(test::readText(json));
         const bool on = std::string(mode) != "off", lightFull = std::string(mode).find("full") != std::string::npos;
         if (on) {
-            EXPECT_NE(text.find(lightFull ? "\"light_level\": \"full detail\"" : "\"light_level\": \"the shading level\""),
+            EXPECT_NE(text.find(lightFull ? "\"light_level\":\"full detail\"" : "\"light_level\":\"the shading level\""),
                       std::string::npos)
                 << text;
         }
-        EXPECT_NE(text.find(std::string("\"level_of_detail\": {\"enabled\": ") + (on ? "true" : "false")), std::string::npos) << text;
-        EXPECT_NE(text.find(std::string("\"lod\": {\"enabled\": ") + (on ? "true" : "false") +
-                            ", \"full_detail_pixels\": 6, \"lowest_detail_pixels\": 1, \"levels_per_octave\": 4"),
+        EXPECT_NE(text.find(std::string("\"level_of_detail\":{\"enabled\":") + (on ? "true" : "false")), std::string::npos) << text;
+        EXPECT_NE(text.find(std::string("\"lod\":{\"enabled\":") + (on ? "true" : "false") +
+                            ",\"full_detail_pixels\":6,\"lowest_detail_pixels\":1,\"levels_per_octave\":4"),
                   std::string::npos)
             << text;
         EXPECT_EQ(text.find("\"shading_leaves\""), on ? text.find("\"shading_leaves\"") : std::string::npos) << text;
@@ -208,8 +209,8 @@ TEST(LodRunner, LodOnAndOffInTheFeaturesJson) {
             ASSERT_EQ(std::sscanf(err.c_str() + said, "level of detail: the shading pass drew %llu of the %llu", &drew, &full), 2) << err;
             EXPECT_GT(drew, 0u);
             EXPECT_LT(drew, full) << err;
-            EXPECT_NE(text.find("\"shading_leaves\": " + std::to_string(drew)), std::string::npos) << text;
-            EXPECT_NE(text.find("\"full_detail_leaves\": " + std::to_string(full)), std::string::npos) << text;
+            EXPECT_NE(text.find("\"shading_leaves\":" + std::to_string(drew)), std::string::npos) << text;
+            EXPECT_NE(text.find("\"full_detail_leaves\":" + std::to_string(full)), std::string::npos) << text;
         }
     }
 }

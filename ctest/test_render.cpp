@@ -20,6 +20,7 @@
 
 #include "image_diff.h"
 #include "image_io.h"
+#include "json_text.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 #include "test_host.h"
@@ -173,7 +174,7 @@ TEST(Materials, NormalMapTiltsTheLambertTerm) {
     ASSERT_TRUE(render::renderScene(*test::testHost(), groundScene(false), s, &img, &flat, &error)) << error;
     expectNear(pixel(img, 32, 24), albedo * (s.ambientColor + s.lightColor), 2e-3f, "flat");
     EXPECT_FALSE(flat.features.find("normal_maps")->enabled);
-    EXPECT_NE(render::featuresJson(flat.features).find("\"normal_maps\": 0, \"light_count\""), std::string::npos);
+    EXPECT_NE(test::compactJson(render::featuresJson(flat.features)).find("\"normal_maps\":0,\"light_count\""), std::string::npos);
 }
 
 // A 4x1 texture, red red | green green, on the ground whose centre is at uv (0.5, 0.5), on the

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <nlohmann/json.hpp>
+
 namespace canopy::render {
 
 const FeatureDecision* FeatureReport::find(const std::string& name) const {
@@ -178,46 +180,41 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
 
 namespace {
 
-std::string quote(const std::string& text) {
-    std::string out = "\"";
-    for (char c : text) {
-        if (c == '"' || c == '\\') out += '\\';
-        if (static_cast<unsigned char>(c) < 0x20) continue;
-        out += c;
-    }
-    return out + "\"";
+using Json = nlohmann::ordered_json;  // keys in the order written, as the runner's other JSON files
+
+Json pipelineJson(const PipelineUse& p) {
+    Json constants = Json::object();
+    for (const auto& [name, value] : p.specConstants) constants[name] = value;
+    return Json{{"name", p.name}, {"spec_constants", std::move(constants)}};
 }
 
-std::string pipelineJson(const PipelineUse& p) {
-    std::string json = "{\"name\": " + quote(p.name) + ", \"spec_constants\": {";
-    for (size_t k = 0; k < p.specConstants.size(); ++k)
-        json += std::string(k ? ", " : "") + quote(p.specConstants[k].first) + ": " + std::to_string(p.specConstants[k].second);
-    return json + "}}";
+// The lod entries are JSON texts (scene_renderer.cpp lodJson: numbers, true/false, quoted strings);
+// one that does not parse is kept as a string rather than thrown on.
+Json lodValue(const std::string& text) {
+    Json value = Json::parse(text, nullptr, /*allow_exceptions*/ false);
+    return value.is_discarded() ? Json(text) : value;
 }
 
 }  // namespace
 
 std::string featuresJson(const FeatureReport& report) {
-    std::string json = "{\n  \"features\": {";
-    for (size_t i = 0; i < report.features.size(); ++i) {
-        const FeatureDecision& f = report.features[i];
-        json += std::string(i ? "," : "") + "\n    " + quote(f.name) + ": {\"enabled\": " + (f.enabled ? "true" : "false") +
-                ", \"reason\": " + quote(f.reason) + "}";
-    }
-    json += "\n  },\n  \"canopy_context\": " + std::string(report.canopyContext ? "true" : "false") + ",";
-    json += "\n  \"light_pass_rasters\": " + std::to_string(report.lightPassRasters) + ",";
-    json += "\n  \"lod\": {";
-    for (size_t i = 0; i < report.lod.size(); ++i)
-        json += std::string(i ? ", " : "") + quote(report.lod[i].first) + ": " + report.lod[i].second;
-    json += "},";
-    json += "\n  \"resources\": [";
-    for (size_t i = 0; i < report.resources.size(); ++i)
-        json += std::string(i ? "," : "") + "\n    {\"name\": " + quote(report.resources[i].name) +
-                ", \"bytes\": " + std::to_string(report.resources[i].bytes) + "}";
-    json += "\n  ],\n  \"total_bytes\": " + std::to_string(report.totalBytes()) + ",\n  \"pipelines\": [";
-    for (size_t i = 0; i < report.pipelines.size(); ++i)
-        json += std::string(i ? "," : "") + "\n    " + pipelineJson(report.pipelines[i]);
-    return json + "\n  ]\n}\n";
+    Json features = Json::object();
+    for (const FeatureDecision& f : report.features) features[f.name] = Json{{"enabled", f.enabled}, {"reason", f.reason}};
+    Json lod = Json::object();
+    for (const auto& [name, text] : report.lod) lod[name] = lodValue(text);
+    Json resources = Json::array();
+    for (const ResourceUse& r : report.resources) resources.push_back(Json{{"name", r.name}, {"bytes", r.bytes}});
+    Json pipelines = Json::array();
+    for (const PipelineUse& p : report.pipelines) pipelines.push_back(pipelineJson(p));
+    const Json json{{"features", std::move(features)},
+                    {"canopy_context", report.canopyContext},
+                    {"light_pass_rasters", report.lightPassRasters},
+                    {"lod", std::move(lod)},
+                    {"resources", std::move(resources)},
+                    {"total_bytes", report.totalBytes()},
+                    {"pipelines", std::move(pipelines)}};
+    // Names from a glTF file may not be UTF-8: replaced, never thrown on.
+    return json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace canopy::render

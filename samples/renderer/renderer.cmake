@@ -27,4 +27,7 @@ canopy_embed_shaders(TARGET canopy_sample_renderer SOURCES ${renderer_shaders}
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(canopy_sample_renderer PUBLIC ${CMAKE_CURRENT_LIST_DIR})
 target_link_libraries(canopy_sample_renderer PUBLIC canopy_sample_host canopy_sample_image canopy::canopy canopy::scene)
+# nlohmann-json: the features report (frame_plan.cpp featuresJson), written as the runner writes its JSON.
+find_package(nlohmann_json CONFIG REQUIRED)
+target_link_libraries(canopy_sample_renderer PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(canopy_sample_renderer PRIVATE ${CANOPY_WARNINGS})
