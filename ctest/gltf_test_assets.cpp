@@ -395,12 +395,31 @@ std::vector<Placement> gridPlacements(int rows) {
     return out;
 }
 
-// One procedural tree (trunk + leaves) placed at every placement, on a ground: with a parent node per
-// tree (node instancing) or with EXT_mesh_gpu_instancing on the trunk and leaves nodes.
+std::vector<Placement> squarePlacements(size_t count, float spacing) {
+    const size_t columns = size_t(std::ceil(std::sqrt(double(count))));
+    std::vector<Placement> out;
+    out.reserve(count);
+    for (size_t i = 0; i < count; ++i) {
+        const size_t x = i % columns, z = i / columns;
+        out.push_back({glm::vec3(spacing * float(x), 0.f, spacing * float(z)), 0.7f * float(x + 3 * z), 0.8f + 0.1f * float((x + z) % 4)});
+    }
+    return out;
+}
+
 std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, const std::string& name, bool gpuInstancing,
                                            const std::vector<Placement>& trees) {
+    InstancedForestLayout layout;
+    layout.gpuInstancing = gpuInstancing;
+    return writeInstancedForest(dir, name, trees, layout);
+}
+
+// One procedural tree (trunk + leaves) placed at every placement, on a ground: with a parent node per
+// tree (node instancing) or with EXT_mesh_gpu_instancing on the trunk and leaves nodes.
+std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, const std::string& name, const std::vector<Placement>& trees,
+                                           const InstancedForestLayout& layout) {
     scene::ProceduralTreeParams params;
-    params.leafCount = 300;
+    params.leafCount = layout.leaves;
+    params.branchCount = layout.branches;
     params.ground = false;
     const scene::Scene tree = scene::makeProceduralTree(params);
     GltfBuilder b;
@@ -413,8 +432,13 @@ std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, con
         const MeshData m = fromPrimitive(p);
         meshes.push_back(b.mesh(p.name, m.attributes(b), b.indices(m.indices), p.material));
     }
-    if (gpuInstancing) {
+    // Without an offset the forest's nodes are the scene's roots, as the older files had them.
+    const bool parented = layout.parentOffset != glm::dvec3(0.0);
+    json children = json::array();
+    const auto add = [&](json n) { children.push_back(b.node(std::move(n), !parented)); };
+    if (layout.gpuInstancing) {
         std::vector<float> t, r, s;
+        t.reserve(3 * trees.size()), r.reserve(4 * trees.size()), s.reserve(3 * trees.size());
         for (const Placement& p : trees) {
             t.insert(t.end(), {p.at.x, p.at.y, p.at.z});
             r.insert(r.end(), {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)});
@@ -422,27 +446,29 @@ std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, con
         }
         const int ta = b.floats(t, "VEC3", 3), ra = b.floats(r, "VEC4", 4), sa = b.floats(s, "VEC3", 3);
         for (int mesh : meshes)
-            b.node({{"mesh", mesh},
-                    {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", ta}, {"ROTATION", ra}, {"SCALE", sa}}}}}}}},
-                   true);
+            add({{"mesh", mesh},
+                 {"extensions", {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", ta}, {"ROTATION", ra}, {"SCALE", sa}}}}}}}});
         b.doc["extensionsUsed"] = json::array({"EXT_mesh_gpu_instancing"});
     } else {
         for (const Placement& p : trees) {
-            json children = json::array();
-            for (int mesh : meshes) children.push_back(b.node({{"mesh", mesh}}, false));
-            b.node({{"translation", {p.at.x, p.at.y, p.at.z}},
-                    {"rotation", {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)}},
-                    {"scale", {p.scale, p.scale, p.scale}},
-                    {"children", children}},
-                   true);
+            json parts = json::array();
+            for (int mesh : meshes) parts.push_back(b.node({{"mesh", mesh}}, false));
+            add({{"translation", {p.at.x, p.at.y, p.at.z}},
+                 {"rotation", {0.f, std::sin(0.5f * p.yaw), 0.f, std::cos(0.5f * p.yaw)}},
+                 {"scale", {p.scale, p.scale, p.scale}},
+                 {"children", parts}});
         }
     }
-    MeshData ground;
-    ground.positions = {-20, 0, 20, 20, 0, 20, 20, 0, -20, -20, 0, -20};
-    ground.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
-    ground.indices = {0, 1, 2, 0, 2, 3};
-    b.material({{"name", "ground"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.35, 0.33, 0.28, 1.0}}}}});
-    b.node({{"mesh", b.mesh("ground", ground.attributes(b), b.indices(ground.indices), int(tree.materials.size()))}}, true);
+    if (layout.ground) {
+        MeshData ground;
+        ground.positions = {-20, 0, 20, 20, 0, 20, 20, 0, -20, -20, 0, -20};
+        ground.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+        ground.indices = {0, 1, 2, 0, 2, 3};
+        b.material({{"name", "ground"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.35, 0.33, 0.28, 1.0}}}}});
+        add({{"mesh", b.mesh("ground", ground.attributes(b), b.indices(ground.indices), int(tree.materials.size()))}});
+    }
+    if (parented)
+        b.node({{"translation", {layout.parentOffset.x, layout.parentOffset.y, layout.parentOffset.z}}, {"children", children}}, true);
     return b.write(dir, name, true);
 }
 

@@ -94,4 +94,19 @@ std::vector<Placement> gridPlacements(int rows);
 std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, const std::string& name, bool gpuInstancing,
                                            const std::vector<Placement>& trees);
 
+// The same with its tree and layout chosen: `leaves` leaves and `branches` branches per tree, the
+// instanced nodes under one parent node translated by `parentOffset` (glTF composes it with every
+// instance), the 40 m ground (under the parent) or none.
+struct InstancedForestLayout {
+    bool gpuInstancing = true;
+    uint32_t leaves = 300, branches = 9;
+    glm::dvec3 parentOffset{0.0};
+    bool ground = true;
+};
+std::filesystem::path writeInstancedForest(const std::filesystem::path& dir, const std::string& name, const std::vector<Placement>& trees,
+                                           const InstancedForestLayout& layout);
+// `count` placements on a square grid `spacing` apart (columns = ceil(sqrt(count))), its corner at
+// the origin, rows along +z; yaws and scales varied as gridPlacements'.
+std::vector<Placement> squarePlacements(size_t count, float spacing);
+
 }  // namespace canopy::test

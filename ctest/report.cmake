@@ -7,6 +7,9 @@ if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
   add_dependencies(canopy_report_tools canopy_runner canopy_bake_error canopy_lighting_error canopy_bench_light
                    canopy_bench_frame canopy_forest_figures canopy_bench_forest canopy_bench_wind canopy_bench_lod
                    canopy_lights_figures canopy_light_flicker)
+  if(TARGET canopy_forest_gltf_memory)
+    add_dependencies(canopy_report_tools canopy_forest_gltf_memory)
+  endif()
   if(CANOPY_WITH_GLTF)  # canopy_peers reads glTF scenes; without it the report names it as missing
     add_dependencies(canopy_report_tools canopy_peers)
   endif()

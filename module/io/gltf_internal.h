@@ -53,7 +53,14 @@ Result guardedCall(const std::string& name, const char* doing, const std::string
 constexpr uint64_t kMaxFileBytes = uint64_t(1) << 31;      // tinygltf takes the size as unsigned int
 constexpr size_t kMaxAccessorElements = size_t(1) << 26;  // per accessor (67M vertices or indices)
 constexpr size_t kMaxSceneVertices = size_t(1) << 27;     // flattened over all node instances
-constexpr size_t kMaxInstances = size_t(1) << 16;          // mesh instances after expanding the node graph
+// Mesh instances in one file, node instancing and EXT_mesh_gpu_instancing together: 2^24 = 16.8 M,
+// 1 GiB of the scene's float transforms. An EXT_mesh_gpu_instancing instance is >= 12 bytes of the
+// file's own buffers; what a renderer can draw is its own limit (the light pass's instance ring,
+// InstancedLightPassDesc.maxInstances, docs/forest.md).
+constexpr size_t kMaxInstances = size_t(1) << 24;
+// The node graph is a DAG (a node may have many parents): a tiny file can name 2^40 paths. Mesh
+// nodes reached by the walk are bounded by the file's node count times this.
+constexpr size_t kMaxVisitsPerNode = 64;
 constexpr size_t kMaxNodeDepth = 1024;                     // node hierarchy depth (the walk recurses)
 constexpr size_t kMaxJsonNesting = 512;                    // tinygltf parses extras/extensions recursively
 
@@ -112,8 +119,23 @@ struct AccessorView {
 // Checks accessor `index` lies inside its bufferView and buffer; `what` names it in messages.
 AccessorView viewAccessor(const tinygltf::Model& model, int index, const std::string& what);
 
+// translation * rotation * scale; the quaternion (x, y, z, w) is normalised, a zero one is the identity.
+glm::dmat4 trsMatrix(const glm::dvec3& translation, const glm::dvec4& rotationXyzw, const glm::dvec3& scale);
 // A node's local matrix (matrix, or translation * rotation * scale).
 glm::dmat4 localMatrix(const tinygltf::Node& node);
+
+// A node's EXT_mesh_gpu_instancing accessors, checked (inside their buffers, VEC3 / VEC4, one count,
+// at most kMaxInstances); count 0 without the extension. `path` is
+// "nodes[N].extensions.EXT_mesh_gpu_instancing.attributes." for messages.
+struct GpuInstanceAccessors {
+    AccessorView views[3];  // TRANSLATION, ROTATION, SCALE (count 0: absent)
+    size_t count = 0;
+    std::string path;
+    // Instance i as the file stores it: rotation (x, y, z, w), unnormalised; absent attributes give
+    // the identity's part.
+    void trs(size_t i, glm::dvec3* translation, glm::dvec4* rotation, glm::dvec3* scale) const;
+};
+GpuInstanceAccessors gpuInstanceAccessors(const tinygltf::Model& model, int node);
 
 // A node's EXT_mesh_gpu_instancing instances as TRS-only nodes (empty without the extension).
 std::vector<tinygltf::Node> gpuInstances(const tinygltf::Model& model, int node);

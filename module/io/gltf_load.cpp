@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -81,36 +82,137 @@ struct Instance {
     glm::dmat4 world;
 };
 
-void requireFinite(const glm::dmat4& m, const std::string& what) {
-    for (int k = 0; k < 16; ++k)
-        if (!std::isfinite(m[k / 4][k % 4])) throw LoadError{what + " has a non-finite transform"};
+std::string valuesText(const double* v, size_t n) {
+    std::string out = "(";
+    char buf[32];
+    for (size_t i = 0; i < n; ++i) {
+        std::snprintf(buf, sizeof buf, "%s%.9g", i ? ", " : "", v[i]);
+        out += buf;
+    }
+    return out + ")";
 }
 
-void collectInstances(const tinygltf::Model& model, int node, const glm::dmat4& parent, std::vector<char>& onPath,
-                      std::vector<Instance>& out, size_t depth) {
+// What every placement must be, or it is refused with its JSON path: finite numbers, a rotation that
+// is one (not of length 0), and no zero scale (a tree flattened to a plane or a point has no crown
+// to light). A negative scale is legal glTF (a mirrored tree): it is kept and drawn mirrored, its
+// winding swapped so that counter-clockwise stays the front. Returns "" when fine, else the problem,
+// with *part = 0 (translation), 1 (rotation) or 2 (scale); absent parts are null. No string is made
+// for a good placement: a file may have millions.
+std::string trsProblem(const double* t, const double* r, const double* s, int* part) {
+    const double* parts[3] = {t, r, s};
+    const size_t sizes[3] = {3, 4, 3};
+    for (int k = 0; k < 3; ++k) {
+        *part = k;
+        if (!parts[k]) continue;
+        for (size_t i = 0; i < sizes[k]; ++i)
+            if (!std::isfinite(parts[k][i])) return "component " + std::to_string(i) + " is not a finite number";
+    }
+    *part = 1;
+    if (r && r[0] == 0.0 && r[1] == 0.0 && r[2] == 0.0 && r[3] == 0.0) return valuesText(r, 4) + " is not a rotation (a quaternion of length 0)";
+    *part = 2;
+    if (s && (s[0] == 0.0 || s[1] == 0.0 || s[2] == 0.0))
+        return valuesText(s, 3) + " has a zero component: a flattened instance is refused (a negative scale mirrors and is kept)";
+    return {};
+}
+
+// The node's local matrix, its parts checked (trsProblem; a matrix: finite and not singular).
+glm::dmat4 checkedLocalMatrix(const tinygltf::Node& n, const std::string& path) {
+    if (n.matrix.size() == 16) {
+        for (double v : n.matrix)
+            if (!std::isfinite(v)) throw LoadError{path + ".matrix: has an element that is not a finite number"};
+        const glm::dmat4 m = localMatrix(n);
+        if (glm::determinant(glm::dmat3(m)) == 0.0)
+            throw LoadError{path + ".matrix: is singular (a zero scale): a flattened instance is refused"};
+        return m;
+    }
+    int part = 0;
+    const std::string problem = trsProblem(n.translation.size() == 3 ? n.translation.data() : nullptr,
+                                           n.rotation.size() == 4 ? n.rotation.data() : nullptr, n.scale.size() == 3 ? n.scale.data() : nullptr, &part);
+    static const char* const names[3] = {".translation", ".rotation", ".scale"};
+    if (!problem.empty()) throw LoadError{path + names[part] + ": " + problem};
+    return localMatrix(n);
+}
+
+// A composed world transform (parents, then the instance): "" when it is finite in the scene's float
+// precision and not singular (scales multiplied down to 0), else the problem.
+const char* worldProblem(const glm::dmat4& world) {
+    const glm::mat4 single(world);
+    for (int k = 0; k < 16; ++k)
+        if (!std::isfinite(single[k / 4][k % 4])) return "the world transform (through its parents) is not finite in single precision";
+    if (glm::determinant(glm::dmat3(world)) == 0.0 || glm::determinant(glm::mat3(single)) == 0.f)
+        return "the world transform (through its parents) is singular (a zero scale)";
+    return "";
+}
+
+// One node that draws a mesh, reached by the walk from the scene's roots (a node under two parents
+// is reached twice), with its world matrix; its EXT_mesh_gpu_instancing instances are read later.
+struct MeshNode {
+    int node;
+    glm::dmat4 world;
+};
+
+struct NodeWalk {
+    const tinygltf::Model& model;
+    std::vector<char> onPath;
+    std::map<int, GpuInstanceAccessors> gpu;  // per node drawing a mesh: its EXT_mesh_gpu_instancing (count 0: none)
+    std::vector<MeshNode> meshNodes;
+    size_t instances = 0;
+
+    size_t instancesOf(const MeshNode& m) const { return std::max<size_t>(gpu.at(m.node).count, 1); }
+    // Instance i of `m` (i < instancesOf(m)) in world space, checked; `instance` = -1 for the node itself.
+    glm::dmat4 instanceWorld(const MeshNode& m, size_t i, int* instance) const;
+};
+
+glm::dmat4 NodeWalk::instanceWorld(const MeshNode& m, size_t i, int* instance) const {
+    const GpuInstanceAccessors& a = gpu.at(m.node);
+    *instance = a.count ? int(i) : -1;
+    if (!a.count) return m.world;
+    glm::dvec3 t, sc;
+    glm::dvec4 r;
+    a.trs(i, &t, &r, &sc);
+    int part = 0;
+    const std::string problem = trsProblem(&t.x, a.views[1].count ? &r.x : nullptr, &sc.x, &part);
+    static const char* const names[3] = {"TRANSLATION", "ROTATION", "SCALE"};
+    if (!problem.empty()) throw LoadError{a.path + names[part] + "[" + std::to_string(i) + "]: " + problem};
+    const glm::dmat4 world = m.world * trsMatrix(t, r, sc);
+    if (const char* bad = worldProblem(world); *bad)
+        throw LoadError{a.path.substr(0, a.path.size() - 12) + " instance " + std::to_string(i) + ": " + bad};
+    return world;
+}
+
+void walkNodes(NodeWalk& w, int node, const glm::dmat4& parent, size_t depth) {
+    const tinygltf::Model& model = w.model;
     if (node < 0 || size_t(node) >= model.nodes.size()) throw LoadError{"node " + std::to_string(node) + " does not exist"};
     if (depth > kMaxNodeDepth) throw LoadError{"node hierarchy deeper than " + std::to_string(kMaxNodeDepth) + " levels"};
-    if (onPath[size_t(node)]) throw LoadError{"node " + std::to_string(node) + " is its own ancestor (cycle in the node hierarchy)"};
-    onPath[size_t(node)] = 1;
+    const std::string path = "nodes[" + std::to_string(node) + "]";
+    w.onPath[size_t(node)] = 1;
     const tinygltf::Node& n = model.nodes[size_t(node)];
-    const glm::dmat4 world = parent * localMatrix(n);
-    requireFinite(world, "node " + std::to_string(node));
+    const glm::dmat4 world = parent * checkedLocalMatrix(n, path);
     if (n.mesh >= 0) {
-        const std::vector<tinygltf::Node> instances = gpuInstances(model, node);
-        if (instances.empty()) out.push_back({node, -1, world});
-        for (size_t i = 0; i < instances.size() && out.size() <= kMaxInstances; ++i) {
-            out.push_back({node, int(i), world * localMatrix(instances[i])});
-            requireFinite(out.back().world, "node " + std::to_string(node) + " EXT_mesh_gpu_instancing instance " + std::to_string(i));
-        }
+        if (const char* bad = worldProblem(world); *bad) throw LoadError{path + ": " + bad};
+        auto [it, inserted] = w.gpu.try_emplace(node);
+        if (inserted) it->second = gpuInstanceAccessors(model, node);
+        w.meshNodes.push_back({node, world});
+        w.instances += std::max<size_t>(it->second.count, 1);
+        // A node may be shared by many parents (a DAG): the expansion can grow exponentially in the file size.
+        const size_t maxVisits = kMaxVisitsPerNode * model.nodes.size();
+        if (w.meshNodes.size() > maxVisits)
+            throw LoadError{"the node graph expands to more than " + std::to_string(maxVisits) + " mesh instances (" +
+                            std::to_string(kMaxVisitsPerNode) + " per node of the file)"};
+        if (w.instances > kMaxInstances)
+            throw LoadError{"the file has more than " + std::to_string(kMaxInstances) + " mesh instances (nodes and EXT_mesh_gpu_instancing)"};
     }
-    // A node may be shared by many parents (a DAG): the expansion can grow exponentially in the file size.
-    if (out.size() > kMaxInstances)
-        throw LoadError{"the node graph expands to more than " + std::to_string(kMaxInstances) + " mesh instances"};
-    for (int child : n.children) collectInstances(model, child, world, onPath, out, depth + 1);
-    onPath[size_t(node)] = 0;
+    for (size_t k = 0; k < n.children.size(); ++k) {
+        const int child = n.children[k];
+        if (child >= 0 && size_t(child) < model.nodes.size() && w.onPath[size_t(child)])
+            throw LoadError{path + ".children[" + std::to_string(k) + "]: node " + std::to_string(child) +
+                            " is its own ancestor (cycle in the node hierarchy)"};
+        walkNodes(w, child, world, depth + 1);
+    }
+    w.onPath[size_t(node)] = 0;
 }
 
-std::vector<Instance> sceneInstances(const tinygltf::Model& model) {
+NodeWalk walkScene(const tinygltf::Model& model) {
     std::vector<int> roots;
     if (!model.scenes.empty()) {
         const size_t sceneIndex = model.defaultScene >= 0 && size_t(model.defaultScene) < model.scenes.size() ? size_t(model.defaultScene) : 0;
@@ -124,10 +226,13 @@ std::vector<Instance> sceneInstances(const tinygltf::Model& model) {
         for (size_t i = 0; i < model.nodes.size(); ++i)
             if (!isChild[i]) roots.push_back(int(i));
     }
-    std::vector<Instance> out;
-    std::vector<char> onPath(model.nodes.size(), 0);
-    for (int r : roots) collectInstances(model, r, glm::dmat4(1.0), onPath, out, 0);
-    return out;
+    NodeWalk w{model, std::vector<char>(model.nodes.size(), 0), {}, {}, 0};
+    for (int r : roots) walkNodes(w, r, glm::dmat4(1.0), 0);
+    for (const MeshNode& m : w.meshNodes)
+        if (size_t(model.nodes[size_t(m.node)].mesh) >= model.meshes.size())
+            throw LoadError{"node " + std::to_string(m.node) + " names mesh " + std::to_string(model.nodes[size_t(m.node)].mesh) +
+                            " which does not exist"};
+    return w;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -455,7 +560,7 @@ void loadPrimitive(const tinygltf::Model& model, const json& document, const Ins
 }
 
 // ---------------------------------------------------------------------------------------------
-// Instances kept (LoadOptions::keepInstances)
+// Instances: flattened, or kept as instance sets (LoadOptions::keepInstances)
 // ---------------------------------------------------------------------------------------------
 
 // True when b_i = a_i * r for every instance i, r = a_0^-1 b_0 (the sets move together).
@@ -472,54 +577,80 @@ bool placedAlike(const std::vector<glm::mat4>& a, const std::vector<glm::mat4>& 
     return true;
 }
 
-// The flattened scene regrouped: every glTF primitive with two or more instances is re-read once in
-// object space (the same accessors, identity transform) and given its instances' world transforms as
-// an instance set, keeping the class its instances were given; sets placed alike are merged into the
-// first one's asset. Leaves are split again (per asset, shared by its instances).
-void keepInstanceSets(const tinygltf::Model& model, const json& document, int defaultMaterial, bool hadLeafIds, scene::Scene& s) {
-    std::map<std::pair<int, int>, std::vector<size_t>> byPrimitive;
-    for (size_t i = 0; i < s.primitives.size(); ++i)
-        if (s.primitives[i].gltfMesh >= 0) byPrimitive[{s.primitives[i].gltfMesh, s.primitives[i].gltfPrimitive}].push_back(i);
-    std::vector<char> grouped(s.primitives.size(), 0);
-    std::vector<scene::Primitive> assets;
-    for (const auto& [key, members] : byPrimitive) {
-        if (members.size() < 2) continue;
-        const scene::Primitive& first = s.primitives[members[0]];
+// What the primitives are read into, shared by both ways of loading.
+struct LoadTarget {
+    const tinygltf::Model& model;
+    const json& document;
+    int defaultMaterial = -1;
+    scene::Scene& s;
+    bool hadLeafIds = false;
+    size_t flattened = 0;  // vertices + indices of every primitive so far (kMaxSceneVertices)
+
+    void loadMesh(const Instance& inst) {
+        const int meshIndex = model.nodes[size_t(inst.node)].mesh;
+        for (size_t pi = 0; pi < model.meshes[size_t(meshIndex)].primitives.size(); ++pi)
+            loadPrimitive(model, document, inst, meshIndex, int(pi), defaultMaterial, s, &hadLeafIds, &flattened);
+    }
+};
+
+// LoadOptions::keepInstances false: one world-space copy per instance, in the walk's order.
+void loadFlattened(const NodeWalk& walk, LoadTarget& target) {
+    for (const MeshNode& m : walk.meshNodes)
+        for (size_t i = 0, n = walk.instancesOf(m); i < n; ++i) {
+            int instance = -1;
+            const glm::dmat4 world = walk.instanceWorld(m, i, &instance);
+            target.loadMesh(Instance{m.node, instance, world});
+        }
+}
+
+// LoadOptions::keepInstances: a mesh drawn once is read in world space; a mesh drawn twice or more
+// is read ONCE, in object space (identity; the first node keeps the glTF identity a save writes
+// back to), and its instances' world transforms become an instance set: nothing is flattened, so
+// memory grows by a transform per instance. Meshes placed alike (the same instances, one constant
+// transform between them: a tree's trunk and leaves) share one set, the later one moved into the
+// first one's object space. World-space primitives come in the walk's order, then the instanced
+// ones by mesh index.
+void loadInstanced(const NodeWalk& walk, LoadTarget& target) {
+    std::map<int, std::vector<size_t>> byMesh;  // mesh -> its MeshNodes
+    std::map<int, size_t> instanceCounts;       // mesh -> its instances
+    for (size_t k = 0; k < walk.meshNodes.size(); ++k) {
+        const int mesh = target.model.nodes[size_t(walk.meshNodes[k].node)].mesh;
+        byMesh[mesh].push_back(k);
+        instanceCounts[mesh] += walk.instancesOf(walk.meshNodes[k]);
+    }
+    for (const MeshNode& m : walk.meshNodes)
+        if (instanceCounts.at(target.model.nodes[size_t(m.node)].mesh) == 1) {
+            int instance = -1;
+            const glm::dmat4 world = walk.instanceWorld(m, 0, &instance);
+            target.loadMesh(Instance{m.node, instance, world});
+        }
+    scene::Scene& s = target.s;
+    for (const auto& [mesh, members] : byMesh) {
+        if (instanceCounts.at(mesh) < 2) continue;
         std::vector<glm::mat4> transforms;
-        for (size_t m : members) transforms.push_back(s.primitives[m].world);
-        bool unusedLeafIds = false;
-        size_t unusedCount = 0;
-        const size_t primitiveCount = s.primitives.size(), warningCount = s.warnings.size();
-        loadPrimitive(model, document, Instance{first.gltfNode, -1, glm::dmat4(1.0)}, key.first, key.second, defaultMaterial, s,
-                      &unusedLeafIds, &unusedCount);
-        s.warnings.resize(warningCount);  // said once, by the first read
-        if (s.primitives.size() == primitiveCount) continue;  // not drawable: the flattened copies stay
-        scene::Primitive object = std::move(s.primitives.back());
-        s.primitives.pop_back();
-        for (size_t m : members) grouped[m] = 1;
-        object.surface = first.surface;
-        object.classReason = first.classReason;
-        object.recordedClass = first.recordedClass;
+        transforms.reserve(instanceCounts.at(mesh));
+        for (size_t k : members)
+            for (size_t i = 0, n = walk.instancesOf(walk.meshNodes[k]); i < n; ++i) {
+                int instance = -1;
+                transforms.push_back(glm::mat4(walk.instanceWorld(walk.meshNodes[k], i, &instance)));
+            }
+        const size_t firstPrimitive = s.primitives.size();
+        target.loadMesh(Instance{walk.meshNodes[members[0]].node, -1, glm::dmat4(1.0)});
+        if (s.primitives.size() == firstPrimitive) continue;  // nothing drawable (named in the "not supported" warning)
         glm::dmat4 between(1.0);
         int set = -1;
         for (size_t k = 0; k < s.instanceSets.size() && set < 0; ++k)
             if (placedAlike(s.instanceSets[k].transforms, transforms, &between)) set = int(k);
-        if (set >= 0) {
-            scene::transformPrimitive(object, between);  // into the asset's object space
-        } else {
+        if (set < 0) {
             set = int(s.instanceSets.size());
-            s.instanceSets.push_back({object.name, std::move(transforms)});
+            s.instanceSets.push_back({s.primitives[firstPrimitive].name, std::move(transforms)});
+            between = glm::dmat4(1.0);
         }
-        object.instanceSet = set;
-        assets.push_back(std::move(object));
+        for (size_t p = firstPrimitive; p < s.primitives.size(); ++p) {
+            if (between != glm::dmat4(1.0)) scene::transformPrimitive(s.primitives[p], between);  // into the asset's object space
+            s.primitives[p].instanceSet = set;
+        }
     }
-    if (assets.empty()) return;
-    std::vector<scene::Primitive> kept;
-    for (size_t i = 0; i < s.primitives.size(); ++i)
-        if (!grouped[i]) kept.push_back(std::move(s.primitives[i]));
-    for (scene::Primitive& a : assets) kept.push_back(std::move(a));
-    s.primitives = std::move(kept);
-    scene::splitLeaves(s, hadLeafIds);
 }
 
 // Scene::textures: one per decoded glTF image.
@@ -576,19 +707,15 @@ void loadInto(const std::vector<unsigned char>& bytes, const std::string& path, 
         s.materials.push_back(m);
     }
 
-    bool hadLeafIds = false;
-    size_t flattened = 0;  // vertices + indices of every primitive so far (kMaxSceneVertices)
-    for (const Instance& inst : sceneInstances(model)) {
-        const int meshIndex = model.nodes[size_t(inst.node)].mesh;
-        if (size_t(meshIndex) >= model.meshes.size())
-            throw LoadError{"node " + std::to_string(inst.node) + " names mesh " + std::to_string(meshIndex) + " which does not exist"};
-        for (size_t pi = 0; pi < model.meshes[size_t(meshIndex)].primitives.size(); ++pi)
-            loadPrimitive(model, document, inst, meshIndex, int(pi), defaultMaterial, s, &hadLeafIds, &flattened);
-    }
+    LoadTarget target{model, document, defaultMaterial, s};
+    const NodeWalk walk = walkScene(model);
+    if (options.keepInstances)
+        loadInstanced(walk, target);
+    else
+        loadFlattened(walk, target);
     loadBakeSettings(document, s);
     scene::classifyScene(s, options.rules);
-    scene::splitLeaves(s, hadLeafIds);
-    if (options.keepInstances) keepInstanceSets(model, document, defaultMaterial, hadLeafIds, s);
+    scene::splitLeaves(s, target.hadLeafIds);
 }
 
 }  // namespace

@@ -444,6 +444,15 @@ AccessorView viewAccessor(const tinygltf::Model& model, int index, const std::st
     return view;
 }
 
+glm::dmat4 trsMatrix(const glm::dvec3& translation, const glm::dvec4& rotationXyzw, const glm::dvec3& scale) {
+    glm::dmat4 r(1.0);
+    // glTF stores (x, y, z, w); glm's constructor takes (w, x, y, z).
+    const glm::dquat q(rotationXyzw.w, rotationXyzw.x, rotationXyzw.y, rotationXyzw.z);
+    const double len = glm::length(q);
+    if (len > 0.0 && std::isfinite(len)) r = glm::mat4_cast(q / len);
+    return glm::translate(glm::dmat4(1.0), translation) * r * glm::scale(glm::dmat4(1.0), scale);
+}
+
 glm::dmat4 localMatrix(const tinygltf::Node& node) {
     if (node.matrix.size() == 16) {
         glm::dmat4 m;
@@ -451,51 +460,57 @@ glm::dmat4 localMatrix(const tinygltf::Node& node) {
             for (int r = 0; r < 4; ++r) m[c][r] = node.matrix[size_t(c * 4 + r)];
         return m;
     }
-    glm::dmat4 t(1.0), r(1.0), s(1.0);
-    if (node.translation.size() == 3) t = glm::translate(glm::dmat4(1.0), glm::dvec3(node.translation[0], node.translation[1], node.translation[2]));
-    if (node.rotation.size() == 4) {
-        // glTF stores (x, y, z, w); glm's constructor takes (w, x, y, z).
-        glm::dquat q(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]);
-        const double len = glm::length(q);
-        if (len > 0.0 && std::isfinite(len)) r = glm::mat4_cast(q / len);
-    }
-    if (node.scale.size() == 3) s = glm::scale(glm::dmat4(1.0), glm::dvec3(node.scale[0], node.scale[1], node.scale[2]));
-    return t * r * s;
+    const std::vector<double>&t = node.translation, &r = node.rotation, &s = node.scale;
+    return trsMatrix(t.size() == 3 ? glm::dvec3(t[0], t[1], t[2]) : glm::dvec3(0.0),
+                     r.size() == 4 ? glm::dvec4(r[0], r[1], r[2], r[3]) : glm::dvec4(0.0, 0.0, 0.0, 1.0),
+                     s.size() == 3 ? glm::dvec3(s[0], s[1], s[2]) : glm::dvec3(1.0));
 }
 
-
-// A node's EXT_mesh_gpu_instancing instances as TRS-only nodes (empty without the extension).
-std::vector<tinygltf::Node> gpuInstances(const tinygltf::Model& model, int node) {
+GpuInstanceAccessors gpuInstanceAccessors(const tinygltf::Model& model, int node) {
+    GpuInstanceAccessors out;
     const tinygltf::Node& n = model.nodes[size_t(node)];
     const auto it = n.extensions.find("EXT_mesh_gpu_instancing");
-    if (it == n.extensions.end() || !it->second.IsObject() || !it->second.Has("attributes")) return {};
+    if (it == n.extensions.end() || !it->second.IsObject() || !it->second.Has("attributes")) return out;
     const tinygltf::Value& attributes = it->second.Get("attributes");
-    const std::string at = "nodes[" + std::to_string(node) + "].extensions.EXT_mesh_gpu_instancing.attributes.";
-    size_t count = 0;
+    out.path = "nodes[" + std::to_string(node) + "].extensions.EXT_mesh_gpu_instancing.attributes.";
     bool any = false;
-    AccessorView views[3];
     const char* names[3] = {"TRANSLATION", "ROTATION", "SCALE"};
     for (int k = 0; k < 3; ++k) {
         if (!attributes.Has(names[k]) || !attributes.Get(names[k]).IsNumber()) continue;
-        views[k] = viewAccessor(model, int(attributes.Get(names[k]).GetNumberAsDouble()), at + names[k]);
-        if (views[k].components != (k == 1 ? 4 : 3)) throw LoadError{at + names[k] + ": must be " + (k == 1 ? "VEC4" : "VEC3")};
-        if (any && views[k].count != count)
-            throw LoadError{at + names[k] + ": " + std::to_string(views[k].count) + " instances, the other attributes have " +
-                            std::to_string(count)};
-        count = views[k].count;
+        const std::string at = out.path + names[k];
+        out.views[k] = viewAccessor(model, int(attributes.Get(names[k]).GetNumberAsDouble()), at);
+        if (out.views[k].components != (k == 1 ? 4 : 3)) throw LoadError{at + ": must be " + (k == 1 ? "VEC4" : "VEC3")};
+        if (any && out.views[k].count != out.count)
+            throw LoadError{at + ": " + std::to_string(out.views[k].count) + " instances, the other attributes have " +
+                            std::to_string(out.count)};
+        out.count = out.views[k].count;
         any = true;
     }
-    if (!any) return {};
-    if (count > kMaxInstances)
-        throw LoadError{at.substr(0, at.size() - 12) + ": " + std::to_string(count) + " instances exceed the limit of " +
+    if (out.count > kMaxInstances)
+        throw LoadError{out.path.substr(0, out.path.size() - 12) + ": " + std::to_string(out.count) + " instances exceed the limit of " +
                         std::to_string(kMaxInstances)};
-    std::vector<tinygltf::Node> out(count);
-    for (size_t i = 0; i < count; ++i) {
+    return out;
+}
+
+void GpuInstanceAccessors::trs(size_t i, glm::dvec3* t, glm::dvec4* r, glm::dvec3* s) const {
+    *t = views[0].count ? glm::dvec3(views[0].component(i, 0), views[0].component(i, 1), views[0].component(i, 2)) : glm::dvec3(0.0);
+    *r = views[1].count ? glm::dvec4(views[1].component(i, 0), views[1].component(i, 1), views[1].component(i, 2), views[1].component(i, 3))
+                        : glm::dvec4(0.0, 0.0, 0.0, 1.0);
+    *s = views[2].count ? glm::dvec3(views[2].component(i, 0), views[2].component(i, 1), views[2].component(i, 2)) : glm::dvec3(1.0);
+}
+
+// A node's EXT_mesh_gpu_instancing instances as TRS-only nodes (empty without the extension).
+std::vector<tinygltf::Node> gpuInstances(const tinygltf::Model& model, int node) {
+    const GpuInstanceAccessors accessors = gpuInstanceAccessors(model, node);
+    std::vector<tinygltf::Node> out(accessors.count);
+    for (size_t i = 0; i < accessors.count; ++i) {
+        glm::dvec3 t, s;
+        glm::dvec4 r;
+        accessors.trs(i, &t, &r, &s);
         tinygltf::Node& trs = out[i];
-        if (views[0].count) trs.translation = {views[0].component(i, 0), views[0].component(i, 1), views[0].component(i, 2)};
-        if (views[1].count)
-            trs.rotation = {views[1].component(i, 0), views[1].component(i, 1), views[1].component(i, 2), views[1].component(i, 3)};
-        if (views[2].count) trs.scale = {views[2].component(i, 0), views[2].component(i, 1), views[2].component(i, 2)};
+        if (accessors.views[0].count) trs.translation = {t.x, t.y, t.z};
+        if (accessors.views[1].count) trs.rotation = {r.x, r.y, r.z, r.w};
+        if (accessors.views[2].count) trs.scale = {s.x, s.y, s.z};
     }
     return out;
 }

@@ -76,6 +76,44 @@ Box boxOf(const Primitive& p) {
     return b;
 }
 
+// Where a primitive stands in the world: its own box, or one box per instance of its set (the
+// object box's corners through the transform: a little looser than the instance's vertices, at
+// the cost of 8 points an instance instead of every vertex).
+std::vector<Box> worldBoxesOf(const Scene& s, const Primitive& p) {
+    const Box object = boxOf(p);
+    if (p.instanceSet < 0 || size_t(p.instanceSet) >= s.instanceSets.size() || object.empty()) return {object};
+    std::vector<Box> out;
+    out.reserve(s.instanceSets[size_t(p.instanceSet)].transforms.size());
+    for (const glm::mat4& m : s.instanceSets[size_t(p.instanceSet)].transforms) {
+        Box b;
+        for (int c = 0; c < 8; ++c)
+            b.add(glm::vec3(m * glm::vec4(c & 1 ? object.hi.x : object.lo.x, c & 2 ? object.hi.y : object.lo.y,
+                                          c & 4 ? object.hi.z : object.lo.z, 1.f)));
+        out.push_back(b);
+    }
+    return out;
+}
+
+// World boxes sorted by their low x, so that a query visits only the boxes whose x range can
+// overlap (a forest's occluders against its foliage would otherwise be instances squared).
+struct BoxIndex {
+    std::vector<Box> boxes;
+    float widest = 0.f;  // largest x extent
+
+    void finish() {
+        std::sort(boxes.begin(), boxes.end(), [](const Box& a, const Box& b) { return a.lo.x < b.lo.x; });
+        for (const Box& b : boxes) widest = std::max(widest, b.extent().x);
+    }
+    bool touches(const Box& q, float margin) const {
+        if (q.empty()) return false;
+        const float from = q.lo.x - margin - widest;
+        auto it = std::lower_bound(boxes.begin(), boxes.end(), from, [](const Box& b, float x) { return b.lo.x < x; });
+        for (; it != boxes.end() && it->lo.x <= q.hi.x + margin; ++it)
+            if (q.touches(*it, margin)) return true;
+        return false;
+    }
+};
+
 // Shape of one primitive's triangles, on positions welded by exact equality (exporters split
 // vertices on uv seams and normal creases).
 struct Shape {
@@ -279,7 +317,8 @@ void decideFoliage(const Scene& s, const ClassifyRules& rules, Group& g) {
 }
 
 // Rules 5-8 for what is not foliage, given the foliage's instances' bounds.
-void decideRest(const Scene& s, const ClassifyRules& rules, const std::vector<Box>& foliageBoxes, const Box& foliage, Group& g) {
+void decideRest(const Scene& s, const ClassifyRules& rules, const BoxIndex& foliageBoxes, const std::vector<size_t>& foliagePrimitives,
+                const Box& foliage, Group& g) {
     const Primitive& p = s.primitives[g.members[0]];
     const Material* m = materialOf(s, p);
     if (!foliage.empty()) {
@@ -291,10 +330,16 @@ void decideRest(const Scene& s, const ClassifyRules& rules, const std::vector<Bo
             return decide(g, SurfaceClass::Receiver, "surface much wider than the foliage, below it");
         const float margin = kTouchMargin * foliage.diagonal();
         bool touches = false;
-        for (size_t i = 0; i < g.members.size() && !touches; ++i) {
-            const Box b = g.members.size() == 1 ? g.bounds : boxOf(s.primitives[g.members[i]]);
-            for (const Box& f : foliageBoxes) touches = touches || b.touches(f, margin);
-        }
+        // Parts of one tree asset touch in every instance when they touch in its object space: a
+        // forest's trunks are decided without a query per instance.
+        for (size_t i = 0; i < g.members.size() && !touches; ++i)
+            for (size_t f : foliagePrimitives) {
+                const Primitive &q = s.primitives[f], &member = s.primitives[g.members[i]];
+                touches = touches || (member.instanceSet >= 0 && q.instanceSet == member.instanceSet &&
+                                      boxOf(member).touches(boxOf(q), kTouchMargin * boxOf(q).diagonal()));
+            }
+        for (size_t i = 0; i < g.members.size() && !touches; ++i)
+            for (const Box& b : worldBoxesOf(s, s.primitives[g.members[i]])) touches = touches || foliageBoxes.touches(b, margin);
         const bool opaque = g.alphaCut < kAlphaCutFoliage;
         if (touches && opaque && g.shape.triangles > 0 && g.shape.boundaryFraction <= kClosedMaxBoundary)
             return decide(g, SurfaceClass::Occluder,
@@ -332,21 +377,27 @@ SurfaceClass classify(const std::string& materialName, const std::string& meshNa
 void classifyScene(Scene& scene, const ClassifyRules& rules) {
     std::vector<Group> groups = groupsOf(scene);
     for (Group& g : groups) {
-        for (size_t i : g.members) g.bounds.add(boxOf(scene.primitives[i]));
+        for (size_t i : g.members)
+            for (const Box& b : worldBoxesOf(scene, scene.primitives[i])) g.bounds.add(b);
         g.shape = shapeOf(scene.primitives[g.members[0]]);
         g.alphaCut = alphaCutFraction(scene, scene.primitives[g.members[0]]);
         decideFoliage(scene, rules, g);
     }
-    std::vector<Box> foliageBoxes;
+    BoxIndex foliageBoxes;
+    std::vector<size_t> foliagePrimitives;
     Box foliage;
     for (const Group& g : groups)
         if (g.decided && g.surface == SurfaceClass::Foliage)
-            for (size_t i : g.members) {
-                foliageBoxes.push_back(boxOf(scene.primitives[i]));
-                foliage.add(foliageBoxes.back());
-            }
+            for (size_t i : g.members)
+                for (const Box& b : worldBoxesOf(scene, scene.primitives[i])) {
+                    foliageBoxes.boxes.push_back(b);
+                    foliage.add(b);
+                }
+    for (const Group& g : groups)
+        if (g.decided && g.surface == SurfaceClass::Foliage) foliagePrimitives.insert(foliagePrimitives.end(), g.members.begin(), g.members.end());
+    foliageBoxes.finish();
     for (Group& g : groups)
-        if (!g.decided) decideRest(scene, rules, foliageBoxes, foliage, g);
+        if (!g.decided) decideRest(scene, rules, foliageBoxes, foliagePrimitives, foliage, g);
     for (const Group& g : groups)
         for (size_t i : g.members) {
             scene.primitives[i].surface = g.surface;

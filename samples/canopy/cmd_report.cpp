@@ -50,6 +50,7 @@ constexpr Goal kGoals[] = {
     {"forest_geometry_bytes_growth_100x_instances", 1.00, Better::Lower, "docs/forest.md"},
     {"forest_frame_vs_cascaded_shadowmap_frame", 1.10, Better::Lower, "docs/forest.md"},
     {"forest_light_pass_growth_100x_instances", 100.0, Better::Lower, "docs/forest.md"},
+    {"forest_gltf_bytes_per_instance", 100.0, Better::Lower, "docs/forest.md"},
     {"light_pass_wind_vs_rest", 1.05, Better::Lower, "docs/wind.md"},
     {"wind_posed_v_error_vs_rest", 1.1, Better::Lower, "docs/wind.md"},
     {"lod_forest_speedup", 3.0, Better::Higher, "docs/lod.md"},
@@ -78,6 +79,7 @@ struct ReportOptions {
 struct Tools {
     std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind, benchLod;
     std::string lightsFigures, lightFlicker;
+    std::string forestGltfMemory;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -107,7 +109,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->benchWind, "canopy_bench_wind"},
                                                         {&out->benchLod, "canopy_bench_lod"},
                                                         {&out->lightsFigures, "canopy_lights_figures"},
-                                                        {&out->lightFlicker, "canopy_light_flicker"}};
+                                                        {&out->lightFlicker, "canopy_light_flicker"},
+                                                        {&out->forestGltfMemory, "canopy_forest_gltf_memory"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -211,6 +214,7 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
         m->peers.push_back(runTool("peers_" + scene, tools.peers, with({"--scene", scene}, sweep.peers), rawDir));
     m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
     m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
+    m->forestGltfMemory = runTool("forest_gltf_memory", tools.forestGltfMemory, {}, rawDir);
     m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
     for (size_t i = 0; i < sweep.lodSettings.size(); ++i) {
         const std::vector<std::string>& setting = sweep.lodSettings[i].args;

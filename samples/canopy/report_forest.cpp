@@ -159,6 +159,19 @@ void writeForestSection(std::ostream& md, ReportInput& in) {
     writeLightPassTime(md, in);
 }
 
+// forest_gltf_bytes_per_instance: canopy_forest_gltf_memory's peak RSS of `canopy render` on the
+// two .glb files, the growth per extra instance.
+Headline gltfBytesPerInstance(const ToolRun& run, const Goal& (*goalOf)(const char*)) {
+    Headline h{"forest_gltf_bytes_per_instance", &goalOf("forest_gltf_bytes_per_instance"), field(run, "forest_gltf_bytes_per_instance")};
+    std::string counts, within;
+    for (const Record* r : run.select("forest_gltf_memory"))
+        counts += (counts.empty() ? "" : " → ") + r->text("instances") + " (" + mib(r->number("peak_rss_kb") * 1024.0) + " MiB)";
+    for (const Record* r : run.select("forest_gltf_memory_bound")) within = r->text("within") == "1" ? "within" : "beyond";
+    h.measuredOn = "canopy_forest_gltf_memory: peak RSS of canopy render, one 20-leaf tree through EXT_mesh_gpu_instancing, " +
+                   counts + "; " + within + " the total goal (× 1.2 of the smaller + 100 B per extra instance)";
+    return h;
+}
+
 std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalOf)(const char*)) {
     const ToolRun& run = m.forestFigures;
     Headline foliage{"forest_v_error_foliage_vs_tree_near", &goalOf("forest_v_error_foliage_vs_tree_near")};
@@ -188,7 +201,7 @@ std::vector<Headline> forestHeadlines(const Measurements& m, const Goal& (*goalO
                              "² so that its texel is the forest's near receivers' (" + fixed(r->number("forest_near_texel_cm"), 2) +
                              " cm); no goal";
     }
-    return {foliage, receivers, matched, bytes, frame, time};
+    return {foliage, receivers, matched, bytes, frame, time, gltfBytesPerInstance(m.forestGltfMemory, goalOf)};
 }
 
 }  // namespace canopy::report

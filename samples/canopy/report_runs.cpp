@@ -322,6 +322,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&lodImages);
     out.push_back(&forestFigures);
     out.push_back(&forestTime);
+    out.push_back(&forestGltfMemory);
     out.push_back(&wind);
     for (const ToolRun* r : {&lightsFigures, &lightsMasks, &flicker, &flickerCloseUp, &flickerTemporal, &flickerTemporalCloseUp})
         out.push_back(r);

@@ -125,6 +125,7 @@ struct Measurements {
     std::vector<ToolRun> lodTime, lodErrors;        // one per Sweep::lodSettings entry
     ToolRun lodImages;
     ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
+    ToolRun forestGltfMemory;                       // canopy_forest_gltf_memory
     ToolRun wind;                                   // canopy_bench_wind
     ToolRun lightsFigures, lightsMasks;             // canopy_lights_figures: all parts; the cost part with masks
     ToolRun flicker, flickerCloseUp;                // canopy_light_flicker: the default view, the close-up

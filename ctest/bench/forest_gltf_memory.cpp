@@ -1,0 +1,150 @@
+// canopy_forest_gltf_memory: what a glTF forest costs per instance (issue 24, docs/forest.md). Writes
+// one small tree drawn N times through EXT_mesh_gpu_instancing (.glb, ctest/gltf_test_assets) for
+// the two counts, runs `canopy render` on each as a child process and reads its peak resident set
+// (wait4's ru_maxrss):
+//   forest_gltf_memory instances=N file_bytes=B peak_rss_kb=K
+//   forest_gltf_bytes_per_instance: X          ((K_large - K_small) * 1024 / (N_large - N_small))
+//   forest_gltf_memory_bound bound_kb=K within=1|0   (the goal: K_large <= 1.2 (K_small + 100 B per extra instance))
+// Options: --small N (2500) --large N (100000) --leaves L (20) --size WxH (64x48) --runner PATH
+//          --validation (the runner's; also when CANOPY_VALIDATION=1) --keep DIR (keep the files there).
+// The tree is small and the camera sees a corner of the forest, so the figure is the per-instance
+// memory, not the drawing of the far trees.
+#include <spawn.h>
+#include <unistd.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "gltf_test_assets.h"
+
+extern char** environ;
+
+namespace {
+
+struct Options {
+    size_t small = 2500, large = 100000;
+    uint32_t leaves = 20;
+    std::string size = "64x48", runner, keep;
+    bool validation = false;
+};
+
+// A count 1..10^7 from `text`, or false.
+bool countOf(const std::string& text, size_t* out) {
+    char* end = nullptr;
+    const unsigned long long n = std::strtoull(text.c_str(), &end, 10);
+    if (text.empty() || text[0] == '-' || *end || n == 0 || n > 10000000ull) return false;
+    *out = size_t(n);
+    return true;
+}
+
+bool parse(int argc, char** argv, Options* o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const std::string v = i + 1 < argc ? argv[i + 1] : std::string();
+        size_t n = 0;
+        if (a == "--small" || a == "--large" || a == "--leaves") {
+            if (!countOf(v, &n)) {
+                std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s needs a count 1..10000000, got '%s'\n", a.c_str(), v.c_str());
+                return false;
+            }
+            if (a == "--small") o->small = n;
+            else if (a == "--large") o->large = n;
+            else o->leaves = uint32_t(n);
+            ++i;
+        } else if (a == "--size" || a == "--runner" || a == "--keep") {
+            if (v.empty()) {
+                std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s needs a value\n", a.c_str());
+                return false;
+            }
+            (a == "--size" ? o->size : a == "--runner" ? o->runner : o->keep) = v;
+            ++i;
+        } else if (a == "--validation") {
+            o->validation = true;
+        } else {
+            std::fprintf(stderr, "canopy_forest_gltf_memory: error: unknown option '%s'\n", a.c_str());
+            return false;
+        }
+    }
+    if (o->small >= o->large) {
+        std::fprintf(stderr, "canopy_forest_gltf_memory: error: --small %zu must be below --large %zu\n", o->small, o->large);
+        return false;
+    }
+    return true;
+}
+
+// Runs `args` (argv[0] the program) and returns its exit status (-1 when it could not run or was
+// killed); *peakKb = the child's peak resident set in kilobytes.
+int runMeasured(const std::vector<std::string>& args, long* peakKb) {
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    pid_t pid = 0;
+    if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return -1;
+    int status = 0;
+    rusage usage{};
+    if (wait4(pid, &status, 0, &usage) != pid) return -1;
+    *peakKb = usage.ru_maxrss;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+// The runner beside this tool (build/ctest/ -> build/samples/canopy) unless --runner names one.
+std::string runnerPath(const Options& o) {
+    if (!o.runner.empty()) return o.runner;
+#ifdef CANOPY_RUNNER_PATH
+    return CANOPY_RUNNER_PATH;
+#else
+    std::error_code ec;
+    return (std::filesystem::read_symlink("/proc/self/exe", ec).parent_path().parent_path() / "samples" / "canopy").string();
+#endif
+}
+
+int main(int argc, char** argv) {
+    Options o;
+    if (!parse(argc, argv, &o)) return 2;
+    if (const char* v = std::getenv("CANOPY_VALIDATION"); v && std::string(v) == "1") o.validation = true;
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path dir = !o.keep.empty() ? fs::path(o.keep) : fs::temp_directory_path(ec) / ("canopy_forest_gltf_memory_" + std::to_string(getpid()));
+    fs::create_directories(dir, ec);
+    if (ec) {
+        std::fprintf(stderr, "canopy_forest_gltf_memory: error: cannot create %s: %s\n", dir.c_str(), ec.message().c_str());
+        return 1;
+    }
+    canopy::test::InstancedForestLayout layout;
+    layout.leaves = o.leaves;
+    layout.branches = 2;
+    layout.ground = false;
+    const std::string runner = runnerPath(o);
+    const size_t counts[2] = {o.small, o.large};
+    long peakKb[2] = {0, 0};
+    const std::string width = o.size.substr(0, o.size.find('x')), height = o.size.substr(o.size.find('x') + 1);
+    for (int k = 0; k < 2; ++k) {
+        const std::string name = "forest-" + std::to_string(counts[k]) + ".glb";
+        // 4 m apart from the origin along +x and +z; the camera at the corner looks along the diagonal.
+        const fs::path file = canopy::test::writeInstancedForest(dir, name, canopy::test::squarePlacements(counts[k], 4.f), layout);
+        std::vector<std::string> args = {runner, "render", file.string(), "-o", (dir / (name + ".png")).string(), "--width", width,
+                                         "--height", height, "--light-map-size", "256", "--bake-resolution", "32", "--camera-pos",
+                                         "-6,8,-6", "--camera-target", "20,0,20"};
+        if (o.validation) args.push_back("--validation");
+        const int rc = runMeasured(args, &peakKb[k]);
+        if (rc != 0) {
+            std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s render %s exited with %d\n", runner.c_str(), file.c_str(), rc);
+            return 1;
+        }
+        std::printf("forest_gltf_memory instances=%zu file_bytes=%llu peak_rss_kb=%ld\n", counts[k],
+                    static_cast<unsigned long long>(fs::file_size(file, ec)), peakKb[k]);
+    }
+    const double extra = double(o.large - o.small);
+    std::printf("forest_gltf_bytes_per_instance: %.1f\n", double(peakKb[1] - peakKb[0]) * 1024.0 / extra);
+    const double boundKb = 1.2 * (double(peakKb[0]) + 100.0 * extra / 1024.0);
+    std::printf("forest_gltf_memory_bound bound_kb=%.0f within=%d\n", boundKb, double(peakKb[1]) <= boundKb ? 1 : 0);
+    if (o.keep.empty()) fs::remove_all(dir, ec);
+    return 0;
+}
