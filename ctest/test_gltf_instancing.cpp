@@ -98,7 +98,7 @@ TEST(GltfInstancingMemory, HundredThousandInstancesWithinTheGoalOfTheTwoThousand
     CANOPY_REQUIRE_DEVICE();
     const std::filesystem::path out = test::processTempDir() / "memory.txt";
     std::string err;
-    ASSERT_EQ(test::runCommand(std::string(CANOPY_GLTF_MEMORY_TOOL) + " --validation > '" + out.string() + "'", &err), 0) << err;
+    ASSERT_EQ(test::runCommand(std::string(CANOPY_GLTF_MEMORY_TOOL) + " --validation --reps 3 > '" + out.string() + "'", &err), 0) << err;
     const std::string text = test::readText(out);
     std::printf("%s", text.c_str());
     long peakKb[2] = {0, 0};
@@ -316,11 +316,18 @@ TEST(GltfInstancingChecks, BadNodeTransformsAndGraphsAreRefusedByTheirJsonPath) 
     expectRefused(writeTriangleNodes("singular.glb", {{"matrix", {1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}}}), "nodes[1].matrix",
                   "singular");
     expectRefused(writeTriangleNodes("cycle.glb", {{"children", {1}}}), "nodes[1].children[0]", "cycle in the node hierarchy");
-    // An instance accessor that runs past its buffer view.
-    test::GltfBuilder b;
+    // A 2^40 node-graph bomb with no mesh on the way (only the last node draws): refused, not walked.
+    test::GltfBuilder bomb;
     test::MeshData tri;
     tri.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
     tri.indices = {0, 1, 2};
+    const int bombMesh = bomb.mesh("leaf", tri.attributes(bomb), bomb.indices(tri.indices), -1);
+    for (int n = 0; n < 40; ++n) bomb.node({{"children", json::array({n + 1, n + 1})}}, n == 0);
+    bomb.node({{"mesh", bombMesh}}, false);
+    const std::string bombError = loadError(bomb.write(test::processTempDir(), "bomb.glb", true));
+    EXPECT_NE(bombError.find("node visits"), std::string::npos) << bombError;
+    // An instance accessor that runs past its buffer view.
+    test::GltfBuilder b;
     const int mesh = b.mesh("leaf", tri.attributes(b), b.indices(tri.indices), -1);
     const int t = b.floats({0, 0, 0, 1, 0, 0}, "VEC3", 3);
     b.doc["accessors"][size_t(t)]["count"] = 5;

@@ -2,18 +2,23 @@
 // one small tree drawn N times through EXT_mesh_gpu_instancing (.glb, ctest/gltf_test_assets) for
 // the two counts, runs `canopy render` on each as a child process and reads its peak resident set
 // (wait4's ru_maxrss):
-//   forest_gltf_memory instances=N file_bytes=B peak_rss_kb=K
+//   forest_gltf_memory instances=N form=ext_mesh_gpu_instancing|nodes view=away|into file_bytes=B peak_rss_kb=K reps=R
 //   forest_gltf_bytes_per_instance: X          ((K_large - K_small) * 1024 / (N_large - N_small))
 //   forest_gltf_memory_bound bound_kb=K within=1|0   (the goal: K_large <= 1.2 (K_small + 100 B per extra instance))
 // Options: --small N (2500) --large N (100000) --leaves L (20) --size WxH (64x48) --runner PATH
-//          --validation (the runner's; also when CANOPY_VALIDATION=1) --keep DIR (keep the files there).
-// The tree is small and the camera sees a corner of the forest, so the figure is the per-instance
-// memory, not the drawing of the far trees.
+//          --validation (the runner's; also when CANOPY_VALIDATION=1) --keep DIR (keep the files there)
+//          --node-instancing (a node per tree, its trunk and leaves child nodes, instead of EXT_mesh_gpu_instancing)
+//          --view away|into (away) --reps R (2: the smallest peak of R runs of each file).
+// The tree is small and by default the camera stands at the forest's corner looking away from it:
+// every instance is loaded, uploaded and drawn (clipped), so the figure is the memory that holds the
+// instances, not lavapipe's binning of the triangles it rasterises. With --view into (the forest in
+// view, 15.2 M triangles drawn at 100,000) the larger run's peak varied by 37 MB between runs.
 #include <spawn.h>
 #include <unistd.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -27,10 +32,12 @@ extern char** environ;
 namespace {
 
 struct Options {
-    size_t small = 2500, large = 100000;
+    size_t small = 2500, large = 100000, reps = 2;
     uint32_t leaves = 20;
     std::string size = "64x48", runner, keep;
     bool validation = false;
+    bool nodeInstancing = false;  // --node-instancing: a node per tree instead of EXT_mesh_gpu_instancing
+    bool into = false;            // --view into: the camera looks into the forest (default: away from it)
 };
 
 // A count 1..10^7 from `text`, or false.
@@ -47,14 +54,22 @@ bool parse(int argc, char** argv, Options* o) {
         const std::string a = argv[i];
         const std::string v = i + 1 < argc ? argv[i + 1] : std::string();
         size_t n = 0;
-        if (a == "--small" || a == "--large" || a == "--leaves") {
+        if (a == "--small" || a == "--large" || a == "--leaves" || a == "--reps") {
             if (!countOf(v, &n)) {
                 std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s needs a count 1..10000000, got '%s'\n", a.c_str(), v.c_str());
                 return false;
             }
             if (a == "--small") o->small = n;
             else if (a == "--large") o->large = n;
+            else if (a == "--reps") o->reps = n;
             else o->leaves = uint32_t(n);
+            ++i;
+        } else if (a == "--view") {
+            if (v != "away" && v != "into") {
+                std::fprintf(stderr, "canopy_forest_gltf_memory: error: --view is 'away' or 'into', got '%s'\n", v.c_str());
+                return false;
+            }
+            o->into = v == "into";
             ++i;
         } else if (a == "--size" || a == "--runner" || a == "--keep") {
             if (v.empty()) {
@@ -65,6 +80,8 @@ bool parse(int argc, char** argv, Options* o) {
             ++i;
         } else if (a == "--validation") {
             o->validation = true;
+        } else if (a == "--node-instancing") {
+            o->nodeInstancing = true;
         } else {
             std::fprintf(stderr, "canopy_forest_gltf_memory: error: unknown option '%s'\n", a.c_str());
             return false;
@@ -121,26 +138,37 @@ int main(int argc, char** argv) {
     layout.leaves = o.leaves;
     layout.branches = 2;
     layout.ground = false;
+    layout.gpuInstancing = !o.nodeInstancing;
     const std::string runner = runnerPath(o);
     const size_t counts[2] = {o.small, o.large};
     long peakKb[2] = {0, 0};
     const std::string width = o.size.substr(0, o.size.find('x')), height = o.size.substr(o.size.find('x') + 1);
-    for (int k = 0; k < 2; ++k) {
-        const std::string name = "forest-" + std::to_string(counts[k]) + ".glb";
-        // 4 m apart from the origin along +x and +z; the camera at the corner looks along the diagonal.
-        const fs::path file = canopy::test::writeInstancedForest(dir, name, canopy::test::squarePlacements(counts[k], 4.f), layout);
-        std::vector<std::string> args = {runner, "render", file.string(), "-o", (dir / (name + ".png")).string(), "--width", width,
-                                         "--height", height, "--light-map-size", "256", "--bake-resolution", "32", "--camera-pos",
-                                         "-6,8,-6", "--camera-target", "20,0,20"};
-        if (o.validation) args.push_back("--validation");
-        const int rc = runMeasured(args, &peakKb[k]);
-        if (rc != 0) {
-            std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s render %s exited with %d\n", runner.c_str(), file.c_str(), rc);
-            return 1;
+    fs::path files[2];
+    for (int k = 0; k < 2; ++k)
+        // 4 m apart from the origin along +x and +z; the camera at the corner looks along the diagonal,
+        // into the forest or away from it (every tree behind it: still uploaded, lit and drawn).
+        files[k] = canopy::test::writeInstancedForest(dir, "forest-" + std::to_string(counts[k]) + ".glb",
+                                                       canopy::test::squarePlacements(counts[k], 4.f), layout);
+    // The smallest peak of --reps runs each, the two counts alternating: a run's peak varies by tens
+    // of MB (lavapipe's threads and allocations), and noise only ever adds.
+    for (size_t rep = 0; rep < o.reps; ++rep)
+        for (int k = 0; k < 2; ++k) {
+            std::vector<std::string> args = {runner, "render", files[k].string(), "-o", (dir / "forest.png").string(), "--width", width,
+                                             "--height", height, "--light-map-size", "256", "--bake-resolution", "32", "--camera-pos",
+                                             "-6,8,-6", "--camera-target", o.into ? "20,0,20" : "-30,2,-30"};
+            if (o.validation) args.push_back("--validation");
+            long peak = 0;
+            const int rc = runMeasured(args, &peak);
+            if (rc != 0) {
+                std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s render %s exited with %d\n", runner.c_str(), files[k].c_str(), rc);
+                return 1;
+            }
+            peakKb[k] = rep == 0 ? peak : std::min(peakKb[k], peak);
         }
-        std::printf("forest_gltf_memory instances=%zu file_bytes=%llu peak_rss_kb=%ld\n", counts[k],
-                    static_cast<unsigned long long>(fs::file_size(file, ec)), peakKb[k]);
-    }
+    for (int k = 0; k < 2; ++k)
+        std::printf("forest_gltf_memory instances=%zu form=%s view=%s file_bytes=%llu peak_rss_kb=%ld reps=%zu\n", counts[k],
+                    o.nodeInstancing ? "nodes" : "ext_mesh_gpu_instancing", o.into ? "into" : "away",
+                    static_cast<unsigned long long>(fs::file_size(files[k], ec)), peakKb[k], o.reps);
     const double extra = double(o.large - o.small);
     std::printf("forest_gltf_bytes_per_instance: %.1f\n", double(peakKb[1] - peakKb[0]) * 1024.0 / extra);
     const double boundKb = 1.2 * (double(peakKb[0]) + 100.0 * extra / 1024.0);

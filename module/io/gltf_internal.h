@@ -58,8 +58,10 @@ constexpr size_t kMaxSceneVertices = size_t(1) << 27;     // flattened over all 
 // file's own buffers; what a renderer can draw is its own limit (the light pass's instance ring,
 // InstancedLightPassDesc.maxInstances, docs/forest.md).
 constexpr size_t kMaxInstances = size_t(1) << 24;
-// The node graph is a DAG (a node may have many parents): a tiny file can name 2^40 paths. Mesh
-// nodes reached by the walk are bounded by the file's node count times this.
+constexpr size_t kMaxFlattenedInstances = size_t(1) << 16;  // world-space copies when instances are not kept
+// The node graph is a DAG (a node may have many parents): a tiny file can name 2^40 paths. The
+// walk's node visits (a node under two parents counts twice) are bounded by the file's node count
+// times this.
 constexpr size_t kMaxVisitsPerNode = 64;
 constexpr size_t kMaxNodeDepth = 1024;                     // node hierarchy depth (the walk recurses)
 constexpr size_t kMaxJsonNesting = 512;                    // tinygltf parses extras/extensions recursively

@@ -156,7 +156,7 @@ struct NodeWalk {
     std::vector<char> onPath;
     std::map<int, GpuInstanceAccessors> gpu;  // per node drawing a mesh: its EXT_mesh_gpu_instancing (count 0: none)
     std::vector<MeshNode> meshNodes;
-    size_t instances = 0;
+    size_t instances = 0, visits = 0;
 
     size_t instancesOf(const MeshNode& m) const { return std::max<size_t>(gpu.at(m.node).count, 1); }
     // Instance i of `m` (i < instancesOf(m)) in world space, checked; `instance` = -1 for the node itself.
@@ -185,6 +185,12 @@ void walkNodes(NodeWalk& w, int node, const glm::dmat4& parent, size_t depth) {
     if (node < 0 || size_t(node) >= model.nodes.size()) throw LoadError{"node " + std::to_string(node) + " does not exist"};
     if (depth > kMaxNodeDepth) throw LoadError{"node hierarchy deeper than " + std::to_string(kMaxNodeDepth) + " levels"};
     const std::string path = "nodes[" + std::to_string(node) + "]";
+    // A node may be shared by many parents (a DAG): the expansion can grow exponentially in the file
+    // size, with or without meshes on the way.
+    const size_t maxVisits = kMaxVisitsPerNode * model.nodes.size();
+    if (++w.visits > maxVisits)
+        throw LoadError{"the node graph expands to more than " + std::to_string(maxVisits) + " node visits (" +
+                        std::to_string(kMaxVisitsPerNode) + " per node of the file): too many mesh instances through shared nodes"};
     w.onPath[size_t(node)] = 1;
     const tinygltf::Node& n = model.nodes[size_t(node)];
     const glm::dmat4 world = parent * checkedLocalMatrix(n, path);
@@ -194,11 +200,6 @@ void walkNodes(NodeWalk& w, int node, const glm::dmat4& parent, size_t depth) {
         if (inserted) it->second = gpuInstanceAccessors(model, node);
         w.meshNodes.push_back({node, world});
         w.instances += std::max<size_t>(it->second.count, 1);
-        // A node may be shared by many parents (a DAG): the expansion can grow exponentially in the file size.
-        const size_t maxVisits = kMaxVisitsPerNode * model.nodes.size();
-        if (w.meshNodes.size() > maxVisits)
-            throw LoadError{"the node graph expands to more than " + std::to_string(maxVisits) + " mesh instances (" +
-                            std::to_string(kMaxVisitsPerNode) + " per node of the file)"};
         if (w.instances > kMaxInstances)
             throw LoadError{"the file has more than " + std::to_string(kMaxInstances) + " mesh instances (nodes and EXT_mesh_gpu_instancing)"};
     }
@@ -226,7 +227,7 @@ NodeWalk walkScene(const tinygltf::Model& model) {
         for (size_t i = 0; i < model.nodes.size(); ++i)
             if (!isChild[i]) roots.push_back(int(i));
     }
-    NodeWalk w{model, std::vector<char>(model.nodes.size(), 0), {}, {}, 0};
+    NodeWalk w{model, std::vector<char>(model.nodes.size(), 0), {}, {}, 0, 0};
     for (int r : roots) walkNodes(w, r, glm::dmat4(1.0), 0);
     for (const MeshNode& m : w.meshNodes)
         if (size_t(model.nodes[size_t(m.node)].mesh) >= model.meshes.size())
@@ -593,8 +594,13 @@ struct LoadTarget {
     }
 };
 
-// LoadOptions::keepInstances false: one world-space copy per instance, in the walk's order.
+// LoadOptions::keepInstances false: one world-space copy per instance, in the walk's order. Each copy
+// is a whole scene::Primitive, so the old bound on copies stays (a 200 MB file of 2^24 one-triangle
+// instances would otherwise make gigabytes of them).
 void loadFlattened(const NodeWalk& walk, LoadTarget& target) {
+    if (walk.instances > kMaxFlattenedInstances)
+        throw LoadError{"the flattened scene would have " + std::to_string(walk.instances) + " mesh instances, more than " +
+                        std::to_string(kMaxFlattenedInstances) + " (load with gltf::LoadOptions::keepInstances to draw them instanced)"};
     for (const MeshNode& m : walk.meshNodes)
         for (size_t i = 0, n = walk.instancesOf(m); i < n; ++i) {
             int instance = -1;
