@@ -50,6 +50,7 @@ constexpr Goal kGoals[] = {
     {"forest_geometry_bytes_growth_100x_instances", 1.00, Better::Lower, "docs/forest.md"},
     {"forest_frame_vs_cascaded_shadowmap_frame", 1.10, Better::Lower, "docs/forest.md"},
     {"forest_light_pass_growth_100x_instances", 100.0, Better::Lower, "docs/forest.md"},
+    {"forest_gltf_bytes_per_instance", 100.0, Better::Lower, "docs/forest.md"},
     {"light_pass_wind_vs_rest", 1.05, Better::Lower, "docs/wind.md"},
     {"wind_posed_v_error_vs_rest", 1.1, Better::Lower, "docs/wind.md"},
     {"lod_forest_speedup", 3.0, Better::Higher, "docs/lod.md"},
@@ -78,6 +79,7 @@ struct ReportOptions {
 struct Tools {
     std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind, benchLod;
     std::string lightsFigures, lightFlicker, forestRings, picture;
+    std::string forestGltfMemory;
 };
 
 // Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
@@ -109,7 +111,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->lightsFigures, "canopy_lights_figures"},
                                                         {&out->lightFlicker, "canopy_light_flicker"},
                                                         {&out->forestRings, "canopy_forest_rings"},
-                                                        {&out->picture, "canopy_picture"}};
+                                                        {&out->picture, "canopy_picture"},
+                                                        {&out->forestGltfMemory, "canopy_forest_gltf_memory"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -214,6 +217,7 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     m->forestFigures = runTool("forest_figures", tools.forestFigures, sweep.forestFigures, rawDir);
     m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
     m->forestRings = runTool("forest_rings", tools.forestRings, sweep.forestRings, rawDir);
+    m->forestGltfMemory = runTool("forest_gltf_memory", tools.forestGltfMemory, {}, rawDir);
     m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
     for (size_t i = 0; i < sweep.lodSettings.size(); ++i) {
         const std::vector<std::string>& setting = sweep.lodSettings[i].args;

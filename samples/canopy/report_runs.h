@@ -130,6 +130,7 @@ struct Measurements {
     ToolRun lodImages;
     ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
     ToolRun forestRings;                            // canopy_forest_rings
+    ToolRun forestGltfMemory;                       // canopy_forest_gltf_memory
     ToolRun wind;                                   // canopy_bench_wind
     ToolRun lightsFigures, lightsMasks;             // canopy_lights_figures: all parts; the cost part with masks
     ToolRun flicker, flickerCloseUp;                // canopy_light_flicker: the default view, the close-up
