@@ -73,10 +73,21 @@ endfunction()
 
 canopy_add_test(NAME test_context SOURCES test_context.cpp GPU)
 
+# The measurement tools (ctest/bench/CMakeLists.txt) are built into one folder, the one `canopy report`
+# runs them from (its --tools-dir default, compiled into the runner: docs/report-interface.md). The
+# area files below register their smoke tests; CANOPY_BENCH_DIR is where those scripts live.
+set(CANOPY_TOOLS_OUTPUT_DIR "${CMAKE_BINARY_DIR}/ctest" CACHE PATH "Where the measurement tools are built; canopy report's default --tools-dir")
+set(CANOPY_BENCH_DIR ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+add_subdirectory(bench)
+
 file(GLOB area_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(area IN LISTS area_files)
   include(${area})
 endforeach()
+# canopy_picture is still built by picture.cmake (it moves into bench/ later): the report's folder too.
+if(TARGET canopy_picture)
+  set_target_properties(canopy_picture PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CANOPY_TOOLS_OUTPUT_DIR})
+endif()
 
 # The CI-sized sanitizer share (`scripts/asan-tests --ci`, run by .ci/run): the EXR reader, hostile
 # glTF/EXR/GeometryDesc input (its GPU cases go through createBake and createLightPass), the fuzz

@@ -6,11 +6,8 @@ find_package(nlohmann_json CONFIG REQUIRED)  # the runner's AOV.json, parsed
 target_link_libraries(test_aov PRIVATE canopy::exr nlohmann_json::nlohmann_json)
 canopy_test_runs(test_aov canopy_runner CANOPY_RUNNER_PATH)
 
-# canopy_aov_error: V of an AOV file against the exact ray cast, per class (the report's forest figures).
-if(CANOPY_WITH_GLTF)
-  add_executable(canopy_aov_error ${CMAKE_CURRENT_LIST_DIR}/bench/aov_error.cpp)
-  target_link_libraries(canopy_aov_error PRIVATE canopy_test_support canopy_reference canopy::exr canopy::gltf)
-  target_compile_options(canopy_aov_error PRIVATE ${CANOPY_WARNINGS})
+# canopy_aov_error (ctest/bench): V of an AOV file against the exact ray cast, per class.
+if(TARGET canopy_aov_error)
   if(TARGET canopy_runner)
     add_test(NAME aov_error_smoke
       COMMAND ${CMAKE_COMMAND} -DRUNNER=$<TARGET_FILE:canopy_runner> -DTOOL=$<TARGET_FILE:canopy_aov_error>
@@ -20,11 +17,8 @@ if(CANOPY_WITH_GLTF)
   endif()
 endif()
 
-# canopy_light_flicker: the foliage transmittance's change per frame under a turning sun and the acne
-# on lit leaves, from the renderer's AOVs against the exact ray cast at the same pixels (issue 15).
-add_executable(canopy_light_flicker ${CMAKE_CURRENT_LIST_DIR}/bench/light_flicker.cpp)
-target_link_libraries(canopy_light_flicker PRIVATE canopy_sample_renderer canopy_bench_common canopy_reference)
-target_compile_options(canopy_light_flicker PRIVATE ${CANOPY_WARNINGS})
+# canopy_light_flicker (ctest/bench): the foliage transmittance's change per frame under a turning sun
+# and the acne on lit leaves, from the renderer's AOVs against the exact ray cast (issue 15).
 add_test(NAME light_flicker_smoke
   COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_light_flicker> -P ${CMAKE_CURRENT_LIST_DIR}/bench/flicker_smoke.cmake)
 set_tests_properties(light_flicker_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1" LABELS "gpu;bench"

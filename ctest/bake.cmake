@@ -9,12 +9,8 @@ canopy_add_test(NAME test_ambient SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_ambient
 canopy_add_test(NAME test_bake_cli SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake_cli.cpp LIBS canopy::gltf canopy_sample_renderer GPU)
 canopy_test_runs(test_bake_cli canopy_runner CANOPY_RUNNER_EXE)
 
-# canopy_bake_error: bake error against run time (a measurement tool, not a test); bake_smoke runs
-# it tiny under validation and checks the form of its output lines only.
-# (bench.cmake defines canopy_bench_common after this file is read; link names resolve at generate time.)
-add_executable(canopy_bake_error ${CMAKE_CURRENT_LIST_DIR}/bench/bake_error.cpp)
-target_link_libraries(canopy_bake_error PRIVATE canopy_bench_common)
-target_compile_options(canopy_bake_error PRIVATE ${CANOPY_WARNINGS})
+# canopy_bake_error (ctest/bench): bake error against run time; bake_smoke runs it tiny under
+# validation and checks the form of its output lines only.
 add_test(NAME bake_smoke COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_bake_error>
          -P ${CMAKE_CURRENT_LIST_DIR}/bench/bake_smoke.cmake)
 set_tests_properties(bake_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1" LABELS "gpu;bench"

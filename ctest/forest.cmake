@@ -12,12 +12,9 @@ foreach(forest_test IN ITEMS test_forest_light test_forest_light_encodings test_
     INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
 endforeach()
 
-# canopy_bench_forest: light-pass time and memory against the instance count for a fixed camera,
-# and the error several crowns on one light ray add to the self-shadowing estimate (--crowns).
+# canopy_bench_forest (ctest/bench): light-pass time and memory against the instance count for a fixed
+# camera, and the error several crowns on one light ray add to the self-shadowing estimate (--crowns).
 # forest_bench_smoke runs it tiny under validation and checks the form of its output only.
-add_executable(canopy_bench_forest ${CANOPY_BENCH_DIR}/bench_forest.cpp ${CANOPY_BENCH_DIR}/forest_view.cpp)
-target_link_libraries(canopy_bench_forest PRIVATE canopy_bench_common canopy_reference)
-target_compile_options(canopy_bench_forest PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
 add_test(NAME forest_bench_smoke
   COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_forest> -P ${CANOPY_BENCH_DIR}/forest_smoke.cmake)
 set_tests_properties(forest_bench_smoke PROPERTIES

@@ -7,12 +7,9 @@ if(CANOPY_WITH_GLTF)
   canopy_test_runs(test_forest_render canopy_runner CANOPY_RUNNER_PATH)  # the runner's --forest (render and bake)
 endif()
 
-# canopy_forest_figures: the report's forest figures (V error against the ray cast, geometry bytes
-# against the instance count, the frame against a cascaded shadow map); forest_figures_smoke runs it
-# --quick under validation and checks the form of its lines.
-add_executable(canopy_forest_figures ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures.cpp)
-target_link_libraries(canopy_forest_figures PRIVATE canopy_renderer_figures)
-target_compile_options(canopy_forest_figures PRIVATE ${CANOPY_WARNINGS})
+# canopy_forest_figures (ctest/bench): the report's forest figures (V error against the ray cast,
+# geometry bytes against the instance count, the frame against a cascaded shadow map);
+# forest_figures_smoke runs it --quick under validation and checks the form of its lines.
 add_test(NAME forest_figures_smoke
   COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_forest_figures> -P ${CMAKE_CURRENT_LIST_DIR}/bench/forest_figures_smoke.cmake)
 set_tests_properties(forest_figures_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"

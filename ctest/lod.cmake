@@ -6,16 +6,9 @@ canopy_add_test(NAME test_lod_light
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_lod_light.cpp ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
   LIBS canopy_reference canopy_test_support GPU LABELS stability)
 
-# canopy_bench_lod: light-pass time and leaves drawn with LOD off and on at the default forest view,
-# and (--errors) V against the exact ray cast of the full-detail forest by distance (docs/lod.md).
-# lod_bench_smoke runs it tiny under validation and checks the form of its output only.
-add_executable(canopy_bench_lod ${CANOPY_BENCH_DIR}/bench_lod.cpp ${CANOPY_BENCH_DIR}/forest_view.cpp
-  ${CANOPY_BENCH_DIR}/lod_main_pass.cpp)
-target_link_libraries(canopy_bench_lod PRIVATE canopy_bench_common canopy_reference canopy_sample_renderer)
-target_compile_options(canopy_bench_lod PRIVATE ${CANOPY_WARNINGS} -Wno-missing-field-initializers)
-canopy_embed_shaders(TARGET canopy_bench_lod
-  SOURCES ${CANOPY_BENCH_DIR}/lod_main.vert ${CANOPY_BENCH_DIR}/lod_main.frag
-  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+# canopy_bench_lod (ctest/bench): light-pass time and leaves drawn with LOD off and on at the default
+# forest view, and (--errors) V against the exact ray cast of the full-detail forest by distance
+# (docs/lod.md). lod_bench_smoke runs it tiny under validation and checks the form of its output only.
 add_test(NAME lod_bench_smoke
   COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_lod> -P ${CANOPY_BENCH_DIR}/lod_smoke.cmake)
 set_tests_properties(lod_bench_smoke PROPERTIES

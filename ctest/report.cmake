@@ -1,8 +1,10 @@
-# `canopy report`: the runner's report command runs the measurement tools as child processes, found
-# at run time beside the runner (build/ctest/). canopy_report_tools builds them all (the full build
-# does too; building the runner alone does not). report_smoke runs `canopy report --quick` into the
+# `canopy report`: the runner's report command runs the measurement tools (ctest/bench) as child
+# processes from one folder, CANOPY_TOOLS_OUTPUT_DIR, compiled into the runner as its --tools-dir default
+# (docs/report-interface.md). canopy_report_tools builds them all (the full build does too; building the
+# runner alone does not). report_smoke runs `canopy report --quick` into the
 # build tree and checks the FORM of what it writes (files, headline lines), never a timing.
 if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
+  target_compile_definitions(canopy_runner PRIVATE CANOPY_REPORT_TOOLS_DIR="${CANOPY_TOOLS_OUTPUT_DIR}")
   add_custom_target(canopy_report_tools)
   add_dependencies(canopy_report_tools canopy_runner canopy_bake_error canopy_lighting_error canopy_bench_light
                    canopy_bench_frame canopy_forest_figures canopy_bench_forest canopy_bench_wind canopy_bench_lod
@@ -13,6 +15,7 @@ if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
   find_program(CANOPY_GNUPLOT gnuplot)
   add_test(NAME report_smoke
     COMMAND ${CMAKE_COMMAND} -DRUNNER=$<TARGET_FILE:canopy_runner> -DOUT=${CANOPY_TEST_OUTPUT_DIR}/report_smoke
+            -DTOOLS_DIR=${CANOPY_TOOLS_OUTPUT_DIR}
             -DGNUPLOT=${CANOPY_GNUPLOT} -P ${CMAKE_CURRENT_LIST_DIR}/report/report_smoke.cmake)
   set_tests_properties(report_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV}" LABELS "gpu;bench;report"
     TIMEOUT 400 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")

@@ -11,10 +11,8 @@ canopy_embed_shaders(TARGET test_wind
 # frames and at rest, the rest-pose bake's error over an animation and the per-frame re-bake's cost
 # and error (the report's wind section). wind_bench_smoke runs it tiny under validation and checks
 # the FORM of its lines only.
-if(TARGET canopy_sample_renderer)
-  add_executable(canopy_bench_wind ${CANOPY_BENCH_DIR}/bench_wind.cpp)
-  target_link_libraries(canopy_bench_wind PRIVATE canopy_bench_common canopy_reference canopy_sample_renderer)
-  target_compile_options(canopy_bench_wind PRIVATE ${CANOPY_WARNINGS})
+# (The tool is built by ctest/bench/CMakeLists.txt.)
+if(TARGET canopy_bench_wind)
   add_test(NAME wind_bench_smoke
     COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_wind> -P ${CANOPY_BENCH_DIR}/wind_smoke.cmake)
   set_tests_properties(wind_bench_smoke PROPERTIES

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "aov_reference.h"
+#include "bench_cli.h"
 
 using namespace canopy;
 
@@ -42,44 +43,28 @@ struct Options {
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const auto value = [&](const char* name) -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "canopy_aov_error: %s needs a value\n", name);
-                return nullptr;
-            }
-            return argv[++i];
-        };
-        const char* v = nullptr;
-        if (a == "--leaves" || a == "--seed" || a == "--stride" || a == "--forest" || a == "--forest-assets") {
-            if (!(v = value(a.c_str()))) return false;
-            char* end = nullptr;
-            const unsigned long n = std::strtoul(v, &end, 10);
-            if (*end || n == 0 || n > 100000000ul) return std::fprintf(stderr, "canopy_aov_error: %s %s\n", a.c_str(), v), false;
-            (a == "--leaves" ? o->leaves : a == "--seed" ? o->seed : a == "--stride" ? o->stride : a == "--forest" ? o->forest
-                                                                                                        : o->forestAssets) = uint32_t(n);
-        } else if (a == "--self-distance" || a == "--forest-spacing") {
-            if (!(v = value(a.c_str()))) return false;
-            if (a == "--self-distance") o->selfDistance = std::strtod(v, nullptr);
-            else o->forestSpacing = float(std::strtod(v, nullptr));
-        } else if (a == "--foliage" || a == "--occluder" || a == "--receiver") {
-            if (!(v = value(a.c_str()))) return false;
-            (a == "--foliage" ? o->foliage : a == "--occluder" ? o->occluder : o->receiver).push_back(v);
-        } else if (a == "--no-ground") {
-            o->noGround = true;
-        } else if (!a.empty() && a[0] == '-') {
-            return std::fprintf(stderr, "canopy_aov_error: unknown option %s\n", a.c_str()), false;
-        } else if (o->aovPath.empty()) {
-            o->aovPath = a;
-        } else if (o->scenePath.empty()) {
-            o->scenePath = a;
-        } else {
-            return std::fprintf(stderr, "canopy_aov_error: unexpected argument %s\n", a.c_str()), false;
-        }
-    }
-    if (o->aovPath.empty()) std::fprintf(stderr, "usage: canopy_aov_error AOV.exr [SCENE.gltf | --leaves N --seed S --no-ground]\n");
-    return !o->aovPath.empty();
+    bench::ToolApp app{"V of a frame's AOVs against the exact ray cast, per light and class", "canopy_aov_error"};
+    const uint32_t most = 100000000u;
+    app.add_option("aov", o->aovPath, "AOV.exr written by canopy render --aov (AOV.json beside it)")->required();
+    app.add_option("scene", o->scenePath, "the glTF scene the frame was rendered from (default: the procedural tree)");
+    bench::addUint(app, "--leaves", &o->leaves, 1, most, "leaves of the procedural tree");
+    bench::addUint(app, "--seed", &o->seed, 1, most, "seed of the procedural tree or forest");
+    app.add_flag("--no-ground", o->noGround, "the procedural scene without its ground");
+    bench::addUint(app, "--forest", &o->forest, 1, most, "a procedural forest of K trees, as canopy render --forest");
+    bench::addUint(app, "--forest-assets", &o->forestAssets, 1, most, "tree assets of the forest");
+    bench::addFloat(app, "--forest-spacing", &o->forestSpacing, 0.f, 1e6f, "tree spacing of the forest, m");
+    app.add_option("--foliage", o->foliage, "a glTF node or mesh name classed as foliage (repeatable)")
+        ->allow_extra_args(false)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+    app.add_option("--occluder", o->occluder, "... as occluder (repeatable)")
+        ->allow_extra_args(false)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+    app.add_option("--receiver", o->receiver, "... as receiver (repeatable)")
+        ->allow_extra_args(false)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+    bench::addUint(app, "--stride", &o->stride, 1, most, "every K-th pixel in x and y");
+    bench::addNumber(app, "--self-distance", &o->selfDistance, 0.0, 1e3, "the ray's start off the surface, m");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 bool loadScene(const Options& o, scene::Scene* s, std::string* error) {

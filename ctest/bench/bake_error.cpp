@@ -201,37 +201,32 @@ bool runGrowth(host::VulkanHost& host, Context* context, const std::vector<uint3
     return true;
 }
 
+struct Options {
+    uint32_t leaves = 4000, reps = 3, referenceFace = 8192;
+    std::vector<uint32_t> sizes{64, 128, 256, 512, 1024, 2048}, supersampleAt{256, 1024}, growth;
+};
+
+bool parseArgs(int argc, char** argv, Options* o) {
+    bench::ToolApp app{"the bake's error against its run time, per face size (docs/bake.md)", "canopy_bake_error"};
+    bench::addUint(app, "--leaves", &o->leaves, 1, 0xFFFFFFFFu, "leaves of the default tree (trunk and branches included)");
+    bench::addUint(app, "--reps", &o->reps, 0, 0xFFFFFFFFu, "timed repetitions per face size");
+    bench::addUint(app, "--reference", &o->referenceFace, 16, 8192, "the reference bake's face size");
+    bench::addList(app, "--sizes", &o->sizes, 16, 4096, "face sizes N");
+    bench::addList(app, "--supersample-at", &o->supersampleAt, 0, 0xFFFFFFFFu, "face sizes also baked with 2x supersampling");
+    bench::addList(app, "--growth", &o->growth, 1, 2000000, "leaf counts: the bake time per count, paired decades")
+        ->check([](const std::string& text) {
+            return text.find(',') == std::string::npos ? std::string("needs two leaf counts or more") : std::string();
+        });
+    return bench::parseCommandLine(app, argc, argv);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-    uint32_t leaves = 4000, reps = 3, referenceFace = 8192;
-    std::vector<uint32_t> sizes{64, 128, 256, 512, 1024, 2048}, supersampleAt{256, 1024}, growth;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const bool hasValue = i + 1 < argc;
-        bool ok = true;
-        if (a == "--leaves" && hasValue) ok = bench::parseUint(argv[++i], "--leaves", &leaves) && leaves > 0;
-        else if (a == "--reps" && hasValue) ok = bench::parseUint(argv[++i], "--reps", &reps);
-        else if (a == "--reference" && hasValue) ok = bench::parseUint(argv[++i], "--reference", &referenceFace);
-        else if (a == "--sizes" && hasValue) ok = bench::parseList(argv[++i], "--sizes", &sizes);
-        else if (a == "--supersample-at" && hasValue) ok = bench::parseList(argv[++i], "--supersample-at", &supersampleAt);
-        else if (a == "--growth" && hasValue) ok = bench::parseList(argv[++i], "--growth", &growth);
-        else {
-            std::fprintf(stderr,
-                         "usage: canopy_bake_error [--leaves N] [--sizes 64,128,..] [--supersample-at 256,1024] "
-                         "[--reference FACE] [--reps R] [--growth 1000,10000,..]\n(unknown or incomplete argument '%s')\n",
-                         a.c_str());
-            return 2;
-        }
-        if (!ok) return 2;
-    }
-    for (uint32_t n : sizes)
-        if (n < 16 || n > 4096) return std::fprintf(stderr, "canopy_bake_error: --sizes %u is outside 16..4096\n", n), 2;
-    for (uint32_t n : growth)
-        if (n < 1 || n > 2000000) return std::fprintf(stderr, "canopy_bake_error: --growth %u is outside 1..2000000\n", n), 2;
-    if (growth.size() == 1) return std::fprintf(stderr, "canopy_bake_error: --growth needs two leaf counts or more\n"), 2;
-    if (referenceFace < 16 || referenceFace > 8192)
-        return std::fprintf(stderr, "canopy_bake_error: --reference %u is outside 16..8192\n", referenceFace), 2;
+    Options o;
+    if (!parseArgs(argc, argv, &o)) return 2;
+    const uint32_t leaves = o.leaves, reps = o.reps, referenceFace = o.referenceFace;
+    const std::vector<uint32_t>&sizes = o.sizes, &supersampleAt = o.supersampleAt, &growth = o.growth;
 
     std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
     if (!host) return 0;

@@ -16,6 +16,7 @@
 
 #include <glm/glm.hpp>
 
+#include "bench_cli.h"
 #include "leaf_fixtures.h"
 #include "vulkan_host.h"
 
@@ -138,9 +139,10 @@ PairedRatios pairedRatios(const std::vector<double>& numerator, const std::vecto
 std::string pairedText(const PairedRatios& r);
 std::string pairedFields(const char* key, const PairedRatios& r);
 
-// A tool's command line, one argument at a time: `while (args.next())` visits each (arg()); --help
-// and -h print `usage` on stdout and exit 0. value() takes the argument after the current one; when
-// there is none it prints "error: <argument> needs a value" on stderr and returns false.
+// The command line of canopy_picture, the one tool not yet on bench_cli.h (it moves there with the
+// tool's move into ctest/bench/CMakeLists.txt): `while (args.next())` visits each argument (arg());
+// --help and -h print `usage` on stdout and exit 0. value() takes the argument after the current one;
+// when there is none it prints "error: <argument> needs a value" on stderr and returns false.
 class ArgCursor {
 public:
     ArgCursor(int argc, char** argv, const char* usage) : argc_(argc), argv_(argv), usage_(usage) {}
@@ -155,19 +157,9 @@ private:
     int index_ = 0;
     std::string arg_;
 };
-
-// "1024,2048" -> {1024, 2048}; false (with a message on stderr naming `what`) on anything else.
-bool parseList(const std::string& text, const char* what, std::vector<uint32_t>* out);
 bool parseUint(const std::string& text, const char* what, uint32_t* out);
 // A number in [lo, hi]; false with a message naming `what` otherwise (NaN included).
 bool parseFloat(const std::string& text, const char* what, float lo, float hi, float* out);
-bool parseVec3(const std::string& text, const char* what, float out[3]);
-// The tools' names of LightPassDesc::fit: bounds, foliage.
-bool parseFit(const std::string& text, const char* what, LightMapFit* out);
-// The tools' names of the light-map encodings: rgba32f, rgba16f, unorm16, stencil, stencil16 ("?" for
-// any other value); parseEncoding refuses other names with a message naming `what`.
-const char* encodingName(LightMapEncoding encoding);
-bool parseEncoding(const std::string& text, const char* what, LightMapEncoding* out);
 
 // One light pass recorded by `record` (a call returning the module's Result), submitted and waited
 // for, then its GPU time in ns; -1 when the submission, the record or the timing read failed. Pass is

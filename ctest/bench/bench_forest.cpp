@@ -55,11 +55,6 @@ using reference::Transform34;
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: canopy_bench_forest [--instances 100,1000,10000] [--leaves 2000] [--map 1024] [--cascades 3]\n"
-    "                           [--spacing 5] [--shadow-distance 60] [--light x,y,z] [--reps 5] [--warmup 1]\n"
-    "                           [--crowns [--crown-trees 3]]\n";
-
 struct Options {
     std::vector<uint32_t> instances{100, 1000, 10000};
     uint32_t leaves = 2000;
@@ -74,45 +69,20 @@ struct Options {
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
-    bench::ArgCursor args(argc, argv, kUsage);
-    while (args.next()) {
-        const std::string& a = args.arg();
-        std::string v;
-        bool ok = true;
-        if (a == "--crowns") {
-            o->crowns = true;
-        } else if (a == "--instances") {
-            ok = args.value(&v) && bench::parseList(v, "--instances", &o->instances);
-            for (uint32_t n : o->instances) ok = ok && n >= 1 && n <= 1000000;
-            if (!ok) std::fprintf(stderr, "error: --instances: counts must be in 1..1000000\n");
-        } else if (a == "--leaves") {
-            ok = args.value(&v) && bench::parseUint(v, "--leaves", &o->leaves) && o->leaves >= 1;
-        } else if (a == "--map") {
-            ok = args.value(&v) && bench::parseUint(v, "--map", &o->map) && o->map >= 8 && o->map <= 4096;
-            if (!ok) std::fprintf(stderr, "error: --map must be in 8..4096\n");
-        } else if (a == "--cascades") {
-            ok = args.value(&v) && bench::parseUint(v, "--cascades", &o->cascades) && o->cascades >= 1 && o->cascades <= kMaxCascades;
-            if (!ok) std::fprintf(stderr, "error: --cascades must be in 1..%u\n", kMaxCascades);
-        } else if (a == "--crown-trees") {
-            ok = args.value(&v) && bench::parseUint(v, "--crown-trees", &o->crownTrees) && o->crownTrees >= 1;
-        } else if (a == "--reps") {
-            ok = args.value(&v) && bench::parseUint(v, "--reps", &o->reps) && o->reps >= 1;
-        } else if (a == "--warmup") {
-            ok = args.value(&v) && bench::parseUint(v, "--warmup", &o->warmup);
-        } else if (a == "--spacing") {
-            ok = args.value(&v) && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
-        } else if (a == "--shadow-distance") {
-            ok = args.value(&v) && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
-        } else if (a == "--light") {
-            ok = args.value(&v) && bench::parseVec3(v, "--light", o->light);
-        } else {
-            std::fprintf(stderr, "error: unknown argument %s\n", a.c_str());
-            std::fputs(kUsage, stdout);
-            return false;
-        }
-        if (!ok) return false;
-    }
-    return true;
+    bench::ToolApp app{"light-pass time and memory against the instance count; crowns on one light ray (--crowns)",
+                 "canopy_bench_forest"};
+    bench::addList(app, "--instances", &o->instances, 1, 1000000, "instance counts");
+    bench::addUint(app, "--leaves", &o->leaves, 1, 0xFFFFFFFFu, "leaves per tree");
+    bench::addUint(app, "--map", &o->map, 8, 4096, "light-map size");
+    bench::addUint(app, "--cascades", &o->cascades, 1, kMaxCascades, "cascades");
+    bench::addUint(app, "--crown-trees", &o->crownTrees, 1, 0xFFFFFFFFu, "sampled trees, nearest the camera (--crowns)");
+    bench::addUint(app, "--reps", &o->reps, 1, 0xFFFFFFFFu, "timed repetitions");
+    bench::addUint(app, "--warmup", &o->warmup, 0, 0xFFFFFFFFu, "untimed repetitions first");
+    bench::addFloat(app, "--spacing", &o->spacing, 0.1f, 1000.f, "tree spacing, m");
+    bench::addFloat(app, "--shadow-distance", &o->shadowDistance, 1.f, 100000.f, "cascades' far distance, m");
+    bench::addDirection(app, "--light", o->light, "light direction x,y,z");
+    app.add_flag("--crowns", o->crowns, "the error several crowns on one light ray add");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 test::FoliageMeshPtr makeMesh(Context* context, const bench::Foliage& tree) {

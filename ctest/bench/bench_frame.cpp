@@ -44,9 +44,7 @@ using namespace canopy;
 
 namespace {
 
-struct Size {
-    uint32_t width, height;
-};
+using Size = bench::ImageSize;
 
 struct Options {
     std::vector<Size> sizes{{1280, 720}, {640, 360}};
@@ -124,46 +122,6 @@ bool runGrowth(host::VulkanHost& host, const Options& o, std::string* error) {
     return true;
 }
 
-bool parseLeafList(const std::string& text, std::vector<uint32_t>* out) {
-    if (!bench::parseList(text, "--growth", out)) return false;
-    for (uint32_t n : *out)
-        if (n < 1 || n > 2000000) {
-            std::fprintf(stderr, "canopy_bench_frame: error: --growth: %u is outside 1..2000000\n", n);
-            return false;
-        }
-    return out->size() >= 2 || (std::fprintf(stderr, "canopy_bench_frame: error: --growth needs two leaf counts or more\n"), false);
-}
-
-bool parseUint(const char* text, const char* what, uint32_t lo, uint32_t hi, uint32_t* out) {
-    char* end = nullptr;
-    const unsigned long v = std::strtoul(text, &end, 10);
-    if (!text[0] || *end != '\0' || v < lo || v > hi) {
-        std::fprintf(stderr, "canopy_bench_frame: error: %s '%s' must be an integer in %u..%u\n", what, text, lo, hi);
-        return false;
-    }
-    *out = uint32_t(v);
-    return true;
-}
-
-bool parseSizes(const std::string& text, std::vector<Size>* out) {
-    out->clear();
-    size_t pos = 0;
-    while (pos <= text.size()) {
-        const size_t comma = std::min(text.find(',', pos), text.size());
-        const std::string item = text.substr(pos, comma - pos);
-        unsigned w = 0, h = 0;
-        char tail = 0;
-        if (std::sscanf(item.c_str(), "%ux%u%c", &w, &h, &tail) != 2 || w < 8 || h < 8 || w > 8192 || h > 8192) {
-            std::fprintf(stderr, "canopy_bench_frame: error: --sizes '%s': expected WxH[,WxH...] with 8..8192 per side\n",
-                         text.c_str());
-            return false;
-        }
-        out->push_back({w, h});
-        pos = comma + 1;
-    }
-    return !out->empty();
-}
-
 // The configurations side by side at every --sizes entry (the default mode).
 bool runConfigurations(host::VulkanHost& host, const Options& o, std::string* error) {
     scene::Scene tree;
@@ -211,40 +169,30 @@ bool runConfigurations(host::VulkanHost& host, const Options& o, std::string* er
     return true;
 }
 
+
+bool parseArgs(int argc, char** argv, Options* o) {
+    bench::ToolApp app{"whole-frame cost, Canopy (light pass + canopy shading) against a standard shadow map (depth pass + one tap)",
+                 "canopy_bench_frame"};
+    bench::addImageSizes(app, "--sizes", &o->sizes, "frame sizes WxH");
+    bench::addUint(app, "--reps", &o->reps, 1, 1000, "repetitions (the median is printed)");
+    bench::addUint(app, "--frames", &o->frames, 1, 1000, "timed frames per repetition");
+    bench::addUint(app, "--leaves", &o->leaves, 1, 2000000, "leaves of the default tree (default: its count)");
+    bench::addList(app, "--growth", &o->growth, 1, 2000000, "leaf counts: the Canopy frame per count, paired decades")
+        ->check([](const std::string& text) {
+            return text.find(',') == std::string::npos ? std::string("needs two leaf counts or more") : std::string();
+        });
+    bench::addUint(app, "--light-map-size", &o->lightMapSize, 16, 8192, "Canopy's light-map size");
+    bench::addUint(app, "--shadow-map-size", &o->shadowMapSize, 16, 8192, "the shadow map's size");
+    app.add_flag("--occluder-shadows", o->occluderShadows, "Canopy with the occluder depth map");
+    app.add_flag("--variants", o->variants, "also time Canopy with the occluder depth map");
+    return bench::parseCommandLine(app, argc, argv);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     Options o;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        auto value = [&](const char* name) -> const char* {
-            if (i + 1 >= argc) {
-                std::fprintf(stderr, "canopy_bench_frame: error: %s needs a value\n", name);
-                std::exit(2);
-            }
-            return argv[++i];
-        };
-        bool ok = true;
-        if (a == "--sizes") ok = parseSizes(value("--sizes"), &o.sizes);
-        else if (a == "--reps") ok = parseUint(value("--reps"), "--reps", 1, 1000, &o.reps);
-        else if (a == "--frames") ok = parseUint(value("--frames"), "--frames", 1, 1000, &o.frames);
-        else if (a == "--leaves") ok = parseUint(value("--leaves"), "--leaves", 1, 2000000, &o.leaves);
-        else if (a == "--growth") ok = parseLeafList(value("--growth"), &o.growth);
-        else if (a == "--light-map-size") ok = parseUint(value("--light-map-size"), "--light-map-size", 16, 8192, &o.lightMapSize);
-        else if (a == "--shadow-map-size") ok = parseUint(value("--shadow-map-size"), "--shadow-map-size", 16, 8192, &o.shadowMapSize);
-        else if (a == "--occluder-shadows") o.occluderShadows = true;
-        else if (a == "--variants") o.variants = true;
-        else if (a == "--help" || a == "-h") {
-            std::printf("usage: canopy_bench_frame [--sizes 1280x720,640x360] [--reps 5] [--frames 3] [--leaves N]\n"
-                        "       [--light-map-size 1024] [--shadow-map-size 1024] [--occluder-shadows] [--variants]\n"
-                        "       [--growth 1000,10000,...]  (the Canopy frame per leaf count, paired decades)\n");
-            return 0;
-        } else {
-            std::fprintf(stderr, "canopy_bench_frame: error: unknown argument '%s'\n", a.c_str());
-            ok = false;
-        }
-        if (!ok) return 2;
-    }
+    if (!parseArgs(argc, argv, &o)) return 2;
 
     std::unique_ptr<host::VulkanHost> host = bench::makeHostOrSkip();
     if (!host) return 0;

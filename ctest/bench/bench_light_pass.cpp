@@ -49,24 +49,6 @@ using namespace canopy;
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: canopy_bench_light [--leaves 0,40000] [--sizes 1024,2048] [--reps 7] [--warmup 2]\n"
-    "                          [--light x,y,z] [--masks] [--variants] [--init auto|clear|draw] [--growth]\n"
-    "                          [--encodings rgba32f,rgba16f,unorm16,stencil,stencil16] [--fit bounds|foliage]\n"
-    "  --leaves   leaf counts of the procedural default tree (0 = its default count)\n"
-    "  --sizes    light map sizes (square), 8..4096\n"
-    "  --reps     timed repetitions per pass (>= 1; the median is printed)\n"
-    "  --masks    give every leaf a synthetic elliptic alpha mask (both passes alpha-test)\n"
-    "  --variants also time host-side variants of the light pass and count fragments\n"
-    "  --init     auto|clear|draw: how Canopy's pass starts the map empty (LightPassDesc::init)\n"
-    "  --encodings  Canopy's pass in each light-map encoding (LightPassDesc::encoding), interleaved;\n"
-    "             prints an encoding line per encoding with its ratio to the depth pass and to the first.\n"
-    "             Default stencil16 (the sample renderer's); the first gives light_pass_vs_depth_pass\n"
-    "  --fit      LightPassDesc::fit of Canopy's pass (the depth pass uses the same matrix)\n"
-    "  --growth   time only Canopy's pass for every --leaves count at the first --sizes, all counts\n"
-    "             interleaved in each repetition (order rotating), and print the paired ratio of\n"
-    "             consecutive counts\n";
-
 struct Options {
     std::vector<uint32_t> leaves{0, 40000};  // 0 = the default tree's count
     std::vector<uint32_t> sizes{1024, 2048};
@@ -85,65 +67,26 @@ struct Options {
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
-    bench::ArgCursor args(argc, argv, kUsage);
-    std::string v;
-    while (args.next()) {
-        const std::string& a = args.arg();
-        if (a == "--leaves") {
-            if (!args.value(&v) || !bench::parseList(v, "--leaves", &o->leaves)) return false;
-        } else if (a == "--sizes") {
-            if (!args.value(&v) || !bench::parseList(v, "--sizes", &o->sizes)) return false;
-            for (uint32_t s : o->sizes)
-                if (s < 8 || s > 4096) {
-                    std::fprintf(stderr, "error: --sizes: %u is outside 8..4096\n", s);
-                    return false;
-                }
-        } else if (a == "--reps") {
-            if (!args.value(&v) || !bench::parseUint(v, "--reps", &o->reps)) return false;
-            if (o->reps < 1 || o->reps > 1000) {
-                std::fprintf(stderr, "error: --reps: %u is outside 1..1000\n", o->reps);
-                return false;
-            }
-        } else if (a == "--warmup") {
-            if (!args.value(&v) || !bench::parseUint(v, "--warmup", &o->warmup)) return false;
-        } else if (a == "--light") {
-            if (!args.value(&v) || !bench::parseVec3(v, "--light", o->light)) return false;
-        } else if (a == "--masks") {
-            o->masks = true;
-        } else if (a == "--variants") {
-            o->variants = true;
-        } else if (a == "--growth") {
-            o->growth = true;
-        } else if (a == "--encodings") {
-            if (!args.value(&v)) return false;
-            o->encodings.clear();
-            std::string list = v;
-            size_t begin = 0;
-            while (begin <= list.size()) {
-                const size_t end = std::min(list.find(',', begin), list.size());
-                LightMapEncoding encoding = LightMapEncoding::Rgba32f;
-                if (!bench::parseEncoding(list.substr(begin, end - begin), "--encodings", &encoding)) return false;
-                o->encodings.push_back(encoding);
-                begin = end + 1;
-            }
-        } else if (a == "--fit") {
-            if (!args.value(&v) || !bench::parseFit(v, "--fit", &o->fit)) return false;
-        } else if (a == "--init") {
-            if (!args.value(&v)) return false;
-            const std::string mode = v;
-            if (mode == "auto") o->init = LightMapInit::Auto;
-            else if (mode == "clear") o->init = LightMapInit::LoadOpClear;
-            else if (mode == "draw") o->init = LightMapInit::Draw;
-            else {
-                std::fprintf(stderr, "error: --init: '%s' is not auto, clear or draw\n", v.c_str());
-                return false;
-            }
-        } else {
-            std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
-            return false;
-        }
-    }
-    return true;
+    bench::ToolApp app{"Canopy's light pass against a depth-only shadow pass and the floor pass (the two depths alone)",
+                 "canopy_bench_light"};
+    bench::addList(app, "--leaves", &o->leaves, 0, 0xFFFFFFFFu, "leaf counts of the procedural default tree (0 = its default count)");
+    bench::addList(app, "--sizes", &o->sizes, 8, 4096, "light map sizes (square)");
+    bench::addUint(app, "--reps", &o->reps, 1, 1000, "timed repetitions per pass (the median is printed)");
+    bench::addUint(app, "--warmup", &o->warmup, 0, 0xFFFFFFFFu, "untimed repetitions first");
+    bench::addDirection(app, "--light", o->light, "light direction x,y,z");
+    app.add_flag("--masks", o->masks, "give every leaf a synthetic elliptic alpha mask (both passes alpha-test)");
+    app.add_flag("--variants", o->variants, "also time host-side variants of the light pass and count fragments");
+    app.add_flag("--growth", o->growth,
+                 "time only Canopy's pass for every --leaves count at the first --sizes, interleaved, and print the paired "
+                 "ratio of consecutive counts");
+    bench::addEncodings(app, "--encodings", &o->encodings,
+                        "Canopy's pass in each light-map encoding, interleaved; the first gives light_pass_vs_depth_pass "
+                        "(default stencil16, the sample renderer's)");
+    bench::addFit(app, "--fit", &o->fit, "LightPassDesc::fit of Canopy's pass (the depth pass uses the same matrix)");
+    bench::addChoice<LightMapInit>(app, "--init", &o->init,
+                                   {{"auto", LightMapInit::Auto}, {"clear", LightMapInit::LoadOpClear}, {"draw", LightMapInit::Draw}},
+                                   "how Canopy's pass starts the map empty (LightPassDesc::init)");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 using bench::HostPasses;

@@ -42,16 +42,9 @@ using reference::Transform34;
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: canopy_bench_lod [--instances 1000] [--leaves 2000] [--map 1024] [--cascades 3] [--spacing 5]\n"
-    "                        [--shadow-distance 60] [--light x,y,z] [--size 1280x720] [--reps 5] [--warmup 1]\n"
-    "                        [--lod-full-px 4] [--lod-lowest-px 0.5] [--lod-light-texels 0] [--lod-light-own]\n"
-    "                        [--lod-passes both|light|shading]\n"
-    "                        [--errors [--bin-trees 3]] [--images DIR]\n";
-
 struct Options {
     uint32_t instances = 1000, leaves = 2000, map = 1024, cascades = 3, reps = 5, warmup = 1, binTrees = 3;
-    uint32_t width = 1280, height = 720;  // the main pass's image (its height is the LOD's viewport)
+    bench::ImageSize size{1280, 720};  // the main pass's image (its height is the LOD's viewport)
     float spacing = 5.f, shadowDistance = 60.f;
     float light[3] = {bench::kDefaultLight[0], bench::kDefaultLight[1], bench::kDefaultLight[2]};
     scene::LodSettings lod;
@@ -62,59 +55,37 @@ struct Options {
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
-    bench::ArgCursor args(argc, argv, kUsage);
-    while (args.next()) {
-        const std::string& a = args.arg();
-        std::string v;
-        bool ok = true;
-        if (a == "--errors") {
-            o->errors = true;
-        } else if (a == "--lod-light-own") {
-            o->lod.lightFollowsShading = false;
-        } else if (a == "--lod-passes") {
-            ok = args.value(&v) && (v == "both" || v == "light" || v == "shading");
-            o->passes = v;
-        } else if (a == "--instances") {
-            ok = args.value(&v) && bench::parseUint(v, "--instances", &o->instances) && o->instances >= 1 && o->instances <= 100000;
-        } else if (a == "--leaves") {
-            ok = args.value(&v) && bench::parseUint(v, "--leaves", &o->leaves) && o->leaves >= 1;
-        } else if (a == "--map") {
-            ok = args.value(&v) && bench::parseUint(v, "--map", &o->map) && o->map >= 8 && o->map <= 4096;
-        } else if (a == "--cascades") {
-            ok = args.value(&v) && bench::parseUint(v, "--cascades", &o->cascades) && o->cascades >= 1 && o->cascades <= kMaxCascades;
-        } else if (a == "--reps" || a == "--warmup" || a == "--bin-trees") {
-            uint32_t* out = a == "--reps" ? &o->reps : (a == "--warmup" ? &o->warmup : &o->binTrees);
-            ok = args.value(&v) && bench::parseUint(v, a.c_str(), out) && (a == "--warmup" || *out >= 1);
-        } else if (a == "--spacing") {
-            ok = args.value(&v) && bench::parseFloat(v, "--spacing", 0.1f, 1000.f, &o->spacing);
-        } else if (a == "--shadow-distance") {
-            ok = args.value(&v) && bench::parseFloat(v, "--shadow-distance", 1.f, 100000.f, &o->shadowDistance);
-        } else if (a == "--size") {
-            char tail = 0;
-            ok = args.value(&v) && std::sscanf(v.c_str(), "%ux%u%c", &o->width, &o->height, &tail) == 2 && o->width >= 8 &&
-                 o->height >= 8 && o->width <= 8192 && o->height <= 8192;
-        } else if (a == "--images") {
-            ok = args.value(&v) && !v.empty();
-            o->imagesDir = v;
-        } else if (a == "--light") {
-            ok = args.value(&v) && bench::parseVec3(v, "--light", o->light);
-        } else if (a == "--lod-full-px" || a == "--lod-lowest-px" || a == "--lod-light-texels") {
-            float* out = a == "--lod-full-px" ? &o->lod.fullDetailPixels
-                                              : (a == "--lod-lowest-px" ? &o->lod.lowestDetailPixels : &o->lod.lightTexels);
-            ok = args.value(&v) && bench::parseFloat(v, a.c_str(), -1e30f, 1e30f, out);
-        } else {
-            std::fprintf(stderr, "error: unknown argument %s\n", a.c_str());
-            std::fputs(kUsage, stdout);
-            return false;
-        }
-        if (!ok) {
-            std::fprintf(stderr, "error: bad value for %s\n", a.c_str());
-            return false;
-        }
-    }
+    bench::ToolApp app{"light-pass and main-pass time and leaves drawn with LOD off and on at the default forest view; "
+                 "V against the exact ray cast by distance (--errors)",
+                 "canopy_bench_lod"};
+    const uint32_t most = 0xFFFFFFFFu;
+    bench::addUint(app, "--instances", &o->instances, 1, 100000, "trees of the forest");
+    bench::addUint(app, "--leaves", &o->leaves, 1, most, "leaves per tree");
+    bench::addUint(app, "--map", &o->map, 8, 4096, "light-map size");
+    bench::addUint(app, "--cascades", &o->cascades, 1, kMaxCascades, "cascades");
+    bench::addUint(app, "--reps", &o->reps, 1, most, "timed repetitions");
+    bench::addUint(app, "--warmup", &o->warmup, 0, most, "untimed repetitions first");
+    bench::addUint(app, "--bin-trees", &o->binTrees, 1, most, "trees sampled per distance bin (--errors)");
+    bench::addFloat(app, "--spacing", &o->spacing, 0.1f, 1000.f, "tree spacing, m");
+    bench::addFloat(app, "--shadow-distance", &o->shadowDistance, 1.f, 100000.f, "cascades' far distance, m");
+    bench::addImageSize(app, "--size", &o->size, "the main pass's image");
+    bench::addDirection(app, "--light", o->light, "light direction x,y,z");
+    // The LOD thresholds are checked together by scene::lodSettingsError below, as the renderer does.
+    bench::addFloat(app, "--lod-full-px", &o->lod.fullDetailPixels, -1e30f, 1e30f, "LodSettings::fullDetailPixels");
+    bench::addFloat(app, "--lod-lowest-px", &o->lod.lowestDetailPixels, -1e30f, 1e30f, "LodSettings::lowestDetailPixels");
+    bench::addFloat(app, "--lod-light-texels", &o->lod.lightTexels, -1e30f, 1e30f, "LodSettings::lightTexels");
+    app.add_flag_callback("--lod-light-own", [o] { o->lod.lightFollowsShading = false; },
+                          "the light pass picks its own levels (LodSettings::lightFollowsShading off)");
+    app.add_option("--lod-passes", o->passes, "which passes use LOD when it is on")
+        ->check(CLI::IsMember({"both", "light", "shading"}))
+        ->capture_default_str();
+    app.add_flag("--errors", o->errors, "V against the exact ray cast of the full-detail forest, by distance");
+    app.add_option("--images", o->imagesDir, "single-tree images at 10, 30, 100 m, LOD off / on, into DIR")
+        ->check([](const std::string& v) { return v.empty() ? std::string("an empty folder name") : std::string(); });
+    if (!bench::parseCommandLine(app, argc, argv)) return false;
     const std::string lodError = scene::lodSettingsError(o->lod);
     if (!lodError.empty()) {
-        std::fprintf(stderr, "error: %s\n", lodError.c_str());
+        std::fprintf(stderr, "canopy_bench_lod: error: %s\n", lodError.c_str());
         return false;
     }
     return true;
@@ -177,7 +148,7 @@ render::LodView viewOf(const CascadeCamera& camera, const Options& o) {
     render::LodView view;
     view.eye = glm::vec3(camera.position[0], camera.position[1], camera.position[2]);
     view.tanHalfFovY = camera.tanHalfFovY;
-    view.viewportHeight = float(o.height);
+    view.viewportHeight = float(o.size.height);
     return view;
 }
 
@@ -198,7 +169,7 @@ glm::mat4 viewProjection(const CascadeCamera& camera, const Options& o) {
     const glm::vec3 eye(camera.position[0], camera.position[1], camera.position[2]);
     const glm::vec3 forward(camera.forward[0], camera.forward[1], camera.forward[2]);
     const glm::mat4 view = glm::lookAtRH(eye, eye + forward, glm::vec3(0.f, 1.f, 0.f));
-    const glm::mat4 proj = glm::perspectiveRH_ZO(2.f * std::atan(camera.tanHalfFovY), float(o.width) / float(o.height), 0.1f, 2000.f);
+    const glm::mat4 proj = glm::perspectiveRH_ZO(2.f * std::atan(camera.tanHalfFovY), float(o.size.width) / float(o.size.height), 0.1f, 2000.f);
     return proj * view;
 }
 
@@ -234,7 +205,7 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
     const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
     render::LodDraws off, on;
     if (!buildDraws(host, pass.get(), asset, o, camera, forest, &off, &on)) return 1;
-    bench::LodMainPass main(host, asset.tree.geometry, {o.width, o.height});
+    bench::LodMainPass main(host, asset.tree.geometry, {o.size.width, o.size.height});
     if (!main.ok()) return 1;
     const glm::mat4 viewProj = viewProjection(camera, o);
     const std::vector<bench::MainDraw> mainOff = mainDraws(asset, forest, viewProj, nullptr), mainOn = mainDraws(asset, forest, viewProj, &on);
@@ -255,7 +226,7 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
     }
     std::printf("lod_time instances=%u map=%u cascades=%u off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.instances, o.map, o.cascades,
                 bench::median(lightNs[0]) * 1e-6, bench::median(lightNs[1]) * 1e-6, bench::medianOfPairedRatios(lightNs[0], lightNs[1]));
-    std::printf("lod_main_time size=%ux%u drawn=%zu off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.width, o.height, mainOff.size(),
+    std::printf("lod_main_time size=%ux%u drawn=%zu off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.size.width, o.size.height, mainOff.size(),
                 bench::median(mainMs[0]), bench::median(mainMs[1]), bench::medianOfPairedRatios(mainMs[0], mainMs[1]));
     std::printf("lod_frame_time off_ms=%.3f on_ms=%.3f speedup=%.3f\n", bench::median(frameMs[0]), bench::median(frameMs[1]),
                 bench::medianOfPairedRatios(frameMs[0], frameMs[1]));
@@ -519,7 +490,7 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o) {
     Options single = o;
     single.instances = 1;
     test::LightPassPtr pass = makePass(context, single);
-    bench::LodMainPass main(host, asset.tree.geometry, {o.width, o.height});
+    bench::LodMainPass main(host, asset.tree.geometry, {o.size.width, o.size.height});
     if (!pass || !main.ok()) return 1;
     const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
     const glm::vec3 light(o.light[0], o.light[1], o.light[2]);
@@ -527,7 +498,7 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o) {
         CascadeCamera camera = bench::forestCamera(distance + 3.f * asset.lod.crownRadius + 5.f);
         const glm::vec3 eye = asset.lod.crownCentre - glm::vec3(0.f, 0.f, distance + asset.lod.crownRadius);
         for (int k = 0; k < 3; ++k) camera.position[k] = eye[k], camera.forward[k] = k == 2 ? 1.f : 0.f;
-        camera.aspect = float(o.width) / float(o.height);
+        camera.aspect = float(o.size.width) / float(o.size.height);
         render::LodDraws off, on;
         if (!buildDraws(host, pass.get(), asset, single, camera, one, &off, &on)) return 1;
         const glm::mat4 viewProj = viewProjection(camera, o);
@@ -545,7 +516,7 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o) {
             !savePng(stem + "diff.png", main.extent(), diffImage, d))
             return 1;
         const scene::LodLevel level = scene::lodLevel(asset.lod, on.instanceLeaves()[0]);
-        const float pixels = scene::lodLeafPixels(asset.lod, 1.f, scene::lodDistance(asset.lod, one[0].data(), eye), camera.tanHalfFovY, float(o.height));
+        const float pixels = scene::lodLeafPixels(asset.lod, 1.f, scene::lodDistance(asset.lod, one[0].data(), eye), camera.tanHalfFovY, float(o.size.height));
         std::printf("lod_image distance=%.0f leaves=%u growth=%.3f leaf_px=%.2f covered_off=%u covered_on=%u mean_abs_diff=%.3f "
                     "block4_diff=%.3f block16_diff=%.3f differing=%.4f mean_off=%.1f,%.1f,%.1f mean_on=%.1f,%.1f,%.1f\n",
                     double(distance), level.leaves, double(level.leafGrowth), double(pixels), d.coveredOff, d.coveredOn, d.meanAbs,

@@ -42,32 +42,29 @@ using namespace canopy;
 namespace {
 
 struct Options {
-    uint32_t leaves = 4000, map = 1024, reps = 5, frames = 24, bakeN = 256, width = 320, height = 240;
+    uint32_t leaves = 4000, map = 1024, reps = 5, frames = 24, bakeN = 256;
+    bench::ImageSize size{320, 240};
     float strength = 1.f, fps = 24.f;
     std::vector<uint32_t> rebake{32, 64, 128};
     std::string only;
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        if (i + 1 >= argc) return std::fprintf(stderr, "canopy_bench_wind: %s needs a value\n", a.c_str()), false;
-        const std::string v = argv[++i];
-        bool ok = true;
-        if (a == "--leaves") ok = bench::parseUint(v, "--leaves", &o->leaves);
-        else if (a == "--map") ok = bench::parseUint(v, "--map", &o->map);
-        else if (a == "--reps") ok = bench::parseUint(v, "--reps", &o->reps);
-        else if (a == "--frames") ok = bench::parseUint(v, "--frames", &o->frames);
-        else if (a == "--bake-n") ok = bench::parseUint(v, "--bake-n", &o->bakeN);
-        else if (a == "--rebake") ok = bench::parseList(v, "--rebake", &o->rebake);
-        else if (a == "--strength") o->strength = std::strtof(v.c_str(), nullptr);
-        else if (a == "--fps") o->fps = std::strtof(v.c_str(), nullptr);
-        else if (a == "--size") ok = std::sscanf(v.c_str(), "%ux%u", &o->width, &o->height) == 2;
-        else if (a == "--only") o->only = v;
-        else return std::fprintf(stderr, "canopy_bench_wind: unknown option %s\n", a.c_str()), false;
-        if (!ok) return false;
-    }
-    return o->reps > 0 && o->frames > 0 && o->fps > 0.f && std::isfinite(o->strength) && o->strength >= 0.f;
+    bench::ToolApp app{"the light pass with the wind on / off, V posed and at rest against the exact ray cast, the rest-pose "
+                 "bake's error over an animation and the per-frame re-bake's cost and error",
+                 "canopy_bench_wind"};
+    const uint32_t most = 0xFFFFFFFFu;
+    bench::addUint(app, "--leaves", &o->leaves, 0, most, "leaves of the default tree");
+    bench::addUint(app, "--map", &o->map, 8, 8192, "light-map size");
+    bench::addUint(app, "--reps", &o->reps, 1, most, "timed repetitions");
+    bench::addUint(app, "--frames", &o->frames, 1, most, "frames of the animation");
+    bench::addUint(app, "--bake-n", &o->bakeN, 16, 4096, "the rest-pose bake's face size");
+    bench::addList(app, "--rebake", &o->rebake, 16, 4096, "the per-frame re-bake's face sizes");
+    bench::addFloat(app, "--strength", &o->strength, 0.f, 1e6f, "WindDesc::strength");
+    bench::addFloat(app, "--fps", &o->fps, 1e-3f, 1e4f, "frames per second of the animation");
+    bench::addImageSize(app, "--size", &o->size, "the V frames' image");
+    app.add_option("--only", o->only, "that part alone")->check(CLI::IsMember({"light", "v", "bake"}));
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 WindDesc windAt(const Options& o, double time) {
@@ -194,8 +191,8 @@ bool measureV(host::VulkanHost& host, const Options& o) {
     const scene::Scene scene = scene::makeProceduralTree(params);
     const scene::SceneWind weights = scene::computeWindWeights(scene);
     render::RenderSettings s;
-    s.width = o.width;
-    s.height = o.height;
+    s.width = o.size.width;
+    s.height = o.size.height;
     s.aovs = true;
     s.wind = true;
     s.lightMapSize = o.map;
@@ -219,7 +216,7 @@ bool measureV(host::VulkanHost& host, const Options& o) {
     posedError /= double(std::size(times) - 1);
     const double ratio = restError > 0 ? posedError / restError : 0.0;
     std::printf("wind kind=v_summary strength=%g map=%u size=%ux%u rest_mae=%.5f posed_mae=%.5f ratio=%.4f\n", double(o.strength), o.map,
-                o.width, o.height, restError, posedError, ratio);
+                o.size.width, o.size.height, restError, posedError, ratio);
     std::printf("wind_posed_v_error_vs_rest: %.4f\n", ratio);
     return true;
 }

@@ -55,7 +55,8 @@ using namespace canopy;
 namespace {
 
 struct Options {
-    uint32_t trees = 100, leaves = 4000, width = 480, height = 320, map = 1024, reps = 5, frames = 3;
+    uint32_t trees = 100, leaves = 4000, map = 1024, reps = 5, frames = 3;
+    bench::ImageSize size{480, 320};
     float near = 15.f;
     uint32_t memorySmall = 100, memoryLarge = 10000;
     std::string only;  // "v", "memory" or "frame": that part alone
@@ -67,38 +68,32 @@ struct Options {
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
-        bool ok = true;
-        if (a == "--trees") ok = bench::parseUint(next(), "--trees", &o->trees);
-        else if (a == "--leaves") ok = bench::parseUint(next(), "--leaves", &o->leaves);
-        else if (a == "--map") ok = bench::parseUint(next(), "--map", &o->map);
-        else if (a == "--reps") ok = bench::parseUint(next(), "--reps", &o->reps);
-        else if (a == "--frames") ok = bench::parseUint(next(), "--frames", &o->frames);
-        else if (a == "--near") o->near = std::strtof(next().c_str(), nullptr);
-        else if (a == "--only") o->only = next();
-        else if (a == "--bake-face") ok = bench::parseUint(next(), "--bake-face", &o->bakeFace);
-        else if (a == "--bake-spacing") o->bakeSpacing = std::strtof(next().c_str(), nullptr);
-        else if (a == "--model") {
-            const std::string m = next();
-            ok = m == "paper" || m == "transmittance" || m == "stepped";
-            o->model = m == "paper" ? render::Model::Paper : m == "transmittance" ? render::Model::Transmittance : render::Model::Stepped;
-        }
-        else if (a == "--occluder-shadows") o->occluderShadows = true;
-        else if (a == "--shadow-distance") o->shadowDistance = std::strtof(next().c_str(), nullptr);
-        else if (a == "--size") ok = std::sscanf(next().c_str(), "%ux%u", &o->width, &o->height) == 2;
-        else if (a == "--quick") {
-            o->trees = 25, o->leaves = 500, o->width = 160, o->height = 120, o->map = 256, o->reps = 2, o->frames = 1;
-            o->memorySmall = 10, o->memoryLarge = 1000;
-        } else ok = false;
-        if (!ok || o->trees == 0 || o->width < 8 || o->height < 8 || o->map < 16 || !(o->bakeSpacing > 0.f) ||
-            o->bakeFace < 16 || o->bakeFace > 4096) {
-            std::fprintf(stderr, "canopy_forest_figures: error: bad argument '%s'\n", a.c_str());
-            return false;
-        }
-    }
-    return true;
+    bench::ToolApp app{"the report's forest figures: V against the ray cast, geometry bytes against the instance count, the "
+                 "frame against a cascaded shadow map",
+                 "canopy_forest_figures"};
+    // First: CLI11 stores the options in the order they are added, so any option given beside --quick wins.
+    app.add_flag_callback("--quick", [o] {
+        o->trees = 25, o->leaves = 500, o->size = {160, 120}, o->map = 256, o->reps = 2, o->frames = 1;
+        o->memorySmall = 10, o->memoryLarge = 1000;
+    }, "a small forest and few repetitions (the smoke test)");
+    const uint32_t most = 0xFFFFFFFFu;
+    bench::addUint(app, "--trees", &o->trees, 1, most, "trees of the forest");
+    bench::addUint(app, "--leaves", &o->leaves, 0, most, "leaves per tree");
+    bench::addUint(app, "--map", &o->map, 16, most, "light-map size");
+    bench::addUint(app, "--reps", &o->reps, 0, most, "timed repetitions");
+    bench::addUint(app, "--frames", &o->frames, 0, most, "timed frames per repetition");
+    bench::addUint(app, "--bake-face", &o->bakeFace, 16, 4096, "--only bake: the whole forest's bake resolution");
+    bench::addFloat(app, "--near", &o->near, -1e30f, 1e30f, "the near band of the V figures, m");
+    bench::addFloat(app, "--bake-spacing", &o->bakeSpacing, 1e-6f, 1e6f, "--only bake: metres between the stand's trees");
+    bench::addFloat(app, "--shadow-distance", &o->shadowDistance, -1e30f, 1e30f, "RenderSettings::shadowDistance (0: the renderer's)");
+    bench::addImageSize(app, "--size", &o->size, "the frames' image");
+    app.add_option("--only", o->only, "that part alone")->check(CLI::IsMember({"v", "memory", "frame", "bake"}));
+    bench::addChoice<render::Model>(
+        app, "--model", &o->model,
+        {{"paper", render::Model::Paper}, {"transmittance", render::Model::Transmittance}, {"stepped", render::Model::Stepped}},
+        "the self-shadowing model (default: the renderer's)");
+    app.add_flag("--occluder-shadows", o->occluderShadows, "V: also the trunks' depth map (the exact cast has opaque wood)");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 scene::Scene forest(uint32_t trees, uint32_t leaves) {
@@ -116,8 +111,8 @@ struct View {
 
 render::RenderSettings settingsFor(const Options& o, const View& v) {
     render::RenderSettings s;
-    s.width = o.width;
-    s.height = o.height;
+    s.width = o.size.width;
+    s.height = o.size.height;
     s.lightMapSize = o.map;
     s.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
     s.model = o.model;
@@ -312,7 +307,7 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
     for (int c = 0; c < 3; ++c)
         std::printf("forest_frame config=%s trees=%u size=%ux%u map=%u cascades=3 light_pass_ms=%.3f depth_pass_ms=%.3f "
                     "main_pass_ms=%.3f frame_ms=%.3f\n",
-                    configs[c].name, o.trees, o.width, o.height, o.map, bench::median(times[c].light),
+                    configs[c].name, o.trees, o.size.width, o.size.height, o.map, bench::median(times[c].light),
                     bench::median(times[c].depth), bench::median(times[c].main), bench::median(times[c].total));
     std::printf("forest_frame_vs_cascaded_shadowmap_frame: %s\n",
                 bench::pairedText(bench::pairedRatios(times[0].total, times[1].total)).c_str());
@@ -435,8 +430,8 @@ bool bakeLoss(host::VulkanHost& host, const Options& o, std::string* error) {
 int main(int argc, char** argv) {
     return bench::runTool<Options>("canopy_forest_figures", argc, argv, parseArgs,
                                    [](host::VulkanHost& host, const Options& o, std::string* error) {
-        std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u model=%s\n", o.trees, o.leaves, o.width,
-                    o.height, o.map, render::modelName(o.model));
+        std::printf("forest_scene trees=%u leaves=%u spacing=6 assets=3 size=%ux%u map=%u model=%s\n", o.trees, o.leaves, o.size.width,
+                    o.size.height, o.map, render::modelName(o.model));
         const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
         return (!part("v") || vErrors(host, o, error)) && (!part("memory") || geometryBytes(host, o, error)) &&
                (!part("frame") || frameTimes(host, o, error)) && (o.only != "bake" || bakeLoss(host, o, error));

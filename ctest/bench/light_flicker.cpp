@@ -43,6 +43,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,66 +63,39 @@ struct Options {
     float temporalAlpha = render::RenderSettings{}.temporalAlpha, temporalReject = render::RenderSettings{}.temporalRejectPixels;
     glm::vec3 lightDirection{-0.45f, -1.0f, -0.35f};
     std::string lighting = "canopy", model, lookup;
-    std::string cameraPos, cameraTarget;
+    std::optional<glm::vec3> cameraPosition, cameraTarget;
 };
 
-bool parseVec3(const char* text, glm::vec3* out) {
-    float v[3];
-    char tail = 0;
-    if (std::sscanf(text, "%f,%f,%f%c", &v[0], &v[1], &v[2], &tail) != 3) return false;
-    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) return false;
-    *out = glm::vec3(v[0], v[1], v[2]);
-    return true;
-}
-
-bool parseUint(const char* text, uint32_t lo, uint32_t hi, uint32_t* out) {
-    char* end = nullptr;
-    const unsigned long v = std::strtoul(text, &end, 10);
-    if (!text[0] || *end || v < lo || v > hi) return false;
-    *out = uint32_t(v);
-    return true;
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        if (a == "--no-ground" || a == "--close-up" || a == "--temporal" || a == "--timed") {
-            (a == "--no-ground" ? o->noGround : a == "--close-up" ? o->closeUp : a == "--temporal" ? o->temporal : o->timed) = true;
-            continue;
-        }
-        if (a == "--help" || a == "-h") {
-            std::printf("usage: canopy_light_flicker [--leaves N] [--seed S] [--no-ground] [--width W] [--height H]\n"
-                        "       [--light-map-size N] [--frames F] [--step DEG] [--light-dir x,y,z] [--lighting canopy|baseline]\n"
-                        "       [--model NAME] [--lookup nearest|filtered|smooth] [--close-up | --camera-pos x,y,z --camera-target x,y,z] [--stride K]\n"
-                        "       [--temporal [--temporal-alpha A] [--temporal-reject PIXELS]] [--warm-up N] [--camera-orbit DEG] [--timed]\n");
-            std::exit(0);
-        }
-        if (i + 1 >= argc) return std::fprintf(stderr, "canopy_light_flicker: error: %s needs a value\n", a.c_str()), false;
-        const char* v = argv[++i];
-        bool ok = true;
-        if (a == "--leaves") ok = parseUint(v, 1, 2000000, &o->leaves);
-        else if (a == "--seed") ok = parseUint(v, 0, 0xFFFFFFFFu, &o->seed);
-        else if (a == "--width") ok = parseUint(v, 8, 4096, &o->width);
-        else if (a == "--height") ok = parseUint(v, 8, 4096, &o->height);
-        else if (a == "--light-map-size") ok = parseUint(v, 16, 8192, &o->lightMapSize);
-        else if (a == "--frames") ok = parseUint(v, 2, 1000, &o->frames);
-        else if (a == "--stride") ok = parseUint(v, 1, 64, &o->stride);
-        else if (a == "--step") ok = std::isfinite(o->stepDegrees = std::strtod(v, nullptr)) && std::abs(o->stepDegrees) <= 90.0;
-        else if (a == "--self-distance") ok = (o->selfDistance = std::strtod(v, nullptr)) >= 0.0;
-        else if (a == "--light-dir") ok = parseVec3(v, &o->lightDirection) && glm::length(o->lightDirection) > 1e-6f;
-        else if (a == "--lighting") ok = (o->lighting = v) == "canopy" || o->lighting == "baseline";
-        else if (a == "--model") o->model = v;
-        else if (a == "--lookup") ok = (o->lookup = v) == "nearest" || o->lookup == "filtered" || o->lookup == "smooth";
-        else if (a == "--warm-up") ok = parseUint(v, 0, 1000, &o->warmUp);
-        else if (a == "--temporal-alpha") ok = bench::parseFloat(v, "--temporal-alpha", 1e-3f, 1.f, &o->temporalAlpha);
-        else if (a == "--temporal-reject") ok = bench::parseFloat(v, "--temporal-reject", 0.f, 1e6f, &o->temporalReject);
-        else if (a == "--camera-orbit") ok = std::isfinite(o->orbitDegrees = std::strtod(v, nullptr)) && std::abs(o->orbitDegrees) <= 90.0;
-        else if (a == "--camera-pos") o->cameraPos = v;
-        else if (a == "--camera-target") o->cameraTarget = v;
-        else ok = false;
-        if (!ok) return std::fprintf(stderr, "canopy_light_flicker: error: bad or unknown option %s %s\n", a.c_str(), v), false;
-    }
-    return true;
+    bench::ToolApp app{"the foliage transmittance's change per frame under a turning sun and the acne on lit leaves, from the "
+                 "renderer's AOVs against the exact ray cast",
+                 "canopy_light_flicker"};
+    bench::addUint(app, "--leaves", &o->leaves, 1, 2000000, "leaves of the default tree");
+    bench::addUint(app, "--seed", &o->seed, 0, 0xFFFFFFFFu, "seed of the default tree");
+    app.add_flag("--no-ground", o->noGround, "the default tree without its ground");
+    bench::addUint(app, "--width", &o->width, 8, 4096, "image width");
+    bench::addUint(app, "--height", &o->height, 8, 4096, "image height");
+    app.add_flag("--close-up", o->closeUp, "the camera close to the front of the crown");
+    bench::addPoint(app, "--camera-pos", &o->cameraPosition, "camera position x,y,z (default: the renderer's)");
+    bench::addPoint(app, "--camera-target", &o->cameraTarget, "camera target x,y,z (default: the renderer's)");
+    app.add_option("--lighting", o->lighting, "canopy or baseline")->check(CLI::IsMember({"canopy", "baseline"}))->capture_default_str();
+    app.add_option("--model", o->model, "the self-shadowing model")
+        ->check(CLI::IsMember(std::vector<std::string>{render::modelName(render::Model::Paper),
+                                                       render::modelName(render::Model::Transmittance)}));
+    app.add_option("--lookup", o->lookup, "the light-map lookup")->check(CLI::IsMember({"nearest", "filtered", "smooth"}));
+    bench::addUint(app, "--light-map-size", &o->lightMapSize, 16, 8192, "light-map size");
+    bench::addDirection(app, "--light-dir", &o->lightDirection, "the sun's direction at frame 0, x,y,z");
+    bench::addUint(app, "--frames", &o->frames, 2, 1000, "frames of the sequence");
+    bench::addNumber(app, "--step", &o->stepDegrees, -90.0, 90.0, "the sun's turn per frame, degrees");
+    bench::addNumber(app, "--camera-orbit", &o->orbitDegrees, -90.0, 90.0, "the camera's orbit per frame, degrees");
+    bench::addUint(app, "--warm-up", &o->warmUp, 0, 1000, "frames rendered before the first measured one");
+    app.add_flag("--temporal", o->temporal, "temporal V (the renderer's history of V)");
+    bench::addFloat(app, "--temporal-alpha", &o->temporalAlpha, 1e-3f, 1.f, "temporal V's blend weight of the new frame");
+    bench::addFloat(app, "--temporal-reject", &o->temporalReject, 0.f, 1e6f, "temporal V's rejection distance, pixels");
+    bench::addUint(app, "--stride", &o->stride, 1, 64, "every K-th pixel in x and y");
+    bench::addNumber(app, "--self-distance", &o->selfDistance, 0.0, 1e3, "the ray's start off the surface, m");
+    app.add_flag("--timed", o->timed, "also time every frame");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 bool modelFromName(const std::string& name, render::Model* out) {
@@ -144,15 +118,8 @@ bool settingsFrom(const Options& o, render::RenderSettings* s, std::string* erro
     s->temporalV = o.temporal;
     s->temporalAlpha = o.temporalAlpha;
     s->temporalRejectPixels = o.temporalReject;
-    glm::vec3 v;
-    if (!o.cameraPos.empty()) {
-        if (!parseVec3(o.cameraPos.c_str(), &v)) return (*error = "--camera-pos " + o.cameraPos + ": not x,y,z"), false;
-        s->cameraPosition = v;
-    }
-    if (!o.cameraTarget.empty()) {
-        if (!parseVec3(o.cameraTarget.c_str(), &v)) return (*error = "--camera-target " + o.cameraTarget + ": not x,y,z"), false;
-        s->cameraTarget = v;
-    }
+    if (o.cameraPosition) s->cameraPosition = o.cameraPosition;
+    if (o.cameraTarget) s->cameraTarget = o.cameraTarget;
     return true;
 }
 

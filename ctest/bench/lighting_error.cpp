@@ -37,6 +37,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -75,89 +76,33 @@ struct Options {
     bool mixedTransparency = false;  // per-leaf transparencies spread over [0.1, 0.6] instead of 0.3
 };
 
-bool parseCrowns(const std::string& text, std::vector<const CrownShape*>* out) {
-    out->clear();
-    size_t begin = 0;
-    while (begin <= text.size()) {
-        const size_t end = std::min(text.find(',', begin), text.size());
-        const std::string name = text.substr(begin, end - begin);
-        const CrownShape* found = nullptr;
-        for (const CrownShape& c : kCrowns)
-            if (name == c.name) found = &c;
-        if (!found) {
-            std::fprintf(stderr, "error: --crowns: '%s' is not ball, flat or tall\n", name.c_str());
-            return false;
-        }
-        out->push_back(found);
-        begin = end + 1;
-    }
-    return !out->empty();
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const bool hasValue = i + 1 < argc;
-        auto needValue = [&]() {
-            if (!hasValue) std::fprintf(stderr, "error: %s needs a value\n", a.c_str());
-            return hasValue;
-        };
-        if (a == "--help" || a == "-h") {
-            std::printf(
-                "usage: canopy_lighting_error [--crowns ball,flat,tall] [--leaves N] [--sizes 256,512,1024,2048]\n"
-                "                             [--points-per-leaf 2] [--wood-points 2000] [--reps 5] [--light x,y,z]\n"
-                "                             [--fit bounds|foliage] [--encoding rgba32f|rgba16f|unorm16|stencil|stencil16]\n"
-                "                             [--mixed-transparency] [--markdown]\n"
-                "  --crowns  crown shapes of the procedural tree (ball = the default tree; default: ball)\n"
-                "  --fit     what the light projection is fitted to (LightPassDesc::fit; default: the library's, foliage)\n"
-                "  --encoding  the light map's encoding (LightPassDesc::encoding; default rgba32f)\n"
-                "  --mixed-transparency  each leaf's transparency drawn from [0.1, 0.6] (fixed seed) instead of 0.3\n");
-            std::exit(0);
-        } else if (a == "--crowns") {
-            if (!needValue() || !parseCrowns(argv[++i], &o->crowns)) return false;
-        } else if (a == "--leaves") {
-            if (!needValue() || !bench::parseUint(argv[++i], "--leaves", &o->leaves)) return false;
-        } else if (a == "--sizes") {
-            if (!needValue() || !bench::parseList(argv[++i], "--sizes", &o->sizes)) return false;
-            for (uint32_t s : o->sizes)
-                if (s < 8 || s > 4096) {
-                    std::fprintf(stderr, "error: --sizes: %u is outside 8..4096\n", s);
-                    return false;
-                }
-        } else if (a == "--points-per-leaf") {
-            if (!needValue() || !bench::parseUint(argv[++i], "--points-per-leaf", &o->pointsPerLeaf)) return false;
-            if (o->pointsPerLeaf > 64) {
-                std::fprintf(stderr, "error: --points-per-leaf: %u is above 64\n", o->pointsPerLeaf);
-                return false;
+    bench::ToolApp app{"both self-shadow models against exact ray counts, per light-map size", "canopy_lighting_error"};
+    app.add_option_function<std::string>(
+        "--crowns",
+        [o](const std::string& text) {
+            o->crowns.clear();
+            std::stringstream names(text);
+            std::string name;
+            while (std::getline(names, name, ',')) {
+                const auto found = std::find_if(std::begin(kCrowns), std::end(kCrowns), [&](const CrownShape& c) { return name == c.name; });
+                if (found == std::end(kCrowns)) throw CLI::ValidationError("--crowns", "'" + name + "' is not ball, flat or tall");
+                o->crowns.push_back(&*found);
             }
-        } else if (a == "--wood-points") {
-            if (!needValue() || !bench::parseUint(argv[++i], "--wood-points", &o->woodPoints)) return false;
-            if (o->woodPoints > 1000000) {
-                std::fprintf(stderr, "error: --wood-points: %u is above 1000000\n", o->woodPoints);
-                return false;
-            }
-        } else if (a == "--reps") {
-            if (!needValue() || !bench::parseUint(argv[++i], "--reps", &o->reps)) return false;
-            if (o->reps < 1) {
-                std::fprintf(stderr, "error: --reps must be >= 1\n");
-                return false;
-            }
-        } else if (a == "--light") {
-            if (!needValue() || !bench::parseVec3(argv[++i], "--light", o->light)) return false;
-        } else if (a == "--fit") {
-            if (!needValue() || !bench::parseFit(argv[++i], "--fit", &o->fit)) return false;
-        } else if (a == "--encoding") {
-            if (!needValue() || !bench::parseEncoding(argv[++i], "--encoding", &o->encoding)) return false;
-        } else if (a == "--mixed-transparency") {
-            o->mixedTransparency = true;
-        } else if (a == "--markdown") {
-            o->markdown = true;
-        } else {
-            std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
-            return false;
-        }
-    }
-    return true;
+            if (o->crowns.empty()) throw CLI::ValidationError("--crowns", "empty list");
+        },
+        "crown shapes of the procedural tree (ball = the default tree; default: ball)");
+    bench::addUint(app, "--leaves", &o->leaves, 0, 0xFFFFFFFFu, "leaves of the procedural tree (0 = its default count)");
+    bench::addList(app, "--sizes", &o->sizes, 8, 4096, "light map sizes");
+    bench::addUint(app, "--points-per-leaf", &o->pointsPerLeaf, 0, 64, "random points per leaf, besides its centre");
+    bench::addUint(app, "--wood-points", &o->woodPoints, 0, 1000000, "random receiver points on the trunk and branches");
+    bench::addUint(app, "--reps", &o->reps, 1, 0xFFFFFFFFu, "timed repetitions of the light pass");
+    bench::addDirection(app, "--light", o->light, "light direction x,y,z");
+    bench::addFit(app, "--fit", &o->fit, "what the light projection is fitted to (LightPassDesc::fit; default: the library's)");
+    bench::addEncoding(app, "--encoding", &o->encoding, "the light map's encoding (LightPassDesc::encoding; default rgba32f)");
+    app.add_flag("--mixed-transparency", o->mixedTransparency, "each leaf's transparency drawn from [0.1, 0.6] (fixed seed) instead of 0.3");
+    app.add_flag("--markdown", o->markdown, "also print the tables as markdown");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 // The procedural tree of a crown shape, foliage packed for the light pass (as bench::makeTree).

@@ -57,45 +57,40 @@ using namespace canopy;
 namespace {
 
 struct Options {
-    uint32_t leaves = 4000, trees = 9, width = 320, height = 240, map = 1024;
-    uint32_t frameWidth = 640, frameHeight = 360, frameMap = 512, reps = 7, warmup = 2, frameReps = 5, frames = 1;
+    uint32_t leaves = 4000, trees = 9, map = 1024;
+    bench::ImageSize size{320, 240}, frameSize{640, 360};
+    uint32_t frameMap = 512, reps = 7, warmup = 2, frameReps = 5, frames = 1;
     std::vector<uint32_t> counts{1, 2, 4, 8};  // part 3: the numbers of lights
     bool masks = false;
     std::string only;  // "v", "cost" or "frame": that part alone
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : std::string(); };
-        bool ok = true;
-        if (a == "--leaves") ok = bench::parseUint(next(), "--leaves", &o->leaves) && o->leaves > 0;
-        else if (a == "--trees") ok = bench::parseUint(next(), "--trees", &o->trees) && o->trees > 0 && o->trees <= 400;
-        else if (a == "--map") ok = bench::parseUint(next(), "--map", &o->map) && o->map >= 16 && o->map <= 4096;
-        else if (a == "--frame-map") ok = bench::parseUint(next(), "--frame-map", &o->frameMap) && o->frameMap >= 16 && o->frameMap <= 4096;
-        else if (a == "--reps") ok = bench::parseUint(next(), "--reps", &o->reps) && o->reps > 0 && o->reps <= 1000;
-        else if (a == "--warmup") ok = bench::parseUint(next(), "--warmup", &o->warmup) && o->warmup <= 100;
-        else if (a == "--frames") ok = bench::parseUint(next(), "--frames", &o->frames) && o->frames > 0 && o->frames <= 1000;
-        else if (a == "--frame-reps") ok = bench::parseUint(next(), "--frame-reps", &o->frameReps) && o->frameReps > 0 && o->frameReps <= 1000;
-        else if (a == "--counts") {
-            ok = bench::parseList(next(), "--counts", &o->counts) && !o->counts.empty() && o->counts.front() == 1;
-            for (uint32_t n : o->counts) ok = ok && n >= 1 && n <= render::kMaxSceneLights;
-        }
-        else if (a == "--size") ok = std::sscanf(next().c_str(), "%ux%u", &o->width, &o->height) == 2;
-        else if (a == "--frame-size") ok = std::sscanf(next().c_str(), "%ux%u", &o->frameWidth, &o->frameHeight) == 2;
-        else if (a == "--masks") o->masks = true;
-        else if (a == "--only") ok = (o->only = next()) == "v" || o->only == "cost" || o->only == "frame";
-        else if (a == "--quick") {
-            o->leaves = 500, o->trees = 4, o->width = 160, o->height = 120, o->map = 256;
-            o->frameWidth = 160, o->frameHeight = 90, o->frameMap = 128, o->reps = 2, o->warmup = 1, o->frameReps = 2, o->frames = 1;
-        } else ok = false;
-        if (!ok || o->width < 8 || o->height < 8 || o->width > 4096 || o->height > 4096 || o->frameWidth < 8 ||
-            o->frameHeight < 8 || o->frameWidth > 4096 || o->frameHeight > 4096) {
-            std::fprintf(stderr, "canopy_lights_figures: error: bad argument '%s'\n", a.c_str());
-            return false;
-        }
-    }
-    return true;
+    bench::ToolApp app{"the report's lights figures: V per light type against the exact ray cast, each type's pass against its "
+                 "depth map, the frame against 1, 2, 4, 8 lights",
+                 "canopy_lights_figures"};
+    // First: CLI11 stores the options in the order they are added, so any option given beside --quick wins.
+    app.add_flag_callback("--quick", [o] {
+        o->leaves = 500, o->trees = 4, o->size = {160, 120}, o->map = 256;
+        o->frameSize = {160, 90}, o->frameMap = 128, o->reps = 2, o->warmup = 1, o->frameReps = 2, o->frames = 1;
+    }, "small scenes and few repetitions (the smoke test)");
+    bench::addUint(app, "--leaves", &o->leaves, 1, 0xFFFFFFFFu, "leaves per tree");
+    bench::addUint(app, "--trees", &o->trees, 1, 400, "trees of the embedded forest");
+    app.add_flag("--masks", o->masks, "alpha masks on the leaves");
+    bench::addImageSize(app, "--size", &o->size, "the V part's image", 4096);
+    bench::addUint(app, "--map", &o->map, 16, 4096, "light-map size of the V and cost parts");
+    app.add_option("--only", o->only, "that part alone")->check(CLI::IsMember({"v", "cost", "frame"}));
+    bench::addImageSize(app, "--frame-size", &o->frameSize, "the frame part's image", 4096);
+    bench::addUint(app, "--frame-map", &o->frameMap, 16, 4096, "light-map size of the frame part");
+    bench::addList(app, "--counts", &o->counts, 1, render::kMaxSceneLights, "the numbers of lights of the frame part, from 1")
+        ->check([](const std::string& text) {  // the ratios are to one light
+            return text == "1" || text.rfind("1,", 0) == 0 ? std::string() : std::string("'" + text + "' must start at 1");
+        });
+    bench::addUint(app, "--reps", &o->reps, 1, 1000, "timed repetitions of the cost part");
+    bench::addUint(app, "--warmup", &o->warmup, 0, 100, "untimed repetitions first");
+    bench::addUint(app, "--frames", &o->frames, 1, 1000, "timed frames per repetition of the frame part");
+    bench::addUint(app, "--frame-reps", &o->frameReps, 1, 1000, "repetitions of the frame part");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 // ---- the scenes and their lights ----
@@ -192,8 +187,8 @@ bool vErrorsOf(host::VulkanHost& host, const Options& o, const scene::Scene& s, 
                const glm::vec3& eye, const glm::vec3& at, std::string* error) {
     static const char* const kNames[4] = {"directional", "spot_below", "point_inside", "point_outside"};
     render::RenderSettings settings;
-    settings.width = o.width;
-    settings.height = o.height;
+    settings.width = o.size.width;
+    settings.height = o.size.height;
     settings.lightMapSize = o.map;
     settings.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
     settings.aovs = true;
@@ -223,7 +218,7 @@ bool vErrors(host::VulkanHost& host, const Options& o, std::string* error) {
     const Crown treeCrown = middleCrown(tree), forestCrown = middleCrown(forest);
     // The lone tree: the default camera. The forest: its middle tree from higher up (37 degrees
     // down, 4.5 crown radii away), over the neighbours that would hide it from the tree's framing.
-    const render::Camera treeView = render::defaultCamera(tree, float(o.width) / float(o.height));
+    const render::Camera treeView = render::defaultCamera(tree, float(o.size.width) / float(o.size.height));
     render::Camera forestView;
     forestView.target = forestCrown.centre;
     forestView.position = forestCrown.centre + 4.5f * forestCrown.radius() * glm::normalize(glm::vec3(0.45f, 0.8f, 0.55f));
@@ -393,8 +388,8 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
     std::vector<std::unique_ptr<render::SceneRenderer>> renderers;
     for (uint32_t n : counts) {
         render::RenderSettings s;
-        s.width = o.frameWidth;
-        s.height = o.frameHeight;
+        s.width = o.frameSize.width;
+        s.height = o.frameSize.height;
         s.lightMapSize = o.frameMap;
         for (uint32_t k = 0; k < n; ++k) s.lights.push_back(mixedLight(k, crown));
         renderers.push_back(render::SceneRenderer::create(host, tree, s, error));
@@ -410,7 +405,7 @@ bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
     for (size_t c = 0; c < n; ++c)
         std::printf("lights_frame lights=%u kinds=%s size=%ux%u map=%u light_pass_ms=%.3f main_pass_ms=%.3f frame_ms=%.3f "
                     "frame_vs_one_light=%.3f\n",
-                    counts[c], kindsOf(renderers[c]->settings().lights).c_str(), o.frameWidth, o.frameHeight, o.frameMap,
+                    counts[c], kindsOf(renderers[c]->settings().lights).c_str(), o.frameSize.width, o.frameSize.height, o.frameMap,
                     bench::median(times[c].light), bench::median(times[c].main), bench::median(times[c].total),
                     bench::medianOfPairedRatios(times[c].total, times[0].total));
     std::fflush(stdout);
@@ -423,7 +418,7 @@ int main(int argc, char** argv) {
     return bench::runTool<Options>("canopy_lights_figures", argc, argv, parseArgs,
                                    [](host::VulkanHost& host, const Options& o, std::string* error) {
         std::printf("lights_scene leaves=%u forest_trees=%u size=%ux%u map=%u frame_size=%ux%u frame_map=%u reps=%u model=%s\n",
-                    o.leaves, o.trees, o.width, o.height, o.map, o.frameWidth, o.frameHeight, o.frameMap, o.reps,
+                    o.leaves, o.trees, o.size.width, o.size.height, o.map, o.frameSize.width, o.frameSize.height, o.frameMap, o.reps,
                     render::modelName(render::RenderSettings{}.model));
         const auto part = [&](const char* name) { return o.only.empty() || o.only == name; };
         return (!part("v") || vErrors(host, o, error)) && (!part("cost") || passCosts(host, o, error)) &&

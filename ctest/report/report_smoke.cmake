@@ -1,7 +1,7 @@
-# report_smoke: `canopy report --quick -o OUT` (the runner finds the tools beside it in the build tree),
+# report_smoke: `canopy report --quick -o OUT` (the runner runs the tools from the build's tools folder, its default),
 # then checks the form of its output: exit 0, report.md with its sections, the plots (when gnuplot
 # exists), every goal's headline line `name: <number>` with a PASS/MISS verdict, the peers' findings.
-# Then bad input: a missing tools folder (--tools-dir, CANOPY_TOOLS_DIR) and an -o that is a file.
+# Then bad input: a missing tools folder (--tools-dir), a folder missing one tool, and an -o that is a file.
 file(REMOVE_RECURSE "${OUT}")
 include(${CMAKE_CURRENT_LIST_DIR}/../bench/smoke_run.cmake)
 canopy_smoke_run(${RUNNER} report --quick -o ${OUT})
@@ -118,11 +118,22 @@ execute_process(COMMAND ${RUNNER} report --quick --tools-dir ${OUT}/no-such-fold
 if(rc EQUAL 0 OR NOT err MATCHES "canopy_bake_error not found at .*no-such-folder")
   message(FATAL_ERROR "canopy report with a missing tools folder was not refused by name: rc ${rc}, '${err}'")
 endif()
-# The tools are found at run time: CANOPY_TOOLS_DIR names the folder when --tools-dir does not.
-execute_process(COMMAND ${CMAKE_COMMAND} -E env CANOPY_TOOLS_DIR=${OUT}/no-tools-here ${RUNNER} report --quick -o ${OUT}/unused
+# The tools are run from one folder (docs/report-interface.md): one holding every tool but
+# canopy_bench_lod is refused naming that tool, and only it.
+set(partial ${OUT}/one-tool-missing)
+file(REMOVE_RECURSE ${partial})
+file(MAKE_DIRECTORY ${partial})
+file(GLOB tools ${TOOLS_DIR}/canopy_*)
+foreach(tool IN LISTS tools)
+  get_filename_component(name ${tool} NAME)
+  if(NOT name STREQUAL "canopy_bench_lod")
+    file(CREATE_LINK ${tool} ${partial}/${name} SYMBOLIC)
+  endif()
+endforeach()
+execute_process(COMMAND ${RUNNER} report --quick --tools-dir ${partial} -o ${OUT}/unused
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
-if(rc EQUAL 0 OR NOT err MATCHES "canopy_bake_error not found at .*no-tools-here" OR NOT err MATCHES "canopy_peers not found")
-  message(FATAL_ERROR "canopy report with CANOPY_TOOLS_DIR set to an empty folder was not refused by name: rc ${rc}, '${err}'")
+if(rc EQUAL 0 OR NOT err MATCHES "canopy_bench_lod not found at .*one-tool-missing" OR err MATCHES "canopy_bake_error not found")
+  message(FATAL_ERROR "canopy report with canopy_bench_lod missing from its tools folder was not refused by that name: rc ${rc}, '${err}'")
 endif()
 execute_process(COMMAND ${RUNNER} report --quick -o ${OUT}/report.md RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
 if(rc EQUAL 0 OR NOT err MATCHES "report.md exists and is not a directory")

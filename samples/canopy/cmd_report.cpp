@@ -8,8 +8,9 @@
 // The tools print one `kind key=value ...` line per measurement (and `name: value` for their
 // headline ratios); the report only parses those lines, it measures nothing itself, so a number in
 // the report is always what the tool printed. All ratios of one report come from the same run.
-// The tools are test-suite executables: the report finds them at run time (--tools-dir, else
-// $CANOPY_TOOLS_DIR, else beside this executable in the build tree) and names any that is missing.
+// The tools are built with the test suite (ctest/bench); the report runs them from one folder (--tools-dir,
+// else the build's tools folder) and names any that is missing. The lines it reads, tool by tool, are
+// docs/report-interface.md.
 #include <sys/utsname.h>
 #include <unistd.h>
 
@@ -80,16 +81,16 @@ struct Tools {
     std::string lightsFigures, lightFlicker;
 };
 
-// Where to look: --tools-dir alone when given, else $CANOPY_TOOLS_DIR alone when set, else beside this
-// executable: the build tree puts the runner in build/samples/ and the tools in build/ctest/.
+// Where the tools are: --tools-dir when given, else the one folder the build puts them in
+// (CANOPY_REPORT_TOOLS_DIR, set by ctest/report.cmake to CANOPY_TOOLS_OUTPUT_DIR). One folder, no
+// search: docs/report-interface.md.
 std::vector<fs::path> toolFolders(const ReportOptions& o) {
     if (!o.toolsDir.empty()) return {o.toolsDir};
-    if (const char* env = std::getenv("CANOPY_TOOLS_DIR"); env && *env) return {env};
-    std::error_code ec;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-    if (ec) return {};
-    const fs::path dir = exe.parent_path();
-    return {dir, dir.parent_path() / "ctest", dir / "ctest"};
+#ifdef CANOPY_REPORT_TOOLS_DIR
+    return {CANOPY_REPORT_TOOLS_DIR};
+#else
+    return {};
+#endif
 }
 
 bool locateTools(const ReportOptions& o, Tools* out) {
@@ -119,7 +120,7 @@ bool locateTools(const ReportOptions& o, Tools* out) {
         std::fprintf(stderr,
                      "canopy report: error: measurement tool %s not found at %s (looked in: %s). It is built with the "
                      "test suite: configure with -DCANOPY_BUILD_TESTS=ON and build it (target canopy_report_tools), or "
-                     "pass --tools-dir DIR or set CANOPY_TOOLS_DIR\n",
+                     "pass --tools-dir DIR\n",
                      name, first.c_str(), looked.empty() ? "nowhere" : looked.c_str());
         ok = false;
     }
@@ -560,8 +561,13 @@ void addReportCommand(CLI::App& app) {
     cmd->add_option("--tools-dir", options->toolsDir,
                     "Folder holding canopy_bake_error, canopy_lighting_error, canopy_bench_light, canopy_bench_frame, "
                     "canopy_peers, canopy_forest_figures, canopy_bench_forest, canopy_bench_wind, canopy_bench_lod, "
-                    "canopy_lights_figures, canopy_light_flicker (default: "
-                    "$CANOPY_TOOLS_DIR, else beside this executable in the build tree)");
+                    "canopy_lights_figures, canopy_light_flicker (default: the build's tools folder, "
+#ifdef CANOPY_REPORT_TOOLS_DIR
+                    CANOPY_REPORT_TOOLS_DIR
+#else
+                    "none: this runner was built without them"
+#endif
+                    "; docs/report-interface.md)");
     cmd->add_option("--gnuplot", options->gnuplot, "gnuplot executable")->capture_default_str();
     cmd->add_option("--device", options->device,
                     "Vulkan device for every tool: a substring of its name or its index (sets CANOPY_VK_DEVICE; "

@@ -24,8 +24,8 @@ target_link_libraries(canopy_runner PRIVATE canopy_sample_renderer canopy::gltf 
 target_compile_options(canopy_runner PRIVATE ${CANOPY_WARNINGS})
 
 # `canopy report` (cmd_report.cpp, report_*.cpp) runs the test suite's measurement tools, so it is built
-# with the tests. The tools are found at run time (--tools-dir, $CANOPY_TOOLS_DIR, or beside the runner in
-# the build tree); nothing about them is compiled in. ctest/report.cmake defines canopy_report_tools.
+# with the tests. The tools are run from one folder: --tools-dir, else the build's tools folder, which
+# ctest/report.cmake compiles in (CANOPY_REPORT_TOOLS_DIR); it defines canopy_report_tools too.
 if(CANOPY_BUILD_TESTS)
   target_sources(canopy_runner PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_report.cpp ${CMAKE_CURRENT_LIST_DIR}/report_runs.cpp
                                        ${CMAKE_CURRENT_LIST_DIR}/report_sections.cpp ${CMAKE_CURRENT_LIST_DIR}/report_peers.cpp

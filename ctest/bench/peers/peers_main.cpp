@@ -39,6 +39,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -65,105 +66,51 @@ struct Options {
     PeerOptions peer;
 };
 
-void usage() {
-    std::printf(
-        "usage: canopy_peers [--scene default|birch|forest|FILE.gltf] [--leaves N] [--sizes 512,1024,2048]\n"
-        "                    [--methods all|NAME,NAME] [--points-per-leaf 2] [--wood-points 2000] [--reps 5]\n"
-        "                    [--warmup 1] [--shade-lookups 1048576] [--flicker-frames 16] [--flicker-step 0.25]\n"
-        "                    [--light x,y,z] [--maps 16f|32f] [--deep-layer 0.08] [--moment-overestimation 0.25]\n"
-        "                    [--bias-texels 2] [--slope-bias 2]\n"
-        "  --scene          the procedural default tree, the birch (ctest/data/birch), a stand of nine procedural\n"
-        "                   trees 6 m apart (forest; --leaves per tree asset, default 2000), or a glTF file\n"
-        "  --methods        a subset of the methods (at least one canopy_* method):");
-    for (const MethodSpec& m : allMethods()) std::printf(" %s", m.name);
-    std::printf(
-        "\n  --shade-lookups  lookups per shading-time run (each method's lookup alone, GPU time)\n"
-        "  --flicker-frames frames of the turning light (0: no flicker columns); --flicker-step degrees per frame\n"
-        "  --maps           the peers' colour maps in RGBA16F (default) or RGBA32F (moment shadow maps: always 32-bit)\n"
-        "  --deep-layer     deep opacity maps: layer size in light-clip depth (the map's z spans 0..1)\n"
-        "  --moment-overestimation  moment_shadow_maps_4_interp: the fraction in front = the lower bound + this\n"
-        "                   x the reconstruction's weight at the point (0: the lower bound, 1: the upper bound)\n"
-        "  --bias-texels    depth maps (shadow map, occluder map): lookup bias in texel widths of depth\n"
-        "  --slope-bias     depth maps: the rasteriser's slope-scaled depth bias (depthBiasSlopeFactor)\n");
-}
-
-bool parseDouble(const char* text, const char* what, double lo, double hi, double* out) {
-    char* end = nullptr;
-    const double v = std::strtod(text, &end);
-    if (!text[0] || *end != '\0' || !(v >= lo && v <= hi)) {
-        std::fprintf(stderr, "error: %s: '%s' is not a number in %g..%g\n", what, text, lo, hi);
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
-bool parseMethods(const std::string& text, std::vector<std::string>* out) {
-    out->clear();
-    if (text == "all") return true;
-    size_t start = 0;
-    while (start <= text.size()) {
-        const size_t comma = std::min(text.find(',', start), text.size());
-        const std::string name = text.substr(start, comma - start);
-        bool known = false;
-        for (const MethodSpec& m : allMethods()) known = known || name == m.name;
-        if (!known) {
-            std::fprintf(stderr, "error: --methods: unknown method '%s' (see --help)\n", name.c_str());
-            return false;
-        }
-        out->push_back(name);
-        start = comma + 1;
-    }
-    return true;
-}
-
 bool parseArgs(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
-        auto need = [&]() {
-            if (!v) std::fprintf(stderr, "error: %s needs a value\n", a.c_str());
-            ++i;
-            return v != nullptr;
-        };
-        double d = 0;
-        bool ok = true;
-        if (a == "--help" || a == "-h") {
-            usage();
-            std::exit(0);
-        } else if (a == "--scene") ok = need() && (o->scene = v, true);
-        else if (a == "--leaves") ok = need() && bench::parseUint(v, "--leaves", &o->leaves);
-        else if (a == "--sizes") ok = need() && bench::parseList(v, "--sizes", &o->sizes);
-        else if (a == "--methods") ok = need() && parseMethods(v, &o->methods);
-        else if (a == "--points-per-leaf") ok = need() && bench::parseUint(v, "--points-per-leaf", &o->pointsPerLeaf) && o->pointsPerLeaf <= 64;
-        else if (a == "--wood-points") ok = need() && bench::parseUint(v, "--wood-points", &o->woodPoints) && o->woodPoints <= 1000000;
-        else if (a == "--reps") ok = need() && bench::parseUint(v, "--reps", &o->reps) && o->reps >= 1 && o->reps <= 1000;
-        else if (a == "--warmup") ok = need() && bench::parseUint(v, "--warmup", &o->warmup);
-        else if (a == "--shade-lookups") ok = need() && bench::parseUint(v, "--shade-lookups", &o->shadeLookups) && o->shadeLookups >= 1 && o->shadeLookups <= (1u << 24);
-        else if (a == "--flicker-frames") ok = need() && bench::parseUint(v, "--flicker-frames", &o->flickerFrames) && o->flickerFrames <= 1000;
-        else if (a == "--flicker-step") ok = need() && parseDouble(v, "--flicker-step", 1e-4, 45.0, &o->flickerStepDegrees);
-        else if (a == "--light") ok = need() && bench::parseVec3(v, "--light", o->light);
-        else if (a == "--maps") ok = need() && (std::strcmp(v, "16f") == 0 || std::strcmp(v, "32f") == 0) && (o->peer.sixteenBitMaps = std::strcmp(v, "16f") == 0, true);
-        else if (a == "--bias-texels") ok = need() && parseDouble(v, "--bias-texels", 0.0, 64.0, &d) && (o->peer.biasTexels = float(d), true);
-        else if (a == "--slope-bias") ok = need() && parseDouble(v, "--slope-bias", 0.0, 64.0, &d) && (o->peer.slopeBias = float(d), true);
-        else if (a == "--deep-layer") ok = need() && parseDouble(v, "--deep-layer", 1e-3, 1.0, &d) && (o->peer.deepLayerSize = float(d), true);
-        else if (a == "--moment-overestimation")
-            ok = need() && parseDouble(v, "--moment-overestimation", 0.0, 1.0, &d) && (o->peer.momentOverestimation = float(d), true);
-        else {
-            std::fprintf(stderr, "error: unknown argument '%s' (see --help)\n", a.c_str());
-            return false;
-        }
-        if (!ok) {
-            std::fprintf(stderr, "error: %s: bad or out-of-range value%s%s (see --help)\n", a.c_str(), v ? " " : "", v ? v : "");
-            return false;
-        }
-    }
-    for (uint32_t s : o->sizes)
-        if (s < 8 || s > 4096) {
-            std::fprintf(stderr, "error: --sizes: %u is outside 8..4096\n", s);
-            return false;
-        }
-    return true;
+    bench::ToolApp app{"Canopy against the peer techniques on the same foliage, light and map size: light-pass and shading GPU "
+                 "time, light error against the exact ray cast, flicker under a turning light",
+                 "canopy_peers"};
+    app.add_option("--scene", o->scene,
+                   "default (the procedural tree), birch (ctest/data/birch), forest (nine procedural trees 6 m apart; "
+                   "--leaves per tree asset, default 2000), or a glTF file")
+        ->capture_default_str();
+    bench::addUint(app, "--leaves", &o->leaves, 0, 0xFFFFFFFFu, "leaves of the procedural tree (0: its default count)");
+    bench::addList(app, "--sizes", &o->sizes, 8, 4096, "light map sizes");
+    std::string methods;
+    for (const MethodSpec& m : allMethods()) methods += std::string(methods.empty() ? "" : ", ") + m.name;
+    app.add_option_function<std::string>(
+        "--methods",
+        [o](const std::string& text) {
+            o->methods.clear();
+            if (text == "all") return;
+            std::stringstream names(text);
+            std::string name;
+            while (std::getline(names, name, ',')) {
+                bool known = false;
+                for (const MethodSpec& m : allMethods()) known = known || name == m.name;
+                if (!known) throw CLI::ValidationError("--methods", "unknown method '" + name + "'");
+                o->methods.push_back(name);
+            }
+        },
+        "all, or a subset of the methods (at least one canopy_* method): " + methods);
+    bench::addUint(app, "--points-per-leaf", &o->pointsPerLeaf, 0, 64, "random points per leaf, besides its centre");
+    bench::addUint(app, "--wood-points", &o->woodPoints, 0, 1000000, "random receiver points on the trunk and branches");
+    bench::addUint(app, "--reps", &o->reps, 1, 1000, "timed repetitions");
+    bench::addUint(app, "--warmup", &o->warmup, 0, 0xFFFFFFFFu, "untimed repetitions first");
+    bench::addUint(app, "--shade-lookups", &o->shadeLookups, 1, 1u << 24, "lookups per shading-time run (each method's lookup alone)");
+    bench::addUint(app, "--flicker-frames", &o->flickerFrames, 0, 1000, "frames of the turning light (0: no flicker columns)");
+    bench::addNumber(app, "--flicker-step", &o->flickerStepDegrees, 1e-4, 45.0, "the light's turn per frame, degrees");
+    bench::addDirection(app, "--light", o->light, "light direction x,y,z");
+    app.add_option_function<std::string>(
+           "--maps", [o](const std::string& v) { o->peer.sixteenBitMaps = v == "16f"; },
+           "the peers' colour maps in RGBA16F (default) or RGBA32F (moment shadow maps: always 32-bit)")
+        ->check(CLI::IsMember({"16f", "32f"}));
+    bench::addFloat(app, "--bias-texels", &o->peer.biasTexels, 0.f, 64.f, "depth maps: lookup bias in texel widths of depth");
+    bench::addFloat(app, "--slope-bias", &o->peer.slopeBias, 0.f, 64.f, "depth maps: the rasteriser's slope-scaled depth bias");
+    bench::addFloat(app, "--deep-layer", &o->peer.deepLayerSize, 1e-3f, 1.f, "deep opacity maps: layer size in light-clip depth");
+    bench::addFloat(app, "--moment-overestimation", &o->peer.momentOverestimation, 0.f, 1.f,
+                    "moment_shadow_maps_4_interp: the fraction in front = the lower bound + this x the reconstruction's weight");
+    return bench::parseCommandLine(app, argc, argv);
 }
 
 std::vector<MethodSpec> selectedMethods(const Options& o) {
