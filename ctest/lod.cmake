@@ -6,11 +6,13 @@ canopy_add_test(NAME test_lod_light
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_lod_light.cpp ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
   LIBS canopy_reference canopy_test_support GPU LABELS stability)
 
-# canopy_bench_lod (ctest/bench): light-pass time and leaves drawn with LOD off and on at the default
-# forest view, and (--errors) V against the exact ray cast of the full-detail forest by distance
-# (docs/lod.md). lod_bench_smoke runs it tiny under validation and checks the form of its output only.
+# canopy_bench_lod (ctest/bench): light-pass and frame time (the frame through the sample renderer) and
+# leaves drawn with LOD off and on at the default forest view, and (--errors) V against the exact ray cast
+# of the full-detail forest by distance (docs/lod.md). lod_bench_smoke runs it tiny under validation and
+# checks the form of its output and pictures only.
 add_test(NAME lod_bench_smoke
-  COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_lod> -P ${CANOPY_BENCH_DIR}/lod_smoke.cmake)
+  COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_lod> -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR}/lod_bench_smoke
+          -P ${CANOPY_BENCH_DIR}/lod_smoke.cmake)
 set_tests_properties(lod_bench_smoke PROPERTIES
   ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1"
   LABELS "gpu;bench"

@@ -52,11 +52,9 @@ canopy_tool(NAME canopy_bench_forest SOURCES bench_forest.cpp forest_view.cpp LI
 canopy_tool(NAME canopy_forest_figures SOURCES forest_figures.cpp LIBS canopy_renderer_figures)
 # The report's lights figures (V per light type, each type's pass against its depth map, 1..8 lights).
 canopy_tool(NAME canopy_lights_figures SOURCES lights_figures.cpp LIBS canopy_renderer_figures canopy_bench_raster)
-# Level of detail off and on: light-pass and main-pass time, leaves drawn, V by distance (docs/lod.md).
-canopy_tool(NAME canopy_bench_lod SOURCES bench_lod.cpp forest_view.cpp lod_main_pass.cpp
-  LIBS canopy_reference canopy_sample_renderer)
-canopy_embed_shaders(TARGET canopy_bench_lod SOURCES lod_main.vert lod_main.frag
-  INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
+# Level of detail off and on: light-pass and frame time (the frame through the sample renderer), leaves
+# drawn, V by distance (docs/lod.md).
+canopy_tool(NAME canopy_bench_lod SOURCES bench_lod.cpp forest_view.cpp LIBS canopy_reference canopy_sample_renderer)
 # The foliage's change per frame under a turning sun, and the acne on lit leaves (docs/lights.md).
 canopy_tool(NAME canopy_light_flicker SOURCES light_flicker.cpp LIBS canopy_sample_renderer canopy_reference)
 # The wind: light pass on / off, V posed and at rest, the re-bake's cost and error (docs/wind.md).

@@ -8,7 +8,13 @@
 // ratio), and the leaves each pass draws:
 //   lod_time instances=<n> map=<n> cascades=<n> off_ms=<ms> on_ms=<ms> speedup=<r>
 //   lod_leaves cascade=<c> off=<n> on=<n> ratio=<r>   (leaves in the light draws, before culling)
-//   lod_shading_leaves off=<n> on=<n> ratio=<r>        (leaves the main pass would draw)
+//   lod_shading_leaves off=<n> on=<n> ratio=<r>        (leaves the main pass draws)
+//   lod_main_time size=WxH drawn=<instances in view> off_ms=<ms> on_ms=<ms> speedup=<r>
+//   lod_frame_time off_ms=<ms> on_ms=<ms> speedup=<r>  lod_forest_speedup: <paired frame ratio>
+// The frames (main pass, and the whole frame: the renderer's own light pass, depth pass and main pass)
+// are the sample renderer's (render::SceneRenderer, RenderSettings::lod off / on) drawing the same forest
+// (the tree with its trunk and branches, one instance set) from the same camera, timed in the same
+// repetitions as the tool's light pass; --images draws its pictures with it too.
 // --lod-passes light|shading: LOD on in that pass only (the other at full detail), to tell the errors apart.
 // --errors: V (canopy_cascades.glsl's leaf transmittance, evaluated on the GPU) against the exact ray
 // cast of the FULL-DETAIL forest (ctest/reference/light_transmittance.h), at points on the leaves as
@@ -26,6 +32,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -35,7 +42,7 @@
 #include "light_transmittance.h"
 #include "image_io.h"
 #include "lod_draws.h"
-#include "lod_main_pass.h"
+#include "scene_renderer.h"
 
 using namespace canopy;
 using reference::Transform34;
@@ -173,15 +180,19 @@ glm::mat4 viewProjection(const CascadeCamera& camera, const Options& o) {
     return proj * view;
 }
 
-// The main pass's draws: every instance whose crown sphere meets the view frustum, at full detail
-// (`lod` null) or at its shading level.
-std::vector<bench::MainDraw> mainDraws(const Asset& asset, const std::vector<Transform34>& forest, const glm::mat4& viewProj,
-                                       const render::LodDraws* lod) {
+// What the main pass draws of the forest: the instances whose crown sphere meets the view frustum
+// and their leaves, at full detail (`lod` null) or at each instance's shading level.
+struct ShadedForest {
+    size_t instances = 0;
+    uint64_t leaves = 0;
+};
+ShadedForest shadedForest(const Asset& asset, const std::vector<Transform34>& forest, const glm::mat4& viewProj,
+                          const render::LodDraws* lod) {
     glm::vec4 planes[6];
     const glm::mat4 m = glm::transpose(viewProj);
     for (int i = 0; i < 3; ++i) planes[2 * i] = m[3] + m[i], planes[2 * i + 1] = m[3] - m[i];
     planes[4] = m[2];  // z >= 0 (depth 0..1)
-    std::vector<bench::MainDraw> out;
+    ShadedForest out;
     for (size_t i = 0; i < forest.size(); ++i) {
         const float* t = forest[i].data();
         const glm::vec3 c(glm::dvec3(reference::transformPoint(forest[i], glm::dvec3(asset.lod.crownCentre))));
@@ -191,9 +202,48 @@ std::vector<bench::MainDraw> mainDraws(const Asset& asset, const std::vector<Tra
         for (int p = 0; p < 5 && inside; ++p) inside = glm::dot(glm::vec3(planes[p]), c) + planes[p].w >= -r * glm::length(glm::vec3(planes[p]));
         if (!inside) continue;
         const scene::LodLevel level = scene::lodLevel(asset.lod, lod ? lod->instanceLeaves()[i] : asset.lod.leafCount);
-        out.push_back({t, level.indexCount, level.leafGrowth});
+        ++out.instances;
+        out.leaves += level.indexCount / 6;  // two triangles a leaf
     }
     return out;
+}
+
+// The asset's tree (foliage, trunk and branches) planted at `forest` as one instance set: the scene the
+// sample renderer draws instanced, with its own LOD stage (RenderSettings::lod).
+scene::Scene forestScene(const Asset& asset, const std::vector<Transform34>& forest) {
+    scene::Scene s = asset.tree.scene;  // the procedural tree stands at the origin: object space = its world space
+    s.instanceSets = {{"tree", {}}};
+    for (scene::Primitive& p : s.primitives) p.instanceSet = 0;
+    for (const Transform34& t : forest) {
+        glm::mat4 m(1.f);
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c) m[c][r] = t[size_t(4 * r + c)];
+        s.instanceSets[0].transforms.push_back(m);
+    }
+    return s;
+}
+
+// The sample renderer's frame of `scene` from `camera`, LOD off or on in both passes (o.lod's thresholds),
+// with the light pass's map, cascades and reach of the tool's own pass.
+std::unique_ptr<render::SceneRenderer> makeRenderer(host::VulkanHost& host, const scene::Scene& scene, const Options& o,
+                                                    const CascadeCamera& camera, bool lodOn, render::FrameParams* frame) {
+    render::RenderSettings s;
+    s.width = o.size.width, s.height = o.size.height;
+    const glm::vec3 eye(camera.position[0], camera.position[1], camera.position[2]);
+    s.cameraPosition = eye;
+    s.cameraTarget = eye + glm::vec3(camera.forward[0], camera.forward[1], camera.forward[2]);
+    s.fovYDegrees = glm::degrees(2.f * std::atan(camera.tanHalfFovY));
+    s.lightDirection = glm::vec3(o.light[0], o.light[1], o.light[2]);
+    s.lightMapSize = o.map;
+    s.cascades = o.cascades;
+    s.shadowDistance = camera.shadowDistance;
+    s.lod = lodOn;
+    s.lodSettings = o.lod;
+    std::string error;
+    std::unique_ptr<render::SceneRenderer> r = render::SceneRenderer::create(host, scene, s, &error);
+    if (r && r->frameFromSettings(frame, &error)) return r;
+    std::fprintf(stderr, "error: the sample renderer (LOD %s): %s\n", lodOn ? "on" : "off", error.c_str());
+    return nullptr;
 }
 
 int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
@@ -205,37 +255,40 @@ int runTiming(host::VulkanHost& host, Context* context, const Options& o) {
     const CascadeCamera camera = bench::forestCamera(o.shadowDistance);
     render::LodDraws off, on;
     if (!buildDraws(host, pass.get(), asset, o, camera, forest, &off, &on)) return 1;
-    bench::LodMainPass main(host, asset.tree.geometry, {o.size.width, o.size.height});
-    if (!main.ok()) return 1;
+    const scene::Scene scene = forestScene(asset, forest);
+    render::FrameParams frames[2];
+    const std::unique_ptr<render::SceneRenderer> renderers[2] = {makeRenderer(host, scene, o, camera, false, &frames[0]),
+                                                                 makeRenderer(host, scene, o, camera, true, &frames[1])};
+    if (!renderers[0] || !renderers[1]) return 1;
     const glm::mat4 viewProj = viewProjection(camera, o);
-    const std::vector<bench::MainDraw> mainOff = mainDraws(asset, forest, viewProj, nullptr), mainOn = mainDraws(asset, forest, viewProj, &on);
-    const glm::vec3 light(o.light[0], o.light[1], o.light[2]);
+    const ShadedForest shadedOff = shadedForest(asset, forest, viewProj, nullptr), shadedOn = shadedForest(asset, forest, viewProj, &on);
     std::vector<double> lightNs[2], mainMs[2], frameMs[2];
+    std::string error;
     for (uint32_t rep = 0; rep < o.warmup + o.reps; ++rep) {
         for (int k = 0; k < 2; ++k) {  // a b b a ...: drift hits both alike
             const int lodOn = (k + int(rep)) % 2;
             const double l = recordFrame(host, pass.get(), o, camera, lodOn ? on.lightDraws() : off.lightDraws());
-            const double mm = main.render(viewProj, lodOn ? mainOn : mainOff, lightCascadesInfo(pass.get()), light);
-            if (l < 0 || mm < 0) {
-                std::fprintf(stderr, "error: a pass failed\n");
+            render::FrameParams frame = frames[lodOn];
+            frame.readBack = false, frame.timed = true;
+            render::FrameTiming timing;
+            if (l < 0 || !renderers[lodOn]->renderFrame(frame, nullptr, &timing, &error)) {
+                std::fprintf(stderr, "error: a pass failed %s\n", error.c_str());
                 return 1;
             }
             if (rep < o.warmup) continue;
-            lightNs[lodOn].push_back(l), mainMs[lodOn].push_back(mm), frameMs[lodOn].push_back(l * 1e-6 + mm);
+            lightNs[lodOn].push_back(l), mainMs[lodOn].push_back(timing.mainPassNs * 1e-6), frameMs[lodOn].push_back(timing.totalNs() * 1e-6);
         }
     }
     std::printf("lod_time instances=%u map=%u cascades=%u off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.instances, o.map, o.cascades,
                 bench::median(lightNs[0]) * 1e-6, bench::median(lightNs[1]) * 1e-6, bench::medianOfPairedRatios(lightNs[0], lightNs[1]));
-    std::printf("lod_main_time size=%ux%u drawn=%zu off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.size.width, o.size.height, mainOff.size(),
+    std::printf("lod_main_time size=%ux%u drawn=%zu off_ms=%.3f on_ms=%.3f speedup=%.3f\n", o.size.width, o.size.height, shadedOff.instances,
                 bench::median(mainMs[0]), bench::median(mainMs[1]), bench::medianOfPairedRatios(mainMs[0], mainMs[1]));
     std::printf("lod_frame_time off_ms=%.3f on_ms=%.3f speedup=%.3f\n", bench::median(frameMs[0]), bench::median(frameMs[1]),
                 bench::medianOfPairedRatios(frameMs[0], frameMs[1]));
     for (uint32_t c = 0; c < o.cascades; ++c)
         std::printf("lod_leaves cascade=%u off=%llu on=%llu ratio=%.3f\n", c, static_cast<unsigned long long>(off.lightLeaves(0)),
                     static_cast<unsigned long long>(on.lightLeaves(c)), double(off.lightLeaves(0)) / double(std::max<uint64_t>(1, on.lightLeaves(c))));
-    uint64_t drawnOff = 0, drawnOn = 0;
-    for (const bench::MainDraw& d : mainOff) drawnOff += d.indexCount / 6;
-    for (const bench::MainDraw& d : mainOn) drawnOn += d.indexCount / 6;
+    const uint64_t drawnOff = shadedOff.leaves, drawnOn = shadedOn.leaves;
     std::printf("lod_shading_leaves off=%llu on=%llu ratio=%.3f\n", static_cast<unsigned long long>(drawnOff),
                 static_cast<unsigned long long>(drawnOn), double(drawnOff) / double(std::max<uint64_t>(1, drawnOn)));
     std::printf("lod_forest_speedup: %s\n", bench::pairedText(bench::pairedRatios(frameMs[0], frameMs[1])).c_str());
@@ -489,11 +542,11 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o) {
     if (!makeAsset(context, o.leaves, &asset)) return 1;
     Options single = o;
     single.instances = 1;
-    test::LightPassPtr pass = makePass(context, single);
-    bench::LodMainPass main(host, asset.tree.geometry, {o.size.width, o.size.height});
-    if (!pass || !main.ok()) return 1;
+    test::LightPassPtr pass = makePass(context, single);  // the levels printed: the renderer's LodDraws of the same view
+    if (!pass) return 1;
     const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
-    const glm::vec3 light(o.light[0], o.light[1], o.light[2]);
+    const scene::Scene tree = forestScene(asset, one);
+    const VkExtent2D extent{o.size.width, o.size.height};
     for (float distance : {10.f, 30.f, 100.f}) {
         CascadeCamera camera = bench::forestCamera(distance + 3.f * asset.lod.crownRadius + 5.f);
         const glm::vec3 eye = asset.lod.crownCentre - glm::vec3(0.f, 0.f, distance + asset.lod.crownRadius);
@@ -501,19 +554,22 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o) {
         camera.aspect = float(o.size.width) / float(o.size.height);
         render::LodDraws off, on;
         if (!buildDraws(host, pass.get(), asset, single, camera, one, &off, &on)) return 1;
-        const glm::mat4 viewProj = viewProjection(camera, o);
         std::vector<uint8_t> images[2];
         for (int lodOn = 0; lodOn < 2; ++lodOn) {
-            if (recordFrame(host, pass.get(), single, camera, lodOn ? on.lightDraws() : off.lightDraws()) < 0 ||
-                main.render(viewProj, mainDraws(asset, one, viewProj, lodOn ? &on : nullptr), lightCascadesInfo(pass.get()), light) < 0)
-                return 1;
-            images[lodOn] = main.readColor();
+            render::FrameParams frame;
+            const std::unique_ptr<render::SceneRenderer> renderer = makeRenderer(host, tree, single, camera, lodOn != 0, &frame);
+            render::RenderedImage image;
+            std::string error;
+            if (!renderer || !renderer->renderFrame(frame, &image, nullptr, &error))
+                return std::fprintf(stderr, "error: the LOD %s frame: %s\n", lodOn ? "on" : "off", error.c_str()), 1;
+            images[lodOn] = image.rgba8;  // sRGB; alpha 255 where the frame has geometry, 0 on the sky
+            for (size_t i = 3; i < images[lodOn].size(); i += 4) images[lodOn][i] = image.rgba[i] > 0.5f ? 255 : 0;
         }
         std::vector<uint8_t> diffImage;
-        const ImageDiff d = compareImages(images[0], images[1], main.extent(), &diffImage);
+        const ImageDiff d = compareImages(images[0], images[1], extent, &diffImage);
         const std::string stem = o.imagesDir + "/lod_" + std::to_string(int(distance)) + "m_";
-        if (!savePng(stem + "off.png", main.extent(), images[0], d) || !savePng(stem + "on.png", main.extent(), images[1], d) ||
-            !savePng(stem + "diff.png", main.extent(), diffImage, d))
+        if (!savePng(stem + "off.png", extent, images[0], d) || !savePng(stem + "on.png", extent, images[1], d) ||
+            !savePng(stem + "diff.png", extent, diffImage, d))
             return 1;
         const scene::LodLevel level = scene::lodLevel(asset.lod, on.instanceLeaves()[0]);
         const float pixels = scene::lodLeafPixels(asset.lod, 1.f, scene::lodDistance(asset.lod, one[0].data(), eye), camera.tanHalfFovY, float(o.size.height));
