@@ -547,7 +547,15 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o) {
     const std::vector<Transform34> one = {reference::trsTransform(0.0, glm::dvec3(1.0), glm::dvec3(0.0))};
     const scene::Scene tree = forestScene(asset, one);
     const VkExtent2D extent{o.size.width, o.size.height};
-    for (float distance : {10.f, 30.f, 100.f}) {
+    // One renderer per setting for the three views (the frame sets the camera): the cascades reach past the
+    // farthest tree, as each view's own reach did for that view.
+    const float distances[] = {10.f, 30.f, 100.f};
+    const CascadeCamera reach = bench::forestCamera(distances[2] + 3.f * asset.lod.crownRadius + 5.f);
+    render::FrameParams frames[2];
+    const std::unique_ptr<render::SceneRenderer> renderers[2] = {makeRenderer(host, tree, single, reach, false, &frames[0]),
+                                                                 makeRenderer(host, tree, single, reach, true, &frames[1])};
+    if (!renderers[0] || !renderers[1]) return 1;
+    for (float distance : distances) {
         CascadeCamera camera = bench::forestCamera(distance + 3.f * asset.lod.crownRadius + 5.f);
         const glm::vec3 eye = asset.lod.crownCentre - glm::vec3(0.f, 0.f, distance + asset.lod.crownRadius);
         for (int k = 0; k < 3; ++k) camera.position[k] = eye[k], camera.forward[k] = k == 2 ? 1.f : 0.f;
@@ -556,11 +564,12 @@ int runImages(host::VulkanHost& host, Context* context, const Options& o) {
         if (!buildDraws(host, pass.get(), asset, single, camera, one, &off, &on)) return 1;
         std::vector<uint8_t> images[2];
         for (int lodOn = 0; lodOn < 2; ++lodOn) {
-            render::FrameParams frame;
-            const std::unique_ptr<render::SceneRenderer> renderer = makeRenderer(host, tree, single, camera, lodOn != 0, &frame);
+            render::FrameParams frame = frames[lodOn];
+            frame.camera.position = eye;
+            frame.camera.target = eye + glm::vec3(0.f, 0.f, 1.f);
             render::RenderedImage image;
             std::string error;
-            if (!renderer || !renderer->renderFrame(frame, &image, nullptr, &error))
+            if (!renderers[lodOn]->renderFrame(frame, &image, nullptr, &error))
                 return std::fprintf(stderr, "error: the LOD %s frame: %s\n", lodOn ? "on" : "off", error.c_str()), 1;
             images[lodOn] = image.rgba8;  // sRGB; alpha 255 where the frame has geometry, 0 on the sky
             for (size_t i = 3; i < images[lodOn].size(); i += 4) images[lodOn][i] = image.rgba[i] > 0.5f ? 255 : 0;
