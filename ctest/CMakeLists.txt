@@ -84,10 +84,6 @@ file(GLOB area_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(area IN LISTS area_files)
   include(${area})
 endforeach()
-# canopy_picture is still built by picture.cmake (it moves into bench/ later): the report's folder too.
-if(TARGET canopy_picture)
-  set_target_properties(canopy_picture PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CANOPY_TOOLS_OUTPUT_DIR})
-endif()
 
 # The CI-sized sanitizer share (`scripts/asan-tests --ci`, run by .ci/run): the EXR reader, hostile
 # glTF/EXR/GeometryDesc input (its GPU cases go through createBake and createLightPass), the fuzz

@@ -10,13 +10,8 @@ if(CANOPY_WITH_GLTF)
   canopy_add_test(NAME test_gltf_instancing SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_gltf_instancing.cpp
     LIBS canopy_sample_renderer canopy::gltf canopy_gltf_test_assets GPU LABELS stability)
   canopy_test_runs(test_gltf_instancing canopy_runner CANOPY_RUNNER_PATH)
-  # canopy_forest_gltf_memory: `canopy render`'s peak RSS on 2,500 and 100,000 instances of one tree
+  # canopy_forest_gltf_memory (ctest/bench/CMakeLists.txt): `canopy render`'s peak RSS on 2,500 and 100,000 instances of one tree
   # (the report's forest_gltf_bytes_per_instance); test_gltf_instancing runs it under validation.
-  add_executable(canopy_forest_gltf_memory ${CMAKE_CURRENT_LIST_DIR}/bench/forest_gltf_memory.cpp)
-  target_include_directories(canopy_forest_gltf_memory PRIVATE ${CMAKE_CURRENT_LIST_DIR})
-  target_link_libraries(canopy_forest_gltf_memory PRIVATE canopy_gltf_test_assets)
-  target_compile_options(canopy_forest_gltf_memory PRIVATE ${CANOPY_WARNINGS})
-  canopy_test_runs(canopy_forest_gltf_memory canopy_runner CANOPY_RUNNER_PATH)
   canopy_test_runs(test_gltf_instancing canopy_forest_gltf_memory CANOPY_GLTF_MEMORY_TOOL)
 endif()
 

@@ -7,16 +7,9 @@ target_link_libraries(canopy_path_scene PUBLIC canopy_test_support canopy_refere
 target_compile_options(canopy_path_scene PRIVATE ${CANOPY_WARNINGS})
 canopy_add_test(NAME test_path_tracer SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_path_tracer.cpp LIBS canopy_path_scene canopy_reference)
 
-# canopy_picture: Canopy's and the baseline's picture of the default scene against the path tracer,
-# per class (docs/picture.md). picture_smoke runs it tiny and checks the form of its lines, under
+# canopy_picture (ctest/bench/CMakeLists.txt): Canopy's and the baseline's picture against the path
+# tracer, per class (docs/picture.md). picture_smoke runs it tiny and checks the form of its lines, under
 # validation and, in its .sync twin, synchronization validation too.
-add_executable(canopy_picture ${CMAKE_CURRENT_LIST_DIR}/bench/picture_reference.cpp)
-target_link_libraries(canopy_picture PRIVATE canopy_sample_renderer canopy_bench_common canopy_path_scene canopy_reference canopy::exr)
-target_compile_options(canopy_picture PRIVATE ${CANOPY_WARNINGS})
-find_package(CLI11 CONFIG REQUIRED)
-target_link_libraries(canopy_picture PRIVATE CLI11::CLI11 canopy::gltf)
-target_compile_definitions(canopy_picture PRIVATE CANOPY_PICTURE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/ctest/data"
-  CANOPY_FLIP_PYTHON="${PROJECT_SOURCE_DIR}/ctest/flip/venv/bin/python" CANOPY_FLIP_SCRIPT="${PROJECT_SOURCE_DIR}/ctest/flip/picture_flip.py")
 foreach(variant plain sync)
   set(test_name picture_smoke)
   set(extra_env)

@@ -3,7 +3,8 @@
 # CANOPY_TOOLS_OUTPUT_DIR, the one folder every tool is built into; their smoke tests and test_peers
 # stay tests, registered in the area files of ctest/ (ctest/<area>.cmake), which run these targets.
 # Added by ctest/CMakeLists.txt before the area files, so `if(TARGET ...)` there sees the tools.
-# (canopy_picture is still built by ctest/picture.cmake; ctest/CMakeLists.txt puts it in the same folder.)
+# Libraries the area files define (canopy_path_scene, canopy_gltf_test_assets) are linked by name: CMake
+# resolves them when it generates.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CANOPY_TOOLS_OUTPUT_DIR})
 find_package(CLI11 CONFIG REQUIRED)
 
@@ -78,4 +79,16 @@ if(CANOPY_WITH_GLTF)
             peers/peers_eval.comp peers/peers_moments.frag peers/peers_hashed.vert peers/peers_hashed.frag
     INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/peers)
   canopy_tool(NAME canopy_peers SOURCES peers/peers_main.cpp LIBS canopy_peers_core)
+
+  # The picture against a path tracer, per class, with FLIP (issue 23, docs/picture.md).
+  canopy_tool(NAME canopy_picture SOURCES picture_reference.cpp
+    LIBS canopy_sample_renderer canopy_path_scene canopy_reference canopy::exr canopy::gltf)
+  target_compile_definitions(canopy_picture PRIVATE CANOPY_PICTURE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/ctest/data"
+    CANOPY_FLIP_PYTHON="${PROJECT_SOURCE_DIR}/ctest/flip/venv/bin/python" CANOPY_FLIP_SCRIPT="${PROJECT_SOURCE_DIR}/ctest/flip/picture_flip.py")
+  # `canopy render`'s peak RSS on 2,500 and 100,000 glTF instances of one tree (docs/forest.md).
+  canopy_tool(NAME canopy_forest_gltf_memory SOURCES forest_gltf_memory.cpp LIBS canopy_gltf_test_assets)
+  target_include_directories(canopy_forest_gltf_memory PRIVATE ${PROJECT_SOURCE_DIR}/ctest)
+  canopy_test_runs(canopy_forest_gltf_memory canopy_runner CANOPY_RUNNER_PATH)
 endif()
+# The foliage V error by distance ring on the embedded forest seen toward its edge (docs/forest.md).
+canopy_tool(NAME canopy_forest_rings SOURCES forest_rings.cpp LIBS canopy_renderer_figures)
