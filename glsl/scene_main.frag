@@ -17,6 +17,7 @@
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
 #include "scene_lights.glsl"
+#include "impostor_common.glsl"
 
 // The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
 // compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
@@ -67,6 +68,7 @@ layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
 layout(location = 5) in vec4 inTangent;         // xyz world tangent, w handedness (kNormalMaps)
 layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormalMaps)
+layout(location = 7) flat in float inImpostorFade;  // the far tier: the impostor takes this share of the pixels
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
@@ -287,6 +289,7 @@ void main() {
     vec4 textureColor = draw.params.z > 0.5 ? texture(baseColorTexture, inTexcoord) : vec4(1.0);
     vec4 albedo = draw.baseColor * textureColor;
     if (alphaRejected(albedo.a)) discard;
+    if (inImpostorFade > 0.0 && impostorDither(gl_FragCoord.xy) < inImpostorFade) discard;
 
     Surface sf;
     sf.position = inWorldPosition;

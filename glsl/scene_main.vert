@@ -40,6 +40,8 @@ layout(location = 3) out vec3 outAmbientFront;
 layout(location = 4) out vec3 outAmbientBack;
 layout(location = 5) out vec4 outTangent;
 layout(location = 6) out vec2 outNormalTexcoord;
+// The far tier's fade of the instance (samples/renderer/impostor_stage.h; 0 in static records).
+layout(location = 7) flat out float outImpostorFade;
 
 vec3 posedPosition(vec3 position) {
     if (kWind == 0) return position;
@@ -72,5 +74,6 @@ void main() {
         outTangent = vec4(0.0);
     }
     outNormalTexcoord = kNormalMaps != 0 ? inNormalTexcoord : vec2(0.0);
+    outImpostorFade = inNormalRow1.w;
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

@@ -52,6 +52,7 @@ struct RenderOptions {
     bool noGround = false;
     canopy::runner::ForestOptions forest;
     std::string lod = "off", lodLight = "shading";
+    float impostorPixels = 0.f;  // --impostors PX: the far tier's switch size (0: off)
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
     uint32_t lodLevelsPerOctave = 4;
     std::vector<std::string> foliage, occluder, receiver;
@@ -122,6 +123,10 @@ bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std:
 bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
     settings->lod = o.lod == "on";
     settings->lodLightFullDetail = o.lodLight == "full";
+    settings->impostors = !(o.impostorPixels == 0.f);  // a non-number reaches the check below, never "off"
+    settings->impostorPixels = o.impostorPixels;
+    if (settings->impostors && !(std::isfinite(o.impostorPixels) && o.impostorPixels > 0.f))
+        return (*error = "--impostors must be a finite number of pixels > 0 (0: off)"), false;
     scene::LodSettings& l = settings->lodSettings;
     l.fullDetailPixels = o.lodFullPixels;
     l.lowestDetailPixels = o.lodLowestPixels;
@@ -468,6 +473,9 @@ void addRenderCommand(CLI::App& app) {
                     "Level of detail in the light pass: shading (each instance at its shading level) or full (every leaf: "
                     "shading alone drops leaves)")
         ->check(CLI::IsMember({"shading", "full"}))->capture_default_str();
+    cmd->add_option("--impostors", options->impostorPixels,
+                    "The far tier (docs/lod.md): with --lod on, trees whose crowns project below PX pixels across are drawn as "
+                    "their asset's impostor, blended over a band to 1.5 PX; 0 = off")->capture_default_str();
     cmd->add_option("--lod-levels-per-octave", options->lodLevelsPerOctave,
                     "Level of detail: levels per halving of the leaf count (1..64)")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "camera.h"
+#include "impostor_stage.h"
 #include "lod_stage.h"
 
 namespace canopy::render {
@@ -278,7 +279,7 @@ void MainPass::createLod(const LodStage& lod, FeatureReport* report) {
     report->resources.push_back({"renderer.lod_instances", deviceBytes(objects_.device(), lodInstances_)});
 }
 
-void MainPass::prepareLod(const LodStage& lod) {
+void MainPass::prepareLod(const LodStage& lod, const std::vector<std::vector<float>>* impostorFades) {
     frameDraws_.clear();
     auto* out = static_cast<InstanceRecord*>(lodInstances_.mapped);
     uint32_t next = 0;
@@ -290,18 +291,23 @@ void MainPass::prepareLod(const LodStage& lod) {
         }
         const LodDraws& groups = lod.draws(size_t(lodAssetOfDraw_[k]));
         const uint32_t leafCount = lod.scene().assets[size_t(lodAssetOfDraw_[k])].lod.leafCount;
+        const std::vector<float>* fades = impostorFades ? &(*impostorFades)[size_t(lodAssetOfDraw_[k])] : nullptr;
         for (const LodShadingGroup& g : groups.shadingGroups()) {
             Draw part = d;
             // Full detail keeps every triangle of the primitive (a leaf-less triangle included).
             part.indexCount = g.level.leaves >= leafCount ? d.indexCount : g.level.indexCount;
             part.firstInstance = next;
-            part.instanceCount = g.instanceCount;
             for (uint32_t i = 0; i < g.instanceCount; ++i) {
-                InstanceRecord r = packed_.instances[d.firstInstance + groups.shadingOrder()[g.firstInstance + i]];
+                const uint32_t instance = groups.shadingOrder()[g.firstInstance + i];
+                const float fade = fades ? (*fades)[instance] : 0.f;
+                if (fade >= 1.f) continue;  // drawn as its impostor alone
+                InstanceRecord r = packed_.instances[d.firstInstance + instance];
                 r.normalRows[0].w = g.level.leafGrowth;
+                r.normalRows[1].w = fade;
                 out[next++] = r;
             }
-            frameDraws_.push_back({part, true});
+            part.instanceCount = next - part.firstInstance;
+            if (part.instanceCount > 0) frameDraws_.push_back({part, true});
         }
     }
 }
@@ -331,6 +337,7 @@ void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
         vkCmdPushConstants(cmd, layout, SceneLayouts::kPush.stageFlags, 0, sizeof d.push, &d.push);
         vkCmdDrawIndexed(cmd, d.indexCount, d.instanceCount, d.firstIndex, d.vertexOffset, d.firstInstance);
     }
+    if (impostors_) impostors_->record(cmd);
     vkCmdEndRendering(cmd);
 }
 

@@ -55,6 +55,7 @@ struct FrameLighting {
 };
 
 class LodStage;
+class ImpostorStage;
 
 class MainPass {
 public:
@@ -72,7 +73,11 @@ public:
     void createLod(const LodStage& lod, FeatureReport* report);
     // Per frame, after LodStage::build: each LOD asset's foliage becomes one draw per shading level
     // (its index prefix; its instances' records, with the level's growth, in their own buffer).
-    void prepareLod(const LodStage& lod);
+    // `impostorFades` (the far tier, impostor_stage.h): per LOD asset and instance, 1 drops the
+    // instance's leaves, a fade in (0, 1) dithers them out (scene_main.frag).
+    void prepareLod(const LodStage& lod, const std::vector<std::vector<float>>* impostorFades = nullptr);
+    // The far tier, drawn after the leaves inside the pass (null: none).
+    void setImpostors(const ImpostorStage* impostors) { impostors_ = impostors; }
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
     const RenderTargets& targets() const { return targets_; }
     // The state record() leaves the colour target in.
@@ -105,6 +110,7 @@ private:
     std::vector<int> lodAssetOfDraw_;
     host::HostBuffer leafCentres_{}, lodInstances_{};
     std::vector<std::pair<Draw, bool>> frameDraws_;
+    const ImpostorStage* impostors_ = nullptr;
     // Temporal V: the two sets, the frames rendered so far, this frame's written set, whether the
     // other holds last frame, and last frame's world -> clip.
     HistorySet history_[2];

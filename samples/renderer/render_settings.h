@@ -126,6 +126,12 @@ struct RenderSettings {
     // With lod: the light pass draws every leaf (shading alone drops leaves: the light map keeps
     // which leaf lies on which light ray, the light pass keeps its full cost; docs/lod.md).
     bool lodLightFullDetail = false;
+    // With lod, the far tier (impostor_stage.h, docs/lod.md "The far tier"): a tree whose crown projects
+    // below impostorPixels pixels across is drawn as its asset's impostor (atlas cells of impostorCell^2
+    // texels), dithered over a band up to 1.5x that size. 0 pixels: never.
+    bool impostors = false;
+    float impostorPixels = 12.f;
+    uint32_t impostorCell = 32;
 };
 
 // The lights a renderer made with `settings` shades: RenderSettings::lights, or the shorthand (one

@@ -7,6 +7,8 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/device_objects.cpp
   ${CMAKE_CURRENT_LIST_DIR}/foliage_assets.cpp
   ${CMAKE_CURRENT_LIST_DIR}/frame_plan.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/impostor_atlas.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/impostor_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/light_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/lod_draws.cpp
   ${CMAKE_CURRENT_LIST_DIR}/lod_stage.cpp
@@ -21,7 +23,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/wind_stream.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../common/scene_bake.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../common/pose_bake.cpp)
-set(renderer_shaders scene_shadow.vert scene_shadow.frag scene_main.vert scene_main.frag)
+set(renderer_shaders scene_shadow.vert scene_shadow.frag scene_main.vert scene_main.frag impostor_main.vert impostor_main.frag)
 list(TRANSFORM renderer_shaders PREPEND ${PROJECT_SOURCE_DIR}/glsl/)
 canopy_embed_shaders(TARGET canopy_sample_renderer SOURCES ${renderer_shaders}
   INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)

@@ -50,6 +50,7 @@ struct SceneCounts {
     // Level of detail (SceneRenderer::counts, after a frame): the leaves of the LOD assets over every
     // instance at full detail, and those the last frame's shading pass drew. 0 and 0 without LOD.
     size_t lodFullDetailLeaves = 0, lodShadingLeaves = 0;
+    size_t impostors = 0;  // trees the last frame drew as impostors (the far tier; in the blend band too)
 };
 
 struct PackedScene {

@@ -6,6 +6,7 @@
 #include <exception>
 #include <utility>
 
+#include "impostor_stage.h"
 #include "light_stage.h"
 #include "lod_stage.h"
 #include "main_pass.h"
@@ -56,6 +57,10 @@ bool checkSettings(const RenderSettings& s, std::string* error) {
                         !std::isfinite(s.temporalRejectPixels))) {
         *error = "temporal V: the blend weight " + number(s.temporalAlpha) + " must be in (0, 1] and the rejection tolerance " +
                  number(s.temporalRejectPixels) + " pixels finite and >= 0";
+        return false;
+    }
+    if (!impostorSettingsError(s).empty()) {
+        *error = impostorSettingsError(s);
         return false;
     }
     if (s.lod && !scene::lodSettingsError(s.lodSettings).empty()) {
@@ -178,6 +183,10 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
     mainPass_->bindWindVertices(wind_->binding());
     if (lod_) mainPass_->createLod(*lod_, &created_);
+    if (lod_ && settings_.impostors) {
+        impostors_ = std::make_unique<ImpostorStage>(host_, scene, *lod_, packed_, settings_, &created_);
+        mainPass_->setImpostors(impostors_.get());
+    }
     readback_ = std::make_unique<Readback>(host_);
 }
 
@@ -250,7 +259,9 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     try {
         if (lod_) {
             lod_->build(camera, float(settings_.height));
-            mainPass_->prepareLod(*lod_);
+            if (impostors_)
+                impostors_->build(camera, -lights.front().direction, lights.front().color.value_or(frame.lightColor));
+            mainPass_->prepareLod(*lod_, impostors_ ? &impostors_->fades() : nullptr);
         }
         lights_->setWind(frame.wind);
         lights_->beginFrame(lights, cascadeView(camera));
@@ -293,6 +304,7 @@ SceneCounts SceneRenderer::counts() const {
     if (lod_) {
         c.lodFullDetailLeaves = size_t(lod_->fullDetailLeaves());
         c.lodShadingLeaves = size_t(lod_->shadingLeaves());
+        c.impostors = impostors_ ? size_t(impostors_->drawnImpostors()) : 0;
     }
     return c;
 }

@@ -77,6 +77,7 @@ class ScenePipelines;
 class MainPass;
 class WindStream;
 class LodStage;
+class ImpostorStage;
 struct SceneLod;
 
 class SceneRenderer {
@@ -124,6 +125,7 @@ private:
     std::unique_ptr<SceneLayouts> layouts_;
     std::unique_ptr<SceneResources> resources_;
     std::unique_ptr<LodStage> lod_;  // RenderSettings::lod with some asset to draw at lower detail
+    std::unique_ptr<ImpostorStage> impostors_;  // RenderSettings::impostors: the far tier
     std::unique_ptr<LightStage> lights_;
     std::unique_ptr<ScenePipelines> pipelines_;
     std::unique_ptr<MainPass> mainPass_;

@@ -1,0 +1,166 @@
+#include "impostor_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "impostor_main_frag.h"
+#include "impostor_main_vert.h"
+#include "lod_stage.h"
+#include "pipeline_builder.h"
+#include "pipelines.h"
+
+namespace canopy::render {
+
+namespace {
+
+// The band: leaves alone above 1.5 P, the impostor alone below P.
+constexpr float kBandTop = 1.5f;
+constexpr uint32_t kRecordVec4s = 4;  // rows 0..2, then (fade, 0, 0, 0)
+
+float largestScale(const glm::mat4& m) {
+    return std::max({glm::length(glm::vec3(m[0])), glm::length(glm::vec3(m[1])), glm::length(glm::vec3(m[2]))});
+}
+
+}  // namespace
+
+std::string impostorSettingsError(const RenderSettings& s) {
+    if (!s.impostors) return {};
+    if (!s.lod) return "impostors (the far tier) need level of detail on (--lod on)";
+    if (s.lighting != Lighting::Canopy) return "impostors are lit with Canopy's terms: they need --lighting canopy";
+    const std::vector<SceneLight> lights = createdLights(s);
+    if (lights.size() != 1 || lights.front().kind != LightType::Directional)
+        return "impostors are baked under one directional light; spot, point and several lights are not supported";
+    if (s.temporalV) return "impostors keep no V history: temporal V and impostors do not go together";
+    if (s.wind) return "impostors are baked at rest: wind and impostors do not go together";
+    if (!std::isfinite(s.impostorPixels) || s.impostorPixels < 0.f)
+        return "the impostor switch size must be a finite number of pixels >= 0";
+    if (s.impostorCell < 4 || s.impostorCell > 256) return "the impostor cell must be 4..256 texels";
+    return {};
+}
+
+float impostorFade(float radius, float distance, float tanHalfFovY, float viewportHeight, float switchPixels) {
+    if (!(distance > radius) || !(switchPixels > 0.f)) return 0.f;
+    const float diameterPixels = radius * viewportHeight / (distance * tanHalfFovY);
+    return std::clamp((kBandTop * switchPixels - diameterPixels) / ((kBandTop - 1.f) * switchPixels), 0.f, 1.f);
+}
+
+ImpostorStage::ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, const LodStage& lod, const PackedScene& packed,
+                             const RenderSettings& settings, FeatureReport* report)
+    : objects_(host), packed_(packed), settings_(settings) {
+    ImpostorLayout layout;
+    layout.cell = settings.impostorCell;
+    size_t records = 0;
+    for (const SceneLod::Asset& a : lod.scene().assets) {
+        Asset asset;
+        std::string error;
+        if (!bakeImpostorAtlas(host, impostorAssetScene(scene, a.primitive), settings, layout, &asset.atlas, &error))
+            throw std::runtime_error(error);
+        for (const Draw& d : packed.draws)
+            if (d.primitive == a.primitive) asset.atlas.leafTransmitted = d.push.leaf.w;
+        asset.transforms = scene.instanceSets[a.set].transforms;
+        records += asset.transforms.size();
+        asset.words = objects_.buffer(asset.atlas.words.size() * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+        std::memcpy(asset.words.mapped, asset.atlas.words.data(), asset.atlas.words.size() * sizeof(uint32_t));
+        report->resources.push_back({"renderer.impostor_atlas_" + std::to_string(assets_.size()), deviceBytes(objects_.device(), asset.words)});
+        fades_.emplace_back(asset.transforms.size(), 0.f);
+        assets_.push_back(std::move(asset));
+    }
+    records_ = objects_.buffer(std::max<size_t>(records, 1) * kRecordVec4s * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    report->resources.push_back({"renderer.impostor_instances", deviceBytes(objects_.device(), records_)});
+    const uint32_t colorAttachments = 1 + (settings.aovs ? 2 + aovVisibilityAttachments(1) : 0);
+    createPipeline(colorAttachments, report);
+    const VkDescriptorPool pool = objects_.descriptorPool(uint32_t(std::max<size_t>(assets_.size(), 1)),
+                                                          {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, uint32_t(2 * std::max<size_t>(assets_.size(), 1))}});
+    const std::vector<VkDescriptorSet> sets = objects_.allocateSets(pool, std::vector<VkDescriptorSetLayout>(assets_.size(), setLayout_));
+    for (size_t k = 0; k < assets_.size(); ++k) {
+        assets_[k].set = sets[k];
+        const VkDescriptorBufferInfo words{assets_[k].words.buffer, 0, VK_WHOLE_SIZE}, instances{records_.buffer, 0, VK_WHOLE_SIZE};
+        const VkWriteDescriptorSet writes[2] = {
+            {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = sets[k], .dstBinding = 0, .descriptorCount = 1,
+             .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .pBufferInfo = &words},
+            {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = sets[k], .dstBinding = 1, .descriptorCount = 1,
+             .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .pBufferInfo = &instances}};
+        vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
+    }
+}
+
+void ImpostorStage::createPipeline(uint32_t colorAttachments, FeatureReport* report) {
+    const VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+    setLayout_ = objects_.setLayout({{0, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+                                     {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, stages, nullptr}});
+    layout_ = objects_.pipelineLayout({setLayout_}, {stages, 0, uint32_t(sizeof(Push))});
+    const ImpostorLayout& l = assets_.empty() ? ImpostorLayout{} : assets_.front().atlas.layout;
+    const int32_t constants[7] = {int32_t(l.azimuths), int32_t(l.elevations), int32_t(l.cell), int32_t(l.buckets),
+                                  int32_t(settings_.terms), settings_.aovs ? 1 : 0, int32_t(aovVisibilityAttachments(1))};
+    static const char* const kNames[7] = {"azimuths", "elevations", "cell", "buckets", "terms", "aovs", "aov_visibility_attachments"};
+    VkSpecializationMapEntry entries[7];
+    PipelineUse use{"renderer.impostors", {}};
+    for (uint32_t i = 0; i < 7; ++i) {
+        entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
+        use.specConstants.push_back({kNames[i], constants[i]});
+    }
+    report->pipelines.push_back(use);
+    const VkSpecializationInfo specialization{7, entries, sizeof constants, constants};
+    host::GraphicsPipelineDesc desc;
+    desc.layout = layout_;
+    desc.vertexShader = objects_.shader(impostor_main_vert, sizeof impostor_main_vert);
+    desc.fragmentShader = objects_.shader(impostor_main_frag, sizeof impostor_main_frag);
+    desc.specialization = &specialization;
+    desc.colorFormats.assign(colorAttachments, kColorFormat);
+    desc.depthFormat = kDepthFormat;
+    check(host::createGraphicsPipeline(objects_.device(), desc, &pipeline_), "vkCreateGraphicsPipelines (impostors)");
+    objects_.adopt(pipeline_);
+}
+
+void ImpostorStage::build(const Camera& camera, const glm::vec3& toLight, const glm::vec3& lightColor) {
+    const float tanHalf = std::tan(glm::radians(camera.fovYDegrees) * 0.5f);
+    const float aspect = float(settings_.width) / float(settings_.height);
+    push_.viewProj = cameraViewProj(camera, aspect, packed_.all.lo, packed_.all.hi);
+    push_.cameraPosition = glm::vec4(camera.position, 0.f);
+    auto* out = static_cast<glm::vec4*>(records_.mapped);
+    uint32_t next = 0;
+    for (size_t a = 0; a < assets_.size(); ++a) {
+        Asset& asset = assets_[a];
+        asset.firstRecord = next;
+        for (size_t i = 0; i < asset.transforms.size(); ++i) {
+            const glm::mat4& m = asset.transforms[i];
+            const glm::vec3 centre = glm::vec3(m * glm::vec4(asset.atlas.center, 1.f));
+            const float fade = impostorFade(asset.atlas.radius * largestScale(m), glm::distance(centre, camera.position), tanHalf,
+                                            float(settings_.height), settings_.impostorPixels);
+            fades_[a][i] = fade;
+            if (!(fade > 0.f)) continue;
+            const glm::mat4 rows = glm::transpose(m);  // row r of the affine transform is column r of its transpose
+            for (uint32_t r = 0; r < 3; ++r) out[kRecordVec4s * next + r] = rows[r];
+            out[kRecordVec4s * next + 3] = glm::vec4(fade, 0.f, 0.f, 0.f);
+            ++next;
+        }
+        asset.drawn = next - asset.firstRecord;
+    }
+    push_.toLight = glm::vec4(glm::normalize(toLight), 0.f);
+    push_.lightColor = glm::vec4(lightColor, 0.f);
+}
+
+void ImpostorStage::record(VkCommandBuffer cmd) const {
+    if (drawnImpostors() == 0) return;
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
+    for (const Asset& asset : assets_) {
+        if (asset.drawn == 0) continue;
+        Push push = push_;
+        push.toLight.w = asset.atlas.leafTransmitted;
+        push.lightColor.w = asset.atlas.lightAzimuth;
+        push.asset = glm::vec4(asset.atlas.center, asset.atlas.radius);
+        vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &asset.set, 0, nullptr);
+        vkCmdPushConstants(cmd, layout_, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof push, &push);
+        vkCmdDraw(cmd, 6, asset.drawn, 0, asset.firstRecord);
+    }
+}
+
+uint64_t ImpostorStage::drawnImpostors() const {
+    uint64_t sum = 0;
+    for (const Asset& a : assets_) sum += a.drawn;
+    return sum;
+}
+
+}  // namespace canopy::render

@@ -1,0 +1,84 @@
+// The far tier of level of detail (RenderSettings::impostors, docs/lod.md "The far tier"): a tree whose
+// crown projects below a few pixels is drawn as one quad that reads its asset's atlas
+// (impostor_atlas.h) instead of its leaves. Created once with the LOD stage: one atlas per LOD asset,
+// baked by the sample renderer's own passes, in a host-visible storage buffer. Per frame, build()
+// gives every instance a fade from its crown's projected diameter D in pixels: 0 (leaves only) for
+// D >= 1.5 P, 1 (impostor only) for D <= P, linear between (P = RenderSettings::impostorPixels). In the
+// band both are drawn and the same screen-space dither (impostor_common.glsl) gives each pixel to one of
+// them, so the switch is a blend over distance that does not flicker under a still camera. The main
+// pass drops the instances with fade 1 from the leaf draws and tells scene_main.frag the others'
+// fades; record() draws the impostors inside the main pass, after the leaves.
+// Trunks stay geometry (a few triangles a tree); the light pass still draws every tree's leaves at its
+// LOD level, so the far trees' shadows are the full trees' (the impostor's own shadow in the light pass
+// is not built).
+#pragma once
+
+#include <canopy/scene.h>
+
+#include <glm/glm.hpp>
+
+#include <string>
+#include <vector>
+
+#include "camera.h"
+#include "device_objects.h"
+#include "frame_plan.h"
+#include "impostor_atlas.h"
+#include "render_settings.h"
+#include "scene_geometry.h"
+
+namespace canopy::render {
+
+class LodStage;
+
+// Why `settings` cannot have impostors (empty: they can, or they are off).
+std::string impostorSettingsError(const RenderSettings& settings);
+
+// The fade of a crown of world radius `radius` whose centre is `distance` from the eye, in an image
+// `viewportHeight` pixels high with tan(fovY / 2) = tanHalfFovY (see above).
+float impostorFade(float radius, float distance, float tanHalfFovY, float viewportHeight, float switchPixels);
+
+class ImpostorStage {
+public:
+    // Bakes every LOD asset's atlas (`scene` is the renderer's drawn scene) and makes the pipeline for the
+    // main pass's attachments (its colour attachment count). Throws on failure.
+    ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, const LodStage& lod, const PackedScene& packed,
+                  const RenderSettings& settings, FeatureReport* report);
+
+    // Per frame, before the main pass records: every LOD instance's fade and this frame's impostor records.
+    void build(const Camera& camera, const glm::vec3& toLight, const glm::vec3& lightColor);
+    // Per LOD asset, per instance of its set (in the set's order): the fade of the last build.
+    const std::vector<std::vector<float>>& fades() const { return fades_; }
+    // Inside the main pass's rendering, after its draws.
+    void record(VkCommandBuffer cmd) const;
+    // Impostors the last build drew (fade > 0), and the atlas bytes of asset a.
+    uint64_t drawnImpostors() const;
+    uint64_t atlasBytes(size_t asset) const { return assets_[asset].atlas.words.size() * sizeof(uint32_t); }
+    size_t assetCount() const { return assets_.size(); }
+
+private:
+    struct Asset {
+        ImpostorAtlas atlas;
+        std::vector<glm::mat4> transforms;  // object -> world of its set's instances
+        host::HostBuffer words{};
+        VkDescriptorSet set = VK_NULL_HANDLE;
+        uint32_t firstRecord = 0, drawn = 0;  // this frame's impostor records
+    };
+    void createPipeline(uint32_t colorAttachments, FeatureReport* report);
+
+    DeviceObjects objects_;
+    const PackedScene& packed_;
+    const RenderSettings& settings_;
+    std::vector<Asset> assets_;
+    std::vector<std::vector<float>> fades_;
+    host::HostBuffer records_{};
+    VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
+    VkPipelineLayout layout_ = VK_NULL_HANDLE;
+    VkPipeline pipeline_ = VK_NULL_HANDLE;
+    struct Push {
+        glm::mat4 viewProj;
+        glm::vec4 cameraPosition, toLight, lightColor, asset;
+    } push_{};
+};
+
+}  // namespace canopy::render
