@@ -240,8 +240,9 @@ TEST(ImpostorBlend, TheBandSharesTheTreesPixels) {
         else ++neither;
     }
     std::printf("band (fade 0.5): blended tree pixels from the leaves %zu, from the impostor %zu, neither %zu\n", fromLeaves, fromImpostor, neither);
-    EXPECT_GT(fromLeaves, 5u);
-    EXPECT_GT(fromImpostor, 5u);
+    // Fade 0.5: each gives about half (a leaf shader that ignored the fade gave 27 and 7).
+    EXPECT_GT(fromLeaves * 10, (fromLeaves + fromImpostor) * 3);
+    EXPECT_GT(fromImpostor * 10, (fromLeaves + fromImpostor) * 3);
     EXPECT_LE(neither, (fromLeaves + fromImpostor) / 20);
     // The same frame again: the dither is a function of the pixel alone, the picture identical.
     const render::RenderedImage again = renderAt(blended, eye, target);
@@ -252,12 +253,17 @@ TEST(ImpostorScene, EveryTreeBehindTheCamera) {
     const scene::Scene scene = row(9);
     const Crown crown = firstCrown(scene);
     render::RenderSettings s = view(crown, 4.f, render::Terms::Complete, true, 1e6f);
-    // Look away from the trees: every impostor quad lies behind the eye.
-    s.cameraTarget = *s.cameraPosition + (*s.cameraPosition - crown.centre);
     s.aovs = true;
-    const test::RenderedFrame f = test::renderFrameOrFail(scene, s);
-    EXPECT_EQ(geometryPixels(f.image), 0u);
-    EXPECT_EQ(f.image.nonFiniteValues, 0u);
+    Renderer r = makeRenderer(scene, s);
+    ASSERT_TRUE(r.renderer);
+    const glm::vec3 eye = *s.cameraPosition;
+    // The control: looking at the trees, they are there.
+    EXPECT_GT(geometryPixels(renderAt(r, eye, crown.centre)), 10u);
+    // Looking away: every impostor quad is given to the GPU, each lies behind the eye, none is seen.
+    const render::RenderedImage away = renderAt(r, eye, eye + (eye - crown.centre));
+    EXPECT_EQ(r.renderer->counts().impostors, 9u);
+    EXPECT_EQ(geometryPixels(away), 0u);
+    EXPECT_EQ(away.nonFiniteValues, 0u);
 }
 
 TEST(ImpostorSettings, RefusedByName) {

@@ -42,8 +42,7 @@ void main() {
     const vec3 nWorld = transpose(inverse(linear)) * objectNormal;
     vec3 n = dot(nWorld, nWorld) > 1e-30 ? normalize(nWorld) : objectNormal;
     // The atlas holds the normal turned to the bake camera of this view; a two-sided leaf is shaded
-    // with the side the eye sees, which a view up to half a step away may see from the other side
-    // (without this the mean n.l of the default tree seen 17 degrees off a view fell from 0.39 to 0.17).
+    // with the side the eye sees, which a view up to half a step away may see from the other side.
     if (dot(n, push.cameraPosition.xyz - world) < 0.0) n = -n;
     const vec2 ar = unpackHalf2x16(atlas.words[6 * t + 3]);
     const vec2 ba = unpackHalf2x16(atlas.words[6 * t + 4]);
