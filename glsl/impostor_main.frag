@@ -16,6 +16,9 @@ layout(location = 3) flat in float inFade;
 layout(location = 4) flat in vec4 inRow0;
 layout(location = 5) flat in vec4 inRow1;
 layout(location = 6) flat in vec4 inRow2;
+layout(location = 7) flat in vec3 inNormalColumn0;
+layout(location = 8) flat in vec3 inNormalColumn1;
+layout(location = 9) flat in vec3 inNormalColumn2;
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;
@@ -37,9 +40,7 @@ void main() {
     const vec4 clip = push.viewProj * vec4(world, 1.0);
     gl_FragDepth = clamp(clip.z / clip.w, 0.0, 1.0);
     const vec3 objectNormal = impostorOctDecode(unpackSnorm2x16(atlas.words[6 * t + 2]));
-    // Normals through the inverse transpose of the rows' linear part.
-    const mat3 linear = transpose(mat3(inRow0.xyz, inRow1.xyz, inRow2.xyz));
-    const vec3 nWorld = transpose(inverse(linear)) * objectNormal;
+    const vec3 nWorld = mat3(inNormalColumn0, inNormalColumn1, inNormalColumn2) * objectNormal;
     vec3 n = dot(nWorld, nWorld) > 1e-30 ? normalize(nWorld) : objectNormal;
     // The atlas holds the normal turned to the bake camera of this view; a two-sided leaf is shaded
     // with the side the eye sees, which a view up to half a step away may see from the other side.

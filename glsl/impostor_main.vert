@@ -14,6 +14,11 @@ layout(location = 3) flat out float outFade;
 layout(location = 4) flat out vec4 outRow0;
 layout(location = 5) flat out vec4 outRow1;
 layout(location = 6) flat out vec4 outRow2;
+// The normal matrix of the turned instance (inverse transpose of its linear part), by columns: made
+// once per vertex here, not per fragment.
+layout(location = 7) flat out vec3 outNormalColumn0;
+layout(location = 8) flat out vec3 outNormalColumn1;
+layout(location = 9) flat out vec3 outNormalColumn2;
 
 // The rotation taking unit vector a to unit vector b (Rodrigues); the identity for a = b.
 mat3 rotationBetween(vec3 a, vec3 b) {
@@ -61,4 +66,8 @@ void main() {
     outRow0 = t0;
     outRow1 = t1;
     outRow2 = t2;
+    const mat3 normalMatrix = transpose(inverse(turned));
+    outNormalColumn0 = normalMatrix[0];
+    outNormalColumn1 = normalMatrix[1];
+    outNormalColumn2 = normalMatrix[2];
 }
