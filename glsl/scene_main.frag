@@ -17,7 +17,6 @@
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
 #include "scene_lights.glsl"
-#include "impostor_common.glsl"
 
 // The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
 // compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
@@ -68,7 +67,9 @@ layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
 layout(location = 5) in vec4 inTangent;         // xyz world tangent, w handedness (kNormalMaps)
 layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormalMaps)
-layout(location = 7) flat in float inImpostorFade;  // the far tier: the impostor takes this share of the pixels
+// The far tier (samples/renderer/impostor_stage.h): the impostor takes this share of the pixels.
+#include "impostor_common.glsl"
+layout(location = 7) flat in float inImpostorFade;
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
