@@ -68,6 +68,9 @@ layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
 layout(location = 5) in vec4 inTangent;         // xyz world tangent, w handedness (kNormalMaps)
 layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormalMaps)
+// The far tier (samples/renderer/impostor_stage.h): the impostor takes this share of the pixels.
+#include "impostor_common.glsl"
+layout(location = 7) flat in float inImpostorFade;
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
@@ -278,6 +281,7 @@ void main() {
     vec4 textureColor = draw.params.z > 0.5 ? texture(baseColorTexture, inTexcoord) : vec4(1.0);
     vec4 albedo = draw.baseColor * textureColor;
     if (alphaRejected(albedo.a)) discard;
+    if (inImpostorFade > 0.0 && impostorDither(gl_FragCoord.xy) < inImpostorFade) discard;
 
     Surface sf;
     sf.position = inWorldPosition;
