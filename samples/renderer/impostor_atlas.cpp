@@ -47,15 +47,10 @@ RenderSettings bakeSettings(const RenderSettings& s, const ImpostorLayout& layou
     b.lightColor = lights.front().color.value_or(s.lightColor);
     b.terms = terms;
     b.aovs = true;
-    b.lod = false;
-    b.impostors = false;
-    b.cascades = 0;
+    // Nothing of the frame's that changes the asset or the map: no LOD, impostors, wind, history or capture.
+    b.lod = b.impostors = b.temporalV = b.wind = b.captureLightMap = b.reuseLightMap = false;
+    b.cascades = b.timedFrames = 0;
     b.shadowDistance = 0.f;
-    b.temporalV = false;
-    b.wind = false;
-    b.timedFrames = 0;
-    b.captureLightMap = false;
-    b.reuseLightMap = false;
     return b;
 }
 
