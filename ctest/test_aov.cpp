@@ -52,6 +52,9 @@ scene::Scene quadScene(bool ground, bool board) {
 render::RenderSettings aovSettings(render::Lighting lighting) {
     render::RenderSettings s;
     s.lighting = lighting;
+    // V against the ray cast of the leaf transparency alpha: the paper's leaf, whose light map passes
+    // alpha straight (the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    s.leafModel = render::LeafModel::Paper;
     s.width = 80;
     s.height = 60;
     s.lightMapSize = 128;

@@ -87,6 +87,12 @@ TEST(Features, NoReceiversNoReceiverPipeline) {
     EXPECT_FALSE(f.hasPipeline("renderer.main.receivers"));
     EXPECT_FALSE(f.hasPipeline("renderer.main"));
     EXPECT_EQ(render::featuresJson(f).find("receivers\""), std::string::npos);
+    // No foliage over receivers: the physical leaf's ground and sky terms are compiled out.
+    for (const char* term : {"crown_transmission", "sky_occlusion"}) {
+        ASSERT_TRUE(f.find(term)) << term;
+        EXPECT_FALSE(f.find(term)->enabled) << term << ": " << f.find(term)->reason;
+    }
+    EXPECT_NE(render::featuresJson(f).find("\"crown_scatter\": 1, \"crown_transmission\": 0, \"sky_occlusion\": 0}"), std::string::npos);
     // The receiver path could not have contributed: same pixels as the all-paths pipeline.
     render::RenderSettings all = smallCanopy();
     all.forceAllPaths = true;
@@ -105,6 +111,9 @@ TEST(Features, ReceiversGetTheirOwnPipeline) {
     EXPECT_TRUE(stats.features.find("receiver_shadows")->enabled);
     EXPECT_TRUE(stats.features.hasPipeline("renderer.main.leaves"));
     EXPECT_TRUE(stats.features.hasPipeline("renderer.main.receivers"));
+    // The default leaf is the physical one, with every scattered-light term (foliage over receivers).
+    for (const char* term : {"physical_leaf", "crown_scatter", "crown_transmission", "sky_occlusion"})
+        EXPECT_TRUE(stats.features.find(term) && stats.features.find(term)->enabled) << term;
     render::RenderSettings all = smallCanopy();
     all.forceAllPaths = true;
     const render::RenderedImage reference = renderOrFail(scene, all, nullptr);
@@ -124,6 +133,10 @@ TEST(Features, OpaqueLeavesDropTheCountWeighting) {
     const std::string json = render::featuresJson(stats.features);
     EXPECT_NE(json.find("\"canopy.light_pass\", \"spec_constants\": {\"use_alpha_mask\": 1, \"count_weighting\": 0, \"wind\": 0}"),
               std::string::npos) << json;
+    // Opaque laminas (t = 0): the transmitted terms are compiled out, the ground term with them.
+    EXPECT_NE(json.find("\"leaf_model\": 1, \"leaf_transmission\": 0, \"crown_scatter\": 1, \"crown_transmission\": 0"),
+              std::string::npos) << json;
+    EXPECT_FALSE(stats.features.find("crown_transmission")->enabled);
 
     // Forced on: a weight of 1 - 0 per leaf, so light map and image are identical.
     s.forceAllPaths = true;
@@ -150,14 +163,15 @@ TEST(Features, WindIsCompiledInOnlyWhenAsked) {
     const render::RenderedImage rest = renderOrFail(scene, smallCanopy(), &still);
     ASSERT_TRUE(still.features.find("wind"));
     EXPECT_FALSE(still.features.find("wind")->enabled);
-    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"cascades\": 1, \"wind\": 0, \"normal_maps\": 0, \"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0}"), std::string::npos);
+    EXPECT_NE(render::featuresJson(still.features).find("\"aovs\": 0, \"cascades\": 1, \"wind\": 0, \"normal_maps\": 0, \"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0, \"leaf_model\": 1"), std::string::npos);
     render::RenderSettings s = smallCanopy();
     s.wind = true;
     render::RenderStats calmStats;
     const render::RenderedImage calm = renderOrFail(scene, s, &calmStats);  // windDesc: strength 0
     EXPECT_TRUE(calmStats.features.find("wind")->enabled);
     const std::string json = render::featuresJson(calmStats.features);
-    EXPECT_NE(json.find("\"count_weighting\": 1, \"wind\": 1}"), std::string::npos) << json;
+    // The physical leaf counts whole leaves: no count weighting.
+    EXPECT_NE(json.find("\"count_weighting\": 0, \"wind\": 1}"), std::string::npos) << json;
     EXPECT_NE(json.find("\"aovs\": 0, \"cascades\": 1, \"wind\": 1, \"normal_maps\": 0, \"light_count\": 1"), std::string::npos) << json;
     EXPECT_EQ(maxDifference(rest, calm), 0.f) << "strength 0 must be the rest pose, bit for bit";
     s.windDesc.strength = 2.f;
@@ -170,8 +184,15 @@ TEST(Features, TranslucentLeavesKeepTheCountWeighting) {
     CANOPY_REQUIRE_DEVICE();
     const scene::Scene scene = withLeafTransparency(test::makeTestTree(60, 3, true), 0.25f);
     render::RenderStats stats;
-    renderOrFail(scene, smallCanopy(), &stats);
+    // The paper's leaf passes alpha straight: the count is opacity-weighted.
+    render::RenderSettings paper = smallCanopy();
+    paper.leafModel = render::LeafModel::Paper;
+    renderOrFail(scene, paper, &stats);
     EXPECT_TRUE(stats.features.find("back_side_term")->enabled);
+    // The physical leaf passes nothing straight: whole leaves, no weighting.
+    render::RenderStats physical;
+    renderOrFail(scene, smallCanopy(), &physical);
+    EXPECT_FALSE(physical.features.find("back_side_term")->enabled);
 }
 
 // The API level: one opaque quad across the light; its texels count exactly 1, weighted or not,
@@ -396,9 +417,12 @@ TEST(Features, RunnerWritesTheFeaturesJson) {
         EXPECT_TRUE(doc["features"][name]["enabled"].is_boolean());
         EXPECT_FALSE(doc["features"][name]["reason"].get<std::string>().empty());
     }
-    // The embedded tree: translucent leaves on a ground, baked at render time, constant ambient.
+    // The embedded tree: translucent leaves on a ground, baked at render time, constant ambient; the
+    // physical leaf (the default) counts whole leaves in the map and has every scattered-light term.
     EXPECT_TRUE(doc["features"]["receiver_shadows"]["enabled"].get<bool>());
-    EXPECT_TRUE(doc["features"]["back_side_term"]["enabled"].get<bool>());
+    EXPECT_FALSE(doc["features"]["back_side_term"]["enabled"].get<bool>());
+    for (const char* term : {"physical_leaf", "crown_scatter", "crown_transmission", "sky_occlusion"})
+        EXPECT_TRUE(doc["features"][term]["enabled"].get<bool>()) << term;
     EXPECT_TRUE(doc["features"]["baked_ambient"]["enabled"].get<bool>());
     EXPECT_FALSE(doc["features"]["environment_map"]["enabled"].get<bool>());
     bool lightMap = false;
@@ -412,7 +436,7 @@ TEST(Features, RunnerWritesTheFeaturesJson) {
     EXPECT_EQ(sum, doc["total_bytes"].get<uint64_t>());
     bool lightPassPipeline = false;
     for (const auto& p : doc["pipelines"])
-        if (p["name"] == "canopy.light_pass") lightPassPipeline = p["spec_constants"]["count_weighting"] == 1;
+        if (p["name"] == "canopy.light_pass") lightPassPipeline = p["spec_constants"]["count_weighting"] == 0;
     EXPECT_TRUE(lightPassPipeline);
     // The map-initialising draw is listed exactly where Canopy creates it: on a CPU device (LightMapInit::Auto).
     bool initPipeline = false;

@@ -33,6 +33,9 @@ const std::vector<LightMapEncoding> kStencilEncodings = {LightMapEncoding::Rg32f
 
 render::RenderSettings small() {
     render::RenderSettings s;
+    // V against the ray cast of the leaf transparency alpha: the paper's leaf, whose light map passes
+    // alpha straight (the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    s.leafModel = render::LeafModel::Paper;
     s.width = 96;
     s.height = 72;
     s.lightMapSize = 256;

@@ -387,6 +387,7 @@ TEST(Canopy, OneLeafLayerPassesItsTransparencyToTheGround) {
     scene.leaves.push_back({1, 0, 2, 0.3f});
     render::RenderSettings s = groundSettings();
     s.lighting = render::Lighting::Canopy;
+    s.leafModel = render::LeafModel::Paper;  // the paper's leaf passes alpha straight (test_leaf: the physical one)
     s.lightMapSize = 64;
     const glm::vec3 albedo(0.5f, 0.4f, 0.3f);
     for (render::Model model : {render::Model::Paper, render::Model::Transmittance, render::Model::Stepped}) {
@@ -425,6 +426,9 @@ TEST(Golden, CanopyFig3PanelsAndReceiverShadow) {
     ASSERT_TRUE(render::bakeSceneInPlace(*test::testHost(), tree, {}, nullptr, &error)) << error;
     ASSERT_TRUE(tree.hasBakedAmbient());
     render::RenderSettings s;  // the defaults: Canopy lighting, stepped model
+    // The paper's figures with the paper's leaf (Eq. 6, the light map's straight alpha); the physical
+    // leaf's shading is checked against analytic answers (test_leaf), not against a golden.
+    s.leafModel = render::LeafModel::Paper;
     s.width = 160;
     s.height = 120;
     s.shadowMapSize = 512;
@@ -584,10 +588,12 @@ TEST(Runner, DefaultSceneRendersATreeOnGround) {
 TEST(Runner, AmbientOnlyDefaultTreeWithRenderTimeBake) {
     CANOPY_REQUIRE_DEVICE();
     const std::string baked = outDir() + "/ambient-baked.png", flat = outDir() + "/ambient-flat.png";
-    RunResult r = runCanopy("render -o " + baked + " --width 160 --height 120 --terms ambient --validation");
+    // The paper's leaf: the golden shows the Eq. 3 bake on the paper's receivers (the physical leaf's
+    // ground also loses the sky the crown hides, test_leaf and docs/picture.md).
+    RunResult r = runCanopy("render -o " + baked + " --width 160 --height 120 --terms ambient --leaf-model paper --validation");
     ASSERT_EQ(r.exitCode, 0) << r.stderrText;
     EXPECT_NE(r.stderrText.find("baked ambient of 4000 leaves"), std::string::npos) << r.stderrText;
-    r = runCanopy("render -o " + flat + " --width 160 --height 120 --terms ambient --no-bake");
+    r = runCanopy("render -o " + flat + " --width 160 --height 120 --terms ambient --no-bake --leaf-model paper");
     ASSERT_EQ(r.exitCode, 0) << r.stderrText;
     uint32_t w = 0, h = 0, w2 = 0, h2 = 0;
     std::vector<uint8_t> a, b;

@@ -51,6 +51,9 @@ const scene::Scene& tree() {
 
 render::RenderSettings settings(bool temporal, float rejectPixels = render::RenderSettings{}.temporalRejectPixels) {
     render::RenderSettings s;
+    // V against the ray cast of the leaf transparency alpha: the paper's leaf, whose light map passes
+    // alpha straight (the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    s.leafModel = render::LeafModel::Paper;
     s.width = 96;
     s.height = 72;
     s.lightMapSize = 512;

@@ -344,4 +344,102 @@ vec3 canopyEq2(vec3 ambientFront, vec3 ambientBack, bool frontFacing, vec3 light
     return (frontFacing ? ambientFront : ambientBack) + lightColor * direct;
 }
 
+// ---- The physical leaf (docs/lighting.md, "The leaf") ----
+// One leaf behind every term: it reflects R = C and transmits T = t C diffusely (the thin leaf of
+// glTF's KHR_materials_diffuse_transmission; t = diffuseTransmissionFactor x its colour factor), and
+// the holes of its alpha mask let light through straight and uncoloured. Its lamina passes no light
+// straight: the light map's straight transmittance V is then the holes' alone (the map's alpha test
+// leaves them out, and each leaf counts a whole 1).
+
+// The direct light on a physical leaf, per unit light colour and without C (the caller multiplies by
+// the albedo): the side turned to the light reflects (R = C: cos), the other side transmits
+// (T = t C: t cos). `transmission` is t (a factor, or per channel t times the colour factor).
+vec3 canopyLeafDirect(float lightIn, vec3 normal, vec3 toLight, vec3 transmission) {
+    const float nDotL = dot(normal, toLight);
+    const float L = max(lightIn, 0.0);
+    if (nDotL >= 0.0) return vec3(L * nDotL);
+    return max(transmission, vec3(0.0)) * (L * -nDotL);
+}
+
+// A stack of n identical diffuse layers, each reflecting R and transmitting T (per channel): the
+// closed form of the one-dimensional adding solution (R_{n+1} = R_n + T_n^2 R / (1 - R_n R),
+// T_{n+1} = T_n T / (1 - R_n R)), continuous in n >= 0 (Stokes' solution): with
+//     A = (1 + R^2 - T^2) / 2,  B = sqrt(A^2 - R^2),  q = T / (1 - A + B)  (q = e^{-K}, the decay per layer),
+//     R_n = R (1 - q^{2n}) / D,  T_n = 2 B q^n / D,  D = A (1 - q^{2n}) + B (1 + q^{2n}).
+// n = 0 gives R_0 = 0, T_0 = 1; R = 0 gives T_n = T^n. The layers must not create light: R + T is
+// kept below 1 (a leaf of C near 1 with t > 0 would otherwise amplify).
+struct CanopyLayer {
+    vec3 R, T, A, B, logQ;
+};
+
+CanopyLayer canopyLayerOf(vec3 reflectance, vec3 transmittance) {
+    CanopyLayer l;
+    l.R = clamp(reflectance, vec3(0.0), vec3(0.999));
+    l.T = clamp(transmittance, vec3(0.0), vec3(0.999) - l.R);
+    l.A = 0.5 * (1.0 + l.R * l.R - l.T * l.T);
+    l.B = sqrt(max(l.A * l.A - l.R * l.R, vec3(1.0e-12)));
+    l.logQ = log(max(l.T / max(1.0 - l.A + l.B, vec3(1.0e-12)), vec3(1.0e-30)));
+    return l;
+}
+
+// R_n (xyz of .r) and T_n of n layers.
+void canopyStack(CanopyLayer l, float n, out vec3 Rn, out vec3 Tn) {
+    const vec3 q = exp(l.logQ * max(n, 0.0));  // n = +inf or NaN: q = 0 or the guard below
+    const vec3 x = q * q;
+    const vec3 d = l.A * (1.0 - x) + l.B * (1.0 + x);
+    Rn = l.R * (1.0 - x) / d;
+    Tn = 2.0 * l.B * q / d;
+}
+
+// The diffuse light inside a stack of `total` layers under a sun of unit irradiance on the stack:
+// x = the irradiance coming down onto the interface below `above` layers, y = the irradiance coming
+// up onto it (reflected by the layers below, with `floorReflectance` under the last one: the ground,
+// or 0), per channel. The adding solution: down = T_a / (1 - R_a R_b), up = R_b down, with R_b the
+// reflectance of the layers below (and of the floor under them).
+void canopyStackFluxes(CanopyLayer l, float above, float total, vec3 floorReflectance, out vec3 down, out vec3 up) {
+    vec3 Ra, Ta, Rb, Tb;
+    canopyStack(l, above, Ra, Ta);
+    canopyStack(l, max(total - above, 0.0), Rb, Tb);
+    // The floor seen through the layers below: R_b + T_b^2 g / (1 - R_b g).
+    const vec3 g = clamp(floorReflectance, vec3(0.0), vec3(0.999));
+    Rb += Tb * Tb * g / (1.0 - Rb * g);
+    down = Ta / (1.0 - Ra * Rb);
+    up = Rb * down;
+}
+
+// The sun's light that other leaves have scattered (reflected or transmitted) onto a physical leaf
+// with `front` leaves in front of it on the light's ray and `total` on the ray (the light map's
+// count, canopySteppedLeafFront), per unit light colour and without C, like canopyLeafDirect: the
+// leaf is a layer of the one-dimensional stack along the ray (Zinke et al. 2008's dual-scattering
+// idea: the scatterers in front of the point give the forward-scattered light), its lit side under
+// the diffuse light coming down from the leaves in front, the other side under the light the leaves
+// behind send back. The straight beam (V, the direct term) is not in it. `layer`: the scene's
+// representative leaf (R = C, T = t C); `transmission` = this leaf's t.
+vec3 canopyLeafScattered(CanopyLayer layer, float front, float total, vec3 normal, vec3 toLight, vec3 transmission) {
+    vec3 down, up, downBehind, upBehind;
+    canopyStackFluxes(layer, front, total, vec3(0.0), down, up);
+    canopyStackFluxes(layer, front + 1.0, total, vec3(0.0), downBehind, upBehind);
+    // Onto its lit side: what comes down less the straight beam, all of it at the front (front = 0).
+    const vec3 litSide = max(down - vec3(max(1.0 - front, 0.0)), vec3(0.0));
+    const vec3 otherSide = upBehind;
+    const float c = dot(normal, toLight);
+    const vec3 t = max(transmission, vec3(0.0));
+    return abs(c) * (c >= 0.0 ? litSide + t * otherSide : t * litSide + otherSide);
+}
+
+// The sun's light that has passed through the leaves as diffuse light onto a RECEIVER with `front`
+// leaves in front of it (canopySteppedReceiverFront with unit weights) of `total` on the ray, per unit
+// light colour and without the receiver's albedo: its face towards the light gets what comes down
+// (less the straight beam), its face away what the leaves behind send back up. Behind the crown
+// (front = total) the floor under the stack is the receiver itself (`albedo`): the light bounced
+// between the ground and the crown's underside is in it.
+vec3 canopyReceiverScattered(CanopyLayer layer, float front, float total, vec3 normal, vec3 toLight, vec3 albedo) {
+    vec3 down, up;
+    const bool behind = front >= total;
+    canopyStackFluxes(layer, front, total, behind ? albedo : vec3(0.0), down, up);
+    const vec3 diffuseDown = max(down - vec3(max(1.0 - front, 0.0)), vec3(0.0));
+    const float c = dot(normal, toLight);
+    return c >= 0.0 ? c * diffuseDown : (behind ? vec3(0.0) : -c * up);
+}
+
 #endif  // CANOPY_LIGHTING_GLSL

@@ -15,7 +15,8 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     vec4 toLight;         // xyz: unit vector towards the light
     vec4 lightColor;      // rgb
     vec4 ambientColor;    // rgb; w: Canopy receivers' transmittance constant log(a)/(1 - a), a = canopy.z
-    vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: 0,
+    vec4 options;         // x: PCF on, y: terms (0 none, 1 ambient, 2 direct, 3 complete), z: the mean leaves
+                          // on a ray through the crown (sky_occlusion),
                           // w: 1 = the depth shadow map was rendered this frame (Canopy: occluders)
     vec4 canopy;          // x: 1 = Canopy lighting, y: model (0 paper Eq. 4, 1 transmittance, 2 stepped),
                           // z: scene-wide representative leaf transparency, w: 1 = baked ambient per vertex
@@ -25,6 +26,11 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     // this frame's V, y 1 = the history holds last frame, z the rejection tolerance per unit distance.
     mat4 prevViewProj;
     vec4 temporal;
+    // The physical leaf (scene_main.frag, leaf_model = 1): the scene's representative leaf, rgb its
+    // base colour C (R = C), w its diffuse transmittance factor t (T = t C): a layer of the crown's stack.
+    vec4 leafLayer;
+    // The crown as the receivers' sky sees it (sky_occlusion = 1): xyz the foliage's centre, w its radius.
+    vec4 crownSphere;
 } frame;
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.

@@ -54,6 +54,29 @@ layout(constant_id = 15) const int kStencilCounts = 0;
 // blended with its own history, last frame's V at the same surface point, reprojected through last
 // frame's view-projection; the blend is what the BRDF and the AOV use, and what the history keeps.
 layout(constant_id = 16) const int kTemporalV = 0;
+// The leaf (docs/lighting.md, "The leaf"; RenderSettings::leafModel): 0 = the paper's (Eq. 6: lit side
+// (1 + e^{-2s}) C, unlit e^{-2s} C; the light map passes alpha of the sun straight through each leaf),
+// 1 = the physical leaf: lit side R = C, unlit side T = t C (draw.leaf.xyz = t per channel), the lamina
+// passes nothing straight (only holes do), and what it transmits is diffuse.
+layout(constant_id = 17) const int kLeafModel = 1;
+// 1 = some leaf transmits (t > 0); 0: every leaf's lamina is opaque, the transmission terms are compiled out.
+layout(constant_id = 18) const int kLeafTransmission = 1;
+// The physical leaf's multiple scattering (RenderSettings::crownScatter): 1 = leaves also get the sun's
+// light other leaves reflected or transmitted (canopyLeafScattered, from the light map's count in
+// front and on the ray).
+layout(constant_id = 19) const int kCrownScatter = 1;
+// 1 = receivers get the sun's light transmitted diffusely through the crown (canopyReceiverScattered).
+layout(constant_id = 20) const int kCrownTransmission = 1;
+// 1 = receivers' sky is hidden by the crown above them (crownSkyVisibility).
+layout(constant_id = 21) const int kSkyOcclusion = 1;
+
+// The physical leaf's lamina passes nothing straight: its light-map weight is 1 and its transmittance
+// constant that of the clamped transparency 1e-6 (canopy::leafLogOverOpacity(0)).
+const float kOpaqueLogOverOpacity = log(1.0e-6) / (1.0 - 1.0e-6);
+float leafStraightTransparency() { return kLeafModel == 1 ? 0.0 : draw.leaf.x; }
+float leafStraightLogOverOpacity() { return kLeafModel == 1 ? kOpaqueLogOverOpacity : draw.leaf.z; }
+// The physical leaf's diffuse transmittance factor t per channel (T = t C).
+vec3 leafTransmission() { return kLeafTransmission != 0 ? draw.leaf.xyz : vec3(0.0); }
 
 // Per-draw constants come from the CPU (include/canopy/lighting.h): draw.leaf.z =
 // leafLogOverOpacity(alpha), draw.leaf.w = leafTransmittedFraction(s_i, s_o); frame.ambientColor.w =
@@ -153,7 +176,19 @@ struct Surface {
     vec3 n;      // the shading normal (a two-sided leaf's turned to the camera)
     vec3 faceNormal;  // the triangle's plane (position derivatives), either side
     bool isLeaf;
+    vec3 albedo;      // C (the floor of the crown's stack for a receiver behind it)
 };
+
+// Where the point lies on light k's ray through the foliage, for the physical leaf's scattered light:
+// the leaves in front of it and on the ray, in whole leaves (the map's count with unit weights). Only
+// the nearest-texel lookup of one map fills it (valid); elsewhere the scattered terms are left out.
+struct CanopyRay {
+    float front, total;
+    bool valid;
+};
+
+// The scene's representative leaf as a layer of the crown's stack (frame.leafLayer: rgb its C, w its t).
+CanopyLayer sceneLeafLayer() { return canopyLayerOf(frame.leafLayer.rgb, frame.leafLayer.w * frame.leafLayer.rgb); }
 
 // Canopy's transmittance from one sample of light k's map: a leaf's L_i (clamped Eq. 4, the
 // transmittance variant or the stepped model with the leaf's depth on that texel's ray) or a
@@ -162,11 +197,11 @@ float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
     if (isLeaf) {
         // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
         // [0, 1] (a darkening factor, as the paper describes it).
-        if (kModel == 0) return clamp(canopyEq4(s, draw.leaf.x), 0.0, 1.0);
+        if (kModel == 0) return clamp(canopyEq4(s, leafStraightTransparency()), 0.0, 1.0);
         // The stepped model: the leaves in front are represented by the scene's mean transparency
         // (the receivers' constants).
-        if (kModel == 2) return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - draw.leaf.x, 1.0 - frame.canopy.z, frame.ambientColor.w);
-        return canopyIsEmpty(s) ? 1.0 : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), draw.leaf.z);
+        if (kModel == 2) return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - leafStraightTransparency(), 1.0 - frame.canopy.z, frame.ambientColor.w);
+        return canopyIsEmpty(s) ? 1.0 : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), leafStraightLogOverOpacity());
     }
     if (kModel == 2) return canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w);
     return canopyIsEmpty(s) ? 1.0
@@ -201,8 +236,10 @@ float canopyFilteredTerm(CascadeShading block, sampler2DArray map, usampler2DArr
 // Canopy's transmittance of light k at the surface: the nearest texel (the paper's lookup), or for a
 // directional light with kLightFilter the filtered lookup above, in the one map or in each cascade
 // the point reads (a forest).
-float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, Surface sf, bool spotCode, bool pointCode) {
+float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, Surface sf, bool spotCode, bool pointCode,
+                            out CanopyRay ray) {
     const bool stencilCode = kStencilCounts != 0;
+    ray = CanopyRay(0.0, 0.0, false);
     if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kLightDirectional) {
         const CascadeShading block = sceneLights.lights[k].canopy;
         // The nearest texel's term, for the acne rule (only leaves use it).
@@ -241,7 +278,45 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
     // shading normal) met at the ray of the texel the map was rasterised at.
     const vec2 leafDepth = kModel == 2 && sf.isLeaf ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode)
                                                     : vec2(0.0);
+    if (kLeafModel == 1 && (sf.isLeaf ? kCrownScatter != 0 : kCrownTransmission != 0) && !canopyIsEmpty(s)) {
+        // Unit weights (the physical lamina): the count is the number of leaves on the ray.
+        ray.total = isinf(s.count) ? 3.0e38 : max(s.count, 0.0);
+        ray.front = sf.isLeaf ? (kModel == 2 ? canopySteppedLeafFront(s, leafDepth, 1.0)
+                                             : ray.total * canopyDepthFraction(s.zFragment, s.zNear, s.zFar))
+                              : (kModel == 2 ? canopySteppedReceiverFront(s, s.zFragment, 1.0)
+                                             : ray.total * canopyReceiverFraction(s.zFragment, s.zNear, s.zFar));
+        ray.valid = true;
+    }
     return canopyTerm(s, leafDepth, sf.isLeaf);
+}
+
+// The part of the sky a receiver sees past the crown (sky_occlusion = 1), per channel. The crown is a
+// sphere of foliage (frame.crownSphere): seen from outside it covers (r/d)^2 cos(the angle to its
+// centre) of the cosine-weighted sky (exact for a sphere above the horizon), and through it the sky
+// arrives as through the one-dimensional stack of the leaves a ray through the crown meets (T_n of the
+// scene's leaf, n = frame.options.z on average, diffuse light in, diffuse light out). Inside the crown
+// every direction meets leaves: n from the point's distance to the crown's surface (3/4 of the mean
+// count per radius, the mean chord being 4/3 of it).
+// The cosine-weighted part of a receiver's hemisphere the crown's sphere covers: (r/d)^2 cos outside
+// it, 1 inside. 0 without a crown sphere.
+float crownCoverage(vec3 p, vec3 n) {
+    const float r = frame.crownSphere.w;
+    if (!(r > 0.0)) return 0.0;
+    const vec3 offset = frame.crownSphere.xyz - p;
+    const float d = length(offset);
+    return d > r ? min((r * r) / (d * d), 1.0) * max(dot(n, offset / d), 0.0) : 1.0;
+}
+
+vec3 crownSkyVisibility(vec3 p, vec3 n) {
+    const float r = frame.crownSphere.w;
+    if (!(r > 0.0)) return vec3(1.0);
+    const float d = distance(frame.crownSphere.xyz, p);
+    const bool outside = d > r;
+    const float covered = crownCoverage(p, n);
+    const float leaves = outside ? frame.options.z : frame.options.z * 0.75 * sqrt(max(r * r - d * d, 0.0)) / r;
+    vec3 stackReflectance, stackTransmittance;
+    canopyStack(sceneLeafLayer(), leaves, stackReflectance, stackTransmittance);
+    return 1.0 - covered * (1.0 - stackTransmittance);
 }
 
 // Light k's direct contribution to the fragment (to be multiplied by the albedo) and V, the
@@ -263,12 +338,30 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         const vec3 n2l = dot(sf.geometricNormal, l) >= 0.0 ? sf.geometricNormal : -sf.geometricNormal;
         occluderShadow = shadowFactor(sf.position, n2l);
     }
-    visibility = canopyTransmittanceOf(k, map, counts, sf, spotCode, pointCode) * occluderShadow;
+    CanopyRay ray;
+    visibility = canopyTransmittanceOf(k, map, counts, sf, spotCode, pointCode, ray) * occluderShadow;
     // The acne rule in time: V = 1 (the texel sees the point at the front of the foliage) is taken as
     // it is, and so kept in the history; blending it with a darker history would spread one frame's
     // dark texel over the next frames (3.7 % of the exactly lit pixels below 0.9 instead of 1.0 %,
     // docs/lights.md "The moving sun").
     if (kTemporalV != 0 && history >= 0.0 && visibility < 0.999) visibility = mix(history, visibility, frame.temporal.x);
+    if (kLeafModel == 1) {
+        // The physical leaf: R = C on the lit side, T = t C on the other, and the diffuse light the
+        // crown scatters (the straight beam is V's). The trunk's own shadow stops the scattered light too.
+        if (sf.isLeaf) {
+            vec3 leaf = canopyLeafDirect(visibility, sf.n, l, leafTransmission());
+            if (kCrownScatter != 0 && ray.valid)
+                leaf += occluderShadow * canopyLeafScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, leafTransmission());
+            return radiance * leaf;
+        }
+        vec3 receiver = vec3(nDotL * visibility);
+        // The crown's underside sends the light it transmits into the whole lower hemisphere: a receiver
+        // gets the part its view of the crown covers (1 under a wide crown, the slab's exact answer).
+        if (kCrownTransmission != 0 && ray.valid)
+            receiver += occluderShadow * crownCoverage(sf.position, sf.n) *
+                        canopyReceiverScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, sf.albedo);
+        return radiance * receiver;
+    }
     // s_o: the outgoing distance, taken equal to the leaf thickness (deterministic): draw.leaf.w is
     // e^{-s_i} e^{-s_o} (canopyEq6's transmitted part).
     return sf.isLeaf ? radiance * canopyEq6K(visibility, sf.n, l, draw.leaf.w) : radiance * nDotL * visibility;
@@ -300,6 +393,7 @@ void main() {
     sf.faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
     if (!(dot(sf.faceNormal, sf.faceNormal) > 0.0)) sf.faceNormal = sf.geometricNormal;
     sf.isLeaf = kLighting != 0 && (kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5);
+    sf.albedo = albedo.rgb;
 
     const int terms = kTerms;
     const bool wantAmbient = terms == 1 || terms == 3;
@@ -313,9 +407,12 @@ void main() {
     if (terms == 0) {
         color = albedo.rgb;
     } else {
-        if (wantAmbient)
+        if (wantAmbient) {
+            const bool crownHidesSky = kLighting != 0 && kLeafModel == 1 && kSkyOcclusion != 0 && !sf.isLeaf;
             color += sf.isLeaf && kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
-                                                     : albedo.rgb * frame.ambientColor.rgb;
+                     : crownHidesSky                  ? albedo.rgb * frame.ambientColor.rgb * crownSkyVisibility(sf.position, sf.n)
+                                                      : albedo.rgb * frame.ambientColor.rgb;
+        }
         // Ambient-only frames read no light map at all.
         if (wantDirect) {
             vec3 direct = vec3(0.0);

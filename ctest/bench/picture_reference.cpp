@@ -7,6 +7,11 @@
 //
 //   canopy_picture [--width W --height H] [--leaves N --seed S] [--spp N] [--threads N] [--depth N]
 //                  [--splits] [--bake-resolution N] [--match-distance D] [--exr OUT.exr]
+//                  [--leaf-model paper|physical] [--crown-terms LIST]
+//
+// --leaf-model and --crown-terms (a comma list of scatter, transmission, sky, or none) choose Canopy's
+// leaf and the physical leaf's scattered-light terms (RenderSettings::leafModel, crownScatter,
+// crownTransmission, skyOcclusion; default: the renderer's, physical with all three).
 //
 // Pixels are compared where the renderer's AOV P and the path tracer's first hit agree within D
 // (default 0.02 m), in classes from the AOV: foliage, foliage_dark (foliage whose AOV V < 0.1), wood
@@ -59,11 +64,33 @@ struct Options {
     bool splits = false;
     float matchDistance = 0.02f;
     std::string exrPath;
+    render::LeafModel leafModel = render::LeafModel::Physical;
+    bool crownScatter = true, crownTransmission = true, skyOcclusion = true;
 };
+
+// --crown-terms: which of the physical leaf's scattered-light terms are on.
+bool parseCrownTerms(const std::string& list, Options* o) {
+    o->crownScatter = o->crownTransmission = o->skyOcclusion = false;
+    if (list == "none") return true;
+    size_t start = 0;
+    while (start <= list.size()) {
+        const size_t end = std::min(list.find(',', start), list.size());
+        const std::string name = list.substr(start, end - start);
+        bool* term = name == "scatter" ? &o->crownScatter : name == "transmission" ? &o->crownTransmission : name == "sky" ? &o->skyOcclusion : nullptr;
+        if (!term)
+            return std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky or none\n",
+                                list.c_str(), name.c_str()),
+                   false;
+        *term = true;
+        start = end + 1;
+    }
+    return true;
+}
 
 const char* kUsage =
     "usage: canopy_picture [--width W] [--height H] [--leaves N] [--seed S] [--spp N] [--threads N] [--depth N]\n"
-    "                      [--splits] [--bake-resolution N] [--match-distance D] [--exr OUT.exr]\n";
+    "                      [--splits] [--bake-resolution N] [--match-distance D] [--exr OUT.exr]\n"
+    "                      [--leaf-model paper|physical] [--crown-terms scatter,transmission,sky|none]\n";
 
 bool parseBounded(const std::string& text, const std::string& what, uint32_t lo, uint32_t hi, uint32_t* out) {
     if (!bench::parseUint(text, what.c_str(), out)) return false;
@@ -101,6 +128,11 @@ bool parseArgs(int argc, char** argv, Options* o) {
             ok = args.value(&v) && parseBounded(v, a, count->lo, count->hi, &(o->*count->field));
         } else if (a == "--exr") {
             ok = args.value(&o->exrPath);
+        } else if (a == "--leaf-model") {
+            ok = args.value(&v) && render::leafModelFromName(v, &o->leafModel);
+            if (!ok && !v.empty()) std::fprintf(stderr, "canopy_picture: error: --leaf-model %s: not paper or physical\n", v.c_str());
+        } else if (a == "--crown-terms") {
+            ok = args.value(&v) && parseCrownTerms(v, o);
         } else if (a == "--match-distance") {
             ok = args.value(&v) && bench::parseFloat(v, "--match-distance", 1e-6f, 10.f, &o->matchDistance);
         } else {
@@ -319,6 +351,10 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     render::RenderSettings settings;
     settings.width = o.width;
     settings.height = o.height;
+    settings.leafModel = o.leafModel;
+    settings.crownScatter = o.crownScatter;
+    settings.crownTransmission = o.crownTransmission;
+    settings.skyOcclusion = o.skyOcclusion;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
     if (!render::bakeSceneInPlace(host, baked, bake, nullptr, error)) return (*error = "render-time bake: " + *error), false;
 

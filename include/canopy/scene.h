@@ -54,6 +54,9 @@ struct Material {
     bool hasSpecularTransmission = false;  // KHR_materials_transmission present
     bool hasVolume = false;            // KHR_materials_volume present
     float transparency = 0.3f;         // leaf transparency alpha (diffuseTransmissionFactor or default)
+    // diffuseTransmissionColorFactor (linear, [0, 1] per channel; white without): the physical leaf
+    // transmits T = transparency x transmissionColor x base colour (docs/lighting.md, "The leaf").
+    glm::vec3 transmissionColor{1.f};
     float thickness = 0.5f;            // Eq. 6 s_i, optical thickness of the leaf
     // Tangent-space normal map (glTF normalTexture; RGB = XYZ in [0,1], +Y up in uv space).
     int normalTexture = -1;            // index into Scene::textures, -1 = none

@@ -165,6 +165,33 @@ int sceneTextureOf(const tinygltf::Model& model, const std::vector<int>& imageTo
     return image >= 0 && size_t(image) < imageToTexture.size() ? imageToTexture[size_t(image)] : -1;
 }
 
+// KHR_materials_diffuse_transmission, glTF's thin leaf: the factor t (default 0) and the colour factor
+// (default white), each clamped to [0, 1]; a colour factor that is not three numbers is taken as white
+// with a warning. Its two textures are not read (Canopy's leaf is one t per material): a warning
+// names them, and the factors alone are used.
+void readDiffuseTransmission(const tinygltf::Value& ext, const std::string& materialName, scene::Material& m,
+                             std::vector<std::string>& warnings) {
+    m.hasTransmission = true;
+    double f = 0.0;  // the extension's default
+    if (ext.IsObject() && ext.Has("diffuseTransmissionFactor") && ext.Get("diffuseTransmissionFactor").IsNumber())
+        f = ext.Get("diffuseTransmissionFactor").GetNumberAsDouble();
+    m.transparency = std::isfinite(f) ? float(std::clamp(f, 0.0, 1.0)) : 0.f;
+    if (!ext.IsObject()) return;
+    const std::string where = "material '" + materialName + "': KHR_materials_diffuse_transmission";
+    if (ext.Has("diffuseTransmissionColorFactor")) {
+        const tinygltf::Value& c = ext.Get("diffuseTransmissionColorFactor");
+        bool valid = c.IsArray() && c.ArrayLen() == 3;
+        for (size_t i = 0; valid && i < 3; ++i) valid = c.Get(int(i)).IsNumber() && std::isfinite(c.Get(int(i)).GetNumberAsDouble());
+        if (valid)
+            for (int i = 0; i < 3; ++i) m.transmissionColor[i] = float(std::clamp(c.Get(i).GetNumberAsDouble(), 0.0, 1.0));
+        else
+            warnings.push_back(where + ".diffuseTransmissionColorFactor is not three finite numbers; taken as white");
+    }
+    for (const char* texture : {"diffuseTransmissionTexture", "diffuseTransmissionColorTexture"})
+        if (ext.Has(texture))
+            warnings.push_back(where + "." + texture + " is not read: the leaf transmits its factors alone");
+}
+
 void loadMaterials(const tinygltf::Model& model, const LoadOptions& options, const std::vector<int>& imageToTexture, scene::Scene& s) {
     for (size_t mi = 0; mi < model.materials.size(); ++mi) {
         const tinygltf::Material& gm = model.materials[mi];
@@ -207,14 +234,8 @@ void loadMaterials(const tinygltf::Model& model, const LoadOptions& options, con
         m.alphaCutoff = std::isfinite(gm.alphaCutoff) ? float(std::clamp(gm.alphaCutoff, 0.0, 1.0)) : 0.5f;
         m.doubleSided = gm.doubleSided;
         m.transparency = std::clamp(std::isfinite(options.defaultLeafTransparency) ? options.defaultLeafTransparency : 0.3f, 0.f, 1.f);
-        if (auto it = gm.extensions.find("KHR_materials_diffuse_transmission"); it != gm.extensions.end()) {
-            m.hasTransmission = true;
-            double f = 0.0;  // the extension's default
-            if (it->second.IsObject() && it->second.Has("diffuseTransmissionFactor") &&
-                it->second.Get("diffuseTransmissionFactor").IsNumber())
-                f = it->second.Get("diffuseTransmissionFactor").GetNumberAsDouble();
-            m.transparency = std::isfinite(f) ? float(std::clamp(f, 0.0, 1.0)) : 0.f;
-        }
+        if (auto it = gm.extensions.find("KHR_materials_diffuse_transmission"); it != gm.extensions.end())
+            readDiffuseTransmission(it->second, gm.name, m, s.warnings);
         m.hasSpecularTransmission = gm.extensions.count("KHR_materials_transmission") != 0;
         m.hasVolume = gm.extensions.count("KHR_materials_volume") != 0;
         if (gltfTexture >= 0) {

@@ -59,6 +59,10 @@ tinygltf::Material materialOf(const scene::Material& m) {
     // The leaf transparency loadScene reads back (diffuseTransmissionFactor).
     tinygltf::Value::Object transmission;
     transmission["diffuseTransmissionFactor"] = tinygltf::Value(double(m.transparency));
+    if (m.transmissionColor != glm::vec3(1.f))
+        transmission["diffuseTransmissionColorFactor"] = tinygltf::Value(tinygltf::Value::Array{
+            tinygltf::Value(double(m.transmissionColor.r)), tinygltf::Value(double(m.transmissionColor.g)),
+            tinygltf::Value(double(m.transmissionColor.b))});
     out.extensions["KHR_materials_diffuse_transmission"] = tinygltf::Value(transmission);
     return out;
 }

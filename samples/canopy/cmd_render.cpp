@@ -34,7 +34,7 @@ struct RenderOptions {
     uint32_t width = 640, height = 480;
     std::string cameraPos, cameraTarget, lightDir;
     std::vector<std::string> lights;  // --light, repeatable (light_options.h)
-    std::string lighting = "canopy", terms = "complete", model = "stepped", lightLookup = "nearest";
+    std::string lighting = "canopy", terms = "complete", model = "stepped", lightLookup = "nearest", leafModel = "physical";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     std::string lightMapEncoding;  // empty: the renderer's default (render::kDefaultLightMapEncoding)
     bool noPcf = false;
@@ -148,6 +148,7 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
                       : o.terms == "direct"  ? render::Terms::Direct
                                              : render::Terms::Complete;
     settings->model = modelFromName(o.model);
+    render::leafModelFromName(o.leafModel, &settings->leafModel);  // checked by the option's IsMember
     settings->lightLookup = runner::lightLookupFromName(o.lightLookup);
     settings->lightMapSize = o.lightMapSize;
     if (!o.lightMapEncoding.empty()) {
@@ -415,6 +416,11 @@ void addRenderCommand(CLI::App& app) {
                     "Canopy leaf attenuation: stepped (default: whole leaves at Zn and Zf, docs/lighting.md), "
                     "transmittance (the linear-depth variant) or paper (Eq. 4 as written)")
         ->check(CLI::IsMember({"paper", "transmittance", "stepped"}))->capture_default_str();
+    cmd->add_option("--leaf-model", options->leafModel,
+                    "Canopy's leaf (docs/lighting.md, \"The leaf\"): physical (default: reflectance C, diffuse transmittance "
+                    "t C from KHR_materials_diffuse_transmission, only the alpha mask's holes pass light straight, with the "
+                    "light the crown scatters) or paper (Eq. 6 and the light map's straight leaf transparency)")
+        ->check(CLI::IsMember({"paper", "physical"}))->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels; at most the device's image size)")
         ->check(CLI::Range(kMinLightMapSize, kMaxLightMapSize))->capture_default_str();
     cmd->add_option("--light-map-encoding", options->lightMapEncoding,

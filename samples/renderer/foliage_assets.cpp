@@ -44,8 +44,10 @@ void appendTransformRows(const float* m, std::vector<float>* rows) {
 }
 
 FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting,
-                             const scene::SceneWind* wind, bool leafGrowth, FeatureReport* report, const std::string* messages) {
-    const scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 256);
+                             const scene::SceneWind* wind, bool leafGrowth, bool opaqueLamina, FeatureReport* report,
+                             const std::string* messages) {
+    scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 256);
+    if (opaqueLamina) std::fill(g.leafTransparency.begin(), g.leafTransparency.end(), 0.f);
     // Asset k + 1 = instance set k; asset 0 = the world-space foliage.
     const size_t assetCount = scene.instanceSets.size() + 1;
     std::vector<AssetArrays> arrays(assetCount);

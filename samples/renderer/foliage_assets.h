@@ -22,8 +22,10 @@ public:
     // std::runtime_error naming the asset when Canopy refuses one (`messages`: Canopy's sentences).
     // `wind` (scene::computeWindWeights of `scene`, or null): the meshes' GeometryDesc::wind.
     // `leafGrowth`: the instanced assets' meshes keep a leaf-centre stream (level of detail grows their leaves).
+    // `opaqueLamina`: the physical leaf, whose lamina passes no light straight: every leaf weighs 1 in
+    // the map (transparency 0 to Canopy; its holes are the alpha mask's).
     FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, const scene::SceneWind* wind,
-                  bool leafGrowth, FeatureReport* report, const std::string* messages);
+                  bool leafGrowth, bool opaqueLamina, FeatureReport* report, const std::string* messages);
     ~FoliageAssets();
     FoliageAssets(const FoliageAssets&) = delete;
     FoliageAssets& operator=(const FoliageAssets&) = delete;

@@ -27,7 +27,12 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.canopyLighting = s.lighting == Lighting::Canopy;
     plan.directTerm = s.terms == Terms::Direct || s.terms == Terms::Complete;
     for (const Draw& d : packed.draws) (d.isLeaf() ? plan.leafDraws : plan.surfaceDraws) = true;
-    for (const scene::Leaf& leaf : scene.leaves) plan.translucentLeaves |= !(leaf.transparency <= 0.f);
+    plan.physicalLeaf = plan.canopyLighting && s.leafModel == LeafModel::Physical;
+    bool transmits = false;
+    for (const scene::Leaf& leaf : scene.leaves) transmits |= !(leaf.transparency <= 0.f);
+    // The physical lamina passes nothing straight: the light map counts whole leaves.
+    plan.translucentLeaves = transmits && !plan.physicalLeaf;
+    plan.leafTransmission = !plan.physicalLeaf || transmits;
     plan.canopyFoliage = plan.canopyLighting && plan.leafDraws && scene.hasFoliage();
     // The light pass exists only for foliage whose shadows some pixel reads (direct term).
     plan.lightPass = plan.canopyFoliage && plan.directTerm;
@@ -46,6 +51,11 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     }
     plan.wind = s.wind && scene.hasFoliage();
     plan.temporalV = s.temporalV && plan.canopyLighting && plan.directTerm;
+    plan.crownScatter = plan.physicalLeaf && s.crownScatter && plan.lightPass;
+    plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits;
+    const bool ambientTerm = s.terms == Terms::Ambient || s.terms == Terms::Complete;
+    plan.skyOcclusion = plan.physicalLeaf && s.skyOcclusion && plan.canopyFoliage && plan.surfaceDraws && ambientTerm &&
+                        scene.instanceSets.empty();
     return plan;
 }
 
@@ -69,6 +79,8 @@ FeatureDecision decideReceiverShadows(const FramePlan& p) {
 FeatureDecision decideBackSideTerm(const FramePlan& p, const LightPassOutcome& o) {
     return {"back_side_term", o.countWeighting,
             !o.created            ? "no light pass"
+            : p.physicalLeaf      ? "the physical leaf's lamina passes nothing straight (only its holes do): the light map counts "
+                                    "whole leaves, the opacity fetch is compiled out"
             : p.translucentLeaves ? "some leaf has transparency > 0: the light map's count is opacity-weighted"
             : o.countWeighting    ? "forced on (forceAllPaths) although every leaf is opaque"
                                   : "every leaf is opaque (alpha = 0): Eq. 3's back term and the count weight are constant; "
@@ -156,10 +168,44 @@ FeatureDecision decideTemporalV(const FramePlan& p, const RenderSettings& s) {
                                  : "no direct term is shown: no V to blend"};
 }
 
+FeatureDecision decideLeafModel(const FramePlan& p) {
+    return {"physical_leaf", p.physicalLeaf,
+            !p.canopyLighting ? "baseline lighting: Lambert leaves"
+            : p.physicalLeaf  ? std::string("one physical leaf behind every term: reflectance C, diffuse transmittance t C, holes "
+                                            "straight (leaf_model = 1); ") +
+                                   (p.leafTransmission ? "some leaf transmits" : "every leaf has t = 0: the transmitted terms "
+                                                                                 "are compiled out (leaf_transmission = 0)")
+                              : "the paper's leaf (RenderSettings::leafModel = Paper, --leaf-model paper): Eq. 6 and the light "
+                                "map's straight leaf transparency"};
+}
+
+// The physical leaf's scattered-light terms (docs/lighting.md, "The light the leaves scatter").
+std::vector<FeatureDecision> decideCrownTerms(const FramePlan& p, const RenderSettings& s) {
+    const std::string off = !p.physicalLeaf ? "not the physical leaf" : "";
+    return {{"crown_scatter", p.crownScatter,
+             p.crownScatter     ? "leaves get the sun's light other leaves scattered, from the light map's counts (crown_scatter = 1)"
+             : !off.empty()     ? off
+             : !s.crownScatter  ? "off (RenderSettings::crownScatter)"
+                                : "no light pass: no counts to scatter along"},
+            {"crown_transmission", p.crownTransmission,
+             p.crownTransmission     ? "receivers get the sun's light transmitted diffusely through the crown (crown_transmission = 1)"
+             : !off.empty()          ? off
+             : !s.crownTransmission  ? "off (RenderSettings::crownTransmission)"
+             : !p.lightPass          ? "no light pass"
+             : !p.surfaceDraws       ? "no receivers under the foliage: the ground term is compiled out"
+                                     : "every leaf has t = 0: nothing passes the lamina, the ground term is compiled out"},
+            {"sky_occlusion", p.skyOcclusion,
+             p.skyOcclusion      ? "receivers' sky is hidden by the crown above them (one sphere of foliage, sky_occlusion = 1)"
+             : !off.empty()      ? off
+             : !s.skyOcclusion   ? "off (RenderSettings::skyOcclusion)"
+             : !p.canopyFoliage || !p.surfaceDraws ? "no foliage over receivers: compiled out"
+                                 : "no ambient term shown, or instanced assets (a forest is not one crown): compiled out"}};
+}
+
 }  // namespace
 
 std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const LightPassOutcome& outcome) const {
-    return {decideSelfShadowing(*this, s),
+    std::vector<FeatureDecision> all = {decideSelfShadowing(*this, s),
             decideReceiverShadows(*this),
             decideBackSideTerm(*this, outcome),
             {"environment_map", false,
@@ -173,7 +219,10 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideLocalLights(*this, LightType::Spot),
             decideLocalLights(*this, LightType::Point),
             decideStencilCounts(outcome),
-            decideTemporalV(*this, s)};
+            decideTemporalV(*this, s),
+            decideLeafModel(*this)};
+    for (FeatureDecision& d : decideCrownTerms(*this, s)) all.push_back(std::move(d));
+    return all;
 }
 
 namespace {

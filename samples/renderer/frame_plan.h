@@ -88,6 +88,14 @@ struct FramePlan {
     // RenderSettings::temporalV with Canopy lighting and a direct term: the V history attachments and
     // the temporal_v pipelines (docs/lights.md, "The moving sun").
     bool temporalV = false;
+    // The leaf (RenderSettings::leafModel, docs/lighting.md "The leaf"): Canopy lighting with the
+    // physical leaf; some leaf transmits (t > 0; else leaf_transmission = 0 compiles the transmitted
+    // terms out); and its scattered-light terms, each compiled in only where the scene has what it lights.
+    bool physicalLeaf = false;
+    bool leafTransmission = true;
+    bool crownScatter = false;       // leaves under the light map's count (a light pass, leaves drawn)
+    bool crownTransmission = false;  // receivers under the crown (a light pass, receivers, t > 0)
+    bool skyOcclusion = false;       // receivers' sky hidden by one world-space crown (ambient shown)
     // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
     // their foliage in one primitive), and the sets left at full detail (foliage over several).
     bool lod = false;

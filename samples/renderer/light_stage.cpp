@@ -54,13 +54,18 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
     createEmptyLightMap(report);  // every light slot without a map reads it
     if (plan.lightPass) {
         createCanopy(scene, settings, report);
-        const float alpha = meanLeafTransparency(scene);
+        // The physical leaf passes nothing straight: the receivers' leaves in front weigh 1 each.
+        const float alpha = plan.physicalLeaf ? 0.f : meanLeafTransparency(scene);
         canopyParams_ = glm::vec4(1.f, model, alpha, scene.hasBakedAmbient() ? 1.f : 0.f);
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(alpha);
     } else if (plan.canopyLighting) {
         // Canopy with nothing to shadow (no foliage / no direct term).
         canopyParams_ = glm::vec4(1.f, model, kDefaultLeafTransparency, 0.f);
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
+    }
+    if (plan.physicalLeaf) {
+        leafLayer_ = sceneLeafLayer(scene);
+        if (plan.skyOcclusion || plan.crownTransmission) crownSphere_ = crownSphereOf(scene, &crownLeavesOnRay_);
     }
     createShadowMap(settings, report);
     prepareStandIns();
@@ -85,7 +90,7 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     // tree's root near its own origin (canopy/scene_wind.h).
     const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
     assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, lod_ != nullptr,
-                                              report, &messages_);
+                                              plan_.physicalLeaf, report, &messages_);
     for (const SceneLight& light : lights_) createPass(light, settings, report);
 }
 

@@ -92,6 +92,11 @@ public:
     // representative leaf transparency, w baked ambient; and that transparency's log(a)/(1-a).
     glm::vec4 canopyParams() const { return canopyParams_; }
     float receiverLogOverOpacity() const { return receiverLogOverOpacity_; }
+    // The physical leaf's frame constants (FrameUniforms::leafLayer, crownSphere, options.z): the
+    // scene's representative leaf, the crown's sphere and the mean leaves on a ray through it.
+    glm::vec4 leafLayer() const { return leafLayer_; }
+    glm::vec4 crownSphere() const { return crownSphere_; }
+    float crownLeavesOnRay() const { return crownLeavesOnRay_; }
 
 private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
@@ -139,6 +144,8 @@ private:
     VkSampler nearestSampler_ = VK_NULL_HANDLE, shadowSampler_ = VK_NULL_HANDLE;
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;
+    glm::vec4 leafLayer_{0.f}, crownSphere_{0.f};
+    float crownLeavesOnRay_ = 0.f;
     LightFrame frame_;
     CascadeView view_;
     WindDesc wind_{};                 // this frame's (FramePlan::wind)

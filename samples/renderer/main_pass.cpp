@@ -124,7 +124,9 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.toLight = glm::vec4(light.toLight, 0.f);
     u.lightColor = glm::vec4(lighting.lightColor, 0.f);
     u.ambientColor = glm::vec4(s.ambientColor, lights.receiverLogOverOpacity());
-    u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), 0.f, plan_.depthPass ? 1.f : 0.f);
+    u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), lights.crownLeavesOnRay(), plan_.depthPass ? 1.f : 0.f);
+    u.leafLayer = lights.leafLayer();
+    u.crownSphere = lights.crownSphere();
     u.canopy = lights.canopyParams();
     u.windDirection = lighting.wind.direction;
     u.windPhases = lighting.wind.phases;

@@ -28,6 +28,13 @@ enum class Model { Paper = 0, Transmittance = 1, Stepped = 2 };
 // texel, or the model evaluated on the 2x2 texels around the point and blended bilinearly, or on 4x4
 // texels with cubic B-spline weights (canopy_lights.glsl). The values are kLightFilter.
 enum class LightLookup { Nearest = 0, Filtered = 1, Smooth = 2 };
+// The leaf every term derives from (docs/lighting.md, "The leaf"): the paper's (Eq. 6's lit side
+// (1 + e^{-2s}) C and unlit e^{-2s} C, the light map passing the leaf transparency alpha straight) or
+// the physical thin leaf (reflectance C, diffuse transmittance t C, only the alpha mask's holes straight).
+// The values are scene_main.frag's kLeafModel.
+enum class LeafModel { Paper = 0, Physical = 1 };
+const char* leafModelName(LeafModel);
+bool leafModelFromName(const std::string& name, LeafModel* out);
 
 // The renderer's light-map encoding (RenderSettings::lightMapEncoding unset): R16G16_UNORM depths and
 // the stencil count, the fastest light pass with no error added for one leaf transparency and less
@@ -65,6 +72,16 @@ struct RenderSettings {
     Terms terms = Terms::Complete;
     Model model = Model::Stepped;
     LightLookup lightLookup = LightLookup::Nearest;
+    // The physical leaf by default: what an engine's material (glTF base colour, alpha mask,
+    // KHR_materials_diffuse_transmission) describes; the paper's leaf stays selectable.
+    LeafModel leafModel = LeafModel::Physical;
+    // The physical leaf's terms for the light the crown scatters (docs/lighting.md, "The light the
+    // leaves scatter"), each a specialization constant: the leaves' multiple scattering from the light
+    // map's counts (crown_scatter), the sun's light transmitted diffusely through the crown onto the
+    // receivers (crown_transmission), the sky the crown hides from the receivers (sky_occlusion).
+    bool crownScatter = true;
+    bool crownTransmission = true;
+    bool skyOcclusion = true;
     // Canopy lighting over a sequence of frames (renderFrame after renderFrame): V of every light is
     // blended with its own history, reprojected from the last frame (docs/lights.md, "The moving
     // sun": temporal reprojection), before the BRDF and the AOV use it. A history texel is used only

@@ -56,10 +56,13 @@ bool decodedTexture(const scene::Scene& scene, int index) {
     return tex.width > 0 && tex.height > 0 && tex.rgba.size() == size_t(tex.width) * tex.height * 4;
 }
 
+const scene::Material* materialOf(const scene::Scene& scene, const scene::Primitive& prim) {
+    return prim.material >= 0 && size_t(prim.material) < scene.materials.size() ? &scene.materials[size_t(prim.material)] : nullptr;
+}
+
 // The draw of a primitive: material constants (scene_common.glsl's DrawPush) and its texture.
-Draw drawOf(const scene::Scene& scene, const scene::Primitive& prim, bool canopyLighting) {
-    const scene::Material* material =
-        prim.material >= 0 && size_t(prim.material) < scene.materials.size() ? &scene.materials[prim.material] : nullptr;
+Draw drawOf(const scene::Scene& scene, const scene::Primitive& prim, bool canopyLighting, LeafModel leafModel) {
+    const scene::Material* material = materialOf(scene, prim);
     Draw draw;
     draw.surface = prim.surface;
     draw.push.baseColor = material ? material->baseColor : glm::vec4(0.8f, 0.8f, 0.8f, 1.f);
@@ -80,6 +83,9 @@ Draw drawOf(const scene::Scene& scene, const scene::Primitive& prim, bool canopy
     // z, w: the per-draw constants of the transmittance and of Eq. 6 (see scene_common.glsl).
     draw.push.leaf = glm::vec4(alpha, thickness, canopy::leafLogOverOpacity(alpha),
                                canopy::leafTransmittedFraction(thickness, thickness));
+    // The physical leaf: xyz its diffuse transmittance factor per channel, t times the colour factor
+    // (T = t C in the shader); its lamina passes nothing straight (scene_main.frag's constants).
+    if (leafModel == LeafModel::Physical) draw.push.leaf = glm::vec4(leafTransmissionFactor(material), 0.f);
     draw.caster = canopyLighting ? prim.surface == scene::SurfaceClass::Occluder
                                  : prim.surface != scene::SurfaceClass::Receiver;
     return draw;
@@ -166,6 +172,40 @@ bool packInstances(const scene::Scene& scene, PackedScene* packed, std::string* 
 
 }  // namespace
 
+glm::vec3 leafTransmissionFactor(const scene::Material* material) {
+    if (!material) return glm::vec3(0.3f);
+    return std::clamp(std::isfinite(material->transparency) ? material->transparency : 0.f, 0.f, 1.f) * material->transmissionColor;
+}
+
+glm::vec4 sceneLeafLayer(const scene::Scene& scene) {
+    glm::dvec4 sum(0.0);
+    for (const scene::Leaf& leaf : scene.leaves) {
+        const scene::Material* m = leaf.primitive < scene.primitives.size() ? materialOf(scene, scene.primitives[leaf.primitive]) : nullptr;
+        sum += glm::dvec4(m ? glm::dvec3(m->baseColor) : glm::dvec3(0.8), std::clamp(double(leaf.transparency), 0.0, 1.0));
+    }
+    return scene.leaves.empty() ? glm::vec4(0.f) : glm::vec4(sum / double(scene.leaves.size()));
+}
+
+glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay) {
+    Bounds box;
+    double area = 0.0;
+    for (const scene::Primitive& p : scene.primitives) {
+        if (p.surface != scene::SurfaceClass::Foliage || p.instanceSet >= 0) continue;
+        for (const glm::vec3& q : p.positions) box.add(q);
+        for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+            const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
+            area += 0.5 * glm::length(glm::cross(b - a, c - a));
+        }
+    }
+    *meanLeavesOnRay = 0.f;
+    if (box.empty()) return glm::vec4(0.f);
+    const glm::vec3 half = 0.5f * (box.hi - box.lo);
+    const float radius = (half.x + half.y + half.z) / 3.f;
+    if (!(radius > 0.f)) return glm::vec4(0.f);
+    *meanLeavesOnRay = float(0.5 * area / (3.14159265358979323846 * double(radius) * double(radius)));
+    return glm::vec4(0.5f * (box.lo + box.hi), radius);
+}
+
 InstanceRecord instanceRecord(const glm::mat4& m) {
     InstanceRecord r{};
     for (int row = 0; row < 3; ++row) r.rows[row] = glm::vec4(m[0][row], m[1][row], m[2][row], m[3][row]);
@@ -179,7 +219,7 @@ InstanceRecord instanceRecord(const glm::mat4& m) {
     return r;
 }
 
-bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* packed, std::string* error) {
+bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafModel, PackedScene* packed, std::string* error) {
     *packed = {};
     if (!packInstances(scene, packed, error)) return false;
     for (size_t p = 0; p < scene.primitives.size(); ++p) {
@@ -189,7 +229,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* pack
         const bool instanced = prim.instanceSet >= 0 && size_t(prim.instanceSet) < scene.instanceSets.size();
         const std::vector<glm::mat4>* transforms = instanced ? &scene.instanceSets[size_t(prim.instanceSet)].transforms : nullptr;
         if (transforms && transforms->empty()) continue;
-        Draw draw = drawOf(scene, prim, canopyLighting);
+        Draw draw = drawOf(scene, prim, canopyLighting, leafModel);
         draw.firstIndex = uint32_t(packed->indices.size());
         draw.indexCount = uint32_t(prim.indices.size());
         draw.vertexOffset = int32_t(packed->vertices.size());

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "render_settings.h"
 #include "shader_interface.h"
 
 namespace canopy::render {
@@ -67,7 +68,22 @@ struct PackedScene {
 // `canopyLighting` decides which draws cast into the depth shadow map: every non-receiver in the
 // baseline, the occluders only under Canopy lighting (foliage shadows come from the light map).
 // False with `error` naming the primitive (or the instance) when the scene is malformed or has no triangle.
-bool packScene(const scene::Scene& scene, bool canopyLighting, PackedScene* packed, std::string* error);
+bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafModel, PackedScene* packed, std::string* error);
+
+// The physical leaf's diffuse transmittance factor per channel (T = factor x C): the material's t
+// (diffuseTransmissionFactor, or the default/--leaf-transparency) times its
+// diffuseTransmissionColorFactor; materialless foliage: the default 0.3.
+glm::vec3 leafTransmissionFactor(const scene::Material* material);
+
+// The scene's representative leaf (FrameUniforms::leafLayer): rgb the mean base colour factor of the
+// leaves' materials, w their mean t, over the leaves; zero without leaves.
+glm::vec4 sceneLeafLayer(const scene::Scene& scene);
+
+// The crown as the receivers' sky sees it (FrameUniforms::crownSphere, sky_occlusion): xyz the centre
+// of the foliage's box, w the mean of its half extents, and the mean number of leaves a ray through
+// that sphere meets (the leaves' one-sided area over 2, their mean projection, over the sphere's cross
+// section). A zero sphere without world-space foliage (instanced assets: a forest is no one sphere).
+glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay);
 
 // The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
 InstanceRecord instanceRecord(const glm::mat4& objectToWorld);

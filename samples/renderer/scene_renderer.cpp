@@ -112,6 +112,14 @@ bool lightMapEncodingFromName(const std::string& text, LightMapEncoding* out) {
 }
 const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model::Stepped ? "stepped" : "transmittance"; }
 
+const char* leafModelName(LeafModel m) { return m == LeafModel::Paper ? "paper" : "physical"; }
+
+bool leafModelFromName(const std::string& name, LeafModel* out) {
+    if (name != "paper" && name != "physical") return false;
+    *out = name == "paper" ? LeafModel::Paper : LeafModel::Physical;
+    return true;
+}
+
 bool frameLights(const std::vector<SceneLight>& created, const FrameParams& frame, std::vector<SceneLight>* out,
                  std::string* error) {
     if (frame.lights.empty()) {
@@ -148,7 +156,7 @@ std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, con
     SceneLod lod;
     if (settings.lod) lod = orderSceneForLod(*(ordered = scene));
     const scene::Scene& drawn = ordered ? *ordered : scene;
-    if (!packScene(drawn, settings.lighting == Lighting::Canopy, &renderer->packed_, error)) return nullptr;
+    if (!packScene(drawn, settings.lighting == Lighting::Canopy, settings.leafModel, &renderer->packed_, error)) return nullptr;
     try {
         renderer->build(drawn, settings.lod ? &lod : nullptr);
     } catch (const std::exception& e) {

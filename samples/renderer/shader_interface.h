@@ -44,8 +44,12 @@ struct FrameUniforms {
     // z the rejection tolerance per unit of camera distance, w 0. Zero without the setting.
     glm::mat4 prevViewProj;
     glm::vec4 temporal;
+    // The physical leaf (leaf_model = 1): rgb the scene's mean leaf base colour C, w its mean diffuse
+    // transmittance factor t: the crown's layer. Zero without foliage.
+    glm::vec4 leafLayer;
+    glm::vec4 crownSphere;  // sky_occlusion: xyz the foliage's centre, w its radius (0: no crown)
 };
-static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 13);
+static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 15);
 
 // One light of the frame as glsl/scene_lights.glsl reads it (std140: Canopy's block, then vec4s).
 inline constexpr uint32_t kShaderMaxLights = 8;  // kMaxSceneLights (scene_lights.h)
@@ -131,10 +135,11 @@ inline constexpr uint32_t kTemporalHistoryImages = 3;
 // stencil_counts: 1 when the light maps are a stencil encoding (the counts from kBindingLightCounts);
 // temporal_v: 1 = RenderSettings::temporalV (the V history is read, blended and written; 0: no
 // temporal code and no history attachments).
-inline constexpr uint32_t kMainVariantCount = 17;
+inline constexpr uint32_t kMainVariantCount = 22;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
     "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "cascades", "wind", "normal_maps",
-    "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts", "temporal_v"};
+    "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts", "temporal_v",
+    "leaf_model", "leaf_transmission", "crown_scatter", "crown_transmission", "sky_occlusion"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
