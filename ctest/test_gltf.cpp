@@ -110,6 +110,36 @@ TEST(GltfLoad, IndexTypesAndNonIndexed) {
 // materials, textures, attributes
 // ---------------------------------------------------------------------------------------------
 
+// The physical leaf's T = t C x colour factor (docs/lighting.md, "The leaf"): the colour factor is read and
+// clamped; a malformed one is white with a warning; the extension's textures are named in a warning, not read.
+TEST(GltfLoad, DiffuseTransmissionColourFactorAndRefusedTextures) {
+    GltfBuilder b;
+    Quad q;
+    const json attrs = quadAttributes(b, q);
+    const int tinted = b.material({{"name", "tinted"},
+                                   {"extensions", {{"KHR_materials_diffuse_transmission",
+                                                    {{"diffuseTransmissionFactor", 0.5}, {"diffuseTransmissionColorFactor", {0.2, 1.5, -1.0}},
+                                                     {"diffuseTransmissionTexture", {{"index", 0}}}}}}}});
+    const int malformed = b.material({{"name", "malformed"},
+                                      {"extensions", {{"KHR_materials_diffuse_transmission",
+                                                       {{"diffuseTransmissionFactor", 0.3}, {"diffuseTransmissionColorFactor", {0.5, 0.5}}}}}}});
+    int n = 0;
+    for (int m : {tinted, malformed}) b.node({{"mesh", b.mesh("card", attrs, b.indices(q.idx), m)}, {"translation", {2.0 * n++, 0, 0}}}, true);
+    b.doc["extensionsUsed"] = {"KHR_materials_diffuse_transmission"};
+    const Scene s = loadOk(b.write(tempDir(), "transmission_colour.gltf", false));
+    ASSERT_EQ(s.materials.size(), 2u);
+    EXPECT_FLOAT_EQ(s.materials[0].transparency, 0.5f);
+    EXPECT_EQ(s.materials[0].transmissionColor, glm::vec3(0.2f, 1.f, 0.f)) << "clamped to [0, 1]";
+    EXPECT_EQ(s.materials[1].transmissionColor, glm::vec3(1.f)) << "two numbers: white";
+    bool textureNamed = false, malformedNamed = false;
+    for (const std::string& w : s.warnings) {
+        textureNamed |= w.find("'tinted'") != std::string::npos && w.find("diffuseTransmissionTexture is not read") != std::string::npos;
+        malformedNamed |= w.find("'malformed'") != std::string::npos && w.find("diffuseTransmissionColorFactor") != std::string::npos;
+    }
+    EXPECT_TRUE(textureNamed);
+    EXPECT_TRUE(malformedNamed);
+}
+
 TEST(GltfLoad, MaterialsTransmissionAndSpecularGlossiness) {
     GltfBuilder b;
     Quad q;

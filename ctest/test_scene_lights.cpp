@@ -127,8 +127,10 @@ TEST(SceneLightsRunner, EveryLightHasItsAovAgainstTheRayCast) {
     const std::string lights =
         " --light directional:-0.45,-1,-0.35:0.4,0.4,0.4 --light spot:-3,1,2:0.6,0.5,-0.4:30:1,0.6,0.3 --light point:1.5,3.5,1.5";
     std::string err;
+    // --leaf-model paper: canopy_aov_error's ray cast passes the leaf transparency alpha straight, as the
+    // paper's leaf does (the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
     ASSERT_EQ(test::runCommand(runner() + " render -o " + png + " --aov " + exr + " --width 160 --height 120 --leaves 1500" + lights +
-                                   " --validation",
+                                   " --leaf-model paper --validation",
                                &err),
               0)
         << err;
