@@ -116,10 +116,11 @@ TEST(GltfLoad, DiffuseTransmissionColourFactorAndRefusedTextures) {
     GltfBuilder b;
     Quad q;
     const json attrs = quadAttributes(b, q);
+    const int texture = b.embeddedPngTexture(encodePng(1, 1, {255, 255, 255, 255}));
     const int tinted = b.material({{"name", "tinted"},
                                    {"extensions", {{"KHR_materials_diffuse_transmission",
                                                     {{"diffuseTransmissionFactor", 0.5}, {"diffuseTransmissionColorFactor", {0.2, 1.5, -1.0}},
-                                                     {"diffuseTransmissionTexture", {{"index", 0}}}}}}}});
+                                                     {"diffuseTransmissionTexture", {{"index", texture}}}}}}}});
     const int malformed = b.material({{"name", "malformed"},
                                       {"extensions", {{"KHR_materials_diffuse_transmission",
                                                        {{"diffuseTransmissionFactor", 0.3}, {"diffuseTransmissionColorFactor", {0.5, 0.5}}}}}}});

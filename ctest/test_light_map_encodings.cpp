@@ -93,7 +93,7 @@ void expectEncodingsNearTheRayCast(const scene::Scene& scene, const render::Rend
         const EncodingError e = renderAndMeasure(scene, *casters, s, encoding);
         const std::string name = render::lightMapEncodingName(encoding);
         const bool stencil = render::isStencilEncoding(encoding);
-        EXPECT_NE(e.features.find(stencil ? "\"stencil_counts\": 1, \"temporal_v\": 0}" : "\"stencil_counts\": 0, \"temporal_v\": 0}"), std::string::npos) << name << e.features;
+        EXPECT_NE(e.features.find(stencil ? "\"stencil_counts\": 1, \"temporal_v\": 0, \"leaf_model\": 0" : "\"stencil_counts\": 0, \"temporal_v\": 0, \"leaf_model\": 0"), std::string::npos) << name << e.features;
         EXPECT_NE(e.features.find(std::string("\"stencil_counts\": {\"enabled\": ") + (stencil ? "true" : "false")), std::string::npos)
             << name;
         ASSERT_EQ(e.perLight.size(), base.perLight.size()) << name;

@@ -67,7 +67,7 @@ TEST(SceneLights, FeaturesNameTheLightTypesPresent) {
     const std::string sun = render::featuresJson(sunStats.features);
     EXPECT_FALSE(sunStats.features.find("spot_lights")->enabled);
     EXPECT_FALSE(sunStats.features.find("point_lights")->enabled);
-    EXPECT_NE(sun.find("\"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0}"), std::string::npos) << sun;
+    EXPECT_NE(sun.find("\"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0, \"leaf_model\": 1"), std::string::npos) << sun;
     EXPECT_EQ(sun.find("canopy.light_pass_1"), std::string::npos) << sun;
 
     s.lights = {render::SceneLight{}, spotLight({-2.f, 0.5f, 0.f}, {0.7f, 1.f, 0.f}, 35.f), pointLight({0.5f, 2.5f, 0.3f})};
@@ -76,8 +76,9 @@ TEST(SceneLights, FeaturesNameTheLightTypesPresent) {
     const std::string json = render::featuresJson(stats.features);
     EXPECT_TRUE(stats.features.find("spot_lights")->enabled);
     EXPECT_TRUE(stats.features.find("point_lights")->enabled);
-    EXPECT_NE(json.find("\"light_count\": 3, \"spot_lights\": 1, \"point_lights\": 1, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0}"), std::string::npos) << json;
-    EXPECT_NE(json.find("\"canopy.light_pass_1\", \"spec_constants\": {\"use_alpha_mask\": 1, \"count_weighting\": 1, \"wind\": 0, \"light_type\": 1}"),
+    // The physical leaf (the default) counts whole leaves: no count weighting in any light's pass.
+    EXPECT_NE(json.find("\"light_count\": 3, \"spot_lights\": 1, \"point_lights\": 1, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0, \"leaf_model\": 1"), std::string::npos) << json;
+    EXPECT_NE(json.find("\"canopy.light_pass_1\", \"spec_constants\": {\"use_alpha_mask\": 1, \"count_weighting\": 0, \"wind\": 0, \"light_type\": 1}"),
               std::string::npos)
         << json;
     EXPECT_NE(json.find("\"light_type\": 2}"), std::string::npos) << json;

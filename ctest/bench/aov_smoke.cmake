@@ -1,10 +1,11 @@
 # aov_error_smoke: `canopy render --aov` on a small embedded tree, then canopy_aov_error on its
 # files; checks the FORM of the tool's lines and that the receivers' error is small (the ground
-# under a crown is where the model is exact behind every leaf), never a timing.
+# under a crown is where the model is exact behind every leaf), never a timing. The paper's leaf: the
+# tool's ray cast passes the leaf transparency alpha straight, as that leaf's light map does.
 set(out_dir "${WORK_DIR}/aov_smoke")
 file(MAKE_DIRECTORY "${out_dir}")
 execute_process(COMMAND ${RUNNER} render -o ${out_dir}/tree.png --aov ${out_dir}/tree.exr --width 96 --height 72
-                        --leaves 600 --validation
+                        --leaves 600 --leaf-model paper --validation
                 RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   if(err MATCHES "no usable Vulkan device")

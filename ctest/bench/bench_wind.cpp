@@ -194,6 +194,9 @@ bool measureV(host::VulkanHost& host, const Options& o) {
     const scene::Scene scene = scene::makeProceduralTree(params);
     const scene::SceneWind weights = scene::computeWindWeights(scene);
     render::RenderSettings s;
+    // V against the exact ray cast of the leaf transparency alpha: the paper's leaf (its light map passes
+    // alpha straight; the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    s.leafModel = render::LeafModel::Paper;
     s.width = o.width;
     s.height = o.height;
     s.aovs = true;

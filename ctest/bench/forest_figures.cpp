@@ -116,6 +116,9 @@ struct View {
 
 render::RenderSettings settingsFor(const Options& o, const View& v) {
     render::RenderSettings s;
+    // V against the exact ray cast of the leaf transparency alpha: the paper's leaf (its light map passes
+    // alpha straight; the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    s.leafModel = render::LeafModel::Paper;
     s.width = o.width;
     s.height = o.height;
     s.lightMapSize = o.map;

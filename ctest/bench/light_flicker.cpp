@@ -135,6 +135,9 @@ bool settingsFrom(const Options& o, render::RenderSettings* s, std::string* erro
     s->height = o.height;
     s->lightMapSize = o.lightMapSize;
     s->lighting = o.lighting == "canopy" ? render::Lighting::Canopy : render::Lighting::Baseline;
+    // V against the exact ray cast of the leaf transparency alpha: the paper's leaf (its light map passes
+    // alpha straight; the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    s->leafModel = render::LeafModel::Paper;
     if (!o.model.empty() && !modelFromName(o.model, &s->model)) return (*error = "--model " + o.model + ": unknown model"), false;
     if (!o.lookup.empty())
         s->lightLookup = o.lookup == "smooth"     ? render::LightLookup::Smooth

@@ -192,6 +192,9 @@ bool vErrorsOf(host::VulkanHost& host, const Options& o, const scene::Scene& s, 
                const glm::vec3& eye, const glm::vec3& at, std::string* error) {
     static const char* const kNames[4] = {"directional", "spot_below", "point_inside", "point_outside"};
     render::RenderSettings settings;
+    // V against the exact ray cast of the leaf transparency alpha: the paper's leaf (its light map passes
+    // alpha straight; the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    settings.leafModel = render::LeafModel::Paper;
     settings.width = o.width;
     settings.height = o.height;
     settings.lightMapSize = o.map;
