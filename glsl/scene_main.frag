@@ -290,13 +290,6 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
     return canopyTerm(s, leafDepth, sf.isLeaf);
 }
 
-// The part of the sky a receiver sees past the crown (sky_occlusion = 1), per channel. The crown is a
-// sphere of foliage (frame.crownSphere): seen from outside it covers (r/d)^2 cos(the angle to its
-// centre) of the cosine-weighted sky (exact for a sphere above the horizon), and through it the sky
-// arrives as through the one-dimensional stack of the leaves a ray through the crown meets (T_n of the
-// scene's leaf, n = frame.options.z on average, diffuse light in, diffuse light out). Inside the crown
-// every direction meets leaves: n from the point's distance to the crown's surface (3/4 of the mean
-// count per radius, the mean chord being 4/3 of it).
 // The cosine-weighted part of a receiver's hemisphere the crown's sphere covers: (r/d)^2 cos outside
 // it, 1 inside. 0 without a crown sphere.
 float crownCoverage(vec3 p, vec3 n) {
@@ -307,6 +300,13 @@ float crownCoverage(vec3 p, vec3 n) {
     return d > r ? min((r * r) / (d * d), 1.0) * max(dot(n, offset / d), 0.0) : 1.0;
 }
 
+// The part of the sky a receiver sees past the crown (sky_occlusion = 1), per channel. The crown is a
+// sphere of foliage (frame.crownSphere): seen from outside it covers (r/d)^2 cos(the angle to its
+// centre) of the cosine-weighted sky (exact for a sphere above the horizon), and through it the sky
+// arrives as through the one-dimensional stack of the leaves a ray through the crown meets (T_n of the
+// scene's leaf, n = frame.options.z on average, diffuse light in, diffuse light out). Inside the crown
+// every direction meets leaves: n from the point's distance to the crown's surface (3/4 of the mean
+// count per radius, the mean chord being 4/3 of it).
 vec3 crownSkyVisibility(vec3 p, vec3 n) {
     const float r = frame.crownSphere.w;
     if (!(r > 0.0)) return vec3(1.0);

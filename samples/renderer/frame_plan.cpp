@@ -51,8 +51,10 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     }
     plan.wind = s.wind && scene.hasFoliage();
     plan.temporalV = s.temporalV && plan.canopyLighting && plan.directTerm;
-    plan.crownScatter = plan.physicalLeaf && s.crownScatter && plan.lightPass;
-    plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits;
+    // The scattered terms read the count on the point's own texel ray: the nearest lookup of one map.
+    const bool oneRayLookup = plan.cascades == 1 && s.lightLookup == LightLookup::Nearest;
+    plan.crownScatter = plan.physicalLeaf && s.crownScatter && plan.lightPass && oneRayLookup;
+    plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits && oneRayLookup;
     const bool ambientTerm = s.terms == Terms::Ambient || s.terms == Terms::Complete;
     plan.skyOcclusion = plan.physicalLeaf && s.skyOcclusion && plan.canopyFoliage && plan.surfaceDraws && ambientTerm &&
                         scene.instanceSets.empty();
@@ -186,14 +188,17 @@ std::vector<FeatureDecision> decideCrownTerms(const FramePlan& p, const RenderSe
              p.crownScatter     ? "leaves get the sun's light other leaves scattered, from the light map's counts (crown_scatter = 1)"
              : !off.empty()     ? off
              : !s.crownScatter  ? "off (RenderSettings::crownScatter)"
-                                : "no light pass: no counts to scatter along"},
+             : !p.lightPass     ? "no light pass: no counts to scatter along"
+                                : "cascades or a filtered lookup: the term needs the nearest texel of one map"},
             {"crown_transmission", p.crownTransmission,
              p.crownTransmission     ? "receivers get the sun's light transmitted diffusely through the crown (crown_transmission = 1)"
              : !off.empty()          ? off
              : !s.crownTransmission  ? "off (RenderSettings::crownTransmission)"
              : !p.lightPass          ? "no light pass"
              : !p.surfaceDraws       ? "no receivers under the foliage: the ground term is compiled out"
-                                     : "every leaf has t = 0: nothing passes the lamina, the ground term is compiled out"},
+             : p.cascades == 1 && s.lightLookup == LightLookup::Nearest
+                 ? "every leaf has t = 0: nothing passes the lamina, the ground term is compiled out"
+                 : "cascades or a filtered lookup: the term needs the nearest texel of one map"},
             {"sky_occlusion", p.skyOcclusion,
              p.skyOcclusion      ? "receivers' sky is hidden by the crown above them (one sphere of foliage, sky_occlusion = 1)"
              : !off.empty()      ? off
