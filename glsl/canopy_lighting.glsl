@@ -369,7 +369,7 @@ vec3 canopyLeafDirect(float lightIn, vec3 normal, vec3 toLight, vec3 transmissio
 // n = 0 gives R_0 = 0, T_0 = 1; R = 0 gives T_n = T^n. The layers must not create light: R + T is
 // kept below 1 (a leaf of C near 1 with t > 0 would otherwise amplify).
 struct CanopyLayer {
-    vec3 R, T, A, B, logQ;
+    vec3 R, T, A, B, logQ, q;
 };
 
 CanopyLayer canopyLayerOf(vec3 reflectance, vec3 transmittance) {
@@ -378,33 +378,46 @@ CanopyLayer canopyLayerOf(vec3 reflectance, vec3 transmittance) {
     l.T = clamp(transmittance, vec3(0.0), vec3(0.999) - l.R);
     l.A = 0.5 * (1.0 + l.R * l.R - l.T * l.T);
     l.B = sqrt(max(l.A * l.A - l.R * l.R, vec3(1.0e-12)));
-    l.logQ = log(max(l.T / max(1.0 - l.A + l.B, vec3(1.0e-12)), vec3(1.0e-30)));
+    l.q = max(l.T / max(1.0 - l.A + l.B, vec3(1.0e-12)), vec3(1.0e-30));
+    l.logQ = log(l.q);
     return l;
 }
 
-// R_n (xyz of .r) and T_n of n layers.
-void canopyStack(CanopyLayer l, float n, out vec3 Rn, out vec3 Tn) {
-    const vec3 q = exp(l.logQ * max(n, 0.0));  // n = +inf or NaN: q = 0 or the guard below
+// R_n and T_n of the stack whose q^n is `power` (in [0, 1]): one layer more is power * l.q, one less
+// power / l.q (at most 1), without another exp.
+void canopyStackOfPower(CanopyLayer l, vec3 power, out vec3 Rn, out vec3 Tn) {
+    const vec3 q = clamp(power, vec3(0.0), vec3(1.0));
     const vec3 x = q * q;
     const vec3 d = l.A * (1.0 - x) + l.B * (1.0 + x);
     Rn = l.R * (1.0 - x) / d;
     Tn = 2.0 * l.B * q / d;
 }
 
+// q^n for n >= 0 layers (n = +inf: 0; NaN: 1, no layers).
+vec3 canopyStackPower(CanopyLayer l, float n) { return exp(l.logQ * (n > 0.0 ? n : 0.0)); }
+
+// R_n and T_n of n layers.
+void canopyStack(CanopyLayer l, float n, out vec3 Rn, out vec3 Tn) { canopyStackOfPower(l, canopyStackPower(l, n), Rn, Tn); }
+
 // The diffuse light inside a stack of `total` layers under a sun of unit irradiance on the stack:
 // x = the irradiance coming down onto the interface below `above` layers, y = the irradiance coming
 // up onto it (reflected by the layers below, with `floorReflectance` under the last one: the ground,
 // or 0), per channel. The adding solution: down = T_a / (1 - R_a R_b), up = R_b down, with R_b the
 // reflectance of the layers below (and of the floor under them).
-void canopyStackFluxes(CanopyLayer l, float above, float total, vec3 floorReflectance, out vec3 down, out vec3 up) {
+// The same with the stacks given by their powers q^above and q^(total - above) (canopyStackPower).
+void canopyStackFluxesOfPowers(CanopyLayer l, vec3 abovePower, vec3 belowPower, vec3 floorReflectance, out vec3 down, out vec3 up) {
     vec3 Ra, Ta, Rb, Tb;
-    canopyStack(l, above, Ra, Ta);
-    canopyStack(l, max(total - above, 0.0), Rb, Tb);
+    canopyStackOfPower(l, abovePower, Ra, Ta);
+    canopyStackOfPower(l, belowPower, Rb, Tb);
     // The floor seen through the layers below: R_b + T_b^2 g / (1 - R_b g).
     const vec3 g = clamp(floorReflectance, vec3(0.0), vec3(0.999));
     Rb += Tb * Tb * g / (1.0 - Rb * g);
     down = Ta / (1.0 - Ra * Rb);
     up = Rb * down;
+}
+
+void canopyStackFluxes(CanopyLayer l, float above, float total, vec3 floorReflectance, out vec3 down, out vec3 up) {
+    canopyStackFluxesOfPowers(l, canopyStackPower(l, above), canopyStackPower(l, total - above), floorReflectance, down, up);
 }
 
 // The sun's light that other leaves have scattered (reflected or transmitted) onto a physical leaf
@@ -417,8 +430,11 @@ void canopyStackFluxes(CanopyLayer l, float above, float total, vec3 floorReflec
 // representative leaf (R = C, T = t C); `transmission` = this leaf's t.
 vec3 canopyLeafScattered(CanopyLayer layer, float front, float total, vec3 normal, vec3 toLight, vec3 transmission) {
     vec3 down, up, downBehind, upBehind;
-    canopyStackFluxes(layer, front, total, vec3(0.0), down, up);
-    canopyStackFluxes(layer, front + 1.0, total, vec3(0.0), downBehind, upBehind);
+    // Two exps for the four stacks: the interface behind the leaf has one layer more above, one less below.
+    const vec3 above = canopyStackPower(layer, front), below = canopyStackPower(layer, total - front);
+    canopyStackFluxesOfPowers(layer, above, below, vec3(0.0), down, up);
+    canopyStackFluxesOfPowers(layer, above * layer.q, total - front >= 1.0 ? below / layer.q : vec3(1.0), vec3(0.0), downBehind,
+                              upBehind);
     // Onto its lit side: what comes down less the straight beam, all of it at the front (front = 0).
     const vec3 litSide = max(down - vec3(max(1.0 - front, 0.0)), vec3(0.0));
     const vec3 otherSide = upBehind;

@@ -31,6 +31,9 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     vec4 leafLayer;
     // The crown as the receivers' sky sees it (sky_occlusion = 1): xyz the foliage's centre, w its radius.
     vec4 crownSphere;
+    // sky_occlusion: rgb T_n of the crown's stack for its mean count n = options.z (the sky through the
+    // crown seen from outside it; the CPU evaluates canopyStack once per frame instead of every pixel).
+    vec4 crownSkyTransmittance;
 } frame;
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.

@@ -313,7 +313,8 @@ vec3 crownSkyVisibility(vec3 p, vec3 n) {
     const float d = distance(frame.crownSphere.xyz, p);
     const bool outside = d > r;
     const float covered = crownCoverage(p, n);
-    const float leaves = outside ? frame.options.z : frame.options.z * 0.75 * sqrt(max(r * r - d * d, 0.0)) / r;
+    if (outside) return 1.0 - covered * (1.0 - frame.crownSkyTransmittance.rgb);
+    const float leaves = frame.options.z * 0.75 * sqrt(max(r * r - d * d, 0.0)) / r;
     vec3 stackReflectance, stackTransmittance;
     canopyStack(sceneLeafLayer(), leaves, stackReflectance, stackTransmittance);
     return 1.0 - covered * (1.0 - stackTransmittance);

@@ -97,6 +97,7 @@ public:
     glm::vec4 leafLayer() const { return leafLayer_; }
     glm::vec4 crownSphere() const { return crownSphere_; }
     float crownLeavesOnRay() const { return crownLeavesOnRay_; }
+    glm::vec3 crownSkyTransmittance() const { return leafStackTransmittance(leafLayer_, crownLeavesOnRay_); }
 
 private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);

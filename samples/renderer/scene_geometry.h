@@ -85,6 +85,10 @@ glm::vec4 sceneLeafLayer(const scene::Scene& scene);
 // section). A zero sphere without world-space foliage (instanced assets: a forest is no one sphere).
 glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay);
 
+// T_n of n layers of the leaf `layer` (rgb C, w t: R = C, T = t C), the CPU twin of
+// canopy_lighting.glsl's canopyStack (Stokes' closed form of the adding solution, the same clamps).
+glm::vec3 leafStackTransmittance(const glm::vec4& layer, float n);
+
 // The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
 InstanceRecord instanceRecord(const glm::mat4& objectToWorld);
 

@@ -48,8 +48,9 @@ struct FrameUniforms {
     // transmittance factor t: the crown's layer. Zero without foliage.
     glm::vec4 leafLayer;
     glm::vec4 crownSphere;  // sky_occlusion: xyz the foliage's centre, w its radius (0: no crown)
+    glm::vec4 crownSkyTransmittance;  // sky_occlusion: rgb T_n of the crown's stack at its mean count
 };
-static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 15);
+static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 16);
 
 // One light of the frame as glsl/scene_lights.glsl reads it (std140: Canopy's block, then vec4s).
 inline constexpr uint32_t kShaderMaxLights = 8;  // kMaxSceneLights (scene_lights.h)
