@@ -34,6 +34,9 @@ const std::vector<LightMapEncoding> kStencilEncodings = {LightMapEncoding::Rg32f
 
 render::RenderSettings small() {
     render::RenderSettings s;
+    // V against the ray cast of the leaf transparency alpha: the paper's leaf, whose light map passes
+    // alpha straight (the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
+    s.leafModel = render::LeafModel::Paper;
     s.width = 96;
     s.height = 72;
     s.lightMapSize = 256;
@@ -91,7 +94,7 @@ void expectEncodingsNearTheRayCast(const scene::Scene& scene, const render::Rend
         const EncodingError e = renderAndMeasure(scene, *casters, s, encoding);
         const std::string name = render::lightMapEncodingName(encoding);
         const bool stencil = render::isStencilEncoding(encoding);
-        EXPECT_NE(e.features.find(stencil ? "\"stencil_counts\":1,\"temporal_v\":0}" : "\"stencil_counts\":0,\"temporal_v\":0}"), std::string::npos) << name << e.features;
+        EXPECT_NE(e.features.find(stencil ? "\"stencil_counts\":1,\"temporal_v\":0,\"leaf_model\":0" : "\"stencil_counts\":0,\"temporal_v\":0,\"leaf_model\":0"), std::string::npos) << name << e.features;
         EXPECT_NE(e.features.find(std::string("\"stencil_counts\":{\"enabled\":") + (stencil ? "true" : "false")), std::string::npos)
             << name;
         ASSERT_EQ(e.perLight.size(), base.perLight.size()) << name;

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "json_text.h"
 #include "render_frame.h"
 #include "scene_renderer.h"
 #include "test_host.h"
@@ -64,23 +65,24 @@ TEST(SceneLights, FeaturesNameTheLightTypesPresent) {
     render::RenderedImage img;
     std::string error;
     ASSERT_TRUE(render::renderScene(*test::testHost(), tree, s, &img, &sunStats, &error)) << error;
-    const std::string sun = render::featuresJson(sunStats.features);
+    const std::string sun = test::compactJson(render::featuresJson(sunStats.features));
     EXPECT_FALSE(sunStats.features.find("spot_lights")->enabled);
     EXPECT_FALSE(sunStats.features.find("point_lights")->enabled);
-    EXPECT_NE(sun.find("\"light_count\": 1, \"spot_lights\": 0, \"point_lights\": 0, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0}"), std::string::npos) << sun;
+    EXPECT_NE(sun.find("\"light_count\":1,\"spot_lights\":0,\"point_lights\":0,\"light_filter\":0,\"stencil_counts\":1,\"temporal_v\":0,\"leaf_model\":1"), std::string::npos) << sun;
     EXPECT_EQ(sun.find("canopy.light_pass_1"), std::string::npos) << sun;
 
     s.lights = {render::SceneLight{}, spotLight({-2.f, 0.5f, 0.f}, {0.7f, 1.f, 0.f}, 35.f), pointLight({0.5f, 2.5f, 0.3f})};
     render::RenderStats stats;
     ASSERT_TRUE(render::renderScene(*test::testHost(), tree, s, &img, &stats, &error)) << error;
-    const std::string json = render::featuresJson(stats.features);
+    const std::string json = test::compactJson(render::featuresJson(stats.features));
     EXPECT_TRUE(stats.features.find("spot_lights")->enabled);
     EXPECT_TRUE(stats.features.find("point_lights")->enabled);
-    EXPECT_NE(json.find("\"light_count\": 3, \"spot_lights\": 1, \"point_lights\": 1, \"light_filter\": 0, \"stencil_counts\": 1, \"temporal_v\": 0}"), std::string::npos) << json;
-    EXPECT_NE(json.find("\"canopy.light_pass_1\", \"spec_constants\": {\"use_alpha_mask\": 1, \"count_weighting\": 1, \"wind\": 0, \"light_type\": 1}"),
+    // The physical leaf (the default) counts whole leaves: no count weighting in any light's pass.
+    EXPECT_NE(json.find("\"light_count\":3,\"spot_lights\":1,\"point_lights\":1,\"light_filter\":0,\"stencil_counts\":1,\"temporal_v\":0,\"leaf_model\":1"), std::string::npos) << json;
+    EXPECT_NE(json.find("\"canopy.light_pass_1\",\"spec_constants\":{\"use_alpha_mask\":1,\"count_weighting\":0,\"wind\":0,\"light_type\":1}"),
               std::string::npos)
         << json;
-    EXPECT_NE(json.find("\"light_type\": 2}"), std::string::npos) << json;
+    EXPECT_NE(json.find("\"light_type\":2}"), std::string::npos) << json;
     EXPECT_NE(json.find("canopy.light_pass_2.light_map"), std::string::npos) << json;
 }
 
@@ -127,8 +129,10 @@ TEST(SceneLightsRunner, EveryLightHasItsAovAgainstTheRayCast) {
     const std::string lights =
         " --light directional:-0.45,-1,-0.35:0.4,0.4,0.4 --light spot:-3,1,2:0.6,0.5,-0.4:30:1,0.6,0.3 --light point:1.5,3.5,1.5";
     std::string err;
+    // --leaf-model paper: canopy_aov_error's ray cast passes the leaf transparency alpha straight, as the
+    // paper's leaf does (the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
     ASSERT_EQ(test::runCommand(runner() + " render -o " + png + " --aov " + exr + " --width 160 --height 120 --leaves 1500" + lights +
-                                   " --validation",
+                                   " --leaf-model paper --validation",
                                &err),
               0)
         << err;

@@ -9,11 +9,16 @@
 //   canopy_picture [--scene default|birch|quaternius|forest] [--width W --height H] [--leaves N --seed S]
 //                  [--spp N] [--threads N] [--depth N] [--splits] [--bake-resolution N]
 //                  [--match-distance D] [--exr OUT.exr] [--flip-dir DIR] [--flip]
+//                  [--leaf-model paper|physical] [--crown-terms LIST]
 //
 // The birch and the Quaternius tree (ctest/data, found through CANOPY_ASSETS_DIR or the source tree)
 // have no ground: a square receiver of the procedural ground's colour, four times the tree's widest
 // extent across, is put under them at the tree's lowest point. The forest patch is four trees of
 // the embedded forest (scene::makeProceduralForest: three assets, 6 m apart) on its ground.
+//
+// --leaf-model and --crown-terms (a comma list of scatter, transmission, sky, or none) choose Canopy's
+// leaf and the physical leaf's scattered-light terms (RenderSettings::leafModel, crownScatter,
+// crownTransmission, skyOcclusion; default: the renderer's, physical with all three).
 //
 // Pixels are compared where the renderer's AOV P and the path tracer's first hit agree within D
 // (default 0.02 m), in classes from the AOV: foliage, foliage_dark (foliage whose AOV V < 0.1), wood
@@ -84,7 +89,28 @@ struct Options {
     bool splits = false, flip = false;
     float matchDistance = 0.02f;
     std::string exrPath, flipDir;
+    render::LeafModel leafModel = render::LeafModel::Physical;
+    bool crownScatter = true, crownTransmission = true, skyOcclusion = true;
 };
+
+// --crown-terms: which of the physical leaf's scattered-light terms are on.
+bool parseCrownTerms(const std::string& list, Options* o) {
+    o->crownScatter = o->crownTransmission = o->skyOcclusion = false;
+    if (list == "none") return true;
+    size_t start = 0;
+    while (start <= list.size()) {
+        const size_t end = std::min(list.find(',', start), list.size());
+        const std::string name = list.substr(start, end - start);
+        bool* term = name == "scatter" ? &o->crownScatter : name == "transmission" ? &o->crownTransmission : name == "sky" ? &o->skyOcclusion : nullptr;
+        if (!term)
+            return std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky or none\n",
+                                list.c_str(), name.c_str()),
+                   false;
+        *term = true;
+        start = end + 1;
+    }
+    return true;
+}
 
 // FLIP (ctest/flip/picture_flip.py) runs in the venv scripts/install-deps makes; CANOPY_FLIP_PYTHON
 // names another Python that has flip_evaluator and numpy.
@@ -128,12 +154,17 @@ int parseArgs(int argc, char** argv, Options* o) {
     app.add_option("--exr", o->exrPath, "write the pictures and classes to OUT.exr (multi-channel)");
     app.add_option("--flip-dir", o->flipDir, "write one RGB EXR per picture and class.exr into DIR (an existing folder), for FLIP");
     app.add_flag("--flip", o->flip, "mean FLIP per class (ctest/flip/picture_flip.py on those pictures; a temporary folder without --flip-dir)");
+    std::string leafModel, crownTerms;
+    app.add_option("--leaf-model", leafModel, "Canopy's leaf: physical (the default) or paper")->check(CLI::IsMember({"paper", "physical"}));
+    app.add_option("--crown-terms", crownTerms, "the physical leaf's scattered-light terms: a comma list of scatter, transmission, sky, or none");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         const int status = app.exit(e);
         return status != 0 ? status : -1;  // -1: --help, printed; exit 0
     }
+    if (!leafModel.empty()) render::leafModelFromName(leafModel, &o->leafModel);  // a member of the two names
+    if (!crownTerms.empty() && !parseCrownTerms(crownTerms, o)) return 2;
     return checkOptions(*o) ? 0 : 2;
 }
 
@@ -428,6 +459,10 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     render::RenderSettings settings;
     settings.width = o.width;
     settings.height = o.height;
+    settings.leafModel = o.leafModel;
+    settings.crownScatter = o.crownScatter;
+    settings.crownTransmission = o.crownTransmission;
+    settings.skyOcclusion = o.skyOcclusion;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
     if (!render::bakeSceneInPlace(host, baked, bake, nullptr, error)) return (*error = "render-time bake: " + *error), false;
 
