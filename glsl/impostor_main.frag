@@ -56,7 +56,14 @@ void main() {
     vec3 color = vec3(0.0);
     if (kTerms == 0) color = albedo;
     if (kTerms == 1 || kTerms == 3) color += ambient;
-    if (kTerms == 2 || kTerms == 3) color += albedo * push.lightColor.rgb * canopyEq6K(v, n, normalize(push.toLight.xyz), push.toLight.w);
+    if (kTerms == 2 || kTerms == 3) {
+        const vec3 l = normalize(push.toLight.xyz);
+        // The leaf model of the leaves it replaces: the physical leaf's unlit side transmits T = t C
+        // (canopyLeafDirect), the paper's Eq. 6 its e^{-s_i} e^{-s_o} on both sides.
+        const vec3 transmission = vec3(unpackHalf2x16(floatBitsToUint(push.toLight.w)), unpackHalf2x16(floatBitsToUint(push.cameraPosition.w)).x);
+        const vec3 direct = kLeafModel == 1 ? canopyLeafDirect(v, n, l, transmission) : vec3(canopyEq6K(v, n, l, push.toLight.w));
+        color += albedo * push.lightColor.rgb * direct;
+    }
     outColor = vec4(color, 1.0);
     if (kAovs != 0) {
         outAovPosition = vec4(world, 1.0);  // class 1: foliage

@@ -25,14 +25,17 @@
 #include <string>
 #include <vector>
 
+#include "bench_cli.h"
 #include "gltf_test_assets.h"
 
 extern char** environ;
 
 namespace {
 
+namespace bench = canopy::bench;
+
 struct Options {
-    size_t small = 2500, large = 100000, reps = 2;
+    uint32_t small = 2500, large = 100000, reps = 2;
     uint32_t leaves = 20;
     std::string size = "64x48", runner, keep;
     bool validation = false;
@@ -40,55 +43,24 @@ struct Options {
     bool into = false;            // --view into: the camera looks into the forest (default: away from it)
 };
 
-// A count 1..10^7 from `text`, or false.
-bool countOf(const std::string& text, size_t* out) {
-    char* end = nullptr;
-    const unsigned long long n = std::strtoull(text.c_str(), &end, 10);
-    if (text.empty() || text[0] == '-' || *end || n == 0 || n > 10000000ull) return false;
-    *out = size_t(n);
-    return true;
-}
-
 bool parse(int argc, char** argv, Options* o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const std::string v = i + 1 < argc ? argv[i + 1] : std::string();
-        size_t n = 0;
-        if (a == "--small" || a == "--large" || a == "--leaves" || a == "--reps") {
-            if (!countOf(v, &n)) {
-                std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s needs a count 1..10000000, got '%s'\n", a.c_str(), v.c_str());
-                return false;
-            }
-            if (a == "--small") o->small = n;
-            else if (a == "--large") o->large = n;
-            else if (a == "--reps") o->reps = n;
-            else o->leaves = uint32_t(n);
-            ++i;
-        } else if (a == "--view") {
-            if (v != "away" && v != "into") {
-                std::fprintf(stderr, "canopy_forest_gltf_memory: error: --view is 'away' or 'into', got '%s'\n", v.c_str());
-                return false;
-            }
-            o->into = v == "into";
-            ++i;
-        } else if (a == "--size" || a == "--runner" || a == "--keep") {
-            if (v.empty()) {
-                std::fprintf(stderr, "canopy_forest_gltf_memory: error: %s needs a value\n", a.c_str());
-                return false;
-            }
-            (a == "--size" ? o->size : a == "--runner" ? o->runner : o->keep) = v;
-            ++i;
-        } else if (a == "--validation") {
-            o->validation = true;
-        } else if (a == "--node-instancing") {
-            o->nodeInstancing = true;
-        } else {
-            std::fprintf(stderr, "canopy_forest_gltf_memory: error: unknown option '%s'\n", a.c_str());
-            return false;
-        }
-    }
+    bench::ToolApp app("canopy_forest_gltf_memory: canopy render's peak resident set on a glTF forest of two sizes (docs/forest.md)",
+                       "canopy_forest_gltf_memory");
+    bench::addUint(app, "--small", &o->small, 1, 10000000, "instances of the smaller file");
+    bench::addUint(app, "--large", &o->large, 1, 10000000, "instances of the larger file");
+    bench::addUint(app, "--leaves", &o->leaves, 1, 10000000, "leaves of the tree");
+    bench::addUint(app, "--reps", &o->reps, 1, 10000000, "runs of each file (the smallest peak counts)");
+    bench::ImageSize size{64, 48};
+    bench::addImageSize(app, "--size", &size, "the runner's image, WxH");
+    app.add_option("--runner", o->runner, "the canopy runner (default: the build's)");
+    app.add_option("--keep", o->keep, "keep the files in this folder");
+    bench::addChoice<bool>(app, "--view", &o->into, {{"away", false}, {"into", true}}, "the camera looks away from the forest or into it");
+    app.add_flag("--validation", o->validation, "the runner under validation (also when CANOPY_VALIDATION=1)");
+    app.add_flag("--node-instancing", o->nodeInstancing, "a node per tree instead of EXT_mesh_gpu_instancing");
+    if (!bench::parseCommandLine(app, argc, argv)) return false;
+    o->size = std::to_string(size.width) + "x" + std::to_string(size.height);
     if (o->small >= o->large) {
-        std::fprintf(stderr, "canopy_forest_gltf_memory: error: --small %zu must be below --large %zu\n", o->small, o->large);
+        std::fprintf(stderr, "canopy_forest_gltf_memory: error: --small %u must be below --large %u\n", o->small, o->large);
         return false;
     }
     return true;
@@ -168,7 +140,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < 2; ++k)
         std::printf("forest_gltf_memory instances=%zu form=%s view=%s file_bytes=%llu peak_rss_kb=%ld reps=%zu\n", counts[k],
                     o.nodeInstancing ? "nodes" : "ext_mesh_gpu_instancing", o.into ? "into" : "away",
-                    static_cast<unsigned long long>(fs::file_size(files[k], ec)), peakKb[k], o.reps);
+                    static_cast<unsigned long long>(fs::file_size(files[k], ec)), peakKb[k], size_t(o.reps));
     const double extra = double(o.large - o.small);
     std::printf("forest_gltf_bytes_per_instance: %.1f\n", double(peakKb[1] - peakKb[0]) * 1024.0 / extra);
     const double boundKb = 1.2 * (double(peakKb[0]) + 100.0 * extra / 1024.0);

@@ -41,6 +41,7 @@ struct ImpostorAtlas {
     float radius = 0.f;
     float lightAzimuth = 0.f;       // bucket 0: light 0's azimuth toward the light (radians)
     float leafTransmitted = 0.f;    // e^{-s_i} e^{-s_o} of the asset's leaves (Eq. 6)
+    glm::vec3 leafTransmission{0.f};  // the physical leaf's T / C of the asset's leaves (docs/lighting.md "The leaf")
     std::vector<uint32_t> words;    // ImpostorLayout::words()
 };
 

@@ -5,6 +5,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <glm/gtc/packing.hpp>
+
 #include "impostor_main_frag.h"
 #include "impostor_main_vert.h"
 #include "lod_stage.h"
@@ -58,7 +60,10 @@ ImpostorStage::ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, 
         if (!bakeImpostorAtlas(host, impostorAssetScene(scene, a.primitive), settings, layout, &asset.atlas, &error))
             throw std::runtime_error(error);
         for (const Draw& d : packed.draws)
-            if (d.primitive == a.primitive) asset.atlas.leafTransmitted = d.push.leaf.w;
+            if (d.primitive == a.primitive) {
+                asset.atlas.leafTransmitted = d.push.leaf.w;  // the paper's leaf (0 for the physical one)
+                asset.atlas.leafTransmission = glm::vec3(d.push.leaf);  // the physical leaf's t x colour factor
+            }
         asset.transforms = scene.instanceSets[a.set].transforms;
         records += asset.transforms.size();
         asset.words = objects_.buffer(asset.atlas.words.size() * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -92,17 +97,19 @@ void ImpostorStage::createPipeline(uint32_t colorAttachments, FeatureReport* rep
                                      {1, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, stages, nullptr}});
     layout_ = objects_.pipelineLayout({setLayout_}, {stages, 0, uint32_t(sizeof(Push))});
     const ImpostorLayout& l = assets_.empty() ? ImpostorLayout{} : assets_.front().atlas.layout;
-    const int32_t constants[7] = {int32_t(l.azimuths), int32_t(l.elevations), int32_t(l.cell), int32_t(l.buckets),
-                                  int32_t(settings_.terms), settings_.aovs ? 1 : 0, int32_t(aovVisibilityAttachments(1))};
-    static const char* const kNames[7] = {"azimuths", "elevations", "cell", "buckets", "terms", "aovs", "aov_visibility_attachments"};
-    VkSpecializationMapEntry entries[7];
+    const int32_t constants[8] = {int32_t(l.azimuths), int32_t(l.elevations), int32_t(l.cell), int32_t(l.buckets),
+                                  int32_t(settings_.terms), settings_.aovs ? 1 : 0, int32_t(aovVisibilityAttachments(1)),
+                                  settings_.leafModel == LeafModel::Physical ? 1 : 0};
+    static const char* const kNames[8] = {"azimuths", "elevations", "cell", "buckets", "terms", "aovs", "aov_visibility_attachments",
+                                          "leaf_model"};
+    VkSpecializationMapEntry entries[8];
     PipelineUse use{"renderer.impostors", {}};
-    for (uint32_t i = 0; i < 7; ++i) {
+    for (uint32_t i = 0; i < 8; ++i) {
         entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
         use.specConstants.push_back({kNames[i], constants[i]});
     }
     report->pipelines.push_back(use);
-    const VkSpecializationInfo specialization{7, entries, sizeof constants, constants};
+    const VkSpecializationInfo specialization{8, entries, sizeof constants, constants};
     host::GraphicsPipelineDesc desc;
     desc.layout = layout_;
     desc.vertexShader = objects_.shader(impostor_main_vert, sizeof impostor_main_vert);
@@ -149,6 +156,13 @@ void ImpostorStage::record(VkCommandBuffer cmd) const {
         if (asset.drawn == 0) continue;
         Push push = push_;
         push.toLight.w = asset.atlas.leafTransmitted;
+        if (settings_.leafModel == LeafModel::Physical) {
+            // The push block is full (128 bytes, the guaranteed minimum): T's three channels as halves in
+            // the bits of two unused floats (impostor_interface.glsl).
+            const glm::vec3 t = asset.atlas.leafTransmission;
+            push.toLight.w = glm::uintBitsToFloat(glm::packHalf2x16(glm::vec2(t.r, t.g)));
+            push.cameraPosition.w = glm::uintBitsToFloat(glm::packHalf2x16(glm::vec2(t.b, 0.f)));
+        }
         push.lightColor.w = asset.atlas.lightAzimuth;
         push.asset = glm::vec4(asset.atlas.center, asset.atlas.radius);
         vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &asset.set, 0, nullptr);
