@@ -110,14 +110,7 @@ struct View {
 };
 
 render::RenderSettings settingsFor(const Options& o, const View& v) {
-    render::RenderSettings s;
-    // V against the exact ray cast of the leaf transparency alpha: the paper's leaf (its light map passes
-    // alpha straight; the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
-    s.leafModel = render::LeafModel::Paper;
-    s.width = o.size.width;
-    s.height = o.size.height;
-    s.lightMapSize = o.map;
-    s.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
+    render::RenderSettings s = bench::vAgainstRayCastSettings(o.size.width, o.size.height, o.map);
     s.model = o.model;
     s.aovs = true;
     s.occluderShadows = o.occluderShadows;

@@ -186,14 +186,7 @@ void printVError(const char* sceneName, const char* lightName, const test::AovEr
 bool vErrorsOf(host::VulkanHost& host, const Options& o, const scene::Scene& s, const char* sceneName, const Crown& crown,
                const glm::vec3& eye, const glm::vec3& at, std::string* error) {
     static const char* const kNames[4] = {"directional", "spot_below", "point_inside", "point_outside"};
-    render::RenderSettings settings;
-    // V against the exact ray cast of the leaf transparency alpha: the paper's leaf (its light map passes
-    // alpha straight; the physical leaf's V is its holes' alone, docs/lighting.md "The leaf").
-    settings.leafModel = render::LeafModel::Paper;
-    settings.width = o.size.width;
-    settings.height = o.size.height;
-    settings.lightMapSize = o.map;
-    settings.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
+    render::RenderSettings settings = bench::vAgainstRayCastSettings(o.size.width, o.size.height, o.map);
     settings.aovs = true;
     settings.lights = {directional(), spotBelow(crown, 0.f), pointInside(crown), pointOutside(crown, 40.f)};
     settings.cameraPosition = eye;

@@ -89,19 +89,19 @@ struct Options {
     bool splits = false, flip = false;
     float matchDistance = 0.02f;
     std::string exrPath, flipDir;
-    render::LeafModel leafModel = render::LeafModel::Physical;
-    bool crownScatter = true, crownTransmission = true, skyOcclusion = true;
+    render::RenderSettings shading;  // --leaf-model, --crown-terms: the renderer's defaults unless given
 };
 
 // --crown-terms: which of the physical leaf's scattered-light terms are on.
 bool parseCrownTerms(const std::string& list, Options* o) {
-    o->crownScatter = o->crownTransmission = o->skyOcclusion = false;
+    render::RenderSettings& r = o->shading;
+    r.crownScatter = r.crownTransmission = r.skyOcclusion = false;
     if (list == "none") return true;
     size_t start = 0;
     while (start <= list.size()) {
         const size_t end = std::min(list.find(',', start), list.size());
         const std::string name = list.substr(start, end - start);
-        bool* term = name == "scatter" ? &o->crownScatter : name == "transmission" ? &o->crownTransmission : name == "sky" ? &o->skyOcclusion : nullptr;
+        bool* term = name == "scatter" ? &r.crownScatter : name == "transmission" ? &r.crownTransmission : name == "sky" ? &r.skyOcclusion : nullptr;
         if (!term)
             return std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky or none\n",
                                 list.c_str(), name.c_str()),
@@ -163,7 +163,7 @@ int parseArgs(int argc, char** argv, Options* o) {
         const int status = app.exit(e);
         return status != 0 ? status : -1;  // -1: --help, printed; exit 0
     }
-    if (!leafModel.empty()) render::leafModelFromName(leafModel, &o->leafModel);  // a member of the two names
+    if (!leafModel.empty()) render::leafModelFromName(leafModel, &o->shading.leafModel);  // a member of the two names
     if (!crownTerms.empty() && !parseCrownTerms(crownTerms, o)) return 2;
     return checkOptions(*o) ? 0 : 2;
 }
@@ -456,13 +456,9 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     scene::Scene baked = tree;
     render::SceneBakeSettings bake;
     bake.resolution = o.bakeResolution;
-    render::RenderSettings settings;
+    render::RenderSettings settings = o.shading;
     settings.width = o.width;
     settings.height = o.height;
-    settings.leafModel = o.leafModel;
-    settings.crownScatter = o.crownScatter;
-    settings.crownTransmission = o.crownTransmission;
-    settings.skyOcclusion = o.skyOcclusion;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
     if (!render::bakeSceneInPlace(host, baked, bake, nullptr, error)) return (*error = "render-time bake: " + *error), false;
 

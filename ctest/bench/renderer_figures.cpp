@@ -4,6 +4,16 @@
 
 namespace canopy::bench {
 
+render::RenderSettings vAgainstRayCastSettings(uint32_t width, uint32_t height, uint32_t lightMapSize) {
+    render::RenderSettings s;
+    s.leafModel = render::LeafModel::Paper;
+    s.width = width;
+    s.height = height;
+    s.lightMapSize = lightMapSize;
+    s.terms = render::Terms::Direct;
+    return s;
+}
+
 test::AovPlanes aovPlanesOf(const render::AovImages& a, uint32_t light, const glm::vec3* centre, float radius) {
     test::AovPlanes p;
     p.width = a.width;

@@ -23,6 +23,12 @@ test::AovPlanes aovPlanesOf(const render::AovImages& aov, uint32_t light = 0, co
 // renderer's, which reaches past the whole scene).
 test::AovLight aovLightOf(const render::SceneLight& light);
 
+// Settings for V against the exact ray cast of ctest/aov_reference.h, which passes each leaf's
+// transparency alpha straight, as only the paper's leaf's light map does (the physical leaf's V is its
+// holes' alone, docs/lighting.md "The leaf"): that leaf, the image and map sizes given, direct light only
+// (V does not depend on the ambient: no bake needed).
+render::RenderSettings vAgainstRayCastSettings(uint32_t width, uint32_t height, uint32_t lightMapSize);
+
 // Per call of timeFrames, the median over its frames of each stage (ms), appended.
 struct FrameTimes {
     std::vector<double> light, depth, main, total;
