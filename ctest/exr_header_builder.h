@@ -32,8 +32,9 @@ struct ExrHeaderBuilder {
         for (int c = 0; c < count; ++c) {
             list.push_back(uint8_t('A' + c));
             list.push_back(0);
-            const std::vector<uint8_t> fields = i32s({2, 0, 1, 1});  // FLOAT, pLinear + reserved, xSampling, ySampling
-            list.insert(list.end(), fields.begin(), fields.end());
+            // FLOAT, pLinear + reserved, xSampling, ySampling; appended byte by byte (GCC 12 at -O3 reports
+            // a false -Warray-bounds inside vector::insert of a range here).
+            for (uint8_t byte : i32s({2, 0, 1, 1})) list.push_back(byte);
         }
         list.push_back(0);
         attribute("channels", "chlist", list);

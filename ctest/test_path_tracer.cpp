@@ -349,7 +349,13 @@ canopy::scene::Scene texturedLeafScene(const canopy::scene::Material& material, 
 canopy::scene::Texture solidTexture(uint8_t r, uint8_t g, uint8_t b) {
     canopy::scene::Texture t;
     t.width = t.height = 2;
-    for (int i = 0; i < 4; ++i) t.rgba.insert(t.rgba.end(), {r, g, b, 255});
+    t.rgba.resize(16);
+    for (size_t i = 0; i < t.rgba.size(); i += 4) {
+        t.rgba[i] = r;
+        t.rgba[i + 1] = g;
+        t.rgba[i + 2] = b;
+        t.rgba[i + 3] = 255;
+    }
     return t;
 }
 

@@ -21,6 +21,14 @@ double finiteOrZero(double v) { return std::isfinite(v) ? v : 0.0; }
 Json jsonVector(const glm::vec3& v) { return Json::array({finiteOrZero(v.x), finiteOrZero(v.y), finiteOrZero(v.z)}); }
 
 // One light of AOV.json: its type, where it is, and the AOV channel holding its V.
+// "V0", "V1", ...: the AOV file's channel of light k. Appended, not "V" + to_string(k): GCC 12 at -O3
+// reports a false -Wrestrict inside that operator+.
+std::string visibilityChannel(size_t k) {
+    std::string name = "V";
+    name += std::to_string(k);
+    return name;
+}
+
 Json lightJson(const render::SceneLight& light, size_t k) {
     Json json;
     json["type"] = render::lightTypeName(light.kind);
@@ -29,7 +37,7 @@ Json lightJson(const render::SceneLight& light, size_t k) {
     if (light.kind == canopy::LightType::Spot) json["half_angle_degrees"] = finiteOrZero(light.halfAngleDegrees);
     if (light.range) json["range"] = finiteOrZero(*light.range);
     if (light.color) json["color"] = jsonVector(*light.color);
-    json["channel"] = "V" + std::to_string(k);
+    json["channel"] = visibilityChannel(k);
     return json;
 }
 
@@ -58,7 +66,7 @@ std::string aovJson(const scene::Scene& scene, const render::RenderSettings& set
     json["terms"] = render::termsName(settings.terms);
     json["image"] = {r.image.aov.width, r.image.aov.height};
     json["channels"] = {"P.X", "P.Y", "P.Z", "N.X", "N.Y", "N.Z", "class"};
-    for (size_t k = 0; k < r.lights.size(); ++k) json["channels"].push_back("V" + std::to_string(k));
+    for (size_t k = 0; k < r.lights.size(); ++k) json["channels"].push_back(visibilityChannel(k));
     json["classes"] = {{"nothing", 0}, {"foliage", 1}, {"occluder", 2}, {"receiver", 3}};
     const render::Camera& c = r.camera;
     json["camera"] = {{"position", jsonVector(c.position)}, {"target", jsonVector(c.target)}, {"fov_y_degrees", finiteOrZero(c.fovYDegrees)}};
