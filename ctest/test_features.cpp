@@ -93,7 +93,7 @@ TEST(Features, NoReceiversNoReceiverPipeline) {
         ASSERT_TRUE(f.find(term)) << term;
         EXPECT_FALSE(f.find(term)->enabled) << term << ": " << f.find(term)->reason;
     }
-    EXPECT_NE(test::compactJson(render::featuresJson(f)).find("\"crown_scatter\":1,\"crown_transmission\":0,\"sky_occlusion\":0}"), std::string::npos);
+    EXPECT_NE(test::compactJson(render::featuresJson(f)).find("\"crown_scatter\":1,\"crown_transmission\":0,\"sky_occlusion\":0,\"crown_neighbours\":"), std::string::npos);
     // The receiver path could not have contributed: same pixels as the all-paths pipeline.
     render::RenderSettings all = smallCanopy();
     all.forceAllPaths = true;
@@ -419,10 +419,11 @@ TEST(Features, RunnerWritesTheFeaturesJson) {
         EXPECT_FALSE(doc["features"][name]["reason"].get<std::string>().empty());
     }
     // The embedded tree: translucent leaves on a ground, baked at render time, constant ambient; the
-    // physical leaf (the default) counts whole leaves in the map and has every scattered-light term.
+    // physical leaf (the default) counts whole leaves in the map and has every scattered-light term
+    // (crown_neighbours from the render-time bake's leaf-to-leaf light).
     EXPECT_TRUE(doc["features"]["receiver_shadows"]["enabled"].get<bool>());
     EXPECT_FALSE(doc["features"]["back_side_term"]["enabled"].get<bool>());
-    for (const char* term : {"physical_leaf", "crown_scatter", "crown_transmission", "sky_occlusion"})
+    for (const char* term : {"physical_leaf", "crown_scatter", "crown_transmission", "sky_occlusion", "crown_neighbours"})
         EXPECT_TRUE(doc["features"][term]["enabled"].get<bool>()) << term;
     EXPECT_TRUE(doc["features"]["baked_ambient"]["enabled"].get<bool>());
     EXPECT_FALSE(doc["features"]["environment_map"]["enabled"].get<bool>());

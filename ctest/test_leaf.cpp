@@ -146,3 +146,43 @@ TEST(PhysicalLeaf, GroundUnderLayersGetsTheDiffuseTransmission) {
         expectNear(centrePixel(layers, dark), glm::vec3(0.f), 2e-3f, "ground, crown_transmission off");
     }
 }
+
+// crown_neighbours (glsl/canopy_crown_bounce.glsl): a leaf gets the crown's mean-field scattered sun
+// through the blocked part of its sky, [(1 - v_f) + t (1 - v_b)] x gain x d, with d the crown's mean
+// first-scatter irradiance per side (the sphere of the foliage's box intercepting pi r^2 (1 - e^{-P /
+// pi r^2}) of the beam, over 2 x the leaf area) and gain the bake's (test_leaf_bounce checks it against
+// the adding solution). Here one leaf carries a baked ambient made, by Eq. 3 and the leaf-to-leaf
+// light's definition, from chosen v_f, v_b and L: the shader must find the blocked share back from it.
+// One leaf has no stack of its own, so crown_scatter adds nothing and the term is all of the change.
+TEST(PhysicalLeaf, NeighboursGiveEachSideItsBlockedShareOfTheCrownsScatteredSun) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene one = slab(1, false);
+    const glm::dvec3 c(kLeafColour), sky(render::RenderSettings{}.ambientColor), radiance = 0.1 * sky;
+    const double t = kTransmission, openFront = 0.3, openBack = 0.6, gain = 2.0;
+    // A of each side: the sky through the open part, the leaves' L through the blocked part, R of its
+    // own side and T of the other's.
+    const auto shown = [&](double own, double other) { return c * (sky * own + radiance * (1 - own)) + t * c * (sky * other + radiance * (1 - other)); };
+    scene::Primitive& leaf = one.primitives[0];
+    leaf.ambientFront.assign(leaf.positions.size(), glm::vec3(shown(openFront, openBack)));
+    leaf.ambientBack.assign(leaf.positions.size(), glm::vec3(shown(openBack, openFront)));
+    leaf.visibility.assign(leaf.positions.size(), glm::vec2(0.f));
+    one.leafBounce = {true, glm::vec3(sky), glm::vec3(radiance), glm::vec3(float(gain))};
+    // The sphere of the leaf's box (12 x 0 x 12: radius 4), the leaf's projected area 144 cos.
+    const double section = 3.14159265358979323846 * 16.0, projected = 144.0 * kCos;
+    const double firstScatter = section * (1.0 - std::exp(-projected / section)) / (2.0 * 144.0);
+    const glm::vec3 sun = render::RenderSettings{}.lightColor;
+    struct Side {
+        const char* name;
+        glm::vec3 eye;
+        double direct, share;
+    };
+    for (const Side& side : {Side{"the lit (front) side", {1.5f, 6.f, 0.7f}, kCos, (1 - openFront) + t * (1 - openBack)},
+                             Side{"the unlit (back) side", {1.5f, -3.f, 0.7f}, t * kCos, (1 - openBack) + t * (1 - openFront)}}) {
+        const render::RenderSettings view = directView(side.eye, {0.f, 1.f, 0.f});
+        const glm::vec3 expected = kLeafColour * sun * float(side.direct + side.share * gain * firstScatter);
+        expectNear(centrePixel(one, view), expected, 2e-3f, side.name);
+        render::RenderSettings off = view;
+        off.crownNeighbours = false;
+        expectNear(centrePixel(one, off), kLeafColour * sun * float(side.direct), 2e-3f, std::string(side.name) + ", crown_neighbours off");
+    }
+}

@@ -34,6 +34,10 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     // sky_occlusion: rgb T_n of the crown's stack for its mean count n = options.z (the sky through the
     // crown seen from outside it; the CPU evaluates canopyStack once per frame instead of every pixel).
     vec4 crownSkyTransmittance;
+    // crown_neighbours (canopy_crown_bounce.glsl): rgb the sun's scattered light per unit of blocked sky,
+    // and the sky the bake lit with (samples/renderer/crown_bounce.h).
+    vec4 crownNeighbours;
+    vec4 crownBounceSky;
 } frame;
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.

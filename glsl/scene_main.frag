@@ -18,6 +18,7 @@
 #include "scene_frame.glsl"
 #include "scene_lights.glsl"
 #include "canopy_temporal.glsl"
+#include "canopy_crown_bounce.glsl"
 
 // The frame's variant, fixed per pipeline (specialization constants, not shader copies): the
 // compiler drops the branches a frame never takes, which on a SIMD CPU rasteriser (lavapipe) would
@@ -70,6 +71,9 @@ layout(constant_id = 19) const int kCrownScatter = 1;
 layout(constant_id = 20) const int kCrownTransmission = 1;
 // 1 = receivers' sky is hidden by the crown above them (crownSkyVisibility).
 layout(constant_id = 21) const int kSkyOcclusion = 1;
+// 1 = leaves also get the sun their lit neighbours scatter (canopyNeighbourSun; the larger of it and
+// crown_scatter's stack: both estimate the same scattered light, the stack along the ray only).
+layout(constant_id = 22) const int kCrownNeighbours = 0;
 
 // The physical leaf's lamina passes nothing straight: its light-map weight is 1 and its transmittance
 // constant that of the clamped transparency 1e-6 (canopy::leafLogOverOpacity(0)).
@@ -345,9 +349,13 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         // crown scatters (the straight beam is V's). The trunk's own shadow stops the scattered light too.
         if (sf.isLeaf) {
             vec3 leaf = canopyLeafDirect(visibility, sf.n, l, leafTransmission());
+            vec3 scattered = vec3(0.0);
             if (kCrownScatter != 0 && ray.valid)
-                leaf += occluderShadow * canopyLeafScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, leafTransmission());
-            return radiance * leaf;
+                scattered = occluderShadow * canopyLeafScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, leafTransmission());
+            if (kCrownNeighbours != 0 && k == 0 && sceneLightKind(0) == kLightDirectional)
+                scattered = max(scattered, canopyNeighbourSun(dot(sf.geometricNormal, frame.cameraPosition.xyz - sf.position) >= 0.0
+                                                                  ? inAmbientFront : inAmbientBack, draw.baseColor.rgb, leafTransmission()));
+            return radiance * (leaf + scattered);
         }
         vec3 receiver = vec3(nDotL * visibility);
         // The crown's underside sends the light it transmits into the whole lower hemisphere: a receiver

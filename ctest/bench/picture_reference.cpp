@@ -95,15 +95,20 @@ struct Options {
 // --crown-terms: which of the physical leaf's scattered-light terms are on.
 bool parseCrownTerms(const std::string& list, Options* o) {
     render::RenderSettings& r = o->shading;
-    r.crownScatter = r.crownTransmission = r.skyOcclusion = false;
+    r.crownScatter = r.crownTransmission = r.skyOcclusion = r.leafBounce = r.crownNeighbours = false;
     if (list == "none") return true;
     size_t start = 0;
     while (start <= list.size()) {
         const size_t end = std::min(list.find(',', start), list.size());
         const std::string name = list.substr(start, end - start);
-        bool* term = name == "scatter" ? &r.crownScatter : name == "transmission" ? &r.crownTransmission : name == "sky" ? &r.skyOcclusion : nullptr;
+        const std::pair<const char*, bool*> terms[] = {{"scatter", &r.crownScatter}, {"transmission", &r.crownTransmission},
+                                                        {"sky", &r.skyOcclusion}, {"bounce", &r.leafBounce},
+                                                        {"neighbours", &r.crownNeighbours}};
+        bool* term = nullptr;
+        for (const auto& [termName, flag] : terms)
+            if (name == termName) term = flag;
         if (!term)
-            return std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky or none\n",
+            return std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky, bounce, neighbours or none\n",
                                 list.c_str(), name.c_str()),
                    false;
         *term = true;
@@ -156,7 +161,7 @@ int parseArgs(int argc, char** argv, Options* o) {
     app.add_flag("--flip", o->flip, "mean FLIP per class (ctest/flip/picture_flip.py on those pictures; a temporary folder without --flip-dir)");
     std::string leafModel, crownTerms;
     app.add_option("--leaf-model", leafModel, "Canopy's leaf: physical (the default) or paper")->check(CLI::IsMember({"paper", "physical"}));
-    app.add_option("--crown-terms", crownTerms, "the physical leaf's scattered-light terms: a comma list of scatter, transmission, sky, or none");
+    app.add_option("--crown-terms", crownTerms, "the physical leaf's scattered-light terms: a comma list of scatter, transmission, sky, bounce, neighbours, or none");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -460,6 +465,7 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     settings.width = o.width;
     settings.height = o.height;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
+    bake.leafBounce = settings.leafModel == render::LeafModel::Physical && settings.leafBounce;
     if (!render::bakeSceneInPlace(host, baked, bake, nullptr, error)) return (*error = "render-time bake: " + *error), false;
 
     std::vector<Shading> shadings = {{render::Lighting::Canopy, render::Terms::Complete}, {render::Lighting::Baseline, render::Terms::Complete}};

@@ -92,4 +92,35 @@ Result computeAmbient(const AmbientParams& params, const Environment& environmen
 // The PerLeaf V0 of one sample (pixels), as defined above.
 double unoccludedPixelCount(const LeafSample& leaf, double texelArea);
 
+// The leaf-to-leaf light Eq. 3 leaves out (issue 23 item 3; docs/bake.md, "The leaf-to-leaf light"):
+// the part 1 - v of a side's sky that the bake finds blocked sees other leaves, which send back
+// diffusely what they receive. A mean field over the bake set: every blocked direction sees the
+// crown's mean leaf radiance L, the area-weighted mean over both sides of every leaf of
+//   out_front = R_f E_f + T_b E_b,  out_back = R_b E_b + T_f E_f,  E_side = sky_side + (1 - v_side) L,
+// which is linear in L and solved in closed form (per channel):
+//   L = sum a (rho_f sky_f + rho_b sky_b) / sum a (2 - rho_f (1 - v_f) - rho_b (1 - v_b)),
+// rho_f = R_f + T_f the part of a side's irradiance the leaf sends out again, clamped to
+// kMaxBounceAlbedo so that no leaf creates light. Exact where every side of every leaf sees the
+// same mean (a homogeneous medium), and for two facing layers with R = T.
+struct BounceSide {
+    glm::dvec3 sky{0.0};            // the sky the side receives straight: I (V / V0)^n (Eq. 3's lit term)
+    double open = 1.0;              // v = (V / V0)^n, the open part of its sky, [0, 1]
+    glm::dvec3 reflectance{0.0};    // R: what the side reflects of its own irradiance
+    glm::dvec3 transmittance{0.0};  // T: what the leaf passes from this side to the other
+};
+struct BounceLeaf {
+    BounceSide front, back;
+    double area = 0.0;              // one side's area (mask coverage applied), >= 0
+};
+inline constexpr double kMaxBounceAlbedo = 0.95;
+struct LeafBounceField {
+    glm::dvec3 radiance{0.0};   // L of the sky (the BounceSide::sky given)
+    // L per unit of the leaves' mean first-scatter irradiance over all sides (area-weighted): the same
+    // solve for a source that lights the sides directly, sum a rho (D_f + D_b) / sum a (2 - ...) with
+    // rho the mean albedo: the sun's mean-field scattered light (docs/lighting.md, crown_bounce).
+    glm::dvec3 gain{0.0};
+};
+// Per channel; 0 for no leaves or no area. Non-finite or negative inputs count as 0.
+LeafBounceField leafBounceField(std::span<const BounceLeaf> leaves);
+
 }  // namespace canopy

@@ -117,6 +117,15 @@ struct Leaf {
     float transparency = 0.3f;         // from its material
 };
 
+// What the leaf-to-leaf light of the last bake found (SceneBakeSettings::leafBounce), for the
+// renderer's crown_bounce (docs/lighting.md): set by a bake with it of a scene baked as one set.
+struct LeafBounceRecord {
+    bool valid = false;
+    glm::vec3 sky{0.f};       // the sky I the bake lit with (an environment's mean)
+    glm::vec3 radiance{0.f};  // canopy::LeafBounceField::radiance
+    glm::vec3 gain{0.f};      // canopy::LeafBounceField::gain
+};
+
 struct Scene {
     std::string source;                // file path or "procedural(...)"
     std::vector<Primitive> primitives;
@@ -128,6 +137,7 @@ struct Scene {
     std::vector<std::pair<std::string, std::string>> bakeSettings;
     // Tree assets drawn many times (Primitive::instanceSet); empty for a flattened scene.
     std::vector<InstanceSet> instanceSets;
+    LeafBounceRecord leafBounce;       // not saved to files
 
     bool hasFoliage() const { return !leaves.empty(); }
     bool hasReceivers() const;

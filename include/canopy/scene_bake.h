@@ -48,6 +48,10 @@ struct SceneBakeSettings {
     glm::dvec3 ambientColor = glm::dvec3(kDefaultAmbientColor);   // constant I = I'
     const Environment* environment = nullptr;                      // replaces ambientColor when set
     std::optional<glm::dvec3> frontColor, backColor;               // C, C'; unset: the base colour factor
+    // The physical leaf's leaf-to-leaf light on top of Eq. 3 (canopy::leafBounceRadiance; docs/bake.md,
+    // "The leaf-to-leaf light"): each side's blocked sky 1 - (V/V0)^n gets the crown's mean leaf
+    // radiance. Off: Eq. 3 as the paper has it (`canopy bake`, the paper's leaf, the bake's tests).
+    bool leafBounce = false;
     // Diagnostics (canopy/diagnostics.h): also time a plain copy of the ID layers, the yardstick of
     // the count pass (SceneBakeResult::idCopyNs).
     bool timeIdCopy = false;

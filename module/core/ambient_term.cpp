@@ -266,4 +266,31 @@ Result computeAmbient(const AmbientParams& params, const Environment& environmen
     }
 }
 
+LeafBounceField leafBounceField(std::span<const BounceLeaf> leaves) {
+    const auto clean = [](double x) { return std::isfinite(x) && x > 0.0 ? x : 0.0; };
+    const auto clean3 = [&](const glm::dvec3& c) { return glm::dvec3(clean(c.x), clean(c.y), clean(c.z)); };
+    const auto albedo = [&](const BounceSide& s) {
+        return glm::min(clean3(s.reflectance) + clean3(s.transmittance), glm::dvec3(kMaxBounceAlbedo));
+    };
+    glm::dvec3 emitted(0.0), kept(0.0), albedoSum(0.0);
+    for (const BounceLeaf& leaf : leaves) {
+        const double a = clean(leaf.area);
+        if (a == 0.0) continue;
+        const glm::dvec3 rhoFront = albedo(leaf.front), rhoBack = albedo(leaf.back);
+        const double blockedFront = 1.0 - std::clamp(clean(leaf.front.open), 0.0, 1.0);
+        const double blockedBack = 1.0 - std::clamp(clean(leaf.back.open), 0.0, 1.0);
+        emitted += a * (rhoFront * clean3(leaf.front.sky) + rhoBack * clean3(leaf.back.sky));
+        kept += a * (2.0 - rhoFront * blockedFront - rhoBack * blockedBack);
+        albedoSum += a * (rhoFront + rhoBack);
+    }
+    // kept >= 2 (1 - kMaxBounceAlbedo) sum a > 0 whenever some leaf has area.
+    LeafBounceField field;
+    for (int c = 0; c < 3; ++c) {
+        if (!(kept[c] > 0.0)) continue;
+        field.radiance[c] = emitted[c] / kept[c];
+        field.gain[c] = albedoSum[c] / kept[c];
+    }
+    return field;
+}
+
 }  // namespace canopy

@@ -190,11 +190,26 @@ glm::dvec3 materialColor(const Scene& scene, uint32_t leafIndex) {
     return glm::dvec3(glm::vec3(scene.materials[size_t(m)].baseColor));
 }
 
+// The leaf-to-leaf light on top of Eq. 3's terms: each side's blocked part 1 - v receives the crown's
+// mean leaf radiance L and shows it as Eq. 3 shows the sky, R of its own side's and T of the other's.
+LeafBounceField addLeafBounce(const std::vector<BounceLeaf>& leaves, std::vector<AmbientTerm>* terms) {
+    const LeafBounceField field = leafBounceField(leaves);
+    const glm::dvec3 radiance = field.radiance;
+    for (size_t l = 0; l < leaves.size(); ++l) {
+        const BounceSide& front = leaves[l].front;
+        const BounceSide& back = leaves[l].back;
+        const glm::dvec3 onFront = (1.0 - front.open) * radiance, onBack = (1.0 - back.open) * radiance;
+        (*terms)[l].front += front.reflectance * onFront + back.transmittance * onBack;
+        (*terms)[l].back += back.reflectance * onBack + front.transmittance * onFront;
+    }
+    return field;
+}
+
 // Eq. 3 is linear in C and C': A_front = C F + alpha C' B', A_back = C' B + alpha C F with F, B the
 // lit terms of the front and back side. One computeAmbient with (C, C') = (1, 0) gives (F, alpha F),
 // one with (0, 1) gives (alpha B, B); each leaf then combines them with its own colours.
 Result ambientTerms(const Scene& scene, const SceneBakeSettings& settings, const std::vector<LeafSample>& samples,
-                    double texelArea, std::vector<AmbientTerm>* terms, std::string* error) {
+                    double texelArea, std::vector<AmbientTerm>* terms, LeafBounceRecord* record, std::string* error) {
     AmbientParams params;
     params.exponent = settings.exponent;
     params.normalisation = settings.normalisation;
@@ -211,12 +226,25 @@ Result ambientTerms(const Scene& scene, const SceneBakeSettings& settings, const
     if (r == Result::Success) r = computeAmbient(params, environment, samples, texelArea, &backLit, &problem);
     if (r != Result::Success) return failWith(r, error, "Eq. 3 (canopy::computeAmbient) refused the bake: " + problem);
     *terms = frontLit;
+    std::vector<BounceLeaf> bounce(settings.leafBounce ? terms->size() : 0);
     for (size_t l = 0; l < terms->size(); ++l) {
         const glm::dvec3 material = materialColor(scene, uint32_t(l));
         const glm::dvec3 c = settings.frontColor.value_or(material), cBack = settings.backColor.value_or(material);
         (*terms)[l].front = c * frontLit[l].front + cBack * backLit[l].front;
         (*terms)[l].back = cBack * backLit[l].back + c * frontLit[l].back;
+        if (!settings.leafBounce) continue;
+        const LeafSample& s = samples[l];
+        const auto side = [&](double ratio, const glm::dvec3& toward, const glm::dvec3& colour) {
+            const double open = ratio > 0.0 ? std::pow(ratio, settings.exponent) : 0.0;
+            return BounceSide{environment.lookup(toward) * open, open, colour, s.transparency * colour};
+        };
+        bounce[l] = {side(frontLit[l].ratioFront, s.normal, c), side(frontLit[l].ratioBack, -s.normal, cBack),
+                     s.area * s.maskCoverage};
     }
+    *record = {};
+    if (!settings.leafBounce) return Result::Success;
+    const LeafBounceField field = addLeafBounce(bounce, terms);
+    *record = {true, glm::vec3(environment.lookup(glm::dvec3(0.0))), glm::vec3(field.radiance), glm::vec3(field.gain)};
     return Result::Success;
 }
 
@@ -345,6 +373,7 @@ Result bakeSceneUnguarded(Context* context, const SubmitAndWait& submitAndWait, 
                 target.ambientBack = source.ambientBack;
                 target.visibility = source.visibility;
             }
+        scene.leafBounce = {};   // one record per asset: none for the whole scene
     }
     out.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (result) *result = std::move(out);
@@ -360,7 +389,10 @@ Result ambientFromCounts(Scene& scene, const CanopyGeometry& geometry, const std
     SceneBakeResult out;
     out.leafCount = geometry.leafCount;
     out.samples = leafSamples(scene, geometry, counts);
-    if (Result r = ambientTerms(scene, settings, out.samples, framing.texelArea, &out.terms, error); r != Result::Success) return r;
+    LeafBounceRecord bounce;
+    if (Result r = ambientTerms(scene, settings, out.samples, framing.texelArea, &out.terms, &bounce, error); r != Result::Success)
+        return r;
+    scene.leafBounce = bounce;
     writeVertexAttributes(scene, out.terms, out.samples);
     out.framing = framing;
     if (result) *result = std::move(out);

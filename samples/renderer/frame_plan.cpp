@@ -60,6 +60,8 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     const bool ambientTerm = s.terms == Terms::Ambient || s.terms == Terms::Complete;
     plan.skyOcclusion = plan.physicalLeaf && s.skyOcclusion && plan.canopyFoliage && plan.surfaceDraws && ambientTerm &&
                         scene.instanceSets.empty();
+    plan.crownNeighbours = plan.physicalLeaf && s.crownNeighbours && plan.lightPass && plan.bakedAmbient &&
+                           scene.leafBounce.valid && scene.instanceSets.empty();
     return plan;
 }
 
@@ -206,7 +208,13 @@ std::vector<FeatureDecision> decideCrownTerms(const FramePlan& p, const RenderSe
              : !off.empty()      ? off
              : !s.skyOcclusion   ? "off (RenderSettings::skyOcclusion)"
              : !p.canopyFoliage || !p.surfaceDraws ? "no foliage over receivers: compiled out"
-                                 : "no ambient term shown, or instanced assets (a forest is not one crown): compiled out"}};
+                                 : "no ambient term shown, or instanced assets (a forest is not one crown): compiled out"},
+            {"crown_neighbours", p.crownNeighbours,
+             p.crownNeighbours      ? "leaves get the sun's light their lit neighbours scatter (the bake's mean field, crown_neighbours = 1)"
+             : !off.empty()         ? off
+             : !s.crownNeighbours   ? "off (RenderSettings::crownNeighbours)"
+             : !p.lightPass         ? "no light pass: no sun on the leaves"
+                                    : "no leaf-to-leaf bake of one crown (SceneBakeSettings::leafBounce, no instanced assets)"}};
 }
 
 }  // namespace

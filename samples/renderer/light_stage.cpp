@@ -66,6 +66,7 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
     if (plan.physicalLeaf) {
         leafLayer_ = sceneLeafLayer(scene);
         if (plan.skyOcclusion || plan.crownTransmission) crownSphere_ = crownSphereOf(scene, &crownLeavesOnRay_);
+        if (plan.crownNeighbours) crownBounce_ = crownBounceOf(scene);
     }
     createShadowMap(settings, report);
     prepareStandIns();

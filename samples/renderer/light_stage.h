@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "crown_bounce.h"
 #include "device_objects.h"
 #include "frame_plan.h"
 #include "render_settings.h"
@@ -98,6 +99,9 @@ public:
     glm::vec4 crownSphere() const { return crownSphere_; }
     float crownLeavesOnRay() const { return crownLeavesOnRay_; }
     glm::vec3 crownSkyTransmittance() const { return leafStackTransmittance(leafLayer_, crownLeavesOnRay_); }
+    // crown_neighbours' constants (crown_bounce.h) for the sun towards `toLight`, and the bake's sky.
+    glm::vec4 crownNeighbours(const glm::vec3& toLight) const { return crownNeighboursFactor(crownBounce_, toLight); }
+    glm::vec4 crownBounceSky() const { return glm::vec4(crownBounce_.record.sky, 0.f); }
 
 private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
@@ -147,6 +151,7 @@ private:
     float receiverLogOverOpacity_ = 0.f;
     glm::vec4 leafLayer_{0.f}, crownSphere_{0.f};
     float crownLeavesOnRay_ = 0.f;
+    CrownBounce crownBounce_;
     LightFrame frame_;
     CascadeView view_;
     WindDesc wind_{};                 // this frame's (FramePlan::wind)

@@ -129,6 +129,10 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.leafLayer = lights.leafLayer();
     u.crownSphere = lights.crownSphere();
     u.crownSkyTransmittance = glm::vec4(lights.crownSkyTransmittance(), 0.f);
+    if (plan_.crownNeighbours) {
+        u.crownNeighbours = lights.crownNeighbours(light.toLight);
+        u.crownBounceSky = lights.crownBounceSky();
+    }
     u.canopy = lights.canopyParams();
     u.windDirection = lighting.wind.direction;
     u.windPhases = lighting.wind.phases;

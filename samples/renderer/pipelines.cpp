@@ -80,7 +80,8 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                                 plan.canopyLighting ? int32_t(s.lightLookup) : 0, plan.stencilCounts ? 1 : 0,
                                                 plan.temporalV ? 1 : 0, int32_t(plan.physicalLeaf ? 1 : 0),
                                                 plan.leafTransmission ? 1 : 0, plan.crownScatter ? 1 : 0,
-                                                plan.crownTransmission ? 1 : 0, plan.skyOcclusion ? 1 : 0};
+                                                plan.crownTransmission ? 1 : 0, plan.skyOcclusion ? 1 : 0,
+                                                plan.crownNeighbours ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};

@@ -82,6 +82,12 @@ struct RenderSettings {
     bool crownScatter = true;
     bool crownTransmission = true;
     bool skyOcclusion = true;
+    // The physical leaf's leaf-to-leaf light in the render-time bake (SceneBakeSettings::leafBounce):
+    // no cost at run time, the baked ambient changes. A file that brings its own bake keeps it.
+    bool leafBounce = true;
+    // The sun's light that the lit leaves beside a leaf scatter to it (crown_neighbours): the bake's
+    // mean field with the crown's first-scatter sun, a per-frame constant (needs leafBounce's bake).
+    bool crownNeighbours = true;
     // Canopy lighting over a sequence of frames (renderFrame after renderFrame): V of every light is
     // blended with its own history, reprojected from the last frame (docs/lights.md, "The moving
     // sun": temporal reprojection), before the BRDF and the AOV use it. A history texel is used only

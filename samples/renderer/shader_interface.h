@@ -49,8 +49,12 @@ struct FrameUniforms {
     glm::vec4 leafLayer;
     glm::vec4 crownSphere;  // sky_occlusion: xyz the foliage's centre, w its radius (0: no crown)
     glm::vec4 crownSkyTransmittance;  // sky_occlusion: rgb T_n of the crown's stack at its mean count
+    // crown_neighbours (glsl/canopy_crown_bounce.glsl): rgb the sun's mean-field scattered light per
+    // unit of a side's blocked sky (crownNeighboursFactor); crownBounceSky rgb the sky the bake lit with.
+    glm::vec4 crownNeighbours;
+    glm::vec4 crownBounceSky;
 };
-static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 16);
+static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 18);
 
 // One light of the frame as glsl/scene_lights.glsl reads it (std140: Canopy's block, then vec4s).
 inline constexpr uint32_t kShaderMaxLights = 8;  // kMaxSceneLights (scene_lights.h)
@@ -136,11 +140,12 @@ inline constexpr uint32_t kTemporalHistoryImages = 3;
 // stencil_counts: 1 when the light maps are a stencil encoding (the counts from kBindingLightCounts);
 // temporal_v: 1 = RenderSettings::temporalV (the V history is read, blended and written; 0: no
 // temporal code and no history attachments).
-inline constexpr uint32_t kMainVariantCount = 22;
+inline constexpr uint32_t kMainVariantCount = 23;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
     "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "cascades", "wind", "normal_maps",
     "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts", "temporal_v",
-    "leaf_model", "leaf_transmission", "crown_scatter", "crown_transmission", "sky_occlusion"};
+    "leaf_model", "leaf_transmission", "crown_scatter", "crown_transmission", "sky_occlusion",
+    "crown_neighbours"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
