@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 namespace {
@@ -87,6 +88,34 @@ TEST(LeafBounce, TwoFacingLayersUnderTheSkyGiveTheAddingSolution) {
         EXPECT_NEAR(b.topBack[ch], innerShown, 1e-7) << "the top layer's inner side, channel " << ch;
         EXPECT_NEAR(b.bottomFront[ch], innerShown, 1e-7) << "the bottom layer's inner side, channel " << ch;
     }
+}
+
+TEST(LeafBounce, TheTextureIsPartOfTheAlbedoThatBounces) {
+    // A white factor over a uniform texture of linear colour k bounces as a leaf of colour k; A keeps
+    // the factor's convention (the renderer multiplies it by the texture), so A x k is the adding
+    // solution of two layers of R = T = k (t = 1). sRGB 170 decodes to 0.402 (the glTF curve): R + T = 0.80, under the clamp.
+    scene::Scene s = twoLayers(glm::vec3(1.f), 1.f);
+    s.textures.push_back({"uniform", 1, 1, {170, 170, 170, 255}});
+    s.materials[0].baseColorTexture = 0;
+    const double k = std::pow((170 / 255.0 + 0.055) / 1.055, 2.4), sky = 0.25;
+    scene::Scene plain = twoLayers(glm::vec3(float(k)), 1.f);
+    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(s, true);
+    BakeFraming framing{};
+    framing.texelArea = 0.01;
+    scene::SceneBakeSettings settings;
+    settings.ambientColor = glm::dvec3(sky);
+    settings.leafBounce = true;
+    scene::SceneBakeResult textured;
+    std::string error;
+    ASSERT_EQ(scene::ambientFromCounts(s, geometry, {100, 0, 0, 100}, framing, settings, &textured, &error), Result::Success) << error;
+    const double r2 = k + k * k * k / (1 - k * k), t2 = k * k / (1 - k * k);
+    EXPECT_NEAR(textured.terms[0].front.y * k, (r2 + t2) * sky, 1e-6) << "the top layer's sky side";
+    EXPECT_NEAR(textured.terms[0].back.y * k, k * k * sky * (1 + k) / (1 - k * k) + k * sky, 1e-6) << "its inner side";
+    // The sun's gain is the plain leaf's of colour k.
+    ASSERT_EQ(scene::ambientFromCounts(plain, scene::buildCanopyGeometry(plain, true), {100, 0, 0, 100}, framing, settings, nullptr, &error),
+              Result::Success)
+        << error;
+    EXPECT_NEAR(s.leafBounce.gain.y, plain.leafBounce.gain.y, 1e-6);
 }
 
 TEST(LeafBounce, TheSunsGainGivesTwoFacingLayersTheAddingSolution) {

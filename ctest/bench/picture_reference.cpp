@@ -465,7 +465,7 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     settings.width = o.width;
     settings.height = o.height;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
-    bake.leafBounce = settings.leafModel == render::LeafModel::Physical && settings.leafBounce;
+    bake.leafBounce = render::bakesLeafBounce(settings);
     if (!render::bakeSceneInPlace(host, baked, bake, nullptr, error)) return (*error = "render-time bake: " + *error), false;
 
     std::vector<Shading> shadings = {{render::Lighting::Canopy, render::Terms::Complete}, {render::Lighting::Baseline, render::Terms::Complete}};

@@ -190,12 +190,50 @@ glm::dvec3 materialColor(const Scene& scene, uint32_t leafIndex) {
     return glm::dvec3(glm::vec3(scene.materials[size_t(m)].baseColor));
 }
 
+// The mean linear colour of each material's base colour texture over the texels its alpha mask keeps
+// (white without one). Eq. 3's A holds the factor alone (the renderer modulates it by the texture), but
+// what a leaf sends to its neighbours is its albedo: factor x texture. A white factor over a dark
+// texture (the birch) would otherwise bounce as a white leaf.
+std::vector<glm::dvec3> baseColorTextureMeans(const Scene& scene) {
+    double linear[256];
+    for (int i = 0; i < 256; ++i) {
+        const double c = i / 255.0;
+        linear[i] = c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+    }
+    std::vector<glm::dvec3> means(scene.materials.size(), glm::dvec3(1.0));
+    for (size_t m = 0; m < scene.materials.size(); ++m) {
+        const Material& material = scene.materials[m];
+        const int t = material.baseColorTexture;
+        if (t < 0 || size_t(t) >= scene.textures.size()) continue;
+        const std::vector<uint8_t>& rgba = scene.textures[size_t(t)].rgba;
+        const bool masked = material.alphaMode == AlphaMode::Mask;
+        glm::dvec3 sum(0.0);
+        size_t kept = 0;
+        for (size_t i = 0; i + 3 < rgba.size(); i += 4) {
+            if (masked && double(rgba[i + 3]) / 255.0 < double(material.alphaCutoff)) continue;
+            sum += glm::dvec3(linear[rgba[i]], linear[rgba[i + 1]], linear[rgba[i + 2]]);
+            ++kept;
+        }
+        if (kept > 0) means[m] = sum / double(kept);
+    }
+    return means;
+}
+
+glm::dvec3 textureMeanOf(const Scene& scene, const std::vector<glm::dvec3>& means, uint32_t leafIndex) {
+    if (leafIndex >= scene.leaves.size() || scene.leaves[leafIndex].primitive >= scene.primitives.size()) return glm::dvec3(1.0);
+    const int m = scene.primitives[scene.leaves[leafIndex].primitive].material;
+    return m >= 0 && size_t(m) < means.size() ? means[size_t(m)] : glm::dvec3(1.0);
+}
+
 // The leaf-to-leaf light on top of Eq. 3's terms: each side's blocked part 1 - v receives the crown's
 // mean leaf radiance L and shows it as Eq. 3 shows the sky, R of its own side's and T of the other's.
-LeafBounceField addLeafBounce(const std::vector<BounceLeaf>& leaves, std::vector<AmbientTerm>* terms) {
+// `leaves` carry the albedo the solve weighs (texture included); `textureMeans[l]` divides it back out of
+// what is added to A, which holds the factor alone.
+LeafBounceField addLeafBounce(const std::vector<BounceLeaf>& leaves, const std::vector<glm::dvec3>& textureMeans,
+                              std::vector<AmbientTerm>* terms) {
     const LeafBounceField field = leafBounceField(leaves);
-    const glm::dvec3 radiance = field.radiance;
     for (size_t l = 0; l < leaves.size(); ++l) {
+        const glm::dvec3 radiance = field.radiance / glm::max(textureMeans[l], glm::dvec3(1e-6));
         const BounceSide& front = leaves[l].front;
         const BounceSide& back = leaves[l].back;
         const glm::dvec3 onFront = (1.0 - front.open) * radiance, onBack = (1.0 - back.open) * radiance;
@@ -227,6 +265,8 @@ Result ambientTerms(const Scene& scene, const SceneBakeSettings& settings, const
     if (r != Result::Success) return failWith(r, error, "Eq. 3 (canopy::computeAmbient) refused the bake: " + problem);
     *terms = frontLit;
     std::vector<BounceLeaf> bounce(settings.leafBounce ? terms->size() : 0);
+    std::vector<glm::dvec3> textureMean(bounce.size());
+    const std::vector<glm::dvec3> materialTextureMeans = settings.leafBounce ? baseColorTextureMeans(scene) : std::vector<glm::dvec3>{};
     for (size_t l = 0; l < terms->size(); ++l) {
         const glm::dvec3 material = materialColor(scene, uint32_t(l));
         const glm::dvec3 c = settings.frontColor.value_or(material), cBack = settings.backColor.value_or(material);
@@ -234,16 +274,18 @@ Result ambientTerms(const Scene& scene, const SceneBakeSettings& settings, const
         (*terms)[l].back = cBack * backLit[l].back + c * frontLit[l].back;
         if (!settings.leafBounce) continue;
         const LeafSample& s = samples[l];
+        textureMean[l] = textureMeanOf(scene, materialTextureMeans, uint32_t(l));
         const auto side = [&](double ratio, const glm::dvec3& toward, const glm::dvec3& colour) {
             const double open = ratio > 0.0 ? std::pow(ratio, settings.exponent) : 0.0;
-            return BounceSide{environment.lookup(toward) * open, open, colour, s.transparency * colour};
+            const glm::dvec3 albedo = colour * textureMean[l];
+            return BounceSide{environment.lookup(toward) * open, open, albedo, s.transparency * albedo};
         };
         bounce[l] = {side(frontLit[l].ratioFront, s.normal, c), side(frontLit[l].ratioBack, -s.normal, cBack),
                      s.area * s.maskCoverage};
     }
     *record = {};
     if (!settings.leafBounce) return Result::Success;
-    const LeafBounceField field = addLeafBounce(bounce, terms);
+    const LeafBounceField field = addLeafBounce(bounce, textureMean, terms);
     *record = {true, glm::vec3(environment.lookup(glm::dvec3(0.0))), glm::vec3(field.radiance), glm::vec3(field.gain)};
     return Result::Success;
 }

@@ -249,7 +249,7 @@ bool bakeIfNeeded(const RenderOptions& o, host::VulkanHost& host, const render::
     render::SceneBakeSettings bake;
     bake.resolution = o.bakeResolution;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
-    bake.leafBounce = settings.leafModel == render::LeafModel::Physical && settings.leafBounce;
+    bake.leafBounce = render::bakesLeafBounce(settings);
     render::SceneBakeStats stats;
     if (!render::bakeSceneInPlace(host, *scene, bake, &stats, error)) return (*error = "render-time bake: " + *error), false;
     std::fprintf(stderr, "canopy render: baked ambient of %u leaves (N = %u, GPU raster %.1f ms + count %.1f ms, %.0f ms in all)\n",

@@ -157,6 +157,9 @@ struct RenderSettings {
     uint32_t impostorCell = 32;
 };
 
+// Whether a render-time bake for these settings adds the leaf-to-leaf light (SceneBakeSettings::leafBounce).
+bool bakesLeafBounce(const RenderSettings& settings);
+
 // The lights a renderer made with `settings` shades: RenderSettings::lights, or the shorthand (one
 // directional light along lightDirection with lightColor).
 inline std::vector<SceneLight> createdLights(const RenderSettings& settings) {

@@ -119,6 +119,8 @@ const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model
 
 const char* leafModelName(LeafModel m) { return m == LeafModel::Paper ? "paper" : "physical"; }
 
+bool bakesLeafBounce(const RenderSettings& s) { return s.leafModel == LeafModel::Physical && s.leafBounce; }
+
 bool leafModelFromName(const std::string& name, LeafModel* out) {
     if (name != "paper" && name != "physical") return false;
     *out = name == "paper" ? LeafModel::Paper : LeafModel::Physical;
