@@ -41,6 +41,28 @@ TEST_F(ForestLight, CascadesMatchRayReference) {
     }
 }
 
+// CPU transforms read in place from a host's larger records (FoliageDraw::transformStride, the
+// sample renderer's 96-byte instance records): the rows at offset 0 of each record, the rest never
+// read (NaN there: a read would be refused as non-finite). Against the ray reference as above.
+TEST_F(ForestLight, StridedCpuTransformsMatchRayReference) {
+    const test::LeafMesh leaves = test::crownLeaves(40, 3, 1.f, 0.08f, 0.2f, true);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
+    ASSERT_TRUE(mesh);
+    const std::vector<Transform34> transforms = grove(5, 2.5, glm::dvec3(0.0), 11);
+    constexpr size_t kRecordFloats = 24;  // 96 bytes: the rows, then 12 floats that are not the transform's
+    std::vector<float> records(kRecordFloats * transforms.size(), std::nanf(""));
+    for (size_t i = 0; i < transforms.size(); ++i) std::copy(transforms[i].begin(), transforms[i].end(), records.begin() + kRecordFloats * i);
+    test::LightPassPtr pass = makePass(context.get(), 64, 3, 64);
+    ASSERT_TRUE(pass);
+    const CascadeCamera camera = cameraAt({-2.0, 1.8, -2.0}, {1.0, -0.1, 1.0}, 20.f);
+    FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    draw.transforms = records.data();
+    draw.transformStride = uint32_t(kRecordFloats * sizeof(float));
+    const auto layers = renderFrame(pass.get(), directionalFrame({0.3f, -1.f, 0.2f}, &camera, &draw, 1));
+    compareAllLayers(leaves, transforms, pass.get(), layers, 20);
+    EXPECT_EQ(lightCascadesInfo(pass.get()).cascades[2].instancesDrawn, uint32_t(transforms.size())) << "the last cascade holds the grove";
+}
+
 // B is A translated by whole texels across the light: B's texels are A's, shifted by that many texels
 // (counts exactly, depths to float rounding), and A's own texels do not change.
 TEST_F(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
@@ -378,6 +400,11 @@ TEST_F(ForestLight, RefusesBadFramesAndRecordsNothing) {
     draw.transformBuffer = reinterpret_cast<VkBuffer>(uintptr_t(1));  // never used: refused first
     refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "exactly one of transforms");
     draw.transformBuffer = VK_NULL_HANDLE;
+    draw.transformStride = 40;  // CPU records shorter than the 12 floats
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "draws[0].transformStride 40 must be >= 48");
+    draw.transformStride = 50;
+    refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "draws[0].transformStride 50 must be >= 48 and a multiple of 4");
+    draw.transformStride = FoliageDraw{}.transformStride;
     draw.mesh = nullptr;
     refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "draws[0].mesh");
     LightPassFrame typed = directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1);

@@ -1,8 +1,7 @@
 // glTF instancing end to end (issue 24 item 1): node instancing and EXT_mesh_gpu_instancing load
 // into one object-space asset and a list of transforms, never a flattened copy per instance.
 //  * memory: `canopy render` of a 100,000-instance .glb against the same tree 2,500 times, peak
-//    resident set of the child process (canopy_forest_gltf_memory), within (2,500's + 100 B per
-//    extra instance) x 1.2;
+//    resident set of the child process (canopy_forest_gltf_memory): at most 280 B per extra instance;
 //  * 1 instance (a world-space primitive, the same picture as the plain node) and 10^6 instances
 //    (loaded only: one asset, the tree's vertices once, every transform the file's);
 //  * 1e5 m from the origin: the parent's translation composed in double, rounded once to float;
@@ -91,13 +90,13 @@ size_t classPixels(const render::AovImages& a, float surfaceClass) {
 
 // ---- memory: the 100,000-instance file against the 2,500-instance one ----
 // canopy_forest_gltf_memory writes both files and measures `canopy render` on each (child processes,
-// wait4's peak resident set, the runner under validation). What this test guards is that nothing
-// flattens the instances: a flattened instance of this 20-leaf tree costs ~54 KB resident (5.47 GB
-// at 100,000), an instance kept as a transform ~0.7-1.1 KB (measured, lavapipe: the renderer's and
-// Canopy's per-instance records are host memory there). The issue's goal (100 B per extra instance,
-// +20 %) is the report's headline forest_gltf_bytes_per_instance with its verdict, not a test: the
-// peak resident set of one run moves by tens of MB between runs (docs/forest.md), more than the
-// goal's margin.
+// wait4's peak resident set, the runner under validation, its cascades reaching 40 m so that both
+// light maps draw the same trees). What this test guards is what an instance costs once loaded: the
+// scene's transform (64 B), the renderer's instance record (96 B, read in place by Canopy's light
+// pass) and Canopy's culling box (28 B): 193-204 B measured (lavapipe, docs/forest.md). Any copy of
+// the transforms kept beside them (48 B or more an instance, as the 4 such copies before) crosses
+// the bound; a flattened instance of this tree costs ~54,000 B. The goal (100 B per extra instance,
+// +20 % of the whole) is the report's headline forest_gltf_bytes_per_instance with its verdict.
 #ifdef CANOPY_GLTF_MEMORY_TOOL
 TEST(GltfInstancingMemory, HundredThousandInstancesAreNeverFlattened) {
     CANOPY_REQUIRE_DEVICE();
@@ -117,7 +116,7 @@ TEST(GltfInstancingMemory, HundredThousandInstancesAreNeverFlattened) {
     }
     EXPECT_GT(peakKb[0], 0);
     const double bytesPerExtraInstance = double(peakKb[1] - peakKb[0]) * 1024.0 / 97500.0;
-    EXPECT_LE(bytesPerExtraInstance, 4000.0) << text;  // flattened: ~54,000
+    EXPECT_LE(bytesPerExtraInstance, 280.0) << text;  // 193-204 measured; flattened: ~54,000
     EXPECT_NE(text.find("forest_gltf_memory_bound bound_kb="), std::string::npos) << text;
 }
 #endif

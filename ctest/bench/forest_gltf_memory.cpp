@@ -8,11 +8,17 @@
 // Options: --small N (2500) --large N (100000) --leaves L (20) --size WxH (64x48) --runner PATH
 //          --validation (the runner's; also when CANOPY_VALIDATION=1) --keep DIR (keep the files there)
 //          --node-instancing (a node per tree, its trunk and leaves child nodes, instead of EXT_mesh_gpu_instancing)
-//          --view away|into (away) --reps R (2: the smallest peak of R runs of each file).
+//          --view away|into (away) --reps R (2: the smallest peak of R runs of each file)
+//          --shadow-distance M (40: how far the runner's cascades reach; 0 = its default, the far plane).
 // The tree is small and by default the camera stands at the forest's corner looking away from it:
-// every instance is loaded, uploaded and drawn (clipped), so the figure is the memory that holds the
-// instances, not lavapipe's binning of the triangles it rasterises. With --view into (the forest in
-// view, 15.2 M triangles drawn at 100,000) the larger run's peak varied by 37 MB between runs.
+// every instance is loaded, uploaded, culled per cascade and drawn (clipped), so the figure is the
+// memory that holds the instances, not lavapipe's binning of the triangles it rasterises. The
+// cascades reach 40 m (the same empty light map for both files): at the runner's default, the
+// camera's far plane, the cascades grow with the forest's extent and the larger file's light map
+// rasterised 8,043 trees against the smaller's 179, whose binning in lavapipe (~3-4 KB a drawn tree,
+// more with its rasteriser threads) made most of the old 1,095 B per instance (docs/forest.md).
+// With --view into (the forest in view, 15.2 M triangles drawn at 100,000) the larger run's peak
+// varied by 37 MB between runs.
 #include <spawn.h>
 #include <unistd.h>
 #include <sys/resource.h>
@@ -37,6 +43,7 @@ namespace bench = canopy::bench;
 struct Options {
     uint32_t small = 2500, large = 100000, reps = 2;
     uint32_t leaves = 20;
+    float shadowDistance = 40.f;
     std::string size = "64x48", runner, keep;
     bool validation = false;
     bool nodeInstancing = false;  // --node-instancing: a node per tree instead of EXT_mesh_gpu_instancing
@@ -50,6 +57,7 @@ bool parse(int argc, char** argv, Options* o) {
     bench::addUint(app, "--large", &o->large, 1, 10000000, "instances of the larger file");
     bench::addUint(app, "--leaves", &o->leaves, 1, 10000000, "leaves of the tree");
     bench::addUint(app, "--reps", &o->reps, 1, 10000000, "runs of each file (the smallest peak counts)");
+    bench::addFloat(app, "--shadow-distance", &o->shadowDistance, 0.f, 1e6f, "how far the runner's cascades reach (0: its default, the far plane)");
     bench::ImageSize size{64, 48};
     bench::addImageSize(app, "--size", &size, "the runner's image, WxH");
     app.add_option("--runner", o->runner, "the canopy runner (default: the build's)");
@@ -127,7 +135,8 @@ int main(int argc, char** argv) {
         for (int k = 0; k < 2; ++k) {
             std::vector<std::string> args = {runner, "render", files[k].string(), "-o", (dir / "forest.png").string(), "--width", width,
                                              "--height", height, "--light-map-size", "256", "--bake-resolution", "32", "--camera-pos",
-                                             "-6,8,-6", "--camera-target", o.into ? "20,0,20" : "-30,2,-30"};
+                                             "-6,8,-6", "--camera-target", o.into ? "20,0,20" : "-30,2,-30", "--shadow-distance",
+                                             std::to_string(o.shadowDistance)};
             if (o.validation) args.push_back("--validation");
             long peak = 0;
             const int rc = runMeasured(args, &peak);
@@ -138,8 +147,8 @@ int main(int argc, char** argv) {
             peakKb[k] = rep == 0 ? peak : std::min(peakKb[k], peak);
         }
     for (int k = 0; k < 2; ++k)
-        std::printf("forest_gltf_memory instances=%zu form=%s view=%s file_bytes=%llu peak_rss_kb=%ld reps=%zu\n", counts[k],
-                    o.nodeInstancing ? "nodes" : "ext_mesh_gpu_instancing", o.into ? "into" : "away",
+        std::printf("forest_gltf_memory instances=%zu form=%s view=%s shadow_distance=%g file_bytes=%llu peak_rss_kb=%ld reps=%zu\n",
+                    counts[k], o.nodeInstancing ? "nodes" : "ext_mesh_gpu_instancing", o.into ? "into" : "away", double(o.shadowDistance),
                     static_cast<unsigned long long>(fs::file_size(files[k], ec)), peakKb[k], size_t(o.reps));
     const double extra = double(o.large - o.small);
     std::printf("forest_gltf_bytes_per_instance: %.1f\n", double(peakKb[1] - peakKb[0]) * 1024.0 / extra);

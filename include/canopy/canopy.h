@@ -371,9 +371,10 @@ struct LightDesc {
 // ---- Instances, per frame ----
 // One mesh drawn `instanceCount` times. Transforms: 12 floats per instance, the object -> world affine
 // as its three rows [m00 m01 m02 tx | m10 m11 m12 ty | m20 m21 m22 tz] (row-major 3x4).
-//   * `transforms` (CPU array): copied at record time into Canopy's per-frame ring (capacity
-//     InstancedLightPassDesc::maxInstances per record, summed over the draws), culled per cascade
-//     instance by instance against the mesh bounds;
+//   * `transforms` (CPU array, records of `transformStride` bytes holding the 12 floats at offset 0:
+//     48 = packed; a host's own larger instance records are read in place): copied at record time
+//     into Canopy's per-frame ring (capacity InstancedLightPassDesc::maxInstances per record, summed
+//     over the draws), culled per cascade instance by instance against the mesh bounds;
 //   * or `transformBuffer` (host VkBuffer, VERTEX_BUFFER usage, records of `transformStride` bytes
 //     holding the 12 floats at offset 0, read as instance-rate vertex attributes; see the barrier
 //     above): never copied, culled per cascade as one box (`worldBoundsMin/Max`, which must enclose

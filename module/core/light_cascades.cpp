@@ -47,6 +47,35 @@ static LightBox boxOfCorners(const LightBasis& basis, const glm::dvec3* corners)
     return box;
 }
 
+namespace {
+float roundedDown(double v) {
+    const float f = float(v);
+    return double(f) > v ? std::nextafter(f, -INFINITY) : f;
+}
+float roundedUp(double v) {
+    const float f = float(v);
+    return double(f) < v ? std::nextafter(f, INFINITY) : f;
+}
+}  // namespace
+
+StoredLightBox StoredLightBox::of(const LightBox& box) noexcept {
+    StoredLightBox s;
+    for (int k = 0; k < 3; ++k) {
+        s.lo[k] = roundedDown(box.lo[k]);
+        s.hi[k] = roundedUp(box.hi[k]);
+    }
+    s.growthMargin = roundedUp(box.growthMargin);
+    return s;
+}
+
+LightBox StoredLightBox::box() const noexcept {
+    LightBox b;
+    b.lo = glm::dvec3(lo);
+    b.hi = glm::dvec3(hi);
+    b.growthMargin = double(growthMargin);
+    return b;
+}
+
 LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const double hi[3]) noexcept {
     glm::dvec3 corners[8];
     for (int c = 0; c < 8; ++c) corners[c] = glm::dvec3(c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]);

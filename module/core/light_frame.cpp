@@ -128,6 +128,12 @@ double scaleBound(const float t[12]) {
     return std::sqrt(sum);
 }
 
+// Instance i's 12 floats of a CPU-array draw: records of transformStride bytes (48: packed rows; a
+// host's larger records, e.g. rows then its own normal rows, are read in place, never copied).
+const float* cpuTransform(const FoliageDraw& draw, uint32_t i) {
+    return reinterpret_cast<const float*>(reinterpret_cast<const unsigned char*>(draw.transforms) + size_t(draw.transformStride) * i);
+}
+
 // One draw: its mesh, index range and transforms. *cpuInstances grows by its CPU-array instances,
 // whose light boxes go to pass->instanceBoxes from there (while they fit; the capacity is checked
 // after the last draw).
@@ -179,17 +185,24 @@ Result checkDraw(const LightPass* pass, const FoliageDraw& draw, uint32_t d, con
         }
         return Result::Success;
     }
+    if (draw.transformStride < layout::kInstanceStride || draw.transformStride % 4 != 0 ||
+        reinterpret_cast<uintptr_t>(draw.transforms) % alignof(float) != 0) {
+        context->message(MessageSeverity::Error,
+                         "%s: draws[%u].transformStride %u must be >= 48 and a multiple of 4, and transforms aligned to a float",
+                         caller, d, draw.transformStride);
+        return Result::InvalidArgument;
+    }
     float lo[3], hi[3];
     meshBounds(draw.mesh, wind, lo, hi);
     for (uint32_t i = 0; i < draw.instanceCount; ++i) {
-        const float* t = draw.transforms + 12 * size_t(i);
+        const float* t = cpuTransform(draw, i);
         if (!finite(t, 12)) {
             context->message(MessageSeverity::Error, "%s: draws[%u] instance %u: the transform has a non-finite entry", caller, d, i);
             return Result::InvalidArgument;
         }
         LightBox box = lightBoxOfInstance(basis, lo, hi, t);
         box.growthMargin = double(draw.mesh->leafRadius) * scaleBound(t);  // level of detail: grown leaves
-        if (*cpuInstances + i < pass->maxInstances) pass->instanceBoxes[*cpuInstances + i] = box;
+        if (*cpuInstances + i < pass->maxInstances) pass->instanceBoxes[*cpuInstances + i] = StoredLightBox::of(box);
         if (!boxWithinLimit(box)) {
             context->message(MessageSeverity::Error,
                              "%s: draws[%u] instance %u: the transform places the mesh beyond 1e18 units (scale or translation)",
@@ -300,7 +313,7 @@ void forEachBox(const LightPass* pass, const LightPassFrame& frame, Visit&& visi
             visit(drawBox(pass->basis, draw), draw);
             continue;
         }
-        for (uint32_t i = 0; i < draw.instanceCount; ++i) visit(pass->instanceBoxes[next++], draw);
+        for (uint32_t i = 0; i < draw.instanceCount; ++i) visit(pass->instanceBoxes[next++].box(), draw);
     }
 }
 
@@ -321,8 +334,8 @@ LightBox fitBoxWithoutCamera(const LightPass* pass, const LightPassFrame& frame)
             continue;
         }
         for (uint32_t i = 0; i < draw.instanceCount; ++i, ++next) {
-            LightBox box = outline ? lightBoxOfOutline(pass->basis, *outline, draw.transforms + 12 * size_t(i), grow)
-                                   : pass->instanceBoxes[next];
+            LightBox box = outline ? lightBoxOfOutline(pass->basis, *outline, cpuTransform(draw, i), grow)
+                                   : pass->instanceBoxes[next].box();
             box.growthMargin = pass->instanceBoxes[next].growthMargin;
             all.add(box.grown(leafGrowth));
         }
@@ -575,12 +588,12 @@ void recordCascade(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
             instanceBuffer = pass->ring.buffer;
             instanceOffset = ringBase + VkDeviceSize(written) * layout::kInstanceStride;
             instanceStride = layout::kInstanceStride;
-            const LightBox* box = pass->instanceBoxes + boxes;
+            const StoredLightBox* box = pass->instanceBoxes + boxes;
             boxes += draw.instanceCount;
             const double growth = layerDetail(draw, c).leafGrowth;
             for (uint32_t i = 0; i < draw.instanceCount; ++i) {
-                const float* t = draw.transforms + 12 * size_t(i);
-                if (!layerMayHold(pass, c, box[i].grown(growth))) continue;
+                const float* t = cpuTransform(draw, i);
+                if (!layerMayHold(pass, c, box[i].box().grown(growth))) continue;
                 float rows[12];
                 foldInstance(pass->worldToLight[c], t, rows);
                 std::memcpy(ring + instanceOffset + VkDeviceSize(instances) * layout::kInstanceStride, rows, sizeof rows);

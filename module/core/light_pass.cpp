@@ -301,7 +301,8 @@ Result createPassObjects(LightPass* pass, uint32_t width, uint32_t height) {
     if (r == Result::Success && pass->maxInstances > 0) {
         // Each CPU instance's box in the light basis, computed once per record (validation) and
         // used by the fit and every cascade's culling.
-        pass->instanceBoxes = static_cast<LightBox*>(hostAllocate(context, sizeof(LightBox) * pass->maxInstances, alignof(LightBox)));
+        pass->instanceBoxes = static_cast<StoredLightBox*>(
+            hostAllocate(context, sizeof(StoredLightBox) * pass->maxInstances, alignof(StoredLightBox)));
         if (!pass->instanceBoxes) {
             context->message(MessageSeverity::Error, "createInstancedLightPass: out of host memory for %u instance boxes",
                              pass->maxInstances);

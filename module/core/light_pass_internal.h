@@ -122,6 +122,16 @@ struct LightBox {
         return b;
     }
 };
+// A LightBox kept per CPU instance between the checks of a record and its culling (a forest has
+// millions): single precision, 28 bytes instead of 56, rounded outwards so that it still encloses
+// the instance (culling may keep an instance a double box would drop, never the reverse).
+struct StoredLightBox {
+    glm::vec3 lo, hi;
+    float growthMargin;
+    static StoredLightBox of(const LightBox& box) noexcept;
+    LightBox box() const noexcept;
+};
+static_assert(sizeof(StoredLightBox) == 28);
 LightBox lightBoxOfWorldBox(const LightBasis& basis, const double lo[3], const double hi[3]) noexcept;
 // The light-space box of an object box placed by a 3x4 row-major object -> world transform.
 LightBox lightBoxOfInstance(const LightBasis& basis, const float boundsMin[3], const float boundsMax[3],
@@ -191,7 +201,7 @@ struct LightPass {
     VkQueryPool queryPool = VK_NULL_HANDLE;
     Buffer defaults;                           // kDefaultsBytes: identity instance, absent-attribute values
     Buffer ring;                               // per-instance rows: framesInFlight x cascades x maxInstances x 48
-    LightBox* instanceBoxes = nullptr;         // maxInstances: this frame's CPU instances in the light basis
+    StoredLightBox* instanceBoxes = nullptr;   // maxInstances: this frame's CPU instances in the light basis
     uint32_t cascadeCount = 1, maxInstances = 0, framesInFlight = 1, ringSlot = 0;  // cascadeCount: the layers (lightLayerCount)
     float blendBand = 0.1f;
     LightType lightType = LightType::Directional;

@@ -36,6 +36,7 @@ struct RenderOptions {
     std::vector<std::string> lights;  // --light, repeatable (light_options.h)
     std::string lighting = "canopy", terms = "complete", model = "stepped", lightLookup = "nearest", leafModel = "physical";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
+    float shadowDistance = 0.f;  // --shadow-distance M: how far the cascades reach (0: the camera's far plane)
     std::string lightMapEncoding;  // empty: the renderer's default (render::kDefaultLightMapEncoding)
     bool noPcf = false;
     uint32_t bakeResolution = 256;
@@ -164,6 +165,9 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
         settings->lightMapEncoding = encoding;
     }
     settings->shadowMapSize = o.shadowMapSize;
+    if (!(std::isfinite(o.shadowDistance) && o.shadowDistance >= 0.f))
+        return (*error = "--shadow-distance must be a finite distance >= 0 (0: the camera's far plane)"), false;
+    settings->shadowDistance = o.shadowDistance;
     settings->pcf = !o.noPcf;
     settings->occluderShadows = o.occluderShadows;
     settings->captureLightMap = !o.dumpLightMap.empty();
@@ -426,6 +430,9 @@ void addRenderCommand(CLI::App& app) {
                     "t C from KHR_materials_diffuse_transmission, only the alpha mask's holes pass light straight, with the "
                     "light the crown scatters) or paper (Eq. 6 and the light map's straight leaf transparency)")
         ->check(CLI::IsMember({"paper", "physical"}))->capture_default_str();
+    cmd->add_option("--shadow-distance", options->shadowDistance,
+                    "How far the cascades (light map and depth map) reach from the camera, in world units; 0 = the camera's "
+                    "far plane (docs/forest.md)")->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels; at most the device's image size)")
         ->check(CLI::Range(kMinLightMapSize, kMaxLightMapSize))->capture_default_str();
     cmd->add_option("--light-map-encoding", options->lightMapEncoding,

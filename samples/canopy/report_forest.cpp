@@ -194,7 +194,7 @@ Headline gltfBytesPerInstance(const ToolRun& run, const Goal& (*goalOf)(const ch
         counts += (counts.empty() ? "" : " → ") + r->text("instances") + " (" + mib(r->number("peak_rss_kb") * 1024.0) + " MiB)";
     for (const Record* r : run.select("forest_gltf_memory_bound")) within = r->text("within") == "1" ? "within" : "beyond";
     h.measuredOn = "canopy_forest_gltf_memory: peak RSS of canopy render, one 20-leaf tree through EXT_mesh_gpu_instancing, the "
-                   "camera looking away from it, " +
+                   "camera looking away from it, the cascades reaching 40 m, " +
                    counts + "; " + within + " the total goal (× 1.2 of the smaller + 100 B per extra instance)";
     return h;
 }

@@ -43,7 +43,7 @@ void appendTransformRows(const float* m, std::vector<float>* rows) {
         for (int c = 0; c < 4; ++c) rows->push_back(m[4 * c + r]);
 }
 
-FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting,
+FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, const PackedScene& packed, bool forceCountWeighting,
                              const scene::SceneWind* wind, bool leafGrowth, bool opaqueLamina, FeatureReport* report,
                              const std::string* messages) {
     scene::CanopyGeometry g = scene::buildCanopyGeometry(scene, false, 256);
@@ -61,7 +61,6 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         if (wind && p < wind->primitives.size()) appendWind(wind->primitives[p], uint32_t(prim.positions.size()), &arrays[asset]);
         firstIndex += indexCount;
     }
-    const float identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     for (size_t a = 0; a < assetCount; ++a) {
         AssetArrays& arr = arrays[a];
         const std::vector<glm::mat4>* placements = a > 0 ? &scene.instanceSets[a - 1].transforms : nullptr;
@@ -90,15 +89,14 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         if (createFoliageMesh(context, desc, &mesh) != Result::Success)
             throw std::runtime_error("canopy::createFoliageMesh refused " + label + ": " + *messages);
         meshes_.push_back(mesh);
-        std::vector<float> rows;
-        if (placements)
-            for (const glm::mat4& m : *placements) appendTransformRows(&m[0][0], &rows);
-        else
-            appendTransformRows(identity, &rows);
-        transforms_.push_back(std::move(rows));
+        // The transforms are the renderer's instance records, read in place (their rows first, 96-byte
+        // records): a forest's placements are not copied again for Canopy. Record 0 is the identity.
+        const uint32_t first = placements ? packed.setFirstInstance[a - 1] : 0;
         FoliageDraw draw;
         draw.mesh = mesh;
-        draw.instanceCount = uint32_t(transforms_.back().size() / 12);
+        draw.instanceCount = placements ? uint32_t(placements->size()) : 1u;
+        draw.transforms = &packed.instances[first].rows[0].x;
+        draw.transformStride = uint32_t(sizeof(InstanceRecord));
         instances_ += draw.instanceCount;
         draws_.push_back(draw);
         drawSets_.push_back(int(a) - 1);
@@ -109,7 +107,6 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
         alphaMasks_ = alphaMasks_ || std::any_of(arr.maskLayers.begin(), arr.maskLayers.end(),
                                                  [](uint32_t layer) { return layer != kNoMask; });
     }
-    for (size_t d = 0; d < draws_.size(); ++d) draws_[d].transforms = transforms_[d].data();
 }
 
 FoliageAssets::~FoliageAssets() {

@@ -24,7 +24,9 @@ public:
     // `leafGrowth`: the instanced assets' meshes keep a leaf-centre stream (level of detail grows their leaves).
     // `opaqueLamina`: the physical leaf, whose lamina passes no light straight: every leaf weighs 1 in
     // the map (transparency 0 to Canopy; its holes are the alpha mask's).
-    FoliageAssets(Context* context, const scene::Scene& scene, bool forceCountWeighting, const scene::SceneWind* wind,
+    // `packed`: its instance records (PackedScene::instances, mapped) are the draws' transforms and
+    // must outlive the assets.
+    FoliageAssets(Context* context, const scene::Scene& scene, const PackedScene& packed, bool forceCountWeighting, const scene::SceneWind* wind,
                   bool leafGrowth, bool opaqueLamina, FeatureReport* report, const std::string* messages);
     ~FoliageAssets();
     FoliageAssets(const FoliageAssets&) = delete;
@@ -42,7 +44,6 @@ public:
 
 private:
     std::vector<FoliageMesh*> meshes_;
-    std::vector<std::vector<float>> transforms_;  // per draw: 12 floats per instance
     std::vector<FoliageDraw> draws_;
     std::vector<int> drawSets_;
     uint32_t instances_ = 0;

@@ -88,6 +88,7 @@ LodStage::LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSett
     : lod_(std::move(lod)), settings_(settings) {
     for (const SceneLod::Asset& a : lod_.assets) {
         std::vector<float> rows;
+        rows.reserve(12 * scene.instanceSets[a.set].transforms.size());
         for (const glm::mat4& m : scene.instanceSets[a.set].transforms) appendTransformRows(&m[0][0], &rows);
         fullLeaves_ += uint64_t(a.lod.leafCount) * (rows.size() / 12);
         rows_.push_back(std::move(rows));

@@ -151,21 +151,21 @@ void appendVertices(const scene::Scene& scene, const scene::Primitive& prim, con
     if (transforms && !object.empty()) addInstancedBounds(object, *transforms, caster, packed);
 }
 
-// The instance records: the identity, then every set's transforms; false naming a bad one.
+// The instance records' layout (the identity, then every set's transforms), each transform checked;
+// false naming a bad one. The records themselves are written later, once (writeInstanceRecords).
 bool packInstances(const scene::Scene& scene, PackedScene* packed, std::string* error) {
-    packed->instances.push_back(instanceRecord(glm::mat4(1.f)));
+    packed->instanceRecordCount = 1;
     for (size_t s = 0; s < scene.instanceSets.size(); ++s) {
-        packed->setFirstInstance.push_back(uint32_t(packed->instances.size()));
+        packed->setFirstInstance.push_back(uint32_t(packed->instanceRecordCount));
         const std::vector<glm::mat4>& transforms = scene.instanceSets[s].transforms;
-        for (size_t i = 0; i < transforms.size(); ++i) {
+        for (size_t i = 0; i < transforms.size(); ++i)
             for (int k = 0; k < 16; ++k)
                 if (!std::isfinite(transforms[i][k / 4][k % 4]) || std::abs(transforms[i][k / 4][k % 4]) > 1e18f) {
                     *error = "instance set " + std::to_string(s) + " ('" + scene.instanceSets[s].name + "') instance " +
                              std::to_string(i) + ": the transform is not finite or beyond 1e18";
                     return false;
                 }
-            packed->instances.push_back(instanceRecord(transforms[i]));
-        }
+        packed->instanceRecordCount += transforms.size();
     }
     return true;
 }
@@ -233,6 +233,12 @@ InstanceRecord instanceRecord(const glm::mat4& m) {
     return r;
 }
 
+void writeInstanceRecords(const scene::Scene& scene, InstanceRecord* out) {
+    *out++ = instanceRecord(glm::mat4(1.f));
+    for (const scene::InstanceSet& set : scene.instanceSets)
+        for (const glm::mat4& m : set.transforms) *out++ = instanceRecord(m);
+}
+
 bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafModel, PackedScene* packed, std::string* error) {
     *packed = {};
     if (!packInstances(scene, packed, error)) return false;
@@ -274,7 +280,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafMod
     packed->counts.leaves = scene.leaves.size();
     packed->counts.textures = packed->usedTextures.size();
     packed->counts.instanceSets = scene.instanceSets.size();
-    packed->counts.instances = packed->instances.size() - 1;
+    packed->counts.instances = packed->instanceRecordCount - 1;
     return true;
 }
 

@@ -58,7 +58,12 @@ struct PackedScene {
     std::vector<Vertex> vertices;
     std::vector<uint32_t> indices;
     std::vector<Draw> draws;
-    std::vector<InstanceRecord> instances;  // [0] = identity, then each set's (setFirstInstance)
+    // The instance records, [0] = the identity, then each set's (setFirstInstance): never held here.
+    // SceneResources writes them from the scene straight into the instance buffer (writeInstanceRecords)
+    // and points `instances` at its mapped copy, so a forest's records exist once (docs/forest.md,
+    // "glTF forests", memory); null until then.
+    const InstanceRecord* instances = nullptr;
+    size_t instanceRecordCount = 0;
     std::vector<uint32_t> setFirstInstance;
     std::vector<int> usedTextures;  // scene texture indices some draw samples as base colour, in first-use order
     std::vector<int> usedNormalTextures;  // ... as a normal map (the same image may be in both: its own upload)
@@ -92,5 +97,7 @@ glm::vec3 leafStackTransmittance(const glm::vec4& layer, float n);
 
 // The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
 InstanceRecord instanceRecord(const glm::mat4& objectToWorld);
+// PackedScene::instanceRecordCount records into `out`: the identity, then every set's transforms.
+void writeInstanceRecords(const scene::Scene& scene, InstanceRecord* out);
 
 }  // namespace canopy::render

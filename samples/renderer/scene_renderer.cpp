@@ -183,6 +183,7 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     defaultCamera_ = render::defaultCamera(scene, float(settings_.width) / float(settings_.height), settings_.fovYDegrees);
     layouts_ = std::make_unique<SceneLayouts>(host_);
     resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);
+    packed_.instances = resources_->instanceRecords();  // the stages below read the records there
     lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, settings_.lodLightFullDetail ? nullptr : lod_.get(),
                                            &created_);
     plan_.stencilCounts = lights_->stencilCounts();  // the encoding the light stage made (after any fallback)

@@ -8,7 +8,7 @@ namespace canopy::render {
 SceneResources::SceneResources(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed,
                                const FramePlan& plan, VkDescriptorSetLayout textureSetLayout, FeatureReport* report)
     : objects_(host) {
-    createGeometry(packed, plan.vertexStride, report);
+    createGeometry(scene, packed, plan.vertexStride, report);
     slots_.push_back({});
     for (int t : packed.usedTextures) slots_.push_back({t, false});
     for (int t : packed.usedNormalTextures) slots_.push_back({t, true});
@@ -17,7 +17,7 @@ SceneResources::SceneResources(host::VulkanHost& host, const scene::Scene& scene
     check(host.submitAndWait([&](VkCommandBuffer cmd) { recordUploads(cmd); }), "texture upload");
 }
 
-void SceneResources::createGeometry(const PackedScene& packed, uint32_t stride, FeatureReport* report) {
+void SceneResources::createGeometry(const scene::Scene& scene, const PackedScene& packed, uint32_t stride, FeatureReport* report) {
     // Host-visible: written once here. Without baked ambient only the 32-byte prefix of each vertex is copied.
     vertices_ = objects_.buffer(packed.vertices.size() * stride, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
     for (size_t v = 0; v < packed.vertices.size(); ++v)
@@ -30,8 +30,8 @@ void SceneResources::createGeometry(const PackedScene& packed, uint32_t stride, 
                                                                     : "renderer.vertices (32 B)",
                                  deviceBytes(device, vertices_)});
     report->resources.push_back({"renderer.indices", deviceBytes(device, indices_)});
-    instances_ = objects_.buffer(packed.instances.size() * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
-    std::memcpy(instances_.mapped, packed.instances.data(), packed.instances.size() * sizeof(InstanceRecord));
+    instances_ = objects_.buffer(packed.instanceRecordCount * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    writeInstanceRecords(scene, static_cast<InstanceRecord*>(instances_.mapped));
     report->resources.push_back({"renderer.instances", deviceBytes(device, instances_)});
 }
 

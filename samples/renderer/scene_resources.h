@@ -25,6 +25,8 @@ public:
     // Binds the vertices (binding 0), the instance records (binding 1) and the indices.
     void bindGeometry(VkCommandBuffer cmd) const;
     VkBuffer instanceBuffer() const { return instances_.buffer; }  // what binding 1 gets from bindGeometry
+    // The records in the instance buffer (host-visible and mapped; PackedScene::instances points here).
+    const InstanceRecord* instanceRecords() const { return static_cast<const InstanceRecord*>(instances_.mapped); }
     // Rewrites the baked ambient of every vertex from `scene` (same primitives as at creation, e.g.
     // re-baked at a pose of the wind). Only between frames (the buffer is host-visible and the host
     // waits for each frame); false when the vertices carry no baked ambient (created unbaked).
@@ -37,7 +39,7 @@ private:
         host::HostImage image;
         VkDeviceSize stagingOffset;
     };
-    void createGeometry(const PackedScene& packed, uint32_t vertexStride, FeatureReport* report);
+    void createGeometry(const scene::Scene& scene, const PackedScene& packed, uint32_t vertexStride, FeatureReport* report);
     void createTextures(const scene::Scene& scene, FeatureReport* report);
     void createTextureSets(const PackedScene& packed, VkDescriptorSetLayout layout);
     uint32_t slotOf(int sceneTexture, bool linear) const;
