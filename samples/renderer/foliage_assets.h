@@ -26,8 +26,8 @@ public:
     // the map (transparency 0 to Canopy; its holes are the alpha mask's).
     // `packed`: its instance records (PackedScene::instances, mapped) are the draws' transforms and
     // must outlive the assets.
-    FoliageAssets(Context* context, const scene::Scene& scene, const PackedScene& packed, bool forceCountWeighting, const scene::SceneWind* wind,
-                  bool leafGrowth, bool opaqueLamina, FeatureReport* report, const std::string* messages);
+    FoliageAssets(Context* context, const scene::Scene& scene, const PackedScene& packed, bool forceCountWeighting,
+                  const scene::SceneWind* wind, bool leafGrowth, bool opaqueLamina, FeatureReport* report, const std::string* messages);
     ~FoliageAssets();
     FoliageAssets(const FoliageAssets&) = delete;
     FoliageAssets& operator=(const FoliageAssets&) = delete;

@@ -89,8 +89,8 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     // The wind weights of the whole scene, as main's single tree: the assets are in object space, each
     // tree's root near its own origin (canopy/scene_wind.h).
     const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
-    assets_ = std::make_unique<FoliageAssets>(context_, scene, packed_, settings.forceAllPaths, plan_.wind ? &wind : nullptr, lod_ != nullptr,
-                                              plan_.physicalLeaf, report, &messages_);
+    assets_ = std::make_unique<FoliageAssets>(context_, scene, packed_, settings.forceAllPaths, plan_.wind ? &wind : nullptr,
+                                              lod_ != nullptr, plan_.physicalLeaf, report, &messages_);
     for (const SceneLight& light : lights_) createPass(light, settings, report);
 }
 
