@@ -209,4 +209,16 @@ TEST(SceneLightsRunner, BadLightValuesAreRefusedByNameWithNothingWritten) {
     EXPECT_NE(err.find("at most 8"), std::string::npos) << err;
     EXPECT_FALSE(std::filesystem::exists(png));
 }
+
+// --shadow-distance (how far the cascades reach): a negative or non-finite distance is refused by
+// name, exit code non-zero, no image.
+TEST(SceneLightsRunner, BadShadowDistanceIsRefusedByNameWithNothingWritten) {
+    const std::string png = (test::processTempDir() / "bad-distance.png").string();
+    for (const char* value : {"-1", "nan", "inf"}) {
+        std::string err;
+        EXPECT_NE(test::runCommand(runner() + " render -o " + png + " --width 8 --height 8 --shadow-distance " + value, &err), 0) << value;
+        EXPECT_NE(err.find("--shadow-distance must be a finite distance >= 0"), std::string::npos) << value << ": " << err;
+        EXPECT_FALSE(std::filesystem::exists(png)) << value;
+    }
+}
 #endif
