@@ -93,7 +93,7 @@ size_t classPixels(const render::AovImages& a, float surfaceClass) {
 // wait4's peak resident set, the runner under validation, its cascades reaching 40 m so that both
 // light maps draw the same trees). What this test guards is what an instance costs once loaded: the
 // scene's transform (64 B), the renderer's instance record (96 B, read in place by Canopy's light
-// pass) and Canopy's culling box (28 B): 193-204 B measured (lavapipe, docs/forest.md). Any copy of
+// pass) and Canopy's culling box (28 B): 193-206 B measured (lavapipe, docs/forest.md). Any copy of
 // the transforms kept beside them (48 B or more an instance, as the 4 such copies before) crosses
 // the bound; a flattened instance of this tree costs ~54,000 B. The goal (100 B per extra instance,
 // +20 % of the whole) is the report's headline forest_gltf_bytes_per_instance with its verdict.
@@ -116,7 +116,7 @@ TEST(GltfInstancingMemory, HundredThousandInstancesAreNeverFlattened) {
     }
     EXPECT_GT(peakKb[0], 0);
     const double bytesPerExtraInstance = double(peakKb[1] - peakKb[0]) * 1024.0 / 97500.0;
-    EXPECT_LE(bytesPerExtraInstance, 280.0) << text;  // 193-204 measured; flattened: ~54,000
+    EXPECT_LE(bytesPerExtraInstance, 280.0) << text;  // 193-206 measured; flattened: ~54,000
     EXPECT_NE(text.find("forest_gltf_memory_bound bound_kb="), std::string::npos) << text;
 }
 #endif
