@@ -34,6 +34,8 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     // sky_occlusion: rgb T_n of the crown's stack for its mean count n = options.z (the sky through the
     // crown seen from outside it; the CPU evaluates canopyStack once per frame instead of every pixel).
     vec4 crownSkyTransmittance;
+    // Light 0's self-shadow maps (self_maps = 1; LightCascadesInfo::selfShadow), zero without.
+    SelfShadowShading selfShadow;
 } frame;
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.

@@ -70,6 +70,8 @@ layout(constant_id = 19) const int kCrownScatter = 1;
 layout(constant_id = 20) const int kCrownTransmission = 1;
 // 1 = receivers' sky is hidden by the crown above them (crownSkyVisibility).
 layout(constant_id = 21) const int kSkyOcclusion = 1;
+// 1 = light 0's tree shadows its own leaves from its asset's self-shadow maps (RenderSettings::selfShadowMaps).
+layout(constant_id = 22) const int kSelfMaps = 0;
 
 // The physical leaf's lamina passes nothing straight: its light-map weight is 1 and its transmittance
 // constant that of the clamped transparency 1e-6 (canopy::leafLogOverOpacity(0)).
@@ -231,6 +233,8 @@ float canopyFilteredTerm(CascadeShading block, sampler2DArray map, usampler2DArr
     return sum;
 }
 
+#include "scene_self_shadow.glsl"
+
 // Canopy's transmittance of light k at the surface: the nearest texel (the paper's lookup), or for a
 // directional light with kLightFilter the filtered lookup above, in the one map or in each cascade
 // the point reads (a forest).
@@ -251,13 +255,21 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
     }
     if (kCascades > 1 && sceneLightKind(k) == kLightDirectional) {
         // The sun's cascades (a forest): the cascade holding the point and the next one in the blend
-        // band (canopy_cascades.glsl), each with the leaf's plane met on its own texel ray.
+        // band (canopy_cascades.glsl), each with the leaf's plane met on its own texel ray. With
+        // self-shadow maps the tree's own leaves come from them and the cascades give the others'.
         const CascadeShading block = sceneLights.lights[k].canopy;
         CanopyLightSample first, next;
-        float blend;
+        float blend, self = 1.0;
+        vec2 ownDepth;
+        vec3 others;
+        if (k == 0 && sceneSelfShadow(sf.position, sf.isLeaf, first, ownDepth, others)) {
+            self = canopyTerm(first, ownDepth, sf.isLeaf);
+            sf.position = others;
+            sf.isLeaf = false;
+        }
         const int c = stencilCode ? canopyCascadeSamplesStencil(map, counts, block, sf.position, first, next, blend)
                                   : canopyCascadeSamples(map, block, sf.position, first, next, blend);
-        if (c < 0) return 1.0;
+        if (c < 0) return self;
         const vec2 size = vec2(textureSize(map, 0).xy);
         const bool stepped = kModel == 2 && sf.isLeaf;
         // The nearest texel's term: the lookup itself, or with kLightFilter only a leaf's acne rule.
@@ -265,11 +277,11 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         float v = nearestUsed ? canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf)
                               : 0.0;
         if (kLightFilter != 0) v = canopyFilteredTerm(block, map, counts, sf, c, v);
-        if (!(blend > 0.0)) return v;
+        if (!(blend > 0.0)) return self * v;
         float w = nearestUsed ? canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf)
                               : 0.0;
         if (kLightFilter != 0) w = canopyFilteredTerm(block, map, counts, sf, c + 1, w);
-        return mix(v, w, blend);
+        return self * mix(v, w, blend);
     }
     const CanopyLightSample s = sceneLightSample(k, map, counts, sf.position, spotCode, pointCode, stencilCode);
     // The stepped model: the leaf's own plane (the face normal from the position derivatives, not the

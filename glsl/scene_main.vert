@@ -14,6 +14,8 @@ layout(constant_id = 9) const int kWind = 0;
 // 1 = some draw has a normal map: the tangent and the normal map's uvs are passed on (else the two
 // inputs alias the position and are never read).
 layout(constant_id = 10) const int kNormalMaps = 0;
+// 1 = self-shadow maps (scene_self_shadow.glsl): the object-space position, light and slot are passed on.
+layout(constant_id = 22) const int kSelfMaps = 0;
 
 layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
@@ -42,6 +44,9 @@ layout(location = 5) out vec4 outTangent;
 layout(location = 6) out vec2 outNormalTexcoord;
 // The far tier's fade of the instance (samples/renderer/impostor_stage.h; 0 in static records).
 layout(location = 7) flat out float outImpostorFade;
+layout(location = 8) out vec3 outObjectPosition;
+layout(location = 9) flat out vec4 outSelfShadowLight;  // xyz light 0's way in the object frame, w world units per object unit
+layout(location = 10) flat out int outSelfShadowSlot;    // InstanceRecord normalRows[2].w - 1 (-1: no maps)
 
 vec3 posedPosition(vec3 position) {
     if (kWind == 0) return position;
@@ -75,5 +80,11 @@ void main() {
     }
     outNormalTexcoord = kNormalMaps != 0 ? inNormalTexcoord : vec2(0.0);
     outImpostorFade = inNormalRow1.w;
+    // The light's way in the object frame: A^-1 d, d = -toLight, through the cofactor rows (canopy_self_shadow.glsl).
+    const vec3 objectLight = inNormalRow0.xyz * -frame.toLight.x + inNormalRow1.xyz * -frame.toLight.y + inNormalRow2.xyz * -frame.toLight.z;
+    const float det = abs(dot(cross(inRow0.xyz, inRow1.xyz), inRow2.xyz));
+    outObjectPosition = kSelfMaps != 0 ? p.xyz : vec3(0.0);
+    outSelfShadowLight = kSelfMaps != 0 && dot(objectLight, objectLight) > 0.0 ? vec4(normalize(objectLight), pow(det, 1.0 / 3.0)) : vec4(0.0);
+    outSelfShadowSlot = kSelfMaps != 0 ? int(inNormalRow2.w + 0.5) - 1 : -1;
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

@@ -26,6 +26,7 @@ add_library(canopy STATIC
   core/light_frame.cpp
   core/single_tree.cpp
   core/light_cascades.cpp
+  core/self_shadow.cpp
   core/foliage_mesh.cpp
   core/lighting_constants.cpp
   core/wind.cpp

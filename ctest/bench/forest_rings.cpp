@@ -17,7 +17,8 @@
 //                     mean_others=.. others_shadowed=.. wood_skipped=..
 // Options: --trees K (2500) --leaves N (1000) --size WxH (960x540) --map M (1024) --stride S (2)
 //          --lod off|on|both (both) --height H (40) --outside D (30) --look-in L (60: the camera looks at the ground L m inside the edge)
-//          --buckets K,.. --light x,y,z (the renderer's default sun) --model paper|transmittance|stepped.
+//          --buckets K,.. --light x,y,z (the renderer's default sun) --model paper|transmittance|stepped
+//          --self-maps on|off (on) --self-buckets K (64) --self-size S (512): the renderer's self-shadow maps.
 #include <canopy/scene.h>
 
 #include <CLI/CLI.hpp>
@@ -47,6 +48,8 @@ struct Options {
     float cameraHeight = 40.f, outside = 30.f, lookIn = 60.f;
     std::vector<float> light;       // --light x,y,z: the way the sun travels (empty: the renderer's default)
     std::vector<uint32_t> buckets;  // --buckets: the per-asset self-shadow study's bucket counts (none: no study)
+    std::string selfMaps = "on";    // --self-maps on|off: RenderSettings::selfShadowMaps
+    uint32_t selfBuckets = 64, selfSize = 512;  // --self-buckets, --self-size
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
@@ -65,6 +68,9 @@ bool parseArgs(int argc, char** argv, Options* o) {
     app.add_option("--buckets", o->buckets, "self-shadow study: light-direction bucket counts, e.g. 8,16,32")
         ->delimiter(',')
         ->check(CLI::Range(1u, 4096u));
+    app.add_option("--self-maps", o->selfMaps, "per-asset self-shadow maps in the renderer")->check(CLI::IsMember({"on", "off"}));
+    app.add_option("--self-buckets", o->selfBuckets, "self-shadow maps: azimuth buckets")->check(CLI::Range(1u, 256u));
+    app.add_option("--self-size", o->selfSize, "self-shadow maps: map size")->check(CLI::Range(8u, 8192u));
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -270,14 +276,15 @@ void bucketStudy(const char* lodName, const render::RenderedImage& img, const sc
 }
 
 render::RenderSettings settingsFor(const Options& o, bool lod, const glm::vec3& eye, const glm::vec3& target) {
-    render::RenderSettings s;
-    s.width = o.width;
-    s.height = o.height;
-    s.lightMapSize = o.map;
-    s.terms = render::Terms::Direct;  // V does not depend on the ambient: no bake needed
+    // The paper's leaf, direct only (V against the ray cast of the leaf transparency; the physical
+    // leaf, the renderer's default, passes no light straight: docs/lighting.md "The leaf").
+    render::RenderSettings s = bench::vAgainstRayCastSettings(o.width, o.height, o.map);
     s.model = modelOf(o.model);
     s.aovs = true;
     s.lod = lod;
+    s.selfShadowMaps = o.selfMaps == "on";
+    s.selfShadowBuckets = o.selfBuckets;
+    s.selfShadowMapSize = o.selfSize;
     s.cameraPosition = eye;
     s.cameraTarget = target;
     if (!o.light.empty()) s.lightDirection = glm::normalize(glm::vec3(o.light[0], o.light[1], o.light[2]));
@@ -343,9 +350,10 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     treeParams.ground = true;
     const scene::Scene tree = scene::makeProceduralTree(treeParams);
     const auto forestCasters = test::castersOf(forest), treeCasters = test::castersOf(tree);
-    std::printf("forest_rings_scene trees=%u leaves=%u radius=%.1f size=%ux%u map=%u stride=%u model=%s camera_height=%g outside=%g\n",
+    std::printf("forest_rings_scene trees=%u leaves=%u radius=%.1f size=%ux%u map=%u stride=%u model=%s camera_height=%g outside=%g "
+                "self_maps=%s self_buckets=%u self_size=%u\n",
                 o.trees, o.leaves, double(forestRadius(forest)), o.width, o.height, o.map, o.stride, o.model.c_str(),
-                double(o.cameraHeight), double(o.outside));
+                double(o.cameraHeight), double(o.outside), o.selfMaps.c_str(), o.selfBuckets, o.selfSize);
     for (const bool lod : {false, true})
         if ((o.lod == "both" || o.lod == (lod ? "on" : "off")) && !lodRun(host, o, lod, forest, *forestCasters, tree, *treeCasters, error))
             return false;

@@ -150,6 +150,7 @@ struct ImageState {
 // Geometry handed to Canopy (CPU arrays, copied at create time; the host may free them after)
 // ---------------------------------------------------------------------------------------------
 inline constexpr uint32_t kNoMask = 0xFFFFFFFFu;
+inline constexpr uint32_t kNoSelfShadow = 0xFFFFFFFFu;  // FoliageDraw::selfShadowSlot: no self-shadow maps
 
 // Where a pass's geometry lives: CPU arrays copied at create time, or the host's own VkBuffers read in
 // place at every record (HostGeometryDesc below).
@@ -408,6 +409,11 @@ struct FoliageDraw {
     // coarser level where its texels are larger), each replacing indexCount / countWeightScale /
     // leafGrowth above in that layer. Null: the fields above in every layer.
     const FoliageDetail* cascadeDetail = nullptr;
+    // Self-shadow maps (InstancedLightPassDesc::selfShadowBuckets > 0): the asset slot whose maps this
+    // draw's mesh is drawn into, < selfShadowAssets, or kNoSelfShadow. Draws naming one slot must
+    // share one mesh. The maps draw the whole mesh once, at rest, in object space (never the
+    // draw's level of detail, transforms or wind). A pass without self-shadow maps ignores it.
+    uint32_t selfShadowSlot = kNoSelfShadow;
 };
 
 // The camera the cascades follow. Cascade c covers the view frustum from nearDistance to split c
@@ -427,6 +433,12 @@ struct CascadeCamera {
 };
 
 inline constexpr uint32_t kMaxCascades = 4;
+// Self-shadow maps (docs/forest.md "Self-shadow maps"): per asset slot, K maps of the asset alone in
+// its object space, one per light azimuth bucket; shading (glsl/canopy_self_shadow.glsl) takes a
+// tree's own shadow from them and the other trees' from the cascades.
+inline constexpr uint32_t kMaxSelfShadowBuckets = 256;
+inline constexpr uint32_t kMaxSelfShadowAssets = 16;
+inline constexpr float kSelfShadowFromLight = 2.f;  // LightPassFrame::selfShadowLightY: light.direction's own y
 // Layers of a pass's map: the cascades of a directional light, a spot's one perspective layer, a point's six faces.
 inline constexpr uint32_t kMaxLightLayers = 6;
 
@@ -453,6 +465,18 @@ struct InstancedLightPassDesc {
     // read) is refused by them. Default Rgba32f for the reasons above LightMapEncoding (the stencil
     // encodings need countArrayView bound and a sampled stencil format).
     LightMapEncoding encoding = LightMapEncoding::Rgba32f;
+    // Self-shadow maps (Directional only): selfShadowBuckets K azimuth buckets (0 = none, else
+    // 1..kMaxSelfShadowBuckets) for each of selfShadowAssets slots (1..kMaxSelfShadowAssets), each map
+    // selfShadowMapSize^2 (8..maxImageDimension2D) in the pass's encoding: one 2D-array image of
+    // slots x K layers ("light_pass.self_shadow_maps", and "light_pass.self_shadow_counts" for the
+    // stencil encodings): slots x K x size^2 x (16 B Rgba32f, 8 B Rgba16*, 5 B Rg16UnormStencil, 9 B
+    // Rg32fStencil). Layer slot x K + k is the slot's mesh alone, through the identity, along the
+    // object-space direction of bucket k (canopySelfShadowMatrix in glsl/canopy_self_shadow.glsl): the
+    // light's y in the assets' frames (LightPassFrame::selfShadowLightY) and azimuth 2 pi k / K. A slot
+    // is drawn again only when its mesh or that y changes (a fixed sun: once).
+    uint32_t selfShadowBuckets = 0;
+    uint32_t selfShadowAssets = 0;
+    uint32_t selfShadowMapSize = 512;
 };
 
 // Everything that changes per frame: the light, the camera, the instances, where the map goes next.
@@ -475,6 +499,10 @@ struct LightPassFrame {
     // `consumer` (contents kept; the other fields are not read and lightCascadesInfo keeps the last
     // fit). Refused (InvalidArgument) before the pass has rasterised once.
     bool keepMap = false;
+    // Self-shadow maps: the y of the unit light direction in the assets' object frames, in [-1, 1]
+    // (for instances that turn about their object y axis it is the same for all). kSelfShadowFromLight:
+    // light.direction's own y (normalised), right for assets that stand upright in world space.
+    float selfShadowLightY = kSelfShadowFromLight;
 };
 
 // The per-cascade (per-layer) data shading needs, laid out as canopy_layouts.h's CascadeShading
@@ -486,6 +514,12 @@ struct CascadeShadingBlock {
     float decode[4];                       // x = countScale, y = the LightMapEncoding value, z = w = 0
     float local[4];                        // Spot, Point: xyz = the light's position, w = its nearDistance (resolved)
     float localRange[4];                   // Spot, Point: x = 1 / (range - near), y = range, z = cos(outer cone), w = cos(inner cone)
+};
+// The self-shadow maps' shading data, laid out as canopy_layouts.h's SelfShadowShading (std140 and
+// std430 alike): copy it into a uniform or storage buffer as is.
+struct SelfShadowShadingBlock {
+    float params[4];                         // x = buckets K (0: none), y = the light's y in the assets' frames, z = slots
+    float asset[2 * kMaxSelfShadowAssets][4];  // per slot: centre xyz, radius; half height, countScale, encoding, 1 = drawn
 };
 struct LightCascade {
     float worldToLight[16];     // column-major; x, y in [-1, 1] span the layer, z in [0, 1] (tight to what it drew)
@@ -519,6 +553,15 @@ struct LightCascadesInfo {
     LightCascade cascades[kMaxLightLayers];  // the first cascadeCount (a point light: its six faces)
     CascadeShadingBlock shading;
     float lightDirection[3];
+    // Self-shadow maps (InstancedLightPassDesc::selfShadowBuckets > 0; VK_NULL_HANDLE otherwise): the
+    // slots x K layers as a sampler2DArray (with `sampler`; the same layout as `image`), the stencil
+    // encodings' counts as a usampler2DArray, the block shading reads (canopy_layouts.h's
+    // SelfShadowShading), and how many layers were drawn so far (a fixed sun: slots x K, once).
+    VkImage selfShadowImage, selfShadowCountImage;  // slots x K layers, selfShadowMapSize^2; the counts: countFormat
+    VkImageView selfShadowArrayView;
+    VkImageView selfShadowCountArrayView;
+    SelfShadowShadingBlock selfShadow;
+    uint64_t selfShadowLayersDrawn;
 };
 
 // Memory: "light_pass.light_map" (all layers), "light_pass.instance_ring" (host-visible:

@@ -178,6 +178,16 @@ CANOPY_CONST(uint, kLightDirectional, 0u)
 CANOPY_CONST(uint, kLightSpot, 1u)
 CANOPY_CONST(uint, kLightPoint, 2u)
 
+// ---- per-asset self-shadow maps (glsl/canopy_self_shadow.glsl; canopy::SelfShadowShadingBlock) ----
+// InstancedLightPassDesc::selfShadowBuckets: per asset slot, K layers of one 2D-array map, layer
+// slot * K + k drawn along the object-space direction of azimuth bucket k (canopySelfShadowMatrix).
+CANOPY_CONST(uint, kMaxSelfShadowAssets, 16u)
+CANOPY_STRUCT(SelfShadowShading) {
+    vec4 params;     // x = buckets K (0: no self-shadow maps), y = the unit light direction's y in the assets' frames, z = slots, w = 0
+    vec4 asset[32];  // 2 x kMaxSelfShadowAssets: [2s] xyz the crown cylinder's centre (object space), w its radius;
+                     // [2s + 1] x its half height, y countScale, z the encoding, w 1 = the slot's layers are rendered
+};
+
 #ifdef __cplusplus
 struct PackedVertex {
     float position[3];
@@ -197,6 +207,7 @@ static_assert(sizeof(LightPassPush) == 128);  // the guaranteed maxPushConstants
 static_assert(sizeof(WindVertex) == 32);
 static_assert(sizeof(WindFrame) == 32);
 static_assert(sizeof(CascadeShading) == 4 * 64 + 4 * 16);
+static_assert(sizeof(SelfShadowShading) == 16 * (1 + 2 * kMaxSelfShadowAssets));
 }  // namespace canopy::layout
 #endif
 #undef CANOPY_CONST

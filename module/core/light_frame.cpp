@@ -285,7 +285,7 @@ Result checkFrame(const LightPass* pass, const LightPassFrame& frame, const char
                          static_cast<unsigned long long>(cpuInstances), pass->maxInstances);
         return Result::InvalidArgument;
     }
-    return r;
+    return r == Result::Success ? checkSelfShadowFrame(pass, frame, *outDirection, caller) : r;
 }
 
 // Calls visit(box, draw) for the light box of every instance (CPU arrays: the boxes validation
@@ -462,6 +462,7 @@ Result fitLightPassFrame(LightPass* pass, const LightPassFrame& frame, const cha
     Result r = checkFrame(pass, frame, caller, &direction);
     if (r != Result::Success) return r;
     pass->basis = lightBasis(direction);
+    setSelfShadowLight(pass, frame, direction);
     if (pass->lightType != LightType::Directional) {
         fitLocalLight(pass, frame.light);
         if (countsWithStencil(pass->encoding)) pass->countScale = frameCountScale(frame);
@@ -537,13 +538,13 @@ void pushMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* worldTo
                                          sizeof push, &push);
 }
 
-// The states of the map and the count image inside the renderings.
-constexpr ImageState kColourAttachment{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT};
-constexpr ImageState kStencilAttachment{
-    VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
-    VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT};
+}  // namespace
+
+void pushHostRowsMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* matrix, float maskCutoff) noexcept {
+    pushMatrix(pass, cmd, matrix, maskCutoff, {}, {}, true);
+}
+
+namespace {
 
 constexpr float kIdentity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 
@@ -619,9 +620,14 @@ Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         context->message(MessageSeverity::Error, "%s: consumer.layout %d cannot be a destination layout", caller, int(consumer.layout));
         return Result::InvalidArgument;
     }
-    if (frame.keepMap) return recordKeptMap(pass, cmd, consumer, caller);
+    if (frame.keepMap) {
+        const Result kept = recordKeptMap(pass, cmd, consumer, caller);
+        if (kept == Result::Success) recordSelfShadowMaps(pass, cmd, frame, consumer, false);
+        return kept;
+    }
     Result r = fitLightPassFrame(pass, frame, caller);
     if (r == Result::Success) r = preparePipelines(pass, frame);
+    if (r == Result::Success) r = prepareSelfShadowPipelines(pass, frame);
     if (r != Result::Success) return r;
     pass->lastRecordWind = false;
     const auto& vk = context->vk;
@@ -655,6 +661,8 @@ Result recordFrame(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& f
         recordCascade(pass, cmd, frame, c, slotBase + c * cascadeBytes);
         endMapRendering(pass, cmd);
     }
+    // The self-shadow maps whose slot changed (their time is the pass's), left in the consumer state.
+    recordSelfShadowMaps(pass, cmd, frame, consumer, true);
     vk.vkCmdWriteTimestamp2(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, pass->queryPool, 1);
     const ImageState colourWritten{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, kColourAttachment.stage,
                                    VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT};

@@ -38,12 +38,12 @@ uint32_t lightLayerCount(LightType type, uint32_t cascadeCount) noexcept {
     return type == LightType::Spot ? 1u : type == LightType::Point ? 6u : cascadeCount;
 }
 
-namespace {
-
-constexpr VkImageUsageFlags kLightMapUsage =
+extern const VkImageUsageFlags kLightMapUsage =
     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
-constexpr VkImageUsageFlags kCountMapUsage =
+extern const VkImageUsageFlags kCountMapUsage =
     VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+
+namespace {
 constexpr VkBufferUsageFlags kDefaultsUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
 constexpr VkBufferUsageFlags kRingUsage = VK_BUFFER_USAGE_VERTEX_BUFFER_BIT;
 // The fit keeps one whole texel of margin on each side (see snappedWindow): below this the map
@@ -104,12 +104,6 @@ Result chooseFormats(const Context* context, const char* what, LightMapEncoding 
     return Result::Unsupported;
 }
 
-// Barriers on the count image name every aspect of its format (a combined depth/stencil image
-// cannot be transitioned one aspect at a time without separateDepthStencilLayouts).
-VkImageAspectFlags countBarrierAspect(VkFormat stencilFormat) {
-    return stencilFormat == VK_FORMAT_S8_UINT ? VkImageAspectFlags(VK_IMAGE_ASPECT_STENCIL_BIT)
-                                              : VkImageAspectFlags(VK_IMAGE_ASPECT_DEPTH_BIT | VK_IMAGE_ASPECT_STENCIL_BIT);
-}
 
 Result checkMapSize(const Context* context, const char* what, uint32_t width, uint32_t height) {
     const uint32_t maxSize = std::min(kMaxLightMapSize, context->properties.limits.maxImageDimension2D);
@@ -147,11 +141,20 @@ Result createView(const Context* context, const Image& image, VkFormat format, V
     return Result::Success;
 }
 
+}  // namespace
+
+// Barriers on the count image name every aspect of its format (a combined depth/stencil image
+// cannot be transitioned one aspect at a time without separateDepthStencilLayouts).
+VkImageAspectFlags countBarrierAspect(VkFormat stencilFormat) noexcept {
+    return stencilFormat == VK_FORMAT_S8_UINT ? VkImageAspectFlags(VK_IMAGE_ASPECT_STENCIL_BIT)
+                                              : VkImageAspectFlags(VK_IMAGE_ASPECT_DEPTH_BIT | VK_IMAGE_ASPECT_STENCIL_BIT);
+}
+
 // One image of the map (`layers` layers): a 2D view per layer (attachments, lightMapInfo) and a
 // 2D-array view of all (shading of cascades). A single layer's 2D view is the image's own view.
 Result createLayeredImage(const Context* context, VkFormat format, VkExtent2D extent, uint32_t layers, VkImageUsageFlags usage,
                           VkImageAspectFlags aspect, const char* name, Image* image, VkImageView* arrayView,
-                          VkImageView* layerViews) {
+                          VkImageView* layerViews) noexcept {
     Result r = createImage(context, format, extent, layers, usage, aspect, name, image);
     if (r != Result::Success) return r;
     if (layers == 1) {
@@ -163,6 +166,8 @@ Result createLayeredImage(const Context* context, VkFormat format, VkExtent2D ex
         r = createView(context, *image, format, aspect, VK_IMAGE_VIEW_TYPE_2D, layer, 1, &layerViews[layer]);
     return r;
 }
+
+namespace {
 
 // The map, one layer per cascade, and for the stencil encodings the count image beside it (its views
 // are of the stencil aspect: what a usampler reads and the attachment writes).
@@ -374,7 +379,8 @@ Result checkDesc(const Context* context, const InstancedLightPassDesc& desc) {
         context->message(MessageSeverity::Error, "InstancedLightPassDesc.cascadeBlendBand must be in [0, 0.5]");
         return Result::InvalidArgument;
     }
-    return checkInitFitEncoding(context, "InstancedLightPassDesc", desc.init, desc.fit, desc.encoding);
+    r = checkInitFitEncoding(context, "InstancedLightPassDesc", desc.init, desc.fit, desc.encoding);
+    return r == Result::Success ? checkSelfShadowDesc(context, desc) : r;
 }
 
 Result addPassEntries(Context* context, const char* what, LightMapEncoding encoding, uint32_t width, uint32_t height,
@@ -439,11 +445,15 @@ Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipe
 }
 
 void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, bool canDrawInit) noexcept {
+    beginRenderingInto(pass, cmd, pass->layerViews[layer], pass->countLayerViews[layer], pass->lightMap.extent, canDrawInit);
+}
+
+void beginRenderingInto(LightPass* pass, VkCommandBuffer cmd, VkImageView colour, VkImageView count, VkExtent2D extent,
+                        bool canDrawInit) noexcept {
     const auto& vk = pass->context->vk;
-    const VkExtent2D extent = pass->lightMap.extent;
     const bool initByDraw = pass->initByDraw && canDrawInit;
     VkRenderingAttachmentInfo attachment{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    attachment.imageView = pass->layerViews[layer];
+    attachment.imageView = colour;
     attachment.imageLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
     // Every texel starts empty: Zn = 1 > Zf = 1 - 1 = 0, count 0 (canopy_layouts.h). Either the load
     // op clears, or the first draw below writes it over the whole map (LightMapInit).
@@ -457,12 +467,12 @@ void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, boo
     rendering.pColorAttachments = &attachment;
     // Stencil encodings: the layer's count starts at 0 by its load op (1-byte texels: cheap to clear everywhere).
     VkRenderingAttachmentInfo stencil{VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
-    stencil.imageView = pass->countLayerViews[layer];
+    stencil.imageView = count;
     stencil.imageLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
     stencil.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
     stencil.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
     stencil.clearValue.depthStencil = {1.f, 0u};
-    if (pass->countMap.image) rendering.pStencilAttachment = &stencil;
+    if (count) rendering.pStencilAttachment = &stencil;
     vk.vkCmdBeginRendering(cmd, &rendering);
 
     const VkViewport viewport{0.f, 0.f, float(extent.width), float(extent.height), 0.f, 1.f};
@@ -507,6 +517,9 @@ Result queryInstancedLightPassMemory(Context* context, const InstancedLightPassD
     const Result entries =
         addPassEntries(context, "InstancedLightPassDesc", desc.encoding, desc.width, desc.height, layers, ringBytes, outReport);
     if (entries != Result::Success) return entries;
+    VkFormat colour = VK_FORMAT_UNDEFINED, stencil = VK_FORMAT_UNDEFINED;
+    chooseFormats(context, "InstancedLightPassDesc", desc.encoding, &colour, &stencil);  // succeeded in addPassEntries
+    addSelfShadowEntries(context, desc, colour, stencil, outReport);
     outReport->bytesPerInstance = VkDeviceSize(layers) * desc.framesInFlight * layout::kInstanceStride;
     return Result::Success;
 }
@@ -518,7 +531,8 @@ Result createInstancedLightPass(Context* context, const InstancedLightPassDesc& 
         pass->framesInFlight = desc.framesInFlight;
         pass->blendBand = desc.cascadeBlendBand;
         pass->lightType = desc.lightType;
-        return createPassObjects(pass, desc.width, desc.height);
+        const Result r = createPassObjects(pass, desc.width, desc.height);
+        return r == Result::Success ? createSelfShadowMaps(pass, desc) : r;
     });
 }
 
@@ -580,6 +594,7 @@ LightCascadesInfo lightCascadesInfo(const LightPass* pass) noexcept {
         info.shading.localRange[3] = spot ? std::cos(light.innerConeDegrees * float(M_PI / 180.0)) : -1.f;
     }
     std::memcpy(info.lightDirection, pass->lightDirection, sizeof info.lightDirection);
+    selfShadowInfo(pass, &info);
     return info;
 }
 
@@ -628,6 +643,7 @@ static void destroyPassObjects(LightPass* pass) noexcept {
     if (pass->setLayout) vk.vkDestroyDescriptorSetLayout(device, pass->setLayout, context->allocator());
     if (pass->lightMapSampler) vk.vkDestroySampler(device, pass->lightMapSampler, context->allocator());
     destroyLightMap(pass);
+    destroySelfShadowMaps(pass);
     destroyBuffer(context, &pass->defaults);
     destroyBuffer(context, &pass->ring);
     hostFree(context, pass->instanceBoxes);

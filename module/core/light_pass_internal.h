@@ -159,6 +159,47 @@ double quantiseTexelSize(double size) noexcept;
 void localLayerProjection(LightType type, const LightBasis& basis, uint32_t layer, double nearDistance, double range,
                           double tanOuterCone, double out[16]) noexcept;
 
+// ---- self_shadow.cpp: per-asset self-shadow maps (InstancedLightPassDesc::selfShadowBuckets) ----
+// What a slot was last drawn for: its layers are drawn again when the mesh or the light's y changes.
+struct SelfShadowSlot {
+    const FoliageMesh* mesh = nullptr;
+    double lightY = 0.0;
+    bool drawn = false;
+    float centre[3]{}, radius = 0.f, halfHeight = 0.f, countScale = 1.f;
+};
+struct SelfShadowMaps {
+    uint32_t buckets = 0, slots = 0;   // buckets 0: the pass has none
+    Image map, countMap;               // slots x buckets layers each (countMap: stencil encodings)
+    VkImageView arrayView = VK_NULL_HANDLE, countArrayView = VK_NULL_HANDLE;  // of every layer (shading)
+    uint32_t size = 0;                 // of each layer, square
+    VkImageView* layerViews = nullptr; // slots x buckets 2D views of map (attachments), then as many of countMap
+    ImageState state{};                // where both images are now
+    SelfShadowSlot slot[kMaxSelfShadowAssets];
+    double lightY = 0.0;               // this frame's (checkFrame)
+    uint64_t layersDrawn = 0;
+};
+// The column-major object -> light clip matrix of bucket k (glsl/canopy_self_shadow.glsl's
+// canopySelfShadowMatrix, in double): the crown cylinder (centre, radius, half height) seen along the
+// direction of y `lightY` and azimuth 2 pi k / K, x, y in [-1, 1] across it, z in [0, 1] through it.
+void selfShadowMatrix(const float centre[3], double radius, double halfHeight, double lightY, uint32_t k, uint32_t buckets,
+                      uint32_t size, double out[16]) noexcept;
+struct LightPass;
+Result checkSelfShadowDesc(const Context* context, const InstancedLightPassDesc& desc) noexcept;
+void addSelfShadowEntries(const Context* context, const InstancedLightPassDesc& desc, VkFormat colour, VkFormat stencil,
+                          MemoryReport* report) noexcept;
+Result createSelfShadowMaps(LightPass* pass, const InstancedLightPassDesc& desc) noexcept;
+void destroySelfShadowMaps(LightPass* pass) noexcept;
+// The frame's self-shadow fields: the light's y and every draw's slot (one mesh per slot).
+Result checkSelfShadowFrame(const LightPass* pass, const LightPassFrame& frame, const glm::dvec3& direction, const char* caller) noexcept;
+void setSelfShadowLight(LightPass* pass, const LightPassFrame& frame, const glm::dvec3& direction) noexcept;
+// The pipelines the slots' meshes are drawn with (at rest), ahead of the record.
+Result prepareSelfShadowPipelines(LightPass* pass, const LightPassFrame& frame) noexcept;
+// Draws the slots whose mesh or light changed, then leaves both images in `consumer` (a keepMap
+// frame: `redraw` false, only the move).
+void recordSelfShadowMaps(LightPass* pass, VkCommandBuffer cmd, const LightPassFrame& frame, const ImageState& consumer,
+                          bool redraw) noexcept;
+void selfShadowInfo(const LightPass* pass, LightCascadesInfo* info) noexcept;
+
 // ---- the pass ----
 inline constexpr uint32_t kMaxLightPassPipelines = 16;
 uint32_t lightLayerCount(LightType type, uint32_t cascadeCount) noexcept;
@@ -216,8 +257,17 @@ struct LightPass {
     float lightDirection[3] = {0.f, -1.f, 0.f};
 
     bool lastRecordWind = false;               // some draw of the last record was posed (LightPassFeatures::wind)
+    SelfShadowMaps self;                       // InstancedLightPassDesc::selfShadowBuckets
 
 };
+
+// The states of a map (the cascades', the self-shadow maps) and its count image inside the renderings.
+inline constexpr ImageState kColourAttachment{VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                                       VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT};
+inline constexpr ImageState kStencilAttachment{
+    VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+    VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT};
 
 // light_pass.cpp: the pipeline drawing meshes of `format` (created on first use).
 Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipeline* out) noexcept;
@@ -225,6 +275,17 @@ Result lightPassPipeline(LightPass* pass, const MeshVertexFormat& format, VkPipe
 // initialising draw needs a mask descriptor set bound, so `canDrawInit` false falls back to the
 // load-op clear) and sets viewport and scissor; endMapRendering closes it.
 void beginMapRendering(LightPass* pass, VkCommandBuffer cmd, uint32_t layer, bool canDrawInit) noexcept;
+// The same into any colour view (and count view, stencil encodings) of `extent`.
+void beginRenderingInto(LightPass* pass, VkCommandBuffer cmd, VkImageView colour, VkImageView count, VkExtent2D extent,
+                        bool canDrawInit) noexcept;
+// light_frame.cpp: the push constants of one draw with host (world-space or object-space) rows.
+void pushHostRowsMatrix(const LightPass* pass, VkCommandBuffer cmd, const float* matrix, float maskCutoff) noexcept;
+// light_pass.cpp: the image helpers the self-shadow maps share with the cascades' map.
+Result createLayeredImage(const Context* context, VkFormat format, VkExtent2D extent, uint32_t layers, VkImageUsageFlags usage,
+                          VkImageAspectFlags aspect, const char* name, Image* image, VkImageView* arrayView,
+                          VkImageView* layerViews) noexcept;
+VkImageAspectFlags countBarrierAspect(VkFormat stencilFormat) noexcept;
+extern const VkImageUsageFlags kLightMapUsage, kCountMapUsage;
 void endMapRendering(LightPass* pass, VkCommandBuffer cmd) noexcept;
 // Moves the map from `colourFrom` to `colourTo` and the count image (stencil encodings) from
 // `stencilFrom` to `stencilTo` (the access of a `from` state is what must be made available).

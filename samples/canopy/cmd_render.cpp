@@ -52,6 +52,8 @@ struct RenderOptions {
     bool noGround = false;
     canopy::runner::ForestOptions forest;
     std::string lod = "off", lodLight = "shading";
+    std::string selfMaps = "on";  // --self-maps
+    uint32_t selfMapBuckets = 64, selfMapSize = 512;
     float impostorPixels = 0.f;  // --impostors PX: the far tier's switch size (0: off)
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
     uint32_t lodLevelsPerOctave = 4;
@@ -122,6 +124,9 @@ bool parseVectors(const RenderOptions& o, render::RenderSettings* settings, std:
 // --lod and its thresholds; a bad value is refused naming its option (never printed as nan/inf).
 bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, std::string* error) {
     settings->lod = o.lod == "on";
+    settings->selfShadowMaps = o.selfMaps == "on";
+    settings->selfShadowBuckets = o.selfMapBuckets;
+    settings->selfShadowMapSize = o.selfMapSize;
     settings->lodLightFullDetail = o.lodLight == "full";
     settings->impostors = !(o.impostorPixels == 0.f);  // a non-number reaches the check below, never "off"
     settings->impostorPixels = o.impostorPixels;
@@ -470,6 +475,14 @@ void addRenderCommand(CLI::App& app) {
                     "Foliage level of detail for the tree assets drawn instanced (docs/lod.md): on drops each instance's "
                     "leaves with its projected leaf size, in the light pass and in shading; off draws every leaf")
         ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    cmd->add_option("--self-maps", options->selfMaps,
+                    "A forest under a sun (docs/forest.md, \"Self-shadow maps\"): each tree's own shadow from its asset's "
+                    "self-shadow maps (one per light azimuth bucket), the other trees' from the cascades; off: all from the cascades")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    cmd->add_option("--self-map-buckets", options->selfMapBuckets, "Self-shadow maps: azimuth buckets per asset (1..256)")
+        ->check(CLI::Range(1u, 256u))->capture_default_str();
+    cmd->add_option("--self-map-size", options->selfMapSize, "Self-shadow maps: each map's width and height (8..8192)")
+        ->check(CLI::Range(8u, 8192u))->capture_default_str();
     cmd->add_option("--lod-full-px", options->lodFullPixels,
                     "Level of detail: leaves projecting to this many pixels or more keep full detail")->capture_default_str();
     cmd->add_option("--lod-lowest-px", options->lodLowestPixels,

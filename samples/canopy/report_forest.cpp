@@ -106,8 +106,12 @@ void writeForestRings(std::ostream& md, const ToolRun& run) {
     md << "**V by distance, the forest seen toward its edge** (`" << run.command
        << "`, ctest/bench/forest_rings.cpp): the camera above and outside the forest's edge looking in; per ring of distance "
           "from the camera, the foliage MAE of V against the exact ray cast and the mean V of both. Goal (issue 24): every "
-          "ring's MAE within 1.5× the lone tree's + 0.01, its mean V within 0.02 of the exact, LOD on.\n\n"
-          "| LOD | ring (m) | foliage px | MAE | mean V | mean exact |\n|---|---|---|---|---|---|\n";
+          "ring's MAE within 1.5× the lone tree's + 0.01, its mean V within 0.02 of the exact, LOD on.";
+    // The renderer's per-asset self-shadow maps (docs/forest.md "Self-shadow maps"): the forest's trees' own shadow.
+    for (const Record* r : run.select("forest_rings_scene"))
+        md << " Self-shadow maps " << r->text("self_maps") << " (" << r->text("self_buckets") << " azimuth buckets of "
+           << r->text("self_size") << "² per asset).";
+    md << "\n\n| LOD | ring (m) | foliage px | MAE | mean V | mean exact |\n|---|---|---|---|---|---|\n";
     for (const Record* r : run.select("forest_ring")) {
         const bool empty = !(r->number("pixels") > 0);  // no foliage at that distance on this view
         const auto cell = [&](const char* key) { return empty ? std::string("—") : fixed(r->number(key), 4); };

@@ -112,6 +112,17 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, bool f
     for (size_t d = 0; d < draws_.size(); ++d) draws_[d].transforms = transforms_[d].data();
 }
 
+uint32_t FoliageAssets::assignSelfShadowSlots() {
+    uint32_t slots = 0;
+    for (size_t d = 0; d < draws_.size(); ++d) {
+        const int set = drawSets_[d];
+        if (set < 0 || uint32_t(set) >= kMaxSelfShadowAssets) continue;
+        draws_[d].selfShadowSlot = uint32_t(set);
+        slots = std::max(slots, uint32_t(set) + 1);
+    }
+    return slots;
+}
+
 FoliageAssets::~FoliageAssets() {
     for (FoliageMesh* m : meshes_) destroyFoliageMesh(m);
 }

@@ -39,6 +39,10 @@ public:
     // The light-pass variant the meshes ask for: opacity-weighted counts, alpha masks.
     bool countWeighting() const { return countWeighting_; }
     bool alphaMasks() const { return alphaMasks_; }
+    // Self-shadow maps: each instanced asset's draw names its instance set's index as its slot (sets
+    // from kMaxSelfShadowAssets on get none), as scene_geometry's instance records do. Returns the
+    // slots a pass needs (the highest slot + 1; 0: no instanced asset).
+    uint32_t assignSelfShadowSlots();
 
 private:
     std::vector<FoliageMesh*> meshes_;

@@ -60,6 +60,8 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     const bool ambientTerm = s.terms == Terms::Ambient || s.terms == Terms::Complete;
     plan.skyOcclusion = plan.physicalLeaf && s.skyOcclusion && plan.canopyFoliage && plan.surfaceDraws && ambientTerm &&
                         scene.instanceSets.empty();
+    plan.selfMaps = s.selfShadowMaps && plan.lightPass && plan.cascades > 1 && !scene.instanceSets.empty() && !lights.empty() &&
+                    lights.front().kind == LightType::Directional;
     return plan;
 }
 

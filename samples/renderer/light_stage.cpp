@@ -91,6 +91,7 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
     const scene::SceneWind wind = plan_.wind ? scene::computeWindWeights(scene) : scene::SceneWind{};
     assets_ = std::make_unique<FoliageAssets>(context_, scene, settings.forceAllPaths, plan_.wind ? &wind : nullptr, lod_ != nullptr,
                                               plan_.physicalLeaf, report, &messages_);
+    selfShadowSlots_ = plan_.selfMaps ? assets_->assignSelfShadowSlots() : 0;
     for (const SceneLight& light : lights_) createPass(light, settings, report);
 }
 
@@ -108,6 +109,11 @@ void LightStage::createPass(const SceneLight& light, const RenderSettings& setti
     desc.maxInstances = std::max(assets_->instanceCount(), 1u);
     desc.framesInFlight = 1;  // VulkanHost::submitAndWait: one frame pending at a time
     desc.encoding = encoding_;
+    if (k == 0 && selfShadowSlots_ > 0) {
+        desc.selfShadowBuckets = settings.selfShadowBuckets;
+        desc.selfShadowAssets = selfShadowSlots_;
+        desc.selfShadowMapSize = settings.selfShadowMapSize;
+    }
     Pass pass;
     pass.kind = light.kind;
     Result created = createInstancedLightPass(context_, desc, &pass.pass);
@@ -350,7 +356,20 @@ void LightStage::fillShaderLights() {
         if (k >= passes_.size()) continue;
         const LightCascadesInfo info = lightCascadesInfo(passes_[k].pass);
         std::memcpy(&out.canopy, &info.shading, sizeof out.canopy);
+        if (k == 0) std::memcpy(&frame_.selfShadow, &info.selfShadow, sizeof frame_.selfShadow);
     }
+}
+
+VkDescriptorImageInfo LightStage::selfShadowMapBinding() const {
+    const LightCascadesInfo info = selfShadowSlots_ > 0 ? lightCascadesInfo(passes_.front().pass) : LightCascadesInfo{};
+    if (info.selfShadowArrayView == VK_NULL_HANDLE) return emptyMapBinding();
+    return {info.sampler, info.selfShadowArrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+}
+
+VkDescriptorImageInfo LightStage::selfShadowCountBinding() const {
+    const LightCascadesInfo info = selfShadowSlots_ > 0 ? lightCascadesInfo(passes_.front().pass) : LightCascadesInfo{};
+    if (info.selfShadowCountArrayView == VK_NULL_HANDLE) return lightCountBinding(kShaderMaxLights);
+    return {info.sampler, info.selfShadowCountArrayView, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
 }
 
 // The assets' draws with each LOD asset's replaced by its level groups (LodStage::build, this frame).
@@ -365,6 +384,7 @@ const std::vector<FoliageDraw>& LightStage::lodDraws() {
         }
         for (FoliageDraw d : lod_->draws(size_t(asset)).lightDraws()) {
             d.mesh = whole.mesh;
+            d.selfShadowSlot = whole.selfShadowSlot;
             lodLightDraws_.push_back(d);
         }
     }

@@ -43,6 +43,7 @@ struct LightFrame {
     glm::vec3 toLight{0.f, 1.f, 0.f};  // light 0: unit vector towards it (directional), or from the foliage's centre to it
     ShadowCascades shadow;             // the depth map's layers (along toLight)
     SceneLightsBlock lights{};         // every light as the shader reads it (complete after recordLightPasses)
+    layout::SelfShadowShading selfShadow{};  // light 0's self-shadow maps (FramePlan::selfMaps; zero without)
 };
 
 class LightStage {
@@ -75,6 +76,9 @@ public:
     // Light k's count image as a usampler2DArray (the stencil encodings' countArrayView; otherwise, k
     // past the lights, or without a light pass: an empty 1x1 R8_UINT one).
     VkDescriptorImageInfo lightCountBinding(uint32_t k) const;
+    // Light 0's self-shadow maps and their counts (FramePlan::selfMaps; the empty maps without).
+    VkDescriptorImageInfo selfShadowMapBinding() const;
+    VkDescriptorImageInfo selfShadowCountBinding() const;
     // The light maps' encoding (RenderSettings::lightMapEncoding, or Rgba32f where the default stencil
     // encoding fell back) and whether the main pass reads counts from lightCountBinding.
     LightMapEncoding encoding() const { return encoding_; }
@@ -131,6 +135,7 @@ private:
         WindDesc recordedWind{};
     };
     std::vector<Pass> passes_;
+    uint32_t selfShadowSlots_ = 0;  // light 0's pass's self-shadow slots (FramePlan::selfMaps)
     glm::vec3 sunColor_{1.f};
     glm::vec3 foliageCentre_{0.f};
     std::vector<SceneLight> lights_;  // this frame's, resolved

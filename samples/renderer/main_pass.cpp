@@ -79,7 +79,7 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     report->resources.push_back({"renderer.frame_uniforms", deviceBytes(objects_.device(), frame_.uniforms)});
     report->resources.push_back({"renderer.light_uniforms", deviceBytes(objects_.device(), frame_.lights)});
     const VkDescriptorPool pool = objects_.descriptorPool(
-        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + 2 * kShaderMaxLights + kTemporalHistoryImages},
+        1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + 2 * kShaderMaxLights + kTemporalHistoryImages + 2},
             {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
             {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
@@ -132,6 +132,7 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.canopy = lights.canopyParams();
     u.windDirection = lighting.wind.direction;
     u.windPhases = lighting.wind.phases;
+    u.selfShadow = light.selfShadow;
     std::memcpy(frame_.uniforms.mapped, &u, sizeof u);
     std::memcpy(frame_.lights.mapped, &light.lights, sizeof light.lights);
 
@@ -139,13 +140,18 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     const VkDescriptorImageInfo shadow = lights.shadowMapBinding();
     VkDescriptorImageInfo maps[kShaderMaxLights], counts[kShaderMaxLights];
     for (uint32_t k = 0; k < kShaderMaxLights; ++k) maps[k] = lights.lightMapBinding(k), counts[k] = lights.lightCountBinding(k);
-    const VkWriteDescriptorSet writes[3] = {
+    const VkDescriptorImageInfo selfMaps = lights.selfShadowMapBinding(), selfCounts = lights.selfShadowCountBinding();
+    const VkWriteDescriptorSet writes[5] = {
         {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingShadowMap,
          .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &shadow},
         {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLightMaps,
          .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = maps},
         {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingLightCounts,
-         .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = counts}};
+         .descriptorCount = kShaderMaxLights, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = counts},
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingSelfShadowMaps,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &selfMaps},
+        {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet, .dstBinding = kBindingSelfShadowCounts,
+         .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = &selfCounts}};
     // The history last frame wrote (the empty map where there is none: without temporal V, or the
     // second V image with at most 4 lights; the shader reads them only under temporal_v).
     const VkDescriptorImageInfo empty = lights.emptyMapBinding();
@@ -159,7 +165,7 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     const VkWriteDescriptorSet historyWrite{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
                                             .dstBinding = kBindingTemporalHistory, .descriptorCount = kTemporalHistoryImages,
                                             .descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, .pImageInfo = history};
-    vkUpdateDescriptorSets(objects_.device(), 3, writes, 0, nullptr);
+    vkUpdateDescriptorSets(objects_.device(), 5, writes, 0, nullptr);
     vkUpdateDescriptorSets(objects_.device(), 1, &historyWrite, 0, nullptr);
 }
 

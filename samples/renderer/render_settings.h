@@ -101,6 +101,12 @@ struct RenderSettings {
     uint32_t shadowMapSize = 2048;
     bool pcf = true;
     uint32_t lightMapSize = 1024;   // Canopy mode: per cascade layer
+    // Canopy mode, a forest under a sun (docs/forest.md "Self-shadow maps"): each tree's own shadow from
+    // its asset's maps, selfShadowBuckets azimuth buckets of selfShadowMapSize^2 (InstancedLightPassDesc),
+    // the other trees' from the cascades. Applies to light 0 when it is directional and there are cascades.
+    bool selfShadowMaps = true;
+    uint32_t selfShadowBuckets = 64;
+    uint32_t selfShadowMapSize = 512;
     // Canopy mode: how the light maps store Zn, Zf and the count (canopy::LightMapEncoding,
     // docs/lighting.md "Encodings"). Unset: kDefaultLightMapEncoding, falling back to Rgba32f (said in
     // the features report) where the device samples no stencil format; set: that encoding or a refusal.

@@ -165,6 +165,8 @@ bool packInstances(const scene::Scene& scene, PackedScene* packed, std::string* 
                     return false;
                 }
             packed->instances.push_back(instanceRecord(transforms[i]));
+            // The set's self-shadow slot + 1 (scene_main.vert; 0: none): the set's index (FoliageAssets).
+            if (s < layout::kMaxSelfShadowAssets) packed->instances.back().normalRows[2].w = float(s + 1);
         }
     }
     return true;

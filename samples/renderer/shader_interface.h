@@ -49,8 +49,9 @@ struct FrameUniforms {
     glm::vec4 leafLayer;
     glm::vec4 crownSphere;  // sky_occlusion: xyz the foliage's centre, w its radius (0: no crown)
     glm::vec4 crownSkyTransmittance;  // sky_occlusion: rgb T_n of the crown's stack at its mean count
+    layout::SelfShadowShading selfShadow;  // self_maps: light 0's LightCascadesInfo::selfShadow (zero without)
 };
-static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 16);
+static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 16 + sizeof(layout::SelfShadowShading));
 
 // One light of the frame as glsl/scene_lights.glsl reads it (std140: Canopy's block, then vec4s).
 inline constexpr uint32_t kShaderMaxLights = 8;  // kMaxSceneLights (scene_lights.h)
@@ -94,7 +95,9 @@ static_assert(offsetof(Vertex, tangent) == kBakedVertexStride);
 // outwards; finite for flattened instances). Record 0 is the identity, drawn by every world-space
 // primitive; an instance set's records follow one another (PackedScene::instances).
 // normalRows[0].w: the leaf growth of the instance's level of detail (docs/lod.md; 0 in the static
-// records, and 0 or 1 leave the position as given).
+// records, and 0 or 1 leave the position as given). normalRows[1].w: the far tier's fade.
+// normalRows[2].w: the instance set's self-shadow slot + 1 (its index; 0 for none and the identity record).
+// These reuse the rows' padding: no byte is added per instance.
 struct InstanceRecord {
     glm::vec4 rows[3];
     glm::vec4 normalRows[3];
@@ -129,6 +132,10 @@ inline constexpr uint32_t kBindingLightCounts = 5;
 // setting, and [1] with at most 4 lights, the light stage's 1x1 empty map stands in (never read).
 inline constexpr uint32_t kBindingTemporalHistory = 6;
 inline constexpr uint32_t kTemporalHistoryImages = 3;
+// Set 1, bindings 7 and 8 (RenderSettings::selfShadowMaps, glsl/scene_self_shadow.glsl): light 0's
+// self-shadow maps as a sampler2DArray and their counts as a usampler2DArray (the stencil encodings);
+// the empty 1x1 maps without them.
+inline constexpr uint32_t kBindingSelfShadowMaps = 7, kBindingSelfShadowCounts = 8;
 
 // Specialization constants of scene_main.{vert,frag}, constant_id 0..15, in this order. light_count:
 // the lights shaded (1..kShaderMaxLights); spot_lights / point_lights: 1 when some light is of that
@@ -136,11 +143,11 @@ inline constexpr uint32_t kTemporalHistoryImages = 3;
 // stencil_counts: 1 when the light maps are a stencil encoding (the counts from kBindingLightCounts);
 // temporal_v: 1 = RenderSettings::temporalV (the V history is read, blended and written; 0: no
 // temporal code and no history attachments).
-inline constexpr uint32_t kMainVariantCount = 22;
+inline constexpr uint32_t kMainVariantCount = 23;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
     "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "cascades", "wind", "normal_maps",
     "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts", "temporal_v",
-    "leaf_model", "leaf_transmission", "crown_scatter", "crown_transmission", "sky_occlusion"};
+    "leaf_model", "leaf_transmission", "crown_scatter", "crown_transmission", "sky_occlusion", "self_maps"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class

@@ -1,0 +1,45 @@
+// The scene renderer's side of glsl/canopy_self_shadow.glsl (RenderSettings::selfShadowMaps,
+// constant self_maps = 1): the maps' bindings, the instance's slot and object-space light from
+// scene_main.vert, and the call scene_main.frag's canopyTransmittanceOf makes for light 0.
+#ifndef SCENE_SELF_SHADOW_GLSL
+#define SCENE_SELF_SHADOW_GLSL
+
+#include "canopy_self_shadow.glsl"
+
+layout(location = 8) in vec3 inObjectPosition;           // the posed position in the instance's object space
+layout(location = 9) flat in vec4 inSelfShadowLight;     // xyz light 0's way in the object frame, w world units per object unit
+layout(location = 10) flat in int inSelfShadowSlot;      // FoliageDraw::selfShadowSlot of the instance's asset, -1: none
+// Light 0's self-shadow maps (LightCascadesInfo::selfShadowArrayView, and the stencil encodings' counts).
+layout(set = 1, binding = 7) uniform sampler2DArray selfShadowMaps;
+layout(set = 1, binding = 8) uniform usampler2DArray selfShadowCounts;
+
+// The tree's own leaves in front of the fragment: true, with their sample (and the stepped model's
+// leaf depth) and the world point the other trees' leaves are read at, where its asset has maps and
+// their texel is finer than the cascade's at the point (else the cascades alone, as without maps).
+bool sceneSelfShadow(vec3 worldPos, bool isLeaf, out CanopyLightSample own, out vec2 ownDepth, out vec3 others) {
+    own = canopyCascadeOutside();
+    ownDepth = vec2(0.0);
+    others = worldPos;
+    if (kSelfMaps == 0) return false;
+    vec3 objectFace = cross(dFdx(inObjectPosition), dFdy(inObjectPosition));  // before any branch: derivatives
+    const vec3 objectLight = inSelfShadowLight.xyz;
+    if (!canopySelfShadowApplies(frame.selfShadow, inSelfShadowSlot, inObjectPosition, objectLight)) return false;
+    if (!(dot(objectFace, objectFace) > 0.0)) objectFace = -objectLight;
+    const vec2 size = vec2(textureSize(selfShadowMaps, 0).xy);
+    // Near the camera the cascade's texel may be the finer one: the cascades alone there.
+    float blend;
+    const int c = canopySelectCascade(sceneLights.lights[0].canopy, worldPos, blend);
+    if (c >= 0 && canopyCascadeTexel(sceneLights.lights[0].canopy, c, float(textureSize(lightMaps[0], 0).x)) <=
+                      canopySelfShadowTexel(frame.selfShadow, inSelfShadowSlot, inSelfShadowLight.w, size.x))
+        return false;
+    int layer;
+    const CascadeShading one = canopySelfShadowLayer(frame.selfShadow, inSelfShadowSlot, objectLight, size.x, layer);
+    own = kStencilCounts != 0 ? canopySelfShadowSampleStencil(selfShadowMaps, selfShadowCounts, one, layer, inObjectPosition)
+                              : canopySelfShadowSample(selfShadowMaps, one, layer, inObjectPosition);
+    if (kModel == 2 && isLeaf) ownDepth = canopyCascadeLeafDepth(one, size, 0, inObjectPosition, objectFace);
+    const float front = canopySelfShadowFront(frame.selfShadow, inSelfShadowSlot, inObjectPosition, objectLight);
+    others = worldPos + frame.toLight.xyz * (front * inSelfShadowLight.w);
+    return true;
+}
+
+#endif
