@@ -60,55 +60,67 @@ mat4 canopySelfShadowMatrix(vec4 cylinder, float halfHeight, float lightY, int k
                 vec4(-dot(r0, c), -dot(r1, c), 0.5 - dot(r2, c), 1.0));
 }
 
+// Slot `slot`'s two vec4s of the block (cylinder: centre xyz, radius; extra: half height, countScale,
+// encoding, 1 = drawn), picked with constant indices: an array indexed by a per-fragment value makes a
+// CPU rasteriser (lavapipe) copy the whole array for every access (canopy_cascades.glsl says the same).
+void canopySelfShadowSlot(SelfShadowShading block, int slot, out vec4 cylinder, out vec4 extra) {
+    cylinder = vec4(0.0);
+    extra = vec4(0.0);
+    for (int s = 0; s < int(kMaxSelfShadowAssets); ++s)
+        if (s == slot) {
+            cylinder = block.asset[2 * s];
+            extra = block.asset[2 * s + 1];
+        }
+}
+
 // Whether the slot's maps shade this point: the pass has maps, the slot was drawn for the light's y,
 // the instance sees that y (within the tolerance) and the point lies inside the crown's bounding
 // sphere (outside it the tree's own leaves are not in front of it from every side).
-bool canopySelfShadowApplies(SelfShadowShading block, int slot, vec3 objectPos, vec3 objectLight) {
+bool canopySelfShadowApplies(SelfShadowShading block, int slot, vec4 cylinder, vec4 extra, vec3 objectPos, vec3 objectLight) {
     if (!(block.params.x > 0.5) || slot < 0 || slot >= int(block.params.z + 0.5)) return false;
-    const vec4 cylinder = block.asset[2 * slot];
-    const vec4 extra = block.asset[2 * slot + 1];
     if (!(extra.w > 0.5) || abs(objectLight.y - block.params.y) > kCanopySelfShadowYTolerance) return false;
     const vec3 offset = objectPos - cylinder.xyz;
     return dot(offset, offset) <= cylinder.w * cylinder.w + extra.x * extra.x;
 }
 
-// The single-layer cascade block of slot `slot`'s bucket for the light: its matrix and decode, so the
-// cascade functions (fetches, the stepped leaf's depth) read the bucket's layer as one cascade.
-CascadeShading canopySelfShadowLayer(SelfShadowShading block, int slot, vec3 objectLight, float size, out int layer) {
+// The slot's layer for the light (the nearest bucket's) and its object -> light clip matrix.
+int canopySelfShadowLayer(SelfShadowShading block, int slot, vec4 cylinder, vec4 extra, vec3 objectLight, float size,
+                          out mat4 objectToLight) {
     const int buckets = int(block.params.x + 0.5);
     const int k = canopySelfShadowBucket(block, objectLight);
-    layer = slot * buckets + k;
-    const vec4 extra = block.asset[2 * slot + 1];
-    CascadeShading one;
-    one.worldToLight[0] = canopySelfShadowMatrix(block.asset[2 * slot], extra.x, block.params.y, k, buckets, size);
-    one.worldToLight[1] = one.worldToLight[0];
-    one.worldToLight[2] = one.worldToLight[0];
-    one.worldToLight[3] = one.worldToLight[0];
-    one.selection = vec4(1.0, 0.0, 0.0, float(kLightDirectional));
-    one.decode = vec4(extra.y, extra.z, 0.0, 0.0);
-    one.local = vec4(0.0);
-    one.localRange = vec4(0.0);
-    return one;
+    objectToLight = canopySelfShadowMatrix(cylinder, extra.x, block.params.y, k, buckets, size);
+    return slot * buckets + k;
 }
 
-// The sample of the tree's own leaves at an object-space point, RGBA encodings.
-CanopyLightSample canopySelfShadowSample(sampler2DArray maps, CascadeShading layerBlock, int layer, vec3 objectPos) {
-    const vec3 clip = (layerBlock.worldToLight[0] * vec4(objectPos, 1.0)).xyz;
-    return canopyFetchCascadeEncodedClip(maps, layerBlock, layer, clip);
+// The sample of the tree's own leaves at an object-space point of layer `layer`, RGBA encodings
+// (decoded as canopyFetchCascadeEncodedClip does, by the slot's count scale and the encoding).
+CanopyLightSample canopySelfShadowSample(sampler2DArray maps, vec4 extra, int layer, mat4 objectToLight, vec3 objectPos) {
+    const vec3 clip = (objectToLight * vec4(objectPos, 1.0)).xyz;
+    const ivec3 texel = canopyLightMapTexel(textureSize(maps, 0).xy, vec4(clip, 1.0));
+    const vec4 m = texelFetch(maps, ivec3(texel.xy, layer), 0);
+    return canopyOneLayerWithinSteps(canopyLightSampleOf(m.rg, m.a * extra.y, texel.z != 0, clip.z), uint(extra.z + 0.5));
 }
 
-// The same for the stencil encodings.
-CanopyLightSample canopySelfShadowSampleStencil(sampler2DArray maps, usampler2DArray counts, CascadeShading layerBlock, int layer,
+// The same for the stencil encodings (the count from `counts`).
+CanopyLightSample canopySelfShadowSampleStencil(sampler2DArray maps, usampler2DArray counts, vec4 extra, int layer, mat4 objectToLight,
                                                 vec3 objectPos) {
-    const vec3 clip = (layerBlock.worldToLight[0] * vec4(objectPos, 1.0)).xyz;
-    return canopyFetchCascadeStencilClip(maps, counts, layerBlock, layer, clip);
+    const vec3 clip = (objectToLight * vec4(objectPos, 1.0)).xyz;
+    const ivec3 texel = canopyLightMapTexel(textureSize(maps, 0).xy, vec4(clip, 1.0));
+    const vec2 m = texelFetch(maps, ivec3(texel.xy, layer), 0).rg;
+    const uint n = texelFetch(counts, ivec3(texel.xy, layer), 0).r;
+    return canopyOneLayerWithinSteps(canopyLightSampleOf(m, float(n) * extra.y, texel.z != 0, clip.z), uint(extra.z + 0.5));
+}
+
+// The stepped model's leaf depth on the layer's texel ray (canopyCascadeLeafDepth for the maps):
+// objectNormal the leaf's face normal in object space (either side).
+vec2 canopySelfShadowLeafDepth(vec4 extra, mat4 objectToLight, vec2 size, vec3 objectPos, vec3 objectNormal) {
+    return canopyLeafDepthAtTexelCentreOfSize(size, objectToLight, objectPos, objectNormal) +
+           vec2(0.0, canopyLightMapDepthTolerance(uint(extra.z + 0.5)));
 }
 
 // The world size of a texel of the slot's maps for an instance of `scale` world units per object unit
 // (across the light: the cylinder's diameter over the map's width).
-float canopySelfShadowTexel(SelfShadowShading block, int slot, float scale, float size) {
-    return 2.0 * block.asset[2 * slot].w * (1.0 + 4.0 / size) * scale / size;
-}
+float canopySelfShadowTexel(vec4 cylinder, float scale, float size) { return 2.0 * cylinder.w * (1.0 + 4.0 / size) * scale / size; }
 
 // The world size of a texel of cascade c (its matrix's first row is the light basis's x over half the
 // window's width).
@@ -119,10 +131,8 @@ float canopyCascadeTexel(CascadeShading cascades, int c, float width) {
 
 // How far (object units) a point inside the slot's bounding sphere is from its front along the way
 // towards the light (-objectLight): the point moved by it sees the other crowns only.
-float canopySelfShadowFront(SelfShadowShading block, int slot, vec3 objectPos, vec3 objectLight) {
-    const vec4 cylinder = block.asset[2 * slot];
-    const float halfHeight = block.asset[2 * slot + 1].x;
-    const float radius2 = cylinder.w * cylinder.w + halfHeight * halfHeight;
+float canopySelfShadowFront(vec4 cylinder, vec4 extra, vec3 objectPos, vec3 objectLight) {
+    const float radius2 = cylinder.w * cylinder.w + extra.x * extra.x;
     const vec3 offset = objectPos - cylinder.xyz;
     const float b = dot(offset, -objectLight);
     return max(0.0, -b + sqrt(max(0.0, b * b - (dot(offset, offset) - radius2))));

@@ -23,22 +23,24 @@ bool sceneSelfShadow(vec3 worldPos, bool isLeaf, out CanopyLightSample own, out 
     if (kSelfMaps == 0) return false;
     vec3 objectFace = cross(dFdx(inObjectPosition), dFdy(inObjectPosition));  // before any branch: derivatives
     const vec3 objectLight = inSelfShadowLight.xyz;
-    if (!canopySelfShadowApplies(frame.selfShadow, inSelfShadowSlot, inObjectPosition, objectLight)) return false;
+    const int slot = inSelfShadowSlot;
+    vec4 cylinder, extra;
+    canopySelfShadowSlot(frame.selfShadow, slot, cylinder, extra);
+    if (!canopySelfShadowApplies(frame.selfShadow, slot, cylinder, extra, inObjectPosition, objectLight)) return false;
     if (!(dot(objectFace, objectFace) > 0.0)) objectFace = -objectLight;
     const vec2 size = vec2(textureSize(selfShadowMaps, 0).xy);
     // Near the camera the cascade's texel may be the finer one: the cascades alone there.
     float blend;
     const int c = canopySelectCascade(sceneLights.lights[0].canopy, worldPos, blend);
     if (c >= 0 && canopyCascadeTexel(sceneLights.lights[0].canopy, c, float(textureSize(lightMaps[0], 0).x)) <=
-                      canopySelfShadowTexel(frame.selfShadow, inSelfShadowSlot, inSelfShadowLight.w, size.x))
+                      canopySelfShadowTexel(cylinder, inSelfShadowLight.w, size.x))
         return false;
-    int layer;
-    const CascadeShading one = canopySelfShadowLayer(frame.selfShadow, inSelfShadowSlot, objectLight, size.x, layer);
-    own = kStencilCounts != 0 ? canopySelfShadowSampleStencil(selfShadowMaps, selfShadowCounts, one, layer, inObjectPosition)
-                              : canopySelfShadowSample(selfShadowMaps, one, layer, inObjectPosition);
-    if (kModel == 2 && isLeaf) ownDepth = canopyCascadeLeafDepth(one, size, 0, inObjectPosition, objectFace);
-    const float front = canopySelfShadowFront(frame.selfShadow, inSelfShadowSlot, inObjectPosition, objectLight);
-    others = worldPos + frame.toLight.xyz * (front * inSelfShadowLight.w);
+    mat4 objectToLight;
+    const int layer = canopySelfShadowLayer(frame.selfShadow, slot, cylinder, extra, objectLight, size.x, objectToLight);
+    own = kStencilCounts != 0 ? canopySelfShadowSampleStencil(selfShadowMaps, selfShadowCounts, extra, layer, objectToLight, inObjectPosition)
+                              : canopySelfShadowSample(selfShadowMaps, extra, layer, objectToLight, inObjectPosition);
+    if (kModel == 2 && isLeaf) ownDepth = canopySelfShadowLeafDepth(extra, objectToLight, size, inObjectPosition, objectFace);
+    others = worldPos + frame.toLight.xyz * (canopySelfShadowFront(cylinder, extra, inObjectPosition, objectLight) * inSelfShadowLight.w);
     return true;
 }
 
