@@ -93,7 +93,7 @@ TEST(Features, NoReceiversNoReceiverPipeline) {
         ASSERT_TRUE(f.find(term)) << term;
         EXPECT_FALSE(f.find(term)->enabled) << term << ": " << f.find(term)->reason;
     }
-    EXPECT_NE(test::compactJson(render::featuresJson(f)).find("\"crown_scatter\":1,\"crown_transmission\":0,\"sky_occlusion\":0}"), std::string::npos);
+    EXPECT_NE(test::compactJson(render::featuresJson(f)).find("\"crown_scatter\":1,\"crown_transmission\":0,\"sky_occlusion\":0,\"self_maps\":0}"), std::string::npos);
     // The receiver path could not have contributed: same pixels as the all-paths pipeline.
     render::RenderSettings all = smallCanopy();
     all.forceAllPaths = true;
