@@ -564,7 +564,8 @@ struct LightCascadesInfo {
     uint64_t selfShadowLayersDrawn;
 };
 
-// Memory: "light_pass.light_map" (all layers), "light_pass.instance_ring" (host-visible:
+// Memory: "light_pass.light_map" (all layers), "light_pass.self_shadow_maps" / "_counts" (selfShadowBuckets > 0),
+// "light_pass.instance_ring" (host-visible:
 // maxInstances x cascadeCount x framesInFlight x 48 bytes; MemoryReport::bytesPerInstance says how
 // much one instance of capacity adds), "light_pass.vertex_defaults". Geometry is the meshes' own.
 // A light pass: one light map (its layers), the pipelines and the per-frame instance ring.
