@@ -18,7 +18,8 @@
 // Options: --trees K (2500) --leaves N (1000) --size WxH (960x540) --map M (1024) --stride S (2)
 //          --lod off|on|both (both) --height H (40) --outside D (30) --look-in L (60: the camera looks at the ground L m inside the edge)
 //          --buckets K,.. --light x,y,z (the renderer's default sun) --model paper|transmittance|stepped
-//          --self-maps on|off (on) --self-buckets K (64) --self-size S (512): the renderer's self-shadow maps.
+//          --self-maps on|off (on) --self-buckets K (64) --self-size S (512): the renderer's self-shadow maps;
+//          --lod-light shading|full (shading): LOD in the light pass.
 #include <canopy/scene.h>
 
 #include <CLI/CLI.hpp>
@@ -49,6 +50,7 @@ struct Options {
     std::vector<float> light;       // --light x,y,z: the way the sun travels (empty: the renderer's default)
     std::vector<uint32_t> buckets;  // --buckets: the per-asset self-shadow study's bucket counts (none: no study)
     std::string selfMaps = "on";    // --self-maps on|off: RenderSettings::selfShadowMaps
+    std::string lodLight = "shading";  // --lod-light shading|full: RenderSettings::lodLightFullDetail
     uint32_t selfBuckets = 64, selfSize = 512;  // --self-buckets, --self-size
 };
 
@@ -68,6 +70,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
     app.add_option("--buckets", o->buckets, "self-shadow study: light-direction bucket counts, e.g. 8,16,32")
         ->delimiter(',')
         ->check(CLI::Range(1u, 4096u));
+    app.add_option("--lod-light", o->lodLight, "LOD in the light pass: the shading level or every leaf")
+        ->check(CLI::IsMember({"shading", "full"}));
     app.add_option("--self-maps", o->selfMaps, "per-asset self-shadow maps in the renderer")->check(CLI::IsMember({"on", "off"}));
     app.add_option("--self-buckets", o->selfBuckets, "self-shadow maps: azimuth buckets")->check(CLI::Range(1u, 256u));
     app.add_option("--self-size", o->selfSize, "self-shadow maps: map size")->check(CLI::Range(8u, 8192u));
@@ -282,6 +286,7 @@ render::RenderSettings settingsFor(const Options& o, bool lod, const glm::vec3& 
     s.model = modelOf(o.model);
     s.aovs = true;
     s.lod = lod;
+    s.lodLightFullDetail = o.lodLight == "full";
     s.selfShadowMaps = o.selfMaps == "on";
     s.selfShadowBuckets = o.selfBuckets;
     s.selfShadowMapSize = o.selfSize;

@@ -52,7 +52,7 @@ struct RenderOptions {
     bool noGround = false;
     canopy::runner::ForestOptions forest;
     std::string lod = "off", lodLight = "shading";
-    std::string selfMaps = "on";  // --self-maps
+    std::string selfMaps = "off";  // --self-maps (RenderSettings::selfShadowMaps)
     uint32_t selfMapBuckets = 64, selfMapSize = 512;
     float impostorPixels = 0.f;  // --impostors PX: the far tier's switch size (0: off)
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;

@@ -104,7 +104,9 @@ struct RenderSettings {
     // Canopy mode, a forest under a sun (docs/forest.md "Self-shadow maps"): each tree's own shadow from
     // its asset's maps, selfShadowBuckets azimuth buckets of selfShadowMapSize^2 (InstancedLightPassDesc),
     // the other trees' from the cascades. Applies to light 0 when it is directional and there are cascades.
-    bool selfShadowMaps = true;
+    // Off by default: the main pass x1.3-1.5 on lavapipe, 84 MB per asset at 64 x 512^2, and with LOD on
+    // the maps leave the far rings' mean V 0.09 too light (docs/forest.md "Self-shadow maps").
+    bool selfShadowMaps = false;
     uint32_t selfShadowBuckets = 64;
     uint32_t selfShadowMapSize = 512;
     // Canopy mode: how the light maps store Zn, Zf and the count (canopy::LightMapEncoding,
