@@ -38,6 +38,8 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     // and the sky the bake lit with (samples/renderer/crown_bounce.h).
     vec4 crownNeighbours;
     vec4 crownBounceSky;
+    // Light 0's self-shadow maps (self_maps = 1; LightCascadesInfo::selfShadow), zero without.
+    SelfShadowShading selfShadow;
 } frame;
 
 // Baseline: all casters; Canopy: occluders only. One layer per cascade.

@@ -62,6 +62,8 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
                         scene.instanceSets.empty();
     plan.crownNeighbours = plan.physicalLeaf && s.crownNeighbours && plan.lightPass && plan.bakedAmbient &&
                            scene.leafBounce.valid && scene.instanceSets.empty();
+    plan.selfMaps = s.selfShadowMaps && plan.lightPass && plan.cascades > 1 && !scene.instanceSets.empty() && !lights.empty() &&
+                    lights.front().kind == LightType::Directional;
     return plan;
 }
 

@@ -235,8 +235,13 @@ InstanceRecord instanceRecord(const glm::mat4& m) {
 
 void writeInstanceRecords(const scene::Scene& scene, InstanceRecord* out) {
     *out++ = instanceRecord(glm::mat4(1.f));
-    for (const scene::InstanceSet& set : scene.instanceSets)
-        for (const glm::mat4& m : set.transforms) *out++ = instanceRecord(m);
+    for (size_t s = 0; s < scene.instanceSets.size(); ++s)
+        for (const glm::mat4& m : scene.instanceSets[s].transforms) {
+            *out = instanceRecord(m);
+            // The set's self-shadow slot + 1 (scene_main.vert; 0: none): the set's index (FoliageAssets).
+            if (s < layout::kMaxSelfShadowAssets) out->normalRows[2].w = float(s + 1);
+            ++out;
+        }
 }
 
 bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafModel, PackedScene* packed, std::string* error) {
