@@ -7,7 +7,12 @@
 //    layer's underside colour cos T_n, with R_n, T_n from the adding recurrence of one-dimensional
 //    diffuse transport (R_{k+1} = R_k + T_k^2 R / (1 - R_k R), T_{k+1} = T_k T / (1 - R_k R));
 //  * the ground under n layers: g colour cos T_n / (1 - R_n g) (the light bounced between the ground
-//    and the slab included), nothing straight through the lamina.
+//    and the slab included), nothing straight through the lamina;
+//  * sky occlusion: receivers outside and inside a crown that is a sphere of foliage (radius r, n leaves
+//    on a ray through it on average) see the constant sky times 1 - F (1 - T_n): F the cosine-weighted
+//    part of the hemisphere the sphere covers, integrated here over the hemisphere by ray casts against
+//    the sphere (the shader uses the closed form (r/d)^2 cos), T_n from the adding recurrence (whole n:
+//    n = 4 outside, 3 at the crown's centre, 3/4 of 4 leaves per radius).
 // The closed form the shader evaluates (canopyStack) is exact for a uniform slab, so the tolerance is
 // the GPU's float arithmetic and the 8-bit-free float readback: 2e-3 absolute on values up to ~0.6.
 #include <canopy/scene.h>
@@ -91,6 +96,59 @@ void addLayers(int n, glm::dvec3 R, glm::dvec3 T, glm::dvec3* Rn, glm::dvec3* Tn
     }
 }
 
+// The crown of the sky-occlusion cases: horizontal leaves filling the box [-1, 1]^3 about kCrownCentre
+// (the renderer's crown sphere: the box's centre, the mean of its half extents, r = 1) with one-sided
+// area 8 pi r^2 (so 4 leaves on a ray through the sphere on average: half the area over pi r^2): six
+// 2 x 2 m leaves and one smaller. None lies between y = 1.45 and 2.15, where the crown's inner receiver
+// (a 0.3 m wooden plate at the centre) is seen from above. The ground (16 x 16 m) at y = 0.
+const glm::vec3 kCrownCentre(0.f, 1.6f, 0.f);
+constexpr float kCrownRadius = 1.f;
+constexpr int kLeavesOnRay = 4;
+
+scene::Scene sphericalCrown() {
+    scene::Scene s = slab(0, true);
+    const double partialArea = 8.0 * 3.14159265358979323846 - 6.0 * 4.0;
+    const float partial = float(std::sqrt(partialArea));
+    const float heights[7] = {0.6f, 0.8f, 1.f, 1.2f, 1.4f, 2.2f, 2.6f};
+    for (int k = 0; k < 7; ++k) {
+        const float side = k == 3 ? partial : 2.f;
+        scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f * side, heights[k], 0.5f * side}, {side, 0, 0},
+                                           {0, 0, -side});
+        p.leafIds.assign(4, uint32_t(k + 1));
+        s.leaves.push_back({uint32_t(s.primitives.size()), 0, 2, kTransmission});
+        s.primitives.push_back(p);
+    }
+    s.primitives.push_back(quadPrimitive("plate", scene::SurfaceClass::Occluder, 1, kCrownCentre + glm::vec3(-0.15f, 0.f, 0.15f),
+                                         {0.3f, 0, 0}, {0, 0, -0.3f}));
+    return s;
+}
+
+// The cosine-weighted fraction of the upper hemisphere over point p (normal +y) whose rays meet the
+// sphere: the hemisphere's cosine-weighted directions on a 1024 x 1024 grid (Malley's method), each
+// cast against the sphere.
+double coveredSkyFraction(glm::dvec3 p, glm::dvec3 centre, double radius) {
+    constexpr int kSteps = 1024;
+    const glm::dvec3 offset = centre - p;
+    const double c = glm::dot(offset, offset) - radius * radius;
+    long hits = 0;
+    for (int i = 0; i < kSteps; ++i) {
+        for (int j = 0; j < kSteps; ++j) {
+            const double u = (i + 0.5) / kSteps, phi = 2.0 * 3.14159265358979323846 * (j + 0.5) / kSteps;
+            const glm::dvec3 d(std::sqrt(u) * std::cos(phi), std::sqrt(1.0 - u), std::sqrt(u) * std::sin(phi));
+            const double b = glm::dot(d, offset);  // the ray p + s d meets the sphere where s^2 - 2 b s + c = 0
+            hits += b > 0.0 && b * b >= c ? 1 : 0;
+        }
+    }
+    return double(hits) / (double(kSteps) * kSteps);
+}
+
+// The renderer's defaults with the ambient term alone (the constant sky), looking at `target`.
+render::RenderSettings skyView(glm::vec3 eye, glm::vec3 target) {
+    render::RenderSettings s = directView(eye, target);
+    s.terms = render::Terms::Ambient;
+    return s;
+}
+
 }  // namespace
 
 TEST(PhysicalLeaf, SingleLeafReflectsCAndTransmitsTC) {
@@ -145,4 +203,29 @@ TEST(PhysicalLeaf, GroundUnderLayersGetsTheDiffuseTransmission) {
         dark.crownTransmission = false;
         expectNear(centrePixel(layers, dark), glm::vec3(0.f), 2e-3f, "ground, crown_transmission off");
     }
+}
+
+TEST(PhysicalLeaf, SkyOcclusionOutsideAndInsideASphereOfFoliage) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene crown = sphericalCrown();
+    const glm::vec3 sky = render::RenderSettings{}.ambientColor;
+    const glm::dvec3 R(kLeafColour), T = double(kTransmission) * glm::dvec3(kLeafColour);
+    glm::dvec3 Rn, outsideT, insideT;
+    addLayers(kLeavesOnRay, R, T, &Rn, &outsideT);
+    addLayers(3 * kLeavesOnRay / 4, R, T, &Rn, &insideT);
+    // The ground right under the crown (F = (r/d)^2 = 0.39) and off to the side (F = 0.064).
+    for (const glm::vec3 point : {glm::vec3(0.f), glm::vec3(2.f, 0.f, 0.f)}) {
+        const double covered = coveredSkyFraction(glm::dvec3(point), glm::dvec3(kCrownCentre), kCrownRadius);
+        const glm::vec3 expected = kGroundColour * sky * glm::vec3(1.0 - covered * (1.0 - outsideT));
+        const std::string where = "ground at x = " + std::to_string(point.x) + ", covered " + std::to_string(covered);
+        expectNear(centrePixel(crown, skyView(point + glm::vec3(0.1f, 0.4f, 0.05f), point)), expected, 2e-3f, where);
+        // Without the term the ground sees the whole sky (the test's own check that it separates them).
+        render::RenderSettings open = skyView(point + glm::vec3(0.1f, 0.4f, 0.05f), point);
+        open.skyOcclusion = false;
+        expectNear(centrePixel(crown, open), kGroundColour * sky, 2e-3f, where + ", sky_occlusion off");
+    }
+    // The wooden plate at the crown's centre: every direction meets the crown, 3 leaves to its surface.
+    const glm::vec3 expected = kGroundColour * sky * glm::vec3(insideT);
+    expectNear(centrePixel(crown, skyView(kCrownCentre + glm::vec3(0.03f, 0.3f, 0.02f), kCrownCentre)), expected, 2e-3f,
+               "plate at the crown's centre");
 }

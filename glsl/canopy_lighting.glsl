@@ -383,6 +383,12 @@ CanopyLayer canopyLayerOf(vec3 reflectance, vec3 transmittance) {
     return l;
 }
 
+// The layer from its per-frame constants (canopy::leafStackLayer, include/canopy/lighting.h: the same
+// values computed once on the CPU, so no fragment evaluates canopyLayerOf's sqrt, log and divisions).
+CanopyLayer canopyLayerOfBlock(LeafStackLayer block) {
+    return CanopyLayer(block.reflectance.rgb, block.transmittance.rgb, block.a.rgb, block.b.rgb, block.logQ.rgb, block.q.rgb);
+}
+
 // R_n and T_n of the stack whose q^n is `power` (in [0, 1]): one layer more is power * l.q, one less
 // power / l.q (at most 1), without another exp.
 void canopyStackOfPower(CanopyLayer l, vec3 power, out vec3 Rn, out vec3 Tn) {
@@ -456,6 +462,42 @@ vec3 canopyReceiverScattered(CanopyLayer layer, float front, float total, vec3 n
     const vec3 diffuseDown = max(down - vec3(max(1.0 - front, 0.0)), vec3(0.0));
     const float c = dot(normal, toLight);
     return c >= 0.0 ? c * diffuseDown : (behind ? vec3(0.0) : -c * up);
+}
+
+// ---- The crown as a sphere of foliage (the receivers' terms: crown_transmission, sky_occlusion) ----
+// `crownSphere`: xyz the foliage's centre, w its radius (0: no crown; the sample renderer's
+// FrameUniforms::crownSphere is the centre of the foliage's box and the mean of its half extents).
+
+// The cosine-weighted part of a receiver's hemisphere (point p, unit normal n) the crown covers:
+// (r/d)^2 cos(the angle to its centre) from outside (exact for a sphere above the horizon), 1 from
+// inside, 0 without a crown. The crown's underside sends what it transmits into this part
+// (canopyReceiverScattered times it), and hides this part of the sky (canopyCrownSkyVisibility).
+float canopyCrownCoverage(vec4 crownSphere, vec3 p, vec3 n) {
+    const float r = crownSphere.w;
+    if (!(r > 0.0)) return 0.0;
+    const vec3 offset = crownSphere.xyz - p;
+    const float d = length(offset);
+    return d > r ? min((r * r) / (d * d), 1.0) * max(dot(n, offset) / d, 0.0) : 1.0;
+}
+
+// The part of the sky a receiver at p sees past the crown, per channel, given its `coverage`
+// (canopyCrownCoverage at p, computed once per fragment for both receiver terms): 1 - F (1 - T_n).
+// Through the crown the sky arrives as through the one-dimensional stack of the leaves a ray meets
+// (T_n of `layer`, diffuse light in, diffuse light out): from outside n = `meanLeavesOnRay` on
+// average, whose T_n is the same for every point (`outsideTransmittance`, canopy::leafStackTransmittance
+// on the CPU); from inside every direction meets leaves, n from the point's distance to the surface
+// (3/4 of the mean count per radius, the mean chord being 4/3 of it).
+vec3 canopyCrownSkyVisibility(vec4 crownSphere, float coverage, CanopyLayer layer, float meanLeavesOnRay,
+                              vec3 outsideTransmittance, vec3 p) {
+    const float r = crownSphere.w;
+    if (!(r > 0.0)) return vec3(1.0);
+    const vec3 offset = crownSphere.xyz - p;
+    const float distanceSquared = dot(offset, offset);
+    if (distanceSquared > r * r) return 1.0 - coverage * (1.0 - outsideTransmittance);
+    const float leaves = meanLeavesOnRay * 0.75 * sqrt(max(r * r - distanceSquared, 0.0)) / r;
+    vec3 stackReflectance, stackTransmittance;
+    canopyStack(layer, leaves, stackReflectance, stackTransmittance);
+    return 1.0 - coverage * (1.0 - stackTransmittance);
 }
 
 #endif  // CANOPY_LIGHTING_GLSL

@@ -26,9 +26,10 @@ layout(set = 1, binding = 0, std140) uniform FrameUniforms {
     // this frame's V, y 1 = the history holds last frame, z the rejection tolerance per unit distance.
     mat4 prevViewProj;
     vec4 temporal;
-    // The physical leaf (scene_main.frag, leaf_model = 1): the scene's representative leaf, rgb its
-    // base colour C (R = C), w its diffuse transmittance factor t (T = t C): a layer of the crown's stack.
-    vec4 leafLayer;
+    // The physical leaf (scene_main.frag, leaf_model = 1): the scene's representative leaf (its mean
+    // base colour C and diffuse transmittance factor t) as a layer of the crown's stack, R = C, T = t C,
+    // with the closed form's constants (canopy::leafStackLayer on the CPU, once per frame).
+    LeafStackLayer crownLayer;
     // The crown as the receivers' sky sees it (sky_occlusion = 1): xyz the foliage's centre, w its radius.
     vec4 crownSphere;
     // sky_occlusion: rgb T_n of the crown's stack for its mean count n = options.z (the sky through the

@@ -175,6 +175,9 @@ struct Surface {
     vec3 faceNormal;  // the triangle's plane (position derivatives), either side
     bool isLeaf;
     vec3 albedo;      // C (the floor of the crown's stack for a receiver behind it)
+    // A receiver's crownCoverage, computed once for both crown terms where sky_occlusion needs it for
+    // every receiver; -1: not computed (crown_transmission then computes it where the crown shadows).
+    float crownCoverage;
 };
 
 // Where the point lies on light k's ray through the foliage, for the physical leaf's scattered light:
@@ -185,8 +188,8 @@ struct CanopyRay {
     bool valid;
 };
 
-// The scene's representative leaf as a layer of the crown's stack (frame.leafLayer: rgb its C, w its t).
-CanopyLayer sceneLeafLayer() { return canopyLayerOf(frame.leafLayer.rgb, frame.leafLayer.w * frame.leafLayer.rgb); }
+// The scene's representative leaf as a layer of the crown's stack (frame.crownLayer, computed on the CPU).
+CanopyLayer sceneLeafLayer() { return canopyLayerOfBlock(frame.crownLayer); }
 
 // Canopy's transmittance from one sample of light k's map: a leaf's L_i (clamped Eq. 4, the
 // transmittance variant or the stepped model with the leaf's depth on that texel's ray) or a
@@ -288,34 +291,13 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
     return canopyTerm(s, leafDepth, sf.isLeaf);
 }
 
-// The cosine-weighted part of a receiver's hemisphere the crown's sphere covers: (r/d)^2 cos outside
-// it, 1 inside. 0 without a crown sphere.
-float crownCoverage(vec3 p, vec3 n) {
-    const float r = frame.crownSphere.w;
-    if (!(r > 0.0)) return 0.0;
-    const vec3 offset = frame.crownSphere.xyz - p;
-    const float d = length(offset);
-    return d > r ? min((r * r) / (d * d), 1.0) * max(dot(n, offset / d), 0.0) : 1.0;
-}
+// The crown's terms for a receiver (canopy_lighting.glsl) with this frame's crown (frame.crownSphere).
+float crownCoverage(vec3 p, vec3 n) { return canopyCrownCoverage(frame.crownSphere, p, n); }
 
-// The part of the sky a receiver sees past the crown (sky_occlusion = 1), per channel. The crown is a
-// sphere of foliage (frame.crownSphere): seen from outside it covers (r/d)^2 cos(the angle to its
-// centre) of the cosine-weighted sky (exact for a sphere above the horizon), and through it the sky
-// arrives as through the one-dimensional stack of the leaves a ray through the crown meets (T_n of the
-// scene's leaf, n = frame.options.z on average, diffuse light in, diffuse light out). Inside the crown
-// every direction meets leaves: n from the point's distance to the crown's surface (3/4 of the mean
-// count per radius, the mean chord being 4/3 of it).
-vec3 crownSkyVisibility(vec3 p, vec3 n) {
-    const float r = frame.crownSphere.w;
-    if (!(r > 0.0)) return vec3(1.0);
-    const float d = distance(frame.crownSphere.xyz, p);
-    const bool outside = d > r;
-    const float covered = crownCoverage(p, n);
-    if (outside) return 1.0 - covered * (1.0 - frame.crownSkyTransmittance.rgb);
-    const float leaves = frame.options.z * 0.75 * sqrt(max(r * r - d * d, 0.0)) / r;
-    vec3 stackReflectance, stackTransmittance;
-    canopyStack(sceneLeafLayer(), leaves, stackReflectance, stackTransmittance);
-    return 1.0 - covered * (1.0 - stackTransmittance);
+// The sky a receiver sees past the crown (sky_occlusion = 1), from its coverage (sf.crownCoverage).
+vec3 crownSkyVisibility(Surface sf) {
+    return canopyCrownSkyVisibility(frame.crownSphere, sf.crownCoverage, sceneLeafLayer(), frame.options.z,
+                                    frame.crownSkyTransmittance.rgb, sf.position);
 }
 
 // Light k's direct contribution to the fragment (to be multiplied by the albedo) and V, the
@@ -353,7 +335,7 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         // The crown's underside sends the light it transmits into the whole lower hemisphere: a receiver
         // gets the part its view of the crown covers (1 under a wide crown, the slab's exact answer).
         if (kCrownTransmission != 0 && ray.valid)
-            receiver += occluderShadow * crownCoverage(sf.position, sf.n) *
+            receiver += occluderShadow * (sf.crownCoverage >= 0.0 ? sf.crownCoverage : crownCoverage(sf.position, sf.n)) *
                         canopyReceiverScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, sf.albedo);
         return radiance * receiver;
     }
@@ -394,6 +376,8 @@ void main() {
     const int terms = kTerms;
     const bool wantAmbient = terms == 1 || terms == 3;
     const bool wantDirect = terms == 2 || terms == 3;
+    const bool crownHidesSky = wantAmbient && kLighting != 0 && kLeafModel == 1 && kSkyOcclusion != 0 && !sf.isLeaf;
+    sf.crownCoverage = crownHidesSky ? crownCoverage(sf.position, sf.n) : -1.0;
     vec3 color = vec3(0.0);
     // The transmittance applied to each light's direct light (the AOV's V): 1 where nothing attenuates it.
     vec4 visibility = vec4(1.0), visibility4 = vec4(1.0);
@@ -404,9 +388,8 @@ void main() {
         color = albedo.rgb;
     } else {
         if (wantAmbient) {
-            const bool crownHidesSky = kLighting != 0 && kLeafModel == 1 && kSkyOcclusion != 0 && !sf.isLeaf;
             color += sf.isLeaf && kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
-                     : crownHidesSky                  ? albedo.rgb * frame.ambientColor.rgb * crownSkyVisibility(sf.position, sf.n)
+                     : crownHidesSky                  ? albedo.rgb * frame.ambientColor.rgb * crownSkyVisibility(sf)
                                                       : albedo.rgb * frame.ambientColor.rgb;
         }
         // Ambient-only frames read no light map at all.

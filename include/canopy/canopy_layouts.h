@@ -152,6 +152,20 @@ CANOPY_STRUCT(WindFrame) {
     vec4 direction;
     vec4 phases;
 };
+// ---- the physical leaf's crown as a stack of diffuse layers (glsl/canopy_lighting.glsl, canopyStack) ----
+// Per frame (canopy::leafStackLayer from the scene's representative leaf, computed in double on the
+// CPU): the layer's reflectance R and transmittance T as canopyLayerOf clamps them, and the Stokes
+// closed form's constants A = (1 + R^2 - T^2) / 2, B = sqrt(A^2 - R^2), q = T / (1 - A + B) and log q,
+// per channel in rgb (w 0). The same for every fragment: a shader that derived them would evaluate
+// a sqrt, a log and three divisions per fragment (every fragment on a CPU rasteriser).
+CANOPY_STRUCT(LeafStackLayer) {
+    vec4 reflectance;
+    vec4 transmittance;
+    vec4 a;
+    vec4 b;
+    vec4 logQ;
+    vec4 q;
+};
 // The model's constants (what strength 1 means): at strength s the trunk leans s * (lean +- sway) *
 // weights.x, a branch sways s * branchSway * weights.y along (along * wind + up * Y), a leaf turns by
 // s * leafAngle radians about the horizontal axis across the wind. s is clamped to kWindMaxStrength, so
@@ -196,6 +210,7 @@ static_assert(sizeof(BakeRasterPush) == 80);
 static_assert(sizeof(LightPassPush) == 128);  // the guaranteed maxPushConstantsSize
 static_assert(sizeof(WindVertex) == 32);
 static_assert(sizeof(WindFrame) == 32);
+static_assert(sizeof(LeafStackLayer) == 6 * 16);
 static_assert(sizeof(CascadeShading) == 4 * 64 + 4 * 16);
 }  // namespace canopy::layout
 #endif

@@ -64,7 +64,8 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
     }
     if (plan.physicalLeaf) {
-        leafLayer_ = sceneLeafLayer(scene);
+        const glm::vec4 leaf = sceneLeafLayer(scene);
+        crownLayer_ = canopy::leafStackLayer(glm::vec3(leaf), leaf.w * glm::vec3(leaf));
         if (plan.skyOcclusion || plan.crownTransmission) crownSphere_ = crownSphereOf(scene, &crownLeavesOnRay_);
     }
     createShadowMap(settings, report);

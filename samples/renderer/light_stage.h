@@ -16,6 +16,7 @@
 #pragma once
 
 #include <canopy/canopy.h>
+#include <canopy/lighting.h>
 #include <canopy/single_tree.h>  // LightMapInfo: the one-layer view the dumps read
 #include <canopy/scene.h>
 
@@ -92,12 +93,13 @@ public:
     // representative leaf transparency, w baked ambient; and that transparency's log(a)/(1-a).
     glm::vec4 canopyParams() const { return canopyParams_; }
     float receiverLogOverOpacity() const { return receiverLogOverOpacity_; }
-    // The physical leaf's frame constants (FrameUniforms::leafLayer, crownSphere, options.z): the
-    // scene's representative leaf, the crown's sphere and the mean leaves on a ray through it.
-    glm::vec4 leafLayer() const { return leafLayer_; }
+    // The physical leaf's frame constants (FrameUniforms::crownLayer, crownSphere, options.z): the
+    // scene's representative leaf as the crown's layer, the crown's sphere and the mean leaves on a
+    // ray through it.
+    const layout::LeafStackLayer& crownLayer() const { return crownLayer_; }
     glm::vec4 crownSphere() const { return crownSphere_; }
     float crownLeavesOnRay() const { return crownLeavesOnRay_; }
-    glm::vec3 crownSkyTransmittance() const { return leafStackTransmittance(leafLayer_, crownLeavesOnRay_); }
+    glm::vec3 crownSkyTransmittance() const { return canopy::leafStackTransmittance(crownLayer_, crownLeavesOnRay_); }
 
 private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
@@ -145,7 +147,8 @@ private:
     VkSampler nearestSampler_ = VK_NULL_HANDLE, shadowSampler_ = VK_NULL_HANDLE;
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;
-    glm::vec4 leafLayer_{0.f}, crownSphere_{0.f};
+    layout::LeafStackLayer crownLayer_{};
+    glm::vec4 crownSphere_{0.f};
     float crownLeavesOnRay_ = 0.f;
     LightFrame frame_;
     CascadeView view_;

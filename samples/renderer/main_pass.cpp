@@ -126,7 +126,7 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.lightColor = glm::vec4(lighting.lightColor, 0.f);
     u.ambientColor = glm::vec4(s.ambientColor, lights.receiverLogOverOpacity());
     u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), lights.crownLeavesOnRay(), plan_.depthPass ? 1.f : 0.f);
-    u.leafLayer = lights.leafLayer();
+    u.crownLayer = lights.crownLayer();
     u.crownSphere = lights.crownSphere();
     u.crownSkyTransmittance = glm::vec4(lights.crownSkyTransmittance(), 0.f);
     u.canopy = lights.canopyParams();

@@ -206,20 +206,6 @@ glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay) {
     return glm::vec4(0.5f * (box.lo + box.hi), radius);
 }
 
-glm::vec3 leafStackTransmittance(const glm::vec4& layer, float n) {
-    glm::dvec3 out;
-    for (int c = 0; c < 3; ++c) {
-        const double R = std::clamp(double(layer[c]), 0.0, 0.999);
-        const double T = std::clamp(double(layer.w) * double(layer[c]), 0.0, 0.999 - R);
-        const double A = 0.5 * (1.0 + R * R - T * T);
-        const double B = std::sqrt(std::max(A * A - R * R, 1e-12));
-        const double q = std::max(T / std::max(1.0 - A + B, 1e-12), 1e-30);
-        const double power = std::exp(std::log(q) * std::max(double(n), 0.0));
-        out[c] = 2.0 * B * power / (A * (1.0 - power * power) + B * (1.0 + power * power));
-    }
-    return glm::vec3(out);
-}
-
 InstanceRecord instanceRecord(const glm::mat4& m) {
     InstanceRecord r{};
     for (int row = 0; row < 3; ++row) r.rows[row] = glm::vec4(m[0][row], m[1][row], m[2][row], m[3][row]);

@@ -76,7 +76,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafMod
 // diffuseTransmissionColorFactor; materialless foliage: the default 0.3.
 glm::vec3 leafTransmissionFactor(const scene::Material* material);
 
-// The scene's representative leaf (FrameUniforms::leafLayer): rgb the mean base colour factor of the
+// The scene's representative leaf (FrameUniforms::crownLayer: R = C, T = t C): rgb the mean base colour factor of the
 // leaves' materials, w their mean t, over the leaves; zero without leaves.
 glm::vec4 sceneLeafLayer(const scene::Scene& scene);
 
@@ -85,10 +85,6 @@ glm::vec4 sceneLeafLayer(const scene::Scene& scene);
 // that sphere meets (the leaves' one-sided area over 2, their mean projection, over the sphere's cross
 // section). A zero sphere without world-space foliage (instanced assets: a forest is no one sphere).
 glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay);
-
-// T_n of n layers of the leaf `layer` (rgb C, w t: R = C, T = t C), the CPU twin of
-// canopy_lighting.glsl's canopyStack (Stokes' closed form of the adding solution, the same clamps).
-glm::vec3 leafStackTransmittance(const glm::vec4& layer, float n);
 
 // The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
 InstanceRecord instanceRecord(const glm::mat4& objectToWorld);

@@ -44,13 +44,14 @@ struct FrameUniforms {
     // z the rejection tolerance per unit of camera distance, w 0. Zero without the setting.
     glm::mat4 prevViewProj;
     glm::vec4 temporal;
-    // The physical leaf (leaf_model = 1): rgb the scene's mean leaf base colour C, w its mean diffuse
-    // transmittance factor t: the crown's layer. Zero without foliage.
-    glm::vec4 leafLayer;
+    // The physical leaf (leaf_model = 1): the crown's layer, R = C and T = t C of the scene's mean leaf
+    // base colour C and mean diffuse transmittance factor t, with the stack's constants
+    // (canopy::leafStackLayer). Zero without foliage.
+    layout::LeafStackLayer crownLayer;
     glm::vec4 crownSphere;  // sky_occlusion: xyz the foliage's centre, w its radius (0: no crown)
     glm::vec4 crownSkyTransmittance;  // sky_occlusion: rgb T_n of the crown's stack at its mean count
 };
-static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 16);
+static_assert(sizeof(FrameUniforms) == 64 * 6 + 16 * 21);
 
 // One light of the frame as glsl/scene_lights.glsl reads it (std140: Canopy's block, then vec4s).
 inline constexpr uint32_t kShaderMaxLights = 8;  // kMaxSceneLights (scene_lights.h)
