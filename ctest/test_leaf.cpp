@@ -101,12 +101,18 @@ void addLayers(int n, glm::dvec3 R, glm::dvec3 T, glm::dvec3* Rn, glm::dvec3* Tn
 // area 8 pi r^2 (so 4 leaves on a ray through the sphere on average: half the area over pi r^2): six
 // 2 x 2 m leaves and one smaller. None lies between y = 1.45 and 2.15, where the crown's inner receiver
 // (a 0.3 m wooden plate at the centre) is seen from above. The ground (16 x 16 m) at y = 0.
+// Its leaves transmit much (T = 0.9 C, R = C), so that the sky through 3 of them is well above the
+// tolerance: C (0.5, 0.45, 0.4) gives T_3 = 0.178, 0.110, 0.068.
 const glm::vec3 kCrownCentre(0.f, 1.6f, 0.f);
+const glm::vec3 kCrownLeafColour(0.5f, 0.45f, 0.4f);
+constexpr float kCrownTransmission = 0.9f;
 constexpr float kCrownRadius = 1.f;
 constexpr int kLeavesOnRay = 4;
 
 scene::Scene sphericalCrown() {
     scene::Scene s = slab(0, true);
+    s.materials[0].baseColor = glm::vec4(kCrownLeafColour, 1.f);
+    s.materials[0].transparency = kCrownTransmission;
     const double partialArea = 8.0 * 3.14159265358979323846 - 6.0 * 4.0;
     const float partial = float(std::sqrt(partialArea));
     const float heights[7] = {0.6f, 0.8f, 1.f, 1.2f, 1.4f, 2.2f, 2.6f};
@@ -115,7 +121,7 @@ scene::Scene sphericalCrown() {
         scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f * side, heights[k], 0.5f * side}, {side, 0, 0},
                                            {0, 0, -side});
         p.leafIds.assign(4, uint32_t(k + 1));
-        s.leaves.push_back({uint32_t(s.primitives.size()), 0, 2, kTransmission});
+        s.leaves.push_back({uint32_t(s.primitives.size()), 0, 2, kCrownTransmission});
         s.primitives.push_back(p);
     }
     s.primitives.push_back(quadPrimitive("plate", scene::SurfaceClass::Occluder, 1, kCrownCentre + glm::vec3(-0.15f, 0.f, 0.15f),
@@ -205,15 +211,34 @@ TEST(PhysicalLeaf, GroundUnderLayersGetsTheDiffuseTransmission) {
     }
 }
 
+// The same answers through the sun's cascades (RenderSettings::cascades, a forest's light map): the
+// crown terms read the chosen layer's count on the point's texel ray.
+TEST(PhysicalLeaf, SlabUnderCascadesAgainstTheAddingSolution) {
+    CANOPY_REQUIRE_DEVICE();
+    const glm::vec3 sun = render::RenderSettings{}.lightColor;
+    const glm::dvec3 R(kLeafColour), T = double(kTransmission) * glm::dvec3(kLeafColour), g(kGroundColour);
+    constexpr int n = 3;
+    const scene::Scene layers = slab(n, true);
+    glm::dvec3 Rn, Tn;
+    addLayers(n, R, T, &Rn, &Tn);
+    const float top = 1.f + 0.4f * float(n - 1);
+    render::RenderSettings above = directView({1.5f, top + 5.f, 0.7f}, {0.f, top, 0.f});
+    above.cascades = 3;
+    expectNear(centrePixel(layers, above), glm::vec3(Rn) * sun * kCos, 2e-3f, "above 3 layers, cascades");
+    render::RenderSettings ground = directView({1.5f, 0.6f, 0.7f}, {0.f, 0.f, 0.f});
+    ground.cascades = 3;
+    expectNear(centrePixel(layers, ground), kGroundColour * sun * kCos * glm::vec3(Tn / (1.0 - Rn * g)), 2e-3f, "ground, cascades");
+}
+
 TEST(PhysicalLeaf, SkyOcclusionOutsideAndInsideASphereOfFoliage) {
     CANOPY_REQUIRE_DEVICE();
     const scene::Scene crown = sphericalCrown();
     const glm::vec3 sky = render::RenderSettings{}.ambientColor;
-    const glm::dvec3 R(kLeafColour), T = double(kTransmission) * glm::dvec3(kLeafColour);
+    const glm::dvec3 R(kCrownLeafColour), T = double(kCrownTransmission) * glm::dvec3(kCrownLeafColour);
     glm::dvec3 Rn, outsideT, insideT;
     addLayers(kLeavesOnRay, R, T, &Rn, &outsideT);
     addLayers(3 * kLeavesOnRay / 4, R, T, &Rn, &insideT);
-    // The ground right under the crown (F = (r/d)^2 = 0.39) and off to the side (F = 0.064).
+    // The ground right under the crown (F = (r/d)^2 = 0.39) and off to the side (F = 0.095).
     for (const glm::vec3 point : {glm::vec3(0.f), glm::vec3(2.f, 0.f, 0.f)}) {
         const double covered = coveredSkyFraction(glm::dvec3(point), glm::dvec3(kCrownCentre), kCrownRadius);
         const glm::vec3 expected = kGroundColour * sky * glm::vec3(1.0 - covered * (1.0 - outsideT));

@@ -181,15 +181,39 @@ struct Surface {
 };
 
 // Where the point lies on light k's ray through the foliage, for the physical leaf's scattered light:
-// the leaves in front of it and on the ray, in whole leaves (the map's count with unit weights). Only
-// the nearest-texel lookup of one map fills it (valid); elsewhere the scattered terms are left out.
+// the leaves in front of it and on the ray, in whole leaves (the map's count with unit weights). The
+// nearest-texel lookup fills it (valid), of one map or of the cascades (a forest); with a filtered
+// lookup the scattered terms are left out.
 struct CanopyRay {
     float front, total;
     bool valid;
 };
 
+// The point's place on the texel ray of sample `s` (its leaf's depth on that ray for the stepped
+// model); an empty texel: no leaves on the ray, not valid.
+CanopyRay canopyRayOf(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
+    if (canopyIsEmpty(s)) return CanopyRay(0.0, 0.0, false);
+    // Unit weights (the physical lamina): the count is the number of leaves on the ray.
+    const float total = isinf(s.count) ? 3.0e38 : max(s.count, 0.0);
+    const float front = isLeaf ? (kModel == 2 ? canopySteppedLeafFront(s, leafDepth, 1.0)
+                                              : total * canopyDepthFraction(s.zFragment, s.zNear, s.zFar))
+                               : (kModel == 2 ? canopySteppedReceiverFront(s, s.zFragment, 1.0)
+                                              : total * canopyReceiverFraction(s.zFragment, s.zNear, s.zFar));
+    return CanopyRay(front, total, true);
+}
+
+// In the cascades' blend band: the two layers' rays blended as their V are. An empty texel counts
+// as no leaves (front = total = 0), where both scattered terms are 0, so the blend fades them out.
+CanopyRay canopyRayBlend(CanopyRay first, CanopyRay next, float blend) {
+    return CanopyRay(mix(first.front, next.front, blend), mix(first.total, next.total, blend), first.valid || next.valid);
+}
+
 // The scene's representative leaf as a layer of the crown's stack (frame.crownLayer, computed on the CPU).
 CanopyLayer sceneLeafLayer() { return canopyLayerOfBlock(frame.crownLayer); }
+
+// Whether the surface's scattered term (crown_scatter for leaves, crown_transmission for receivers) is
+// compiled in, and so needs the point's place on the texel ray.
+bool crownRayWanted(bool isLeaf) { return kLeafModel == 1 && (isLeaf ? kCrownScatter != 0 : kCrownTransmission != 0); }
 
 // Canopy's transmittance from one sample of light k's map: a leaf's L_i (clamped Eq. 4, the
 // transmittance variant or the stepped model with the leaf's depth on that texel's ray) or a
@@ -265,13 +289,16 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         const bool stepped = kModel == 2 && sf.isLeaf;
         // The nearest texel's term: the lookup itself, or with kLightFilter only a leaf's acne rule.
         const bool nearestUsed = kLightFilter == 0 || sf.isLeaf;
-        float v = nearestUsed ? canopyTerm(first, stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf)
-                              : 0.0;
+        const bool scattered = crownRayWanted(sf.isLeaf);
+        const vec2 firstDepth = stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0);
+        float v = nearestUsed ? canopyTerm(first, firstDepth, sf.isLeaf) : 0.0;
         if (kLightFilter != 0) v = canopyFilteredTerm(block, map, counts, sf, c, v);
+        if (scattered) ray = canopyRayOf(first, firstDepth, sf.isLeaf);
         if (!(blend > 0.0)) return v;
-        float w = nearestUsed ? canopyTerm(next, stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0), sf.isLeaf)
-                              : 0.0;
+        const vec2 nextDepth = stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0);
+        float w = nearestUsed ? canopyTerm(next, nextDepth, sf.isLeaf) : 0.0;
         if (kLightFilter != 0) w = canopyFilteredTerm(block, map, counts, sf, c + 1, w);
+        if (scattered) ray = canopyRayBlend(ray, canopyRayOf(next, nextDepth, sf.isLeaf), blend);
         return mix(v, w, blend);
     }
     const CanopyLightSample s = sceneLightSample(k, map, counts, sf.position, spotCode, pointCode, stencilCode);
@@ -279,15 +306,7 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
     // shading normal) met at the ray of the texel the map was rasterised at.
     const vec2 leafDepth = kModel == 2 && sf.isLeaf ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode)
                                                     : vec2(0.0);
-    if (kLeafModel == 1 && (sf.isLeaf ? kCrownScatter != 0 : kCrownTransmission != 0) && !canopyIsEmpty(s)) {
-        // Unit weights (the physical lamina): the count is the number of leaves on the ray.
-        ray.total = isinf(s.count) ? 3.0e38 : max(s.count, 0.0);
-        ray.front = sf.isLeaf ? (kModel == 2 ? canopySteppedLeafFront(s, leafDepth, 1.0)
-                                             : ray.total * canopyDepthFraction(s.zFragment, s.zNear, s.zFar))
-                              : (kModel == 2 ? canopySteppedReceiverFront(s, s.zFragment, 1.0)
-                                             : ray.total * canopyReceiverFraction(s.zFragment, s.zNear, s.zFar));
-        ray.valid = true;
-    }
+    if (crownRayWanted(sf.isLeaf)) ray = canopyRayOf(s, leafDepth, sf.isLeaf);
     return canopyTerm(s, leafDepth, sf.isLeaf);
 }
 

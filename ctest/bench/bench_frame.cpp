@@ -52,6 +52,7 @@ struct Options {
     uint32_t lightMapSize = 1024, shadowMapSize = 1024;
     bool occluderShadows = false;  // the renderer's default
     bool variants = false;   // also time canopy WITH the occluder depth map
+    std::string crownTerms;  // --crown-terms: Canopy's scattered-light terms (empty: the renderer's defaults)
     std::vector<uint32_t> growth;  // --growth: leaf counts (empty: the configurations' comparison)
 };
 
@@ -84,6 +85,11 @@ std::unique_ptr<render::SceneRenderer> makeRenderer(host::VulkanHost& host, cons
     s.occluderShadows = config.occluderShadows;
     s.lightMapSize = o.lightMapSize;
     s.shadowMapSize = o.shadowMapSize;
+    std::string unknown;
+    if (!o.crownTerms.empty() && !render::setCrownTerms(o.crownTerms, &s, &unknown)) {
+        *error = "--crown-terms " + o.crownTerms + ": '" + unknown + "' is not scatter, transmission, sky or none";
+        return nullptr;
+    }
     std::unique_ptr<render::SceneRenderer> r = render::SceneRenderer::create(host, tree, s, error);
     if (!r) *error = std::string(config.name) + ": " + *error;
     return r;
@@ -185,6 +191,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
     bench::addUint(app, "--shadow-map-size", &o->shadowMapSize, 16, 8192, "the shadow map's size");
     app.add_flag("--occluder-shadows", o->occluderShadows, "Canopy with the occluder depth map");
     app.add_flag("--variants", o->variants, "also time Canopy with the occluder depth map");
+    app.add_option("--crown-terms", o->crownTerms,
+                   "the physical leaf's scattered-light terms: a comma list of scatter, transmission, sky, or none (default: all)");
     return bench::parseCommandLine(app, argc, argv);
 }
 

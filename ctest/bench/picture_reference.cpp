@@ -94,22 +94,11 @@ struct Options {
 
 // --crown-terms: which of the physical leaf's scattered-light terms are on.
 bool parseCrownTerms(const std::string& list, Options* o) {
-    render::RenderSettings& r = o->shading;
-    r.crownScatter = r.crownTransmission = r.skyOcclusion = false;
-    if (list == "none") return true;
-    size_t start = 0;
-    while (start <= list.size()) {
-        const size_t end = std::min(list.find(',', start), list.size());
-        const std::string name = list.substr(start, end - start);
-        bool* term = name == "scatter" ? &r.crownScatter : name == "transmission" ? &r.crownTransmission : name == "sky" ? &r.skyOcclusion : nullptr;
-        if (!term)
-            return std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky or none\n",
-                                list.c_str(), name.c_str()),
-                   false;
-        *term = true;
-        start = end + 1;
-    }
-    return true;
+    std::string unknown;
+    if (render::setCrownTerms(list, &o->shading, &unknown)) return true;
+    std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky or none\n", list.c_str(),
+                 unknown.c_str());
+    return false;
 }
 
 // FLIP (ctest/flip/picture_flip.py) runs in the venv scripts/install-deps makes; CANOPY_FLIP_PYTHON

@@ -53,13 +53,19 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     }
     plan.wind = s.wind && scene.hasFoliage();
     plan.temporalV = s.temporalV && plan.canopyLighting && plan.directTerm;
-    // The scattered terms read the count on the point's own texel ray: the nearest lookup of one map.
-    const bool oneRayLookup = plan.cascades == 1 && s.lightLookup == LightLookup::Nearest;
+    // The scattered terms read the count on the point's own texel ray: the nearest lookup, of one map or
+    // of the cascades (each layer holds the whole ray's count).
+    const bool oneRayLookup = s.lightLookup == LightLookup::Nearest;
     plan.crownScatter = plan.physicalLeaf && s.crownScatter && plan.lightPass && oneRayLookup;
-    plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits && oneRayLookup;
+    // The ground term spreads over the part of a receiver's sky the crown's sphere covers: none in a forest
+    // (instanced assets are no one crown; as a slab, coverage 1, the forest patch's shadowed ground got
+    // 1.53x the reference's luminance instead of 1.35x without the term: docs/picture.md).
+    plan.instancedAssets = !scene.instanceSets.empty();
+    plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits && oneRayLookup &&
+                             !plan.instancedAssets;
     const bool ambientTerm = s.terms == Terms::Ambient || s.terms == Terms::Complete;
     plan.skyOcclusion = plan.physicalLeaf && s.skyOcclusion && plan.canopyFoliage && plan.surfaceDraws && ambientTerm &&
-                        scene.instanceSets.empty();
+                        !plan.instancedAssets;
     return plan;
 }
 
@@ -191,16 +197,17 @@ std::vector<FeatureDecision> decideCrownTerms(const FramePlan& p, const RenderSe
              : !off.empty()     ? off
              : !s.crownScatter  ? "off (RenderSettings::crownScatter)"
              : !p.lightPass     ? "no light pass: no counts to scatter along"
-                                : "cascades or a filtered lookup: the term needs the nearest texel of one map"},
+                                : "a filtered lookup: the term needs the nearest texel's ray"},
             {"crown_transmission", p.crownTransmission,
              p.crownTransmission     ? "receivers get the sun's light transmitted diffusely through the crown (crown_transmission = 1)"
              : !off.empty()          ? off
              : !s.crownTransmission  ? "off (RenderSettings::crownTransmission)"
              : !p.lightPass          ? "no light pass"
              : !p.surfaceDraws       ? "no receivers under the foliage: the ground term is compiled out"
-             : p.cascades == 1 && s.lightLookup == LightLookup::Nearest
+             : p.instancedAssets     ? "instanced assets (a forest) are no one crown sphere to spread the ground term over"
+             : s.lightLookup == LightLookup::Nearest
                  ? "every leaf has t = 0: nothing passes the lamina, the ground term is compiled out"
-                 : "cascades or a filtered lookup: the term needs the nearest texel of one map"},
+                 : "a filtered lookup: the term needs the nearest texel's ray"},
             {"sky_occlusion", p.skyOcclusion,
              p.skyOcclusion      ? "receivers' sky is hidden by the crown above them (one sphere of foliage, sky_occlusion = 1)"
              : !off.empty()      ? off

@@ -96,6 +96,7 @@ struct FramePlan {
     bool crownScatter = false;       // leaves under the light map's count (a light pass, leaves drawn)
     bool crownTransmission = false;  // receivers under the crown (a light pass, receivers, t > 0)
     bool skyOcclusion = false;       // receivers' sky hidden by one world-space crown (ambient shown)
+    bool instancedAssets = false;    // the scene has instance sets (a forest): no one crown sphere
     // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
     // their foliage in one primitive), and the sets left at full detail (foliage over several).
     bool lod = false;

@@ -9,6 +9,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -159,6 +160,26 @@ inline std::vector<SceneLight> createdLights(const RenderSettings& settings) {
     sun.direction = settings.lightDirection;
     sun.color = settings.lightColor;
     return {sun};
+}
+
+// The crown terms from a comma list of scatter, transmission, sky, or "none" (the tools' --crown-terms):
+// every term not named is off. False with `*unknown` set to the first name that is none of them.
+inline bool setCrownTerms(const std::string& list, RenderSettings* settings, std::string* unknown) {
+    settings->crownScatter = settings->crownTransmission = settings->skyOcclusion = false;
+    if (list == "none") return true;
+    size_t start = 0;
+    while (start <= list.size()) {
+        const size_t end = std::min(list.find(',', start), list.size());
+        const std::string name = list.substr(start, end - start);
+        bool* term = name == "scatter"        ? &settings->crownScatter
+                     : name == "transmission" ? &settings->crownTransmission
+                     : name == "sky"          ? &settings->skyOcclusion
+                                              : nullptr;
+        if (!term) return *unknown = name, false;
+        *term = true;
+        start = end + 1;
+    }
+    return true;
 }
 
 }  // namespace canopy::render
