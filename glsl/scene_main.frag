@@ -175,37 +175,42 @@ struct Surface {
     vec3 faceNormal;  // the triangle's plane (position derivatives), either side
     bool isLeaf;
     vec3 albedo;      // C (the floor of the crown's stack for a receiver behind it)
-    // A receiver's crownCoverage, computed once for both crown terms where sky_occlusion needs it for
-    // every receiver; -1: not computed (crown_transmission then computes it where the crown shadows).
-    float crownCoverage;
 };
 
 // Where the point lies on light k's ray through the foliage, for the physical leaf's scattered light:
 // the leaves in front of it and on the ray, in whole leaves (the map's count with unit weights). The
 // nearest-texel lookup fills it (valid), of one map or of the cascades (a forest); with a filtered
 // lookup the scattered terms are left out.
+// toMiddle: the distance (world units) from the point towards the light to the middle of the foliage on
+// that ray, where a forest's receivers take the crown that shadows them to be (receiverCrownSphere).
 struct CanopyRay {
     float front, total;
     bool valid;
+    float toMiddle;
 };
+
+// Light depth per world unit along a directional light's map (its matrix's depth row).
+float lightDepthPerUnit(mat4 worldToLight) { return length(vec3(worldToLight[0][2], worldToLight[1][2], worldToLight[2][2])); }
 
 // The point's place on the texel ray of sample `s` (its leaf's depth on that ray for the stepped
 // model); an empty texel: no leaves on the ray, not valid.
-CanopyRay canopyRayOf(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
-    if (canopyIsEmpty(s)) return CanopyRay(0.0, 0.0, false);
+CanopyRay canopyRayOf(CanopyLightSample s, vec2 leafDepth, bool isLeaf, float depthPerUnit) {
+    if (canopyIsEmpty(s)) return CanopyRay(0.0, 0.0, false, 0.0);
     // Unit weights (the physical lamina): the count is the number of leaves on the ray.
     const float total = isinf(s.count) ? 3.0e38 : max(s.count, 0.0);
     const float front = isLeaf ? (kModel == 2 ? canopySteppedLeafFront(s, leafDepth, 1.0)
                                               : total * canopyDepthFraction(s.zFragment, s.zNear, s.zFar))
                                : (kModel == 2 ? canopySteppedReceiverFront(s, s.zFragment, 1.0)
                                               : total * canopyReceiverFraction(s.zFragment, s.zNear, s.zFar));
-    return CanopyRay(front, total, true);
+    const float toMiddle = depthPerUnit > 0.0 ? (s.zFragment - 0.5 * (s.zNear + s.zFar)) / depthPerUnit : 0.0;
+    return CanopyRay(front, total, true, toMiddle);
 }
 
 // In the cascades' blend band: the two layers' rays blended as their V are. An empty texel counts
 // as no leaves (front = total = 0), where both scattered terms are 0, so the blend fades them out.
 CanopyRay canopyRayBlend(CanopyRay first, CanopyRay next, float blend) {
-    return CanopyRay(mix(first.front, next.front, blend), mix(first.total, next.total, blend), first.valid || next.valid);
+    return CanopyRay(mix(first.front, next.front, blend), mix(first.total, next.total, blend), first.valid || next.valid,
+                     next.valid ? (first.valid ? mix(first.toMiddle, next.toMiddle, blend) : next.toMiddle) : first.toMiddle);
 }
 
 // The scene's representative leaf as a layer of the crown's stack (frame.crownLayer, computed on the CPU).
@@ -213,7 +218,15 @@ CanopyLayer sceneLeafLayer() { return canopyLayerOfBlock(frame.crownLayer); }
 
 // Whether the surface's scattered term (crown_scatter for leaves, crown_transmission for receivers) is
 // compiled in, and so needs the point's place on the texel ray.
-bool crownRayWanted(bool isLeaf) { return kLeafModel == 1 && (isLeaf ? kCrownScatter != 0 : kCrownTransmission != 0); }
+// A forest's receivers also need it for sky_occlusion (receiverCrownSphere).
+bool crownRayWanted(bool isLeaf) {
+    return kLeafModel == 1 && (isLeaf ? kCrownScatter != 0 : kCrownTransmission != 0 || kSkyOcclusion != 0);
+}
+
+// Light 0's ray at this fragment (directFromLight sets it), and a receiver's crown coverage once one
+// of the receiver terms has computed it (-1: not yet): the direct term runs before the ambient one.
+CanopyRay sunRay = CanopyRay(0.0, 0.0, false, 0.0);
+float receiverCoverage = -1.0;
 
 // Canopy's transmittance from one sample of light k's map: a leaf's L_i (clamped Eq. 4, the
 // transmittance variant or the stepped model with the leaf's depth on that texel's ray) or a
@@ -264,7 +277,7 @@ float canopyFilteredTerm(CascadeShading block, sampler2DArray map, usampler2DArr
 float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, Surface sf, bool spotCode, bool pointCode,
                             out CanopyRay ray) {
     const bool stencilCode = kStencilCounts != 0;
-    ray = CanopyRay(0.0, 0.0, false);
+    ray = CanopyRay(0.0, 0.0, false, 0.0);
     if (kLightFilter != 0 && kCascades == 1 && sceneLightKind(k) == kLightDirectional) {
         const CascadeShading block = sceneLights.lights[k].canopy;
         // The nearest texel's term, for the acne rule (only leaves use it).
@@ -293,12 +306,12 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         const vec2 firstDepth = stepped ? canopyCascadeLeafDepth(block, size, c, sf.position, sf.faceNormal) : vec2(0.0);
         float v = nearestUsed ? canopyTerm(first, firstDepth, sf.isLeaf) : 0.0;
         if (kLightFilter != 0) v = canopyFilteredTerm(block, map, counts, sf, c, v);
-        if (scattered) ray = canopyRayOf(first, firstDepth, sf.isLeaf);
+        if (scattered) ray = canopyRayOf(first, firstDepth, sf.isLeaf, lightDepthPerUnit(canopyCascadeMatrix(block, c)));
         if (!(blend > 0.0)) return v;
         const vec2 nextDepth = stepped ? canopyCascadeLeafDepth(block, size, c + 1, sf.position, sf.faceNormal) : vec2(0.0);
         float w = nearestUsed ? canopyTerm(next, nextDepth, sf.isLeaf) : 0.0;
         if (kLightFilter != 0) w = canopyFilteredTerm(block, map, counts, sf, c + 1, w);
-        if (scattered) ray = canopyRayBlend(ray, canopyRayOf(next, nextDepth, sf.isLeaf), blend);
+        if (scattered) ray = canopyRayBlend(ray, canopyRayOf(next, nextDepth, sf.isLeaf, lightDepthPerUnit(canopyCascadeMatrix(block, c + 1))), blend);
         return mix(v, w, blend);
     }
     const CanopyLightSample s = sceneLightSample(k, map, counts, sf.position, spotCode, pointCode, stencilCode);
@@ -306,16 +319,31 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
     // shading normal) met at the ray of the texel the map was rasterised at.
     const vec2 leafDepth = kModel == 2 && sf.isLeaf ? sceneLightLeafDepth(k, map, sf.position, sf.faceNormal, spotCode, pointCode)
                                                     : vec2(0.0);
-    if (crownRayWanted(sf.isLeaf)) ray = canopyRayOf(s, leafDepth, sf.isLeaf);
+    if (crownRayWanted(sf.isLeaf)) {
+        const float depthPerUnit = sceneLightKind(k) == kLightDirectional ? lightDepthPerUnit(sceneLights.lights[k].canopy.worldToLight[0]) : 0.0;
+        ray = canopyRayOf(s, leafDepth, sf.isLeaf, depthPerUnit);
+    }
     return canopyTerm(s, leafDepth, sf.isLeaf);
 }
 
-// The crown's terms for a receiver (canopy_lighting.glsl) with this frame's crown (frame.crownSphere).
-float crownCoverage(vec3 p, vec3 n) { return canopyCrownCoverage(frame.crownSphere, p, n); }
+// The crown a receiver at p sees: the scene's one crown (frame.crownSphere), or in a forest
+// (frame.crownSkyTransmittance.w = 1: instanced assets) the crown that shadows it from the sun, a sphere
+// of the assets' mean crown radius (frame.crownSphere.w) centred where the sun's light-map ray from p
+// has the middle of its foliage; none where that ray meets no leaf.
+vec4 receiverCrownSphere(vec3 p) {
+    if (!(frame.crownSkyTransmittance.w > 0.5)) return frame.crownSphere;
+    return sunRay.valid ? vec4(p + frame.toLight.xyz * max(sunRay.toMiddle, 0.0), frame.crownSphere.w) : vec4(0.0);
+}
+
+// The crown's terms for a receiver (canopy_lighting.glsl), with its coverage computed once.
+float crownCoverage(vec3 p, vec3 n) {
+    if (receiverCoverage < 0.0) receiverCoverage = canopyCrownCoverage(receiverCrownSphere(p), p, n);
+    return receiverCoverage;
+}
 
 // The sky a receiver sees past the crown (sky_occlusion = 1), from its coverage (sf.crownCoverage).
 vec3 crownSkyVisibility(Surface sf) {
-    return canopyCrownSkyVisibility(frame.crownSphere, sf.crownCoverage, sceneLeafLayer(), frame.options.z,
+    return canopyCrownSkyVisibility(receiverCrownSphere(sf.position), crownCoverage(sf.position, sf.n), sceneLeafLayer(), frame.options.z,
                                     frame.crownSkyTransmittance.rgb, sf.position);
 }
 
@@ -340,6 +368,7 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
     }
     CanopyRay ray;
     visibility = canopyTransmittanceOf(k, map, counts, sf, spotCode, pointCode, ray) * occluderShadow;
+    if (k == 0) sunRay = ray;
     if (kTemporalV != 0) visibility = canopyTemporalBlend(visibility, history, frame.temporal.x);  // with its acne rule
     if (kLeafModel == 1) {
         // The physical leaf: R = C on the lit side, T = t C on the other, and the diffuse light the
@@ -354,7 +383,7 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         // The crown's underside sends the light it transmits into the whole lower hemisphere: a receiver
         // gets the part its view of the crown covers (1 under a wide crown, the slab's exact answer).
         if (kCrownTransmission != 0 && ray.valid)
-            receiver += occluderShadow * (sf.crownCoverage >= 0.0 ? sf.crownCoverage : crownCoverage(sf.position, sf.n)) *
+            receiver += occluderShadow * crownCoverage(sf.position, sf.n) *
                         canopyReceiverScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, sf.albedo);
         return radiance * receiver;
     }
@@ -396,7 +425,6 @@ void main() {
     const bool wantAmbient = terms == 1 || terms == 3;
     const bool wantDirect = terms == 2 || terms == 3;
     const bool crownHidesSky = wantAmbient && kLighting != 0 && kLeafModel == 1 && kSkyOcclusion != 0 && !sf.isLeaf;
-    sf.crownCoverage = crownHidesSky ? crownCoverage(sf.position, sf.n) : -1.0;
     vec3 color = vec3(0.0);
     // The transmittance applied to each light's direct light (the AOV's V): 1 where nothing attenuates it.
     vec4 visibility = vec4(1.0), visibility4 = vec4(1.0);
@@ -406,12 +434,8 @@ void main() {
     if (terms == 0) {
         color = albedo.rgb;
     } else {
-        if (wantAmbient) {
-            color += sf.isLeaf && kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
-                     : crownHidesSky                  ? albedo.rgb * frame.ambientColor.rgb * crownSkyVisibility(sf)
-                                                      : albedo.rgb * frame.ambientColor.rgb;
-        }
-        // Ambient-only frames read no light map at all.
+        // Ambient-only frames read no light map at all. The direct term first: a forest's sky occlusion
+        // uses the sun's ray it found (sunRay).
         if (wantDirect) {
             vec3 direct = vec3(0.0);
             CANOPY_ADD_LIGHT(0, visibility, history, 0)
@@ -423,6 +447,11 @@ void main() {
             CANOPY_ADD_LIGHT(6, visibility4, history4, 2)
             CANOPY_ADD_LIGHT(7, visibility4, history4, 3)
             color += albedo.rgb * direct;
+        }
+        if (wantAmbient) {
+            color += sf.isLeaf && kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
+                     : crownHidesSky                  ? albedo.rgb * frame.ambientColor.rgb * crownSkyVisibility(sf)
+                                                      : albedo.rgb * frame.ambientColor.rgb;
         }
     }
     outColor = vec4(color, 1.0);

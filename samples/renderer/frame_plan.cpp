@@ -57,15 +57,14 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     // of the cascades (each layer holds the whole ray's count).
     const bool oneRayLookup = s.lightLookup == LightLookup::Nearest;
     plan.crownScatter = plan.physicalLeaf && s.crownScatter && plan.lightPass && oneRayLookup;
-    // The ground term spreads over the part of a receiver's sky the crown's sphere covers: none in a forest
-    // (instanced assets are no one crown; as a slab, coverage 1, the forest patch's shadowed ground got
-    // 1.53x the reference's luminance instead of 1.35x without the term: docs/picture.md).
+    // The receivers' terms spread over the part of a receiver's sky a crown's sphere covers: the one crown,
+    // or in a forest (instanced assets) the crown the sun's light-map ray from the receiver meets, so there
+    // they need the sun's map on the nearest texel (scene_main.frag, receiverCrownSphere).
     plan.instancedAssets = !scene.instanceSets.empty();
-    plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits && oneRayLookup &&
-                             !plan.instancedAssets;
+    plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits && oneRayLookup;
     const bool ambientTerm = s.terms == Terms::Ambient || s.terms == Terms::Complete;
     plan.skyOcclusion = plan.physicalLeaf && s.skyOcclusion && plan.canopyFoliage && plan.surfaceDraws && ambientTerm &&
-                        !plan.instancedAssets;
+                        (!plan.instancedAssets || (plan.lightPass && oneRayLookup));
     return plan;
 }
 
@@ -204,16 +203,15 @@ std::vector<FeatureDecision> decideCrownTerms(const FramePlan& p, const RenderSe
              : !s.crownTransmission  ? "off (RenderSettings::crownTransmission)"
              : !p.lightPass          ? "no light pass"
              : !p.surfaceDraws       ? "no receivers under the foliage: the ground term is compiled out"
-             : p.instancedAssets     ? "instanced assets (a forest) are no one crown sphere to spread the ground term over"
              : s.lightLookup == LightLookup::Nearest
                  ? "every leaf has t = 0: nothing passes the lamina, the ground term is compiled out"
                  : "a filtered lookup: the term needs the nearest texel's ray"},
             {"sky_occlusion", p.skyOcclusion,
-             p.skyOcclusion      ? "receivers' sky is hidden by the crown above them (one sphere of foliage, sky_occlusion = 1)"
+             p.skyOcclusion      ? "receivers' sky is hidden by the crown above them (one sphere of foliage, or in a forest the crown on the sun's ray; sky_occlusion = 1)"
              : !off.empty()      ? off
              : !s.skyOcclusion   ? "off (RenderSettings::skyOcclusion)"
              : !p.canopyFoliage || !p.surfaceDraws ? "no foliage over receivers: compiled out"
-                                 : "no ambient term shown, or instanced assets (a forest is not one crown): compiled out"}};
+                                 : "no ambient term shown, or a forest without the sun's map read on the nearest texel: compiled out"}};
 }
 
 }  // namespace

@@ -66,9 +66,10 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
     if (plan.physicalLeaf) {
         const glm::vec4 leaf = sceneLeafLayer(scene);
         crownLayer_ = canopy::leafStackLayer(glm::vec3(leaf), leaf.w * glm::vec3(leaf));
-        // Instanced assets (a forest) are no one sphere: their receivers' terms take the slab's form.
-        if ((plan.skyOcclusion || plan.crownTransmission) && scene.instanceSets.empty())
-            crownSphere_ = crownSphereOf(scene, &crownLeavesOnRay_);
+        // Instanced assets (a forest) are no one sphere: each receiver finds the crown along its sun ray.
+        crownsAlongSunRay_ = plan.instancedAssets;
+        if (plan.skyOcclusion || plan.crownTransmission)
+            crownSphere_ = plan.instancedAssets ? instancedCrownOf(scene, &crownLeavesOnRay_) : crownSphereOf(scene, &crownLeavesOnRay_);
     }
     createShadowMap(settings, report);
     prepareStandIns();

@@ -100,6 +100,8 @@ public:
     glm::vec4 crownSphere() const { return crownSphere_; }
     float crownLeavesOnRay() const { return crownLeavesOnRay_; }
     glm::vec3 crownSkyTransmittance() const { return canopy::leafStackTransmittance(crownLayer_, crownLeavesOnRay_); }
+    // A forest: crownSphere() holds the assets' crown radius only; receivers find their crown along the sun's ray.
+    bool crownsAlongSunRay() const { return crownsAlongSunRay_; }
 
 private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
@@ -150,6 +152,7 @@ private:
     layout::LeafStackLayer crownLayer_{};
     glm::vec4 crownSphere_{0.f};
     float crownLeavesOnRay_ = 0.f;
+    bool crownsAlongSunRay_ = false;
     LightFrame frame_;
     CascadeView view_;
     WindDesc wind_{};                 // this frame's (FramePlan::wind)

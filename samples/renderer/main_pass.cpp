@@ -128,7 +128,7 @@ void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting,
     u.options = glm::vec4(s.pcf ? 1.f : 0.f, float(int(s.terms)), lights.crownLeavesOnRay(), plan_.depthPass ? 1.f : 0.f);
     u.crownLayer = lights.crownLayer();
     u.crownSphere = lights.crownSphere();
-    u.crownSkyTransmittance = glm::vec4(lights.crownSkyTransmittance(), 0.f);
+    u.crownSkyTransmittance = glm::vec4(lights.crownSkyTransmittance(), lights.crownsAlongSunRay() ? 1.f : 0.f);
     u.canopy = lights.canopyParams();
     u.windDirection = lighting.wind.direction;
     u.windPhases = lighting.wind.phases;

@@ -186,17 +186,24 @@ glm::vec4 sceneLeafLayer(const scene::Scene& scene) {
     return scene.leaves.empty() ? glm::vec4(0.f) : glm::vec4(sum / double(scene.leaves.size()));
 }
 
+namespace {
+// A foliage primitive's positions added to `box`, and its one-sided area.
+double foliageArea(const scene::Primitive& p, Bounds* box) {
+    for (const glm::vec3& q : p.positions) box->add(q);
+    double area = 0.0;
+    for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+        const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
+        area += 0.5 * glm::length(glm::cross(b - a, c - a));
+    }
+    return area;
+}
+}  // namespace
+
 glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay) {
     Bounds box;
     double area = 0.0;
-    for (const scene::Primitive& p : scene.primitives) {
-        if (p.surface != scene::SurfaceClass::Foliage || p.instanceSet >= 0) continue;
-        for (const glm::vec3& q : p.positions) box.add(q);
-        for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
-            const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
-            area += 0.5 * glm::length(glm::cross(b - a, c - a));
-        }
-    }
+    for (const scene::Primitive& p : scene.primitives)
+        if (p.surface == scene::SurfaceClass::Foliage && p.instanceSet < 0) area += foliageArea(p, &box);
     *meanLeavesOnRay = 0.f;
     if (box.empty()) return glm::vec4(0.f);
     const glm::vec3 half = 0.5f * (box.hi - box.lo);
@@ -204,6 +211,32 @@ glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay) {
     if (!(radius > 0.f)) return glm::vec4(0.f);
     *meanLeavesOnRay = float(0.5 * area / (3.14159265358979323846 * double(radius) * double(radius)));
     return glm::vec4(0.5f * (box.lo + box.hi), radius);
+}
+
+glm::vec4 instancedCrownOf(const scene::Scene& scene, float* meanLeavesOnRay) {
+    // Per instance set: its foliage's box and one-sided area in object space, and the instances' mean
+    // linear scale (the cube root of |det|); the crown is the instance-weighted mean of the sets'.
+    double radiusSum = 0.0, areaSum = 0.0, instances = 0.0;
+    for (size_t set = 0; set < scene.instanceSets.size(); ++set) {
+        Bounds box;
+        double area = 0.0;
+        for (const scene::Primitive& p : scene.primitives)
+            if (p.surface == scene::SurfaceClass::Foliage && p.instanceSet == int(set)) area += foliageArea(p, &box);
+        const std::vector<glm::mat4>& transforms = scene.instanceSets[set].transforms;
+        if (box.empty() || transforms.empty()) continue;
+        double scale = 0.0;
+        for (const glm::mat4& m : transforms) scale += std::cbrt(std::abs(double(glm::determinant(glm::mat3(m)))));
+        scale /= double(transforms.size());
+        const glm::vec3 half = 0.5f * (box.hi - box.lo);
+        radiusSum += double(transforms.size()) * scale * double(half.x + half.y + half.z) / 3.0;
+        areaSum += double(transforms.size()) * scale * scale * area;
+        instances += double(transforms.size());
+    }
+    *meanLeavesOnRay = 0.f;
+    const double radius = instances > 0.0 ? radiusSum / instances : 0.0;
+    if (!(radius > 0.0) || !std::isfinite(radius)) return glm::vec4(0.f);
+    *meanLeavesOnRay = float(0.5 * (areaSum / instances) / (3.14159265358979323846 * radius * radius));
+    return glm::vec4(0.f, 0.f, 0.f, float(radius));
 }
 
 InstanceRecord instanceRecord(const glm::mat4& m) {

@@ -86,6 +86,12 @@ glm::vec4 sceneLeafLayer(const scene::Scene& scene);
 // section). A zero sphere without world-space foliage (instanced assets: a forest is no one sphere).
 glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay);
 
+// A forest's crown (instanced assets): w the radius of the instance sets' crowns (each set's foliage box
+// in object space, as crownSphereOf, times its instances' mean linear scale; the instance-weighted mean),
+// xyz 0 (each receiver finds the crown that shadows it: scene_main.frag, receiverCrownSphere), and their
+// mean leaves on a ray. Zero without instanced foliage.
+glm::vec4 instancedCrownOf(const scene::Scene& scene, float* meanLeavesOnRay);
+
 // The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
 InstanceRecord instanceRecord(const glm::mat4& objectToWorld);
 
