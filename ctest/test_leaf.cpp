@@ -17,6 +17,8 @@
 // the GPU's float arithmetic and the 8-bit-free float readback: 2e-3 absolute on values up to ~0.6.
 #include <canopy/scene.h>
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <cmath>
 
 #include "scene_renderer.h"
@@ -109,7 +111,9 @@ constexpr float kCrownTransmission = 0.9f;
 constexpr float kCrownRadius = 1.f;
 constexpr int kLeavesOnRay = 4;
 
-scene::Scene sphericalCrown() {
+// instanced: the leaves as a tree asset (instance set 0, object space about the origin) drawn once at
+// kCrownCentre, as a forest's are, and no plate.
+scene::Scene sphericalCrown(bool instanced = false) {
     scene::Scene s = slab(0, true);
     s.materials[0].baseColor = glm::vec4(kCrownLeafColour, 1.f);
     s.materials[0].transparency = kCrownTransmission;
@@ -118,11 +122,16 @@ scene::Scene sphericalCrown() {
     const float heights[7] = {0.6f, 0.8f, 1.f, 1.2f, 1.4f, 2.2f, 2.6f};
     for (int k = 0; k < 7; ++k) {
         const float side = k == 3 ? partial : 2.f;
-        scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f * side, heights[k], 0.5f * side}, {side, 0, 0},
-                                           {0, 0, -side});
+        const float y = instanced ? heights[k] - kCrownCentre.y : heights[k];
+        scene::Primitive p = quadPrimitive("leaf", scene::SurfaceClass::Foliage, 0, {-0.5f * side, y, 0.5f * side}, {side, 0, 0}, {0, 0, -side});
+        if (instanced) p.instanceSet = 0;
         p.leafIds.assign(4, uint32_t(k + 1));
         s.leaves.push_back({uint32_t(s.primitives.size()), 0, 2, kCrownTransmission});
         s.primitives.push_back(p);
+    }
+    if (instanced) {
+        s.instanceSets.push_back({"crown", {glm::translate(glm::mat4(1.f), kCrownCentre)}});
+        return s;
     }
     s.primitives.push_back(quadPrimitive("plate", scene::SurfaceClass::Occluder, 1, kCrownCentre + glm::vec3(-0.15f, 0.f, 0.15f),
                                          {0.3f, 0, 0}, {0, 0, -0.3f}));
@@ -253,4 +262,27 @@ TEST(PhysicalLeaf, SkyOcclusionOutsideAndInsideASphereOfFoliage) {
     const glm::vec3 expected = kGroundColour * sky * glm::vec3(insideT);
     expectNear(centrePixel(crown, skyView(kCrownCentre + glm::vec3(0.03f, 0.3f, 0.02f), kCrownCentre)), expected, 2e-3f,
                "plate at the crown's centre");
+}
+
+// A forest (instanced assets: no one crown sphere): a receiver takes the crown its sun's light-map ray
+// meets, centred where the foliage on that ray has its middle. The ground point whose sun ray runs through
+// the crown's centre (the leaves it meets lie symmetrically about it) sees the sphere there: its sky is
+// 1 - F (1 - T_4) as outside one crown, F by ray casts. Complete terms (the forest's sky needs the sun's
+// map) without crown_transmission: the point is behind 7 opaque laminae, so its direct light is 0.
+TEST(PhysicalLeaf, ForestSkyOcclusionFindsTheCrownOnTheSunRay) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene forest = sphericalCrown(true);
+    const glm::vec3 sky = render::RenderSettings{}.ambientColor;
+    const glm::dvec3 R(kCrownLeafColour), T = double(kCrownTransmission) * glm::dvec3(kCrownLeafColour);
+    glm::dvec3 Rn, Tn;
+    addLayers(kLeavesOnRay, R, T, &Rn, &Tn);
+    const glm::vec3 point = kCrownCentre + kSunTravel * (kCrownCentre.y / -kSunTravel.y);  // (1.2, 0, 0)
+    const double covered = coveredSkyFraction(glm::dvec3(point), glm::dvec3(kCrownCentre), kCrownRadius);
+    render::RenderSettings view = directView(point + glm::vec3(0.1f, 0.4f, 0.05f), point);
+    view.terms = render::Terms::Complete;
+    view.crownTransmission = false;
+    expectNear(centrePixel(forest, view), kGroundColour * sky * glm::vec3(1.0 - covered * (1.0 - Tn)), 2e-3f,
+               "forest ground, covered " + std::to_string(covered));
+    view.skyOcclusion = false;
+    expectNear(centrePixel(forest, view), kGroundColour * sky, 2e-3f, "forest ground, sky_occlusion off");
 }
