@@ -16,7 +16,7 @@
 // extent across, is put under them at the tree's lowest point. The forest patch is four trees of
 // the embedded forest (scene::makeProceduralForest: three assets, 6 m apart) on its ground.
 //
-// --leaf-model and --crown-terms (a comma list of scatter, transmission, sky, or none) choose Canopy's
+// --leaf-model and --crown-terms (a comma list of scatter, transmission, sky, bounce, neighbours, or none) choose Canopy's
 // leaf and the physical leaf's scattered-light terms (RenderSettings::leafModel, crownScatter,
 // crownTransmission, skyOcclusion; default: the renderer's, physical with all three).
 //
@@ -94,27 +94,11 @@ struct Options {
 
 // --crown-terms: which of the physical leaf's scattered-light terms are on.
 bool parseCrownTerms(const std::string& list, Options* o) {
-    render::RenderSettings& r = o->shading;
-    r.crownScatter = r.crownTransmission = r.skyOcclusion = r.leafBounce = r.crownNeighbours = false;
-    if (list == "none") return true;
-    size_t start = 0;
-    while (start <= list.size()) {
-        const size_t end = std::min(list.find(',', start), list.size());
-        const std::string name = list.substr(start, end - start);
-        const std::pair<const char*, bool*> terms[] = {{"scatter", &r.crownScatter}, {"transmission", &r.crownTransmission},
-                                                        {"sky", &r.skyOcclusion}, {"bounce", &r.leafBounce},
-                                                        {"neighbours", &r.crownNeighbours}};
-        bool* term = nullptr;
-        for (const auto& [termName, flag] : terms)
-            if (name == termName) term = flag;
-        if (!term)
-            return std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky, bounce, neighbours or none\n",
-                                list.c_str(), name.c_str()),
-                   false;
-        *term = true;
-        start = end + 1;
-    }
-    return true;
+    std::string unknown;
+    if (render::setCrownTerms(list, &o->shading, &unknown)) return true;
+    std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky, bounce, neighbours or none\n", list.c_str(),
+                 unknown.c_str());
+    return false;
 }
 
 // FLIP (ctest/flip/picture_flip.py) runs in the venv scripts/install-deps makes; CANOPY_FLIP_PYTHON

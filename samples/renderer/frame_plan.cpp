@@ -53,13 +53,18 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     }
     plan.wind = s.wind && scene.hasFoliage();
     plan.temporalV = s.temporalV && plan.canopyLighting && plan.directTerm;
-    // The scattered terms read the count on the point's own texel ray: the nearest lookup of one map.
-    const bool oneRayLookup = plan.cascades == 1 && s.lightLookup == LightLookup::Nearest;
+    // The scattered terms read the count on the point's own texel ray: the nearest lookup, of one map or
+    // of the cascades (each layer holds the whole ray's count).
+    const bool oneRayLookup = s.lightLookup == LightLookup::Nearest;
     plan.crownScatter = plan.physicalLeaf && s.crownScatter && plan.lightPass && oneRayLookup;
+    // The receivers' terms spread over the part of a receiver's sky a crown's sphere covers: the one crown,
+    // or in a forest (instanced assets) the crown the sun's light-map ray from the receiver meets, so there
+    // they need the sun's map on the nearest texel (scene_main.frag, receiverCrownSphere).
+    plan.instancedAssets = !scene.instanceSets.empty();
     plan.crownTransmission = plan.physicalLeaf && s.crownTransmission && plan.lightPass && plan.surfaceDraws && transmits && oneRayLookup;
     const bool ambientTerm = s.terms == Terms::Ambient || s.terms == Terms::Complete;
     plan.skyOcclusion = plan.physicalLeaf && s.skyOcclusion && plan.canopyFoliage && plan.surfaceDraws && ambientTerm &&
-                        scene.instanceSets.empty();
+                        (!plan.instancedAssets || (plan.lightPass && oneRayLookup));
     plan.crownNeighbours = plan.physicalLeaf && s.crownNeighbours && plan.lightPass && plan.bakedAmbient &&
                            scene.leafBounce.valid && scene.instanceSets.empty();
     plan.selfMaps = s.selfShadowMaps && plan.lightPass && plan.cascades > 1 && !scene.instanceSets.empty() && !lights.empty() &&
@@ -195,22 +200,22 @@ std::vector<FeatureDecision> decideCrownTerms(const FramePlan& p, const RenderSe
              : !off.empty()     ? off
              : !s.crownScatter  ? "off (RenderSettings::crownScatter)"
              : !p.lightPass     ? "no light pass: no counts to scatter along"
-                                : "cascades or a filtered lookup: the term needs the nearest texel of one map"},
+                                : "a filtered lookup: the term needs the nearest texel's ray"},
             {"crown_transmission", p.crownTransmission,
              p.crownTransmission     ? "receivers get the sun's light transmitted diffusely through the crown (crown_transmission = 1)"
              : !off.empty()          ? off
              : !s.crownTransmission  ? "off (RenderSettings::crownTransmission)"
              : !p.lightPass          ? "no light pass"
              : !p.surfaceDraws       ? "no receivers under the foliage: the ground term is compiled out"
-             : p.cascades == 1 && s.lightLookup == LightLookup::Nearest
+             : s.lightLookup == LightLookup::Nearest
                  ? "every leaf has t = 0: nothing passes the lamina, the ground term is compiled out"
-                 : "cascades or a filtered lookup: the term needs the nearest texel of one map"},
+                 : "a filtered lookup: the term needs the nearest texel's ray"},
             {"sky_occlusion", p.skyOcclusion,
-             p.skyOcclusion      ? "receivers' sky is hidden by the crown above them (one sphere of foliage, sky_occlusion = 1)"
+             p.skyOcclusion      ? "receivers' sky is hidden by the crown above them (one sphere of foliage, or in a forest the crown on the sun's ray; sky_occlusion = 1)"
              : !off.empty()      ? off
              : !s.skyOcclusion   ? "off (RenderSettings::skyOcclusion)"
              : !p.canopyFoliage || !p.surfaceDraws ? "no foliage over receivers: compiled out"
-                                 : "no ambient term shown, or instanced assets (a forest is not one crown): compiled out"},
+                                 : "no ambient term shown, or a forest without the sun's map read on the nearest texel: compiled out"},
             {"crown_neighbours", p.crownNeighbours,
              p.crownNeighbours      ? "leaves get the sun's light their lit neighbours scatter (the bake's mean field, crown_neighbours = 1)"
              : !off.empty()         ? off

@@ -100,6 +100,7 @@ struct FramePlan {
     // Light 0 (a sun over a forest's cascades) shades each tree's own shadow from its asset's
     // self-shadow maps (RenderSettings::selfShadowMaps; glsl/scene_self_shadow.glsl).
     bool selfMaps = false;
+    bool instancedAssets = false;    // the scene has instance sets (a forest): no one crown sphere
     // Level of detail (RenderSettings::lod): the tree assets drawn with it (their instance sets have
     // their foliage in one primitive), and the sets left at full detail (foliage over several).
     bool lod = false;

@@ -64,8 +64,12 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
         receiverLogOverOpacity_ = canopy::leafLogOverOpacity(kDefaultLeafTransparency);
     }
     if (plan.physicalLeaf) {
-        leafLayer_ = sceneLeafLayer(scene);
-        if (plan.skyOcclusion || plan.crownTransmission) crownSphere_ = crownSphereOf(scene, &crownLeavesOnRay_);
+        const glm::vec4 leaf = sceneLeafLayer(scene);
+        crownLayer_ = canopy::leafStackLayer(glm::vec3(leaf), leaf.w * glm::vec3(leaf));
+        // Instanced assets (a forest) are no one sphere: each receiver finds the crown along its sun ray.
+        crownsAlongSunRay_ = plan.instancedAssets;
+        if (plan.skyOcclusion || plan.crownTransmission)
+            crownSphere_ = plan.instancedAssets ? instancedCrownOf(scene, &crownLeavesOnRay_) : crownSphereOf(scene, &crownLeavesOnRay_);
         if (plan.crownNeighbours) crownBounce_ = crownBounceOf(scene);
     }
     createShadowMap(settings, report);

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <canopy/canopy.h>
+#include <canopy/lighting.h>
 #include <canopy/single_tree.h>  // LightMapInfo: the one-layer view the dumps read
 #include <canopy/scene.h>
 
@@ -97,12 +98,15 @@ public:
     // representative leaf transparency, w baked ambient; and that transparency's log(a)/(1-a).
     glm::vec4 canopyParams() const { return canopyParams_; }
     float receiverLogOverOpacity() const { return receiverLogOverOpacity_; }
-    // The physical leaf's frame constants (FrameUniforms::leafLayer, crownSphere, options.z): the
-    // scene's representative leaf, the crown's sphere and the mean leaves on a ray through it.
-    glm::vec4 leafLayer() const { return leafLayer_; }
+    // The physical leaf's frame constants (FrameUniforms::crownLayer, crownSphere, options.z): the
+    // scene's representative leaf as the crown's layer, the crown's sphere and the mean leaves on a
+    // ray through it.
+    const layout::LeafStackLayer& crownLayer() const { return crownLayer_; }
     glm::vec4 crownSphere() const { return crownSphere_; }
     float crownLeavesOnRay() const { return crownLeavesOnRay_; }
-    glm::vec3 crownSkyTransmittance() const { return leafStackTransmittance(leafLayer_, crownLeavesOnRay_); }
+    glm::vec3 crownSkyTransmittance() const { return canopy::leafStackTransmittance(crownLayer_, crownLeavesOnRay_); }
+    // A forest: crownSphere() holds the assets' crown radius only; receivers find their crown along the sun's ray.
+    bool crownsAlongSunRay() const { return crownsAlongSunRay_; }
     // crown_neighbours' constants (crown_bounce.h) for the sun towards `toLight`, and the bake's sky.
     glm::vec4 crownNeighbours(const glm::vec3& toLight) const { return crownNeighboursFactor(crownBounce_, toLight); }
     glm::vec4 crownBounceSky() const { return glm::vec4(crownBounce_.record.sky, 0.f); }
@@ -154,9 +158,11 @@ private:
     VkSampler nearestSampler_ = VK_NULL_HANDLE, shadowSampler_ = VK_NULL_HANDLE;
     glm::vec4 canopyParams_{0.f};
     float receiverLogOverOpacity_ = 0.f;
-    glm::vec4 leafLayer_{0.f}, crownSphere_{0.f};
+    layout::LeafStackLayer crownLayer_{};
+    glm::vec4 crownSphere_{0.f};
     float crownLeavesOnRay_ = 0.f;
     CrownBounce crownBounce_;
+    bool crownsAlongSunRay_ = false;
     LightFrame frame_;
     CascadeView view_;
     WindDesc wind_{};                 // this frame's (FramePlan::wind)

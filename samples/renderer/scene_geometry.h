@@ -81,7 +81,7 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafMod
 // diffuseTransmissionColorFactor; materialless foliage: the default 0.3.
 glm::vec3 leafTransmissionFactor(const scene::Material* material);
 
-// The scene's representative leaf (FrameUniforms::leafLayer): rgb the mean base colour factor of the
+// The scene's representative leaf (FrameUniforms::crownLayer: R = C, T = t C): rgb the mean base colour factor of the
 // leaves' materials, w their mean t, over the leaves; zero without leaves.
 glm::vec4 sceneLeafLayer(const scene::Scene& scene);
 
@@ -91,9 +91,11 @@ glm::vec4 sceneLeafLayer(const scene::Scene& scene);
 // section). A zero sphere without world-space foliage (instanced assets: a forest is no one sphere).
 glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay);
 
-// T_n of n layers of the leaf `layer` (rgb C, w t: R = C, T = t C), the CPU twin of
-// canopy_lighting.glsl's canopyStack (Stokes' closed form of the adding solution, the same clamps).
-glm::vec3 leafStackTransmittance(const glm::vec4& layer, float n);
+// A forest's crown (instanced assets): w the radius of the instance sets' crowns (each set's foliage box
+// in object space, as crownSphereOf, times its instances' mean linear scale; the instance-weighted mean),
+// xyz 0 (each receiver finds the crown that shadows it: scene_main.frag, receiverCrownSphere), and their
+// mean leaves on a ray. Zero without instanced foliage.
+glm::vec4 instancedCrownOf(const scene::Scene& scene, float* meanLeavesOnRay);
 
 // The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
 InstanceRecord instanceRecord(const glm::mat4& objectToWorld);
