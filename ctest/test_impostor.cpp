@@ -8,7 +8,11 @@
 //    term (ambient alone, direct alone, complete);
 //  * in the blend band, leaves and impostor share the tree's pixels (neither alone, no pixel lost);
 //  * every tree behind the camera: nothing drawn, nothing non-finite, no validation error;
-//  * the settings the far tier cannot serve are refused by name.
+//  * the settings the far tier cannot serve are refused by name;
+//  * the far tier's density shadow (RenderSettings::impostorLightLeaves): the light map of a tree drawn
+//    as its impostor only against the independent ray cast of the full tree's leaves through every
+//    texel (count and depths over blocks of texels, as a far cascade's texels see the crown), and V on
+//    the ground under far trees against the exact ray cast (ctest/aov_reference.h).
 #include <canopy/scene.h>
 
 #include <gtest/gtest.h>
@@ -17,8 +21,10 @@
 #include <cstdio>
 #include <memory>
 
+#include "aov_reference.h"
 #include "impostor_stage.h"
 #include "render_frame.h"
+#include "renderer_figures.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -264,6 +270,150 @@ TEST(ImpostorScene, EveryTreeBehindTheCamera) {
     EXPECT_EQ(r.renderer->counts().impostors, 9u);
     EXPECT_EQ(geometryPixels(away), 0u);
     EXPECT_EQ(away.nonFiniteValues, 0u);
+}
+
+namespace {
+
+// The crown's light map, block by block (blocks of kBlock^2 texels: a far cascade's texels on the
+// crown): the map's opacity-weighted count against the ray cast's, and the nearest and farthest depth.
+constexpr uint32_t kShadowMap = 64, kBlock = 16;
+
+struct BlockCompare {
+    double mapCount = 0.0, exactCount = 0.0, absDifference = 0.0;  // summed over the blocks' mean counts
+    double depthError = 0.0;  // the largest |Zn - Zn exact| and |Zf - Zf exact| over the blocks both cover, over the crown's depth extent
+    double relativeMae() const { return exactCount > 0.0 ? absDifference / exactCount : 1.0; }
+};
+
+// Every texel centre's ray along the light through the full tree (each leaf once), in the dump's
+// light clip space (row 0 at clip y = -1, as the readback stores it).
+BlockCompare lightMapAgainstRayCast(const render::LightMapDump& lm, const reference::LightCasters& casters) {
+    BlockCompare out;
+    glm::dmat4 toLight;
+    for (int k = 0; k < 16; ++k) toLight[k / 4][k % 4] = double(lm.worldToLight[k]);
+    const glm::dmat4 toWorld = glm::inverse(toLight);
+    const auto world = [&](double x, double y, double z) {
+        const glm::dvec4 w = toWorld * glm::dvec4(x, y, z, 1.0);
+        return glm::dvec3(w) / w.w;
+    };
+    const uint32_t blocks = lm.width / kBlock;
+    std::vector<double> map(size_t(blocks) * blocks, 0.0), exact(map.size(), 0.0);
+    std::vector<glm::dvec4> depths(map.size(), glm::dvec4(2.0, -2.0, 2.0, -2.0));  // map Zn, Zf, exact Zn, Zf
+    double zLo = 2.0, zHi = -2.0;
+    std::vector<reference::Hit> hits;
+    for (uint32_t y = 0; y < lm.height; ++y)
+        for (uint32_t x = 0; x < lm.width; ++x) {
+            const double cx = (x + 0.5) / lm.width * 2.0 - 1.0, cy = (y + 0.5) / lm.height * 2.0 - 1.0;
+            const glm::dvec3 origin = world(cx, cy, 0.0), far = world(cx, cy, 1.0);
+            hits.clear();
+            casters.hits(origin, glm::normalize(far - origin), 0.0, &hits);
+            std::vector<uint32_t> seen;
+            double weight = 0.0;
+            const size_t b = size_t(y / kBlock) * blocks + x / kBlock;
+            for (const reference::Hit& h : hits) {
+                if (h.leafId == 0 || std::find(seen.begin(), seen.end(), h.leafId) != seen.end()) continue;
+                seen.push_back(h.leafId);
+                weight += 1.0;  // the procedural tree's leaves share one transparency: the map counts leaves x countScale
+                const double z = h.t / glm::length(far - origin);
+                depths[b].z = std::min(depths[b].z, z), depths[b].w = std::max(depths[b].w, z);
+                zLo = std::min(zLo, z), zHi = std::max(zHi, z);
+            }
+            exact[b] += weight;
+            const float* t = &lm.rgba[4 * (size_t(y) * lm.width + x)];
+            if (t[2] > 0.f) {
+                map[b] += double(t[2]);
+                depths[b].x = std::min(depths[b].x, double(t[0])), depths[b].y = std::max(depths[b].y, double(t[1]));
+            }
+        }
+    for (size_t b = 0; b < map.size(); ++b) {
+        out.mapCount += map[b], out.exactCount += exact[b], out.absDifference += std::abs(map[b] - exact[b]);
+        if (map[b] > 0.0 && exact[b] > 0.0)
+            out.depthError = std::max({out.depthError, std::abs(depths[b].x - depths[b].z) / (zHi - zLo),
+                                       std::abs(depths[b].y - depths[b].w) / (zHi - zLo)});
+    }
+    return out;
+}
+
+// The lone tree's light map (one map fitted to it) with every tree an impostor (impostorLightLeaves
+// `leaves`), or with its leaves (impostors off: the LOD level the camera gives, here full detail).
+render::LightMapDump farTreeLightMap(const scene::Scene& scene, bool impostors, uint32_t leaves) {
+    const Crown crown = firstCrown(scene);
+    render::RenderSettings s = view(crown, 200.f, render::Terms::Direct, impostors, 1e6f);
+    s.cascades = 1;
+    s.lightMapSize = kShadowMap;
+    s.captureLightMap = true;
+    s.impostorLightLeaves = leaves;
+    Renderer r = makeRenderer(scene, s);
+    render::RenderedImage img;
+    if (!r.renderer) return img.lightMap;
+    r.frame.captureLightMap = true;
+    std::string error;
+    EXPECT_TRUE(r.renderer->renderFrame(r.frame, &img, nullptr, &error)) << error;
+    return img.lightMap;
+}
+
+}  // namespace
+
+// The far tree's density shadow: at the far tier's leaves (RenderSettings::impostorLightLeaves), the
+// crown's count per block of 16^2 texels (the crown 4 texels across, as in a far cascade) against the
+// ray cast of every leaf: the sum within 20 %, the blocks' relative MAE below 0.3 and their depths
+// within 0.6 of the crown's depth extent (measured at 16 leaves: +16.8 %, 0.249, 0.523; at 4 leaves
+// +12.7 %, 0.155, 0.238: a few grown leaves are a coarse sampling of the crown, whose depths at a
+// block's edge are a grown leaf's); the full tree's own map is the control (the same comparison, the
+// harness's own error: +0.0 %, 0.002, 0.000). The default leaf (physical) weighs every leaf 1 in the map.
+TEST(ImpostorShadow, TheFarTreesLightMapCarriesTheCrownsCount) {
+    const scene::Scene scene = row(1);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    const BlockCompare full = lightMapAgainstRayCast(farTreeLightMap(scene, false, 0), *casters);
+    const BlockCompare far = lightMapAgainstRayCast(farTreeLightMap(scene, true, render::RenderSettings{}.impostorLightLeaves), *casters);
+    for (const auto& [name, c] : {std::pair{"full tree", full}, std::pair{"far tier", far}})
+        std::printf("light map of the %s against the ray cast over %ux%u-texel blocks: count %.1f vs %.1f (%+.1f %%), block MAE %.3f, "
+                    "depth error %.3f of the crown's depth\n",
+                    name, kBlock, kBlock, c.mapCount, c.exactCount, 100.0 * (c.mapCount / c.exactCount - 1.0), c.relativeMae(),
+                    c.depthError);
+    ASSERT_GT(full.exactCount, 100.0);
+    EXPECT_NEAR(full.mapCount / full.exactCount, 1.0, 0.02);
+    EXPECT_LT(full.relativeMae(), 0.05);
+    EXPECT_NEAR(far.mapCount / far.exactCount, 1.0, 0.20);
+    EXPECT_LT(far.relativeMae(), 0.3);
+    EXPECT_LT(far.depthError, 0.6);
+}
+
+// V on the ground under far trees (every tree an impostor) against the exact ray cast of the full
+// trees: the light the ground loses, 1 - mean V over the ground's pixels, within 35 % of the exact's
+// (the leaves' own path, printed beside it, is the model's error at this map size). Without the far
+// tier's density shadow the ground loses nothing.
+TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
+    scene::ProceduralForestParams params;
+    params.treeCount = 9;
+    params.assets = 1;
+    params.tree.leafCount = 1000;
+    const scene::Scene scene = scene::makeProceduralForest(params);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    for (const uint32_t farLeaves : {0u, 4u, 16u}) {
+        const bool impostors = farLeaves > 0;
+        render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 512);
+        s.impostorLightLeaves = farLeaves;
+        s.cameraPosition = glm::vec3(0.f, 45.f, -40.f);
+        s.cameraTarget = glm::vec3(0.f, 0.f, 0.f);
+        s.cascades = 1;
+        s.aovs = true;
+        s.lod = true;
+        s.impostors = impostors;
+        s.impostorPixels = 1e6f;
+        render::RenderedImage img;
+        render::RenderStats stats;
+        std::string error;
+        ASSERT_TRUE(render::renderScene(*test::testHost(), scene, s, &img, &stats, &error)) << error;
+        const test::AovError e =
+            test::aovError(bench::aovPlanesOf(img.aov, 0), *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
+        const double lost = 1.0 - e.receiver.meanRendered, exactLost = 1.0 - e.receiver.meanExact;
+        std::printf("%s %u: ground %zu pixels, light lost %.4f (exact %.4f, %+.1f %%); shadowed ground mean V %.4f (exact %.4f)\n",
+                    impostors ? "far tier, leaves" : "leaves", farLeaves, e.receiver.pixels, lost, exactLost, 100.0 * (lost / exactLost - 1.0),
+                    e.receiverShadowed.meanRendered, e.receiverShadowed.meanExact);
+        ASSERT_GT(e.receiver.pixels, 2000u);
+        ASSERT_GT(exactLost, 0.02);
+        if (farLeaves == render::RenderSettings{}.impostorLightLeaves) EXPECT_NEAR(lost / exactLost, 1.0, 0.35);
+    }
 }
 
 TEST(ImpostorSettings, RefusedByName) {

@@ -53,6 +53,7 @@ struct RenderOptions {
     canopy::runner::ForestOptions forest;
     std::string lod = "off", lodLight = "shading";
     float impostorPixels = 0.f;  // --impostors PX: the far tier's switch size (0: off)
+    uint32_t impostorLightLeaves = canopy::render::RenderSettings{}.impostorLightLeaves;  // --impostor-light-leaves K
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
     uint32_t lodLevelsPerOctave = 4;
     std::vector<std::string> foliage, occluder, receiver;
@@ -125,6 +126,7 @@ bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, s
     settings->lodLightFullDetail = o.lodLight == "full";
     settings->impostors = !(o.impostorPixels == 0.f);  // a non-number reaches the check below, never "off"
     settings->impostorPixels = o.impostorPixels;
+    settings->impostorLightLeaves = o.impostorLightLeaves;
     if (settings->impostors && !(std::isfinite(o.impostorPixels) && o.impostorPixels > 0.f))
         return (*error = "--impostors must be a finite number of pixels > 0 (0: off)"), false;
     scene::LodSettings& l = settings->lodSettings;
@@ -332,11 +334,14 @@ bool writeOutputs(const RenderOptions& o, const Rendered& r, std::string* error)
 void printSummary(const RenderOptions& o, const host::VulkanHost& host, const render::RenderSettings& settings,
                   const std::string& sceneLabel, const Rendered& r) {
     if (!r.timings.empty()) {
-        double light = 0, depth = 0, main = 0;
-        for (const render::FrameTiming& t : r.timings) light += t.lightPassNs, depth += t.depthPassNs, main += t.mainPassNs;
+        double light = 0, depth = 0, main = 0, prepare = 0, record = 0;
+        for (const render::FrameTiming& t : r.timings)
+            light += t.lightPassNs, depth += t.depthPassNs, main += t.mainPassNs, prepare += t.cpuPrepareNs, record += t.cpuRecordNs;
         const double n = double(r.timings.size()) * 1e6;
         std::fprintf(stderr, "canopy render: %zu timed frames, mean GPU ms: light pass %.3f, depth pass %.3f, main %.3f, total %.3f\n",
                      r.timings.size(), light / n, depth / n, main / n, (light + depth + main) / n);
+        std::fprintf(stderr, "canopy render: mean CPU ms a timed frame: per-instance lists %.3f, recording %.3f\n", prepare / n,
+                     record / n);
     }
     const render::SceneCounts& c = r.counts;
     const bool lod = c.lodFullDetailLeaves > 0;
@@ -482,6 +487,10 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--impostors", options->impostorPixels,
                     "The far tier (docs/lod.md): with --lod on, trees whose crowns project below PX pixels across are drawn as "
                     "their asset's impostor, blended over a band to 1.5 PX; 0 = off")->capture_default_str();
+    cmd->add_option("--impostor-light-leaves", options->impostorLightLeaves,
+                    "The far tier's density shadow: a tree drawn as its impostor only is in the light map as its first K "
+                    "leaves, grown and weighted to carry the crown's count (at most its coarsest LOD level's); 0 = its LOD level")
+        ->check(CLI::Range(0u, 1000000u))->capture_default_str();
     cmd->add_option("--lod-levels-per-octave", options->lodLevelsPerOctave,
                     "Level of detail: levels per halving of the leaf count (1..64)")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,

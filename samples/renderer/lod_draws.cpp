@@ -10,18 +10,28 @@ namespace canopy::render {
 namespace {
 
 // The levels seen so far, by index (a level's table entry is computed once per build).
+// kFarLevel: the far tier's light level (LodView::farLightLeaves), not a level of the settings' ladder.
 class LevelCache {
 public:
-    LevelCache(const scene::FoliageLod& lod, const scene::LodSettings& settings) : lod_(lod), settings_(settings) {}
+    static constexpr uint32_t kFarLevel = 255;
+    LevelCache(const scene::FoliageLod& lod, const scene::LodSettings& settings, uint32_t farLeaves)
+        : lod_(lod), settings_(settings), farLeaves_(farLeaves) {}
     const scene::LodLevel& operator()(uint32_t index) {
         if (index >= levels_.size()) levels_.resize(size_t(index) + 1), known_.resize(size_t(index) + 1, false);
-        if (!known_[index]) levels_[index] = scene::lodLevel(lod_, scene::lodLevelLeaves(lod_, settings_, index)), known_[index] = true;
+        if (!known_[index]) {
+            // The far level never draws more leaves than the settings' coarsest level.
+            const uint32_t coarsest = scene::lodLevelLeaves(lod_, settings_, scene::lodLevelIndex(lod_, settings_, 0.f));
+            const uint32_t leaves =
+                index == kFarLevel ? std::min(farLeaves_, coarsest) : scene::lodLevelLeaves(lod_, settings_, index);
+            levels_[index] = scene::lodLevel(lod_, leaves), known_[index] = true;
+        }
         return levels_[index];
     }
 
 private:
     const scene::FoliageLod& lod_;
     const scene::LodSettings& settings_;
+    uint32_t farLeaves_;
     std::vector<scene::LodLevel> levels_;
     std::vector<bool> known_;
 };
@@ -71,22 +81,27 @@ void LodDraws::build(const scene::FoliageLod& lod, const scene::LodSettings& set
     lightLeaves_.assign(std::max(cascades, 1u), 0);
     shadingLeaves_ = 0;
     instanceLeaves_.assign(count, lod.leafCount);
-    LevelCache level(lod, settings);
+    LevelCache level(lod, settings, view.farLightLeaves);
+    const bool farTier = view.farTierFades && view.farLightLeaves > 0;
     // Per instance: the shading level, and the light level of each cascade packed 8 bits apiece.
     std::vector<uint64_t> shadingKey(count, 0), lightKey(count, 0);
     for (uint32_t i = 0; i < count && enabled; ++i) {
         const float* t = transforms + 12 * size_t(i);
         const float scale = scene::lodInstanceScale(t);
         const float pixels = scene::lodLeafPixels(lod, scale, scene::lodDistance(lod, t, view.eye), view.tanHalfFovY, view.viewportHeight);
-        const uint32_t shading = std::min(scene::lodLevelIndex(lod, settings, pixels), 255u);
+        const uint32_t shading = std::min(scene::lodLevelIndex(lod, settings, pixels), LevelCache::kFarLevel - 1);
         shadingKey[i] = shading;
+        instanceLeaves_[i] = level(shading).leaves;
+        if (farTier && view.farTierFades[i] >= 1.f) {
+            for (uint32_t c = 0; c < std::max(cascades, 1u); ++c) lightKey[i] |= uint64_t(LevelCache::kFarLevel) << (8 * c);
+            continue;
+        }
         for (uint32_t c = 0; c < std::max(cascades, 1u); ++c) {
             const float texel = c < cascades ? info->cascades[c].texelSize : 0.f;
             uint32_t light = scene::lodLightLevelIndex(lod, settings, shading, scale, texel);
             if (c < cascades && coveredByFinerLayer(lod, t, *info, c)) light = coarsest;
-            lightKey[i] |= uint64_t(std::min(light, 255u)) << (8 * c);
+            lightKey[i] |= uint64_t(std::min(light, LevelCache::kFarLevel - 1)) << (8 * c);
         }
-        instanceLeaves_[i] = level(shading).leaves;
     }
     std::vector<std::pair<uint32_t, uint32_t>> runs;
     const std::vector<uint32_t> byLight = groupBy(lightKey, &runs);

@@ -21,6 +21,12 @@ struct LodView {
     glm::vec3 eye{0.f};
     float tanHalfFovY = 0.5f;
     float viewportHeight = 720.f;
+    // The far tier (impostor_stage.h): per instance (in the order given) its impostor fade, or null.
+    // An instance at fade 1 is drawn as its impostor only, so the light map has it at farLightLeaves
+    // leaves in every layer (the leaf order's first k, grown and weighted to carry the crown's count:
+    // canopy/lod.h's lodLevel) whatever its LOD level; 0 keeps its LOD level.
+    const float* farTierFades = nullptr;
+    uint32_t farLightLeaves = 0;
 };
 
 struct LodShadingGroup {

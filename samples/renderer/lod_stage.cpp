@@ -95,16 +95,20 @@ LodStage::LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSett
     draws_.resize(lod_.assets.size());
 }
 
-void LodStage::build(const Camera& camera, float viewportHeight) {
+void LodStage::build(const Camera& camera, float viewportHeight, const std::vector<std::vector<float>>* farTierFades,
+                     uint32_t farLightLeaves) {
     LodView view;
     view.eye = camera.position;
     view.tanHalfFovY = std::tan(glm::radians(camera.fovYDegrees) * 0.5f);
     view.viewportHeight = viewportHeight;
     // No per-cascade light levels: the light pass draws each instance at its shading level (the
     // cascades' texel sizes are known only after the light pass recorded a frame).
-    for (size_t a = 0; a < lod_.assets.size(); ++a)
+    view.farLightLeaves = farLightLeaves;
+    for (size_t a = 0; a < lod_.assets.size(); ++a) {
+        view.farTierFades = farTierFades && a < farTierFades->size() ? (*farTierFades)[a].data() : nullptr;
         draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), uint32_t(rows_[a].size() / 12), view, nullptr,
                         true);
+    }
 }
 
 uint64_t LodStage::shadingLeaves() const {

@@ -43,7 +43,10 @@ public:
     LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSettings& settings);
 
     // Per frame: every instance's level from the camera (the image is `viewportHeight` pixels high).
-    void build(const Camera& camera, float viewportHeight);
+    // `farTierFades` (ImpostorStage::fades, per asset and instance, or null): the instances drawn as
+    // impostors only are in the light draws at `farLightLeaves` leaves (LodView::farLightLeaves).
+    void build(const Camera& camera, float viewportHeight, const std::vector<std::vector<float>>* farTierFades = nullptr,
+               uint32_t farLightLeaves = 0);
 
     const SceneLod& scene() const { return lod_; }
     const scene::LodSettings& settings() const { return settings_; }

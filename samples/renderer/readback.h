@@ -22,6 +22,12 @@ struct FrameTiming {
     double lightPassNs = 0.0;   // Canopy light pass (0 in baseline)
     double depthPassNs = 0.0;   // depth shadow map (all casters in baseline; occluders in Canopy)
     double mainPassNs = 0.0;
+    // CPU wall time, ns (SceneRenderer::renderFrame): the per-instance lists (levels of detail, the
+    // far tier's fades, the cascades' fit) before recording, and recording the command buffer (the
+    // light pass's per-cascade culling and instance copies happen there). Not GPU time: a frame's
+    // CPU and GPU work do not overlap in the sample renderer (one frame in flight).
+    double cpuPrepareNs = 0.0;
+    double cpuRecordNs = 0.0;
     double totalNs() const { return lightPassNs + depthPassNs + mainPassNs; }
 };
 

@@ -149,6 +149,12 @@ struct RenderSettings {
     bool impostors = false;
     float impostorPixels = 12.f;
     uint32_t impostorCell = 32;
+    // With impostors, the far tier's density shadow: a tree drawn as its impostor only is in the light
+    // map as the first impostorLightLeaves leaves of its leaf order, grown and weighted to carry the
+    // whole crown's count (canopy/lod.h's lodLevel), at most its coarsest LOD level's; 0: its LOD level.
+    // 16: fewer leaves darken the ground under far trees (test_impostor ImpostorShadow: the light the
+    // ground loses +23 % of the exact's at 16 leaves, as the leaves' own path; +73 % at 4, +136 % at 1).
+    uint32_t impostorLightLeaves = 16;
 };
 
 // The lights a renderer made with `settings` shades: RenderSettings::lights, or the shorthand (one

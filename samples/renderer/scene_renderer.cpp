@@ -1,5 +1,6 @@
 #include "scene_renderer.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -264,18 +265,33 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
     if (!frameLights(createdLights_, frame, &lights, error)) return false;
     Camera camera;
     if (!resolveCamera(frame.camera, nullptr, nullptr, &camera, error)) return false;
+    using Clock = std::chrono::steady_clock;
+    const auto nsSince = [](Clock::time_point t) { return double(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t).count()); };
     try {
+        const Clock::time_point prepareStart = Clock::now();
         if (lod_) {
-            lod_->build(camera, float(settings_.height));
+            // The fades first: the trees drawn as impostors only cast the far tier's light level.
             if (impostors_)
                 impostors_->build(camera, -lights.front().direction, lights.front().color.value_or(frame.lightColor));
+            lod_->build(camera, float(settings_.height), impostors_ ? &impostors_->fades() : nullptr, settings_.impostorLightLeaves);
             mainPass_->prepareLod(*lod_, impostors_ ? &impostors_->fades() : nullptr);
         }
         lights_->setWind(frame.wind);
         lights_->beginFrame(lights, cascadeView(camera));
-        check(host_.submitAndWait([&](VkCommandBuffer cmd) { recordFrame(cmd, frame, camera); }), "frame submission");
+        const double prepareNs = nsSince(prepareStart);
+        double recordNs = 0.0;
+        check(host_.submitAndWait([&](VkCommandBuffer cmd) {
+                  const Clock::time_point recordStart = Clock::now();
+                  recordFrame(cmd, frame, camera);
+                  recordNs = nsSince(recordStart);
+              }),
+              "frame submission");
         ++frames_;
-        if (timing && frame.timed) *timing = readback_->readTiming();
+        if (timing && frame.timed) {
+            *timing = readback_->readTiming();
+            timing->cpuPrepareNs = prepareNs;
+            timing->cpuRecordNs = recordNs;
+        }
         if (image && frame.readBack) {
             readback_->readColor(mainPass_->targets().extent, image);
             image->aov = {};
