@@ -2,3 +2,22 @@
 # sample renderer, against the same trees drawn as leaves (test_impostor).
 canopy_add_test(NAME test_impostor SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_impostor.cpp
   LIBS canopy_sample_renderer canopy_test_support canopy_renderer_figures GPU LABELS stability)
+
+# canopy_forest_vista (ctest/bench; docs/lod.md "The vista"): vista_smoke runs it tiny under validation
+# and checks the form of its lines only; its .sync twin under synchronization validation too.
+if(TARGET canopy_forest_vista)
+  foreach(variant plain sync)
+    set(test_name vista_smoke)
+    set(extra_env)
+    set(labels gpu bench)
+    if(variant STREQUAL "sync")
+      set(test_name vista_smoke.sync)
+      set(extra_env "CANOPY_SYNC_VALIDATION=1")
+      list(APPEND labels sync)
+    endif()
+    add_test(NAME ${test_name}
+      COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_forest_vista> -P ${CANOPY_BENCH_DIR}/vista_smoke.cmake)
+    set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1;${extra_env}"
+      LABELS "${labels}" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
+  endforeach()
+endif()

@@ -8,7 +8,7 @@ if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
   add_custom_target(canopy_report_tools)
   add_dependencies(canopy_report_tools canopy_runner canopy_bake_error canopy_lighting_error canopy_bench_light
                    canopy_bench_frame canopy_forest_figures canopy_bench_forest canopy_bench_wind canopy_bench_lod
-                   canopy_lights_figures canopy_light_flicker canopy_forest_rings canopy_picture)
+                   canopy_lights_figures canopy_light_flicker canopy_forest_rings canopy_forest_vista canopy_picture)
   if(TARGET canopy_forest_gltf_memory)
     add_dependencies(canopy_report_tools canopy_forest_gltf_memory)
   endif()

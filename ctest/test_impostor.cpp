@@ -265,9 +265,11 @@ TEST(ImpostorScene, EveryTreeBehindTheCamera) {
     const glm::vec3 eye = *s.cameraPosition;
     // The control: looking at the trees, they are there.
     EXPECT_GT(geometryPixels(renderAt(r, eye, crown.centre)), 10u);
-    // Looking away: every impostor quad is given to the GPU, each lies behind the eye, none is seen.
+    // Looking away: every crown lies behind the eye, so the view's frustum culls every impostor on the
+    // CPU (ImpostorStage::build) and nothing is seen. (Before that culling, the quads behind the eye
+    // reached the GPU: a quad drawn in screen space with a fixed fragment depth was seen then.)
     const render::RenderedImage away = renderAt(r, eye, eye + (eye - crown.centre));
-    EXPECT_EQ(r.renderer->counts().impostors, 9u);
+    EXPECT_EQ(r.renderer->counts().impostors, 0u);
     EXPECT_EQ(geometryPixels(away), 0u);
     EXPECT_EQ(away.nonFiniteValues, 0u);
 }
@@ -412,7 +414,31 @@ TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
                     e.receiverShadowed.meanRendered, e.receiverShadowed.meanExact);
         ASSERT_GT(e.receiver.pixels, 2000u);
         ASSERT_GT(exactLost, 0.02);
-        if (farLeaves == render::RenderSettings{}.impostorLightLeaves) EXPECT_NEAR(lost / exactLost, 1.0, 0.35);
+        if (farLeaves == render::RenderSettings{}.impostorLightLeaves) {
+            EXPECT_NEAR(lost / exactLost, 1.0, 0.35);
+        }
+    }
+}
+
+// The main pass draws what is in view (MainPass::prepareLod): nine trees (their foliage and trunk
+// draws), every one in view, then every one behind the camera: 18 instance records, then none and
+// no tree pixel. With the far tier and every crown below ImpostorStage::kTrunklessPixels, the trees
+// are impostors with neither leaves nor trunk drawn: 0 records, 9 impostors.
+TEST(ImpostorScene, TheMainPassDrawsTheTreesInView) {
+    const scene::Scene scene = row(9);
+    const Crown crown = firstCrown(scene);
+    const glm::vec3 middle = crown.centre + glm::vec3(24.f, 0.f, 0.f);  // the row's middle tree (6 m apart)
+    for (const bool impostors : {false, true}) {
+        render::RenderSettings s = view(crown, 4.f, render::Terms::Complete, impostors, 1e6f);
+        s.fovYDegrees = 60.f;
+        Renderer r = makeRenderer(scene, s);
+        ASSERT_TRUE(r.renderer);
+        const glm::vec3 eye = middle + glm::vec3(0.f, 20.f, -150.f);
+        EXPECT_GT(geometryPixels(renderAt(r, eye, middle)), 10u);
+        EXPECT_EQ(r.renderer->counts().mainPassInstances, impostors ? 0u : 18u);
+        EXPECT_EQ(r.renderer->counts().impostors, impostors ? 9u : 0u);
+        EXPECT_EQ(geometryPixels(renderAt(r, eye, eye + (eye - middle))), 0u);
+        EXPECT_EQ(r.renderer->counts().mainPassInstances, 0u);
     }
 }
 

@@ -92,3 +92,6 @@ if(CANOPY_WITH_GLTF)
 endif()
 # The foliage V error by distance ring on the embedded forest seen toward its edge (docs/forest.md).
 canopy_tool(NAME canopy_forest_rings SOURCES forest_rings.cpp LIBS canopy_renderer_figures)
+# The forest seen toward its edge: the frame's growth with 10x the trees, LOD and the far tier against
+# neither (issue 24 item 4, docs/lod.md "The vista").
+canopy_tool(NAME canopy_forest_vista SOURCES forest_vista.cpp LIBS canopy_renderer_figures)

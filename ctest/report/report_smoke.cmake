@@ -22,7 +22,7 @@ function(expect_ceiling_headline name value verdict_value line_message verdict_m
 endfunction()
 foreach(name light_pass_vs_depth_pass light_pass_vs_floor lit_frame_vs_shadowmap_frame shading_lookup_vs_shadow_lookup
              light_pass_growth_10x_leaves frame_time_growth_10x_leaves forest_frame_vs_cascaded_shadowmap_frame
-             forest_light_pass_growth_100x_instances light_pass_wind_vs_rest)
+             forest_light_pass_growth_100x_instances light_pass_wind_vs_rest forest_vista_frame_growth_10x_trees)
   expect_ceiling_headline(${name} "${paired}" "${paired}"
     "no paired headline line '${name}: <median> (<min>-<max>, <n> pairs)'"
     "no PASS/MISS/NOISE line with the spread for '${name}'")
@@ -35,9 +35,11 @@ foreach(name bake_count_vs_copy bake_time_growth_10x_leaves forest_v_error_folia
     "no numeric headline line '${name}: <number>'" "no PASS/MISS line for '${name}'")
 endforeach()
 # Level of detail: the speedup's goal is a floor, the error growth's a ceiling.
-if(NOT out MATCHES "\nlod_forest_speedup: ${paired}\n" OR NOT out MATCHES "\n${verdict} lod_forest_speedup ${paired} \\(goal >= ${num} on lavapipe\\)\n")
-  message(FATAL_ERROR "canopy report: no headline and PASS/MISS/NOISE line for 'lod_forest_speedup'\n${err}")
-endif()
+foreach(name lod_forest_speedup lod_vista_speedup)
+  if(NOT out MATCHES "\n${name}: ${paired}\n" OR NOT out MATCHES "\n${verdict} ${name} ${paired} \\(goal >= ${num} on lavapipe\\)\n")
+    message(FATAL_ERROR "canopy report: no headline and PASS/MISS/NOISE line for '${name}'\n${err}")
+  endif()
+endforeach()
 if(NOT out MATCHES "\nlod_error_growth_beyond_30m: -?${num}\n" OR NOT out MATCHES "\n(PASS|MISS) lod_error_growth_beyond_30m -?${num} \\(goal <= ${num} on lavapipe\\)\n")
   message(FATAL_ERROR "canopy report: no headline and PASS/MISS line for 'lod_error_growth_beyond_30m'\n${err}")
 endif()
@@ -101,7 +103,7 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
 endforeach()
 foreach(raw bake_error lighting_error bench_light bench_frame growth_light peers_default peers_birch forest_figures forest_time bench_wind
             lights_figures lights_masks light_flicker light_flicker_close_up light_flicker_temporal light_flicker_temporal_close_up
-            forest_rings picture_default)
+            forest_rings forest_vista picture_default)
   if(NOT EXISTS "${OUT}/raw/${raw}.txt")
     message(FATAL_ERROR "canopy report: raw output ${OUT}/raw/${raw}.txt missing")
   endif()

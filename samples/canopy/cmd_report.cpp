@@ -56,6 +56,8 @@ constexpr Goal kGoals[] = {
     {"wind_posed_v_error_vs_rest", 1.1, Better::Lower, "docs/wind.md"},
     {"lod_forest_speedup", 3.0, Better::Higher, "docs/lod.md"},
     {"lod_error_growth_beyond_30m", 0.01, Better::Lower, "docs/lod.md"},
+    {"forest_vista_frame_growth_10x_trees", 1.5, Better::Lower, "docs/lod.md"},
+    {"lod_vista_speedup", 10.0, Better::Higher, "docs/lod.md"},
     {"foliage_flicker_vs_exact", 1.5, Better::Lower, "docs/lights.md"},
     {"foliage_acne_lit_pixels_percent", 1.0, Better::Lower, "docs/lights.md"},
 };
@@ -81,6 +83,7 @@ struct Tools {
     std::string bakeError, lightingError, benchLight, benchFrame, peers, forestFigures, benchForest, benchWind, benchLod;
     std::string lightsFigures, lightFlicker, forestRings, picture;
     std::string forestGltfMemory;
+    std::string forestVista;
 };
 
 // Where the tools are: --tools-dir when given, else the one folder the build puts them in
@@ -113,7 +116,8 @@ bool locateTools(const ReportOptions& o, Tools* out) {
                                                         {&out->lightFlicker, "canopy_light_flicker"},
                                                         {&out->forestRings, "canopy_forest_rings"},
                                                         {&out->picture, "canopy_picture"},
-                                                        {&out->forestGltfMemory, "canopy_forest_gltf_memory"}};
+                                                        {&out->forestGltfMemory, "canopy_forest_gltf_memory"},
+                                                        {&out->forestVista, "canopy_forest_vista"}};
     for (const auto& [path, name] : all) {
         for (const fs::path& f : folders)
             if (access((f / name).c_str(), X_OK) == 0) {
@@ -219,6 +223,7 @@ bool runMeasurements(const Tools& tools, const Sweep& sweep, const fs::path& raw
     m->forestTime = runTool("forest_time", tools.benchForest, sweep.forestTime, rawDir);
     m->forestRings = runTool("forest_rings", tools.forestRings, sweep.forestRings, rawDir);
     m->forestGltfMemory = runTool("forest_gltf_memory", tools.forestGltfMemory, {}, rawDir);
+    m->forestVista = runTool("forest_vista", tools.forestVista, sweep.forestVista, rawDir);
     m->wind = runTool("bench_wind", tools.benchWind, sweep.wind, rawDir);
     for (size_t i = 0; i < sweep.lodSettings.size(); ++i) {
         const std::vector<std::string>& setting = sweep.lodSettings[i].args;
@@ -285,6 +290,22 @@ Headline growthHeadline(const char* name, const Growth& growth, const std::strin
     return h;
 }
 
+// canopy_forest_vista (docs/lod.md "The vista"), at the report's reduced size (Sweep::forestVista):
+// the frame's growth from the smaller forest to 10x its trees, and LOD with the far tier against neither.
+std::vector<Headline> vistaHeadlines(const Measurements& m) {
+    Headline growth{"forest_vista_frame_growth_10x_trees", &goal("forest_vista_frame_growth_10x_trees")};
+    Headline speedup{"lod_vista_speedup", &goal("lod_vista_speedup")};
+    growth.setPaired(pairedField(m.forestVista, "forest_vista_frame_growth_10x_trees"));
+    speedup.setPaired(pairedField(m.forestVista, "lod_vista_speedup"));
+    for (const Record* r : m.forestVista.select("vista_growth")) {
+        const std::string view = "canopy_forest_vista (paired; reduced size, see the raw command), the forest seen toward its edge, "
+                                 "light + main pass, ";
+        growth.measuredOn = view + r->text("trees") + " → " + r->text("to") + " trees (the issue's view: 10,000 → 100,000)";
+        speedup.measuredOn = view + r->text("trees") + " trees, LOD and the far tier against neither";
+    }
+    return {growth, speedup};
+}
+
 std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const GrowthData& g) {
     std::vector<Headline> out{lightPassHeadline(m, sweep, "light_pass_vs_depth_pass"),
                               lightPassHeadline(m, sweep, "light_pass_vs_floor"),
@@ -303,6 +324,7 @@ std::vector<Headline> headlines(const Measurements& m, const Sweep& sweep, const
     for (Headline& h : peerHeadlines(m, sweep)) out.push_back(std::move(h));
     for (Headline& h : windHeadlines(m, goal("light_pass_wind_vs_rest"), goal("wind_posed_v_error_vs_rest"))) out.push_back(std::move(h));
     for (Headline& h : lodHeadlines(m, goal("lod_forest_speedup"), goal("lod_error_growth_beyond_30m"))) out.push_back(std::move(h));
+    for (Headline& h : vistaHeadlines(m)) out.push_back(std::move(h));
     for (Headline& h : lightsHeadlines(m, goal("foliage_flicker_vs_exact"), goal("foliage_acne_lit_pixels_percent"))) out.push_back(std::move(h));
     return out;
 }

@@ -295,6 +295,11 @@ Sweep makeSweep(bool quick) {
     s.forestRings = pick(Args{"--trees", "900", "--leaves", "1000", "--size", "480x270", "--stride", "2"},
                          Args{"--trees", "36", "--leaves", "200", "--size", "128x72", "--map", "256", "--outside", "5", "--height", "10",
                               "--lod", "on"});
+    // Reduced from the 10,000 -> 100,000 trees of 1,000 leaves at 960x540 (minutes a frame on
+    // lavapipe): the same view, 1,000 -> 10,000 trees of 500 leaves at 480x270.
+    s.forestVista = pick(Args{"--trees", "1000", "--leaves", "500", "--size", "480x270", "--reps", "2"},
+                         Args{"--trees", "9", "--leaves", "100", "--size", "160x90", "--reps", "1", "--outside", "5", "--height", "10",
+                              "--look-in", "30"});
     s.wind = pick(Args{"--leaves", "4000", "--map", "1024", "--reps", "7", "--frames", "24", "--bake-n", "256", "--rebake", "32,64,128"},
                   Args{"--leaves", "1000", "--map", "256", "--reps", "2", "--frames", "3", "--bake-n", "64", "--rebake", "32", "--size",
                        "160x120"});
@@ -335,6 +340,7 @@ std::vector<const ToolRun*> Measurements::inOrder() const {
     out.push_back(&forestTime);
     out.push_back(&forestRings);
     out.push_back(&forestGltfMemory);
+    out.push_back(&forestVista);
     out.push_back(&wind);
     for (const ToolRun* r : {&lightsFigures, &lightsMasks, &flicker, &flickerCloseUp, &flickerTemporal, &flickerTemporalCloseUp})
         out.push_back(r);

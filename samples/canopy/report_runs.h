@@ -110,6 +110,7 @@ struct Sweep {
     // Forests (report_forest.cpp): canopy_forest_figures and canopy_bench_forest's time against the count.
     std::vector<std::string> forestFigures, forestTime;
     std::vector<std::string> forestRings;  // canopy_forest_rings: V by distance ring, the forest seen toward its edge
+    std::vector<std::string> forestVista;  // canopy_forest_vista: the frame's growth with 10x the trees, LOD and far tier against neither
     // Lights (report_lights.cpp): canopy_lights_figures (all parts; the cost part again with leaf
     // masks) and canopy_light_flicker (the default view and the close-up, each without and with
     // temporal V).
@@ -131,6 +132,7 @@ struct Measurements {
     ToolRun forestFigures, forestTime;              // canopy_forest_figures, canopy_bench_forest
     ToolRun forestRings;                            // canopy_forest_rings
     ToolRun forestGltfMemory;                       // canopy_forest_gltf_memory
+    ToolRun forestVista;                            // canopy_forest_vista
     ToolRun wind;                                   // canopy_bench_wind
     ToolRun lightsFigures, lightsMasks;             // canopy_lights_figures: all parts; the cost part with masks
     ToolRun flicker, flickerCloseUp;                // canopy_light_flicker: the default view, the close-up

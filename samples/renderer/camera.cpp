@@ -170,4 +170,28 @@ glm::mat4 cameraViewProj(const Camera& camera, float aspect, const glm::vec3& sc
     return perspectiveVk(glm::radians(camera.fovYDegrees), aspect, zNear, zFar) * view;
 }
 
+ViewFrustum viewFrustum(const glm::mat4& m) {
+    // Gribb and Hartmann: the planes are sums of the matrix's rows (glm is column-major: row r is m[c][r]).
+    const auto row = [&](int r) { return glm::vec4(m[0][r], m[1][r], m[2][r], m[3][r]); };
+    ViewFrustum f;
+    f.planes[0] = row(3) + row(0), f.planes[1] = row(3) - row(0);
+    f.planes[2] = row(3) + row(1), f.planes[3] = row(3) - row(1);
+    f.planes[4] = row(2), f.planes[5] = row(3) - row(2);  // depth in [0, w]
+    return f;
+}
+
+bool ViewFrustum::holds(const glm::vec3& centre, float radius) const {
+    for (const glm::vec4& p : planes)
+        if (glm::dot(glm::vec3(p), centre) + p.w < -radius * glm::length(glm::vec3(p))) return false;
+    return true;
+}
+
+void instanceSphere(const glm::vec4 rows[3], const glm::vec3& lo, const glm::vec3& hi, glm::vec3* centre, float* radius) {
+    const glm::vec4 mid(0.5f * (lo + hi), 1.f);
+    *centre = glm::vec3(glm::dot(rows[0], mid), glm::dot(rows[1], mid), glm::dot(rows[2], mid));
+    float scale = 0.f;  // the largest column of the 3x3 part
+    for (int c = 0; c < 3; ++c) scale = std::max(scale, glm::length(glm::vec3(rows[0][c], rows[1][c], rows[2][c])));
+    *radius = 0.5f * glm::length(hi - lo) * scale;
+}
+
 }  // namespace canopy::render

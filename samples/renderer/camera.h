@@ -46,4 +46,15 @@ glm::mat4 cameraViewProj(const Camera& camera, float aspect, const glm::vec3& sc
 
 bool isFinite(const glm::vec3& v);
 
+// The six planes of a world -> clip matrix's view volume (Vulkan clip: depth in [0, 1]), each
+// (n, d) with n . p + d >= 0 inside (n not normalised: holds() scales the radius by |n|).
+struct ViewFrustum {
+    glm::vec4 planes[6];
+    // Whether a sphere reaches inside (conservative: a sphere near a corner may be kept).
+    bool holds(const glm::vec3& centre, float radius) const;
+};
+ViewFrustum viewFrustum(const glm::mat4& viewProj);
+// The world sphere that holds object box [lo, hi] under the 3x4 affine rows (object -> world).
+void instanceSphere(const glm::vec4 rows[3], const glm::vec3& lo, const glm::vec3& hi, glm::vec3* centre, float* radius);
+
 }  // namespace canopy::render

@@ -70,6 +70,7 @@ ImpostorStage::ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, 
         std::memcpy(asset.words.mapped, asset.atlas.words.data(), asset.atlas.words.size() * sizeof(uint32_t));
         report->resources.push_back({"renderer.impostor_atlas_" + std::to_string(assets_.size()), deviceBytes(objects_.device(), asset.words)});
         fades_.emplace_back(asset.transforms.size(), 0.f);
+        trunkless_.emplace_back(asset.transforms.size(), uint8_t(0));
         assets_.push_back(std::move(asset));
     }
     records_ = objects_.buffer(std::max<size_t>(records, 1) * kRecordVec4s * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -126,6 +127,7 @@ void ImpostorStage::build(const Camera& camera, const glm::vec3& toLight, const 
     const float aspect = float(settings_.width) / float(settings_.height);
     push_.viewProj = cameraViewProj(camera, aspect, packed_.all.lo, packed_.all.hi);
     push_.cameraPosition = glm::vec4(camera.position, 0.f);
+    const ViewFrustum frustum = viewFrustum(push_.viewProj);
     auto* out = static_cast<glm::vec4*>(records_.mapped);
     uint32_t next = 0;
     for (size_t a = 0; a < assets_.size(); ++a) {
@@ -134,10 +136,11 @@ void ImpostorStage::build(const Camera& camera, const glm::vec3& toLight, const 
         for (size_t i = 0; i < asset.transforms.size(); ++i) {
             const glm::mat4& m = asset.transforms[i];
             const glm::vec3 centre = glm::vec3(m * glm::vec4(asset.atlas.center, 1.f));
-            const float fade = impostorFade(asset.atlas.radius * largestScale(m), glm::distance(centre, camera.position), tanHalf,
-                                            float(settings_.height), settings_.impostorPixels);
+            const float radius = asset.atlas.radius * largestScale(m), distance = glm::distance(centre, camera.position);
+            const float fade = impostorFade(radius, distance, tanHalf, float(settings_.height), settings_.impostorPixels);
             fades_[a][i] = fade;
-            if (!(fade > 0.f)) continue;
+            trunkless_[a][i] = fade >= 1.f && impostorFade(radius, distance, tanHalf, float(settings_.height), kTrunklessPixels) >= 1.f;
+            if (!(fade > 0.f) || !frustum.holds(centre, radius)) continue;
             const glm::mat4 rows = glm::transpose(m);  // row r of the affine transform is column r of its transpose
             for (uint32_t r = 0; r < 3; ++r) out[kRecordVec4s * next + r] = rows[r];
             out[kRecordVec4s * next + 3] = glm::vec4(fade, 0.f, 0.f, 0.f);

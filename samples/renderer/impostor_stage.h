@@ -8,9 +8,9 @@
 // them, so the switch is a blend over distance that does not flicker under a still camera. The main
 // pass drops the instances with fade 1 from the leaf draws and tells scene_main.frag the others'
 // fades; record() draws the impostors inside the main pass, after the leaves.
-// Trunks stay geometry (a few triangles a tree); the light pass still draws every tree's leaves at its
-// LOD level, so the far trees' shadows are the full trees' (the impostor's own shadow in the light pass
-// is not built).
+// Trunks stay geometry, left out below kTrunklessPixels (trunkless()); in the light pass a tree drawn as
+// its impostor alone casts RenderSettings::impostorLightLeaves grown leaves that carry the crown's
+// count (LodStage::build), not a quad (the stencil encodings count fragments: docs/lod.md).
 #pragma once
 
 #include <canopy/scene.h>
@@ -49,9 +49,15 @@ public:
     void build(const Camera& camera, const glm::vec3& toLight, const glm::vec3& lightColor);
     // Per LOD asset, per instance of its set (in the set's order): the fade of the last build.
     const std::vector<std::vector<float>>& fades() const { return fades_; }
+    // Per LOD asset and instance: 1 where the last build found the tree an impostor alone with its crown
+    // below kTrunklessPixels across, whose trunk the main pass then leaves out (a trunk a twentieth of
+    // the crown is then below a third of a pixel wide; the atlas is of the foliage alone).
+    static constexpr float kTrunklessPixels = 6.f;
+    const std::vector<std::vector<uint8_t>>& trunkless() const { return trunkless_; }
     // Inside the main pass's rendering, after its draws.
     void record(VkCommandBuffer cmd) const;
-    // Impostors the last build drew (fade > 0), and the atlas bytes of asset a.
+    // Impostors the last build drew (fade > 0 and the crown in view: the others are culled on the CPU),
+    // and the atlas bytes of asset a.
     uint64_t drawnImpostors() const;
     uint64_t atlasBytes(size_t asset) const { return assets_[asset].atlas.words.size() * sizeof(uint32_t); }
     size_t assetCount() const { return assets_.size(); }
@@ -71,6 +77,7 @@ private:
     const RenderSettings& settings_;
     std::vector<Asset> assets_;
     std::vector<std::vector<float>> fades_;
+    std::vector<std::vector<uint8_t>> trunkless_;
     host::HostBuffer records_{};
     VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
     VkPipelineLayout layout_ = VK_NULL_HANDLE;

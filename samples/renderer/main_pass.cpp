@@ -273,23 +273,56 @@ void MainPass::createLod(const LodStage& lod, FeatureReport* report) {
             const SceneLod::Asset& asset = lod.scene().assets[a];
             if (d.primitive != asset.primitive) continue;
             lodAssetOfDraw_[k] = int(a);
-            records += d.instanceCount;
             std::memcpy(centres + d.vertexOffset, asset.leafCentres.data(), asset.leafCentres.size() * sizeof(glm::vec3));
         }
+        if (d.instanceCount > 1 || lodAssetOfDraw_[k] >= 0) records += d.instanceCount;  // culled per frame
     }
+    // A set's draws share its instance records (PackedScene::setFirstInstance): the trunk of LOD asset
+    // a is the draw whose first instance is a's foliage draw's.
+    setAssetOfDraw_.assign(packed_.draws.size(), -1);
+    for (size_t k = 0; k < packed_.draws.size(); ++k)
+        for (size_t f = 0; f < packed_.draws.size() && packed_.draws[k].instanceCount > 1; ++f)
+            if (lodAssetOfDraw_[f] >= 0 && packed_.draws[f].firstInstance == packed_.draws[k].firstInstance)
+                setAssetOfDraw_[k] = lodAssetOfDraw_[f];
     lodInstances_ = objects_.buffer(std::max<size_t>(records, 1) * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
     report->resources.push_back({"renderer.lod_leaf_centres", deviceBytes(objects_.device(), leafCentres_)});
     report->resources.push_back({"renderer.lod_instances", deviceBytes(objects_.device(), lodInstances_)});
 }
 
-void MainPass::prepareLod(const LodStage& lod, const std::vector<std::vector<float>>* impostorFades) {
+namespace {
+
+bool inView(const ViewFrustum& frustum, const InstanceRecord& record, const Bounds& box) {
+    glm::vec3 centre;
+    float radius = 0.f;
+    instanceSphere(record.rows, box.lo, box.hi, &centre, &radius);
+    return frustum.holds(centre, radius);
+}
+
+}  // namespace
+
+void MainPass::prepareLod(const LodStage& lod, const ViewFrustum& frustum, const std::vector<std::vector<float>>* impostorFades,
+                          const std::vector<std::vector<uint8_t>>* trunkless) {
     frameDraws_.clear();
     auto* out = static_cast<InstanceRecord*>(lodInstances_.mapped);
     uint32_t next = 0;
     for (size_t k = 0; k < packed_.draws.size(); ++k) {
         const Draw& d = packed_.draws[k];
         if (lodAssetOfDraw_[k] < 0) {
-            frameDraws_.push_back({d, false});
+            if (d.instanceCount <= 1) {
+                frameDraws_.push_back({d, false});
+                continue;
+            }
+            // An instanced set's other draws (trunks): the instances in view, less the far tier's trunkless.
+            const std::vector<uint8_t>* dropped = trunkless && setAssetOfDraw_[k] >= 0 ? &(*trunkless)[size_t(setAssetOfDraw_[k])] : nullptr;
+            Draw part = d;
+            part.firstInstance = next;
+            for (uint32_t i = 0; i < d.instanceCount; ++i) {
+                const InstanceRecord& r = packed_.instances[d.firstInstance + i];
+                if ((dropped && (*dropped)[i]) || !inView(frustum, r, d.objectBounds)) continue;
+                out[next++] = r;
+            }
+            part.instanceCount = next - part.firstInstance;
+            if (part.instanceCount > 0) frameDraws_.push_back({part, true});
             continue;
         }
         const LodDraws& groups = lod.draws(size_t(lodAssetOfDraw_[k]));
@@ -305,6 +338,13 @@ void MainPass::prepareLod(const LodStage& lod, const std::vector<std::vector<flo
                 const float fade = fades ? (*fades)[instance] : 0.f;
                 if (fade >= 1.f) continue;  // drawn as its impostor alone
                 InstanceRecord r = packed_.instances[d.firstInstance + instance];
+                // Grown leaves reach past the box by at most the growth: cull by the grown box's sphere.
+                if (!inView(frustum, r, d.objectBounds)) {
+                    glm::vec3 centre;
+                    float radius = 0.f;
+                    instanceSphere(r.rows, d.objectBounds.lo, d.objectBounds.hi, &centre, &radius);
+                    if (!frustum.holds(centre, radius * g.level.leafGrowth)) continue;
+                }
                 r.normalRows[0].w = g.level.leafGrowth;
                 r.normalRows[1].w = fade;
                 out[next++] = r;
@@ -313,6 +353,7 @@ void MainPass::prepareLod(const LodStage& lod, const std::vector<std::vector<flo
             if (part.instanceCount > 0) frameDraws_.push_back({part, true});
         }
     }
+    drawnInstances_ = next;
 }
 
 void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {

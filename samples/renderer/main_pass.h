@@ -17,6 +17,7 @@
 
 #include <vector>
 
+#include "camera.h"
 #include "device_objects.h"
 #include "frame_plan.h"
 #include "light_stage.h"
@@ -75,7 +76,13 @@ public:
     // (its index prefix; its instances' records, with the level's growth, in their own buffer).
     // `impostorFades` (the far tier, impostor_stage.h): per LOD asset and instance, 1 drops the
     // instance's leaves, a fade in (0, 1) dithers them out (scene_main.frag).
-    void prepareLod(const LodStage& lod, const std::vector<std::vector<float>>* impostorFades = nullptr);
+    // Every instanced draw keeps only the instances whose bounding sphere reaches `frustum` (the
+    // camera's: the cost follows what is in view, not the forest), and an instanced set's other draws
+    // (trunks) leave out the instances `trunkless` names (ImpostorStage::trunkless, per LOD asset).
+    void prepareLod(const LodStage& lod, const ViewFrustum& frustum, const std::vector<std::vector<float>>* impostorFades = nullptr,
+                    const std::vector<std::vector<uint8_t>>* trunkless = nullptr);
+    // Instance records the last prepareLod kept (the instanced draws' instances in view).
+    uint32_t drawnInstances() const { return drawnInstances_; }
     // The far tier, drawn after the leaves inside the pass (null: none).
     void setImpostors(const ImpostorStage* impostors) { impostors_ = impostors; }
     void record(VkCommandBuffer cmd, const SceneDrawing& scene) const;
@@ -108,8 +115,10 @@ private:
     // Level of detail: per packed draw its LOD asset (-1: drawn as packed), the leaf centres
     // (kBindingLeafCentre), this frame's instance records and draws (the bool: from lodInstances_).
     std::vector<int> lodAssetOfDraw_;
+    std::vector<int> setAssetOfDraw_;  // per packed draw of an instanced set: the set's LOD asset (-1: none)
     host::HostBuffer leafCentres_{}, lodInstances_{};
     std::vector<std::pair<Draw, bool>> frameDraws_;
+    uint32_t drawnInstances_ = 0;
     const ImpostorStage* impostors_ = nullptr;
     // Temporal V: the two sets, the frames rendered so far, this frame's written set, whether the
     // other holds last frame, and last frame's world -> clip.

@@ -274,7 +274,10 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
             if (impostors_)
                 impostors_->build(camera, -lights.front().direction, lights.front().color.value_or(frame.lightColor));
             lod_->build(camera, float(settings_.height), impostors_ ? &impostors_->fades() : nullptr, settings_.impostorLightLeaves);
-            mainPass_->prepareLod(*lod_, impostors_ ? &impostors_->fades() : nullptr);
+            const ViewFrustum frustum =
+                viewFrustum(cameraViewProj(camera, float(settings_.width) / float(settings_.height), packed_.all.lo, packed_.all.hi));
+            mainPass_->prepareLod(*lod_, frustum, impostors_ ? &impostors_->fades() : nullptr,
+                                  impostors_ ? &impostors_->trunkless() : nullptr);
         }
         lights_->setWind(frame.wind);
         lights_->beginFrame(lights, cascadeView(camera));
@@ -329,6 +332,7 @@ SceneCounts SceneRenderer::counts() const {
         c.lodFullDetailLeaves = size_t(lod_->fullDetailLeaves());
         c.lodShadingLeaves = size_t(lod_->shadingLeaves());
         c.impostors = impostors_ ? size_t(impostors_->drawnImpostors()) : 0;
+        c.mainPassInstances = mainPass_->drawnInstances();
     }
     return c;
 }
