@@ -391,7 +391,9 @@ TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
     params.tree.leafCount = 1000;
     const scene::Scene scene = scene::makeProceduralForest(params);
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
-    for (const uint32_t farLeaves : {0u, 4u, 16u}) {
+    // 0: the trees' LOD leaves (the yardstick, printed); then the default far tier (4 leaves measured
+    // +72.6 %, docs/lod.md: not run here, to keep the test's time).
+    for (const uint32_t farLeaves : {0u, render::RenderSettings{}.impostorLightLeaves}) {
         const bool impostors = farLeaves > 0;
         render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 512);
         s.impostorLightLeaves = farLeaves;

@@ -9,6 +9,7 @@
 // Each ratio is paired: per repetition one timed frame of each renderer back to back (the renderers
 // made once), the median of the per-repetition ratios and their spread (bench::pairedText).
 // Options: --trees N (10000) --leaves L (1000) --size WxH (960x540) --impostors PX (12) --reps R (3)
+//          --shadow-distance D (0: the far plane; with LOD on only)
 //          --height H (40) --outside D (30) --look-in L (330) --speedup on|off (on: the both-off frame,
 //          which draws every leaf of every tree, is the slow part).
 // Prints `vista_frame` rows (trees config light_ms depth_ms main_pass_ms frame_ms cpu_ms), then the
@@ -42,7 +43,7 @@ namespace {
 struct Options {
     uint32_t trees = 10000, leaves = 1000, reps = 3;
     bench::ImageSize size{960, 540};
-    float impostorPixels = 12.f, height = 40.f, outside = 30.f, lookIn = 330.f;
+    float impostorPixels = 12.f, height = 40.f, outside = 30.f, lookIn = 330.f, shadowDistance = 0.f;
     bool speedup = true;
     uint32_t fly = 0, flyTrees = 900, flyStride = 2;
 };
@@ -61,6 +62,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
     bench::addFloat(app, "--look-in", &o->lookIn, 1.f, 100000.f, "the camera looks at the ground this far ahead (m)");
     bench::addChoice(app, "--speedup", &o->speedup, {{"on", true}, {"off", false}},
                      "also time the frame with LOD and the far tier off (every leaf of every tree)");
+    bench::addFloat(app, "--shadow-distance", &o->shadowDistance, 0.f, 1e6f,
+                    "how far the cascades reach with LOD on (RenderSettings::shadowDistance; 0: the camera's far plane)");
     bench::addUint(app, "--fly", &o->fly, 0, 1000, "stable in motion: N frames flying in 0.5 m a frame, V against the exact (0: off)");
     bench::addUint(app, "--fly-trees", &o->flyTrees, 1, 100000, "trees of the fly-over's forest");
     bench::addUint(app, "--fly-stride", &o->flyStride, 1, 64, "the fly-over compares every S-th pixel in x and y");
@@ -95,6 +98,7 @@ bool makeVista(host::VulkanHost& host, const Options& o, uint32_t trees, bool lo
     s.cameraTarget = eye + glm::vec3(0.f, -o.height, o.lookIn);
     s.lod = s.impostors = lod;
     s.impostorPixels = o.impostorPixels;
+    if (lod) s.shadowDistance = o.shadowDistance;
     v->trees = trees;
     v->label = lod ? "lod_far_tier" : "full_detail";
     v->renderer = render::SceneRenderer::create(host, forest, s, error);
