@@ -9,7 +9,7 @@
 // Each ratio is paired: per repetition one timed frame of each renderer back to back (the renderers
 // made once), the median of the per-repetition ratios and their spread (bench::pairedText).
 // Options: --trees N (10000) --leaves L (1000) --size WxH (960x540) --impostors PX (12) --reps R (3)
-//          --shadow-distance D (0: the far plane; with LOD on only)
+//          --shadow-distance D (0: the far plane; with LOD on only) --map N (1024) --impostor-cell C (32)
 //          --height H (40) --outside D (30) --look-in L (330) --speedup on|off (on: the both-off frame,
 //          which draws every leaf of every tree, is the slow part).
 // Prints `vista_frame` rows (trees config light_ms depth_ms main_pass_ms frame_ms cpu_ms), then the
@@ -42,6 +42,7 @@ namespace {
 
 struct Options {
     uint32_t trees = 10000, leaves = 1000, reps = 3;
+    uint32_t map = render::RenderSettings{}.lightMapSize, impostorCell = render::RenderSettings{}.impostorCell;
     bench::ImageSize size{960, 540};
     float impostorPixels = 12.f, height = 40.f, outside = 30.f, lookIn = 330.f, shadowDistance = 0.f;
     bool speedup = true;
@@ -56,6 +57,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
     bench::addUint(app, "--leaves", &o->leaves, 1, 100000, "leaves of the first tree asset");
     bench::addUint(app, "--reps", &o->reps, 1, 100, "timed frames of each renderer, paired");
     bench::addImageSize(app, "--size", &o->size, "image WxH");
+    bench::addUint(app, "--map", &o->map, 16, 8192, "light map size per cascade (the impostor atlases are baked at it too)");
+    bench::addUint(app, "--impostor-cell", &o->impostorCell, 4, 256, "the impostor atlas's cell, texels a side");
     bench::addFloat(app, "--impostors", &o->impostorPixels, 0.01f, 1e6f, "the far tier's switch: crowns below PX pixels");
     bench::addFloat(app, "--height", &o->height, 0.5f, 1000.f, "camera height (m)");
     bench::addFloat(app, "--outside", &o->outside, 0.f, 10000.f, "camera distance outside the forest's near edge (m)");
@@ -98,6 +101,8 @@ bool makeVista(host::VulkanHost& host, const Options& o, uint32_t trees, bool lo
     s.cameraTarget = eye + glm::vec3(0.f, -o.height, o.lookIn);
     s.lod = s.impostors = lod;
     s.impostorPixels = o.impostorPixels;
+    s.lightMapSize = o.map;
+    s.impostorCell = o.impostorCell;
     if (lod) s.shadowDistance = o.shadowDistance;
     v->trees = trees;
     v->label = lod ? "lod_far_tier" : "full_detail";
@@ -165,7 +170,8 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
     params.tree.leafCount = o.leaves;
     const scene::Scene forest = scene::makeProceduralForest(params);
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(forest);
-    render::RenderSettings s = bench::vAgainstRayCastSettings(o.size.width, o.size.height, render::RenderSettings{}.lightMapSize);
+    render::RenderSettings s = bench::vAgainstRayCastSettings(o.size.width, o.size.height, o.map);
+    s.impostorCell = o.impostorCell;
     s.aovs = true;
     s.lod = s.impostors = true;
     s.impostorPixels = o.impostorPixels;
