@@ -96,13 +96,6 @@ bool parseArgs(int argc, char** argv, Options* o) {
     return bench::parseCommandLine(app, argc, argv);
 }
 
-scene::Scene forest(uint32_t trees, uint32_t leaves) {
-    scene::ProceduralForestParams params;
-    params.treeCount = trees;
-    params.tree.leafCount = leaves;
-    return scene::makeProceduralForest(params);
-}
-
 struct View {
     const char* name;
     glm::vec3 position, target;
@@ -216,7 +209,7 @@ bool texelMatched(host::VulkanHost& host, const Options& o, const scene::Scene& 
 }
 
 bool vErrors(host::VulkanHost& host, const Options& o, std::string* error) {
-    const scene::Scene trees = forest(o.trees, o.leaves);
+    const scene::Scene trees = bench::embeddedForest(o.trees, o.leaves);
     scene::ProceduralTreeParams params;
     params.leafCount = o.leaves;
     const scene::Scene tree = scene::makeProceduralTree(params);
@@ -257,7 +250,7 @@ bool geometryBytes(host::VulkanHost& host, const Options& o, std::string* error)
         render::RenderSettings s;
         s.width = s.height = 16;
         s.lightMapSize = o.map;
-        std::unique_ptr<render::SceneRenderer> r = render::SceneRenderer::create(host, forest(counts[k], 500), s, error);
+        std::unique_ptr<render::SceneRenderer> r = render::SceneRenderer::create(host, bench::embeddedForest(counts[k], 500), s, error);
         if (!r) return false;
         uint64_t geometry = 0, instances = 0, maps = 0;
         for (const render::ResourceUse& u : r->featureReport().resources)
@@ -272,7 +265,7 @@ bool geometryBytes(host::VulkanHost& host, const Options& o, std::string* error)
 }
 
 bool frameTimes(host::VulkanHost& host, const Options& o, std::string* error) {
-    const scene::Scene trees = forest(o.trees, o.leaves);
+    const scene::Scene trees = bench::embeddedForest(o.trees, o.leaves);
     const View ground{"ground", {3.f, 1.7f, 3.f}, {-7.f, 3.f, -14.f}, true};
     struct Config {
         const char* name;

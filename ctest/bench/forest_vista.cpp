@@ -90,10 +90,7 @@ struct Vista {
 };
 
 bool makeVista(host::VulkanHost& host, const Options& o, uint32_t trees, bool lod, Vista* v, std::string* error) {
-    scene::ProceduralForestParams params;
-    params.treeCount = trees;
-    params.tree.leafCount = o.leaves;
-    const scene::Scene forest = scene::makeProceduralForest(params);
+    const scene::Scene forest = bench::embeddedForest(trees, o.leaves);
     const glm::vec3 eye(0.f, o.height, nearEdge(forest) - o.outside);
     render::RenderSettings s;
     s.width = o.size.width, s.height = o.size.height;
@@ -165,10 +162,7 @@ FlyFrame flyFrame(const render::RenderedImage& img, const glm::vec3& eye, const 
 }
 
 bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
-    scene::ProceduralForestParams params;
-    params.treeCount = o.flyTrees;
-    params.tree.leafCount = o.leaves;
-    const scene::Scene forest = scene::makeProceduralForest(params);
+    const scene::Scene forest = bench::embeddedForest(o.flyTrees, o.leaves);
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(forest);
     render::RenderSettings s = bench::vAgainstRayCastSettings(o.size.width, o.size.height, o.map);
     s.impostorCell = o.impostorCell;

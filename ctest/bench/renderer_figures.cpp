@@ -41,6 +41,13 @@ test::AovLight aovLightOf(const render::SceneLight& l) {
     return a;
 }
 
+scene::Scene embeddedForest(uint32_t trees, uint32_t leaves) {
+    scene::ProceduralForestParams params;
+    params.treeCount = trees;
+    params.tree.leafCount = leaves;
+    return scene::makeProceduralForest(params);
+}
+
 bool timeFrames(render::SceneRenderer& r, uint32_t frames, FrameTimes* t, std::string* error) {
     render::FrameParams frame;
     return r.frameFromSettings(&frame, error) && timeFrames(r, frame, frames, t, error);

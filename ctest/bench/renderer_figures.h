@@ -3,6 +3,8 @@
 // ray cast, and the GPU times of a renderer's frames.
 #pragma once
 
+#include <canopy/scene.h>
+
 #include <glm/glm.hpp>
 
 #include <cstdint>
@@ -28,6 +30,10 @@ test::AovLight aovLightOf(const render::SceneLight& light);
 // holes' alone, docs/lighting.md "The leaf"): that leaf, the image and map sizes given, direct light only
 // (V does not depend on the ambient: no bake needed).
 render::RenderSettings vAgainstRayCastSettings(uint32_t width, uint32_t height, uint32_t lightMapSize);
+
+// The embedded forest (scene::makeProceduralForest's defaults: three assets, 6 m apart) of `trees`
+// trees, its first asset of `leaves` leaves.
+scene::Scene embeddedForest(uint32_t trees, uint32_t leaves);
 
 // Per call of timeFrames, the median over its frames of each stage (ms), appended.
 struct FrameTimes {
