@@ -10,6 +10,7 @@
 // made once), the median of the per-repetition ratios and their spread (bench::pairedText).
 // Options: --trees N (10000) --leaves L (1000) --size WxH (960x540) --impostors PX (12) --reps R (3)
 //          --shadow-distance D (0: the far plane; with LOD on only) --map N (1024) --impostor-cell C (32)
+//          --assets A (3)
 //          --height H (40) --outside D (30) --look-in L (330) --speedup on|off (on: the both-off frame,
 //          which draws every leaf of every tree, is the slow part).
 // Prints `vista_frame` rows (trees config light_ms depth_ms main_pass_ms frame_ms cpu_ms), then the
@@ -41,7 +42,7 @@ using namespace canopy;
 namespace {
 
 struct Options {
-    uint32_t trees = 10000, leaves = 1000, reps = 3;
+    uint32_t trees = 10000, leaves = 1000, reps = 3, assets = scene::ProceduralForestParams{}.assets;
     uint32_t map = render::RenderSettings{}.lightMapSize, impostorCell = render::RenderSettings{}.impostorCell;
     bench::ImageSize size{960, 540};
     float impostorPixels = 12.f, height = 40.f, outside = 30.f, lookIn = 330.f, shadowDistance = 0.f;
@@ -55,6 +56,7 @@ bool parseArgs(int argc, char** argv, Options* o) {
                        "canopy_forest_vista");
     bench::addUint(app, "--trees", &o->trees, 1, 10000, "trees of the smaller forest (the larger has 10x)");
     bench::addUint(app, "--leaves", &o->leaves, 1, 100000, "leaves of the first tree asset");
+    bench::addUint(app, "--assets", &o->assets, 1, 16, "procedural tree assets (each has its impostor atlas baked per renderer)");
     bench::addUint(app, "--reps", &o->reps, 1, 100, "timed frames of each renderer, paired");
     bench::addImageSize(app, "--size", &o->size, "image WxH");
     bench::addUint(app, "--map", &o->map, 16, 8192, "light map size per cascade (the impostor atlases are baked at it too)");
@@ -90,7 +92,7 @@ struct Vista {
 };
 
 bool makeVista(host::VulkanHost& host, const Options& o, uint32_t trees, bool lod, Vista* v, std::string* error) {
-    const scene::Scene forest = bench::embeddedForest(trees, o.leaves);
+    const scene::Scene forest = bench::embeddedForest(trees, o.leaves, o.assets);
     const glm::vec3 eye(0.f, o.height, nearEdge(forest) - o.outside);
     render::RenderSettings s;
     s.width = o.size.width, s.height = o.size.height;
@@ -162,7 +164,7 @@ FlyFrame flyFrame(const render::RenderedImage& img, const glm::vec3& eye, const 
 }
 
 bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
-    const scene::Scene forest = bench::embeddedForest(o.flyTrees, o.leaves);
+    const scene::Scene forest = bench::embeddedForest(o.flyTrees, o.leaves, o.assets);
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(forest);
     render::RenderSettings s = bench::vAgainstRayCastSettings(o.size.width, o.size.height, o.map);
     s.impostorCell = o.impostorCell;

@@ -41,9 +41,10 @@ test::AovLight aovLightOf(const render::SceneLight& l) {
     return a;
 }
 
-scene::Scene embeddedForest(uint32_t trees, uint32_t leaves) {
+scene::Scene embeddedForest(uint32_t trees, uint32_t leaves, uint32_t assets) {
     scene::ProceduralForestParams params;
     params.treeCount = trees;
+    params.assets = assets;
     params.tree.leafCount = leaves;
     return scene::makeProceduralForest(params);
 }

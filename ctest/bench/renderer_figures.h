@@ -31,9 +31,9 @@ test::AovLight aovLightOf(const render::SceneLight& light);
 // (V does not depend on the ambient: no bake needed).
 render::RenderSettings vAgainstRayCastSettings(uint32_t width, uint32_t height, uint32_t lightMapSize);
 
-// The embedded forest (scene::makeProceduralForest's defaults: three assets, 6 m apart) of `trees`
-// trees, its first asset of `leaves` leaves.
-scene::Scene embeddedForest(uint32_t trees, uint32_t leaves);
+// The embedded forest (scene::makeProceduralForest's defaults: `assets` procedural assets, 6 m apart) of
+// `trees` trees, its first asset of `leaves` leaves.
+scene::Scene embeddedForest(uint32_t trees, uint32_t leaves, uint32_t assets = scene::ProceduralForestParams{}.assets);
 
 // Per call of timeFrames, the median over its frames of each stage (ms), appended.
 struct FrameTimes {
