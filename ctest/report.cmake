@@ -8,7 +8,7 @@ if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
   add_custom_target(canopy_report_tools)
   add_dependencies(canopy_report_tools canopy_runner canopy_bake_error canopy_lighting_error canopy_bench_light
                    canopy_bench_frame canopy_forest_figures canopy_bench_forest canopy_bench_wind canopy_bench_lod
-                   canopy_lights_figures canopy_light_flicker canopy_forest_rings canopy_picture)
+                   canopy_lights_figures canopy_light_flicker canopy_forest_rings canopy_forest_vista canopy_picture)
   if(TARGET canopy_forest_gltf_memory)
     add_dependencies(canopy_report_tools canopy_forest_gltf_memory)
   endif()
@@ -21,7 +21,7 @@ if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
             -DTOOLS_DIR=${CANOPY_TOOLS_OUTPUT_DIR}
             -DGNUPLOT=${CANOPY_GNUPLOT} -P ${CMAKE_CURRENT_LIST_DIR}/report/report_smoke.cmake)
   set_tests_properties(report_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV}" LABELS "gpu;bench;report"
-    TIMEOUT 400 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
+    TIMEOUT 500 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")  # 500: ~340 s on the loaded 2-core machine before canopy_forest_vista
 endif()
 
 # The report's paired headlines (median, min-max, NOISE) read back from the tools' lines, and the one
