@@ -75,6 +75,10 @@ render::RenderSettings view(const Crown& crown, float pixels, render::Terms term
     s.impostors = impostors;
     s.impostorPixels = switchPixels;
     s.cascades = 3;
+    // The atlas keeps V per light bucket, not the crown's scattered sun (crown_scatter, which reads the
+    // cascades since the forest form of the crown terms): with it on, the full tree's direct light is
+    // 10.8 % above the impostor's at the switch (docs/lod.md, "Left undone"). Compared: what both carry.
+    s.crownScatter = false;
     return s;
 }
 

@@ -15,7 +15,7 @@ layout(constant_id = 9) const int kWind = 0;
 // inputs alias the position and are never read).
 layout(constant_id = 10) const int kNormalMaps = 0;
 // 1 = self-shadow maps (scene_self_shadow.glsl): the object-space position, light and slot are passed on.
-layout(constant_id = 22) const int kSelfMaps = 0;
+layout(constant_id = 23) const int kSelfMaps = 0;
 
 layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
