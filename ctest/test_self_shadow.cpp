@@ -29,6 +29,7 @@
 #include "leaf_fixtures.h"
 #include "light_map_compare.h"
 #include "pass_fixtures.h"
+#include "renderer_figures.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -274,12 +275,8 @@ scene::Scene oneInstance(const glm::mat4& placement) {
 }
 
 render::RenderSettings vSettings(bool selfMaps) {
-    render::RenderSettings s;
-    s.leafModel = render::LeafModel::Paper;  // V against the ray cast of the leaf transparency (docs/lighting.md)
-    s.terms = render::Terms::Direct;
-    s.width = 160;
-    s.height = 120;
-    s.lightMapSize = 512;
+    // V against the ray cast of the leaf transparency: the paper's leaf, direct only (docs/lighting.md).
+    render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 512);
     s.aovs = true;
     s.selfShadowMaps = selfMaps;
     s.selfShadowBuckets = 64;
