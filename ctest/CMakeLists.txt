@@ -1,6 +1,6 @@
 # The test suite. Each area adds its executables in its own ctest/<area>.cmake with
-# canopy_add_test(); GPU tests run twice: plain validation, and with synchronization validation
-# (label `sync`). `ctest -L sync` runs only the latter, `ctest -LE sync` only the former.
+# canopy_add_test(); GPU tests (label `gpu`) run under validation with synchronization validation on
+# too (label `sync`; canopy_add_validated_test below).
 find_package(GTest CONFIG REQUIRED)
 
 set(CANOPY_TEST_OUTPUT_DIR "${CMAKE_BINARY_DIR}/test-output" CACHE PATH "Where failing image tests write actual/diff images")
@@ -26,7 +26,55 @@ set(CANOPY_TEST_ENV
   "CANOPY_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
   "CANOPY_ASSETS_DIR=${PROJECT_SOURCE_DIR}/ctest/data")
 
+# Every Vulkan test runs under VK_LAYER_KHRONOS_validation with synchronization validation on top:
+# the layer's core checks stay on when synchronization validation is enabled, so one run is clean
+# under both (and costs one run, not two). -DCANOPY_TEST_SPLIT_SYNC=ON registers the former layout
+# instead: a plain-validation run and a `.sync` twin, e.g. to tell which of the two reports a message.
+option(CANOPY_TEST_SPLIT_SYNC "Run each Vulkan test twice: plain validation, and a .sync twin with synchronization validation" OFF)
+
+# canopy_add_validated_test(NAME <name> COMMAND <...> [ENVIRONMENT <...>] [LABELS <...>] [TIMEOUT <s>]
+#                           [SKIP <regex>] [SYNC_ENV <VAR=value>])
+# A Vulkan test: registered once under core + synchronization validation (labels gpu, sync), or with
+# CANOPY_TEST_SPLIT_SYNC as <name> and <name>.sync. `@TEST@` in COMMAND and ENVIRONMENT becomes the
+# registered name (each variant writes under its own folder, so the twins can run in parallel).
+# SYNC_ENV turns synchronization validation on (default CANOPY_SYNC_VALIDATION=1, read by test_host).
+function(canopy_add_validated_test)
+  cmake_parse_arguments(ARG "" "NAME;TIMEOUT;SKIP;SYNC_ENV" "COMMAND;ENVIRONMENT;LABELS" ${ARGN})
+  if(NOT ARG_SYNC_ENV)
+    set(ARG_SYNC_ENV "CANOPY_SYNC_VALIDATION=1")
+  endif()
+  if(NOT ARG_SKIP)
+    set(ARG_SKIP "CANOPY_NO_DEVICE")
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
+  set(variants combined)
+  if(CANOPY_TEST_SPLIT_SYNC)
+    set(variants plain sync)
+  endif()
+  foreach(variant IN LISTS variants)
+    set(test_name ${ARG_NAME})
+    set(environment ${ARG_ENVIRONMENT})
+    set(labels ${ARG_LABELS} gpu)
+    if(variant STREQUAL "sync")
+      set(test_name ${ARG_NAME}.sync)
+    endif()
+    if(NOT variant STREQUAL "plain")
+      list(APPEND environment "${ARG_SYNC_ENV}")
+      list(APPEND labels sync)
+    endif()
+    list(REMOVE_DUPLICATES labels)
+    string(REPLACE "@TEST@" "${test_name}" command "${ARG_COMMAND}")
+    string(REPLACE "@TEST@" "${test_name}" environment "${environment}")
+    add_test(NAME ${test_name} COMMAND ${command})
+    set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "${environment}" LABELS "${labels}"
+      TIMEOUT ${ARG_TIMEOUT} SKIP_REGULAR_EXPRESSION "${ARG_SKIP}")
+  endforeach()
+endfunction()
+
 # canopy_add_test(NAME <name> SOURCES <...> [LIBS <...>] [GPU] [LABELS <...>] [TIMEOUT <s>])
+# A GPU test goes through canopy_add_validated_test; a CPU test runs once, as it is.
 function(canopy_add_test)
   cmake_parse_arguments(ARG "GPU" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${ARG_NAME} ${ARG_SOURCES})
@@ -35,31 +83,17 @@ function(canopy_add_test)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)
   endif()
-  set(variants plain)
+  # All cases skipped because no Vulkan device exists -> ctest reports the test as skipped.
+  set(environment ${CANOPY_TEST_ENV} "CANOPY_TEST_OUTPUT_DIR=${CANOPY_TEST_OUTPUT_DIR}/@TEST@")
   if(ARG_GPU)
-    list(APPEND variants sync)
+    canopy_add_validated_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} --gtest_brief=1 ENVIRONMENT ${environment}
+      LABELS ${ARG_LABELS} TIMEOUT ${ARG_TIMEOUT})
+  else()
+    string(REPLACE "@TEST@" "${ARG_NAME}" environment "${environment}")
+    add_test(NAME ${ARG_NAME} COMMAND ${ARG_NAME} --gtest_brief=1)
+    set_tests_properties(${ARG_NAME} PROPERTIES ENVIRONMENT "${environment}" LABELS "${ARG_LABELS}"
+      TIMEOUT ${ARG_TIMEOUT} SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
   endif()
-  foreach(variant IN LISTS variants)
-    set(test_name ${ARG_NAME})
-    set(extra_env)
-    set(labels ${ARG_LABELS})
-    if(ARG_GPU)
-      list(APPEND labels gpu)
-    endif()
-    if(variant STREQUAL "sync")
-      set(test_name ${ARG_NAME}.sync)
-      set(extra_env "CANOPY_SYNC_VALIDATION=1")
-      list(APPEND labels sync)
-    endif()
-    add_test(NAME ${test_name} COMMAND ${ARG_NAME} --gtest_brief=1)
-    set_tests_properties(${test_name} PROPERTIES
-      # Each test (and each variant) writes under its own folder: plain and .sync run in parallel.
-      ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_TEST_OUTPUT_DIR=${CANOPY_TEST_OUTPUT_DIR}/${test_name};${extra_env}"
-      LABELS "${labels}"
-      TIMEOUT ${ARG_TIMEOUT}
-      # All cases skipped because no Vulkan device exists -> ctest reports the test as skipped.
-      SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
-  endforeach()
 endfunction()
 
 # A test that runs one of the project's executables: its path as the compile definition `definition`,

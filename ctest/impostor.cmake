@@ -5,20 +5,9 @@ canopy_add_test(NAME test_impostor SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_impost
 # (1200 s: 325 s plain on the loaded 2-core machine, its .sync twin past 600 there; each renderer bakes its atlases.)
 
 # canopy_forest_vista (ctest/bench; docs/lod.md "The vista"): vista_smoke runs it tiny under validation
-# and checks the form of its lines only; its .sync twin under synchronization validation too.
+# and checks the form of its lines only.
 if(TARGET canopy_forest_vista)
-  foreach(variant plain sync)
-    set(test_name vista_smoke)
-    set(extra_env)
-    set(labels gpu bench)
-    if(variant STREQUAL "sync")
-      set(test_name vista_smoke.sync)
-      set(extra_env "CANOPY_SYNC_VALIDATION=1")
-      list(APPEND labels sync)
-    endif()
-    add_test(NAME ${test_name}
-      COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_forest_vista> -P ${CANOPY_BENCH_DIR}/vista_smoke.cmake)
-    set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1;${extra_env}"
-      LABELS "${labels}" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
-  endforeach()
+  canopy_add_validated_test(NAME vista_smoke
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_forest_vista> -P ${CANOPY_BENCH_DIR}/vista_smoke.cmake
+    ENVIRONMENT ${CANOPY_TEST_ENV} CANOPY_VALIDATION=1 LABELS bench TIMEOUT 300)
 endif()

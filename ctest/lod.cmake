@@ -10,22 +10,11 @@ canopy_add_test(NAME test_lod_light
 # leaves drawn with LOD off and on at the default forest view, and (--errors) V against the exact ray cast
 # of the full-detail forest by distance (docs/lod.md). lod_bench_smoke runs it tiny under validation and
 # checks the form of its output and pictures only.
-# Plain validation, and (its .sync twin) synchronization validation too: the frames are the renderer's.
-foreach(variant plain sync)
-  set(test_name lod_bench_smoke)
-  set(extra_env)
-  set(labels gpu bench)
-  if(variant STREQUAL "sync")
-    set(test_name lod_bench_smoke.sync)
-    set(extra_env "CANOPY_SYNC_VALIDATION=1")
-    list(APPEND labels sync)
-  endif()
-  add_test(NAME ${test_name}
-    COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_lod> -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR}/${test_name}
-            -P ${CANOPY_BENCH_DIR}/lod_smoke.cmake)
-  set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1;${extra_env}"
-    LABELS "${labels}" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
-endforeach()
+# Under synchronization validation too: the frames are the renderer's.
+canopy_add_validated_test(NAME lod_bench_smoke
+  COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:canopy_bench_lod> -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR}/@TEST@
+          -P ${CANOPY_BENCH_DIR}/lod_smoke.cmake
+  ENVIRONMENT ${CANOPY_TEST_ENV} CANOPY_VALIDATION=1 LABELS bench TIMEOUT 300)
 
 # Level of detail through the sample renderer and `canopy render --lod on|off` (test_lod_render).
 canopy_add_test(NAME test_lod_render SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_lod_render.cpp

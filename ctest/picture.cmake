@@ -9,19 +9,8 @@ canopy_add_test(NAME test_path_tracer SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_pat
 
 # canopy_picture (ctest/bench/CMakeLists.txt): Canopy's and the baseline's picture against the path
 # tracer, per class (docs/picture.md). picture_smoke runs it tiny and checks the form of its lines, under
-# validation and, in its .sync twin, synchronization validation too.
-foreach(variant plain sync)
-  set(test_name picture_smoke)
-  set(extra_env)
-  set(labels gpu bench)
-  if(variant STREQUAL "sync")
-    set(test_name picture_smoke.sync)
-    set(extra_env "CANOPY_SYNC_VALIDATION=1")
-    list(APPEND labels sync)
-  endif()
-  add_test(NAME ${test_name}
-    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_picture> -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR}/${test_name}
-            -P ${CMAKE_CURRENT_LIST_DIR}/bench/picture_smoke.cmake)
-  set_tests_properties(${test_name} PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV};CANOPY_VALIDATION=1;${extra_env}"
-    LABELS "${labels}" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")
-endforeach()
+# validation.
+canopy_add_validated_test(NAME picture_smoke
+  COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_picture> -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR}/@TEST@
+          -P ${CMAKE_CURRENT_LIST_DIR}/bench/picture_smoke.cmake
+  ENVIRONMENT ${CANOPY_TEST_ENV} CANOPY_VALIDATION=1 LABELS bench TIMEOUT 300)

@@ -15,15 +15,11 @@ add_test(NAME integration_walkthrough COMMAND ${CMAKE_COMMAND}
   -DDOC=${PROJECT_SOURCE_DIR}/docs/integration.md -P ${PROJECT_SOURCE_DIR}/samples/host_integration/check_walkthrough.cmake)
 
 # The host-integration example as a test: its own volk host, Canopy recorded into its command
-# buffers; fails on any validation error. Also under synchronization validation.
+# buffers; fails on any validation error (synchronization validation included).
 if(TARGET canopy_host_integration)
-  add_test(NAME host_integration COMMAND canopy_host_integration)
-  add_test(NAME host_integration.sync COMMAND canopy_host_integration)
-  set_tests_properties(host_integration PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV}" LABELS "gpu" TIMEOUT 300
-    SKIP_REGULAR_EXPRESSION "no Vulkan 1.3 device;no Vulkan loader")
-  set_tests_properties(host_integration.sync PROPERTIES
-    ENVIRONMENT "${CANOPY_TEST_ENV};VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT"
-    LABELS "gpu;sync" TIMEOUT 300 SKIP_REGULAR_EXPRESSION "no Vulkan 1.3 device;no Vulkan loader")
+  canopy_add_validated_test(NAME host_integration COMMAND canopy_host_integration ENVIRONMENT ${CANOPY_TEST_ENV}
+    SYNC_ENV VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT TIMEOUT 300
+    SKIP "no Vulkan 1.3 device;no Vulkan loader")
   # Its two light maps (sun, spot) texel by texel against the ray cast of its four trees.
   canopy_add_test(NAME test_host_integration SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_host_integration.cpp
     ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp

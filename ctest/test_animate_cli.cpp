@@ -9,7 +9,7 @@
 //   * --light-lookup smooth: V0 differs from nearest's;
 //   * --aov: one readable EXR per frame with P, class and V0, a .json beside it, and the flicker line;
 //   * bad values refused by name, the output folder never made.
-// Every run is under validation (and synchronization validation in the .sync twin).
+// Every run is under validation (and synchronization validation when CANOPY_SYNC_VALIDATION=1, as ctest sets it).
 #include <gtest/gtest.h>
 
 #include <canopy/exr.h>
@@ -37,7 +37,7 @@ const std::string kRunner = CANOPY_RUNNER_PATH;
 // A small still tree (strength 0: every pose is the rest pose, as `canopy render --wind 0` draws it).
 const std::string kScene = " --width 64 --height 48 --leaves 300 --seed 3 --wind 0 --no-bake --validation";
 
-// The sync twin (CANOPY_SYNC_VALIDATION=1) runs the runner under synchronization validation too; with
+// With CANOPY_SYNC_VALIDATION=1 (ctest sets it) the test runs the runner under synchronization validation too; with
 // --validation any validation ERROR fails the run.
 int run(const std::string& args, std::string* err) {
     const std::string layerEnables = test::env("CANOPY_SYNC_VALIDATION", "0") == "1"

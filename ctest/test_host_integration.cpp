@@ -80,7 +80,7 @@ glm::dvec2 crownInMap(const double worldToLight[16], const reference::Transform3
 TEST(HostIntegration, BothLightMapsMatchTheRayCastOfItsForest) {
     CANOPY_REQUIRE_DEVICE();
     const std::filesystem::path dump = test::processTempDir() / "host_integration_maps.bin";
-    // The sync twin of this test runs the sample under synchronization validation too.
+    // With CANOPY_SYNC_VALIDATION=1 (ctest sets it) the sample runs under synchronization validation too.
     const std::string layerEnables = test::env("CANOPY_SYNC_VALIDATION", "0") == "1"
                                          ? "VK_LAYER_ENABLES=VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT "
                                          : "";
