@@ -15,7 +15,7 @@ layout(constant_id = 7) const int kLeafModel = 1;  // RenderSettings::leafModel:
 
 // Per texel 6 words: half(pos.x, pos.y), half(pos.z, coverage), snorm16 octahedral normal,
 // half(albedo.r, albedo.g), half(albedo.b, ambient.r), half(ambient.g, ambient.b); then V per light
-// bucket and texel, two halves a word.
+// bucket and texel, two halves a word; then the scattered sun per light bucket and texel, one rgb9e5 word.
 layout(std430, set = 0, binding = 0) readonly buffer ImpostorAtlas { uint words[]; } atlas;
 layout(std430, set = 0, binding = 1) readonly buffer ImpostorInstances { vec4 records[]; } instances;
 

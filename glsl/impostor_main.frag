@@ -3,7 +3,8 @@
 // A far tree's impostor texel, shaded with Canopy's terms (docs/lod.md, "The far tier"): the baked
 // ambient as the full tree's leaves showed it from this view (Eq. 3, front or back side as seen), plus
 // Eq. 6 of light 0 with the texel's own normal and the V the full tree's leaves had under the nearest
-// light bucket (its own light map: the crown's density and depths, not the cascades'). The depth is the
+// light bucket (its own light map: the crown's density and depths, not the cascades') and the crown's
+// scattered sun they had under it beyond V (the physical leaf). The depth is the
 // texel's own surface point, so trunks and other trees meet it as they would meet the leaves.
 #include "impostor_common.glsl"
 #include "impostor_interface.glsl"
@@ -25,6 +26,13 @@ layout(location = 1) out vec4 outAovPosition;
 layout(location = 2) out vec4 outAovNormal;
 layout(location = 3) out vec4 outAovVisibility;
 layout(location = 4) out vec4 outAovVisibility4;
+
+// Bucket texel `index`'s scattered sun, per unit albedo and light colour: the words after the V halves,
+// one shared-exponent word each (9-bit mantissas r, g, b from bit 0, 5-bit exponent biased by 15 + 9).
+vec3 impostorScatteredSun(int totalTexels, int index) {
+    const uint w = atlas.words[6 * totalTexels + (kBuckets * totalTexels + 1) / 2 + index];
+    return vec3(uvec3(w, w >> 9, w >> 18) & uvec3(511u)) * exp2(float(w >> 27) - 24.0);
+}
 
 void main() {
     // The blend band: the leaves keep the pixels whose threshold is at or above the fade.
@@ -61,7 +69,10 @@ void main() {
         // The leaf model of the leaves it replaces: the physical leaf's unlit side transmits T = t C
         // (canopyLeafDirect), the paper's Eq. 6 its e^{-s_i} e^{-s_o} on both sides.
         const vec3 transmission = vec3(unpackHalf2x16(floatBitsToUint(push.toLight.w)), unpackHalf2x16(floatBitsToUint(push.cameraPosition.w)).x);
-        const vec3 direct = kLeafModel == 1 ? canopyLeafDirect(v, n, l, transmission) : vec3(canopyEq6K(v, n, l, push.toLight.w));
+        // The physical leaf also gets the crown's scattered sun the leaves had under this bucket
+        // (crown_scatter, crown_neighbours; 0 when they are off): baked beside V, as they showed it.
+        const vec3 direct = kLeafModel == 1 ? canopyLeafDirect(v, n, l, transmission) + impostorScatteredSun(totalTexels, vIndex)
+                                            : vec3(canopyEq6K(v, n, l, push.toLight.w));
         color += albedo * push.lightColor.rgb * direct;
     }
     outColor = vec4(color, 1.0);

@@ -60,6 +60,12 @@ struct BakeView {
     float radius;
 };
 
+// What the scattered sun of one bucket is measured against (writeViewDirect).
+struct ScatterBake {
+    bool scatteredSun = false;  // the physical leaf with crown_scatter or crown_neighbours on
+    glm::vec3 toLight{0.f}, lightColor{0.f}, leafTransmission{0.f};
+};
+
 // One frame of `renderer` looking at the crown from view v (light 0 toward `toLight`).
 bool renderView(SceneRenderer& renderer, const BakeView& bake, uint32_t view, const glm::vec3& toLight, RenderedImage* image,
                 std::string* error) {
@@ -108,17 +114,42 @@ void writeViewTexels(const RenderedImage& albedo, const RenderedImage& ambient, 
         }
 }
 
-// Bucket b's V of view v's texels (the direct frame's V AOV), two halves a word.
-void writeViewVisibility(const RenderedImage& direct, uint32_t view, uint32_t bucket, ImpostorAtlas* out) {
+// What the leaves' direct light had beyond V x the leaf's own response (canopyLeafDirect: V n.l on the
+// lit side, T V |n.l| on the other), per unit albedo and light colour: the crown's scattered sun
+// (crown_scatter, crown_neighbours) as the direct frame showed it. The direct frame's colour is
+// albedo x light x (leaf + scattered) and its AOVs hold the V and the normal the shader used, so the
+// difference is the scattered part to rounding (clamped at 0; 0 where albedo or light is 0).
+glm::vec3 scatteredBeyondV(const RenderedImage& direct, const RenderedImage& albedo, size_t pixel, const ScatterBake& scatter,
+                           float v) {
+    const float* n = &direct.aov.normal[4 * pixel];
+    const float c = n[0] * scatter.toLight.x + n[1] * scatter.toLight.y + n[2] * scatter.toLight.z;
+    const glm::vec3 leaf = c >= 0.f ? glm::vec3(v * c) : glm::max(scatter.leafTransmission, glm::vec3(0.f)) * (v * -c);
+    glm::vec3 out(0.f);
+    for (int k = 0; k < 3; ++k) {
+        const float unit = albedo.rgba[4 * pixel + k] * scatter.lightColor[k];
+        if (unit > 1e-6f) out[k] = std::max(direct.rgba[4 * pixel + k] / unit - leaf[k], 0.f);
+    }
+    return out;
+}
+
+// Bucket b's V of view v's texels (the direct frame's V AOV), two halves a word, and, for the physical
+// leaf, the scattered sun beyond it (one shared-exponent word a texel: rgb9e5).
+void writeViewDirect(const RenderedImage& direct, const RenderedImage& albedo, const ScatterBake& scatter, uint32_t view,
+                     uint32_t bucket, ImpostorAtlas* out) {
     const uint32_t cell = out->layout.cell;
     const uint64_t texels = out->layout.texels();
-    std::vector<uint16_t> halves(size_t(cell) * cell);
+    const uint64_t scatteredBase = 6 * texels + (texels * out->layout.buckets + 1) / 2;
     for (uint32_t y = 0; y < cell; ++y)
         for (uint32_t x = 0; x < cell; ++x) {
-            const uint64_t index = bucket * texels + uint64_t(view) * cell * cell + uint64_t(y) * cell + x;
-            const uint32_t half = glm::packHalf2x16(glm::vec2(direct.aov.v(x, y, 0), 0.f)) & 0xffffu;
+            const size_t pixel = size_t(y) * cell + x;
+            const uint64_t index = bucket * texels + uint64_t(view) * cell * cell + pixel;
+            const float v = direct.aov.v(x, y, 0);
+            const uint32_t half = glm::packHalf2x16(glm::vec2(v, 0.f)) & 0xffffu;
             uint32_t& word = out->words[6 * texels + index / 2];
             word = index % 2 == 0 ? (word & 0xffff0000u) | half : (word & 0xffffu) | (half << 16);
+            const bool covered = std::lround(direct.aov.position[4 * pixel + 3]) == 1;  // foliage
+            if (scatter.scatteredSun && covered)
+                out->words[scatteredBase + index] = glm::packF3x9_E1x5(scatteredBeyondV(direct, albedo, pixel, scatter, v));
         }
 }
 
@@ -170,13 +201,17 @@ bool bakeImpostorAtlas(host::VulkanHost& host, const scene::Scene& asset, const 
     std::unique_ptr<SceneRenderer> direct = ambient ? bakeRenderer(host, asset, settings, layout, Terms::Direct, error) : nullptr;
     if (!direct) return false;
     const BakeView bake{layout, out->center, out->radius};
+    // The bake's light colour as bakeSettings gives it; the leaves' T as the impostor shades with it.
+    ScatterBake scatter{settings.leafModel == LeafModel::Physical && (settings.crownScatter || settings.crownNeighbours), toLight, lights.front().color.value_or(settings.lightColor),
+                        out->leafTransmission};
     RenderedImage a, m, d;
     for (uint32_t v = 0; v < layout.views(); ++v) {
         if (!renderView(*albedo, bake, v, toLight, &a, error) || !renderView(*ambient, bake, v, toLight, &m, error)) return false;
         writeViewTexels(a, m, v, out);
         for (uint32_t b = 0; b < layout.buckets; ++b) {
-            if (!renderView(*direct, bake, v, bucketToLight(toLight, b, layout.buckets), &d, error)) return false;
-            writeViewVisibility(d, v, b, out);
+            scatter.toLight = bucketToLight(toLight, b, layout.buckets);
+            if (!renderView(*direct, bake, v, scatter.toLight, &d, error)) return false;
+            writeViewDirect(d, a, scatter, v, b, out);
         }
     }
     return true;

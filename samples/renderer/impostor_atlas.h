@@ -10,7 +10,8 @@
 // tree showed (a leaf's turned to the camera), the albedo, the ambient term as the leaves showed it
 // (Eq. 3's baked colour when the scene has it, else albedo x the constant ambient) and, per light
 // bucket, the V the full tree's leaves had from its own light map (the crown's own density and
-// depths). Light buckets: B azimuths of light 0 in the asset's frame at light 0's elevation (bucket 0
+// depths) and the crown's scattered sun they had beyond V (crown_scatter / crown_neighbours: their
+// direct light less canopyLeafDirect's V part, per unit albedo and light colour). Light buckets: B azimuths of light 0 in the asset's frame at light 0's elevation (bucket 0
 // = light 0 as created): an instance's yaw turns the sun in its frame, which a bucket follows.
 #pragma once
 
@@ -31,8 +32,9 @@ struct ImpostorLayout {
     uint32_t azimuths = 8, elevations = 3, cell = 32, buckets = 8;
     uint32_t views() const { return azimuths * elevations; }
     uint64_t texels() const { return uint64_t(views()) * cell * cell; }
-    // The atlas' words (impostor_interface.glsl): 6 per texel, then V per bucket and texel, 2 a word.
-    uint64_t words() const { return 6 * texels() + (texels() * buckets + 1) / 2; }
+    // The atlas' words (impostor_interface.glsl): 6 per texel, then V per bucket and texel, 2 a word,
+    // then the scattered sun per bucket and texel, one rgb9e5 word each.
+    uint64_t words() const { return 6 * texels() + (texels() * buckets + 1) / 2 + texels() * buckets; }
 };
 
 struct ImpostorAtlas {
@@ -53,7 +55,8 @@ glm::vec3 impostorViewDirection(uint32_t view, const ImpostorLayout& layout);
 scene::Scene impostorAssetScene(const scene::Scene& scene, uint32_t foliagePrimitive);
 
 // Renders the atlas of `asset` (impostorAssetScene) with the lighting of `settings` (terms, model,
-// ambient, light map encoding; light 0 directional). False with `error` on failure.
+// ambient, light map encoding; light 0 directional). `out->leafTransmission` is read: the T the
+// impostor shades with, which the stored scattered sun is measured beyond. False with `error` on failure.
 bool bakeImpostorAtlas(host::VulkanHost& host, const scene::Scene& asset, const RenderSettings& settings,
                        const ImpostorLayout& layout, ImpostorAtlas* out, std::string* error);
 

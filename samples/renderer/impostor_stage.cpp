@@ -57,13 +57,14 @@ ImpostorStage::ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, 
     for (const SceneLod::Asset& a : lod.scene().assets) {
         Asset asset;
         std::string error;
-        if (!bakeImpostorAtlas(host, impostorAssetScene(scene, a.primitive), settings, layout, &asset.atlas, &error))
-            throw std::runtime_error(error);
+        // Before the bake: it stores the scattered sun beyond the leaf's own response with this T.
         for (const Draw& d : packed.draws)
             if (d.primitive == a.primitive) {
                 asset.atlas.leafTransmitted = d.push.leaf.w;  // the paper's leaf (0 for the physical one)
                 asset.atlas.leafTransmission = glm::vec3(d.push.leaf);  // the physical leaf's t x colour factor
             }
+        if (!bakeImpostorAtlas(host, impostorAssetScene(scene, a.primitive), settings, layout, &asset.atlas, &error))
+            throw std::runtime_error(error);
         asset.transforms = scene.instanceSets[a.set].transforms;
         records += asset.transforms.size();
         asset.words = objects_.buffer(asset.atlas.words.size() * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
