@@ -2,7 +2,9 @@
 // against the same trees drawn as leaves by the sample renderer's leaf path (an implementation of its
 // own: the leaves' triangles, their baked or constant ambient, Eq. 6 with V from the forest's cascades).
 //  * at the switch distance (the crown 12 px across, 8 azimuths) the impostor's picture of a lone tree
-//    against the full tree's (every leaf): the mean luminance over the tree's pixels within 5 %, and the
+//    against the full tree's (every leaf), the renderer's default crown terms on: the mean luminance
+//    over the tree's pixels within 3 % (an atlas without the crown's scattered sun left the complete
+//    light 4.5 % low: a 5 % bound would not see it lost), and the
 //    luminance difference over 4x4-pixel blocks no larger than the LOD leaves' own at that distance
 //    (per pixel, at 12 px, either picture is one leaf or sky a pixel: printed, not bounded), in every
 //    term (ambient alone, direct alone, complete);
@@ -75,10 +77,9 @@ render::RenderSettings view(const Crown& crown, float pixels, render::Terms term
     s.impostors = impostors;
     s.impostorPixels = switchPixels;
     s.cascades = 3;
-    // The atlas keeps V per light bucket, not the crown's scattered sun (crown_scatter, which reads the
-    // cascades since the forest form of the crown terms): with it on, the full tree's direct light is
-    // 10.8 % above the impostor's at the switch (docs/lod.md, "Left undone"). Compared: what both carry.
-    s.crownScatter = false;
+    // The renderer's default crown terms (crown_scatter, crown_neighbours ... on): the atlas keeps the
+    // scattered sun the leaves had beside V per light bucket. Without it the impostor's direct light
+    // was 10.8 % below the full tree's at the switch (docs/lod.md, "The far tier").
     return s;
 }
 
@@ -213,15 +214,15 @@ void expectLightingMatches(render::Terms terms, double meanTolerance, double blo
 }  // namespace
 
 TEST(ImpostorLighting, AmbientMatchesTheFullTreeAtTheSwitchDistance) {
-    expectLightingMatches(render::Terms::Ambient, 0.05, 1.0);
+    expectLightingMatches(render::Terms::Ambient, 0.03, 1.0);
 }
 
 TEST(ImpostorLighting, DirectMatchesTheFullTreeAtTheSwitchDistance) {
-    expectLightingMatches(render::Terms::Direct, 0.05, 1.0);
+    expectLightingMatches(render::Terms::Direct, 0.03, 1.0);
 }
 
 TEST(ImpostorLighting, CompleteMatchesTheFullTreeAtTheSwitchDistance) {
-    expectLightingMatches(render::Terms::Complete, 0.05, 1.0);
+    expectLightingMatches(render::Terms::Complete, 0.03, 1.0);
 }
 
 TEST(ImpostorBlend, TheBandSharesTheTreesPixels) {
