@@ -39,7 +39,15 @@
 //       pass and direct against the sun pass;
 //   picture_single_scatter class=C sun_after_one_event=X
 //       the part of the sun's light that reaches the camera after one scattering event (the rest
-//       was reflected or transmitted by other surfaces first).
+//       was reflected or transmitted by other surfaces first);
+//   picture_budget class=C sky_part=X sun_part=X exact_first_scatter=X foliage_mae_part=X
+//       (--splits) where Canopy's complete error comes from, each over the class's complete reference
+//       luminance: sum |ambient - sky pass| and sum |direct - sun pass| (their sum bounds the complete
+//       picture's relative MAE, which is smaller where the two cancel); the complete picture's relative
+//       MAE with Canopy's first-scatter sun (its direct term with every crown term off: V's) replaced by
+//       the reference's single-scattering pass, i.e. with V exact at every pixel: what no bounce term
+//       can remove is the rest; and the class's sum |complete - reference| over the foliage's reference
+//       luminance (for foliage_dark: its part of the foliage's relative MAE).
 // --exr writes the pictures (linear, top row first) for a look: channels canopy.{R,G,B} and
 // baseline.{R,G,B} (complete), sun.{R,G,B} and sky.{R,G,B} (the reference's passes, their sum the
 // picture) and class (the bits of the classes above, 0 unmatched).
@@ -315,6 +323,7 @@ double ratio(double a, double b) { return b > 0.0 ? a / b : 0.0; }
 struct Shading {
     render::Lighting lighting;
     render::Terms terms;
+    bool firstScatterOnly = false;  // every crown term off: the physical leaf's direct term is V's alone
 };
 
 // The renderer's frame for `shading`: its colour and AOVs, then `kTimedFrames` more, timed, without
@@ -325,6 +334,8 @@ bool renderShading(host::VulkanHost& host, const scene::Scene& scene, render::Re
     settings.lighting = shading.lighting;
     settings.terms = shading.terms;
     settings.aovs = true;
+    std::string unusedUnknown;
+    if (shading.firstScatterOnly) render::setCrownTerms("none", &settings, &unusedUnknown);
     std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(host, scene, settings, error);
     render::FrameParams frame;
     if (!renderer || !renderer->frameFromSettings(&frame, error) || !renderer->renderFrame(frame, image, nullptr, error)) return false;
@@ -372,6 +383,28 @@ void printReferenceFigures(const std::vector<uint32_t>& classes, const Reference
         const Sums once = compare(
             classes, c, [&](size_t i) { return luminance(ref.sunOnce[i]); }, [&](size_t i) { return luminance(ref.sunAt(i)); });
         std::printf("picture_single_scatter class=%s sun_after_one_event=%.4f\n", kClassNames[c], ratio(once.rendered, once.reference));
+    }
+}
+
+// picture_budget (--splits): `images` are the shadings of run() in their order (Canopy complete,
+// baseline complete, Canopy ambient, baseline ambient, Canopy direct, baseline direct), `firstScatter`
+// Canopy's direct term with every crown term off.
+void printBudget(const std::vector<render::RenderedImage>& images, const render::RenderedImage& firstScatter,
+                 const std::vector<uint32_t>& classes, const ReferenceImages& ref) {
+    const auto at = [](const render::RenderedImage& image, size_t i) {
+        return luminance(glm::dvec3(image.rgba[i * 4], image.rgba[i * 4 + 1], image.rgba[i * 4 + 2]));
+    };
+    const auto truth = [&](size_t i) { return luminance(ref.sunAt(i) + ref.skyAt(i)); };
+    const double foliageReference = compare(classes, kFoliage, [&](size_t i) { return at(images[0], i); }, truth).reference;
+    for (int c = 0; c < kClassCount; ++c) {
+        const Sums complete = compare(classes, c, [&](size_t i) { return at(images[0], i); }, truth);
+        const Sums sky = compare(classes, c, [&](size_t i) { return at(images[2], i); }, [&](size_t i) { return luminance(ref.skyAt(i)); });
+        const Sums sun = compare(classes, c, [&](size_t i) { return at(images[4], i); }, [&](size_t i) { return luminance(ref.sunAt(i)); });
+        const Sums exactV = compare(
+            classes, c, [&](size_t i) { return at(images[0], i) - at(firstScatter, i) + luminance(ref.sunOnce[i]); }, truth);
+        std::printf("picture_budget class=%s sky_part=%.4f sun_part=%.4f exact_first_scatter=%.4f foliage_mae_part=%.4f\n", kClassNames[c],
+                    ratio(sky.absolute, complete.reference), ratio(sun.absolute, complete.reference),
+                    ratio(exactV.absolute, complete.reference), ratio(complete.absolute, foliageReference));
     }
 }
 
@@ -488,6 +521,15 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
                     render::termsName(shadings[k].terms), gpuMs[k]);
     printReferenceFigures(classes, ref);
     for (size_t k = 0; k < shadings.size(); ++k) printErrors(shadings[k], images[k], classes, ref);
+    if (o.splits) {
+        render::RenderedImage firstScatter;
+        render::Camera unusedCamera;
+        double unusedMs = 0.0;
+        if (!renderShading(host, baked, settings, {render::Lighting::Canopy, render::Terms::Direct, true}, &firstScatter, &unusedCamera,
+                           &unusedMs, error))
+            return false;
+        printBudget(images, firstScatter, classes, ref);
+    }
     if (!o.exrPath.empty() && !writePictures(o.exrPath, images, ref, classes, o.width, o.height, error)) return false;
     if (o.flipDir.empty() && !o.flip) return true;
     // Without --flip-dir the pictures go to a folder of this process's own, removed afterwards.

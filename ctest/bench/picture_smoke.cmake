@@ -23,6 +23,11 @@ foreach(shading canopy baseline)
     endforeach()
   endforeach()
 endforeach()
+# --splits: where Canopy's complete error comes from (its sky part, its sun part, V made exact).
+foreach(cls foliage foliage_dark wood ground_under_crown ground_shadowed open_ground)
+  canopy_smoke_expect(canopy_picture
+      "picture_budget class=${cls} sky_part=${num} sun_part=${num} exact_first_scatter=${num} foliage_mae_part=${num}\n")
+endforeach()
 # FLIP per class (ctest/flip/picture_flip.py in the venv scripts/install-deps makes), the reference's own too.
 foreach(shading canopy baseline)
   foreach(terms complete ambient direct)
