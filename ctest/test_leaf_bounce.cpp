@@ -1,8 +1,9 @@
 // The leaf-to-leaf light of the bake (canopy::leafBounceField, SceneBakeSettings::leafBounce;
 // docs/bake.md, "The leaf-to-leaf light") against answers derived here, not from the implementation:
 //   * two facing layers under a uniform sky (the adding solution of one-dimensional diffuse
-//     transport, whose two-layer case the mean field reproduces exactly when R = T): the outer sides
+//     transport, whose two-layer case the mean field reproduces exactly): the outer sides
 //     show (R_2 + T_2) I, the inner ones R E_in + T I with E_in = T I / (1 - R);
+//   * a slab of n layers: the bake's L against the transport solution's mean inner irradiance;
 //   * a homogeneous crown (every side open by the same v): E = I v / (1 - rho (1 - v));
 //   * the paper's form untouched with the switch off, and no light made from nothing.
 // CPU only: the counts are given (ambientFromCounts), as the bake's count pass would give them.
@@ -72,7 +73,7 @@ void expectNear3(const glm::dvec3& got, const glm::dvec3& want, double tolerance
 }
 
 TEST(LeafBounce, TwoFacingLayersUnderTheSkyGiveTheAddingSolution) {
-    // R = T = C t with t = 1: the case where the mean field is exact.
+    // R = T = C t with t = 1 (R != T: OnAddsOnlyToTheBlockedSides).
     const glm::dvec3 c(0.40, 0.30, 0.20), sky(0.22, 0.25, 0.30);
     const Baked b = bake(twoLayers(glm::vec3(c), 1.f), true);
     for (int ch = 0; ch < 3; ++ch) {
@@ -145,6 +146,23 @@ TEST(LeafBounce, TheSunsGainGivesTwoFacingLayersTheAddingSolution) {
     EXPECT_FALSE(s.leafBounce.valid);
 }
 
+TEST(LeafBounce, TheSunsGainWithEverySideLitIsTheTransportSolution) {
+    // The gain's own case: a source lighting every side of two facing layers with the same D (the
+    // mean field's assumption about the first scatter), the physical leaf (R = C, T = t C, R != T).
+    // Into the gap each leaf sends T D from its outer side and R D from its inner one; there each inner
+    // side gets E_in = (R + T) D + R E_in, E_in = rho D / (1 - R): gain x D. (Weighting every side
+    // alike gave 2 rho / (2 - rho): 0.96 instead of 1.30 in green.)
+    const glm::dvec3 c(0.25, 0.50, 0.15);
+    const double t = 0.3;
+    std::vector<BounceLeaf> leaves;
+    for (int layer = 0; layer < 2; ++layer) {
+        const BounceSide open{glm::dvec3(0.0), 1.0, c, t * c}, blocked{glm::dvec3(0.0), 0.0, c, t * c};
+        leaves.push_back(layer == 0 ? BounceLeaf{open, blocked, 1.0} : BounceLeaf{blocked, open, 1.0});
+    }
+    const LeafBounceField field = leafBounceField(leaves);
+    for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(field.gain[ch], c[ch] * (1 + t) / (1 - c[ch]), 1e-12) << "channel " << ch;
+}
+
 TEST(LeafBounce, OffKeepsThePapersEq3) {
     const glm::dvec3 c(0.25, 0.50, 0.15), sky(0.22, 0.25, 0.30);
     const double t = 0.3;
@@ -157,16 +175,59 @@ TEST(LeafBounce, OffKeepsThePapersEq3) {
 }
 
 TEST(LeafBounce, OnAddsOnlyToTheBlockedSides) {
+    // The physical leaf (R = C, T = t C, R != T): the mean field seen through the blocked sides is the
+    // adding solution between the layers, E_in = T I / (1 - R) (each inner side lit by the sky through
+    // its leaf and by the other inner side); the blocked inner side shows R E_in on top of Eq. 3, the
+    // open side T E_in through the leaf. (Weighting every side alike gave rho I / (2 - rho), 0.48 I
+    // instead of 0.30 I in green.)
     const glm::dvec3 c(0.25, 0.50, 0.15), sky(0.22, 0.25, 0.30);
     const double t = 0.3;
     const Baked off = bake(twoLayers(glm::vec3(c), float(t)), false);
     const Baked on = bake(twoLayers(glm::vec3(c), float(t)), true);
-    // L = rho I / (2 - rho) (one open, one blocked side per leaf, rho = C (1 + t)); the blocked
-    // inner side shows R L, the open side T L through the leaf.
     for (int ch = 0; ch < 3; ++ch) {
-        const double rho = c[ch] * (1 + t), radiance = rho * sky[ch] / (2 - rho);
-        EXPECT_NEAR(on.topBack[ch] - off.topBack[ch], c[ch] * radiance, 1e-7) << ch;
-        EXPECT_NEAR(on.topFront[ch] - off.topFront[ch], t * c[ch] * radiance, 1e-7) << ch;
+        const double inner = t * c[ch] * sky[ch] / (1 - c[ch]);
+        EXPECT_NEAR(on.topBack[ch] - off.topBack[ch], c[ch] * inner, 1e-7) << ch;
+        EXPECT_NEAR(on.topFront[ch] - off.topFront[ch], t * c[ch] * inner, 1e-7) << ch;
+        EXPECT_NEAR(on.bottomFront[ch] - off.bottomFront[ch], c[ch] * inner, 1e-7) << ch;
+        EXPECT_NEAR(on.bottomBack[ch] - off.bottomBack[ch], t * c[ch] * inner, 1e-7) << ch;
+    }
+}
+
+// A uniform slab of n facing layers under the sky from above and below (each layer sees only its two
+// neighbours; the outer sides see only sky): the mean irradiance on the inner sides, weighted as leaves
+// see them, from the exact one-dimensional transport (solved here by Gauss-Seidel over the layers' flux
+// between each pair), against the bake's L for the counts such a slab gives (each inner side blocked,
+// each outer side open).
+TEST(LeafBounce, AUniformSlabsInnerLightIsTheTransportSolutionsMean) {
+    const double r = 0.5, t = 0.15, sky = 1.0;  // the default tree's green: R = C, T = 0.3 C
+    for (int n : {2, 3, 5}) {
+        // down[k]: flux down between layer k-1 and k (k = 1 .. n-1), up[k] likewise.
+        std::vector<double> down(size_t(n + 1), 0.0), up(size_t(n + 1), 0.0);
+        down[0] = up[size_t(n)] = sky;
+        for (int sweep = 0; sweep < 2000; ++sweep)
+            for (int k = 1; k < n; ++k) {
+                // Layer k-1 sends down what it transmits from above and reflects from below; layer k up alike.
+                down[size_t(k)] = t * down[size_t(k - 1)] + r * up[size_t(k)];
+                up[size_t(k)] = t * up[size_t(k + 1)] + r * down[size_t(k)];
+            }
+        double inner = 0.0;
+        for (int k = 1; k < n; ++k) inner += down[size_t(k)] + up[size_t(k)];
+        inner /= 2.0 * (n - 1);  // the 2 (n - 1) inner sides, each blocked whole
+        std::vector<BounceLeaf> leaves(static_cast<size_t>(n));
+        for (int k = 0; k < n; ++k) {
+            const bool top = k == 0, bottom = k == n - 1;
+            const BounceSide up{glm::dvec3(top ? sky : 0.0), top ? 1.0 : 0.0, glm::dvec3(r), glm::dvec3(t)};
+            const BounceSide down{glm::dvec3(bottom ? sky : 0.0), bottom ? 1.0 : 0.0, glm::dvec3(r), glm::dvec3(t)};
+            leaves[size_t(k)] = {up, down, 1.0};
+        }
+        const double baked = leafBounceField(leaves).radiance.x;
+        // Two layers: exact. More: one L for every inner side (the middle ones are darker than those next
+        // to the sky) is 3.7 % under the mean for 3 layers, 1.0 % over for 5; weighting every side alike
+        // gave 2.1x and 2.8x.
+        if (n == 2) {
+            EXPECT_NEAR(baked, inner, 1e-9) << "two layers: the mean field is exact";
+        }
+        EXPECT_NEAR(baked / inner, 1.0, 0.05) << n << " layers: baked " << baked << ", transport " << inner;
     }
 }
 

@@ -93,15 +93,20 @@ Result computeAmbient(const AmbientParams& params, const Environment& environmen
 double unoccludedPixelCount(const LeafSample& leaf, double texelArea);
 
 // The leaf-to-leaf light Eq. 3 leaves out (issue 23 item 3; docs/bake.md, "The leaf-to-leaf light"):
-// the part 1 - v of a side's sky that the bake finds blocked sees other leaves, which send back
+// the part b = 1 - v of a side's sky that the bake finds blocked sees other leaves, which send back
 // diffusely what they receive. A mean field over the bake set: every blocked direction sees the
-// crown's mean leaf radiance L, the area-weighted mean over both sides of every leaf of
-//   out_front = R_f E_f + T_b E_b,  out_back = R_b E_b + T_f E_f,  E_side = sky_side + (1 - v_side) L,
-// which is linear in L and solved in closed form (per channel):
-//   L = sum a (rho_f sky_f + rho_b sky_b) / sum a (2 - rho_f (1 - v_f) - rho_b (1 - v_b)),
-// rho_f = R_f + T_f the part of a side's irradiance the leaf sends out again, clamped to
-// kMaxBounceAlbedo so that no leaf creates light. Exact where every side of every leaf sees the
-// same mean (a homogeneous medium), and for two facing layers with R = T.
+// crown's mean leaf radiance L, the mean of
+//   out_front = R_f E_f + T_b E_b,  out_back = R_b E_b + T_f E_f,  E_side = sky_side + b_side L
+// over the sides as the leaves see them: each side weighted by its area and its blocked part b (by
+// reciprocity a side is seen by leaves through the part of its view that meets leaves; a side that
+// sees only sky is seen by none), so that the light the leaves send each other balances the light
+// they receive from each other. Linear in L, solved in closed form (per channel):
+//   L = sum a (F_f sky_f + F_b sky_b) / sum a (b_f + b_b - F_f b_f - F_b b_b),
+//   F_f = b_f R_f + b_b T_f,  F_b = b_b R_b + b_f T_b  (what a leaf sends to leaves per unit
+// irradiance on a side), R + T clamped to kMaxBounceAlbedo so that no leaf creates light. Exact where
+// every side of every leaf sees the same mean (a homogeneous medium), and for two facing layers (the
+// adding solution between them, any R and T). Weighting every side alike instead (the sky-facing sides,
+// which no leaf sees, included) made the default tree's foliage sky 1.13x the path tracer's.
 struct BounceSide {
     glm::dvec3 sky{0.0};            // the sky the side receives straight: I (V / V0)^n (Eq. 3's lit term)
     double open = 1.0;              // v = (V / V0)^n, the open part of its sky, [0, 1]
@@ -116,8 +121,8 @@ inline constexpr double kMaxBounceAlbedo = 0.95;
 struct LeafBounceField {
     glm::dvec3 radiance{0.0};   // L of the sky (the BounceSide::sky given)
     // L per unit of the leaves' mean first-scatter irradiance over all sides (area-weighted): the same
-    // solve for a source that lights the sides directly, sum a rho (D_f + D_b) / sum a (2 - ...) with
-    // rho the mean albedo: the sun's mean-field scattered light (docs/lighting.md, crown_bounce).
+    // solve for a source that lights every side with the same D, sum a (F_f + F_b) / sum a (b_f + b_b -
+    // F_f b_f - F_b b_b): the sun's mean-field scattered light (docs/lighting.md, crown_bounce).
     glm::dvec3 gain{0.0};
 };
 // Per channel; 0 for no leaves or no area. Non-finite or negative inputs count as 0.

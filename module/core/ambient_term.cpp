@@ -272,23 +272,53 @@ LeafBounceField leafBounceField(std::span<const BounceLeaf> leaves) {
     const auto albedo = [&](const BounceSide& s) {
         return glm::min(clean3(s.reflectance) + clean3(s.transmittance), glm::dvec3(kMaxBounceAlbedo));
     };
-    glm::dvec3 emitted(0.0), kept(0.0), albedoSum(0.0);
+    // R and T scaled as `albedo` scales their sum, so that no leaf sends out more than kMaxBounceAlbedo.
+    const auto lobes = [&](const BounceSide& s, glm::dvec3* r, glm::dvec3* t) {
+        const glm::dvec3 sum = clean3(s.reflectance) + clean3(s.transmittance), rho = albedo(s);
+        for (int c = 0; c < 3; ++c) {
+            const double scale = sum[c] > 0.0 ? rho[c] / sum[c] : 0.0;
+            (*r)[c] = clean(s.reflectance[c]) * scale;
+            (*t)[c] = clean(s.transmittance[c]) * scale;
+        }
+    };
+    glm::dvec3 emitted(0.0), emittedAll(0.0), seenBlocked(0.0), sentToLeaves(0.0), kept(0.0), albedoSum(0.0);
+    double blockedSum = 0.0;
     for (const BounceLeaf& leaf : leaves) {
         const double a = clean(leaf.area);
         if (a == 0.0) continue;
         const glm::dvec3 rhoFront = albedo(leaf.front), rhoBack = albedo(leaf.back);
+        glm::dvec3 rFront, tFront, rBack, tBack;
+        lobes(leaf.front, &rFront, &tFront);
+        lobes(leaf.back, &rBack, &tBack);
         const double blockedFront = 1.0 - std::clamp(clean(leaf.front.open), 0.0, 1.0);
         const double blockedBack = 1.0 - std::clamp(clean(leaf.back.open), 0.0, 1.0);
-        emitted += a * (rhoFront * clean3(leaf.front.sky) + rhoBack * clean3(leaf.back.sky));
+        // What the leaf sends towards other leaves per unit irradiance on its front and on its back:
+        // each side sends its radiance out over its blocked part only (reciprocity: the part of a
+        // side's view that meets leaves is the part from which leaves see it).
+        const glm::dvec3 fromFront = blockedFront * rFront + blockedBack * tFront;
+        const glm::dvec3 fromBack = blockedBack * rBack + blockedFront * tBack;
+        emitted += a * (fromFront * clean3(leaf.front.sky) + fromBack * clean3(leaf.back.sky));
+        emittedAll += a * (rhoFront * clean3(leaf.front.sky) + rhoBack * clean3(leaf.back.sky));
+        seenBlocked += a * (fromFront * blockedFront + fromBack * blockedBack);
+        sentToLeaves += a * (fromFront + fromBack);
+        blockedSum += a * (blockedFront + blockedBack);
         kept += a * (2.0 - rhoFront * blockedFront - rhoBack * blockedBack);
         albedoSum += a * (rhoFront + rhoBack);
     }
-    // kept >= 2 (1 - kMaxBounceAlbedo) sum a > 0 whenever some leaf has area.
     LeafBounceField field;
     for (int c = 0; c < 3; ++c) {
-        if (!(kept[c] > 0.0)) continue;
-        field.radiance[c] = emitted[c] / kept[c];
-        field.gain[c] = albedoSum[c] / kept[c];
+        // blockedSum - seenBlocked >= (1 - kMaxBounceAlbedo) blockedSum > 0 whenever some side is blocked.
+        // No side blocked: no leaf sees another, and L is the limit of a crown opening up, the mean of
+        // what every side sends out (nothing receives it; crown_neighbours reads I - L).
+        // kept >= 2 (1 - kMaxBounceAlbedo) sum a > 0 whenever some leaf has area.
+        const double exchanged = blockedSum - seenBlocked[c];
+        if (exchanged > 0.0) {
+            field.radiance[c] = emitted[c] / exchanged;
+            field.gain[c] = sentToLeaves[c] / exchanged;
+        } else if (kept[c] > 0.0) {
+            field.radiance[c] = emittedAll[c] / kept[c];
+            field.gain[c] = albedoSum[c] / kept[c];
+        }
     }
     return field;
 }
