@@ -68,7 +68,8 @@ PathScene pathSceneOf(const scene::Scene& instanced) {
         const scene::Primitive& primitive = s.primitives[sourceOf[t.index].primitive];
         const std::vector<glm::vec2>& uvs = uvsOf[sourceOf[t.index].primitive];
         TintedTriangle& tint = (*tinted)[t.index];
-        const bool coloured = primitive.colors.size() == primitive.positions.size();
+        // A COLOR_0 Canopy's bake wrote is its display copy of the ambient, no albedo.
+        const bool coloured = primitive.colors.size() == primitive.positions.size() && !primitive.colorsFromBake;
         const scene::Texture* texture = usableTexture(s, material);
         const bool textured = texture && uvs.size() == primitive.positions.size();
         for (int corner = 0; corner < 3; ++corner) {

@@ -28,3 +28,12 @@ if(TARGET canopy_host_integration)
   target_include_directories(test_host_integration PRIVATE ${PROJECT_SOURCE_DIR}/samples/host_integration)
   canopy_test_runs(test_host_integration canopy_host_integration CANOPY_HOST_INTEGRATION_PATH)
 endif()
+
+# glTF's COLOR_0 in the renderer: every class tinted, alpha cuts, the bake's display COLOR_0 tints
+# nothing (a file `canopy bake` wrote); analytic Lambert values.
+if(CANOPY_WITH_GLTF)
+  canopy_add_test(NAME test_vertex_colors SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_vertex_colors.cpp
+    LIBS canopy_sample_renderer canopy::gltf canopy_gltf_test_assets canopy_test_support
+    GPU)
+  canopy_test_runs(test_vertex_colors canopy_runner CANOPY_RUNNER_PATH)
+endif()

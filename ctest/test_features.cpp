@@ -94,7 +94,7 @@ TEST(Features, NoReceiversNoReceiverPipeline) {
         EXPECT_FALSE(f.find(term)->enabled) << term << ": " << f.find(term)->reason;
     }
     EXPECT_NE(test::compactJson(render::featuresJson(f)).find("\"crown_scatter\":1,\"crown_transmission\":0,\"sky_occlusion\":0,\"crown_neighbours\":"), std::string::npos);
-    EXPECT_NE(test::compactJson(render::featuresJson(f)).find("\"self_maps\":0}"), std::string::npos);
+    EXPECT_NE(test::compactJson(render::featuresJson(f)).find("\"self_maps\":0,\"vertex_colors\":0}"), std::string::npos);
     // The receiver path could not have contributed: same pixels as the all-paths pipeline.
     render::RenderSettings all = smallCanopy();
     all.forceAllPaths = true;

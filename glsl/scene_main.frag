@@ -13,7 +13,7 @@
 //  loop over them is unrolled at compile time (kLightCount), and the spot and point code exists only in
 //  pipelines whose scene has such a light (kSpotLights, kPointLights).
 //  Baked ambient already holds the leaf's base colour factor (C of Eq. 3): it is modulated by the
-//  base colour texture only, so the factor is not applied twice.
+//  base colour texture and COLOR_0 only, so the factor is not applied twice.
 #include "scene_common.glsl"
 #include "scene_frame.glsl"
 #include "scene_lights.glsl"
@@ -76,6 +76,9 @@ layout(constant_id = 21) const int kSkyOcclusion = 1;
 layout(constant_id = 22) const int kCrownNeighbours = 0;
 // 1 = light 0's tree shadows its own leaves from its asset's self-shadow maps (RenderSettings::selfShadowMaps).
 layout(constant_id = 23) const int kSelfMaps = 0;
+// 1 = some draw has COLOR_0: glTF's vertex colour multiplies the base colour (rgb the albedo of every
+// class, alpha the coverage); 0 = white, no colour input read.
+layout(constant_id = 24) const int kVertexColors = 0;
 
 // The physical leaf's lamina passes nothing straight: its light-map weight is 1 and its transmittance
 // constant that of the clamped transparency 1e-6 (canopy::leafLogOverOpacity(0)).
@@ -100,6 +103,7 @@ layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormal
 // The far tier (samples/renderer/impostor_stage.h): the impostor takes this share of the pixels.
 #include "impostor_common.glsl"
 layout(location = 7) flat in float inImpostorFade;
+layout(location = 11) in vec4 inVertexColor;  // COLOR_0 (kVertexColors)
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
@@ -422,8 +426,11 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
     }
 
 void main() {
-    vec4 textureColor = draw.params.z > 0.5 ? texture(baseColorTexture, inTexcoord) : vec4(1.0);
-    vec4 albedo = draw.baseColor * textureColor;
+    // What varies over the surface: the texture times COLOR_0 (glTF: both multiply the base colour
+    // factor, alpha too). Baked ambient holds the factor only, so it takes this tint alone.
+    const vec4 surfaceTint = (draw.params.z > 0.5 ? texture(baseColorTexture, inTexcoord) : vec4(1.0)) *
+                              (kVertexColors != 0 ? inVertexColor : vec4(1.0));
+    vec4 albedo = draw.baseColor * surfaceTint;
     if (alphaRejected(albedo.a)) discard;
     if (inImpostorFade > 0.0 && impostorDither(gl_FragCoord.xy) < inImpostorFade) discard;
 
@@ -469,7 +476,7 @@ void main() {
             color += albedo.rgb * direct;
         }
         if (wantAmbient) {
-            color += sf.isLeaf && kBakedAmbient != 0 ? textureColor.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
+            color += sf.isLeaf && kBakedAmbient != 0 ? surfaceTint.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
                      : crownHidesSky                  ? albedo.rgb * frame.ambientColor.rgb * crownSkyVisibility(sf)
                                                       : albedo.rgb * frame.ambientColor.rgb;
         }

@@ -16,6 +16,9 @@ layout(constant_id = 9) const int kWind = 0;
 layout(constant_id = 10) const int kNormalMaps = 0;
 // 1 = self-shadow maps (scene_self_shadow.glsl): the object-space position, light and slot are passed on.
 layout(constant_id = 23) const int kSelfMaps = 0;
+// 1 = some draw has COLOR_0 (glTF's vertex colour): passed on to multiply the base colour; 0: the input
+// aliases the position and is never read, the fragment stage takes white.
+layout(constant_id = 24) const int kVertexColors = 0;
 
 layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
@@ -34,6 +37,7 @@ layout(location = 12) in vec4 inNormalRow2;
 // Level of detail (docs/lod.md): the vertex's leaf centre (without LOD the pipeline aliases it onto
 // the position); the growth of the instance's level is inNormalRow0.w.
 layout(location = 13) in vec3 inLeafCentre;
+layout(location = 14) in vec4 inColor;  // COLOR_0, RGBA16 UNORM (white in draws without it)
 
 layout(location = 0) out vec3 outWorldPosition;
 layout(location = 1) out vec3 outNormal;
@@ -47,6 +51,7 @@ layout(location = 7) flat out float outImpostorFade;
 layout(location = 8) out vec3 outObjectPosition;
 layout(location = 9) flat out vec4 outSelfShadowLight;  // xyz light 0's way in the object frame, w world units per object unit
 layout(location = 10) flat out int outSelfShadowSlot;    // InstanceRecord normalRows[2].w - 1 (-1: no maps)
+layout(location = 11) out vec4 outColor;                 // COLOR_0 (kVertexColors)
 
 vec3 posedPosition(vec3 position) {
     if (kWind == 0) return position;
@@ -86,5 +91,6 @@ void main() {
     outObjectPosition = kSelfMaps != 0 ? p.xyz : vec3(0.0);
     outSelfShadowLight = kSelfMaps != 0 && dot(objectLight, objectLight) > 0.0 ? vec4(normalize(objectLight), pow(det, 1.0 / 3.0)) : vec4(0.0);
     outSelfShadowSlot = kSelfMaps != 0 ? int(inNormalRow2.w + 0.5) - 1 : -1;
+    outColor = kVertexColors != 0 ? inColor : vec4(1.0);
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

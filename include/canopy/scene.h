@@ -91,6 +91,10 @@ struct Primitive {
     std::vector<glm::vec2> texcoords;  // TEXCOORD_0; may be empty
     std::vector<glm::vec2> texcoords1; // TEXCOORD_1; may be empty
     std::vector<glm::vec4> colors;     // COLOR_0 as loaded; may be empty
+    // COLOR_0 is the display copy of the front ambient that Canopy's bake wrote (gltf.h saveScene: an
+    // accessor with extras.canopy, or an older file's COLOR_0 beside _CANOPY_AO_BACK), not a vertex
+    // colour: no albedo (vertexColorsOf).
+    bool colorsFromBake = false;
     std::vector<uint32_t> indices;     // triangle list
     // Foliage only: per vertex, the 1-based global leaf id (Scene::leaves[id - 1]).
     std::vector<uint32_t> leafIds;
@@ -165,6 +169,15 @@ Scene expandInstances(const Scene& scene);
 // the light pass's and the bake's alpha masks, the classifier) reads these, so they all cut a leaf
 // where the others do.
 std::vector<glm::vec2> baseColorTexcoords(const Scene& scene, const Primitive& primitive);
+
+// The primitive's vertex colours as glTF's COLOR_0 defines them, a linear RGBA factor on the base colour
+// (the albedo and the alpha): its colors, or null when it has none per vertex or they are the bake's
+// display copy (Primitive::colorsFromBake).
+inline const std::vector<glm::vec4>* vertexColorsOf(const Primitive& primitive) {
+    return !primitive.colorsFromBake && !primitive.colors.empty() && primitive.colors.size() == primitive.positions.size()
+               ? &primitive.colors
+               : nullptr;
+}
 
 // Per-vertex tangents from the uvs (per-triangle uv derivatives accumulated per vertex, then
 // Gram-Schmidt against the normal; w = handedness): for normal-mapped primitives without TANGENT.

@@ -407,9 +407,15 @@ const json* PrimitiveSource::extras(int meshIndex, int primIndex) const {
     return canopy && canopy->is_object() ? canopy : nullptr;
 }
 
+// The record a Canopy-written COLOR_0 carries (accessors[i].extras.canopy), null otherwise.
+const json* colorRecordOf(const json& document, int accessor) {
+    const json* record = member(member(element(member(&document, "accessors"), accessor), "extras"), "canopy");
+    return record && record->is_object() ? record : nullptr;
+}
+
 // The scale a Canopy-written COLOR_0 was divided by (accessors[i].extras.canopy.scale), 1 otherwise.
 float colorScaleOf(const json& document, int accessor) {
-    const json* scale = member(member(member(element(member(&document, "accessors"), accessor), "extras"), "canopy"), "scale");
+    const json* scale = member(colorRecordOf(document, accessor), "scale");
     return scale && scale->is_number() && std::isfinite(scale->get<double>()) && scale->get<double>() > 0 ? float(scale->get<double>()) : 1.f;
 }
 
@@ -480,6 +486,10 @@ void readExtraAttributes(const PrimitiveSource& src, scene::Primitive& p, bool* 
             for (int k = 0; k < std::min(v.components, 4); ++k) c[k] = float(v.component(i, k));
             p.colors[i] = c;
         }
+        // Canopy's own display copy of the front ambient (gltf_io.cpp writeBakedAttributes): an accessor
+        // with extras.canopy, or an older file's COLOR_0 beside _CANOPY_AO_BACK without _CANOPY_AO.
+        p.colorsFromBake = colorRecordOf(src.document, src.attribute("COLOR_0")) != nullptr ||
+                           (src.attribute("_CANOPY_AO_BACK") >= 0 && src.attribute("_CANOPY_AO") < 0);
     }
     if (src.attribute("_LEAF_ID") >= 0) {
         const AccessorView v = src.view("_LEAF_ID");

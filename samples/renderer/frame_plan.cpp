@@ -43,7 +43,11 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
     plan.depthPass = !plan.canopyLighting || (s.occluderShadows && !packed.casters.empty());
     for (const Draw& d : packed.draws) plan.normalMaps |= d.normalTexture >= 0;
     plan.normalMaps = plan.normalMaps && s.terms != Terms::None;
-    plan.vertexStride = plan.normalMaps ? kNormalMappedVertexStride : plan.bakedAmbient ? kBakedVertexStride : kUnbakedVertexStride;
+    for (const Draw& d : packed.draws) plan.vertexColors |= d.vertexColors;
+    plan.vertexStride = plan.vertexColors ? kColoredVertexStride
+                        : plan.normalMaps ? kNormalMappedVertexStride
+                        : plan.bakedAmbient ? kBakedVertexStride
+                                            : kUnbakedVertexStride;
     plan.cascades = s.cascades > 0 ? std::min(s.cascades, kMaxShadowCascades) : scene.instanceSets.empty() ? 1u : 3u;
     const std::vector<SceneLight> lights = createdLights(s);
     plan.lightCount = uint32_t(lights.size());
@@ -139,6 +143,14 @@ FeatureDecision decideNormalMaps(const FramePlan& p, const RenderSettings& s) {
                                        "the normal map sampled in the main pass"
             : s.terms == Terms::None ? "no lighting term is shown: normal maps are not read"
                                      : "no material has a (decoded) normal map: no tangents uploaded, no normal-map code"};
+}
+
+FeatureDecision decideVertexColors(const FramePlan& p) {
+    return {"vertex_colors", p.vertexColors,
+            p.vertexColors ? "some primitive has COLOR_0: it multiplies the base colour (rgb the albedo, alpha the coverage) of "
+                             "every class; 88-byte vertices, white in the draws without it (vertex_colors = 1)"
+                           : "no primitive has COLOR_0 of its own (a COLOR_0 Canopy's bake wrote is its display copy of the "
+                             "ambient, no albedo): white, no colour fetch"};
 }
 
 FeatureDecision decideOccluderDepthMap(const FramePlan& p) {
@@ -238,6 +250,7 @@ std::vector<FeatureDecision> FramePlan::features(const RenderSettings& s, const 
             decideWind(*this, s),
             decideLevelOfDetail(*this, s),
             decideNormalMaps(*this, s),
+            decideVertexColors(*this),
             decideLocalLights(*this, LightType::Spot),
             decideLocalLights(*this, LightType::Point),
             decideStencilCounts(outcome),

@@ -82,6 +82,7 @@ struct FramePlan {
     uint32_t cascades = 1;
     bool wind = false;              // RenderSettings::wind with a tree to pose: wind weights on the GPU, kWind pipelines
     bool normalMaps = false;        // some draw has a tangent-space normal map: 80-byte vertices, kNormalMaps pipelines
+    bool vertexColors = false;      // some draw has COLOR_0 (Draw::vertexColors): 88-byte vertices, kVertexColors pipelines
     // The light maps are a stencil encoding (RenderSettings::lightMapEncoding, as the light stage made
     // them): stencil_counts pipelines, which read each light's count image (kBindingLightCounts).
     bool stencilCounts = false;

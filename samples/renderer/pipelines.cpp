@@ -83,7 +83,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                                 plan.temporalV ? 1 : 0, int32_t(plan.physicalLeaf ? 1 : 0),
                                                 plan.leafTransmission ? 1 : 0, plan.crownScatter ? 1 : 0,
                                                 plan.crownTransmission ? 1 : 0, plan.skyOcclusion ? 1 : 0,
-                                                plan.crownNeighbours ? 1 : 0, plan.selfMaps ? 1 : 0};
+                                                plan.crownNeighbours ? 1 : 0, plan.selfMaps ? 1 : 0, plan.vertexColors ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};
@@ -93,9 +93,11 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
 
     // Without baked ambient the vertex is the 32-byte prefix and the two ambient inputs, unused after
     // specialisation (kBakedAmbient = 0), alias the position: the shader still declares them, so
-    // validation wants them described. The same for the tangent inputs without normal maps.
+    // validation wants them described. The same for the tangent inputs without normal maps, and the
+    // colour without vertex colours.
     const bool baked = plan.vertexStride >= kBakedVertexStride;
     const bool normalMapped = plan.vertexStride >= kNormalMappedVertexStride;
+    const bool colored = plan.vertexStride >= kColoredVertexStride;
     host::GraphicsPipelineDesc desc;
     desc.layout = layout;
     desc.vertexShader = mainVert_;
@@ -110,7 +112,8 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
         {kAttrAmbientBack, 0, VK_FORMAT_R32G32B32_SFLOAT, baked ? uint32_t(offsetof(Vertex, ambientBack)) : 0u},
         {kAttrTangent, 0, normalMapped ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32G32B32_SFLOAT,
          normalMapped ? uint32_t(offsetof(Vertex, tangent)) : 0u},
-        {kAttrNormalTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, normalMapped ? uint32_t(offsetof(Vertex, normalTexcoord)) : 0u}};
+        {kAttrNormalTexcoord, 0, VK_FORMAT_R32G32_SFLOAT, normalMapped ? uint32_t(offsetof(Vertex, normalTexcoord)) : 0u},
+        {kAttrColor, 0, colored ? VK_FORMAT_R16G16B16A16_UNORM : VK_FORMAT_R32G32B32_SFLOAT, colored ? uint32_t(offsetof(Vertex, color)) : 0u}};
     desc.extraBindings = {{kBindingInstance, uint32_t(sizeof(InstanceRecord)), VK_VERTEX_INPUT_RATE_INSTANCE}};
     // Level of detail: the leaf centres, a stream of their own; without, the input aliases the position.
     if (plan.lod) desc.extraBindings.push_back({kBindingLeafCentre, uint32_t(sizeof(glm::vec3)), VK_VERTEX_INPUT_RATE_VERTEX});

@@ -116,6 +116,12 @@ std::vector<glm::vec4> tangentsOf(const scene::Scene& scene, const scene::Primit
     return copy.tangents;
 }
 
+// COLOR_0 as RGBA16 UNORM (Vertex::color): clamped to [0, 1] as glTF's colours are (a non-finite
+// channel is white), rounded to the nearest step.
+void packColor(const glm::vec4& color, uint16_t out[4]) {
+    for (int k = 0; k < 4; ++k) out[k] = uint16_t(std::lround(std::clamp(std::isfinite(color[k]) ? color[k] : 1.f, 0.f, 1.f) * 65535.f));
+}
+
 // Appends the vertices (as stored: object space for an instanced asset, whose tangents the vertex
 // shader turns with the instance); world-space ones grow the bounds directly, instanced ones through
 // `transforms`. Sets draw->objectBounds, the box of the vertices as stored.
@@ -130,6 +136,8 @@ void appendVertices(const scene::Scene& scene, const scene::Primitive& prim, con
         tangents = tangentsOf(scene, prim, normals);
         normalUvs = scene.materials[size_t(prim.material)].normalTexCoord == 1 ? &prim.texcoords1 : &prim.texcoords;
     }
+    const std::vector<glm::vec4>* colors = scene::vertexColorsOf(prim);
+    draw->vertexColors = colors != nullptr;
     const bool caster = draw->caster;
     Bounds& object = draw->objectBounds;
     for (size_t v = 0; v < n; ++v) {
@@ -142,6 +150,7 @@ void appendVertices(const scene::Scene& scene, const scene::Primitive& prim, con
         if (normalUvs) vertex.normalTexcoord = (*normalUvs)[v];
         if (prim.ambientFront.size() == n) vertex.ambientFront = prim.ambientFront[v];
         if (prim.ambientBack.size() == n) vertex.ambientBack = prim.ambientBack[v];
+        packColor(colors ? (*colors)[v] : glm::vec4(1.f), vertex.color);
         packed->vertices.push_back(vertex);
         object.add(vertex.position);
         if (transforms) continue;

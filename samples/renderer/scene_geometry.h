@@ -41,6 +41,7 @@ struct Draw {
     DrawPush push{};
     scene::SurfaceClass surface = scene::SurfaceClass::Receiver;
     bool caster = false;  // drawn into the depth shadow map
+    bool vertexColors = false;  // the primitive's COLOR_0 is in its vertices (scene::vertexColorsOf; else white)
     bool isLeaf() const { return surface == scene::SurfaceClass::Foliage; }
 };
 

@@ -25,7 +25,8 @@ void SceneResources::createGeometry(const scene::Scene& scene, const PackedScene
     indices_ = objects_.buffer(packed.indices.size() * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
     std::memcpy(indices_.mapped, packed.indices.data(), packed.indices.size() * sizeof(uint32_t));
     const VkDevice device = objects_.device();
-    report->resources.push_back({stride == kNormalMappedVertexStride ? "renderer.vertices (80 B: + baked ambient, tangent, normal-map uv)"
+    report->resources.push_back({stride == kColoredVertexStride      ? "renderer.vertices (88 B: + baked ambient, tangent, normal-map uv, COLOR_0)"
+                                 : stride == kNormalMappedVertexStride ? "renderer.vertices (80 B: + baked ambient, tangent, normal-map uv)"
                                  : stride == kBakedVertexStride     ? "renderer.vertices (56 B: + baked ambient)"
                                                                     : "renderer.vertices (32 B)",
                                  deviceBytes(device, vertices_)});

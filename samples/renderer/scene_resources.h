@@ -1,5 +1,5 @@
 // The scene's GPU resources, made once per scene: the vertex buffer (in the plan's vertex layout:
-// 32 bytes, 56 with baked ambient, 80 with normal maps), the index buffer, the instance records (96
+// 32 bytes, 56 with baked ambient, 80 with normal maps, 88 with COLOR_0), the index buffer, the instance records (96
 // bytes each, the only part that grows with the instance count), the base colour textures (sRGB) and
 // normal maps (UNORM) with a 1x1 white stand-in for untextured draws, their sampler and one
 // descriptor set per pair of textures a draw uses (set 0).

@@ -80,20 +80,25 @@ inline constexpr float kClassFoliage = 0.f, kClassOccluder = 1.f, kClassReceiver
 // The interleaved vertex: position, normal, texcoord (the 32-byte prefix every pipeline reads),
 // then the baked ambient front/back (read only when the scene has it: kBakedAmbient), then the
 // tangent (xyz world, w handedness) and the normal map's uvs (read only when some draw has a normal
-// map: kNormalMaps). A scene uploads the shortest prefix its features need (FramePlan::vertexStride).
+// map: kNormalMaps), then glTF's COLOR_0 as RGBA16 UNORM (read only when some draw has vertex
+// colours: kVertexColors; white in the other draws). A scene uploads the shortest prefix its features
+// need (FramePlan::vertexStride).
 struct Vertex {
     glm::vec3 position, normal;
     glm::vec2 texcoord;  // the base colour's uvs: its TEXCOORD set, KHR_texture_transform applied
     glm::vec3 ambientFront, ambientBack;
     glm::vec4 tangent;
     glm::vec2 normalTexcoord;
+    uint16_t color[4];  // COLOR_0 (scene::vertexColorsOf), 65535 = 1: a linear factor on the base colour
 };
-static_assert(sizeof(Vertex) == 80);
+static_assert(sizeof(Vertex) == 88);
 inline constexpr uint32_t kUnbakedVertexStride = 32;  // position + normal + texcoord
 inline constexpr uint32_t kBakedVertexStride = 56;    // + baked ambient
-inline constexpr uint32_t kNormalMappedVertexStride = uint32_t(sizeof(Vertex));  // + tangent + normal-map uvs
+inline constexpr uint32_t kNormalMappedVertexStride = 80;  // + tangent + normal-map uvs
+inline constexpr uint32_t kColoredVertexStride = uint32_t(sizeof(Vertex));  // + COLOR_0
 static_assert(offsetof(Vertex, ambientFront) == kUnbakedVertexStride);
 static_assert(offsetof(Vertex, tangent) == kBakedVertexStride);
+static_assert(offsetof(Vertex, color) == kNormalMappedVertexStride);
 
 // Per instance (binding 1, instance rate): the object -> world affine as three rows, and the rows of
 // the matrix normals go through (the cofactor of the 3x3 part, signed so a mirror keeps normals
@@ -114,7 +119,7 @@ static_assert(sizeof(InstanceRecord) == 96);
 // leaf-centre input aliases the position (scene_main.vert then never grows a leaf).
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
                           kAttrAmbientBack = 4, kAttrTangent = 5, kAttrNormalTexcoord = 6, kAttrInstanceRow0 = 7,
-                          kAttrInstanceNormalRow0 = 10, kAttrLeafCentre = 13;
+                          kAttrInstanceNormalRow0 = 10, kAttrLeafCentre = 13, kAttrColor = 14;
 inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1, kBindingLeafCentre = 2;
 
 // Descriptor sets: set 0 = the draw's textures (binding 0 base colour, sRGB; binding 1 normal map,
@@ -142,18 +147,19 @@ inline constexpr uint32_t kTemporalHistoryImages = 3;
 // the empty 1x1 maps without them.
 inline constexpr uint32_t kBindingSelfShadowMaps = 7, kBindingSelfShadowCounts = 8;
 
-// Specialization constants of scene_main.{vert,frag}, constant_id 0..15, in this order. light_count:
+// Specialization constants of scene_main.{vert,frag}, constant_id 0..kMainVariantCount - 1, in this order. light_count:
 // the lights shaded (1..kShaderMaxLights); spot_lights / point_lights: 1 when some light is of that
 // kind (0 leaves that kind's code out of the pipeline); light_filter: RenderSettings::lightLookup;
 // stencil_counts: 1 when the light maps are a stencil encoding (the counts from kBindingLightCounts);
 // temporal_v: 1 = RenderSettings::temporalV (the V history is read, blended and written; 0: no
-// temporal code and no history attachments).
-inline constexpr uint32_t kMainVariantCount = 24;
+// temporal code and no history attachments); vertex_colors: 1 when some draw has COLOR_0 (kAttrColor
+// read and multiplied into the base colour; 0: the attribute aliases the position and is never read).
+inline constexpr uint32_t kMainVariantCount = 25;
 inline constexpr const char* kMainVariantNames[kMainVariantCount] = {
     "lighting", "terms", "model", "depth_map", "pcf", "baked_ambient", "surface", "aovs", "cascades", "wind", "normal_maps",
     "light_count", "spot_lights", "point_lights", "light_filter", "stencil_counts", "temporal_v",
     "leaf_model", "leaf_transmission", "crown_scatter", "crown_transmission", "sky_occlusion",
-    "crown_neighbours", "self_maps"};
+    "crown_neighbours", "self_maps", "vertex_colors"};
 
 // Per-pixel AOVs (scene_main.frag, constant `aovs` = 1): colour attachments after the colour at
 // location 0, all RGBA32F. Position: xyz world position of the visible surface, w its AOV class
