@@ -51,7 +51,7 @@ layout(location = 7) flat out float outImpostorFade;
 layout(location = 8) out vec3 outObjectPosition;
 layout(location = 9) flat out vec4 outSelfShadowLight;  // xyz light 0's way in the object frame, w world units per object unit
 layout(location = 10) flat out int outSelfShadowSlot;    // InstanceRecord normalRows[2].w - 1 (-1: no maps)
-layout(location = 11) out vec4 outColor;                 // COLOR_0 (kVertexColors)
+layout(location = 11) out vec4 outVertexColor;           // COLOR_0 (kVertexColors)
 
 vec3 posedPosition(vec3 position) {
     if (kWind == 0) return position;
@@ -91,6 +91,6 @@ void main() {
     outObjectPosition = kSelfMaps != 0 ? p.xyz : vec3(0.0);
     outSelfShadowLight = kSelfMaps != 0 && dot(objectLight, objectLight) > 0.0 ? vec4(normalize(objectLight), pow(det, 1.0 / 3.0)) : vec4(0.0);
     outSelfShadowSlot = kSelfMaps != 0 ? int(inNormalRow2.w + 0.5) - 1 : -1;
-    outColor = kVertexColors != 0 ? inColor : vec4(1.0);
+    outVertexColor = kVertexColors != 0 ? inColor : vec4(1.0);
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }
