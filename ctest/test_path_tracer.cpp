@@ -429,4 +429,21 @@ TEST(PathScene, VertexColoursAreInterpolatedOverTheTriangle) {
                 factor * glm::dvec3(0.25, 0.25, 0.5) * kSunIrradiance / kPi, "a quarter of the way to (1, -1)");
 }
 
+TEST(PathScene, BakedDisplayColourIsNoAlbedo) {
+    // A COLOR_0 Canopy's bake wrote (its display copy of the front ambient, Primitive::colorsFromBake)
+    // tints nothing: the lit side reflects the factor alone. No texture.
+    canopy::scene::Material material;
+    material.baseColor = glm::vec4(0.6f, 0.8f, 0.4f, 1.f);
+    canopy::scene::Scene s = texturedLeafScene(material, std::vector<glm::vec4>(4, glm::vec4(0.1f, 0.2f, 0.05f, 1.f)));
+    s.primitives[0].colorsFromBake = true;
+    const canopy::test::PathScene scene = canopy::test::pathSceneOf(s);
+    EXPECT_EQ(scene.colouredTriangles, 0u);
+    PathLights lights;
+    lights.sunIrradiance = kSunIrradiance;  // straight down
+    const PathTracer tracer(*scene.geometry, scene.surfaces, lights, PathSettings{}, scene.tint);
+    PathRandom random(7);
+    expectExact(tracer.sample(glm::dvec3(0.0, 1.0, 0.5), glm::dvec3(0.0, -1.0, 0.0), PathPass::Sun, random),
+                glm::dvec3(glm::vec3(material.baseColor)) * kSunIrradiance / kPi, "the factor alone");
+}
+
 }  // namespace
