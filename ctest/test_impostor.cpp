@@ -280,6 +280,15 @@ TEST(ImpostorScene, EveryTreeBehindTheCamera) {
 
 namespace {
 
+// One tree asset (1,000 leaves), `trees` instances on the forest's grid, with its ground.
+scene::Scene forestOf(uint32_t trees) {
+    scene::ProceduralForestParams params;
+    params.treeCount = trees;
+    params.assets = 1;
+    params.tree.leafCount = 1000;
+    return scene::makeProceduralForest(params);
+}
+
 // The crown's light map, block by block (blocks of kBlock^2 texels: a far cascade's texels on the
 // crown): the map's opacity-weighted count against the ray cast's, and the nearest and farthest depth.
 constexpr uint32_t kShadowMap = 64, kBlock = 16;
@@ -389,11 +398,7 @@ TEST(ImpostorShadow, TheFarTreesLightMapCarriesTheCrownsCount) {
 // (the leaves' own path, printed beside it, is the model's error at this map size). Without the far
 // tier's density shadow the ground loses nothing.
 TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
-    scene::ProceduralForestParams params;
-    params.treeCount = 9;
-    params.assets = 1;
-    params.tree.leafCount = 1000;
-    const scene::Scene scene = scene::makeProceduralForest(params);
+    const scene::Scene scene = forestOf(9);
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
     // 0: the trees' LOD leaves (the yardstick, printed); then the default far tier (4 leaves measured
     // +72.6 %, docs/lod.md: not run here, to keep the test's time).
@@ -423,6 +428,53 @@ TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
         if (farLeaves == render::RenderSettings{}.impostorLightLeaves) {
             EXPECT_NEAR(lost / exactLost, 1.0, 0.35);
         }
+    }
+}
+
+// The far caster culling (RenderSettings::impostorLightCull, lod_stage.h FarCasterView): a forest of
+// 400 trees, every one an impostor, seen in part from above under cascades; from the second frame on
+// the trees whose light columns miss the view are left out of the light pass. V at every pixel against
+// the exact ray cast of every tree's leaves: the culling drops trees and changes neither the ground's
+// nor the foliage's error nor their mean V by more than 1e-3 (the culled trees shade no pixel in view;
+// the cascades' depth ranges, fitted to what they draw, move the depths' low bits). Culling by the
+// crown's sphere alone, without its light column, loses the shadows that trees beside the view cast
+// into it (seen: the ground's mean V then differs).
+TEST(ImpostorShadow, FarCastersOutOfViewShadeNothingInView) {
+    const scene::Scene scene = forestOf(400);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    test::AovError errors[2];
+    for (const bool cull : {false, true}) {
+        render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 256);
+        s.cameraPosition = glm::vec3(10.f, 50.f, -8.f);
+        s.cameraTarget = glm::vec3(10.f, 0.f, 4.f);
+        s.cascades = 3;
+        s.aovs = true;
+        s.lod = s.impostors = true;
+        s.impostorPixels = 1e6f;
+        s.impostorCell = 8;
+        s.impostorLightCull = cull;
+        Renderer r = makeRenderer(scene, s);
+        ASSERT_TRUE(r.renderer);
+        renderAt(r, *s.cameraPosition, *s.cameraTarget);  // the first frame: no cascades known yet, nothing culled
+        EXPECT_EQ(r.renderer->counts().farLightCulled, 0u);
+        const render::RenderedImage img = renderAt(r, *s.cameraPosition, *s.cameraTarget);
+        const size_t culled = r.renderer->counts().farLightCulled;
+        errors[cull] = test::aovError(bench::aovPlanesOf(img.aov, 0), *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
+        std::printf("far caster culling %s: %zu of 400 trees left out of the light pass; ground %zu pixels, V MAE %.4f, mean V %.4f (exact "
+                    "%.4f); foliage %zu pixels, V MAE %.4f, mean V %.4f (exact %.4f)\n",
+                    cull ? "on" : "off", culled, errors[cull].receiver.pixels, errors[cull].receiver.meanAbsolute,
+                    errors[cull].receiver.meanRendered, errors[cull].receiver.meanExact, errors[cull].foliage.pixels,
+                    errors[cull].foliage.meanAbsolute, errors[cull].foliage.meanRendered, errors[cull].foliage.meanExact);
+        if (cull) EXPECT_GT(culled, 100u);
+        else EXPECT_EQ(culled, 0u);
+    }
+    ASSERT_GT(errors[0].receiver.pixels, 2000u);
+    ASSERT_GT(errors[0].foliage.pixels, 2000u);
+    ASSERT_LT(errors[0].receiver.meanExact, 0.9);  // the view's ground is under the forest's shadow
+    for (const auto& [with, without] : {std::pair{errors[1].receiver, errors[0].receiver}, std::pair{errors[1].foliage, errors[0].foliage}}) {
+        EXPECT_EQ(with.pixels, without.pixels);
+        EXPECT_NEAR(with.meanAbsolute, without.meanAbsolute, 1e-3);
+        EXPECT_NEAR(with.meanRendered, without.meanRendered, 1e-3);
     }
 }
 

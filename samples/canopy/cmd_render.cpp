@@ -57,6 +57,7 @@ struct RenderOptions {
     uint32_t selfMapBuckets = 64, selfMapSize = 512;
     float impostorPixels = 0.f;  // --impostors PX: the far tier's switch size (0: off)
     uint32_t impostorLightLeaves = canopy::render::RenderSettings{}.impostorLightLeaves;  // --impostor-light-leaves K
+    std::string impostorLightCull = "on";  // --impostor-light-cull on|off
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
     uint32_t lodLevelsPerOctave = 4;
     std::vector<std::string> foliage, occluder, receiver;
@@ -133,6 +134,7 @@ bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, s
     settings->impostors = !(o.impostorPixels == 0.f);  // a non-number reaches the check below, never "off"
     settings->impostorPixels = o.impostorPixels;
     settings->impostorLightLeaves = o.impostorLightLeaves;
+    settings->impostorLightCull = o.impostorLightCull == "on";
     if (settings->impostors && !(std::isfinite(o.impostorPixels) && o.impostorPixels > 0.f))
         return (*error = "--impostors must be a finite number of pixels > 0 (0: off)"), false;
     scene::LodSettings& l = settings->lodSettings;
@@ -365,6 +367,9 @@ void printSummary(const RenderOptions& o, const host::VulkanHost& host, const re
     if (lod)
         std::fprintf(stderr, "canopy render: level of detail: the shading pass drew %zu of the %zu leaves at full detail (%.1f %%)\n",
                      c.lodShadingLeaves, c.lodFullDetailLeaves, 100.0 * double(c.lodShadingLeaves) / double(c.lodFullDetailLeaves));
+    if (c.impostors > 0 || c.farLightCulled > 0)
+        std::fprintf(stderr, "canopy render: far tier: %zu trees drawn as impostors, %zu left out of the light pass (their light columns miss the view)\n",
+                     c.impostors, c.farLightCulled);
     std::fprintf(stderr, "canopy render: lighting: %s, terms %s, model %s; camera (%.3g, %.3g, %.3g) -> (%.3g, %.3g, %.3g)\n",
                  render::lightingName(settings.lighting), render::termsName(settings.terms),
                  render::modelName(settings.model), camera.position.x, camera.position.y, camera.position.z,
@@ -512,6 +517,10 @@ void addRenderCommand(CLI::App& app) {
                     "The far tier's density shadow: a tree drawn as its impostor only is in the light map as its first K "
                     "leaves, grown and weighted to carry the crown's count (at most its coarsest LOD level's); 0 = its LOD level")
         ->check(CLI::Range(0u, 1000000u))->capture_default_str();
+    cmd->add_option("--impostor-light-cull", options->impostorLightCull,
+                    "The far tier: leave a tree drawn as its impostor only out of the light pass where its light column "
+                    "misses the view (it shades nothing there; with cascades, from the second frame on)")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
     cmd->add_option("--lod-levels-per-octave", options->lodLevelsPerOctave,
                     "Level of detail: levels per halving of the leaf count (1..64)")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,

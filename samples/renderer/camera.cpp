@@ -180,9 +180,14 @@ ViewFrustum viewFrustum(const glm::mat4& m) {
     return f;
 }
 
-bool ViewFrustum::holds(const glm::vec3& centre, float radius) const {
-    for (const glm::vec4& p : planes)
-        if (glm::dot(glm::vec3(p), centre) + p.w < -radius * glm::length(glm::vec3(p))) return false;
+bool ViewFrustum::holds(const glm::vec3& centre, float radius) const { return holdsCapsule(centre, centre, radius); }
+
+bool ViewFrustum::holdsCapsule(const glm::vec3& a, const glm::vec3& b, float radius) const {
+    // Outside one plane with both ends: the whole segment is (the signed distance is linear along it).
+    for (const glm::vec4& p : planes) {
+        const float reach = -radius * glm::length(glm::vec3(p));
+        if (glm::dot(glm::vec3(p), a) + p.w < reach && glm::dot(glm::vec3(p), b) + p.w < reach) return false;
+    }
     return true;
 }
 

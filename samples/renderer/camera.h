@@ -52,6 +52,9 @@ struct ViewFrustum {
     glm::vec4 planes[6];
     // Whether a sphere reaches inside (conservative: a sphere near a corner may be kept).
     bool holds(const glm::vec3& centre, float radius) const;
+    // Whether a capsule (the segment a-b swept by a sphere of `radius`) reaches inside (conservative
+    // as holds(): a capsule outside near a corner may be kept).
+    bool holdsCapsule(const glm::vec3& a, const glm::vec3& b, float radius) const;
 };
 ViewFrustum viewFrustum(const glm::mat4& viewProj);
 // The world sphere that holds object box [lo, hi] under the 3x4 affine rows (object -> world).

@@ -36,6 +36,9 @@ private:
     std::vector<bool> known_;
 };
 
+// The light key of an instance left out of the light draws (every 8-bit level kFarLevel or below fits under it).
+constexpr uint64_t kNoLightDraw = ~uint64_t(0);
+
 FoliageDetail detailOf(const scene::LodLevel& level) { return {level.indexCount, level.countWeightScale, level.leafGrowth}; }
 
 // Whether shading never reads layer c for instance `t`: its crown sphere lies inside layer c - 1's
@@ -80,6 +83,7 @@ void LodDraws::build(const scene::FoliageLod& lod, const scene::LodSettings& set
     const uint32_t coarsest = scene::lodLevelIndex(lod, settings, 0.f);
     lightLeaves_.assign(std::max(cascades, 1u), 0);
     shadingLeaves_ = 0;
+    farLightCulled_ = 0;
     instanceLeaves_.assign(count, lod.leafCount);
     LevelCache level(lod, settings, view.farLightLeaves);
     const bool farTier = view.farTierFades && view.farLightLeaves > 0;
@@ -93,6 +97,11 @@ void LodDraws::build(const scene::FoliageLod& lod, const scene::LodSettings& set
         shadingKey[i] = shading;
         instanceLeaves_[i] = level(shading).leaves;
         if (farTier && view.farTierFades[i] >= 1.f) {
+            if (view.farLightCulled && view.farLightCulled[i]) {
+                lightKey[i] = kNoLightDraw;
+                ++farLightCulled_;
+                continue;
+            }
             for (uint32_t c = 0; c < std::max(cascades, 1u); ++c) lightKey[i] |= uint64_t(LevelCache::kFarLevel) << (8 * c);
             continue;
         }
@@ -106,6 +115,7 @@ void LodDraws::build(const scene::FoliageLod& lod, const scene::LodSettings& set
     std::vector<std::pair<uint32_t, uint32_t>> runs;
     const std::vector<uint32_t> byLight = groupBy(lightKey, &runs);
     for (const auto& [begin, end] : runs) {
+        if (lightKey[byLight[begin]] == kNoLightDraw) continue;
         std::vector<FoliageDetail> details;
         for (uint32_t c = 0; c < std::max(cascades, 1u); ++c) {
             const scene::LodLevel& l = level(uint32_t(lightKey[byLight[begin]] >> (8 * c)) & 0xFFu);

@@ -27,6 +27,9 @@ struct LodView {
     // canopy/lod.h's lodLevel) whatever its LOD level; 0 keeps its LOD level.
     const float* farTierFades = nullptr;
     uint32_t farLightLeaves = 0;
+    // Per instance, or null: 1 where an instance at fade 1 shades nothing in view through the light
+    // map (LodStage::build's far caster culling), so it is left out of the light draws.
+    const uint8_t* farLightCulled = nullptr;
 };
 
 struct LodShadingGroup {
@@ -58,6 +61,8 @@ public:
     uint64_t shadingLeaves() const { return shadingLeaves_; }
     // Per instance (in the order given): its shading level's leaf count.
     const std::vector<uint32_t>& instanceLeaves() const { return instanceLeaves_; }
+    // Far-tier instances the last build left out of the light draws (LodView::farLightCulled).
+    uint32_t farLightCulled() const { return farLightCulled_; }
 
 private:
     std::vector<FoliageDraw> lightDraws_;
@@ -69,6 +74,7 @@ private:
     std::vector<uint64_t> lightLeaves_;
     uint64_t shadingLeaves_ = 0;
     std::vector<uint32_t> instanceLeaves_;
+    uint32_t farLightCulled_ = 0;
 };
 
 }  // namespace canopy::render

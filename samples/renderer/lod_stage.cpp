@@ -48,6 +48,21 @@ std::vector<glm::vec3> leafCentres(const scene::CanopyGeometry& local) {
     return out;
 }
 
+// Whether the light column of the crown under `t` (12 floats) misses the camera's frustum (FarCasterView).
+bool castsNothingInView(const scene::FoliageLod& lod, const float* t, const FarCasterView& v) {
+    glm::vec3 c;
+    for (int row = 0; row < 3; ++row)
+        c[row] = t[4 * row] * lod.crownCentre.x + t[4 * row + 1] * lod.crownCentre.y + t[4 * row + 2] * lod.crownCentre.z + t[4 * row + 3];
+    // Grown leaves reach past the crown: the coarsest growth allowed (as lod_draws.cpp's cascades).
+    const float reach = (lod.crownRadius + 8.f * lod.leafRadius) * scene::lodInstanceScale(t) + v.margin;
+    // The column's axis from the top of the scene to its lowest point, through the crown's centre
+    // (light-space xy is constant along the light's direction), widened by the crown's height range.
+    const float down = v.lightDirection.y;
+    const glm::vec3 top = c + v.lightDirection * ((v.highestY + reach - c.y) / down);
+    const glm::vec3 bottom = c + v.lightDirection * ((v.lowestY - reach - c.y) / down);
+    return !v.frustum.holdsCapsule(top, bottom, reach);
+}
+
 }  // namespace
 
 SceneLod orderSceneForLod(scene::Scene& scene) {
@@ -94,10 +109,11 @@ LodStage::LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSett
         rows_.push_back(std::move(rows));
     }
     draws_.resize(lod_.assets.size());
+    farCulled_.resize(lod_.assets.size());
 }
 
 void LodStage::build(const Camera& camera, float viewportHeight, const std::vector<std::vector<float>>* farTierFades,
-                     uint32_t farLightLeaves) {
+                     uint32_t farLightLeaves, const FarCasterView* farCasters) {
     LodView view;
     view.eye = camera.position;
     view.tanHalfFovY = std::tan(glm::radians(camera.fovYDegrees) * 0.5f);
@@ -105,11 +121,24 @@ void LodStage::build(const Camera& camera, float viewportHeight, const std::vect
     // No per-cascade light levels: the light pass draws each instance at its shading level (the
     // cascades' texel sizes are known only after the light pass recorded a frame).
     view.farLightLeaves = farLightLeaves;
+    // A light along the ground has unbounded columns: nothing is culled then.
+    const bool cull = farCasters && farCasters->lightDirection.y < -1e-3f;
     for (size_t a = 0; a < lod_.assets.size(); ++a) {
         view.farTierFades = farTierFades && a < farTierFades->size() ? (*farTierFades)[a].data() : nullptr;
+        const uint32_t count = uint32_t(rows_[a].size() / 12);
+        farCulled_[a].assign(count, uint8_t(0));
+        for (uint32_t i = 0; i < count && cull && view.farTierFades; ++i)
+            farCulled_[a][i] = view.farTierFades[i] >= 1.f && castsNothingInView(lod_.assets[a].lod, rows_[a].data() + 12 * size_t(i), *farCasters);
+        view.farLightCulled = farCulled_[a].data();
         draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), uint32_t(rows_[a].size() / 12), view, nullptr,
                         true);
     }
+}
+
+uint64_t LodStage::farLightCulled() const {
+    uint64_t sum = 0;
+    for (const LodDraws& d : draws_) sum += d.farLightCulled();
+    return sum;
 }
 
 uint64_t LodStage::shadingLeaves() const {

@@ -38,6 +38,19 @@ struct SceneLod {
 // Reorders the foliage triangles of every eligible instance set of `scene` (vertices untouched).
 SceneLod orderSceneForLod(scene::Scene& scene);
 
+// What the far caster culling needs (LodStage::build): a tree drawn as its impostor alone is left out
+// of the light draws when its light column shades nothing in view. Its column: the points of the
+// scene's height range [lowestY, highestY] whose light-space position is within its crown's reach
+// plus `margin` (the texels shading reads about a point: the filter's footprint and the texel grid;
+// world units) of its crown's centre. Only those points read the light map where its leaves land,
+// so a column outside the camera's frustum changes no pixel's light. Directional light only.
+struct FarCasterView {
+    ViewFrustum frustum;         // the camera's
+    glm::vec3 lightDirection{0.f, -1.f, 0.f};  // the way the light travels (normalised; y < 0)
+    float lowestY = 0.f, highestY = 0.f;
+    float margin = 0.f;
+};
+
 class LodStage {
 public:
     LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSettings& settings);
@@ -45,8 +58,9 @@ public:
     // Per frame: every instance's level from the camera (the image is `viewportHeight` pixels high).
     // `farTierFades` (ImpostorStage::fades, per asset and instance, or null): the instances drawn as
     // impostors only are in the light draws at `farLightLeaves` leaves (LodView::farLightLeaves).
+    // `farCasters` (or null: none culled): the far caster culling (FarCasterView).
     void build(const Camera& camera, float viewportHeight, const std::vector<std::vector<float>>* farTierFades = nullptr,
-               uint32_t farLightLeaves = 0);
+               uint32_t farLightLeaves = 0, const FarCasterView* farCasters = nullptr);
 
     const SceneLod& scene() const { return lod_; }
     const scene::LodSettings& settings() const { return settings_; }
@@ -59,12 +73,15 @@ public:
     // Leaves over every LOD instance: at full detail, and as the last build's shading draws them.
     uint64_t fullDetailLeaves() const { return fullLeaves_; }
     uint64_t shadingLeaves() const;
+    // Trees the last build left out of the light draws (far caster culling), over every asset.
+    uint64_t farLightCulled() const;
 
 private:
     SceneLod lod_;
     scene::LodSettings settings_;
     std::vector<std::vector<float>> rows_;  // per asset: 12 floats per instance (FoliageDraw::transforms)
     std::vector<LodDraws> draws_;
+    std::vector<std::vector<uint8_t>> farCulled_;  // per asset and instance: LodView::farLightCulled
     uint64_t fullLeaves_ = 0;
 };
 

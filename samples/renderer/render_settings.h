@@ -170,6 +170,10 @@ struct RenderSettings {
     // 16: fewer leaves darken the ground under far trees (test_impostor ImpostorShadow: the light the
     // ground loses +23 % of the exact's at 16 leaves, as the leaves' own path; +73 % at 4, +136 % at 1).
     uint32_t impostorLightLeaves = 16;
+    // With impostors and cascades, the far caster culling (lod_stage.h FarCasterView): a tree drawn as
+    // its impostor alone is left out of the light pass where its light column misses the camera's view
+    // (it shades nothing there), from the second frame on. Off: every far tree casts.
+    bool impostorLightCull = true;
 };
 
 // Whether a render-time bake for these settings adds the leaf-to-leaf light (SceneBakeSettings::leafBounce).

@@ -52,6 +52,7 @@ struct SceneCounts {
     // instance at full detail, and those the last frame's shading pass drew. 0 and 0 without LOD.
     size_t lodFullDetailLeaves = 0, lodShadingLeaves = 0;
     size_t impostors = 0;  // trees the last frame drew as impostors (the far tier; in the blend band too)
+    size_t farLightCulled = 0;  // far-tier trees the last frame left out of the light pass (RenderSettings::impostorLightCull)
     size_t mainPassInstances = 0;  // LOD: the instanced draws' instances the last frame's main pass drew (in view)
 };
 

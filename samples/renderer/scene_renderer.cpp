@@ -89,6 +89,28 @@ std::vector<std::pair<std::string, std::string>> lodJson(const RenderSettings& s
     return out;
 }
 
+// Texels of the light map's coarsest layer around a point that shading may read (the 4x4 smooth
+// filter's reach and the texel a point rounds to, with one to spare): the far caster culling's margin.
+constexpr float kFarCasterMarginTexels = 4.f;
+
+// The far caster culling of this frame (FarCasterView), or false when it cannot be had: off in the
+// settings, no cascades (a single map is fitted to its casters: culling would move its texels), or no
+// light pass recorded yet (its layers' texel sizes, which depend only on the camera's projection, are
+// last frame's).
+bool farCasterView(const RenderSettings& s, const LightStage& lights, const ViewFrustum& frustum, const glm::vec3& lightDirection,
+                   const Bounds& scene, FarCasterView* out) {
+    if (!s.impostorLightCull || !lights.lightPass(0) || lights.cascadeCount() < 2) return false;
+    const LightCascadesInfo info = lightCascadesInfo(lights.lightPass(0));
+    float texel = 0.f;
+    for (uint32_t c = 0; c < info.cascadeCount && c < kMaxLightLayers; ++c) texel = std::max(texel, info.cascades[c].texelSize);
+    if (!(texel > 0.f) || !std::isfinite(texel)) return false;
+    out->frustum = frustum;
+    out->lightDirection = glm::normalize(lightDirection);
+    out->lowestY = scene.lo.y, out->highestY = scene.hi.y;
+    out->margin = kFarCasterMarginTexels * texel;
+    return true;
+}
+
 }  // namespace
 
 const char* lightingName(Lighting l) { return l == Lighting::Baseline ? "baseline" : "canopy"; }
@@ -276,9 +298,12 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
             // The fades first: the trees drawn as impostors only cast the far tier's light level.
             if (impostors_)
                 impostors_->build(camera, -lights.front().direction, lights.front().color.value_or(frame.lightColor));
-            lod_->build(camera, float(settings_.height), impostors_ ? &impostors_->fades() : nullptr, settings_.impostorLightLeaves);
             const ViewFrustum frustum =
                 viewFrustum(cameraViewProj(camera, float(settings_.width) / float(settings_.height), packed_.all.lo, packed_.all.hi));
+            FarCasterView farCasters;
+            const bool cullFar = impostors_ && farCasterView(settings_, *lights_, frustum, lights.front().direction, packed_.all, &farCasters);
+            lod_->build(camera, float(settings_.height), impostors_ ? &impostors_->fades() : nullptr, settings_.impostorLightLeaves,
+                        cullFar ? &farCasters : nullptr);
             mainPass_->prepareLod(*lod_, frustum, impostors_ ? &impostors_->fades() : nullptr,
                                   impostors_ ? &impostors_->trunkless() : nullptr);
         }
@@ -335,6 +360,7 @@ SceneCounts SceneRenderer::counts() const {
         c.lodFullDetailLeaves = size_t(lod_->fullDetailLeaves());
         c.lodShadingLeaves = size_t(lod_->shadingLeaves());
         c.impostors = impostors_ ? size_t(impostors_->drawnImpostors()) : 0;
+        c.farLightCulled = size_t(lod_->farLightCulled());
         c.mainPassInstances = mainPass_->drawnInstances();
     }
     return c;
