@@ -9,6 +9,10 @@
 #include "impostor_interface.glsl"
 #include "canopy_lighting.glsl"
 
+// 0: the quad's own depth (impostor_main.vert), no gl_FragDepth, so the early depth test can drop the
+// texels nearer trees hide (impostor_stage.h: the impostors alone, drawn front to back).
+layout(constant_id = 8) const int kTexelDepth = 1;
+
 layout(location = 0) in vec2 inUv;
 layout(location = 1) flat in int inView;
 layout(location = 2) flat in int inBucket;
@@ -38,7 +42,7 @@ void main() {
     const vec4 p = vec4(unpackHalf2x16(w0), zc.x, 1.0);
     const vec3 world = vec3(dot(inRow0, p), dot(inRow1, p), dot(inRow2, p));
     const vec4 clip = push.viewProj * vec4(world, 1.0);
-    gl_FragDepth = clamp(clip.z / clip.w, 0.0, 1.0);
+    if (kTexelDepth != 0) gl_FragDepth = clamp(clip.z / clip.w, 0.0, 1.0);
     const vec3 objectNormal = impostorOctDecode(unpackSnorm2x16(atlas.words[6 * t + 2]));
     const vec3 nWorld = mat3(inNormalColumn0, inNormalColumn1, inNormalColumn2) * objectNormal;
     vec3 n = dot(nWorld, nWorld) > 1e-30 ? normalize(nWorld) : objectNormal;

@@ -7,6 +7,14 @@
 #include "impostor_common.glsl"
 #include "impostor_interface.glsl"
 
+// Per view of the atlas: the rectangle of its cell the crown covers, (u0, v0, u1, v1), v down
+// (impostor_stage.cpp): the quad spans it alone, not the bounding sphere's whole square.
+layout(std430, set = 0, binding = 2) readonly buffer ImpostorRects { vec4 rects[]; } viewRects;
+// 1: the fragment stage writes each texel's own depth; 0: the quad is at one depth, that of the point
+// half the crown's radius in front of its centre (about where the crown's near side is), so that the
+// fragment stage need not write it (impostor_stage.h).
+layout(constant_id = 8) const int kTexelDepth = 1;
+
 layout(location = 0) out vec2 outUv;             // (0, 0) top left of the view's cell
 layout(location = 1) flat out int outView;
 layout(location = 2) flat out int outBucket;
@@ -52,10 +60,19 @@ void main() {
     const vec3 s = normalize(cross(f, vec3(0.0, 1.0, 0.0)));
     const vec3 u = cross(s, f);
     const int corner = gl_VertexIndex % 6;
-    const vec2 xy = vec2(corner == 1 || corner == 2 || corner == 4 ? 1.0 : -1.0, corner == 2 || corner == 4 || corner == 5 ? 1.0 : -1.0);
+    const vec4 rect = viewRects.rects[view];
+    // The corner in the cell (v down), then on the sphere's square: x = 2 u - 1, y = 1 - 2 v.
+    const vec2 uv = vec2(corner == 1 || corner == 2 || corner == 4 ? rect.z : rect.x, corner == 2 || corner == 4 || corner == 5 ? rect.y : rect.w);
+    const vec2 xy = vec2(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y);
     const vec4 p = vec4(center + push.asset.w * (s * xy.x + u * xy.y), 1.0);
     gl_Position = push.viewProj * vec4(dot(t0, p), dot(t1, p), dot(t2, p), 1.0);
-    outUv = vec2(xy.x * 0.5 + 0.5, 0.5 - xy.y * 0.5);
+    if (kTexelDepth == 0) {
+        // Only the depth moves (x, y and w as drawn: the texels keep their pixels).
+        const vec4 front = vec4(center + 0.5 * push.asset.w * viewDirection, 1.0);
+        const vec4 clip = push.viewProj * vec4(dot(t0, front), dot(t1, front), dot(t2, front), 1.0);
+        gl_Position.z = clamp(clip.z / clip.w, 0.0, 1.0) * gl_Position.w;
+    }
+    outUv = uv;
     outView = view;
     // The light bucket: the light's azimuth in the baked frame (the turned instance's) against bucket
     // 0's (the light the atlas was baked under, in the asset's own frame).

@@ -63,14 +63,24 @@ public:
     size_t assetCount() const { return assets_.size(); }
 
 private:
+    // This frame's records of an asset: first the trees in the blend band (fade < 1: their texels' own
+    // depth, as the leaves they share the tree's pixels with), then the impostors alone front to back
+    // in kDepthBands bands of distance, each band drawn for every asset before the next, at one depth
+    // per quad (half the crown's radius in front of its centre): without gl_FragDepth the early depth
+    // test drops the texels nearer trees hide, most of the far tier's fragments at the horizon.
+    static constexpr uint32_t kDepthBands = 16;
     struct Asset {
         ImpostorAtlas atlas;
         std::vector<glm::mat4> transforms;  // object -> world of its set's instances
         host::HostBuffer words{};
+        host::HostBuffer rects{};  // per view: the cell's rectangle the crown covers (impostor_main.vert)
         VkDescriptorSet set = VK_NULL_HANDLE;
         uint32_t firstRecord = 0, drawn = 0;  // this frame's impostor records
+        uint32_t texelDepth = 0;              // of them, the first texelDepth are in the blend band
+        uint32_t bandEnd[kDepthBands] = {};   // the impostors alone: depth band b ends at firstRecord + bandEnd[b]
     };
-    void createPipeline(uint32_t colorAttachments, FeatureReport* report);
+    void createPipeline(uint32_t colorAttachments, bool texelDepth, VkPipeline* out, FeatureReport* report);
+    void bindAsset(VkCommandBuffer cmd, const Asset& asset) const;
 
     DeviceObjects objects_;
     const PackedScene& packed_;
@@ -81,7 +91,8 @@ private:
     host::HostBuffer records_{};
     VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
     VkPipelineLayout layout_ = VK_NULL_HANDLE;
-    VkPipeline pipeline_ = VK_NULL_HANDLE;
+    VkPipeline pipeline_ = VK_NULL_HANDLE;      // the texels' own depth (gl_FragDepth)
+    VkPipeline flatPipeline_ = VK_NULL_HANDLE;  // the quad's depth: early depth tests
     struct Push {
         glm::mat4 viewProj;
         glm::vec4 cameraPosition, toLight, lightColor, asset;
