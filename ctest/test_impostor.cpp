@@ -204,7 +204,10 @@ void expectLightingMatches(render::Terms terms, double meanTolerance, double blo
     print("impostor against the full tree at 12 px", terms, d.impostor);
     print("LOD leaves against the full tree at 12 px", terms, d.lodLeaves);
     ASSERT_GT(d.impostor.leafPixels, 100u);
-    EXPECT_GT(d.impostor.impostorPixels, d.impostor.leafPixels * 7 / 10);
+    // The impostor covers the crown as the leaves do (174 pixels against 160 over the 8 views): its quad
+    // spans the whole rectangle the crown covers in the view's cell (seen failing with the rectangle
+    // cut to 3/4 of its width and height: 120 pixels).
+    EXPECT_GT(d.impostor.impostorPixels, d.impostor.leafPixels * 9 / 10);
     EXPECT_LT(d.impostor.impostorPixels, d.impostor.leafPixels * 13 / 10);
     EXPECT_NEAR(d.impostor.meanImpostor() / d.impostor.meanLeaves(), 1.0, meanTolerance);
     EXPECT_LT(d.impostor.blockRelativeMae(), blockFactor * d.lodLeaves.blockRelativeMae());
