@@ -503,6 +503,48 @@ TEST(ImpostorScene, TheMainPassDrawsTheTreesInView) {
     }
 }
 
+// The far tier's impostors alone are drawn at one depth per quad, front to back (impostor_stage.h):
+// the nearest crown must still be what a pixel shows. Nine trees in a row seen nearly end-on, every
+// crown about 24 px across, every tree an impostor alone (the switch at 1e6 px), their quads overlapping: per foliage pixel
+// the distance of its point P from the eye against the exact first leaf hit along the ray from the
+// eye toward P (the ray cast of every tree's leaves). A pixel showing a crown behind a nearer one's
+// leaves is at least the row's spacing less the crowns' depth too far; at most 10 % of the pixels
+// may be more than a crown radius beyond the first hit (measured 6.2 % of 451 pixels: a texel's point
+// is the crown's surface as its view saw it; seen failing with the quads drawn back to front at one
+// constant depth, the last drawn crown shown: 26.6 %).
+TEST(ImpostorScene, TheNearestCrownIsSeen) {
+    const scene::Scene scene = row(9);
+    const Crown crown = firstCrown(scene);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    const float pixels = 24.f;
+    render::RenderSettings s = view(crown, pixels, render::Terms::Complete, true, 1e6f);
+    s.aovs = true;
+    const float distance = crown.radius * float(kHeight) / (pixels * std::tan(glm::radians(kFov) * 0.5f));
+    const glm::vec3 eye = crown.centre + distance * glm::normalize(glm::vec3(-1.f, 0.08f, 0.03f));
+    Renderer r = makeRenderer(scene, s);
+    ASSERT_TRUE(r.renderer);
+    const render::RenderedImage img = renderAt(r, eye, crown.centre + glm::vec3(24.f, 0.f, 0.f));
+    EXPECT_EQ(r.renderer->counts().impostors, 9u);
+    const test::AovPlanes planes = bench::aovPlanesOf(img.aov, 0);
+    size_t foliage = 0, behind = 0;
+    std::vector<reference::Hit> hits;
+    for (const glm::vec4& pc : planes.positionClass) {
+        if (pc.w != 1.f) continue;
+        const glm::dvec3 origin(eye), point = glm::dvec3(glm::vec3(pc));
+        hits.clear();
+        casters->hits(origin, glm::normalize(point - origin), 0.0, &hits);
+        double first = glm::distance(origin, point);
+        for (const reference::Hit& h : hits)
+            if (h.leafId != 0) first = std::min(first, h.t);
+        ++foliage;
+        behind += glm::distance(origin, point) - first > double(crown.radius);
+    }
+    std::printf("nine crowns in a row, end-on, 24 px: %zu foliage pixels, %zu (%.1f %%) more than a crown radius (%.2f m) behind the first leaf hit\n",
+                foliage, behind, 100.0 * double(behind) / double(std::max<size_t>(foliage, 1)), double(crown.radius));
+    ASSERT_GT(foliage, 30u);
+    EXPECT_LE(behind * 10, foliage);
+}
+
 TEST(ImpostorSettings, RefusedByName) {
     const scene::Scene scene = row(1);
     std::string error;
