@@ -51,8 +51,10 @@ public:
     const std::vector<std::vector<float>>& fades() const { return fades_; }
     // Per LOD asset and instance: 1 where the last build found the tree an impostor alone with its crown
     // below kTrunklessPixels across, whose trunk the main pass then leaves out (a trunk a twentieth of
-    // the crown is then below a third of a pixel wide; the atlas is of the foliage alone).
-    static constexpr float kTrunklessPixels = 6.f;
+    // the crown is then below 0.6 pixel wide; the atlas is of the foliage alone). 12, the default switch,
+    // not 6: the trunks of the crowns 6-12 px across (336 triangles each, at full detail) were most of
+    // what the main pass's far tier grew by with 10x the trees (docs/lod.md "The vista").
+    static constexpr float kTrunklessPixels = 12.f;
     const std::vector<std::vector<uint8_t>>& trunkless() const { return trunkless_; }
     // Inside the main pass's rendering, after its draws.
     void record(VkCommandBuffer cmd) const;
