@@ -367,6 +367,10 @@ void printSummary(const RenderOptions& o, const host::VulkanHost& host, const re
     if (lod)
         std::fprintf(stderr, "canopy render: level of detail: the shading pass drew %zu of the %zu leaves at full detail (%.1f %%)\n",
                      c.lodShadingLeaves, c.lodFullDetailLeaves, 100.0 * double(c.lodShadingLeaves) / double(c.lodFullDetailLeaves));
+    std::string layers;
+    for (size_t l = 0; l < c.lightLayerInstances.size(); ++l)
+        layers += " " + std::to_string(int(std::lround(c.lightLayerReach[l]))) + " m: " + std::to_string(c.lightLayerInstances[l]) + ";";
+    if (!layers.empty()) std::fprintf(stderr, "canopy render: light pass layers (reach: instances drawn):%s\n", layers.c_str());
     if (c.impostors > 0 || c.farLightCulled > 0)
         std::fprintf(stderr, "canopy render: far tier: %zu trees drawn as impostors, %zu left out of the light pass (their light columns miss the view)\n",
                      c.impostors, c.farLightCulled);

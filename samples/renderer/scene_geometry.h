@@ -53,6 +53,10 @@ struct SceneCounts {
     size_t lodFullDetailLeaves = 0, lodShadingLeaves = 0;
     size_t impostors = 0;  // trees the last frame drew as impostors (the far tier; in the blend band too)
     size_t farLightCulled = 0;  // far-tier trees the last frame left out of the light pass (RenderSettings::impostorLightCull)
+    // Light 0's pass, per layer of the last frame: how far it reaches (m; 0 without a camera) and the
+    // instances it drew after culling (LightCascade::splitDistance, instancesDrawn).
+    std::vector<float> lightLayerReach;
+    std::vector<uint32_t> lightLayerInstances;
     size_t mainPassInstances = 0;  // LOD: the instanced draws' instances the last frame's main pass drew (in view)
 };
 

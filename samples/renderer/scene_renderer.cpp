@@ -363,6 +363,13 @@ SceneCounts SceneRenderer::counts() const {
         c.farLightCulled = size_t(lod_->farLightCulled());
         c.mainPassInstances = mainPass_->drawnInstances();
     }
+    if (lights_->lightPass(0)) {
+        const LightCascadesInfo info = lightCascadesInfo(lights_->lightPass(0));
+        for (uint32_t l = 0; l < info.cascadeCount && l < kMaxLightLayers; ++l) {
+            c.lightLayerReach.push_back(info.cascades[l].splitDistance);
+            c.lightLayerInstances.push_back(info.cascades[l].instancesDrawn);
+        }
+    }
     return c;
 }
 
