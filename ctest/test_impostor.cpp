@@ -434,6 +434,53 @@ TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
     }
 }
 
+namespace {
+
+// The far tier's light economies (RenderSettings::impostorLightCull) on and off, on the 400-tree forest
+// seen in part from above under 3 cascades, V against the exact ray cast of every tree's leaves: the
+// error and mean V of the ground and the foliage, errors[0] with them off, errors[1] on; `culled` the
+// trees each left out of the light pass.
+void lightEconomies(float switchPixels, test::AovError errors[2], size_t culled[2]) {
+    const scene::Scene scene = forestOf(400);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    for (const bool cull : {false, true}) {
+        render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 256);
+        s.cameraPosition = glm::vec3(10.f, 50.f, -8.f);
+        s.cameraTarget = glm::vec3(10.f, 0.f, 4.f);
+        s.cascades = 3;
+        s.aovs = true;
+        s.lod = s.impostors = true;
+        s.impostorPixels = switchPixels;
+        s.impostorCell = 8;
+        s.impostorLightCull = cull;
+        Renderer r = makeRenderer(scene, s);
+        ASSERT_TRUE(r.renderer);
+        renderAt(r, *s.cameraPosition, *s.cameraTarget);  // the first frame: no cascades known yet, nothing culled
+        EXPECT_EQ(r.renderer->counts().farLightCulled, 0u);
+        const render::RenderedImage img = renderAt(r, *s.cameraPosition, *s.cameraTarget);
+        culled[cull] = r.renderer->counts().farLightCulled;
+        errors[cull] = test::aovError(bench::aovPlanesOf(img.aov, 0), *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
+        std::printf("switch %g px, far tier's light economies %s: %zu of 400 trees left out of the light pass; ground %zu pixels, V MAE "
+                    "%.4f, mean V %.4f (exact %.4f); foliage %zu pixels, V MAE %.4f, mean V %.4f (exact %.4f)\n",
+                    double(switchPixels), cull ? "on" : "off", culled[cull], errors[cull].receiver.pixels, errors[cull].receiver.meanAbsolute,
+                    errors[cull].receiver.meanRendered, errors[cull].receiver.meanExact, errors[cull].foliage.pixels,
+                    errors[cull].foliage.meanAbsolute, errors[cull].foliage.meanRendered, errors[cull].foliage.meanExact);
+    }
+}
+
+void expectSameLight(const test::AovError errors[2]) {
+    ASSERT_GT(errors[0].receiver.pixels, 2000u);
+    ASSERT_GT(errors[0].foliage.pixels, 2000u);
+    ASSERT_LT(errors[0].receiver.meanExact, 0.9);  // the view's ground is under the forest's shadow
+    for (const auto& [with, without] : {std::pair{errors[1].receiver, errors[0].receiver}, std::pair{errors[1].foliage, errors[0].foliage}}) {
+        EXPECT_EQ(with.pixels, without.pixels);
+        EXPECT_NEAR(with.meanAbsolute, without.meanAbsolute, 1e-3);
+        EXPECT_NEAR(with.meanRendered, without.meanRendered, 1e-3);
+    }
+}
+
+}  // namespace
+
 // The far caster culling (RenderSettings::impostorLightCull, lod_stage.h FarCasterView): a forest of
 // 400 trees, every one an impostor, seen in part from above under cascades; from the second frame on
 // the trees whose light columns miss the view are left out of the light pass. V at every pixel against
@@ -443,42 +490,23 @@ TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
 // crown's sphere alone, without its light column, loses the shadows that trees beside the view cast
 // into it (seen: the ground's mean V then differs).
 TEST(ImpostorShadow, FarCastersOutOfViewShadeNothingInView) {
-    const scene::Scene scene = forestOf(400);
-    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
     test::AovError errors[2];
-    for (const bool cull : {false, true}) {
-        render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 256);
-        s.cameraPosition = glm::vec3(10.f, 50.f, -8.f);
-        s.cameraTarget = glm::vec3(10.f, 0.f, 4.f);
-        s.cascades = 3;
-        s.aovs = true;
-        s.lod = s.impostors = true;
-        s.impostorPixels = 1e6f;
-        s.impostorCell = 8;
-        s.impostorLightCull = cull;
-        Renderer r = makeRenderer(scene, s);
-        ASSERT_TRUE(r.renderer);
-        renderAt(r, *s.cameraPosition, *s.cameraTarget);  // the first frame: no cascades known yet, nothing culled
-        EXPECT_EQ(r.renderer->counts().farLightCulled, 0u);
-        const render::RenderedImage img = renderAt(r, *s.cameraPosition, *s.cameraTarget);
-        const size_t culled = r.renderer->counts().farLightCulled;
-        errors[cull] = test::aovError(bench::aovPlanesOf(img.aov, 0), *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
-        std::printf("far caster culling %s: %zu of 400 trees left out of the light pass; ground %zu pixels, V MAE %.4f, mean V %.4f (exact "
-                    "%.4f); foliage %zu pixels, V MAE %.4f, mean V %.4f (exact %.4f)\n",
-                    cull ? "on" : "off", culled, errors[cull].receiver.pixels, errors[cull].receiver.meanAbsolute,
-                    errors[cull].receiver.meanRendered, errors[cull].receiver.meanExact, errors[cull].foliage.pixels,
-                    errors[cull].foliage.meanAbsolute, errors[cull].foliage.meanRendered, errors[cull].foliage.meanExact);
-        if (cull) EXPECT_GT(culled, 100u);
-        else EXPECT_EQ(culled, 0u);
-    }
-    ASSERT_GT(errors[0].receiver.pixels, 2000u);
-    ASSERT_GT(errors[0].foliage.pixels, 2000u);
-    ASSERT_LT(errors[0].receiver.meanExact, 0.9);  // the view's ground is under the forest's shadow
-    for (const auto& [with, without] : {std::pair{errors[1].receiver, errors[0].receiver}, std::pair{errors[1].foliage, errors[0].foliage}}) {
-        EXPECT_EQ(with.pixels, without.pixels);
-        EXPECT_NEAR(with.meanAbsolute, without.meanAbsolute, 1e-3);
-        EXPECT_NEAR(with.meanRendered, without.meanRendered, 1e-3);
-    }
+    size_t culled[2] = {};
+    lightEconomies(1e6f, errors, culled);  // every tree an impostor alone
+    EXPECT_EQ(culled[0], 0u);
+    EXPECT_GT(culled[1], 100u);
+    expectSameLight(errors);
+}
+
+// The near trees' coarsest level in the layers shading does not read for them (LodStage::build's
+// `layers`, on with the far tier's light economies): at the default 12 px switch every tree of the
+// view is leaves, most of them inside the first layer's window; the light as without it (bound 1e-3;
+// seen failing with the coarsest level given in the finer layers instead of the coarser ones).
+TEST(ImpostorShadow, CoarseOuterLayersShadeAsTheFullOnes) {
+    test::AovError errors[2];
+    size_t culled[2] = {};
+    lightEconomies(12.f, errors, culled);
+    expectSameLight(errors);
 }
 
 // The main pass draws what is in view (MainPass::prepareLod): nine trees (their foliage and trunk

@@ -523,7 +523,8 @@ void addRenderCommand(CLI::App& app) {
         ->check(CLI::Range(0u, 1000000u))->capture_default_str();
     cmd->add_option("--impostor-light-cull", options->impostorLightCull,
                     "The far tier: leave a tree drawn as its impostor only out of the light pass where its light column "
-                    "misses the view (it shades nothing there; with cascades, from the second frame on)")
+                    "misses the view (it shades nothing there), and a tree inside a finer cascade's window at its coarsest "
+                    "level in the coarser ones (shading reads the finer one there); with cascades, from the second frame on")
         ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
     cmd->add_option("--lod-levels-per-octave", options->lodLevelsPerOctave,
                     "Level of detail: levels per halving of the leaf count (1..64)")->capture_default_str();

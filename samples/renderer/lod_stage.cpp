@@ -113,13 +113,13 @@ LodStage::LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSett
 }
 
 void LodStage::build(const Camera& camera, float viewportHeight, const std::vector<std::vector<float>>* farTierFades,
-                     uint32_t farLightLeaves, const FarCasterView* farCasters) {
+                     uint32_t farLightLeaves, const FarCasterView* farCasters, const LightCascadesInfo* layers) {
     LodView view;
     view.eye = camera.position;
     view.tanHalfFovY = std::tan(glm::radians(camera.fovYDegrees) * 0.5f);
     view.viewportHeight = viewportHeight;
-    // No per-cascade light levels: the light pass draws each instance at its shading level (the
-    // cascades' texel sizes are known only after the light pass recorded a frame).
+    // Without `layers` no per-cascade light levels: the light pass draws each instance at its shading
+    // level (the cascades' windows are known only after the light pass recorded a frame).
     view.farLightLeaves = farLightLeaves;
     // A light along the ground has unbounded columns: nothing is culled then.
     const bool cull = farCasters && farCasters->lightDirection.y < -1e-3f;
@@ -130,7 +130,7 @@ void LodStage::build(const Camera& camera, float viewportHeight, const std::vect
         for (uint32_t i = 0; i < count && cull && view.farTierFades; ++i)
             farCulled_[a][i] = view.farTierFades[i] >= 1.f && castsNothingInView(lod_.assets[a].lod, rows_[a].data() + 12 * size_t(i), *farCasters);
         view.farLightCulled = farCulled_[a].data();
-        draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), uint32_t(rows_[a].size() / 12), view, nullptr,
+        draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), uint32_t(rows_[a].size() / 12), view, layers,
                         true);
     }
 }

@@ -58,9 +58,12 @@ public:
     // Per frame: every instance's level from the camera (the image is `viewportHeight` pixels high).
     // `farTierFades` (ImpostorStage::fades, per asset and instance, or null): the instances drawn as
     // impostors only are in the light draws at `farLightLeaves` leaves (LodView::farLightLeaves).
-    // `farCasters` (or null: none culled): the far caster culling (FarCasterView).
+    // `farCasters` (or null: none culled): the far caster culling (FarCasterView). `layers` (or null:
+    // every layer at the shading level): the light pass's last frame, whose layers' windows give an
+    // instance whose crown lies inside a finer layer's window the coarsest level in the coarser layers
+    // (LodDraws::build; shading reads the finer layer there). Its layer count must be the pass's.
     void build(const Camera& camera, float viewportHeight, const std::vector<std::vector<float>>* farTierFades = nullptr,
-               uint32_t farLightLeaves = 0, const FarCasterView* farCasters = nullptr);
+               uint32_t farLightLeaves = 0, const FarCasterView* farCasters = nullptr, const LightCascadesInfo* layers = nullptr);
 
     const SceneLod& scene() const { return lod_; }
     const scene::LodSettings& settings() const { return settings_; }

@@ -170,9 +170,12 @@ struct RenderSettings {
     // 16: fewer leaves darken the ground under far trees (test_impostor ImpostorShadow: the light the
     // ground loses +23 % of the exact's at 16 leaves, as the leaves' own path; +73 % at 4, +136 % at 1).
     uint32_t impostorLightLeaves = 16;
-    // With impostors and cascades, the far caster culling (lod_stage.h FarCasterView): a tree drawn as
-    // its impostor alone is left out of the light pass where its light column misses the camera's view
-    // (it shades nothing there), from the second frame on. Off: every far tree casts.
+    // With impostors and cascades, from the second frame on (last frame's layers): the far caster
+    // culling (lod_stage.h FarCasterView: a tree drawn as its impostor alone is left out of the light
+    // pass where its light column misses the camera's view, so it shades nothing there), and a tree
+    // whose crown lies inside a finer layer's window at the coarsest level in the coarser layers
+    // (shading reads the finer one there; LodDraws::build). Off: every tree casts at its shading level
+    // in every layer.
     bool impostorLightCull = true;
 };
 

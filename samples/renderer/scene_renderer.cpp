@@ -302,8 +302,12 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
                 viewFrustum(cameraViewProj(camera, float(settings_.width) / float(settings_.height), packed_.all.lo, packed_.all.hi));
             FarCasterView farCasters;
             const bool cullFar = impostors_ && farCasterView(settings_, *lights_, frustum, lights.front().direction, packed_.all, &farCasters);
+            // With the far tier (one directional light, whose pass's layers the draws' details match) and
+            // its culling's cascades known: the near trees at the coarsest level in the layers shading
+            // does not read for them.
+            const LightCascadesInfo layers = cullFar ? lightCascadesInfo(lights_->lightPass(0)) : LightCascadesInfo{};
             lod_->build(camera, float(settings_.height), impostors_ ? &impostors_->fades() : nullptr, settings_.impostorLightLeaves,
-                        cullFar ? &farCasters : nullptr);
+                        cullFar ? &farCasters : nullptr, cullFar ? &layers : nullptr);
             mainPass_->prepareLod(*lod_, frustum, impostors_ ? &impostors_->fades() : nullptr,
                                   impostors_ ? &impostors_->trunkless() : nullptr);
         }
