@@ -205,7 +205,10 @@ void expectLightingMatches(render::Terms terms, double meanTolerance, double blo
     print("impostor against the full tree at 12 px", terms, d.impostor);
     print("LOD leaves against the full tree at 12 px", terms, d.lodLeaves);
     ASSERT_GT(d.impostor.leafPixels, 100u);
-    EXPECT_GT(d.impostor.impostorPixels, d.impostor.leafPixels * 7 / 10);
+    // The impostor covers the crown as the leaves do (174 pixels against 160 over the 8 views): its quad
+    // spans the whole rectangle the crown covers in the view's cell (seen failing with the rectangle
+    // cut to 3/4 of its width and height: 120 pixels).
+    EXPECT_GT(d.impostor.impostorPixels, d.impostor.leafPixels * 9 / 10);
     EXPECT_LT(d.impostor.impostorPixels, d.impostor.leafPixels * 13 / 10);
     EXPECT_NEAR(d.impostor.meanImpostor() / d.impostor.meanLeaves(), 1.0, meanTolerance);
     EXPECT_LT(d.impostor.blockRelativeMae(), blockFactor * d.lodLeaves.blockRelativeMae());
@@ -280,6 +283,15 @@ TEST(ImpostorScene, EveryTreeBehindTheCamera) {
 }
 
 namespace {
+
+// One tree asset (1,000 leaves), `trees` instances on the forest's grid, with its ground.
+scene::Scene forestOf(uint32_t trees) {
+    scene::ProceduralForestParams params;
+    params.treeCount = trees;
+    params.assets = 1;
+    params.tree.leafCount = 1000;
+    return scene::makeProceduralForest(params);
+}
 
 // The crown's light map, block by block (blocks of kBlock^2 texels: a far cascade's texels on the
 // crown): the map's opacity-weighted count against the ray cast's, and the nearest and farthest depth.
@@ -390,11 +402,7 @@ TEST(ImpostorShadow, TheFarTreesLightMapCarriesTheCrownsCount) {
 // (the leaves' own path, printed beside it, is the model's error at this map size). Without the far
 // tier's density shadow the ground loses nothing.
 TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
-    scene::ProceduralForestParams params;
-    params.treeCount = 9;
-    params.assets = 1;
-    params.tree.leafCount = 1000;
-    const scene::Scene scene = scene::makeProceduralForest(params);
+    const scene::Scene scene = forestOf(9);
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
     // 0: the trees' LOD leaves (the yardstick, printed); then the default far tier (4 leaves measured
     // +72.6 %, docs/lod.md: not run here, to keep the test's time).
@@ -427,6 +435,81 @@ TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
     }
 }
 
+namespace {
+
+// The far tier's light economies (RenderSettings::impostorLightCull) on and off, on the 400-tree forest
+// seen in part from above under 3 cascades, V against the exact ray cast of every tree's leaves: the
+// error and mean V of the ground and the foliage, errors[0] with them off, errors[1] on; `culled` the
+// trees each left out of the light pass.
+void lightEconomies(float switchPixels, test::AovError errors[2], size_t culled[2]) {
+    const scene::Scene scene = forestOf(400);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    for (const bool cull : {false, true}) {
+        render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 256);
+        s.cameraPosition = glm::vec3(10.f, 50.f, -8.f);
+        s.cameraTarget = glm::vec3(10.f, 0.f, 4.f);
+        s.cascades = 3;
+        s.aovs = true;
+        s.lod = s.impostors = true;
+        s.impostorPixels = switchPixels;
+        s.impostorCell = 8;
+        s.impostorLightCull = cull;
+        Renderer r = makeRenderer(scene, s);
+        ASSERT_TRUE(r.renderer);
+        renderAt(r, *s.cameraPosition, *s.cameraTarget);  // the first frame: no cascades known yet, nothing culled
+        EXPECT_EQ(r.renderer->counts().farLightCulled, 0u);
+        const render::RenderedImage img = renderAt(r, *s.cameraPosition, *s.cameraTarget);
+        culled[cull] = r.renderer->counts().farLightCulled;
+        errors[cull] = test::aovError(bench::aovPlanesOf(img.aov, 0), *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
+        std::printf("switch %g px, far tier's light economies %s: %zu of 400 trees left out of the light pass; ground %zu pixels, V MAE "
+                    "%.4f, mean V %.4f (exact %.4f); foliage %zu pixels, V MAE %.4f, mean V %.4f (exact %.4f)\n",
+                    double(switchPixels), cull ? "on" : "off", culled[cull], errors[cull].receiver.pixels, errors[cull].receiver.meanAbsolute,
+                    errors[cull].receiver.meanRendered, errors[cull].receiver.meanExact, errors[cull].foliage.pixels,
+                    errors[cull].foliage.meanAbsolute, errors[cull].foliage.meanRendered, errors[cull].foliage.meanExact);
+    }
+}
+
+void expectSameLight(const test::AovError errors[2]) {
+    ASSERT_GT(errors[0].receiver.pixels, 2000u);
+    ASSERT_GT(errors[0].foliage.pixels, 2000u);
+    ASSERT_LT(errors[0].receiver.meanExact, 0.9);  // the view's ground is under the forest's shadow
+    for (const auto& [with, without] : {std::pair{errors[1].receiver, errors[0].receiver}, std::pair{errors[1].foliage, errors[0].foliage}}) {
+        EXPECT_EQ(with.pixels, without.pixels);
+        EXPECT_NEAR(with.meanAbsolute, without.meanAbsolute, 1e-3);
+        EXPECT_NEAR(with.meanRendered, without.meanRendered, 1e-3);
+    }
+}
+
+}  // namespace
+
+// The far caster culling (RenderSettings::impostorLightCull, lod_stage.h FarCasterView): a forest of
+// 400 trees, every one an impostor, seen in part from above under cascades; from the second frame on
+// the trees whose light columns miss the view are left out of the light pass. V at every pixel against
+// the exact ray cast of every tree's leaves: the culling drops trees and changes neither the ground's
+// nor the foliage's error nor their mean V by more than 1e-3 (the culled trees shade no pixel in view;
+// the cascades' depth ranges, fitted to what they draw, move the depths' low bits). Culling by the
+// crown's sphere alone, without its light column, loses the shadows that trees beside the view cast
+// into it (seen: the ground's mean V then differs).
+TEST(ImpostorShadow, FarCastersOutOfViewShadeNothingInView) {
+    test::AovError errors[2];
+    size_t culled[2] = {};
+    lightEconomies(1e6f, errors, culled);  // every tree an impostor alone
+    EXPECT_EQ(culled[0], 0u);
+    EXPECT_GT(culled[1], 100u);
+    expectSameLight(errors);
+}
+
+// The near trees' coarsest level in the layers shading does not read for them (LodStage::build's
+// `layers`, on with the far tier's light economies): at the default 12 px switch every tree of the
+// view is leaves, most of them inside the first layer's window; the light as without it (bound 1e-3;
+// seen failing with the coarsest level given in the finer layers instead of the coarser ones).
+TEST(ImpostorShadow, CoarseOuterLayersShadeAsTheFullOnes) {
+    test::AovError errors[2];
+    size_t culled[2] = {};
+    lightEconomies(12.f, errors, culled);
+    expectSameLight(errors);
+}
+
 // The main pass draws what is in view (MainPass::prepareLod): nine trees (their foliage and trunk
 // draws), every one in view, then every one behind the camera: 18 instance records, then none and
 // no tree pixel. With the far tier and every crown below ImpostorStage::kTrunklessPixels, the trees
@@ -447,6 +530,48 @@ TEST(ImpostorScene, TheMainPassDrawsTheTreesInView) {
         EXPECT_EQ(geometryPixels(renderAt(r, eye, eye + (eye - middle))), 0u);
         EXPECT_EQ(r.renderer->counts().mainPassInstances, 0u);
     }
+}
+
+// The far tier's impostors alone are drawn at one depth per quad, front to back (impostor_stage.h):
+// the nearest crown must still be what a pixel shows. Nine trees in a row seen nearly end-on, every
+// crown about 24 px across, every tree an impostor alone (the switch at 1e6 px), their quads overlapping: per foliage pixel
+// the distance of its point P from the eye against the exact first leaf hit along the ray from the
+// eye toward P (the ray cast of every tree's leaves). A pixel showing a crown behind a nearer one's
+// leaves is at least the row's spacing less the crowns' depth too far; at most 10 % of the pixels
+// may be more than a crown radius beyond the first hit (measured 6.2 % of 451 pixels: a texel's point
+// is the crown's surface as its view saw it; seen failing with the quads drawn back to front at one
+// constant depth, the last drawn crown shown: 26.6 %).
+TEST(ImpostorScene, TheNearestCrownIsSeen) {
+    const scene::Scene scene = row(9);
+    const Crown crown = firstCrown(scene);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
+    const float pixels = 24.f;
+    render::RenderSettings s = view(crown, pixels, render::Terms::Complete, true, 1e6f);
+    s.aovs = true;
+    const float distance = crown.radius * float(kHeight) / (pixels * std::tan(glm::radians(kFov) * 0.5f));
+    const glm::vec3 eye = crown.centre + distance * glm::normalize(glm::vec3(-1.f, 0.08f, 0.03f));
+    Renderer r = makeRenderer(scene, s);
+    ASSERT_TRUE(r.renderer);
+    const render::RenderedImage img = renderAt(r, eye, crown.centre + glm::vec3(24.f, 0.f, 0.f));
+    EXPECT_EQ(r.renderer->counts().impostors, 9u);
+    const test::AovPlanes planes = bench::aovPlanesOf(img.aov, 0);
+    size_t foliage = 0, behind = 0;
+    std::vector<reference::Hit> hits;
+    for (const glm::vec4& pc : planes.positionClass) {
+        if (pc.w != 1.f) continue;
+        const glm::dvec3 origin(eye), point = glm::dvec3(glm::vec3(pc));
+        hits.clear();
+        casters->hits(origin, glm::normalize(point - origin), 0.0, &hits);
+        double first = glm::distance(origin, point);
+        for (const reference::Hit& h : hits)
+            if (h.leafId != 0) first = std::min(first, h.t);
+        ++foliage;
+        behind += glm::distance(origin, point) - first > double(crown.radius);
+    }
+    std::printf("nine crowns in a row, end-on, 24 px: %zu foliage pixels, %zu (%.1f %%) more than a crown radius (%.2f m) behind the first leaf hit\n",
+                foliage, behind, 100.0 * double(behind) / double(std::max<size_t>(foliage, 1)), double(crown.radius));
+    ASSERT_GT(foliage, 30u);
+    EXPECT_LE(behind * 10, foliage);
 }
 
 TEST(ImpostorSettings, RefusedByName) {
