@@ -2,7 +2,7 @@
 # sample renderer, against the same trees drawn as leaves (test_impostor).
 canopy_add_test(NAME test_impostor SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_impostor.cpp
   LIBS canopy_sample_renderer canopy_test_support canopy_renderer_figures GPU LABELS stability TIMEOUT 1200)
-# (1200 s: 325 s plain on the loaded 2-core machine, its .sync twin past 600 there; each renderer bakes its atlases.)
+# (1200 s: 325 s plain on the loaded 2-core machine, under synchronization validation past 600 there; each renderer bakes its atlases.)
 
 # canopy_forest_vista (ctest/bench; docs/lod.md "The vista"): vista_smoke runs it tiny under validation
 # and checks the form of its lines only.

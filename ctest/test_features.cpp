@@ -399,7 +399,7 @@ TEST(Features, RendererReusesTheLightMapAcrossTimedFrames) {
 // with byte counts, pipelines with their specialization constants.
 TEST(Features, RunnerWritesTheFeaturesJson) {
     CANOPY_REQUIRE_DEVICE();
-    // Per test variant (plain and .sync run in parallel and must not share the files).
+    // Per test variant (with -DCANOPY_TEST_SPLIT_SYNC=ON plain and .sync run in parallel and must not share the files).
     const std::string dir = test::env("CANOPY_TEST_OUTPUT_DIR", CANOPY_FEATURES_TEST_OUTPUT) + "/features";
     std::filesystem::create_directories(dir);
     const std::string json = dir + "/features.json", png = dir + "/features.png";

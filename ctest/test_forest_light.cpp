@@ -131,7 +131,7 @@ TEST_F(ForestLight, SecondInstanceIsTheFirstMovedByWholeTexels) {
 
 // The host owns positions (RGBA32F, stride 16), opacity (R8_UNORM), 16-bit indices and the instance
 // transforms (stride 64), writes them each frame with a copy, and records the barriers canopy.h
-// states; synchronization validation (test_forest_light.sync) checks them. The second frame deforms
+// states; synchronization validation (on in every run of the test) checks them. The second frame deforms
 // the mesh (a sway): the map follows with nothing re-created.
 TEST_F(ForestLight, HostBufferGeometryAndTransforms) {
     host::VulkanHost* h = test::testHost();

@@ -36,8 +36,8 @@ ContextPtr makeContext();
 // The callback the tests give Canopy: records messages (see canopyMessages()).
 void recordCanopyMessage(MessageSeverity severity, const char* message, void* user);
 
-// A folder for this test process's files, named after the program and its pid (plain and .sync
-// variants run in parallel), created on first use and removed when the process's tests end.
+// A folder for this test process's files, named after the program and its pid (with -DCANOPY_TEST_SPLIT_SYNC=ON the plain
+// and .sync variants run in parallel), created on first use and removed when the process's tests end.
 std::filesystem::path processTempDir();
 
 // Runs `command` through the shell with its stderr captured into `stderrText` (may be null); returns

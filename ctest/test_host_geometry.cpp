@@ -2,7 +2,7 @@
 // place, every attribute of canopy.h's HostGeometryDesc from one interleaved host vertex (position,
 // R16G16_UNORM texcoord, R8_UINT mask layer, R16_SFLOAT opacity, leaf id, the two wind streams), the
 // host writing them with a copy and recording the barrier canopy.h states before each record. The
-// plain run checks validation, test_host_geometry.sync synchronization validation; test_sync_hazard
+// run checks validation and synchronization validation together; test_sync_hazard
 // checks that the same frames WITHOUT the barrier are reported.
 //   * the light map of a posed tree drawn from host buffers (wind applied by the light pass from the
 //     host's wind streams; alpha masks through the host's texcoords and mask layers; the host's

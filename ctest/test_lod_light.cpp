@@ -410,7 +410,7 @@ TEST_F(LodLight, GrownLeafIsNotClippedByTheFit) {
 }
 
 // The same through host buffers: positions, the host's leaf-centre stream and its transforms, with
-// the barriers canopy.h states (checked by synchronization validation in test_lod_light.sync).
+// the barriers canopy.h states (checked by synchronization validation, on in every run of test_lod_light).
 TEST_F(LodLight, GrownLeavesFromHostBuffers) {
     host::VulkanHost* h = test::testHost();
     scene::CanopyGeometry g = treeGeometry(120, 0.4f, 8);
