@@ -138,7 +138,7 @@ void writeViewDirect(const RenderedImage& direct, const RenderedImage& albedo, c
                      uint32_t bucket, ImpostorAtlas* out) {
     const uint32_t cell = out->layout.cell;
     const uint64_t texels = out->layout.texels();
-    const uint64_t scatteredBase = 6 * texels + (texels * out->layout.buckets + 1) / 2;
+    const uint64_t scatteredBase = out->layout.scatteredSunWord();
     for (uint32_t y = 0; y < cell; ++y)
         for (uint32_t x = 0; x < cell; ++x) {
             const size_t pixel = size_t(y) * cell + x;
@@ -202,8 +202,8 @@ bool bakeImpostorAtlas(host::VulkanHost& host, const scene::Scene& asset, const 
     if (!direct) return false;
     const BakeView bake{layout, out->center, out->radius};
     // The bake's light colour as bakeSettings gives it; the leaves' T as the impostor shades with it.
-    ScatterBake scatter{settings.leafModel == LeafModel::Physical && (settings.crownScatter || settings.crownNeighbours), toLight, lights.front().color.value_or(settings.lightColor),
-                        out->leafTransmission};
+    ScatterBake scatter{settings.leafModel == LeafModel::Physical && (settings.crownScatter || settings.crownNeighbours), toLight,
+                        lights.front().color.value_or(settings.lightColor), out->leafTransmission};
     RenderedImage a, m, d;
     for (uint32_t v = 0; v < layout.views(); ++v) {
         if (!renderView(*albedo, bake, v, toLight, &a, error) || !renderView(*ambient, bake, v, toLight, &m, error)) return false;

@@ -11,8 +11,8 @@
 // (Eq. 3's baked colour when the scene has it, else albedo x the constant ambient) and, per light
 // bucket, the V the full tree's leaves had from its own light map (the crown's own density and
 // depths) and the crown's scattered sun they had beyond V (crown_scatter / crown_neighbours: their
-// direct light less canopyLeafDirect's V part, per unit albedo and light colour). Light buckets: B azimuths of light 0 in the asset's frame at light 0's elevation (bucket 0
-// = light 0 as created): an instance's yaw turns the sun in its frame, which a bucket follows.
+// direct light less canopyLeafDirect's V part, per unit albedo and light colour). Light buckets: B
+// azimuths of light 0 in the asset's frame at light 0's elevation (bucket 0 = light 0 as created): an instance's yaw turns the sun in its frame, which a bucket follows.
 #pragma once
 
 #include <canopy/scene.h>
@@ -33,8 +33,9 @@ struct ImpostorLayout {
     uint32_t views() const { return azimuths * elevations; }
     uint64_t texels() const { return uint64_t(views()) * cell * cell; }
     // The atlas' words (impostor_interface.glsl): 6 per texel, then V per bucket and texel, 2 a word,
-    // then the scattered sun per bucket and texel, one rgb9e5 word each.
-    uint64_t words() const { return 6 * texels() + (texels() * buckets + 1) / 2 + texels() * buckets; }
+    // then (from scatteredSunWord) the scattered sun per bucket and texel, one rgb9e5 word each.
+    uint64_t scatteredSunWord() const { return 6 * texels() + (texels() * buckets + 1) / 2; }
+    uint64_t words() const { return scatteredSunWord() + texels() * buckets; }
 };
 
 struct ImpostorAtlas {

@@ -183,6 +183,8 @@ void ImpostorStage::build(const Camera& camera, const glm::vec3& toLight, const 
     }
     // Depth band b of the impostors alone: distances up to nearest (farthest / nearest)^((b + 1) / kDepthBands).
     const float ratio = farthest > nearest ? farthest / nearest : 1.f;
+    float bandLimit[kDepthBands];
+    for (uint32_t b = 0; b < kDepthBands; ++b) bandLimit[b] = nearest * std::pow(ratio, float(b + 1) / float(kDepthBands));
     auto* out = static_cast<glm::vec4*>(records_.mapped);
     uint32_t next = 0;
     for (size_t a = 0; a < assets_.size(); ++a) {
@@ -191,8 +193,7 @@ void ImpostorStage::build(const Camera& camera, const glm::vec3& toLight, const 
         uint32_t band = 0;
         for (size_t k = 0; k < drawn[a].size(); ++k) {
             const auto [distance, i] = drawn[a][k];
-            while (k >= asset.texelDepth && band + 1 < kDepthBands &&
-                   distance > nearest * std::pow(ratio, float(band + 1) / float(kDepthBands)))
+            while (k >= asset.texelDepth && band + 1 < kDepthBands && distance > bandLimit[band])
                 asset.bandEnd[band++] = next - asset.firstRecord;
             const glm::mat4 rows = glm::transpose(asset.transforms[i]);  // row r of the affine transform is column r of its transpose
             for (uint32_t r = 0; r < 3; ++r) out[kRecordVec4s * next + r] = rows[r];

@@ -130,8 +130,7 @@ void LodStage::build(const Camera& camera, float viewportHeight, const std::vect
         for (uint32_t i = 0; i < count && cull && view.farTierFades; ++i)
             farCulled_[a][i] = view.farTierFades[i] >= 1.f && castsNothingInView(lod_.assets[a].lod, rows_[a].data() + 12 * size_t(i), *farCasters);
         view.farLightCulled = farCulled_[a].data();
-        draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), uint32_t(rows_[a].size() / 12), view, layers,
-                        true);
+        draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), count, view, layers, true);
     }
 }
 

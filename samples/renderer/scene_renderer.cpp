@@ -96,13 +96,13 @@ constexpr float kFarCasterMarginTexels = 4.f;
 // The far caster culling of this frame (FarCasterView), or false when it cannot be had: off in the
 // settings, no cascades (a single map is fitted to its casters: culling would move its texels), or no
 // light pass recorded yet (its layers' texel sizes, which depend only on the camera's projection, are
-// last frame's).
+// last frame's, returned in `layers`).
 bool farCasterView(const RenderSettings& s, const LightStage& lights, const ViewFrustum& frustum, const glm::vec3& lightDirection,
-                   const Bounds& scene, FarCasterView* out) {
+                   const Bounds& scene, FarCasterView* out, LightCascadesInfo* layers) {
     if (!s.impostorLightCull || !lights.lightPass(0) || lights.cascadeCount() < 2) return false;
-    const LightCascadesInfo info = lightCascadesInfo(lights.lightPass(0));
+    *layers = lightCascadesInfo(lights.lightPass(0));
     float texel = 0.f;
-    for (uint32_t c = 0; c < info.cascadeCount && c < kMaxLightLayers; ++c) texel = std::max(texel, info.cascades[c].texelSize);
+    for (uint32_t c = 0; c < layers->cascadeCount && c < kMaxLightLayers; ++c) texel = std::max(texel, layers->cascades[c].texelSize);
     if (!(texel > 0.f) || !std::isfinite(texel)) return false;
     out->frustum = frustum;
     out->lightDirection = glm::normalize(lightDirection);
@@ -300,12 +300,13 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
                 impostors_->build(camera, -lights.front().direction, lights.front().color.value_or(frame.lightColor));
             const ViewFrustum frustum =
                 viewFrustum(cameraViewProj(camera, float(settings_.width) / float(settings_.height), packed_.all.lo, packed_.all.hi));
-            FarCasterView farCasters;
-            const bool cullFar = impostors_ && farCasterView(settings_, *lights_, frustum, lights.front().direction, packed_.all, &farCasters);
             // With the far tier (one directional light, whose pass's layers the draws' details match) and
             // its culling's cascades known: the near trees at the coarsest level in the layers shading
             // does not read for them.
-            const LightCascadesInfo layers = cullFar ? lightCascadesInfo(lights_->lightPass(0)) : LightCascadesInfo{};
+            FarCasterView farCasters;
+            LightCascadesInfo layers{};
+            const bool cullFar =
+                impostors_ && farCasterView(settings_, *lights_, frustum, lights.front().direction, packed_.all, &farCasters, &layers);
             lod_->build(camera, float(settings_.height), impostors_ ? &impostors_->fades() : nullptr, settings_.impostorLightLeaves,
                         cullFar ? &farCasters : nullptr, cullFar ? &layers : nullptr);
             mainPass_->prepareLod(*lod_, frustum, impostors_ ? &impostors_->fades() : nullptr,
