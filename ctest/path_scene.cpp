@@ -1,6 +1,7 @@
 #include "path_scene.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "aov_reference.h"
@@ -46,7 +47,27 @@ glm::dvec3 bilinearLinearRgb(const scene::Texture& t, glm::dvec2 uv) {
            wy * ((1.0 - wx) * texel(x0, y0 + 1.0) + wx * texel(x0 + 1.0, y0 + 1.0));
 }
 
-PathScene pathSceneOf(const scene::Scene& instanced) {
+namespace {
+
+// Each triangle's corner normals (zero where its primitive has none), for PathScene::shadingNormal.
+reference::PathShadingNormal shadingNormalsOf(const scene::Scene& s, const reference::LightCasters& geometry,
+                                              const std::vector<CasterSource>& sourceOf) {
+    auto corners = std::make_shared<std::vector<std::array<glm::dvec3, 3>>>(sourceOf.size());
+    for (const reference::Triangle& t : geometry.triangles()) {
+        const scene::Primitive& primitive = s.primitives[sourceOf[t.index].primitive];
+        if (primitive.normals.size() != primitive.positions.size()) continue;
+        for (uint32_t corner = 0; corner < 3; ++corner)
+            (*corners)[t.index][corner] = glm::dvec3(primitive.normals[primitive.indices[sourceOf[t.index].firstIndex + corner]]);
+    }
+    return [corners](uint32_t triangle, double u, double v) {
+        const std::array<glm::dvec3, 3>& n = (*corners)[triangle];
+        return (1.0 - u - v) * n[0] + u * n[1] + v * n[2];
+    };
+}
+
+}  // namespace
+
+PathScene pathSceneOf(const scene::Scene& instanced, bool shadingNormals) {
     // Flattened here so that the casters' sources index this scene's primitives.
     const scene::Scene flat = instanced.instanceSets.empty() ? scene::Scene{} : scene::expandInstances(instanced);
     const scene::Scene& s = instanced.instanceSets.empty() ? instanced : flat;
@@ -81,6 +102,7 @@ PathScene pathSceneOf(const scene::Scene& instanced) {
         r.colouredTriangles += coloured;
         r.texturedTriangles += textured;
     }
+    if (shadingNormals) r.shadingNormal = shadingNormalsOf(s, *r.geometry, sourceOf);
     if (r.colouredTriangles == 0 && r.texturedTriangles == 0) return r;
     // The textures outlive `s` (the flattened copy): the tint keeps its own.
     auto textures = std::make_shared<std::vector<scene::Texture>>(s.textures);

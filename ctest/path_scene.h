@@ -28,10 +28,14 @@ struct PathScene {
     std::unique_ptr<reference::LightCasters> geometry;
     std::vector<reference::PathSurface> surfaces;  // the material's factors, by Triangle::index
     reference::PathTint tint;                      // texture x COLOR_0 at a hit; null when no triangle has either
+    reference::PathShadingNormal shadingNormal;    // NORMAL at a hit (pathSceneOf's shadingNormals); else null
     size_t texturedTriangles = 0, colouredTriangles = 0;
 };
 
-PathScene pathSceneOf(const scene::Scene& scene);
+// shadingNormals: the lobes follow each primitive's NORMAL interpolated over the triangle (as the
+// renderer shades), where the primitive has normals of its vertex count; otherwise (the default) every
+// surface scatters about its triangle's plane, the physical thin leaf.
+PathScene pathSceneOf(const scene::Scene& scene, bool shadingNormals = false);
 
 // The linear colour of an 8-bit sRGB value (IEC 61966-2-1), as a Vulkan SRGB format decodes it.
 double srgbToLinear(uint8_t value);

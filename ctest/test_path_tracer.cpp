@@ -447,3 +447,65 @@ TEST(PathScene, BakedDisplayColourIsNoAlbedo) {
 }
 
 }  // namespace
+
+namespace {
+
+// texturedLeafScene's leaf (the plane y = 0, 2 m square, no texture, white COLOR_0) with every corner's
+// NORMAL turned from +y by `degrees` about the x axis, toward +z.
+canopy::scene::Scene bentNormalLeafScene(const canopy::scene::Material& material, double degrees) {
+    canopy::scene::Scene s = texturedLeafScene(material, std::vector<glm::vec4>(4, glm::vec4(1.f)));
+    const double a = degrees * kPi / 180.0;
+    s.primitives[0].normals.assign(4, glm::vec3(0.f, float(std::cos(a)), float(std::sin(a))));
+    return s;
+}
+
+TEST(PathScene, ShadingNormalTurnsTheLobesCosine) {
+    // The sun straight down on a leaf whose NORMAL is bent 40 degrees off its plane's: with the shading
+    // normals the lit side reflects C E cos 40 / pi and the far side transmits t C E cos 40 / pi; about
+    // the plane (the default) C E / pi and t C E / pi. Every later ray escapes: each sample is exact.
+    canopy::scene::Material material;
+    material.baseColor = glm::vec4(0.6f, 0.8f, 0.4f, 1.f);
+    material.transparency = 0.3f;
+    const canopy::scene::Scene s = bentNormalLeafScene(material, 40.0);
+    const canopy::test::PathScene plane = canopy::test::pathSceneOf(s);
+    const canopy::test::PathScene bent = canopy::test::pathSceneOf(s, true);
+    EXPECT_FALSE(plane.shadingNormal);
+    ASSERT_TRUE(bent.shadingNormal);
+    PathLights lights;
+    lights.sunIrradiance = kSunIrradiance;  // straight down
+    const glm::dvec3 c(glm::vec3(material.baseColor));
+    // The cosine of the normal as stored (float), normalised.
+    const double t = double(material.transparency), cosine = glm::normalize(glm::dvec3(s.primitives[0].normals[0])).y;
+    EXPECT_NEAR(cosine, std::cos(40.0 * kPi / 180.0), 1e-7);
+    const glm::dvec3 above(0.1, 1.0, 0.2), below(0.1, -1.0, 0.2), down(0.0, -1.0, 0.0);
+    PathRandom random(11);
+    const PathTracer about(*plane.geometry, plane.surfaces, lights, PathSettings{}, plane.tint, plane.shadingNormal);
+    expectExact(about.sample(above, down, PathPass::Sun, random), c * kSunIrradiance / kPi, "plane: lit side");
+    expectExact(about.sample(below, -down, PathPass::Sun, random), t * c * kSunIrradiance / kPi, "plane: far side");
+    const PathTracer turned(*bent.geometry, bent.surfaces, lights, PathSettings{}, bent.tint, bent.shadingNormal);
+    expectExact(turned.sample(above, down, PathPass::Sun, random), c * kSunIrradiance * cosine / kPi, "shading normal: lit side");
+    expectExact(turned.sample(below, -down, PathPass::Sun, random), t * c * kSunIrradiance * cosine / kPi, "shading normal: far side");
+}
+
+TEST(PathScene, BentNormalNeverReflectsASunBehindThePlane) {
+    // The NORMAL bent 60 degrees toward +z and the sun low behind the leaf's plane (below it, from +z):
+    // the shading normal faces the sun (cos > 0) but the plane puts it on the other side, so the lit
+    // side seen from above gets no reflected sun (and no transmitted one either: the lobe is chosen by
+    // the shading normal). Opaque, the same: no sun through the plane.
+    for (const double transparency : {0.3, 0.0}) {
+        canopy::scene::Material material;
+        material.baseColor = glm::vec4(0.6f, 0.8f, 0.4f, 1.f);
+        material.transparency = float(transparency);
+        const canopy::test::PathScene bent = canopy::test::pathSceneOf(bentNormalLeafScene(material, 60.0), true);
+        PathLights lights;
+        lights.sunDirection = glm::normalize(glm::dvec3(0.0, 0.3, -1.0));  // travelling up and toward -z
+        lights.sunIrradiance = kSunIrradiance;
+        const PathTracer turned(*bent.geometry, bent.surfaces, lights, PathSettings{}, bent.tint, bent.shadingNormal);
+        PathRandom random(13);
+        for (int k = 0; k < 64; ++k)
+            expectExact(turned.sample(glm::dvec3(0.1, 1.0, 0.2), glm::dvec3(0.0, -1.0, 0.0), PathPass::Sun, random), glm::dvec3(0.0),
+                        transparency > 0.0 ? "leaf: sun behind the plane" : "opaque: sun behind the plane");
+    }
+}
+
+}  // namespace

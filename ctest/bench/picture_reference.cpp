@@ -7,7 +7,7 @@
 // sun and the uniform sky of the renderer's light colour and ambient) through the same pixel centres.
 //
 //   canopy_picture [--scene default|birch|quaternius|forest] [--width W --height H] [--leaves N --seed S]
-//                  [--spp N] [--threads N] [--depth N] [--splits] [--bake-resolution N]
+//                  [--spp N] [--threads N] [--depth N] [--splits] [--shading-normals] [--bake-resolution N]
 //                  [--match-distance D] [--exr OUT.exr] [--flip-dir DIR] [--flip]
 //                  [--leaf-model paper|physical] [--crown-terms LIST]
 //
@@ -27,6 +27,10 @@
 // other receivers). The two ground classes under the tree overlap.
 // Luminance is Rec. 709 of the linear colour. Printed, one line each:
 //   picture scene=... leaves=N image=WxH spp=N depth=N matched=M pixels=P reference_s=X
+//   picture_lobes normal=plane|shading
+//       what the reference's leaves and surfaces scatter about: each triangle's plane (the physical
+//       thin leaf, the default) or, with --shading-normals, the meshes' NORMAL interpolated
+//       (ctest/reference/path_tracer.h PathShadingNormal: as a renderer that honours NORMAL shades);
 //   picture_frame shading=S terms=T gpu_ms=X
 //       the renderer's GPU time of that frame (one frame: indicative; the report's frame-time
 //       sections are the paired measurement);
@@ -94,7 +98,7 @@ constexpr double kPi = 3.14159265358979323846;
 struct Options {
     std::string scene = "default";
     uint32_t width = 240, height = 180, leaves = 0, seed = 1, spp = 64, threads = 2, depth = 12, bakeResolution = 256;
-    bool splits = false, flip = false;
+    bool splits = false, flip = false, shadingNormals = false;
     float matchDistance = 0.02f;
     std::string exrPath, flipDir;
     render::RenderSettings shading;  // --leaf-model, --crown-terms: the renderer's defaults unless given
@@ -144,6 +148,8 @@ int parseArgs(int argc, char** argv, Options* o) {
     app.add_option("--spp", o->spp, "path-traced samples per pixel (even: two halves)")->check(CLI::Range(2u, 1000000u))->capture_default_str();
     app.add_option("--threads", o->threads, "path tracer threads")->check(CLI::Range(1u, 64u))->capture_default_str();
     app.add_option("--depth", o->depth, "scattering events per path")->check(CLI::Range(1u, 100000u))->capture_default_str();
+    app.add_flag("--shading-normals", o->shadingNormals,
+                 "the reference's lobes follow the meshes' NORMAL (as renderers that honour it do) instead of each triangle's plane");
     app.add_flag("--splits", o->splits, "also ambient only against the sky pass and direct only against the sun pass");
     app.add_option("--bake-resolution", o->bakeResolution, "Canopy's render-time bake N")->check(CLI::Range(16u, 4096u))->capture_default_str();
     app.add_option("--match-distance", o->matchDistance, "metres between the AOV's P and the first hit for a pixel to count")
@@ -243,10 +249,10 @@ ReferenceImages renderReference(const test::PathScene& scene, const reference::P
     lights.skyRadiance = glm::dvec3(settings.ambientColor);
     reference::PathSettings path;
     path.maxDepth = o.depth;
-    const reference::PathTracer tracer(*scene.geometry, scene.surfaces, lights, path, scene.tint);
+    const reference::PathTracer tracer(*scene.geometry, scene.surfaces, lights, path, scene.tint, scene.shadingNormal);
     reference::PathSettings once = path;
     once.maxDepth = 1;
-    const reference::PathTracer single(*scene.geometry, scene.surfaces, lights, once, scene.tint);
+    const reference::PathTracer single(*scene.geometry, scene.surfaces, lights, once, scene.tint, scene.shadingNormal);
     const auto start = std::chrono::steady_clock::now();
     ReferenceImages r;
     const uint32_t half = o.spp / 2;
@@ -497,7 +503,7 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
                            &camera, &gpuMs[k], error))
             return false;
 
-    const test::PathScene scene = test::pathSceneOf(tree);
+    const test::PathScene scene = test::pathSceneOf(tree, o.shadingNormals);
     reference::PathCamera pathCamera;
     pathCamera.position = glm::dvec3(camera.position);
     pathCamera.target = glm::dvec3(camera.target);
@@ -516,6 +522,7 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     std::printf("picture scene=%s leaves=%zu image=%ux%u spp=%u depth=%u matched=%zu pixels=%zu reference_s=%.1f textured=%zu coloured=%zu\n",
                 o.scene.c_str(), tree.leaves.size(), o.width, o.height, o.spp,
                 o.depth, matched, covered, ref.seconds, scene.texturedTriangles, scene.colouredTriangles);
+    std::printf("picture_lobes normal=%s\n", o.shadingNormals ? "shading" : "plane");
     for (size_t k = 0; k < shadings.size(); ++k)
         std::printf("picture_frame shading=%s terms=%s gpu_ms=%.3f\n", render::lightingName(shadings[k].lighting),
                     render::termsName(shadings[k].terms), gpuMs[k]);

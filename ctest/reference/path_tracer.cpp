@@ -39,8 +39,9 @@ uint64_t PathRandom::next() {
 }
 
 PathTracer::PathTracer(const LightCasters& geometry, std::vector<PathSurface> surfaces, const PathLights& lights,
-                       const PathSettings& settings, PathTint tint)
-    : geometry_(geometry), surfaces_(std::move(surfaces)), lights_(lights), settings_(settings), tint_(std::move(tint)) {
+                       const PathSettings& settings, PathTint tint, PathShadingNormal shadingNormal)
+    : geometry_(geometry), surfaces_(std::move(surfaces)), lights_(lights), settings_(settings), tint_(std::move(tint)),
+      shadingNormal_(std::move(shadingNormal)) {
     lights_.sunDirection = glm::normalize(lights_.sunDirection);
     for (const Triangle& t : geometry_.triangles()) {
         if (t.index >= normals_.size()) normals_.resize(size_t(t.index) + 1, glm::dvec3(0.0, 1.0, 0.0));
@@ -51,12 +52,15 @@ PathTracer::PathTracer(const LightCasters& geometry, std::vector<PathSurface> su
 }
 
 // The sun's light the surface at `point` scatters back along the path (next-event estimation):
-// reflected when the sun is on the side the path arrived from (`facing`), transmitted otherwise.
-glm::dvec3 PathTracer::sunAt(const glm::dvec3& point, const glm::dvec3& facing, const PathSurface& surface) const {
+// reflected when the sun is on the side the path arrived from (`facing`, the lobes' normal), transmitted
+// otherwise; none when the triangle's own plane (`planeFacing`, on the path's side) puts the sun on the
+// other side than the lobe assumes (a bent normal's case, as in sample()).
+glm::dvec3 PathTracer::sunAt(const glm::dvec3& point, const glm::dvec3& facing, const glm::dvec3& planeFacing,
+                             const PathSurface& surface) const {
     const glm::dvec3 toSun = -lights_.sunDirection;
     const double cosine = glm::dot(facing, toSun);
     const glm::dvec3& lobe = cosine > 0.0 ? surface.reflectance : surface.transmittance;
-    if (cosine == 0.0 || lobe == glm::dvec3(0.0)) return glm::dvec3(0.0);
+    if (cosine == 0.0 || lobe == glm::dvec3(0.0) || (glm::dot(planeFacing, toSun) > 0.0) != (cosine > 0.0)) return glm::dvec3(0.0);
     Hit blocker;
     if (geometry_.nearest(point, toSun, settings_.selfDistance, std::numeric_limits<double>::infinity(), &blocker))
         return glm::dvec3(0.0);
@@ -72,6 +76,13 @@ PathSurface PathTracer::surfaceAt(const Hit& hit) const {
     return surface;
 }
 
+glm::dvec3 PathTracer::lobeNormalAt(const Hit& hit) const {
+    if (!shadingNormal_) return normals_[hit.triangle];
+    const glm::dvec3 n = shadingNormal_(hit.triangle, hit.u, hit.v);
+    const double length = glm::length(n);
+    return length > 0.0 && std::isfinite(length) ? n / length : normals_[hit.triangle];
+}
+
 glm::dvec3 PathTracer::sample(const glm::dvec3& origin, const glm::dvec3& direction, PathPass pass, PathRandom& random) const {
     glm::dvec3 radiance(0.0), throughput(1.0), from = origin, along = direction;
     double minDistance = 0.0;  // the camera's ray starts on no surface
@@ -85,20 +96,20 @@ glm::dvec3 PathTracer::sample(const glm::dvec3& origin, const glm::dvec3& direct
         if (pass == PathPass::Sky) radiance += throughput * surface.emission;
         if (events == settings_.maxDepth) break;  // no scattering event left
         const glm::dvec3 point = from + hit.t * along;
-        const glm::dvec3 normal = normals_[hit.triangle];
+        const glm::dvec3 normal = lobeNormalAt(hit), plane = normals_[hit.triangle];
         const glm::dvec3 facing = glm::dot(normal, along) < 0.0 ? normal : -normal;  // the side the path came from
-        if (pass == PathPass::Sun) radiance += throughput * sunAt(point, facing, surface);
+        const glm::dvec3 planeFacing = glm::dot(plane, along) < 0.0 ? plane : -plane;
+        if (pass == PathPass::Sun) radiance += throughput * sunAt(point, facing, planeFacing, surface);
         // The next direction: reflection or transmission, chosen by their luminance.
         const double r = luminance(surface.reflectance), t = luminance(surface.transmittance);
         if (!(r + t > 0.0)) break;
         const double pReflect = r / (r + t);
-        if (random.uniform() < pReflect) {
-            along = cosineDirection(facing, random);
-            throughput *= surface.reflectance / pReflect;
-        } else {
-            along = cosineDirection(-facing, random);
-            throughput *= surface.transmittance / (1.0 - pReflect);
-        }
+        const bool reflected = random.uniform() < pReflect;
+        along = cosineDirection(reflected ? facing : -facing, random);
+        throughput *= reflected ? surface.reflectance / pReflect : surface.transmittance / (1.0 - pReflect);
+        // Only a bent normal can send a lobe's direction to the wrong side of the triangle's plane:
+        // absorbed (a reflection leaves on the side it came from, a transmission on the other).
+        if (shadingNormal_ && (glm::dot(planeFacing, along) > 0.0) != reflected) break;
         if (events + 1 >= settings_.rouletteFrom) {
             const double survive = std::min(0.95, std::max({throughput.x, throughput.y, throughput.z}));
             if (!(random.uniform() < survive)) break;

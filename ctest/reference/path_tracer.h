@@ -48,6 +48,15 @@ struct PathLights {
 // of its second and third corners (Hit::u, Hit::v). Not applied to the emission.
 using PathTint = std::function<glm::dvec3(uint32_t triangle, double u, double v)>;
 
+// The shading normal at a hit (the mesh's NORMAL interpolated at u, v; either orientation, any
+// length; zero: none). Null: every hit uses its triangle's geometric normal, the physical thin leaf.
+// When given, the lobes and the sun's cosine turn with it, as renderers that honour NORMAL do (and
+// as Canopy's renderer does): the side a path arrives on is the side of the shading normal it came
+// from. A sampled direction on the wrong side of the triangle's own plane for its lobe (reflected
+// through the surface, or transmitted back out of it) is absorbed, so bent normals never let light
+// through an opaque surface.
+using PathShadingNormal = std::function<glm::dvec3(uint32_t triangle, double u, double v)>;
+
 // Sun: the sun's light only (NEE). Sky: the sky's light and the surfaces' emission.
 enum class PathPass { Sun, Sky };
 
@@ -71,9 +80,9 @@ private:
 class PathTracer {
 public:
     // `surfaces[i]` is what the triangle with Triangle::index i is; `geometry` must outlive the tracer.
-    // `tint` (optional) varies R and T over the triangles.
+    // `tint` (optional) varies R and T over the triangles; `shadingNormal` (optional) bends the lobes.
     PathTracer(const LightCasters& geometry, std::vector<PathSurface> surfaces, const PathLights& lights,
-               const PathSettings& settings, PathTint tint = nullptr);
+               const PathSettings& settings, PathTint tint = nullptr, PathShadingNormal shadingNormal = nullptr);
 
     // One sample of the radiance arriving at `origin` along -`direction` (the ray travels along
     // `direction`, unit), in one pass.
@@ -81,8 +90,9 @@ public:
     const PathSettings& settings() const { return settings_; }
 
 private:
-    glm::dvec3 sunAt(const glm::dvec3& point, const glm::dvec3& facing, const PathSurface& surface) const;
+    glm::dvec3 sunAt(const glm::dvec3& point, const glm::dvec3& facing, const glm::dvec3& planeFacing, const PathSurface& surface) const;
     PathSurface surfaceAt(const Hit& hit) const;  // the triangle's surface, tinted at the hit
+    glm::dvec3 lobeNormalAt(const Hit& hit) const;  // the shading normal at the hit, else the geometric one
 
     const LightCasters& geometry_;
     std::vector<PathSurface> surfaces_;
@@ -90,6 +100,7 @@ private:
     PathLights lights_;
     PathSettings settings_;
     PathTint tint_;
+    PathShadingNormal shadingNormal_;
 };
 
 // A pinhole camera as the sample renderer's (samples/renderer/camera.h): look-at, vertical field of
