@@ -19,7 +19,7 @@
 //          --lod off|on|both (both) --height H (40) --outside D (30) --look-in L (60: the camera looks at the ground L m inside the edge)
 //          --buckets K,.. --light x,y,z (the renderer's default sun) --model paper|transmittance|stepped
 //          --self-maps on|off (on) --self-buckets K (64) --self-size S (512): the renderer's self-shadow maps;
-//          --lod-light shading|full (shading): LOD in the light pass.
+//          --lod-light shading|full (shading): LOD in the light pass; --impostors PX (0: off): with LOD, the far tier.
 #include <canopy/scene.h>
 
 #include <CLI/CLI.hpp>
@@ -52,6 +52,7 @@ struct Options {
     std::string selfMaps = "on";    // --self-maps on|off: RenderSettings::selfShadowMaps
     std::string lodLight = "shading";  // --lod-light shading|full: RenderSettings::lodLightFullDetail
     uint32_t selfBuckets = 64, selfSize = 512;  // --self-buckets, --self-size
+    float impostors = 0.f;          // --impostors PX: with LOD, the far tier below PX pixels (0: off)
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
@@ -72,6 +73,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
         ->check(CLI::Range(1u, 4096u));
     app.add_option("--lod-light", o->lodLight, "LOD in the light pass: the shading level or every leaf")
         ->check(CLI::IsMember({"shading", "full"}));
+    app.add_option("--impostors", o->impostors, "with LOD, trees below this many pixels across as impostors (0: off)")
+        ->check(CLI::Range(0.f, 100000.f));
     app.add_option("--self-maps", o->selfMaps, "per-asset self-shadow maps in the renderer")->check(CLI::IsMember({"on", "off"}));
     app.add_option("--self-buckets", o->selfBuckets, "self-shadow maps: azimuth buckets")->check(CLI::Range(1u, 256u));
     app.add_option("--self-size", o->selfSize, "self-shadow maps: map size")->check(CLI::Range(8u, 8192u));
@@ -287,6 +290,8 @@ render::RenderSettings settingsFor(const Options& o, bool lod, const glm::vec3& 
     s.aovs = true;
     s.lod = lod;
     s.lodLightFullDetail = o.lodLight == "full";
+    s.impostors = lod && o.impostors > 0.f;
+    if (s.impostors) s.impostorPixels = o.impostors;
     s.selfShadowMaps = o.selfMaps == "on";
     s.selfShadowBuckets = o.selfBuckets;
     s.selfShadowMapSize = o.selfSize;
@@ -356,9 +361,9 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     const scene::Scene tree = scene::makeProceduralTree(treeParams);
     const auto forestCasters = test::castersOf(forest), treeCasters = test::castersOf(tree);
     std::printf("forest_rings_scene trees=%u leaves=%u radius=%.1f size=%ux%u map=%u stride=%u model=%s camera_height=%g outside=%g "
-                "self_maps=%s self_buckets=%u self_size=%u\n",
+                "self_maps=%s self_buckets=%u self_size=%u impostors=%g\n",
                 o.trees, o.leaves, double(forestRadius(forest)), o.width, o.height, o.map, o.stride, o.model.c_str(),
-                double(o.cameraHeight), double(o.outside), o.selfMaps.c_str(), o.selfBuckets, o.selfSize);
+                double(o.cameraHeight), double(o.outside), o.selfMaps.c_str(), o.selfBuckets, o.selfSize, double(o.impostors));
     for (const bool lod : {false, true})
         if ((o.lod == "both" || o.lod == (lod ? "on" : "off")) && !lodRun(host, o, lod, forest, *forestCasters, tree, *treeCasters, error))
             return false;
