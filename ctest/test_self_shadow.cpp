@@ -434,3 +434,50 @@ TEST(SelfShadowRender, ForestUnderASunAndASpot) {
     EXPECT_GT(compared, 2000u);
     EXPECT_EQ(worst, 0.0);
 }
+
+namespace {
+
+// A 3 x 3 grove of the embedded forest's first asset seen from above its edge, LOD off or on with
+// fullDetailPixels 8 (the renderer's 4: at 160 x 120 the trees then keep 293 of their 7,200 leaves,
+// grown ~5x); self maps 64 x 256^2 and coarse cascades (as the forest's far rings have them).
+VError lodGroveError(bool lod) {
+    scene::ProceduralForestParams params;
+    params.treeCount = 9;
+    params.assets = 1;
+    params.tree.leafCount = 800;
+    params.ground = false;
+    const scene::Scene grove = scene::makeProceduralForest(params);
+    render::RenderSettings s = vSettings(true);
+    s.lightMapSize = 128;
+    s.lod = lod;
+    s.lodSettings.fullDetailPixels = 8.f;
+    s.cameraPosition = glm::vec3(0.f, 12.f, 22.f);
+    s.cameraTarget = glm::vec3(0.f, 3.f, 0.f);
+    render::RenderedImage img;
+    render::RenderStats stats;
+    std::string error;
+    EXPECT_TRUE(render::renderScene(*test::testHost(), grove, s, &img, &stats, &error)) << error;
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(grove);  // every leaf: the full trees
+    const VError e = foliageError(img, *casters, glm::normalize(glm::dvec3(s.lightDirection)), glm::dvec3(0.0));
+    std::string shadingLeaves = "all";
+    for (const auto& [key, value] : stats.features.lod)
+        if (key == "shading_leaves") shadingLeaves = value;
+    std::printf("self_shadow_lod lod=%d shading_leaves=%s of %zu pixels=%zu mae=%.4f mean_v=%.4f mean_exact=%.4f\n", lod ? 1 : 0,
+                shadingLeaves.c_str(), grove.leaves.size() * 9, e.pixels, e.mae, e.meanV, e.meanExact);
+    return e;
+}
+
+}  // namespace
+
+TEST(SelfShadowRender, GrownLodLeavesReadTheFullTreesMapUnbiased) {
+    CANOPY_REQUIRE_DEVICE();
+    // A grown leaf's point mostly lies where the whole tree has no leaf (only 1/g^2 of its area is the
+    // kept leaf itself), so the whole tree's maps must not take a whole leaf off their count there.
+    // Measured (lavapipe): LOD off MAE 0.0804, mean V 0.7426 against 0.7134 (the coarse cascades'
+    // part); LOD on 0.0679, 0.7264 against 0.7167. With a whole leaf taken off (the defect) LOD on
+    // read 0.1404, 0.8342 against 0.7167: it fails both bounds.
+    const VError full = lodGroveError(false), lod = lodGroveError(true);
+    EXPECT_GT(lod.pixels, 1500u);
+    EXPECT_LT(std::abs(lod.meanV - lod.meanExact), 0.02) << "LOD's grown leaves read the whole trees' self maps too light";
+    EXPECT_LT(lod.mae, full.mae + 0.01) << "LOD's leaves should cost at most 0.01 of V's MAE (issue 24)";
+}

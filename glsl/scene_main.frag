@@ -240,21 +240,26 @@ float receiverCoverage = -1.0;
 
 // Canopy's transmittance from one sample of light k's map: a leaf's L_i (clamped Eq. 4, the
 // transmittance variant or the stepped model with the leaf's depth on that texel's ray) or a
-// receiver's visibility.
-float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) {
+// receiver's visibility. ownShare: the share of the leaf itself the map holds at the fragment (1 but
+// for LOD's grown leaves read in the whole tree's self-shadow maps, sceneSelfShadow); the stepped
+// model takes that much of the leaf's weight off the count.
+float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf, float ownShare) {
     if (isLeaf) {
         // Eq. 4 as printed grows with the count; used as the light factor L_i it is clamped to
         // [0, 1] (a darkening factor, as the paper describes it).
         if (kModel == 0) return clamp(canopyEq4(s, leafStraightTransparency()), 0.0, 1.0);
         // The stepped model: the leaves in front are represented by the scene's mean transparency
         // (the receivers' constants).
-        if (kModel == 2) return canopyLeafTransmittanceSteppedK(s, leafDepth, 1.0 - leafStraightTransparency(), 1.0 - frame.canopy.z, frame.ambientColor.w);
+        if (kModel == 2)
+            return canopyLeafTransmittanceSteppedK(s, leafDepth, (1.0 - leafStraightTransparency()) * ownShare, 1.0 - frame.canopy.z,
+                                                   frame.ambientColor.w);
         return canopyIsEmpty(s) ? 1.0 : canopyTransmittanceK(s.count, canopyDepthFraction(s.zFragment, s.zNear, s.zFar), leafStraightLogOverOpacity());
     }
     if (kModel == 2) return canopyReceiverVisibilitySteppedK(s, 1.0 - frame.canopy.z, frame.ambientColor.w);
     return canopyIsEmpty(s) ? 1.0
                             : canopyTransmittanceK(s.count, canopyReceiverFraction(s.zFragment, s.zNear, s.zFar), frame.ambientColor.w);
 }
+float canopyTerm(CanopyLightSample s, vec2 leafDepth, bool isLeaf) { return canopyTerm(s, leafDepth, isLeaf, 1.0); }
 
 // The filtered lookup (kLightFilter) of a directional light in `layer` (the one fitted map, or a
 // cascade): the model on the 2x2 (4x4) texels around the point, blended (canopy_lights.glsl, "a
@@ -307,11 +312,11 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         // self-shadow maps the tree's own leaves come from them and the cascades give the others'.
         const CascadeShading block = sceneLights.lights[k].canopy;
         CanopyLightSample first, next;
-        float blend, self = 1.0;
+        float blend, self = 1.0, ownShare;
         vec2 ownDepth;
         vec3 others;
-        if (k == 0 && sceneSelfShadow(sf.position, sf.isLeaf, first, ownDepth, others)) {
-            self = canopyTerm(first, ownDepth, sf.isLeaf);
+        if (k == 0 && sceneSelfShadow(sf.position, sf.isLeaf, first, ownDepth, others, ownShare)) {
+            self = canopyTerm(first, ownDepth, sf.isLeaf, ownShare);
             sf.position = others;
             sf.isLeaf = false;
         }

@@ -52,6 +52,7 @@ layout(location = 8) out vec3 outObjectPosition;
 layout(location = 9) flat out vec4 outSelfShadowLight;  // xyz light 0's way in the object frame, w world units per object unit
 layout(location = 10) flat out int outSelfShadowSlot;    // InstanceRecord normalRows[2].w - 1 (-1: no maps)
 layout(location = 11) out vec4 outVertexColor;           // COLOR_0 (kVertexColors)
+layout(location = 12) flat out float outLeafGrowth;      // the level's growth g (1: full detail or no LOD; scene_self_shadow.glsl)
 
 vec3 posedPosition(vec3 position) {
     if (kWind == 0) return position;
@@ -92,5 +93,6 @@ void main() {
     outSelfShadowLight = kSelfMaps != 0 && dot(objectLight, objectLight) > 0.0 ? vec4(normalize(objectLight), pow(det, 1.0 / 3.0)) : vec4(0.0);
     outSelfShadowSlot = kSelfMaps != 0 ? int(inNormalRow2.w + 0.5) - 1 : -1;
     outVertexColor = kVertexColors != 0 ? inColor : vec4(1.0);
+    outLeafGrowth = growth > 0.0 ? growth : 1.0;
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

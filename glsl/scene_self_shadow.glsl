@@ -9,6 +9,7 @@
 layout(location = 8) in vec3 inObjectPosition;           // the posed position in the instance's object space
 layout(location = 9) flat in vec4 inSelfShadowLight;     // xyz light 0's way in the object frame, w world units per object unit
 layout(location = 10) flat in int inSelfShadowSlot;      // FoliageDraw::selfShadowSlot of the instance's asset, -1: none
+layout(location = 12) flat in float inLeafGrowth;        // the instance's LOD growth g (scene_main.vert; 1 without LOD)
 // Light 0's self-shadow maps (LightCascadesInfo::selfShadowArrayView, and the stencil encodings' counts).
 layout(set = 1, binding = 7) uniform sampler2DArray selfShadowMaps;
 layout(set = 1, binding = 8) uniform usampler2DArray selfShadowCounts;
@@ -16,7 +17,14 @@ layout(set = 1, binding = 8) uniform usampler2DArray selfShadowCounts;
 // The tree's own leaves in front of the fragment: true, with their sample (and the stepped model's
 // leaf depth) and the world point the other trees' leaves are read at, where its asset has maps and
 // their texel is finer than the cascade's at the point (else the cascades alone, as without maps).
-bool sceneSelfShadow(vec3 worldPos, bool isLeaf, out CanopyLightSample own, out vec2 ownDepth, out vec3 others) {
+// ownShare: how much of the shaded leaf the maps hold at the fragment, the weight the stepped model
+// takes off the texel's count for the leaf itself. The maps are of the whole tree; a LOD leaf grown
+// by g is the kept leaf on 1/g^2 of its area and, elsewhere, a point where the whole tree has no
+// leaf (the dropped ones lie beside it): taking a whole leaf off there made LOD's foliage 0.08-0.10
+// too light in every ring of canopy_forest_rings (docs/lod.md "V by distance with LOD"). 1/g^2 is 1
+// at full detail, so a leaf's light does not jump at the first level.
+bool sceneSelfShadow(vec3 worldPos, bool isLeaf, out CanopyLightSample own, out vec2 ownDepth, out vec3 others, out float ownShare) {
+    ownShare = 1.0;
     own = canopyCascadeOutside();
     ownDepth = vec2(0.0);
     others = worldPos;
@@ -39,6 +47,8 @@ bool sceneSelfShadow(vec3 worldPos, bool isLeaf, out CanopyLightSample own, out 
     const int layer = canopySelfShadowLayer(frame.selfShadow, slot, cylinder, extra, objectLight, size.x, objectToLight);
     own = kStencilCounts != 0 ? canopySelfShadowSampleStencil(selfShadowMaps, selfShadowCounts, extra, layer, objectToLight, inObjectPosition)
                               : canopySelfShadowSample(selfShadowMaps, extra, layer, objectToLight, inObjectPosition);
+    const float growth = max(inLeafGrowth, 1.0);
+    ownShare = 1.0 / (growth * growth);
     if (kModel == 2 && isLeaf) ownDepth = canopySelfShadowLeafDepth(extra, objectToLight, size, inObjectPosition, objectFace);
     others = worldPos + frame.toLight.xyz * (canopySelfShadowFront(cylinder, extra, inObjectPosition, objectLight) * inSelfShadowLight.w);
     return true;
