@@ -41,8 +41,8 @@ TEST_F(ForestLight, CascadesMatchRayReference) {
     }
 }
 
-// CPU transforms read in place from a host's larger records (FoliageDraw::transformStride, the
-// sample renderer's 96-byte instance records): the rows at offset 0 of each record, the rest never
+// CPU transforms read in place from a host's larger records (FoliageDraw::transformStride, here
+// 96-byte records): the rows at offset 0 of each record, the rest never
 // read (NaN there: a read would be refused as non-finite). Against the ray reference as above.
 TEST_F(ForestLight, StridedCpuTransformsMatchRayReference) {
     const test::LeafMesh leaves = test::crownLeaves(40, 3, 1.f, 0.08f, 0.2f, true);

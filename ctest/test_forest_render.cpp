@@ -168,6 +168,76 @@ TEST(GltfInstancing, NormalMappedInstancesShadeAsTheirFlattenedCopies) {
     EXPECT_LE(differingFraction(a.image, c.image, 1e-3f), 0.002) << "instanced and flattened normal-mapped quads shade alike";
 }
 
+// A flat receiver quad (normal +Y) drawn by three nodes, each a child turning it under a parent
+// that scales it unevenly and moves it, one parent a mirror (det < 0): object -> world is T S R, so
+// the normal is not the rows' image of +Y. Every pixel inside a quad is Lambert,
+// albedo (ambient + light max(0, n.l)), with n the inverse transpose of the instance's 3x3 times +Y,
+// computed here in double from the file's numbers. The renderer derives its normals from the rows'
+// cofactors; the rows themselves (n.l 0.38 / 0.24 / 0.55 instead of 0.77 / 0.68 / 0.77) or the
+// mirror's cofactors unsigned (n.l < 0) miss by far more than the tolerance.
+TEST(GltfInstancing, RotatedScaledAndMirroredInstancesAreLambert) {
+    CANOPY_REQUIRE_DEVICE();
+    struct Placement {
+        glm::dvec3 at, scale;
+        glm::dvec3 axis;
+        double degrees;
+    };
+    const Placement placements[3] = {{{-4.0, 0.0, 0.0}, {2.0, 1.0, 0.6}, {0.0, 0.0, 1.0}, 30.0},
+                                     {{0.0, 0.0, 0.0}, {0.7, 1.0, 1.8}, {1.0, 0.0, 0.0}, 35.0},
+                                     {{4.0, 0.0, 0.0}, {-1.6, 1.0, 1.0}, {0.0, 0.0, 1.0}, -25.0}};
+    test::GltfBuilder b;
+    test::MeshData quad;
+    quad.positions = {-1, 0, -1, -1, 0, 1, 1, 0, 1, 1, 0, -1};
+    quad.normals = {0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0};
+    quad.indices = {0, 1, 2, 0, 2, 3};
+    const glm::dvec3 albedo(0.5, 0.4, 0.3);
+    const int material = b.material({{"name", "slab"}, {"pbrMetallicRoughness", {{"baseColorFactor", {albedo.r, albedo.g, albedo.b, 1.0}}}}});
+    const int mesh = b.mesh("slab", quad.attributes(b), b.indices(quad.indices), material);
+    glm::dmat3 linear[3];
+    for (int k = 0; k < 3; ++k) {
+        const Placement& p = placements[k];
+        const double half = glm::radians(p.degrees) / 2.0;
+        const glm::dvec3 q = std::sin(half) * p.axis;
+        const int child = b.node({{"mesh", mesh}, {"rotation", {q.x, q.y, q.z, std::cos(half)}}}, false);
+        b.node({{"translation", {p.at.x, p.at.y, p.at.z}}, {"scale", {p.scale.x, p.scale.y, p.scale.z}}, {"children", {child}}}, true);
+        linear[k] = glm::dmat3(glm::scale(glm::dmat4(1.0), p.scale) * glm::rotate(glm::dmat4(1.0), glm::radians(p.degrees), p.axis));
+    }
+    const scene::Scene s = load(b.write(test::processTempDir(), "turned-scaled-mirrored.glb", true), true);
+    ASSERT_EQ(s.instanceSets.size(), 1u);
+    ASSERT_EQ(s.instanceSets[0].transforms.size(), 3u);
+    EXPECT_LT(glm::determinant(glm::mat3(s.instanceSets[0].transforms[2])), 0.f) << "the third instance is a mirror";
+    render::RenderSettings settings;
+    settings.width = 128;
+    settings.height = 64;
+    settings.lighting = render::Lighting::Baseline;
+    settings.aovs = true;
+    settings.cameraPosition = glm::vec3(0.f, 14.f, 6.f);
+    settings.cameraTarget = glm::vec3(0.f, 0.f, 0.f);
+    settings.lightDirection = glm::vec3(-0.3f, -1.f, 0.45f);
+    const glm::dvec3 toLight = -glm::normalize(glm::dvec3(settings.lightDirection));
+    const Frame f = renderOrFail(s, settings);
+    const render::AovImages& aov = f.image.aov;
+    ASSERT_EQ(aov.position.size(), size_t(128 * 64 * 4));
+    size_t inside[3] = {0, 0, 0};
+    double worst = 0.0;
+    for (size_t i = 0; i < size_t(128 * 64); ++i) {
+        if (aov.position[4 * i + 3] != 3.f) continue;  // receivers
+        const glm::dvec3 world(aov.position[4 * i], aov.position[4 * i + 1], aov.position[4 * i + 2]);
+        const int k = world.x < -2.0 ? 0 : world.x > 2.0 ? 2 : 1;
+        const glm::dvec3 object = glm::inverse(linear[k]) * (world - placements[k].at);
+        if (std::abs(object.x) > 0.8 || std::abs(object.z) > 0.8) continue;  // not the quad's edge pixels
+        const glm::dvec3 n = glm::normalize(glm::transpose(glm::inverse(linear[k])) * glm::dvec3(0.0, 1.0, 0.0));
+        const glm::dvec3 expected =
+            albedo * (glm::dvec3(settings.ambientColor) + glm::dvec3(settings.lightColor) * std::max(0.0, glm::dot(n, toLight)));
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(f.image.rgba[4 * i + size_t(c)]) - expected[c]));
+        ++inside[k];
+    }
+    for (int k = 0; k < 3; ++k) EXPECT_GT(inside[k], 40u) << "instance " << k << " in view";
+    // Measured: 7.8e-8 at most (74, 84 and 126 pixels inside).
+    EXPECT_LE(worst, 1e-3) << "every pixel inside a quad is Lambert with the inverse-transposed normal; worst channel error " << worst
+                          << ", pixels " << inside[0] << " " << inside[1] << " " << inside[2];
+}
+
 TEST(ForestRender, GeometryBytesDoNotGrowWithTheInstanceCount) {
     CANOPY_REQUIRE_DEVICE();
     ResourceBytes bytes[2];

@@ -10,7 +10,8 @@ layout(push_constant) uniform DrawPush {
                           // 2 receiver), z = 1 when a base colour texture is bound, w = 1 when two-sided
     vec4 leaf;            // x = leaf transparency alpha, y = thickness s_i (Eq. 6), z = log(alpha)/(1 - alpha)
                           // (transmittance constant), w = e^{-s_i} e^{-s_o} with s_o = s_i (Eq. 6)
-    vec4 surface;         // x = normal map scale, y = 1 when a normal map is bound
+    vec4 surface;         // x = normal map scale, y = 1 when a normal map is bound, z = the instance set's
+                          // self-shadow slot + 1 (0: none)
 } draw;
 
 layout(set = 0, binding = 0) uniform sampler2D baseColorTexture;  // sRGB

@@ -27,15 +27,15 @@ layout(location = 3) in vec3 inAmbientFront;
 layout(location = 4) in vec3 inAmbientBack;
 layout(location = 5) in vec4 inTangent;         // as stored (object space for an instanced asset), w handedness
 layout(location = 6) in vec2 inNormalTexcoord;
-// The instance (samples/renderer/shader_interface.h, InstanceRecord): object -> world rows, normal rows.
+// The instance (samples/renderer/shader_interface.h, InstanceRecord): object -> world rows.
 layout(location = 7) in vec4 inRow0;
 layout(location = 8) in vec4 inRow1;
 layout(location = 9) in vec4 inRow2;
-layout(location = 10) in vec4 inNormalRow0;
-layout(location = 11) in vec4 inNormalRow1;
-layout(location = 12) in vec4 inNormalRow2;
+// Level of detail (shader_interface.h, LodInstance): x the leaf growth of the instance's level, y the
+// far tier's fade; (0, 0) without LOD (a stride-0 zero record).
+layout(location = 10) in vec2 inLodInstance;
 // Level of detail (docs/lod.md): the vertex's leaf centre (without LOD the pipeline aliases it onto
-// the position); the growth of the instance's level is inNormalRow0.w.
+// the position).
 layout(location = 13) in vec3 inLeafCentre;
 layout(location = 14) in vec4 inColor;  // COLOR_0, RGBA16 UNORM (white in draws without it)
 
@@ -50,7 +50,7 @@ layout(location = 6) out vec2 outNormalTexcoord;
 layout(location = 7) flat out float outImpostorFade;
 layout(location = 8) out vec3 outObjectPosition;
 layout(location = 9) flat out vec4 outSelfShadowLight;  // xyz light 0's way in the object frame, w world units per object unit
-layout(location = 10) flat out int outSelfShadowSlot;    // InstanceRecord normalRows[2].w - 1 (-1: no maps)
+layout(location = 10) flat out int outSelfShadowSlot;    // DrawPush surface.z - 1 (-1: no maps)
 layout(location = 11) out vec4 outVertexColor;           // COLOR_0 (kVertexColors)
 
 vec3 posedPosition(vec3 position) {
@@ -64,11 +64,18 @@ void main() {
     // Level of detail: a kept leaf grows about its centre as Canopy's light pass grows it
     // (glsl/light_pass.vert), before the wind poses it; a growth of 0 (static records) or 1 draws the
     // position as given, bit for bit.
-    const float growth = inNormalRow0.w;
+    const float growth = inLodInstance.x;
     const vec3 position = growth > 0.0 && growth != 1.0 ? inLeafCentre + (inPosition - inLeafCentre) * growth : inPosition;
     const vec4 p = vec4(posedPosition(position), 1.0);
     outWorldPosition = vec3(dot(inRow0, p), dot(inRow1, p), dot(inRow2, p));
-    const vec3 n = vec3(dot(inNormalRow0.xyz, inNormal), dot(inNormalRow1.xyz, inNormal), dot(inNormalRow2.xyz, inNormal));
+    // Normals go through the inverse transpose of the rows' 3x3 A. Its rows are the cofactor rows
+    // r1 x r2, r2 x r0, r0 x r1 over det A: the cofactors alone are finite when det = 0 (a flattened
+    // instance), and signed by det they point the normals out of a mirrored instance's surface too.
+    const vec3 cofactor0 = cross(inRow1.xyz, inRow2.xyz), cofactor1 = cross(inRow2.xyz, inRow0.xyz), cofactor2 = cross(inRow0.xyz, inRow1.xyz);
+    const float det = dot(inRow0.xyz, cofactor0);
+    const float mirror = det < 0.0 ? -1.0 : 1.0;
+    const vec3 normalRow0 = mirror * cofactor0, normalRow1 = mirror * cofactor1, normalRow2 = mirror * cofactor2;
+    const vec3 n = vec3(dot(normalRow0, inNormal), dot(normalRow1, inNormal), dot(normalRow2, inNormal));
     // A flattened instance maps some normals to zero: keep the object's direction (never a NaN downstream).
     outNormal = dot(n, n) > 1e-30 ? n : (dot(inNormal, inNormal) > 1e-30 ? inNormal : vec3(0.0, 1.0, 0.0));
     outTexcoord = inTexcoord;
@@ -78,19 +85,17 @@ void main() {
         // The tangent turns with the instance (the rows); a mirror flips the handedness, as
         // scene::transformPrimitive does for flattened copies.
         const vec3 t = vec3(dot(inRow0.xyz, inTangent.xyz), dot(inRow1.xyz, inTangent.xyz), dot(inRow2.xyz, inTangent.xyz));
-        const float det = dot(cross(inRow0.xyz, inRow1.xyz), inRow2.xyz);
-        outTangent = vec4(t, det < 0.0 ? -inTangent.w : inTangent.w);
+        outTangent = vec4(t, mirror * inTangent.w);
     } else {
         outTangent = vec4(0.0);
     }
     outNormalTexcoord = kNormalMaps != 0 ? inNormalTexcoord : vec2(0.0);
-    outImpostorFade = inNormalRow1.w;
-    // The light's way in the object frame: A^-1 d, d = -toLight, through the cofactor rows (canopy_self_shadow.glsl).
-    const vec3 objectLight = inNormalRow0.xyz * -frame.toLight.x + inNormalRow1.xyz * -frame.toLight.y + inNormalRow2.xyz * -frame.toLight.z;
-    const float det = abs(dot(cross(inRow0.xyz, inRow1.xyz), inRow2.xyz));
+    outImpostorFade = inLodInstance.y;
+    // The light's way in the object frame: A^-1 d, d = -toLight, through the signed cofactor rows (canopy_self_shadow.glsl).
+    const vec3 objectLight = normalRow0 * -frame.toLight.x + normalRow1 * -frame.toLight.y + normalRow2 * -frame.toLight.z;
     outObjectPosition = kSelfMaps != 0 ? p.xyz : vec3(0.0);
-    outSelfShadowLight = kSelfMaps != 0 && dot(objectLight, objectLight) > 0.0 ? vec4(normalize(objectLight), pow(det, 1.0 / 3.0)) : vec4(0.0);
-    outSelfShadowSlot = kSelfMaps != 0 ? int(inNormalRow2.w + 0.5) - 1 : -1;
+    outSelfShadowLight = kSelfMaps != 0 && dot(objectLight, objectLight) > 0.0 ? vec4(normalize(objectLight), pow(abs(det), 1.0 / 3.0)) : vec4(0.0);
+    outSelfShadowSlot = kSelfMaps != 0 ? int(draw.surface.z + 0.5) - 1 : -1;
     outVertexColor = kVertexColors != 0 ? inColor : vec4(1.0);
     gl_Position = frame.viewProj * vec4(outWorldPosition, 1.0);
 }

@@ -89,7 +89,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, const 
         if (createFoliageMesh(context, desc, &mesh) != Result::Success)
             throw std::runtime_error("canopy::createFoliageMesh refused " + label + ": " + *messages);
         meshes_.push_back(mesh);
-        // The transforms are the renderer's instance records, read in place (their rows first, 96-byte
+        // The transforms are the renderer's instance records, read in place (their rows, 48-byte
         // records): a forest's placements are not copied again for Canopy. Record 0 is the identity.
         const uint32_t first = placements ? packed.setFirstInstance[a - 1] : 0;
         FoliageDraw draw;

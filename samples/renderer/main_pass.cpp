@@ -20,6 +20,9 @@ MainPass::MainPass(host::VulkanHost& host, const SceneLayouts& layouts, const Pa
     createTargets(report);
     createHistory(report);
     createFrameState(layouts.frameSet, report);
+    // The growth and fade stream's one zero record (stride 0 without level of detail; createLod replaces it).
+    lodValues_ = objects_.buffer(sizeof(LodInstance), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    *static_cast<LodInstance*>(lodValues_.mapped) = LodInstance{};
 }
 
 void MainPass::createHistory(FeatureReport* report) {
@@ -285,7 +288,7 @@ void MainPass::createLod(const LodStage& lod, FeatureReport* report) {
             lodAssetOfDraw_[k] = int(a);
             std::memcpy(centres + d.vertexOffset, asset.leafCentres.data(), asset.leafCentres.size() * sizeof(glm::vec3));
         }
-        if (d.instanceCount > 1 || lodAssetOfDraw_[k] >= 0) records += d.instanceCount;  // culled per frame
+        if (d.firstInstance > 0) records += d.instanceCount;  // an instance set's: culled per frame
     }
     // A set's draws share its instance records (PackedScene::setFirstInstance): the trunk of LOD asset
     // a is the draw whose first instance is a's foliage draw's.
@@ -294,9 +297,16 @@ void MainPass::createLod(const LodStage& lod, FeatureReport* report) {
         for (size_t f = 0; f < packed_.draws.size() && packed_.draws[k].instanceCount > 1; ++f)
             if (lodAssetOfDraw_[f] >= 0 && packed_.draws[f].firstInstance == packed_.draws[k].firstInstance)
                 setAssetOfDraw_[k] = lodAssetOfDraw_[f];
-    lodInstances_ = objects_.buffer(std::max<size_t>(records, 1) * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    // Every draw reads its records here under LOD (the growth and fade stream beside them has one
+    // stride): [0] the identity, the world-space primitives', then this frame's instances.
+    ++records;
+    lodInstances_ = objects_.buffer(records * sizeof(InstanceRecord), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    lodValues_ = objects_.buffer(records * sizeof(LodInstance), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    static_cast<InstanceRecord*>(lodInstances_.mapped)[0] = packed_.instances[0];
+    static_cast<LodInstance*>(lodValues_.mapped)[0] = LodInstance{};
     report->resources.push_back({"renderer.lod_leaf_centres", deviceBytes(objects_.device(), leafCentres_)});
     report->resources.push_back({"renderer.lod_instances", deviceBytes(objects_.device(), lodInstances_)});
+    report->resources.push_back({"renderer.lod_instance_values", deviceBytes(objects_.device(), lodValues_)});
 }
 
 namespace {
@@ -314,25 +324,30 @@ void MainPass::prepareLod(const LodStage& lod, const ViewFrustum& frustum, const
                           const std::vector<std::vector<uint8_t>>* trunkless) {
     frameDraws_.clear();
     auto* out = static_cast<InstanceRecord*>(lodInstances_.mapped);
-    uint32_t next = 0;
+    auto* values = static_cast<LodInstance*>(lodValues_.mapped);
+    uint32_t next = 1, instanced = 0;  // [0]: the identity (createLod)
     for (size_t k = 0; k < packed_.draws.size(); ++k) {
         const Draw& d = packed_.draws[k];
         if (lodAssetOfDraw_[k] < 0) {
-            if (d.instanceCount <= 1) {
-                frameDraws_.push_back({d, false});
+            if (d.firstInstance == 0) {  // world space: the identity record
+                frameDraws_.push_back(d);
                 continue;
             }
-            // An instanced set's other draws (trunks): the instances in view, less the far tier's trunkless.
+            // An instanced set's other draws (trunks): the instances in view, less the far tier's
+            // trunkless; a set drawn once as it is.
             const std::vector<uint8_t>* dropped = trunkless && setAssetOfDraw_[k] >= 0 ? &(*trunkless)[size_t(setAssetOfDraw_[k])] : nullptr;
+            const bool culled = d.instanceCount > 1;
             Draw part = d;
             part.firstInstance = next;
             for (uint32_t i = 0; i < d.instanceCount; ++i) {
                 const InstanceRecord& r = packed_.instances[d.firstInstance + i];
-                if ((dropped && (*dropped)[i]) || !inView(frustum, r, d.objectBounds)) continue;
+                if (culled && ((dropped && (*dropped)[i]) || !inView(frustum, r, d.objectBounds))) continue;
+                values[next] = LodInstance{};
                 out[next++] = r;
             }
             part.instanceCount = next - part.firstInstance;
-            if (part.instanceCount > 0) frameDraws_.push_back({part, true});
+            if (culled) instanced += part.instanceCount;
+            if (part.instanceCount > 0) frameDraws_.push_back(part);
             continue;
         }
         const LodDraws& groups = lod.draws(size_t(lodAssetOfDraw_[k]));
@@ -347,7 +362,7 @@ void MainPass::prepareLod(const LodStage& lod, const ViewFrustum& frustum, const
                 const uint32_t instance = groups.shadingOrder()[g.firstInstance + i];
                 const float fade = fades ? (*fades)[instance] : 0.f;
                 if (fade >= 1.f) continue;  // drawn as its impostor alone
-                InstanceRecord r = packed_.instances[d.firstInstance + instance];
+                const InstanceRecord& r = packed_.instances[d.firstInstance + instance];
                 // Grown leaves reach past the box by at most the growth: cull by the grown box's sphere.
                 if (!inView(frustum, r, d.objectBounds)) {
                     glm::vec3 centre;
@@ -355,15 +370,15 @@ void MainPass::prepareLod(const LodStage& lod, const ViewFrustum& frustum, const
                     instanceSphere(r.rows, d.objectBounds.lo, d.objectBounds.hi, &centre, &radius);
                     if (!frustum.holds(centre, radius * g.level.leafGrowth)) continue;
                 }
-                r.normalRows[0].w = g.level.leafGrowth;
-                r.normalRows[1].w = fade;
+                values[next] = LodInstance{g.level.leafGrowth, fade};
                 out[next++] = r;
             }
             part.instanceCount = next - part.firstInstance;
-            if (part.instanceCount > 0) frameDraws_.push_back({part, true});
+            instanced += part.instanceCount;
+            if (part.instanceCount > 0) frameDraws_.push_back(part);
         }
     }
-    drawnInstances_ = next;
+    drawnInstances_ = instanced;
 }
 
 void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
@@ -371,19 +386,15 @@ void MainPass::record(VkCommandBuffer cmd, const SceneDrawing& scene) const {
     scene.resources.bindGeometry(cmd);
     const VkDeviceSize zero = 0;
     if (plan_.lod) vkCmdBindVertexBuffers(cmd, kBindingLeafCentre, 1, &leafCentres_.buffer, &zero);
+    // Under LOD every draw's records are this frame's (prepareLod); without, the scene's, and the
+    // growth and fade one zero record read at stride 0.
+    const VkBuffer instances = plan_.lod ? lodInstances_.buffer : scene.resources.instanceBuffer();
+    vkCmdBindVertexBuffers(cmd, kBindingInstance, 1, &instances, &zero);
+    vkCmdBindVertexBuffers(cmd, kBindingLodInstance, 1, &lodValues_.buffer, &zero);
     const VkPipelineLayout layout = scene.layouts.mainPass;
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, layout, kSetFrame, 1, &frame_.frameSet, 0, nullptr);
     VkPipeline bound = VK_NULL_HANDLE;
-    bool lodRecordsBound = false;
-    std::vector<std::pair<Draw, bool>> packedDraws;
-    if (!plan_.lod)
-        for (const Draw& d : scene.packed.draws) packedDraws.push_back({d, false});
-    for (const auto& [d, lodRecords] : plan_.lod ? frameDraws_ : packedDraws) {
-        if (lodRecords != lodRecordsBound) {
-            const VkBuffer instances = lodRecords ? lodInstances_.buffer : scene.resources.instanceBuffer();
-            vkCmdBindVertexBuffers(cmd, kBindingInstance, 1, &instances, &zero);
-            lodRecordsBound = lodRecords;
-        }
+    for (const Draw& d : plan_.lod ? frameDraws_ : scene.packed.draws) {
         const VkPipeline wanted = scene.pipelines.mainPassFor(d);
         if (wanted != bound) vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, bound = wanted);
         const VkDescriptorSet set = scene.resources.textureSet(d);

@@ -73,7 +73,8 @@ public:
     // of per-frame instance records.
     void createLod(const LodStage& lod, FeatureReport* report);
     // Per frame, after LodStage::build: each LOD asset's foliage becomes one draw per shading level
-    // (its index prefix; its instances' records, with the level's growth, in their own buffer).
+    // (its index prefix; its instances' records in their own buffer, the level's growth and the
+    // instance's fade beside them).
     // `impostorFades` (the far tier, impostor_stage.h): per LOD asset and instance, 1 drops the
     // instance's leaves, a fade in (0, 1) dithers them out (scene_main.frag).
     // Every instanced draw keeps only the instances whose bounding sphere reaches `frustum` (the
@@ -113,11 +114,12 @@ private:
     RenderTargets targets_;
     FrameState frame_;
     // Level of detail: per packed draw its LOD asset (-1: drawn as packed), the leaf centres
-    // (kBindingLeafCentre), this frame's instance records and draws (the bool: from lodInstances_).
+    // (kBindingLeafCentre), this frame's instance records, their growth and fade (kBindingLodInstance;
+    // one zero record without LOD) and draws.
     std::vector<int> lodAssetOfDraw_;
     std::vector<int> setAssetOfDraw_;  // per packed draw of an instanced set: the set's LOD asset (-1: none)
-    host::HostBuffer leafCentres_{}, lodInstances_{};
-    std::vector<std::pair<Draw, bool>> frameDraws_;
+    host::HostBuffer leafCentres_{}, lodInstances_{}, lodValues_{};
+    std::vector<Draw> frameDraws_;
     uint32_t drawnInstances_ = 0;
     const ImpostorStage* impostors_ = nullptr;
     // Temporal V: the two sets, the frames rendered so far, this frame's written set, whether the

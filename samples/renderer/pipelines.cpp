@@ -120,12 +120,13 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
     desc.attributes.push_back(plan.lod ? VkVertexInputAttributeDescription{kAttrLeafCentre, kBindingLeafCentre, VK_FORMAT_R32G32B32_SFLOAT, 0}
                                        : VkVertexInputAttributeDescription{kAttrLeafCentre, 0, VK_FORMAT_R32G32B32_SFLOAT,
                                                                            uint32_t(offsetof(Vertex, position))});
-    for (uint32_t r = 0; r < 3; ++r) {
+    for (uint32_t r = 0; r < 3; ++r)
         desc.attributes.push_back({kAttrInstanceRow0 + r, kBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
                                    uint32_t(offsetof(InstanceRecord, rows) + 16 * r)});
-        desc.attributes.push_back({kAttrInstanceNormalRow0 + r, kBindingInstance, VK_FORMAT_R32G32B32A32_SFLOAT,
-                                   uint32_t(offsetof(InstanceRecord, normalRows) + 16 * r)});
-    }
+    // The level of detail's growth and fade per record; without LOD stride 0 over one zero record
+    // (MainPass binds it), so the one shader reads (0, 0) for every instance.
+    desc.extraBindings.push_back({kBindingLodInstance, plan.lod ? uint32_t(sizeof(LodInstance)) : 0u, VK_VERTEX_INPUT_RATE_INSTANCE});
+    desc.attributes.push_back({kAttrLodInstance, kBindingLodInstance, VK_FORMAT_R32G32_SFLOAT, 0});
     desc.colorFormats = {kColorFormat};
     // kAovLocation*: position, normal, then the visibility attachments of the lights.
     if (s.aovs) desc.colorFormats.insert(desc.colorFormats.end(), 2 + aovVisibilityAttachments(plan.lightCount), kColorFormat);

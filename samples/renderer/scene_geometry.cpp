@@ -251,25 +251,13 @@ glm::vec4 instancedCrownOf(const scene::Scene& scene, float* meanLeavesOnRay) {
 InstanceRecord instanceRecord(const glm::mat4& m) {
     InstanceRecord r{};
     for (int row = 0; row < 3; ++row) r.rows[row] = glm::vec4(m[0][row], m[1][row], m[2][row], m[3][row]);
-    // Normals go through the inverse transpose; the cofactor is det times it, finite when det = 0,
-    // and signed by det so a mirrored instance's normals still point out of its (re-wound) surface.
-    const glm::dmat3 a(m);
-    const glm::dmat3 cofactor(glm::cross(a[1], a[2]), glm::cross(a[2], a[0]), glm::cross(a[0], a[1]));
-    const double sign = glm::determinant(a) < 0.0 ? -1.0 : 1.0;
-    for (int row = 0; row < 3; ++row)
-        r.normalRows[row] = glm::vec4(glm::vec3(sign * glm::dvec3(cofactor[0][row], cofactor[1][row], cofactor[2][row])), 0.f);
     return r;
 }
 
 void writeInstanceRecords(const scene::Scene& scene, InstanceRecord* out) {
     *out++ = instanceRecord(glm::mat4(1.f));
-    for (size_t s = 0; s < scene.instanceSets.size(); ++s)
-        for (const glm::mat4& m : scene.instanceSets[s].transforms) {
-            *out = instanceRecord(m);
-            // The set's self-shadow slot + 1 (scene_main.vert; 0: none): the set's index (FoliageAssets).
-            if (s < layout::kMaxSelfShadowAssets) out->normalRows[2].w = float(s + 1);
-            ++out;
-        }
+    for (const scene::InstanceSet& set : scene.instanceSets)
+        for (const glm::mat4& m : set.transforms) *out++ = instanceRecord(m);
 }
 
 bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafModel, PackedScene* packed, std::string* error) {
@@ -289,6 +277,8 @@ bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafMod
         if (transforms) {
             draw.firstInstance = packed->setFirstInstance[size_t(prim.instanceSet)];
             draw.instanceCount = uint32_t(transforms->size());
+            // The set's self-shadow slot + 1 (scene_main.vert; 0: none): the set's index (FoliageAssets).
+            if (size_t(prim.instanceSet) < layout::kMaxSelfShadowAssets) draw.push.surface.z = float(prim.instanceSet + 1);
         }
         appendVertices(scene, prim, transforms, packed, &draw);
         draw.primitive = uint32_t(p);

@@ -2,7 +2,7 @@
 // stream and one draw per primitive (its push constants, texture and class), the instance records
 // (the identity, then every instance set's transforms), plus the bounds the cameras and the light
 // fit need. An instanced tree asset's primitives are packed once, in object space, and drawn
-// instanced; the bytes do not grow with the instance count (only the 96-byte records do). Built
+// instanced; the bytes do not grow with the instance count (only the 48-byte records do). Built
 // once per scene; checked here (bad indices, non-finite positions or transforms) so that nothing
 // later can read out of range.
 #pragma once

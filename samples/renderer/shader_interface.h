@@ -18,7 +18,8 @@ struct DrawPush {
     glm::vec4 baseColor;      // linear RGBA factor of the material
     glm::vec4 params;         // x alpha cutoff (< 0: none), y surface class, z textured, w two-sided
     glm::vec4 leaf;           // x transparency, y thickness, z log(a)/(1-a), w e^{-s_i} e^{-s_o}
-    glm::vec4 surface;        // x normal map scale (glTF normalTexture.scale), y 1 = a normal map is bound
+    glm::vec4 surface;        // x normal map scale (glTF normalTexture.scale), y 1 = a normal map is bound,
+                              // z the instance set's self-shadow slot + 1 (0: none; scene_main.vert)
 };
 static_assert(sizeof(DrawPush) == 128);  // the push-constant size every Vulkan device must offer
 
@@ -100,27 +101,35 @@ static_assert(offsetof(Vertex, ambientFront) == kUnbakedVertexStride);
 static_assert(offsetof(Vertex, tangent) == kBakedVertexStride);
 static_assert(offsetof(Vertex, color) == kNormalMappedVertexStride);
 
-// Per instance (binding 1, instance rate): the object -> world affine as three rows, and the rows of
-// the matrix normals go through (the cofactor of the 3x3 part, signed so a mirror keeps normals
-// outwards; finite for flattened instances). Record 0 is the identity, drawn by every world-space
-// primitive; an instance set's records follow one another (PackedScene::instances).
-// normalRows[0].w: the leaf growth of the instance's level of detail (docs/lod.md; 0 in the static
-// records, and 0 or 1 leave the position as given). normalRows[1].w: the far tier's fade.
-// normalRows[2].w: the instance set's self-shadow slot + 1 (its index; 0 for none and the identity record).
-// These reuse the rows' padding: no byte is added per instance.
+// Per instance (binding 1, instance rate): the object -> world affine as three rows, nothing else.
+// Record 0 is the identity, drawn by every world-space primitive; an instance set's records follow one
+// another (PackedScene::instances). The normals' matrix is not stored: scene_main.vert takes the
+// cofactors of the rows' 3x3 (the inverse transpose up to a positive factor once signed by the
+// determinant, so a mirror keeps normals outwards; finite for flattened instances), which halves the
+// record (96 -> 48 bytes; docs/forest.md, "glTF forests", memory). The instance set's self-shadow slot
+// is the draw's (DrawPush::surface.z); the level of detail's per-instance values are a stream of their
+// own (LodInstance).
 struct InstanceRecord {
     glm::vec4 rows[3];
-    glm::vec4 normalRows[3];
 };
-static_assert(sizeof(InstanceRecord) == 96);
+static_assert(sizeof(InstanceRecord) == 48);
+
+// Per instance (binding 3, instance rate), beside the main pass's level-of-detail records
+// (MainPass::prepareLod): the leaf growth of the instance's level (docs/lod.md; 0 or 1 leave the
+// position as given) and the far tier's fade (samples/renderer/impostor_stage.h). Without level of
+// detail the binding has stride 0 over one zero record: every instance reads (0, 0).
+struct LodInstance {
+    float leafGrowth = 0.f, impostorFade = 0.f;
+};
+static_assert(sizeof(LodInstance) == 8);
 
 // Vertex input locations (scene_main.vert, scene_shadow.vert): binding 0 the vertex, binding 1 the
-// instance, binding 2 (level of detail only) each vertex's leaf centre, 12 bytes; without LOD the
-// leaf-centre input aliases the position (scene_main.vert then never grows a leaf).
+// instance, binding 2 (level of detail only) each vertex's leaf centre, 12 bytes, binding 3 the
+// LodInstance; without LOD the leaf-centre input aliases the position (scene_main.vert then never grows a leaf).
 inline constexpr uint32_t kAttrPosition = 0, kAttrNormal = 1, kAttrTexcoord = 2, kAttrAmbientFront = 3,
                           kAttrAmbientBack = 4, kAttrTangent = 5, kAttrNormalTexcoord = 6, kAttrInstanceRow0 = 7,
-                          kAttrInstanceNormalRow0 = 10, kAttrLeafCentre = 13, kAttrColor = 14;
-inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1, kBindingLeafCentre = 2;
+                          kAttrLodInstance = 10, kAttrLeafCentre = 13, kAttrColor = 14;
+inline constexpr uint32_t kBindingVertex = 0, kBindingInstance = 1, kBindingLeafCentre = 2, kBindingLodInstance = 3;
 
 // Descriptor sets: set 0 = the draw's textures (binding 0 base colour, sRGB; binding 1 normal map,
 // UNORM); set 1 = the frame (scene_frame.glsl).
