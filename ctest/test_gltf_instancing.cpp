@@ -1,7 +1,7 @@
 // glTF instancing end to end (issue 24 item 1): node instancing and EXT_mesh_gpu_instancing load
 // into one object-space asset and a list of transforms, never a flattened copy per instance.
 //  * memory: `canopy render` of a 100,000-instance .glb against the same tree 2,500 times, peak
-//    resident set of the child process (canopy_forest_gltf_memory): at most 280 B per extra instance;
+//    resident set of the child process (canopy_forest_gltf_memory): at most 120 B per extra instance;
 //  * 1 instance (a world-space primitive, the same picture as the plain node) and 10^6 instances
 //    (loaded only: one asset, the tree's vertices once, every transform the file's);
 //  * 1e5 m from the origin: the parent's translation composed in double, rounded once to float;
@@ -92,11 +92,13 @@ size_t classPixels(const render::AovImages& a, float surfaceClass) {
 // canopy_forest_gltf_memory writes both files and measures `canopy render` on each (child processes,
 // wait4's peak resident set, the runner under validation, its cascades reaching 40 m so that both
 // light maps draw the same trees). What this test guards is what an instance costs once loaded: the
-// scene's transform (64 B), the renderer's instance record (96 B, read in place by Canopy's light
-// pass) and Canopy's culling box (28 B): 193-206 B measured (lavapipe, docs/forest.md). Any copy of
-// the transforms kept beside them (48 B or more an instance, as the 4 such copies before) crosses
-// the bound; a flattened instance of this tree costs ~54,000 B. The goal (100 B per extra instance,
-// +20 % of the whole) is the report's headline forest_gltf_bytes_per_instance with its verdict.
+// renderer's instance record (48 B, three rows, read in place by Canopy's light pass) and Canopy's
+// culling box (28 B); the runner releases the scene's own transforms once the renderer has its
+// records. 81.3 B measured under validation (98.9 B without; lavapipe, docs/forest.md). A copy of the
+// records kept beside them (48 B an instance) crosses the bound (measured 129.2 B: failed), as the
+// scene's transforms kept through the frame did (164.8 B without validation); a flattened instance of
+// this tree costs ~54,000 B. The goal (100 B per extra instance, +20 % of the whole) is the report's
+// headline forest_gltf_bytes_per_instance with its verdict.
 #ifdef CANOPY_GLTF_MEMORY_TOOL
 TEST(GltfInstancingMemory, HundredThousandInstancesAreNeverFlattened) {
     CANOPY_REQUIRE_DEVICE();
@@ -116,7 +118,7 @@ TEST(GltfInstancingMemory, HundredThousandInstancesAreNeverFlattened) {
     }
     EXPECT_GT(peakKb[0], 0);
     const double bytesPerExtraInstance = double(peakKb[1] - peakKb[0]) * 1024.0 / 97500.0;
-    EXPECT_LE(bytesPerExtraInstance, 280.0) << text;  // 193-206 measured; flattened: ~54,000
+    EXPECT_LE(bytesPerExtraInstance, 120.0) << text;  // 81.3 measured; flattened: ~54,000
     EXPECT_NE(text.find("forest_gltf_memory_bound bound_kb="), std::string::npos) << text;
 }
 #endif

@@ -279,11 +279,21 @@ struct Rendered {
     render::SceneCounts counts;
 };
 
+// The scene's instance transforms, once the renderer holds its records: nothing the runner does
+// after that reads them but --save-posed (the AOV files take the materials and the source, the bake
+// came before), so a forest's placements are held once through the frame, not twice (docs/forest.md,
+// "glTF forests", memory).
+void releaseInstanceTransforms(scene::Scene* scene) {
+    for (scene::InstanceSet& set : scene->instanceSets) std::vector<glm::mat4>().swap(set.transforms);
+}
+
 // The renderer made once; the picture, then --timed-frames more frames of the same view with
 // timestamps and no readback (the light pass re-rasterised each frame unless --reuse-light-map).
-bool renderFrames(host::VulkanHost& host, const scene::Scene& scene, const render::RenderSettings& settings, Rendered* out,
-                  std::string* error) {
-    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(host, scene, settings, error);
+// Without `keepTransforms` the scene's instance transforms are released once the renderer is made.
+bool renderFrames(host::VulkanHost& host, scene::Scene* scene, bool keepTransforms, const render::RenderSettings& settings,
+                  Rendered* out, std::string* error) {
+    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(host, *scene, settings, error);
+    if (renderer && !keepTransforms) releaseInstanceTransforms(scene);
     if (!renderer || !renderer->frameFromSettings(&out->frame, error) ||
         !render::frameLights(render::createdLights(settings), out->frame, &out->lights, error) ||
         !renderer->renderFrame(out->frame, &out->image, nullptr, error))
@@ -396,7 +406,7 @@ int runRender(const RenderOptions& o) {
     if (!host) return fail(error);
     if (!bakeIfNeeded(o, *host, settings, &scene, &error)) return fail(sceneLabel + ": " + error);
     Rendered rendered;
-    if (!renderFrames(*host, scene, settings, &rendered, &error)) return fail(sceneLabel + ": " + error);
+    if (!renderFrames(*host, &scene, !o.savePosed.empty(), settings, &rendered, &error)) return fail(sceneLabel + ": " + error);
     if (validationErrors > 0)
         return fail(std::to_string(validationErrors) + " validation error(s) while rendering; no image written");
     if (!writeOutputs(o, rendered, &error)) return fail(error);
