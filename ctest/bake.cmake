@@ -3,6 +3,7 @@
 canopy_add_test(NAME test_bake SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_bake.cpp LIBS canopy_reference canopy_test_support GPU)
 canopy_add_test(NAME test_ambient SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_ambient.cpp)
 canopy_add_test(NAME test_leaf_bounce SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_leaf_bounce.cpp LIBS canopy::scene)
+canopy_add_test(NAME test_leaf_neighbours SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_leaf_neighbours.cpp LIBS canopy::scene)
 
 # `canopy bake` end to end: runs the built runner on glTF files the test writes and on the birch,
 # reloads the output with canopy::gltf and checks it against the CSV and analytic areas, and against

@@ -62,7 +62,8 @@ add_library(canopy_scene STATIC
   scene/procedural_forest.cpp
   scene/wind_weights.cpp
   scene/leaf_order.cpp
-  scene/lod_level.cpp)
+  scene/lod_level.cpp
+  scene/leaf_neighbours.cpp)
 add_library(canopy::scene ALIAS canopy_scene)
 set_target_properties(canopy_scene PROPERTIES EXPORT_NAME scene)
 target_link_libraries(canopy_scene PUBLIC canopy)

@@ -16,7 +16,7 @@
 // extent across, is put under them at the tree's lowest point. The forest patch is four trees of
 // the embedded forest (scene::makeProceduralForest: three assets, 6 m apart) on its ground.
 //
-// --leaf-model and --crown-terms (a comma list of scatter, transmission, sky, bounce, neighbours, or none) choose Canopy's
+// --leaf-model and --crown-terms (a comma list of scatter, transmission, sky, bounce, lists, neighbours, or none) choose Canopy's
 // leaf and the physical leaf's scattered-light terms (RenderSettings::leafModel, crownScatter,
 // crownTransmission, skyOcclusion; default: the renderer's, physical with all three).
 //
@@ -104,7 +104,7 @@ struct Options {
 bool parseCrownTerms(const std::string& list, Options* o) {
     std::string unknown;
     if (render::setCrownTerms(list, &o->shading, &unknown)) return true;
-    std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky, bounce, neighbours or none\n", list.c_str(),
+    std::fprintf(stderr, "canopy_picture: error: --crown-terms %s: '%s' is not scatter, transmission, sky, bounce, lists, neighbours or none\n", list.c_str(),
                  unknown.c_str());
     return false;
 }
@@ -153,7 +153,7 @@ int parseArgs(int argc, char** argv, Options* o) {
     app.add_flag("--flip", o->flip, "mean FLIP per class (ctest/flip/picture_flip.py on those pictures; a temporary folder without --flip-dir)");
     std::string leafModel, crownTerms;
     app.add_option("--leaf-model", leafModel, "Canopy's leaf: physical (the default) or paper")->check(CLI::IsMember({"paper", "physical"}));
-    app.add_option("--crown-terms", crownTerms, "the physical leaf's scattered-light terms: a comma list of scatter, transmission, sky, bounce, neighbours, or none");
+    app.add_option("--crown-terms", crownTerms, "the physical leaf's scattered-light terms: a comma list of scatter, transmission, sky, bounce, lists, neighbours, or none");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -483,6 +483,7 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     settings.height = o.height;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
     bake.leafBounce = render::bakesLeafBounce(settings);
+    bake.leafNeighbourRays = render::bakesLeafNeighbourRays(settings);
     if (!render::bakeSceneInPlace(host, baked, bake, nullptr, error)) return (*error = "render-time bake: " + *error), false;
 
     std::vector<Shading> shadings = {{render::Lighting::Canopy, render::Terms::Complete}, {render::Lighting::Baseline, render::Terms::Complete}};

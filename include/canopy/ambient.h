@@ -118,6 +118,9 @@ struct BounceLeaf {
     double area = 0.0;              // one side's area (mask coverage applied), >= 0
 };
 inline constexpr double kMaxBounceAlbedo = 0.95;
+// A side's R and T as the leaf-to-leaf light uses them: non-finite or negative parts 0, both scaled
+// so that R + T <= kMaxBounceAlbedo per channel (no leaf sends out more than it gets).
+void bounceLobes(const BounceSide& side, glm::dvec3* reflectance, glm::dvec3* transmittance);
 struct LeafBounceField {
     glm::dvec3 radiance{0.0};   // L of the sky (the BounceSide::sky given)
     // L per unit of the leaves' mean first-scatter irradiance over all sides (area-weighted): the same

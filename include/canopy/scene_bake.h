@@ -52,6 +52,10 @@ struct SceneBakeSettings {
     // "The leaf-to-leaf light"): each side's blocked sky 1 - (V/V0)^n gets the crown's mean leaf
     // radiance. Off: Eq. 3 as the paper has it (`canopy bake`, the paper's leaf, the bake's tests).
     bool leafBounce = false;
+    // With leafBounce: > 0 = each side's leaf light from the leaves it sees (canopy/leaf_neighbours.h:
+    // this many rays per side, Jacobi sweeps over the lists; docs/bake.md, "Which leaves a leaf sees");
+    // 0 = the mean field alone. At most kMaxNeighbourRays.
+    uint32_t leafNeighbourRays = 0;
     // Diagnostics (canopy/diagnostics.h): also time a plain copy of the ID layers, the yardstick of
     // the count pass (SceneBakeResult::idCopyNs).
     bool timeIdCopy = false;

@@ -266,21 +266,28 @@ Result computeAmbient(const AmbientParams& params, const Environment& environmen
     }
 }
 
+namespace {
+double cleanPositive(double x) { return std::isfinite(x) && x > 0.0 ? x : 0.0; }
+glm::dvec3 cleanPositive3(const glm::dvec3& c) { return glm::dvec3(cleanPositive(c.x), cleanPositive(c.y), cleanPositive(c.z)); }
+}  // namespace
+
+void bounceLobes(const BounceSide& side, glm::dvec3* reflectance, glm::dvec3* transmittance) {
+    const glm::dvec3 r = cleanPositive3(side.reflectance), t = cleanPositive3(side.transmittance);
+    const glm::dvec3 sum = r + t, rho = glm::min(sum, glm::dvec3(kMaxBounceAlbedo));
+    for (int c = 0; c < 3; ++c) {
+        const double scale = sum[c] > 0.0 ? rho[c] / sum[c] : 0.0;
+        (*reflectance)[c] = r[c] * scale;
+        (*transmittance)[c] = t[c] * scale;
+    }
+}
+
 LeafBounceField leafBounceField(std::span<const BounceLeaf> leaves) {
-    const auto clean = [](double x) { return std::isfinite(x) && x > 0.0 ? x : 0.0; };
-    const auto clean3 = [&](const glm::dvec3& c) { return glm::dvec3(clean(c.x), clean(c.y), clean(c.z)); };
+    const auto clean = cleanPositive;
+    const auto clean3 = cleanPositive3;
     const auto albedo = [&](const BounceSide& s) {
         return glm::min(clean3(s.reflectance) + clean3(s.transmittance), glm::dvec3(kMaxBounceAlbedo));
     };
-    // R and T scaled as `albedo` scales their sum, so that no leaf sends out more than kMaxBounceAlbedo.
-    const auto lobes = [&](const BounceSide& s, glm::dvec3* r, glm::dvec3* t) {
-        const glm::dvec3 sum = clean3(s.reflectance) + clean3(s.transmittance), rho = albedo(s);
-        for (int c = 0; c < 3; ++c) {
-            const double scale = sum[c] > 0.0 ? rho[c] / sum[c] : 0.0;
-            (*r)[c] = clean(s.reflectance[c]) * scale;
-            (*t)[c] = clean(s.transmittance[c]) * scale;
-        }
-    };
+    const auto lobes = [](const BounceSide& s, glm::dvec3* r, glm::dvec3* t) { bounceLobes(s, r, t); };
     glm::dvec3 emitted(0.0), emittedAll(0.0), seenBlocked(0.0), sentToLeaves(0.0), kept(0.0), albedoSum(0.0);
     double blockedSum = 0.0;
     for (const BounceLeaf& leaf : leaves) {

@@ -15,6 +15,8 @@
 // Morton curves (the second shifted by half a cell), sorted once per round: O(N log N).
 #include <canopy/lod.h>
 
+#include "fixed_hash.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -39,13 +41,7 @@ uint64_t spreadBits(uint64_t v) {
 }
 
 // A fixed hash: which leaf of a pair survives, uncorrelated with the file's leaf order.
-uint32_t mix(uint32_t v) {
-    v ^= v >> 16;
-    v *= 0x7feb352du;
-    v ^= v >> 15;
-    v *= 0x846ca68bu;
-    return v ^ (v >> 16);
-}
+uint32_t mix(uint32_t v) { return fixedHash(v); }
 
 struct Edge {
     float distance;

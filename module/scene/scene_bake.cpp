@@ -12,6 +12,7 @@
 //   * write-back: every foliage primitive gets the three attributes (zero where a vertex has no
 //     leaf), so hasBakedAmbient() holds after any successful bake.
 #include <canopy/diagnostics.h>
+#include <canopy/leaf_neighbours.h>
 #include <canopy/scene_bake.h>
 
 #include <algorithm>
@@ -48,6 +49,9 @@ Result checkSettings(const SceneBakeSettings& s, std::string* error) {
     if (!std::isfinite(s.referenceCount) || s.referenceCount < 0.0)
         return refuse(error, "the reference count V0 must be finite and >= 0 (0 = the median leaf)");
     if (!finiteNonNegative(s.ambientColor)) return refuse(error, "the ambient colour must be finite and >= 0");
+    if (s.leafNeighbourRays > kMaxNeighbourRays)
+        return refuse(error, "leaf neighbour rays " + std::to_string(s.leafNeighbourRays) + " per side is out of range (0.." +
+                                 std::to_string(kMaxNeighbourRays) + ")");
     if ((s.frontColor && !finiteNonNegative(*s.frontColor)) || (s.backColor && !finiteNonNegative(*s.backColor)))
         return refuse(error, "the leaf colours C and C' must be finite and >= 0");
     return Result::Success;
@@ -225,18 +229,52 @@ glm::dvec3 textureMeanOf(const Scene& scene, const std::vector<glm::dvec3>& mean
     return m >= 0 && size_t(m) < means.size() ? means[size_t(m)] : glm::dvec3(1.0);
 }
 
-// The leaf-to-leaf light on top of Eq. 3's terms: each side's blocked part 1 - v receives the crown's
-// mean leaf radiance L and shows it as Eq. 3 shows the sky, R of its own side's and T of the other's.
-// `leaves` carry the albedo the solve weighs (texture included); `textureMeans[l]` divides it back out of
-// what is added to A, which holds the factor alone.
-LeafBounceField addLeafBounce(const std::vector<BounceLeaf>& leaves, const std::vector<glm::dvec3>& textureMeans,
+// The leaf-to-leaf light on top of Eq. 3's terms: each side shows the leaf light its blocked part
+// gathers as Eq. 3 shows the sky, R of its own side's and T of the other's. The mean field gathers
+// (1 - v) L on every side; with neighbour lists (settings.leafNeighbourRays) each side's sky is the part
+// of its rays that escape and it gathers what the leaves, the wood and the ground it sees send. `leaves` carry the albedo the solve weighs (texture included); `textureMeans[l]`
+// divides it back out of what is added to A, which holds the factor alone.
+LeafBounceField addLeafBounce(const Scene& scene, const SceneBakeSettings& settings, const Environment& environment,
+                              const std::vector<BounceLeaf>& leaves,
+                              const std::vector<glm::dvec3>& textureMeans, const std::vector<LeafSample>& samples,
                               std::vector<AmbientTerm>* terms) {
     const LeafBounceField field = leafBounceField(leaves);
+    std::vector<glm::dvec3> gathered(2 * leaves.size());
+    if (settings.leafNeighbourRays > 0) {
+        std::vector<double> coverage(samples.size());
+        for (size_t l = 0; l < samples.size(); ++l) coverage[l] = samples[l].maskCoverage;
+        LeafNeighbourSettings neighbours;
+        neighbours.raysPerSide = settings.leafNeighbourRays;
+        if (settings.progress)
+            settings.progress("casting " + std::to_string(neighbours.raysPerSide) + " rays per leaf side for its neighbours");
+        const LeafNeighbourLists lists = leafNeighbourLists(scene, coverage, neighbours);
+        // The rays' sky replaces the ID cube's (V / V0)^n: cosine-weighted, and the ground and the wood
+        // block it (the ID cube sees neither the ground nor the horizon). Eq. 3's part of A moves with it.
+        std::vector<BounceLeaf> rayLeaves = leaves;
+        for (size_t l = 0; l < leaves.size(); ++l) {
+            const glm::dvec3 texture = glm::max(textureMeans[l], glm::dvec3(1e-6));
+            BounceSide& front = rayLeaves[l].front;
+            BounceSide& back = rayLeaves[l].back;
+            front.open = lists.sky[2 * l];
+            back.open = lists.sky[2 * l + 1];
+            front.sky = environment.lookup(samples[l].normal) * front.open;
+            back.sky = environment.lookup(-samples[l].normal) * back.open;
+            const glm::dvec3 moreFront = (front.sky - leaves[l].front.sky) / texture, moreBack = (back.sky - leaves[l].back.sky) / texture;
+            (*terms)[l].front += front.reflectance * moreFront + back.transmittance * moreBack;
+            (*terms)[l].back += back.reflectance * moreBack + front.transmittance * moreFront;
+        }
+        gathered = gatherNeighbourLight(lists, rayLeaves, field.radiance, environment.lookup(glm::dvec3(0.0, 1.0, 0.0)));
+    } else {
+        for (size_t l = 0; l < leaves.size(); ++l) {
+            gathered[2 * l] = (1.0 - leaves[l].front.open) * field.radiance;
+            gathered[2 * l + 1] = (1.0 - leaves[l].back.open) * field.radiance;
+        }
+    }
     for (size_t l = 0; l < leaves.size(); ++l) {
-        const glm::dvec3 radiance = field.radiance / glm::max(textureMeans[l], glm::dvec3(1e-6));
+        const glm::dvec3 texture = glm::max(textureMeans[l], glm::dvec3(1e-6));
+        const glm::dvec3 onFront = gathered[2 * l] / texture, onBack = gathered[2 * l + 1] / texture;
         const BounceSide& front = leaves[l].front;
         const BounceSide& back = leaves[l].back;
-        const glm::dvec3 onFront = (1.0 - front.open) * radiance, onBack = (1.0 - back.open) * radiance;
         (*terms)[l].front += front.reflectance * onFront + back.transmittance * onBack;
         (*terms)[l].back += back.reflectance * onBack + front.transmittance * onFront;
     }
@@ -285,7 +323,7 @@ Result ambientTerms(const Scene& scene, const SceneBakeSettings& settings, const
     }
     *record = {};
     if (!settings.leafBounce) return Result::Success;
-    const LeafBounceField field = addLeafBounce(bounce, textureMean, terms);
+    const LeafBounceField field = addLeafBounce(scene, settings, environment, bounce, textureMean, samples, terms);
     *record = {true, glm::vec3(environment.lookup(glm::dvec3(0.0))), glm::vec3(field.radiance), glm::vec3(field.gain)};
     return Result::Success;
 }

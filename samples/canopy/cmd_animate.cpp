@@ -245,6 +245,7 @@ int runAnimate(AnimateOptions o) {
     bake.resolution = o.bakeResolution;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
     bake.leafBounce = render::bakesLeafBounce(settings);
+    bake.leafNeighbourRays = render::bakesLeafNeighbourRays(settings);
     if (!o.noBake && !scene.hasBakedAmbient() && !render::bakeSceneInPlace(*host, scene, bake, nullptr, &error))
         return fail("rest-pose bake: " + error);
     std::unique_ptr<render::PoseBaker> baker;

@@ -263,6 +263,7 @@ bool bakeIfNeeded(const RenderOptions& o, host::VulkanHost& host, const render::
     bake.resolution = o.bakeResolution;
     bake.ambientColor = glm::dvec3(settings.ambientColor);
     bake.leafBounce = render::bakesLeafBounce(settings);
+    bake.leafNeighbourRays = render::bakesLeafNeighbourRays(settings);
     render::SceneBakeStats stats;
     if (!render::bakeSceneInPlace(host, *scene, bake, &stats, error)) return (*error = "render-time bake: " + *error), false;
     std::fprintf(stderr, "canopy render: baked ambient of %u leaves (N = %u, GPU raster %.1f ms + count %.1f ms, %.0f ms in all)\n",

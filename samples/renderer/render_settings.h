@@ -86,6 +86,10 @@ struct RenderSettings {
     // The physical leaf's leaf-to-leaf light in the render-time bake (SceneBakeSettings::leafBounce):
     // no cost at run time, the baked ambient changes. A file that brings its own bake keeps it.
     bool leafBounce = true;
+    // With leafBounce: each leaf side's leaf light from the leaves it sees (SceneBakeSettings::
+    // leafNeighbourRays, kLeafNeighbourRays rays per side) instead of the crown's mean field; the bake
+    // only (the tools' crown term `lists`).
+    bool leafNeighbours = true;
     // The sun's light that the lit leaves beside a leaf scatter to it (crown_neighbours): the bake's
     // mean field with the crown's first-scatter sun, a per-frame constant (needs leafBounce's bake).
     bool crownNeighbours = true;
@@ -181,6 +185,10 @@ struct RenderSettings {
 
 // Whether a render-time bake for these settings adds the leaf-to-leaf light (SceneBakeSettings::leafBounce).
 bool bakesLeafBounce(const RenderSettings& settings);
+// The rays per leaf side of its render-time bake's neighbour lists (SceneBakeSettings::leafNeighbourRays):
+// kLeafNeighbourRays with leafBounce and leafNeighbours, else 0 (the mean field).
+inline constexpr uint32_t kLeafNeighbourRays = 64;
+uint32_t bakesLeafNeighbourRays(const RenderSettings& settings);
 
 // The lights a renderer made with `settings` shades: RenderSettings::lights, or the shorthand (one
 // directional light along lightDirection with lightColor).
@@ -193,11 +201,11 @@ inline std::vector<SceneLight> createdLights(const RenderSettings& settings) {
 }
 
 // The crown terms from a comma list of scatter, transmission, sky, bounce (the bake's leaf-to-leaf light),
-// neighbours, or "none" (the tools' --crown-terms):
+// lists (bounce from each side's neighbour lists), neighbours, or "none" (the tools' --crown-terms):
 // every term not named is off. False with `*unknown` set to the first name that is none of them.
 inline bool setCrownTerms(const std::string& list, RenderSettings* settings, std::string* unknown) {
     settings->crownScatter = settings->crownTransmission = settings->skyOcclusion = false;
-    settings->leafBounce = settings->crownNeighbours = false;
+    settings->leafBounce = settings->crownNeighbours = settings->leafNeighbours = false;
     if (list == "none") return true;
     size_t start = 0;
     while (start <= list.size()) {
@@ -208,6 +216,7 @@ inline bool setCrownTerms(const std::string& list, RenderSettings* settings, std
                      : name == "sky"          ? &settings->skyOcclusion
                      : name == "bounce"       ? &settings->leafBounce
                      : name == "neighbours"   ? &settings->crownNeighbours
+                     : name == "lists"        ? &settings->leafNeighbours
                                               : nullptr;
         if (!term) return *unknown = name, false;
         *term = true;

@@ -143,6 +143,7 @@ const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model
 const char* leafModelName(LeafModel m) { return m == LeafModel::Paper ? "paper" : "physical"; }
 
 bool bakesLeafBounce(const RenderSettings& s) { return s.leafModel == LeafModel::Physical && s.leafBounce; }
+uint32_t bakesLeafNeighbourRays(const RenderSettings& s) { return bakesLeafBounce(s) && s.leafNeighbours ? kLeafNeighbourRays : 0u; }
 
 bool leafModelFromName(const std::string& name, LeafModel* out) {
     if (name != "paper" && name != "physical") return false;

@@ -1,0 +1,260 @@
+// The bake's neighbour lists and the leaf-to-leaf light over them (canopy/leaf_neighbours.h; docs/bake.md,
+// "Which leaves a leaf sees") against answers derived here, not from the implementation:
+//   * a leaf alone sees only sky;
+//   * two directly opposed parallel squares: the part of one's cosine-weighted view the other fills is
+//     their view factor, the closed form of the radiative-transfer tables (Howell's C-11), and the side
+//     each sees is the other's facing side; a mask's holes and an occluder between them change it as
+//     they must;
+//   * a uniform slab of n wide layers under the sky from both sides: the light every inner side
+//     gathers, against the exact one-dimensional transport solved here layer by layer, for lists
+//     written by hand (exact) and for lists the rays found (within the layers' edge losses);
+//   * the bake with lists on: two facing layers get the sky their rays find and the adding solution
+//     between them with their view factor.
+// CPU only.
+#include <canopy/leaf_neighbours.h>
+#include <canopy/scene_bake.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace {
+
+using namespace canopy;
+using scene::LeafNeighbourLists;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A horizontal square of side `size` centred on (0, y, 0), one leaf (or an occluder), its front up.
+void addSquare(scene::Primitive* p, float y, float size, uint32_t leafId) {
+    const uint32_t base = uint32_t(p->positions.size());
+    const float h = 0.5f * size;
+    for (glm::vec3 c : {glm::vec3(-h, y, h), glm::vec3(-h, y, -h), glm::vec3(h, y, -h), glm::vec3(h, y, h)}) {
+        p->positions.push_back(c);
+        p->normals.push_back({0, 1, 0});
+        if (leafId) p->leafIds.push_back(leafId);
+    }
+    // Counter-clockwise seen from +y: the front faces up.
+    for (uint32_t i : {0u, 3u, 2u, 0u, 2u, 1u}) p->indices.push_back(base + i);
+}
+
+// Horizontal layers of squares, leaf 1 the highest; an optional occluder square at `occluderY`.
+scene::Scene layers(const std::vector<float>& heights, float size, float occluderY = NAN) {
+    scene::Scene s;
+    s.source = "test(layers)";
+    s.materials.push_back(scene::Material{});
+    scene::Primitive p;
+    p.name = "leaves";
+    p.surface = scene::SurfaceClass::Foliage;
+    p.material = 0;
+    for (size_t k = 0; k < heights.size(); ++k) {
+        addSquare(&p, heights[k], size, uint32_t(k + 1));
+        s.leaves.push_back({0, uint32_t(2 * k), 2, 0.3f});
+    }
+    s.primitives.push_back(p);
+    if (!std::isnan(occluderY)) {
+        scene::Primitive o;
+        o.name = "trunk";
+        o.surface = scene::SurfaceClass::Occluder;
+        addSquare(&o, occluderY, size, 0);
+        s.primitives.push_back(o);
+    }
+    return s;
+}
+
+// Two directly opposed parallel rectangles a x b at distance c (Howell, A Catalog of Radiation Heat
+// Transfer Configuration Factors, C-11).
+double parallelRectanglesViewFactor(double a, double b, double c) {
+    const double x = a / c, y = b / c;
+    const double x1 = std::sqrt(1 + x * x), y1 = std::sqrt(1 + y * y);
+    return 2.0 / (kPi * x * y) *
+           (std::log(std::sqrt((1 + x * x) * (1 + y * y) / (1 + x * x + y * y))) + x * y1 * std::atan(x / y1) +
+            y * x1 * std::atan(y / x1) - x * std::atan(x) - y * std::atan(y));
+}
+
+double weightOf(const LeafNeighbourLists& lists, uint32_t side, uint32_t neighbour) {
+    double w = 0.0;
+    for (uint32_t k = lists.first[side]; k < lists.first[side + 1]; ++k)
+        if (lists.entries[k].side == neighbour) w += lists.entries[k].weight;
+    return w;
+}
+
+scene::LeafNeighbourSettings manyRays() {
+    scene::LeafNeighbourSettings s;
+    s.raysPerSide = 8192;
+    return s;
+}
+
+TEST(LeafNeighbours, ALeafAloneSeesOnlySky) {
+    const scene::Scene s = layers({1.f}, 1.f);
+    const std::vector<double> coverage = {1.0};
+    const LeafNeighbourLists lists = scene::leafNeighbourLists(s, coverage, manyRays());
+    ASSERT_EQ(lists.sideCount(), 2u);
+    for (uint32_t side : {0u, 1u}) {
+        EXPECT_FLOAT_EQ(lists.sky[side], 1.f);
+        EXPECT_FLOAT_EQ(lists.leafShare[side], 0.f);
+        EXPECT_EQ(lists.first[side + 1], lists.first[side]);
+    }
+}
+
+TEST(LeafNeighbours, TwoFacingSquaresSeeEachOtherByTheirViewFactor) {
+    for (double distance : {0.5, 1.0, 2.0}) {
+        const scene::Scene s = layers({float(distance), 0.f}, 1.f);
+        const std::vector<double> coverage = {1.0, 1.0};
+        const LeafNeighbourLists lists = scene::leafNeighbourLists(s, coverage, manyRays());
+        const double f = parallelRectanglesViewFactor(1.0, 1.0, distance);
+        // Leaf 1's back (side 1) looks down at leaf 2's front (side 2), and leaf 2's front up at leaf 1's back.
+        EXPECT_NEAR(weightOf(lists, 1, 2), f, 0.01) << "distance " << distance;
+        EXPECT_NEAR(weightOf(lists, 2, 1), f, 0.01) << "distance " << distance;
+        EXPECT_NEAR(lists.sky[1], 1.0 - f, 0.01);
+        EXPECT_NEAR(lists.leafShare[1], f, 0.01);
+        // The outer sides see nothing but sky.
+        EXPECT_FLOAT_EQ(lists.sky[0], 1.f);
+        EXPECT_FLOAT_EQ(lists.sky[3], 1.f);
+        EXPECT_EQ(lists.first[1], lists.first[0]);
+    }
+}
+
+TEST(LeafNeighbours, HolesLetRaysThroughAndOccludersStopThem) {
+    const double f = parallelRectanglesViewFactor(1.0, 1.0, 1.0);
+    {
+        // Leaf 2 keeps half its area (its mask's coverage): half the rays that reach it pass on to the sky.
+        const scene::Scene s = layers({1.f, 0.f}, 1.f);
+        const std::vector<double> coverage = {1.0, 0.5};
+        const LeafNeighbourLists lists = scene::leafNeighbourLists(s, coverage, manyRays());
+        EXPECT_NEAR(weightOf(lists, 1, 2), 0.5 * f, 0.015);
+        EXPECT_NEAR(lists.sky[1], 1.0 - 0.5 * f, 0.015);
+    }
+    {
+        // An occluder between them: leaf 1's back sees the occluder (blocked, no neighbour), not leaf 2.
+        const scene::Scene s = layers({1.f, 0.f}, 1.f, 0.5f);
+        const std::vector<double> coverage = {1.0, 1.0};
+        const LeafNeighbourLists lists = scene::leafNeighbourLists(s, coverage, manyRays());
+        EXPECT_NEAR(weightOf(lists, 1, 2), 0.0, 1e-9);
+        EXPECT_NEAR(lists.leafShare[1], 0.0, 1e-9);
+        EXPECT_NEAR(lists.sky[1], 1.0 - parallelRectanglesViewFactor(1.0, 1.0, 0.5), 0.01);
+    }
+}
+
+// One-dimensional transport through n layers lit by `sky` from above and below (R, T per layer): the
+// irradiance on each side, side 2k the upper side of layer k, 2k + 1 its lower side. down[k] is the flux
+// between layers k-1 and k going down, up[k] going up; solved by Gauss-Seidel to convergence.
+std::vector<double> slabIrradiance(int n, double r, double t, double sky) {
+    std::vector<double> down(size_t(n + 1), 0.0), up(size_t(n + 1), 0.0);
+    down[0] = up[size_t(n)] = sky;
+    for (int sweep = 0; sweep < 5000; ++sweep)
+        for (int k = 1; k < n; ++k) {
+            down[size_t(k)] = t * down[size_t(k - 1)] + r * up[size_t(k)];
+            up[size_t(k)] = t * up[size_t(k + 1)] + r * down[size_t(k)];
+        }
+    std::vector<double> e(size_t(2 * n));
+    for (int k = 0; k < n; ++k) e[size_t(2 * k)] = down[size_t(k)], e[size_t(2 * k + 1)] = up[size_t(k + 1)];
+    return e;
+}
+
+// The slab's sides for the gather: the outer ones open to the sky, the inner ones blocked whole.
+std::vector<BounceLeaf> slabLeaves(int n, double r, double t, double sky) {
+    std::vector<BounceLeaf> leaves(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) {
+        const bool top = k == 0, bottom = k == n - 1;
+        leaves[size_t(k)].front = {glm::dvec3(top ? sky : 0.0), top ? 1.0 : 0.0, glm::dvec3(r), glm::dvec3(t)};
+        leaves[size_t(k)].back = {glm::dvec3(bottom ? sky : 0.0), bottom ? 1.0 : 0.0, glm::dvec3(r), glm::dvec3(t)};
+        leaves[size_t(k)].area = 1.0;
+    }
+    return leaves;
+}
+
+TEST(LeafNeighbours, AnInfiniteSlabsListsGiveTheTransportSolution) {
+    const double r = 0.5, t = 0.15, sky = 1.0;   // the default tree's green: R = C, T = 0.3 C
+    for (int n : {2, 3, 5, 8}) {
+        // Each inner side sees only the facing side of the next layer, whole.
+        LeafNeighbourLists lists;
+        for (int k = 0; k < n; ++k)
+            for (int side = 0; side < 2; ++side) {
+                lists.first.push_back(uint32_t(lists.entries.size()));
+                const bool inner = side == 0 ? k > 0 : k < n - 1;
+                lists.sky.push_back(inner ? 0.f : 1.f);
+                lists.leafShare.push_back(inner ? 1.f : 0.f);
+                if (inner) lists.entries.push_back({uint32_t(side == 0 ? 2 * (k - 1) + 1 : 2 * (k + 1)), 1.f});
+            }
+        lists.first.push_back(uint32_t(lists.entries.size()));
+        const std::vector<BounceLeaf> leaves = slabLeaves(n, r, t, sky);
+        scene::NeighbourSweeps sweeps;
+        const std::vector<glm::dvec3> gathered = scene::gatherNeighbourLight(lists, leaves, glm::dvec3(0.0), glm::dvec3(0.0), 500, &sweeps);
+        const std::vector<double> exact = slabIrradiance(n, r, t, sky);
+        for (int s = 0; s < 2 * n; ++s) {
+            const bool outer = s == 0 || s == 2 * n - 1;
+            EXPECT_NEAR(gathered[size_t(s)].x, outer ? 0.0 : exact[size_t(s)], 1e-7) << n << " layers, side " << s;
+        }
+        EXPECT_LT(sweeps.sweeps, 500u);
+    }
+}
+
+TEST(LeafNeighbours, AWideSlabsRaysGiveTheTransportSolution) {
+    // Layers 20 wide, 0.2 apart: their view of each other is 0.98 of their view (the rest the sky at
+    // the edges), so the gathered light is within a few per cent of the infinite slab's.
+    const double r = 0.5, t = 0.15, sky = 1.0;
+    const int n = 5;
+    std::vector<float> heights;
+    for (int k = 0; k < n; ++k) heights.push_back(0.2f * float(n - 1 - k));
+    const scene::Scene s = layers(heights, 20.f);
+    const std::vector<double> coverage(size_t(n), 1.0);
+    scene::LeafNeighbourSettings settings;
+    settings.raysPerSide = 2048;
+    const LeafNeighbourLists lists = scene::leafNeighbourLists(s, coverage, settings);
+    const std::vector<BounceLeaf> leaves = slabLeaves(n, r, t, sky);
+    const std::vector<glm::dvec3> gathered = scene::gatherNeighbourLight(lists, leaves, glm::dvec3(0.0), glm::dvec3(0.0));
+    const std::vector<double> exact = slabIrradiance(n, r, t, sky);
+    for (int side = 1; side < 2 * n - 1; ++side)
+        EXPECT_NEAR(gathered[size_t(side)].x / exact[size_t(side)], 1.0, 0.04) << "side " << side;
+}
+
+TEST(LeafNeighbours, ASideWithoutEntriesGetsTheMeanField) {
+    // Blocked by half (the bake's v = 0.5) but no ray met a leaf: the mean field's L fills the blocked part.
+    LeafNeighbourLists lists;
+    lists.sky = {1.f, 1.f};
+    lists.leafShare = {0.f, 0.f};
+    lists.first = {0, 0, 0};
+    std::vector<BounceLeaf> leaves(1);
+    leaves[0].front = {glm::dvec3(1.0), 0.5, glm::dvec3(0.5), glm::dvec3(0.15)};
+    leaves[0].back = {glm::dvec3(1.0), 1.0, glm::dvec3(0.5), glm::dvec3(0.15)};
+    leaves[0].area = 1.0;
+    const std::vector<glm::dvec3> gathered = scene::gatherNeighbourLight(lists, leaves, glm::dvec3(0.2), glm::dvec3(0.0));
+    EXPECT_NEAR(gathered[0].x, 0.1, 1e-12);
+    EXPECT_NEAR(gathered[1].x, 0.0, 1e-12);
+}
+
+TEST(LeafNeighbours, TheBakeGivesEachSideItsRaysSkyAndWhatItsNeighboursSend) {
+    // Two wide layers 0.2 apart, seeing each other by their view factor f (0.98; the rest is sky at the
+    // edges). With lists each side's sky is its rays' (the ID cube's counts below say the inner sides
+    // see none): the inner sides get the sky 1 - f and, from each other, the adding solution with f:
+    //   E_in = f (R (I (1 - f) + E_in) + T I)  =>  E_in = f (R (1 - f) + T) I / (1 - f R),
+    // and show R (I (1 - f) + E_in) + T I; the outer sides R I + T (I (1 - f) + E_in).
+    scene::Scene s = layers({0.2f, 0.f}, 20.f);
+    s.materials[0].baseColor = glm::vec4(0.5f, 0.5f, 0.5f, 1.f);
+    const scene::CanopyGeometry geometry = scene::buildCanopyGeometry(s, true);
+    BakeFraming framing{};
+    framing.texelArea = 4.0;   // 100 texels per unoccluded side, as the counts below
+    const std::vector<uint32_t> counts = {100, 0, 0, 100};
+    scene::SceneBakeSettings settings;
+    settings.ambientColor = glm::dvec3(1.0);
+    settings.leafBounce = true;
+    settings.leafNeighbourRays = 8192;
+    scene::SceneBakeResult withLists, meanField;
+    std::string error;
+    ASSERT_EQ(scene::ambientFromCounts(s, geometry, counts, framing, settings, &withLists, &error), Result::Success) << error;
+    settings.leafNeighbourRays = 0;
+    ASSERT_EQ(scene::ambientFromCounts(s, geometry, counts, framing, settings, &meanField, &error), Result::Success) << error;
+    const double f = parallelRectanglesViewFactor(20.0, 20.0, 0.2), r = 0.5, t = 0.3 * 0.5;
+    const double inner = f * (r * (1.0 - f) + t) / (1.0 - f * r);
+    ASSERT_EQ(withLists.terms.size(), 2u);
+    EXPECT_NEAR(withLists.terms[0].back.x, r * ((1.0 - f) + inner) + t, 0.003);
+    EXPECT_NEAR(withLists.terms[1].front.x, r * ((1.0 - f) + inner) + t, 0.003);
+    EXPECT_NEAR(withLists.terms[0].front.x, r + t * ((1.0 - f) + inner), 0.003);
+    EXPECT_NEAR(withLists.terms[1].back.x, r + t * ((1.0 - f) + inner), 0.003);
+    // The mean field with the cube's counts (inner sides blocked whole): the adding solution with f = 1.
+    EXPECT_NEAR(meanField.terms[0].back.x, t + r * t / (1.0 - r), 1e-6);
+}
+
+}  // namespace

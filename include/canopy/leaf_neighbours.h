@@ -1,0 +1,75 @@
+// Which leaves each leaf side sees, and the light they send each other over those lists (issue 23
+// item 3; docs/bake.md, "Which leaves a leaf sees").
+//
+// The bake's mean field (canopy::leafBounceField) gives every blocked direction of every side the
+// crown's mean leaf radiance: a shaded leaf, whose neighbours are shaded too, gets the same leaf light
+// as a lit one. Here each side casts cosine-distributed rays over its hemisphere against the bake
+// set's leaves and occluders and keeps the leaf sides they meet with their share of its view; a few
+// Jacobi sweeps over those lists then give each side the light its own neighbours send.
+//
+// CPU only, deterministic (a fixed low-discrepancy sequence per side, no clock, no threads).
+#pragma once
+
+#include <canopy/ambient.h>
+#include <canopy/scene.h>
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace canopy::scene {
+
+inline constexpr uint32_t kMaxNeighbourRays = 65536;   // per side; a bake setting above it is refused
+
+struct LeafNeighbourSettings {
+    uint32_t raysPerSide = 64;     // cosine-distributed rays from points spread over the side
+    uint32_t maxNeighbours = 16;   // K: entries kept per side (the strongest; the rest's share goes to them)
+    uint32_t seed = 1;             // rotates every side's sequence: another seed, another sampling
+};
+
+// One neighbour of a side: the leaf side it sees and the part of its cosine-weighted view it fills.
+struct NeighbourEntry {
+    uint32_t side = 0;     // 2 (leaf id - 1) + (0: the leaf's front, 1: its back)
+    float weight = 0.f;    // in (0, 1]
+};
+
+// Per side s = 2 (leaf id - 1) + (0 front, 1 back); a leaf's front faces along its vector area
+// (the sum of its triangles' counter-clockwise normals, as the bake's LeafSample::normal).
+struct LeafNeighbourLists {
+    std::vector<float> sky;                // the part of the side's cosine-weighted view open to the sky
+    std::vector<float> leafShare;          // the part that meets leaves (the entries' weights sum to it)
+    // The rest meets wood or ground: their base colour factors, each weighted by its part of the view.
+    std::vector<glm::vec3> surfaceAlbedo;
+    std::vector<uint32_t> first;           // sides + 1 offsets: side s's entries are [first[s], first[s + 1])
+    std::vector<NeighbourEntry> entries;
+    size_t sideCount() const { return sky.size(); }
+};
+
+// The lists of every leaf of `scene` (its foliage primitives, leaf of a triangle = the leaf of its first
+// vertex, as the bake counts it); its occluders and receivers (wood, the ground) block rays and are no
+// neighbour: what a side sees of them is kept as their albedo (surfaceAlbedo). `coverage[leaf id - 1]`
+// (the alpha mask's kept part, 1 where shorter) is the chance a ray stops at that leaf: the rest passes
+// through its holes. A ray never meets its own leaf. A leaf without area gets sky 0 and no entries.
+LeafNeighbourLists leafNeighbourLists(const Scene& scene, std::span<const double> coverage, const LeafNeighbourSettings& settings);
+
+struct NeighbourSweeps {
+    uint32_t sweeps = 0;      // Jacobi sweeps run
+    double change = 0.0;      // the last sweep's largest change of a side's gathered light
+};
+
+// The leaf light each side receives through its blocked part, per side (as the lists): the sides'
+// sources `leaves[l].front.sky` / `.back.sky` (the light they get straight) and their R and T (clamped
+// as canopy::leafBounceField clamps them) define what each side sends out, R of its own irradiance and
+// T of the other side's, with irradiance = source + gathered. A side's blocked part b = 1 - open is
+// split as its rays found it (b / (1 - sky) times each part: exactly the rays' parts when open is the
+// rays' sky): the leaves' share among its entries, wood and ground's as surfaceAlbedo x
+// `surfaceRadiance` (what a white surface there sends: the sky's radiance for a surface under the open
+// sky). A side with b > 0 whose rays all escaped gets b x `fallbackRadiance` (the mean field's L).
+// Sweeps until the largest change is under 1e-9 of the largest gathered light, at most `maxSweeps`.
+std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, std::span<const BounceLeaf> leaves,
+                                             const glm::dvec3& fallbackRadiance, const glm::dvec3& surfaceRadiance,
+                                             uint32_t maxSweeps = 500, NeighbourSweeps* report = nullptr);
+
+}  // namespace canopy::scene
