@@ -4,7 +4,7 @@
 //   * two directly opposed parallel squares: the part of one's cosine-weighted view the other fills is
 //     their view factor, the closed form of the radiative-transfer tables (Howell's C-11), and the side
 //     each sees is the other's facing side; a mask's holes and an occluder between them change it as
-//     they must;
+//     they must; a ground below blocks the sky by the same factor and is kept with its albedo;
 //   * a uniform slab of n wide layers under the sky from both sides: the light every inner side
 //     gathers, against the exact one-dimensional transport solved here layer by layer, for lists
 //     written by hand (exact) and for lists the rays found (within the layers' edge losses);
@@ -135,6 +135,36 @@ TEST(LeafNeighbours, HolesLetRaysThroughAndOccludersStopThem) {
         EXPECT_NEAR(lists.leafShare[1], 0.0, 1e-9);
         EXPECT_NEAR(lists.sky[1], 1.0 - parallelRectanglesViewFactor(1.0, 1.0, 0.5), 0.01);
     }
+}
+
+TEST(LeafNeighbours, TheGroundBlocksTheSkyAndSendsItsAlbedo) {
+    // A leaf 1 above a ground square of albedo 0.2 (a receiver): the leaf's back sees the ground by the
+    // squares' view factor, kept as that part times the ground's albedo, not as sky and not as a neighbour.
+    scene::Scene s = layers({1.f}, 1.f);
+    scene::Material ground;
+    ground.baseColor = glm::vec4(0.2f, 0.2f, 0.2f, 1.f);
+    s.materials.push_back(ground);
+    scene::Primitive g;
+    g.name = "ground";
+    g.surface = scene::SurfaceClass::Receiver;
+    g.material = 1;
+    addSquare(&g, 0.f, 1.f, 0);
+    s.primitives.push_back(g);
+    const std::vector<double> coverage = {1.0};
+    const LeafNeighbourLists lists = scene::leafNeighbourLists(s, coverage, manyRays());
+    const double f = parallelRectanglesViewFactor(1.0, 1.0, 1.0);
+    EXPECT_NEAR(lists.sky[1], 1.0 - f, 0.01);
+    EXPECT_NEAR(lists.surfaceAlbedo[1].x, 0.2 * f, 0.002);
+    EXPECT_FLOAT_EQ(lists.leafShare[1], 0.f);
+    EXPECT_FLOAT_EQ(lists.sky[0], 1.f);
+    // The gather gives that part the albedo times the radiance a white surface there sends.
+    std::vector<BounceLeaf> leaves(1);
+    leaves[0].front = {glm::dvec3(1.0), lists.sky[0], glm::dvec3(0.5), glm::dvec3(0.15)};
+    leaves[0].back = {glm::dvec3(lists.sky[1]), lists.sky[1], glm::dvec3(0.5), glm::dvec3(0.15)};
+    leaves[0].area = 1.0;
+    const std::vector<glm::dvec3> gathered = scene::gatherNeighbourLight(lists, leaves, glm::dvec3(0.0), glm::dvec3(2.0));
+    EXPECT_NEAR(gathered[1].x, 2.0 * lists.surfaceAlbedo[1].x, 1e-6);
+    EXPECT_NEAR(gathered[0].x, 0.0, 1e-12);
 }
 
 // One-dimensional transport through n layers lit by `sky` from above and below (R, T per layer): the
