@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "slab_transport.h"
+
 #include <cmath>
 #include <vector>
 
@@ -201,17 +203,9 @@ TEST(LeafBounce, OnAddsOnlyToTheBlockedSides) {
 TEST(LeafBounce, AUniformSlabsInnerLightIsTheTransportSolutionsMean) {
     const double r = 0.5, t = 0.15, sky = 1.0;  // the default tree's green: R = C, T = 0.3 C
     for (int n : {2, 3, 5}) {
-        // down[k]: flux down between layer k-1 and k (k = 1 .. n-1), up[k] likewise.
-        std::vector<double> down(size_t(n + 1), 0.0), up(size_t(n + 1), 0.0);
-        down[0] = up[size_t(n)] = sky;
-        for (int sweep = 0; sweep < 2000; ++sweep)
-            for (int k = 1; k < n; ++k) {
-                // Layer k-1 sends down what it transmits from above and reflects from below; layer k up alike.
-                down[size_t(k)] = t * down[size_t(k - 1)] + r * up[size_t(k)];
-                up[size_t(k)] = t * up[size_t(k + 1)] + r * down[size_t(k)];
-            }
+        const std::vector<double> sides = test::slabSideIrradiance(n, r, t, sky);
         double inner = 0.0;
-        for (int k = 1; k < n; ++k) inner += down[size_t(k)] + up[size_t(k)];
+        for (int s = 1; s < 2 * n - 1; ++s) inner += sides[size_t(s)];   // all but the two facing the sky
         inner /= 2.0 * (n - 1);  // the 2 (n - 1) inner sides, each blocked whole
         std::vector<BounceLeaf> leaves(static_cast<size_t>(n));
         for (int k = 0; k < n; ++k) {

@@ -16,6 +16,8 @@
 
 #include <gtest/gtest.h>
 
+#include "slab_transport.h"
+
 #include <cmath>
 #include <vector>
 
@@ -167,22 +169,6 @@ TEST(LeafNeighbours, TheGroundBlocksTheSkyAndSendsItsAlbedo) {
     EXPECT_NEAR(gathered[0].x, 0.0, 1e-12);
 }
 
-// One-dimensional transport through n layers lit by `sky` from above and below (R, T per layer): the
-// irradiance on each side, side 2k the upper side of layer k, 2k + 1 its lower side. down[k] is the flux
-// between layers k-1 and k going down, up[k] going up; solved by Gauss-Seidel to convergence.
-std::vector<double> slabIrradiance(int n, double r, double t, double sky) {
-    std::vector<double> down(size_t(n + 1), 0.0), up(size_t(n + 1), 0.0);
-    down[0] = up[size_t(n)] = sky;
-    for (int sweep = 0; sweep < 5000; ++sweep)
-        for (int k = 1; k < n; ++k) {
-            down[size_t(k)] = t * down[size_t(k - 1)] + r * up[size_t(k)];
-            up[size_t(k)] = t * up[size_t(k + 1)] + r * down[size_t(k)];
-        }
-    std::vector<double> e(size_t(2 * n));
-    for (int k = 0; k < n; ++k) e[size_t(2 * k)] = down[size_t(k)], e[size_t(2 * k + 1)] = up[size_t(k + 1)];
-    return e;
-}
-
 // The slab's sides for the gather: the outer ones open to the sky, the inner ones blocked whole.
 std::vector<BounceLeaf> slabLeaves(int n, double r, double t, double sky) {
     std::vector<BounceLeaf> leaves(static_cast<size_t>(n));
@@ -212,7 +198,7 @@ TEST(LeafNeighbours, AnInfiniteSlabsListsGiveTheTransportSolution) {
         const std::vector<BounceLeaf> leaves = slabLeaves(n, r, t, sky);
         scene::NeighbourSweeps sweeps;
         const std::vector<glm::dvec3> gathered = scene::gatherNeighbourLight(lists, leaves, glm::dvec3(0.0), glm::dvec3(0.0), 500, &sweeps);
-        const std::vector<double> exact = slabIrradiance(n, r, t, sky);
+        const std::vector<double> exact = test::slabSideIrradiance(n, r, t, sky);
         for (int s = 0; s < 2 * n; ++s) {
             const bool outer = s == 0 || s == 2 * n - 1;
             EXPECT_NEAR(gathered[size_t(s)].x, outer ? 0.0 : exact[size_t(s)], 1e-7) << n << " layers, side " << s;
@@ -235,7 +221,7 @@ TEST(LeafNeighbours, AWideSlabsRaysGiveTheTransportSolution) {
     const LeafNeighbourLists lists = scene::leafNeighbourLists(s, coverage, settings);
     const std::vector<BounceLeaf> leaves = slabLeaves(n, r, t, sky);
     const std::vector<glm::dvec3> gathered = scene::gatherNeighbourLight(lists, leaves, glm::dvec3(0.0), glm::dvec3(0.0));
-    const std::vector<double> exact = slabIrradiance(n, r, t, sky);
+    const std::vector<double> exact = test::slabSideIrradiance(n, r, t, sky);
     for (int side = 1; side < 2 * n - 1; ++side)
         EXPECT_NEAR(gathered[size_t(side)].x / exact[size_t(side)], 1.0, 0.04) << "side " << side;
 }
