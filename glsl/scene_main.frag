@@ -72,7 +72,8 @@ layout(constant_id = 20) const int kCrownTransmission = 1;
 // 1 = receivers' sky is hidden by the crown above them (crownSkyVisibility).
 layout(constant_id = 21) const int kSkyOcclusion = 1;
 // 1 = leaves also get the sun their lit neighbours scatter (canopyNeighbourSun; the larger of it and
-// crown_scatter's stack: both estimate the same scattered light, the stack along the ray only).
+// crown_scatter's stack: both estimate the same scattered light, the stack along the ray only);
+// 2 = the same, per leaf side over the bake's neighbour lists (inNeighbourSun*) instead of the mean field.
 layout(constant_id = 22) const int kCrownNeighbours = 0;
 // 1 = light 0's tree shadows its own leaves from its asset's self-shadow maps (RenderSettings::selfShadowMaps).
 layout(constant_id = 23) const int kSelfMaps = 0;
@@ -104,6 +105,9 @@ layout(location = 6) in vec2 inNormalTexcoord;  // the normal map's uvs (kNormal
 #include "impostor_common.glsl"
 layout(location = 7) flat in float inImpostorFade;
 layout(location = 11) in vec4 inVertexColor;  // COLOR_0 (kVertexColors)
+// kCrownNeighbours = 2: the sun the leaf's front's and back's neighbours scatter to them (scene_main.vert).
+layout(location = 12) in vec3 inNeighbourSunFront;
+layout(location = 13) in vec3 inNeighbourSunBack;
 
 layout(location = 0) out vec4 outColor;
 layout(location = 1) out vec4 outAovPosition;     // xyz world position, w class (1 foliage, 2 occluder, 3 receiver)
@@ -398,9 +402,16 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
             vec3 scattered = vec3(0.0);
             if (kCrownScatter != 0 && ray.valid)
                 scattered = occluderShadow * canopyLeafScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, leafTransmission());
-            if (kCrownNeighbours != 0 && k == 0 && sceneLightKind(0) == kLightDirectional)
-                scattered = max(scattered, canopyNeighbourSun(dot(sf.geometricNormal, frame.cameraPosition.xyz - sf.position) >= 0.0
-                                                                  ? inAmbientFront : inAmbientBack, draw.baseColor.rgb, leafTransmission()));
+            if (kCrownNeighbours != 0 && k == 0 && sceneLightKind(0) == kLightDirectional) {
+                const bool frontSeen = dot(sf.geometricNormal, frame.cameraPosition.xyz - sf.position) >= 0.0;
+                // 2: what the side's own neighbours send it (R of its irradiance, T of the other side's).
+                const vec3 fromNeighbours =
+                    kCrownNeighbours == 2
+                        ? (frontSeen ? inNeighbourSunFront + leafTransmission() * inNeighbourSunBack
+                                     : inNeighbourSunBack + leafTransmission() * inNeighbourSunFront)
+                        : canopyNeighbourSun(frontSeen ? inAmbientFront : inAmbientBack, draw.baseColor.rgb, leafTransmission());
+                scattered = max(scattered, fromNeighbours);
+            }
             return radiance * (leaf + scattered);
         }
         vec3 receiver = vec3(nDotL * visibility);

@@ -19,6 +19,12 @@ layout(constant_id = 23) const int kSelfMaps = 0;
 // 1 = some draw has COLOR_0 (glTF's vertex colour): passed on to multiply the base colour; 0: the input
 // aliases the position and is never read, the fragment stage takes white.
 layout(constant_id = 24) const int kVertexColors = 0;
+// 2 = the sun a leaf side's neighbours scatter to it, per side from the bake's neighbour lists (set 1,
+// binding 9, two vec4 per vertex: front, back), passed on to scene_main.frag (1 = its mean field there).
+layout(constant_id = 22) const int kCrownNeighbours = 0;
+layout(set = 1, binding = 9, std430) readonly buffer NeighbourSun {
+    vec4 neighbourSun[];
+};
 
 layout(location = 0) in vec3 inPosition;   // object space (world space for primitives drawn once)
 layout(location = 1) in vec3 inNormal;
@@ -52,6 +58,8 @@ layout(location = 8) out vec3 outObjectPosition;
 layout(location = 9) flat out vec4 outSelfShadowLight;  // xyz light 0's way in the object frame, w world units per object unit
 layout(location = 10) flat out int outSelfShadowSlot;    // InstanceRecord normalRows[2].w - 1 (-1: no maps)
 layout(location = 11) out vec4 outVertexColor;           // COLOR_0 (kVertexColors)
+layout(location = 12) out vec3 outNeighbourSunFront;     // kCrownNeighbours = 2: the leaf's sides' neighbours' sun
+layout(location = 13) out vec3 outNeighbourSunBack;
 
 vec3 posedPosition(vec3 position) {
     if (kWind == 0) return position;
@@ -74,6 +82,8 @@ void main() {
     outTexcoord = inTexcoord;
     outAmbientFront = kBakedAmbient != 0 ? inAmbientFront : vec3(0.0);
     outAmbientBack = kBakedAmbient != 0 ? inAmbientBack : vec3(0.0);
+    outNeighbourSunFront = kCrownNeighbours == 2 ? neighbourSun[2 * gl_VertexIndex].rgb : vec3(0.0);
+    outNeighbourSunBack = kCrownNeighbours == 2 ? neighbourSun[2 * gl_VertexIndex + 1].rgb : vec3(0.0);
     if (kNormalMaps != 0) {
         // The tangent turns with the instance (the rows); a mirror flips the handedness, as
         // scene::transformPrimitive does for flattened copies.

@@ -72,4 +72,21 @@ std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, st
                                              const glm::dvec3& fallbackRadiance, const glm::dvec3& surfaceRadiance,
                                              uint32_t maxSweeps = 500, NeighbourSweeps* report = nullptr);
 
+// What a gather with another source needs, kept with the bake's record (LeafBounceRecord::network).
+struct LeafLightNetwork {
+    LeafNeighbourLists lists;
+    std::vector<BounceLeaf> leaves;   // per leaf (id - 1): each side's R and T as the sky's gather used them
+    std::vector<double> coverage;     // per leaf: its mask's kept part
+};
+
+// The sun's light the leaves scatter onto each side (per side, as the lists), per unit of the sun's
+// irradiance on a surface facing it (the direct term's n.l V): each side's first scatter is
+// max(0, n.l) times the part of `raysPerLeaf` rays from points spread over its leaf toward the sun
+// that meet no wood and pass every leaf (through its holes, by its coverage); the gather over the
+// lists with that as the sources then gives what reaches each side from its neighbours, every order
+// of scattering included (the wood and the ground send nothing). `toLight` need not be unit; zero
+// gives zeros. `scene` is the scene the network was baked from.
+std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork& network, const glm::dvec3& toLight,
+                                     uint32_t raysPerLeaf = 16);
+
 }  // namespace canopy::scene

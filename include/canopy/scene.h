@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -121,6 +122,8 @@ struct Leaf {
     float transparency = 0.3f;         // from its material
 };
 
+struct LeafLightNetwork;   // canopy/leaf_neighbours.h
+
 // What the leaf-to-leaf light of the last bake found (SceneBakeSettings::leafBounce), for the
 // renderer's crown_bounce (docs/lighting.md): set by a bake with it of a scene baked as one set.
 struct LeafBounceRecord {
@@ -128,6 +131,9 @@ struct LeafBounceRecord {
     glm::vec3 sky{0.f};       // the sky I the bake lit with (an environment's mean)
     glm::vec3 radiance{0.f};  // canopy::LeafBounceField::radiance
     glm::vec3 gain{0.f};      // canopy::LeafBounceField::gain
+    // With SceneBakeSettings::leafNeighbourRays: the sides' neighbour lists and lobes, for the sun's
+    // per-side scattered light (canopy::scene::neighbourSun); null without.
+    std::shared_ptr<const LeafLightNetwork> network;
 };
 
 struct Scene {

@@ -356,3 +356,57 @@ std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, st
 }
 
 }  // namespace canopy::scene
+
+namespace canopy::scene {
+
+std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork& network, const glm::dvec3& toLight,
+                                     uint32_t raysPerLeaf) {
+    const size_t sides = std::min(network.lists.sideCount(), 2 * network.leaves.size());
+    const double length = glm::length(toLight);
+    if (!(length > 0.0) || !std::isfinite(length)) return std::vector<glm::dvec3>(sides, glm::dvec3(0.0));
+    const glm::dvec3 l = toLight / length;
+    std::vector<LeafShape> shapes;
+    std::vector<GridTriangle> crownTriangles, receiverTriangles;
+    collectTriangles(scene, &shapes, &crownTriangles, &receiverTriangles);
+    glm::dvec3 lo(std::numeric_limits<double>::max()), hi = -lo;
+    for (const GridTriangle& t : crownTriangles) lo = glm::min(lo, t.a), hi = glm::max(hi, t.a);
+    const double offset = crownTriangles.empty() ? 0.0 : 1e-6 * glm::length(hi - lo);
+    const TriangleGrid crown(std::move(crownTriangles));
+    const uint32_t rays = std::max(raysPerLeaf, 1u);
+    // Each side's first scatter: the sun it faces, through the crown's straight gaps.
+    std::vector<BounceLeaf> sources(network.leaves.begin(), network.leaves.begin() + std::ptrdiff_t(sides / 2));
+    for (size_t leafIndex = 0; leafIndex < sides / 2 && leafIndex < shapes.size(); ++leafIndex) {
+        const LeafShape& shape = shapes[leafIndex];
+        double lit = 0.0;
+        if (!shape.triangles.empty()) {
+            std::array<double, 5> rotation{};
+            for (uint32_t d = 0; d < 5; ++d) rotation[d] = unitHash(0x2545f491U + uint32_t(leafIndex), d);
+            const uint32_t leaf = uint32_t(leafIndex) + 1;
+            for (uint32_t r = 0; r < rays; ++r) {
+                const std::array<double, 5> u = sequencePoint(r, rotation);
+                const uint32_t rayId = uint32_t(leafIndex) * rays + r;
+                const auto stops = [&](uint32_t hitLeaf) {
+                    if (hitLeaf == 0) return true;
+                    if (hitLeaf == leaf) return false;
+                    const double c = hitLeaf - 1 < network.coverage.size() ? network.coverage[hitLeaf - 1] : 1.0;
+                    return c >= 1.0 || unitHash(rayId ^ 0x68e31da4U, hitLeaf) < c;
+                };
+                const GridTriangle* hit = nullptr;
+                double distance = 0.0;
+                const glm::dvec3 side = glm::dot(shape.normal, l) >= 0.0 ? shape.normal : -shape.normal;
+                lit += crown.nearest(pointOnLeaf(shape, u[0], u[1], u[2]) + offset * side, l, stops, &hit, &distance) ? 0.0 : 1.0;
+            }
+            lit /= double(rays);
+        }
+        const double cosine = glm::dot(shape.normal, l);
+        BounceLeaf& source = sources[leafIndex];
+        source.front.sky = glm::dvec3(std::max(cosine, 0.0) * lit);
+        source.back.sky = glm::dvec3(std::max(-cosine, 0.0) * lit);
+        // Open as the rays found the sky: the whole blocked part goes to what the rays met (scale 1).
+        source.front.open = network.lists.sky[2 * leafIndex];
+        source.back.open = network.lists.sky[2 * leafIndex + 1];
+    }
+    return gatherNeighbourLight(network.lists, sources, glm::dvec3(0.0), glm::dvec3(0.0));
+}
+
+}  // namespace canopy::scene

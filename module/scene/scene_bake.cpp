@@ -237,7 +237,7 @@ glm::dvec3 textureMeanOf(const Scene& scene, const std::vector<glm::dvec3>& mean
 LeafBounceField addLeafBounce(const Scene& scene, const SceneBakeSettings& settings, const Environment& environment,
                               const std::vector<BounceLeaf>& leaves,
                               const std::vector<glm::dvec3>& textureMeans, const std::vector<LeafSample>& samples,
-                              std::vector<AmbientTerm>* terms) {
+                              std::vector<AmbientTerm>* terms, std::shared_ptr<const LeafLightNetwork>* network) {
     const LeafBounceField field = leafBounceField(leaves);
     std::vector<glm::dvec3> gathered(2 * leaves.size());
     if (settings.leafNeighbourRays > 0) {
@@ -264,6 +264,7 @@ LeafBounceField addLeafBounce(const Scene& scene, const SceneBakeSettings& setti
             (*terms)[l].back += back.reflectance * moreBack + front.transmittance * moreFront;
         }
         gathered = gatherNeighbourLight(lists, rayLeaves, field.radiance, environment.lookup(glm::dvec3(0.0, 1.0, 0.0)));
+        *network = std::make_shared<const LeafLightNetwork>(LeafLightNetwork{lists, rayLeaves, coverage});
     } else {
         for (size_t l = 0; l < leaves.size(); ++l) {
             gathered[2 * l] = (1.0 - leaves[l].front.open) * field.radiance;
@@ -323,8 +324,9 @@ Result ambientTerms(const Scene& scene, const SceneBakeSettings& settings, const
     }
     *record = {};
     if (!settings.leafBounce) return Result::Success;
-    const LeafBounceField field = addLeafBounce(scene, settings, environment, bounce, textureMean, samples, terms);
-    *record = {true, glm::vec3(environment.lookup(glm::dvec3(0.0))), glm::vec3(field.radiance), glm::vec3(field.gain)};
+    std::shared_ptr<const LeafLightNetwork> network;
+    const LeafBounceField field = addLeafBounce(scene, settings, environment, bounce, textureMean, samples, terms, &network);
+    *record = {true, glm::vec3(environment.lookup(glm::dvec3(0.0))), glm::vec3(field.radiance), glm::vec3(field.gain), network};
     return Result::Success;
 }
 

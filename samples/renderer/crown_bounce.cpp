@@ -2,6 +2,10 @@
 
 #include "scene_geometry.h"
 
+#include <canopy/leaf_neighbours.h>
+
+#include <algorithm>
+
 #include <cmath>
 
 namespace canopy::render {
@@ -45,6 +49,31 @@ glm::vec4 crownNeighboursFactor(const CrownBounce& crown, const glm::vec3& toLig
         if (openSky > 1e-9) factor[c] = float(double(crown.record.gain[c]) * firstScatter / openSky);
     }
     return factor;
+}
+
+NeighbourSunStream::NeighbourSunStream(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed,
+                                       const FramePlan& plan, const std::vector<SceneLight>& lights, FeatureReport* report)
+    : objects_(host) {
+    const size_t records = plan.neighbourSunLists ? 2 * packed.vertices.size() : 2;
+    buffer_ = objects_.buffer(records * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+    auto* out = static_cast<glm::vec4*>(buffer_.mapped);
+    std::fill(out, out + records, glm::vec4(0.f));
+    if (plan.neighbourSunLists) {
+        const std::vector<glm::dvec3> sides =
+            scene::neighbourSun(scene, *scene.leafBounce.network, -glm::dvec3(lights.front().direction));
+        for (const Draw& d : packed.draws) {
+            const scene::Primitive& p = scene.primitives[d.primitive];
+            if (p.surface != scene::SurfaceClass::Foliage || p.leafIds.size() != p.positions.size()) continue;
+            for (size_t v = 0; v < p.leafIds.size(); ++v) {
+                const size_t leaf = size_t(p.leafIds[v]);
+                if (leaf == 0 || 2 * leaf > sides.size()) continue;
+                out[2 * (size_t(d.vertexOffset) + v)] = glm::vec4(glm::vec3(sides[2 * leaf - 2]), 0.f);
+                out[2 * (size_t(d.vertexOffset) + v) + 1] = glm::vec4(glm::vec3(sides[2 * leaf - 1]), 0.f);
+            }
+        }
+    }
+    report->resources.push_back({plan.neighbourSunLists ? "renderer.neighbour_sun" : "renderer.neighbour_sun (1 zero pair)",
+                                 deviceBytes(objects_.device(), buffer_)});
 }
 
 }  // namespace canopy::render

@@ -12,6 +12,11 @@
 
 #include <canopy/scene.h>
 
+#include "device_objects.h"
+#include "frame_plan.h"
+#include "render_settings.h"
+#include "scene_geometry.h"
+
 #include <glm/glm.hpp>
 
 #include <vector>
@@ -34,5 +39,21 @@ double crownFirstScatter(const CrownBounce& crown, const glm::vec3& toLight);
 // FrameUniforms::crownNeighbours: rgb gain x d / (I - L), per unit of (1 + t) I - A / C; 0 where the
 // record is invalid or I <= L.
 glm::vec4 crownNeighboursFactor(const CrownBounce& crown, const glm::vec3& toLight);
+
+// crown_neighbours = 2 (FramePlan::neighbourSunLists): the sun its neighbours scatter onto each leaf side,
+// per side over the bake's neighbour lists (canopy::scene::neighbourSun, LeafBounceRecord::network), for
+// the first light's direction, computed on the CPU once when the renderer is built (a light that moves
+// would need it again); two vec4 per packed vertex, front then back, read by scene_main.vert. Without
+// the plan's term: one zero pair keeps set 1 complete.
+class NeighbourSunStream {
+public:
+    NeighbourSunStream(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
+                       const std::vector<SceneLight>& lights, FeatureReport* report);
+    VkDescriptorBufferInfo binding() const { return {buffer_.buffer, 0, VK_WHOLE_SIZE}; }
+
+private:
+    DeviceObjects objects_;
+    host::HostBuffer buffer_{};
+};
 
 }  // namespace canopy::render

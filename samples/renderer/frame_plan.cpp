@@ -71,6 +71,8 @@ FramePlan planFrame(const scene::Scene& scene, const PackedScene& packed, const 
                         (!plan.instancedAssets || (plan.lightPass && oneRayLookup));
     plan.crownNeighbours = plan.physicalLeaf && s.crownNeighbours && plan.lightPass && plan.bakedAmbient &&
                            scene.leafBounce.valid && scene.instanceSets.empty();
+    plan.neighbourSunLists = plan.crownNeighbours && scene.leafBounce.network != nullptr && !lights.empty() &&
+                             lights.front().kind == LightType::Directional;
     plan.selfMaps = s.selfShadowMaps && plan.lightPass && plan.cascades > 1 && !scene.instanceSets.empty() && !lights.empty() &&
                     lights.front().kind == LightType::Directional;
     return plan;
@@ -229,7 +231,8 @@ std::vector<FeatureDecision> decideCrownTerms(const FramePlan& p, const RenderSe
              : !p.canopyFoliage || !p.surfaceDraws ? "no foliage over receivers: compiled out"
                                  : "no ambient term shown, or a forest without the sun's map read on the nearest texel: compiled out"},
             {"crown_neighbours", p.crownNeighbours,
-             p.crownNeighbours      ? "leaves get the sun's light their lit neighbours scatter (the bake's mean field, crown_neighbours = 1)"
+             p.neighbourSunLists    ? "leaves get the sun's light their neighbours scatter, per leaf side over the bake's neighbour lists (crown_neighbours = 2)"
+             : p.crownNeighbours    ? "leaves get the sun's light their lit neighbours scatter (the bake's mean field, crown_neighbours = 1)"
              : !off.empty()         ? off
              : !s.crownNeighbours   ? "off (RenderSettings::crownNeighbours)"
              : !p.lightPass         ? "no light pass: no sun on the leaves"

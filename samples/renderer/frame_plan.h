@@ -98,6 +98,7 @@ struct FramePlan {
     bool crownTransmission = false;  // receivers under the crown (a light pass, receivers, t > 0)
     bool skyOcclusion = false;       // receivers' sky hidden by one world-space crown (ambient shown)
     bool crownNeighbours = false;    // leaves get the sun their lit neighbours scatter (a leaf-bounce bake, one crown)
+    bool neighbourSunLists = false;  // ... per leaf side over the bake's neighbour lists (crown_neighbours = 2)
     // Light 0 (a sun over a forest's cascades) shades each tree's own shadow from its asset's
     // self-shadow maps (RenderSettings::selfShadowMaps; glsl/scene_self_shadow.glsl).
     bool selfMaps = false;

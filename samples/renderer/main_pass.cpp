@@ -81,7 +81,7 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     const VkDescriptorPool pool = objects_.descriptorPool(
         1, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1 + 2 * kShaderMaxLights + kTemporalHistoryImages + 2},
             {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
-            {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1}});
+            {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2}});   // the wind weights, the neighbours' sun
     frame_.frameSet = objects_.allocateSets(pool, {frameSetLayout}).front();
     const VkDescriptorBufferInfo uniforms{frame_.uniforms.buffer, 0, sizeof(FrameUniforms)};
     const VkDescriptorBufferInfo lights{frame_.lights.buffer, 0, sizeof(SceneLightsBlock)};
@@ -93,11 +93,20 @@ void MainPass::createFrameState(VkDescriptorSetLayout frameSetLayout, FeatureRep
     vkUpdateDescriptorSets(objects_.device(), 2, writes, 0, nullptr);
 }
 
+namespace {
+void writeStorageBuffer(VkDevice device, VkDescriptorSet set, uint32_t binding, const VkDescriptorBufferInfo& buffer) {
+    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = set, .dstBinding = binding,
+                                     .descriptorCount = 1, .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .pBufferInfo = &buffer};
+    vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
+}
+}  // namespace
+
 void MainPass::bindWindVertices(const VkDescriptorBufferInfo& windVertices) {
-    const VkWriteDescriptorSet write{.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET, .dstSet = frame_.frameSet,
-                                     .dstBinding = kBindingWindVertices, .descriptorCount = 1,
-                                     .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .pBufferInfo = &windVertices};
-    vkUpdateDescriptorSets(objects_.device(), 1, &write, 0, nullptr);
+    writeStorageBuffer(objects_.device(), frame_.frameSet, kBindingWindVertices, windVertices);
+}
+
+void MainPass::bindNeighbourSun(const VkDescriptorBufferInfo& neighbourSun) {
+    writeStorageBuffer(objects_.device(), frame_.frameSet, kBindingNeighbourSun, neighbourSun);
 }
 
 void MainPass::prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights) {

@@ -69,6 +69,7 @@ public:
     void prepareFrame(const Camera& camera, const FrameLighting& lighting, const LightStage& lights);
     // Set 1's wind weights (WindStream), written once after construction.
     void bindWindVertices(const VkDescriptorBufferInfo& windVertices);
+    void bindNeighbourSun(const VkDescriptorBufferInfo& neighbourSun);
     // Level of detail (lod_stage.h), once after construction: the leaf-centre stream and the buffer
     // of per-frame instance records.
     void createLod(const LodStage& lod, FeatureReport* report);

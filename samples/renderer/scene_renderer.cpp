@@ -7,6 +7,7 @@
 #include <exception>
 #include <utility>
 
+#include "crown_bounce.h"
 #include "impostor_stage.h"
 #include "light_stage.h"
 #include "lod_stage.h"
@@ -217,6 +218,8 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
     wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
     mainPass_->bindWindVertices(wind_->binding());
+    neighbourSun_ = std::make_unique<NeighbourSunStream>(host_, scene, packed_, plan_, createdLights_, &created_);
+    mainPass_->bindNeighbourSun(neighbourSun_->binding());
     if (lod_) mainPass_->createLod(*lod_, &created_);
     if (lod_ && settings_.impostors) {
         impostors_ = std::make_unique<ImpostorStage>(host_, scene, *lod_, packed_, settings_, &created_);

@@ -76,6 +76,7 @@ class LightStage;
 class ScenePipelines;
 class MainPass;
 class WindStream;
+class NeighbourSunStream;
 class LodStage;
 class ImpostorStage;
 struct SceneLod;
@@ -130,6 +131,7 @@ private:
     std::unique_ptr<ScenePipelines> pipelines_;
     std::unique_ptr<MainPass> mainPass_;
     std::unique_ptr<WindStream> wind_;
+    std::unique_ptr<NeighbourSunStream> neighbourSun_;
     std::unique_ptr<Readback> readback_;
 };
 

@@ -146,6 +146,10 @@ inline constexpr uint32_t kTemporalHistoryImages = 3;
 // self-shadow maps as a sampler2DArray and their counts as a usampler2DArray (the stencil encodings);
 // the empty 1x1 maps without them.
 inline constexpr uint32_t kBindingSelfShadowMaps = 7, kBindingSelfShadowCounts = 8;
+// Set 1, binding 9 (crown_neighbours = 2): the sun its neighbours scatter onto each leaf side, two vec4
+// per packed vertex (its leaf's front, back; rgb per unit of the sun's irradiance), read by gl_VertexIndex
+// in scene_main.vert (samples/renderer/crown_bounce.h, NeighbourSunStream); one zero pair without it.
+inline constexpr uint32_t kBindingNeighbourSun = 9;
 
 // Specialization constants of scene_main.{vert,frag}, constant_id 0..kMainVariantCount - 1, in this order. light_count:
 // the lights shaded (1..kShaderMaxLights); spot_lights / point_lights: 1 when some light is of that
