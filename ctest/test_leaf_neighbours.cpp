@@ -8,6 +8,7 @@
 //   * a uniform slab of n wide layers under the sky from both sides: the light every inner side
 //     gathers, against the exact one-dimensional transport solved here layer by layer, for lists
 //     written by hand (exact) and for lists the rays found (within the layers' edge losses);
+//   * the sun scattered between two wide layers (neighbourSun): the adding solution with their view factor;
 //   * the bake with lists on: two facing layers get the sky their rays find and the adding solution
 //     between them with their view factor.
 // CPU only.
@@ -271,6 +272,43 @@ TEST(LeafNeighbours, TheBakeGivesEachSideItsRaysSkyAndWhatItsNeighboursSend) {
     EXPECT_NEAR(withLists.terms[1].back.x, r + t * ((1.0 - f) + inner), 0.003);
     // The mean field with the cube's counts (inner sides blocked whole): the adding solution with f = 1.
     EXPECT_NEAR(meanField.terms[0].back.x, t + r * t / (1.0 - r), 1e-6);
+}
+
+TEST(LeafNeighbours, TheSunScatteredBetweenTwoLayersIsTheAddingSolution) {
+    // Two wide layers (20 x 20) 0.2 apart under a sun 30 degrees from the zenith: the top layer's front
+    // gets D = cos 30 (its rays to the sun escape), the bottom one's D p, p = 0.2 tan 30 / 20 the strip
+    // along one edge that the top does not cover. Between them, with the view factor f of the rays (the
+    // rest is sky): the top's back sends R G_1 + T D, the bottom's front R (D p + G_2) (its back gets
+    // nothing), G_1 = f R (D p + G_2), G_2 = f (R G_1 + T D):
+    //   G_2 = (f T D + f^2 R^2 D p) / (1 - f^2 R^2),  and nothing on the outer sides.
+    const scene::Scene s = layers({0.2f, 0.f}, 20.f);
+    scene::LeafNeighbourSettings settings;
+    settings.raysPerSide = 8192;
+    scene::LeafLightNetwork network;
+    network.coverage = {1.0, 1.0};
+    network.lists = scene::leafNeighbourLists(s, network.coverage, settings);
+    const double r = 0.5, t = 0.15;
+    network.leaves.resize(2);
+    for (BounceLeaf& leaf : network.leaves) {
+        leaf.front = {glm::dvec3(0.0), 0.0, glm::dvec3(r), glm::dvec3(t)};
+        leaf.back = leaf.front;
+        leaf.area = 400.0;
+    }
+    const double theta = 30.0 * kPi / 180.0, d = std::cos(theta), p = 0.2 * std::tan(theta) / 20.0;
+    const glm::dvec3 toSun(std::sin(theta), std::cos(theta), 0.0);
+    const double f = parallelRectanglesViewFactor(20.0, 20.0, 0.2);
+    const double g2 = (f * t * d + f * f * r * r * d * p) / (1.0 - f * f * r * r), g1 = f * r * (d * p + g2);
+    const std::vector<glm::dvec3> sun = scene::neighbourSun(s, network, toSun, 4096);
+    ASSERT_EQ(sun.size(), 4u);
+    EXPECT_NEAR(sun[2].x, g2, 0.003);   // the bottom layer's front
+    EXPECT_NEAR(sun[1].x, g1, 0.003);   // the top layer's back
+    EXPECT_NEAR(sun[0].x, 0.0, 1e-12);
+    EXPECT_NEAR(sun[3].x, 0.0, 1e-12);
+    // The sun from below: the bottom layer's back is lit, the top one's only along the edge; by symmetry
+    // the top's back now gets what the bottom's front got.
+    const std::vector<glm::dvec3> fromBelow = scene::neighbourSun(s, network, -toSun, 4096);
+    EXPECT_NEAR(fromBelow[1].x, g2, 0.003);
+    EXPECT_NEAR(fromBelow[2].x, g1, 0.003);
 }
 
 }  // namespace

@@ -406,7 +406,7 @@ std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork&
         source.front.open = network.lists.sky[2 * leafIndex];
         source.back.open = network.lists.sky[2 * leafIndex + 1];
     }
-    return gatherNeighbourLight(network.lists, sources, glm::dvec3(0.0), glm::dvec3(0.0));
+    return gatherNeighbourLight(network.lists, sources, glm::dvec3(0.0), glm::dvec3(std::max(l.y, 0.0)));
 }
 
 }  // namespace canopy::scene
