@@ -15,6 +15,7 @@
 //    n = 4 outside, 3 at the crown's centre, 3/4 of 4 leaves per radius).
 // The closed form the shader evaluates (canopyStack) is exact for a uniform slab, so the tolerance is
 // the GPU's float arithmetic and the 8-bit-free float readback: 2e-3 absolute on values up to ~0.6.
+#include <canopy/leaf_neighbours.h>
 #include <canopy/scene.h>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -258,6 +259,46 @@ TEST(PhysicalLeaf, NeighboursGiveEachSideItsBlockedShareOfTheCrownsScatteredSun)
         off.crownNeighbours = false;
         expectNear(centrePixel(one, off), kLeafColour * sun * float(side.direct), 2e-3f, std::string(side.name) + ", crown_neighbours off");
     }
+}
+
+// crown_neighbours = 2 (the bake's neighbour lists, canopy::scene::neighbourSun): two layers under a
+// vertical sun. The top one takes all of it (D = 1 on its front), the lower one none; between them,
+// with the layers' view factor f (12 x 12 m, 0.4 m apart: Howell's C-11), the adding solution gives the
+// lower layer's front G = f T / (1 - f^2 R^2) per unit of the sun, and the shader shows C (G + t x 0):
+// its V is 0 and crown_scatter is off, so the term is all of it.
+double facingSquaresViewFactor(double side, double distance) {
+    const double x = side / distance, x1 = std::sqrt(1 + x * x);
+    return 2.0 / (3.14159265358979323846 * x * x) *
+           (std::log((1 + x * x) / std::sqrt(1 + 2 * x * x)) + 2.0 * x * x1 * std::atan(x / x1) - 2.0 * x * std::atan(x));
+}
+
+TEST(PhysicalLeaf, NeighbourListsGiveALeafTheSunItsNeighboursScatter) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene two = slab(2, false);
+    for (scene::Primitive& p : two.primitives) {
+        p.ambientFront.assign(p.positions.size(), glm::vec3(0.f));
+        p.ambientBack.assign(p.positions.size(), glm::vec3(0.f));
+        p.visibility.assign(p.positions.size(), glm::vec2(0.f));
+    }
+    auto network = std::make_shared<scene::LeafLightNetwork>();
+    network->coverage = {1.0, 1.0};
+    scene::LeafNeighbourSettings rays;
+    rays.raysPerSide = 4096;
+    network->lists = scene::leafNeighbourLists(two, network->coverage, rays);
+    const glm::dvec3 R(kLeafColour), T = double(kTransmission) * R;
+    network->leaves.assign(2, BounceLeaf{{glm::dvec3(0.0), 0.0, R, T}, {glm::dvec3(0.0), 0.0, R, T}, 144.0});
+    const glm::vec3 sky = render::RenderSettings{}.ambientColor;
+    two.leafBounce = {true, sky, 0.1f * sky, glm::vec3(1.f), network};
+    render::RenderSettings view = directView({1.5f, 1.3f, 0.7f}, {0.f, 1.f, 0.f});   // between the layers, onto the lower
+    view.lightDirection = {0.f, -1.f, 0.f};
+    view.crownScatter = false;
+    const double f = facingSquaresViewFactor(12.0, 0.4);
+    const glm::dvec3 g = f * T / (1.0 - f * f * R * R);
+    const glm::vec3 sun = render::RenderSettings{}.lightColor;
+    expectNear(centrePixel(two, view), kLeafColour * sun * glm::vec3(g), 2e-3f, "the lower layer's front");
+    render::RenderSettings off = view;
+    off.crownNeighbours = false;
+    expectNear(centrePixel(two, off), glm::vec3(0.f), 2e-3f, "the lower layer's front, crown_neighbours off");
 }
 
 // The same answers through the sun's cascades (RenderSettings::cascades, a forest's light map): the
