@@ -24,6 +24,7 @@ struct GridTriangle {
 // A uniform grid of triangle references over the bake set's box: each ray walks only the cells it crosses.
 class TriangleGrid {
 public:
+    TriangleGrid() = default;
     explicit TriangleGrid(std::vector<GridTriangle> triangles);
     // The nearest hit along origin + t dir (t > 0) of a triangle whose leaf `stops` accepts, and its t;
     // false (and *hit null) when the ray leaves the box first.
@@ -188,6 +189,25 @@ void collectTriangles(const Scene& scene, std::vector<LeafShape>* leaves, std::v
     }
 }
 
+// The bake set ready for rays: its leaves' shapes, the crown's and the receivers' grids, and the
+// offset a ray starts above its leaf (a millionth of the crown's size, against self-intersection).
+struct BakeSetRays {
+    std::vector<LeafShape> shapes;
+    double offset = 0.0;
+    TriangleGrid crown, receivers;
+};
+BakeSetRays raysOf(const Scene& scene) {
+    BakeSetRays set;
+    std::vector<GridTriangle> crown, receivers;
+    collectTriangles(scene, &set.shapes, &crown, &receivers);
+    glm::dvec3 lo(std::numeric_limits<double>::max()), hi = -lo;
+    for (const GridTriangle& t : crown) lo = glm::min(lo, t.a), hi = glm::max(hi, t.a);
+    set.offset = crown.empty() ? 0.0 : 1e-6 * glm::length(hi - lo);
+    set.crown = TriangleGrid(std::move(crown));
+    set.receivers = TriangleGrid(std::move(receivers));
+    return set;
+}
+
 // A fixed point set in [0, 1)^5: the additive recurrence of the generalised golden ratio (Roberts'
 // R_d sequence), rotated per side by a hash, so each side's rays are spread evenly and reproducibly.
 std::array<double, 5> sequencePoint(uint32_t index, const std::array<double, 5>& rotation) {
@@ -246,13 +266,10 @@ void keepStrongest(std::vector<std::pair<uint32_t, uint32_t>>& seen, uint32_t ma
 }  // namespace
 
 LeafNeighbourLists leafNeighbourLists(const Scene& scene, std::span<const double> coverage, const LeafNeighbourSettings& settings) {
-    std::vector<LeafShape> shapes;
-    std::vector<GridTriangle> crownTriangles, receiverTriangles;
-    collectTriangles(scene, &shapes, &crownTriangles, &receiverTriangles);
-    glm::dvec3 lo(std::numeric_limits<double>::max()), hi = -lo;
-    for (const GridTriangle& t : crownTriangles) lo = glm::min(lo, t.a), hi = glm::max(hi, t.a);
-    const double offset = crownTriangles.empty() ? 0.0 : 1e-6 * glm::length(hi - lo);
-    const TriangleGrid crown(std::move(crownTriangles)), receivers(std::move(receiverTriangles));
+    const BakeSetRays set = raysOf(scene);
+    const std::vector<LeafShape>& shapes = set.shapes;
+    const TriangleGrid &crown = set.crown, &receivers = set.receivers;
+    const double offset = set.offset;
     const uint32_t rays = std::max(settings.raysPerSide, 1u), maxNeighbours = std::max(settings.maxNeighbours, 1u);
     const double rayWeight = 1.0 / double(rays);
     LeafNeighbourLists lists;
@@ -365,13 +382,10 @@ std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork&
     const double length = glm::length(toLight);
     if (!(length > 0.0) || !std::isfinite(length)) return std::vector<glm::dvec3>(sides, glm::dvec3(0.0));
     const glm::dvec3 l = toLight / length;
-    std::vector<LeafShape> shapes;
-    std::vector<GridTriangle> crownTriangles, receiverTriangles;
-    collectTriangles(scene, &shapes, &crownTriangles, &receiverTriangles);
-    glm::dvec3 lo(std::numeric_limits<double>::max()), hi = -lo;
-    for (const GridTriangle& t : crownTriangles) lo = glm::min(lo, t.a), hi = glm::max(hi, t.a);
-    const double offset = crownTriangles.empty() ? 0.0 : 1e-6 * glm::length(hi - lo);
-    const TriangleGrid crown(std::move(crownTriangles));
+    const BakeSetRays set = raysOf(scene);
+    const std::vector<LeafShape>& shapes = set.shapes;
+    const TriangleGrid& crown = set.crown;
+    const double offset = set.offset;
     const uint32_t rays = std::max(raysPerLeaf, 1u);
     // Each side's first scatter: the sun it faces, through the crown's straight gaps.
     std::vector<BounceLeaf> sources(network.leaves.begin(), network.leaves.begin() + std::ptrdiff_t(sides / 2));
