@@ -84,7 +84,9 @@ struct LeafLightNetwork {
 // max(0, n.l) times the part of `raysPerLeaf` rays from points spread over its leaf toward the sun
 // that meet no wood and pass every leaf (through its holes, by its coverage); the gather over the
 // lists with that as the sources then gives what reaches each side from its neighbours, every order
-// of scattering included (the wood and the ground send nothing). `toLight` need not be unit; zero
+// of scattering included; the wood and the ground a side sees send their albedo x max(0, l_y), the sun on
+// a horizontal surface in the open (+y up; an upper bound: under the crown the ground is partly shadowed,
+// and the path tracer's comparison in docs/picture.md found the birch overshooting by it). `toLight` need not be unit; zero
 // gives zeros. `scene` is the scene the network was baked from.
 std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork& network, const glm::dvec3& toLight,
                                      uint32_t raysPerLeaf = 16);

@@ -420,6 +420,8 @@ std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork&
         source.front.open = network.lists.sky[2 * leafIndex];
         source.back.open = network.lists.sky[2 * leafIndex + 1];
     }
+    // The wood and the ground as in the open sun (their own shadow is not known here): an upper bound, which
+    // the deep leaves' undersides need (with nothing there they came out at 0.63x the path tracer's sun).
     return gatherNeighbourLight(network.lists, sources, glm::dvec3(0.0), glm::dvec3(std::max(l.y, 0.0)));
 }
 
