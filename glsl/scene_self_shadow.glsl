@@ -9,7 +9,7 @@
 layout(location = 8) in vec3 inObjectPosition;           // the posed position in the instance's object space
 layout(location = 9) flat in vec4 inSelfShadowLight;     // xyz light 0's way in the object frame, w world units per object unit
 layout(location = 10) flat in int inSelfShadowSlot;      // FoliageDraw::selfShadowSlot of the instance's asset, -1: none
-layout(location = 12) flat in float inLeafGrowth;        // the instance's LOD growth g (scene_main.vert; 1 without LOD)
+layout(location = 14) flat in float inLeafGrowth;        // the instance's LOD growth g (scene_main.vert; 1 without LOD)
 // Light 0's self-shadow maps (LightCascadesInfo::selfShadowArrayView, and the stencil encodings' counts).
 layout(set = 1, binding = 7) uniform sampler2DArray selfShadowMaps;
 layout(set = 1, binding = 8) uniform usampler2DArray selfShadowCounts;

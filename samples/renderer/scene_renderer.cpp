@@ -7,6 +7,7 @@
 #include <exception>
 #include <utility>
 
+#include "crown_bounce.h"
 #include "impostor_stage.h"
 #include "light_stage.h"
 #include "lod_stage.h"
@@ -143,6 +144,7 @@ const char* modelName(Model m) { return m == Model::Paper ? "paper" : m == Model
 const char* leafModelName(LeafModel m) { return m == LeafModel::Paper ? "paper" : "physical"; }
 
 bool bakesLeafBounce(const RenderSettings& s) { return s.leafModel == LeafModel::Physical && s.leafBounce; }
+uint32_t bakesLeafNeighbourRays(const RenderSettings& s) { return bakesLeafBounce(s) && s.leafNeighbours ? kLeafNeighbourRays : 0u; }
 
 bool leafModelFromName(const std::string& name, LeafModel* out) {
     if (name != "paper" && name != "physical") return false;
@@ -216,6 +218,8 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     mainPass_ = std::make_unique<MainPass>(host_, *layouts_, packed_, plan_, settings_, &created_);
     wind_ = std::make_unique<WindStream>(host_, scene, packed_, plan_, &created_);
     mainPass_->bindWindVertices(wind_->binding());
+    neighbourSun_ = std::make_unique<NeighbourSunStream>(host_, scene, packed_, plan_, createdLights_, &created_);
+    mainPass_->bindNeighbourSun(neighbourSun_->binding());
     if (lod_) mainPass_->createLod(*lod_, &created_);
     if (lod_ && settings_.impostors) {
         impostors_ = std::make_unique<ImpostorStage>(host_, scene, *lod_, packed_, settings_, &created_);
