@@ -12,6 +12,10 @@ foreach(forest_test IN ITEMS test_forest_light test_forest_light_encodings test_
     INCLUDE_DIRS ${PROJECT_SOURCE_DIR}/glsl ${PROJECT_SOURCE_DIR}/include)
 endforeach()
 
+# The cascades' split rule (canopy::cascadeSplitDistance, CascadeCamera::innerCascadesReach) against
+# hand-worked values; CPU only.
+canopy_add_test(NAME test_cascade_splits SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_cascade_splits.cpp LABELS stability)
+
 # canopy_bench_forest (ctest/bench): light-pass time and memory against the instance count for a fixed
 # camera, and the error several crowns on one light ray add to the self-shadowing estimate (--crowns).
 # forest_bench_smoke runs it tiny under validation and checks the form of its output only.

@@ -6,7 +6,7 @@
 // decoded layer must match, as the single-tree test does (texel centres within the rasteriser's
 // vertex snap of an edge excluded). Plus: a second instance is the first moved by whole texels;
 // host-buffer geometry and transforms with the host's barriers; memory per asset and per
-// instance; per-cascade culling; the shading include's cascade choice; refusals; zero, negative
+// instance; per-cascade culling; the inner cascades' reach; the shading include's cascade choice; refusals; zero, negative
 // and huge scales; 10,000 instances 1e4 m from the origin; a camera inside a crown.
 // Encodings: test_forest_light_encodings.cpp; the shading include: test_forest_light_shading.cpp.
 #include "forest_light_helpers.h"
@@ -39,6 +39,43 @@ TEST_F(ForestLight, CascadesMatchRayReference) {
         EXPECT_EQ(info.cascades[2].splitDistance, 20.f);
         EXPECT_LT(info.cascades[0].instancesDrawn, 25u) << "the nearest cascade should not reach every crown";
     }
+}
+
+// CascadeCamera::innerCascadesReach: the layers before the last split [near, reach] among themselves
+// (near 0.2, reach 5, lambda 0.75, 3 layers: 0.75 sqrt(0.2 x 5) + 0.25 (0.2 + 4.8 / 2) = 1.4, then 5)
+// and the last reaches the shadow distance; the maps match the ray reference as above, and the inner
+// layers' texels and instances stay when the shadow distance triples (a bigger scene's far plane),
+// where without the reach they grow.
+TEST_F(ForestLight, InnerCascadesReachKeepsTheInnerLayersWhereTheViewPutsThem) {
+    const test::LeafMesh leaves = test::crownLeaves(40, 3, 1.f, 0.08f, 0.2f, true);
+    test::FoliageMeshPtr mesh = makeFoliageMesh(context.get(), leaves);
+    ASSERT_TRUE(mesh);
+    const std::vector<Transform34> transforms = grove(5, 2.5, glm::dvec3(0.0), 11);
+    test::LightPassPtr pass = makePass(context.get(), 64, 3, 64);
+    ASSERT_TRUE(pass);
+    const FoliageDraw draw = cpuDraw(mesh.get(), transforms);
+    const glm::vec3 direction(0.3f, -1.f, 0.2f);
+    auto layersWith = [&](float shadowDistance, float reach, bool compare) {
+        CascadeCamera camera = cameraAt({-2.0, 1.8, -2.0}, {1.0, -0.1, 1.0}, shadowDistance);
+        camera.innerCascadesReach = reach;
+        const auto layers = renderFrame(pass.get(), directionalFrame(direction, &camera, &draw, 1));
+        if (compare) compareAllLayers(leaves, transforms, pass.get(), layers, 20);
+        return lightCascadesInfo(pass.get());
+    };
+    const LightCascadesInfo near = layersWith(20.f, 5.f, true);
+    EXPECT_NEAR(near.cascades[0].splitDistance, 1.4f, 1e-5f);
+    EXPECT_NEAR(near.cascades[1].splitDistance, 5.f, 1e-5f);
+    EXPECT_EQ(near.cascades[2].splitDistance, 20.f);
+    const LightCascadesInfo far = layersWith(60.f, 5.f, false);
+    for (uint32_t c = 0; c < 2; ++c) {
+        EXPECT_EQ(far.cascades[c].splitDistance, near.cascades[c].splitDistance) << "layer " << c;
+        EXPECT_EQ(far.cascades[c].texelSize, near.cascades[c].texelSize) << "layer " << c;
+        EXPECT_EQ(far.cascades[c].instancesDrawn, near.cascades[c].instancesDrawn) << "layer " << c;
+    }
+    EXPECT_GT(far.cascades[2].texelSize, near.cascades[2].texelSize);
+    // Without the reach (the default) the inner layers follow the shadow distance.
+    const LightCascadesInfo defaultNear = layersWith(20.f, 0.f, false), defaultFar = layersWith(60.f, 0.f, false);
+    EXPECT_GT(defaultFar.cascades[1].texelSize, 2.f * defaultNear.cascades[1].texelSize);
 }
 
 // CPU transforms read in place from a host's larger records (FoliageDraw::transformStride, the
@@ -394,6 +431,11 @@ TEST_F(ForestLight, RefusesBadFramesAndRecordsNothing) {
     CascadeCamera badCamera = camera;
     badCamera.shadowDistance = 0.1f;
     refused(directionalFrame({0.f, -1.f, 0.f}, &badCamera, &draw, 1), "nearDistance < shadowDistance");
+    badCamera = camera;
+    for (float reach : {40.f, -1.f, std::nanf("")}) {
+        badCamera.innerCascadesReach = reach;
+        refused(directionalFrame({0.f, -1.f, 0.f}, &badCamera, &draw, 1), "CascadeCamera.innerCascadesReach must be 0 or in");
+    }
     draw.indexCount = 7;
     refused(directionalFrame({0.f, -1.f, 0.f}, &camera, &draw, 1), "indexCount");
     draw.indexCount = 0;

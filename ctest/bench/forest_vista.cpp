@@ -10,7 +10,7 @@
 // made once), the median of the per-repetition ratios and their spread (bench::pairedText).
 // Options: --trees N (10000) --leaves L (1000) --size WxH (960x540) --impostors PX (12) --reps R (3)
 //          --shadow-distance D (0: the far plane; with LOD on only) --map N (1024) --impostor-cell C (32)
-//          --assets A (3)
+//          --assets A (3) --inner-cascades-reach R (-1: from the view; 0: none; with LOD on only)
 //          --height H (40) --outside D (30) --look-in L (330) --speedup on|off (on: the both-off frame,
 //          which draws every leaf of every tree, is the slow part).
 // Prints `vista_frame` rows (trees config light_ms depth_ms main_pass_ms frame_ms cpu_ms), then the
@@ -46,6 +46,7 @@ struct Options {
     uint32_t map = render::RenderSettings{}.lightMapSize, impostorCell = render::RenderSettings{}.impostorCell;
     bench::ImageSize size{960, 540};
     float impostorPixels = 12.f, height = 40.f, outside = 30.f, lookIn = 330.f, shadowDistance = 0.f;
+    float innerCascadesReach = render::RenderSettings{}.innerCascadesReach;
     bool speedup = true;
     uint32_t fly = 0, flyTrees = 900, flyStride = 2;
 };
@@ -69,6 +70,9 @@ bool parseArgs(int argc, char** argv, Options* o) {
                      "also time the frame with LOD and the far tier off (every leaf of every tree)");
     bench::addFloat(app, "--shadow-distance", &o->shadowDistance, 0.f, 1e6f,
                     "how far the cascades reach with LOD on (RenderSettings::shadowDistance; 0: the camera's far plane)");
+    bench::addFloat(app, "--inner-cascades-reach", &o->innerCascadesReach, -1.f, 1e6f,
+                    "where the cascades before the last end with LOD on (RenderSettings::innerCascadesReach; -1: from the "
+                    "view, 0: none, every split following the shadow distance)");
     bench::addUint(app, "--fly", &o->fly, 0, 1000, "stable in motion: N frames flying in 0.5 m a frame, V against the exact (0: off)");
     bench::addUint(app, "--fly-trees", &o->flyTrees, 1, 100000, "trees of the fly-over's forest");
     bench::addUint(app, "--fly-stride", &o->flyStride, 1, 64, "the fly-over compares every S-th pixel in x and y");
@@ -102,7 +106,7 @@ bool makeVista(host::VulkanHost& host, const Options& o, uint32_t trees, bool lo
     s.impostorPixels = o.impostorPixels;
     s.lightMapSize = o.map;
     s.impostorCell = o.impostorCell;
-    if (lod) s.shadowDistance = o.shadowDistance;
+    if (lod) s.shadowDistance = o.shadowDistance, s.innerCascadesReach = o.innerCascadesReach;
     v->trees = trees;
     v->label = lod ? "lod_far_tier" : "full_detail";
     v->renderer = render::SceneRenderer::create(host, forest, s, error);

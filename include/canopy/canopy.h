@@ -422,7 +422,9 @@ struct FoliageDraw {
 // as the bounding sphere of that frustum part: its size depends only on the projection, so turning
 // the camera never changes the texel size, and its window origin snaps to whole texels, so moving
 // the camera never moves the texel grid (no shimmer). Splits: lambda * logarithmic + (1 - lambda) *
-// uniform between nearDistance and shadowDistance.
+// uniform between nearDistance and shadowDistance, or, with innerCascadesReach, the cascades before
+// the last split so between nearDistance and that reach and the last alone reaching shadowDistance
+// (cascadeSplitDistance below gives every split).
 struct CascadeCamera {
     float position[3] = {0.f, 0.f, 0.f};
     float forward[3] = {0.f, 0.f, -1.f};  // view direction (normalised; the spheres do not depend on roll)
@@ -431,7 +433,20 @@ struct CascadeCamera {
     float nearDistance = 0.1f;            // > 0
     float shadowDistance = 100.f;         // how far the last cascade reaches; > nearDistance
     float splitLambda = 0.75f;            // [0, 1]
+    // Where the cascades before the last end (view distance), so that their texels follow the view
+    // and not how far the scene reaches: 0 (default) splits all of them between nearDistance and
+    // shadowDistance as above; else nearDistance < innerCascadesReach <= shadowDistance, and with n
+    // cascades the first n - 1 take the rule above with n - 1 cascades and this as the far distance
+    // (cascade n - 2 reaches it exactly), cascade n - 1 reaches shadowDistance. Why: a host whose
+    // far distance follows the scene (a bigger forest, a farther horizon) otherwise moves every split
+    // out with it, and each inner cascade's texel grows and holds more casters. Ignored with one cascade.
+    float innerCascadesReach = 0.f;
 };
+
+// The view distance cascade `cascade` (< count) of `count` reaches under `camera`'s split rule (the
+// CascadeCamera comment above; LightCascadeInfo::splitDistance of a recorded frame). Pure: no pass
+// needed. A camera that recordLightPassFrame would refuse, a count of 0 or a cascade >= count give 0.
+float cascadeSplitDistance(const CascadeCamera& camera, uint32_t count, uint32_t cascade) noexcept;
 
 inline constexpr uint32_t kMaxCascades = 4;
 // Self-shadow maps (docs/forest.md "Self-shadow maps"): per asset slot, K maps of the asset alone in

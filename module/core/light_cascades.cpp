@@ -198,15 +198,46 @@ bool windowMatrix(const LightBasis& basis, const LightWindow& w, uint32_t width,
     return true;
 }
 
+const char* cascadeCameraProblem(const CascadeCamera& camera) noexcept {
+    const glm::dvec3 forward(camera.forward[0], camera.forward[1], camera.forward[2]);
+    const double length = glm::length(forward);
+    const bool positionFinite = std::isfinite(camera.position[0]) && std::isfinite(camera.position[1]) && std::isfinite(camera.position[2]);
+    if (!positionFinite || !std::isfinite(length) || length < 1e-12)
+        return "CascadeCamera position and forward must be finite, forward non-zero";
+    if (!(camera.tanHalfFovY > 0.f && camera.tanHalfFovY < 1e6f) || !(camera.aspect > 0.f && camera.aspect < 1e6f))
+        return "CascadeCamera tanHalfFovY and aspect must be in (0, 1e6)";
+    if (!(camera.nearDistance > 0.f) || !(camera.shadowDistance > camera.nearDistance) || !std::isfinite(camera.shadowDistance))
+        return "CascadeCamera needs 0 < nearDistance < shadowDistance (finite)";
+    if (!(camera.splitLambda >= 0.f && camera.splitLambda <= 1.f)) return "CascadeCamera.splitLambda must be in [0, 1]";
+    if (camera.innerCascadesReach != 0.f &&
+        !(camera.innerCascadesReach > camera.nearDistance && camera.innerCascadesReach <= camera.shadowDistance))
+        return "CascadeCamera.innerCascadesReach must be 0 or in (nearDistance, shadowDistance]";
+    return nullptr;
+}
+
+double cascadeSplit(const CascadeCamera& camera, uint32_t count, uint32_t cascade) noexcept {
+    const double n = camera.nearDistance, lambda = camera.splitLambda;
+    if (cascade + 1 == count) return camera.shadowDistance;
+    // With an inner reach the first count - 1 cascades split [n, reach] among themselves.
+    const bool inner = camera.innerCascadesReach > 0.f;
+    const double f = inner ? camera.innerCascadesReach : camera.shadowDistance;
+    const double t = double(cascade + 1) / double(inner ? count - 1 : count);
+    return lambda * n * std::pow(f / n, t) + (1.0 - lambda) * (n + (f - n) * t);
+}
+
+float cascadeSplitDistance(const CascadeCamera& camera, uint32_t count, uint32_t cascade) noexcept {
+    if (cascade >= count || cascadeCameraProblem(camera)) return 0.f;
+    return float(cascadeSplit(camera, count, cascade));
+}
+
 void cascadeSpheres(const CascadeCamera& camera, uint32_t count, CascadeSphere* out) noexcept {
-    const double n = camera.nearDistance, f = camera.shadowDistance, lambda = camera.splitLambda;
+    const double n = camera.nearDistance;
     const double tanY = camera.tanHalfFovY, tanX = tanY * double(camera.aspect);
     const double k2 = tanX * tanX + tanY * tanY;  // (corner distance from the axis / depth)^2
     const glm::dvec3 position(camera.position[0], camera.position[1], camera.position[2]);
     const glm::dvec3 forward = glm::normalize(glm::dvec3(camera.forward[0], camera.forward[1], camera.forward[2]));
     for (uint32_t c = 0; c < count; ++c) {
-        const double t = double(c + 1) / double(count);
-        const double split = c + 1 == count ? f : lambda * n * std::pow(f / n, t) + (1.0 - lambda) * (n + (f - n) * t);
+        const double split = cascadeSplit(camera, count, c);
         // The smallest sphere through the near and far corners of the frustum part [n, split] has its
         // centre on the axis at (split + n)(1 + k^2) / 2; beyond the far plane the far rectangle's
         // circumscribed sphere (centre on the far plane) already holds the near corners.

@@ -63,23 +63,8 @@ Result checkCamera(const Context* context, const LightPass* pass, const CascadeC
                          caller, pass->cascadeCount);
         return Result::InvalidArgument;
     }
-    const glm::dvec3 forward(camera->forward[0], camera->forward[1], camera->forward[2]);
-    const double length = glm::length(forward);
-    if (!finite(camera->position, 3) || !std::isfinite(length) || length < 1e-12) {
-        context->message(MessageSeverity::Error, "%s: CascadeCamera position and forward must be finite, forward non-zero", caller);
-        return Result::InvalidArgument;
-    }
-    if (!(camera->tanHalfFovY > 0.f && camera->tanHalfFovY < 1e6f) || !(camera->aspect > 0.f && camera->aspect < 1e6f)) {
-        context->message(MessageSeverity::Error, "%s: CascadeCamera tanHalfFovY and aspect must be in (0, 1e6)", caller);
-        return Result::InvalidArgument;
-    }
-    if (!(camera->nearDistance > 0.f) || !(camera->shadowDistance > camera->nearDistance) ||
-        !std::isfinite(camera->shadowDistance)) {
-        context->message(MessageSeverity::Error, "%s: CascadeCamera needs 0 < nearDistance < shadowDistance (finite)", caller);
-        return Result::InvalidArgument;
-    }
-    if (!(camera->splitLambda >= 0.f && camera->splitLambda <= 1.f)) {
-        context->message(MessageSeverity::Error, "%s: CascadeCamera.splitLambda must be in [0, 1]", caller);
+    if (const char* problem = cascadeCameraProblem(*camera)) {
+        context->message(MessageSeverity::Error, "%s: %s", caller, problem);
         return Result::InvalidArgument;
     }
     return Result::Success;

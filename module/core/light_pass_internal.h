@@ -163,6 +163,10 @@ struct CascadeSphere {
     double radius = 0, split = 0;
 };
 void cascadeSpheres(const CascadeCamera& camera, uint32_t count, CascadeSphere* out) noexcept;
+// Why recordLightPassFrame refuses `camera` (the field and the rule, for a message), or null.
+const char* cascadeCameraProblem(const CascadeCamera& camera) noexcept;
+// Split `cascade` of `count` (CascadeCamera's rule) for a camera cascadeCameraProblem accepts.
+double cascadeSplit(const CascadeCamera& camera, uint32_t count, uint32_t cascade) noexcept;
 double quantiseTexelSize(double size) noexcept;
 // Spot (layer 0) or point (faces 0..5) layer: the column-major projection of light-relative positions
 // (light at the origin; x, y in [-1, 1] across the layer, w > 0 in front).

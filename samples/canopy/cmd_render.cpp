@@ -37,6 +37,7 @@ struct RenderOptions {
     std::string lighting = "canopy", terms = "complete", model = "stepped", lightLookup = "nearest", leafModel = "physical";
     uint32_t lightMapSize = 1024, shadowMapSize = 2048;
     float shadowDistance = 0.f;  // --shadow-distance M: how far the cascades reach (0: the camera's far plane)
+    std::string innerCascadesReach = "auto";  // --inner-cascades-reach auto|off|M (RenderSettings::innerCascadesReach)
     std::string lightMapEncoding;  // empty: the renderer's default (render::kDefaultLightMapEncoding)
     bool noPcf = false;
     uint32_t bakeResolution = 256;
@@ -177,6 +178,8 @@ bool settingsFrom(const RenderOptions& o, render::RenderSettings* settings, std:
     if (!(std::isfinite(o.shadowDistance) && o.shadowDistance >= 0.f))
         return (*error = "--shadow-distance must be a finite distance >= 0 (0: the camera's far plane)"), false;
     settings->shadowDistance = o.shadowDistance;
+    if (!canopy::runner::innerReachFromText(o.innerCascadesReach, &settings->innerCascadesReach))
+        return (*error = "--inner-cascades-reach: '" + o.innerCascadesReach + "' is not auto, off or a finite distance > 0"), false;
     settings->pcf = !o.noPcf;
     settings->occluderShadows = o.occluderShadows;
     settings->captureLightMap = !o.dumpLightMap.empty();
@@ -453,6 +456,11 @@ void addRenderCommand(CLI::App& app) {
     cmd->add_option("--shadow-distance", options->shadowDistance,
                     "How far the cascades (light map and depth map) reach from the camera, in world units; 0 = the camera's "
                     "far plane (docs/forest.md)")->capture_default_str();
+    cmd->add_option("--inner-cascades-reach", options->innerCascadesReach,
+                    "Where the cascades before the last end, the last still reaching the shadow distance (docs/lod.md, "
+                    "\"The vista\"): auto (default: with --impostors, where every tree's leaf is below a pixel, from "
+                    "the projection and the leaves' size, not the forest's; else off), off (every split "
+                    "follows the shadow distance) or a distance in world units")->capture_default_str();
     cmd->add_option("--light-map-size", options->lightMapSize, "Canopy light map size N (NxN texels; at most the device's image size)")
         ->check(CLI::Range(kMinLightMapSize, kMaxLightMapSize))->capture_default_str();
     cmd->add_option("--light-map-encoding", options->lightMapEncoding,

@@ -41,6 +41,17 @@ bool parseVec3Option(const std::string& text, const char* option, glm::vec3* out
     return false;
 }
 
+bool innerReachFromText(const std::string& text, float* out) {
+    if (text == "auto" || text == "off") {
+        *out = text == "auto" ? -1.f : 0.f;
+        return true;
+    }
+    float reach = 0.f;
+    if (!parseNumber(text, &reach) || !(reach > 0.f)) return false;
+    *out = reach;
+    return true;
+}
+
 bool viewFromOptions(const ViewOptions& o, render::RenderSettings* settings, std::string* error) {
     glm::vec3 v;
     if (!o.cameraPos.empty()) {

@@ -25,6 +25,9 @@ struct ViewOptions {
     std::string lightDir, cameraPos, cameraTarget;
 };
 bool viewFromOptions(const ViewOptions& options, render::RenderSettings* settings, std::string* error);
+// --inner-cascades-reach: auto (-1, from the view), off (0) or a finite distance > 0 into
+// RenderSettings::innerCascadesReach's form; false for anything else.
+bool innerReachFromText(const std::string& text, float* out);
 // --light-lookup, the same for `canopy render` and `canopy animate`: nearest (the default), filtered or
 // smooth into `value`; lightLookupFromName turns the checked value into the renderer's setting.
 void addLightLookupOption(CLI::App* cmd, std::string* value);

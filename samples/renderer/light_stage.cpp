@@ -33,7 +33,8 @@ bool sameWind(const WindDesc& a, const WindDesc& b) {
 
 bool sameView(const CascadeView& a, const CascadeView& b) {
     return a.position == b.position && a.forward == b.forward && a.tanHalfFovY == b.tanHalfFovY && a.aspect == b.aspect &&
-           a.nearDistance == b.nearDistance && a.shadowDistance == b.shadowDistance;
+           a.nearDistance == b.nearDistance && a.shadowDistance == b.shadowDistance &&
+           a.innerCascadesReach == b.innerCascadesReach;
 }
 
 }  // namespace
@@ -301,16 +302,7 @@ LightDesc canopyLight(const SceneLight& light) {
 }  // namespace
 
 void LightStage::recordLightPasses(VkCommandBuffer cmd) {
-    CascadeCamera camera;
-    for (int k = 0; k < 3; ++k) {
-        camera.position[k] = view_.position[k];
-        camera.forward[k] = view_.forward[k];
-    }
-    camera.tanHalfFovY = view_.tanHalfFovY;
-    camera.aspect = view_.aspect;
-    camera.nearDistance = view_.nearDistance;
-    camera.shadowDistance = view_.shadowDistance;
-    camera.splitLambda = view_.splitLambda;
+    const CascadeCamera camera = cascadeCamera(view_);
     // With level of detail every light's pass draws this frame's shading levels (LodStage::build builds
     // them without per-cascade detail, so a point light's six faces and a spot's layer read the same).
     static const std::vector<FoliageDraw> kNoDraws;

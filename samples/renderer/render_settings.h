@@ -126,6 +126,13 @@ struct RenderSettings {
     uint32_t cascades = 0;
     // How far the cascades reach from the camera (world units); 0 = the camera's far plane.
     float shadowDistance = 0.f;
+    // Where the cascades before the last end (canopy::CascadeCamera::innerCascadesReach, the light
+    // map's and the depth map's alike). Below 0 (default): from the view, with the far tier the
+    // distance beyond which every LOD tree's full-detail leaf is below a pixel
+    // (SceneRenderer::innerCascadesReach), whatever the forest's size;
+    // without the far tier none, as before (every split follows the shadow distance). 0: none.
+    // Above 0: that distance (none where it is not inside (near, shadow distance)).
+    float innerCascadesReach = -1.f;
     bool captureLightMap = false;   // Canopy mode: read the light map back into RenderedImage::lightMap
     // Canopy mode: also render the occluders-only depth map so the trunk/branches cast sharp
     // shadows (on the ground and on themselves). Off by default (decision, see canopy_bench_frame):

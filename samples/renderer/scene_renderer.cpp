@@ -1,5 +1,6 @@
 #include "scene_renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -204,6 +205,12 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
         plan_.lodAssets = uint32_t(lod->assets.size());
         plan_.lodSetsAtFullDetail = lod->setsAtFullDetail;
         if (plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), scene, settings_.lodSettings);
+        for (const SceneLod::Asset& a : lod_ ? lod_->scene().assets : std::vector<SceneLod::Asset>{})
+            for (const glm::mat4& m : scene.instanceSets[a.set].transforms) {
+                const float scale = std::max({glm::length(glm::vec3(m[0])), glm::length(glm::vec3(m[1])), glm::length(glm::vec3(m[2]))});
+                lodLeafExtent_ = std::max(lodLeafExtent_, a.lod.leafSize * scale);
+                lodCrownExtent_ = std::max(lodCrownExtent_, a.lod.crownRadius * scale);
+            }
     }
     defaultCamera_ = render::defaultCamera(scene, float(settings_.width) / float(settings_.height), settings_.fovYDegrees);
     layouts_ = std::make_unique<SceneLayouts>(host_);
@@ -251,7 +258,22 @@ CascadeView SceneRenderer::cascadeView(const Camera& camera) const {
     cameraDepthRange(camera, packed_.all.lo, packed_.all.hi, &zNear, &zFar);
     v.nearDistance = zNear;
     v.shadowDistance = std::max(settings_.shadowDistance > 0.f ? settings_.shadowDistance : zFar, zNear * 1.01f);
+    // A reach outside (near, shadow distance) leaves the splits to the shadow distance.
+    const float reach = settings_.innerCascadesReach >= 0.f ? settings_.innerCascadesReach : innerCascadesReach(v.tanHalfFovY);
+    v.innerCascadesReach = reach > v.nearDistance && reach < v.shadowDistance ? reach : 0.f;
     return v;
+}
+
+float SceneRenderer::innerCascadesReach(float tanHalfFovY) const {
+    // Why there: nearer, a leaf covers a pixel or more and which leaf is dark shows, so the light map
+    // needs leaf-scale texels; beyond, a pixel averages several leaves (and further on, a tree is a
+    // few grown leaves or its impostor, which keeps its own baked V), so the last cascade's coarse
+    // texels carry what shows. lodLeafPixels' rule solved for the distance at kInnerReachLeafPixels,
+    // from the crown's sphere, so plus its diameter to the farthest leaf: the projection and the
+    // assets set it, not the scene's size.
+    if (!impostors_ || !(lodLeafExtent_ > 0.f)) return 0.f;
+    const float leafAtOnePixel = lodLeafExtent_ * float(settings_.height) / (2.f * tanHalfFovY * kInnerReachLeafPixels);
+    return leafAtOnePixel + 2.f * lodCrownExtent_;
 }
 
 void SceneRenderer::recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera) {

@@ -112,6 +112,11 @@ private:
     void recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera);
     // The frustum the cascades follow for `camera` (its near plane, the shadow distance).
     CascadeView cascadeView(const Camera& camera) const;
+    // RenderSettings::innerCascadesReach from the view, with the far tier on: the distance beyond which
+    // every LOD instance's full-detail leaf is below kInnerReachLeafPixels (0 without the far tier:
+    // the splits follow the shadow distance).
+    float innerCascadesReach(float tanHalfFovY) const;
+    static constexpr float kInnerReachLeafPixels = 1.f;
 
     host::VulkanHost& host_;
     RenderSettings settings_;
@@ -121,6 +126,8 @@ private:
     FeatureReport created_;  // resources and pipelines, as the parts made them
     Camera defaultCamera_;
     uint64_t frames_ = 0;
+    // Over every LOD instance: the largest full-detail leaf edge and crown radius, world units.
+    float lodLeafExtent_ = 0.f, lodCrownExtent_ = 0.f;
     // The parts, in creation order (destroyed in reverse).
     std::unique_ptr<SceneLayouts> layouts_;
     std::unique_ptr<SceneResources> resources_;

@@ -9,6 +9,21 @@
 
 namespace canopy::render {
 
+CascadeCamera cascadeCamera(const CascadeView& view) {
+    CascadeCamera camera;
+    for (int k = 0; k < 3; ++k) {
+        camera.position[k] = view.position[k];
+        camera.forward[k] = view.forward[k];
+    }
+    camera.tanHalfFovY = view.tanHalfFovY;
+    camera.aspect = view.aspect;
+    camera.nearDistance = view.nearDistance;
+    camera.shadowDistance = view.shadowDistance;
+    camera.splitLambda = view.splitLambda;
+    camera.innerCascadesReach = view.innerCascadesReach;
+    return camera;
+}
+
 ShadowCascades fitShadowMap(const glm::vec3& toLight, const Bounds& casters, const Bounds& all, uint32_t mapSize) {
     const Bounds& fit = casters.empty() ? all : casters;
     const glm::vec3 center = 0.5f * (all.lo + all.hi);
@@ -52,12 +67,12 @@ ShadowCascades fitShadowCascades(const glm::vec3& toLight, const CascadeView& v,
     const double zPad = 1e-3 * std::max(1.0, zHi - zLo);
     zLo -= zPad;
     zHi += zPad;
-    const double n = v.nearDistance, f = v.shadowDistance;
+    const CascadeCamera camera = cascadeCamera(v);
+    const double n = v.nearDistance;
     const double tanY = v.tanHalfFovY, tanX = tanY * double(v.aspect), k2 = tanX * tanX + tanY * tanY;
     const glm::dvec3 position(v.position), forward = glm::normalize(glm::dvec3(v.forward));
     for (uint32_t c = 0; c < out.count; ++c) {
-        const double t = double(c + 1) / double(out.count);
-        const double split = c + 1 == out.count ? f : v.splitLambda * n * std::pow(f / n, t) + (1.0 - v.splitLambda) * (n + (f - n) * t);
+        const double split = cascadeSplitDistance(camera, out.count, c);
         const double axial = std::min(0.5 * (split + n) * (1.0 + k2), split);
         const double radius = std::sqrt((split - axial) * (split - axial) + split * split * k2);
         const glm::dvec3 centre = position + forward * axial;

@@ -5,6 +5,7 @@
 // alone), so the two are compared with the same cascades and map budget.
 #pragma once
 
+#include <canopy/canopy.h>
 #include <glm/glm.hpp>
 
 #include <cstdint>
@@ -27,7 +28,11 @@ struct CascadeView {
     float tanHalfFovY = 0.4f, aspect = 1.f;
     float nearDistance = 0.1f, shadowDistance = 100.f;
     float splitLambda = 0.75f;  // as canopy::CascadeCamera
+    float innerCascadesReach = 0.f;  // as canopy::CascadeCamera (0: the splits follow shadowDistance)
 };
+
+// The module's camera for `view` (the same splits in the light map and the depth map).
+canopy::CascadeCamera cascadeCamera(const CascadeView& view);
 
 // One layer: x/y fitted to `casters` (all scene bounds when empty), depth to `all`.
 ShadowCascades fitShadowMap(const glm::vec3& toLight, const Bounds& casters, const Bounds& all, uint32_t mapSize);
