@@ -22,6 +22,8 @@
 // (every --fly-stride-th pixel that is foliage in both frames), the renderer's and the exact's:
 // `vista_motion` rows (from to pixels change exact_change ratio) and `vista_motion_far_rings
 // worst_ratio=` over the rings beyond 60 m (goal of the issue: <= 1.5). Instead of the timing runs.
+// With it, per ring over every frame's foliage pixels, V's MAE against the exact and both means
+// (`vista_light` rows: the light with LOD, the far tier and --inner-cascades-reach as set).
 #include <canopy/scene.h>
 
 #include <algorithm>
@@ -175,6 +177,7 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
     s.aovs = true;
     s.lod = s.impostors = true;
     s.impostorPixels = o.impostorPixels;
+    s.innerCascadesReach = o.innerCascadesReach;
     const glm::vec3 start(0.f, o.height, nearEdge(forest) - o.outside), look(0.f, -o.height, o.lookIn);
     s.cameraPosition = start;
     s.cameraTarget = start + look;
@@ -184,6 +187,8 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
     const test::AovLight light = bench::aovLightOf(render::createdLights(s).front());
     std::vector<double> change(kRings, 0.0), exactChange(kRings, 0.0);
     std::vector<size_t> pixels(kRings, 0);
+    std::vector<double> absError(kRings, 0.0), sumV(kRings, 0.0), sumExact(kRings, 0.0);
+    std::vector<size_t> lit(kRings, 0);  // foliage pixels over every frame
     FlyFrame last;
     for (uint32_t f = 0; f <= o.fly; ++f) {
         frame.camera.position = start + glm::vec3(0.f, 0.f, 0.5f * float(f));
@@ -191,6 +196,14 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
         render::RenderedImage img;
         if (!renderer->renderFrame(frame, &img, nullptr, error)) return false;
         FlyFrame now = flyFrame(img, frame.camera.position, *casters, light, o.flyStride);
+        for (size_t i = 0; i < now.ring.size(); ++i) {
+            if (now.ring[i] < 0) continue;
+            const size_t r = size_t(now.ring[i]);
+            absError[r] += std::abs(now.v[i] - now.exact[i]);
+            sumV[r] += now.v[i];
+            sumExact[r] += now.exact[i];
+            lit[r]++;
+        }
         for (size_t i = 0; f > 0 && i < now.ring.size(); ++i) {
             if (now.ring[i] < 0 || last.ring[i] < 0) continue;
             change[size_t(now.ring[i])] += std::abs(now.v[i] - last.v[i]);
@@ -210,6 +223,12 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
                     pixels[size_t(r)], c, e, ratio);
     }
     std::printf("vista_motion_far_rings trees=%u frames=%u worst_ratio=%.3f\n", o.flyTrees, o.fly, worst);
+    for (int r = 0; r < kRings; ++r) {
+        const double n = double(std::max<size_t>(lit[size_t(r)], 1));
+        std::printf("vista_light trees=%u frames=%u from=%.0f to=%s pixels=%zu mae=%.4f mean_v=%.4f mean_exact=%.4f\n", o.flyTrees,
+                    o.fly + 1, double(kRingEdges[r]), r + 1 < kRings ? std::to_string(int(kRingEdges[r + 1])).c_str() : "inf",
+                    lit[size_t(r)], absError[size_t(r)] / n, sumV[size_t(r)] / n, sumExact[size_t(r)] / n);
+    }
     return true;
 }
 

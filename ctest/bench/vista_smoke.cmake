@@ -5,6 +5,7 @@ canopy_smoke_refused("--trees" ${TOOL} --trees 0)
 canopy_smoke_refused("--size" ${TOOL} --size 4x4)
 canopy_smoke_refused("--impostors" ${TOOL} --impostors nan)
 canopy_smoke_refused("--speedup" ${TOOL} --speedup sometimes)
+canopy_smoke_refused("--inner-cascades-reach" ${TOOL} --inner-cascades-reach -2)
 canopy_smoke_run(${TOOL} --trees 9 --leaves 100 --size 160x90 --reps 1 --outside 5 --height 10 --look-in 30 --map 64 --impostor-cell 8)
 set(row "light_ms=${num} depth_ms=${num} main_pass_ms=${num} frame_ms=${num} cpu_ms=${num}\n")
 canopy_smoke_expect(canopy_forest_vista
@@ -19,4 +20,6 @@ canopy_smoke_run(${TOOL} --fly 1 --fly-trees 9 --leaves 100 --size 160x90 --outs
 canopy_smoke_expect(canopy_forest_vista
     "vista_motion trees=9 frames=1 from=0 to=20 pixels=[0-9]+ change=${num} exact_change=${num} ratio=${num}\n"
     "vista_motion trees=9 frames=1 from=120 to=inf pixels=[0-9]+ change=${num} exact_change=${num} ratio=${num}\n"
-    "vista_motion_far_rings trees=9 frames=1 worst_ratio=${num}\n")
+    "vista_motion_far_rings trees=9 frames=1 worst_ratio=${num}\n"
+    "vista_light trees=9 frames=2 from=0 to=20 pixels=[0-9]+ mae=${num} mean_v=${num} mean_exact=${num}\n"
+    "vista_light trees=9 frames=2 from=120 to=inf pixels=[0-9]+ mae=${num} mean_v=${num} mean_exact=${num}\n")
