@@ -205,13 +205,14 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
         plan_.lodAssets = uint32_t(lod->assets.size());
         plan_.lodSetsAtFullDetail = lod->setsAtFullDetail;
         if (plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), scene, settings_.lodSettings);
-        for (const SceneLod::Asset& a : lod_ ? lod_->scene().assets : std::vector<SceneLod::Asset>{})
+    }
+    if (lod_)
+        for (const SceneLod::Asset& a : lod_->scene().assets)
             for (const glm::mat4& m : scene.instanceSets[a.set].transforms) {
                 const float scale = std::max({glm::length(glm::vec3(m[0])), glm::length(glm::vec3(m[1])), glm::length(glm::vec3(m[2]))});
                 lodLeafExtent_ = std::max(lodLeafExtent_, a.lod.leafSize * scale);
                 lodCrownExtent_ = std::max(lodCrownExtent_, a.lod.crownRadius * scale);
             }
-    }
     defaultCamera_ = render::defaultCamera(scene, float(settings_.width) / float(settings_.height), settings_.fovYDegrees);
     layouts_ = std::make_unique<SceneLayouts>(host_);
     resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);

@@ -72,7 +72,9 @@ ShadowCascades fitShadowCascades(const glm::vec3& toLight, const CascadeView& v,
     const double tanY = v.tanHalfFovY, tanX = tanY * double(v.aspect), k2 = tanX * tanX + tanY * tanY;
     const glm::dvec3 position(v.position), forward = glm::normalize(glm::dvec3(v.forward));
     for (uint32_t c = 0; c < out.count; ++c) {
-        const double split = cascadeSplitDistance(camera, out.count, c);
+        double split = cascadeSplitDistance(camera, out.count, c);
+        // 0 only for a camera the light pass would refuse (cascadeView makes none): a finite map all the same.
+        if (!(split > 0.0)) split = v.shadowDistance;
         const double axial = std::min(0.5 * (split + n) * (1.0 + k2), split);
         const double radius = std::sqrt((split - axial) * (split - axial) + split * split * k2);
         const glm::dvec3 centre = position + forward * axial;
