@@ -10,7 +10,7 @@
 // made once), the median of the per-repetition ratios and their spread (bench::pairedText).
 // Options: --trees N (10000) --leaves L (1000) --size WxH (960x540) --impostors PX (12) --reps R (3)
 //          --shadow-distance D (0: the far plane; with LOD on only) --map N (1024) --impostor-cell C (32)
-//          --assets A (3)
+//          --assets A (3) --inner-cascades-reach R (-1: from the view; 0: none; with LOD on only)
 //          --height H (40) --outside D (30) --look-in L (330) --speedup on|off (on: the both-off frame,
 //          which draws every leaf of every tree, is the slow part).
 // Prints `vista_frame` rows (trees config light_ms depth_ms main_pass_ms frame_ms cpu_ms), then the
@@ -22,6 +22,8 @@
 // (every --fly-stride-th pixel that is foliage in both frames), the renderer's and the exact's:
 // `vista_motion` rows (from to pixels change exact_change ratio) and `vista_motion_far_rings
 // worst_ratio=` over the rings beyond 60 m (goal of the issue: <= 1.5). Instead of the timing runs.
+// With it, per ring over every frame's foliage pixels, V's MAE against the exact and both means
+// (`vista_light` rows: the light with LOD, the far tier and --inner-cascades-reach as set).
 #include <canopy/scene.h>
 
 #include <algorithm>
@@ -46,6 +48,7 @@ struct Options {
     uint32_t map = render::RenderSettings{}.lightMapSize, impostorCell = render::RenderSettings{}.impostorCell;
     bench::ImageSize size{960, 540};
     float impostorPixels = 12.f, height = 40.f, outside = 30.f, lookIn = 330.f, shadowDistance = 0.f;
+    float innerCascadesReach = render::RenderSettings{}.innerCascadesReach;
     bool speedup = true;
     uint32_t fly = 0, flyTrees = 900, flyStride = 2;
 };
@@ -69,6 +72,9 @@ bool parseArgs(int argc, char** argv, Options* o) {
                      "also time the frame with LOD and the far tier off (every leaf of every tree)");
     bench::addFloat(app, "--shadow-distance", &o->shadowDistance, 0.f, 1e6f,
                     "how far the cascades reach with LOD on (RenderSettings::shadowDistance; 0: the camera's far plane)");
+    bench::addFloat(app, "--inner-cascades-reach", &o->innerCascadesReach, -1.f, 1e6f,
+                    "where the cascades before the last end with LOD on (RenderSettings::innerCascadesReach; -1: from the "
+                    "view, 0: none, every split following the shadow distance)");
     bench::addUint(app, "--fly", &o->fly, 0, 1000, "stable in motion: N frames flying in 0.5 m a frame, V against the exact (0: off)");
     bench::addUint(app, "--fly-trees", &o->flyTrees, 1, 100000, "trees of the fly-over's forest");
     bench::addUint(app, "--fly-stride", &o->flyStride, 1, 64, "the fly-over compares every S-th pixel in x and y");
@@ -102,7 +108,7 @@ bool makeVista(host::VulkanHost& host, const Options& o, uint32_t trees, bool lo
     s.impostorPixels = o.impostorPixels;
     s.lightMapSize = o.map;
     s.impostorCell = o.impostorCell;
-    if (lod) s.shadowDistance = o.shadowDistance;
+    if (lod) s.shadowDistance = o.shadowDistance, s.innerCascadesReach = o.innerCascadesReach;
     v->trees = trees;
     v->label = lod ? "lod_far_tier" : "full_detail";
     v->renderer = render::SceneRenderer::create(host, forest, s, error);
@@ -171,6 +177,7 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
     s.aovs = true;
     s.lod = s.impostors = true;
     s.impostorPixels = o.impostorPixels;
+    s.innerCascadesReach = o.innerCascadesReach;
     const glm::vec3 start(0.f, o.height, nearEdge(forest) - o.outside), look(0.f, -o.height, o.lookIn);
     s.cameraPosition = start;
     s.cameraTarget = start + look;
@@ -180,6 +187,8 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
     const test::AovLight light = bench::aovLightOf(render::createdLights(s).front());
     std::vector<double> change(kRings, 0.0), exactChange(kRings, 0.0);
     std::vector<size_t> pixels(kRings, 0);
+    std::vector<double> absError(kRings, 0.0), sumV(kRings, 0.0), sumExact(kRings, 0.0);
+    std::vector<size_t> lit(kRings, 0);  // foliage pixels over every frame
     FlyFrame last;
     for (uint32_t f = 0; f <= o.fly; ++f) {
         frame.camera.position = start + glm::vec3(0.f, 0.f, 0.5f * float(f));
@@ -187,6 +196,14 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
         render::RenderedImage img;
         if (!renderer->renderFrame(frame, &img, nullptr, error)) return false;
         FlyFrame now = flyFrame(img, frame.camera.position, *casters, light, o.flyStride);
+        for (size_t i = 0; i < now.ring.size(); ++i) {
+            if (now.ring[i] < 0) continue;
+            const size_t r = size_t(now.ring[i]);
+            absError[r] += std::abs(now.v[i] - now.exact[i]);
+            sumV[r] += now.v[i];
+            sumExact[r] += now.exact[i];
+            lit[r]++;
+        }
         for (size_t i = 0; f > 0 && i < now.ring.size(); ++i) {
             if (now.ring[i] < 0 || last.ring[i] < 0) continue;
             change[size_t(now.ring[i])] += std::abs(now.v[i] - last.v[i]);
@@ -206,6 +223,12 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
                     pixels[size_t(r)], c, e, ratio);
     }
     std::printf("vista_motion_far_rings trees=%u frames=%u worst_ratio=%.3f\n", o.flyTrees, o.fly, worst);
+    for (int r = 0; r < kRings; ++r) {
+        const double n = double(std::max<size_t>(lit[size_t(r)], 1));
+        std::printf("vista_light trees=%u frames=%u from=%.0f to=%s pixels=%zu mae=%.4f mean_v=%.4f mean_exact=%.4f\n", o.flyTrees,
+                    o.fly + 1, double(kRingEdges[r]), r + 1 < kRings ? std::to_string(int(kRingEdges[r + 1])).c_str() : "inf",
+                    lit[size_t(r)], absError[size_t(r)] / n, sumV[size_t(r)] / n, sumExact[size_t(r)] / n);
+    }
     return true;
 }
 
