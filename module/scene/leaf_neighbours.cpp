@@ -224,6 +224,16 @@ std::array<double, 5> sequencePoint(uint32_t index, const std::array<double, 5>&
 
 double unitHash(uint32_t a, uint32_t b) { return double(fixedHash(a * 0x9e3779b9U ^ fixedHash(b))) / 4294967296.0; }
 
+// Whether a ray from `leaf` stops at a triangle of `hitLeaf` (0: wood or ground, always): never at its
+// own leaf; at another with the mask's coverage, one draw per ray and leaf (`salt` keeps the bake's
+// and the sun's rays apart).
+bool rayStops(uint32_t leaf, uint32_t hitLeaf, std::span<const double> coverage, uint32_t rayId, uint32_t salt) {
+    if (hitLeaf == 0) return true;
+    if (hitLeaf == leaf) return false;
+    const double c = hitLeaf - 1 < coverage.size() ? coverage[hitLeaf - 1] : 1.0;
+    return c >= 1.0 || unitHash(rayId ^ salt, hitLeaf) < c;
+}
+
 // A point on the leaf, area-uniform: u0 picks the triangle, (u1, u2) the point in it.
 glm::dvec3 pointOnLeaf(const LeafShape& shape, double u0, double u1, double u2) {
     const double target = u0 * shape.cumulativeArea.back();
@@ -296,12 +306,7 @@ LeafNeighbourLists leafNeighbourLists(const Scene& scene, std::span<const double
             const glm::dvec3 dir = cosineDirection(n, u[3], u[4]);
             const uint32_t rayId = uint32_t(s) * rays + r;
             // A leaf stops the ray with its mask's coverage (the same draw for all its triangles); its own leaf never.
-            const auto stops = [&](uint32_t hitLeaf) {
-                if (hitLeaf == 0) return true;
-                if (hitLeaf == leaf) return false;
-                const double c = hitLeaf - 1 < coverage.size() ? coverage[hitLeaf - 1] : 1.0;
-                return c >= 1.0 || unitHash(rayId ^ 0x5bd1e995U, hitLeaf) < c;
-            };
+            const auto stops = [&](uint32_t hitLeaf) { return rayStops(leaf, hitLeaf, coverage, rayId, 0x5bd1e995U); };
             const GridTriangle *hit = nullptr, *ground = nullptr;
             double hitDistance = 0.0, groundDistance = 0.0;
             const bool hitCrown = crown.nearest(origin, dir, stops, &hit, &hitDistance);
@@ -396,18 +401,13 @@ std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork&
             std::array<double, 5> rotation{};
             for (uint32_t d = 0; d < 5; ++d) rotation[d] = unitHash(0x2545f491U + uint32_t(leafIndex), d);
             const uint32_t leaf = uint32_t(leafIndex) + 1;
+            const glm::dvec3 side = glm::dot(shape.normal, l) >= 0.0 ? shape.normal : -shape.normal;  // the sunward side
             for (uint32_t r = 0; r < rays; ++r) {
                 const std::array<double, 5> u = sequencePoint(r, rotation);
                 const uint32_t rayId = uint32_t(leafIndex) * rays + r;
-                const auto stops = [&](uint32_t hitLeaf) {
-                    if (hitLeaf == 0) return true;
-                    if (hitLeaf == leaf) return false;
-                    const double c = hitLeaf - 1 < network.coverage.size() ? network.coverage[hitLeaf - 1] : 1.0;
-                    return c >= 1.0 || unitHash(rayId ^ 0x68e31da4U, hitLeaf) < c;
-                };
+                const auto stops = [&](uint32_t hitLeaf) { return rayStops(leaf, hitLeaf, network.coverage, rayId, 0x68e31da4U); };
                 const GridTriangle* hit = nullptr;
                 double distance = 0.0;
-                const glm::dvec3 side = glm::dot(shape.normal, l) >= 0.0 ? shape.normal : -shape.normal;
                 lit += crown.nearest(pointOnLeaf(shape, u[0], u[1], u[2]) + offset * side, l, stops, &hit, &distance) ? 0.0 : 1.0;
             }
             lit /= double(rays);
