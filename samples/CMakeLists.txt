@@ -7,11 +7,15 @@
 #   canopy_host_integration the host contract shown with plain volk (host_integration/)
 # Third-party headers (volk, stb) are SYSTEM include directories: the project's warnings are for
 # the project's code.
-add_library(canopy_sample_host STATIC common/vulkan_host.cpp common/pipeline_builder.cpp common/volk_impl.c)
+add_library(canopy_sample_host STATIC common/vulkan_host.cpp common/pipeline_builder.cpp common/spirv_specialize.cpp
+            common/volk_impl.c)
 target_include_directories(canopy_sample_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_include_directories(canopy_sample_host SYSTEM PUBLIC ${VOLK_INCLUDE_DIR})
 target_compile_definitions(canopy_sample_host PUBLIC VK_NO_PROTOTYPES)
-target_link_libraries(canopy_sample_host PUBLIC canopy::canopy ${CMAKE_DL_LIBS})
+# SPIRV-Tools' optimiser (Debian's spirv-tools, already the build's SPIR-V validator) specialises the
+# renderer's large shaders before the driver compiles them (common/spirv_specialize.h).
+find_package(SPIRV-Tools-opt CONFIG REQUIRED)
+target_link_libraries(canopy_sample_host PUBLIC canopy::canopy ${CMAKE_DL_LIBS} PRIVATE SPIRV-Tools-opt)
 target_compile_options(canopy_sample_host PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${CANOPY_WARNINGS}>)
 
 add_library(canopy_sample_image STATIC common/image_io.cpp)

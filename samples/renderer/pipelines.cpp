@@ -1,6 +1,7 @@
 #include "pipelines.h"
 
 #include "pipeline_builder.h"
+#include "spirv_specialize.h"
 #include "scene_main_frag.h"
 #include "scene_main_vert.h"
 #include "scene_shadow_frag.h"
@@ -53,6 +54,12 @@ VkPipeline ScenePipelines::mainPassFor(const Draw& draw) const {
     return draw.isLeaf() ? leaves_ : receivers_;
 }
 
+VkShaderModule ScenePipelines::specializedShader(const uint32_t* code, size_t bytes, const VkSpecializationInfo& specialization,
+                                                 VkShaderModule unspecialized) {
+    const std::vector<uint32_t> words = host::specializeSpirv(code, bytes, specialization);
+    return words.empty() ? unspecialized : objects_.shader(words.data(), words.size() * sizeof(uint32_t));
+}
+
 VkPipeline ScenePipelines::createShadowPipeline(VkPipelineLayout layout, uint32_t stride) {
     // Position + texcoord sit at the same offsets in either vertex layout; only the stride differs.
     host::GraphicsPipelineDesc desc;
@@ -101,8 +108,10 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
     const bool colored = plan.vertexStride >= kColoredVertexStride;
     host::GraphicsPipelineDesc desc;
     desc.layout = layout;
-    desc.vertexShader = mainVert_;
-    desc.fragmentShader = mainFrag_;
+    // The variant's constants frozen into the SPIR-V before the driver sees it: lavapipe then compiles
+    // the main pass in about a fifth of the time (host::specializeSpirv says why).
+    desc.vertexShader = specializedShader(scene_main_vert, sizeof scene_main_vert, specialization, mainVert_);
+    desc.fragmentShader = specializedShader(scene_main_frag, sizeof scene_main_frag, specialization, mainFrag_);
     desc.specialization = &specialization;
     desc.vertexStride = plan.vertexStride;
     desc.attributes = {

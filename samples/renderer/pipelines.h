@@ -48,9 +48,13 @@ private:
     VkPipeline createShadowPipeline(VkPipelineLayout layout, uint32_t stride);
     VkPipeline createMainPipeline(VkPipelineLayout layout, const FramePlan& plan, const RenderSettings& settings,
                                   SurfacePath surface, const char* name, FeatureReport* report);
+    // `code` with the pipeline's constants frozen (host::specializeSpirv), or `unspecialized` when the
+    // optimiser refuses it.
+    VkShaderModule specializedShader(const uint32_t* code, size_t bytes, const VkSpecializationInfo& specialization,
+                                     VkShaderModule unspecialized);
 
     DeviceObjects objects_;
-    VkShaderModule mainVert_, mainFrag_;  // shared by the main pipelines
+    VkShaderModule mainVert_, mainFrag_;  // the unspecialised main shaders, the fallback
     VkPipeline shadow_ = VK_NULL_HANDLE;
     VkPipeline all_ = VK_NULL_HANDLE, leaves_ = VK_NULL_HANDLE, receivers_ = VK_NULL_HANDLE;
 };
