@@ -272,8 +272,8 @@ double facingSquaresViewFactor(double side, double distance) {
            (std::log((1 + x * x) / std::sqrt(1 + 2 * x * x)) + 2.0 * x * x1 * std::atan(x / x1) - 2.0 * x * std::atan(x));
 }
 
-TEST(PhysicalLeaf, NeighbourListsGiveALeafTheSunItsNeighboursScatter) {
-    CANOPY_REQUIRE_DEVICE();
+// The two layers with their neighbour lists, no ambient and no V: the term alone lights the lower front.
+scene::Scene twoLayersWithLists() {
     scene::Scene two = slab(2, false);
     for (scene::Primitive& p : two.primitives) {
         p.ambientFront.assign(p.positions.size(), glm::vec3(0.f));
@@ -289,6 +289,13 @@ TEST(PhysicalLeaf, NeighbourListsGiveALeafTheSunItsNeighboursScatter) {
     network->leaves.assign(2, BounceLeaf{{glm::dvec3(0.0), 0.0, R, T}, {glm::dvec3(0.0), 0.0, R, T}, 144.0});
     const glm::vec3 sky = render::RenderSettings{}.ambientColor;
     two.leafBounce = {true, sky, 0.1f * sky, glm::vec3(1.f), network};
+    return two;
+}
+
+TEST(PhysicalLeaf, NeighbourListsGiveALeafTheSunItsNeighboursScatter) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene two = twoLayersWithLists();
+    const glm::dvec3 R(kLeafColour), T = double(kTransmission) * R;
     render::RenderSettings view = directView({1.5f, 1.3f, 0.7f}, {0.f, 1.f, 0.f});   // between the layers, onto the lower
     view.lightDirection = {0.f, -1.f, 0.f};
     view.crownScatter = false;
@@ -299,6 +306,32 @@ TEST(PhysicalLeaf, NeighbourListsGiveALeafTheSunItsNeighboursScatter) {
     render::RenderSettings off = view;
     off.crownNeighbours = false;
     expectNear(centrePixel(two, off), glm::vec3(0.f), 2e-3f, "the lower layer's front, crown_neighbours off");
+}
+
+// A light that moves (`canopy animate` with a turning sun): a renderer made for a sun 45 degrees off
+// the vertical, then given the vertical sun in its frames, shows the vertical sun's adding solution
+// (the test above's G); the stream made at creation, not recomputed, holds about cos 45 of it.
+TEST(PhysicalLeaf, NeighbourSunFollowsATurnedLight) {
+    CANOPY_REQUIRE_DEVICE();
+    const scene::Scene two = twoLayersWithLists();
+    const glm::dvec3 R(kLeafColour), T = double(kTransmission) * R;
+    render::RenderSettings view = directView({1.5f, 1.3f, 0.7f}, {0.f, 1.f, 0.f});
+    view.lightDirection = glm::normalize(glm::vec3(1.f, -1.f, 0.f));
+    view.crownScatter = false;
+    std::string error;
+    const std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(*test::testHost(), two, view, &error);
+    ASSERT_TRUE(renderer) << error;
+    render::FrameParams frame;
+    ASSERT_TRUE(renderer->frameFromSettings(&frame, &error)) << error;
+    frame.lightDirection = {0.f, -1.f, 0.f};
+    render::RenderedImage img;
+    ASSERT_TRUE(renderer->renderFrame(frame, &img, nullptr, &error)) << error;
+    ASSERT_EQ(img.rgba.size(), size_t(view.width) * view.height * 4);
+    const float* p = &img.rgba[(size_t(view.height / 2) * view.width + view.width / 2) * 4];
+    const double f = facingSquaresViewFactor(12.0, 0.4);
+    const glm::dvec3 g = f * T / (1.0 - f * f * R * R);
+    const glm::vec3 sun = render::RenderSettings{}.lightColor;
+    expectNear({p[0], p[1], p[2]}, kLeafColour * sun * glm::vec3(g), 2e-3f, "the lower layer's front, the sun turned to the vertical");
 }
 
 // The same answers through the sun's cascades (RenderSettings::cascades, a forest's light map): the

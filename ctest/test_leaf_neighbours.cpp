@@ -9,6 +9,9 @@
 //     gathers, against the exact one-dimensional transport solved here layer by layer, for lists
 //     written by hand (exact) and for lists the rays found (within the layers' edge losses);
 //   * the sun scattered between two wide layers (neighbourSun): the adding solution with their view factor;
+//   * the sun on the ground or wood a leaf sees (neighbourSun): a leaf over a surface of its own size
+//     and shape, the sun overhead (the leaf's shadow covers all it sees: nothing), through holes of
+//     half its area (half), from 60 degrees (the shadow falls beside it: the whole times cos 60);
 //   * the bake with lists on: two facing layers get the sky their rays find and the adding solution
 //     between them with their view factor.
 // CPU only.
@@ -309,6 +312,54 @@ TEST(LeafNeighbours, TheSunScatteredBetweenTwoLayersIsTheAddingSolution) {
     const std::vector<glm::dvec3> fromBelow = scene::neighbourSun(s, network, -toSun, 4096);
     EXPECT_NEAR(fromBelow[1].x, g2, 0.003);
     EXPECT_NEAR(fromBelow[2].x, g1, 0.003);
+    // One caster for both directions in turn (the renderer's, for a light that moves): the turned light's values.
+    const scene::NeighbourSunCaster caster(s, std::make_shared<const scene::LeafLightNetwork>(network));
+    const std::vector<glm::dvec3> above = caster.sun(toSun, 4096), turned = caster.sun(-toSun, 4096);
+    EXPECT_NEAR(above[2].x, g2, 0.003);
+    EXPECT_NEAR(turned[1].x, g2, 0.003);
+    EXPECT_NEAR(turned[2].x, g1, 0.003);
+    EXPECT_NEAR(turned[0].x, 0.0, 1e-12);
+}
+
+TEST(LeafNeighbours, TheGroundAndTheWoodALeafSeesSendTheSunThatReachesThem) {
+    // Leaf 1 (1 x 1 at height 1, front up) over a 1 x 1 surface of albedo a directly below it, seen by the
+    // leaf's back by the squares' view factor f. What reaches the back is a f times the sun on the
+    // surface: with the sun overhead the leaf's own shadow covers the surface exactly (0); through its
+    // holes (coverage 0.5) half of it; from 60 degrees off the zenith the shadow falls a full side
+    // beside it (tan 60 > 1), so the surface is lit whole, by cos 60.
+    const double a = 0.4, f = parallelRectanglesViewFactor(1.0, 1.0, 1.0);
+    for (scene::SurfaceClass surface : {scene::SurfaceClass::Receiver, scene::SurfaceClass::Occluder}) {
+        scene::Scene s = layers({1.f}, 1.f);
+        scene::Material material;
+        material.baseColor = glm::vec4(glm::vec3(float(a)), 1.f);
+        s.materials.push_back(material);
+        scene::Primitive below;
+        below.name = surface == scene::SurfaceClass::Receiver ? "ground" : "wood";
+        below.surface = surface;
+        below.material = 1;
+        addSquare(&below, 0.f, 1.f, 0);
+        s.primitives.push_back(below);
+        const double theta = 60.0 * kPi / 180.0;
+        struct Case {
+            double coverage;
+            glm::dvec3 toSun;
+            double expected;
+        };
+        for (const Case& c : {Case{1.0, {0.0, 1.0, 0.0}, 0.0}, Case{0.5, {0.0, 1.0, 0.0}, 0.5 * a * f},
+                              Case{1.0, {std::sin(theta), std::cos(theta), 0.0}, std::cos(theta) * a * f}}) {
+            scene::LeafLightNetwork network;
+            network.coverage = {c.coverage};
+            network.lists = scene::leafNeighbourLists(s, network.coverage, manyRays());
+            network.leaves.resize(1);
+            network.leaves[0].front = {glm::dvec3(0.0), 0.0, glm::dvec3(0.5), glm::dvec3(0.15)};
+            network.leaves[0].back = network.leaves[0].front;
+            network.leaves[0].area = 1.0;
+            const std::vector<glm::dvec3> sun = scene::neighbourSun(s, network, c.toSun);
+            ASSERT_EQ(sun.size(), 2u);
+            EXPECT_NEAR(sun[1].x, c.expected, 0.004) << below.name << ", coverage " << c.coverage << ", sun y " << c.toSun.y;
+            EXPECT_NEAR(sun[0].x, 0.0, 1e-12) << below.name;
+        }
+    }
 }
 
 }  // namespace

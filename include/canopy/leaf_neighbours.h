@@ -16,6 +16,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -27,6 +28,13 @@ struct LeafNeighbourSettings {
     uint32_t raysPerSide = 64;     // cosine-distributed rays from points spread over the side
     uint32_t maxNeighbours = 16;   // K: entries kept per side (the strongest; the rest's share goes to them)
     uint32_t seed = 1;             // rotates every side's sequence: another seed, another sampling
+};
+
+// Where one of a side's rays met wood or the ground: what the sun there needs (neighbourSun).
+struct SurfaceHit {
+    glm::vec3 point{0.f};
+    glm::vec3 normal{0.f};   // unit, facing the side whose ray met it
+    glm::vec3 albedo{0.f};   // its material's base colour factor
 };
 
 // One neighbour of a side: the leaf side it sees and the part of its cosine-weighted view it fills.
@@ -44,6 +52,11 @@ struct LeafNeighbourLists {
     std::vector<glm::vec3> surfaceAlbedo;
     std::vector<uint32_t> first;           // sides + 1 offsets: side s's entries are [first[s], first[s + 1])
     std::vector<NeighbourEntry> entries;
+    // Each ray that met wood or ground, per side: side s's are [surfaceFirst[s], surfaceFirst[s + 1]),
+    // each a part rayWeight of its view (empty for lists written without rays: no sun on them).
+    std::vector<uint32_t> surfaceFirst;
+    std::vector<SurfaceHit> surfaceHits;
+    float rayWeight = 0.f;
     size_t sideCount() const { return sky.size(); }
 };
 
@@ -68,9 +81,12 @@ struct NeighbourSweeps {
 // `surfaceRadiance` (what a white surface there sends: the sky's radiance for a surface under the open
 // sky). A side with b > 0 whose rays all escaped gets b x `fallbackRadiance` (the mean field's L).
 // Sweeps until the largest change is under 1e-9 of the largest gathered light, at most `maxSweeps`.
+// `surfaceLight`, when given (per side), replaces surfaceAlbedo x surfaceRadiance: what the wood and
+// the ground the side's rays met send it, weighted by their part of its view.
 std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, std::span<const BounceLeaf> leaves,
                                              const glm::dvec3& fallbackRadiance, const glm::dvec3& surfaceRadiance,
-                                             uint32_t maxSweeps = 500, NeighbourSweeps* report = nullptr);
+                                             uint32_t maxSweeps = 500, NeighbourSweeps* report = nullptr,
+                                             std::span<const glm::dvec3> surfaceLight = {});
 
 // What a gather with another source needs, kept with the bake's record (LeafBounceRecord::network).
 struct LeafLightNetwork {
@@ -84,11 +100,31 @@ struct LeafLightNetwork {
 // max(0, n.l) times the part of `raysPerLeaf` rays from points spread over its leaf toward the sun
 // that meet no wood and pass every leaf (through its holes, by its coverage); the gather over the
 // lists with that as the sources then gives what reaches each side from its neighbours, every order
-// of scattering included; the wood and the ground a side sees send their albedo x max(0, l_y), the sun on
-// a horizontal surface in the open (+y up; an upper bound: under the crown the ground is partly shadowed,
-// and the path tracer's comparison in docs/picture.md found the birch overshooting by it). `toLight` need not be unit; zero
-// gives zeros. `scene` is the scene the network was baked from.
+// of scattering included; the wood and the ground a side's rays met (LeafNeighbourLists::surfaceHits)
+// send their albedo x the sun at the hit point: max(0, n.l) times the part of one ray toward the sun
+// that meets no wood and passes every leaf (through its holes, by its coverage) — under the crown the
+// ground is partly shadowed. The light the leaves scatter onto the ground is not in it. `toLight` need
+// not be unit; zero gives zeros. `scene` is the scene the network was baked from.
 std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork& network, const glm::dvec3& toLight,
                                      uint32_t raysPerLeaf = 16);
+
+// neighbourSun for any number of light directions, the bake set's rays (its grids and leaf shapes) made
+// once: the renderer keeps one for a light that moves (samples/renderer/crown_bounce.h). It copies the
+// scene's triangles and shares the network, so neither the scene nor the caller's pointer need outlive it.
+class NeighbourSunCaster {
+public:
+    NeighbourSunCaster(const Scene& scene, std::shared_ptr<const LeafLightNetwork> network);
+    ~NeighbourSunCaster();
+    NeighbourSunCaster(const NeighbourSunCaster&) = delete;
+    NeighbourSunCaster& operator=(const NeighbourSunCaster&) = delete;
+    // neighbourSun(scene, network, toLight, raysPerLeaf), the same values.
+    std::vector<glm::dvec3> sun(const glm::dvec3& toLight, uint32_t raysPerLeaf = 16) const;
+    size_t sideCount() const;
+
+private:
+    struct Rays;
+    std::unique_ptr<const Rays> rays_;
+    std::shared_ptr<const LeafLightNetwork> network_;
+};
 
 }  // namespace canopy::scene

@@ -288,9 +288,12 @@ LeafNeighbourLists leafNeighbourLists(const Scene& scene, std::span<const double
     lists.leafShare.assign(sides, 0.f);
     lists.surfaceAlbedo.assign(sides, glm::vec3(0.f));
     lists.first.assign(sides + 1, 0u);
+    lists.surfaceFirst.assign(sides + 1, 0u);
+    lists.rayWeight = float(rayWeight);
     std::vector<std::pair<uint32_t, uint32_t>> seen;   // (neighbour side, ray)
     for (size_t s = 0; s < sides; ++s) {
         lists.first[s] = uint32_t(lists.entries.size());
+        lists.surfaceFirst[s] = uint32_t(lists.surfaceHits.size());
         const uint32_t leaf = uint32_t(s / 2) + 1;
         const LeafShape& shape = shapes[leaf - 1];
         if (shape.triangles.empty() || glm::dot(shape.normal, shape.normal) == 0.0) continue;
@@ -317,6 +320,10 @@ LeafNeighbourLists leafNeighbourLists(const Scene& scene, std::span<const double
             }
             if (hit->leaf == 0) {   // wood or ground: no neighbour, its albedo's share of the sky light
                 surface += hit->albedo;
+                const glm::dvec3 faceNormal = glm::normalize(glm::cross(hit->edge1, hit->edge2));
+                const glm::dvec3 facing = glm::dot(faceNormal, dir) < 0.0 ? faceNormal : -faceNormal;
+                const double distance = hit == ground ? groundDistance : hitDistance;
+                lists.surfaceHits.push_back({glm::vec3(origin + distance * dir), glm::vec3(facing), hit->albedo});
                 continue;
             }
             const glm::dvec3& hitNormal = shapes[hit->leaf - 1].normal;
@@ -329,12 +336,14 @@ LeafNeighbourLists leafNeighbourLists(const Scene& scene, std::span<const double
         keepStrongest(seen, maxNeighbours, rayWeight, &lists.entries, &lists.leafShare[s]);
     }
     lists.first[sides] = uint32_t(lists.entries.size());
+    lists.surfaceFirst[sides] = uint32_t(lists.surfaceHits.size());
     return lists;
 }
 
 std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, std::span<const BounceLeaf> leaves,
                                              const glm::dvec3& fallbackRadiance, const glm::dvec3& surfaceRadiance,
-                                             uint32_t maxSweeps, NeighbourSweeps* report) {
+                                             uint32_t maxSweeps, NeighbourSweeps* report,
+                                             std::span<const glm::dvec3> surfaceLight) {
     const size_t sides = std::min(lists.sideCount(), 2 * leaves.size());
     std::vector<glm::dvec3> reflectance(sides), transmittance(sides), source(sides), fixed(sides, glm::dvec3(0.0));
     std::vector<double> scale(sides, 0.0);
@@ -348,7 +357,8 @@ std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, st
         // The bake's blocked part, split as the rays found it: leaves' share to the entries, the occluders' to nothing.
         if (rayBlocked > 0.0 && (lists.first[s + 1] > lists.first[s] || blocked > 0.0)) {
             scale[s] = blocked / rayBlocked;
-            if (s < lists.surfaceAlbedo.size()) fixed[s] = scale[s] * glm::dvec3(lists.surfaceAlbedo[s]) * surfaceRadiance;
+            if (s < surfaceLight.size()) fixed[s] = scale[s] * surfaceLight[s];
+            else if (s < lists.surfaceAlbedo.size()) fixed[s] = scale[s] * glm::dvec3(lists.surfaceAlbedo[s]) * surfaceRadiance;
         } else {
             fixed[s] = blocked * fallbackRadiance;
         }
@@ -381,13 +391,43 @@ std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, st
 
 namespace canopy::scene {
 
-std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork& network, const glm::dvec3& toLight,
-                                     uint32_t raysPerLeaf) {
+namespace {
+
+// Per side, what the wood and the ground its rays met send it under the sun toward unit `l`: per hit its
+// albedo x max(0, n.l) x whether one ray from there toward the sun meets no wood and passes every leaf
+// (one coverage draw per ray and leaf, as the leaves' own sun), each hit a part rayWeight of the view.
+// The deep leaves' undersides need it (with nothing there they came out at 0.63x the path tracer's sun).
+std::vector<glm::dvec3> sunOnSurfacesSeen(const BakeSetRays& set, const LeafLightNetwork& network, const glm::dvec3& l) {
+    const LeafNeighbourLists& lists = network.lists;
+    std::vector<glm::dvec3> light(lists.sideCount(), glm::dvec3(0.0));
+    if (lists.surfaceFirst.size() != lists.sideCount() + 1) return light;
+    // The hit points are kept in floats: start the shadow ray well clear of the surface it lies on.
+    const double clearance = 100.0 * set.offset;
+    for (size_t s = 0; s < lists.sideCount(); ++s) {
+        glm::dvec3 sum(0.0);
+        for (uint32_t k = lists.surfaceFirst[s]; k < lists.surfaceFirst[s + 1]; ++k) {
+            const SurfaceHit& hit = lists.surfaceHits[k];
+            const double cosine = glm::dot(glm::dvec3(hit.normal), l);
+            if (!(cosine > 0.0)) continue;
+            const auto stops = [&](uint32_t hitLeaf) { return rayStops(0, hitLeaf, network.coverage, k, 0x27d4eb2fU); };
+            const glm::dvec3 origin = glm::dvec3(hit.point) + clearance * glm::dvec3(hit.normal);
+            const GridTriangle* blocker = nullptr;
+            double distance = 0.0;
+            if (set.crown.nearest(origin, l, stops, &blocker, &distance) || set.receivers.nearest(origin, l, stops, &blocker, &distance))
+                continue;
+            sum += cosine * glm::dvec3(hit.albedo);
+        }
+        light[s] = double(lists.rayWeight) * sum;
+    }
+    return light;
+}
+
+std::vector<glm::dvec3> neighbourSunOver(const BakeSetRays& set, const LeafLightNetwork& network, const glm::dvec3& toLight,
+                                         uint32_t raysPerLeaf) {
     const size_t sides = std::min(network.lists.sideCount(), 2 * network.leaves.size());
     const double length = glm::length(toLight);
     if (!(length > 0.0) || !std::isfinite(length)) return std::vector<glm::dvec3>(sides, glm::dvec3(0.0));
     const glm::dvec3 l = toLight / length;
-    const BakeSetRays set = raysOf(scene);
     const std::vector<LeafShape>& shapes = set.shapes;
     const TriangleGrid& crown = set.crown;
     const double offset = set.offset;
@@ -420,9 +460,33 @@ std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork&
         source.front.open = network.lists.sky[2 * leafIndex];
         source.back.open = network.lists.sky[2 * leafIndex + 1];
     }
-    // The wood and the ground as in the open sun (their own shadow is not known here): an upper bound, which
-    // the deep leaves' undersides need (with nothing there they came out at 0.63x the path tracer's sun).
-    return gatherNeighbourLight(network.lists, sources, glm::dvec3(0.0), glm::dvec3(std::max(l.y, 0.0)));
+    const std::vector<glm::dvec3> surfaceSun = sunOnSurfacesSeen(set, network, l);
+    return gatherNeighbourLight(network.lists, sources, glm::dvec3(0.0), glm::dvec3(0.0), 500, nullptr, surfaceSun);
+}
+
+}  // namespace
+
+std::vector<glm::dvec3> neighbourSun(const Scene& scene, const LeafLightNetwork& network, const glm::dvec3& toLight,
+                                     uint32_t raysPerLeaf) {
+    return neighbourSunOver(raysOf(scene), network, toLight, raysPerLeaf);
+}
+
+struct NeighbourSunCaster::Rays {
+    BakeSetRays set;
+};
+
+NeighbourSunCaster::NeighbourSunCaster(const Scene& scene, std::shared_ptr<const LeafLightNetwork> network)
+    : rays_(std::make_unique<const Rays>(Rays{raysOf(scene)})), network_(std::move(network)) {}
+
+NeighbourSunCaster::~NeighbourSunCaster() = default;
+
+std::vector<glm::dvec3> NeighbourSunCaster::sun(const glm::dvec3& toLight, uint32_t raysPerLeaf) const {
+    if (!network_) return {};
+    return neighbourSunOver(rays_->set, *network_, toLight, raysPerLeaf);
+}
+
+size_t NeighbourSunCaster::sideCount() const {
+    return network_ ? std::min(network_->lists.sideCount(), 2 * network_->leaves.size()) : 0;
 }
 
 }  // namespace canopy::scene

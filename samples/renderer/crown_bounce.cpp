@@ -59,21 +59,43 @@ NeighbourSunStream::NeighbourSunStream(host::VulkanHost& host, const scene::Scen
     auto* out = static_cast<glm::vec4*>(buffer_.mapped);
     std::fill(out, out + records, glm::vec4(0.f));
     if (plan.neighbourSunLists) {
-        const std::vector<glm::dvec3> sides =
-            scene::neighbourSun(scene, *scene.leafBounce.network, -glm::dvec3(lights.front().direction));
+        caster_ = std::make_unique<scene::NeighbourSunCaster>(scene, scene.leafBounce.network);
+        vertexLeaf_.assign(packed.vertices.size(), 0u);
         for (const Draw& d : packed.draws) {
             const scene::Primitive& p = scene.primitives[d.primitive];
             if (p.surface != scene::SurfaceClass::Foliage || p.leafIds.size() != p.positions.size()) continue;
-            for (size_t v = 0; v < p.leafIds.size(); ++v) {
-                const size_t leaf = size_t(p.leafIds[v]);
-                if (leaf == 0 || 2 * leaf > sides.size()) continue;
-                out[2 * (size_t(d.vertexOffset) + v)] = glm::vec4(glm::vec3(sides[2 * leaf - 2]), 0.f);
-                out[2 * (size_t(d.vertexOffset) + v) + 1] = glm::vec4(glm::vec3(sides[2 * leaf - 1]), 0.f);
-            }
+            for (size_t v = 0; v < p.leafIds.size(); ++v) vertexLeaf_[size_t(d.vertexOffset) + v] = p.leafIds[v];
         }
+        write(-glm::dvec3(lights.front().direction));
     }
     report->resources.push_back({plan.neighbourSunLists ? "renderer.neighbour_sun" : "renderer.neighbour_sun (1 zero pair)",
                                  deviceBytes(objects_.device(), buffer_)});
+}
+
+NeighbourSunStream::~NeighbourSunStream() = default;
+
+void NeighbourSunStream::write(const glm::dvec3& toLight) {
+    const std::vector<glm::dvec3> sides = caster_->sun(toLight);
+    auto* out = static_cast<glm::vec4*>(buffer_.mapped);
+    for (size_t v = 0; v < vertexLeaf_.size(); ++v) {
+        const size_t leaf = vertexLeaf_[v];
+        if (leaf == 0 || 2 * leaf > sides.size()) continue;
+        out[2 * v] = glm::vec4(glm::vec3(sides[2 * leaf - 2]), 0.f);
+        out[2 * v + 1] = glm::vec4(glm::vec3(sides[2 * leaf - 1]), 0.f);
+    }
+    toLight_ = toLight;
+}
+
+bool NeighbourSunStream::follow(const glm::vec3& lightDirection) {
+    if (!caster_) return false;
+    const glm::dvec3 toLight = -glm::dvec3(lightDirection);
+    const double lengths = glm::length(toLight) * glm::length(toLight_);
+    if (!(lengths > 0.0)) return false;
+    const double cosine = glm::dot(toLight, toLight_) / lengths;
+    if (cosine >= std::cos(kNeighbourSunTurnDegrees * 3.14159265358979323846 / 180.0)) return false;
+    write(toLight);
+    ++recomputations_;
+    return true;
 }
 
 }  // namespace canopy::render

@@ -10,6 +10,7 @@
 // radiance gain x d, which a side receives through its blocked part as it receives L.
 #pragma once
 
+#include <canopy/leaf_neighbours.h>
 #include <canopy/scene.h>
 
 #include "device_objects.h"
@@ -19,6 +20,7 @@
 
 #include <glm/glm.hpp>
 
+#include <memory>
 #include <vector>
 
 namespace canopy::render {
@@ -41,19 +43,32 @@ double crownFirstScatter(const CrownBounce& crown, const glm::vec3& toLight);
 glm::vec4 crownNeighboursFactor(const CrownBounce& crown, const glm::vec3& toLight);
 
 // crown_neighbours = 2 (FramePlan::neighbourSunLists): the sun its neighbours scatter onto each leaf side,
-// per side over the bake's neighbour lists (canopy::scene::neighbourSun, LeafBounceRecord::network), for
-// the first light's direction, computed on the CPU once when the renderer is built (a light that moves
-// would need it again); two vec4 per packed vertex, front then back, read by scene_main.vert. Without
-// the plan's term: one zero pair keeps set 1 complete.
+// per side over the bake's neighbour lists (canopy::scene::NeighbourSunCaster, LeafBounceRecord::network),
+// computed on the CPU when the renderer is built for the first light's direction and again whenever that
+// light has turned by more than kNeighbourSunTurnDegrees since (follow, each frame: `canopy animate` with a
+// turning sun); two vec4 per packed vertex, front then back, read by scene_main.vert. Without the plan's
+// term: one zero pair keeps set 1 complete.
+inline constexpr double kNeighbourSunTurnDegrees = 2.0;
+
 class NeighbourSunStream {
 public:
     NeighbourSunStream(host::VulkanHost& host, const scene::Scene& scene, const PackedScene& packed, const FramePlan& plan,
                        const std::vector<SceneLight>& lights, FeatureReport* report);
+    ~NeighbourSunStream();
     VkDescriptorBufferInfo binding() const { return {buffer_.buffer, 0, VK_WHOLE_SIZE}; }
+    // Recomputes the stream when `lightDirection` (the way the first light travels) is more than
+    // kNeighbourSunTurnDegrees from the one it holds; true when it did. Call while no frame reads it.
+    bool follow(const glm::vec3& lightDirection);
+    uint32_t recomputations() const { return recomputations_; }
 
 private:
+    void write(const glm::dvec3& toLight);
     DeviceObjects objects_;
     host::HostBuffer buffer_{};
+    std::unique_ptr<scene::NeighbourSunCaster> caster_;   // null without the plan's term
+    std::vector<uint32_t> vertexLeaf_;                    // per packed vertex its leaf id (0: no leaf)
+    glm::dvec3 toLight_{0.0};                             // the direction the stream holds
+    uint32_t recomputations_ = 0;
 };
 
 }  // namespace canopy::render

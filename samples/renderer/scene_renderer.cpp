@@ -341,6 +341,8 @@ bool SceneRenderer::renderFrame(const FrameParams& frame, RenderedImage* image, 
         }
         lights_->setWind(frame.wind);
         lights_->beginFrame(lights, cascadeView(camera));
+        // No frame is in flight here (each frame waits for its own): the stream can be rewritten.
+        if (neighbourSun_ && !lights.empty() && lights.front().kind == LightType::Directional) neighbourSun_->follow(lights.front().direction);
         const double prepareNs = nsSince(prepareStart);
         double recordNs = 0.0;
         check(host_.submitAndWait([&](VkCommandBuffer cmd) {
