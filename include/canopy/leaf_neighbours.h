@@ -119,7 +119,6 @@ public:
     NeighbourSunCaster& operator=(const NeighbourSunCaster&) = delete;
     // neighbourSun(scene, network, toLight, raysPerLeaf), the same values.
     std::vector<glm::dvec3> sun(const glm::dvec3& toLight, uint32_t raysPerLeaf = 16) const;
-    size_t sideCount() const;
 
 private:
     struct Rays;

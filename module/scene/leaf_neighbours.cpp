@@ -364,17 +364,17 @@ std::vector<glm::dvec3> gatherNeighbourLight(const LeafNeighbourLists& lists, st
         }
     }
     // What side s sends out: R of its irradiance, T of the other side's (s ^ 1).
-    std::vector<glm::dvec3> gathered = fixed, next(sides);
-    const auto sent = [&](size_t s) {
-        return reflectance[s] * (source[s] + gathered[s]) + transmittance[s ^ 1] * (source[s ^ 1] + gathered[s ^ 1]);
-    };
+    // Computed once per side and sweep, not once per entry that names it (a side is in up to K lists).
+    std::vector<glm::dvec3> gathered = fixed, next(sides), sent(sides);
     NeighbourSweeps sweeps;
     for (sweeps.sweeps = 0; sweeps.sweeps < maxSweeps;) {
         double change = 0.0, largest = 0.0;
+        for (size_t s = 0; s < sides; ++s)
+            sent[s] = reflectance[s] * (source[s] + gathered[s]) + transmittance[s ^ 1] * (source[s ^ 1] + gathered[s ^ 1]);
         for (size_t s = 0; s < sides; ++s) {
             glm::dvec3 g = fixed[s];
             for (uint32_t k = lists.first[s]; k < lists.first[s + 1]; ++k)
-                if (lists.entries[k].side < sides) g += scale[s] * double(lists.entries[k].weight) * sent(lists.entries[k].side);
+                if (lists.entries[k].side < sides) g += scale[s] * double(lists.entries[k].weight) * sent[lists.entries[k].side];
             next[s] = g;
             for (int c = 0; c < 3; ++c) change = std::max(change, std::abs(g[c] - gathered[s][c])), largest = std::max(largest, g[c]);
         }
@@ -483,10 +483,6 @@ NeighbourSunCaster::~NeighbourSunCaster() = default;
 std::vector<glm::dvec3> NeighbourSunCaster::sun(const glm::dvec3& toLight, uint32_t raysPerLeaf) const {
     if (!network_) return {};
     return neighbourSunOver(rays_->set, *network_, toLight, raysPerLeaf);
-}
-
-size_t NeighbourSunCaster::sideCount() const {
-    return network_ ? std::min(network_->lists.sideCount(), 2 * network_->leaves.size()) : 0;
 }
 
 }  // namespace canopy::scene
