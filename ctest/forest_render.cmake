@@ -8,7 +8,8 @@ if(CANOPY_WITH_GLTF)
   # glTF instancing never flattened (issue 24): memory of 100,000 against 2,500 instances through the
   # runner, 1 and 10^6 instances, 1e5 m out, every tree behind the camera, bad transforms by JSON path.
   canopy_add_test(NAME test_gltf_instancing SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_gltf_instancing.cpp
-    LIBS canopy_sample_renderer canopy::gltf canopy_gltf_test_assets GPU LABELS stability)
+    LIBS canopy_sample_renderer canopy::gltf canopy_gltf_test_assets canopy_renderer_figures canopy_test_support canopy_reference GPU
+    LABELS stability)
   canopy_test_runs(test_gltf_instancing canopy_runner CANOPY_RUNNER_PATH)
   # canopy_forest_gltf_memory (ctest/bench/CMakeLists.txt): `canopy render`'s peak RSS on 2,500 and 100,000 instances of one tree
   # (the report's forest_gltf_bytes_per_instance); test_gltf_instancing runs it under validation.

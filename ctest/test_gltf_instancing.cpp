@@ -14,8 +14,10 @@
 #include <cmath>
 #include <limits>
 
+#include "aov_reference.h"
 #include "gltf_test_assets.h"
 #include "render_frame.h"
+#include "renderer_figures.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -246,6 +248,64 @@ TEST(GltfInstancingRender, EveryTreeBehindTheCameraDrawsNoLeaf) {
     // The same forest turned round is in view: the view test is not blind.
     settings.cameraTarget = glm::vec3(18.f, 2.f, 30.f);
     EXPECT_GT(classPixels(test::renderFrameOrFail(s, settings).image.aov, 1.f), size_t(64 * 48 / 10));
+}
+
+// ---- the scene's transforms released at creation ----
+// SceneRenderer::createReleasingTransforms (what `canopy render` makes) empties the scene's instance
+// transforms as soon as the renderer's records hold them, before the light stage, the pipelines and
+// the far tier are made: each of those must place every tree from the records. A 100-tree forest on its
+// ground, LOD and the far tier off and then on (the near trees leaves, the far ones impostors): against
+// the exact ray cast of the scene as loaded (ctest/aov_reference.h), the foliage's V within 0.1 per
+// pixel on average and its mean within 0.05, the shadowed ground's mean V within 0.05 (its per-pixel
+// error is the cascades' edges: 0.17 and 0.40 measured), impostors drawn with the far tier, and the
+// transforms gone, the set's name kept. Measured (lavapipe): foliage MAE 0.022 / 0.069, mean V off by
+// 0.003 / 0.019; shadowed ground's mean off by 0.007 / 0.028; 52 impostors. Seen failing with the
+// light stage counting the released transforms (no tree in the light pass: the ground's mean V 0.67
+// against 0.21, as without the trunks' shadows) and with the far tier reading them (no impostor).
+TEST(GltfInstancingRender, ReleasedTransformsStillPlaceAndShadowEveryTree) {
+    CANOPY_REQUIRE_DEVICE();
+    test::InstancedForestLayout layout;
+    layout.leaves = 60;
+    const scene::Scene loaded =
+        loadInstanced(test::writeInstancedForest(test::processTempDir(), "released.glb", test::squarePlacements(100, 4.f), layout));
+    ASSERT_EQ(loaded.instanceSets.size(), 1u);
+    ASSERT_EQ(loaded.instanceSets[0].transforms.size(), 100u);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(loaded);
+    for (const bool farTier : {false, true}) {
+        scene::Scene s = loaded;
+        render::RenderSettings settings = bench::vAgainstRayCastSettings(96, 72, 512);
+        settings.cascades = 3;
+        settings.cameraPosition = glm::vec3(-4.f, 7.f, -4.f);
+        settings.cameraTarget = glm::vec3(18.f, 0.f, 18.f);
+        settings.lightDirection = glm::normalize(glm::vec3(0.4f, -1.f, 0.3f));
+        settings.aovs = true;
+        settings.lod = settings.impostors = farTier;
+        settings.impostorPixels = 12.f;
+        settings.occluderShadows = true;  // the trunks' shadows on the ground: the ray cast has them
+        std::string error;
+        const std::unique_ptr<render::SceneRenderer> renderer =
+            render::SceneRenderer::createReleasingTransforms(*test::testHost(), &s, settings, &error);
+        ASSERT_TRUE(renderer) << error;
+        EXPECT_TRUE(s.instanceSets[0].transforms.empty());
+        EXPECT_EQ(s.instanceSets[0].name, loaded.instanceSets[0].name);
+        render::FrameParams frame;
+        render::RenderedImage image;
+        ASSERT_TRUE(renderer->frameFromSettings(&frame, &error)) << error;
+        ASSERT_TRUE(renderer->renderFrame(frame, &image, nullptr, &error)) << error;
+        EXPECT_EQ(image.nonFiniteValues, 0u);
+        if (farTier) EXPECT_GT(renderer->counts().impostors, 0u);
+        const test::AovError e =
+            test::aovError(bench::aovPlanesOf(image.aov, 0), *casters, bench::aovLightOf(render::createdLights(settings).front()), 1e-3);
+        std::printf("far tier %s: foliage %zu px MAE %.4f (V %.3f, exact %.3f); shadowed ground %zu px MAE %.4f (V %.3f, exact %.3f); %zu impostors\n",
+                    farTier ? "on" : "off", e.foliage.pixels, e.foliage.meanAbsolute, e.foliage.meanRendered, e.foliage.meanExact,
+                    e.receiverShadowed.pixels, e.receiverShadowed.meanAbsolute, e.receiverShadowed.meanRendered,
+                    e.receiverShadowed.meanExact, size_t(renderer->counts().impostors));
+        EXPECT_GT(e.foliage.pixels, size_t(96 * 72 / 10));
+        EXPECT_GT(e.receiverShadowed.pixels, size_t(96 * 72 / 20));
+        EXPECT_LT(e.foliage.meanAbsolute, 0.1);
+        EXPECT_NEAR(e.foliage.meanRendered, e.foliage.meanExact, 0.05);
+        EXPECT_NEAR(e.receiverShadowed.meanRendered, e.receiverShadowed.meanExact, 0.05);
+    }
 }
 
 // ---- bad transforms, by JSON path ----

@@ -283,21 +283,17 @@ struct Rendered {
     render::SceneCounts counts;
 };
 
-// The scene's instance transforms, once the renderer holds its records: nothing the runner does
-// after that reads them but --save-posed (the AOV files take the materials and the source, the bake
-// came before), so a forest's placements are held once through the frame, not twice (docs/forest.md,
-// "glTF forests", memory).
-void releaseInstanceTransforms(scene::Scene* scene) {
-    for (scene::InstanceSet& set : scene->instanceSets) std::vector<glm::mat4>().swap(set.transforms);
-}
-
 // The renderer made once; the picture, then --timed-frames more frames of the same view with
 // timestamps and no readback (the light pass re-rasterised each frame unless --reuse-light-map).
-// Without `keepTransforms` the scene's instance transforms are released once the renderer is made.
+// Without `keepTransforms` the scene's instance transforms are released as soon as the renderer's
+// records hold them: nothing the runner does after that reads them but --save-posed, which poses
+// every instance (the AOV files take the materials and the source, the bake came before), so a
+// forest's placements are held once, not twice, at creation's peak (docs/forest.md, "glTF forests").
 bool renderFrames(host::VulkanHost& host, scene::Scene* scene, bool keepTransforms, const render::RenderSettings& settings,
                   Rendered* out, std::string* error) {
-    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(host, *scene, settings, error);
-    if (renderer && !keepTransforms) releaseInstanceTransforms(scene);
+    std::unique_ptr<render::SceneRenderer> renderer =
+        keepTransforms ? render::SceneRenderer::create(host, *scene, settings, error)
+                       : render::SceneRenderer::createReleasingTransforms(host, scene, settings, error);
     if (!renderer || !renderer->frameFromSettings(&out->frame, error) ||
         !render::frameLights(render::createdLights(settings), out->frame, &out->lights, error) ||
         !renderer->renderFrame(out->frame, &out->image, nullptr, error))

@@ -63,8 +63,11 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, const 
     }
     for (size_t a = 0; a < assetCount; ++a) {
         AssetArrays& arr = arrays[a];
-        const std::vector<glm::mat4>* placements = a > 0 ? &scene.instanceSets[a - 1].transforms : nullptr;
-        if (arr.indices.empty() || (placements && placements->empty())) continue;
+        // An instance set's placements are counted from the renderer's records: the scene's transforms
+        // may be released once those are written (SceneRenderer::createReleasingTransforms).
+        const bool instanced = a > 0;
+        const uint32_t placements = instanced ? setInstanceCount(packed, a - 1) : 1u;
+        if (arr.indices.empty() || placements == 0) continue;
         FoliageMeshDesc desc;
         desc.arrays.positions = arr.positions.data();
         desc.arrays.texcoords = arr.texcoords.data();
@@ -91,10 +94,10 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, const 
         meshes_.push_back(mesh);
         // The transforms are the renderer's instance records, read in place (their rows, 48-byte
         // records): a forest's placements are not copied again for Canopy. Record 0 is the identity.
-        const uint32_t first = placements ? packed.setFirstInstance[a - 1] : 0;
+        const uint32_t first = instanced ? packed.setFirstInstance[a - 1] : 0;
         FoliageDraw draw;
         draw.mesh = mesh;
-        draw.instanceCount = placements ? uint32_t(placements->size()) : 1u;
+        draw.instanceCount = placements;
         draw.transforms = &packed.instances[first].rows[0].x;
         draw.transformStride = uint32_t(sizeof(InstanceRecord));
         instances_ += draw.instanceCount;

@@ -21,6 +21,14 @@ namespace {
 constexpr float kBandTop = 1.5f;
 constexpr uint32_t kRecordVec4s = 4;  // rows 0..2, then (fade, 0, 0, 0)
 
+// Instance set `set`'s transforms from the renderer's records (the scene's may be released by then:
+// SceneRenderer::createReleasingTransforms).
+std::vector<glm::mat4> setTransforms(const PackedScene& packed, size_t set) {
+    std::vector<glm::mat4> out(setInstanceCount(packed, set));
+    for (size_t i = 0; i < out.size(); ++i) out[i] = recordTransform(packed.instances[packed.setFirstInstance[set] + i]);
+    return out;
+}
+
 float largestScale(const glm::mat4& m) {
     return std::max({glm::length(glm::vec3(m[0])), glm::length(glm::vec3(m[1])), glm::length(glm::vec3(m[2]))});
 }
@@ -85,7 +93,7 @@ ImpostorStage::ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, 
             }
         if (!bakeImpostorAtlas(host, impostorAssetScene(scene, a.primitive), settings, layout, &asset.atlas, &error))
             throw std::runtime_error(error);
-        asset.transforms = scene.instanceSets[a.set].transforms;
+        asset.transforms = setTransforms(packed, a.set);
         records += asset.transforms.size();
         asset.words = objects_.buffer(asset.atlas.words.size() * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
         std::memcpy(asset.words.mapped, asset.atlas.words.data(), asset.atlas.words.size() * sizeof(uint32_t));

@@ -70,7 +70,7 @@ LightStage::LightStage(host::VulkanHost& host, const scene::Scene& scene, const 
         // Instanced assets (a forest) are no one sphere: each receiver finds the crown along its sun ray.
         crownsAlongSunRay_ = plan.instancedAssets;
         if (plan.skyOcclusion || plan.crownTransmission)
-            crownSphere_ = plan.instancedAssets ? instancedCrownOf(scene, &crownLeavesOnRay_) : crownSphereOf(scene, &crownLeavesOnRay_);
+            crownSphere_ = plan.instancedAssets ? instancedCrownOf(scene, packed, &crownLeavesOnRay_) : crownSphereOf(scene, &crownLeavesOnRay_);
         if (plan.crownNeighbours) crownBounce_ = crownBounceOf(scene);
     }
     createShadowMap(settings, report);

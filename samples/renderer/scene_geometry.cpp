@@ -222,24 +222,29 @@ glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay) {
     return glm::vec4(0.5f * (box.lo + box.hi), radius);
 }
 
-glm::vec4 instancedCrownOf(const scene::Scene& scene, float* meanLeavesOnRay) {
+glm::vec4 instancedCrownOf(const scene::Scene& scene, const PackedScene& packed, float* meanLeavesOnRay) {
     // Per instance set: its foliage's box and one-sided area in object space, and the instances' mean
-    // linear scale (the cube root of |det|); the crown is the instance-weighted mean of the sets'.
+    // linear scale (the cube root of |det|, the same from the records' rows as from the columns); the
+    // crown is the instance-weighted mean of the sets'.
     double radiusSum = 0.0, areaSum = 0.0, instances = 0.0;
-    for (size_t set = 0; set < scene.instanceSets.size(); ++set) {
+    for (size_t set = 0; set < scene.instanceSets.size() && set < packed.setFirstInstance.size(); ++set) {
         Bounds box;
         double area = 0.0;
         for (const scene::Primitive& p : scene.primitives)
             if (p.surface == scene::SurfaceClass::Foliage && p.instanceSet == int(set)) area += foliageArea(p, &box);
-        const std::vector<glm::mat4>& transforms = scene.instanceSets[set].transforms;
-        if (box.empty() || transforms.empty()) continue;
+        const uint32_t count = setInstanceCount(packed, set);
+        if (box.empty() || count == 0) continue;
+        const InstanceRecord* records = packed.instances + packed.setFirstInstance[set];
         double scale = 0.0;
-        for (const glm::mat4& m : transforms) scale += std::cbrt(std::abs(double(glm::determinant(glm::mat3(m)))));
-        scale /= double(transforms.size());
+        for (uint32_t i = 0; i < count; ++i) {
+            const glm::vec4* rows = records[i].rows;
+            scale += std::cbrt(std::abs(double(glm::determinant(glm::mat3(glm::vec3(rows[0]), glm::vec3(rows[1]), glm::vec3(rows[2]))))));
+        }
+        scale /= double(count);
         const glm::vec3 half = 0.5f * (box.hi - box.lo);
-        radiusSum += double(transforms.size()) * scale * double(half.x + half.y + half.z) / 3.0;
-        areaSum += double(transforms.size()) * scale * scale * area;
-        instances += double(transforms.size());
+        radiusSum += double(count) * scale * double(half.x + half.y + half.z) / 3.0;
+        areaSum += double(count) * scale * scale * area;
+        instances += double(count);
     }
     *meanLeavesOnRay = 0.f;
     const double radius = instances > 0.0 ? radiusSum / instances : 0.0;
@@ -258,6 +263,17 @@ void writeInstanceRecords(const scene::Scene& scene, InstanceRecord* out) {
     *out++ = instanceRecord(glm::mat4(1.f));
     for (const scene::InstanceSet& set : scene.instanceSets)
         for (const glm::mat4& m : set.transforms) *out++ = instanceRecord(m);
+}
+
+glm::mat4 recordTransform(const InstanceRecord& record) {
+    // Row r of the affine transform is column r of its transpose.
+    return glm::transpose(glm::mat4(record.rows[0], record.rows[1], record.rows[2], glm::vec4(0.f, 0.f, 0.f, 1.f)));
+}
+
+uint32_t setInstanceCount(const PackedScene& packed, size_t set) {
+    if (set >= packed.setFirstInstance.size()) return 0;
+    const size_t end = set + 1 < packed.setFirstInstance.size() ? packed.setFirstInstance[set + 1] : packed.instanceRecordCount;
+    return uint32_t(end - packed.setFirstInstance[set]);
 }
 
 bool packScene(const scene::Scene& scene, bool canopyLighting, LeafModel leafModel, PackedScene* packed, std::string* error) {

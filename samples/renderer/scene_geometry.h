@@ -101,12 +101,17 @@ glm::vec4 crownSphereOf(const scene::Scene& scene, float* meanLeavesOnRay);
 // A forest's crown (instanced assets): w the radius of the instance sets' crowns (each set's foliage box
 // in object space, as crownSphereOf, times its instances' mean linear scale; the instance-weighted mean),
 // xyz 0 (each receiver finds the crown that shadows it: scene_main.frag, receiverCrownSphere), and their
-// mean leaves on a ray. Zero without instanced foliage.
-glm::vec4 instancedCrownOf(const scene::Scene& scene, float* meanLeavesOnRay);
+// mean leaves on a ray. Zero without instanced foliage. The scales come from the packed scene's
+// instance records (`packed.instances` set), not the scene's transforms, which may be released by then.
+glm::vec4 instancedCrownOf(const scene::Scene& scene, const PackedScene& packed, float* meanLeavesOnRay);
 
 // The record of an object -> world transform (rows, and the normals' rows: the signed cofactor).
 InstanceRecord instanceRecord(const glm::mat4& objectToWorld);
 // PackedScene::instanceRecordCount records into `out`: the identity, then every set's transforms.
 void writeInstanceRecords(const scene::Scene& scene, InstanceRecord* out);
+// The object -> world transform a record holds (its rows; the last row 0 0 0 1).
+glm::mat4 recordTransform(const InstanceRecord& record);
+// Instance set `set`'s instances in the packed scene (its records from setFirstInstance[set] on).
+uint32_t setInstanceCount(const PackedScene& packed, size_t set);
 
 }  // namespace canopy::render

@@ -113,6 +113,19 @@ bool farCasterView(const RenderSettings& s, const LightStage& lights, const View
     return true;
 }
 
+void releaseInstanceTransforms(scene::Scene* scene) {
+    for (scene::InstanceSet& set : scene->instanceSets) std::vector<glm::mat4>().swap(set.transforms);
+}
+
+// A copy of `scene` holding its instance transforms, which leave `scene` (moved, not copied).
+scene::Scene copyMovingTransforms(scene::Scene* scene) {
+    std::vector<std::vector<glm::mat4>> transforms;
+    for (scene::InstanceSet& set : scene->instanceSets) transforms.push_back(std::move(set.transforms));
+    scene::Scene copy = *scene;
+    for (size_t s = 0; s < transforms.size(); ++s) copy.instanceSets[s].transforms = std::move(transforms[s]);
+    return copy;
+}
+
 }  // namespace
 
 const char* lightingName(Lighting l) { return l == Lighting::Baseline ? "baseline" : "canopy"; }
@@ -182,16 +195,33 @@ bool frameLights(const std::vector<SceneLight>& created, const FrameParams& fram
 
 std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, const scene::Scene& scene,
                                                      const RenderSettings& settings, std::string* error) {
+    return createFrom(host, scene, nullptr, settings, error);
+}
+
+std::unique_ptr<SceneRenderer> SceneRenderer::createReleasingTransforms(host::VulkanHost& host, scene::Scene* scene,
+                                                                        const RenderSettings& settings, std::string* error) {
+    std::unique_ptr<SceneRenderer> renderer = createFrom(host, *scene, scene, settings, error);
+    releaseInstanceTransforms(scene);  // already empty unless creation stopped before the records
+    return renderer;
+}
+
+std::unique_ptr<SceneRenderer> SceneRenderer::createFrom(host::VulkanHost& host, const scene::Scene& scene, scene::Scene* releasable,
+                                                         const RenderSettings& settings, std::string* error) {
     if (!checkSettings(settings, error) || (settings.lights.empty() && !checkLight(settings.lightDirection, error))) return nullptr;
     std::unique_ptr<SceneRenderer> renderer(new SceneRenderer(host, settings));
-    // Level of detail draws a copy whose tree assets' foliage triangles follow the leaf order.
+    // Level of detail draws a copy whose tree assets' foliage triangles follow the leaf order. A
+    // releasable scene's transforms move into the copy instead of being copied (and go with its own).
     std::optional<scene::Scene> ordered;
     SceneLod lod;
-    if (settings.lod) lod = orderSceneForLod(*(ordered = scene));
+    if (settings.lod) {
+        ordered = releasable ? copyMovingTransforms(releasable) : scene;
+        lod = orderSceneForLod(*ordered);
+    }
     const scene::Scene& drawn = ordered ? *ordered : scene;
+    scene::Scene* drawnReleasable = releasable && ordered ? &*ordered : releasable;
     if (!packScene(drawn, settings.lighting == Lighting::Canopy, settings.leafModel, &renderer->packed_, error)) return nullptr;
     try {
-        renderer->build(drawn, settings.lod ? &lod : nullptr);
+        renderer->build(drawn, settings.lod ? &lod : nullptr, drawnReleasable);
     } catch (const std::exception& e) {
         vkDeviceWaitIdle(host.device());
         *error = std::string("rendering failed: ") + e.what();
@@ -200,7 +230,7 @@ std::unique_ptr<SceneRenderer> SceneRenderer::create(host::VulkanHost& host, con
     return renderer;
 }
 
-void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
+void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod, scene::Scene* releasable) {
     plan_ = planFrame(scene, packed_, settings_);
     if (lod) {
         plan_.lod = !lod->assets.empty();
@@ -219,6 +249,9 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
     layouts_ = std::make_unique<SceneLayouts>(host_);
     resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);
     packed_.instances = resources_->instanceRecords();  // the stages below read the records there
+    // Nothing below reads the scene's transforms (the records hold them): the light stage, the
+    // pipelines and the heap they grow are made without a second copy of the placements.
+    if (releasable) releaseInstanceTransforms(releasable);
     lights_ = std::make_unique<LightStage>(host_, scene, packed_, plan_, settings_, settings_.lodLightFullDetail ? nullptr : lod_.get(),
                                            &created_);
     plan_.stencilCounts = lights_->stencilCounts();  // the encoding the light stage made (after any fallback)

@@ -87,6 +87,12 @@ public:
     // A scene without foliage gets no Canopy object at all (docs/features.md).
     static std::unique_ptr<SceneRenderer> create(host::VulkanHost& host, const scene::Scene& scene,
                                                  const RenderSettings& settings, std::string* error);
+    // As create, for a caller that needs the scene's instance transforms no more: each set's
+    // `transforms` is emptied (its name kept) as soon as the renderer's instance records hold them,
+    // before the light stage and the pipelines are made, so that a forest's placements are never held
+    // twice at creation's peak (docs/forest.md, "glTF forests", memory). Emptied on failure too.
+    static std::unique_ptr<SceneRenderer> createReleasingTransforms(host::VulkanHost& host, scene::Scene* scene,
+                                                                    const RenderSettings& settings, std::string* error);
     ~SceneRenderer();
     SceneRenderer(const SceneRenderer&) = delete;
     SceneRenderer& operator=(const SceneRenderer&) = delete;
@@ -109,7 +115,10 @@ public:
 
 private:
     SceneRenderer(host::VulkanHost& host, const RenderSettings& settings);
-    void build(const scene::Scene& scene, SceneLod* lod);
+    static std::unique_ptr<SceneRenderer> createFrom(host::VulkanHost& host, const scene::Scene& scene, scene::Scene* releasable,
+                                                     const RenderSettings& settings, std::string* error);
+    // `releasable`: null, or the scene whose instance transforms go once the records are written.
+    void build(const scene::Scene& scene, SceneLod* lod, scene::Scene* releasable);
     void recordFrame(VkCommandBuffer cmd, const FrameParams& frame, const Camera& camera);
     // The frustum the cascades follow for `camera` (its near plane, the shadow distance).
     CascadeView cascadeView(const Camera& camera) const;
