@@ -1,7 +1,8 @@
 // glTF instancing end to end (issue 24 item 1): node instancing and EXT_mesh_gpu_instancing load
 // into one object-space asset and a list of transforms, never a flattened copy per instance.
 //  * memory: `canopy render` of a 100,000-instance .glb against the same tree 2,500 times, peak
-//    resident set of the child process (canopy_forest_gltf_memory): at most 120 B per extra instance;
+//    resident set of the child process (canopy_forest_gltf_memory): at most 150 B per extra instance;
+//  * the scene's transforms released at creation: every tree still lit and shadowed from the records;
 //  * 1 instance (a world-space primitive, the same picture as the plain node) and 10^6 instances
 //    (loaded only: one asset, the tree's vertices once, every transform the file's);
 //  * 1e5 m from the origin: the parent's translation composed in double, rounded once to float;
@@ -95,10 +96,10 @@ size_t classPixels(const render::AovImages& a, float surfaceClass) {
 // wait4's peak resident set, the runner under validation, its cascades reaching 40 m so that both
 // light maps draw the same trees). What this test guards is what an instance costs once loaded: the
 // renderer's instance record (48 B, three rows, read in place by Canopy's light pass) and Canopy's
-// culling box (28 B); the runner releases the scene's own transforms once the renderer has its
-// records. Measured under validation 81.3 B (lavapipe, docs/forest.md) and 120.1 B in a fresh clone's
-// CI run, where the renderer's creation (the scene's transforms still held: ~134 B) was the peak; so
-// the bound is 150 B. Under validation the peak is set before the frame: with the scene's transforms
+// culling box (28 B); the renderer releases the scene's own transforms as soon as its records hold
+// them (SceneRenderer::createReleasingTransforms). Measured under validation 81.3 B (lavapipe,
+// docs/forest.md) and 120.1 B in a fresh clone's CI run, when the renderer's creation (the scene's
+// transforms still held then: ~134 B) was the peak; so the bound is 150 B. Under validation the peak is set before the frame: with the scene's transforms
 // kept and a second copy of them held through the frame (128 B an instance more) it measured 116.7 B,
 // so this test guards the load never flattening (~54,000 B an instance, 5.47 GB at 100,000: fails)
 // and growth of that order, not tens of bytes; the report's headline (no validation) is the figure. The goal (100 B per extra instance, +20 % of the whole) is the report's
@@ -260,8 +261,9 @@ TEST(GltfInstancingRender, EveryTreeBehindTheCameraDrawsNoLeaf) {
 // error is the cascades' edges: 0.17 and 0.40 measured), impostors drawn with the far tier, and the
 // transforms gone, the set's name kept. Measured (lavapipe): foliage MAE 0.022 / 0.069, mean V off by
 // 0.003 / 0.019; shadowed ground's mean off by 0.007 / 0.028; 52 impostors. Seen failing with the
-// light stage counting the released transforms (no tree in the light pass: the ground's mean V 0.67
-// against 0.21, as without the trunks' shadows) and with the far tier reading them (no impostor).
+// light stage counting the released transforms (no tree in the light pass: the shadowed ground's mean
+// V 0.55 against the exact 0.28) and with the far tier reading them (no per-instance fades: the frame
+// crashed).
 TEST(GltfInstancingRender, ReleasedTransformsStillPlaceAndShadowEveryTree) {
     CANOPY_REQUIRE_DEVICE();
     test::InstancedForestLayout layout;

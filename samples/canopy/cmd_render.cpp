@@ -4,6 +4,9 @@
 #include <canopy/scene.h>
 
 #include <nlohmann/json.hpp>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -235,6 +238,18 @@ bool acceptFoliage(const RenderOptions& o, const scene::Scene& scene, const std:
     return true;
 }
 
+// The load's freed heap (the file's bytes, the parsed JSON, the loader's temporaries: 8.7 MB free in the
+// heap after loading a 100,000-tree glTF forest, 0.4 MB after 2,500) given back to the system before the
+// device and the renderer allocate: glibc keeps freed pages below its heap's top resident, and without
+// this the load's stayed in the frame's peak, 94.2 against 80.7 B an instance (docs/forest.md, "glTF
+// forests", memory). Only the load's: a trim after the renderer is made returns lavapipe's creation
+// heap instead, which lowers the frame and so makes the creation the peak.
+void returnFreedHeap() {
+#ifdef __GLIBC__
+    malloc_trim(0);
+#endif
+}
+
 std::unique_ptr<host::VulkanHost> makeHost(const RenderOptions& o, int* validationErrors, std::string* error) {
     if (!o.device.empty()) setenv("CANOPY_VK_DEVICE", o.device.c_str(), 1);
     host::HostOptions options;
@@ -401,6 +416,7 @@ int runRender(const RenderOptions& o) {
     if (!loadScene(o, &scene, &error)) return fail(error);
     const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
     if (!acceptFoliage(o, scene, sceneLabel, &error)) return fail(error);
+    returnFreedHeap();
     int validationErrors = 0;
     std::unique_ptr<host::VulkanHost> host = makeHost(o, &validationErrors, &error);
     if (!host) return fail(error);
