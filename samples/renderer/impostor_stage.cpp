@@ -21,14 +21,6 @@ namespace {
 constexpr float kBandTop = 1.5f;
 constexpr uint32_t kRecordVec4s = 4;  // rows 0..2, then (fade, 0, 0, 0)
 
-// Instance set `set`'s transforms from the renderer's records (the scene's may be released by then:
-// SceneRenderer::createReleasingTransforms).
-std::vector<glm::mat4> setTransforms(const PackedScene& packed, size_t set) {
-    std::vector<glm::mat4> out(setInstanceCount(packed, set));
-    for (size_t i = 0; i < out.size(); ++i) out[i] = recordTransform(packed.instances[packed.setFirstInstance[set] + i]);
-    return out;
-}
-
 float largestScale(const glm::mat4& m) {
     return std::max({glm::length(glm::vec3(m[0])), glm::length(glm::vec3(m[1])), glm::length(glm::vec3(m[2]))});
 }
@@ -93,16 +85,19 @@ ImpostorStage::ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, 
             }
         if (!bakeImpostorAtlas(host, impostorAssetScene(scene, a.primitive), settings, layout, &asset.atlas, &error))
             throw std::runtime_error(error);
-        asset.transforms = setTransforms(packed, a.set);
-        records += asset.transforms.size();
+        // Its set's instances are the renderer's records, read in place (the scene's transforms may be
+        // released by then: SceneRenderer::createReleasingTransforms): no copy of a forest's placements.
+        asset.firstInstance = packed.setFirstInstance[a.set];
+        asset.instances = setInstanceCount(packed, a.set);
+        records += asset.instances;
         asset.words = objects_.buffer(asset.atlas.words.size() * sizeof(uint32_t), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
         std::memcpy(asset.words.mapped, asset.atlas.words.data(), asset.atlas.words.size() * sizeof(uint32_t));
         report->resources.push_back({"renderer.impostor_atlas_" + std::to_string(assets_.size()), deviceBytes(objects_.device(), asset.words)});
         const std::vector<glm::vec4> rects = coveredRects(asset.atlas);
         asset.rects = objects_.buffer(rects.size() * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
         std::memcpy(asset.rects.mapped, rects.data(), rects.size() * sizeof(glm::vec4));
-        fades_.emplace_back(asset.transforms.size(), 0.f);
-        trunkless_.emplace_back(asset.transforms.size(), uint8_t(0));
+        fades_.emplace_back(asset.instances, 0.f);
+        trunkless_.emplace_back(asset.instances, uint8_t(0));
         assets_.push_back(std::move(asset));
     }
     records_ = objects_.buffer(std::max<size_t>(records, 1) * kRecordVec4s * sizeof(glm::vec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
@@ -174,8 +169,8 @@ void ImpostorStage::build(const Camera& camera, const glm::vec3& toLight, const 
     for (size_t a = 0; a < assets_.size(); ++a) {
         Asset& asset = assets_[a];
         asset.texelDepth = 0;
-        for (size_t i = 0; i < asset.transforms.size(); ++i) {
-            const glm::mat4& m = asset.transforms[i];
+        for (size_t i = 0; i < asset.instances; ++i) {
+            const glm::mat4 m = recordTransform(packed_.instances[asset.firstInstance + i]);
             const glm::vec3 centre = glm::vec3(m * glm::vec4(asset.atlas.center, 1.f));
             const float radius = asset.atlas.radius * largestScale(m), distance = glm::distance(centre, camera.position);
             const float fade = impostorFade(radius, distance, tanHalf, float(settings_.height), settings_.impostorPixels);
@@ -203,8 +198,8 @@ void ImpostorStage::build(const Camera& camera, const glm::vec3& toLight, const 
             const auto [distance, i] = drawn[a][k];
             while (k >= asset.texelDepth && band + 1 < kDepthBands && distance > bandLimit[band])
                 asset.bandEnd[band++] = next - asset.firstRecord;
-            const glm::mat4 rows = glm::transpose(asset.transforms[i]);  // row r of the affine transform is column r of its transpose
-            for (uint32_t r = 0; r < 3; ++r) out[kRecordVec4s * next + r] = rows[r];
+            const InstanceRecord& record = packed_.instances[asset.firstInstance + i];  // the affine transform's rows
+            for (uint32_t r = 0; r < 3; ++r) out[kRecordVec4s * next + r] = record.rows[r];
             out[kRecordVec4s * next + 3] = glm::vec4(fades_[a][i], 0.f, 0.f, 0.f);
             ++next;
         }

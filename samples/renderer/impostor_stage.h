@@ -73,7 +73,7 @@ private:
     static constexpr uint32_t kDepthBands = 16;
     struct Asset {
         ImpostorAtlas atlas;
-        std::vector<glm::mat4> transforms;  // object -> world of its set's instances
+        uint32_t firstInstance = 0, instances = 0;  // its set's instance records (PackedScene::instances)
         host::HostBuffer words{};
         host::HostBuffer rects{};  // per view: the cell's rectangle the crown covers (impostor_main.vert)
         VkDescriptorSet set = VK_NULL_HANDLE;
