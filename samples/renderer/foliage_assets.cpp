@@ -38,11 +38,6 @@ void appendWind(const std::vector<layout::WindVertex>& records, uint32_t vertexC
 
 }  // namespace
 
-void appendTransformRows(const float* m, std::vector<float>* rows) {
-    for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) rows->push_back(m[4 * c + r]);
-}
-
 FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, const PackedScene& packed, bool forceCountWeighting,
                              const scene::SceneWind* wind, bool leafGrowth, bool opaqueLamina, FeatureReport* report,
                              const std::string* messages) {

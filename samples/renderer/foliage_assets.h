@@ -54,7 +54,5 @@ private:
     bool countWeighting_ = false, alphaMasks_ = false;
 };
 
-// The 3x4 row-major object -> world rows of a column-major glm matrix (FoliageDraw::transforms).
-void appendTransformRows(const float* columnMajor4x4, std::vector<float>* rows);
 
 }  // namespace canopy::render

@@ -99,14 +99,14 @@ SceneLod orderSceneForLod(scene::Scene& scene) {
     return out;
 }
 
-LodStage::LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSettings& settings)
+LodStage::LodStage(SceneLod lod, const PackedScene& packed, const scene::LodSettings& settings)
     : lod_(std::move(lod)), settings_(settings) {
+    static_assert(sizeof(InstanceRecord) == 12 * sizeof(float), "a record is the 12 floats of its rows");
     for (const SceneLod::Asset& a : lod_.assets) {
-        std::vector<float> rows;
-        rows.reserve(12 * scene.instanceSets[a.set].transforms.size());
-        for (const glm::mat4& m : scene.instanceSets[a.set].transforms) appendTransformRows(&m[0][0], &rows);
-        fullLeaves_ += uint64_t(a.lod.leafCount) * (rows.size() / 12);
-        rows_.push_back(std::move(rows));
+        const uint32_t count = setInstanceCount(packed, a.set);
+        fullLeaves_ += uint64_t(a.lod.leafCount) * count;
+        rows_.push_back(&packed.instances[packed.setFirstInstance[a.set]].rows[0].x);
+        instanceCounts_.push_back(count);
     }
     draws_.resize(lod_.assets.size());
     farCulled_.resize(lod_.assets.size());
@@ -125,12 +125,12 @@ void LodStage::build(const Camera& camera, float viewportHeight, const std::vect
     const bool cull = farCasters && farCasters->lightDirection.y < -1e-3f;
     for (size_t a = 0; a < lod_.assets.size(); ++a) {
         view.farTierFades = farTierFades && a < farTierFades->size() ? (*farTierFades)[a].data() : nullptr;
-        const uint32_t count = uint32_t(rows_[a].size() / 12);
+        const uint32_t count = instanceCounts_[a];
         farCulled_[a].assign(count, uint8_t(0));
         for (uint32_t i = 0; i < count && cull && view.farTierFades; ++i)
-            farCulled_[a][i] = view.farTierFades[i] >= 1.f && castsNothingInView(lod_.assets[a].lod, rows_[a].data() + 12 * size_t(i), *farCasters);
+            farCulled_[a][i] = view.farTierFades[i] >= 1.f && castsNothingInView(lod_.assets[a].lod, rows_[a] + 12 * size_t(i), *farCasters);
         view.farLightCulled = farCulled_[a].data();
-        draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), count, view, layers, true);
+        draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a], count, view, layers, true);
     }
 }
 

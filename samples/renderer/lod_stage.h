@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "scene_geometry.h"
 #include "lod_draws.h"
 
 namespace canopy::render {
@@ -53,7 +54,9 @@ struct FarCasterView {
 
 class LodStage {
 public:
-    LodStage(SceneLod lod, const scene::Scene& scene, const scene::LodSettings& settings);
+    // Each asset's instances are `packed`'s records, read in place (its `instances` set and kept while
+    // the stage lives): a forest's placements are not copied again here.
+    LodStage(SceneLod lod, const PackedScene& packed, const scene::LodSettings& settings);
 
     // Per frame: every instance's level from the camera (the image is `viewportHeight` pixels high).
     // `farTierFades` (ImpostorStage::fades, per asset and instance, or null): the instances drawn as
@@ -82,7 +85,9 @@ public:
 private:
     SceneLod lod_;
     scene::LodSettings settings_;
-    std::vector<std::vector<float>> rows_;  // per asset: 12 floats per instance (FoliageDraw::transforms)
+    // Per asset: its first instance record's rows (12 floats an instance, FoliageDraw::transforms) and count.
+    std::vector<const float*> rows_;
+    std::vector<uint32_t> instanceCounts_;
     std::vector<LodDraws> draws_;
     std::vector<std::vector<uint8_t>> farCulled_;  // per asset and instance: LodView::farLightCulled
     uint64_t fullLeaves_ = 0;

@@ -236,10 +236,9 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod, scene::Scene
         plan_.lod = !lod->assets.empty();
         plan_.lodAssets = uint32_t(lod->assets.size());
         plan_.lodSetsAtFullDetail = lod->setsAtFullDetail;
-        if (plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), scene, settings_.lodSettings);
     }
-    if (lod_)
-        for (const SceneLod::Asset& a : lod_->scene().assets)
+    if (lod && plan_.lod)
+        for (const SceneLod::Asset& a : lod->assets)
             for (const glm::mat4& m : scene.instanceSets[a.set].transforms) {
                 const float scale = std::max({glm::length(glm::vec3(m[0])), glm::length(glm::vec3(m[1])), glm::length(glm::vec3(m[2]))});
                 lodLeafExtent_ = std::max(lodLeafExtent_, a.lod.leafSize * scale);
@@ -249,6 +248,8 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod, scene::Scene
     layouts_ = std::make_unique<SceneLayouts>(host_);
     resources_ = std::make_unique<SceneResources>(host_, scene, packed_, plan_, layouts_->textureSet, &created_);
     packed_.instances = resources_->instanceRecords();  // the stages below read the records there
+    // The LOD stage reads the records in place, so it is made once they are written.
+    if (lod && plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), packed_, settings_.lodSettings);
     // Nothing below reads the scene's transforms (the records hold them): the light stage, the
     // pipelines and the heap they grow are made without a second copy of the placements.
     if (releasable) releaseInstanceTransforms(releasable);
