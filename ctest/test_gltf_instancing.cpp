@@ -1,7 +1,8 @@
 // glTF instancing end to end (issue 24 item 1): node instancing and EXT_mesh_gpu_instancing load
 // into one object-space asset and a list of transforms, never a flattened copy per instance.
 //  * memory: `canopy render` of a 100,000-instance .glb against the same tree 2,500 times, peak
-//    resident set of the child process (canopy_forest_gltf_memory): at most 120 B per extra instance;
+//    resident set of the child process (canopy_forest_gltf_memory): at most 150 B per extra instance;
+//  * the scene's transforms released at creation: every tree still lit and shadowed from the records;
 //  * 1 instance (a world-space primitive, the same picture as the plain node) and 10^6 instances
 //    (loaded only: one asset, the tree's vertices once, every transform the file's);
 //  * 1e5 m from the origin: the parent's translation composed in double, rounded once to float;
@@ -14,8 +15,10 @@
 #include <cmath>
 #include <limits>
 
+#include "aov_reference.h"
 #include "gltf_test_assets.h"
 #include "render_frame.h"
+#include "renderer_figures.h"
 #include "scene_renderer.h"
 #include "test_host.h"
 
@@ -93,10 +96,10 @@ size_t classPixels(const render::AovImages& a, float surfaceClass) {
 // wait4's peak resident set, the runner under validation, its cascades reaching 40 m so that both
 // light maps draw the same trees). What this test guards is what an instance costs once loaded: the
 // renderer's instance record (48 B, three rows, read in place by Canopy's light pass) and Canopy's
-// culling box (28 B); the runner releases the scene's own transforms once the renderer has its
-// records. Measured under validation 81.3 B (lavapipe, docs/forest.md) and 120.1 B in a fresh clone's
-// CI run, where the renderer's creation (the scene's transforms still held: ~134 B) was the peak; so
-// the bound is 150 B. Under validation the peak is set before the frame: with the scene's transforms
+// culling box (28 B); the renderer releases the scene's own transforms as soon as its records hold
+// them (SceneRenderer::createReleasingTransforms). Measured under validation 81.3 B (lavapipe,
+// docs/forest.md) and 120.1 B in a fresh clone's CI run, when the renderer's creation (the scene's
+// transforms still held then: ~134 B) was the peak; so the bound is 150 B. Under validation the peak is set before the frame: with the scene's transforms
 // kept and a second copy of them held through the frame (128 B an instance more) it measured 116.7 B,
 // so this test guards the load never flattening (~54,000 B an instance, 5.47 GB at 100,000: fails)
 // and growth of that order, not tens of bytes; the report's headline (no validation) is the figure. The goal (100 B per extra instance, +20 % of the whole) is the report's
@@ -246,6 +249,65 @@ TEST(GltfInstancingRender, EveryTreeBehindTheCameraDrawsNoLeaf) {
     // The same forest turned round is in view: the view test is not blind.
     settings.cameraTarget = glm::vec3(18.f, 2.f, 30.f);
     EXPECT_GT(classPixels(test::renderFrameOrFail(s, settings).image.aov, 1.f), size_t(64 * 48 / 10));
+}
+
+// ---- the scene's transforms released at creation ----
+// SceneRenderer::createReleasingTransforms (what `canopy render` makes) empties the scene's instance
+// transforms as soon as the renderer's records hold them, before the light stage, the pipelines and
+// the far tier are made: each of those must place every tree from the records. A 100-tree forest on its
+// ground, LOD and the far tier off and then on (the near trees leaves, the far ones impostors): against
+// the exact ray cast of the scene as loaded (ctest/aov_reference.h), the foliage's V within 0.1 per
+// pixel on average and its mean within 0.05, the shadowed ground's mean V within 0.05 (its per-pixel
+// error is the cascades' edges: 0.17 and 0.40 measured), impostors drawn with the far tier, and the
+// transforms gone, the set's name kept. Measured (lavapipe): foliage MAE 0.022 / 0.069, mean V off by
+// 0.003 / 0.019; shadowed ground's mean off by 0.007 / 0.028; 52 impostors. Seen failing with the
+// light stage counting the released transforms (no tree in the light pass: the shadowed ground's mean
+// V 0.55 against the exact 0.28) and with the far tier reading them (no per-instance fades: the frame
+// crashed).
+TEST(GltfInstancingRender, ReleasedTransformsStillPlaceAndShadowEveryTree) {
+    CANOPY_REQUIRE_DEVICE();
+    test::InstancedForestLayout layout;
+    layout.leaves = 60;
+    const scene::Scene loaded =
+        loadInstanced(test::writeInstancedForest(test::processTempDir(), "released.glb", test::squarePlacements(100, 4.f), layout));
+    ASSERT_EQ(loaded.instanceSets.size(), 1u);
+    ASSERT_EQ(loaded.instanceSets[0].transforms.size(), 100u);
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(loaded);
+    for (const bool farTier : {false, true}) {
+        scene::Scene s = loaded;
+        render::RenderSettings settings = bench::vAgainstRayCastSettings(96, 72, 512);
+        settings.cascades = 3;
+        settings.cameraPosition = glm::vec3(-4.f, 7.f, -4.f);
+        settings.cameraTarget = glm::vec3(18.f, 0.f, 18.f);
+        settings.lightDirection = glm::normalize(glm::vec3(0.4f, -1.f, 0.3f));
+        settings.aovs = true;
+        settings.lod = settings.impostors = farTier;
+        settings.impostorPixels = 12.f;
+        settings.occluderShadows = true;  // the trunks' shadows on the ground: the ray cast has them
+        std::string error;
+        const std::unique_ptr<render::SceneRenderer> renderer =
+            render::SceneRenderer::createReleasingTransforms(*test::testHost(), &s, settings, &error);
+        ASSERT_TRUE(renderer) << error;
+        EXPECT_TRUE(s.instanceSets[0].transforms.empty());
+        EXPECT_EQ(s.instanceSets[0].name, loaded.instanceSets[0].name);
+        render::FrameParams frame;
+        render::RenderedImage image;
+        ASSERT_TRUE(renderer->frameFromSettings(&frame, &error)) << error;
+        ASSERT_TRUE(renderer->renderFrame(frame, &image, nullptr, &error)) << error;
+        EXPECT_EQ(image.nonFiniteValues, 0u);
+        if (farTier) EXPECT_GT(renderer->counts().impostors, 0u);
+        const test::AovError e =
+            test::aovError(bench::aovPlanesOf(image.aov, 0), *casters, bench::aovLightOf(render::createdLights(settings).front()), 1e-3);
+        std::printf("far tier %s: foliage %zu px MAE %.4f (V %.3f, exact %.3f); shadowed ground %zu px MAE %.4f (V %.3f, exact %.3f); %zu impostors\n",
+                    farTier ? "on" : "off", e.foliage.pixels, e.foliage.meanAbsolute, e.foliage.meanRendered, e.foliage.meanExact,
+                    e.receiverShadowed.pixels, e.receiverShadowed.meanAbsolute, e.receiverShadowed.meanRendered,
+                    e.receiverShadowed.meanExact, size_t(renderer->counts().impostors));
+        EXPECT_GT(e.foliage.pixels, size_t(96 * 72 / 10));
+        EXPECT_GT(e.receiverShadowed.pixels, size_t(96 * 72 / 20));
+        EXPECT_LT(e.foliage.meanAbsolute, 0.1);
+        EXPECT_NEAR(e.foliage.meanRendered, e.foliage.meanExact, 0.05);
+        EXPECT_NEAR(e.receiverShadowed.meanRendered, e.receiverShadowed.meanExact, 0.05);
+    }
 }
 
 // ---- bad transforms, by JSON path ----

@@ -4,6 +4,9 @@
 #include <canopy/scene.h>
 
 #include <nlohmann/json.hpp>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -235,6 +238,18 @@ bool acceptFoliage(const RenderOptions& o, const scene::Scene& scene, const std:
     return true;
 }
 
+// The load's freed heap (the file's bytes, the parsed JSON, the loader's temporaries: 8.7 MB free in the
+// heap after loading a 100,000-tree glTF forest, 0.4 MB after 2,500) given back to the system before the
+// device and the renderer allocate: glibc keeps freed pages below its heap's top resident, and without
+// this the load's stayed in the frame's peak, 94.2 against 80.7 B an instance (docs/forest.md, "glTF
+// forests", memory). Only the load's: a trim after the renderer is made returns lavapipe's creation
+// heap instead, which lowers the frame and so makes the creation the peak.
+void returnFreedHeap() {
+#ifdef __GLIBC__
+    malloc_trim(0);
+#endif
+}
+
 std::unique_ptr<host::VulkanHost> makeHost(const RenderOptions& o, int* validationErrors, std::string* error) {
     if (!o.device.empty()) setenv("CANOPY_VK_DEVICE", o.device.c_str(), 1);
     host::HostOptions options;
@@ -283,21 +298,17 @@ struct Rendered {
     render::SceneCounts counts;
 };
 
-// The scene's instance transforms, once the renderer holds its records: nothing the runner does
-// after that reads them but --save-posed (the AOV files take the materials and the source, the bake
-// came before), so a forest's placements are held once through the frame, not twice (docs/forest.md,
-// "glTF forests", memory).
-void releaseInstanceTransforms(scene::Scene* scene) {
-    for (scene::InstanceSet& set : scene->instanceSets) std::vector<glm::mat4>().swap(set.transforms);
-}
-
 // The renderer made once; the picture, then --timed-frames more frames of the same view with
 // timestamps and no readback (the light pass re-rasterised each frame unless --reuse-light-map).
-// Without `keepTransforms` the scene's instance transforms are released once the renderer is made.
+// Without `keepTransforms` the scene's instance transforms are released as soon as the renderer's
+// records hold them: nothing the runner does after that reads them but --save-posed, which poses
+// every instance (the AOV files take the materials and the source, the bake came before), so a
+// forest's placements are held once, not twice, at creation's peak (docs/forest.md, "glTF forests").
 bool renderFrames(host::VulkanHost& host, scene::Scene* scene, bool keepTransforms, const render::RenderSettings& settings,
                   Rendered* out, std::string* error) {
-    std::unique_ptr<render::SceneRenderer> renderer = render::SceneRenderer::create(host, *scene, settings, error);
-    if (renderer && !keepTransforms) releaseInstanceTransforms(scene);
+    std::unique_ptr<render::SceneRenderer> renderer =
+        keepTransforms ? render::SceneRenderer::create(host, *scene, settings, error)
+                       : render::SceneRenderer::createReleasingTransforms(host, scene, settings, error);
     if (!renderer || !renderer->frameFromSettings(&out->frame, error) ||
         !render::frameLights(render::createdLights(settings), out->frame, &out->lights, error) ||
         !renderer->renderFrame(out->frame, &out->image, nullptr, error))
@@ -405,6 +416,7 @@ int runRender(const RenderOptions& o) {
     if (!loadScene(o, &scene, &error)) return fail(error);
     const std::string sceneLabel = o.scenePath.empty() ? scene.source : o.scenePath;
     if (!acceptFoliage(o, scene, sceneLabel, &error)) return fail(error);
+    returnFreedHeap();
     int validationErrors = 0;
     std::unique_ptr<host::VulkanHost> host = makeHost(o, &validationErrors, &error);
     if (!host) return fail(error);
