@@ -21,6 +21,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <cmath>
+#include <tuple>
 
 #include "scene_renderer.h"
 #include "test_host.h"
@@ -218,6 +219,44 @@ TEST(PhysicalLeaf, GroundUnderLayersGetsTheDiffuseTransmission) {
         render::RenderSettings dark = view;
         dark.crownTransmission = false;
         expectNear(centrePixel(layers, dark), glm::vec3(0.f), 2e-3f, "ground, crown_transmission off");
+    }
+}
+
+// A leaf card whose NORMAL is bent away from its plane (foliage assets bend them out of the crown; the
+// Quaternius tree's leaves lie at a median |cos| of 0.45 from their faces, two thirds on the other side
+// of the plane): the thin lamina still reflects only the sun on the side it is seen from, with the
+// plane's cosine, and transmits the sun on the other side (R = C, T = t C as for a flat leaf). The
+// bent normal here is the bisector of the sun and the camera below the leaf, which the NORMAL's own
+// side rule took for the lit side (C x 0.15 where t C x 0.8 is right), and from above for the unlit one.
+TEST(PhysicalLeaf, BentNormalLeafLitAndTransmittedByItsPlane) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene one = slab(1, false);
+    const glm::vec3 below(1.5f, -3.f, 0.7f), above(1.5f, 6.f, 0.7f), centre(0.f, 1.f, 0.f);
+    const glm::vec3 bent = glm::normalize(glm::normalize(below - centre) - glm::normalize(kSunTravel));
+    one.primitives[0].normals.assign(one.primitives[0].positions.size(), bent);
+    const glm::vec3 sun = render::RenderSettings{}.lightColor;
+    expectNear(centrePixel(one, directView(above, centre)), kLeafColour * sun * kCos, 2e-3f, "bent normal, the lit side");
+    expectNear(centrePixel(one, directView(below, centre)), kTransmission * kLeafColour * sun * kCos, 2e-3f, "bent normal, the unlit side");
+}
+
+// The baked ambient (and the neighbour lists' sun) of a leaf is per side of its winding, as the bake's
+// ID pass sees it (gl_FrontFacing): the side the camera sees is the winding's, whatever side of the plane
+// the NORMAL points to. A leaf whose NORMAL points down (against its winding's up) shows its front's
+// value from above and its back's from below.
+TEST(PhysicalLeaf, BakedAmbientOfTheSideOfTheWindingSeen) {
+    CANOPY_REQUIRE_DEVICE();
+    scene::Scene one = slab(1, false);
+    scene::Primitive& leaf = one.primitives[0];
+    const glm::vec3 front(0.30f, 0.20f, 0.10f), back(0.05f, 0.10f, 0.15f);
+    leaf.normals.assign(leaf.positions.size(), glm::vec3(0.f, -1.f, 0.f));
+    leaf.ambientFront.assign(leaf.positions.size(), front);
+    leaf.ambientBack.assign(leaf.positions.size(), back);
+    leaf.visibility.assign(leaf.positions.size(), glm::vec2(0.f));
+    for (const auto& [eye, expected, name] :
+         {std::tuple{glm::vec3(1.5f, 6.f, 0.7f), front, "from above: the front"}, std::tuple{glm::vec3(1.5f, -3.f, 0.7f), back, "from below: the back"}}) {
+        render::RenderSettings view = directView(eye, {0.f, 1.f, 0.f});
+        view.terms = render::Terms::Ambient;
+        expectNear(centrePixel(one, view), expected, 2e-3f, name);
     }
 }
 

@@ -187,6 +187,11 @@ struct Surface {
     vec3 geometricNormal;
     vec3 n;      // the shading normal (a two-sided leaf's turned to the camera)
     vec3 faceNormal;  // the triangle's plane (position derivatives), either side
+    // The side of the triangle's winding the camera sees (gl_FrontFacing): the side a leaf's baked
+    // ambient and neighbour lists call front (the bake's ID pass takes it the same way). A bent NORMAL
+    // may lie on either side of the plane, so it cannot say which side is seen.
+    bool frontFaceSeen;
+    vec3 planeSeen;   // faceNormal, unit, turned to the camera: the seen side of a leaf's lamina
     bool isLeaf;
     vec3 albedo;      // C (the floor of the crown's stack for a receiver behind it)
 };
@@ -403,12 +408,15 @@ vec3 directFromLight(int k, sampler2DArray map, usampler2DArray counts, Surface 
         // The physical leaf: R = C on the lit side, T = t C on the other, and the diffuse light the
         // crown scatters (the straight beam is V's). The trunk's own shadow stops the scattered light too.
         if (sf.isLeaf) {
-            vec3 leaf = canopyLeafDirect(visibility, sf.n, l, leafTransmission());
+            // A thin lamina reflects the light on the side it is seen from and transmits the light on the
+            // other: which side, and the cosine, are the leaf's plane's, not a bent NORMAL's (docs/picture.md,
+            // "The Quaternius tree's excess": with NORMAL its cards reflected a sun behind them).
+            vec3 leaf = canopyLeafDirect(visibility, sf.planeSeen, l, leafTransmission());
             vec3 scattered = vec3(0.0);
             if (kCrownScatter != 0 && ray.valid)
-                scattered = occluderShadow * canopyLeafScattered(sceneLeafLayer(), ray.front, ray.total, sf.n, l, leafTransmission());
+                scattered = occluderShadow * canopyLeafScattered(sceneLeafLayer(), ray.front, ray.total, sf.planeSeen, l, leafTransmission());
             if (kCrownNeighbours != 0 && k == 0 && sceneLightKind(0) == kLightDirectional) {
-                const bool frontSeen = dot(sf.geometricNormal, frame.cameraPosition.xyz - sf.position) >= 0.0;
+                const bool frontSeen = sf.frontFaceSeen;
                 // 2: what the side's own neighbours send it (R of its irradiance, T of the other side's).
                 const vec3 fromNeighbours =
                     kCrownNeighbours == 2
@@ -461,6 +469,8 @@ void main() {
     if (draw.params.w > 0.5 && !frontSideSeen) sf.n = -sf.n;
     sf.faceNormal = cross(dFdx(inWorldPosition), dFdy(inWorldPosition));
     if (!(dot(sf.faceNormal, sf.faceNormal) > 0.0)) sf.faceNormal = sf.geometricNormal;
+    sf.frontFaceSeen = gl_FrontFacing;
+    sf.planeSeen = normalize(sf.faceNormal) * (dot(sf.faceNormal, toCamera) >= 0.0 ? 1.0 : -1.0);
     sf.isLeaf = kLighting != 0 && (kSurface == 1 ? true : kSurface == 2 ? false : abs(draw.params.y - kClassFoliage) < 0.5);
     sf.albedo = albedo.rgb;
 
@@ -492,7 +502,7 @@ void main() {
             color += albedo.rgb * direct;
         }
         if (wantAmbient) {
-            color += sf.isLeaf && kBakedAmbient != 0 ? surfaceTint.rgb * (frontSideSeen ? inAmbientFront : inAmbientBack)
+            color += sf.isLeaf && kBakedAmbient != 0 ? surfaceTint.rgb * (sf.frontFaceSeen ? inAmbientFront : inAmbientBack)
                      : crownHidesSky                  ? albedo.rgb * frame.ambientColor.rgb * crownSkyVisibility(sf)
                                                       : albedo.rgb * frame.ambientColor.rgb;
         }

@@ -44,6 +44,8 @@
 //   picture_single_scatter class=C sun_after_one_event=X
 //       the part of the sun's light that reaches the camera after one scattering event (the rest
 //       was reflected or transmitted by other surfaces first);
+//   picture_single_scatter_sky class=C sky_after_one_event=X
+//       (--splits) the same for the sky: the part a bake's open sky alone would give;
 //   picture_budget class=C sky_part=X sun_part=X exact_first_scatter=X foliage_mae_part=X
 //       (--splits) where Canopy's complete error comes from, each over the class's complete reference
 //       luminance: sum |ambient - sky pass| and sum |direct - sun pass| (their sum bounds the complete
@@ -235,7 +237,7 @@ bool makeScene(const Options& o, scene::Scene* out, std::string* error) {
 
 // The four passes of the reference (sun and sky, two halves each) and the single-scattering sun.
 struct ReferenceImages {
-    std::vector<glm::dvec3> sun[2], sky[2], sunOnce;
+    std::vector<glm::dvec3> sun[2], sky[2], sunOnce, skyOnce;  // skyOnce: --splits only
     double seconds = 0.0;
     glm::dvec3 sunAt(size_t i) const { return 0.5 * (sun[0][i] + sun[1][i]); }
     glm::dvec3 skyAt(size_t i) const { return 0.5 * (sky[0][i] + sky[1][i]); }
@@ -261,6 +263,7 @@ ReferenceImages renderReference(const test::PathScene& scene, const reference::P
         r.sky[h] = reference::renderPass(tracer, camera, reference::PathPass::Sky, half, 2ull * o.seed + h, o.threads);
     }
     r.sunOnce = reference::renderPass(single, camera, reference::PathPass::Sun, half, 2ull * o.seed + 7, o.threads);
+    if (o.splits) r.skyOnce = reference::renderPass(single, camera, reference::PathPass::Sky, half, 2ull * o.seed + 9, o.threads);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
 }
@@ -389,6 +392,12 @@ void printReferenceFigures(const std::vector<uint32_t>& classes, const Reference
         const Sums once = compare(
             classes, c, [&](size_t i) { return luminance(ref.sunOnce[i]); }, [&](size_t i) { return luminance(ref.sunAt(i)); });
         std::printf("picture_single_scatter class=%s sun_after_one_event=%.4f\n", kClassNames[c], ratio(once.rendered, once.reference));
+    }
+    // The sky's share that arrives after one event: what Eq. 3's open sky can give, the rest is leaf-to-leaf light.
+    for (int c = 0; c < kClassCount && !ref.skyOnce.empty(); ++c) {
+        const Sums once = compare(
+            classes, c, [&](size_t i) { return luminance(ref.skyOnce[i]); }, [&](size_t i) { return luminance(ref.skyAt(i)); });
+        std::printf("picture_single_scatter_sky class=%s sky_after_one_event=%.4f\n", kClassNames[c], ratio(once.rendered, once.reference));
     }
 }
 
