@@ -14,3 +14,11 @@ canopy_add_validated_test(NAME picture_smoke
   COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:canopy_picture> -DWORK_DIR=${CANOPY_TEST_OUTPUT_DIR}/@TEST@
           -P ${CMAKE_CURRENT_LIST_DIR}/bench/picture_smoke.cmake
   ENVIRONMENT ${CANOPY_TEST_ENV} CANOPY_VALIDATION=1 LABELS bench TIMEOUT 300)
+
+# canopy_picture --peers: a peer's V in the baseline's shading (ctest/bench/picture_peers.h) against
+# the Lambert values and the exact ray cast on one leaf over a ground.
+if(TARGET canopy_peers_core)
+  canopy_add_test(NAME test_picture_peers SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_picture_peers.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/bench/picture_peers.cpp LIBS canopy_peers_core canopy_sample_renderer canopy_test_support GPU)
+  target_include_directories(test_picture_peers PRIVATE ${CMAKE_CURRENT_LIST_DIR}/bench)
+endif()

@@ -81,8 +81,9 @@ if(CANOPY_WITH_GLTF)
   canopy_tool(NAME canopy_peers SOURCES peers/peers_main.cpp LIBS canopy_peers_core)
 
   # The picture against a path tracer, per class, with FLIP (issue 23, docs/picture.md).
-  canopy_tool(NAME canopy_picture SOURCES picture_reference.cpp
-    LIBS canopy_sample_renderer canopy_path_scene canopy_reference canopy::exr canopy::gltf)
+  # picture_peers.cpp: each peer's V (canopy_peers_core) in the baseline's shading (--peers).
+  canopy_tool(NAME canopy_picture SOURCES picture_reference.cpp picture_peers.cpp
+    LIBS canopy_sample_renderer canopy_path_scene canopy_reference canopy_peers_core canopy::exr canopy::gltf)
   target_compile_definitions(canopy_picture PRIVATE CANOPY_PICTURE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/ctest/data"
     CANOPY_FLIP_PYTHON="${PROJECT_SOURCE_DIR}/ctest/flip/venv/bin/python" CANOPY_FLIP_SCRIPT="${PROJECT_SOURCE_DIR}/ctest/flip/picture_flip.py")
   # `canopy render`'s peak RSS on 2,500 and 100,000 glTF instances of one tree (docs/forest.md).

@@ -9,7 +9,8 @@
 //   canopy_picture [--scene default|birch|quaternius|forest] [--width W --height H] [--leaves N --seed S]
 //                  [--spp N] [--threads N] [--depth N] [--splits] [--shading-normals] [--bake-resolution N]
 //                  [--match-distance D] [--exr OUT.exr] [--flip-dir DIR] [--flip]
-//                  [--leaf-model paper|physical] [--crown-terms LIST]
+//                  [--leaf-model paper|physical] [--crown-terms LIST] [--peers LIST|all] [--peer-map-size N]
+//                  [--peer-leaf paper|physical]
 //
 // The birch and the Quaternius tree (ctest/data, found through CANOPY_ASSETS_DIR or the source tree)
 // have no ground: a square receiver of the procedural ground's colour, four times the tree's widest
@@ -52,13 +53,29 @@
 //       the reference's single-scattering pass, i.e. with V exact at every pixel: what no bounce term
 //       can remove is the rest; and the class's sum |complete - reference| over the foliage's reference
 //       luminance (for foliage_dark: its part of the foliage's relative MAE).
+// --peers (a comma list of canopy_peers methods, or all; ctest/bench/picture_peers.h): each method's V in
+// the baseline's shading, the baseline's ambient + its unshadowed sun x the peer's V at the AOV's
+// position, from the peer's own light pass at --peer-map-size (default the baseline's shadow map's),
+// then the ray cast's V in the same shading (shading=exact_v). Printed:
+//   picture_peer_check composed=baseline_v pixels=N max_abs=X rel_mae=X
+//       the baseline's own V (its AOV) composed against the picture it rendered: the composition's own error;
+//   picture_peers map=N points=N occluder_map_ms=X leaf=paper|physical
+//       the peers' leaf (--peer-leaf; default --leaf-model's): paper, its transparency passes the sun
+//       straight (canopy_peers' setting); physical, only the alpha mask's holes do, as in the reference
+//       (the transparency is the lamina's diffuse transmission there, which no V carries);
+//   picture_peer_frame shading=peer_M light_pass_ms=X lookup_ms=X frame_ms=X
+//       the peer's light pass(es) and its lookup at every covered pixel (GPU, median of 5; the temporal
+//       hashed map one frame's), frame_ms their sum: no main pass, no occluder map;
+//   picture_error shading=peer_M|exact_v terms=complete (and, with --splits, direct) ...
+//   picture_peer_shift shading=S class=C pixels=N rel_diff_to_baseline=X
+//       sum |Y - Y_baseline| / sum Y_baseline: how far the V moves the baseline's own picture.
 // --exr writes the pictures (linear, top row first) for a look: channels canopy.{R,G,B} and
 // baseline.{R,G,B} (complete), sun.{R,G,B} and sky.{R,G,B} (the reference's passes, their sum the
 // picture) and class (the bits of the classes above, 0 unmatched).
 // --flip-dir writes the same as one RGB EXR per picture, for FLIP (ctest/flip/picture_flip.py):
 // reference_{complete,ambient,direct}.exr (sun + sky, sky, sun), reference_half_{a,b}.exr (the two
 // independent halves' sun + sky: FLIP between them is the reference's own), {canopy,baseline}_TERMS.exr
-// for every shading rendered, class.exr (the class bits in R, G and B).
+// for every shading rendered, {peer_M,exact_v}_TERMS.exr with --peers, class.exr (the class bits in R, G and B).
 // --flip runs ctest/flip/picture_flip.py on them (in a temporary folder without --flip-dir) and
 // relays its lines: picture_flip shading=S terms=T class=C pixels=N mean_flip=X (LDR-FLIP on the
 // PNG's tone map; shading=reference_halves: the reference's own, between its two halves).
@@ -86,6 +103,7 @@
 #include "bench_common.h"
 #include "path_scene.h"
 #include "path_tracer.h"
+#include "picture_peers.h"
 #include "scene_bake.h"
 #include "scene_renderer.h"
 
@@ -101,6 +119,9 @@ struct Options {
     bool splits = false, flip = false, shadingNormals = false;
     float matchDistance = 0.02f;
     std::string exrPath, flipDir;
+    std::vector<std::string> peers;  // --peers: canopy_peers methods in the baseline's shading (picture_peers.h)
+    uint32_t peerMapSize = 0;        // --peer-map-size (0: the baseline's shadow map size)
+    std::string peerLeaf;            // --peer-leaf paper|physical (empty: the renderer's leaf model)
     render::RenderSettings shading;  // --leaf-model, --crown-terms: the renderer's defaults unless given
 };
 
@@ -157,7 +178,14 @@ int parseArgs(int argc, char** argv, Options* o) {
     app.add_option("--exr", o->exrPath, "write the pictures and classes to OUT.exr (multi-channel)");
     app.add_option("--flip-dir", o->flipDir, "write one RGB EXR per picture and class.exr into DIR (an existing folder), for FLIP");
     app.add_flag("--flip", o->flip, "mean FLIP per class (ctest/flip/picture_flip.py on those pictures; a temporary folder without --flip-dir)");
-    std::string leafModel, crownTerms;
+    std::string leafModel, crownTerms, peers;
+    app.add_option("--peers", peers, "each canopy_peers method's V in the baseline's shading: a comma list of its names, or all (docs/picture.md)");
+    app.add_option("--peer-map-size", o->peerMapSize, "the peers' map size (0: the baseline's shadow map's)")
+        ->check(CLI::Range(0u, 8192u))->capture_default_str();
+    app.add_option("--peer-leaf", o->peerLeaf,
+                   "the peers' leaf: paper (its transparency passes the sun straight, as canopy_peers) or physical (only the "
+                   "alpha mask's holes do); default: --leaf-model's")
+        ->check(CLI::IsMember({"paper", "physical"}));
     app.add_option("--leaf-model", leafModel, "Canopy's leaf: physical (the default) or paper")->check(CLI::IsMember({"paper", "physical"}));
     app.add_option("--crown-terms", crownTerms, "the physical leaf's scattered-light terms: a comma list of scatter, transmission, sky, bounce, lists, neighbours, or none");
     try {
@@ -168,6 +196,9 @@ int parseArgs(int argc, char** argv, Options* o) {
     }
     if (!leafModel.empty()) render::leafModelFromName(leafModel, &o->shading.leafModel);  // a member of the two names
     if (!crownTerms.empty() && !parseCrownTerms(crownTerms, o)) return 2;
+    std::string peerError;
+    if (!peers.empty() && !picture::parsePeerList(peers, &o->peers, &peerError))
+        return std::fprintf(stderr, "canopy_picture: error: --peers %s: %s\n", peers.c_str(), peerError.c_str()), 2;
     return checkOptions(*o) ? 0 : 2;
 }
 
@@ -360,19 +391,28 @@ bool renderShading(host::VulkanHost& host, const scene::Scene& scene, render::Re
     return true;
 }
 
-void printErrors(const Shading& shading, const render::RenderedImage& image, const std::vector<uint32_t>& classes,
-                 const ReferenceImages& ref) {
-    auto rendered = [&](size_t i) { return luminance(glm::dvec3(image.rgba[i * 4], image.rgba[i * 4 + 1], image.rgba[i * 4 + 2])); };
+// picture_error lines of one picture (`colourAt`: its linear colour at pixel i) against the
+// reference's passes that `terms` names.
+template <typename ColourAt>
+void printErrorRows(const std::string& shading, render::Terms terms, ColourAt colourAt, const std::vector<uint32_t>& classes,
+                    const ReferenceImages& ref) {
+    auto rendered = [&](size_t i) { return luminance(colourAt(i)); };
     auto truth = [&](size_t i) {
         const glm::dvec3 sun = ref.sunAt(i), sky = ref.skyAt(i);
-        return luminance(shading.terms == render::Terms::Ambient ? sky : shading.terms == render::Terms::Direct ? sun : sun + sky);
+        return luminance(terms == render::Terms::Ambient ? sky : terms == render::Terms::Direct ? sun : sun + sky);
     };
     for (int c = 0; c < kClassCount; ++c) {
         const Sums s = compare(classes, c, rendered, truth);
-        std::printf("picture_error shading=%s terms=%s class=%s pixels=%zu rel_mae=%.4f mean_ratio=%.4f\n",
-                    render::lightingName(shading.lighting), render::termsName(shading.terms),
-                    kClassNames[c], s.pixels, ratio(s.absolute, s.reference), ratio(s.rendered, s.reference));
+        std::printf("picture_error shading=%s terms=%s class=%s pixels=%zu rel_mae=%.4f mean_ratio=%.4f\n", shading.c_str(),
+                    render::termsName(terms), kClassNames[c], s.pixels, ratio(s.absolute, s.reference), ratio(s.rendered, s.reference));
     }
+}
+
+void printErrors(const Shading& shading, const render::RenderedImage& image, const std::vector<uint32_t>& classes,
+                 const ReferenceImages& ref) {
+    printErrorRows(
+        render::lightingName(shading.lighting), shading.terms,
+        [&](size_t i) { return glm::dvec3(image.rgba[i * 4], image.rgba[i * 4 + 1], image.rgba[i * 4 + 2]); }, classes, ref);
 }
 
 void printReferenceFigures(const std::vector<uint32_t>& classes, const ReferenceImages& ref) {
@@ -435,20 +475,24 @@ bool writePictures(const std::string& path, const std::vector<render::RenderedIm
     return exr::writeExr(path, width, height, kChannels, data.data(), names, error) == Result::Success;
 }
 
-// --flip-dir: one RGB EXR per picture (FLIP reads three channels), and the classes.
+// DIR/NAME.exr: one RGB picture (FLIP reads three channels), `colourAt` its colour at pixel i.
+template <typename ColourAt>
+bool writeRgbExr(const std::string& dir, const std::string& name, uint32_t width, uint32_t height, ColourAt colourAt, std::string* error) {
+    const char* const names[] = {"R", "G", "B"};
+    std::vector<float> data(size_t(width) * height * 3);
+    for (size_t i = 0; i < size_t(width) * height; ++i) {
+        const glm::dvec3 c = colourAt(i);
+        for (int k = 0; k < 3; ++k) data[i * 3 + size_t(k)] = float(c[k]);
+    }
+    return exr::writeExr((std::filesystem::path(dir) / (name + ".exr")).string(), width, height, 3, data.data(), names, error) ==
+           Result::Success;
+}
+
+// --flip-dir: one RGB EXR per picture, and the classes.
 bool writeFlipPictures(const std::string& dir, const std::vector<Shading>& shadings, const std::vector<render::RenderedImage>& images,
                        const ReferenceImages& ref, const std::vector<uint32_t>& classes, uint32_t width, uint32_t height,
                        std::string* error) {
-    const char* const names[] = {"R", "G", "B"};
-    auto write = [&](const std::string& name, auto colourAt) {
-        std::vector<float> data(classes.size() * 3);
-        for (size_t i = 0; i < classes.size(); ++i) {
-            const glm::dvec3 c = colourAt(i);
-            for (int k = 0; k < 3; ++k) data[i * 3 + size_t(k)] = float(c[k]);
-        }
-        return exr::writeExr((std::filesystem::path(dir) / (name + ".exr")).string(), width, height, 3, data.data(), names, error) ==
-               Result::Success;
-    };
+    auto write = [&](const std::string& name, auto colourAt) { return writeRgbExr(dir, name, width, height, colourAt, error); };
     bool ok = write("class", [&](size_t i) { return glm::dvec3(double(classes[i])); }) &&
               write("reference_complete", [&](size_t i) { return ref.sunAt(i) + ref.skyAt(i); }) &&
               write("reference_ambient", [&](size_t i) { return ref.skyAt(i); }) &&
@@ -461,6 +505,98 @@ bool writeFlipPictures(const std::string& dir, const std::vector<Shading>& shadi
             return glm::dvec3(c[0], c[1], c[2]);
         });
     return ok;
+}
+
+// ---- the peers' shading (--peers, picture_peers.h) ----
+
+struct PeerPicture {
+    std::string shading;  // peer_METHOD, or exact_v (the ray cast's V)
+    render::Terms terms;
+    std::vector<glm::dvec3> colour;
+};
+
+// The baseline's picture composed from its parts with its own V (the AOV's) against the picture it
+// rendered: what the composition itself adds to every peer's row (float rounding only, if it is the
+// baseline's shading).
+void printCompositionCheck(const picture::BaselineParts& parts, const render::RenderedImage& baseline) {
+    const size_t pixels = size_t(parts.width) * parts.height;
+    std::vector<float> ownV(pixels);
+    for (size_t i = 0; i < pixels; ++i) ownV[i] = baseline.aov.visibility[i * 4];
+    const std::vector<glm::dvec3> composed = picture::composeWithV(parts, ownV, true);
+    double maxAbs = 0.0, absolute = 0.0, total = 0.0;
+    size_t covered = 0;
+    for (size_t i = 0; i < pixels; ++i) {
+        if (!(baseline.aov.position[i * 4 + 3] > 0.5f)) continue;
+        const glm::dvec3 rendered(baseline.rgba[i * 4], baseline.rgba[i * 4 + 1], baseline.rgba[i * 4 + 2]);
+        const glm::dvec3 d = glm::abs(composed[i] - rendered);
+        maxAbs = std::max({maxAbs, d.x, d.y, d.z});
+        absolute += std::abs(luminance(composed[i]) - luminance(rendered));
+        total += luminance(rendered);
+        ++covered;
+    }
+    std::printf("picture_peer_check composed=baseline_v pixels=%zu max_abs=%.6f rel_mae=%.6f\n", covered, maxAbs, ratio(absolute, total));
+}
+
+// How far a V moves the baseline's own picture, per class: sum |Y - Y_baseline| / sum Y_baseline
+// (for shadow_map_pcf: the two depth maps' difference, the baseline's fitted to every caster at its
+// own size and bias, the peer's to the foliage with the shared wood map).
+void printShift(const std::string& shading, const std::vector<glm::dvec3>& colour, const render::RenderedImage& baseline,
+                const std::vector<uint32_t>& classes) {
+    for (int c = 0; c < kClassCount; ++c) {
+        const Sums s = compare(
+            classes, c, [&](size_t i) { return luminance(colour[i]); },
+            [&](size_t i) { return luminance(glm::dvec3(baseline.rgba[i * 4], baseline.rgba[i * 4 + 1], baseline.rgba[i * 4 + 2])); });
+        std::printf("picture_peer_shift shading=%s class=%s pixels=%zu rel_diff_to_baseline=%.4f\n", shading.c_str(), kClassNames[c], s.pixels,
+                    ratio(s.absolute, s.reference));
+    }
+}
+
+// --peers: each method's V in the baseline's shading, against the reference (complete; with --splits
+// the sun alone too: the sky alone is the baseline's ambient row, the same for every V), then the
+// exact V's. `baseline`: the baseline's complete frame, with its AOVs.
+bool runPeers(host::VulkanHost& host, const Options& o, const scene::Scene& tree, const render::RenderSettings& settings,
+              const render::RenderedImage& baseline, const std::vector<uint32_t>& classes, const ReferenceImages& ref,
+              std::vector<PeerPicture>* pictures, std::string* error) {
+    if (baseline.aov.lightCount != 1) return (*error = "--peers: the peers' shading takes one sun, the frame has " + std::to_string(baseline.aov.lightCount) + " lights"), false;
+    render::RenderedImage ambient, albedo;
+    render::Camera unusedCamera;
+    double unusedMs = 0.0;
+    if (!renderShading(host, tree, settings, {render::Lighting::Baseline, render::Terms::Ambient}, &ambient, &unusedCamera, &unusedMs, error) ||
+        !renderShading(host, tree, settings, {render::Lighting::Baseline, render::Terms::None}, &albedo, &unusedCamera, &unusedMs, error))
+        return false;
+    const picture::BaselineParts parts =
+        picture::baselineParts(ambient, albedo, baseline.aov, glm::dvec3(settings.lightDirection), glm::dvec3(settings.lightColor));
+    printCompositionCheck(parts, baseline);
+    picture::PeerRun run;
+    const uint32_t mapSize = o.peerMapSize > 0 ? o.peerMapSize : settings.shadowMapSize;
+    const render::LeafModel leaf = o.peerLeaf.empty() ? settings.leafModel : o.peerLeaf == "paper" ? render::LeafModel::Paper : render::LeafModel::Physical;
+    if (!picture::peerVisibilities(host, tree, baseline.aov, glm::dvec3(settings.lightDirection), mapSize, o.peers,
+                                   leaf == render::LeafModel::Paper, kTimedFrames, &run, error))
+        return (*error = "--peers: " + *error), false;
+    std::printf("picture_peers map=%u points=%zu occluder_map_ms=%.3f leaf=%s\n", run.mapSize, run.points, run.occluderMapMs,
+                render::leafModelName(leaf));
+    for (const picture::PixelVisibility& row : run.rows) {
+        const std::string shading = row.name == "exact" ? "exact_v" : "peer_" + row.name;
+        if (row.name != "exact")
+            std::printf("picture_peer_frame shading=%s light_pass_ms=%.3f lookup_ms=%.3f frame_ms=%.3f\n", shading.c_str(), row.lightPassMs,
+                        row.lookupMs, row.lightPassMs + row.lookupMs);
+        std::vector<render::Terms> terms = {render::Terms::Complete};
+        if (o.splits) terms.push_back(render::Terms::Direct);
+        for (render::Terms t : terms) {
+            PeerPicture p{shading, t, picture::composeWithV(parts, row.v, t == render::Terms::Complete)};
+            printErrorRows(shading, t, [&](size_t i) { return p.colour[i]; }, classes, ref);
+            if (t == render::Terms::Complete) printShift(shading, p.colour, baseline, classes);
+            pictures->push_back(std::move(p));
+        }
+    }
+    return true;
+}
+
+bool writePeerPictures(const std::string& dir, const std::vector<PeerPicture>& pictures, uint32_t width, uint32_t height, std::string* error) {
+    for (const PeerPicture& p : pictures)
+        if (!writeRgbExr(dir, p.shading + "_" + render::termsName(p.terms), width, height, [&](size_t i) { return p.colour[i]; }, error))
+            return false;
+    return true;
 }
 
 // FLIP on the pictures in `folder`: the script's lines, relayed to stdout.
@@ -538,6 +674,8 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
             return false;
         printBudget(images, firstScatter, classes, ref);
     }
+    std::vector<PeerPicture> peerPictures;
+    if (!o.peers.empty() && !runPeers(host, o, tree, settings, images[1], classes, ref, &peerPictures, error)) return false;
     if (!o.exrPath.empty() && !writePictures(o.exrPath, images, ref, classes, o.width, o.height, error)) return false;
     if (o.flipDir.empty() && !o.flip) return true;
     // Without --flip-dir the pictures go to a folder of this process's own, removed afterwards.
@@ -546,7 +684,8 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     std::error_code ec;
     if (o.flipDir.empty() && !std::filesystem::create_directory(folder, ec))
         return (*error = folder.string() + ": cannot make the FLIP folder: " + ec.message()), false;
-    bool ok = writeFlipPictures(folder.string(), shadings, images, ref, classes, o.width, o.height, error) && (!o.flip || runFlip(folder, error));
+    bool ok = writeFlipPictures(folder.string(), shadings, images, ref, classes, o.width, o.height, error) &&
+              writePeerPictures(folder.string(), peerPictures, o.width, o.height, error) && (!o.flip || runFlip(folder, error));
     if (o.flipDir.empty()) std::filesystem::remove_all(folder, ec);
     return ok;
 }

@@ -6,7 +6,8 @@
 include(${CMAKE_CURRENT_LIST_DIR}/smoke_run.cmake)
 file(MAKE_DIRECTORY "${WORK_DIR}")
 file(REMOVE "${WORK_DIR}/picture.exr")
-canopy_smoke_run(${TOOL} --width 48 --height 36 --leaves 300 --spp 4 --splits --bake-resolution 64 --exr ${WORK_DIR}/picture.exr --flip)
+canopy_smoke_run(${TOOL} --width 48 --height 36 --leaves 300 --spp 4 --splits --bake-resolution 64 --exr ${WORK_DIR}/picture.exr --flip
+                 --peers shadow_map_pcf,hashed_shadow_map_temporal --peer-map-size 256)
 if(NOT EXISTS "${WORK_DIR}/picture.exr")
   message(FATAL_ERROR "--exr ${WORK_DIR}/picture.exr was not written")
 endif()
@@ -34,6 +35,26 @@ foreach(shading canopy baseline)
     canopy_smoke_expect(canopy_picture "picture_flip shading=${shading} terms=${terms} class=foliage pixels=[1-9][0-9]* mean_flip=${num}\n")
   endforeach()
 endforeach()
+# --peers: each peer's V in the baseline's shading, the ray cast's V too (exact_v).
+canopy_smoke_expect(canopy_picture
+    "picture_peer_check composed=baseline_v pixels=[1-9][0-9]* max_abs=${num} rel_mae=${num}\n"
+    "picture_peers map=256 points=[1-9][0-9]* occluder_map_ms=${num} leaf=physical\n"
+    "picture_peer_frame shading=peer_shadow_map_pcf light_pass_ms=${num} lookup_ms=${num} frame_ms=${num}\n"
+    "picture_peer_frame shading=peer_hashed_shadow_map_temporal light_pass_ms=${num} lookup_ms=${num} frame_ms=${num}\n"
+    "picture_peer_shift shading=exact_v class=foliage pixels=[1-9][0-9]* rel_diff_to_baseline=${num}\n")
+foreach(shading peer_shadow_map_pcf peer_hashed_shadow_map_temporal exact_v)
+  foreach(terms complete direct)
+    canopy_smoke_expect(canopy_picture
+        "picture_error shading=${shading} terms=${terms} class=ground_shadowed pixels=[0-9]+ rel_mae=${num} mean_ratio=${num}\n"
+        "picture_flip shading=${shading} terms=${terms} class=foliage pixels=[1-9][0-9]* mean_flip=${num}\n")
+  endforeach()
+endforeach()
+# The composition with the baseline's own V is the baseline's picture (float rounding).
+string(REGEX MATCH "picture_peer_check [^\n]* rel_mae=(${num})" m "${out}")
+if(NOT m OR CMAKE_MATCH_1 GREATER 0.0001)
+  message(FATAL_ERROR "the baseline's own V composed is not its picture: ${m}")
+endif()
+canopy_smoke_refused(--peers ${TOOL} --peers shadow_map_pcf,oak)
 canopy_smoke_expect(canopy_picture "picture_flip shading=reference_halves terms=complete class=open_ground pixels=[1-9][0-9]* mean_flip=${num}\n")
 # Open ground, complete: within 5 % in the mean (measured 1.013 Canopy, 1.004 baseline at 4 samples).
 foreach(shading canopy baseline)

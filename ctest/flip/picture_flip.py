@@ -75,7 +75,10 @@ def main(argv):
     for terms in TERMS:
         reference_path = os.path.join(folder, f"reference_{terms}.exr")
         reference = tone_map(np, load(flip, reference_path))
-        for shading in SHADINGS:
+        # canopy_picture --peers adds the peers' pictures: peer_METHOD_TERMS.exr and exact_v_TERMS.exr.
+        extra = sorted(name[:-len(f"_{terms}.exr")] for name in os.listdir(folder)
+                       if name.endswith(f"_{terms}.exr") and (name.startswith("peer_") or name.startswith("exact_v_")))
+        for shading in SHADINGS + extra:
             path = os.path.join(folder, f"{shading}_{terms}.exr")
             if os.path.isfile(path) or terms == "complete":  # the splits only with --splits
                 per_class(shading, terms, reference, reference_path, path)

@@ -96,6 +96,8 @@ foreach(pattern "\n\\| 64 \\| 1 \\| 64 \\| ${cell} \\| ${cell} \\|" "\\| Eq. 4 \
                 "\n\\| 8 \\| d\\+s\\+p\\+s\\+p\\+s\\+p\\+s \\| " "\n\\| close_up \\| nearest \\| 3 \\| "
                 "\n\\| Canopy \\| complete vs sun \\+ sky \\| ${cell} \\| ${cell} / ${cell} / ${cell} \\|"
                 "\n\\| baseline \\| direct only vs the sun alone \\| ${cell} \\| ${cell} / ${cell} / ${cell} \\|"
+                "\n\\| baseline, V of `shadow_map_pcf` \\| complete vs sun \\+ sky \\| ${cell} \\| ${cell} / ${cell} / ${cell} \\|"
+                "\n\\| baseline, V exact \\(ray cast\\) \\| direct only vs the sun alone \\| — \\| ${cell} / ${cell} / ${cell} \\|"
                 "\n\\| the reference's own noise \\| its two halves \\| — \\| ${cell} / — / ${cell} \\|")
   if(NOT md MATCHES "${pattern}")
     message(FATAL_ERROR "canopy report: report.md has no row matching '${pattern}'")

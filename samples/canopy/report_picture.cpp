@@ -5,6 +5,7 @@
 // own noise on the same classes.
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "report_sections.h"
 
@@ -40,6 +41,25 @@ const char* termsLabel(const std::string& terms) {
     return terms == "ambient" ? "ambient only vs the sky alone" : terms == "direct" ? "direct only vs the sun alone" : "complete vs sun + sky";
 }
 
+// canopy_picture --peers: each peer's V in the baseline's shading (its frame column: the peer's light
+// pass + its lookup at every covered pixel), then the ray cast's V in the same shading.
+void writePeerRows(std::ostream& md, const ToolRun& run) {
+    std::vector<std::pair<std::string, std::string>> rows;  // shading, label
+    for (const Record* frame : run.select("picture_peer_frame"))
+        rows.push_back({frame->text("shading"), "baseline, V of `" + frame->text("shading").substr(5) + "`"});
+    if (!rows.empty()) rows.push_back({"exact_v", "baseline, V exact (ray cast)"});
+    for (const auto& [shading, label] : rows)
+        for (const char* terms : {"complete", "direct"}) {
+            if (!find(run, "picture_error", shading, terms, "foliage")) continue;
+            std::string ms = "—";
+            for (const Record* frame : run.select("picture_peer_frame"))
+                if (frame->text("shading") == shading) ms = fmt(frame->number("frame_ms"));
+            md << "| " << label << " | " << termsLabel(terms) << " | " << ms << " |";
+            for (const auto& [key, unusedLabel] : kClasses) md << " " << cell(run, shading, terms, key) << " |";
+            md << "\n";
+        }
+}
+
 void writeScene(std::ostream& md, const std::string& scene, const ToolRun& run) {
     const std::vector<const Record*> head = run.select("picture");
     md << "### picture: " << scene << "\n\n`" << run.command << "`";
@@ -61,6 +81,7 @@ void writeScene(std::ostream& md, const std::string& scene, const ToolRun& run) 
         for (const auto& [key, label] : kClasses) md << " " << cell(run, shading, terms, key) << " |";
         md << "\n";
     }
+    writePeerRows(md, run);
     md << "| the reference's own noise | its two halves | — |";
     for (const auto& [key, label] : kClasses) {
         const Record* noise = find(run, "picture_noise", "", "", key);
@@ -89,9 +110,15 @@ void writePictureSection(std::ostream& md, ReportInput& in) {
     md << "The report's runs are small (the default tree at 160×120 and 32 samples per pixel with the splits, the "
           "other scenes at 120×90 and 16, complete only; `--quick`: the default tree at 48×36 and 4), so that the "
           "section adds about a minute on 2 cores; at these sample counts the noise row is a sizeable part of each "
-          "relative MAE and FLIP. docs/picture.md has the large figures and the command that makes them. The peers' "
-          "shadings are left out: their V is computed by canopy_peers' own passes at sample points, not by the "
-          "renderer's shading, so each would first have to become a renderer lighting mode.\n\n";
+          "relative MAE and FLIP. docs/picture.md has the large figures and the command that makes them.\n\n";
+    md << "The peers' rows (`--peers`, docs/picture.md \"The peers' shading\") are the baseline's shading with each "
+          "canopy_peers method's V in place of its depth map's: per pixel the baseline's ambient plus its unshadowed sun "
+          "(albedo × light colour × max(n·l, 0)) × the peer's V, looked up at the AOV's position from the peer's own light "
+          "pass (Canopy's light projection, the baseline's shadow-map size, the wood's shadow from one shared occluder "
+          "map). Their frame column is the peer's light pass + its lookup at every covered pixel (GPU, median of 5; no "
+          "main pass, no occluder map): not a frame time like the renderers' rows. Their sky-only row would be the "
+          "baseline's. The exact row puts the ray cast's V in the same shading: the error left there is the "
+          "baseline's shading, not its shadowing.\n\n";
     for (size_t i = 0; i < in.m.pictures.size() && i < in.sweep.pictures.size(); ++i)
         writeScene(md, in.sweep.pictures[i].first, in.m.pictures[i]);
 }

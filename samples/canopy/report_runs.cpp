@@ -319,11 +319,13 @@ Sweep makeSweep(bool quick) {
     }
     // The default tree with the splits (sky alone, sun alone), the other scenes complete only, smaller:
     // together about a minute on the 2-core machine (docs/picture.md has the large figures).
-    s.pictures = {{"default", pick(Args{"--width", "160", "--height", "120", "--spp", "32", "--splits", "--flip"},
-                                   Args{"--width", "48", "--height", "36", "--spp", "4", "--splits", "--bake-resolution", "64", "--flip"})}};
+    // Every peer's V in the baseline's shading (--peers all); --quick: the depth map's alone, at a 512 map.
+    s.pictures = {{"default", pick(Args{"--width", "160", "--height", "120", "--spp", "32", "--splits", "--flip", "--peers", "all"},
+                                   Args{"--width", "48", "--height", "36", "--spp", "4", "--splits", "--bake-resolution", "64", "--flip",
+                                        "--peers", "shadow_map_pcf", "--peer-map-size", "512"})}};
     if (!quick)
         for (const char* scene : {"birch", "quaternius", "forest"})
-            s.pictures.push_back({scene, Args{"--width", "120", "--height", "90", "--spp", "16", "--flip"}});
+            s.pictures.push_back({scene, Args{"--width", "120", "--height", "90", "--spp", "16", "--flip", "--peers", "all"}});
     return s;
 }
 

@@ -35,22 +35,6 @@ bool loadGltf(const fs::path& path, bool birch, scene::Scene* out, std::string* 
     return true;
 }
 
-// The wood (Occluder primitives other than a ground plane), in the order canopy_lighting_error
-// samples it: primitives in order, triangles in order, degenerate ones skipped.
-std::vector<glm::dvec3> woodTriangles(const scene::Scene& s) {
-    std::vector<glm::dvec3> out;
-    for (const scene::Primitive& p : s.primitives) {
-        if (p.surface == scene::SurfaceClass::Foliage || p.name == "ground") continue;
-        if (p.surface != scene::SurfaceClass::Occluder) continue;
-        for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
-            const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
-            if (!(0.5 * glm::length(glm::cross(b - a, c - a)) > 0)) continue;
-            out.insert(out.end(), {a, b, c});
-        }
-    }
-    return out;
-}
-
 using bench::FixedRandom;
 
 glm::dvec3 vertexOf(const scene::CanopyGeometry& g, uint32_t index) {
@@ -157,6 +141,22 @@ double maskTexel(const scene::CanopyGeometry& g, uint32_t layer, int x, int y) {
 
 }  // namespace
 
+// The wood (Occluder primitives other than a ground plane), in the order canopy_lighting_error
+// samples it: primitives in order, triangles in order, degenerate ones skipped.
+std::vector<glm::dvec3> woodTrianglesOf(const scene::Scene& s) {
+    std::vector<glm::dvec3> out;
+    for (const scene::Primitive& p : s.primitives) {
+        if (p.surface == scene::SurfaceClass::Foliage || p.name == "ground") continue;
+        if (p.surface != scene::SurfaceClass::Occluder) continue;
+        for (size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+            const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
+            if (!(0.5 * glm::length(glm::cross(b - a, c - a)) > 0)) continue;
+            out.insert(out.end(), {a, b, c});
+        }
+    }
+    return out;
+}
+
 bool loadPeerScene(const std::string& which, uint32_t leaves, PeerScene* out, std::string* error) {
     out->name = which;
     if (which == "default") {
@@ -178,7 +178,7 @@ bool loadPeerScene(const std::string& which, uint32_t leaves, PeerScene* out, st
         return false;
     }
     out->foliage = scene::buildCanopyGeometry(out->scene, /*includeOccluders*/ false);
-    out->wood = woodTriangles(out->scene);
+    out->wood = woodTrianglesOf(out->scene);
     double sum = 0;
     for (float t : out->foliage.leafTransparency) sum += t;
     out->sceneAlpha = sum / double(std::max<size_t>(out->foliage.leafTransparency.size(), 1));
@@ -258,7 +258,7 @@ void ExactReference::transmittance(const glm::dvec3& lightDirection, const std::
             if (!isWood && tri.leafId == p.leafId) continue;
             if (isWood && (woodHit || tri.index + 1 == p.woodTriangle)) continue;
             reference::Hit hit;
-            if (!reference::intersect(p.position, towardsLight, tri, &hit) || !(hit.t > 1e-9)) continue;
+            if (!reference::intersect(p.position, towardsLight, tri, &hit) || !(hit.t > selfDistance_)) continue;
             if (isWood) {
                 woodHit = true;
                 continue;

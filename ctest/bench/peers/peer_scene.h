@@ -32,6 +32,9 @@ struct PeerScene {
 // .gltf/.glb. False with `error` naming the file and the problem.
 bool loadPeerScene(const std::string& which, uint32_t leaves, PeerScene* out, std::string* error);
 
+// PeerScene::wood of a scene: its Occluder primitives other than a ground plane, triangle list.
+std::vector<glm::dvec3> woodTrianglesOf(const scene::Scene& s);
+
 enum class PointKind : uint32_t { Leaf = 0, Ground = 1, Wood = 2 };
 
 struct SamplePoint {
@@ -61,8 +64,12 @@ public:
     explicit ExactReference(const PeerScene& s);
     void transmittance(const glm::dvec3& lightDirection, const std::vector<SamplePoint>& points,
                        std::vector<double>* withWood, std::vector<double>* foliageOnly = nullptr) const;
+    // Crossings nearer than this along the ray are not counted. Points with no leaf id (an AOV's
+    // positions, canopy_picture's peers) leave their own surface there, within float precision.
+    void setSelfDistance(double metres) { selfDistance_ = metres; }
 
 private:
+    double selfDistance_ = 1e-9;
     const PeerScene& scene_;
     std::vector<reference::Triangle> triangles_;   // foliage (leafId > 0) then wood (leafId 0)
     size_t foliageTriangles_ = 0;
