@@ -557,7 +557,9 @@ void printShift(const std::string& shading, const std::vector<glm::dvec3>& colou
 bool runPeers(host::VulkanHost& host, const Options& o, const scene::Scene& tree, const render::RenderSettings& settings,
               const render::RenderedImage& baseline, const std::vector<uint32_t>& classes, const ReferenceImages& ref,
               std::vector<PeerPicture>* pictures, std::string* error) {
-    if (baseline.aov.lightCount != 1) return (*error = "--peers: the peers' shading takes one sun, the frame has " + std::to_string(baseline.aov.lightCount) + " lights"), false;
+    if (baseline.aov.lightCount != 1)
+        return (*error = "--peers: the peers' shading takes one sun, the frame has " + std::to_string(baseline.aov.lightCount) + " lights"),
+               false;
     render::RenderedImage ambient, albedo;
     render::Camera unusedCamera;
     double unusedMs = 0.0;
