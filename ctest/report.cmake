@@ -21,7 +21,7 @@ if(TARGET canopy_runner)  # absent with -DCANOPY_BUILD_SAMPLES=OFF
             -DTOOLS_DIR=${CANOPY_TOOLS_OUTPUT_DIR}
             -DGNUPLOT=${CANOPY_GNUPLOT} -P ${CMAKE_CURRENT_LIST_DIR}/report/report_smoke.cmake)
   set_tests_properties(report_smoke PROPERTIES ENVIRONMENT "${CANOPY_TEST_ENV}" LABELS "gpu;bench;report"
-    TIMEOUT 500 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")  # 500: ~340 s on the loaded 2-core machine before canopy_forest_vista
+    TIMEOUT 900 SKIP_REGULAR_EXPRESSION "CANOPY_NO_DEVICE")  # 900: 228 s at load 15 with the main pass pre-specialised (it timed out at 500 s there before)
 endif()
 
 # The report's paired headlines (median, min-max, NOISE) read back from the tools' lines, and the one
