@@ -437,14 +437,15 @@ TEST(ImpostorShadow, TheGroundUnderFarTreesIsShadowed) {
 
 namespace {
 
-// The far tier's light economies (RenderSettings::impostorLightCull) on and off, on the 400-tree forest
-// seen in part from above under 3 cascades, V against the exact ray cast of every tree's leaves: the
-// error and mean V of the ground and the foliage, errors[0] with them off, errors[1] on; `culled` the
-// trees each left out of the light pass.
-void lightEconomies(float switchPixels, test::AovError errors[2], size_t culled[2]) {
+// One of the far tier's light economies off and on (`toggle`: RenderSettings::impostorLightCull, or
+// farCasterTiles), on the 400-tree forest seen in part from above under 3 cascades, V against the
+// exact ray cast of every tree's leaves: the error and mean V of the ground and the foliage, errors[0]
+// with it off, errors[1] on; `counts` the renderer's counts after each second frame.
+void lightEconomies(float switchPixels, void (*toggle)(render::RenderSettings*, bool), test::AovError errors[2],
+                    render::SceneCounts counts[2]) {
     const scene::Scene scene = forestOf(400);
     const std::unique_ptr<reference::LightCasters> casters = test::castersOf(scene);
-    for (const bool cull : {false, true}) {
+    for (const bool on : {false, true}) {
         render::RenderSettings s = bench::vAgainstRayCastSettings(160, 120, 256);
         s.cameraPosition = glm::vec3(10.f, 50.f, -8.f);
         s.cameraTarget = glm::vec3(10.f, 0.f, 4.f);
@@ -453,21 +454,26 @@ void lightEconomies(float switchPixels, test::AovError errors[2], size_t culled[
         s.lod = s.impostors = true;
         s.impostorPixels = switchPixels;
         s.impostorCell = 8;
-        s.impostorLightCull = cull;
+        toggle(&s, on);
         Renderer r = makeRenderer(scene, s);
         ASSERT_TRUE(r.renderer);
         renderAt(r, *s.cameraPosition, *s.cameraTarget);  // the first frame: no cascades known yet, nothing culled
         EXPECT_EQ(r.renderer->counts().farLightCulled, 0u);
         const render::RenderedImage img = renderAt(r, *s.cameraPosition, *s.cameraTarget);
-        culled[cull] = r.renderer->counts().farLightCulled;
-        errors[cull] = test::aovError(bench::aovPlanesOf(img.aov, 0), *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
-        std::printf("switch %g px, far tier's light economies %s: %zu of 400 trees left out of the light pass; ground %zu pixels, V MAE "
-                    "%.4f, mean V %.4f (exact %.4f); foliage %zu pixels, V MAE %.4f, mean V %.4f (exact %.4f)\n",
-                    double(switchPixels), cull ? "on" : "off", culled[cull], errors[cull].receiver.pixels, errors[cull].receiver.meanAbsolute,
-                    errors[cull].receiver.meanRendered, errors[cull].receiver.meanExact, errors[cull].foliage.pixels,
-                    errors[cull].foliage.meanAbsolute, errors[cull].foliage.meanRendered, errors[cull].foliage.meanExact);
+        counts[on] = r.renderer->counts();
+        errors[on] = test::aovError(bench::aovPlanesOf(img.aov, 0), *casters, bench::aovLightOf(render::createdLights(s).front()), 1e-3);
+        const size_t lastLayer = counts[on].lightLayerInstances.empty() ? 0 : counts[on].lightLayerInstances.back();
+        std::printf("switch %g px, economy %s: of 400 trees %zu left out of the light pass, %zu cast by tiles; last layer %zu "
+                    "instances; ground %zu pixels, V MAE %.4f, mean V %.4f (exact %.4f); foliage %zu pixels, V MAE %.4f, mean V "
+                    "%.4f (exact %.4f)\n",
+                    double(switchPixels), on ? "on" : "off", counts[on].farLightCulled, counts[on].farLightTiled, lastLayer,
+                    errors[on].receiver.pixels, errors[on].receiver.meanAbsolute, errors[on].receiver.meanRendered,
+                    errors[on].receiver.meanExact, errors[on].foliage.pixels, errors[on].foliage.meanAbsolute,
+                    errors[on].foliage.meanRendered, errors[on].foliage.meanExact);
     }
 }
+
+void cullFarCasters(render::RenderSettings* s, bool on) { s->impostorLightCull = on; }
 
 void expectSameLight(const test::AovError errors[2]) {
     ASSERT_GT(errors[0].receiver.pixels, 2000u);
@@ -492,10 +498,28 @@ void expectSameLight(const test::AovError errors[2]) {
 // into it (seen: the ground's mean V then differs).
 TEST(ImpostorShadow, FarCastersOutOfViewShadeNothingInView) {
     test::AovError errors[2];
-    size_t culled[2] = {};
-    lightEconomies(1e6f, errors, culled);  // every tree an impostor alone
-    EXPECT_EQ(culled[0], 0u);
-    EXPECT_GT(culled[1], 100u);
+    render::SceneCounts counts[2];
+    lightEconomies(1e6f, [](render::RenderSettings* s, bool on) { s->farCasterTiles = 0, cullFarCasters(s, on); }, errors,
+                   counts);  // every tree an impostor alone
+    EXPECT_EQ(counts[0].farLightCulled, 0u);
+    EXPECT_GT(counts[1].farLightCulled, 100u);
+    expectSameLight(errors);
+}
+
+// The far casters merged per ground tile (RenderSettings::farCasterTiles, far_caster_tiles.h): the
+// 400-tree forest, every tree an impostor alone, with the far caster culling, tiles of about 16
+// trees against none: the light pass's last layer draws a tile as one instance, and V against the
+// exact ray cast moves by at most 1e-3 on the ground and the foliage (the same leaves, the same
+// places; the tile's transform is applied on the CPU, the trees' on the GPU).
+TEST(ImpostorShadow, TiledFarCastersShadeAsTheirTrees) {
+    test::AovError errors[2];
+    render::SceneCounts counts[2];
+    lightEconomies(1e6f, [](render::RenderSettings* s, bool on) { s->farCasterTiles = on ? 16u : 0u; }, errors, counts);
+    EXPECT_EQ(counts[0].farLightTiled, 0u);
+    EXPECT_GT(counts[1].farLightTiled, 100u);
+    ASSERT_FALSE(counts[0].lightLayerInstances.empty());
+    ASSERT_EQ(counts[0].lightLayerInstances.size(), counts[1].lightLayerInstances.size());
+    EXPECT_LT(counts[1].lightLayerInstances.back() * 4, counts[0].lightLayerInstances.back());
     expectSameLight(errors);
 }
 
@@ -505,8 +529,8 @@ TEST(ImpostorShadow, FarCastersOutOfViewShadeNothingInView) {
 // seen failing with the coarsest level given in the finer layers instead of the coarser ones).
 TEST(ImpostorShadow, CoarseOuterLayersShadeAsTheFullOnes) {
     test::AovError errors[2];
-    size_t culled[2] = {};
-    lightEconomies(12.f, errors, culled);
+    render::SceneCounts counts[2];
+    lightEconomies(12.f, cullFarCasters, errors, counts);
     expectSameLight(errors);
 }
 

@@ -11,7 +11,7 @@
 // Options: --trees N (10000) --leaves L (1000) --size WxH (960x540) --impostors PX (12) --reps R (3)
 //          --shadow-distance D (0: the far plane; with LOD on only) --map N (1024) --impostor-cell C (32)
 //          --assets A (3) --inner-cascades-reach R (-1: from the view; 0: none; with LOD on only)
-//          --height H (40) --outside D (30) --look-in L (330) --speedup on|off (on: the both-off frame,
+//          --far-caster-tiles N (64; 0: off) --height H (40) --outside D (30) --look-in L (330) --speedup on|off (on: the both-off frame,
 //          which draws every leaf of every tree, is the slow part).
 // Prints `vista_frame` rows (trees config light_ms depth_ms main_pass_ms frame_ms cpu_ms), then the
 // headlines; the first line is `device: ...`.
@@ -49,6 +49,7 @@ struct Options {
     bench::ImageSize size{960, 540};
     float impostorPixels = 12.f, height = 40.f, outside = 30.f, lookIn = 330.f, shadowDistance = 0.f;
     float innerCascadesReach = render::RenderSettings{}.innerCascadesReach;
+    uint32_t farCasterTiles = render::RenderSettings{}.farCasterTiles;
     bool speedup = true;
     uint32_t fly = 0, flyTrees = 900, flyStride = 2;
 };
@@ -75,6 +76,8 @@ bool parseArgs(int argc, char** argv, Options* o) {
     bench::addFloat(app, "--inner-cascades-reach", &o->innerCascadesReach, -1.f, 1e6f,
                     "where the cascades before the last end with LOD on (RenderSettings::innerCascadesReach; -1: from the "
                     "view, 0: none, every split following the shadow distance)");
+    bench::addUint(app, "--far-caster-tiles", &o->farCasterTiles, 0, 1000000,
+                   "with LOD on: the far casters cast per ground tile of about N trees (RenderSettings::farCasterTiles; 0: off)");
     bench::addUint(app, "--fly", &o->fly, 0, 1000, "stable in motion: N frames flying in 0.5 m a frame, V against the exact (0: off)");
     bench::addUint(app, "--fly-trees", &o->flyTrees, 1, 100000, "trees of the fly-over's forest");
     bench::addUint(app, "--fly-stride", &o->flyStride, 1, 64, "the fly-over compares every S-th pixel in x and y");
@@ -108,7 +111,7 @@ bool makeVista(host::VulkanHost& host, const Options& o, uint32_t trees, bool lo
     s.impostorPixels = o.impostorPixels;
     s.lightMapSize = o.map;
     s.impostorCell = o.impostorCell;
-    if (lod) s.shadowDistance = o.shadowDistance, s.innerCascadesReach = o.innerCascadesReach;
+    if (lod) s.shadowDistance = o.shadowDistance, s.innerCascadesReach = o.innerCascadesReach, s.farCasterTiles = o.farCasterTiles;
     v->trees = trees;
     v->label = lod ? "lod_far_tier" : "full_detail";
     v->renderer = render::SceneRenderer::create(host, forest, s, error);
@@ -178,6 +181,7 @@ bool runFly(host::VulkanHost& host, const Options& o, std::string* error) {
     s.lod = s.impostors = true;
     s.impostorPixels = o.impostorPixels;
     s.innerCascadesReach = o.innerCascadesReach;
+    s.farCasterTiles = o.farCasterTiles;
     const glm::vec3 start(0.f, o.height, nearEdge(forest) - o.outside), look(0.f, -o.height, o.lookIn);
     s.cameraPosition = start;
     s.cameraTarget = start + look;

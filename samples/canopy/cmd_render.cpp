@@ -59,6 +59,7 @@ struct RenderOptions {
     float impostorPixels = 0.f;  // --impostors PX: the far tier's switch size (0: off)
     uint32_t impostorLightLeaves = canopy::render::RenderSettings{}.impostorLightLeaves;  // --impostor-light-leaves K
     std::string impostorLightCull = "on";  // --impostor-light-cull on|off
+    uint32_t farCasterTiles = canopy::render::RenderSettings{}.farCasterTiles;  // --far-caster-tiles N
     float lodFullPixels = 4.f, lodLowestPixels = 0.5f;
     uint32_t lodLevelsPerOctave = 4;
     std::vector<std::string> foliage, occluder, receiver;
@@ -136,6 +137,7 @@ bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, s
     settings->impostorPixels = o.impostorPixels;
     settings->impostorLightLeaves = o.impostorLightLeaves;
     settings->impostorLightCull = o.impostorLightCull == "on";
+    settings->farCasterTiles = o.farCasterTiles;
     if (settings->impostors && !(std::isfinite(o.impostorPixels) && o.impostorPixels > 0.f))
         return (*error = "--impostors must be a finite number of pixels > 0 (0: off)"), false;
     scene::LodSettings& l = settings->lodSettings;
@@ -386,8 +388,8 @@ void printSummary(const RenderOptions& o, const host::VulkanHost& host, const re
         layers += " " + std::to_string(int(std::lround(c.lightLayerReach[l]))) + " m: " + std::to_string(c.lightLayerInstances[l]) + ";";
     if (!layers.empty()) std::fprintf(stderr, "canopy render: light pass layers (reach: instances drawn):%s\n", layers.c_str());
     if (c.impostors > 0 || c.farLightCulled > 0)
-        std::fprintf(stderr, "canopy render: far tier: %zu trees drawn as impostors, %zu left out of the light pass (their light columns miss the view)\n",
-                     c.impostors, c.farLightCulled);
+        std::fprintf(stderr, "canopy render: far tier: %zu trees drawn as impostors, %zu left out of the light pass (their light columns miss the view), "
+                     "%zu cast through their tiles' draws\n", c.impostors, c.farLightCulled, c.farLightTiled);
     std::fprintf(stderr, "canopy render: lighting: %s, terms %s, model %s; camera (%.3g, %.3g, %.3g) -> (%.3g, %.3g, %.3g)\n",
                  render::lightingName(settings.lighting), render::termsName(settings.terms),
                  render::modelName(settings.model), camera.position.x, camera.position.y, camera.position.z,
@@ -545,6 +547,10 @@ void addRenderCommand(CLI::App& app) {
                     "misses the view (it shades nothing there), and a tree inside a finer cascade's window at its coarsest "
                     "level in the coarser ones (shading reads the finer one there); with cascades, from the second frame on")
         ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+    cmd->add_option("--far-caster-tiles", options->farCasterTiles,
+                    "The far tier: the trees of a ground tile of about N trees cast as one light-pass instance when every one "
+                    "is drawn as its impostor only (the same leaves as their own instances); 0 = off")
+        ->check(CLI::Range(0u, 1000000u))->capture_default_str();
     cmd->add_option("--lod-levels-per-octave", options->lodLevelsPerOctave,
                     "Level of detail: levels per halving of the leaf count (1..64)")->capture_default_str();
     cmd->add_option("--foliage", options->foliage,

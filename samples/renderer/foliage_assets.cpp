@@ -43,6 +43,22 @@ void appendTransformRows(const float* m, std::vector<float>* rows) {
         for (int c = 0; c < 4; ++c) rows->push_back(m[4 * c + r]);
 }
 
+GeometryDesc foliageArrays(const std::vector<float>& positions, const std::vector<float>& texcoords, const std::vector<uint32_t>& leafIds,
+                           const std::vector<uint32_t>& maskLayers, const std::vector<uint32_t>& indices, uint32_t leafCount,
+                           const float* leafTransparency) {
+    GeometryDesc d;
+    d.positions = positions.data();
+    d.texcoords = texcoords.data();
+    d.leafIds = leafIds.data();
+    d.maskLayers = maskLayers.data();
+    d.vertexCount = uint32_t(leafIds.size());
+    d.indices = indices.data();
+    d.indexCount = uint32_t(indices.size());
+    d.leafCount = leafCount;
+    d.leafTransparency = leafTransparency;
+    return d;
+}
+
 FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, const PackedScene& packed, bool forceCountWeighting,
                              const scene::SceneWind* wind, bool leafGrowth, bool opaqueLamina, FeatureReport* report,
                              const std::string* messages) {
@@ -66,15 +82,7 @@ FoliageAssets::FoliageAssets(Context* context, const scene::Scene& scene, const 
         const std::vector<glm::mat4>* placements = a > 0 ? &scene.instanceSets[a - 1].transforms : nullptr;
         if (arr.indices.empty() || (placements && placements->empty())) continue;
         FoliageMeshDesc desc;
-        desc.arrays.positions = arr.positions.data();
-        desc.arrays.texcoords = arr.texcoords.data();
-        desc.arrays.leafIds = arr.leafIds.data();
-        desc.arrays.maskLayers = arr.maskLayers.data();
-        desc.arrays.vertexCount = uint32_t(arr.leafIds.size());
-        desc.arrays.indices = arr.indices.data();
-        desc.arrays.indexCount = uint32_t(arr.indices.size());
-        desc.arrays.leafCount = g.leafCount;
-        desc.arrays.leafTransparency = g.leafTransparency.data();
+        desc.arrays = foliageArrays(arr.positions, arr.texcoords, arr.leafIds, arr.maskLayers, arr.indices, g.leafCount, g.leafTransparency.data());
         desc.arrays.wind = wind ? arr.wind.data() : nullptr;
         desc.masks = g.masks();
         desc.forceCountWeighting = forceCountWeighting;

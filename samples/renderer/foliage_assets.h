@@ -57,4 +57,10 @@ private:
 // The 3x4 row-major object -> world rows of a column-major glm matrix (FoliageDraw::transforms).
 void appendTransformRows(const float* columnMajor4x4, std::vector<float>* rows);
 
+// GeometryDesc (CpuArrays) over one mesh's packed arrays: 3 floats a vertex of `positions`, 2 of
+// `texcoords`, the leaf ids 1..leafCount with their transparencies, triangles of `indices`.
+GeometryDesc foliageArrays(const std::vector<float>& positions, const std::vector<float>& texcoords, const std::vector<uint32_t>& leafIds,
+                           const std::vector<uint32_t>& maskLayers, const std::vector<uint32_t>& indices, uint32_t leafCount,
+                           const float* leafTransparency);
+
 }  // namespace canopy::render

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "camera.h"
+#include "far_caster_tiles.h"
 #include "foliage_assets.h"
 #include "lod_stage.h"
 
@@ -99,6 +100,16 @@ void LightStage::createCanopy(const scene::Scene& scene, const RenderSettings& s
                                               lod_ != nullptr, plan_.physicalLeaf, report, &messages_);
     selfShadowSlots_ = plan_.selfMaps ? assets_->assignSelfShadowSlots() : 0;
     for (const SceneLight& light : lights_) createPass(light, settings, report);
+    if (lod_ && lod_->tiled()) createFarCasterTiles(scene, settings, report);
+}
+
+void LightStage::createFarCasterTiles(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report) {
+    farTiles_ = std::make_unique<FarCasterTiles>(context_, scene, *lod_, settings.impostorLightLeaves, settings.forceAllPaths,
+                                                 plan_.physicalLeaf, report, &messages_);
+    for (const Pass& pass : passes_)
+        for (const FoliageMesh* mesh : farTiles_->meshes())
+            if (prepareLightPassMesh(pass.pass, mesh) != Result::Success)
+                throw std::runtime_error("canopy::prepareLightPassMesh failed for a far casters' tile: " + messages_);
 }
 
 // Light 0 keeps the names of the single-light renderer ("canopy.light_pass"); light k > 0 is "canopy.light_pass_k".
@@ -384,6 +395,8 @@ const std::vector<FoliageDraw>& LightStage::lodDraws() {
             d.selfShadowSlot = whole.selfShadowSlot;
             lodLightDraws_.push_back(d);
         }
+        if (farTiles_)
+            for (const uint32_t tile : lod_->drawnFarTiles(size_t(asset))) lodLightDraws_.push_back(farTiles_->draw(size_t(asset), tile));
     }
     return lodLightDraws_;
 }

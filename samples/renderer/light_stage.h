@@ -37,6 +37,7 @@
 
 namespace canopy::render {
 
+class FarCasterTiles;
 class FoliageAssets;
 class LodStage;
 
@@ -113,6 +114,7 @@ public:
 
 private:
     void createCanopy(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
+    void createFarCasterTiles(const scene::Scene& scene, const RenderSettings& settings, FeatureReport* report);
     void createPass(const SceneLight& light, const RenderSettings& settings, FeatureReport* report);
     void fillShaderLights();
     void createEmptyLightMap(FeatureReport* report);
@@ -131,6 +133,7 @@ private:
     bool reuseMap_ = false;
     Context* context_ = nullptr;
     std::unique_ptr<FoliageAssets> assets_;
+    std::unique_ptr<FarCasterTiles> farTiles_;  // with lod_'s tiles (LodStage::tileFarCasters); before assets_ goes
     const LodStage* lod_ = nullptr;
     std::vector<FoliageDraw> lodLightDraws_;  // this frame's draws with level of detail (every light's)
     // One pass per light, with what its last record was made of (RenderSettings::reuseLightMap).

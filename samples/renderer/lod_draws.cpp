@@ -19,11 +19,9 @@ public:
     const scene::LodLevel& operator()(uint32_t index) {
         if (index >= levels_.size()) levels_.resize(size_t(index) + 1), known_.resize(size_t(index) + 1, false);
         if (!known_[index]) {
-            // The far level never draws more leaves than the settings' coarsest level.
-            const uint32_t coarsest = scene::lodLevelLeaves(lod_, settings_, scene::lodLevelIndex(lod_, settings_, 0.f));
-            const uint32_t leaves =
-                index == kFarLevel ? std::min(farLeaves_, coarsest) : scene::lodLevelLeaves(lod_, settings_, index);
-            levels_[index] = scene::lodLevel(lod_, leaves), known_[index] = true;
+            levels_[index] = index == kFarLevel ? farLightLevel(lod_, settings_, farLeaves_)
+                                                : scene::lodLevel(lod_, scene::lodLevelLeaves(lod_, settings_, index));
+            known_[index] = true;
         }
         return levels_[index];
     }
@@ -75,6 +73,12 @@ std::vector<uint32_t> groupBy(const std::vector<uint64_t>& key, std::vector<std:
 
 }  // namespace
 
+scene::LodLevel farLightLevel(const scene::FoliageLod& lod, const scene::LodSettings& settings, uint32_t farLightLeaves) {
+    // The far level never draws more leaves than the settings' coarsest level.
+    const uint32_t coarsest = scene::lodLevelLeaves(lod, settings, scene::lodLevelIndex(lod, settings, 0.f));
+    return scene::lodLevel(lod, std::min(farLightLeaves, coarsest));
+}
+
 void LodDraws::build(const scene::FoliageLod& lod, const scene::LodSettings& settings, const FoliageMesh* mesh, const float* transforms,
                      uint32_t count, const LodView& view, const LightCascadesInfo* info, bool enabled) {
     lightDraws_.clear(), lightDetails_.clear(), lightTransforms_.clear();
@@ -99,7 +103,7 @@ void LodDraws::build(const scene::FoliageLod& lod, const scene::LodSettings& set
         if (farTier && view.farTierFades[i] >= 1.f) {
             if (view.farLightCulled && view.farLightCulled[i]) {
                 lightKey[i] = kNoLightDraw;
-                ++farLightCulled_;
+                farLightCulled_ += view.farLightCulled[i] == kFarCasterCulled ? 1u : 0u;
                 continue;
             }
             for (uint32_t c = 0; c < std::max(cascades, 1u); ++c) lightKey[i] |= uint64_t(LevelCache::kFarLevel) << (8 * c);

@@ -27,10 +27,16 @@ struct LodView {
     // canopy/lod.h's lodLevel) whatever its LOD level; 0 keeps its LOD level.
     const float* farTierFades = nullptr;
     uint32_t farLightLeaves = 0;
-    // Per instance, or null: 1 where an instance at fade 1 shades nothing in view through the light
-    // map (LodStage::build's far caster culling), so it is left out of the light draws.
+    // Per instance, or null: kFarCasterCulled where an instance at fade 1 shades nothing in view
+    // through the light map (LodStage::build's far caster culling), kFarCasterTiled where its tile
+    // casts it (far_caster_tiles.h); either way it is left out of these light draws.
     const uint8_t* farLightCulled = nullptr;
 };
+inline constexpr uint8_t kFarCasterCulled = 1, kFarCasterTiled = 2;
+
+// The far tier's light level of an asset (LodView::farLightLeaves leaves, at most the settings'
+// coarsest level's).
+scene::LodLevel farLightLevel(const scene::FoliageLod& lod, const scene::LodSettings& settings, uint32_t farLightLeaves);
 
 struct LodShadingGroup {
     scene::LodLevel level;        // index prefix, growth (the count weight is the light pass's)
@@ -61,7 +67,7 @@ public:
     uint64_t shadingLeaves() const { return shadingLeaves_; }
     // Per instance (in the order given): its shading level's leaf count.
     const std::vector<uint32_t>& instanceLeaves() const { return instanceLeaves_; }
-    // Far-tier instances the last build left out of the light draws (LodView::farLightCulled).
+    // Far-tier instances the last build left out of the light draws as culled (kFarCasterCulled).
     uint32_t farLightCulled() const { return farLightCulled_; }
 
 private:

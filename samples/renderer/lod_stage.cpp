@@ -1,5 +1,6 @@
 #include "lod_stage.h"
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
 
@@ -61,6 +62,32 @@ bool castsNothingInView(const scene::FoliageLod& lod, const float* t, const FarC
     const glm::vec3 top = c + v.lightDirection * ((v.highestY + reach - c.y) / down);
     const glm::vec3 bottom = c + v.lightDirection * ((v.lowestY - reach - c.y) / down);
     return !v.frustum.holdsCapsule(top, bottom, reach);
+}
+
+// Instances (12 floats each) grouped by the cell of a square grid over x, z holding about
+// `perTile` of them on average; cells without instances are no tile.
+std::vector<std::vector<uint32_t>> groundTiles(const std::vector<float>& rows, uint32_t perTile) {
+    const size_t count = rows.size() / 12;
+    if (count == 0 || perTile == 0) return {};
+    float lo[2] = {rows[3], rows[11]}, hi[2] = {rows[3], rows[11]};
+    for (size_t i = 0; i < count; ++i)
+        for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], rows[12 * i + 3 + 8 * k]), hi[k] = std::max(hi[k], rows[12 * i + 3 + 8 * k]);
+    const double area = std::max(double(hi[0] - lo[0]), 1e-3) * std::max(double(hi[1] - lo[1]), 1e-3);
+    const double cell = std::sqrt(area * double(perTile) / double(count));
+    // At most 1024 cells a side (a million tiles: beyond it a tile holds more trees, nothing else).
+    uint32_t cells[2];
+    for (int k = 0; k < 2; ++k) cells[k] = uint32_t(std::clamp(std::ceil(double(hi[k] - lo[k]) / cell), 1.0, 1024.0));
+    std::vector<int> tileOfCell(size_t(cells[0]) * cells[1], -1);
+    std::vector<std::vector<uint32_t>> tiles;
+    for (size_t i = 0; i < count; ++i) {
+        uint32_t at[2];
+        for (int k = 0; k < 2; ++k)
+            at[k] = std::min(uint32_t(std::max(double(rows[12 * i + 3 + 8 * k] - lo[k]) / cell, 0.0)), cells[k] - 1);
+        int& tile = tileOfCell[size_t(at[1]) * cells[0] + at[0]];
+        if (tile < 0) tile = int(tiles.size()), tiles.emplace_back();
+        tiles[size_t(tile)].push_back(uint32_t(i));
+    }
+    return tiles;
 }
 
 }  // namespace
@@ -129,6 +156,7 @@ void LodStage::build(const Camera& camera, float viewportHeight, const std::vect
         farCulled_[a].assign(count, uint8_t(0));
         for (uint32_t i = 0; i < count && cull && view.farTierFades; ++i)
             farCulled_[a][i] = view.farTierFades[i] >= 1.f && castsNothingInView(lod_.assets[a].lod, rows_[a].data() + 12 * size_t(i), *farCasters);
+        markDrawnFarTiles(a, farLightLeaves > 0 ? view.farTierFades : nullptr);
         view.farLightCulled = farCulled_[a].data();
         draws_[a].build(lod_.assets[a].lod, settings_, nullptr, rows_[a].data(), count, view, layers, true);
     }
@@ -137,6 +165,32 @@ void LodStage::build(const Camera& camera, float viewportHeight, const std::vect
 uint64_t LodStage::farLightCulled() const {
     uint64_t sum = 0;
     for (const LodDraws& d : draws_) sum += d.farLightCulled();
+    return sum;
+}
+
+void LodStage::tileFarCasters(uint32_t treesPerTile) {
+    tiles_.assign(lod_.assets.size(), {});
+    drawnTiles_.assign(lod_.assets.size(), {});
+    for (size_t a = 0; a < lod_.assets.size(); ++a) tiles_[a] = groundTiles(rows_[a], treesPerTile);
+}
+
+void LodStage::markDrawnFarTiles(size_t a, const float* fades) {
+    if (tiles_.empty()) return;
+    drawnTiles_[a].clear();
+    for (uint32_t t = 0; t < tiles_[a].size() && fades; ++t) {
+        bool allImpostors = true, anyCasts = false;
+        for (const uint32_t i : tiles_[a][t]) allImpostors = allImpostors && fades[i] >= 1.f, anyCasts = anyCasts || farCulled_[a][i] == 0;
+        if (!allImpostors || !anyCasts) continue;
+        // Its culled trees are drawn too: they shade nothing in view, wherever they land in the map.
+        for (const uint32_t i : tiles_[a][t]) farCulled_[a][i] = kFarCasterTiled;
+        drawnTiles_[a].push_back(t);
+    }
+}
+
+uint64_t LodStage::farLightTiled() const {
+    uint64_t sum = 0;
+    for (size_t a = 0; a < drawnTiles_.size(); ++a)
+        for (const uint32_t t : drawnTiles_[a]) sum += tiles_[a][t].size();
     return sum;
 }
 

@@ -79,12 +79,30 @@ public:
     // Trees the last build left out of the light draws (far caster culling), over every asset.
     uint64_t farLightCulled() const;
 
+    // The far casters' tiles (far_caster_tiles.h): per asset, its instances grouped by the cell of a
+    // square grid over the ground holding about `treesPerTile` of them on average (0: no tiles).
+    // Once, before the first build. Then build gives a tile whose trees are all drawn as their
+    // impostor alone, one of them at least not culled, to its tile draw (drawnFarTiles) and leaves
+    // its trees out of the light draws.
+    void tileFarCasters(uint32_t treesPerTile);
+    // Per tile of asset a: its instances (indices into the asset's instances, rows(a)).
+    const std::vector<std::vector<uint32_t>>& farCasterTiles(size_t asset) const { return tiles_[asset]; }
+    const std::vector<uint32_t>& drawnFarTiles(size_t asset) const { return drawnTiles_[asset]; }
+    bool tiled() const { return !tiles_.empty(); }
+    // Trees the last build gave to their tiles' draws, over every asset.
+    uint64_t farLightTiled() const;
+    // Asset a's instances as FoliageDraw::transforms (12 floats each).
+    const std::vector<float>& rows(size_t asset) const { return rows_[asset]; }
+
 private:
     SceneLod lod_;
     scene::LodSettings settings_;
     std::vector<std::vector<float>> rows_;  // per asset: 12 floats per instance (FoliageDraw::transforms)
     std::vector<LodDraws> draws_;
     std::vector<std::vector<uint8_t>> farCulled_;  // per asset and instance: LodView::farLightCulled
+    std::vector<std::vector<std::vector<uint32_t>>> tiles_;  // per asset and tile: its instances
+    std::vector<std::vector<uint32_t>> drawnTiles_;          // per asset: the last build's tile draws
+    void markDrawnFarTiles(size_t asset, const float* fades);
     uint64_t fullLeaves_ = 0;
 };
 

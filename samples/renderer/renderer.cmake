@@ -11,6 +11,7 @@ add_library(canopy_sample_renderer STATIC
   ${CMAKE_CURRENT_LIST_DIR}/impostor_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/light_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/crown_bounce.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/far_caster_tiles.cpp
   ${CMAKE_CURRENT_LIST_DIR}/lod_draws.cpp
   ${CMAKE_CURRENT_LIST_DIR}/lod_stage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/main_pass.cpp

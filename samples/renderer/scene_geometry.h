@@ -54,6 +54,7 @@ struct SceneCounts {
     size_t lodFullDetailLeaves = 0, lodShadingLeaves = 0;
     size_t impostors = 0;  // trees the last frame drew as impostors (the far tier; in the blend band too)
     size_t farLightCulled = 0;  // far-tier trees the last frame left out of the light pass (RenderSettings::impostorLightCull)
+    size_t farLightTiled = 0;   // far-tier trees the last frame cast through their tiles' draws (RenderSettings::farCasterTiles)
     // Light 0's pass, per layer of the last frame: how far it reaches (m; 0 without a camera) and the
     // instances it drew after culling (LightCascade::splitDistance, instancesDrawn).
     std::vector<float> lightLayerReach;

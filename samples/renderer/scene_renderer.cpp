@@ -207,6 +207,7 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
         plan_.lodAssets = uint32_t(lod->assets.size());
         plan_.lodSetsAtFullDetail = lod->setsAtFullDetail;
         if (plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), scene, settings_.lodSettings);
+        if (lod_ && settings_.impostors && settings_.impostorLightLeaves > 0) lod_->tileFarCasters(settings_.farCasterTiles);
     }
     if (lod_)
         for (const SceneLod::Asset& a : lod_->scene().assets)
@@ -393,6 +394,7 @@ SceneCounts SceneRenderer::counts() const {
         c.lodShadingLeaves = size_t(lod_->shadingLeaves());
         c.impostors = impostors_ ? size_t(impostors_->drawnImpostors()) : 0;
         c.farLightCulled = size_t(lod_->farLightCulled());
+        c.farLightTiled = size_t(lod_->farLightTiled());
         c.mainPassInstances = mainPass_->drawnInstances();
     }
     if (lights_->lightPass(0)) {
