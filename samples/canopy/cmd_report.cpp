@@ -298,9 +298,13 @@ std::vector<Headline> vistaHeadlines(const Measurements& m) {
     growth.setPaired(pairedField(m.forestVista, "forest_vista_frame_growth_10x_trees"));
     speedup.setPaired(pairedField(m.forestVista, "lod_vista_speedup"));
     for (const Record* r : m.forestVista.select("vista_growth")) {
-        const std::string view = "canopy_forest_vista (paired; reduced size, see the raw command), the forest seen toward its edge, "
+        // The size (10,000 -> 100,000 trees of 1,000 leaves, 960x540) takes several minutes a run on
+        // lavapipe (the both-off frame draws every leaf; each renderer bakes its atlases): the report runs
+        // a smaller forest, a different view whose figures are not the (those: docs/lod.md).
+        const std::string view = "canopy_forest_vista (paired), a REDUCED view, not the issue's figure (the issue's size, "
+                                 "10,000 → 100,000 trees at 960x540: docs/lod.md \"The vista\"), the forest seen toward its edge, "
                                  "light + main pass, ";
-        growth.measuredOn = view + r->text("trees") + " → " + r->text("to") + " trees (the issue's view: 10,000 → 100,000)";
+        growth.measuredOn = view + r->text("trees") + " → " + r->text("to") + " trees";
         speedup.measuredOn = view + r->text("trees") + " trees, LOD and the far tier against neither";
     }
     return {growth, speedup};

@@ -188,7 +188,7 @@ struct RenderSettings {
     // (shading reads the finer one there; LodDraws::build). Off: every tree casts at its shading level
     // in every layer.
     bool impostorLightCull = true;
-    // With impostors and impostorLightLeaves > 0, the far casters merged (far_caster_tiles.h): the trees
+    // With impostors, impostorLightLeaves > 0 and cascades, the far casters merged (far_caster_tiles.h): the trees
     // of one asset in one cell of a ground grid holding about farCasterTiles of them are kept as one
     // world-space mesh of their far light leaves, drawn as one instance in the light pass when every
     // one of them is drawn as its impostor alone (the same leaves as their own instances). 0: off.

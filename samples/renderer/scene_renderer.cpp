@@ -207,7 +207,10 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod) {
         plan_.lodAssets = uint32_t(lod->assets.size());
         plan_.lodSetsAtFullDetail = lod->setsAtFullDetail;
         if (plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), scene, settings_.lodSettings);
-        if (lod_ && settings_.impostors && settings_.impostorLightLeaves > 0) lod_->tileFarCasters(settings_.farCasterTiles);
+        // With cascades only, as the far caster culling: a single map is fitted to its casters, and a
+        // tile's world-space box is not its trees' transformed boxes, so tiles would move its texels.
+        if (lod_ && settings_.impostors && settings_.impostorLightLeaves > 0 && plan_.cascades > 1)
+            lod_->tileFarCasters(settings_.farCasterTiles);
     }
     if (lod_)
         for (const SceneLod::Asset& a : lod_->scene().assets)
