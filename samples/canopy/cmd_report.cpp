@@ -302,7 +302,7 @@ std::vector<Headline> vistaHeadlines(const Measurements& m) {
         // lavapipe (the both-off frame draws every leaf; each renderer bakes its atlases): the report runs
         // a smaller forest, a different view whose figures are not the (those: docs/lod.md).
         const std::string view = "canopy_forest_vista (paired), a REDUCED view, not the issue's figure (the issue's size, "
-                                 "10,000 → 100,000 trees at 960x540: docs/lod.md \"The vista\"), the forest seen toward its edge, "
+                                 "10,000 → 100,000 trees at 960x540: docs/lod.md, The vista), the forest seen toward its edge, "
                                  "light + main pass, ";
         growth.measuredOn = view + r->text("trees") + " → " + r->text("to") + " trees";
         speedup.measuredOn = view + r->text("trees") + " trees, LOD and the far tier against neither";
