@@ -250,6 +250,10 @@ void SceneRenderer::build(const scene::Scene& scene, SceneLod* lod, scene::Scene
     packed_.instances = resources_->instanceRecords();  // the stages below read the records there
     // The LOD stage reads the records in place, so it is made once they are written.
     if (lod && plan_.lod) lod_ = std::make_unique<LodStage>(std::move(*lod), packed_, settings_.lodSettings);
+    // With cascades only, as the far caster culling: a single map is fitted to its casters, and a
+    // tile's world-space box is not its trees' transformed boxes, so tiles would move its texels.
+    if (lod_ && settings_.impostors && settings_.impostorLightLeaves > 0 && plan_.cascades > 1)
+        lod_->tileFarCasters(settings_.farCasterTiles);
     // Nothing below reads the scene's transforms (the records hold them): the light stage, the
     // pipelines and the heap they grow are made without a second copy of the placements.
     if (releasable) releaseInstanceTransforms(releasable);
@@ -429,6 +433,7 @@ SceneCounts SceneRenderer::counts() const {
         c.lodShadingLeaves = size_t(lod_->shadingLeaves());
         c.impostors = impostors_ ? size_t(impostors_->drawnImpostors()) : 0;
         c.farLightCulled = size_t(lod_->farLightCulled());
+        c.farLightTiled = size_t(lod_->farLightTiled());
         c.mainPassInstances = mainPass_->drawnInstances();
     }
     if (lights_->lightPass(0)) {
