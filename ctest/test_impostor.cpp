@@ -586,6 +586,10 @@ TEST(ImpostorSettings, RefusedByName) {
     EXPECT_FALSE(render::SceneRenderer::create(*test::testHost(), scene, s, &error));
     EXPECT_NE(error.find("switch size"), std::string::npos) << error;
     s.impostorPixels = 12.f;
+    s.impostorLightBuckets = 0;
+    EXPECT_FALSE(render::SceneRenderer::create(*test::testHost(), scene, s, &error));
+    EXPECT_NE(error.find("light buckets"), std::string::npos) << error;
+    s.impostorLightBuckets = 8;
     s.lighting = render::Lighting::Baseline;
     EXPECT_FALSE(render::SceneRenderer::create(*test::testHost(), scene, s, &error));
     EXPECT_NE(error.find("lighting canopy"), std::string::npos) << error;

@@ -50,6 +50,10 @@ constexpr double kInstanceMaeBound = 0.095;
 constexpr double kFarDifferenceBound = 0.03;
 // The sun's foliage MAE over a nine-tree forest with a spot beside it (measured 0.0704).
 constexpr double kForestMaeBound = 0.085;
+// One tree under a sun 0.45 of a bucket past bucket 11 of 64 (TwoNearestBucketsBlendedAgainstTheRayCast):
+// the foliage MAE of V, measured on lavapipe: 0.1407 with the nearest bucket, 0.1358 with the two
+// nearest blended; 0.1706 with the second bucket taken on the wrong side (k0 - 1): it fails.
+constexpr double kBetweenBucketsMaeBound = 0.155;
 
 // The documented matrix of bucket k (glsl/canopy_self_shadow.glsl, canopySelfShadowMatrix): the
 // vertical cylinder (centre c, radius r, half height h) around the mesh's bounds, seen along the
@@ -433,6 +437,44 @@ TEST(SelfShadowRender, ForestUnderASunAndASpot) {
         }
     EXPECT_GT(compared, 2000u);
     EXPECT_EQ(worst, 0.0);
+}
+
+namespace {
+
+// One tree at the origin, 64 buckets of 256^2, under a sun whose azimuth lies 0.45 of a bucket's step
+// past bucket 11, its foliage V against the exact ray cast: the nearest bucket (the default), or
+// buckets 11 and 12 blended by the angle (RenderSettings::selfShadowBlend).
+VError betweenBucketsError(bool blend) {
+    const scene::Scene placed = oneInstance(glm::mat4(1.f));
+    render::RenderSettings s = vSettings(true);
+    s.selfShadowBlend = blend;
+    s.lightMapSize = 128;  // coarse cascades: the maps' texel is the finer one, they shade every leaf
+    const double azimuth = 11.45 * 2.0 * M_PI / double(s.selfShadowBuckets);
+    s.lightDirection = glm::vec3(float(0.6 * std::cos(azimuth)), -0.8f, float(0.6 * std::sin(azimuth)));
+    s.cameraPosition = glm::vec3(7.f, 6.f, 9.f);
+    s.cameraTarget = glm::vec3(0.f, 3.f, 0.f);
+    render::RenderedImage img;
+    std::string error;
+    EXPECT_TRUE(render::renderScene(*test::testHost(), placed, s, &img, nullptr, &error)) << error;
+    const std::unique_ptr<reference::LightCasters> casters = test::castersOf(placed);
+    const VError e = foliageError(img, *casters, glm::normalize(glm::dvec3(s.lightDirection)), glm::dvec3(0.0));
+    std::printf("self_shadow_between_buckets blend=%d pixels=%zu mae=%.4f mean_v=%.4f mean_exact=%.4f\n", blend ? 1 : 0, e.pixels, e.mae,
+                e.meanV, e.meanExact);
+    return e;
+}
+
+}  // namespace
+
+TEST(SelfShadowRender, TwoNearestBucketsBlendedAgainstTheRayCast) {
+    CANOPY_REQUIRE_DEVICE();
+    // The blend is an option, not the default: on canopy_forest_rings it reads 0.003-0.005 more MAE than
+    // the nearest bucket (docs/lod.md "V by distance with LOD"), as the study's exact own-tree V does.
+    const VError nearest = betweenBucketsError(false), blended = betweenBucketsError(true);
+    EXPECT_GT(blended.pixels, 1500u);
+    EXPECT_EQ(blended.pixels, nearest.pixels);
+    EXPECT_LT(nearest.mae, kBetweenBucketsMaeBound);
+    EXPECT_LT(blended.mae, kBetweenBucketsMaeBound);
+    EXPECT_LT(blended.mae, nearest.mae + 0.01) << "the second bucket should be the one on the light's other side";
 }
 
 namespace {

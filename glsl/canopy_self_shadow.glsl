@@ -83,13 +83,29 @@ bool canopySelfShadowApplies(SelfShadowShading block, int slot, vec4 cylinder, v
     return dot(offset, offset) <= cylinder.w * cylinder.w + extra.x * extra.x;
 }
 
+// The two buckets whose azimuths bracket an object-space light direction, k0 below and k1 = k0 + 1
+// (mod K) above, and how far the light lies from k0 towards k1 (0..1): a lookup that blends the two
+// layers' terms by it turns continuously with the light, where the nearest bucket jumps by 2 pi / K.
+void canopySelfShadowBucketPair(SelfShadowShading block, vec3 objectLight, out int k0, out int k1, out float towardK1) {
+    const int buckets = int(block.params.x + 0.5);
+    const float at = atan(objectLight.z, objectLight.x) / (2.0 * kCanopySelfShadowPi) * float(buckets);
+    const float lower = floor(at);
+    towardK1 = clamp(at - lower, 0.0, 1.0);
+    k0 = ((int(lower) % buckets) + buckets) % buckets;
+    k1 = (k0 + 1) % buckets;
+}
+
+// Bucket k's layer of the slot and its object -> light clip matrix.
+int canopySelfShadowBucketLayer(SelfShadowShading block, int slot, vec4 cylinder, vec4 extra, int k, float size, out mat4 objectToLight) {
+    const int buckets = int(block.params.x + 0.5);
+    objectToLight = canopySelfShadowMatrix(cylinder, extra.x, block.params.y, k, buckets, size);
+    return slot * buckets + k;
+}
+
 // The slot's layer for the light (the nearest bucket's) and its object -> light clip matrix.
 int canopySelfShadowLayer(SelfShadowShading block, int slot, vec4 cylinder, vec4 extra, vec3 objectLight, float size,
                           out mat4 objectToLight) {
-    const int buckets = int(block.params.x + 0.5);
-    const int k = canopySelfShadowBucket(block, objectLight);
-    objectToLight = canopySelfShadowMatrix(cylinder, extra.x, block.params.y, k, buckets, size);
-    return slot * buckets + k;
+    return canopySelfShadowBucketLayer(block, slot, cylinder, extra, canopySelfShadowBucket(block, objectLight), size, objectToLight);
 }
 
 // The sample of the tree's own leaves at an object-space point of layer `layer`, RGBA encodings

@@ -75,7 +75,8 @@ layout(constant_id = 21) const int kSkyOcclusion = 1;
 // crown_scatter's stack: both estimate the same scattered light, the stack along the ray only);
 // 2 = the same, per leaf side over the bake's neighbour lists (inNeighbourSun*) instead of the mean field.
 layout(constant_id = 22) const int kCrownNeighbours = 0;
-// 1 = light 0's tree shadows its own leaves from its asset's self-shadow maps (RenderSettings::selfShadowMaps).
+// 1 = light 0's tree shadows its own leaves from its asset's self-shadow maps (RenderSettings::selfShadowMaps);
+// 2 = the same, the two buckets nearest the light blended (RenderSettings::selfShadowBlend).
 layout(constant_id = 23) const int kSelfMaps = 0;
 // 1 = some draw has COLOR_0: glTF's vertex colour multiplies the base colour (rgb the albedo of every
 // class, alpha the coverage); 0 = white, no colour input read.
@@ -316,11 +317,12 @@ float canopyTransmittanceOf(int k, sampler2DArray map, usampler2DArray counts, S
         // self-shadow maps the tree's own leaves come from them and the cascades give the others'.
         const CascadeShading block = sceneLights.lights[k].canopy;
         CanopyLightSample first, next;
-        float blend, self = 1.0, ownShare;
-        vec2 ownDepth;
+        float blend, self = 1.0, ownShare, secondWeight;
+        SceneSelfShadowBucket own, second;
         vec3 others;
-        if (k == 0 && sceneSelfShadow(sf.position, sf.isLeaf, first, ownDepth, others, ownShare)) {
-            self = canopyTerm(first, ownDepth, sf.isLeaf, ownShare);
+        if (k == 0 && sceneSelfShadow(sf.position, sf.isLeaf, own, second, secondWeight, others, ownShare)) {
+            self = canopyTerm(own.lightSample, own.leafDepth, sf.isLeaf, ownShare);
+            if (secondWeight > 0.0) self = mix(self, canopyTerm(second.lightSample, second.leafDepth, sf.isLeaf, ownShare), secondWeight);
             sf.position = others;
             sf.isLeaf = false;
         }

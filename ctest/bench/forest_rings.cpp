@@ -18,8 +18,9 @@
 // Options: --trees K (2500) --leaves N (1000) --size WxH (960x540) --map M (1024) --stride S (2)
 //          --lod off|on|both (both) --height H (40) --outside D (30) --look-in L (60: the camera looks at the ground L m inside the edge)
 //          --buckets K,.. --light x,y,z (the renderer's default sun) --model paper|transmittance|stepped
-//          --self-maps on|off (on) --self-buckets K (64) --self-size S (512): the renderer's self-shadow maps;
-//          --lod-light shading|full (shading): LOD in the light pass; --impostors PX (0: off): with LOD, the far tier.
+//          --self-maps on|off (on) --self-buckets K (128) --self-size S (512) --self-blend on|off (off): the renderer's self-shadow maps;
+//          --lod-light shading|full (shading): LOD in the light pass; --impostors PX (0: off): with LOD, the far tier;
+//          --impostor-buckets B (8): its atlas' light buckets.
 #include <canopy/scene.h>
 
 #include <CLI/CLI.hpp>
@@ -51,8 +52,10 @@ struct Options {
     std::vector<uint32_t> buckets;  // --buckets: the per-asset self-shadow study's bucket counts (none: no study)
     std::string selfMaps = "on";    // --self-maps on|off: RenderSettings::selfShadowMaps
     std::string lodLight = "shading";  // --lod-light shading|full: RenderSettings::lodLightFullDetail
-    uint32_t selfBuckets = 64, selfSize = 512;  // --self-buckets, --self-size
+    uint32_t selfBuckets = 128, selfSize = 512;  // --self-buckets, --self-size
+    std::string selfBlend = "off";  // --self-blend on|off: RenderSettings::selfShadowBlend
     float impostors = 0.f;          // --impostors PX: with LOD, the far tier below PX pixels (0: off)
+    uint32_t impostorBuckets = 8;   // --impostor-buckets B: RenderSettings::impostorLightBuckets
 };
 
 bool parseArgs(int argc, char** argv, Options* o) {
@@ -75,9 +78,12 @@ bool parseArgs(int argc, char** argv, Options* o) {
         ->check(CLI::IsMember({"shading", "full"}));
     app.add_option("--impostors", o->impostors, "with LOD, trees below this many pixels across as impostors (0: off)")
         ->check(CLI::Range(0.f, 100000.f));
+    app.add_option("--impostor-buckets", o->impostorBuckets, "the far tier's light buckets per atlas")->check(CLI::Range(1u, 256u));
     app.add_option("--self-maps", o->selfMaps, "per-asset self-shadow maps in the renderer")->check(CLI::IsMember({"on", "off"}));
     app.add_option("--self-buckets", o->selfBuckets, "self-shadow maps: azimuth buckets")->check(CLI::Range(1u, 256u));
     app.add_option("--self-size", o->selfSize, "self-shadow maps: map size")->check(CLI::Range(8u, 8192u));
+    app.add_option("--self-blend", o->selfBlend, "self-shadow maps: the two nearest buckets blended (on) or the nearest (off)")
+        ->check(CLI::IsMember({"on", "off"}));
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -292,9 +298,11 @@ render::RenderSettings settingsFor(const Options& o, bool lod, const glm::vec3& 
     s.lodLightFullDetail = o.lodLight == "full";
     s.impostors = lod && o.impostors > 0.f;
     if (s.impostors) s.impostorPixels = o.impostors;
+    s.impostorLightBuckets = o.impostorBuckets;
     s.selfShadowMaps = o.selfMaps == "on";
     s.selfShadowBuckets = o.selfBuckets;
     s.selfShadowMapSize = o.selfSize;
+    s.selfShadowBlend = o.selfBlend == "on";
     s.cameraPosition = eye;
     s.cameraTarget = target;
     if (!o.light.empty()) s.lightDirection = glm::normalize(glm::vec3(o.light[0], o.light[1], o.light[2]));
@@ -361,9 +369,9 @@ bool run(host::VulkanHost& host, const Options& o, std::string* error) {
     const scene::Scene tree = scene::makeProceduralTree(treeParams);
     const auto forestCasters = test::castersOf(forest), treeCasters = test::castersOf(tree);
     std::printf("forest_rings_scene trees=%u leaves=%u radius=%.1f size=%ux%u map=%u stride=%u model=%s camera_height=%g outside=%g "
-                "self_maps=%s self_buckets=%u self_size=%u impostors=%g\n",
+                "self_maps=%s self_buckets=%u self_size=%u impostors=%g self_blend=%s impostor_buckets=%u\n",
                 o.trees, o.leaves, double(forestRadius(forest)), o.width, o.height, o.map, o.stride, o.model.c_str(),
-                double(o.cameraHeight), double(o.outside), o.selfMaps.c_str(), o.selfBuckets, o.selfSize, double(o.impostors));
+                double(o.cameraHeight), double(o.outside), o.selfMaps.c_str(), o.selfBuckets, o.selfSize, double(o.impostors), o.selfBlend.c_str(), o.impostorBuckets);
     for (const bool lod : {false, true})
         if ((o.lod == "both" || o.lod == (lod ? "on" : "off")) && !lodRun(host, o, lod, forest, *forestCasters, tree, *treeCasters, error))
             return false;

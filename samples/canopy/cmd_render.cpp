@@ -55,7 +55,8 @@ struct RenderOptions {
     canopy::runner::ForestOptions forest;
     std::string lod = "off", lodLight = "shading";
     std::string selfMaps = "off";  // --self-maps (RenderSettings::selfShadowMaps)
-    uint32_t selfMapBuckets = 64, selfMapSize = 512;
+    uint32_t selfMapBuckets = 128, selfMapSize = 512;
+    std::string selfMapBlend = "off";  // --self-map-blend (RenderSettings::selfShadowBlend)
     float impostorPixels = 0.f;  // --impostors PX: the far tier's switch size (0: off)
     uint32_t impostorLightLeaves = canopy::render::RenderSettings{}.impostorLightLeaves;  // --impostor-light-leaves K
     std::string impostorLightCull = "on";  // --impostor-light-cull on|off
@@ -131,6 +132,7 @@ bool lodSettingsFrom(const RenderOptions& o, render::RenderSettings* settings, s
     settings->selfShadowMaps = o.selfMaps == "on";
     settings->selfShadowBuckets = o.selfMapBuckets;
     settings->selfShadowMapSize = o.selfMapSize;
+    settings->selfShadowBlend = o.selfMapBlend == "on";
     settings->lodLightFullDetail = o.lodLight == "full";
     settings->impostors = !(o.impostorPixels == 0.f);  // a non-number reaches the check below, never "off"
     settings->impostorPixels = o.impostorPixels;
@@ -524,6 +526,9 @@ void addRenderCommand(CLI::App& app) {
         ->check(CLI::Range(1u, 256u))->capture_default_str();
     cmd->add_option("--self-map-size", options->selfMapSize, "Self-shadow maps: each map's width and height (8..8192)")
         ->check(CLI::Range(8u, 8192u))->capture_default_str();
+    cmd->add_option("--self-map-blend", options->selfMapBlend,
+                    "Self-shadow maps: on blends the two azimuth buckets nearest the light by the angle, off reads the nearest")
+        ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
     cmd->add_option("--lod-full-px", options->lodFullPixels,
                     "Level of detail: leaves projecting to this many pixels or more keep full detail")->capture_default_str();
     cmd->add_option("--lod-lowest-px", options->lodLowestPixels,

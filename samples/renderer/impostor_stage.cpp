@@ -59,6 +59,7 @@ std::string impostorSettingsError(const RenderSettings& s) {
     if (!std::isfinite(s.impostorPixels) || s.impostorPixels < 0.f)
         return "the impostor switch size must be a finite number of pixels >= 0";
     if (s.impostorCell < 4 || s.impostorCell > 256) return "the impostor cell must be 4..256 texels";
+    if (s.impostorLightBuckets < 1 || s.impostorLightBuckets > 256) return "the impostor light buckets must be 1..256";
     return {};
 }
 
@@ -73,6 +74,7 @@ ImpostorStage::ImpostorStage(host::VulkanHost& host, const scene::Scene& scene, 
     : objects_(host), packed_(packed), settings_(settings) {
     ImpostorLayout layout;
     layout.cell = settings.impostorCell;
+    layout.buckets = settings.impostorLightBuckets;
     size_t records = 0;
     for (const SceneLod::Asset& a : lod.scene().assets) {
         Asset asset;

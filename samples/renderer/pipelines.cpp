@@ -84,7 +84,7 @@ VkPipeline ScenePipelines::createMainPipeline(VkPipelineLayout layout, const Fra
                                                 plan.temporalV ? 1 : 0, int32_t(plan.physicalLeaf ? 1 : 0),
                                                 plan.leafTransmission ? 1 : 0, plan.crownScatter ? 1 : 0,
                                                 plan.crownTransmission ? 1 : 0, plan.skyOcclusion ? 1 : 0,
-                                                plan.neighbourSunLists ? 2 : plan.crownNeighbours ? 1 : 0, plan.selfMaps ? 1 : 0, plan.vertexColors ? 1 : 0};
+                                                plan.neighbourSunLists ? 2 : plan.crownNeighbours ? 1 : 0, plan.selfMaps ? (s.selfShadowBlend ? 2 : 1) : 0, plan.vertexColors ? 1 : 0};
     VkSpecializationMapEntry entries[kMainVariantCount];
     for (uint32_t i = 0; i < kMainVariantCount; ++i) entries[i] = {i, uint32_t(i * sizeof(int32_t)), sizeof(int32_t)};
     const VkSpecializationInfo specialization{kMainVariantCount, entries, sizeof variant, variant};

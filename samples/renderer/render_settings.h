@@ -115,11 +115,17 @@ struct RenderSettings {
     // Canopy mode, a forest under a sun (docs/forest.md "Self-shadow maps"): each tree's own shadow from
     // its asset's maps, selfShadowBuckets azimuth buckets of selfShadowMapSize^2 (InstancedLightPassDesc),
     // the other trees' from the cascades. Applies to light 0 when it is directional and there are cascades.
-    // Off by default: the main pass x1.3-1.5 on lavapipe, 84 MB per asset at 64 x 512^2, and with LOD on
-    // the maps leave the far rings' mean V 0.09 too light (docs/forest.md "Self-shadow maps").
+    // Off by default: the main pass x1.3-1.5 on lavapipe, 168 MB per asset at 128 x 512^2, and with LOD on
+    // the maps leave the far rings' mean V 0.09 too light (docs/forest.md "Self-shadow maps"). 128
+    // buckets: the nearest bucket is the light turned by up to 1.4 degrees; 64 read 0.005-0.008 more
+    // MAE in canopy_forest_rings' rings (docs/lod.md "V by distance with LOD").
     bool selfShadowMaps = false;
-    uint32_t selfShadowBuckets = 64;
+    uint32_t selfShadowBuckets = 128;
     uint32_t selfShadowMapSize = 512;
+    // The tree's own term from the two buckets whose azimuths bracket the light, blended by the angle
+    // (false: the nearest bucket alone, the light turned by up to pi / buckets; docs/lod.md "V by
+    // distance with LOD" measures both). Two fetches and two terms a fragment instead of one.
+    bool selfShadowBlend = false;
     // Canopy mode: how the light maps store Zn, Zf and the count (canopy::LightMapEncoding,
     // docs/lighting.md "Encodings"). Unset: kDefaultLightMapEncoding, falling back to Rgba32f (said in
     // the features report) where the device samples no stencil format; set: that encoding or a refusal.
@@ -175,6 +181,10 @@ struct RenderSettings {
     bool impostors = false;
     float impostorPixels = 12.f;
     uint32_t impostorCell = 32;
+    // The far tier's light buckets: the atlas keeps the full tree's V for this many azimuths of light 0
+    // in the asset's frame (ImpostorLayout::buckets), each 6 bytes a texel (its V half and scattered-sun
+    // word) and one atlas frame per view to bake; docs/lod.md "V by distance with LOD" measures 8 to 64.
+    uint32_t impostorLightBuckets = 8;
     // With impostors, the far tier's density shadow: a tree drawn as its impostor only is in the light
     // map as the first impostorLightLeaves leaves of its leaf order, grown and weighted to carry the
     // whole crown's count (canopy/lod.h's lodLevel), at most its coarsest LOD level's; 0: its LOD level.
