@@ -10,7 +10,9 @@
 //   * through the sample renderer: one tree instance rotated, scaled and moved (near the origin and
 //     1e5 m from it), its foliage V against the exact ray cast of the scene, self maps on; and a
 //     forest under a sun and a spot light: the spot's V is the same with the maps on and off (the
-//     maps are the sun's), the sun's within the bound of the ray cast.
+//     maps are the sun's), the sun's within the bound of the ray cast; one tree under a sun between
+//     two buckets, the nearest bucket and the two nearest blended (RenderSettings::selfShadowBlend),
+//     against the exact ray cast.
 #include <canopy/canopy.h>
 #include <canopy/scene.h>
 
