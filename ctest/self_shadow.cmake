@@ -4,4 +4,5 @@
 # origin, and a forest under a sun and a spot, against the exact ray cast.
 canopy_add_test(NAME test_self_shadow
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_self_shadow.cpp ${CMAKE_CURRENT_LIST_DIR}/light_map_compare.cpp
-  LIBS canopy_sample_renderer canopy_reference canopy_test_support canopy_renderer_figures GPU LABELS stability)
+  LIBS canopy_sample_renderer canopy_reference canopy_test_support canopy_renderer_figures GPU LABELS stability
+  TIMEOUT 1200)
