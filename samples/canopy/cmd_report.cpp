@@ -290,7 +290,7 @@ Headline growthHeadline(const char* name, const Growth& growth, const std::strin
     return h;
 }
 
-// canopy_forest_vista (docs/lod.md "The vista"), at the report's reduced size (Sweep::forestVista):
+// canopy_forest_vista (docs/lod.md "The vista"), at the issue's size (Sweep::forestVista; --quick: tiny):
 // the frame's growth from the smaller forest to 10x its trees, and LOD with the far tier against neither.
 std::vector<Headline> vistaHeadlines(const Measurements& m) {
     Headline growth{"forest_vista_frame_growth_10x_trees", &goal("forest_vista_frame_growth_10x_trees")};
@@ -298,12 +298,13 @@ std::vector<Headline> vistaHeadlines(const Measurements& m) {
     growth.setPaired(pairedField(m.forestVista, "forest_vista_frame_growth_10x_trees"));
     speedup.setPaired(pairedField(m.forestVista, "lod_vista_speedup"));
     for (const Record* r : m.forestVista.select("vista_growth")) {
-        // The issue's size (10,000 -> 100,000 trees of 1,000 leaves, 960x540) takes several minutes a run on
-        // lavapipe (the both-off frame draws every leaf; each renderer bakes its atlases): the report runs
-        // a smaller forest, a different view whose figures are not the issue's (those: docs/lod.md).
-        const std::string view = "canopy_forest_vista (paired), a REDUCED view, not the issue's figure (the issue's size, "
-                                 "10,000 → 100,000 trees at 960x540: docs/lod.md, The vista), the forest seen toward its edge, "
-                                 "light + main pass, ";
+        // The full report runs the issue's size (10,000 -> 100,000 trees of 1,000 leaves, 960x540); --quick a
+        // tiny forest whose figures are not the issue's.
+        const bool issueSize = r->text("trees") == "10000";
+        const std::string view = std::string("canopy_forest_vista (paired), ") +
+                                 (issueSize ? "the issue's view and size (960x540, 1,000 leaves a tree)"
+                                            : "a REDUCED view, not the issue's figure (docs/lod.md, The vista)") +
+                                 ", the forest seen toward its edge, light + main pass, ";
         growth.measuredOn = view + r->text("trees") + " → " + r->text("to") + " trees";
         speedup.measuredOn = view + r->text("trees") + " trees, LOD and the far tier against neither";
     }

@@ -295,10 +295,10 @@ Sweep makeSweep(bool quick) {
     s.forestRings = pick(Args{"--trees", "900", "--leaves", "1000", "--size", "480x270", "--stride", "2"},
                          Args{"--trees", "36", "--leaves", "200", "--size", "128x72", "--map", "256", "--outside", "5", "--height", "10",
                               "--lod", "on"});
-    // Reduced from the 10,000 -> 100,000 trees of 1,000 leaves at 960x540 (minutes a frame on
-    // lavapipe): the same view, 1,000 -> 10,000 trees of 500 leaves at 480x270, maps of 512^2; quick: 9 -> 90
-    // trees of one asset, 64^2 maps and 8^2-texel atlas cells (the atlases' bake is most of the tool's time).
-    s.forestVista = pick(Args{"--trees", "1000", "--leaves", "500", "--size", "480x270", "--reps", "2", "--map", "512"},
+    // The view and size, the tool's defaults (10,000 -> 100,000 trees of 1,000 leaves at 960x540):
+    // 47 s on the idle 2-core machine with the main pass specialised before the driver (it was minutes);
+    // quick: 9 -> 90 trees of one asset, 64^2 maps and 8^2-texel atlas cells.
+    s.forestVista = pick(Args{"--trees", "10000", "--reps", "3"},
                          Args{"--trees", "9", "--leaves", "100", "--size", "160x90", "--reps", "1", "--outside", "5", "--height", "10",
                               "--look-in", "30", "--map", "64", "--impostor-cell", "8", "--assets", "1"});
     s.wind = pick(Args{"--leaves", "4000", "--map", "1024", "--reps", "7", "--frames", "24", "--bake-n", "256", "--rebake", "32,64,128"},
