@@ -17,4 +17,4 @@ plot '/work/main/docs/report/data/growth.dat' using 1:2 with linespoints pt 7 ti
      '' using 1:4 with linespoints pt 5 title 'light pass', \
      '' using 1:5 with linespoints pt 4 dt 2 title 'depth pass (reference)', \
      '' using 1:6 with linespoints pt 9 title 'Canopy frame', \
-     [x=1000:1000000] x * 0.002181 with lines dt 3 lc rgb 'gray40' title '∝ leaves (through first light-pass point)'
+     [x=1000:1000000] x * 0.004068 with lines dt 3 lc rgb 'gray40' title '∝ leaves (through first light-pass point)'
