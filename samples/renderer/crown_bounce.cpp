@@ -92,7 +92,7 @@ bool NeighbourSunStream::follow(const glm::vec3& lightDirection) {
     const double lengths = glm::length(toLight) * glm::length(toLight_);
     if (!(lengths > 0.0)) return false;
     const double cosine = glm::dot(toLight, toLight_) / lengths;
-    if (cosine >= std::cos(kNeighbourSunTurnDegrees * 3.14159265358979323846 / 180.0)) return false;
+    if (cosine >= std::cos(glm::radians(kNeighbourSunTurnDegrees))) return false;
     write(toLight);
     ++recomputations_;
     return true;
